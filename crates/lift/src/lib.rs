@@ -1,0 +1,1 @@
+//! From 2D annotations to 3D poses.

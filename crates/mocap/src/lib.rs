@@ -1,0 +1,9 @@
+//! Motion-capture ingestion: BVH and ASF/AMC files to 12-joint sequences in metres, y up.
+//!
+//! Each parser produces [`NamedTracks`]: world positions of every joint of the source rig,
+//! in the file's own units and axes. Profiles then pick the 12 canonical joints by name,
+//! and normalisation converts units and the up axis. The parsers know nothing of GMMs.
+
+mod tracks;
+
+pub use tracks::NamedTracks;

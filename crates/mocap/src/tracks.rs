@@ -1,0 +1,28 @@
+//! The common output of every motion-capture parser.
+
+/// World positions of every named joint of a source rig, frame by frame.
+///
+/// Positions are in the source file's units and axes: converting them is the
+/// job of the normalisation step, not of the parser.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NamedTracks {
+    /// Joint (BVH) or bone-end (ASF) names, as written in the file.
+    pub names: Vec<String>,
+    pub fps: f64,
+    /// `positions[frame * names.len() + joint]`: frame-major, contiguous.
+    pub positions: Vec<[f64; 3]>,
+}
+
+impl NamedTracks {
+    pub fn frame_count(&self) -> usize {
+        if self.names.is_empty() {
+            0
+        } else {
+            self.positions.len() / self.names.len()
+        }
+    }
+
+    pub fn position(&self, frame: usize, joint: usize) -> [f64; 3] {
+        self.positions[frame * self.names.len() + joint]
+    }
+}

@@ -1,0 +1,216 @@
+//! Joint and segment identities, their canonical names and their order.
+
+/// Number of annotated joints.
+pub const JOINT_COUNT: usize = 12;
+/// Number of stick-figure segments.
+pub const SEGMENT_COUNT: usize = 11;
+
+/// The 12 joints, in the canonical order used by every file of the project.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[repr(u8)]
+pub enum Joint {
+    LeftShoulder,
+    RightShoulder,
+    LeftElbow,
+    RightElbow,
+    LeftWrist,
+    RightWrist,
+    LeftHip,
+    RightHip,
+    LeftKnee,
+    RightKnee,
+    LeftAnkle,
+    RightAnkle,
+}
+
+impl Joint {
+    pub const ALL: [Joint; JOINT_COUNT] = [
+        Joint::LeftShoulder,
+        Joint::RightShoulder,
+        Joint::LeftElbow,
+        Joint::RightElbow,
+        Joint::LeftWrist,
+        Joint::RightWrist,
+        Joint::LeftHip,
+        Joint::RightHip,
+        Joint::LeftKnee,
+        Joint::RightKnee,
+        Joint::LeftAnkle,
+        Joint::RightAnkle,
+    ];
+
+    const NAMES: [&'static str; JOINT_COUNT] = [
+        "left_shoulder",
+        "right_shoulder",
+        "left_elbow",
+        "right_elbow",
+        "left_wrist",
+        "right_wrist",
+        "left_hip",
+        "right_hip",
+        "left_knee",
+        "right_knee",
+        "left_ankle",
+        "right_ankle",
+    ];
+
+    /// Position in the canonical order (0..12).
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// The canonical snake_case name, as written in every file.
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self.index()]
+    }
+
+    pub fn from_name(name: &str) -> Option<Joint> {
+        Self::NAMES.iter().position(|n| *n == name).map(|i| Self::ALL[i])
+    }
+
+    /// The same joint on the other side of the body.
+    pub fn mirror(self) -> Joint {
+        // Left and right alternate in the canonical order.
+        Self::ALL[self.index() ^ 1]
+    }
+
+    /// True for shoulders, elbows and wrists.
+    pub fn is_upper(self) -> bool {
+        self.index() < 6
+    }
+}
+
+/// One end of a segment: a joint, or the midpoint of the hips or shoulders (the torso's ends).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Endpoint {
+    Joint(Joint),
+    MidHip,
+    MidShoulder,
+}
+
+/// The 11 segments of the stick figure, in canonical order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[repr(u8)]
+pub enum Segment {
+    Shoulders,
+    LeftUpperArm,
+    LeftForearm,
+    RightUpperArm,
+    RightForearm,
+    Hips,
+    LeftThigh,
+    LeftShin,
+    RightThigh,
+    RightShin,
+    Torso,
+}
+
+impl Segment {
+    pub const ALL: [Segment; SEGMENT_COUNT] = [
+        Segment::Shoulders,
+        Segment::LeftUpperArm,
+        Segment::LeftForearm,
+        Segment::RightUpperArm,
+        Segment::RightForearm,
+        Segment::Hips,
+        Segment::LeftThigh,
+        Segment::LeftShin,
+        Segment::RightThigh,
+        Segment::RightShin,
+        Segment::Torso,
+    ];
+
+    const NAMES: [&'static str; SEGMENT_COUNT] = [
+        "shoulders",
+        "left_upper_arm",
+        "left_forearm",
+        "right_upper_arm",
+        "right_forearm",
+        "hips",
+        "left_thigh",
+        "left_shin",
+        "right_thigh",
+        "right_shin",
+        "torso",
+    ];
+
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self.index()]
+    }
+
+    pub fn from_name(name: &str) -> Option<Segment> {
+        Self::NAMES.iter().position(|n| *n == name).map(|i| Self::ALL[i])
+    }
+
+    /// Start and end of the segment. The vector end − start is the segment's direction:
+    /// left to right for `shoulders` and `hips`, proximal to distal for limbs, up for `torso`.
+    pub fn endpoints(self) -> (Endpoint, Endpoint) {
+        use Endpoint::{Joint as J, MidHip, MidShoulder};
+        use Joint::*;
+        match self {
+            Segment::Shoulders => (J(LeftShoulder), J(RightShoulder)),
+            Segment::LeftUpperArm => (J(LeftShoulder), J(LeftElbow)),
+            Segment::LeftForearm => (J(LeftElbow), J(LeftWrist)),
+            Segment::RightUpperArm => (J(RightShoulder), J(RightElbow)),
+            Segment::RightForearm => (J(RightElbow), J(RightWrist)),
+            Segment::Hips => (J(LeftHip), J(RightHip)),
+            Segment::LeftThigh => (J(LeftHip), J(LeftKnee)),
+            Segment::LeftShin => (J(LeftKnee), J(LeftAnkle)),
+            Segment::RightThigh => (J(RightHip), J(RightKnee)),
+            Segment::RightShin => (J(RightKnee), J(RightAnkle)),
+            Segment::Torso => (MidHip, MidShoulder),
+        }
+    }
+
+    /// The segment on the other side of the body (`shoulders`, `hips` and `torso` map to themselves).
+    pub fn mirror(self) -> Segment {
+        use Segment::*;
+        match self {
+            LeftUpperArm => RightUpperArm,
+            RightUpperArm => LeftUpperArm,
+            LeftForearm => RightForearm,
+            RightForearm => LeftForearm,
+            LeftThigh => RightThigh,
+            RightThigh => LeftThigh,
+            LeftShin => RightShin,
+            RightShin => LeftShin,
+            other => other,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_order_is_canonical() {
+        for (i, j) in Joint::ALL.iter().enumerate() {
+            assert_eq!(j.index(), i);
+            assert_eq!(Joint::from_name(j.name()), Some(*j));
+        }
+        for (i, s) in Segment::ALL.iter().enumerate() {
+            assert_eq!(s.index(), i);
+            assert_eq!(Segment::from_name(s.name()), Some(*s));
+        }
+        assert_eq!(Joint::from_name("left_toe"), None);
+    }
+
+    #[test]
+    fn mirror_swaps_sides_and_is_an_involution() {
+        for j in Joint::ALL {
+            assert_eq!(j.mirror().mirror(), j);
+            assert_ne!(j.mirror(), j);
+            assert_eq!(j.mirror().name().replace("right", "left"), j.name().replace("right", "left"));
+        }
+        for s in Segment::ALL {
+            assert_eq!(s.mirror().mirror(), s);
+        }
+        assert_eq!(Segment::LeftShin.mirror(), Segment::RightShin);
+        assert_eq!(Segment::Torso.mirror(), Segment::Torso);
+    }
+}

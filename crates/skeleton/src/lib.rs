@@ -1,0 +1,14 @@
+//! The canonical skeleton of pointlight: 12 joints, 11 segments, poses in metres.
+//!
+//! Every file format of the project names joints and segments with the strings
+//! defined here, in this order. Nothing in this crate knows about parsers,
+//! priors or cameras.
+
+mod fsutil;
+mod joints;
+mod pose;
+pub mod pose3d;
+
+pub use fsutil::write_atomic;
+pub use joints::{Endpoint, Joint, Segment, JOINT_COUNT, SEGMENT_COUNT};
+pub use pose::{Point3, Pose, Sequence};

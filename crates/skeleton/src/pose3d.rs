@@ -1,0 +1,216 @@
+//! The pose3d file: a JSON sequence of 12-joint 3D poses.
+//!
+//! `{"version": 1, "units": "m", "joints": [12 names], "fps": 60.0,
+//!   "frames": [{"frame": 0, "points": [[x, y, z], ...]}, ...]}`
+//!
+//! Readers accept the joints in any order and reorder them canonically. Frames may carry
+//! extra fields (written by `reconstruct`: signs, log-prior, scale); they are kept verbatim.
+
+use crate::joints::{Joint, JOINT_COUNT};
+use crate::pose::{Point3, Pose, Sequence};
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// The only format version this build reads and writes.
+pub const VERSION: u32 = 1;
+
+/// One frame of a pose3d document.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    pub frame: u64,
+    pub pose: Pose,
+    /// Fields beyond `frame` and `points`, kept in order.
+    pub extra: serde_json::Map<String, serde_json::Value>,
+}
+
+/// A whole pose3d document.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Document {
+    pub fps: f64,
+    pub frames: Vec<Frame>,
+}
+
+impl Document {
+    /// Numbers frames 0, 1, 2, ... with no extra fields.
+    pub fn from_sequence(sequence: &Sequence) -> Document {
+        Document {
+            fps: sequence.fps,
+            frames: sequence
+                .frames
+                .iter()
+                .enumerate()
+                .map(|(i, pose)| Frame { frame: i as u64, pose: *pose, extra: Default::default() })
+                .collect(),
+        }
+    }
+
+    pub fn to_sequence(&self) -> Sequence {
+        Sequence { fps: self.fps, frames: self.frames.iter().map(|f| f.pose).collect() }
+    }
+
+    /// Writes compact JSON, one frame a line. Fails on non-finite coordinates rather than writing `null`.
+    pub fn write_json(&self, out: &mut dyn Write) -> std::io::Result<()> {
+        let invalid = |msg: String| std::io::Error::new(std::io::ErrorKind::InvalidData, msg);
+        if !self.fps.is_finite() || self.fps <= 0.0 {
+            return Err(invalid(format!("fps must be positive and finite, got {}", self.fps)));
+        }
+        let names: Vec<&str> = Joint::ALL.iter().map(|j| j.name()).collect();
+        write!(
+            out,
+            "{{\"version\":{VERSION},\"units\":\"m\",\"joints\":{},\"fps\":{},\"frames\":[",
+            serde_json::to_string(&names)?,
+            serde_json::to_string(&self.fps)?
+        )?;
+        for (i, frame) in self.frames.iter().enumerate() {
+            if !frame.pose.is_finite() {
+                return Err(invalid(format!("frame {} has a non-finite coordinate", frame.frame)));
+            }
+            let raw = RawFrame { frame: frame.frame, points: frame.pose.points.to_vec(), extra: frame.extra.clone() };
+            out.write_all(if i == 0 { b"\n" } else { b",\n" })?;
+            serde_json::to_writer(&mut *out, &raw)?;
+        }
+        out.write_all(b"\n]}\n")
+    }
+
+    pub fn from_json_str(text: &str, path: &Path) -> Result<Document, Pose3dError> {
+        let err = |frame: Option<u64>, message: String| Pose3dError { path: path.to_owned(), frame, message };
+        let raw: RawDocument = serde_json::from_str(text)
+            .map_err(|e| err(None, format!("line {}, column {}: {e}", e.line(), e.column())))?;
+        if raw.version != VERSION {
+            return Err(err(None, format!("format version {} is not supported (this build reads version {VERSION})", raw.version)));
+        }
+        if raw.units != "m" {
+            return Err(err(None, format!("units must be \"m\", got {:?}", raw.units)));
+        }
+        if !raw.fps.is_finite() || raw.fps <= 0.0 {
+            return Err(err(None, format!("fps must be positive, got {}", raw.fps)));
+        }
+        let order = joint_order(&raw.joints).map_err(|m| err(None, m))?;
+        let mut frames = Vec::with_capacity(raw.frames.len());
+        for f in raw.frames {
+            if f.points.len() != JOINT_COUNT {
+                return Err(err(Some(f.frame), format!("expected {JOINT_COUNT} points, got {}", f.points.len())));
+            }
+            let mut points = [[0.0; 3]; JOINT_COUNT];
+            for (slot, p) in order.iter().zip(&f.points) {
+                if !p.iter().all(|v| v.is_finite()) {
+                    return Err(err(Some(f.frame), format!("joint {} has a non-finite coordinate", Joint::ALL[*slot].name())));
+                }
+                points[*slot] = *p;
+            }
+            frames.push(Frame { frame: f.frame, pose: Pose::new(points), extra: f.extra });
+        }
+        Ok(Document { fps: raw.fps, frames })
+    }
+
+    pub fn read(path: &Path) -> Result<Document, Pose3dError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Pose3dError { path: path.to_owned(), frame: None, message: e.to_string() })?;
+        Document::from_json_str(&text, path)
+    }
+}
+
+/// Maps each listed joint name to its canonical slot; rejects unknown, duplicate or missing names.
+pub fn joint_order(names: &[String]) -> Result<Vec<usize>, String> {
+    let mut seen = [false; JOINT_COUNT];
+    let mut order = Vec::with_capacity(names.len());
+    for name in names {
+        let joint = Joint::from_name(name).ok_or_else(|| format!("unknown joint name {name:?}"))?;
+        if std::mem::replace(&mut seen[joint.index()], true) {
+            return Err(format!("joint {name:?} is listed twice"));
+        }
+        order.push(joint.index());
+    }
+    let missing: Vec<&str> = Joint::ALL.iter().filter(|j| !seen[j.index()]).map(|j| j.name()).collect();
+    if !missing.is_empty() {
+        return Err(format!("missing joints: {}", missing.join(", ")));
+    }
+    Ok(order)
+}
+
+/// A pose3d file that could not be read, with the file and frame at fault.
+#[derive(Debug, thiserror::Error)]
+#[error("{}{}: {message}", path.display(), frame.map(|f| format!(", frame {f}")).unwrap_or_default())]
+pub struct Pose3dError {
+    pub path: PathBuf,
+    pub frame: Option<u64>,
+    pub message: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawDocument {
+    version: u32,
+    units: String,
+    joints: Vec<String>,
+    fps: f64,
+    frames: Vec<RawFrame>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct RawFrame {
+    frame: u64,
+    points: Vec<Point3>,
+    #[serde(flatten)]
+    extra: serde_json::Map<String, serde_json::Value>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn document() -> Document {
+        let mut points = [[0.0; 3]; JOINT_COUNT];
+        for (i, p) in points.iter_mut().enumerate() {
+            *p = [i as f64 * 0.125, 1.0 - i as f64 * 0.0625, 0.1 + i as f64];
+        }
+        let mut doc = Document::from_sequence(&Sequence { fps: 60.0, frames: vec![Pose::new(points); 3] });
+        doc.frames[1].extra.insert("log_prior".into(), serde_json::json!(-3.5));
+        doc
+    }
+
+    #[test]
+    fn round_trips_with_extra_fields() {
+        let doc = document();
+        let mut bytes = Vec::new();
+        doc.write_json(&mut bytes).unwrap();
+        let back = Document::from_json_str(std::str::from_utf8(&bytes).unwrap(), Path::new("x.json")).unwrap();
+        assert_eq!(back, doc);
+    }
+
+    #[test]
+    fn reorders_joints_given_in_another_order() {
+        let text = r#"{"version":1,"units":"m","fps":30,"joints":["right_shoulder","left_shoulder","left_elbow","right_elbow","left_wrist","right_wrist","left_hip","right_hip","left_knee","right_knee","left_ankle","right_ankle"],
+          "frames":[{"frame":0,"points":[[1,0,0],[2,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0]]}]}"#;
+        let doc = Document::from_json_str(text, Path::new("a.json")).unwrap();
+        assert_eq!(doc.frames[0].pose.joint(Joint::RightShoulder), [1.0, 0.0, 0.0]);
+        assert_eq!(doc.frames[0].pose.joint(Joint::LeftShoulder), [2.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn bad_documents_name_file_and_place() {
+        let doc = document();
+        let mut bytes = Vec::new();
+        doc.write_json(&mut bytes).unwrap();
+        let text = String::from_utf8(bytes).unwrap();
+        let cases = [
+            (text.replace("\"version\":1", "\"version\":2"), "version 2"),
+            (text.replace("\"left_hip\"", "\"left_toe\""), "unknown joint"),
+            (text.replace("\"left_hip\"", "\"left_shoulder\""), "listed twice"),
+            (text[..text.len() / 2].to_string(), "line"),
+            (text.replacen("[0.0,1.0,0.1],", "", 1), "expected 12 points"),
+        ];
+        for (bad, needle) in cases {
+            let e = Document::from_json_str(&bad, Path::new("bad.pose3d.json")).unwrap_err().to_string();
+            assert!(e.contains("bad.pose3d.json") && e.contains(needle), "{e}");
+        }
+    }
+
+    #[test]
+    fn refuses_to_write_nan() {
+        let mut doc = document();
+        doc.frames[2].pose.points[4][1] = f64::NAN;
+        assert!(doc.write_json(&mut Vec::new()).is_err());
+    }
+}
