@@ -3,12 +3,16 @@
 /// World positions of every named joint of a source rig, frame by frame.
 ///
 /// Positions are in the source file's units and axes: converting them is the
-/// job of the normalisation step, not of the parser.
+/// job of the normalisation step, not of the parser. An ASF/AMC track is named after
+/// its bone and holds the bone's far end (so `lhumerus` is the elbow); the root is `root`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NamedTracks {
     /// Joint (BVH) or bone-end (ASF) names, as written in the file.
     pub names: Vec<String>,
     pub fps: f64,
+    /// Metres per file unit where the format defines it (ASF `:units length`);
+    /// `None` asks normalisation to detect the units from the body's size (BVH).
+    pub metres_per_unit: Option<f64>,
     /// `positions[frame * names.len() + joint]`: frame-major, contiguous.
     pub positions: Vec<[f64; 3]>,
 }
