@@ -4,6 +4,8 @@
 //! Profiles then pick the 12 canonical joints by name, and normalisation converts units
 //! and the up axis. The parsers know nothing of GMMs.
 
+pub mod acclaim;
+pub mod bvh;
 mod error;
 mod tracks;
 

@@ -1,0 +1,1 @@
+//! ASF/AMC (Acclaim) skeleton and motion reader with forward kinematics. (Being written.)

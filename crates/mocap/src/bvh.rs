@@ -1,0 +1,1 @@
+//! BVH reader on bvh_anim, guarded against its panics. (Being written.)
