@@ -1,0 +1,44 @@
+# pointlight: common tasks. `make test` is what CI runs (see .ci/run).
+MOCAP ?= ../shared/data
+CARGO ?= cargo
+MODEL ?= models/prior-v1.bin
+
+.PHONY: all build test check-model train-prior bench eval eval-quick example fuzz
+
+all: build
+
+build:
+	$(CARGO) build --release --workspace
+
+## Tests of every crate, then the model-versioning check.
+test:
+	$(CARGO) test --workspace --all-targets
+	$(MAKE) check-model
+
+## The committed model loads, its checksum holds, and (where $(MOCAP) exists) retraining reproduces it bit for bit.
+check-model:
+	MOCAP=$(MOCAP) MODEL=$(MODEL) bash scripts/check-model.sh
+
+## Fit the upper- and lower-body prior on a mocap dump and write $(MODEL) and its model card.
+train-prior:
+	$(CARGO) run --release -p pointlight-cli --bin train-prior -- fit $(MOCAP) --output $(MODEL)
+
+## Benchmarks: every table is printed with medians measured in one run.
+bench:
+	bash scripts/bench.sh
+
+## Held-out evaluation (leave subject 002 out); prints the table and writes docs/eval.md.
+eval:
+	MOCAP=$(MOCAP) bash scripts/eval.sh
+
+eval-quick:
+	MOCAP=$(MOCAP) bash scripts/eval.sh --quick
+
+## Regenerate the shipped example from the shared mocap.
+example:
+	$(CARGO) run --release -p pointlight-eval --bin eval -- make-example --mocap $(MOCAP) --out examples
+
+## Run each fuzz target for FUZZ_SECONDS (see fuzz/README.md).
+FUZZ_SECONDS ?= 60
+fuzz:
+	bash fuzz/run.sh $(FUZZ_SECONDS)
