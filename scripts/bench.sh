@@ -4,10 +4,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 echo "## Mocap extraction"
-cargo bench -p pointlight-mocap --bench extract -- --noplot 2>&1 | grep -E "time:|thrpt:|^[a-z_/]+ " || true
+cargo bench -p pointlight-mocap --bench extract -- --noplot
 echo
 echo "## EM engine"
 bash scripts/bench-gmm.sh "$@"
 echo
 echo "## Reconstruction"
-cargo bench -p pointlight-lift -- --noplot 2>&1 | grep -E "time:|thrpt:|^[a-z_/]+ " || true
+cargo bench -p pointlight-lift -- --noplot
