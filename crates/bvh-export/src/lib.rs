@@ -1,0 +1,43 @@
+//! BVH export of 12-joint pose sequences, for character animation tools (Blender, MotionBuilder, ...).
+//!
+//! [`solve`] turns each frame into joint rotations on a fixed T-pose rig (see [`rig`]) whose
+//! offsets are the sequence's median bone lengths; [`write_bvh`] prints the file. BVH offsets
+//! are fixed, so forward kinematics reproduces the tracked joints exactly only when the bone
+//! lengths are constant (as in `reconstruct`'s output); otherwise the [`Residual`] says how
+//! far it lands. [`export_bvh`] does all of it in one call.
+
+pub mod rig;
+pub mod rotation;
+mod solve;
+mod write;
+
+pub use rig::{RestPose, RigJoint, RIG, RIG_JOINT_COUNT};
+pub use solve::{solve, solve_with_rest, Animation, Residual, SolveError};
+pub use write::{write_bvh, Units};
+
+use pointlight_skeleton::{write_atomic, Sequence};
+use std::path::{Path, PathBuf};
+
+/// Why an export failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    #[error("nothing to export: the sequence has no frames")]
+    Empty,
+    #[error(transparent)]
+    Pose(#[from] SolveError),
+    #[error("{}: {source}", path.display())]
+    Write { path: PathBuf, source: std::io::Error },
+}
+
+/// Solves `sequence` and writes it to `path` (atomically) as BVH in `units`; returns how far
+/// forward kinematics lands from the tracked joints. This is the one call behind
+/// `reconstruct --bvh` and `reconstruct export-bvh`.
+pub fn export_bvh(sequence: &Sequence, path: &Path, units: Units) -> Result<Residual, ExportError> {
+    if sequence.frames.is_empty() {
+        return Err(ExportError::Empty);
+    }
+    let animation = solve(sequence)?;
+    write_atomic(path, |out| write_bvh(&animation, units, out))
+        .map_err(|source| ExportError::Write { path: path.to_owned(), source })?;
+    Ok(animation.residual(sequence))
+}

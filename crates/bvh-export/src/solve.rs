@@ -1,0 +1,214 @@
+//! Per-frame joint rotations whose forward kinematics reproduce the tracked joints.
+//!
+//! Each rig joint's world orientation maps its child's rest direction onto the tracked
+//! segment direction (that fixes the swing), and a rest reference axis onto a tracked
+//! reference direction (that fixes the twist):
+//! - root: hip line, twist from the torso; spine: torso, twist from the shoulder line;
+//!   chest: shoulder line, twist from the torso;
+//! - upper arm and forearm, thigh and shin: the limb direction, twist from the limb's hinge
+//!   axis (upper × lower segment), so that elbows and knees bend about a single local axis.
+//!
+//! When a limb is nearly straight its hinge axis is undefined, so the axis of the previous
+//! frame (carried over, made orthogonal to the limb) is blended in, and the hinge axis keeps
+//! the sign it had before: twists never flip. Euler angles are then unwrapped frame to frame.
+
+use crate::rig::{RestPose, CHEST, HIPS, RIG, RIG_JOINT_COUNT, SPINE};
+use crate::rotation::{
+    self, add, apply, cross, dot, frame, mul, normalized, reject, scale, sub, transpose, EulerZxy, Mat3,
+};
+use pointlight_skeleton::{Joint, Point3, Pose, Sequence, JOINT_COUNT};
+
+/// Rotations and root translations for every frame of a sequence, on a fixed rest pose.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Animation {
+    pub fps: f64,
+    pub rest: RestPose,
+    /// Mid-hip position of each frame, metres.
+    pub root_positions: Vec<Point3>,
+    /// Local ZXY Euler angles in radians, `[frame * RIG_JOINT_COUNT + joint]`.
+    pub rotations: Vec<EulerZxy>,
+}
+
+/// How far forward kinematics lands from the tracked joints (metres).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Residual {
+    /// Largest distance over all frames, per canonical joint.
+    pub per_joint_max: [f64; JOINT_COUNT],
+    pub max: f64,
+    pub rms: f64,
+    /// Frame index (in the sequence) of the largest distance.
+    pub worst_frame: usize,
+}
+
+/// A pose that has no orientation to solve.
+#[derive(Debug, thiserror::Error)]
+#[error("frame index {frame}: {message}")]
+pub struct SolveError {
+    pub frame: usize,
+    pub message: String,
+}
+
+/// One limb: the rig joints of its proximal and distal segments (each rig joint orients the
+/// segment to its child), its tracked joints, and its hinge axis in the rest pose.
+struct Limb {
+    upper: usize,
+    lower: usize,
+    joints: [Joint; 3],
+    rest_hinge: Point3,
+}
+
+// Rest hinge axes: elbows bend the forearm forward (+z) out of the T-pose, knees bend the shin
+// backwards (-z); the axis is upper × lower direction.
+const LIMBS: [Limb; 4] = [
+    Limb { upper: 1, lower: 2, joints: [Joint::LeftHip, Joint::LeftKnee, Joint::LeftAnkle], rest_hinge: [1.0, 0.0, 0.0] },
+    Limb { upper: 4, lower: 5, joints: [Joint::RightHip, Joint::RightKnee, Joint::RightAnkle], rest_hinge: [1.0, 0.0, 0.0] },
+    Limb { upper: 9, lower: 10, joints: [Joint::LeftShoulder, Joint::LeftElbow, Joint::LeftWrist], rest_hinge: [0.0, -1.0, 0.0] },
+    Limb { upper: 12, lower: 13, joints: [Joint::RightShoulder, Joint::RightElbow, Joint::RightWrist], rest_hinge: [0.0, 1.0, 0.0] },
+];
+
+/// Below this sine of the bend angle (5°) the hinge axis is taken from the previous frame; above
+/// the upper one (20°) from the pose alone; smoothly blended in between.
+const STRAIGHT_SIN: f64 = 0.087;
+const BENT_SIN: f64 = 0.342;
+
+/// Solves every frame of `sequence` on the rest pose of its median bone lengths.
+pub fn solve(sequence: &Sequence) -> Result<Animation, SolveError> {
+    solve_with_rest(sequence, RestPose::from_sequence(sequence))
+}
+
+pub fn solve_with_rest(sequence: &Sequence, rest: RestPose) -> Result<Animation, SolveError> {
+    let n = sequence.frames.len();
+    let mut root_positions = Vec::with_capacity(n);
+    let mut rotations = Vec::with_capacity(n * RIG_JOINT_COUNT);
+    let mut hinges: [Option<Point3>; 4] = [None; 4];
+    let mut previous = [[0.0; 3]; RIG_JOINT_COUNT];
+    for (index, pose) in sequence.frames.iter().enumerate() {
+        let fail = |message: String| SolveError { frame: index, message };
+        let global = global_orientations(pose, &mut hinges).map_err(fail)?;
+        for (j, joint) in RIG.iter().enumerate() {
+            let local = match joint.parent {
+                Some(p) => mul(&transpose(&global[p]), &global[j]),
+                None => global[j],
+            };
+            previous[j] = rotation::to_euler_zxy_near(&local, previous[j]);
+        }
+        root_positions.push(pose.mid_hip());
+        rotations.extend_from_slice(&previous);
+    }
+    Ok(Animation { fps: sequence.fps, rest, root_positions, rotations })
+}
+
+fn direction(from: Point3, to: Point3, what: &str) -> Result<Point3, String> {
+    normalized(sub(to, from)).ok_or_else(|| format!("the {what} has zero length"))
+}
+
+fn oriented(primary: Point3, reference: Point3, what: &str) -> Result<Mat3, String> {
+    frame(primary, reference).ok_or_else(|| format!("the {what} is parallel to its twist reference"))
+}
+
+/// The world orientation that takes the rest frame (rest_primary, rest_reference) to the
+/// world frame (primary, reference).
+fn swing_twist(rest_primary: Point3, rest_reference: Point3, world: Mat3) -> Mat3 {
+    let rest = frame(rest_primary, rest_reference).expect("rest axes are orthogonal unit vectors");
+    mul(&world, &transpose(&rest))
+}
+
+fn global_orientations(pose: &Pose, hinges: &mut [Option<Point3>; 4]) -> Result<[Mat3; RIG_JOINT_COUNT], String> {
+    let mut global = [rotation::IDENTITY; RIG_JOINT_COUNT];
+    let hip_line = direction(pose.joint(Joint::RightHip), pose.joint(Joint::LeftHip), "hip line")?;
+    let shoulder_line = direction(pose.joint(Joint::RightShoulder), pose.joint(Joint::LeftShoulder), "shoulder line")?;
+    let torso = direction(pose.mid_hip(), pose.mid_shoulder(), "torso")?;
+    let x = [1.0, 0.0, 0.0];
+    let y = [0.0, 1.0, 0.0];
+    global[HIPS] = swing_twist(x, y, oriented(hip_line, torso, "hip line")?);
+    global[SPINE] = swing_twist(y, x, oriented(torso, shoulder_line, "torso")?);
+    global[CHEST] = swing_twist(x, y, oriented(shoulder_line, torso, "shoulder line")?);
+    for (limb, carried) in LIMBS.iter().zip(hinges.iter_mut()) {
+        let [a, b, c] = limb.joints.map(|j| pose.joint(j));
+        let upper = direction(a, b, RIG[limb.upper].name)?;
+        let lower = direction(b, c, RIG[limb.lower].name)?;
+        let parent = RIG[limb.upper].parent.expect("limbs hang off the hips or chest");
+        let fallback = carried.unwrap_or_else(|| apply(&global[parent], limb.rest_hinge));
+        let hinge = hinge_axis(upper, lower, fallback)
+            .ok_or_else(|| format!("the {} is parallel to its twist reference", RIG[limb.upper].name))?;
+        *carried = Some(hinge);
+        let rest_primary = RIG[limb.lower].offset_direction;
+        global[limb.upper] = swing_twist(rest_primary, limb.rest_hinge, oriented(upper, hinge, "upper limb")?);
+        global[limb.lower] = swing_twist(rest_primary, limb.rest_hinge, oriented(lower, hinge, "lower limb")?);
+        // The wrist or ankle has no tracked child: it keeps its parent's orientation.
+        global[limb.lower + 1] = global[limb.lower];
+    }
+    Ok(global)
+}
+
+/// The hinge axis of a limb (unit, orthogonal to `upper`): `upper × lower` when the limb is
+/// bent, the carried-over `previous` axis when it is straight, blended in between, and signed
+/// to agree with `previous` so that a limb passing through straight does not flip its twist.
+fn hinge_axis(upper: Point3, lower: Point3, previous: Point3) -> Option<Point3> {
+    let carried = normalized(reject(previous, upper))?;
+    let bend = cross(upper, lower);
+    let sin = rotation::norm(bend);
+    if sin <= STRAIGHT_SIN {
+        return Some(carried);
+    }
+    let mut axis = scale(bend, 1.0 / sin);
+    if dot(axis, carried) < 0.0 {
+        axis = scale(axis, -1.0);
+    }
+    let t = ((sin - STRAIGHT_SIN) / (BENT_SIN - STRAIGHT_SIN)).min(1.0);
+    let w = t * t * (3.0 - 2.0 * t);
+    normalized(add(scale(axis, w), scale(carried, 1.0 - w)))
+}
+
+impl Animation {
+    pub fn frame_count(&self) -> usize {
+        self.root_positions.len()
+    }
+
+    pub fn frame_rotations(&self, frame: usize) -> &[EulerZxy] {
+        &self.rotations[frame * RIG_JOINT_COUNT..(frame + 1) * RIG_JOINT_COUNT]
+    }
+
+    /// World positions of every rig joint on `frame`, from the Euler angles as stored.
+    pub fn forward_kinematics(&self, frame: usize) -> [Point3; RIG_JOINT_COUNT] {
+        let angles = self.frame_rotations(frame);
+        let mut positions = [[0.0; 3]; RIG_JOINT_COUNT];
+        let mut global = [rotation::IDENTITY; RIG_JOINT_COUNT];
+        for (j, joint) in RIG.iter().enumerate() {
+            let local = rotation::from_euler_zxy(angles[j]);
+            match joint.parent {
+                None => {
+                    positions[j] = self.root_positions[frame];
+                    global[j] = local;
+                }
+                Some(p) => {
+                    positions[j] = add(positions[p], apply(&global[p], self.rest.offsets[j]));
+                    global[j] = mul(&global[p], &local);
+                }
+            }
+        }
+        positions
+    }
+
+    /// Distances between forward kinematics and the tracked joints of `sequence`.
+    pub fn residual(&self, sequence: &Sequence) -> Residual {
+        let mut per_joint_max = [0.0_f64; JOINT_COUNT];
+        let (mut max, mut sum_sq, mut count, mut worst_frame) = (0.0_f64, 0.0, 0usize, 0);
+        for (f, pose) in sequence.frames.iter().enumerate().take(self.frame_count()) {
+            let positions = self.forward_kinematics(f);
+            for (rig_joint, position) in RIG.iter().zip(positions) {
+                let pointlight_skeleton::Endpoint::Joint(joint) = rig_joint.at else { continue };
+                let d = rotation::norm(sub(position, pose.joint(joint)));
+                per_joint_max[joint.index()] = per_joint_max[joint.index()].max(d);
+                if d > max {
+                    max = d;
+                    worst_frame = f;
+                }
+                sum_sq += d * d;
+                count += 1;
+            }
+        }
+        let rms = if count == 0 { 0.0 } else { (sum_sq / count as f64).sqrt() };
+        Residual { per_joint_max, max, rms, worst_frame }
+    }
+}

@@ -1,1 +1,0 @@
-//! ASF/AMC (Acclaim) skeleton and motion reader with forward kinematics. (Being written.)
