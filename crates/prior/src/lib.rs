@@ -1,1 +1,22 @@
-//! The pose prior.
+//! The pose prior of pointlight: log p(pose) = upper + lower + coupling.
+//!
+//! - [`features`]: body-frame features, invariant to rotating the whole pose.
+//! - [`Prior`]: the three GMMs and the bone-length statistics, with per-term scoring.
+//! - [`train`]: from mocap sequences to a [`Prior`], deterministic for a given seed.
+//! - `format`: the versioned, checksummed model file (the only module that knows its bytes).
+
+mod bones;
+pub mod data;
+pub mod features;
+mod format;
+mod model;
+pub mod train;
+
+pub use bones::BoneLengths;
+pub use features::{
+    coupling_features, feature_fingerprint, lower_features, upper_features, COUPLING_DIM, FEATURE_SET_ID,
+    FEATURE_VERSION, LOWER_DIM, UPPER_DIM,
+};
+pub use format::{checksum_hex, ModelError, ModelErrorKind, FORMAT_VERSION, MAGIC};
+pub use model::{DataSummary, HeldOut, ModelInfo, Prior, TermLikelihoods};
+pub use train::{evaluate, train, Term, TermFit, TrainError, TrainEvent, TrainParams, TrainReport, Trained};

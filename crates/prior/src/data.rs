@@ -1,0 +1,74 @@
+//! Which mocap files a model was trained on: subject ids and the training-data digest.
+
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
+
+/// The CMU subject of a trial file: the digits before the first `_` of the file name
+/// (`002_05.bvh` → `002`), else the name of an all-digit parent folder. None for other files.
+pub fn subject_of(path: &Path) -> Option<String> {
+    let all_digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    let stem = path.file_stem()?.to_str()?;
+    if let Some((head, _)) = stem.split_once('_') {
+        if all_digits(head) {
+            return Some(head.to_string());
+        }
+    }
+    let parent = path.parent()?.file_name()?.to_str()?;
+    all_digits(parent).then(|| parent.to_string())
+}
+
+/// SHA-256 (hex) of the sorted relative paths and contents of `files`, each path taken
+/// relative to `root` (files outside `root` keep their full path). The digest does not depend
+/// on the order of `files` or on where the data folder lives.
+pub fn data_digest(root: &Path, files: &[PathBuf]) -> std::io::Result<String> {
+    let mut named: Vec<(String, &PathBuf)> = files
+        .iter()
+        .map(|f| (f.strip_prefix(root).unwrap_or(f).to_string_lossy().replace('\\', "/"), f))
+        .collect();
+    named.sort();
+    let mut hasher = Sha256::new();
+    for (name, path) in named {
+        let contents = std::fs::read(path).map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", path.display())))?;
+        // Lengths first, so that no two different file lists hash the same byte stream.
+        hasher.update((name.len() as u64).to_le_bytes());
+        hasher.update(name.as_bytes());
+        hasher.update((contents.len() as u64).to_le_bytes());
+        hasher.update(&contents);
+    }
+    Ok(crate::format::hex(&hasher.finalize()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn subjects_from_file_or_folder_names() {
+        assert_eq!(subject_of(Path::new("data/cmu-cc-bvh/002/002_05.bvh")).as_deref(), Some("002"));
+        assert_eq!(subject_of(Path::new("x/017/walk.bvh")).as_deref(), Some("017"));
+        assert_eq!(subject_of(Path::new("asf-amc/cmu-vicon-walk/walk_01.amc")), None);
+        assert_eq!(subject_of(Path::new("walking.amc")), None);
+    }
+
+    #[test]
+    fn digest_is_order_free_and_sees_names_and_contents() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.bvh");
+        let b = dir.path().join("b.bvh");
+        std::fs::write(&a, b"one").unwrap();
+        std::fs::write(&b, b"two").unwrap();
+        let d1 = data_digest(dir.path(), &[a.clone(), b.clone()]).unwrap();
+        assert_eq!(d1, data_digest(dir.path(), &[b.clone(), a.clone()]).unwrap());
+        // The same contents under another root give the same digest.
+        let other = tempfile::tempdir().unwrap();
+        std::fs::copy(&a, other.path().join("a.bvh")).unwrap();
+        std::fs::copy(&b, other.path().join("b.bvh")).unwrap();
+        let moved = [other.path().join("a.bvh"), other.path().join("b.bvh")];
+        assert_eq!(d1, data_digest(other.path(), &moved).unwrap());
+        std::fs::write(&b, b"twO").unwrap();
+        assert_ne!(d1, data_digest(dir.path(), &[a.clone(), b.clone()]).unwrap());
+        assert_eq!(d1.len(), 64);
+        let e = data_digest(dir.path(), &[dir.path().join("missing.bvh")]).unwrap_err();
+        assert!(e.to_string().contains("missing.bvh"));
+    }
+}

@@ -1,0 +1,317 @@
+//! The trained prior and the metadata that travels with it.
+
+use crate::bones::BoneLengths;
+use crate::features::{coupling_features, lower_features, upper_features, COUPLING_DIM, LOWER_DIM, UPPER_DIM};
+use crate::format::ModelError;
+use crate::train::TrainParams;
+use pointlight_gmm::GaussianMixture;
+use pointlight_skeleton::{Pose, Segment};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The pose prior: log p(pose) = upper + lower + coupling, each a GMM over body-frame features.
+///
+/// The split is what makes candidate search cheap: the upper term reads torso, shoulders and
+/// arms, the lower term torso, hips and legs, the coupling term torso, shoulders and hips.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Prior {
+    pub(crate) upper: GaussianMixture,
+    pub(crate) lower: GaussianMixture,
+    pub(crate) coupling: GaussianMixture,
+    pub(crate) bones: BoneLengths,
+    pub(crate) info: ModelInfo,
+}
+
+/// Mean log-likelihood per pose of each term and of their sum.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TermLikelihoods {
+    pub upper: f64,
+    pub lower: f64,
+    pub coupling: f64,
+    pub total: f64,
+}
+
+/// The held-out evaluation recorded at training time: poses of the excluded subjects.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HeldOut {
+    pub subjects: Vec<String>,
+    pub poses: u64,
+    pub log_likelihood: TermLikelihoods,
+}
+
+/// Where the training poses came from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DataSummary {
+    /// SHA-256 (hex) of the sorted relative file list and the files' contents.
+    pub digest: String,
+    pub files: u64,
+    /// Poses fed to EM (after subsampling and mirroring).
+    pub poses: u64,
+    pub excluded_subjects: Vec<String>,
+}
+
+/// Everything recorded about how a model was made, stored in the file and in the model card.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModelInfo {
+    pub feature_set_id: String,
+    pub feature_version: u32,
+    /// Hex of [`crate::feature_fingerprint`] when the model was trained.
+    pub feature_fingerprint: String,
+    pub training: TrainParams,
+    pub data: DataSummary,
+    pub train_log_likelihood: TermLikelihoods,
+    pub held_out: Option<HeldOut>,
+    /// `CARGO_PKG_VERSION` of the pointlight that wrote the file.
+    pub written_by: String,
+}
+
+impl Prior {
+    /// Assembles a prior; shapes must match the current feature dimensions.
+    pub(crate) fn from_parts(
+        upper: GaussianMixture,
+        lower: GaussianMixture,
+        coupling: GaussianMixture,
+        bones: BoneLengths,
+        info: ModelInfo,
+    ) -> Result<Prior, String> {
+        for (name, gmm, dim) in [("upper", &upper, UPPER_DIM), ("lower", &lower, LOWER_DIM), ("coupling", &coupling, COUPLING_DIM)] {
+            if gmm.dim() != dim {
+                return Err(format!("{name} GMM has dimension {}, the features have {dim}", gmm.dim()));
+            }
+        }
+        if bones.mean.iter().chain(&bones.std).any(|v| !v.is_finite() || *v < 0.0) {
+            return Err("bone-length statistics must be finite and non-negative".into());
+        }
+        Ok(Prior { upper, lower, coupling, bones, info })
+    }
+
+    /// Log-density of the arms given torso and shoulders (−∞ for a degenerate frame).
+    pub fn upper_term(&self, pose: &Pose) -> f64 {
+        score(&self.upper, &upper_features(pose))
+    }
+
+    /// Log-density of the legs given torso and hips (−∞ for a degenerate frame).
+    pub fn lower_term(&self, pose: &Pose) -> f64 {
+        score(&self.lower, &lower_features(pose))
+    }
+
+    /// Log-density of the hip line against the shoulders and torso (−∞ for a degenerate frame).
+    pub fn coupling_term(&self, pose: &Pose) -> f64 {
+        score(&self.coupling, &coupling_features(pose))
+    }
+
+    pub fn log_prior(&self, pose: &Pose) -> f64 {
+        self.upper_term(pose) + self.lower_term(pose) + self.coupling_term(pose)
+    }
+
+    pub fn bone_lengths(&self) -> &BoneLengths {
+        &self.bones
+    }
+
+    pub fn upper_gmm(&self) -> &GaussianMixture {
+        &self.upper
+    }
+
+    pub fn lower_gmm(&self) -> &GaussianMixture {
+        &self.lower
+    }
+
+    pub fn coupling_gmm(&self) -> &GaussianMixture {
+        &self.coupling
+    }
+
+    pub fn info(&self) -> &ModelInfo {
+        &self.info
+    }
+
+    /// Reads a model file; errors name the file.
+    pub fn load(path: &Path) -> Result<Prior, ModelError> {
+        let origin = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|e| ModelError::io(&origin, &e))?;
+        Prior::from_bytes(&bytes, &origin)
+    }
+
+    /// Writes the model file atomically.
+    pub fn save(&self, path: &Path) -> std::io::Result<()> {
+        let bytes = self.to_bytes();
+        pointlight_skeleton::write_atomic(path, |w| w.write_all(&bytes))
+    }
+
+    /// The readable model card: the metadata of the file plus sizes, bone lengths by name, the
+    /// file's checksum and an optional evidence table (e.g. the held-out sweep over K).
+    pub fn model_card(&self, evidence: Option<serde_json::Value>) -> serde_json::Value {
+        let bones: serde_json::Map<String, serde_json::Value> = Segment::ALL
+            .iter()
+            .map(|s| (s.name().to_string(), serde_json::json!({"mean_m": self.bones.mean_of(*s), "std_m": self.bones.std_of(*s)})))
+            .collect();
+        let sizes = |g: &GaussianMixture| serde_json::json!({"components": g.n_components(), "dim": g.dim()});
+        let mut card = serde_json::json!({
+            "format_version": crate::format::FORMAT_VERSION,
+            "checksum_sha256": crate::format::checksum_hex(&self.to_bytes()),
+            "model": self.info,
+            "gmms": {"upper": sizes(&self.upper), "lower": sizes(&self.lower), "coupling": sizes(&self.coupling)},
+            "bone_lengths": bones,
+        });
+        if let Some(table) = evidence {
+            card["evidence"] = table;
+        }
+        card
+    }
+}
+
+fn score(gmm: &GaussianMixture, x: &[f64]) -> f64 {
+    if x.iter().all(|v| v.is_finite()) {
+        gmm.log_density(x)
+    } else {
+        f64::NEG_INFINITY
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::features::tests::{dyadic_pose, rotation, transform};
+    use crate::features::FEATURE_SET_ID;
+    use pointlight_skeleton::Joint;
+
+    /// A GMM with one component per pose, centred on its features, with a fixed isotropic spread.
+    fn gmm_around<const D: usize>(poses: &[Pose], features: fn(&Pose) -> [f64; D]) -> GaussianMixture {
+        let k = poses.len();
+        let means: Vec<f64> = poses.iter().flat_map(features).collect();
+        let mut cov = vec![0.0; k * D * D];
+        for c in 0..k {
+            for i in 0..D {
+                cov[c * D * D + i * D + i] = 0.04;
+                if i + 1 < D {
+                    // A little correlation, so that the covariance is not diagonal.
+                    cov[c * D * D + i * D + i + 1] = 0.01;
+                    cov[c * D * D + (i + 1) * D + i] = 0.01;
+                }
+            }
+        }
+        GaussianMixture::from_parts(D, vec![1.0 / k as f64; k], means, cov).unwrap()
+    }
+
+    /// A small prior around two dyadic poses, with complete metadata.
+    pub(crate) fn test_prior() -> Prior {
+        let poses = [dyadic_pose(0), dyadic_pose(5)];
+        let info = ModelInfo {
+            feature_set_id: FEATURE_SET_ID.to_string(),
+            feature_version: crate::FEATURE_VERSION,
+            feature_fingerprint: crate::format::hex(&crate::feature_fingerprint()),
+            training: TrainParams::default(),
+            data: DataSummary { digest: "ab".repeat(32), files: 2, poses: 2, excluded_subjects: vec!["002".into()] },
+            train_log_likelihood: TermLikelihoods { upper: 1.0, lower: 2.0, coupling: 0.5, total: 3.5 },
+            held_out: Some(HeldOut {
+                subjects: vec!["002".into()],
+                poses: 7,
+                log_likelihood: TermLikelihoods { upper: -1.0, lower: -2.0, coupling: 0.25, total: -2.75 },
+            }),
+            written_by: env!("CARGO_PKG_VERSION").to_string(),
+        };
+        Prior::from_parts(
+            gmm_around(&poses, upper_features),
+            gmm_around(&poses, lower_features),
+            gmm_around(&poses, coupling_features),
+            BoneLengths::from_poses(poses.iter()).unwrap(),
+            info,
+        )
+        .unwrap()
+    }
+
+    fn terms(prior: &Prior, pose: &Pose) -> [f64; 3] {
+        [prior.upper_term(pose), prior.lower_term(pose), prior.coupling_term(pose)]
+    }
+
+    #[test]
+    fn terms_match_the_gmms_and_sum_to_the_log_prior() {
+        let prior = test_prior();
+        let pose = dyadic_pose(3);
+        let [u, l, c] = terms(&prior, &pose);
+        assert_eq!(u, prior.upper_gmm().log_density(&upper_features(&pose)));
+        assert_eq!(l, prior.lower_gmm().log_density(&lower_features(&pose)));
+        assert_eq!(c, prior.coupling_gmm().log_density(&coupling_features(&pose)));
+        assert_eq!(prior.log_prior(&pose), u + l + c);
+    }
+
+    #[test]
+    fn terms_are_invariant_to_global_rotation_but_not_to_reflection() {
+        let prior = test_prior();
+        let pose = dyadic_pose(2);
+        let base = terms(&prior, &pose);
+        for q in [[0.2, 1.0, -0.4, 0.3], [1.0, 0.0, 0.7, 0.0], [0.5, 0.5, 0.5, -0.5]] {
+            let turned = terms(&prior, &transform(&pose, rotation(q), [0.3, -2.0, 5.0]));
+            for (a, b) in turned.iter().zip(&base) {
+                assert!((a - b).abs() < 1e-9 * b.abs().max(1.0), "{a} vs {b}");
+            }
+        }
+        // The depth reflection (what a wrong global depth sign gives) scores differently.
+        let mirror_z = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]];
+        let reflected = terms(&prior, &transform(&pose, mirror_z, [0.0; 3]));
+        for (a, b) in reflected.iter().zip(&base) {
+            assert!((a - b).abs() > 1e-3, "reflection must change every term: {a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn each_term_reads_only_its_stated_segments() {
+        let prior = test_prior();
+        let pose = dyadic_pose(4);
+        let [u, l, c] = terms(&prior, &pose);
+        let moved = |joints: &[Joint], delta: [f64; 3]| {
+            let mut p = pose.points;
+            for j in joints {
+                for a in 0..3 {
+                    p[j.index()][a] += delta[a];
+                }
+            }
+            Pose::new(p)
+        };
+        // Legs (thighs, shins): upper and coupling identical.
+        let legs = moved(&[Joint::LeftKnee, Joint::LeftAnkle, Joint::RightAnkle], [0.125, -0.0625, 0.25]);
+        assert_eq!((prior.upper_term(&legs), prior.coupling_term(&legs)), (u, c));
+        assert_ne!(prior.lower_term(&legs), l);
+        // Arms: lower and coupling identical.
+        let arms = moved(&[Joint::LeftElbow, Joint::RightWrist], [-0.25, 0.125, 0.0625]);
+        assert_eq!((prior.lower_term(&arms), prior.coupling_term(&arms)), (l, c));
+        assert_ne!(prior.upper_term(&arms), u);
+        // Hip line turned about the mid-hip (torso unchanged, exactly: dyadic offsets), legs
+        // carried along so thighs keep their vectors: only lower and coupling may change.
+        let d = [0.0, 0.03125, 0.0625];
+        let neg = [-d[0], -d[1], -d[2]];
+        let mut p = moved(&[Joint::LeftHip, Joint::LeftKnee, Joint::LeftAnkle], d).points;
+        for j in [Joint::RightHip, Joint::RightKnee, Joint::RightAnkle] {
+            for a in 0..3 {
+                p[j.index()][a] += neg[a];
+            }
+        }
+        let hips = Pose::new(p);
+        assert_eq!(hips.mid_hip(), pose.mid_hip());
+        assert_eq!(prior.upper_term(&hips), u);
+        assert_ne!(prior.coupling_term(&hips), c);
+        // Shoulder line turned about the mid-shoulder, arms carried along: lower identical.
+        let mut p = moved(&[Joint::LeftShoulder, Joint::LeftElbow, Joint::LeftWrist], d).points;
+        for j in [Joint::RightShoulder, Joint::RightElbow, Joint::RightWrist] {
+            for a in 0..3 {
+                p[j.index()][a] += neg[a];
+            }
+        }
+        let shoulders = Pose::new(p);
+        assert_eq!(shoulders.mid_shoulder(), pose.mid_shoulder());
+        assert_eq!(prior.lower_term(&shoulders), l);
+        assert_ne!(prior.upper_term(&shoulders), u);
+    }
+
+    #[test]
+    fn degenerate_pose_scores_minus_infinity() {
+        let prior = test_prior();
+        let mut p = dyadic_pose(0).points;
+        // Shoulders on the torso line: the upper frame is undefined.
+        p[Joint::LeftShoulder.index()] = [0.0, 1.5, 0.0];
+        p[Joint::RightShoulder.index()] = [0.0, 1.5, 0.0];
+        let pose = Pose::new(p);
+        assert_eq!(prior.upper_term(&pose), f64::NEG_INFINITY);
+        assert_eq!(prior.log_prior(&pose), f64::NEG_INFINITY);
+        assert!(prior.lower_term(&pose).is_finite());
+    }
+}

@@ -1,0 +1,242 @@
+//! Training: mocap sequences → features → three GMMs (EM in `pointlight-gmm`) → [`Prior`].
+//!
+//! Deterministic for given sequences and parameters: frames are taken in order, mirrored
+//! poses follow their originals, and the EM engine is seeded.
+
+use crate::bones::BoneLengths;
+use crate::features::{
+    coupling_features, feature_fingerprint, lower_features, upper_features, COUPLING_DIM, FEATURE_SET_ID,
+    FEATURE_VERSION, LOWER_DIM, UPPER_DIM,
+};
+use crate::format::hex;
+use crate::model::{DataSummary, ModelInfo, Prior, TermLikelihoods};
+use pointlight_gmm::{FitParams, GaussianMixture, GmmError};
+use pointlight_skeleton::{Pose, Sequence};
+use serde::{Deserialize, Serialize};
+
+/// Everything that determines a trained model besides the data. Stored in the model file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrainParams {
+    /// Components of the upper and of the lower GMM.
+    pub components: usize,
+    /// Components of the (3-D) coupling GMM.
+    pub coupling_components: usize,
+    pub seed: u64,
+    /// EM stops when the mean log-likelihood gains less than this.
+    pub tolerance: f64,
+    pub max_iter: usize,
+    /// EM restarts per GMM; the best is kept.
+    pub n_init: usize,
+    /// Add the left-right mirror image of every training pose.
+    pub mirror: bool,
+    /// Keep every `frame_step`-th frame of each sequence (neighbouring 60 fps frames are near duplicates).
+    pub frame_step: usize,
+    /// Added to covariance diagonals, so that a component cannot collapse on a held pose.
+    pub reg_covar: f64,
+}
+
+impl Default for TrainParams {
+    fn default() -> TrainParams {
+        TrainParams {
+            components: 50,
+            coupling_components: 5,
+            seed: 2026,
+            tolerance: 1e-4,
+            max_iter: 200,
+            n_init: 1,
+            mirror: true,
+            frame_step: 2,
+            reg_covar: 1e-4,
+        }
+    }
+}
+
+/// The three terms of the prior.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Term {
+    Upper,
+    Lower,
+    Coupling,
+}
+
+impl Term {
+    pub fn name(self) -> &'static str {
+        match self {
+            Term::Upper => "upper",
+            Term::Lower => "lower",
+            Term::Coupling => "coupling",
+        }
+    }
+}
+
+/// Progress of [`train`], for a terminal display.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TrainEvent {
+    /// Features are ready: `poses` rows go into the GMM of `term`.
+    Started { term: Term, poses: usize, components: usize },
+    /// One EM iteration of one restart.
+    Iteration { term: Term, restart: usize, iteration: usize, mean_log_likelihood: f64 },
+}
+
+/// How the EM of one term ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TermFit {
+    pub converged: bool,
+    pub iterations: usize,
+    pub mean_log_likelihood: f64,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrainReport {
+    /// Frames kept after subsampling, before mirroring.
+    pub source_poses: usize,
+    /// Frames dropped because a body frame was degenerate or a coordinate not finite.
+    pub dropped_poses: usize,
+    /// Rows fed to EM (after mirroring).
+    pub poses: usize,
+    pub upper: TermFit,
+    pub lower: TermFit,
+    pub coupling: TermFit,
+}
+
+pub struct Trained {
+    pub prior: Prior,
+    pub report: TrainReport,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError {
+    #[error("invalid training parameters: {0}")]
+    Params(String),
+    #[error("no usable poses in the training data")]
+    NoPoses,
+    #[error("fitting the {} GMM: {source}", term.name())]
+    Gmm { term: Term, source: GmmError },
+}
+
+/// Frames used for training or evaluation: every `frame_step`-th frame, finite, non-degenerate.
+/// Returns the poses and how many were dropped.
+fn usable_poses(sequences: &[Sequence], frame_step: usize) -> (Vec<Pose>, usize) {
+    let mut dropped = 0;
+    let mut poses = Vec::new();
+    for pose in sequences.iter().flat_map(|s| s.frames.iter().step_by(frame_step)) {
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if pose.is_finite()
+            && finite(&upper_features(pose))
+            && finite(&lower_features(pose))
+            && finite(&coupling_features(pose))
+        {
+            poses.push(*pose);
+        } else {
+            dropped += 1;
+        }
+    }
+    (poses, dropped)
+}
+
+/// Row-major N × D feature matrix of `poses`.
+fn feature_matrix<const D: usize>(poses: &[Pose], features: fn(&Pose) -> [f64; D]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(poses.len() * D);
+    for pose in poses {
+        out.extend_from_slice(&features(pose));
+    }
+    out
+}
+
+/// Fits the three GMMs on `sequences` and assembles the prior. The data summary's digest and
+/// file count are left empty: the caller, who knows the files, fills them with [`Prior::with_data`].
+pub fn train(sequences: &[Sequence], params: &TrainParams, progress: &mut dyn FnMut(TrainEvent)) -> Result<Trained, TrainError> {
+    if params.frame_step == 0 || params.components == 0 || params.coupling_components == 0 || params.n_init == 0 {
+        return Err(TrainError::Params("frame_step, components, coupling_components and n_init must be at least 1".into()));
+    }
+    let (source, dropped_poses) = usable_poses(sequences, params.frame_step);
+    if source.is_empty() {
+        return Err(TrainError::NoPoses);
+    }
+    let bones = BoneLengths::from_poses(source.iter()).ok_or(TrainError::NoPoses)?;
+    let poses: Vec<Pose> = if params.mirror { source.iter().flat_map(|p| [*p, p.mirrored()]).collect() } else { source.clone() };
+
+    let mut fit = |term: Term, data: Vec<f64>, dim: usize, components: usize| -> Result<(GaussianMixture, TermFit), TrainError> {
+        progress(TrainEvent::Started { term, poses: poses.len(), components });
+        let fit_params = FitParams {
+            n_components: components,
+            seed: params.seed,
+            tol: params.tolerance,
+            max_iter: params.max_iter,
+            n_init: params.n_init,
+            reg_covar: params.reg_covar,
+            ..FitParams::default()
+        };
+        let report = pointlight_gmm::fit(&data, dim, &fit_params, &mut |it: &pointlight_gmm::IterationReport| {
+            progress(TrainEvent::Iteration {
+                term,
+                restart: it.restart,
+                iteration: it.iteration,
+                mean_log_likelihood: it.mean_log_likelihood,
+            })
+        })
+        .map_err(|source| TrainError::Gmm { term, source })?;
+        let summary =
+            TermFit { converged: report.converged, iterations: report.n_iter, mean_log_likelihood: report.mean_log_likelihood };
+        Ok((report.model, summary))
+    };
+    let (upper, upper_fit) = fit(Term::Upper, feature_matrix(&poses, upper_features), UPPER_DIM, params.components)?;
+    let (lower, lower_fit) = fit(Term::Lower, feature_matrix(&poses, lower_features), LOWER_DIM, params.components)?;
+    let (coupling, coupling_fit) =
+        fit(Term::Coupling, feature_matrix(&poses, coupling_features), COUPLING_DIM, params.coupling_components)?;
+
+    let train_log_likelihood = TermLikelihoods {
+        upper: upper_fit.mean_log_likelihood,
+        lower: lower_fit.mean_log_likelihood,
+        coupling: coupling_fit.mean_log_likelihood,
+        total: upper_fit.mean_log_likelihood + lower_fit.mean_log_likelihood + coupling_fit.mean_log_likelihood,
+    };
+    let info = ModelInfo {
+        feature_set_id: FEATURE_SET_ID.to_string(),
+        feature_version: FEATURE_VERSION,
+        feature_fingerprint: hex(&feature_fingerprint()),
+        training: params.clone(),
+        data: DataSummary { digest: String::new(), files: 0, poses: poses.len() as u64, excluded_subjects: Vec::new() },
+        train_log_likelihood,
+        held_out: None,
+        written_by: env!("CARGO_PKG_VERSION").to_string(),
+    };
+    let prior = Prior::from_parts(upper, lower, coupling, bones, info).map_err(TrainError::Params)?;
+    let report =
+        TrainReport { source_poses: source.len(), dropped_poses, poses: poses.len(), upper: upper_fit, lower: lower_fit, coupling: coupling_fit };
+    Ok(Trained { prior, report })
+}
+
+/// Mean log-likelihood of each term over the usable frames of `sequences`, subsampled like
+/// the training data of `prior`. Returns None when no frame is usable.
+pub fn evaluate(prior: &Prior, sequences: &[Sequence]) -> Option<(TermLikelihoods, usize)> {
+    let (poses, _) = usable_poses(sequences, prior.info.training.frame_step.max(1));
+    if poses.is_empty() {
+        return None;
+    }
+    let mean = |gmm: &GaussianMixture, data: Vec<f64>| {
+        let mut out = vec![0.0; poses.len()];
+        gmm.log_density_batch(&data, &mut out);
+        out.iter().sum::<f64>() / poses.len() as f64
+    };
+    let upper = mean(&prior.upper, feature_matrix(&poses, upper_features));
+    let lower = mean(&prior.lower, feature_matrix(&poses, lower_features));
+    let coupling = mean(&prior.coupling, feature_matrix(&poses, coupling_features));
+    Some((TermLikelihoods { upper, lower, coupling, total: upper + lower + coupling }, poses.len()))
+}
+
+impl Prior {
+    /// Records where the training data came from (see [`crate::data::data_digest`]).
+    pub fn with_data(mut self, digest: String, files: u64, excluded_subjects: Vec<String>) -> Prior {
+        self.info.data.digest = digest;
+        self.info.data.files = files;
+        self.info.data.excluded_subjects = excluded_subjects;
+        self
+    }
+
+    /// Records the held-out evaluation made at training time.
+    pub fn with_held_out(mut self, held_out: crate::model::HeldOut) -> Prior {
+        self.info.held_out = Some(held_out);
+        self
+    }
+}
