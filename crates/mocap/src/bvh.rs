@@ -1,1 +1,404 @@
-//! BVH reader on bvh_anim, guarded against its panics. (Being written.)
+//! BVH reader: a validating scan of the text, bvh_anim for the numbers, then forward kinematics.
+//!
+//! bvh_anim panics on some malformed hierarchies, misreads others silently (a leaf joint
+//! without `End Site`, a `{` on the joint's line), reports 0-based lines, and does not tie a
+//! frame to its line. So the file is first scanned here: the hierarchy grammar, the MOTION
+//! header and the number of values on every frame line are checked with 1-based line numbers.
+//! Only then does bvh_anim parse the values (behind `catch_unwind`), and its joint tree is
+//! compared with the scanned one before it is trusted.
+
+use crate::{MocapError, NamedTracks};
+use bvh_anim::{Bvh, ChannelType};
+use std::cell::Cell;
+use std::panic::{self, AssertUnwindSafe};
+use std::path::Path;
+use std::sync::Once;
+
+/// Reads a BVH file's text into the world position of every joint (End Sites omitted), per frame,
+/// in file units and axes.
+pub fn read_bvh(text: &str, path: &Path) -> Result<NamedTracks, MocapError> {
+    let err = |line: Option<usize>, message: String| MocapError::new(path, line, message);
+    let layout = scan(text).map_err(|(line, message)| err(Some(line), message))?;
+    let bvh = parse_quietly(text).map_err(|(line, message)| err(line, message))?;
+    let rig = Rig::from_bvh(&bvh, &layout).map_err(|(line, message)| err(Some(line), message))?;
+
+    let motion: Vec<f64> = bvh.frames().flat_map(|f| f.as_slice().iter().map(|&v| f64::from(v))).collect();
+    if let Some(bad) = motion.iter().position(|v| !v.is_finite()) {
+        let (frame, channel) = (bad / layout.channels, bad % layout.channels);
+        let joint = rig.joint_of_channel(channel);
+        return Err(err(
+            Some(layout.frame_lines[frame]),
+            format!(
+                "frame {frame}: value {} (a channel of joint {}) is not a finite number",
+                channel + 1,
+                layout.joints[joint].name
+            ),
+        ));
+    }
+
+    let frames = layout.frame_lines.len();
+    let mut positions = Vec::with_capacity(frames * rig.joints.len());
+    let mut rotations = vec![IDENTITY; rig.joints.len()];
+    for values in motion.chunks_exact(layout.channels.max(1)).take(frames) {
+        rig.pose(values, &mut rotations, &mut positions);
+    }
+    Ok(NamedTracks {
+        names: layout.joints.into_iter().map(|j| j.name).collect(),
+        fps: 1.0 / layout.frame_time,
+        metres_per_unit: None,
+        positions,
+    })
+}
+
+type Mat3 = [[f64; 3]; 3];
+const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
+/// A channel: which value of the frame, and what it does.
+#[derive(Clone, Copy, Debug)]
+enum Dof {
+    Translate { axis: usize, value: usize },
+    Rotate { axis: usize, value: usize },
+}
+
+struct RigJoint {
+    parent: Option<usize>,
+    offset: [f64; 3],
+    dofs: Vec<Dof>,
+}
+
+/// The skeleton as forward kinematics needs it; joints in file order, so parents come first.
+struct Rig {
+    joints: Vec<RigJoint>,
+}
+
+impl Rig {
+    /// Takes offsets and channels from bvh_anim, after checking that its joint tree is the scanned one.
+    fn from_bvh(bvh: &Bvh, layout: &Layout) -> Result<Rig, (usize, String)> {
+        let parsed: Vec<_> = bvh.joints().collect();
+        if parsed.len() != layout.joints.len() {
+            return Err((
+                layout.joints.first().map_or(1, |j| j.line),
+                format!(
+                    "bvh_anim reads {} joints in this hierarchy, the file declares {}",
+                    parsed.len(),
+                    layout.joints.len()
+                ),
+            ));
+        }
+        let mut joints = Vec::with_capacity(parsed.len());
+        for (i, (joint, scanned)) in parsed.iter().zip(&layout.joints).enumerate() {
+            let data = joint.data();
+            if data.parent_index() != scanned.parent || data.channels().len() != scanned.channels {
+                return Err((scanned.line, format!("bvh_anim misreads the hierarchy at joint {}", scanned.name)));
+            }
+            let offset = data.offset();
+            let offset = [f64::from(offset.x), f64::from(offset.y), f64::from(offset.z)];
+            if !offset.iter().all(|v| v.is_finite()) {
+                return Err((scanned.offset_line, format!("OFFSET of joint {} is not finite", scanned.name)));
+            }
+            let dofs = data
+                .channels()
+                .iter()
+                .map(|c| {
+                    let value = c.motion_index();
+                    match c.channel_type() {
+                        ChannelType::PositionX => Dof::Translate { axis: 0, value },
+                        ChannelType::PositionY => Dof::Translate { axis: 1, value },
+                        ChannelType::PositionZ => Dof::Translate { axis: 2, value },
+                        ChannelType::RotationX => Dof::Rotate { axis: 0, value },
+                        ChannelType::RotationY => Dof::Rotate { axis: 1, value },
+                        ChannelType::RotationZ => Dof::Rotate { axis: 2, value },
+                    }
+                })
+                .collect();
+            debug_assert!(scanned.parent.is_none_or(|p| p < i));
+            joints.push(RigJoint { parent: scanned.parent, offset, dofs });
+        }
+        Ok(Rig { joints })
+    }
+
+    fn joint_of_channel(&self, channel: usize) -> usize {
+        self.joints
+            .iter()
+            .position(|j| j.dofs.iter().any(|d| matches!(*d, Dof::Translate { value, .. } | Dof::Rotate { value, .. } if value == channel)))
+            .unwrap_or(0)
+    }
+
+    /// Appends the world position of every joint for one frame.
+    ///
+    /// Local translation = OFFSET + position channels; local rotation = the channel rotations
+    /// multiplied in file order (intrinsic); world = parent world ∘ local.
+    fn pose(&self, values: &[f64], rotations: &mut [Mat3], positions: &mut Vec<[f64; 3]>) {
+        let base = positions.len();
+        for (i, joint) in self.joints.iter().enumerate() {
+            let mut translation = joint.offset;
+            let mut rotation = IDENTITY;
+            for dof in &joint.dofs {
+                match *dof {
+                    Dof::Translate { axis, value } => translation[axis] += values[value],
+                    Dof::Rotate { axis, value } => rotation = mul(&rotation, &axis_rotation(axis, values[value])),
+                }
+            }
+            let (world_rotation, world_position) = match joint.parent {
+                None => (rotation, translation),
+                Some(p) => {
+                    let parent_rotation = &rotations[p];
+                    let origin = positions[base + p];
+                    let moved = apply(parent_rotation, translation);
+                    (mul(parent_rotation, &rotation), [origin[0] + moved[0], origin[1] + moved[1], origin[2] + moved[2]])
+                }
+            };
+            rotations[i] = world_rotation;
+            positions.push(world_position);
+        }
+    }
+}
+
+/// Right-handed rotation by `degrees` about coordinate axis 0 (x), 1 (y) or 2 (z).
+fn axis_rotation(axis: usize, degrees: f64) -> Mat3 {
+    let (s, c) = degrees.to_radians().sin_cos();
+    match axis {
+        0 => [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]],
+        1 => [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]],
+        _ => [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]],
+    }
+}
+
+fn mul(a: &Mat3, b: &Mat3) -> Mat3 {
+    let mut m = [[0.0; 3]; 3];
+    for (r, row) in m.iter_mut().enumerate() {
+        for (c, cell) in row.iter_mut().enumerate() {
+            *cell = a[r][0] * b[0][c] + a[r][1] * b[1][c] + a[r][2] * b[2][c];
+        }
+    }
+    m
+}
+
+fn apply(m: &Mat3, v: [f64; 3]) -> [f64; 3] {
+    [
+        m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
+        m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
+        m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2],
+    ]
+}
+
+/// Runs bvh_anim with its panics caught and their messages kept off stderr.
+fn parse_quietly(text: &str) -> Result<Bvh, (Option<usize>, String)> {
+    thread_local! {
+        static QUIET: Cell<bool> = const { Cell::new(false) };
+    }
+    static HOOK: Once = Once::new();
+    // One process-wide hook that defers to the previous one except on a thread inside bvh_anim:
+    // swapping hooks per call would race between the reader threads of `extract_tree`.
+    HOOK.call_once(|| {
+        let previous = panic::take_hook();
+        panic::set_hook(Box::new(move |info| {
+            if !QUIET.with(Cell::get) {
+                previous(info)
+            }
+        }));
+    });
+    QUIET.with(|q| q.set(true));
+    let result = panic::catch_unwind(AssertUnwindSafe(|| bvh_anim::from_bytes(text.as_bytes())));
+    QUIET.with(|q| q.set(false));
+    match result {
+        Ok(Ok(bvh)) => Ok(bvh),
+        // bvh_anim numbers lines from 0.
+        Ok(Err(e)) => Err((e.line().map(|l| l + 1), format!("malformed BVH: {e}"))),
+        Err(_) => Err((None, "malformed BVH hierarchy (the BVH parser gave up)".to_string())),
+    }
+}
+
+/// A joint as declared in the file.
+struct ScannedJoint {
+    name: String,
+    parent: Option<usize>,
+    /// Line of its ROOT/JOINT keyword.
+    line: usize,
+    offset_line: usize,
+    channels: usize,
+}
+
+/// What the validating scan learns: the joint tree, the frame time and the line of every frame.
+struct Layout {
+    joints: Vec<ScannedJoint>,
+    channels: usize,
+    frame_time: f64,
+    frame_lines: Vec<usize>,
+}
+
+type ScanError = (usize, String);
+
+/// What an open `{` belongs to.
+#[derive(Clone, Copy, PartialEq)]
+enum Block {
+    Joint(usize),
+    EndSite,
+}
+
+/// Checks the whole file's structure, naming the 1-based line of the first fault.
+fn scan(text: &str) -> Result<Layout, ScanError> {
+    let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim())).filter(|(_, l)| !l.is_empty());
+    let last_line = text.lines().count().max(1);
+    let truncated = |what: &str| (last_line, format!("file ends {what} (truncated?)"));
+
+    match lines.next() {
+        Some((_, "HIERARCHY")) => {}
+        Some((n, other)) => return Err((n, format!("expected HIERARCHY, found {:?}", clip(other)))),
+        None => return Err((1, "empty file: expected HIERARCHY".into())),
+    }
+
+    let mut joints: Vec<ScannedJoint> = Vec::new();
+    let mut channels = 0usize;
+    let mut stack: Vec<Block> = Vec::new();
+    let mut pending: Option<Block> = None;
+    loop {
+        let Some((n, line)) = lines.next() else { return Err(truncated("inside the HIERARCHY section")) };
+        let mut tokens = line.split_ascii_whitespace();
+        let keyword = tokens.next().unwrap_or_default();
+        if pending.is_some() && keyword != "{" {
+            return Err((n, format!("expected '{{' on the line after the joint name, found {:?}", clip(line))));
+        }
+        match keyword {
+            "ROOT" | "JOINT" => {
+                if keyword == "ROOT" && !joints.is_empty() {
+                    return Err((n, "a second ROOT: only one skeleton per file is supported".into()));
+                }
+                let parent = match stack.last() {
+                    None if keyword == "ROOT" => None,
+                    Some(Block::Joint(p)) if keyword == "JOINT" => Some(*p),
+                    Some(Block::EndSite) => return Err((n, "JOINT inside an End Site".into())),
+                    _ => return Err((n, format!("{keyword} outside the ROOT joint"))),
+                };
+                let name = tokens.next().ok_or((n, format!("{keyword} without a name")))?;
+                if tokens.next().is_some() {
+                    return Err((n, format!("unexpected text after joint name {name:?} (put '{{' on its own line)")));
+                }
+                joints.push(ScannedJoint { name: name.to_string(), parent, line: n, offset_line: 0, channels: 0 });
+                pending = Some(Block::Joint(joints.len() - 1));
+            }
+            "End" => {
+                if tokens.next() != Some("Site") || tokens.next().is_some() {
+                    return Err((n, format!("expected \"End Site\", found {:?}", clip(line))));
+                }
+                if !matches!(stack.last(), Some(Block::Joint(_))) {
+                    return Err((n, "End Site outside a joint".into()));
+                }
+                pending = Some(Block::EndSite);
+            }
+            "{" => match pending.take() {
+                Some(block) => stack.push(block),
+                None => return Err((n, "'{' without a ROOT, JOINT or End Site before it".into())),
+            },
+            "}" => {
+                match stack.pop() {
+                    Some(Block::Joint(j)) if joints[j].offset_line == 0 => {
+                        return Err((joints[j].line, format!("joint {} has no OFFSET", joints[j].name)))
+                    }
+                    Some(_) => {}
+                    None => return Err((n, "'}' without a matching '{'".into())),
+                }
+                if stack.is_empty() {
+                    break;
+                }
+            }
+            "OFFSET" => {
+                let values: Vec<&str> = tokens.collect();
+                if values.len() != 3 || values.iter().any(|v| !v.parse::<f64>().is_ok_and(f64::is_finite)) {
+                    return Err((n, format!("OFFSET needs 3 finite numbers, found {:?}", clip(line))));
+                }
+                if let Some(Block::Joint(j)) = stack.last() {
+                    if std::mem::replace(&mut joints[*j].offset_line, n) != 0 {
+                        return Err((n, format!("second OFFSET for joint {}", joints[*j].name)));
+                    }
+                } else if stack.is_empty() {
+                    return Err((n, "OFFSET outside a joint".into()));
+                }
+            }
+            "CHANNELS" => {
+                let Some(Block::Joint(j)) = stack.last() else {
+                    return Err((n, "CHANNELS outside a joint".into()));
+                };
+                let count: usize = tokens
+                    .next()
+                    .and_then(|t| t.parse().ok())
+                    .ok_or((n, "CHANNELS needs a channel count".to_string()))?;
+                let names: Vec<&str> = tokens.collect();
+                if names.len() != count {
+                    return Err((n, format!("CHANNELS declares {count} channels but names {}", names.len())));
+                }
+                if let Some(bad) = names.iter().find(|c| !CHANNEL_NAMES.contains(c)) {
+                    return Err((n, format!("unknown channel {bad:?} (expected X/Y/Z position or rotation)")));
+                }
+                if joints[*j].channels != 0 {
+                    return Err((n, format!("second CHANNELS line for joint {}", joints[*j].name)));
+                }
+                joints[*j].channels = count;
+                channels += count;
+            }
+            "MOTION" => return Err((n, "MOTION before the hierarchy is closed (missing '}')".into())),
+            other => return Err((n, format!("unexpected {:?} in the HIERARCHY section", clip(other)))),
+        }
+    }
+
+    match lines.next() {
+        Some((_, "MOTION")) => {}
+        Some((n, other)) => return Err((n, format!("expected MOTION after the hierarchy, found {:?}", clip(other)))),
+        None => return Err(truncated("before the MOTION section")),
+    }
+    let frame_count = header_value(lines.next(), "Frames:", &truncated)?;
+    let frame_count: usize = frame_count
+        .1
+        .parse()
+        .map_err(|_| (frame_count.0, format!("Frames: needs a whole number, found {:?}", clip(frame_count.1))))?;
+    let (time_line, frame_time) = header_value(lines.next(), "Frame Time:", &truncated)?;
+    let frame_time = frame_time
+        .parse::<f64>()
+        .ok()
+        .filter(|t| t.is_finite() && *t > 0.0)
+        .ok_or((time_line, format!("Frame Time: needs a positive number of seconds, found {:?}", clip(frame_time))))?;
+    if channels == 0 {
+        return Err((time_line, "the hierarchy has no channels, so there is no motion to read".into()));
+    }
+
+    let mut frame_lines = Vec::with_capacity(frame_count);
+    for (n, line) in lines {
+        let values = line.split_ascii_whitespace().count();
+        if frame_lines.len() == frame_count {
+            return Err((n, format!("more frame lines than the {frame_count} declared by Frames:")));
+        }
+        if values != channels {
+            return Err((n, format!("frame {} has {values} values, expected {channels} (one per channel)", frame_lines.len())));
+        }
+        frame_lines.push(n);
+    }
+    if frame_lines.len() < frame_count {
+        return Err(truncated(&format!("after {} of the {frame_count} frames declared by Frames:", frame_lines.len())));
+    }
+    Ok(Layout { joints, channels, frame_time, frame_lines })
+}
+
+const CHANNEL_NAMES: [&str; 6] = ["Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation"];
+
+/// The value after a `Frames:` / `Frame Time:` label, with any whitespace between the words.
+fn header_value<'a>(
+    line: Option<(usize, &'a str)>,
+    label: &str,
+    truncated: &dyn Fn(&str) -> ScanError,
+) -> Result<(usize, &'a str), ScanError> {
+    let (n, line) = line.ok_or_else(|| truncated(&format!("before the {label} line")))?;
+    let mut tokens = line.split_ascii_whitespace();
+    let labelled = label.split(' ').all(|word| tokens.next() == Some(word));
+    match (labelled, tokens.next(), tokens.next()) {
+        (true, Some(value), None) => Ok((n, value)),
+        _ => Err((n, format!("expected \"{label} <value>\", found {:?}", clip(line)))),
+    }
+}
+
+/// Keeps messages short when a whole frame line is at fault.
+fn clip(s: &str) -> String {
+    match s.char_indices().nth(60) {
+        Some((i, _)) => format!("{}...", &s[..i]),
+        None => s.to_string(),
+    }
+}

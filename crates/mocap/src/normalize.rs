@@ -1,0 +1,251 @@
+//! From a rig's named tracks to the canonical 12-joint sequence: pick the joints, convert to
+//! metres and rotate the detected up axis onto +y.
+
+use crate::profile::{detect_profile, JointMap};
+use crate::NamedTracks;
+use pointlight_skeleton::{Point3, Pose, Segment, Sequence, JOINT_COUNT};
+use std::fmt;
+use std::str::FromStr;
+
+/// Metres per unit of the CMU ASF skeletons (and the cgspeed BVH conversions of them): 1/0.45 inch.
+pub const CMU_UNIT: f64 = 0.0254 / 0.45;
+
+/// Unit candidates for BVH files, which do not say theirs.
+const UNIT_CANDIDATES: [(&str, f64); 5] = [("m", 1.0), ("cm", 0.01), ("mm", 0.001), ("in", 0.0254), ("CMU ASF units", CMU_UNIT)];
+
+/// Torso plus leg (mid-hip to mid-shoulder, plus thigh and shin) of an adult, in metres.
+/// It is about 1.4 m on the CMU subjects; a child or a giant is within the tolerance below.
+const REFERENCE_BODY_HEIGHT: f64 = 1.35;
+/// How far from the reference a detected body may be, as a factor either way.
+const BODY_HEIGHT_TOLERANCE: f64 = 1.6;
+
+/// A signed coordinate axis, as given to `--up`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Axis {
+    PosX,
+    NegX,
+    PosY,
+    NegY,
+    PosZ,
+    NegZ,
+}
+
+impl Axis {
+    const ALL: [(Axis, &'static str); 6] =
+        [(Axis::PosX, "x"), (Axis::NegX, "-x"), (Axis::PosY, "y"), (Axis::NegY, "-y"), (Axis::PosZ, "z"), (Axis::NegZ, "-z")];
+
+    /// The axis along which `v` is longest, with its sign.
+    pub fn dominant(v: Point3) -> Axis {
+        let i = (0..3).max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs())).unwrap_or(1);
+        let positive = v[i] >= 0.0;
+        [[Axis::PosX, Axis::NegX], [Axis::PosY, Axis::NegY], [Axis::PosZ, Axis::NegZ]][i][usize::from(!positive)]
+    }
+
+    /// A proper rotation (never a reflection) taking this axis onto +y: the body keeps its handedness.
+    pub fn rotate_to_y_up(self, [x, y, z]: Point3) -> Point3 {
+        match self {
+            Axis::PosY => [x, y, z],
+            Axis::NegY => [x, -y, -z],
+            Axis::PosZ => [x, z, -y],
+            Axis::NegZ => [x, -z, y],
+            Axis::PosX => [-y, x, z],
+            Axis::NegX => [y, -x, z],
+        }
+    }
+}
+
+impl FromStr for Axis {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Axis, String> {
+        let s = s.trim().to_ascii_lowercase();
+        let s = s.strip_prefix('+').unwrap_or(&s);
+        Axis::ALL
+            .iter()
+            .find(|(_, name)| *name == s)
+            .map(|(axis, _)| *axis)
+            .ok_or_else(|| format!("unknown axis {s:?}: expected x, y, z, -x, -y or -z"))
+    }
+}
+
+impl fmt::Display for Axis {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let name = Axis::ALL.iter().find(|(a, _)| a == self).map_or("?", |(_, n)| n);
+        f.write_str(name)
+    }
+}
+
+/// Parses a `--units` value: `m`, `cm`, `mm`, `in`, or a positive number of metres per unit.
+pub fn parse_units(s: &str) -> Result<f64, String> {
+    match s.trim() {
+        "m" => Ok(1.0),
+        "cm" => Ok(0.01),
+        "mm" => Ok(0.001),
+        "in" => Ok(0.0254),
+        other => other
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .ok_or_else(|| format!("unknown units {other:?}: expected m, cm, mm, in or metres per unit (e.g. 0.01)")),
+    }
+}
+
+/// Guesses metres per file unit from the median body height (torso + leg) over the frames:
+/// the candidate unit that brings it nearest to an adult's, if any is near enough.
+pub fn detect_metres_per_unit(frames: &[Pose]) -> Result<f64, String> {
+    let mut heights: Vec<f64> = frames.iter().map(body_height).filter(|h| h.is_finite()).collect();
+    if heights.is_empty() {
+        return Err("no frames to measure the body's size on".into());
+    }
+    let middle = heights.len() / 2;
+    let (_, &mut median, _) = heights.select_nth_unstable_by(middle, f64::total_cmp);
+    let distance = |mpu: f64| (median * mpu / REFERENCE_BODY_HEIGHT).ln().abs();
+    let (name, best) = UNIT_CANDIDATES
+        .iter()
+        .copied()
+        .min_by(|a, b| distance(a.1).total_cmp(&distance(b.1)))
+        .expect("candidates are not empty");
+    if distance(best) > BODY_HEIGHT_TOLERANCE.ln() {
+        return Err(format!(
+            "cannot tell the units: torso + leg measures {median:.4} file units, which is not an adult's \
+             size in any of m, cm, mm, in or CMU units (closest: {name}); give --units"
+        ));
+    }
+    Ok(best)
+}
+
+/// Torso length plus the mean of the two legs (thigh + shin).
+fn body_height(pose: &Pose) -> f64 {
+    let leg = |thigh, shin| pose.segment_length(thigh) + pose.segment_length(shin);
+    pose.segment_length(Segment::Torso) + 0.5 * (leg(Segment::LeftThigh, Segment::LeftShin) + leg(Segment::RightThigh, Segment::RightShin))
+}
+
+/// The axis the spine points along on average (mid-hip to mid-shoulder, summed over frames).
+pub fn detect_up(frames: &[Pose]) -> Axis {
+    let mut sum = [0.0; 3];
+    for pose in frames {
+        let torso = pose.segment_vector(Segment::Torso);
+        if torso.iter().all(|v| v.is_finite()) {
+            (0..3).for_each(|i| sum[i] += torso[i]);
+        }
+    }
+    Axis::dominant(sum)
+}
+
+/// How to turn tracks into canonical poses; `None` everywhere means detect it.
+#[derive(Clone, Debug, Default)]
+pub struct ExtractOptions {
+    /// Metres per file unit, overriding the file's own (ASF) or the detected one (BVH).
+    pub units: Option<f64>,
+    /// The file's up axis, overriding the detected one.
+    pub up: Option<Axis>,
+    /// The user's joint names, overriding profile detection.
+    pub joint_map: Option<JointMap>,
+}
+
+/// Picks the 12 joints, scales to metres and rotates to y up. Errors say what could not be resolved.
+pub fn to_sequence(tracks: &NamedTracks, options: &ExtractOptions) -> Result<Sequence, String> {
+    let map = match &options.joint_map {
+        Some(map) => map.clone(),
+        None => JointMap::from_profile(detect_profile(&tracks.names)?),
+    };
+    let columns = map.resolve(&tracks.names)?;
+    if tracks.frame_count() == 0 {
+        return Err("the file has no frames".into());
+    }
+    let mut frames: Vec<Pose> = (0..tracks.frame_count())
+        .map(|f| Pose::new(std::array::from_fn::<_, JOINT_COUNT, _>(|j| tracks.position(f, columns[j]))))
+        .collect();
+    let metres_per_unit = match options.units.or(tracks.metres_per_unit) {
+        Some(m) => m,
+        None => detect_metres_per_unit(&frames)?,
+    };
+    let up = options.up.unwrap_or_else(|| detect_up(&frames));
+    for pose in &mut frames {
+        for p in &mut pose.points {
+            *p = up.rotate_to_y_up(p.map(|v| v * metres_per_unit));
+        }
+    }
+    if let Some(bad) = frames.iter().position(|p| !p.is_finite()) {
+        return Err(format!("frame {bad} has a non-finite joint position"));
+    }
+    Ok(Sequence { fps: tracks.fps, frames })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pointlight_skeleton::Joint;
+
+    /// A standing adult 1.7 m tall in metres, y up, facing +z (left is +x).
+    fn standing() -> Pose {
+        let mut p = [[0.0; 3]; JOINT_COUNT];
+        let set = |p: &mut [Point3; JOINT_COUNT], j: Joint, v: Point3| p[j.index()] = v;
+        set(&mut p, Joint::LeftShoulder, [0.18, 1.45, 0.0]);
+        set(&mut p, Joint::RightShoulder, [-0.18, 1.45, 0.0]);
+        set(&mut p, Joint::LeftElbow, [0.2, 1.15, 0.0]);
+        set(&mut p, Joint::RightElbow, [-0.2, 1.15, 0.0]);
+        set(&mut p, Joint::LeftWrist, [0.2, 0.9, 0.05]);
+        set(&mut p, Joint::RightWrist, [-0.2, 0.9, 0.05]);
+        set(&mut p, Joint::LeftHip, [0.1, 0.95, 0.0]);
+        set(&mut p, Joint::RightHip, [-0.1, 0.95, 0.0]);
+        set(&mut p, Joint::LeftKnee, [0.1, 0.5, 0.02]);
+        set(&mut p, Joint::RightKnee, [-0.1, 0.5, 0.02]);
+        set(&mut p, Joint::LeftAnkle, [0.1, 0.08, 0.0]);
+        set(&mut p, Joint::RightAnkle, [-0.1, 0.08, 0.0]);
+        Pose::new(p)
+    }
+
+    fn scaled(pose: &Pose, units_per_metre: f64, from_y_up: impl Fn(Point3) -> Point3) -> Pose {
+        Pose::new(pose.points.map(|p| from_y_up(p.map(|v| v * units_per_metre))))
+    }
+
+    #[test]
+    fn units_are_detected_from_body_size() {
+        let pose = standing();
+        for (per_metre, expected) in [(1.0, 1.0), (100.0, 0.01), (1000.0, 0.001), (1.0 / 0.0254, 0.0254), (1.0 / CMU_UNIT, CMU_UNIT)] {
+            let frames = vec![scaled(&pose, per_metre, |p| p); 3];
+            assert_eq!(detect_metres_per_unit(&frames).unwrap(), expected, "{per_metre} units per metre");
+        }
+        // 10 units per metre (decimetres) is 10x from metres and 6x from CMU units: refused, not guessed.
+        let err = detect_metres_per_unit(&[scaled(&pose, 10.0, |p| p)]).unwrap_err();
+        assert!(err.contains("--units"), "{err}");
+    }
+
+    #[test]
+    fn up_axis_rotations_are_proper_and_invert_the_tilt() {
+        let pose = standing();
+        // For each axis, a right-handed rig with that axis up: the inverse of the rotation under test,
+        // written independently.
+        let tilts: [(Axis, fn(Point3) -> Point3); 6] = [
+            (Axis::PosY, |p| p),
+            (Axis::NegY, |[x, y, z]| [x, -y, -z]),
+            (Axis::PosZ, |[x, y, z]| [x, -z, y]),
+            (Axis::NegZ, |[x, y, z]| [x, z, -y]),
+            (Axis::PosX, |[x, y, z]| [y, -x, z]),
+            (Axis::NegX, |[x, y, z]| [-y, x, z]),
+        ];
+        for (axis, tilt) in tilts {
+            let tilted = scaled(&pose, 1.0, tilt);
+            assert_eq!(detect_up(&[tilted]), axis);
+            let back = Pose::new(tilted.points.map(|p| axis.rotate_to_y_up(p)));
+            for (a, b) in back.points.iter().zip(&pose.points) {
+                assert!((0..3).all(|i| (a[i] - b[i]).abs() < 1e-12), "{axis}: {a:?} vs {b:?}");
+            }
+            // Determinant +1: the images of the basis vectors form a right-handed frame.
+            let [e0, e1, e2] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]].map(|e| axis.rotate_to_y_up(e));
+            let det = e0[0] * (e1[1] * e2[2] - e1[2] * e2[1]) - e0[1] * (e1[0] * e2[2] - e1[2] * e2[0])
+                + e0[2] * (e1[0] * e2[1] - e1[1] * e2[0]);
+            assert_eq!(det, 1.0, "{axis}");
+        }
+    }
+
+    #[test]
+    fn axis_and_unit_flags_parse() {
+        assert_eq!("-z".parse::<Axis>().unwrap(), Axis::NegZ);
+        assert_eq!("+X".parse::<Axis>().unwrap(), Axis::PosX);
+        assert!("w".parse::<Axis>().is_err());
+        assert_eq!(parse_units("in").unwrap(), 0.0254);
+        assert_eq!(parse_units("0.05644").unwrap(), 0.05644);
+        assert!(parse_units("-1").is_err() && parse_units("feet").is_err() && parse_units("nan").is_err());
+    }
+}

@@ -1,0 +1,263 @@
+//! Which source joint is which of the 12 canonical joints: built-in rig profiles, detected
+//! from the set of names in a file, or a user's own mapping file.
+
+use crate::MocapError;
+use pointlight_skeleton::{Joint, JOINT_COUNT};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// A naming convention of a rig: the source name of each canonical joint, in canonical order.
+///
+/// For BVH a joint's origin is the joint; for ASF a track is its bone's far end, so the
+/// CMU shoulder is `lclavicle` and the elbow `lhumerus`.
+#[derive(Debug, PartialEq, Eq)]
+pub struct Profile {
+    pub name: &'static str,
+    pub joints: [&'static str; JOINT_COUNT],
+    /// Other names characteristic of the rig; they break ties when two profiles' joints are all present.
+    pub markers: &'static [&'static str],
+}
+
+/// The rigs recognised without a `--joint-map`.
+pub const PROFILES: &[Profile] = &[
+    Profile {
+        name: "character-creator",
+        joints: [
+            "CC_Base_L_Upperarm",
+            "CC_Base_R_Upperarm",
+            "CC_Base_L_Forearm",
+            "CC_Base_R_Forearm",
+            "CC_Base_L_Hand",
+            "CC_Base_R_Hand",
+            "CC_Base_L_Thigh",
+            "CC_Base_R_Thigh",
+            "CC_Base_L_Calf",
+            "CC_Base_R_Calf",
+            "CC_Base_L_Foot",
+            "CC_Base_R_Foot",
+        ],
+        markers: &["CC_Base_Hip", "CC_Base_L_Clavicle", "CC_Base_R_Clavicle"],
+    },
+    Profile {
+        // `LeftShoulder` is the clavicle here.
+        name: "cgspeed-motionbuilder",
+        joints: [
+            "LeftArm",
+            "RightArm",
+            "LeftForeArm",
+            "RightForeArm",
+            "LeftHand",
+            "RightHand",
+            "LeftUpLeg",
+            "RightUpLeg",
+            "LeftLeg",
+            "RightLeg",
+            "LeftFoot",
+            "RightFoot",
+        ],
+        markers: &["Hips", "LeftShoulder", "RightShoulder", "LHipJoint", "RHipJoint"],
+    },
+    Profile {
+        // `LeftShoulder` is the upper arm here; the clavicle is `LeftCollar`.
+        name: "cgspeed-3dsmax",
+        joints: [
+            "LeftShoulder",
+            "RightShoulder",
+            "LeftElbow",
+            "RightElbow",
+            "LeftWrist",
+            "RightWrist",
+            "LeftHip",
+            "RightHip",
+            "LeftKnee",
+            "RightKnee",
+            "LeftAnkle",
+            "RightAnkle",
+        ],
+        markers: &["Hips", "LeftCollar", "RightCollar", "LHipJoint", "RHipJoint"],
+    },
+    Profile {
+        name: "cmu-asf",
+        joints: [
+            "lclavicle", "rclavicle", "lhumerus", "rhumerus", "lradius", "rradius", "lhipjoint", "rhipjoint", "lfemur",
+            "rfemur", "ltibia", "rtibia",
+        ],
+        markers: &["root", "lowerback", "thorax", "lwrist", "rwrist"],
+    },
+    Profile {
+        // Bone far ends: the clavicle ends at the shoulder, the forearm twist bone at the wrist.
+        name: "endorphin-asf",
+        joints: [
+            "LeftClavicleJoint",
+            "RightClavicleJoint",
+            "LeftShoulderJoint",
+            "RightShoulderJoint",
+            "LeftForearmTwistJoint",
+            "RightForearmTwistJoint",
+            "LeftHipJoint_dum",
+            "RightHipJoint_dum",
+            "LeftHipJoint",
+            "RightHipJoint",
+            "LeftKneeJoint",
+            "RightKneeJoint",
+        ],
+        markers: &["LowerSpineJoint", "LeftElbowJoint", "RightElbowJoint", "LeftAnkleJoint", "RightAnkleJoint"],
+    },
+];
+
+/// The source name of each canonical joint, in canonical order: a built-in profile or a user's file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct JointMap {
+    /// Where the mapping came from (a profile name or a file path), for messages.
+    pub origin: String,
+    pub names: [String; JOINT_COUNT],
+}
+
+impl JointMap {
+    pub fn from_profile(profile: &Profile) -> JointMap {
+        JointMap { origin: format!("profile {}", profile.name), names: profile.joints.map(str::to_string) }
+    }
+
+    /// Reads `{"left_shoulder": "MyLShoulder", ...}`, which must name all 12 joints and nothing else.
+    pub fn from_json_str(text: &str, path: &Path) -> Result<JointMap, MocapError> {
+        let entries: BTreeMap<String, String> = serde_json::from_str(text).map_err(|e| {
+            MocapError::new(path, Some(e.line()), format!("joint map must be a JSON object of joint name to source name: {e}"))
+        })?;
+        let mut names: [Option<String>; JOINT_COUNT] = Default::default();
+        for (key, source) in entries {
+            let joint = Joint::from_name(&key).ok_or_else(|| {
+                MocapError::new(path, None, format!("unknown joint {key:?} (the 12 joints are {})", canonical_list()))
+            })?;
+            names[joint.index()] = Some(source);
+        }
+        let missing: Vec<&str> = Joint::ALL.iter().filter(|j| names[j.index()].is_none()).map(|j| j.name()).collect();
+        if !missing.is_empty() {
+            return Err(MocapError::new(path, None, format!("joint map does not cover {}", missing.join(", "))));
+        }
+        Ok(JointMap { origin: path.display().to_string(), names: names.map(Option::unwrap_or_default) })
+    }
+
+    pub fn read(path: &Path) -> Result<JointMap, MocapError> {
+        let text = std::fs::read_to_string(path).map_err(|e| MocapError::new(path, None, e.to_string()))?;
+        JointMap::from_json_str(&text, path)
+    }
+
+    /// The index in `names` of each canonical joint, or the list of joints whose name is absent.
+    pub fn resolve(&self, names: &[String]) -> Result<[usize; JOINT_COUNT], String> {
+        let mut found = [0; JOINT_COUNT];
+        let mut missing = Vec::new();
+        for joint in Joint::ALL {
+            let wanted = &self.names[joint.index()];
+            match names.iter().position(|n| n == wanted) {
+                Some(i) => found[joint.index()] = i,
+                None => missing.push(format!("{} ({wanted})", joint.name())),
+            }
+        }
+        if missing.is_empty() {
+            Ok(found)
+        } else {
+            Err(format!("{} names no joint of the file for {}", self.origin, missing.join(", ")))
+        }
+    }
+}
+
+/// Picks the profile whose 12 joint names are all present; among several, the one with most
+/// markers present. The error names the joints the closest profile could not find.
+pub fn detect_profile(names: &[String]) -> Result<&'static Profile, String> {
+    let present = |name: &str| names.iter().any(|n| n == name);
+    let score = |p: &Profile| {
+        let joints = p.joints.iter().filter(|j| present(j)).count();
+        let markers = p.markers.iter().filter(|m| present(m)).count();
+        (joints, markers)
+    };
+    let best = PROFILES.iter().max_by_key(|p| score(p)).expect("PROFILES is not empty");
+    let best_score = score(best);
+    if best_score.0 < JOINT_COUNT {
+        let missing: Vec<String> = Joint::ALL
+            .iter()
+            .filter(|j| !present(best.joints[j.index()]))
+            .map(|j| format!("{} ({})", j.name(), best.joints[j.index()]))
+            .collect();
+        return Err(format!(
+            "no joint-name profile fits the {} joints of this file; the closest, {}, lacks {}; give a --joint-map",
+            names.len(),
+            best.name,
+            missing.join(", ")
+        ));
+    }
+    let tied: Vec<&str> = PROFILES.iter().filter(|p| score(p) == best_score).map(|p| p.name).collect();
+    if tied.len() > 1 {
+        return Err(format!("joint names fit several profiles equally ({}); give a --joint-map", tied.join(", ")));
+    }
+    Ok(best)
+}
+
+fn canonical_list() -> String {
+    Joint::ALL.iter().map(|j| j.name()).collect::<Vec<_>>().join(", ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(list: &[&str]) -> Vec<String> {
+        list.iter().map(|s| s.to_string()).collect()
+    }
+
+    fn rig(profile: &str, extra: &[&str]) -> Vec<String> {
+        let p = PROFILES.iter().find(|p| p.name == profile).unwrap();
+        let mut all = names(&p.joints);
+        all.extend(names(extra));
+        all
+    }
+
+    #[test]
+    fn cgspeed_conventions_are_told_apart_by_the_whole_name_set() {
+        // Both cgspeed rigs have a `LeftShoulder`; it is the clavicle in one, the upper arm in the other.
+        let mb = rig("cgspeed-motionbuilder", &["Hips", "LHipJoint", "LeftShoulder", "RightShoulder", "Spine"]);
+        assert_eq!(detect_profile(&mb).unwrap().name, "cgspeed-motionbuilder");
+        let max = rig("cgspeed-3dsmax", &["Hips", "LHipJoint", "LeftCollar", "RightCollar"]);
+        assert_eq!(detect_profile(&max).unwrap().name, "cgspeed-3dsmax");
+        let mb_map = JointMap::from_profile(detect_profile(&mb).unwrap());
+        assert_eq!(mb[mb_map.resolve(&mb).unwrap()[Joint::LeftShoulder.index()]], "LeftArm");
+    }
+
+    #[test]
+    fn markers_break_ties_and_equal_ties_are_refused() {
+        // Every joint of both cgspeed conventions present: only the markers can decide.
+        let mut both = rig("cgspeed-motionbuilder", &[]);
+        both.extend(rig("cgspeed-3dsmax", &["LeftCollar"]));
+        // MotionBuilder's markers LeftShoulder and RightShoulder (2) against 3dsMax's LeftCollar (1).
+        assert_eq!(detect_profile(&both).unwrap().name, "cgspeed-motionbuilder");
+        both.push("RightCollar".into());
+        let err = detect_profile(&both).unwrap_err();
+        assert!(err.contains("several profiles") && err.contains("cgspeed-3dsmax"), "{err}");
+    }
+
+    #[test]
+    fn no_match_lists_the_missing_joints_of_the_closest_profile() {
+        let mut partial = rig("character-creator", &["CC_Base_Hip"]);
+        partial.retain(|n| n != "CC_Base_L_Hand" && n != "CC_Base_R_Calf");
+        let err = detect_profile(&partial).unwrap_err();
+        assert!(err.contains("character-creator"), "{err}");
+        assert!(err.contains("left_wrist (CC_Base_L_Hand)") && err.contains("right_knee (CC_Base_R_Calf)"), "{err}");
+        assert!(!err.contains("left_elbow"), "{err}");
+    }
+
+    #[test]
+    fn joint_map_file_must_cover_all_joints() {
+        let path = Path::new("map.json");
+        let full: BTreeMap<&str, String> = Joint::ALL.iter().map(|j| (j.name(), format!("My_{}", j.name()))).collect();
+        let text = serde_json::to_string(&full).unwrap();
+        let map = JointMap::from_json_str(&text, path).unwrap();
+        assert_eq!(map.names[Joint::RightKnee.index()], "My_right_knee");
+
+        let short = text.replace("\"left_ankle\":\"My_left_ankle\",", "").replace(",\"right_wrist\":\"My_right_wrist\"", "");
+        let err = JointMap::from_json_str(&short, path).unwrap_err().to_string();
+        assert!(err.starts_with("map.json") && err.contains("left_ankle, right_wrist"), "{err}");
+        let unknown = text.replace("\"left_ankle\"", "\"left_toe\"");
+        assert!(JointMap::from_json_str(&unknown, path).unwrap_err().to_string().contains("left_toe"));
+        let broken = JointMap::from_json_str("{\n\"left_ankle\": 3}", path).unwrap_err();
+        assert_eq!(broken.line, Some(2));
+    }
+}
