@@ -10,7 +10,7 @@ use crate::features::{
 };
 use crate::format::hex;
 use crate::model::{DataSummary, ModelInfo, Prior, TermLikelihoods};
-use pointlight_gmm::{FitParams, GaussianMixture, GmmError};
+use pointlight_gmm::{FitParams, GaussianMixture, GmmError, Init, IterationReport};
 use pointlight_skeleton::{Pose, Sequence};
 use serde::{Deserialize, Serialize};
 
@@ -27,6 +27,8 @@ pub struct TrainParams {
     pub max_iter: usize,
     /// EM restarts per GMM; the best is kept.
     pub n_init: usize,
+    /// Lloyd iterations of the k-means initialisation (which stops early at `tolerance`).
+    pub kmeans_iter: usize,
     /// Add the left-right mirror image of every training pose.
     pub mirror: bool,
     /// Keep every `frame_step`-th frame of each sequence (neighbouring 60 fps frames are near duplicates).
@@ -44,6 +46,7 @@ impl Default for TrainParams {
             tolerance: 1e-4,
             max_iter: 200,
             n_init: 1,
+            kmeans_iter: 100,
             mirror: true,
             frame_step: 2,
             reg_covar: 1e-4,
@@ -165,9 +168,9 @@ pub fn train(sequences: &[Sequence], params: &TrainParams, progress: &mut dyn Fn
             max_iter: params.max_iter,
             n_init: params.n_init,
             reg_covar: params.reg_covar,
-            ..FitParams::default()
+            init: Init::KMeans { max_iter: params.kmeans_iter, tol: params.tolerance },
         };
-        let report = pointlight_gmm::fit(&data, dim, &fit_params, &mut |it: &pointlight_gmm::IterationReport| {
+        let report = pointlight_gmm::fit(&data, dim, &fit_params, &mut |it: IterationReport| {
             progress(TrainEvent::Iteration {
                 term,
                 restart: it.restart,
@@ -238,5 +241,86 @@ impl Prior {
     pub fn with_held_out(mut self, held_out: crate::model::HeldOut) -> Prior {
         self.info.held_out = Some(held_out);
         self
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::features::tests::{dyadic_pose, rotation, transform};
+
+    /// A walking-like synthetic sequence: limbs swing, the body turns, heights vary.
+    pub(crate) fn synthetic_sequence(frames: usize, phase: f64) -> Sequence {
+        let base = dyadic_pose(1);
+        let frames = (0..frames)
+            .map(|i| {
+                let t = i as f64 * 0.07 + phase;
+                let mut p = base.points;
+                for (j, point) in p.iter_mut().enumerate().skip(2) {
+                    if j < 6 || j >= 8 {
+                        let swing = (t + j as f64).sin() * 0.15;
+                        point[2] += swing;
+                        point[0] += (t * 0.5 + j as f64).cos() * 0.05;
+                    }
+                }
+                let pose = Pose::new(p);
+                transform(&pose, rotation([1.0, 0.0, (t * 0.3).sin(), 0.0]), [t, 0.0, 0.0])
+            })
+            .collect();
+        Sequence { fps: 60.0, frames }
+    }
+
+    fn small_params() -> TrainParams {
+        TrainParams { components: 3, coupling_components: 2, frame_step: 1, mirror: false, ..TrainParams::default() }
+    }
+
+    #[test]
+    fn training_is_deterministic_and_its_likelihood_matches_evaluation() {
+        let data = [synthetic_sequence(300, 0.0), synthetic_sequence(200, 1.0)];
+        let mut iterations = 0;
+        let a = train(&data, &small_params(), &mut |e| iterations += matches!(e, TrainEvent::Iteration { .. }) as usize).unwrap();
+        let b = train(&data, &small_params(), &mut |_| {}).unwrap();
+        assert!(iterations > 0);
+        assert_eq!(a.prior.to_bytes(), b.prior.to_bytes(), "same data and seed must give the same bytes");
+        assert_eq!(a.report.poses, 500);
+        // The EM's reported mean log-likelihood is the mean of our per-pose scores (the engine's
+        // fast scorer rounds differently from the scalar reference, hence the relative 1e-6).
+        let (ll, n) = evaluate(&a.prior, &data).unwrap();
+        assert_eq!(n, 500);
+        let fit = a.prior.info().train_log_likelihood;
+        for (x, y) in [(ll.upper, fit.upper), (ll.lower, fit.lower), (ll.coupling, fit.coupling), (ll.total, fit.total)] {
+            assert!((x - y).abs() < 1e-6 * y.abs().max(1.0), "{x} vs {y}");
+        }
+        let pose = data[0].frames[10];
+        let direct: f64 = a.prior.log_prior(&pose);
+        assert!((direct - (a.prior.upper_term(&pose) + a.prior.lower_term(&pose) + a.prior.coupling_term(&pose))).abs() < 1e-12);
+    }
+
+    #[test]
+    fn mirroring_and_subsampling_count_poses_and_bones_use_originals() {
+        let data = [synthetic_sequence(101, 0.0)];
+        let params = TrainParams { mirror: true, frame_step: 2, ..small_params() };
+        let trained = train(&data, &params, &mut |_| {}).unwrap();
+        assert_eq!(trained.report.source_poses, 51);
+        assert_eq!(trained.report.poses, 102);
+        let kept: Vec<Pose> = data[0].frames.iter().step_by(2).copied().collect();
+        assert_eq!(trained.prior.bone_lengths(), &BoneLengths::from_poses(kept.iter()).unwrap());
+        assert_eq!(trained.prior.info().training, params);
+    }
+
+    #[test]
+    fn bad_input_is_an_error_not_a_panic() {
+        let mut data = synthetic_sequence(20, 0.0);
+        assert!(matches!(train(&[], &small_params(), &mut |_| {}), Err(TrainError::NoPoses)));
+        let zero = TrainParams { frame_step: 0, ..small_params() };
+        assert!(matches!(train(&[data.clone()], &zero, &mut |_| {}), Err(TrainError::Params(_))));
+        // Degenerate frames are dropped and counted.
+        data.frames[3].points[0] = [f64::NAN; 3];
+        let trained = train(&[data.clone()], &small_params(), &mut |_| {}).unwrap();
+        assert_eq!(trained.report.dropped_poses, 1);
+        // More components than poses: the EM's error, naming the term.
+        let few = TrainParams { components: 50, ..small_params() };
+        let e = train(&[data], &few, &mut |_| {}).err().unwrap().to_string();
+        assert!(e.contains("upper"), "{e}");
     }
 }
