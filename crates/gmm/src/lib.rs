@@ -1,9 +1,22 @@
 //! Gaussian mixtures with full covariances, fitted by EM on faer.
 //!
-//! Contract used by the rest of the workspace (the EM engine behind `fit` is being built):
 //! - [`GaussianMixture::from_parts`] / accessors: the model as plain arrays, so that the
 //!   model-format module (in `pointlight-prior`) owns the byte layout;
-//! - [`GaussianMixture::log_density`]: log p(x) for one vector.
+//! - [`GaussianMixture::log_density`]: log p(x) for one vector (the plain reference);
+//! - [`GaussianMixture::log_density_batch`]: the fast scorer for many vectors;
+//! - [`fit`] with [`FitParams`]: deterministic, parallel EM (see `em.rs` for the algorithm);
+//! - the same through linfa's `Fit` / `PredictInplace` traits (`linfa_impl.rs`).
+
+mod batch;
+mod em;
+mod kernel;
+mod kmeans;
+mod linalg;
+mod linfa_impl;
+mod simd;
+
+pub use em::{fit, FitParams, FitReport, Init, IterationReport, RestartReport};
+pub use linfa_impl::{GmmParams, ValidFitParams};
 
 /// A mixture of `K` full-covariance Gaussians in `D` dimensions.
 #[derive(Clone, Debug, PartialEq)]
@@ -12,9 +25,14 @@ pub struct GaussianMixture {
     weights: Vec<f64>,
     means: Vec<f64>,
     covariances: Vec<f64>,
-    /// Per component: lower Cholesky factor of the covariance (row-major D × D) and log normaliser.
+    /// Per component: lower Cholesky factor L of the covariance (row-major D × D) and log normaliser
+    /// (log weight included).
     cholesky: Vec<f64>,
     log_norm: Vec<f64>,
+    /// Per component: L⁻¹ (row-major, lower), so that the whitened vector is L⁻¹ (x − μ).
+    inverse_cholesky: Vec<f64>,
+    /// Single-precision tables of the batch scorer (derived, compared along with the rest).
+    batch: batch::Tables,
 }
 
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -25,6 +43,20 @@ pub enum GmmError {
     NotPositiveDefinite(usize),
     #[error("weights must be positive and sum to 1 (sum is {0})")]
     Weights(f64),
+    #[error("no data to fit")]
+    EmptyData,
+    #[error("row {row}, column {column}: value {value} is not finite")]
+    NotFinite { row: usize, column: usize, value: f64 },
+    #[error("{components} components need at least as many samples, got {samples}")]
+    TooFewSamples { components: usize, samples: usize },
+    #[error("invalid parameter: {0}")]
+    InvalidParam(String),
+}
+
+impl From<linfa::Error> for GmmError {
+    fn from(e: linfa::Error) -> Self {
+        GmmError::InvalidParam(e.to_string())
+    }
 }
 
 impl GaussianMixture {
@@ -42,32 +74,22 @@ impl GaussianMixture {
         if weights.iter().any(|w| !(*w > 0.0)) || (sum - 1.0).abs() > 1e-9 {
             return Err(GmmError::Weights(sum));
         }
-        let mut cholesky = vec![0.0; k * dim * dim];
+        if means.iter().any(|m| !m.is_finite()) {
+            return Err(GmmError::Shape("means must be finite".into()));
+        }
+        let dd = dim * dim;
+        let mut cholesky = vec![0.0; k * dd];
+        let mut inverse_cholesky = vec![0.0; k * dd];
         let mut log_norm = vec![0.0; k];
         for c in 0..k {
-            let cov = &covariances[c * dim * dim..(c + 1) * dim * dim];
-            let l = &mut cholesky[c * dim * dim..(c + 1) * dim * dim];
-            let mut log_det = 0.0;
-            for i in 0..dim {
-                for j in 0..=i {
-                    let mut s = cov[i * dim + j];
-                    for p in 0..j {
-                        s -= l[i * dim + p] * l[j * dim + p];
-                    }
-                    if i == j {
-                        if !(s > 0.0) || !s.is_finite() {
-                            return Err(GmmError::NotPositiveDefinite(c));
-                        }
-                        l[i * dim + i] = s.sqrt();
-                        log_det += 2.0 * l[i * dim + i].ln();
-                    } else {
-                        l[i * dim + j] = s / l[j * dim + j];
-                    }
-                }
-            }
+            let l = &mut cholesky[c * dd..(c + 1) * dd];
+            let log_det = linalg::cholesky_lower(&covariances[c * dd..(c + 1) * dd], dim, l)
+                .ok_or(GmmError::NotPositiveDefinite(c))?;
+            linalg::invert_lower(l, dim, &mut inverse_cholesky[c * dd..(c + 1) * dd]);
             log_norm[c] = weights[c].ln() - 0.5 * (dim as f64 * (2.0 * std::f64::consts::PI).ln() + log_det);
         }
-        Ok(GaussianMixture { dim, weights, means, covariances, cholesky, log_norm })
+        let batch = batch::Tables::new(dim, &weights, &means, &inverse_cholesky, &log_norm);
+        Ok(GaussianMixture { dim, weights, means, covariances, cholesky, log_norm, inverse_cholesky, batch })
     }
 
     pub fn dim(&self) -> usize {
@@ -93,6 +115,7 @@ impl GaussianMixture {
     }
 
     /// log p(x), through each component's Cholesky factor and a log-sum-exp over components.
+    /// Plain f64 reference: the batch scorer and the EM engine are tested against it.
     pub fn log_density(&self, x: &[f64]) -> f64 {
         let d = self.dim;
         assert_eq!(x.len(), d, "vector has the wrong dimension");
@@ -114,5 +137,84 @@ impl GaussianMixture {
         }
         let max = terms.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
         max + terms.iter().map(|t| (t - max).exp()).sum::<f64>().ln()
+    }
+
+    /// log p(x) for each row of `xs` (n × D, row-major) into `out` (n).
+    ///
+    /// Fast path for scoring many candidates per frame: single precision internally (16 rows per
+    /// AVX-512 vector), data and means centred on the mixture's mean first so that f32 keeps its
+    /// digits; the result agrees with [`Self::log_density`] to about 1e-5 relative to the
+    /// Mahalanobis distance. Panics if `xs.len() != out.len() * D` (a programming error).
+    pub fn log_density_batch(&self, xs: &[f64], out: &mut [f64]) {
+        assert_eq!(xs.len(), out.len() * self.dim, "xs must hold out.len() rows of dim values");
+        self.batch.score(xs, out);
+    }
+
+    /// Index of the component with the largest posterior for `x` (ties: the lowest index).
+    pub fn most_likely_component(&self, x: &[f64]) -> usize {
+        let d = self.dim;
+        let mut best = (f64::NEG_INFINITY, 0);
+        for c in 0..self.n_components() {
+            let li = &self.inverse_cholesky[c * d * d..(c + 1) * d * d];
+            let mu = &self.means[c * d..(c + 1) * d];
+            let maha = linalg::whitened_norm2(li, d, x, mu);
+            let score = self.log_norm[c] - 0.5 * maha;
+            if score > best.0 {
+                best = (score, c);
+            }
+        }
+        best.1
+    }
+
+    pub(crate) fn cholesky(&self) -> &[f64] {
+        &self.cholesky
+    }
+
+    pub(crate) fn inverse_cholesky(&self) -> &[f64] {
+        &self.inverse_cholesky
+    }
+
+    pub(crate) fn log_norm(&self) -> &[f64] {
+        &self.log_norm
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Closed-form 1-D normal density mixture.
+    #[test]
+    fn log_density_matches_closed_form_1d() {
+        let g = GaussianMixture::from_parts(1, vec![0.3, 0.7], vec![-1.0, 2.0], vec![0.25, 4.0]).unwrap();
+        for &x in &[-3.0, -1.0, 0.0, 0.5, 2.0, 7.0] {
+            let n = |m: f64, v: f64| (-(x - m) * (x - m) / (2.0 * v)).exp() / (2.0 * std::f64::consts::PI * v).sqrt();
+            let expected = (0.3 * n(-1.0, 0.25) + 0.7 * n(2.0, 4.0)).ln();
+            assert!((g.log_density(&[x]) - expected).abs() < 1e-12, "x = {x}");
+        }
+    }
+
+    /// Closed-form 2-D correlated Gaussian: det and inverse written out by hand.
+    #[test]
+    fn log_density_matches_closed_form_2d() {
+        let (a, b, c) = (2.0, 0.6, 1.0); // covariance [[a, b], [b, c]]
+        let g = GaussianMixture::from_parts(2, vec![1.0], vec![1.0, -1.0], vec![a, b, b, c]).unwrap();
+        let det = a * c - b * b;
+        for &(x, y) in &[(0.0, 0.0), (1.0, -1.0), (3.0, 2.0), (-2.0, 0.5)] {
+            let (dx, dy) = (x - 1.0, y + 1.0);
+            let q = (c * dx * dx - 2.0 * b * dx * dy + a * dy * dy) / det;
+            let expected = -0.5 * q - (2.0 * std::f64::consts::PI).ln() - 0.5 * det.ln();
+            assert!((g.log_density(&[x, y]) - expected).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn from_parts_rejects_bad_input() {
+        assert!(matches!(GaussianMixture::from_parts(2, vec![1.0], vec![0.0], vec![1.0; 4]), Err(GmmError::Shape(_))));
+        assert!(matches!(GaussianMixture::from_parts(1, vec![0.5], vec![0.0], vec![1.0]), Err(GmmError::Weights(_))));
+        assert_eq!(
+            GaussianMixture::from_parts(2, vec![1.0], vec![0.0, 0.0], vec![1.0, 2.0, 2.0, 1.0]),
+            Err(GmmError::NotPositiveDefinite(0))
+        );
     }
 }

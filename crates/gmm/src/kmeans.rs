@@ -1,0 +1,206 @@
+//! Initialisation: k-means++ seeding, optional Lloyd iterations, then a mixture from the hard
+//! assignment (weights = cluster shares, means and covariances of each cluster, plus the floor).
+//!
+//! All passes use the same fixed-block parallel scheme as the EM pass, so initialisation is as
+//! deterministic as EM. Distances to all centres of a chunk are one faer matmul (x·cᵀ) on data
+//! centred on the global mean (the ‖x‖² − 2x·c + ‖c‖² expansion then has no large cancellation).
+
+use crate::kernel::{block_count, block_rows, for_each_block, per_thread, CHUNK};
+use crate::{em::regularised_mixture, GaussianMixture, Init};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+struct Workspace {
+    /// C × D, column-major, centred rows.
+    xt: Vec<f64>,
+    /// C × K, column-major, x·cᵀ.
+    g: Vec<f64>,
+}
+
+#[derive(Clone)]
+struct Slot {
+    counts: Vec<f64>,
+    /// K × D: Σ (x − c) over each cluster.
+    sums: Vec<f64>,
+    /// K × D × D: Σ (x − c)(x − c)ᵀ (final pass only).
+    second: Vec<f64>,
+    inertia: f64,
+}
+
+/// Builds the initial mixture for one restart.
+pub(crate) fn initial_mixture(
+    data: &[f64],
+    dim: usize,
+    k: usize,
+    init: &Init,
+    reg_covar: f64,
+    centre: &[f64],
+    rng: &mut ChaCha8Rng,
+) -> GaussianMixture {
+    let n = data.len() / dim;
+    let mut centres = plus_plus(data, dim, k, rng);
+    let workspaces = per_thread(|| Workspace { xt: vec![0.0; CHUNK * dim], g: vec![0.0; CHUNK * k] });
+    let mut slots = vec![
+        Slot { counts: vec![0.0; k], sums: vec![0.0; k * dim], second: Vec::new(), inertia: 0.0 };
+        block_count(n)
+    ];
+    if let Init::KMeans { max_iter, tol } = *init {
+        let mut previous = f64::INFINITY;
+        for _ in 0..max_iter {
+            let total = assign(data, dim, &centres, centre, &mut slots, &workspaces);
+            for c in 0..k {
+                if total.counts[c] > 0.0 {
+                    for p in 0..dim {
+                        centres[c * dim + p] += total.sums[c * dim + p] / total.counts[c];
+                    }
+                }
+            }
+            if (previous - total.inertia).abs() <= tol * total.inertia {
+                break;
+            }
+            previous = total.inertia;
+        }
+    }
+    slots.iter_mut().for_each(|s| s.second = vec![0.0; k * dim * dim]);
+    let total = assign(data, dim, &centres, centre, &mut slots, &workspaces);
+    let mut means = centres.clone();
+    let mut covariances = vec![0.0; k * dim * dim];
+    for c in 0..k {
+        let count = total.counts[c].max(1.0);
+        let delta: Vec<f64> = (0..dim).map(|p| total.sums[c * dim + p] / count).collect();
+        for p in 0..dim {
+            means[c * dim + p] += delta[p];
+            for q in 0..dim {
+                covariances[c * dim * dim + p * dim + q] =
+                    total.second[c * dim * dim + p * dim + q] / count - delta[p] * delta[q];
+            }
+        }
+    }
+    regularised_mixture(dim, &total.counts, means, covariances, reg_covar)
+}
+
+/// k-means++ seeding: each new centre drawn with probability ∝ squared distance to the nearest
+/// centre so far. Distances and their per-block sums are updated in parallel, drawn sequentially.
+fn plus_plus(data: &[f64], dim: usize, k: usize, rng: &mut ChaCha8Rng) -> Vec<f64> {
+    let n = data.len() / dim;
+    let rows = block_rows(n);
+    let mut centres = Vec::with_capacity(k * dim);
+    let first = rng.gen_range(0..n);
+    centres.extend_from_slice(&data[first * dim..(first + 1) * dim]);
+    let mut dist2 = vec![f64::INFINITY; n];
+    let mut block_sums = vec![0.0; block_count(n)];
+    let workspaces = per_thread(|| ());
+    for _ in 1..k {
+        let newest = &centres[centres.len() - dim..];
+        {
+            let mut pairs: Vec<(&mut [f64], &mut f64)> = dist2.chunks_mut(rows).zip(block_sums.iter_mut()).collect();
+            for_each_block(data, dim, &mut pairs, &workspaces, |block, _, (dist, sum)| {
+                for (x, dv) in block.chunks_exact(dim).zip(dist.iter_mut()) {
+                    let d: f64 = x.iter().zip(newest).map(|(a, b)| (a - b) * (a - b)).sum();
+                    *dv = dv.min(d);
+                }
+                **sum = dist.iter().sum();
+            });
+        }
+        let total: f64 = block_sums.iter().sum();
+        let chosen = if total > 0.0 {
+            let mut u = rng.gen::<f64>() * total;
+            let mut block = block_sums.len() - 1;
+            for (b, &s) in block_sums.iter().enumerate() {
+                if u < s {
+                    block = b;
+                    break;
+                }
+                u -= s;
+            }
+            let start = block * rows;
+            let slice = &dist2[start..(start + rows).min(n)];
+            let mut index = start + slice.len() - 1;
+            for (i, &dv) in slice.iter().enumerate() {
+                if u < dv {
+                    index = start + i;
+                    break;
+                }
+                u -= dv;
+            }
+            index
+        } else {
+            // Every row coincides with a centre already: any row will do.
+            rng.gen_range(0..n)
+        };
+        centres.extend_from_slice(&data[chosen * dim..(chosen + 1) * dim]);
+    }
+    centres
+}
+
+/// Assigns each row to its nearest centre and accumulates per-cluster statistics (second moments
+/// only when the slots have room for them); returns the statistics summed in block order.
+fn assign(
+    data: &[f64],
+    dim: usize,
+    centres: &[f64],
+    centre: &[f64],
+    slots: &mut [Slot],
+    workspaces: &[std::sync::Mutex<Workspace>],
+) -> Slot {
+    let k = centres.len() / dim;
+    // Centred centres, D × K column-major, and their squared norms.
+    let ct: Vec<f64> = (0..k * dim).map(|i| centres[i] - centre[i % dim]).collect();
+    let norms: Vec<f64> = ct.chunks_exact(dim).map(|c| c.iter().map(|v| v * v).sum()).collect();
+    for_each_block(data, dim, slots, workspaces, |block, ws, slot| {
+        slot.counts.fill(0.0);
+        slot.sums.fill(0.0);
+        slot.second.fill(0.0);
+        slot.inertia = 0.0;
+        let with_second = !slot.second.is_empty();
+        for rows in block.chunks(CHUNK * dim) {
+            let c = rows.len() / dim;
+            for p in 0..dim {
+                for i in 0..c {
+                    ws.xt[p * c + i] = rows[i * dim + p] - centre[p];
+                }
+            }
+            matmul(
+                MatMut::from_column_major_slice_mut(&mut ws.g[..c * k], c, k),
+                Accum::Replace,
+                MatRef::from_column_major_slice(&ws.xt[..c * dim], c, dim),
+                MatRef::from_column_major_slice(&ct, dim, k),
+                1.0,
+                Par::Seq,
+            );
+            for (i, x) in rows.chunks_exact(dim).enumerate() {
+                let mut best = (f64::INFINITY, 0);
+                for j in 0..k {
+                    let d = norms[j] - 2.0 * ws.g[j * c + i];
+                    if d < best.0 {
+                        best = (d, j);
+                    }
+                }
+                let j = best.1;
+                let xn: f64 = (0..dim).map(|p| ws.xt[p * c + i] * ws.xt[p * c + i]).sum();
+                slot.inertia += (xn + best.0).max(0.0);
+                slot.counts[j] += 1.0;
+                let cj = &centres[j * dim..(j + 1) * dim];
+                for p in 0..dim {
+                    let dp = x[p] - cj[p];
+                    slot.sums[j * dim + p] += dp;
+                    if with_second {
+                        for q in 0..dim {
+                            slot.second[(j * dim + p) * dim + q] += dp * (x[q] - cj[q]);
+                        }
+                    }
+                }
+            }
+        }
+    });
+    let mut total = slots[0].clone();
+    for slot in &slots[1..] {
+        total.counts.iter_mut().zip(&slot.counts).for_each(|(a, b)| *a += b);
+        total.sums.iter_mut().zip(&slot.sums).for_each(|(a, b)| *a += b);
+        total.second.iter_mut().zip(&slot.second).for_each(|(a, b)| *a += b);
+        total.inertia += slot.inertia;
+    }
+    total
+}

@@ -1,0 +1,112 @@
+//! Runtime CPU-feature dispatch and a vectorisable `exp`.
+//!
+//! The crate is built for baseline x86-64 (SSE2), so the element-wise loops of the hot paths
+//! (Mahalanobis sums, log-sum-exp, scaling by responsibilities) are run inside a function
+//! compiled with AVX-512 or AVX2+FMA when the CPU has them: the loops are `#[inline(always)]`
+//! and get inlined into the feature-enabled caller, where LLVM vectorises them.
+
+/// Runs `f` inside a function compiled for the best instruction set this CPU supports.
+#[inline]
+pub(crate) fn dispatch<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma,bmi2")]
+        unsafe fn avx512<R>(f: impl FnOnce() -> R) -> R {
+            f()
+        }
+        #[target_feature(enable = "avx2,fma,bmi2")]
+        unsafe fn avx2<R>(f: impl FnOnce() -> R) -> R {
+            f()
+        }
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512dq")
+            && std::arch::is_x86_feature_detected!("avx512vl")
+        {
+            // SAFETY: the features were detected on this CPU just above.
+            return unsafe { avx512(f) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: as above.
+            return unsafe { avx2(f) };
+        }
+    }
+    f()
+}
+
+/// e^x for x ≤ 0 (log-sum-exp only exponentiates `value - max`), relative error below 4e-16 (two ulps);
+/// arguments below -708 are clamped there (e^-708 ≈ 3e-308, negligible next to the max term, which is 1). Branch-free so that loops over it vectorise: Cody-Waite reduction
+/// x = n ln2 + r with |r| ≤ ln2/2, a degree-12 Taylor polynomial for e^r, 2^n from the exponent bits.
+#[inline(always)]
+pub(crate) fn exp_neg(x: f64) -> f64 {
+    const LN2_HI: f64 = 6.931_471_803_691_238_164_9e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+    let x = x.max(-708.0);
+    let n = (x * std::f64::consts::LOG2_E).round();
+    let r = (x - n * LN2_HI) - n * LN2_LO;
+    let mut p = 1.0 / 479_001_600.0;
+    p = p * r + 1.0 / 39_916_800.0;
+    p = p * r + 1.0 / 3_628_800.0;
+    p = p * r + 1.0 / 362_880.0;
+    p = p * r + 1.0 / 40_320.0;
+    p = p * r + 1.0 / 5_040.0;
+    p = p * r + 1.0 / 720.0;
+    p = p * r + 1.0 / 120.0;
+    p = p * r + 1.0 / 24.0;
+    p = p * r + 1.0 / 6.0;
+    p = p * r + 0.5;
+    p = p * r + 1.0;
+    p = p * r + 1.0;
+    // n is in [-1022, 0]: 2^n is a normal number built directly from its biased exponent.
+    let scale = f64::from_bits(((n as i64 + 1023) as u64) << 52);
+    p * scale
+}
+
+/// f32 version of [`exp_neg`] for the single-precision batch scorer: relative error below 2e-7,
+/// arguments clamped at -87.
+#[inline(always)]
+pub(crate) fn exp_neg_f32(x: f32) -> f32 {
+    const LN2_HI: f32 = 0.693_359_375;
+    const LN2_LO: f32 = -2.121_944_4e-4;
+    let x = x.max(-87.0);
+    let n = (x * std::f32::consts::LOG2_E).round();
+    let r = (x - n * LN2_HI) - n * LN2_LO;
+    let mut p = 1.0 / 5040.0;
+    p = p * r + 1.0 / 720.0;
+    p = p * r + 1.0 / 120.0;
+    p = p * r + 1.0 / 24.0;
+    p = p * r + 1.0 / 6.0;
+    p = p * r + 0.5;
+    p = p * r + 1.0;
+    p = p * r + 1.0;
+    let scale = f32::from_bits(((n as i32 + 127) as u32) << 23);
+    p * scale
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exp_matches_std_over_the_log_sum_exp_range() {
+        let mut worst = 0.0f64;
+        for i in 0..=200_000 {
+            let x = -700.0 * i as f64 / 200_000.0;
+            let rel = (exp_neg(x) - x.exp()).abs() / x.exp();
+            worst = worst.max(rel);
+        }
+        assert!(worst < 4e-16, "worst relative error {worst}");
+        assert_eq!(exp_neg(-1000.0), exp_neg(-708.0));
+        assert_eq!(exp_neg(0.0), 1.0);
+    }
+
+    #[test]
+    fn exp_f32_matches_std() {
+        let mut worst = 0.0f64;
+        for i in 0..=100_000 {
+            let x = -80.0 * i as f32 / 100_000.0;
+            let exact = (x as f64).exp();
+            worst = worst.max((exp_neg_f32(x) as f64 - exact).abs() / exact);
+        }
+        assert!(worst < 2e-7, "worst relative error {worst}");
+    }
+}
