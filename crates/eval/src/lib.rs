@@ -1,0 +1,9 @@
+//! Held-out evaluation of pointlight.
+//!
+//! Real motion of a subject the prior never saw is projected through synthetic cameras with
+//! click noise, lifted back to 3D by `pointlight-lift`, and compared with the truth. Every
+//! number of `docs/eval.md` comes from the metrics of this crate, including those of the
+//! external learned baseline (whose predictions are read back and scored here).
+
+pub mod camera;
+pub mod metrics;
