@@ -1,0 +1,218 @@
+//! Coordination: the proximal-to-distal order of peak speeds in each limb, and left-right
+//! symmetry from the cross-correlation of the two sides' signals.
+
+use crate::kinematics::{Angle, Kinematics};
+use pointlight_skeleton::Joint;
+use serde::Serialize;
+
+/// A limb as a kinetic chain, proximal joint first.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Limb {
+    LeftArm,
+    RightArm,
+    LeftLeg,
+    RightLeg,
+}
+
+impl Limb {
+    pub const ALL: [Limb; 4] = [Limb::LeftArm, Limb::RightArm, Limb::LeftLeg, Limb::RightLeg];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Limb::LeftArm => "left_arm",
+            Limb::RightArm => "right_arm",
+            Limb::LeftLeg => "left_leg",
+            Limb::RightLeg => "right_leg",
+        }
+    }
+
+    pub fn chain(self) -> [Joint; 3] {
+        use Joint::*;
+        match self {
+            Limb::LeftArm => [LeftShoulder, LeftElbow, LeftWrist],
+            Limb::RightArm => [RightShoulder, RightElbow, RightWrist],
+            Limb::LeftLeg => [LeftHip, LeftKnee, LeftAnkle],
+            Limb::RightLeg => [RightHip, RightKnee, RightAnkle],
+        }
+    }
+}
+
+/// When each joint of a limb reaches its peak speed around the distal joint's peak.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PeakSequence {
+    pub limb: &'static str,
+    /// The chain's joints, proximal first, with the frame and time of their peak and the speed.
+    pub peaks: Vec<JointPeak>,
+    /// Joint names sorted by the time of their peak.
+    pub order: Vec<&'static str>,
+    /// Time from each joint's peak to the next joint's peak along the chain (s).
+    pub lags_s: Vec<f64>,
+    /// True when the peaks come in chain order, proximal to distal.
+    pub proximal_to_distal: bool,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct JointPeak {
+    pub joint: &'static str,
+    pub frame: usize,
+    pub time_s: f64,
+    pub speed_m_s: f64,
+}
+
+/// Peaks are looked for within this many seconds of the distal joint's overall peak, so that in
+/// a long clip the shoulder's peak belongs to the same throw (or stride) as the wrist's.
+pub const PEAK_WINDOW_S: f64 = 0.5;
+
+pub fn peak_sequence(kinematics: &Kinematics, limb: Limb) -> PeakSequence {
+    let chain = limb.chain();
+    let distal = kinematics.speed_series(chain[2]);
+    let centre = argmax(&distal, 0, distal.len());
+    let half = (PEAK_WINDOW_S * kinematics.fps).round() as usize;
+    let (from, to) = (centre.saturating_sub(half), (centre + half + 1).min(distal.len()));
+    let peaks: Vec<JointPeak> = chain
+        .iter()
+        .map(|&joint| {
+            let series = kinematics.speed_series(joint);
+            let frame = argmax(&series, from, to);
+            JointPeak { joint: joint.name(), frame, time_s: kinematics.time(frame), speed_m_s: series[frame] }
+        })
+        .collect();
+    let mut sorted: Vec<&JointPeak> = peaks.iter().collect();
+    sorted.sort_by_key(|p| p.frame);
+    let lags_s = peaks.windows(2).map(|w| w[1].time_s - w[0].time_s).collect();
+    let proximal_to_distal = peaks.windows(2).all(|w| w[0].frame <= w[1].frame);
+    PeakSequence { limb: limb.name(), order: sorted.iter().map(|p| p.joint).collect(), peaks, lags_s, proximal_to_distal }
+}
+
+/// First index of the largest value in `values[from..to]` (`from` when the range is empty).
+fn argmax(values: &[f64], from: usize, to: usize) -> usize {
+    (from..to).fold(from, |best, i| if values[i] > values[best] { i } else { best })
+}
+
+/// The best-matching shift between a left and a right signal.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Symmetry {
+    pub pair: String,
+    /// Positive when the right side lags the left (frames, and seconds).
+    pub lag_frames: i64,
+    pub lag_s: f64,
+    /// Pearson correlation at that lag, and with no lag (1 = the same curve).
+    pub correlation_at_lag: f64,
+    pub correlation_at_zero: f64,
+}
+
+/// Lags up to this fraction of the clip are searched, so that each correlation has at least
+/// half of the samples behind it.
+const MAX_LAG_FRACTION: f64 = 0.5;
+
+/// Cross-correlates `left` and `right` (Pearson over the overlap at each lag, |lag| ≤ half the
+/// clip) and keeps the lag of the highest correlation.
+pub fn symmetry(pair: &str, left: &[f64], right: &[f64], fps: f64) -> Symmetry {
+    let n = left.len().min(right.len());
+    let max_lag = ((n as f64 * MAX_LAG_FRACTION) as i64).max(0);
+    let mut best = (0_i64, f64::NEG_INFINITY);
+    for lag in -max_lag..=max_lag {
+        let r = lagged_correlation(left, right, lag);
+        if r > best.1 {
+            best = (lag, r);
+        }
+    }
+    Symmetry {
+        pair: pair.to_string(),
+        lag_frames: best.0,
+        lag_s: best.0 as f64 / fps,
+        correlation_at_lag: best.1,
+        correlation_at_zero: lagged_correlation(left, right, 0),
+    }
+}
+
+/// Pearson correlation of `left[t]` with `right[t + lag]` over the samples where both exist;
+/// 0 when either side is constant there.
+pub fn lagged_correlation(left: &[f64], right: &[f64], lag: i64) -> f64 {
+    let n = left.len().min(right.len()) as i64;
+    let (start, end) = (0.max(-lag), n.min(n - lag));
+    if end - start < 2 {
+        return 0.0;
+    }
+    let pairs = || (start..end).map(|t| (left[t as usize], right[(t + lag) as usize]));
+    let count = (end - start) as f64;
+    let (mean_l, mean_r) = pairs().fold((0.0, 0.0), |(a, b), (l, r)| (a + l, b + r));
+    let (mean_l, mean_r) = (mean_l / count, mean_r / count);
+    let (mut slr, mut sll, mut srr) = (0.0, 0.0, 0.0);
+    for (l, r) in pairs() {
+        let (dl, dr) = (l - mean_l, r - mean_r);
+        slr += dl * dr;
+        sll += dl * dl;
+        srr += dr * dr;
+    }
+    if sll <= 1e-300 || srr <= 1e-300 {
+        0.0
+    } else {
+        slr / (sll * srr).sqrt()
+    }
+}
+
+/// Everything the report says about coordination.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Coordination {
+    pub peak_window_s: f64,
+    pub sequences: Vec<PeakSequence>,
+    /// Arms and legs, from the wrist and ankle speeds and from the elbow and knee flexion.
+    pub symmetry: Vec<Symmetry>,
+}
+
+pub fn coordination(kinematics: &Kinematics) -> Coordination {
+    let sequences = Limb::ALL.iter().map(|&limb| peak_sequence(kinematics, limb)).collect();
+    let fps = kinematics.fps;
+    let speed = |j: Joint| kinematics.speed_series(j);
+    let angle = |a: Angle| kinematics.angle_series(a);
+    let symmetry = vec![
+        symmetry("wrist_speed", &speed(Joint::LeftWrist), &speed(Joint::RightWrist), fps),
+        symmetry("ankle_speed", &speed(Joint::LeftAnkle), &speed(Joint::RightAnkle), fps),
+        symmetry("elbow_flexion", &angle(Angle::LeftElbow), &angle(Angle::RightElbow), fps),
+        symmetry("knee_flexion", &angle(Angle::LeftKnee), &angle(Angle::RightKnee), fps),
+    ];
+    Coordination { peak_window_s: PEAK_WINDOW_S, sequences, symmetry }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_shifted_signal_is_found_at_its_lag() {
+        let fps = 100.0;
+        let signal = |t: f64| (2.0 * t).sin() + 0.5 * (5.3 * t).cos() + 0.2 * (11.0 * t).sin();
+        let left: Vec<f64> = (0..400).map(|i| signal(i as f64 / fps)).collect();
+        // The right side does the same 0.23 s later.
+        let right: Vec<f64> = (0..400).map(|i| signal(i as f64 / fps - 0.23)).collect();
+        let s = symmetry("test", &left, &right, fps);
+        assert_eq!(s.lag_frames, 23);
+        assert!((s.lag_s - 0.23).abs() < 1e-12);
+        assert!(s.correlation_at_lag > 0.999_999);
+        assert!(s.correlation_at_zero < s.correlation_at_lag);
+    }
+
+    #[test]
+    fn lagged_correlation_matches_a_direct_pearson() {
+        let left = [1.0, 3.0, 2.0, 5.0, 4.0, 6.0];
+        let right = [0.0, 2.0, 1.0, 4.0, 7.0, 5.0];
+        // lag 1 pairs left[0..5] with right[1..6].
+        let (l, r) = (&left[..5], &right[1..]);
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let (ml, mr) = (mean(l), mean(r));
+        let cov: f64 = l.iter().zip(r).map(|(a, b)| (a - ml) * (b - mr)).sum();
+        let vl: f64 = l.iter().map(|a| (a - ml).powi(2)).sum();
+        let vr: f64 = r.iter().map(|b| (b - mr).powi(2)).sum();
+        assert!((lagged_correlation(&left, &right, 1) - cov / (vl * vr).sqrt()).abs() < 1e-12);
+        assert_eq!(lagged_correlation(&[1.0, 1.0, 1.0], &right, 0), 0.0);
+    }
+
+    #[test]
+    fn argmax_keeps_the_first_of_equal_peaks_within_the_range() {
+        let v = [0.0, 5.0, 1.0, 5.0, 9.0];
+        assert_eq!(argmax(&v, 0, 4), 1);
+        assert_eq!(argmax(&v, 2, 5), 4);
+        assert_eq!(argmax(&v, 2, 2), 2);
+    }
+}

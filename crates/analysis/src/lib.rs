@@ -1,0 +1,68 @@
+//! Sports analysis of 3D joint motion, for coaches and biomechanists.
+//!
+//! From a pose3d sequence: Savitzky–Golay smoothed velocities and accelerations of every joint
+//! ([`kinematics`]), elbow and knee flexion, a summary of peaks and ranges of motion
+//! ([`summary`]), the proximal-to-distal timing of each limb and left-right symmetry
+//! ([`coordination`]), and with a body mass, segment energies and limb work ([`energy`]).
+//! [`report::write_report`] writes all of it to a folder, with a self-contained HTML page.
+
+pub mod coordination;
+pub mod energy;
+mod html;
+pub mod kinematics;
+pub mod report;
+pub mod savgol;
+pub mod summary;
+mod svg;
+mod vec3;
+
+pub use coordination::{Coordination, Limb};
+pub use energy::Energetics;
+pub use kinematics::{Angle, Kinematics};
+pub use report::{write_report, ReportError};
+pub use savgol::{SavGol, SavGolError};
+pub use summary::Summary;
+
+use pointlight_skeleton::pose3d::Document;
+
+/// Everything computed from one sequence.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Analysis {
+    /// The input frame numbers (pose3d `frame`), one per analysed frame.
+    pub frame_numbers: Vec<u64>,
+    pub kinematics: Kinematics,
+    pub summary: Summary,
+    pub coordination: Coordination,
+    pub energetics: Option<Energetics>,
+}
+
+/// What to compute.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Options {
+    pub filter: SavGol,
+    /// Body mass in kilograms; energies and work are computed only when it is given.
+    pub body_mass_kg: Option<f64>,
+}
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum AnalysisError {
+    #[error(transparent)]
+    Filter(#[from] SavGolError),
+    #[error("body mass must be a positive number of kilograms, got {0}")]
+    Mass(f64),
+}
+
+/// Analyses a pose3d document (world or camera frame: both are y up, which the potential
+/// energy relies on).
+pub fn analyze(document: &Document, options: Options) -> Result<Analysis, AnalysisError> {
+    if let Some(mass) = options.body_mass_kg {
+        if !(mass.is_finite() && mass > 0.0) {
+            return Err(AnalysisError::Mass(mass));
+        }
+    }
+    let kinematics = Kinematics::compute(&document.to_sequence(), options.filter)?;
+    let summary = summary::summarize(&kinematics);
+    let coordination = coordination::coordination(&kinematics);
+    let energetics = options.body_mass_kg.map(|mass| energy::energetics(&kinematics, mass));
+    Ok(Analysis { frame_numbers: document.frames.iter().map(|f| f.frame).collect(), kinematics, summary, coordination, energetics })
+}

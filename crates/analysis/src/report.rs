@@ -1,0 +1,141 @@
+//! The report folder: kinematics JSON, summary tables (CSV and Markdown), coordination and
+//! energy JSON, and the self-contained HTML page. Every file is written atomically.
+
+use crate::kinematics::{Angle, Kinematics};
+use crate::vec3::norm;
+use crate::Analysis;
+use pointlight_skeleton::{write_atomic, Joint, JOINT_COUNT};
+use serde_json::{json, Map, Value};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+pub const KINEMATICS_FILE: &str = "kinematics.json";
+pub const SUMMARY_CSV: &str = "summary.csv";
+pub const SUMMARY_MD: &str = "summary.md";
+pub const COORDINATION_FILE: &str = "coordination.json";
+pub const ENERGY_FILE: &str = "energy.json";
+pub const HTML_FILE: &str = "report.html";
+
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {source}", path.display())]
+pub struct ReportError {
+    pub path: PathBuf,
+    pub source: std::io::Error,
+}
+
+/// Below this speed (m/s) a joint is taken as still and has no direction of travel.
+const STILL_SPEED: f64 = 1e-6;
+
+/// Writes every file of the report into `dir` (created if missing); returns the paths written.
+pub fn write_report(analysis: &Analysis, dir: &Path, source: &str) -> Result<Vec<PathBuf>, ReportError> {
+    std::fs::create_dir_all(dir).map_err(|source| ReportError { path: dir.to_owned(), source })?;
+    let mut written = Vec::new();
+    let mut put = |name: &str, bytes: Vec<u8>| -> Result<(), ReportError> {
+        let path = dir.join(name);
+        write_atomic(&path, |w| w.write_all(&bytes)).map_err(|source| ReportError { path: path.clone(), source })?;
+        written.push(path);
+        Ok(())
+    };
+    let pretty = |v: &Value| serde_json::to_vec_pretty(v).expect("JSON values serialise");
+    put(KINEMATICS_FILE, serde_json::to_vec(&kinematics_json(analysis)).expect("JSON values serialise"))?;
+    put(SUMMARY_CSV, summary_csv(analysis).into_bytes())?;
+    put(SUMMARY_MD, summary_markdown(analysis, source).into_bytes())?;
+    put(COORDINATION_FILE, pretty(&serde_json::to_value(&analysis.coordination).expect("serialisable")))?;
+    if let Some(energetics) = &analysis.energetics {
+        put(ENERGY_FILE, pretty(&serde_json::to_value(energetics).expect("serialisable")))?;
+    }
+    put(HTML_FILE, crate::html::page(analysis, source).into_bytes())?;
+    Ok(written)
+}
+
+fn filter_json(k: &Kinematics) -> Value {
+    json!({"window": k.filter.window, "order": k.filter.order, "method": "Savitzky-Golay least-squares polynomial, shifted windows at the ends"})
+}
+
+/// Per-frame kinematics of every joint and the flexion angles.
+pub fn kinematics_json(analysis: &Analysis) -> Value {
+    let k = &analysis.kinematics;
+    let frames: Vec<Value> = (0..k.frames)
+        .map(|f| {
+            let mut joints = Map::new();
+            for joint in Joint::ALL {
+                let i = f * JOINT_COUNT + joint.index();
+                let (v, speed) = (k.velocities[i], k.speeds[i]);
+                let direction = if speed > STILL_SPEED { json!(v.map(|c| c / speed)) } else { Value::Null };
+                joints.insert(
+                    joint.name().to_string(),
+                    json!({
+                        "position": k.positions[i],
+                        "velocity": v,
+                        "speed": speed,
+                        "acceleration": k.accelerations[i],
+                        "acceleration_magnitude": norm(k.accelerations[i]),
+                        "direction": direction,
+                    }),
+                );
+            }
+            let angles: Map<String, Value> = Angle::ALL.iter().map(|a| (a.name().to_string(), json!(k.angle(f, *a)))).collect();
+            json!({"frame": analysis.frame_numbers[f], "time_s": k.time(f), "joints": joints, "angles": angles})
+        })
+        .collect();
+    json!({
+        "fps": k.fps,
+        "units": {"position": "m", "velocity": "m/s", "speed": "m/s", "acceleration": "m/s^2", "angles": "degrees (0 = straight)"},
+        "savitzky_golay": filter_json(k),
+        "position": "smoothed by the same filter (derivative order 0)",
+        "frames": frames,
+    })
+}
+
+fn summary_csv(analysis: &Analysis) -> String {
+    let mut out = String::from("kind,name,peak,peak_frame,peak_time_s,mean,min,max,range\n");
+    for j in &analysis.summary.joints {
+        let _ = writeln!(out, "speed_m_s,{},{:.4},{},{:.4},{:.4},,,", j.joint, j.peak_speed_m_s, analysis.frame_numbers[j.peak_index], j.peak_time_s, j.mean_speed_m_s);
+    }
+    for a in &analysis.summary.angles {
+        let _ = writeln!(out, "angle_deg,{},,,,{:.2},{:.2},{:.2},{:.2}", a.angle, a.mean_deg, a.min_deg, a.max_deg, a.range_deg);
+    }
+    out
+}
+
+/// The Markdown summary: speeds, ranges of motion, peak sequences, symmetry and energy.
+pub fn summary_markdown(analysis: &Analysis, source: &str) -> String {
+    let k = &analysis.kinematics;
+    let mut out = format!(
+        "# Motion summary: {source}\n\n{} frames at {:.3} fps ({:.2} s). Derivatives: Savitzky-Golay, window {}, order {}.\n\n",
+        k.frames,
+        k.fps,
+        k.frames as f64 / k.fps,
+        k.filter.window,
+        k.filter.order
+    );
+    out.push_str("## Joint speed\n\n| joint | peak (m/s) | at frame | at time (s) | mean (m/s) |\n|---|---:|---:|---:|---:|\n");
+    for j in &analysis.summary.joints {
+        let _ = writeln!(out, "| {} | {:.2} | {} | {:.3} | {:.2} |", j.joint, j.peak_speed_m_s, analysis.frame_numbers[j.peak_index], j.peak_time_s, j.mean_speed_m_s);
+    }
+    out.push_str("\n## Range of motion\n\n| angle | min (°) | max (°) | range (°) | mean (°) |\n|---|---:|---:|---:|---:|\n");
+    for a in &analysis.summary.angles {
+        let _ = writeln!(out, "| {} | {:.1} | {:.1} | {:.1} | {:.1} |", a.angle, a.min_deg, a.max_deg, a.range_deg, a.mean_deg);
+    }
+    let _ = write!(
+        out,
+        "\n## Peak-speed sequence\n\nPeaks within {} s of the distal joint's peak.\n\n| limb | order | lags (ms) | proximal to distal |\n|---|---|---|---|\n",
+        analysis.coordination.peak_window_s
+    );
+    for s in &analysis.coordination.sequences {
+        let lags: Vec<String> = s.lags_s.iter().map(|l| format!("{:+.0}", l * 1e3)).collect();
+        let _ = writeln!(out, "| {} | {} | {} | {} |", s.limb, s.order.join(" → "), lags.join(", "), if s.proximal_to_distal { "yes" } else { "no" });
+    }
+    out.push_str("\n## Left-right symmetry\n\nCross-correlation of the left and right signals; a positive lag means the right side follows the left.\n\n| signal | lag (s) | correlation at lag | correlation at 0 |\n|---|---:|---:|---:|\n");
+    for s in &analysis.coordination.symmetry {
+        let _ = writeln!(out, "| {} | {:+.3} | {:.3} | {:.3} |", s.pair, s.lag_s, s.correlation_at_lag, s.correlation_at_zero);
+    }
+    if let Some(e) = &analysis.energetics {
+        let _ = write!(out, "\n## Energy and work (body mass {} kg)\n\nSegment parameters: {}. {}.\n\n| limb | positive work (J) | negative work (J) | peak mechanical energy (J) |\n|---|---:|---:|---:|\n", e.body_mass_kg, e.table, e.work_definition);
+        for l in &e.limbs {
+            let peak = l.mechanical_energy_j.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let _ = writeln!(out, "| {} | {:.2} | {:.2} | {:.2} |", l.limb, l.positive_work_j, l.negative_work_j, peak);
+        }
+    }
+    out
+}

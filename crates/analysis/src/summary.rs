@@ -1,0 +1,61 @@
+//! Peaks, means and ranges: the numbers a summary table shows.
+
+use crate::kinematics::{Angle, Kinematics};
+use pointlight_skeleton::Joint;
+use serde::Serialize;
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct JointSpeed {
+    pub joint: &'static str,
+    pub peak_speed_m_s: f64,
+    /// Index of the peak in the analysed frames, and its time from the first frame.
+    pub peak_index: usize,
+    pub peak_time_s: f64,
+    pub mean_speed_m_s: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RangeOfMotion {
+    pub angle: &'static str,
+    pub min_deg: f64,
+    pub max_deg: f64,
+    pub range_deg: f64,
+    pub mean_deg: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    pub joints: Vec<JointSpeed>,
+    pub angles: Vec<RangeOfMotion>,
+}
+
+pub fn summarize(kinematics: &Kinematics) -> Summary {
+    let joints = Joint::ALL
+        .iter()
+        .map(|&joint| {
+            let speeds = kinematics.speed_series(joint);
+            let (peak_index, peak) = speeds.iter().copied().enumerate().fold((0, f64::NEG_INFINITY), |best, (i, v)| if v > best.1 { (i, v) } else { best });
+            JointSpeed {
+                joint: joint.name(),
+                peak_speed_m_s: peak,
+                peak_index,
+                peak_time_s: kinematics.time(peak_index),
+                mean_speed_m_s: mean(&speeds),
+            }
+        })
+        .collect();
+    let angles = Angle::ALL
+        .iter()
+        .map(|&angle| {
+            let values = kinematics.angle_series(angle);
+            let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+            let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            RangeOfMotion { angle: angle.name(), min_deg: min, max_deg: max, range_deg: max - min, mean_deg: mean(&values) }
+        })
+        .collect();
+    Summary { joints, angles }
+}
+
+fn mean(values: &[f64]) -> f64 {
+    values.iter().sum::<f64>() / values.len().max(1) as f64
+}

@@ -1,0 +1,161 @@
+//! Small SVG charts written by hand: text is plain `<text>` in the page's font, so the report
+//! needs no font files, no plotting runtime and no network.
+
+use std::fmt::Write;
+
+/// One curve of a line chart.
+pub struct Series<'a> {
+    pub name: &'a str,
+    pub colour: &'a str,
+    pub ys: &'a [f64],
+}
+
+const WIDTH: f64 = 760.0;
+const HEIGHT: f64 = 300.0;
+const LEFT: f64 = 64.0;
+const RIGHT: f64 = 150.0;
+const TOP: f64 = 34.0;
+const BOTTOM: f64 = 46.0;
+
+/// "Nice" tick values (1, 2 or 5 × 10^k apart) covering `[lo, hi]`.
+pub fn ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
+    if !(hi > lo) || !lo.is_finite() || !hi.is_finite() {
+        return vec![lo];
+    }
+    let raw = (hi - lo) / target.max(1) as f64;
+    let magnitude = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * magnitude).find(|s| *s >= raw).unwrap_or(10.0 * magnitude);
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    (first..=last).map(|i| i as f64 * step).collect()
+}
+
+fn label(v: f64) -> String {
+    let s = format!("{v:.3}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".to_string() } else { s.to_string() }
+}
+
+struct Frame {
+    x0: f64,
+    x1: f64,
+    y0: f64,
+    y1: f64,
+}
+
+impl Frame {
+    fn x(&self, v: f64) -> f64 {
+        LEFT + (v - self.x0) / (self.x1 - self.x0) * (WIDTH - LEFT - RIGHT)
+    }
+    fn y(&self, v: f64) -> f64 {
+        HEIGHT - BOTTOM - (v - self.y0) / (self.y1 - self.y0) * (HEIGHT - TOP - BOTTOM)
+    }
+}
+
+fn axes(out: &mut String, title: &str, x_label: &str, y_label: &str, frame: &Frame) {
+    let _ = write!(out, r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {WIDTH} {HEIGHT}" width="{WIDTH}" height="{HEIGHT}" role="img" aria-label="{title}">"#);
+    let _ = write!(out, r#"<rect width="{WIDTH}" height="{HEIGHT}" fill="white"/><text x="{}" y="20" font-size="15" font-weight="bold" text-anchor="middle">{title}</text>"#, WIDTH / 2.0);
+    for t in ticks(frame.y0, frame.y1, 5) {
+        let y = frame.y(t);
+        let _ = write!(out, r##"<line x1="{LEFT}" x2="{}" y1="{y:.1}" y2="{y:.1}" stroke="#ddd"/><text x="{}" y="{:.1}" font-size="11" text-anchor="end">{}</text>"##, WIDTH - RIGHT, LEFT - 6.0, y + 4.0, label(t));
+    }
+    for t in ticks(frame.x0, frame.x1, 8) {
+        let x = frame.x(t);
+        let _ = write!(out, r##"<line x1="{x:.1}" x2="{x:.1}" y1="{TOP}" y2="{}" stroke="#eee"/><text x="{x:.1}" y="{}" font-size="11" text-anchor="middle">{}</text>"##, HEIGHT - BOTTOM, HEIGHT - BOTTOM + 16.0, label(t));
+    }
+    let _ = write!(out, r##"<rect x="{LEFT}" y="{TOP}" width="{}" height="{}" fill="none" stroke="#444"/>"##, WIDTH - LEFT - RIGHT, HEIGHT - TOP - BOTTOM);
+    let _ = write!(out, r#"<text x="{}" y="{}" font-size="12" text-anchor="middle">{x_label}</text>"#, LEFT + (WIDTH - LEFT - RIGHT) / 2.0, HEIGHT - 8.0);
+    let _ = write!(out, r#"<text transform="translate(16 {}) rotate(-90)" font-size="12" text-anchor="middle">{y_label}</text>"#, TOP + (HEIGHT - TOP - BOTTOM) / 2.0);
+}
+
+fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    if !lo.is_finite() {
+        (0.0, 1.0)
+    } else if hi - lo < 1e-9 {
+        (lo - 0.5, hi + 0.5)
+    } else {
+        (lo, hi)
+    }
+}
+
+/// A line chart of `series` sampled at `xs`, with a legend on the right.
+pub fn line_chart(title: &str, x_label: &str, y_label: &str, xs: &[f64], series: &[Series]) -> String {
+    let (x0, x1) = range(xs.iter().copied());
+    let (lo, hi) = range(series.iter().flat_map(|s| s.ys.iter().copied()));
+    let pad = 0.05 * (hi - lo);
+    let frame = Frame { x0, x1, y0: if lo >= 0.0 && lo - pad < 0.0 { 0.0 } else { lo - pad }, y1: hi + pad };
+    let mut out = String::new();
+    axes(&mut out, title, x_label, y_label, &frame);
+    for (i, s) in series.iter().enumerate() {
+        let mut points = String::new();
+        for (x, y) in xs.iter().zip(s.ys) {
+            let _ = write!(points, "{:.1},{:.1} ", frame.x(*x), frame.y(*y));
+        }
+        let _ = write!(out, r#"<polyline fill="none" stroke="{}" stroke-width="1.6" points="{}"/>"#, s.colour, points.trim_end());
+        let ly = TOP + 10.0 + 18.0 * i as f64;
+        let lx = WIDTH - RIGHT + 12.0;
+        let _ = write!(out, r#"<line x1="{lx}" x2="{}" y1="{ly}" y2="{ly}" stroke="{}" stroke-width="3"/><text x="{}" y="{}" font-size="11">{}</text>"#, lx + 18.0, s.colour, lx + 24.0, ly + 4.0, s.name);
+    }
+    out.push_str("</svg>");
+    out
+}
+
+/// One lane of the peak-timing chart: a limb and the times of its joints' peaks.
+pub struct Lane<'a> {
+    pub name: &'a str,
+    pub marks: Vec<(&'a str, f64)>,
+}
+
+/// Peak times as dots on one horizontal lane per limb, joined in chain order.
+pub fn timing_chart(title: &str, lanes: &[Lane], colours: &[&str]) -> String {
+    let (lo, hi) = range(lanes.iter().flat_map(|l| l.marks.iter().map(|m| m.1)));
+    let pad = (0.1 * (hi - lo)).max(0.05);
+    let frame = Frame { x0: lo - pad, x1: hi + pad, y0: -0.5, y1: lanes.len() as f64 - 0.5 };
+    let mut out = String::new();
+    let _ = write!(out, r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {WIDTH} {HEIGHT}" width="{WIDTH}" height="{HEIGHT}" role="img" aria-label="{title}">"#);
+    let _ = write!(out, r#"<rect width="{WIDTH}" height="{HEIGHT}" fill="white"/><text x="{}" y="20" font-size="15" font-weight="bold" text-anchor="middle">{title}</text>"#, WIDTH / 2.0);
+    for t in ticks(frame.x0, frame.x1, 8) {
+        let x = frame.x(t);
+        let _ = write!(out, r##"<line x1="{x:.1}" x2="{x:.1}" y1="{TOP}" y2="{}" stroke="#eee"/><text x="{x:.1}" y="{}" font-size="11" text-anchor="middle">{}</text>"##, HEIGHT - BOTTOM, HEIGHT - BOTTOM + 16.0, label(t));
+    }
+    let _ = write!(out, r##"<rect x="{LEFT}" y="{TOP}" width="{}" height="{}" fill="none" stroke="#444"/>"##, WIDTH - LEFT - RIGHT, HEIGHT - TOP - BOTTOM);
+    let _ = write!(out, r#"<text x="{}" y="{}" font-size="12" text-anchor="middle">time of peak speed (s)</text>"#, LEFT + (WIDTH - LEFT - RIGHT) / 2.0, HEIGHT - 8.0);
+    for (i, lane) in lanes.iter().enumerate() {
+        let y = frame.y((lanes.len() - 1 - i) as f64);
+        let _ = write!(out, r#"<text x="{}" y="{:.1}" font-size="12">{}</text>"#, WIDTH - RIGHT + 10.0, y + 4.0, lane.name);
+        let path: Vec<String> = lane.marks.iter().map(|(_, t)| format!("{:.1},{y:.1}", frame.x(*t))).collect();
+        let _ = write!(out, r##"<polyline fill="none" stroke="#999" stroke-dasharray="4 3" points="{}"/>"##, path.join(" "));
+        for (k, (name, t)) in lane.marks.iter().enumerate() {
+            let x = frame.x(*t);
+            let colour = colours[k % colours.len()];
+            let dy = if k % 2 == 0 { -10.0 } else { 20.0 };
+            let _ = write!(out, r#"<circle cx="{x:.1}" cy="{y:.1}" r="6" fill="{colour}"/><text x="{x:.1}" y="{:.1}" font-size="10" text-anchor="middle">{name}</text>"#, y + dy);
+        }
+    }
+    out.push_str("</svg>");
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_are_round_and_cover_the_range() {
+        assert_eq!(ticks(0.0, 10.0, 5), vec![0.0, 2.0, 4.0, 6.0, 8.0, 10.0]);
+        let t = ticks(0.013, 0.87, 8);
+        assert_eq!(t.first().copied(), Some(0.2));
+        assert!(t.windows(2).all(|w| (w[1] - w[0] - 0.2).abs() < 1e-12));
+        assert_eq!(ticks(1.0, 1.0, 5), vec![1.0]);
+    }
+
+    #[test]
+    fn a_chart_has_one_polyline_per_series_and_its_labels() {
+        let xs = [0.0, 1.0, 2.0];
+        let svg = line_chart("Speed", "time (s)", "m/s", &xs, &[Series { name: "left_wrist", colour: "red", ys: &[0.0, 1.0, 0.5] }, Series { name: "right_wrist", colour: "blue", ys: &[1.0, 0.0, 0.2] }]);
+        assert_eq!(svg.matches("<polyline").count(), 2);
+        assert!(svg.contains(">left_wrist</text>") && svg.contains(">Speed</text>"));
+        assert!(svg.starts_with("<svg") && svg.ends_with("</svg>"));
+    }
+}

@@ -1,0 +1,43 @@
+//! The `reconstruct analyze` command: a pose3d file to a sports-analysis report folder.
+
+use crate::Failure;
+use pointlight_analysis::{analyze, write_report, AnalysisError, Options, SavGol};
+use pointlight_skeleton::pose3d::Document;
+use std::path::PathBuf;
+
+#[derive(clap::Parser, Debug)]
+#[command(
+    name = "reconstruct analyze",
+    about = "Kinematics, coordination and (with --mass) energy of a pose3d sequence, as JSON, tables and an HTML report"
+)]
+pub struct Args {
+    /// The pose3d JSON file (from `reconstruct` or `train-prior extract`).
+    pub input: PathBuf,
+    /// The report folder (created if missing).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Body mass in kilograms: adds segment energies and limb work.
+    #[arg(long)]
+    pub mass: Option<f64>,
+    /// Savitzky-Golay window length in frames (odd).
+    #[arg(long, default_value_t = 11)]
+    pub window: usize,
+    /// Savitzky-Golay polynomial order (at least 2, below the window).
+    #[arg(long, default_value_t = 3)]
+    pub order: usize,
+}
+
+pub fn run(args: Args) -> Result<(), Failure> {
+    let document = Document::read(&args.input).map_err(Failure::input)?;
+    let filter = SavGol::new(args.window, args.order).map_err(Failure::input)?;
+    let analysis = analyze(&document, Options { filter, body_mass_kg: args.mass }).map_err(|e| match e {
+        AnalysisError::Mass(_) => Failure::input(format!("--mass: {e}")),
+        AnalysisError::Filter(_) => Failure::input(format!("{}: {e}", args.input.display())),
+    })?;
+    let source = args.input.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let written = write_report(&analysis, &args.output, &source).map_err(Failure::other)?;
+    for path in written {
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,59 @@
+//! The `reconstruct export-bvh` command: a pose3d file to BVH character animation.
+
+use crate::Failure;
+use pointlight_bvh_export::{export_bvh, ExportError, Units};
+use pointlight_skeleton::{pose3d::Document, Joint};
+use std::path::PathBuf;
+
+#[derive(clap::Parser, Debug)]
+#[command(
+    name = "reconstruct export-bvh",
+    about = "Write a pose3d sequence as BVH animation (T-pose rig, y up)",
+    long_about = "Write a pose3d sequence as BVH animation: a T-pose rig whose bones are the sequence's median \
+                  lengths, y up, root channels Xposition Yposition Zposition Zrotation Xrotation Yrotation, \
+                  joints Zrotation Xrotation Yrotation. BVH bones have fixed lengths, so where the input's \
+                  lengths vary the distance between the animation and the input is reported."
+)]
+pub struct Args {
+    /// The pose3d JSON file (from `reconstruct` or `train-prior extract`).
+    pub input: PathBuf,
+    /// The BVH file to write.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Length unit of the BVH file.
+    #[arg(long, value_enum, default_value = "cm")]
+    pub units: UnitsArg,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum UnitsArg {
+    Cm,
+    M,
+}
+
+pub fn run(args: Args) -> Result<(), Failure> {
+    let document = Document::read(&args.input).map_err(Failure::input)?;
+    let units = match args.units {
+        UnitsArg::Cm => Units::Centimetres,
+        UnitsArg::M => Units::Metres,
+    };
+    let residual = export_bvh(&document.to_sequence(), &args.output, units).map_err(|e| match e {
+        ExportError::Pose(p) => Failure::input(format!("{}, frame {}: {}", args.input.display(), document.frames[p.frame].frame, p.message)),
+        ExportError::Empty => Failure::input(format!("{}: {e}", args.input.display())),
+        ExportError::Write { .. } => Failure::other(e),
+    })?;
+    let worst_joint = Joint::ALL[(0..Joint::ALL.len()).max_by(|&a, &b| residual.per_joint_max[a].total_cmp(&residual.per_joint_max[b])).unwrap_or(0)];
+    eprintln!(
+        "wrote {}: {} frames; forward kinematics vs input: max {:.3} mm ({}, frame {}), rms {:.3} mm",
+        args.output.display(),
+        document.frames.len(),
+        residual.max * 1e3,
+        worst_joint.name(),
+        document.frames[residual.worst_frame].frame,
+        residual.rms * 1e3
+    );
+    if residual.max > 1e-3 {
+        eprintln!("note: the input's bone lengths vary from frame to frame; BVH bones cannot, hence the residual above");
+    }
+    Ok(())
+}
