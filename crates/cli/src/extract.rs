@@ -1,10 +1,123 @@
-//! The `extract` command. (Placeholder: its owner replaces this module.)
+//! The `extract` command: motion capture (a BVH file, an ASF/AMC pair or a folder of them)
+//! to pose3d JSON. The work is in `pointlight-mocap`; this maps flags and errors.
 
 use crate::Failure;
+use indicatif::{ProgressBar, ProgressStyle};
+use pointlight_mocap::{extract_tree, parse_units, read_motion_file, Axis, ExtractOptions, JointMap, TreeReport};
+use pointlight_skeleton::{pose3d::Document, write_atomic, Sequence};
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// A .bvh file, an .amc file, or a folder to search (recursively) for both.
+    pub input: PathBuf,
+    /// The ASF skeleton of an AMC file (default: the ASF beside it named by its subject prefix, or the only one).
+    #[arg(long)]
+    pub asf: Option<PathBuf>,
+    /// Output pose3d file (default: stdout); for a folder input, the folder to mirror it into.
+    #[arg(long, short)]
+    pub output: Option<PathBuf>,
+    /// Length units of the file: m, cm, mm, in, or metres per unit (default: ASF's own, or detected from body size).
+    #[arg(long, value_parser = parse_units)]
+    pub units: Option<f64>,
+    /// The file's up axis: x, y, z, -x, -y or -z (default: detected from the spine).
+    #[arg(long, allow_hyphen_values = true)]
+    pub up: Option<Axis>,
+    /// JSON object naming the source joint of each of the 12 joints (default: detect the rig).
+    #[arg(long)]
+    pub joint_map: Option<PathBuf>,
+    /// No progress bar and no summary.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
 
-pub fn run(_args: Args) -> Result<(), Failure> {
-    Err(Failure::other("extract is not implemented yet"))
+pub fn run(args: Args) -> Result<(), Failure> {
+    let joint_map = args.joint_map.as_deref().map(JointMap::read).transpose().map_err(Failure::input)?;
+    let options = ExtractOptions { units: args.units, up: args.up, joint_map };
+    if args.input.is_dir() {
+        extract_folder(&args, &options)
+    } else {
+        extract_file(&args, &options)
+    }
+}
+
+fn extract_file(args: &Args, options: &ExtractOptions) -> Result<(), Failure> {
+    let sequence = read_motion_file(&args.input, args.asf.as_deref(), options).map_err(Failure::input)?;
+    match &args.output {
+        Some(path) => write_pose3d(path, &sequence)?,
+        None => {
+            let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+            Document::from_sequence(&sequence)
+                .write_json(&mut out)
+                .and_then(|()| out.flush())
+                .map_err(|e| Failure::other(format!("writing to stdout: {e}")))?;
+        }
+    }
+    if !args.quiet {
+        eprintln!("{}: {} frames at {} fps", args.input.display(), sequence.frames.len(), sequence.fps);
+    }
+    Ok(())
+}
+
+fn extract_folder(args: &Args, options: &ExtractOptions) -> Result<(), Failure> {
+    if args.asf.is_some() {
+        return Err(Failure::input("--asf is for a single AMC file: in a folder, each AMC is paired with the ASF beside it"));
+    }
+    let out_dir = args.output.as_deref().ok_or_else(|| {
+        Failure::input(format!("{} is a folder: give --output <folder> for its pose3d files", args.input.display()))
+    })?;
+    let bar = if args.quiet || !std::io::stderr().is_terminal() {
+        ProgressBar::hidden()
+    } else {
+        let bar = ProgressBar::new_spinner();
+        bar.set_style(ProgressStyle::with_template("{spinner} {pos} files read  {elapsed}  {msg}").expect("valid template"));
+        bar
+    };
+    let report = extract_tree(&args.input, options, &|path| {
+        bar.inc(1);
+        bar.set_message(path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default());
+    });
+    bar.finish_and_clear();
+
+    for (path, sequence) in &report.extracted {
+        let relative = path.strip_prefix(&args.input).unwrap_or(path);
+        let target = out_dir.join(relative).with_extension("pose3d.json");
+        if let Some(parent) = target.parent() {
+            std::fs::create_dir_all(parent).map_err(|e| Failure::other(format!("{}: {e}", parent.display())))?;
+        }
+        write_pose3d(&target, sequence)?;
+    }
+    if !args.quiet {
+        eprintln!("{}", summary(&args.input, out_dir, &report));
+    }
+    match (report.extracted.len(), report.skipped.len()) {
+        (_, 0) if !report.extracted.is_empty() => Ok(()),
+        (0, 0) => Err(Failure::input(format!("no .bvh or .amc files under {}", args.input.display()))),
+        (read, skipped) => Err(Failure::input(format!(
+            "{skipped} of {} motion files under {} could not be read:\n  {}",
+            read + skipped,
+            args.input.display(),
+            report.skipped.iter().map(|(_, why)| why.as_str()).collect::<Vec<_>>().join("\n  ")
+        ))),
+    }
+}
+
+fn summary(input: &Path, out_dir: &Path, report: &TreeReport) -> String {
+    let frames: usize = report.extracted.iter().map(|(_, s)| s.frames.len()).sum();
+    let mut text = format!(
+        "extracted {} files ({frames} frames) from {} into {}",
+        report.extracted.len(),
+        input.display(),
+        out_dir.display()
+    );
+    if !report.skipped.is_empty() {
+        text.push_str(&format!(", skipped {} (listed below)", report.skipped.len()));
+    }
+    text
+}
+
+fn write_pose3d(path: &Path, sequence: &Sequence) -> Result<(), Failure> {
+    write_atomic(path, |w| Document::from_sequence(sequence).write_json(w))
+        .map_err(|e| Failure::other(format!("{}: {e}", path.display())))
 }

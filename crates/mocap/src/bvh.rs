@@ -356,6 +356,7 @@ fn scan(text: &str) -> Result<Layout, ScanError> {
         .parse::<f64>()
         .ok()
         .filter(|t| t.is_finite() && *t > 0.0)
+        .map(|t| snap_frame_time(t, frame_time))
         .ok_or((time_line, format!("Frame Time: needs a positive number of seconds, found {:?}", clip(frame_time))))?;
     if channels == 0 {
         return Err((time_line, "the hierarchy has no channels, so there is no motion to read".into()));
@@ -376,6 +377,19 @@ fn scan(text: &str) -> Result<Layout, ScanError> {
         return Err(truncated(&format!("after {} of the {frame_count} frames declared by Frames:", frame_lines.len())));
     }
     Ok(Layout { joints, channels, frame_time, frame_lines })
+}
+
+/// Exporters print the frame time rounded (`0.016667`); when a whole frame rate lies within that
+/// rounding, the frame time is taken to be exactly its inverse, so 60 fps reads as 60, not 59.9988.
+fn snap_frame_time(seconds: f64, written: &str) -> f64 {
+    let decimals = written.split_once('.').map_or(0, |(_, d)| d.len()) as i32;
+    let half_ulp = 0.5 * 10f64.powi(-decimals);
+    let rate = (1.0 / seconds).round();
+    if rate >= 1.0 && (1.0 / rate - seconds).abs() <= half_ulp * (1.0 + 1e-9) {
+        1.0 / rate
+    } else {
+        seconds
+    }
 }
 
 const CHANNEL_NAMES: [&str; 6] = ["Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation"];
@@ -400,5 +414,22 @@ fn clip(s: &str) -> String {
     match s.char_indices().nth(60) {
         Some((i, _)) => format!("{}...", &s[..i]),
         None => s.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::snap_frame_time;
+
+    #[test]
+    fn rounded_frame_times_snap_to_whole_rates_only_within_their_rounding() {
+        assert_eq!(1.0 / snap_frame_time(0.016667, "0.016667"), 60.0);
+        assert_eq!(1.0 / snap_frame_time(0.0083333, "0.0083333"), 120.0);
+        assert_eq!(1.0 / snap_frame_time(0.033333, "0.033333"), 30.0);
+        // 0.0167 is 59.88 fps: 60 fps would be written 0.0167 too, so it snaps; 0.01670 claims more digits.
+        assert_eq!(1.0 / snap_frame_time(0.0167, "0.0167"), 60.0);
+        assert_eq!(snap_frame_time(0.0167, "0.016700"), 0.0167);
+        assert_eq!(snap_frame_time(0.04, "0.04"), 1.0 / 25.0);
+        assert_eq!(snap_frame_time(2.5, "2.5"), 2.5);
     }
 }

@@ -88,7 +88,7 @@ pub fn find_asf(amc: &Path) -> Result<PathBuf, String> {
 #[derive(Debug, Default)]
 pub struct TreeReport {
     pub extracted: Vec<(PathBuf, Sequence)>,
-    /// Files that could not be read, and why (the error's message with its line).
+    /// Files that could not be read, and why: a whole message, `path[:line]: what`.
     pub skipped: Vec<(PathBuf, String)>,
 }
 
@@ -123,13 +123,13 @@ pub fn extract_tree(root: &Path, options: &ExtractOptions, on_file: &(dyn Fn(&Pa
 fn collect_motion_files(dir: &Path, files: &mut Vec<PathBuf>, skipped: &mut Vec<(PathBuf, String)>) {
     let entries = match std::fs::read_dir(dir) {
         Ok(entries) => entries,
-        Err(e) => return skipped.push((dir.to_path_buf(), format!("cannot list folder: {e}"))),
+        Err(e) => return skipped.push((dir.to_path_buf(), format!("{}: cannot list folder: {e}", dir.display()))),
     };
     for entry in entries {
         let path = match entry {
             Ok(entry) => entry.path(),
             Err(e) => {
-                skipped.push((dir.to_path_buf(), format!("cannot list folder: {e}")));
+                skipped.push((dir.to_path_buf(), format!("{}: cannot list folder: {e}", dir.display())));
                 continue;
             }
         };

@@ -254,7 +254,7 @@ mod tests {
 
         let short = text.replace("\"left_ankle\":\"My_left_ankle\",", "").replace(",\"right_wrist\":\"My_right_wrist\"", "");
         let err = JointMap::from_json_str(&short, path).unwrap_err().to_string();
-        assert!(err.starts_with("map.json") && err.contains("left_ankle, right_wrist"), "{err}");
+        assert!(err.starts_with("map.json") && err.contains("right_wrist, left_ankle"), "{err}");
         let unknown = text.replace("\"left_ankle\"", "\"left_toe\"");
         assert!(JointMap::from_json_str(&unknown, path).unwrap_err().to_string().contains("left_toe"));
         let broken = JointMap::from_json_str("{\n\"left_ankle\": 3}", path).unwrap_err();
