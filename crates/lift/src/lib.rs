@@ -1,1 +1,203 @@
 //! From 2D annotations to 3D poses.
+//!
+//! Each of the 11 segments has a known length, so under scaled orthographic projection its depth
+//! change is known up to sign: 2048 candidate poses per frame. A factored pose prior picks the
+//! likely ones ([`FrameScores`], 136 partial evaluations per frame), and for video a dynamic
+//! programme over frames trades prior against joint travel ([`sequence::best_path`]).
+//!
+//! The pipeline: [`pose2d::Document`] → [`estimate_scales`] → [`FrameCandidates`] per frame →
+//! [`FrameScores`] → best configuration (single frame) or best path (sequence) → [`Reconstruction`],
+//! written as a pose3d document ([`Reconstruction::to_pose3d`]) or CSV.
+//!
+//! Output coordinates are camera coordinates in metres (x right, y up, z towards the camera),
+//! shifted along z so that each frame's mid-hip has z = 0. x and y are measured from the
+//! principal point's ray (image centre, else the clicks' centroid).
+
+mod bones;
+pub mod config;
+mod error;
+mod geometry;
+pub mod pose2d;
+mod prior;
+mod scale;
+pub mod sequence;
+mod single;
+
+pub use bones::{BoneLengths, LENGTHS_VERSION, LEG_AND_TORSO_SHARE_OF_HEIGHT};
+pub use config::Config;
+pub use error::LiftError;
+pub use geometry::{Camera, FrameCandidates, Points2, Projection};
+pub use prior::FactoredPrior;
+pub use scale::{
+    estimate_scales, feasible_scale, image_length, quantile, ScaleMode, ScaleOptions, DEFAULT_SCALE_QUANTILE,
+    DEFAULT_SCALE_WINDOW,
+};
+pub use single::{FrameScores, PARTIAL_EVALUATIONS};
+
+use pointlight_skeleton::{pose3d, Joint, Pose};
+use rayon::prelude::*;
+use serde_json::{json, Map, Value};
+use std::io::Write;
+
+/// Weight of −log-prior (nats) against travel (metres summed over 12 joints) in the sequence cost.
+/// A placeholder until the evaluation tunes it: 0.05 lets 10 nats of prior outweigh 0.5 m of travel.
+pub const DEFAULT_ALPHA: f64 = 0.05;
+
+/// Frame rate written to the output when the annotations carry none.
+pub const DEFAULT_FPS: f64 = 30.0;
+
+/// Whether frames are solved together or each alone.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Search {
+    /// Dynamic programming over the whole sequence.
+    Sequence,
+    /// Each frame its own most likely configuration.
+    Single,
+}
+
+/// Everything the pipeline needs besides the annotations, the prior and the bone lengths.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Options {
+    pub camera: Camera,
+    pub scale: ScaleOptions,
+    pub alpha: f64,
+    pub search: Search,
+    /// Candidates listed per frame, most likely first (0: none).
+    pub top_k: usize,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options {
+            camera: Camera::Orthographic,
+            scale: ScaleOptions::default(),
+            alpha: DEFAULT_ALPHA,
+            search: Search::Sequence,
+            top_k: 0,
+        }
+    }
+}
+
+/// One of a frame's ranked configurations.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Candidate {
+    pub config: Config,
+    pub log_prior: f64,
+    /// Camera coordinates, mid-hip at z = 0.
+    pub pose: Pose,
+}
+
+/// The chosen pose of one frame and how it was obtained.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameResult {
+    /// The frame number from the annotations.
+    pub frame: u64,
+    pub chosen: Candidate,
+    /// Pixels per metre.
+    pub scale: f64,
+    /// Segments of the chosen pose longer in the image than their bone allows.
+    pub clamped: usize,
+    /// The `top_k` most likely configurations by prior alone.
+    pub candidates: Vec<Candidate>,
+}
+
+/// A reconstructed sequence.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reconstruction {
+    pub fps: f64,
+    pub frames: Vec<FrameResult>,
+}
+
+/// Lifts every frame of `annotations` to 3D.
+pub fn reconstruct(
+    annotations: &pose2d::Document,
+    prior: &(impl FactoredPrior + Sync),
+    lengths: &BoneLengths,
+    options: &Options,
+) -> Result<Reconstruction, LiftError> {
+    if !(options.alpha.is_finite() && options.alpha >= 0.0) {
+        return Err(LiftError::new(format!("alpha must be a non-negative number, got {}", options.alpha)));
+    }
+    if let Camera::Pinhole { focal } = options.camera {
+        if !(focal.is_finite() && focal > 0.0) {
+            return Err(LiftError::new(format!("focal length must be a positive number of pixels, got {focal}")));
+        }
+    }
+    if annotations.frames.is_empty() {
+        return Err(LiftError::new("the frame list is empty"));
+    }
+    let points: Vec<Points2> = annotations.frames.iter().map(|f| f.points).collect();
+    let numbers: Vec<u64> = annotations.frames.iter().map(|f| f.frame).collect();
+    let scales = estimate_scales(&points, &numbers, lengths, &options.scale)?;
+    let projection = Projection::new(options.camera, annotations.image_size, &points);
+    let (frames, scores): (Vec<FrameCandidates>, Vec<FrameScores>) = points
+        .par_iter()
+        .zip(&scales)
+        .map(|(p, s)| {
+            let candidates = FrameCandidates::new(p, &projection, *s, lengths);
+            let scores = FrameScores::new(prior, &candidates);
+            (candidates, scores)
+        })
+        .unzip();
+    let path = match options.search {
+        Search::Sequence => sequence::best_path(&frames, &scores, options.alpha),
+        Search::Single => scores.iter().map(|s| s.best().0).collect(),
+    };
+    let candidate = |n: usize, config: Config, log_prior: f64| Candidate { config, log_prior, pose: frames[n].camera_pose(config) };
+    let results = path
+        .iter()
+        .enumerate()
+        .map(|(n, config)| FrameResult {
+            frame: numbers[n],
+            chosen: candidate(n, *config, scores[n].log_prior(*config)),
+            scale: scales[n],
+            clamped: frames[n].clamped(*config),
+            candidates: if options.top_k == 0 {
+                Vec::new()
+            } else {
+                scores[n].top_k(options.top_k).into_iter().map(|(c, lp)| candidate(n, c, lp)).collect()
+            },
+        })
+        .collect();
+    Ok(Reconstruction { fps: annotations.fps.unwrap_or(DEFAULT_FPS), frames: results })
+}
+
+impl Reconstruction {
+    /// The pose3d document, with per-frame extras `signs` (11 × ±1 in segment order), `log_prior`,
+    /// `scale` (pixels per metre), `clamped` and, when requested, `candidates`.
+    pub fn to_pose3d(&self) -> pose3d::Document {
+        let frames = self
+            .frames
+            .iter()
+            .map(|f| {
+                let mut extra = Map::new();
+                extra.insert("signs".into(), json!(f.chosen.config.signs()));
+                extra.insert("log_prior".into(), json!(f.chosen.log_prior));
+                extra.insert("scale".into(), json!(f.scale));
+                extra.insert("clamped".into(), json!(f.clamped));
+                if !f.candidates.is_empty() {
+                    let list: Vec<Value> = f
+                        .candidates
+                        .iter()
+                        .map(|c| json!({"signs": c.config.signs(), "log_prior": c.log_prior, "points": c.pose.points}))
+                        .collect();
+                    extra.insert("candidates".into(), Value::Array(list));
+                }
+                pose3d::Frame { frame: f.frame, pose: f.chosen.pose, extra }
+            })
+            .collect();
+        pose3d::Document { fps: self.fps, frames }
+    }
+
+    /// One row per frame and joint: `frame,joint,x,y,z` (metres, the pose3d coordinates).
+    pub fn write_csv(&self, out: &mut dyn Write) -> std::io::Result<()> {
+        writeln!(out, "frame,joint,x,y,z")?;
+        for f in &self.frames {
+            for joint in Joint::ALL {
+                let [x, y, z] = f.chosen.pose.joint(joint);
+                writeln!(out, "{},{},{x},{y},{z}", f.frame, joint.name())?;
+            }
+        }
+        Ok(())
+    }
+}

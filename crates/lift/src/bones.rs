@@ -1,0 +1,136 @@
+//! Segment lengths in metres: from a lengths file, or from the prior's means scaled to a height.
+//!
+//! Lengths file: `{"version": 1, "lengths": {"torso": 0.52, "shoulders": 0.36, ...}}` with all
+//! 11 segment names ([`Segment::name`]), each a positive number of metres.
+
+use crate::LiftError;
+use pointlight_skeleton::{Segment, SEGMENT_COUNT};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The lengths-file format version this build reads.
+pub const LENGTHS_VERSION: u32 = 1;
+
+/// Share of standing height covered by ankle-to-hip-joint plus hip-joint-to-shoulder-joint.
+///
+/// Anthropometric tables (Drillis & Contini, as tabulated by Winter, *Biomechanics and Motor
+/// Control of Human Movement*) put the hip joint at 0.530 H, the ankle at 0.039 H and the
+/// shoulder joint at 0.818 H: shin + thigh = 0.491 H and torso = 0.288 H, together 0.779 H.
+/// The rest (ankle to floor, shoulder to crown) is not observed by the stick figure.
+pub const LEG_AND_TORSO_SHARE_OF_HEIGHT: f64 = 0.779;
+
+/// The 11 segment lengths in [`Segment`] order, metres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoneLengths(pub [f64; SEGMENT_COUNT]);
+
+impl BoneLengths {
+    /// Checks that every length is positive and finite.
+    pub fn new(lengths: [f64; SEGMENT_COUNT]) -> Result<BoneLengths, LiftError> {
+        for seg in Segment::ALL {
+            let l = lengths[seg.index()];
+            if !(l.is_finite() && l > 0.0) {
+                return Err(LiftError::new(format!("segment {} must have a positive length, got {l}", seg.name())));
+            }
+        }
+        Ok(BoneLengths(lengths))
+    }
+
+    pub fn get(&self, segment: Segment) -> f64 {
+        self.0[segment.index()]
+    }
+
+    /// Standing height implied by these lengths: (mean leg + torso) / [`LEG_AND_TORSO_SHARE_OF_HEIGHT`].
+    pub fn implied_height(&self) -> f64 {
+        use Segment::*;
+        let leg = 0.5 * (self.get(LeftThigh) + self.get(LeftShin) + self.get(RightThigh) + self.get(RightShin));
+        (leg + self.get(Torso)) / LEG_AND_TORSO_SHARE_OF_HEIGHT
+    }
+
+    /// The same proportions, scaled so that [`BoneLengths::implied_height`] is `height` metres.
+    pub fn scaled_to_height(&self, height: f64) -> Result<BoneLengths, LiftError> {
+        if !(height.is_finite() && height > 0.0) {
+            return Err(LiftError::new(format!("height must be a positive number of metres, got {height}")));
+        }
+        let factor = height / self.implied_height();
+        BoneLengths::new(self.0.map(|l| l * factor))
+    }
+
+    pub fn from_json_str(text: &str, path: &Path) -> Result<BoneLengths, LiftError> {
+        #[derive(serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct Raw {
+            version: u32,
+            lengths: BTreeMap<String, f64>,
+        }
+        let err = |m: String| LiftError::in_file(path, None, m);
+        let raw: Raw = serde_json::from_str(text)
+            .map_err(|e| err(format!("line {}, column {}: {e}", e.line(), e.column())))?;
+        if raw.version != LENGTHS_VERSION {
+            return Err(err(format!(
+                "format version {} is not supported (this build reads version {LENGTHS_VERSION})",
+                raw.version
+            )));
+        }
+        if let Some(name) = raw.lengths.keys().find(|n| Segment::from_name(n).is_none()) {
+            return Err(err(format!("unknown segment name {name:?}")));
+        }
+        let mut lengths = [0.0; SEGMENT_COUNT];
+        for seg in Segment::ALL {
+            lengths[seg.index()] =
+                *raw.lengths.get(seg.name()).ok_or_else(|| err(format!("segment {} is missing", seg.name())))?;
+        }
+        BoneLengths::new(lengths).map_err(|e| e.with_path(path))
+    }
+
+    pub fn read(path: &Path) -> Result<BoneLengths, LiftError> {
+        let text = std::fs::read_to_string(path).map_err(|e| LiftError::in_file(path, None, e.to_string()))?;
+        BoneLengths::from_json_str(&text, path)
+    }
+
+    /// The lengths file, in the format [`BoneLengths::read`] accepts.
+    pub fn to_json(&self) -> String {
+        let lengths: serde_json::Map<String, serde_json::Value> =
+            Segment::ALL.iter().map(|s| (s.name().to_string(), self.get(*s).into())).collect();
+        serde_json::json!({"version": LENGTHS_VERSION, "lengths": lengths}).to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> BoneLengths {
+        BoneLengths::new([0.36, 0.30, 0.26, 0.30, 0.26, 0.22, 0.44, 0.42, 0.44, 0.42, 0.52]).unwrap()
+    }
+
+    #[test]
+    fn height_model_matches_hand_computation_and_scales_linearly() {
+        let b = sample();
+        assert!((b.implied_height() - (0.86 + 0.52) / 0.779).abs() < 1e-12);
+        let tall = b.scaled_to_height(1.9).unwrap();
+        assert!((tall.implied_height() - 1.9).abs() < 1e-12);
+        let ratio = tall.get(Segment::Torso) / b.get(Segment::Torso);
+        for s in Segment::ALL {
+            assert!((tall.get(s) / b.get(s) - ratio).abs() < 1e-12);
+        }
+        assert!(b.scaled_to_height(-1.0).is_err());
+    }
+
+    #[test]
+    fn file_round_trips_and_bad_files_name_the_fault() {
+        let b = sample();
+        let p = Path::new("lengths.json");
+        assert_eq!(BoneLengths::from_json_str(&b.to_json(), p).unwrap(), b);
+        let text = b.to_json();
+        let cases = [
+            (text.replace("\"torso\":0.52", "\"torso\":-0.52"), "torso must have a positive length"),
+            (text.replace(",\"torso\":0.52", ""), "segment torso is missing"),
+            (text.replace("\"hips\"", "\"pelvis\""), "unknown segment name \"pelvis\""),
+            (text.replace("\"version\":1", "\"version\":3"), "version 3"),
+        ];
+        for (bad, needle) in cases {
+            let e = BoneLengths::from_json_str(&bad, p).unwrap_err().to_string();
+            assert!(e.contains("lengths.json") && e.contains(needle), "{e} / {bad}");
+        }
+    }
+}

@@ -1,0 +1,175 @@
+//! Depth-sign configurations and how their bits are laid out.
+//!
+//! A configuration is an upper part `u` (6 bits) and a lower part `l` (5 bits): 64 × 32 = 2048.
+//! Bit set = sign −1 (the segment's end lies farther from the camera than its start);
+//! bit clear = sign +1 (towards the camera). The bits are ordered so that each joint's
+//! position depends on a *prefix-like* subset that [`upper_key`] / [`lower_key`] extract
+//! into a small table index.
+
+use pointlight_skeleton::{Joint, Segment, SEGMENT_COUNT};
+
+/// Upper-body configurations (torso, shoulders, 4 arm segments).
+pub const UPPER_COUNT: usize = 64;
+/// Lower-body configurations (hips, 4 leg segments).
+pub const LOWER_COUNT: usize = 32;
+/// All sign configurations of the 11 segments.
+pub const CONFIG_COUNT: usize = UPPER_COUNT * LOWER_COUNT;
+
+/// Segment behind each bit of `u`, lowest bit first.
+pub const UPPER_BITS: [Segment; 6] = [
+    Segment::Torso,
+    Segment::Shoulders,
+    Segment::LeftUpperArm,
+    Segment::LeftForearm,
+    Segment::RightUpperArm,
+    Segment::RightForearm,
+];
+/// Segment behind each bit of `l`, lowest bit first.
+pub const LOWER_BITS: [Segment; 5] =
+    [Segment::Hips, Segment::LeftThigh, Segment::LeftShin, Segment::RightThigh, Segment::RightShin];
+
+/// Mask of the torso bit in `u`: the only upper bit the lower prior term reads.
+pub const TORSO_MASK: usize = 1;
+/// Mask of the shoulders bit in `u`.
+pub const SHOULDERS_MASK: usize = 2;
+/// Mask of the hips bit in `l`.
+pub const HIPS_MASK: usize = 1;
+
+/// The 6 upper joints, in the order of their tables in [`crate::FrameCandidates`].
+pub const UPPER_JOINTS: [Joint; 6] =
+    [Joint::LeftShoulder, Joint::RightShoulder, Joint::LeftElbow, Joint::RightElbow, Joint::LeftWrist, Joint::RightWrist];
+/// The 6 lower joints, likewise.
+pub const LOWER_JOINTS: [Joint; 6] =
+    [Joint::LeftHip, Joint::RightHip, Joint::LeftKnee, Joint::RightKnee, Joint::LeftAnkle, Joint::RightAnkle];
+
+/// Number of sign bits an upper joint's position depends on (its table has `1 << n` rows).
+pub const UPPER_KEY_BITS: [u32; 6] = [2, 2, 3, 3, 4, 4];
+/// Same for the lower joints.
+pub const LOWER_KEY_BITS: [u32; 6] = [1, 1, 2, 2, 3, 3];
+
+/// Index into upper joint `j`'s table: its chain's bits, torso first.
+#[inline]
+pub fn upper_key(j: usize, u: usize) -> usize {
+    match j {
+        0 | 1 => u & 3,
+        2 => u & 7,
+        3 => (u & 3) | ((u >> 2) & 4),
+        4 => u & 15,
+        _ => (u & 3) | ((u >> 2) & 12),
+    }
+}
+
+/// Index into lower joint `j`'s table: its chain's bits, hips first.
+#[inline]
+pub fn lower_key(j: usize, l: usize) -> usize {
+    match j {
+        0 | 1 => l & 1,
+        2 => l & 3,
+        3 => (l & 1) | ((l >> 2) & 2),
+        4 => l & 7,
+        _ => (l & 1) | ((l >> 2) & 6),
+    }
+}
+
+/// A full configuration: `upper` in 0..64, `lower` in 0..32.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Config {
+    pub upper: usize,
+    pub lower: usize,
+}
+
+impl Config {
+    /// Flat index `upper * 32 + lower`, the layout of every 2048-entry table.
+    pub fn index(self) -> usize {
+        self.upper * LOWER_COUNT + self.lower
+    }
+
+    pub fn from_index(index: usize) -> Config {
+        Config { upper: index / LOWER_COUNT, lower: index % LOWER_COUNT }
+    }
+
+    /// The sign (+1 / −1) of every segment, in [`Segment`] order.
+    pub fn signs(self) -> [i8; SEGMENT_COUNT] {
+        let mut signs = [1; SEGMENT_COUNT];
+        for (bit, seg) in UPPER_BITS.iter().enumerate() {
+            signs[seg.index()] = bit_sign(self.upper, bit);
+        }
+        for (bit, seg) in LOWER_BITS.iter().enumerate() {
+            signs[seg.index()] = bit_sign(self.lower, bit);
+        }
+        signs
+    }
+
+    /// Inverse of [`Config::signs`]; `None` if a sign is not ±1.
+    pub fn from_signs(signs: &[i8; SEGMENT_COUNT]) -> Option<Config> {
+        let bits = |segments: &[Segment]| -> Option<usize> {
+            segments.iter().enumerate().try_fold(0, |acc, (bit, seg)| match signs[seg.index()] {
+                1 => Some(acc),
+                -1 => Some(acc | 1 << bit),
+                _ => None,
+            })
+        };
+        Some(Config { upper: bits(&UPPER_BITS)?, lower: bits(&LOWER_BITS)? })
+    }
+}
+
+fn bit_sign(bits: usize, bit: usize) -> i8 {
+    if bits >> bit & 1 == 1 {
+        -1
+    } else {
+        1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn signs_round_trip_for_every_configuration() {
+        for index in 0..CONFIG_COUNT {
+            let config = Config::from_index(index);
+            assert_eq!(config.index(), index);
+            assert_eq!(Config::from_signs(&config.signs()), Some(config));
+        }
+        assert_eq!(Config { upper: 0, lower: 0 }.signs(), [1; SEGMENT_COUNT]);
+        assert_eq!(Config { upper: 1, lower: 0 }.signs()[Segment::Torso.index()], -1);
+    }
+
+    /// Brute force: a joint's key must carry exactly the bits of the segments on its chain to the root.
+    #[test]
+    fn keys_hold_exactly_the_chain_bits() {
+        use Segment::*;
+        let upper_chains: [&[Segment]; 6] = [
+            &[Torso, Shoulders],
+            &[Torso, Shoulders],
+            &[Torso, Shoulders, LeftUpperArm],
+            &[Torso, Shoulders, RightUpperArm],
+            &[Torso, Shoulders, LeftUpperArm, LeftForearm],
+            &[Torso, Shoulders, RightUpperArm, RightForearm],
+        ];
+        let lower_chains: [&[Segment]; 6] = [
+            &[Hips],
+            &[Hips],
+            &[Hips, LeftThigh],
+            &[Hips, RightThigh],
+            &[Hips, LeftThigh, LeftShin],
+            &[Hips, RightThigh, RightShin],
+        ];
+        let check = |count: usize, chains: &[&[Segment]; 6], key: fn(usize, usize) -> usize, bits: &[u32; 6], is_upper: bool| {
+            for j in 0..6 {
+                for a in 0..count {
+                    for b in 0..count {
+                        let sa = if is_upper { Config { upper: a, lower: 0 } } else { Config { upper: 0, lower: a } }.signs();
+                        let sb = if is_upper { Config { upper: b, lower: 0 } } else { Config { upper: 0, lower: b } }.signs();
+                        let same_chain = chains[j].iter().all(|s| sa[s.index()] == sb[s.index()]);
+                        assert_eq!(key(j, a) == key(j, b), same_chain, "joint {j}, configs {a} {b}");
+                        assert!(key(j, a) < 1 << bits[j]);
+                    }
+                }
+            }
+        };
+        check(UPPER_COUNT, &upper_chains, upper_key, &UPPER_KEY_BITS, true);
+        check(LOWER_COUNT, &lower_chains, lower_key, &LOWER_KEY_BITS, false);
+    }
+}

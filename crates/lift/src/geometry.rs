@@ -1,0 +1,249 @@
+//! The 2048 candidate poses of one frame, stored factored: each joint's position for every
+//! combination of the signs on its chain to the root (at most 16 per joint).
+//!
+//! Camera frame: x right, y up, z towards the camera (right-handed). Pixels: u right, v down.
+//! Every joint lies on its pixel's camera ray, at its segment's length from its parent: a
+//! ray–sphere intersection with two solutions, sign +1 taking the one nearer the camera. When the
+//! ray misses the sphere (the image segment is longer than the bone allows) the point is clamped to
+//! the ray's closest approach and the segment is counted as clamped.
+//! - Orthographic (default): rays are parallel, through (x, y) = ((u − u0)/s, −(v − v0)/s); the
+//!   intersection reduces to Δz = ±sqrt(L² − (d/s)²). The mid-hip sits at z = 0.
+//! - Pinhole (`focal` in pixels): rays through the camera centre; the mid-hip is placed on the ray of
+//!   the hips' image midpoint at depth f/s, where the body's image size matches its bone lengths.
+//! - The torso ends are midpoints, not clicks: the mid-shoulder is put on the ray of the shoulders'
+//!   image midpoint. A left–right pair (hips around the mid-hip, shoulders around the mid-shoulder) is
+//!   solved on both joints' rays at half the length from the midpoint, then re-centred so the
+//!   midpoint and the length are exact (in orthographic both rays are met exactly).
+//!
+//! Stored poses are root-relative (mid-hip at the origin); [`FrameCandidates::camera_pose`] gives
+//! camera coordinates translated along z so that the mid-hip has z = 0.
+
+use crate::config::{lower_key, upper_key, Config, LOWER_COUNT, UPPER_COUNT};
+use crate::BoneLengths;
+use pointlight_skeleton::{Joint, Point3, Pose, Segment, JOINT_COUNT};
+
+/// Image points of one frame, canonical joint order, pixels.
+pub type Points2 = [[f64; 2]; JOINT_COUNT];
+
+/// How image points map to camera rays.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Camera {
+    /// Scaled orthographic projection.
+    Orthographic,
+    /// Pinhole with this focal length in pixels.
+    Pinhole { focal: f64 },
+}
+
+/// A camera and its principal point (pixels).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Projection {
+    pub camera: Camera,
+    pub principal: [f64; 2],
+}
+
+impl Projection {
+    /// Principal point at the image centre when the size is known, else at the centroid of all clicks.
+    pub fn new(camera: Camera, image_size: Option<[f64; 2]>, frames: &[Points2]) -> Projection {
+        let principal = match image_size {
+            Some([w, h]) => [w / 2.0, h / 2.0],
+            None => {
+                let n = (frames.len() * JOINT_COUNT).max(1) as f64;
+                let sum = frames.iter().flatten().fold([0.0, 0.0], |a, p| [a[0] + p[0], a[1] + p[1]]);
+                [sum[0] / n, sum[1] / n]
+            }
+        };
+        Projection { camera, principal }
+    }
+
+    /// The camera ray of an image point at scale `scale` (pixels per metre): origin and direction.
+    /// Directions have z = −1, so a larger ray parameter is farther from the camera.
+    fn ray(&self, p: [f64; 2], scale: f64) -> Ray {
+        let (x, y) = (p[0] - self.principal[0], -(p[1] - self.principal[1]));
+        match self.camera {
+            Camera::Orthographic => Ray { origin: [x / scale, y / scale, 0.0], dir: [0.0, 0.0, -1.0] },
+            Camera::Pinhole { focal } => Ray { origin: [0.0; 3], dir: [x / focal, y / focal, -1.0] },
+        }
+    }
+
+    /// Where the mid-hip goes: on its ray at z = 0 (orthographic) or at depth f/s (pinhole).
+    fn root(&self, p: [f64; 2], scale: f64) -> Point3 {
+        let ray = self.ray(p, scale);
+        match self.camera {
+            Camera::Orthographic => ray.origin,
+            Camera::Pinhole { focal } => ray.at(focal / scale),
+        }
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Ray {
+    origin: Point3,
+    dir: Point3,
+}
+
+impl Ray {
+    fn at(&self, t: f64) -> Point3 {
+        add(self.origin, scaled(self.dir, t))
+    }
+
+    /// The point on the ray at distance `radius` from `centre`: nearer the camera for `sign` +1.
+    /// Returns the closest approach and `true` (clamped) when the ray misses the sphere.
+    fn meet_sphere(&self, centre: Point3, radius: f64, sign: i8) -> (Point3, bool) {
+        let oc = sub(self.origin, centre);
+        let a = dot(self.dir, self.dir);
+        let half_b = dot(self.dir, oc);
+        let disc = half_b * half_b - a * (dot(oc, oc) - radius * radius);
+        if disc < 0.0 {
+            return (self.at(-half_b / a), true);
+        }
+        let t = (-half_b - f64::from(sign) * disc.sqrt()) / a;
+        (self.at(t), false)
+    }
+}
+
+/// Every joint's root-relative position for each sign combination on its chain.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameCandidates {
+    /// Camera coordinates of the mid-hip.
+    root: Point3,
+    /// Upper joints ([`crate::config::UPPER_JOINTS`] order) by [`upper_key`]; unused rows stay zero.
+    pub(crate) upper: [[Point3; 16]; 6],
+    /// Lower joints ([`crate::config::LOWER_JOINTS`] order) by [`lower_key`].
+    pub(crate) lower: [[Point3; 8]; 6],
+    /// Clamped segments ending in each table entry; a pair's clamp is counted on its left joint,
+    /// the torso's on `torso_clamped[torso bit]`.
+    upper_clamped: [[u8; 16]; 6],
+    lower_clamped: [[u8; 8]; 6],
+    torso_clamped: [u8; 2],
+}
+
+impl FrameCandidates {
+    /// Lifts one frame's clicks at `scale` pixels per metre.
+    pub fn new(points: &Points2, projection: &Projection, scale: f64, lengths: &BoneLengths) -> FrameCandidates {
+        use Joint::*;
+        let ray = |j: Joint| projection.ray(points[j.index()], scale);
+        let mid = |a: Joint, b: Joint| {
+            let (pa, pb) = (points[a.index()], points[b.index()]);
+            [(pa[0] + pb[0]) / 2.0, (pa[1] + pb[1]) / 2.0]
+        };
+        let root = projection.root(mid(LeftHip, RightHip), scale);
+        let rel = |p: Point3| sub(p, root);
+        let mut c = FrameCandidates {
+            root,
+            upper: [[[0.0; 3]; 16]; 6],
+            lower: [[[0.0; 3]; 8]; 6],
+            upper_clamped: [[0; 16]; 6],
+            lower_clamped: [[0; 8]; 6],
+            torso_clamped: [0; 2],
+        };
+        let sign = |bits: usize, bit: usize| if bits >> bit & 1 == 1 { -1 } else { 1 };
+        let shoulder_ray = projection.ray(mid(LeftShoulder, RightShoulder), scale);
+
+        // Upper keys: bit 0 torso, bit 1 shoulders, bit 2 upper arm, bit 3 forearm.
+        for key in 0..16usize {
+            let (mid_shoulder, torso_clamp) = shoulder_ray.meet_sphere(root, lengths.get(Segment::Torso), sign(key, 0));
+            let (left, right, pair_clamp) =
+                place_pair(mid_shoulder, ray(LeftShoulder), ray(RightShoulder), lengths.get(Segment::Shoulders), sign(key, 1));
+            for (side, shoulder, upper_arm, forearm, elbow, wrist) in [
+                (0, left, Segment::LeftUpperArm, Segment::LeftForearm, LeftElbow, LeftWrist),
+                (1, right, Segment::RightUpperArm, Segment::RightForearm, RightElbow, RightWrist),
+            ] {
+                let (e, e_clamp) = ray(elbow).meet_sphere(shoulder, lengths.get(upper_arm), sign(key, 2));
+                let (w, w_clamp) = ray(wrist).meet_sphere(e, lengths.get(forearm), sign(key, 3));
+                c.upper[side][key & 3] = rel(shoulder);
+                c.upper[2 + side][key & 7] = rel(e);
+                c.upper[4 + side][key] = rel(w);
+                c.upper_clamped[side][key & 3] = u8::from(pair_clamp && side == 0);
+                c.upper_clamped[2 + side][key & 7] = u8::from(e_clamp);
+                c.upper_clamped[4 + side][key] = u8::from(w_clamp);
+            }
+            c.torso_clamped[key & 1] = u8::from(torso_clamp);
+        }
+        // Lower keys: bit 0 hips, bit 1 thigh, bit 2 shin.
+        for key in 0..8usize {
+            let (left, right, pair_clamp) =
+                place_pair(root, ray(LeftHip), ray(RightHip), lengths.get(Segment::Hips), sign(key, 0));
+            for (side, hip, thigh, shin, knee, ankle) in [
+                (0, left, Segment::LeftThigh, Segment::LeftShin, LeftKnee, LeftAnkle),
+                (1, right, Segment::RightThigh, Segment::RightShin, RightKnee, RightAnkle),
+            ] {
+                let (k, k_clamp) = ray(knee).meet_sphere(hip, lengths.get(thigh), sign(key, 1));
+                let (a, a_clamp) = ray(ankle).meet_sphere(k, lengths.get(shin), sign(key, 2));
+                c.lower[side][key & 1] = rel(hip);
+                c.lower[2 + side][key & 3] = rel(k);
+                c.lower[4 + side][key] = rel(a);
+                c.lower_clamped[side][key & 1] = u8::from(pair_clamp && side == 0);
+                c.lower_clamped[2 + side][key & 3] = u8::from(k_clamp);
+                c.lower_clamped[4 + side][key] = u8::from(a_clamp);
+            }
+        }
+        c
+    }
+
+    /// Root-relative upper joint `j` (in [`crate::config::UPPER_JOINTS`] order) under upper configuration `u`.
+    #[inline]
+    pub fn upper_joint(&self, j: usize, u: usize) -> Point3 {
+        self.upper[j][upper_key(j, u)]
+    }
+
+    /// Root-relative lower joint `j` under lower configuration `l`.
+    #[inline]
+    pub fn lower_joint(&self, j: usize, l: usize) -> Point3 {
+        self.lower[j][lower_key(j, l)]
+    }
+
+    /// The root-relative pose (mid-hip at the origin) of a configuration.
+    pub fn pose(&self, config: Config) -> Pose {
+        debug_assert!(config.upper < UPPER_COUNT && config.lower < LOWER_COUNT);
+        let mut points = [[0.0; 3]; JOINT_COUNT];
+        for j in 0..6 {
+            points[crate::config::UPPER_JOINTS[j].index()] = self.upper_joint(j, config.upper);
+            points[crate::config::LOWER_JOINTS[j].index()] = self.lower_joint(j, config.lower);
+        }
+        Pose::new(points)
+    }
+
+    /// Camera coordinates (metres) shifted along z so that the mid-hip has z = 0.
+    pub fn camera_pose(&self, config: Config) -> Pose {
+        let mut pose = self.pose(config);
+        for p in &mut pose.points {
+            p[0] += self.root[0];
+            p[1] += self.root[1];
+        }
+        pose
+    }
+
+    /// How many of the configuration's segments had to be clamped (image longer than the bone).
+    pub fn clamped(&self, config: Config) -> usize {
+        let (u, l) = (config.upper, config.lower);
+        let upper: usize = (0..6).map(|j| usize::from(self.upper_clamped[j][upper_key(j, u)])).sum();
+        let lower: usize = (0..6).map(|j| usize::from(self.lower_clamped[j][lower_key(j, l)])).sum();
+        upper + lower + usize::from(self.torso_clamped[u & 1])
+    }
+}
+
+/// A left–right pair around its midpoint `centre`: sign +1 puts the right joint nearer the camera.
+fn place_pair(centre: Point3, left_ray: Ray, right_ray: Ray, length: f64, sign: i8) -> (Point3, Point3, bool) {
+    let (left, left_clamp) = left_ray.meet_sphere(centre, length / 2.0, -sign);
+    let (right, right_clamp) = right_ray.meet_sphere(centre, length / 2.0, sign);
+    let half = scaled(sub(right, left), 0.5);
+    let n = dot(half, half).sqrt();
+    let half = if n > 0.0 { scaled(half, length / 2.0 / n) } else { half };
+    (sub(centre, half), add(centre, half), left_clamp || right_clamp)
+}
+
+fn add(a: Point3, b: Point3) -> Point3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+fn sub(a: Point3, b: Point3) -> Point3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn scaled(a: Point3, k: f64) -> Point3 {
+    [a[0] * k, a[1] * k, a[2] * k]
+}
+
+fn dot(a: Point3, b: Point3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}

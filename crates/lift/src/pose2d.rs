@@ -1,0 +1,194 @@
+//! The pose2d file: 2D joint clicks per frame, in pixels.
+//!
+//! `{"version": 1, "joints": [12 names, any order], "image_size": [w, h] (optional),
+//!   "fps": 30.0 (optional), "frames": [{"frame": 0, "points": [[u, v], ...]}, ...]}`
+//!
+//! u runs right and v down, from the image's top-left corner. Frame numbers must increase strictly
+//! (gaps are allowed). One frame is a single image. A `null` point (an unclicked joint) is rejected.
+
+use crate::geometry::Points2;
+use crate::LiftError;
+use pointlight_skeleton::pose3d::joint_order;
+use pointlight_skeleton::{Joint, JOINT_COUNT};
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::Path;
+
+/// The only pose2d format version this build reads and writes.
+pub const VERSION: u32 = 1;
+
+/// One annotated frame: the 12 clicks in canonical joint order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    pub frame: u64,
+    pub points: Points2,
+}
+
+/// A whole pose2d document.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Document {
+    /// Width and height in pixels, when known (it fixes the principal point at the image centre).
+    pub image_size: Option<[f64; 2]>,
+    pub fps: Option<f64>,
+    pub frames: Vec<Frame>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawDocument {
+    version: u32,
+    joints: Vec<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    image_size: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    fps: Option<f64>,
+    frames: Vec<RawFrame>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFrame {
+    frame: u64,
+    points: Vec<Option<[f64; 2]>>,
+}
+
+impl Document {
+    pub fn from_json_str(text: &str, path: &Path) -> Result<Document, LiftError> {
+        let err = |frame: Option<u64>, m: String| LiftError::in_file(path, frame, m);
+        let raw: RawDocument = serde_json::from_str(text)
+            .map_err(|e| err(None, format!("line {}, column {}: {e}", e.line(), e.column())))?;
+        if raw.version != VERSION {
+            return Err(err(
+                None,
+                format!("format version {} is not supported (this build reads version {VERSION})", raw.version),
+            ));
+        }
+        let order = joint_order(&raw.joints).map_err(|m| err(None, m))?;
+        if let Some([w, h]) = raw.image_size {
+            if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0) {
+                return Err(err(None, format!("image_size must be two positive numbers, got [{w}, {h}]")));
+            }
+        }
+        if let Some(fps) = raw.fps {
+            if !(fps.is_finite() && fps > 0.0) {
+                return Err(err(None, format!("fps must be positive, got {fps}")));
+            }
+        }
+        if raw.frames.is_empty() {
+            return Err(err(None, "the frame list is empty".into()));
+        }
+        let mut frames: Vec<Frame> = Vec::with_capacity(raw.frames.len());
+        for f in raw.frames {
+            if let Some(prev) = frames.last() {
+                if f.frame <= prev.frame {
+                    return Err(err(
+                        Some(f.frame),
+                        format!("frame numbers must increase, but frame {} follows frame {}", f.frame, prev.frame),
+                    ));
+                }
+            }
+            if f.points.len() != JOINT_COUNT {
+                return Err(err(Some(f.frame), format!("expected {JOINT_COUNT} points, got {}", f.points.len())));
+            }
+            let mut points = [[0.0; 2]; JOINT_COUNT];
+            for (slot, p) in order.iter().zip(&f.points) {
+                let name = Joint::ALL[*slot].name();
+                let p = p.ok_or_else(|| err(Some(f.frame), format!("joint {name} is missing (null)")))?;
+                if !p.iter().all(|v| v.is_finite()) {
+                    return Err(err(Some(f.frame), format!("joint {name} has a non-finite coordinate")));
+                }
+                points[*slot] = p;
+            }
+            frames.push(Frame { frame: f.frame, points });
+        }
+        Ok(Document { image_size: raw.image_size, fps: raw.fps, frames })
+    }
+
+    pub fn read(path: &Path) -> Result<Document, LiftError> {
+        let text = std::fs::read_to_string(path).map_err(|e| LiftError::in_file(path, None, e.to_string()))?;
+        Document::from_json_str(&text, path)
+    }
+
+    /// Writes the document (canonical joint order, one frame a line); fails on non-finite values.
+    pub fn write_json(&self, out: &mut dyn Write) -> std::io::Result<()> {
+        let invalid = |m: String| std::io::Error::new(std::io::ErrorKind::InvalidData, m);
+        if let Some(f) = self.frames.iter().find(|f| !f.points.iter().flatten().all(|v| v.is_finite())) {
+            return Err(invalid(format!("frame {} has a non-finite coordinate", f.frame)));
+        }
+        if self.fps.is_some_and(|v| !v.is_finite()) || self.image_size.is_some_and(|s| !s.iter().all(|v| v.is_finite())) {
+            return Err(invalid("fps and image_size must be finite".into()));
+        }
+        let raw = RawDocument {
+            version: VERSION,
+            joints: Joint::ALL.iter().map(|j| j.name().to_string()).collect(),
+            image_size: self.image_size,
+            fps: self.fps,
+            frames: Vec::new(),
+        };
+        // Header through serde, frames one per line for diff-friendly files.
+        let header = serde_json::to_string(&raw)?;
+        let header = header.strip_suffix("]}").expect("frames is serialised last");
+        out.write_all(header.as_bytes())?;
+        for (i, f) in self.frames.iter().enumerate() {
+            let frame = RawFrame { frame: f.frame, points: f.points.iter().map(|p| Some(*p)).collect() };
+            out.write_all(if i == 0 { b"\n" } else { b",\n" })?;
+            serde_json::to_writer(&mut *out, &frame)?;
+        }
+        out.write_all(b"\n]}\n")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn document() -> Document {
+        let frames = (0..3)
+            .map(|n| Frame { frame: 2 * n, points: std::array::from_fn(|j| [10.5 * j as f64 + n as f64, 200.0 - j as f64]) })
+            .collect();
+        Document { image_size: Some([640.0, 480.0]), fps: Some(25.0), frames }
+    }
+
+    fn text() -> String {
+        let mut bytes = Vec::new();
+        document().write_json(&mut bytes).unwrap();
+        String::from_utf8(bytes).unwrap()
+    }
+
+    #[test]
+    fn round_trips_and_reorders_joints() {
+        let p = Path::new("a.pose2d.json");
+        assert_eq!(Document::from_json_str(&text(), p).unwrap(), document());
+        // Swap the first two joint names: their points swap slots.
+        let swapped = text().replacen("\"left_shoulder\",\"right_shoulder\"", "\"right_shoulder\",\"left_shoulder\"", 1);
+        let doc = Document::from_json_str(&swapped, p).unwrap();
+        assert_eq!(doc.frames[0].points[Joint::RightShoulder.index()], document().frames[0].points[0]);
+        let minimal = r#"{"version":1,"joints":["left_shoulder","right_shoulder","left_elbow","right_elbow","left_wrist","right_wrist","left_hip","right_hip","left_knee","right_knee","left_ankle","right_ankle"],"frames":[{"frame":0,"points":[[1,2],[1,2],[1,2],[1,2],[1,2],[1,2],[1,2],[1,2],[1,2],[1,2],[1,2],[1,2]]}]}"#;
+        let doc = Document::from_json_str(minimal, p).unwrap();
+        assert_eq!((doc.fps, doc.image_size, doc.frames.len()), (None, None, 1));
+    }
+
+    #[test]
+    fn bad_documents_name_file_frame_and_joint() {
+        let t = text();
+        let first = "[0.0,200.0]";
+        assert!(t.contains(first));
+        let cases = [
+            (t.replace("\"version\":1", "\"version\":2"), "version 2"),
+            (t.replace("\"left_knee\"", "\"left_toe\""), "unknown joint name \"left_toe\""),
+            (t.replace("\"left_knee\"", "\"left_hip\""), "listed twice"),
+            (t.replacen(first, "null", 1), "frame 0: joint left_shoulder is missing"),
+            (t.replacen(&format!("{first},"), "", 1), "frame 0: expected 12 points, got 11"),
+            (t.replacen("\"frame\":2", "\"frame\":0", 1), "frame 0: frame numbers must increase"),
+            (t.replacen(first, "[1e999,2]", 1), "line"),
+            (t.replace("\"fps\":25.0", "\"fps\":-1"), "fps must be positive"),
+        ];
+        for (bad, needle) in cases {
+            let e = Document::from_json_str(&bad, Path::new("bad.pose2d.json")).unwrap_err().to_string();
+            assert!(e.contains("bad.pose2d.json") && e.contains(needle), "{e}\n{bad}");
+        }
+        let empty = t.split("\"frames\":[").next().unwrap().to_string() + "\"frames\":[]}";
+        let e = Document::from_json_str(&empty, Path::new("e.json")).unwrap_err().to_string();
+        assert!(e.contains("frame list is empty"), "{e}");
+    }
+}

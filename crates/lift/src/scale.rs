@@ -1,0 +1,177 @@
+//! Image scale (pixels per metre): the smallest scale at which every segment is feasible.
+//!
+//! Segment i with image length d_i and bone length L_i needs s ≥ d_i / L_i. A frame's
+//! smallest feasible scale is the largest of its ratios. Click noise inflates single ratios, so
+//! over several frames a high quantile replaces the maximum; segments still too long are clamped.
+
+use crate::geometry::Points2;
+use crate::{BoneLengths, LiftError};
+use pointlight_skeleton::{Endpoint, Segment};
+
+/// How scales are estimated over a sequence.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ScaleMode {
+    /// One scale for the whole sequence: the `quantile` of the frames' feasible scales.
+    Sequence,
+    /// Each frame its own feasible scale.
+    Frame,
+    /// Per-frame feasible scales, a running `quantile` over `window` frames, then a moving average.
+    Smooth,
+}
+
+/// Scale estimation settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScaleOptions {
+    pub mode: ScaleMode,
+    /// In [0, 1]; 1 is the maximum (no robustness to click noise).
+    pub quantile: f64,
+    /// Frames in the running windows of [`ScaleMode::Smooth`] (centred, shrunk at the ends).
+    pub window: usize,
+}
+
+/// Default quantile of the feasible scales (to be tuned by the evaluation).
+pub const DEFAULT_SCALE_QUANTILE: f64 = 0.95;
+/// Default window of [`ScaleMode::Smooth`]: one second at 30 fps.
+pub const DEFAULT_SCALE_WINDOW: usize = 31;
+
+impl Default for ScaleOptions {
+    fn default() -> ScaleOptions {
+        ScaleOptions { mode: ScaleMode::Sequence, quantile: DEFAULT_SCALE_QUANTILE, window: DEFAULT_SCALE_WINDOW }
+    }
+}
+
+/// Image length of a segment, pixels (torso between the image midpoints of hips and shoulders).
+pub fn image_length(points: &Points2, segment: Segment) -> f64 {
+    let at = |e: Endpoint| match e {
+        Endpoint::Joint(j) => points[j.index()],
+        Endpoint::MidHip => mid(points, pointlight_skeleton::Joint::LeftHip),
+        Endpoint::MidShoulder => mid(points, pointlight_skeleton::Joint::LeftShoulder),
+    };
+    let (a, b) = segment.endpoints();
+    let (a, b) = (at(a), at(b));
+    (b[0] - a[0]).hypot(b[1] - a[1])
+}
+
+fn mid(points: &Points2, left: pointlight_skeleton::Joint) -> [f64; 2] {
+    let (a, b) = (points[left.index()], points[left.mirror().index()]);
+    [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0]
+}
+
+/// The smallest scale at which no segment of this frame is longer in the image than its bone.
+pub fn feasible_scale(points: &Points2, lengths: &BoneLengths) -> f64 {
+    Segment::ALL.iter().map(|s| image_length(points, *s) / lengths.get(*s)).fold(0.0, f64::max)
+}
+
+/// Linear-interpolation quantile (the "type 7" definition) of unsorted values; `q` in [0, 1].
+pub fn quantile(values: &[f64], q: f64) -> f64 {
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let pos = q.clamp(0.0, 1.0) * (sorted.len() - 1) as f64;
+    let (lo, frac) = (pos.floor() as usize, pos.fract());
+    if lo + 1 < sorted.len() {
+        sorted[lo] + frac * (sorted[lo + 1] - sorted[lo])
+    } else {
+        sorted[lo]
+    }
+}
+
+/// One scale per frame. `numbers` are the frames' numbers as written, for error messages.
+pub fn estimate_scales(
+    frames: &[Points2],
+    numbers: &[u64],
+    lengths: &BoneLengths,
+    options: &ScaleOptions,
+) -> Result<Vec<f64>, LiftError> {
+    if !(0.0..=1.0).contains(&options.quantile) {
+        return Err(LiftError::new(format!("scale quantile must be in [0, 1], got {}", options.quantile)));
+    }
+    if options.window == 0 {
+        return Err(LiftError::new("scale window must be at least one frame"));
+    }
+    let feasible: Vec<f64> = frames.iter().map(|p| feasible_scale(p, lengths)).collect();
+    let scales = match options.mode {
+        ScaleMode::Sequence => vec![quantile(&feasible, options.quantile); frames.len()],
+        ScaleMode::Frame => feasible,
+        ScaleMode::Smooth => {
+            let robust = running(&feasible, options.window, |w| quantile(w, options.quantile));
+            running(&robust, options.window, |w| w.iter().sum::<f64>() / w.len() as f64)
+        }
+    };
+    if let Some(i) = scales.iter().position(|s| !(s.is_finite() && *s > 0.0)) {
+        return Err(LiftError::at_frame(numbers[i], "every segment has zero length in the image: no scale can be estimated"));
+    }
+    Ok(scales)
+}
+
+/// `f` over a centred window of `window` values, shrunk at the ends.
+fn running(values: &[f64], window: usize, f: impl Fn(&[f64]) -> f64) -> Vec<f64> {
+    let half = window / 2;
+    (0..values.len())
+        .map(|i| f(&values[i.saturating_sub(half)..(i + half + 1).min(values.len())]))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pointlight_skeleton::JOINT_COUNT;
+
+    fn lengths() -> BoneLengths {
+        BoneLengths::new([0.36, 0.30, 0.26, 0.30, 0.26, 0.22, 0.44, 0.42, 0.44, 0.42, 0.52]).unwrap()
+    }
+
+    #[test]
+    fn quantile_matches_closed_form() {
+        let v = [5.0, 1.0, 3.0, 2.0, 4.0];
+        assert_eq!(quantile(&v, 0.0), 1.0);
+        assert_eq!(quantile(&v, 1.0), 5.0);
+        assert_eq!(quantile(&v, 0.5), 3.0);
+        assert!((quantile(&v, 0.9) - 4.6).abs() < 1e-12);
+        assert_eq!(quantile(&[7.0], 0.3), 7.0);
+    }
+
+    #[test]
+    fn feasible_scale_is_the_largest_ratio_and_makes_every_segment_fit() {
+        let mut points = [[0.0; 2]; JOINT_COUNT];
+        for (i, p) in points.iter_mut().enumerate() {
+            *p = [100.0 + 37.0 * (i as f64 * 1.3).sin() * i as f64, 50.0 + 23.0 * i as f64];
+        }
+        let b = lengths();
+        let s = feasible_scale(&points, &b);
+        let brute = Segment::ALL.iter().map(|seg| image_length(&points, *seg) / b.get(*seg)).fold(0.0, f64::max);
+        assert_eq!(s, brute);
+        for seg in Segment::ALL {
+            assert!(image_length(&points, seg) / s <= b.get(seg) * (1.0 + 1e-12));
+        }
+        // Doubling the image doubles the scale.
+        let doubled = points.map(|p| [2.0 * p[0], 2.0 * p[1]]);
+        assert!((feasible_scale(&doubled, &b) - 2.0 * s).abs() < 1e-9 * s);
+    }
+
+    #[test]
+    fn modes_follow_their_definitions() {
+        let b = lengths();
+        let base: Points2 = std::array::from_fn(|i| [10.0 * i as f64, 13.0 * (i % 3) as f64]);
+        let s0 = feasible_scale(&base, &b);
+        // Frame 5 is an outlier twice as large.
+        let frames: Vec<Points2> = (0..11).map(|i| base.map(|p| if i == 5 { [p[0] * 2.0, p[1] * 2.0] } else { p })).collect();
+        let numbers: Vec<u64> = (0..11).collect();
+        let get = |mode, quantile, window| {
+            estimate_scales(&frames, &numbers, &b, &ScaleOptions { mode, quantile, window }).unwrap()
+        };
+        let seq = get(ScaleMode::Sequence, 0.9, 1);
+        assert!(seq.iter().all(|s| (s - s0).abs() < 1e-9 * s0), "the 90% quantile ignores one outlier in 11");
+        assert!((get(ScaleMode::Sequence, 1.0, 1)[0] - 2.0 * s0).abs() < 1e-9 * s0);
+        let frame = get(ScaleMode::Frame, 0.5, 1);
+        assert!((frame[5] - 2.0 * s0).abs() < 1e-9 * s0 && (frame[4] - s0).abs() < 1e-9 * s0);
+        let smooth = get(ScaleMode::Smooth, 0.5, 5);
+        assert!(smooth.iter().all(|s| (s - s0).abs() < 1e-9 * s0), "a running median removes a single spike");
+    }
+
+    #[test]
+    fn degenerate_frames_are_reported_with_their_number() {
+        let frames = vec![[[3.0, 4.0]; JOINT_COUNT]];
+        let e = estimate_scales(&frames, &[17], &lengths(), &ScaleOptions::default()).unwrap_err();
+        assert_eq!(e.frame, Some(17));
+    }
+}

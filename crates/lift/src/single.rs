@@ -1,0 +1,80 @@
+//! Scoring the 2048 configurations of one frame through the factored prior.
+//!
+//! 64 upper + 2 × 32 lower + 8 coupling = 136 partial evaluations; any configuration's log-prior is
+//! then `upper[u] + lower[torso(u)][l] + coupling[torso, shoulders, hips]`.
+
+use crate::config::{Config, CONFIG_COUNT, HIPS_MASK, LOWER_COUNT, SHOULDERS_MASK, TORSO_MASK, UPPER_COUNT};
+use crate::{FactoredPrior, FrameCandidates};
+
+/// Partial prior evaluations of one frame: everything needed to score all 2048 configurations.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameScores {
+    pub upper: [f64; UPPER_COUNT],
+    /// Indexed by the torso bit, then `l`.
+    pub lower: [[f64; LOWER_COUNT]; 2],
+    /// Indexed by `torso | shoulders << 1 | hips << 2`.
+    pub coupling: [f64; 8],
+}
+
+/// Number of partial prior evaluations per frame.
+pub const PARTIAL_EVALUATIONS: usize = UPPER_COUNT + 2 * LOWER_COUNT + 8;
+
+impl FrameScores {
+    pub fn new(prior: &impl FactoredPrior, frame: &FrameCandidates) -> FrameScores {
+        let upper_poses: Vec<_> = (0..UPPER_COUNT).map(|u| frame.pose(Config { upper: u, lower: 0 })).collect();
+        let lower_poses: Vec<_> = (0..2 * LOWER_COUNT)
+            .map(|i| frame.pose(Config { upper: i / LOWER_COUNT, lower: i % LOWER_COUNT }))
+            .collect();
+        let coupling_poses: Vec<_> =
+            (0..8).map(|i| frame.pose(Config { upper: i & 3, lower: i >> 2 })).collect();
+        let mut scores = FrameScores { upper: [0.0; UPPER_COUNT], lower: [[0.0; LOWER_COUNT]; 2], coupling: [0.0; 8] };
+        prior.upper_terms(&upper_poses, &mut scores.upper);
+        prior.lower_terms(&lower_poses, scores.lower.as_flattened_mut());
+        prior.coupling_terms(&coupling_poses, &mut scores.coupling);
+        scores
+    }
+
+    /// The log-prior of one configuration.
+    #[inline]
+    pub fn log_prior(&self, config: Config) -> f64 {
+        let (u, l) = (config.upper, config.lower);
+        self.upper[u] + self.lower[u & TORSO_MASK][l] + self.coupling[coupling_index(u, l)]
+    }
+
+    /// All 2048 log-priors, indexed by [`Config::index`].
+    pub fn all(&self) -> Vec<f64> {
+        (0..CONFIG_COUNT).map(|i| self.log_prior(Config::from_index(i))).collect()
+    }
+
+    /// The most likely configuration, found per (torso, shoulders, hips) triple: the best arms
+    /// given torso and shoulders, the best legs given torso and hips, plus the coupling.
+    pub fn best(&self) -> (Config, f64) {
+        let mut best = (Config { upper: 0, lower: 0 }, f64::NEG_INFINITY);
+        for triple in 0..8 {
+            let (t, sh, h) = (triple & 1, triple >> 1 & 1, triple >> 2);
+            let base_u = t | sh << 1;
+            let u = (0..16).map(|arms| base_u | arms << 2).max_by(|a, b| self.upper[*a].total_cmp(&self.upper[*b]));
+            let l = (0..16).map(|legs| h | legs << 1).max_by(|a, b| self.lower[t][*a].total_cmp(&self.lower[t][*b]));
+            let (u, l) = (u.expect("16 arm configurations"), l.expect("16 leg configurations"));
+            let score = self.upper[u] + self.lower[t][l] + self.coupling[triple];
+            if score > best.1 {
+                best = (Config { upper: u, lower: l }, score);
+            }
+        }
+        best
+    }
+
+    /// The `k` most likely configurations, best first (ties in index order).
+    pub fn top_k(&self, k: usize) -> Vec<(Config, f64)> {
+        let all = self.all();
+        let mut order: Vec<usize> = (0..CONFIG_COUNT).collect();
+        order.sort_by(|a, b| all[*b].total_cmp(&all[*a]).then(a.cmp(b)));
+        order.into_iter().take(k).map(|i| (Config::from_index(i), all[i])).collect()
+    }
+}
+
+/// Index of the coupling term's (torso, shoulders, hips) bits.
+#[inline]
+pub(crate) fn coupling_index(u: usize, l: usize) -> usize {
+    (u & (TORSO_MASK | SHOULDERS_MASK)) | (l & HIPS_MASK) << 2
+}

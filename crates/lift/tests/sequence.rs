@@ -1,0 +1,56 @@
+mod common;
+
+use common::*;
+use pointlight_lift::sequence::{best_path, best_path_brute_force, path_cost, BRUTE_FORCE_OPERATIONS_PER_PAIR, FACTORED_OPERATIONS_PER_PAIR};
+use pointlight_lift::{Camera, FrameCandidates, FrameScores, Projection};
+
+fn problem(seed: u64, frames: usize) -> (Vec<FrameCandidates>, Vec<FrameScores>) {
+    let lengths = lengths();
+    let prior = QuadraticPrior::random(seed);
+    let mut r = rng(1000 + seed);
+    let clicks = random_sequence(&mut r, &lengths, frames);
+    let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
+    let candidates: Vec<FrameCandidates> = clicks
+        .iter()
+        .map(|c| FrameCandidates::new(c, &projection, pointlight_lift::feasible_scale(c, &lengths), &lengths))
+        .collect();
+    let scores = candidates.iter().map(|c| FrameScores::new(&prior, c)).collect();
+    (candidates, scores)
+}
+
+#[test]
+fn factored_dp_gives_the_brute_force_path() {
+    assert_eq!(FACTORED_OPERATIONS_PER_PAIR, 196_608);
+    assert_eq!(BRUTE_FORCE_OPERATIONS_PER_PAIR, 4_194_304);
+    for (seed, alpha) in [(1, 0.05), (2, 0.5), (3, 0.01)] {
+        let (frames, scores) = problem(seed, 5);
+        let fast = best_path(&frames, &scores, alpha);
+        let brute = best_path_brute_force(&frames, &scores, alpha);
+        assert_eq!(fast, brute, "seed {seed}");
+        // The prior alone would choose differently somewhere, or the test would not exercise travel.
+        let single: Vec<_> = scores.iter().map(|s| s.best().0).collect();
+        if seed == 3 {
+            assert_ne!(fast, single, "travel must matter at small alpha");
+        }
+    }
+}
+
+#[test]
+fn dp_path_is_no_worse_than_other_paths() {
+    let alpha = 0.05;
+    let (frames, scores) = problem(7, 40);
+    let best = best_path(&frames, &scores, alpha);
+    let cost = path_cost(&frames, &scores, alpha, &best);
+    let single: Vec<_> = scores.iter().map(|s| s.best().0).collect();
+    // f32 accumulation: allow a relative 1e-5.
+    assert!(cost <= path_cost(&frames, &scores, alpha, &single) * (1.0 + 1e-5) + 1e-5);
+    let mut r = rng(9);
+    for _ in 0..20 {
+        // Perturb one frame's configuration of the optimum: never cheaper.
+        let mut other = best.clone();
+        let n = rand::Rng::gen_range(&mut r, 0..other.len());
+        other[n] = pointlight_lift::Config::from_index(rand::Rng::gen_range(&mut r, 0..2048));
+        assert!(cost <= path_cost(&frames, &scores, alpha, &other) + 1e-4 * cost.abs().max(1.0));
+    }
+    assert!(best_path(&[], &[], alpha).is_empty());
+}
