@@ -1,10 +1,310 @@
-//! The `fit` command. (Placeholder: its owner replaces this module.)
+//! `train-prior fit` (mocap → model file + model card) and `train-prior check-model`
+//! (the committed model loads, is consistent with the current code and, where the data is
+//! present, is reproduced bit for bit by retraining).
 
 use crate::Failure;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use pointlight_mocap::{extract_tree, find_asf, read_motion_file, ExtractOptions};
+use pointlight_prior::data::{data_digest, subject_of};
+use pointlight_prior::{checksum_hex, evaluate, train, HeldOut, Prior, TrainEvent, TrainParams, Trained};
+use pointlight_skeleton::{write_atomic, Sequence};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// Mocap folders (searched recursively for .bvh and .amc) or single motion files.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// The model file to write; the model card goes beside it with the extension `.json`.
+    #[arg(long, short)]
+    pub output: PathBuf,
+    /// Components of the upper- and of the lower-body GMM.
+    #[arg(long, default_value_t = TrainParams::default().components)]
+    pub components: usize,
+    /// Components of the coupling GMM.
+    #[arg(long, default_value_t = TrainParams::default().coupling_components)]
+    pub coupling_components: usize,
+    #[arg(long, default_value_t = TrainParams::default().seed)]
+    pub seed: u64,
+    /// EM stops when the relative gain of the mean log-likelihood is below this.
+    #[arg(long, default_value_t = TrainParams::default().tolerance)]
+    pub tol: f64,
+    #[arg(long, default_value_t = TrainParams::default().max_iter)]
+    pub max_iter: usize,
+    /// EM restarts per GMM (the best is kept).
+    #[arg(long, default_value_t = TrainParams::default().n_init)]
+    pub n_init: usize,
+    /// Keep every N-th frame of each sequence.
+    #[arg(long, default_value_t = TrainParams::default().frame_step)]
+    pub frame_step: usize,
+    /// Added to every covariance diagonal.
+    #[arg(long, default_value_t = TrainParams::default().reg_covar)]
+    pub reg_covar: f64,
+    /// Do not add the left-right mirror image of each pose.
+    #[arg(long)]
+    pub no_mirror: bool,
+    /// Leave this subject's files out of training (e.g. 002); they are scored as held-out data.
+    #[arg(long = "exclude-subject", value_name = "SUBJECT")]
+    pub exclude_subjects: Vec<String>,
+    /// A held-out table (written with --record-heldout) to copy into the model card.
+    #[arg(long, value_name = "TABLE.json")]
+    pub evidence: Option<PathBuf>,
+    /// Add this run's held-out result as a row of TABLE.json (created if absent).
+    #[arg(long, value_name = "TABLE.json", requires = "exclude_subjects")]
+    pub record_heldout: Option<PathBuf>,
+    /// No progress display and no summary.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
 
-pub fn run(_args: Args) -> Result<(), Failure> {
-    Err(Failure::other("fit is not implemented yet"))
+impl Args {
+    fn params(&self) -> TrainParams {
+        TrainParams {
+            components: self.components,
+            coupling_components: self.coupling_components,
+            seed: self.seed,
+            tolerance: self.tol,
+            max_iter: self.max_iter,
+            n_init: self.n_init,
+            mirror: !self.no_mirror,
+            frame_step: self.frame_step,
+            reg_covar: self.reg_covar,
+            ..TrainParams::default()
+        }
+    }
+}
+
+/// The mocap split into training and held-out sequences by subject.
+struct Data {
+    train: Vec<Sequence>,
+    /// `(root, file)` of every file the training sequences came from (ASF skeletons included).
+    train_files: Vec<(PathBuf, PathBuf)>,
+    held_out: Vec<Sequence>,
+    skipped: Vec<(PathBuf, String)>,
+}
+
+fn load_data(inputs: &[PathBuf], exclude: &[String], bar: &ProgressBar) -> Result<Data, Failure> {
+    let mut data = Data { train: Vec::new(), train_files: Vec::new(), held_out: Vec::new(), skipped: Vec::new() };
+    let options = ExtractOptions::default();
+    let on_file = |path: &Path| {
+        bar.inc(1);
+        bar.set_message(format!("read {}", path.display()));
+    };
+    for input in inputs {
+        let (root, extracted) = if input.is_dir() {
+            let report = extract_tree(input, &options, &on_file);
+            data.skipped.extend(report.skipped);
+            (input.clone(), report.extracted)
+        } else {
+            let sequence = read_motion_file(input, None, &options).map_err(Failure::input)?;
+            on_file(input);
+            (input.parent().unwrap_or(Path::new("")).to_path_buf(), vec![(input.clone(), sequence)])
+        };
+        for (path, sequence) in extracted {
+            if subject_of(&path).is_some_and(|s| exclude.contains(&s)) {
+                data.held_out.push(sequence);
+                continue;
+            }
+            if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("amc")) {
+                let asf = find_asf(&path).map_err(|m| Failure::input(format!("{}: {m}", path.display())))?;
+                data.train_files.push((root.clone(), asf));
+            }
+            data.train_files.push((root.clone(), path));
+            data.train.push(sequence);
+        }
+    }
+    if data.train.is_empty() {
+        return Err(Failure::input(format!(
+            "no usable motion file in {} (after excluding subjects {:?}; {} skipped)",
+            inputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "),
+            exclude,
+            data.skipped.len()
+        )));
+    }
+    Ok(data)
+}
+
+/// A spinner on stderr when it is a terminal and `quiet` is off; hidden otherwise.
+fn progress_bar(quiet: bool) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(None, if quiet { ProgressDrawTarget::hidden() } else { ProgressDrawTarget::stderr() });
+    bar.set_style(ProgressStyle::with_template("{spinner} [{elapsed}] {pos} files | {msg}").expect("static template"));
+    bar
+}
+
+/// Reads the data, trains, and attaches the data summary and the held-out evaluation.
+fn train_on(inputs: &[PathBuf], exclude: &[String], params: &TrainParams, bar: &ProgressBar) -> Result<(Trained, Data), Failure> {
+    let data = load_data(inputs, exclude, bar)?;
+    bar.set_message(format!("{} sequences read, fitting", data.train.len()));
+    let mut on_event = |event: TrainEvent| match event {
+        TrainEvent::Started { term, poses, components } => {
+            bar.set_message(format!("{} GMM: {poses} poses, {components} components", term.name()))
+        }
+        TrainEvent::Iteration { term, restart, iteration, mean_log_likelihood } => bar.set_message(format!(
+            "{} GMM restart {restart} iteration {iteration}: mean log-likelihood {mean_log_likelihood:.5}",
+            term.name()
+        )),
+    };
+    let trained = train(&data.train, params, &mut on_event).map_err(Failure::input)?;
+    let digest = data_digest(&data.train_files).map_err(Failure::input)?;
+    let mut prior = trained.prior.with_data(digest, data.train_files.len() as u64, exclude.to_vec());
+    if let Some((log_likelihood, poses)) = evaluate(&prior, &data.held_out) {
+        prior = prior.with_held_out(HeldOut { subjects: exclude.to_vec(), poses: poses as u64, log_likelihood });
+    }
+    Ok((Trained { prior, report: trained.report }, data))
+}
+
+/// `models/prior-v1.bin` → `models/prior-v1.json`.
+pub fn card_path(model: &Path) -> PathBuf {
+    model.with_extension("json")
+}
+
+fn read_json(path: &Path) -> Result<serde_json::Value, Failure> {
+    let text = std::fs::read_to_string(path).map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
+    serde_json::from_str(&text)
+        .map_err(|e| Failure::input(format!("{}: line {}, column {}: {e}", path.display(), e.line(), e.column())))
+}
+
+fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), Failure> {
+    write_atomic(path, |w| {
+        serde_json::to_writer_pretty(&mut *w, value)?;
+        w.write_all(b"\n")
+    })
+    .map_err(|e| Failure::other(format!("{}: {e}", path.display())))
+}
+
+/// Replaces (or adds) this configuration's row in the held-out table, rows sorted by configuration.
+fn record_heldout(table_path: &Path, prior: &Prior, seconds: f64) -> Result<(), Failure> {
+    let info = prior.info();
+    let held_out = info.held_out.as_ref().ok_or_else(|| {
+        Failure::input(format!("--record-heldout: the excluded subjects {:?} have no usable frames", info.data.excluded_subjects))
+    })?;
+    let mut table = if table_path.exists() {
+        read_json(table_path)?
+    } else {
+        serde_json::json!({
+            "what": "mean log-likelihood per pose of held-out subjects (train-prior fit --exclude-subject ... --record-heldout)",
+            "rows": [],
+        })
+    };
+    let t = &info.training;
+    let row = serde_json::json!({
+        "components": t.components,
+        "coupling_components": t.coupling_components,
+        "mirror": t.mirror,
+        "frame_step": t.frame_step,
+        "seed": t.seed,
+        "held_out_subjects": held_out.subjects,
+        "held_out_poses": held_out.poses,
+        "train_poses": info.data.poses,
+        "train": info.train_log_likelihood,
+        "held_out": held_out.log_likelihood,
+        "seconds": (seconds * 10.0).round() / 10.0,
+    });
+    let key = |r: &serde_json::Value| (r["mirror"].as_bool(), r["components"].as_u64(), r["coupling_components"].as_u64());
+    let rows = table["rows"]
+        .as_array_mut()
+        .ok_or_else(|| Failure::input(format!("{}: no \"rows\" array", table_path.display())))?;
+    rows.retain(|r| key(r) != key(&row));
+    rows.push(row);
+    rows.sort_by_key(|r| key(r));
+    write_json(table_path, &table)
+}
+
+pub fn run(args: Args) -> Result<(), Failure> {
+    let start = Instant::now();
+    let params = args.params();
+    // Read the evidence first: a bad table must fail before minutes of training.
+    let evidence = args.evidence.as_deref().map(read_json).transpose()?;
+    let bar = progress_bar(args.quiet);
+    let (trained, data) = train_on(&args.inputs, &args.exclude_subjects, &params, &bar)?;
+    bar.finish_and_clear();
+    let prior = &trained.prior;
+    prior.save(&args.output).map_err(|e| Failure::other(format!("{}: {e}", args.output.display())))?;
+    let card = card_path(&args.output);
+    write_json(&card, &prior.model_card(evidence))?;
+    let seconds = start.elapsed().as_secs_f64();
+    if let Some(table) = &args.record_heldout {
+        record_heldout(table, prior, seconds)?;
+    }
+    if !args.quiet {
+        let r = &trained.report;
+        let ll = prior.info().train_log_likelihood;
+        eprintln!(
+            "{} sequences ({} files skipped), {} poses kept (every {}th frame, {} degenerate dropped), {} fed to EM{}",
+            data.train.len(),
+            data.skipped.len(),
+            r.source_poses,
+            params.frame_step,
+            r.dropped_poses,
+            r.poses,
+            if params.mirror { " with mirror images" } else { "" }
+        );
+        for (path, why) in &data.skipped {
+            eprintln!("  skipped {}: {why}", path.display());
+        }
+        for (name, fit) in [("upper", r.upper), ("lower", r.lower), ("coupling", r.coupling)] {
+            eprintln!(
+                "{name:>8}: mean log-likelihood {:.4}, {} iterations{}",
+                fit.mean_log_likelihood,
+                fit.iterations,
+                if fit.converged { "" } else { " (not converged)" }
+            );
+        }
+        eprintln!("   total: {:.4}", ll.total);
+        if let Some(h) = &prior.info().held_out {
+            eprintln!("held out {:?}: {} poses, mean log-likelihood {:.4}", h.subjects, h.poses, h.log_likelihood.total);
+        }
+        eprintln!("wrote {} and {} in {seconds:.1} s", args.output.display(), card.display());
+    }
+    Ok(())
+}
+
+#[derive(clap::Args, Debug)]
+pub struct CheckArgs {
+    /// The model file (its card is expected beside it, extension `.json`).
+    pub model: PathBuf,
+    /// Mocap folder the model was trained on; when it exists, the data digest is compared and
+    /// the model is retrained with its recorded parameters and compared bit for bit.
+    #[arg(long)]
+    pub mocap: Option<PathBuf>,
+}
+
+pub fn run_check(args: CheckArgs) -> Result<(), Failure> {
+    let bytes = std::fs::read(&args.model).map_err(|e| Failure::input(format!("{}: {e}", args.model.display())))?;
+    let origin = args.model.display().to_string();
+    let prior = Prior::verify_bytes(&bytes, &origin).map_err(Failure::input)?;
+    println!("{origin}: loads, checksum holds, feature fingerprint and byte layout match this build");
+    let card_file = card_path(&args.model);
+    let card = read_json(&card_file)?;
+    let checksum = checksum_hex(&bytes);
+    if card["checksum_sha256"].as_str() != Some(checksum.as_str()) {
+        return Err(Failure::input(format!("{}: checksum_sha256 does not match {origin} ({checksum})", card_file.display())));
+    }
+    println!("{}: matches the model file", card_file.display());
+    let Some(mocap) = args.mocap.filter(|m| m.exists()) else {
+        println!("no mocap folder given or present: digest and retraining checks skipped");
+        return Ok(());
+    };
+    let info = prior.info();
+    let bar = progress_bar(true);
+    let start = Instant::now();
+    let (retrained, _) = train_on(std::slice::from_ref(&mocap), &info.data.excluded_subjects, &info.training, &bar)?;
+    if retrained.prior.info().data.digest != info.data.digest {
+        return Err(Failure::input(format!(
+            "{origin}: the training data in {} differs from the model's (digest {} vs {})",
+            mocap.display(),
+            retrained.prior.info().data.digest,
+            info.data.digest
+        )));
+    }
+    prior
+        .same_parameters(&retrained.prior)
+        .map_err(|why| Failure::input(format!("{origin}: retraining on {} does not reproduce the model: {why}", mocap.display())))?;
+    println!(
+        "{}: data digest matches; retraining reproduces the model bit for bit ({:.1} s)",
+        mocap.display(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
 }

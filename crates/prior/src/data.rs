@@ -17,15 +17,16 @@ pub fn subject_of(path: &Path) -> Option<String> {
     all_digits(parent).then(|| parent.to_string())
 }
 
-/// SHA-256 (hex) of the sorted relative paths and contents of `files`, each path taken
-/// relative to `root` (files outside `root` keep their full path). The digest does not depend
-/// on the order of `files` or on where the data folder lives.
-pub fn data_digest(root: &Path, files: &[PathBuf]) -> std::io::Result<String> {
+/// SHA-256 (hex) of the sorted relative paths and contents of `files`, given as
+/// `(root, file)` pairs: each path is taken relative to its root (the folder the user named),
+/// so the digest depends neither on the order of `files` nor on where the data folder lives.
+pub fn data_digest(files: &[(PathBuf, PathBuf)]) -> std::io::Result<String> {
     let mut named: Vec<(String, &PathBuf)> = files
         .iter()
-        .map(|f| (f.strip_prefix(root).unwrap_or(f).to_string_lossy().replace('\\', "/"), f))
+        .map(|(root, f)| (f.strip_prefix(root).unwrap_or(f).to_string_lossy().replace('\\', "/"), f))
         .collect();
     named.sort();
+    named.dedup();
     let mut hasher = Sha256::new();
     for (name, path) in named {
         let contents = std::fs::read(path).map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", path.display())))?;
@@ -50,6 +51,10 @@ mod tests {
         assert_eq!(subject_of(Path::new("walking.amc")), None);
     }
 
+    fn in_dir(root: &Path, files: &[&PathBuf]) -> Vec<(PathBuf, PathBuf)> {
+        files.iter().map(|f| (root.to_path_buf(), (*f).clone())).collect()
+    }
+
     #[test]
     fn digest_is_order_free_and_sees_names_and_contents() {
         let dir = tempfile::tempdir().unwrap();
@@ -57,18 +62,18 @@ mod tests {
         let b = dir.path().join("b.bvh");
         std::fs::write(&a, b"one").unwrap();
         std::fs::write(&b, b"two").unwrap();
-        let d1 = data_digest(dir.path(), &[a.clone(), b.clone()]).unwrap();
-        assert_eq!(d1, data_digest(dir.path(), &[b.clone(), a.clone()]).unwrap());
+        let d1 = data_digest(&in_dir(dir.path(), &[&a, &b])).unwrap();
+        assert_eq!(d1, data_digest(&in_dir(dir.path(), &[&b, &a, &b])).unwrap());
         // The same contents under another root give the same digest.
         let other = tempfile::tempdir().unwrap();
         std::fs::copy(&a, other.path().join("a.bvh")).unwrap();
         std::fs::copy(&b, other.path().join("b.bvh")).unwrap();
         let moved = [other.path().join("a.bvh"), other.path().join("b.bvh")];
-        assert_eq!(d1, data_digest(other.path(), &moved).unwrap());
+        assert_eq!(d1, data_digest(&in_dir(other.path(), &[&moved[0], &moved[1]])).unwrap());
         std::fs::write(&b, b"twO").unwrap();
-        assert_ne!(d1, data_digest(dir.path(), &[a.clone(), b.clone()]).unwrap());
+        assert_ne!(d1, data_digest(&in_dir(dir.path(), &[&a, &b])).unwrap());
         assert_eq!(d1.len(), 64);
-        let e = data_digest(dir.path(), &[dir.path().join("missing.bvh")]).unwrap_err();
+        let e = data_digest(&in_dir(dir.path(), &[&dir.path().join("missing.bvh")])).unwrap_err();
         assert!(e.to_string().contains("missing.bvh"));
     }
 }

@@ -159,6 +159,34 @@ impl Prior {
     }
 }
 
+impl Prior {
+    /// Bit-for-bit comparison of everything training computes (GMMs, bone lengths, training
+    /// parameters, train log-likelihoods); provenance fields are not compared. The error names
+    /// the first part that differs.
+    pub fn same_parameters(&self, other: &Prior) -> Result<(), String> {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+        for (name, a, b) in [("upper", &self.upper, &other.upper), ("lower", &self.lower, &other.lower), ("coupling", &self.coupling, &other.coupling)] {
+            let parts = [("weights", a.weights(), b.weights()), ("means", a.means(), b.means()), ("covariances", a.covariances(), b.covariances())];
+            for (part, x, y) in parts {
+                if a.dim() != b.dim() || bits(x) != bits(y) {
+                    return Err(format!("{name} GMM {part} differ"));
+                }
+            }
+        }
+        if bits(&self.bones.mean) != bits(&other.bones.mean) || bits(&self.bones.std) != bits(&other.bones.std) {
+            return Err("bone-length statistics differ".into());
+        }
+        if self.info.training != other.info.training {
+            return Err("training parameters differ".into());
+        }
+        let ll = |t: &TermLikelihoods| bits(&[t.upper, t.lower, t.coupling, t.total]);
+        if ll(&self.info.train_log_likelihood) != ll(&other.info.train_log_likelihood) {
+            return Err("train log-likelihoods differ".into());
+        }
+        Ok(())
+    }
+}
+
 fn score(gmm: &GaussianMixture, x: &[f64]) -> f64 {
     if x.iter().all(|v| v.is_finite()) {
         gmm.log_density(x)
@@ -300,6 +328,18 @@ pub(crate) mod tests {
         assert_eq!(shoulders.mid_shoulder(), pose.mid_shoulder());
         assert_eq!(prior.lower_term(&shoulders), l);
         assert_ne!(prior.upper_term(&shoulders), u);
+    }
+
+    #[test]
+    fn same_parameters_ignores_provenance_but_sees_one_bit() {
+        let a = test_prior();
+        let b = test_prior().with_data("cd".repeat(32), 9, vec![]);
+        assert_eq!(a.same_parameters(&b), Ok(()));
+        let mut c = test_prior();
+        let mut means = c.lower.means().to_vec();
+        means[3] = f64::from_bits(means[3].to_bits() ^ 1);
+        c.lower = GaussianMixture::from_parts(LOWER_DIM, c.lower.weights().to_vec(), means, c.lower.covariances().to_vec()).unwrap();
+        assert_eq!(a.same_parameters(&c), Err("lower GMM means differ".to_string()));
     }
 
     #[test]

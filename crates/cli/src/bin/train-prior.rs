@@ -16,6 +16,8 @@ enum Command {
     Extract(extract::Args),
     /// Fit the upper- and lower-body prior on mocap and write the versioned model file.
     Fit(fit::Args),
+    /// Check a model file: checksum, feature fingerprint, layout, and (with --mocap) bit-for-bit retraining.
+    CheckModel(fit::CheckArgs),
     /// Fit a Gaussian mixture to any CSV of vectors (for benchmarking the EM engine).
     Gmm(gmm::Args),
 }
@@ -25,6 +27,7 @@ fn main() {
     let result = match cli.command {
         Command::Extract(args) => extract::run(args),
         Command::Fit(args) => fit::run(args),
+        Command::CheckModel(args) => fit::run_check(args),
         Command::Gmm(args) => gmm::run(args),
     };
     exit_with(result, "train-prior")
