@@ -1,0 +1,179 @@
+//! `train-prior fit` and `check-model` end to end, on small synthetic BVH files written here
+//! (a Character Creator rig, centimetres, y up), so the test needs no shared data.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// (name, parent index, offset in cm) of a minimal CC rig; every joint rotates (ZXY).
+const RIG: [(&str, Option<usize>, [f64; 3]); 14] = [
+    ("CC_Base_Hip", None, [0.0, 100.0, 0.0]),
+    ("CC_Base_L_Thigh", Some(0), [9.6, -3.0, 0.0]),
+    ("CC_Base_L_Calf", Some(1), [0.0, -47.0, 0.0]),
+    ("CC_Base_L_Foot", Some(2), [0.0, -49.0, 0.0]),
+    ("CC_Base_R_Thigh", Some(0), [-9.6, -3.0, 0.0]),
+    ("CC_Base_R_Calf", Some(4), [0.0, -47.0, 0.0]),
+    ("CC_Base_R_Foot", Some(5), [0.0, -49.0, 0.0]),
+    ("CC_Base_Spine", Some(0), [0.0, 25.0, 0.0]),
+    ("CC_Base_L_Clavicle", Some(7), [3.0, 24.0, 0.0]),
+    ("CC_Base_L_Upperarm", Some(8), [15.0, 0.0, 0.0]),
+    ("CC_Base_L_Forearm", Some(9), [26.0, 0.0, 0.0]),
+    ("CC_Base_R_Clavicle", Some(7), [-3.0, 24.0, 0.0]),
+    ("CC_Base_R_Upperarm", Some(11), [-15.0, 0.0, 0.0]),
+    ("CC_Base_R_Forearm", Some(12), [-26.0, 0.0, 0.0]),
+];
+
+/// Hands hang below the forearms as end joints of the chain.
+fn bvh_text(frames: usize, phase: f64) -> String {
+    let mut text = String::from("HIERARCHY\n");
+    fn write_joint(text: &mut String, i: usize, depth: usize) {
+        let (name, parent, offset) = RIG[i];
+        let pad = "  ".repeat(depth);
+        let kind = if parent.is_none() { "ROOT" } else { "JOINT" };
+        let channels = if parent.is_none() {
+            "6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"
+        } else {
+            "3 Zrotation Xrotation Yrotation"
+        };
+        let _ = writeln!(text, "{pad}{kind} {name}\n{pad}{{\n{pad}  OFFSET {} {} {}\n{pad}  CHANNELS {channels}", offset[0], offset[1], offset[2]);
+        let children: Vec<usize> = (0..RIG.len()).filter(|&c| RIG[c].1 == Some(i)).collect();
+        if name.ends_with("Forearm") {
+            let side = if name.contains("_L_") { ("L", 25.0) } else { ("R", -25.0) };
+            let _ = writeln!(
+                text,
+                "{pad}  JOINT CC_Base_{}_Hand\n{pad}  {{\n{pad}    OFFSET {} 0 0\n{pad}    CHANNELS 3 Zrotation Xrotation Yrotation\n{pad}    End Site\n{pad}    {{\n{pad}      OFFSET 5 0 0\n{pad}    }}\n{pad}  }}",
+                side.0, side.1
+            );
+        } else if children.is_empty() {
+            let _ = writeln!(text, "{pad}  End Site\n{pad}  {{\n{pad}    OFFSET 0 -5 10\n{pad}  }}");
+        }
+        for c in children {
+            write_joint(text, c, depth + 1);
+        }
+        let _ = writeln!(text, "{pad}}}");
+    }
+    write_joint(&mut text, 0, 0);
+    // Channel order follows the hierarchy walk: depth first, hands right after their forearms.
+    let channel_count = 6 + 3 * (RIG.len() - 1) + 3 * 2;
+    let _ = writeln!(text, "MOTION\nFrames: {frames}\nFrame Time: 0.0166667");
+    for f in 0..frames {
+        let t = f as f64 * 0.05 + phase;
+        let values: Vec<String> = (0..channel_count)
+            .map(|c| {
+                let v = match c {
+                    0 => t * 10.0,
+                    1 | 2 => 0.0,
+                    3..=5 => 10.0 * (t + c as f64).sin(),
+                    _ => 35.0 * (t * (1.0 + 0.1 * c as f64) + c as f64).sin(),
+                };
+                format!("{v:.4}")
+            })
+            .collect();
+        let _ = writeln!(text, "{}", values.join(" "));
+    }
+    text
+}
+
+fn mocap_dir() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    for (subject, trial, phase) in [("001", "01", 0.0), ("001", "02", 2.0), ("002", "01", 4.0)] {
+        let folder = dir.path().join(subject);
+        std::fs::create_dir_all(&folder).unwrap();
+        std::fs::write(folder.join(format!("{subject}_{trial}.bvh")), bvh_text(240, phase)).unwrap();
+    }
+    dir
+}
+
+fn train_prior(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_train-prior")).args(args).output().unwrap()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn fit(data: &Path, model: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["fit", s(data), "--output", s(model), "--components", "3", "--coupling-components", "2", "--quiet"];
+    args.extend_from_slice(extra);
+    train_prior(&args)
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn fit_writes_model_card_and_table_and_check_model_reproduces_it() {
+    let data = mocap_dir();
+    let out = tempfile::tempdir().unwrap();
+    let model = out.path().join("prior-v1.bin");
+    let table = out.path().join("heldout.json");
+    let o = fit(data.path(), &model, &["--exclude-subject", "002", "--record-heldout", s(&table)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let prior = pointlight_prior::Prior::load(&model).unwrap();
+    let info = prior.info();
+    assert_eq!(info.data.files, 2);
+    assert_eq!(info.data.excluded_subjects, ["002"]);
+    let held_out = info.held_out.as_ref().expect("subject 002 is scored");
+    assert_eq!(held_out.poses, 120, "240 frames, every 2nd");
+    assert_eq!(info.data.poses, 2 * 2 * 120, "two trials, mirrored");
+
+    let card: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.path().join("prior-v1.json")).unwrap()).unwrap();
+    assert_eq!(card["checksum_sha256"], pointlight_prior::checksum_hex(&std::fs::read(&model).unwrap()));
+    assert_eq!(card["model"]["training"]["components"], 3);
+    let rows: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&table).unwrap()).unwrap();
+    assert_eq!(rows["rows"].as_array().unwrap().len(), 1);
+    assert_eq!(rows["rows"][0]["held_out"]["total"], serde_json::json!(held_out.log_likelihood.total));
+
+    // The same configuration again replaces its row; evidence lands in the card.
+    let model2 = out.path().join("again.bin");
+    let o = fit(data.path(), &model2, &["--exclude-subject", "002", "--record-heldout", s(&table), "--evidence", s(&table)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&model).unwrap(), std::fs::read(&model2).unwrap(), "training is deterministic");
+    let card2: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.path().join("again.json")).unwrap()).unwrap();
+    assert_eq!(card2["evidence"]["rows"].as_array().unwrap().len(), 1);
+
+    let o = train_prior(&["check-model", s(&model), "--mocap", s(data.path())]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("bit for bit"));
+
+    // Other data: the digest check fails, naming the model.
+    std::fs::write(data.path().join("001/001_02.bvh"), bvh_text(240, 2.5)).unwrap();
+    let o = train_prior(&["check-model", s(&model), "--mocap", s(data.path())]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("differs") && stderr(&o).contains("prior-v1.bin"), "{}", stderr(&o));
+}
+
+#[test]
+fn bad_inputs_exit_2_naming_the_file_and_write_nothing() {
+    let data = mocap_dir();
+    let out = tempfile::tempdir().unwrap();
+    let model = out.path().join("m.bin");
+
+    let o = fit(&data.path().join("nope.bvh"), &model, &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("nope.bvh"), "{}", stderr(&o));
+
+    let evidence = out.path().join("evidence.json");
+    std::fs::write(&evidence, "{ not json").unwrap();
+    let o = fit(data.path(), &model, &["--evidence", s(&evidence)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("evidence.json") && stderr(&o).contains("line 1"), "{}", stderr(&o));
+
+    let o = fit(data.path(), &model, &["--exclude-subject", "001", "--exclude-subject", "002"]);
+    assert_eq!(o.status.code(), Some(2), "nothing left to train on");
+    assert!(!model.exists(), "no output after a failure");
+    let leftovers: Vec<PathBuf> = std::fs::read_dir(out.path()).unwrap().map(|e| e.unwrap().path()).collect();
+    assert_eq!(leftovers, [evidence]);
+
+    // A corrupt model file: check-model exits 2 and names it.
+    let good = out.path().join("good.bin");
+    assert!(fit(data.path(), &good, &[]).status.success());
+    let mut bytes = std::fs::read(&good).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 0x40;
+    std::fs::write(&good, &bytes).unwrap();
+    let o = train_prior(&["check-model", s(&good)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("good.bin") && stderr(&o).contains("checksum"), "{}", stderr(&o));
+}
