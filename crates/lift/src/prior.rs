@@ -42,3 +42,50 @@ pub trait FactoredPrior {
         self.upper_term(pose) + self.lower_term(pose) + self.coupling_term(pose)
     }
 }
+
+/// The trained prior: per-pose terms as defined by `pointlight-prior`, batches through the
+/// mixtures' vectorised scorer (f32 inside, about 1e-5 relative to the f64 reference).
+impl FactoredPrior for pointlight_prior::Prior {
+    fn upper_term(&self, pose: &Pose) -> f64 {
+        pointlight_prior::Prior::upper_term(self, pose)
+    }
+
+    fn lower_term(&self, pose: &Pose) -> f64 {
+        pointlight_prior::Prior::lower_term(self, pose)
+    }
+
+    fn coupling_term(&self, pose: &Pose) -> f64 {
+        pointlight_prior::Prior::coupling_term(self, pose)
+    }
+
+    fn upper_terms(&self, poses: &[Pose], out: &mut [f64]) {
+        score_batch(self.upper_gmm(), poses, pointlight_prior::upper_features, out)
+    }
+
+    fn lower_terms(&self, poses: &[Pose], out: &mut [f64]) {
+        score_batch(self.lower_gmm(), poses, pointlight_prior::lower_features, out)
+    }
+
+    fn coupling_terms(&self, poses: &[Pose], out: &mut [f64]) {
+        score_batch(self.coupling_gmm(), poses, pointlight_prior::coupling_features, out)
+    }
+}
+
+/// Scores the features of `poses` in one batch; a degenerate pose (non-finite features, e.g. a
+/// zero-length segment) gets −∞ as in the per-pose terms.
+fn score_batch<const D: usize>(
+    gmm: &pointlight_gmm::GaussianMixture,
+    poses: &[Pose],
+    features: fn(&Pose) -> [f64; D],
+    out: &mut [f64],
+) {
+    let rows: Vec<[f64; D]> = poses.iter().map(features).collect();
+    let finite: Vec<bool> = rows.iter().map(|r| r.iter().all(|v| v.is_finite())).collect();
+    let xs: Vec<f64> = rows.iter().zip(&finite).flat_map(|(r, ok)| if *ok { *r } else { [0.0; D] }).collect();
+    gmm.log_density_batch(&xs, out);
+    for (o, ok) in out.iter_mut().zip(finite) {
+        if !ok {
+            *o = f64::NEG_INFINITY;
+        }
+    }
+}

@@ -46,22 +46,22 @@ impl FrameScores {
         (0..CONFIG_COUNT).map(|i| self.log_prior(Config::from_index(i))).collect()
     }
 
-    /// The most likely configuration, found per (torso, shoulders, hips) triple: the best arms
-    /// given torso and shoulders, the best legs given torso and hips, plus the coupling.
+    /// The most likely configuration (ties: the lowest [`Config::index`]), found per
+    /// (torso, shoulders, hips) triple: the best arms given torso and shoulders, the best legs
+    /// given torso and hips, plus the coupling.
     pub fn best(&self) -> (Config, f64) {
-        let mut best = (Config { upper: 0, lower: 0 }, f64::NEG_INFINITY);
+        let mut best: Option<(Config, f64)> = None;
         for triple in 0..8 {
             let (t, sh, h) = (triple & 1, triple >> 1 & 1, triple >> 2);
-            let base_u = t | sh << 1;
-            let u = (0..16).map(|arms| base_u | arms << 2).max_by(|a, b| self.upper[*a].total_cmp(&self.upper[*b]));
-            let l = (0..16).map(|legs| h | legs << 1).max_by(|a, b| self.lower[t][*a].total_cmp(&self.lower[t][*b]));
-            let (u, l) = (u.expect("16 arm configurations"), l.expect("16 leg configurations"));
-            let score = self.upper[u] + self.lower[t][l] + self.coupling[triple];
-            if score > best.1 {
-                best = (Config { upper: u, lower: l }, score);
-            }
+            let u = first_max((0..16).map(|arms| t | sh << 1 | arms << 2), |u| self.upper[u]);
+            let l = first_max((0..16).map(|legs| h | legs << 1), |l| self.lower[t][l]);
+            let candidate = (Config { upper: u, lower: l }, self.upper[u] + self.lower[t][l] + self.coupling[triple]);
+            best = match best {
+                Some(b) if b.1 > candidate.1 || (b.1 == candidate.1 && b.0.index() < candidate.0.index()) => Some(b),
+                _ => Some(candidate),
+            };
         }
-        best
+        best.expect("eight triples")
     }
 
     /// The `k` most likely configurations, best first (ties in index order).
@@ -71,6 +71,18 @@ impl FrameScores {
         order.sort_by(|a, b| all[*b].total_cmp(&all[*a]).then(a.cmp(b)));
         order.into_iter().take(k).map(|i| (Config::from_index(i), all[i])).collect()
     }
+}
+
+/// The first item with the largest score (indices increase along `items`, so ties go to the lowest).
+fn first_max(items: impl Iterator<Item = usize>, score: impl Fn(usize) -> f64) -> usize {
+    let mut best: Option<(usize, f64)> = None;
+    for i in items {
+        let s = score(i);
+        if best.is_none_or(|(_, b)| s > b) {
+            best = Some((i, s));
+        }
+    }
+    best.expect("a non-empty set").0
 }
 
 /// Index of the coupling term's (torso, shoulders, hips) bits.

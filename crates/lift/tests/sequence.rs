@@ -54,3 +54,17 @@ fn dp_path_is_no_worse_than_other_paths() {
     }
     assert!(best_path(&[], &[], alpha).is_empty());
 }
+
+#[test]
+fn factored_dp_gives_the_brute_force_path_with_a_trained_prior() {
+    let lengths = lengths();
+    let prior = trained_prior(11);
+    let clicks = random_sequence(&mut rng(12), &lengths, 4);
+    let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
+    let frames: Vec<FrameCandidates> = clicks
+        .iter()
+        .map(|c| FrameCandidates::new(c, &projection, pointlight_lift::feasible_scale(c, &lengths), &lengths))
+        .collect();
+    let scores: Vec<FrameScores> = frames.iter().map(|c| FrameScores::new(&prior, c)).collect();
+    assert_eq!(best_path(&frames, &scores, 0.05), best_path_brute_force(&frames, &scores, 0.05));
+}

@@ -46,7 +46,8 @@ fn factored_search_equals_brute_force_over_all_2048_poses() {
         for (i, b) in brute.iter().enumerate() {
             assert!((scores.log_prior(Config::from_index(i)) - b).abs() < 1e-9 * b.abs().max(1.0));
         }
-        let best = (0..CONFIG_COUNT).max_by(|a, b| brute[*a].total_cmp(&brute[*b])).unwrap();
+        // Ties (a segment at zero depth makes both of its signs one pose) go to the lowest index.
+        let best = (0..CONFIG_COUNT).fold(0, |b, i| if brute[i] > brute[b] { i } else { b });
         let (config, log_prior) = scores.best();
         assert_eq!(config, Config::from_index(best), "seed {seed}");
         assert!((log_prior - brute[best]).abs() < 1e-9 * log_prior.abs().max(1.0));
@@ -55,5 +56,44 @@ fn factored_search_equals_brute_force_over_all_2048_poses() {
         order.sort_by(|a, b| brute[*b].total_cmp(&brute[*a]));
         let top: Vec<usize> = scores.top_k(5).iter().map(|(c, _)| c.index()).collect();
         assert_eq!(top, order[..5].to_vec());
+    }
+}
+
+/// With a trained prior the factored scores come from batched f32 GMM scoring: brute force with
+/// the same batch scorer on all 2048 full poses must agree exactly, and the f64 per-pose prior
+/// to within the scorer's precision.
+fn check_against_brute_force(prior: &pointlight_prior::Prior, seeds: std::ops::Range<u64>) {
+    let lengths = lengths();
+    let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
+    for seed in seeds {
+        let clicks = random_clicks(&mut rng(seed), &lengths, 1.0);
+        let frame = FrameCandidates::new(&clicks, &projection, pointlight_lift::feasible_scale(&clicks, &lengths), &lengths);
+        let scores = FrameScores::new(prior, &frame);
+        let poses: Vec<_> = (0..CONFIG_COUNT).map(|i| frame.pose(Config::from_index(i))).collect();
+        let mut terms = [vec![0.0; CONFIG_COUNT], vec![0.0; CONFIG_COUNT], vec![0.0; CONFIG_COUNT]];
+        prior.upper_terms(&poses, &mut terms[0]);
+        prior.lower_terms(&poses, &mut terms[1]);
+        prior.coupling_terms(&poses, &mut terms[2]);
+        let brute: Vec<f64> = (0..CONFIG_COUNT).map(|i| terms[0][i] + terms[1][i] + terms[2][i]).collect();
+        for (i, pose) in poses.iter().enumerate() {
+            assert_eq!(scores.log_prior(Config::from_index(i)), brute[i], "config {i}");
+            let exact = pointlight_prior::Prior::log_prior(prior, pose);
+            assert!((exact - brute[i]).abs() < 1e-3 * exact.abs().max(1.0), "{exact} vs {}", brute[i]);
+        }
+        // Ties (a segment at zero depth makes both of its signs one pose) go to the lowest index.
+        let best = (0..CONFIG_COUNT).fold(0, |b, i| if brute[i] > brute[b] { i } else { b });
+        assert_eq!(scores.best().0, Config::from_index(best), "seed {seed}");
+    }
+}
+
+#[test]
+fn factored_search_equals_brute_force_with_a_trained_prior() {
+    check_against_brute_force(&trained_prior(5), 0..8);
+}
+
+#[test]
+fn factored_search_equals_brute_force_with_the_released_prior() {
+    if let Some(prior) = released_prior() {
+        check_against_brute_force(&prior, 0..8);
     }
 }

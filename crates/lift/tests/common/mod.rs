@@ -152,3 +152,31 @@ pub fn random_sequence(rng: &mut ChaCha8Rng, lengths: &BoneLengths, frames: usiz
         })
         .collect()
 }
+
+/// A small prior trained on random poses by the real training code: the real model's shape
+/// (body-frame features, GMMs scored in batches) without needing the released file.
+pub fn trained_prior(seed: u64) -> pointlight_prior::Prior {
+    let lengths = lengths();
+    let mut r = rng(seed);
+    let frames = (0..600).map(|_| random_pose(&mut r, &lengths)).collect();
+    let sequence = pointlight_skeleton::Sequence { fps: 30.0, frames };
+    let params = pointlight_prior::TrainParams {
+        components: 6,
+        coupling_components: 2,
+        max_iter: 40,
+        frame_step: 1,
+        seed,
+        ..Default::default()
+    };
+    pointlight_prior::train(&[sequence], &params, &mut |_| {}).expect("training on random poses").prior
+}
+
+/// The released model, or `None` (with a message) when it has not been built yet.
+pub fn released_prior() -> Option<pointlight_prior::Prior> {
+    let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/prior-v1.bin"));
+    if !path.exists() {
+        eprintln!("skipping the released-model check: {} is absent", path.display());
+        return None;
+    }
+    Some(pointlight_prior::Prior::load(path).expect("the released model loads"))
+}
