@@ -18,7 +18,13 @@ use std::sync::Once;
 /// in file units and axes.
 pub fn read_bvh(text: &str, path: &Path) -> Result<NamedTracks, MocapError> {
     let err = |line: Option<usize>, message: String| MocapError::new(path, line, message);
-    let layout = scan(text).map_err(|(line, message)| err(Some(line), message))?;
+    let layout = scan(text).map_err(|(line, mut message)| {
+        // A file cut mid-line shows up as a malformed last line: say so.
+        if line == text.lines().count() && !text.ends_with('\n') && !message.contains("truncated") {
+            message.push_str(" (the file ends on this line: truncated?)");
+        }
+        err(Some(line), message)
+    })?;
     let bvh = parse_quietly(text).map_err(|(line, message)| err(line, message))?;
     let rig = Rig::from_bvh(&bvh, &layout).map_err(|(line, message)| err(Some(line), message))?;
 
