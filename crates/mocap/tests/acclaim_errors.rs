@@ -199,3 +199,30 @@ fn amc_frame_structure() {
     assert_fault(amc_error(&AMC.replacen("tibia 40\n2\n", "tibia 40\n:RADIANS\n2\n", 1)), 7, "after the first frame");
     assert_fault(amc_error(&AMC.replace("\n2\n", "\n18446744073709551615\n").replacen("\n1\n", "\n18446744073709551615\n", 1)), 7, "must count up");
 }
+
+#[test]
+fn overflowing_positions() {
+    let amc = AMC.replacen("root 1 2 3", "root 1 -1e308 3", 1).replacen("femur 10 20 30", "femur 0 0 0", 1);
+    let asf = ASF.replacen("length 7", "length 1e308", 1);
+    let err = read_asf_amc(&asf, Path::new("good.asf"), &amc, Path::new("bad.amc")).unwrap_err();
+    assert_eq!(err.path, Path::new("bad.amc"));
+    assert_fault(err, 3, "frame 1: positions overflow");
+}
+
+#[test]
+fn motion_too_large_for_its_size() {
+    // A wide skeleton and many empty frames: a few bytes per frame would cost a whole pose each.
+    let bones = 1000;
+    let mut asf = String::from(":root\n  order TX TY TZ\n:bonedata\n");
+    for b in 0..bones {
+        asf.push_str(&format!("  begin\n    name b{b}\n    direction 0 1 0\n    length 1\n  end\n"));
+    }
+    asf.push_str(":hierarchy\n  begin\n    root");
+    (0..bones).for_each(|b| asf.push_str(&format!(" b{b}")));
+    asf.push_str("\n  end\n");
+    let frames = pointlight_mocap::acclaim::MAX_POSITIONS / (bones + 1) + 1;
+    let amc: String = (1..=frames).map(|f| format!("{f}\n")).collect();
+    let err = read_asf_amc(&asf, Path::new("wide.asf"), &amc, Path::new("bad.amc")).unwrap_err();
+    assert_eq!(err.path, Path::new("bad.amc"));
+    assert_fault(err, frames, "motion too large");
+}

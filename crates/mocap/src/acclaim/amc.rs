@@ -20,6 +20,8 @@ pub struct Motion {
     pub frames: usize,
     /// Frame number of the first frame as written (CMU files start at 1).
     pub first_frame: u64,
+    /// Line of each frame's number, to point at a frame in later errors.
+    pub lines: Vec<usize>,
     /// `values[frame * channels + channel]`, frame-major; rotations in radians,
     /// translations in file units. A bone without a line in a frame has zero motion.
     pub values: Vec<f64>,
@@ -55,6 +57,7 @@ pub fn parse_amc(text: &str, path: &Path, skeleton: &Skeleton) -> Result<Motion,
     let mut present = vec![false; stride];
     let mut frames = 0usize;
     let mut values: Vec<f64> = Vec::new();
+    let mut lines = Vec::new();
 
     // Under :FULLY-SPECIFIED, no bone with dofs may be missing from the frame just finished.
     let check_complete = |present: &[bool], frame: Option<(u64, usize)>, fully_specified: bool| {
@@ -99,6 +102,7 @@ pub fn parse_amc(text: &str, path: &Path, skeleton: &Skeleton) -> Result<Motion,
             frame = Some((number, line.number));
             present.fill(false);
             frames += 1;
+            lines.push(line.number);
             values.resize(frames * channels, 0.0);
             continue;
         }
@@ -123,5 +127,5 @@ pub fn parse_amc(text: &str, path: &Path, skeleton: &Skeleton) -> Result<Motion,
     }
     check_complete(&present, frame, fully_specified)?;
     let first_frame = first_frame.ok_or_else(|| error(last_line(text), "no frames (reached end of file)".into()))?;
-    Ok(Motion { channels, frames, first_frame, values })
+    Ok(Motion { channels, frames, first_frame, lines, values })
 }

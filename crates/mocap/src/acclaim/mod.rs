@@ -35,6 +35,17 @@ pub const CENTIMETRE: f64 = 0.01;
 pub fn read_asf_amc(asf_text: &str, asf_path: &Path, amc_text: &str, amc_path: &Path) -> Result<NamedTracks, MocapError> {
     let skeleton = parse_asf(asf_text, asf_path)?;
     let motion = parse_amc(amc_text, amc_path, &skeleton)?;
+    let positions = skeleton.forward_kinematics(&motion);
+    // Finite inputs can still overflow (a length of 1e308 plus a translation).
+    let stride = skeleton.bones.len() + 1;
+    if let Some(bad) = positions.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
+        let frame = bad / stride;
+        return Err(MocapError::new(
+            amc_path,
+            Some(motion.lines[frame]),
+            format!("frame {}: positions overflow (values too large)", motion.first_frame + frame as u64),
+        ));
+    }
     let mut names = Vec::with_capacity(skeleton.bones.len() + 1);
     names.push("root".to_owned());
     names.extend(skeleton.bones.iter().map(|b| b.name.clone()));
@@ -42,7 +53,7 @@ pub fn read_asf_amc(asf_text: &str, asf_path: &Path, amc_text: &str, amc_path: &
         names,
         fps: frame_rate(&skeleton, asf_text, amc_text),
         metres_per_unit: Some(metres_per_unit(&skeleton)),
-        positions: skeleton.forward_kinematics(&motion),
+        positions,
     })
 }
 
