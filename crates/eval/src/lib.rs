@@ -6,4 +6,9 @@
 //! external learned baseline (whose predictions are read back and scored here).
 
 pub mod camera;
+pub mod data;
+pub mod exchange;
+pub mod harness;
 pub mod metrics;
+pub mod protocol;
+pub mod report;

@@ -1,0 +1,141 @@
+//! `eval`: the held-out evaluation of pointlight (flags only; the protocol lives in the library).
+
+use clap::{Parser, Subcommand, ValueEnum};
+use pointlight_eval::protocol::{self, EvalError, Protocol, DEFAULT_SEED, TEST_SUBJECT};
+use pointlight_eval::harness::Settings;
+use pointlight_eval::report::markdown;
+use pointlight_lift::{ScaleMode, ScaleOptions, DEFAULT_SCALE_WINDOW};
+use pointlight_skeleton::write_atomic;
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(name = "eval", version, about = "Leave-one-subject-out evaluation of pointlight on synthetic views of real mocap")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Args)]
+struct Common {
+    /// The shared mocap folder (holding cmu-cc-bvh/).
+    #[arg(long, default_value = "../shared/data")]
+    mocap: PathBuf,
+    #[arg(long, default_value_t = DEFAULT_SEED)]
+    seed: u64,
+    /// Few clips and a small prior: a smoke test in well under a minute.
+    #[arg(long)]
+    quick: bool,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Mode {
+    Sequence,
+    Frame,
+    Smooth,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Tune on the validation subject, evaluate on subject 002, print the markdown report.
+    Run {
+        #[command(flatten)]
+        common: Common,
+        /// Also write the report here.
+        #[arg(long)]
+        output: Option<PathBuf>,
+        /// Folder of the learned baseline's predictions (pred-test-*.csv).
+        #[arg(long)]
+        mlp_dir: Option<PathBuf>,
+        /// Skip tuning and use these settings (all three must be given).
+        #[arg(long, requires_all = ["scale_quantile", "scale_mode"])]
+        alpha: Option<f64>,
+        #[arg(long)]
+        scale_quantile: Option<f64>,
+        #[arg(long, value_enum)]
+        scale_mode: Option<Mode>,
+    },
+    /// Only the validation grid (α × scale quantile × scale mode).
+    Tune {
+        #[command(flatten)]
+        common: Common,
+    },
+    /// Write training and test 2D–3D pairs (CSV) for the learned baseline.
+    Export {
+        #[command(flatten)]
+        common: Common,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Score the learned baseline's predictions (files written next to the exported pairs).
+    ScorePredictions {
+        #[command(flatten)]
+        common: Common,
+        #[arg(long)]
+        dir: PathBuf,
+    },
+    /// Write the shipped example (subject 002's walk, orthographic, 2 px noise) and its truth.
+    MakeExample {
+        #[arg(long, default_value = "../shared/data")]
+        mocap: PathBuf,
+        #[arg(long, default_value_t = DEFAULT_SEED)]
+        seed: u64,
+        #[arg(long, default_value = "examples")]
+        out: PathBuf,
+    },
+}
+
+fn main() {
+    let cli = Cli::parse();
+    if let Err(e) = execute(cli.command) {
+        eprintln!("eval: error: {e}");
+        std::process::exit(if e.is_input() { 2 } else { 1 });
+    }
+}
+
+fn execute(command: Command) -> Result<(), EvalError> {
+    let load = |c: &Common| Protocol::load(&c.mocap, c.seed, c.quick);
+    match command {
+        Command::Run { common, output, mlp_dir, alpha, scale_quantile, scale_mode } => {
+            let fixed = match (alpha, scale_quantile, scale_mode) {
+                (Some(alpha), Some(quantile), Some(mode)) => {
+                    let mode = match mode {
+                        Mode::Sequence => ScaleMode::Sequence,
+                        Mode::Frame => ScaleMode::Frame,
+                        Mode::Smooth => ScaleMode::Smooth,
+                    };
+                    Some(Settings { alpha, scale: ScaleOptions { mode, quantile, window: DEFAULT_SCALE_WINDOW } })
+                }
+                _ => None,
+            };
+            let report = protocol::run(&load(&common)?, fixed, mlp_dir.as_deref())?;
+            println!("{report}");
+            if let Some(path) = output {
+                write_atomic(&path, |w| w.write_all(report.as_bytes())).map_err(|source| EvalError::Io { path, source })?;
+            }
+        }
+        Command::Tune { common } => {
+            let tuning = protocol::tune(&load(&common)?)?;
+            println!("{}\nchosen: {:?}", tuning.table, tuning.settings);
+        }
+        Command::Export { common, out } => {
+            for path in protocol::export(&load(&common)?, &out)? {
+                eprintln!("eval: wrote {}", path.display());
+            }
+        }
+        Command::ScorePredictions { common, dir } => {
+            let p = load(&common)?;
+            let (rows, missing) = protocol::score_baseline(&p, &p.clips_of(TEST_SUBJECT)?, &dir)?;
+            print!("{}", markdown(&rows));
+            for m in missing {
+                eprintln!("eval: no predictions file {m}");
+            }
+        }
+        Command::MakeExample { mocap, seed, out } => {
+            let subjects = pointlight_eval::data::Subjects::load(&mocap, &mut |p, r| eprintln!("eval: skipped {}: {r}", p.display()))?;
+            for path in protocol::make_example(&subjects, seed, &out)? {
+                eprintln!("eval: wrote {}", path.display());
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,115 @@
+//! The shared CMU mocap, split by subject and cut into fixed-length clips at the evaluation rate.
+
+use pointlight_mocap::{extract_tree, ExtractOptions};
+use pointlight_prior::data::subject_of;
+use pointlight_skeleton::{Pose, Sequence};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Frame rate of every evaluation clip (video-like; the mocap is 60 fps).
+pub const CLIP_FPS: f64 = 30.0;
+/// Frames per clip: 4 s at 30 fps.
+pub const CLIP_FRAMES: usize = 120;
+
+/// The subset of the mocap folder that is split by subject: CMU BVH files named `SSS_TT.bvh`.
+pub const CMU_FOLDER: &str = "cmu-cc-bvh";
+
+/// Every trial of the CMU folder, grouped by subject id (the file-name prefix before `_`).
+#[derive(Clone, Debug)]
+pub struct Subjects {
+    pub trials: BTreeMap<String, Vec<Trial>>,
+}
+
+/// One mocap file: where it came from and its poses at the file's own rate.
+#[derive(Clone, Debug)]
+pub struct Trial {
+    pub path: PathBuf,
+    pub sequence: Sequence,
+}
+
+/// A window of [`CLIP_FRAMES`] consecutive poses at [`CLIP_FPS`], world coordinates.
+#[derive(Clone, Debug)]
+pub struct Clip {
+    /// `file stem @ first source frame`, for tables and debugging.
+    pub label: String,
+    pub frames: Vec<Pose>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum DataError {
+    #[error("{}: no mocap folder here (expected {CMU_FOLDER}/ inside it)", .0.display())]
+    Missing(PathBuf),
+    #[error("{}: no subject id in the file name (`SSS_...`) or folder", .0.display())]
+    Unnamed(PathBuf),
+    #[error("subject {0} is not in the mocap folder (found: {1})")]
+    UnknownSubject(String, String),
+}
+
+impl Subjects {
+    /// Reads `<mocap>/cmu-cc-bvh` with the standard extractor; files it skips stay out (reported
+    /// through `on_skip`), as in training.
+    pub fn load(mocap: &Path, on_skip: &mut dyn FnMut(&Path, &str)) -> Result<Subjects, DataError> {
+        let root = mocap.join(CMU_FOLDER);
+        if !root.is_dir() {
+            return Err(DataError::Missing(mocap.to_owned()));
+        }
+        let report = extract_tree(&root, &ExtractOptions::default(), &|_| {});
+        for (path, reason) in &report.skipped {
+            on_skip(path, reason);
+        }
+        let mut trials: BTreeMap<String, Vec<Trial>> = BTreeMap::new();
+        for (path, sequence) in report.extracted {
+            let subject = subject_of(&path).ok_or_else(|| DataError::Unnamed(path.clone()))?;
+            trials.entry(subject).or_default().push(Trial { path, sequence });
+        }
+        Ok(Subjects { trials })
+    }
+
+    /// The trials of `subject`, or an error listing the subjects present.
+    pub fn trials_of(&self, subject: &str) -> Result<&[Trial], DataError> {
+        self.trials.get(subject).map(Vec::as_slice).ok_or_else(|| {
+            DataError::UnknownSubject(subject.to_owned(), self.trials.keys().cloned().collect::<Vec<_>>().join(", "))
+        })
+    }
+
+    /// The sequences of several subjects, in subject then file order (a training set).
+    pub fn sequences_of(&self, subjects: &[String]) -> Result<Vec<Sequence>, DataError> {
+        let mut out = Vec::new();
+        for s in subjects {
+            out.extend(self.trials_of(s)?.iter().map(|t| t.sequence.clone()));
+        }
+        Ok(out)
+    }
+}
+
+/// Non-overlapping clips of [`CLIP_FRAMES`] frames after subsampling to [`CLIP_FPS`] (every
+/// `round(fps / 30)`-th frame); a trial's tail shorter than a clip is dropped.
+pub fn clips(trials: &[Trial]) -> Vec<Clip> {
+    let mut out = Vec::new();
+    for trial in trials {
+        let step = (trial.sequence.fps / CLIP_FPS).round().max(1.0) as usize;
+        let frames: Vec<Pose> = trial.sequence.frames.iter().step_by(step).copied().collect();
+        let stem = trial.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        for (i, window) in frames.chunks_exact(CLIP_FRAMES).enumerate() {
+            out.push(Clip { label: format!("{stem}@{}", i * CLIP_FRAMES * step), frames: window.to_vec() });
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clips_subsample_and_drop_the_short_tail() {
+        let pose = |i: usize| Pose::new([[i as f64, 0.0, 0.0]; 12]);
+        let sequence = Sequence { fps: 60.0, frames: (0..2 * CLIP_FRAMES * 2 + 50).map(pose).collect() };
+        let trials = [Trial { path: PathBuf::from("001_01.bvh"), sequence }];
+        let out = clips(&trials);
+        assert_eq!(out.len(), 2);
+        assert_eq!(out[1].label, format!("001_01@{}", 2 * CLIP_FRAMES));
+        assert_eq!(out[1].frames[0].points[0][0], (2 * CLIP_FRAMES) as f64);
+        assert_eq!(out[1].frames[1].points[0][0], (2 * CLIP_FRAMES + 2) as f64);
+    }
+}

@@ -1,0 +1,396 @@
+//! The evaluation protocol: clips → synthetic views → predictions of each method → scores.
+//!
+//! Everything is deterministic for a given seed: each clip's camera and each view's noise come
+//! from their own ChaCha stream, so adding a noise level or a method changes no other number.
+
+use crate::camera::{add_noise, Camera, Clicks, FOCAL_PX, IMAGE_SIZE};
+use crate::data::{Clip, CLIP_FPS};
+use crate::metrics::{acceleration_error, mpjpe_procrustes, mpjpe_root, SignTally};
+use pointlight_lift::config::CONFIG_COUNT;
+use pointlight_lift::{
+    estimate_scales, pose2d, reconstruct, BoneLengths, Config, FactoredPrior, FrameCandidates, LiftError, Options,
+    Projection, ScaleOptions, Search,
+};
+use pointlight_skeleton::{Pose, Segment, SEGMENT_COUNT};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+/// Which synthetic camera made a view.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum CameraKind {
+    Orthographic,
+    Pinhole,
+}
+
+impl CameraKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            CameraKind::Orthographic => "orthographic",
+            CameraKind::Pinhole => "pinhole",
+        }
+    }
+
+    /// The camera model `reconstruct` is told about (the pinhole's focal length is known).
+    pub fn lift_camera(self) -> pointlight_lift::Camera {
+        match self {
+            CameraKind::Orthographic => pointlight_lift::Camera::Orthographic,
+            CameraKind::Pinhole => pointlight_lift::Camera::Pinhole { focal: FOCAL_PX },
+        }
+    }
+}
+
+/// One clip seen through one camera with one noise level.
+#[derive(Clone, Debug)]
+pub struct View {
+    pub label: String,
+    pub camera: CameraKind,
+    pub noise_px: f64,
+    /// Camera frame (x right, y up, z towards the camera), mid-hip at the origin.
+    pub truth: Vec<Pose>,
+    pub clicks: Vec<Clicks>,
+}
+
+impl View {
+    /// The clip's own segment lengths (mean over its frames; mocap limbs are rigid).
+    pub fn true_lengths(&self) -> [f64; SEGMENT_COUNT] {
+        let mut out = [0.0; SEGMENT_COUNT];
+        for pose in &self.truth {
+            for s in Segment::ALL {
+                out[s.index()] += pose.segment_length(s) / self.truth.len() as f64;
+            }
+        }
+        out
+    }
+
+    /// The clicks as a pose2d document, frames numbered from 0.
+    pub fn annotations(&self) -> pose2d::Document {
+        pose2d::Document {
+            image_size: Some(IMAGE_SIZE),
+            fps: Some(CLIP_FPS),
+            frames: self.clicks.iter().enumerate().map(|(i, p)| pose2d::Frame { frame: i as u64, points: *p }).collect(),
+        }
+    }
+}
+
+/// Views of every clip through `camera` with `noise_px` of click noise. The camera of clip `i`
+/// depends only on (seed, camera kind, i); its noise also on the noise level.
+pub fn make_views(clips: &[Clip], camera: CameraKind, noise_px: f64, seed: u64) -> Vec<View> {
+    clips
+        .iter()
+        .enumerate()
+        .map(|(i, clip)| {
+            let mut camera_rng = ChaCha8Rng::seed_from_u64(seed);
+            camera_rng.set_stream(2 * i as u64 + camera as u64);
+            let cam = match camera {
+                CameraKind::Orthographic => Camera::random_orthographic(&mut camera_rng, &clip.frames),
+                CameraKind::Pinhole => Camera::random_pinhole(&mut camera_rng, &clip.frames),
+            };
+            let mut noise_rng = ChaCha8Rng::seed_from_u64(seed ^ noise_px.to_bits());
+            noise_rng.set_stream(2 * i as u64 + camera as u64);
+            let clicks = clip
+                .frames
+                .iter()
+                .map(|pose| {
+                    let mut c = cam.project(pose);
+                    add_noise(&mut c, noise_px, &mut noise_rng);
+                    c
+                })
+                .collect();
+            View {
+                label: clip.label.clone(),
+                camera,
+                noise_px,
+                truth: clip.frames.iter().map(|p| cam.truth(p)).collect(),
+                clicks,
+            }
+        })
+        .collect()
+}
+
+/// Where a method's bone lengths come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LengthSource {
+    /// The subject's own lengths, measured on the truth.
+    True,
+    /// The model's mean lengths scaled to the subject's height (what `--height` gives a user).
+    Height,
+    /// The model's mean lengths as they are (no information about the subject).
+    Mean,
+}
+
+impl LengthSource {
+    pub fn name(self) -> &'static str {
+        match self {
+            LengthSource::True => "true",
+            LengthSource::Height => "mean × height",
+            LengthSource::Mean => "mean",
+        }
+    }
+
+    pub fn lengths(self, view: &View, model_mean: &[f64; SEGMENT_COUNT]) -> Result<BoneLengths, LiftError> {
+        let truth = BoneLengths::new(view.true_lengths())?;
+        match self {
+            LengthSource::True => Ok(truth),
+            LengthSource::Height => BoneLengths::new(*model_mean)?.scaled_to_height(truth.implied_height()),
+            LengthSource::Mean => BoneLengths::new(*model_mean),
+        }
+    }
+}
+
+/// A way of turning a view's clicks into 3D poses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Method {
+    /// `pointlight-lift`, each frame alone or the DP over the clip.
+    Lift(Search),
+    /// The best of the 2048 candidates of each frame, judged against the truth: a lower bound.
+    Oracle,
+    /// Every joint in the image plane (the candidates' x, y with z = 0).
+    ZeroDepth,
+}
+
+impl Method {
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Lift(Search::Single) => "pointlight, single frame",
+            Method::Lift(Search::Sequence) => "pointlight, sequence (DP)",
+            Method::Oracle => "oracle (best of 2048)",
+            Method::ZeroDepth => "all depths zero",
+        }
+    }
+}
+
+/// The lifting settings under evaluation (α, scale estimation).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    pub alpha: f64,
+    pub scale: ScaleOptions,
+}
+
+/// Predicted poses (camera frame) for every frame of `view`.
+pub fn predict(
+    view: &View,
+    method: Method,
+    lengths: &BoneLengths,
+    prior: &(impl FactoredPrior + Sync),
+    settings: &Settings,
+) -> Result<Vec<Pose>, LiftError> {
+    let annotations = view.annotations();
+    if let Method::Lift(search) = method {
+        let options =
+            Options { camera: view.camera.lift_camera(), scale: settings.scale, alpha: settings.alpha, search, top_k: 0 };
+        let result = reconstruct(&annotations, prior, lengths, &options)?;
+        return Ok(result.frames.into_iter().map(|f| f.chosen.pose).collect());
+    }
+    // The references use lift's own scale estimate and candidate generator.
+    let numbers: Vec<u64> = (0..view.clicks.len() as u64).collect();
+    let scales = estimate_scales(&view.clicks, &numbers, lengths, &settings.scale)?;
+    let projection = Projection::new(view.camera.lift_camera(), annotations.image_size, &view.clicks);
+    Ok(view
+        .clicks
+        .iter()
+        .zip(&scales)
+        .zip(&view.truth)
+        .map(|((clicks, scale), truth)| {
+            let candidates = FrameCandidates::new(clicks, &projection, *scale, lengths);
+            match method {
+                Method::Oracle => (0..CONFIG_COUNT)
+                    .map(|i| candidates.camera_pose(Config::from_index(i)))
+                    .min_by(|a, b| mpjpe_root(a, truth).total_cmp(&mpjpe_root(b, truth)))
+                    .expect("2048 candidates"),
+                _ => {
+                    let mut flat = candidates.camera_pose(Config::from_index(0));
+                    flat.points.iter_mut().for_each(|p| p[2] = 0.0);
+                    flat
+                }
+            }
+        })
+        .collect())
+}
+
+/// Sums of every measure over frames, so that scores of clips merge exactly.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Score {
+    pub frames: usize,
+    pub mpjpe_root: f64,
+    pub mpjpe_procrustes: f64,
+    pub signs: SignTally,
+    pub accel: f64,
+    pub accel_terms: usize,
+}
+
+impl Score {
+    /// Scores one clip's predictions.
+    pub fn of_clip(pred: &[Pose], truth: &[Pose]) -> Score {
+        let mut score = Score { frames: pred.len(), ..Score::default() };
+        for (p, t) in pred.iter().zip(truth) {
+            score.mpjpe_root += mpjpe_root(p, t);
+            score.mpjpe_procrustes += mpjpe_procrustes(p, t);
+            score.signs.add(p, t);
+        }
+        (score.accel, score.accel_terms) = acceleration_error(pred, truth);
+        score
+    }
+
+    pub fn merge(&mut self, other: &Score) {
+        self.frames += other.frames;
+        self.mpjpe_root += other.mpjpe_root;
+        self.mpjpe_procrustes += other.mpjpe_procrustes;
+        self.signs.merge(other.signs);
+        self.accel += other.accel;
+        self.accel_terms += other.accel_terms;
+    }
+
+    /// Millimetres.
+    pub fn mean_mpjpe_root(&self) -> f64 {
+        1000.0 * self.mpjpe_root / self.frames as f64
+    }
+
+    pub fn mean_mpjpe_procrustes(&self) -> f64 {
+        1000.0 * self.mpjpe_procrustes / self.frames as f64
+    }
+
+    /// Millimetres per frame² at [`CLIP_FPS`].
+    pub fn mean_accel(&self) -> f64 {
+        1000.0 * self.accel / self.accel_terms as f64
+    }
+}
+
+/// Scores `method` on every view (in parallel; merged in view order, so the sums are reproducible).
+pub fn evaluate(
+    views: &[View],
+    method: Method,
+    lengths: LengthSource,
+    model_mean: &[f64; SEGMENT_COUNT],
+    prior: &(impl FactoredPrior + Sync),
+    settings: &Settings,
+) -> Result<Score, LiftError> {
+    let per_view: Vec<Score> = views
+        .par_iter()
+        .map(|view| {
+            let l = lengths.lengths(view, model_mean)?;
+            let pred = predict(view, method, &l, prior, settings).map_err(|e| e.with_path(view.label.clone()))?;
+            Ok(Score::of_clip(&pred, &view.truth))
+        })
+        .collect::<Result<_, LiftError>>()?;
+    Ok(total(&per_view))
+}
+
+/// Scores external predictions (one pose per frame of every view, in view order).
+pub fn score_predictions(views: &[View], predictions: &[Pose]) -> Score {
+    let mut offset = 0;
+    let per_view: Vec<Score> = views
+        .iter()
+        .map(|v| {
+            let s = Score::of_clip(&predictions[offset..offset + v.truth.len()], &v.truth);
+            offset += v.truth.len();
+            s
+        })
+        .collect();
+    total(&per_view)
+}
+
+fn total(scores: &[Score]) -> Score {
+    let mut sum = Score::default();
+    for s in scores {
+        sum.merge(s);
+    }
+    sum
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Flat;
+
+    impl FactoredPrior for Flat {
+        fn upper_term(&self, _: &Pose) -> f64 {
+            0.0
+        }
+        fn lower_term(&self, _: &Pose) -> f64 {
+            0.0
+        }
+        fn coupling_term(&self, _: &Pose) -> f64 {
+            0.0
+        }
+    }
+
+    /// A rigid stick figure walking on the spot with swinging limbs, 120 frames at 30 fps.
+    fn clip() -> Clip {
+        use pointlight_skeleton::Joint::*;
+        let frames = (0..crate::data::CLIP_FRAMES)
+            .map(|t| {
+                let a = 0.6 * (t as f64 * 0.2).sin();
+                let mut p = [[0.0; 3]; 12];
+                p[LeftHip.index()] = [-0.1, 1.0, 0.0];
+                p[RightHip.index()] = [0.1, 1.0, 0.0];
+                p[LeftShoulder.index()] = [-0.18, 1.5, 0.0];
+                p[RightShoulder.index()] = [0.18, 1.5, 0.0];
+                p[LeftElbow.index()] = [-0.2, 1.5 - 0.3 * a.cos(), 0.3 * a.sin()];
+                p[RightElbow.index()] = [0.2, 1.5 - 0.3 * a.cos(), -0.3 * a.sin()];
+                p[LeftWrist.index()] = [-0.2, 1.5 - 0.55 * a.cos(), 0.55 * a.sin()];
+                p[RightWrist.index()] = [0.2, 1.5 - 0.55 * a.cos(), -0.55 * a.sin()];
+                p[LeftKnee.index()] = [-0.1, 1.0 - 0.45 * a.cos(), -0.45 * a.sin()];
+                p[RightKnee.index()] = [0.1, 1.0 - 0.45 * a.cos(), 0.45 * a.sin()];
+                p[LeftAnkle.index()] = [-0.1, 1.0 - 0.9 * a.cos(), -0.9 * a.sin()];
+                p[RightAnkle.index()] = [0.1, 1.0 - 0.9 * a.cos(), 0.9 * a.sin()];
+                Pose::new(p)
+            })
+            .collect();
+        Clip { label: "synthetic".into(), frames }
+    }
+
+    fn settings() -> Settings {
+        Settings { alpha: 0.05, scale: ScaleOptions { quantile: 1.0, ..ScaleOptions::default() } }
+    }
+
+    #[test]
+    fn views_are_deterministic_and_noise_free_views_match_the_camera() {
+        let clips = [clip()];
+        let a = make_views(&clips, CameraKind::Pinhole, 2.0, 11);
+        let b = make_views(&clips, CameraKind::Pinhole, 2.0, 11);
+        assert_eq!(a[0].clicks, b[0].clicks);
+        let clean = make_views(&clips, CameraKind::Pinhole, 0.0, 11);
+        assert_eq!(clean[0].truth, a[0].truth, "the camera does not depend on the noise level");
+        assert_ne!(clean[0].clicks, a[0].clicks);
+    }
+
+    #[test]
+    fn oracle_is_exact_on_noise_free_orthographic_views_and_bounds_the_others() {
+        // A frontal camera: the shoulder line is parallel to the image, so the largest feasible
+        // scale (quantile 1) is the true one, and with true lengths one candidate is the truth.
+        let c = clip();
+        let camera = Camera {
+            rotation: crate::camera::rotation_yaw_pitch_roll(0.0, 0.0, 0.0),
+            projection: crate::camera::Projection::Orthographic { scale: 300.0, centre: [0.0, 1.0, 0.0] },
+        };
+        let views = vec![View {
+            label: c.label.clone(),
+            camera: CameraKind::Orthographic,
+            noise_px: 0.0,
+            truth: c.frames.iter().map(|p| camera.truth(p)).collect(),
+            clicks: c.frames.iter().map(|p| camera.project(p)).collect(),
+        }];
+        let mean = views[0].true_lengths();
+        let oracle = evaluate(&views, Method::Oracle, LengthSource::True, &mean, &Flat, &settings()).unwrap();
+        assert!(oracle.mean_mpjpe_root() < 1e-3, "oracle {} mm", oracle.mean_mpjpe_root());
+        for method in [Method::ZeroDepth, Method::Lift(Search::Single), Method::Lift(Search::Sequence)] {
+            let s = evaluate(&views, method, LengthSource::True, &mean, &Flat, &settings()).unwrap();
+            assert!(s.mean_mpjpe_root() >= oracle.mean_mpjpe_root() - 1e-9, "{method:?} beat the oracle");
+        }
+        let zero = evaluate(&views, Method::ZeroDepth, LengthSource::True, &mean, &Flat, &settings()).unwrap();
+        assert_eq!(zero.signs.correct, 0, "flat poses have no depth sign");
+        assert!(oracle.signs.accuracy() > 0.95);
+    }
+
+    #[test]
+    fn external_predictions_of_the_truth_score_zero() {
+        let views = make_views(&[clip(), clip()], CameraKind::Pinhole, 5.0, 3);
+        let truth: Vec<Pose> = views.iter().flat_map(|v| v.truth.clone()).collect();
+        let s = score_predictions(&views, &truth);
+        assert_eq!(s.frames, truth.len());
+        assert_eq!(s.mean_mpjpe_root(), 0.0);
+        assert_eq!(s.signs.accuracy(), 1.0);
+    }
+}

@@ -1,0 +1,397 @@
+//! The leave-one-subject-out protocol behind `eval run`, `eval tune`, `eval export` and
+//! `eval make-example`: which subjects train, which validate, which test, and what is reported.
+
+use crate::camera::{Camera, IMAGE_SIZE};
+use crate::data::{clips, Clip, DataError, Subjects, CLIP_FPS};
+use crate::exchange::{read_predictions, write_pairs, ExchangeError};
+use crate::harness::{evaluate, make_views, score_predictions, CameraKind, LengthSource, Method, Settings, View};
+use crate::report::{markdown, Row};
+use pointlight_lift::{pose2d, LiftError, ScaleMode, ScaleOptions, Search, DEFAULT_SCALE_WINDOW};
+use pointlight_prior::{train, Prior, TrainError, TrainParams};
+use pointlight_skeleton::{pose3d, write_atomic, Sequence};
+use rand::SeedableRng;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The project's held-out subject.
+pub const TEST_SUBJECT: &str = "002";
+/// Subjects that train the prior for the test.
+pub const TRAIN_SUBJECTS: [&str; 4] = ["001", "003", "005", "006"];
+/// Validation (for choosing α, the scale quantile and mode): train on the rest of the training subjects.
+pub const VALIDATION_SUBJECT: &str = "006";
+/// Click noise levels, pixels.
+pub const NOISE_PX: [f64; 3] = [0.0, 2.0, 5.0];
+/// Noise level of the tuning and of the headline comparison.
+pub const TUNING_NOISE_PX: f64 = 2.0;
+pub const DEFAULT_SEED: u64 = 2026;
+/// `--quick`: at most this many clips per evaluated subject.
+const QUICK_CLIPS: usize = 6;
+
+/// α values and scale quantiles searched on the validation subject.
+pub const ALPHA_GRID: [f64; 7] = [0.0, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5];
+pub const QUANTILE_GRID: [f64; 5] = [0.8, 0.9, 0.95, 0.99, 1.0];
+pub const MODE_GRID: [ScaleMode; 3] = [ScaleMode::Sequence, ScaleMode::Smooth, ScaleMode::Frame];
+
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    #[error(transparent)]
+    Data(#[from] DataError),
+    #[error("training the prior: {0}")]
+    Train(#[from] TrainError),
+    #[error(transparent)]
+    Lift(#[from] LiftError),
+    #[error(transparent)]
+    Exchange(#[from] ExchangeError),
+    #[error("{}: {source}", path.display())]
+    Io { path: PathBuf, source: std::io::Error },
+}
+
+impl EvalError {
+    /// Bad input (data folder, predictions file) rather than an internal fault.
+    pub fn is_input(&self) -> bool {
+        matches!(self, EvalError::Data(_) | EvalError::Exchange(_))
+    }
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> EvalError + '_ {
+    move |source| EvalError::Io { path: path.to_owned(), source }
+}
+
+/// What every command shares: the mocap, the seed, quick or full size.
+pub struct Protocol {
+    pub subjects: Subjects,
+    pub seed: u64,
+    pub quick: bool,
+}
+
+impl Protocol {
+    pub fn load(mocap: &Path, seed: u64, quick: bool) -> Result<Protocol, EvalError> {
+        let subjects = Subjects::load(mocap, &mut |path, reason| eprintln!("eval: skipped {}: {reason}", path.display()))?;
+        Ok(Protocol { subjects, seed, quick })
+    }
+
+    /// Training parameters: the released model's, or a small fast model for `--quick`.
+    pub fn train_params(&self) -> TrainParams {
+        let base = TrainParams { seed: self.seed, ..TrainParams::default() };
+        if self.quick {
+            TrainParams { components: 10, max_iter: 40, frame_step: 4, ..base }
+        } else {
+            base
+        }
+    }
+
+    /// The prior trained on `subjects` only, through `pointlight_prior::train`.
+    pub fn train_prior(&self, subjects: &[&str]) -> Result<Prior, EvalError> {
+        let ids: Vec<String> = subjects.iter().map(|s| s.to_string()).collect();
+        let sequences = self.subjects.sequences_of(&ids)?;
+        let start = Instant::now();
+        let trained = train(&sequences, &self.train_params(), &mut |_| {})?;
+        eprintln!(
+            "eval: prior trained on {} ({} poses) in {:.1} s",
+            ids.join(", "),
+            trained.report.poses,
+            start.elapsed().as_secs_f64()
+        );
+        Ok(trained.prior)
+    }
+
+    /// The clips of one subject (evenly thinned to a few with `--quick`).
+    pub fn clips_of(&self, subject: &str) -> Result<Vec<Clip>, EvalError> {
+        let all = clips(self.subjects.trials_of(subject)?);
+        if !self.quick || all.len() <= QUICK_CLIPS {
+            return Ok(all);
+        }
+        let step = all.len().div_ceil(QUICK_CLIPS);
+        Ok(all.into_iter().step_by(step).collect())
+    }
+}
+
+/// The settings chosen on the validation subject, with the table of what was tried.
+pub struct Tuning {
+    pub settings: Settings,
+    pub table: String,
+}
+
+/// Chooses α, the scale quantile and the scale mode on [`VALIDATION_SUBJECT`], with a prior
+/// trained on the other training subjects; the test subject is never looked at. Sequence mode,
+/// true lengths, 2 px noise, both cameras pooled; the criterion is root-aligned MPJPE.
+pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
+    let train_ids: Vec<&str> = TRAIN_SUBJECTS.iter().copied().filter(|s| *s != VALIDATION_SUBJECT).collect();
+    let prior = protocol.train_prior(&train_ids)?;
+    let clips = protocol.clips_of(VALIDATION_SUBJECT)?;
+    let mut views = make_views(&clips, CameraKind::Orthographic, TUNING_NOISE_PX, protocol.seed);
+    views.extend(make_views(&clips, CameraKind::Pinhole, TUNING_NOISE_PX, protocol.seed));
+    let mean = prior.bone_lengths().mean;
+    let mut table = String::from("| scale mode | quantile | α | MPJPE root (mm) | sign accuracy |\n|---|---:|---:|---:|---:|\n");
+    let mut best: Option<(f64, Settings)> = None;
+    for mode in MODE_GRID {
+        // The per-frame mode ignores the quantile.
+        let quantiles: &[f64] = if mode == ScaleMode::Frame { &[1.0] } else { &QUANTILE_GRID };
+        for &quantile in quantiles {
+            for alpha in ALPHA_GRID {
+                let settings = Settings { alpha, scale: ScaleOptions { mode, quantile, window: DEFAULT_SCALE_WINDOW } };
+                let s = evaluate(&views, Method::Lift(Search::Sequence), LengthSource::True, &mean, &prior, &settings)?;
+                let _ = writeln!(
+                    table,
+                    "| {} | {quantile} | {alpha} | {:.1} | {:.1}% |",
+                    mode_name(mode),
+                    s.mean_mpjpe_root(),
+                    100.0 * s.signs.accuracy()
+                );
+                if best.as_ref().is_none_or(|(m, _)| s.mean_mpjpe_root() < *m) {
+                    best = Some((s.mean_mpjpe_root(), settings));
+                }
+            }
+        }
+    }
+    let (_, settings) = best.expect("the grid is not empty");
+    Ok(Tuning { settings, table })
+}
+
+pub fn mode_name(mode: ScaleMode) -> &'static str {
+    match mode {
+        ScaleMode::Sequence => "sequence",
+        ScaleMode::Frame => "frame",
+        ScaleMode::Smooth => "smooth",
+    }
+}
+
+/// The (method, lengths) rows of every condition, in table order.
+const ROWS: [(Method, LengthSource); 8] = [
+    (Method::Oracle, LengthSource::True),
+    (Method::Lift(Search::Sequence), LengthSource::True),
+    (Method::Lift(Search::Single), LengthSource::True),
+    (Method::Oracle, LengthSource::Height),
+    (Method::Lift(Search::Sequence), LengthSource::Height),
+    (Method::Lift(Search::Single), LengthSource::Height),
+    (Method::Lift(Search::Sequence), LengthSource::Mean),
+    (Method::ZeroDepth, LengthSource::True),
+];
+
+/// Name of the learned baseline's rows.
+pub const MLP_NAME: &str = "learned MLP (Martinez-style)";
+
+/// The test views of one condition (the same for `run` and `export`).
+fn test_views(protocol: &Protocol, clips: &[Clip], camera: CameraKind, noise: f64) -> Vec<View> {
+    make_views(clips, camera, noise, protocol.seed)
+}
+
+fn pairs_name(camera: CameraKind, noise: f64) -> String {
+    format!("test-{}-{noise}px.csv", camera.name())
+}
+
+/// Predictions file the baseline writes for a pairs file.
+pub fn predictions_name(pairs: &str) -> String {
+    format!("pred-{pairs}")
+}
+
+/// How the numbers below are made (the head of `docs/eval.md`).
+const INTRO: &str = "# Held-out evaluation\n\n\
+Generated by `make eval` (`bash scripts/eval.sh`; `--quick` for a smoke test). Do not edit by hand.\n\n\
+- Prior trained with `pointlight_prior::train` on subjects 001, 003, 005, 006; tested on subject 002, \
+  cut into 4 s clips at 30 fps.\n\
+- Each clip is seen through a random orthographic camera (any yaw, pitch −10°…30°, roll ±5°, \
+  200–500 px/m) and a fixed pinhole camera 3–6 m away (f = 1000 px, 1920 × 1080), with 0, 2 or 5 px \
+  of Gaussian click noise. `reconstruct` is told the camera model (and the focal length).\n\
+- MPJPE root: mean joint error after moving both mid-hips to the origin. PA-MPJPE: after the best \
+  similarity transform (rotation, uniform scale, translation; no reflection). Sign accuracy: share of \
+  segments with true |Δz| > 0.3 L whose predicted Δz has the right sign. Accel error: mean norm of the \
+  difference of second differences (root-relative), mm/frame² at 30 fps.\n\
+- Bone lengths: `true` = the subject's own; `mean × height` = the model's mean lengths scaled to the \
+  subject's height (what `--height` gives); `mean` = the model's mean lengths unscaled (the default).\n\
+- Oracle: the best of lift's 2048 candidates for the truth (same scale estimate), a lower bound for \
+  any sign choice. All depths zero: the same candidates flattened to z = 0.\n\
+- Learned MLP: `scripts/mlp_baseline.py` (2D normalised per frame, 2 residual blocks, dropout; numpy), \
+  trained on the same training subjects' synthetic views; its predictions are scored here.\n\n";
+
+/// The whole held-out evaluation as markdown: tuning on the validation subject (unless `fixed`
+/// settings are given), then every method on the test subject, then one-change ablations.
+/// `mlp_dir` holds the baseline's predictions for the files `export` wrote (rows skipped if absent).
+pub fn run(protocol: &Protocol, fixed: Option<Settings>, mlp_dir: Option<&Path>) -> Result<String, EvalError> {
+    let start = Instant::now();
+    let mut doc = String::from(INTRO);
+    let (settings, tuning_table) = match fixed {
+        Some(s) => (s, None),
+        None => {
+            let t = tune(protocol)?;
+            (t.settings, Some(t.table))
+        }
+    };
+    let prior = protocol.train_prior(&TRAIN_SUBJECTS)?;
+    let mean = prior.bone_lengths().mean;
+    let clips = protocol.clips_of(TEST_SUBJECT)?;
+    let mut rows = Vec::new();
+    for camera in [CameraKind::Orthographic, CameraKind::Pinhole] {
+        for noise in NOISE_PX {
+            let views = test_views(protocol, &clips, camera, noise);
+            for (method, lengths) in ROWS {
+                let score = evaluate(&views, method, lengths, &mean, &prior, &settings)?;
+                rows.push(Row { camera, noise_px: noise, method: method.name().into(), lengths: lengths.name().into(), score });
+            }
+        }
+    }
+    let mut missing_mlp = Vec::new();
+    if let Some(dir) = mlp_dir {
+        let (mlp_rows, missing) = score_baseline(protocol, &clips, dir)?;
+        rows.extend(mlp_rows);
+        missing_mlp = missing;
+        // Each baseline row next to the other rows of its condition.
+        rows.sort_by(|a, b| a.camera.cmp(&b.camera).then(a.noise_px.total_cmp(&b.noise_px)));
+    }
+    let headline: Vec<Row> = rows.iter().filter(|r| r.noise_px == TUNING_NOISE_PX).cloned().collect();
+    let _ = writeln!(doc, "## Headline: {TUNING_NOISE_PX} px click noise\n\n{}", markdown(&headline));
+    let _ = writeln!(doc, "## All conditions\n\n{}", markdown(&rows));
+    if !missing_mlp.is_empty() {
+        let _ = writeln!(doc, "Learned baseline rows missing (no predictions file): {}\n", missing_mlp.join(", "));
+    }
+    let _ = writeln!(doc, "## One change at a time (test subject, orthographic, {TUNING_NOISE_PX} px, sequence mode, true lengths)\n");
+    doc.push_str(&ablations(protocol, &clips, &prior, &settings)?);
+    let _ = writeln!(
+        doc,
+        "\n## Settings\n\nChosen on subject {VALIDATION_SUBJECT} (prior trained on {}): α = {}, scale mode = {}, \
+         scale quantile = {}.\n",
+        TRAIN_SUBJECTS.iter().filter(|s| **s != VALIDATION_SUBJECT).copied().collect::<Vec<_>>().join(", "),
+        settings.alpha,
+        mode_name(settings.scale.mode),
+        settings.scale.quantile
+    );
+    if let Some(t) = tuning_table {
+        let _ = writeln!(doc, "<details><summary>Validation grid</summary>\n\n{t}\n</details>\n");
+    }
+    let _ = writeln!(
+        doc,
+        "Test subject {TEST_SUBJECT}: {} clips of {} frames at {CLIP_FPS} fps; seed {}; {}; run time {:.0} s.",
+        clips.len(),
+        crate::data::CLIP_FRAMES,
+        protocol.seed,
+        if protocol.quick { "QUICK run (few clips, small prior)" } else { "full run" },
+        start.elapsed().as_secs_f64()
+    );
+    Ok(doc)
+}
+
+/// Rows of the learned baseline for every condition whose predictions file is in `dir`, and the
+/// files that are missing.
+pub fn score_baseline(protocol: &Protocol, clips: &[Clip], dir: &Path) -> Result<(Vec<Row>, Vec<String>), EvalError> {
+    let (mut rows, mut missing) = (Vec::new(), Vec::new());
+    for camera in [CameraKind::Orthographic, CameraKind::Pinhole] {
+        for noise in NOISE_PX {
+            let path = dir.join(predictions_name(&pairs_name(camera, noise)));
+            if !path.exists() {
+                missing.push(path.display().to_string());
+                continue;
+            }
+            let views = test_views(protocol, clips, camera, noise);
+            let frames: usize = views.iter().map(|v| v.truth.len()).sum();
+            let score = score_predictions(&views, &read_predictions(&path, frames)?);
+            rows.push(Row { camera, noise_px: noise, method: MLP_NAME.into(), lengths: "—".into(), score });
+        }
+    }
+    Ok((rows, missing))
+}
+
+/// Sequence-mode MPJPE when one setting departs from the chosen ones.
+fn ablations(protocol: &Protocol, clips: &[Clip], prior: &Prior, chosen: &Settings) -> Result<String, EvalError> {
+    let views = test_views(protocol, clips, CameraKind::Orthographic, TUNING_NOISE_PX);
+    let mean = prior.bone_lengths().mean;
+    let mut variants: Vec<(String, Settings)> = vec![("chosen".into(), *chosen)];
+    for alpha in [0.0, chosen.alpha * 0.2, chosen.alpha * 5.0] {
+        if alpha != chosen.alpha {
+            variants.push((format!("α = {alpha}"), Settings { alpha, ..*chosen }));
+        }
+    }
+    for mode in MODE_GRID {
+        if mode != chosen.scale.mode {
+            variants.push((format!("scale mode {}", mode_name(mode)), Settings { scale: ScaleOptions { mode, ..chosen.scale }, ..*chosen }));
+        }
+    }
+    for quantile in [0.9, 1.0] {
+        if quantile != chosen.scale.quantile {
+            variants.push((format!("scale quantile {quantile}"), Settings { scale: ScaleOptions { quantile, ..chosen.scale }, ..*chosen }));
+        }
+    }
+    let mut out = String::from("| variant | MPJPE root (mm) | PA-MPJPE (mm) | sign accuracy | accel error (mm/frame²) |\n|---|---:|---:|---:|---:|\n");
+    for (name, settings) in variants {
+        let s = evaluate(&views, Method::Lift(Search::Sequence), LengthSource::True, &mean, prior, &settings)?;
+        let _ = writeln!(
+            out,
+            "| {name} | {:.1} | {:.1} | {:.1}% | {:.2} |",
+            s.mean_mpjpe_root(),
+            s.mean_mpjpe_procrustes(),
+            100.0 * s.signs.accuracy(),
+            s.mean_accel()
+        );
+    }
+    Ok(out)
+}
+
+/// Writes the baseline's training pairs (training subjects through both cameras, noise levels
+/// cycling over [`NOISE_PX`] clip by clip) and the test pairs of every condition.
+pub fn export(protocol: &Protocol, out: &Path) -> Result<Vec<PathBuf>, EvalError> {
+    std::fs::create_dir_all(out).map_err(io(out))?;
+    let mut train_views = Vec::new();
+    for subject in TRAIN_SUBJECTS {
+        let clips = protocol.clips_of(subject)?;
+        for (n, noise) in NOISE_PX.iter().enumerate() {
+            // Clip i gets noise level i mod 3: every level, no clip repeated.
+            let subset: Vec<Clip> = clips.iter().skip(n).step_by(NOISE_PX.len()).cloned().collect();
+            // A different seed from the test views, so that training cameras are not test cameras.
+            let seed = protocol.seed.wrapping_add(1);
+            train_views.extend(make_views(&subset, CameraKind::Orthographic, *noise, seed));
+            train_views.extend(make_views(&subset, CameraKind::Pinhole, *noise, seed));
+        }
+    }
+    let mut written = vec![write_pairs_file(&out.join("train.csv"), &train_views)?];
+    let clips = protocol.clips_of(TEST_SUBJECT)?;
+    for camera in [CameraKind::Orthographic, CameraKind::Pinhole] {
+        for noise in NOISE_PX {
+            let views = test_views(protocol, &clips, camera, noise);
+            written.push(write_pairs_file(&out.join(pairs_name(camera, noise)), &views)?);
+        }
+    }
+    Ok(written)
+}
+
+fn write_pairs_file(path: &Path, views: &[View]) -> Result<PathBuf, EvalError> {
+    write_atomic(path, |w| write_pairs(views, w)).map_err(io(path))?;
+    Ok(path.to_owned())
+}
+
+/// Trial of the example: subject 002's first walk.
+pub const EXAMPLE_TRIAL: &str = "002_01";
+/// Click noise of the example, pixels.
+pub const EXAMPLE_NOISE_PX: f64 = 2.0;
+
+/// Writes `walk.pose2d.json` (the trial at 30 fps through a random orthographic camera, 2 px
+/// click noise) and `walk.truth.pose3d.json` (the truth in that camera's frame, root-relative).
+pub fn make_example(subjects: &Subjects, seed: u64, out: &Path) -> Result<[PathBuf; 2], EvalError> {
+    let trial = subjects
+        .trials_of(TEST_SUBJECT)?
+        .iter()
+        .find(|t| t.path.file_stem().is_some_and(|s| s == EXAMPLE_TRIAL))
+        .ok_or_else(|| DataError::UnknownSubject(EXAMPLE_TRIAL.into(), "trial missing from subject 002".into()))?;
+    let step = (trial.sequence.fps / CLIP_FPS).round().max(1.0) as usize;
+    let frames: Vec<_> = trial.sequence.frames.iter().step_by(step).copied().collect();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let camera = Camera::random_orthographic(&mut rng, &frames);
+    let clicks = frames
+        .iter()
+        .map(|p| {
+            let mut c = camera.project(p);
+            crate::camera::add_noise(&mut c, EXAMPLE_NOISE_PX, &mut rng);
+            c
+        })
+        .collect::<Vec<_>>();
+    let annotations = pose2d::Document {
+        image_size: Some(IMAGE_SIZE),
+        fps: Some(CLIP_FPS),
+        frames: clicks.iter().enumerate().map(|(i, p)| pose2d::Frame { frame: i as u64, points: *p }).collect(),
+    };
+    let truth = Sequence { fps: CLIP_FPS, frames: frames.iter().map(|p| camera.truth(p)).collect() };
+    std::fs::create_dir_all(out).map_err(io(out))?;
+    let (a, b) = (out.join("walk.pose2d.json"), out.join("walk.truth.pose3d.json"));
+    write_atomic(&a, |w| annotations.write_json(w)).map_err(io(&a))?;
+    write_atomic(&b, |w| pose3d::Document::from_sequence(&truth).write_json(w)).map_err(io(&b))?;
+    Ok([a, b])
+}
