@@ -55,6 +55,14 @@ impl Camera {
         Pose::new(pose.points.map(|p| self.to_camera(p))).root_relative()
     }
 
+    /// Pixels per metre at the pose's mid-hip: the scale a perfect estimator would find.
+    pub fn scale_at(&self, pose: &Pose) -> f64 {
+        match self.projection {
+            Projection::Orthographic { scale, .. } => scale,
+            Projection::Pinhole { focal, .. } => focal / -self.to_camera(pose.mid_hip())[2],
+        }
+    }
+
     /// Noise-free clicks of a world pose.
     pub fn project(&self, pose: &Pose) -> Clicks {
         let (u0, v0) = (IMAGE_SIZE[0] / 2.0, IMAGE_SIZE[1] / 2.0);
@@ -203,6 +211,7 @@ mod tests {
         assert!(c[0].abs() < 1e-9 && c[1].abs() < 1e-9, "the mid-hip is on the optical axis");
         assert!((DISTANCE_M.0..DISTANCE_M.1).contains(&-c[2]));
         let clicks = camera.project(&pose);
+        assert!((camera.scale_at(&pose) - FOCAL_PX / -c[2]).abs() < 1e-12);
         // Perspective: a point's click is f · x / depth.
         let p = camera.to_camera(pose.joint(Joint::LeftWrist));
         assert!((clicks[Joint::LeftWrist.index()][0] - (IMAGE_SIZE[0] / 2.0 + FOCAL_PX * p[0] / -p[2])).abs() < 1e-9);

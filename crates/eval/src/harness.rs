@@ -7,9 +7,10 @@ use crate::camera::{add_noise, Camera, Clicks, FOCAL_PX, IMAGE_SIZE};
 use crate::data::{Clip, CLIP_FPS};
 use crate::metrics::{acceleration_error, mpjpe_procrustes, mpjpe_root, SignTally};
 use pointlight_lift::config::CONFIG_COUNT;
+use pointlight_lift::sequence::best_path;
 use pointlight_lift::{
-    estimate_scales, pose2d, reconstruct, BoneLengths, Config, FactoredPrior, FrameCandidates, LiftError, Options,
-    Projection, ScaleOptions, Search,
+    estimate_scales, pose2d, reconstruct, BoneLengths, Config, FactoredPrior, FrameCandidates, FrameScores, LiftError,
+    Options, Projection, ScaleOptions, Search,
 };
 use pointlight_skeleton::{Pose, Segment, SEGMENT_COUNT};
 use rand::SeedableRng;
@@ -49,6 +50,8 @@ pub struct View {
     /// Camera frame (x right, y up, z towards the camera), mid-hip at the origin.
     pub truth: Vec<Pose>,
     pub clicks: Vec<Clicks>,
+    /// Pixels per metre at each frame's mid-hip (constant for orthographic views).
+    pub true_scales: Vec<f64>,
 }
 
 impl View {
@@ -103,6 +106,7 @@ pub fn make_views(clips: &[Clip], camera: CameraKind, noise_px: f64, seed: u64) 
                 noise_px,
                 truth: clip.frames.iter().map(|p| cam.truth(p)).collect(),
                 clicks,
+                true_scales: clip.frames.iter().map(|p| cam.scale_at(p)).collect(),
             }
         })
         .collect()
@@ -134,6 +138,24 @@ impl LengthSource {
             LengthSource::True => Ok(truth),
             LengthSource::Height => BoneLengths::new(*model_mean)?.scaled_to_height(truth.implied_height()),
             LengthSource::Mean => BoneLengths::new(*model_mean),
+        }
+    }
+}
+
+/// Where a method's image scale comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ScaleSource {
+    /// Estimated from the clicks by lift ([`Settings::scale`]): what `reconstruct` does.
+    Estimated,
+    /// The camera's true pixels per metre at the mid-hip: isolates the scale estimate's share of the error.
+    True,
+}
+
+impl ScaleSource {
+    pub fn name(self) -> &'static str {
+        match self {
+            ScaleSource::Estimated => "estimated",
+            ScaleSource::True => "true",
         }
     }
 }
@@ -172,38 +194,58 @@ pub fn predict(
     view: &View,
     method: Method,
     lengths: &BoneLengths,
+    scale: ScaleSource,
     prior: &(impl FactoredPrior + Sync),
     settings: &Settings,
 ) -> Result<Vec<Pose>, LiftError> {
     let annotations = view.annotations();
-    if let Method::Lift(search) = method {
+    if let (Method::Lift(search), ScaleSource::Estimated) = (method, scale) {
         let options =
             Options { camera: view.camera.lift_camera(), scale: settings.scale, alpha: settings.alpha, search, top_k: 0 };
         let result = reconstruct(&annotations, prior, lengths, &options)?;
         return Ok(result.frames.into_iter().map(|f| f.chosen.pose).collect());
     }
-    // The references use lift's own scale estimate and candidate generator.
-    let numbers: Vec<u64> = (0..view.clicks.len() as u64).collect();
-    let scales = estimate_scales(&view.clicks, &numbers, lengths, &settings.scale)?;
+    // Otherwise lift's own pieces: its scale estimate (or the true scale), candidate generator,
+    // per-frame scores and DP.
+    let scales = match scale {
+        ScaleSource::Estimated => {
+            let numbers: Vec<u64> = (0..view.clicks.len() as u64).collect();
+            estimate_scales(&view.clicks, &numbers, lengths, &settings.scale)?
+        }
+        ScaleSource::True => view.true_scales.clone(),
+    };
     let projection = Projection::new(view.camera.lift_camera(), annotations.image_size, &view.clicks);
-    Ok(view
-        .clicks
-        .iter()
-        .zip(&scales)
-        .zip(&view.truth)
-        .map(|((clicks, scale), truth)| {
-            let candidates = FrameCandidates::new(clicks, &projection, *scale, lengths);
-            match method {
-                Method::Oracle => (0..CONFIG_COUNT)
-                    .map(|i| candidates.camera_pose(Config::from_index(i)))
-                    .min_by(|a, b| mpjpe_root(a, truth).total_cmp(&mpjpe_root(b, truth)))
-                    .expect("2048 candidates"),
-                _ => {
-                    let mut flat = candidates.camera_pose(Config::from_index(0));
-                    flat.points.iter_mut().for_each(|p| p[2] = 0.0);
-                    flat
-                }
+    let frames: Vec<FrameCandidates> =
+        view.clicks.iter().zip(&scales).map(|(clicks, s)| FrameCandidates::new(clicks, &projection, *s, lengths)).collect();
+    let configs: Vec<Config> = match method {
+        Method::Lift(search) => {
+            let scores: Vec<FrameScores> = frames.iter().map(|f| FrameScores::new(prior, f)).collect();
+            match search {
+                Search::Sequence => best_path(&frames, &scores, settings.alpha),
+                Search::Single => scores.iter().map(|s| s.best().0).collect(),
             }
+        }
+        Method::Oracle => frames
+            .iter()
+            .zip(&view.truth)
+            .map(|(f, truth)| {
+                (0..CONFIG_COUNT)
+                    .map(Config::from_index)
+                    .min_by(|a, b| mpjpe_root(&f.camera_pose(*a), truth).total_cmp(&mpjpe_root(&f.camera_pose(*b), truth)))
+                    .expect("2048 candidates")
+            })
+            .collect(),
+        Method::ZeroDepth => vec![Config::from_index(0); frames.len()],
+    };
+    Ok(frames
+        .iter()
+        .zip(configs)
+        .map(|(f, config)| {
+            let mut pose = f.camera_pose(config);
+            if method == Method::ZeroDepth {
+                pose.points.iter_mut().for_each(|p| p[2] = 0.0);
+            }
+            pose
         })
         .collect())
 }
@@ -261,6 +303,7 @@ pub fn evaluate(
     views: &[View],
     method: Method,
     lengths: LengthSource,
+    scale: ScaleSource,
     model_mean: &[f64; SEGMENT_COUNT],
     prior: &(impl FactoredPrior + Sync),
     settings: &Settings,
@@ -269,7 +312,7 @@ pub fn evaluate(
         .par_iter()
         .map(|view| {
             let l = lengths.lengths(view, model_mean)?;
-            let pred = predict(view, method, &l, prior, settings).map_err(|e| e.with_path(view.label.clone()))?;
+            let pred = predict(view, method, &l, scale, prior, settings).map_err(|e| e.with_path(view.label.clone()))?;
             Ok(Score::of_clip(&pred, &view.truth))
         })
         .collect::<Result<_, LiftError>>()?;
@@ -310,6 +353,22 @@ mod tests {
         }
         fn lower_term(&self, _: &Pose) -> f64 {
             0.0
+        }
+        fn coupling_term(&self, _: &Pose) -> f64 {
+            0.0
+        }
+    }
+
+    /// Prefers some depths over others, with no ties: a linear form of the joints' depths
+    /// (root-relative), each term reading only its own joints.
+    struct Tilted;
+
+    impl FactoredPrior for Tilted {
+        fn upper_term(&self, p: &Pose) -> f64 {
+            (0..6).map(|j| (j as f64 + 1.3).sin() * p.points[j][2]).sum()
+        }
+        fn lower_term(&self, p: &Pose) -> f64 {
+            (6..12).map(|j| (j as f64 + 0.7).cos() * p.points[j][2]).sum()
         }
         fn coupling_term(&self, _: &Pose) -> f64 {
             0.0
@@ -371,15 +430,25 @@ mod tests {
             noise_px: 0.0,
             truth: c.frames.iter().map(|p| camera.truth(p)).collect(),
             clicks: c.frames.iter().map(|p| camera.project(p)).collect(),
+            true_scales: vec![300.0; c.frames.len()],
         }];
         let mean = views[0].true_lengths();
-        let oracle = evaluate(&views, Method::Oracle, LengthSource::True, &mean, &Flat, &settings()).unwrap();
+        let oracle = evaluate(&views, Method::Oracle, LengthSource::True, ScaleSource::Estimated, &mean, &Flat, &settings()).unwrap();
         assert!(oracle.mean_mpjpe_root() < 1e-3, "oracle {} mm", oracle.mean_mpjpe_root());
         for method in [Method::ZeroDepth, Method::Lift(Search::Single), Method::Lift(Search::Sequence)] {
-            let s = evaluate(&views, method, LengthSource::True, &mean, &Flat, &settings()).unwrap();
+            let s = evaluate(&views, method, LengthSource::True, ScaleSource::Estimated, &mean, &Flat, &settings()).unwrap();
             assert!(s.mean_mpjpe_root() >= oracle.mean_mpjpe_root() - 1e-9, "{method:?} beat the oracle");
         }
-        let zero = evaluate(&views, Method::ZeroDepth, LengthSource::True, &mean, &Flat, &settings()).unwrap();
+        let zero = evaluate(&views, Method::ZeroDepth, LengthSource::True, ScaleSource::Estimated, &mean, &Flat, &settings()).unwrap();
+        // The true scale is the estimated one here (frontal camera, quantile 1): lift's pipeline and
+        // its pieces driven by the harness must agree exactly.
+        for search in [Search::Single, Search::Sequence] {
+            let l = BoneLengths::new(mean).unwrap();
+            let a = predict(&views[0], Method::Lift(search), &l, ScaleSource::Estimated, &Tilted, &settings()).unwrap();
+            let b = predict(&views[0], Method::Lift(search), &l, ScaleSource::True, &Tilted, &settings()).unwrap();
+            let gap = a.iter().zip(&b).map(|(p, q)| mpjpe_root(p, q)).fold(0.0, f64::max);
+            assert!(gap < 1e-6, "{search:?}: {gap}");
+        }
         assert_eq!(zero.signs.correct, 0, "flat poses have no depth sign");
         assert!(oracle.signs.accuracy() > 0.95);
     }

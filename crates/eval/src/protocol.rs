@@ -4,7 +4,7 @@
 use crate::camera::{Camera, IMAGE_SIZE};
 use crate::data::{clips, Clip, DataError, Subjects, CLIP_FPS};
 use crate::exchange::{read_predictions, write_pairs, ExchangeError};
-use crate::harness::{evaluate, make_views, score_predictions, CameraKind, LengthSource, Method, Settings, View};
+use crate::harness::{evaluate, make_views, score_predictions, CameraKind, LengthSource, Method, ScaleSource, Settings, View};
 use crate::report::{markdown, Row};
 use pointlight_lift::{pose2d, LiftError, ScaleMode, ScaleOptions, Search, DEFAULT_SCALE_WINDOW};
 use pointlight_prior::{train, Prior, TrainError, TrainParams};
@@ -131,7 +131,7 @@ pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
         for &quantile in quantiles {
             for alpha in ALPHA_GRID {
                 let settings = Settings { alpha, scale: ScaleOptions { mode, quantile, window: DEFAULT_SCALE_WINDOW } };
-                let s = evaluate(&views, Method::Lift(Search::Sequence), LengthSource::True, &mean, &prior, &settings)?;
+                let s = evaluate(&views, Method::Lift(Search::Sequence), LengthSource::True, ScaleSource::Estimated, &mean, &prior, &settings)?;
                 let _ = writeln!(
                     table,
                     "| {} | {quantile} | {alpha} | {:.1} | {:.1}% |",
@@ -157,16 +157,18 @@ pub fn mode_name(mode: ScaleMode) -> &'static str {
     }
 }
 
-/// The (method, lengths) rows of every condition, in table order.
-const ROWS: [(Method, LengthSource); 8] = [
-    (Method::Oracle, LengthSource::True),
-    (Method::Lift(Search::Sequence), LengthSource::True),
-    (Method::Lift(Search::Single), LengthSource::True),
-    (Method::Oracle, LengthSource::Height),
-    (Method::Lift(Search::Sequence), LengthSource::Height),
-    (Method::Lift(Search::Single), LengthSource::Height),
-    (Method::Lift(Search::Sequence), LengthSource::Mean),
-    (Method::ZeroDepth, LengthSource::True),
+/// The (method, lengths, scale) rows of every condition, in table order.
+const ROWS: [(Method, LengthSource, ScaleSource); 10] = [
+    (Method::Oracle, LengthSource::True, ScaleSource::Estimated),
+    (Method::Lift(Search::Sequence), LengthSource::True, ScaleSource::Estimated),
+    (Method::Lift(Search::Single), LengthSource::True, ScaleSource::Estimated),
+    (Method::Oracle, LengthSource::Height, ScaleSource::Estimated),
+    (Method::Lift(Search::Sequence), LengthSource::Height, ScaleSource::Estimated),
+    (Method::Lift(Search::Single), LengthSource::Height, ScaleSource::Estimated),
+    (Method::Lift(Search::Sequence), LengthSource::Mean, ScaleSource::Estimated),
+    (Method::Oracle, LengthSource::True, ScaleSource::True),
+    (Method::Lift(Search::Sequence), LengthSource::True, ScaleSource::True),
+    (Method::ZeroDepth, LengthSource::True, ScaleSource::Estimated),
 ];
 
 /// Name of the learned baseline's rows.
@@ -225,9 +227,16 @@ pub fn run(protocol: &Protocol, fixed: Option<Settings>, mlp_dir: Option<&Path>)
     for camera in [CameraKind::Orthographic, CameraKind::Pinhole] {
         for noise in NOISE_PX {
             let views = test_views(protocol, &clips, camera, noise);
-            for (method, lengths) in ROWS {
-                let score = evaluate(&views, method, lengths, &mean, &prior, &settings)?;
-                rows.push(Row { camera, noise_px: noise, method: method.name().into(), lengths: lengths.name().into(), score });
+            for (method, lengths, scale) in ROWS {
+                let score = evaluate(&views, method, lengths, scale, &mean, &prior, &settings)?;
+                rows.push(Row {
+                    camera,
+                    noise_px: noise,
+                    method: method.name().into(),
+                    lengths: lengths.name().into(),
+                    scale: scale.name().into(),
+                    score,
+                });
             }
         }
     }
@@ -285,7 +294,7 @@ pub fn score_baseline(protocol: &Protocol, clips: &[Clip], dir: &Path) -> Result
             let views = test_views(protocol, clips, camera, noise);
             let frames: usize = views.iter().map(|v| v.truth.len()).sum();
             let score = score_predictions(&views, &read_predictions(&path, frames)?);
-            rows.push(Row { camera, noise_px: noise, method: MLP_NAME.into(), lengths: "—".into(), score });
+            rows.push(Row { camera, noise_px: noise, method: MLP_NAME.into(), lengths: "—".into(), scale: "—".into(), score });
         }
     }
     Ok((rows, missing))
@@ -313,7 +322,7 @@ fn ablations(protocol: &Protocol, clips: &[Clip], prior: &Prior, chosen: &Settin
     }
     let mut out = String::from("| variant | MPJPE root (mm) | PA-MPJPE (mm) | sign accuracy | accel error (mm/frame²) |\n|---|---:|---:|---:|---:|\n");
     for (name, settings) in variants {
-        let s = evaluate(&views, Method::Lift(Search::Sequence), LengthSource::True, &mean, prior, &settings)?;
+        let s = evaluate(&views, Method::Lift(Search::Sequence), LengthSource::True, ScaleSource::Estimated, &mean, prior, &settings)?;
         let _ = writeln!(
             out,
             "| {name} | {:.1} | {:.1} | {:.1}% | {:.2} |",

@@ -10,24 +10,26 @@ pub struct Row {
     pub noise_px: f64,
     pub method: String,
     pub lengths: String,
+    pub scale: String,
     pub score: Score,
 }
 
 /// A markdown table: one row per (camera, noise, method, lengths), in the given order.
 pub fn markdown(rows: &[Row]) -> String {
     let mut out = String::from(
-        "| camera | noise (px) | method | bone lengths | MPJPE root (mm) | PA-MPJPE (mm) | sign accuracy | accel error (mm/frame²) | frames |\n\
-         |---|---:|---|---|---:|---:|---:|---:|---:|\n",
+        "| camera | noise (px) | method | bone lengths | scale | MPJPE root (mm) | PA-MPJPE (mm) | sign accuracy | accel error (mm/frame²) | frames |\n\
+         |---|---:|---|---|---|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         let s = &r.score;
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {:.1} | {:.1} | {:.1}% | {:.2} | {} |",
+            "| {} | {} | {} | {} | {} | {:.1} | {:.1} | {:.1}% | {:.2} | {} |",
             r.camera.name(),
             r.noise_px,
             r.method,
             r.lengths,
+            r.scale,
             s.mean_mpjpe_root(),
             s.mean_mpjpe_procrustes(),
             100.0 * s.signs.accuracy(),
@@ -53,8 +55,8 @@ mod tests {
             accel: 0.003,
             accel_terms: 2,
         };
-        let row = Row { camera: CameraKind::Pinhole, noise_px: 2.0, method: "m".into(), lengths: "true".into(), score };
+        let row = Row { camera: CameraKind::Pinhole, noise_px: 2.0, method: "m".into(), lengths: "true".into(), scale: "true".into(), score };
         let table = markdown(&[row]);
-        assert!(table.lines().nth(2).unwrap().starts_with("| pinhole | 2 | m | true | 50.0 | 25.0 | 75.0% | 1.50 | 4 |"), "{table}");
+        assert!(table.lines().nth(2).unwrap().starts_with("| pinhole | 2 | m | true | true | 50.0 | 25.0 | 75.0% | 1.50 | 4 |"), "{table}");
     }
 }
