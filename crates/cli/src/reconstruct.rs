@@ -1,11 +1,102 @@
-//! The `reconstruct` command. (Placeholder: its owner replaces this module.)
+//! The `reconstruct` command: flags → [`pointlight_lift::reconstruct`] → pose3d JSON or CSV.
 
 use crate::Failure;
+use clap::ValueEnum;
+use pointlight_lift::{
+    pose2d, BoneLengths, Camera, Options, ScaleMode, ScaleOptions, Search, DEFAULT_ALPHA, DEFAULT_SCALE_QUANTILE,
+    DEFAULT_SCALE_WINDOW,
+};
+use pointlight_prior::Prior;
+use std::path::PathBuf;
+
 
 #[derive(clap::Parser, Debug)]
 #[command(name = "reconstruct", version, about = "Reconstruct 3D poses from 2D joint annotations")]
-pub struct Args {}
+pub struct Args {
+    /// Annotations (pose2d JSON: 12 joints per frame, pixels, u right, v down).
+    pub annotations: PathBuf,
+    /// Output file: pose3d JSON (camera coordinates in metres, mid-hip at z = 0), or CSV with --csv.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Prior model file (required until the released model is built into the binary).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Segment lengths (JSON: {"version": 1, "lengths": {"torso": 0.52, ...}}, metres).
+    #[arg(long, conflicts_with = "height")]
+    pub bone_lengths: Option<PathBuf>,
+    /// Standing height in metres: the model's mean lengths are scaled to it.
+    #[arg(long)]
+    pub height: Option<f64>,
+    /// Solve each frame alone instead of the whole sequence together.
+    #[arg(long)]
+    pub single: bool,
+    /// List the K most likely configurations of each frame with their log-priors.
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    pub top_k: usize,
+    /// Weight of −log-prior against joint travel (metres) in the sequence cost.
+    #[arg(long, default_value_t = DEFAULT_ALPHA)]
+    pub alpha: f64,
+    /// Shorthand for --scale frame.
+    #[arg(long, conflicts_with = "scale")]
+    pub per_frame_scale: bool,
+    /// Image scale estimate: one per sequence, one per frame, or per frame then smoothed.
+    #[arg(long, value_enum)]
+    pub scale: Option<ScaleArg>,
+    /// Quantile of the feasible scales taken as the scale (1 = the largest).
+    #[arg(long, default_value_t = DEFAULT_SCALE_QUANTILE)]
+    pub scale_quantile: f64,
+    /// Window in frames of --scale smooth.
+    #[arg(long, default_value_t = DEFAULT_SCALE_WINDOW)]
+    pub scale_window: usize,
+    /// Focal length in pixels: use a pinhole camera instead of orthographic projection.
+    #[arg(long, value_name = "PX")]
+    pub focal: Option<f64>,
+    /// Write CSV (frame,joint,x,y,z) instead of pose3d JSON.
+    #[arg(long)]
+    pub csv: bool,
+}
 
-pub fn run(_args: Args) -> Result<(), Failure> {
-    Err(Failure::other("reconstruct is not implemented yet"))
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum ScaleArg {
+    Sequence,
+    Frame,
+    Smooth,
+}
+
+pub fn run(args: Args) -> Result<(), Failure> {
+    let prior = Prior::load(&args.model).map_err(Failure::input)?;
+    let lengths = match (&args.bone_lengths, args.height) {
+        (Some(path), _) => BoneLengths::read(path),
+        (None, height) => {
+            let mean = BoneLengths::new(prior.bone_lengths().mean).map_err(|e| Failure::input(format!("model: {e}")))?;
+            height.map_or(Ok(mean), |h| mean.scaled_to_height(h))
+        }
+    }
+    .map_err(Failure::input)?;
+    if args.top_k > pointlight_lift::config::CONFIG_COUNT {
+        return Err(Failure::input(format!("--top-k must be at most {}", pointlight_lift::config::CONFIG_COUNT)));
+    }
+    let mode = match (args.per_frame_scale, args.scale) {
+        (true, _) | (_, Some(ScaleArg::Frame)) => ScaleMode::Frame,
+        (_, Some(ScaleArg::Smooth)) => ScaleMode::Smooth,
+        _ => ScaleMode::Sequence,
+    };
+    let options = Options {
+        camera: args.focal.map_or(Camera::Orthographic, |focal| Camera::Pinhole { focal }),
+        scale: ScaleOptions { mode, quantile: args.scale_quantile, window: args.scale_window },
+        alpha: args.alpha,
+        search: if args.single { Search::Single } else { Search::Sequence },
+        top_k: args.top_k,
+    };
+    let annotations = pose2d::Document::read(&args.annotations).map_err(Failure::input)?;
+    // Faults found in a frame are faults of the annotation file; the rest are about flags.
+    let result = pointlight_lift::reconstruct(&annotations, &prior, &lengths, &options)
+        .map_err(|e| Failure::input(if e.frame.is_some() { e.with_path(&args.annotations) } else { e }))?;
+    let written = if args.csv {
+        pointlight_skeleton::write_atomic(&args.output, |w| result.write_csv(w))
+    } else {
+        let document = result.to_pose3d();
+        pointlight_skeleton::write_atomic(&args.output, |w| document.write_json(w))
+    };
+    written.map_err(|e| Failure::other(format!("{}: {e}", args.output.display())))
 }

@@ -1,0 +1,215 @@
+//! `reconstruct` end to end: the binary on the pose2d fixtures, and every kind of bad input.
+
+use pointlight_skeleton::{pose3d, Segment};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+const FIXTURES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures");
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(FIXTURES).join(name)
+}
+
+/// A small prior trained (once per test binary) on the CMU pose3d fixtures.
+fn model_bytes() -> &'static [u8] {
+    static BYTES: OnceLock<Vec<u8>> = OnceLock::new();
+    BYTES.get_or_init(|| {
+        let sequences: Vec<_> = ["cmu-002-01-walk.pose3d.json", "cmu-002-05-punch.pose3d.json"]
+            .iter()
+            .map(|f| pose3d::Document::read(&fixture(&format!("pose3d/{f}"))).unwrap().to_sequence())
+            .collect();
+        let params = pointlight_prior::TrainParams {
+            components: 4,
+            coupling_components: 2,
+            max_iter: 30,
+            frame_step: 1,
+            ..Default::default()
+        };
+        pointlight_prior::train(&sequences, &params, &mut |_| {}).unwrap().prior.to_bytes()
+    })
+}
+
+struct Run {
+    dir: tempfile::TempDir,
+}
+
+impl Run {
+    fn new() -> Run {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("model.bin"), model_bytes()).unwrap();
+        Run { dir }
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.dir.path().join(name)
+    }
+
+    fn write(&self, name: &str, text: &str) -> PathBuf {
+        let p = self.path(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    /// Runs `reconstruct <input> -o out.json --model model.bin <extra...>`.
+    fn run(&self, input: &Path, extra: &[&str]) -> Output {
+        Command::new(env!("CARGO_BIN_EXE_reconstruct"))
+            .arg(input)
+            .arg("-o")
+            .arg(self.path("out.json"))
+            .arg("--model")
+            .arg(self.path("model.bin"))
+            .args(extra)
+            .output()
+            .unwrap()
+    }
+
+    fn output(&self) -> pose3d::Document {
+        pose3d::Document::read(&self.path("out.json")).unwrap()
+    }
+
+    /// The run must fail with exit code 2, name every `needle`, and leave no output file.
+    fn expect_bad_input(&self, input: &Path, extra: &[&str], needles: &[&str]) {
+        let out = self.run(input, extra);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        for needle in needles {
+            assert!(stderr.contains(needle), "{needle:?} not in {stderr:?}");
+        }
+        assert!(!self.path("out.json").exists(), "no partial output on failure");
+        assert_eq!(std::fs::read_dir(self.dir.path()).unwrap().count(), std::fs::read_dir(self.dir.path()).unwrap().filter(|e| !e.as_ref().unwrap().file_name().to_string_lossy().starts_with('.')).count(), "no temporary file left");
+    }
+}
+
+fn walk_text() -> String {
+    std::fs::read_to_string(fixture("pose2d/cmu-002-01-walk.pose2d.json")).unwrap()
+}
+
+#[test]
+fn reconstructs_the_walk_fixture_with_extras() {
+    let run = Run::new();
+    let out = run.run(&fixture("pose2d/cmu-002-01-walk.pose2d.json"), &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let doc = run.output();
+    assert_eq!(doc.frames.len(), 60);
+    let unclamped = doc.frames.iter().filter(|f| f.extra["clamped"] == 0).count();
+    assert!(unclamped >= 50, "the 95% scale quantile leaves most frames unclamped ({unclamped} of 60)");
+    assert_eq!(doc.fps, 30.0);
+    let prior = pointlight_prior::Prior::from_bytes(model_bytes(), "test model").unwrap();
+    for f in &doc.frames {
+        let signs = f.extra["signs"].as_array().unwrap();
+        assert_eq!(signs.len(), 11);
+        assert!(signs.iter().all(|s| s.as_i64() == Some(1) || s.as_i64() == Some(-1)));
+        let log_prior = f.extra["log_prior"].as_f64().unwrap();
+        assert!((log_prior - prior.log_prior(&f.pose)).abs() < 1e-3 * log_prior.abs().max(1.0));
+        assert!(f.extra["scale"].as_f64().unwrap() > 0.0);
+        assert!(f.pose.mid_hip()[2].abs() < 1e-9, "mid-hip at z = 0");
+        if f.extra["clamped"].as_u64().unwrap() == 0 {
+            for s in Segment::ALL {
+                assert!((f.pose.segment_length(s) - prior.bone_lengths().mean_of(s)).abs() < 1e-9);
+            }
+        }
+    }
+}
+
+#[test]
+fn single_frame_top_k_lists_candidates_best_first() {
+    let run = Run::new();
+    let out = run.run(&fixture("pose2d/single-frame.pose2d.json"), &["--single", "--top-k", "3"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let doc = run.output();
+    let frame = &doc.frames[0];
+    assert_eq!(frame.frame, 10);
+    let candidates = frame.extra["candidates"].as_array().unwrap();
+    assert_eq!(candidates.len(), 3);
+    let priors: Vec<f64> = candidates.iter().map(|c| c["log_prior"].as_f64().unwrap()).collect();
+    assert!(priors.windows(2).all(|w| w[0] >= w[1]));
+    assert_eq!(priors[0], frame.extra["log_prior"].as_f64().unwrap(), "the single-frame answer is the top candidate");
+    assert_eq!(candidates[0]["signs"], frame.extra["signs"]);
+    assert_eq!(candidates[0]["points"].as_array().unwrap().len(), 12);
+}
+
+#[test]
+fn csv_bone_lengths_height_focal_and_scale_modes() {
+    let run = Run::new();
+    let walk = fixture("pose2d/cmu-002-01-walk.pose2d.json");
+    let out = run.run(&walk, &["--csv", "--per-frame-scale"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let csv = std::fs::read_to_string(run.path("out.json")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], "frame,joint,x,y,z");
+    assert_eq!(lines.len(), 1 + 60 * 12);
+    assert!(lines[1].starts_with("0,left_shoulder,"));
+
+    let lengths = [0.36, 0.30, 0.26, 0.30, 0.26, 0.22, 0.44, 0.42, 0.44, 0.42, 0.52];
+    let names: Vec<String> = Segment::ALL.iter().zip(lengths).map(|(s, l)| format!("\"{}\": {l}", s.name())).collect();
+    let file = run.write("lengths.json", &format!("{{\"version\": 1, \"lengths\": {{{}}}}}", names.join(", ")));
+    let out = run.run(&walk, &["--bone-lengths", file.to_str().unwrap(), "--scale", "smooth"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for f in run.output().frames.iter().filter(|f| f.extra["clamped"] == 0) {
+        for s in Segment::ALL {
+            assert!((f.pose.segment_length(s) - lengths[s.index()]).abs() < 1e-9);
+        }
+    }
+
+    let out = run.run(&walk, &["--focal", "800"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(run.output().frames.iter().all(|f| f.pose.mid_hip()[2].abs() < 1e-9));
+
+    let out = run.run(&walk, &["--height=1.9"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let prior = pointlight_prior::Prior::from_bytes(model_bytes(), "test model").unwrap();
+    let mean = pointlight_lift::BoneLengths::new(prior.bone_lengths().mean).unwrap();
+    let factor = 1.9 / mean.implied_height();
+    let f = run.output().frames.into_iter().find(|f| f.extra["clamped"] == 0).expect("an unclamped frame");
+    assert!((f.pose.segment_length(Segment::Torso) - factor * mean.get(Segment::Torso)).abs() < 1e-9);
+}
+
+#[test]
+fn bad_annotations_name_file_and_frame_and_leave_no_output() {
+    let run = Run::new();
+    let text = walk_text();
+    let first_point = "[349.27,81.25]";
+    assert!(text.contains(first_point));
+    let cases: Vec<(String, Vec<&str>)> = vec![
+        (text.replacen("\"left_knee\"", "\"left_toe\"", 1), vec!["unknown joint name \"left_toe\""]),
+        (text.replacen("\"left_knee\"", "\"left_hip\"", 1), vec!["listed twice"]),
+        (text.replacen(&format!("{first_point},"), "", 1), vec!["frame 0", "expected 12 points, got 11"]),
+        (text.replacen(first_point, "[NaN,81.25]", 1), vec!["line 2"]),
+        (text.replacen(first_point, "null", 1), vec!["frame 0", "joint left_shoulder is missing"]),
+        (text.replacen("{\"frame\":2,", "{\"frame\":1,", 1), vec!["frame 1", "frame numbers must increase"]),
+        (text.split("\"frames\": [").next().unwrap().to_string() + "\"frames\": []}", vec!["frame list is empty"]),
+        (text.replacen("\"version\": 1", "\"version\": 7", 1), vec!["version 7"]),
+    ];
+    for (i, (bad, needles)) in cases.iter().enumerate() {
+        let input = run.write(&format!("bad{i}.pose2d.json"), bad);
+        let mut needles = needles.clone();
+        let name = format!("bad{i}.pose2d.json");
+        needles.push(&name);
+        run.expect_bad_input(&input, &[], &needles);
+    }
+    run.expect_bad_input(&run.path("absent.pose2d.json"), &[], &["absent.pose2d.json"]);
+}
+
+#[test]
+fn bad_lengths_model_and_flags_are_input_errors() {
+    let run = Run::new();
+    let walk = fixture("pose2d/cmu-002-01-walk.pose2d.json");
+    let all: Vec<String> = Segment::ALL.iter().map(|s| format!("\"{}\": 0.3", s.name())).collect();
+    let missing = run.write("missing.json", &format!("{{\"version\": 1, \"lengths\": {{{}}}}}", all[1..].join(", ")));
+    run.expect_bad_input(&walk, &["--bone-lengths", missing.to_str().unwrap()], &["missing.json", "segment shoulders is missing"]);
+    let negative = all.join(", ").replacen("\"torso\": 0.3", "\"torso\": -0.3", 1);
+    let negative = run.write("negative.json", &format!("{{\"version\": 1, \"lengths\": {{{negative}}}}}"));
+    run.expect_bad_input(&walk, &["--bone-lengths", negative.to_str().unwrap()], &["negative.json", "torso must have a positive length"]);
+
+    let mut bytes = model_bytes().to_vec();
+    bytes[8..12].copy_from_slice(&2u32.to_le_bytes());
+    std::fs::write(run.path("model.bin"), &bytes).unwrap();
+    run.expect_bad_input(&walk, &[], &["model.bin", "version 2"]);
+    std::fs::write(run.path("model.bin"), model_bytes()).unwrap();
+
+    run.expect_bad_input(&walk, &["--height=-1"], &["height must be a positive"]);
+    run.expect_bad_input(&walk, &["--focal", "0"], &["focal length must be a positive"]);
+    run.expect_bad_input(&walk, &["--top-k", "5000"], &["--top-k must be at most 2048"]);
+    run.expect_bad_input(&walk, &["--scale-quantile", "1.5"], &["quantile must be in [0, 1]"]);
+}
