@@ -160,6 +160,7 @@ fn malformed_asf_structure() {
     assert_fault(asf_error(&ASF.replace("name tibia", "name root")), 25, "reserved");
     assert_fault(asf_error(&ASF.replace("direction 0 -1 0\n    length 7\n    axis 0 0 20 XYZ\n    dof rx\n", "direction 0 0 0\n    length 7\n    axis 0 0 20 XYZ\n    dof rx\n")), 26, "zero direction");
     assert_fault(asf_error(&format!("{ASF}:root\n  order TX\n")), 37, "second :root");
+    assert_fault(asf_error(&format!("{ASF}:units\n  angle rad\n")), 37, ":units must come before");
 }
 
 #[test]

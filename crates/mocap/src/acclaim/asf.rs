@@ -204,6 +204,13 @@ struct Hierarchy {
     parents: Vec<Option<Option<usize>>>,
 }
 
+/// Length and angle units of a file without `:units`.
+const DEFAULT_UNITS: (f64, AngleUnit) = (1.0, AngleUnit::Degrees);
+
+fn angle_unit(units: &Option<(f64, AngleUnit)>) -> AngleUnit {
+    units.unwrap_or(DEFAULT_UNITS).1
+}
+
 fn is_section(line: &Line) -> bool {
     line.text.starts_with(':')
 }
@@ -236,6 +243,9 @@ impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
             let seen = match keyword.as_str() {
                 ":version" => version.replace(rest.to_owned()).is_some(),
                 ":name" => name.replace(rest.to_owned()).is_some(),
+                ":units" if root.is_some() || bones.is_some() => {
+                    return Err(self.error(line.number, ":units must come before :root and :bonedata (their angles use it)"));
+                }
                 ":units" => units.replace(self.units()?).is_some(),
                 ":documentation" => {
                     while let Some(doc) = self.next_in_section() {
@@ -243,14 +253,8 @@ impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
                     }
                     false
                 }
-                ":root" => {
-                    let angle = units.map_or(AngleUnit::Degrees, |(_, angle)| angle);
-                    root.replace(self.root(angle)?).is_some()
-                }
-                ":bonedata" => {
-                    let angle = units.map_or(AngleUnit::Degrees, |(_, angle)| angle);
-                    bones.replace(self.bones(angle)?).is_some()
-                }
+                ":root" => root.replace(self.root(angle_unit(&units))?).is_some(),
+                ":bonedata" => bones.replace(self.bones(angle_unit(&units))?).is_some(),
                 ":hierarchy" => {
                     let known = bones.as_deref().unwrap_or_default();
                     hierarchy.replace(self.hierarchy(line.number, known)?).is_some()
@@ -269,14 +273,13 @@ impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
             hierarchy.ok_or_else(|| self.error(self.end, "no :hierarchy section (reached end of file)"))?;
         let mut bones = bones.unwrap_or_default();
         let order = self.attach(&mut bones, hierarchy)?;
-        let (length_unit, angle_unit) = units.unwrap_or((1.0, AngleUnit::Degrees));
+        let (length_unit, angle_unit) = units.unwrap_or(DEFAULT_UNITS);
         Ok(Skeleton { version, name, length_unit, angle_unit, documentation, root, bones, order })
     }
 
     /// `:units`: name/value pairs; `length` and `angle` matter, others are skipped.
     fn units(&mut self) -> Result<(f64, AngleUnit), MocapError> {
-        let mut length = 1.0;
-        let mut angle = AngleUnit::Degrees;
+        let (mut length, mut angle) = DEFAULT_UNITS;
         while let Some(line) = self.next_in_section() {
             let tokens: Vec<&str> = line.text.split_whitespace().collect();
             if tokens.len() % 2 != 0 {
