@@ -45,6 +45,8 @@ fn single_file(c: &mut Criterion) {
     let mut group = c.benchmark_group("bvh");
     group.throughput(Throughput::Bytes(text.len() as u64));
     group.bench_function("read_bvh", |b| b.iter(|| read_bvh(&text, &path).unwrap()));
+    // The parser alone, to tell its share from the validation scan's and the kinematics'.
+    group.bench_function("bvh_anim::from_bytes", |b| b.iter(|| bvh_anim::from_bytes(text.as_bytes()).unwrap()));
     let options = ExtractOptions::default();
     group.bench_function("read_bvh+normalise", |b| {
         b.iter(|| to_sequence(&read_bvh(&text, &path).unwrap(), &options).unwrap())
