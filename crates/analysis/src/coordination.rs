@@ -105,23 +105,30 @@ pub struct Symmetry {
 /// half of the samples behind it.
 const MAX_LAG_FRACTION: f64 = 0.5;
 
+/// A correlation peak within this much of the best one counts as equally good: in periodic
+/// motion (gait) the peaks one period apart are nearly equal, and the one nearest zero lag is
+/// the meaningful phase lag.
+const PEAK_TOLERANCE: f64 = 0.02;
+
 /// Cross-correlates `left` and `right` (Pearson over the overlap at each lag, |lag| ≤ half the
-/// clip) and keeps the lag of the highest correlation.
+/// clip) and keeps the correlation peak nearest zero lag among those within
+/// [`PEAK_TOLERANCE`] of the highest.
 pub fn symmetry(pair: &str, left: &[f64], right: &[f64], fps: f64) -> Symmetry {
     let n = left.len().min(right.len());
-    let max_lag = ((n as f64 * MAX_LAG_FRACTION) as i64).max(0);
-    let mut best = (0_i64, f64::NEG_INFINITY);
-    for lag in -max_lag..=max_lag {
-        let r = lagged_correlation(left, right, lag);
-        if r > best.1 {
-            best = (lag, r);
-        }
-    }
+    let max_lag = (n as f64 * MAX_LAG_FRACTION) as i64;
+    let lags: Vec<i64> = (-max_lag..=max_lag).collect();
+    let r: Vec<f64> = lags.iter().map(|&lag| lagged_correlation(left, right, lag)).collect();
+    let best = r.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let is_peak = |i: usize| (i == 0 || r[i] >= r[i - 1]) && (i + 1 == r.len() || r[i] >= r[i + 1]);
+    let chosen = (0..r.len())
+        .filter(|&i| is_peak(i) && r[i] >= best - PEAK_TOLERANCE)
+        .min_by_key(|&i| (lags[i].abs(), lags[i] < 0))
+        .unwrap_or(max_lag as usize);
     Symmetry {
         pair: pair.to_string(),
-        lag_frames: best.0,
-        lag_s: best.0 as f64 / fps,
-        correlation_at_lag: best.1,
+        lag_frames: lags[chosen],
+        lag_s: lags[chosen] as f64 / fps,
+        correlation_at_lag: r[chosen],
         correlation_at_zero: lagged_correlation(left, right, 0),
     }
 }
@@ -194,6 +201,19 @@ mod tests {
     }
 
     #[test]
+    fn periodic_signals_report_the_lag_nearest_zero() {
+        // A 1 s cycle with the right side 0.3 s behind: lags 0.3 - 1 = -0.7 s and 1.3 s fit as well.
+        let fps = 50.0;
+        let cycle = |t: f64| (std::f64::consts::TAU * t).sin() + 0.3 * (2.0 * std::f64::consts::TAU * t).cos();
+        let left: Vec<f64> = (0..300).map(|i| cycle(i as f64 / fps)).collect();
+        let right: Vec<f64> = (0..300).map(|i| cycle(i as f64 / fps - 0.3)).collect();
+        let s = symmetry("gait", &left, &right, fps);
+        assert_eq!(s.lag_frames, 15);
+        let mirrored = symmetry("gait", &right, &left, fps);
+        assert_eq!(mirrored.lag_frames, -15);
+    }
+
+    #[test]
     fn lagged_correlation_matches_a_direct_pearson() {
         let left = [1.0, 3.0, 2.0, 5.0, 4.0, 6.0];
         let right = [0.0, 2.0, 1.0, 4.0, 7.0, 5.0];
@@ -206,6 +226,38 @@ mod tests {
         let vr: f64 = r.iter().map(|b| (b - mr).powi(2)).sum();
         assert!((lagged_correlation(&left, &right, 1) - cov / (vl * vr).sqrt()).abs() < 1e-12);
         assert_eq!(lagged_correlation(&[1.0, 1.0, 1.0], &right, 0), 0.0);
+    }
+
+    /// A throw: the shoulder, elbow and wrist each make one smooth move (logistic position,
+    /// bell-shaped speed) peaking at 0.50, 0.58 and 0.66 s; the hips, knees and ankles stay still.
+    #[test]
+    fn proximal_to_distal_peaks_are_found_in_order_with_their_lags() {
+        use crate::savgol::SavGol;
+        use pointlight_skeleton::{Pose, Sequence, JOINT_COUNT};
+        let fps = 100.0;
+        let peaks = [(Joint::RightShoulder, 0.50, 0.2), (Joint::RightElbow, 0.58, 0.5), (Joint::RightWrist, 0.66, 1.2)];
+        let frames = (0..150)
+            .map(|i| {
+                let t = i as f64 / fps;
+                let mut points = [[0.0, 1.0, 0.0]; JOINT_COUNT];
+                for (j, p) in points.iter_mut().enumerate() {
+                    p[0] = j as f64 * 0.1;
+                }
+                for (joint, centre, travel) in peaks {
+                    points[joint.index()][2] = travel / (1.0 + (-(t - centre) / 0.03).exp());
+                }
+                Pose::new(points)
+            })
+            .collect();
+        let k = Kinematics::compute(&Sequence { fps, frames }, SavGol::new(7, 3).unwrap()).unwrap();
+        let s = peak_sequence(&k, Limb::RightArm);
+        assert_eq!(s.order, vec!["right_shoulder", "right_elbow", "right_wrist"]);
+        assert!(s.proximal_to_distal);
+        let frames: Vec<usize> = s.peaks.iter().map(|p| p.frame).collect();
+        assert_eq!(frames, vec![50, 58, 66]);
+        assert!(s.lags_s.iter().all(|l| (l - 0.08).abs() < 1e-9), "{:?}", s.lags_s);
+        // Peak speed of a logistic move: travel / (4 × 0.03 s).
+        assert!((s.peaks[2].speed_m_s - 1.2 / 0.12).abs() < 0.02 * 10.0, "{}", s.peaks[2].speed_m_s);
     }
 
     #[test]

@@ -51,9 +51,12 @@ fn sequence_chart(analysis: &Analysis) -> String {
         .coordination
         .sequences
         .iter()
-        .map(|s| Lane { name: s.limb, marks: s.peaks.iter().map(|p| (p.joint, p.time_s)).collect() })
+        .map(|s| {
+            let distal = s.peaks.last().map_or(0.0, |p| p.time_s);
+            Lane { name: s.limb, marks: s.peaks.iter().map(|p| (p.joint, (p.time_s - distal) * 1e3)).collect() }
+        })
         .collect();
-    timing_chart("Peak-speed sequence (proximal → distal)", &lanes, &CHAIN_COLOURS)
+    timing_chart("Peak-speed sequence (proximal → distal)", "time of peak speed relative to the distal joint's (ms)", &lanes, &CHAIN_COLOURS)
 }
 
 fn table(out: &mut String, header: &[&str], rows: impl Iterator<Item = Vec<String>>) {
@@ -129,14 +132,18 @@ const SCRIPT: &str = r#"
   slider.max = String(D.n - 1);
   let yaw = 0.6, pitch = 0.25, frame = 0, playing = true, last = null, dragging = null;
   const P = D.positions;
-  let c = [0, 0, 0], radius = 0;
-  for (let i = 0; i < P.length; i += 3) { c[0] += P[i]; c[1] += P[i + 1]; c[2] += P[i + 2]; }
-  const count = P.length / 3;
-  c = c.map(v => v / count);
-  for (let i = 0; i < P.length; i += 3) {
-    radius = Math.max(radius, Math.hypot(P[i] - c[0], P[i + 1] - c[1], P[i + 2] - c[2]));
+  // The view follows the mid-hip; the scale fits the body's largest reach from it.
+  function midHip(f) { const i = f * 36; return [(P[i + 18] + P[i + 21]) / 2, (P[i + 19] + P[i + 22]) / 2, (P[i + 20] + P[i + 23]) / 2]; }
+  let radius = 0;
+  for (let f = 0; f < D.n; f++) {
+    const m = midHip(f);
+    for (let j = 0; j < 12; j++) {
+      const i = (f * 12 + j) * 3;
+      radius = Math.max(radius, Math.hypot(P[i] - m[0], P[i + 1] - m[1], P[i + 2] - m[2]));
+    }
   }
-  const scale = 0.45 * Math.min(canvas.width, canvas.height) / Math.max(radius, 0.1);
+  let c = [0, 0, 0];
+  const scale = 0.42 * Math.min(canvas.width, canvas.height) / Math.max(radius, 0.1);
   function project(x, y, z) {
     x -= c[0]; y -= c[1]; z -= c[2];
     const cy = Math.cos(yaw), sy = Math.sin(yaw), cp = Math.cos(pitch), sp = Math.sin(pitch);
@@ -157,13 +164,14 @@ const SCRIPT: &str = r#"
   }
   function draw() {
     ctx.clearRect(0, 0, canvas.width, canvas.height);
+    c = midHip(frame);
     ctx.strokeStyle = '#ddd'; ctx.lineWidth = 1;
     const floor = Math.min(...Array.from({ length: 12 }, (_, j) => joint(frame, j)[1]));
     for (let g = -4; g <= 4; g++) {
-      const s = radius / 4;
-      let a = project(c[0] + g * s, floor, c[2] - radius), b = project(c[0] + g * s, floor, c[2] + radius);
+      const s = radius / 4, gx = Math.round(c[0] / s) * s, gz = Math.round(c[2] / s) * s;
+      let a = project(gx + g * s, floor, gz - radius), b = project(gx + g * s, floor, gz + radius);
       ctx.beginPath(); ctx.moveTo(a[0], a[1]); ctx.lineTo(b[0], b[1]); ctx.stroke();
-      a = project(c[0] - radius, floor, c[2] + g * s); b = project(c[0] + radius, floor, c[2] + g * s);
+      a = project(gx - radius, floor, gz + g * s); b = project(gx + radius, floor, gz + g * s);
       ctx.beginPath(); ctx.moveTo(a[0], a[1]); ctx.lineTo(b[0], b[1]); ctx.stroke();
     }
     const pts = Array.from({ length: 12 }, (_, j) => project(...joint(frame, j)));
@@ -270,6 +278,6 @@ pub fn page(analysis: &Analysis, source: &str) -> String {
             e.limbs.iter().map(|l| vec![l.limb.to_string(), format!("{:.2}", l.positive_work_j), format!("{:.2}", l.negative_work_j)]),
         );
     }
-    let _ = write!(out, "<script type=\"application/json\" id=\"figure-data\">{}</script><script>{SCRIPT}</script></body></html>\n", figure_data(k));
+    let _ = writeln!(out, "<script type=\"application/json\" id=\"figure-data\">{}</script><script>{SCRIPT}</script></body></html>", figure_data(k));
     out
 }

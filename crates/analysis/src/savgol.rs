@@ -34,7 +34,7 @@ pub struct Kernel {
 
 impl SavGol {
     pub fn new(window: usize, order: usize) -> Result<SavGol, SavGolError> {
-        if window < 3 || window % 2 == 0 {
+        if window < 3 || window % 2 != 1 {
             return Err(SavGolError::Window(window));
         }
         if order < 2 || order >= window {

@@ -19,7 +19,7 @@ const BOTTOM: f64 = 46.0;
 
 /// "Nice" tick values (1, 2 or 5 × 10^k apart) covering `[lo, hi]`.
 pub fn ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
-    if !(hi > lo) || !lo.is_finite() || !hi.is_finite() {
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) || !lo.is_finite() || !hi.is_finite() {
         return vec![lo];
     }
     let raw = (hi - lo) / target.max(1) as f64;
@@ -107,10 +107,11 @@ pub struct Lane<'a> {
     pub marks: Vec<(&'a str, f64)>,
 }
 
-/// Peak times as dots on one horizontal lane per limb, joined in chain order.
-pub fn timing_chart(title: &str, lanes: &[Lane], colours: &[&str]) -> String {
+/// Peak times (any unit, named by `x_label`) as dots on one horizontal lane per limb, joined
+/// in chain order.
+pub fn timing_chart(title: &str, x_label: &str, lanes: &[Lane], colours: &[&str]) -> String {
     let (lo, hi) = range(lanes.iter().flat_map(|l| l.marks.iter().map(|m| m.1)));
-    let pad = (0.1 * (hi - lo)).max(0.05);
+    let pad = (0.1 * (hi - lo)).max(20.0);
     let frame = Frame { x0: lo - pad, x1: hi + pad, y0: -0.5, y1: lanes.len() as f64 - 0.5 };
     let mut out = String::new();
     let _ = write!(out, r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {WIDTH} {HEIGHT}" width="{WIDTH}" height="{HEIGHT}" role="img" aria-label="{title}">"#);
@@ -120,7 +121,7 @@ pub fn timing_chart(title: &str, lanes: &[Lane], colours: &[&str]) -> String {
         let _ = write!(out, r##"<line x1="{x:.1}" x2="{x:.1}" y1="{TOP}" y2="{}" stroke="#eee"/><text x="{x:.1}" y="{}" font-size="11" text-anchor="middle">{}</text>"##, HEIGHT - BOTTOM, HEIGHT - BOTTOM + 16.0, label(t));
     }
     let _ = write!(out, r##"<rect x="{LEFT}" y="{TOP}" width="{}" height="{}" fill="none" stroke="#444"/>"##, WIDTH - LEFT - RIGHT, HEIGHT - TOP - BOTTOM);
-    let _ = write!(out, r#"<text x="{}" y="{}" font-size="12" text-anchor="middle">time of peak speed (s)</text>"#, LEFT + (WIDTH - LEFT - RIGHT) / 2.0, HEIGHT - 8.0);
+    let _ = write!(out, r#"<text x="{}" y="{}" font-size="12" text-anchor="middle">{x_label}</text>"#, LEFT + (WIDTH - LEFT - RIGHT) / 2.0, HEIGHT - 8.0);
     for (i, lane) in lanes.iter().enumerate() {
         let y = frame.y((lanes.len() - 1 - i) as f64);
         let _ = write!(out, r#"<text x="{}" y="{:.1}" font-size="12">{}</text>"#, WIDTH - RIGHT + 10.0, y + 4.0, lane.name);
@@ -129,7 +130,8 @@ pub fn timing_chart(title: &str, lanes: &[Lane], colours: &[&str]) -> String {
         for (k, (name, t)) in lane.marks.iter().enumerate() {
             let x = frame.x(*t);
             let colour = colours[k % colours.len()];
-            let dy = if k % 2 == 0 { -10.0 } else { 20.0 };
+            // Alternate label rows so that close peaks stay readable.
+            let dy = [-10.0, 20.0, -22.0][k % 3];
             let _ = write!(out, r#"<circle cx="{x:.1}" cy="{y:.1}" r="6" fill="{colour}"/><text x="{x:.1}" y="{:.1}" font-size="10" text-anchor="middle">{name}</text>"#, y + dy);
         }
     }

@@ -1,6 +1,8 @@
 //! Shared plumbing of the pointlight binaries: flag structs per subcommand and the
 //! mapping from errors to exit codes. No maths lives here.
 
+pub mod analyze;
+pub mod export_bvh;
 pub mod extract;
 pub mod fit;
 pub mod gmm;

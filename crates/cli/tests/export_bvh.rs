@@ -1,0 +1,117 @@
+//! `reconstruct export-bvh` end to end, and Blender's own BVH importer as a real client.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/pose3d")).join(name)
+}
+
+fn export(input: &Path, output: &Path, units: &str) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_reconstruct"))
+        .args(["export-bvh".as_ref(), input.as_os_str(), "-o".as_ref(), output.as_os_str(), "--units".as_ref(), units.as_ref()])
+        .output()
+        .unwrap()
+}
+
+/// The "max X mm" figure the command prints for forward kinematics against the input.
+fn reported_residual_mm(stderr: &str) -> f64 {
+    let after = stderr.split("input: max ").nth(1).unwrap_or_else(|| panic!("no residual in {stderr}"));
+    after.split(' ').next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn exports_constant_length_poses_exactly_and_reports_the_residual_of_real_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("walk.bvh");
+    let rigid = export(&fixture("cmu-002-01-walk-rigid.pose3d.json"), &out, "cm");
+    let stderr = String::from_utf8_lossy(&rigid.stderr);
+    assert!(rigid.status.success(), "{stderr}");
+    assert!(reported_residual_mm(&stderr) < 0.01, "{stderr}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("Frames: 171\n"));
+
+    let real = export(&fixture("cmu-002-01-walk.pose3d.json"), &dir.path().join("real.bvh"), "m");
+    let stderr = String::from_utf8_lossy(&real.stderr);
+    assert!(real.status.success(), "{stderr}");
+    // Mocap's mid-hip to mid-shoulder distance breathes with the spine: a few millimetres.
+    let residual = reported_residual_mm(&stderr);
+    assert!(residual > 1.0 && residual < 10.0, "{stderr}");
+    assert!(stderr.contains("bone lengths vary"), "{stderr}");
+}
+
+#[test]
+fn bad_input_exits_with_code_2_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let broken = dir.path().join("broken.pose3d.json");
+    std::fs::write(&broken, "{\"version\":1,").unwrap();
+    let out = dir.path().join("x.bvh");
+    for (input, units) in [(broken.clone(), "cm"), (dir.path().join("missing.json"), "cm")] {
+        let run = export(&input, &out, units);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains(input.file_name().unwrap().to_str().unwrap()), "{stderr}");
+    }
+    let run = export(&fixture("cmu-002-01-walk-rigid.pose3d.json"), &out, "furlongs");
+    assert_eq!(run.status.code(), Some(2));
+    assert!(!out.exists(), "no output on failure");
+
+    // A frame with a zero-length shin is named by its frame number.
+    let text = std::fs::read_to_string(fixture("cmu-002-01-walk-rigid.pose3d.json")).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let frame_line = lines.iter().position(|l| l.starts_with("{\"frame\":3,")).unwrap();
+    let mut frame: serde_json::Value = serde_json::from_str(lines[frame_line].trim_end_matches(',')).unwrap();
+    frame["points"][10] = frame["points"][8].clone();
+    lines[frame_line] = format!("{},", serde_json::to_string(&frame).unwrap());
+    let degenerate = dir.path().join("degenerate.pose3d.json");
+    std::fs::write(&degenerate, lines.join("\n")).unwrap();
+    let run = export(&degenerate, &out, "cm");
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("degenerate.pose3d.json, frame 3") && stderr.contains("left_knee"), "{stderr}");
+}
+
+fn blender() -> Option<&'static str> {
+    let found = Command::new("blender").arg("--version").output().map(|o| o.status.success()).unwrap_or(false);
+    if !found {
+        eprintln!("SKIPPED: Blender is not installed (apt-get install -y blender)");
+    }
+    found.then_some("blender")
+}
+
+/// Imports the BVH with Blender's importer and compares its pose bones' world heads with the
+/// pose3d on five frames; returns the largest distance in metres.
+fn blender_error(blender: &str, bvh: &Path, poses: &Path, units: &str, tolerance_m: f64) -> f64 {
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scripts/blender_check.py");
+    let run = Command::new(blender)
+        .args(["-b", "--factory-startup", "--python-exit-code", "1", "--python", script, "--"])
+        .args([bvh.as_os_str(), poses.as_os_str(), units.as_ref(), format!("{tolerance_m}").as_ref()])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    let line = stdout.lines().find(|l| l.starts_with("blender_check:")).unwrap_or_else(|| {
+        panic!("no result from Blender:\n{stdout}\n{}", String::from_utf8_lossy(&run.stderr))
+    });
+    assert!(run.status.success(), "{line}");
+    line.split("max_error_m=").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn blender_imports_the_animation_within_a_millimetre() {
+    let Some(blender) = blender() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    for units in ["cm", "m"] {
+        let poses = fixture("cmu-002-01-walk-rigid.pose3d.json");
+        let bvh = dir.path().join(format!("walk-{units}.bvh"));
+        assert!(export(&poses, &bvh, units).status.success());
+        let error = blender_error(blender, &bvh, &poses, units, 1e-3);
+        assert!(error < 1e-3, "{units}: {error} m");
+    }
+    // On real mocap Blender lands where our own forward kinematics does: within its residual.
+    let poses = fixture("cmu-002-05-punch.pose3d.json");
+    let bvh = dir.path().join("punch.bvh");
+    let run = export(&poses, &bvh, "cm");
+    let residual_m = reported_residual_mm(&String::from_utf8_lossy(&run.stderr)) * 1e-3;
+    let error = blender_error(blender, &bvh, &poses, "cm", residual_m + 1e-4);
+    assert!(error <= residual_m + 1e-4, "{error} m vs residual {residual_m} m");
+}
