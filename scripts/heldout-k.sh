@@ -9,6 +9,8 @@ MOCAP=${MOCAP:-../shared/data}
 TABLE=${TABLE:-models/heldout-k.json}
 SUBJECT=${SUBJECT:-002}
 KS=${KS:-10 25 50 100}
+# Covariance regularisation values to sweep ("default": the default of train-prior fit).
+REGS=${REGS:-3e-3 1e-2}
 if [ ! -d "$MOCAP" ]; then
     echo "heldout-k: mocap folder $MOCAP not found (set MOCAP)" >&2
     exit 2
@@ -19,20 +21,24 @@ if [ -z "${TRAIN_PRIOR:-}" ]; then
 fi
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-for mirror in "" "--no-mirror"; do
-    for k in $KS; do
-        echo "K=$k ${mirror:-(mirrored)} ..." >&2
-        "$TRAIN_PRIOR" fit "$MOCAP" --output "$tmp/model.bin" --components "$k" $mirror \
-            --exclude-subject "$SUBJECT" --record-heldout "$tmp/table.json" --quiet
+for reg in ${REGS:-default}; do
+    reg_flag=()
+    [ "$reg" = default ] || reg_flag=(--reg-covar "$reg")
+    for mirror in "" "--no-mirror"; do
+        for k in $KS; do
+            echo "K=$k ${mirror:-(mirrored)} reg_covar=$reg ..." >&2
+            "$TRAIN_PRIOR" fit "$MOCAP" --output "$tmp/model.bin" --components "$k" $mirror "${reg_flag[@]}" \
+                --exclude-subject "$SUBJECT" --record-heldout "$tmp/table.json" --quiet
+        done
     done
 done
 # Replace the table only once every run succeeded.
 cp "$tmp/table.json" "$TABLE.tmp"
 mv "$TABLE.tmp" "$TABLE"
 if command -v jq >/dev/null; then
-    jq -r '"| K | mirror | held-out upper | lower | coupling | total | train total | s |",
-           "|---|---|---|---|---|---|---|---|",
-           (.rows[] | "| \(.components) | \(.mirror) | \(.held_out.upper*1000|round/1000) | \(.held_out.lower*1000|round/1000) | \(.held_out.coupling*1000|round/1000) | \(.held_out.total*1000|round/1000) | \(.train.total*1000|round/1000) | \(.seconds) |")' "$TABLE"
+    jq -r '"| K | mirror | reg_covar | held-out upper | lower | coupling | total | train total | s |",
+           "|---|---|---|---|---|---|---|---|---|",
+           (.rows[] | "| \(.components) | \(.mirror) | \(.reg_covar) | \(.held_out.upper*1000|round/1000) | \(.held_out.lower*1000|round/1000) | \(.held_out.coupling*1000|round/1000) | \(.held_out.total*1000|round/1000) | \(.train.total*1000|round/1000) | \(.seconds) |")' "$TABLE"
 else
     cat "$TABLE"
 fi

@@ -193,6 +193,7 @@ fn record_heldout(table_path: &Path, prior: &Prior, seconds: f64) -> Result<(), 
         "coupling_components": t.coupling_components,
         "mirror": t.mirror,
         "frame_step": t.frame_step,
+        "reg_covar": t.reg_covar,
         "seed": t.seed,
         "held_out_subjects": held_out.subjects,
         "held_out_poses": held_out.poses,
@@ -201,7 +202,11 @@ fn record_heldout(table_path: &Path, prior: &Prior, seconds: f64) -> Result<(), 
         "held_out": held_out.log_likelihood,
         "seconds": (seconds * 10.0).round() / 10.0,
     });
-    let key = |r: &serde_json::Value| (r["mirror"].as_bool(), r["components"].as_u64(), r["coupling_components"].as_u64());
+    // Rows are keyed and sorted by the parameters a sweep varies (reg_covar by its bits: f64 is not Ord).
+    let key = |r: &serde_json::Value| {
+        let reg = r["reg_covar"].as_f64().map(f64::to_bits);
+        (reg, r["mirror"].as_bool(), r["components"].as_u64(), r["coupling_components"].as_u64())
+    };
     let rows = table["rows"]
         .as_array_mut()
         .ok_or_else(|| Failure::input(format!("{}: no \"rows\" array", table_path.display())))?;
@@ -231,7 +236,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         let r = &trained.report;
         let ll = prior.info().train_log_likelihood;
         eprintln!(
-            "{} sequences ({} files skipped), {} poses kept (every {}th frame, {} degenerate dropped), {} fed to EM{}",
+            "{} sequences ({} files skipped), {} poses kept (1 frame in {}, {} degenerate dropped), {} fed to EM{}",
             data.train.len(),
             data.skipped.len(),
             r.source_poses,

@@ -40,7 +40,7 @@ pub struct TrainParams {
 impl Default for TrainParams {
     fn default() -> TrainParams {
         TrainParams {
-            components: 50,
+            components: 10,
             coupling_components: 5,
             seed: 2026,
             tolerance: 1e-4,
@@ -49,7 +49,7 @@ impl Default for TrainParams {
             kmeans_iter: 100,
             mirror: true,
             frame_step: 2,
-            reg_covar: 1e-4,
+            reg_covar: 3e-3,
         }
     }
 }
