@@ -28,24 +28,21 @@ pub fn read_bvh(text: &str, path: &Path) -> Result<NamedTracks, MocapError> {
     let bvh = parse_quietly(text).map_err(|(line, message)| err(line, message))?;
     let rig = Rig::from_bvh(&bvh, &layout).map_err(|(line, message)| err(Some(line), message))?;
 
-    let motion: Vec<f64> = bvh.frames().flat_map(|f| f.as_slice().iter().map(|&v| f64::from(v))).collect();
-    if let Some(bad) = motion.iter().position(|v| !v.is_finite()) {
-        let (frame, channel) = (bad / layout.channels, bad % layout.channels);
-        let joint = rig.joint_of_channel(channel);
-        return Err(err(
-            Some(layout.frame_lines[frame]),
-            format!(
-                "frame {frame}: value {} (a channel of joint {}) is not a finite number",
-                channel + 1,
-                layout.joints[joint].name
-            ),
-        ));
-    }
-
     let frames = layout.frame_lines.len();
     let mut positions = Vec::with_capacity(frames * rig.joints.len());
     let mut rotations = vec![IDENTITY; rig.joints.len()];
-    for values in motion.chunks_exact(layout.channels.max(1)).take(frames) {
+    for (frame, values) in bvh.frames().enumerate() {
+        let values = values.as_slice();
+        if let Some(channel) = values.iter().position(|v| !v.is_finite()) {
+            return Err(err(
+                Some(layout.frame_lines[frame]),
+                format!(
+                    "frame {frame}: value {} (a channel of joint {}) is not a finite number",
+                    channel + 1,
+                    layout.joints[rig.joint_of_channel(channel)].name
+                ),
+            ));
+        }
         rig.pose(values, &mut rotations, &mut positions);
     }
     Ok(NamedTracks {
@@ -134,15 +131,15 @@ impl Rig {
     ///
     /// Local translation = OFFSET + position channels; local rotation = the channel rotations
     /// multiplied in file order (intrinsic); world = parent world ∘ local.
-    fn pose(&self, values: &[f64], rotations: &mut [Mat3], positions: &mut Vec<[f64; 3]>) {
+    fn pose(&self, values: &[f32], rotations: &mut [Mat3], positions: &mut Vec<[f64; 3]>) {
         let base = positions.len();
         for (i, joint) in self.joints.iter().enumerate() {
             let mut translation = joint.offset;
             let mut rotation = IDENTITY;
             for dof in &joint.dofs {
                 match *dof {
-                    Dof::Translate { axis, value } => translation[axis] += values[value],
-                    Dof::Rotate { axis, value } => rotation = mul(&rotation, &axis_rotation(axis, values[value])),
+                    Dof::Translate { axis, value } => translation[axis] += f64::from(values[value]),
+                    Dof::Rotate { axis, value } => rotation = mul(&rotation, &axis_rotation(axis, f64::from(values[value]))),
                 }
             }
             let (world_rotation, world_position) = match joint.parent {
@@ -228,7 +225,6 @@ struct ScannedJoint {
 /// What the validating scan learns: the joint tree, the frame time and the line of every frame.
 struct Layout {
     joints: Vec<ScannedJoint>,
-    channels: usize,
     frame_time: f64,
     frame_lines: Vec<usize>,
 }
@@ -382,7 +378,7 @@ fn scan(text: &str) -> Result<Layout, ScanError> {
     if frame_lines.len() < frame_count {
         return Err(truncated(&format!("after {} of the {frame_count} frames declared by Frames:", frame_lines.len())));
     }
-    Ok(Layout { joints, channels, frame_time, frame_lines })
+    Ok(Layout { joints, frame_time, frame_lines })
 }
 
 /// Exporters print the frame time rounded (`0.016667`); when a whole frame rate lies within that

@@ -216,7 +216,8 @@ mod tests {
         let pose = standing();
         // For each axis, a right-handed rig with that axis up: the inverse of the rotation under test,
         // written independently.
-        let tilts: [(Axis, fn(Point3) -> Point3); 6] = [
+        type Tilt = fn(Point3) -> Point3;
+        let tilts: [(Axis, Tilt); 6] = [
             (Axis::PosY, |p| p),
             (Axis::NegY, |[x, y, z]| [x, -y, -z]),
             (Axis::PosZ, |[x, y, z]| [x, -z, y]),
