@@ -114,7 +114,13 @@ fn hierarchy_giving_two_parents() {
 
 #[test]
 fn bad_numbers() {
-    assert_fault(asf_error(&ASF.replace("length 7\n    axis 0 0 20 XYZ\n    dof rx\n", "length 7x\n    axis 0 0 20 XYZ\n    dof rx\n")), 27, "'7x' is not a number");
+    assert_fault(
+        asf_error(
+            &ASF.replace("length 7\n    axis 0 0 20 XYZ\n    dof rx\n", "length 7x\n    axis 0 0 20 XYZ\n    dof rx\n"),
+        ),
+        27,
+        "'7x' is not a number",
+    );
     assert_fault(asf_error(&ASF.replace("length 0.45", "length zero")), 4, "'zero' is not a number");
     assert_fault(asf_error(&ASF.replace("length 0.45", "length -1")), 4, "must be positive");
     assert_fault(asf_error(&ASF.replace("id 2", "id two")), 24, "not an integer");
@@ -158,14 +164,25 @@ fn malformed_asf_structure() {
     assert_fault(asf_error(&ASF.replacen("  begin", "  start", 1)), 12, "expected 'begin'");
     assert_fault(asf_error(&ASF.replace("name tibia", "name femur")), 23, "defined twice (first at line 12)");
     assert_fault(asf_error(&ASF.replace("name tibia", "name root")), 25, "reserved");
-    assert_fault(asf_error(&ASF.replace("direction 0 -1 0\n    length 7\n    axis 0 0 20 XYZ\n    dof rx\n", "direction 0 0 0\n    length 7\n    axis 0 0 20 XYZ\n    dof rx\n")), 26, "zero direction");
+    assert_fault(
+        asf_error(&ASF.replace(
+            "direction 0 -1 0\n    length 7\n    axis 0 0 20 XYZ\n    dof rx\n",
+            "direction 0 0 0\n    length 7\n    axis 0 0 20 XYZ\n    dof rx\n",
+        )),
+        26,
+        "zero direction",
+    );
     assert_fault(asf_error(&format!("{ASF}:root\n  order TX\n")), 37, "second :root");
     assert_fault(asf_error(&format!("{ASF}:units\n  angle rad\n")), 37, ":units must come before");
 }
 
 #[test]
 fn amc_wrong_number_of_values() {
-    assert_fault(amc_error(&AMC.replacen("femur 10 20 30", "femur 10 20", 1)), 5, "has 3 dofs but the line gives 2 values");
+    assert_fault(
+        amc_error(&AMC.replacen("femur 10 20 30", "femur 10 20", 1)),
+        5,
+        "has 3 dofs but the line gives 2 values",
+    );
     assert_fault(amc_error(&AMC.replacen("tibia 40", "tibia 40 50", 1)), 6, "has 1 dofs but the line gives 2 values");
 }
 
@@ -198,7 +215,11 @@ fn amc_frame_structure() {
     assert_fault(amc_error(":FULLY-SPECIFIED\n:DEGREES\n"), 2, "no frames");
     assert_fault(amc_error(&AMC.replacen("tibia 40", "tibia 40\nfemur 1 2 3", 1)), 7, "appears twice in frame 1");
     assert_fault(amc_error(&AMC.replacen("tibia 40\n2\n", "tibia 40\n:RADIANS\n2\n", 1)), 7, "after the first frame");
-    assert_fault(amc_error(&AMC.replace("\n2\n", "\n18446744073709551615\n").replacen("\n1\n", "\n18446744073709551615\n", 1)), 7, "must count up");
+    assert_fault(
+        amc_error(&AMC.replace("\n2\n", "\n18446744073709551615\n").replacen("\n1\n", "\n18446744073709551615\n", 1)),
+        7,
+        "must count up",
+    );
 }
 
 #[test]

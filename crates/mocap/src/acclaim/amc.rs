@@ -92,7 +92,10 @@ pub fn parse_amc(text: &str, path: &Path, skeleton: &Skeleton) -> Result<Motion,
             check_complete(&present, frame, fully_specified)?;
             if let Some((previous, _)) = frame {
                 if previous.checked_add(1) != Some(number) {
-                    return Err(error(line.number, format!("frame {number} follows frame {previous}: frames must count up by one")));
+                    return Err(error(
+                        line.number,
+                        format!("frame {number} follows frame {previous}: frames must count up by one"),
+                    ));
                 }
             }
             if (frames + 1).saturating_mul(stride) > MAX_POSITIONS {

@@ -244,7 +244,9 @@ impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
                 ":version" => version.replace(rest.to_owned()).is_some(),
                 ":name" => name.replace(rest.to_owned()).is_some(),
                 ":units" if root.is_some() || bones.is_some() => {
-                    return Err(self.error(line.number, ":units must come before :root and :bonedata (their angles use it)"));
+                    return Err(
+                        self.error(line.number, ":units must come before :root and :bonedata (their angles use it)")
+                    );
                 }
                 ":units" => units.replace(self.units()?).is_some(),
                 ":documentation" => {
@@ -269,8 +271,7 @@ impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
             }
         }
         let root = root.ok_or_else(|| self.error(self.end, "no :root section (reached end of file)"))?;
-        let hierarchy =
-            hierarchy.ok_or_else(|| self.error(self.end, "no :hierarchy section (reached end of file)"))?;
+        let hierarchy = hierarchy.ok_or_else(|| self.error(self.end, "no :hierarchy section (reached end of file)"))?;
         let mut bones = bones.unwrap_or_default();
         let order = self.attach(&mut bones, hierarchy)?;
         let (length_unit, angle_unit) = units.unwrap_or(DEFAULT_UNITS);
@@ -282,15 +283,18 @@ impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
         let (mut length, mut angle) = DEFAULT_UNITS;
         while let Some(line) = self.next_in_section() {
             let tokens: Vec<&str> = line.text.split_whitespace().collect();
-            if tokens.len() % 2 != 0 {
+            let pairs = tokens.chunks_exact(2);
+            if !pairs.remainder().is_empty() {
                 return Err(self.error(line.number, "':units' expects 'name value' pairs"));
             }
-            for pair in tokens.chunks(2) {
+            for pair in pairs {
                 match pair[0].to_ascii_lowercase().as_str() {
                     "length" => {
                         length = finite(pair[1], "units length", self.path, line.number)?;
                         if length <= 0.0 {
-                            return Err(self.error(line.number, format!("units length must be positive, found {length}")));
+                            return Err(
+                                self.error(line.number, format!("units length must be positive, found {length}"))
+                            );
                         }
                     }
                     "angle" => {
@@ -306,8 +310,7 @@ impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
     }
 
     fn root(&mut self, angle: AngleUnit) -> Result<Root, MocapError> {
-        let mut root =
-            Root { order: Vec::new(), axis: AxisOrder::XYZ, position: [0.0; 3], orientation: [0.0; 3] };
+        let mut root = Root { order: Vec::new(), axis: AxisOrder::XYZ, position: [0.0; 3], orientation: [0.0; 3] };
         while let Some(line) = self.next_in_section() {
             let tokens: Vec<&str> = line.text.split_whitespace().collect();
             match tokens[0].to_ascii_lowercase().as_str() {
@@ -390,7 +393,10 @@ impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
                 "id" => match args {
                     [token] => {
                         let value = token.parse::<i64>();
-                        id = Some(value.map_err(|_| self.error(line.number, format!("bone id: '{token}' is not an integer")))?);
+                        id =
+                            Some(value.map_err(|_| {
+                                self.error(line.number, format!("bone id: '{token}' is not an integer"))
+                            })?);
                     }
                     _ => return Err(self.error(line.number, "bone id: expected one integer")),
                 },
@@ -401,7 +407,9 @@ impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
                     [token] => name = Some((*token).to_owned()),
                     _ => return Err(self.error(line.number, "bone name: expected one word")),
                 },
-                "direction" => direction = Some((line.number, finite_array(args, "bone direction", self.path, line.number)?)),
+                "direction" => {
+                    direction = Some((line.number, finite_array(args, "bone direction", self.path, line.number)?))
+                }
                 "length" => {
                     let [value] = finite_array(args, "bone length", self.path, line.number)?;
                     if value < 0.0 {
@@ -411,7 +419,9 @@ impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
                 }
                 "axis" => {
                     if args.len() != 4 {
-                        return Err(self.error(line.number, "bone axis: expected three angles and an order, e.g. '0 0 20 XYZ'"));
+                        return Err(
+                            self.error(line.number, "bone axis: expected three angles and an order, e.g. '0 0 20 XYZ'")
+                        );
                     }
                     let angles = finite_array(&args[..3], "bone axis", self.path, line.number)?;
                     let order = self.axis_order(&args[3..], line.number, "bone axis")?;
@@ -433,15 +443,25 @@ impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
         let direction = if norm > 0.0 { direction.map(|v| v / norm) } else { direction };
         let limits = match limits {
             Some((line, limits)) if limits.len() != dofs.len() => {
-                return Err(self.error(
-                    line,
-                    format!("bone '{name}' has {} dofs but {} limits", dofs.len(), limits.len()),
-                ));
+                return Err(
+                    self.error(line, format!("bone '{name}' has {} dofs but {} limits", dofs.len(), limits.len()))
+                );
             }
             Some((_, limits)) => limits,
             None => Vec::new(),
         };
-        Ok(Bone { id, name, direction, length, axis: axis.0, axis_order: axis.1, dofs, limits, parent: None, line: begin })
+        Ok(Bone {
+            id,
+            name,
+            direction,
+            length,
+            axis: axis.0,
+            axis_order: axis.1,
+            dofs,
+            limits,
+            parent: None,
+            line: begin,
+        })
     }
 
     /// `limits (min max)` pairs, on the keyword's line and on the lines after it
@@ -461,9 +481,11 @@ impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
                     return Err(self.error(number, format!("limits: expected two numbers in '({inner})'")));
                 };
                 let bound = |token: &str| {
-                    token.parse::<f64>().ok().filter(|v| !v.is_nan()).ok_or_else(|| {
-                        self.error(number, format!("limits: '{token}' is not a number"))
-                    })
+                    token
+                        .parse::<f64>()
+                        .ok()
+                        .filter(|v| !v.is_nan())
+                        .ok_or_else(|| self.error(number, format!("limits: '{token}' is not a number")))
                 };
                 pairs.push((bound(low)?, bound(high)?));
                 text = rest.trim_start();
@@ -481,7 +503,9 @@ impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
         let mut parents: Vec<Option<Option<usize>>> = vec![None; bones.len()];
         match self.next_in_section() {
             Some(line) if line.text.eq_ignore_ascii_case("begin") => {}
-            Some(line) => return Err(self.error(line.number, format!("expected 'begin' of :hierarchy, found '{}'", line.text))),
+            Some(line) => {
+                return Err(self.error(line.number, format!("expected 'begin' of :hierarchy, found '{}'", line.text)))
+            }
             None => return Err(self.error(start, ":hierarchy has no 'begin'")),
         }
         loop {
@@ -494,17 +518,18 @@ impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
             }
             let mut tokens = line.text.split_whitespace();
             let parent_name = tokens.next().unwrap_or_default();
-            let parent = if parent_name == "root" {
-                None
-            } else {
-                Some(*index.get(parent_name).ok_or_else(|| {
-                    self.error(line.number, format!("hierarchy names unknown bone '{parent_name}'"))
-                })?)
-            };
+            let parent =
+                if parent_name == "root" {
+                    None
+                } else {
+                    Some(*index.get(parent_name).ok_or_else(|| {
+                        self.error(line.number, format!("hierarchy names unknown bone '{parent_name}'"))
+                    })?)
+                };
             for child_name in tokens {
-                let &child = index.get(child_name).ok_or_else(|| {
-                    self.error(line.number, format!("hierarchy names unknown bone '{child_name}'"))
-                })?;
+                let &child = index
+                    .get(child_name)
+                    .ok_or_else(|| self.error(line.number, format!("hierarchy names unknown bone '{child_name}'")))?;
                 if parent == Some(child) {
                     return Err(self.error(line.number, format!("bone '{child_name}' is its own parent")));
                 }
@@ -539,7 +564,10 @@ impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
         if let Some(lost) = reached.iter().position(|r| !r) {
             return Err(self.error(
                 bones[lost].line,
-                format!("bone '{}' is not attached to the root in :hierarchy (line {})", bones[lost].name, hierarchy.line),
+                format!(
+                    "bone '{}' is not attached to the root in :hierarchy (line {})",
+                    bones[lost].name, hierarchy.line
+                ),
             ));
         }
         for (bone, parent) in bones.iter_mut().zip(hierarchy.parents) {

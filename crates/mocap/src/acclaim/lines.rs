@@ -47,11 +47,7 @@ pub(super) fn finite_array<const N: usize>(
     line: usize,
 ) -> Result<[f64; N], MocapError> {
     if tokens.len() != N {
-        return Err(MocapError::new(
-            path,
-            Some(line),
-            format!("{what}: expected {N} numbers, found {}", tokens.len()),
-        ));
+        return Err(MocapError::new(path, Some(line), format!("{what}: expected {N} numbers, found {}", tokens.len())));
     }
     let mut values = [0.0; N];
     for (value, token) in values.iter_mut().zip(tokens) {

@@ -32,7 +32,12 @@ pub const CENTIMETRE: f64 = 0.01;
 /// bone, holding the bone's far end (`lhumerus` = elbow) in file units and axes.
 ///
 /// Frame rate: [`frame_rate`]. Units: [`metres_per_unit`].
-pub fn read_asf_amc(asf_text: &str, asf_path: &Path, amc_text: &str, amc_path: &Path) -> Result<NamedTracks, MocapError> {
+pub fn read_asf_amc(
+    asf_text: &str,
+    asf_path: &Path,
+    amc_text: &str,
+    amc_path: &Path,
+) -> Result<NamedTracks, MocapError> {
     let skeleton = parse_asf(asf_text, asf_path)?;
     let motion = parse_amc(amc_text, amc_path, &skeleton)?;
     let positions = skeleton.forward_kinematics(&motion);
