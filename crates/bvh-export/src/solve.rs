@@ -84,7 +84,7 @@ pub fn solve_with_rest(sequence: &Sequence, rest: RestPose) -> Result<Animation,
     let mut previous = [[0.0; 3]; RIG_JOINT_COUNT];
     for (index, pose) in sequence.frames.iter().enumerate() {
         let fail = |message: String| SolveError { frame: index, message };
-        let global = global_orientations(pose, &mut hinges).map_err(fail)?;
+        let global = global_orientations(pose, &rest.offsets, &mut hinges).map_err(fail)?;
         for (j, joint) in RIG.iter().enumerate() {
             let local = match joint.parent {
                 Some(p) => mul(&transpose(&global[p]), &global[j]),
@@ -113,7 +113,15 @@ fn swing_twist(rest_primary: Point3, rest_reference: Point3, world: Mat3) -> Mat
     mul(&world, &transpose(&rest))
 }
 
-fn global_orientations(pose: &Pose, hinges: &mut [Option<Point3>; 4]) -> Result<[Mat3; RIG_JOINT_COUNT], String> {
+/// World orientations of every rig joint for one pose. Limb segments are aimed from where
+/// forward kinematics puts their proximal joint (not from the tracked one), so that where bone
+/// lengths differ from the rest pose the error stays local to each joint instead of piling up
+/// along the chain; with constant lengths both are the same.
+fn global_orientations(
+    pose: &Pose,
+    offsets: &[Point3; RIG_JOINT_COUNT],
+    hinges: &mut [Option<Point3>; 4],
+) -> Result<[Mat3; RIG_JOINT_COUNT], String> {
     let mut global = [rotation::IDENTITY; RIG_JOINT_COUNT];
     let hip_line = direction(pose.joint(Joint::RightHip), pose.joint(Joint::LeftHip), "hip line")?;
     let shoulder_line = direction(pose.joint(Joint::RightShoulder), pose.joint(Joint::LeftShoulder), "shoulder line")?;
@@ -124,10 +132,14 @@ fn global_orientations(pose: &Pose, hinges: &mut [Option<Point3>; 4]) -> Result<
     global[SPINE] = swing_twist(y, x, oriented(torso, shoulder_line, "torso")?);
     global[CHEST] = swing_twist(x, y, oriented(shoulder_line, torso, "shoulder line")?);
     for (limb, carried) in LIMBS.iter().zip(hinges.iter_mut()) {
-        let [a, b, c] = limb.joints.map(|j| pose.joint(j));
-        let upper = direction(a, b, RIG[limb.upper].name)?;
-        let lower = direction(b, c, RIG[limb.lower].name)?;
+        let [_, b, c] = limb.joints.map(|j| pose.joint(j));
         let parent = RIG[limb.upper].parent.expect("limbs hang off the hips or chest");
+        // The limb's root: the hip or shoulder where the hips or chest put it.
+        let base = if parent == HIPS { pose.mid_hip() } else { add(pose.mid_hip(), apply(&global[SPINE], offsets[CHEST])) };
+        let a = add(base, apply(&global[parent], offsets[limb.upper]));
+        let upper = direction(a, b, RIG[limb.upper].name)?;
+        let elbow_or_knee = add(a, scale(upper, rotation::norm(offsets[limb.lower])));
+        let lower = direction(elbow_or_knee, c, RIG[limb.lower].name)?;
         let fallback = carried.unwrap_or_else(|| apply(&global[parent], limb.rest_hinge));
         let hinge = hinge_axis(upper, lower, fallback)
             .ok_or_else(|| format!("the {} is parallel to its twist reference", RIG[limb.upper].name))?;

@@ -149,3 +149,27 @@ fn degenerate_poses_and_empty_sequences_are_errors() {
     let e = export_bvh(&synthetic::sequence(0.2, 30.0), unwritable, Units::Metres).unwrap_err().to_string();
     assert!(e.contains("/nonexistent-dir/x.bvh"), "{e}");
 }
+
+#[test]
+fn a_longer_bone_in_one_frame_only_moves_the_joints_below_it() {
+    let mut sequence = synthetic::sequence(1.0, 30.0);
+    // Frame 7's left upper arm is 5 mm longer than the rest pose's: elbow and wrist shift with it.
+    let pose = &mut sequence.frames[7];
+    let (shoulder, elbow) = (pose.joint(Joint::LeftShoulder), pose.joint(Joint::LeftElbow));
+    let shift: Vec<f64> = (0..3).map(|k| (elbow[k] - shoulder[k]) / synthetic::LENGTHS.upper_arm * 0.005).collect();
+    for joint in [Joint::LeftElbow, Joint::LeftWrist] {
+        for k in 0..3 {
+            pose.points[joint.index()][k] += shift[k];
+        }
+    }
+    let animation = solve(&sequence).unwrap();
+    let residual = animation.residual(&sequence);
+    assert_eq!(residual.worst_frame, 7);
+    for joint in Joint::ALL {
+        let e = residual.per_joint_max[joint.index()];
+        match joint {
+            Joint::LeftElbow | Joint::LeftWrist => assert!((e - 0.005).abs() < 1e-3, "{}: {e}", joint.name()),
+            _ => assert!(e < 1e-9, "{} moved by {e}", joint.name()),
+        }
+    }
+}
