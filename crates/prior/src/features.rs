@@ -114,12 +114,21 @@ fn canonical_poses() -> Vec<Pose> {
 /// SHA-256 over the bits of every feature of the canonical poses. Stored in the model file:
 /// a change to the feature code without a new [`FEATURE_VERSION`] shows up as a mismatch.
 pub fn feature_fingerprint() -> [u8; 32] {
+    fingerprint_of(&|pose| {
+        let mut v = upper_features(pose).to_vec();
+        v.extend(lower_features(pose));
+        v.extend(coupling_features(pose));
+        v
+    })
+}
+
+/// The fingerprint of any feature function (all features of a pose, concatenated).
+fn fingerprint_of(features: &dyn Fn(&Pose) -> Vec<f64>) -> [u8; 32] {
     let mut hasher = Sha256::new();
     hasher.update(FEATURE_SET_ID.as_bytes());
     hasher.update(FEATURE_VERSION.to_le_bytes());
     for pose in canonical_poses() {
-        let parts: [&[f64]; 3] = [&upper_features(&pose), &lower_features(&pose), &coupling_features(&pose)];
-        for v in parts.into_iter().flatten() {
+        for v in features(&pose) {
             hasher.update(v.to_bits().to_le_bytes());
         }
     }
@@ -289,9 +298,23 @@ pub(crate) mod tests {
     #[test]
     fn fingerprint_is_stable_and_sensitive() {
         assert_eq!(feature_fingerprint(), feature_fingerprint());
+        assert_eq!(feature_fingerprint(), fingerprint_of(&all_features));
         // The canonical poses are not degenerate: every feature is finite.
         for pose in canonical_poses() {
             assert!(all_features(&pose).iter().all(|v| v.is_finite()));
         }
+        // A one-ulp change of one feature, or a change of feature order, changes the fingerprint.
+        let nudged = |pose: &Pose| {
+            let mut v = all_features(pose);
+            v[7] = f64::from_bits(v[7].to_bits() + 1);
+            v
+        };
+        assert_ne!(fingerprint_of(&nudged), feature_fingerprint());
+        let reordered = |pose: &Pose| {
+            let mut v = all_features(pose);
+            v.swap(0, 1);
+            v
+        };
+        assert_ne!(fingerprint_of(&reordered), feature_fingerprint());
     }
 }

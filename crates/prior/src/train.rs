@@ -257,7 +257,8 @@ pub(crate) mod tests {
                 let t = i as f64 * 0.07 + phase;
                 let mut p = base.points;
                 for (j, point) in p.iter_mut().enumerate().skip(2) {
-                    if j < 6 || j >= 8 {
+                    // Arms and legs only: hips (6, 7) stay put.
+                    if !(6..8).contains(&j) {
                         let swing = (t + j as f64).sin() * 0.15;
                         point[2] += swing;
                         point[0] += (t * 0.5 + j as f64).cos() * 0.05;
