@@ -139,3 +139,58 @@ pub fn summary_markdown(analysis: &Analysis, source: &str) -> String {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{analyze, Options, SavGol};
+    use pointlight_skeleton::pose3d::Document;
+    use pointlight_skeleton::{Pose, Sequence};
+
+    fn document() -> Document {
+        // The right wrist circles; everything else stands still.
+        let frames = (0..40)
+            .map(|i| {
+                let t = i as f64 / 30.0;
+                let mut points = [[0.0; 3]; JOINT_COUNT];
+                for (j, p) in points.iter_mut().enumerate() {
+                    *p = [j as f64 * 0.1, 1.0 + (j % 3) as f64 * 0.2, 0.0];
+                }
+                points[Joint::RightWrist.index()] = [0.3 * (2.0 * t).cos(), 1.2 + 0.3 * (2.0 * t).sin(), 0.0];
+                Pose::new(points)
+            })
+            .collect();
+        let mut document = Document::from_sequence(&Sequence { fps: 30.0, frames });
+        for f in &mut document.frames {
+            f.frame += 100;
+        }
+        document
+    }
+
+    #[test]
+    fn report_files_carry_frame_numbers_filter_and_null_directions_for_still_joints() {
+        let analysis = analyze(&document(), Options { filter: SavGol::new(7, 2).unwrap(), body_mass_kg: Some(60.0) }).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let written = write_report(&analysis, &dir.path().join("out"), "circle").unwrap();
+        let names: Vec<String> = written.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+        assert_eq!(names, [KINEMATICS_FILE, SUMMARY_CSV, SUMMARY_MD, COORDINATION_FILE, ENERGY_FILE, HTML_FILE]);
+        let json: Value = serde_json::from_slice(&std::fs::read(&written[0]).unwrap()).unwrap();
+        assert_eq!(json["savitzky_golay"]["window"], 7);
+        assert_eq!(json["frames"][0]["frame"], 100);
+        assert!(json["frames"][5]["joints"]["left_hip"]["direction"].is_null());
+        let speed = json["frames"][5]["joints"]["right_wrist"]["speed"].as_f64().unwrap();
+        assert!((speed - 0.6).abs() < 0.01, "ωr = 0.6 m/s, got {speed}");
+        let csv = std::fs::read_to_string(&written[1]).unwrap();
+        assert!(csv.lines().any(|l| l.starts_with("speed_m_s,right_wrist,0.6")), "{csv}");
+    }
+
+    #[test]
+    fn an_unwritable_folder_is_named_in_the_error() {
+        let analysis = analyze(&document(), Options { filter: SavGol::new(5, 2).unwrap(), body_mass_kg: None }).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("a-file");
+        std::fs::write(&file, "x").unwrap();
+        let e = write_report(&analysis, &file.join("report"), "circle").unwrap_err().to_string();
+        assert!(e.contains("a-file/report"), "{e}");
+    }
+}

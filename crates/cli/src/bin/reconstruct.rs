@@ -3,12 +3,18 @@
 
 use clap::Parser;
 use pointlight_cli::{analyze, exit_with, export_bvh, reconstruct};
+use std::ffi::OsString;
+
+/// The arguments after the subcommand, named "reconstruct <subcommand>" in usage messages.
+fn subcommand_args(name: &str) -> impl Iterator<Item = OsString> {
+    std::iter::once(OsString::from(format!("reconstruct {name}"))).chain(std::env::args_os().skip(2))
+}
 
 fn main() {
     let first = std::env::args_os().nth(1);
     match first.as_ref().and_then(|a| a.to_str()) {
-        Some("export-bvh") => exit_with(export_bvh::run(export_bvh::Args::parse_from(std::env::args_os().skip(1))), "reconstruct export-bvh"),
-        Some("analyze") => exit_with(analyze::run(analyze::Args::parse_from(std::env::args_os().skip(1))), "reconstruct analyze"),
+        Some("export-bvh") => exit_with(export_bvh::run(export_bvh::Args::parse_from(subcommand_args("export-bvh"))), "reconstruct export-bvh"),
+        Some("analyze") => exit_with(analyze::run(analyze::Args::parse_from(subcommand_args("analyze"))), "reconstruct analyze"),
         _ => exit_with(reconstruct::run(reconstruct::Args::parse()), "reconstruct"),
     }
 }
