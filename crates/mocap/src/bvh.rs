@@ -421,7 +421,18 @@ fn clip(s: &str) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::snap_frame_time;
+    use super::{parse_quietly, snap_frame_time};
+
+    #[test]
+    fn bvh_anim_panics_become_errors() {
+        // A second HIERARCHY keyword makes bvh_anim panic ("Unexpected hierarchy"); the scan
+        // rejects it before, so the guard is exercised here directly.
+        let (line, message) = parse_quietly("HIERARCHY\nHIERARCHY\n").unwrap_err();
+        assert_eq!(line, None);
+        assert!(message.contains("gave up"), "{message}");
+        // The thread is no longer quiet afterwards, and a good file still parses.
+        assert!(parse_quietly("HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n5\n").is_ok());
+    }
 
     #[test]
     fn rounded_frame_times_snap_to_whole_rates_only_within_their_rounding() {

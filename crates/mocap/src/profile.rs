@@ -148,7 +148,7 @@ impl JointMap {
         let mut missing = Vec::new();
         for joint in Joint::ALL {
             let wanted = &self.names[joint.index()];
-            match names.iter().position(|n| n == wanted) {
+            match find(names, wanted) {
                 Some(i) => found[joint.index()] = i,
                 None => missing.push(format!("{} ({wanted})", joint.name())),
             }
@@ -164,7 +164,7 @@ impl JointMap {
 /// Picks the profile whose 12 joint names are all present; among several, the one with most
 /// markers present. The error names the joints the closest profile could not find.
 pub fn detect_profile(names: &[String]) -> Result<&'static Profile, String> {
-    let present = |name: &str| names.iter().any(|n| n == name);
+    let present = |name: &str| find(names, name).is_some();
     let score = |p: &Profile| {
         let joints = p.joints.iter().filter(|j| present(j)).count();
         let markers = p.markers.iter().filter(|m| present(m)).count();
@@ -190,6 +190,15 @@ pub fn detect_profile(names: &[String]) -> Result<&'static Profile, String> {
         return Err(format!("joint names fit several profiles equally ({}); give a --joint-map", tied.join(", ")));
     }
     Ok(best)
+}
+
+/// The index of `wanted` in `names`, exactly or else after a namespace prefix
+/// (Mixamo writes `mixamorig:LeftArm`).
+fn find(names: &[String], wanted: &str) -> Option<usize> {
+    names
+        .iter()
+        .position(|n| n == wanted)
+        .or_else(|| names.iter().position(|n| n.rsplit_once(':').is_some_and(|(_, bare)| bare == wanted)))
 }
 
 fn canonical_list() -> String {
@@ -220,6 +229,18 @@ mod tests {
         assert_eq!(detect_profile(&max).unwrap().name, "cgspeed-3dsmax");
         let mb_map = JointMap::from_profile(detect_profile(&mb).unwrap());
         assert_eq!(mb[mb_map.resolve(&mb).unwrap()[Joint::LeftShoulder.index()]], "LeftArm");
+    }
+
+    #[test]
+    fn namespaced_names_match_after_the_prefix() {
+        let mixamo: Vec<String> = rig("cgspeed-motionbuilder", &["Hips"]).iter().map(|n| format!("mixamorig:{n}")).collect();
+        let profile = detect_profile(&mixamo).unwrap();
+        assert_eq!(profile.name, "cgspeed-motionbuilder");
+        let columns = JointMap::from_profile(profile).resolve(&mixamo).unwrap();
+        assert_eq!(mixamo[columns[Joint::RightWrist.index()]], "mixamorig:RightHand");
+        // An exact name wins over a namespaced one.
+        let both = names(&["x:LeftArm", "LeftArm"]);
+        assert_eq!(find(&both, "LeftArm"), Some(1));
     }
 
     #[test]
