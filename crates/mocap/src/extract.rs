@@ -36,6 +36,7 @@ pub fn read_motion_file(path: &Path, asf: Option<&Path>, options: &ExtractOption
 
 fn read_tracks(path: &Path, asf: Option<&Path>) -> Result<NamedTracks, MocapError> {
     match format_of(path) {
+        Some(Format::Bvh) if asf.is_some() => Err(MocapError::new(path, None, "an ASF skeleton is only for AMC files, not BVH")),
         Some(Format::Bvh) => bvh::read_bvh(&read_text(path)?, path),
         Some(Format::Amc) => {
             let asf = match asf {

@@ -137,4 +137,9 @@ fn unknown_rigs_and_incomplete_maps_name_the_missing_joints() {
     let options = ExtractOptions { joint_map: Some(map), ..Default::default() };
     let e = read_motion_file(&path, None, &options).unwrap_err().to_string();
     assert!(e.contains("right_knee (RightLeg)") && !e.contains("left_wrist"), "{e}");
+
+    let e = read_motion_file(&path, Some(Path::new("skeleton.asf")), &options).unwrap_err().to_string();
+    assert!(e.contains("only for AMC"), "{e}");
+    let e = read_motion_file(Path::new("motion.fbx"), None, &options).unwrap_err().to_string();
+    assert!(e.starts_with("motion.fbx: not a motion file"), "{e}");
 }
