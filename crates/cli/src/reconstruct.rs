@@ -9,6 +9,9 @@ use pointlight_lift::{
 use pointlight_prior::Prior;
 use std::path::PathBuf;
 
+/// The released prior, built into the binary so that an installed `reconstruct` works from any folder.
+const EMBEDDED_MODEL: &[u8] = include_bytes!("../../../models/prior-v1.bin");
+
 
 #[derive(clap::Parser, Debug)]
 #[command(name = "reconstruct", version, about = "Reconstruct 3D poses from 2D joint annotations")]
@@ -18,9 +21,9 @@ pub struct Args {
     /// Output file: pose3d JSON (camera coordinates in metres, mid-hip at z = 0), or CSV with --csv.
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Prior model file (required until the released model is built into the binary).
+    /// Prior model file [default: the released model built into this binary].
     #[arg(long)]
-    pub model: PathBuf,
+    pub model: Option<PathBuf>,
     /// Segment lengths (JSON: {"version": 1, "lengths": {"torso": 0.52, ...}}, metres).
     #[arg(long, conflicts_with = "height")]
     pub bone_lengths: Option<PathBuf>,
@@ -64,7 +67,11 @@ pub enum ScaleArg {
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {
-    let prior = Prior::load(&args.model).map_err(Failure::input)?;
+    let prior = match &args.model {
+        Some(path) => Prior::load(path),
+        None => Prior::from_bytes(EMBEDDED_MODEL, "the built-in model"),
+    }
+    .map_err(Failure::input)?;
     let lengths = match (&args.bone_lengths, args.height) {
         (Some(path), _) => BoneLengths::read(path),
         (None, height) => {

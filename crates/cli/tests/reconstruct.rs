@@ -165,6 +165,29 @@ fn csv_bone_lengths_height_focal_and_scale_modes() {
     assert!((f.pose.segment_length(Segment::Torso) - factor * mean.get(Segment::Torso)).abs() < 1e-9);
 }
 
+/// The built-in model is the released file, so the binary needs no model on disk.
+#[test]
+fn default_model_is_the_released_one() {
+    let released = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/prior-v1.bin"));
+    let prior = pointlight_prior::Prior::load(released).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out_path = dir.path().join("out.json");
+    let out = Command::new(env!("CARGO_BIN_EXE_reconstruct"))
+        .arg(fixture("pose2d/single-frame.pose2d.json"))
+        .arg("-o")
+        .arg(&out_path)
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let frame = &pose3d::Document::read(&out_path).unwrap().frames[0];
+    let log_prior = frame.extra["log_prior"].as_f64().unwrap();
+    assert!((log_prior - prior.log_prior(&frame.pose)).abs() < 1e-3 * log_prior.abs().max(1.0));
+    if frame.extra["clamped"] == 0 {
+        assert!((frame.pose.segment_length(Segment::Torso) - prior.bone_lengths().mean_of(Segment::Torso)).abs() < 1e-9);
+    }
+}
+
 #[test]
 fn bad_annotations_name_file_and_frame_and_leave_no_output() {
     let run = Run::new();
