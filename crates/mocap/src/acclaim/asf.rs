@@ -125,7 +125,8 @@ pub struct Bone {
     pub direction: [f64; 3],
     /// File units.
     pub length: f64,
-    /// Angles (radians) of the rotation C from the world frame to the bone's local frame.
+    /// Angles (radians) of the rotation C whose columns are the bone's local axes in
+    /// world coordinates; `axis_order` composes them.
     pub axis: [f64; 3],
     pub axis_order: AxisOrder,
     /// Channels of the bone's AMC lines, in order; rotations are applied in this order.

@@ -1,8 +1,8 @@
 //! Acclaim forward kinematics: rotation matrices and bone-end positions.
 //!
-//! For bone b with axis rotation C (world → bone-local frame at rest) and motion
-//! rotation M (built from its dof values), the rotation that carries the bone from
-//! its rest pose to the current frame is `Q_b = Q_parent · C · M · C⁻¹`, and its far
+//! For bone b with axis rotation C (its columns: the bone's local axes in world
+//! coordinates at rest) and motion rotation M (built from its dof values), the
+//! rotation that carries the bone from its rest pose to the current frame is `Q_b = Q_parent · C · M · C⁻¹`, and its far
 //! end is `end_b = end_parent + Q_b · (direction · length)`. The root is a bone whose
 //! axis is its `orientation` and whose end is its translation.
 

@@ -2,10 +2,13 @@
 //!
 //! Written to the Acclaim spec: the ASF gives the skeleton (units, root, bones with
 //! direction, length, `axis` and dofs, hierarchy), the AMC gives per-frame dof
-//! values, and forward kinematics turns them into world positions of every bone's
-//! far end (see [`kinematics`](self) notes on `Skeleton::forward_kinematics`).
+//! values, and [`Skeleton::forward_kinematics`] turns them into world positions of
+//! every bone's far end. For bone b with axis rotation C and motion rotation M (its
+//! dof rotations, first listed applied first), `Q_b = Q_parent · C · M · C⁻¹` and
+//! `end_b = end_parent + Q_b · (direction · length)`; the root is a bone whose axis
+//! is its `orientation` and whose end is `position` plus its translation channels.
 //! Positions keep the file's units and axes; the rotations are proper, so the
-//! world stays right-handed.
+//! world stays right-handed (no reflection).
 
 mod amc;
 mod asf;
