@@ -303,9 +303,19 @@ pub fn run_check(args: CheckArgs) -> Result<(), Failure> {
             info.data.digest
         )));
     }
+    if retrained.prior.info().data.poses_digest != info.data.poses_digest {
+        return Err(Failure::input(format!(
+            "{origin}: the same files now give other poses (the mocap reader changed): retrain the model (make train-prior)"
+        )));
+    }
     prior
         .same_parameters(&retrained.prior)
-        .map_err(|why| Failure::input(format!("{origin}: retraining on {} does not reproduce the model: {why}", mocap.display())))?;
+        .map_err(|why| {
+            Failure::input(format!(
+                "{origin}: retraining on {} does not reproduce the model: {why} (the EM or the features changed: retrain with make train-prior, and bump FEATURE_VERSION if the features did)",
+                mocap.display()
+            ))
+        })?;
     println!(
         "{}: data digest matches; retraining reproduces the model bit for bit ({:.1} s)",
         mocap.display(),

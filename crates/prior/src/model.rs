@@ -47,6 +47,9 @@ pub struct DataSummary {
     pub files: u64,
     /// Poses fed to EM (after subsampling and mirroring).
     pub poses: u64,
+    /// SHA-256 (hex) of the bits of the training poses before mirroring: tells a change of the
+    /// mocap reader apart from a change of the files or of the EM.
+    pub poses_digest: String,
     pub excluded_subjects: Vec<String>,
 }
 
@@ -228,7 +231,13 @@ pub(crate) mod tests {
             feature_version: crate::FEATURE_VERSION,
             feature_fingerprint: crate::format::hex(&crate::feature_fingerprint()),
             training: TrainParams::default(),
-            data: DataSummary { digest: "ab".repeat(32), files: 2, poses: 2, excluded_subjects: vec!["002".into()] },
+            data: DataSummary {
+                digest: "ab".repeat(32),
+                files: 2,
+                poses: 2,
+                poses_digest: "ef".repeat(32),
+                excluded_subjects: vec!["002".into()],
+            },
             train_log_likelihood: TermLikelihoods { upper: 1.0, lower: 2.0, coupling: 0.5, total: 3.5 },
             held_out: Some(HeldOut {
                 subjects: vec!["002".into()],

@@ -13,6 +13,7 @@ use crate::model::{DataSummary, ModelInfo, Prior, TermLikelihoods};
 use pointlight_gmm::{FitParams, GaussianMixture, GmmError, Init, IterationReport};
 use pointlight_skeleton::{Pose, Sequence};
 use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 
 /// Everything that determines a trained model besides the data. Stored in the model file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -137,6 +138,15 @@ fn usable_poses(sequences: &[Sequence], frame_step: usize) -> (Vec<Pose>, usize)
     (poses, dropped)
 }
 
+/// SHA-256 (hex) of the coordinates' bits, in order.
+fn poses_digest(poses: &[Pose]) -> String {
+    let mut hasher = Sha256::new();
+    for v in poses.iter().flat_map(|p| p.points.iter().flatten()) {
+        hasher.update(v.to_bits().to_le_bytes());
+    }
+    hex(&hasher.finalize())
+}
+
 /// Row-major N × D feature matrix of `poses`.
 fn feature_matrix<const D: usize>(poses: &[Pose], features: fn(&Pose) -> [f64; D]) -> Vec<f64> {
     let mut out = Vec::with_capacity(poses.len() * D);
@@ -199,7 +209,13 @@ pub fn train(sequences: &[Sequence], params: &TrainParams, progress: &mut dyn Fn
         feature_version: FEATURE_VERSION,
         feature_fingerprint: hex(&feature_fingerprint()),
         training: params.clone(),
-        data: DataSummary { digest: String::new(), files: 0, poses: poses.len() as u64, excluded_subjects: Vec::new() },
+        data: DataSummary {
+            digest: String::new(),
+            files: 0,
+            poses: poses.len() as u64,
+            poses_digest: poses_digest(&source),
+            excluded_subjects: Vec::new(),
+        },
         train_log_likelihood,
         held_out: None,
         written_by: env!("CARGO_PKG_VERSION").to_string(),
@@ -307,6 +323,12 @@ pub(crate) mod tests {
         let kept: Vec<Pose> = data[0].frames.iter().step_by(2).copied().collect();
         assert_eq!(trained.prior.bone_lengths(), &BoneLengths::from_poses(kept.iter()).unwrap());
         assert_eq!(trained.prior.info().training, params);
+        // The pose digest sees a one-ulp change of one coordinate of a kept frame.
+        let mut nudged = data.clone();
+        let x = &mut nudged[0].frames[4].points[3][1];
+        *x = f64::from_bits(x.to_bits() + 1);
+        let other = train(&nudged, &params, &mut |_| {}).unwrap();
+        assert_ne!(other.prior.info().data.poses_digest, trained.prior.info().data.poses_digest);
     }
 
     #[test]
