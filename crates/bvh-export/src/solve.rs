@@ -16,7 +16,7 @@ use crate::rig::{RestPose, CHEST, HIPS, RIG, RIG_JOINT_COUNT, SPINE};
 use crate::rotation::{
     self, add, apply, cross, dot, frame, mul, normalized, reject, scale, sub, transpose, EulerZxy, Mat3,
 };
-use pointlight_skeleton::{Joint, Point3, Pose, Sequence, JOINT_COUNT};
+use pointlight_skeleton::{Joint, Point3, Pose, Segment, Sequence, JOINT_COUNT};
 
 /// Rotations and root translations for every frame of a sequence, on a fixed rest pose.
 #[derive(Clone, Debug, PartialEq)]
@@ -71,6 +71,9 @@ const LIMBS: [Limb; 4] = [
 const STRAIGHT_SIN: f64 = 0.087;
 const BENT_SIN: f64 = 0.342;
 
+/// Shorter tracked segments (metres) have no direction to solve for.
+const MIN_SEGMENT_LENGTH: f64 = 1e-6;
+
 /// Solves every frame of `sequence` on the rest pose of its median bone lengths.
 pub fn solve(sequence: &Sequence) -> Result<Animation, SolveError> {
     solve_with_rest(sequence, RestPose::from_sequence(sequence))
@@ -122,6 +125,10 @@ fn global_orientations(
     offsets: &[Point3; RIG_JOINT_COUNT],
     hinges: &mut [Option<Point3>; 4],
 ) -> Result<[Mat3; RIG_JOINT_COUNT], String> {
+    // Limbs are aimed from forward-kinematics positions, which would hide a collapsed segment.
+    if let Some(segment) = Segment::ALL.iter().find(|s| pose.segment_length(**s) < MIN_SEGMENT_LENGTH) {
+        return Err(format!("the {} has zero length", segment.name()));
+    }
     let mut global = [rotation::IDENTITY; RIG_JOINT_COUNT];
     let hip_line = direction(pose.joint(Joint::RightHip), pose.joint(Joint::LeftHip), "hip line")?;
     let shoulder_line = direction(pose.joint(Joint::RightShoulder), pose.joint(Joint::LeftShoulder), "shoulder line")?;

@@ -141,7 +141,7 @@ fn degenerate_poses_and_empty_sequences_are_errors() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bad.bvh");
     let e = export_bvh(&sequence, &path, Units::Metres).unwrap_err().to_string();
-    assert!(e.contains("frame index 4") && e.contains("left_knee"), "{e}");
+    assert!(e.contains("frame index 4") && e.contains("left_shin has zero length"), "{e}");
     assert!(!path.exists(), "no partial file");
     sequence.frames.clear();
     assert!(export_bvh(&sequence, &path, Units::Metres).is_err());

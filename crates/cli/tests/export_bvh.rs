@@ -68,7 +68,7 @@ fn bad_input_exits_with_code_2_naming_the_file() {
     let run = export(&degenerate, &out, "cm");
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert_eq!(run.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("degenerate.pose3d.json, frame 3") && stderr.contains("left_knee"), "{stderr}");
+    assert!(stderr.contains("degenerate.pose3d.json, frame 3") && stderr.contains("left_shin has zero length"), "{stderr}");
 }
 
 fn blender() -> Option<&'static str> {
