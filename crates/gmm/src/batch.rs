@@ -4,7 +4,7 @@
 //! whitening walks only the lower triangle of L⁻¹ (D(D+1)/2 multiply-adds per row instead of D²),
 //! with every intermediate in registers, and the log-sum-exp uses the vectorisable `exp`.
 
-use crate::simd::{dispatch, exp_neg_f32};
+use crate::simd::{exp_neg_f32, multiversion};
 use std::cell::RefCell;
 
 const LANES: usize = 16;
@@ -60,11 +60,7 @@ impl Tables {
             let (xt, terms) = &mut *scratch;
             xt.resize(d * LANES, 0.0);
             terms.resize(k * LANES, 0.0);
-            dispatch(|| {
-                for (rows, out) in xs.chunks(LANES * d).zip(out.chunks_mut(LANES)) {
-                    self.score_block(rows, out, xt, terms);
-                }
-            })
+            score_all(self, xs, out, xt, terms);
         })
     }
 
@@ -117,6 +113,14 @@ impl Tables {
         }
         for (l, o) in out.iter_mut().enumerate() {
             *o = max[l] as f64 + (sum[l] as f64).ln();
+        }
+    }
+}
+
+multiversion! {
+    fn score_all(tables: &Tables, xs: &[f64], out: &mut [f64], xt: &mut [f32], terms: &mut [f32]) -> () {
+        for (rows, out) in xs.chunks(LANES * tables.dim).zip(out.chunks_mut(LANES)) {
+            tables.score_block(rows, out, xt, terms);
         }
     }
 }

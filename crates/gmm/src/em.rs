@@ -96,7 +96,9 @@ pub struct RestartReport {
     pub n_iter: usize,
     /// Of the restart's final model.
     pub mean_log_likelihood: f64,
+    /// k-means++ seeding and Lloyd iterations.
     pub init_seconds: f64,
+    /// The `n_iter` E+M passes (not the final scoring pass).
     pub em_seconds: f64,
 }
 
@@ -167,14 +169,9 @@ pub fn fit(
             }
             previous = ll;
         }
+        let em_seconds = start.elapsed().as_secs_f64();
         let ll = engine.pass(data, &prep, false).log_likelihood / n as f64;
-        restarts.push(RestartReport {
-            converged,
-            n_iter,
-            mean_log_likelihood: ll,
-            init_seconds,
-            em_seconds: start.elapsed().as_secs_f64(),
-        });
+        restarts.push(RestartReport { converged, n_iter, mean_log_likelihood: ll, init_seconds, em_seconds });
         if best.as_ref().is_none_or(|(_, b)| ll > restarts[*b].mean_log_likelihood) {
             best = Some((model, restart));
         }

@@ -5,23 +5,28 @@
 //! 1. Y = x̃ · W with W = [[L₁⁻ᵀ … L_K⁻ᵀ], [−(L_k⁻¹(μ_k − centre))ᵀ …]] ((D+1) × K·D): all whitened
 //!    vectors y = L_k⁻¹ (x − μ_k) in one faer matmul;
 //! 2. log π_k N(x | k) = log_norm_k − ½|y|², then a log-sum-exp per row (vectorised `exp`);
-//! 3. with r = responsibilities, per component S_k += Y_kᵀ · [r ∘ Y_k, r] (faer matmul, D × (D+1)):
+//! 3. with r = responsibilities, per component S_k += [Y_kᵀ diag(r) Y_k | Y_kᵀ r] (D × (D+1)):
 //!    second and first moments in the whitened frame of the current parameters, i.e. centred on the
-//!    current mean and scaled to unit covariance, so that the M-step has no cancellation.
+//!    current mean and scaled to unit covariance, so that the M-step has no cancellation (faer matmul;
+//!    a hand-written lower-triangle dot-product kernel was measured slower).
 //!
 //! Parallelism is over fixed blocks of rows (size set by N alone), each block accumulating into its
 //! own slot; slots are then summed in block order. The result is therefore bit-identical for any
 //! number of threads.
 
-use crate::simd::{dispatch, exp_neg};
+use crate::simd::{exp_neg, multiversion};
 use crate::GaussianMixture;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
 use std::sync::Mutex;
 
-/// Rows per chunk: Y (C × K·D f64 = 1.2 MB at K=50, D=12) stays in a core's L2 cache.
-pub(crate) const CHUNK: usize = 256;
+/// Rows per chunk: Y (C × K·D f64 = 2.4 MB at K=50, D=12) stays in a core's L2 cache.
+pub(crate) const CHUNK: usize = 512;
+
+/// Column stride of Y: C rows plus one cache line, so that the D columns a component's moments
+/// read together do not all map to the same L1 set (a 4 KiB stride did, and ran 10× slower).
+const STRIDE: usize = CHUNK + 8;
 
 /// Rows per parallel block: at least 16 chunks, and at most ~256 blocks whatever N is, so that
 /// the per-block statistics stay small. Depends on N only (determinism across thread counts).
@@ -103,6 +108,7 @@ pub(crate) struct Workspace {
     terms: Vec<f64>,
     max: Vec<f64>,
     inv_sum: Vec<f64>,
+    /// [r ∘ Y_k, r] of one component.
     z: Vec<f64>,
 }
 
@@ -110,8 +116,8 @@ impl Workspace {
     pub(crate) fn new(dim: usize, k: usize) -> Workspace {
         Workspace {
             xt: vec![0.0; CHUNK * (dim + 1)],
-            y: vec![0.0; CHUNK * k * dim],
-            terms: vec![0.0; CHUNK * k],
+            y: vec![0.0; STRIDE * k * dim],
+            terms: vec![0.0; STRIDE * k],
             max: vec![0.0; CHUNK],
             inv_sum: vec![0.0; CHUNK],
             z: vec![0.0; CHUNK * (dim + 1)],
@@ -201,51 +207,41 @@ fn sum8(xs: &[f64]) -> f64 {
     acc.iter().sum::<f64>() + tail
 }
 
-fn chunk(rows: &[f64], prep: &Prepared, ws: &mut Workspace, stats: &mut Stats, with_moments: bool) {
-    let (d, k) = (prep.dim, prep.k);
-    let c = rows.len() / d;
-    let kd = k * d;
-    dispatch(|| {
-        let xt = &mut ws.xt[..c * (d + 1)];
-        for p in 0..d {
-            let centre = prep.centre[p];
+multiversion! {
+    /// x̃ = [x − centre, 1] as a C × (D+1) column-major block.
+    fn centred_transpose(rows: &[f64], centre: &[f64], xt: &mut [f64]) -> () {
+        let d = centre.len();
+        let c = rows.len() / d;
+        for (p, &shift) in centre.iter().enumerate() {
             for (i, x) in xt[p * c..(p + 1) * c].iter_mut().enumerate() {
-                *x = rows[i * d + p] - centre;
+                *x = rows[i * d + p] - shift;
             }
         }
-        xt[d * c..].fill(1.0);
-    });
-    let y = &mut ws.y[..c * kd];
-    matmul(
-        MatMut::from_column_major_slice_mut(y, c, kd),
-        Accum::Replace,
-        MatRef::from_column_major_slice(&ws.xt[..c * (d + 1)], c, d + 1),
-        MatRef::from_column_major_slice(&prep.w, d + 1, kd),
-        1.0,
-        Par::Seq,
-    );
-    let y = &ws.y[..c * kd];
-    let terms = &mut ws.terms[..c * k];
-    let max = &mut ws.max[..c];
-    let inv_sum = &mut ws.inv_sum[..c];
-    let ll = dispatch(|| {
-        for (comp, t) in terms.chunks_exact_mut(c).enumerate() {
-            let yk = &y[comp * d * c..(comp + 1) * d * c];
+        xt[d * c..(d + 1) * c].fill(1.0);
+    }
+}
+
+multiversion! {
+    /// From the whitened Y (C × K·D, column stride `STRIDE`): exp(log term − row max) into `terms` (C × K, same stride), the row
+    /// sums' reciprocals into `inv_sum`; returns Σ log p(x) over the chunk.
+    fn log_sum_exp(y: &[f64], log_norm: &[f64], d: usize, terms: &mut [f64], max: &mut [f64], inv_sum: &mut [f64]) -> f64 {
+        let c = max.len();
+        for ((t, yk), &ln) in terms.chunks_exact_mut(STRIDE).zip(y.chunks_exact(d * STRIDE)).zip(log_norm) {
+            let t = &mut t[..c];
             t.copy_from_slice(&yk[..c]);
             t.iter_mut().for_each(|v| *v *= *v);
-            for col in yk.chunks_exact(c).skip(1) {
-                t.iter_mut().zip(col).for_each(|(v, &yv)| *v += yv * yv);
+            for col in yk.chunks_exact(STRIDE).skip(1) {
+                t.iter_mut().zip(&col[..c]).for_each(|(v, &yv)| *v += yv * yv);
             }
-            let ln = prep.log_norm[comp];
             t.iter_mut().for_each(|v| *v = ln - 0.5 * *v);
         }
         max.fill(f64::NEG_INFINITY);
-        for t in terms.chunks_exact(c) {
+        for t in terms.chunks_exact(STRIDE) {
             max.iter_mut().zip(t).for_each(|(m, &v)| *m = m.max(v));
         }
         inv_sum.fill(0.0);
-        for t in terms.chunks_exact_mut(c) {
-            for ((v, s), &m) in t.iter_mut().zip(inv_sum.iter_mut()).zip(max.iter()) {
+        for t in terms.chunks_exact_mut(STRIDE) {
+            for ((v, s), &m) in t[..c].iter_mut().zip(inv_sum.iter_mut()).zip(max.iter()) {
                 *v = exp_neg(*v - m);
                 *s += *v;
             }
@@ -256,28 +252,52 @@ fn chunk(rows: &[f64], prep: &Prepared, ws: &mut Workspace, stats: &mut Stats, w
             *s = 1.0 / *s;
         }
         ll
-    });
-    stats.log_likelihood += ll;
+    }
+}
+
+multiversion! {
+    /// Z = [r ∘ Y_k, r] (C × (D+1), column-major) for one component, r = its responsibilities;
+    /// returns Σ r.
+    fn weighted(e: &[f64], inv_sum: &[f64], yk: &[f64], z: &mut [f64]) -> f64 {
+        let c = inv_sum.len();
+        let (zy, r) = z.split_at_mut(z.len() - c);
+        r.iter_mut().zip(e).zip(inv_sum).for_each(|((r, &e), &s)| *r = e * s);
+        for (zcol, ycol) in zy.chunks_exact_mut(c).zip(yk.chunks_exact(STRIDE)) {
+            zcol.iter_mut().zip(&ycol[..c]).zip(r.iter()).for_each(|((z, &yv), &r)| *z = yv * r);
+        }
+        sum8(r)
+    }
+}
+
+fn chunk(rows: &[f64], prep: &Prepared, ws: &mut Workspace, stats: &mut Stats, with_moments: bool) {
+    let (d, k) = (prep.dim, prep.k);
+    let c = rows.len() / d;
+    let kd = k * d;
+    centred_transpose(rows, &prep.centre, &mut ws.xt[..c * (d + 1)]);
+    matmul(
+        MatMut::from_column_major_slice_with_stride_mut(&mut ws.y, c, kd, STRIDE),
+        Accum::Replace,
+        MatRef::from_column_major_slice(&ws.xt[..c * (d + 1)], c, d + 1),
+        MatRef::from_column_major_slice(&prep.w, d + 1, kd),
+        1.0,
+        Par::Seq,
+    );
+    let y = &ws.y[..];
+    let terms = &mut ws.terms[..];
+    let inv_sum = &mut ws.inv_sum[..c];
+    stats.log_likelihood += log_sum_exp(y, &prep.log_norm, d, terms, &mut ws.max[..c], inv_sum);
     if !with_moments {
         return;
     }
     let size = d * (d + 1);
     for comp in 0..k {
+        let yk = &y[comp * d * STRIDE..(comp + 1) * d * STRIDE];
         let z = &mut ws.z[..c * (d + 1)];
-        let yk = &y[comp * d * c..(comp + 1) * d * c];
-        let nk = dispatch(|| {
-            let (zy, r) = z.split_at_mut(d * c);
-            r.iter_mut().zip(&terms[comp * c..(comp + 1) * c]).zip(inv_sum.iter()).for_each(|((r, &e), &s)| *r = e * s);
-            for (zcol, ycol) in zy.chunks_exact_mut(c).zip(yk.chunks_exact(c)) {
-                zcol.iter_mut().zip(ycol).zip(r.iter()).for_each(|((z, &yv), &r)| *z = yv * r);
-            }
-            sum8(r)
-        });
-        stats.nk[comp] += nk;
+        stats.nk[comp] += weighted(&terms[comp * STRIDE..comp * STRIDE + c], inv_sum, yk, z);
         matmul(
             MatMut::from_column_major_slice_mut(&mut stats.moments[comp * size..(comp + 1) * size], d, d + 1),
             Accum::Add,
-            MatRef::from_column_major_slice(yk, c, d).transpose(),
+            MatRef::from_column_major_slice_with_stride(yk, c, d, STRIDE).transpose(),
             MatRef::from_column_major_slice(&ws.z[..c * (d + 1)], c, d + 1),
             1.0,
             Par::Seq,

@@ -5,9 +5,11 @@
 //! - [`GaussianMixture::log_density`]: log p(x) for one vector (the plain reference);
 //! - [`GaussianMixture::log_density_batch`]: the fast scorer for many vectors;
 //! - [`fit`] with [`FitParams`]: deterministic, parallel EM (see `em.rs` for the algorithm);
-//! - the same through linfa's `Fit` / `PredictInplace` traits (`linfa_impl.rs`).
+//! - [`csv::read_vectors`]: a CSV of vectors, for the `train-prior gmm` command;
+//! - the same EM through linfa's `Fit` / `PredictInplace` traits (`linfa_impl.rs`).
 
 mod batch;
+pub mod csv;
 mod em;
 mod kernel;
 mod kmeans;

@@ -1,37 +1,65 @@
 //! Runtime CPU-feature dispatch and a vectorisable `exp`.
 //!
 //! The crate is built for baseline x86-64 (SSE2), so the element-wise loops of the hot paths
-//! (Mahalanobis sums, log-sum-exp, scaling by responsibilities) are run inside a function
-//! compiled with AVX-512 or AVX2+FMA when the CPU has them: the loops are `#[inline(always)]`
-//! and get inlined into the feature-enabled caller, where LLVM vectorises them.
+//! (Mahalanobis sums, log-sum-exp, scaling by responsibilities) are written once as
+//! `#[inline(always)]` bodies and compiled again inside functions with AVX-512 or AVX2+FMA
+//! enabled, picked at run time ([`multiversion!`]); LLVM vectorises them for the wider units.
 
-/// Runs `f` inside a function compiled for the best instruction set this CPU supports.
+/// Which instruction set the multiversioned functions run with on this CPU.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Level {
+    Avx512,
+    Avx2,
+    Baseline,
+}
+
 #[inline]
-pub(crate) fn dispatch<R>(f: impl FnOnce() -> R) -> R {
+pub(crate) fn level() -> Level {
     #[cfg(target_arch = "x86_64")]
     {
-        #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma,bmi2")]
-        unsafe fn avx512<R>(f: impl FnOnce() -> R) -> R {
-            f()
-        }
-        #[target_feature(enable = "avx2,fma,bmi2")]
-        unsafe fn avx2<R>(f: impl FnOnce() -> R) -> R {
-            f()
-        }
         if std::arch::is_x86_feature_detected!("avx512f")
             && std::arch::is_x86_feature_detected!("avx512dq")
             && std::arch::is_x86_feature_detected!("avx512vl")
         {
-            // SAFETY: the features were detected on this CPU just above.
-            return unsafe { avx512(f) };
+            return Level::Avx512;
         }
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-            // SAFETY: as above.
-            return unsafe { avx2(f) };
+            return Level::Avx2;
         }
     }
-    f()
+    Level::Baseline
 }
+
+/// Defines `fn name(args) -> ret` whose body is compiled three times (AVX-512, AVX2+FMA,
+/// baseline) and dispatched on [`level`]. Helpers it calls must be `#[inline(always)]`.
+macro_rules! multiversion {
+    ($(#[$meta:meta])* $vis:vis fn $name:ident($($arg:ident : $ty:ty),* $(,)?) -> $ret:ty $body:block) => {
+        $(#[$meta])*
+        $vis fn $name($($arg: $ty),*) -> $ret {
+            #[inline(always)]
+            fn inner($($arg: $ty),*) -> $ret $body
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+                unsafe fn avx512($($arg: $ty),*) -> $ret {
+                    inner($($arg),*)
+                }
+                #[target_feature(enable = "avx2,fma")]
+                unsafe fn avx2($($arg: $ty),*) -> $ret {
+                    inner($($arg),*)
+                }
+                match $crate::simd::level() {
+                    // SAFETY: `level` detected these features on this CPU.
+                    $crate::simd::Level::Avx512 => return unsafe { avx512($($arg),*) },
+                    $crate::simd::Level::Avx2 => return unsafe { avx2($($arg),*) },
+                    $crate::simd::Level::Baseline => {}
+                }
+            }
+            inner($($arg),*)
+        }
+    };
+}
+pub(crate) use multiversion;
 
 /// e^x for x ≤ 0 (log-sum-exp only exponentiates `value - max`), relative error below 4e-16 (two ulps);
 /// arguments below -708 are clamped there (e^-708 ≈ 3e-308, negligible next to the max term, which is 1). Branch-free so that loops over it vectorise: Cody-Waite reduction

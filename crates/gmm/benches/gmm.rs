@@ -1,0 +1,112 @@
+//! `cargo bench -p pointlight-gmm --bench gmm [-- ROWS]`: medians, as a markdown table, of
+//! CPU time (this machine is shared: wall time would measure the neighbours too) for
+//! - faer's matmul rate (one thread) at the hot loop's two shapes and at a large square shape;
+//! - one E+M iteration of `fit` on ROWS (default 100,000) synthetic 12-D vectors, 50 components,
+//!   with its rate in matmul flops against that of faer on all threads;
+//! - `log_density_batch` on one frame's worth of candidates (130 × 12 against 50 components).
+
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, Par};
+use pointlight_gmm::{fit, FitParams, GaussianMixture, Init};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::time::Instant;
+
+const D: usize = 12;
+const K: usize = 50;
+const CHUNK: usize = 512;
+
+/// CPU seconds used so far by all threads of this process (Linux schedstat, nanoseconds): under
+/// a loaded machine, wall time measures the neighbours as much as the code.
+fn cpu_seconds() -> f64 {
+    let mut ns = 0u64;
+    for task in std::fs::read_dir("/proc/self/task").into_iter().flatten().flatten() {
+        if let Ok(text) = std::fs::read_to_string(task.path().join("schedstat")) {
+            ns += text.split_whitespace().next().and_then(|v| v.parse::<u64>().ok()).unwrap_or(0);
+        }
+    }
+    ns as f64 * 1e-9
+}
+
+fn median(mut xs: Vec<f64>) -> f64 {
+    xs.sort_by(f64::total_cmp);
+    xs[xs.len() / 2]
+}
+
+/// Median CPU seconds per call of a single-threaded `f`, over `reps` runs of `inner` calls.
+fn time(reps: usize, inner: usize, mut f: impl FnMut()) -> f64 {
+    f();
+    median(
+        (0..reps)
+            .map(|_| {
+                let start = cpu_seconds();
+                for _ in 0..inner {
+                    f();
+                }
+                (cpu_seconds() - start) / inner as f64
+            })
+            .collect(),
+    )
+}
+
+fn matmul_gflops(m: usize, k: usize, n: usize, inner: usize) -> f64 {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let a = Mat::<f64>::from_fn(m, k, |_, _| rng.gen());
+    let b = Mat::<f64>::from_fn(k, n, |_, _| rng.gen());
+    let mut c = Mat::<f64>::zeros(m, n);
+    let s = time(9, inner, || matmul(c.as_mut(), Accum::Add, a.as_ref(), b.as_ref(), 1.0, Par::Seq));
+    2.0 * (m * k * n) as f64 / s / 1e9
+}
+
+fn main() {
+    let rows: usize = std::env::args().skip(1).find_map(|a| a.parse().ok()).unwrap_or(100_000);
+    let threads = rayon::current_num_threads();
+    println!("| measurement | median | rate |");
+    println!("| --- | --- | --- |");
+    let whiten = matmul_gflops(CHUNK, D + 1, K * D, 200);
+    println!("| faer matmul {CHUNK}×{}·{}×{} (whitening shape), 1 thread | | {whiten:.1} GFLOP/s |", D + 1, D + 1, K * D);
+    let moments = matmul_gflops(D, CHUNK, D + 1, 20_000);
+    println!("| faer matmul {D}×{CHUNK}·{CHUNK}×{} (moment shape), 1 thread | | {moments:.1} GFLOP/s |", D + 1);
+    let square = matmul_gflops(512, 512, 512, 5);
+    println!("| faer matmul 512×512·512×512, 1 thread | | {square:.1} GFLOP/s |");
+
+    // Synthetic mixture data (the bench script's CSV has the same kind; in memory here).
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let centres: Vec<f64> = (0..K * D).map(|_| rng.gen_range(-8.0..8.0)).collect();
+    let data: Vec<f64> = (0..rows * D).map(|i| centres[(i / D % K) * D + i % D] + rng.gen_range(-1.0..1.0)).collect();
+    let iters = 7;
+    let params = FitParams { max_iter: iters, tol: 0.0, init: Init::KMeansPlusPlus, ..FitParams::default() };
+    let (mut walls, mut cpus) = (Vec::new(), Vec::new());
+    let mut last = (Instant::now(), cpu_seconds());
+    let report = fit(&data, D, &params, &mut |r| {
+        let now = (Instant::now(), cpu_seconds());
+        if r.iteration > 1 {
+            walls.push((now.0 - last.0).as_secs_f64());
+            cpus.push(now.1 - last.1);
+        }
+        last = now;
+    })
+    .expect("valid synthetic data");
+    let (per_iter, cpu_per_iter) = (median(walls), median(cpus));
+    // Matmul flops of one E+M pass: whitening N·(D+1)·K·D and moments N·D·(D+1)·K multiply-adds.
+    let flops = 2.0 * 2.0 * (rows * (D + 1) * K * D) as f64;
+    let rate = flops / per_iter / 1e9;
+    let cpu_rate = flops / cpu_per_iter / 1e9;
+    println!(
+        "| EM iteration, {rows} × {D}, K = {K}, {threads} threads | {:.1} ms wall, {:.1} ms CPU | {rate:.1} GFLOP/s wall; {cpu_rate:.1} GFLOP/s per busy core = {:.0}% of faer's whitening-shape rate |",
+        per_iter * 1e3,
+        cpu_per_iter * 1e3,
+        100.0 * cpu_rate / whiten
+    );
+
+    let model: &GaussianMixture = &report.model;
+    let frame: Vec<f64> = data[..130 * D].to_vec();
+    let mut out = vec![0.0; 130];
+    let batch = time(21, 200, || model.log_density_batch(&frame, &mut out));
+    let scalar = time(7, 5, || {
+        for (x, o) in frame.chunks(D).zip(out.iter_mut()) {
+            *o = model.log_density(x);
+        }
+    });
+    println!("| log_density_batch, 130 × {D}, K = {K} (one frame) | {:.1} µs | {:.0}× the scalar reference ({:.0} µs) |", batch * 1e6, scalar / batch, scalar * 1e6);
+}

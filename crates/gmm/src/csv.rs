@@ -1,0 +1,76 @@
+//! Reading a CSV of vectors (one per line, no header), for `train-prior gmm` and the benchmarks.
+
+use std::io::BufRead;
+use std::path::{Path, PathBuf};
+
+/// A CSV problem, with the file and 1-based line it was found on (0 when no line applies).
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[error("{}:{line}: {message}", path.display())]
+pub struct CsvError {
+    pub path: PathBuf,
+    pub line: usize,
+    pub message: String,
+}
+
+/// Reads the file into an N × D row-major buffer; returns it with D. Blank lines are skipped;
+/// every other line must hold the same number of finite numbers separated by commas.
+pub fn read_vectors(path: &Path) -> Result<(Vec<f64>, usize), CsvError> {
+    let error = |line: usize, message: String| CsvError { path: path.to_path_buf(), line, message };
+    let file = std::fs::File::open(path).map_err(|e| error(0, format!("cannot open: {e}")))?;
+    let mut data = Vec::new();
+    let mut dim = None;
+    for (index, line) in std::io::BufReader::new(file).lines().enumerate() {
+        let number = index + 1;
+        let line = line.map_err(|e| error(number, format!("cannot read: {e}")))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let before = data.len();
+        for (column, field) in line.split(',').enumerate() {
+            let value: f64 = field
+                .trim()
+                .parse()
+                .map_err(|_| error(number, format!("column {}: {:?} is not a number", column + 1, field.trim())))?;
+            if !value.is_finite() {
+                return Err(error(number, format!("column {}: {value} is not finite", column + 1)));
+            }
+            data.push(value);
+        }
+        let count = data.len() - before;
+        match dim {
+            None => dim = Some(count),
+            Some(d) if d != count => {
+                return Err(error(number, format!("{count} values, but the first row has {d}")));
+            }
+            Some(_) => {}
+        }
+    }
+    let dim = dim.ok_or_else(|| error(0, "no vectors in the file".into()))?;
+    Ok((data, dim))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    fn file(text: &str) -> tempfile::NamedTempFile {
+        let mut f = tempfile::NamedTempFile::new().unwrap();
+        f.write_all(text.as_bytes()).unwrap();
+        f
+    }
+
+    #[test]
+    fn reads_rows_and_reports_bad_lines() {
+        let f = file("1,2,3\n\n4, 5.5 ,-6e-1\n");
+        assert_eq!(read_vectors(f.path()).unwrap(), (vec![1.0, 2.0, 3.0, 4.0, 5.5, -0.6], 3));
+        let e = read_vectors(file("1,2\n3,x\n").path()).unwrap_err();
+        assert_eq!((e.line, e.message.as_str()), (2, "column 2: \"x\" is not a number"));
+        let e = read_vectors(file("1,2\n3,4,5\n").path()).unwrap_err();
+        assert_eq!((e.line, e.message.as_str()), (2, "3 values, but the first row has 2"));
+        let e = read_vectors(file("1,NaN\n").path()).unwrap_err();
+        assert_eq!(e.line, 1);
+        assert_eq!(read_vectors(file("\n").path()).unwrap_err().message, "no vectors in the file");
+        assert!(read_vectors(Path::new("/nonexistent/x.csv")).unwrap_err().to_string().starts_with("/nonexistent/x.csv:0: cannot open"));
+    }
+}
