@@ -196,3 +196,39 @@ fn endorphin_walk() {
     }
     println!("endorphin height (frame 1): {h:.3} m");
 }
+
+#[test]
+fn root_position_orientation_and_translation_dofs() {
+    let asf = "\
+:units
+  length 1
+  angle deg
+:root
+  order TX TY TZ RX RY RZ
+  axis XYZ
+  position 1 2 3
+  orientation 0 0 90
+:bonedata
+  begin
+    name arm
+    direction 1 0 0
+    length 2
+    axis 90 0 0 XYZ
+    dof ty l
+  end
+:hierarchy
+  begin
+    root arm
+  end
+";
+    let amc = "1\nroot 10 0 0 0 0 0\narm 1 0.5\n2\nroot 0 0 0 90 0 0\narm 0 0\n";
+    let tracks = read_asf_amc(asf, Path::new("t.asf"), amc, Path::new("t.amc")).unwrap();
+    // Frame 1: the root translation adds to `position`; `l` lengthens the arm to 2.5 and
+    // `ty` moves its end along the local y axis, which `axis 90 0 0` maps to world +z.
+    assert_close(&tracks, 0, "root", [11.0, 2.0, 3.0]);
+    assert_close(&tracks, 0, "arm", [13.5, 2.0, 4.0]);
+    // Frame 2: `orientation 0 0 90` is the root's axis, so RX 90 turns about world y:
+    // the arm (2,0,0) goes to (0,0,-2). Without it, RX would leave the arm in place.
+    assert_close(&tracks, 1, "root", [1.0, 2.0, 3.0]);
+    assert_close(&tracks, 1, "arm", [1.0, 2.0, 1.0]);
+}
