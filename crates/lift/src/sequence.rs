@@ -14,34 +14,45 @@
 //! bit-for-bit the S of the brute-force step that evaluates every (S + B) + A, which
 //! [`best_path_brute_force`] does as the reference.
 
-use crate::config::{lower_key, upper_key, Config, CONFIG_COUNT, LOWER_COUNT, LOWER_KEY_BITS, UPPER_COUNT, UPPER_KEY_BITS};
+use crate::config::{lower_key, upper_key, Config, CONFIG_COUNT, LOWER_COUNT, UPPER_COUNT};
 use crate::{FrameCandidates, FrameScores};
 use pointlight_skeleton::Point3;
+use rayon::prelude::*;
 
 /// Min-plus operations per frame pair of the factored step.
 pub const FACTORED_OPERATIONS_PER_PAIR: usize = UPPER_COUNT * LOWER_COUNT * LOWER_COUNT + UPPER_COUNT * UPPER_COUNT * LOWER_COUNT;
 /// Transitions per frame pair of the unfactored DP (as computed in the thesis).
 pub const BRUTE_FORCE_OPERATIONS_PER_PAIR: usize = CONFIG_COUNT * CONFIG_COUNT;
 
-/// Per-joint travel between two frames: for joint j, `dist[j][prev_key * 16 + key]`.
-struct JointTravel {
-    upper: [[f64; 256]; 6],
-    lower: [[f64; 64]; 6],
+/// Travel between two frames, grouped by the sign bits it depends on: A(u', u) =
+/// left[u' & 15][u & 15] + right[r(u')][r(u)] with both shoulders in `left` and r(u) = the torso,
+/// shoulders and right-arm bits; B(l', l) likewise with both hips in `left`. Two lookups per entry
+/// instead of six.
+struct Travel {
+    upper_left: [[f64; 16]; 16],
+    upper_right: [[f64; 16]; 16],
+    lower_left: [[f64; 8]; 8],
+    lower_right: [[f64; 8]; 8],
 }
 
-impl JointTravel {
-    fn new(prev: &FrameCandidates, cur: &FrameCandidates) -> JointTravel {
-        let mut t = JointTravel { upper: [[0.0; 256]; 6], lower: [[0.0; 64]; 6] };
-        for j in 0..6 {
-            for a in 0..1 << UPPER_KEY_BITS[j] {
-                for b in 0..1 << UPPER_KEY_BITS[j] {
-                    t.upper[j][a * 16 + b] = distance(prev.upper[j][a], cur.upper[j][b]);
-                }
+impl Travel {
+    fn new(prev: &FrameCandidates, cur: &FrameCandidates) -> Travel {
+        let d = |a: Point3, b: Point3| distance(a, b);
+        let mut t = Travel { upper_left: [[0.0; 16]; 16], upper_right: [[0.0; 16]; 16], lower_left: [[0.0; 8]; 8], lower_right: [[0.0; 8]; 8] };
+        // Joint tables are indexed by their chain keys (see `config::upper_key`): shoulders by
+        // key & 3, elbows by key & 7, wrists by the whole 4-bit key.
+        for a in 0..16 {
+            for b in 0..16 {
+                let shoulders = d(prev.upper[0][a & 3], cur.upper[0][b & 3]) + d(prev.upper[1][a & 3], cur.upper[1][b & 3]);
+                t.upper_left[a][b] = shoulders + d(prev.upper[2][a & 7], cur.upper[2][b & 7]) + d(prev.upper[4][a], cur.upper[4][b]);
+                t.upper_right[a][b] = d(prev.upper[3][a & 7], cur.upper[3][b & 7]) + d(prev.upper[5][a], cur.upper[5][b]);
             }
-            for a in 0..1 << LOWER_KEY_BITS[j] {
-                for b in 0..1 << LOWER_KEY_BITS[j] {
-                    t.lower[j][a * 8 + b] = distance(prev.lower[j][a], cur.lower[j][b]);
-                }
+        }
+        for a in 0..8 {
+            for b in 0..8 {
+                let hips = d(prev.lower[0][a & 1], cur.lower[0][b & 1]) + d(prev.lower[1][a & 1], cur.lower[1][b & 1]);
+                t.lower_left[a][b] = hips + d(prev.lower[2][a & 3], cur.lower[2][b & 3]) + d(prev.lower[4][a], cur.lower[4][b]);
+                t.lower_right[a][b] = d(prev.lower[3][a & 3], cur.lower[3][b & 3]) + d(prev.lower[5][a], cur.lower[5][b]);
             }
         }
         t
@@ -50,13 +61,13 @@ impl JointTravel {
     /// A(u', u): travel of the six upper joints.
     #[inline]
     fn upper(&self, prev: usize, cur: usize) -> f32 {
-        (0..6).map(|j| self.upper[j][upper_key(j, prev) * 16 + upper_key(j, cur)]).sum::<f64>() as f32
+        (self.upper_left[upper_key(4, prev)][upper_key(4, cur)] + self.upper_right[upper_key(5, prev)][upper_key(5, cur)]) as f32
     }
 
     /// B(l', l): travel of the six lower joints.
     #[inline]
     fn lower(&self, prev: usize, cur: usize) -> f32 {
-        (0..6).map(|j| self.lower[j][lower_key(j, prev) * 8 + lower_key(j, cur)]).sum::<f64>() as f32
+        (self.lower_left[lower_key(4, prev)][lower_key(4, cur)] + self.lower_right[lower_key(5, prev)][lower_key(5, cur)]) as f32
     }
 
     /// A transposed (`a_t[u][u']`) and B (`b[l'][l]`), the layouts the step reads contiguously.
@@ -155,6 +166,22 @@ fn argmin(values: impl Iterator<Item = f32>) -> usize {
     best.0
 }
 
+/// Frame pairs whose step inputs are prepared together in parallel (about 30 KB each), so that
+/// memory stays bounded on long videos while both cores work.
+const CHUNK: usize = 128;
+
+/// What one forward step reads besides the previous costs.
+struct StepInput {
+    a_t: Vec<[f32; UPPER_COUNT]>,
+    b: Vec<Row>,
+    unary: Vec<Row>,
+}
+
+/// The chunks of frame numbers 1..n, in order.
+fn chunks(n: usize) -> impl DoubleEndedIterator<Item = std::ops::Range<usize>> {
+    (1..n).step_by(CHUNK).map(move |start| start..(start + CHUNK).min(n))
+}
+
 /// The minimum-cost configuration path, by the factored step. Empty input gives an empty path.
 pub fn best_path(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64) -> Vec<Config> {
     check(frames, scores);
@@ -163,26 +190,34 @@ pub fn best_path(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64)
     let mut s0 = unary(first, alpha);
     normalise(&mut s0);
     costs.push(s0);
-    for n in 1..frames.len() {
-        let (a_t, b) = JointTravel::new(&frames[n - 1], &frames[n]).tables();
-        let un = unary(&scores[n], alpha);
-        let mut out = vec![[0.0f32; LOWER_COUNT]; UPPER_COUNT];
-        step(&costs[n - 1], &a_t, &b, &un, &mut out);
-        normalise(&mut out);
-        costs.push(out);
+    for chunk in chunks(frames.len()) {
+        let inputs: Vec<StepInput> = chunk
+            .into_par_iter()
+            .map(|n| {
+                let (a_t, b) = Travel::new(&frames[n - 1], &frames[n]).tables();
+                StepInput { a_t, b, unary: unary(&scores[n], alpha) }
+            })
+            .collect();
+        for input in inputs {
+            let mut out = vec![[0.0f32; LOWER_COUNT]; UPPER_COUNT];
+            step(costs.last().expect("frame 0 is in"), &input.a_t, &input.b, &input.unary, &mut out);
+            normalise(&mut out);
+            costs.push(out);
+        }
     }
     // Backtrack: recompute each predecessor's argmin with the forward pass's exact arithmetic.
-    let last = costs.len() - 1;
-    let mut state = argmin(costs[last].as_flattened().iter().copied());
+    let mut state = argmin(costs[costs.len() - 1].as_flattened().iter().copied());
     let mut path = vec![Config::from_index(state); frames.len()];
-    for n in (1..frames.len()).rev() {
-        let Config { upper: u, lower: l } = path[n];
-        let travel = JointTravel::new(&frames[n - 1], &frames[n]);
-        let a: Vec<f32> = (0..UPPER_COUNT).map(|up| travel.upper(up, u)).collect();
-        let b: Vec<f32> = (0..LOWER_COUNT).map(|lp| travel.lower(lp, l)).collect();
-        let prev = costs[n - 1].as_flattened();
-        state = argmin((0..CONFIG_COUNT).map(|i| (prev[i] + b[i % LOWER_COUNT]) + a[i / LOWER_COUNT]));
-        path[n - 1] = Config::from_index(state);
+    for chunk in chunks(frames.len()).rev() {
+        let travels: Vec<Travel> = chunk.clone().into_par_iter().map(|n| Travel::new(&frames[n - 1], &frames[n])).collect();
+        for (n, travel) in chunk.zip(&travels).rev() {
+            let Config { upper: u, lower: l } = path[n];
+            let a: [f32; UPPER_COUNT] = std::array::from_fn(|up| travel.upper(up, u));
+            let b: Row = std::array::from_fn(|lp| travel.lower(lp, l));
+            let prev = costs[n - 1].as_flattened();
+            state = argmin((0..CONFIG_COUNT).map(|i| (prev[i] + b[i % LOWER_COUNT]) + a[i / LOWER_COUNT]));
+            path[n - 1] = Config::from_index(state);
+        }
     }
     path
 }
@@ -195,7 +230,7 @@ pub fn best_path_brute_force(frames: &[FrameCandidates], scores: &[FrameScores],
     normalise(&mut s);
     let mut back: Vec<Vec<u16>> = Vec::with_capacity(frames.len());
     for n in 1..frames.len() {
-        let (a_t, b) = JointTravel::new(&frames[n - 1], &frames[n]).tables();
+        let (a_t, b) = Travel::new(&frames[n - 1], &frames[n]).tables();
         let un = unary(&scores[n], alpha);
         let mut next = vec![[0.0f32; LOWER_COUNT]; UPPER_COUNT];
         let mut arg = vec![0u16; CONFIG_COUNT];
@@ -225,4 +260,27 @@ pub fn path_cost(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64,
     let prior: f64 = scores.iter().zip(path).map(|(s, c)| -alpha * s.log_prior(*c)).sum();
     let moves: f64 = (1..path.len()).map(|n| travel(&frames[n - 1].pose(path[n - 1]), &frames[n].pose(path[n]))).sum();
     prior + moves
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{BoneLengths, Camera, Projection};
+
+    /// Reference: A(u', u) + B(l', l) must be the travel of the full poses, joint by joint.
+    #[test]
+    fn grouped_tables_equal_direct_travel() {
+        let lengths = BoneLengths::new([0.36, 0.30, 0.26, 0.30, 0.26, 0.22, 0.44, 0.42, 0.44, 0.42, 0.52]).unwrap();
+        let projection = Projection { camera: Camera::Pinhole { focal: 900.0 }, principal: [0.0, 0.0] };
+        let clicks = |t: f64| -> crate::Points2 { std::array::from_fn(|j| [40.0 * (j as f64 + t).sin() * j as f64, 30.0 * j as f64 - 150.0]) };
+        let prev = FrameCandidates::new(&clicks(0.0), &projection, 300.0, &lengths);
+        let cur = FrameCandidates::new(&clicks(0.3), &projection, 310.0, &lengths);
+        let t = Travel::new(&prev, &cur);
+        for (a, b) in [(0, 0), (5, 2047), (1000, 77), (2047, 1024), (333, 1999)] {
+            let (ca, cb) = (Config::from_index(a), Config::from_index(b));
+            let direct = travel(&prev.pose(ca), &cur.pose(cb));
+            let grouped = f64::from(t.upper(ca.upper, cb.upper)) + f64::from(t.lower(ca.lower, cb.lower));
+            assert!((direct - grouped).abs() < 1e-5 * direct, "{direct} vs {grouped}");
+        }
+    }
 }

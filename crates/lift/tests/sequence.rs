@@ -38,17 +38,18 @@ fn factored_dp_gives_the_brute_force_path() {
 #[test]
 fn dp_path_is_no_worse_than_other_paths() {
     let alpha = 0.05;
-    let (frames, scores) = problem(7, 40);
+    // Long enough to cross the DP's internal chunks of 128 frames.
+    let (frames, scores) = problem(7, 300);
     let best = best_path(&frames, &scores, alpha);
     let cost = path_cost(&frames, &scores, alpha, &best);
     let single: Vec<_> = scores.iter().map(|s| s.best().0).collect();
     // f32 accumulation: allow a relative 1e-5.
     assert!(cost <= path_cost(&frames, &scores, alpha, &single) * (1.0 + 1e-5) + 1e-5);
     let mut r = rng(9);
-    for _ in 0..20 {
-        // Perturb one frame's configuration of the optimum: never cheaper.
+    for k in 0..40 {
+        // Perturb one frame's configuration of the optimum (chunk boundaries included): never cheaper.
         let mut other = best.clone();
-        let n = rand::Rng::gen_range(&mut r, 0..other.len());
+        let n = [0, 127, 128, 129, 255, 256, 299].get(k).copied().unwrap_or_else(|| rand::Rng::gen_range(&mut r, 0..other.len()));
         other[n] = pointlight_lift::Config::from_index(rand::Rng::gen_range(&mut r, 0..2048));
         assert!(cost <= path_cost(&frames, &scores, alpha, &other) + 1e-4 * cost.abs().max(1.0));
     }
