@@ -3,7 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use pointlight_mocap::acclaim::{metres_per_unit, parse_amc, parse_asf, read_asf_amc, Skeleton, DEFAULT_FPS, INCH};
+use pointlight_mocap::acclaim::{
+    metres_per_unit, parse_amc, parse_asf, read_asf_amc, Skeleton, CENTIMETRE, DEFAULT_FPS, INCH,
+};
 use pointlight_mocap::NamedTracks;
 
 fn fixture(name: &str) -> (String, PathBuf) {
@@ -231,4 +233,24 @@ fn root_position_orientation_and_translation_dofs() {
     // the arm (2,0,0) goes to (0,0,-2). Without it, RX would leave the arm in place.
     assert_close(&tracks, 1, "root", [1.0, 2.0, 3.0]);
     assert_close(&tracks, 1, "arm", [1.0, 2.0, 1.0]);
+}
+
+/// A one-bone skeleton standing `size` file units tall, with `:units length unit`.
+fn pole(size: f64, unit: f64) -> Skeleton {
+    let asf = format!(
+        ":units\n  length {unit}\n:root\n:bonedata\n  begin\n    name pole\n    direction 0 1 0\n    length {size}\n  end\n:hierarchy\n  begin\n    root pole\n  end\n"
+    );
+    parse_asf(&asf, Path::new("pole.asf")).unwrap()
+}
+
+#[test]
+fn base_unit_is_the_one_giving_a_human_size() {
+    // CMU: 30 units at length 0.45 are 1.69 m in inches (0.67 m in centimetres).
+    assert_eq!(metres_per_unit(&pole(30.0, 0.45)), INCH / 0.45);
+    // endorphin: 1.8 units at length 0.01 are 1.8 m in centimetres (4.6 m in inches).
+    assert_eq!(metres_per_unit(&pole(1.8, 0.01)), CENTIMETRE / 0.01);
+    // 170 units at length 1: 1.7 m in centimetres, 4.3 m in inches.
+    assert_eq!(metres_per_unit(&pole(170.0, 1.0)), CENTIMETRE);
+    // No size at all: the CMU convention.
+    assert_eq!(metres_per_unit(&pole(0.0, 1.0)), INCH);
 }
