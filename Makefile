@@ -38,7 +38,10 @@ eval-quick:
 example:
 	$(CARGO) run --release -p pointlight-eval --bin eval -- make-example --mocap $(MOCAP) --out examples
 
-## Run each fuzz target for FUZZ_SECONDS (see fuzz/README.md).
+## Run each fuzz target for FUZZ_SECONDS, one at a time (see fuzz/README.md; needs `cargo install cargo-fuzz`).
 FUZZ_SECONDS ?= 60
 fuzz:
-	bash fuzz/run.sh $(FUZZ_SECONDS)
+	cd fuzz && ./seed.sh
+	cd fuzz && for target in bvh asf_amc; do \
+	  RUSTC_BOOTSTRAP=1 cargo fuzz run -O $$target -- -max_total_time=$(FUZZ_SECONDS) -max_len=12000 -rss_limit_mb=2048 -timeout=10 || exit 1; \
+	done
