@@ -234,13 +234,13 @@ pub fn best_path_brute_force(frames: &[FrameCandidates], scores: &[FrameScores],
         let un = unary(&scores[n], alpha);
         let mut next = vec![[0.0f32; LOWER_COUNT]; UPPER_COUNT];
         let mut arg = vec![0u16; CONFIG_COUNT];
-        for c in 0..CONFIG_COUNT {
+        let flat = s.as_flattened();
+        for (c, arg) in arg.iter_mut().enumerate() {
             let (u, l) = (c / LOWER_COUNT, c % LOWER_COUNT);
-            let flat = s.as_flattened();
             let p = argmin((0..CONFIG_COUNT).map(|i| (flat[i] + b[i % LOWER_COUNT][l]) + a_t[u][i / LOWER_COUNT]));
             let (up, lp) = (p / LOWER_COUNT, p % LOWER_COUNT);
             next[u][l] = ((s[up][lp] + b[lp][l]) + a_t[u][up]) + un[u][l];
-            arg[c] = p as u16;
+            *arg = p as u16;
         }
         normalise(&mut next);
         s = next;
