@@ -49,7 +49,7 @@ pub const DEFAULT_FPS: f64 = 30.0;
 /// Whether frames are solved together or each alone.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Search {
-    /// Dynamic programming over the whole sequence.
+    /// Dynamic programming over the whole sequence (a lone frame is searched alone).
     Sequence,
     /// Each frame its own most likely configuration.
     Single,
@@ -139,9 +139,10 @@ pub fn reconstruct(
             (candidates, scores)
         })
         .unzip();
+    // One frame has no travel: the DP would only repeat the single-frame search in f32.
     let path = match options.search {
-        Search::Sequence => sequence::best_path(&frames, &scores, options.alpha),
-        Search::Single => scores.iter().map(|s| s.best().0).collect(),
+        Search::Sequence if frames.len() > 1 => sequence::best_path(&frames, &scores, options.alpha),
+        _ => scores.iter().map(|s| s.best().0).collect(),
     };
     let candidate = |n: usize, config: Config, log_prior: f64| Candidate { config, log_prior, pose: frames[n].camera_pose(config) };
     let results = path

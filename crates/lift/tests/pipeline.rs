@@ -1,0 +1,71 @@
+mod common;
+
+use common::*;
+use pointlight_lift::{
+    estimate_scales, pose2d, reconstruct, sequence, Camera, FrameCandidates, FrameScores, Options, Projection, ScaleMode,
+    Search,
+};
+
+fn document(frames: usize) -> pose2d::Document {
+    let clicks = random_sequence(&mut rng(21), &lengths(), frames);
+    pose2d::Document {
+        image_size: Some([640.0, 480.0]),
+        fps: None,
+        frames: clicks.iter().enumerate().map(|(i, p)| pose2d::Frame { frame: 10 + 3 * i as u64, points: *p }).collect(),
+    }
+}
+
+/// The pipeline must be exactly its building blocks glued together.
+#[test]
+fn pipeline_matches_its_building_blocks() {
+    let prior = QuadraticPrior::random(4);
+    let lengths = lengths();
+    let doc = document(12);
+    for (search, mode) in [(Search::Sequence, ScaleMode::Sequence), (Search::Single, ScaleMode::Smooth), (Search::Sequence, ScaleMode::Frame)] {
+        let options = Options { search, scale: pointlight_lift::ScaleOptions { mode, ..Default::default() }, top_k: 2, ..Default::default() };
+        let got = reconstruct(&doc, &prior, &lengths, &options).unwrap();
+        let points: Vec<_> = doc.frames.iter().map(|f| f.points).collect();
+        let numbers: Vec<u64> = doc.frames.iter().map(|f| f.frame).collect();
+        let scales = estimate_scales(&points, &numbers, &lengths, &options.scale).unwrap();
+        let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
+        let frames: Vec<_> = points.iter().zip(&scales).map(|(p, s)| FrameCandidates::new(p, &projection, *s, &lengths)).collect();
+        let scores: Vec<_> = frames.iter().map(|f| FrameScores::new(&prior, f)).collect();
+        let path = match search {
+            Search::Sequence => sequence::best_path(&frames, &scores, options.alpha),
+            Search::Single => scores.iter().map(|s| s.best().0).collect(),
+        };
+        assert_eq!(got.fps, pointlight_lift::DEFAULT_FPS);
+        for (n, f) in got.frames.iter().enumerate() {
+            assert_eq!(f.frame, numbers[n]);
+            assert_eq!(f.chosen.config, path[n]);
+            assert_eq!(f.chosen.pose, frames[n].camera_pose(path[n]));
+            assert_eq!(f.chosen.log_prior, scores[n].log_prior(path[n]));
+            assert_eq!(f.scale, scales[n]);
+            assert_eq!(f.candidates.iter().map(|c| c.config).collect::<Vec<_>>(), scores[n].top_k(2).iter().map(|c| c.0).collect::<Vec<_>>());
+        }
+        let pose3d = got.to_pose3d();
+        assert_eq!(pose3d.frames[3].extra["signs"], serde_json::json!(path[3].signs()));
+        assert_eq!(pose3d.frames[3].extra["candidates"].as_array().unwrap().len(), 2);
+        let mut csv = Vec::new();
+        got.write_csv(&mut csv).unwrap();
+        assert_eq!(String::from_utf8(csv).unwrap().lines().count(), 1 + 12 * 12);
+    }
+}
+
+#[test]
+fn a_lone_frame_in_sequence_mode_is_the_single_frame_answer() {
+    let prior = QuadraticPrior::random(8);
+    let doc = document(1);
+    let seq = reconstruct(&doc, &prior, &lengths(), &Options::default()).unwrap();
+    let single = reconstruct(&doc, &prior, &lengths(), &Options { search: Search::Single, ..Default::default() }).unwrap();
+    assert_eq!(seq, single);
+}
+
+#[test]
+fn bad_options_are_reported() {
+    let prior = QuadraticPrior::random(8);
+    let doc = document(2);
+    let bad = |options: Options| reconstruct(&doc, &prior, &lengths(), &options).unwrap_err().to_string();
+    assert!(bad(Options { alpha: f64::NAN, ..Default::default() }).contains("alpha"));
+    assert!(bad(Options { camera: Camera::Pinhole { focal: -3.0 }, ..Default::default() }).contains("focal"));
+}
