@@ -112,6 +112,33 @@ fn reconstructs_the_walk_fixture_with_extras() {
     }
 }
 
+/// Against the fixture's ground truth (the CMU walk it was projected from, see its README), with a
+/// prior trained on that subject: a convention error (a flipped axis, a wrong sign meaning) would
+/// put the mean joint error at tens of centimetres.
+#[test]
+fn walk_reconstruction_is_close_to_the_ground_truth() {
+    let truth = pose3d::Document::read(&fixture("pose3d/cmu-002-01-walk.pose3d.json")).unwrap();
+    let (sin, cos) = 35f64.to_radians().sin_cos();
+    let run = Run::new();
+    for (flags, bound) in [(&[][..], 0.04), (&["--single"][..], 0.04)] {
+        let out = run.run(&fixture("pose2d/cmu-002-01-walk.pose2d.json"), flags);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let doc = run.output();
+        let mut total = 0.0;
+        for (n, f) in doc.frames.iter().enumerate() {
+            let t = truth.frames[2 * n].pose.root_relative();
+            let got = f.pose.root_relative();
+            for (p, q) in t.points.iter().zip(&got.points) {
+                let camera = [cos * p[0] + sin * p[2], p[1], -sin * p[0] + cos * p[2]];
+                total += ((camera[0] - q[0]).powi(2) + (camera[1] - q[1]).powi(2) + (camera[2] - q[2]).powi(2)).sqrt();
+            }
+        }
+        let mpjpe = total / (12.0 * doc.frames.len() as f64);
+        eprintln!("walk fixture {flags:?}: mean joint error {:.1} cm", 100.0 * mpjpe);
+        assert!(mpjpe < bound, "{flags:?}: mean joint error {mpjpe} m");
+    }
+}
+
 #[test]
 fn single_frame_top_k_lists_candidates_best_first() {
     let run = Run::new();
