@@ -41,6 +41,8 @@ pub enum DataError {
     Missing(PathBuf),
     #[error("{}: no subject id in the file name (`SSS_...`) or folder", .0.display())]
     Unnamed(PathBuf),
+    #[error("{0}")]
+    Input(String),
     #[error("subject {0} is not in the mocap folder (found: {1})")]
     UnknownSubject(String, String),
 }
@@ -83,15 +85,18 @@ impl Subjects {
 }
 
 /// Non-overlapping clips of [`CLIP_FRAMES`] frames after subsampling to [`CLIP_FPS`] (every
-/// `round(fps / 30)`-th frame); a trial's tail shorter than a clip is dropped.
-pub fn clips(trials: &[Trial]) -> Vec<Clip> {
+/// `round(fps / 30)`-th frame). A trial's shorter tail is kept as a clip when it has at least
+/// `min_frames` frames (the test uses full clips only; training pairs use every frame).
+pub fn clips(trials: &[Trial], min_frames: usize) -> Vec<Clip> {
     let mut out = Vec::new();
     for trial in trials {
         let step = (trial.sequence.fps / CLIP_FPS).round().max(1.0) as usize;
         let frames: Vec<Pose> = trial.sequence.frames.iter().step_by(step).copied().collect();
         let stem = trial.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        for (i, window) in frames.chunks_exact(CLIP_FRAMES).enumerate() {
-            out.push(Clip { label: format!("{stem}@{}", i * CLIP_FRAMES * step), frames: window.to_vec() });
+        for (i, window) in frames.chunks(CLIP_FRAMES).enumerate() {
+            if window.len() >= min_frames.max(1) {
+                out.push(Clip { label: format!("{stem}@{}", i * CLIP_FRAMES * step), frames: window.to_vec() });
+            }
         }
     }
     out
@@ -106,8 +111,11 @@ mod tests {
         let pose = |i: usize| Pose::new([[i as f64, 0.0, 0.0]; 12]);
         let sequence = Sequence { fps: 60.0, frames: (0..2 * CLIP_FRAMES * 2 + 50).map(pose).collect() };
         let trials = [Trial { path: PathBuf::from("001_01.bvh"), sequence }];
-        let out = clips(&trials);
+        let out = clips(&trials, CLIP_FRAMES);
         assert_eq!(out.len(), 2);
+        let with_tail = clips(&trials, 2);
+        assert_eq!(with_tail.len(), 3);
+        assert_eq!(with_tail[2].frames.len(), 25);
         assert_eq!(out[1].label, format!("001_01@{}", 2 * CLIP_FRAMES));
         assert_eq!(out[1].frames[0].points[0][0], (2 * CLIP_FRAMES) as f64);
         assert_eq!(out[1].frames[1].points[0][0], (2 * CLIP_FRAMES + 2) as f64);

@@ -73,6 +73,8 @@ enum Command {
         #[arg(long)]
         dir: PathBuf,
     },
+    /// Score a reconstruction (pose3d) against its truth (pose3d), e.g. the shipped example.
+    Compare { truth: PathBuf, reconstruction: PathBuf },
     /// Write the shipped example (subject 002's walk, orthographic, 2 px noise) and its truth.
     MakeExample {
         #[arg(long, default_value = "../shared/data")]
@@ -110,7 +112,8 @@ fn execute(command: Command) -> Result<(), EvalError> {
             let report = protocol::run(&load(&common)?, fixed, mlp_dir.as_deref())?;
             println!("{report}");
             if let Some(path) = output {
-                write_atomic(&path, |w| w.write_all(report.as_bytes())).map_err(|source| EvalError::Io { path, source })?;
+                let text = protocol::with_kept_notes(&report, std::fs::read_to_string(&path).ok().as_deref());
+                write_atomic(&path, |w| w.write_all(text.as_bytes())).map_err(|source| EvalError::Io { path, source })?;
             }
         }
         Command::Tune { common } => {
@@ -129,6 +132,17 @@ fn execute(command: Command) -> Result<(), EvalError> {
             for m in missing {
                 eprintln!("eval: no predictions file {m}");
             }
+        }
+        Command::Compare { truth, reconstruction } => {
+            let s = protocol::compare(&truth, &reconstruction)?;
+            println!(
+                "frames {}, MPJPE root {:.1} mm, PA-MPJPE {:.1} mm, sign accuracy {:.1}%, accel error {:.2} mm/frame²",
+                s.frames,
+                s.mean_mpjpe_root(),
+                s.mean_mpjpe_procrustes(),
+                100.0 * s.signs.accuracy(),
+                s.mean_accel()
+            );
         }
         Command::MakeExample { mocap, seed, out } => {
             let subjects = pointlight_eval::data::Subjects::load(&mocap, &mut |p, r| eprintln!("eval: skipped {}: {r}", p.display()))?;
