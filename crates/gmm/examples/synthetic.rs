@@ -6,7 +6,6 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
-use std::io::Write;
 
 const DIM: usize = 12;
 const CLUSTERS: usize = 50;
@@ -25,7 +24,7 @@ fn main() {
         }
     };
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut normal = move |rng: &mut ChaCha8Rng| -> f64 { StandardNormal.sample(rng) };
+    let normal = move |rng: &mut ChaCha8Rng| -> f64 { StandardNormal.sample(rng) };
     // Each cluster: mean in [-8, 8]^D, factor A = random matrix with log-uniform column scales,
     // so that samples mean + A z have covariance A Aᵀ (correlated and anisotropic).
     let weights: Vec<f64> = (0..CLUSTERS).map(|_| rng.gen_range(0.5..1.5)).collect();

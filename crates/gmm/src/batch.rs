@@ -3,6 +3,8 @@
 //! Rows are scored 16 at a time (one AVX-512 f32 vector per coordinate); per component the
 //! whitening walks only the lower triangle of L⁻¹ (D(D+1)/2 multiply-adds per row instead of D²),
 //! with every intermediate in registers, and the log-sum-exp uses the vectorisable `exp`.
+//! `mul_add` becomes one FMA instruction in the AVX2/AVX-512 builds (the baseline build, for CPUs
+//! without FMA, calls the slower software fma: correct, just not the fast path).
 
 use crate::simd::{exp_neg_f32, multiversion};
 use std::cell::RefCell;
@@ -22,7 +24,8 @@ pub(crate) struct Tables {
 }
 
 thread_local! {
-    /// Per-thread scratch (D × 16 transposed rows, K × 16 log terms), so scoring does not allocate.
+    /// Per-thread scratch (D × 16 transposed rows and the same minus one mean, K × 16 log terms),
+    /// so scoring does not allocate after the first call.
     static SCRATCH: RefCell<(Vec<f32>, Vec<f32>)> = const { RefCell::new((Vec::new(), Vec::new())) };
 }
 
@@ -58,7 +61,7 @@ impl Tables {
         SCRATCH.with(|cell| {
             let mut scratch = cell.borrow_mut();
             let (xt, terms) = &mut *scratch;
-            xt.resize(d * LANES, 0.0);
+            xt.resize(2 * d * LANES, 0.0);
             terms.resize(k * LANES, 0.0);
             score_all(self, xs, out, xt, terms);
         })
@@ -76,23 +79,29 @@ impl Tables {
             }
         }
         let tri = d * (d + 1) / 2;
+        let (x, xc) = xt.split_at_mut(d * LANES);
         for (c, term) in terms.chunks_exact_mut(LANES).enumerate() {
             let mu = &self.means[c * d..][..d];
             let li = &self.inverse_cholesky[c * tri..][..tri];
+            for p in 0..d {
+                for l in 0..LANES {
+                    xc[p * LANES + l] = x[p * LANES + l] - mu[p];
+                }
+            }
             let mut maha = [0.0f32; LANES];
             let mut offset = 0;
             for j in 0..d {
                 let mut z = [0.0f32; LANES];
                 for p in 0..=j {
                     let coef = li[offset + p];
-                    let x = &xt[p * LANES..][..LANES];
+                    let xp = &xc[p * LANES..][..LANES];
                     for l in 0..LANES {
-                        z[l] += coef * (x[l] - mu[p]);
+                        z[l] = coef.mul_add(xp[l], z[l]);
                     }
                 }
                 offset += j + 1;
                 for l in 0..LANES {
-                    maha[l] += z[l] * z[l];
+                    maha[l] = z[l].mul_add(z[l], maha[l]);
                 }
             }
             for l in 0..LANES {

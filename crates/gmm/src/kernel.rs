@@ -21,7 +21,8 @@ use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
 use std::sync::Mutex;
 
-/// Rows per chunk: Y (C × K·D f64 = 2.4 MB at K=50, D=12) stays in a core's L2 cache.
+/// Rows per chunk: Y is C × K·D f64 (2.4 MB at K=50, D=12, about a core's L2); 512 measured
+/// fastest next to 128, 256 and 1024.
 pub(crate) const CHUNK: usize = 512;
 
 /// Column stride of Y: C rows plus one cache line, so that the D columns a component's moments

@@ -1,4 +1,4 @@
-//! Initialisation: k-means++ seeding, optional Lloyd iterations, then a mixture from the hard
+//! Initialisation: greedy k-means++ seeding, optional Lloyd iterations, then a mixture from the hard
 //! assignment (weights = cluster shares, means and covariances of each cluster, plus the floor).
 //!
 //! All passes use the same fixed-block parallel scheme as the EM pass, so initialisation is as
@@ -81,58 +81,83 @@ pub(crate) fn initial_mixture(
     regularised_mixture(dim, &total.counts, means, covariances, reg_covar)
 }
 
-/// k-means++ seeding: each new centre drawn with probability ∝ squared distance to the nearest
-/// centre so far. Distances and their per-block sums are updated in parallel, drawn sequentially.
+/// Greedy k-means++ seeding (as scikit-learn): for each new centre, 2 + ⌊ln K⌋ candidates are
+/// drawn with probability ∝ squared distance to the nearest centre so far, and the one that
+/// lowers the total squared distance most is kept; plain k-means++ often seeds two centres in one
+/// cluster and none in another, a local optimum EM does not leave. Distances, per-block sums and
+/// candidate potentials are computed in parallel blocks and reduced in block order.
 fn plus_plus(data: &[f64], dim: usize, k: usize, rng: &mut ChaCha8Rng) -> Vec<f64> {
     let n = data.len() / dim;
     let rows = block_rows(n);
+    let blocks = block_count(n);
+    let trials = 2 + (k as f64).ln() as usize;
     let mut centres = Vec::with_capacity(k * dim);
     let first = rng.gen_range(0..n);
     centres.extend_from_slice(&data[first * dim..(first + 1) * dim]);
     let mut dist2 = vec![f64::INFINITY; n];
-    let mut block_sums = vec![0.0; block_count(n)];
+    let mut block_sums = vec![0.0; blocks];
+    let mut potentials = vec![vec![0.0; trials]; blocks];
     let workspaces = per_thread(|| ());
+    let sq = |x: &[f64], c: &[f64]| -> f64 { x.iter().zip(c).map(|(a, b)| (a - b) * (a - b)).sum() };
+    let mut newest = first;
     for _ in 1..k {
-        let newest = &centres[centres.len() - dim..];
+        // Fold the newest centre into the distances.
+        let centre = &data[newest * dim..(newest + 1) * dim];
         {
             let mut pairs: Vec<(&mut [f64], &mut f64)> = dist2.chunks_mut(rows).zip(block_sums.iter_mut()).collect();
             for_each_block(data, dim, &mut pairs, &workspaces, |block, _, (dist, sum)| {
                 for (x, dv) in block.chunks_exact(dim).zip(dist.iter_mut()) {
-                    let d: f64 = x.iter().zip(newest).map(|(a, b)| (a - b) * (a - b)).sum();
-                    *dv = dv.min(d);
+                    *dv = dv.min(sq(x, centre));
                 }
                 **sum = dist.iter().sum();
             });
         }
         let total: f64 = block_sums.iter().sum();
-        let chosen = if total > 0.0 {
-            let mut u = rng.gen::<f64>() * total;
-            let mut block = block_sums.len() - 1;
-            for (b, &s) in block_sums.iter().enumerate() {
-                if u < s {
-                    block = b;
-                    break;
-                }
-                u -= s;
-            }
-            let start = block * rows;
-            let slice = &dist2[start..(start + rows).min(n)];
-            let mut index = start + slice.len() - 1;
-            for (i, &dv) in slice.iter().enumerate() {
-                if u < dv {
-                    index = start + i;
-                    break;
-                }
-                u -= dv;
-            }
-            index
-        } else {
+        if !(total > 0.0) {
             // Every row coincides with a centre already: any row will do.
-            rng.gen_range(0..n)
-        };
-        centres.extend_from_slice(&data[chosen * dim..(chosen + 1) * dim]);
+            newest = rng.gen_range(0..n);
+            centres.extend_from_slice(&data[newest * dim..(newest + 1) * dim]);
+            continue;
+        }
+        let candidates: Vec<usize> = (0..trials).map(|_| draw(&dist2, &block_sums, rows, rng.gen::<f64>() * total)).collect();
+        {
+            let mut pairs: Vec<(&[f64], &mut Vec<f64>)> = dist2.chunks(rows).zip(potentials.iter_mut()).collect();
+            for_each_block(data, dim, &mut pairs, &workspaces, |block, _, (dist, pot)| {
+                for (t, &cand) in candidates.iter().enumerate() {
+                    let c = &data[cand * dim..(cand + 1) * dim];
+                    pot[t] = block.chunks_exact(dim).zip(dist.iter()).map(|(x, &dv)| dv.min(sq(x, c))).sum();
+                }
+            });
+        }
+        let best = (0..trials)
+            .map(|t| (potentials.iter().map(|p| p[t]).sum::<f64>(), t))
+            .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a })
+            .1;
+        newest = candidates[best];
+        centres.extend_from_slice(&data[newest * dim..(newest + 1) * dim]);
     }
     centres
+}
+
+/// The row whose cumulative squared distance first exceeds `u` (blocks first, then rows).
+fn draw(dist2: &[f64], block_sums: &[f64], rows: usize, mut u: f64) -> usize {
+    let mut block = block_sums.len() - 1;
+    for (b, &s) in block_sums.iter().enumerate() {
+        if u < s {
+            block = b;
+            break;
+        }
+        u -= s;
+    }
+    let start = block * rows;
+    let slice = &dist2[start..(start + rows).min(dist2.len())];
+    for (i, &dv) in slice.iter().enumerate() {
+        if u < dv {
+            return start + i;
+        }
+        u -= dv;
+    }
+    start + slice.len() - 1
 }
 
 /// Assigns each row to its nearest centre and accumulates per-cluster statistics (second moments
