@@ -137,17 +137,30 @@ fn step_kernel(prev: &[Row], a_t: &[[f32; UPPER_COUNT]], b: &[Row], unary: &[Row
 }
 
 #[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn step_avx512(prev: &[Row], a_t: &[[f32; UPPER_COUNT]], b: &[Row], unary: &[Row], out: &mut [Row]) {
+    step_kernel(prev, a_t, b, unary, out)
+}
+
+#[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn step_avx2(prev: &[Row], a_t: &[[f32; UPPER_COUNT]], b: &[Row], unary: &[Row], out: &mut [Row]) {
     step_kernel(prev, a_t, b, unary, out)
 }
 
-/// The step, compiled for AVX2 when the processor has it (same arithmetic, wider registers).
+/// The step, compiled for the widest vectors the processor has (same arithmetic, same results:
+/// adds and mins are exact per lane, whatever the width).
 fn step(prev: &[Row], a_t: &[[f32; UPPER_COUNT]], b: &[Row], unary: &[Row], out: &mut [Row]) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the processor supports AVX2, checked just above.
-        return unsafe { step_avx2(prev, a_t, b, unary, out) };
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the processor supports AVX-512F, checked just above.
+            return unsafe { step_avx512(prev, a_t, b, unary, out) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2, checked just above.
+            return unsafe { step_avx2(prev, a_t, b, unary, out) };
+        }
     }
     step_kernel(prev, a_t, b, unary, out)
 }
@@ -186,27 +199,29 @@ fn chunks(n: usize) -> impl DoubleEndedIterator<Item = std::ops::Range<usize>> {
 pub fn best_path(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64) -> Vec<Config> {
     check(frames, scores);
     let Some(first) = scores.first() else { return Vec::new() };
-    let mut costs: Vec<Vec<Row>> = Vec::with_capacity(frames.len());
-    let mut s0 = unary(first, alpha);
-    normalise(&mut s0);
-    costs.push(s0);
+    // S of every frame, contiguous: frame n is rows n * 64 .. (n + 1) * 64.
+    let mut costs: Vec<Row> = vec![[0.0; LOWER_COUNT]; UPPER_COUNT * frames.len()];
+    costs[..UPPER_COUNT].copy_from_slice(&unary(first, alpha));
+    normalise(&mut costs[..UPPER_COUNT]);
     for chunk in chunks(frames.len()) {
         let inputs: Vec<StepInput> = chunk
+            .clone()
             .into_par_iter()
             .map(|n| {
                 let (a_t, b) = Travel::new(&frames[n - 1], &frames[n]).tables();
                 StepInput { a_t, b, unary: unary(&scores[n], alpha) }
             })
             .collect();
-        for input in inputs {
-            let mut out = vec![[0.0f32; LOWER_COUNT]; UPPER_COUNT];
-            step(costs.last().expect("frame 0 is in"), &input.a_t, &input.b, &input.unary, &mut out);
-            normalise(&mut out);
-            costs.push(out);
+        for (n, input) in chunk.zip(inputs) {
+            let (done, rest) = costs.split_at_mut(n * UPPER_COUNT);
+            let out = &mut rest[..UPPER_COUNT];
+            step(&done[(n - 1) * UPPER_COUNT..], &input.a_t, &input.b, &input.unary, out);
+            normalise(out);
         }
     }
+    let frame_costs = |n: usize| costs[n * UPPER_COUNT..(n + 1) * UPPER_COUNT].as_flattened();
     // Backtrack: recompute each predecessor's argmin with the forward pass's exact arithmetic.
-    let mut state = argmin(costs[costs.len() - 1].as_flattened().iter().copied());
+    let mut state = argmin(frame_costs(frames.len() - 1).iter().copied());
     let mut path = vec![Config::from_index(state); frames.len()];
     for chunk in chunks(frames.len()).rev() {
         let travels: Vec<Travel> = chunk.clone().into_par_iter().map(|n| Travel::new(&frames[n - 1], &frames[n])).collect();
@@ -214,7 +229,7 @@ pub fn best_path(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64)
             let Config { upper: u, lower: l } = path[n];
             let a: [f32; UPPER_COUNT] = std::array::from_fn(|up| travel.upper(up, u));
             let b: Row = std::array::from_fn(|lp| travel.lower(lp, l));
-            let prev = costs[n - 1].as_flattened();
+            let prev = frame_costs(n - 1);
             state = argmin((0..CONFIG_COUNT).map(|i| (prev[i] + b[i % LOWER_COUNT]) + a[i / LOWER_COUNT]));
             path[n - 1] = Config::from_index(state);
         }
