@@ -324,8 +324,9 @@ fn ablations(protocol: &Protocol, clips: &[Clip], prior: &Prior, chosen: &Settin
             variants.push((format!("scale mode {}", mode_name(mode)), Settings { scale: ScaleOptions { mode, ..chosen.scale }, ..*chosen }));
         }
     }
+    // The per-frame mode takes each frame's maximum: it has no quantile to vary.
     for quantile in [0.9, 1.0] {
-        if quantile != chosen.scale.quantile {
+        if quantile != chosen.scale.quantile && chosen.scale.mode != ScaleMode::Frame {
             variants.push((format!("scale quantile {quantile}"), Settings { scale: ScaleOptions { quantile, ..chosen.scale }, ..*chosen }));
         }
     }
