@@ -30,6 +30,11 @@ timed() {
 
 echo "load average before: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
 timed ours-100k $bin/train-prior gmm --input $data/gmm-100k.csv --components $K --seed $SEED --tol $TOL --json
+# EM finds a local optimum that depends on the seed: other seeds, and three restarts, for the likelihood rows.
+for s in 1 2; do
+    timed ours-100k-seed$s $bin/train-prior gmm --input $data/gmm-100k.csv --components $K --seed $s --tol $TOL --json
+done
+timed ours-100k-ninit3 $bin/train-prior gmm --input $data/gmm-100k.csv --components $K --seed $SEED --tol $TOL --n-init 3 --json
 # scikit-learn's tol is absolute on the mean log-likelihood: ours is relative, so convert with our result.
 TOL_ABS=$(.venv/bin/python -c "import json; print($TOL * abs(json.load(open('$out/ours-100k.json'))['mean_log_likelihood']))")
 timed sklearn-100k env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python scripts/gmm_reference.py $data/gmm-100k.csv $K "$TOL_ABS" 200 $SEED

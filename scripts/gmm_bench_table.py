@@ -40,8 +40,13 @@ def main():
     print(f"| iterations (converged) | {ours['iterations']} ({ours['converged']}) | {skl['iterations']} ({skl['converged']}) | |")
     ll = lambda r: f"{r['mean_log_likelihood']:.5f}"
     print(f"| final mean log-likelihood | {ll(ours)} | {ll(skl)} | " + (f"{ll(lin)} |" if lin else "|"))
-    rel = (skl['mean_log_likelihood'] - ours['mean_log_likelihood']) / abs(skl['mean_log_likelihood'])
-    print(f"| ours worse than scikit-learn by | {100 * rel:.3f}% (negative: better) | | |")
+    rel = lambda r: 100 * (skl['mean_log_likelihood'] - r['mean_log_likelihood']) / abs(skl['mean_log_likelihood'])
+    print(f"| ours worse than scikit-learn by (negative: better) | {rel(ours):.3f}% | | |")
+    seeds = [load(out, f"ours-100k-seed{s}")[0] for s in (1, 2)]
+    print("| ours, seeds 1 and 2: mean log-likelihood (worse by) | "
+          + ", ".join(f"{ll(r)} ({rel(r):.2f}%)" for r in seeds) + " | | |")
+    three, _ = load(out, "ours-100k-ninit3")
+    print(f"| ours, n_init 3: fit wall s, mean log-likelihood (worse by) | {three['seconds']:.2f}, {ll(three)} ({rel(three):.3f}%) | | |")
     print()
     data_mb = big["samples"] * big["dim"] * 8 / 2**20
     print(f"| 4,000,000 × 12, K = 50, {big['threads']} threads | value |")

@@ -1,8 +1,8 @@
 //! Single-precision batch scorer behind `GaussianMixture::log_density_batch`.
 //!
 //! Rows are scored 16 at a time (one AVX-512 f32 vector per coordinate); per component the
-//! whitening walks only the lower triangle of L⁻¹ (D(D+1)/2 multiply-adds per row instead of D²),
-//! with every intermediate in registers, and the log-sum-exp uses the vectorisable `exp`.
+//! whitening walks only the lower triangle of L⁻¹ (D(D+1)/2 multiply-adds per row instead of D²)
+//! on L1-resident scratch, and the log-sum-exp uses the vectorisable `exp`.
 //! `mul_add` becomes one FMA instruction in the AVX2/AVX-512 builds (the baseline build, for CPUs
 //! without FMA, calls the slower software fma: correct, just not the fast path).
 
@@ -18,13 +18,14 @@ pub(crate) struct Tables {
     centre: Vec<f64>,
     /// K × D, means minus `centre`.
     means: Vec<f32>,
-    /// K × D(D+1)/2: rows of L⁻¹'s lower triangle, packed.
+    /// K × D(D+1)/2: columns of L⁻¹'s lower triangle, packed (column p holds rows p..D).
     inverse_cholesky: Vec<f32>,
     log_norm: Vec<f32>,
 }
 
 thread_local! {
-    /// Per-thread scratch (D × 16 transposed rows and the same minus one mean, K × 16 log terms),
+    /// Per-thread scratch (D × 16 transposed rows, the same minus one mean, their whitened
+    /// values; K × 16 log terms),
     /// so scoring does not allocate after the first call.
     static SCRATCH: RefCell<(Vec<f32>, Vec<f32>)> = const { RefCell::new((Vec::new(), Vec::new())) };
 }
@@ -41,8 +42,8 @@ impl Tables {
         let means32 = (0..k * dim).map(|i| (means[i] - centre[i % dim]) as f32).collect();
         let mut packed = Vec::with_capacity(k * dim * (dim + 1) / 2);
         for c in 0..k {
-            for j in 0..dim {
-                for p in 0..=j {
+            for p in 0..dim {
+                for j in p..dim {
                     packed.push(inverse_cholesky[c * dim * dim + j * dim + p] as f32);
                 }
             }
@@ -61,7 +62,7 @@ impl Tables {
         SCRATCH.with(|cell| {
             let mut scratch = cell.borrow_mut();
             let (xt, terms) = &mut *scratch;
-            xt.resize(2 * d * LANES, 0.0);
+            xt.resize(3 * d * LANES, 0.0);
             terms.resize(k * LANES, 0.0);
             score_all(self, xs, out, xt, terms);
         })
@@ -79,7 +80,8 @@ impl Tables {
             }
         }
         let tri = d * (d + 1) / 2;
-        let (x, xc) = xt.split_at_mut(d * LANES);
+        let (x, rest) = xt.split_at_mut(d * LANES);
+        let (xc, z) = rest.split_at_mut(d * LANES);
         for (c, term) in terms.chunks_exact_mut(LANES).enumerate() {
             let mu = &self.means[c * d..][..d];
             let li = &self.inverse_cholesky[c * tri..][..tri];
@@ -88,20 +90,25 @@ impl Tables {
                     xc[p * LANES + l] = x[p * LANES + l] - mu[p];
                 }
             }
-            let mut maha = [0.0f32; LANES];
+            // z = L⁻¹ xc column by column: the D accumulators are independent, so the FMAs
+            // pipeline instead of waiting on one another (row by row was latency-bound).
+            z.fill(0.0);
             let mut offset = 0;
-            for j in 0..d {
-                let mut z = [0.0f32; LANES];
-                for p in 0..=j {
-                    let coef = li[offset + p];
-                    let xp = &xc[p * LANES..][..LANES];
+            for p in 0..d {
+                let xp = &xc[p * LANES..][..LANES];
+                for j in p..d {
+                    let coef = li[offset + j - p];
+                    let zj = &mut z[j * LANES..][..LANES];
                     for l in 0..LANES {
-                        z[l] = coef.mul_add(xp[l], z[l]);
+                        zj[l] = coef.mul_add(xp[l], zj[l]);
                     }
                 }
-                offset += j + 1;
+                offset += d - p;
+            }
+            let mut maha = [0.0f32; LANES];
+            for zj in z.chunks_exact(LANES) {
                 for l in 0..LANES {
-                    maha[l] = z[l].mul_add(z[l], maha[l]);
+                    maha[l] = zj[l].mul_add(zj[l], maha[l]);
                 }
             }
             for l in 0..LANES {
