@@ -37,22 +37,17 @@ struct Travel {
 
 impl Travel {
     fn new(prev: &FrameCandidates, cur: &FrameCandidates) -> Travel {
-        let d = |a: Point3, b: Point3| distance(a, b);
         let mut t = Travel { upper_left: [[0.0; 16]; 16], upper_right: [[0.0; 16]; 16], lower_left: [[0.0; 8]; 8], lower_right: [[0.0; 8]; 8] };
-        // Joint tables are indexed by their chain keys (see `config::upper_key`): shoulders by
-        // key & 3, elbows by key & 7, wrists by the whole 4-bit key.
         for a in 0..16 {
             for b in 0..16 {
-                let shoulders = d(prev.upper[0][a & 3], cur.upper[0][b & 3]) + d(prev.upper[1][a & 3], cur.upper[1][b & 3]);
-                t.upper_left[a][b] = shoulders + d(prev.upper[2][a & 7], cur.upper[2][b & 7]) + d(prev.upper[4][a], cur.upper[4][b]);
-                t.upper_right[a][b] = d(prev.upper[3][a & 7], cur.upper[3][b & 7]) + d(prev.upper[5][a], cur.upper[5][b]);
+                t.upper_left[a][b] = upper_left(prev, cur, a, b);
+                t.upper_right[a][b] = upper_right(prev, cur, a, b);
             }
         }
         for a in 0..8 {
             for b in 0..8 {
-                let hips = d(prev.lower[0][a & 1], cur.lower[0][b & 1]) + d(prev.lower[1][a & 1], cur.lower[1][b & 1]);
-                t.lower_left[a][b] = hips + d(prev.lower[2][a & 3], cur.lower[2][b & 3]) + d(prev.lower[4][a], cur.lower[4][b]);
-                t.lower_right[a][b] = d(prev.lower[3][a & 3], cur.lower[3][b & 3]) + d(prev.lower[5][a], cur.lower[5][b]);
+                t.lower_left[a][b] = lower_left(prev, cur, a, b);
+                t.lower_right[a][b] = lower_right(prev, cur, a, b);
             }
         }
         t
@@ -76,6 +71,50 @@ impl Travel {
         let b = (0..LOWER_COUNT).map(|lp| std::array::from_fn(|l| self.lower(lp, l))).collect();
         (a_t, b)
     }
+}
+
+// Joint tables are indexed by their chain keys (see `config::upper_key`): shoulders by key & 3,
+// elbows by key & 7, wrists by the whole 4-bit key; hips by key & 1, knees by key & 3, ankles by
+// the whole 3-bit key. Forward pass and backtracking both go through these, so that their f32
+// costs are bit-identical.
+
+/// Both shoulders, the left elbow and the left wrist, between chain keys `a` (previous) and `b`.
+#[inline]
+fn upper_left(prev: &FrameCandidates, cur: &FrameCandidates, a: usize, b: usize) -> f64 {
+    let (p, c) = (&prev.upper, &cur.upper);
+    distance(p[0][a & 3], c[0][b & 3]) + distance(p[1][a & 3], c[1][b & 3]) + distance(p[2][a & 7], c[2][b & 7]) + distance(p[4][a], c[4][b])
+}
+
+/// The right elbow and wrist.
+#[inline]
+fn upper_right(prev: &FrameCandidates, cur: &FrameCandidates, a: usize, b: usize) -> f64 {
+    let (p, c) = (&prev.upper, &cur.upper);
+    distance(p[3][a & 7], c[3][b & 7]) + distance(p[5][a], c[5][b])
+}
+
+/// Both hips, the left knee and the left ankle.
+#[inline]
+fn lower_left(prev: &FrameCandidates, cur: &FrameCandidates, a: usize, b: usize) -> f64 {
+    let (p, c) = (&prev.lower, &cur.lower);
+    distance(p[0][a & 1], c[0][b & 1]) + distance(p[1][a & 1], c[1][b & 1]) + distance(p[2][a & 3], c[2][b & 3]) + distance(p[4][a], c[4][b])
+}
+
+/// The right knee and ankle.
+#[inline]
+fn lower_right(prev: &FrameCandidates, cur: &FrameCandidates, a: usize, b: usize) -> f64 {
+    let (p, c) = (&prev.lower, &cur.lower);
+    distance(p[3][a & 3], c[3][b & 3]) + distance(p[5][a], c[5][b])
+}
+
+/// A(u', u) for every u' and B(l', l) for every l' (one column of each), for backtracking.
+fn travel_columns(prev: &FrameCandidates, cur: &FrameCandidates, u: usize, l: usize) -> ([f32; UPPER_COUNT], Row) {
+    let a = std::array::from_fn(|up| {
+        (upper_left(prev, cur, upper_key(4, up), upper_key(4, u)) + upper_right(prev, cur, upper_key(5, up), upper_key(5, u))) as f32
+    });
+    let b = std::array::from_fn(|lp| {
+        (lower_left(prev, cur, lower_key(4, lp), lower_key(4, l)) + lower_right(prev, cur, lower_key(5, lp), lower_key(5, l))) as f32
+    });
+    (a, b)
 }
 
 /// Travel between two root-relative poses: the summed distance of their 12 joints.
@@ -108,11 +147,10 @@ fn normalise(s: &mut [Row]) {
 
 #[inline(always)]
 fn min_plus_into(acc: &mut Row, row: &Row, add: f32) {
+    // A select, not a conditional store, so that it compiles to vector min instructions.
     for (a, r) in acc.iter_mut().zip(row) {
         let v = r + add;
-        if v < *a {
-            *a = v;
-        }
+        *a = if v < *a { v } else { *a };
     }
 }
 
@@ -191,7 +229,7 @@ struct StepInput {
 }
 
 /// The chunks of frame numbers 1..n, in order.
-fn chunks(n: usize) -> impl DoubleEndedIterator<Item = std::ops::Range<usize>> {
+fn chunks(n: usize) -> impl Iterator<Item = std::ops::Range<usize>> {
     (1..n).step_by(CHUNK).map(move |start| start..(start + CHUNK).min(n))
 }
 
@@ -223,16 +261,12 @@ pub fn best_path(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64)
     // Backtrack: recompute each predecessor's argmin with the forward pass's exact arithmetic.
     let mut state = argmin(frame_costs(frames.len() - 1).iter().copied());
     let mut path = vec![Config::from_index(state); frames.len()];
-    for chunk in chunks(frames.len()).rev() {
-        let travels: Vec<Travel> = chunk.clone().into_par_iter().map(|n| Travel::new(&frames[n - 1], &frames[n])).collect();
-        for (n, travel) in chunk.zip(&travels).rev() {
-            let Config { upper: u, lower: l } = path[n];
-            let a: [f32; UPPER_COUNT] = std::array::from_fn(|up| travel.upper(up, u));
-            let b: Row = std::array::from_fn(|lp| travel.lower(lp, l));
-            let prev = frame_costs(n - 1);
-            state = argmin((0..CONFIG_COUNT).map(|i| (prev[i] + b[i % LOWER_COUNT]) + a[i / LOWER_COUNT]));
-            path[n - 1] = Config::from_index(state);
-        }
+    for n in (1..frames.len()).rev() {
+        let Config { upper: u, lower: l } = path[n];
+        let (a, b) = travel_columns(&frames[n - 1], &frames[n], u, l);
+        let prev = frame_costs(n - 1);
+        state = argmin((0..CONFIG_COUNT).map(|i| (prev[i] + b[i % LOWER_COUNT]) + a[i / LOWER_COUNT]));
+        path[n - 1] = Config::from_index(state);
     }
     path
 }
