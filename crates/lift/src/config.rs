@@ -42,11 +42,6 @@ pub const UPPER_JOINTS: [Joint; 6] =
 pub const LOWER_JOINTS: [Joint; 6] =
     [Joint::LeftHip, Joint::RightHip, Joint::LeftKnee, Joint::RightKnee, Joint::LeftAnkle, Joint::RightAnkle];
 
-/// Number of sign bits an upper joint's position depends on (its table has `1 << n` rows).
-pub const UPPER_KEY_BITS: [u32; 6] = [2, 2, 3, 3, 4, 4];
-/// Same for the lower joints.
-pub const LOWER_KEY_BITS: [u32; 6] = [1, 1, 2, 2, 3, 3];
-
 /// Index into upper joint `j`'s table: its chain's bits, torso first.
 #[inline]
 pub fn upper_key(j: usize, u: usize) -> usize {
@@ -135,6 +130,10 @@ mod tests {
         assert_eq!(Config { upper: 0, lower: 0 }.signs(), [1; SEGMENT_COUNT]);
         assert_eq!(Config { upper: 1, lower: 0 }.signs()[Segment::Torso.index()], -1);
     }
+
+    /// Sign bits each joint's position depends on (its table has `1 << n` rows).
+    const UPPER_KEY_BITS: [u32; 6] = [2, 2, 3, 3, 4, 4];
+    const LOWER_KEY_BITS: [u32; 6] = [1, 1, 2, 2, 3, 3];
 
     /// Brute force: a joint's key must carry exactly the bits of the segments on its chain to the root.
     #[test]
