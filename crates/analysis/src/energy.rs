@@ -8,7 +8,7 @@
 
 use crate::coordination::Limb;
 use crate::kinematics::Kinematics;
-use crate::vec3::{cross, dot, lerp, norm, sub};
+use pointlight_skeleton::vec3::{cross, dot, lerp, norm, sub};
 use pointlight_skeleton::{Joint, JOINT_COUNT};
 use serde::Serialize;
 

@@ -1,7 +1,7 @@
 //! Per-frame joint kinematics (smoothed position, velocity, acceleration) and flexion angles.
 
 use crate::savgol::{SavGol, SavGolError};
-use crate::vec3::{norm, sub};
+use pointlight_skeleton::vec3::{norm, sub};
 use pointlight_skeleton::{Joint, Point3, Sequence, JOINT_COUNT};
 
 /// The flexion angles reported: 0° with the limb straight, growing as it bends.
@@ -108,8 +108,8 @@ impl Kinematics {
 /// The angle between the proximal and the distal segment directions, in degrees: 0 when the
 /// limb is straight. atan2 of |cross| and dot stays accurate near 0° and 180°, unlike acos.
 pub fn flexion_degrees(upper: Point3, lower: Point3) -> f64 {
-    let cross = crate::vec3::cross(upper, lower);
-    let dot = crate::vec3::dot(upper, lower);
+    let cross = pointlight_skeleton::vec3::cross(upper, lower);
+    let dot = pointlight_skeleton::vec3::dot(upper, lower);
     norm(cross).atan2(dot).to_degrees()
 }
 
@@ -147,7 +147,7 @@ mod tests {
             let a = k.accelerations[i];
             assert!((norm(a) - omega * omega * radius).abs() < 2e-2 * omega * omega * radius, "|a| at frame {f}: {}", norm(a));
             let to_centre = sub(centre, k.positions[i]);
-            let cos = crate::vec3::dot(a, to_centre) / (norm(a) * norm(to_centre));
+            let cos = pointlight_skeleton::vec3::dot(a, to_centre) / (norm(a) * norm(to_centre));
             assert!(cos > 0.9999, "acceleration points to the centre at frame {f}: cos {cos}");
             assert!(k.speeds[f * JOINT_COUNT + Joint::LeftWrist.index()] < 1e-12, "still joints stay still");
         }

@@ -14,7 +14,6 @@ pub mod report;
 pub mod savgol;
 pub mod summary;
 mod svg;
-mod vec3;
 
 pub use coordination::{Coordination, Limb};
 pub use energy::Energetics;

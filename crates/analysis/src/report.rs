@@ -2,7 +2,7 @@
 //! energy JSON, and the self-contained HTML page. Every file is written atomically.
 
 use crate::kinematics::{Angle, Kinematics};
-use crate::vec3::norm;
+use pointlight_skeleton::vec3::norm;
 use crate::Analysis;
 use pointlight_skeleton::{write_atomic, Joint, JOINT_COUNT};
 use serde_json::{json, Map, Value};

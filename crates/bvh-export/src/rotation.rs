@@ -1,5 +1,6 @@
 //! 3×3 rotations, orthonormal frames and the ZXY Euler angles that BVH channels carry.
 
+use pointlight_skeleton::vec3::{cross, dot, normalized, scale, sub};
 use pointlight_skeleton::Point3;
 
 /// A rotation matrix, row-major: `m[row][col]`, acting on column vectors.
@@ -33,36 +34,6 @@ pub fn apply(a: &Mat3, v: Point3) -> Point3 {
         a[1][0] * v[0] + a[1][1] * v[1] + a[1][2] * v[2],
         a[2][0] * v[0] + a[2][1] * v[1] + a[2][2] * v[2],
     ]
-}
-
-pub fn add(a: Point3, b: Point3) -> Point3 {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-
-pub fn sub(a: Point3, b: Point3) -> Point3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-pub fn scale(a: Point3, s: f64) -> Point3 {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-
-pub fn dot(a: Point3, b: Point3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-pub fn cross(a: Point3, b: Point3) -> Point3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
-pub fn norm(a: Point3) -> f64 {
-    dot(a, a).sqrt()
-}
-
-/// `a / |a|`, or `None` when `a` is too short to have a direction.
-pub fn normalized(a: Point3) -> Option<Point3> {
-    let n = norm(a);
-    (n > 1e-12).then(|| scale(a, 1.0 / n))
 }
 
 /// The part of `v` orthogonal to the unit vector `axis`.
@@ -145,6 +116,7 @@ fn distance(a: EulerZxy, b: EulerZxy) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use pointlight_skeleton::vec3::norm;
 
     fn max_diff(a: &Mat3, b: &Mat3) -> f64 {
         (0..9).map(|i| (a[i / 3][i % 3] - b[i / 3][i % 3]).abs()).fold(0.0, f64::max)

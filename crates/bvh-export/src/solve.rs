@@ -13,9 +13,8 @@
 //! the sign it had before: twists never flip. Euler angles are then unwrapped frame to frame.
 
 use crate::rig::{RestPose, CHEST, HIPS, RIG, RIG_JOINT_COUNT, SPINE};
-use crate::rotation::{
-    self, add, apply, cross, dot, frame, mul, normalized, reject, scale, sub, transpose, EulerZxy, Mat3,
-};
+use crate::rotation::{self, apply, frame, mul, reject, transpose, EulerZxy, Mat3};
+use pointlight_skeleton::vec3::{add, cross, dot, norm, normalized, scale, sub};
 use pointlight_skeleton::{Joint, Point3, Pose, Segment, Sequence, JOINT_COUNT};
 
 /// Rotations and root translations for every frame of a sequence, on a fixed rest pose.
@@ -145,7 +144,7 @@ fn global_orientations(
         let base = if parent == HIPS { pose.mid_hip() } else { add(pose.mid_hip(), apply(&global[SPINE], offsets[CHEST])) };
         let a = add(base, apply(&global[parent], offsets[limb.upper]));
         let upper = direction(a, b, RIG[limb.upper].name)?;
-        let elbow_or_knee = add(a, scale(upper, rotation::norm(offsets[limb.lower])));
+        let elbow_or_knee = add(a, scale(upper, norm(offsets[limb.lower])));
         let lower = direction(elbow_or_knee, c, RIG[limb.lower].name)?;
         let fallback = carried.unwrap_or_else(|| apply(&global[parent], limb.rest_hinge));
         let hinge = hinge_axis(upper, lower, fallback)
@@ -166,7 +165,7 @@ fn global_orientations(
 fn hinge_axis(upper: Point3, lower: Point3, previous: Point3) -> Option<Point3> {
     let carried = normalized(reject(previous, upper))?;
     let bend = cross(upper, lower);
-    let sin = rotation::norm(bend);
+    let sin = norm(bend);
     if sin <= STRAIGHT_SIN {
         return Some(carried);
     }
@@ -217,7 +216,7 @@ impl Animation {
             let positions = self.forward_kinematics(f);
             for (rig_joint, position) in RIG.iter().zip(positions) {
                 let pointlight_skeleton::Endpoint::Joint(joint) = rig_joint.at else { continue };
-                let d = rotation::norm(sub(position, pose.joint(joint)));
+                let d = norm(sub(position, pose.joint(joint)));
                 per_joint_max[joint.index()] = per_joint_max[joint.index()].max(d);
                 if d > max {
                     max = d;

@@ -18,6 +18,7 @@
 //! fingerprint below are bit-identical on every platform, and mirroring relates features exactly.
 
 use pointlight_skeleton::{Point3, Pose, Segment, JOINT_COUNT};
+use pointlight_skeleton::vec3::{cross, dot, unit};
 use sha2::{Digest, Sha256};
 
 /// Names the feature definition; stored in the model file and checked on load.
@@ -133,19 +134,6 @@ fn fingerprint_of(features: &dyn Fn(&Pose) -> Vec<f64>) -> [u8; 32] {
         }
     }
     hasher.finalize().into()
-}
-
-fn dot(a: Point3, b: Point3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross(a: Point3, b: Point3) -> Point3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
-fn unit(v: Point3) -> Point3 {
-    let n = dot(v, v).sqrt();
-    [v[0] / n, v[1] / n, v[2] / n]
 }
 
 #[cfg(test)]

@@ -8,6 +8,7 @@ mod fsutil;
 mod joints;
 mod pose;
 pub mod pose3d;
+pub mod vec3;
 
 pub use fsutil::write_atomic;
 pub use joints::{Endpoint, Joint, Segment, JOINT_COUNT, SEGMENT_COUNT};

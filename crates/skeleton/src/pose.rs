@@ -1,6 +1,7 @@
 //! Poses (12 points in metres) and sequences of them.
 
 use crate::joints::{Endpoint, Joint, Segment, JOINT_COUNT};
+use crate::vec3::{midpoint, norm, sub};
 
 /// A point or vector in metres.
 pub type Point3 = [f64; 3];
@@ -76,18 +77,6 @@ impl Pose {
 pub struct Sequence {
     pub fps: f64,
     pub frames: Vec<Pose>,
-}
-
-fn midpoint(a: Point3, b: Point3) -> Point3 {
-    [(a[0] + b[0]) * 0.5, (a[1] + b[1]) * 0.5, (a[2] + b[2]) * 0.5]
-}
-
-fn sub(a: Point3, b: Point3) -> Point3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn norm(v: Point3) -> f64 {
-    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
 
 #[cfg(test)]
