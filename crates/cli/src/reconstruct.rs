@@ -3,8 +3,8 @@
 use crate::Failure;
 use clap::ValueEnum;
 use pointlight_lift::{
-    pose2d, BoneLengths, Camera, Options, ScaleMode, ScaleOptions, Search, DEFAULT_ALPHA, DEFAULT_SCALE_QUANTILE,
-    DEFAULT_SCALE_WINDOW,
+    pose2d, BoneLengths, Camera, Options, ScaleMode, ScaleOptions, ScaleSegments, Search, DEFAULT_ALPHA,
+    DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, DEFAULT_SMOOTHING,
 };
 use pointlight_prior::Prior;
 use std::path::PathBuf;
@@ -42,15 +42,24 @@ pub struct Args {
     /// Shorthand for --scale frame.
     #[arg(long, conflicts_with = "scale")]
     pub per_frame_scale: bool,
-    /// Image scale estimate: one per sequence, one per frame, or per frame then smoothed.
+    /// Image scale estimate: one per sequence, one per frame, or per frame then smoothed
+    /// [default: the library's, see the lift README].
     #[arg(long, value_enum)]
     pub scale: Option<ScaleArg>,
+    /// Segments whose image lengths bound the scale: all, the limbs and hips, or the limbs only
+    /// [default: the library's].
+    #[arg(long, value_enum)]
+    pub scale_segments: Option<SegmentsArg>,
     /// Quantile of the feasible scales taken as the scale (1 = the largest).
     #[arg(long, default_value_t = DEFAULT_SCALE_QUANTILE)]
     pub scale_quantile: f64,
     /// Window in frames of --scale smooth.
     #[arg(long, default_value_t = DEFAULT_SCALE_WINDOW)]
     pub scale_window: usize,
+    /// Standard deviation in frames of the temporal smoothing of the clicks before lifting (sequence
+    /// search only; 0 = none).
+    #[arg(long, value_name = "FRAMES", default_value_t = DEFAULT_SMOOTHING)]
+    pub smoothing: f64,
     /// Focal length in pixels: use a pinhole camera instead of orthographic projection.
     #[arg(long, value_name = "PX")]
     pub focal: Option<f64>,
@@ -64,6 +73,13 @@ pub enum ScaleArg {
     Sequence,
     Frame,
     Smooth,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum SegmentsArg {
+    All,
+    Rigid,
+    Limbs,
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {
@@ -83,16 +99,25 @@ pub fn run(args: Args) -> Result<(), Failure> {
     if args.top_k > pointlight_lift::config::CONFIG_COUNT {
         return Err(Failure::input(format!("--top-k must be at most {}", pointlight_lift::config::CONFIG_COUNT)));
     }
+    let defaults = ScaleOptions::default();
     let mode = match (args.per_frame_scale, args.scale) {
         (true, _) | (_, Some(ScaleArg::Frame)) => ScaleMode::Frame,
         (_, Some(ScaleArg::Smooth)) => ScaleMode::Smooth,
-        _ => ScaleMode::Sequence,
+        (_, Some(ScaleArg::Sequence)) => ScaleMode::Sequence,
+        (false, None) => defaults.mode,
+    };
+    let segments = match args.scale_segments {
+        Some(SegmentsArg::All) => ScaleSegments::All,
+        Some(SegmentsArg::Rigid) => ScaleSegments::Rigid,
+        Some(SegmentsArg::Limbs) => ScaleSegments::Limbs,
+        None => defaults.segments,
     };
     let options = Options {
         camera: args.focal.map_or(Camera::Orthographic, |focal| Camera::Pinhole { focal }),
-        scale: ScaleOptions { mode, quantile: args.scale_quantile, window: args.scale_window },
+        scale: ScaleOptions { mode, quantile: args.scale_quantile, window: args.scale_window, segments },
         alpha: args.alpha,
         search: if args.single { Search::Single } else { Search::Sequence },
+        smoothing: args.smoothing,
         top_k: args.top_k,
     };
     let annotations = pose2d::Document::read(&args.annotations).map_err(Failure::input)?;

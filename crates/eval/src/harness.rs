@@ -9,8 +9,8 @@ use crate::metrics::{acceleration_error, mpjpe_procrustes, mpjpe_root, SignTally
 use pointlight_lift::config::CONFIG_COUNT;
 use pointlight_lift::sequence::best_path;
 use pointlight_lift::{
-    estimate_scales, pose2d, reconstruct, BoneLengths, Config, FactoredPrior, FrameCandidates, FrameScores, LiftError,
-    Options, Projection, ScaleOptions, Search,
+    estimate_scales, pose2d, reconstruct, smooth_tracks, BoneLengths, Config, FactoredPrior, FrameCandidates, FrameScores,
+    LiftError, Options, Projection, ScaleOptions, Search,
 };
 use pointlight_skeleton::{Pose, Segment, SEGMENT_COUNT};
 use rand::SeedableRng;
@@ -166,7 +166,8 @@ pub enum Method {
     /// `pointlight-lift`, each frame alone or the DP over the clip.
     Lift(Search),
     /// The best of the 2048 candidates of each frame, judged against the truth: a lower bound.
-    Oracle,
+    /// `smoothed`: lifted from the sequence mode's smoothed tracks (its fair bound), else from the raw clicks.
+    Oracle { smoothed: bool },
     /// Every joint in the image plane (the candidates' x, y with z = 0).
     ZeroDepth,
 }
@@ -176,17 +177,20 @@ impl Method {
         match self {
             Method::Lift(Search::Single) => "pointlight, single frame",
             Method::Lift(Search::Sequence) => "pointlight, sequence (DP)",
-            Method::Oracle => "oracle (best of 2048)",
+            Method::Oracle { smoothed: true } => "oracle (best of 2048)",
+            Method::Oracle { smoothed: false } => "oracle, raw clicks",
             Method::ZeroDepth => "all depths zero",
         }
     }
 }
 
-/// The lifting settings under evaluation (α, scale estimation).
+/// The lifting settings under evaluation (α, scale estimation, track smoothing).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Settings {
     pub alpha: f64,
     pub scale: ScaleOptions,
+    /// σ in frames of lift's track smoothing (sequence mode), 0 = none.
+    pub smoothing: f64,
 }
 
 /// Predicted poses (camera frame) for every frame of `view`.
@@ -200,23 +204,31 @@ pub fn predict(
 ) -> Result<Vec<Pose>, LiftError> {
     let annotations = view.annotations();
     if let (Method::Lift(search), ScaleSource::Estimated) = (method, scale) {
-        let options =
-            Options { camera: view.camera.lift_camera(), scale: settings.scale, alpha: settings.alpha, search, top_k: 0 };
+        let options = Options {
+            camera: view.camera.lift_camera(),
+            scale: settings.scale,
+            alpha: settings.alpha,
+            search,
+            smoothing: settings.smoothing,
+            top_k: 0,
+        };
         let result = reconstruct(&annotations, prior, lengths, &options)?;
         return Ok(result.frames.into_iter().map(|f| f.chosen.pose).collect());
     }
-    // Otherwise lift's own pieces: its scale estimate (or the true scale), candidate generator,
-    // per-frame scores and DP.
+    // Otherwise lift's own pieces: its track smoothing, its scale estimate (or the true scale),
+    // candidate generator, per-frame scores and DP.
+    let numbers: Vec<u64> = (0..view.clicks.len() as u64).collect();
+    let clicks = match method {
+        Method::Lift(Search::Sequence) | Method::Oracle { smoothed: true } => smooth_tracks(&view.clicks, &numbers, settings.smoothing)?,
+        _ => view.clicks.clone(),
+    };
     let scales = match scale {
-        ScaleSource::Estimated => {
-            let numbers: Vec<u64> = (0..view.clicks.len() as u64).collect();
-            estimate_scales(&view.clicks, &numbers, lengths, &settings.scale)?
-        }
+        ScaleSource::Estimated => estimate_scales(&clicks, &numbers, lengths, &settings.scale)?,
         ScaleSource::True => view.true_scales.clone(),
     };
-    let projection = Projection::new(view.camera.lift_camera(), annotations.image_size, &view.clicks);
+    let projection = Projection::new(view.camera.lift_camera(), annotations.image_size, &clicks);
     let frames: Vec<FrameCandidates> =
-        view.clicks.iter().zip(&scales).map(|(clicks, s)| FrameCandidates::new(clicks, &projection, *s, lengths)).collect();
+        clicks.iter().zip(&scales).map(|(clicks, s)| FrameCandidates::new(clicks, &projection, *s, lengths)).collect();
     let configs: Vec<Config> = match method {
         Method::Lift(search) => {
             let scores: Vec<FrameScores> = frames.iter().map(|f| FrameScores::new(prior, f)).collect();
@@ -225,7 +237,7 @@ pub fn predict(
                 Search::Single => scores.iter().map(|s| s.best().0).collect(),
             }
         }
-        Method::Oracle => frames
+        Method::Oracle { .. } => frames
             .iter()
             .zip(&view.truth)
             .map(|(f, truth)| {
@@ -344,6 +356,7 @@ fn total(scores: &[Score]) -> Score {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use pointlight_lift::{ScaleMode, ScaleSegments};
 
     struct Flat;
 
@@ -401,7 +414,8 @@ mod tests {
     }
 
     fn settings() -> Settings {
-        Settings { alpha: 0.05, scale: ScaleOptions { quantile: 1.0, ..ScaleOptions::default() } }
+        let scale = ScaleOptions { mode: ScaleMode::Sequence, quantile: 1.0, segments: ScaleSegments::All, ..ScaleOptions::default() };
+        Settings { alpha: 0.05, scale, smoothing: 0.0 }
     }
 
     #[test]
@@ -433,7 +447,7 @@ mod tests {
             true_scales: vec![300.0; c.frames.len()],
         }];
         let mean = views[0].true_lengths();
-        let oracle = evaluate(&views, Method::Oracle, LengthSource::True, ScaleSource::Estimated, &mean, &Flat, &settings()).unwrap();
+        let oracle = evaluate(&views, Method::Oracle { smoothed: true }, LengthSource::True, ScaleSource::Estimated, &mean, &Flat, &settings()).unwrap();
         assert!(oracle.mean_mpjpe_root() < 1e-3, "oracle {} mm", oracle.mean_mpjpe_root());
         for method in [Method::ZeroDepth, Method::Lift(Search::Single), Method::Lift(Search::Sequence)] {
             let s = evaluate(&views, method, LengthSource::True, ScaleSource::Estimated, &mean, &Flat, &settings()).unwrap();

@@ -6,7 +6,7 @@ use crate::data::{clips, Clip, DataError, Subjects, CLIP_FPS, CLIP_FRAMES};
 use crate::exchange::{read_predictions, write_pairs, ExchangeError};
 use crate::harness::{evaluate, make_views, score_predictions, CameraKind, LengthSource, Method, ScaleSource, Settings, View};
 use crate::report::{markdown, Row};
-use pointlight_lift::{pose2d, LiftError, ScaleMode, ScaleOptions, Search, DEFAULT_SCALE_WINDOW};
+use pointlight_lift::{pose2d, LiftError, ScaleMode, ScaleOptions, ScaleSegments, Search, DEFAULT_SCALE_WINDOW};
 use pointlight_prior::{train, Prior, TrainError, TrainParams};
 use pointlight_skeleton::{pose3d, write_atomic, Sequence};
 use rand::SeedableRng;
@@ -28,10 +28,21 @@ pub const DEFAULT_SEED: u64 = 2026;
 /// `--quick`: at most this many clips per evaluated subject.
 const QUICK_CLIPS: usize = 6;
 
-/// α values and scale quantiles searched on the validation subject.
-pub const ALPHA_GRID: [f64; 7] = [0.0, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5];
-pub const QUANTILE_GRID: [f64; 5] = [0.8, 0.9, 0.95, 0.99, 1.0];
+/// Values searched on the validation subject, one setting at a time (see [`tune`]).
+pub const ALPHA_GRID: [f64; 6] = [0.005, 0.01, 0.02, 0.05, 0.1, 0.2];
+pub const QUANTILE_GRID: [f64; 3] = [0.9, 0.95, 1.0];
 pub const MODE_GRID: [ScaleMode; 3] = [ScaleMode::Sequence, ScaleMode::Smooth, ScaleMode::Frame];
+pub const SEGMENTS_GRID: [ScaleSegments; 3] = [ScaleSegments::All, ScaleSegments::Rigid, ScaleSegments::Limbs];
+/// σ of the track smoothing, frames at 30 fps.
+pub const SMOOTHING_GRID: [f64; 6] = [0.0, 1.0, 2.0, 3.0, 4.0, 6.0];
+
+/// Where the search starts: the settings the previous evaluation chose (α = 0.02, per-frame scale
+/// from all segments, raw clicks).
+pub const START: Settings = Settings {
+    alpha: 0.02,
+    scale: ScaleOptions { mode: ScaleMode::Frame, quantile: 1.0, window: DEFAULT_SCALE_WINDOW, segments: ScaleSegments::All },
+    smoothing: 0.0,
+};
 
 #[derive(Debug, thiserror::Error)]
 pub enum EvalError {
@@ -121,40 +132,74 @@ pub struct Tuning {
     pub table: String,
 }
 
-/// Chooses α, the scale quantile and the scale mode on [`VALIDATION_SUBJECT`], with a prior
-/// trained on the other training subjects; the test subject is never looked at. Sequence mode,
-/// true lengths, 2 px noise, both cameras pooled; the criterion is root-aligned MPJPE.
+/// Chooses the settings on [`VALIDATION_SUBJECT`], with a prior trained on the other training
+/// subjects; the test subject is never looked at. Sequence mode, true lengths, 2 px noise, both
+/// cameras pooled; the criterion is root-aligned MPJPE. One setting at a time from [`START`], in
+/// the order of expected gain: track smoothing, then the scale (segments × mode × quantile), then
+/// α, then the smoothing again with the others fixed (a full grid would be 300+ runs).
 pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
     let train_ids: Vec<&str> = TRAIN_SUBJECTS.iter().copied().filter(|s| *s != VALIDATION_SUBJECT).collect();
     let prior = protocol.train_prior(&train_ids)?;
     let clips = protocol.clips_of(VALIDATION_SUBJECT)?;
-    let mut views = make_views(&clips, CameraKind::Orthographic, TUNING_NOISE_PX, protocol.seed);
-    views.extend(make_views(&clips, CameraKind::Pinhole, TUNING_NOISE_PX, protocol.seed));
+    let views = [CameraKind::Orthographic, CameraKind::Pinhole].map(|camera| make_views(&clips, camera, TUNING_NOISE_PX, protocol.seed));
     let mean = prior.bone_lengths().mean;
-    let mut table = String::from("| scale mode | quantile | α | MPJPE root (mm) | sign accuracy |\n|---|---:|---:|---:|---:|\n");
-    let mut best: Option<(f64, Settings)> = None;
-    for mode in MODE_GRID {
-        // The per-frame mode ignores the quantile.
-        let quantiles: &[f64] = if mode == ScaleMode::Frame { &[1.0] } else { &QUANTILE_GRID };
-        for &quantile in quantiles {
-            for alpha in ALPHA_GRID {
-                let settings = Settings { alpha, scale: ScaleOptions { mode, quantile, window: DEFAULT_SCALE_WINDOW } };
-                let s = evaluate(&views, Method::Lift(Search::Sequence), LengthSource::True, ScaleSource::Estimated, &mean, &prior, &settings)?;
-                let _ = writeln!(
-                    table,
-                    "| {} | {quantile} | {alpha} | {:.1} | {:.1}% |",
-                    mode_name(mode),
-                    s.mean_mpjpe_root(),
-                    100.0 * s.signs.accuracy()
-                );
-                if best.as_ref().is_none_or(|(m, _)| s.mean_mpjpe_root() < *m) {
-                    best = Some((s.mean_mpjpe_root(), settings));
-                }
+    let mut table = String::from(
+        "| step | smoothing σ (frames) | scale segments | scale mode | quantile | α | MPJPE root (mm) | sign accuracy | orthographic MPJPE | pinhole MPJPE |\n\
+         |---|---:|---|---|---:|---:|---:|---:|---:|---:|\n",
+    );
+    let mut chosen = START;
+    let mut step = |name: &str, candidates: Vec<Settings>, chosen: &mut Settings| -> Result<(), EvalError> {
+        let mut best: Option<(f64, Settings)> = None;
+        for settings in candidates {
+            let [ortho, pinhole] = [&views[0], &views[1]]
+                .map(|v| evaluate(v, Method::Lift(Search::Sequence), LengthSource::True, ScaleSource::Estimated, &mean, &prior, &settings));
+            let (ortho, pinhole) = (ortho?, pinhole?);
+            let mut s = ortho;
+            s.merge(&pinhole);
+            let _ = writeln!(
+                table,
+                "| {name} | {} | {} | {} | {} | {} | {:.1} | {:.1}% | {:.1} | {:.1} |",
+                settings.smoothing,
+                segments_name(settings.scale.segments),
+                mode_name(settings.scale.mode),
+                settings.scale.quantile,
+                settings.alpha,
+                s.mean_mpjpe_root(),
+                100.0 * s.signs.accuracy(),
+                ortho.mean_mpjpe_root(),
+                pinhole.mean_mpjpe_root()
+            );
+            if best.as_ref().is_none_or(|(m, _)| s.mean_mpjpe_root() < *m) {
+                best = Some((s.mean_mpjpe_root(), settings));
+            }
+        }
+        *chosen = best.expect("every step has candidates").1;
+        Ok(())
+    };
+    let smoothing = |c: &Settings| SMOOTHING_GRID.iter().map(|&smoothing| Settings { smoothing, ..*c }).collect::<Vec<_>>();
+    step("1 smoothing", smoothing(&chosen), &mut chosen)?;
+    let mut scales = Vec::new();
+    for segments in SEGMENTS_GRID {
+        for mode in MODE_GRID {
+            // The per-frame mode takes each frame's maximum: it has no quantile.
+            let quantiles: &[f64] = if mode == ScaleMode::Frame { &[1.0] } else { &QUANTILE_GRID };
+            for &quantile in quantiles {
+                scales.push(Settings { scale: ScaleOptions { mode, quantile, segments, ..chosen.scale }, ..chosen });
             }
         }
     }
-    let (_, settings) = best.expect("the grid is not empty");
-    Ok(Tuning { settings, table })
+    step("2 scale", scales, &mut chosen)?;
+    step("3 α", ALPHA_GRID.iter().map(|&alpha| Settings { alpha, ..chosen }).collect(), &mut chosen)?;
+    step("4 smoothing", smoothing(&chosen), &mut chosen)?;
+    Ok(Tuning { settings: chosen, table })
+}
+
+pub fn segments_name(segments: ScaleSegments) -> &'static str {
+    match segments {
+        ScaleSegments::All => "all",
+        ScaleSegments::Rigid => "limbs + hips",
+        ScaleSegments::Limbs => "limbs",
+    }
 }
 
 pub fn mode_name(mode: ScaleMode) -> &'static str {
@@ -166,15 +211,17 @@ pub fn mode_name(mode: ScaleMode) -> &'static str {
 }
 
 /// The (method, lengths, scale) rows of every condition, in table order.
-const ROWS: [(Method, LengthSource, ScaleSource); 10] = [
-    (Method::Oracle, LengthSource::True, ScaleSource::Estimated),
+const ROWS: [(Method, LengthSource, ScaleSource); 12] = [
+    (Method::Oracle { smoothed: false }, LengthSource::True, ScaleSource::Estimated),
+    (Method::Oracle { smoothed: true }, LengthSource::True, ScaleSource::Estimated),
     (Method::Lift(Search::Sequence), LengthSource::True, ScaleSource::Estimated),
     (Method::Lift(Search::Single), LengthSource::True, ScaleSource::Estimated),
-    (Method::Oracle, LengthSource::Height, ScaleSource::Estimated),
+    (Method::Oracle { smoothed: true }, LengthSource::Height, ScaleSource::Estimated),
     (Method::Lift(Search::Sequence), LengthSource::Height, ScaleSource::Estimated),
     (Method::Lift(Search::Single), LengthSource::Height, ScaleSource::Estimated),
     (Method::Lift(Search::Sequence), LengthSource::Mean, ScaleSource::Estimated),
-    (Method::Oracle, LengthSource::True, ScaleSource::True),
+    (Method::Oracle { smoothed: false }, LengthSource::True, ScaleSource::True),
+    (Method::Oracle { smoothed: true }, LengthSource::True, ScaleSource::True),
     (Method::Lift(Search::Sequence), LengthSource::True, ScaleSource::True),
     (Method::ZeroDepth, LengthSource::True, ScaleSource::Estimated),
 ];
@@ -212,7 +259,9 @@ above the notes marker at the end: `eval run` rewrites everything before it and 
 - Bone lengths: `true` = the subject's own; `mean × height` = the model's mean lengths scaled to the \
   subject's height (what `--height` gives); `mean` = the model's mean lengths unscaled (the default).\n\
 - Oracle: the best of lift's 2048 candidates for the truth (same scale estimate), a lower bound for \
-  any sign choice. All depths zero: the same candidates flattened to z = 0.\n\
+  any sign choice. `oracle (best of 2048)` lifts the same (temporally smoothed) tracks as the sequence \
+  mode: the goal is measured against it; `oracle, raw clicks` lifts the clicks as given (what single-frame \
+  search sees). All depths zero: the same candidates flattened to z = 0.\n\
 - Learned MLP: `scripts/mlp_baseline.py` (2D normalised per frame, 2 residual blocks, dropout; numpy), \
   trained on the same training subjects' synthetic views; its predictions are scored here.\n\n";
 
@@ -267,12 +316,14 @@ pub fn run(protocol: &Protocol, fixed: Option<Settings>, mlp_dir: Option<&Path>)
     doc.push_str(&ablations(protocol, &clips, &prior, &settings)?);
     let _ = writeln!(
         doc,
-        "\n## Settings\n\nChosen on subject {VALIDATION_SUBJECT} (prior trained on {}): α = {}, scale mode = {}, \
-         scale quantile = {}.\n",
+        "\n## Settings\n\nChosen on subject {VALIDATION_SUBJECT} (prior trained on {}): track smoothing σ = {} frames, \
+         scale from {} segments, scale mode = {}, scale quantile = {}, α = {}.\n",
         TRAIN_SUBJECTS.iter().filter(|s| **s != VALIDATION_SUBJECT).copied().collect::<Vec<_>>().join(", "),
-        settings.alpha,
+        settings.smoothing,
+        segments_name(settings.scale.segments),
         mode_name(settings.scale.mode),
-        settings.scale.quantile
+        settings.scale.quantile,
+        settings.alpha
     );
     if let Some(t) = tuning_table {
         let _ = writeln!(doc, "<details><summary>Validation grid</summary>\n\n{t}\n</details>\n");
@@ -309,14 +360,26 @@ pub fn score_baseline(protocol: &Protocol, clips: &[Clip], dir: &Path) -> Result
     Ok((rows, missing))
 }
 
-/// Sequence-mode MPJPE when one setting departs from the chosen ones.
+/// Sequence-mode MPJPE when one setting departs from the chosen ones (the gain of each choice),
+/// and the search's starting point (the previous evaluation's settings).
 fn ablations(protocol: &Protocol, clips: &[Clip], prior: &Prior, chosen: &Settings) -> Result<String, EvalError> {
     let views = test_views(protocol, clips, CameraKind::Orthographic, TUNING_NOISE_PX);
     let mean = prior.bone_lengths().mean;
     let mut variants: Vec<(String, Settings)> = vec![("chosen".into(), *chosen)];
-    for alpha in [0.0, chosen.alpha * 0.2, chosen.alpha * 5.0] {
-        if alpha != chosen.alpha {
-            variants.push((format!("α = {alpha}"), Settings { alpha, ..*chosen }));
+    if *chosen != START {
+        variants.push(("start of the search (previous settings)".into(), START));
+    }
+    for smoothing in [0.0, chosen.smoothing / 2.0, chosen.smoothing * 2.0] {
+        if smoothing != chosen.smoothing && (smoothing != 0.0 || chosen.smoothing != 0.0) {
+            variants.push((format!("smoothing σ = {smoothing}"), Settings { smoothing, ..*chosen }));
+        }
+    }
+    for segments in SEGMENTS_GRID {
+        if segments != chosen.scale.segments {
+            variants.push((
+                format!("scale from {} segments", segments_name(segments)),
+                Settings { scale: ScaleOptions { segments, ..chosen.scale }, ..*chosen },
+            ));
         }
     }
     for mode in MODE_GRID {
@@ -328,6 +391,11 @@ fn ablations(protocol: &Protocol, clips: &[Clip], prior: &Prior, chosen: &Settin
     for quantile in [0.9, 1.0] {
         if quantile != chosen.scale.quantile && chosen.scale.mode != ScaleMode::Frame {
             variants.push((format!("scale quantile {quantile}"), Settings { scale: ScaleOptions { quantile, ..chosen.scale }, ..*chosen }));
+        }
+    }
+    for alpha in [0.0, chosen.alpha * 0.2, chosen.alpha * 5.0] {
+        if alpha != chosen.alpha {
+            variants.push((format!("α = {alpha}"), Settings { alpha, ..*chosen }));
         }
     }
     let mut out = String::from("| variant | MPJPE root (mm) | PA-MPJPE (mm) | sign accuracy | accel error (mm/frame²) |\n|---|---:|---:|---:|---:|\n");

@@ -22,6 +22,7 @@ mod prior;
 mod scale;
 pub mod sequence;
 mod single;
+mod smooth;
 
 pub use bones::{BoneLengths, LENGTHS_VERSION, LEG_AND_TORSO_SHARE_OF_HEIGHT};
 pub use config::Config;
@@ -29,19 +30,25 @@ pub use error::LiftError;
 pub use geometry::{Camera, FrameCandidates, Points2, Projection};
 pub use prior::FactoredPrior;
 pub use scale::{
-    estimate_scales, feasible_scale, image_length, quantile, ScaleMode, ScaleOptions, DEFAULT_SCALE_QUANTILE,
-    DEFAULT_SCALE_WINDOW,
+    estimate_scales, feasible_scale, feasible_scale_over, image_length, quantile, ScaleMode, ScaleOptions, ScaleSegments,
+    DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW,
 };
 pub use single::{FrameScores, PARTIAL_EVALUATIONS};
+pub use smooth::smooth_tracks;
 
 use pointlight_skeleton::{pose3d, Joint, Pose};
 use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 use std::io::Write;
 
-/// Weight of −log-prior (nats) against travel (metres summed over 12 joints) in the sequence cost.
-/// A placeholder until the evaluation tunes it: 0.05 lets 10 nats of prior outweigh 0.5 m of travel.
-pub const DEFAULT_ALPHA: f64 = 0.05;
+/// Weight of −log-prior (nats) against travel (metres summed over 12 joints) in the sequence cost:
+/// 0.01 lets 10 nats of prior outweigh 0.1 m of travel. Chosen by `eval tune` on the validation
+/// subject (docs/eval.md).
+pub const DEFAULT_ALPHA: f64 = 0.01;
+
+/// Default of [`Options::smoothing`]: σ = 4 frames (0.13 s at 30 fps), chosen by `eval tune` on the
+/// validation subject at 2 px click noise (docs/eval.md).
+pub const DEFAULT_SMOOTHING: f64 = 4.0;
 
 /// Frame rate written to the output when the annotations carry none.
 pub const DEFAULT_FPS: f64 = 30.0;
@@ -62,6 +69,9 @@ pub struct Options {
     pub scale: ScaleOptions,
     pub alpha: f64,
     pub search: Search,
+    /// Standard deviation in frames of the temporal smoothing of the clicks ([`smooth_tracks`])
+    /// in sequence search; 0 = none. Single-frame search treats frames as unrelated images.
+    pub smoothing: f64,
     /// Candidates listed per frame, most likely first (0: none).
     pub top_k: usize,
 }
@@ -73,6 +83,7 @@ impl Default for Options {
             scale: ScaleOptions::default(),
             alpha: DEFAULT_ALPHA,
             search: Search::Sequence,
+            smoothing: DEFAULT_SMOOTHING,
             top_k: 0,
         }
     }
@@ -126,8 +137,8 @@ pub fn reconstruct(
     if annotations.frames.is_empty() {
         return Err(LiftError::new("the frame list is empty"));
     }
-    let points: Vec<Points2> = annotations.frames.iter().map(|f| f.points).collect();
     let numbers: Vec<u64> = annotations.frames.iter().map(|f| f.frame).collect();
+    let points = input_tracks(annotations, options)?;
     let scales = estimate_scales(&points, &numbers, lengths, &options.scale)?;
     let projection = Projection::new(options.camera, annotations.image_size, &points);
     let (frames, scores): (Vec<FrameCandidates>, Vec<FrameScores>) = points
@@ -161,6 +172,18 @@ pub fn reconstruct(
         })
         .collect();
     Ok(Reconstruction { fps: annotations.fps.unwrap_or(DEFAULT_FPS), frames: results })
+}
+
+/// The clicks the pipeline lifts: smoothed over time in sequence search, as given otherwise.
+pub fn input_tracks(annotations: &pose2d::Document, options: &Options) -> Result<Vec<Points2>, LiftError> {
+    let points: Vec<Points2> = annotations.frames.iter().map(|f| f.points).collect();
+    match options.search {
+        Search::Sequence => {
+            let numbers: Vec<u64> = annotations.frames.iter().map(|f| f.frame).collect();
+            smooth_tracks(&points, &numbers, options.smoothing)
+        }
+        Search::Single => Ok(points),
+    }
 }
 
 impl Reconstruction {

@@ -27,16 +27,53 @@ pub struct ScaleOptions {
     pub quantile: f64,
     /// Frames in the running windows of [`ScaleMode::Smooth`] (centred, shrunk at the ends).
     pub window: usize,
+    /// The segments whose image lengths bound the scale.
+    pub segments: ScaleSegments,
 }
 
-/// Default quantile of the feasible scales (to be tuned by the evaluation).
+/// Which segments bound a frame's feasible scale.
+///
+/// Torso and shoulders bend (spine, clavicles: 46–53 cm and 34–37 cm over one CMU trial) while
+/// limbs are rigid, so with lengths measured as means the bent segments push the bound above the
+/// true scale; hips are rigid but short, so click noise stretches them most.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ScaleSegments {
+    /// All 11 segments.
+    All,
+    /// The 8 limb segments and the hips.
+    Rigid,
+    /// The 8 limb segments (upper arms, forearms, thighs, shins).
+    Limbs,
+}
+
+impl ScaleSegments {
+    pub fn segments(self) -> &'static [Segment] {
+        use Segment::*;
+        const LIMBS_AND_HIPS: [Segment; 9] =
+            [LeftUpperArm, LeftForearm, RightUpperArm, RightForearm, LeftThigh, LeftShin, RightThigh, RightShin, Hips];
+        match self {
+            ScaleSegments::All => &Segment::ALL,
+            ScaleSegments::Rigid => &LIMBS_AND_HIPS,
+            ScaleSegments::Limbs => &LIMBS_AND_HIPS[..8],
+        }
+    }
+}
+
+/// Default quantile of the feasible scales in the sequence and smooth modes.
 pub const DEFAULT_SCALE_QUANTILE: f64 = 0.95;
 /// Default window of [`ScaleMode::Smooth`]: one second at 30 fps.
 pub const DEFAULT_SCALE_WINDOW: usize = 31;
 
 impl Default for ScaleOptions {
     fn default() -> ScaleOptions {
-        ScaleOptions { mode: ScaleMode::Sequence, quantile: DEFAULT_SCALE_QUANTILE, window: DEFAULT_SCALE_WINDOW }
+        // Chosen by `eval tune` on the validation subject (docs/eval.md): each frame's own bound,
+        // from the rigid limbs; the quantile and window only matter to the other modes.
+        ScaleOptions {
+            mode: ScaleMode::Frame,
+            quantile: DEFAULT_SCALE_QUANTILE,
+            window: DEFAULT_SCALE_WINDOW,
+            segments: ScaleSegments::Limbs,
+        }
     }
 }
 
@@ -59,7 +96,12 @@ fn mid(points: &Points2, left: pointlight_skeleton::Joint) -> [f64; 2] {
 
 /// The smallest scale at which no segment of this frame is longer in the image than its bone.
 pub fn feasible_scale(points: &Points2, lengths: &BoneLengths) -> f64 {
-    Segment::ALL.iter().map(|s| image_length(points, *s) / lengths.get(*s)).fold(0.0, f64::max)
+    feasible_scale_over(points, lengths, ScaleSegments::All)
+}
+
+/// The smallest scale at which none of `segments` is longer in the image than its bone.
+pub fn feasible_scale_over(points: &Points2, lengths: &BoneLengths, segments: ScaleSegments) -> f64 {
+    segments.segments().iter().map(|s| image_length(points, *s) / lengths.get(*s)).fold(0.0, f64::max)
 }
 
 /// Linear-interpolation quantile (the "type 7" definition) of unsorted values; `q` in [0, 1].
@@ -88,7 +130,7 @@ pub fn estimate_scales(
     if options.window == 0 {
         return Err(LiftError::new("scale window must be at least one frame"));
     }
-    let feasible: Vec<f64> = frames.iter().map(|p| feasible_scale(p, lengths)).collect();
+    let feasible: Vec<f64> = frames.iter().map(|p| feasible_scale_over(p, lengths, options.segments)).collect();
     let scales = match options.mode {
         ScaleMode::Sequence => vec![quantile(&feasible, options.quantile); frames.len()],
         ScaleMode::Frame => feasible,
@@ -157,7 +199,7 @@ mod tests {
         let frames: Vec<Points2> = (0..11).map(|i| base.map(|p| if i == 5 { [p[0] * 2.0, p[1] * 2.0] } else { p })).collect();
         let numbers: Vec<u64> = (0..11).collect();
         let get = |mode, quantile, window| {
-            estimate_scales(&frames, &numbers, &b, &ScaleOptions { mode, quantile, window }).unwrap()
+            estimate_scales(&frames, &numbers, &b, &ScaleOptions { mode, quantile, window, segments: ScaleSegments::All }).unwrap()
         };
         let seq = get(ScaleMode::Sequence, 0.9, 1);
         assert!(seq.iter().all(|s| (s - s0).abs() < 1e-9 * s0), "the 90% quantile ignores one outlier in 11");
@@ -166,6 +208,21 @@ mod tests {
         assert!((frame[5] - 2.0 * s0).abs() < 1e-9 * s0 && (frame[4] - s0).abs() < 1e-9 * s0);
         let smooth = get(ScaleMode::Smooth, 0.5, 5);
         assert!(smooth.iter().all(|s| (s - s0).abs() < 1e-9 * s0), "a running median removes a single spike");
+    }
+
+    #[test]
+    fn segment_sets_bound_the_scale_by_their_own_ratios_only() {
+        let b = lengths();
+        let base: Points2 = std::array::from_fn(|i| [10.0 * i as f64, 13.0 * (i % 3) as f64]);
+        let ratio = |s: Segment| image_length(&base, s) / b.get(s);
+        for set in [ScaleSegments::All, ScaleSegments::Rigid, ScaleSegments::Limbs] {
+            let brute = Segment::ALL.iter().filter(|s| set.segments().contains(s)).map(|s| ratio(*s)).fold(0.0, f64::max);
+            assert_eq!(feasible_scale_over(&base, &b, set), brute);
+        }
+        assert_eq!(ScaleSegments::Limbs.segments().len(), 8);
+        assert!(!ScaleSegments::Rigid.segments().contains(&Segment::Torso));
+        assert!(ScaleSegments::Rigid.segments().contains(&Segment::Hips));
+        assert!(!ScaleSegments::Limbs.segments().contains(&Segment::Hips));
     }
 
     #[test]

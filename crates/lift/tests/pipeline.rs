@@ -2,8 +2,8 @@ mod common;
 
 use common::*;
 use pointlight_lift::{
-    estimate_scales, pose2d, reconstruct, sequence, Camera, FrameCandidates, FrameScores, Options, Projection, ScaleMode,
-    Search,
+    estimate_scales, pose2d, reconstruct, sequence, smooth_tracks, Camera, FrameCandidates, FrameScores, Options, Projection,
+    ScaleMode, ScaleSegments, Search,
 };
 
 fn document(frames: usize) -> pose2d::Document {
@@ -21,11 +21,23 @@ fn pipeline_matches_its_building_blocks() {
     let prior = QuadraticPrior::random(4);
     let lengths = lengths();
     let doc = document(12);
-    for (search, mode) in [(Search::Sequence, ScaleMode::Sequence), (Search::Single, ScaleMode::Smooth), (Search::Sequence, ScaleMode::Frame)] {
-        let options = Options { search, scale: pointlight_lift::ScaleOptions { mode, ..Default::default() }, top_k: 2, ..Default::default() };
+    let cases = [
+        (Search::Sequence, ScaleMode::Sequence, ScaleSegments::All, 0.0),
+        (Search::Single, ScaleMode::Smooth, ScaleSegments::Limbs, 2.0),
+        (Search::Sequence, ScaleMode::Frame, ScaleSegments::Rigid, 2.0),
+    ];
+    for (search, mode, segments, smoothing) in cases {
+        let scale = pointlight_lift::ScaleOptions { mode, segments, ..Default::default() };
+        let options = Options { search, scale, smoothing, top_k: 2, ..Default::default() };
         let got = reconstruct(&doc, &prior, &lengths, &options).unwrap();
-        let points: Vec<_> = doc.frames.iter().map(|f| f.points).collect();
+        let raw: Vec<_> = doc.frames.iter().map(|f| f.points).collect();
         let numbers: Vec<u64> = doc.frames.iter().map(|f| f.frame).collect();
+        // Single-frame search lifts the clicks as given; sequence search their smoothed tracks.
+        let points = match search {
+            Search::Sequence => smooth_tracks(&raw, &numbers, smoothing).unwrap(),
+            Search::Single => raw.clone(),
+        };
+        assert_eq!(smoothing == 0.0 || search == Search::Single, points == raw);
         let scales = estimate_scales(&points, &numbers, &lengths, &options.scale).unwrap();
         let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
         let frames: Vec<_> = points.iter().zip(&scales).map(|(p, s)| FrameCandidates::new(p, &projection, *s, &lengths)).collect();
@@ -68,4 +80,5 @@ fn bad_options_are_reported() {
     let bad = |options: Options| reconstruct(&doc, &prior, &lengths(), &options).unwrap_err().to_string();
     assert!(bad(Options { alpha: f64::NAN, ..Default::default() }).contains("alpha"));
     assert!(bad(Options { camera: Camera::Pinhole { focal: -3.0 }, ..Default::default() }).contains("focal"));
+    assert!(bad(Options { smoothing: -1.0, ..Default::default() }).contains("smoothing"));
 }

@@ -4,7 +4,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use pointlight_eval::protocol::{self, EvalError, Protocol, DEFAULT_SEED, TEST_SUBJECT};
 use pointlight_eval::harness::Settings;
 use pointlight_eval::report::markdown;
-use pointlight_lift::{ScaleMode, ScaleOptions, DEFAULT_SCALE_WINDOW};
+use pointlight_lift::{ScaleMode, ScaleOptions, ScaleSegments, DEFAULT_SCALE_WINDOW};
 use pointlight_skeleton::write_atomic;
 use std::path::PathBuf;
 
@@ -34,6 +34,13 @@ enum Mode {
     Smooth,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum Segments {
+    All,
+    Rigid,
+    Limbs,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Tune on the validation subject, evaluate on subject 002, print the markdown report.
@@ -46,15 +53,20 @@ enum Command {
         /// Folder of the learned baseline's predictions (pred-test-*.csv).
         #[arg(long)]
         mlp_dir: Option<PathBuf>,
-        /// Skip tuning and use these settings (all three must be given).
-        #[arg(long, requires_all = ["scale_quantile", "scale_mode"])]
+        /// Skip tuning and use these settings (all five must be given).
+        #[arg(long, requires_all = ["scale_quantile", "scale_mode", "scale_segments", "smoothing"])]
         alpha: Option<f64>,
         #[arg(long)]
         scale_quantile: Option<f64>,
         #[arg(long, value_enum)]
         scale_mode: Option<Mode>,
+        #[arg(long, value_enum)]
+        scale_segments: Option<Segments>,
+        /// σ of the track smoothing, frames.
+        #[arg(long)]
+        smoothing: Option<f64>,
     },
-    /// Only the validation grid (α × scale quantile × scale mode).
+    /// Only the validation search (smoothing, scale, α; one at a time).
     Tune {
         #[command(flatten)]
         common: Common,
@@ -97,15 +109,21 @@ fn main() {
 fn execute(command: Command) -> Result<(), EvalError> {
     let load = |c: &Common| Protocol::load(&c.mocap, c.seed, c.quick);
     match command {
-        Command::Run { common, output, mlp_dir, alpha, scale_quantile, scale_mode } => {
-            let fixed = match (alpha, scale_quantile, scale_mode) {
-                (Some(alpha), Some(quantile), Some(mode)) => {
+        Command::Run { common, output, mlp_dir, alpha, scale_quantile, scale_mode, scale_segments, smoothing } => {
+            let fixed = match (alpha, scale_quantile, scale_mode, scale_segments, smoothing) {
+                (Some(alpha), Some(quantile), Some(mode), Some(segments), Some(smoothing)) => {
                     let mode = match mode {
                         Mode::Sequence => ScaleMode::Sequence,
                         Mode::Frame => ScaleMode::Frame,
                         Mode::Smooth => ScaleMode::Smooth,
                     };
-                    Some(Settings { alpha, scale: ScaleOptions { mode, quantile, window: DEFAULT_SCALE_WINDOW } })
+                    let segments = match segments {
+                        Segments::All => ScaleSegments::All,
+                        Segments::Rigid => ScaleSegments::Rigid,
+                        Segments::Limbs => ScaleSegments::Limbs,
+                    };
+                    let scale = ScaleOptions { mode, quantile, window: DEFAULT_SCALE_WINDOW, segments };
+                    Some(Settings { alpha, scale, smoothing })
                 }
                 _ => None,
             };
