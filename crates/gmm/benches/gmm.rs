@@ -14,7 +14,7 @@ use std::time::Instant;
 
 const D: usize = 12;
 const K: usize = 50;
-const CHUNK: usize = 512;
+const CHUNK: usize = 256;
 
 /// CPU seconds used so far by all threads of this process (Linux schedstat, nanoseconds): under
 /// a loaded machine, wall time measures the neighbours as much as the code.

@@ -202,7 +202,7 @@ fn m_step(model: &GaussianMixture, stats: &crate::kernel::Stats, reg_covar: f64)
         let delta: Vec<f64> = (0..d).map(|a| s[d * d + a] / nk).collect();
         for a in 0..d {
             for b in 0..d {
-                m[a * d + b] = 0.5 * (s[a + b * d] + s[b + a * d]) / nk - delta[a] * delta[b];
+                m[a * d + b] = s[a.max(b) + a.min(b) * d] / nk - delta[a] * delta[b];
             }
         }
         let l = &model.cholesky()[c * d * d..(c + 1) * d * d];

@@ -1,14 +1,19 @@
 //! The E+M hot loop: one pass over the data computes the log-likelihood and every component's
 //! sufficient statistics, chunk by chunk, without an N × K matrix and without allocating.
 //!
-//! Per chunk of `CHUNK` rows (x̃ = [x − centre, 1], C × (D+1), column-major):
-//! 1. Y = x̃ · W with W = [[L₁⁻ᵀ … L_K⁻ᵀ], [−(L_k⁻¹(μ_k − centre))ᵀ …]] ((D+1) × K·D): all whitened
-//!    vectors y = L_k⁻¹ (x − μ_k) in one faer matmul;
-//! 2. log π_k N(x | k) = log_norm_k − ½|y|², then a log-sum-exp per row (vectorised `exp`);
-//! 3. with r = responsibilities, per component S_k += [Y_kᵀ diag(r) Y_k | Y_kᵀ r] (D × (D+1)):
-//!    second and first moments in the whitened frame of the current parameters, i.e. centred on the
-//!    current mean and scaled to unit covariance, so that the M-step has no cancellation (faer matmul;
-//!    a hand-written lower-triangle dot-product kernel was measured slower).
+//! Per chunk of `CHUNK` rows (x̃ = x − centre, D × C, column-major), for every component k with
+//! L_k⁻¹ packed as a lower triangle and b_k = −L_k⁻¹(μ_k − centre):
+//! 1. y = L_k⁻¹x̃ + b_k = L_k⁻¹(x − μ_k), the whitened vectors, and log π_k N(x | k) =
+//!    log_norm_k − ½|y|² (`whiten`: triangular, so about half the flops of a dense whitening);
+//! 2. a log-sum-exp per row (vectorised `exp`) gives the responsibilities r;
+//! 3. N_k += Σ r, and the lower triangle of Σ r y yᵀ and Σ r y (`moments`): second and first
+//!    moments in the whitened frame of the current parameters, i.e. centred on the current mean
+//!    and scaled to unit covariance, so that the M-step has no cancellation.
+//!
+//! The loops are written over fixed-size lane arrays (rows in the lanes) and compiled for
+//! AVX-512 / AVX2 at run time (`simd.rs`). They replaced two faer matmuls per chunk: at these
+//! shapes (inner dimension 13, or 50 products of 12 × C · C × 13) faer spent most of its time
+//! packing, and could not use the triangular structure.
 //!
 //! Parallelism is over fixed blocks of rows (size set by N alone), each block accumulating into its
 //! own slot; slots are then summed in block order. The result is therefore bit-identical for any
@@ -16,23 +21,36 @@
 
 use crate::simd::{exp_neg, multiversion};
 use crate::GaussianMixture;
-use faer::linalg::matmul::matmul;
-use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
 use std::sync::Mutex;
 
-/// Rows per chunk: Y is C × K·D f64 (2.4 MB at K=50, D=12, about a core's L2); 512 measured
-/// fastest next to 128, 256 and 1024.
-pub(crate) const CHUNK: usize = 512;
+/// Rows per chunk: the whitened block (C × K·D f64, 1.2 MB at K=50, D=12) stays in L2 (2 MB
+/// per core here) between the E and M phases, and one component's (24 KB) in L1.
+pub(crate) const CHUNK: usize = 256;
+
+/// Rows per tile of the whitening: 32 f64 lanes = four AVX-512 registers per accumulator,
+/// enough independent FMA chains to hide their latency. Chunks are padded to a multiple.
+const TILE: usize = 64;
+
+/// Partial sums per moment (two AVX-512 registers); divides `TILE`.
+const LANES: usize = 16;
+
+/// Log-ratio to a row's largest term below which a component's responsibility is set to 0:
+/// e^-45 ≈ 3e-20 is below f64 resolution next to the largest term (1) unless thousands of
+/// components sit that far below it, so the log-likelihood does not change; the moments lose
+/// contributions of relative size 3e-20. In exchange most (row, component) pairs drop out of
+/// the moments, and no product r·y·y becomes subnormal (each would cost an Intel core a
+/// microcode assist: with the cut at e^-708 the moments ran 10× slower).
+const NEGLIGIBLE: f64 = -45.0;
 
 /// Column stride of Y: C rows plus one cache line, so that the D columns a component's moments
-/// read together do not all map to the same L1 set (a 4 KiB stride did, and ran 10× slower).
+/// read together do not all map to the same L1 set.
 const STRIDE: usize = CHUNK + 8;
 
 /// Rows per parallel block: at least 16 chunks, and at most ~256 blocks whatever N is, so that
 /// the per-block statistics stay small. Depends on N only (determinism across thread counts).
 pub(crate) fn block_rows(n: usize) -> usize {
-    let min = 16 * CHUNK;
+    let min = 8192;
     let by_count = n.div_ceil(256).div_ceil(CHUNK) * CHUNK;
     min.max(by_count)
 }
@@ -68,8 +86,10 @@ pub(crate) fn per_thread<W>(make: impl Fn() -> W) -> Vec<Mutex<W>> {
 pub(crate) struct Prepared {
     dim: usize,
     k: usize,
-    /// (D+1) × K·D, column-major.
-    w: Vec<f64>,
+    /// Per component, L⁻¹ as a packed lower triangle, row by row (row j: j+1 values from offset j(j+1)/2).
+    tri: Vec<f64>,
+    /// Per component, b = −L⁻¹(μ − centre) (K × D).
+    bias: Vec<f64>,
     log_norm: Vec<f64>,
     centre: Vec<f64>,
 }
@@ -77,25 +97,28 @@ pub(crate) struct Prepared {
 impl Prepared {
     pub(crate) fn new(model: &GaussianMixture, centre: &[f64]) -> Prepared {
         let (d, k) = (model.dim(), model.n_components());
-        let mut p = Prepared { dim: d, k, w: vec![0.0; (d + 1) * k * d], log_norm: vec![0.0; k], centre: centre.to_vec() };
+        let mut p = Prepared {
+            dim: d,
+            k,
+            tri: vec![0.0; k * d * (d + 1) / 2],
+            bias: vec![0.0; k * d],
+            log_norm: vec![0.0; k],
+            centre: centre.to_vec(),
+        };
         p.update(model);
         p
     }
 
     pub(crate) fn update(&mut self, model: &GaussianMixture) {
         let d = self.dim;
+        let tri = d * (d + 1) / 2;
         let inv = model.inverse_cholesky();
         for c in 0..self.k {
             let mu = &model.means()[c * d..(c + 1) * d];
             for j in 0..d {
-                let col = &mut self.w[(c * d + j) * (d + 1)..][..d + 1];
-                let row = &inv[c * d * d + j * d..][..d];
-                let mut offset = 0.0;
-                for p in 0..d {
-                    col[p] = row[p];
-                    offset += row[p] * (mu[p] - self.centre[p]);
-                }
-                col[d] = -offset;
+                let row = &inv[c * d * d + j * d..][..=j];
+                self.tri[c * tri + j * (j + 1) / 2..][..=j].copy_from_slice(row);
+                self.bias[c * d + j] = -(0..=j).map(|p| row[p] * (mu[p] - self.centre[p])).sum::<f64>();
             }
         }
         self.log_norm.copy_from_slice(model.log_norm());
@@ -109,19 +132,23 @@ pub(crate) struct Workspace {
     terms: Vec<f64>,
     max: Vec<f64>,
     inv_sum: Vec<f64>,
-    /// [r ∘ Y_k, r] of one component.
-    z: Vec<f64>,
+    /// Responsibilities of one component, r ∘ y_a, and the packed y of the rows with r > 0.
+    r: Vec<f64>,
+    w: Vec<f64>,
+    packed: Vec<f64>,
 }
 
 impl Workspace {
     pub(crate) fn new(dim: usize, k: usize) -> Workspace {
         Workspace {
-            xt: vec![0.0; CHUNK * (dim + 1)],
+            xt: vec![0.0; CHUNK * dim],
             y: vec![0.0; STRIDE * k * dim],
             terms: vec![0.0; STRIDE * k],
             max: vec![0.0; CHUNK],
             inv_sum: vec![0.0; CHUNK],
-            z: vec![0.0; CHUNK * (dim + 1)],
+            r: vec![0.0; CHUNK],
+            w: vec![0.0; CHUNK],
+            packed: vec![0.0; CHUNK * dim],
         }
     }
 }
@@ -132,7 +159,8 @@ pub(crate) struct Stats {
     dim: usize,
     /// Σ r per component.
     pub(crate) nk: Vec<f64>,
-    /// Per component, D × (D+1) column-major: [Σ r y yᵀ | Σ r y] in that component's whitened frame.
+    /// Per component, D × (D+1) column-major: [Σ r y yᵀ | Σ r y] in that component's whitened
+    /// frame; of Σ r y yᵀ only the lower triangle (row ≥ column) is filled.
     pub(crate) moments: Vec<f64>,
     pub(crate) log_likelihood: f64,
 }
@@ -154,7 +182,7 @@ impl Stats {
         self.log_likelihood += other.log_likelihood;
     }
 
-    /// Component `c`'s moment block, D × (D+1) column-major.
+    /// Component `c`'s moment block, D × (D+1) column-major (second moments: lower triangle).
     pub(crate) fn moments_of(&self, c: usize) -> &[f64] {
         let size = self.dim * (self.dim + 1);
         &self.moments[c * size..(c + 1) * size]
@@ -209,99 +237,200 @@ fn sum8(xs: &[f64]) -> f64 {
 }
 
 multiversion! {
-    /// x̃ = [x − centre, 1] as a C × (D+1) column-major block.
-    fn centred_transpose(rows: &[f64], centre: &[f64], xt: &mut [f64]) -> () {
+    /// x̃ = x − centre as a D × `cp` column-major block; rows past the chunk's end (up to the
+    /// tile-padded `cp`) are zero, so that the padded lanes stay finite.
+    fn centred_transpose(rows: &[f64], centre: &[f64], cp: usize, xt: &mut [f64]) -> () {
         let d = centre.len();
         let c = rows.len() / d;
         for (p, &shift) in centre.iter().enumerate() {
-            for (i, x) in xt[p * c..(p + 1) * c].iter_mut().enumerate() {
+            let col = &mut xt[p * cp..(p + 1) * cp];
+            for (i, x) in col[..c].iter_mut().enumerate() {
                 *x = rows[i * d + p] - shift;
             }
+            col[c..].fill(0.0);
         }
-        xt[d * c..(d + 1) * c].fill(1.0);
     }
 }
 
 multiversion! {
-    /// From the whitened Y (C × K·D, column stride `STRIDE`): exp(log term − row max) into `terms` (C × K, same stride), the row
-    /// sums' reciprocals into `inv_sum`; returns Σ log p(x) over the chunk.
-    fn log_sum_exp(y: &[f64], log_norm: &[f64], d: usize, terms: &mut [f64], max: &mut [f64], inv_sum: &mut [f64]) -> f64 {
-        let c = max.len();
-        for ((t, yk), &ln) in terms.chunks_exact_mut(STRIDE).zip(y.chunks_exact(d * STRIDE)).zip(log_norm) {
-            let t = &mut t[..c];
-            t.copy_from_slice(&yk[..c]);
-            t.iter_mut().for_each(|v| *v *= *v);
-            for col in yk.chunks_exact(STRIDE).skip(1) {
-                t.iter_mut().zip(&col[..c]).for_each(|(v, &yv)| *v += yv * yv);
+    /// Every component's whitened vectors y = L⁻¹x̃ + b into `y` (component-major, D columns of
+    /// stride `STRIDE` each) and log π_k N(x | k) = log_norm_k − ½|y|² into `terms` (stride
+    /// `STRIDE`). Rows are processed in tiles of `TILE`: each y_j is one dot product over the
+    /// triangle's row j, with `TILE` independent FMA chains (fits the vector registers, no
+    /// packing, half the flops of a dense (D+1) × D whitening).
+    fn whiten(xt: &[f64], prep: &Prepared, cp: usize, y: &mut [f64], terms: &mut [f64]) -> () {
+        let d = prep.dim;
+        let tri = d * (d + 1) / 2;
+        for comp in 0..prep.k {
+            let l = &prep.tri[comp * tri..(comp + 1) * tri];
+            let bias = &prep.bias[comp * d..(comp + 1) * d];
+            let yk = &mut y[comp * d * STRIDE..(comp + 1) * d * STRIDE];
+            let term = &mut terms[comp * STRIDE..comp * STRIDE + cp];
+            for t in (0..cp).step_by(TILE) {
+                let mut maha = [0.0; TILE];
+                for j in 0..d {
+                    let row = &l[j * (j + 1) / 2..][..=j];
+                    let mut acc = [bias[j]; TILE];
+                    for (p, &coef) in row.iter().enumerate() {
+                        let x = &xt[p * cp + t..][..TILE];
+                        for lane in 0..TILE {
+                            acc[lane] = coef.mul_add(x[lane], acc[lane]);
+                        }
+                    }
+                    yk[j * STRIDE + t..][..TILE].copy_from_slice(&acc);
+                    for lane in 0..TILE {
+                        maha[lane] = acc[lane].mul_add(acc[lane], maha[lane]);
+                    }
+                }
+                let ln = prep.log_norm[comp];
+                for (v, m) in term[t..t + TILE].iter_mut().zip(maha) {
+                    *v = ln - 0.5 * m;
+                }
             }
-            t.iter_mut().for_each(|v| *v = ln - 0.5 * *v);
         }
+    }
+}
+
+multiversion! {
+    /// Turns the log terms (C × K, stride `STRIDE`, `cp` rows) into exp(term − row max) (0 below
+    /// `NEGLIGIBLE`), the row
+    /// sums' reciprocals into `inv_sum` (zero on the padded rows, so that their responsibilities
+    /// vanish); returns Σ log p(x) over the first `c` rows.
+    fn log_sum_exp(terms: &mut [f64], c: usize, max: &mut [f64], inv_sum: &mut [f64]) -> f64 {
         max.fill(f64::NEG_INFINITY);
         for t in terms.chunks_exact(STRIDE) {
             max.iter_mut().zip(t).for_each(|(m, &v)| *m = m.max(v));
         }
         inv_sum.fill(0.0);
         for t in terms.chunks_exact_mut(STRIDE) {
-            for ((v, s), &m) in t[..c].iter_mut().zip(inv_sum.iter_mut()).zip(max.iter()) {
-                *v = exp_neg(*v - m);
+            for ((v, s), &m) in t.iter_mut().zip(inv_sum.iter_mut()).zip(max.iter()) {
+                let x = *v - m;
+                *v = if x < NEGLIGIBLE { 0.0 } else { exp_neg(x) };
                 *s += *v;
             }
         }
         let mut ll = 0.0;
-        for (s, &m) in inv_sum.iter_mut().zip(max.iter()) {
-            ll += m + s.ln();
-            *s = 1.0 / *s;
+        for (i, (s, &m)) in inv_sum.iter_mut().zip(max.iter()).enumerate() {
+            if i < c {
+                ll += m + s.ln();
+                *s = 1.0 / *s;
+            } else {
+                *s = 0.0;
+            }
         }
         ll
     }
 }
 
-multiversion! {
-    /// Z = [r ∘ Y_k, r] (C × (D+1), column-major) for one component, r = its responsibilities;
-    /// returns Σ r.
-    fn weighted(e: &[f64], inv_sum: &[f64], yk: &[f64], z: &mut [f64]) -> f64 {
-        let c = inv_sum.len();
-        let (zy, r) = z.split_at_mut(z.len() - c);
-        r.iter_mut().zip(e).zip(inv_sum).for_each(|((r, &e), &s)| *r = e * s);
-        for (zcol, ycol) in zy.chunks_exact_mut(c).zip(yk.chunks_exact(STRIDE)) {
-            zcol.iter_mut().zip(&ycol[..c]).zip(r.iter()).for_each(|((z, &yv), &r)| *z = yv * r);
+/// Σ_i w_i · ys[g]_i for `G` columns at once (one load of `w` serves G FMAs), with `LANES`
+/// partial sums per column reduced in a fixed order.
+#[inline(always)]
+fn dots<const G: usize>(w: &[f64], ys: [&[f64]; G]) -> [f64; G] {
+    let mut acc = [[0.0; LANES]; G];
+    for t in (0..w.len()).step_by(LANES) {
+        let wv = &w[t..t + LANES];
+        for g in 0..G {
+            let yv = &ys[g][t..t + LANES];
+            for lane in 0..LANES {
+                acc[g][lane] = wv[lane].mul_add(yv[lane], acc[g][lane]);
+            }
         }
-        sum8(r)
+    }
+    acc.map(|a| sum_lanes(&a))
+}
+
+/// Pairwise sum of one partial-sum vector (fixed order).
+#[inline(always)]
+fn sum_lanes(a: &[f64; LANES]) -> f64 {
+    let mut v = *a;
+    let mut width = LANES / 2;
+    while width > 0 {
+        for lane in 0..width {
+            v[lane] += v[lane + width];
+        }
+        width /= 2;
+    }
+    v[0]
+}
+
+multiversion! {
+    /// Adds one chunk's statistics of every component: N_k += Σ r, and the lower triangle of
+    /// Σ r y yᵀ and Σ r y in the component's whitened frame (`cp` rows, r = 0 on padded rows).
+    /// Only the rows with r > 0 enter the moments: they are packed first (into `r` itself and
+    /// `packed`, D columns of stride `CHUNK`), since most rows are negligible for most
+    /// components (`NEGLIGIBLE`) and the dot products then run over a few rows instead of C.
+    fn moments(terms: &[f64], inv_sum: &[f64], y: &[f64], d: usize, r: &mut [f64], w: &mut [f64], packed: &mut [f64], stats: &mut Stats) -> () {
+        let size = d * (d + 1);
+        let cp = r.len();
+        for (comp, e) in terms.chunks_exact(STRIDE).enumerate() {
+            r.iter_mut().zip(e).zip(inv_sum).for_each(|((r, &e), &s)| *r = e * s);
+            stats.nk[comp] += sum8(r);
+            let yk = &y[comp * d * STRIDE..(comp + 1) * d * STRIDE];
+            let mut m = 0;
+            for i in 0..cp {
+                if r[i] != 0.0 {
+                    r[m] = r[i];
+                    for j in 0..d {
+                        packed[j * CHUNK + m] = yk[j * STRIDE + i];
+                    }
+                    m += 1;
+                }
+            }
+            if m == 0 {
+                continue;
+            }
+            let mp = m.div_ceil(LANES) * LANES;
+            r[m..mp].fill(0.0);
+            for j in 0..d {
+                packed[j * CHUNK + m..j * CHUNK + mp].fill(0.0);
+            }
+            let (r, w) = (&r[..mp], &mut w[..mp]);
+            let s = &mut stats.moments[comp * size..(comp + 1) * size];
+            let col = |j: usize| &packed[j * CHUNK..j * CHUNK + mp];
+            for a in 0..d {
+                w.iter_mut().zip(r.iter()).zip(col(a)).for_each(|((w, &r), &y)| *w = r * y);
+                s[d * d + a] += sum8(w);
+                let mut b = 0;
+                while b <= a {
+                    // Lower triangle, row a: columns b.. in groups of up to four.
+                    match a + 1 - b {
+                        1 => {
+                            let [v] = dots(w, [col(b)]);
+                            s[a + b * d] += v;
+                            b += 1;
+                        }
+                        2 => {
+                            let v = dots(w, [col(b), col(b + 1)]);
+                            (0..2).for_each(|g| s[a + (b + g) * d] += v[g]);
+                            b += 2;
+                        }
+                        3 => {
+                            let v = dots(w, [col(b), col(b + 1), col(b + 2)]);
+                            (0..3).for_each(|g| s[a + (b + g) * d] += v[g]);
+                            b += 3;
+                        }
+                        _ => {
+                            let v = dots(w, [col(b), col(b + 1), col(b + 2), col(b + 3)]);
+                            (0..4).for_each(|g| s[a + (b + g) * d] += v[g]);
+                            b += 4;
+                        }
+                    }
+                }
+            }
+        }
     }
 }
 
 fn chunk(rows: &[f64], prep: &Prepared, ws: &mut Workspace, stats: &mut Stats, with_moments: bool) {
-    let (d, k) = (prep.dim, prep.k);
+    let d = prep.dim;
     let c = rows.len() / d;
-    let kd = k * d;
-    centred_transpose(rows, &prep.centre, &mut ws.xt[..c * (d + 1)]);
-    matmul(
-        MatMut::from_column_major_slice_with_stride_mut(&mut ws.y, c, kd, STRIDE),
-        Accum::Replace,
-        MatRef::from_column_major_slice(&ws.xt[..c * (d + 1)], c, d + 1),
-        MatRef::from_column_major_slice(&prep.w, d + 1, kd),
-        1.0,
-        Par::Seq,
-    );
-    let y = &ws.y[..];
+    let cp = c.div_ceil(TILE) * TILE;
+    centred_transpose(rows, &prep.centre, cp, &mut ws.xt[..cp * d]);
     let terms = &mut ws.terms[..];
-    let inv_sum = &mut ws.inv_sum[..c];
-    stats.log_likelihood += log_sum_exp(y, &prep.log_norm, d, terms, &mut ws.max[..c], inv_sum);
-    if !with_moments {
-        return;
-    }
-    let size = d * (d + 1);
-    for comp in 0..k {
-        let yk = &y[comp * d * STRIDE..(comp + 1) * d * STRIDE];
-        let z = &mut ws.z[..c * (d + 1)];
-        stats.nk[comp] += weighted(&terms[comp * STRIDE..comp * STRIDE + c], inv_sum, yk, z);
-        matmul(
-            MatMut::from_column_major_slice_mut(&mut stats.moments[comp * size..(comp + 1) * size], d, d + 1),
-            Accum::Add,
-            MatRef::from_column_major_slice_with_stride(yk, c, d, STRIDE).transpose(),
-            MatRef::from_column_major_slice(&ws.z[..c * (d + 1)], c, d + 1),
-            1.0,
-            Par::Seq,
-        );
+    whiten(&ws.xt[..cp * d], prep, cp, &mut ws.y, terms);
+    let inv_sum = &mut ws.inv_sum[..cp];
+    stats.log_likelihood += log_sum_exp(terms, c, &mut ws.max[..cp], inv_sum);
+    if with_moments {
+        moments(&ws.terms, inv_sum, &ws.y, d, &mut ws.r[..cp], &mut ws.w, &mut ws.packed, stats);
     }
 }

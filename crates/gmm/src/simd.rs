@@ -90,12 +90,12 @@ pub(crate) fn exp_neg(x: f64) -> f64 {
 }
 
 /// f32 version of [`exp_neg`] for the single-precision batch scorer: relative error below 2e-7,
-/// arguments clamped at -87.
+/// arguments clamped at -80 (e^-80 is still a normal f32: subnormal results cost a microcode assist each).
 #[inline(always)]
 pub(crate) fn exp_neg_f32(x: f32) -> f32 {
     const LN2_HI: f32 = 0.693_359_375;
     const LN2_LO: f32 = -2.121_944_4e-4;
-    let x = x.max(-87.0);
+    let x = x.max(-80.0);
     let n = (x * std::f32::consts::LOG2_E).round();
     let r = (x - n * LN2_HI) - n * LN2_LO;
     let mut p = 1.0 / 5040.0;
