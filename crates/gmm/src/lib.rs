@@ -65,7 +65,9 @@ impl GaussianMixture {
     /// Builds a mixture from weights (K), means (K × D, row-major) and covariances (K × D × D, row-major).
     pub fn from_parts(dim: usize, weights: Vec<f64>, means: Vec<f64>, covariances: Vec<f64>) -> Result<Self, GmmError> {
         let k = weights.len();
-        if dim == 0 || k == 0 || means.len() != k * dim || covariances.len() != k * dim * dim {
+        // Checked: a forged file may declare a `dim` whose K·D·D overflows usize.
+        let sizes = k.checked_mul(dim).and_then(|kd| Some((kd, kd.checked_mul(dim)?)));
+        if dim == 0 || k == 0 || sizes != Some((means.len(), covariances.len())) {
             return Err(GmmError::Shape(format!(
                 "dim {dim}, {k} weights, {} mean values, {} covariance values",
                 means.len(),
@@ -214,6 +216,10 @@ mod tests {
     fn from_parts_rejects_bad_input() {
         assert!(matches!(GaussianMixture::from_parts(2, vec![1.0], vec![0.0], vec![1.0; 4]), Err(GmmError::Shape(_))));
         assert!(matches!(GaussianMixture::from_parts(1, vec![0.5], vec![0.0], vec![1.0]), Err(GmmError::Weights(_))));
+        // K·D·D overflows usize: a shape error, not a panic or a wrapped product that matches.
+        let huge = 1usize << 33;
+        assert!(matches!(GaussianMixture::from_parts(huge, vec![0.5, 0.5], vec![0.0; 2], vec![1.0; 4]), Err(GmmError::Shape(_))));
+        assert!(matches!(GaussianMixture::from_parts(1 << 32, vec![1.0], vec![], vec![]), Err(GmmError::Shape(_))));
         assert_eq!(
             GaussianMixture::from_parts(2, vec![1.0], vec![0.0, 0.0], vec![1.0, 2.0, 2.0, 1.0]),
             Err(GmmError::NotPositiveDefinite(0))
