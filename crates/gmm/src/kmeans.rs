@@ -12,6 +12,9 @@ use faer::{Accum, MatMut, MatRef, Par};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
+/// Greedy k-means++ seedings per initialisation, the one with the lowest potential kept.
+const SEEDINGS: usize = 3;
+
 struct Workspace {
     /// C × D, column-major, centred rows.
     xt: Vec<f64>,
@@ -40,7 +43,17 @@ pub(crate) fn initial_mixture(
     rng: &mut ChaCha8Rng,
 ) -> GaussianMixture {
     let n = data.len() / dim;
-    let mut centres = plus_plus(data, dim, k, rng);
+    // The best of a few seedings by potential (Σ squared distance to the nearest seed): one
+    // greedy seeding still lands two seeds in one cluster now and then, which Lloyd and EM then
+    // keep; the seedings are cheap next to a restart of the whole fit.
+    let mut centres = Vec::new();
+    let mut best = f64::INFINITY;
+    for _ in 0..SEEDINGS {
+        let (seeds, potential) = plus_plus(data, dim, k, rng);
+        if centres.is_empty() || potential < best {
+            (centres, best) = (seeds, potential);
+        }
+    }
     let workspaces = per_thread(|| Workspace { xt: vec![0.0; CHUNK * dim], g: vec![0.0; CHUNK * k] });
     let mut slots = vec![
         Slot { counts: vec![0.0; k], sums: vec![0.0; k * dim], second: Vec::new(), inertia: 0.0 };
@@ -86,7 +99,7 @@ pub(crate) fn initial_mixture(
 /// lowers the total squared distance most is kept; plain k-means++ often seeds two centres in one
 /// cluster and none in another, a local optimum EM does not leave. Distances, per-block sums and
 /// candidate potentials are computed in parallel blocks and reduced in block order.
-fn plus_plus(data: &[f64], dim: usize, k: usize, rng: &mut ChaCha8Rng) -> Vec<f64> {
+fn plus_plus(data: &[f64], dim: usize, k: usize, rng: &mut ChaCha8Rng) -> (Vec<f64>, f64) {
     let n = data.len() / dim;
     let rows = block_rows(n);
     let blocks = block_count(n);
@@ -100,6 +113,8 @@ fn plus_plus(data: &[f64], dim: usize, k: usize, rng: &mut ChaCha8Rng) -> Vec<f6
     let workspaces = per_thread(|| ());
     let sq = |x: &[f64], c: &[f64]| -> f64 { x.iter().zip(c).map(|(a, b)| (a - b) * (a - b)).sum() };
     let mut newest = first;
+    // Of the seeds chosen so far, once the last one is in.
+    let mut potential = f64::INFINITY;
     for _ in 1..k {
         // Fold the newest centre into the distances.
         let centre = &data[newest * dim..(newest + 1) * dim];
@@ -117,6 +132,7 @@ fn plus_plus(data: &[f64], dim: usize, k: usize, rng: &mut ChaCha8Rng) -> Vec<f6
             // Every row coincides with a centre already: any row will do.
             newest = rng.gen_range(0..n);
             centres.extend_from_slice(&data[newest * dim..(newest + 1) * dim]);
+            potential = 0.0;
             continue;
         }
         let candidates: Vec<usize> = (0..trials).map(|_| draw(&dist2, &block_sums, rows, rng.gen::<f64>() * total)).collect();
@@ -129,14 +145,14 @@ fn plus_plus(data: &[f64], dim: usize, k: usize, rng: &mut ChaCha8Rng) -> Vec<f6
                 }
             });
         }
-        let best = (0..trials)
+        let best;
+        (potential, best) = (0..trials)
             .map(|t| (potentials.iter().map(|p| p[t]).sum::<f64>(), t))
-            .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a })
-            .1;
+            .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a });
         newest = candidates[best];
         centres.extend_from_slice(&data[newest * dim..(newest + 1) * dim]);
     }
-    centres
+    (centres, potential)
 }
 
 /// The row whose cumulative squared distance first exceeds `u` (blocks first, then rows).
