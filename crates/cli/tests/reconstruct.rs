@@ -92,10 +92,10 @@ fn reconstructs_the_walk_fixture_with_extras() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let doc = run.output();
     assert_eq!(doc.frames.len(), 60);
-    // The default scale is each frame's bound from the 8 limbs: only torso, shoulders and hips can
-    // be longer in the image than their bones.
-    assert!(doc.frames.iter().all(|f| f.extra["clamped"].as_u64().unwrap() <= 3));
-    assert!(doc.frames.iter().any(|f| f.extra["clamped"] == 0));
+    // The default scale is a low running quantile of the frames' bounds (click noise stretches
+    // segments): most frames clamp a stretched segment, some fit every bone.
+    let unclamped = doc.frames.iter().filter(|f| f.extra["clamped"] == 0).count();
+    assert!((5..60).contains(&unclamped), "{unclamped} of 60 frames fit every bone");
     assert_eq!(doc.fps, 30.0);
     let prior = pointlight_prior::Prior::from_bytes(model_bytes(), "test model").unwrap();
     for f in &doc.frames {

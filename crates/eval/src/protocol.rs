@@ -30,7 +30,9 @@ const QUICK_CLIPS: usize = 6;
 
 /// Values searched on the validation subject, one setting at a time (see [`tune`]).
 pub const ALPHA_GRID: [f64; 6] = [0.005, 0.01, 0.02, 0.05, 0.1, 0.2];
-pub const QUANTILE_GRID: [f64; 3] = [0.9, 0.95, 1.0];
+pub const QUANTILE_GRID: [f64; 9] = [0.1, 0.2, 0.3, 0.5, 0.7, 0.8, 0.9, 0.95, 1.0];
+/// Windows of the smooth scale mode, frames.
+pub const WINDOW_GRID: [usize; 3] = [15, 31, 61];
 pub const MODE_GRID: [ScaleMode; 3] = [ScaleMode::Sequence, ScaleMode::Smooth, ScaleMode::Frame];
 pub const SEGMENTS_GRID: [ScaleSegments; 3] = [ScaleSegments::All, ScaleSegments::Rigid, ScaleSegments::Limbs];
 /// σ of the track smoothing, frames at 30 fps.
@@ -144,8 +146,8 @@ pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
     let views = [CameraKind::Orthographic, CameraKind::Pinhole].map(|camera| make_views(&clips, camera, TUNING_NOISE_PX, protocol.seed));
     let mean = prior.bone_lengths().mean;
     let mut table = String::from(
-        "| step | smoothing σ (frames) | scale segments | scale mode | quantile | α | MPJPE root (mm) | sign accuracy | orthographic MPJPE | pinhole MPJPE |\n\
-         |---|---:|---|---|---:|---:|---:|---:|---:|---:|\n",
+        "| step | smoothing σ (frames) | scale segments | scale mode | quantile | window | α | MPJPE root (mm) | sign accuracy | orthographic MPJPE | pinhole MPJPE |\n\
+         |---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     let mut chosen = START;
     let mut step = |name: &str, candidates: Vec<Settings>, chosen: &mut Settings| -> Result<(), EvalError> {
@@ -158,11 +160,12 @@ pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
             s.merge(&pinhole);
             let _ = writeln!(
                 table,
-                "| {name} | {} | {} | {} | {} | {} | {:.1} | {:.1}% | {:.1} | {:.1} |",
+                "| {name} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1}% | {:.1} | {:.1} |",
                 settings.smoothing,
                 segments_name(settings.scale.segments),
                 mode_name(settings.scale.mode),
                 settings.scale.quantile,
+                settings.scale.window,
                 settings.alpha,
                 s.mean_mpjpe_root(),
                 100.0 * s.signs.accuracy(),
@@ -181,10 +184,14 @@ pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
     let mut scales = Vec::new();
     for segments in SEGMENTS_GRID {
         for mode in MODE_GRID {
-            // The per-frame mode takes each frame's maximum: it has no quantile.
+            // The per-frame mode takes each frame's maximum: it has no quantile; only the smooth
+            // mode has a window.
             let quantiles: &[f64] = if mode == ScaleMode::Frame { &[1.0] } else { &QUANTILE_GRID };
+            let windows: &[usize] = if mode == ScaleMode::Smooth { &WINDOW_GRID } else { &[DEFAULT_SCALE_WINDOW] };
             for &quantile in quantiles {
-                scales.push(Settings { scale: ScaleOptions { mode, quantile, segments, ..chosen.scale }, ..chosen });
+                for &window in windows {
+                    scales.push(Settings { scale: ScaleOptions { mode, quantile, window, segments }, ..chosen });
+                }
             }
         }
     }

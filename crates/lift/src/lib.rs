@@ -46,9 +46,9 @@ use std::io::Write;
 /// subject (docs/eval.md).
 pub const DEFAULT_ALPHA: f64 = 0.01;
 
-/// Default of [`Options::smoothing`]: σ = 4 frames (0.13 s at 30 fps), chosen by `eval tune` on the
+/// Default of [`Options::smoothing`]: σ = 3 frames (0.1 s at 30 fps), chosen by `eval tune` on the
 /// validation subject at 2 px click noise (docs/eval.md).
-pub const DEFAULT_SMOOTHING: f64 = 4.0;
+pub const DEFAULT_SMOOTHING: f64 = 3.0;
 
 /// Frame rate written to the output when the annotations carry none.
 pub const DEFAULT_FPS: f64 = 30.0;

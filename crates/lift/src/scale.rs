@@ -59,20 +59,22 @@ impl ScaleSegments {
     }
 }
 
-/// Default quantile of the feasible scales in the sequence and smooth modes.
-pub const DEFAULT_SCALE_QUANTILE: f64 = 0.95;
+/// Default quantile of the feasible scales in the sequence and smooth modes. Low, because click
+/// noise stretches segments in the image far more often than it shrinks the largest ratio: at
+/// 2 px, the 0.2 quantile over a second is closer to the true scale than the maximum (chosen on the
+/// validation subject, docs/eval.md).
+pub const DEFAULT_SCALE_QUANTILE: f64 = 0.2;
 /// Default window of [`ScaleMode::Smooth`]: one second at 30 fps.
 pub const DEFAULT_SCALE_WINDOW: usize = 31;
 
 impl Default for ScaleOptions {
     fn default() -> ScaleOptions {
-        // Chosen by `eval tune` on the validation subject (docs/eval.md): each frame's own bound,
-        // from the rigid limbs; the quantile and window only matter to the other modes.
+        // Chosen by `eval tune` on the validation subject (docs/eval.md).
         ScaleOptions {
-            mode: ScaleMode::Frame,
+            mode: ScaleMode::Smooth,
             quantile: DEFAULT_SCALE_QUANTILE,
             window: DEFAULT_SCALE_WINDOW,
-            segments: ScaleSegments::Limbs,
+            segments: ScaleSegments::Rigid,
         }
     }
 }
