@@ -118,7 +118,7 @@ impl Tables {
         let mut max = [f32::NEG_INFINITY; LANES];
         for term in terms.chunks_exact(LANES) {
             for l in 0..LANES {
-                max[l] = max[l].max(term[l]);
+                max[l] = if term[l] > max[l] { term[l] } else { max[l] };
             }
         }
         let mut sum = [0.0f32; LANES];

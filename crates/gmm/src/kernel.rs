@@ -28,9 +28,9 @@ use std::sync::Mutex;
 /// per core here) between the E and M phases, and one component's (24 KB) in L1.
 pub(crate) const CHUNK: usize = 256;
 
-/// Rows per tile of the whitening: 32 f64 lanes = four AVX-512 registers per accumulator,
-/// enough independent FMA chains to hide their latency. Chunks are padded to a multiple.
-const TILE: usize = 64;
+/// Rows per tile of the whitening: 32 f64 lanes = four AVX-512 registers per accumulator, two
+/// accumulators (eight FMA chains) at a time. Chunks are padded to a multiple.
+const TILE: usize = 32;
 
 /// Partial sums per moment (two AVX-512 registers); divides `TILE`.
 const LANES: usize = 16;
@@ -224,7 +224,7 @@ impl Engine {
 
 /// Sum with eight independent accumulators (vectorises; fixed order, so deterministic).
 #[inline(always)]
-fn sum8(xs: &[f64]) -> f64 {
+pub(crate) fn sum8(xs: &[f64]) -> f64 {
     let mut acc = [0.0; 8];
     let mut it = xs.chunks_exact(8);
     for c in &mut it {
@@ -252,12 +252,54 @@ multiversion! {
     }
 }
 
+/// Rows `j0..j0 + R` of y = L⁻¹x̃ + b for one tile (rows `t..t + TILE` of `xt`, D × `cp`):
+/// the R triangle rows share their loads of x̃ over the common columns 0..=j0, which gives
+/// R·TILE/8 independent FMA chains per load of x̃. Adds |y_j|² into `maha`.
+#[inline(always)]
+fn whiten_rows<const R: usize>(
+    l: &[f64],
+    bias: &[f64],
+    j0: usize,
+    xt: &[f64],
+    cp: usize,
+    t: usize,
+    yk: &mut [f64],
+    maha: &mut [f64; TILE],
+) {
+    let rows: [&[f64]; R] = std::array::from_fn(|r| &l[(j0 + r) * (j0 + r + 1) / 2..][..=j0 + r]);
+    let mut acc: [[f64; TILE]; R] = std::array::from_fn(|r| [bias[j0 + r]; TILE]);
+    for p in 0..=j0 {
+        let x = &xt[p * cp + t..][..TILE];
+        for r in 0..R {
+            let coef = rows[r][p];
+            for lane in 0..TILE {
+                acc[r][lane] = coef.mul_add(x[lane], acc[r][lane]);
+            }
+        }
+    }
+    // The rest of the triangle: row j0 + r also has columns j0 + 1..=j0 + r.
+    for r in 1..R {
+        for p in j0 + 1..=j0 + r {
+            let x = &xt[p * cp + t..][..TILE];
+            let coef = rows[r][p];
+            for lane in 0..TILE {
+                acc[r][lane] = coef.mul_add(x[lane], acc[r][lane]);
+            }
+        }
+    }
+    for (r, a) in acc.iter().enumerate() {
+        yk[(j0 + r) * STRIDE + t..][..TILE].copy_from_slice(a);
+        for lane in 0..TILE {
+            maha[lane] = a[lane].mul_add(a[lane], maha[lane]);
+        }
+    }
+}
+
 multiversion! {
     /// Every component's whitened vectors y = L⁻¹x̃ + b into `y` (component-major, D columns of
     /// stride `STRIDE` each) and log π_k N(x | k) = log_norm_k − ½|y|² into `terms` (stride
-    /// `STRIDE`). Rows are processed in tiles of `TILE`: each y_j is one dot product over the
-    /// triangle's row j, with `TILE` independent FMA chains (fits the vector registers, no
-    /// packing, half the flops of a dense (D+1) × D whitening).
+    /// `STRIDE`). Rows are processed in tiles of `TILE`, triangle rows two at a time
+    /// (`whiten_rows`): no packing, half the flops of a dense (D+1) × D whitening.
     fn whiten(xt: &[f64], prep: &Prepared, cp: usize, y: &mut [f64], terms: &mut [f64]) -> () {
         let d = prep.dim;
         let tri = d * (d + 1) / 2;
@@ -268,19 +310,11 @@ multiversion! {
             let term = &mut terms[comp * STRIDE..comp * STRIDE + cp];
             for t in (0..cp).step_by(TILE) {
                 let mut maha = [0.0; TILE];
-                for j in 0..d {
-                    let row = &l[j * (j + 1) / 2..][..=j];
-                    let mut acc = [bias[j]; TILE];
-                    for (p, &coef) in row.iter().enumerate() {
-                        let x = &xt[p * cp + t..][..TILE];
-                        for lane in 0..TILE {
-                            acc[lane] = coef.mul_add(x[lane], acc[lane]);
-                        }
-                    }
-                    yk[j * STRIDE + t..][..TILE].copy_from_slice(&acc);
-                    for lane in 0..TILE {
-                        maha[lane] = acc[lane].mul_add(acc[lane], maha[lane]);
-                    }
+                for j0 in (0..d - d % 2).step_by(2) {
+                    whiten_rows::<2>(l, bias, j0, xt, cp, t, yk, &mut maha);
+                }
+                if d % 2 == 1 {
+                    whiten_rows::<1>(l, bias, d - 1, xt, cp, t, yk, &mut maha);
                 }
                 let ln = prep.log_norm[comp];
                 for (v, m) in term[t..t + TILE].iter_mut().zip(maha) {
@@ -299,7 +333,8 @@ multiversion! {
     fn log_sum_exp(terms: &mut [f64], c: usize, max: &mut [f64], inv_sum: &mut [f64]) -> f64 {
         max.fill(f64::NEG_INFINITY);
         for t in terms.chunks_exact(STRIDE) {
-            max.iter_mut().zip(t).for_each(|(m, &v)| *m = m.max(v));
+            // Not `f64::max`, whose NaN rule stops vectorisation (terms are finite).
+            max.iter_mut().zip(t).for_each(|(m, &v)| *m = if v > *m { v } else { *m });
         }
         inv_sum.fill(0.0);
         for t in terms.chunks_exact_mut(STRIDE) {

@@ -5,7 +5,8 @@
 //! deterministic as EM. Distances to all centres of a chunk are one faer matmul (x·cᵀ) on data
 //! centred on the global mean (the ‖x‖² − 2x·c + ‖c‖² expansion then has no large cancellation).
 
-use crate::kernel::{block_count, block_rows, for_each_block, per_thread, CHUNK};
+use crate::kernel::{block_count, block_rows, for_each_block, per_thread, sum8, CHUNK};
+use crate::simd::multiversion;
 use crate::{em::regularised_mixture, GaussianMixture, Init};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
@@ -111,7 +112,7 @@ fn plus_plus(data: &[f64], dim: usize, k: usize, rng: &mut ChaCha8Rng) -> (Vec<f
     let mut block_sums = vec![0.0; blocks];
     let mut potentials = vec![vec![0.0; trials]; blocks];
     let workspaces = per_thread(|| ());
-    let sq = |x: &[f64], c: &[f64]| -> f64 { x.iter().zip(c).map(|(a, b)| (a - b) * (a - b)).sum() };
+    let mut candidate_rows = vec![0.0; trials * dim];
     let mut newest = first;
     // Of the seeds chosen so far, once the last one is in.
     let mut potential = f64::INFINITY;
@@ -121,10 +122,7 @@ fn plus_plus(data: &[f64], dim: usize, k: usize, rng: &mut ChaCha8Rng) -> (Vec<f
         {
             let mut pairs: Vec<(&mut [f64], &mut f64)> = dist2.chunks_mut(rows).zip(block_sums.iter_mut()).collect();
             for_each_block(data, dim, &mut pairs, &workspaces, |block, _, (dist, sum)| {
-                for (x, dv) in block.chunks_exact(dim).zip(dist.iter_mut()) {
-                    *dv = dv.min(sq(x, centre));
-                }
-                **sum = dist.iter().sum();
+                **sum = fold_nearest(block, centre, dist);
             });
         }
         let total: f64 = block_sums.iter().sum();
@@ -136,13 +134,13 @@ fn plus_plus(data: &[f64], dim: usize, k: usize, rng: &mut ChaCha8Rng) -> (Vec<f
             continue;
         }
         let candidates: Vec<usize> = (0..trials).map(|_| draw(&dist2, &block_sums, rows, rng.gen::<f64>() * total)).collect();
+        for (row, &cand) in candidate_rows.chunks_exact_mut(dim).zip(&candidates) {
+            row.copy_from_slice(&data[cand * dim..(cand + 1) * dim]);
+        }
         {
             let mut pairs: Vec<(&[f64], &mut Vec<f64>)> = dist2.chunks(rows).zip(potentials.iter_mut()).collect();
             for_each_block(data, dim, &mut pairs, &workspaces, |block, _, (dist, pot)| {
-                for (t, &cand) in candidates.iter().enumerate() {
-                    let c = &data[cand * dim..(cand + 1) * dim];
-                    pot[t] = block.chunks_exact(dim).zip(dist.iter()).map(|(x, &dv)| dv.min(sq(x, c))).sum();
-                }
+                candidate_potentials(block, &candidate_rows, dist, pot);
             });
         }
         let best;
@@ -153,6 +151,48 @@ fn plus_plus(data: &[f64], dim: usize, k: usize, rng: &mut ChaCha8Rng) -> (Vec<f
         centres.extend_from_slice(&data[newest * dim..(newest + 1) * dim]);
     }
     (centres, potential)
+}
+
+/// |x − c|² with four partial sums (vectorises, and a fixed order whatever the CPU).
+#[inline(always)]
+fn squared_distance(x: &[f64], c: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let mut xs = x.chunks_exact(4);
+    let mut cs = c.chunks_exact(4);
+    for (xv, cv) in (&mut xs).zip(&mut cs) {
+        for l in 0..4 {
+            let d = xv[l] - cv[l];
+            acc[l] += d * d;
+        }
+    }
+    let tail: f64 = xs.remainder().iter().zip(cs.remainder()).map(|(a, b)| (a - b) * (a - b)).sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+multiversion! {
+    /// dist_i = min(dist_i, |x_i − c|²) over a block's rows; returns Σ dist.
+    fn fold_nearest(block: &[f64], c: &[f64], dist: &mut [f64]) -> f64 {
+        for (x, dv) in block.chunks_exact(c.len()).zip(dist.iter_mut()) {
+            let d = squared_distance(x, c);
+            *dv = if d < *dv { d } else { *dv };
+        }
+        sum8(dist)
+    }
+}
+
+multiversion! {
+    /// pot_t = Σ_i min(dist_i, |x_i − c_t|²) for each candidate row c_t of `candidates`: all
+    /// candidates in one sweep over the block (independent sums).
+    fn candidate_potentials(block: &[f64], candidates: &[f64], dist: &[f64], pot: &mut [f64]) -> () {
+        let dim = candidates.len() / pot.len();
+        pot.fill(0.0);
+        for (x, &dv) in block.chunks_exact(dim).zip(dist) {
+            for (p, c) in pot.iter_mut().zip(candidates.chunks_exact(dim)) {
+                let d = squared_distance(x, c);
+                *p += if d < dv { d } else { dv };
+            }
+        }
+    }
 }
 
 /// The row whose cumulative squared distance first exceeds `u` (blocks first, then rows).

@@ -68,8 +68,11 @@ pub(crate) use multiversion;
 pub(crate) fn exp_neg(x: f64) -> f64 {
     const LN2_HI: f64 = 6.931_471_803_691_238_164_9e-1;
     const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
-    let x = x.max(-708.0);
-    let n = (x * std::f64::consts::LOG2_E).round();
+    // `if` rather than `f64::max` and ties-to-even rather than `round`: both map to single
+    // vector instructions (vmaxpd, vrndscalepd); `max` and `round` have NaN and
+    // half-away-from-zero rules that LLVM lowers to scalar code here.
+    let x = if x > -708.0 { x } else { -708.0 };
+    let n = (x * std::f64::consts::LOG2_E).round_ties_even();
     let r = (x - n * LN2_HI) - n * LN2_LO;
     let mut p = 1.0 / 479_001_600.0;
     p = p * r + 1.0 / 39_916_800.0;
@@ -84,8 +87,10 @@ pub(crate) fn exp_neg(x: f64) -> f64 {
     p = p * r + 0.5;
     p = p * r + 1.0;
     p = p * r + 1.0;
-    // n is in [-1022, 0]: 2^n is a normal number built directly from its biased exponent.
-    let scale = f64::from_bits(((n as i64 + 1023) as u64) << 52);
+    // n is in [-1022, 0]: 2^n is a normal number built directly from its biased exponent
+    // n + 1023, read off the mantissa of n + 1023 + 2^52 (an `as` cast would be scalar code).
+    let biased = (n + (1023.0 + 4_503_599_627_370_496.0)).to_bits() & ((1 << 52) - 1);
+    let scale = f64::from_bits(biased << 52);
     p * scale
 }
 
@@ -95,8 +100,8 @@ pub(crate) fn exp_neg(x: f64) -> f64 {
 pub(crate) fn exp_neg_f32(x: f32) -> f32 {
     const LN2_HI: f32 = 0.693_359_375;
     const LN2_LO: f32 = -2.121_944_4e-4;
-    let x = x.max(-80.0);
-    let n = (x * std::f32::consts::LOG2_E).round();
+    let x = if x > -80.0 { x } else { -80.0 };
+    let n = (x * std::f32::consts::LOG2_E).round_ties_even();
     let r = (x - n * LN2_HI) - n * LN2_LO;
     let mut p = 1.0 / 5040.0;
     p = p * r + 1.0 / 720.0;
@@ -106,7 +111,8 @@ pub(crate) fn exp_neg_f32(x: f32) -> f32 {
     p = p * r + 0.5;
     p = p * r + 1.0;
     p = p * r + 1.0;
-    let scale = f32::from_bits(((n as i32 + 127) as u32) << 23);
+    let biased = (n + (127.0 + 8_388_608.0)).to_bits() & ((1 << 23) - 1);
+    let scale = f32::from_bits(biased << 23);
     p * scale
 }
 
