@@ -3,8 +3,8 @@
 use crate::Failure;
 use clap::ValueEnum;
 use pointlight_lift::{
-    pose2d, BoneLengths, Camera, Options, ScaleMode, ScaleOptions, ScaleSegments, Search, DEFAULT_ALPHA,
-    DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, DEFAULT_SMOOTHING,
+    pose2d, sequence::TravelNorm, BoneLengths, Camera, Options, ScaleMode, ScaleOptions, ScaleSegments, Search,
+    DEFAULT_ALPHA, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, DEFAULT_SMOOTHING, DEFAULT_TRAVEL,
 };
 use pointlight_prior::Prior;
 use std::path::PathBuf;
@@ -36,9 +36,14 @@ pub struct Args {
     /// List the K most likely configurations of each frame with their log-priors.
     #[arg(long, value_name = "K", default_value_t = 0)]
     pub top_k: usize,
-    /// Weight of −log-prior against joint travel (metres) in the sequence cost.
+    /// Weight of −log-prior against joint travel (m² with --travel squared, metres with distance)
+    /// in the sequence cost.
     #[arg(long, default_value_t = DEFAULT_ALPHA)]
     pub alpha: f64,
+    /// How a joint's move between frames is charged: squared distance or distance
+    /// [default: the library's] (re-tune --alpha when changing it).
+    #[arg(long, value_enum)]
+    pub travel: Option<TravelArg>,
     /// Shorthand for --scale frame.
     #[arg(long, conflicts_with = "scale")]
     pub per_frame_scale: bool,
@@ -73,6 +78,12 @@ pub enum ScaleArg {
     Sequence,
     Frame,
     Smooth,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum TravelArg {
+    Squared,
+    Distance,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -116,6 +127,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
         camera: args.focal.map_or(Camera::Orthographic, |focal| Camera::Pinhole { focal }),
         scale: ScaleOptions { mode, quantile: args.scale_quantile, window: args.scale_window, segments },
         alpha: args.alpha,
+        travel: match args.travel {
+            Some(TravelArg::Squared) => TravelNorm::SquaredDistance,
+            Some(TravelArg::Distance) => TravelNorm::Distance,
+            None => DEFAULT_TRAVEL,
+        },
         search: if args.single { Search::Single } else { Search::Sequence },
         smoothing: args.smoothing,
         top_k: args.top_k,

@@ -264,4 +264,27 @@ fn bad_lengths_model_and_flags_are_input_errors() {
     run.expect_bad_input(&walk, &["--focal", "0"], &["focal length must be a positive"]);
     run.expect_bad_input(&walk, &["--top-k", "5000"], &["--top-k must be at most 2048"]);
     run.expect_bad_input(&walk, &["--scale-quantile", "1.5"], &["quantile must be in [0, 1]"]);
+    run.expect_bad_input(&walk, &["--smoothing=-1"], &["smoothing must be a non-negative"]);
+}
+
+#[test]
+fn smoothing_travel_and_scale_segment_flags() {
+    let run = Run::new();
+    let walk = fixture("pose2d/cmu-002-01-walk.pose2d.json");
+    let signs = |extra: &[&str]| {
+        let out = run.run(&walk, extra);
+        assert!(out.status.success(), "{extra:?}: {}", String::from_utf8_lossy(&out.stderr));
+        run.output().frames.iter().map(|f| f.extra["signs"].clone()).collect::<Vec<_>>()
+    };
+    let points = |extra: &[&str]| {
+        assert!(run.run(&walk, extra).status.success());
+        run.output().frames.iter().map(|f| f.pose).collect::<Vec<_>>()
+    };
+    // Single-frame search lifts the clicks as given: the smoothing does not reach it.
+    assert_eq!(points(&["--single", "--smoothing", "5"]), points(&["--single", "--smoothing", "0"]));
+    // In sequence search it changes the lifted tracks.
+    assert_ne!(points(&["--smoothing", "5"]), points(&["--smoothing", "0"]));
+    for extra in [&["--travel", "distance", "--alpha", "0.01"][..], &["--scale-segments", "limbs"], &["--scale-segments", "all", "--scale", "sequence"]] {
+        assert_eq!(signs(extra).len(), 60);
+    }
 }

@@ -7,7 +7,7 @@ use crate::camera::{add_noise, Camera, Clicks, FOCAL_PX, IMAGE_SIZE};
 use crate::data::{Clip, CLIP_FPS};
 use crate::metrics::{acceleration_error, mpjpe_procrustes, mpjpe_root, SignTally};
 use pointlight_lift::config::CONFIG_COUNT;
-use pointlight_lift::sequence::best_path;
+use pointlight_lift::sequence::{best_path, TravelNorm};
 use pointlight_lift::{
     estimate_scales, pose2d, reconstruct, smooth_tracks, BoneLengths, Config, FactoredPrior, FrameCandidates, FrameScores,
     LiftError, Options, Projection, ScaleOptions, Search,
@@ -191,6 +191,7 @@ pub struct Settings {
     pub scale: ScaleOptions,
     /// σ in frames of lift's track smoothing (sequence mode), 0 = none.
     pub smoothing: f64,
+    pub travel: TravelNorm,
 }
 
 /// Predicted poses (camera frame) for every frame of `view`.
@@ -208,6 +209,7 @@ pub fn predict(
             camera: view.camera.lift_camera(),
             scale: settings.scale,
             alpha: settings.alpha,
+            travel: settings.travel,
             search,
             smoothing: settings.smoothing,
             top_k: 0,
@@ -233,7 +235,7 @@ pub fn predict(
         Method::Lift(search) => {
             let scores: Vec<FrameScores> = frames.iter().map(|f| FrameScores::new(prior, f)).collect();
             match search {
-                Search::Sequence => best_path(&frames, &scores, settings.alpha),
+                Search::Sequence => best_path(&frames, &scores, settings.alpha, settings.travel),
                 Search::Single => scores.iter().map(|s| s.best().0).collect(),
             }
         }
@@ -415,7 +417,7 @@ mod tests {
 
     fn settings() -> Settings {
         let scale = ScaleOptions { mode: ScaleMode::Sequence, quantile: 1.0, segments: ScaleSegments::All, ..ScaleOptions::default() };
-        Settings { alpha: 0.05, scale, smoothing: 0.0 }
+        Settings { alpha: 0.05, scale, smoothing: 0.0, travel: TravelNorm::Distance }
     }
 
     #[test]

@@ -6,6 +6,7 @@ use crate::data::{clips, Clip, DataError, Subjects, CLIP_FPS, CLIP_FRAMES};
 use crate::exchange::{read_predictions, write_pairs, ExchangeError};
 use crate::harness::{evaluate, make_views, score_predictions, CameraKind, LengthSource, Method, ScaleSource, Settings, View};
 use crate::report::{markdown, Row};
+use pointlight_lift::sequence::TravelNorm;
 use pointlight_lift::{pose2d, LiftError, ScaleMode, ScaleOptions, ScaleSegments, Search, DEFAULT_SCALE_WINDOW};
 use pointlight_prior::{train, Prior, TrainError, TrainParams};
 use pointlight_skeleton::{pose3d, write_atomic, Sequence};
@@ -28,8 +29,11 @@ pub const DEFAULT_SEED: u64 = 2026;
 /// `--quick`: at most this many clips per evaluated subject.
 const QUICK_CLIPS: usize = 6;
 
-/// Values searched on the validation subject, one setting at a time (see [`tune`]).
+/// Values searched on the validation subject, one setting at a time (see [`tune`]). α weighs
+/// nats against metres of travel, or against m² with the squared norm (hence its smaller grid).
 pub const ALPHA_GRID: [f64; 6] = [0.005, 0.01, 0.02, 0.05, 0.1, 0.2];
+pub const SQUARED_ALPHA_GRID: [f64; 6] = [0.0002, 0.0005, 0.001, 0.002, 0.005, 0.01];
+pub const TRAVEL_GRID: [TravelNorm; 2] = [TravelNorm::Distance, TravelNorm::SquaredDistance];
 pub const QUANTILE_GRID: [f64; 9] = [0.1, 0.2, 0.3, 0.5, 0.7, 0.8, 0.9, 0.95, 1.0];
 /// Windows of the smooth scale mode, frames.
 pub const WINDOW_GRID: [usize; 3] = [15, 31, 61];
@@ -44,6 +48,7 @@ pub const START: Settings = Settings {
     alpha: 0.02,
     scale: ScaleOptions { mode: ScaleMode::Frame, quantile: 1.0, window: DEFAULT_SCALE_WINDOW, segments: ScaleSegments::All },
     smoothing: 0.0,
+    travel: TravelNorm::Distance,
 };
 
 #[derive(Debug, thiserror::Error)]
@@ -132,6 +137,8 @@ impl Protocol {
 pub struct Tuning {
     pub settings: Settings,
     pub table: String,
+    /// For each travel norm not chosen, its best settings (α chosen for it): an ablation row.
+    pub other_travel: Vec<Settings>,
 }
 
 /// Chooses the settings on [`VALIDATION_SUBJECT`], with a prior trained on the other training
@@ -146,11 +153,12 @@ pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
     let views = [CameraKind::Orthographic, CameraKind::Pinhole].map(|camera| make_views(&clips, camera, TUNING_NOISE_PX, protocol.seed));
     let mean = prior.bone_lengths().mean;
     let mut table = String::from(
-        "| step | smoothing σ (frames) | scale segments | scale mode | quantile | window | α | MPJPE root (mm) | sign accuracy | orthographic MPJPE | pinhole MPJPE |\n\
-         |---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| step | smoothing σ (frames) | scale segments | scale mode | quantile | window | travel | α | MPJPE root (mm) | sign accuracy | orthographic MPJPE | pinhole MPJPE |\n\
+         |---|---:|---|---|---:|---:|---|---:|---:|---:|---:|---:|\n",
     );
     let mut chosen = START;
-    let mut step = |name: &str, candidates: Vec<Settings>, chosen: &mut Settings| -> Result<(), EvalError> {
+    // Returns the best settings of the step and their MPJPE.
+    let mut step = |name: &str, candidates: Vec<Settings>| -> Result<(Settings, f64), EvalError> {
         let mut best: Option<(f64, Settings)> = None;
         for settings in candidates {
             let [ortho, pinhole] = [&views[0], &views[1]]
@@ -160,12 +168,13 @@ pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
             s.merge(&pinhole);
             let _ = writeln!(
                 table,
-                "| {name} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1}% | {:.1} | {:.1} |",
+                "| {name} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1}% | {:.1} | {:.1} |",
                 settings.smoothing,
                 segments_name(settings.scale.segments),
                 mode_name(settings.scale.mode),
                 settings.scale.quantile,
                 settings.scale.window,
+                travel_name(settings.travel),
                 settings.alpha,
                 s.mean_mpjpe_root(),
                 100.0 * s.signs.accuracy(),
@@ -176,11 +185,11 @@ pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
                 best = Some((s.mean_mpjpe_root(), settings));
             }
         }
-        *chosen = best.expect("every step has candidates").1;
-        Ok(())
+        let (mpjpe, settings) = best.expect("every step has candidates");
+        Ok((settings, mpjpe))
     };
     let smoothing = |c: &Settings| SMOOTHING_GRID.iter().map(|&smoothing| Settings { smoothing, ..*c }).collect::<Vec<_>>();
-    step("1 smoothing", smoothing(&chosen), &mut chosen)?;
+    chosen = step("1 smoothing", smoothing(&chosen))?.0;
     let mut scales = Vec::new();
     for segments in SEGMENTS_GRID {
         for mode in MODE_GRID {
@@ -195,10 +204,24 @@ pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
             }
         }
     }
-    step("2 scale", scales, &mut chosen)?;
-    step("3 α", ALPHA_GRID.iter().map(|&alpha| Settings { alpha, ..chosen }).collect(), &mut chosen)?;
-    step("4 smoothing", smoothing(&chosen), &mut chosen)?;
-    Ok(Tuning { settings: chosen, table })
+    chosen = step("2 scale", scales)?.0;
+    // Each travel norm with its own α; the better pair goes on, the other is kept for the ablation.
+    let mut per_travel = Vec::new();
+    for travel in TRAVEL_GRID {
+        let grid: &[f64] = if travel == TravelNorm::Distance { &ALPHA_GRID } else { &SQUARED_ALPHA_GRID };
+        per_travel.push(step("3 travel, α", grid.iter().map(|&alpha| Settings { alpha, travel, ..chosen }).collect())?);
+    }
+    chosen = per_travel.iter().min_by(|a, b| a.1.total_cmp(&b.1)).expect("two norms").0;
+    chosen = step("4 smoothing", smoothing(&chosen))?.0;
+    let other_travel = per_travel.iter().filter(|(s, _)| s.travel != chosen.travel).map(|(s, _)| Settings { travel: s.travel, alpha: s.alpha, ..chosen }).collect();
+    Ok(Tuning { settings: chosen, table, other_travel })
+}
+
+pub fn travel_name(travel: TravelNorm) -> &'static str {
+    match travel {
+        TravelNorm::Distance => "distance",
+        TravelNorm::SquaredDistance => "squared",
+    }
 }
 
 pub fn segments_name(segments: ScaleSegments) -> &'static str {
@@ -278,11 +301,11 @@ above the notes marker at the end: `eval run` rewrites everything before it and 
 pub fn run(protocol: &Protocol, fixed: Option<Settings>, mlp_dir: Option<&Path>) -> Result<String, EvalError> {
     let start = Instant::now();
     let mut doc = String::from(INTRO);
-    let (settings, tuning_table) = match fixed {
-        Some(s) => (s, None),
+    let (settings, tuning_table, other_travel) = match fixed {
+        Some(s) => (s, None, Vec::new()),
         None => {
             let t = tune(protocol)?;
-            (t.settings, Some(t.table))
+            (t.settings, Some(t.table), t.other_travel)
         }
     };
     let prior = protocol.train_prior(&TRAIN_SUBJECTS)?;
@@ -320,16 +343,18 @@ pub fn run(protocol: &Protocol, fixed: Option<Settings>, mlp_dir: Option<&Path>)
         let _ = writeln!(doc, "Learned baseline rows missing (no predictions file): {}\n", missing_mlp.join(", "));
     }
     let _ = writeln!(doc, "## One change at a time (test subject, orthographic, {TUNING_NOISE_PX} px, sequence mode, true lengths)\n");
-    doc.push_str(&ablations(protocol, &clips, &prior, &settings)?);
+    doc.push_str(&ablations(protocol, &clips, &prior, &settings, &other_travel)?);
     let _ = writeln!(
         doc,
         "\n## Settings\n\nChosen on subject {VALIDATION_SUBJECT} (prior trained on {}): track smoothing σ = {} frames, \
-         scale from {} segments, scale mode = {}, scale quantile = {}, α = {}.\n",
+         scale from {} segments, scale mode = {}, scale quantile = {}, scale window = {}, travel = {}, α = {}.\n",
         TRAIN_SUBJECTS.iter().filter(|s| **s != VALIDATION_SUBJECT).copied().collect::<Vec<_>>().join(", "),
         settings.smoothing,
         segments_name(settings.scale.segments),
         mode_name(settings.scale.mode),
         settings.scale.quantile,
+        settings.scale.window,
+        travel_name(settings.travel),
         settings.alpha
     );
     if let Some(t) = tuning_table {
@@ -369,7 +394,7 @@ pub fn score_baseline(protocol: &Protocol, clips: &[Clip], dir: &Path) -> Result
 
 /// Sequence-mode MPJPE when one setting departs from the chosen ones (the gain of each choice),
 /// and the search's starting point (the previous evaluation's settings).
-fn ablations(protocol: &Protocol, clips: &[Clip], prior: &Prior, chosen: &Settings) -> Result<String, EvalError> {
+fn ablations(protocol: &Protocol, clips: &[Clip], prior: &Prior, chosen: &Settings, other_travel: &[Settings]) -> Result<String, EvalError> {
     let views = test_views(protocol, clips, CameraKind::Orthographic, TUNING_NOISE_PX);
     let mean = prior.bone_lengths().mean;
     let mut variants: Vec<(String, Settings)> = vec![("chosen".into(), *chosen)];
@@ -404,6 +429,9 @@ fn ablations(protocol: &Protocol, clips: &[Clip], prior: &Prior, chosen: &Settin
         if alpha != chosen.alpha {
             variants.push((format!("α = {alpha}"), Settings { alpha, ..*chosen }));
         }
+    }
+    for other in other_travel {
+        variants.push((format!("travel {}, α = {} (its best on validation)", travel_name(other.travel), other.alpha), *other));
     }
     let mut out = String::from("| variant | MPJPE root (mm) | PA-MPJPE (mm) | sign accuracy | accel error (mm/frame²) |\n|---|---:|---:|---:|---:|\n");
     for (name, settings) in variants {

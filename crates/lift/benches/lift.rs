@@ -9,7 +9,7 @@ mod common;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use pointlight_gmm::GaussianMixture;
-use pointlight_lift::sequence::{best_path, best_path_brute_force, BRUTE_FORCE_OPERATIONS_PER_PAIR, FACTORED_OPERATIONS_PER_PAIR};
+use pointlight_lift::sequence::{best_path, best_path_brute_force, TravelNorm, BRUTE_FORCE_OPERATIONS_PER_PAIR, FACTORED_OPERATIONS_PER_PAIR};
 use pointlight_lift::{pose2d, Camera, FactoredPrior, FrameCandidates, FrameScores, Options, Projection};
 use pointlight_skeleton::Pose;
 use rand::Rng;
@@ -87,7 +87,7 @@ fn bench_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &str
 
     let mut g = c.benchmark_group(format!("sequence_1800/{name}"));
     g.sample_size(10);
-    g.bench_function("dp_only", |b| b.iter(|| best_path(black_box(&frames), &scores, 0.05)));
+    g.bench_function("dp_only", |b| b.iter(|| best_path(black_box(&frames), &scores, 0.05, TravelNorm::Distance)));
     let doc = pose2d::Document {
         image_size: Some([640.0, 480.0]),
         fps: Some(30.0),
@@ -101,8 +101,8 @@ fn bench_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &str
     let mut g = c.benchmark_group(format!("brute_force_dp/{name}"));
     g.sample_size(10);
     // 3 frames = 2 frame pairs: divide by 2 for the time per pair.
-    g.bench_function("3_frames", |b| b.iter(|| best_path_brute_force(black_box(&frames[..3]), &scores[..3], 0.05)));
-    g.bench_function("factored_3_frames", |b| b.iter(|| best_path(black_box(&frames[..3]), &scores[..3], 0.05)));
+    g.bench_function("3_frames", |b| b.iter(|| best_path_brute_force(black_box(&frames[..3]), &scores[..3], 0.05, TravelNorm::Distance)));
+    g.bench_function("factored_3_frames", |b| b.iter(|| best_path(black_box(&frames[..3]), &scores[..3], 0.05, TravelNorm::Distance)));
     g.finish();
 }
 

@@ -41,14 +41,17 @@ use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 use std::io::Write;
 
-/// Weight of −log-prior (nats) against travel (metres summed over 12 joints) in the sequence cost:
-/// 0.01 lets 10 nats of prior outweigh 0.1 m of travel. Chosen by `eval tune` on the validation
-/// subject (docs/eval.md).
-pub const DEFAULT_ALPHA: f64 = 0.01;
+/// Weight of −log-prior (nats) against travel (with the default squared norm: m² summed over the
+/// 12 joints) in the sequence cost: 0.001 lets 10 nats of prior outweigh 0.01 m², e.g. 12 joints
+/// each moving 3 cm. Chosen by `eval tune` on the validation subject (docs/eval.md).
+pub const DEFAULT_ALPHA: f64 = 0.001;
 
 /// Default of [`Options::smoothing`]: σ = 3 frames (0.1 s at 30 fps), chosen by `eval tune` on the
 /// validation subject at 2 px click noise (docs/eval.md).
 pub const DEFAULT_SMOOTHING: f64 = 3.0;
+
+/// Default of [`Options::travel`], chosen with α on the validation subject (docs/eval.md).
+pub const DEFAULT_TRAVEL: sequence::TravelNorm = sequence::TravelNorm::SquaredDistance;
 
 /// Frame rate written to the output when the annotations carry none.
 pub const DEFAULT_FPS: f64 = 30.0;
@@ -68,6 +71,8 @@ pub struct Options {
     pub camera: Camera,
     pub scale: ScaleOptions,
     pub alpha: f64,
+    /// How joint travel is charged in the sequence cost.
+    pub travel: sequence::TravelNorm,
     pub search: Search,
     /// Standard deviation in frames of the temporal smoothing of the clicks ([`smooth_tracks`])
     /// in sequence search; 0 = none. Single-frame search treats frames as unrelated images.
@@ -82,6 +87,7 @@ impl Default for Options {
             camera: Camera::Orthographic,
             scale: ScaleOptions::default(),
             alpha: DEFAULT_ALPHA,
+            travel: DEFAULT_TRAVEL,
             search: Search::Sequence,
             smoothing: DEFAULT_SMOOTHING,
             top_k: 0,
@@ -152,7 +158,7 @@ pub fn reconstruct(
         .unzip();
     // One frame has no travel: the DP would only repeat the single-frame search in f32.
     let path = match options.search {
-        Search::Sequence if frames.len() > 1 => sequence::best_path(&frames, &scores, options.alpha),
+        Search::Sequence if frames.len() > 1 => sequence::best_path(&frames, &scores, options.alpha, options.travel),
         _ => scores.iter().map(|s| s.best().0).collect(),
     };
     let candidate = |n: usize, config: Config, log_prior: f64| Candidate { config, log_prior, pose: frames[n].camera_pose(config) };

@@ -1,7 +1,8 @@
 //! Dynamic programming over frames: the configuration path minimising
 //! Σ travel(n−1 → n) + α · Σ (−log-prior_n).
 //!
-//! Travel is the sum over the 12 joints of the distance between consecutive root-relative poses.
+//! Travel is the sum over the 12 joints of the distance (or squared distance, [`TravelNorm`])
+//! between consecutive root-relative poses.
 //! Upper joints depend only on `u` and lower joints only on `l`, so travel = A(u', u) + B(l', l) and
 //! one step factors exactly:
 //!   M(u', l) = min_{l'} S_{n−1}(u', l') + B(l', l)          (64·32·32 operations)
@@ -35,19 +36,41 @@ struct Travel {
     lower_right: [[f64; 8]; 8],
 }
 
+/// How one joint's move between frames is charged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TravelNorm {
+    /// Euclidean distance, metres (the thesis).
+    Distance,
+    /// Squared distance, m²: small moves cost little next to the jump of a wrong depth sign, so
+    /// sign changes are pushed to frames where the segment crosses the image plane.
+    SquaredDistance,
+}
+
+impl TravelNorm {
+    #[inline]
+    fn between(self, a: Point3, b: Point3) -> f64 {
+        let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+        let squared = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        match self {
+            TravelNorm::Distance => squared.sqrt(),
+            TravelNorm::SquaredDistance => squared,
+        }
+    }
+}
+
 impl Travel {
-    fn new(prev: &FrameCandidates, cur: &FrameCandidates) -> Travel {
+    fn new(prev: &FrameCandidates, cur: &FrameCandidates, norm: TravelNorm) -> Travel {
         let mut t = Travel { upper_left: [[0.0; 16]; 16], upper_right: [[0.0; 16]; 16], lower_left: [[0.0; 8]; 8], lower_right: [[0.0; 8]; 8] };
         for a in 0..16 {
             for b in 0..16 {
-                t.upper_left[a][b] = upper_left(prev, cur, a, b);
-                t.upper_right[a][b] = upper_right(prev, cur, a, b);
+                t.upper_left[a][b] = upper_left(prev, cur, a, b, norm);
+                t.upper_right[a][b] = upper_right(prev, cur, a, b, norm);
             }
         }
         for a in 0..8 {
             for b in 0..8 {
-                t.lower_left[a][b] = lower_left(prev, cur, a, b);
-                t.lower_right[a][b] = lower_right(prev, cur, a, b);
+                t.lower_left[a][b] = lower_left(prev, cur, a, b, norm);
+                t.lower_right[a][b] = lower_right(prev, cur, a, b, norm);
             }
         }
         t
@@ -80,51 +103,46 @@ impl Travel {
 
 /// Both shoulders, the left elbow and the left wrist, between chain keys `a` (previous) and `b`.
 #[inline]
-fn upper_left(prev: &FrameCandidates, cur: &FrameCandidates, a: usize, b: usize) -> f64 {
+fn upper_left(prev: &FrameCandidates, cur: &FrameCandidates, a: usize, b: usize, norm: TravelNorm) -> f64 {
     let (p, c) = (&prev.upper, &cur.upper);
-    distance(p[0][a & 3], c[0][b & 3]) + distance(p[1][a & 3], c[1][b & 3]) + distance(p[2][a & 7], c[2][b & 7]) + distance(p[4][a], c[4][b])
+    norm.between(p[0][a & 3], c[0][b & 3]) + norm.between(p[1][a & 3], c[1][b & 3]) + norm.between(p[2][a & 7], c[2][b & 7]) + norm.between(p[4][a], c[4][b])
 }
 
 /// The right elbow and wrist.
 #[inline]
-fn upper_right(prev: &FrameCandidates, cur: &FrameCandidates, a: usize, b: usize) -> f64 {
+fn upper_right(prev: &FrameCandidates, cur: &FrameCandidates, a: usize, b: usize, norm: TravelNorm) -> f64 {
     let (p, c) = (&prev.upper, &cur.upper);
-    distance(p[3][a & 7], c[3][b & 7]) + distance(p[5][a], c[5][b])
+    norm.between(p[3][a & 7], c[3][b & 7]) + norm.between(p[5][a], c[5][b])
 }
 
 /// Both hips, the left knee and the left ankle.
 #[inline]
-fn lower_left(prev: &FrameCandidates, cur: &FrameCandidates, a: usize, b: usize) -> f64 {
+fn lower_left(prev: &FrameCandidates, cur: &FrameCandidates, a: usize, b: usize, norm: TravelNorm) -> f64 {
     let (p, c) = (&prev.lower, &cur.lower);
-    distance(p[0][a & 1], c[0][b & 1]) + distance(p[1][a & 1], c[1][b & 1]) + distance(p[2][a & 3], c[2][b & 3]) + distance(p[4][a], c[4][b])
+    norm.between(p[0][a & 1], c[0][b & 1]) + norm.between(p[1][a & 1], c[1][b & 1]) + norm.between(p[2][a & 3], c[2][b & 3]) + norm.between(p[4][a], c[4][b])
 }
 
 /// The right knee and ankle.
 #[inline]
-fn lower_right(prev: &FrameCandidates, cur: &FrameCandidates, a: usize, b: usize) -> f64 {
+fn lower_right(prev: &FrameCandidates, cur: &FrameCandidates, a: usize, b: usize, norm: TravelNorm) -> f64 {
     let (p, c) = (&prev.lower, &cur.lower);
-    distance(p[3][a & 3], c[3][b & 3]) + distance(p[5][a], c[5][b])
+    norm.between(p[3][a & 3], c[3][b & 3]) + norm.between(p[5][a], c[5][b])
 }
 
 /// A(u', u) for every u' and B(l', l) for every l' (one column of each), for backtracking.
-fn travel_columns(prev: &FrameCandidates, cur: &FrameCandidates, u: usize, l: usize) -> ([f32; UPPER_COUNT], Row) {
+fn travel_columns(prev: &FrameCandidates, cur: &FrameCandidates, u: usize, l: usize, norm: TravelNorm) -> ([f32; UPPER_COUNT], Row) {
     let a = std::array::from_fn(|up| {
-        (upper_left(prev, cur, upper_key(4, up), upper_key(4, u)) + upper_right(prev, cur, upper_key(5, up), upper_key(5, u))) as f32
+        (upper_left(prev, cur, upper_key(4, up), upper_key(4, u), norm) + upper_right(prev, cur, upper_key(5, up), upper_key(5, u), norm)) as f32
     });
     let b = std::array::from_fn(|lp| {
-        (lower_left(prev, cur, lower_key(4, lp), lower_key(4, l)) + lower_right(prev, cur, lower_key(5, lp), lower_key(5, l))) as f32
+        (lower_left(prev, cur, lower_key(4, lp), lower_key(4, l), norm) + lower_right(prev, cur, lower_key(5, lp), lower_key(5, l), norm)) as f32
     });
     (a, b)
 }
 
-/// Travel between two root-relative poses: the summed distance of their 12 joints.
-pub fn travel(a: &pointlight_skeleton::Pose, b: &pointlight_skeleton::Pose) -> f64 {
-    a.points.iter().zip(&b.points).map(|(p, q)| distance(*p, *q)).sum()
-}
-
-fn distance(a: Point3, b: Point3) -> f64 {
-    let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+/// Travel between two root-relative poses: their 12 joints' moves summed under `norm`.
+pub fn travel(a: &pointlight_skeleton::Pose, b: &pointlight_skeleton::Pose, norm: TravelNorm) -> f64 {
+    a.points.iter().zip(&b.points).map(|(p, q)| norm.between(*p, *q)).sum()
 }
 
 /// Costs of the 32 lower configurations for one upper configuration: S is `[Row; 64]`, `[u][l]`.
@@ -234,7 +252,7 @@ fn chunks(n: usize) -> impl Iterator<Item = std::ops::Range<usize>> {
 }
 
 /// The minimum-cost configuration path, by the factored step. Empty input gives an empty path.
-pub fn best_path(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64) -> Vec<Config> {
+pub fn best_path(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64, norm: TravelNorm) -> Vec<Config> {
     check(frames, scores);
     let Some(first) = scores.first() else { return Vec::new() };
     // S of every frame, contiguous: frame n is rows n * 64 .. (n + 1) * 64.
@@ -246,7 +264,7 @@ pub fn best_path(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64)
             .clone()
             .into_par_iter()
             .map(|n| {
-                let (a_t, b) = Travel::new(&frames[n - 1], &frames[n]).tables();
+                let (a_t, b) = Travel::new(&frames[n - 1], &frames[n], norm).tables();
                 StepInput { a_t, b, unary: unary(&scores[n], alpha) }
             })
             .collect();
@@ -263,7 +281,7 @@ pub fn best_path(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64)
     let mut path = vec![Config::from_index(state); frames.len()];
     for n in (1..frames.len()).rev() {
         let Config { upper: u, lower: l } = path[n];
-        let (a, b) = travel_columns(&frames[n - 1], &frames[n], u, l);
+        let (a, b) = travel_columns(&frames[n - 1], &frames[n], u, l, norm);
         let prev = frame_costs(n - 1);
         state = argmin((0..CONFIG_COUNT).map(|i| (prev[i] + b[i % LOWER_COUNT]) + a[i / LOWER_COUNT]));
         path[n - 1] = Config::from_index(state);
@@ -272,14 +290,14 @@ pub fn best_path(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64)
 }
 
 /// Reference: the unfactored DP over all 2048 × 2048 transitions per frame pair, with argmins kept.
-pub fn best_path_brute_force(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64) -> Vec<Config> {
+pub fn best_path_brute_force(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64, norm: TravelNorm) -> Vec<Config> {
     check(frames, scores);
     let Some(first) = scores.first() else { return Vec::new() };
     let mut s = unary(first, alpha);
     normalise(&mut s);
     let mut back: Vec<Vec<u16>> = Vec::with_capacity(frames.len());
     for n in 1..frames.len() {
-        let (a_t, b) = Travel::new(&frames[n - 1], &frames[n]).tables();
+        let (a_t, b) = Travel::new(&frames[n - 1], &frames[n], norm).tables();
         let un = unary(&scores[n], alpha);
         let mut next = vec![[0.0f32; LOWER_COUNT]; UPPER_COUNT];
         let mut arg = vec![0u16; CONFIG_COUNT];
@@ -305,9 +323,9 @@ pub fn best_path_brute_force(frames: &[FrameCandidates], scores: &[FrameScores],
 }
 
 /// The objective of a path, evaluated directly on its poses in f64.
-pub fn path_cost(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64, path: &[Config]) -> f64 {
+pub fn path_cost(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64, norm: TravelNorm, path: &[Config]) -> f64 {
     let prior: f64 = scores.iter().zip(path).map(|(s, c)| -alpha * s.log_prior(*c)).sum();
-    let moves: f64 = (1..path.len()).map(|n| travel(&frames[n - 1].pose(path[n - 1]), &frames[n].pose(path[n]))).sum();
+    let moves: f64 = (1..path.len()).map(|n| travel(&frames[n - 1].pose(path[n - 1]), &frames[n].pose(path[n]), norm)).sum();
     prior + moves
 }
 
@@ -324,12 +342,21 @@ mod tests {
         let clicks = |t: f64| -> crate::Points2 { std::array::from_fn(|j| [40.0 * (j as f64 + t).sin() * j as f64, 30.0 * j as f64 - 150.0]) };
         let prev = FrameCandidates::new(&clicks(0.0), &projection, 300.0, &lengths);
         let cur = FrameCandidates::new(&clicks(0.3), &projection, 310.0, &lengths);
-        let t = Travel::new(&prev, &cur);
-        for (a, b) in [(0, 0), (5, 2047), (1000, 77), (2047, 1024), (333, 1999)] {
-            let (ca, cb) = (Config::from_index(a), Config::from_index(b));
-            let direct = travel(&prev.pose(ca), &cur.pose(cb));
-            let grouped = f64::from(t.upper(ca.upper, cb.upper)) + f64::from(t.lower(ca.lower, cb.lower));
-            assert!((direct - grouped).abs() < 1e-5 * direct, "{direct} vs {grouped}");
+        for norm in [TravelNorm::Distance, TravelNorm::SquaredDistance] {
+            let t = Travel::new(&prev, &cur, norm);
+            for (a, b) in [(0, 0), (5, 2047), (1000, 77), (2047, 1024), (333, 1999)] {
+                let (ca, cb) = (Config::from_index(a), Config::from_index(b));
+                // Closed form, joint by joint.
+                let pa = prev.pose(ca);
+                let pb = cur.pose(cb);
+                let direct: f64 = pa.points.iter().zip(&pb.points).map(|(p, q)| {
+                    let d2: f64 = (0..3).map(|k| (p[k] - q[k]).powi(2)).sum();
+                    if norm == TravelNorm::Distance { d2.sqrt() } else { d2 }
+                }).sum();
+                assert!((travel(&pa, &pb, norm) - direct).abs() < 1e-12 * direct.max(1.0));
+                let grouped = f64::from(t.upper(ca.upper, cb.upper)) + f64::from(t.lower(ca.lower, cb.lower));
+                assert!((direct - grouped).abs() < 1e-5 * direct, "{norm:?}: {direct} vs {grouped}");
+            }
         }
     }
 }

@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use pointlight_eval::protocol::{self, EvalError, Protocol, DEFAULT_SEED, TEST_SUBJECT};
 use pointlight_eval::harness::Settings;
 use pointlight_eval::report::markdown;
+use pointlight_lift::sequence::TravelNorm;
 use pointlight_lift::{ScaleMode, ScaleOptions, ScaleSegments, DEFAULT_SCALE_WINDOW};
 use pointlight_skeleton::write_atomic;
 use std::path::PathBuf;
@@ -41,6 +42,12 @@ enum Segments {
     Limbs,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum Travel {
+    Distance,
+    Squared,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Tune on the validation subject, evaluate on subject 002, print the markdown report.
@@ -53,8 +60,8 @@ enum Command {
         /// Folder of the learned baseline's predictions (pred-test-*.csv).
         #[arg(long)]
         mlp_dir: Option<PathBuf>,
-        /// Skip tuning and use these settings (all five must be given).
-        #[arg(long, requires_all = ["scale_quantile", "scale_mode", "scale_segments", "smoothing"])]
+        /// Skip tuning and use these settings (all must be given; the smooth scale mode's window is lift's default).
+        #[arg(long, requires_all = ["scale_quantile", "scale_mode", "scale_segments", "smoothing", "travel"])]
         alpha: Option<f64>,
         #[arg(long)]
         scale_quantile: Option<f64>,
@@ -65,6 +72,8 @@ enum Command {
         /// σ of the track smoothing, frames.
         #[arg(long)]
         smoothing: Option<f64>,
+        #[arg(long, value_enum)]
+        travel: Option<Travel>,
     },
     /// Only the validation search (smoothing, scale, α; one at a time).
     Tune {
@@ -109,9 +118,9 @@ fn main() {
 fn execute(command: Command) -> Result<(), EvalError> {
     let load = |c: &Common| Protocol::load(&c.mocap, c.seed, c.quick);
     match command {
-        Command::Run { common, output, mlp_dir, alpha, scale_quantile, scale_mode, scale_segments, smoothing } => {
-            let fixed = match (alpha, scale_quantile, scale_mode, scale_segments, smoothing) {
-                (Some(alpha), Some(quantile), Some(mode), Some(segments), Some(smoothing)) => {
+        Command::Run { common, output, mlp_dir, alpha, scale_quantile, scale_mode, scale_segments, smoothing, travel } => {
+            let fixed = match (alpha, scale_quantile, scale_mode, scale_segments, smoothing, travel) {
+                (Some(alpha), Some(quantile), Some(mode), Some(segments), Some(smoothing), Some(travel)) => {
                     let mode = match mode {
                         Mode::Sequence => ScaleMode::Sequence,
                         Mode::Frame => ScaleMode::Frame,
@@ -123,7 +132,11 @@ fn execute(command: Command) -> Result<(), EvalError> {
                         Segments::Limbs => ScaleSegments::Limbs,
                     };
                     let scale = ScaleOptions { mode, quantile, window: DEFAULT_SCALE_WINDOW, segments };
-                    Some(Settings { alpha, scale, smoothing })
+                    let travel = match travel {
+                        Travel::Distance => TravelNorm::Distance,
+                        Travel::Squared => TravelNorm::SquaredDistance,
+                    };
+                    Some(Settings { alpha, scale, smoothing, travel })
                 }
                 _ => None,
             };
