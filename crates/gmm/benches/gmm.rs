@@ -1,8 +1,10 @@
 //! `cargo bench -p pointlight-gmm --bench gmm [-- ROWS]`: medians, as a markdown table, of
 //! CPU time (this machine is shared: wall time would measure the neighbours too) for
-//! - faer's matmul rate (one thread) at the hot loop's two shapes and at a large square shape;
-//! - one E+M iteration of `fit` on ROWS (default 100,000) synthetic 12-D vectors, 50 components,
-//!   with its rate in matmul flops against that of faer on all threads;
+//! - faer's matmul rate (one thread) at the shapes of a matmul formulation of the E+M pass
+//!   (whitening C×(D+1)·(D+1)×K·D, moments D×C·C×(D+1)) and at a large square shape;
+//! - one E+M iteration of `fit` on ROWS (default 100,000) synthetic 12-D vectors, 50 overlapping
+//!   components, with its rate in matmul-equivalent flops (what that formulation would execute)
+//!   against faer's rate per busy core;
 //! - `log_density_batch` on one frame's worth of candidates (130 × 12 against 50 components).
 
 use faer::linalg::matmul::matmul;
@@ -72,7 +74,8 @@ fn main() {
 
     // Synthetic mixture data (the bench script's CSV has the same kind; in memory here).
     let mut rng = ChaCha8Rng::seed_from_u64(2);
-    let centres: Vec<f64> = (0..K * D).map(|_| rng.gen_range(-8.0..8.0)).collect();
+    // Overlapping clusters: well-separated ones make EM converge exactly after two iterations.
+    let centres: Vec<f64> = (0..K * D).map(|_| rng.gen_range(-2.0..2.0)).collect();
     let data: Vec<f64> = (0..rows * D).map(|i| centres[(i / D % K) * D + i % D] + rng.gen_range(-1.0..1.0)).collect();
     let iters = 7;
     let params = FitParams { max_iter: iters, tol: 0.0, init: Init::KMeansPlusPlus, ..FitParams::default() };
@@ -88,7 +91,9 @@ fn main() {
     })
     .expect("valid synthetic data");
     let (per_iter, cpu_per_iter) = (median(walls), median(cpus));
-    // Matmul flops of one E+M pass: whitening N·(D+1)·K·D and moments N·D·(D+1)·K multiply-adds.
+    // Matmul-equivalent flops of one E+M pass: whitening N·(D+1)·K·D and moments N·D·(D+1)·K
+    // multiply-adds. The kernel executes fewer (triangular whitening, lower-triangle moments over
+    // the non-negligible rows only), so this rate can exceed faer's.
     let flops = 2.0 * 2.0 * (rows * (D + 1) * K * D) as f64;
     let rate = flops / per_iter / 1e9;
     let cpu_rate = flops / cpu_per_iter / 1e9;

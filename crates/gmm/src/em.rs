@@ -14,7 +14,8 @@ use std::time::Instant;
 /// How the initial mixture is built (see `kmeans.rs`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Init {
-    /// k-means++ seeding, clusters from the nearest seed.
+    /// k-means++ seeding (the best of three greedy seedings by potential), clusters from the
+    /// nearest seed.
     KMeansPlusPlus,
     /// k-means++ seeding followed by Lloyd iterations, until the relative change of the inertia
     /// is at most `tol` (scikit-learn's default initialisation runs k-means to convergence too).
@@ -344,13 +345,14 @@ mod tests {
         (weights, means, covs, ll / n as f64)
     }
 
-    #[test]
-    fn one_em_step_matches_naive_implementation() {
+    /// One E+M pass against `naive_step`, clusters `spread` apart: far apart, most responsibilities
+    /// fall below the cut and the moments run over packed rows; close together, over all rows.
+    fn check_one_em_step(d: usize, n: usize, spread: f64) {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let (d, k, n) = (3, 4, 9_000); // more than two blocks, and a partial chunk
-        let data: Vec<f64> = (0..n * d).map(|i| rng.gen_range(-1.0..1.0) + 10.0 * ((i / d) % 3) as f64).collect();
+        let k = 4;
+        let data: Vec<f64> = (0..n * d).map(|i| rng.gen_range(-1.0..1.0) + spread * ((i / d) % 5) as f64).collect();
         let weights = vec![0.1, 0.2, 0.3, 0.4];
-        let means: Vec<f64> = (0..k * d).map(|i| 10.0 * (i / d) as f64 * 0.7 + 0.1 * i as f64).collect();
+        let means: Vec<f64> = (0..k * d).map(|i| spread * (i / d) as f64 * 0.7 + 0.1 * (i % d) as f64).collect();
         let mut covs = vec![0.0; k * d * d];
         for c in 0..k {
             for a in 0..d {
@@ -360,7 +362,7 @@ mod tests {
             }
         }
         let g = GaussianMixture::from_parts(d, weights, means, covs).unwrap();
-        let centre = vec![10.0, 10.0, 10.0];
+        let centre = vec![spread; d];
         let mut engine = Engine::new(n, d, k);
         let prep = Prepared::new(&g, &centre);
         let stats = engine.pass(&data, &prep, true);
@@ -374,5 +376,15 @@ mod tests {
         assert!(close(next.covariances(), &cov, 1e-9));
         // The scoring pass gives the same likelihood without the moments.
         assert_eq!(engine.pass(&data, &prep, false).log_likelihood / n as f64, ll);
+    }
+
+    #[test]
+    fn one_em_step_matches_naive_implementation_separated() {
+        check_one_em_step(3, 9_000, 20.0); // more than two blocks, and a partial chunk
+    }
+
+    #[test]
+    fn one_em_step_matches_naive_implementation_overlapping() {
+        check_one_em_step(5, 3_000, 0.5); // odd dimension: the whitening's lone last row
     }
 }

@@ -391,9 +391,9 @@ fn sum_lanes(a: &[f64; LANES]) -> f64 {
 multiversion! {
     /// Adds one chunk's statistics of every component: N_k += Σ r, and the lower triangle of
     /// Σ r y yᵀ and Σ r y in the component's whitened frame (`cp` rows, r = 0 on padded rows).
-    /// Only the rows with r > 0 enter the moments: they are packed first (into `r` itself and
-    /// `packed`, D columns of stride `CHUNK`), since most rows are negligible for most
-    /// components (`NEGLIGIBLE`) and the dot products then run over a few rows instead of C.
+    /// Most rows are negligible for most components (`NEGLIGIBLE`): when fewer than a third of
+    /// the rows have r > 0, those are packed first (into `r` itself and `packed`, D columns of
+    /// stride `CHUNK`) and the dot products run over them only.
     fn moments(terms: &[f64], inv_sum: &[f64], y: &[f64], d: usize, r: &mut [f64], w: &mut [f64], packed: &mut [f64], stats: &mut Stats) -> () {
         let size = d * (d + 1);
         let cp = r.len();
@@ -401,27 +401,34 @@ multiversion! {
             r.iter_mut().zip(e).zip(inv_sum).for_each(|((r, &e), &s)| *r = e * s);
             stats.nk[comp] += sum8(r);
             let yk = &y[comp * d * STRIDE..(comp + 1) * d * STRIDE];
-            let mut m = 0;
-            for i in 0..cp {
-                if r[i] != 0.0 {
-                    r[m] = r[i];
-                    for j in 0..d {
-                        packed[j * CHUNK + m] = yk[j * STRIDE + i];
-                    }
-                    m += 1;
-                }
-            }
+            let m = r.iter().filter(|&&v| v != 0.0).count();
             if m == 0 {
                 continue;
             }
-            let mp = m.div_ceil(LANES) * LANES;
-            r[m..mp].fill(0.0);
-            for j in 0..d {
-                packed[j * CHUNK + m..j * CHUNK + mp].fill(0.0);
-            }
-            let (r, w) = (&r[..mp], &mut w[..mp]);
+            // Packing costs about a third of what it saves per dropped row: worth it below C/3.
+            let (len, src, stride) = if 3 * m > cp {
+                (cp, yk, STRIDE)
+            } else {
+                let mut next = 0;
+                for i in 0..cp {
+                    if r[i] != 0.0 {
+                        r[next] = r[i];
+                        for j in 0..d {
+                            packed[j * CHUNK + next] = yk[j * STRIDE + i];
+                        }
+                        next += 1;
+                    }
+                }
+                let mp = m.div_ceil(LANES) * LANES;
+                r[m..mp].fill(0.0);
+                for j in 0..d {
+                    packed[j * CHUNK + m..j * CHUNK + mp].fill(0.0);
+                }
+                (mp, &packed[..], CHUNK)
+            };
+            let (r, w) = (&r[..len], &mut w[..len]);
             let s = &mut stats.moments[comp * size..(comp + 1) * size];
-            let col = |j: usize| &packed[j * CHUNK..j * CHUNK + mp];
+            let col = |j: usize| &src[j * stride..j * stride + len];
             for a in 0..d {
                 w.iter_mut().zip(r.iter()).zip(col(a)).for_each(|((w, &r), &y)| *w = r * y);
                 s[d * d + a] += sum8(w);
