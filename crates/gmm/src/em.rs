@@ -65,14 +65,14 @@ impl FitParams {
         if self.n_init == 0 {
             return bad("n_init must be at least 1");
         }
-        if !(self.tol >= 0.0) || !self.tol.is_finite() {
+        if !self.tol.is_finite() || self.tol < 0.0 {
             return bad("tol must be finite and non-negative");
         }
-        if !(self.reg_covar >= 0.0) || !self.reg_covar.is_finite() {
+        if !self.reg_covar.is_finite() || self.reg_covar < 0.0 {
             return bad("reg_covar must be finite and non-negative");
         }
         if let Init::KMeans { tol, .. } = self.init {
-            if !(tol >= 0.0) || !tol.is_finite() {
+            if !tol.is_finite() || tol < 0.0 {
                 return bad("k-means tol must be finite and non-negative");
             }
         }
@@ -124,7 +124,7 @@ pub fn fit(
     progress: &mut dyn FnMut(IterationReport),
 ) -> Result<FitReport, GmmError> {
     params.validate()?;
-    if dim == 0 || data.len() % dim != 0 {
+    if dim == 0 || !data.len().is_multiple_of(dim) {
         return Err(GmmError::Shape(format!("{} values do not form rows of {dim}", data.len())));
     }
     let n = data.len() / dim;

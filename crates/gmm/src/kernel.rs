@@ -252,7 +252,8 @@ multiversion! {
     }
 }
 
-/// Rows `j0..j0 + R` of y = L⁻¹x̃ + b for one tile (rows `t..t + TILE` of `xt`, D × `cp`):
+/// Rows `j0..j0 + R` of y = L⁻¹x̃ + b for one tile of `TILE` rows (`x`: x̃ from the tile's first
+/// row on, columns `cp` apart; `y`: the component's y from the same row on, columns `STRIDE` apart):
 /// the R triangle rows share their loads of x̃ over the common columns 0..=j0, which gives
 /// R·TILE/8 independent FMA chains per load of x̃. Adds |y_j|² into `maha`.
 #[inline(always)]
@@ -260,16 +261,15 @@ fn whiten_rows<const R: usize>(
     l: &[f64],
     bias: &[f64],
     j0: usize,
-    xt: &[f64],
+    x: &[f64],
     cp: usize,
-    t: usize,
-    yk: &mut [f64],
+    y: &mut [f64],
     maha: &mut [f64; TILE],
 ) {
     let rows: [&[f64]; R] = std::array::from_fn(|r| &l[(j0 + r) * (j0 + r + 1) / 2..][..=j0 + r]);
     let mut acc: [[f64; TILE]; R] = std::array::from_fn(|r| [bias[j0 + r]; TILE]);
     for p in 0..=j0 {
-        let x = &xt[p * cp + t..][..TILE];
+        let x = &x[p * cp..][..TILE];
         for r in 0..R {
             let coef = rows[r][p];
             for lane in 0..TILE {
@@ -280,7 +280,7 @@ fn whiten_rows<const R: usize>(
     // The rest of the triangle: row j0 + r also has columns j0 + 1..=j0 + r.
     for r in 1..R {
         for p in j0 + 1..=j0 + r {
-            let x = &xt[p * cp + t..][..TILE];
+            let x = &x[p * cp..][..TILE];
             let coef = rows[r][p];
             for lane in 0..TILE {
                 acc[r][lane] = coef.mul_add(x[lane], acc[r][lane]);
@@ -288,7 +288,7 @@ fn whiten_rows<const R: usize>(
         }
     }
     for (r, a) in acc.iter().enumerate() {
-        yk[(j0 + r) * STRIDE + t..][..TILE].copy_from_slice(a);
+        y[(j0 + r) * STRIDE..][..TILE].copy_from_slice(a);
         for lane in 0..TILE {
             maha[lane] = a[lane].mul_add(a[lane], maha[lane]);
         }
@@ -311,10 +311,10 @@ multiversion! {
             for t in (0..cp).step_by(TILE) {
                 let mut maha = [0.0; TILE];
                 for j0 in (0..d - d % 2).step_by(2) {
-                    whiten_rows::<2>(l, bias, j0, xt, cp, t, yk, &mut maha);
+                    whiten_rows::<2>(l, bias, j0, &xt[t..], cp, &mut yk[t..], &mut maha);
                 }
                 if d % 2 == 1 {
-                    whiten_rows::<1>(l, bias, d - 1, xt, cp, t, yk, &mut maha);
+                    whiten_rows::<1>(l, bias, d - 1, &xt[t..], cp, &mut yk[t..], &mut maha);
                 }
                 let ln = prep.log_norm[comp];
                 for (v, m) in term[t..t + TILE].iter_mut().zip(maha) {
@@ -394,9 +394,10 @@ multiversion! {
     /// Most rows are negligible for most components (`NEGLIGIBLE`): when fewer than a third of
     /// the rows have r > 0, those are packed first (into `r` itself and `packed`, D columns of
     /// stride `CHUNK`) and the dot products run over them only.
-    fn moments(terms: &[f64], inv_sum: &[f64], y: &[f64], d: usize, r: &mut [f64], w: &mut [f64], packed: &mut [f64], stats: &mut Stats) -> () {
+    fn moments(ws: &mut Workspace, d: usize, cp: usize, stats: &mut Stats) -> () {
         let size = d * (d + 1);
-        let cp = r.len();
+        let Workspace { terms, inv_sum, y, r, w, packed, .. } = ws;
+        let (inv_sum, r) = (&inv_sum[..cp], &mut r[..cp]);
         for (comp, e) in terms.chunks_exact(STRIDE).enumerate() {
             r.iter_mut().zip(e).zip(inv_sum).for_each(|((r, &e), &s)| *r = e * s);
             stats.nk[comp] += sum8(r);
@@ -473,6 +474,6 @@ fn chunk(rows: &[f64], prep: &Prepared, ws: &mut Workspace, stats: &mut Stats, w
     let inv_sum = &mut ws.inv_sum[..cp];
     stats.log_likelihood += log_sum_exp(terms, c, &mut ws.max[..cp], inv_sum);
     if with_moments {
-        moments(&ws.terms, inv_sum, &ws.y, d, &mut ws.r[..cp], &mut ws.w, &mut ws.packed, stats);
+        moments(ws, d, cp, stats);
     }
 }
