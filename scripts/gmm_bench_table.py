@@ -25,6 +25,24 @@ def main():
     skl, skl_t = load(out, "sklearn-100k")
     lin, lin_t = load(out, "linfa-100k")
     big, big_t = load(out, "ours-4m")
+    data_mb = big["samples"] * big["dim"] * 8 / 2**20
+    rel = lambda r: 100 * (skl['mean_log_likelihood'] - r['mean_log_likelihood']) / abs(skl['mean_log_likelihood'])
+    goals = [
+        ("100k: per EM iteration, faster than scikit-learn", "≥ 10×", skl["seconds_per_iteration"] / ours["seconds_per_iteration"], lambda v: v >= 10, "{:.0f}×"),
+        ("100k: end to end, faster than scikit-learn", "≥ 20×", skl["seconds"] / ours["seconds"], lambda v: v >= 20, "{:.0f}×"),
+        ("100k: end to end, faster than linfa-clustering", "≥ 50×", lin["seconds"] / ours["seconds"] if lin else None, lambda v: v >= 50, "{:.0f}×"),
+        ("100k: final mean log-likelihood worse than scikit-learn's by", "≤ 0.1 %", rel(ours), lambda v: v <= 0.1, "{:.3f} %"),
+        ("4M: EM iteration, wall", "≤ 2 s", big["seconds_per_iteration"], lambda v: v <= 2, "{:.2f} s"),
+        ("4M: peak RSS above the data", "< 200 MB", big_t["rss_mb"] - data_mb, lambda v: v < 200, "{:.0f} MB"),
+    ]
+    print("| goal | target | measured | met |")
+    print("| --- | --- | --- | --- |")
+    for name, target, value, ok, fmt in goals:
+        if value is None:
+            print(f"| {name} | {target} | not run (--skip-slow) | |")
+        else:
+            print(f"| {name} | {target} | {fmt.format(value)} | {'yes' if ok(value) else 'NO'} |")
+    print()
     print("| 100,000 × 12, K = 50 | ours | scikit-learn | linfa-clustering |")
     print("| --- | --- | --- | --- |")
     dash = "not run (--skip-slow)"
@@ -40,7 +58,6 @@ def main():
     print(f"| iterations (converged) | {ours['iterations']} ({ours['converged']}) | {skl['iterations']} ({skl['converged']}) | |")
     ll = lambda r: f"{r['mean_log_likelihood']:.5f}"
     print(f"| final mean log-likelihood | {ll(ours)} | {ll(skl)} | " + (f"{ll(lin)} |" if lin else "|"))
-    rel = lambda r: 100 * (skl['mean_log_likelihood'] - r['mean_log_likelihood']) / abs(skl['mean_log_likelihood'])
     print(f"| ours worse than scikit-learn by (negative: better) | {rel(ours):.3f}% | | |")
     seeds = [load(out, f"ours-100k-seed{s}")[0] for s in (1, 2)]
     print("| ours, seeds 1 and 2: mean log-likelihood (worse by) | "
@@ -48,7 +65,6 @@ def main():
     three, _ = load(out, "ours-100k-ninit3")
     print(f"| ours, n_init 3: fit wall s, mean log-likelihood (worse by) | {three['seconds']:.2f}, {ll(three)} ({rel(three):.3f}%) | | |")
     print()
-    data_mb = big["samples"] * big["dim"] * 8 / 2**20
     print(f"| 4,000,000 × 12, K = 50, {big['threads']} threads | value |")
     print("| --- | --- |")
     print(f"| EM iteration, wall s | {big['seconds_per_iteration']:.2f} |")
