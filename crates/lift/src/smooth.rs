@@ -71,12 +71,13 @@ fn solve(mut m: [[f64; 3]; 3], n: usize) -> [f64; 3] {
         let pivot = (col..n).max_by(|&r, &s| m[r][col].abs().total_cmp(&m[s][col].abs())).expect("n ≥ 1");
         m.swap(col, pivot);
         b.swap(col, pivot);
-        for row in col + 1..n {
-            let f = m[row][col] / m[col][col];
-            for k in col..n {
-                m[row][k] -= f * m[col][k];
+        let (pivot_row, pivot_b) = (m[col], b[col]);
+        for (row, rb) in m[col + 1..n].iter_mut().zip(&mut b[col + 1..n]) {
+            let f = row[col] / pivot_row[col];
+            for (x, p) in row[col..n].iter_mut().zip(&pivot_row[col..n]) {
+                *x -= f * p;
             }
-            b[row] -= f * b[col];
+            *rb -= f * pivot_b;
         }
     }
     let mut a = [0.0; 3];
