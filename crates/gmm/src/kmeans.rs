@@ -111,7 +111,7 @@ fn plus_plus(data: &[f64], dim: usize, k: usize, rng: &mut ChaCha8Rng) -> (Vec<f
     let mut dist2 = vec![f64::INFINITY; n];
     let mut block_sums = vec![0.0; blocks];
     let mut potentials = vec![vec![0.0; trials]; blocks];
-    let workspaces = per_thread(|| ());
+    let workspaces = per_thread(|| SeedWorkspace { tile: vec![0.0; SEED_LANES * dim], lanes: vec![0.0; SEED_LANES * trials] });
     let mut candidate_rows = vec![0.0; trials * dim];
     let mut newest = first;
     // Of the seeds chosen so far, once the last one is in.
@@ -121,8 +121,8 @@ fn plus_plus(data: &[f64], dim: usize, k: usize, rng: &mut ChaCha8Rng) -> (Vec<f
         let centre = &data[newest * dim..(newest + 1) * dim];
         {
             let mut pairs: Vec<(&mut [f64], &mut f64)> = dist2.chunks_mut(rows).zip(block_sums.iter_mut()).collect();
-            for_each_block(data, dim, &mut pairs, &workspaces, |block, _, (dist, sum)| {
-                **sum = fold_nearest(block, centre, dist);
+            for_each_block(data, dim, &mut pairs, &workspaces, |block, ws, (dist, sum)| {
+                **sum = fold_nearest(block, centre, dist, ws);
             });
         }
         let total: f64 = block_sums.iter().sum();
@@ -139,8 +139,8 @@ fn plus_plus(data: &[f64], dim: usize, k: usize, rng: &mut ChaCha8Rng) -> (Vec<f
         }
         {
             let mut pairs: Vec<(&[f64], &mut Vec<f64>)> = dist2.chunks(rows).zip(potentials.iter_mut()).collect();
-            for_each_block(data, dim, &mut pairs, &workspaces, |block, _, (dist, pot)| {
-                candidate_potentials(block, &candidate_rows, dist, pot);
+            for_each_block(data, dim, &mut pairs, &workspaces, |block, ws, (dist, pot)| {
+                candidate_potentials(block, &candidate_rows, dist, pot, ws);
             });
         }
         let best;
@@ -153,26 +153,86 @@ fn plus_plus(data: &[f64], dim: usize, k: usize, rng: &mut ChaCha8Rng) -> (Vec<f
     (centres, potential)
 }
 
-/// |x − c|² with four partial sums (vectorises, and a fixed order whatever the CPU).
+/// Rows per tile of the seeding sweeps: one AVX-512 register of f64, a row per lane.
+const SEED_LANES: usize = 8;
+
+/// Per-thread buffers of the seeding sweeps: one tile transposed (D × `SEED_LANES`) and the
+/// per-lane potential sums of every candidate.
+struct SeedWorkspace {
+    tile: Vec<f64>,
+    lanes: Vec<f64>,
+}
+
+/// |x − c|² with four partial sums over the coordinates (independent add chains), in the same
+/// order as `tile_distances` per lane: a row's distance does not depend on where it sits.
 #[inline(always)]
 fn squared_distance(x: &[f64], c: &[f64]) -> f64 {
     let mut acc = [0.0; 4];
     let mut xs = x.chunks_exact(4);
     let mut cs = c.chunks_exact(4);
     for (xv, cv) in (&mut xs).zip(&mut cs) {
-        for l in 0..4 {
-            let d = xv[l] - cv[l];
-            acc[l] += d * d;
+        for q in 0..4 {
+            let d = xv[q] - cv[q];
+            acc[q] += d * d;
         }
     }
-    let tail: f64 = xs.remainder().iter().zip(cs.remainder()).map(|(a, b)| (a - b) * (a - b)).sum();
+    let mut tail = 0.0;
+    for (a, b) in xs.remainder().iter().zip(cs.remainder()) {
+        let d = a - b;
+        tail += d * d;
+    }
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+/// Transposes `SEED_LANES` rows (row-major, D each) into `tile` (D × `SEED_LANES`).
+#[inline(always)]
+fn transpose_tile(rows: &[f64], dim: usize, tile: &mut [f64]) {
+    for p in 0..dim {
+        for l in 0..SEED_LANES {
+            tile[p * SEED_LANES + l] = rows[l * dim + p];
+        }
+    }
+}
+
+/// |x_l − c|² for the `SEED_LANES` rows of a transposed tile, one row per lane.
+#[inline(always)]
+fn tile_distances(tile: &[f64], c: &[f64]) -> [f64; SEED_LANES] {
+    let mut acc = [[0.0; SEED_LANES]; 4];
+    let mut cols = tile.chunks_exact(4 * SEED_LANES);
+    let mut cs = c.chunks_exact(4);
+    for (block, cv) in (&mut cols).zip(&mut cs) {
+        for q in 0..4 {
+            for l in 0..SEED_LANES {
+                let d = block[q * SEED_LANES + l] - cv[q];
+                acc[q][l] += d * d;
+            }
+        }
+    }
+    let mut tail = [0.0; SEED_LANES];
+    for (col, &cp) in cols.remainder().chunks_exact(SEED_LANES).zip(cs.remainder()) {
+        for l in 0..SEED_LANES {
+            let d = col[l] - cp;
+            tail[l] += d * d;
+        }
+    }
+    std::array::from_fn(|l| (acc[0][l] + acc[1][l]) + (acc[2][l] + acc[3][l]) + tail[l])
 }
 
 multiversion! {
     /// dist_i = min(dist_i, |x_i − c|²) over a block's rows; returns Σ dist.
-    fn fold_nearest(block: &[f64], c: &[f64], dist: &mut [f64]) -> f64 {
-        for (x, dv) in block.chunks_exact(c.len()).zip(dist.iter_mut()) {
+    fn fold_nearest(block: &[f64], c: &[f64], dist: &mut [f64], ws: &mut SeedWorkspace) -> f64 {
+        let dim = c.len();
+        let tiles = block.chunks_exact(SEED_LANES * dim);
+        let tail = tiles.remainder();
+        let (dist_tiles, dist_tail) = dist.split_at_mut(dist.len() - tail.len() / dim);
+        for (rows, dv) in tiles.zip(dist_tiles.chunks_exact_mut(SEED_LANES)) {
+            transpose_tile(rows, dim, &mut ws.tile);
+            let d = tile_distances(&ws.tile, c);
+            for l in 0..SEED_LANES {
+                dv[l] = if d[l] < dv[l] { d[l] } else { dv[l] };
+            }
+        }
+        for (x, dv) in tail.chunks_exact(dim).zip(dist_tail.iter_mut()) {
             let d = squared_distance(x, c);
             *dv = if d < *dv { d } else { *dv };
         }
@@ -182,11 +242,28 @@ multiversion! {
 
 multiversion! {
     /// pot_t = Σ_i min(dist_i, |x_i − c_t|²) for each candidate row c_t of `candidates`: all
-    /// candidates in one sweep over the block (independent sums).
-    fn candidate_potentials(block: &[f64], candidates: &[f64], dist: &[f64], pot: &mut [f64]) -> () {
-        let dim = candidates.len() / pot.len();
-        pot.fill(0.0);
-        for (x, &dv) in block.chunks_exact(dim).zip(dist) {
+    /// candidates in one sweep over the block, rows in lanes, per-lane sums reduced in order.
+    fn candidate_potentials(block: &[f64], candidates: &[f64], dist: &[f64], pot: &mut [f64], ws: &mut SeedWorkspace) -> () {
+        let trials = pot.len();
+        let dim = candidates.len() / trials;
+        let lanes = &mut ws.lanes[..trials * SEED_LANES];
+        lanes.fill(0.0);
+        let tiles = block.chunks_exact(SEED_LANES * dim);
+        let tail = tiles.remainder();
+        for (rows, dv) in tiles.zip(dist.chunks_exact(SEED_LANES)) {
+            transpose_tile(rows, dim, &mut ws.tile);
+            for (lane_sums, c) in lanes.chunks_exact_mut(SEED_LANES).zip(candidates.chunks_exact(dim)) {
+                let d = tile_distances(&ws.tile, c);
+                for l in 0..SEED_LANES {
+                    lane_sums[l] += if d[l] < dv[l] { d[l] } else { dv[l] };
+                }
+            }
+        }
+        for (p, lane_sums) in pot.iter_mut().zip(lanes.chunks_exact(SEED_LANES)) {
+            *p = lane_sums.iter().sum();
+        }
+        let dist_tail = &dist[dist.len() - tail.len() / dim..];
+        for (x, &dv) in tail.chunks_exact(dim).zip(dist_tail) {
             for (p, c) in pot.iter_mut().zip(candidates.chunks_exact(dim)) {
                 let d = squared_distance(x, c);
                 *p += if d < dv { d } else { dv };
@@ -284,4 +361,38 @@ fn assign(
         total.inertia += slot.inertia;
     }
     total
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// The tiled seeding sweeps against plain loops: 29 rows (three tiles and a tail), 7
+    /// coordinates (one group of four and a remainder), three candidates.
+    #[test]
+    fn seeding_sweeps_match_plain_loops() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let (n, dim, trials) = (29, 7, 3);
+        let block: Vec<f64> = (0..n * dim).map(|_| rng.gen_range(-3.0..3.0)).collect();
+        let candidates: Vec<f64> = (0..trials * dim).map(|_| rng.gen_range(-3.0..3.0)).collect();
+        let start: Vec<f64> = (0..n).map(|i| if i % 3 == 0 { f64::INFINITY } else { rng.gen_range(0.0..20.0) }).collect();
+        let plain = |x: &[f64], c: &[f64]| -> f64 { x.iter().zip(c).map(|(a, b)| (a - b) * (a - b)).sum() };
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
+        let mut ws = SeedWorkspace { tile: vec![0.0; SEED_LANES * dim], lanes: vec![0.0; SEED_LANES * trials] };
+
+        let mut dist = start.clone();
+        let total = fold_nearest(&block, &candidates[..dim], &mut dist, &mut ws);
+        let expected: Vec<f64> = (0..n).map(|i| start[i].min(plain(&block[i * dim..][..dim], &candidates[..dim]))).collect();
+        assert!(dist.iter().zip(&expected).all(|(&a, &b)| close(a, b)), "{dist:?} vs {expected:?}");
+        assert!(close(total, expected.iter().sum()));
+
+        let mut pot = vec![0.0; trials];
+        candidate_potentials(&block, &candidates, &dist, &mut pot, &mut ws);
+        for (t, &p) in pot.iter().enumerate() {
+            let c = &candidates[t * dim..][..dim];
+            let want: f64 = (0..n).map(|i| dist[i].min(plain(&block[i * dim..][..dim], c))).sum();
+            assert!(close(p, want), "candidate {t}: {p} vs {want}");
+        }
+    }
 }
