@@ -3,7 +3,7 @@
 use crate::Failure;
 use pointlight_bvh_export::{export_bvh, ExportError, Units};
 use pointlight_skeleton::{pose3d::Document, Joint};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(clap::Parser, Debug)]
 #[command(
@@ -33,19 +33,25 @@ pub enum UnitsArg {
 
 pub fn run(args: Args) -> Result<(), Failure> {
     let document = Document::read(&args.input).map_err(Failure::input)?;
-    let units = match args.units {
+    write_bvh_file(&document, &args.input, &args.output, args.units)
+}
+
+/// Solves and writes the BVH of `document` (read from, or reconstructed for, `source`), and
+/// reports how far the animation lands from the input. Shared by `export-bvh` and `reconstruct --bvh`.
+pub fn write_bvh_file(document: &Document, source: &Path, output: &Path, units: UnitsArg) -> Result<(), Failure> {
+    let units = match units {
         UnitsArg::Cm => Units::Centimetres,
         UnitsArg::M => Units::Metres,
     };
-    let residual = export_bvh(&document.to_sequence(), &args.output, units).map_err(|e| match e {
-        ExportError::Pose(p) => Failure::input(format!("{}, frame {}: {}", args.input.display(), document.frames[p.frame].frame, p.message)),
-        ExportError::Empty => Failure::input(format!("{}: {e}", args.input.display())),
+    let residual = export_bvh(&document.to_sequence(), output, units).map_err(|e| match e {
+        ExportError::Pose(p) => Failure::input(format!("{}, frame {}: {}", source.display(), document.frames[p.frame].frame, p.message)),
+        ExportError::Empty => Failure::input(format!("{}: {e}", source.display())),
         ExportError::Write { .. } => Failure::other(e),
     })?;
     let worst_joint = Joint::ALL[(0..Joint::ALL.len()).max_by(|&a, &b| residual.per_joint_max[a].total_cmp(&residual.per_joint_max[b])).unwrap_or(0)];
     eprintln!(
         "wrote {}: {} frames; forward kinematics vs input: max {:.3} mm ({}, frame {}), rms {:.3} mm",
-        args.output.display(),
+        output.display(),
         document.frames.len(),
         residual.max * 1e3,
         worst_joint.name(),

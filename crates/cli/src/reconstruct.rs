@@ -71,6 +71,12 @@ pub struct Args {
     /// Write CSV (frame,joint,x,y,z) instead of pose3d JSON.
     #[arg(long)]
     pub csv: bool,
+    /// Also write the reconstruction as BVH character animation (see `reconstruct export-bvh`).
+    #[arg(long, value_name = "OUT.bvh")]
+    pub bvh: Option<PathBuf>,
+    /// Length unit of the --bvh file.
+    #[arg(long, value_enum, default_value = "cm", requires = "bvh")]
+    pub bvh_units: crate::export_bvh::UnitsArg,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -140,10 +146,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
     // Faults found in a frame are faults of the annotation file; the rest are about flags.
     let result = pointlight_lift::reconstruct(&annotations, &prior, &lengths, &options)
         .map_err(|e| Failure::input(if e.frame.is_some() { e.with_path(&args.annotations) } else { e }))?;
+    let document = result.to_pose3d();
+    if let Some(bvh) = &args.bvh {
+        crate::export_bvh::write_bvh_file(&document, &args.annotations, bvh, args.bvh_units)?;
+    }
     let written = if args.csv {
         pointlight_skeleton::write_atomic(&args.output, |w| result.write_csv(w))
     } else {
-        let document = result.to_pose3d();
         pointlight_skeleton::write_atomic(&args.output, |w| document.write_json(w))
     };
     written.map_err(|e| Failure::other(format!("{}: {e}", args.output.display())))

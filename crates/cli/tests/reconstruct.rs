@@ -288,3 +288,22 @@ fn smoothing_travel_and_scale_segment_flags() {
         assert_eq!(signs(extra).len(), 60);
     }
 }
+
+/// `--bvh` writes the same animation as `reconstruct export-bvh` on the pose3d it writes (whose
+/// accuracy against our BVH reader and Blender is tested in `export_bvh.rs`).
+#[test]
+fn bvh_flag_writes_what_export_bvh_writes() {
+    let run = Run::new();
+    let direct = run.path("direct.bvh");
+    let out = run.run(&fixture("pose2d/cmu-002-01-walk.pose2d.json"), &["--bvh", direct.to_str().unwrap(), "--bvh-units", "m"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let exported = run.path("exported.bvh");
+    let status = Command::new(env!("CARGO_BIN_EXE_reconstruct"))
+        .args(["export-bvh", run.path("out.json").to_str().unwrap(), "-o", exported.to_str().unwrap(), "--units", "m"])
+        .output()
+        .unwrap();
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    let bvh = std::fs::read_to_string(&direct).unwrap();
+    assert!(bvh.starts_with("HIERARCHY") && bvh.contains("Frames: 60"), "{}", &bvh[..200.min(bvh.len())]);
+    assert_eq!(bvh, std::fs::read_to_string(&exported).unwrap());
+}
