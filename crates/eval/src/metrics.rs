@@ -6,6 +6,7 @@
 //! - [`SignTally`]: depth-sign accuracy on segments clearly out of the image plane.
 //! - [`acceleration_error`]: jitter, the mean norm of the difference of second differences.
 
+use pointlight_skeleton::vec3::{dot, norm, sub};
 use pointlight_skeleton::{Point3, Pose, Segment, JOINT_COUNT};
 
 /// A segment counts for sign accuracy when its true depth extent exceeds this share of its length:
@@ -182,18 +183,6 @@ fn quaternion_to_matrix(q: [f64; 4]) -> [[f64; 3]; 3] {
 
 pub(crate) fn mat_vec(m: &[[f64; 3]; 3], v: Point3) -> Point3 {
     [dot(m[0], v), dot(m[1], v), dot(m[2], v)]
-}
-
-fn dot(a: Point3, b: Point3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn sub(a: Point3, b: Point3) -> Point3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn norm(v: Point3) -> f64 {
-    dot(v, v).sqrt()
 }
 
 #[cfg(test)]

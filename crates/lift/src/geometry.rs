@@ -20,6 +20,7 @@
 
 use crate::config::{lower_key, upper_key, Config, LOWER_COUNT, UPPER_COUNT};
 use crate::BoneLengths;
+use pointlight_skeleton::vec3::{add, dot, scale, sub};
 use pointlight_skeleton::{Joint, Point3, Pose, Segment, JOINT_COUNT};
 
 /// Image points of one frame, canonical joint order, pixels.
@@ -83,7 +84,7 @@ struct Ray {
 
 impl Ray {
     fn at(&self, t: f64) -> Point3 {
-        add(self.origin, scaled(self.dir, t))
+        add(self.origin, scale(self.dir, t))
     }
 
     /// The point on the ray at distance `radius` from `centre`: nearer the camera for `sign` +1.
@@ -226,24 +227,9 @@ impl FrameCandidates {
 fn place_pair(centre: Point3, left_ray: Ray, right_ray: Ray, length: f64, sign: i8) -> (Point3, Point3, bool) {
     let (left, left_clamp) = left_ray.meet_sphere(centre, length / 2.0, -sign);
     let (right, right_clamp) = right_ray.meet_sphere(centre, length / 2.0, sign);
-    let half = scaled(sub(right, left), 0.5);
+    let half = scale(sub(right, left), 0.5);
     let n = dot(half, half).sqrt();
-    let half = if n > 0.0 { scaled(half, length / 2.0 / n) } else { half };
+    let half = if n > 0.0 { scale(half, length / 2.0 / n) } else { half };
     (sub(centre, half), add(centre, half), left_clamp || right_clamp)
 }
 
-fn add(a: Point3, b: Point3) -> Point3 {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-
-fn sub(a: Point3, b: Point3) -> Point3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn scaled(a: Point3, k: f64) -> Point3 {
-    [a[0] * k, a[1] * k, a[2] * k]
-}
-
-fn dot(a: Point3, b: Point3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
