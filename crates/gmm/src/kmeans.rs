@@ -16,6 +16,9 @@ use rand_chacha::ChaCha8Rng;
 /// Greedy k-means++ seedings per initialisation, the one with the lowest potential kept.
 const SEEDINGS: usize = 3;
 
+/// Rows the seeding looks at, at most (a strided sample of larger data).
+const SEED_SAMPLE: usize = 262_144;
+
 struct Workspace {
     /// C × D, column-major, centred rows.
     xt: Vec<f64>,
@@ -44,22 +47,38 @@ pub(crate) fn initial_mixture(
     rng: &mut ChaCha8Rng,
 ) -> GaussianMixture {
     let n = data.len() / dim;
-    // The best of a few seedings by potential (Σ squared distance to the nearest seed): one
-    // greedy seeding still lands two seeds in one cluster now and then, which Lloyd and EM then
-    // keep; the seedings are cheap next to a restart of the whole fit.
-    let mut centres = Vec::new();
-    let mut best = f64::INFINITY;
-    for _ in 0..SEEDINGS {
-        let (seeds, potential) = plus_plus(data, dim, k, rng);
-        if centres.is_empty() || potential < best {
-            (centres, best) = (seeds, potential);
-        }
-    }
+    // Seeds only need to cover the clusters: on large data, pick them from every s-th row
+    // (Lloyd and EM then run on all rows). Each seeding costs 1 + trials sweeps per seed.
+    // Measured on the 100k benchmark, seeding from a 32k sample found worse optima (final
+    // log-likelihood 0.2–0.4 % lower on two seeds of three), hence a sample this large.
+    let sample: Vec<f64>;
+    let seed_data = if n > SEED_SAMPLE && 8 * k <= SEED_SAMPLE {
+        sample = data.chunks_exact(dim).step_by(n.div_ceil(SEED_SAMPLE)).flatten().copied().collect();
+        &sample[..]
+    } else {
+        data
+    };
     let workspaces = per_thread(|| Workspace { xt: vec![0.0; CHUNK * dim], g: vec![0.0; CHUNK * k] });
     let mut slots = vec![
         Slot { counts: vec![0.0; k], sums: vec![0.0; k * dim], second: Vec::new(), inertia: 0.0 };
         block_count(n)
     ];
+    // The best of a few seedings by inertia on all rows: one greedy seeding still lands two
+    // seeds in one cluster now and then, which Lloyd and EM then keep; the seedings are cheap
+    // next to a restart of the whole fit.
+    let mut centres = Vec::new();
+    let mut best = f64::INFINITY;
+    for _ in 0..SEEDINGS {
+        let (seeds, potential) = plus_plus(seed_data, dim, k, rng);
+        let inertia = if seed_data.len() == data.len() {
+            potential
+        } else {
+            assign(data, dim, &seeds, centre, &mut slots, &workspaces).inertia
+        };
+        if centres.is_empty() || inertia < best {
+            (centres, best) = (seeds, inertia);
+        }
+    }
     if let Init::KMeans { max_iter, tol } = *init {
         let mut previous = f64::INFINITY;
         for _ in 0..max_iter {
@@ -367,6 +386,28 @@ fn assign(
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    /// Above `SEED_SAMPLE` rows the seeds come from a strided sample: three separated clusters
+    /// (rows interleaved, so every stride sees all three) are still found, with their shares.
+    #[test]
+    fn sampled_seeding_finds_separated_clusters() {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let n = SEED_SAMPLE + 40_000;
+        let truth = [[0.0, 0.0], [30.0, 0.0], [0.0, 30.0]];
+        let data: Vec<f64> = (0..n).flat_map(|i| truth[i % 3].map(|m| m + rng.gen_range(-1.0..1.0))).collect();
+        let init = Init::KMeans { max_iter: 20, tol: 1e-6 };
+        let g = initial_mixture(&data, 2, 3, &init, 1e-6, &[10.0, 10.0], &mut rng);
+        for m in &truth {
+            let c = (0..3)
+                .min_by(|&a, &b| {
+                    let d = |c: usize| (g.means()[2 * c] - m[0]).powi(2) + (g.means()[2 * c + 1] - m[1]).powi(2);
+                    d(a).total_cmp(&d(b))
+                })
+                .unwrap();
+            assert!((g.means()[2 * c] - m[0]).abs() < 0.05 && (g.means()[2 * c + 1] - m[1]).abs() < 0.05, "{:?}", g.means());
+            assert!((g.weights()[c] - 1.0 / 3.0).abs() < 1e-3);
+        }
+    }
 
     /// The tiled seeding sweeps against plain loops: 29 rows (three tiles and a tail), 7
     /// coordinates (one group of four and a remainder), three candidates.
