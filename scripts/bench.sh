@@ -10,4 +10,4 @@ echo "## EM engine"
 bash scripts/bench-gmm.sh "$@"
 echo
 echo "## Reconstruction"
-cargo bench -p pointlight-lift -- --noplot
+cargo bench -p pointlight-lift --bench lift -- --noplot
