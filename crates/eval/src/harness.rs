@@ -71,7 +71,7 @@ impl View {
         pose2d::Document {
             image_size: Some(IMAGE_SIZE),
             fps: Some(CLIP_FPS),
-            frames: self.clicks.iter().enumerate().map(|(i, p)| pose2d::Frame { frame: i as u64, points: *p }).collect(),
+            frames: self.clicks.iter().enumerate().map(|(i, p)| pose2d::Frame::clicked(i as u64, p)).collect(),
         }
     }
 }

@@ -508,7 +508,7 @@ pub fn make_example(subjects: &Subjects, seed: u64, out: &Path) -> Result<[PathB
     let annotations = pose2d::Document {
         image_size: Some(IMAGE_SIZE),
         fps: Some(CLIP_FPS),
-        frames: clicks.iter().enumerate().map(|(i, p)| pose2d::Frame { frame: i as u64, points: *p }).collect(),
+        frames: clicks.iter().enumerate().map(|(i, p)| pose2d::Frame::clicked(i as u64, p)).collect(),
     };
     let truth = Sequence { fps: CLIP_FPS, frames: frames.iter().map(|p| camera.truth(p)).collect() };
     std::fs::create_dir_all(out).map_err(io(out))?;

@@ -91,7 +91,7 @@ fn bench_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &str
     let doc = pose2d::Document {
         image_size: Some([640.0, 480.0]),
         fps: Some(30.0),
-        frames: clicks.iter().enumerate().map(|(i, p)| pose2d::Frame { frame: i as u64, points: *p }).collect(),
+        frames: clicks.iter().enumerate().map(|(i, p)| pose2d::Frame::clicked(i as u64, p)).collect(),
     };
     g.bench_function("whole_pipeline", |b| {
         b.iter(|| pointlight_lift::reconstruct(black_box(&doc), prior, &lengths, &Options::default()).unwrap())

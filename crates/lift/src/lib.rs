@@ -182,7 +182,16 @@ pub fn reconstruct(
 
 /// The clicks the pipeline lifts: smoothed over time in sequence search, as given otherwise.
 pub fn input_tracks(annotations: &pose2d::Document, options: &Options) -> Result<Vec<Points2>, LiftError> {
-    let points: Vec<Points2> = annotations.frames.iter().map(|f| f.points).collect();
+    let points = annotations
+        .frames
+        .iter()
+        .map(|f| {
+            f.complete().ok_or_else(|| {
+                let joint = Joint::ALL[f.observed().iter().position(|seen| !seen).expect("incomplete")];
+                LiftError::at_frame(f.frame, format!("joint {} is missing (null)", joint.name()))
+            })
+        })
+        .collect::<Result<Vec<Points2>, LiftError>>()?;
     match options.search {
         Search::Sequence => {
             let numbers: Vec<u64> = annotations.frames.iter().map(|f| f.frame).collect();

@@ -1,10 +1,12 @@
 //! The pose2d file: 2D joint clicks per frame, in pixels.
 //!
 //! `{"version": 1, "joints": [12 names, any order], "image_size": [w, h] (optional),
-//!   "fps": 30.0 (optional), "frames": [{"frame": 0, "points": [[u, v], ...]}, ...]}`
+//!   "fps": 30.0 (optional), "frames": [{"frame": 0, "points": [[u, v], [u, v, c], null, ...]}, ...]}`
 //!
 //! u runs right and v down, from the image's top-left corner. Frame numbers must increase strictly
-//! (gaps are allowed). One frame is a single image. A `null` point (an unclicked joint) is rejected.
+//! (gaps are allowed). One frame is a single image. A point is `[u, v]`, or `[u, v, c]` with a
+//! detector's confidence c in [0, 1]; `null` is a joint that was not seen (occluded, not clicked,
+//! or below an importer's confidence threshold).
 
 use crate::geometry::Points2;
 use crate::LiftError;
@@ -17,11 +19,41 @@ use std::path::Path;
 /// The only pose2d format version this build reads and writes.
 pub const VERSION: u32 = 1;
 
-/// One annotated frame: the 12 clicks in canonical joint order.
+/// One observed joint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Point {
+    /// Pixels, u right, v down.
+    pub uv: [f64; 2],
+    /// A detector's confidence in [0, 1]; `None` for a click.
+    pub confidence: Option<f64>,
+}
+
+/// One annotated frame: the 12 joints in canonical joint order, `None` where a joint was not seen.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Frame {
     pub frame: u64,
-    pub points: Points2,
+    pub points: [Option<Point>; JOINT_COUNT],
+}
+
+impl Frame {
+    /// A frame with every joint clicked.
+    pub fn clicked(frame: u64, points: &Points2) -> Frame {
+        Frame { frame, points: points.map(|uv| Some(Point { uv, confidence: None })) }
+    }
+
+    /// The joints that were seen.
+    pub fn observed(&self) -> [bool; JOINT_COUNT] {
+        self.points.map(|p| p.is_some())
+    }
+
+    /// The pixel positions when all 12 joints were seen.
+    pub fn complete(&self) -> Option<Points2> {
+        let mut out = [[0.0; 2]; JOINT_COUNT];
+        for (o, p) in out.iter_mut().zip(&self.points) {
+            *o = p.as_ref()?.uv;
+        }
+        Some(out)
+    }
 }
 
 /// A whole pose2d document.
@@ -49,7 +81,8 @@ struct RawDocument {
 #[serde(deny_unknown_fields)]
 struct RawFrame {
     frame: u64,
-    points: Vec<Option<[f64; 2]>>,
+    /// `[u, v]` or `[u, v, confidence]`; a length check happens after parsing, with the frame's number.
+    points: Vec<Option<Vec<f64>>>,
 }
 
 impl Document {
@@ -90,14 +123,25 @@ impl Document {
             if f.points.len() != JOINT_COUNT {
                 return Err(err(Some(f.frame), format!("expected {JOINT_COUNT} points, got {}", f.points.len())));
             }
-            let mut points = [[0.0; 2]; JOINT_COUNT];
+            let mut points = [None; JOINT_COUNT];
             for (slot, p) in order.iter().zip(&f.points) {
                 let name = Joint::ALL[*slot].name();
-                let p = p.ok_or_else(|| err(Some(f.frame), format!("joint {name} is missing (null)")))?;
-                if !p.iter().all(|v| v.is_finite()) {
+                let Some(p) = p else { continue };
+                let (uv, confidence) = match p[..] {
+                    [u, v] => ([u, v], None),
+                    [u, v, c] => ([u, v], Some(c)),
+                    _ => {
+                        let m = format!("joint {name}: a point is [u, v] or [u, v, confidence], got {} numbers", p.len());
+                        return Err(err(Some(f.frame), m));
+                    }
+                };
+                if !uv.iter().all(|v| v.is_finite()) {
                     return Err(err(Some(f.frame), format!("joint {name} has a non-finite coordinate")));
                 }
-                points[*slot] = p;
+                if let Some(c) = confidence.filter(|c| !(0.0..=1.0).contains(c)) {
+                    return Err(err(Some(f.frame), format!("joint {name}: confidence must be in [0, 1], got {c}")));
+                }
+                points[*slot] = Some(Point { uv, confidence });
             }
             frames.push(Frame { frame: f.frame, points });
         }
@@ -112,7 +156,8 @@ impl Document {
     /// Writes the document (canonical joint order, one frame a line); fails on non-finite values.
     pub fn write_json(&self, out: &mut dyn Write) -> std::io::Result<()> {
         let invalid = |m: String| std::io::Error::new(std::io::ErrorKind::InvalidData, m);
-        if let Some(f) = self.frames.iter().find(|f| !f.points.iter().flatten().all(|v| v.is_finite())) {
+        let finite = |p: &Point| p.uv.iter().chain(&p.confidence).all(|v| v.is_finite());
+        if let Some(f) = self.frames.iter().find(|f| !f.points.iter().flatten().all(finite)) {
             return Err(invalid(format!("frame {} has a non-finite coordinate", f.frame)));
         }
         if self.fps.is_some_and(|v| !v.is_finite()) || self.image_size.is_some_and(|s| !s.iter().all(|v| v.is_finite())) {
@@ -130,7 +175,8 @@ impl Document {
         let header = header.strip_suffix("]}").expect("frames is serialised last");
         out.write_all(header.as_bytes())?;
         for (i, f) in self.frames.iter().enumerate() {
-            let frame = RawFrame { frame: f.frame, points: f.points.iter().map(|p| Some(*p)).collect() };
+            let points = f.points.iter().map(|p| p.map(|p| p.uv.iter().chain(&p.confidence).copied().collect())).collect();
+            let frame = RawFrame { frame: f.frame, points };
             out.write_all(if i == 0 { b"\n" } else { b",\n" })?;
             serde_json::to_writer(&mut *out, &frame)?;
         }
@@ -144,7 +190,7 @@ mod tests {
 
     fn document() -> Document {
         let frames = (0..3)
-            .map(|n| Frame { frame: 2 * n, points: std::array::from_fn(|j| [10.5 * j as f64 + n as f64, 200.0 - j as f64]) })
+            .map(|n| Frame::clicked(2 * n, &std::array::from_fn(|j| [10.5 * j as f64 + n as f64, 200.0 - j as f64])))
             .collect();
         Document { image_size: Some([640.0, 480.0]), fps: Some(25.0), frames }
     }
@@ -163,6 +209,17 @@ mod tests {
         let swapped = text().replacen("\"left_shoulder\",\"right_shoulder\"", "\"right_shoulder\",\"left_shoulder\"", 1);
         let doc = Document::from_json_str(&swapped, p).unwrap();
         assert_eq!(doc.frames[0].points[Joint::RightShoulder.index()], document().frames[0].points[0]);
+        // Missing joints and detector confidences survive a round trip.
+        let mut partial = document();
+        partial.frames[1].points[Joint::LeftWrist.index()] = None;
+        partial.frames[2].points[Joint::RightKnee.index()].as_mut().unwrap().confidence = Some(0.25);
+        let mut bytes = Vec::new();
+        partial.write_json(&mut bytes).unwrap();
+        let back = Document::from_json_str(std::str::from_utf8(&bytes).unwrap(), p).unwrap();
+        assert_eq!(back, partial);
+        assert_eq!(back.frames[1].complete(), None);
+        assert!(!back.frames[1].observed()[Joint::LeftWrist.index()]);
+        assert!(back.frames[2].complete().is_some());
         let minimal = r#"{"version":1,"joints":["left_shoulder","right_shoulder","left_elbow","right_elbow","left_wrist","right_wrist","left_hip","right_hip","left_knee","right_knee","left_ankle","right_ankle"],"frames":[{"frame":0,"points":[[1,2],[1,2],[1,2],[1,2],[1,2],[1,2],[1,2],[1,2],[1,2],[1,2],[1,2],[1,2]]}]}"#;
         let doc = Document::from_json_str(minimal, p).unwrap();
         assert_eq!((doc.fps, doc.image_size, doc.frames.len()), (None, None, 1));
@@ -177,7 +234,8 @@ mod tests {
             (t.replace("\"version\":1", "\"version\":2"), "version 2"),
             (t.replace("\"left_knee\"", "\"left_toe\""), "unknown joint name \"left_toe\""),
             (t.replace("\"left_knee\"", "\"left_hip\""), "listed twice"),
-            (t.replacen(first, "null", 1), "frame 0: joint left_shoulder is missing"),
+            (t.replacen(first, "[0.0]", 1), "frame 0: joint left_shoulder: a point is [u, v] or [u, v, confidence], got 1"),
+            (t.replacen(first, "[0.0,200.0,1.5]", 1), "frame 0: joint left_shoulder: confidence must be in [0, 1]"),
             (t.replacen(&format!("{first},"), "", 1), "frame 0: expected 12 points, got 11"),
             (t.replacen("\"frame\":2", "\"frame\":0", 1), "frame 0: frame numbers must increase"),
             (t.replacen(first, "[1e999,2]", 1), "line"),

@@ -11,7 +11,7 @@ fn document(frames: usize) -> pose2d::Document {
     pose2d::Document {
         image_size: Some([640.0, 480.0]),
         fps: None,
-        frames: clicks.iter().enumerate().map(|(i, p)| pose2d::Frame { frame: 10 + 3 * i as u64, points: *p }).collect(),
+        frames: clicks.iter().enumerate().map(|(i, p)| pose2d::Frame::clicked(10 + 3 * i as u64, p)).collect(),
     }
 }
 
@@ -30,7 +30,7 @@ fn pipeline_matches_its_building_blocks() {
         let scale = pointlight_lift::ScaleOptions { mode, segments, ..Default::default() };
         let options = Options { search, scale, smoothing, top_k: 2, ..Default::default() };
         let got = reconstruct(&doc, &prior, &lengths, &options).unwrap();
-        let raw: Vec<_> = doc.frames.iter().map(|f| f.points).collect();
+        let raw: Vec<_> = doc.frames.iter().map(|f| f.complete().unwrap()).collect();
         let numbers: Vec<u64> = doc.frames.iter().map(|f| f.frame).collect();
         // Single-frame search lifts the clicks as given; sequence search their smoothed tracks.
         let points = match search {
