@@ -5,9 +5,13 @@
 //! likely ones ([`FrameScores`], 136 partial evaluations per frame), and for video a dynamic
 //! programme over frames trades prior against joint travel ([`sequence::best_path`]).
 //!
-//! The pipeline: [`pose2d::Document`] → [`estimate_scales`] → [`FrameCandidates`] per frame →
-//! [`FrameScores`] → best configuration (single frame) or best path (sequence) → [`Reconstruction`],
-//! written as a pose3d document ([`Reconstruction::to_pose3d`]) or CSV.
+//! The pipeline: [`pose2d::Document`] → [`input_tracks`] (smoothed and gap-bridged in sequence
+//! search) → [`estimate_scales_seen`] → joints still unknown placed by the prior
+//! ([`missing::infer_missing`]) → [`FrameCandidates`] per frame → [`FrameScores`] → best
+//! configuration (single frame) or best path (sequence) → [`Reconstruction`], written as a pose3d
+//! document ([`Reconstruction::to_pose3d`]) or CSV. Every joint that was `null` in the
+//! annotations is flagged in the output ([`FrameResult::inferred`]); see [`missing`] for how such
+//! joints are reconstructed and which frames know too little.
 //!
 //! Output coordinates are camera coordinates in metres (x right, y up, z towards the camera),
 //! shifted along z so that each frame's mid-hip has z = 0. x and y are measured from the
@@ -17,6 +21,7 @@ mod bones;
 pub mod config;
 mod error;
 mod geometry;
+pub mod missing;
 pub mod pose2d;
 mod prior;
 mod scale;
@@ -30,13 +35,13 @@ pub use error::LiftError;
 pub use geometry::{Camera, FrameCandidates, Points2, Projection};
 pub use prior::FactoredPrior;
 pub use scale::{
-    estimate_scales, feasible_scale, feasible_scale_over, image_length, quantile, ScaleMode, ScaleOptions, ScaleSegments,
-    DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW,
+    estimate_scales, estimate_scales_seen, feasible_scale, feasible_scale_over, feasible_scale_seen, image_length, quantile,
+    segment_seen, ScaleMode, ScaleOptions, ScaleSegments, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW,
 };
 pub use single::{FrameScores, PARTIAL_EVALUATIONS};
-pub use smooth::smooth_tracks;
+pub use smooth::{smooth_seen, smooth_tracks};
 
-use pointlight_skeleton::{pose3d, Joint, Pose};
+use pointlight_skeleton::{pose3d, Joint, Pose, JOINT_COUNT};
 use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 use std::io::Write;
@@ -116,6 +121,9 @@ pub struct FrameResult {
     pub clamped: usize,
     /// The `top_k` most likely configurations by prior alone.
     pub candidates: Vec<Candidate>,
+    /// Joints not seen in this frame (`null` in the annotations), canonical order: their 2D
+    /// position was bridged from neighbouring frames or inferred from the prior.
+    pub inferred: [bool; JOINT_COUNT],
 }
 
 /// A reconstructed sequence.
@@ -144,17 +152,27 @@ pub fn reconstruct(
         return Err(LiftError::new("the frame list is empty"));
     }
     let numbers: Vec<u64> = annotations.frames.iter().map(|f| f.frame).collect();
-    let points = input_tracks(annotations, options)?;
-    let scales = estimate_scales(&points, &numbers, lengths, &options.scale)?;
-    let projection = Projection::new(options.camera, annotations.image_size, &points);
-    let (frames, scores): (Vec<FrameCandidates>, Vec<FrameScores>) = points
-        .par_iter()
-        .zip(&scales)
-        .map(|(p, s)| {
-            let candidates = FrameCandidates::new(p, &projection, *s, lengths);
+    let tracks = input_tracks(annotations, options)?;
+    for (number, known) in numbers.iter().zip(&tracks.known) {
+        missing::check_known(known).map_err(|m| LiftError::at_frame(*number, m))?;
+    }
+    let scales = estimate_scales_seen(&tracks.points, &tracks.seen, &numbers, lengths, &options.scale)?;
+    let projection = missing::projection(options.camera, annotations.image_size, &tracks.points, &tracks.seen);
+    let (frames, scores): (Vec<FrameCandidates>, Vec<FrameScores>) = (0..numbers.len())
+        .into_par_iter()
+        .map(|n| {
+            let (points, known, s) = (&tracks.points[n], &tracks.known[n], scales[n]);
+            let points = if known.iter().all(|k| *k) {
+                *points
+            } else {
+                missing::infer_missing(points, known, &projection, s, lengths, prior).map_err(|e| LiftError::at_frame(numbers[n], e.message))?
+            };
+            let candidates = FrameCandidates::new(&points, &projection, s, lengths);
             let scores = FrameScores::new(prior, &candidates);
-            (candidates, scores)
+            Ok((candidates, scores))
         })
+        .collect::<Result<Vec<_>, LiftError>>()?
+        .into_iter()
         .unzip();
     // One frame has no travel: the DP would only repeat the single-frame search in f32.
     let path = match options.search {
@@ -175,35 +193,44 @@ pub fn reconstruct(
             } else {
                 scores[n].top_k(options.top_k).into_iter().map(|(c, lp)| candidate(n, c, lp)).collect()
             },
+            inferred: tracks.seen[n].map(|seen| !seen),
         })
         .collect();
     Ok(Reconstruction { fps: annotations.fps.unwrap_or(DEFAULT_FPS), frames: results })
 }
 
-/// The clicks the pipeline lifts: smoothed over time in sequence search, as given otherwise.
-pub fn input_tracks(annotations: &pose2d::Document, options: &Options) -> Result<Vec<Points2>, LiftError> {
-    let points = annotations
-        .frames
-        .iter()
-        .map(|f| {
-            f.complete().ok_or_else(|| {
-                let joint = Joint::ALL[f.observed().iter().position(|seen| !seen).expect("incomplete")];
-                LiftError::at_frame(f.frame, format!("joint {} is missing (null)", joint.name()))
-            })
-        })
-        .collect::<Result<Vec<Points2>, LiftError>>()?;
+/// The 2D tracks the pipeline lifts, before the prior places what is still unknown.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tracks {
+    /// Pixels per frame and joint; unknown points are NaN.
+    pub points: Vec<Points2>,
+    /// Points given in the annotations (not `null`).
+    pub seen: Vec<[bool; JOINT_COUNT]>,
+    /// Points seen or bridged from neighbouring frames ([`missing::bridge_gaps`]).
+    pub known: Vec<[bool; JOINT_COUNT]>,
+}
+
+/// The clicks the pipeline lifts: in sequence search smoothed over time ([`smooth_seen`]) and
+/// bridged over gaps; as given otherwise.
+pub fn input_tracks(annotations: &pose2d::Document, options: &Options) -> Result<Tracks, LiftError> {
+    let seen: Vec<[bool; JOINT_COUNT]> = annotations.frames.iter().map(|f| f.observed()).collect();
+    let raw: Vec<Points2> = annotations.frames.iter().map(|f| f.points.map(|p| p.map_or([f64::NAN; 2], |p| p.uv))).collect();
     match options.search {
         Search::Sequence => {
             let numbers: Vec<u64> = annotations.frames.iter().map(|f| f.frame).collect();
-            smooth_tracks(&points, &numbers, options.smoothing)
+            let mut points = smooth_seen(&raw, &seen, &numbers, options.smoothing)?;
+            let known = missing::bridge_gaps(&mut points, &seen, &numbers, missing::MAX_END_HOLD);
+            Ok(Tracks { points, seen, known })
         }
-        Search::Single => Ok(points),
+        Search::Single => Ok(Tracks { points: raw, known: seen.clone(), seen }),
     }
 }
 
 impl Reconstruction {
     /// The pose3d document, with per-frame extras `signs` (11 × ±1 in segment order), `log_prior`,
-    /// `scale` (pixels per metre), `clamped` and, when requested, `candidates`.
+    /// `scale` (pixels per metre), `clamped`, `inferred` (names of the joints not seen, omitted
+    /// when every joint was seen, so complete input gives the same file as before) and, when
+    /// requested, `candidates`.
     pub fn to_pose3d(&self) -> pose3d::Document {
         let frames = self
             .frames
@@ -214,6 +241,10 @@ impl Reconstruction {
                 extra.insert("log_prior".into(), json!(f.chosen.log_prior));
                 extra.insert("scale".into(), json!(f.scale));
                 extra.insert("clamped".into(), json!(f.clamped));
+                if f.inferred.iter().any(|i| *i) {
+                    let names: Vec<&str> = Joint::ALL.iter().filter(|j| f.inferred[j.index()]).map(|j| j.name()).collect();
+                    extra.insert("inferred".into(), json!(names));
+                }
                 if !f.candidates.is_empty() {
                     let list: Vec<Value> = f
                         .candidates
@@ -228,13 +259,15 @@ impl Reconstruction {
         pose3d::Document { fps: self.fps, frames }
     }
 
-    /// One row per frame and joint: `frame,joint,x,y,z` (metres, the pose3d coordinates).
+    /// One row per frame and joint: `frame,joint,x,y,z,inferred` (metres, the pose3d coordinates;
+    /// `inferred` 1 for a joint not seen in that frame, else 0).
     pub fn write_csv(&self, out: &mut dyn Write) -> std::io::Result<()> {
-        writeln!(out, "frame,joint,x,y,z")?;
+        writeln!(out, "frame,joint,x,y,z,inferred")?;
         for f in &self.frames {
             for joint in Joint::ALL {
                 let [x, y, z] = f.chosen.pose.joint(joint);
-                writeln!(out, "{},{},{x},{y},{z}", f.frame, joint.name())?;
+                let inferred = u8::from(f.inferred[joint.index()]);
+                writeln!(out, "{},{},{x},{y},{z},{inferred}", f.frame, joint.name())?;
             }
         }
         Ok(())

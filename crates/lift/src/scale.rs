@@ -6,7 +6,7 @@
 
 use crate::geometry::Points2;
 use crate::{BoneLengths, LiftError};
-use pointlight_skeleton::{Endpoint, Segment};
+use pointlight_skeleton::{Endpoint, Joint, Segment, JOINT_COUNT};
 
 /// How scales are estimated over a sequence.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -83,15 +83,15 @@ impl Default for ScaleOptions {
 pub fn image_length(points: &Points2, segment: Segment) -> f64 {
     let at = |e: Endpoint| match e {
         Endpoint::Joint(j) => points[j.index()],
-        Endpoint::MidHip => mid(points, pointlight_skeleton::Joint::LeftHip),
-        Endpoint::MidShoulder => mid(points, pointlight_skeleton::Joint::LeftShoulder),
+        Endpoint::MidHip => mid(points, Joint::LeftHip),
+        Endpoint::MidShoulder => mid(points, Joint::LeftShoulder),
     };
     let (a, b) = segment.endpoints();
     let (a, b) = (at(a), at(b));
     (b[0] - a[0]).hypot(b[1] - a[1])
 }
 
-fn mid(points: &Points2, left: pointlight_skeleton::Joint) -> [f64; 2] {
+fn mid(points: &Points2, left: Joint) -> [f64; 2] {
     let (a, b) = (points[left.index()], points[left.mirror().index()]);
     [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0]
 }
@@ -103,7 +103,28 @@ pub fn feasible_scale(points: &Points2, lengths: &BoneLengths) -> f64 {
 
 /// The smallest scale at which none of `segments` is longer in the image than its bone.
 pub fn feasible_scale_over(points: &Points2, lengths: &BoneLengths, segments: ScaleSegments) -> f64 {
-    segments.segments().iter().map(|s| image_length(points, *s) / lengths.get(*s)).fold(0.0, f64::max)
+    feasible_scale_seen(points, &[true; JOINT_COUNT], lengths, segments)
+}
+
+/// Whether both ends of `segment` were seen (a torso end is a midpoint: both joints of its pair).
+pub fn segment_seen(seen: &[bool; JOINT_COUNT], segment: Segment) -> bool {
+    let end = |e: Endpoint| match e {
+        Endpoint::Joint(j) => seen[j.index()],
+        Endpoint::MidHip => seen[Joint::LeftHip.index()] && seen[Joint::RightHip.index()],
+        Endpoint::MidShoulder => seen[Joint::LeftShoulder.index()] && seen[Joint::RightShoulder.index()],
+    };
+    let (a, b) = segment.endpoints();
+    end(a) && end(b)
+}
+
+/// [`feasible_scale_over`] over the segments whose ends were seen: a guessed end (interpolated or
+/// inferred) must not bound the scale. NaN when none of `segments` was seen.
+pub fn feasible_scale_seen(points: &Points2, seen: &[bool; JOINT_COUNT], lengths: &BoneLengths, segments: ScaleSegments) -> f64 {
+    let mut bounds = segments.segments().iter().filter(|s| segment_seen(seen, **s)).peekable();
+    if bounds.peek().is_none() {
+        return f64::NAN;
+    }
+    bounds.map(|s| image_length(points, *s) / lengths.get(*s)).fold(0.0, f64::max)
 }
 
 /// Linear-interpolation quantile (the "type 7" definition) of unsorted values; `q` in [0, 1].
@@ -126,25 +147,60 @@ pub fn estimate_scales(
     lengths: &BoneLengths,
     options: &ScaleOptions,
 ) -> Result<Vec<f64>, LiftError> {
+    estimate_scales_seen(frames, &vec![[true; JOINT_COUNT]; frames.len()], numbers, lengths, options)
+}
+
+/// [`estimate_scales`] where only seen points count: a frame's bound comes from its segments with
+/// both ends in `seen` ([`feasible_scale_seen`]); a frame with none takes no part in the quantiles
+/// and borrows its window's scale (sequence and smooth modes). Fails, naming the frame, where no
+/// bound is left (per-frame mode, or a whole window without one).
+pub fn estimate_scales_seen(
+    frames: &[Points2],
+    seen: &[[bool; JOINT_COUNT]],
+    numbers: &[u64],
+    lengths: &BoneLengths,
+    options: &ScaleOptions,
+) -> Result<Vec<f64>, LiftError> {
     if !(0.0..=1.0).contains(&options.quantile) {
         return Err(LiftError::new(format!("scale quantile must be in [0, 1], got {}", options.quantile)));
     }
     if options.window == 0 {
         return Err(LiftError::new("scale window must be at least one frame"));
     }
-    let feasible: Vec<f64> = frames.iter().map(|p| feasible_scale_over(p, lengths, options.segments)).collect();
+    let feasible: Vec<f64> =
+        frames.iter().zip(seen).map(|(p, seen)| feasible_scale_seen(p, seen, lengths, options.segments)).collect();
     let scales = match options.mode {
-        ScaleMode::Sequence => vec![quantile(&feasible, options.quantile); frames.len()],
+        ScaleMode::Sequence => vec![bounded(&feasible, |v| quantile(v, options.quantile)); frames.len()],
         ScaleMode::Frame => feasible,
         ScaleMode::Smooth => {
-            let robust = running(&feasible, options.window, |w| quantile(w, options.quantile));
-            running(&robust, options.window, |w| w.iter().sum::<f64>() / w.len() as f64)
+            let robust = running(&feasible, options.window, |w| bounded(w, |v| quantile(v, options.quantile)));
+            running(&robust, options.window, |w| bounded(w, |v| v.iter().sum::<f64>() / v.len() as f64))
         }
     };
+    if let Some(i) = scales.iter().position(|s| s.is_nan()) {
+        let names: Vec<&str> = options.segments.segments().iter().map(|s| s.name()).collect();
+        return Err(LiftError::at_frame(
+            numbers[i],
+            format!("no scale segment ({}) has both ends seen here or nearby: the image scale cannot be estimated", names.join(", ")),
+        ));
+    }
     if let Some(i) = scales.iter().position(|s| !(s.is_finite() && *s > 0.0)) {
         return Err(LiftError::at_frame(numbers[i], "every segment has zero length in the image: no scale can be estimated"));
     }
     Ok(scales)
+}
+
+/// `f` of the values that are bounds (not NaN), or NaN when there are none.
+fn bounded(values: &[f64], f: impl Fn(&[f64]) -> f64) -> f64 {
+    if values.iter().all(|v| !v.is_nan()) {
+        return f(values);
+    }
+    let kept: Vec<f64> = values.iter().copied().filter(|v| !v.is_nan()).collect();
+    if kept.is_empty() {
+        f64::NAN
+    } else {
+        f(&kept)
+    }
 }
 
 /// `f` over a centred window of `window` values, shrunk at the ends.
@@ -158,7 +214,6 @@ fn running(values: &[f64], window: usize, f: impl Fn(&[f64]) -> f64) -> Vec<f64>
 #[cfg(test)]
 mod tests {
     use super::*;
-    use pointlight_skeleton::JOINT_COUNT;
 
     fn lengths() -> BoneLengths {
         BoneLengths::new([0.36, 0.30, 0.26, 0.30, 0.26, 0.22, 0.44, 0.42, 0.44, 0.42, 0.52]).unwrap()
@@ -225,6 +280,41 @@ mod tests {
         assert!(!ScaleSegments::Rigid.segments().contains(&Segment::Torso));
         assert!(ScaleSegments::Rigid.segments().contains(&Segment::Hips));
         assert!(!ScaleSegments::Limbs.segments().contains(&Segment::Hips));
+    }
+
+    #[test]
+    fn unseen_ends_do_not_bound_and_frames_without_a_bound_borrow_their_window() {
+        let b = lengths();
+        let base: Points2 = std::array::from_fn(|i| [10.0 * i as f64, 13.0 * (i % 3) as f64]);
+        let ratio = |s: Segment| image_length(&base, s) / b.get(s);
+        let mut seen = [true; JOINT_COUNT];
+        seen[Joint::LeftElbow.index()] = false;
+        // Brute force: the largest ratio over the segments that do not touch the left elbow.
+        let touching = [Segment::LeftUpperArm, Segment::LeftForearm];
+        let brute = Segment::ALL.iter().filter(|s| !touching.contains(s)).map(|s| ratio(*s)).fold(0.0, f64::max);
+        assert_eq!(feasible_scale_seen(&base, &seen, &b, ScaleSegments::All), brute);
+        // A hidden hip hides both hips' segment, the thigh and the torso (its end is the mid-hip).
+        let mut no_hip = [true; JOINT_COUNT];
+        no_hip[Joint::RightHip.index()] = false;
+        for s in Segment::ALL {
+            let expected = !matches!(s, Segment::Hips | Segment::RightThigh | Segment::Torso);
+            assert_eq!(segment_seen(&no_hip, s), expected, "{s:?}");
+        }
+        assert!(feasible_scale_seen(&base, &[false; JOINT_COUNT], &b, ScaleSegments::Rigid).is_nan());
+
+        let frames = vec![base; 9];
+        let numbers: Vec<u64> = (10..19).collect();
+        let mut masks = vec![[true; JOINT_COUNT]; 9];
+        masks[4] = [false; JOINT_COUNT];
+        let options = |mode| ScaleOptions { mode, quantile: 0.5, window: 5, segments: ScaleSegments::All };
+        let s0 = feasible_scale(&base, &b);
+        for mode in [ScaleMode::Smooth, ScaleMode::Sequence] {
+            let scales = estimate_scales_seen(&frames, &masks, &numbers, &b, &options(mode)).unwrap();
+            assert!(scales.iter().all(|s| (s - s0).abs() < 1e-12 * s0), "{mode:?}: {scales:?}");
+        }
+        let e = estimate_scales_seen(&frames, &masks, &numbers, &b, &options(ScaleMode::Frame)).unwrap_err();
+        assert_eq!(e.frame, Some(14));
+        assert!(e.message.contains("both ends seen"), "{}", e.message);
     }
 
     #[test]

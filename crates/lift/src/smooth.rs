@@ -9,6 +9,7 @@
 
 use crate::geometry::Points2;
 use crate::LiftError;
+use pointlight_skeleton::JOINT_COUNT;
 
 /// Window half-width in standard deviations: weights beyond 3σ are below 1.2 % of the peak.
 const HALF_WIDTH_SIGMAS: f64 = 3.0;
@@ -16,27 +17,47 @@ const HALF_WIDTH_SIGMAS: f64 = 3.0;
 /// Smoothed copies of `frames`. `numbers` are the frame numbers (gaps are weighted by their real
 /// time distance); `sigma` is the Gaussian's standard deviation in frames, 0 = no smoothing.
 pub fn smooth_tracks(frames: &[Points2], numbers: &[u64], sigma: f64) -> Result<Vec<Points2>, LiftError> {
+    smooth_seen(frames, &vec![[true; JOINT_COUNT]; frames.len()], numbers, sigma)
+}
+
+/// [`smooth_tracks`] for tracks with holes: each joint's fit uses only the frames where `seen`
+/// marks it, and is evaluated at those frames; unseen points are returned as given. A joint seen
+/// in every frame of a window gets exactly the [`smooth_tracks`] value.
+pub fn smooth_seen(
+    frames: &[Points2],
+    seen: &[[bool; JOINT_COUNT]],
+    numbers: &[u64],
+    sigma: f64,
+) -> Result<Vec<Points2>, LiftError> {
     if !(sigma.is_finite() && sigma >= 0.0) {
         return Err(LiftError::new(format!("track smoothing must be a non-negative number of frames, got {sigma}")));
     }
     if sigma == 0.0 {
         return Ok(frames.to_vec());
     }
-    let mut out = Vec::with_capacity(frames.len());
-    let mut weights = Vec::new();
+    let mut out = frames.to_vec();
+    // Weights of the fully seen window (shared by most joints), and of one joint's seen frames.
+    let (mut full, mut partial) = (Vec::new(), Vec::new());
     for (i, &centre) in numbers.iter().enumerate() {
         let offset = |j: usize| (numbers[j] as f64 - centre as f64) / sigma;
         let lo = (0..i).rev().take_while(|&j| -offset(j) <= HALF_WIDTH_SIGMAS).last().unwrap_or(i);
         let hi = (i + 1..numbers.len()).take_while(|&j| offset(j) <= HALF_WIDTH_SIGMAS).last().unwrap_or(i);
-        local_quadratic_weights((lo..=hi).map(offset), &mut weights);
-        let mut p = [[0.0; 2]; pointlight_skeleton::JOINT_COUNT];
-        for (w, frame) in weights.iter().zip(&frames[lo..=hi]) {
-            for (acc, q) in p.iter_mut().zip(frame) {
-                acc[0] += w * q[0];
-                acc[1] += w * q[1];
+        local_quadratic_weights((lo..=hi).map(offset), &mut full);
+        for joint in (0..JOINT_COUNT).filter(|&j| seen[i][j]) {
+            let used: Vec<usize> = (lo..=hi).filter(|&n| seen[n][joint]).collect();
+            let weights = if used.len() == hi - lo + 1 {
+                &full
+            } else {
+                local_quadratic_weights(used.iter().map(|&n| offset(n)), &mut partial);
+                &partial
+            };
+            let mut p = [0.0; 2];
+            for (w, &n) in weights.iter().zip(&used) {
+                p[0] += w * frames[n][joint][0];
+                p[1] += w * frames[n][joint][1];
             }
+            out[i][joint] = p;
         }
-        out.push(p);
     }
     Ok(out)
 }
@@ -110,6 +131,30 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn holes_in_a_joint_act_like_gaps_in_its_frame_numbers() {
+        let numbers: Vec<u64> = (0..50).collect();
+        let frames = track(&numbers, |c, t| (0.1 * t + c as f64).sin() * 40.0 + c as f64);
+        let seen: Vec<[bool; JOINT_COUNT]> = numbers.iter().map(|&t| std::array::from_fn(|j| (t as usize * (j + 3)) % 7 != 0 || j == 5)).collect();
+        let smoothed = smooth_seen(&frames, &seen, &numbers, 2.0).unwrap();
+        for j in 0..JOINT_COUNT {
+            // Reference: the joint's seen frames alone, smoothed as a track with gaps.
+            let kept: Vec<usize> = (0..numbers.len()).filter(|&n| seen[n][j]).collect();
+            let sub: Vec<Points2> = kept.iter().map(|&n| frames[n]).collect();
+            let sub_numbers: Vec<u64> = kept.iter().map(|&n| numbers[n]).collect();
+            let reference = smooth_tracks(&sub, &sub_numbers, 2.0).unwrap();
+            for (r, &n) in reference.iter().zip(&kept) {
+                assert!((r[j][0] - smoothed[n][j][0]).abs() < 1e-9 && (r[j][1] - smoothed[n][j][1]).abs() < 1e-9, "joint {j} frame {n}");
+            }
+            for n in (0..numbers.len()).filter(|&n| !seen[n][j]) {
+                assert_eq!(smoothed[n][j], frames[n][j], "unseen points are left as given");
+            }
+        }
+        // Joint 5 is seen everywhere: exactly the plain smoother.
+        let plain = smooth_tracks(&frames, &numbers, 2.0).unwrap();
+        assert!(plain.iter().zip(&smoothed).all(|(a, b)| a[5] == b[5]));
     }
 
     #[test]
