@@ -1,0 +1,145 @@
+//! COCO keypoint JSON, 17 keypoints per person: 0 nose, 1-4 eyes and ears, 5 l_shoulder,
+//! 6 r_shoulder, 7 l_elbow, 8 r_elbow, 9 l_wrist, 10 r_wrist, 11 l_hip, 12 r_hip, 13 l_knee,
+//! 14 r_knee, 15 l_ankle, 16 r_ankle.
+//!
+//! Two layouts:
+//! - a results list `[{"image_id", "category_id"?, "keypoints": [x, y, score] × 17, "bbox"?, "score"?}]`
+//!   (detector output): the third value is a score in [0, 1], 0 meaning not found;
+//! - a dataset file `{"images"?: [{"id", "width"?, "height"?, ...}], "annotations": [{"image_id",
+//!   "keypoints": [x, y, v] × 17, "bbox"?, "iscrowd"?, ...}]}` (ground truth): v = 0 is not
+//!   labelled (missing), v = 1 labelled but occluded (confidence 0.5), v = 2 visible (1.0).
+//!
+//! Entries of another category than 1 (person) and crowd annotations are skipped. Frames are the
+//! images ordered by image id: integer ids are the frame numbers; string ids (file names) give
+//! their trailing integer, or the position in name order when some have none. With an images
+//! table every listed image is a frame, with or without people, and its sizes give `image_size`.
+
+use crate::detections::{check_confidence, number_frames};
+use crate::json::{self, index, numbers, show};
+use crate::{BoundingBox, DetectedFrame, Detection, Detections, ImportError};
+use pointlight_lift::pose2d::Point;
+use pointlight_skeleton::JOINT_COUNT;
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The COCO keypoint index of each of our joints, in canonical joint order.
+pub const SOURCE_INDICES: [usize; JOINT_COUNT] = [5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16];
+pub const KEYPOINT_COUNT: usize = 17;
+
+/// Which meaning the third keypoint value has.
+#[derive(Clone, Copy)]
+enum Third {
+    Score,
+    Visibility,
+}
+
+/// An image id as a name: integers as their digits, strings as their file stem.
+fn image_key(v: &Value) -> Result<String, String> {
+    match v {
+        Value::String(s) => Ok(Path::new(s).file_stem().map_or(s.clone(), |n| n.to_string_lossy().into_owned())),
+        _ => index(v, "image_id").map(|n| n.to_string()),
+    }
+}
+
+/// One entry (a result or an annotation) as a detection; `Ok(None)` for skipped entries.
+fn detection(entry: &Value, third: Third) -> Result<Option<Detection>, String> {
+    let category = entry.get("category_id").map(|c| index(c, "category_id")).transpose()?;
+    let crowd = entry.get("iscrowd").is_some_and(|c| c.as_u64() == Some(1) || c.as_bool() == Some(true));
+    if category.is_some_and(|c| c != 1) || crowd {
+        return Ok(None);
+    }
+    let values = numbers(entry.get("keypoints").ok_or("no keypoints")?, "keypoints")?;
+    if values.len() != 3 * KEYPOINT_COUNT {
+        return Err(format!("keypoints has {} numbers, expected {} (x, y, v for 17 keypoints)", values.len(), 3 * KEYPOINT_COUNT));
+    }
+    let keypoints = values
+        .chunks_exact(3)
+        .enumerate()
+        .map(|(k, xyc)| {
+            let confidence = match third {
+                Third::Score => check_confidence(xyc[2], &format!("the score of keypoint {k}"))?,
+                Third::Visibility => match xyc[2] {
+                    0.0 => 0.0,
+                    1.0 => 0.5,
+                    2.0 => 1.0,
+                    v => return Err(format!("the visibility of keypoint {k} must be 0, 1 or 2, got {v}")),
+                },
+            };
+            Ok((confidence > 0.0).then_some(Point { uv: [xyc[0], xyc[1]], confidence: Some(confidence) }))
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    let bbox = match entry.get("bbox") {
+        None => None,
+        Some(b) => {
+            let b = numbers(b, "bbox")?;
+            let xywh: [f64; 4] = b.try_into().map_err(|b: Vec<f64>| format!("bbox has {} numbers, expected 4 (x, y, width, height)", b.len()))?;
+            Some(BoundingBox::from_xywh(xywh).ok_or_else(|| format!("bbox has a negative size: {xywh:?}"))?)
+        }
+    };
+    Ok(Some(Detection::from_keypoints(&keypoints, &SOURCE_INDICES, bbox)))
+}
+
+/// The images table: every image id, and the common image size when the table gives sizes.
+fn images(path: &Path, table: &Value) -> Result<(Vec<String>, Option<[f64; 2]>), ImportError> {
+    let list = table.as_array().ok_or_else(|| ImportError::in_file(path, None, format!("images must be a list, got {}", show(table))))?;
+    let mut keys = Vec::with_capacity(list.len());
+    let mut size: Option<([f64; 2], String)> = None;
+    for (i, image) in list.iter().enumerate() {
+        let err = |m: String| ImportError::in_file(path, Some(format!("images[{i}]")), m);
+        let key = image_key(image.get("id").ok_or_else(|| err("no id".into()))?).map_err(err)?;
+        if let (Some(w), Some(h)) = (image.get("width").and_then(Value::as_f64), image.get("height").and_then(Value::as_f64)) {
+            match &size {
+                None => size = Some(([w, h], key.clone())),
+                Some((s, first)) if *s != [w, h] => {
+                    return Err(err(format!("image {key} is {w} x {h} but image {first} is {} x {}: one video has one size", s[0], s[1])))
+                }
+                Some(_) => {}
+            }
+        }
+        keys.push(key);
+    }
+    Ok((keys, size.map(|(s, _)| s)))
+}
+
+pub fn read(path: &Path) -> Result<Detections, ImportError> {
+    let value = json::parse(&json::read_text(path)?, path)?;
+    let (entries, third, what, table) = match &value {
+        Value::Array(list) => (list, Third::Score, "result", None),
+        Value::Object(o) => match o.get("annotations").and_then(Value::as_array) {
+            Some(list) => (list, Third::Visibility, "annotation", o.get("images")),
+            None => {
+                let m = "expected a COCO results list [{\"image_id\", \"keypoints\", ...}] or a dataset object with \"annotations\"";
+                return Err(ImportError::in_file(path, None, m));
+            }
+        },
+        _ => return Err(ImportError::in_file(path, None, "expected a COCO results list or dataset object")),
+    };
+    let mut people: BTreeMap<String, Vec<Detection>> = BTreeMap::new();
+    let mut image_size = None;
+    let listed = match table {
+        Some(table) => {
+            let (keys, size) = images(path, table)?;
+            image_size = size;
+            people.extend(keys.into_iter().map(|k| (k, Vec::new())));
+            true
+        }
+        None => false,
+    };
+    for (i, entry) in entries.iter().enumerate() {
+        let err = |place: String, m: String| ImportError::in_file(path, Some(place), m);
+        let key = image_key(entry.get("image_id").ok_or_else(|| err(format!("{what} {i}"), "no image_id".into()))?)
+            .map_err(|m| err(format!("{what} {i}"), m))?;
+        let place = || format!("{what} {i} (image {key})");
+        let Some(d) = detection(entry, third).map_err(|m| err(place(), m))? else { continue };
+        match people.get_mut(&key) {
+            Some(list) => list.push(d),
+            None if listed => return Err(err(place(), "the image is not in the images table".into())),
+            None => {
+                people.insert(key, vec![d]);
+            }
+        }
+    }
+    let frames = number_frames(people.into_iter().collect()).into_iter().map(|(frame, people)| DetectedFrame { frame, people }).collect();
+    Ok(Detections { frames, image_size, fps: None })
+}

@@ -1,0 +1,39 @@
+//! Small helpers over `serde_json::Value`: parse with line and column, read number lists.
+
+use crate::ImportError;
+use serde_json::Value;
+use std::path::Path;
+
+pub(crate) fn read_text(path: &Path) -> Result<String, ImportError> {
+    std::fs::read_to_string(path).map_err(|e| ImportError::in_file(path, None, e.to_string()))
+}
+
+/// Parses JSON; syntax errors (NaN, a truncated file) name the line and column.
+pub(crate) fn parse(text: &str, path: &Path) -> Result<Value, ImportError> {
+    serde_json::from_str(text)
+        .map_err(|e| ImportError::in_file(path, Some(format!("line {}, column {}", e.line(), e.column())), e.to_string()))
+}
+
+/// A short rendering of a value for error messages.
+pub(crate) fn show(v: &Value) -> String {
+    let s = v.to_string();
+    if s.chars().count() > 40 {
+        s.chars().take(37).collect::<String>() + "..."
+    } else {
+        s
+    }
+}
+
+/// `v` as a list of numbers; `what` names the field in the message.
+pub(crate) fn numbers(v: &Value, what: &str) -> Result<Vec<f64>, String> {
+    let list = v.as_array().ok_or_else(|| format!("{what} must be a list of numbers, got {}", show(v)))?;
+    list.iter()
+        .enumerate()
+        .map(|(i, x)| x.as_f64().ok_or_else(|| format!("{what}[{i}] is not a number: {}", show(x))))
+        .collect()
+}
+
+/// A field that must be a non-negative integer (a frame number or an id).
+pub(crate) fn index(v: &Value, what: &str) -> Result<u64, String> {
+    v.as_u64().ok_or_else(|| format!("{what} must be a non-negative integer, got {}", show(v)))
+}

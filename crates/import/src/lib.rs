@@ -1,0 +1,53 @@
+//! Automatic 2D detections to pose2d annotations: OpenPose per-frame JSON (BODY_25 or COCO-18),
+//! COCO keypoint JSON (results lists and dataset files) and MediaPipe Pose landmarks (JSON or CSV).
+//!
+//! Each reader maps its keypoints to our 12 joints and keeps every detected person with a box
+//! around its keypoints ([`Detections`]); the shared part then picks one person per frame
+//! ([`Person`]: by index, or the largest one tracked by box overlap), drops joints below the
+//! confidence threshold and builds the [`pose2d::Document`](pointlight_lift::pose2d::Document).
+
+mod detections;
+mod error;
+mod json;
+pub mod coco;
+pub mod mediapipe;
+pub mod openpose;
+
+pub use detections::{build, BoundingBox, DetectedFrame, Detection, Detections, Imported, Options, Person};
+pub use error::ImportError;
+pub use openpose::OpenPoseModel;
+
+use std::path::Path;
+
+/// The detector that wrote the input.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// A folder of `*_keypoints.json` files or one such file; the model is found from the
+    /// keypoint count unless given.
+    OpenPose(Option<OpenPoseModel>),
+    Coco,
+    MediaPipe,
+}
+
+impl Format {
+    /// The confidence threshold when none is given. OpenPose reports faint part-affinity
+    /// matches with confidences near 0 that are usually wrong; COCO visibilities and MediaPipe
+    /// visibilities are kept as they are.
+    pub fn default_min_confidence(self) -> f64 {
+        match self {
+            Format::OpenPose(_) => 0.1,
+            Format::Coco | Format::MediaPipe => 0.0,
+        }
+    }
+}
+
+/// Reads `input` as `format` and builds the pose2d document under `options`.
+pub fn import(format: Format, input: &Path, options: &Options) -> Result<Imported, ImportError> {
+    options.validate()?;
+    let detections = match format {
+        Format::OpenPose(model) => openpose::read(input, model)?,
+        Format::Coco => coco::read(input)?,
+        Format::MediaPipe => mediapipe::read(input, options.image_size)?,
+    };
+    build(input, detections, options, format.default_min_confidence())
+}

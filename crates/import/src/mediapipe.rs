@@ -1,0 +1,258 @@
+//! MediaPipe Pose landmarks: 33 per person, x and y normalised to the image's width and
+//! height, so pixels need the image size (`--image-size`, or `image_size` in a JSON file).
+//! Landmarks used: 11 left_shoulder, 12 right_shoulder, 13 left_elbow, 14 right_elbow,
+//! 15 left_wrist, 16 right_wrist, 23 left_hip, 24 right_hip, 25 left_knee, 26 right_knee,
+//! 27 left_ankle, 28 right_ankle. A landmark's confidence is its `presence` when given, else its
+//! `visibility`; z is ignored.
+//!
+//! MediaPipe has no file format of its own; these layouts are read (JSON when the file starts
+//! with `[` or `{`, CSV otherwise):
+//! - JSON: `[{"frame": 0, "landmarks": [{"x", "y", "z"?, "visibility"?, "presence"?} × 33]}, ...]`,
+//!   or `{"fps"?: 30, "image_size"?: [w, h], "frames": [...]}`. A frame's `"landmarks"` (or
+//!   `"poses"`) is one person's 33 landmarks or a list of people (each a list of 33, or an object
+//!   with `"landmarks"`); `[]` is a frame without people. Without `"frame"`, a frame's number is
+//!   its position.
+//! - CSV, long: header `frame,landmark,x,y[,z][,visibility][,presence][,person]`, one landmark
+//!   a row; a landmark without a row is missing.
+//! - CSV, wide: header `frame[,person],x0,y0[,z0][,v0|visibility0][,p0|presence0],...,x32,y32,...`,
+//!   one person a row; an empty cell is a missing landmark.
+
+use crate::detections::check_confidence;
+use crate::json::{self, index, show};
+use crate::{DetectedFrame, Detection, Detections, ImportError};
+use pointlight_lift::pose2d::Point;
+use pointlight_skeleton::JOINT_COUNT;
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+pub const LANDMARK_COUNT: usize = 33;
+/// The landmark index of each of our joints, in canonical joint order.
+pub const SOURCE_INDICES: [usize; JOINT_COUNT] = [11, 12, 13, 14, 15, 16, 23, 24, 25, 26, 27, 28];
+
+/// One person's landmarks in normalised coordinates, `None` where missing.
+type Landmarks = Vec<Option<Point>>;
+
+fn to_detection(landmarks: &Landmarks, [w, h]: [f64; 2]) -> Detection {
+    let pixels: Landmarks = landmarks.iter().map(|l| l.map(|p| Point { uv: [p.uv[0] * w, p.uv[1] * h], ..p })).collect();
+    Detection::from_keypoints(&pixels, &SOURCE_INDICES, None)
+}
+
+/// `image_size` overrides the file's own size; one of the two is needed.
+pub fn read(path: &Path, image_size: Option<[f64; 2]>) -> Result<Detections, ImportError> {
+    let text = json::read_text(path)?;
+    let (frames, file_size, fps) = if text.trim_start().starts_with(['[', '{']) {
+        read_json(path, &text)?
+    } else {
+        (read_csv(path, &text)?, None, None)
+    };
+    let size = image_size.or(file_size).ok_or_else(|| {
+        ImportError::in_file(path, None, "MediaPipe landmarks are normalised to [0, 1] and the file gives no image_size: pass the image size in pixels")
+    })?;
+    let frames = frames
+        .into_iter()
+        .map(|(frame, people)| DetectedFrame { frame, people: people.iter().map(|l| to_detection(l, size)).collect() })
+        .collect();
+    Ok(Detections { frames, image_size: file_size, fps })
+}
+
+type Frames = Vec<(u64, Vec<Landmarks>)>;
+/// A JSON file's frames, image size and frame rate.
+type JsonFile = (Frames, Option<[f64; 2]>, Option<f64>);
+
+fn landmark(v: &Value, i: usize) -> Result<Point, String> {
+    let field = |name: &str| -> Result<Option<f64>, String> {
+        v.get(name).map(|x| x.as_f64().ok_or_else(|| format!("landmark {i}: {name} is not a number: {}", show(x)))).transpose()
+    };
+    if !v.is_object() {
+        return Err(format!("landmark {i} must be an object {{\"x\", \"y\", ...}}, got {}", show(v)));
+    }
+    let (Some(x), Some(y)) = (field("x")?, field("y")?) else {
+        return Err(format!("landmark {i} needs x and y"));
+    };
+    let confidence = match field("presence")?.or(field("visibility")?) {
+        Some(c) => Some(check_confidence(c, &format!("landmark {i}: presence or visibility"))?),
+        None => None,
+    };
+    Ok(Point { uv: [x, y], confidence })
+}
+
+fn person(v: &Value) -> Result<Landmarks, String> {
+    let list = match v.get("landmarks") {
+        Some(inner) => inner,
+        None => v,
+    };
+    let list = list.as_array().ok_or_else(|| format!("a person must be a list of {LANDMARK_COUNT} landmarks, got {}", show(v)))?;
+    if list.len() != LANDMARK_COUNT {
+        return Err(format!("a person has {} landmarks, expected {LANDMARK_COUNT}", list.len()));
+    }
+    list.iter().enumerate().map(|(i, l)| landmark(l, i).map(Some)).collect()
+}
+
+/// A frame's people: one person's landmark list, or a list of people.
+fn people(v: &Value) -> Result<Vec<Landmarks>, String> {
+    let list = v.as_array().ok_or_else(|| format!("landmarks must be a list, got {}", show(v)))?;
+    let one_person = list.first().is_some_and(|first| first.get("x").is_some());
+    if one_person {
+        return Ok(vec![person(v)?]);
+    }
+    list.iter().enumerate().map(|(p, l)| person(l).map_err(|m| format!("person {p}: {m}"))).collect()
+}
+
+fn read_json(path: &Path, text: &str) -> Result<JsonFile, ImportError> {
+    let value = json::parse(text, path)?;
+    let top = |m: String| ImportError::in_file(path, None, m);
+    let (list, size, fps) = match &value {
+        Value::Array(list) => (list, None, None),
+        Value::Object(o) => {
+            let frames = o.get("frames").and_then(Value::as_array).ok_or_else(|| top("expected a list of frames or an object with \"frames\"".into()))?;
+            let size = match o.get("image_size") {
+                None => None,
+                Some(s) => match json::numbers(s, "image_size").map_err(top)?[..] {
+                    [w, h] if w > 0.0 && h > 0.0 => Some([w, h]),
+                    _ => return Err(top(format!("image_size must be [width, height] in pixels, got {}", show(s)))),
+                },
+            };
+            let fps = match o.get("fps") {
+                None => None,
+                Some(f) => Some(f.as_f64().filter(|f| *f > 0.0).ok_or_else(|| top(format!("fps must be a positive number, got {}", show(f))))?),
+            };
+            (frames, size, fps)
+        }
+        _ => return Err(top("expected a list of frames or an object with \"frames\"".into())),
+    };
+    let frames = list
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            let frame = match f.get("frame") {
+                Some(n) => index(n, "frame").map_err(|m| ImportError::in_file(path, Some(format!("frames[{i}]")), m))?,
+                None => i as u64,
+            };
+            let err = |m: String| ImportError::in_file(path, Some(format!("frame {frame}")), m);
+            let field = f.get("landmarks").or_else(|| f.get("poses")).ok_or_else(|| err("no \"landmarks\" or \"poses\"".into()))?;
+            Ok((frame, people(field).map_err(err)?))
+        })
+        .collect::<Result<_, ImportError>>()?;
+    Ok((frames, size, fps))
+}
+
+/// A CSV file with a header line: the header's names and each data row with its line number.
+struct Table<'a> {
+    header: Vec<String>,
+    rows: Vec<(usize, Vec<&'a str>)>,
+}
+
+impl<'a> Table<'a> {
+    fn parse(path: &Path, text: &'a str) -> Result<Table<'a>, ImportError> {
+        let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim())).filter(|(_, l)| !l.is_empty());
+        let (_, header) = lines.next().ok_or_else(|| ImportError::in_file(path, None, "the file is empty"))?;
+        let header: Vec<String> = header.split(',').map(|h| h.trim().to_ascii_lowercase()).collect();
+        let rows = lines
+            .map(|(n, l)| {
+                let cells: Vec<&str> = l.split(',').map(str::trim).collect();
+                if cells.len() != header.len() {
+                    let m = format!("{} fields, but the header has {}", cells.len(), header.len());
+                    return Err(ImportError::in_file(path, Some(format!("line {n}")), m));
+                }
+                Ok((n, cells))
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(Table { header, rows })
+    }
+
+    fn column(&self, names: &[&str]) -> Option<usize> {
+        self.header.iter().position(|h| names.contains(&h.as_str()))
+    }
+}
+
+/// A cell as a finite number; `None` for an empty cell.
+fn cell(cells: &[&str], column: usize, name: &str) -> Result<Option<f64>, String> {
+    let s = cells[column];
+    if s.is_empty() {
+        return Ok(None);
+    }
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(Some(v)),
+        _ => Err(format!("{name}: not a finite number: {s:?}")),
+    }
+}
+
+fn integer_cell(cells: &[&str], column: usize, name: &str) -> Result<u64, String> {
+    cells[column].parse::<u64>().map_err(|_| format!("{name} must be a non-negative integer, got {:?}", cells[column]))
+}
+
+/// Presence when given, else visibility, checked to [0, 1].
+fn confidence(cells: &[&str], presence: Option<usize>, visibility: Option<usize>, what: &str) -> Result<Option<f64>, String> {
+    let value = |c: Option<usize>, name| c.map(|c| cell(cells, c, name)).transpose().map(Option::flatten);
+    match value(presence, "presence")?.or(value(visibility, "visibility")?) {
+        Some(c) => Ok(Some(check_confidence(c, &format!("the confidence of {what}"))?)),
+        None => Ok(None),
+    }
+}
+
+fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
+    let table = Table::parse(path, text)?;
+    let header_err = |m: String| ImportError::in_file(path, Some("line 1".into()), m);
+    let frame_column = table.column(&["frame"]);
+    let person_column = table.column(&["person"]);
+    // frame → person → landmarks; people in their numbering order.
+    let mut frames: BTreeMap<u64, BTreeMap<u64, Landmarks>> = BTreeMap::new();
+    if let Some(landmark_column) = table.column(&["landmark"]) {
+        let need = |name: &str| table.column(&[name]).ok_or_else(|| header_err(format!("a long CSV needs a {name} column")));
+        let (frame_column, x, y) = (need("frame")?, need("x")?, need("y")?);
+        let (presence, visibility) = (table.column(&["presence"]), table.column(&["visibility"]));
+        for (n, cells) in &table.rows {
+            let err = |m: String| ImportError::in_file(path, Some(format!("line {n}")), m);
+            let frame = integer_cell(cells, frame_column, "frame").map_err(err)?;
+            let person = person_column.map(|c| integer_cell(cells, c, "person")).transpose().map_err(err)?.unwrap_or(0);
+            let index = integer_cell(cells, landmark_column, "landmark").map_err(err)? as usize;
+            if index >= LANDMARK_COUNT {
+                return Err(err(format!("landmark {index} is out of range (MediaPipe Pose has {LANDMARK_COUNT}: 0 to 32)")));
+            }
+            let (Some(u), Some(v)) = (cell(cells, x, "x").map_err(err)?, cell(cells, y, "y").map_err(err)?) else {
+                return Err(err("x and y must not be empty".into()));
+            };
+            let confidence = confidence(cells, presence, visibility, &format!("landmark {index}")).map_err(err)?;
+            let slots = frames.entry(frame).or_default().entry(person).or_insert_with(|| vec![None; LANDMARK_COUNT]);
+            if slots[index].replace(Point { uv: [u, v], confidence }).is_some() {
+                return Err(err(format!("landmark {index} of frame {frame}, person {person} is given twice")));
+            }
+        }
+    } else if table.column(&["x0"]).is_some() {
+        let columns = (0..LANDMARK_COUNT)
+            .map(|i| {
+                let need = |name: String| table.column(&[&name]).ok_or_else(|| header_err(format!("a wide CSV with x0 needs a column {name}")));
+                let optional = |a: String, b: String| table.column(&[&a, &b]);
+                Ok((need(format!("x{i}"))?, need(format!("y{i}"))?, optional(format!("p{i}"), format!("presence{i}")), optional(format!("v{i}"), format!("visibility{i}"))))
+            })
+            .collect::<Result<Vec<_>, ImportError>>()?;
+        for (row, (n, cells)) in table.rows.iter().enumerate() {
+            let err = |m: String| ImportError::in_file(path, Some(format!("line {n}")), m);
+            let frame = frame_column.map(|c| integer_cell(cells, c, "frame")).transpose().map_err(err)?.unwrap_or(row as u64);
+            let people = frames.entry(frame).or_default();
+            let person = person_column.map(|c| integer_cell(cells, c, "person")).transpose().map_err(err)?.unwrap_or(people.len() as u64);
+            let landmarks = columns
+                .iter()
+                .enumerate()
+                .map(|(i, &(x, y, p, v))| {
+                    let u = cell(cells, x, &format!("x{i}"))?;
+                    let w = cell(cells, y, &format!("y{i}"))?;
+                    let confidence = confidence(cells, p, v, &format!("landmark {i}"))?;
+                    Ok(u.zip(w).map(|(u, w)| Point { uv: [u, w], confidence }))
+                })
+                .collect::<Result<Landmarks, String>>()
+                .map_err(err)?;
+            if people.insert(person, landmarks).is_some() {
+                return Err(err(format!("frame {frame}, person {person} is given twice")));
+            }
+        }
+    } else {
+        let m = "unknown CSV layout: expected a header frame,landmark,x,y,... (one landmark a row) or frame,x0,y0,z0,v0,... (one person a row)";
+        return Err(header_err(m.into()));
+    }
+    if frames.is_empty() {
+        return Err(ImportError::in_file(path, None, "the CSV has a header but no rows"));
+    }
+    Ok(frames.into_iter().map(|(f, people)| (f, people.into_values().collect())).collect())
+}
