@@ -15,7 +15,7 @@
 //! including a shoulder and a hip ([`check_known`]): the searched disks hang off them.
 
 use crate::scale::image_length;
-use crate::{BoneLengths, Camera, FactoredPrior, FrameCandidates, FrameScores, LiftError, Points2, Projection};
+use crate::{BoneLengths, Camera, ScaleSegments, FactoredPrior, FrameCandidates, FrameScores, LiftError, Points2, Projection};
 use pointlight_skeleton::{Endpoint, Joint, Segment, JOINT_COUNT};
 
 /// Fewest joints a frame must know before the prior fills in the rest: half the body.
@@ -65,22 +65,6 @@ fn descendants(joint: Joint) -> impl Iterator<Item = Joint> {
     let i = joint.index();
     let group_end = if joint.is_upper() { 6 } else { 12 };
     (i + 2..group_end).step_by(2).map(|k| Joint::ALL[k])
-}
-
-/// The joints a segment's image length depends on (a torso end is the midpoint of a pair).
-fn segment_joints(segment: Segment) -> [Option<Joint>; 4] {
-    let mut out = [None; 4];
-    let (a, b) = segment.endpoints();
-    for (slot, end) in [a, b].into_iter().enumerate() {
-        let (x, y) = match end {
-            Endpoint::Joint(j) => (Some(j), None),
-            Endpoint::MidHip => (Some(Joint::LeftHip), Some(Joint::RightHip)),
-            Endpoint::MidShoulder => (Some(Joint::LeftShoulder), Some(Joint::RightShoulder)),
-        };
-        out[2 * slot] = x;
-        out[2 * slot + 1] = y;
-    }
-    out
 }
 
 /// Whether a frame knows enough joints for the rest to be inferred; the message says what is short.
@@ -145,9 +129,12 @@ pub fn projection(camera: Camera, image_size: Option<[f64; 2]>, points: &[Points
     Projection { camera, principal: [sum[0] / n, sum[1] / n] }
 }
 
-/// How well a filled-in frame fits: first how far (pixels, summed) the segments touching an
+/// How well a filled-in frame fits: first how far (pixels, summed) the limb segments touching an
 /// unknown joint overshoot their bone's image length L · s, then the best configuration's
-/// log-prior. Fits compare in that order: feasibility first.
+/// log-prior. Fits compare in that order: feasibility first. Only limbs count: they are rigid,
+/// while the torso bends and the shoulder and hip pairs are short and noisy (see
+/// [`crate::ScaleSegments`]), so those are often too long in the image whatever the missing joint
+/// does; the segment to the anchor always fits (the search stays in its disk).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Fit {
     pub excess: f64,
@@ -163,9 +150,13 @@ impl Fit {
         lengths: &BoneLengths,
         prior: &impl FactoredPrior,
     ) -> Fit {
-        let excess = Segment::ALL
+        let excess = ScaleSegments::Limbs
+            .segments()
             .iter()
-            .filter(|s| segment_joints(**s).iter().flatten().any(|j| !known[j.index()]))
+            .filter(|s| {
+                let (a, b) = s.endpoints();
+                [a, b].iter().any(|e| matches!(e, Endpoint::Joint(j) if !known[j.index()]))
+            })
             .map(|s| (image_length(points, *s) - lengths.get(*s) * scale).max(0.0))
             .sum();
         let candidates = FrameCandidates::new(points, projection, scale, lengths);

@@ -137,7 +137,7 @@ mod tests {
     fn holes_in_a_joint_act_like_gaps_in_its_frame_numbers() {
         let numbers: Vec<u64> = (0..50).collect();
         let frames = track(&numbers, |c, t| (0.1 * t + c as f64).sin() * 40.0 + c as f64);
-        let seen: Vec<[bool; JOINT_COUNT]> = numbers.iter().map(|&t| std::array::from_fn(|j| (t as usize * (j + 3)) % 7 != 0 || j == 5)).collect();
+        let seen: Vec<[bool; JOINT_COUNT]> = numbers.iter().map(|&t| std::array::from_fn(|j| !(t as usize * (j + 3)).is_multiple_of(7) || j == 5)).collect();
         let smoothed = smooth_seen(&frames, &seen, &numbers, 2.0).unwrap();
         for j in 0..JOINT_COUNT {
             // Reference: the joint's seen frames alone, smoothed as a track with gaps.
