@@ -6,6 +6,7 @@ pub mod export_bvh;
 pub mod extract;
 pub mod fit;
 pub mod gmm;
+pub mod import;
 pub mod reconstruct;
 
 use std::fmt::Display;

@@ -259,3 +259,121 @@ pub(crate) fn check_confidence(c: f64, what: &str) -> Result<f64, String> {
         Err(format!("{what} must be in [0, 1], got {c}"))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn boxed(min: [f64; 2], max: [f64; 2]) -> BoundingBox {
+        BoundingBox { min, max }
+    }
+
+    #[test]
+    fn boxes_overlap_as_in_closed_form() {
+        let a = boxed([0.0, 0.0], [2.0, 2.0]);
+        assert_eq!(a.area(), 4.0);
+        assert_eq!(a.intersection_over_union(&boxed([1.0, 1.0], [3.0, 3.0])), 1.0 / 7.0);
+        assert_eq!(a.intersection_over_union(&a), 1.0);
+        assert_eq!(a.intersection_over_union(&boxed([2.0, 0.0], [3.0, 1.0])), 0.0);
+        assert_eq!(a.intersection_over_union(&boxed([0.5, 0.5], [1.5, 1.5])), 0.25);
+        assert_eq!(BoundingBox::around([[3.0, -1.0], [1.0, 4.0], [2.0, 0.0]]), Some(boxed([1.0, -1.0], [3.0, 4.0])));
+        assert_eq!(BoundingBox::around([]), None);
+        assert_eq!(BoundingBox::from_xywh([1.0, 2.0, 3.0, 4.0]), Some(boxed([1.0, 2.0], [4.0, 6.0])));
+        assert_eq!(BoundingBox::from_xywh([1.0, 2.0, -3.0, 4.0]), None);
+    }
+
+    /// A person whose 12 joints all sit at the box centre and carry `tag` as confidence.
+    fn person(tag: f64, centre: [f64; 2], size: [f64; 2]) -> Detection {
+        let uv = centre;
+        let bbox = boxed([centre[0] - size[0] / 2.0, centre[1] - size[1] / 2.0], [centre[0] + size[0] / 2.0, centre[1] + size[1] / 2.0]);
+        Detection { points: [Some(Point { uv, confidence: Some(tag) }); JOINT_COUNT], bbox: Some(bbox) }
+    }
+
+    fn tag(d: Option<&Detection>) -> Option<f64> {
+        d.and_then(|d| d.points[0].unwrap().confidence)
+    }
+
+    #[test]
+    fn the_largest_person_is_tracked_through_a_crossing_not_re_chosen() {
+        // A (tag 0.9) walks right, B (tag 0.1) walks left and towards the camera: B starts smaller,
+        // overlaps A around frame 5 and ends larger. The detector's order changes from frame to frame.
+        let frames: Vec<DetectedFrame> = (0..11)
+            .map(|t| {
+                let t_f = t as f64;
+                let a = person(0.9, [100.0 + 30.0 * t_f, 300.0], [100.0, 200.0]);
+                let grow = 0.5 + 0.1 * t_f;
+                let b = person(0.1, [400.0 - 30.0 * t_f, 300.0], [100.0 * grow, 200.0 * grow]);
+                let people = if t % 3 == 0 { vec![b, a] } else { vec![a, b] };
+                DetectedFrame { frame: t, people }
+            })
+            .collect();
+        let area = |f: &DetectedFrame, tag_value: f64| f.people.iter().find(|d| tag(Some(d)) == Some(tag_value)).unwrap().bbox.unwrap().area();
+        assert!(area(&frames[10], 0.1) > area(&frames[10], 0.9), "B must end larger, or the test proves nothing");
+        let chosen = choose(&frames, Person::Largest);
+        assert!(chosen.iter().all(|c| tag(*c) == Some(0.9)), "{:?}", chosen.iter().map(|c| tag(*c)).collect::<Vec<_>>());
+        // By index: whoever the detector lists first.
+        let first = choose(&frames, Person::Index(0));
+        assert_eq!(tag(first[0]), Some(0.1));
+        assert_eq!(tag(first[1]), Some(0.9));
+    }
+
+    #[test]
+    fn tracking_survives_an_empty_frame_and_prefers_the_nearest_box_without_overlap() {
+        let frames = vec![
+            DetectedFrame { frame: 0, people: vec![person(0.2, [0.0, 0.0], [10.0, 10.0]), person(0.8, [100.0, 0.0], [20.0, 20.0])] },
+            DetectedFrame { frame: 1, people: vec![] },
+            // Neither overlaps the last choice (at u = 100): the nearer centre wins, though smaller.
+            DetectedFrame { frame: 2, people: vec![person(0.3, [20.0, 0.0], [30.0, 30.0]), person(0.7, [150.0, 0.0], [5.0, 5.0])] },
+            // A detection without keypoints (no box) is never chosen.
+            DetectedFrame { frame: 3, people: vec![Detection { points: [None; JOINT_COUNT], bbox: None }] },
+        ];
+        let chosen: Vec<Option<f64>> = choose(&frames, Person::Largest).into_iter().map(tag).collect();
+        assert_eq!(chosen, [Some(0.8), None, Some(0.7), None]);
+    }
+
+    #[test]
+    fn build_thresholds_counts_and_rejects() {
+        let p = Path::new("in.json");
+        let frames = vec![
+            DetectedFrame { frame: 3, people: vec![person(0.05, [0.0, 0.0], [1.0, 1.0])] },
+            DetectedFrame { frame: 5, people: vec![] },
+            DetectedFrame { frame: 8, people: vec![person(0.5, [0.0, 0.0], [1.0, 1.0])] },
+        ];
+        let detections = Detections { frames, image_size: Some([10.0, 20.0]), fps: Some(25.0) };
+        let options = Options { fps: Some(50.0), ..Options::default() };
+        let out = build(p, detections.clone(), &options, 0.1).unwrap();
+        assert_eq!(out.document.frames.iter().map(|f| f.frame).collect::<Vec<_>>(), [3, 5, 8]);
+        assert_eq!((out.document.fps, out.document.image_size), (Some(50.0), Some([10.0, 20.0])));
+        assert_eq!((out.empty_frames, out.dropped_points), (1, JOINT_COUNT));
+        assert_eq!(out.document.frames[0].points, [None; JOINT_COUNT]);
+        assert!(out.document.frames[2].complete().is_some());
+        // The threshold is inclusive: a confidence equal to it is kept.
+        let at = build(p, detections.clone(), &Options { min_confidence: Some(0.05), ..Options::default() }, 0.1).unwrap();
+        assert_eq!(at.dropped_points, 0);
+
+        let e = build(p, detections.clone(), &Options { person: Person::Index(2), ..Options::default() }, 0.0).unwrap_err();
+        assert_eq!(e.to_string(), "in.json: no frame has a person 2 (persons count from 0; at most 1 per frame)");
+        let mut backwards = detections.clone();
+        backwards.frames[2].frame = 5;
+        let e = build(p, backwards, &Options::default(), 0.0).unwrap_err();
+        assert_eq!(e.to_string(), "in.json: frame 5: frame numbers must increase, but frame 5 follows frame 5");
+        let nobody = Detections { frames: vec![DetectedFrame { frame: 0, people: vec![] }], ..Detections::default() };
+        assert!(build(p, nobody, &Options::default(), 0.0).unwrap_err().to_string().contains("no person detected in any frame"));
+        assert!(build(p, Detections::default(), &Options::default(), 0.0).unwrap_err().to_string().contains("no frames"));
+        let bad = Options { min_confidence: Some(1.5), ..Options::default() };
+        assert!(build(p, detections, &bad, 0.0).unwrap_err().to_string().contains("must be in [0, 1], got 1.5"));
+    }
+
+    #[test]
+    fn frames_are_numbered_from_names_when_every_name_has_a_distinct_number() {
+        let named = |names: &[&str]| names.iter().map(|n| (n.to_string(), n.to_string())).collect::<Vec<_>>();
+        let numbered = |names: &[&str]| number_frames(named(names));
+        let s = |v: &[(u64, String)]| v.iter().map(|(n, s)| format!("{n}:{s}")).collect::<Vec<_>>();
+        assert_eq!(s(&numbered(&["video_000000000012", "video_000000000003"])), ["3:video_000000000003", "12:video_000000000012"]);
+        // Unpadded numbers sort as numbers, not as text.
+        assert_eq!(s(&numbered(&["f_10", "f_2"])), ["2:f_2", "10:f_10"]);
+        // A name without a number, or a repeated number: name order, numbered by position.
+        assert_eq!(s(&numbered(&["b_1", "a"])), ["0:a", "1:b_1"]);
+        assert_eq!(s(&numbered(&["x_01", "y_1"])), ["0:x_01", "1:y_1"]);
+    }
+}

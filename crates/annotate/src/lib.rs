@@ -1,0 +1,23 @@
+//! Click-to-annotate: a local web page on which the user clicks the 12 joints of each chosen
+//! frame of a video or an image folder, saved continuously to a pose2d file.
+//!
+//! - [`Source`]: what is annotated (a video the browser decodes, or image files in name order).
+//! - [`Selection`]: which frames (every n-th frame of the source; a video is sampled at `fps`).
+//! - [`Session`]: each joint's state per frame (clicked, not visible, pending), resumed from the
+//!   session sidecar or the pose2d file, saved atomically after every change.
+//! - [`App`] and [`serve`]: the HTTP routes and the server on 127.0.0.1 (assets embedded, no
+//!   network), with "reconstruct now" through a caller-supplied [`Reconstructor`].
+//!
+//! Frame numbers: for an image folder, frame n is the n-th file in name order; for a video, frame
+//! n is the picture at t = n / fps, fps being the sampling rate chosen on the command line (the
+//! browser does not report a video's own frame rate), and pose2d's `fps` is that rate.
+
+mod error;
+mod server;
+mod session;
+mod source;
+
+pub use error::AnnotateError;
+pub use server::{serve, App, Body, Listener, Reconstructor, Reply, Request, MAX_BODY_BYTES};
+pub use session::{sidecar_path, JointState, Selection, Session, DEFAULT_VIDEO_FPS, SESSION_VERSION};
+pub use source::{conversion_hint, Source};

@@ -1,0 +1,500 @@
+//! The annotation state: which frames are chosen, and each joint's state in each frame.
+//!
+//! Two files hold it, both written atomically after every change:
+//! - the pose2d output, with the frames whose 12 joints are all decided (clicked or not visible,
+//!   the latter written as `null`);
+//! - the session sidecar `<output>.session.json`, with the selection, the image size and every
+//!   touched frame including half-done ones (`"pending"` joints), so that a crash or Ctrl-C loses
+//!   at most the change being written.
+//!
+//! Reopening the same output resumes from the sidecar, else from the pose2d file alone.
+
+use crate::{AnnotateError, Source};
+use pointlight_lift::pose2d::{self, Point};
+use pointlight_skeleton::{write_atomic, Joint, JOINT_COUNT};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The only sidecar format version this build reads and writes.
+pub const SESSION_VERSION: u32 = 1;
+
+/// Sampling rate of a video when neither the command line nor a saved session gives one.
+pub const DEFAULT_VIDEO_FPS: f64 = 10.0;
+
+/// One joint in one frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawJoint", into = "RawJoint")]
+pub enum JointState {
+    /// Not decided yet.
+    Pending,
+    /// Decided: not visible in this frame (`null` in pose2d).
+    Hidden,
+    /// Clicked at (u, v) pixels, u right and v down from the image's top-left corner.
+    Clicked([f64; 2]),
+}
+
+/// The file form of a joint: `[u, v]`, `"hidden"` or `"pending"` (the page sends the same).
+#[derive(Clone, Serialize, Deserialize)]
+#[serde(untagged)]
+enum RawJoint {
+    Point([f64; 2]),
+    Word(String),
+}
+
+impl TryFrom<RawJoint> for JointState {
+    type Error = String;
+    fn try_from(raw: RawJoint) -> Result<JointState, String> {
+        match raw {
+            RawJoint::Point(uv) if uv.iter().all(|v| v.is_finite()) => Ok(JointState::Clicked(uv)),
+            RawJoint::Point(uv) => Err(format!("a point must be finite, got {uv:?}")),
+            RawJoint::Word(w) if w == "pending" => Ok(JointState::Pending),
+            RawJoint::Word(w) if w == "hidden" => Ok(JointState::Hidden),
+            RawJoint::Word(w) => Err(format!("a joint is [u, v], \"hidden\" or \"pending\", got \"{w}\"")),
+        }
+    }
+}
+
+impl From<JointState> for RawJoint {
+    fn from(state: JointState) -> RawJoint {
+        match state {
+            JointState::Pending => RawJoint::Word("pending".into()),
+            JointState::Hidden => RawJoint::Word("hidden".into()),
+            JointState::Clicked(uv) => RawJoint::Point(uv),
+        }
+    }
+}
+
+/// Which frames are annotated: frame numbers 0, every, 2·every, ... below the source's frame count.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Selection {
+    pub every: u64,
+    /// For a video, its sampling rate (frame n is at t = n / fps); for images, the rate they were
+    /// taken at, if given. Written as pose2d's `fps`.
+    pub fps: Option<f64>,
+}
+
+impl Selection {
+    pub fn frames(&self, count: u64) -> impl Iterator<Item = u64> {
+        (0..count).step_by(usize::try_from(self.every).unwrap_or(usize::MAX))
+    }
+}
+
+/// `<output>.session.json`, beside the output.
+pub fn sidecar_path(output: &Path) -> PathBuf {
+    let mut name = output.as_os_str().to_owned();
+    name.push(".session.json");
+    PathBuf::from(name)
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SessionFile {
+    version: u32,
+    /// The source's canonical path: a session is not resumed on another video or folder.
+    source: PathBuf,
+    every: u64,
+    fps: Option<f64>,
+    image_size: Option<[f64; 2]>,
+    frame_count: Option<u64>,
+    joints: Vec<String>,
+    frames: Vec<SavedFrame>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SavedFrame {
+    frame: u64,
+    joints: [JointState; JOINT_COUNT],
+}
+
+/// What was resumed from disk before the command-line flags are applied.
+struct Saved {
+    every: Option<u64>,
+    fps: Option<f64>,
+    image_size: Option<[f64; 2]>,
+    frame_count: Option<u64>,
+    frames: BTreeMap<u64, [JointState; JOINT_COUNT]>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Session {
+    output: PathBuf,
+    source: PathBuf,
+    video: bool,
+    selection: Selection,
+    image_size: Option<[f64; 2]>,
+    /// Frames in the source: the number of images, or for a video as the page measured it.
+    frame_count: Option<u64>,
+    /// Every frame with at least one decided joint.
+    frames: BTreeMap<u64, [JointState; JOINT_COUNT]>,
+}
+
+fn joint_names() -> Vec<String> {
+    Joint::ALL.iter().map(|j| j.name().to_string()).collect()
+}
+
+fn valid_fps(fps: f64) -> bool {
+    fps.is_finite() && fps > 0.0
+}
+
+impl Session {
+    /// Resumes the session of `output` (sidecar first, else the pose2d file) or starts a new one.
+    /// `every` and `fps` override the saved selection, except that a different `fps` is refused
+    /// (it would change which picture the saved frame numbers mean).
+    pub fn open(source: &Source, output: &Path, every: Option<u64>, fps: Option<f64>) -> Result<Session, AnnotateError> {
+        let bad_flag = |m: String| AnnotateError::new(output, m);
+        if every == Some(0) {
+            return Err(bad_flag("--every must be at least 1".into()));
+        }
+        if let Some(f) = fps.filter(|f| !valid_fps(*f)) {
+            return Err(bad_flag(format!("--fps must be positive, got {f}")));
+        }
+        let canonical = std::fs::canonicalize(source.path()).map_err(|e| AnnotateError::new(source.path(), e.to_string()))?;
+        let sidecar = sidecar_path(output);
+        let (saved, saved_in) = if sidecar.exists() {
+            (read_sidecar(&sidecar, &canonical)?, sidecar)
+        } else if output.exists() {
+            (read_pose2d(output)?, output.to_path_buf())
+        } else {
+            (Saved { every: None, fps: None, image_size: None, frame_count: None, frames: BTreeMap::new() }, sidecar)
+        };
+        if let (Some(given), Some(was)) = (fps, saved.fps) {
+            if given != was {
+                let m = format!("was annotated at {was} fps; run again with --fps {was}, or choose another output file");
+                return Err(AnnotateError::new(saved_in, m));
+            }
+        }
+        let fps = fps.or(saved.fps).or(source.is_video().then_some(DEFAULT_VIDEO_FPS));
+        let frame_count = source.frame_count().or(saved.frame_count);
+        if let (Some(count), Some(&last)) = (source.frame_count(), saved.frames.keys().next_back()) {
+            if last >= count {
+                let m = format!("holds frame {last}, but {} has only {count} images", source.path().display());
+                return Err(AnnotateError::new(saved_in, m));
+            }
+        }
+        Ok(Session {
+            output: output.to_path_buf(),
+            source: canonical,
+            video: source.is_video(),
+            selection: Selection { every: every.or(saved.every).unwrap_or(1), fps },
+            image_size: saved.image_size,
+            frame_count,
+            frames: saved.frames,
+        })
+    }
+
+    pub fn output(&self) -> &Path {
+        &self.output
+    }
+
+    pub fn selection(&self) -> Selection {
+        self.selection
+    }
+
+    pub fn image_size(&self) -> Option<[f64; 2]> {
+        self.image_size
+    }
+
+    pub fn frame_count(&self) -> Option<u64> {
+        self.frame_count
+    }
+
+    /// The frames the page steps through: the selection, plus any saved frame outside it (from an
+    /// earlier run with another `--every`), in increasing order.
+    pub fn frame_numbers(&self) -> Vec<u64> {
+        let mut all: Vec<u64> = self.selection.frames(self.frame_count.unwrap_or(0)).collect();
+        all.extend(self.frames.keys());
+        all.sort_unstable();
+        all.dedup();
+        all
+    }
+
+    /// The joints of frame `n`, all pending when untouched.
+    pub fn frame(&self, n: u64) -> [JointState; JOINT_COUNT] {
+        self.frames.get(&n).copied().unwrap_or([JointState::Pending; JOINT_COUNT])
+    }
+
+    /// Frames with at least one decided joint.
+    pub fn touched(&self) -> impl Iterator<Item = (u64, &[JointState; JOINT_COUNT])> {
+        self.frames.iter().map(|(n, j)| (*n, j))
+    }
+
+    /// What the page measured: the picture size, and for a video the number of frames at `fps`.
+    pub fn set_media(&mut self, image_size: [f64; 2], video_frames: Option<u64>) -> Result<(), String> {
+        if !image_size.iter().all(|v| v.is_finite() && *v > 0.0) {
+            return Err(format!("image_size must be two positive numbers, got {image_size:?}"));
+        }
+        self.image_size = Some(image_size);
+        if self.video {
+            match video_frames {
+                Some(n) if n > 0 => self.frame_count = Some(n),
+                other => return Err(format!("a video needs a positive frame_count, got {other:?}")),
+            }
+        }
+        Ok(())
+    }
+
+    /// Replaces the joints of one frame of [`Self::frame_numbers`].
+    pub fn set_frame(&mut self, frame: u64, joints: [JointState; JOINT_COUNT]) -> Result<(), String> {
+        if self.frame_numbers().binary_search(&frame).is_err() {
+            return Err(format!("frame {frame} is not one of the frames being annotated"));
+        }
+        if joints.iter().all(|j| *j == JointState::Pending) {
+            self.frames.remove(&frame);
+        } else {
+            self.frames.insert(frame, joints);
+        }
+        Ok(())
+    }
+
+    /// The frames whose 12 joints are all decided, as pose2d; `None` while there is none.
+    pub fn to_pose2d(&self) -> Option<pose2d::Document> {
+        let frames: Vec<pose2d::Frame> = self
+            .frames
+            .iter()
+            .filter(|(_, joints)| !joints.contains(&JointState::Pending))
+            .map(|(&frame, joints)| pose2d::Frame {
+                frame,
+                points: joints.map(|j| match j {
+                    JointState::Clicked(uv) => Some(Point { uv, confidence: None }),
+                    _ => None,
+                }),
+            })
+            .collect();
+        (!frames.is_empty()).then(|| pose2d::Document { image_size: self.image_size, fps: self.selection.fps, frames })
+    }
+
+    /// Writes the sidecar, then the pose2d output, each atomically. With no complete frame the
+    /// output is removed rather than left stale (pose2d cannot hold an empty frame list).
+    pub fn save(&self) -> Result<(), AnnotateError> {
+        let sidecar = sidecar_path(&self.output);
+        let file = SessionFile {
+            version: SESSION_VERSION,
+            source: self.source.clone(),
+            every: self.selection.every,
+            fps: self.selection.fps,
+            image_size: self.image_size,
+            frame_count: self.frame_count,
+            joints: joint_names(),
+            frames: self.frames.iter().map(|(&frame, &joints)| SavedFrame { frame, joints }).collect(),
+        };
+        write_atomic(&sidecar, |w| {
+            serde_json::to_writer_pretty(&mut *w, &file)?;
+            w.write_all(b"\n")
+        })
+        .map_err(|e| AnnotateError::new(&sidecar, e.to_string()))?;
+        let written = match self.to_pose2d() {
+            Some(doc) => write_atomic(&self.output, |w| doc.write_json(w)),
+            None => std::fs::remove_file(&self.output).or_else(|e| match e.kind() {
+                std::io::ErrorKind::NotFound => Ok(()),
+                _ => Err(e),
+            }),
+        };
+        written.map_err(|e| AnnotateError::new(&self.output, e.to_string()))
+    }
+}
+
+fn read_sidecar(path: &Path, source: &Path) -> Result<Saved, AnnotateError> {
+    let err = |m: String| AnnotateError::new(path, m);
+    let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+    let file: SessionFile =
+        serde_json::from_str(&text).map_err(|e| err(format!("line {}, column {}: {e}", e.line(), e.column())))?;
+    if file.version != SESSION_VERSION {
+        return Err(err(format!("session version {} is not supported (this build reads {SESSION_VERSION})", file.version)));
+    }
+    if file.joints != joint_names() {
+        return Err(err(format!("joints must be {:?} in this order", joint_names())));
+    }
+    if file.source != source {
+        return Err(err(format!(
+            "is a session on {}, not {}; pass that source, or choose another output file",
+            file.source.display(),
+            source.display()
+        )));
+    }
+    if file.every == 0 || file.fps.is_some_and(|f| !valid_fps(f)) {
+        return Err(err(format!("every must be at least 1 and fps positive, got {} and {:?}", file.every, file.fps)));
+    }
+    let mut frames = BTreeMap::new();
+    for f in file.frames {
+        if frames.insert(f.frame, f.joints).is_some() {
+            return Err(err(format!("frame {} is listed twice", f.frame)));
+        }
+    }
+    Ok(Saved { every: Some(file.every), fps: file.fps, image_size: file.image_size, frame_count: file.frame_count, frames })
+}
+
+/// Resumes from an output without sidecar. Detector confidences, if the file has any, are not kept:
+/// a joint saved by this tool is a click.
+fn read_pose2d(path: &Path) -> Result<Saved, AnnotateError> {
+    let doc = pose2d::Document::read(path).map_err(|e| {
+        let place = e.frame.map(|f| format!("frame {f}: ")).unwrap_or_default();
+        AnnotateError::new(path, format!("{place}{}", e.message))
+    })?;
+    let frames = doc
+        .frames
+        .iter()
+        .map(|f| (f.frame, f.points.map(|p| p.map_or(JointState::Hidden, |p| JointState::Clicked(p.uv)))))
+        .collect();
+    Ok(Saved { every: None, fps: doc.fps, image_size: doc.image_size, frame_count: None, frames })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use JointState::{Clicked, Hidden, Pending};
+
+    struct Fixture {
+        dir: tempfile::TempDir,
+        images: Source,
+        video: Source,
+    }
+
+    fn fixture() -> Fixture {
+        let dir = tempfile::tempdir().unwrap();
+        let frames = dir.path().join("frames");
+        std::fs::create_dir(&frames).unwrap();
+        for i in 0..7 {
+            std::fs::write(frames.join(format!("{i:03}.png")), b"png").unwrap();
+        }
+        std::fs::write(dir.path().join("clip.mp4"), b"mp4").unwrap();
+        let images = Source::open(&frames).unwrap();
+        let video = Source::open(&dir.path().join("clip.mp4")).unwrap();
+        Fixture { dir, images, video }
+    }
+
+    fn complete(seed: f64) -> [JointState; JOINT_COUNT] {
+        std::array::from_fn(|j| Clicked([seed + j as f64, 2.0 * seed + 0.5 * j as f64]))
+    }
+
+    #[test]
+    fn selection_takes_every_nth_frame() {
+        let s = Selection { every: 3, fps: None };
+        assert_eq!(s.frames(7).collect::<Vec<_>>(), [0, 3, 6]);
+        assert_eq!(s.frames(6).collect::<Vec<_>>(), [0, 3]);
+        assert_eq!(Selection { every: 1, fps: None }.frames(3).collect::<Vec<_>>(), [0, 1, 2]);
+        assert_eq!(s.frames(0).count(), 0);
+        assert_eq!(Selection { every: u64::MAX, fps: None }.frames(5).collect::<Vec<_>>(), [0]);
+        assert_eq!(sidecar_path(Path::new("out/a.pose2d.json")), Path::new("out/a.pose2d.json.session.json"));
+    }
+
+    #[test]
+    fn pose2d_holds_decided_frames_and_the_sidecar_the_rest() {
+        let f = fixture();
+        let out = f.dir.path().join("a.pose2d.json");
+        let mut s = Session::open(&f.images, &out, Some(2), Some(25.0)).unwrap();
+        assert_eq!(s.frame_numbers(), [0, 2, 4, 6]);
+        s.set_media([160.0, 120.0], None).unwrap();
+        assert_eq!(s.frame_count(), Some(7), "an image folder's count does not come from the page");
+        let mut with_hidden = complete(1.0);
+        with_hidden[Joint::RightWrist.index()] = Hidden;
+        let mut partial = [Pending; JOINT_COUNT];
+        partial[0] = Clicked([3.0, 4.0]);
+        s.set_frame(0, complete(0.0)).unwrap();
+        s.set_frame(2, with_hidden).unwrap();
+        s.set_frame(4, partial).unwrap();
+        assert!(s.set_frame(1, complete(0.0)).unwrap_err().contains("frame 1 is not"));
+        assert!(s.set_frame(8, complete(0.0)).is_err());
+        s.save().unwrap();
+
+        let doc = pose2d::Document::read(&out).unwrap();
+        assert_eq!((doc.image_size, doc.fps), (Some([160.0, 120.0]), Some(25.0)));
+        assert_eq!(doc.frames.iter().map(|f| f.frame).collect::<Vec<_>>(), [0, 2]);
+        assert_eq!(doc.frames[0].complete().unwrap()[11], [11.0, 5.5]);
+        assert_eq!(doc.frames[1].points[Joint::RightWrist.index()], None);
+        assert_eq!(doc.frames[1].points[0], Some(Point { uv: [1.0, 2.0], confidence: None }));
+
+        // Reopened without flags: the sidecar gives back everything, half-done frame included.
+        let back = Session::open(&f.images, &out, None, None).unwrap();
+        assert_eq!(back, s);
+        assert_eq!(back.frame(4), partial);
+        assert_eq!(back.frame(6), [Pending; JOINT_COUNT]);
+        // A new --every keeps the saved frames reachable.
+        assert_eq!(Session::open(&f.images, &out, Some(3), None).unwrap().frame_numbers(), [0, 2, 3, 4, 6]);
+
+        // Without the sidecar, the pose2d file alone: complete frames, hidden joints, fps, size.
+        std::fs::remove_file(sidecar_path(&out)).unwrap();
+        let alone = Session::open(&f.images, &out, Some(2), None).unwrap();
+        assert_eq!(alone.frame(2), with_hidden);
+        assert_eq!(alone.frame(4), [Pending; JOINT_COUNT]);
+        assert_eq!((alone.selection().fps, alone.image_size()), (Some(25.0), Some([160.0, 120.0])));
+        assert_eq!(alone.to_pose2d(), s.to_pose2d());
+    }
+
+    #[test]
+    fn clearing_every_frame_removes_the_output() {
+        let f = fixture();
+        let out = f.dir.path().join("b.pose2d.json");
+        let mut s = Session::open(&f.images, &out, None, None).unwrap();
+        s.set_frame(1, complete(0.0)).unwrap();
+        s.save().unwrap();
+        assert!(out.exists());
+        s.set_frame(1, [Pending; JOINT_COUNT]).unwrap();
+        assert_eq!(s.touched().count(), 0);
+        s.save().unwrap();
+        assert!(!out.exists() && sidecar_path(&out).exists());
+        assert_eq!(s.to_pose2d(), None);
+    }
+
+    #[test]
+    fn video_frames_come_from_the_page_at_the_chosen_fps() {
+        let f = fixture();
+        let out = f.dir.path().join("v.pose2d.json");
+        let mut s = Session::open(&f.video, &out, Some(5), None).unwrap();
+        assert_eq!(s.selection().fps, Some(DEFAULT_VIDEO_FPS));
+        assert!(s.frame_numbers().is_empty(), "unknown until the page reports the duration");
+        assert!(s.set_media([640.0, 480.0], None).is_err());
+        assert!(s.set_media([0.0, 480.0], Some(3)).is_err());
+        s.set_media([640.0, 480.0], Some(12)).unwrap();
+        assert_eq!(s.frame_numbers(), [0, 5, 10]);
+        s.set_frame(10, complete(2.0)).unwrap();
+        s.save().unwrap();
+        assert_eq!(pose2d::Document::read(&out).unwrap().fps, Some(DEFAULT_VIDEO_FPS));
+        let back = Session::open(&f.video, &out, None, Some(DEFAULT_VIDEO_FPS)).unwrap();
+        assert_eq!(back, s);
+        let e = Session::open(&f.video, &out, None, Some(25.0)).unwrap_err();
+        assert!(e.path.ends_with("v.pose2d.json.session.json") && e.message.contains("--fps 10"), "{e}");
+    }
+
+    #[test]
+    fn bad_flags_and_bad_or_foreign_sessions_are_errors() {
+        let f = fixture();
+        let out = f.dir.path().join("c.pose2d.json");
+        assert!(Session::open(&f.images, &out, Some(0), None).unwrap_err().message.contains("--every"));
+        assert!(Session::open(&f.images, &out, None, Some(-1.0)).unwrap_err().message.contains("--fps"));
+        let mut s = Session::open(&f.images, &out, None, None).unwrap();
+        let mut partial = [Pending; JOINT_COUNT];
+        partial[2] = Hidden;
+        s.set_frame(3, partial).unwrap();
+        s.set_frame(6, complete(0.0)).unwrap();
+        s.save().unwrap();
+        // Another source on the same output.
+        let e = Session::open(&f.video, &out, None, None).unwrap_err();
+        assert!(e.message.contains("is a session on") && e.message.contains("frames"), "{e}");
+        // Fewer images than the saved frames need.
+        std::fs::remove_file(f.images.image(6).unwrap().0).unwrap();
+        let fewer = Source::open(f.images.path()).unwrap();
+        assert!(Session::open(&fewer, &out, None, None).unwrap_err().message.contains("holds frame 6"));
+
+        let sidecar = sidecar_path(&out);
+        let good = std::fs::read_to_string(&sidecar).unwrap();
+        let cases = [
+            (good.replace("\"version\": 1", "\"version\": 9"), "session version 9"),
+            (good.replacen("\"pending\"", "\"maybe\"", 1), "\"maybe\""),
+            (good.replace("\"left_knee\"", "\"left_toe\""), "joints must be"),
+            (good.replace("\"every\": 1", "\"every\": 0"), "every must be at least 1"),
+            (good[..good.len() / 2].to_string(), "line"),
+        ];
+        for (bad, needle) in cases {
+            assert_ne!(bad, good, "{needle}");
+            std::fs::write(&sidecar, &bad).unwrap();
+            let e = Session::open(&fewer, &out, None, None).unwrap_err();
+            assert!(e.path == sidecar && e.message.contains(needle), "{e}");
+        }
+        std::fs::remove_file(&sidecar).unwrap();
+        std::fs::write(&out, "{\"version\": 1}").unwrap();
+        let e = Session::open(&fewer, &out, None, None).unwrap_err();
+        assert!(e.path == out && e.message.contains("line 1"), "{e}");
+    }
+}
