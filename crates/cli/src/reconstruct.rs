@@ -7,7 +7,7 @@ use pointlight_lift::{
     DEFAULT_ALPHA, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, DEFAULT_SMOOTHING, DEFAULT_TRAVEL,
 };
 use pointlight_prior::Prior;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// The released prior, built into the binary so that an installed `reconstruct` works from any folder.
 const EMBEDDED_MODEL: &[u8] = include_bytes!("../../../models/prior-v1.bin");
@@ -16,7 +16,8 @@ const EMBEDDED_MODEL: &[u8] = include_bytes!("../../../models/prior-v1.bin");
 #[derive(clap::Parser, Debug)]
 #[command(name = "reconstruct", version, about = "Reconstruct 3D poses from 2D joint annotations")]
 pub struct Args {
-    /// Annotations (pose2d JSON: 12 joints per frame, pixels, u right, v down).
+    /// Annotations (pose2d JSON: 12 joints per frame, pixels, u right, v down; `null` for a joint
+    /// not seen, reconstructed from neighbouring frames or the prior and flagged `inferred`).
     pub annotations: PathBuf,
     /// Output file: pose3d JSON (camera coordinates in metres, mid-hip at z = 0), or CSV with --csv.
     #[arg(short, long)]
@@ -68,7 +69,7 @@ pub struct Args {
     /// Focal length in pixels: use a pinhole camera instead of orthographic projection.
     #[arg(long, value_name = "PX")]
     pub focal: Option<f64>,
-    /// Write CSV (frame,joint,x,y,z) instead of pose3d JSON.
+    /// Write CSV (frame,joint,x,y,z,inferred) instead of pose3d JSON.
     #[arg(long)]
     pub csv: bool,
     /// Also write the reconstruction as BVH character animation (see `reconstruct export-bvh`).
@@ -99,16 +100,26 @@ pub enum SegmentsArg {
     Limbs,
 }
 
-pub fn run(args: Args) -> Result<(), Failure> {
-    let prior = match &args.model {
+/// The prior in `model`, or the released one built into this binary.
+pub fn load_prior(model: Option<&Path>) -> Result<Prior, Failure> {
+    match model {
         Some(path) => Prior::load(path),
         None => Prior::from_bytes(EMBEDDED_MODEL, "the built-in model"),
     }
-    .map_err(Failure::input)?;
+    .map_err(Failure::input)
+}
+
+/// The prior's mean segment lengths, the default body.
+pub fn mean_lengths(prior: &Prior) -> Result<BoneLengths, Failure> {
+    BoneLengths::new(prior.bone_lengths().mean).map_err(|e| Failure::input(format!("model: {e}")))
+}
+
+pub fn run(args: Args) -> Result<(), Failure> {
+    let prior = load_prior(args.model.as_deref())?;
     let lengths = match (&args.bone_lengths, args.height) {
         (Some(path), _) => BoneLengths::read(path),
         (None, height) => {
-            let mean = BoneLengths::new(prior.bone_lengths().mean).map_err(|e| Failure::input(format!("model: {e}")))?;
+            let mean = mean_lengths(&prior)?;
             height.map_or(Ok(mean), |h| mean.scaled_to_height(h))
         }
     }

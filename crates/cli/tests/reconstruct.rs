@@ -1,6 +1,7 @@
 //! `reconstruct` end to end: the binary on the pose2d fixtures, and every kind of bad input.
 
-use pointlight_skeleton::{pose3d, Segment};
+use pointlight_lift::pose2d;
+use pointlight_skeleton::{pose3d, Joint, Segment};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
@@ -166,9 +167,9 @@ fn csv_bone_lengths_height_focal_and_scale_modes() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let csv = std::fs::read_to_string(run.path("out.json")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
-    assert_eq!(lines[0], "frame,joint,x,y,z");
+    assert_eq!(lines[0], "frame,joint,x,y,z,inferred");
     assert_eq!(lines.len(), 1 + 60 * 12);
-    assert!(lines[1].starts_with("0,left_shoulder,"));
+    assert!(lines[1].starts_with("0,left_shoulder,") && lines[1].ends_with(",0"));
 
     let lengths = [0.36, 0.30, 0.26, 0.30, 0.26, 0.22, 0.44, 0.42, 0.44, 0.42, 0.52];
     let names: Vec<String> = Segment::ALL.iter().zip(lengths).map(|(s, l)| format!("\"{}\": {l}", s.name())).collect();
@@ -228,7 +229,6 @@ fn bad_annotations_name_file_and_frame_and_leave_no_output() {
         (text.replacen("\"left_knee\"", "\"left_hip\"", 1), vec!["listed twice"]),
         (text.replacen(&format!("{first_point},"), "", 1), vec!["frame 0", "expected 12 points, got 11"]),
         (text.replacen(first_point, "[NaN,81.25]", 1), vec!["line 2"]),
-        (text.replacen(first_point, "null", 1), vec!["frame 0", "joint left_shoulder is missing"]),
         (text.replacen("{\"frame\":2,", "{\"frame\":1,", 1), vec!["frame 1", "frame numbers must increase"]),
         (text.split("\"frames\": [").next().unwrap().to_string() + "\"frames\": []}", vec!["frame list is empty"]),
         (text.replacen("\"version\": 1", "\"version\": 7", 1), vec!["version 7"]),
@@ -241,6 +241,77 @@ fn bad_annotations_name_file_and_frame_and_leave_no_output() {
         run.expect_bad_input(&input, &[], &needles);
     }
     run.expect_bad_input(&run.path("absent.pose2d.json"), &[], &["absent.pose2d.json"]);
+}
+
+/// The walk fixture with the points `hide(frame, joint)` set to `null`.
+fn walk_with_nulls(run: &Run, name: &str, hide: impl Fn(u64, Joint) -> bool) -> PathBuf {
+    let path = fixture("pose2d/cmu-002-01-walk.pose2d.json");
+    let mut doc = pose2d::Document::read(&path).unwrap();
+    for f in &mut doc.frames {
+        for j in Joint::ALL {
+            if hide(f.frame, j) {
+                f.points[j.index()] = None;
+            }
+        }
+    }
+    let mut bytes = Vec::new();
+    doc.write_json(&mut bytes).unwrap();
+    run.write(name, std::str::from_utf8(&bytes).unwrap())
+}
+
+/// `null` joints reconstruct in both searches, are flagged by name in the pose3d extras and by a
+/// 1 in the CSV's last column, and stay close to the reconstruction from the complete clicks.
+#[test]
+fn null_joints_reconstruct_and_are_flagged() {
+    let run = Run::new();
+    let hide = |n: u64, j: Joint| (j == Joint::LeftShoulder && n == 0) || (j == Joint::RightWrist && (20..26).contains(&n));
+    let input = walk_with_nulls(&run, "nulls.pose2d.json", hide);
+    for flags in [&[][..], &["--single"][..]] {
+        let complete = {
+            let out = run.run(&fixture("pose2d/cmu-002-01-walk.pose2d.json"), flags);
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+            run.output()
+        };
+        let out = run.run(&input, flags);
+        assert!(out.status.success(), "{flags:?}: {}", String::from_utf8_lossy(&out.stderr));
+        let doc = run.output();
+        assert_eq!(doc.frames.len(), 60);
+        for f in &doc.frames {
+            let expected: Vec<&str> = Joint::ALL.iter().filter(|j| hide(f.frame, **j)).map(|j| j.name()).collect();
+            match f.extra.get("inferred") {
+                Some(names) => assert_eq!(names, &serde_json::json!(expected), "{flags:?} frame {}", f.frame),
+                None => assert!(expected.is_empty(), "{flags:?} frame {}: no flag for {expected:?}", f.frame),
+            }
+        }
+        // Inferred joints land near where the clicks put them (a wrong anchor or axis would be metres off).
+        for (f, c) in doc.frames.iter().zip(&complete.frames) {
+            for j in Joint::ALL.into_iter().filter(|j| hide(f.frame, *j)) {
+                let (a, b) = (f.pose.root_relative().joint(j), c.pose.root_relative().joint(j));
+                let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+                assert!(d < 0.35, "{flags:?} frame {} {}: {d:.2} m from the complete-input answer", f.frame, j.name());
+            }
+        }
+    }
+    let out = run.run(&input, &["--csv"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let csv = std::fs::read_to_string(run.path("out.json")).unwrap();
+    let flagged: Vec<&str> = csv.lines().skip(1).filter(|l| l.ends_with(",1")).collect();
+    assert_eq!(flagged.len(), 1 + 6);
+    assert!(flagged[0].starts_with("0,left_shoulder,"), "{}", flagged[0]);
+}
+
+/// A frame needs six known joints including a shoulder and a hip; in a sequence, bridged joints
+/// count, so only `--single` (or a joint never seen) can fall short.
+#[test]
+fn frames_that_know_too_little_are_input_errors_naming_the_frame() {
+    let run = Run::new();
+    let no_hips = walk_with_nulls(&run, "no-hips.pose2d.json", |n, j| n == 7 && matches!(j, Joint::LeftHip | Joint::RightHip));
+    run.expect_bad_input(&no_hips, &["--single"], &["no-hips.pose2d.json", "frame 7", "including a shoulder and a hip"]);
+    let out = run.run(&no_hips, &[]);
+    assert!(out.status.success(), "bridged in sequence search: {}", String::from_utf8_lossy(&out.stderr));
+    std::fs::remove_file(run.path("out.json")).unwrap();
+    let legs_never_seen = walk_with_nulls(&run, "legs.pose2d.json", |_, j| j.index() >= 8 || matches!(j, Joint::LeftElbow | Joint::LeftWrist | Joint::RightWrist));
+    run.expect_bad_input(&legs_never_seen, &[], &["legs.pose2d.json", "frame 0", "only 5 of 12 joints are known"]);
 }
 
 #[test]
