@@ -65,11 +65,11 @@ pub struct Detection {
 
 impl Detection {
     /// Our joints from a detector's keypoints: `source[j]` is the keypoint index of joint `j` in
-    /// canonical order. Without a given box, the box spans every keypoint, not just our 12, so
-    /// that the head counts in a person's size.
+    /// canonical order (an index past the list is a missing joint). Without a given box, the box
+    /// spans every keypoint, not just our 12, so that the head counts in a person's size.
     pub fn from_keypoints(keypoints: &[Option<Point>], source: &[usize; JOINT_COUNT], bbox: Option<BoundingBox>) -> Detection {
         let bbox = bbox.or_else(|| BoundingBox::around(keypoints.iter().flatten().map(|p| p.uv)));
-        Detection { points: source.map(|k| keypoints[k]), bbox }
+        Detection { points: source.map(|k| keypoints.get(k).copied().flatten()), bbox }
     }
 }
 

@@ -1,6 +1,7 @@
 //! Bad detector output: an error naming the file and the place, never a panic.
 
 use pointlight_import::{import, Format, OpenPoseModel, Options};
+use std::path::Path;
 
 /// The 33 MediaPipe landmarks of one person as JSON objects, with `edit` applied to landmark 3.
 fn landmarks(count: usize, edit: &str) -> String {
@@ -100,4 +101,34 @@ fn mediapipe_faults_name_the_frame_or_the_line() {
     expect(mp, "l.csv", "", &o, &["the file is empty"]);
     let wide_header: Vec<String> = (0..33).filter(|k| *k != 17).map(|k| format!("x{k},y{k}")).collect();
     expect(mp, "w.csv", &format!("frame,{},x17\n", wide_header.join(",")), &o, &["line 1: a wide CSV with x0 needs a column y17"]);
+}
+
+#[test]
+fn truncated_and_mangled_fixtures_never_panic() {
+    let fixtures = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/import"));
+    let o = Options { image_size: Some([640.0, 480.0]), ..Options::default() };
+    let files = [
+        (Format::OpenPose(None), "openpose-body25/video_000000000001_keypoints.json"),
+        (Format::OpenPose(None), "openpose-coco18/clip_000000000007_keypoints.json"),
+        (Format::Coco, "coco-results.json"),
+        (Format::Coco, "coco-dataset.json"),
+        (Format::MediaPipe, "mediapipe.json"),
+        (Format::MediaPipe, "mediapipe-long.csv"),
+        (Format::MediaPipe, "mediapipe-wide.csv"),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    for (format, name) in files {
+        let text = std::fs::read_to_string(fixtures.join(name)).unwrap();
+        let path = dir.path().join(Path::new(name).file_name().unwrap());
+        // Cuts at many places, and single characters replaced by ones that change meaning.
+        let step = (text.len() / 60).max(1);
+        for at in (0..text.len()).step_by(step) {
+            for variant in [text[..at].to_string(), format!("{}{}{}", &text[..at], ["-", ",", "]", "x", "9e9"][at % 5], &text[at + 1..])] {
+                std::fs::write(&path, &variant).unwrap();
+                if let Err(e) = import(format, &path, &o) {
+                    assert!(e.to_string().contains(path.file_name().unwrap().to_str().unwrap()), "{e}");
+                }
+            }
+        }
+    }
 }
