@@ -9,9 +9,10 @@
 //! with `[` or `{`, CSV otherwise):
 //! - JSON: `[{"frame": 0, "landmarks": [{"x", "y", "z"?, "visibility"?, "presence"?} × 33]}, ...]`,
 //!   or `{"fps"?: 30, "image_size"?: [w, h], "frames": [...]}`. A frame's `"landmarks"` (or
-//!   `"poses"`) is one person's 33 landmarks or a list of people (each a list of 33, or an object
-//!   with `"landmarks"`); `[]` is a frame without people. Without `"frame"`, a frame's number is
-//!   its position.
+//!   `"poses"`, or `"pose_landmarks"` as the Tasks API names it) is one person's 33 landmarks or
+//!   a list of people (each a list of 33, or an object with `"landmarks"` or, as protobuf's JSON
+//!   has it, `"landmark"`); `[]` is a frame without people. Without `"frame"`, a frame's number
+//!   is its position.
 //! - CSV, long: header `frame,landmark,x,y[,z][,visibility][,presence][,person]`, one landmark
 //!   a row; a landmark without a row is missing.
 //! - CSV, wide: header `frame[,person],x0,y0[,z0][,v0|visibility0][,p0|presence0],...,x32,y32,...`,
@@ -78,10 +79,7 @@ fn landmark(v: &Value, i: usize) -> Result<Point, String> {
 }
 
 fn person(v: &Value) -> Result<Landmarks, String> {
-    let list = match v.get("landmarks") {
-        Some(inner) => inner,
-        None => v,
-    };
+    let list = v.get("landmarks").or_else(|| v.get("landmark")).unwrap_or(v);
     let list = list.as_array().ok_or_else(|| format!("a person must be a list of {LANDMARK_COUNT} landmarks, got {}", show(v)))?;
     if list.len() != LANDMARK_COUNT {
         return Err(format!("a person has {} landmarks, expected {LANDMARK_COUNT}", list.len()));
@@ -130,7 +128,10 @@ fn read_json(path: &Path, text: &str) -> Result<JsonFile, ImportError> {
                 None => i as u64,
             };
             let err = |m: String| ImportError::in_file(path, Some(format!("frame {frame}")), m);
-            let field = f.get("landmarks").or_else(|| f.get("poses")).ok_or_else(|| err("no \"landmarks\" or \"poses\"".into()))?;
+            let field = ["landmarks", "poses", "pose_landmarks"]
+                .iter()
+                .find_map(|k| f.get(*k))
+                .ok_or_else(|| err("no \"landmarks\", \"poses\" or \"pose_landmarks\"".into()))?;
             Ok((frame, people(field).map_err(err)?))
         })
         .collect::<Result<_, ImportError>>()?;

@@ -138,6 +138,14 @@ fn mediapipe_json_and_both_csv_layouts_give_the_same_pixels() {
     let b = run(Format::MediaPipe, "import/mediapipe.json", Options { person: Person::Index(1), ..Options::default() });
     assert_pose(&b.document.frames[1], &person_b(1), 1e-9, &[], None);
     assert_eq!(b.empty_frames, 2);
+    // The Tasks API's and protobuf's names for the same lists.
+    let text = std::fs::read_to_string(fixture("import/mediapipe.json")).unwrap();
+    let renamed = text.replace("\"landmarks\": [[", "\"pose_landmarks\": [{\"landmark\": [").replace("}], [{\"x\"", "}]}, {\"landmark\": [{\"x\"").replace("}]]}", "}]}]}");
+    assert_ne!(renamed, text);
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("tasks.json"), renamed).unwrap();
+    let tasks = import(Format::MediaPipe, &dir.path().join("tasks.json"), &Options { person: Person::Index(1), ..Options::default() }).unwrap();
+    assert_eq!(tasks, b);
     // CSV carries no image size.
     let e = import(Format::MediaPipe, &fixture("import/mediapipe-wide.csv"), &Options::default()).unwrap_err().to_string();
     assert!(e.contains("mediapipe-wide.csv") && e.contains("image_size"), "{e}");
