@@ -10,5 +10,6 @@ pub mod data;
 pub mod exchange;
 pub mod harness;
 pub mod metrics;
+pub mod missing;
 pub mod protocol;
 pub mod report;

@@ -140,6 +140,19 @@ pub fn reconstruct(
     lengths: &BoneLengths,
     options: &Options,
 ) -> Result<Reconstruction, LiftError> {
+    reconstruct_with_end_hold(annotations, prior, lengths, options, missing::MAX_END_HOLD)
+}
+
+/// [`reconstruct`], holding a joint's position over end gaps (before its first or after its last
+/// sighting) of at most `max_end_hold` frames in sequence search; longer end gaps are left to the
+/// prior in each frame. `eval missing` measures this choice ([`missing::MAX_END_HOLD`]).
+pub fn reconstruct_with_end_hold(
+    annotations: &pose2d::Document,
+    prior: &(impl FactoredPrior + Sync),
+    lengths: &BoneLengths,
+    options: &Options,
+    max_end_hold: u64,
+) -> Result<Reconstruction, LiftError> {
     if !(options.alpha.is_finite() && options.alpha >= 0.0) {
         return Err(LiftError::new(format!("alpha must be a non-negative number, got {}", options.alpha)));
     }
@@ -152,7 +165,7 @@ pub fn reconstruct(
         return Err(LiftError::new("the frame list is empty"));
     }
     let numbers: Vec<u64> = annotations.frames.iter().map(|f| f.frame).collect();
-    let tracks = input_tracks(annotations, options)?;
+    let tracks = input_tracks(annotations, options, max_end_hold)?;
     for (number, known) in numbers.iter().zip(&tracks.known) {
         missing::check_known(known).map_err(|m| LiftError::at_frame(*number, m))?;
     }
@@ -211,15 +224,16 @@ pub struct Tracks {
 }
 
 /// The clicks the pipeline lifts: in sequence search smoothed over time ([`smooth_seen`]) and
-/// bridged over gaps; as given otherwise.
-pub fn input_tracks(annotations: &pose2d::Document, options: &Options) -> Result<Tracks, LiftError> {
+/// bridged over gaps (end gaps up to `max_end_hold` frames held, [`missing::bridge_gaps`]); as
+/// given otherwise.
+pub fn input_tracks(annotations: &pose2d::Document, options: &Options, max_end_hold: u64) -> Result<Tracks, LiftError> {
     let seen: Vec<[bool; JOINT_COUNT]> = annotations.frames.iter().map(|f| f.observed()).collect();
     let raw: Vec<Points2> = annotations.frames.iter().map(|f| f.points.map(|p| p.map_or([f64::NAN; 2], |p| p.uv))).collect();
     match options.search {
         Search::Sequence => {
             let numbers: Vec<u64> = annotations.frames.iter().map(|f| f.frame).collect();
             let mut points = smooth_seen(&raw, &seen, &numbers, options.smoothing)?;
-            let known = missing::bridge_gaps(&mut points, &seen, &numbers, missing::MAX_END_HOLD);
+            let known = missing::bridge_gaps(&mut points, &seen, &numbers, max_end_hold);
             Ok(Tracks { points, seen, known })
         }
         Search::Single => Ok(Tracks { points: raw, known: seen.clone(), seen }),

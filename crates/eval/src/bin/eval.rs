@@ -75,6 +75,15 @@ enum Command {
         #[arg(long, value_enum)]
         travel: Option<Travel>,
     },
+    /// Joints hidden from the clicks (at random or in runs): errors of the reconstructed hidden
+    /// joints and of all joints, sequence and single-frame search, on subject 002.
+    Missing {
+        #[command(flatten)]
+        common: Common,
+        /// Also write the report here (e.g. docs/eval-missing.md).
+        #[arg(long)]
+        output: Option<PathBuf>,
+    },
     /// Only the validation search (smoothing, scale, α; one at a time).
     Tune {
         #[command(flatten)]
@@ -145,6 +154,13 @@ fn execute(command: Command) -> Result<(), EvalError> {
             if let Some(path) = output {
                 let text = protocol::with_kept_notes(&report, std::fs::read_to_string(&path).ok().as_deref());
                 write_atomic(&path, |w| w.write_all(text.as_bytes())).map_err(|source| EvalError::Io { path, source })?;
+            }
+        }
+        Command::Missing { common, output } => {
+            let report = pointlight_eval::missing::report(&load(&common)?)?;
+            println!("{report}");
+            if let Some(path) = output {
+                write_atomic(&path, |w| w.write_all(report.as_bytes())).map_err(|source| EvalError::Io { path, source })?;
             }
         }
         Command::Tune { common } => {
