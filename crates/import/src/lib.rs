@@ -43,6 +43,7 @@ impl Format {
 
 /// Reads `input` as `format` and builds the pose2d document under `options`.
 pub fn import(format: Format, input: &Path, options: &Options) -> Result<Imported, ImportError> {
+    // Before reading: MediaPipe's reader scales by the image size.
     options.validate()?;
     let detections = match format {
         Format::OpenPose(model) => openpose::read(input, model)?,
