@@ -2,6 +2,7 @@
 //! mapping from errors to exit codes. No maths lives here.
 
 pub mod analyze;
+pub mod annotate;
 pub mod export_bvh;
 pub mod extract;
 pub mod fit;

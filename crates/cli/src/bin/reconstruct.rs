@@ -1,9 +1,10 @@
 //! `reconstruct`: from 2D joint annotations to 3D poses, with the embedded prior as default.
 //! `reconstruct import ...` converts detector output to pose2d;
-//! `reconstruct export-bvh ...` and `reconstruct analyze ...` work on its pose3d output.
+//! `reconstruct export-bvh ...` and `reconstruct analyze ...` work on its pose3d output;
+//! `reconstruct annotate ...` makes its pose2d input by clicking in a browser.
 
 use clap::Parser;
-use pointlight_cli::{analyze, exit_with, export_bvh, import, reconstruct};
+use pointlight_cli::{analyze, annotate, exit_with, export_bvh, import, reconstruct};
 use std::ffi::OsString;
 
 /// The arguments after the subcommand, named "reconstruct <subcommand>" in usage messages.
@@ -16,6 +17,7 @@ fn main() {
     match first.as_ref().and_then(|a| a.to_str()) {
         Some("export-bvh") => exit_with(export_bvh::run(export_bvh::Args::parse_from(subcommand_args("export-bvh"))), "reconstruct export-bvh"),
         Some("analyze") => exit_with(analyze::run(analyze::Args::parse_from(subcommand_args("analyze"))), "reconstruct analyze"),
+        Some("annotate") => exit_with(annotate::run(annotate::Args::parse_from(subcommand_args("annotate"))), "reconstruct annotate"),
         Some("import") => exit_with(import::run(import::Args::parse_from(subcommand_args("import"))), "reconstruct import"),
         _ => exit_with(reconstruct::run(reconstruct::Args::parse()), "reconstruct"),
     }

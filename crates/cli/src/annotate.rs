@@ -1,0 +1,66 @@
+//! `reconstruct annotate`: the click-to-annotate page for a video or an image folder, served on
+//! 127.0.0.1 until Ctrl-C or the page's Quit; "reconstruct now" uses the same prior and defaults
+//! as `reconstruct`.
+
+use crate::{reconstruct, Failure};
+use pointlight_annotate::{serve, App, Listener, Session, Source};
+use pointlight_lift::Options;
+use std::io::Write;
+use std::path::PathBuf;
+
+#[derive(clap::Parser, Debug)]
+#[command(
+    name = "reconstruct annotate",
+    version,
+    about = "Click the 12 joints on video frames or images in a local web page; saved as pose2d after every click"
+)]
+pub struct Args {
+    /// A video browsers play (.mp4, .m4v, .webm, .ogv) or a folder of .png/.jpg/.jpeg images
+    /// (frame n = the n-th file in name order).
+    pub source: PathBuf,
+    /// The pose2d file written after every change and resumed from; half-done frames are kept
+    /// in <OUTPUT>.session.json.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Annotate every N-th frame [default: the resumed session's, else 1].
+    #[arg(long, value_name = "N")]
+    pub every: Option<u64>,
+    /// Video: the sampling rate, frame n being the picture at t = n / F [default: the resumed
+    /// session's, else 10]. Images: the rate they were taken at. Written as the pose2d fps.
+    #[arg(long, value_name = "F")]
+    pub fps: Option<f64>,
+    /// Port on 127.0.0.1 (0: any free port). The address is printed as the first line of stdout.
+    #[arg(long, default_value_t = 0)]
+    pub port: u16,
+    /// Prior model for "reconstruct now" [default: the released model built into this binary].
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+}
+
+pub fn run(args: Args) -> Result<(), Failure> {
+    let source = Source::open(&args.source).map_err(Failure::input)?;
+    let session = Session::open(&source, &args.output, args.every, args.fps).map_err(Failure::input)?;
+    let prior = reconstruct::load_prior(args.model.as_deref())?;
+    let lengths = reconstruct::mean_lengths(&prior)?;
+    let options = Options::default();
+    let app = App::new(
+        source,
+        session,
+        Box::new(move |annotations| {
+            pointlight_lift::reconstruct(annotations, &prior, &lengths, &options)
+                .map(|r| r.to_pose3d())
+                .map_err(|e| e.to_string())
+        }),
+    );
+    let listener = Listener::bind(args.port)
+        .map_err(|e| Failure::other(format!("cannot listen on 127.0.0.1:{}: {e}", args.port)))?;
+    let mut stdout = std::io::stdout();
+    writeln!(stdout, "{}", listener.url()).and_then(|()| stdout.flush()).map_err(Failure::other)?;
+    eprintln!(
+        "reconstruct annotate: open {} in a browser; every change is saved to {} (Ctrl-C to stop)",
+        listener.url(),
+        args.output.display()
+    );
+    serve(listener, &app);
+    Ok(())
+}

@@ -1,0 +1,253 @@
+//! `reconstruct annotate` end to end: the real binary serves a generated image folder, headless
+//! Chromium clicks through it (tests/e2e/annotate.mjs), and the files on disk are checked: the
+//! clicked pixels, a joint marked not visible, a crash mid-frame, resuming, and "reconstruct now".
+//!
+//! The browser test skips without node, Chromium or tests/e2e/node_modules (`npm ci --prefix
+//! tests/e2e`), unless POINTLIGHT_REQUIRE_BROWSER=1, when it fails instead.
+
+use pointlight_lift::pose2d;
+use pointlight_skeleton::pose3d;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const WORKSPACE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+const SIZE: (u32, u32) = (160, 120);
+
+/// Image point j of frame f, as tests/e2e/annotate.mjs clicks it.
+fn point(f: usize, j: usize) -> [f64; 2] {
+    [20.0 + 10.0 * j as f64 + f as f64, 15.0 + 7.0 * j as f64 + 2.0 * f as f64]
+}
+
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= u32::from(b);
+        for _ in 0..8 {
+            crc = if crc & 1 == 1 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
+        }
+    }
+    !crc
+}
+
+/// An RGB PNG with stored (uncompressed) deflate blocks: enough for a browser to show.
+fn write_png(path: &Path, (w, h): (u32, u32), pixel: impl Fn(u32, u32) -> [u8; 3]) {
+    let mut raw = Vec::new();
+    for y in 0..h {
+        raw.push(0); // filter: none
+        (0..w).for_each(|x| raw.extend(pixel(x, y)));
+    }
+    let mut zlib = vec![0x78, 0x01];
+    let blocks: Vec<&[u8]> = raw.chunks(65_535).collect();
+    for (i, block) in blocks.iter().enumerate() {
+        zlib.push(u8::from(i + 1 == blocks.len()));
+        let len = block.len() as u16;
+        zlib.extend(len.to_le_bytes());
+        zlib.extend((!len).to_le_bytes());
+        zlib.extend(*block);
+    }
+    let (a, b) = raw.iter().fold((1u32, 0u32), |(a, b), &x| ((a + u32::from(x)) % 65_521, (b + (a + u32::from(x)) % 65_521) % 65_521));
+    zlib.extend(((b << 16) | a).to_be_bytes());
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    let mut chunk = |kind: &[u8], data: &[u8]| {
+        png.extend((data.len() as u32).to_be_bytes());
+        let body: Vec<u8> = kind.iter().chain(data).copied().collect();
+        png.extend(&body);
+        png.extend(crc32(&body).to_be_bytes());
+    };
+    let mut header = Vec::new();
+    header.extend(w.to_be_bytes());
+    header.extend(h.to_be_bytes());
+    header.extend([8, 2, 0, 0, 0]); // 8-bit RGB
+    chunk(b"IHDR", &header);
+    chunk(b"IDAT", &zlib);
+    chunk(b"IEND", &[]);
+    std::fs::write(path, png).unwrap();
+}
+
+/// Four dark frames with a frame-dependent tint and a light diagonal, unlike the page's markers.
+fn image_folder(dir: &Path) -> PathBuf {
+    let frames = dir.join("frames");
+    std::fs::create_dir(&frames).unwrap();
+    for f in 0..4u8 {
+        write_png(&frames.join(format!("{f:05}.png")), SIZE, |x, y| {
+            if x.abs_diff(y) < 2 { [200, 200, 200] } else { [30 + 20 * f, 40, 50] }
+        });
+    }
+    frames
+}
+
+fn reconstruct() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_reconstruct"))
+}
+
+/// The annotate server; killed (as a crash would) when dropped.
+struct Server {
+    child: Child,
+    url: String,
+}
+
+impl Server {
+    fn start(args: &[&Path]) -> Server {
+        let mut child = reconstruct().arg("annotate").args(args).stdout(Stdio::piped()).spawn().unwrap();
+        let mut line = String::new();
+        BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
+        let url = line.trim().to_string();
+        assert!(url.starts_with("http://127.0.0.1:") && url.ends_with('/'), "first line of stdout: {line:?}");
+        Server { child, url }
+    }
+
+    /// Waits for the server to stop by itself (the page's Quit).
+    fn wait_for_exit(mut self) {
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(20) {
+            if let Some(status) = self.child.try_wait().unwrap() {
+                assert!(status.success(), "{status}");
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        panic!("the server did not stop after Quit");
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Why the browser test cannot run here, if it cannot.
+fn browser_missing() -> Option<String> {
+    if !Command::new("node").arg("--version").output().is_ok_and(|o| o.status.success()) {
+        return Some("node is not installed (apt-get install nodejs npm)".into());
+    }
+    if !Path::new("/usr/bin/chromium").exists() {
+        return Some("/usr/bin/chromium is missing (apt-get install chromium)".into());
+    }
+    if !Path::new(WORKSPACE).join("tests/e2e/node_modules/playwright-core").exists() {
+        return Some("tests/e2e/node_modules is missing (npm ci --prefix tests/e2e)".into());
+    }
+    None
+}
+
+/// Runs one phase of tests/e2e/annotate.mjs and returns what it printed.
+fn browse(url: &str, phase: &str, dir: &Path) -> String {
+    let out = Command::new("node")
+        .arg(Path::new(WORKSPACE).join("tests/e2e/annotate.mjs"))
+        .args([url, phase])
+        .env("SCREENSHOT", dir.join(format!("{phase}-failure.png")))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success(), "annotate.mjs {phase} failed:\n{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    stdout
+}
+
+fn assert_near(got: [f64; 2], want: [f64; 2], what: &str) {
+    assert!((got[0] - want[0]).abs() <= 1.0 && (got[1] - want[1]).abs() <= 1.0, "{what}: {got:?}, clicked {want:?}");
+}
+
+fn add(p: [f64; 2], du: f64, dv: f64) -> [f64; 2] {
+    [p[0] + du, p[1] + dv]
+}
+
+#[test]
+fn annotating_in_chromium_saves_every_click_resumes_and_reconstructs() {
+    if let Some(reason) = browser_missing() {
+        assert!(std::env::var("POINTLIGHT_REQUIRE_BROWSER").as_deref() != Ok("1"), "POINTLIGHT_REQUIRE_BROWSER=1 but {reason}");
+        eprintln!("SKIPPED: {reason}");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let frames = image_folder(dir.path());
+    let output = dir.path().join("walk.pose2d.json");
+
+    // Frames 0-2 complete, frame 3 half done; then the server is killed.
+    let server = Server::start(&[&frames, Path::new("-o"), &output]);
+    let printed = browse(&server.url, "first", dir.path());
+    drop(server);
+    let doc = pose2d::Document::read(&output).unwrap();
+    assert_eq!((doc.image_size, doc.fps), (Some([160.0, 120.0]), None));
+    assert_eq!(doc.frames.iter().map(|f| f.frame).collect::<Vec<_>>(), [0, 1, 2]);
+    let uv = |f: usize, j: usize| doc.frames[f].points[j].expect("clicked").uv;
+    assert_near(uv(0, 0), add(point(0, 0), 6.0, 4.0), "frame 0, dragged left shoulder");
+    for j in 1..12 {
+        assert_near(uv(0, j), point(0, j), &format!("frame 0, joint {j}"));
+    }
+    for f in [1, 2] {
+        assert_eq!(doc.frames[f].points[5], None, "frame {f}: right wrist not visible");
+        for j in (0..12).filter(|&j| j != 5) {
+            let want = if f == 2 && j == 6 { add(point(1, 6), 5.0, 5.0) } else { point(1, j) };
+            assert_near(uv(f, j), want, &format!("frame {f}, joint {j}"));
+        }
+    }
+    let sidecar: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("walk.pose2d.json.session.json")).unwrap()).unwrap();
+    let partial = sidecar["frames"].as_array().unwrap().iter().find(|f| f["frame"] == 3).expect("frame 3 in the sidecar");
+    for j in 0..12 {
+        let state = &partial["joints"][j];
+        if j < 3 {
+            assert_near([state[0].as_f64().unwrap(), state[1].as_f64().unwrap()], point(3, j), "frame 3, saved click");
+        } else {
+            assert_eq!(state, "pending", "frame 3, joint {j}");
+        }
+    }
+    // Reconstruction of frames with a joint not visible: whatever lift says, the page shows it.
+    let shown: serde_json::Value = serde_json::from_str(printed.lines().last().unwrap()).unwrap();
+    let message = shown["message"].as_str().unwrap();
+    match shown["reconstruct_status"].as_u64() {
+        Some(200) => assert!(message.starts_with("3D of 3 complete frame"), "{message}"),
+        _ => assert!(message.starts_with("Reconstruction failed: ") && message.len() > 30, "{message}"),
+    }
+
+    // Resumed on the same output: the page shows the saved points; frame 3 is finished; Quit.
+    let server = Server::start(&[&frames, Path::new("-o"), &output]);
+    browse(&server.url, "resume", dir.path());
+    server.wait_for_exit();
+    let doc = pose2d::Document::read(&output).unwrap();
+    assert_eq!(doc.frames.len(), 4);
+    let last = doc.frames[3].complete().expect("frame 3 complete");
+    (0..12).for_each(|j| assert_near(last[j], point(3, j), &format!("frame 3, joint {j}")));
+
+    // Another output, every 2nd image at 25 fps: frame 0 clicked, then "reconstruct now".
+    let second = dir.path().join("every2.pose2d.json");
+    let server = Server::start(&[&frames, Path::new("-o"), &second, Path::new("--every"), Path::new("2"), Path::new("--fps"), Path::new("25")]);
+    let printed = browse(&server.url, "reconstruct", dir.path());
+    drop(server);
+    let clicks = pose2d::Document::read(&second).unwrap();
+    assert_eq!((clicks.fps, clicks.frames.len()), (Some(25.0), 1));
+    let clicks = clicks.frames[0].complete().unwrap();
+    let poses = pose3d::Document::from_json_str(&printed, Path::new("reply")).unwrap();
+    assert_eq!((poses.fps, poses.frames.len(), poses.frames[0].frame), (25.0, 1, 0));
+    // Orthographic camera: x = (u − u0) / s and y = −(v − v0) / s, with the image centre (80, 60).
+    let points = poses.frames[0].pose.points;
+    let scale = (clicks[11][0] - clicks[0][0]) / (points[11][0] - points[0][0]);
+    assert!(scale > 0.0, "{scale}");
+    for j in 0..12 {
+        let expect = [(clicks[j][0] - 80.0) / scale, -(clicks[j][1] - 60.0) / scale];
+        assert!((points[j][0] - expect[0]).abs() < 1e-6 && (points[j][1] - expect[1]).abs() < 1e-6, "joint {j}: {:?} vs {expect:?}", points[j]);
+    }
+}
+
+#[test]
+fn unplayable_videos_and_foreign_sessions_are_refused_with_exit_code_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let clip = dir.path().join("clip.avi");
+    std::fs::write(&clip, b"RIFF").unwrap();
+    let out = reconstruct().args(["annotate", clip.to_str().unwrap(), "-o", "x.json"]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("clip.avi") && stderr.contains("ffmpeg -i") && stderr.contains("reconstruct annotate frames/"), "{stderr}");
+
+    let frames = image_folder(dir.path());
+    let output = dir.path().join("a.pose2d.json");
+    std::fs::write(dir.path().join("a.pose2d.json.session.json"), "{\"version\": 1,").unwrap();
+    let out = reconstruct().arg("annotate").arg(&frames).arg("-o").arg(&output).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("a.pose2d.json.session.json: line 1"), "{stderr}");
+    assert!(out.stdout.is_empty(), "no server was started");
+}
