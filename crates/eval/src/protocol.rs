@@ -344,6 +344,8 @@ pub fn run(protocol: &Protocol, fixed: Option<Settings>, mlp_dir: Option<&Path>)
     }
     let _ = writeln!(doc, "## One change at a time (test subject, orthographic, {TUNING_NOISE_PX} px, sequence mode, true lengths)\n");
     doc.push_str(&ablations(protocol, &clips, &prior, &settings, &other_travel)?);
+    let _ = writeln!(doc, "\n## Where the gap to the oracle comes from (orthographic, {TUNING_NOISE_PX} px, sequence mode, true lengths)\n");
+    doc.push_str(&coverage(protocol, &settings)?);
     let _ = writeln!(
         doc,
         "\n## Settings\n\nChosen on subject {VALIDATION_SUBJECT} (prior trained on {}): track smoothing σ = {} frames, \
@@ -443,6 +445,47 @@ fn ablations(protocol: &Protocol, clips: &[Clip], prior: &Prior, chosen: &Settin
             s.mean_mpjpe_procrustes(),
             100.0 * s.signs.accuracy(),
             s.mean_accel()
+        );
+    }
+    Ok(out)
+}
+
+/// The sequence mode against the oracle when each training subject is held out in turn (prior
+/// trained on the other training subjects; the test subject is not used), and on the test subject
+/// with a prior that has seen it. The last row is NOT a held-out result: it shows how much of the
+/// gap is the prior not covering the held-out subject's kind of motion.
+fn coverage(protocol: &Protocol, settings: &Settings) -> Result<String, EvalError> {
+    let all: Vec<&str> = protocol.subjects.trials.keys().map(String::as_str).collect();
+    let mut folds: Vec<(String, Vec<&str>, &str)> = vec![("held out (the tables above)".into(), TRAIN_SUBJECTS.to_vec(), TEST_SUBJECT)];
+    for v in TRAIN_SUBJECTS {
+        let rest: Vec<&str> = TRAIN_SUBJECTS.iter().copied().filter(|s| *s != v).collect();
+        folds.push(("held out (training subject)".into(), rest, v));
+    }
+    folds.push(("**in-sample**: the test subject is also in the training data".into(), all, TEST_SUBJECT));
+    let mut out = String::from(
+        "| prior | test subject | trained on | sequence MPJPE (mm) | oracle MPJPE (mm) | ratio | sequence sign accuracy | oracle sign accuracy |\n\
+         |---|---|---|---:|---:|---:|---:|---:|\n",
+    );
+    for (label, train_on, subject) in folds {
+        let clips = protocol.clips_of(subject)?;
+        if clips.is_empty() {
+            continue;
+        }
+        let prior = protocol.train_prior(&train_on)?;
+        let views = test_views(protocol, &clips, CameraKind::Orthographic, TUNING_NOISE_PX);
+        let mean = prior.bone_lengths().mean;
+        let [ours, oracle] = [Method::Lift(Search::Sequence), Method::Oracle { smoothed: true }]
+            .map(|m| evaluate(&views, m, LengthSource::True, ScaleSource::Estimated, &mean, &prior, settings));
+        let (ours, oracle) = (ours?, oracle?);
+        let _ = writeln!(
+            out,
+            "| {label} | {subject} | {} | {:.1} | {:.1} | {:.2} | {:.1}% | {:.1}% |",
+            train_on.join(", "),
+            ours.mean_mpjpe_root(),
+            oracle.mean_mpjpe_root(),
+            ours.mean_mpjpe_root() / oracle.mean_mpjpe_root(),
+            100.0 * ours.signs.accuracy(),
+            100.0 * oracle.signs.accuracy()
         );
     }
     Ok(out)
