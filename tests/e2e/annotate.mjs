@@ -6,13 +6,17 @@
 //                                        copy previous), frame 3 partly; reconstruct
 //   node annotate.mjs <url> resume       the saved points are shown; finish frame 3; quit
 //   node annotate.mjs <url> reconstruct  click frame 0, reconstruct now; prints the pose3d reply
+//   node annotate.mjs <url> video        fixtures/testsrc.webm: seek frames, click frame 0
+//   node annotate.mjs <url> broken       a .webm the browser cannot decode: the ffmpeg hint shows
 //
-// Image point j of frame f is point(f, j) below; the Rust side uses the same formula.
+// Image point j of frame f is point(f, j) below (videoPoint(j) on the 80×60 video); the Rust side
+// uses the same formulas.
 
 import { chromium } from 'playwright-core';
 
 const [url, phase] = process.argv.slice(2);
 const point = (f, j) => [20 + 10 * j + f, 15 + 7 * j + 2 * f];
+const videoPoint = (j) => [8 + 6 * j, 5 + 4 * j];
 const LEFT = [0x4f, 0xc3, 0xf7]; // marker colours of app.js
 const RIGHT = [0xff, 0x8a, 0x65];
 const JOINTS = 12;
@@ -78,6 +82,17 @@ async function markerAt(p, colour, what) {
   check(c.every((v, i) => Math.abs(v - colour[i]) <= 12), `${what}: a marker at ${p}, found rgb ${c}`);
 }
 
+// A digest of the frame canvas, to tell pictures apart.
+async function pictureDigest() {
+  return page.evaluate(() => {
+    const canvas = document.getElementById('frame');
+    const data = canvas.getContext('2d').getImageData(0, 0, canvas.width, canvas.height).data;
+    let h = 0;
+    for (let i = 0; i < data.length; i += 1) h = (h * 31 + data[i]) >>> 0;
+    return h;
+  });
+}
+
 async function jointLabel() {
   return page.locator('#joint-label').textContent();
 }
@@ -90,12 +105,8 @@ async function reconstructNow() {
   return response;
 }
 
-try {
-  await page.goto(url);
-  await page.waitForSelector('body[data-ready="true"]', { timeout: 15000 });
-  check(await page.locator('#help').textContent().then((t) => t.includes('Backspace') && t.includes('not visible')), 'keys documented');
-
-  if (phase === 'first') {
+const PHASES = {
+  async first() {
     await onFrame(0);
     check((await jointLabel()).includes('left shoulder'), 'frame 0 starts at the left shoulder');
     for (let j = 0; j < JOINTS; j += 1) await click(point(0, j));
@@ -129,7 +140,8 @@ try {
     const response = await reconstructNow();
     const text = await page.locator('#recon-status').textContent();
     console.log(JSON.stringify({ reconstruct_status: response.status(), message: text }));
-  } else if (phase === 'resume') {
+  },
+  async resume() {
     await onFrame(3); // the first frame not complete
     check((await jointLabel()).includes('right elbow'), 'frame 3 resumes at its 4th joint');
     await markerAt(point(3, 0), LEFT, 'saved left shoulder of frame 3');
@@ -142,7 +154,8 @@ try {
     await saved();
     await page.click('#quit');
     await page.waitForFunction(() => document.body.textContent.includes('has stopped'));
-  } else if (phase === 'reconstruct') {
+  },
+  async reconstruct() {
     await onFrame(0);
     check((await page.locator('#frame-label').textContent()).includes('1 of 2'), 'every 2nd of 4 images');
     for (let j = 0; j < JOINTS; j += 1) await click(point(0, j));
@@ -167,6 +180,35 @@ try {
     await page.mouse.up();
     check(!before.equals(await page.locator('#figure').screenshot()), 'dragging turns the figure');
     console.log(await response.text());
+  },
+  async video() {
+    await onFrame(0);
+    check((await page.locator('#frame-label').textContent()).includes('1 of 20'), '2 s at 10 fps is 20 frames');
+    const first = await pictureDigest();
+    for (let j = 0; j < JOINTS; j += 1) await click(videoPoint(j));
+    await key('ArrowRight');
+    await onFrame(1);
+    await page.waitForFunction(() => !document.getElementById('video').seeking);
+    check((await pictureDigest()) !== first, 'frame 1 shows another picture');
+    await key('ArrowLeft');
+    await onFrame(0);
+    await markerAt(videoPoint(0), LEFT, 'frame 0 left shoulder');
+    await saved();
+  },
+};
+
+try {
+  await page.goto(url);
+  if (phase === 'broken') {
+    await page.waitForSelector('#message:not([hidden])', { timeout: 15000 });
+    const text = await page.locator('#message').textContent();
+    check(text.includes('ffmpeg -i') && text.includes('reconstruct annotate frames/'), `the hint is shown: ${text}`);
+    problems.length = 0; // the failed decode is reported on the console too
+  } else if (PHASES[phase]) {
+    await page.waitForSelector('body[data-ready="true"]', { timeout: 15000 });
+    const help = await page.locator('#help').textContent();
+    check(help.includes('Backspace') && help.includes('not visible'), 'keys documented');
+    await PHASES[phase]();
   } else {
     throw new Error(`unknown phase ${phase}`);
   }

@@ -262,7 +262,7 @@ impl Session {
                 }),
             })
             .collect();
-        (!frames.is_empty()).then(|| pose2d::Document { image_size: self.image_size, fps: self.selection.fps, frames })
+        (!frames.is_empty()).then_some(pose2d::Document { image_size: self.image_size, fps: self.selection.fps, frames })
     }
 
     /// Writes the sidecar, then the pose2d output, each atomically. With no complete frame the

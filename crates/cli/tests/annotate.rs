@@ -133,6 +133,15 @@ fn browser_missing() -> Option<String> {
     None
 }
 
+/// Whether to skip the browser tests: yes with a printed reason, or a failure when
+/// POINTLIGHT_REQUIRE_BROWSER=1 (CI with Chromium and the driver installed).
+fn skip_without_browser() -> bool {
+    let Some(reason) = browser_missing() else { return false };
+    assert!(std::env::var("POINTLIGHT_REQUIRE_BROWSER").as_deref() != Ok("1"), "POINTLIGHT_REQUIRE_BROWSER=1 but {reason}");
+    eprintln!("SKIPPED: {reason}");
+    true
+}
+
 /// Runs one phase of tests/e2e/annotate.mjs and returns what it printed.
 fn browse(url: &str, phase: &str, dir: &Path) -> String {
     let out = Command::new("node")
@@ -156,9 +165,7 @@ fn add(p: [f64; 2], du: f64, dv: f64) -> [f64; 2] {
 
 #[test]
 fn annotating_in_chromium_saves_every_click_resumes_and_reconstructs() {
-    if let Some(reason) = browser_missing() {
-        assert!(std::env::var("POINTLIGHT_REQUIRE_BROWSER").as_deref() != Ok("1"), "POINTLIGHT_REQUIRE_BROWSER=1 but {reason}");
-        eprintln!("SKIPPED: {reason}");
+    if skip_without_browser() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
@@ -230,6 +237,31 @@ fn annotating_in_chromium_saves_every_click_resumes_and_reconstructs() {
         let expect = [(clicks[j][0] - 80.0) / scale, -(clicks[j][1] - 60.0) / scale];
         assert!((points[j][0] - expect[0]).abs() < 1e-6 && (points[j][1] - expect[1]).abs() < 1e-6, "joint {j}: {:?} vs {expect:?}", points[j]);
     }
+}
+
+/// The committed 80×60 clip, 2 s at 10 fps, made by
+/// `ffmpeg -f lavfi -i testsrc=size=80x60:rate=10:duration=2 -c:v libvpx -crf 40 -b:v 20k -g 10 testsrc.webm`.
+const CLIP: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/e2e/fixtures/testsrc.webm");
+
+#[test]
+fn a_webm_video_is_sampled_at_the_chosen_fps_and_an_undecodable_one_shows_the_ffmpeg_hint() {
+    if skip_without_browser() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let output = dir.path().join("clip.pose2d.json");
+    let server = Server::start(&[Path::new(CLIP), Path::new("-o"), &output, Path::new("--fps"), Path::new("10")]);
+    browse(&server.url, "video", dir.path());
+    drop(server);
+    let doc = pose2d::Document::read(&output).unwrap();
+    assert_eq!((doc.image_size, doc.fps, doc.frames.len(), doc.frames[0].frame), (Some([80.0, 60.0]), Some(10.0), 1, 0));
+    let clicks = doc.frames[0].complete().unwrap();
+    (0..12).for_each(|j| assert_near(clicks[j], [8.0 + 6.0 * j as f64, 5.0 + 4.0 * j as f64], &format!("joint {j}")));
+
+    let broken = dir.path().join("broken.webm");
+    std::fs::write(&broken, b"not a video at all").unwrap();
+    let server = Server::start(&[&broken, Path::new("-o"), &dir.path().join("broken.pose2d.json")]);
+    browse(&server.url, "broken", dir.path());
 }
 
 #[test]
