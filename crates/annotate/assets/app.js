@@ -398,7 +398,12 @@ function wire() {
     reconstruct,
     quit,
   };
-  for (const [id, action] of Object.entries(actions)) $(id).addEventListener('click', () => app.view && action());
+  for (const [id, action] of Object.entries(actions)) {
+    $(id).addEventListener('click', (e) => {
+      e.currentTarget.blur(); // else Space would press the button again besides stepping a frame
+      if (app.view) action();
+    });
+  }
   const keys = {
     ArrowRight: actions.next, ' ': actions.next, ArrowLeft: actions.prev,
     z: undo, Backspace: undo, h: hide, c: copyPrevious, r: reconstruct,

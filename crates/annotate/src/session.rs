@@ -150,6 +150,10 @@ impl Session {
         if let Some(f) = fps.filter(|f| !valid_fps(*f)) {
             return Err(bad_flag(format!("--fps must be positive, got {f}")));
         }
+        // Found now rather than at the first click, whose save would fail.
+        if output.parent().is_some_and(|d| !d.as_os_str().is_empty() && !d.is_dir()) {
+            return Err(bad_flag("the output's folder does not exist".into()));
+        }
         let canonical = std::fs::canonicalize(source.path()).map_err(|e| AnnotateError::new(source.path(), e.to_string()))?;
         let sidecar = sidecar_path(output);
         let (saved, saved_in) = if sidecar.exists() {
@@ -463,6 +467,9 @@ mod tests {
         let out = f.dir.path().join("c.pose2d.json");
         assert!(Session::open(&f.images, &out, Some(0), None).unwrap_err().message.contains("--every"));
         assert!(Session::open(&f.images, &out, None, Some(-1.0)).unwrap_err().message.contains("--fps"));
+        let nowhere = f.dir.path().join("missing/c.pose2d.json");
+        assert!(Session::open(&f.images, &nowhere, None, None).unwrap_err().message.contains("folder does not exist"));
+        assert!(Session::open(&f.images, Path::new("relative.pose2d.json"), None, None).is_ok());
         let mut s = Session::open(&f.images, &out, None, None).unwrap();
         let mut partial = [Pending; JOINT_COUNT];
         partial[2] = Hidden;
