@@ -9,8 +9,9 @@
 
 use crate::harness::{make_views, CameraKind, Score, View};
 use crate::protocol::{EvalError, Protocol, TEST_SUBJECT, TRAIN_SUBJECTS, TUNING_NOISE_PX};
-use pointlight_lift::missing::{check_known, MAX_END_HOLD};
-use pointlight_lift::{reconstruct_with_end_hold, BoneLengths, FactoredPrior, Options, Search};
+use crate::camera::IMAGE_SIZE;
+use pointlight_lift::missing::{check_known, infer_missing, Fit, MAX_END_HOLD};
+use pointlight_lift::{reconstruct_with_end_hold, BoneLengths, FactoredPrior, Options, Projection, Search};
 use pointlight_skeleton::vec3::{norm, sub};
 use pointlight_skeleton::{Joint, Pose, JOINT_COUNT};
 use rand::{Rng, SeedableRng};
@@ -24,7 +25,7 @@ pub const RATES: [f64; 2] = [0.05, 0.2];
 /// Length of a run of hidden frames in [`Pattern::Runs`].
 pub const RUN_FRAMES: usize = 10;
 /// Lengths of the end gaps of the hold-or-prior comparison, frames.
-pub const END_GAPS: [usize; 4] = [3, 10, 30, 60];
+pub const END_GAPS: [usize; 5] = [3, 10, 15, 20, 30];
 
 /// How points are hidden.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -89,6 +90,8 @@ pub struct Tally {
     pub hidden: usize,
     /// The same points' errors when every click is given.
     pub complete_error: f64,
+    /// `hidden_error` and `hidden` by joint.
+    pub by_joint: [(f64, usize); JOINT_COUNT],
 }
 
 impl Tally {
@@ -97,6 +100,10 @@ impl Tally {
         self.hidden_error += other.hidden_error;
         self.hidden += other.hidden;
         self.complete_error += other.complete_error;
+        for (a, b) in self.by_joint.iter_mut().zip(&other.by_joint) {
+            a.0 += b.0;
+            a.1 += b.1;
+        }
     }
 
     /// Millimetres.
@@ -162,6 +169,8 @@ fn run(
                     tally.hidden_error += e[j];
                     tally.complete_error += ec[j];
                     tally.hidden += 1;
+                    tally.by_joint[j].0 += e[j];
+                    tally.by_joint[j].1 += 1;
                 }
             }
             Ok(tally)
@@ -197,6 +206,44 @@ fn end_gap_masks(views: &[View], gap: usize) -> Vec<Vec<[bool; JOINT_COUNT]>> {
         .collect()
 }
 
+/// Whether the single-frame search or the prior is to blame for its errors: for every
+/// [`AUDIT_STEP`]-th frame of each view and each joint hidden alone, whether the searched point is
+/// at least as good a [`Fit`] as the joint's real (noisy) click, at the view's true scale. Counts
+/// (at least as good, searched) per joint.
+fn search_against_truth(views: &[View], prior: &(impl FactoredPrior + Sync)) -> Result<[(usize, usize); JOINT_COUNT], EvalError> {
+    let per_view: Vec<[(usize, usize); JOINT_COUNT]> = views
+        .par_iter()
+        .map(|view| {
+            let lengths = BoneLengths::new(view.true_lengths())?;
+            let projection = Projection::new(view.camera.lift_camera(), Some(IMAGE_SIZE), &[]);
+            let mut counts = [(0, 0); JOINT_COUNT];
+            for (clicks, s) in view.clicks.iter().zip(&view.true_scales).step_by(AUDIT_STEP) {
+                for (j, count) in counts.iter_mut().enumerate() {
+                    let mut known = [true; JOINT_COUNT];
+                    known[j] = false;
+                    let searched = infer_missing(clicks, &known, &projection, *s, &lengths, prior)?;
+                    let fit = Fit::of(&searched, &known, &projection, *s, &lengths, prior);
+                    let truth = Fit::of(clicks, &known, &projection, *s, &lengths, prior);
+                    count.0 += usize::from(!truth.better_than(&fit));
+                    count.1 += 1;
+                }
+            }
+            Ok(counts)
+        })
+        .collect::<Result<_, EvalError>>()?;
+    let mut total = [(0, 0); JOINT_COUNT];
+    for counts in per_view {
+        for (t, c) in total.iter_mut().zip(counts) {
+            t.0 += c.0;
+            t.1 += c.1;
+        }
+    }
+    Ok(total)
+}
+
+/// Frames between two checks of [`search_against_truth`].
+const AUDIT_STEP: usize = 20;
+
 /// The report (markdown) of `eval missing`.
 pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
     let start = Instant::now();
@@ -220,12 +267,17 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
         "| hidden | share hidden | search | MPJPE hidden joints (mm) | same joints, all clicks given (mm) | MPJPE all joints (mm) | all joints, all clicks given (mm) | sign accuracy | sign accuracy, all clicks given |\n\
          |---|---:|---|---:|---:|---:|---:|---:|---:|"
     );
+    // The points pattern at the highest rate, per search, for the by-joint table.
+    let mut by_joint = Vec::new();
     for search in [Search::Sequence, Search::Single] {
         let (complete_poses, complete) = complete_of(search)?;
         for pattern in [Pattern::Points, Pattern::Runs] {
             for (r, rate) in RATES.iter().enumerate() {
                 let masks = masks(protocol, &views, pattern, r);
                 let t = run(&views, &masks, &complete_poses, search, MAX_END_HOLD, &prior)?;
+                if pattern == Pattern::Points && r + 1 == RATES.len() {
+                    by_joint.push(t);
+                }
                 let _ = writeln!(
                     doc,
                     "| {} at {:.0}% | {:.1}% | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1}% | {:.1}% |",
@@ -243,6 +295,34 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
             }
         }
     }
+    let _ = writeln!(
+        doc,
+        "\n## By joint\n\nSingle points hidden at {:.0}%: MPJPE (mm) of the hidden points of each joint.\n\n\
+         | joint | hidden points | sequence | single frame | search at least as good as the click |\n|---|---:|---:|---:|---:|",
+        100.0 * RATES[RATES.len() - 1]
+    );
+    let audit = search_against_truth(&views, &prior)?;
+    for j in Joint::ALL {
+        let [(seq, n), (single, _)] = [by_joint[0].by_joint[j.index()], by_joint[1].by_joint[j.index()]];
+        let (good, searched) = audit[j.index()];
+        let _ = writeln!(
+            doc,
+            "| {} | {n} | {:.1} | {:.1} | {:.0}% |",
+            j.name(),
+            1000.0 * seq / n as f64,
+            1000.0 * single / n as f64,
+            100.0 * good as f64 / searched as f64
+        );
+    }
+    let (good, searched) = audit.iter().fold((0, 0), |a, c| (a.0 + c.0, a.1 + c.1));
+    let _ = writeln!(
+        doc,
+        "\nLast column: with the joint hidden alone in every {AUDIT_STEP}th frame, the share of searches whose point \
+         fits at least as well as the joint's real click (feasibility, then log-prior; true scale): {:.0}% of {searched}. \
+         Where that share is high, the single-frame error is the prior's: its conditional mode is not where \
+         the joint was.",
+        100.0 * good as f64 / searched as f64
+    );
     let _ = writeln!(
         doc,
         "\n## End gaps: hold or prior\n\nSequence search. In each clip one joint (in turn) is hidden for its first and last \
@@ -294,8 +374,9 @@ random, so both searches see the same masks (hence the share hidden below the ta
 - MPJPE hidden joints: root-aligned error of the hidden points only (a hidden hip moves the root \
   too); next to it, the same points' error when every click is given. MPJPE all joints and sign \
   accuracy over every point, as in `docs/eval.md`.\n\
-- Sequence search bridges a joint's gaps linearly in its 2D track and holds it over the clip's \
-  ends; single-frame search places every hidden joint by the prior's grid search.\n\n";
+- Sequence search bridges a joint's gaps linearly in its 2D track and holds it over end gaps of \
+  up to 15 frames (longer ones go to the prior, see the last table); single-frame search places \
+  every hidden joint by the prior's grid search.\n\n";
 
 #[cfg(test)]
 mod tests {

@@ -2,13 +2,16 @@
 //!
 //! - In a sequence, a joint's 2D track is bridged over its gaps ([`bridge_gaps`]): linear in frame
 //!   number between the nearest frames that saw it, and held at the nearest seen position before
-//!   its first and after its last sighting. The bridged point is then lifted like any click (its
-//!   depth sign is left to the prior and the travel cost).
-//! - In one frame (single-frame search, a lone frame, or a joint never seen in the sequence) the
+//!   its first and after its last sighting when that end gap is at most [`MAX_END_HOLD`] frames
+//!   (a longer one goes to the prior, frame by frame, as below). The bridged point is then lifted
+//!   like any click (its depth sign is left to the prior and the travel cost).
+//! - In one frame (single-frame search, a lone frame, a joint never seen in the sequence or a long
+//!   end gap) the
 //!   missing joint's 2D position comes from the prior ([`infer_missing`]): every position in the
 //!   disk of radius L · s around its parent's point, with both depth signs, is a direction of the
 //!   segment on the sphere, and the search keeps the one whose best configuration has the highest
-//!   factored log-prior (coarse grid, then two finer grids around the best). Several missing
+//!   factored log-prior (coarse grid, then two finer grids around each of the best few coarse
+//!   points). Several missing
 //!   joints are searched one at a time, parents first, for a few sweeps (coordinate ascent).
 //!
 //! A frame needs [`MIN_KNOWN_JOINTS`] known joints (seen, or bridged in sequence search),
@@ -29,13 +32,18 @@ pub const GRID_RADIUS_STEPS: i64 = 36;
 const LEVEL_STEPS: [i64; 3] = [9, 3, 1];
 /// Half-width in cells of the finer grids around the best point of the level before.
 const FINE_HALF_WIDTH: i64 = 3;
+/// Coarse points refined by the finer grids, best first: the prior is often bimodal over the disk
+/// (a limb forward or back), and the best coarse point need not lie in the best mode.
+pub const REFINED_STARTS: usize = 3;
 /// Coordinate-ascent sweeps over several missing joints (the search stops early when a sweep
 /// moves nothing).
 pub const MAX_SWEEPS: usize = 3;
 
-/// End gaps of at most this many frames are held at the nearest seen position; longer ones are
-/// left to the prior in each frame.
-pub const MAX_END_HOLD: u64 = u64::MAX;
+/// End gaps of at most this many frames (half a second at 30 fps) are held at the nearest seen
+/// position; longer ones are left to the prior in each frame. On the test subject, holding beats
+/// the prior up to 15 frames (105 against 113 mm) and loses from 20 on (150 against 108 mm;
+/// `docs/eval-missing.md`): a held joint drifts from the moving body.
+pub const MAX_END_HOLD: u64 = 15;
 
 /// The joint a missing joint's disk hangs off, and the segment between them: the other joint of
 /// a shoulder or hip pair, else the next joint towards the torso.
@@ -229,33 +237,45 @@ fn search_joint(
         p
     };
     let inside = |(a, b): (i64, i64)| a * a + b * b <= GRID_RADIUS_STEPS * GRID_RADIUS_STEPS;
-    let mut visited: Vec<(i64, i64)> = Vec::new();
-    let mut best: Option<((i64, i64), Fit)> = None;
-    let mut consider = |cell: (i64, i64), best: &mut Option<((i64, i64), Fit)>| {
-        if !inside(cell) || visited.contains(&cell) {
-            return;
+    // Fits by lattice cell, so that grids sharing a cell score it once.
+    let mut cache: Vec<((i64, i64), Fit)> = Vec::new();
+    let mut fit_at = |cell: (i64, i64)| -> Option<Fit> {
+        if !inside(cell) {
+            return None;
         }
-        visited.push(cell);
+        if let Some((_, fit)) = cache.iter().find(|(c, _)| *c == cell) {
+            return Some(*fit);
+        }
         let fit = Fit::of(&place(cell), known, projection, scale, lengths, prior);
-        if best.is_none_or(|(_, b)| fit.better_than(&b)) {
-            *best = Some((cell, fit));
-        }
+        cache.push((cell, fit));
+        Some(fit)
     };
     let coarse = GRID_RADIUS_STEPS / LEVEL_STEPS[0];
-    for a in -coarse..=coarse {
-        for b in -coarse..=coarse {
-            consider((a * LEVEL_STEPS[0], b * LEVEL_STEPS[0]), &mut best);
-        }
-    }
-    for &spacing in &LEVEL_STEPS[1..] {
-        let (c, _) = best.expect("the disk's centre is on the coarse grid");
-        for a in -FINE_HALF_WIDTH..=FINE_HALF_WIDTH {
-            for b in -FINE_HALF_WIDTH..=FINE_HALF_WIDTH {
-                consider((c.0 + a * spacing, c.1 + b * spacing), &mut best);
+    let mut starts: Vec<((i64, i64), Fit)> = (-coarse..=coarse)
+        .flat_map(|a| (-coarse..=coarse).map(move |b| (a * LEVEL_STEPS[0], b * LEVEL_STEPS[0])))
+        .filter_map(|cell| fit_at(cell).map(|fit| (cell, fit)))
+        .collect();
+    // Best first, in the order of `Fit::better_than`; the sort is stable, so ties keep grid order.
+    starts.sort_by(|x, y| x.1.excess.total_cmp(&y.1.excess).then(y.1.log_prior.total_cmp(&x.1.log_prior)));
+    let mut best = starts[0];
+    for start in starts.into_iter().take(REFINED_STARTS) {
+        let mut local = start;
+        for &spacing in &LEVEL_STEPS[1..] {
+            let c = local.0;
+            for a in -FINE_HALF_WIDTH..=FINE_HALF_WIDTH {
+                for b in -FINE_HALF_WIDTH..=FINE_HALF_WIDTH {
+                    let cell = (c.0 + a * spacing, c.1 + b * spacing);
+                    if let Some(fit) = fit_at(cell).filter(|f| f.better_than(&local.1)) {
+                        local = (cell, fit);
+                    }
+                }
             }
         }
+        if local.1.better_than(&best.1) {
+            best = local;
+        }
     }
-    place(best.expect("searched").0)
+    place(best.0)
 }
 
 #[cfg(test)]
