@@ -48,4 +48,5 @@ fi
 
 mkdir -p "$(dirname "$REPORT")"
 "$EVAL" run --mocap "$MOCAP" "${QUICK[@]}" "${MLP_DIR_ARGS[@]}" --output "$REPORT"
+"$EVAL" missing --mocap "$MOCAP" "${QUICK[@]}" --output "$(dirname "$REPORT")/eval-missing.md"
 echo "eval.sh: report written to $REPORT" >&2

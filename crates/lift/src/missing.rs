@@ -41,7 +41,7 @@ pub const MAX_SWEEPS: usize = 3;
 
 /// End gaps of at most this many frames (half a second at 30 fps) are held at the nearest seen
 /// position; longer ones are left to the prior in each frame. On the test subject, holding beats
-/// the prior up to 15 frames (105 against 113 mm) and loses from 20 on (150 against 108 mm;
+/// the prior up to 15 frames (104.5 against 109.5 mm) and loses from 20 on (149.6 against 104.3 mm;
 /// `docs/eval-missing.md`): a held joint drifts from the moving body.
 pub const MAX_END_HOLD: u64 = 15;
 
