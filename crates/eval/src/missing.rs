@@ -405,6 +405,71 @@ mod tests {
         assert!(runs as f64 > 0.9 * hidden.len() as f64);
     }
 
+    /// Prefers each joint a little nearer the camera: no ties between configurations.
+    struct Tilted;
+
+    impl FactoredPrior for Tilted {
+        fn upper_term(&self, p: &Pose) -> f64 {
+            (0..6).map(|j| (j as f64 + 1.3).sin() * p.points[j][2]).sum()
+        }
+        fn lower_term(&self, p: &Pose) -> f64 {
+            (6..12).map(|j| (j as f64 + 0.7).cos() * p.points[j][2]).sum()
+        }
+        fn coupling_term(&self, _: &Pose) -> f64 {
+            0.0
+        }
+    }
+
+    /// A stick figure swinging its limbs, 120 frames.
+    fn swinging_clip() -> crate::data::Clip {
+        let frames = (0..crate::data::CLIP_FRAMES)
+            .map(|t| {
+                let a = 0.5 * (t as f64 * 0.15).sin();
+                let mut p = [[0.0; 3]; JOINT_COUNT];
+                for (side, x) in [(0, -1.0), (1, 1.0)] {
+                    let swing = if side == 0 { a } else { -a };
+                    p[side] = [0.18 * x, 1.5, 0.0];
+                    p[2 + side] = [0.2 * x, 1.5 - 0.3 * swing.cos(), 0.3 * swing.sin()];
+                    p[4 + side] = [0.2 * x, 1.5 - 0.55 * swing.cos(), 0.55 * swing.sin()];
+                    p[6 + side] = [0.1 * x, 1.0, 0.0];
+                    p[8 + side] = [0.1 * x, 1.0 - 0.45 * swing.cos(), -0.45 * swing.sin()];
+                    p[10 + side] = [0.1 * x, 1.0 - 0.9 * swing.cos(), -0.9 * swing.sin()];
+                }
+                Pose::new(p)
+            })
+            .collect();
+        crate::data::Clip { label: "swing".into(), frames }
+    }
+
+    #[test]
+    fn tallies_count_exactly_the_hidden_points_and_a_short_gap_is_bridged_closely() {
+        let views = make_views(&[swinging_clip()], CameraKind::Orthographic, 0.0, 5);
+        let n = views[0].clicks.len();
+        let all_seen = vec![vec![[true; JOINT_COUNT]; n]];
+        let lengths = BoneLengths::new(views[0].true_lengths()).unwrap();
+        let complete = vec![lift(&views[0], &all_seen[0], Search::Sequence, MAX_END_HOLD, &lengths, &Tilted).unwrap()];
+        let none = run(&views, &all_seen, &complete, Search::Sequence, MAX_END_HOLD, &Tilted).unwrap();
+        assert_eq!((none.hidden, none.all.frames), (0, n));
+        // The left wrist hidden over frames 40..44: bridged linearly over a smooth swing.
+        let mut masks = all_seen.clone();
+        (40..44).for_each(|t| masks[0][t][Joint::LeftWrist.index()] = false);
+        let t = run(&views, &masks, &complete, Search::Sequence, MAX_END_HOLD, &Tilted).unwrap();
+        assert_eq!(t.hidden, 4);
+        assert_eq!(t.by_joint[Joint::LeftWrist.index()].1, 4);
+        // Reference: the same points' errors recomputed from the lifted poses.
+        let pred = lift(&views[0], &masks[0], Search::Sequence, MAX_END_HOLD, &lengths, &Tilted).unwrap();
+        let w = Joint::LeftWrist.index();
+        let brute: f64 = (40..44).map(|t| joint_errors(&pred[t], &views[0].truth[t])[w]).sum();
+        assert!((t.hidden_error - brute).abs() < 1e-12, "{} vs {brute}", t.hidden_error);
+        // The image-plane part of the bridged wrist does not depend on the prior's signs: a linear
+        // bridge over 4 frames of a smooth swing stays close to the complete clicks' answer.
+        for t in 40..44 {
+            let (a, b) = (pred[t].root_relative().points[w], complete[0][t].root_relative().points[w]);
+            let xy = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+            assert!(xy < 0.02, "frame {t}: {xy} m");
+        }
+    }
+
     #[test]
     fn end_gap_masks_hide_one_joint_at_both_ends() {
         let clicks: Vec<Clicks> = vec![[[0.0; 2]; JOINT_COUNT]; 20];
