@@ -195,13 +195,20 @@ impl FrameCandidates {
 
     /// The root-relative pose (mid-hip at the origin) of a configuration.
     pub fn pose(&self, config: Config) -> Pose {
+        let mut pose = Pose::new([[0.0; 3]; JOINT_COUNT]);
+        self.fill_pose(config, &mut pose);
+        pose
+    }
+
+    /// [`FrameCandidates::pose`] written into `pose` in place: the per-frame scoring fills 136
+    /// poses, and returning each by value cost a 288-byte copy that stalled on its fresh stores.
+    #[inline]
+    pub(crate) fn fill_pose(&self, config: Config, pose: &mut Pose) {
         debug_assert!(config.upper < UPPER_COUNT && config.lower < LOWER_COUNT);
-        let mut points = [[0.0; 3]; JOINT_COUNT];
         for j in 0..6 {
-            points[crate::config::UPPER_JOINTS[j].index()] = self.upper_joint(j, config.upper);
-            points[crate::config::LOWER_JOINTS[j].index()] = self.lower_joint(j, config.lower);
+            pose.points[crate::config::UPPER_JOINTS[j].index()] = self.upper_joint(j, config.upper);
+            pose.points[crate::config::LOWER_JOINTS[j].index()] = self.lower_joint(j, config.lower);
         }
-        Pose::new(points)
     }
 
     /// Camera coordinates (metres) shifted along z so that the mid-hip has z = 0.

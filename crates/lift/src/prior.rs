@@ -71,21 +71,33 @@ impl FactoredPrior for pointlight_prior::Prior {
     }
 }
 
-/// Scores the features of `poses` in one batch; a degenerate pose (non-finite features, e.g. a
-/// zero-length segment) gets −∞ as in the per-pose terms.
+/// Poses whose features are gathered on the stack per batch call: one frame's largest term (64).
+const BATCH: usize = 64;
+
+/// Scores the features of `poses` in batches of [`BATCH`] gathered on the stack (no allocation
+/// per frame); a degenerate pose (non-finite features, e.g. a zero-length segment) gets −∞ as in
+/// the per-pose terms.
 fn score_batch<const D: usize>(
     gmm: &pointlight_gmm::GaussianMixture,
     poses: &[Pose],
     features: fn(&Pose) -> [f64; D],
     out: &mut [f64],
 ) {
-    let rows: Vec<[f64; D]> = poses.iter().map(features).collect();
-    let finite: Vec<bool> = rows.iter().map(|r| r.iter().all(|v| v.is_finite())).collect();
-    let xs: Vec<f64> = rows.iter().zip(&finite).flat_map(|(r, ok)| if *ok { *r } else { [0.0; D] }).collect();
-    gmm.log_density_batch(&xs, out);
-    for (o, ok) in out.iter_mut().zip(finite) {
-        if !ok {
-            *o = f64::NEG_INFINITY;
+    let mut rows = [[0.0; D]; BATCH];
+    let mut finite = [true; BATCH];
+    for (poses, out) in poses.chunks(BATCH).zip(out.chunks_mut(BATCH)) {
+        for ((row, ok), pose) in rows.iter_mut().zip(&mut finite).zip(poses) {
+            *row = features(pose);
+            *ok = row.iter().all(|v| v.is_finite());
+            if !*ok {
+                *row = [0.0; D];
+            }
+        }
+        gmm.log_density_batch(rows[..poses.len()].as_flattened(), out);
+        for (o, ok) in out.iter_mut().zip(finite) {
+            if !ok {
+                *o = f64::NEG_INFINITY;
+            }
         }
     }
 }

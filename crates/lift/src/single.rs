@@ -5,6 +5,7 @@
 
 use crate::config::{Config, CONFIG_COUNT, HIPS_MASK, LOWER_COUNT, SHOULDERS_MASK, TORSO_MASK, UPPER_COUNT};
 use crate::{FactoredPrior, FrameCandidates};
+use pointlight_skeleton::{Pose, JOINT_COUNT};
 
 /// Partial prior evaluations of one frame: everything needed to score all 2048 configurations.
 #[derive(Clone, Debug, PartialEq)]
@@ -21,12 +22,20 @@ pub const PARTIAL_EVALUATIONS: usize = UPPER_COUNT + 2 * LOWER_COUNT + 8;
 
 impl FrameScores {
     pub fn new(prior: &impl FactoredPrior, frame: &FrameCandidates) -> FrameScores {
-        let upper_poses: Vec<_> = (0..UPPER_COUNT).map(|u| frame.pose(Config { upper: u, lower: 0 })).collect();
-        let lower_poses: Vec<_> = (0..2 * LOWER_COUNT)
-            .map(|i| frame.pose(Config { upper: i / LOWER_COUNT, lower: i % LOWER_COUNT }))
-            .collect();
-        let coupling_poses: Vec<_> =
-            (0..8).map(|i| frame.pose(Config { upper: i & 3, lower: i >> 2 })).collect();
+        // On the stack and filled in place: this runs once per frame, and heap allocations and
+        // pose copies were a measurable share of it.
+        let mut upper_poses = [Pose::new([[0.0; 3]; JOINT_COUNT]); UPPER_COUNT];
+        let mut lower_poses = [Pose::new([[0.0; 3]; JOINT_COUNT]); 2 * LOWER_COUNT];
+        let mut coupling_poses = [Pose::new([[0.0; 3]; JOINT_COUNT]); 8];
+        for (u, pose) in upper_poses.iter_mut().enumerate() {
+            frame.fill_pose(Config { upper: u, lower: 0 }, pose);
+        }
+        for (i, pose) in lower_poses.iter_mut().enumerate() {
+            frame.fill_pose(Config { upper: i / LOWER_COUNT, lower: i % LOWER_COUNT }, pose);
+        }
+        for (i, pose) in coupling_poses.iter_mut().enumerate() {
+            frame.fill_pose(Config { upper: i & 3, lower: i >> 2 }, pose);
+        }
         let mut scores = FrameScores { upper: [0.0; UPPER_COUNT], lower: [[0.0; LOWER_COUNT]; 2], coupling: [0.0; 8] };
         prior.upper_terms(&upper_poses, &mut scores.upper);
         prior.lower_terms(&lower_poses, scores.lower.as_flattened_mut());
