@@ -3,16 +3,20 @@
 //!
 //! Travel is the sum over the 12 joints of the distance (or squared distance, [`TravelNorm`])
 //! between consecutive root-relative poses.
-//! Upper joints depend only on `u` and lower joints only on `l`, so travel = A(u', u) + B(l', l) and
-//! one step factors exactly:
-//!   M(u', l) = min_{l'} S_{n−1}(u', l') + B(l', l)          (64·32·32 operations)
-//!   S_n(u, l) = min_{u'} M(u', l) + A(u', u) + unary_n(u, l) (64·64·32)
-//! — 196,608 operations per frame pair instead of 2048² = 4,194,304. Costs are f32, and each
+//! Upper joints depend only on `u` and lower joints only on `l`, so travel = A(u', u) + B(l', l);
+//! and A itself splits as L(u' & 15, u & 15) + R(r(u'), r(u)): L holds both shoulders and the left
+//! arm (bits torso, shoulders, left arm), R the right arm (r(u) = torso, shoulders, right arm). Write
+//! u' = (ts', a', c') for its torso-and-shoulders, left-arm and right-arm bits. One step factors
+//! exactly into three stages:
+//!   M(u', l)        = min_{l'}      S_{n−1}(u', l') + B(l', l)              (64·32·32 operations)
+//!   Q(ts', c', k, l) = min_{a'}      M(u', l) + L(ts' a', k)   for k = u & 15 (16·16·4·32)
+//!   S_n(u, l)       = min_{ts', c'} Q(ts', c', u & 15, l) + R(ts' c', r(u)) + unary_n(u, l) (64·16·32)
+//! — 131,072 operations per frame pair instead of 2048² = 4,194,304. Costs are f32, and each
 //! frame's S is shifted so its minimum is 0 (argmins unchanged, precision kept over long videos).
 //! The forward pass keeps S per frame; backtracking recomputes each argmin from it.
 //!
 //! Because rounding is monotone, fl(min x + a) = min fl(x + a): the factored step yields
-//! bit-for-bit the S of the brute-force step that evaluates every (S + B) + A, which
+//! bit-for-bit the S of the brute-force step that evaluates every ((S + B) + L) + R, which
 //! [`best_path_brute_force`] does as the reference.
 
 use crate::config::{lower_key, upper_key, Config, CONFIG_COUNT, LOWER_COUNT, UPPER_COUNT};
@@ -21,19 +25,18 @@ use pointlight_skeleton::Point3;
 use rayon::prelude::*;
 
 /// Min-plus operations per frame pair of the factored step.
-pub const FACTORED_OPERATIONS_PER_PAIR: usize = UPPER_COUNT * LOWER_COUNT * LOWER_COUNT + UPPER_COUNT * UPPER_COUNT * LOWER_COUNT;
+pub const FACTORED_OPERATIONS_PER_PAIR: usize =
+    UPPER_COUNT * LOWER_COUNT * LOWER_COUNT + 16 * 16 * 4 * LOWER_COUNT + UPPER_COUNT * 16 * LOWER_COUNT;
 /// Transitions per frame pair of the unfactored DP (as computed in the thesis).
 pub const BRUTE_FORCE_OPERATIONS_PER_PAIR: usize = CONFIG_COUNT * CONFIG_COUNT;
 
-/// Travel between two frames, grouped by the sign bits it depends on: A(u', u) =
-/// left[u' & 15][u & 15] + right[r(u')][r(u)] with both shoulders in `left` and r(u) = the torso,
-/// shoulders and right-arm bits; B(l', l) likewise with both hips in `left`. Two lookups per entry
-/// instead of six.
+/// Travel between two frames in the f32 tables the step reads: B(l', l) as `lower[l'][l]` (both
+/// hip-side halves summed in f64, rounded once), L(u' & 15, u & 15) as `left` and R(r(u'), r(u))
+/// as `right` (`upper_key(4, ·)` and `upper_key(5, ·)` are the two keys).
 struct Travel {
-    upper_left: [[f64; 16]; 16],
-    upper_right: [[f64; 16]; 16],
-    lower_left: [[f64; 8]; 8],
-    lower_right: [[f64; 8]; 8],
+    lower: [Row; LOWER_COUNT],
+    left: [[f32; 16]; 16],
+    right: [[f32; 16]; 16],
 }
 
 /// How one joint's move between frames is charged.
@@ -58,86 +61,102 @@ impl TravelNorm {
     }
 }
 
+/// Mask of each joint's chain key within its group's key (see `config::upper_key`): shoulders
+/// key & 3, elbows key & 7, wrists the whole 4-bit key; hips key & 1, knees key & 3, ankles the
+/// whole 3-bit key. The mask + 1 is the number of rows of the joint's table.
+const UPPER_KEY_MASK: [usize; 6] = [3, 3, 7, 7, 15, 15];
+const LOWER_KEY_MASK: [usize; 6] = [1, 1, 3, 3, 7, 7];
+/// The joints of each travel group. Tables and backtracking both sum a group's joints through
+/// [`group_sum`], in this order, so that their f32 costs are bit-identical.
+const LEFT_GROUP: [usize; 4] = [0, 1, 2, 4];
+const RIGHT_GROUP: [usize; 2] = [3, 5];
+
+/// Σ over a group's joints of `moves(joint, previous key, current key)`, from group keys `a`, `b`.
+#[inline(always)]
+fn group_sum(group: &[usize], masks: &[usize; 6], a: usize, b: usize, moves: impl Fn(usize, usize, usize) -> f64) -> f64 {
+    group.iter().map(|&j| moves(j, a & masks[j], b & masks[j])).sum()
+}
+
 impl Travel {
+    /// Each joint's moves are computed once per pair of its own keys (840 per frame pair instead
+    /// of 1,920 when every table entry measured its joints afresh), then summed by group.
     fn new(prev: &FrameCandidates, cur: &FrameCandidates, norm: TravelNorm) -> Travel {
-        let mut t = Travel { upper_left: [[0.0; 16]; 16], upper_right: [[0.0; 16]; 16], lower_left: [[0.0; 8]; 8], lower_right: [[0.0; 8]; 8] };
-        for a in 0..16 {
-            for b in 0..16 {
-                t.upper_left[a][b] = upper_left(prev, cur, a, b, norm);
-                t.upper_right[a][b] = upper_right(prev, cur, a, b, norm);
+        let mut upper = [[[0.0; 16]; 16]; 6];
+        for (j, moves) in upper.iter_mut().enumerate() {
+            for (a, row) in moves.iter_mut().enumerate().take(UPPER_KEY_MASK[j] + 1) {
+                for (b, m) in row.iter_mut().enumerate().take(UPPER_KEY_MASK[j] + 1) {
+                    *m = norm.between(prev.upper[j][a], cur.upper[j][b]);
+                }
             }
         }
-        for a in 0..8 {
-            for b in 0..8 {
-                t.lower_left[a][b] = lower_left(prev, cur, a, b, norm);
-                t.lower_right[a][b] = lower_right(prev, cur, a, b, norm);
+        let mut lower = [[[0.0; 8]; 8]; 6];
+        for (j, moves) in lower.iter_mut().enumerate() {
+            for (a, row) in moves.iter_mut().enumerate().take(LOWER_KEY_MASK[j] + 1) {
+                for (b, m) in row.iter_mut().enumerate().take(LOWER_KEY_MASK[j] + 1) {
+                    *m = norm.between(prev.lower[j][a], cur.lower[j][b]);
+                }
             }
         }
-        t
+        let up = |j: usize, a: usize, b: usize| upper[j][a][b];
+        let low = |j: usize, a: usize, b: usize| lower[j][a][b];
+        Travel {
+            lower: std::array::from_fn(|lp| std::array::from_fn(|l| lower_pair(lp, l, low) as f32)),
+            left: std::array::from_fn(|a| std::array::from_fn(|b| group_sum(&LEFT_GROUP, &UPPER_KEY_MASK, a, b, up) as f32)),
+            right: std::array::from_fn(|a| std::array::from_fn(|b| group_sum(&RIGHT_GROUP, &UPPER_KEY_MASK, a, b, up) as f32)),
+        }
     }
 
-    /// A(u', u): travel of the six upper joints.
-    #[inline]
-    fn upper(&self, prev: usize, cur: usize) -> f32 {
-        (self.upper_left[upper_key(4, prev)][upper_key(4, cur)] + self.upper_right[upper_key(5, prev)][upper_key(5, cur)]) as f32
-    }
-
-    /// B(l', l): travel of the six lower joints.
-    #[inline]
-    fn lower(&self, prev: usize, cur: usize) -> f32 {
-        (self.lower_left[lower_key(4, prev)][lower_key(4, cur)] + self.lower_right[lower_key(5, prev)][lower_key(5, cur)]) as f32
-    }
-
-    /// A transposed (`a_t[u][u']`) and B (`b[l'][l]`), the layouts the step reads contiguously.
-    fn tables(&self) -> (Vec<[f32; UPPER_COUNT]>, Vec<Row>) {
-        let a_t = (0..UPPER_COUNT).map(|u| std::array::from_fn(|up| self.upper(up, u))).collect();
-        let b = (0..LOWER_COUNT).map(|lp| std::array::from_fn(|l| self.lower(lp, l))).collect();
-        (a_t, b)
+    /// The terms into `to` from every predecessor, read off the tables.
+    fn columns(&self, to: Config) -> TravelColumns {
+        let (k4, k5) = (upper_key(4, to.upper), upper_key(5, to.upper));
+        TravelColumns {
+            lower: std::array::from_fn(|lp| self.lower[lp][to.lower]),
+            left: std::array::from_fn(|up| self.left[upper_key(4, up)][k4]),
+            right: std::array::from_fn(|up| self.right[upper_key(5, up)][k5]),
+        }
     }
 }
 
-// Joint tables are indexed by their chain keys (see `config::upper_key`): shoulders by key & 3,
-// elbows by key & 7, wrists by the whole 4-bit key; hips by key & 1, knees by key & 3, ankles by
-// the whole 3-bit key. Forward pass and backtracking both go through these, so that their f32
-// costs are bit-identical.
-
-/// Both shoulders, the left elbow and the left wrist, between chain keys `a` (previous) and `b`.
-#[inline]
-fn upper_left(prev: &FrameCandidates, cur: &FrameCandidates, a: usize, b: usize, norm: TravelNorm) -> f64 {
-    let (p, c) = (&prev.upper, &cur.upper);
-    norm.between(p[0][a & 3], c[0][b & 3]) + norm.between(p[1][a & 3], c[1][b & 3]) + norm.between(p[2][a & 7], c[2][b & 7]) + norm.between(p[4][a], c[4][b])
+/// B(l', l) in f64: both lower groups.
+#[inline(always)]
+fn lower_pair(lp: usize, l: usize, moves: impl Fn(usize, usize, usize) -> f64 + Copy) -> f64 {
+    group_sum(&LEFT_GROUP, &LOWER_KEY_MASK, lower_key(4, lp), lower_key(4, l), moves)
+        + group_sum(&RIGHT_GROUP, &LOWER_KEY_MASK, lower_key(5, lp), lower_key(5, l), moves)
 }
 
-/// The right elbow and wrist.
-#[inline]
-fn upper_right(prev: &FrameCandidates, cur: &FrameCandidates, a: usize, b: usize, norm: TravelNorm) -> f64 {
-    let (p, c) = (&prev.upper, &cur.upper);
-    norm.between(p[3][a & 7], c[3][b & 7]) + norm.between(p[5][a], c[5][b])
+/// Travel terms into one configuration from every predecessor, for backtracking: B(l', l) for
+/// every l', and L and R for every u'.
+struct TravelColumns {
+    lower: Row,
+    left: [f32; UPPER_COUNT],
+    right: [f32; UPPER_COUNT],
 }
 
-/// Both hips, the left knee and the left ankle.
-#[inline]
-fn lower_left(prev: &FrameCandidates, cur: &FrameCandidates, a: usize, b: usize, norm: TravelNorm) -> f64 {
-    let (p, c) = (&prev.lower, &cur.lower);
-    norm.between(p[0][a & 1], c[0][b & 1]) + norm.between(p[1][a & 1], c[1][b & 1]) + norm.between(p[2][a & 3], c[2][b & 3]) + norm.between(p[4][a], c[4][b])
-}
-
-/// The right knee and ankle.
-#[inline]
-fn lower_right(prev: &FrameCandidates, cur: &FrameCandidates, a: usize, b: usize, norm: TravelNorm) -> f64 {
-    let (p, c) = (&prev.lower, &cur.lower);
-    norm.between(p[3][a & 3], c[3][b & 3]) + norm.between(p[5][a], c[5][b])
-}
-
-/// A(u', u) for every u' and B(l', l) for every l' (one column of each), for backtracking.
-fn travel_columns(prev: &FrameCandidates, cur: &FrameCandidates, u: usize, l: usize, norm: TravelNorm) -> ([f32; UPPER_COUNT], Row) {
-    let a = std::array::from_fn(|up| {
-        (upper_left(prev, cur, upper_key(4, up), upper_key(4, u), norm) + upper_right(prev, cur, upper_key(5, up), upper_key(5, u), norm)) as f32
-    });
-    let b = std::array::from_fn(|lp| {
-        (lower_left(prev, cur, lower_key(4, lp), lower_key(4, l), norm) + lower_right(prev, cur, lower_key(5, lp), lower_key(5, l), norm)) as f32
-    });
-    (a, b)
+/// [`Travel::columns`] straight from the points: each joint's moves from its predecessors'
+/// keys into the one current key (84 distances instead of the tables' 840).
+fn travel_columns(prev: &FrameCandidates, cur: &FrameCandidates, to: Config, norm: TravelNorm) -> TravelColumns {
+    let (u, l) = (to.upper, to.lower);
+    let mut upper = [[0.0; 16]; 6];
+    for (j, moves) in upper.iter_mut().enumerate() {
+        let key = upper_key(j, u);
+        for (a, m) in moves.iter_mut().enumerate().take(UPPER_KEY_MASK[j] + 1) {
+            *m = norm.between(prev.upper[j][a], cur.upper[j][key]);
+        }
+    }
+    let mut lower = [[0.0; 8]; 6];
+    for (j, moves) in lower.iter_mut().enumerate() {
+        let key = lower_key(j, l);
+        for (a, m) in moves.iter_mut().enumerate().take(LOWER_KEY_MASK[j] + 1) {
+            *m = norm.between(prev.lower[j][a], cur.lower[j][key]);
+        }
+    }
+    let up = |j: usize, a: usize, _: usize| upper[j][a];
+    let low = |j: usize, a: usize, _: usize| lower[j][a];
+    TravelColumns {
+        lower: std::array::from_fn(|lp| lower_pair(lp, l, low) as f32),
+        left: std::array::from_fn(|p| group_sum(&LEFT_GROUP, &UPPER_KEY_MASK, upper_key(4, p), upper_key(4, u), up) as f32),
+        right: std::array::from_fn(|p| group_sum(&RIGHT_GROUP, &UPPER_KEY_MASK, upper_key(5, p), upper_key(5, u), up) as f32),
+    }
 }
 
 /// Travel between two root-relative poses: their 12 joints' moves summed under `norm`.
@@ -148,16 +167,39 @@ pub fn travel(a: &pointlight_skeleton::Pose, b: &pointlight_skeleton::Pose, norm
 /// Costs of the 32 lower configurations for one upper configuration: S is `[Row; 64]`, `[u][l]`.
 type Row = [f32; LOWER_COUNT];
 
+/// Costs of one frame.
+type Costs = [Row; UPPER_COUNT];
+
+/// α · (−log-prior) of the configurations (u, ·), summed in [`FrameScores::log_prior`]'s order.
+#[inline(always)]
+fn unary_row(scores: &FrameScores, alpha: f64, u: usize) -> Row {
+    let (upper, lower) = (scores.upper[u], &scores.lower[u & crate::config::TORSO_MASK]);
+    let coupling = [0, 1].map(|hips| scores.coupling[crate::single::coupling_index(u, hips)]);
+    std::array::from_fn(|l| (-alpha * (upper + lower[l] + coupling[l & crate::config::HIPS_MASK])) as f32)
+}
+
 /// α · (−log-prior) of every configuration.
-fn unary(scores: &FrameScores, alpha: f64) -> Vec<Row> {
-    (0..UPPER_COUNT)
-        .map(|u| std::array::from_fn(|l| (-alpha * scores.log_prior(Config { upper: u, lower: l })) as f32))
-        .collect()
+fn unary(scores: &FrameScores, alpha: f64) -> Costs {
+    std::array::from_fn(|u| unary_row(scores, alpha, u))
+}
+
+/// The smallest value (+∞ for none): 16 lane-wise minimums, then their minimum. Min is exact,
+/// so this equals a left-to-right scan; written so, the scan compiles to scalar code.
+fn min_value(values: &[f32]) -> f32 {
+    let min = |a: f32, b: f32| if b < a { b } else { a };
+    let mut lanes = [f32::INFINITY; 16];
+    let mut chunks = values.chunks_exact(16);
+    for chunk in &mut chunks {
+        for (m, &v) in lanes.iter_mut().zip(chunk) {
+            *m = min(*m, v);
+        }
+    }
+    chunks.remainder().iter().chain(&lanes).fold(f32::INFINITY, |a, &b| min(a, b))
 }
 
 /// Shifts costs so the minimum is 0 (left alone if no configuration is finite).
-fn normalise(s: &mut [Row]) {
-    let min = s.as_flattened().iter().copied().fold(f32::INFINITY, f32::min);
+fn normalise(s: &mut Costs) {
+    let min = min_value(s.as_flattened());
     if min.is_finite() {
         s.as_flattened_mut().iter_mut().for_each(|v| *v -= min);
     }
@@ -172,118 +214,161 @@ fn min_plus_into(acc: &mut Row, row: &Row, add: f32) {
     }
 }
 
-/// One factored step: `out = min over predecessors of (prev + B) + A, plus unary`.
+/// Rows a min-plus accumulates at once: independent chains of vector mins (one row's 16 or 32
+/// sources in a row would wait on each other's latency).
+const ROWS: usize = 4;
+
+/// One factored step (the three stages of the module docs): `out = min over predecessors of
+/// ((prev + B) + L) + R, plus the unary costs of `scores`. Every output row is built in a local
+/// accumulator from its sources, [`ROWS`] rows at a time, vectorised along l.
 #[inline(always)]
-fn step_kernel(prev: &[Row], a_t: &[[f32; UPPER_COUNT]], b: &[Row], unary: &[Row], out: &mut [Row]) {
-    let mut m = [[f32::INFINITY; LOWER_COUNT]; UPPER_COUNT];
-    for (m_row, prev_row) in m.iter_mut().zip(prev) {
-        for (s, b_row) in prev_row.iter().zip(b) {
-            min_plus_into(m_row, b_row, *s);
+fn step_kernel(prev: &Costs, travel: &Travel, scores: &FrameScores, alpha: f64, out: &mut Costs) {
+    let mut m = [[0.0; LOWER_COUNT]; UPPER_COUNT];
+    for (m_rows, prev_rows) in m.chunks_exact_mut(ROWS).zip(prev.chunks_exact(ROWS)) {
+        let mut acc = [[f32::INFINITY; LOWER_COUNT]; ROWS];
+        for (lp, b_row) in travel.lower.iter().enumerate() {
+            for (acc_row, prev_row) in acc.iter_mut().zip(prev_rows) {
+                min_plus_into(acc_row, b_row, prev_row[lp]);
+            }
+        }
+        m_rows.copy_from_slice(&acc);
+    }
+    // Q, indexed by tc = ts | c << 2 (R's key without the current frame's bits), then k.
+    let mut q = [[[0.0; LOWER_COUNT]; 16]; 16];
+    for (tc, q_rows) in q.iter_mut().enumerate() {
+        let (ts, c) = (tc & 3, tc >> 2);
+        for (k0, q_rows) in q_rows.chunks_exact_mut(ROWS).enumerate() {
+            let mut acc = [[f32::INFINITY; LOWER_COUNT]; ROWS];
+            for a in 0..4 {
+                let (m_row, left) = (&m[ts | a << 2 | c << 4], &travel.left[ts | a << 2]);
+                for (i, acc_row) in acc.iter_mut().enumerate() {
+                    min_plus_into(acc_row, m_row, left[k0 * ROWS + i]);
+                }
+            }
+            q_rows.copy_from_slice(&acc);
         }
     }
-    for ((out_row, unary_row), a_row) in out.iter_mut().zip(unary).zip(a_t) {
-        let mut acc = [f32::INFINITY; LOWER_COUNT];
-        for (a, m_row) in a_row.iter().zip(&m) {
-            min_plus_into(&mut acc, m_row, *a);
+    for (u0, out_rows) in out.chunks_exact_mut(ROWS).enumerate() {
+        let mut acc = [[f32::INFINITY; LOWER_COUNT]; ROWS];
+        for (q_rows, right) in q.iter().zip(&travel.right) {
+            for (i, acc_row) in acc.iter_mut().enumerate() {
+                let u = u0 * ROWS + i;
+                min_plus_into(acc_row, &q_rows[upper_key(4, u)], right[upper_key(5, u)]);
+            }
         }
-        for ((o, a), x) in out_row.iter_mut().zip(&acc).zip(unary_row) {
-            *o = a + x;
+        for (i, (out_row, acc_row)) in out_rows.iter_mut().zip(&acc).enumerate() {
+            let unary = unary_row(scores, alpha, u0 * ROWS + i);
+            for ((o, a), x) in out_row.iter_mut().zip(acc_row).zip(&unary) {
+                *o = a + x;
+            }
         }
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn step_avx512(prev: &[Row], a_t: &[[f32; UPPER_COUNT]], b: &[Row], unary: &[Row], out: &mut [Row]) {
-    step_kernel(prev, a_t, b, unary, out)
+unsafe fn step_avx512(prev: &Costs, travel: &Travel, scores: &FrameScores, alpha: f64, out: &mut Costs) {
+    step_kernel(prev, travel, scores, alpha, out)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn step_avx2(prev: &[Row], a_t: &[[f32; UPPER_COUNT]], b: &[Row], unary: &[Row], out: &mut [Row]) {
-    step_kernel(prev, a_t, b, unary, out)
+unsafe fn step_avx2(prev: &Costs, travel: &Travel, scores: &FrameScores, alpha: f64, out: &mut Costs) {
+    step_kernel(prev, travel, scores, alpha, out)
 }
 
 /// The step, compiled for the widest vectors the processor has (same arithmetic, same results:
 /// adds and mins are exact per lane, whatever the width).
-fn step(prev: &[Row], a_t: &[[f32; UPPER_COUNT]], b: &[Row], unary: &[Row], out: &mut [Row]) {
+fn step(prev: &Costs, travel: &Travel, scores: &FrameScores, alpha: f64, out: &mut Costs) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the processor supports AVX-512F, checked just above.
-            return unsafe { step_avx512(prev, a_t, b, unary, out) };
+            return unsafe { step_avx512(prev, travel, scores, alpha, out) };
         }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor supports AVX2, checked just above.
-            return unsafe { step_avx2(prev, a_t, b, unary, out) };
+            return unsafe { step_avx2(prev, travel, scores, alpha, out) };
         }
     }
-    step_kernel(prev, a_t, b, unary, out)
+    step_kernel(prev, travel, scores, alpha, out)
 }
 
 fn check(frames: &[FrameCandidates], scores: &[FrameScores]) {
     assert_eq!(frames.len(), scores.len(), "one score table per frame");
 }
 
-fn argmin(values: impl Iterator<Item = f32>) -> usize {
-    let mut best = (0, f32::INFINITY);
-    for (i, v) in values.enumerate() {
-        if v < best.1 {
-            best = (i, v);
+/// The first index of the smallest value (0 if none is below +∞), as a scalar scan would find
+/// it; written as a vector min, then a search for it.
+fn argmin(values: &[f32]) -> usize {
+    let min = min_value(values);
+    if min < f32::INFINITY {
+        values.iter().position(|&v| v == min).expect("the minimum is one of the values")
+    } else {
+        0
+    }
+}
+
+/// The cost of reaching one configuration from each of the 2048 predecessors, with the step's
+/// arithmetic ((S + B) + L) + R, indexed by [`Config::index`].
+fn predecessor_costs(prev: &Costs, columns: &TravelColumns) -> [f32; CONFIG_COUNT] {
+    let mut out = [0.0; CONFIG_COUNT];
+    for (up, (out_row, prev_row)) in out.chunks_exact_mut(LOWER_COUNT).zip(prev).enumerate() {
+        let (left, right) = (columns.left[up], columns.right[up]);
+        for ((o, s), b) in out_row.iter_mut().zip(prev_row).zip(&columns.lower) {
+            *o = ((s + b) + left) + right;
         }
     }
-    best.0
+    out
 }
 
-/// Frame pairs whose step inputs are prepared together in parallel (about 30 KB each), so that
-/// memory stays bounded on long videos while both cores work.
+
+/// Frame pairs whose travel tables are prepared together in parallel (6 KB each), so that
+/// memory stays bounded on long videos; the next chunk is prepared while the current one steps.
 const CHUNK: usize = 128;
-
-/// What one forward step reads besides the previous costs.
-struct StepInput {
-    a_t: Vec<[f32; UPPER_COUNT]>,
-    b: Vec<Row>,
-    unary: Vec<Row>,
-}
 
 /// The chunks of frame numbers 1..n, in order.
 fn chunks(n: usize) -> impl Iterator<Item = std::ops::Range<usize>> {
     (1..n).step_by(CHUNK).map(move |start| start..(start + CHUNK).min(n))
 }
 
+/// The travel tables into each frame of `range`.
+fn prepare(frames: &[FrameCandidates], range: std::ops::Range<usize>, norm: TravelNorm) -> Vec<Travel> {
+    range.into_par_iter().map(|n| Travel::new(&frames[n - 1], &frames[n], norm)).collect()
+}
+
 /// The minimum-cost configuration path, by the factored step. Empty input gives an empty path.
 pub fn best_path(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64, norm: TravelNorm) -> Vec<Config> {
     check(frames, scores);
     let Some(first) = scores.first() else { return Vec::new() };
-    // S of every frame, contiguous: frame n is rows n * 64 .. (n + 1) * 64.
-    let mut costs: Vec<Row> = vec![[0.0; LOWER_COUNT]; UPPER_COUNT * frames.len()];
-    costs[..UPPER_COUNT].copy_from_slice(&unary(first, alpha));
-    normalise(&mut costs[..UPPER_COUNT]);
-    for chunk in chunks(frames.len()) {
-        let inputs: Vec<StepInput> = chunk
-            .clone()
-            .into_par_iter()
-            .map(|n| {
-                let (a_t, b) = Travel::new(&frames[n - 1], &frames[n], norm).tables();
-                StepInput { a_t, b, unary: unary(&scores[n], alpha) }
-            })
-            .collect();
-        for (n, input) in chunk.zip(inputs) {
-            let (done, rest) = costs.split_at_mut(n * UPPER_COUNT);
-            let out = &mut rest[..UPPER_COUNT];
-            step(&done[(n - 1) * UPPER_COUNT..], &input.a_t, &input.b, &input.unary, out);
-            normalise(out);
-        }
+    // S of every frame; each step writes its frame's costs in place.
+    let mut costs: Vec<Costs> = Vec::with_capacity(frames.len());
+    costs.push(unary(first, alpha));
+    normalise(&mut costs[0]);
+    // The steps are sequential; the tables of the next chunk are prepared meanwhile, by the other
+    // core and by this one once its steps are done.
+    let mut ranges = chunks(frames.len());
+    let mut next = ranges.next().map(|r| (r.clone(), prepare(frames, r, norm)));
+    while let Some((range, tables)) = next.take() {
+        let following = ranges.next();
+        ((), next) = rayon::join(
+            || {
+                for (n, travel) in range.zip(&tables) {
+                    costs.push([[0.0; LOWER_COUNT]; UPPER_COUNT]);
+                    let (done, rest) = costs.split_at_mut(n);
+                    step(&done[n - 1], travel, &scores[n], alpha, &mut rest[0]);
+                    normalise(&mut rest[0]);
+                }
+            },
+            || following.map(|r| (r.clone(), prepare(frames, r, norm))),
+        );
     }
-    let frame_costs = |n: usize| costs[n * UPPER_COUNT..(n + 1) * UPPER_COUNT].as_flattened();
     // Backtrack: recompute each predecessor's argmin with the forward pass's exact arithmetic.
-    let mut state = argmin(frame_costs(frames.len() - 1).iter().copied());
+    let mut state = argmin(costs[frames.len() - 1].as_flattened());
     let mut path = vec![Config::from_index(state); frames.len()];
     for n in (1..frames.len()).rev() {
-        let Config { upper: u, lower: l } = path[n];
-        let (a, b) = travel_columns(&frames[n - 1], &frames[n], u, l, norm);
-        let prev = frame_costs(n - 1);
-        state = argmin((0..CONFIG_COUNT).map(|i| (prev[i] + b[i % LOWER_COUNT]) + a[i / LOWER_COUNT]));
+        let columns = travel_columns(&frames[n - 1], &frames[n], path[n], norm);
+        state = argmin(&predecessor_costs(&costs[n - 1], &columns));
         path[n - 1] = Config::from_index(state);
     }
     path
@@ -297,23 +382,22 @@ pub fn best_path_brute_force(frames: &[FrameCandidates], scores: &[FrameScores],
     normalise(&mut s);
     let mut back: Vec<Vec<u16>> = Vec::with_capacity(frames.len());
     for n in 1..frames.len() {
-        let (a_t, b) = Travel::new(&frames[n - 1], &frames[n], norm).tables();
+        let travel = Travel::new(&frames[n - 1], &frames[n], norm);
         let un = unary(&scores[n], alpha);
-        let mut next = vec![[0.0f32; LOWER_COUNT]; UPPER_COUNT];
+        let mut next = [[0.0f32; LOWER_COUNT]; UPPER_COUNT];
         let mut arg = vec![0u16; CONFIG_COUNT];
-        let flat = s.as_flattened();
         for (c, arg) in arg.iter_mut().enumerate() {
-            let (u, l) = (c / LOWER_COUNT, c % LOWER_COUNT);
-            let p = argmin((0..CONFIG_COUNT).map(|i| (flat[i] + b[i % LOWER_COUNT][l]) + a_t[u][i / LOWER_COUNT]));
-            let (up, lp) = (p / LOWER_COUNT, p % LOWER_COUNT);
-            next[u][l] = ((s[up][lp] + b[lp][l]) + a_t[u][up]) + un[u][l];
+            let to = Config::from_index(c);
+            let costs = predecessor_costs(&s, &travel.columns(to));
+            let p = argmin(&costs);
+            next[to.upper][to.lower] = costs[p] + un[to.upper][to.lower];
             *arg = p as u16;
         }
         normalise(&mut next);
         s = next;
         back.push(arg);
     }
-    let mut state = argmin(s.as_flattened().iter().copied());
+    let mut state = argmin(s.as_flattened());
     let mut path = vec![Config::from_index(state); frames.len()];
     for n in (0..back.len()).rev() {
         state = usize::from(back[n][state]);
@@ -354,9 +438,35 @@ mod tests {
                     if norm == TravelNorm::Distance { d2.sqrt() } else { d2 }
                 }).sum();
                 assert!((travel(&pa, &pb, norm) - direct).abs() < 1e-12 * direct.max(1.0));
-                let grouped = f64::from(t.upper(ca.upper, cb.upper)) + f64::from(t.lower(ca.lower, cb.lower));
+                let terms = [
+                    t.lower[ca.lower][cb.lower],
+                    t.left[upper_key(4, ca.upper)][upper_key(4, cb.upper)],
+                    t.right[upper_key(5, ca.upper)][upper_key(5, cb.upper)],
+                ];
+                let grouped: f64 = terms.iter().map(|&v| f64::from(v)).sum();
                 assert!((direct - grouped).abs() < 1e-5 * direct, "{norm:?}: {direct} vs {grouped}");
             }
+            // Backtracking recomputes the tables' columns from the points: they must agree bit for bit.
+            for to in [0, 31, 777, 1500, 2047].map(Config::from_index) {
+                let (from_tables, from_points) = (t.columns(to), travel_columns(&prev, &cur, to, norm));
+                assert_eq!(from_tables.lower, from_points.lower);
+                assert_eq!(from_tables.left, from_points.left);
+                assert_eq!(from_tables.right, from_points.right);
+            }
         }
+    }
+
+    /// The lane-wise min and argmin against a plain first-strict-minimum scan, ties and +∞
+    /// included, on short inputs and on ones with 16-lane chunks and a remainder.
+    #[test]
+    fn argmin_is_the_first_strict_minimum() {
+        let scan = |v: &[f32]| v.iter().enumerate().fold((0, f32::INFINITY), |b, (i, &x)| if x < b.1 { (i, x) } else { b });
+        let long: Vec<f32> = (0..2048 + 7).map(|i| if i == 1500 || i == 1900 { -5.0 } else { ((i * 7919) % 1013) as f32 }).collect();
+        let cases: [&[f32]; 6] = [&[3.0, 1.0, 2.0, 1.0], &[f32::INFINITY; 5], &[5.0, f32::INFINITY, -2.0, -2.0], &[0.5], &long, &long[..2048]];
+        for v in cases {
+            assert_eq!(argmin(v), scan(v).0, "{v:?}");
+            assert_eq!(min_value(v), scan(v).1);
+        }
+        assert_eq!(argmin(&long), 1500);
     }
 }

@@ -22,7 +22,7 @@ fn problem(seed: u64, frames: usize) -> (Vec<FrameCandidates>, Vec<FrameScores>)
 
 #[test]
 fn factored_dp_gives_the_brute_force_path() {
-    assert_eq!(FACTORED_OPERATIONS_PER_PAIR, 196_608);
+    assert_eq!(FACTORED_OPERATIONS_PER_PAIR, 131_072);
     assert_eq!(BRUTE_FORCE_OPERATIONS_PER_PAIR, 4_194_304);
     let cases = [(1, 0.05, TravelNorm::Distance), (2, 0.5, TravelNorm::Distance), (3, 0.01, TravelNorm::Distance), (4, 0.002, TravelNorm::SquaredDistance)];
     for (seed, alpha, norm) in cases {
