@@ -44,15 +44,14 @@ pub fn smooth_seen(
         let hi = (i + 1..numbers.len()).take_while(|&j| offset(j) <= HALF_WIDTH_SIGMAS).last().unwrap_or(i);
         local_quadratic_weights((lo..=hi).map(offset), &mut full);
         for joint in (0..JOINT_COUNT).filter(|&j| seen[i][j]) {
-            let used: Vec<usize> = (lo..=hi).filter(|&n| seen[n][joint]).collect();
-            let weights = if used.len() == hi - lo + 1 {
+            let weights = if (lo..=hi).all(|n| seen[n][joint]) {
                 &full
             } else {
-                local_quadratic_weights(used.iter().map(|&n| offset(n)), &mut partial);
+                local_quadratic_weights((lo..=hi).filter(|&n| seen[n][joint]).map(offset), &mut partial);
                 &partial
             };
             let mut p = [0.0; 2];
-            for (w, &n) in weights.iter().zip(&used) {
+            for (w, n) in weights.iter().zip((lo..=hi).filter(|&n| seen[n][joint])) {
                 p[0] += w * frames[n][joint][0];
                 p[1] += w * frames[n][joint][1];
             }
