@@ -5,20 +5,19 @@
 //!   its first and after its last sighting when that end gap is at most [`MAX_END_HOLD`] frames
 //!   (a longer one goes to the prior, frame by frame, as below). The bridged point is then lifted
 //!   like any click (its depth sign is left to the prior and the travel cost).
-//! - In one frame (single-frame search, a lone frame, a joint never seen in the sequence or a long
-//!   end gap) the
-//!   missing joint's 2D position comes from the prior ([`infer_missing`]): every position in the
-//!   disk of radius L · s around its parent's point, with both depth signs, is a direction of the
-//!   segment on the sphere, and the search keeps the one whose best configuration has the highest
-//!   factored log-prior (coarse grid, then two finer grids around each of the best few coarse
-//!   points). Several missing
-//!   joints are searched one at a time, parents first, for a few sweeps (coordinate ascent).
+//! - In one frame (single-frame search, a lone frame, a joint never seen in the sequence, or a
+//!   long end gap) the missing joint's 2D position comes from the prior ([`infer_missing`]): every
+//!   position in the disk of radius L · s around its anchor's point, with both depth signs, is a
+//!   direction of the segment on the sphere, and the search keeps the one whose best
+//!   configuration has the highest factored log-prior (a coarse grid, then two finer grids around
+//!   each of the best few coarse points). Several missing joints are searched one at a time,
+//!   parents first, for a few sweeps (coordinate ascent).
 //!
 //! A frame needs [`MIN_KNOWN_JOINTS`] known joints (seen, or bridged in sequence search),
 //! including a shoulder and a hip ([`check_known`]): the searched disks hang off them.
 
 use crate::scale::image_length;
-use crate::{BoneLengths, Camera, ScaleSegments, FactoredPrior, FrameCandidates, FrameScores, LiftError, Points2, Projection};
+use crate::{BoneLengths, Camera, FactoredPrior, FrameCandidates, FrameScores, LiftError, Points2, Projection, ScaleSegments};
 use pointlight_skeleton::{Endpoint, Joint, Segment, JOINT_COUNT};
 
 /// Fewest joints a frame must know before the prior fills in the rest: half the body.
