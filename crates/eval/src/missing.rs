@@ -25,7 +25,7 @@ pub const RATES: [f64; 2] = [0.05, 0.2];
 /// Length of a run of hidden frames in [`Pattern::Runs`].
 pub const RUN_FRAMES: usize = 10;
 /// Lengths of the end gaps of the hold-or-prior comparison, frames.
-pub const END_GAPS: [usize; 5] = [3, 10, 15, 20, 30];
+pub const END_GAPS: [usize; 6] = [3, 10, 20, 25, 30, 45];
 
 /// How points are hidden.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -326,7 +326,7 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
     let _ = writeln!(
         doc,
         "\n## End gaps: hold or prior\n\nSequence search. In each clip one joint (in turn) is hidden for its first and last \
-         `gap` frames: the pipeline either holds its nearest seen position or leaves those frames to the \
+         `gap` frames: the pipeline either holds its nearest seen offset from its anchor or leaves those frames to the \
          single-frame prior search (`reconstruct_with_end_hold`). Errors of the hidden points.\n\n\
          | gap (frames) | hidden points | hold (mm) | prior (mm) | all clicks given (mm) |\n|---:|---:|---:|---:|---:|"
     );
@@ -374,9 +374,10 @@ random, so both searches see the same masks (hence the share hidden below the ta
 - MPJPE hidden joints: root-aligned error of the hidden points only (a hidden hip moves the root \
   too); next to it, the same points' error when every click is given. MPJPE all joints and sign \
   accuracy over every point, as in `docs/eval.md`.\n\
-- Sequence search bridges a joint's gaps linearly in its 2D track and holds it over end gaps of \
-  up to 15 frames (longer ones go to the prior, see the last table); single-frame search places \
-  every hidden joint by the prior's grid search.\n\n";
+- Sequence search bridges a joint's gaps in its 2D track, interpolating its offset from its \
+  anchor (the next joint towards the torso), and holds that offset over end gaps of up to 30 \
+  frames (longer ones go to the prior, see the last table); single-frame search places every \
+  hidden joint by the prior's grid search.\n\n";
 
 #[cfg(test)]
 mod tests {

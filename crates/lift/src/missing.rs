@@ -1,10 +1,12 @@
 //! Joints that were not seen (`null` in the pose2d file).
 //!
-//! - In a sequence, a joint's 2D track is bridged over its gaps ([`bridge_gaps`]): linear in frame
-//!   number between the nearest frames that saw it, and held at the nearest seen position before
-//!   its first and after its last sighting when that end gap is at most [`MAX_END_HOLD`] frames
-//!   (a longer one goes to the prior, frame by frame, as below). The bridged point is then lifted
-//!   like any click (its depth sign is left to the prior and the travel cost).
+//! - In a sequence, a joint's 2D track is bridged over its gaps ([`bridge_gaps`]): its offset
+//!   from its anchor (the next joint towards the torso, or the other joint of its pair) is
+//!   interpolated linearly in frame number between the nearest frames that saw it, so the joint
+//!   follows the body, and held before its first and after its last sighting when that end gap
+//!   is at most [`MAX_END_HOLD`] frames (a longer one goes to the prior, frame by frame, as
+//!   below). The bridged point is then lifted like any click (its depth sign is left to the prior
+//!   and the travel cost).
 //! - In one frame (single-frame search, a lone frame, a joint never seen in the sequence, or a
 //!   long end gap) the missing joint's 2D position comes from the prior ([`infer_missing`]): every
 //!   position in the disk of radius L · s around its anchor's point, with both depth signs, is a
@@ -38,11 +40,11 @@ pub const REFINED_STARTS: usize = 3;
 /// moves nothing).
 pub const MAX_SWEEPS: usize = 3;
 
-/// End gaps of at most this many frames (half a second at 30 fps) are held at the nearest seen
-/// position; longer ones are left to the prior in each frame. On the test subject, holding beats
-/// the prior up to 15 frames (104.5 against 109.5 mm) and loses from 20 on (149.6 against 104.3 mm;
-/// `docs/eval-missing.md`): a held joint drifts from the moving body.
-pub const MAX_END_HOLD: u64 = 15;
+/// End gaps of at most this many frames (a second at 30 fps) hold the joint's nearest seen offset
+/// from its anchor; longer ones are left to the prior in each frame. On the test subject, holding
+/// beats the prior up to 30 frames (102 against 112 mm) and loses at 45 (119 against 110 mm;
+/// `docs/eval-missing.md`): a held limb drifts from the moving body.
+pub const MAX_END_HOLD: u64 = 30;
 
 /// The joint a missing joint's disk hangs off, and the segment between them: the other joint of
 /// a shoulder or hip pair, else the next joint towards the torso.
@@ -88,40 +90,56 @@ pub fn check_known(known: &[bool; JOINT_COUNT]) -> Result<(), String> {
     Ok(())
 }
 
-/// Fills each joint's gaps in place and returns which points are now known (seen or bridged):
-/// linear in frame number between the nearest frames where it was `seen`; end gaps of at most
-/// `max_end_hold` frames hold the nearest seen position, longer ones (and joints never seen) stay
-/// unknown.
+/// Fills each joint's gaps in place and returns which points are now known (seen or bridged).
+/// Over a gap between two frames where it was `seen`, the joint's offset from its [`anchor`] is
+/// interpolated linearly in frame number and added to the anchor's point, so that the joint
+/// follows the body (the anchor is bridged first); where the anchor is not known throughout, the
+/// joint's own position is interpolated. End gaps of at most `max_end_hold` frames hold the
+/// nearest seen offset (or position) likewise; longer ones, and joints never seen, stay unknown.
 pub fn bridge_gaps(points: &mut [Points2], seen: &[[bool; JOINT_COUNT]], numbers: &[u64], max_end_hold: u64) -> Vec<[bool; JOINT_COUNT]> {
     let mut known = seen.to_vec();
     let n = points.len();
-    for j in 0..JOINT_COUNT {
+    let mut order = Joint::ALL;
+    order.sort_by_key(|j| depth(*j));
+    for joint in order {
+        let (j, r) = (joint.index(), anchor(joint).0.index());
         let at: Vec<usize> = (0..n).filter(|&i| seen[i][j]).collect();
         let (Some(&first), Some(&last)) = (at.first(), at.last()) else { continue };
         for pair in at.windows(2) {
             let (a, b) = (pair[0], pair[1]);
             let span = (numbers[b] - numbers[a]) as f64;
-            for i in a + 1..b {
-                let t = (numbers[i] - numbers[a]) as f64 / span;
-                let (p, q) = (points[a][j], points[b][j]);
-                points[i][j] = [p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])];
-                known[i][j] = true;
-            }
+            fill(points, &mut known, (j, r), a + 1..b, (a, b), |i| (numbers[i] - numbers[a]) as f64 / span);
         }
-        let mut hold = |range: std::ops::Range<usize>, from: usize| {
-            for i in range {
-                points[i][j] = points[from][j];
-                known[i][j] = true;
-            }
-        };
         if numbers[first] - numbers[0] <= max_end_hold {
-            hold(0..first, first);
+            fill(points, &mut known, (j, r), 0..first, (first, first), |_| 0.0);
         }
         if numbers[n - 1] - numbers[last] <= max_end_hold {
-            hold(last + 1..n, last);
+            fill(points, &mut known, (j, r), last + 1..n, (last, last), |_| 0.0);
         }
     }
     known
+}
+
+/// Fills joint `j` over frames `range` from its seen frames `a` and `b` (the same frame for a
+/// hold), `t(i)` being the weight of `b`: its offset from joint `r` (its anchor) when that is known
+/// throughout, else its position.
+fn fill(
+    points: &mut [Points2],
+    known: &mut [[bool; JOINT_COUNT]],
+    (j, r): (usize, usize),
+    range: std::ops::Range<usize>,
+    (a, b): (usize, usize),
+    t: impl Fn(usize) -> f64,
+) {
+    let relative = range.clone().chain([a, b]).all(|i| known[i][r]);
+    let base = |points: &[Points2], i: usize| if relative { points[i][r] } else { [0.0; 2] };
+    let offset = |points: &[Points2], i: usize| [0, 1].map(|k| points[i][j][k] - base(points, i)[k]);
+    let (p, q) = (offset(points, a), offset(points, b));
+    for i in range {
+        let (t, base) = (t(i), base(points, i));
+        points[i][j] = [0, 1].map(|k| base[k] + p[k] + t * (q[k] - p[k]));
+        known[i][j] = true;
+    }
 }
 
 /// The camera with its principal point: the image centre when the size is known, else the
@@ -296,7 +314,7 @@ mod tests {
     }
 
     #[test]
-    fn gaps_are_linear_in_frame_number_and_ends_are_held() {
+    fn gaps_interpolate_the_offset_from_the_anchor_and_ends_hold_it() {
         // One joint (left wrist) seen at frames 2, 4 and 10 (numbers with a gap), hand values.
         let numbers = [0, 1, 2, 3, 4, 6, 8, 10, 11];
         let mut points = vec![[[f64::NAN; 2]; JOINT_COUNT]; numbers.len()];
@@ -311,13 +329,27 @@ mod tests {
         points[2][w] = [10.0, 20.0];
         points[4][w] = [30.0, 0.0];
         points[7][w] = [0.0, 60.0];
+        let raw = points.clone();
         let known = bridge_gaps(&mut points, &seen, &numbers, u64::MAX);
         assert!(known.iter().all(|k| k.iter().all(|k| *k)));
-        let expected = [[10.0, 20.0], [10.0, 20.0], [10.0, 20.0], [20.0, 10.0], [30.0, 0.0], [20.0, 20.0], [10.0, 40.0], [0.0, 60.0], [0.0, 60.0]];
+        // The wrist's offsets from its elbow (at [2, i]) at the seen frames are [8, 18], [28, -4] and
+        // [-2, 53]: interpolated by frame number (frame 6 is a third of the way from 4 to 10) and
+        // held at the ends, then put back on the elbow.
+        let expected = [[10.0, 18.0], [10.0, 19.0], [10.0, 20.0], [20.0, 10.0], [30.0, 0.0], [20.0, 20.0], [10.0, 40.0], [0.0, 60.0], [0.0, 61.0]];
         for (i, e) in expected.iter().enumerate() {
             assert!((points[i][w][0] - e[0]).abs() < 1e-12 && (points[i][w][1] - e[1]).abs() < 1e-12, "frame {i}: {:?}", points[i][w]);
         }
         assert_eq!(points[3][0], [0.0, 3.0], "seen joints are untouched");
+        // With its elbow never seen the wrist's own position is interpolated and held.
+        let mut no_elbow = raw.clone();
+        let mut seen_no_elbow = seen.clone();
+        seen_no_elbow.iter_mut().for_each(|s| s[Joint::LeftElbow.index()] = false);
+        let known = bridge_gaps(&mut no_elbow, &seen_no_elbow, &numbers, u64::MAX);
+        assert!(known.iter().all(|k| k[w] && !k[Joint::LeftElbow.index()]));
+        let absolute = [[10.0, 20.0], [10.0, 20.0], [10.0, 20.0], [20.0, 10.0], [30.0, 0.0], [20.0, 20.0], [10.0, 40.0], [0.0, 60.0], [0.0, 60.0]];
+        for (i, e) in absolute.iter().enumerate() {
+            assert!((no_elbow[i][w][0] - e[0]).abs() < 1e-12 && (no_elbow[i][w][1] - e[1]).abs() < 1e-12, "frame {i}: {:?}", no_elbow[i][w]);
+        }
         // With a hold of one frame the two-frame start gap is left unknown, the one-frame end gap held.
         let mut again = points.clone();
         let known = bridge_gaps(&mut again, &seen, &numbers, 1);

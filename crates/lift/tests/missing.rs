@@ -223,7 +223,7 @@ fn null_joints_reconstruct_and_are_flagged_in_both_searches() {
 }
 
 #[test]
-fn sequence_gaps_are_bridged_linearly_and_never_seen_joints_come_from_the_prior() {
+fn sequence_gaps_are_bridged_along_the_anchor_and_never_seen_joints_come_from_the_prior() {
     let prior = trained_prior(4);
     let lengths = lengths();
     // The left wrist is hidden in frames 5..9; the right ankle in every frame.
@@ -234,10 +234,13 @@ fn sequence_gaps_are_bridged_linearly_and_never_seen_joints_come_from_the_prior(
     let s = result.frames[0].scale;
     // Orthographic output x, y are the clicks' offsets from the image centre over the scale.
     let image = |p: Point3| [CENTRE[0] + p[0] * s, CENTRE[1] - p[1] * s];
-    let w = Joint::LeftWrist.index();
+    let (w, e) = (Joint::LeftWrist.index(), Joint::LeftElbow.index());
     for n in 5..9 {
+        // The wrist's offset from its elbow, interpolated, on the elbow's click.
         let t = (n - 4) as f64 / 5.0;
-        let expected = [0, 1].map(|k| clicks[4][w][k] + t * (clicks[9][w][k] - clicks[4][w][k]));
+        let offset = |m: usize| [0, 1].map(|k| clicks[m][w][k] - clicks[m][e][k]);
+        let (a, b) = (offset(4), offset(9));
+        let expected = [0, 1].map(|k| clicks[n][e][k] + a[k] + t * (b[k] - a[k]));
         let got = image(result.frames[n].chosen.pose.points[w]);
         assert!((got[0] - expected[0]).abs() < 1e-9 && (got[1] - expected[1]).abs() < 1e-9, "frame {n}: {got:?} vs {expected:?}");
     }
