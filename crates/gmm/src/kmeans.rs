@@ -5,13 +5,14 @@
 //! deterministic as EM. Distances to all centres of a chunk are one faer matmul (x·cᵀ) on data
 //! centred on the global mean (the ‖x‖² − 2x·c + ‖c‖² expansion then has no large cancellation).
 
-use crate::kernel::{block_count, block_rows, for_each_block, per_thread, sum8, CHUNK};
+use crate::kernel::{block_count, block_rows, for_each_block, per_thread, CHUNK};
 use crate::simd::multiversion;
 use crate::{em::regularised_mixture, GaussianMixture, Init};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
-use rand::Rng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 
 /// Greedy k-means++ seedings per initialisation, the one with the lowest potential kept.
 const SEEDINGS: usize = 3;
@@ -24,6 +25,9 @@ struct Workspace {
     xt: Vec<f64>,
     /// C × K, column-major, x·cᵀ.
     g: Vec<f64>,
+    /// Per row of the chunk: ‖c‖² − 2x·c of the nearest centre, and its index.
+    best: Vec<f64>,
+    arg: Vec<u32>,
 }
 
 #[derive(Clone)]
@@ -58,18 +62,21 @@ pub(crate) fn initial_mixture(
     } else {
         data
     };
-    let workspaces = per_thread(|| Workspace { xt: vec![0.0; CHUNK * dim], g: vec![0.0; CHUNK * k] });
+    let workspaces = per_thread(|| Workspace { xt: vec![0.0; CHUNK * dim], g: vec![0.0; CHUNK * k], best: vec![0.0; CHUNK], arg: vec![0; CHUNK] });
     let mut slots = vec![
         Slot { counts: vec![0.0; k], sums: vec![0.0; k * dim], second: Vec::new(), inertia: 0.0 };
         block_count(n)
     ];
+    let tiles = SeedTiles::new(seed_data, dim, centre);
+    let seed_rows = |seeds: &[usize]| -> Vec<f64> { seeds.iter().flat_map(|&i| seed_data[i * dim..][..dim].iter().copied()).collect() };
     // The best of a few seedings by inertia on all rows: one greedy seeding still lands two
     // seeds in one cluster now and then, which Lloyd and EM then keep; the seedings are cheap
     // next to a restart of the whole fit.
+    let streams = (0..SEEDINGS).map(|_| ChaCha8Rng::seed_from_u64(rng.gen())).collect();
     let mut centres = Vec::new();
     let mut best = f64::INFINITY;
-    for _ in 0..SEEDINGS {
-        let (seeds, potential) = plus_plus(seed_data, dim, k, rng);
+    for (seeds, potential) in plus_plus(&tiles, k, streams) {
+        let seeds = seed_rows(&seeds);
         let inertia = if seed_data.len() == data.len() {
             potential
         } else {
@@ -114,185 +121,238 @@ pub(crate) fn initial_mixture(
     regularised_mixture(dim, &total.counts, means, covariances, reg_covar)
 }
 
-/// Greedy k-means++ seeding (as scikit-learn): for each new centre, 2 + ⌊ln K⌋ candidates are
-/// drawn with probability ∝ squared distance to the nearest centre so far, and the one that
-/// lowers the total squared distance most is kept; plain k-means++ often seeds two centres in one
-/// cluster and none in another, a local optimum EM does not leave. Distances, per-block sums and
-/// candidate potentials are computed in parallel blocks and reduced in block order.
-fn plus_plus(data: &[f64], dim: usize, k: usize, rng: &mut ChaCha8Rng) -> (Vec<f64>, f64) {
-    let n = data.len() / dim;
-    let rows = block_rows(n);
-    let blocks = block_count(n);
-    let trials = 2 + (k as f64).ln() as usize;
-    let mut centres = Vec::with_capacity(k * dim);
-    let first = rng.gen_range(0..n);
-    centres.extend_from_slice(&data[first * dim..(first + 1) * dim]);
-    let mut dist2 = vec![f64::INFINITY; n];
-    let mut block_sums = vec![0.0; blocks];
-    let mut potentials = vec![vec![0.0; trials]; blocks];
-    let workspaces = per_thread(|| SeedWorkspace { tile: vec![0.0; SEED_LANES * dim], lanes: vec![0.0; SEED_LANES * trials] });
-    let mut candidate_rows = vec![0.0; trials * dim];
-    let mut newest = first;
-    // Of the seeds chosen so far, once the last one is in.
-    let mut potential = f64::INFINITY;
-    for _ in 1..k {
-        // Fold the newest centre into the distances.
-        let centre = &data[newest * dim..(newest + 1) * dim];
-        {
-            let mut pairs: Vec<(&mut [f64], &mut f64)> = dist2.chunks_mut(rows).zip(block_sums.iter_mut()).collect();
-            for_each_block(data, dim, &mut pairs, &workspaces, |block, ws, (dist, sum)| {
-                **sum = fold_nearest(block, centre, dist, ws);
-            });
-        }
-        let total: f64 = block_sums.iter().sum();
-        if !(total > 0.0) {
-            // Every row coincides with a centre already: any row will do.
-            newest = rng.gen_range(0..n);
-            centres.extend_from_slice(&data[newest * dim..(newest + 1) * dim]);
-            potential = 0.0;
-            continue;
-        }
-        let candidates: Vec<usize> = (0..trials).map(|_| draw(&dist2, &block_sums, rows, rng.gen::<f64>() * total)).collect();
-        for (row, &cand) in candidate_rows.chunks_exact_mut(dim).zip(&candidates) {
-            row.copy_from_slice(&data[cand * dim..(cand + 1) * dim]);
-        }
-        {
-            let mut pairs: Vec<(&[f64], &mut Vec<f64>)> = dist2.chunks(rows).zip(potentials.iter_mut()).collect();
-            for_each_block(data, dim, &mut pairs, &workspaces, |block, ws, (dist, pot)| {
-                candidate_potentials(block, &candidate_rows, dist, pot, ws);
-            });
-        }
-        let best;
-        (potential, best) = (0..trials)
-            .map(|t| (potentials.iter().map(|p| p[t]).sum::<f64>(), t))
-            .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a });
-        newest = candidates[best];
-        centres.extend_from_slice(&data[newest * dim..(newest + 1) * dim]);
-    }
-    (centres, potential)
+/// The rows the seeding reads, centred on the data's mean and rounded to f32, transposed in
+/// tiles of `SEED_LANES` rows, with each row's squared norm as an extra coordinate ((D + 1) ×
+/// `SEED_LANES` per tile; lanes past the last row repeat it). Built once per initialisation and
+/// shared by its seedings: the sweeps read half the bytes of the f64 rows, need no transposing on
+/// the fly, and get a squared distance from one FMA per coordinate (see [`query`]). f32 is plenty
+/// to draw seeds by squared distance.
+struct SeedTiles {
+    dim: usize,
+    rows: usize,
+    values: Vec<f32>,
 }
 
-/// Rows per tile of the seeding sweeps: one AVX-512 register of f64, a row per lane.
-const SEED_LANES: usize = 8;
+/// ‖v‖² of f32 coordinates, summed in f64 and rounded once (the same for a row and its query).
+fn squared_norm(v: &[f32]) -> f32 {
+    v.iter().map(|&x| f64::from(x) * f64::from(x)).sum::<f64>() as f32
+}
 
-/// Per-thread buffers of the seeding sweeps: one tile transposed (D × `SEED_LANES`) and the
-/// per-lane potential sums of every candidate.
-struct SeedWorkspace {
-    tile: Vec<f64>,
+/// The query vector of a centre c (D coordinates): (−2c, 1, ‖c‖²), so that a tile column's
+/// (x, ‖x‖²) dotted with its first D + 1 entries, plus the last, is ‖x‖² − 2x·c + ‖c‖² = |x − c|².
+/// On centred data the expansion loses little (distances that matter are not tiny next to ‖x‖²).
+fn query(c: &[f32]) -> Vec<f32> {
+    c.iter().map(|&v| -2.0 * v).chain([1.0, squared_norm(c)]).collect()
+}
+
+impl SeedTiles {
+    fn new(data: &[f64], dim: usize, centre: &[f64]) -> SeedTiles {
+        let rows = data.len() / dim;
+        let stride = (dim + 1) * SEED_LANES;
+        let mut values = vec![0.0; rows.div_ceil(SEED_LANES) * stride];
+        let mut row32 = vec![0.0f32; dim];
+        for (t, tile) in values.chunks_exact_mut(stride).enumerate() {
+            for l in 0..SEED_LANES {
+                let row = &data[(t * SEED_LANES + l).min(rows - 1) * dim..][..dim];
+                for p in 0..dim {
+                    row32[p] = (row[p] - centre[p]) as f32;
+                    tile[p * SEED_LANES + l] = row32[p];
+                }
+                tile[dim * SEED_LANES + l] = squared_norm(&row32);
+            }
+        }
+        SeedTiles { dim, rows, values }
+    }
+
+    /// f32 values per row: D coordinates and the squared norm.
+    fn width(&self) -> usize {
+        self.dim + 1
+    }
+
+    /// Row `i` as stored (centred, f32, without its norm).
+    fn row(&self, i: usize) -> Vec<f32> {
+        let tile = &self.values[i / SEED_LANES * SEED_LANES * self.width()..][..SEED_LANES * self.dim];
+        tile.iter().skip(i % SEED_LANES).step_by(SEED_LANES).copied().collect()
+    }
+}
+
+/// Per-block state of the seeding sweeps, per seeding: Σ dist, each candidate's potential, and
+/// per-lane partial sums (candidates × `SEED_LANES`, f64).
+struct SeedSlot {
+    sums: Vec<f64>,
+    potentials: Vec<Vec<f64>>,
     lanes: Vec<f64>,
 }
 
-/// |x − c|² with four partial sums over the coordinates (independent add chains), in the same
-/// order as `tile_distances` per lane: a row's distance does not depend on where it sits.
-#[inline(always)]
-fn squared_distance(x: &[f64], c: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let mut xs = x.chunks_exact(4);
-    let mut cs = c.chunks_exact(4);
-    for (xv, cv) in (&mut xs).zip(&mut cs) {
-        for q in 0..4 {
-            let d = xv[q] - cv[q];
-            acc[q] += d * d;
-        }
-    }
-    let mut tail = 0.0;
-    for (a, b) in xs.remainder().iter().zip(cs.remainder()) {
-        let d = a - b;
-        tail += d * d;
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+/// One greedy seeding in progress: its random stream, seeds so far (row indices), this step's
+/// candidates, and the potential of its seeds once the last one is in.
+struct Seeding {
+    rng: ChaCha8Rng,
+    seeds: Vec<usize>,
+    candidates: Vec<usize>,
+    potential: f64,
 }
 
-/// Transposes `SEED_LANES` rows (row-major, D each) into `tile` (D × `SEED_LANES`).
-#[inline(always)]
-fn transpose_tile(rows: &[f64], dim: usize, tile: &mut [f64]) {
-    for p in 0..dim {
-        for l in 0..SEED_LANES {
-            tile[p * SEED_LANES + l] = rows[l * dim + p];
+/// Greedy k-means++ seeding (as scikit-learn): for each new centre, 2 + ⌊ln K⌋ candidates are
+/// drawn with probability ∝ squared distance to the nearest centre so far, and the one that
+/// lowers the total squared distance most is kept; plain k-means++ often seeds two centres in one
+/// cluster and none in another, a local optimum EM does not leave.
+///
+/// `streams.len()` independent seedings run in lockstep, each on its own random stream, so that
+/// every sweep reads the data once for all of them (a block of tiles, 8,192 rows = 416 KB at
+/// D = 12, stays in L2 between seedings). Distances, per-block sums
+/// and candidate potentials are computed in parallel blocks and reduced in block order. Returns
+/// each seeding's seed rows (indices into the tiled rows) and final potential.
+fn plus_plus(tiles: &SeedTiles, k: usize, streams: Vec<ChaCha8Rng>) -> Vec<(Vec<usize>, f64)> {
+    let (n, dim, count) = (tiles.rows, tiles.dim, streams.len());
+    let rows = block_rows(n);
+    let trials = 2 + (k as f64).ln() as usize;
+    let mut seedings: Vec<Seeding> = streams
+        .into_iter()
+        .map(|mut rng| {
+            let first = rng.gen_range(0..n);
+            Seeding { rng, seeds: vec![first], candidates: Vec::with_capacity(trials), potential: f64::INFINITY }
+        })
+        .collect();
+    // Per block, each seeding's distances in turn. Padding lanes start (and stay) at distance 0,
+    // so they add nothing and are never drawn.
+    let padded = tiles.values.len() / tiles.width();
+    let mut dist2 = vec![0.0f32; count * padded];
+    let block_len = |b: usize| rows.min(padded - b * rows);
+    for (b, block) in dist2.chunks_mut(count * rows).enumerate() {
+        for seeding_dist in block.chunks_mut(block_len(b)) {
+            let real = n.saturating_sub(b * rows).min(block_len(b));
+            seeding_dist[..real].fill(f32::INFINITY);
         }
     }
-}
-
-/// |x_l − c|² for the `SEED_LANES` rows of a transposed tile, one row per lane.
-#[inline(always)]
-fn tile_distances(tile: &[f64], c: &[f64]) -> [f64; SEED_LANES] {
-    let mut acc = [[0.0; SEED_LANES]; 4];
-    let mut cols = tile.chunks_exact(4 * SEED_LANES);
-    let mut cs = c.chunks_exact(4);
-    for (block, cv) in (&mut cols).zip(&mut cs) {
-        for q in 0..4 {
-            for l in 0..SEED_LANES {
-                let d = block[q * SEED_LANES + l] - cv[q];
-                acc[q][l] += d * d;
+    let mut slots: Vec<SeedSlot> = (0..block_count(n))
+        .map(|_| SeedSlot { sums: vec![0.0; count], potentials: vec![vec![0.0; trials]; count], lanes: vec![0.0; trials * SEED_LANES] })
+        .collect();
+    let mut candidate_queries = vec![Vec::with_capacity(trials * (dim + 2)); count];
+    for _ in 1..k {
+        // Fold each seeding's newest centre into its distances.
+        let centres: Vec<Vec<f32>> = seedings.iter().map(|s| query(&tiles.row(*s.seeds.last().expect("one seed")))).collect();
+        sweep(tiles, rows, count, &mut dist2, &mut slots, |block, dist, slot| {
+            for ((sum, centre), dist) in slot.sums.iter_mut().zip(&centres).zip(dist.chunks_mut(dist.len() / count)) {
+                *sum = fold_nearest(block, centre, dist);
+            }
+        });
+        for (i, seeding) in seedings.iter_mut().enumerate() {
+            let block_sums: Vec<f64> = slots.iter().map(|s| s.sums[i]).collect();
+            let total: f64 = block_sums.iter().sum();
+            seeding.candidates.clear();
+            if !(total > 0.0) {
+                // Every row coincides with a centre already: any row will do.
+                let any = seeding.rng.gen_range(0..n);
+                seeding.seeds.push(any);
+                seeding.potential = 0.0;
+                continue;
+            }
+            let distances = |b: usize| &dist2[b * count * rows + i * block_len(b)..][..block_len(b)];
+            for _ in 0..trials {
+                let u = seeding.rng.gen::<f64>() * total;
+                seeding.candidates.push(draw(&distances, n, &block_sums, rows, u));
+            }
+            candidate_queries[i].clear();
+            for &cand in &seeding.candidates {
+                candidate_queries[i].extend(query(&tiles.row(cand)));
             }
         }
-    }
-    let mut tail = [0.0; SEED_LANES];
-    for (col, &cp) in cols.remainder().chunks_exact(SEED_LANES).zip(cs.remainder()) {
-        for l in 0..SEED_LANES {
-            let d = col[l] - cp;
-            tail[l] += d * d;
+        sweep(tiles, rows, count, &mut dist2, &mut slots, |block, dist, slot| {
+            let per_seeding = dist.len() / count;
+            for ((i, dist), potentials) in dist.chunks(per_seeding).enumerate().zip(&mut slot.potentials) {
+                if !seedings[i].candidates.is_empty() {
+                    candidate_potentials(block, &candidate_queries[i], dist, potentials, &mut slot.lanes);
+                }
+            }
+        });
+        for (i, seeding) in seedings.iter_mut().enumerate() {
+            if seeding.candidates.is_empty() {
+                continue;
+            }
+            let best;
+            (seeding.potential, best) = (0..trials)
+                .map(|t| (slots.iter().map(|s| s.potentials[i][t]).sum::<f64>(), t))
+                .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a });
+            seeding.seeds.push(seeding.candidates[best]);
         }
     }
-    std::array::from_fn(|l| (acc[0][l] + acc[1][l]) + (acc[2][l] + acc[3][l]) + tail[l])
+    seedings.into_iter().map(|s| (s.seeds, s.potential)).collect()
+}
+
+/// Runs `f(tiles, distances of every seeding, slot)` over the fixed blocks of `rows` rows in
+/// parallel.
+fn sweep(
+    tiles: &SeedTiles,
+    rows: usize,
+    seedings: usize,
+    dist2: &mut [f32],
+    slots: &mut [SeedSlot],
+    f: impl Fn(&[f32], &mut [f32], &mut SeedSlot) + Sync,
+) {
+    let blocks = tiles.values.par_chunks(rows * tiles.width()).zip(dist2.par_chunks_mut(seedings * rows));
+    blocks.zip(slots.par_iter_mut()).for_each(|((block, dist), slot)| f(block, dist, slot));
+}
+
+/// Rows per tile of the seeding sweeps: one AVX-512 register of f32, a row per lane.
+const SEED_LANES: usize = 16;
+
+/// |x_l − c|² for the `SEED_LANES` rows of a tile, one row per lane, from the centre's
+/// [`query`]: one FMA chain over the D + 1 tile rows (one register; tiles and candidates are
+/// independent, so chains overlap), clamped at 0 (the expansion can round below). `mul_add` is
+/// correctly rounded everywhere, so every instruction set gives these bits.
+#[inline(always)]
+fn tile_distances(tile: &[f32], query: &[f32]) -> [f32; SEED_LANES] {
+    let (q, norm) = query.split_at(query.len() - 1);
+    let mut acc = [norm[0]; SEED_LANES];
+    for (col, &qp) in tile.chunks_exact(SEED_LANES).zip(q) {
+        for l in 0..SEED_LANES {
+            acc[l] = col[l].mul_add(qp, acc[l]);
+        }
+    }
+    acc.map(|d| if d > 0.0 { d } else { 0.0 })
 }
 
 multiversion! {
-    /// dist_i = min(dist_i, |x_i − c|²) over a block's rows; returns Σ dist.
-    fn fold_nearest(block: &[f64], c: &[f64], dist: &mut [f64], ws: &mut SeedWorkspace) -> f64 {
-        let dim = c.len();
-        let tiles = block.chunks_exact(SEED_LANES * dim);
-        let tail = tiles.remainder();
-        let (dist_tiles, dist_tail) = dist.split_at_mut(dist.len() - tail.len() / dim);
-        for (rows, dv) in tiles.zip(dist_tiles.chunks_exact_mut(SEED_LANES)) {
-            transpose_tile(rows, dim, &mut ws.tile);
-            let d = tile_distances(&ws.tile, c);
+    /// dist_i = min(dist_i, |x_i − c|²) over a block's tiles, c given by its [`query`]; returns
+    /// Σ dist (per-lane f64 sums, reduced in lane order).
+    fn fold_nearest(tiles: &[f32], query: &[f32], dist: &mut [f32]) -> f64 {
+        let mut sums = [0.0f64; SEED_LANES];
+        for (tile, dv) in tiles.chunks_exact(SEED_LANES * (query.len() - 1)).zip(dist.chunks_exact_mut(SEED_LANES)) {
+            let d = tile_distances(tile, query);
             for l in 0..SEED_LANES {
                 dv[l] = if d[l] < dv[l] { d[l] } else { dv[l] };
+                sums[l] += f64::from(dv[l]);
             }
         }
-        for (x, dv) in tail.chunks_exact(dim).zip(dist_tail.iter_mut()) {
-            let d = squared_distance(x, c);
-            *dv = if d < *dv { d } else { *dv };
-        }
-        sum8(dist)
+        sums.iter().sum()
     }
 }
 
 multiversion! {
-    /// pot_t = Σ_i min(dist_i, |x_i − c_t|²) for each candidate row c_t of `candidates`: all
-    /// candidates in one sweep over the block, rows in lanes, per-lane sums reduced in order.
-    fn candidate_potentials(block: &[f64], candidates: &[f64], dist: &[f64], pot: &mut [f64], ws: &mut SeedWorkspace) -> () {
-        let trials = pot.len();
-        let dim = candidates.len() / trials;
-        let lanes = &mut ws.lanes[..trials * SEED_LANES];
+    /// pot_t = Σ_i min(dist_i, |x_i − c_t|²) for each candidate's [`query`] in `queries` (one
+    /// after another): all candidates in one sweep over the block (each tile read once),
+    /// per-lane f64 sums in `lanes`.
+    fn candidate_potentials(tiles: &[f32], queries: &[f32], dist: &[f32], pot: &mut [f64], lanes: &mut [f64]) -> () {
+        let width = queries.len() / pot.len();
         lanes.fill(0.0);
-        let tiles = block.chunks_exact(SEED_LANES * dim);
-        let tail = tiles.remainder();
-        for (rows, dv) in tiles.zip(dist.chunks_exact(SEED_LANES)) {
-            transpose_tile(rows, dim, &mut ws.tile);
-            for (lane_sums, c) in lanes.chunks_exact_mut(SEED_LANES).zip(candidates.chunks_exact(dim)) {
-                let d = tile_distances(&ws.tile, c);
+        for (tile, dv) in tiles.chunks_exact(SEED_LANES * (width - 1)).zip(dist.chunks_exact(SEED_LANES)) {
+            for (lane_sums, query) in lanes.chunks_exact_mut(SEED_LANES).zip(queries.chunks_exact(width)) {
+                let d = tile_distances(tile, query);
                 for l in 0..SEED_LANES {
-                    lane_sums[l] += if d[l] < dv[l] { d[l] } else { dv[l] };
+                    lane_sums[l] += f64::from(if d[l] < dv[l] { d[l] } else { dv[l] });
                 }
             }
         }
         for (p, lane_sums) in pot.iter_mut().zip(lanes.chunks_exact(SEED_LANES)) {
             *p = lane_sums.iter().sum();
         }
-        let dist_tail = &dist[dist.len() - tail.len() / dim..];
-        for (x, &dv) in tail.chunks_exact(dim).zip(dist_tail) {
-            for (p, c) in pot.iter_mut().zip(candidates.chunks_exact(dim)) {
-                let d = squared_distance(x, c);
-                *p += if d < dv { d } else { dv };
-            }
-        }
     }
 }
 
-/// The row whose cumulative squared distance first exceeds `u` (blocks first, then rows).
-fn draw(dist2: &[f64], block_sums: &[f64], rows: usize, mut u: f64) -> usize {
+/// The row whose cumulative squared distance first exceeds `u` (blocks first, then rows);
+/// `distances(b)` is block b's slice, `n` the number of real rows.
+fn draw<'a>(distances: &impl Fn(usize) -> &'a [f32], n: usize, block_sums: &[f64], rows: usize, mut u: f64) -> usize {
     let mut block = block_sums.len() - 1;
     for (b, &s) in block_sums.iter().enumerate() {
         if u < s {
@@ -302,14 +362,34 @@ fn draw(dist2: &[f64], block_sums: &[f64], rows: usize, mut u: f64) -> usize {
         u -= s;
     }
     let start = block * rows;
-    let slice = &dist2[start..(start + rows).min(dist2.len())];
+    let slice = &distances(block)[..(n - start).min(rows)];
     for (i, &dv) in slice.iter().enumerate() {
+        let dv = f64::from(dv);
         if u < dv {
             return start + i;
         }
         u -= dv;
     }
     start + slice.len() - 1
+}
+
+multiversion! {
+    /// For each row of a chunk, the nearest centre (ties: the lowest index) by ‖c‖² − 2x·c, from
+    /// g = x·cᵀ (C × K, column-major) and the centres' squared norms; rows in lanes, so that the
+    /// scan over centres vectorises (the per-row scan was a chain of compare-and-branch).
+    fn nearest(g: &[f64], norms: &[f64], best: &mut [f64], arg: &mut [u32]) -> () {
+        let c = best.len();
+        best.fill(f64::INFINITY);
+        arg.fill(0);
+        for (j, (col, &norm)) in g.chunks_exact(c).zip(norms).enumerate() {
+            for ((b, a), &x) in best.iter_mut().zip(arg.iter_mut()).zip(col) {
+                let d = norm - 2.0 * x;
+                let closer = d < *b;
+                *b = if closer { d } else { *b };
+                *a = if closer { j as u32 } else { *a };
+            }
+        }
+    }
 }
 
 /// Assigns each row to its nearest centre and accumulates per-cluster statistics (second moments
@@ -347,17 +427,11 @@ fn assign(
                 1.0,
                 Par::Seq,
             );
+            nearest(&ws.g[..c * k], &norms, &mut ws.best[..c], &mut ws.arg[..c]);
             for (i, x) in rows.chunks_exact(dim).enumerate() {
-                let mut best = (f64::INFINITY, 0);
-                for j in 0..k {
-                    let d = norms[j] - 2.0 * ws.g[j * c + i];
-                    if d < best.0 {
-                        best = (d, j);
-                    }
-                }
-                let j = best.1;
+                let j = ws.arg[i] as usize;
                 let xn: f64 = (0..dim).map(|p| ws.xt[p * c + i] * ws.xt[p * c + i]).sum();
-                slot.inertia += (xn + best.0).max(0.0);
+                slot.inertia += (xn + ws.best[i]).max(0.0);
                 slot.counts[j] += 1.0;
                 let cj = &centres[j * dim..(j + 1) * dim];
                 for p in 0..dim {
@@ -385,7 +459,6 @@ fn assign(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::SeedableRng;
 
     /// Above `SEED_SAMPLE` rows the seeds come from a strided sample: three separated clusters
     /// (rows interleaved, so every stride sees all three) are still found, with their shares.
@@ -409,31 +482,61 @@ mod tests {
         }
     }
 
-    /// The tiled seeding sweeps against plain loops: 29 rows (three tiles and a tail), 7
-    /// coordinates (one group of four and a remainder), three candidates.
+    /// The tiled f32 seeding sweeps (expanded distances) against plain f64 loops: 29 rows (a
+    /// whole tile and a padded one), 7 coordinates (pairs and a remainder), three candidates,
+    /// data off-centre. The expansion's rounding is relative to ‖x‖² + ‖c‖², hence the tolerance.
     #[test]
     fn seeding_sweeps_match_plain_loops() {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let (n, dim, trials) = (29, 7, 3);
-        let block: Vec<f64> = (0..n * dim).map(|_| rng.gen_range(-3.0..3.0)).collect();
+        let data: Vec<f64> = (0..n * dim).map(|_| rng.gen_range(7.0..13.0)).collect();
+        let centre = vec![10.0; dim];
+        let tiles = SeedTiles::new(&data, dim, &centre);
+        assert!(tiles.row(17).iter().zip(&data[17 * dim..][..dim]).all(|(&a, b)| a == (b - 10.0) as f32));
         let candidates: Vec<f64> = (0..trials * dim).map(|_| rng.gen_range(-3.0..3.0)).collect();
+        let queries: Vec<f32> = candidates.chunks_exact(dim).flat_map(|c| query(&c.iter().map(|&v| v as f32).collect::<Vec<_>>())).collect();
         let start: Vec<f64> = (0..n).map(|i| if i % 3 == 0 { f64::INFINITY } else { rng.gen_range(0.0..20.0) }).collect();
-        let plain = |x: &[f64], c: &[f64]| -> f64 { x.iter().zip(c).map(|(a, b)| (a - b) * (a - b)).sum() };
-        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
-        let mut ws = SeedWorkspace { tile: vec![0.0; SEED_LANES * dim], lanes: vec![0.0; SEED_LANES * trials] };
+        let norm2 = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>();
+        let x = |i: usize| -> Vec<f64> { (0..dim).map(|p| data[i * dim + p] - 10.0).collect() };
+        let plain = |i: usize, c: &[f64]| -> f64 { x(i).iter().zip(c).map(|(a, b)| (a - b).powi(2)).sum() };
+        let scale = |i: usize, c: &[f64]| norm2(&x(i)) + norm2(c) + 1.0;
 
-        let mut dist = start.clone();
-        let total = fold_nearest(&block, &candidates[..dim], &mut dist, &mut ws);
-        let expected: Vec<f64> = (0..n).map(|i| start[i].min(plain(&block[i * dim..][..dim], &candidates[..dim]))).collect();
-        assert!(dist.iter().zip(&expected).all(|(&a, &b)| close(a, b)), "{dist:?} vs {expected:?}");
-        assert!(close(total, expected.iter().sum()));
+        let mut dist: Vec<f32> = (0..2 * SEED_LANES).map(|i| if i < n { start[i] as f32 } else { 0.0 }).collect();
+        let total = fold_nearest(&tiles.values, &queries[..dim + 2], &mut dist);
+        let c0 = &candidates[..dim];
+        let expected: Vec<f64> = (0..n).map(|i| start[i].min(plain(i, c0))).collect();
+        for i in 0..n {
+            assert!((f64::from(dist[i]) - expected[i]).abs() <= 1e-6 * scale(i, c0), "row {i}: {} vs {}", dist[i], expected[i]);
+        }
+        assert!(dist[n..].iter().all(|&d| d == 0.0), "padding lanes stay at 0");
+        let sum: f64 = expected.iter().sum();
+        assert!((total - sum).abs() <= 1e-5 * sum, "{total} vs {sum}");
 
-        let mut pot = vec![0.0; trials];
-        candidate_potentials(&block, &candidates, &dist, &mut pot, &mut ws);
+        let (mut pot, mut lanes) = (vec![0.0; trials], vec![0.0; trials * SEED_LANES]);
+        candidate_potentials(&tiles.values, &queries, &dist, &mut pot, &mut lanes);
         for (t, &p) in pot.iter().enumerate() {
             let c = &candidates[t * dim..][..dim];
-            let want: f64 = (0..n).map(|i| dist[i].min(plain(&block[i * dim..][..dim], c))).sum();
-            assert!(close(p, want), "candidate {t}: {p} vs {want}");
+            let want: f64 = (0..n).map(|i| f64::from(dist[i]).min(plain(i, c))).sum();
+            assert!((p - want).abs() <= 1e-5 * want, "candidate {t}: {p} vs {want}");
         }
+    }
+
+    /// Seedings in lockstep share sweeps but nothing else: each gives the seeds and potential it
+    /// gives alone on the same stream. Two blocks of rows (the last one partial), a few
+    /// separated clusters so that the greedy choice matters.
+    #[test]
+    fn lockstep_seedings_equal_seedings_alone() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let (n, dim, k) = (block_rows(10_000) + 1_001, 3, 6);
+        let data: Vec<f64> = (0..n * dim).map(|i| (i % 5) as f64 * 4.0 + rng.gen_range(-1.0..1.0)).collect();
+        let tiles = SeedTiles::new(&data, dim, &[4.0, 4.0, 4.0]);
+        let streams: Vec<ChaCha8Rng> = (0..3).map(|s| ChaCha8Rng::seed_from_u64(100 + s)).collect();
+        let together = plus_plus(&tiles, k, streams.clone());
+        for (stream, result) in streams.into_iter().zip(&together) {
+            let alone = plus_plus(&tiles, k, vec![stream]);
+            assert_eq!(&alone[0], result);
+            assert_eq!(result.0.len(), k);
+        }
+        assert_ne!(together[0].0, together[1].0, "different streams draw different seeds");
     }
 }
