@@ -40,11 +40,11 @@ pub const REFINED_STARTS: usize = 3;
 /// moves nothing).
 pub const MAX_SWEEPS: usize = 3;
 
-/// End gaps of at most this many frames (a second at 30 fps) hold the joint's nearest seen offset
+/// End gaps of at most this many frames (0.8 s at 30 fps) hold the joint's nearest seen offset
 /// from its anchor; longer ones are left to the prior in each frame. On the test subject, holding
-/// beats the prior up to 30 frames (102 against 112 mm) and loses at 45 (119 against 110 mm;
-/// `docs/eval-missing.md`): a held limb drifts from the moving body.
-pub const MAX_END_HOLD: u64 = 30;
+/// beats the prior up to 25 frames (92 against 108 mm) and loses from 30 on (107 against 105 mm,
+/// 127 against 107 mm at 45; `docs/eval-missing.md`): a held limb drifts from the moving body.
+pub const MAX_END_HOLD: u64 = 25;
 
 /// The joint a missing joint's disk hangs off, and the segment between them: the other joint of
 /// a shoulder or hip pair, else the next joint towards the torso.
