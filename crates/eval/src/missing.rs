@@ -375,7 +375,7 @@ random, so both searches see the same masks (hence the share hidden below the ta
   too); next to it, the same points' error when every click is given. MPJPE all joints and sign \
   accuracy over every point, as in `docs/eval.md`.\n\
 - Sequence search bridges a joint's gaps in its 2D track, interpolating its offset from its \
-  anchor (the next joint towards the torso), and holds that offset over end gaps of up to 30 \
+  anchor (the next joint towards the torso), and holds that offset over end gaps of up to 25 \
   frames (longer ones go to the prior, see the last table); single-frame search places every \
   hidden joint by the prior's grid search.\n\n";
 
