@@ -19,7 +19,8 @@ const K: usize = 50;
 const CHUNK: usize = 256;
 
 /// CPU seconds used so far by all threads of this process (Linux schedstat, nanoseconds): under
-/// a loaded machine, wall time measures the neighbours as much as the code.
+/// a loaded machine, wall time measures the neighbours as much as the code. The kernel updates
+/// these counters only at scheduler ticks (every 4 ms here), so intervals must be long.
 fn cpu_seconds() -> f64 {
     let mut ns = 0u64;
     for task in std::fs::read_dir("/proc/self/task").into_iter().flatten().flatten() {
@@ -35,28 +36,37 @@ fn median(mut xs: Vec<f64>) -> f64 {
     xs[xs.len() / 2]
 }
 
-/// Median CPU seconds per call of a single-threaded `f`, over `reps` runs of `inner` calls.
-fn time(reps: usize, inner: usize, mut f: impl FnMut()) -> f64 {
-    f();
+/// CPU seconds a timed run lasts at least: 50 ticks, so that the counters' granularity is 2 %.
+const RUN_SECONDS: f64 = 0.2;
+
+/// Median CPU seconds per call of a single-threaded `f`, over `reps` runs of enough calls to last
+/// [`RUN_SECONDS`] each (a 20 µs call timed 200 at a time read as one tick / 200 = 20 µs).
+fn time(reps: usize, mut f: impl FnMut()) -> f64 {
+    let start = Instant::now();
+    let mut calls = 0usize;
+    while start.elapsed().as_secs_f64() < RUN_SECONDS {
+        f();
+        calls += 1;
+    }
     median(
         (0..reps)
             .map(|_| {
                 let start = cpu_seconds();
-                for _ in 0..inner {
+                for _ in 0..calls {
                     f();
                 }
-                (cpu_seconds() - start) / inner as f64
+                (cpu_seconds() - start) / calls as f64
             })
             .collect(),
     )
 }
 
-fn matmul_gflops(m: usize, k: usize, n: usize, inner: usize) -> f64 {
+fn matmul_gflops(m: usize, k: usize, n: usize) -> f64 {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let a = Mat::<f64>::from_fn(m, k, |_, _| rng.gen());
     let b = Mat::<f64>::from_fn(k, n, |_, _| rng.gen());
     let mut c = Mat::<f64>::zeros(m, n);
-    let s = time(9, inner, || matmul(c.as_mut(), Accum::Add, a.as_ref(), b.as_ref(), 1.0, Par::Seq));
+    let s = time(9, || matmul(c.as_mut(), Accum::Add, a.as_ref(), b.as_ref(), 1.0, Par::Seq));
     2.0 * (m * k * n) as f64 / s / 1e9
 }
 
@@ -65,11 +75,11 @@ fn main() {
     let threads = rayon::current_num_threads();
     println!("| measurement | median | rate |");
     println!("| --- | --- | --- |");
-    let whiten = matmul_gflops(CHUNK, D + 1, K * D, 200);
+    let whiten = matmul_gflops(CHUNK, D + 1, K * D);
     println!("| faer matmul {CHUNK}×{}·{}×{} (whitening shape), 1 thread | | {whiten:.1} GFLOP/s |", D + 1, D + 1, K * D);
-    let moments = matmul_gflops(D, CHUNK, D + 1, 20_000);
+    let moments = matmul_gflops(D, CHUNK, D + 1);
     println!("| faer matmul {D}×{CHUNK}·{CHUNK}×{} (moment shape), 1 thread | | {moments:.1} GFLOP/s |", D + 1);
-    let square = matmul_gflops(512, 512, 512, 5);
+    let square = matmul_gflops(512, 512, 512);
     println!("| faer matmul 512×512·512×512, 1 thread | | {square:.1} GFLOP/s |");
 
     // Synthetic mixture data (the bench script's CSV has the same kind; in memory here).
@@ -107,8 +117,8 @@ fn main() {
     let model: &GaussianMixture = &report.model;
     let frame: Vec<f64> = data[..130 * D].to_vec();
     let mut out = vec![0.0; 130];
-    let batch = time(21, 200, || model.log_density_batch(&frame, &mut out));
-    let scalar = time(7, 5, || {
+    let batch = time(9, || model.log_density_batch(&frame, &mut out));
+    let scalar = time(5, || {
         for (x, o) in frame.chunks(D).zip(out.iter_mut()) {
             *o = model.log_density(x);
         }

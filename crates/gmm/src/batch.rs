@@ -5,11 +5,11 @@
 //! registers: each step reads one centred coordinate and does `TILE` independent FMAs, and a tile
 //! is squared into the Mahalanobis sum as soon as it is done, so z never goes through memory
 //! (accumulating z in scratch chained every FMA on a store-to-load round trip). The log-sum-exp
-//! uses the vectorisable `exp`.
+//! uses the vectorisable `exp` and `ln`.
 //! `mul_add` becomes one FMA instruction in the AVX2/AVX-512 builds (the baseline build, for CPUs
 //! without FMA, calls the slower software fma: correct, just not the fast path).
 
-use crate::simd::{exp_neg_f32, multiversion};
+use crate::simd::{exp_neg_f32, ln_f32, multiversion};
 use std::cell::RefCell;
 
 const LANES: usize = 16;
@@ -134,8 +134,9 @@ impl Tables {
                 sum[l] += exp_neg_f32(term[l] - max[l]);
             }
         }
+        let log_sum = sum.map(ln_f32);
         for (l, o) in out.iter_mut().enumerate() {
-            *o = max[l] as f64 + (sum[l] as f64).ln();
+            *o = max[l] as f64 + log_sum[l] as f64;
         }
     }
 }

@@ -116,9 +116,42 @@ pub(crate) fn exp_neg_f32(x: f32) -> f32 {
     p * scale
 }
 
+/// ln x for finite x ≥ 1 (a log-sum-exp's sum, whose largest term is 1), absolute error below
+/// 1e-6 · max(1, ln x): vectorisable where `f32::ln` is a libm call per value (136 of them were
+/// 6 % of a frame's scoring). x = m 2^e with m in [√½, √2), ln m = 2 atanh s for
+/// s = (m − 1)/(m + 1), |s| < 0.172, by its odd series to s⁹.
+#[inline(always)]
+pub(crate) fn ln_f32(x: f32) -> f32 {
+    let bits = x.to_bits();
+    let mantissa = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
+    let high = mantissa > std::f32::consts::SQRT_2;
+    let m = if high { 0.5 * mantissa } else { mantissa };
+    let e = ((bits >> 23) as i32 - 127 + i32::from(high)) as f32;
+    let s = (m - 1.0) / (m + 1.0);
+    let s2 = s * s;
+    let series = s2 * (1.0 / 3.0 + s2 * (1.0 / 5.0 + s2 * (1.0 / 7.0 + s2 * (1.0 / 9.0))));
+    e * std::f32::consts::LN_2 + 2.0 * s * (1.0 + series)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Against the f64 logarithm over the log-sum-exp range (1 to beyond any component count),
+    /// mantissas on both sides of √2 and exact powers of two included.
+    #[test]
+    fn ln_f32_matches_std() {
+        let mut worst = 0.0f64;
+        for i in 0..=200_000 {
+            let x = (1.0 + 1e4 * (i as f64 / 200_000.0).powi(3)) as f32;
+            let exact = f64::from(x).ln();
+            worst = worst.max((f64::from(ln_f32(x)) - exact).abs() / exact.max(1.0));
+        }
+        assert!(worst < 1e-6, "worst error {worst}");
+        for x in [1.0f32, 2.0, 1.414_213_5, 1.414_214, 4.0, 50.0, 1024.0] {
+            assert!((f64::from(ln_f32(x)) - f64::from(x).ln()).abs() < 1e-6, "{x}");
+        }
+    }
 
     #[test]
     fn exp_matches_std_over_the_log_sum_exp_range() {
