@@ -42,8 +42,9 @@ pub const MAX_SWEEPS: usize = 3;
 
 /// End gaps of at most this many frames (0.8 s at 30 fps) hold the joint's nearest seen offset
 /// from its anchor; longer ones are left to the prior in each frame. On the test subject, holding
-/// beats the prior up to 25 frames (92 against 108 mm) and loses from 30 on (107 against 105 mm,
-/// 127 against 107 mm at 45; `docs/eval-missing.md`): a held limb drifts from the moving body.
+/// beats the prior up to 25 frames (91 against 114 mm); at 30 the two trade places between
+/// retrained priors (102 against 112 mm, 107 against 105 mm) and at 45 the prior wins (119 against
+/// 110 mm; `docs/eval-missing.md`): a held limb drifts from the moving body.
 pub const MAX_END_HOLD: u64 = 25;
 
 /// The joint a missing joint's disk hangs off, and the segment between them: the other joint of
