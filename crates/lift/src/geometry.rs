@@ -140,42 +140,70 @@ impl FrameCandidates {
         let sign = |bits: usize, bit: usize| if bits >> bit & 1 == 1 { -1 } else { 1 };
         let shoulder_ray = projection.ray(mid(LeftShoulder, RightShoulder), scale);
 
+        // Each joint is placed once per value of its own chain key (4 shoulder, 8 elbow, 16 wrist
+        // keys; 2 hip, 4 knee, 8 ankle keys), from its parent's entry for the key's lower bits.
         // Upper keys: bit 0 torso, bit 1 shoulders, bit 2 upper arm, bit 3 forearm.
-        for key in 0..16usize {
+        let mut shoulders = [[[0.0; 3]; 4]; 2];
+        for key in 0..4usize {
             let (mid_shoulder, torso_clamp) = shoulder_ray.meet_sphere(root, lengths.get(Segment::Torso), sign(key, 0));
             let (left, right, pair_clamp) =
                 place_pair(mid_shoulder, ray(LeftShoulder), ray(RightShoulder), lengths.get(Segment::Shoulders), sign(key, 1));
-            for (side, shoulder, upper_arm, forearm, elbow, wrist) in [
-                (0, left, Segment::LeftUpperArm, Segment::LeftForearm, LeftElbow, LeftWrist),
-                (1, right, Segment::RightUpperArm, Segment::RightForearm, RightElbow, RightWrist),
-            ] {
-                let (e, e_clamp) = ray(elbow).meet_sphere(shoulder, lengths.get(upper_arm), sign(key, 2));
-                let (w, w_clamp) = ray(wrist).meet_sphere(e, lengths.get(forearm), sign(key, 3));
-                c.upper[side][key & 3] = rel(shoulder);
-                c.upper[2 + side][key & 7] = rel(e);
-                c.upper[4 + side][key] = rel(w);
-                c.upper_clamped[side][key & 3] = u8::from(pair_clamp && side == 0);
-                c.upper_clamped[2 + side][key & 7] = u8::from(e_clamp);
-                c.upper_clamped[4 + side][key] = u8::from(w_clamp);
+            (shoulders[0][key], shoulders[1][key]) = (left, right);
+            for side in 0..2 {
+                c.upper[side][key] = rel(shoulders[side][key]);
             }
+            c.upper_clamped[0][key] = u8::from(pair_clamp);
             c.torso_clamped[key & 1] = u8::from(torso_clamp);
         }
+        let arms = [
+            (Segment::LeftUpperArm, Segment::LeftForearm, LeftElbow, LeftWrist),
+            (Segment::RightUpperArm, Segment::RightForearm, RightElbow, RightWrist),
+        ];
+        let mut elbows = [[[0.0; 3]; 8]; 2];
+        for (side, &(upper_arm, _, elbow, _)) in arms.iter().enumerate() {
+            for key in 0..8usize {
+                let (e, clamp) = ray(elbow).meet_sphere(shoulders[side][key & 3], lengths.get(upper_arm), sign(key, 2));
+                elbows[side][key] = e;
+                c.upper[2 + side][key] = rel(e);
+                c.upper_clamped[2 + side][key] = u8::from(clamp);
+            }
+        }
+        for (side, &(_, forearm, _, wrist)) in arms.iter().enumerate() {
+            for key in 0..16usize {
+                let (w, clamp) = ray(wrist).meet_sphere(elbows[side][key & 7], lengths.get(forearm), sign(key, 3));
+                c.upper[4 + side][key] = rel(w);
+                c.upper_clamped[4 + side][key] = u8::from(clamp);
+            }
+        }
         // Lower keys: bit 0 hips, bit 1 thigh, bit 2 shin.
-        for key in 0..8usize {
+        let mut hips = [[[0.0; 3]; 2]; 2];
+        for key in 0..2usize {
             let (left, right, pair_clamp) =
                 place_pair(root, ray(LeftHip), ray(RightHip), lengths.get(Segment::Hips), sign(key, 0));
-            for (side, hip, thigh, shin, knee, ankle) in [
-                (0, left, Segment::LeftThigh, Segment::LeftShin, LeftKnee, LeftAnkle),
-                (1, right, Segment::RightThigh, Segment::RightShin, RightKnee, RightAnkle),
-            ] {
-                let (k, k_clamp) = ray(knee).meet_sphere(hip, lengths.get(thigh), sign(key, 1));
-                let (a, a_clamp) = ray(ankle).meet_sphere(k, lengths.get(shin), sign(key, 2));
-                c.lower[side][key & 1] = rel(hip);
-                c.lower[2 + side][key & 3] = rel(k);
+            (hips[0][key], hips[1][key]) = (left, right);
+            for side in 0..2 {
+                c.lower[side][key] = rel(hips[side][key]);
+            }
+            c.lower_clamped[0][key] = u8::from(pair_clamp);
+        }
+        let legs = [
+            (Segment::LeftThigh, Segment::LeftShin, LeftKnee, LeftAnkle),
+            (Segment::RightThigh, Segment::RightShin, RightKnee, RightAnkle),
+        ];
+        let mut knees = [[[0.0; 3]; 4]; 2];
+        for (side, &(thigh, _, knee, _)) in legs.iter().enumerate() {
+            for key in 0..4usize {
+                let (k, clamp) = ray(knee).meet_sphere(hips[side][key & 1], lengths.get(thigh), sign(key, 1));
+                knees[side][key] = k;
+                c.lower[2 + side][key] = rel(k);
+                c.lower_clamped[2 + side][key] = u8::from(clamp);
+            }
+        }
+        for (side, &(_, shin, _, ankle)) in legs.iter().enumerate() {
+            for key in 0..8usize {
+                let (a, clamp) = ray(ankle).meet_sphere(knees[side][key & 3], lengths.get(shin), sign(key, 2));
                 c.lower[4 + side][key] = rel(a);
-                c.lower_clamped[side][key & 1] = u8::from(pair_clamp && side == 0);
-                c.lower_clamped[2 + side][key & 3] = u8::from(k_clamp);
-                c.lower_clamped[4 + side][key] = u8::from(a_clamp);
+                c.lower_clamped[4 + side][key] = u8::from(clamp);
             }
         }
         c
