@@ -3,10 +3,15 @@
 //! Uses the released prior (`models/prior-v1.bin`) when present, else a synthetic prior of the
 //! same size as the thesis's (50 components on the 12-D upper and lower features, 5 on the 3-D coupling).
 //! Run: `cargo bench -p pointlight-lift --bench lift`.
+//!
+//! The single-frame benchmarks are single-threaded and measured in this thread's CPU time: on a
+//! shared 2-core machine wall time also counts the neighbours' time slices. The sequence
+//! benchmarks use both cores (rayon) and are measured in wall time.
 
 #[path = "../tests/common/mod.rs"]
 mod common;
 
+use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use criterion::{criterion_group, criterion_main, Criterion};
 use pointlight_gmm::GaussianMixture;
 use pointlight_lift::sequence::{best_path, best_path_brute_force, TravelNorm, BRUTE_FORCE_OPERATIONS_PER_PAIR, FACTORED_OPERATIONS_PER_PAIR};
@@ -57,18 +62,75 @@ impl FactoredPrior for SyntheticGmmPrior {
     }
 }
 
-fn bench_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &str) {
+/// CPU time of the calling thread, nanoseconds (`clock_gettime(CLOCK_THREAD_CPUTIME_ID)`,
+/// precise to the nanosecond, unlike /proc's schedstat which moves in scheduler ticks).
+fn thread_cpu_ns() -> u64 {
+    #[repr(C)]
+    struct Timespec {
+        seconds: i64,
+        nanoseconds: i64,
+    }
+    extern "C" {
+        fn clock_gettime(clock: i32, time: *mut Timespec) -> i32;
+    }
+    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+    let mut t = Timespec { seconds: 0, nanoseconds: 0 };
+    // SAFETY: libc's clock_gettime (std links libc on Linux) writes one timespec to a valid pointer.
+    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+    t.seconds as u64 * 1_000_000_000 + t.nanoseconds as u64
+}
+
+/// Criterion measurement: CPU time of the benchmarking thread, shown like wall time.
+struct ThreadCpuTime;
+
+static WALL: WallTime = WallTime;
+
+impl Measurement for ThreadCpuTime {
+    type Intermediate = u64;
+    type Value = u64;
+    fn start(&self) -> u64 {
+        thread_cpu_ns()
+    }
+    fn end(&self, start: u64) -> u64 {
+        thread_cpu_ns() - start
+    }
+    fn add(&self, a: &u64, b: &u64) -> u64 {
+        a + b
+    }
+    fn zero(&self) -> u64 {
+        0
+    }
+    fn to_f64(&self, value: &u64) -> f64 {
+        *value as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        WALL.formatter()
+    }
+}
+
+/// The data both kinds of benchmark run on: 1,800 random frames lifted and scored.
+struct Fixture {
+    lengths: pointlight_lift::BoneLengths,
+    projection: Projection,
+    clicks: Vec<pointlight_lift::Points2>,
+    scale: f64,
+    frames: Vec<FrameCandidates>,
+    scores: Vec<FrameScores>,
+}
+
+fn fixture(prior: &impl FactoredPrior) -> Fixture {
     let lengths = common::lengths();
     let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
     let clicks = common::random_sequence(&mut common::rng(1), &lengths, 1800);
     let scale = pointlight_lift::feasible_scale(&clicks[0], &lengths);
     let frames: Vec<FrameCandidates> = clicks.iter().map(|p| FrameCandidates::new(p, &projection, scale, &lengths)).collect();
     let scores: Vec<FrameScores> = frames.iter().map(|f| FrameScores::new(prior, f)).collect();
-    println!(
-        "{name}: {FACTORED_OPERATIONS_PER_PAIR} min-plus operations per frame pair (brute force and thesis: {BRUTE_FORCE_OPERATIONS_PER_PAIR}, {:.1}x more)",
-        BRUTE_FORCE_OPERATIONS_PER_PAIR as f64 / FACTORED_OPERATIONS_PER_PAIR as f64
-    );
+    Fixture { lengths, projection, clicks, scale, frames, scores }
+}
 
+fn single_frame_with(c: &mut Criterion<ThreadCpuTime>, prior: &impl FactoredPrior, name: &str) {
+    let Fixture { lengths, projection, clicks, scale, frames, scores } = fixture(prior);
     let mut g = c.benchmark_group(format!("single_frame/{name}"));
     g.bench_function("candidates_scores_best", |b| {
         b.iter(|| {
@@ -84,6 +146,14 @@ fn bench_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &str
         })
     });
     g.finish();
+}
+
+fn sequence_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &str) {
+    let Fixture { lengths, clicks, frames, scores, .. } = fixture(prior);
+    println!(
+        "{name}: {FACTORED_OPERATIONS_PER_PAIR} min-plus operations per frame pair (brute force and thesis: {BRUTE_FORCE_OPERATIONS_PER_PAIR}, {:.1}x more)",
+        BRUTE_FORCE_OPERATIONS_PER_PAIR as f64 / FACTORED_OPERATIONS_PER_PAIR as f64
+    );
 
     let mut g = c.benchmark_group(format!("sequence_1800/{name}"));
     g.sample_size(10);
@@ -106,22 +176,46 @@ fn bench_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &str
     g.finish();
 }
 
-fn benches(c: &mut Criterion) {
+/// The released prior when present, else the synthetic one of the same size.
+enum Priors {
+    Released(pointlight_prior::Prior),
+    Synthetic(SyntheticGmmPrior),
+}
+
+fn priors() -> Priors {
     let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/prior-v1.bin"));
     match pointlight_prior::Prior::load(path) {
-        Ok(prior) => bench_with(c, &prior, "released_prior"),
+        Ok(prior) => Priors::Released(prior),
         Err(e) => {
             println!("{e}: using a synthetic prior of the released size");
             let mut rng = common::rng(3);
-            let prior = SyntheticGmmPrior {
+            Priors::Synthetic(SyntheticGmmPrior {
                 upper: random_gmm(12, 50, &mut rng),
                 lower: random_gmm(12, 50, &mut rng),
                 coupling: random_gmm(3, 5, &mut rng),
-            };
-            bench_with(c, &prior, "synthetic_prior");
+            })
         }
     }
 }
 
-criterion_group!(lift, benches);
-criterion_main!(lift);
+fn single_frame(c: &mut Criterion<ThreadCpuTime>) {
+    match priors() {
+        Priors::Released(prior) => single_frame_with(c, &prior, "released_prior"),
+        Priors::Synthetic(prior) => single_frame_with(c, &prior, "synthetic_prior"),
+    }
+}
+
+fn sequence(c: &mut Criterion) {
+    match priors() {
+        Priors::Released(prior) => sequence_with(c, &prior, "released_prior"),
+        Priors::Synthetic(prior) => sequence_with(c, &prior, "synthetic_prior"),
+    }
+}
+
+criterion_group! {
+    name = cpu_time;
+    config = Criterion::default().with_measurement(ThreadCpuTime);
+    targets = single_frame
+}
+criterion_group!(wall_time, sequence);
+criterion_main!(cpu_time, wall_time);
