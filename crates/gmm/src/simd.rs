@@ -148,7 +148,9 @@ mod tests {
             worst = worst.max((f64::from(ln_f32(x)) - exact).abs() / exact.max(1.0));
         }
         assert!(worst < 1e-6, "worst error {worst}");
-        for x in [1.0f32, 2.0, 1.414_213_5, 1.414_214, 4.0, 50.0, 1024.0] {
+        let sqrt2 = std::f32::consts::SQRT_2;
+        let around_sqrt2 = [f32::from_bits(sqrt2.to_bits() - 1), sqrt2, f32::from_bits(sqrt2.to_bits() + 1)];
+        for x in [1.0f32, 2.0, 4.0, 50.0, 1024.0].into_iter().chain(around_sqrt2) {
             assert!((f64::from(ln_f32(x)) - f64::from(x).ln()).abs() < 1e-6, "{x}");
         }
     }

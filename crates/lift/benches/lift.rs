@@ -178,37 +178,37 @@ fn sequence_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &
 
 /// The released prior when present, else the synthetic one of the same size.
 enum Priors {
-    Released(pointlight_prior::Prior),
-    Synthetic(SyntheticGmmPrior),
+    Released(Box<pointlight_prior::Prior>),
+    Synthetic(Box<SyntheticGmmPrior>),
 }
 
 fn priors() -> Priors {
     let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/prior-v1.bin"));
     match pointlight_prior::Prior::load(path) {
-        Ok(prior) => Priors::Released(prior),
+        Ok(prior) => Priors::Released(Box::new(prior)),
         Err(e) => {
             println!("{e}: using a synthetic prior of the released size");
             let mut rng = common::rng(3);
-            Priors::Synthetic(SyntheticGmmPrior {
+            Priors::Synthetic(Box::new(SyntheticGmmPrior {
                 upper: random_gmm(12, 50, &mut rng),
                 lower: random_gmm(12, 50, &mut rng),
                 coupling: random_gmm(3, 5, &mut rng),
-            })
+            }))
         }
     }
 }
 
 fn single_frame(c: &mut Criterion<ThreadCpuTime>) {
     match priors() {
-        Priors::Released(prior) => single_frame_with(c, &prior, "released_prior"),
-        Priors::Synthetic(prior) => single_frame_with(c, &prior, "synthetic_prior"),
+        Priors::Released(prior) => single_frame_with(c, &*prior, "released_prior"),
+        Priors::Synthetic(prior) => single_frame_with(c, &*prior, "synthetic_prior"),
     }
 }
 
 fn sequence(c: &mut Criterion) {
     match priors() {
-        Priors::Released(prior) => sequence_with(c, &prior, "released_prior"),
-        Priors::Synthetic(prior) => sequence_with(c, &prior, "synthetic_prior"),
+        Priors::Released(prior) => sequence_with(c, &*prior, "released_prior"),
+        Priors::Synthetic(prior) => sequence_with(c, &*prior, "synthetic_prior"),
     }
 }
 

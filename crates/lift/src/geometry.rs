@@ -143,18 +143,18 @@ impl FrameCandidates {
         // Each joint is placed once per value of its own chain key (4 shoulder, 8 elbow, 16 wrist
         // keys; 2 hip, 4 knee, 8 ankle keys), from its parent's entry for the key's lower bits.
         // Upper keys: bit 0 torso, bit 1 shoulders, bit 2 upper arm, bit 3 forearm.
-        let mut shoulders = [[[0.0; 3]; 4]; 2];
-        for key in 0..4usize {
+        let shoulder_pairs: [(Point3, Point3, bool, bool); 4] = std::array::from_fn(|key| {
             let (mid_shoulder, torso_clamp) = shoulder_ray.meet_sphere(root, lengths.get(Segment::Torso), sign(key, 0));
             let (left, right, pair_clamp) =
                 place_pair(mid_shoulder, ray(LeftShoulder), ray(RightShoulder), lengths.get(Segment::Shoulders), sign(key, 1));
-            (shoulders[0][key], shoulders[1][key]) = (left, right);
-            for side in 0..2 {
-                c.upper[side][key] = rel(shoulders[side][key]);
-            }
+            (left, right, pair_clamp, torso_clamp)
+        });
+        for (key, &(left, right, pair_clamp, torso_clamp)) in shoulder_pairs.iter().enumerate() {
+            (c.upper[0][key], c.upper[1][key]) = (rel(left), rel(right));
             c.upper_clamped[0][key] = u8::from(pair_clamp);
             c.torso_clamped[key & 1] = u8::from(torso_clamp);
         }
+        let shoulders = [shoulder_pairs.map(|p| p.0), shoulder_pairs.map(|p| p.1)];
         let arms = [
             (Segment::LeftUpperArm, Segment::LeftForearm, LeftElbow, LeftWrist),
             (Segment::RightUpperArm, Segment::RightForearm, RightElbow, RightWrist),
@@ -176,16 +176,13 @@ impl FrameCandidates {
             }
         }
         // Lower keys: bit 0 hips, bit 1 thigh, bit 2 shin.
-        let mut hips = [[[0.0; 3]; 2]; 2];
-        for key in 0..2usize {
-            let (left, right, pair_clamp) =
-                place_pair(root, ray(LeftHip), ray(RightHip), lengths.get(Segment::Hips), sign(key, 0));
-            (hips[0][key], hips[1][key]) = (left, right);
-            for side in 0..2 {
-                c.lower[side][key] = rel(hips[side][key]);
-            }
+        let hip_pairs: [(Point3, Point3, bool); 2] =
+            std::array::from_fn(|key| place_pair(root, ray(LeftHip), ray(RightHip), lengths.get(Segment::Hips), sign(key, 0)));
+        for (key, &(left, right, pair_clamp)) in hip_pairs.iter().enumerate() {
+            (c.lower[0][key], c.lower[1][key]) = (rel(left), rel(right));
             c.lower_clamped[0][key] = u8::from(pair_clamp);
         }
+        let hips = [hip_pairs.map(|p| p.0), hip_pairs.map(|p| p.1)];
         let legs = [
             (Segment::LeftThigh, Segment::LeftShin, LeftKnee, LeftAnkle),
             (Segment::RightThigh, Segment::RightShin, RightKnee, RightAnkle),
