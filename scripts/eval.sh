@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Held-out evaluation (leave subject 002 out): exports synthetic 2D–3D pairs, trains the learned
-# baseline (scripts/mlp_baseline.py, numpy, in .venv-eval), then tunes on subject 006, evaluates
+# baseline (scripts/mlp_baseline.py, numpy, in .venv-eval), then tunes on the training subjects (each held out in turn), evaluates
 # on 002 and prints the markdown report, also written to docs/eval.md.
 #   bash scripts/eval.sh           full run (a few minutes on 2 cores)
 #   bash scripts/eval.sh --quick   smoke test: few clips, small prior, short MLP training;

@@ -4,7 +4,7 @@
 use crate::camera::{Camera, IMAGE_SIZE};
 use crate::data::{clips, Clip, DataError, Subjects, CLIP_FPS, CLIP_FRAMES};
 use crate::exchange::{read_predictions, write_pairs, ExchangeError};
-use crate::harness::{evaluate, make_views, score_predictions, CameraKind, LengthSource, Method, ScaleSource, Settings, View};
+use crate::harness::{evaluate, make_views, score_predictions, CameraKind, LengthSource, Method, ScaleSource, Score, Settings, View};
 use crate::report::{markdown, Row};
 use pointlight_lift::sequence::TravelNorm;
 use pointlight_lift::{pose2d, LiftError, ScaleMode, ScaleOptions, ScaleSegments, Search, DEFAULT_SCALE_WINDOW};
@@ -19,8 +19,8 @@ use std::time::Instant;
 pub const TEST_SUBJECT: &str = "002";
 /// Subjects that train the prior for the test.
 pub const TRAIN_SUBJECTS: [&str; 4] = ["001", "003", "005", "006"];
-/// Validation (for choosing α, the scale quantile and mode): train on the rest of the training subjects.
-pub const VALIDATION_SUBJECT: &str = "006";
+/// Validation (for choosing α, the scale and the smoothing): each held out in turn from the other training subjects (003 has no trial long enough for a clip).
+pub const VALIDATION_SUBJECTS: [&str; 3] = ["001", "005", "006"];
 /// Click noise levels, pixels.
 pub const NOISE_PX: [f64; 3] = [0.0, 2.0, 5.0];
 /// Noise level of the tuning and of the headline comparison.
@@ -81,22 +81,23 @@ pub struct Protocol {
     pub subjects: Subjects,
     pub seed: u64,
     pub quick: bool,
+    /// Components of the upper and lower GMMs instead of the released default (to compare K on
+    /// reconstruction, not only on likelihood).
+    pub components: Option<usize>,
 }
 
 impl Protocol {
     pub fn load(mocap: &Path, seed: u64, quick: bool) -> Result<Protocol, EvalError> {
         let subjects = Subjects::load(mocap, &mut |path, reason| eprintln!("eval: skipped {}: {reason}", path.display()))?;
-        Ok(Protocol { subjects, seed, quick })
+        Ok(Protocol { subjects, seed, quick, components: None })
     }
 
-    /// Training parameters: the released model's, or a small fast model for `--quick`.
+    /// Training parameters: the released model's, or a small fast model for `--quick`; the
+    /// components as overridden.
     pub fn train_params(&self) -> TrainParams {
         let base = TrainParams { seed: self.seed, ..TrainParams::default() };
-        if self.quick {
-            TrainParams { components: 10, max_iter: 40, frame_step: 4, ..base }
-        } else {
-            base
-        }
+        let params = if self.quick { TrainParams { components: 10, max_iter: 40, frame_step: 4, ..base } } else { base };
+        TrainParams { components: self.components.unwrap_or(params.components), ..params }
     }
 
     /// The prior trained on `subjects` only, through `pointlight_prior::train`.
@@ -141,17 +142,22 @@ pub struct Tuning {
     pub other_travel: Vec<Settings>,
 }
 
-/// Chooses the settings on [`VALIDATION_SUBJECT`], with a prior trained on the other training
-/// subjects; the test subject is never looked at. Sequence mode, true lengths, 2 px noise, both
-/// cameras pooled; the criterion is root-aligned MPJPE. One setting at a time from [`START`], in
-/// the order of expected gain: track smoothing, then the scale (segments × mode × quantile), then
-/// α, then the smoothing again with the others fixed (a full grid would be 300+ runs).
+/// Chooses the settings on the training subjects, each held out in turn ([`VALIDATION_SUBJECTS`]:
+/// a prior trained on the other training subjects, scored on the held-out one), pooled; the test
+/// subject is never looked at. Sequence mode, true lengths, 2 px noise, both cameras pooled; the
+/// criterion is root-aligned MPJPE. One setting at a time from [`START`], in the order of expected
+/// gain: track smoothing, then the scale (segments × mode × quantile), then α, then the smoothing
+/// again with the others fixed (a full grid would be 300+ runs). One subject alone is a noisy
+/// judge: the subjects' motions differ (playground, dance, basketball), and so do their best α.
 pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
-    let train_ids: Vec<&str> = TRAIN_SUBJECTS.iter().copied().filter(|s| *s != VALIDATION_SUBJECT).collect();
-    let prior = protocol.train_prior(&train_ids)?;
-    let clips = protocol.clips_of(VALIDATION_SUBJECT)?;
-    let views = [CameraKind::Orthographic, CameraKind::Pinhole].map(|camera| make_views(&clips, camera, TUNING_NOISE_PX, protocol.seed));
-    let mean = prior.bone_lengths().mean;
+    let mut folds = Vec::new();
+    for subject in VALIDATION_SUBJECTS {
+        let clips = protocol.clips_of(subject)?;
+        let train_ids: Vec<&str> = TRAIN_SUBJECTS.iter().copied().filter(|s| *s != subject).collect();
+        let prior = protocol.train_prior(&train_ids)?;
+        let views = [CameraKind::Orthographic, CameraKind::Pinhole].map(|camera| make_views(&clips, camera, TUNING_NOISE_PX, protocol.seed));
+        folds.push((prior, views));
+    }
     let mut table = String::from(
         "| step | smoothing σ (frames) | scale segments | scale mode | quantile | window | travel | α | MPJPE root (mm) | sign accuracy | orthographic MPJPE | pinhole MPJPE |\n\
          |---|---:|---|---|---:|---:|---|---:|---:|---:|---:|---:|\n",
@@ -161,9 +167,14 @@ pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
     let mut step = |name: &str, candidates: Vec<Settings>| -> Result<(Settings, f64), EvalError> {
         let mut best: Option<(f64, Settings)> = None;
         for settings in candidates {
-            let [ortho, pinhole] = [&views[0], &views[1]]
-                .map(|v| evaluate(v, Method::Lift(Search::Sequence), LengthSource::True, ScaleSource::Estimated, &mean, &prior, &settings));
-            let (ortho, pinhole) = (ortho?, pinhole?);
+            let (mut ortho, mut pinhole) = (Score::default(), Score::default());
+            for (prior, views) in &folds {
+                let mean = prior.bone_lengths().mean;
+                let [o, p] = [&views[0], &views[1]]
+                    .map(|v| evaluate(v, Method::Lift(Search::Sequence), LengthSource::True, ScaleSource::Estimated, &mean, prior, &settings));
+                ortho.merge(&o?);
+                pinhole.merge(&p?);
+            }
             let mut s = ortho;
             s.merge(&pinhole);
             let _ = writeln!(
@@ -348,9 +359,9 @@ pub fn run(protocol: &Protocol, fixed: Option<Settings>, mlp_dir: Option<&Path>)
     doc.push_str(&coverage(protocol, &settings)?);
     let _ = writeln!(
         doc,
-        "\n## Settings\n\nChosen on subject {VALIDATION_SUBJECT} (prior trained on {}): track smoothing σ = {} frames, \
+        "\n## Settings\n\nChosen on subjects {} (each held out in turn from a prior trained on the other training subjects; 003's trials are shorter than a clip): track smoothing σ = {} frames, \
          scale from {} segments, scale mode = {}, scale quantile = {}, scale window = {}, travel = {}, α = {}.\n",
-        TRAIN_SUBJECTS.iter().filter(|s| **s != VALIDATION_SUBJECT).copied().collect::<Vec<_>>().join(", "),
+        VALIDATION_SUBJECTS.join(", "),
         settings.smoothing,
         segments_name(settings.scale.segments),
         mode_name(settings.scale.mode),
@@ -364,10 +375,11 @@ pub fn run(protocol: &Protocol, fixed: Option<Settings>, mlp_dir: Option<&Path>)
     }
     let _ = writeln!(
         doc,
-        "Test subject {TEST_SUBJECT}: {} clips of {} frames at {CLIP_FPS} fps; seed {}; {}; run time {:.0} s.",
+        "Test subject {TEST_SUBJECT}: {} clips of {} frames at {CLIP_FPS} fps; seed {}; prior K = {}; {}; run time {:.0} s.",
         clips.len(),
         crate::data::CLIP_FRAMES,
         protocol.seed,
+        protocol.train_params().components,
         if protocol.quick { "QUICK run (few clips, small prior)" } else { "full run" },
         start.elapsed().as_secs_f64()
     );

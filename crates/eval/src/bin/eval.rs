@@ -26,6 +26,9 @@ struct Common {
     /// Few clips and a small prior: a smoke test in well under a minute.
     #[arg(long)]
     quick: bool,
+    /// Components of the upper and lower GMMs [default: the released model's].
+    #[arg(long)]
+    components: Option<usize>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -125,7 +128,7 @@ fn main() {
 }
 
 fn execute(command: Command) -> Result<(), EvalError> {
-    let load = |c: &Common| Protocol::load(&c.mocap, c.seed, c.quick);
+    let load = |c: &Common| Protocol::load(&c.mocap, c.seed, c.quick).map(|p| Protocol { components: c.components, ..p });
     match command {
         Command::Run { common, output, mlp_dir, alpha, scale_quantile, scale_mode, scale_segments, smoothing, travel } => {
             let fixed = match (alpha, scale_quantile, scale_mode, scale_segments, smoothing, travel) {
