@@ -204,7 +204,13 @@ pub fn predict(
     settings: &Settings,
 ) -> Result<Vec<Pose>, LiftError> {
     let annotations = view.annotations();
-    if let (Method::Lift(search), ScaleSource::Estimated) = (method, scale) {
+    // The search whose tracks (smoothed or raw clicks) a method lifts.
+    let search = match method {
+        Method::Lift(search) => search,
+        Method::Oracle { smoothed: true } => Search::Sequence,
+        Method::Oracle { smoothed: false } | Method::ZeroDepth => Search::Single,
+    };
+    let lifted = || {
         let options = Options {
             camera: view.camera.lift_camera(),
             scale: settings.scale,
@@ -214,19 +220,24 @@ pub fn predict(
             smoothing: settings.smoothing,
             top_k: 0,
         };
-        let result = reconstruct(&annotations, prior, lengths, &options)?;
-        return Ok(result.frames.into_iter().map(|f| f.chosen.pose).collect());
+        reconstruct(&annotations, prior, lengths, &options)
+    };
+    if let (Method::Lift(_), ScaleSource::Estimated) = (method, scale) {
+        return Ok(lifted()?.frames.into_iter().map(|f| f.chosen.pose).collect());
     }
     // Otherwise lift's own pieces: its track smoothing, its scale estimate (or the true scale),
     // candidate generator, per-frame scores and DP.
     let numbers: Vec<u64> = (0..view.clicks.len() as u64).collect();
-    let clicks = match method {
-        Method::Lift(Search::Sequence) | Method::Oracle { smoothed: true } => smooth_tracks(&view.clicks, &numbers, settings.smoothing)?,
-        _ => view.clicks.clone(),
+    let clicks = match search {
+        Search::Sequence => smooth_tracks(&view.clicks, &numbers, settings.smoothing)?,
+        Search::Single => view.clicks.clone(),
     };
-    let scales = match scale {
-        ScaleSource::Estimated => estimate_scales(&clicks, &numbers, lengths, &settings.scale)?,
-        ScaleSource::True => view.true_scales.clone(),
+    let scales = match (scale, view.camera) {
+        (ScaleSource::Estimated, CameraKind::Orthographic) => estimate_scales(&clicks, &numbers, lengths, &settings.scale)?,
+        // Through a pinhole, lift corrects its scale estimate by a first solution's depths: the
+        // reference rows take the scales it ends with, so that they share its estimate.
+        (ScaleSource::Estimated, CameraKind::Pinhole) => lifted()?.frames.iter().map(|f| f.scale).collect(),
+        (ScaleSource::True, _) => view.true_scales.clone(),
     };
     let projection = Projection::new(view.camera.lift_camera(), annotations.image_size, &clicks);
     let frames: Vec<FrameCandidates> =

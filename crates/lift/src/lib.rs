@@ -35,8 +35,9 @@ pub use error::LiftError;
 pub use geometry::{Camera, FrameCandidates, Points2, Projection};
 pub use prior::FactoredPrior;
 pub use scale::{
-    estimate_scales, estimate_scales_seen, feasible_scale, feasible_scale_over, feasible_scale_seen, image_length, quantile,
-    segment_seen, ScaleMode, ScaleOptions, ScaleSegments, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW,
+    depth_factors, estimate_scales, estimate_scales_corrected, estimate_scales_seen, feasible_scale, feasible_scale_over,
+    feasible_scale_seen, image_length, quantile, segment_seen, DepthFactors, ScaleMode, ScaleOptions, ScaleSegments,
+    DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, NO_DEPTH_CORRECTION,
 };
 pub use single::{FrameScores, PARTIAL_EVALUATIONS};
 pub use smooth::{smooth_seen, smooth_tracks};
@@ -47,10 +48,10 @@ use serde_json::{json, Map, Value};
 use std::io::Write;
 
 /// Weight of −log-prior (nats) against travel (with the default norm: metres summed over the 12
-/// joints) in the sequence cost: 0.005 lets 10 nats of prior outweigh 5 cm of travel, e.g. 12
-/// joints each moving 4 mm. Chosen by `eval tune` on the training subjects, each held out in turn
+/// joints) in the sequence cost: 0.01 lets 10 nats of prior outweigh 10 cm of travel, e.g. 12
+/// joints each moving 8 mm. Chosen by `eval tune` on the training subjects, each held out in turn
 /// (docs/eval.md).
-pub const DEFAULT_ALPHA: f64 = 0.005;
+pub const DEFAULT_ALPHA: f64 = 0.01;
 
 /// Default of [`Options::smoothing`]: σ = 2 frames (67 ms at 30 fps), chosen by `eval tune` on the
 /// training subjects at 2 px click noise (docs/eval.md).
@@ -171,29 +172,44 @@ pub fn reconstruct_with_end_hold(
     for (number, known) in numbers.iter().zip(&tracks.known) {
         missing::check_known(known).map_err(|m| LiftError::at_frame(*number, m))?;
     }
-    let scales = estimate_scales_seen(&tracks.points, &tracks.seen, &numbers, lengths, &options.scale)?;
     let projection = missing::projection(options.camera, annotations.image_size, &tracks.points, &tracks.seen);
-    let (frames, scores): (Vec<FrameCandidates>, Vec<FrameScores>) = (0..numbers.len())
-        .into_par_iter()
-        .map(|n| {
-            let (points, known, s) = (&tracks.points[n], &tracks.known[n], scales[n]);
-            let points = if known.iter().all(|k| *k) {
-                *points
-            } else {
-                missing::infer_missing(points, known, &projection, s, lengths, prior).map_err(|e| LiftError::at_frame(numbers[n], e.message))?
-            };
-            let candidates = FrameCandidates::new(&points, &projection, s, lengths);
-            let scores = FrameScores::new(prior, &candidates);
-            Ok((candidates, scores))
-        })
-        .collect::<Result<Vec<_>, LiftError>>()?
-        .into_iter()
-        .unzip();
-    // One frame has no travel: the DP would only repeat the single-frame search in f32.
-    let path = match options.search {
-        Search::Sequence if frames.len() > 1 => sequence::best_path(&frames, &scores, options.alpha, options.travel),
-        _ => scores.iter().map(|s| s.best().0).collect(),
+    // Candidates and scores of every frame at `scales`, and the chosen configurations.
+    let solve = |scales: &[f64]| -> Result<(Vec<FrameCandidates>, Vec<FrameScores>, Vec<Config>), LiftError> {
+        let (frames, scores): (Vec<FrameCandidates>, Vec<FrameScores>) = (0..numbers.len())
+            .into_par_iter()
+            .map(|n| {
+                let (points, known, s) = (&tracks.points[n], &tracks.known[n], scales[n]);
+                let points = if known.iter().all(|k| *k) {
+                    *points
+                } else {
+                    missing::infer_missing(points, known, &projection, s, lengths, prior)
+                        .map_err(|e| LiftError::at_frame(numbers[n], e.message))?
+                };
+                let candidates = FrameCandidates::new(&points, &projection, s, lengths);
+                let scores = FrameScores::new(prior, &candidates);
+                Ok((candidates, scores))
+            })
+            .collect::<Result<Vec<_>, LiftError>>()?
+            .into_iter()
+            .unzip();
+        // One frame has no travel: the DP would only repeat the single-frame search in f32.
+        let path = match options.search {
+            Search::Sequence if frames.len() > 1 => sequence::best_path(&frames, &scores, options.alpha, options.travel),
+            _ => scores.iter().map(|s| s.best().0).collect(),
+        };
+        Ok((frames, scores, path))
     };
+    let mut scales = estimate_scales_seen(&tracks.points, &tracks.seen, &numbers, lengths, &options.scale)?;
+    let (mut frames, mut scores, mut path) = solve(&scales)?;
+    if let Camera::Pinhole { focal } = options.camera {
+        // Through a pinhole, limbs nearer the camera than the root look too long for the root's
+        // depth and push the first bounds up: correct each by its depth in the first solution,
+        // and solve again (docs/eval.md: the true scale would be worth 20 mm here).
+        let factors: Vec<DepthFactors> =
+            (0..path.len()).map(|n| depth_factors(&frames[n].camera_pose(path[n]), focal / scales[n])).collect();
+        scales = estimate_scales_corrected(&tracks.points, &tracks.seen, &factors, &numbers, lengths, &options.scale)?;
+        (frames, scores, path) = solve(&scales)?;
+    }
     let candidate = |n: usize, config: Config, log_prior: f64| Candidate { config, log_prior, pose: frames[n].camera_pose(config) };
     let results = path
         .iter()

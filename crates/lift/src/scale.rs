@@ -6,7 +6,7 @@
 
 use crate::geometry::Points2;
 use crate::{BoneLengths, LiftError};
-use pointlight_skeleton::{Endpoint, Joint, Segment, JOINT_COUNT};
+use pointlight_skeleton::{Endpoint, Joint, Pose, Segment, JOINT_COUNT, SEGMENT_COUNT};
 
 /// How scales are estimated over a sequence.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -61,11 +61,11 @@ impl ScaleSegments {
 
 /// Default quantile of the feasible scales in the sequence and smooth modes. Low, because click
 /// noise stretches segments in the image far more often than it shrinks the largest ratio: at
-/// 2 px, the 0.2 quantile over a second is closer to the true scale than the maximum (chosen by
-/// `eval tune` on the training subjects, each held out in turn: docs/eval.md).
-pub const DEFAULT_SCALE_QUANTILE: f64 = 0.2;
-/// Default window of [`ScaleMode::Smooth`]: about a second at 30 fps (chosen with the quantile).
-pub const DEFAULT_SCALE_WINDOW: usize = 31;
+/// 2 px, the 0.1 quantile over half a second is closer to the true scale than the maximum (chosen
+/// by `eval tune` on the training subjects, each held out in turn: docs/eval.md).
+pub const DEFAULT_SCALE_QUANTILE: f64 = 0.1;
+/// Default window of [`ScaleMode::Smooth`]: half a second at 30 fps (chosen with the quantile).
+pub const DEFAULT_SCALE_WINDOW: usize = 15;
 
 impl Default for ScaleOptions {
     fn default() -> ScaleOptions {
@@ -120,11 +120,40 @@ pub fn segment_seen(seen: &[bool; JOINT_COUNT], segment: Segment) -> bool {
 /// [`feasible_scale_over`] over the segments whose ends were seen: a guessed end (interpolated or
 /// inferred) must not bound the scale. NaN when none of `segments` was seen.
 pub fn feasible_scale_seen(points: &Points2, seen: &[bool; JOINT_COUNT], lengths: &BoneLengths, segments: ScaleSegments) -> f64 {
+    feasible_scale_corrected(points, seen, &NO_DEPTH_CORRECTION, lengths, segments)
+}
+
+/// Per-segment factors on a frame's bounds for perspective: seen through a pinhole, a segment at
+/// depth Z looks longer than it would at the root's depth Z_root by Z_root / Z, so its ratio d / L
+/// bounds the root's scale only after multiplying by Z / Z_root ([`depth_factors`]).
+pub type DepthFactors = [f64; SEGMENT_COUNT];
+
+/// No correction: every segment at the root's depth (orthographic projection).
+pub const NO_DEPTH_CORRECTION: DepthFactors = [1.0; SEGMENT_COUNT];
+
+/// Z / Z_root of every segment's midpoint for a pose in camera coordinates (z towards the camera,
+/// the root's z at 0) whose root lies `root_depth` metres in front of the camera.
+pub fn depth_factors(pose: &Pose, root_depth: f64) -> DepthFactors {
+    Segment::ALL.map(|s| {
+        let (a, b) = s.endpoints();
+        let z = (pose.endpoint(a)[2] + pose.endpoint(b)[2]) / 2.0;
+        (root_depth - z) / root_depth
+    })
+}
+
+/// [`feasible_scale_seen`] with each segment's ratio multiplied by its depth factor.
+fn feasible_scale_corrected(
+    points: &Points2,
+    seen: &[bool; JOINT_COUNT],
+    factors: &DepthFactors,
+    lengths: &BoneLengths,
+    segments: ScaleSegments,
+) -> f64 {
     let mut bounds = segments.segments().iter().filter(|s| segment_seen(seen, **s)).peekable();
     if bounds.peek().is_none() {
         return f64::NAN;
     }
-    bounds.map(|s| image_length(points, *s) / lengths.get(*s)).fold(0.0, f64::max)
+    bounds.map(|s| image_length(points, *s) / lengths.get(*s) * factors[s.index()]).fold(0.0, f64::max)
 }
 
 /// Linear-interpolation quantile (the "type 7" definition) of unsorted values; `q` in [0, 1].
@@ -161,14 +190,31 @@ pub fn estimate_scales_seen(
     lengths: &BoneLengths,
     options: &ScaleOptions,
 ) -> Result<Vec<f64>, LiftError> {
+    estimate_scales_corrected(frames, seen, &vec![NO_DEPTH_CORRECTION; frames.len()], numbers, lengths, options)
+}
+
+/// [`estimate_scales_seen`] with each frame's bounds corrected for perspective by `factors`
+/// (one per frame, [`depth_factors`]).
+pub fn estimate_scales_corrected(
+    frames: &[Points2],
+    seen: &[[bool; JOINT_COUNT]],
+    factors: &[DepthFactors],
+    numbers: &[u64],
+    lengths: &BoneLengths,
+    options: &ScaleOptions,
+) -> Result<Vec<f64>, LiftError> {
     if !(0.0..=1.0).contains(&options.quantile) {
         return Err(LiftError::new(format!("scale quantile must be in [0, 1], got {}", options.quantile)));
     }
     if options.window == 0 {
         return Err(LiftError::new("scale window must be at least one frame"));
     }
-    let feasible: Vec<f64> =
-        frames.iter().zip(seen).map(|(p, seen)| feasible_scale_seen(p, seen, lengths, options.segments)).collect();
+    let feasible: Vec<f64> = frames
+        .iter()
+        .zip(seen)
+        .zip(factors)
+        .map(|((p, seen), f)| feasible_scale_corrected(p, seen, f, lengths, options.segments))
+        .collect();
     let scales = match options.mode {
         ScaleMode::Sequence => vec![bounded(&feasible, |v| quantile(v, options.quantile)); frames.len()],
         ScaleMode::Frame => feasible,
@@ -217,6 +263,40 @@ mod tests {
 
     fn lengths() -> BoneLengths {
         BoneLengths::new([0.36, 0.30, 0.26, 0.30, 0.26, 0.22, 0.44, 0.42, 0.44, 0.42, 0.52]).unwrap()
+    }
+
+    #[test]
+    fn depth_factors_undo_perspective_exactly_for_segments_parallel_to_the_image() {
+        // Right arm and legs at the root's depth 4 m, the left arm held out 0.5 m towards the
+        // camera, every limb segment parallel to the image: its image length is f L / Z exactly.
+        let b = lengths();
+        let (focal, root_depth) = (1000.0, 4.0);
+        let (ua, fa, th, sh) = (b.get(Segment::LeftUpperArm), b.get(Segment::LeftForearm), b.get(Segment::LeftThigh), b.get(Segment::LeftShin));
+        let pose = Pose::new([
+            [-0.18, 0.5, 0.5],
+            [0.18, 0.5, 0.0],
+            [-0.18 - ua, 0.5, 0.5],
+            [0.18, 0.5 - ua, 0.0],
+            [-0.18 - ua - fa, 0.5, 0.5],
+            [0.18, 0.5 - ua - fa, 0.0],
+            [-0.11, 0.0, 0.0],
+            [0.11, 0.0, 0.0],
+            [-0.11, -th, 0.0],
+            [0.11, -th, 0.0],
+            [-0.11, -th - sh, 0.0],
+            [0.11, -th - sh, 0.0],
+        ]);
+        let points: Points2 = pose.points.map(|[x, y, z]| [focal * x / (root_depth - z), -focal * y / (root_depth - z)]);
+        let factors = depth_factors(&pose, root_depth);
+        assert_eq!(factors[Segment::RightForearm.index()], 1.0);
+        assert!((factors[Segment::LeftForearm.index()] - 3.5 / 4.0).abs() < 1e-12);
+        let options = ScaleOptions { mode: ScaleMode::Frame, quantile: 1.0, window: 1, segments: ScaleSegments::Limbs };
+        let seen = [[true; JOINT_COUNT]];
+        let plain = estimate_scales_corrected(&[points], &seen, &[NO_DEPTH_CORRECTION], &[0], &b, &options).unwrap()[0];
+        let corrected = estimate_scales_corrected(&[points], &seen, &[factors], &[0], &b, &options).unwrap()[0];
+        assert!((plain - focal / 3.5).abs() < 1e-9, "the near arm bounds the plain estimate: {plain}");
+        assert!((corrected - focal / root_depth).abs() < 1e-9, "corrected: the root's true scale, got {corrected}");
+        assert_eq!(plain, estimate_scales_seen(&[points], &seen, &[0], &b, &options).unwrap()[0]);
     }
 
     #[test]
