@@ -367,7 +367,7 @@ fn total(scores: &[Score]) -> Score {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use pointlight_lift::{ScaleMode, ScaleSegments};
 
@@ -387,7 +387,7 @@ mod tests {
 
     /// Prefers some depths over others, with no ties: a linear form of the joints' depths
     /// (root-relative), each term reading only its own joints.
-    struct Tilted;
+    pub(crate) struct Tilted;
 
     impl FactoredPrior for Tilted {
         fn upper_term(&self, p: &Pose) -> f64 {

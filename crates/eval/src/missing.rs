@@ -406,20 +406,7 @@ mod tests {
         assert!(runs as f64 > 0.9 * hidden.len() as f64);
     }
 
-    /// Prefers each joint a little nearer the camera: no ties between configurations.
-    struct Tilted;
-
-    impl FactoredPrior for Tilted {
-        fn upper_term(&self, p: &Pose) -> f64 {
-            (0..6).map(|j| (j as f64 + 1.3).sin() * p.points[j][2]).sum()
-        }
-        fn lower_term(&self, p: &Pose) -> f64 {
-            (6..12).map(|j| (j as f64 + 0.7).cos() * p.points[j][2]).sum()
-        }
-        fn coupling_term(&self, _: &Pose) -> f64 {
-            0.0
-        }
-    }
+    use crate::harness::tests::Tilted;
 
     /// A stick figure swinging its limbs, 120 frames.
     fn swinging_clip() -> crate::data::Clip {
