@@ -29,7 +29,7 @@ pub const DEFAULT_SEED: u64 = 2026;
 /// `--quick`: at most this many clips per evaluated subject.
 const QUICK_CLIPS: usize = 6;
 
-/// Values searched on the validation subject, one setting at a time (see [`tune`]). α weighs
+/// Values searched on the validation subjects, one setting at a time (see [`tune`]). α weighs
 /// nats against metres of travel, or against m² with the squared norm (hence its smaller grid).
 pub const ALPHA_GRID: [f64; 6] = [0.005, 0.01, 0.02, 0.05, 0.1, 0.2];
 pub const SQUARED_ALPHA_GRID: [f64; 6] = [0.0002, 0.0005, 0.001, 0.002, 0.005, 0.01];
@@ -134,7 +134,7 @@ impl Protocol {
     }
 }
 
-/// The settings chosen on the validation subject, with the table of what was tried.
+/// The settings chosen on the validation subjects, with the table of what was tried.
 pub struct Tuning {
     pub settings: Settings,
     pub table: String,
@@ -306,7 +306,7 @@ above the notes marker at the end: `eval run` rewrites everything before it and 
 - Learned MLP: `scripts/mlp_baseline.py` (2D normalised per frame, 2 residual blocks, dropout; numpy), \
   trained on the same training subjects' synthetic views; its predictions are scored here.\n\n";
 
-/// The whole held-out evaluation as markdown: tuning on the validation subject (unless `fixed`
+/// The whole held-out evaluation as markdown: tuning on the validation subjects (unless `fixed`
 /// settings are given), then every method on the test subject, then one-change ablations.
 /// `mlp_dir` holds the baseline's predictions for the files `export` wrote (rows skipped if absent).
 pub fn run(protocol: &Protocol, fixed: Option<Settings>, mlp_dir: Option<&Path>) -> Result<String, EvalError> {

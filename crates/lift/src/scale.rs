@@ -69,7 +69,7 @@ pub const DEFAULT_SCALE_WINDOW: usize = 15;
 
 impl Default for ScaleOptions {
     fn default() -> ScaleOptions {
-        // Chosen by `eval tune` on the validation subject (docs/eval.md).
+        // Chosen by `eval tune` on the validation subjects (docs/eval.md).
         ScaleOptions {
             mode: ScaleMode::Smooth,
             quantile: DEFAULT_SCALE_QUANTILE,
