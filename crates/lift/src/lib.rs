@@ -204,7 +204,7 @@ pub fn reconstruct_with_end_hold(
     if let Camera::Pinhole { focal } = options.camera {
         // Through a pinhole, limbs nearer the camera than the root look too long for the root's
         // depth and push the first bounds up: correct each by its depth in the first solution,
-        // and solve again (docs/eval.md: the true scale would be worth 20 mm here).
+        // and solve again (docs/eval.md: 74.0 -> 62.2 mm on the test subject).
         let factors: Vec<DepthFactors> =
             (0..path.len()).map(|n| depth_factors(&frames[n].camera_pose(path[n]), focal / scales[n])).collect();
         scales = estimate_scales_corrected(&tracks.points, &tracks.seen, &factors, &numbers, lengths, &options.scale)?;
