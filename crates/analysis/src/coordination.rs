@@ -81,7 +81,13 @@ pub fn peak_sequence(kinematics: &Kinematics, limb: Limb) -> PeakSequence {
     sorted.sort_by_key(|p| p.frame);
     let lags_s = peaks.windows(2).map(|w| w[1].time_s - w[0].time_s).collect();
     let proximal_to_distal = peaks.windows(2).all(|w| w[0].frame <= w[1].frame);
-    PeakSequence { limb: limb.name(), order: sorted.iter().map(|p| p.joint).collect(), peaks, lags_s, proximal_to_distal }
+    PeakSequence {
+        limb: limb.name(),
+        order: sorted.iter().map(|p| p.joint).collect(),
+        peaks,
+        lags_s,
+        proximal_to_distal,
+    }
 }
 
 /// First index of the largest value in `values[from..to]` (`from` when the range is empty).

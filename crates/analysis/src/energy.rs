@@ -26,10 +26,22 @@ pub struct SegmentParameters {
 
 /// Winter Table 4.1: upper arm (0.028, 0.436, 0.322), forearm and hand (0.022, 0.682, 0.468),
 /// thigh (0.100, 0.433, 0.323), foot and leg (0.061, 0.606, 0.416).
-pub const UPPER_ARM: SegmentParameters = SegmentParameters { name: "upper_arm", mass_fraction: 0.028, com_from_proximal: 0.436, gyration_about_com: 0.322 };
-pub const FOREARM_AND_HAND: SegmentParameters = SegmentParameters { name: "forearm_and_hand", mass_fraction: 0.022, com_from_proximal: 0.682, gyration_about_com: 0.468 };
-pub const THIGH: SegmentParameters = SegmentParameters { name: "thigh", mass_fraction: 0.100, com_from_proximal: 0.433, gyration_about_com: 0.323 };
-pub const FOOT_AND_LEG: SegmentParameters = SegmentParameters { name: "foot_and_leg", mass_fraction: 0.061, com_from_proximal: 0.606, gyration_about_com: 0.416 };
+pub const UPPER_ARM: SegmentParameters =
+    SegmentParameters { name: "upper_arm", mass_fraction: 0.028, com_from_proximal: 0.436, gyration_about_com: 0.322 };
+pub const FOREARM_AND_HAND: SegmentParameters = SegmentParameters {
+    name: "forearm_and_hand",
+    mass_fraction: 0.022,
+    com_from_proximal: 0.682,
+    gyration_about_com: 0.468,
+};
+pub const THIGH: SegmentParameters =
+    SegmentParameters { name: "thigh", mass_fraction: 0.100, com_from_proximal: 0.433, gyration_about_com: 0.323 };
+pub const FOOT_AND_LEG: SegmentParameters = SegmentParameters {
+    name: "foot_and_leg",
+    mass_fraction: 0.061,
+    com_from_proximal: 0.606,
+    gyration_about_com: 0.416,
+};
 
 /// Standard gravity (m/s²), for the potential energy of the segments.
 pub const GRAVITY: f64 = 9.80665;
@@ -94,13 +106,23 @@ pub fn energetics(kinematics: &Kinematics, body_mass_kg: f64) -> Energetics {
                 .map(|(parameters, [a, b])| segment_energy(kinematics, parameters, a, b, body_mass_kg, limb))
                 .collect();
             let mechanical_energy_j: Vec<f64> = (0..kinematics.frames)
-                .map(|f| segments.iter().map(|s| s.translational_kinetic_j[f] + s.rotational_kinetic_j[f] + s.potential_j[f]).sum())
+                .map(|f| {
+                    segments
+                        .iter()
+                        .map(|s| s.translational_kinetic_j[f] + s.rotational_kinetic_j[f] + s.potential_j[f])
+                        .sum()
+                })
                 .collect();
             let (positive_work_j, negative_work_j) = work(&mechanical_energy_j);
             LimbEnergy { limb: limb.name(), segments, mechanical_energy_j, positive_work_j, negative_work_j }
         })
         .collect();
-    Energetics { body_mass_kg, table: "Winter (2009), Biomechanics and Motor Control of Human Movement, Table 4.1 (Dempster)", work_definition: WORK_DEFINITION, limbs }
+    Energetics {
+        body_mass_kg,
+        table: "Winter (2009), Biomechanics and Motor Control of Human Movement, Table 4.1 (Dempster)",
+        work_definition: WORK_DEFINITION,
+        limbs,
+    }
 }
 
 /// Sums of the positive and of the negative frame-to-frame changes.
@@ -115,10 +137,18 @@ pub fn work(energy: &[f64]) -> (f64, f64) {
     })
 }
 
-fn segment_energy(kinematics: &Kinematics, p: &SegmentParameters, a: Joint, b: Joint, body_mass: f64, limb: Limb) -> SegmentEnergy {
+fn segment_energy(
+    kinematics: &Kinematics,
+    p: &SegmentParameters,
+    a: Joint,
+    b: Joint,
+    body_mass: f64,
+    limb: Limb,
+) -> SegmentEnergy {
     let mass = p.mass_fraction * body_mass;
     let n = kinematics.frames;
-    let (mut translational, mut rotational, mut heights) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
+    let (mut translational, mut rotational, mut heights) =
+        (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
     for f in 0..n {
         let at = |j: Joint| f * JOINT_COUNT + j.index();
         let (pa, pb) = (kinematics.positions[at(a)], kinematics.positions[at(b)]);
@@ -164,7 +194,8 @@ mod tests {
                 let mut points = [[0.0, 1.0, 0.0]; JOINT_COUNT];
                 points[Joint::LeftShoulder.index()] = [0.0, 1.4, 0.0];
                 points[Joint::LeftElbow.index()] = [length * (omega * t).cos(), 1.4, length * (omega * t).sin()];
-                points[Joint::LeftWrist.index()] = [length * (omega * t).cos() * 1.5, 1.4, length * (omega * t).sin() * 1.5];
+                points[Joint::LeftWrist.index()] =
+                    [length * (omega * t).cos() * 1.5, 1.4, length * (omega * t).sin() * 1.5];
                 Pose::new(points)
             })
             .collect();

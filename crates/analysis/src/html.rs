@@ -26,7 +26,8 @@ fn speed_chart(k: &Kinematics) -> String {
     let xs = times(k);
     let series: Vec<(Joint, Vec<f64>)> = EXTREMITIES.iter().map(|&j| (j, k.speed_series(j))).collect();
     let colours = [LEFT_COLOURS[0], RIGHT_COLOURS[0], LEFT_COLOURS[1], RIGHT_COLOURS[1]];
-    let s: Vec<Series> = series.iter().zip(colours).map(|((j, ys), colour)| Series { name: j.name(), colour, ys }).collect();
+    let s: Vec<Series> =
+        series.iter().zip(colours).map(|((j, ys), colour)| Series { name: j.name(), colour, ys }).collect();
     line_chart("Speed of the extremities", "time (s)", "speed (m/s)", &xs, &s)
 }
 
@@ -34,7 +35,8 @@ fn angle_chart(k: &Kinematics) -> String {
     let xs = times(k);
     let series: Vec<(Angle, Vec<f64>)> = Angle::ALL.iter().map(|&a| (a, k.angle_series(a))).collect();
     let colours = [LEFT_COLOURS[0], RIGHT_COLOURS[0], LEFT_COLOURS[1], RIGHT_COLOURS[1]];
-    let s: Vec<Series> = series.iter().zip(colours).map(|((a, ys), colour)| Series { name: a.name(), colour, ys }).collect();
+    let s: Vec<Series> =
+        series.iter().zip(colours).map(|((a, ys), colour)| Series { name: a.name(), colour, ys }).collect();
     line_chart("Flexion angles", "time (s)", "flexion (degrees, 0 = straight)", &xs, &s)
 }
 
@@ -42,7 +44,12 @@ fn energy_chart(analysis: &Analysis) -> Option<String> {
     let e = analysis.energetics.as_ref()?;
     let xs = times(&analysis.kinematics);
     let colours = [LEFT_COLOURS[0], RIGHT_COLOURS[0], LEFT_COLOURS[1], RIGHT_COLOURS[1]];
-    let s: Vec<Series> = e.limbs.iter().zip(colours).map(|(l, colour)| Series { name: l.limb, colour, ys: &l.mechanical_energy_j }).collect();
+    let s: Vec<Series> = e
+        .limbs
+        .iter()
+        .zip(colours)
+        .map(|(l, colour)| Series { name: l.limb, colour, ys: &l.mechanical_energy_j })
+        .collect();
     Some(line_chart("Mechanical energy of each limb", "time (s)", "kinetic + potential (J)", &xs, &s))
 }
 
@@ -56,7 +63,12 @@ fn sequence_chart(analysis: &Analysis) -> String {
             Lane { name: s.limb, marks: s.peaks.iter().map(|p| (p.joint, (p.time_s - distal) * 1e3)).collect() }
         })
         .collect();
-    timing_chart("Peak-speed sequence (proximal → distal)", "time of peak speed relative to the distal joint's (ms)", &lanes, &CHAIN_COLOURS)
+    timing_chart(
+        "Peak-speed sequence (proximal → distal)",
+        "time of peak speed relative to the distal joint's (ms)",
+        &lanes,
+        &CHAIN_COLOURS,
+    )
 }
 
 fn table(out: &mut String, header: &[&str], rows: impl Iterator<Item = Vec<String>>) {
@@ -246,38 +258,80 @@ pub fn page(analysis: &Analysis, source: &str) -> String {
         &mut out,
         &["joint", "peak (m/s)", "at frame", "at time (s)", "mean (m/s)"],
         analysis.summary.joints.iter().map(|j| {
-            vec![j.joint.to_string(), format!("{:.2}", j.peak_speed_m_s), analysis.frame_numbers[j.peak_index].to_string(), format!("{:.3}", j.peak_time_s), format!("{:.2}", j.mean_speed_m_s)]
+            vec![
+                j.joint.to_string(),
+                format!("{:.2}", j.peak_speed_m_s),
+                analysis.frame_numbers[j.peak_index].to_string(),
+                format!("{:.3}", j.peak_time_s),
+                format!("{:.2}", j.mean_speed_m_s),
+            ]
         }),
     );
     out.push_str("<h2>Range of motion</h2>");
     table(
         &mut out,
         &["angle", "min (°)", "max (°)", "range (°)", "mean (°)"],
-        analysis.summary.angles.iter().map(|a| vec![a.angle.to_string(), format!("{:.1}", a.min_deg), format!("{:.1}", a.max_deg), format!("{:.1}", a.range_deg), format!("{:.1}", a.mean_deg)]),
+        analysis.summary.angles.iter().map(|a| {
+            vec![
+                a.angle.to_string(),
+                format!("{:.1}", a.min_deg),
+                format!("{:.1}", a.max_deg),
+                format!("{:.1}", a.range_deg),
+                format!("{:.1}", a.mean_deg),
+            ]
+        }),
     );
-    let _ = write!(out, "<h2>Coordination</h2><p class=\"note\">Peak speeds within {} s of the distal joint's peak.</p>", analysis.coordination.peak_window_s);
+    let _ = write!(
+        out,
+        "<h2>Coordination</h2><p class=\"note\">Peak speeds within {} s of the distal joint's peak.</p>",
+        analysis.coordination.peak_window_s
+    );
     table(
         &mut out,
         &["limb", "order of peaks", "lags along the chain (ms)", "proximal to distal"],
         analysis.coordination.sequences.iter().map(|s| {
             let lags: Vec<String> = s.lags_s.iter().map(|l| format!("{:+.0}", l * 1e3)).collect();
-            vec![s.limb.to_string(), s.order.join(" → "), lags.join(", "), if s.proximal_to_distal { "yes" } else { "no" }.to_string()]
+            vec![
+                s.limb.to_string(),
+                s.order.join(" → "),
+                lags.join(", "),
+                if s.proximal_to_distal { "yes" } else { "no" }.to_string(),
+            ]
         }),
     );
     out.push_str("<p class=\"note\">Left-right symmetry: cross-correlation of the two sides; a positive lag means the right side follows the left.</p>");
     table(
         &mut out,
         &["signal", "lag (s)", "correlation at lag", "correlation at 0"],
-        analysis.coordination.symmetry.iter().map(|s| vec![s.pair.clone(), format!("{:+.3}", s.lag_s), format!("{:.3}", s.correlation_at_lag), format!("{:.3}", s.correlation_at_zero)]),
+        analysis.coordination.symmetry.iter().map(|s| {
+            vec![
+                s.pair.clone(),
+                format!("{:+.3}", s.lag_s),
+                format!("{:.3}", s.correlation_at_lag),
+                format!("{:.3}", s.correlation_at_zero),
+            ]
+        }),
     );
     if let Some(e) = &analysis.energetics {
-        let _ = write!(out, "<h2>Energy and work</h2><p class=\"note\">Body mass {} kg. {}. {}.</p>", e.body_mass_kg, escape(e.table), escape(e.work_definition));
+        let _ = write!(
+            out,
+            "<h2>Energy and work</h2><p class=\"note\">Body mass {} kg. {}. {}.</p>",
+            e.body_mass_kg,
+            escape(e.table),
+            escape(e.work_definition)
+        );
         table(
             &mut out,
             &["limb", "positive work (J)", "negative work (J)"],
-            e.limbs.iter().map(|l| vec![l.limb.to_string(), format!("{:.2}", l.positive_work_j), format!("{:.2}", l.negative_work_j)]),
+            e.limbs.iter().map(|l| {
+                vec![l.limb.to_string(), format!("{:.2}", l.positive_work_j), format!("{:.2}", l.negative_work_j)]
+            }),
         );
     }
-    let _ = writeln!(out, "<script type=\"application/json\" id=\"figure-data\">{}</script><script>{SCRIPT}</script></body></html>", figure_data(k));
+    let _ = writeln!(
+        out,
+        "<script type=\"application/json\" id=\"figure-data\">{}</script><script>{SCRIPT}</script></body></html>",
+        figure_data(k)
+    );
     out
 }

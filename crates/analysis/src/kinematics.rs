@@ -72,7 +72,8 @@ impl Kinematics {
                 kernel.apply_strided(&raw, out, n, stride, channel, scale);
             }
         }
-        let [smooth, velocity, acceleration] = derived.map(|buffer| buffer.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect::<Vec<Point3>>());
+        let [smooth, velocity, acceleration] =
+            derived.map(|buffer| buffer.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect::<Vec<Point3>>());
         let speeds = velocity.iter().map(|v| norm(*v)).collect();
         let mut angles = Vec::with_capacity(n * ANGLE_COUNT);
         for frame in smooth.chunks_exact(JOINT_COUNT) {
@@ -81,7 +82,16 @@ impl Kinematics {
                 angles.push(flexion_degrees(sub(b, a), sub(c, b)));
             }
         }
-        Ok(Kinematics { fps: sequence.fps, filter, frames: n, positions: smooth, velocities: velocity, accelerations: acceleration, speeds, angles })
+        Ok(Kinematics {
+            fps: sequence.fps,
+            filter,
+            frames: n,
+            positions: smooth,
+            velocities: velocity,
+            accelerations: acceleration,
+            speeds,
+            angles,
+        })
     }
 
     pub fn speed(&self, frame: usize, joint: Joint) -> f64 {
@@ -136,16 +146,25 @@ mod tests {
                 for (j, p) in points.iter_mut().enumerate() {
                     *p = [j as f64 * 0.1, 1.0, 0.0];
                 }
-                points[Joint::RightWrist.index()] = [centre[0] + radius * (omega * t).cos(), centre[1] + radius * (omega * t).sin(), centre[2]];
+                points[Joint::RightWrist.index()] =
+                    [centre[0] + radius * (omega * t).cos(), centre[1] + radius * (omega * t).sin(), centre[2]];
                 Pose::new(points)
             })
             .collect();
         let k = Kinematics::compute(&Sequence { fps, frames }, SavGol::new(9, 4).unwrap()).unwrap();
         for f in 0..k.frames {
             let i = f * JOINT_COUNT + Joint::RightWrist.index();
-            assert!((k.speeds[i] - omega * radius).abs() < 2e-3 * omega * radius, "speed at frame {f}: {}", k.speeds[i]);
+            assert!(
+                (k.speeds[i] - omega * radius).abs() < 2e-3 * omega * radius,
+                "speed at frame {f}: {}",
+                k.speeds[i]
+            );
             let a = k.accelerations[i];
-            assert!((norm(a) - omega * omega * radius).abs() < 2e-2 * omega * omega * radius, "|a| at frame {f}: {}", norm(a));
+            assert!(
+                (norm(a) - omega * omega * radius).abs() < 2e-2 * omega * omega * radius,
+                "|a| at frame {f}: {}",
+                norm(a)
+            );
             let to_centre = sub(centre, k.positions[i]);
             let cos = pointlight_skeleton::vec3::dot(a, to_centre) / (norm(a) * norm(to_centre));
             assert!(cos > 0.9999, "acceleration points to the centre at frame {f}: cos {cos}");
@@ -156,6 +175,9 @@ mod tests {
     #[test]
     fn too_short_sequences_are_rejected() {
         let seq = Sequence { fps: 30.0, frames: vec![Pose::new([[0.0; 3]; JOINT_COUNT]); 4] };
-        assert_eq!(Kinematics::compute(&seq, SavGol::new(5, 2).unwrap()), Err(SavGolError::TooShort { frames: 4, window: 5 }));
+        assert_eq!(
+            Kinematics::compute(&seq, SavGol::new(5, 2).unwrap()),
+            Err(SavGolError::TooShort { frames: 4, window: 5 })
+        );
     }
 }

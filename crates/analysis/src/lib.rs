@@ -63,5 +63,11 @@ pub fn analyze(document: &Document, options: Options) -> Result<Analysis, Analys
     let summary = summary::summarize(&kinematics);
     let coordination = coordination::coordination(&kinematics);
     let energetics = options.body_mass_kg.map(|mass| energy::energetics(&kinematics, mass));
-    Ok(Analysis { frame_numbers: document.frames.iter().map(|f| f.frame).collect(), kinematics, summary, coordination, energetics })
+    Ok(Analysis {
+        frame_numbers: document.frames.iter().map(|f| f.frame).collect(),
+        kinematics,
+        summary,
+        coordination,
+        energetics,
+    })
 }

@@ -2,8 +2,8 @@
 //! energy JSON, and the self-contained HTML page. Every file is written atomically.
 
 use crate::kinematics::{Angle, Kinematics};
-use pointlight_skeleton::vec3::norm;
 use crate::Analysis;
+use pointlight_skeleton::vec3::norm;
 use pointlight_skeleton::{write_atomic, Joint, JOINT_COUNT};
 use serde_json::{json, Map, Value};
 use std::fmt::Write as _;
@@ -74,7 +74,8 @@ pub fn kinematics_json(analysis: &Analysis) -> Value {
                     }),
                 );
             }
-            let angles: Map<String, Value> = Angle::ALL.iter().map(|a| (a.name().to_string(), json!(k.angle(f, *a)))).collect();
+            let angles: Map<String, Value> =
+                Angle::ALL.iter().map(|a| (a.name().to_string(), json!(k.angle(f, *a)))).collect();
             json!({"frame": analysis.frame_numbers[f], "time_s": k.time(f), "joints": joints, "angles": angles})
         })
         .collect();
@@ -90,10 +91,18 @@ pub fn kinematics_json(analysis: &Analysis) -> Value {
 fn summary_csv(analysis: &Analysis) -> String {
     let mut out = String::from("kind,name,peak,peak_frame,peak_time_s,mean,min,max,range\n");
     for j in &analysis.summary.joints {
-        let _ = writeln!(out, "speed_m_s,{},{:.4},{},{:.4},{:.4},,,", j.joint, j.peak_speed_m_s, analysis.frame_numbers[j.peak_index], j.peak_time_s, j.mean_speed_m_s);
+        let _ = writeln!(
+            out,
+            "speed_m_s,{},{:.4},{},{:.4},{:.4},,,",
+            j.joint, j.peak_speed_m_s, analysis.frame_numbers[j.peak_index], j.peak_time_s, j.mean_speed_m_s
+        );
     }
     for a in &analysis.summary.angles {
-        let _ = writeln!(out, "angle_deg,{},,,,{:.2},{:.2},{:.2},{:.2}", a.angle, a.mean_deg, a.min_deg, a.max_deg, a.range_deg);
+        let _ = writeln!(
+            out,
+            "angle_deg,{},,,,{:.2},{:.2},{:.2},{:.2}",
+            a.angle, a.mean_deg, a.min_deg, a.max_deg, a.range_deg
+        );
     }
     out
 }
@@ -109,13 +118,25 @@ pub fn summary_markdown(analysis: &Analysis, source: &str) -> String {
         k.filter.window,
         k.filter.order
     );
-    out.push_str("## Joint speed\n\n| joint | peak (m/s) | at frame | at time (s) | mean (m/s) |\n|---|---:|---:|---:|---:|\n");
+    out.push_str(
+        "## Joint speed\n\n| joint | peak (m/s) | at frame | at time (s) | mean (m/s) |\n|---|---:|---:|---:|---:|\n",
+    );
     for j in &analysis.summary.joints {
-        let _ = writeln!(out, "| {} | {:.2} | {} | {:.3} | {:.2} |", j.joint, j.peak_speed_m_s, analysis.frame_numbers[j.peak_index], j.peak_time_s, j.mean_speed_m_s);
+        let _ = writeln!(
+            out,
+            "| {} | {:.2} | {} | {:.3} | {:.2} |",
+            j.joint, j.peak_speed_m_s, analysis.frame_numbers[j.peak_index], j.peak_time_s, j.mean_speed_m_s
+        );
     }
-    out.push_str("\n## Range of motion\n\n| angle | min (°) | max (°) | range (°) | mean (°) |\n|---|---:|---:|---:|---:|\n");
+    out.push_str(
+        "\n## Range of motion\n\n| angle | min (°) | max (°) | range (°) | mean (°) |\n|---|---:|---:|---:|---:|\n",
+    );
     for a in &analysis.summary.angles {
-        let _ = writeln!(out, "| {} | {:.1} | {:.1} | {:.1} | {:.1} |", a.angle, a.min_deg, a.max_deg, a.range_deg, a.mean_deg);
+        let _ = writeln!(
+            out,
+            "| {} | {:.1} | {:.1} | {:.1} | {:.1} |",
+            a.angle, a.min_deg, a.max_deg, a.range_deg, a.mean_deg
+        );
     }
     let _ = write!(
         out,
@@ -124,11 +145,22 @@ pub fn summary_markdown(analysis: &Analysis, source: &str) -> String {
     );
     for s in &analysis.coordination.sequences {
         let lags: Vec<String> = s.lags_s.iter().map(|l| format!("{:+.0}", l * 1e3)).collect();
-        let _ = writeln!(out, "| {} | {} | {} | {} |", s.limb, s.order.join(" → "), lags.join(", "), if s.proximal_to_distal { "yes" } else { "no" });
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} |",
+            s.limb,
+            s.order.join(" → "),
+            lags.join(", "),
+            if s.proximal_to_distal { "yes" } else { "no" }
+        );
     }
     out.push_str("\n## Left-right symmetry\n\nCross-correlation of the left and right signals; a positive lag means the right side follows the left.\n\n| signal | lag (s) | correlation at lag | correlation at 0 |\n|---|---:|---:|---:|\n");
     for s in &analysis.coordination.symmetry {
-        let _ = writeln!(out, "| {} | {:+.3} | {:.3} | {:.3} |", s.pair, s.lag_s, s.correlation_at_lag, s.correlation_at_zero);
+        let _ = writeln!(
+            out,
+            "| {} | {:+.3} | {:.3} | {:.3} |",
+            s.pair, s.lag_s, s.correlation_at_lag, s.correlation_at_zero
+        );
     }
     if let Some(e) = &analysis.energetics {
         let _ = write!(out, "\n## Energy and work (body mass {} kg)\n\nSegment parameters: {}. {}.\n\n| limb | positive work (J) | negative work (J) | peak mechanical energy (J) |\n|---|---:|---:|---:|\n", e.body_mass_kg, e.table, e.work_definition);
@@ -169,10 +201,12 @@ mod tests {
 
     #[test]
     fn report_files_carry_frame_numbers_filter_and_null_directions_for_still_joints() {
-        let analysis = analyze(&document(), Options { filter: SavGol::new(7, 2).unwrap(), body_mass_kg: Some(60.0) }).unwrap();
+        let analysis =
+            analyze(&document(), Options { filter: SavGol::new(7, 2).unwrap(), body_mass_kg: Some(60.0) }).unwrap();
         let dir = tempfile::tempdir().unwrap();
         let written = write_report(&analysis, &dir.path().join("out"), "circle").unwrap();
-        let names: Vec<String> = written.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+        let names: Vec<String> =
+            written.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
         assert_eq!(names, [KINEMATICS_FILE, SUMMARY_CSV, SUMMARY_MD, COORDINATION_FILE, ENERGY_FILE, HTML_FILE]);
         let json: Value = serde_json::from_slice(&std::fs::read(&written[0]).unwrap()).unwrap();
         assert_eq!(json["savitzky_golay"]["window"], 7);
@@ -186,7 +220,8 @@ mod tests {
 
     #[test]
     fn an_unwritable_folder_is_named_in_the_error() {
-        let analysis = analyze(&document(), Options { filter: SavGol::new(5, 2).unwrap(), body_mass_kg: None }).unwrap();
+        let analysis =
+            analyze(&document(), Options { filter: SavGol::new(5, 2).unwrap(), body_mass_kg: None }).unwrap();
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("a-file");
         std::fs::write(&file, "x").unwrap();

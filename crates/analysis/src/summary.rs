@@ -34,7 +34,12 @@ pub fn summarize(kinematics: &Kinematics) -> Summary {
         .iter()
         .map(|&joint| {
             let speeds = kinematics.speed_series(joint);
-            let (peak_index, peak) = speeds.iter().copied().enumerate().fold((0, f64::NEG_INFINITY), |best, (i, v)| if v > best.1 { (i, v) } else { best });
+            let (peak_index, peak) =
+                speeds
+                    .iter()
+                    .copied()
+                    .enumerate()
+                    .fold((0, f64::NEG_INFINITY), |best, (i, v)| if v > best.1 { (i, v) } else { best });
             JointSpeed {
                 joint: joint.name(),
                 peak_speed_m_s: peak,
@@ -50,7 +55,13 @@ pub fn summarize(kinematics: &Kinematics) -> Summary {
             let values = kinematics.angle_series(angle);
             let min = values.iter().copied().fold(f64::INFINITY, f64::min);
             let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            RangeOfMotion { angle: angle.name(), min_deg: min, max_deg: max, range_deg: max - min, mean_deg: mean(&values) }
+            RangeOfMotion {
+                angle: angle.name(),
+                min_deg: min,
+                max_deg: max,
+                range_deg: max - min,
+                mean_deg: mean(&values),
+            }
         })
         .collect();
     Summary { joints, angles }

@@ -33,7 +33,11 @@ pub fn ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
 fn label(v: f64) -> String {
     let s = format!("{v:.3}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" { "0".to_string() } else { s.to_string() }
+    if s == "-0" {
+        "0".to_string()
+    } else {
+        s.to_string()
+    }
 }
 
 struct Frame {
@@ -53,19 +57,53 @@ impl Frame {
 }
 
 fn axes(out: &mut String, title: &str, x_label: &str, y_label: &str, frame: &Frame) {
-    let _ = write!(out, r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {WIDTH} {HEIGHT}" width="{WIDTH}" height="{HEIGHT}" role="img" aria-label="{title}">"#);
-    let _ = write!(out, r#"<rect width="{WIDTH}" height="{HEIGHT}" fill="white"/><text x="{}" y="20" font-size="15" font-weight="bold" text-anchor="middle">{title}</text>"#, WIDTH / 2.0);
+    let _ = write!(
+        out,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {WIDTH} {HEIGHT}" width="{WIDTH}" height="{HEIGHT}" role="img" aria-label="{title}">"#
+    );
+    let _ = write!(
+        out,
+        r#"<rect width="{WIDTH}" height="{HEIGHT}" fill="white"/><text x="{}" y="20" font-size="15" font-weight="bold" text-anchor="middle">{title}</text>"#,
+        WIDTH / 2.0
+    );
     for t in ticks(frame.y0, frame.y1, 5) {
         let y = frame.y(t);
-        let _ = write!(out, r##"<line x1="{LEFT}" x2="{}" y1="{y:.1}" y2="{y:.1}" stroke="#ddd"/><text x="{}" y="{:.1}" font-size="11" text-anchor="end">{}</text>"##, WIDTH - RIGHT, LEFT - 6.0, y + 4.0, label(t));
+        let _ = write!(
+            out,
+            r##"<line x1="{LEFT}" x2="{}" y1="{y:.1}" y2="{y:.1}" stroke="#ddd"/><text x="{}" y="{:.1}" font-size="11" text-anchor="end">{}</text>"##,
+            WIDTH - RIGHT,
+            LEFT - 6.0,
+            y + 4.0,
+            label(t)
+        );
     }
     for t in ticks(frame.x0, frame.x1, 8) {
         let x = frame.x(t);
-        let _ = write!(out, r##"<line x1="{x:.1}" x2="{x:.1}" y1="{TOP}" y2="{}" stroke="#eee"/><text x="{x:.1}" y="{}" font-size="11" text-anchor="middle">{}</text>"##, HEIGHT - BOTTOM, HEIGHT - BOTTOM + 16.0, label(t));
+        let _ = write!(
+            out,
+            r##"<line x1="{x:.1}" x2="{x:.1}" y1="{TOP}" y2="{}" stroke="#eee"/><text x="{x:.1}" y="{}" font-size="11" text-anchor="middle">{}</text>"##,
+            HEIGHT - BOTTOM,
+            HEIGHT - BOTTOM + 16.0,
+            label(t)
+        );
     }
-    let _ = write!(out, r##"<rect x="{LEFT}" y="{TOP}" width="{}" height="{}" fill="none" stroke="#444"/>"##, WIDTH - LEFT - RIGHT, HEIGHT - TOP - BOTTOM);
-    let _ = write!(out, r#"<text x="{}" y="{}" font-size="12" text-anchor="middle">{x_label}</text>"#, LEFT + (WIDTH - LEFT - RIGHT) / 2.0, HEIGHT - 8.0);
-    let _ = write!(out, r#"<text transform="translate(16 {}) rotate(-90)" font-size="12" text-anchor="middle">{y_label}</text>"#, TOP + (HEIGHT - TOP - BOTTOM) / 2.0);
+    let _ = write!(
+        out,
+        r##"<rect x="{LEFT}" y="{TOP}" width="{}" height="{}" fill="none" stroke="#444"/>"##,
+        WIDTH - LEFT - RIGHT,
+        HEIGHT - TOP - BOTTOM
+    );
+    let _ = write!(
+        out,
+        r#"<text x="{}" y="{}" font-size="12" text-anchor="middle">{x_label}</text>"#,
+        LEFT + (WIDTH - LEFT - RIGHT) / 2.0,
+        HEIGHT - 8.0
+    );
+    let _ = write!(
+        out,
+        r#"<text transform="translate(16 {}) rotate(-90)" font-size="12" text-anchor="middle">{y_label}</text>"#,
+        TOP + (HEIGHT - TOP - BOTTOM) / 2.0
+    );
 }
 
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -92,10 +130,23 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, xs: &[f64], series:
         for (x, y) in xs.iter().zip(s.ys) {
             let _ = write!(points, "{:.1},{:.1} ", frame.x(*x), frame.y(*y));
         }
-        let _ = write!(out, r#"<polyline fill="none" stroke="{}" stroke-width="1.6" points="{}"/>"#, s.colour, points.trim_end());
+        let _ = write!(
+            out,
+            r#"<polyline fill="none" stroke="{}" stroke-width="1.6" points="{}"/>"#,
+            s.colour,
+            points.trim_end()
+        );
         let ly = TOP + 10.0 + 18.0 * i as f64;
         let lx = WIDTH - RIGHT + 12.0;
-        let _ = write!(out, r#"<line x1="{lx}" x2="{}" y1="{ly}" y2="{ly}" stroke="{}" stroke-width="3"/><text x="{}" y="{}" font-size="11">{}</text>"#, lx + 18.0, s.colour, lx + 24.0, ly + 4.0, s.name);
+        let _ = write!(
+            out,
+            r#"<line x1="{lx}" x2="{}" y1="{ly}" y2="{ly}" stroke="{}" stroke-width="3"/><text x="{}" y="{}" font-size="11">{}</text>"#,
+            lx + 18.0,
+            s.colour,
+            lx + 24.0,
+            ly + 4.0,
+            s.name
+        );
     }
     out.push_str("</svg>");
     out
@@ -114,25 +165,57 @@ pub fn timing_chart(title: &str, x_label: &str, lanes: &[Lane], colours: &[&str]
     let pad = (0.1 * (hi - lo)).max(20.0);
     let frame = Frame { x0: lo - pad, x1: hi + pad, y0: -0.5, y1: lanes.len() as f64 - 0.5 };
     let mut out = String::new();
-    let _ = write!(out, r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {WIDTH} {HEIGHT}" width="{WIDTH}" height="{HEIGHT}" role="img" aria-label="{title}">"#);
-    let _ = write!(out, r#"<rect width="{WIDTH}" height="{HEIGHT}" fill="white"/><text x="{}" y="20" font-size="15" font-weight="bold" text-anchor="middle">{title}</text>"#, WIDTH / 2.0);
+    let _ = write!(
+        out,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {WIDTH} {HEIGHT}" width="{WIDTH}" height="{HEIGHT}" role="img" aria-label="{title}">"#
+    );
+    let _ = write!(
+        out,
+        r#"<rect width="{WIDTH}" height="{HEIGHT}" fill="white"/><text x="{}" y="20" font-size="15" font-weight="bold" text-anchor="middle">{title}</text>"#,
+        WIDTH / 2.0
+    );
     for t in ticks(frame.x0, frame.x1, 8) {
         let x = frame.x(t);
-        let _ = write!(out, r##"<line x1="{x:.1}" x2="{x:.1}" y1="{TOP}" y2="{}" stroke="#eee"/><text x="{x:.1}" y="{}" font-size="11" text-anchor="middle">{}</text>"##, HEIGHT - BOTTOM, HEIGHT - BOTTOM + 16.0, label(t));
+        let _ = write!(
+            out,
+            r##"<line x1="{x:.1}" x2="{x:.1}" y1="{TOP}" y2="{}" stroke="#eee"/><text x="{x:.1}" y="{}" font-size="11" text-anchor="middle">{}</text>"##,
+            HEIGHT - BOTTOM,
+            HEIGHT - BOTTOM + 16.0,
+            label(t)
+        );
     }
-    let _ = write!(out, r##"<rect x="{LEFT}" y="{TOP}" width="{}" height="{}" fill="none" stroke="#444"/>"##, WIDTH - LEFT - RIGHT, HEIGHT - TOP - BOTTOM);
-    let _ = write!(out, r#"<text x="{}" y="{}" font-size="12" text-anchor="middle">{x_label}</text>"#, LEFT + (WIDTH - LEFT - RIGHT) / 2.0, HEIGHT - 8.0);
+    let _ = write!(
+        out,
+        r##"<rect x="{LEFT}" y="{TOP}" width="{}" height="{}" fill="none" stroke="#444"/>"##,
+        WIDTH - LEFT - RIGHT,
+        HEIGHT - TOP - BOTTOM
+    );
+    let _ = write!(
+        out,
+        r#"<text x="{}" y="{}" font-size="12" text-anchor="middle">{x_label}</text>"#,
+        LEFT + (WIDTH - LEFT - RIGHT) / 2.0,
+        HEIGHT - 8.0
+    );
     for (i, lane) in lanes.iter().enumerate() {
         let y = frame.y((lanes.len() - 1 - i) as f64);
-        let _ = write!(out, r#"<text x="{}" y="{:.1}" font-size="12">{}</text>"#, WIDTH - RIGHT + 10.0, y + 4.0, lane.name);
+        let _ =
+            write!(out, r#"<text x="{}" y="{:.1}" font-size="12">{}</text>"#, WIDTH - RIGHT + 10.0, y + 4.0, lane.name);
         let path: Vec<String> = lane.marks.iter().map(|(_, t)| format!("{:.1},{y:.1}", frame.x(*t))).collect();
-        let _ = write!(out, r##"<polyline fill="none" stroke="#999" stroke-dasharray="4 3" points="{}"/>"##, path.join(" "));
+        let _ = write!(
+            out,
+            r##"<polyline fill="none" stroke="#999" stroke-dasharray="4 3" points="{}"/>"##,
+            path.join(" ")
+        );
         for (k, (name, t)) in lane.marks.iter().enumerate() {
             let x = frame.x(*t);
             let colour = colours[k % colours.len()];
             // Alternate label rows so that close peaks stay readable.
             let dy = [-10.0, 20.0, -22.0][k % 3];
-            let _ = write!(out, r#"<circle cx="{x:.1}" cy="{y:.1}" r="6" fill="{colour}"/><text x="{x:.1}" y="{:.1}" font-size="10" text-anchor="middle">{name}</text>"#, y + dy);
+            let _ = write!(
+                out,
+                r#"<circle cx="{x:.1}" cy="{y:.1}" r="6" fill="{colour}"/><text x="{x:.1}" y="{:.1}" font-size="10" text-anchor="middle">{name}</text>"#,
+                y + dy
+            );
         }
     }
     out.push_str("</svg>");
@@ -155,7 +238,16 @@ mod tests {
     #[test]
     fn a_chart_has_one_polyline_per_series_and_its_labels() {
         let xs = [0.0, 1.0, 2.0];
-        let svg = line_chart("Speed", "time (s)", "m/s", &xs, &[Series { name: "left_wrist", colour: "red", ys: &[0.0, 1.0, 0.5] }, Series { name: "right_wrist", colour: "blue", ys: &[1.0, 0.0, 0.2] }]);
+        let svg = line_chart(
+            "Speed",
+            "time (s)",
+            "m/s",
+            &xs,
+            &[
+                Series { name: "left_wrist", colour: "red", ys: &[0.0, 1.0, 0.5] },
+                Series { name: "right_wrist", colour: "blue", ys: &[1.0, 0.0, 0.2] },
+            ],
+        );
         assert_eq!(svg.matches("<polyline").count(), 2);
         assert!(svg.contains(">left_wrist</text>") && svg.contains(">Speed</text>"));
         assert!(svg.starts_with("<svg") && svg.ends_with("</svg>"));

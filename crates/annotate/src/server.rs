@@ -47,7 +47,11 @@ pub struct Request<'a> {
 pub enum Body {
     Bytes(Vec<u8>),
     /// `len` bytes of a file from `start` (a whole image, or a range of the video).
-    File { path: PathBuf, start: u64, len: u64 },
+    File {
+        path: PathBuf,
+        start: u64,
+        len: u64,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -155,16 +159,20 @@ impl App {
             ("GET" | "HEAD", "/api/session") => Reply::json(200, &self.view()),
             ("GET" | "HEAD", "/video") => self.video(request.range),
             ("GET" | "HEAD", p) if p.starts_with("/media/") => self.image(&p["/media/".len()..]),
-            ("POST", "/api/media") => self.post(request.body, |s, b: MediaBody| s.set_media(b.image_size, b.frame_count)),
+            ("POST", "/api/media") => {
+                self.post(request.body, |s, b: MediaBody| s.set_media(b.image_size, b.frame_count))
+            }
             ("POST", "/api/frame") => self.post(request.body, |s, b: FrameBody| s.set_frame(b.frame, b.joints)),
             ("POST", "/api/reconstruct") => self.reconstruct(),
             ("POST", "/api/quit") => {
                 self.quit.store(true, Ordering::SeqCst);
                 Reply::json(200, &json!({ "quit": true }))
             }
-            (_, "/" | "/app.js" | "/style.css" | "/api/session" | "/video" | "/api/media" | "/api/frame" | "/api/reconstruct" | "/api/quit") => {
-                Reply::error(405, format!("{} is not allowed on {path}", request.method))
-            }
+            (
+                _,
+                "/" | "/app.js" | "/style.css" | "/api/session" | "/video" | "/api/media" | "/api/frame"
+                | "/api/reconstruct" | "/api/quit",
+            ) => Reply::error(405, format!("{} is not allowed on {path}", request.method)),
             _ => Reply::error(404, format!("no such page: {path}")),
         }
     }
@@ -174,7 +182,8 @@ impl App {
     fn view(&self) -> Value {
         let session = self.session();
         let selection = session.selection();
-        let saved: Vec<Value> = session.touched().map(|(frame, joints)| json!({ "frame": frame, "joints": joints })).collect();
+        let saved: Vec<Value> =
+            session.touched().map(|(frame, joints)| json!({ "frame": frame, "joints": joints })).collect();
         let segments: Vec<Value> = Segment::ALL
             .iter()
             .map(|s| {
@@ -205,7 +214,12 @@ impl App {
             return Reply::error(404, format!("no image {number:?}"));
         };
         match std::fs::metadata(path) {
-            Ok(meta) => Reply { status: 200, content_type: mime, headers: Vec::new(), body: Body::File { path: path.to_path_buf(), start: 0, len: meta.len() } },
+            Ok(meta) => Reply {
+                status: 200,
+                content_type: mime,
+                headers: Vec::new(),
+                body: Body::File { path: path.to_path_buf(), start: 0, len: meta.len() },
+            },
             Err(e) => Reply::error(500, format!("{}: {e}", path.display())),
         }
     }
@@ -218,7 +232,12 @@ impl App {
         };
         let accept = ("Accept-Ranges", "bytes".to_string());
         match parse_range(range, len) {
-            Ok(None) => Reply { status: 200, content_type: mime, headers: vec![accept], body: Body::File { path: path.clone(), start: 0, len } },
+            Ok(None) => Reply {
+                status: 200,
+                content_type: mime,
+                headers: vec![accept],
+                body: Body::File { path: path.clone(), start: 0, len },
+            },
             Ok(Some((start, end))) => Reply {
                 status: 206,
                 content_type: mime,
@@ -235,7 +254,11 @@ impl App {
 
     /// Parses a JSON body, applies it to the session and saves both files before answering, so
     /// that the page's "saved" means on disk. Answers with the new view.
-    fn post<B: for<'de> Deserialize<'de>>(&self, body: &[u8], apply: impl FnOnce(&mut Session, B) -> Result<(), String>) -> Reply {
+    fn post<B: for<'de> Deserialize<'de>>(
+        &self,
+        body: &[u8],
+        apply: impl FnOnce(&mut Session, B) -> Result<(), String>,
+    ) -> Reply {
         let parsed = match serde_json::from_slice::<B>(body) {
             Ok(b) => b,
             Err(e) => return Reply::error(400, format!("bad request body: {e}")),
@@ -281,7 +304,8 @@ impl Listener {
     /// Port 0 picks a free port.
     pub fn bind(port: u16) -> std::io::Result<Listener> {
         let server = tiny_http::Server::http(("127.0.0.1", port)).map_err(std::io::Error::other)?;
-        let port = server.server_addr().to_ip().map(|a| a.port()).ok_or_else(|| std::io::Error::other("not an IP socket"))?;
+        let port =
+            server.server_addr().to_ip().map(|a| a.port()).ok_or_else(|| std::io::Error::other("not an IP socket"))?;
         Ok(Listener { server, port })
     }
 
@@ -330,9 +354,18 @@ fn handle(app: &App, mut request: tiny_http::Request) {
             let len = bytes.len();
             request.respond(tiny_http::Response::new(status, headers, std::io::Cursor::new(bytes), Some(len), None))
         }
-        Body::File { path, start, len } => match std::fs::File::open(&path).and_then(|mut f| f.seek(SeekFrom::Start(start)).map(|_| f)) {
-            Ok(file) => request.respond(tiny_http::Response::new(status, headers, file.take(len), usize::try_from(len).ok(), None)),
-            Err(e) => request.respond(tiny_http::Response::from_string(format!("{}: {e}", path.display())).with_status_code(500)),
+        Body::File { path, start, len } => match std::fs::File::open(&path)
+            .and_then(|mut f| f.seek(SeekFrom::Start(start)).map(|_| f))
+        {
+            Ok(file) => request.respond(tiny_http::Response::new(
+                status,
+                headers,
+                file.take(len),
+                usize::try_from(len).ok(),
+                None,
+            )),
+            Err(e) => request
+                .respond(tiny_http::Response::from_string(format!("{}: {e}", path.display())).with_status_code(500)),
         },
     };
 }

@@ -142,7 +142,12 @@ impl Session {
     /// Resumes the session of `output` (sidecar first, else the pose2d file) or starts a new one.
     /// `every` and `fps` override the saved selection, except that a different `fps` is refused
     /// (it would change which picture the saved frame numbers mean).
-    pub fn open(source: &Source, output: &Path, every: Option<u64>, fps: Option<f64>) -> Result<Session, AnnotateError> {
+    pub fn open(
+        source: &Source,
+        output: &Path,
+        every: Option<u64>,
+        fps: Option<f64>,
+    ) -> Result<Session, AnnotateError> {
         let bad_flag = |m: String| AnnotateError::new(output, m);
         if every == Some(0) {
             return Err(bad_flag("--every must be at least 1".into()));
@@ -154,7 +159,8 @@ impl Session {
         if output.parent().is_some_and(|d| !d.as_os_str().is_empty() && !d.is_dir()) {
             return Err(bad_flag("the output's folder does not exist".into()));
         }
-        let canonical = std::fs::canonicalize(source.path()).map_err(|e| AnnotateError::new(source.path(), e.to_string()))?;
+        let canonical =
+            std::fs::canonicalize(source.path()).map_err(|e| AnnotateError::new(source.path(), e.to_string()))?;
         let sidecar = sidecar_path(output);
         let (saved, saved_in) = if sidecar.exists() {
             (read_sidecar(&sidecar, &canonical)?, sidecar)
@@ -165,7 +171,8 @@ impl Session {
         };
         if let (Some(given), Some(was)) = (fps, saved.fps) {
             if given != was {
-                let m = format!("was annotated at {was} fps; run again with --fps {was}, or choose another output file");
+                let m =
+                    format!("was annotated at {was} fps; run again with --fps {was}, or choose another output file");
                 return Err(AnnotateError::new(saved_in, m));
             }
         }
@@ -266,7 +273,11 @@ impl Session {
                 }),
             })
             .collect();
-        (!frames.is_empty()).then_some(pose2d::Document { image_size: self.image_size, fps: self.selection.fps, frames })
+        (!frames.is_empty()).then_some(pose2d::Document {
+            image_size: self.image_size,
+            fps: self.selection.fps,
+            frames,
+        })
     }
 
     /// Writes the sidecar, then the pose2d output, each atomically. With no complete frame the
@@ -305,7 +316,10 @@ fn read_sidecar(path: &Path, source: &Path) -> Result<Saved, AnnotateError> {
     let file: SessionFile =
         serde_json::from_str(&text).map_err(|e| err(format!("line {}, column {}: {e}", e.line(), e.column())))?;
     if file.version != SESSION_VERSION {
-        return Err(err(format!("session version {} is not supported (this build reads {SESSION_VERSION})", file.version)));
+        return Err(err(format!(
+            "session version {} is not supported (this build reads {SESSION_VERSION})",
+            file.version
+        )));
     }
     if file.joints != joint_names() {
         return Err(err(format!("joints must be {:?} in this order", joint_names())));
@@ -326,7 +340,13 @@ fn read_sidecar(path: &Path, source: &Path) -> Result<Saved, AnnotateError> {
             return Err(err(format!("frame {} is listed twice", f.frame)));
         }
     }
-    Ok(Saved { every: Some(file.every), fps: file.fps, image_size: file.image_size, frame_count: file.frame_count, frames })
+    Ok(Saved {
+        every: Some(file.every),
+        fps: file.fps,
+        image_size: file.image_size,
+        frame_count: file.frame_count,
+        frames,
+    })
 }
 
 /// Resumes from an output without sidecar. Detector confidences, if the file has any, are not kept:

@@ -75,8 +75,9 @@ fn with_server(source: &Path, output: &Path, test: impl FnOnce(&str)) {
 }
 
 fn joints_json(clicked: usize) -> String {
-    let states: Vec<String> =
-        (0..12).map(|j| if j < clicked { format!("[{}.5, {}]", 10 + j, 20 + 2 * j) } else { "\"pending\"".into() }).collect();
+    let states: Vec<String> = (0..12)
+        .map(|j| if j < clicked { format!("[{}.5, {}]", 10 + j, 20 + 2 * j) } else { "\"pending\"".into() })
+        .collect();
     format!("[{}]", states.join(","))
 }
 
@@ -135,7 +136,8 @@ fn image_folder_routes_saving_and_bad_requests() {
         assert!(unknown.text().contains("frame 7 is not"), "{}", unknown.text());
         let word = post(addr, "/api/frame", "application/json", &frame(0, 12).replacen("[10.5, 20]", "\"gone\"", 1));
         assert!(word.status == 400 && word.text().contains("gone"), "{}", word.text());
-        let big = format!("{{\"frame\": 0, \"joints\": {}, \"pad\": \"{}\"}}", joints_json(12), "x".repeat(MAX_BODY_BYTES));
+        let big =
+            format!("{{\"frame\": 0, \"joints\": {}, \"pad\": \"{}\"}}", joints_json(12), "x".repeat(MAX_BODY_BYTES));
         assert_eq!(post(addr, "/api/frame", "application/json", &big).status, 413);
         assert_eq!(get(addr, "/api/frame", "").status, 405);
         assert_eq!(get(addr, "/nothing", "").status, 404);

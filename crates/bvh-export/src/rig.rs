@@ -64,21 +64,48 @@ pub const RIG: [RigJoint; 15] = {
         j
     }
     [
-        RigJoint { name: "hips", parent: None, at: MidHip, offset_segment: None, offset_direction: ZERO, end_site: None },
+        RigJoint {
+            name: "hips",
+            parent: None,
+            at: MidHip,
+            offset_segment: None,
+            offset_direction: ZERO,
+            end_site: None,
+        },
         joint("left_hip", 0, J(LeftHip), Some(Segment::Hips), X),
         joint("left_knee", 1, J(LeftKnee), Some(Segment::LeftThigh), DOWN),
-        with_site(joint("left_ankle", 2, J(LeftAnkle), Some(Segment::LeftShin), DOWN), FORWARD, Segment::LeftShin, FOOT_OVER_SHIN),
+        with_site(
+            joint("left_ankle", 2, J(LeftAnkle), Some(Segment::LeftShin), DOWN),
+            FORWARD,
+            Segment::LeftShin,
+            FOOT_OVER_SHIN,
+        ),
         joint("right_hip", 0, J(RightHip), Some(Segment::Hips), NEG_X),
         joint("right_knee", 4, J(RightKnee), Some(Segment::RightThigh), DOWN),
-        with_site(joint("right_ankle", 5, J(RightAnkle), Some(Segment::RightShin), DOWN), FORWARD, Segment::RightShin, FOOT_OVER_SHIN),
+        with_site(
+            joint("right_ankle", 5, J(RightAnkle), Some(Segment::RightShin), DOWN),
+            FORWARD,
+            Segment::RightShin,
+            FOOT_OVER_SHIN,
+        ),
         joint("spine", 0, MidHip, None, ZERO),
         joint("chest", 7, MidShoulder, Some(Segment::Torso), UP),
         joint("left_shoulder", 8, J(LeftShoulder), Some(Segment::Shoulders), X),
         joint("left_elbow", 9, J(LeftElbow), Some(Segment::LeftUpperArm), X),
-        with_site(joint("left_wrist", 10, J(LeftWrist), Some(Segment::LeftForearm), X), X, Segment::LeftForearm, HAND_OVER_FOREARM),
+        with_site(
+            joint("left_wrist", 10, J(LeftWrist), Some(Segment::LeftForearm), X),
+            X,
+            Segment::LeftForearm,
+            HAND_OVER_FOREARM,
+        ),
         joint("right_shoulder", 8, J(RightShoulder), Some(Segment::Shoulders), NEG_X),
         joint("right_elbow", 12, J(RightElbow), Some(Segment::RightUpperArm), NEG_X),
-        with_site(joint("right_wrist", 13, J(RightWrist), Some(Segment::RightForearm), NEG_X), NEG_X, Segment::RightForearm, HAND_OVER_FOREARM),
+        with_site(
+            joint("right_wrist", 13, J(RightWrist), Some(Segment::RightForearm), NEG_X),
+            NEG_X,
+            Segment::RightForearm,
+            HAND_OVER_FOREARM,
+        ),
     ]
 };
 

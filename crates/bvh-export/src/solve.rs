@@ -59,10 +59,30 @@ struct Limb {
 // Rest hinge axes: elbows bend the forearm forward (+z) out of the T-pose, knees bend the shin
 // backwards (-z); the axis is upper × lower direction.
 const LIMBS: [Limb; 4] = [
-    Limb { upper: 1, lower: 2, joints: [Joint::LeftHip, Joint::LeftKnee, Joint::LeftAnkle], rest_hinge: [1.0, 0.0, 0.0] },
-    Limb { upper: 4, lower: 5, joints: [Joint::RightHip, Joint::RightKnee, Joint::RightAnkle], rest_hinge: [1.0, 0.0, 0.0] },
-    Limb { upper: 9, lower: 10, joints: [Joint::LeftShoulder, Joint::LeftElbow, Joint::LeftWrist], rest_hinge: [0.0, -1.0, 0.0] },
-    Limb { upper: 12, lower: 13, joints: [Joint::RightShoulder, Joint::RightElbow, Joint::RightWrist], rest_hinge: [0.0, 1.0, 0.0] },
+    Limb {
+        upper: 1,
+        lower: 2,
+        joints: [Joint::LeftHip, Joint::LeftKnee, Joint::LeftAnkle],
+        rest_hinge: [1.0, 0.0, 0.0],
+    },
+    Limb {
+        upper: 4,
+        lower: 5,
+        joints: [Joint::RightHip, Joint::RightKnee, Joint::RightAnkle],
+        rest_hinge: [1.0, 0.0, 0.0],
+    },
+    Limb {
+        upper: 9,
+        lower: 10,
+        joints: [Joint::LeftShoulder, Joint::LeftElbow, Joint::LeftWrist],
+        rest_hinge: [0.0, -1.0, 0.0],
+    },
+    Limb {
+        upper: 12,
+        lower: 13,
+        joints: [Joint::RightShoulder, Joint::RightElbow, Joint::RightWrist],
+        rest_hinge: [0.0, 1.0, 0.0],
+    },
 ];
 
 /// Below this sine of the bend angle (5°) the hinge axis is taken from the previous frame; above
@@ -141,7 +161,8 @@ fn global_orientations(
         let [_, b, c] = limb.joints.map(|j| pose.joint(j));
         let parent = RIG[limb.upper].parent.expect("limbs hang off the hips or chest");
         // The limb's root: the hip or shoulder where the hips or chest put it.
-        let base = if parent == HIPS { pose.mid_hip() } else { add(pose.mid_hip(), apply(&global[SPINE], offsets[CHEST])) };
+        let base =
+            if parent == HIPS { pose.mid_hip() } else { add(pose.mid_hip(), apply(&global[SPINE], offsets[CHEST])) };
         let a = add(base, apply(&global[parent], offsets[limb.upper]));
         let upper = direction(a, b, RIG[limb.upper].name)?;
         let elbow_or_knee = add(a, scale(upper, norm(offsets[limb.lower])));

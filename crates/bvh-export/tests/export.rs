@@ -1,8 +1,8 @@
 mod synthetic;
 
 use pointlight_bvh_export::rotation::{apply, from_euler_zxy, mul};
-use pointlight_skeleton::vec3::dot;
 use pointlight_bvh_export::{export_bvh, solve, Units, RIG, RIG_JOINT_COUNT};
+use pointlight_skeleton::vec3::dot;
 use pointlight_skeleton::{Endpoint, Joint, Segment};
 use std::path::Path;
 
@@ -58,7 +58,8 @@ fn a_bent_elbow_is_a_pure_hinge_about_its_rest_axis() {
     for (f, pose) in sequence.frames.iter().enumerate() {
         let upper = pose.segment_vector(Segment::LeftUpperArm);
         let lower = pose.segment_vector(Segment::LeftForearm);
-        let cos = dot(upper, lower) / (pose.segment_length(Segment::LeftUpperArm) * pose.segment_length(Segment::LeftForearm));
+        let cos = dot(upper, lower)
+            / (pose.segment_length(Segment::LeftUpperArm) * pose.segment_length(Segment::LeftForearm));
         if cos > 0.9 {
             continue; // near straight, the hinge axis is blended with the previous frame's
         }

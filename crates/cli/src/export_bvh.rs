@@ -44,11 +44,15 @@ pub fn write_bvh_file(document: &Document, source: &Path, output: &Path, units: 
         UnitsArg::M => Units::Metres,
     };
     let residual = export_bvh(&document.to_sequence(), output, units).map_err(|e| match e {
-        ExportError::Pose(p) => Failure::input(format!("{}, frame {}: {}", source.display(), document.frames[p.frame].frame, p.message)),
+        ExportError::Pose(p) => {
+            Failure::input(format!("{}, frame {}: {}", source.display(), document.frames[p.frame].frame, p.message))
+        }
         ExportError::Empty => Failure::input(format!("{}: {e}", source.display())),
         ExportError::Write { .. } => Failure::other(e),
     })?;
-    let worst_joint = Joint::ALL[(0..Joint::ALL.len()).max_by(|&a, &b| residual.per_joint_max[a].total_cmp(&residual.per_joint_max[b])).unwrap_or(0)];
+    let worst_joint = Joint::ALL[(0..Joint::ALL.len())
+        .max_by(|&a, &b| residual.per_joint_max[a].total_cmp(&residual.per_joint_max[b]))
+        .unwrap_or(0)];
     eprintln!(
         "wrote {}: {} frames; forward kinematics vs input: max {:.3} mm ({}, frame {}), rms {:.3} mm",
         output.display(),
@@ -59,7 +63,9 @@ pub fn write_bvh_file(document: &Document, source: &Path, output: &Path, units: 
         residual.rms * 1e3
     );
     if residual.max > 1e-3 {
-        eprintln!("note: the input's bone lengths vary from frame to frame; BVH bones cannot, hence the residual above");
+        eprintln!(
+            "note: the input's bone lengths vary from frame to frame; BVH bones cannot, hence the residual above"
+        );
     }
     Ok(())
 }

@@ -33,17 +33,8 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {
-    let joint_map = args
-        .joint_map
-        .as_deref()
-        .map(JointMap::read)
-        .transpose()
-        .map_err(Failure::input)?;
-    let options = ExtractOptions {
-        units: args.units,
-        up: args.up,
-        joint_map,
-    };
+    let joint_map = args.joint_map.as_deref().map(JointMap::read).transpose().map_err(Failure::input)?;
+    let options = ExtractOptions { units: args.units, up: args.up, joint_map };
     if args.input.is_dir() {
         extract_folder(&args, &options)
     } else {
@@ -64,12 +55,7 @@ fn extract_file(args: &Args, options: &ExtractOptions) -> Result<(), Failure> {
         }
     }
     if !args.quiet {
-        eprintln!(
-            "{}: {} frames at {} fps",
-            args.input.display(),
-            sequence.frames.len(),
-            sequence.fps
-        );
+        eprintln!("{}: {} frames at {} fps", args.input.display(), sequence.frames.len(), sequence.fps);
     }
     Ok(())
 }
@@ -81,10 +67,7 @@ fn extract_folder(args: &Args, options: &ExtractOptions) -> Result<(), Failure> 
         ));
     }
     let out_dir = args.output.as_deref().ok_or_else(|| {
-        Failure::input(format!(
-            "{} is a folder: give --output <folder> for its pose3d files",
-            args.input.display()
-        ))
+        Failure::input(format!("{} is a folder: give --output <folder> for its pose3d files", args.input.display()))
     })?;
     let bar = if args.quiet || !std::io::stderr().is_terminal() {
         ProgressBar::hidden()
@@ -97,11 +80,7 @@ fn extract_folder(args: &Args, options: &ExtractOptions) -> Result<(), Failure> 
     };
     let report = extract_tree(&args.input, options, &|path| {
         bar.inc(1);
-        bar.set_message(
-            path.file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default(),
-        );
+        bar.set_message(path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default());
     });
     bar.finish_and_clear();
 
@@ -118,20 +97,12 @@ fn extract_folder(args: &Args, options: &ExtractOptions) -> Result<(), Failure> 
     }
     match (report.extracted.len(), report.skipped.len()) {
         (_, 0) if !report.extracted.is_empty() => Ok(()),
-        (0, 0) => Err(Failure::input(format!(
-            "no .bvh or .amc files under {}",
-            args.input.display()
-        ))),
+        (0, 0) => Err(Failure::input(format!("no .bvh or .amc files under {}", args.input.display()))),
         (read, skipped) => Err(Failure::input(format!(
             "{skipped} of {} motion files under {} could not be read:\n  {}",
             read + skipped,
             args.input.display(),
-            report
-                .skipped
-                .iter()
-                .map(|(_, why)| why.as_str())
-                .collect::<Vec<_>>()
-                .join("\n  ")
+            report.skipped.iter().map(|(_, why)| why.as_str()).collect::<Vec<_>>().join("\n  ")
         ))),
     }
 }

@@ -127,13 +127,21 @@ fn load_data(inputs: &[PathBuf], exclude: &[String], bar: &ProgressBar) -> Resul
 
 /// A spinner on stderr when it is a terminal and `quiet` is off; hidden otherwise.
 fn progress_bar(quiet: bool) -> ProgressBar {
-    let bar = ProgressBar::with_draw_target(None, if quiet { ProgressDrawTarget::hidden() } else { ProgressDrawTarget::stderr() });
+    let bar = ProgressBar::with_draw_target(
+        None,
+        if quiet { ProgressDrawTarget::hidden() } else { ProgressDrawTarget::stderr() },
+    );
     bar.set_style(ProgressStyle::with_template("{spinner} [{elapsed}] {pos} files | {msg}").expect("static template"));
     bar
 }
 
 /// Reads the data, trains, and attaches the data summary and the held-out evaluation.
-fn train_on(inputs: &[PathBuf], exclude: &[String], params: &TrainParams, bar: &ProgressBar) -> Result<(Trained, Data), Failure> {
+fn train_on(
+    inputs: &[PathBuf],
+    exclude: &[String],
+    params: &TrainParams,
+    bar: &ProgressBar,
+) -> Result<(Trained, Data), Failure> {
     let data = load_data(inputs, exclude, bar)?;
     bar.set_message(format!("{} sequences read, fitting", data.train.len()));
     let mut on_event = |event: TrainEvent| match event {
@@ -177,7 +185,10 @@ fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), Failure> {
 fn record_heldout(table_path: &Path, prior: &Prior, seconds: f64) -> Result<(), Failure> {
     let info = prior.info();
     let held_out = info.held_out.as_ref().ok_or_else(|| {
-        Failure::input(format!("--record-heldout: the excluded subjects {:?} have no usable frames", info.data.excluded_subjects))
+        Failure::input(format!(
+            "--record-heldout: the excluded subjects {:?} have no usable frames",
+            info.data.excluded_subjects
+        ))
     })?;
     let mut table = if table_path.exists() {
         read_json(table_path)?
@@ -258,7 +269,10 @@ pub fn run(args: Args) -> Result<(), Failure> {
         }
         eprintln!("   total: {:.4}", ll.total);
         if let Some(h) = &prior.info().held_out {
-            eprintln!("held out {:?}: {} poses, mean log-likelihood {:.4}", h.subjects, h.poses, h.log_likelihood.total);
+            eprintln!(
+                "held out {:?}: {} poses, mean log-likelihood {:.4}",
+                h.subjects, h.poses, h.log_likelihood.total
+            );
         }
         eprintln!("wrote {} and {} in {seconds:.1} s", args.output.display(), card.display());
     }
@@ -284,7 +298,10 @@ pub fn run_check(args: CheckArgs) -> Result<(), Failure> {
     let card = read_json(&card_file)?;
     let checksum = checksum_hex(&bytes);
     if card["checksum_sha256"].as_str() != Some(checksum.as_str()) {
-        return Err(Failure::input(format!("{}: checksum_sha256 does not match {origin} ({checksum})", card_file.display())));
+        return Err(Failure::input(format!(
+            "{}: checksum_sha256 does not match {origin} ({checksum})",
+            card_file.display()
+        )));
     }
     println!("{}: matches the model file", card_file.display());
     let Some(mocap) = args.mocap.filter(|m| m.exists()) else {

@@ -63,7 +63,10 @@ pub fn run(args: Args) -> Result<(), Failure> {
         .install(|| {
             fit(&data, dim, &params, &mut |it| {
                 if !json {
-                    eprintln!("restart {} iteration {:>3}: mean log-likelihood {:.6}", it.restart, it.iteration, it.mean_log_likelihood);
+                    eprintln!(
+                        "restart {} iteration {:>3}: mean log-likelihood {:.6}",
+                        it.restart, it.iteration, it.mean_log_likelihood
+                    );
                 }
             })
         })

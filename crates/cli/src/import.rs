@@ -55,7 +55,10 @@ pub enum ModelArg {
 fn parse_person(s: &str) -> Result<Person, String> {
     match s {
         "largest" => Ok(Person::Largest),
-        n => n.parse().map(Person::Index).map_err(|_| format!("expected a person index (0, 1, ...) or `largest`, got {n:?}")),
+        n => n
+            .parse()
+            .map(Person::Index)
+            .map_err(|_| format!("expected a person index (0, 1, ...) or `largest`, got {n:?}")),
     }
 }
 

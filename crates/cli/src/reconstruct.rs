@@ -12,7 +12,6 @@ use std::path::{Path, PathBuf};
 /// The released prior, built into the binary so that an installed `reconstruct` works from any folder.
 const EMBEDDED_MODEL: &[u8] = include_bytes!("../../../models/prior-v1.bin");
 
-
 #[derive(clap::Parser, Debug)]
 #[command(name = "reconstruct", version, about = "Reconstruct 3D poses from 2D joint annotations")]
 pub struct Args {

@@ -16,9 +16,18 @@ fn writes_every_report_file_with_the_filter_parameters() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
     let input = fixture("cmu-002-01-walk.pose3d.json");
-    let run = analyze(&[input.as_os_str(), "--mass".as_ref(), "70".as_ref(), "-o".as_ref(), out.as_os_str(), "--window".as_ref(), "9".as_ref()]);
+    let run = analyze(&[
+        input.as_os_str(),
+        "--mass".as_ref(),
+        "70".as_ref(),
+        "-o".as_ref(),
+        out.as_os_str(),
+        "--window".as_ref(),
+        "9".as_ref(),
+    ]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let kinematics: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("kinematics.json")).unwrap()).unwrap();
+    let kinematics: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("kinematics.json")).unwrap()).unwrap();
     assert_eq!(kinematics["savitzky_golay"]["window"], 9);
     assert_eq!(kinematics["savitzky_golay"]["order"], 3);
     let frames = kinematics["frames"].as_array().unwrap();
@@ -31,7 +40,8 @@ fn writes_every_report_file_with_the_filter_parameters() {
     assert!((0..3).all(|k| (d[k] * speed - v[k]).abs() < 1e-9));
     assert!(frames[80]["angles"]["right_knee_flexion"].is_number());
 
-    let coordination: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("coordination.json")).unwrap()).unwrap();
+    let coordination: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("coordination.json")).unwrap()).unwrap();
     // Walking: the legs move in anti-phase, half a stride (about 0.5 s for this subject) apart.
     let ankles = coordination["symmetry"].as_array().unwrap().iter().find(|s| s["pair"] == "ankle_speed").unwrap();
     let lag = ankles["lag_s"].as_f64().unwrap().abs();
@@ -68,10 +78,19 @@ fn bad_input_exits_with_code_2_and_says_why() {
     let out = dir.path().join("r");
     let input = fixture("cmu-002-01-walk.pose3d.json");
     let cases: [(Vec<&std::ffi::OsStr>, &str); 4] = [
-        (vec![input.as_os_str(), "-o".as_ref(), out.as_os_str(), "--window".as_ref(), "8".as_ref()], "window must be odd"),
-        (vec![input.as_os_str(), "-o".as_ref(), out.as_os_str(), "--mass=-3".as_ref()], "--mass: body mass must be a positive number"),
+        (
+            vec![input.as_os_str(), "-o".as_ref(), out.as_os_str(), "--window".as_ref(), "8".as_ref()],
+            "window must be odd",
+        ),
+        (
+            vec![input.as_os_str(), "-o".as_ref(), out.as_os_str(), "--mass=-3".as_ref()],
+            "--mass: body mass must be a positive number",
+        ),
         (vec!["nowhere.pose3d.json".as_ref(), "-o".as_ref(), out.as_os_str()], "nowhere.pose3d.json"),
-        (vec![input.as_os_str(), "-o".as_ref(), out.as_os_str(), "--window".as_ref(), "201".as_ref()], "cmu-002-01-walk.pose3d.json: the sequence has 171 frames"),
+        (
+            vec![input.as_os_str(), "-o".as_ref(), out.as_os_str(), "--window".as_ref(), "201".as_ref()],
+            "cmu-002-01-walk.pose3d.json: the sequence has 171 frames",
+        ),
     ];
     for (args, needle) in cases {
         let run = analyze(&args);

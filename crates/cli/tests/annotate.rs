@@ -47,7 +47,9 @@ fn write_png(path: &Path, (w, h): (u32, u32), pixel: impl Fn(u32, u32) -> [u8; 3
         zlib.extend((!len).to_le_bytes());
         zlib.extend(*block);
     }
-    let (a, b) = raw.iter().fold((1u32, 0u32), |(a, b), &x| ((a + u32::from(x)) % 65_521, (b + (a + u32::from(x)) % 65_521) % 65_521));
+    let (a, b) = raw
+        .iter()
+        .fold((1u32, 0u32), |(a, b), &x| ((a + u32::from(x)) % 65_521, (b + (a + u32::from(x)) % 65_521) % 65_521));
     zlib.extend(((b << 16) | a).to_be_bytes());
     let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
     let mut chunk = |kind: &[u8], data: &[u8]| {
@@ -72,7 +74,11 @@ fn image_folder(dir: &Path) -> PathBuf {
     std::fs::create_dir(&frames).unwrap();
     for f in 0..4u8 {
         write_png(&frames.join(format!("{f:05}.png")), SIZE, |x, y| {
-            if x.abs_diff(y) < 2 { [200, 200, 200] } else { [30 + 20 * f, 40, 50] }
+            if x.abs_diff(y) < 2 {
+                [200, 200, 200]
+            } else {
+                [30 + 20 * f, 40, 50]
+            }
         });
     }
     frames
@@ -137,7 +143,10 @@ fn browser_missing() -> Option<String> {
 /// POINTLIGHT_REQUIRE_BROWSER=1 (CI with Chromium and the driver installed).
 fn skip_without_browser() -> bool {
     let Some(reason) = browser_missing() else { return false };
-    assert!(std::env::var("POINTLIGHT_REQUIRE_BROWSER").as_deref() != Ok("1"), "POINTLIGHT_REQUIRE_BROWSER=1 but {reason}");
+    assert!(
+        std::env::var("POINTLIGHT_REQUIRE_BROWSER").as_deref() != Ok("1"),
+        "POINTLIGHT_REQUIRE_BROWSER=1 but {reason}"
+    );
     eprintln!("SKIPPED: {reason}");
     true
 }
@@ -192,8 +201,10 @@ fn annotating_in_chromium_saves_every_click_resumes_and_reconstructs() {
         }
     }
     let sidecar: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("walk.pose2d.json.session.json")).unwrap()).unwrap();
-    let partial = sidecar["frames"].as_array().unwrap().iter().find(|f| f["frame"] == 3).expect("frame 3 in the sidecar");
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("walk.pose2d.json.session.json")).unwrap())
+            .unwrap();
+    let partial =
+        sidecar["frames"].as_array().unwrap().iter().find(|f| f["frame"] == 3).expect("frame 3 in the sidecar");
     for j in 0..12 {
         let state = &partial["joints"][j];
         if j < 3 {
@@ -221,7 +232,15 @@ fn annotating_in_chromium_saves_every_click_resumes_and_reconstructs() {
 
     // Another output, every 2nd image at 25 fps: frame 0 clicked, then "reconstruct now".
     let second = dir.path().join("every2.pose2d.json");
-    let server = Server::start(&[&frames, Path::new("-o"), &second, Path::new("--every"), Path::new("2"), Path::new("--fps"), Path::new("25")]);
+    let server = Server::start(&[
+        &frames,
+        Path::new("-o"),
+        &second,
+        Path::new("--every"),
+        Path::new("2"),
+        Path::new("--fps"),
+        Path::new("25"),
+    ]);
     let printed = browse(&server.url, "reconstruct", dir.path());
     drop(server);
     let clicks = pose2d::Document::read(&second).unwrap();
@@ -235,7 +254,11 @@ fn annotating_in_chromium_saves_every_click_resumes_and_reconstructs() {
     assert!(scale > 0.0, "{scale}");
     for j in 0..12 {
         let expect = [(clicks[j][0] - 80.0) / scale, -(clicks[j][1] - 60.0) / scale];
-        assert!((points[j][0] - expect[0]).abs() < 1e-6 && (points[j][1] - expect[1]).abs() < 1e-6, "joint {j}: {:?} vs {expect:?}", points[j]);
+        assert!(
+            (points[j][0] - expect[0]).abs() < 1e-6 && (points[j][1] - expect[1]).abs() < 1e-6,
+            "joint {j}: {:?} vs {expect:?}",
+            points[j]
+        );
     }
 }
 
@@ -254,7 +277,10 @@ fn a_webm_video_is_sampled_at_the_chosen_fps_and_an_undecodable_one_shows_the_ff
     browse(&server.url, "video", dir.path());
     drop(server);
     let doc = pose2d::Document::read(&output).unwrap();
-    assert_eq!((doc.image_size, doc.fps, doc.frames.len(), doc.frames[0].frame), (Some([80.0, 60.0]), Some(10.0), 1, 0));
+    assert_eq!(
+        (doc.image_size, doc.fps, doc.frames.len(), doc.frames[0].frame),
+        (Some([80.0, 60.0]), Some(10.0), 1, 0)
+    );
     let clicks = doc.frames[0].complete().unwrap();
     (0..12).for_each(|j| assert_near(clicks[j], [8.0 + 6.0 * j as f64, 5.0 + 4.0 * j as f64], &format!("joint {j}")));
 
@@ -272,7 +298,10 @@ fn unplayable_videos_and_foreign_sessions_are_refused_with_exit_code_2() {
     let out = reconstruct().args(["annotate", clip.to_str().unwrap(), "-o", "x.json"]).output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("clip.avi") && stderr.contains("ffmpeg -i") && stderr.contains("reconstruct annotate frames/"), "{stderr}");
+    assert!(
+        stderr.contains("clip.avi") && stderr.contains("ffmpeg -i") && stderr.contains("reconstruct annotate frames/"),
+        "{stderr}"
+    );
 
     let frames = image_folder(dir.path());
     let output = dir.path().join("a.pose2d.json");

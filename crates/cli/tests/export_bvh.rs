@@ -9,7 +9,14 @@ fn fixture(name: &str) -> PathBuf {
 
 fn export(input: &Path, output: &Path, units: &str) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_reconstruct"))
-        .args(["export-bvh".as_ref(), input.as_os_str(), "-o".as_ref(), output.as_os_str(), "--units".as_ref(), units.as_ref()])
+        .args([
+            "export-bvh".as_ref(),
+            input.as_os_str(),
+            "-o".as_ref(),
+            output.as_os_str(),
+            "--units".as_ref(),
+            units.as_ref(),
+        ])
         .output()
         .unwrap()
 }
@@ -68,7 +75,10 @@ fn bad_input_exits_with_code_2_naming_the_file() {
     let run = export(&degenerate, &out, "cm");
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert_eq!(run.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("degenerate.pose3d.json, frame 3") && stderr.contains("left_shin has zero length"), "{stderr}");
+    assert!(
+        stderr.contains("degenerate.pose3d.json, frame 3") && stderr.contains("left_shin has zero length"),
+        "{stderr}"
+    );
 }
 
 fn blender() -> Option<&'static str> {
@@ -89,9 +99,10 @@ fn blender_error(blender: &str, bvh: &Path, poses: &Path, units: &str, tolerance
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&run.stdout);
-    let line = stdout.lines().find(|l| l.starts_with("blender_check:")).unwrap_or_else(|| {
-        panic!("no result from Blender:\n{stdout}\n{}", String::from_utf8_lossy(&run.stderr))
-    });
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("blender_check:"))
+        .unwrap_or_else(|| panic!("no result from Blender:\n{stdout}\n{}", String::from_utf8_lossy(&run.stderr)));
     assert!(run.status.success(), "{line}");
     line.split("max_error_m=").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap()
 }

@@ -12,11 +12,7 @@ fn fixture(name: &str) -> PathBuf {
 }
 
 fn train_prior(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_train-prior"))
-        .arg("extract")
-        .args(args)
-        .output()
-        .unwrap()
+    Command::new(env!("CARGO_BIN_EXE_train-prior")).arg("extract").args(args).output().unwrap()
 }
 
 fn stderr(out: &Output) -> String {
@@ -52,10 +48,7 @@ fn assert_rig_in_metres_y_up(sequence: &Sequence) {
             assert!((got - length).abs() < 1e-5, "{}: {got}", segment.name());
         }
         let torso = pose.segment_vector(Segment::Torso);
-        assert!(
-            torso[1] > 0.3 && torso[1] > torso[0].abs() && torso[1] > torso[2].abs(),
-            "torso {torso:?}"
-        );
+        assert!(torso[1] > 0.3 && torso[1] > torso[0].abs() && torso[1] > torso[2].abs(), "torso {torso:?}");
     }
 }
 
@@ -79,14 +72,8 @@ fn overrides_replace_detection() {
     let input = fixture("max_in_zup.bvh");
     let auto = extract_to(&input, &dir.path().join("auto.json"), &[]);
     // Giving the truth changes nothing.
-    assert_eq!(
-        extract_to(&input, &dir.path().join("given.json"), &["--units", "in", "--up", "z"]),
-        auto
-    );
-    assert_eq!(
-        extract_to(&input, &dir.path().join("number.json"), &["--units", "0.0254"]),
-        auto
-    );
+    assert_eq!(extract_to(&input, &dir.path().join("given.json"), &["--units", "in", "--up", "z"]), auto);
+    assert_eq!(extract_to(&input, &dir.path().join("number.json"), &["--units", "0.0254"]), auto);
     // Wrong overrides are obeyed: centimetres shrink the body 2.54 times, -x up lays it down.
     let cm = extract_to(&input, &dir.path().join("cm.json"), &["--units", "cm"]);
     let ratio = auto.frames[0].segment_length(Segment::LeftThigh) / cm.frames[0].segment_length(Segment::LeftThigh);
@@ -110,18 +97,11 @@ fn overrides_replace_detection() {
         "LeftAnkle",
         "RightAnkle",
     ];
-    let map: serde_json::Map<String, serde_json::Value> = Joint::ALL
-        .iter()
-        .zip(names)
-        .map(|(j, n)| (j.name().to_string(), n.into()))
-        .collect();
+    let map: serde_json::Map<String, serde_json::Value> =
+        Joint::ALL.iter().zip(names).map(|(j, n)| (j.name().to_string(), n.into())).collect();
     let map_path = dir.path().join("map.json");
     std::fs::write(&map_path, serde_json::to_string_pretty(&map).unwrap()).unwrap();
-    let mapped = extract_to(
-        &input,
-        &dir.path().join("mapped.json"),
-        &["--joint-map", map_path.to_str().unwrap()],
-    );
+    let mapped = extract_to(&input, &dir.path().join("mapped.json"), &["--joint-map", map_path.to_str().unwrap()]);
     assert_eq!(mapped, auto);
 }
 
@@ -142,33 +122,13 @@ fn a_folder_is_mirrored_and_bad_files_are_listed_with_exit_code_2() {
     std::fs::copy(fixture("mb_cm_yup.bvh"), input.path().join("a/one.bvh")).unwrap();
     std::fs::copy(fixture("max_in_zup.bvh"), input.path().join("two.BVH")).unwrap();
     std::fs::write(input.path().join("notes.txt"), "not motion").unwrap();
-    let args = [
-        input.path().to_str().unwrap(),
-        "--output",
-        output.path().to_str().unwrap(),
-    ];
+    let args = [input.path().to_str().unwrap(), "--output", output.path().to_str().unwrap()];
 
     let out = train_prior(&args);
     assert!(out.status.success(), "{}", stderr(&out));
-    assert!(
-        stderr(&out).contains("extracted 2 files (7 frames)"),
-        "{}",
-        stderr(&out)
-    );
-    assert_eq!(
-        Document::read(&output.path().join("a/one.pose3d.json"))
-            .unwrap()
-            .frames
-            .len(),
-        4
-    );
-    assert_eq!(
-        Document::read(&output.path().join("two.pose3d.json"))
-            .unwrap()
-            .frames
-            .len(),
-        3
-    );
+    assert!(stderr(&out).contains("extracted 2 files (7 frames)"), "{}", stderr(&out));
+    assert_eq!(Document::read(&output.path().join("a/one.pose3d.json")).unwrap().frames.len(), 4);
+    assert_eq!(Document::read(&output.path().join("two.pose3d.json")).unwrap().frames.len(), 3);
 
     let text = std::fs::read_to_string(fixture("mb_cm_yup.bvh")).unwrap();
     let bad = input.path().join("a/bad.bvh");
@@ -176,16 +136,9 @@ fn a_folder_is_mirrored_and_bad_files_are_listed_with_exit_code_2() {
     let out = train_prior(&args);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     let last_line = text.lines().count();
-    assert!(
-        stderr(&out).contains(&format!("{}:{last_line}: frame 3 has", bad.display())),
-        "{}",
-        stderr(&out)
-    );
+    assert!(stderr(&out).contains(&format!("{}:{last_line}: frame 3 has", bad.display())), "{}", stderr(&out));
     assert!(stderr(&out).contains("1 of 3 motion files"), "{}", stderr(&out));
-    assert!(
-        output.path().join("a/one.pose3d.json").exists(),
-        "good files are still written"
-    );
+    assert!(output.path().join("a/one.pose3d.json").exists(), "good files are still written");
 
     let no_output = train_prior(&[input.path().to_str().unwrap()]);
     assert_eq!(no_output.status.code(), Some(2));
@@ -214,10 +167,7 @@ fn bad_input_exits_with_code_2_naming_file_and_line() {
     let cut = &text[..text.find("JOINT Spine1").unwrap()];
     let mid_offset = &text[..text.find("LeftLeg").unwrap() + 30];
     let cases: Vec<(PathBuf, String)> = vec![
-        (
-            write("truncated.bvh", cut),
-            format!(":{}: file ends inside the HIERARCHY", cut.lines().count()),
-        ),
+        (write("truncated.bvh", cut), format!(":{}: file ends inside the HIERARCHY", cut.lines().count())),
         (
             write("cut.bvh", mid_offset),
             format!(
@@ -225,23 +175,14 @@ fn bad_input_exits_with_code_2_naming_file_and_line() {
                 mid_offset.lines().count()
             ),
         ),
-        (
-            write("count.bvh", &short),
-            format!(":{first_frame}: frame 0 has 65 values, expected 66"),
-        ),
+        (write("count.bvh", &short), format!(":{first_frame}: frame 0 has 65 values, expected 66")),
         (write("nan.bvh", &nan), format!(":{first_frame}: ")),
-        (
-            write("nomotion.bvh", &text.replace("MOTION", "MOTIO")),
-            format!(":{motion_line}: expected MOTION"),
-        ),
+        (write("nomotion.bvh", &text.replace("MOTION", "MOTIO")), format!(":{motion_line}: expected MOTION")),
         (
             write("noframes.bvh", &text.replace("Frames: 4", "Frames:")),
             format!(":{}: expected \"Frames: <value>\"", motion_line + 1),
         ),
-        (
-            write("unknown.bvh", &text.replace("LeftForeArm", "LeftElbow")),
-            ": no joint-name profile fits".into(),
-        ),
+        (write("unknown.bvh", &text.replace("LeftForeArm", "LeftElbow")), ": no joint-name profile fits".into()),
         (dir.path().join("missing.bvh"), ": No such file".into()),
     ];
     for (path, needle) in cases {
@@ -257,32 +198,17 @@ fn bad_input_exits_with_code_2_naming_file_and_line() {
         assert!(out.stdout.is_empty(), "no partial output on stdout");
     }
 
-    let map = write(
-        "map.json",
-        r#"{"left_shoulder": "LeftArm", "right_shoulder": "RightArm"}"#,
-    );
-    let out = train_prior(&[
-        fixture("mb_cm_yup.bvh").to_str().unwrap(),
-        "--joint-map",
-        map.to_str().unwrap(),
-    ]);
+    let map = write("map.json", r#"{"left_shoulder": "LeftArm", "right_shoulder": "RightArm"}"#);
+    let out = train_prior(&[fixture("mb_cm_yup.bvh").to_str().unwrap(), "--joint-map", map.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(
-        stderr(&out).contains("does not cover left_elbow, right_elbow, left_wrist"),
-        "{}",
-        stderr(&out)
-    );
+    assert!(stderr(&out).contains("does not cover left_elbow, right_elbow, left_wrist"), "{}", stderr(&out));
 
     for flags in [["--units", "furlongs"], ["--up", "w"]] {
         let out = train_prior(&[fixture("mb_cm_yup.bvh").to_str().unwrap(), flags[0], flags[1]]);
         assert_eq!(out.status.code(), Some(2), "{flags:?}");
     }
     let target = dir.path().join("out.json");
-    let out = train_prior(&[
-        dir.path().join("count.bvh").to_str().unwrap(),
-        "--output",
-        target.to_str().unwrap(),
-    ]);
+    let out = train_prior(&[dir.path().join("count.bvh").to_str().unwrap(), "--output", target.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
     assert!(!target.exists(), "no output file on bad input");
 }

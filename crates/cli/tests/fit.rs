@@ -35,7 +35,11 @@ fn bvh_text(frames: usize, phase: f64) -> String {
         } else {
             "3 Zrotation Xrotation Yrotation"
         };
-        let _ = writeln!(text, "{pad}{kind} {name}\n{pad}{{\n{pad}  OFFSET {} {} {}\n{pad}  CHANNELS {channels}", offset[0], offset[1], offset[2]);
+        let _ = writeln!(
+            text,
+            "{pad}{kind} {name}\n{pad}{{\n{pad}  OFFSET {} {} {}\n{pad}  CHANNELS {channels}",
+            offset[0], offset[1], offset[2]
+        );
         let children: Vec<usize> = (0..RIG.len()).filter(|&c| RIG[c].1 == Some(i)).collect();
         if name.ends_with("Forearm") {
             let side = if name.contains("_L_") { ("L", 25.0) } else { ("R", -25.0) };
@@ -93,7 +97,8 @@ fn s(p: &Path) -> &str {
 }
 
 fn fit(data: &Path, model: &Path, extra: &[&str]) -> Output {
-    let mut args = vec!["fit", s(data), "--output", s(model), "--components", "3", "--coupling-components", "2", "--quiet"];
+    let mut args =
+        vec!["fit", s(data), "--output", s(model), "--components", "3", "--coupling-components", "2", "--quiet"];
     args.extend_from_slice(extra);
     train_prior(&args)
 }
@@ -118,7 +123,8 @@ fn fit_writes_model_card_and_table_and_check_model_reproduces_it() {
     assert_eq!(held_out.poses, 120, "240 frames, every 2nd");
     assert_eq!(info.data.poses, 2 * 2 * 120, "two trials, mirrored");
 
-    let card: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.path().join("prior-v1.json")).unwrap()).unwrap();
+    let card: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.path().join("prior-v1.json")).unwrap()).unwrap();
     assert_eq!(card["checksum_sha256"], pointlight_prior::checksum_hex(&std::fs::read(&model).unwrap()));
     assert_eq!(card["model"]["training"]["components"], 3);
     let rows: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&table).unwrap()).unwrap();
@@ -127,10 +133,15 @@ fn fit_writes_model_card_and_table_and_check_model_reproduces_it() {
 
     // The same configuration again replaces its row; evidence lands in the card.
     let model2 = out.path().join("again.bin");
-    let o = fit(data.path(), &model2, &["--exclude-subject", "002", "--record-heldout", s(&table), "--evidence", s(&table)]);
+    let o = fit(
+        data.path(),
+        &model2,
+        &["--exclude-subject", "002", "--record-heldout", s(&table), "--evidence", s(&table)],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(std::fs::read(&model).unwrap(), std::fs::read(&model2).unwrap(), "training is deterministic");
-    let card2: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.path().join("again.json")).unwrap()).unwrap();
+    let card2: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.path().join("again.json")).unwrap()).unwrap();
     assert_eq!(card2["evidence"]["rows"].as_array().unwrap().len(), 1);
 
     let o = train_prior(&["check-model", s(&model), "--mocap", s(data.path())]);

@@ -18,7 +18,18 @@ fn fits_a_csv_and_reports_json() {
     }
     std::fs::write(&path, text).unwrap();
     let out = train_prior()
-        .args(["gmm", "--input", path.to_str().unwrap(), "--components", "2", "--seed", "3", "--threads", "1", "--json"])
+        .args([
+            "gmm",
+            "--input",
+            path.to_str().unwrap(),
+            "--components",
+            "2",
+            "--seed",
+            "3",
+            "--threads",
+            "1",
+            "--json",
+        ])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

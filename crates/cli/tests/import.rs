@@ -16,7 +16,8 @@ fn reconstruct<S: AsRef<OsStr>>(args: &[S]) -> Output {
 }
 
 fn import(dir: &Path, from: &str, input: &Path, extra: &[&str]) -> Output {
-    let mut args: Vec<&OsStr> = vec!["import".as_ref(), "--from".as_ref(), from.as_ref(), input.as_os_str(), "-o".as_ref()];
+    let mut args: Vec<&OsStr> =
+        vec!["import".as_ref(), "--from".as_ref(), from.as_ref(), input.as_os_str(), "-o".as_ref()];
     let out = dir.join("out.pose2d.json");
     args.push(out.as_os_str());
     args.extend(extra.iter().map(OsStr::new));
@@ -32,7 +33,12 @@ fn ok(run: &Output) -> String {
 #[test]
 fn openpose_import_then_reconstruct() {
     let dir = tempfile::tempdir().unwrap();
-    let stderr = ok(&import(dir.path(), "openpose", &fixture("openpose-body25"), &["--min-confidence", "0", "--fps", "30", "--image-size", "640", "480"]));
+    let stderr = ok(&import(
+        dir.path(),
+        "openpose",
+        &fixture("openpose-body25"),
+        &["--min-confidence", "0", "--fps", "30", "--image-size", "640", "480"],
+    ));
     assert!(stderr.contains("3 frames, 0 without the chosen person, 0 joints below confidence 0"), "{stderr}");
     let annotations = dir.path().join("out.pose2d.json");
     let doc = pose2d::Document::read(&annotations).unwrap();

@@ -78,7 +78,14 @@ impl Run {
             assert!(stderr.contains(needle), "{needle:?} not in {stderr:?}");
         }
         assert!(!self.path("out.json").exists(), "no partial output on failure");
-        assert_eq!(std::fs::read_dir(self.dir.path()).unwrap().count(), std::fs::read_dir(self.dir.path()).unwrap().filter(|e| !e.as_ref().unwrap().file_name().to_string_lossy().starts_with('.')).count(), "no temporary file left");
+        assert_eq!(
+            std::fs::read_dir(self.dir.path()).unwrap().count(),
+            std::fs::read_dir(self.dir.path())
+                .unwrap()
+                .filter(|e| !e.as_ref().unwrap().file_name().to_string_lossy().starts_with('.'))
+                .count(),
+            "no temporary file left"
+        );
     }
 }
 
@@ -214,7 +221,9 @@ fn default_model_is_the_released_one() {
     let log_prior = frame.extra["log_prior"].as_f64().unwrap();
     assert!((log_prior - prior.log_prior(&frame.pose)).abs() < 1e-3 * log_prior.abs().max(1.0));
     if frame.extra["clamped"] == 0 {
-        assert!((frame.pose.segment_length(Segment::Torso) - prior.bone_lengths().mean_of(Segment::Torso)).abs() < 1e-9);
+        assert!(
+            (frame.pose.segment_length(Segment::Torso) - prior.bone_lengths().mean_of(Segment::Torso)).abs() < 1e-9
+        );
     }
 }
 
@@ -264,7 +273,8 @@ fn walk_with_nulls(run: &Run, name: &str, hide: impl Fn(u64, Joint) -> bool) -> 
 #[test]
 fn null_joints_reconstruct_and_are_flagged() {
     let run = Run::new();
-    let hide = |n: u64, j: Joint| (j == Joint::LeftShoulder && n == 0) || (j == Joint::RightWrist && (20..26).contains(&n));
+    let hide =
+        |n: u64, j: Joint| (j == Joint::LeftShoulder && n == 0) || (j == Joint::RightWrist && (20..26).contains(&n));
     let input = walk_with_nulls(&run, "nulls.pose2d.json", hide);
     for flags in [&[][..], &["--single"][..]] {
         let complete = {
@@ -305,12 +315,19 @@ fn null_joints_reconstruct_and_are_flagged() {
 #[test]
 fn frames_that_know_too_little_are_input_errors_naming_the_frame() {
     let run = Run::new();
-    let no_hips = walk_with_nulls(&run, "no-hips.pose2d.json", |n, j| n == 7 && matches!(j, Joint::LeftHip | Joint::RightHip));
-    run.expect_bad_input(&no_hips, &["--single"], &["no-hips.pose2d.json", "frame 7", "including a shoulder and a hip"]);
+    let no_hips =
+        walk_with_nulls(&run, "no-hips.pose2d.json", |n, j| n == 7 && matches!(j, Joint::LeftHip | Joint::RightHip));
+    run.expect_bad_input(
+        &no_hips,
+        &["--single"],
+        &["no-hips.pose2d.json", "frame 7", "including a shoulder and a hip"],
+    );
     let out = run.run(&no_hips, &[]);
     assert!(out.status.success(), "bridged in sequence search: {}", String::from_utf8_lossy(&out.stderr));
     std::fs::remove_file(run.path("out.json")).unwrap();
-    let legs_never_seen = walk_with_nulls(&run, "legs.pose2d.json", |_, j| j.index() >= 8 || matches!(j, Joint::LeftElbow | Joint::LeftWrist | Joint::RightWrist));
+    let legs_never_seen = walk_with_nulls(&run, "legs.pose2d.json", |_, j| {
+        j.index() >= 8 || matches!(j, Joint::LeftElbow | Joint::LeftWrist | Joint::RightWrist)
+    });
     run.expect_bad_input(&legs_never_seen, &[], &["legs.pose2d.json", "frame 0", "only 5 of 12 joints are known"]);
 }
 
@@ -320,10 +337,18 @@ fn bad_lengths_model_and_flags_are_input_errors() {
     let walk = fixture("pose2d/cmu-002-01-walk.pose2d.json");
     let all: Vec<String> = Segment::ALL.iter().map(|s| format!("\"{}\": 0.3", s.name())).collect();
     let missing = run.write("missing.json", &format!("{{\"version\": 1, \"lengths\": {{{}}}}}", all[1..].join(", ")));
-    run.expect_bad_input(&walk, &["--bone-lengths", missing.to_str().unwrap()], &["missing.json", "segment shoulders is missing"]);
+    run.expect_bad_input(
+        &walk,
+        &["--bone-lengths", missing.to_str().unwrap()],
+        &["missing.json", "segment shoulders is missing"],
+    );
     let negative = all.join(", ").replacen("\"torso\": 0.3", "\"torso\": -0.3", 1);
     let negative = run.write("negative.json", &format!("{{\"version\": 1, \"lengths\": {{{negative}}}}}"));
-    run.expect_bad_input(&walk, &["--bone-lengths", negative.to_str().unwrap()], &["negative.json", "torso must have a positive length"]);
+    run.expect_bad_input(
+        &walk,
+        &["--bone-lengths", negative.to_str().unwrap()],
+        &["negative.json", "torso must have a positive length"],
+    );
 
     let mut bytes = model_bytes().to_vec();
     bytes[8..12].copy_from_slice(&2u32.to_le_bytes());
@@ -355,7 +380,11 @@ fn smoothing_travel_and_scale_segment_flags() {
     assert_eq!(points(&["--single", "--smoothing", "5"]), points(&["--single", "--smoothing", "0"]));
     // In sequence search it changes the lifted tracks.
     assert_ne!(points(&["--smoothing", "5"]), points(&["--smoothing", "0"]));
-    for extra in [&["--travel", "distance", "--alpha", "0.01"][..], &["--scale-segments", "limbs"], &["--scale-segments", "all", "--scale", "sequence"]] {
+    for extra in [
+        &["--travel", "distance", "--alpha", "0.01"][..],
+        &["--scale-segments", "limbs"],
+        &["--scale-segments", "all", "--scale", "sequence"],
+    ] {
         assert_eq!(signs(extra).len(), 60);
     }
 }
@@ -366,7 +395,8 @@ fn smoothing_travel_and_scale_segment_flags() {
 fn bvh_flag_writes_what_export_bvh_writes() {
     let run = Run::new();
     let direct = run.path("direct.bvh");
-    let out = run.run(&fixture("pose2d/cmu-002-01-walk.pose2d.json"), &["--bvh", direct.to_str().unwrap(), "--bvh-units", "m"]);
+    let out = run
+        .run(&fixture("pose2d/cmu-002-01-walk.pose2d.json"), &["--bvh", direct.to_str().unwrap(), "--bvh-units", "m"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let exported = run.path("exported.bvh");
     let status = Command::new(env!("CARGO_BIN_EXE_reconstruct"))

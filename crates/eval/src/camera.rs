@@ -93,7 +93,8 @@ impl Camera {
             let distance = rng.gen_range(DISTANCE_M.0..DISTANCE_M.1) + 0.5 * attempt.saturating_sub(20) as f64;
             // The optical axis (camera −z) in world coordinates is −(third row of R).
             let back = rotation[2];
-            let position = [target[0] + distance * back[0], target[1] + distance * back[1], target[2] + distance * back[2]];
+            let position =
+                [target[0] + distance * back[0], target[1] + distance * back[1], target[2] + distance * back[2]];
             let camera = Camera { rotation, projection: Projection::Pinhole { focal: FOCAL_PX, position } };
             if clip.iter().all(|pose| -camera.to_camera(pose.mid_hip())[2] >= MIN_DEPTH_M) {
                 return camera;

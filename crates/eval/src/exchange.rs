@@ -69,7 +69,10 @@ pub fn read_predictions(path: &Path, expected: usize) -> Result<Vec<Pose>, Excha
         poses.push(Pose::new(points));
     }
     if poses.len() != expected {
-        return Err(err(None, format!("expected {expected} prediction rows (one per test frame), got {}", poses.len())));
+        return Err(err(
+            None,
+            format!("expected {expected} prediction rows (one per test frame), got {}", poses.len()),
+        ));
     }
     Ok(poses)
 }

@@ -9,8 +9,8 @@ use crate::metrics::{acceleration_error, mpjpe_procrustes, mpjpe_root, SignTally
 use pointlight_lift::config::CONFIG_COUNT;
 use pointlight_lift::sequence::{best_path, TravelNorm};
 use pointlight_lift::{
-    estimate_scales, pose2d, reconstruct, smooth_tracks, BoneLengths, Config, FactoredPrior, FrameCandidates, FrameScores,
-    LiftError, Options, Projection, ScaleOptions, Search,
+    estimate_scales, pose2d, reconstruct, smooth_tracks, BoneLengths, Config, FactoredPrior, FrameCandidates,
+    FrameScores, LiftError, Options, Projection, ScaleOptions, Search,
 };
 use pointlight_skeleton::{Pose, Segment, SEGMENT_COUNT};
 use rand::SeedableRng;
@@ -233,7 +233,9 @@ pub fn predict(
         Search::Single => view.clicks.clone(),
     };
     let scales = match (scale, view.camera) {
-        (ScaleSource::Estimated, CameraKind::Orthographic) => estimate_scales(&clicks, &numbers, lengths, &settings.scale)?,
+        (ScaleSource::Estimated, CameraKind::Orthographic) => {
+            estimate_scales(&clicks, &numbers, lengths, &settings.scale)?
+        }
         // Through a pinhole, lift corrects its scale estimate by a first solution's depths: the
         // reference rows take the scales it ends with, so that they share its estimate.
         (ScaleSource::Estimated, CameraKind::Pinhole) => lifted()?.frames.iter().map(|f| f.scale).collect(),
@@ -256,7 +258,9 @@ pub fn predict(
             .map(|(f, truth)| {
                 (0..CONFIG_COUNT)
                     .map(Config::from_index)
-                    .min_by(|a, b| mpjpe_root(&f.camera_pose(*a), truth).total_cmp(&mpjpe_root(&f.camera_pose(*b), truth)))
+                    .min_by(|a, b| {
+                        mpjpe_root(&f.camera_pose(*a), truth).total_cmp(&mpjpe_root(&f.camera_pose(*b), truth))
+                    })
                     .expect("2048 candidates")
             })
             .collect(),
@@ -337,7 +341,8 @@ pub fn evaluate(
         .par_iter()
         .map(|view| {
             let l = lengths.lengths(view, model_mean)?;
-            let pred = predict(view, method, &l, scale, prior, settings).map_err(|e| e.with_path(view.label.clone()))?;
+            let pred =
+                predict(view, method, &l, scale, prior, settings).map_err(|e| e.with_path(view.label.clone()))?;
             Ok(Score::of_clip(&pred, &view.truth))
         })
         .collect::<Result<_, LiftError>>()?;
@@ -427,7 +432,12 @@ pub(crate) mod tests {
     }
 
     fn settings() -> Settings {
-        let scale = ScaleOptions { mode: ScaleMode::Sequence, quantile: 1.0, segments: ScaleSegments::All, ..ScaleOptions::default() };
+        let scale = ScaleOptions {
+            mode: ScaleMode::Sequence,
+            quantile: 1.0,
+            segments: ScaleSegments::All,
+            ..ScaleOptions::default()
+        };
         Settings { alpha: 0.05, scale, smoothing: 0.0, travel: TravelNorm::Distance }
     }
 
@@ -460,13 +470,25 @@ pub(crate) mod tests {
             true_scales: vec![300.0; c.frames.len()],
         }];
         let mean = views[0].true_lengths();
-        let oracle = evaluate(&views, Method::Oracle { smoothed: true }, LengthSource::True, ScaleSource::Estimated, &mean, &Flat, &settings()).unwrap();
+        let oracle = evaluate(
+            &views,
+            Method::Oracle { smoothed: true },
+            LengthSource::True,
+            ScaleSource::Estimated,
+            &mean,
+            &Flat,
+            &settings(),
+        )
+        .unwrap();
         assert!(oracle.mean_mpjpe_root() < 1e-3, "oracle {} mm", oracle.mean_mpjpe_root());
         for method in [Method::ZeroDepth, Method::Lift(Search::Single), Method::Lift(Search::Sequence)] {
-            let s = evaluate(&views, method, LengthSource::True, ScaleSource::Estimated, &mean, &Flat, &settings()).unwrap();
+            let s = evaluate(&views, method, LengthSource::True, ScaleSource::Estimated, &mean, &Flat, &settings())
+                .unwrap();
             assert!(s.mean_mpjpe_root() >= oracle.mean_mpjpe_root() - 1e-9, "{method:?} beat the oracle");
         }
-        let zero = evaluate(&views, Method::ZeroDepth, LengthSource::True, ScaleSource::Estimated, &mean, &Flat, &settings()).unwrap();
+        let zero =
+            evaluate(&views, Method::ZeroDepth, LengthSource::True, ScaleSource::Estimated, &mean, &Flat, &settings())
+                .unwrap();
         // The true scale is the estimated one here (frontal camera, quantile 1): lift's pipeline and
         // its pieces driven by the harness must agree exactly.
         for search in [Search::Single, Search::Sequence] {

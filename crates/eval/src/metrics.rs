@@ -133,7 +133,10 @@ fn largest_eigenvector(mut a: [[f64; 4]; 4]) -> [f64; 4] {
         row[i] = 1.0;
     }
     for _sweep in 0..50 {
-        let off: f64 = (0..4).flat_map(|i| (0..4).filter(move |&j| j != i).map(move |j| (i, j))).map(|(i, j)| a[i][j] * a[i][j]).sum();
+        let off: f64 = (0..4)
+            .flat_map(|i| (0..4).filter(move |&j| j != i).map(move |j| (i, j)))
+            .map(|(i, j)| a[i][j] * a[i][j])
+            .sum();
         let scale: f64 = (0..4).map(|i| a[i][i] * a[i][i]).sum::<f64>() + off;
         if off <= 1e-30 * scale.max(f64::MIN_POSITIVE) {
             break;
@@ -253,7 +256,8 @@ mod tests {
                     let r = rotation_yaw_pitch_roll(i as f64 * 0.52, j as f64 * 0.52 - 1.3, k as f64 * 0.52);
                     let x: Vec<Point3> = reflected.points.iter().map(|p| mat_vec(&r, sub(*p, cp))).collect();
                     let y: Vec<Point3> = truth.points.iter().map(|p| sub(*p, ct)).collect();
-                    let s = x.iter().zip(&y).map(|(a, b)| dot(*a, *b)).sum::<f64>() / x.iter().map(|a| dot(*a, *a)).sum::<f64>();
+                    let s = x.iter().zip(&y).map(|(a, b)| dot(*a, *b)).sum::<f64>()
+                        / x.iter().map(|a| dot(*a, *a)).sum::<f64>();
                     let s = s.max(0.0); // a negative scale would be a reflection
                     let err: f64 = x.iter().zip(&y).map(|(a, b)| sq([s * a[0], s * a[1], s * a[2]], *b)).sum();
                     assert!(aligned <= err + 1e-9, "grid rotation beat Procrustes: {err} < {aligned}");

@@ -7,9 +7,9 @@
 //! (the ones the protocol chose). Points are hidden independently, or in runs of [`RUN_FRAMES`]
 //! frames ([`Pattern`]), at each of [`RATES`]; the masks are seeded per clip and pattern.
 
+use crate::camera::IMAGE_SIZE;
 use crate::harness::{make_views, CameraKind, Score, View};
 use crate::protocol::{EvalError, Protocol, TEST_SUBJECT, TRAIN_SUBJECTS, TUNING_NOISE_PX};
-use crate::camera::IMAGE_SIZE;
 use pointlight_lift::missing::{check_known, infer_missing, Fit, MAX_END_HOLD};
 use pointlight_lift::{reconstruct_with_end_hold, BoneLengths, FactoredPrior, Options, Projection, Search};
 use pointlight_skeleton::vec3::{norm, sub};
@@ -201,7 +201,9 @@ fn end_gap_masks(views: &[View], gap: usize) -> Vec<Vec<[bool; JOINT_COUNT]>> {
         .enumerate()
         .map(|(i, v)| {
             let n = v.clicks.len();
-            (0..n).map(|t| std::array::from_fn(|j| j != i % JOINT_COUNT || (gap..n.saturating_sub(gap)).contains(&t))).collect()
+            (0..n)
+                .map(|t| std::array::from_fn(|j| j != i % JOINT_COUNT || (gap..n.saturating_sub(gap)).contains(&t)))
+                .collect()
         })
         .collect()
 }
@@ -210,7 +212,10 @@ fn end_gap_masks(views: &[View], gap: usize) -> Vec<Vec<[bool; JOINT_COUNT]>> {
 /// [`AUDIT_STEP`]-th frame of each view and each joint hidden alone, whether the searched point is
 /// at least as good a [`Fit`] as the joint's real (noisy) click, at the view's true scale. Counts
 /// (at least as good, searched) per joint.
-fn search_against_truth(views: &[View], prior: &(impl FactoredPrior + Sync)) -> Result<[(usize, usize); JOINT_COUNT], EvalError> {
+fn search_against_truth(
+    views: &[View],
+    prior: &(impl FactoredPrior + Sync),
+) -> Result<[(usize, usize); JOINT_COUNT], EvalError> {
     let per_view: Vec<[(usize, usize); JOINT_COUNT]> = views
         .par_iter()
         .map(|view| {
@@ -255,7 +260,16 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
     let complete_of = |search: Search| -> Result<(Vec<Vec<Pose>>, Score), EvalError> {
         let poses: Vec<Vec<Pose>> = views
             .par_iter()
-            .map(|v| lift(v, &vec![[true; JOINT_COUNT]; v.clicks.len()], search, MAX_END_HOLD, &BoneLengths::new(v.true_lengths())?, &prior))
+            .map(|v| {
+                lift(
+                    v,
+                    &vec![[true; JOINT_COUNT]; v.clicks.len()],
+                    search,
+                    MAX_END_HOLD,
+                    &BoneLengths::new(v.true_lengths())?,
+                    &prior,
+                )
+            })
             .collect::<Result<_, EvalError>>()?;
         let mut score = Score::default();
         views.iter().zip(&poses).for_each(|(v, p)| score.merge(&Score::of_clip(p, &v.truth)));
@@ -393,7 +407,8 @@ mod tests {
                 assert!(seen.iter().all(|f| check_known(f).is_ok()));
                 // Skip each clip's first run length, where runs started before frame 0 are missing.
                 let tail: Vec<&[bool; JOINT_COUNT]> = seen.chunks(120).flat_map(|c| &c[RUN_FRAMES..]).collect();
-                let hidden = tail.iter().flat_map(|f| f.iter()).filter(|s| !**s).count() as f64 / (tail.len() * JOINT_COUNT) as f64;
+                let hidden = tail.iter().flat_map(|f| f.iter()).filter(|s| !**s).count() as f64
+                    / (tail.len() * JOINT_COUNT) as f64;
                 // The fix-ups give back a little at 20%.
                 assert!((hidden - rate).abs() < 0.2 * rate, "{pattern:?} {rate}: {hidden}");
             }
@@ -401,7 +416,8 @@ mod tests {
         // Runs hide whole stretches: most hidden points have a hidden neighbour in time.
         let mut rng = ChaCha8Rng::seed_from_u64(2);
         let seen = hide(120, Pattern::Runs, 0.2, &mut rng);
-        let hidden: Vec<(usize, usize)> = (0..120).flat_map(|t| (0..JOINT_COUNT).map(move |j| (t, j))).filter(|&(t, j)| !seen[t][j]).collect();
+        let hidden: Vec<(usize, usize)> =
+            (0..120).flat_map(|t| (0..JOINT_COUNT).map(move |j| (t, j))).filter(|&(t, j)| !seen[t][j]).collect();
         let runs = hidden.iter().filter(|&&(t, j)| (t > 0 && !seen[t - 1][j]) || (t < 119 && !seen[t + 1][j])).count();
         assert!(runs as f64 > 0.9 * hidden.len() as f64);
     }
@@ -470,7 +486,12 @@ mod tests {
             true_scales: vec![1.0; 20],
         };
         let masks = end_gap_masks(&[view.clone(), view], 3);
-        let hidden = |m: &Vec<[bool; JOINT_COUNT]>| m.iter().enumerate().flat_map(|(t, f)| (0..JOINT_COUNT).filter(|j| !f[*j]).map(move |j| (t, j))).collect::<Vec<_>>();
+        let hidden = |m: &Vec<[bool; JOINT_COUNT]>| {
+            m.iter()
+                .enumerate()
+                .flat_map(|(t, f)| (0..JOINT_COUNT).filter(|j| !f[*j]).map(move |j| (t, j)))
+                .collect::<Vec<_>>()
+        };
         assert_eq!(hidden(&masks[0]), [(0, 0), (1, 0), (2, 0), (17, 0), (18, 0), (19, 0)]);
         assert_eq!(hidden(&masks[1]).iter().map(|p| p.1).collect::<Vec<_>>(), [1; 6]);
     }

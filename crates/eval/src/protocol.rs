@@ -4,7 +4,9 @@
 use crate::camera::{Camera, IMAGE_SIZE};
 use crate::data::{clips, Clip, DataError, Subjects, CLIP_FPS, CLIP_FRAMES};
 use crate::exchange::{read_predictions, write_pairs, ExchangeError};
-use crate::harness::{evaluate, make_views, score_predictions, CameraKind, LengthSource, Method, ScaleSource, Score, Settings, View};
+use crate::harness::{
+    evaluate, make_views, score_predictions, CameraKind, LengthSource, Method, ScaleSource, Score, Settings, View,
+};
 use crate::report::{markdown, Row};
 use pointlight_lift::sequence::TravelNorm;
 use pointlight_lift::{pose2d, LiftError, ScaleMode, ScaleOptions, ScaleSegments, Search, DEFAULT_SCALE_WINDOW};
@@ -46,7 +48,12 @@ pub const SMOOTHING_GRID: [f64; 6] = [0.0, 1.0, 2.0, 3.0, 4.0, 6.0];
 /// from all segments, raw clicks).
 pub const START: Settings = Settings {
     alpha: 0.02,
-    scale: ScaleOptions { mode: ScaleMode::Frame, quantile: 1.0, window: DEFAULT_SCALE_WINDOW, segments: ScaleSegments::All },
+    scale: ScaleOptions {
+        mode: ScaleMode::Frame,
+        quantile: 1.0,
+        window: DEFAULT_SCALE_WINDOW,
+        segments: ScaleSegments::All,
+    },
     smoothing: 0.0,
     travel: TravelNorm::Distance,
 };
@@ -88,7 +95,8 @@ pub struct Protocol {
 
 impl Protocol {
     pub fn load(mocap: &Path, seed: u64, quick: bool) -> Result<Protocol, EvalError> {
-        let subjects = Subjects::load(mocap, &mut |path, reason| eprintln!("eval: skipped {}: {reason}", path.display()))?;
+        let subjects =
+            Subjects::load(mocap, &mut |path, reason| eprintln!("eval: skipped {}: {reason}", path.display()))?;
         Ok(Protocol { subjects, seed, quick, components: None })
     }
 
@@ -96,7 +104,8 @@ impl Protocol {
     /// components as overridden.
     pub fn train_params(&self) -> TrainParams {
         let base = TrainParams { seed: self.seed, ..TrainParams::default() };
-        let params = if self.quick { TrainParams { components: 10, max_iter: 40, frame_step: 4, ..base } } else { base };
+        let params =
+            if self.quick { TrainParams { components: 10, max_iter: 40, frame_step: 4, ..base } } else { base };
         TrainParams { components: self.components.unwrap_or(params.components), ..params }
     }
 
@@ -155,7 +164,8 @@ pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
         let clips = protocol.clips_of(subject)?;
         let train_ids: Vec<&str> = TRAIN_SUBJECTS.iter().copied().filter(|s| *s != subject).collect();
         let prior = protocol.train_prior(&train_ids)?;
-        let views = [CameraKind::Orthographic, CameraKind::Pinhole].map(|camera| make_views(&clips, camera, TUNING_NOISE_PX, protocol.seed));
+        let views = [CameraKind::Orthographic, CameraKind::Pinhole]
+            .map(|camera| make_views(&clips, camera, TUNING_NOISE_PX, protocol.seed));
         folds.push((prior, views));
     }
     let mut table = String::from(
@@ -170,8 +180,17 @@ pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
             let (mut ortho, mut pinhole) = (Score::default(), Score::default());
             for (prior, views) in &folds {
                 let mean = prior.bone_lengths().mean;
-                let [o, p] = [&views[0], &views[1]]
-                    .map(|v| evaluate(v, Method::Lift(Search::Sequence), LengthSource::True, ScaleSource::Estimated, &mean, prior, &settings));
+                let [o, p] = [&views[0], &views[1]].map(|v| {
+                    evaluate(
+                        v,
+                        Method::Lift(Search::Sequence),
+                        LengthSource::True,
+                        ScaleSource::Estimated,
+                        &mean,
+                        prior,
+                        &settings,
+                    )
+                });
                 ortho.merge(&o?);
                 pinhole.merge(&p?);
             }
@@ -199,7 +218,8 @@ pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
         let (mpjpe, settings) = best.expect("every step has candidates");
         Ok((settings, mpjpe))
     };
-    let smoothing = |c: &Settings| SMOOTHING_GRID.iter().map(|&smoothing| Settings { smoothing, ..*c }).collect::<Vec<_>>();
+    let smoothing =
+        |c: &Settings| SMOOTHING_GRID.iter().map(|&smoothing| Settings { smoothing, ..*c }).collect::<Vec<_>>();
     chosen = step("1 smoothing", smoothing(&chosen))?.0;
     let mut scales = Vec::new();
     for segments in SEGMENTS_GRID {
@@ -224,7 +244,11 @@ pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
     }
     chosen = per_travel.iter().min_by(|a, b| a.1.total_cmp(&b.1)).expect("two norms").0;
     chosen = step("4 smoothing", smoothing(&chosen))?.0;
-    let other_travel = per_travel.iter().filter(|(s, _)| s.travel != chosen.travel).map(|(s, _)| Settings { travel: s.travel, alpha: s.alpha, ..chosen }).collect();
+    let other_travel = per_travel
+        .iter()
+        .filter(|(s, _)| s.travel != chosen.travel)
+        .map(|(s, _)| Settings { travel: s.travel, alpha: s.alpha, ..chosen })
+        .collect();
     Ok(Tuning { settings: chosen, table, other_travel })
 }
 
@@ -353,7 +377,10 @@ pub fn run(protocol: &Protocol, fixed: Option<Settings>, mlp_dir: Option<&Path>)
     if !missing_mlp.is_empty() {
         let _ = writeln!(doc, "Learned baseline rows missing (no predictions file): {}\n", missing_mlp.join(", "));
     }
-    let _ = writeln!(doc, "## One change at a time (test subject, orthographic, {TUNING_NOISE_PX} px, sequence mode, true lengths)\n");
+    let _ = writeln!(
+        doc,
+        "## One change at a time (test subject, orthographic, {TUNING_NOISE_PX} px, sequence mode, true lengths)\n"
+    );
     doc.push_str(&ablations(protocol, &clips, &prior, &settings, &other_travel)?);
     let _ = writeln!(doc, "\n## Where the gap to the oracle comes from (orthographic, {TUNING_NOISE_PX} px, sequence mode, true lengths)\n");
     doc.push_str(&coverage(protocol, &settings)?);
@@ -400,7 +427,14 @@ pub fn score_baseline(protocol: &Protocol, clips: &[Clip], dir: &Path) -> Result
             let views = test_views(protocol, clips, camera, noise);
             let frames: usize = views.iter().map(|v| v.truth.len()).sum();
             let score = score_predictions(&views, &read_predictions(&path, frames)?);
-            rows.push(Row { camera, noise_px: noise, method: MLP_NAME.into(), lengths: "—".into(), scale: "—".into(), score });
+            rows.push(Row {
+                camera,
+                noise_px: noise,
+                method: MLP_NAME.into(),
+                lengths: "—".into(),
+                scale: "—".into(),
+                score,
+            });
         }
     }
     Ok((rows, missing))
@@ -408,7 +442,13 @@ pub fn score_baseline(protocol: &Protocol, clips: &[Clip], dir: &Path) -> Result
 
 /// Sequence-mode MPJPE when one setting departs from the chosen ones (the gain of each choice),
 /// and the search's starting point (the previous evaluation's settings).
-fn ablations(protocol: &Protocol, clips: &[Clip], prior: &Prior, chosen: &Settings, other_travel: &[Settings]) -> Result<String, EvalError> {
+fn ablations(
+    protocol: &Protocol,
+    clips: &[Clip],
+    prior: &Prior,
+    chosen: &Settings,
+    other_travel: &[Settings],
+) -> Result<String, EvalError> {
     let views = test_views(protocol, clips, CameraKind::Orthographic, TUNING_NOISE_PX);
     let mean = prior.bone_lengths().mean;
     let mut variants: Vec<(String, Settings)> = vec![("chosen".into(), *chosen)];
@@ -430,13 +470,19 @@ fn ablations(protocol: &Protocol, clips: &[Clip], prior: &Prior, chosen: &Settin
     }
     for mode in MODE_GRID {
         if mode != chosen.scale.mode {
-            variants.push((format!("scale mode {}", mode_name(mode)), Settings { scale: ScaleOptions { mode, ..chosen.scale }, ..*chosen }));
+            variants.push((
+                format!("scale mode {}", mode_name(mode)),
+                Settings { scale: ScaleOptions { mode, ..chosen.scale }, ..*chosen },
+            ));
         }
     }
     // The per-frame mode takes each frame's maximum: it has no quantile to vary.
     for quantile in [0.9, 1.0] {
         if quantile != chosen.scale.quantile && chosen.scale.mode != ScaleMode::Frame {
-            variants.push((format!("scale quantile {quantile}"), Settings { scale: ScaleOptions { quantile, ..chosen.scale }, ..*chosen }));
+            variants.push((
+                format!("scale quantile {quantile}"),
+                Settings { scale: ScaleOptions { quantile, ..chosen.scale }, ..*chosen },
+            ));
         }
     }
     for alpha in [0.0, chosen.alpha * 0.2, chosen.alpha * 5.0] {
@@ -445,11 +491,22 @@ fn ablations(protocol: &Protocol, clips: &[Clip], prior: &Prior, chosen: &Settin
         }
     }
     for other in other_travel {
-        variants.push((format!("travel {}, α = {} (its best on validation)", travel_name(other.travel), other.alpha), *other));
+        variants.push((
+            format!("travel {}, α = {} (its best on validation)", travel_name(other.travel), other.alpha),
+            *other,
+        ));
     }
     let mut out = String::from("| variant | MPJPE root (mm) | PA-MPJPE (mm) | sign accuracy | accel error (mm/frame²) |\n|---|---:|---:|---:|---:|\n");
     for (name, settings) in variants {
-        let s = evaluate(&views, Method::Lift(Search::Sequence), LengthSource::True, ScaleSource::Estimated, &mean, prior, &settings)?;
+        let s = evaluate(
+            &views,
+            Method::Lift(Search::Sequence),
+            LengthSource::True,
+            ScaleSource::Estimated,
+            &mean,
+            prior,
+            &settings,
+        )?;
         let _ = writeln!(
             out,
             "| {name} | {:.1} | {:.1} | {:.1}% | {:.2} |",
@@ -468,7 +525,8 @@ fn ablations(protocol: &Protocol, clips: &[Clip], prior: &Prior, chosen: &Settin
 /// gap is the prior not covering the held-out subject's kind of motion.
 fn coverage(protocol: &Protocol, settings: &Settings) -> Result<String, EvalError> {
     let all: Vec<&str> = protocol.subjects.trials.keys().map(String::as_str).collect();
-    let mut folds: Vec<(String, Vec<&str>, &str)> = vec![("held out (the tables above)".into(), TRAIN_SUBJECTS.to_vec(), TEST_SUBJECT)];
+    let mut folds: Vec<(String, Vec<&str>, &str)> =
+        vec![("held out (the tables above)".into(), TRAIN_SUBJECTS.to_vec(), TEST_SUBJECT)];
     for v in TRAIN_SUBJECTS {
         let rest: Vec<&str> = TRAIN_SUBJECTS.iter().copied().filter(|s| *s != v).collect();
         folds.push(("held out (training subject)".into(), rest, v));

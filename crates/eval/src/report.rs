@@ -55,8 +55,22 @@ mod tests {
             accel: 0.003,
             accel_terms: 2,
         };
-        let row = Row { camera: CameraKind::Pinhole, noise_px: 2.0, method: "m".into(), lengths: "true".into(), scale: "true".into(), score };
+        let row = Row {
+            camera: CameraKind::Pinhole,
+            noise_px: 2.0,
+            method: "m".into(),
+            lengths: "true".into(),
+            scale: "true".into(),
+            score,
+        };
         let table = markdown(&[row]);
-        assert!(table.lines().nth(2).unwrap().starts_with("| pinhole | 2 | m | true | true | 50.0 | 25.0 | 75.0% | 1.50 | 4 |"), "{table}");
+        assert!(
+            table
+                .lines()
+                .nth(2)
+                .unwrap()
+                .starts_with("| pinhole | 2 | m | true | true | 50.0 | 25.0 | 75.0% | 1.50 | 4 |"),
+            "{table}"
+        );
     }
 }

@@ -23,11 +23,25 @@ fn compare_rejects_unreadable_and_mismatched_files() {
         let rows: Vec<String> = frames
             .iter()
             .map(|f| {
-                let points: Vec<String> = (0..12).map(|j| format!("[{}, {}, 0.5]", j as f64 * 0.1, 1.0 - j as f64 * 0.05)).collect();
+                let points: Vec<String> =
+                    (0..12).map(|j| format!("[{}, {}, 0.5]", j as f64 * 0.1, 1.0 - j as f64 * 0.05)).collect();
                 format!("{{\"frame\": {f}, \"points\": [{}]}}", points.join(", "))
             })
             .collect();
-        let joints = ["left_shoulder", "right_shoulder", "left_elbow", "right_elbow", "left_wrist", "right_wrist", "left_hip", "right_hip", "left_knee", "right_knee", "left_ankle", "right_ankle"];
+        let joints = [
+            "left_shoulder",
+            "right_shoulder",
+            "left_elbow",
+            "right_elbow",
+            "left_wrist",
+            "right_wrist",
+            "left_hip",
+            "right_hip",
+            "left_knee",
+            "right_knee",
+            "left_ankle",
+            "right_ankle",
+        ];
         format!(
             "{{\"version\": 1, \"units\": \"m\", \"joints\": {:?}, \"fps\": 30.0, \"frames\": [{}]}}",
             joints,

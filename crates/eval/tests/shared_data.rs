@@ -31,6 +31,10 @@ fn split_by_subject_and_committed_example_is_reproducible() {
     for path in make_example(&subjects, DEFAULT_SEED, dir.path()).unwrap() {
         let name = path.file_name().unwrap();
         let committed = std::fs::read(Path::new(EXAMPLES).join(name)).unwrap();
-        assert!(std::fs::read(&path).unwrap() == committed, "examples/{} differs from `make example`", name.to_string_lossy());
+        assert!(
+            std::fs::read(&path).unwrap() == committed,
+            "examples/{} differs from `make example`",
+            name.to_string_lossy()
+        );
     }
 }

@@ -76,7 +76,12 @@ fn main() {
     println!("| measurement | median | rate |");
     println!("| --- | --- | --- |");
     let whiten = matmul_gflops(CHUNK, D + 1, K * D);
-    println!("| faer matmul {CHUNK}×{}·{}×{} (whitening shape), 1 thread | | {whiten:.1} GFLOP/s |", D + 1, D + 1, K * D);
+    println!(
+        "| faer matmul {CHUNK}×{}·{}×{} (whitening shape), 1 thread | | {whiten:.1} GFLOP/s |",
+        D + 1,
+        D + 1,
+        K * D
+    );
     let moments = matmul_gflops(D, CHUNK, D + 1);
     println!("| faer matmul {D}×{CHUNK}·{CHUNK}×{} (moment shape), 1 thread | | {moments:.1} GFLOP/s |", D + 1);
     let square = matmul_gflops(512, 512, 512);
@@ -123,5 +128,10 @@ fn main() {
             *o = model.log_density(x);
         }
     });
-    println!("| log_density_batch, 130 × {D}, K = {K} (one frame) | {:.1} µs | {:.0}× the scalar reference ({:.0} µs) |", batch * 1e6, scalar / batch, scalar * 1e6);
+    println!(
+        "| log_density_batch, 130 × {D}, K = {K} (one frame) | {:.1} µs | {:.0}× the scalar reference ({:.0} µs) |",
+        batch * 1e6,
+        scalar / batch,
+        scalar * 1e6
+    );
 }

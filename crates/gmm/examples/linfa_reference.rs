@@ -11,7 +11,8 @@ use std::time::Instant;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let parsed = (args.len() == 5).then(|| Some((args[2].parse::<usize>().ok()?, args[3].parse::<f64>().ok()?, args[4].parse::<u64>().ok()?)));
+    let parsed = (args.len() == 5)
+        .then(|| Some((args[2].parse::<usize>().ok()?, args[3].parse::<f64>().ok()?, args[4].parse::<u64>().ok()?)));
     let Some(Some((k, tol, max_iter))) = parsed else {
         eprintln!("usage: linfa_reference IN.csv K TOL MAX_ITER");
         std::process::exit(2);

@@ -48,7 +48,13 @@ fn tile_values(dim: usize) -> usize {
 }
 
 impl Tables {
-    pub(crate) fn new(dim: usize, weights: &[f64], means: &[f64], inverse_cholesky: &[f64], log_norm: &[f64]) -> Tables {
+    pub(crate) fn new(
+        dim: usize,
+        weights: &[f64],
+        means: &[f64],
+        inverse_cholesky: &[f64],
+        log_norm: &[f64],
+    ) -> Tables {
         let k = weights.len();
         let mut centre = vec![0.0; dim];
         for c in 0..k {
@@ -181,7 +187,11 @@ mod tests {
             g.log_density_batch(&xs, &mut out);
             for i in 0..n {
                 let exact = g.log_density(&xs[i * d..(i + 1) * d]);
-                assert!((out[i] - exact).abs() < 1e-4 * exact.abs().max(1.0), "dim {d}, row {i}: {} vs {exact}", out[i]);
+                assert!(
+                    (out[i] - exact).abs() < 1e-4 * exact.abs().max(1.0),
+                    "dim {d}, row {i}: {} vs {exact}",
+                    out[i]
+                );
             }
         }
     }

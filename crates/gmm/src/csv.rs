@@ -71,6 +71,9 @@ mod tests {
         let e = read_vectors(file("1,NaN\n").path()).unwrap_err();
         assert_eq!(e.line, 1);
         assert_eq!(read_vectors(file("\n").path()).unwrap_err().message, "no vectors in the file");
-        assert!(read_vectors(Path::new("/nonexistent/x.csv")).unwrap_err().to_string().starts_with("/nonexistent/x.csv:0: cannot open"));
+        assert!(read_vectors(Path::new("/nonexistent/x.csv"))
+            .unwrap_err()
+            .to_string()
+            .starts_with("/nonexistent/x.csv:0: cannot open"));
     }
 }

@@ -151,8 +151,7 @@ pub fn fit(
         let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
         rng.set_stream(restart as u64);
         let start = Instant::now();
-        let mut model =
-            crate::kmeans::initial_mixture(data, dim, k, &params.init, params.reg_covar, &centre, &mut rng);
+        let mut model = crate::kmeans::initial_mixture(data, dim, k, &params.init, params.reg_covar, &centre, &mut rng);
         let init_seconds = start.elapsed().as_secs_f64();
         let start = Instant::now();
         let mut prep = Prepared::new(&model, &centre);
@@ -307,8 +306,8 @@ mod tests {
                         q += (x[a] - mu[a]) * inv[c * d * d + a * d + b] * (x[b] - mu[b]);
                     }
                 }
-                let p = g.weights()[c] * (-0.5 * q).exp()
-                    / ((2.0 * std::f64::consts::PI).powi(d as i32) * det[c]).sqrt();
+                let p =
+                    g.weights()[c] * (-0.5 * q).exp() / ((2.0 * std::f64::consts::PI).powi(d as i32) * det[c]).sqrt();
                 resp[i * k + c] = p;
                 total += p;
             }
@@ -370,7 +369,8 @@ mod tests {
         let next = m_step(&g, stats, 1e-6);
         let (w, m, cov, naive_ll) = naive_step(&data, d, &g, 1e-6);
         assert!((ll - naive_ll).abs() < 1e-10 * naive_ll.abs(), "{ll} vs {naive_ll}");
-        let close = |a: &[f64], b: &[f64], tol: f64| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol * (1.0 + y.abs()));
+        let close =
+            |a: &[f64], b: &[f64], tol: f64| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol * (1.0 + y.abs()));
         assert!(close(next.weights(), &w, 1e-10));
         assert!(close(next.means(), &m, 1e-10));
         assert!(close(next.covariances(), &cov, 1e-9));

@@ -62,13 +62,18 @@ pub(crate) fn initial_mixture(
     } else {
         data
     };
-    let workspaces = per_thread(|| Workspace { xt: vec![0.0; CHUNK * dim], g: vec![0.0; CHUNK * k], best: vec![0.0; CHUNK], arg: vec![0; CHUNK] });
-    let mut slots = vec![
-        Slot { counts: vec![0.0; k], sums: vec![0.0; k * dim], second: Vec::new(), inertia: 0.0 };
-        block_count(n)
-    ];
+    let workspaces = per_thread(|| Workspace {
+        xt: vec![0.0; CHUNK * dim],
+        g: vec![0.0; CHUNK * k],
+        best: vec![0.0; CHUNK],
+        arg: vec![0; CHUNK],
+    });
+    let mut slots =
+        vec![Slot { counts: vec![0.0; k], sums: vec![0.0; k * dim], second: Vec::new(), inertia: 0.0 }; block_count(n)];
     let tiles = SeedTiles::new(seed_data, dim, centre);
-    let seed_rows = |seeds: &[usize]| -> Vec<f64> { seeds.iter().flat_map(|&i| seed_data[i * dim..][..dim].iter().copied()).collect() };
+    let seed_rows = |seeds: &[usize]| -> Vec<f64> {
+        seeds.iter().flat_map(|&i| seed_data[i * dim..][..dim].iter().copied()).collect()
+    };
     // The best of a few seedings by inertia on all rows: one greedy seeding still lands two
     // seeds in one cluster now and then, which Lloyd and EM then keep; the seedings are cheap
     // next to a restart of the whole fit.
@@ -226,12 +231,17 @@ fn plus_plus(tiles: &SeedTiles, k: usize, streams: Vec<ChaCha8Rng>) -> Vec<(Vec<
         }
     }
     let mut slots: Vec<SeedSlot> = (0..block_count(n))
-        .map(|_| SeedSlot { sums: vec![0.0; count], potentials: vec![vec![0.0; trials]; count], lanes: vec![0.0; trials * SEED_LANES] })
+        .map(|_| SeedSlot {
+            sums: vec![0.0; count],
+            potentials: vec![vec![0.0; trials]; count],
+            lanes: vec![0.0; trials * SEED_LANES],
+        })
         .collect();
     let mut candidate_queries = vec![Vec::with_capacity(trials * (dim + 2)); count];
     for _ in 1..k {
         // Fold each seeding's newest centre into its distances.
-        let centres: Vec<Vec<f32>> = seedings.iter().map(|s| query(&tiles.row(*s.seeds.last().expect("one seed")))).collect();
+        let centres: Vec<Vec<f32>> =
+            seedings.iter().map(|s| query(&tiles.row(*s.seeds.last().expect("one seed")))).collect();
         sweep(tiles, rows, count, &mut dist2, &mut slots, |block, dist, slot| {
             for ((sum, centre), dist) in slot.sums.iter_mut().zip(&centres).zip(dist.chunks_mut(dist.len() / count)) {
                 *sum = fold_nearest(block, centre, dist);
@@ -477,7 +487,11 @@ mod tests {
                     d(a).total_cmp(&d(b))
                 })
                 .unwrap();
-            assert!((g.means()[2 * c] - m[0]).abs() < 0.05 && (g.means()[2 * c + 1] - m[1]).abs() < 0.05, "{:?}", g.means());
+            assert!(
+                (g.means()[2 * c] - m[0]).abs() < 0.05 && (g.means()[2 * c + 1] - m[1]).abs() < 0.05,
+                "{:?}",
+                g.means()
+            );
             assert!((g.weights()[c] - 1.0 / 3.0).abs() < 1e-3);
         }
     }
@@ -494,8 +508,12 @@ mod tests {
         let tiles = SeedTiles::new(&data, dim, &centre);
         assert!(tiles.row(17).iter().zip(&data[17 * dim..][..dim]).all(|(&a, b)| a == (b - 10.0) as f32));
         let candidates: Vec<f64> = (0..trials * dim).map(|_| rng.gen_range(-3.0..3.0)).collect();
-        let queries: Vec<f32> = candidates.chunks_exact(dim).flat_map(|c| query(&c.iter().map(|&v| v as f32).collect::<Vec<_>>())).collect();
-        let start: Vec<f64> = (0..n).map(|i| if i % 3 == 0 { f64::INFINITY } else { rng.gen_range(0.0..20.0) }).collect();
+        let queries: Vec<f32> = candidates
+            .chunks_exact(dim)
+            .flat_map(|c| query(&c.iter().map(|&v| v as f32).collect::<Vec<_>>()))
+            .collect();
+        let start: Vec<f64> =
+            (0..n).map(|i| if i % 3 == 0 { f64::INFINITY } else { rng.gen_range(0.0..20.0) }).collect();
         let norm2 = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>();
         let x = |i: usize| -> Vec<f64> { (0..dim).map(|p| data[i * dim + p] - 10.0).collect() };
         let plain = |i: usize, c: &[f64]| -> f64 { x(i).iter().zip(c).map(|(a, b)| (a - b).powi(2)).sum() };
@@ -506,7 +524,12 @@ mod tests {
         let c0 = &candidates[..dim];
         let expected: Vec<f64> = (0..n).map(|i| start[i].min(plain(i, c0))).collect();
         for i in 0..n {
-            assert!((f64::from(dist[i]) - expected[i]).abs() <= 1e-6 * scale(i, c0), "row {i}: {} vs {}", dist[i], expected[i]);
+            assert!(
+                (f64::from(dist[i]) - expected[i]).abs() <= 1e-6 * scale(i, c0),
+                "row {i}: {} vs {}",
+                dist[i],
+                expected[i]
+            );
         }
         assert!(dist[n..].iter().all(|&d| d == 0.0), "padding lanes stay at 0");
         let sum: f64 = expected.iter().sum();

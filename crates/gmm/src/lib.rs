@@ -218,7 +218,10 @@ mod tests {
         assert!(matches!(GaussianMixture::from_parts(1, vec![0.5], vec![0.0], vec![1.0]), Err(GmmError::Weights(_))));
         // K·D·D overflows usize: a shape error, not a panic or a wrapped product that matches.
         let huge = 1usize << 33;
-        assert!(matches!(GaussianMixture::from_parts(huge, vec![0.5, 0.5], vec![0.0; 2], vec![1.0; 4]), Err(GmmError::Shape(_))));
+        assert!(matches!(
+            GaussianMixture::from_parts(huge, vec![0.5, 0.5], vec![0.0; 2], vec![1.0; 4]),
+            Err(GmmError::Shape(_))
+        ));
         assert!(matches!(GaussianMixture::from_parts(1 << 32, vec![1.0], vec![], vec![]), Err(GmmError::Shape(_))));
         assert_eq!(
             GaussianMixture::from_parts(2, vec![1.0], vec![0.0, 0.0], vec![1.0, 2.0, 2.0, 1.0]),

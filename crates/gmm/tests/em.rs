@@ -14,7 +14,13 @@ fn sample(centres: &[[f64; 3]], weights: &[f64], n: usize, seed: u64) -> (Vec<f6
     let mut data = Vec::with_capacity(n * 3);
     let mut labels = Vec::with_capacity(n);
     let mut acc = 0.0;
-    let bounds: Vec<f64> = weights.iter().map(|w| { acc += w; acc }).collect();
+    let bounds: Vec<f64> = weights
+        .iter()
+        .map(|w| {
+            acc += w;
+            acc
+        })
+        .collect();
     for i in 0..n {
         let u = (i as f64 + 0.5) / n as f64;
         let c = bounds.iter().position(|&b| u < b).unwrap_or(weights.len() - 1);

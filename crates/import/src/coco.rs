@@ -51,7 +51,11 @@ fn detection(entry: &Value, third: Third) -> Result<Option<Detection>, String> {
     }
     let values = numbers(entry.get("keypoints").ok_or("no keypoints")?, "keypoints")?;
     if values.len() != 3 * KEYPOINT_COUNT {
-        return Err(format!("keypoints has {} numbers, expected {} (x, y, v for 17 keypoints)", values.len(), 3 * KEYPOINT_COUNT));
+        return Err(format!(
+            "keypoints has {} numbers, expected {} (x, y, v for 17 keypoints)",
+            values.len(),
+            3 * KEYPOINT_COUNT
+        ));
     }
     let keypoints = values
         .chunks_exact(3)
@@ -73,7 +77,9 @@ fn detection(entry: &Value, third: Third) -> Result<Option<Detection>, String> {
         None => None,
         Some(b) => {
             let b = numbers(b, "bbox")?;
-            let xywh: [f64; 4] = b.try_into().map_err(|b: Vec<f64>| format!("bbox has {} numbers, expected 4 (x, y, width, height)", b.len()))?;
+            let xywh: [f64; 4] = b
+                .try_into()
+                .map_err(|b: Vec<f64>| format!("bbox has {} numbers, expected 4 (x, y, width, height)", b.len()))?;
             Some(BoundingBox::from_xywh(xywh).ok_or_else(|| format!("bbox has a negative size: {xywh:?}"))?)
         }
     };
@@ -82,17 +88,24 @@ fn detection(entry: &Value, third: Third) -> Result<Option<Detection>, String> {
 
 /// The images table: every image id, and the common image size when the table gives sizes.
 fn images(path: &Path, table: &Value) -> Result<(Vec<String>, Option<[f64; 2]>), ImportError> {
-    let list = table.as_array().ok_or_else(|| ImportError::in_file(path, None, format!("images must be a list, got {}", show(table))))?;
+    let list = table
+        .as_array()
+        .ok_or_else(|| ImportError::in_file(path, None, format!("images must be a list, got {}", show(table))))?;
     let mut keys = Vec::with_capacity(list.len());
     let mut size: Option<([f64; 2], String)> = None;
     for (i, image) in list.iter().enumerate() {
         let err = |m: String| ImportError::in_file(path, Some(format!("images[{i}]")), m);
         let key = image_key(image.get("id").ok_or_else(|| err("no id".into()))?).map_err(err)?;
-        if let (Some(w), Some(h)) = (image.get("width").and_then(Value::as_f64), image.get("height").and_then(Value::as_f64)) {
+        if let (Some(w), Some(h)) =
+            (image.get("width").and_then(Value::as_f64), image.get("height").and_then(Value::as_f64))
+        {
             match &size {
                 None => size = Some(([w, h], key.clone())),
                 Some((s, first)) if *s != [w, h] => {
-                    return Err(err(format!("image {key} is {w} x {h} but image {first} is {} x {}: one video has one size", s[0], s[1])))
+                    return Err(err(format!(
+                        "image {key} is {w} x {h} but image {first} is {} x {}: one video has one size",
+                        s[0], s[1]
+                    )))
                 }
                 Some(_) => {}
             }
@@ -140,6 +153,9 @@ pub fn read(path: &Path) -> Result<Detections, ImportError> {
             }
         }
     }
-    let frames = number_frames(people.into_iter().collect()).into_iter().map(|(frame, people)| DetectedFrame { frame, people }).collect();
+    let frames = number_frames(people.into_iter().collect())
+        .into_iter()
+        .map(|(frame, people)| DetectedFrame { frame, people })
+        .collect();
     Ok(Detections { frames, image_size, fps: None })
 }

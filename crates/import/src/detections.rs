@@ -67,7 +67,11 @@ impl Detection {
     /// Our joints from a detector's keypoints: `source[j]` is the keypoint index of joint `j` in
     /// canonical order (an index past the list is a missing joint). Without a given box, the box
     /// spans every keypoint, not just our 12, so that the head counts in a person's size.
-    pub fn from_keypoints(keypoints: &[Option<Point>], source: &[usize; JOINT_COUNT], bbox: Option<BoundingBox>) -> Detection {
+    pub fn from_keypoints(
+        keypoints: &[Option<Point>],
+        source: &[usize; JOINT_COUNT],
+        bbox: Option<BoundingBox>,
+    ) -> Detection {
         let bbox = bbox.or_else(|| BoundingBox::around(keypoints.iter().flatten().map(|p| p.uv)));
         Detection { points: source.map(|k| keypoints.get(k).copied().flatten()), bbox }
     }
@@ -161,7 +165,8 @@ pub(crate) fn choose(frames: &[DetectedFrame], person: Person) -> Vec<Option<&De
                 .iter()
                 .map(|f| {
                     // Only detections with a box (at least one keypoint) can be chosen.
-                    let boxed: Vec<(&Detection, BoundingBox)> = f.people.iter().filter_map(|d| Some((d, d.bbox?))).collect();
+                    let boxed: Vec<(&Detection, BoundingBox)> =
+                        f.people.iter().filter_map(|d| Some((d, d.bbox?))).collect();
                     let pick = match previous {
                         None => first_max(boxed.iter().map(|(_, b)| b.area()), |a, b| a.total_cmp(b)),
                         Some(prev) => first_max(
@@ -180,7 +185,12 @@ pub(crate) fn choose(frames: &[DetectedFrame], person: Person) -> Vec<Option<&De
 }
 
 /// Picks the people, applies the threshold and builds the document; `input` names the file in errors.
-pub fn build(input: &Path, detections: Detections, options: &Options, default_min: f64) -> Result<Imported, ImportError> {
+pub fn build(
+    input: &Path,
+    detections: Detections,
+    options: &Options,
+    default_min: f64,
+) -> Result<Imported, ImportError> {
     options.validate()?;
     let err = |place: Option<String>, m: String| ImportError::in_file(input, place, m);
     if detections.frames.is_empty() {
@@ -196,7 +206,9 @@ pub fn build(input: &Path, detections: Detections, options: &Options, default_mi
         return Err(err(
             None,
             match options.person {
-                Person::Index(n) if most > 0 => format!("no frame has a person {n} (persons count from 0; at most {most} per frame)"),
+                Person::Index(n) if most > 0 => {
+                    format!("no frame has a person {n} (persons count from 0; at most {most} per frame)")
+                }
                 _ => "no person detected in any frame".into(),
             },
         ));
@@ -285,7 +297,10 @@ mod tests {
     /// A person whose 12 joints all sit at the box centre and carry `tag` as confidence.
     fn person(tag: f64, centre: [f64; 2], size: [f64; 2]) -> Detection {
         let uv = centre;
-        let bbox = boxed([centre[0] - size[0] / 2.0, centre[1] - size[1] / 2.0], [centre[0] + size[0] / 2.0, centre[1] + size[1] / 2.0]);
+        let bbox = boxed(
+            [centre[0] - size[0] / 2.0, centre[1] - size[1] / 2.0],
+            [centre[0] + size[0] / 2.0, centre[1] + size[1] / 2.0],
+        );
         Detection { points: [Some(Point { uv, confidence: Some(tag) }); JOINT_COUNT], bbox: Some(bbox) }
     }
 
@@ -307,10 +322,16 @@ mod tests {
                 DetectedFrame { frame: t, people }
             })
             .collect();
-        let area = |f: &DetectedFrame, tag_value: f64| f.people.iter().find(|d| tag(Some(d)) == Some(tag_value)).unwrap().bbox.unwrap().area();
+        let area = |f: &DetectedFrame, tag_value: f64| {
+            f.people.iter().find(|d| tag(Some(d)) == Some(tag_value)).unwrap().bbox.unwrap().area()
+        };
         assert!(area(&frames[10], 0.1) > area(&frames[10], 0.9), "B must end larger, or the test proves nothing");
         let chosen = choose(&frames, Person::Largest);
-        assert!(chosen.iter().all(|c| tag(*c) == Some(0.9)), "{:?}", chosen.iter().map(|c| tag(*c)).collect::<Vec<_>>());
+        assert!(
+            chosen.iter().all(|c| tag(*c) == Some(0.9)),
+            "{:?}",
+            chosen.iter().map(|c| tag(*c)).collect::<Vec<_>>()
+        );
         // By index: whoever the detector lists first.
         let first = choose(&frames, Person::Index(0));
         assert_eq!(tag(first[0]), Some(0.1));
@@ -320,10 +341,16 @@ mod tests {
     #[test]
     fn tracking_survives_an_empty_frame_and_prefers_the_nearest_box_without_overlap() {
         let frames = vec![
-            DetectedFrame { frame: 0, people: vec![person(0.2, [0.0, 0.0], [10.0, 10.0]), person(0.8, [100.0, 0.0], [20.0, 20.0])] },
+            DetectedFrame {
+                frame: 0,
+                people: vec![person(0.2, [0.0, 0.0], [10.0, 10.0]), person(0.8, [100.0, 0.0], [20.0, 20.0])],
+            },
             DetectedFrame { frame: 1, people: vec![] },
             // Neither overlaps the last choice (at u = 100): the nearer centre wins, though smaller.
-            DetectedFrame { frame: 2, people: vec![person(0.3, [20.0, 0.0], [30.0, 30.0]), person(0.7, [150.0, 0.0], [5.0, 5.0])] },
+            DetectedFrame {
+                frame: 2,
+                people: vec![person(0.3, [20.0, 0.0], [30.0, 30.0]), person(0.7, [150.0, 0.0], [5.0, 5.0])],
+            },
             // A detection without keypoints (no box) is never chosen.
             DetectedFrame { frame: 3, people: vec![Detection { points: [None; JOINT_COUNT], bbox: None }] },
         ];
@@ -348,18 +375,26 @@ mod tests {
         assert_eq!(out.document.frames[0].points, [None; JOINT_COUNT]);
         assert!(out.document.frames[2].complete().is_some());
         // The threshold is inclusive: a confidence equal to it is kept.
-        let at = build(p, detections.clone(), &Options { min_confidence: Some(0.05), ..Options::default() }, 0.1).unwrap();
+        let at =
+            build(p, detections.clone(), &Options { min_confidence: Some(0.05), ..Options::default() }, 0.1).unwrap();
         assert_eq!(at.dropped_points, 0);
 
-        let e = build(p, detections.clone(), &Options { person: Person::Index(2), ..Options::default() }, 0.0).unwrap_err();
+        let e =
+            build(p, detections.clone(), &Options { person: Person::Index(2), ..Options::default() }, 0.0).unwrap_err();
         assert_eq!(e.to_string(), "in.json: no frame has a person 2 (persons count from 0; at most 1 per frame)");
         let mut backwards = detections.clone();
         backwards.frames[2].frame = 5;
         let e = build(p, backwards, &Options::default(), 0.0).unwrap_err();
         assert_eq!(e.to_string(), "in.json: frame 5: frame numbers must increase, but frame 5 follows frame 5");
         let nobody = Detections { frames: vec![DetectedFrame { frame: 0, people: vec![] }], ..Detections::default() };
-        assert!(build(p, nobody, &Options::default(), 0.0).unwrap_err().to_string().contains("no person detected in any frame"));
-        assert!(build(p, Detections::default(), &Options::default(), 0.0).unwrap_err().to_string().contains("no frames"));
+        assert!(build(p, nobody, &Options::default(), 0.0)
+            .unwrap_err()
+            .to_string()
+            .contains("no person detected in any frame"));
+        assert!(build(p, Detections::default(), &Options::default(), 0.0)
+            .unwrap_err()
+            .to_string()
+            .contains("no frames"));
         let bad = Options { min_confidence: Some(1.5), ..Options::default() };
         assert!(build(p, detections, &bad, 0.0).unwrap_err().to_string().contains("must be in [0, 1], got 1.5"));
     }
@@ -369,7 +404,10 @@ mod tests {
         let named = |names: &[&str]| names.iter().map(|n| (n.to_string(), n.to_string())).collect::<Vec<_>>();
         let numbered = |names: &[&str]| number_frames(named(names));
         let s = |v: &[(u64, String)]| v.iter().map(|(n, s)| format!("{n}:{s}")).collect::<Vec<_>>();
-        assert_eq!(s(&numbered(&["video_000000000012", "video_000000000003"])), ["3:video_000000000003", "12:video_000000000012"]);
+        assert_eq!(
+            s(&numbered(&["video_000000000012", "video_000000000003"])),
+            ["3:video_000000000003", "12:video_000000000012"]
+        );
         // Unpadded numbers sort as numbers, not as text.
         assert_eq!(s(&numbered(&["f_10", "f_2"])), ["2:f_2", "10:f_10"]);
         // A name without a number, or a repeated number: name order, numbered by position.

@@ -10,8 +10,9 @@ pub(crate) fn read_text(path: &Path) -> Result<String, ImportError> {
 
 /// Parses JSON; syntax errors (NaN, a truncated file) name the line and column.
 pub(crate) fn parse(text: &str, path: &Path) -> Result<Value, ImportError> {
-    serde_json::from_str(text)
-        .map_err(|e| ImportError::in_file(path, Some(format!("line {}, column {}", e.line(), e.column())), e.to_string()))
+    serde_json::from_str(text).map_err(|e| {
+        ImportError::in_file(path, Some(format!("line {}, column {}", e.line(), e.column())), e.to_string())
+    })
 }
 
 /// A short rendering of a value for error messages.

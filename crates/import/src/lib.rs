@@ -6,10 +6,10 @@
 //! ([`Person`]: by index, or the largest one tracked by box overlap), drops joints below the
 //! confidence threshold and builds the [`pose2d::Document`](pointlight_lift::pose2d::Document).
 
+pub mod coco;
 mod detections;
 mod error;
 mod json;
-pub mod coco;
 pub mod mediapipe;
 pub mod openpose;
 

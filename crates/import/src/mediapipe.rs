@@ -35,7 +35,8 @@ pub const SOURCE_INDICES: [usize; JOINT_COUNT] = [11, 12, 13, 14, 15, 16, 23, 24
 type Landmarks = Vec<Option<Point>>;
 
 fn to_detection(landmarks: &Landmarks, [w, h]: [f64; 2]) -> Detection {
-    let pixels: Landmarks = landmarks.iter().map(|l| l.map(|p| Point { uv: [p.uv[0] * w, p.uv[1] * h], ..p })).collect();
+    let pixels: Landmarks =
+        landmarks.iter().map(|l| l.map(|p| Point { uv: [p.uv[0] * w, p.uv[1] * h], ..p })).collect();
     Detection::from_keypoints(&pixels, &SOURCE_INDICES, None)
 }
 
@@ -63,7 +64,9 @@ type JsonFile = (Frames, Option<[f64; 2]>, Option<f64>);
 
 fn landmark(v: &Value, i: usize) -> Result<Point, String> {
     let field = |name: &str| -> Result<Option<f64>, String> {
-        v.get(name).map(|x| x.as_f64().ok_or_else(|| format!("landmark {i}: {name} is not a number: {}", show(x)))).transpose()
+        v.get(name)
+            .map(|x| x.as_f64().ok_or_else(|| format!("landmark {i}: {name} is not a number: {}", show(x))))
+            .transpose()
     };
     if !v.is_object() {
         return Err(format!("landmark {i} must be an object {{\"x\", \"y\", ...}}, got {}", show(v)));
@@ -80,7 +83,9 @@ fn landmark(v: &Value, i: usize) -> Result<Point, String> {
 
 fn person(v: &Value) -> Result<Landmarks, String> {
     let list = v.get("landmarks").or_else(|| v.get("landmark")).unwrap_or(v);
-    let list = list.as_array().ok_or_else(|| format!("a person must be a list of {LANDMARK_COUNT} landmarks, got {}", show(v)))?;
+    let list = list
+        .as_array()
+        .ok_or_else(|| format!("a person must be a list of {LANDMARK_COUNT} landmarks, got {}", show(v)))?;
     if list.len() != LANDMARK_COUNT {
         return Err(format!("a person has {} landmarks, expected {LANDMARK_COUNT}", list.len()));
     }
@@ -103,7 +108,10 @@ fn read_json(path: &Path, text: &str) -> Result<JsonFile, ImportError> {
     let (list, size, fps) = match &value {
         Value::Array(list) => (list, None, None),
         Value::Object(o) => {
-            let frames = o.get("frames").and_then(Value::as_array).ok_or_else(|| top("expected a list of frames or an object with \"frames\"".into()))?;
+            let frames = o
+                .get("frames")
+                .and_then(Value::as_array)
+                .ok_or_else(|| top("expected a list of frames or an object with \"frames\"".into()))?;
             let size = match o.get("image_size") {
                 None => None,
                 Some(s) => match json::numbers(s, "image_size").map_err(top)?[..] {
@@ -113,7 +121,11 @@ fn read_json(path: &Path, text: &str) -> Result<JsonFile, ImportError> {
             };
             let fps = match o.get("fps") {
                 None => None,
-                Some(f) => Some(f.as_f64().filter(|f| *f > 0.0).ok_or_else(|| top(format!("fps must be a positive number, got {}", show(f))))?),
+                Some(f) => Some(
+                    f.as_f64()
+                        .filter(|f| *f > 0.0)
+                        .ok_or_else(|| top(format!("fps must be a positive number, got {}", show(f))))?,
+                ),
             };
             (frames, size, fps)
         }
@@ -124,7 +136,9 @@ fn read_json(path: &Path, text: &str) -> Result<JsonFile, ImportError> {
         .enumerate()
         .map(|(i, f)| {
             let frame = match f.get("frame") {
-                Some(n) => index(n, "frame").map_err(|m| ImportError::in_file(path, Some(format!("frames[{i}]")), m))?,
+                Some(n) => {
+                    index(n, "frame").map_err(|m| ImportError::in_file(path, Some(format!("frames[{i}]")), m))?
+                }
                 None => i as u64,
             };
             let err = |m: String| ImportError::in_file(path, Some(format!("frame {frame}")), m);
@@ -184,7 +198,12 @@ fn integer_cell(cells: &[&str], column: usize, name: &str) -> Result<u64, String
 }
 
 /// Presence when given, else visibility, checked to [0, 1].
-fn confidence(cells: &[&str], presence: Option<usize>, visibility: Option<usize>, what: &str) -> Result<Option<f64>, String> {
+fn confidence(
+    cells: &[&str],
+    presence: Option<usize>,
+    visibility: Option<usize>,
+    what: &str,
+) -> Result<Option<f64>, String> {
     let value = |c: Option<usize>, name| c.map(|c| cell(cells, c, name)).transpose().map(Option::flatten);
     match value(presence, "presence")?.or(value(visibility, "visibility")?) {
         Some(c) => Ok(Some(check_confidence(c, &format!("the confidence of {what}"))?)),
@@ -200,7 +219,8 @@ fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
     // frame → person → landmarks; people in their numbering order.
     let mut frames: BTreeMap<u64, BTreeMap<u64, Landmarks>> = BTreeMap::new();
     if let Some(landmark_column) = table.column(&["landmark"]) {
-        let need = |name: &str| table.column(&[name]).ok_or_else(|| header_err(format!("a long CSV needs a {name} column")));
+        let need =
+            |name: &str| table.column(&[name]).ok_or_else(|| header_err(format!("a long CSV needs a {name} column")));
         let (frame_column, x, y) = (need("frame")?, need("x")?, need("y")?);
         let (presence, visibility) = (table.column(&["presence"]), table.column(&["visibility"]));
         for (n, cells) in &table.rows {
@@ -209,7 +229,9 @@ fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
             let person = person_column.map(|c| integer_cell(cells, c, "person")).transpose().map_err(err)?.unwrap_or(0);
             let index = integer_cell(cells, landmark_column, "landmark").map_err(err)? as usize;
             if index >= LANDMARK_COUNT {
-                return Err(err(format!("landmark {index} is out of range (MediaPipe Pose has {LANDMARK_COUNT}: 0 to 32)")));
+                return Err(err(format!(
+                    "landmark {index} is out of range (MediaPipe Pose has {LANDMARK_COUNT}: 0 to 32)"
+                )));
             }
             let (Some(u), Some(v)) = (cell(cells, x, "x").map_err(err)?, cell(cells, y, "y").map_err(err)?) else {
                 return Err(err("x and y must not be empty".into()));
@@ -223,16 +245,30 @@ fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
     } else if table.column(&["x0"]).is_some() {
         let columns = (0..LANDMARK_COUNT)
             .map(|i| {
-                let need = |name: String| table.column(&[&name]).ok_or_else(|| header_err(format!("a wide CSV with x0 needs a column {name}")));
+                let need = |name: String| {
+                    table
+                        .column(&[&name])
+                        .ok_or_else(|| header_err(format!("a wide CSV with x0 needs a column {name}")))
+                };
                 let optional = |a: String, b: String| table.column(&[&a, &b]);
-                Ok((need(format!("x{i}"))?, need(format!("y{i}"))?, optional(format!("p{i}"), format!("presence{i}")), optional(format!("v{i}"), format!("visibility{i}"))))
+                Ok((
+                    need(format!("x{i}"))?,
+                    need(format!("y{i}"))?,
+                    optional(format!("p{i}"), format!("presence{i}")),
+                    optional(format!("v{i}"), format!("visibility{i}")),
+                ))
             })
             .collect::<Result<Vec<_>, ImportError>>()?;
         for (row, (n, cells)) in table.rows.iter().enumerate() {
             let err = |m: String| ImportError::in_file(path, Some(format!("line {n}")), m);
-            let frame = frame_column.map(|c| integer_cell(cells, c, "frame")).transpose().map_err(err)?.unwrap_or(row as u64);
+            let frame =
+                frame_column.map(|c| integer_cell(cells, c, "frame")).transpose().map_err(err)?.unwrap_or(row as u64);
             let people = frames.entry(frame).or_default();
-            let person = person_column.map(|c| integer_cell(cells, c, "person")).transpose().map_err(err)?.unwrap_or(people.len() as u64);
+            let person = person_column
+                .map(|c| integer_cell(cells, c, "person"))
+                .transpose()
+                .map_err(err)?
+                .unwrap_or(people.len() as u64);
             let landmarks = columns
                 .iter()
                 .enumerate()

@@ -6,13 +6,22 @@ use std::path::Path;
 /// The 33 MediaPipe landmarks of one person as JSON objects, with `edit` applied to landmark 3.
 fn landmarks(count: usize, edit: &str) -> String {
     let items: Vec<String> = (0..count)
-        .map(|k| if k == 3 && !edit.is_empty() { edit.to_string() } else { format!("{{\"x\": 0.{k}, \"y\": 0.5, \"visibility\": 0.9}}") })
+        .map(|k| {
+            if k == 3 && !edit.is_empty() {
+                edit.to_string()
+            } else {
+                format!("{{\"x\": 0.{k}, \"y\": 0.5, \"visibility\": 0.9}}")
+            }
+        })
         .collect();
     format!("[{}]", items.join(", "))
 }
 
 fn keypoints(numbers: usize) -> String {
-    (0..numbers).map(|k| if k % 3 == 2 { "0.9".to_string() } else { format!("{}", 10 + k) }).collect::<Vec<_>>().join(", ")
+    (0..numbers)
+        .map(|k| if k % 3 == 2 { "0.9".to_string() } else { format!("{}", 10 + k) })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn expect(format: Format, name: &str, text: &str, options: &Options, needles: &[&str]) {
@@ -31,16 +40,51 @@ fn openpose_faults_name_the_file_and_the_person() {
     let op = Format::OpenPose(None);
     let o = Options::default();
     let name = "v_000000000004_keypoints.json";
-    let person = |k: &str| format!("{{\"version\": 1.3, \"people\": [{{\"pose_keypoints_2d\": [{}]}}, {{\"pose_keypoints_2d\": [{k}]}}]}}", keypoints(75));
-    expect(op, name, &person(&keypoints(70)), &o, &["person 1: pose_keypoints_2d has 70 numbers: expected 75 (BODY_25) or 54 (COCO-18)"]);
-    expect(op, name, &person(&keypoints(75).replacen("11", "\"abc\"", 1)), &o, &["person 1: pose_keypoints_2d[1] is not a number: \"abc\""]);
+    let person = |k: &str| {
+        format!(
+            "{{\"version\": 1.3, \"people\": [{{\"pose_keypoints_2d\": [{}]}}, {{\"pose_keypoints_2d\": [{k}]}}]}}",
+            keypoints(75)
+        )
+    };
+    expect(
+        op,
+        name,
+        &person(&keypoints(70)),
+        &o,
+        &["person 1: pose_keypoints_2d has 70 numbers: expected 75 (BODY_25) or 54 (COCO-18)"],
+    );
+    expect(
+        op,
+        name,
+        &person(&keypoints(75).replacen("11", "\"abc\"", 1)),
+        &o,
+        &["person 1: pose_keypoints_2d[1] is not a number: \"abc\""],
+    );
     expect(op, name, &person(&keypoints(75).replacen("11", "NaN", 1)), &o, &["line 1, column"]);
-    expect(op, name, &person(&keypoints(75).replacen("0.9", "1.5", 1)), &o, &["person 1: the confidence of keypoint 0 must be in [0, 1], got 1.5"]);
-    expect(op, name, &person(&keypoints(75).replacen("11", "null", 1)), &o, &["person 1: pose_keypoints_2d[1] is not a number: null"]);
+    expect(
+        op,
+        name,
+        &person(&keypoints(75).replacen("0.9", "1.5", 1)),
+        &o,
+        &["person 1: the confidence of keypoint 0 must be in [0, 1], got 1.5"],
+    );
+    expect(
+        op,
+        name,
+        &person(&keypoints(75).replacen("11", "null", 1)),
+        &o,
+        &["person 1: pose_keypoints_2d[1] is not a number: null"],
+    );
     expect(op, name, "{\"version\": 1.3}", &o, &["expected an object with a \"people\" list"]);
     expect(op, name, "", &o, &["line 1, column 0"]);
     expect(op, name, "{\"people\": [{\"pose_keypoints_2d\": [1, 2, 0.5]", &o, &["line 1"]);
-    expect(Format::OpenPose(Some(OpenPoseModel::Coco18)), name, &person(&keypoints(75)), &o, &["person 0: pose_keypoints_2d has 75 numbers, COCO-18 needs 54"]);
+    expect(
+        Format::OpenPose(Some(OpenPoseModel::Coco18)),
+        name,
+        &person(&keypoints(75)),
+        &o,
+        &["person 0: pose_keypoints_2d has 75 numbers, COCO-18 needs 54"],
+    );
     // People everywhere but none detected at all: no output.
     expect(op, name, "{\"people\": []}", &o, &["no person detected in any frame"]);
 
@@ -54,53 +98,158 @@ fn openpose_faults_name_the_file_and_the_person() {
 #[test]
 fn coco_faults_name_the_entry_and_the_image() {
     let o = Options::default();
-    let result = |image: &str, kps: &str| format!("{{\"image_id\": {image}, \"category_id\": 1, \"keypoints\": [{kps}]}}");
+    let result =
+        |image: &str, kps: &str| format!("{{\"image_id\": {image}, \"category_id\": 1, \"keypoints\": [{kps}]}}");
     let list = |a: String, b: String| format!("[{a},\n{b}]");
-    expect(Format::Coco, "r.json", &list(result("11", &keypoints(51)), result("12", &keypoints(48))), &o, &["result 1 (image 12): keypoints has 48 numbers, expected 51"]);
-    expect(Format::Coco, "r.json", &list(result("11", &keypoints(51)), result("-3", &keypoints(51))), &o, &["result 1: image_id must be a non-negative integer, got -3"]);
-    expect(Format::Coco, "r.json", &list(result("11", &keypoints(51)), result("12", &keypoints(51).replacen("0.9", "6", 1))), &o, &["result 1 (image 12): the score of keypoint 0 must be in [0, 1], got 6"]);
+    expect(
+        Format::Coco,
+        "r.json",
+        &list(result("11", &keypoints(51)), result("12", &keypoints(48))),
+        &o,
+        &["result 1 (image 12): keypoints has 48 numbers, expected 51"],
+    );
+    expect(
+        Format::Coco,
+        "r.json",
+        &list(result("11", &keypoints(51)), result("-3", &keypoints(51))),
+        &o,
+        &["result 1: image_id must be a non-negative integer, got -3"],
+    );
+    expect(
+        Format::Coco,
+        "r.json",
+        &list(result("11", &keypoints(51)), result("12", &keypoints(51).replacen("0.9", "6", 1))),
+        &o,
+        &["result 1 (image 12): the score of keypoint 0 must be in [0, 1], got 6"],
+    );
     expect(Format::Coco, "r.json", "[{\"image_id\": 1, \"keypoints\": [1, 2]], \"bbox\": 3}]", &o, &["line 1, column"]);
     let bbox = format!("[{{\"image_id\": 1, \"keypoints\": [{}], \"bbox\": [1, 2, 3]}}]", keypoints(51));
     expect(Format::Coco, "r.json", &bbox, &o, &["result 0 (image 1): bbox has 3 numbers, expected 4"]);
     expect(Format::Coco, "r.json", "[]", &o, &["no frames in the input"]);
     expect(Format::Coco, "r.json", "{\"images\": []}", &o, &["expected a COCO results list"]);
     let dataset = |images: &str, v: &str| {
-        format!("{{\"images\": [{images}], \"annotations\": [{{\"image_id\": 11, \"keypoints\": [{}]}}]}}", keypoints(51).replace("0.9", v))
+        format!(
+            "{{\"images\": [{images}], \"annotations\": [{{\"image_id\": 11, \"keypoints\": [{}]}}]}}",
+            keypoints(51).replace("0.9", v)
+        )
     };
     let two = "{\"id\": 11, \"width\": 640, \"height\": 480}, {\"id\": 12, \"width\": 640, \"height\": 360}";
-    expect(Format::Coco, "d.json", &dataset(two, "2"), &o, &["images[1]: image 12 is 640 x 360 but image 11 is 640 x 480"]);
-    expect(Format::Coco, "d.json", &dataset("{\"id\": 11}", "3"), &o, &["annotation 0 (image 11): the visibility of keypoint 0 must be 0, 1 or 2, got 3"]);
-    expect(Format::Coco, "d.json", &dataset("{\"id\": 12}", "2"), &o, &["annotation 0 (image 11): the image is not in the images table"]);
+    expect(
+        Format::Coco,
+        "d.json",
+        &dataset(two, "2"),
+        &o,
+        &["images[1]: image 12 is 640 x 360 but image 11 is 640 x 480"],
+    );
+    expect(
+        Format::Coco,
+        "d.json",
+        &dataset("{\"id\": 11}", "3"),
+        &o,
+        &["annotation 0 (image 11): the visibility of keypoint 0 must be 0, 1 or 2, got 3"],
+    );
+    expect(
+        Format::Coco,
+        "d.json",
+        &dataset("{\"id\": 12}", "2"),
+        &o,
+        &["annotation 0 (image 11): the image is not in the images table"],
+    );
 }
 
 #[test]
 fn mediapipe_faults_name_the_frame_or_the_line() {
     let mp = Format::MediaPipe;
     let o = Options { image_size: Some([640.0, 480.0]), ..Options::default() };
-    let frames = |l: String| format!("{{\"frames\": [{{\"frame\": 2, \"landmarks\": {}}}, {{\"frame\": 4, \"landmarks\": {l}}}]}}", landmarks(33, ""));
+    let frames = |l: String| {
+        format!(
+            "{{\"frames\": [{{\"frame\": 2, \"landmarks\": {}}}, {{\"frame\": 4, \"landmarks\": {l}}}]}}",
+            landmarks(33, "")
+        )
+    };
     expect(mp, "m.json", &frames(landmarks(32, "")), &o, &["frame 4: a person has 32 landmarks, expected 33"]);
     expect(mp, "m.json", &frames(landmarks(33, "{\"x\": 0.5}")), &o, &["frame 4: landmark 3 needs x and y"]);
-    expect(mp, "m.json", &frames(landmarks(33, "{\"x\": 0.5, \"y\": \"a\"}")), &o, &["frame 4: landmark 3: y is not a number: \"a\""]);
-    expect(mp, "m.json", &frames(landmarks(33, "{\"x\": 0.5, \"y\": 0.5, \"visibility\": 2}")), &o, &["frame 4: landmark 3: presence or visibility must be in [0, 1], got 2"]);
-    expect(mp, "m.json", &frames(format!("[{}, 7]", landmarks(33, ""))), &o, &["frame 4: person 1: a person must be a list of 33 landmarks, got 7"]);
-    expect(mp, "m.json", &frames(landmarks(33, "")).replace("\"frame\": 4", "\"frame\": 1"), &o, &["frame 1: frame numbers must increase, but frame 1 follows frame 2"]);
-    expect(mp, "m.json", &frames(landmarks(33, "")).replace("\"frame\": 4", "\"frame\": 4.5"), &o, &["frames[1]: frame must be a non-negative integer, got 4.5"]);
-    expect(mp, "m.json", "{\"image_size\": [640], \"frames\": []}", &Options::default(), &["image_size must be [width, height] in pixels"]);
+    expect(
+        mp,
+        "m.json",
+        &frames(landmarks(33, "{\"x\": 0.5, \"y\": \"a\"}")),
+        &o,
+        &["frame 4: landmark 3: y is not a number: \"a\""],
+    );
+    expect(
+        mp,
+        "m.json",
+        &frames(landmarks(33, "{\"x\": 0.5, \"y\": 0.5, \"visibility\": 2}")),
+        &o,
+        &["frame 4: landmark 3: presence or visibility must be in [0, 1], got 2"],
+    );
+    expect(
+        mp,
+        "m.json",
+        &frames(format!("[{}, 7]", landmarks(33, ""))),
+        &o,
+        &["frame 4: person 1: a person must be a list of 33 landmarks, got 7"],
+    );
+    expect(
+        mp,
+        "m.json",
+        &frames(landmarks(33, "")).replace("\"frame\": 4", "\"frame\": 1"),
+        &o,
+        &["frame 1: frame numbers must increase, but frame 1 follows frame 2"],
+    );
+    expect(
+        mp,
+        "m.json",
+        &frames(landmarks(33, "")).replace("\"frame\": 4", "\"frame\": 4.5"),
+        &o,
+        &["frames[1]: frame must be a non-negative integer, got 4.5"],
+    );
+    expect(
+        mp,
+        "m.json",
+        "{\"image_size\": [640], \"frames\": []}",
+        &Options::default(),
+        &["image_size must be [width, height] in pixels"],
+    );
     expect(mp, "m.json", &frames(landmarks(33, "")), &Options::default(), &["gives no image_size"]);
 
     let long = "frame,landmark,x,y,z,visibility\n0,11,0.5,0.5,0,0.9\n";
     expect(mp, "l.csv", &format!("{long}0,12,0.5,0.5,0\n"), &o, &["line 3: 5 fields, but the header has 6"]);
     expect(mp, "l.csv", &format!("{long}0,12,nan,0.5,0,0.9\n"), &o, &["line 3: x: not a finite number: \"nan\""]);
-    expect(mp, "l.csv", &format!("{long}0,11,0.5,0.5,0,0.9\n"), &o, &["line 3: landmark 11 of frame 0, person 0 is given twice"]);
+    expect(
+        mp,
+        "l.csv",
+        &format!("{long}0,11,0.5,0.5,0,0.9\n"),
+        &o,
+        &["line 3: landmark 11 of frame 0, person 0 is given twice"],
+    );
     expect(mp, "l.csv", &format!("{long}0,40,0.5,0.5,0,0.9\n"), &o, &["line 3: landmark 40 is out of range"]);
-    expect(mp, "l.csv", &format!("{long}x,12,0.5,0.5,0,0.9\n"), &o, &["line 3: frame must be a non-negative integer, got \"x\""]);
-    expect(mp, "l.csv", &format!("{long}0,12,0.5,0.5,0,-0.5\n"), &o, &["line 3: the confidence of landmark 12 must be in [0, 1], got -0.5"]);
+    expect(
+        mp,
+        "l.csv",
+        &format!("{long}x,12,0.5,0.5,0,0.9\n"),
+        &o,
+        &["line 3: frame must be a non-negative integer, got \"x\""],
+    );
+    expect(
+        mp,
+        "l.csv",
+        &format!("{long}0,12,0.5,0.5,0,-0.5\n"),
+        &o,
+        &["line 3: the confidence of landmark 12 must be in [0, 1], got -0.5"],
+    );
     expect(mp, "l.csv", "frame,landmark,x,y\n", &o, &["the CSV has a header but no rows"]);
     expect(mp, "l.csv", "frame,landmark,x,z\n0,1,2,3\n", &o, &["line 1: a long CSV needs a y column"]);
     expect(mp, "l.csv", "time,a,b\n0,1,2\n", &o, &["line 1: unknown CSV layout"]);
     expect(mp, "l.csv", "", &o, &["the file is empty"]);
     let wide_header: Vec<String> = (0..33).filter(|k| *k != 17).map(|k| format!("x{k},y{k}")).collect();
-    expect(mp, "w.csv", &format!("frame,{},x17\n", wide_header.join(",")), &o, &["line 1: a wide CSV with x0 needs a column y17"]);
+    expect(
+        mp,
+        "w.csv",
+        &format!("frame,{},x17\n", wide_header.join(",")),
+        &o,
+        &["line 1: a wide CSV with x0 needs a column y17"],
+    );
 }
 
 #[test]
@@ -123,7 +272,10 @@ fn truncated_and_mangled_fixtures_never_panic() {
         // Cuts at many places, and single characters replaced by ones that change meaning.
         let step = (text.len() / 60).max(1);
         for at in (0..text.len()).step_by(step) {
-            for variant in [text[..at].to_string(), format!("{}{}{}", &text[..at], ["-", ",", "]", "x", "9e9"][at % 5], &text[at + 1..])] {
+            for variant in [
+                text[..at].to_string(),
+                format!("{}{}{}", &text[..at], ["-", ",", "]", "x", "9e9"][at % 5], &text[at + 1..]),
+            ] {
                 std::fs::write(&path, &variant).unwrap();
                 if let Err(e) = import(format, &path, &o) {
                     assert!(e.to_string().contains(path.file_name().unwrap().to_str().unwrap()), "{e}");

@@ -34,7 +34,13 @@ fn run(format: Format, name: &str, options: Options) -> Imported {
 }
 
 /// Every joint of `frame` at `expected` (within `tol` pixels), the listed joints missing.
-fn assert_pose(frame: &pose2d::Frame, expected: &[[f64; 2]; JOINT_COUNT], tol: f64, missing: &[Joint], confidences: Option<fn(usize) -> f64>) {
+fn assert_pose(
+    frame: &pose2d::Frame,
+    expected: &[[f64; 2]; JOINT_COUNT],
+    tol: f64,
+    missing: &[Joint],
+    confidences: Option<fn(usize) -> f64>,
+) {
     for (j, p) in frame.points.iter().enumerate() {
         let joint = Joint::ALL[j];
         if missing.contains(&joint) {
@@ -43,9 +49,21 @@ fn assert_pose(frame: &pose2d::Frame, expected: &[[f64; 2]; JOINT_COUNT], tol: f
         }
         let p = p.unwrap_or_else(|| panic!("frame {}: {} missing", frame.frame, joint.name()));
         let e = expected[j];
-        assert!((p.uv[0] - e[0]).abs() <= tol && (p.uv[1] - e[1]).abs() <= tol, "frame {}: {} at {:?}, expected {e:?}", frame.frame, joint.name(), p.uv);
+        assert!(
+            (p.uv[0] - e[0]).abs() <= tol && (p.uv[1] - e[1]).abs() <= tol,
+            "frame {}: {} at {:?}, expected {e:?}",
+            frame.frame,
+            joint.name(),
+            p.uv
+        );
         if let Some(c) = confidences {
-            assert!((p.confidence.unwrap() - c(j)).abs() < 1e-12, "frame {}: {} confidence {:?}", frame.frame, joint.name(), p.confidence);
+            assert!(
+                (p.confidence.unwrap() - c(j)).abs() < 1e-12,
+                "frame {}: {} confidence {:?}",
+                frame.frame,
+                joint.name(),
+                p.confidence
+            );
         }
     }
 }
@@ -64,11 +82,19 @@ fn openpose_body25_tracks_the_largest_person_and_drops_faint_joints() {
     assert_eq!((out.empty_frames, out.dropped_points), (0, 1));
 
     // With no threshold the faint joint stays, with its confidence.
-    let all = run(Format::OpenPose(None), "import/openpose-body25", Options { min_confidence: Some(0.0), ..Options::default() });
+    let all = run(
+        Format::OpenPose(None),
+        "import/openpose-body25",
+        Options { min_confidence: Some(0.0), ..Options::default() },
+    );
     assert_eq!(all.document.frames[1].points[Joint::RightWrist.index()].unwrap().confidence, Some(0.05));
 
     // --person 1: the second detection of each frame, whoever it is; (0, 0, 0) is missing.
-    let second = run(Format::OpenPose(Some(OpenPoseModel::Body25)), "import/openpose-body25", Options { person: Person::Index(1), ..Options::default() });
+    let second = run(
+        Format::OpenPose(Some(OpenPoseModel::Body25)),
+        "import/openpose-body25",
+        Options { person: Person::Index(1), ..Options::default() },
+    );
     assert_pose(&second.document.frames[0], &person_a(0), 0.0, &[], None);
     assert_pose(&second.document.frames[1], &person_b(1), 0.0, &[], None);
     assert_pose(&second.document.frames[2], &person_b(2), 0.0, &[Joint::LeftAnkle], None);
@@ -76,13 +102,20 @@ fn openpose_body25_tracks_the_largest_person_and_drops_faint_joints() {
 
 #[test]
 fn openpose_coco18_single_file_takes_its_frame_number_from_the_name() {
-    let out = run(Format::OpenPose(None), "import/openpose-coco18/clip_000000000007_keypoints.json", Options::default());
+    let out =
+        run(Format::OpenPose(None), "import/openpose-coco18/clip_000000000007_keypoints.json", Options::default());
     assert_eq!(out.document.frames.len(), 1);
     assert_eq!(out.document.frames[0].frame, 7);
     assert_pose(&out.document.frames[0], &person_a(0), 0.0, &[], Some(confidence));
     // Forcing the other model is an error naming the person and the counts.
-    let e = import(Format::OpenPose(Some(OpenPoseModel::Body25)), &fixture("import/openpose-coco18"), &Options::default()).unwrap_err().to_string();
-    assert!(e.contains("clip_000000000007_keypoints.json: person 0: pose_keypoints_2d has 54 numbers, BODY_25 needs 75"), "{e}");
+    let e =
+        import(Format::OpenPose(Some(OpenPoseModel::Body25)), &fixture("import/openpose-coco18"), &Options::default())
+            .unwrap_err()
+            .to_string();
+    assert!(
+        e.contains("clip_000000000007_keypoints.json: person 0: pose_keypoints_2d has 54 numbers, BODY_25 needs 75"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -117,7 +150,8 @@ fn coco_dataset_maps_visibility_and_keeps_images_without_people() {
     let b = run(Format::Coco, "import/coco-dataset.json", Options { person: Person::Index(1), ..Options::default() });
     assert_pose(&b.document.frames[2], &person_b(2), 0.0, &[Joint::RightKnee], None);
     // A threshold above 0.5 drops the occluded joint.
-    let strict = run(Format::Coco, "import/coco-dataset.json", Options { min_confidence: Some(0.6), ..Options::default() });
+    let strict =
+        run(Format::Coco, "import/coco-dataset.json", Options { min_confidence: Some(0.6), ..Options::default() });
     assert_eq!(strict.document.frames[1].points[Joint::LeftElbow.index()], None);
 }
 
@@ -140,14 +174,23 @@ fn mediapipe_json_and_both_csv_layouts_give_the_same_pixels() {
     assert_eq!(b.empty_frames, 2);
     // The Tasks API's and protobuf's names for the same lists.
     let text = std::fs::read_to_string(fixture("import/mediapipe.json")).unwrap();
-    let renamed = text.replace("\"landmarks\": [[", "\"pose_landmarks\": [{\"landmark\": [").replace("}], [{\"x\"", "}]}, {\"landmark\": [{\"x\"").replace("}]]}", "}]}]}");
+    let renamed = text
+        .replace("\"landmarks\": [[", "\"pose_landmarks\": [{\"landmark\": [")
+        .replace("}], [{\"x\"", "}]}, {\"landmark\": [{\"x\"")
+        .replace("}]]}", "}]}]}");
     assert_ne!(renamed, text);
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("tasks.json"), renamed).unwrap();
-    let tasks = import(Format::MediaPipe, &dir.path().join("tasks.json"), &Options { person: Person::Index(1), ..Options::default() }).unwrap();
+    let tasks = import(
+        Format::MediaPipe,
+        &dir.path().join("tasks.json"),
+        &Options { person: Person::Index(1), ..Options::default() },
+    )
+    .unwrap();
     assert_eq!(tasks, b);
     // CSV carries no image size.
-    let e = import(Format::MediaPipe, &fixture("import/mediapipe-wide.csv"), &Options::default()).unwrap_err().to_string();
+    let e =
+        import(Format::MediaPipe, &fixture("import/mediapipe-wide.csv"), &Options::default()).unwrap_err().to_string();
     assert!(e.contains("mediapipe-wide.csv") && e.contains("image_size"), "{e}");
 }
 
@@ -157,7 +200,11 @@ fn confidence_of(p: &Option<Point>) -> Option<f64> {
 
 #[test]
 fn the_image_size_option_overrides_and_scales_mediapipe() {
-    let out = run(Format::MediaPipe, "import/mediapipe.json", Options { image_size: Some([1280.0, 960.0]), ..Options::default() });
+    let out = run(
+        Format::MediaPipe,
+        "import/mediapipe.json",
+        Options { image_size: Some([1280.0, 960.0]), ..Options::default() },
+    );
     assert_eq!(out.document.image_size, Some([1280.0, 960.0]));
     let p = out.document.frames[0].points[Joint::LeftAnkle.index()].unwrap();
     let a = person_a(0)[Joint::LeftAnkle.index()];

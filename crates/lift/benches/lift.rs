@@ -14,7 +14,9 @@ mod common;
 use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use criterion::{criterion_group, criterion_main, Criterion};
 use pointlight_gmm::GaussianMixture;
-use pointlight_lift::sequence::{best_path, best_path_brute_force, TravelNorm, BRUTE_FORCE_OPERATIONS_PER_PAIR, FACTORED_OPERATIONS_PER_PAIR};
+use pointlight_lift::sequence::{
+    best_path, best_path_brute_force, TravelNorm, BRUTE_FORCE_OPERATIONS_PER_PAIR, FACTORED_OPERATIONS_PER_PAIR,
+};
 use pointlight_lift::{pose2d, Camera, FactoredPrior, FrameCandidates, FrameScores, Options, Projection};
 use pointlight_skeleton::Pose;
 use rand::Rng;
@@ -124,7 +126,8 @@ fn fixture(prior: &impl FactoredPrior) -> Fixture {
     let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
     let clicks = common::random_sequence(&mut common::rng(1), &lengths, 1800);
     let scale = pointlight_lift::feasible_scale(&clicks[0], &lengths);
-    let frames: Vec<FrameCandidates> = clicks.iter().map(|p| FrameCandidates::new(p, &projection, scale, &lengths)).collect();
+    let frames: Vec<FrameCandidates> =
+        clicks.iter().map(|p| FrameCandidates::new(p, &projection, scale, &lengths)).collect();
     let scores: Vec<FrameScores> = frames.iter().map(|f| FrameScores::new(prior, f)).collect();
     Fixture { lengths, projection, clicks, scale, frames, scores }
 }
@@ -171,8 +174,12 @@ fn sequence_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &
     let mut g = c.benchmark_group(format!("brute_force_dp/{name}"));
     g.sample_size(10);
     // 3 frames = 2 frame pairs: divide by 2 for the time per pair.
-    g.bench_function("3_frames", |b| b.iter(|| best_path_brute_force(black_box(&frames[..3]), &scores[..3], 0.05, TravelNorm::Distance)));
-    g.bench_function("factored_3_frames", |b| b.iter(|| best_path(black_box(&frames[..3]), &scores[..3], 0.05, TravelNorm::Distance)));
+    g.bench_function("3_frames", |b| {
+        b.iter(|| best_path_brute_force(black_box(&frames[..3]), &scores[..3], 0.05, TravelNorm::Distance))
+    });
+    g.bench_function("factored_3_frames", |b| {
+        b.iter(|| best_path(black_box(&frames[..3]), &scores[..3], 0.05, TravelNorm::Distance))
+    });
     g.finish();
 }
 

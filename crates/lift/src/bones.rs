@@ -63,8 +63,8 @@ impl BoneLengths {
             lengths: BTreeMap<String, f64>,
         }
         let err = |m: String| LiftError::in_file(path, None, m);
-        let raw: Raw = serde_json::from_str(text)
-            .map_err(|e| err(format!("line {}, column {}: {e}", e.line(), e.column())))?;
+        let raw: Raw =
+            serde_json::from_str(text).map_err(|e| err(format!("line {}, column {}: {e}", e.line(), e.column())))?;
         if raw.version != LENGTHS_VERSION {
             return Err(err(format!(
                 "format version {} is not supported (this build reads version {LENGTHS_VERSION})",

@@ -36,8 +36,14 @@ pub const SHOULDERS_MASK: usize = 2;
 pub const HIPS_MASK: usize = 1;
 
 /// The 6 upper joints, in the order of their tables in [`crate::FrameCandidates`].
-pub const UPPER_JOINTS: [Joint; 6] =
-    [Joint::LeftShoulder, Joint::RightShoulder, Joint::LeftElbow, Joint::RightElbow, Joint::LeftWrist, Joint::RightWrist];
+pub const UPPER_JOINTS: [Joint; 6] = [
+    Joint::LeftShoulder,
+    Joint::RightShoulder,
+    Joint::LeftElbow,
+    Joint::RightElbow,
+    Joint::LeftWrist,
+    Joint::RightWrist,
+];
 /// The 6 lower joints, likewise.
 pub const LOWER_JOINTS: [Joint; 6] =
     [Joint::LeftHip, Joint::RightHip, Joint::LeftKnee, Joint::RightKnee, Joint::LeftAnkle, Joint::RightAnkle];
@@ -155,12 +161,18 @@ mod tests {
             &[Hips, LeftThigh, LeftShin],
             &[Hips, RightThigh, RightShin],
         ];
-        let check = |count: usize, chains: &[&[Segment]; 6], key: fn(usize, usize) -> usize, bits: &[u32; 6], is_upper: bool| {
+        let check = |count: usize,
+                     chains: &[&[Segment]; 6],
+                     key: fn(usize, usize) -> usize,
+                     bits: &[u32; 6],
+                     is_upper: bool| {
             for j in 0..6 {
                 for a in 0..count {
                     for b in 0..count {
-                        let sa = if is_upper { Config { upper: a, lower: 0 } } else { Config { upper: 0, lower: a } }.signs();
-                        let sb = if is_upper { Config { upper: b, lower: 0 } } else { Config { upper: 0, lower: b } }.signs();
+                        let sa = if is_upper { Config { upper: a, lower: 0 } } else { Config { upper: 0, lower: a } }
+                            .signs();
+                        let sb = if is_upper { Config { upper: b, lower: 0 } } else { Config { upper: 0, lower: b } }
+                            .signs();
                         let same_chain = chains[j].iter().all(|s| sa[s.index()] == sb[s.index()]);
                         assert_eq!(key(j, a) == key(j, b), same_chain, "joint {j}, configs {a} {b}");
                         assert!(key(j, a) < 1 << bits[j]);

@@ -145,8 +145,13 @@ impl FrameCandidates {
         // Upper keys: bit 0 torso, bit 1 shoulders, bit 2 upper arm, bit 3 forearm.
         let shoulder_pairs: [(Point3, Point3, bool, bool); 4] = std::array::from_fn(|key| {
             let (mid_shoulder, torso_clamp) = shoulder_ray.meet_sphere(root, lengths.get(Segment::Torso), sign(key, 0));
-            let (left, right, pair_clamp) =
-                place_pair(mid_shoulder, ray(LeftShoulder), ray(RightShoulder), lengths.get(Segment::Shoulders), sign(key, 1));
+            let (left, right, pair_clamp) = place_pair(
+                mid_shoulder,
+                ray(LeftShoulder),
+                ray(RightShoulder),
+                lengths.get(Segment::Shoulders),
+                sign(key, 1),
+            );
             (left, right, pair_clamp, torso_clamp)
         });
         for (key, &(left, right, pair_clamp, torso_clamp)) in shoulder_pairs.iter().enumerate() {
@@ -176,8 +181,9 @@ impl FrameCandidates {
             }
         }
         // Lower keys: bit 0 hips, bit 1 thigh, bit 2 shin.
-        let hip_pairs: [(Point3, Point3, bool); 2] =
-            std::array::from_fn(|key| place_pair(root, ray(LeftHip), ray(RightHip), lengths.get(Segment::Hips), sign(key, 0)));
+        let hip_pairs: [(Point3, Point3, bool); 2] = std::array::from_fn(|key| {
+            place_pair(root, ray(LeftHip), ray(RightHip), lengths.get(Segment::Hips), sign(key, 0))
+        });
         for (key, &(left, right, pair_clamp)) in hip_pairs.iter().enumerate() {
             (c.lower[0][key], c.lower[1][key]) = (rel(left), rel(right));
             c.lower_clamped[0][key] = u8::from(pair_clamp);
@@ -264,4 +270,3 @@ fn place_pair(centre: Point3, left_ray: Ray, right_ray: Ray, length: f64, sign: 
     let half = if n > 0.0 { scale(half, length / 2.0 / n) } else { half };
     (sub(centre, half), add(centre, half), left_clamp || right_clamp)
 }
-

@@ -29,15 +29,15 @@ pub mod sequence;
 mod single;
 mod smooth;
 
-pub use bones::{BoneLengths, LENGTHS_VERSION, LEG_AND_TORSO_SHARE_OF_HEIGHT};
+pub use bones::{BoneLengths, LEG_AND_TORSO_SHARE_OF_HEIGHT, LENGTHS_VERSION};
 pub use config::Config;
 pub use error::LiftError;
 pub use geometry::{Camera, FrameCandidates, Points2, Projection};
 pub use prior::FactoredPrior;
 pub use scale::{
-    depth_factors, estimate_scales, estimate_scales_corrected, estimate_scales_seen, feasible_scale, feasible_scale_over,
-    feasible_scale_seen, image_length, quantile, segment_seen, DepthFactors, ScaleMode, ScaleOptions, ScaleSegments,
-    DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, NO_DEPTH_CORRECTION,
+    depth_factors, estimate_scales, estimate_scales_corrected, estimate_scales_seen, feasible_scale,
+    feasible_scale_over, feasible_scale_seen, image_length, quantile, segment_seen, DepthFactors, ScaleMode,
+    ScaleOptions, ScaleSegments, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, NO_DEPTH_CORRECTION,
 };
 pub use single::{FrameScores, PARTIAL_EVALUATIONS};
 pub use smooth::{smooth_seen, smooth_tracks};
@@ -194,7 +194,9 @@ pub fn reconstruct_with_end_hold(
             .unzip();
         // One frame has no travel: the DP would only repeat the single-frame search in f32.
         let path = match options.search {
-            Search::Sequence if frames.len() > 1 => sequence::best_path(&frames, &scores, options.alpha, options.travel),
+            Search::Sequence if frames.len() > 1 => {
+                sequence::best_path(&frames, &scores, options.alpha, options.travel)
+            }
             _ => scores.iter().map(|s| s.best().0).collect(),
         };
         Ok((frames, scores, path))
@@ -210,7 +212,8 @@ pub fn reconstruct_with_end_hold(
         scales = estimate_scales_corrected(&tracks.points, &tracks.seen, &factors, &numbers, lengths, &options.scale)?;
         (frames, scores, path) = solve(&scales)?;
     }
-    let candidate = |n: usize, config: Config, log_prior: f64| Candidate { config, log_prior, pose: frames[n].camera_pose(config) };
+    let candidate =
+        |n: usize, config: Config, log_prior: f64| Candidate { config, log_prior, pose: frames[n].camera_pose(config) };
     let results = path
         .iter()
         .enumerate()
@@ -246,7 +249,8 @@ pub struct Tracks {
 /// given otherwise.
 pub fn input_tracks(annotations: &pose2d::Document, options: &Options, max_end_hold: u64) -> Result<Tracks, LiftError> {
     let seen: Vec<[bool; JOINT_COUNT]> = annotations.frames.iter().map(|f| f.observed()).collect();
-    let raw: Vec<Points2> = annotations.frames.iter().map(|f| f.points.map(|p| p.map_or([f64::NAN; 2], |p| p.uv))).collect();
+    let raw: Vec<Points2> =
+        annotations.frames.iter().map(|f| f.points.map(|p| p.map_or([f64::NAN; 2], |p| p.uv))).collect();
     match options.search {
         Search::Sequence => {
             let numbers: Vec<u64> = annotations.frames.iter().map(|f| f.frame).collect();
@@ -274,7 +278,8 @@ impl Reconstruction {
                 extra.insert("scale".into(), json!(f.scale));
                 extra.insert("clamped".into(), json!(f.clamped));
                 if f.inferred.iter().any(|i| *i) {
-                    let names: Vec<&str> = Joint::ALL.iter().filter(|j| f.inferred[j.index()]).map(|j| j.name()).collect();
+                    let names: Vec<&str> =
+                        Joint::ALL.iter().filter(|j| f.inferred[j.index()]).map(|j| j.name()).collect();
                     extra.insert("inferred".into(), json!(names));
                 }
                 if !f.candidates.is_empty() {

@@ -19,7 +19,9 @@
 //! including a shoulder and a hip ([`check_known`]): the searched disks hang off them.
 
 use crate::scale::image_length;
-use crate::{BoneLengths, Camera, FactoredPrior, FrameCandidates, FrameScores, LiftError, Points2, Projection, ScaleSegments};
+use crate::{
+    BoneLengths, Camera, FactoredPrior, FrameCandidates, FrameScores, LiftError, Points2, Projection, ScaleSegments,
+};
 use pointlight_skeleton::{Endpoint, Joint, Segment, JOINT_COUNT};
 
 /// Fewest joints a frame must know before the prior fills in the rest: half the body.
@@ -59,7 +61,8 @@ pub fn anchor(joint: Joint) -> (Joint, Segment) {
         .into_iter()
         .find(|s| {
             let (a, b) = s.endpoints();
-            (a, b) == (Endpoint::Joint(parent), Endpoint::Joint(joint)) || (a, b) == (Endpoint::Joint(joint), Endpoint::Joint(parent))
+            (a, b) == (Endpoint::Joint(parent), Endpoint::Joint(joint))
+                || (a, b) == (Endpoint::Joint(joint), Endpoint::Joint(parent))
         })
         .expect("every joint has a segment to its anchor");
     (parent, segment)
@@ -97,7 +100,12 @@ pub fn check_known(known: &[bool; JOINT_COUNT]) -> Result<(), String> {
 /// follows the body (the anchor is bridged first); where the anchor is not known throughout, the
 /// joint's own position is interpolated. End gaps of at most `max_end_hold` frames hold the
 /// nearest seen offset (or position) likewise; longer ones, and joints never seen, stay unknown.
-pub fn bridge_gaps(points: &mut [Points2], seen: &[[bool; JOINT_COUNT]], numbers: &[u64], max_end_hold: u64) -> Vec<[bool; JOINT_COUNT]> {
+pub fn bridge_gaps(
+    points: &mut [Points2],
+    seen: &[[bool; JOINT_COUNT]],
+    numbers: &[u64],
+    max_end_hold: u64,
+) -> Vec<[bool; JOINT_COUNT]> {
     let mut known = seen.to_vec();
     let n = points.len();
     let mut order = Joint::ALL;
@@ -145,7 +153,12 @@ fn fill(
 
 /// The camera with its principal point: the image centre when the size is known, else the
 /// centroid of the seen clicks (the same sum as [`Projection::new`] when every click is seen).
-pub fn projection(camera: Camera, image_size: Option<[f64; 2]>, points: &[Points2], seen: &[[bool; JOINT_COUNT]]) -> Projection {
+pub fn projection(
+    camera: Camera,
+    image_size: Option<[f64; 2]>,
+    points: &[Points2],
+    seen: &[[bool; JOINT_COUNT]],
+) -> Projection {
     if image_size.is_some() {
         return Projection::new(camera, image_size, &[]);
     }
@@ -336,9 +349,23 @@ mod tests {
         // The wrist's offsets from its elbow (at [2, i]) at the seen frames are [8, 18], [28, -4] and
         // [-2, 53]: interpolated by frame number (frame 6 is a third of the way from 4 to 10) and
         // held at the ends, then put back on the elbow.
-        let expected = [[10.0, 18.0], [10.0, 19.0], [10.0, 20.0], [20.0, 10.0], [30.0, 0.0], [20.0, 20.0], [10.0, 40.0], [0.0, 60.0], [0.0, 61.0]];
+        let expected = [
+            [10.0, 18.0],
+            [10.0, 19.0],
+            [10.0, 20.0],
+            [20.0, 10.0],
+            [30.0, 0.0],
+            [20.0, 20.0],
+            [10.0, 40.0],
+            [0.0, 60.0],
+            [0.0, 61.0],
+        ];
         for (i, e) in expected.iter().enumerate() {
-            assert!((points[i][w][0] - e[0]).abs() < 1e-12 && (points[i][w][1] - e[1]).abs() < 1e-12, "frame {i}: {:?}", points[i][w]);
+            assert!(
+                (points[i][w][0] - e[0]).abs() < 1e-12 && (points[i][w][1] - e[1]).abs() < 1e-12,
+                "frame {i}: {:?}",
+                points[i][w]
+            );
         }
         assert_eq!(points[3][0], [0.0, 3.0], "seen joints are untouched");
         // With its elbow never seen the wrist's own position is interpolated and held.
@@ -347,14 +374,31 @@ mod tests {
         seen_no_elbow.iter_mut().for_each(|s| s[Joint::LeftElbow.index()] = false);
         let known = bridge_gaps(&mut no_elbow, &seen_no_elbow, &numbers, u64::MAX);
         assert!(known.iter().all(|k| k[w] && !k[Joint::LeftElbow.index()]));
-        let absolute = [[10.0, 20.0], [10.0, 20.0], [10.0, 20.0], [20.0, 10.0], [30.0, 0.0], [20.0, 20.0], [10.0, 40.0], [0.0, 60.0], [0.0, 60.0]];
+        let absolute = [
+            [10.0, 20.0],
+            [10.0, 20.0],
+            [10.0, 20.0],
+            [20.0, 10.0],
+            [30.0, 0.0],
+            [20.0, 20.0],
+            [10.0, 40.0],
+            [0.0, 60.0],
+            [0.0, 60.0],
+        ];
         for (i, e) in absolute.iter().enumerate() {
-            assert!((no_elbow[i][w][0] - e[0]).abs() < 1e-12 && (no_elbow[i][w][1] - e[1]).abs() < 1e-12, "frame {i}: {:?}", no_elbow[i][w]);
+            assert!(
+                (no_elbow[i][w][0] - e[0]).abs() < 1e-12 && (no_elbow[i][w][1] - e[1]).abs() < 1e-12,
+                "frame {i}: {:?}",
+                no_elbow[i][w]
+            );
         }
         // With a hold of one frame the two-frame start gap is left unknown, the one-frame end gap held.
         let mut again = points.clone();
         let known = bridge_gaps(&mut again, &seen, &numbers, 1);
-        assert_eq!((0..numbers.len()).map(|i| known[i][w]).collect::<Vec<_>>(), [false, false, true, true, true, true, true, true, true]);
+        assert_eq!(
+            (0..numbers.len()).map(|i| known[i][w]).collect::<Vec<_>>(),
+            [false, false, true, true, true, true, true, true, true]
+        );
         // A joint never seen stays unknown.
         let none = vec![[false; JOINT_COUNT]; numbers.len()];
         assert!(bridge_gaps(&mut again, &none, &numbers, u64::MAX).iter().all(|k| k.iter().all(|k| !*k)));
@@ -364,7 +408,14 @@ mod tests {
     fn the_rule_asks_for_half_the_joints_with_a_shoulder_and_a_hip() {
         let mut known = [true; JOINT_COUNT];
         assert!(check_known(&known).is_ok());
-        for j in [Joint::LeftWrist, Joint::RightWrist, Joint::LeftElbow, Joint::RightElbow, Joint::LeftShoulder, Joint::LeftAnkle] {
+        for j in [
+            Joint::LeftWrist,
+            Joint::RightWrist,
+            Joint::LeftElbow,
+            Joint::RightElbow,
+            Joint::LeftShoulder,
+            Joint::LeftAnkle,
+        ] {
             known[j.index()] = false;
         }
         assert!(check_known(&known).is_ok(), "six known, with a shoulder and a hip");
@@ -378,15 +429,22 @@ mod tests {
 
     #[test]
     fn centroid_of_seen_clicks_matches_projection_new_when_all_are_seen() {
-        let frames: Vec<Points2> = (0..3).map(|n| std::array::from_fn(|j| [j as f64 * 3.3 + n as f64, 7.0 - j as f64])).collect();
+        let frames: Vec<Points2> =
+            (0..3).map(|n| std::array::from_fn(|j| [j as f64 * 3.3 + n as f64, 7.0 - j as f64])).collect();
         let all = vec![[true; JOINT_COUNT]; 3];
-        assert_eq!(projection(Camera::Orthographic, None, &frames, &all), Projection::new(Camera::Orthographic, None, &frames));
+        assert_eq!(
+            projection(Camera::Orthographic, None, &frames, &all),
+            Projection::new(Camera::Orthographic, None, &frames)
+        );
         let mut some = all.clone();
         some[1] = [false; JOINT_COUNT];
         let mut holes = frames.clone();
         holes[1] = [[f64::NAN; 2]; JOINT_COUNT];
         let two = [frames[0], frames[2]];
-        assert_eq!(projection(Camera::Orthographic, None, &holes, &some), Projection::new(Camera::Orthographic, None, &two));
+        assert_eq!(
+            projection(Camera::Orthographic, None, &holes, &some),
+            Projection::new(Camera::Orthographic, None, &two)
+        );
         let sized = projection(Camera::Orthographic, Some([640.0, 480.0]), &holes, &some);
         assert_eq!(sized.principal, [320.0, 240.0]);
     }

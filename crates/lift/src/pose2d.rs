@@ -131,7 +131,8 @@ impl Document {
                     [u, v] => ([u, v], None),
                     [u, v, c] => ([u, v], Some(c)),
                     _ => {
-                        let m = format!("joint {name}: a point is [u, v] or [u, v, confidence], got {} numbers", p.len());
+                        let m =
+                            format!("joint {name}: a point is [u, v] or [u, v, confidence], got {} numbers", p.len());
                         return Err(err(Some(f.frame), m));
                     }
                 };
@@ -160,7 +161,8 @@ impl Document {
         if let Some(f) = self.frames.iter().find(|f| !f.points.iter().flatten().all(finite)) {
             return Err(invalid(format!("frame {} has a non-finite coordinate", f.frame)));
         }
-        if self.fps.is_some_and(|v| !v.is_finite()) || self.image_size.is_some_and(|s| !s.iter().all(|v| v.is_finite())) {
+        if self.fps.is_some_and(|v| !v.is_finite()) || self.image_size.is_some_and(|s| !s.iter().all(|v| v.is_finite()))
+        {
             return Err(invalid("fps and image_size must be finite".into()));
         }
         let raw = RawDocument {
@@ -175,7 +177,8 @@ impl Document {
         let header = header.strip_suffix("]}").expect("frames is serialised last");
         out.write_all(header.as_bytes())?;
         for (i, f) in self.frames.iter().enumerate() {
-            let points = f.points.iter().map(|p| p.map(|p| p.uv.iter().chain(&p.confidence).copied().collect())).collect();
+            let points =
+                f.points.iter().map(|p| p.map(|p| p.uv.iter().chain(&p.confidence).copied().collect())).collect();
             let frame = RawFrame { frame: f.frame, points };
             out.write_all(if i == 0 { b"\n" } else { b",\n" })?;
             serde_json::to_writer(&mut *out, &frame)?;
@@ -206,7 +209,8 @@ mod tests {
         let p = Path::new("a.pose2d.json");
         assert_eq!(Document::from_json_str(&text(), p).unwrap(), document());
         // Swap the first two joint names: their points swap slots.
-        let swapped = text().replacen("\"left_shoulder\",\"right_shoulder\"", "\"right_shoulder\",\"left_shoulder\"", 1);
+        let swapped =
+            text().replacen("\"left_shoulder\",\"right_shoulder\"", "\"right_shoulder\",\"left_shoulder\"", 1);
         let doc = Document::from_json_str(&swapped, p).unwrap();
         assert_eq!(doc.frames[0].points[Joint::RightShoulder.index()], document().frames[0].points[0]);
         // Missing joints and detector confidences survive a round trip.
@@ -234,7 +238,10 @@ mod tests {
             (t.replace("\"version\":1", "\"version\":2"), "version 2"),
             (t.replace("\"left_knee\"", "\"left_toe\""), "unknown joint name \"left_toe\""),
             (t.replace("\"left_knee\"", "\"left_hip\""), "listed twice"),
-            (t.replacen(first, "[0.0]", 1), "frame 0: joint left_shoulder: a point is [u, v] or [u, v, confidence], got 1"),
+            (
+                t.replacen(first, "[0.0]", 1),
+                "frame 0: joint left_shoulder: a point is [u, v] or [u, v, confidence], got 1",
+            ),
             (t.replacen(first, "[0.0,200.0,1.5]", 1), "frame 0: joint left_shoulder: confidence must be in [0, 1]"),
             (t.replacen(&format!("{first},"), "", 1), "frame 0: expected 12 points, got 11"),
             (t.replacen("\"frame\":2", "\"frame\":0", 1), "frame 0: frame numbers must increase"),

@@ -119,7 +119,12 @@ pub fn segment_seen(seen: &[bool; JOINT_COUNT], segment: Segment) -> bool {
 
 /// [`feasible_scale_over`] over the segments whose ends were seen: a guessed end (interpolated or
 /// inferred) must not bound the scale. NaN when none of `segments` was seen.
-pub fn feasible_scale_seen(points: &Points2, seen: &[bool; JOINT_COUNT], lengths: &BoneLengths, segments: ScaleSegments) -> f64 {
+pub fn feasible_scale_seen(
+    points: &Points2,
+    seen: &[bool; JOINT_COUNT],
+    lengths: &BoneLengths,
+    segments: ScaleSegments,
+) -> f64 {
     feasible_scale_corrected(points, seen, &NO_DEPTH_CORRECTION, lengths, segments)
 }
 
@@ -227,11 +232,17 @@ pub fn estimate_scales_corrected(
         let names: Vec<&str> = options.segments.segments().iter().map(|s| s.name()).collect();
         return Err(LiftError::at_frame(
             numbers[i],
-            format!("no scale segment ({}) has both ends seen here or nearby: the image scale cannot be estimated", names.join(", ")),
+            format!(
+                "no scale segment ({}) has both ends seen here or nearby: the image scale cannot be estimated",
+                names.join(", ")
+            ),
         ));
     }
     if let Some(i) = scales.iter().position(|s| !(s.is_finite() && *s > 0.0)) {
-        return Err(LiftError::at_frame(numbers[i], "every segment has zero length in the image: no scale can be estimated"));
+        return Err(LiftError::at_frame(
+            numbers[i],
+            "every segment has zero length in the image: no scale can be estimated",
+        ));
     }
     Ok(scales)
 }
@@ -252,9 +263,7 @@ fn bounded(values: &[f64], f: impl Fn(&[f64]) -> f64) -> f64 {
 /// `f` over a centred window of `window` values, shrunk at the ends.
 fn running(values: &[f64], window: usize, f: impl Fn(&[f64]) -> f64) -> Vec<f64> {
     let half = window / 2;
-    (0..values.len())
-        .map(|i| f(&values[i.saturating_sub(half)..(i + half + 1).min(values.len())]))
-        .collect()
+    (0..values.len()).map(|i| f(&values[i.saturating_sub(half)..(i + half + 1).min(values.len())])).collect()
 }
 
 #[cfg(test)]
@@ -271,7 +280,12 @@ mod tests {
         // camera, every limb segment parallel to the image: its image length is f L / Z exactly.
         let b = lengths();
         let (focal, root_depth) = (1000.0, 4.0);
-        let (ua, fa, th, sh) = (b.get(Segment::LeftUpperArm), b.get(Segment::LeftForearm), b.get(Segment::LeftThigh), b.get(Segment::LeftShin));
+        let (ua, fa, th, sh) = (
+            b.get(Segment::LeftUpperArm),
+            b.get(Segment::LeftForearm),
+            b.get(Segment::LeftThigh),
+            b.get(Segment::LeftShin),
+        );
         let pose = Pose::new([
             [-0.18, 0.5, 0.5],
             [0.18, 0.5, 0.0],
@@ -286,7 +300,8 @@ mod tests {
             [-0.11, -th - sh, 0.0],
             [0.11, -th - sh, 0.0],
         ]);
-        let points: Points2 = pose.points.map(|[x, y, z]| [focal * x / (root_depth - z), -focal * y / (root_depth - z)]);
+        let points: Points2 =
+            pose.points.map(|[x, y, z]| [focal * x / (root_depth - z), -focal * y / (root_depth - z)]);
         let factors = depth_factors(&pose, root_depth);
         assert_eq!(factors[Segment::RightForearm.index()], 1.0);
         assert!((factors[Segment::LeftForearm.index()] - 3.5 / 4.0).abs() < 1e-12);
@@ -333,10 +348,17 @@ mod tests {
         let base: Points2 = std::array::from_fn(|i| [10.0 * i as f64, 13.0 * (i % 3) as f64]);
         let s0 = feasible_scale(&base, &b);
         // Frame 5 is an outlier twice as large.
-        let frames: Vec<Points2> = (0..11).map(|i| base.map(|p| if i == 5 { [p[0] * 2.0, p[1] * 2.0] } else { p })).collect();
+        let frames: Vec<Points2> =
+            (0..11).map(|i| base.map(|p| if i == 5 { [p[0] * 2.0, p[1] * 2.0] } else { p })).collect();
         let numbers: Vec<u64> = (0..11).collect();
         let get = |mode, quantile, window| {
-            estimate_scales(&frames, &numbers, &b, &ScaleOptions { mode, quantile, window, segments: ScaleSegments::All }).unwrap()
+            estimate_scales(
+                &frames,
+                &numbers,
+                &b,
+                &ScaleOptions { mode, quantile, window, segments: ScaleSegments::All },
+            )
+            .unwrap()
         };
         let seq = get(ScaleMode::Sequence, 0.9, 1);
         assert!(seq.iter().all(|s| (s - s0).abs() < 1e-9 * s0), "the 90% quantile ignores one outlier in 11");
@@ -353,7 +375,8 @@ mod tests {
         let base: Points2 = std::array::from_fn(|i| [10.0 * i as f64, 13.0 * (i % 3) as f64]);
         let ratio = |s: Segment| image_length(&base, s) / b.get(s);
         for set in [ScaleSegments::All, ScaleSegments::Rigid, ScaleSegments::Limbs] {
-            let brute = Segment::ALL.iter().filter(|s| set.segments().contains(s)).map(|s| ratio(*s)).fold(0.0, f64::max);
+            let brute =
+                Segment::ALL.iter().filter(|s| set.segments().contains(s)).map(|s| ratio(*s)).fold(0.0, f64::max);
             assert_eq!(feasible_scale_over(&base, &b, set), brute);
         }
         assert_eq!(ScaleSegments::Limbs.segments().len(), 8);

@@ -73,7 +73,13 @@ const RIGHT_GROUP: [usize; 2] = [3, 5];
 
 /// Σ over a group's joints of `moves(joint, previous key, current key)`, from group keys `a`, `b`.
 #[inline(always)]
-fn group_sum(group: &[usize], masks: &[usize; 6], a: usize, b: usize, moves: impl Fn(usize, usize, usize) -> f64) -> f64 {
+fn group_sum(
+    group: &[usize],
+    masks: &[usize; 6],
+    a: usize,
+    b: usize,
+    moves: impl Fn(usize, usize, usize) -> f64,
+) -> f64 {
     group.iter().map(|&j| moves(j, a & masks[j], b & masks[j])).sum()
 }
 
@@ -101,8 +107,12 @@ impl Travel {
         let low = |j: usize, a: usize, b: usize| lower[j][a][b];
         Travel {
             lower: std::array::from_fn(|lp| std::array::from_fn(|l| lower_pair(lp, l, low) as f32)),
-            left: std::array::from_fn(|a| std::array::from_fn(|b| group_sum(&LEFT_GROUP, &UPPER_KEY_MASK, a, b, up) as f32)),
-            right: std::array::from_fn(|a| std::array::from_fn(|b| group_sum(&RIGHT_GROUP, &UPPER_KEY_MASK, a, b, up) as f32)),
+            left: std::array::from_fn(|a| {
+                std::array::from_fn(|b| group_sum(&LEFT_GROUP, &UPPER_KEY_MASK, a, b, up) as f32)
+            }),
+            right: std::array::from_fn(|a| {
+                std::array::from_fn(|b| group_sum(&RIGHT_GROUP, &UPPER_KEY_MASK, a, b, up) as f32)
+            }),
         }
     }
 
@@ -154,8 +164,12 @@ fn travel_columns(prev: &FrameCandidates, cur: &FrameCandidates, to: Config, nor
     let low = |j: usize, a: usize, _: usize| lower[j][a];
     TravelColumns {
         lower: std::array::from_fn(|lp| lower_pair(lp, l, low) as f32),
-        left: std::array::from_fn(|p| group_sum(&LEFT_GROUP, &UPPER_KEY_MASK, upper_key(4, p), upper_key(4, u), up) as f32),
-        right: std::array::from_fn(|p| group_sum(&RIGHT_GROUP, &UPPER_KEY_MASK, upper_key(5, p), upper_key(5, u), up) as f32),
+        left: std::array::from_fn(|p| {
+            group_sum(&LEFT_GROUP, &UPPER_KEY_MASK, upper_key(4, p), upper_key(4, u), up) as f32
+        }),
+        right: std::array::from_fn(|p| {
+            group_sum(&RIGHT_GROUP, &UPPER_KEY_MASK, upper_key(5, p), upper_key(5, u), up) as f32
+        }),
     }
 }
 
@@ -322,7 +336,6 @@ fn predecessor_costs(prev: &Costs, columns: &TravelColumns) -> [f32; CONFIG_COUN
     out
 }
 
-
 /// Frame pairs whose travel tables are prepared together in parallel (6 KB each), so that
 /// memory stays bounded on long videos; the next chunk is prepared while the current one steps.
 const CHUNK: usize = 128;
@@ -375,7 +388,12 @@ pub fn best_path(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64,
 }
 
 /// Reference: the unfactored DP over all 2048 × 2048 transitions per frame pair, with argmins kept.
-pub fn best_path_brute_force(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64, norm: TravelNorm) -> Vec<Config> {
+pub fn best_path_brute_force(
+    frames: &[FrameCandidates],
+    scores: &[FrameScores],
+    alpha: f64,
+    norm: TravelNorm,
+) -> Vec<Config> {
     check(frames, scores);
     let Some(first) = scores.first() else { return Vec::new() };
     let mut s = unary(first, alpha);
@@ -407,9 +425,16 @@ pub fn best_path_brute_force(frames: &[FrameCandidates], scores: &[FrameScores],
 }
 
 /// The objective of a path, evaluated directly on its poses in f64.
-pub fn path_cost(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64, norm: TravelNorm, path: &[Config]) -> f64 {
+pub fn path_cost(
+    frames: &[FrameCandidates],
+    scores: &[FrameScores],
+    alpha: f64,
+    norm: TravelNorm,
+    path: &[Config],
+) -> f64 {
     let prior: f64 = scores.iter().zip(path).map(|(s, c)| -alpha * s.log_prior(*c)).sum();
-    let moves: f64 = (1..path.len()).map(|n| travel(&frames[n - 1].pose(path[n - 1]), &frames[n].pose(path[n]), norm)).sum();
+    let moves: f64 =
+        (1..path.len()).map(|n| travel(&frames[n - 1].pose(path[n - 1]), &frames[n].pose(path[n]), norm)).sum();
     prior + moves
 }
 
@@ -423,7 +448,9 @@ mod tests {
     fn grouped_tables_equal_direct_travel() {
         let lengths = BoneLengths::new([0.36, 0.30, 0.26, 0.30, 0.26, 0.22, 0.44, 0.42, 0.44, 0.42, 0.52]).unwrap();
         let projection = Projection { camera: Camera::Pinhole { focal: 900.0 }, principal: [0.0, 0.0] };
-        let clicks = |t: f64| -> crate::Points2 { std::array::from_fn(|j| [40.0 * (j as f64 + t).sin() * j as f64, 30.0 * j as f64 - 150.0]) };
+        let clicks = |t: f64| -> crate::Points2 {
+            std::array::from_fn(|j| [40.0 * (j as f64 + t).sin() * j as f64, 30.0 * j as f64 - 150.0])
+        };
         let prev = FrameCandidates::new(&clicks(0.0), &projection, 300.0, &lengths);
         let cur = FrameCandidates::new(&clicks(0.3), &projection, 310.0, &lengths);
         for norm in [TravelNorm::Distance, TravelNorm::SquaredDistance] {
@@ -433,10 +460,19 @@ mod tests {
                 // Closed form, joint by joint.
                 let pa = prev.pose(ca);
                 let pb = cur.pose(cb);
-                let direct: f64 = pa.points.iter().zip(&pb.points).map(|(p, q)| {
-                    let d2: f64 = (0..3).map(|k| (p[k] - q[k]).powi(2)).sum();
-                    if norm == TravelNorm::Distance { d2.sqrt() } else { d2 }
-                }).sum();
+                let direct: f64 = pa
+                    .points
+                    .iter()
+                    .zip(&pb.points)
+                    .map(|(p, q)| {
+                        let d2: f64 = (0..3).map(|k| (p[k] - q[k]).powi(2)).sum();
+                        if norm == TravelNorm::Distance {
+                            d2.sqrt()
+                        } else {
+                            d2
+                        }
+                    })
+                    .sum();
                 assert!((travel(&pa, &pb, norm) - direct).abs() < 1e-12 * direct.max(1.0));
                 let terms = [
                     t.lower[ca.lower][cb.lower],
@@ -460,9 +496,18 @@ mod tests {
     /// included, on short inputs and on ones with 16-lane chunks and a remainder.
     #[test]
     fn argmin_is_the_first_strict_minimum() {
-        let scan = |v: &[f32]| v.iter().enumerate().fold((0, f32::INFINITY), |b, (i, &x)| if x < b.1 { (i, x) } else { b });
-        let long: Vec<f32> = (0..2048 + 7).map(|i| if i == 1500 || i == 1900 { -5.0 } else { ((i * 7919) % 1013) as f32 }).collect();
-        let cases: [&[f32]; 6] = [&[3.0, 1.0, 2.0, 1.0], &[f32::INFINITY; 5], &[5.0, f32::INFINITY, -2.0, -2.0], &[0.5], &long, &long[..2048]];
+        let scan =
+            |v: &[f32]| v.iter().enumerate().fold((0, f32::INFINITY), |b, (i, &x)| if x < b.1 { (i, x) } else { b });
+        let long: Vec<f32> =
+            (0..2048 + 7).map(|i| if i == 1500 || i == 1900 { -5.0 } else { ((i * 7919) % 1013) as f32 }).collect();
+        let cases: [&[f32]; 6] = [
+            &[3.0, 1.0, 2.0, 1.0],
+            &[f32::INFINITY; 5],
+            &[5.0, f32::INFINITY, -2.0, -2.0],
+            &[0.5],
+            &long,
+            &long[..2048],
+        ];
         for v in cases {
             assert_eq!(argmin(v), scan(v).0, "{v:?}");
             assert_eq!(min_value(v), scan(v).1);

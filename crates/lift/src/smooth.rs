@@ -120,7 +120,8 @@ mod tests {
     #[test]
     fn quadratic_tracks_are_reproduced_exactly_also_at_the_ends_and_across_gaps() {
         let numbers: Vec<u64> = (0..40).chain(45..60).chain([70, 71]).collect();
-        let f = |c: usize, t: f64| 300.0 + c as f64 * 7.0 - (c as f64 - 11.0) * 0.8 * t + 0.03 * (c as f64 + 1.0) * t * t;
+        let f =
+            |c: usize, t: f64| 300.0 + c as f64 * 7.0 - (c as f64 - 11.0) * 0.8 * t + 0.03 * (c as f64 + 1.0) * t * t;
         let frames = track(&numbers, f);
         for sigma in [0.7, 2.0, 5.0] {
             let smoothed = smooth_tracks(&frames, &numbers, sigma).unwrap();
@@ -136,7 +137,10 @@ mod tests {
     fn holes_in_a_joint_act_like_gaps_in_its_frame_numbers() {
         let numbers: Vec<u64> = (0..50).collect();
         let frames = track(&numbers, |c, t| (0.1 * t + c as f64).sin() * 40.0 + c as f64);
-        let seen: Vec<[bool; JOINT_COUNT]> = numbers.iter().map(|&t| std::array::from_fn(|j| !(t as usize * (j + 3)).is_multiple_of(7) || j == 5)).collect();
+        let seen: Vec<[bool; JOINT_COUNT]> = numbers
+            .iter()
+            .map(|&t| std::array::from_fn(|j| !(t as usize * (j + 3)).is_multiple_of(7) || j == 5))
+            .collect();
         let smoothed = smooth_seen(&frames, &seen, &numbers, 2.0).unwrap();
         for j in 0..JOINT_COUNT {
             // Reference: the joint's seen frames alone, smoothed as a track with gaps.
@@ -145,7 +149,10 @@ mod tests {
             let sub_numbers: Vec<u64> = kept.iter().map(|&n| numbers[n]).collect();
             let reference = smooth_tracks(&sub, &sub_numbers, 2.0).unwrap();
             for (r, &n) in reference.iter().zip(&kept) {
-                assert!((r[j][0] - smoothed[n][j][0]).abs() < 1e-9 && (r[j][1] - smoothed[n][j][1]).abs() < 1e-9, "joint {j} frame {n}");
+                assert!(
+                    (r[j][0] - smoothed[n][j][0]).abs() < 1e-9 && (r[j][1] - smoothed[n][j][1]).abs() < 1e-9,
+                    "joint {j} frame {n}"
+                );
             }
             for n in (0..numbers.len()).filter(|&n| !seen[n][j]) {
                 assert_eq!(smoothed[n][j], frames[n][j], "unseen points are left as given");
@@ -160,7 +167,8 @@ mod tests {
     fn noise_on_a_still_track_shrinks_like_an_average_over_the_window() {
         let numbers: Vec<u64> = (0..400).collect();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        let frames: Vec<Points2> = numbers.iter().map(|_| std::array::from_fn(|_| [rng.gen_range(-1.0..1.0), 0.0])).collect();
+        let frames: Vec<Points2> =
+            numbers.iter().map(|_| std::array::from_fn(|_| [rng.gen_range(-1.0..1.0), 0.0])).collect();
         let variance = |v: &[Points2]| v[20..380].iter().map(|p| p[0][0] * p[0][0]).sum::<f64>() / 360.0;
         let smoothed = smooth_tracks(&frames, &numbers, 4.0).unwrap();
         // Raw variance 1/3; a Gaussian window of σ = 4 averages about 2√π·4 ≈ 14 frames (a quadratic

@@ -59,7 +59,8 @@ fn too_small_a_scale_clamps_segments_to_zero_depth() {
     let projection = Projection { camera: Camera::Orthographic, principal: [0.0, 0.0] };
     let frame = FrameCandidates::new(&clicks, &projection, 100.0, &lengths);
     let c = Config { upper: 0, lower: 0 };
-    let too_long = Segment::ALL.iter().filter(|s| pointlight_lift::image_length(&clicks, **s) / 100.0 > lengths.get(**s)).count();
+    let too_long =
+        Segment::ALL.iter().filter(|s| pointlight_lift::image_length(&clicks, **s) / 100.0 > lengths.get(**s)).count();
     assert!(too_long > 0);
     assert_eq!(frame.clamped(c), too_long);
     let pose = frame.pose(c);
@@ -89,10 +90,13 @@ fn pinhole_candidates_lie_on_their_rays_at_bone_length_and_recover_the_truth() {
         // midpoints' rays, re-centred pairs) shift joints by millimetres.
         let mean_error = |c: Config| {
             let got = frame.pose(c);
-            let sum: f64 = Joint::ALL.iter().map(|j| {
-                let (g, t) = (got.joint(*j), truth.joint(*j));
-                ((g[0] - t[0]).powi(2) + (g[1] - t[1]).powi(2) + (g[2] - t[2]).powi(2)).sqrt()
-            }).sum();
+            let sum: f64 = Joint::ALL
+                .iter()
+                .map(|j| {
+                    let (g, t) = (got.joint(*j), truth.joint(*j));
+                    ((g[0] - t[0]).powi(2) + (g[1] - t[1]).powi(2) + (g[2] - t[2]).powi(2)).sqrt()
+                })
+                .sum();
             sum / 12.0
         };
         let best = (0..CONFIG_COUNT).map(|i| mean_error(Config::from_index(i))).fold(f64::INFINITY, f64::min);

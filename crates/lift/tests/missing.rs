@@ -6,8 +6,8 @@ mod common;
 use common::*;
 use pointlight_lift::missing::{anchor, infer_missing, Fit, GRID_RADIUS_STEPS};
 use pointlight_lift::{
-    pose2d, reconstruct, BoneLengths, Camera, FactoredPrior, FrameCandidates, FrameScores, Options, Points2, Projection,
-    ScaleMode, ScaleOptions, ScaleSegments, Search,
+    pose2d, reconstruct, BoneLengths, Camera, FactoredPrior, FrameCandidates, FrameScores, Options, Points2,
+    Projection, ScaleMode, ScaleOptions, ScaleSegments, Search,
 };
 use pointlight_skeleton::vec3::{dot, norm, scale, sub};
 use pointlight_skeleton::{Joint, Point3, Pose, Segment, JOINT_COUNT};
@@ -82,7 +82,12 @@ fn grid_search_finds_the_direction_where_the_prior_peaks() {
         let sign = if segment.endpoints().1 == pointlight_skeleton::Endpoint::Joint(joint) { 1.0 } else { -1.0 };
         let wanted = pointlight_skeleton::vec3::add(pose.joint(parent), scale(target, sign * lengths.get(segment)));
         let shift = sub(wanted, pose.joint(joint));
-        let chain: Vec<Joint> = Joint::ALL.into_iter().filter(|j| j.is_upper() == joint.is_upper() && j.index() % 2 == joint.index() % 2 && j.index() >= joint.index()).collect();
+        let chain: Vec<Joint> = Joint::ALL
+            .into_iter()
+            .filter(|j| {
+                j.is_upper() == joint.is_upper() && j.index() % 2 == joint.index() % 2 && j.index() >= joint.index()
+            })
+            .collect();
         for j in chain {
             pose.points[j.index()] = pointlight_skeleton::vec3::add(pose.points[j.index()], shift);
         }
@@ -159,7 +164,10 @@ fn several_missing_joints_improve_on_their_start_and_never_exceed_their_bones() 
             start[j.index()] = start[anchor(j).0.index()];
         }
         let start_fit = Fit::of(&start, &known, &projection, s, &lengths, &prior);
-        assert!(fit.excess <= start_fit.excess && fit.log_prior >= start_fit.log_prior, "seed {seed}: {fit:?} vs {start_fit:?}");
+        assert!(
+            fit.excess <= start_fit.excess && fit.log_prior >= start_fit.log_prior,
+            "seed {seed}: {fit:?} vs {start_fit:?}"
+        );
         for (j, p) in filled.iter().enumerate() {
             assert!(p.iter().all(|v| v.is_finite()));
             if known[j] {
@@ -202,7 +210,11 @@ fn options(search: Search) -> Options {
 #[test]
 fn null_joints_reconstruct_and_are_flagged_in_both_searches() {
     let prior = trained_prior(4);
-    let hidden = |n: usize, j: Joint| (j == Joint::LeftWrist && (5..9).contains(&n)) || (j == Joint::RightKnee && n == 0) || (j == Joint::LeftHip && n == 12);
+    let hidden = |n: usize, j: Joint| {
+        (j == Joint::LeftWrist && (5..9).contains(&n))
+            || (j == Joint::RightKnee && n == 0)
+            || (j == Joint::LeftHip && n == 12)
+    };
     let (doc, _) = document(20, hidden);
     for search in [Search::Sequence, Search::Single] {
         let result = reconstruct(&doc, &prior, &lengths(), &options(search)).unwrap();
@@ -242,7 +254,10 @@ fn sequence_gaps_are_bridged_along_the_anchor_and_never_seen_joints_come_from_th
         let (a, b) = (offset(4), offset(9));
         let expected = [0, 1].map(|k| clicks[n][e][k] + a[k] + t * (b[k] - a[k]));
         let got = image(result.frames[n].chosen.pose.points[w]);
-        assert!((got[0] - expected[0]).abs() < 1e-9 && (got[1] - expected[1]).abs() < 1e-9, "frame {n}: {got:?} vs {expected:?}");
+        assert!(
+            (got[0] - expected[0]).abs() < 1e-9 && (got[1] - expected[1]).abs() < 1e-9,
+            "frame {n}: {got:?} vs {expected:?}"
+        );
     }
     let a = Joint::RightAnkle.index();
     for (n, f) in result.frames.iter().enumerate() {
@@ -270,7 +285,9 @@ fn frames_that_know_too_little_are_errors_naming_the_frame() {
     // In a sequence they are bridged from frames 2 and 4.
     assert!(reconstruct(&doc, &prior, &lengths(), &options(Search::Sequence)).is_ok());
     // Seven joints hidden: five known is below the minimum, in either search.
-    let arms_and_ankle = |n: usize, j: Joint| n == 0 && (j.index() < 6 && j != Joint::LeftShoulder || j == Joint::LeftAnkle || j == Joint::RightAnkle);
+    let arms_and_ankle = |n: usize, j: Joint| {
+        n == 0 && (j.index() < 6 && j != Joint::LeftShoulder || j == Joint::LeftAnkle || j == Joint::RightAnkle)
+    };
     let (doc, _) = document(1, arms_and_ankle);
     for search in [Search::Single, Search::Sequence] {
         let e = reconstruct(&doc, &prior, &lengths(), &options(search)).unwrap_err();

@@ -2,8 +2,8 @@ mod common;
 
 use common::*;
 use pointlight_lift::{
-    estimate_scales, pose2d, reconstruct, sequence, smooth_tracks, Camera, FrameCandidates, FrameScores, Options, Projection,
-    ScaleMode, ScaleSegments, Search,
+    estimate_scales, pose2d, reconstruct, sequence, smooth_tracks, Camera, FrameCandidates, FrameScores, Options,
+    Projection, ScaleMode, ScaleSegments, Search,
 };
 
 fn document(frames: usize) -> pose2d::Document {
@@ -40,7 +40,8 @@ fn pipeline_matches_its_building_blocks() {
         assert_eq!(smoothing == 0.0 || search == Search::Single, points == raw);
         let scales = estimate_scales(&points, &numbers, &lengths, &options.scale).unwrap();
         let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
-        let frames: Vec<_> = points.iter().zip(&scales).map(|(p, s)| FrameCandidates::new(p, &projection, *s, &lengths)).collect();
+        let frames: Vec<_> =
+            points.iter().zip(&scales).map(|(p, s)| FrameCandidates::new(p, &projection, *s, &lengths)).collect();
         let scores: Vec<_> = frames.iter().map(|f| FrameScores::new(&prior, f)).collect();
         let path = match search {
             Search::Sequence => sequence::best_path(&frames, &scores, options.alpha, options.travel),
@@ -53,7 +54,10 @@ fn pipeline_matches_its_building_blocks() {
             assert_eq!(f.chosen.pose, frames[n].camera_pose(path[n]));
             assert_eq!(f.chosen.log_prior, scores[n].log_prior(path[n]));
             assert_eq!(f.scale, scales[n]);
-            assert_eq!(f.candidates.iter().map(|c| c.config).collect::<Vec<_>>(), scores[n].top_k(2).iter().map(|c| c.0).collect::<Vec<_>>());
+            assert_eq!(
+                f.candidates.iter().map(|c| c.config).collect::<Vec<_>>(),
+                scores[n].top_k(2).iter().map(|c| c.0).collect::<Vec<_>>()
+            );
         }
         let pose3d = got.to_pose3d();
         assert_eq!(pose3d.frames[3].extra["signs"], serde_json::json!(path[3].signs()));
@@ -69,7 +73,8 @@ fn a_lone_frame_in_sequence_mode_is_the_single_frame_answer() {
     let prior = QuadraticPrior::random(8);
     let doc = document(1);
     let seq = reconstruct(&doc, &prior, &lengths(), &Options::default()).unwrap();
-    let single = reconstruct(&doc, &prior, &lengths(), &Options { search: Search::Single, ..Default::default() }).unwrap();
+    let single =
+        reconstruct(&doc, &prior, &lengths(), &Options { search: Search::Single, ..Default::default() }).unwrap();
     assert_eq!(seq, single);
 }
 

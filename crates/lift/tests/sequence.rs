@@ -2,7 +2,8 @@ mod common;
 
 use common::*;
 use pointlight_lift::sequence::{
-    best_path, best_path_brute_force, path_cost, TravelNorm, BRUTE_FORCE_OPERATIONS_PER_PAIR, FACTORED_OPERATIONS_PER_PAIR,
+    best_path, best_path_brute_force, path_cost, TravelNorm, BRUTE_FORCE_OPERATIONS_PER_PAIR,
+    FACTORED_OPERATIONS_PER_PAIR,
 };
 use pointlight_lift::{Camera, FrameCandidates, FrameScores, Projection};
 
@@ -24,7 +25,12 @@ fn problem(seed: u64, frames: usize) -> (Vec<FrameCandidates>, Vec<FrameScores>)
 fn factored_dp_gives_the_brute_force_path() {
     assert_eq!(FACTORED_OPERATIONS_PER_PAIR, 131_072);
     assert_eq!(BRUTE_FORCE_OPERATIONS_PER_PAIR, 4_194_304);
-    let cases = [(1, 0.05, TravelNorm::Distance), (2, 0.5, TravelNorm::Distance), (3, 0.01, TravelNorm::Distance), (4, 0.002, TravelNorm::SquaredDistance)];
+    let cases = [
+        (1, 0.05, TravelNorm::Distance),
+        (2, 0.5, TravelNorm::Distance),
+        (3, 0.01, TravelNorm::Distance),
+        (4, 0.002, TravelNorm::SquaredDistance),
+    ];
     for (seed, alpha, norm) in cases {
         let (frames, scores) = problem(seed, 5);
         let fast = best_path(&frames, &scores, alpha, norm);
@@ -57,7 +63,10 @@ fn no_worse_than_other_paths(alpha: f64, norm: TravelNorm) {
     for k in 0..40 {
         // Perturb one frame's configuration of the optimum (chunk boundaries included): never cheaper.
         let mut other = best.clone();
-        let n = [0, 127, 128, 129, 255, 256, 299].get(k).copied().unwrap_or_else(|| rand::Rng::gen_range(&mut r, 0..other.len()));
+        let n = [0, 127, 128, 129, 255, 256, 299]
+            .get(k)
+            .copied()
+            .unwrap_or_else(|| rand::Rng::gen_range(&mut r, 0..other.len()));
         other[n] = pointlight_lift::Config::from_index(rand::Rng::gen_range(&mut r, 0..2048));
         assert!(cost <= path_cost(&frames, &scores, alpha, norm, &other) + 1e-4 * cost.abs().max(1.0));
     }

@@ -67,7 +67,8 @@ fn check_against_brute_force(prior: &pointlight_prior::Prior, seeds: std::ops::R
     let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
     for seed in seeds {
         let clicks = random_clicks(&mut rng(seed), &lengths, 1.0);
-        let frame = FrameCandidates::new(&clicks, &projection, pointlight_lift::feasible_scale(&clicks, &lengths), &lengths);
+        let frame =
+            FrameCandidates::new(&clicks, &projection, pointlight_lift::feasible_scale(&clicks, &lengths), &lengths);
         let scores = FrameScores::new(prior, &frame);
         let poses: Vec<_> = (0..CONFIG_COUNT).map(|i| frame.pose(Config::from_index(i))).collect();
         let mut terms = [vec![0.0; CONFIG_COUNT], vec![0.0; CONFIG_COUNT], vec![0.0; CONFIG_COUNT]];

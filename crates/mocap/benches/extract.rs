@@ -46,9 +46,7 @@ fn single_file(c: &mut Criterion) {
     group.throughput(Throughput::Bytes(text.len() as u64));
     group.bench_function("read_bvh", |b| b.iter(|| read_bvh(&text, &path).unwrap()));
     // The parser alone, to tell its share from the validation scan's and the kinematics'.
-    group.bench_function("bvh_anim::from_bytes", |b| {
-        b.iter(|| bvh_anim::from_bytes(text.as_bytes()).unwrap())
-    });
+    group.bench_function("bvh_anim::from_bytes", |b| b.iter(|| bvh_anim::from_bytes(text.as_bytes()).unwrap()));
     let options = ExtractOptions::default();
     group.bench_function("read_bvh+normalise", |b| {
         b.iter(|| to_sequence(&read_bvh(&text, &path).unwrap(), &options).unwrap())
@@ -65,18 +63,12 @@ fn amc_file(c: &mut Criterion) {
     let mut group = c.benchmark_group("amc");
     group.throughput(Throughput::Bytes(std::fs::metadata(&amc).unwrap().len()));
     let options = ExtractOptions::default();
-    group.bench_function("read_motion_file", |b| {
-        b.iter(|| read_motion_file(&amc, None, &options).unwrap())
-    });
+    group.bench_function("read_motion_file", |b| b.iter(|| read_motion_file(&amc, None, &options).unwrap()));
     group.finish();
 }
 
 fn whole_folder(c: &mut Criterion) {
-    let root = if Path::new(SHARED).exists() {
-        PathBuf::from(SHARED)
-    } else {
-        PathBuf::from(FIXTURES)
-    };
+    let root = if Path::new(SHARED).exists() { PathBuf::from(SHARED) } else { PathBuf::from(FIXTURES) };
     let mut group = c.benchmark_group("tree");
     group.sample_size(10).measurement_time(Duration::from_secs(30));
     group.throughput(Throughput::Bytes(folder_bytes(&root)));

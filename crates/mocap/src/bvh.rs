@@ -92,18 +92,12 @@ impl Rig {
         for (i, (joint, scanned)) in parsed.iter().zip(&layout.joints).enumerate() {
             let data = joint.data();
             if data.parent_index() != scanned.parent || data.channels().len() != scanned.channels {
-                return Err((
-                    scanned.line,
-                    format!("bvh_anim misreads the hierarchy at joint {}", scanned.name),
-                ));
+                return Err((scanned.line, format!("bvh_anim misreads the hierarchy at joint {}", scanned.name)));
             }
             let offset = data.offset();
             let offset = [f64::from(offset.x), f64::from(offset.y), f64::from(offset.z)];
             if !offset.iter().all(|v| v.is_finite()) {
-                return Err((
-                    scanned.offset_line,
-                    format!("OFFSET of joint {} is not finite", scanned.name),
-                ));
+                return Err((scanned.offset_line, format!("OFFSET of joint {} is not finite", scanned.name)));
             }
             let dofs = data
                 .channels()
@@ -121,11 +115,7 @@ impl Rig {
                 })
                 .collect();
             debug_assert!(scanned.parent.is_none_or(|p| p < i));
-            joints.push(RigJoint {
-                parent: scanned.parent,
-                offset,
-                dofs,
-            });
+            joints.push(RigJoint { parent: scanned.parent, offset, dofs });
         }
         Ok(Rig { joints })
     }
@@ -259,11 +249,7 @@ enum Block {
 
 /// Checks the whole file's structure, naming the 1-based line of the first fault.
 fn scan(text: &str) -> Result<Layout, ScanError> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty());
+    let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim())).filter(|(_, l)| !l.is_empty());
     let last_line = text.lines().count().max(1);
     let truncated = |what: &str| (last_line, format!("file ends {what} (truncated?)"));
 
@@ -284,10 +270,7 @@ fn scan(text: &str) -> Result<Layout, ScanError> {
         let mut tokens = line.split_ascii_whitespace();
         let keyword = tokens.next().unwrap_or_default();
         if pending.is_some() && keyword != "{" {
-            return Err((
-                n,
-                format!("expected '{{' on the line after the joint name, found {:?}", clip(line)),
-            ));
+            return Err((n, format!("expected '{{' on the line after the joint name, found {:?}", clip(line))));
         }
         match keyword {
             "ROOT" | "JOINT" => {
@@ -302,18 +285,9 @@ fn scan(text: &str) -> Result<Layout, ScanError> {
                 };
                 let name = tokens.next().ok_or((n, format!("{keyword} without a name")))?;
                 if tokens.next().is_some() {
-                    return Err((
-                        n,
-                        format!("unexpected text after joint name {name:?} (put '{{' on its own line)"),
-                    ));
+                    return Err((n, format!("unexpected text after joint name {name:?} (put '{{' on its own line)")));
                 }
-                joints.push(ScannedJoint {
-                    name: name.to_string(),
-                    parent,
-                    line: n,
-                    offset_line: 0,
-                    channels: 0,
-                });
+                joints.push(ScannedJoint { name: name.to_string(), parent, line: n, offset_line: 0, channels: 0 });
                 pending = Some(Block::Joint(joints.len() - 1));
             }
             "End" => {
@@ -364,16 +338,10 @@ fn scan(text: &str) -> Result<Layout, ScanError> {
                     .ok_or((n, "CHANNELS needs a channel count".to_string()))?;
                 let names: Vec<&str> = tokens.collect();
                 if names.len() != count {
-                    return Err((
-                        n,
-                        format!("CHANNELS declares {count} channels but names {}", names.len()),
-                    ));
+                    return Err((n, format!("CHANNELS declares {count} channels but names {}", names.len())));
                 }
                 if let Some(bad) = names.iter().find(|c| !CHANNEL_NAMES.contains(c)) {
-                    return Err((
-                        n,
-                        format!("unknown channel {bad:?} (expected X/Y/Z position or rotation)"),
-                    ));
+                    return Err((n, format!("unknown channel {bad:?} (expected X/Y/Z position or rotation)")));
                 }
                 if joints[*j].channels != 0 {
                     return Err((n, format!("second CHANNELS line for joint {}", joints[*j].name)));
@@ -388,72 +356,43 @@ fn scan(text: &str) -> Result<Layout, ScanError> {
 
     match lines.next() {
         Some((_, "MOTION")) => {}
-        Some((n, other)) => {
-            return Err((
-                n,
-                format!("expected MOTION after the hierarchy, found {:?}", clip(other)),
-            ))
-        }
+        Some((n, other)) => return Err((n, format!("expected MOTION after the hierarchy, found {:?}", clip(other)))),
         None => return Err(truncated("before the MOTION section")),
     }
     let frame_count = header_value(lines.next(), "Frames:", &truncated)?;
-    let frame_count: usize = frame_count.1.parse().map_err(|_| {
-        (
-            frame_count.0,
-            format!("Frames: needs a whole number, found {:?}", clip(frame_count.1)),
-        )
-    })?;
+    let frame_count: usize = frame_count
+        .1
+        .parse()
+        .map_err(|_| (frame_count.0, format!("Frames: needs a whole number, found {:?}", clip(frame_count.1))))?;
     let (time_line, frame_time) = header_value(lines.next(), "Frame Time:", &truncated)?;
     let frame_time = frame_time
         .parse::<f64>()
         .ok()
         .filter(|t| t.is_finite() && *t > 0.0)
         .map(|t| snap_frame_time(t, frame_time))
-        .ok_or((
-            time_line,
-            format!(
-                "Frame Time: needs a positive number of seconds, found {:?}",
-                clip(frame_time)
-            ),
-        ))?;
+        .ok_or((time_line, format!("Frame Time: needs a positive number of seconds, found {:?}", clip(frame_time))))?;
     if channels == 0 {
-        return Err((
-            time_line,
-            "the hierarchy has no channels, so there is no motion to read".into(),
-        ));
+        return Err((time_line, "the hierarchy has no channels, so there is no motion to read".into()));
     }
 
     let mut frame_lines = Vec::with_capacity(frame_count);
     for (n, line) in lines {
         let values = line.split_ascii_whitespace().count();
         if frame_lines.len() == frame_count {
-            return Err((
-                n,
-                format!("more frame lines than the {frame_count} declared by Frames:"),
-            ));
+            return Err((n, format!("more frame lines than the {frame_count} declared by Frames:")));
         }
         if values != channels {
             return Err((
                 n,
-                format!(
-                    "frame {} has {values} values, expected {channels} (one per channel)",
-                    frame_lines.len()
-                ),
+                format!("frame {} has {values} values, expected {channels} (one per channel)", frame_lines.len()),
             ));
         }
         frame_lines.push(n);
     }
     if frame_lines.len() < frame_count {
-        return Err(truncated(&format!(
-            "after {} of the {frame_count} frames declared by Frames:",
-            frame_lines.len()
-        )));
+        return Err(truncated(&format!("after {} of the {frame_count} frames declared by Frames:", frame_lines.len())));
     }
-    Ok(Layout {
-        joints,
-        frame_time,
-        frame_lines,
-    })
+    Ok(Layout { joints, frame_time, frame_lines })
 }
 
 /// Exporters print the frame time rounded (`0.016667`); when a whole frame rate lies within that
@@ -469,14 +408,7 @@ fn snap_frame_time(seconds: f64, written: &str) -> f64 {
     }
 }
 
-const CHANNEL_NAMES: [&str; 6] = [
-    "Xposition",
-    "Yposition",
-    "Zposition",
-    "Xrotation",
-    "Yrotation",
-    "Zrotation",
-];
+const CHANNEL_NAMES: [&str; 6] = ["Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation"];
 
 /// The value after a `Frames:` / `Frame Time:` label, with any whitespace between the words.
 fn header_value<'a>(

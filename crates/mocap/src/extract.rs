@@ -24,9 +24,7 @@ fn format_of(path: &Path) -> Option<Format> {
 }
 
 fn has_extension(path: &Path, wanted: &str) -> bool {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case(wanted))
+    path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case(wanted))
 }
 
 /// Reads a BVH file, or an AMC file with `asf` (or the ASF found by [`find_asf`]), into a
@@ -38,11 +36,9 @@ pub fn read_motion_file(path: &Path, asf: Option<&Path>, options: &ExtractOption
 
 fn read_tracks(path: &Path, asf: Option<&Path>) -> Result<NamedTracks, MocapError> {
     match format_of(path) {
-        Some(Format::Bvh) if asf.is_some() => Err(MocapError::new(
-            path,
-            None,
-            "an ASF skeleton is only for AMC files, not BVH",
-        )),
+        Some(Format::Bvh) if asf.is_some() => {
+            Err(MocapError::new(path, None, "an ASF skeleton is only for AMC files, not BVH"))
+        }
         Some(Format::Bvh) => bvh::read_bvh(&read_text(path)?, path),
         Some(Format::Amc) => {
             let asf = match asf {
@@ -51,11 +47,7 @@ fn read_tracks(path: &Path, asf: Option<&Path>) -> Result<NamedTracks, MocapErro
             };
             acclaim::read_asf_amc(&read_text(&asf)?, &asf, &read_text(path)?, path)
         }
-        None => Err(MocapError::new(
-            path,
-            None,
-            "not a motion file: expected a .bvh or .amc extension",
-        )),
+        None => Err(MocapError::new(path, None, "not a motion file: expected a .bvh or .amc extension")),
     }
 }
 
@@ -71,10 +63,7 @@ fn read_text(path: &Path) -> Result<String, MocapError> {
 /// The skeleton of an AMC file: in its folder, the ASF named by its subject prefix
 /// (`walk_01.amc` -> `walk.asf`, `01_02.amc` -> `01.asf`), else the only ASF there.
 pub fn find_asf(amc: &Path) -> Result<PathBuf, String> {
-    let folder = amc
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
+    let folder = amc.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let mut asfs: Vec<PathBuf> = std::fs::read_dir(folder)
         .map_err(|e| format!("cannot list {} to find its ASF skeleton: {e}", folder.display()))?
         .filter_map(|entry| entry.ok().map(|e| e.path()))
@@ -83,18 +72,12 @@ pub fn find_asf(amc: &Path) -> Result<PathBuf, String> {
     asfs.sort();
     let stem = amc.file_stem().and_then(|s| s.to_str()).unwrap_or_default();
     let subject = stem.split('_').next().unwrap_or(stem);
-    let named = asfs.iter().find(|p| {
-        p.file_stem()
-            .and_then(|s| s.to_str())
-            .is_some_and(|s| s.eq_ignore_ascii_case(subject))
-    });
+    let named =
+        asfs.iter().find(|p| p.file_stem().and_then(|s| s.to_str()).is_some_and(|s| s.eq_ignore_ascii_case(subject)));
     match (named, asfs.as_slice()) {
         (Some(asf), _) => Ok(asf.clone()),
         (None, [only]) => Ok(only.clone()),
-        (None, []) => Err(format!(
-            "no ASF skeleton in {} for this AMC file (give --asf)",
-            folder.display()
-        )),
+        (None, []) => Err(format!("no ASF skeleton in {} for this AMC file (give --asf)", folder.display())),
         (None, several) => Err(format!(
             "{} ASF skeletons in {} and none is named {subject}.asf; give --asf",
             several.len(),

@@ -11,13 +11,8 @@ use std::str::FromStr;
 pub const CMU_UNIT: f64 = 0.0254 / 0.45;
 
 /// Unit candidates for BVH files, which do not say theirs.
-const UNIT_CANDIDATES: [(&str, f64); 5] = [
-    ("m", 1.0),
-    ("cm", 0.01),
-    ("mm", 0.001),
-    ("in", 0.0254),
-    ("CMU ASF units", CMU_UNIT),
-];
+const UNIT_CANDIDATES: [(&str, f64); 5] =
+    [("m", 1.0), ("cm", 0.01), ("mm", 0.001), ("in", 0.0254), ("CMU ASF units", CMU_UNIT)];
 
 /// Torso plus leg (mid-hip to mid-shoulder, plus thigh and shin) of an adult, in metres.
 /// It is about 1.4 m on the CMU subjects; a child or a giant is within the tolerance below.
@@ -50,11 +45,7 @@ impl Axis {
     pub fn dominant(v: Point3) -> Axis {
         let i = (0..3).max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs())).unwrap_or(1);
         let positive = v[i] >= 0.0;
-        [
-            [Axis::PosX, Axis::NegX],
-            [Axis::PosY, Axis::NegY],
-            [Axis::PosZ, Axis::NegZ],
-        ][i][usize::from(!positive)]
+        [[Axis::PosX, Axis::NegX], [Axis::PosY, Axis::NegY], [Axis::PosZ, Axis::NegZ]][i][usize::from(!positive)]
     }
 
     /// A proper rotation (never a reflection) taking this axis onto +y: the body keeps its handedness.
@@ -97,11 +88,11 @@ pub fn parse_units(s: &str) -> Result<f64, String> {
         "cm" => Ok(0.01),
         "mm" => Ok(0.001),
         "in" => Ok(0.0254),
-        other => other
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite() && *v > 0.0)
-            .ok_or_else(|| format!("unknown units {other:?}: expected m, cm, mm, in or metres per unit (e.g. 0.01)")),
+        other => {
+            other.parse::<f64>().ok().filter(|v| v.is_finite() && *v > 0.0).ok_or_else(|| {
+                format!("unknown units {other:?}: expected m, cm, mm, in or metres per unit (e.g. 0.01)")
+            })
+        }
     }
 }
 
@@ -170,11 +161,7 @@ pub fn to_sequence(tracks: &NamedTracks, options: &ExtractOptions) -> Result<Seq
         return Err("the file has no frames".into());
     }
     let mut frames: Vec<Pose> = (0..tracks.frame_count())
-        .map(|f| {
-            Pose::new(std::array::from_fn::<_, JOINT_COUNT, _>(|j| {
-                tracks.position(f, columns[j])
-            }))
-        })
+        .map(|f| Pose::new(std::array::from_fn::<_, JOINT_COUNT, _>(|j| tracks.position(f, columns[j]))))
         .collect();
     let metres_per_unit = match options.units.or(tracks.metres_per_unit) {
         Some(m) => m,
@@ -189,10 +176,7 @@ pub fn to_sequence(tracks: &NamedTracks, options: &ExtractOptions) -> Result<Seq
     if let Some(bad) = frames.iter().position(|p| !p.is_finite()) {
         return Err(format!("frame {bad} has a non-finite joint position"));
     }
-    Ok(Sequence {
-        fps: tracks.fps,
-        frames,
-    })
+    Ok(Sequence { fps: tracks.fps, frames })
 }
 
 #[cfg(test)]
@@ -226,19 +210,11 @@ mod tests {
     #[test]
     fn units_are_detected_from_body_size() {
         let pose = standing();
-        for (per_metre, expected) in [
-            (1.0, 1.0),
-            (100.0, 0.01),
-            (1000.0, 0.001),
-            (1.0 / 0.0254, 0.0254),
-            (1.0 / CMU_UNIT, CMU_UNIT),
-        ] {
+        for (per_metre, expected) in
+            [(1.0, 1.0), (100.0, 0.01), (1000.0, 0.001), (1.0 / 0.0254, 0.0254), (1.0 / CMU_UNIT, CMU_UNIT)]
+        {
             let frames = vec![scaled(&pose, per_metre, |p| p); 3];
-            assert_eq!(
-                detect_metres_per_unit(&frames).unwrap(),
-                expected,
-                "{per_metre} units per metre"
-            );
+            assert_eq!(detect_metres_per_unit(&frames).unwrap(), expected, "{per_metre} units per metre");
         }
         // 10 units per metre (decimetres) is 10x from metres and 6x from CMU units: refused, not guessed.
         let err = detect_metres_per_unit(&[scaled(&pose, 10.0, |p| p)]).unwrap_err();

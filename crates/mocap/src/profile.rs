@@ -111,13 +111,7 @@ pub const PROFILES: &[Profile] = &[
             "LeftKneeJoint",
             "RightKneeJoint",
         ],
-        markers: &[
-            "LowerSpineJoint",
-            "LeftElbowJoint",
-            "RightElbowJoint",
-            "LeftAnkleJoint",
-            "RightAnkleJoint",
-        ],
+        markers: &["LowerSpineJoint", "LeftElbowJoint", "RightElbowJoint", "LeftAnkleJoint", "RightAnkleJoint"],
     },
 ];
 
@@ -131,10 +125,7 @@ pub struct JointMap {
 
 impl JointMap {
     pub fn from_profile(profile: &Profile) -> JointMap {
-        JointMap {
-            origin: format!("profile {}", profile.name),
-            names: profile.joints.map(str::to_string),
-        }
+        JointMap { origin: format!("profile {}", profile.name), names: profile.joints.map(str::to_string) }
     }
 
     /// Reads `{"left_shoulder": "MyLShoulder", ...}`, which must name all 12 joints and nothing else.
@@ -149,30 +140,15 @@ impl JointMap {
         let mut names: [Option<String>; JOINT_COUNT] = Default::default();
         for (key, source) in entries {
             let joint = Joint::from_name(&key).ok_or_else(|| {
-                MocapError::new(
-                    path,
-                    None,
-                    format!("unknown joint {key:?} (the 12 joints are {})", canonical_list()),
-                )
+                MocapError::new(path, None, format!("unknown joint {key:?} (the 12 joints are {})", canonical_list()))
             })?;
             names[joint.index()] = Some(source);
         }
-        let missing: Vec<&str> = Joint::ALL
-            .iter()
-            .filter(|j| names[j.index()].is_none())
-            .map(|j| j.name())
-            .collect();
+        let missing: Vec<&str> = Joint::ALL.iter().filter(|j| names[j.index()].is_none()).map(|j| j.name()).collect();
         if !missing.is_empty() {
-            return Err(MocapError::new(
-                path,
-                None,
-                format!("joint map does not cover {}", missing.join(", ")),
-            ));
+            return Err(MocapError::new(path, None, format!("joint map does not cover {}", missing.join(", "))));
         }
-        Ok(JointMap {
-            origin: path.display().to_string(),
-            names: names.map(Option::unwrap_or_default),
-        })
+        Ok(JointMap { origin: path.display().to_string(), names: names.map(Option::unwrap_or_default) })
     }
 
     pub fn read(path: &Path) -> Result<JointMap, MocapError> {
@@ -194,11 +170,7 @@ impl JointMap {
         if missing.is_empty() {
             Ok(found)
         } else {
-            Err(format!(
-                "{} names no joint of the file for {}",
-                self.origin,
-                missing.join(", ")
-            ))
+            Err(format!("{} names no joint of the file for {}", self.origin, missing.join(", ")))
         }
     }
 }
@@ -227,16 +199,9 @@ pub fn detect_profile(names: &[String]) -> Result<&'static Profile, String> {
             missing.join(", ")
         ));
     }
-    let tied: Vec<&str> = PROFILES
-        .iter()
-        .filter(|p| score(p) == best_score)
-        .map(|p| p.name)
-        .collect();
+    let tied: Vec<&str> = PROFILES.iter().filter(|p| score(p) == best_score).map(|p| p.name).collect();
     if tied.len() > 1 {
-        return Err(format!(
-            "joint names fit several profiles equally ({}); give a --joint-map",
-            tied.join(", ")
-        ));
+        return Err(format!("joint names fit several profiles equally ({}); give a --joint-map", tied.join(", ")));
     }
     Ok(best)
 }
@@ -244,11 +209,10 @@ pub fn detect_profile(names: &[String]) -> Result<&'static Profile, String> {
 /// The index of `wanted` in `names`, exactly or else after a namespace prefix
 /// (Mixamo writes `mixamorig:LeftArm`).
 fn find(names: &[String], wanted: &str) -> Option<usize> {
-    names.iter().position(|n| n == wanted).or_else(|| {
-        names
-            .iter()
-            .position(|n| n.rsplit_once(':').is_some_and(|(_, bare)| bare == wanted))
-    })
+    names
+        .iter()
+        .position(|n| n == wanted)
+        .or_else(|| names.iter().position(|n| n.rsplit_once(':').is_some_and(|(_, bare)| bare == wanted)))
 }
 
 fn canonical_list() -> String {
@@ -273,10 +237,7 @@ mod tests {
     #[test]
     fn cgspeed_conventions_are_told_apart_by_the_whole_name_set() {
         // Both cgspeed rigs have a `LeftShoulder`; it is the clavicle in one, the upper arm in the other.
-        let mb = rig(
-            "cgspeed-motionbuilder",
-            &["Hips", "LHipJoint", "LeftShoulder", "RightShoulder", "Spine"],
-        );
+        let mb = rig("cgspeed-motionbuilder", &["Hips", "LHipJoint", "LeftShoulder", "RightShoulder", "Spine"]);
         assert_eq!(detect_profile(&mb).unwrap().name, "cgspeed-motionbuilder");
         let max = rig("cgspeed-3dsmax", &["Hips", "LHipJoint", "LeftCollar", "RightCollar"]);
         assert_eq!(detect_profile(&max).unwrap().name, "cgspeed-3dsmax");
@@ -286,10 +247,8 @@ mod tests {
 
     #[test]
     fn namespaced_names_match_after_the_prefix() {
-        let mixamo: Vec<String> = rig("cgspeed-motionbuilder", &["Hips"])
-            .iter()
-            .map(|n| format!("mixamorig:{n}"))
-            .collect();
+        let mixamo: Vec<String> =
+            rig("cgspeed-motionbuilder", &["Hips"]).iter().map(|n| format!("mixamorig:{n}")).collect();
         let profile = detect_profile(&mixamo).unwrap();
         assert_eq!(profile.name, "cgspeed-motionbuilder");
         let columns = JointMap::from_profile(profile).resolve(&mixamo).unwrap();
@@ -308,10 +267,7 @@ mod tests {
         assert_eq!(detect_profile(&both).unwrap().name, "cgspeed-motionbuilder");
         both.push("RightCollar".into());
         let err = detect_profile(&both).unwrap_err();
-        assert!(
-            err.contains("several profiles") && err.contains("cgspeed-3dsmax"),
-            "{err}"
-        );
+        assert!(err.contains("several profiles") && err.contains("cgspeed-3dsmax"), "{err}");
     }
 
     #[test]
@@ -320,37 +276,24 @@ mod tests {
         partial.retain(|n| n != "CC_Base_L_Hand" && n != "CC_Base_R_Calf");
         let err = detect_profile(&partial).unwrap_err();
         assert!(err.contains("character-creator"), "{err}");
-        assert!(
-            err.contains("left_wrist (CC_Base_L_Hand)") && err.contains("right_knee (CC_Base_R_Calf)"),
-            "{err}"
-        );
+        assert!(err.contains("left_wrist (CC_Base_L_Hand)") && err.contains("right_knee (CC_Base_R_Calf)"), "{err}");
         assert!(!err.contains("left_elbow"), "{err}");
     }
 
     #[test]
     fn joint_map_file_must_cover_all_joints() {
         let path = Path::new("map.json");
-        let full: BTreeMap<&str, String> = Joint::ALL
-            .iter()
-            .map(|j| (j.name(), format!("My_{}", j.name())))
-            .collect();
+        let full: BTreeMap<&str, String> = Joint::ALL.iter().map(|j| (j.name(), format!("My_{}", j.name()))).collect();
         let text = serde_json::to_string(&full).unwrap();
         let map = JointMap::from_json_str(&text, path).unwrap();
         assert_eq!(map.names[Joint::RightKnee.index()], "My_right_knee");
 
-        let short = text
-            .replace("\"left_ankle\":\"My_left_ankle\",", "")
-            .replace(",\"right_wrist\":\"My_right_wrist\"", "");
+        let short =
+            text.replace("\"left_ankle\":\"My_left_ankle\",", "").replace(",\"right_wrist\":\"My_right_wrist\"", "");
         let err = JointMap::from_json_str(&short, path).unwrap_err().to_string();
-        assert!(
-            err.starts_with("map.json") && err.contains("right_wrist, left_ankle"),
-            "{err}"
-        );
+        assert!(err.starts_with("map.json") && err.contains("right_wrist, left_ankle"), "{err}");
         let unknown = text.replace("\"left_ankle\"", "\"left_toe\"");
-        assert!(JointMap::from_json_str(&unknown, path)
-            .unwrap_err()
-            .to_string()
-            .contains("left_toe"));
+        assert!(JointMap::from_json_str(&unknown, path).unwrap_err().to_string().contains("left_toe"));
         let broken = JointMap::from_json_str("{\n\"left_ankle\": 3}", path).unwrap_err();
         assert_eq!(broken.line, Some(2));
     }

@@ -43,16 +43,8 @@ fn truncated_files_say_so() {
     // Cut inside the hierarchy, before MOTION, after the header, and after two of four frames.
     let cut_after = |n: usize| FIXTURE.lines().take(n).collect::<Vec<_>>().join("\n") + "\n";
     assert_error(&cut_after(20), 20, "ends inside the HIERARCHY");
-    assert_error(
-        &cut_after(line_of(FIXTURE, "MOTION") - 1),
-        line_of(FIXTURE, "MOTION") - 1,
-        "before the MOTION",
-    );
-    assert_error(
-        &cut_after(line_of(FIXTURE, "MOTION")),
-        line_of(FIXTURE, "MOTION"),
-        "before the Frames:",
-    );
+    assert_error(&cut_after(line_of(FIXTURE, "MOTION") - 1), line_of(FIXTURE, "MOTION") - 1, "before the MOTION");
+    assert_error(&cut_after(line_of(FIXTURE, "MOTION")), line_of(FIXTURE, "MOTION"), "before the Frames:");
     let first = first_frame_line(FIXTURE);
     assert_error(&cut_after(first + 1), first + 1, "after 2 of the 4 frames");
     // Cut in the middle of the last frame line: that frame has too few values.
@@ -64,11 +56,7 @@ fn truncated_files_say_so() {
 fn a_frame_with_the_wrong_number_of_values_names_its_line() {
     let line = first_frame_line(FIXTURE) + 2;
     let row = FIXTURE.lines().nth(line - 1).unwrap();
-    assert_error(
-        &replace_line(FIXTURE, line, &format!("{row} 1.0")),
-        line,
-        "frame 2 has 67 values, expected 66",
-    );
+    assert_error(&replace_line(FIXTURE, line, &format!("{row} 1.0")), line, "frame 2 has 67 values, expected 66");
     let short = row.rsplit_once(' ').unwrap().0;
     assert_error(&replace_line(FIXTURE, line, short), line, "frame 2 has 65 values");
     let extra = format!("{FIXTURE}{row}\n");
@@ -88,37 +76,17 @@ fn nan_and_infinite_values_name_their_line() {
         assert!(e.contains("finite") || e.contains("number"), "{bad}: {e}");
     }
     let offset = line_of(FIXTURE, "OFFSET");
-    assert_error(
-        &replace_line(FIXTURE, offset, "OFFSET 0 nan 0"),
-        offset,
-        "OFFSET needs 3 finite numbers",
-    );
+    assert_error(&replace_line(FIXTURE, offset, "OFFSET 0 nan 0"), offset, "OFFSET needs 3 finite numbers");
 }
 
 #[test]
 fn missing_motion_header_lines_are_named() {
     let motion = line_of(FIXTURE, "MOTION");
     assert_error(&replace_line(FIXTURE, motion, "MOTON"), motion, "expected MOTION");
-    assert_error(
-        &replace_line(FIXTURE, motion + 1, "Frams: 4"),
-        motion + 1,
-        "expected \"Frames: <value>\"",
-    );
-    assert_error(
-        &replace_line(FIXTURE, motion + 1, "Frames: four"),
-        motion + 1,
-        "whole number",
-    );
-    assert_error(
-        &replace_line(FIXTURE, motion + 2, "Frame Tim: 0.03"),
-        motion + 2,
-        "Frame Time:",
-    );
-    assert_error(
-        &replace_line(FIXTURE, motion + 2, "Frame Time: 0"),
-        motion + 2,
-        "positive",
-    );
+    assert_error(&replace_line(FIXTURE, motion + 1, "Frams: 4"), motion + 1, "expected \"Frames: <value>\"");
+    assert_error(&replace_line(FIXTURE, motion + 1, "Frames: four"), motion + 1, "whole number");
+    assert_error(&replace_line(FIXTURE, motion + 2, "Frame Tim: 0.03"), motion + 2, "Frame Time:");
+    assert_error(&replace_line(FIXTURE, motion + 2, "Frame Time: 0"), motion + 2, "positive");
     assert_error("", 1, "empty file");
     assert_error("HIERARCHY\nROOT Hips {\n", 2, "'{' on its own line");
 }
@@ -136,11 +104,7 @@ fn hierarchies_bvh_anim_misreads_are_refused() {
         line_of(FIXTURE, "CHANNELS"),
         "declares 5 channels but names 6",
     );
-    assert_error(
-        &FIXTURE.replacen("Zrotation", "Wrotation", 1),
-        line_of(FIXTURE, "CHANNELS"),
-        "unknown channel",
-    );
+    assert_error(&FIXTURE.replacen("Zrotation", "Wrotation", 1), line_of(FIXTURE, "CHANNELS"), "unknown channel");
 }
 
 /// Every prefix and many corruptions of a valid file: an error or a result, never a panic.
@@ -152,24 +116,10 @@ fn no_truncation_or_corruption_panics() {
             let _ = read_bvh(&FIXTURE[..end], path);
         }
     }
-    let tokens = [
-        "{",
-        "}",
-        "End Site",
-        "JOINT X",
-        "ROOT Y",
-        "OFFSET",
-        "CHANNELS 3",
-        "MOTION",
-        "Frames: 9",
-        "",
-        "-",
-    ];
+    let tokens = ["{", "}", "End Site", "JOINT X", "ROOT Y", "OFFSET", "CHANNELS 3", "MOTION", "Frames: 9", "", "-"];
     let mut state = 0x2545_f491_u64;
     for _ in 0..400 {
-        state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
+        state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
         let mut lines: Vec<&str> = FIXTURE.lines().collect();
         let at = (state >> 33) as usize % lines.len();
         lines[at] = tokens[(state >> 20) as usize % tokens.len()];
@@ -181,35 +131,19 @@ fn no_truncation_or_corruption_panics() {
 fn unknown_rigs_and_incomplete_maps_name_the_missing_joints() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("renamed.bvh");
-    std::fs::write(
-        &path,
-        FIXTURE.replace("LeftHand", "L_Hand").replace("RightLeg", "R_Shin"),
-    )
-    .unwrap();
-    let e = read_motion_file(&path, None, &ExtractOptions::default())
-        .unwrap_err()
-        .to_string();
+    std::fs::write(&path, FIXTURE.replace("LeftHand", "L_Hand").replace("RightLeg", "R_Shin")).unwrap();
+    let e = read_motion_file(&path, None, &ExtractOptions::default()).unwrap_err().to_string();
     assert!(e.starts_with(&path.display().to_string()), "{e}");
-    assert!(
-        e.contains("left_wrist (LeftHand)") && e.contains("right_knee (RightLeg)"),
-        "{e}"
-    );
+    assert!(e.contains("left_wrist (LeftHand)") && e.contains("right_knee (RightLeg)"), "{e}");
 
     let mut map = JointMap::from_profile(&pointlight_mocap::profile::PROFILES[1]);
     map.names[Joint::LeftWrist.index()] = "L_Hand".into();
-    let options = ExtractOptions {
-        joint_map: Some(map),
-        ..Default::default()
-    };
+    let options = ExtractOptions { joint_map: Some(map), ..Default::default() };
     let e = read_motion_file(&path, None, &options).unwrap_err().to_string();
     assert!(e.contains("right_knee (RightLeg)") && !e.contains("left_wrist"), "{e}");
 
-    let e = read_motion_file(&path, Some(Path::new("skeleton.asf")), &options)
-        .unwrap_err()
-        .to_string();
+    let e = read_motion_file(&path, Some(Path::new("skeleton.asf")), &options).unwrap_err().to_string();
     assert!(e.contains("only for AMC"), "{e}");
-    let e = read_motion_file(Path::new("motion.fbx"), None, &options)
-        .unwrap_err()
-        .to_string();
+    let e = read_motion_file(Path::new("motion.fbx"), None, &options).unwrap_err().to_string();
     assert!(e.starts_with("motion.fbx: not a motion file"), "{e}");
 }

@@ -46,18 +46,8 @@ const FRAMES: [&str; 3] = [
 ];
 
 const EXPECTED: [[[f64; 3]; 4]; 3] = [
-    [
-        [11.0, 22.0, 33.0],
-        [1.0, 22.0, 33.0],
-        [1.0, 27.0, 33.0],
-        [1.0, 27.0, 35.0],
-    ],
-    [
-        [11.0, 22.0, 33.0],
-        [11.0, 23.0, 43.0],
-        [6.0, 23.0, 43.0],
-        [6.0, 25.0, 43.0],
-    ],
+    [[11.0, 22.0, 33.0], [1.0, 22.0, 33.0], [1.0, 27.0, 33.0], [1.0, 27.0, 35.0]],
+    [[11.0, 22.0, 33.0], [11.0, 23.0, 43.0], [6.0, 23.0, 43.0], [6.0, 25.0, 43.0]],
     [[1.0, 2.0, 3.0], [1.0, 12.0, 3.0], [6.0, 12.0, 3.0], [6.0, 10.0, 3.0]],
 ];
 
@@ -75,11 +65,7 @@ fn assert_matches_hand_computation(text: &str) {
         for (joint, want) in expected.iter().enumerate() {
             let got = tracks.position(frame, joint);
             let close = (0..3).all(|i| (got[i] - want[i]).abs() < 1e-9);
-            assert!(
-                close,
-                "frame {frame}, joint {}: got {got:?}, expected {want:?}",
-                tracks.names[joint]
-            );
+            assert!(close, "frame {frame}, joint {}: got {got:?}, expected {want:?}", tracks.names[joint]);
         }
     }
 }
@@ -91,10 +77,7 @@ fn positions_match_hand_computation() {
 
 #[test]
 fn tabs_and_crlf_read_the_same() {
-    let text = file_text()
-        .replace("  ", "\t")
-        .replace(' ', " \t")
-        .replace('\n', "\r\n");
+    let text = file_text().replace("  ", "\t").replace(' ', " \t").replace('\n', "\r\n");
     assert!(text.contains("\r\n") && text.contains('\t'));
     assert_matches_hand_computation(&text);
 }
@@ -110,15 +93,10 @@ fn a_single_frame_file_reads() {
 #[test]
 fn rotation_order_matters() {
     // The same three angles in another channel order move D elsewhere: order is not ignored.
-    let text = file_text().replace(
-        "CHANNELS 3 Yrotation Xrotation Zrotation",
-        "CHANNELS 3 Xrotation Yrotation Zrotation",
-    );
+    let text =
+        file_text().replace("CHANNELS 3 Yrotation Xrotation Zrotation", "CHANNELS 3 Xrotation Yrotation Zrotation");
     let tracks = read_bvh(&text, Path::new("order.bvh")).unwrap();
     // Rx(90) Ry(90) (0,0,2) = Rx (2,0,0) = (2,0,0): D = C + (2,0,0).
     let d = tracks.position(2, 3);
-    assert!(
-        (d[0] - 8.0).abs() < 1e-9 && (d[1] - 12.0).abs() < 1e-9 && (d[2] - 3.0).abs() < 1e-9,
-        "{d:?}"
-    );
+    assert!((d[0] - 8.0).abs() < 1e-9 && (d[1] - 12.0).abs() < 1e-9 && (d[2] - 3.0).abs() < 1e-9, "{d:?}");
 }

@@ -37,74 +37,34 @@ fn check_body(path: &Path, sequence: &Sequence, rigid_tolerance: f64) -> [(f64, 
     assert!(!sequence.frames.is_empty(), "{}", path.display());
     let stats = segment_stats(sequence);
     for (segment, (mean, deviation)) in Segment::ALL.iter().zip(&stats) {
-        assert!(
-            (0.08..0.65).contains(mean),
-            "{}: {} is {mean} m long",
-            path.display(),
-            segment.name()
-        );
+        assert!((0.08..0.65).contains(mean), "{}: {} is {mean} m long", path.display(), segment.name());
         let tolerance = if is_rigid(*segment) { rigid_tolerance } else { 0.25 };
-        assert!(
-            *deviation < tolerance,
-            "{}: {} varies by {deviation}",
-            path.display(),
-            segment.name()
-        );
+        assert!(*deviation < tolerance, "{}: {} varies by {deviation}", path.display(), segment.name());
     }
     // Y up: the spine points up, and the ankles are below the hips, on average.
     let n = sequence.frames.len() as f64;
-    let up: f64 = sequence
-        .frames
-        .iter()
-        .map(|p| p.segment_vector(Segment::Torso)[1])
-        .sum::<f64>()
-        / n;
-    let leg: f64 = sequence
-        .frames
-        .iter()
-        .map(|p| p.mid_hip()[1] - p.points[10][1])
-        .sum::<f64>()
-        / n;
+    let up: f64 = sequence.frames.iter().map(|p| p.segment_vector(Segment::Torso)[1]).sum::<f64>() / n;
+    let leg: f64 = sequence.frames.iter().map(|p| p.mid_hip()[1] - p.points[10][1]).sum::<f64>() / n;
     // (0.5, not 1: 002_06 bends over to scoop something up.)
-    assert!(
-        up > 0.5 * stats[Segment::Torso.index()].0,
-        "{}: torso is not along +y ({up} m)",
-        path.display()
-    );
+    assert!(up > 0.5 * stats[Segment::Torso.index()].0, "{}: torso is not along +y ({up} m)", path.display());
     assert_eq!(detect_up(&sequence.frames), Axis::PosY, "{}", path.display());
-    assert!(
-        leg > 0.5,
-        "{}: left ankle is only {leg} m below the hips",
-        path.display()
-    );
+    assert!(leg > 0.5, "{}: left ankle is only {leg} m below the hips", path.display());
     stats
 }
 
 fn print_row(name: &str, frames: usize, stats: &[(f64, f64); SEGMENT_COUNT]) {
-    let cells: String = stats
-        .iter()
-        .map(|(mean, _)| format!(" {:>6.1}", mean * 100.0))
-        .collect();
-    let worst = Segment::ALL
-        .iter()
-        .zip(stats)
-        .filter(|(s, _)| is_rigid(**s))
-        .map(|(_, st)| st.1)
-        .fold(0.0, f64::max);
+    let cells: String = stats.iter().map(|(mean, _)| format!(" {:>6.1}", mean * 100.0)).collect();
+    let worst = Segment::ALL.iter().zip(stats).filter(|(s, _)| is_rigid(**s)).map(|(_, st)| st.1).fold(0.0, f64::max);
     println!("{name:<32} {frames:>6}{cells}  {worst:>9.2e}");
 }
 
 fn print_header() {
-    let names: String = [
-        "shld", "l_uarm", "l_farm", "r_uarm", "r_farm", "hips", "l_thig", "l_shin", "r_thig", "r_shin", "torso",
-    ]
-    .iter()
-    .map(|n| format!(" {n:>6}"))
-    .collect();
-    println!(
-        "{:<32} {:>6}{names}  {:>9}",
-        "file (mean segment lengths, cm)", "frames", "rigid dev"
-    );
+    let names: String =
+        ["shld", "l_uarm", "l_farm", "r_uarm", "r_farm", "hips", "l_thig", "l_shin", "r_thig", "r_shin", "torso"]
+            .iter()
+            .map(|n| format!(" {n:>6}"))
+            .collect();
+    println!("{:<32} {:>6}{names}  {:>9}", "file (mean segment lengths, cm)", "frames", "rigid dev");
 }
 
 #[test]
@@ -117,19 +77,10 @@ fn every_shared_bvh_extracts_with_constant_bone_lengths() {
     assert_eq!(frames, 24_281, "the README's frame count");
     print_header();
     for (path, sequence) in &report.extracted {
-        assert!(
-            (sequence.fps - 60.0).abs() < 0.01,
-            "{}: {} fps",
-            path.display(),
-            sequence.fps
-        );
+        assert!((sequence.fps - 60.0).abs() < 0.01, "{}: {} fps", path.display(), sequence.fps);
         // The BVH values are written with 6 decimals of a centimetre and read as f32.
         let stats = check_body(path, sequence, 1e-3);
-        print_row(
-            &path.strip_prefix(&root).unwrap().display().to_string(),
-            sequence.frames.len(),
-            &stats,
-        );
+        print_row(&path.strip_prefix(&root).unwrap().display().to_string(), sequence.frames.len(), &stats);
     }
 }
 
@@ -137,10 +88,7 @@ fn every_shared_bvh_extracts_with_constant_bone_lengths() {
 fn shared_asf_amc_pairs_extract_with_constant_bone_lengths() {
     let Some(root) = shared() else { return };
     print_header();
-    for amc in [
-        "asf-amc/cmu-vicon-walk/walk_01.amc",
-        "asf-amc/endorphin-walk/walking.amc",
-    ] {
+    for amc in ["asf-amc/cmu-vicon-walk/walk_01.amc", "asf-amc/endorphin-walk/walking.amc"] {
         let path = root.join(amc);
         let sequence = read_motion_file(&path, None, &ExtractOptions::default()).unwrap();
         // Angles in the AMC files have 6 significant digits.

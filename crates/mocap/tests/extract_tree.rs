@@ -24,14 +24,9 @@ fn amc_files_pair_with_the_asf_of_their_subject_prefix_or_the_only_one() {
     assert!(e.contains("2 ASF skeletons") && e.contains("run.asf"), "{e}");
 
     touch(&d.join("endorphin/skeleton.ASF"));
-    assert_eq!(
-        find_asf(&d.join("endorphin/walking.amc")).unwrap(),
-        d.join("endorphin/skeleton.ASF")
-    );
+    assert_eq!(find_asf(&d.join("endorphin/walking.amc")).unwrap(), d.join("endorphin/skeleton.ASF"));
     std::fs::create_dir(d.join("lonely")).unwrap();
-    assert!(find_asf(&d.join("lonely/x.amc"))
-        .unwrap_err()
-        .contains("no ASF skeleton"));
+    assert!(find_asf(&d.join("lonely/x.amc")).unwrap_err().contains("no ASF skeleton"));
 }
 
 #[test]
@@ -47,17 +42,13 @@ fn a_tree_walk_reads_every_motion_file_sorted_and_explains_skips() {
     touch(&d.join("readme.txt"));
 
     let seen = Mutex::new(Vec::new());
-    let report = extract_tree(d, &ExtractOptions::default(), &|p| {
-        seen.lock().unwrap().push(p.to_path_buf())
-    });
+    let report = extract_tree(d, &ExtractOptions::default(), &|p| seen.lock().unwrap().push(p.to_path_buf()));
     let extracted: Vec<&Path> = report.extracted.iter().map(|(p, _)| p.as_path()).collect();
     assert_eq!(extracted, [d.join("a.bvh"), d.join("b/c/z.bvh"), d.join("b/m.Bvh")]);
     let skipped: Vec<&Path> = report.skipped.iter().map(|(p, _)| p.as_path()).collect();
     assert_eq!(skipped, [d.join("b/broken.bvh"), d.join("b/orphan.amc")]);
     assert!(
-        report.skipped[0]
-            .1
-            .starts_with(&format!("{}:2: ROOT without a name", d.join("b/broken.bvh").display())),
+        report.skipped[0].1.starts_with(&format!("{}:2: ROOT without a name", d.join("b/broken.bvh").display())),
         "{:?}",
         report.skipped
     );
@@ -66,10 +57,7 @@ fn a_tree_walk_reads_every_motion_file_sorted_and_explains_skips() {
 
     // The same sequences as reading each file alone.
     for (path, sequence) in &report.extracted {
-        assert_eq!(
-            &read_motion_file(path, None, &ExtractOptions::default()).unwrap(),
-            sequence
-        );
+        assert_eq!(&read_motion_file(path, None, &ExtractOptions::default()).unwrap(), sequence);
     }
     let missing = extract_tree(&d.join("nowhere"), &ExtractOptions::default(), &|_| {});
     assert!(missing.extracted.is_empty() && missing.skipped[0].1.contains("cannot list folder"));

@@ -29,7 +29,8 @@ pub fn data_digest(files: &[(PathBuf, PathBuf)]) -> std::io::Result<String> {
     named.dedup();
     let mut hasher = Sha256::new();
     for (name, path) in named {
-        let contents = std::fs::read(path).map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", path.display())))?;
+        let contents =
+            std::fs::read(path).map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", path.display())))?;
         // Lengths first, so that no two different file lists hash the same byte stream.
         hasher.update((name.len() as u64).to_le_bytes());
         hasher.update(name.as_bytes());

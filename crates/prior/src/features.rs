@@ -17,8 +17,8 @@
 //! The arithmetic uses only `+ - * / sqrt` (IEEE-exact everywhere), so features and the
 //! fingerprint below are bit-identical on every platform, and mirroring relates features exactly.
 
-use pointlight_skeleton::{Point3, Pose, Segment, JOINT_COUNT};
 use pointlight_skeleton::vec3::{cross, dot, unit};
+use pointlight_skeleton::{Point3, Pose, Segment, JOINT_COUNT};
 use sha2::{Digest, Sha256};
 
 /// Names the feature definition; stored in the model file and checked on load.
@@ -34,8 +34,7 @@ pub const COUPLING_DIM: usize = 3;
 pub const UPPER_LIMBS: [Segment; 4] =
     [Segment::LeftUpperArm, Segment::LeftForearm, Segment::RightUpperArm, Segment::RightForearm];
 /// Segments the lower term reads, in feature order after the frame segments.
-pub const LOWER_LIMBS: [Segment; 4] =
-    [Segment::LeftThigh, Segment::LeftShin, Segment::RightThigh, Segment::RightShin];
+pub const LOWER_LIMBS: [Segment; 4] = [Segment::LeftThigh, Segment::LeftShin, Segment::RightThigh, Segment::RightShin];
 
 /// An orthonormal right-handed frame (rows are the axes in world coordinates).
 struct BodyFrame {
@@ -249,9 +248,12 @@ pub(crate) mod tests {
             let pose = transform(&pose, rotation([0.9, 0.1 * variant as f64, -0.3, 0.2]), [0.1, 0.0, 0.7]);
             let m = pose.mirrored();
             let flip_x = |c: &[f64]| [-c[0], c[1], c[2]];
-            for (features, mirrored) in [(upper_features(&pose), upper_features(&m)), (lower_features(&pose), lower_features(&m))] {
+            for (features, mirrored) in
+                [(upper_features(&pose), upper_features(&m)), (lower_features(&pose), lower_features(&m))]
+            {
                 // Limb order: left proximal, left distal, right proximal, right distal.
-                let expected: Vec<f64> = [2, 3, 0, 1].iter().flat_map(|&l| flip_x(&features[3 * l..3 * l + 3])).collect();
+                let expected: Vec<f64> =
+                    [2, 3, 0, 1].iter().flat_map(|&l| flip_x(&features[3 * l..3 * l + 3])).collect();
                 assert_eq!(mirrored.to_vec(), expected);
             }
             let c = coupling_features(&pose);

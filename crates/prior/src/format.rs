@@ -69,7 +69,9 @@ pub enum ModelErrorKind {
     Corrupt(String),
     #[error("trained with features {found} v{found_version}, this build computes {expected} v{expected_version}; retrain the model")]
     Features { found: String, found_version: u32, expected: String, expected_version: u32 },
-    #[error("feature fingerprint differs from the current feature code: the features changed without a new FEATURE_VERSION")]
+    #[error(
+        "feature fingerprint differs from the current feature code: the features changed without a new FEATURE_VERSION"
+    )]
     Fingerprint,
     #[error("re-encoding the model gives different bytes: the file layout changed without a new FORMAT_VERSION")]
     Layout,
@@ -133,7 +135,8 @@ impl Prior {
     /// Parses a model file's bytes; `origin` (usually the file name) is named in every error.
     pub fn from_bytes(bytes: &[u8], origin: &str) -> Result<Prior, ModelError> {
         let err = |kind| ModelError::new(origin, kind);
-        let truncated = |needed: usize| err(ModelErrorKind::Truncated { needed: needed as u64, got: bytes.len() as u64 });
+        let truncated =
+            |needed: usize| err(ModelErrorKind::Truncated { needed: needed as u64, got: bytes.len() as u64 });
         let magic_len = bytes.len().min(MAGIC.len());
         if bytes[..magic_len] != MAGIC[..magic_len] {
             return Err(err(ModelErrorKind::BadMagic));
@@ -150,7 +153,9 @@ impl Prior {
         }
         let declared = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
         if declared > MAX_PAYLOAD as u64 {
-            return Err(err(ModelErrorKind::Corrupt(format!("declared payload of {declared} bytes exceeds the {MAX_PAYLOAD}-byte limit"))));
+            return Err(err(ModelErrorKind::Corrupt(format!(
+                "declared payload of {declared} bytes exceeds the {MAX_PAYLOAD}-byte limit"
+            ))));
         }
         let body_end = HEADER_LEN + declared as usize;
         let total = body_end + CHECKSUM_LEN;
@@ -164,8 +169,8 @@ impl Prior {
             return Err(err(ModelErrorKind::Checksum));
         }
         let body = &bytes[HEADER_LEN..body_end];
-        let (payload, used): (Payload, usize) =
-            bincode::serde::decode_from_slice(body, config()).map_err(|e| err(ModelErrorKind::Corrupt(e.to_string())))?;
+        let (payload, used): (Payload, usize) = bincode::serde::decode_from_slice(body, config())
+            .map_err(|e| err(ModelErrorKind::Corrupt(e.to_string())))?;
         if used != body.len() {
             return Err(err(ModelErrorKind::Corrupt(format!("{} unread bytes in the payload", body.len() - used))));
         }
@@ -181,7 +186,10 @@ impl Prior {
         // The dimension is checked before `from_parts` sees it: a forged one must not reach size arithmetic.
         let gmm = |name: &str, a: GmmArrays, dim: usize| {
             if a.dim != dim as u64 {
-                return Err(err(ModelErrorKind::Corrupt(format!("{name} GMM has dimension {}, the features have {dim}", a.dim))));
+                return Err(err(ModelErrorKind::Corrupt(format!(
+                    "{name} GMM has dimension {}, the features have {dim}",
+                    a.dim
+                ))));
             }
             GaussianMixture::from_parts(dim, a.weights, a.means, a.covariances)
                 .map_err(|e| err(ModelErrorKind::Corrupt(format!("{name} GMM: {e}"))))
@@ -189,7 +197,8 @@ impl Prior {
         let upper = gmm("upper", payload.upper, UPPER_DIM)?;
         let lower = gmm("lower", payload.lower, LOWER_DIM)?;
         let coupling = gmm("coupling", payload.coupling, COUPLING_DIM)?;
-        Prior::from_parts(upper, lower, coupling, payload.bones, payload.info).map_err(|m| err(ModelErrorKind::Corrupt(m)))
+        Prior::from_parts(upper, lower, coupling, payload.bones, payload.info)
+            .map_err(|m| err(ModelErrorKind::Corrupt(m)))
     }
 
     /// The checks of `check-model` that need no data: the file parses, its feature fingerprint

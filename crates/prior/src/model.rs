@@ -77,7 +77,9 @@ impl Prior {
         bones: BoneLengths,
         info: ModelInfo,
     ) -> Result<Prior, String> {
-        for (name, gmm, dim) in [("upper", &upper, UPPER_DIM), ("lower", &lower, LOWER_DIM), ("coupling", &coupling, COUPLING_DIM)] {
+        for (name, gmm, dim) in
+            [("upper", &upper, UPPER_DIM), ("lower", &lower, LOWER_DIM), ("coupling", &coupling, COUPLING_DIM)]
+        {
             if gmm.dim() != dim {
                 return Err(format!("{name} GMM has dimension {}, the features have {dim}", gmm.dim()));
             }
@@ -145,7 +147,12 @@ impl Prior {
     pub fn model_card(&self, evidence: Option<serde_json::Value>) -> serde_json::Value {
         let bones: serde_json::Map<String, serde_json::Value> = Segment::ALL
             .iter()
-            .map(|s| (s.name().to_string(), serde_json::json!({"mean_m": self.bones.mean_of(*s), "std_m": self.bones.std_of(*s)})))
+            .map(|s| {
+                (
+                    s.name().to_string(),
+                    serde_json::json!({"mean_m": self.bones.mean_of(*s), "std_m": self.bones.std_of(*s)}),
+                )
+            })
             .collect();
         let sizes = |g: &GaussianMixture| serde_json::json!({"components": g.n_components(), "dim": g.dim()});
         let mut card = serde_json::json!({
@@ -168,8 +175,16 @@ impl Prior {
     /// the first part that differs.
     pub fn same_parameters(&self, other: &Prior) -> Result<(), String> {
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
-        for (name, a, b) in [("upper", &self.upper, &other.upper), ("lower", &self.lower, &other.lower), ("coupling", &self.coupling, &other.coupling)] {
-            let parts = [("weights", a.weights(), b.weights()), ("means", a.means(), b.means()), ("covariances", a.covariances(), b.covariances())];
+        for (name, a, b) in [
+            ("upper", &self.upper, &other.upper),
+            ("lower", &self.lower, &other.lower),
+            ("coupling", &self.coupling, &other.coupling),
+        ] {
+            let parts = [
+                ("weights", a.weights(), b.weights()),
+                ("means", a.means(), b.means()),
+                ("covariances", a.covariances(), b.covariances()),
+            ];
             for (part, x, y) in parts {
                 if a.dim() != b.dim() || bits(x) != bits(y) {
                     return Err(format!("{name} GMM {part} differ"));
@@ -347,7 +362,9 @@ pub(crate) mod tests {
         let mut c = test_prior();
         let mut means = c.lower.means().to_vec();
         means[3] = f64::from_bits(means[3].to_bits() ^ 1);
-        c.lower = GaussianMixture::from_parts(LOWER_DIM, c.lower.weights().to_vec(), means, c.lower.covariances().to_vec()).unwrap();
+        c.lower =
+            GaussianMixture::from_parts(LOWER_DIM, c.lower.weights().to_vec(), means, c.lower.covariances().to_vec())
+                .unwrap();
         assert_eq!(a.same_parameters(&c), Err("lower GMM means differ".to_string()));
     }
 

@@ -158,41 +158,52 @@ fn feature_matrix<const D: usize>(poses: &[Pose], features: fn(&Pose) -> [f64; D
 
 /// Fits the three GMMs on `sequences` and assembles the prior. The data summary's digest and
 /// file count are left empty: the caller, who knows the files, fills them with [`Prior::with_data`].
-pub fn train(sequences: &[Sequence], params: &TrainParams, progress: &mut dyn FnMut(TrainEvent)) -> Result<Trained, TrainError> {
+pub fn train(
+    sequences: &[Sequence],
+    params: &TrainParams,
+    progress: &mut dyn FnMut(TrainEvent),
+) -> Result<Trained, TrainError> {
     if params.frame_step == 0 || params.components == 0 || params.coupling_components == 0 || params.n_init == 0 {
-        return Err(TrainError::Params("frame_step, components, coupling_components and n_init must be at least 1".into()));
+        return Err(TrainError::Params(
+            "frame_step, components, coupling_components and n_init must be at least 1".into(),
+        ));
     }
     let (source, dropped_poses) = usable_poses(sequences, params.frame_step);
     if source.is_empty() {
         return Err(TrainError::NoPoses);
     }
     let bones = BoneLengths::from_poses(source.iter()).ok_or(TrainError::NoPoses)?;
-    let poses: Vec<Pose> = if params.mirror { source.iter().flat_map(|p| [*p, p.mirrored()]).collect() } else { source.clone() };
+    let poses: Vec<Pose> =
+        if params.mirror { source.iter().flat_map(|p| [*p, p.mirrored()]).collect() } else { source.clone() };
 
-    let mut fit = |term: Term, data: Vec<f64>, dim: usize, components: usize| -> Result<(GaussianMixture, TermFit), TrainError> {
-        progress(TrainEvent::Started { term, poses: poses.len(), components });
-        let fit_params = FitParams {
-            n_components: components,
-            seed: params.seed,
-            tol: params.tolerance,
-            max_iter: params.max_iter,
-            n_init: params.n_init,
-            reg_covar: params.reg_covar,
-            init: Init::KMeans { max_iter: params.kmeans_iter, tol: params.tolerance },
-        };
-        let report = pointlight_gmm::fit(&data, dim, &fit_params, &mut |it: IterationReport| {
-            progress(TrainEvent::Iteration {
-                term,
-                restart: it.restart,
-                iteration: it.iteration,
-                mean_log_likelihood: it.mean_log_likelihood,
+    let mut fit =
+        |term: Term, data: Vec<f64>, dim: usize, components: usize| -> Result<(GaussianMixture, TermFit), TrainError> {
+            progress(TrainEvent::Started { term, poses: poses.len(), components });
+            let fit_params = FitParams {
+                n_components: components,
+                seed: params.seed,
+                tol: params.tolerance,
+                max_iter: params.max_iter,
+                n_init: params.n_init,
+                reg_covar: params.reg_covar,
+                init: Init::KMeans { max_iter: params.kmeans_iter, tol: params.tolerance },
+            };
+            let report = pointlight_gmm::fit(&data, dim, &fit_params, &mut |it: IterationReport| {
+                progress(TrainEvent::Iteration {
+                    term,
+                    restart: it.restart,
+                    iteration: it.iteration,
+                    mean_log_likelihood: it.mean_log_likelihood,
+                })
             })
-        })
-        .map_err(|source| TrainError::Gmm { term, source })?;
-        let summary =
-            TermFit { converged: report.converged, iterations: report.n_iter, mean_log_likelihood: report.mean_log_likelihood };
-        Ok((report.model, summary))
-    };
+            .map_err(|source| TrainError::Gmm { term, source })?;
+            let summary = TermFit {
+                converged: report.converged,
+                iterations: report.n_iter,
+                mean_log_likelihood: report.mean_log_likelihood,
+            };
+            Ok((report.model, summary))
+        };
     let (upper, upper_fit) = fit(Term::Upper, feature_matrix(&poses, upper_features), UPPER_DIM, params.components)?;
     let (lower, lower_fit) = fit(Term::Lower, feature_matrix(&poses, lower_features), LOWER_DIM, params.components)?;
     let (coupling, coupling_fit) =
@@ -221,8 +232,14 @@ pub fn train(sequences: &[Sequence], params: &TrainParams, progress: &mut dyn Fn
         written_by: env!("CARGO_PKG_VERSION").to_string(),
     };
     let prior = Prior::from_parts(upper, lower, coupling, bones, info).map_err(TrainError::Params)?;
-    let report =
-        TrainReport { source_poses: source.len(), dropped_poses, poses: poses.len(), upper: upper_fit, lower: lower_fit, coupling: coupling_fit };
+    let report = TrainReport {
+        source_poses: source.len(),
+        dropped_poses,
+        poses: poses.len(),
+        upper: upper_fit,
+        lower: lower_fit,
+        coupling: coupling_fit,
+    };
     Ok(Trained { prior, report })
 }
 
@@ -295,7 +312,9 @@ pub(crate) mod tests {
     fn training_is_deterministic_and_its_likelihood_matches_evaluation() {
         let data = [synthetic_sequence(300, 0.0), synthetic_sequence(200, 1.0)];
         let mut iterations = 0;
-        let a = train(&data, &small_params(), &mut |e| iterations += matches!(e, TrainEvent::Iteration { .. }) as usize).unwrap();
+        let a =
+            train(&data, &small_params(), &mut |e| iterations += matches!(e, TrainEvent::Iteration { .. }) as usize)
+                .unwrap();
         let b = train(&data, &small_params(), &mut |_| {}).unwrap();
         assert!(iterations > 0);
         assert_eq!(a.prior.to_bytes(), b.prior.to_bytes(), "same data and seed must give the same bytes");
@@ -305,12 +324,16 @@ pub(crate) mod tests {
         let (ll, n) = evaluate(&a.prior, &data).unwrap();
         assert_eq!(n, 500);
         let fit = a.prior.info().train_log_likelihood;
-        for (x, y) in [(ll.upper, fit.upper), (ll.lower, fit.lower), (ll.coupling, fit.coupling), (ll.total, fit.total)] {
+        for (x, y) in [(ll.upper, fit.upper), (ll.lower, fit.lower), (ll.coupling, fit.coupling), (ll.total, fit.total)]
+        {
             assert!((x - y).abs() < 1e-6 * y.abs().max(1.0), "{x} vs {y}");
         }
         let pose = data[0].frames[10];
         let direct: f64 = a.prior.log_prior(&pose);
-        assert!((direct - (a.prior.upper_term(&pose) + a.prior.lower_term(&pose) + a.prior.coupling_term(&pose))).abs() < 1e-12);
+        assert!(
+            (direct - (a.prior.upper_term(&pose) + a.prior.lower_term(&pose) + a.prior.coupling_term(&pose))).abs()
+                < 1e-12
+        );
     }
 
     #[test]

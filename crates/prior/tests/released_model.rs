@@ -41,7 +41,9 @@ fn released_model_verifies_and_records_its_training() {
     assert_eq!(prior.upper_gmm().n_components(), info.training.components);
     // Adult bone lengths (metres) with small spread.
     let bones = prior.bone_lengths();
-    for (segment, lo, hi) in [(Segment::Torso, 0.35, 0.65), (Segment::LeftThigh, 0.35, 0.55), (Segment::RightForearm, 0.18, 0.35)] {
+    for (segment, lo, hi) in
+        [(Segment::Torso, 0.35, 0.65), (Segment::LeftThigh, 0.35, 0.55), (Segment::RightForearm, 0.18, 0.35)]
+    {
         let m = bones.mean_of(segment);
         assert!(lo < m && m < hi, "{}: {m}", segment.name());
         assert!(bones.std_of(segment) < 0.1 * m);
@@ -55,8 +57,18 @@ fn natural_poses_beat_their_depth_reflections() {
     // (hands behind, knees bending backwards) is rare or impossible.
     let pose = standing(0.8, 0.3);
     let reflected = depth_reflected(&pose);
-    assert!(prior.upper_term(&pose) > prior.upper_term(&reflected) + 1.0, "{} vs {}", prior.upper_term(&pose), prior.upper_term(&reflected));
-    assert!(prior.lower_term(&pose) > prior.lower_term(&reflected) + 1.0, "{} vs {}", prior.lower_term(&pose), prior.lower_term(&reflected));
+    assert!(
+        prior.upper_term(&pose) > prior.upper_term(&reflected) + 1.0,
+        "{} vs {}",
+        prior.upper_term(&pose),
+        prior.upper_term(&reflected)
+    );
+    assert!(
+        prior.lower_term(&pose) > prior.lower_term(&reflected) + 1.0,
+        "{} vs {}",
+        prior.lower_term(&pose),
+        prior.lower_term(&reflected)
+    );
     assert!(prior.log_prior(&pose).is_finite());
 }
 

@@ -78,7 +78,10 @@ impl Document {
         let raw: RawDocument = serde_json::from_str(text)
             .map_err(|e| err(None, format!("line {}, column {}: {e}", e.line(), e.column())))?;
         if raw.version != VERSION {
-            return Err(err(None, format!("format version {} is not supported (this build reads version {VERSION})", raw.version)));
+            return Err(err(
+                None,
+                format!("format version {} is not supported (this build reads version {VERSION})", raw.version),
+            ));
         }
         if raw.units != "m" {
             return Err(err(None, format!("units must be \"m\", got {:?}", raw.units)));
@@ -95,7 +98,10 @@ impl Document {
             let mut points = [[0.0; 3]; JOINT_COUNT];
             for (slot, p) in order.iter().zip(&f.points) {
                 if !p.iter().all(|v| v.is_finite()) {
-                    return Err(err(Some(f.frame), format!("joint {} has a non-finite coordinate", Joint::ALL[*slot].name())));
+                    return Err(err(
+                        Some(f.frame),
+                        format!("joint {} has a non-finite coordinate", Joint::ALL[*slot].name()),
+                    ));
                 }
                 points[*slot] = *p;
             }
@@ -105,8 +111,11 @@ impl Document {
     }
 
     pub fn read(path: &Path) -> Result<Document, Pose3dError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Pose3dError { path: path.to_owned(), frame: None, message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| Pose3dError {
+            path: path.to_owned(),
+            frame: None,
+            message: e.to_string(),
+        })?;
         Document::from_json_str(&text, path)
     }
 }

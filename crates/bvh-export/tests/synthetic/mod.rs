@@ -4,7 +4,8 @@
 
 use pointlight_skeleton::{Joint, Point3, Pose, Sequence, JOINT_COUNT};
 
-pub const LENGTHS: Lengths = Lengths { hips: 0.22, shoulders: 0.36, torso: 0.52, upper_arm: 0.29, forearm: 0.26, thigh: 0.43, shin: 0.41 };
+pub const LENGTHS: Lengths =
+    Lengths { hips: 0.22, shoulders: 0.36, torso: 0.52, upper_arm: 0.29, forearm: 0.26, thigh: 0.43, shin: 0.41 };
 
 pub struct Lengths {
     pub hips: f64,
@@ -48,14 +49,20 @@ pub fn pose(t: f64) -> Pose {
     p[Joint::RightShoulder.index()] = along(mid_shoulder, shoulder_dir, -l.shoulders / 2.0);
     for (side, sign) in [(0usize, 1.0), (1, -1.0)] {
         let phase = if side == 0 { 1.0 } else { -1.0 };
-        let (shoulder, elbow, wrist) = [(Joint::LeftShoulder, Joint::LeftElbow, Joint::LeftWrist), (Joint::RightShoulder, Joint::RightElbow, Joint::RightWrist)][side];
+        let (shoulder, elbow, wrist) = [
+            (Joint::LeftShoulder, Joint::LeftElbow, Joint::LeftWrist),
+            (Joint::RightShoulder, Joint::RightElbow, Joint::RightWrist),
+        ][side];
         let upper = heading([sign * 0.3, -1.0, 0.6 * phase * swing], yaw);
         // Elbow flexion goes from 0 (straight, slightly beyond) to about 100°.
         let flex = 0.9 * (1.0 - (1.7 * t + side as f64).cos()) - 0.02;
         let lower = bend(upper, heading([0.0, 0.0, 1.0], yaw), flex);
         p[elbow.index()] = along(p[shoulder.index()], upper, l.upper_arm);
         p[wrist.index()] = along(p[elbow.index()], lower, l.forearm);
-        let (hip, knee, ankle) = [(Joint::LeftHip, Joint::LeftKnee, Joint::LeftAnkle), (Joint::RightHip, Joint::RightKnee, Joint::RightAnkle)][side];
+        let (hip, knee, ankle) = [
+            (Joint::LeftHip, Joint::LeftKnee, Joint::LeftAnkle),
+            (Joint::RightHip, Joint::RightKnee, Joint::RightAnkle),
+        ][side];
         let thigh = heading([sign * 0.05, -1.0, 0.5 * phase * swing], yaw);
         let knee_flex = 0.7 * (1.0 - (2.0 * t + 1.5 * side as f64).cos());
         let shin = bend(thigh, heading([0.0, 0.0, -1.0], yaw), knee_flex);

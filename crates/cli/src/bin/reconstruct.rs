@@ -15,10 +15,19 @@ fn subcommand_args(name: &str) -> impl Iterator<Item = OsString> {
 fn main() {
     let first = std::env::args_os().nth(1);
     match first.as_ref().and_then(|a| a.to_str()) {
-        Some("export-bvh") => exit_with(export_bvh::run(export_bvh::Args::parse_from(subcommand_args("export-bvh"))), "reconstruct export-bvh"),
-        Some("analyze") => exit_with(analyze::run(analyze::Args::parse_from(subcommand_args("analyze"))), "reconstruct analyze"),
-        Some("annotate") => exit_with(annotate::run(annotate::Args::parse_from(subcommand_args("annotate"))), "reconstruct annotate"),
-        Some("import") => exit_with(import::run(import::Args::parse_from(subcommand_args("import"))), "reconstruct import"),
+        Some("export-bvh") => exit_with(
+            export_bvh::run(export_bvh::Args::parse_from(subcommand_args("export-bvh"))),
+            "reconstruct export-bvh",
+        ),
+        Some("analyze") => {
+            exit_with(analyze::run(analyze::Args::parse_from(subcommand_args("analyze"))), "reconstruct analyze")
+        }
+        Some("annotate") => {
+            exit_with(annotate::run(annotate::Args::parse_from(subcommand_args("annotate"))), "reconstruct annotate")
+        }
+        Some("import") => {
+            exit_with(import::run(import::Args::parse_from(subcommand_args("import"))), "reconstruct import")
+        }
         _ => exit_with(reconstruct::run(reconstruct::Args::parse()), "reconstruct"),
     }
 }

@@ -1,8 +1,8 @@
 //! `eval`: the held-out evaluation of pointlight (flags only; the protocol lives in the library).
 
 use clap::{Parser, Subcommand, ValueEnum};
-use pointlight_eval::protocol::{self, EvalError, Protocol, DEFAULT_SEED, TEST_SUBJECT};
 use pointlight_eval::harness::Settings;
+use pointlight_eval::protocol::{self, EvalError, Protocol, DEFAULT_SEED, TEST_SUBJECT};
 use pointlight_eval::report::markdown;
 use pointlight_lift::sequence::TravelNorm;
 use pointlight_lift::{ScaleMode, ScaleOptions, ScaleSegments, DEFAULT_SCALE_WINDOW};
@@ -10,7 +10,11 @@ use pointlight_skeleton::write_atomic;
 use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(name = "eval", version, about = "Leave-one-subject-out evaluation of pointlight on synthetic views of real mocap")]
+#[command(
+    name = "eval",
+    version,
+    about = "Leave-one-subject-out evaluation of pointlight on synthetic views of real mocap"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -128,9 +132,20 @@ fn main() {
 }
 
 fn execute(command: Command) -> Result<(), EvalError> {
-    let load = |c: &Common| Protocol::load(&c.mocap, c.seed, c.quick).map(|p| Protocol { components: c.components, ..p });
+    let load =
+        |c: &Common| Protocol::load(&c.mocap, c.seed, c.quick).map(|p| Protocol { components: c.components, ..p });
     match command {
-        Command::Run { common, output, mlp_dir, alpha, scale_quantile, scale_mode, scale_segments, smoothing, travel } => {
+        Command::Run {
+            common,
+            output,
+            mlp_dir,
+            alpha,
+            scale_quantile,
+            scale_mode,
+            scale_segments,
+            smoothing,
+            travel,
+        } => {
             let fixed = match (alpha, scale_quantile, scale_mode, scale_segments, smoothing, travel) {
                 (Some(alpha), Some(quantile), Some(mode), Some(segments), Some(smoothing), Some(travel)) => {
                     let mode = match mode {
@@ -156,14 +171,16 @@ fn execute(command: Command) -> Result<(), EvalError> {
             println!("{report}");
             if let Some(path) = output {
                 let text = protocol::with_kept_notes(&report, std::fs::read_to_string(&path).ok().as_deref());
-                write_atomic(&path, |w| w.write_all(text.as_bytes())).map_err(|source| EvalError::Io { path, source })?;
+                write_atomic(&path, |w| w.write_all(text.as_bytes()))
+                    .map_err(|source| EvalError::Io { path, source })?;
             }
         }
         Command::Missing { common, output } => {
             let report = pointlight_eval::missing::report(&load(&common)?)?;
             println!("{report}");
             if let Some(path) = output {
-                write_atomic(&path, |w| w.write_all(report.as_bytes())).map_err(|source| EvalError::Io { path, source })?;
+                write_atomic(&path, |w| w.write_all(report.as_bytes()))
+                    .map_err(|source| EvalError::Io { path, source })?;
             }
         }
         Command::Tune { common } => {
@@ -195,7 +212,9 @@ fn execute(command: Command) -> Result<(), EvalError> {
             );
         }
         Command::MakeExample { mocap, seed, out } => {
-            let subjects = pointlight_eval::data::Subjects::load(&mocap, &mut |p, r| eprintln!("eval: skipped {}: {r}", p.display()))?;
+            let subjects = pointlight_eval::data::Subjects::load(&mocap, &mut |p, r| {
+                eprintln!("eval: skipped {}: {r}", p.display())
+            })?;
             for path in protocol::make_example(&subjects, seed, &out)? {
                 eprintln!("eval: wrote {}", path.display());
             }
