@@ -7,7 +7,7 @@
 //! Only then does bvh_anim parse the values (behind `catch_unwind`), and its joint tree is
 //! compared with the scanned one before it is trusted.
 
-use crate::{MocapError, NamedTracks};
+use crate::{Anchor, MocapError, NamedTracks};
 use bvh_anim::{Bvh, ChannelType};
 use std::cell::Cell;
 use std::panic::{self, AssertUnwindSafe};
@@ -47,6 +47,7 @@ pub fn read_bvh(text: &str, path: &Path) -> Result<NamedTracks, MocapError> {
     }
     Ok(NamedTracks {
         names: layout.joints.into_iter().map(|j| j.name).collect(),
+        anchor: Anchor::BoneStart,
         fps: 1.0 / layout.frame_time,
         metres_per_unit: None,
         positions,
@@ -99,7 +100,7 @@ impl Rig {
             if !offset.iter().all(|v| v.is_finite()) {
                 return Err((scanned.offset_line, format!("OFFSET of joint {} is not finite", scanned.name)));
             }
-            let dofs = data
+            let dofs: Vec<Dof> = data
                 .channels()
                 .iter()
                 .map(|c| {
@@ -115,7 +116,11 @@ impl Rig {
                 })
                 .collect();
             debug_assert!(scanned.parent.is_none_or(|p| p < i));
-            joints.push(RigJoint { parent: scanned.parent, offset, dofs });
+            joints.push(RigJoint {
+                parent: scanned.parent,
+                offset: translation_base(scanned.parent.is_none(), offset, &dofs),
+                dofs,
+            });
         }
         Ok(Rig { joints })
     }
@@ -133,7 +138,7 @@ impl Rig {
 
     /// Appends the world position of every joint for one frame.
     ///
-    /// Local translation = OFFSET + position channels; local rotation = the channel rotations
+    /// Local translation = base + position channels (see [`translation_base`]); local rotation = the channel rotations
     /// multiplied in file order (intrinsic); world = parent world ∘ local.
     fn pose(&self, values: &[f32], rotations: &mut [Mat3], positions: &mut Vec<[f64; 3]>) {
         let base = positions.len();
@@ -164,6 +169,22 @@ impl Rig {
             positions.push(world_position);
         }
     }
+}
+
+/// What a joint's position channels are added to. A root's channels move it from its OFFSET
+/// (the Character Creator rig puts the hip height there and animates around it); a child's
+/// channels are its whole local translation along their axes and replace the OFFSET there, as
+/// Maya, MotionBuilder and Blender's importer read files whose every joint has 6 channels.
+fn translation_base(is_root: bool, offset: [f64; 3], dofs: &[Dof]) -> [f64; 3] {
+    let mut base = offset;
+    if !is_root {
+        for dof in dofs {
+            if let Dof::Translate { axis, .. } = *dof {
+                base[axis] = 0.0;
+            }
+        }
+    }
+    base
 }
 
 /// Right-handed rotation by `degrees` about coordinate axis 0 (x), 1 (y) or 2 (z).

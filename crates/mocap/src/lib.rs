@@ -16,4 +16,4 @@ pub use error::MocapError;
 pub use extract::{extract_tree, find_asf, read_motion_file, TreeReport};
 pub use normalize::{detect_metres_per_unit, detect_up, parse_units, to_sequence, Axis, ExtractOptions, CMU_UNIT};
 pub use profile::JointMap;
-pub use tracks::NamedTracks;
+pub use tracks::{Anchor, NamedTracks};

@@ -154,7 +154,7 @@ pub struct ExtractOptions {
 pub fn to_sequence(tracks: &NamedTracks, options: &ExtractOptions) -> Result<Sequence, String> {
     let map = match &options.joint_map {
         Some(map) => map.clone(),
-        None => JointMap::from_profile(detect_profile(&tracks.names)?),
+        None => JointMap::from_profile(detect_profile(&tracks.names, tracks.anchor)?),
     };
     let columns = map.resolve(&tracks.names)?;
     if tracks.frame_count() == 0 {

@@ -1,7 +1,7 @@
 //! Which source joint is which of the 12 canonical joints: built-in rig profiles, detected
 //! from the set of names in a file, or a user's own mapping file.
 
-use crate::MocapError;
+use crate::{Anchor, MocapError};
 use pointlight_skeleton::{Joint, JOINT_COUNT};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -9,10 +9,12 @@ use std::path::Path;
 /// A naming convention of a rig: the source name of each canonical joint, in canonical order.
 ///
 /// For BVH a joint's origin is the joint; for ASF a track is its bone's far end, so the
-/// CMU shoulder is `lclavicle` and the elbow `lhumerus`.
+/// CMU shoulder is `lclavicle` in an AMC file but `lhumerus` in a BVH written from the ASF.
 #[derive(Debug, PartialEq, Eq)]
 pub struct Profile {
     pub name: &'static str,
+    /// The kind of track the names refer to: a profile only fits files of its kind.
+    pub anchor: Anchor,
     pub joints: [&'static str; JOINT_COUNT],
     /// Other names characteristic of the rig; they break ties when two profiles' joints are all present.
     pub markers: &'static [&'static str],
@@ -22,6 +24,7 @@ pub struct Profile {
 pub const PROFILES: &[Profile] = &[
     Profile {
         name: "character-creator",
+        anchor: Anchor::BoneStart,
         joints: [
             "CC_Base_L_Upperarm",
             "CC_Base_R_Upperarm",
@@ -41,6 +44,7 @@ pub const PROFILES: &[Profile] = &[
     Profile {
         // `LeftShoulder` is the clavicle here.
         name: "cgspeed-motionbuilder",
+        anchor: Anchor::BoneStart,
         joints: [
             "LeftArm",
             "RightArm",
@@ -60,6 +64,7 @@ pub const PROFILES: &[Profile] = &[
     Profile {
         // `LeftShoulder` is the upper arm here; the clavicle is `LeftCollar`.
         name: "cgspeed-3dsmax",
+        anchor: Anchor::BoneStart,
         joints: [
             "LeftShoulder",
             "RightShoulder",
@@ -77,7 +82,28 @@ pub const PROFILES: &[Profile] = &[
         markers: &["Hips", "LeftCollar", "RightCollar", "LHipJoint", "RHipJoint"],
     },
     Profile {
+        // cgspeed's "Daz-friendly" conversion of CMU: `lShldr` is the upper arm, the clavicle `lCollar`.
+        name: "cgspeed-daz",
+        anchor: Anchor::BoneStart,
+        joints: [
+            "lShldr", "rShldr", "lForeArm", "rForeArm", "lHand", "rHand", "lThigh", "rThigh", "lShin", "rShin",
+            "lFoot", "rFoot",
+        ],
+        markers: &["hip", "abdomen", "chest", "lCollar", "rCollar", "lButtock", "rButtock"],
+    },
+    Profile {
+        // BVH written straight from a CMU ASF: joints carry the bone names, each at its bone's start.
+        name: "cmu-asf-bvh",
+        anchor: Anchor::BoneStart,
+        joints: [
+            "lhumerus", "rhumerus", "lradius", "rradius", "lwrist", "rwrist", "lfemur", "rfemur", "ltibia", "rtibia",
+            "lfoot", "rfoot",
+        ],
+        markers: &["lhipjoint", "rhipjoint", "lowerback", "thorax", "lclavicle", "rclavicle"],
+    },
+    Profile {
         name: "cmu-asf",
+        anchor: Anchor::BoneEnd,
         joints: [
             "lclavicle",
             "rclavicle",
@@ -97,6 +123,7 @@ pub const PROFILES: &[Profile] = &[
     Profile {
         // Bone far ends: the clavicle ends at the shoulder, the forearm twist bone at the wrist.
         name: "endorphin-asf",
+        anchor: Anchor::BoneEnd,
         joints: [
             "LeftClavicleJoint",
             "RightClavicleJoint",
@@ -175,16 +202,18 @@ impl JointMap {
     }
 }
 
-/// Picks the profile whose 12 joint names are all present; among several, the one with most
-/// markers present. The error names the joints the closest profile could not find.
-pub fn detect_profile(names: &[String]) -> Result<&'static Profile, String> {
+/// Picks the profile of `anchor`'s kind whose 12 joint names are all present; among several,
+/// the one with most markers present. The error names the joints the closest profile could not
+/// find and lists the file's own names, from which a `--joint-map` can be written.
+pub fn detect_profile(names: &[String], anchor: Anchor) -> Result<&'static Profile, String> {
     let present = |name: &str| find(names, name).is_some();
     let score = |p: &Profile| {
         let joints = p.joints.iter().filter(|j| present(j)).count();
         let markers = p.markers.iter().filter(|m| present(m)).count();
         (joints, markers)
     };
-    let best = PROFILES.iter().max_by_key(|p| score(p)).expect("PROFILES is not empty");
+    let candidates = || PROFILES.iter().filter(|p| p.anchor == anchor);
+    let best = candidates().max_by_key(|p| score(p)).expect("every anchor has a profile");
     let best_score = score(best);
     if best_score.0 < JOINT_COUNT {
         let missing: Vec<String> = Joint::ALL
@@ -193,13 +222,15 @@ pub fn detect_profile(names: &[String]) -> Result<&'static Profile, String> {
             .map(|j| format!("{} ({})", j.name(), best.joints[j.index()]))
             .collect();
         return Err(format!(
-            "no joint-name profile fits the {} joints of this file; the closest, {}, lacks {}; give a --joint-map",
+            "no joint-name profile fits the {} joints of this file; the closest, {}, lacks {}; \
+             give a --joint-map (a JSON object from our joint names to the file's) naming joints of the file, which are: {}",
             names.len(),
             best.name,
-            missing.join(", ")
+            missing.join(", "),
+            names.join(" ")
         ));
     }
-    let tied: Vec<&str> = PROFILES.iter().filter(|p| score(p) == best_score).map(|p| p.name).collect();
+    let tied: Vec<&str> = candidates().filter(|p| score(p) == best_score).map(|p| p.name).collect();
     if tied.len() > 1 {
         return Err(format!("joint names fit several profiles equally ({}); give a --joint-map", tied.join(", ")));
     }
@@ -238,10 +269,10 @@ mod tests {
     fn cgspeed_conventions_are_told_apart_by_the_whole_name_set() {
         // Both cgspeed rigs have a `LeftShoulder`; it is the clavicle in one, the upper arm in the other.
         let mb = rig("cgspeed-motionbuilder", &["Hips", "LHipJoint", "LeftShoulder", "RightShoulder", "Spine"]);
-        assert_eq!(detect_profile(&mb).unwrap().name, "cgspeed-motionbuilder");
+        assert_eq!(detect_profile(&mb, Anchor::BoneStart).unwrap().name, "cgspeed-motionbuilder");
         let max = rig("cgspeed-3dsmax", &["Hips", "LHipJoint", "LeftCollar", "RightCollar"]);
-        assert_eq!(detect_profile(&max).unwrap().name, "cgspeed-3dsmax");
-        let mb_map = JointMap::from_profile(detect_profile(&mb).unwrap());
+        assert_eq!(detect_profile(&max, Anchor::BoneStart).unwrap().name, "cgspeed-3dsmax");
+        let mb_map = JointMap::from_profile(detect_profile(&mb, Anchor::BoneStart).unwrap());
         assert_eq!(mb[mb_map.resolve(&mb).unwrap()[Joint::LeftShoulder.index()]], "LeftArm");
     }
 
@@ -249,7 +280,7 @@ mod tests {
     fn namespaced_names_match_after_the_prefix() {
         let mixamo: Vec<String> =
             rig("cgspeed-motionbuilder", &["Hips"]).iter().map(|n| format!("mixamorig:{n}")).collect();
-        let profile = detect_profile(&mixamo).unwrap();
+        let profile = detect_profile(&mixamo, Anchor::BoneStart).unwrap();
         assert_eq!(profile.name, "cgspeed-motionbuilder");
         let columns = JointMap::from_profile(profile).resolve(&mixamo).unwrap();
         assert_eq!(mixamo[columns[Joint::RightWrist.index()]], "mixamorig:RightHand");
@@ -264,9 +295,9 @@ mod tests {
         let mut both = rig("cgspeed-motionbuilder", &[]);
         both.extend(rig("cgspeed-3dsmax", &["LeftCollar"]));
         // MotionBuilder's markers LeftShoulder and RightShoulder (2) against 3dsMax's LeftCollar (1).
-        assert_eq!(detect_profile(&both).unwrap().name, "cgspeed-motionbuilder");
+        assert_eq!(detect_profile(&both, Anchor::BoneStart).unwrap().name, "cgspeed-motionbuilder");
         both.push("RightCollar".into());
-        let err = detect_profile(&both).unwrap_err();
+        let err = detect_profile(&both, Anchor::BoneStart).unwrap_err();
         assert!(err.contains("several profiles") && err.contains("cgspeed-3dsmax"), "{err}");
     }
 
@@ -274,7 +305,7 @@ mod tests {
     fn no_match_lists_the_missing_joints_of_the_closest_profile() {
         let mut partial = rig("character-creator", &["CC_Base_Hip"]);
         partial.retain(|n| n != "CC_Base_L_Hand" && n != "CC_Base_R_Calf");
-        let err = detect_profile(&partial).unwrap_err();
+        let err = detect_profile(&partial, Anchor::BoneStart).unwrap_err();
         assert!(err.contains("character-creator"), "{err}");
         assert!(err.contains("left_wrist (CC_Base_L_Hand)") && err.contains("right_knee (CC_Base_R_Calf)"), "{err}");
         assert!(!err.contains("left_elbow"), "{err}");

@@ -1,5 +1,14 @@
 //! The common output of every motion-capture parser.
 
+/// Where a track sits on its bone, which decides what a joint name means.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Anchor {
+    /// BVH: a track is its joint's origin, the start of the bone named after it (`lfemur` is the hip).
+    BoneStart,
+    /// ASF/AMC: a track is its bone's far end (`lfemur` is the knee).
+    BoneEnd,
+}
+
 /// World positions of every named joint of a source rig, frame by frame.
 ///
 /// Positions are in the source file's units and axes: converting them is the
@@ -9,6 +18,7 @@
 pub struct NamedTracks {
     /// Joint (BVH) or bone-end (ASF) names, as written in the file.
     pub names: Vec<String>,
+    pub anchor: Anchor,
     pub fps: f64,
     /// Metres per file unit where the format defines it (ASF `:units length`);
     /// `None` asks normalisation to detect the units from the body's size (BVH).

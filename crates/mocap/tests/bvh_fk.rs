@@ -5,7 +5,10 @@ use std::path::Path;
 
 /// Four joints: the root and B carry position channels, and each joint has its own rotation order
 /// (ZXY, XYZ, YXZ, ZYX). Expected positions below are computed by hand from
-/// world = parent_world * (offset + positions, rotation = channel rotations in file order).
+/// world = parent_world * (translation, rotation = channel rotations in file order), where the
+/// root's translation is OFFSET + its position channels and B's is its position channels alone:
+/// a child's position channels replace its OFFSET (B's `0 99 0` must not count), as in files
+/// whose every joint has 6 channels.
 const HIERARCHY: &str = "HIERARCHY
 ROOT A
 {
@@ -13,7 +16,7 @@ ROOT A
   CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
   JOINT B
   {
-    OFFSET 0 10 0
+    OFFSET 0 99 0
     CHANNELS 6 Xposition Yposition Zposition Xrotation Yrotation Zrotation
     JOINT C
     {
@@ -38,11 +41,11 @@ Frame Time: 0.04
 
 const FRAMES: [&str; 3] = [
     // Root turned 90 degrees about z: x -> y, y -> -x.
-    "10 20 30 90 0 0  0 0 0 0 0 0  0 0 0  0 0 0",
-    // Root Rz(90) Rx(90) (ZXY order); B moved by its own position channel and turned Ry(90).
-    "10 20 30 90 90 0  1 0 0 0 90 0  0 0 0  0 0 0",
+    "10 20 30 90 0 0  0 10 0 0 0 0  0 0 0  0 0 0",
+    // Root Rz(90) Rx(90) (ZXY order); B at (1, 10, 0) from the root and turned Ry(90).
+    "10 20 30 90 90 0  1 10 0 0 90 0  0 0 0  0 0 0",
     // Only C turns: Ry(90) Rx(90) (YXZ order) takes D's offset (0,0,2) to (0,-2,0).
-    "0 0 0 0 0 0  0 0 0 0 0 0  90 90 0  0 0 0",
+    "0 0 0 0 0 0  0 10 0 0 0 0  90 90 0  0 0 0",
 ];
 
 const EXPECTED: [[[f64; 3]; 4]; 3] = [

@@ -1,5 +1,5 @@
 //! Every shared mocap file extracts to a plausible body: metres, y up, rigid limbs.
-//! Skips (with a message) where `../shared/data` is absent.
+//! Skips (with a message) where `../shared/data` is absent, except in CI (`CI` set), which has it.
 
 use pointlight_mocap::{detect_up, extract_tree, read_motion_file, Axis, ExtractOptions};
 use pointlight_skeleton::{Segment, Sequence, SEGMENT_COUNT};
@@ -11,6 +11,8 @@ fn shared() -> Option<PathBuf> {
     let path = PathBuf::from(SHARED);
     if path.exists() {
         Some(path)
+    } else if std::env::var_os("CI").is_some() {
+        panic!("{SHARED} is absent, and CI must have it");
     } else {
         eprintln!("skipping: {SHARED} is absent");
         None
@@ -38,17 +40,25 @@ fn check_body(path: &Path, sequence: &Sequence, rigid_tolerance: f64) -> [(f64, 
     let stats = segment_stats(sequence);
     for (segment, (mean, deviation)) in Segment::ALL.iter().zip(&stats) {
         assert!((0.08..0.65).contains(mean), "{}: {} is {mean} m long", path.display(), segment.name());
-        let tolerance = if is_rigid(*segment) { rigid_tolerance } else { 0.25 };
+        // Spines and clavicles bend: salsa-10's torso shortens by 42 % in a dip.
+        let tolerance = if is_rigid(*segment) { rigid_tolerance } else { 0.45 };
         assert!(*deviation < tolerance, "{}: {} varies by {deviation}", path.display(), segment.name());
     }
     // Y up: the spine points up, and the ankles are below the hips, on average.
     let n = sequence.frames.len() as f64;
     let up: f64 = sequence.frames.iter().map(|p| p.segment_vector(Segment::Torso)[1]).sum::<f64>() / n;
     let leg: f64 = sequence.frames.iter().map(|p| p.mid_hip()[1] - p.points[10][1]).sum::<f64>() / n;
-    // (0.5, not 1: 002_06 bends over to scoop something up.)
+    // 009_10 ("run") tumbles in cgspeed's conversion: its hips drop to the floor and its feet rise
+    // above them. The reading is right (limbs rigid, torso up); the motion is as the file has it.
+    if path.ends_with("009/009_10.bvh") {
+        assert!(leg > 0.05, "{}: left ankle is only {leg} m below the hips", path.display());
+        return stats;
+    }
+    // (Torso 0.5, not 1: 002_06 bends over to scoop something up; leg 0.4: martial-arts-10
+    // kicks and crouches.)
     assert!(up > 0.5 * stats[Segment::Torso.index()].0, "{}: torso is not along +y ({up} m)", path.display());
     assert_eq!(detect_up(&sequence.frames), Axis::PosY, "{}", path.display());
-    assert!(leg > 0.5, "{}: left ankle is only {leg} m below the hips", path.display());
+    assert!(leg > 0.4, "{}: left ankle is only {leg} m below the hips", path.display());
     stats
 }
 
@@ -70,18 +80,28 @@ fn print_header() {
 #[test]
 fn every_shared_bvh_extracts_with_constant_bone_lengths() {
     let Some(root) = shared() else { return };
-    let report = extract_tree(&root.join("cmu-cc-bvh"), &ExtractOptions::default(), &|_| {});
-    assert!(report.skipped.is_empty(), "skipped: {:?}", report.skipped);
-    assert_eq!(report.extracted.len(), 49);
-    let frames: usize = report.extracted.iter().map(|(_, s)| s.frames.len()).sum();
-    assert_eq!(frames, 24_281, "the README's frame count");
+    // (folder, files, frames, frame rate the headers claim); the README's counts.
+    let folders =
+        [("cmu-cc-bvh", 49, Some(24_281), 60.0), ("cmu-daz-bvh", 71, None, 120.0), ("cmu-asf-bvh", 2, None, 30.0)];
     print_header();
-    for (path, sequence) in &report.extracted {
-        assert!((sequence.fps - 60.0).abs() < 0.01, "{}: {} fps", path.display(), sequence.fps);
-        // The BVH values are written with 6 decimals of a centimetre and read as f32.
-        let stats = check_body(path, sequence, 1e-3);
-        print_row(&path.strip_prefix(&root).unwrap().display().to_string(), sequence.frames.len(), &stats);
+    let mut files = 0;
+    for (folder, count, frame_count, fps) in folders {
+        let report = extract_tree(&root.join(folder), &ExtractOptions::default(), &|_| {});
+        assert!(report.skipped.is_empty(), "skipped: {:?}", report.skipped);
+        assert_eq!(report.extracted.len(), count, "{folder}");
+        files += count;
+        let frames: usize = report.extracted.iter().map(|(_, s)| s.frames.len()).sum();
+        if let Some(expected) = frame_count {
+            assert_eq!(frames, expected, "{folder}: the README's frame count");
+        }
+        for (path, sequence) in &report.extracted {
+            assert!((sequence.fps - fps).abs() < 0.01, "{}: {} fps", path.display(), sequence.fps);
+            // The BVH values are written with 4 to 6 decimals and read as f32.
+            let stats = check_body(path, sequence, 1e-3);
+            print_row(&path.strip_prefix(&root).unwrap().display().to_string(), sequence.frames.len(), &stats);
+        }
     }
+    assert_eq!(files, 122, "the README's BVH count");
 }
 
 #[test]

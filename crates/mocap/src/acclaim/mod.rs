@@ -20,7 +20,7 @@ use std::path::Path;
 pub use amc::{parse_amc, Motion, MAX_POSITIONS};
 pub use asf::{parse_asf, AngleUnit, Axis, AxisOrder, Bone, Dof, Root, Skeleton};
 
-use crate::{MocapError, NamedTracks};
+use crate::{Anchor, MocapError, NamedTracks};
 
 /// Frame rate when no file states one: CMU captures at 120 fps, and the one
 /// non-CMU sample (endorphin) fits it too (a stride takes 1.1 s at 120 fps).
@@ -59,6 +59,7 @@ pub fn read_asf_amc(
     names.extend(skeleton.bones.iter().map(|b| b.name.clone()));
     Ok(NamedTracks {
         names,
+        anchor: Anchor::BoneEnd,
         fps: frame_rate(&skeleton, asf_text, amc_text),
         metres_per_unit: Some(metres_per_unit(&skeleton)),
         positions,
@@ -110,7 +111,13 @@ fn stated_rate(text: &str) -> Option<f64> {
     const KEYWORDS: [&str; 5] = ["frames per second", "samples per second", "frame rate", "framerate", "fps"];
     let lower = text.to_ascii_lowercase();
     let (start, end) = KEYWORDS.iter().find_map(|k| lower.find(k).map(|at| (at, at + k.len())))?;
-    let gap = |&(from, to, _): &(usize, usize, f64)| if from >= end { from - end } else { start.saturating_sub(to) };
+    let gap = |&(from, to, _): &(usize, usize, f64)| {
+        if from >= end {
+            from - end
+        } else {
+            start.saturating_sub(to)
+        }
+    };
     let nearest = numbers(&lower).into_iter().filter(|n| n.0 >= end || n.1 <= start).min_by_key(gap);
     nearest.map(|(_, _, value)| value).filter(|v| v.is_finite() && *v > 0.0)
 }
