@@ -6,7 +6,9 @@ use crate::Failure;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use pointlight_mocap::{extract_tree, find_asf, read_motion_file, ExtractOptions};
 use pointlight_prior::data::{data_digest, subject_of};
-use pointlight_prior::{checksum_hex, evaluate, train, HeldOut, Prior, TrainEvent, TrainParams, Trained};
+use pointlight_prior::{
+    checksum_hex, evaluate, train, HeldOut, Prior, SourceSummary, Take, TrainEvent, TrainParams, Trained, Weighting,
+};
 use pointlight_skeleton::{write_atomic, Sequence};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -36,8 +38,15 @@ pub struct Args {
     #[arg(long, default_value_t = TrainParams::default().n_init)]
     pub n_init: usize,
     /// Keep every N-th frame of each sequence.
-    #[arg(long, default_value_t = TrainParams::default().frame_step)]
-    pub frame_step: usize,
+    #[arg(long, default_value_t = TrainParams::default().sample_hz)]
+    pub sample_hz: f64,
+    /// Count a take longer than this many seconds as this long (sampled more sparsely over its
+    /// whole length) [default: no cap].
+    #[arg(long, value_name = "SECONDS")]
+    pub take_seconds: Option<f64>,
+    /// Likewise for all the takes of one subject (a CMU subject number, else the file's folder).
+    #[arg(long, value_name = "SECONDS")]
+    pub subject_seconds: Option<f64>,
     /// Added to every covariance diagonal.
     #[arg(long, default_value_t = TrainParams::default().reg_covar)]
     pub reg_covar: f64,
@@ -68,7 +77,8 @@ impl Args {
             max_iter: self.max_iter,
             n_init: self.n_init,
             mirror: !self.no_mirror,
-            frame_step: self.frame_step,
+            sample_hz: self.sample_hz,
+            weighting: Weighting { take_seconds: self.take_seconds, subject_seconds: self.subject_seconds },
             reg_covar: self.reg_covar,
             ..TrainParams::default()
         }
@@ -78,6 +88,8 @@ impl Args {
 /// The mocap split into training and held-out sequences by subject.
 struct Data {
     train: Vec<Sequence>,
+    /// For each training sequence: its subject, and its folder relative to the input it was found in.
+    train_origins: Vec<(String, String)>,
     /// `(root, file)` of every file the training sequences came from (ASF skeletons included).
     train_files: Vec<(PathBuf, PathBuf)>,
     held_out: Vec<Sequence>,
@@ -85,7 +97,13 @@ struct Data {
 }
 
 fn load_data(inputs: &[PathBuf], exclude: &[String], bar: &ProgressBar) -> Result<Data, Failure> {
-    let mut data = Data { train: Vec::new(), train_files: Vec::new(), held_out: Vec::new(), skipped: Vec::new() };
+    let mut data = Data {
+        train: Vec::new(),
+        train_origins: Vec::new(),
+        train_files: Vec::new(),
+        held_out: Vec::new(),
+        skipped: Vec::new(),
+    };
     let options = ExtractOptions::default();
     let on_file = |path: &Path| {
         bar.inc(1);
@@ -102,10 +120,13 @@ fn load_data(inputs: &[PathBuf], exclude: &[String], bar: &ProgressBar) -> Resul
             (input.parent().unwrap_or(Path::new("")).to_path_buf(), vec![(input.clone(), sequence)])
         };
         for (path, sequence) in extracted {
-            if subject_of(&path).is_some_and(|s| exclude.contains(&s)) {
+            let subject = subject_of(&path).unwrap_or_default();
+            if exclude.contains(&subject) {
                 data.held_out.push(sequence);
                 continue;
             }
+            let folder = path.parent().map(|p| p.strip_prefix(&root).unwrap_or(p)).unwrap_or(Path::new(""));
+            data.train_origins.push((subject, folder.to_string_lossy().replace('\\', "/")));
             if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("amc")) {
                 let asf = find_asf(&path).map_err(|m| Failure::input(format!("{}: {m}", path.display())))?;
                 data.train_files.push((root.clone(), asf));
@@ -153,13 +174,35 @@ fn train_on(
             term.name()
         )),
     };
-    let trained = train(&data.train, params, &mut on_event).map_err(Failure::input)?;
+    let takes: Vec<Take<'_>> =
+        data.train.iter().zip(&data.train_origins).map(|(sequence, (subject, _))| Take { subject, sequence }).collect();
+    let trained = train(&takes, params, &mut on_event).map_err(Failure::input)?;
     let digest = data_digest(&data.train_files).map_err(Failure::input)?;
-    let mut prior = trained.prior.with_data(digest, data.train_files.len() as u64, exclude.to_vec());
+    let sources = source_summaries(&data, &trained.report.poses_per_take);
+    let mut prior = trained.prior.with_data(digest, data.train_files.len() as u64, exclude.to_vec(), sources);
     if let Some((log_likelihood, poses)) = evaluate(&prior, &data.held_out) {
         prior = prior.with_held_out(HeldOut { subjects: exclude.to_vec(), poses: poses as u64, log_likelihood });
     }
     Ok((Trained { prior, report: trained.report }, data))
+}
+
+/// Files, seconds of motion and poses kept of each source folder, sorted by folder.
+fn source_summaries(data: &Data, poses_per_take: &[usize]) -> Vec<SourceSummary> {
+    let mut sources: Vec<SourceSummary> = Vec::new();
+    for ((sequence, (_, folder)), &poses) in data.train.iter().zip(&data.train_origins).zip(poses_per_take) {
+        let at = match sources.binary_search_by(|s| s.folder.as_str().cmp(folder)) {
+            Ok(at) => at,
+            Err(at) => {
+                sources.insert(at, SourceSummary { folder: folder.clone(), files: 0, seconds: 0.0, poses: 0 });
+                at
+            }
+        };
+        let source = &mut sources[at];
+        source.files += 1;
+        source.seconds += sequence.frames.len() as f64 / sequence.fps;
+        source.poses += poses as u64;
+    }
+    sources
 }
 
 /// `models/prior-v1.bin` → `models/prior-v1.json`.
@@ -203,7 +246,8 @@ fn record_heldout(table_path: &Path, prior: &Prior, seconds: f64) -> Result<(), 
         "components": t.components,
         "coupling_components": t.coupling_components,
         "mirror": t.mirror,
-        "frame_step": t.frame_step,
+        "sample_hz": t.sample_hz,
+        "weighting": t.weighting,
         "reg_covar": t.reg_covar,
         "seed": t.seed,
         "held_out_subjects": held_out.subjects,
@@ -216,7 +260,8 @@ fn record_heldout(table_path: &Path, prior: &Prior, seconds: f64) -> Result<(), 
     // Rows are keyed and sorted by the parameters a sweep varies (reg_covar by its bits: f64 is not Ord).
     let key = |r: &serde_json::Value| {
         let reg = r["reg_covar"].as_f64().map(f64::to_bits);
-        (reg, r["mirror"].as_bool(), r["components"].as_u64(), r["coupling_components"].as_u64())
+        let weighting = r["weighting"].to_string();
+        (reg, weighting, r["mirror"].as_bool(), r["components"].as_u64(), r["coupling_components"].as_u64())
     };
     let rows = table["rows"]
         .as_array_mut()
@@ -225,6 +270,12 @@ fn record_heldout(table_path: &Path, prior: &Prior, seconds: f64) -> Result<(), 
     rows.push(row);
     rows.sort_by_key(|r| key(r));
     write_json(table_path, &table)
+}
+
+/// How the caps read in the summary line ("" when there are none).
+fn weighting_note(w: &Weighting) -> String {
+    let cap = |what: &str, c: Option<f64>| c.map(|c| format!(", {what} capped at {c} s"));
+    [cap("takes", w.take_seconds), cap("subjects", w.subject_seconds)].into_iter().flatten().collect()
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {
@@ -247,17 +298,24 @@ pub fn run(args: Args) -> Result<(), Failure> {
         let r = &trained.report;
         let ll = prior.info().train_log_likelihood;
         eprintln!(
-            "{} sequences ({} files skipped), {} poses kept (1 frame in {}, {} degenerate dropped), {} fed to EM{}",
+            "{} sequences ({} files skipped), {} poses kept ({} per second{}, {} degenerate dropped), {} fed to EM{}",
             data.train.len(),
             data.skipped.len(),
             r.source_poses,
-            params.frame_step,
+            params.sample_hz,
+            weighting_note(&params.weighting),
             r.dropped_poses,
             r.poses,
             if params.mirror { " with mirror images" } else { "" }
         );
         for (path, why) in &data.skipped {
             eprintln!("  skipped {}: {why}", path.display());
+        }
+        for source in &prior.info().data.sources {
+            eprintln!(
+                "  {:<24} {:>3} files {:>7.1} s {:>6} poses",
+                source.folder, source.files, source.seconds, source.poses
+            );
         }
         for (name, fit) in [("upper", r.upper), ("lower", r.lower), ("coupling", r.coupling)] {
             eprintln!(

@@ -24,10 +24,13 @@ fn model_bytes() -> &'static [u8] {
             components: 4,
             coupling_components: 2,
             max_iter: 30,
-            frame_step: 1,
+            // Every frame.
+            sample_hz: 1000.0,
             ..Default::default()
         };
-        pointlight_prior::train(&sequences, &params, &mut |_| {}).unwrap().prior.to_bytes()
+        let takes: Vec<_> =
+            sequences.iter().map(|sequence| pointlight_prior::Take { subject: "002", sequence }).collect();
+        pointlight_prior::train(&takes, &params, &mut |_| {}).unwrap().prior.to_bytes()
     })
 }
 

@@ -1,7 +1,8 @@
-//! The shared CMU mocap, split by subject and cut into fixed-length clips at the evaluation rate.
+//! The shared mocap, split by subject and cut into fixed-length clips at the evaluation rate.
 
 use pointlight_mocap::{extract_tree, ExtractOptions};
 use pointlight_prior::data::subject_of;
+use pointlight_prior::Take;
 use pointlight_skeleton::{Pose, Sequence};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -11,10 +12,8 @@ pub const CLIP_FPS: f64 = 30.0;
 /// Frames per clip: 4 s at 30 fps.
 pub const CLIP_FRAMES: usize = 120;
 
-/// The subset of the mocap folder that is split by subject: CMU BVH files named `SSS_TT.bvh`.
-pub const CMU_FOLDER: &str = "cmu-cc-bvh";
-
-/// Every trial of the CMU folder, grouped by subject id (the file-name prefix before `_`).
+/// Every trial of the mocap folder, grouped by subject ([`subject_of`]: the CMU subject number,
+/// else the file's folder, e.g. `salsa`).
 #[derive(Clone, Debug)]
 pub struct Subjects {
     pub trials: BTreeMap<String, Vec<Trial>>,
@@ -37,7 +36,7 @@ pub struct Clip {
 
 #[derive(Debug, thiserror::Error)]
 pub enum DataError {
-    #[error("{}: no mocap folder here (expected {CMU_FOLDER}/ inside it)", .0.display())]
+    #[error("{}: no mocap folder here", .0.display())]
     Missing(PathBuf),
     #[error("{}: no subject id in the file name (`SSS_...`) or folder", .0.display())]
     Unnamed(PathBuf),
@@ -48,14 +47,13 @@ pub enum DataError {
 }
 
 impl Subjects {
-    /// Reads `<mocap>/cmu-cc-bvh` with the standard extractor; files it skips stay out (reported
-    /// through `on_skip`), as in training.
+    /// Reads every motion file under `mocap` with the standard extractor; files it skips stay out
+    /// (reported through `on_skip`).
     pub fn load(mocap: &Path, on_skip: &mut dyn FnMut(&Path, &str)) -> Result<Subjects, DataError> {
-        let root = mocap.join(CMU_FOLDER);
-        if !root.is_dir() {
+        if !mocap.is_dir() {
             return Err(DataError::Missing(mocap.to_owned()));
         }
-        let report = extract_tree(&root, &ExtractOptions::default(), &|_| {});
+        let report = extract_tree(mocap, &ExtractOptions::default(), &|_| {});
         for (path, reason) in &report.skipped {
             on_skip(path, reason);
         }
@@ -74,11 +72,11 @@ impl Subjects {
         })
     }
 
-    /// The sequences of several subjects, in subject then file order (a training set).
-    pub fn sequences_of(&self, subjects: &[String]) -> Result<Vec<Sequence>, DataError> {
+    /// The takes of several subjects, in subject then file order (a training set).
+    pub fn takes_of<'a>(&'a self, subjects: &'a [String]) -> Result<Vec<Take<'a>>, DataError> {
         let mut out = Vec::new();
         for s in subjects {
-            out.extend(self.trials_of(s)?.iter().map(|t| t.sequence.clone()));
+            out.extend(self.trials_of(s)?.iter().map(|t| Take { subject: s, sequence: &t.sequence }));
         }
         Ok(out)
     }

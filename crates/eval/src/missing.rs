@@ -2,14 +2,14 @@
 //! `pointlight-lift`, scored on the hidden joints and on all joints against the same clips with
 //! every click given.
 //!
-//! Test subject 002, prior trained without it ([`TRAIN_SUBJECTS`]), orthographic views at
+//! Test subject 002, prior trained without it ([`Protocol::train_subjects`]), orthographic views at
 //! [`TUNING_NOISE_PX`] of click noise, the subject's own bone lengths, lift's default settings
 //! (the ones the protocol chose). Points are hidden independently, or in runs of [`RUN_FRAMES`]
 //! frames ([`Pattern`]), at each of [`RATES`]; the masks are seeded per clip and pattern.
 
 use crate::camera::IMAGE_SIZE;
 use crate::harness::{make_views, CameraKind, Score, View};
-use crate::protocol::{EvalError, Protocol, TEST_SUBJECT, TRAIN_SUBJECTS, TUNING_NOISE_PX};
+use crate::protocol::{EvalError, Protocol, TEST_SUBJECT, TUNING_NOISE_PX};
 use pointlight_lift::missing::{check_known, infer_missing, Fit, MAX_END_HOLD};
 use pointlight_lift::{reconstruct_with_end_hold, BoneLengths, FactoredPrior, Options, Projection, Search};
 use pointlight_skeleton::vec3::{norm, sub};
@@ -252,7 +252,7 @@ const AUDIT_STEP: usize = 20;
 /// The report (markdown) of `eval missing`.
 pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
     let start = Instant::now();
-    let prior = protocol.train_prior(&TRAIN_SUBJECTS)?;
+    let prior = protocol.train_prior(&protocol.train_subjects())?;
     let clips = protocol.clips_of(TEST_SUBJECT)?;
     let views = make_views(&clips, CameraKind::Orthographic, TUNING_NOISE_PX, protocol.seed);
     let points: usize = views.iter().map(|v| v.clicks.len() * JOINT_COUNT).sum();

@@ -10,7 +10,7 @@ use crate::harness::{
 use crate::report::{markdown, Row};
 use pointlight_lift::sequence::TravelNorm;
 use pointlight_lift::{pose2d, LiftError, ScaleMode, ScaleOptions, ScaleSegments, Search, DEFAULT_SCALE_WINDOW};
-use pointlight_prior::{train, Prior, TrainError, TrainParams};
+use pointlight_prior::{train, Prior, TrainError, TrainParams, Weighting};
 use pointlight_skeleton::{pose3d, write_atomic, Sequence};
 use rand::SeedableRng;
 use std::fmt::Write as _;
@@ -19,9 +19,8 @@ use std::time::Instant;
 
 /// The project's held-out subject.
 pub const TEST_SUBJECT: &str = "002";
-/// Subjects that train the prior for the test.
-pub const TRAIN_SUBJECTS: [&str; 4] = ["001", "003", "005", "006"];
-/// Validation (for choosing α, the scale and the smoothing): each held out in turn from the other training subjects (003 has no trial long enough for a clip).
+/// Validation (for choosing α, the scale and the smoothing): each held out in turn from the
+/// other training subjects (every subject but the test subject's).
 pub const VALIDATION_SUBJECTS: [&str; 3] = ["001", "005", "006"];
 /// Click noise levels, pixels.
 pub const NOISE_PX: [f64; 3] = [0.0, 2.0, 5.0];
@@ -91,13 +90,15 @@ pub struct Protocol {
     /// Components of the upper and lower GMMs instead of the released default (to compare K on
     /// reconstruction, not only on likelihood).
     pub components: Option<usize>,
+    /// Weighting of takes and subjects instead of the released default (to compare weightings).
+    pub weighting: Option<Weighting>,
 }
 
 impl Protocol {
     pub fn load(mocap: &Path, seed: u64, quick: bool) -> Result<Protocol, EvalError> {
         let subjects =
             Subjects::load(mocap, &mut |path, reason| eprintln!("eval: skipped {}: {reason}", path.display()))?;
-        Ok(Protocol { subjects, seed, quick, components: None })
+        Ok(Protocol { subjects, seed, quick, components: None, weighting: None })
     }
 
     /// Training parameters: the released model's, or a small fast model for `--quick`; the
@@ -105,16 +106,25 @@ impl Protocol {
     pub fn train_params(&self) -> TrainParams {
         let base = TrainParams { seed: self.seed, ..TrainParams::default() };
         let params =
-            if self.quick { TrainParams { components: 10, max_iter: 40, frame_step: 4, ..base } } else { base };
-        TrainParams { components: self.components.unwrap_or(params.components), ..params }
+            if self.quick { TrainParams { components: 10, max_iter: 40, sample_hz: 15.0, ..base } } else { base };
+        TrainParams {
+            components: self.components.unwrap_or(params.components),
+            weighting: self.weighting.unwrap_or(params.weighting),
+            ..params
+        }
+    }
+
+    /// Every subject but the test subject: the training data of the test.
+    pub fn train_subjects(&self) -> Vec<&str> {
+        self.subjects.trials.keys().map(String::as_str).filter(|s| *s != TEST_SUBJECT).collect()
     }
 
     /// The prior trained on `subjects` only, through `pointlight_prior::train`.
     pub fn train_prior(&self, subjects: &[&str]) -> Result<Prior, EvalError> {
         let ids: Vec<String> = subjects.iter().map(|s| s.to_string()).collect();
-        let sequences = self.subjects.sequences_of(&ids)?;
+        let takes = self.subjects.takes_of(&ids)?;
         let start = Instant::now();
-        let trained = train(&sequences, &self.train_params(), &mut |_| {})?;
+        let trained = train(&takes, &self.train_params(), &mut |_| {})?;
         eprintln!(
             "eval: prior trained on {} ({} poses) in {:.1} s",
             ids.join(", "),
@@ -162,7 +172,7 @@ pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
     let mut folds = Vec::new();
     for subject in VALIDATION_SUBJECTS {
         let clips = protocol.clips_of(subject)?;
-        let train_ids: Vec<&str> = TRAIN_SUBJECTS.iter().copied().filter(|s| *s != subject).collect();
+        let train_ids: Vec<&str> = protocol.train_subjects().into_iter().filter(|s| *s != subject).collect();
         let prior = protocol.train_prior(&train_ids)?;
         let views = [CameraKind::Orthographic, CameraKind::Pinhole]
             .map(|camera| make_views(&clips, camera, TUNING_NOISE_PX, protocol.seed));
@@ -343,7 +353,7 @@ pub fn run(protocol: &Protocol, fixed: Option<Settings>, mlp_dir: Option<&Path>)
             (t.settings, Some(t.table), t.other_travel)
         }
     };
-    let prior = protocol.train_prior(&TRAIN_SUBJECTS)?;
+    let prior = protocol.train_prior(&protocol.train_subjects())?;
     let mean = prior.bone_lengths().mean;
     let clips = protocol.clips_of(TEST_SUBJECT)?;
     let mut rows = Vec::new();
@@ -519,16 +529,16 @@ fn ablations(
     Ok(out)
 }
 
-/// The sequence mode against the oracle when each training subject is held out in turn (prior
+/// The sequence mode against the oracle when each validation subject is held out in turn (prior
 /// trained on the other training subjects; the test subject is not used), and on the test subject
 /// with a prior that has seen it. The last row is NOT a held-out result: it shows how much of the
 /// gap is the prior not covering the held-out subject's kind of motion.
 fn coverage(protocol: &Protocol, settings: &Settings) -> Result<String, EvalError> {
     let all: Vec<&str> = protocol.subjects.trials.keys().map(String::as_str).collect();
     let mut folds: Vec<(String, Vec<&str>, &str)> =
-        vec![("held out (the tables above)".into(), TRAIN_SUBJECTS.to_vec(), TEST_SUBJECT)];
-    for v in TRAIN_SUBJECTS {
-        let rest: Vec<&str> = TRAIN_SUBJECTS.iter().copied().filter(|s| *s != v).collect();
+        vec![("held out (the tables above)".into(), protocol.train_subjects(), TEST_SUBJECT)];
+    for v in VALIDATION_SUBJECTS {
+        let rest: Vec<&str> = protocol.train_subjects().into_iter().filter(|s| *s != v).collect();
         folds.push(("held out (training subject)".into(), rest, v));
     }
     folds.push(("**in-sample**: the test subject is also in the training data".into(), all, TEST_SUBJECT));
@@ -566,7 +576,7 @@ fn coverage(protocol: &Protocol, settings: &Settings) -> Result<String, EvalErro
 pub fn export(protocol: &Protocol, out: &Path) -> Result<Vec<PathBuf>, EvalError> {
     std::fs::create_dir_all(out).map_err(io(out))?;
     let mut train_views = Vec::new();
-    for subject in TRAIN_SUBJECTS {
+    for subject in protocol.train_subjects() {
         let clips = protocol.all_frames_of(subject)?;
         for (n, noise) in NOISE_PX.iter().enumerate() {
             // Clip i gets noise level i mod 3: every level, no clip repeated.

@@ -1,7 +1,8 @@
-//! Checks on the shared mocap (skipped, with a message, where `../shared/data` is absent).
+//! Checks on the shared mocap (skipped, with a message, where `../shared/data` is absent; CI,
+//! which has it, fails instead).
 
 use pointlight_eval::data::{clips, Subjects, CLIP_FRAMES};
-use pointlight_eval::protocol::{make_example, DEFAULT_SEED, TEST_SUBJECT, TRAIN_SUBJECTS};
+use pointlight_eval::protocol::{make_example, DEFAULT_SEED, VALIDATION_SUBJECTS};
 use std::path::Path;
 
 const MOCAP: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data");
@@ -9,6 +10,7 @@ const EXAMPLES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples");
 
 fn subjects() -> Option<Subjects> {
     if !Path::new(MOCAP).is_dir() {
+        assert!(std::env::var_os("CI").is_none(), "no shared mocap at {MOCAP}, and CI must have it");
         eprintln!("skipped: no shared mocap at {MOCAP}");
         return None;
     }
@@ -18,10 +20,37 @@ fn subjects() -> Option<Subjects> {
 #[test]
 fn split_by_subject_and_committed_example_is_reproducible() {
     let Some(subjects) = subjects() else { return };
-    // Every subject of the protocol is present, in files of its own.
-    for s in TRAIN_SUBJECTS.iter().chain([&TEST_SUBJECT]) {
+    // Every subject of the shared folder, CMU numbers from the file names, others from their folders.
+    let names: Vec<&str> = subjects.trials.keys().map(String::as_str).collect();
+    assert_eq!(
+        names,
+        [
+            "001",
+            "002",
+            "003",
+            "005",
+            "006",
+            "008",
+            "009",
+            "010",
+            "012",
+            "014",
+            "016",
+            "cmu-vicon-walk",
+            "endorphin-walk",
+            "indian-dance",
+            "martial-arts",
+            "salsa"
+        ]
+    );
+    assert!(VALIDATION_SUBJECTS.iter().all(|v| names.contains(v)));
+    for s in names {
         let trials = subjects.trials_of(s).unwrap();
-        assert!(trials.iter().all(|t| t.path.file_name().unwrap().to_string_lossy().starts_with(&format!("{s}_"))));
+        let own = |t: &pointlight_eval::data::Trial| {
+            let name = t.path.file_name().unwrap().to_string_lossy().into_owned();
+            name.starts_with(&format!("{s}_")) || t.path.parent().unwrap().ends_with(s)
+        };
+        assert!(trials.iter().all(own), "{s}");
         let all = clips(trials, 1);
         assert!(!all.is_empty(), "subject {s} has no frame");
         assert!(clips(trials, CLIP_FRAMES).iter().all(|c| c.frames.len() == CLIP_FRAMES));

@@ -3,8 +3,10 @@
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 
-/// The CMU subject of a trial file: the digits before the first `_` of the file name
-/// (`002_05.bvh` → `002`), else the name of an all-digit parent folder. None for other files.
+/// The subject of a trial file, the unit a held-out evaluation leaves out and the weighting caps:
+/// the CMU subject, the digits before the first `_` of the file name (`002_05.bvh` → `002`), else
+/// the name of the file's folder (`017/walk.bvh` → `017`, `salsa/salsa-01.bvh` → `salsa`: the takes
+/// of one dance or one studio session). None for a file with no folder.
 pub fn subject_of(path: &Path) -> Option<String> {
     let all_digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
     let stem = path.file_stem()?.to_str()?;
@@ -14,7 +16,7 @@ pub fn subject_of(path: &Path) -> Option<String> {
         }
     }
     let parent = path.parent()?.file_name()?.to_str()?;
-    all_digits(parent).then(|| parent.to_string())
+    Some(parent.to_string())
 }
 
 /// SHA-256 (hex) of the sorted relative paths and contents of `files`, given as
@@ -48,7 +50,8 @@ mod tests {
     fn subjects_from_file_or_folder_names() {
         assert_eq!(subject_of(Path::new("data/cmu-cc-bvh/002/002_05.bvh")).as_deref(), Some("002"));
         assert_eq!(subject_of(Path::new("x/017/walk.bvh")).as_deref(), Some("017"));
-        assert_eq!(subject_of(Path::new("asf-amc/cmu-vicon-walk/walk_01.amc")), None);
+        assert_eq!(subject_of(Path::new("asf-amc/cmu-vicon-walk/walk_01.amc")).as_deref(), Some("cmu-vicon-walk"));
+        assert_eq!(subject_of(Path::new("cmu-daz-bvh/salsa/salsa-01.bvh")).as_deref(), Some("salsa"));
         assert_eq!(subject_of(Path::new("walking.amc")), None);
     }
 

@@ -22,7 +22,7 @@ use sha2::{Digest, Sha256};
 
 pub const MAGIC: [u8; 8] = *b"PLPRIOR\x1a";
 /// The only layout this build reads and writes. Bump on any change to `Payload` or the header.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 const HEADER_LEN: usize = 20;
 const CHECKSUM_LEN: usize = 32;
 /// Far above a real model (~100 KB); bounds every allocation made while decoding.

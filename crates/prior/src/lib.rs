@@ -18,5 +18,7 @@ pub use features::{
     FEATURE_VERSION, LOWER_DIM, UPPER_DIM,
 };
 pub use format::{checksum_hex, ModelError, ModelErrorKind, FORMAT_VERSION, MAGIC};
-pub use model::{DataSummary, HeldOut, ModelInfo, Prior, TermLikelihoods};
-pub use train::{evaluate, train, Term, TermFit, TrainError, TrainEvent, TrainParams, TrainReport, Trained};
+pub use model::{DataSummary, HeldOut, ModelInfo, Prior, SourceSummary, TermLikelihoods};
+pub use train::{
+    evaluate, train, Take, Term, TermFit, TrainError, TrainEvent, TrainParams, TrainReport, Trained, Weighting,
+};

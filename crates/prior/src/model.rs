@@ -51,6 +51,19 @@ pub struct DataSummary {
     /// mocap reader apart from a change of the files or of the EM.
     pub poses_digest: String,
     pub excluded_subjects: Vec<String>,
+    /// What each source folder gave, sorted by folder.
+    pub sources: Vec<SourceSummary>,
+}
+
+/// One folder of training files: how much motion it has and how many poses training kept of it
+/// (before mirroring), which shows the weighting at work.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SourceSummary {
+    /// Relative to the input folder it was found in.
+    pub folder: String,
+    pub files: u64,
+    pub seconds: f64,
+    pub poses: u64,
 }
 
 /// Everything recorded about how a model was made, stored in the file and in the model card.
@@ -252,6 +265,7 @@ pub(crate) mod tests {
                 poses: 2,
                 poses_digest: "ef".repeat(32),
                 excluded_subjects: vec!["002".into()],
+                sources: vec![SourceSummary { folder: "cmu-cc-bvh/001".into(), files: 2, seconds: 1.5, poses: 2 }],
             },
             train_log_likelihood: TermLikelihoods { upper: 1.0, lower: 2.0, coupling: 0.5, total: 3.5 },
             held_out: Some(HeldOut {
@@ -357,7 +371,7 @@ pub(crate) mod tests {
     #[test]
     fn same_parameters_ignores_provenance_but_sees_one_bit() {
         let a = test_prior();
-        let b = test_prior().with_data("cd".repeat(32), 9, vec![]);
+        let b = test_prior().with_data("cd".repeat(32), 9, vec![], vec![]);
         assert_eq!(a.same_parameters(&b), Ok(()));
         let mut c = test_prior();
         let mut means = c.lower.means().to_vec();

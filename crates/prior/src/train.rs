@@ -32,8 +32,11 @@ pub struct TrainParams {
     pub kmeans_iter: usize,
     /// Add the left-right mirror image of every training pose.
     pub mirror: bool,
-    /// Keep every `frame_step`-th frame of each sequence (neighbouring 60 fps frames are near duplicates).
-    pub frame_step: usize,
+    /// Poses kept per second of motion, picked by time whatever the file's frame rate
+    /// (neighbouring frames of 60 or 120 fps capture are near duplicates).
+    pub sample_hz: f64,
+    /// How long takes are kept from drowning out short ones.
+    pub weighting: Weighting,
     /// Added to covariance diagonals, so that a component cannot collapse on a held pose.
     pub reg_covar: f64,
 }
@@ -49,10 +52,28 @@ impl Default for TrainParams {
             n_init: 1,
             kmeans_iter: 100,
             mirror: true,
-            frame_step: 2,
+            sample_hz: 30.0,
+            weighting: Weighting::default(),
             reg_covar: 3e-3,
         }
     }
+}
+
+/// Caps on how much motion one take, and one subject, contribute. A take longer than its cap is
+/// sampled more sparsely over its whole length (all of its motion is seen, at a lower rate), so
+/// that it counts as long as the cap; then a subject whose takes add up to more than its cap has
+/// all of them thinned alike. `None` counts every second the same.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Weighting {
+    pub take_seconds: Option<f64>,
+    pub subject_seconds: Option<f64>,
+}
+
+/// One training sequence and its subject (performer, or group of takes), the unit of the subject cap.
+#[derive(Clone, Copy, Debug)]
+pub struct Take<'a> {
+    pub subject: &'a str,
+    pub sequence: &'a Sequence,
 }
 
 /// The three terms of the prior.
@@ -94,6 +115,8 @@ pub struct TermFit {
 pub struct TrainReport {
     /// Frames kept after subsampling, before mirroring.
     pub source_poses: usize,
+    /// Of those, how many came from each take, in the order given.
+    pub poses_per_take: Vec<usize>,
     /// Frames dropped because a body frame was degenerate or a coordinate not finite.
     pub dropped_poses: usize,
     /// Rows fed to EM (after mirroring).
@@ -118,24 +141,67 @@ pub enum TrainError {
     Gmm { term: Term, source: GmmError },
 }
 
-/// Frames used for training or evaluation: every `frame_step`-th frame, finite, non-degenerate.
-/// Returns the poses and how many were dropped.
-fn usable_poses(sequences: &[Sequence], frame_step: usize) -> (Vec<Pose>, usize) {
-    let mut dropped = 0;
-    let mut poses = Vec::new();
-    for pose in sequences.iter().flat_map(|s| s.frames.iter().step_by(frame_step)) {
-        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        if pose.is_finite()
-            && finite(&upper_features(pose))
-            && finite(&lower_features(pose))
-            && finite(&coupling_features(pose))
-        {
-            poses.push(*pose);
-        } else {
-            dropped += 1;
+/// Poses per second to take from each take: `sample_hz`, lowered for takes and subjects over their caps.
+fn sampling_rates(takes: &[Take<'_>], params: &TrainParams) -> Vec<f64> {
+    let seconds = |t: &Take<'_>| t.sequence.frames.len() as f64 / t.sequence.fps;
+    let mut rates: Vec<f64> = takes
+        .iter()
+        .map(|t| match params.weighting.take_seconds {
+            Some(cap) if seconds(t) > cap => params.sample_hz * cap / seconds(t),
+            _ => params.sample_hz,
+        })
+        .collect();
+    if let Some(cap) = params.weighting.subject_seconds {
+        let mut subjects: Vec<&str> = takes.iter().map(|t| t.subject).collect();
+        subjects.sort_unstable();
+        subjects.dedup();
+        for subject in subjects {
+            let members = || takes.iter().zip(0..).filter(move |(t, _)| t.subject == subject);
+            // Seconds of the subject's takes as the take cap left them.
+            let kept: f64 = members().map(|(t, i)| seconds(t) * rates[i] / params.sample_hz).sum();
+            if kept > cap {
+                for (_, i) in members() {
+                    rates[i] *= cap / kept;
+                }
+            }
         }
     }
-    (poses, dropped)
+    rates
+}
+
+/// Indices of the frames at times k / `rate` seconds (k = 0, 1, ...) of `frames` frames at `fps`:
+/// the frame at or before each time, so every frame when `rate` ≥ `fps`.
+fn frames_at_rate(frames: usize, fps: f64, rate: f64) -> impl Iterator<Item = usize> {
+    let step = (fps / rate).max(1.0);
+    (0..).map(move |k: usize| (k as f64 * step) as usize).take_while(move |&i| i < frames)
+}
+
+/// Whether every feature of `pose` is finite (its body frames are not degenerate).
+fn usable(pose: &Pose) -> bool {
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    pose.is_finite()
+        && finite(&upper_features(pose))
+        && finite(&lower_features(pose))
+        && finite(&coupling_features(pose))
+}
+
+/// The usable poses of each take at its rate. Returns the poses, the count per take, and how
+/// many sampled frames were dropped as unusable.
+fn sample_poses(takes: &[Take<'_>], rates: &[f64]) -> (Vec<Pose>, Vec<usize>, usize) {
+    let (mut poses, mut per_take, mut dropped) = (Vec::new(), Vec::with_capacity(takes.len()), 0);
+    for (take, &rate) in takes.iter().zip(rates) {
+        let before = poses.len();
+        for i in frames_at_rate(take.sequence.frames.len(), take.sequence.fps, rate) {
+            let pose = &take.sequence.frames[i];
+            if usable(pose) {
+                poses.push(*pose);
+            } else {
+                dropped += 1;
+            }
+        }
+        per_take.push(poses.len() - before);
+    }
+    (poses, per_take, dropped)
 }
 
 /// SHA-256 (hex) of the coordinates' bits, in order.
@@ -159,16 +225,25 @@ fn feature_matrix<const D: usize>(poses: &[Pose], features: fn(&Pose) -> [f64; D
 /// Fits the three GMMs on `sequences` and assembles the prior. The data summary's digest and
 /// file count are left empty: the caller, who knows the files, fills them with [`Prior::with_data`].
 pub fn train(
-    sequences: &[Sequence],
+    takes: &[Take<'_>],
     params: &TrainParams,
     progress: &mut dyn FnMut(TrainEvent),
 ) -> Result<Trained, TrainError> {
-    if params.frame_step == 0 || params.components == 0 || params.coupling_components == 0 || params.n_init == 0 {
-        return Err(TrainError::Params(
-            "frame_step, components, coupling_components and n_init must be at least 1".into(),
-        ));
+    if params.components == 0 || params.coupling_components == 0 || params.n_init == 0 {
+        return Err(TrainError::Params("components, coupling_components and n_init must be at least 1".into()));
     }
-    let (source, dropped_poses) = usable_poses(sequences, params.frame_step);
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    let caps = [params.weighting.take_seconds, params.weighting.subject_seconds];
+    if !positive(params.sample_hz) || caps.iter().flatten().any(|&c| !positive(c)) {
+        return Err(TrainError::Params("sample_hz and the weighting caps must be positive".into()));
+    }
+    if let Some(take) = takes.iter().find(|t| !positive(t.sequence.fps)) {
+        return Err(TrainError::Params(format!(
+            "a take of subject {:?} has frame rate {}",
+            take.subject, take.sequence.fps
+        )));
+    }
+    let (source, poses_per_take, dropped_poses) = sample_poses(takes, &sampling_rates(takes, params));
     if source.is_empty() {
         return Err(TrainError::NoPoses);
     }
@@ -226,6 +301,7 @@ pub fn train(
             poses: poses.len() as u64,
             poses_digest: poses_digest(&source),
             excluded_subjects: Vec::new(),
+            sources: Vec::new(),
         },
         train_log_likelihood,
         held_out: None,
@@ -234,6 +310,7 @@ pub fn train(
     let prior = Prior::from_parts(upper, lower, coupling, bones, info).map_err(TrainError::Params)?;
     let report = TrainReport {
         source_poses: source.len(),
+        poses_per_take,
         dropped_poses,
         poses: poses.len(),
         upper: upper_fit,
@@ -243,10 +320,13 @@ pub fn train(
     Ok(Trained { prior, report })
 }
 
-/// Mean log-likelihood of each term over the usable frames of `sequences`, subsampled like
-/// the training data of `prior`. Returns None when no frame is usable.
+/// Mean log-likelihood of each term over the usable frames of `sequences`, at the training
+/// data's `sample_hz` (uncapped: every second of held-out motion counts the same). Returns None
+/// when no frame is usable.
 pub fn evaluate(prior: &Prior, sequences: &[Sequence]) -> Option<(TermLikelihoods, usize)> {
-    let (poses, _) = usable_poses(sequences, prior.info.training.frame_step.max(1));
+    let takes: Vec<Take<'_>> = sequences.iter().map(|sequence| Take { subject: "", sequence }).collect();
+    let rates = vec![prior.info.training.sample_hz; takes.len()];
+    let (poses, _, _) = sample_poses(&takes, &rates);
     if poses.is_empty() {
         return None;
     }
@@ -263,10 +343,17 @@ pub fn evaluate(prior: &Prior, sequences: &[Sequence]) -> Option<(TermLikelihood
 
 impl Prior {
     /// Records where the training data came from (see [`crate::data::data_digest`]).
-    pub fn with_data(mut self, digest: String, files: u64, excluded_subjects: Vec<String>) -> Prior {
+    pub fn with_data(
+        mut self,
+        digest: String,
+        files: u64,
+        excluded_subjects: Vec<String>,
+        sources: Vec<crate::model::SourceSummary>,
+    ) -> Prior {
         self.info.data.digest = digest;
         self.info.data.files = files;
         self.info.data.excluded_subjects = excluded_subjects;
+        self.info.data.sources = sources;
         self
     }
 
@@ -304,18 +391,26 @@ pub(crate) mod tests {
         Sequence { fps: 60.0, frames }
     }
 
+    /// Every frame of the 60 fps synthetic sequences.
     fn small_params() -> TrainParams {
-        TrainParams { components: 3, coupling_components: 2, frame_step: 1, mirror: false, ..TrainParams::default() }
+        TrainParams { components: 3, coupling_components: 2, sample_hz: 60.0, mirror: false, ..TrainParams::default() }
+    }
+
+    /// Each sequence its own subject.
+    pub(crate) fn takes(sequences: &[Sequence]) -> Vec<Take<'_>> {
+        const NAMES: [&str; 4] = ["s0", "s1", "s2", "s3"];
+        sequences.iter().zip(NAMES.iter().cycle()).map(|(sequence, subject)| Take { subject, sequence }).collect()
     }
 
     #[test]
     fn training_is_deterministic_and_its_likelihood_matches_evaluation() {
         let data = [synthetic_sequence(300, 0.0), synthetic_sequence(200, 1.0)];
         let mut iterations = 0;
-        let a =
-            train(&data, &small_params(), &mut |e| iterations += matches!(e, TrainEvent::Iteration { .. }) as usize)
-                .unwrap();
-        let b = train(&data, &small_params(), &mut |_| {}).unwrap();
+        let a = train(&takes(&data), &small_params(), &mut |e| {
+            iterations += matches!(e, TrainEvent::Iteration { .. }) as usize
+        })
+        .unwrap();
+        let b = train(&takes(&data), &small_params(), &mut |_| {}).unwrap();
         assert!(iterations > 0);
         assert_eq!(a.prior.to_bytes(), b.prior.to_bytes(), "same data and seed must give the same bytes");
         assert_eq!(a.report.poses, 500);
@@ -339,8 +434,8 @@ pub(crate) mod tests {
     #[test]
     fn mirroring_and_subsampling_count_poses_and_bones_use_originals() {
         let data = [synthetic_sequence(101, 0.0)];
-        let params = TrainParams { mirror: true, frame_step: 2, ..small_params() };
-        let trained = train(&data, &params, &mut |_| {}).unwrap();
+        let params = TrainParams { mirror: true, sample_hz: 30.0, ..small_params() };
+        let trained = train(&takes(&data), &params, &mut |_| {}).unwrap();
         assert_eq!(trained.report.source_poses, 51);
         assert_eq!(trained.report.poses, 102);
         let kept: Vec<Pose> = data[0].frames.iter().step_by(2).copied().collect();
@@ -350,7 +445,7 @@ pub(crate) mod tests {
         let mut nudged = data.clone();
         let x = &mut nudged[0].frames[4].points[3][1];
         *x = f64::from_bits(x.to_bits() + 1);
-        let other = train(&nudged, &params, &mut |_| {}).unwrap();
+        let other = train(&takes(&nudged), &params, &mut |_| {}).unwrap();
         assert_ne!(other.prior.info().data.poses_digest, trained.prior.info().data.poses_digest);
     }
 
@@ -358,15 +453,79 @@ pub(crate) mod tests {
     fn bad_input_is_an_error_not_a_panic() {
         let mut data = synthetic_sequence(20, 0.0);
         assert!(matches!(train(&[], &small_params(), &mut |_| {}), Err(TrainError::NoPoses)));
-        let zero = TrainParams { frame_step: 0, ..small_params() };
-        assert!(matches!(train(&[data.clone()], &zero, &mut |_| {}), Err(TrainError::Params(_))));
+        let one = [data.clone()];
+        for bad in [
+            TrainParams { sample_hz: 0.0, ..small_params() },
+            TrainParams { sample_hz: f64::NAN, ..small_params() },
+            TrainParams { weighting: Weighting { take_seconds: Some(-1.0), subject_seconds: None }, ..small_params() },
+        ] {
+            assert!(matches!(train(&takes(&one), &bad, &mut |_| {}), Err(TrainError::Params(_))));
+        }
+        let still = [Sequence { fps: 0.0, ..data.clone() }];
+        assert!(matches!(train(&takes(&still), &small_params(), &mut |_| {}), Err(TrainError::Params(_))));
         // Degenerate frames are dropped and counted.
         data.frames[3].points[0] = [f64::NAN; 3];
-        let trained = train(&[data.clone()], &small_params(), &mut |_| {}).unwrap();
+        let trained = train(&takes(&[data.clone()]), &small_params(), &mut |_| {}).unwrap();
         assert_eq!(trained.report.dropped_poses, 1);
         // More components than poses: the EM's error, naming the term.
         let few = TrainParams { components: 50, ..small_params() };
-        let e = train(&[data], &few, &mut |_| {}).err().unwrap().to_string();
+        let e = train(&takes(&[data]), &few, &mut |_| {}).err().unwrap().to_string();
         assert!(e.contains("upper"), "{e}");
+    }
+
+    #[test]
+    fn frames_are_picked_by_time_whatever_the_rate() {
+        // Brute force: the last frame at or before each sample time k / rate.
+        let reference = |frames: usize, fps: f64, rate: f64| -> Vec<usize> {
+            let mut out = Vec::new();
+            for k in 0.. {
+                let t = k as f64 / rate.min(fps);
+                let i = (0..frames).rev().find(|&i| i as f64 / fps <= t + 1e-9);
+                if t * fps >= frames as f64 {
+                    break;
+                }
+                out.push(i.unwrap());
+            }
+            out
+        };
+        for (frames, fps, rate) in
+            [(10, 60.0, 30.0), (13, 120.0, 30.0), (7, 30.0, 30.0), (9, 25.0, 30.0), (50, 120.0, 7.3)]
+        {
+            assert_eq!(
+                frames_at_rate(frames, fps, rate).collect::<Vec<_>>(),
+                reference(frames, fps, rate),
+                "{frames} at {fps} fps, {rate} Hz"
+            );
+        }
+        // One second of motion gives 30 poses at 30, 60 and 120 fps alike.
+        for fps in [30.0, 60.0, 120.0] {
+            assert_eq!(frames_at_rate(fps as usize, fps, 30.0).count(), 30);
+        }
+    }
+
+    #[test]
+    fn caps_thin_long_takes_and_large_subjects() {
+        let long = Sequence { fps: 60.0, frames: vec![dyadic_pose(1); 60 * 40] };
+        let short = Sequence { fps: 120.0, frames: vec![dyadic_pose(1); 120 * 2] };
+        let takes = [
+            Take { subject: "salsa", sequence: &long },
+            Take { subject: "salsa", sequence: &long },
+            Take { subject: "008", sequence: &short },
+        ];
+        let params = |take_seconds, subject_seconds| TrainParams {
+            sample_hz: 30.0,
+            weighting: Weighting { take_seconds, subject_seconds },
+            ..TrainParams::default()
+        };
+        let counts = |p: &TrainParams| sample_poses(&takes, &sampling_rates(&takes, p)).1;
+        assert_eq!(counts(&params(None, None)), [1200, 1200, 60]);
+        // A 40 s take capped at 10 s counts 300 poses, spread over all 40 s.
+        assert_eq!(counts(&params(Some(10.0), None)), [300, 300, 60]);
+        let rates = sampling_rates(&takes, &params(Some(10.0), None));
+        let picked: Vec<usize> = frames_at_rate(long.frames.len(), 60.0, rates[0]).collect();
+        assert_eq!((picked[0], picked[1], *picked.last().unwrap()), (0, 8, 2392));
+        // Then the subject: 20 s of salsa capped at 5 s, 2.5 s each; 008's 2 s are under it.
+        assert_eq!(counts(&params(Some(10.0), Some(5.0))), [75, 75, 60]);
+        assert_eq!(counts(&params(None, Some(5.0))), [75, 75, 60]);
     }
 }

@@ -6,6 +6,7 @@ use pointlight_eval::protocol::{self, EvalError, Protocol, DEFAULT_SEED, TEST_SU
 use pointlight_eval::report::markdown;
 use pointlight_lift::sequence::TravelNorm;
 use pointlight_lift::{ScaleMode, ScaleOptions, ScaleSegments, DEFAULT_SCALE_WINDOW};
+use pointlight_prior::Weighting;
 use pointlight_skeleton::write_atomic;
 use std::path::PathBuf;
 
@@ -22,7 +23,7 @@ struct Cli {
 
 #[derive(clap::Args)]
 struct Common {
-    /// The shared mocap folder (holding cmu-cc-bvh/).
+    /// The shared mocap folder.
     #[arg(long, default_value = "../shared/data")]
     mocap: PathBuf,
     #[arg(long, default_value_t = DEFAULT_SEED)]
@@ -33,6 +34,23 @@ struct Common {
     /// Components of the upper and lower GMMs [default: the released model's].
     #[arg(long)]
     components: Option<usize>,
+    /// Cap on the seconds one take counts in training (with --subject-seconds: the weighting
+    /// instead of the released model's).
+    #[arg(long, value_name = "SECONDS")]
+    take_seconds: Option<f64>,
+    /// Cap on the seconds one subject counts in training.
+    #[arg(long, value_name = "SECONDS")]
+    subject_seconds: Option<f64>,
+    /// Count every second of motion the same (no caps), instead of the released weighting.
+    #[arg(long, conflicts_with_all = ["take_seconds", "subject_seconds"])]
+    uncapped: bool,
+}
+
+impl Common {
+    fn weighting(&self) -> Option<Weighting> {
+        let caps = Weighting { take_seconds: self.take_seconds, subject_seconds: self.subject_seconds };
+        (self.uncapped || caps != Weighting::default()).then_some(caps)
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -132,8 +150,13 @@ fn main() {
 }
 
 fn execute(command: Command) -> Result<(), EvalError> {
-    let load =
-        |c: &Common| Protocol::load(&c.mocap, c.seed, c.quick).map(|p| Protocol { components: c.components, ..p });
+    let load = |c: &Common| {
+        Protocol::load(&c.mocap, c.seed, c.quick).map(|p| Protocol {
+            components: c.components,
+            weighting: c.weighting(),
+            ..p
+        })
+    };
     match command {
         Command::Run {
             common,

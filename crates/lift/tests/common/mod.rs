@@ -164,11 +164,12 @@ pub fn trained_prior(seed: u64) -> pointlight_prior::Prior {
         components: 6,
         coupling_components: 2,
         max_iter: 40,
-        frame_step: 1,
+        sample_hz: 30.0,
         seed,
         ..Default::default()
     };
-    pointlight_prior::train(&[sequence], &params, &mut |_| {}).expect("training on random poses").prior
+    let take = pointlight_prior::Take { subject: "random", sequence: &sequence };
+    pointlight_prior::train(&[take], &params, &mut |_| {}).expect("training on random poses").prior
 }
 
 /// The released model, or `None` (with a message) when it has not been built yet.
