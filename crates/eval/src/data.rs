@@ -1,6 +1,6 @@
 //! The shared CMU mocap, split by subject and cut into fixed-length clips at the evaluation rate.
 
-use pointlight_mocap::{extract_tree, ExtractOptions};
+use pointlight_mocap::{extract_tree, ExtractOptions, FrameRates};
 use pointlight_prior::data::subject_of;
 use pointlight_skeleton::{Pose, Sequence};
 use std::collections::BTreeMap;
@@ -55,12 +55,13 @@ impl Subjects {
         if !root.is_dir() {
             return Err(DataError::Missing(mocap.to_owned()));
         }
-        let report = extract_tree(&root, &ExtractOptions::default(), &|_| {});
-        for (path, reason) in &report.skipped {
-            on_skip(path, reason);
+        let report = extract_tree(&root, &ExtractOptions::default(), &FrameRates::default(), &|_| {});
+        for error in &report.skipped {
+            on_skip(&error.path, &error.to_string());
         }
         let mut trials: BTreeMap<String, Vec<Trial>> = BTreeMap::new();
-        for (path, sequence) in report.extracted {
+        for file in report.extracted {
+            let (path, sequence) = (file.path, file.sequence);
             let subject = subject_of(&path).ok_or_else(|| DataError::Unnamed(path.clone()))?;
             trials.entry(subject).or_default().push(Trial { path, sequence });
         }

@@ -4,7 +4,7 @@
 //! Uses `../shared/data` when present, else the repository's BVH fixtures.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use pointlight_mocap::{bvh::read_bvh, extract_tree, read_motion_file, to_sequence, ExtractOptions};
+use pointlight_mocap::{bvh::read_bvh, extract_tree, read_motion_file, to_sequence, ExtractOptions, FrameRates};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -73,7 +73,7 @@ fn whole_folder(c: &mut Criterion) {
     group.sample_size(10).measurement_time(Duration::from_secs(30));
     group.throughput(Throughput::Bytes(folder_bytes(&root)));
     let options = ExtractOptions::default();
-    group.bench_function("extract_tree", |b| b.iter(|| extract_tree(&root, &options, &|_| {})));
+    group.bench_function("extract_tree", |b| b.iter(|| extract_tree(&root, &options, &FrameRates::default(), &|_| {})));
     group.finish();
 }
 

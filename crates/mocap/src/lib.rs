@@ -5,15 +5,19 @@
 //! and the up axis. The parsers know nothing of GMMs.
 
 pub mod acclaim;
+mod archive;
 pub mod bvh;
 mod error;
 mod extract;
+mod frame_rates;
 mod normalize;
 pub mod profile;
 mod tracks;
 
 pub use error::MocapError;
-pub use extract::{extract_tree, find_asf, read_motion_file, TreeReport};
+pub use archive::MAX_MEMBER_BYTES;
+pub use extract::{extract_tree, find_asf, read_motion_file, ExtractedFile, TreeReport};
+pub use frame_rates::{parse_fps, FrameRateRule, FrameRates};
 pub use normalize::{detect_metres_per_unit, detect_up, parse_units, to_sequence, Axis, ExtractOptions, CMU_UNIT};
 pub use profile::JointMap;
 pub use tracks::NamedTracks;

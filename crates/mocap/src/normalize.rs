@@ -148,6 +148,8 @@ pub struct ExtractOptions {
     pub up: Option<Axis>,
     /// The user's joint names, overriding profile detection.
     pub joint_map: Option<JointMap>,
+    /// Frames per second, overriding the file's (for headers that lie).
+    pub fps: Option<f64>,
 }
 
 /// Picks the 12 joints, scales to metres and rotates to y up. Errors say what could not be resolved.
@@ -176,7 +178,11 @@ pub fn to_sequence(tracks: &NamedTracks, options: &ExtractOptions) -> Result<Seq
     if let Some(bad) = frames.iter().position(|p| !p.is_finite()) {
         return Err(format!("frame {bad} has a non-finite joint position"));
     }
-    Ok(Sequence { fps: tracks.fps, frames })
+    let fps = match options.fps {
+        Some(fps) => crate::frame_rates::check_fps(fps)?,
+        None => tracks.fps,
+    };
+    Ok(Sequence { fps, frames })
 }
 
 #[cfg(test)]

@@ -1,7 +1,7 @@
 //! Every shared mocap file extracts to a plausible body: metres, y up, rigid limbs.
 //! Skips (with a message) where `../shared/data` is absent.
 
-use pointlight_mocap::{detect_up, extract_tree, read_motion_file, Axis, ExtractOptions};
+use pointlight_mocap::{detect_up, extract_tree, read_motion_file, Axis, ExtractOptions, FrameRates};
 use pointlight_skeleton::{Segment, Sequence, SEGMENT_COUNT};
 use std::path::{Path, PathBuf};
 
@@ -70,13 +70,14 @@ fn print_header() {
 #[test]
 fn every_shared_bvh_extracts_with_constant_bone_lengths() {
     let Some(root) = shared() else { return };
-    let report = extract_tree(&root.join("cmu-cc-bvh"), &ExtractOptions::default(), &|_| {});
+    let report = extract_tree(&root.join("cmu-cc-bvh"), &ExtractOptions::default(), &FrameRates::default(), &|_| {});
     assert!(report.skipped.is_empty(), "skipped: {:?}", report.skipped);
     assert_eq!(report.extracted.len(), 49);
-    let frames: usize = report.extracted.iter().map(|(_, s)| s.frames.len()).sum();
+    let frames: usize = report.extracted.iter().map(|f| f.sequence.frames.len()).sum();
     assert_eq!(frames, 24_281, "the README's frame count");
     print_header();
-    for (path, sequence) in &report.extracted {
+    for file in &report.extracted {
+        let (path, sequence) = (&file.path, &file.sequence);
         assert!((sequence.fps - 60.0).abs() < 0.01, "{}: {} fps", path.display(), sequence.fps);
         // The BVH values are written with 6 decimals of a centimetre and read as f32.
         let stats = check_body(path, sequence, 1e-3);

@@ -1,6 +1,6 @@
 //! Folder walks: which files are read, how AMC files find their ASF, and a deterministic report.
 
-use pointlight_mocap::{extract_tree, find_asf, read_motion_file, ExtractOptions};
+use pointlight_mocap::{extract_tree, find_asf, read_motion_file, ExtractOptions, FrameRates};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -42,23 +42,30 @@ fn a_tree_walk_reads_every_motion_file_sorted_and_explains_skips() {
     touch(&d.join("readme.txt"));
 
     let seen = Mutex::new(Vec::new());
-    let report = extract_tree(d, &ExtractOptions::default(), &|p| seen.lock().unwrap().push(p.to_path_buf()));
-    let extracted: Vec<&Path> = report.extracted.iter().map(|(p, _)| p.as_path()).collect();
+    let report = extract_tree(d, &ExtractOptions::default(), &FrameRates::default(), &|p| {
+        seen.lock().unwrap().push(p.to_string())
+    });
+    let extracted: Vec<&Path> = report.extracted.iter().map(|f| f.path.as_path()).collect();
     assert_eq!(extracted, [d.join("a.bvh"), d.join("b/c/z.bvh"), d.join("b/m.Bvh")]);
-    let skipped: Vec<&Path> = report.skipped.iter().map(|(p, _)| p.as_path()).collect();
+    let relative: Vec<&str> = report.extracted.iter().map(|f| f.relative.as_str()).collect();
+    assert_eq!(relative, ["a.bvh", "b/c/z.bvh", "b/m.Bvh"]);
+    let skipped: Vec<&Path> = report.skipped.iter().map(|e| e.path.as_path()).collect();
     assert_eq!(skipped, [d.join("b/broken.bvh"), d.join("b/orphan.amc")]);
     assert!(
-        report.skipped[0].1.starts_with(&format!("{}:2: ROOT without a name", d.join("b/broken.bvh").display())),
+        report.skipped[0]
+            .to_string()
+            .starts_with(&format!("{}:2: ROOT without a name", d.join("b/broken.bvh").display())),
         "{:?}",
         report.skipped
     );
-    assert!(report.skipped[1].1.contains("no ASF skeleton"), "{:?}", report.skipped);
+    assert!(report.skipped[1].message.contains("no ASF skeleton"), "{:?}", report.skipped);
     assert_eq!(seen.lock().unwrap().len(), 5, "on_file is called once per motion file");
 
     // The same sequences as reading each file alone.
-    for (path, sequence) in &report.extracted {
-        assert_eq!(&read_motion_file(path, None, &ExtractOptions::default()).unwrap(), sequence);
+    for file in &report.extracted {
+        assert_eq!(read_motion_file(&file.path, None, &ExtractOptions::default()).unwrap(), file.sequence);
+        assert!(!file.fps_overridden && file.member.is_none());
     }
-    let missing = extract_tree(&d.join("nowhere"), &ExtractOptions::default(), &|_| {});
-    assert!(missing.extracted.is_empty() && missing.skipped[0].1.contains("cannot list folder"));
+    let missing = extract_tree(&d.join("nowhere"), &ExtractOptions::default(), &FrameRates::default(), &|_| {});
+    assert!(missing.extracted.is_empty() && missing.skipped[0].message.contains("cannot list folder"));
 }

@@ -1,0 +1,168 @@
+//! Frame rates by path pattern, for dumps whose headers lie (the cgspeed salsa BVH say 120 fps
+//! and are 60). One rule a line, `<glob> <fps>`; `#` starts a comment.
+
+use crate::MocapError;
+use globset::{GlobBuilder, GlobMatcher};
+use std::path::Path;
+
+/// Files whose path (relative to the input root, `/`-separated) matches `pattern` are `fps`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FrameRateRule {
+    pub pattern: String,
+    pub fps: f64,
+}
+
+/// Frame-rate rules; the first whose glob matches a file wins. In a glob `*` stays within one
+/// folder and `**` crosses folders. Serialised as its rules (so a model file can record them).
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "Vec<FrameRateRule>", into = "Vec<FrameRateRule>")]
+pub struct FrameRates {
+    rules: Vec<FrameRateRule>,
+    /// The compiled globs of `rules`, in order.
+    matchers: Vec<GlobMatcher>,
+}
+
+impl PartialEq for FrameRates {
+    fn eq(&self, other: &FrameRates) -> bool {
+        self.rules == other.rules
+    }
+}
+
+impl FrameRates {
+    /// Checks every glob and frame rate.
+    pub fn new(rules: Vec<FrameRateRule>) -> Result<FrameRates, String> {
+        let matchers = rules
+            .iter()
+            .map(|rule| {
+                check_fps(rule.fps)?;
+                compile(&rule.pattern)
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(FrameRates { rules, matchers })
+    }
+
+    /// Parses the text of a rules file; errors name `path` and the line.
+    pub fn parse(text: &str, path: &Path) -> Result<FrameRates, MocapError> {
+        let mut rules = Vec::new();
+        let mut matchers = Vec::new();
+        for (index, line) in text.lines().enumerate() {
+            let err = |message: String| MocapError::new(path, Some(index + 1), message);
+            let content = line.split('#').next().unwrap_or_default();
+            let words: Vec<&str> = content.split_whitespace().collect();
+            let (pattern, fps) = match words.as_slice() {
+                [] => continue,
+                [pattern, fps] => (*pattern, *fps),
+                [_] => return Err(err("expected `<glob> <fps>`, found no frame rate".into())),
+                [_, _, extra, ..] => return Err(err(format!("expected `<glob> <fps>`, found more after the frame rate: {extra:?}"))),
+            };
+            matchers.push(compile(pattern).map_err(err)?);
+            rules.push(FrameRateRule { pattern: pattern.to_string(), fps: parse_fps(fps).map_err(err)? });
+        }
+        Ok(FrameRates { rules, matchers })
+    }
+
+    /// Reads and parses a rules file.
+    pub fn read(path: &Path) -> Result<FrameRates, MocapError> {
+        let text = std::fs::read_to_string(path).map_err(|e| MocapError::new(path, None, e.to_string()))?;
+        FrameRates::parse(&text, path)
+    }
+
+    /// The frame rate of the first rule matching `relative` (a `/`-separated path under the root).
+    pub fn fps_for(&self, relative: &str) -> Option<f64> {
+        let index = self.matchers.iter().position(|m| m.is_match(relative))?;
+        Some(self.rules[index].fps)
+    }
+
+    pub fn rules(&self) -> &[FrameRateRule] {
+        &self.rules
+    }
+}
+
+impl TryFrom<Vec<FrameRateRule>> for FrameRates {
+    type Error = String;
+    fn try_from(rules: Vec<FrameRateRule>) -> Result<FrameRates, String> {
+        FrameRates::new(rules)
+    }
+}
+
+impl From<FrameRates> for Vec<FrameRateRule> {
+    fn from(rates: FrameRates) -> Vec<FrameRateRule> {
+        rates.rules
+    }
+}
+
+fn compile(pattern: &str) -> Result<GlobMatcher, String> {
+    GlobBuilder::new(pattern)
+        .literal_separator(true)
+        .build()
+        .map(|glob| glob.compile_matcher())
+        .map_err(|e| format!("bad glob {pattern:?}: {e}"))
+}
+
+/// A frame rate must be a finite number above zero.
+pub(crate) fn check_fps(fps: f64) -> Result<f64, String> {
+    if fps.is_finite() && fps > 0.0 {
+        Ok(fps)
+    } else {
+        Err(format!("a frame rate must be a positive number of frames per second, not {fps}"))
+    }
+}
+
+/// Parses an `--fps` value or a rule's frame rate.
+pub fn parse_fps(s: &str) -> Result<f64, String> {
+    let fps = s
+        .trim()
+        .parse::<f64>()
+        .map_err(|_| format!("a frame rate must be a positive number of frames per second, not {s:?}"))?;
+    check_fps(fps)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<FrameRates, MocapError> {
+        FrameRates::parse(text, Path::new("rates.txt"))
+    }
+
+    #[test]
+    fn the_first_matching_rule_wins_and_star_stays_in_its_folder() {
+        let rates = parse("# salsa lies\n\ncmu-daz-bvh/salsa/*.bvh 60   # says 120\n**/*.bvh 120\n  *.amc\t30\n").unwrap();
+        assert_eq!(rates.rules().len(), 3);
+        assert_eq!(rates.rules()[0], FrameRateRule { pattern: "cmu-daz-bvh/salsa/*.bvh".into(), fps: 60.0 });
+        assert_eq!(rates.fps_for("cmu-daz-bvh/salsa/salsa_01.bvh"), Some(60.0));
+        assert_eq!(rates.fps_for("cmu-daz-bvh/salsa/deeper/x.bvh"), Some(120.0), "* does not cross /");
+        assert_eq!(rates.fps_for("008/08_01.bvh"), Some(120.0));
+        assert_eq!(rates.fps_for("walk_01.amc"), Some(30.0));
+        assert_eq!(rates.fps_for("asf-amc/walk_01.amc"), None);
+        assert_eq!(FrameRates::default().fps_for("a.bvh"), None);
+        // Serialised as its rules, and read back to the same matchers.
+        let json = serde_json::to_string(&rates).unwrap();
+        let back: FrameRates = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, rates);
+        assert_eq!(back.fps_for("cmu-daz-bvh/salsa/salsa_01.bvh"), Some(60.0));
+        assert!(serde_json::from_str::<FrameRates>(r#"[{"pattern": "a[", "fps": 60}]"#).is_err());
+    }
+
+    #[test]
+    fn bad_rules_are_errors_naming_the_line() {
+        for (text, line, fragment) in [
+            ("a.bvh 60\nsalsa/[.bvh 60\n", 2, "bad glob"),
+            ("\n# x\nb.bvh sixty\n", 3, "not \"sixty\""),
+            ("b.bvh NaN\n", 1, "not NaN"),
+            ("b.bvh 0\n", 1, "positive"),
+            ("b.bvh -30\n", 1, "positive"),
+            ("b.bvh inf\n", 1, "not inf"),
+            ("a.bvh 60\nb.bvh 60 fps\n", 2, "more after the frame rate: \"fps\""),
+            ("b.bvh\n", 1, "no frame rate"),
+        ] {
+            let e = parse(text).unwrap_err();
+            assert_eq!(e.line, Some(line), "{text:?}: {e}");
+            assert!(e.to_string().starts_with(&format!("rates.txt:{line}: ")), "{e}");
+            assert!(e.message.contains(fragment), "{text:?}: {e}");
+        }
+        assert!(FrameRates::read(Path::new("/nonexistent/rates.txt")).unwrap_err().to_string().contains("rates.txt"));
+        assert_eq!(parse_fps(" 59.94 "), Ok(59.94));
+        assert!(parse_fps("0").is_err());
+    }
+}
