@@ -21,7 +21,7 @@ check-model:
 
 ## Fit the upper- and lower-body prior on a mocap dump and write $(MODEL) and its model card.
 train-prior:
-	$(CARGO) run --release -p pointlight-cli --bin train-prior -- fit $(MOCAP) --output $(MODEL) --evidence models/heldout-k.json
+	$(CARGO) run --release -p pointlight-cli --bin train-prior -- fit $(MOCAP) --output $(MODEL) --frame-rates models/frame-rates.txt --evidence models/heldout-k.json
 
 ## Benchmarks: every table is printed with medians measured in one run.
 bench:

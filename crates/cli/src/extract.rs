@@ -1,21 +1,23 @@
-//! The `extract` command: motion capture (a BVH file, an ASF/AMC pair or a folder of them)
-//! to pose3d JSON. The work is in `pointlight-mocap`; this maps flags and errors.
+//! The `extract` command: motion capture (a BVH file, an ASF/AMC pair, or a folder or zip of
+//! them) to pose3d JSON. The work is in `pointlight-mocap`; this maps flags and errors.
 
 use crate::Failure;
 use indicatif::{ProgressBar, ProgressStyle};
-use pointlight_mocap::{extract_tree, parse_units, read_motion_file, Axis, ExtractOptions, JointMap, TreeReport};
+use pointlight_mocap::{
+    extract_tree, parse_fps, parse_units, read_motion_file, Axis, ExtractOptions, FrameRates, JointMap, TreeReport,
+};
 use pointlight_skeleton::{pose3d::Document, write_atomic, Sequence};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// A .bvh file, an .amc file, or a folder to search (recursively) for both.
+    /// A .bvh file, an .amc file, or a folder or .zip to search (recursively) for both.
     pub input: PathBuf,
     /// The ASF skeleton of an AMC file (default: the ASF beside it named by its subject prefix, or the only one).
     #[arg(long)]
     pub asf: Option<PathBuf>,
-    /// Output pose3d file (default: stdout); for a folder input, the folder to mirror it into.
+    /// Output pose3d file (default: stdout); for a folder or zip input, the folder to mirror it into.
     #[arg(long, short)]
     pub output: Option<PathBuf>,
     /// Length units of the file: m, cm, mm, in, or metres per unit (default: ASF's own, or detected from body size).
@@ -27,6 +29,12 @@ pub struct Args {
     /// JSON object naming the source joint of each of the 12 joints (default: detect the rig).
     #[arg(long)]
     pub joint_map: Option<PathBuf>,
+    /// Frames per second, overriding the files' own (for headers that lie).
+    #[arg(long, value_parser = parse_fps)]
+    pub fps: Option<f64>,
+    /// For a folder or zip: frame-rate rules, lines of `<glob> <fps>` matched on paths relative to the input.
+    #[arg(long, value_name = "FILE", conflicts_with = "fps")]
+    pub frame_rates: Option<PathBuf>,
     /// No progress bar and no summary.
     #[arg(long, short)]
     pub quiet: bool,
@@ -34,9 +42,12 @@ pub struct Args {
 
 pub fn run(args: Args) -> Result<(), Failure> {
     let joint_map = args.joint_map.as_deref().map(JointMap::read).transpose().map_err(Failure::input)?;
-    let options = ExtractOptions { units: args.units, up: args.up, joint_map };
-    if args.input.is_dir() {
+    let options = ExtractOptions { units: args.units, up: args.up, joint_map, fps: args.fps };
+    let is_zip = args.input.extension().is_some_and(|e| e.eq_ignore_ascii_case("zip"));
+    if args.input.is_dir() || is_zip {
         extract_folder(&args, &options)
+    } else if args.frame_rates.is_some() {
+        Err(Failure::input("--frame-rates is for a folder or zip: give one file its rate with --fps"))
     } else {
         extract_file(&args, &options)
     }
@@ -60,15 +71,20 @@ fn extract_file(args: &Args, options: &ExtractOptions) -> Result<(), Failure> {
     Ok(())
 }
 
+/// A folder or a zip archive, mirrored into the output folder.
 fn extract_folder(args: &Args, options: &ExtractOptions) -> Result<(), Failure> {
     if args.asf.is_some() {
         return Err(Failure::input(
-            "--asf is for a single AMC file: in a folder, each AMC is paired with the ASF beside it",
+            "--asf is for a single AMC file: in a folder or zip, each AMC is paired with the ASF beside it",
         ));
     }
     let out_dir = args.output.as_deref().ok_or_else(|| {
-        Failure::input(format!("{} is a folder: give --output <folder> for its pose3d files", args.input.display()))
+        Failure::input(format!(
+            "{} holds many files: give --output <folder> for their pose3d files",
+            args.input.display()
+        ))
     })?;
+    let frame_rates = args.frame_rates.as_deref().map(FrameRates::read).transpose().map_err(Failure::input)?;
     let bar = if args.quiet || !std::io::stderr().is_terminal() {
         ProgressBar::hidden()
     } else {
@@ -78,19 +94,19 @@ fn extract_folder(args: &Args, options: &ExtractOptions) -> Result<(), Failure> 
         );
         bar
     };
-    let report = extract_tree(&args.input, options, &|path| {
+    let report = extract_tree(&args.input, options, &frame_rates.unwrap_or_default(), &|relative| {
         bar.inc(1);
-        bar.set_message(path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default());
+        bar.set_message(relative.to_string());
     });
     bar.finish_and_clear();
 
-    for (path, sequence) in &report.extracted {
-        let relative = path.strip_prefix(&args.input).unwrap_or(path);
-        let target = out_dir.join(relative).with_extension("pose3d.json");
+    for file in &report.extracted {
+        // Zip member names were checked not to climb out (no `..`, not absolute).
+        let target = out_dir.join(&file.relative).with_extension("pose3d.json");
         if let Some(parent) = target.parent() {
             std::fs::create_dir_all(parent).map_err(|e| Failure::other(format!("{}: {e}", parent.display())))?;
         }
-        write_pose3d(&target, sequence)?;
+        write_pose3d(&target, &file.sequence)?;
     }
     if !args.quiet {
         eprintln!("{}", summary(&args.input, out_dir, &report));
@@ -102,19 +118,23 @@ fn extract_folder(args: &Args, options: &ExtractOptions) -> Result<(), Failure> 
             "{skipped} of {} motion files under {} could not be read:\n  {}",
             read + skipped,
             args.input.display(),
-            report.skipped.iter().map(|(_, why)| why.as_str()).collect::<Vec<_>>().join("\n  ")
+            report.skipped.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n  ")
         ))),
     }
 }
 
 fn summary(input: &Path, out_dir: &Path, report: &TreeReport) -> String {
-    let frames: usize = report.extracted.iter().map(|(_, s)| s.frames.len()).sum();
+    let frames: usize = report.extracted.iter().map(|f| f.sequence.frames.len()).sum();
     let mut text = format!(
         "extracted {} files ({frames} frames) from {} into {}",
         report.extracted.len(),
         input.display(),
         out_dir.display()
     );
+    let overridden = report.extracted.iter().filter(|f| f.fps_overridden).count();
+    if overridden > 0 {
+        text.push_str(&format!("; {overridden} files had their frame rate overridden"));
+    }
     if !report.skipped.is_empty() {
         text.push_str(&format!(", skipped {} (listed below)", report.skipped.len()));
     }

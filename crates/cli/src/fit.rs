@@ -4,7 +4,7 @@
 
 use crate::Failure;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use pointlight_mocap::{extract_tree, find_asf, read_motion_file, ExtractOptions};
+use pointlight_mocap::{extract_tree, ExtractOptions, FrameRates, MocapError};
 use pointlight_prior::data::{data_digest, subject_of};
 use pointlight_prior::{checksum_hex, evaluate, train, HeldOut, Prior, TrainEvent, TrainParams, Trained};
 use pointlight_skeleton::{write_atomic, Sequence};
@@ -13,7 +13,7 @@ use std::time::Instant;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Mocap folders (searched recursively for .bvh and .amc) or single motion files.
+    /// Mocap folders (searched recursively for .bvh and .amc, zips inside included), zip archives, or single motion files.
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// The model file to write; the model card goes beside it with the extension `.json`.
@@ -53,6 +53,12 @@ pub struct Args {
     /// Add this run's held-out result as a row of TABLE.json (created if absent).
     #[arg(long, value_name = "TABLE.json", requires = "exclude_subjects")]
     pub record_heldout: Option<PathBuf>,
+    /// Train without the files that cannot be read (listed in the summary) instead of stopping.
+    #[arg(long)]
+    pub skip_bad: bool,
+    /// Frame-rate rules for the dump: lines of `<glob> <fps>` matched on paths relative to each input.
+    #[arg(long, value_name = "FILE")]
+    pub frame_rates: Option<PathBuf>,
     /// No progress display and no summary.
     #[arg(long, short)]
     pub quiet: bool,
@@ -78,41 +84,59 @@ impl Args {
 /// The mocap split into training and held-out sequences by subject.
 struct Data {
     train: Vec<Sequence>,
-    /// `(root, file)` of every file the training sequences came from (ASF skeletons included).
-    train_files: Vec<(PathBuf, PathBuf)>,
+    /// `(relative path, SHA-256)` of every file the training sequences came from (ASF skeletons included).
+    train_files: Vec<(String, [u8; 32])>,
     held_out: Vec<Sequence>,
-    skipped: Vec<(PathBuf, String)>,
+    /// The files that could not be read (kept only with `--skip-bad`: otherwise they stop the fit).
+    skipped: Vec<MocapError>,
+    /// How many files the frame-rate rules gave another frame rate.
+    fps_overridden: usize,
+    /// The frame-rate rules the data was read with (for the model file to record).
+    frame_rates: FrameRates,
 }
 
-fn load_data(inputs: &[PathBuf], exclude: &[String], bar: &ProgressBar) -> Result<Data, Failure> {
-    let mut data = Data { train: Vec::new(), train_files: Vec::new(), held_out: Vec::new(), skipped: Vec::new() };
-    let options = ExtractOptions::default();
-    let on_file = |path: &Path| {
-        bar.inc(1);
-        bar.set_message(format!("read {}", path.display()));
+fn load_data(
+    inputs: &[PathBuf],
+    exclude: &[String],
+    frame_rates: FrameRates,
+    skip_bad: bool,
+    bar: &ProgressBar,
+) -> Result<Data, Failure> {
+    let mut data = Data {
+        train: Vec::new(),
+        train_files: Vec::new(),
+        held_out: Vec::new(),
+        skipped: Vec::new(),
+        fps_overridden: 0,
+        frame_rates,
     };
+    let options = ExtractOptions::default();
+    let on_file = |relative: &str| {
+        bar.inc(1);
+        bar.set_message(format!("read {relative}"));
+    };
+    let mut files = 0;
     for input in inputs {
-        let (root, extracted) = if input.is_dir() {
-            let report = extract_tree(input, &options, &on_file);
-            data.skipped.extend(report.skipped);
-            (input.clone(), report.extracted)
-        } else {
-            let sequence = read_motion_file(input, None, &options).map_err(Failure::input)?;
-            on_file(input);
-            (input.parent().unwrap_or(Path::new("")).to_path_buf(), vec![(input.clone(), sequence)])
-        };
-        for (path, sequence) in extracted {
-            if subject_of(&path).is_some_and(|s| exclude.contains(&s)) {
-                data.held_out.push(sequence);
+        let report = extract_tree(input, &options, &data.frame_rates, &on_file);
+        files += report.extracted.len() + report.skipped.len();
+        data.skipped.extend(report.skipped);
+        for file in report.extracted {
+            data.fps_overridden += usize::from(file.fps_overridden);
+            let named = file.member.as_deref().map_or(file.path.as_path(), Path::new);
+            if subject_of(named).is_some_and(|s| exclude.contains(&s)) {
+                data.held_out.push(file.sequence);
                 continue;
             }
-            if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("amc")) {
-                let asf = find_asf(&path).map_err(|m| Failure::input(format!("{}: {m}", path.display())))?;
-                data.train_files.push((root.clone(), asf));
-            }
-            data.train_files.push((root.clone(), path));
-            data.train.push(sequence);
+            data.train_files.extend(file.inputs);
+            data.train.push(file.sequence);
         }
+    }
+    if !skip_bad && !data.skipped.is_empty() {
+        return Err(Failure::input(format!(
+            "{} of {files} motion files could not be read (give --skip-bad to train without them):\n  {}",
+            data.skipped.len(),
+            data.skipped.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n  ")
+        )));
     }
     if data.train.is_empty() {
         return Err(Failure::input(format!(
@@ -135,14 +159,21 @@ fn progress_bar(quiet: bool) -> ProgressBar {
     bar
 }
 
+/// How to read the data: the frame-rate rules, and whether unreadable files are skipped.
+struct Reading {
+    frame_rates: FrameRates,
+    skip_bad: bool,
+}
+
 /// Reads the data, trains, and attaches the data summary and the held-out evaluation.
 fn train_on(
     inputs: &[PathBuf],
     exclude: &[String],
     params: &TrainParams,
+    reading: Reading,
     bar: &ProgressBar,
 ) -> Result<(Trained, Data), Failure> {
-    let data = load_data(inputs, exclude, bar)?;
+    let data = load_data(inputs, exclude, reading.frame_rates, reading.skip_bad, bar)?;
     bar.set_message(format!("{} sequences read, fitting", data.train.len()));
     let mut on_event = |event: TrainEvent| match event {
         TrainEvent::Started { term, poses, components } => {
@@ -154,7 +185,7 @@ fn train_on(
         )),
     };
     let trained = train(&data.train, params, &mut on_event).map_err(Failure::input)?;
-    let digest = data_digest(&data.train_files).map_err(Failure::input)?;
+    let digest = data_digest(&data.train_files);
     let mut prior = trained.prior.with_data(digest, data.train_files.len() as u64, exclude.to_vec());
     if let Some((log_likelihood, poses)) = evaluate(&prior, &data.held_out) {
         prior = prior.with_held_out(HeldOut { subjects: exclude.to_vec(), poses: poses as u64, log_likelihood });
@@ -232,8 +263,10 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let params = args.params();
     // Read the evidence first: a bad table must fail before minutes of training.
     let evidence = args.evidence.as_deref().map(read_json).transpose()?;
+    let frame_rates = args.frame_rates.as_deref().map(FrameRates::read).transpose().map_err(Failure::input)?;
+    let reading = Reading { frame_rates: frame_rates.unwrap_or_default(), skip_bad: args.skip_bad };
     let bar = progress_bar(args.quiet);
-    let (trained, data) = train_on(&args.inputs, &args.exclude_subjects, &params, &bar)?;
+    let (trained, data) = train_on(&args.inputs, &args.exclude_subjects, &params, reading, &bar)?;
     bar.finish_and_clear();
     let prior = &trained.prior;
     prior.save(&args.output).map_err(|e| Failure::other(format!("{}: {e}", args.output.display())))?;
@@ -256,8 +289,15 @@ pub fn run(args: Args) -> Result<(), Failure> {
             r.poses,
             if params.mirror { " with mirror images" } else { "" }
         );
-        for (path, why) in &data.skipped {
-            eprintln!("  skipped {}: {why}", path.display());
+        for error in &data.skipped {
+            eprintln!("  skipped {error}");
+        }
+        if data.fps_overridden > 0 {
+            eprintln!(
+                "{} files had their frame rate overridden (by {} --frame-rates rules)",
+                data.fps_overridden,
+                data.frame_rates.rules().len()
+            );
         }
         for (name, fit) in [("upper", r.upper), ("lower", r.lower), ("coupling", r.coupling)] {
             eprintln!(
@@ -311,7 +351,10 @@ pub fn run_check(args: CheckArgs) -> Result<(), Failure> {
     let info = prior.info();
     let bar = progress_bar(true);
     let start = Instant::now();
-    let (retrained, _) = train_on(std::slice::from_ref(&mocap), &info.data.excluded_subjects, &info.training, &bar)?;
+    // As the released model's fit: every file must read (frame rates change no pose).
+    let reading = Reading { frame_rates: FrameRates::default(), skip_bad: false };
+    let (retrained, _) =
+        train_on(std::slice::from_ref(&mocap), &info.data.excluded_subjects, &info.training, reading, &bar)?;
     if retrained.prior.info().data.digest != info.data.digest {
         return Err(Failure::input(format!(
             "{origin}: the training data in {} differs from the model's (digest {} vs {})",

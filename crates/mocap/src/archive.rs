@@ -37,7 +37,9 @@ pub(crate) fn list(path: &Path) -> Result<(Vec<String>, Vec<MocapError>), MocapE
         }
         let name = member.name().to_string();
         if member.enclosed_name().is_none() {
-            refused.push(MocapError::new(&name, None, "unsafe member name (absolute, or climbing out with ..)").in_archive(path));
+            refused.push(
+                MocapError::new(&name, None, "unsafe member name (absolute, or climbing out with ..)").in_archive(path),
+            );
         } else {
             names.push(name);
         }

@@ -53,7 +53,9 @@ impl FrameRates {
                 [] => continue,
                 [pattern, fps] => (*pattern, *fps),
                 [_] => return Err(err("expected `<glob> <fps>`, found no frame rate".into())),
-                [_, _, extra, ..] => return Err(err(format!("expected `<glob> <fps>`, found more after the frame rate: {extra:?}"))),
+                [_, _, extra, ..] => {
+                    return Err(err(format!("expected `<glob> <fps>`, found more after the frame rate: {extra:?}")))
+                }
             };
             matchers.push(compile(pattern).map_err(err)?);
             rules.push(FrameRateRule { pattern: pattern.to_string(), fps: parse_fps(fps).map_err(err)? });
@@ -127,7 +129,8 @@ mod tests {
 
     #[test]
     fn the_first_matching_rule_wins_and_star_stays_in_its_folder() {
-        let rates = parse("# salsa lies\n\ncmu-daz-bvh/salsa/*.bvh 60   # says 120\n**/*.bvh 120\n  *.amc\t30\n").unwrap();
+        let rates =
+            parse("# salsa lies\n\ncmu-daz-bvh/salsa/*.bvh 60   # says 120\n**/*.bvh 120\n  *.amc\t30\n").unwrap();
         assert_eq!(rates.rules().len(), 3);
         assert_eq!(rates.rules()[0], FrameRateRule { pattern: "cmu-daz-bvh/salsa/*.bvh".into(), fps: 60.0 });
         assert_eq!(rates.fps_for("cmu-daz-bvh/salsa/salsa_01.bvh"), Some(60.0));

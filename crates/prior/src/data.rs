@@ -1,7 +1,7 @@
 //! Which mocap files a model was trained on: subject ids and the training-data digest.
 
 use sha2::{Digest, Sha256};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The CMU subject of a trial file: the digits before the first `_` of the file name
 /// (`002_05.bvh` → `002`), else the name of an all-digit parent folder. None for other files.
@@ -17,27 +17,22 @@ pub fn subject_of(path: &Path) -> Option<String> {
     all_digits(parent).then(|| parent.to_string())
 }
 
-/// SHA-256 (hex) of the sorted relative paths and contents of `files`, given as
-/// `(root, file)` pairs: each path is taken relative to its root (the folder the user named),
-/// so the digest depends neither on the order of `files` nor on where the data folder lives.
-pub fn data_digest(files: &[(PathBuf, PathBuf)]) -> std::io::Result<String> {
-    let mut named: Vec<(String, &PathBuf)> = files
-        .iter()
-        .map(|(root, f)| (f.strip_prefix(root).unwrap_or(f).to_string_lossy().replace('\\', "/"), f))
-        .collect();
-    named.sort();
-    named.dedup();
+/// SHA-256 (hex) of the training files, given as `(relative path, SHA-256 of the contents)`
+/// pairs (paths relative to the folder or zip the user named, `/`-separated, as the extraction
+/// reports them): the pairs are sorted and deduplicated, so the digest depends neither on their
+/// order nor on where the data lives, and the data is not read a second time.
+pub fn data_digest(files: &[(String, [u8; 32])]) -> String {
+    let mut sorted: Vec<&(String, [u8; 32])> = files.iter().collect();
+    sorted.sort();
+    sorted.dedup();
     let mut hasher = Sha256::new();
-    for (name, path) in named {
-        let contents =
-            std::fs::read(path).map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", path.display())))?;
-        // Lengths first, so that no two different file lists hash the same byte stream.
+    for (name, contents) in sorted {
+        // The name's length first, so that no two different file lists hash the same byte stream.
         hasher.update((name.len() as u64).to_le_bytes());
         hasher.update(name.as_bytes());
-        hasher.update((contents.len() as u64).to_le_bytes());
-        hasher.update(&contents);
+        hasher.update(contents);
     }
-    Ok(crate::format::hex(&hasher.finalize()))
+    crate::format::hex(&hasher.finalize())
 }
 
 #[cfg(test)]
@@ -52,29 +47,18 @@ mod tests {
         assert_eq!(subject_of(Path::new("walking.amc")), None);
     }
 
-    fn in_dir(root: &Path, files: &[&PathBuf]) -> Vec<(PathBuf, PathBuf)> {
-        files.iter().map(|f| (root.to_path_buf(), (*f).clone())).collect()
+    fn file(name: &str, contents: &[u8]) -> (String, [u8; 32]) {
+        (name.to_string(), Sha256::digest(contents).into())
     }
 
     #[test]
     fn digest_is_order_free_and_sees_names_and_contents() {
-        let dir = tempfile::tempdir().unwrap();
-        let a = dir.path().join("a.bvh");
-        let b = dir.path().join("b.bvh");
-        std::fs::write(&a, b"one").unwrap();
-        std::fs::write(&b, b"two").unwrap();
-        let d1 = data_digest(&in_dir(dir.path(), &[&a, &b])).unwrap();
-        assert_eq!(d1, data_digest(&in_dir(dir.path(), &[&b, &a, &b])).unwrap());
-        // The same contents under another root give the same digest.
-        let other = tempfile::tempdir().unwrap();
-        std::fs::copy(&a, other.path().join("a.bvh")).unwrap();
-        std::fs::copy(&b, other.path().join("b.bvh")).unwrap();
-        let moved = [other.path().join("a.bvh"), other.path().join("b.bvh")];
-        assert_eq!(d1, data_digest(&in_dir(other.path(), &[&moved[0], &moved[1]])).unwrap());
-        std::fs::write(&b, b"twO").unwrap();
-        assert_ne!(d1, data_digest(&in_dir(dir.path(), &[&a, &b])).unwrap());
+        let (a, b) = (file("x/a.bvh", b"one"), file("x/b.bvh", b"two"));
+        let d1 = data_digest(&[a.clone(), b.clone()]);
+        assert_eq!(d1, data_digest(&[b.clone(), a.clone(), b.clone()]));
+        assert_ne!(d1, data_digest(&[a.clone(), file("x/b.bvh", b"twO")]));
+        assert_ne!(d1, data_digest(&[a.clone(), file("x/c.bvh", b"two")]));
+        assert_ne!(d1, data_digest(std::slice::from_ref(&a)));
         assert_eq!(d1.len(), 64);
-        let e = data_digest(&in_dir(dir.path(), &[&dir.path().join("missing.bvh")])).unwrap_err();
-        assert!(e.to_string().contains("missing.bvh"));
     }
 }
