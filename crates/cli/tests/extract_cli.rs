@@ -212,3 +212,72 @@ fn bad_input_exits_with_code_2_naming_file_and_line() {
     assert_eq!(out.status.code(), Some(2));
     assert!(!target.exists(), "no output file on bad input");
 }
+
+mod common;
+
+#[test]
+fn a_zip_is_mirrored_like_a_folder_and_bad_members_name_archive_member_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let asf_amc = Path::new(FIXTURES).join("../asf-amc");
+    let bvh = std::fs::read(fixture("mb_cm_yup.bvh")).unwrap();
+    let asf = std::fs::read(asf_amc.join("cmu-walk.asf")).unwrap();
+    let amc = std::fs::read(asf_amc.join("cmu-walk_01.amc")).unwrap();
+    let zip = dir.path().join("x.zip");
+    let good: Vec<(&str, &[u8])> = vec![("a/one.bvh", &bvh), ("w/cmu-walk.asf", &asf), ("w/cmu-walk_01.amc", &amc)];
+    common::write_zip(&zip, &good, false);
+    let out = dir.path().join("out");
+    let run = |extra: &[&str]| {
+        let mut args = vec![zip.to_str().unwrap(), "--output", out.to_str().unwrap()];
+        args.extend(extra);
+        train_prior(&args)
+    };
+    let fps_of = |relative: &str| Document::read(&out.join(relative)).unwrap().to_sequence().fps;
+
+    let o = run(&[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("extracted 2 files (7 frames)"), "{}", stderr(&o));
+    assert_eq!((fps_of("a/one.pose3d.json"), fps_of("w/cmu-walk_01.pose3d.json")), (30.0, 120.0));
+
+    let o = run(&["--fps", "24", "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!((fps_of("a/one.pose3d.json"), fps_of("w/cmu-walk_01.pose3d.json")), (24.0, 24.0));
+
+    let rates = dir.path().join("rates.txt");
+    std::fs::write(&rates, "# the BVH lies\na/*.bvh 50\n").unwrap();
+    let o = run(&["--frame-rates", rates.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("1 files had their frame rate overridden"), "{}", stderr(&o));
+    assert_eq!((fps_of("a/one.pose3d.json"), fps_of("w/cmu-walk_01.pose3d.json")), (50.0, 120.0));
+    std::fs::write(&rates, "a/*.bvh 50\na/[.bvh 60\n").unwrap();
+    let o = run(&["--frame-rates", rates.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains(&format!("{}:2: bad glob", rates.display())), "{}", stderr(&o));
+    for bad in ["0", "NaN", "-1", "inf"] {
+        assert_eq!(run(&["--fps", bad]).status.code(), Some(2), "--fps {bad}");
+    }
+
+    // A member that does not parse: archive, member and line; the good members are still written.
+    let text = String::from_utf8(bvh.clone()).unwrap();
+    let cut = &text[..text.len() - 30];
+    let mut members = good.clone();
+    members.push(("a/bad.bvh", cut.as_bytes()));
+    common::write_zip(&zip, &members, false);
+    std::fs::remove_dir_all(&out).unwrap();
+    let o = run(&["--quiet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let line = text.lines().count();
+    assert!(stderr(&o).contains(&format!("{}:a/bad.bvh:{line}: frame 3 has", zip.display())), "{}", stderr(&o));
+    assert!(out.join("a/one.pose3d.json").exists());
+
+    // A corrupt member (a flipped byte of a stored file fails its CRC) names archive and member.
+    common::write_zip(&zip, &[("a/one.bvh", &bvh)], true);
+    let mut bytes = std::fs::read(&zip).unwrap();
+    let at = bytes.windows(6).position(|w| w == b"OFFSET").unwrap();
+    bytes[at] = b'o';
+    std::fs::write(&zip, &bytes).unwrap();
+    let o = run(&["--quiet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains(&format!("{}:a/one.bvh: ", zip.display())), "{}", stderr(&o));
+    assert!(stderr(&o).to_lowercase().contains("checksum"), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("panicked"));
+}

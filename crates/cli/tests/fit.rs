@@ -188,3 +188,64 @@ fn bad_inputs_exit_2_naming_the_file_and_write_nothing() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("good.bin") && stderr(&o).contains("checksum"), "{}", stderr(&o));
 }
+
+mod common;
+
+#[test]
+fn fit_reads_a_zip_and_stops_on_a_bad_file_unless_skip_bad() {
+    let dir = tempfile::tempdir().unwrap();
+    let (one, two) = (bvh_text(240, 0.0), bvh_text(240, 2.0));
+    let good: Vec<(&str, &[u8])> = vec![("001/001_01.bvh", one.as_bytes()), ("001/001_02.bvh", two.as_bytes())];
+    let zip = dir.path().join("dump.zip");
+    common::write_zip(&zip, &good, false);
+    let model = dir.path().join("zip.bin");
+    let o = fit(&zip, &model, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The digest names files relative to the zip, as it names them relative to a folder.
+    let folder = dir.path().join("folder");
+    for (name, bytes) in &good {
+        std::fs::create_dir_all(folder.join(name).parent().unwrap()).unwrap();
+        std::fs::write(folder.join(name), bytes).unwrap();
+    }
+    let from_folder = dir.path().join("folder.bin");
+    assert!(fit(&folder, &from_folder, &[]).status.success());
+    let digest = |m: &Path| pointlight_prior::Prior::load(m).unwrap().info().data.digest.clone();
+    assert_eq!(digest(&model), digest(&from_folder));
+
+    let mut members = good.clone();
+    members.push(("001/001_03.bvh", b"HIERARCHY\nROOT\n"));
+    common::write_zip(&zip, &members, false);
+    std::fs::remove_file(&model).unwrap();
+    let o = fit(&zip, &model, &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let why = format!("{}:001/001_03.bvh:2: ROOT without a name", zip.display());
+    assert!(stderr(&o).contains(&why) && stderr(&o).contains("--skip-bad"), "{}", stderr(&o));
+    assert!(!model.exists());
+
+    let args = ["fit", s(&zip), "--output", s(&model), "--components", "3", "--coupling-components", "2", "--skip-bad"];
+    let o = train_prior(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("2 sequences (1 files skipped)"), "{}", stderr(&o));
+    assert!(stderr(&o).contains(&format!("  skipped {why}")), "{}", stderr(&o));
+    assert_eq!(digest(&model), digest(&from_folder), "the skipped file is not in the digest");
+}
+
+#[test]
+fn frame_rate_rules_are_counted_and_bad_rules_name_their_line() {
+    let data = mocap_dir();
+    let out = tempfile::tempdir().unwrap();
+    let model = out.path().join("m.bin");
+    let rates = out.path().join("rates.txt");
+    std::fs::write(&rates, "001/*.bvh 30\n**/*.bvh 60\n").unwrap();
+    let args = ["fit", s(data.path()), "--output", s(&model), "--components", "3", "--coupling-components", "2"];
+    let o = train_prior(&[&args[..], &["--frame-rates", s(&rates)]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("3 files had their frame rate overridden (by 2 --frame-rates rules)"), "{}", stderr(&o));
+    let o = train_prior(&args);
+    assert!(!stderr(&o).contains("overridden"), "{}", stderr(&o));
+
+    std::fs::write(&rates, "001/*.bvh 30\n\n001/*.bvh 30 fps\n").unwrap();
+    let o = train_prior(&[&args[..], &["--frame-rates", s(&rates)]].concat());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains(&format!("{}:3: expected `<glob> <fps>`", rates.display())), "{}", stderr(&o));
+}
