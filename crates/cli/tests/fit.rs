@@ -240,7 +240,11 @@ fn frame_rate_rules_are_counted_and_bad_rules_name_their_line() {
     let args = ["fit", s(data.path()), "--output", s(&model), "--components", "3", "--coupling-components", "2"];
     let o = train_prior(&[&args[..], &["--frame-rates", s(&rates)]].concat());
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stderr(&o).contains("3 files had their frame rate overridden (by 2 --frame-rates rules)"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("3 files had their frame rate overridden (by 2 --frame-rates rules)"),
+        "{}",
+        stderr(&o)
+    );
     let o = train_prior(&args);
     assert!(!stderr(&o).contains("overridden"), "{}", stderr(&o));
 

@@ -14,8 +14,8 @@ mod normalize;
 pub mod profile;
 mod tracks;
 
-pub use error::MocapError;
 pub use archive::MAX_MEMBER_BYTES;
+pub use error::MocapError;
 pub use extract::{extract_tree, find_asf, read_motion_file, ExtractedFile, TreeReport};
 pub use frame_rates::{parse_fps, FrameRateRule, FrameRates};
 pub use normalize::{detect_metres_per_unit, detect_up, parse_units, to_sequence, Axis, ExtractOptions, CMU_UNIT};

@@ -52,7 +52,10 @@ fn a_zip_is_walked_like_a_folder() {
     assert_eq!(names, [("08/08_01.bvh", Some("08/08_01.bvh")), ("walk/cmu-walk_01.amc", Some("walk/cmu-walk_01.amc"))]);
     assert!(report.extracted.iter().all(|f| f.path == zip));
     // The same sequences as the files on disk, and the bytes' digests of the motion file and its ASF.
-    assert_eq!(report.extracted[0].sequence, read_motion_file(&fixture("bvh/mb_cm_yup.bvh"), None, &ExtractOptions::default()).unwrap());
+    assert_eq!(
+        report.extracted[0].sequence,
+        read_motion_file(&fixture("bvh/mb_cm_yup.bvh"), None, &ExtractOptions::default()).unwrap()
+    );
     assert_eq!(
         report.extracted[1].sequence,
         read_motion_file(&fixture("asf-amc/cmu-walk_01.amc"), None, &ExtractOptions::default()).unwrap()
@@ -119,7 +122,10 @@ fn corrupt_truncated_forged_and_escaping_members_are_errors() {
     let mut bytes = zip_bytes(&[("d/x.bvh", &bvh)], false);
     forge_size(&mut bytes, u32::MAX);
     let e = error_of("bomb.zip", &bytes);
-    assert!(e.contains(":d/x.bvh: declares 4294967295 bytes") && e.contains(&format!("{} MiB", MAX_MEMBER_BYTES >> 20)), "{e}");
+    assert!(
+        e.contains(":d/x.bvh: declares 4294967295 bytes") && e.contains(&format!("{} MiB", MAX_MEMBER_BYTES >> 20)),
+        "{e}"
+    );
 
     // A stored member holding more than it declares is refused, not read on.
     let mut bytes = zip_bytes(&[("d/x.bvh", &bvh)], true);
