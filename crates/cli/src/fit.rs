@@ -4,10 +4,11 @@
 
 use crate::Failure;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use pointlight_mocap::{extract_tree, find_asf, read_motion_file, ExtractOptions};
+use pointlight_mocap::{extract_tree, ExtractOptions, FrameRateRule, FrameRates, MocapError};
 use pointlight_prior::data::{data_digest, subject_of};
 use pointlight_prior::{
-    checksum_hex, evaluate, train, HeldOut, Prior, SourceSummary, Take, TrainEvent, TrainParams, Trained, Weighting,
+    checksum_hex, evaluate, train, DataOrigin, HeldOut, Prior, SourceSummary, Take, TrainEvent, TrainParams, Trained,
+    Weighting,
 };
 use pointlight_skeleton::{write_atomic, Sequence};
 use std::path::{Path, PathBuf};
@@ -15,7 +16,7 @@ use std::time::Instant;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Mocap folders (searched recursively for .bvh and .amc) or single motion files.
+    /// Mocap folders (searched recursively for .bvh and .amc, zips inside included), zip archives, or single motion files.
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// The model file to write; the model card goes beside it with the extension `.json`.
@@ -62,6 +63,12 @@ pub struct Args {
     /// Add this run's held-out result as a row of TABLE.json (created if absent).
     #[arg(long, value_name = "TABLE.json", requires = "exclude_subjects")]
     pub record_heldout: Option<PathBuf>,
+    /// Train without the files that cannot be read (listed in the summary) instead of stopping.
+    #[arg(long)]
+    pub skip_bad: bool,
+    /// Frame-rate rules for the dump: lines of `<glob> <fps>` matched on paths relative to each input.
+    #[arg(long, value_name = "FILE")]
+    pub frame_rates: Option<PathBuf>,
     /// No progress display and no summary.
     #[arg(long, short)]
     pub quiet: bool,
@@ -90,50 +97,63 @@ struct Data {
     train: Vec<Sequence>,
     /// For each training sequence: its subject, and its folder relative to the input it was found in.
     train_origins: Vec<(String, String)>,
-    /// `(root, file)` of every file the training sequences came from (ASF skeletons included).
-    train_files: Vec<(PathBuf, PathBuf)>,
+    /// `(relative path, SHA-256)` of every file the training sequences came from (ASF skeletons included).
+    train_files: Vec<(String, [u8; 32])>,
     held_out: Vec<Sequence>,
-    skipped: Vec<(PathBuf, String)>,
+    /// The files that could not be read (kept only with `--skip-bad`: otherwise they stop the fit).
+    skipped: Vec<MocapError>,
+    /// How many files the frame-rate rules gave another frame rate.
+    fps_overridden: usize,
+    /// The frame-rate rules the data was read with (for the model file to record).
+    frame_rates: FrameRates,
 }
 
-fn load_data(inputs: &[PathBuf], exclude: &[String], bar: &ProgressBar) -> Result<Data, Failure> {
+fn load_data(
+    inputs: &[PathBuf],
+    exclude: &[String],
+    frame_rates: FrameRates,
+    skip_bad: bool,
+    bar: &ProgressBar,
+) -> Result<Data, Failure> {
     let mut data = Data {
         train: Vec::new(),
         train_origins: Vec::new(),
         train_files: Vec::new(),
         held_out: Vec::new(),
         skipped: Vec::new(),
+        fps_overridden: 0,
+        frame_rates,
     };
     let options = ExtractOptions::default();
-    let on_file = |path: &Path| {
+    let on_file = |relative: &str| {
         bar.inc(1);
-        bar.set_message(format!("read {}", path.display()));
+        bar.set_message(format!("read {relative}"));
     };
+    let mut files = 0;
     for input in inputs {
-        let (root, extracted) = if input.is_dir() {
-            let report = extract_tree(input, &options, &on_file);
-            data.skipped.extend(report.skipped);
-            (input.clone(), report.extracted)
-        } else {
-            let sequence = read_motion_file(input, None, &options).map_err(Failure::input)?;
-            on_file(input);
-            (input.parent().unwrap_or(Path::new("")).to_path_buf(), vec![(input.clone(), sequence)])
-        };
-        for (path, sequence) in extracted {
-            let subject = subject_of(&path).unwrap_or_default();
+        let report = extract_tree(input, &options, &data.frame_rates, &on_file);
+        files += report.extracted.len() + report.skipped.len();
+        data.skipped.extend(report.skipped);
+        for file in report.extracted {
+            data.fps_overridden += usize::from(file.fps_overridden);
+            let named = file.member.as_deref().map_or(file.path.as_path(), Path::new);
+            let subject = subject_of(named).unwrap_or_default();
             if exclude.contains(&subject) {
-                data.held_out.push(sequence);
+                data.held_out.push(file.sequence);
                 continue;
             }
-            let folder = path.parent().map(|p| p.strip_prefix(&root).unwrap_or(p)).unwrap_or(Path::new(""));
-            data.train_origins.push((subject, folder.to_string_lossy().replace('\\', "/")));
-            if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("amc")) {
-                let asf = find_asf(&path).map_err(|m| Failure::input(format!("{}: {m}", path.display())))?;
-                data.train_files.push((root.clone(), asf));
-            }
-            data.train_files.push((root.clone(), path));
-            data.train.push(sequence);
+            let folder = file.relative.rsplit_once('/').map_or("", |(folder, _)| folder).to_string();
+            data.train_origins.push((subject, folder));
+            data.train_files.extend(file.inputs);
+            data.train.push(file.sequence);
         }
+    }
+    if !skip_bad && !data.skipped.is_empty() {
+        return Err(Failure::input(format!(
+            "{} of {files} motion files could not be read (give --skip-bad to train without them):\n  {}",
+            data.skipped.len(),
+            data.skipped.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n  ")
+        )));
     }
     if data.train.is_empty() {
         return Err(Failure::input(format!(
@@ -156,14 +176,21 @@ fn progress_bar(quiet: bool) -> ProgressBar {
     bar
 }
 
+/// How to read the data: the frame-rate rules, and whether unreadable files are skipped.
+struct Reading {
+    frame_rates: FrameRates,
+    skip_bad: bool,
+}
+
 /// Reads the data, trains, and attaches the data summary and the held-out evaluation.
 fn train_on(
     inputs: &[PathBuf],
     exclude: &[String],
     params: &TrainParams,
+    reading: Reading,
     bar: &ProgressBar,
 ) -> Result<(Trained, Data), Failure> {
-    let data = load_data(inputs, exclude, bar)?;
+    let data = load_data(inputs, exclude, reading.frame_rates, reading.skip_bad, bar)?;
     bar.set_message(format!("{} sequences read, fitting", data.train.len()));
     let mut on_event = |event: TrainEvent| match event {
         TrainEvent::Started { term, poses, components } => {
@@ -177,9 +204,15 @@ fn train_on(
     let takes: Vec<Take<'_>> =
         data.train.iter().zip(&data.train_origins).map(|(sequence, (subject, _))| Take { subject, sequence }).collect();
     let trained = train(&takes, params, &mut on_event).map_err(Failure::input)?;
-    let digest = data_digest(&data.train_files).map_err(Failure::input)?;
+    let digest = data_digest(&data.train_files);
     let sources = source_summaries(&data, &trained.report.poses_per_take);
-    let mut prior = trained.prior.with_data(digest, data.train_files.len() as u64, exclude.to_vec(), sources);
+    let mut prior = trained.prior.with_data(DataOrigin {
+        digest,
+        files: data.train_files.len() as u64,
+        excluded_subjects: exclude.to_vec(),
+        sources,
+        frame_rates: data.frame_rates.rules().iter().map(|r| (r.pattern.clone(), r.fps)).collect(),
+    });
     if let Some((log_likelihood, poses)) = evaluate(&prior, &data.held_out) {
         prior = prior.with_held_out(HeldOut { subjects: exclude.to_vec(), poses: poses as u64, log_likelihood });
     }
@@ -283,8 +316,10 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let params = args.params();
     // Read the evidence first: a bad table must fail before minutes of training.
     let evidence = args.evidence.as_deref().map(read_json).transpose()?;
+    let frame_rates = args.frame_rates.as_deref().map(FrameRates::read).transpose().map_err(Failure::input)?;
+    let reading = Reading { frame_rates: frame_rates.unwrap_or_default(), skip_bad: args.skip_bad };
     let bar = progress_bar(args.quiet);
-    let (trained, data) = train_on(&args.inputs, &args.exclude_subjects, &params, &bar)?;
+    let (trained, data) = train_on(&args.inputs, &args.exclude_subjects, &params, reading, &bar)?;
     bar.finish_and_clear();
     let prior = &trained.prior;
     prior.save(&args.output).map_err(|e| Failure::other(format!("{}: {e}", args.output.display())))?;
@@ -308,8 +343,15 @@ pub fn run(args: Args) -> Result<(), Failure> {
             r.poses,
             if params.mirror { " with mirror images" } else { "" }
         );
-        for (path, why) in &data.skipped {
-            eprintln!("  skipped {}: {why}", path.display());
+        for error in &data.skipped {
+            eprintln!("  skipped {error}");
+        }
+        if data.fps_overridden > 0 {
+            eprintln!(
+                "{} files had their frame rate overridden (by {} --frame-rates rules)",
+                data.fps_overridden,
+                data.frame_rates.rules().len()
+            );
         }
         for source in &prior.info().data.sources {
             eprintln!(
@@ -369,7 +411,13 @@ pub fn run_check(args: CheckArgs) -> Result<(), Failure> {
     let info = prior.info();
     let bar = progress_bar(true);
     let start = Instant::now();
-    let (retrained, _) = train_on(std::slice::from_ref(&mocap), &info.data.excluded_subjects, &info.training, &bar)?;
+    // As the model's fit: every file must read, at the frame rates it recorded.
+    let rules =
+        info.data.frame_rates.iter().map(|(pattern, fps)| FrameRateRule { pattern: pattern.clone(), fps: *fps });
+    let frame_rates = FrameRates::new(rules.collect()).map_err(|e| Failure::input(format!("{origin}: {e}")))?;
+    let reading = Reading { frame_rates, skip_bad: false };
+    let (retrained, _) =
+        train_on(std::slice::from_ref(&mocap), &info.data.excluded_subjects, &info.training, reading, &bar)?;
     if retrained.prior.info().data.digest != info.data.digest {
         return Err(Failure::input(format!(
             "{origin}: the training data in {} differs from the model's (digest {} vs {})",

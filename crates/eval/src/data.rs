@@ -1,6 +1,6 @@
 //! The shared mocap, split by subject and cut into fixed-length clips at the evaluation rate.
 
-use pointlight_mocap::{extract_tree, ExtractOptions};
+use pointlight_mocap::{extract_tree, ExtractOptions, FrameRates};
 use pointlight_prior::data::subject_of;
 use pointlight_prior::Take;
 use pointlight_skeleton::{Pose, Sequence};
@@ -47,18 +47,23 @@ pub enum DataError {
 }
 
 impl Subjects {
-    /// Reads every motion file under `mocap` with the standard extractor; files it skips stay out
-    /// (reported through `on_skip`).
-    pub fn load(mocap: &Path, on_skip: &mut dyn FnMut(&Path, &str)) -> Result<Subjects, DataError> {
+    /// Reads every motion file under `mocap` with the standard extractor and `frame_rates` (as
+    /// training does); files it skips stay out (reported through `on_skip`).
+    pub fn load(
+        mocap: &Path,
+        frame_rates: &FrameRates,
+        on_skip: &mut dyn FnMut(&Path, &str),
+    ) -> Result<Subjects, DataError> {
         if !mocap.is_dir() {
             return Err(DataError::Missing(mocap.to_owned()));
         }
-        let report = extract_tree(mocap, &ExtractOptions::default(), &|_| {});
-        for (path, reason) in &report.skipped {
-            on_skip(path, reason);
+        let report = extract_tree(mocap, &ExtractOptions::default(), frame_rates, &|_| {});
+        for error in &report.skipped {
+            on_skip(&error.path, &error.to_string());
         }
         let mut trials: BTreeMap<String, Vec<Trial>> = BTreeMap::new();
-        for (path, sequence) in report.extracted {
+        for file in report.extracted {
+            let (path, sequence) = (file.path, file.sequence);
             let subject = subject_of(&path).ok_or_else(|| DataError::Unnamed(path.clone()))?;
             trials.entry(subject).or_default().push(Trial { path, sequence });
         }

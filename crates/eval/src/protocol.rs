@@ -10,6 +10,7 @@ use crate::harness::{
 use crate::report::{markdown, Row};
 use pointlight_lift::sequence::TravelNorm;
 use pointlight_lift::{pose2d, LiftError, ScaleMode, ScaleOptions, ScaleSegments, Search, DEFAULT_SCALE_WINDOW};
+use pointlight_mocap::FrameRates;
 use pointlight_prior::{train, Prior, TrainError, TrainParams, Weighting};
 use pointlight_skeleton::{pose3d, write_atomic, Sequence};
 use rand::SeedableRng;
@@ -95,9 +96,10 @@ pub struct Protocol {
 }
 
 impl Protocol {
-    pub fn load(mocap: &Path, seed: u64, quick: bool) -> Result<Protocol, EvalError> {
-        let subjects =
-            Subjects::load(mocap, &mut |path, reason| eprintln!("eval: skipped {}: {reason}", path.display()))?;
+    pub fn load(mocap: &Path, frame_rates: &FrameRates, seed: u64, quick: bool) -> Result<Protocol, EvalError> {
+        let subjects = Subjects::load(mocap, frame_rates, &mut |path, reason| {
+            eprintln!("eval: skipped {}: {reason}", path.display())
+        })?;
         Ok(Protocol { subjects, seed, quick, components: None, weighting: None })
     }
 

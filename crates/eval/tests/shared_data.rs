@@ -3,9 +3,11 @@
 
 use pointlight_eval::data::{clips, Subjects, CLIP_FRAMES};
 use pointlight_eval::protocol::{make_example, DEFAULT_SEED, VALIDATION_SUBJECTS};
+use pointlight_mocap::FrameRates;
 use std::path::Path;
 
 const MOCAP: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data");
+const FRAME_RATES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/frame-rates.txt");
 const EXAMPLES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples");
 
 fn subjects() -> Option<Subjects> {
@@ -14,7 +16,8 @@ fn subjects() -> Option<Subjects> {
         eprintln!("skipped: no shared mocap at {MOCAP}");
         return None;
     }
-    Some(Subjects::load(Path::new(MOCAP), &mut |p, r| panic!("{} skipped: {r}", p.display())).unwrap())
+    let rates = FrameRates::read(Path::new(FRAME_RATES)).unwrap();
+    Some(Subjects::load(Path::new(MOCAP), &rates, &mut |p, r| panic!("{} skipped: {r}", p.display())).unwrap())
 }
 
 #[test]

@@ -1,11 +1,12 @@
 //! Every shared mocap file extracts to a plausible body: metres, y up, rigid limbs.
 //! Skips (with a message) where `../shared/data` is absent, except in CI (`CI` set), which has it.
 
-use pointlight_mocap::{detect_up, extract_tree, read_motion_file, Axis, ExtractOptions};
+use pointlight_mocap::{detect_up, extract_tree, read_motion_file, Axis, ExtractOptions, FrameRates};
 use pointlight_skeleton::{Segment, Sequence, SEGMENT_COUNT};
 use std::path::{Path, PathBuf};
 
 const SHARED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data");
+const FRAME_RATES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/frame-rates.txt");
 
 fn shared() -> Option<PathBuf> {
     let path = PathBuf::from(SHARED);
@@ -80,25 +81,38 @@ fn print_header() {
 #[test]
 fn every_shared_bvh_extracts_with_constant_bone_lengths() {
     let Some(root) = shared() else { return };
-    // (folder, files, frames, frame rate the headers claim); the README's counts.
-    let folders =
-        [("cmu-cc-bvh", 49, Some(24_281), 60.0), ("cmu-daz-bvh", 71, None, 120.0), ("cmu-asf-bvh", 2, None, 30.0)];
+    // The shipped frame-rate rules: the salsa takes claim 120 fps and are 60.
+    let rates = FrameRates::read(Path::new(FRAME_RATES)).unwrap();
+    let report = extract_tree(&root, &ExtractOptions::default(), &rates, &|_| {});
+    assert!(report.skipped.is_empty(), "skipped: {:?}", report.skipped);
+    // (folder, files, frames, frame rate); the README's counts.
+    let folders = [
+        ("cmu-cc-bvh/", 49, Some(24_281), 60.0),
+        ("cmu-daz-bvh/salsa/", 28, None, 60.0),
+        ("cmu-daz-bvh/", 43, None, 120.0),
+        ("cmu-asf-bvh/", 2, None, 30.0),
+    ];
     print_header();
     let mut files = 0;
     for (folder, count, frame_count, fps) in folders {
-        let report = extract_tree(&root.join(folder), &ExtractOptions::default(), &|_| {});
-        assert!(report.skipped.is_empty(), "skipped: {:?}", report.skipped);
-        assert_eq!(report.extracted.len(), count, "{folder}");
+        let of_folder: Vec<_> = report
+            .extracted
+            .iter()
+            .filter(|f| f.relative.starts_with(folder) && !(folder == "cmu-daz-bvh/" && f.relative.contains("/salsa/")))
+            .collect();
+        assert_eq!(of_folder.len(), count, "{folder}");
         files += count;
-        let frames: usize = report.extracted.iter().map(|(_, s)| s.frames.len()).sum();
+        let frames: usize = of_folder.iter().map(|f| f.sequence.frames.len()).sum();
         if let Some(expected) = frame_count {
             assert_eq!(frames, expected, "{folder}: the README's frame count");
         }
-        for (path, sequence) in &report.extracted {
+        for file in of_folder {
+            let (path, sequence) = (&file.path, &file.sequence);
             assert!((sequence.fps - fps).abs() < 0.01, "{}: {} fps", path.display(), sequence.fps);
+            assert_eq!(file.fps_overridden, folder.contains("salsa"), "{}", file.relative);
             // The BVH values are written with 4 to 6 decimals and read as f32.
             let stats = check_body(path, sequence, 1e-3);
-            print_row(&path.strip_prefix(&root).unwrap().display().to_string(), sequence.frames.len(), &stats);
+            print_row(&file.relative, sequence.frames.len(), &stats);
         }
     }
     assert_eq!(files, 122, "the README's BVH count");

@@ -53,6 +53,20 @@ pub struct DataSummary {
     pub excluded_subjects: Vec<String>,
     /// What each source folder gave, sorted by folder.
     pub sources: Vec<SourceSummary>,
+    /// The frame rates the files were read at where their headers were overridden: (path
+    /// pattern, fps) rules, first match wins (`train-prior fit --frame-rates`); retraining needs them.
+    pub frame_rates: Vec<(String, f64)>,
+}
+
+/// What the training code cannot know of its data: where the files came from.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DataOrigin {
+    /// See [`DataSummary::digest`].
+    pub digest: String,
+    pub files: u64,
+    pub excluded_subjects: Vec<String>,
+    pub sources: Vec<SourceSummary>,
+    pub frame_rates: Vec<(String, f64)>,
 }
 
 /// One folder of training files: how much motion it has and how many poses training kept of it
@@ -266,6 +280,7 @@ pub(crate) mod tests {
                 poses_digest: "ef".repeat(32),
                 excluded_subjects: vec!["002".into()],
                 sources: vec![SourceSummary { folder: "cmu-cc-bvh/001".into(), files: 2, seconds: 1.5, poses: 2 }],
+                frame_rates: vec![("salsa/*.bvh".into(), 60.0)],
             },
             train_log_likelihood: TermLikelihoods { upper: 1.0, lower: 2.0, coupling: 0.5, total: 3.5 },
             held_out: Some(HeldOut {
@@ -371,7 +386,7 @@ pub(crate) mod tests {
     #[test]
     fn same_parameters_ignores_provenance_but_sees_one_bit() {
         let a = test_prior();
-        let b = test_prior().with_data("cd".repeat(32), 9, vec![], vec![]);
+        let b = test_prior().with_data(DataOrigin { digest: "cd".repeat(32), files: 9, ..DataOrigin::default() });
         assert_eq!(a.same_parameters(&b), Ok(()));
         let mut c = test_prior();
         let mut means = c.lower.means().to_vec();

@@ -302,6 +302,7 @@ pub fn train(
             poses_digest: poses_digest(&source),
             excluded_subjects: Vec::new(),
             sources: Vec::new(),
+            frame_rates: Vec::new(),
         },
         train_log_likelihood,
         held_out: None,
@@ -343,17 +344,13 @@ pub fn evaluate(prior: &Prior, sequences: &[Sequence]) -> Option<(TermLikelihood
 
 impl Prior {
     /// Records where the training data came from (see [`crate::data::data_digest`]).
-    pub fn with_data(
-        mut self,
-        digest: String,
-        files: u64,
-        excluded_subjects: Vec<String>,
-        sources: Vec<crate::model::SourceSummary>,
-    ) -> Prior {
-        self.info.data.digest = digest;
-        self.info.data.files = files;
-        self.info.data.excluded_subjects = excluded_subjects;
-        self.info.data.sources = sources;
+    pub fn with_data(mut self, origin: crate::model::DataOrigin) -> Prior {
+        let data = &mut self.info.data;
+        data.digest = origin.digest;
+        data.files = origin.files;
+        data.excluded_subjects = origin.excluded_subjects;
+        data.sources = origin.sources;
+        data.frame_rates = origin.frame_rates;
         self
     }
 

@@ -1,14 +1,16 @@
 //! `eval`: the held-out evaluation of pointlight (flags only; the protocol lives in the library).
 
 use clap::{Parser, Subcommand, ValueEnum};
+use pointlight_eval::data::DataError;
 use pointlight_eval::harness::Settings;
 use pointlight_eval::protocol::{self, EvalError, Protocol, DEFAULT_SEED, TEST_SUBJECT};
 use pointlight_eval::report::markdown;
 use pointlight_lift::sequence::TravelNorm;
 use pointlight_lift::{ScaleMode, ScaleOptions, ScaleSegments, DEFAULT_SCALE_WINDOW};
+use pointlight_mocap::FrameRates;
 use pointlight_prior::Weighting;
 use pointlight_skeleton::write_atomic;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Parser)]
 #[command(
@@ -26,6 +28,9 @@ struct Common {
     /// The shared mocap folder.
     #[arg(long, default_value = "../shared/data")]
     mocap: PathBuf,
+    /// Frame rates of the files whose headers are wrong (as `train-prior fit --frame-rates`).
+    #[arg(long, default_value = "models/frame-rates.txt")]
+    frame_rates: PathBuf,
     #[arg(long, default_value_t = DEFAULT_SEED)]
     seed: u64,
     /// Few clips and a small prior: a smoke test in well under a minute.
@@ -134,6 +139,8 @@ enum Command {
     MakeExample {
         #[arg(long, default_value = "../shared/data")]
         mocap: PathBuf,
+        #[arg(long, default_value = "models/frame-rates.txt")]
+        frame_rates: PathBuf,
         #[arg(long, default_value_t = DEFAULT_SEED)]
         seed: u64,
         #[arg(long, default_value = "examples")]
@@ -149,9 +156,14 @@ fn main() {
     }
 }
 
+fn read_frame_rates(path: &Path) -> Result<FrameRates, EvalError> {
+    FrameRates::read(path).map_err(|e| EvalError::Data(DataError::Input(e.to_string())))
+}
+
 fn execute(command: Command) -> Result<(), EvalError> {
     let load = |c: &Common| {
-        Protocol::load(&c.mocap, c.seed, c.quick).map(|p| Protocol {
+        let rates = read_frame_rates(&c.frame_rates)?;
+        Protocol::load(&c.mocap, &rates, c.seed, c.quick).map(|p| Protocol {
             components: c.components,
             weighting: c.weighting(),
             ..p
@@ -234,8 +246,9 @@ fn execute(command: Command) -> Result<(), EvalError> {
                 s.mean_accel()
             );
         }
-        Command::MakeExample { mocap, seed, out } => {
-            let subjects = pointlight_eval::data::Subjects::load(&mocap, &mut |p, r| {
+        Command::MakeExample { mocap, frame_rates, seed, out } => {
+            let rates = read_frame_rates(&frame_rates)?;
+            let subjects = pointlight_eval::data::Subjects::load(&mocap, &rates, &mut |p, r| {
                 eprintln!("eval: skipped {}: {r}", p.display())
             })?;
             for path in protocol::make_example(&subjects, seed, &out)? {
