@@ -27,7 +27,7 @@ for reg in ${REGS:-default}; do
     for mirror in "" "--no-mirror"; do
         for k in $KS; do
             echo "K=$k ${mirror:-(mirrored)} reg_covar=$reg ..." >&2
-            "$TRAIN_PRIOR" fit "$MOCAP" --output "$tmp/model.bin" --components "$k" $mirror "${reg_flag[@]}" \
+            "$TRAIN_PRIOR" fit "$MOCAP" --frame-rates models/frame-rates.txt --output "$tmp/model.bin" --components "$k" $mirror "${reg_flag[@]}" \
                 --exclude-subject "$SUBJECT" --record-heldout "$tmp/table.json" --quiet
         done
     done

@@ -45,9 +45,13 @@ pub struct Args {
     /// whole length) [default: no cap].
     #[arg(long, value_name = "SECONDS")]
     pub take_seconds: Option<f64>,
-    /// Likewise for all the takes of one subject (a CMU subject number, else the file's folder).
+    /// Likewise for all the takes of one subject (a CMU subject number, else the file's folder)
+    /// [default without either cap: 60].
     #[arg(long, value_name = "SECONDS")]
     pub subject_seconds: Option<f64>,
+    /// Count every second of motion the same: no caps.
+    #[arg(long, conflicts_with_all = ["take_seconds", "subject_seconds"])]
+    pub uncapped: bool,
     /// Added to every covariance diagonal.
     #[arg(long, default_value_t = TrainParams::default().reg_covar)]
     pub reg_covar: f64,
@@ -85,7 +89,7 @@ impl Args {
             n_init: self.n_init,
             mirror: !self.no_mirror,
             sample_hz: self.sample_hz,
-            weighting: Weighting { take_seconds: self.take_seconds, subject_seconds: self.subject_seconds },
+            weighting: Weighting::from_flags(self.take_seconds, self.subject_seconds, self.uncapped),
             reg_covar: self.reg_covar,
             ..TrainParams::default()
         }

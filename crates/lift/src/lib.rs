@@ -47,19 +47,18 @@ use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 use std::io::Write;
 
-/// Weight of −log-prior (nats) against travel (with the default norm: metres summed over the 12
-/// joints) in the sequence cost: 0.01 lets 10 nats of prior outweigh 10 cm of travel, e.g. 12
-/// joints each moving 8 mm. Chosen by `eval tune` on the training subjects, each held out in turn
-/// (docs/eval.md).
-pub const DEFAULT_ALPHA: f64 = 0.01;
+/// Weight of −log-prior (nats) against travel (with the default norm: squared metres summed over
+/// the 12 joints) in the sequence cost: 0.005 lets 10 nats of prior outweigh 0.05 m², e.g. 12
+/// joints each moving 6.5 cm. Chosen by `eval tune` on the validation subjects, each held out in
+/// turn (docs/eval.md).
+pub const DEFAULT_ALPHA: f64 = 0.005;
 
-/// Default of [`Options::smoothing`]: σ = 2 frames (67 ms at 30 fps), chosen by `eval tune` on the
-/// training subjects at 2 px click noise (docs/eval.md).
-pub const DEFAULT_SMOOTHING: f64 = 2.0;
+/// Default of [`Options::smoothing`]: σ = 3 frames (100 ms at 30 fps), chosen by `eval tune` on
+/// the validation subjects at 2 px click noise (docs/eval.md).
+pub const DEFAULT_SMOOTHING: f64 = 3.0;
 
-/// Default of [`Options::travel`], chosen with α on the training subjects (docs/eval.md; the
-/// squared norm at its own best α is 0.7 mm worse there).
-pub const DEFAULT_TRAVEL: sequence::TravelNorm = sequence::TravelNorm::Distance;
+/// Default of [`Options::travel`], chosen with α on the validation subjects (docs/eval.md).
+pub const DEFAULT_TRAVEL: sequence::TravelNorm = sequence::TravelNorm::SquaredDistance;
 
 /// Frame rate written to the output when the annotations carry none.
 pub const DEFAULT_FPS: f64 = 30.0;

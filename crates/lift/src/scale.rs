@@ -61,9 +61,9 @@ impl ScaleSegments {
 
 /// Default quantile of the feasible scales in the sequence and smooth modes. Low, because click
 /// noise stretches segments in the image far more often than it shrinks the largest ratio: at
-/// 2 px, the 0.1 quantile over half a second is closer to the true scale than the maximum (chosen
-/// by `eval tune` on the training subjects, each held out in turn: docs/eval.md).
-pub const DEFAULT_SCALE_QUANTILE: f64 = 0.1;
+/// 2 px, the 0.2 quantile over half a second is closer to the true scale than the maximum (chosen
+/// by `eval tune` on the validation subjects, each held out in turn: docs/eval.md).
+pub const DEFAULT_SCALE_QUANTILE: f64 = 0.2;
 /// Default window of [`ScaleMode::Smooth`]: half a second at 30 fps (chosen with the quantile).
 pub const DEFAULT_SCALE_WINDOW: usize = 15;
 

@@ -61,7 +61,7 @@ pub enum ModelErrorKind {
     Truncated { needed: u64, got: u64 },
     #[error("model format version {found} is newer than this build reads (version {supported}); update pointlight")]
     NewerVersion { found: u32, supported: u32 },
-    #[error("unknown model format version {found} (this build reads version {supported})")]
+    #[error("model format version {found} is not one this build reads (version {supported}): retrain the model with `train-prior fit`, or use the pointlight that wrote it")]
     UnknownVersion { found: u32, supported: u32 },
     #[error("checksum mismatch: the file is corrupt")]
     Checksum,
@@ -256,7 +256,7 @@ mod tests {
         newer[8..12].copy_from_slice(&7u32.to_le_bytes());
         assert_eq!(kind(&newer), ModelErrorKind::NewerVersion { found: 7, supported: FORMAT_VERSION });
         let msg = Prior::from_bytes(&newer, "models/prior-v7.bin").unwrap_err().to_string();
-        assert!(msg.contains("models/prior-v7.bin") && msg.contains("version 7") && msg.contains("version 1"), "{msg}");
+        assert!(msg.contains("models/prior-v7.bin") && msg.contains("version 7") && msg.contains(&format!("version {FORMAT_VERSION}")), "{msg}");
         let mut zero = bytes.clone();
         zero[8..12].copy_from_slice(&0u32.to_le_bytes());
         assert_eq!(kind(&zero), ModelErrorKind::UnknownVersion { found: 0, supported: FORMAT_VERSION });

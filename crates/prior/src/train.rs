@@ -53,7 +53,8 @@ impl Default for TrainParams {
             kmeans_iter: 100,
             mirror: true,
             sample_hz: 30.0,
-            weighting: Weighting::default(),
+            // Chosen on the validation subjects (docs/eval.md): salsa's 917 s would be half the data.
+            weighting: Weighting { take_seconds: None, subject_seconds: Some(60.0) },
             reg_covar: 3e-3,
         }
     }
@@ -67,6 +68,19 @@ impl Default for TrainParams {
 pub struct Weighting {
     pub take_seconds: Option<f64>,
     pub subject_seconds: Option<f64>,
+}
+
+impl Weighting {
+    /// What command-line flags ask for: exactly the caps given, none at all when `uncapped`, and
+    /// the released default ([`TrainParams::default`]) when neither.
+    pub fn from_flags(take_seconds: Option<f64>, subject_seconds: Option<f64>, uncapped: bool) -> Weighting {
+        let given = Weighting { take_seconds, subject_seconds };
+        if uncapped || given != Weighting::default() {
+            given
+        } else {
+            TrainParams::default().weighting
+        }
+    }
 }
 
 /// One training sequence and its subject (performer, or group of takes), the unit of the subject cap.
@@ -524,5 +538,15 @@ pub(crate) mod tests {
         // Then the subject: 20 s of salsa capped at 5 s, 2.5 s each; 008's 2 s are under it.
         assert_eq!(counts(&params(Some(10.0), Some(5.0))), [75, 75, 60]);
         assert_eq!(counts(&params(None, Some(5.0))), [75, 75, 60]);
+    }
+
+    #[test]
+    fn flags_give_the_caps_asked_for_or_the_default() {
+        let default = TrainParams::default().weighting;
+        assert_eq!(Weighting::from_flags(None, None, false), default);
+        assert_ne!(default, Weighting::default());
+        assert_eq!(Weighting::from_flags(None, None, true), Weighting::default());
+        let take = Weighting::from_flags(Some(10.0), None, false);
+        assert_eq!(take, Weighting { take_seconds: Some(10.0), subject_seconds: None });
     }
 }

@@ -52,9 +52,8 @@ struct Common {
 }
 
 impl Common {
-    fn weighting(&self) -> Option<Weighting> {
-        let caps = Weighting { take_seconds: self.take_seconds, subject_seconds: self.subject_seconds };
-        (self.uncapped || caps != Weighting::default()).then_some(caps)
+    fn weighting(&self) -> Weighting {
+        Weighting::from_flags(self.take_seconds, self.subject_seconds, self.uncapped)
     }
 }
 
@@ -165,7 +164,7 @@ fn execute(command: Command) -> Result<(), EvalError> {
         let rates = read_frame_rates(&c.frame_rates)?;
         Protocol::load(&c.mocap, &rates, c.seed, c.quick).map(|p| Protocol {
             components: c.components,
-            weighting: c.weighting(),
+            weighting: Some(c.weighting()),
             ..p
         })
     };
