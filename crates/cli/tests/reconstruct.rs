@@ -354,9 +354,10 @@ fn bad_lengths_model_and_flags_are_input_errors() {
     );
 
     let mut bytes = model_bytes().to_vec();
-    bytes[8..12].copy_from_slice(&2u32.to_le_bytes());
+    let newer = pointlight_prior::FORMAT_VERSION + 1;
+    bytes[8..12].copy_from_slice(&newer.to_le_bytes());
     std::fs::write(run.path("model.bin"), &bytes).unwrap();
-    run.expect_bad_input(&walk, &[], &["model.bin", "version 2"]);
+    run.expect_bad_input(&walk, &[], &["model.bin", &format!("version {newer}")]);
     std::fs::write(run.path("model.bin"), model_bytes()).unwrap();
 
     run.expect_bad_input(&walk, &["--height=-1"], &["height must be a positive"]);

@@ -2,6 +2,8 @@
 
 use std::process::Command;
 
+const FRAME_RATES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/frame-rates.txt");
+
 fn eval(args: &[&str]) -> (i32, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_eval")).args(args).output().unwrap();
     (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
@@ -11,9 +13,13 @@ fn eval(args: &[&str]) -> (i32, String) {
 fn a_missing_mocap_folder_is_bad_input() {
     let dir = tempfile::tempdir().unwrap();
     let missing = dir.path().join("nowhere");
-    let (code, err) = eval(&["tune", "--mocap", missing.to_str().unwrap()]);
+    let (code, err) = eval(&["tune", "--mocap", missing.to_str().unwrap(), "--frame-rates", FRAME_RATES]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("nowhere") && err.contains("cmu-cc-bvh"), "{err}");
+    assert!(err.contains("nowhere") && err.contains("no mocap folder"), "{err}");
+    // A missing frame-rates file is bad input too, named.
+    let (code, err) = eval(&["tune", "--frame-rates", missing.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("nowhere"), "{err}");
 }
 
 #[test]

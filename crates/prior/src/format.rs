@@ -256,7 +256,12 @@ mod tests {
         newer[8..12].copy_from_slice(&7u32.to_le_bytes());
         assert_eq!(kind(&newer), ModelErrorKind::NewerVersion { found: 7, supported: FORMAT_VERSION });
         let msg = Prior::from_bytes(&newer, "models/prior-v7.bin").unwrap_err().to_string();
-        assert!(msg.contains("models/prior-v7.bin") && msg.contains("version 7") && msg.contains(&format!("version {FORMAT_VERSION}")), "{msg}");
+        assert!(
+            msg.contains("models/prior-v7.bin")
+                && msg.contains("version 7")
+                && msg.contains(&format!("version {FORMAT_VERSION}")),
+            "{msg}"
+        );
         let mut zero = bytes.clone();
         zero[8..12].copy_from_slice(&0u32.to_le_bytes());
         assert_eq!(kind(&zero), ModelErrorKind::UnknownVersion { found: 0, supported: FORMAT_VERSION });

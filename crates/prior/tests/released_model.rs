@@ -39,14 +39,15 @@ fn released_model_verifies_and_records_its_training() {
     assert!(info.data.excluded_subjects.is_empty(), "the release is trained on all the shared data");
     assert!(info.data.poses > 10_000);
     assert_eq!(prior.upper_gmm().n_components(), info.training.components);
-    // Adult bone lengths (metres) with small spread.
+    // Adult bone lengths (metres). The spread is between bodies: the shared data has several rigs
+    // (the Character Creator rig's thigh is 47 cm, the Daz-friendly rig's 37 cm).
     let bones = prior.bone_lengths();
     for (segment, lo, hi) in
         [(Segment::Torso, 0.35, 0.65), (Segment::LeftThigh, 0.35, 0.55), (Segment::RightForearm, 0.18, 0.35)]
     {
         let m = bones.mean_of(segment);
         assert!(lo < m && m < hi, "{}: {m}", segment.name());
-        assert!(bones.std_of(segment) < 0.1 * m);
+        assert!(bones.std_of(segment) < 0.15 * m, "{}: spread {}", segment.name(), bones.std_of(segment));
     }
 }
 
