@@ -3,16 +3,20 @@ MOCAP ?= ../shared/data
 CARGO ?= cargo
 MODEL ?= models/prior-v1.bin
 
-.PHONY: all build test check-model train-prior bench eval eval-quick example fuzz
+.PHONY: all build test lint check-model train-prior bench eval eval-quick example fuzz
 
 all: build
 
 build:
 	$(CARGO) build --release --workspace
 
-## Tests of every crate, then the model-versioning check.
-test:
+## Formatting and lints, the tests of every crate, then the model-versioning check.
+test: lint
 	$(CARGO) test --workspace --all-targets
+
+lint:
+	$(CARGO) fmt --all --check
+	$(CARGO) clippy --workspace --all-targets -- -D warnings
 	$(MAKE) check-model
 
 ## The committed model loads, its checksum holds, and (where $(MOCAP) exists) retraining reproduces it bit for bit.

@@ -160,8 +160,8 @@ fn a_longer_bone_in_one_frame_only_moves_the_joints_below_it() {
     let (shoulder, elbow) = (pose.joint(Joint::LeftShoulder), pose.joint(Joint::LeftElbow));
     let shift: Vec<f64> = (0..3).map(|k| (elbow[k] - shoulder[k]) / synthetic::LENGTHS.upper_arm * 0.005).collect();
     for joint in [Joint::LeftElbow, Joint::LeftWrist] {
-        for k in 0..3 {
-            pose.points[joint.index()][k] += shift[k];
+        for (coordinate, delta) in pose.points[joint.index()].iter_mut().zip(&shift) {
+            *coordinate += delta;
         }
     }
     let animation = solve(&sequence).unwrap();

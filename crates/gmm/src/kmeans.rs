@@ -251,7 +251,7 @@ fn plus_plus(tiles: &SeedTiles, k: usize, streams: Vec<ChaCha8Rng>) -> Vec<(Vec<
             let block_sums: Vec<f64> = slots.iter().map(|s| s.sums[i]).collect();
             let total: f64 = block_sums.iter().sum();
             seeding.candidates.clear();
-            if !(total > 0.0) {
+            if total.is_nan() || total <= 0.0 {
                 // Every row coincides with a centre already: any row will do.
                 let any = seeding.rng.gen_range(0..n);
                 seeding.seeds.push(any);

@@ -75,7 +75,7 @@ impl GaussianMixture {
             )));
         }
         let sum: f64 = weights.iter().sum();
-        if weights.iter().any(|w| !(*w > 0.0)) || (sum - 1.0).abs() > 1e-9 {
+        if weights.iter().any(|w| w.is_nan() || *w <= 0.0) || (sum - 1.0).abs() > 1e-9 {
             return Err(GmmError::Weights(sum));
         }
         if means.iter().any(|m| !m.is_finite()) {

@@ -12,7 +12,7 @@ pub(crate) fn cholesky_lower(a: &[f64], d: usize, l: &mut [f64]) -> Option<f64> 
                 s -= l[i * d + p] * l[j * d + p];
             }
             if i == j {
-                if !(s > 0.0) || !s.is_finite() {
+                if s <= 0.0 || !s.is_finite() {
                     return None;
                 }
                 l[i * d + i] = s.sqrt();

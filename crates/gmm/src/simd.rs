@@ -66,8 +66,8 @@ pub(crate) use multiversion;
 /// x = n ln2 + r with |r| ≤ ln2/2, a degree-12 Taylor polynomial for e^r, 2^n from the exponent bits.
 #[inline(always)]
 pub(crate) fn exp_neg(x: f64) -> f64 {
-    const LN2_HI: f64 = 6.931_471_803_691_238_164_9e-1;
-    const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+    const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
     // `if` rather than `f64::max` and ties-to-even rather than `round`: both map to single
     // vector instructions (vmaxpd, vrndscalepd); `max` and `round` have NaN and
     // half-away-from-zero rules that LLVM lowers to scalar code here.
@@ -98,7 +98,7 @@ pub(crate) fn exp_neg(x: f64) -> f64 {
 /// arguments clamped at -80 (e^-80 is still a normal f32: subnormal results cost a microcode assist each).
 #[inline(always)]
 pub(crate) fn exp_neg_f32(x: f32) -> f32 {
-    const LN2_HI: f32 = 0.693_359_375;
+    const LN2_HI: f32 = 0.693_359_4;
     const LN2_LO: f32 = -2.121_944_4e-4;
     let x = if x > -80.0 { x } else { -80.0 };
     let n = (x * std::f32::consts::LOG2_E).round_ties_even();

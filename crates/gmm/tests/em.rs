@@ -58,8 +58,8 @@ fn recovers_well_separated_mixture() {
                 da.total_cmp(&db)
             })
             .unwrap();
-        for p in 0..3 {
-            assert!((g.means()[found * 3 + p] - centre[p]).abs() < 0.05, "component {c} mean");
+        for (mean, want) in g.means()[found * 3..found * 3 + 3].iter().zip(centre) {
+            assert!((mean - want).abs() < 0.05, "component {c} mean");
         }
         assert!((g.weights()[found] - WEIGHTS[c]).abs() < 0.01, "component {c} weight");
         // Variance along the first axis is (2 s)².

@@ -173,7 +173,8 @@ pub fn reconstruct_with_end_hold(
     }
     let projection = missing::projection(options.camera, annotations.image_size, &tracks.points, &tracks.seen);
     // Candidates and scores of every frame at `scales`, and the chosen configurations.
-    let solve = |scales: &[f64]| -> Result<(Vec<FrameCandidates>, Vec<FrameScores>, Vec<Config>), LiftError> {
+    type Solved = (Vec<FrameCandidates>, Vec<FrameScores>, Vec<Config>);
+    let solve = |scales: &[f64]| -> Result<Solved, LiftError> {
         let (frames, scores): (Vec<FrameCandidates>, Vec<FrameScores>) = (0..numbers.len())
             .into_par_iter()
             .map(|n| {
