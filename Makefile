@@ -2,8 +2,13 @@
 MOCAP ?= ../shared/data
 CARGO ?= cargo
 MODEL ?= models/prior-v1.bin
+# The files whose bodies make the prior's default bone lengths: every rig of the shared data but
+# cgspeed's Daz-friendly one, a retarget onto a figure with 23 cm between the shoulder joints and
+# 37 cm thighs (docs/eval.md, "Default body"). Every file trains the pose prior.
+LENGTHS_FROM ?= cmu-cc-bvh/** cmu-asf-bvh/** asf-amc/**
+LENGTHS_FLAGS = $(foreach glob,$(LENGTHS_FROM),--lengths-from '$(glob)')
 
-.PHONY: all build test lint check-model train-prior bench eval eval-quick example fuzz
+.PHONY: all build test lint print-lengths-from check-model train-prior bench eval eval-quick example fuzz
 
 all: build
 
@@ -25,7 +30,10 @@ check-model:
 
 ## Fit the upper- and lower-body prior on a mocap dump and write $(MODEL) and its model card.
 train-prior:
-	$(CARGO) run --release -p pointlight-cli --bin train-prior -- fit $(MOCAP) --output $(MODEL) --frame-rates models/frame-rates.txt --evidence models/heldout-k.json
+	$(CARGO) run --release -p pointlight-cli --bin train-prior -- fit $(MOCAP) --output $(MODEL) --frame-rates models/frame-rates.txt $(LENGTHS_FLAGS) --evidence models/heldout-k.json
+
+print-lengths-from:
+	@echo '$(LENGTHS_FROM)'
 
 ## Benchmarks: every table is printed with medians measured in one run.
 bench:
@@ -33,10 +41,10 @@ bench:
 
 ## Held-out evaluation (leave subject 002 out); prints the table and writes docs/eval.md.
 eval:
-	MOCAP=$(MOCAP) bash scripts/eval.sh
+	MOCAP=$(MOCAP) LENGTHS_FROM="$(LENGTHS_FROM)" bash scripts/eval.sh
 
 eval-quick:
-	MOCAP=$(MOCAP) bash scripts/eval.sh --quick
+	MOCAP=$(MOCAP) LENGTHS_FROM="$(LENGTHS_FROM)" bash scripts/eval.sh --quick
 
 ## Regenerate the shipped example from the shared mocap.
 example:

@@ -11,6 +11,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 MOCAP=${MOCAP:-../shared/data}
+# The files that make the prior's default bone lengths, as `make train-prior` uses them (the
+# Makefile's LENGTHS_FROM; `make eval` passes it).
+LENGTHS_FROM=${LENGTHS_FROM:-$(make -s print-lengths-from)}
+read -ra GLOBS <<< "$LENGTHS_FROM"
+LENGTHS=()
+for glob in "${GLOBS[@]}"; do LENGTHS+=(--lengths-from "$glob"); done
 QUICK=()
 OUT_DIR=target/eval
 REPORT=docs/eval.md
@@ -47,6 +53,6 @@ else
 fi
 
 mkdir -p "$(dirname "$REPORT")"
-"$EVAL" run --mocap "$MOCAP" "${QUICK[@]}" "${MLP_DIR_ARGS[@]}" --output "$REPORT"
-"$EVAL" missing --mocap "$MOCAP" "${QUICK[@]}" --output "$(dirname "$REPORT")/eval-missing.md"
+"$EVAL" run --mocap "$MOCAP" "${QUICK[@]}" "${LENGTHS[@]}" "${MLP_DIR_ARGS[@]}" --output "$REPORT"
+"$EVAL" missing --mocap "$MOCAP" "${QUICK[@]}" "${LENGTHS[@]}" --output "$(dirname "$REPORT")/eval-missing.md"
 echo "eval.sh: report written to $REPORT" >&2

@@ -19,6 +19,9 @@ if [ -z "${TRAIN_PRIOR:-}" ]; then
     cargo build --release -p pointlight-cli --bin train-prior
     TRAIN_PRIOR=target/release/train-prior
 fi
+read -ra GLOBS <<< "${LENGTHS_FROM:-$(make -s print-lengths-from)}"
+LENGTHS=()
+for glob in "${GLOBS[@]}"; do LENGTHS+=(--lengths-from "$glob"); done
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 for reg in ${REGS:-default}; do
@@ -27,7 +30,7 @@ for reg in ${REGS:-default}; do
     for mirror in "" "--no-mirror"; do
         for k in $KS; do
             echo "K=$k ${mirror:-(mirrored)} reg_covar=$reg ..." >&2
-            "$TRAIN_PRIOR" fit "$MOCAP" --frame-rates models/frame-rates.txt --output "$tmp/model.bin" --components "$k" $mirror "${reg_flag[@]}" \
+            "$TRAIN_PRIOR" fit "$MOCAP" --frame-rates models/frame-rates.txt "${LENGTHS[@]}" --output "$tmp/model.bin" --components "$k" $mirror "${reg_flag[@]}" \
                 --exclude-subject "$SUBJECT" --record-heldout "$tmp/table.json" --quiet
         done
     done

@@ -4,7 +4,7 @@
 
 use crate::Failure;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use pointlight_mocap::{extract_tree, ExtractOptions, FrameRateRule, FrameRates, MocapError};
+use pointlight_mocap::{extract_tree, ExtractOptions, FrameRateRule, FrameRates, MocapError, PathGlobs};
 use pointlight_prior::data::{data_digest, subject_of};
 use pointlight_prior::{
     checksum_hex, evaluate, train, DataOrigin, HeldOut, Prior, SourceSummary, Take, TrainEvent, TrainParams, Trained,
@@ -73,6 +73,11 @@ pub struct Args {
     /// Frame-rate rules for the dump: lines of `<glob> <fps>` matched on paths relative to each input.
     #[arg(long, value_name = "FILE")]
     pub frame_rates: Option<PathBuf>,
+    /// Only files matching this glob (on paths relative to each input; repeatable) make the
+    /// bone-length statistics, the body `reconstruct` assumes when told no lengths; every file
+    /// still trains the pose prior [default: every file].
+    #[arg(long, value_name = "GLOB")]
+    pub lengths_from: Vec<String>,
     /// No progress display and no summary.
     #[arg(long, short)]
     pub quiet: bool,
@@ -97,10 +102,18 @@ impl Args {
 }
 
 /// The mocap split into training and held-out sequences by subject.
+/// A training sequence's subject, its folder relative to the input it was found in, and whether
+/// it counts towards the bone-length statistics.
+struct Origin {
+    subject: String,
+    folder: String,
+    lengths: bool,
+}
+
 struct Data {
     train: Vec<Sequence>,
-    /// For each training sequence: its subject, and its folder relative to the input it was found in.
-    train_origins: Vec<(String, String)>,
+    /// Where each training sequence came from.
+    train_origins: Vec<Origin>,
     /// `(relative path, SHA-256)` of every file the training sequences came from (ASF skeletons included).
     train_files: Vec<(String, [u8; 32])>,
     held_out: Vec<Sequence>,
@@ -117,6 +130,7 @@ fn load_data(
     exclude: &[String],
     frame_rates: FrameRates,
     skip_bad: bool,
+    lengths_from: &PathGlobs,
     bar: &ProgressBar,
 ) -> Result<Data, Failure> {
     let mut data = Data {
@@ -147,7 +161,7 @@ fn load_data(
                 continue;
             }
             let folder = file.relative.rsplit_once('/').map_or("", |(folder, _)| folder).to_string();
-            data.train_origins.push((subject, folder));
+            data.train_origins.push(Origin { subject, folder, lengths: lengths_from.contains(&file.relative) });
             data.train_files.extend(file.inputs);
             data.train.push(file.sequence);
         }
@@ -180,10 +194,12 @@ fn progress_bar(quiet: bool) -> ProgressBar {
     bar
 }
 
-/// How to read the data: the frame-rate rules, and whether unreadable files are skipped.
+/// How to read the data: the frame-rate rules, whether unreadable files are skipped, and which
+/// files make the bone-length statistics.
 struct Reading {
     frame_rates: FrameRates,
     skip_bad: bool,
+    lengths_from: PathGlobs,
 }
 
 /// Reads the data, trains, and attaches the data summary and the held-out evaluation.
@@ -194,7 +210,7 @@ fn train_on(
     reading: Reading,
     bar: &ProgressBar,
 ) -> Result<(Trained, Data), Failure> {
-    let data = load_data(inputs, exclude, reading.frame_rates, reading.skip_bad, bar)?;
+    let data = load_data(inputs, exclude, reading.frame_rates, reading.skip_bad, &reading.lengths_from, bar)?;
     bar.set_message(format!("{} sequences read, fitting", data.train.len()));
     let mut on_event = |event: TrainEvent| match event {
         TrainEvent::Started { term, poses, components } => {
@@ -205,8 +221,12 @@ fn train_on(
             term.name()
         )),
     };
-    let takes: Vec<Take<'_>> =
-        data.train.iter().zip(&data.train_origins).map(|(sequence, (subject, _))| Take { subject, sequence }).collect();
+    let takes: Vec<Take<'_>> = data
+        .train
+        .iter()
+        .zip(&data.train_origins)
+        .map(|(sequence, origin)| Take { subject: &origin.subject, sequence, lengths: origin.lengths })
+        .collect();
     let trained = train(&takes, params, &mut on_event).map_err(Failure::input)?;
     let digest = data_digest(&data.train_files);
     let sources = source_summaries(&data, &trained.report.poses_per_take);
@@ -216,6 +236,7 @@ fn train_on(
         excluded_subjects: exclude.to_vec(),
         sources,
         frame_rates: data.frame_rates.rules().iter().map(|r| (r.pattern.clone(), r.fps)).collect(),
+        lengths_from: reading.lengths_from.patterns().to_vec(),
     });
     if let Some((log_likelihood, poses)) = evaluate(&prior, &data.held_out) {
         prior = prior.with_held_out(HeldOut { subjects: exclude.to_vec(), poses: poses as u64, log_likelihood });
@@ -226,7 +247,7 @@ fn train_on(
 /// Files, seconds of motion and poses kept of each source folder, sorted by folder.
 fn source_summaries(data: &Data, poses_per_take: &[usize]) -> Vec<SourceSummary> {
     let mut sources: Vec<SourceSummary> = Vec::new();
-    for ((sequence, (_, folder)), &poses) in data.train.iter().zip(&data.train_origins).zip(poses_per_take) {
+    for ((sequence, Origin { folder, .. }), &poses) in data.train.iter().zip(&data.train_origins).zip(poses_per_take) {
         let at = match sources.binary_search_by(|s| s.folder.as_str().cmp(folder)) {
             Ok(at) => at,
             Err(at) => {
@@ -321,7 +342,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
     // Read the evidence first: a bad table must fail before minutes of training.
     let evidence = args.evidence.as_deref().map(read_json).transpose()?;
     let frame_rates = args.frame_rates.as_deref().map(FrameRates::read).transpose().map_err(Failure::input)?;
-    let reading = Reading { frame_rates: frame_rates.unwrap_or_default(), skip_bad: args.skip_bad };
+    let lengths_from =
+        PathGlobs::new(args.lengths_from.clone()).map_err(|e| Failure::input(format!("--lengths-from: {e}")))?;
+    let reading = Reading { frame_rates: frame_rates.unwrap_or_default(), skip_bad: args.skip_bad, lengths_from };
     let bar = progress_bar(args.quiet);
     let (trained, data) = train_on(&args.inputs, &args.exclude_subjects, &params, reading, &bar)?;
     bar.finish_and_clear();
@@ -419,7 +442,9 @@ pub fn run_check(args: CheckArgs) -> Result<(), Failure> {
     let rules =
         info.data.frame_rates.iter().map(|(pattern, fps)| FrameRateRule { pattern: pattern.clone(), fps: *fps });
     let frame_rates = FrameRates::new(rules.collect()).map_err(|e| Failure::input(format!("{origin}: {e}")))?;
-    let reading = Reading { frame_rates, skip_bad: false };
+    let lengths_from =
+        PathGlobs::new(info.data.lengths_from.clone()).map_err(|e| Failure::input(format!("{origin}: {e}")))?;
+    let reading = Reading { frame_rates, skip_bad: false, lengths_from };
     let (retrained, _) =
         train_on(std::slice::from_ref(&mocap), &info.data.excluded_subjects, &info.training, reading, &bar)?;
     if retrained.prior.info().data.digest != info.data.digest {

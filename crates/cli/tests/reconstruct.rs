@@ -28,8 +28,10 @@ fn model_bytes() -> &'static [u8] {
             sample_hz: 1000.0,
             ..Default::default()
         };
-        let takes: Vec<_> =
-            sequences.iter().map(|sequence| pointlight_prior::Take { subject: "002", sequence }).collect();
+        let takes: Vec<_> = sequences
+            .iter()
+            .map(|sequence| pointlight_prior::Take { subject: "002", sequence, lengths: true })
+            .collect();
         pointlight_prior::train(&takes, &params, &mut |_| {}).unwrap().prior.to_bytes()
     })
 }

@@ -1,6 +1,6 @@
 //! The shared mocap, split by subject and cut into fixed-length clips at the evaluation rate.
 
-use pointlight_mocap::{extract_tree, ExtractOptions, FrameRates};
+use pointlight_mocap::{extract_tree, ExtractOptions, FrameRates, PathGlobs};
 use pointlight_prior::data::subject_of;
 use pointlight_prior::Take;
 use pointlight_skeleton::{Pose, Sequence};
@@ -23,6 +23,8 @@ pub struct Subjects {
 #[derive(Clone, Debug)]
 pub struct Trial {
     pub path: PathBuf,
+    /// `path` relative to the mocap folder, `/`-separated (what `--lengths-from` globs match).
+    pub relative: String,
     pub sequence: Sequence,
 }
 
@@ -63,9 +65,9 @@ impl Subjects {
         }
         let mut trials: BTreeMap<String, Vec<Trial>> = BTreeMap::new();
         for file in report.extracted {
-            let (path, sequence) = (file.path, file.sequence);
+            let (path, relative, sequence) = (file.path, file.relative, file.sequence);
             let subject = subject_of(&path).ok_or_else(|| DataError::Unnamed(path.clone()))?;
-            trials.entry(subject).or_default().push(Trial { path, sequence });
+            trials.entry(subject).or_default().push(Trial { path, relative, sequence });
         }
         Ok(Subjects { trials })
     }
@@ -77,11 +79,20 @@ impl Subjects {
         })
     }
 
-    /// The takes of several subjects, in subject then file order (a training set).
-    pub fn takes_of<'a>(&'a self, subjects: &'a [String]) -> Result<Vec<Take<'a>>, DataError> {
+    /// The takes of several subjects, in subject then file order (a training set); those in
+    /// `lengths_from` count towards the bone-length statistics.
+    pub fn takes_of<'a>(
+        &'a self,
+        subjects: &'a [String],
+        lengths_from: &PathGlobs,
+    ) -> Result<Vec<Take<'a>>, DataError> {
         let mut out = Vec::new();
         for s in subjects {
-            out.extend(self.trials_of(s)?.iter().map(|t| Take { subject: s, sequence: &t.sequence }));
+            out.extend(self.trials_of(s)?.iter().map(|t| Take {
+                subject: s,
+                sequence: &t.sequence,
+                lengths: lengths_from.contains(&t.relative),
+            }));
         }
         Ok(out)
     }
@@ -113,7 +124,7 @@ mod tests {
     fn clips_subsample_and_drop_the_short_tail() {
         let pose = |i: usize| Pose::new([[i as f64, 0.0, 0.0]; 12]);
         let sequence = Sequence { fps: 60.0, frames: (0..2 * CLIP_FRAMES * 2 + 50).map(pose).collect() };
-        let trials = [Trial { path: PathBuf::from("001_01.bvh"), sequence }];
+        let trials = [Trial { path: PathBuf::from("001_01.bvh"), relative: "001_01.bvh".into(), sequence }];
         let out = clips(&trials, CLIP_FRAMES);
         assert_eq!(out.len(), 2);
         let with_tail = clips(&trials, 2);

@@ -10,7 +10,7 @@ use crate::harness::{
 use crate::report::{markdown, Row};
 use pointlight_lift::sequence::TravelNorm;
 use pointlight_lift::{pose2d, LiftError, ScaleMode, ScaleOptions, ScaleSegments, Search, DEFAULT_SCALE_WINDOW};
-use pointlight_mocap::FrameRates;
+use pointlight_mocap::{FrameRates, PathGlobs};
 use pointlight_prior::{train, Prior, TrainError, TrainParams, Weighting};
 use pointlight_skeleton::{pose3d, write_atomic, Sequence};
 use rand::SeedableRng;
@@ -93,6 +93,8 @@ pub struct Protocol {
     pub components: Option<usize>,
     /// Weighting of takes and subjects instead of the released default (to compare weightings).
     pub weighting: Option<Weighting>,
+    /// The files whose poses make the bone-length statistics (`train-prior fit --lengths-from`).
+    pub lengths_from: PathGlobs,
 }
 
 impl Protocol {
@@ -100,7 +102,7 @@ impl Protocol {
         let subjects = Subjects::load(mocap, frame_rates, &mut |path, reason| {
             eprintln!("eval: skipped {}: {reason}", path.display())
         })?;
-        Ok(Protocol { subjects, seed, quick, components: None, weighting: None })
+        Ok(Protocol { subjects, seed, quick, components: None, weighting: None, lengths_from: PathGlobs::default() })
     }
 
     /// Training parameters: the released model's, or a small fast model for `--quick`; the
@@ -124,7 +126,7 @@ impl Protocol {
     /// The prior trained on `subjects` only, through `pointlight_prior::train`.
     pub fn train_prior(&self, subjects: &[&str]) -> Result<Prior, EvalError> {
         let ids: Vec<String> = subjects.iter().map(|s| s.to_string()).collect();
-        let takes = self.subjects.takes_of(&ids)?;
+        let takes = self.subjects.takes_of(&ids, &self.lengths_from)?;
         let start = Instant::now();
         let trained = train(&takes, &self.train_params(), &mut |_| {})?;
         eprintln!(

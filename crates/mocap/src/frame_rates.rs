@@ -93,7 +93,8 @@ impl From<FrameRates> for Vec<FrameRateRule> {
     }
 }
 
-fn compile(pattern: &str) -> Result<GlobMatcher, String> {
+/// A glob on `/`-separated relative paths: `*` stays within one folder, `**` crosses folders.
+pub(crate) fn compile(pattern: &str) -> Result<GlobMatcher, String> {
     GlobBuilder::new(pattern)
         .literal_separator(true)
         .build()

@@ -11,6 +11,7 @@ mod error;
 mod extract;
 mod frame_rates;
 mod normalize;
+mod path_globs;
 pub mod profile;
 mod tracks;
 
@@ -19,5 +20,6 @@ pub use error::MocapError;
 pub use extract::{extract_tree, find_asf, read_motion_file, ExtractedFile, TreeReport};
 pub use frame_rates::{parse_fps, FrameRateRule, FrameRates};
 pub use normalize::{detect_metres_per_unit, detect_up, parse_units, to_sequence, Axis, ExtractOptions, CMU_UNIT};
+pub use path_globs::PathGlobs;
 pub use profile::JointMap;
 pub use tracks::{Anchor, NamedTracks};

@@ -56,6 +56,8 @@ pub struct DataSummary {
     /// The frame rates the files were read at where their headers were overridden: (path
     /// pattern, fps) rules, first match wins (`train-prior fit --frame-rates`); retraining needs them.
     pub frame_rates: Vec<(String, f64)>,
+    /// Globs of the files whose poses made the bone-length statistics (`--lengths-from`); empty: all.
+    pub lengths_from: Vec<String>,
 }
 
 /// What the training code cannot know of its data: where the files came from.
@@ -67,6 +69,7 @@ pub struct DataOrigin {
     pub excluded_subjects: Vec<String>,
     pub sources: Vec<SourceSummary>,
     pub frame_rates: Vec<(String, f64)>,
+    pub lengths_from: Vec<String>,
 }
 
 /// One folder of training files: how much motion it has and how many poses training kept of it
@@ -281,6 +284,7 @@ pub(crate) mod tests {
                 excluded_subjects: vec!["002".into()],
                 sources: vec![SourceSummary { folder: "cmu-cc-bvh/001".into(), files: 2, seconds: 1.5, poses: 2 }],
                 frame_rates: vec![("salsa/*.bvh".into(), 60.0)],
+                lengths_from: vec!["cmu-cc-bvh/**".into()],
             },
             train_log_likelihood: TermLikelihoods { upper: 1.0, lower: 2.0, coupling: 0.5, total: 3.5 },
             held_out: Some(HeldOut {

@@ -88,6 +88,9 @@ impl Weighting {
 pub struct Take<'a> {
     pub subject: &'a str,
     pub sequence: &'a Sequence,
+    /// Whether its poses count towards the bone-length statistics (the default body): a rig
+    /// retargeted onto a figure whose joints are not where a person clicks teaches motion only.
+    pub lengths: bool,
 }
 
 /// The three terms of the prior.
@@ -261,7 +264,18 @@ pub fn train(
     if source.is_empty() {
         return Err(TrainError::NoPoses);
     }
-    let bones = BoneLengths::from_poses(source.iter()).ok_or(TrainError::NoPoses)?;
+    let mut ends = poses_per_take.iter().scan(0, |end, &n| {
+        *end += n;
+        Some(*end)
+    });
+    let measured: Vec<&Pose> = takes
+        .iter()
+        .zip(poses_per_take.iter().zip(&mut ends))
+        .filter(|(take, _)| take.lengths)
+        .flat_map(|(_, (&n, end))| &source[end - n..end])
+        .collect();
+    let bones = BoneLengths::from_poses(measured.iter().copied())
+        .ok_or_else(|| TrainError::Params("no take counts towards the bone-length statistics".into()))?;
     let poses: Vec<Pose> =
         if params.mirror { source.iter().flat_map(|p| [*p, p.mirrored()]).collect() } else { source.clone() };
 
@@ -317,6 +331,7 @@ pub fn train(
             excluded_subjects: Vec::new(),
             sources: Vec::new(),
             frame_rates: Vec::new(),
+            lengths_from: Vec::new(),
         },
         train_log_likelihood,
         held_out: None,
@@ -339,7 +354,7 @@ pub fn train(
 /// data's `sample_hz` (uncapped: every second of held-out motion counts the same). Returns None
 /// when no frame is usable.
 pub fn evaluate(prior: &Prior, sequences: &[Sequence]) -> Option<(TermLikelihoods, usize)> {
-    let takes: Vec<Take<'_>> = sequences.iter().map(|sequence| Take { subject: "", sequence }).collect();
+    let takes: Vec<Take<'_>> = sequences.iter().map(|sequence| Take { subject: "", sequence, lengths: true }).collect();
     let rates = vec![prior.info.training.sample_hz; takes.len()];
     let (poses, _, _) = sample_poses(&takes, &rates);
     if poses.is_empty() {
@@ -365,6 +380,7 @@ impl Prior {
         data.excluded_subjects = origin.excluded_subjects;
         data.sources = origin.sources;
         data.frame_rates = origin.frame_rates;
+        data.lengths_from = origin.lengths_from;
         self
     }
 
@@ -410,7 +426,11 @@ pub(crate) mod tests {
     /// Each sequence its own subject.
     pub(crate) fn takes(sequences: &[Sequence]) -> Vec<Take<'_>> {
         const NAMES: [&str; 4] = ["s0", "s1", "s2", "s3"];
-        sequences.iter().zip(NAMES.iter().cycle()).map(|(sequence, subject)| Take { subject, sequence }).collect()
+        sequences
+            .iter()
+            .zip(NAMES.iter().cycle())
+            .map(|(sequence, subject)| Take { subject, sequence, lengths: true })
+            .collect()
     }
 
     #[test]
@@ -458,6 +478,22 @@ pub(crate) mod tests {
         *x = f64::from_bits(x.to_bits() + 1);
         let other = train(&takes(&nudged), &params, &mut |_| {}).unwrap();
         assert_ne!(other.prior.info().data.poses_digest, trained.prior.info().data.poses_digest);
+    }
+
+    #[test]
+    fn only_takes_that_count_for_lengths_make_the_bone_statistics() {
+        let body = synthetic_sequence(60, 0.0);
+        let mut giant = synthetic_sequence(90, 1.0);
+        giant.frames.iter_mut().for_each(|p| p.points.iter_mut().flatten().for_each(|v| *v *= 1.5));
+        let both = [
+            Take { subject: "a", sequence: &body, lengths: true },
+            Take { subject: "b", sequence: &giant, lengths: false },
+        ];
+        let trained = train(&both, &small_params(), &mut |_| {}).unwrap();
+        assert_eq!(trained.report.source_poses, 150, "the giant's motion is trained on");
+        assert_eq!(trained.prior.bone_lengths(), &BoneLengths::from_poses(body.frames.iter()).unwrap());
+        let none = [Take { lengths: false, ..both[0] }];
+        assert!(matches!(train(&none, &small_params(), &mut |_| {}), Err(TrainError::Params(_))));
     }
 
     #[test]
@@ -519,9 +555,9 @@ pub(crate) mod tests {
         let long = Sequence { fps: 60.0, frames: vec![dyadic_pose(1); 60 * 40] };
         let short = Sequence { fps: 120.0, frames: vec![dyadic_pose(1); 120 * 2] };
         let takes = [
-            Take { subject: "salsa", sequence: &long },
-            Take { subject: "salsa", sequence: &long },
-            Take { subject: "008", sequence: &short },
+            Take { subject: "salsa", sequence: &long, lengths: true },
+            Take { subject: "salsa", sequence: &long, lengths: true },
+            Take { subject: "008", sequence: &short, lengths: true },
         ];
         let params = |take_seconds, subject_seconds| TrainParams {
             sample_hz: 30.0,

@@ -7,7 +7,7 @@ use pointlight_eval::protocol::{self, EvalError, Protocol, DEFAULT_SEED, TEST_SU
 use pointlight_eval::report::markdown;
 use pointlight_lift::sequence::TravelNorm;
 use pointlight_lift::{ScaleMode, ScaleOptions, ScaleSegments, DEFAULT_SCALE_WINDOW};
-use pointlight_mocap::FrameRates;
+use pointlight_mocap::{FrameRates, PathGlobs};
 use pointlight_prior::Weighting;
 use pointlight_skeleton::write_atomic;
 use std::path::{Path, PathBuf};
@@ -46,6 +46,10 @@ struct Common {
     /// Cap on the seconds one subject counts in training.
     #[arg(long, value_name = "SECONDS")]
     subject_seconds: Option<f64>,
+    /// Only files matching this glob (relative to the mocap folder; repeatable) make the prior's
+    /// bone-length statistics, as `train-prior fit --lengths-from` [default: every file].
+    #[arg(long, value_name = "GLOB")]
+    lengths_from: Vec<String>,
     /// Count every second of motion the same (no caps), instead of the released weighting.
     #[arg(long, conflicts_with_all = ["take_seconds", "subject_seconds"])]
     uncapped: bool,
@@ -162,9 +166,12 @@ fn read_frame_rates(path: &Path) -> Result<FrameRates, EvalError> {
 fn execute(command: Command) -> Result<(), EvalError> {
     let load = |c: &Common| {
         let rates = read_frame_rates(&c.frame_rates)?;
+        let lengths_from = PathGlobs::new(c.lengths_from.clone())
+            .map_err(|e| EvalError::Data(DataError::Input(format!("--lengths-from: {e}"))))?;
         Protocol::load(&c.mocap, &rates, c.seed, c.quick).map(|p| Protocol {
             components: c.components,
             weighting: Some(c.weighting()),
+            lengths_from,
             ..p
         })
     };

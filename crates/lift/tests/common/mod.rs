@@ -168,7 +168,7 @@ pub fn trained_prior(seed: u64) -> pointlight_prior::Prior {
         seed,
         ..Default::default()
     };
-    let take = pointlight_prior::Take { subject: "random", sequence: &sequence };
+    let take = pointlight_prior::Take { subject: "random", sequence: &sequence, lengths: true };
     pointlight_prior::train(&[take], &params, &mut |_| {}).expect("training on random poses").prior
 }
 
