@@ -288,7 +288,7 @@ fn record_heldout(table_path: &Path, prior: &Prior, seconds: f64) -> Result<(), 
     let held_out = info.held_out.as_ref().ok_or_else(|| {
         Failure::input(format!(
             "--record-heldout: the excluded subjects {:?} have no usable frames",
-            info.data.excluded_subjects
+            info.data.origin.excluded_subjects
         ))
     })?;
     let mut table = if table_path.exists() {
@@ -380,7 +380,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
                 data.frame_rates.rules().len()
             );
         }
-        for source in &prior.info().data.sources {
+        for source in &prior.info().data.origin.sources {
             eprintln!(
                 "  {:<24} {:>3} files {:>7.1} s {:>6} poses",
                 source.folder, source.files, source.seconds, source.poses
@@ -440,19 +440,19 @@ pub fn run_check(args: CheckArgs) -> Result<(), Failure> {
     let start = Instant::now();
     // As the model's fit: every file must read, at the frame rates it recorded.
     let rules =
-        info.data.frame_rates.iter().map(|(pattern, fps)| FrameRateRule { pattern: pattern.clone(), fps: *fps });
+        info.data.origin.frame_rates.iter().map(|(pattern, fps)| FrameRateRule { pattern: pattern.clone(), fps: *fps });
     let frame_rates = FrameRates::new(rules.collect()).map_err(|e| Failure::input(format!("{origin}: {e}")))?;
     let lengths_from =
-        PathGlobs::new(info.data.lengths_from.clone()).map_err(|e| Failure::input(format!("{origin}: {e}")))?;
+        PathGlobs::new(info.data.origin.lengths_from.clone()).map_err(|e| Failure::input(format!("{origin}: {e}")))?;
     let reading = Reading { frame_rates, skip_bad: false, lengths_from };
     let (retrained, _) =
-        train_on(std::slice::from_ref(&mocap), &info.data.excluded_subjects, &info.training, reading, &bar)?;
-    if retrained.prior.info().data.digest != info.data.digest {
+        train_on(std::slice::from_ref(&mocap), &info.data.origin.excluded_subjects, &info.training, reading, &bar)?;
+    if retrained.prior.info().data.origin.digest != info.data.origin.digest {
         return Err(Failure::input(format!(
             "{origin}: the training data in {} differs from the model's (digest {} vs {})",
             mocap.display(),
-            retrained.prior.info().data.digest,
-            info.data.digest
+            retrained.prior.info().data.origin.digest,
+            info.data.origin.digest
         )));
     }
     if retrained.prior.info().data.poses_digest != info.data.poses_digest {

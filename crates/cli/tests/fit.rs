@@ -117,8 +117,8 @@ fn fit_writes_model_card_and_table_and_check_model_reproduces_it() {
     assert!(o.status.success(), "{}", stderr(&o));
     let prior = pointlight_prior::Prior::load(&model).unwrap();
     let info = prior.info();
-    assert_eq!(info.data.files, 2);
-    assert_eq!(info.data.excluded_subjects, ["002"]);
+    assert_eq!(info.data.origin.files, 2);
+    assert_eq!(info.data.origin.excluded_subjects, ["002"]);
     let held_out = info.held_out.as_ref().expect("subject 002 is scored");
     assert_eq!(held_out.poses, 120, "240 frames, every 2nd");
     assert_eq!(info.data.poses, 2 * 2 * 120, "two trials, mirrored");
@@ -209,7 +209,7 @@ fn fit_reads_a_zip_and_stops_on_a_bad_file_unless_skip_bad() {
     }
     let from_folder = dir.path().join("folder.bin");
     assert!(fit(&folder, &from_folder, &[]).status.success());
-    let digest = |m: &Path| pointlight_prior::Prior::load(m).unwrap().info().data.digest.clone();
+    let digest = |m: &Path| pointlight_prior::Prior::load(m).unwrap().info().data.origin.digest.clone();
     assert_eq!(digest(&model), digest(&from_folder));
 
     let mut members = good.clone();

@@ -42,14 +42,21 @@ pub struct HeldOut {
 /// Where the training poses came from.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DataSummary {
-    /// SHA-256 (hex) of the sorted relative file list and the files' contents.
-    pub digest: String,
-    pub files: u64,
+    /// What the caller of [`crate::train`] recorded of the files (see [`Prior::with_data`]).
+    pub origin: DataOrigin,
     /// Poses fed to EM (after subsampling and mirroring).
     pub poses: u64,
     /// SHA-256 (hex) of the bits of the training poses before mirroring: tells a change of the
     /// mocap reader apart from a change of the files or of the EM.
     pub poses_digest: String,
+}
+
+/// What the training code cannot know of its data: where the files came from, and how they were read.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct DataOrigin {
+    /// SHA-256 (hex) of the sorted relative file list and the files' contents.
+    pub digest: String,
+    pub files: u64,
     pub excluded_subjects: Vec<String>,
     /// What each source folder gave, sorted by folder.
     pub sources: Vec<SourceSummary>,
@@ -57,18 +64,6 @@ pub struct DataSummary {
     /// pattern, fps) rules, first match wins (`train-prior fit --frame-rates`); retraining needs them.
     pub frame_rates: Vec<(String, f64)>,
     /// Globs of the files whose poses made the bone-length statistics (`--lengths-from`); empty: all.
-    pub lengths_from: Vec<String>,
-}
-
-/// What the training code cannot know of its data: where the files came from.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct DataOrigin {
-    /// See [`DataSummary::digest`].
-    pub digest: String,
-    pub files: u64,
-    pub excluded_subjects: Vec<String>,
-    pub sources: Vec<SourceSummary>,
-    pub frame_rates: Vec<(String, f64)>,
     pub lengths_from: Vec<String>,
 }
 
@@ -277,14 +272,16 @@ pub(crate) mod tests {
             feature_fingerprint: crate::format::hex(&crate::feature_fingerprint()),
             training: TrainParams::default(),
             data: DataSummary {
-                digest: "ab".repeat(32),
-                files: 2,
+                origin: DataOrigin {
+                    digest: "ab".repeat(32),
+                    files: 2,
+                    excluded_subjects: vec!["002".into()],
+                    sources: vec![SourceSummary { folder: "cmu-cc-bvh/001".into(), files: 2, seconds: 1.5, poses: 2 }],
+                    frame_rates: vec![("salsa/*.bvh".into(), 60.0)],
+                    lengths_from: vec!["cmu-cc-bvh/**".into()],
+                },
                 poses: 2,
                 poses_digest: "ef".repeat(32),
-                excluded_subjects: vec!["002".into()],
-                sources: vec![SourceSummary { folder: "cmu-cc-bvh/001".into(), files: 2, seconds: 1.5, poses: 2 }],
-                frame_rates: vec![("salsa/*.bvh".into(), 60.0)],
-                lengths_from: vec!["cmu-cc-bvh/**".into()],
             },
             train_log_likelihood: TermLikelihoods { upper: 1.0, lower: 2.0, coupling: 0.5, total: 3.5 },
             held_out: Some(HeldOut {

@@ -9,7 +9,7 @@ use crate::features::{
     FEATURE_VERSION, LOWER_DIM, UPPER_DIM,
 };
 use crate::format::hex;
-use crate::model::{DataSummary, ModelInfo, Prior, TermLikelihoods};
+use crate::model::{DataOrigin, DataSummary, ModelInfo, Prior, TermLikelihoods};
 use pointlight_gmm::{FitParams, GaussianMixture, GmmError, Init, IterationReport};
 use pointlight_skeleton::{Pose, Sequence};
 use serde::{Deserialize, Serialize};
@@ -324,14 +324,9 @@ pub fn train(
         feature_fingerprint: hex(&feature_fingerprint()),
         training: params.clone(),
         data: DataSummary {
-            digest: String::new(),
-            files: 0,
+            origin: DataOrigin::default(),
             poses: poses.len() as u64,
             poses_digest: poses_digest(&source),
-            excluded_subjects: Vec::new(),
-            sources: Vec::new(),
-            frame_rates: Vec::new(),
-            lengths_from: Vec::new(),
         },
         train_log_likelihood,
         held_out: None,
@@ -373,14 +368,8 @@ pub fn evaluate(prior: &Prior, sequences: &[Sequence]) -> Option<(TermLikelihood
 
 impl Prior {
     /// Records where the training data came from (see [`crate::data::data_digest`]).
-    pub fn with_data(mut self, origin: crate::model::DataOrigin) -> Prior {
-        let data = &mut self.info.data;
-        data.digest = origin.digest;
-        data.files = origin.files;
-        data.excluded_subjects = origin.excluded_subjects;
-        data.sources = origin.sources;
-        data.frame_rates = origin.frame_rates;
-        data.lengths_from = origin.lengths_from;
+    pub fn with_data(mut self, origin: DataOrigin) -> Prior {
+        self.info.data.origin = origin;
         self
     }
 

@@ -36,7 +36,7 @@ fn released_model_verifies_and_records_its_training() {
     let prior = released();
     let info = prior.info();
     assert_eq!(info.feature_set_id, FEATURE_SET_ID);
-    assert!(info.data.excluded_subjects.is_empty(), "the release is trained on all the shared data");
+    assert!(info.data.origin.excluded_subjects.is_empty(), "the release is trained on all the shared data");
     assert!(info.data.poses > 10_000);
     assert_eq!(prior.upper_gmm().n_components(), info.training.components);
     // Adult bone lengths (metres). The spread is between bodies: the shared data has several rigs
