@@ -18,11 +18,11 @@ build:
 ## Formatting and lints, the tests of every crate, then the model-versioning check.
 test: lint
 	$(CARGO) test --workspace --all-targets
+	$(MAKE) check-model
 
 lint:
 	$(CARGO) fmt --all --check
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
-	$(MAKE) check-model
 
 ## The committed model loads, its checksum holds, and (where $(MOCAP) exists) retraining reproduces it bit for bit.
 check-model:
