@@ -194,6 +194,14 @@ pub struct Settings {
     pub travel: TravelNorm,
 }
 
+impl Default for Settings {
+    /// Lift's defaults, as `reconstruct` runs.
+    fn default() -> Settings {
+        let options = pointlight_lift::Options::default();
+        Settings { alpha: options.alpha, scale: options.scale, smoothing: options.smoothing, travel: options.travel }
+    }
+}
+
 /// Predicted poses (camera frame) for every frame of `view`.
 pub fn predict(
     view: &View,

@@ -9,6 +9,7 @@ pub mod camera;
 pub mod data;
 pub mod exchange;
 pub mod harness;
+pub mod lengths;
 pub mod metrics;
 pub mod missing;
 pub mod protocol;

@@ -24,6 +24,7 @@ mod geometry;
 pub mod missing;
 pub mod pose2d;
 mod prior;
+mod proportions;
 mod scale;
 pub mod sequence;
 mod single;
@@ -34,6 +35,7 @@ pub use config::Config;
 pub use error::LiftError;
 pub use geometry::{Camera, FrameCandidates, Points2, Projection};
 pub use prior::FactoredPrior;
+pub use proportions::{estimate_lengths, LENGTH_QUANTILE, LENGTH_ROUNDS};
 pub use scale::{
     depth_factors, estimate_scales, estimate_scales_corrected, estimate_scales_seen, feasible_scale,
     feasible_scale_over, feasible_scale_seen, image_length, quantile, segment_seen, DepthFactors, ScaleMode,

@@ -117,6 +117,14 @@ enum Command {
         #[arg(long)]
         output: Option<PathBuf>,
     },
+    /// Bone lengths not given: re-proportioned bodies, lifted with true, mean and measured lengths.
+    Lengths {
+        #[command(flatten)]
+        common: Common,
+        /// Also write the report here (e.g. docs/eval-lengths.md).
+        #[arg(long)]
+        output: Option<PathBuf>,
+    },
     /// Only the validation search (smoothing, scale, α; one at a time).
     Tune {
         #[command(flatten)]
@@ -156,6 +164,17 @@ fn main() {
     if let Err(e) = execute(cli.command) {
         eprintln!("eval: error: {e}");
         std::process::exit(if e.is_input() { 2 } else { 1 });
+    }
+}
+
+/// Prints a report and, when asked, writes it to a file too.
+fn print_and_write(report: &str, output: Option<PathBuf>) -> Result<(), EvalError> {
+    println!("{report}");
+    match output {
+        Some(path) => {
+            write_atomic(&path, |w| w.write_all(report.as_bytes())).map_err(|source| EvalError::Io { path, source })
+        }
+        None => Ok(()),
     }
 }
 
@@ -217,12 +236,10 @@ fn execute(command: Command) -> Result<(), EvalError> {
             }
         }
         Command::Missing { common, output } => {
-            let report = pointlight_eval::missing::report(&load(&common)?)?;
-            println!("{report}");
-            if let Some(path) = output {
-                write_atomic(&path, |w| w.write_all(report.as_bytes()))
-                    .map_err(|source| EvalError::Io { path, source })?;
-            }
+            print_and_write(&pointlight_eval::missing::report(&load(&common)?)?, output)?
+        }
+        Command::Lengths { common, output } => {
+            print_and_write(&pointlight_eval::lengths::report(&load(&common)?)?, output)?
         }
         Command::Tune { common } => {
             let tuning = protocol::tune(&load(&common)?)?;

@@ -1,0 +1,109 @@
+//! Bone lengths measured on the clip itself. A segment's image length is at most s·L and comes
+//! close to it whenever the segment lies near the image plane, so a high quantile of its image
+//! length over the frames, divided by each frame's scale, measures L. The scale estimate needs
+//! lengths in turn: start from the prior's proportions, and alternate. The overall size is not
+//! observable from one camera, so the result is scaled to a given standing height.
+
+use crate::scale::{estimate_scales, image_length, quantile, ScaleOptions};
+use crate::{BoneLengths, LiftError, Points2};
+use pointlight_skeleton::{Segment, SEGMENT_COUNT};
+
+/// The quantile of a segment's image length (in metres at the frame's scale) taken as its length:
+/// high, because most frames foreshorten a segment, but below 1, because click noise stretches it.
+pub const LENGTH_QUANTILE: f64 = 0.95;
+
+/// Rounds of scales from lengths, then lengths from scales.
+pub const LENGTH_ROUNDS: usize = 3;
+
+/// Left and right segments measured as one.
+const PAIRS: [(Segment, Segment); 4] = [
+    (Segment::LeftUpperArm, Segment::RightUpperArm),
+    (Segment::LeftForearm, Segment::RightForearm),
+    (Segment::LeftThigh, Segment::RightThigh),
+    (Segment::LeftShin, Segment::RightShin),
+];
+
+/// The clip's bone lengths (orthographic tracks, every joint seen), scaled to `height` metres,
+/// starting from the proportions of `start`. `numbers` are the frames' numbers, for errors.
+pub fn estimate_lengths(
+    frames: &[Points2],
+    numbers: &[u64],
+    start: &BoneLengths,
+    options: &ScaleOptions,
+    height: f64,
+) -> Result<BoneLengths, LiftError> {
+    let mut lengths = start.scaled_to_height(height)?;
+    let mut metric = vec![0.0; frames.len()];
+    for _ in 0..LENGTH_ROUNDS {
+        let scales = estimate_scales(frames, numbers, &lengths, options)?;
+        let mut measured = [0.0; SEGMENT_COUNT];
+        for segment in Segment::ALL {
+            for (m, (points, s)) in metric.iter_mut().zip(frames.iter().zip(&scales)) {
+                *m = image_length(points, segment) / s;
+            }
+            measured[segment.index()] = quantile(&metric, LENGTH_QUANTILE);
+        }
+        for (left, right) in PAIRS {
+            let both = 0.5 * (measured[left.index()] + measured[right.index()]);
+            measured[left.index()] = both;
+            measured[right.index()] = both;
+        }
+        lengths = BoneLengths::new(measured)?.scaled_to_height(height)?;
+    }
+    Ok(lengths)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ScaleMode;
+
+    /// A stick figure in the image plane at `scale` px/m whose limbs swing in and out of depth:
+    /// each frame projects the 3-D segments orthographically.
+    fn clip(lengths: &BoneLengths, scale: f64, frames: usize) -> Vec<Points2> {
+        use pointlight_skeleton::Joint::*;
+        (0..frames)
+            .map(|f| {
+                let t = f as f64 * 0.13;
+                // Depth angle of each limb: side-on (cos 1) now and then.
+                let c = |phase: f64| (t + phase).sin().abs().max(0.3);
+                let mut p = [[0.0; 2]; 12];
+                let l = |s: Segment| lengths.get(s) * scale;
+                let (hips, shoulders, torso) = (l(Segment::Hips), l(Segment::Shoulders), l(Segment::Torso));
+                p[LeftHip.index()] = [hips / 2.0, 0.0];
+                p[RightHip.index()] = [-hips / 2.0, 0.0];
+                p[LeftShoulder.index()] = [shoulders / 2.0, -torso];
+                p[RightShoulder.index()] = [-shoulders / 2.0, -torso];
+                let down = |from: [f64; 2], length: f64, cos: f64| [from[0], from[1] + length * cos];
+                p[LeftElbow.index()] = down(p[LeftShoulder.index()], l(Segment::LeftUpperArm), c(0.0));
+                p[RightElbow.index()] = down(p[RightShoulder.index()], l(Segment::RightUpperArm), c(1.0));
+                p[LeftWrist.index()] = down(p[LeftElbow.index()], l(Segment::LeftForearm), c(2.0));
+                p[RightWrist.index()] = down(p[RightElbow.index()], l(Segment::RightForearm), c(3.0));
+                p[LeftKnee.index()] = down(p[LeftHip.index()], l(Segment::LeftThigh), c(4.0));
+                p[RightKnee.index()] = down(p[RightHip.index()], l(Segment::RightThigh), c(5.0));
+                p[LeftAnkle.index()] = down(p[LeftKnee.index()], l(Segment::LeftShin), c(6.0));
+                p[RightAnkle.index()] = down(p[RightKnee.index()], l(Segment::RightShin), c(0.5));
+                p
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_clip_gives_back_its_own_proportions_at_the_height_asked() {
+        // A body unlike the start: narrow shoulders and hips, long legs.
+        let truth = BoneLengths::new([0.26, 0.29, 0.25, 0.29, 0.25, 0.14, 0.50, 0.50, 0.50, 0.50, 0.48]).unwrap();
+        let start = BoneLengths::new([0.36, 0.26, 0.25, 0.26, 0.25, 0.19, 0.46, 0.49, 0.46, 0.49, 0.49]).unwrap();
+        let frames = clip(&truth, 300.0, 200);
+        let numbers: Vec<u64> = (0..frames.len() as u64).collect();
+        let options = ScaleOptions { mode: ScaleMode::Sequence, ..ScaleOptions::default() };
+        let got = estimate_lengths(&frames, &numbers, &start, &options, truth.implied_height()).unwrap();
+        assert!((got.implied_height() - truth.implied_height()).abs() < 1e-9);
+        for s in Segment::ALL {
+            let error = got.get(s) / truth.get(s) - 1.0;
+            assert!(error.abs() < 0.02, "{}: {:.3} m for {:.3} m", s.name(), got.get(s), truth.get(s));
+        }
+        // The start's proportions are far off: it is the clip that was measured.
+        assert!((start.scaled_to_height(truth.implied_height()).unwrap().get(Segment::Shoulders) / 0.26 - 1.0) > 0.2);
+        assert!(estimate_lengths(&frames, &numbers, &start, &options, f64::NAN).is_err());
+    }
+}
