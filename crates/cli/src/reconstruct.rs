@@ -27,8 +27,8 @@ pub struct Args {
     /// Segment lengths (JSON: {"version": 1, "lengths": {"torso": 0.52, ...}}, metres).
     #[arg(long, conflicts_with = "height")]
     pub bone_lengths: Option<PathBuf>,
-    /// Standing height in metres: the model's mean lengths are scaled to it.
-    #[arg(long)]
+    /// Standing height in metres (0.5 to 2.5): the model's mean lengths are scaled to it.
+    #[arg(long, value_parser = pointlight_lift::parse_height)]
     pub height: Option<f64>,
     /// Solve each frame alone instead of the whole sequence together.
     #[arg(long)]

@@ -362,7 +362,9 @@ fn bad_lengths_model_and_flags_are_input_errors() {
     run.expect_bad_input(&walk, &[], &["model.bin", &format!("version {newer}")]);
     std::fs::write(run.path("model.bin"), model_bytes()).unwrap();
 
-    run.expect_bad_input(&walk, &["--height=-1"], &["height must be a positive"]);
+    run.expect_bad_input(&walk, &["--height=-1"], &["--height", "0.5 to 2.5 m"]);
+    run.expect_bad_input(&walk, &["--height=1e308"], &["--height", "0.5 to 2.5 m"]);
+    run.expect_bad_input(&walk, &["--height=NaN"], &["--height", "0.5 to 2.5 m"]);
     run.expect_bad_input(&walk, &["--focal", "0"], &["focal length must be a positive"]);
     run.expect_bad_input(&walk, &["--top-k", "5000"], &["--top-k must be at most 2048"]);
     run.expect_bad_input(&walk, &["--scale-quantile", "1.5"], &["quantile must be in [0, 1]"]);

@@ -19,6 +19,19 @@ pub const LENGTHS_VERSION: u32 = 1;
 /// The rest (ankle to floor, shoulder to crown) is not observed by the stick figure.
 pub const LEG_AND_TORSO_SHARE_OF_HEIGHT: f64 = 0.779;
 
+/// Standing heights, metres, that a person's `--height` may take: a small child to the tallest adults.
+pub const HEIGHT_RANGE: std::ops::RangeInclusive<f64> = 0.5..=2.5;
+
+/// Parses a standing height in metres, within [`HEIGHT_RANGE`].
+pub fn parse_height(s: &str) -> Result<f64, String> {
+    let height: f64 = s.trim().parse().map_err(|_| format!("{s:?} is not a number of metres"))?;
+    if HEIGHT_RANGE.contains(&height) {
+        Ok(height)
+    } else {
+        Err(format!("a standing height must be {} to {} m, got {height}", HEIGHT_RANGE.start(), HEIGHT_RANGE.end()))
+    }
+}
+
 /// The 11 segment lengths in [`Segment`] order, metres.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BoneLengths(pub [f64; SEGMENT_COUNT]);
@@ -114,6 +127,15 @@ mod tests {
             assert!((tall.get(s) / b.get(s) - ratio).abs() < 1e-12);
         }
         assert!(b.scaled_to_height(-1.0).is_err());
+    }
+
+    #[test]
+    fn heights_outside_the_human_range_are_refused() {
+        assert_eq!(parse_height("1.8").unwrap(), 1.8);
+        assert_eq!(parse_height("0.5").unwrap(), 0.5);
+        for bad in ["0.49", "2.6", "1e308", "NaN", "inf", "-1", "tall"] {
+            assert!(parse_height(bad).is_err(), "{bad}");
+        }
     }
 
     #[test]

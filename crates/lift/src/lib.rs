@@ -30,7 +30,7 @@ pub mod sequence;
 mod single;
 mod smooth;
 
-pub use bones::{BoneLengths, LEG_AND_TORSO_SHARE_OF_HEIGHT, LENGTHS_VERSION};
+pub use bones::{parse_height, BoneLengths, HEIGHT_RANGE, LEG_AND_TORSO_SHARE_OF_HEIGHT, LENGTHS_VERSION};
 pub use config::Config;
 pub use error::LiftError;
 pub use geometry::{Camera, FrameCandidates, Points2, Projection};
