@@ -253,3 +253,24 @@ fn frame_rate_rules_are_counted_and_bad_rules_name_their_line() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains(&format!("{}:3: expected `<glob> <fps>`", rates.display())), "{}", stderr(&o));
 }
+
+#[test]
+fn lengths_from_is_recorded_and_retrained_with_and_must_match_some_file() {
+    let data = mocap_dir();
+    let out = tempfile::tempdir().unwrap();
+    let model = out.path().join("m.bin");
+    let o = fit(data.path(), &model, &["--lengths-from", "001/**"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let info = pointlight_prior::Prior::load(&model).unwrap().info().clone();
+    assert_eq!(info.data.origin.lengths_from, ["001/**"]);
+    assert_eq!(info.data.origin.files, 3, "every file still trains the prior");
+    let check = train_prior(&["check-model", s(&model), "--mocap", s(data.path())]);
+    assert!(check.status.success(), "{}", stderr(&check));
+    // No file for the lengths, or a glob that does not parse: bad input, named.
+    let none = fit(data.path(), &model, &["--lengths-from", "nowhere/**"]);
+    assert_eq!(none.status.code(), Some(2), "{}", stderr(&none));
+    assert!(stderr(&none).contains("bone-length"), "{}", stderr(&none));
+    let bad = fit(data.path(), &model, &["--lengths-from", "a/["]);
+    assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
+    assert!(stderr(&bad).contains("--lengths-from"), "{}", stderr(&bad));
+}
