@@ -3,10 +3,11 @@
 use crate::Failure;
 use clap::ValueEnum;
 use pointlight_lift::{
-    pose2d, sequence::TravelNorm, BoneLengths, Camera, Options, ScaleMode, ScaleOptions, ScaleSegments, Search,
-    DEFAULT_ALPHA, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, DEFAULT_SMOOTHING, DEFAULT_TRAVEL,
+    pose2d, sequence::TravelNorm, BoneLengths, Camera, LiftError, Options, ScaleMode, ScaleOptions, ScaleSegments,
+    Search, DEFAULT_ALPHA, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, DEFAULT_SMOOTHING, DEFAULT_TRAVEL,
 };
 use pointlight_prior::Prior;
+use pointlight_skeleton::Segment;
 use std::path::{Path, PathBuf};
 
 /// The released prior, built into the binary so that an installed `reconstruct` works from any folder.
@@ -27,9 +28,19 @@ pub struct Args {
     /// Segment lengths (JSON: {"version": 1, "lengths": {"torso": 0.52, ...}}, metres).
     #[arg(long, conflicts_with = "height")]
     pub bone_lengths: Option<PathBuf>,
-    /// Standing height in metres (0.5 to 2.5): the model's mean lengths are scaled to it.
+    /// Standing height in metres (0.5 to 2.5): the model's mean lengths, or the measured ones, are
+    /// scaled to it.
     #[arg(long, value_parser = pointlight_lift::parse_height)]
     pub height: Option<f64>,
+    /// Measure the person's proportions on the clip instead of assuming the model's mean body (at
+    /// --height, else the mean body's height): better for bodies unlike the training rigs, worse
+    /// for bodies like them (docs/eval-lengths.md).
+    #[arg(long, conflicts_with = "bone_lengths")]
+    pub estimate_lengths: bool,
+    /// Only measure the lengths (as --estimate-lengths) and write them to -o as a bone-lengths file,
+    /// to reuse with --bone-lengths on other clips of the same person.
+    #[arg(long, conflicts_with_all = ["bone_lengths", "estimate_lengths", "csv", "bvh"])]
+    pub estimate_lengths_only: bool,
     /// Solve each frame alone instead of the whole sequence together.
     #[arg(long)]
     pub single: bool,
@@ -115,14 +126,6 @@ pub fn mean_lengths(prior: &Prior) -> Result<BoneLengths, Failure> {
 
 pub fn run(args: Args) -> Result<(), Failure> {
     let prior = load_prior(args.model.as_deref())?;
-    let lengths = match (&args.bone_lengths, args.height) {
-        (Some(path), _) => BoneLengths::read(path),
-        (None, height) => {
-            let mean = mean_lengths(&prior)?;
-            height.map_or(Ok(mean), |h| mean.scaled_to_height(h))
-        }
-    }
-    .map_err(Failure::input)?;
     if args.top_k > pointlight_lift::config::CONFIG_COUNT {
         return Err(Failure::input(format!("--top-k must be at most {}", pointlight_lift::config::CONFIG_COUNT)));
     }
@@ -154,8 +157,34 @@ pub fn run(args: Args) -> Result<(), Failure> {
     };
     let annotations = pose2d::Document::read(&args.annotations).map_err(Failure::input)?;
     // Faults found in a frame are faults of the annotation file; the rest are about flags.
-    let result = pointlight_lift::reconstruct(&annotations, &prior, &lengths, &options)
-        .map_err(|e| Failure::input(if e.frame.is_some() { e.with_path(&args.annotations) } else { e }))?;
+    let in_input = |e: LiftError| Failure::input(if e.frame.is_some() { e.with_path(&args.annotations) } else { e });
+    let lengths = match (&args.bone_lengths, args.estimate_lengths || args.estimate_lengths_only) {
+        (Some(path), _) => BoneLengths::read(path).map_err(Failure::input)?,
+        (None, false) => {
+            let mean = mean_lengths(&prior)?;
+            args.height.map_or(Ok(mean), |h| mean.scaled_to_height(h)).map_err(Failure::input)?
+        }
+        (None, true) => {
+            let mean = mean_lengths(&prior)?;
+            let height = args.height.unwrap_or_else(|| mean.implied_height());
+            let measured = pointlight_lift::lengths_from_clip(&annotations, &mean, &options, height)
+                .map_err(|e| Failure::input(e.with_path(&args.annotations)))?;
+            let unmeasured: Vec<&str> =
+                Segment::ALL.iter().filter(|s| !measured.measured[s.index()]).map(|s| s.name()).collect();
+            if !unmeasured.is_empty() {
+                eprintln!(
+                    "reconstruct: never seen whole, so taken from the model's proportions: {}",
+                    unmeasured.join(", ")
+                );
+            }
+            measured.lengths
+        }
+    };
+    if args.estimate_lengths_only {
+        return pointlight_skeleton::write_atomic(&args.output, |w| writeln!(w, "{}", lengths.to_json()))
+            .map_err(|e| Failure::other(format!("{}: {e}", args.output.display())));
+    }
+    let result = pointlight_lift::reconstruct(&annotations, &prior, &lengths, &options).map_err(in_input)?;
     let document = result.to_pose3d();
     if let Some(bvh) = &args.bvh {
         crate::export_bvh::write_bvh_file(&document, &args.annotations, bvh, args.bvh_units)?;

@@ -416,3 +416,38 @@ fn bvh_flag_writes_what_export_bvh_writes() {
     assert!(bvh.starts_with("HIERARCHY") && bvh.contains("Frames: 60"), "{}", &bvh[..200.min(bvh.len())]);
     assert_eq!(bvh, std::fs::read_to_string(&exported).unwrap());
 }
+
+/// `--estimate-lengths-only` writes a bone-lengths file measured on the clicks, at `--height`;
+/// `--estimate-lengths` reconstructs with them; a wrist never seen is named and filled in.
+#[test]
+fn lengths_measured_on_the_clip_are_written_and_used() {
+    let run = Run::new();
+    let walk = fixture("pose2d/cmu-002-01-walk.pose2d.json");
+    let out = run.run(&walk, &["--estimate-lengths-only", "--height", "1.8"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let lengths = pointlight_lift::BoneLengths::read(&run.path("out.json")).unwrap();
+    assert!((lengths.implied_height() - 1.8).abs() < 1e-9);
+    // The walk is subject 002 on the CMU rig: its measured proportions are near the truth's.
+    let truth = pose3d::Document::read(&fixture("pose3d/cmu-002-01-walk.pose3d.json")).unwrap();
+    let true_lengths = Segment::ALL.map(|s| truth.frames[0].pose.segment_length(s));
+    let sum = |l: &[f64]| l.iter().sum::<f64>();
+    for s in [Segment::LeftThigh, Segment::RightShin, Segment::LeftUpperArm] {
+        let share = lengths.get(s) / sum(&lengths.0) / (true_lengths[s.index()] / sum(&true_lengths));
+        assert!((share - 1.0).abs() < 0.1, "{}: share {share}", s.name());
+    }
+    // Without --height, at the mean body's height; the reconstruction uses exactly those lengths.
+    let out = run.run(&walk, &["--estimate-lengths-only"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let typical = pointlight_lift::BoneLengths::read(&run.path("out.json")).unwrap();
+    assert!((typical.implied_height() - 1.8).abs() > 1e-3);
+    let out = run.run(&walk, &["--estimate-lengths"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let thighs: Vec<f64> = run.output().frames.iter().map(|f| f.pose.segment_length(Segment::LeftThigh)).collect();
+    let median = pointlight_lift::quantile(&thighs, 0.5);
+    assert!((median - typical.get(Segment::LeftThigh)).abs() < 1e-6, "{median} vs {}", typical.get(Segment::LeftThigh));
+    let hidden = walk_with_nulls(&run, "no-wrist.pose2d.json", |_, j| j == Joint::LeftWrist || j == Joint::RightWrist);
+    let out = run.run(&hidden, &["--estimate-lengths"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("left_forearm") && stderr.contains("right_forearm"), "{stderr}");
+}

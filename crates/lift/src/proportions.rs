@@ -4,9 +4,9 @@
 //! lengths in turn: start from the prior's proportions, and alternate. The overall size is not
 //! observable from one camera, so the result is scaled to a given standing height.
 
-use crate::scale::{estimate_scales, image_length, quantile, ScaleOptions};
+use crate::scale::{estimate_scales_seen, image_length, quantile, segment_seen, ScaleOptions};
 use crate::{BoneLengths, LiftError, Points2};
-use pointlight_skeleton::{Segment, SEGMENT_COUNT};
+use pointlight_skeleton::{Segment, JOINT_COUNT, SEGMENT_COUNT};
 
 /// The quantile of a segment's image length (in metres at the frame's scale) taken as its length:
 /// high, because most frames foreshorten a segment, but below 1, because click noise stretches it.
@@ -23,6 +23,14 @@ const PAIRS: [(Segment, Segment); 4] = [
     (Segment::LeftShin, Segment::RightShin),
 ];
 
+/// Lengths measured on a clip, and which segments were measured: a segment never seen whole
+/// (a joint `null` in every frame) keeps the starting proportions' length, at the measured size.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeasuredLengths {
+    pub lengths: BoneLengths,
+    pub measured: [bool; SEGMENT_COUNT],
+}
+
 /// The clip's bone lengths (orthographic tracks, every joint seen), scaled to `height` metres,
 /// starting from the proportions of `start`. `numbers` are the frames' numbers, for errors.
 pub fn estimate_lengths(
@@ -32,25 +40,63 @@ pub fn estimate_lengths(
     options: &ScaleOptions,
     height: f64,
 ) -> Result<BoneLengths, LiftError> {
-    let mut lengths = start.scaled_to_height(height)?;
-    let mut metric = vec![0.0; frames.len()];
+    let seen = vec![[true; JOINT_COUNT]; frames.len()];
+    Ok(estimate_lengths_seen(frames, &seen, numbers, start, options, height)?.lengths)
+}
+
+/// [`estimate_lengths`] where only the points in `seen` count: a segment is measured on the frames
+/// that saw both its ends.
+pub fn estimate_lengths_seen(
+    frames: &[Points2],
+    seen: &[[bool; JOINT_COUNT]],
+    numbers: &[u64],
+    start: &BoneLengths,
+    options: &ScaleOptions,
+    height: f64,
+) -> Result<MeasuredLengths, LiftError> {
+    let start = start.scaled_to_height(height)?;
+    let mut lengths = start;
+    let mut measured = [false; SEGMENT_COUNT];
+    let mut metric = Vec::with_capacity(frames.len());
     for _ in 0..LENGTH_ROUNDS {
-        let scales = estimate_scales(frames, numbers, &lengths, options)?;
-        let mut measured = [0.0; SEGMENT_COUNT];
+        let scales = estimate_scales_seen(frames, seen, numbers, &lengths, options)?;
+        let mut measures = [f64::NAN; SEGMENT_COUNT];
         for segment in Segment::ALL {
-            for (m, (points, s)) in metric.iter_mut().zip(frames.iter().zip(&scales)) {
-                *m = image_length(points, segment) / s;
+            metric.clear();
+            for ((points, seen), s) in frames.iter().zip(seen).zip(&scales) {
+                if segment_seen(seen, segment) {
+                    metric.push(image_length(points, segment) / s);
+                }
             }
-            measured[segment.index()] = quantile(&metric, LENGTH_QUANTILE);
+            if !metric.is_empty() {
+                measures[segment.index()] = quantile(&metric, LENGTH_QUANTILE);
+            }
         }
         for (left, right) in PAIRS {
-            let both = 0.5 * (measured[left.index()] + measured[right.index()]);
-            measured[left.index()] = both;
-            measured[right.index()] = both;
+            let [l, r] = [left, right].map(|s| measures[s.index()]);
+            // One side alone stands for both; NaN (neither seen) stays NaN.
+            let both = if l.is_nan() {
+                r
+            } else if r.is_nan() {
+                l
+            } else {
+                0.5 * (l + r)
+            };
+            measures[left.index()] = both;
+            measures[right.index()] = both;
         }
-        lengths = BoneLengths::new(measured)?.scaled_to_height(height)?;
+        measured = measures.map(|m| !m.is_nan());
+        // The unmeasured keep their starting share, at the measured segments' size against the start.
+        let ratios: Vec<f64> =
+            Segment::ALL.iter().filter(|s| measured[s.index()]).map(|s| measures[s.index()] / start.get(*s)).collect();
+        if ratios.is_empty() {
+            return Err(LiftError::new("no segment is seen whole in any frame: nothing to measure"));
+        }
+        let size = quantile(&ratios, 0.5);
+        let filled = std::array::from_fn(|i| if measured[i] { measures[i] } else { start.0[i] * size });
+        lengths = BoneLengths::new(filled)?.scaled_to_height(height)?;
     }
-    Ok(lengths)
+    Ok(MeasuredLengths { lengths, measured })
 }
 
 #[cfg(test)]
@@ -105,5 +151,30 @@ mod tests {
         // The start's proportions are far off: it is the clip that was measured.
         assert!((start.scaled_to_height(truth.implied_height()).unwrap().get(Segment::Shoulders) / 0.26 - 1.0) > 0.2);
         assert!(estimate_lengths(&frames, &numbers, &start, &options, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn a_segment_never_seen_keeps_the_start_share_and_is_flagged() {
+        use pointlight_skeleton::Joint;
+        let truth = BoneLengths::new([0.36, 0.29, 0.25, 0.29, 0.25, 0.19, 0.47, 0.49, 0.47, 0.49, 0.49]).unwrap();
+        let frames = clip(&truth, 250.0, 150);
+        let numbers: Vec<u64> = (0..frames.len() as u64).collect();
+        // The right wrist is never seen: the right forearm has only its left twin.
+        let mut seen = vec![[true; JOINT_COUNT]; frames.len()];
+        seen.iter_mut().for_each(|s| s[Joint::RightWrist.index()] = false);
+        let options = ScaleOptions { mode: ScaleMode::Sequence, ..ScaleOptions::default() };
+        let got = estimate_lengths_seen(&frames, &seen, &numbers, &truth, &options, truth.implied_height()).unwrap();
+        assert!(got.measured.iter().all(|m| *m), "the left forearm measures the right one");
+        let r = got.lengths.get(Segment::RightForearm) / truth.get(Segment::RightForearm);
+        assert!((r - 1.0).abs() < 0.02, "{r}");
+        // Neither wrist seen: both forearms come from the start's share, flagged.
+        seen.iter_mut().for_each(|s| s[Joint::LeftWrist.index()] = false);
+        let got = estimate_lengths_seen(&frames, &seen, &numbers, &truth, &options, truth.implied_height()).unwrap();
+        assert!(!got.measured[Segment::LeftForearm.index()] && !got.measured[Segment::RightForearm.index()]);
+        assert!(got.measured[Segment::LeftUpperArm.index()]);
+        let r = got.lengths.get(Segment::LeftForearm) / truth.get(Segment::LeftForearm);
+        assert!((r - 1.0).abs() < 0.03, "{r}");
+        let nothing = vec![[false; JOINT_COUNT]; frames.len()];
+        assert!(estimate_lengths_seen(&frames, &nothing, &numbers, &truth, &options, 1.7).is_err());
     }
 }
