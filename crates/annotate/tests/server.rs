@@ -55,7 +55,7 @@ fn flat(annotations: &pose2d::Document) -> Result<pose3d::Document, String> {
             Ok(pose3d::Frame { frame: f.frame, pose, extra: Default::default() })
         })
         .collect::<Result<_, String>>()?;
-    Ok(pose3d::Document { fps: annotations.fps.unwrap_or(30.0), frames })
+    Ok(pose3d::Document { fps: annotations.fps.unwrap_or(30.0), frames, extra: Default::default() })
 }
 
 /// Runs `test` against a server on `source`, then asks it to quit and checks that it stops.

@@ -158,26 +158,30 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let annotations = pose2d::Document::read(&args.annotations).map_err(Failure::input)?;
     // Faults found in a frame are faults of the annotation file; the rest are about flags.
     let in_input = |e: LiftError| Failure::input(if e.frame.is_some() { e.with_path(&args.annotations) } else { e });
-    let lengths = match (&args.bone_lengths, args.estimate_lengths || args.estimate_lengths_only) {
-        (Some(path), _) => BoneLengths::read(path).map_err(Failure::input)?,
+    // The lengths, where they came from (pose3d's `bone_lengths_source`), and the segments the
+    // model had to fill in.
+    let sized = if args.height.is_some() { ", size from --height" } else { "" };
+    let mut from_model: Vec<&str> = Vec::new();
+    let (lengths, source) = match (&args.bone_lengths, args.estimate_lengths || args.estimate_lengths_only) {
+        (Some(path), _) => (BoneLengths::read(path).map_err(Failure::input)?, "given".to_string()),
         (None, false) => {
             let mean = mean_lengths(&prior)?;
-            args.height.map_or(Ok(mean), |h| mean.scaled_to_height(h)).map_err(Failure::input)?
+            let lengths = args.height.map_or(Ok(mean), |h| mean.scaled_to_height(h)).map_err(Failure::input)?;
+            (lengths, format!("the model's mean{sized}"))
         }
         (None, true) => {
             let mean = mean_lengths(&prior)?;
             let height = args.height.unwrap_or_else(|| mean.implied_height());
             let measured = pointlight_lift::lengths_from_clip(&annotations, &mean, &options, height)
                 .map_err(|e| Failure::input(e.with_path(&args.annotations)))?;
-            let unmeasured: Vec<&str> =
-                Segment::ALL.iter().filter(|s| !measured.measured[s.index()]).map(|s| s.name()).collect();
-            if !unmeasured.is_empty() {
+            from_model = Segment::ALL.iter().filter(|s| !measured.measured[s.index()]).map(|s| s.name()).collect();
+            if !from_model.is_empty() {
                 eprintln!(
                     "reconstruct: never seen whole, so taken from the model's proportions: {}",
-                    unmeasured.join(", ")
+                    from_model.join(", ")
                 );
             }
-            measured.lengths
+            (measured.lengths, format!("estimated{sized}"))
         }
     };
     if args.estimate_lengths_only {
@@ -185,7 +189,14 @@ pub fn run(args: Args) -> Result<(), Failure> {
             .map_err(|e| Failure::other(format!("{}: {e}", args.output.display())));
     }
     let result = pointlight_lift::reconstruct(&annotations, &prior, &lengths, &options).map_err(in_input)?;
-    let document = result.to_pose3d();
+    let mut document = result.to_pose3d();
+    let named: serde_json::Map<String, serde_json::Value> =
+        Segment::ALL.iter().map(|s| (s.name().to_string(), lengths.get(*s).into())).collect();
+    document.extra.insert("bone_lengths".into(), named.into());
+    document.extra.insert("bone_lengths_source".into(), source.into());
+    if !from_model.is_empty() {
+        document.extra.insert("bone_lengths_from_model".into(), from_model.into());
+    }
     if let Some(bvh) = &args.bvh {
         crate::export_bvh::write_bvh_file(&document, &args.annotations, bvh, args.bvh_units)?;
     }

@@ -442,7 +442,11 @@ fn lengths_measured_on_the_clip_are_written_and_used() {
     assert!((typical.implied_height() - 1.8).abs() > 1e-3);
     let out = run.run(&walk, &["--estimate-lengths"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let thighs: Vec<f64> = run.output().frames.iter().map(|f| f.pose.segment_length(Segment::LeftThigh)).collect();
+    let document = run.output();
+    assert_eq!(document.extra["bone_lengths_source"], "estimated");
+    assert_eq!(document.extra["bone_lengths"]["left_thigh"], typical.get(Segment::LeftThigh));
+    assert!(!document.extra.contains_key("bone_lengths_from_model"));
+    let thighs: Vec<f64> = document.frames.iter().map(|f| f.pose.segment_length(Segment::LeftThigh)).collect();
     let median = pointlight_lift::quantile(&thighs, 0.5);
     assert!((median - typical.get(Segment::LeftThigh)).abs() < 1e-6, "{median} vs {}", typical.get(Segment::LeftThigh));
     let hidden = walk_with_nulls(&run, "no-wrist.pose2d.json", |_, j| j == Joint::LeftWrist || j == Joint::RightWrist);
@@ -450,4 +454,21 @@ fn lengths_measured_on_the_clip_are_written_and_used() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(stderr.contains("left_forearm") && stderr.contains("right_forearm"), "{stderr}");
+    assert_eq!(run.output().extra["bone_lengths_from_model"], serde_json::json!(["left_forearm", "right_forearm"]));
+    // The other sources, as pose3d names them.
+    for (flags, source) in [
+        (&[][..], "the model's mean"),
+        (&["--height", "1.7"][..], "the model's mean, size from --height"),
+        (&["--estimate-lengths", "--height", "1.7"][..], "estimated, size from --height"),
+    ] {
+        let out = run.run(&walk, flags);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert_eq!(run.output().extra["bone_lengths_source"], source, "{flags:?}");
+    }
+    std::fs::write(run.path("lengths.json"), typical.to_json()).unwrap();
+    let out = run.run(&walk, &["--bone-lengths", run.path("lengths.json").to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let document = run.output();
+    assert_eq!(document.extra["bone_lengths_source"], "given");
+    assert_eq!(document.extra["bone_lengths"]["torso"], typical.get(Segment::Torso));
 }

@@ -309,7 +309,7 @@ impl Reconstruction {
                 pose3d::Frame { frame: f.frame, pose: f.chosen.pose, extra }
             })
             .collect();
-        pose3d::Document { fps: self.fps, frames }
+        pose3d::Document { fps: self.fps, frames, extra: Map::new() }
     }
 
     /// One row per frame and joint: `frame,joint,x,y,z,inferred` (metres, the pose3d coordinates;

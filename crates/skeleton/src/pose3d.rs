@@ -3,8 +3,9 @@
 //! `{"version": 1, "units": "m", "joints": [12 names], "fps": 60.0,
 //!   "frames": [{"frame": 0, "points": [[x, y, z], ...]}, ...]}`
 //!
-//! Readers accept the joints in any order and reorder them canonically. Frames may carry
-//! extra fields (written by `reconstruct`: signs, log-prior, scale); they are kept verbatim.
+//! Readers accept the joints in any order and reorder them canonically. The document and its
+//! frames may carry extra fields (written by `reconstruct`: the bone lengths used; per frame the
+//! signs, log-prior, scale); they are kept verbatim.
 
 use crate::joints::{Joint, JOINT_COUNT};
 use crate::pose::{Point3, Pose, Sequence};
@@ -29,6 +30,8 @@ pub struct Frame {
 pub struct Document {
     pub fps: f64,
     pub frames: Vec<Frame>,
+    /// Top-level fields beyond the format's own, kept in order and written after `fps`.
+    pub extra: serde_json::Map<String, serde_json::Value>,
 }
 
 impl Document {
@@ -42,6 +45,7 @@ impl Document {
                 .enumerate()
                 .map(|(i, pose)| Frame { frame: i as u64, pose: *pose, extra: Default::default() })
                 .collect(),
+            extra: Default::default(),
         }
     }
 
@@ -58,10 +62,17 @@ impl Document {
         let names: Vec<&str> = Joint::ALL.iter().map(|j| j.name()).collect();
         write!(
             out,
-            "{{\"version\":{VERSION},\"units\":\"m\",\"joints\":{},\"fps\":{},\"frames\":[",
+            "{{\"version\":{VERSION},\"units\":\"m\",\"joints\":{},\"fps\":{},",
             serde_json::to_string(&names)?,
             serde_json::to_string(&self.fps)?
         )?;
+        for (key, value) in &self.extra {
+            if RESERVED.contains(&key.as_str()) {
+                return Err(invalid(format!("extra field {key:?} would replace the format's own")));
+            }
+            write!(out, "{}:{},", serde_json::to_string(key)?, serde_json::to_string(value)?)?;
+        }
+        out.write_all(b"\"frames\":[")?;
         for (i, frame) in self.frames.iter().enumerate() {
             if !frame.pose.is_finite() {
                 return Err(invalid(format!("frame {} has a non-finite coordinate", frame.frame)));
@@ -107,7 +118,7 @@ impl Document {
             }
             frames.push(Frame { frame: f.frame, pose: Pose::new(points), extra: f.extra });
         }
-        Ok(Document { fps: raw.fps, frames })
+        Ok(Document { fps: raw.fps, frames, extra: raw.extra })
     }
 
     pub fn read(path: &Path) -> Result<Document, Pose3dError> {
@@ -148,14 +159,18 @@ pub struct Pose3dError {
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
 struct RawDocument {
     version: u32,
     units: String,
     joints: Vec<String>,
     fps: f64,
     frames: Vec<RawFrame>,
+    #[serde(flatten)]
+    extra: serde_json::Map<String, serde_json::Value>,
 }
+
+/// The top-level fields of the format itself.
+const RESERVED: [&str; 5] = ["version", "units", "joints", "fps", "frames"];
 
 #[derive(Serialize, Deserialize)]
 struct RawFrame {
@@ -176,7 +191,17 @@ mod tests {
         }
         let mut doc = Document::from_sequence(&Sequence { fps: 60.0, frames: vec![Pose::new(points); 3] });
         doc.frames[1].extra.insert("log_prior".into(), serde_json::json!(-3.5));
+        doc.extra.insert("bone_lengths".into(), serde_json::json!({"torso": 0.5}));
+        doc.extra.insert("bone_lengths_source".into(), serde_json::json!("given"));
         doc
+    }
+
+    #[test]
+    fn an_extra_field_cannot_replace_the_formats_own() {
+        let mut doc = document();
+        doc.extra.insert("fps".into(), serde_json::json!(1));
+        let e = doc.write_json(&mut Vec::new()).unwrap_err();
+        assert!(e.to_string().contains("\"fps\""), "{e}");
     }
 
     #[test]
