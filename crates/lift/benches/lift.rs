@@ -169,6 +169,13 @@ fn sequence_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &
     g.bench_function("whole_pipeline", |b| {
         b.iter(|| pointlight_lift::reconstruct(black_box(&doc), prior, &lengths, &Options::default()).unwrap())
     });
+    // What `--estimate-lengths` adds before the pipeline.
+    g.bench_function("lengths_from_clip", |b| {
+        b.iter(|| {
+            pointlight_lift::lengths_from_clip(black_box(&doc), &lengths, &Options::default(), lengths.implied_height())
+                .unwrap()
+        })
+    });
     g.finish();
 
     let mut g = c.benchmark_group(format!("brute_force_dp/{name}"));
