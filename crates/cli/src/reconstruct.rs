@@ -190,9 +190,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     }
     let result = pointlight_lift::reconstruct(&annotations, &prior, &lengths, &options).map_err(in_input)?;
     let mut document = result.to_pose3d();
-    let named: serde_json::Map<String, serde_json::Value> =
-        Segment::ALL.iter().map(|s| (s.name().to_string(), lengths.get(*s).into())).collect();
-    document.extra.insert("bone_lengths".into(), named.into());
+    document.extra.insert("bone_lengths".into(), lengths.by_name().into());
     document.extra.insert("bone_lengths_source".into(), source.into());
     if !from_model.is_empty() {
         document.extra.insert("bone_lengths_from_model".into(), from_model.into());

@@ -102,9 +102,12 @@ impl BoneLengths {
 
     /// The lengths file, in the format [`BoneLengths::read`] accepts.
     pub fn to_json(&self) -> String {
-        let lengths: serde_json::Map<String, serde_json::Value> =
-            Segment::ALL.iter().map(|s| (s.name().to_string(), self.get(*s).into())).collect();
-        serde_json::json!({"version": LENGTHS_VERSION, "lengths": lengths}).to_string()
+        serde_json::json!({"version": LENGTHS_VERSION, "lengths": self.by_name()}).to_string()
+    }
+
+    /// The lengths as a JSON object from segment names to metres (the lengths file's `lengths`).
+    pub fn by_name(&self) -> serde_json::Map<String, serde_json::Value> {
+        Segment::ALL.iter().map(|s| (s.name().to_string(), self.get(*s).into())).collect()
     }
 }
 
