@@ -4,7 +4,8 @@
 use crate::Failure;
 use indicatif::{ProgressBar, ProgressStyle};
 use pointlight_mocap::{
-    extract_tree, parse_fps, parse_units, read_motion_file, Axis, ExtractOptions, FrameRates, JointMap, TreeReport,
+    extract_tree, is_zip, parse_fps, parse_units, read_motion_file, Axis, ExtractOptions, FrameRates, JointMap,
+    TreeReport,
 };
 use pointlight_skeleton::{pose3d::Document, write_atomic, Sequence};
 use std::io::{IsTerminal, Write};
@@ -43,8 +44,7 @@ pub struct Args {
 pub fn run(args: Args) -> Result<(), Failure> {
     let joint_map = args.joint_map.as_deref().map(JointMap::read).transpose().map_err(Failure::input)?;
     let options = ExtractOptions { units: args.units, up: args.up, joint_map, fps: args.fps };
-    let is_zip = args.input.extension().is_some_and(|e| e.eq_ignore_ascii_case("zip"));
-    if args.input.is_dir() || is_zip {
+    if args.input.is_dir() || is_zip(&args.input) {
         extract_folder(&args, &options)
     } else if args.frame_rates.is_some() {
         Err(Failure::input("--frame-rates is for a folder or zip: give one file its rate with --fps"))

@@ -14,7 +14,8 @@ pub const MAX_MEMBER_BYTES: u64 = 512 << 20;
 
 type Archive = ZipArchive<BufReader<File>>;
 
-pub(crate) fn is_zip(path: &Path) -> bool {
+/// Whether `path` names a zip archive (by its extension, any case), which the walks read like a folder.
+pub fn is_zip(path: &Path) -> bool {
     path.extension().is_some_and(|e| e.eq_ignore_ascii_case("zip"))
 }
 

@@ -15,7 +15,7 @@ mod path_globs;
 pub mod profile;
 mod tracks;
 
-pub use archive::MAX_MEMBER_BYTES;
+pub use archive::{is_zip, MAX_MEMBER_BYTES};
 pub use error::MocapError;
 pub use extract::{extract_tree, find_asf, read_motion_file, ExtractedFile, TreeReport};
 pub use frame_rates::{parse_fps, FrameRateRule, FrameRates};
