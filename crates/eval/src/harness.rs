@@ -202,6 +202,21 @@ impl Default for Settings {
     }
 }
 
+impl Settings {
+    /// Lift's options for these settings, a view's camera and a search.
+    pub fn options(&self, camera: CameraKind, search: Search) -> Options {
+        Options {
+            camera: camera.lift_camera(),
+            scale: self.scale,
+            alpha: self.alpha,
+            travel: self.travel,
+            search,
+            smoothing: self.smoothing,
+            top_k: 0,
+        }
+    }
+}
+
 /// Predicted poses (camera frame) for every frame of `view`.
 pub fn predict(
     view: &View,
@@ -218,18 +233,7 @@ pub fn predict(
         Method::Oracle { smoothed: true } => Search::Sequence,
         Method::Oracle { smoothed: false } | Method::ZeroDepth => Search::Single,
     };
-    let lifted = || {
-        let options = Options {
-            camera: view.camera.lift_camera(),
-            scale: settings.scale,
-            alpha: settings.alpha,
-            travel: settings.travel,
-            search,
-            smoothing: settings.smoothing,
-            top_k: 0,
-        };
-        reconstruct(&annotations, prior, lengths, &options)
-    };
+    let lifted = || reconstruct(&annotations, prior, lengths, &settings.options(view.camera, search));
     if let (Method::Lift(_), ScaleSource::Estimated) = (method, scale) {
         return Ok(lifted()?.frames.into_iter().map(|f| f.chosen.pose).collect());
     }

@@ -3,12 +3,13 @@
 //! segment scaled, joints recomputed along the chains from the mid-hip, so the motion is the
 //! same), then lifted with the true lengths, the model's mean lengths (the default), the mean
 //! scaled to the true height (`--height`), and lengths measured on the clip
-//! ([`pointlight_lift::estimate_lengths`]) at the model's typical height or at the true one.
+//! ([`pointlight_lift::lengths_from_clip`], as `--estimate-lengths`) at the model's typical height
+//! or at the true one.
 
 use crate::data::Clip;
 use crate::harness::{make_views, predict, CameraKind, Method, ScaleSource, Score, Settings, View};
 use crate::protocol::{EvalError, Protocol, TEST_SUBJECT};
-use pointlight_lift::{estimate_lengths, smooth_tracks, BoneLengths, Search};
+use pointlight_lift::{lengths_from_clip, BoneLengths, Search};
 use pointlight_skeleton::{vec3, Joint, Pose, Segment, SEGMENT_COUNT};
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -98,10 +99,10 @@ impl Lengths {
 
     fn of(self, view: &View, mean: &BoneLengths, settings: &Settings) -> Result<BoneLengths, EvalError> {
         let truth = BoneLengths::new(view.true_lengths())?;
+        // What `reconstruct --estimate-lengths` measures on the same clicks.
         let measured = |height: f64| -> Result<BoneLengths, EvalError> {
-            let numbers: Vec<u64> = (0..view.clicks.len() as u64).collect();
-            let tracks = smooth_tracks(&view.clicks, &numbers, settings.smoothing)?;
-            Ok(estimate_lengths(&tracks, &numbers, mean, &settings.scale, height)?)
+            let options = settings.options(view.camera, Search::Sequence);
+            Ok(lengths_from_clip(&view.annotations(), mean, &options, height)?.lengths)
         };
         Ok(match self {
             Lengths::True => truth,
@@ -144,7 +145,7 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
          subjects), its {} clips re-proportioned before they are seen: each segment's length multiplied by the \
          body's factor and the joints recomputed along the chains from the mid-hip, so the motion stays. \
          Sequence mode, lift's default settings, estimated scale, {NOISE_PX} px click noise. `measured` lengths \
-         come from `pointlight_lift::estimate_lengths` (the {} quantile of each segment's image length over \
+         come from `pointlight_lift::lengths_from_clip`, as `reconstruct --estimate-lengths` (the {} quantile of each segment's image length over \
          the frames at the estimated scale, left and right averaged, {} rounds, scaled to a height; orthographic \
          tracks: no depth correction through a pinhole). Proportion error: median over segments and clips of \
          |p̂ / p − 1|, p a segment's share of the eleven lengths' sum.\n",

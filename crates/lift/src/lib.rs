@@ -35,7 +35,7 @@ pub use config::Config;
 pub use error::LiftError;
 pub use geometry::{Camera, FrameCandidates, Points2, Projection};
 pub use prior::FactoredPrior;
-pub use proportions::{estimate_lengths, estimate_lengths_seen, MeasuredLengths, LENGTH_QUANTILE, LENGTH_ROUNDS};
+pub use proportions::{estimate_lengths, MeasuredLengths, LENGTH_QUANTILE, LENGTH_ROUNDS};
 pub use scale::{
     depth_factors, estimate_scales, estimate_scales_corrected, estimate_scales_seen, feasible_scale,
     feasible_scale_over, feasible_scale_seen, image_length, quantile, segment_seen, DepthFactors, ScaleMode,
@@ -265,7 +265,7 @@ pub fn input_tracks(annotations: &pose2d::Document, options: &Options, max_end_h
 }
 
 /// The bone lengths measured on the annotations' own clicks (tracks smoothed as `options` asks),
-/// at `height` metres, from the proportions of `start` ([`estimate_lengths_seen`]; orthographic:
+/// at `height` metres, from the proportions of `start` ([`estimate_lengths`]; orthographic:
 /// a pinhole's perspective is not corrected for).
 pub fn lengths_from_clip(
     annotations: &pose2d::Document,
@@ -275,7 +275,7 @@ pub fn lengths_from_clip(
 ) -> Result<MeasuredLengths, LiftError> {
     let tracks = input_tracks(annotations, options, missing::MAX_END_HOLD)?;
     let numbers: Vec<u64> = annotations.frames.iter().map(|f| f.frame).collect();
-    estimate_lengths_seen(&tracks.points, &tracks.seen, &numbers, start, &options.scale, height)
+    estimate_lengths(&tracks.points, &tracks.seen, &numbers, start, &options.scale, height)
 }
 
 impl Reconstruction {

@@ -31,22 +31,10 @@ pub struct MeasuredLengths {
     pub measured: [bool; SEGMENT_COUNT],
 }
 
-/// The clip's bone lengths (orthographic tracks, every joint seen), scaled to `height` metres,
-/// starting from the proportions of `start`. `numbers` are the frames' numbers, for errors.
+/// The clip's bone lengths (orthographic tracks), scaled to `height` metres, starting from the
+/// proportions of `start`. Only the points in `seen` count: a segment is measured on the frames
+/// that saw both its ends. `numbers` are the frames' numbers, for errors.
 pub fn estimate_lengths(
-    frames: &[Points2],
-    numbers: &[u64],
-    start: &BoneLengths,
-    options: &ScaleOptions,
-    height: f64,
-) -> Result<BoneLengths, LiftError> {
-    let seen = vec![[true; JOINT_COUNT]; frames.len()];
-    Ok(estimate_lengths_seen(frames, &seen, numbers, start, options, height)?.lengths)
-}
-
-/// [`estimate_lengths`] where only the points in `seen` count: a segment is measured on the frames
-/// that saw both its ends.
-pub fn estimate_lengths_seen(
     frames: &[Points2],
     seen: &[[bool; JOINT_COUNT]],
     numbers: &[u64],
@@ -142,7 +130,8 @@ mod tests {
         let frames = clip(&truth, 300.0, 200);
         let numbers: Vec<u64> = (0..frames.len() as u64).collect();
         let options = ScaleOptions { mode: ScaleMode::Sequence, ..ScaleOptions::default() };
-        let got = estimate_lengths(&frames, &numbers, &start, &options, truth.implied_height()).unwrap();
+        let seen = vec![[true; JOINT_COUNT]; frames.len()];
+        let got = estimate_lengths(&frames, &seen, &numbers, &start, &options, truth.implied_height()).unwrap().lengths;
         assert!((got.implied_height() - truth.implied_height()).abs() < 1e-9);
         for s in Segment::ALL {
             let error = got.get(s) / truth.get(s) - 1.0;
@@ -150,7 +139,7 @@ mod tests {
         }
         // The start's proportions are far off: it is the clip that was measured.
         assert!((start.scaled_to_height(truth.implied_height()).unwrap().get(Segment::Shoulders) / 0.26 - 1.0) > 0.2);
-        assert!(estimate_lengths(&frames, &numbers, &start, &options, f64::NAN).is_err());
+        assert!(estimate_lengths(&frames, &seen, &numbers, &start, &options, f64::NAN).is_err());
     }
 
     #[test]
@@ -163,18 +152,18 @@ mod tests {
         let mut seen = vec![[true; JOINT_COUNT]; frames.len()];
         seen.iter_mut().for_each(|s| s[Joint::RightWrist.index()] = false);
         let options = ScaleOptions { mode: ScaleMode::Sequence, ..ScaleOptions::default() };
-        let got = estimate_lengths_seen(&frames, &seen, &numbers, &truth, &options, truth.implied_height()).unwrap();
+        let got = estimate_lengths(&frames, &seen, &numbers, &truth, &options, truth.implied_height()).unwrap();
         assert!(got.measured.iter().all(|m| *m), "the left forearm measures the right one");
         let r = got.lengths.get(Segment::RightForearm) / truth.get(Segment::RightForearm);
         assert!((r - 1.0).abs() < 0.02, "{r}");
         // Neither wrist seen: both forearms come from the start's share, flagged.
         seen.iter_mut().for_each(|s| s[Joint::LeftWrist.index()] = false);
-        let got = estimate_lengths_seen(&frames, &seen, &numbers, &truth, &options, truth.implied_height()).unwrap();
+        let got = estimate_lengths(&frames, &seen, &numbers, &truth, &options, truth.implied_height()).unwrap();
         assert!(!got.measured[Segment::LeftForearm.index()] && !got.measured[Segment::RightForearm.index()]);
         assert!(got.measured[Segment::LeftUpperArm.index()]);
         let r = got.lengths.get(Segment::LeftForearm) / truth.get(Segment::LeftForearm);
         assert!((r - 1.0).abs() < 0.03, "{r}");
         let nothing = vec![[false; JOINT_COUNT]; frames.len()];
-        assert!(estimate_lengths_seen(&frames, &nothing, &numbers, &truth, &options, 1.7).is_err());
+        assert!(estimate_lengths(&frames, &nothing, &numbers, &truth, &options, 1.7).is_err());
     }
 }
