@@ -121,18 +121,17 @@ struct Data {
     skipped: Vec<MocapError>,
     /// How many files the frame-rate rules gave another frame rate.
     fps_overridden: usize,
-    /// The frame-rate rules the data was read with (for the model file to record).
-    frame_rates: FrameRates,
 }
 
-fn load_data(
-    inputs: &[PathBuf],
-    exclude: &[String],
+/// How to read the data: the frame-rate rules, whether unreadable files are skipped, and which
+/// files make the bone-length statistics.
+struct Reading {
     frame_rates: FrameRates,
     skip_bad: bool,
-    lengths_from: &PathGlobs,
-    bar: &ProgressBar,
-) -> Result<Data, Failure> {
+    lengths_from: PathGlobs,
+}
+
+fn load_data(inputs: &[PathBuf], exclude: &[String], reading: &Reading, bar: &ProgressBar) -> Result<Data, Failure> {
     let mut data = Data {
         train: Vec::new(),
         train_origins: Vec::new(),
@@ -140,7 +139,6 @@ fn load_data(
         held_out: Vec::new(),
         skipped: Vec::new(),
         fps_overridden: 0,
-        frame_rates,
     };
     let options = ExtractOptions::default();
     let on_file = |relative: &str| {
@@ -149,7 +147,7 @@ fn load_data(
     };
     let mut files = 0;
     for input in inputs {
-        let report = extract_tree(input, &options, &data.frame_rates, &on_file);
+        let report = extract_tree(input, &options, &reading.frame_rates, &on_file);
         files += report.extracted.len() + report.skipped.len();
         data.skipped.extend(report.skipped);
         for file in report.extracted {
@@ -161,12 +159,12 @@ fn load_data(
                 continue;
             }
             let folder = file.relative.rsplit_once('/').map_or("", |(folder, _)| folder).to_string();
-            data.train_origins.push(Origin { subject, folder, lengths: lengths_from.contains(&file.relative) });
+            data.train_origins.push(Origin { subject, folder, lengths: reading.lengths_from.contains(&file.relative) });
             data.train_files.extend(file.inputs);
             data.train.push(file.sequence);
         }
     }
-    if !skip_bad && !data.skipped.is_empty() {
+    if !reading.skip_bad && !data.skipped.is_empty() {
         return Err(Failure::input(format!(
             "{} of {files} motion files could not be read (give --skip-bad to train without them):\n  {}",
             data.skipped.len(),
@@ -194,23 +192,15 @@ fn progress_bar(quiet: bool) -> ProgressBar {
     bar
 }
 
-/// How to read the data: the frame-rate rules, whether unreadable files are skipped, and which
-/// files make the bone-length statistics.
-struct Reading {
-    frame_rates: FrameRates,
-    skip_bad: bool,
-    lengths_from: PathGlobs,
-}
-
 /// Reads the data, trains, and attaches the data summary and the held-out evaluation.
 fn train_on(
     inputs: &[PathBuf],
     exclude: &[String],
     params: &TrainParams,
-    reading: Reading,
+    reading: &Reading,
     bar: &ProgressBar,
 ) -> Result<(Trained, Data), Failure> {
-    let data = load_data(inputs, exclude, reading.frame_rates, reading.skip_bad, &reading.lengths_from, bar)?;
+    let data = load_data(inputs, exclude, reading, bar)?;
     bar.set_message(format!("{} sequences read, fitting", data.train.len()));
     let mut on_event = |event: TrainEvent| match event {
         TrainEvent::Started { term, poses, components } => {
@@ -235,7 +225,7 @@ fn train_on(
         files: data.train_files.len() as u64,
         excluded_subjects: exclude.to_vec(),
         sources,
-        frame_rates: data.frame_rates.rules().iter().map(|r| (r.pattern.clone(), r.fps)).collect(),
+        frame_rates: reading.frame_rates.rules().iter().map(|r| (r.pattern.clone(), r.fps)).collect(),
         lengths_from: reading.lengths_from.patterns().to_vec(),
     });
     if let Some((log_likelihood, poses)) = evaluate(&prior, &data.held_out) {
@@ -346,7 +336,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         PathGlobs::new(args.lengths_from.clone()).map_err(|e| Failure::input(format!("--lengths-from: {e}")))?;
     let reading = Reading { frame_rates: frame_rates.unwrap_or_default(), skip_bad: args.skip_bad, lengths_from };
     let bar = progress_bar(args.quiet);
-    let (trained, data) = train_on(&args.inputs, &args.exclude_subjects, &params, reading, &bar)?;
+    let (trained, data) = train_on(&args.inputs, &args.exclude_subjects, &params, &reading, &bar)?;
     bar.finish_and_clear();
     let prior = &trained.prior;
     prior.save(&args.output).map_err(|e| Failure::other(format!("{}: {e}", args.output.display())))?;
@@ -377,7 +367,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
             eprintln!(
                 "{} files had their frame rate overridden (by {} --frame-rates rules)",
                 data.fps_overridden,
-                data.frame_rates.rules().len()
+                reading.frame_rates.rules().len()
             );
         }
         for source in &prior.info().data.origin.sources {
@@ -446,7 +436,7 @@ pub fn run_check(args: CheckArgs) -> Result<(), Failure> {
         PathGlobs::new(info.data.origin.lengths_from.clone()).map_err(|e| Failure::input(format!("{origin}: {e}")))?;
     let reading = Reading { frame_rates, skip_bad: false, lengths_from };
     let (retrained, _) =
-        train_on(std::slice::from_ref(&mocap), &info.data.origin.excluded_subjects, &info.training, reading, &bar)?;
+        train_on(std::slice::from_ref(&mocap), &info.data.origin.excluded_subjects, &info.training, &reading, &bar)?;
     if retrained.prior.info().data.origin.digest != info.data.origin.digest {
         return Err(Failure::input(format!(
             "{origin}: the training data in {} differs from the model's (digest {} vs {})",
