@@ -264,16 +264,14 @@ pub fn train(
     if source.is_empty() {
         return Err(TrainError::NoPoses);
     }
-    let mut ends = poses_per_take.iter().scan(0, |end, &n| {
-        *end += n;
-        Some(*end)
-    });
-    let measured: Vec<&Pose> = takes
-        .iter()
-        .zip(poses_per_take.iter().zip(&mut ends))
-        .filter(|(take, _)| take.lengths)
-        .flat_map(|(_, (&n, end))| &source[end - n..end])
-        .collect();
+    // The takes' poses lie one after the other in `source`.
+    let (mut measured, mut start): (Vec<&Pose>, usize) = (Vec::new(), 0);
+    for (take, &n) in takes.iter().zip(&poses_per_take) {
+        if take.lengths {
+            measured.extend(&source[start..start + n]);
+        }
+        start += n;
+    }
     let bones = BoneLengths::from_poses(measured.iter().copied())
         .ok_or_else(|| TrainError::Params("no take counts towards the bone-length statistics".into()))?;
     let poses: Vec<Pose> =
