@@ -55,5 +55,6 @@ fi
 mkdir -p "$(dirname "$REPORT")"
 "$EVAL" run --mocap "$MOCAP" "${QUICK[@]}" "${LENGTHS[@]}" "${MLP_DIR_ARGS[@]}" --output "$REPORT"
 "$EVAL" missing --mocap "$MOCAP" "${QUICK[@]}" "${LENGTHS[@]}" --output "$(dirname "$REPORT")/eval-missing.md"
+"$EVAL" detector --mocap "$MOCAP" "${QUICK[@]}" "${LENGTHS[@]}" --output "$(dirname "$REPORT")/eval-detector.md"
 "$EVAL" lengths --mocap "$MOCAP" "${QUICK[@]}" "${LENGTHS[@]}" --output "$(dirname "$REPORT")/eval-lengths.md"
 echo "eval.sh: report written to $REPORT" >&2

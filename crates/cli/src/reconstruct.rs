@@ -4,7 +4,8 @@ use crate::Failure;
 use clap::ValueEnum;
 use pointlight_lift::{
     pose2d, sequence::TravelNorm, BoneLengths, Camera, LiftError, Options, ScaleMode, ScaleOptions, ScaleSegments,
-    Search, DEFAULT_ALPHA, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, DEFAULT_SMOOTHING, DEFAULT_TRAVEL,
+    Search, TrackOptions, DEFAULT_ALPHA, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, DEFAULT_SMOOTHING,
+    DEFAULT_TRAVEL,
 };
 use pointlight_prior::Prior;
 use pointlight_skeleton::Segment;
@@ -76,6 +77,13 @@ pub struct Args {
     /// search only; 0 = none).
     #[arg(long, value_name = "FRAMES", default_value_t = DEFAULT_SMOOTHING)]
     pub smoothing: f64,
+    /// Keep the left/right labels as given: do not look for a detector's label swaps in the tracks
+    /// (sequence search).
+    #[arg(long)]
+    pub keep_labels: bool,
+    /// Detector points with a confidence below this (0 to 1) are treated as not seen.
+    #[arg(long, value_name = "C", default_value_t = TrackOptions::DEFAULT.min_confidence)]
+    pub min_confidence: f64,
     /// Focal length in pixels: use a pinhole camera instead of orthographic projection.
     #[arg(long, value_name = "PX")]
     pub focal: Option<f64>,
@@ -154,6 +162,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
         search: if args.single { Search::Single } else { Search::Sequence },
         smoothing: args.smoothing,
         top_k: args.top_k,
+        tracks: TrackOptions {
+            relabel: !args.keep_labels,
+            min_confidence: args.min_confidence,
+            ..TrackOptions::DEFAULT
+        },
     };
     let annotations = pose2d::Document::read(&args.annotations).map_err(Failure::input)?;
     // Faults found in a frame are faults of the annotation file; the rest are about flags.

@@ -7,10 +7,11 @@ use crate::camera::{add_noise, Camera, Clicks, FOCAL_PX, IMAGE_SIZE};
 use crate::data::{Clip, CLIP_FPS};
 use crate::metrics::{acceleration_error, mpjpe_procrustes, mpjpe_root, SignTally};
 use pointlight_lift::config::CONFIG_COUNT;
+use pointlight_lift::missing::MAX_END_HOLD;
 use pointlight_lift::sequence::{best_path, TravelNorm};
 use pointlight_lift::{
-    estimate_scales, pose2d, reconstruct, smooth_tracks, BoneLengths, Config, FactoredPrior, FrameCandidates,
-    FrameScores, LiftError, Options, Projection, ScaleOptions, Search,
+    estimate_scales, input_tracks, pose2d, reconstruct, BoneLengths, Config, FactoredPrior, FrameCandidates,
+    FrameScores, LiftError, Options, Projection, ScaleOptions, Search, TrackOptions,
 };
 use pointlight_skeleton::{Pose, Segment, SEGMENT_COUNT};
 use rand::SeedableRng;
@@ -192,13 +193,20 @@ pub struct Settings {
     /// σ in frames of lift's track smoothing (sequence mode), 0 = none.
     pub smoothing: f64,
     pub travel: TravelNorm,
+    pub tracks: TrackOptions,
 }
 
 impl Default for Settings {
     /// Lift's defaults, as `reconstruct` runs.
     fn default() -> Settings {
         let options = pointlight_lift::Options::default();
-        Settings { alpha: options.alpha, scale: options.scale, smoothing: options.smoothing, travel: options.travel }
+        Settings {
+            alpha: options.alpha,
+            scale: options.scale,
+            smoothing: options.smoothing,
+            travel: options.travel,
+            tracks: options.tracks,
+        }
     }
 }
 
@@ -213,6 +221,7 @@ impl Settings {
             search,
             smoothing: self.smoothing,
             top_k: 0,
+            tracks: self.tracks,
         }
     }
 }
@@ -240,10 +249,7 @@ pub fn predict(
     // Otherwise lift's own pieces: its track smoothing, its scale estimate (or the true scale),
     // candidate generator, per-frame scores and DP.
     let numbers: Vec<u64> = (0..view.clicks.len() as u64).collect();
-    let clicks = match search {
-        Search::Sequence => smooth_tracks(&view.clicks, &numbers, settings.smoothing)?,
-        Search::Single => view.clicks.clone(),
-    };
+    let clicks = input_tracks(&annotations, &settings.options(view.camera, search), MAX_END_HOLD)?.points;
     let scales = match (scale, view.camera) {
         (ScaleSource::Estimated, CameraKind::Orthographic) => {
             estimate_scales(&clicks, &numbers, lengths, &settings.scale)?
@@ -450,7 +456,7 @@ pub(crate) mod tests {
             segments: ScaleSegments::All,
             ..ScaleOptions::default()
         };
-        Settings { alpha: 0.05, scale, smoothing: 0.0, travel: TravelNorm::Distance }
+        Settings { alpha: 0.05, scale, smoothing: 0.0, travel: TravelNorm::Distance, tracks: TrackOptions::DEFAULT }
     }
 
     #[test]

@@ -7,6 +7,7 @@
 
 pub mod camera;
 pub mod data;
+pub mod detector;
 pub mod exchange;
 pub mod harness;
 pub mod lengths;

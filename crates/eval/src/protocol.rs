@@ -9,7 +9,9 @@ use crate::harness::{
 };
 use crate::report::{markdown, Row};
 use pointlight_lift::sequence::TravelNorm;
-use pointlight_lift::{pose2d, LiftError, ScaleMode, ScaleOptions, ScaleSegments, Search, DEFAULT_SCALE_WINDOW};
+use pointlight_lift::{
+    pose2d, LiftError, ScaleMode, ScaleOptions, ScaleSegments, Search, TrackOptions, DEFAULT_SCALE_WINDOW,
+};
 use pointlight_mocap::{FrameRates, PathGlobs};
 use pointlight_prior::{train, Prior, TrainError, TrainParams, Weighting};
 use pointlight_skeleton::{pose3d, write_atomic, Sequence};
@@ -56,6 +58,7 @@ pub const START: Settings = Settings {
     },
     smoothing: 0.0,
     travel: TravelNorm::Distance,
+    tracks: TrackOptions::DEFAULT,
 };
 
 #[derive(Debug, thiserror::Error)]

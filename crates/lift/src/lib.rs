@@ -29,6 +29,7 @@ mod scale;
 pub mod sequence;
 mod single;
 mod smooth;
+pub mod swaps;
 
 pub use bones::{parse_height, BoneLengths, HEIGHT_RANGE, LEG_AND_TORSO_SHARE_OF_HEIGHT, LENGTHS_VERSION};
 pub use config::Config;
@@ -42,7 +43,7 @@ pub use scale::{
     ScaleOptions, ScaleSegments, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, NO_DEPTH_CORRECTION,
 };
 pub use single::{FrameScores, PARTIAL_EVALUATIONS};
-pub use smooth::{smooth_seen, smooth_tracks};
+pub use smooth::{smooth_robust, smooth_seen, smooth_tracks, smooth_weighted, RobustFit, Weights, ROBUST_TUNING};
 
 use pointlight_skeleton::{pose3d, Joint, Pose, JOINT_COUNT};
 use rayon::prelude::*;
@@ -88,6 +89,34 @@ pub struct Options {
     pub smoothing: f64,
     /// Candidates listed per frame, most likely first (0: none).
     pub top_k: usize,
+    /// How detector errors in the tracks are handled.
+    pub tracks: TrackOptions,
+}
+
+/// How the tracks are cleaned of a detector's errors before lifting ([`input_tracks`]); the
+/// defaults were chosen on the validation subjects (docs/eval-detector.md).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackOptions {
+    /// Undo left/right label swaps found on the tracks ([`swaps`]), in sequence search.
+    pub relabel: bool,
+    /// Weigh points far off their track down in the smoothing ([`smooth_robust`]).
+    pub robust: bool,
+    /// A point's weight in the smoothing is its detector confidence to this power (0: all alike;
+    /// clicks without a confidence weigh 1).
+    pub confidence_power: f64,
+    /// Points with a detector confidence below this are treated as not seen (0: none).
+    pub min_confidence: f64,
+}
+
+impl TrackOptions {
+    pub const DEFAULT: TrackOptions =
+        TrackOptions { relabel: true, robust: true, confidence_power: 1.0, min_confidence: 0.0 };
+}
+
+impl Default for TrackOptions {
+    fn default() -> TrackOptions {
+        TrackOptions::DEFAULT
+    }
 }
 
 impl Default for Options {
@@ -100,6 +129,7 @@ impl Default for Options {
             search: Search::Sequence,
             smoothing: DEFAULT_SMOOTHING,
             top_k: 0,
+            tracks: TrackOptions::DEFAULT,
         }
     }
 }
@@ -128,6 +158,8 @@ pub struct FrameResult {
     /// Joints not seen in this frame (`null` in the annotations), canonical order: their 2D
     /// position was bridged from neighbouring frames or inferred from the prior.
     pub inferred: [bool; JOINT_COUNT],
+    /// Joints whose left/right label was exchanged with their mirror's ([`swaps`]).
+    pub relabelled: [bool; JOINT_COUNT],
 }
 
 /// A reconstructed sequence.
@@ -230,6 +262,7 @@ pub fn reconstruct_with_end_hold(
                 scores[n].top_k(options.top_k).into_iter().map(|(c, lp)| candidate(n, c, lp)).collect()
             },
             inferred: tracks.seen[n].map(|seen| !seen),
+            relabelled: tracks.relabelled[n],
         })
         .collect();
     Ok(Reconstruction { fps: annotations.fps.unwrap_or(DEFAULT_FPS), frames: results })
@@ -244,23 +277,71 @@ pub struct Tracks {
     pub seen: Vec<[bool; JOINT_COUNT]>,
     /// Points seen or bridged from neighbouring frames ([`missing::bridge_gaps`]).
     pub known: Vec<[bool; JOINT_COUNT]>,
+    /// Joints whose labels were exchanged back ([`swaps::find_swaps`]); points and masks above
+    /// are in the corrected labels.
+    pub relabelled: Vec<swaps::Relabelled>,
 }
 
-/// The clicks the pipeline lifts: in sequence search smoothed over time ([`smooth_seen`]) and
-/// bridged over gaps (end gaps up to `max_end_hold` frames held, [`missing::bridge_gaps`]); as
-/// given otherwise.
+/// The clicks the pipeline lifts. Points below the minimum confidence count as unseen. In
+/// sequence search, label swaps are undone ([`swaps::find_swaps`]), the tracks smoothed over time
+/// with each point weighted by its confidence ([`smooth_weighted`], or [`smooth_robust`]) and bridged over gaps (end gaps up to `max_end_hold`
+/// frames held, [`missing::bridge_gaps`]); as given otherwise.
 pub fn input_tracks(annotations: &pose2d::Document, options: &Options, max_end_hold: u64) -> Result<Tracks, LiftError> {
-    let seen: Vec<[bool; JOINT_COUNT]> = annotations.frames.iter().map(|f| f.observed()).collect();
-    let raw: Vec<Points2> =
-        annotations.frames.iter().map(|f| f.points.map(|p| p.map_or([f64::NAN; 2], |p| p.uv))).collect();
+    let track = &options.tracks;
+    if !(0.0..=1.0).contains(&track.min_confidence) {
+        return Err(LiftError::new(format!("minimum confidence must be in [0, 1], got {}", track.min_confidence)));
+    }
+    if !(track.confidence_power.is_finite() && track.confidence_power >= 0.0) {
+        return Err(LiftError::new(format!(
+            "confidence power must be a non-negative number, got {}",
+            track.confidence_power
+        )));
+    }
+    let kept = |p: &Option<pose2d::Point>| p.filter(|p| p.confidence.is_none_or(|c| c >= track.min_confidence));
+    let mut seen: Vec<[bool; JOINT_COUNT]> = Vec::with_capacity(annotations.frames.len());
+    let mut raw: Vec<Points2> = Vec::with_capacity(annotations.frames.len());
+    let mut weights: Vec<Weights> = Vec::with_capacity(annotations.frames.len());
+    for frame in &annotations.frames {
+        let points = frame.points.map(|p| kept(&p));
+        seen.push(points.map(|p| p.is_some()));
+        raw.push(points.map(|p| p.map_or([f64::NAN; 2], |p| p.uv)));
+        weights.push(points.map(|p| p.map_or(0.0, |p| p.confidence.map_or(1.0, |c| c.powf(track.confidence_power)))));
+    }
     match options.search {
         Search::Sequence => {
             let numbers: Vec<u64> = annotations.frames.iter().map(|f| f.frame).collect();
-            let mut points = smooth_seen(&raw, &seen, &numbers, options.smoothing)?;
+            let relabelled = if track.relabel {
+                swaps::find_swaps(&raw, &weights, &numbers)?
+            } else {
+                vec![[false; JOINT_COUNT]; raw.len()]
+            };
+            for (((raw, seen), weights), relabelled) in raw.iter_mut().zip(&mut seen).zip(&mut weights).zip(&relabelled)
+            {
+                swaps::undo_swaps(raw, relabelled);
+                swaps::undo_swaps(seen, relabelled);
+                swaps::undo_swaps(weights, relabelled);
+            }
+            let mut points = if track.robust {
+                let mut fit = smooth_robust(&raw, &weights, &numbers, options.smoothing)?.points;
+                // Unseen points stay unknown here: the gap bridging below decides about them.
+                for (fit, seen) in fit.iter_mut().zip(&seen) {
+                    for (p, seen) in fit.iter_mut().zip(seen) {
+                        if !seen {
+                            *p = [f64::NAN; 2];
+                        }
+                    }
+                }
+                fit
+            } else {
+                smooth_weighted(&raw, &weights, &numbers, options.smoothing)?
+            };
             let known = missing::bridge_gaps(&mut points, &seen, &numbers, max_end_hold);
-            Ok(Tracks { points, seen, known })
+            Ok(Tracks { points, seen, known, relabelled })
         }
-        Search::Single => Ok(Tracks { points: raw, known: seen.clone(), seen }),
+        Search::Single => {
+            let relabelled = vec![[false; JOINT_COUNT]; raw.len()];
+            Ok(Tracks { points: raw, known: seen.clone(), seen, relabelled })
+        }
     }
 }
 
@@ -298,6 +379,11 @@ impl Reconstruction {
                         Joint::ALL.iter().filter(|j| f.inferred[j.index()]).map(|j| j.name()).collect();
                     extra.insert("inferred".into(), json!(names));
                 }
+                if f.relabelled.iter().any(|r| *r) {
+                    let names: Vec<&str> =
+                        Joint::ALL.iter().filter(|j| f.relabelled[j.index()]).map(|j| j.name()).collect();
+                    extra.insert("relabelled".into(), json!(names));
+                }
                 if !f.candidates.is_empty() {
                     let list: Vec<Value> = f
                         .candidates
@@ -312,15 +398,17 @@ impl Reconstruction {
         pose3d::Document { fps: self.fps, frames, extra: Map::new() }
     }
 
-    /// One row per frame and joint: `frame,joint,x,y,z,inferred` (metres, the pose3d coordinates;
-    /// `inferred` 1 for a joint not seen in that frame, else 0).
+    /// One row per frame and joint: `frame,joint,x,y,z,inferred,relabelled` (metres, the pose3d
+    /// coordinates; `inferred` 1 for a joint not seen in that frame, `relabelled` 1 for a joint
+    /// whose left/right label was exchanged back, else 0).
     pub fn write_csv(&self, out: &mut dyn Write) -> std::io::Result<()> {
-        writeln!(out, "frame,joint,x,y,z,inferred")?;
+        writeln!(out, "frame,joint,x,y,z,inferred,relabelled")?;
         for f in &self.frames {
             for joint in Joint::ALL {
                 let [x, y, z] = f.chosen.pose.joint(joint);
-                let inferred = u8::from(f.inferred[joint.index()]);
-                writeln!(out, "{},{},{x},{y},{z},{inferred}", f.frame, joint.name())?;
+                let (inferred, relabelled) =
+                    (u8::from(f.inferred[joint.index()]), u8::from(f.relabelled[joint.index()]));
+                writeln!(out, "{},{},{x},{y},{z},{inferred},{relabelled}", f.frame, joint.name())?;
             }
         }
         Ok(())

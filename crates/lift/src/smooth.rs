@@ -6,6 +6,9 @@
 //! quadratic fit over neighbouring frames (Savitzky–Golay with Gaussian weights). A local
 //! quadratic keeps peaks of the motion (it reproduces any quadratic track exactly, also at the
 //! ends and across gaps in the frame numbers), where a plain moving average would flatten them.
+//!
+//! Points may weigh differently (a detector's confidence), and [`smooth_robust`] lowers the weight
+//! of points far off their track, so that a detector's one-frame outlier does not drag the track.
 
 use crate::geometry::Points2;
 use crate::LiftError;
@@ -13,6 +16,27 @@ use pointlight_skeleton::JOINT_COUNT;
 
 /// Window half-width in standard deviations: weights beyond 3σ are below 1.2 % of the peak.
 const HALF_WIDTH_SIGMAS: f64 = 3.0;
+
+/// Per-point weights of the track fits, canonical joint order: 0 for a point not seen.
+pub type Weights = [f64; JOINT_COUNT];
+
+/// Weights below this share of a full point are left out of a fit, so that a nearly rejected
+/// point cannot raise a fit's degree and leave it ill-conditioned.
+const MIN_WEIGHT: f64 = 1e-3;
+
+/// Tukey's biweight constant of [`smooth_robust`], in residual scales: 95 % efficiency on Gaussian
+/// noise, i.e. clean tracks keep almost all their weight.
+pub const ROBUST_TUNING: f64 = 4.685;
+
+/// Reweighting rounds of [`smooth_robust`] after the plain fit (as in LOWESS).
+const ROBUST_ROUNDS: usize = 3;
+
+/// Median of the length of a 2D standard normal vector (Rayleigh): turns a median residual into
+/// a per-coordinate standard deviation.
+const RAYLEIGH_MEDIAN: f64 = 1.177_410_022_515_474_7;
+
+/// Floor of the residual scale in pixels, so that exact clicks do not make every deviation an outlier.
+const MIN_RESIDUAL_PX: f64 = 0.5;
 
 /// Smoothed copies of `frames`. `numbers` are the frame numbers (gaps are weighted by their real
 /// time distance); `sigma` is the Gaussian's standard deviation in frames, 0 = no smoothing.
@@ -29,43 +53,154 @@ pub fn smooth_seen(
     numbers: &[u64],
     sigma: f64,
 ) -> Result<Vec<Points2>, LiftError> {
-    if !(sigma.is_finite() && sigma >= 0.0) {
-        return Err(LiftError::new(format!("track smoothing must be a non-negative number of frames, got {sigma}")));
-    }
-    if sigma == 0.0 {
-        return Ok(frames.to_vec());
-    }
+    let weights: Vec<Weights> = seen.iter().map(|s| s.map(|seen| if seen { 1.0 } else { 0.0 })).collect();
+    smooth_weighted(frames, &weights, numbers, sigma)
+}
+
+/// [`smooth_seen`] with each point weighted in its neighbours' fits (0 = not seen).
+pub fn smooth_weighted(
+    frames: &[Points2],
+    weights: &[Weights],
+    numbers: &[u64],
+    sigma: f64,
+) -> Result<Vec<Points2>, LiftError> {
+    check_sigma(sigma)?;
     let mut out = frames.to_vec();
-    // Weights of the fully seen window (shared by most joints), and of one joint's seen frames.
+    if sigma > 0.0 {
+        fit_tracks(frames, weights, numbers, sigma, Evaluate::Seen, &mut out);
+    }
+    Ok(out)
+}
+
+/// Tracks fitted by [`smooth_robust`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobustFit {
+    /// The fit at every frame whose window holds a point of the joint; elsewhere as given.
+    pub points: Vec<Points2>,
+    /// The clicks' residual standard deviation per coordinate, pixels (robust: from the median).
+    pub residual_scale: f64,
+    /// The weights of the last fit: the given ones times each point's biweight.
+    pub weights: Vec<Weights>,
+}
+
+/// [`smooth_weighted`] made robust: after a plain fit, each point's weight is multiplied by
+/// Tukey's biweight of its residual (in units of [`ROBUST_TUNING`] residual scales), and the
+/// tracks are fitted again, [`ROBUST_ROUNDS`] times. A point far off its track ends with weight
+/// 0, and its fitted value comes from its neighbours. The fit is evaluated at every frame near a
+/// seen point, also where the joint itself is unseen.
+pub fn smooth_robust(
+    frames: &[Points2],
+    weights: &[Weights],
+    numbers: &[u64],
+    sigma: f64,
+) -> Result<RobustFit, LiftError> {
+    check_sigma(sigma)?;
+    let mut fit = RobustFit { points: frames.to_vec(), residual_scale: MIN_RESIDUAL_PX, weights: weights.to_vec() };
+    if sigma == 0.0 {
+        return Ok(fit);
+    }
+    fit_tracks(frames, weights, numbers, sigma, Evaluate::All, &mut fit.points);
+    let mut residuals = Vec::with_capacity(frames.len() * JOINT_COUNT);
+    for _ in 0..ROBUST_ROUNDS {
+        residuals.clear();
+        for ((given, fitted), w) in frames.iter().zip(&fit.points).zip(weights) {
+            for j in (0..JOINT_COUNT).filter(|&j| w[j] > 0.0) {
+                residuals.push(distance(given[j], fitted[j]));
+            }
+        }
+        fit.residual_scale = (median(&mut residuals) / RAYLEIGH_MEDIAN).max(MIN_RESIDUAL_PX);
+        let limit = ROBUST_TUNING * fit.residual_scale;
+        for (((out, given), fitted), w) in fit.weights.iter_mut().zip(frames).zip(&fit.points).zip(weights) {
+            for j in 0..JOINT_COUNT {
+                let u = distance(given[j], fitted[j]) / limit;
+                out[j] = if w[j] > 0.0 && u < 1.0 { w[j] * (1.0 - u * u).powi(2) } else { 0.0 };
+            }
+        }
+        fit.points.copy_from_slice(frames);
+        fit_tracks(frames, &fit.weights, numbers, sigma, Evaluate::All, &mut fit.points);
+    }
+    Ok(fit)
+}
+
+fn check_sigma(sigma: f64) -> Result<(), LiftError> {
+    if sigma.is_finite() && sigma >= 0.0 {
+        Ok(())
+    } else {
+        Err(LiftError::new(format!("track smoothing must be a non-negative number of frames, got {sigma}")))
+    }
+}
+
+fn distance(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// The median of `values` (reordered), 0 for none.
+fn median(values: &mut [f64]) -> f64 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    let middle = values.len() / 2;
+    let (_, m, _) = values.select_nth_unstable_by(middle, f64::total_cmp);
+    *m
+}
+
+/// Where [`fit_tracks`] writes the fit.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Evaluate {
+    /// At the points of positive weight.
+    Seen,
+    /// At every frame whose window holds a point of positive weight.
+    All,
+}
+
+/// Writes each joint's local quadratic fit into `out` where `evaluate` says; other entries stay.
+fn fit_tracks(
+    frames: &[Points2],
+    weights: &[Weights],
+    numbers: &[u64],
+    sigma: f64,
+    evaluate: Evaluate,
+    out: &mut [Points2],
+) {
+    // The filter of a window whose points all weigh 1 (shared by most joints), and of one joint's points.
     let (mut full, mut partial) = (Vec::new(), Vec::new());
     for (i, &centre) in numbers.iter().enumerate() {
         let offset = |j: usize| (numbers[j] as f64 - centre as f64) / sigma;
         let lo = (0..i).rev().take_while(|&j| -offset(j) <= HALF_WIDTH_SIGMAS).last().unwrap_or(i);
         let hi = (i + 1..numbers.len()).take_while(|&j| offset(j) <= HALF_WIDTH_SIGMAS).last().unwrap_or(i);
-        local_quadratic_weights((lo..=hi).map(offset), &mut full);
-        for joint in (0..JOINT_COUNT).filter(|&j| seen[i][j]) {
-            let weights = if (lo..=hi).all(|n| seen[n][joint]) {
+        full.clear();
+        for joint in 0..JOINT_COUNT {
+            if evaluate == Evaluate::Seen && weights[i][joint] < MIN_WEIGHT {
+                continue;
+            }
+            let used = |n: &usize| weights[*n][joint] >= MIN_WEIGHT;
+            if !(lo..=hi).any(|n| used(&n)) {
+                continue;
+            }
+            let filter = if (lo..=hi).all(|n| weights[n][joint] == 1.0) {
+                if full.is_empty() {
+                    local_quadratic_weights((lo..=hi).map(|n| (offset(n), 1.0)), &mut full);
+                }
                 &full
             } else {
-                local_quadratic_weights((lo..=hi).filter(|&n| seen[n][joint]).map(offset), &mut partial);
+                local_quadratic_weights((lo..=hi).filter(used).map(|n| (offset(n), weights[n][joint])), &mut partial);
                 &partial
             };
             let mut p = [0.0; 2];
-            for (w, n) in weights.iter().zip((lo..=hi).filter(|&n| seen[n][joint])) {
-                p[0] += w * frames[n][joint][0];
-                p[1] += w * frames[n][joint][1];
+            for (h, n) in filter.iter().zip((lo..=hi).filter(used)) {
+                p[0] += h * frames[n][joint][0];
+                p[1] += h * frames[n][joint][1];
             }
             out[i][joint] = p;
         }
     }
-    Ok(out)
 }
 
-/// The linear filter h with fit(0) = Σ h_j y_j for a Gaussian-weighted least-squares polynomial in
-/// the offsets x_j (in σ units) of degree min(2, points − 1).
-fn local_quadratic_weights(offsets: impl Iterator<Item = f64>, out: &mut Vec<f64>) {
-    let x: Vec<f64> = offsets.collect();
-    let g: Vec<f64> = x.iter().map(|x| (-0.5 * x * x).exp()).collect();
+/// The linear filter h with fit(0) = Σ h_j y_j for a least-squares polynomial in the offsets x_j
+/// (in σ units), each point weighted by its Gaussian times its own weight w_j, of degree
+/// min(2, points − 1).
+fn local_quadratic_weights(points: impl Iterator<Item = (f64, f64)>, out: &mut Vec<f64>) {
+    let (x, g): (Vec<f64>, Vec<f64>) = points.map(|(x, w)| (x, w * (-0.5 * x * x).exp())).unzip();
     let degree = (x.len() - 1).min(2);
     let n = degree + 1;
     // Normal equations M a = e0 with M_kl = Σ g x^(k+l); then h_j = g_j Σ_k a_k x_j^k.
@@ -195,7 +330,7 @@ mod tests {
         let x = [-2.5, -1.5, -0.5, 0.0, 0.7, 1.9, 2.6];
         let y = [1.0, -2.0, 0.5, 3.0, 2.2, -1.0, 4.0];
         let mut h = Vec::new();
-        local_quadratic_weights(x.iter().copied(), &mut h);
+        local_quadratic_weights(x.iter().map(|x| (*x, 1.0)), &mut h);
         let g: Vec<f64> = x.iter().map(|x: &f64| (-0.5 * x * x).exp()).collect();
         let s = |k: i32| x.iter().zip(&g).map(|(x, g)| g * x.powi(k)).sum::<f64>();
         let t = |k: i32| x.iter().zip(&g).zip(&y).map(|((x, g), y)| g * x.powi(k) * y).sum::<f64>();

@@ -2,7 +2,7 @@ mod common;
 
 use common::*;
 use pointlight_lift::{
-    estimate_scales, pose2d, reconstruct, sequence, smooth_tracks, Camera, FrameCandidates, FrameScores, Options,
+    estimate_scales, pose2d, reconstruct, sequence, smooth_robust, Camera, FrameCandidates, FrameScores, Options,
     Projection, ScaleMode, ScaleSegments, Search,
 };
 
@@ -32,9 +32,10 @@ fn pipeline_matches_its_building_blocks() {
         let got = reconstruct(&doc, &prior, &lengths, &options).unwrap();
         let raw: Vec<_> = doc.frames.iter().map(|f| f.complete().unwrap()).collect();
         let numbers: Vec<u64> = doc.frames.iter().map(|f| f.frame).collect();
-        // Single-frame search lifts the clicks as given; sequence search their smoothed tracks.
+        // Single-frame search lifts the clicks as given; sequence search their tracks smoothed
+        // robustly (the clicks hold no label swaps).
         let points = match search {
-            Search::Sequence => smooth_tracks(&raw, &numbers, smoothing).unwrap(),
+            Search::Sequence => smooth_robust(&raw, &vec![[1.0; 12]; raw.len()], &numbers, smoothing).unwrap().points,
             Search::Single => raw.clone(),
         };
         assert_eq!(smoothing == 0.0 || search == Search::Single, points == raw);
@@ -50,6 +51,7 @@ fn pipeline_matches_its_building_blocks() {
         assert_eq!(got.fps, pointlight_lift::DEFAULT_FPS);
         for (n, f) in got.frames.iter().enumerate() {
             assert_eq!(f.frame, numbers[n]);
+            assert_eq!(f.relabelled, [false; 12]);
             assert_eq!(f.chosen.config, path[n]);
             assert_eq!(f.chosen.pose, frames[n].camera_pose(path[n]));
             assert_eq!(f.chosen.log_prior, scores[n].log_prior(path[n]));

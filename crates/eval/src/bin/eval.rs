@@ -6,7 +6,7 @@ use pointlight_eval::harness::Settings;
 use pointlight_eval::protocol::{self, EvalError, Protocol, DEFAULT_SEED, TEST_SUBJECT};
 use pointlight_eval::report::markdown;
 use pointlight_lift::sequence::TravelNorm;
-use pointlight_lift::{ScaleMode, ScaleOptions, ScaleSegments, DEFAULT_SCALE_WINDOW};
+use pointlight_lift::{ScaleMode, ScaleOptions, ScaleSegments, TrackOptions, DEFAULT_SCALE_WINDOW};
 use pointlight_mocap::{FrameRates, PathGlobs};
 use pointlight_prior::Weighting;
 use pointlight_skeleton::write_atomic;
@@ -117,6 +117,15 @@ enum Command {
         #[arg(long)]
         output: Option<PathBuf>,
     },
+    /// Detector-like 2D input (noise by confidence, left/right swaps, outliers, dropouts): the track
+    /// options chosen on the validation subjects, then every condition on subject 002.
+    Detector {
+        #[command(flatten)]
+        common: Common,
+        /// Also write the report here (e.g. docs/eval-detector.md).
+        #[arg(long)]
+        output: Option<PathBuf>,
+    },
     /// Bone lengths not given: re-proportioned bodies, lifted with true, mean and measured lengths.
     Lengths {
         #[command(flatten)]
@@ -223,7 +232,7 @@ fn execute(command: Command) -> Result<(), EvalError> {
                         Travel::Distance => TravelNorm::Distance,
                         Travel::Squared => TravelNorm::SquaredDistance,
                     };
-                    Some(Settings { alpha, scale, smoothing, travel })
+                    Some(Settings { alpha, scale, smoothing, travel, tracks: TrackOptions::DEFAULT })
                 }
                 _ => None,
             };
@@ -237,6 +246,9 @@ fn execute(command: Command) -> Result<(), EvalError> {
         }
         Command::Missing { common, output } => {
             print_and_write(&pointlight_eval::missing::report(&load(&common)?)?, output)?
+        }
+        Command::Detector { common, output } => {
+            print_and_write(&pointlight_eval::detector::report(&load(&common)?)?, output)?
         }
         Command::Lengths { common, output } => {
             print_and_write(&pointlight_eval::lengths::report(&load(&common)?)?, output)?
