@@ -82,7 +82,7 @@ pub struct Args {
     #[arg(long)]
     pub keep_labels: bool,
     /// Detector points with a confidence below this (0 to 1) are treated as not seen.
-    #[arg(long, value_name = "C", default_value_t = TrackOptions::DEFAULT.min_confidence)]
+    #[arg(long, value_name = "C", default_value_t = TrackOptions::DEFAULT.min_confidence, value_parser = parse_confidence)]
     pub min_confidence: f64,
     /// Focal length in pixels: use a pinhole camera instead of orthographic projection.
     #[arg(long, value_name = "PX")]
@@ -93,6 +93,9 @@ pub struct Args {
     /// Also write the reconstruction as BVH character animation (see `reconstruct export-bvh`).
     #[arg(long, value_name = "OUT.bvh")]
     pub bvh: Option<PathBuf>,
+    /// Print nothing on success (the summary line goes to stderr otherwise).
+    #[arg(short, long)]
+    pub quiet: bool,
     /// Length unit of the --bvh file.
     #[arg(long, value_enum, default_value = "cm", requires = "bvh")]
     pub bvh_units: crate::export_bvh::UnitsArg,
@@ -116,6 +119,14 @@ pub enum SegmentsArg {
     All,
     Rigid,
     Limbs,
+}
+
+/// A confidence threshold: a number in [0, 1].
+fn parse_confidence(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(c) if (0.0..=1.0).contains(&c) => Ok(c),
+        _ => Err(format!("a confidence is a number from 0 to 1, got {text:?}")),
+    }
 }
 
 /// The prior in `model`, or the released one built into this binary.
@@ -204,7 +215,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let result = pointlight_lift::reconstruct(&annotations, &prior, &lengths, &options).map_err(in_input)?;
     let mut document = result.to_pose3d();
     document.extra.insert("bone_lengths".into(), lengths.by_name().into());
-    document.extra.insert("bone_lengths_source".into(), source.into());
+    document.extra.insert("bone_lengths_source".into(), source.clone().into());
     if !from_model.is_empty() {
         document.extra.insert("bone_lengths_from_model".into(), from_model.into());
     }
@@ -216,5 +227,31 @@ pub fn run(args: Args) -> Result<(), Failure> {
     } else {
         pointlight_skeleton::write_atomic(&args.output, |w| document.write_json(w))
     };
-    written.map_err(|e| Failure::other(format!("{}: {e}", args.output.display())))
+    written.map_err(|e| Failure::other(format!("{}: {e}", args.output.display())))?;
+    if !args.quiet {
+        eprintln!("{}", summary(&result, annotations.fps.is_some(), &source, &args.output));
+    }
+    Ok(())
+}
+
+/// The one line printed on success: what was made, from what, and what was corrected or inferred.
+pub fn summary(result: &pointlight_lift::Reconstruction, fps_given: bool, lengths: &str, output: &Path) -> String {
+    let count = |flags: &dyn Fn(&pointlight_lift::FrameResult) -> [bool; 12]| -> (usize, usize) {
+        let per_frame: Vec<usize> = result.frames.iter().map(|f| flags(f).iter().filter(|x| **x).count()).collect();
+        (per_frame.iter().sum(), per_frame.iter().filter(|n| **n > 0).count())
+    };
+    let (inferred, inferred_frames) = count(&|f| f.inferred);
+    let (relabelled, relabelled_frames) = count(&|f| f.relabelled);
+    let clamped: usize = result.frames.iter().map(|f| f.clamped).sum();
+    let fps = if fps_given { "from the file" } else { "assumed: the file has no fps" };
+    let counts = format!(
+        "{inferred} points inferred in {inferred_frames} frames; {relabelled} relabelled (left/right swapped back) \
+         in {relabelled_frames} frames; {clamped} segments clamped"
+    );
+    format!(
+        "reconstruct: wrote {}: {} frames at {} fps ({fps}); bone lengths: {lengths}; {counts}",
+        output.display(),
+        result.frames.len(),
+        result.fps,
+    )
 }

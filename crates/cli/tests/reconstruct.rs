@@ -179,9 +179,9 @@ fn csv_bone_lengths_height_focal_and_scale_modes() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let csv = std::fs::read_to_string(run.path("out.json")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
-    assert_eq!(lines[0], "frame,joint,x,y,z,inferred");
+    assert_eq!(lines[0], "frame,joint,x,y,z,inferred,relabelled");
     assert_eq!(lines.len(), 1 + 60 * 12);
-    assert!(lines[1].starts_with("0,left_shoulder,") && lines[1].ends_with(",0"));
+    assert!(lines[1].starts_with("0,left_shoulder,") && lines[1].ends_with(",0,0"));
 
     let lengths = [0.36, 0.30, 0.26, 0.30, 0.26, 0.22, 0.44, 0.42, 0.44, 0.42, 0.52];
     let names: Vec<String> = Segment::ALL.iter().zip(lengths).map(|(s, l)| format!("\"{}\": {l}", s.name())).collect();
@@ -310,7 +310,7 @@ fn null_joints_reconstruct_and_are_flagged() {
     let out = run.run(&input, &["--csv"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let csv = std::fs::read_to_string(run.path("out.json")).unwrap();
-    let flagged: Vec<&str> = csv.lines().skip(1).filter(|l| l.ends_with(",1")).collect();
+    let flagged: Vec<&str> = csv.lines().skip(1).filter(|l| l.ends_with(",1,0")).collect();
     assert_eq!(flagged.len(), 1 + 6);
     assert!(flagged[0].starts_with("0,left_shoulder,"), "{}", flagged[0]);
 }
@@ -471,4 +471,50 @@ fn lengths_measured_on_the_clip_are_written_and_used() {
     let document = run.output();
     assert_eq!(document.extra["bone_lengths_source"], "given");
     assert_eq!(document.extra["bone_lengths"]["torso"], typical.get(Segment::Torso));
+}
+
+/// A detector's left/right swap of the wrists for two frames is found and undone: the poses are
+/// those of the unswapped clicks, the frames say which labels were exchanged, in the pose3d, the
+/// CSV and the summary line; `--keep-labels` leaves them.
+#[test]
+fn swapped_wrists_are_relabelled_and_reported() {
+    let run = Run::new();
+    let clean = fixture("pose2d/cmu-002-01-walk.pose2d.json");
+    let mut doc = pose2d::Document::read(&clean).unwrap();
+    for frame in &mut doc.frames[20..22] {
+        frame.points.swap(Joint::LeftWrist.index(), Joint::RightWrist.index());
+    }
+    let mut text = Vec::new();
+    doc.write_json(&mut text).unwrap();
+    let swapped = run.write("swapped.pose2d.json", std::str::from_utf8(&text).unwrap());
+    assert!(run.run(&clean, &[]).status.success());
+    let expected = run.output();
+    assert!(expected.frames.iter().all(|f| !f.extra.contains_key("relabelled")), "the clean clicks hold no swap");
+    let out = run.run(&swapped, &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("4 relabelled (left/right swapped back) in 2 frames"), "{stderr}");
+    let got = run.output();
+    for (n, (g, e)) in got.frames.iter().zip(&expected.frames).enumerate() {
+        assert_eq!(g.pose, e.pose, "frame {n}");
+        let relabelled = g.extra.get("relabelled").cloned();
+        if (20..22).contains(&n) {
+            assert_eq!(relabelled, Some(serde_json::json!(["left_wrist", "right_wrist"])), "frame {n}");
+        } else {
+            assert_eq!(relabelled, None, "frame {n}");
+        }
+    }
+    assert!(run.run(&swapped, &["--csv"]).status.success());
+    let csv = std::fs::read_to_string(run.path("out.json")).unwrap();
+    assert!(csv.starts_with("frame,joint,x,y,z,inferred,relabelled\n"));
+    let relabelled_rows: Vec<&str> = csv.lines().filter(|l| l.ends_with(",1")).collect();
+    assert_eq!(relabelled_rows.len(), 4, "{relabelled_rows:?}");
+    assert!(relabelled_rows.iter().all(|l| l.contains("_wrist,")));
+    let bad = run.run(&swapped, &["--min-confidence", "1.5"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--min-confidence"));
+    let out = run.run(&swapped, &["--keep-labels", "-q"]);
+    assert!(out.status.success());
+    assert!(out.stderr.is_empty(), "-q prints nothing");
+    assert!(run.output().frames.iter().all(|f| !f.extra.contains_key("relabelled")));
 }

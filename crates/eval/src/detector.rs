@@ -124,12 +124,13 @@ pub fn detect(view: &View, corruption: &Corruption, rng: &mut ChaCha8Rng) -> Det
     while t < n {
         if rng.gen_bool(corruption.swap_rate / 2.0) {
             let kind = SWAP_KINDS[rng.gen_range(0..SWAP_KINDS.len())];
-            for u in t..(t + rng.gen_range(1..=3)).min(n) {
+            let end = (t + rng.gen_range(1..=3)).min(n);
+            for (frame, swapped) in annotations.frames[t..end].iter_mut().zip(&mut swapped[t..end]) {
                 for left in kind {
                     let (l, r) = (left.index(), left.mirror().index());
-                    annotations.frames[u].points.swap(l, r);
-                    swapped[u][l] = true;
-                    swapped[u][r] = true;
+                    frame.points.swap(l, r);
+                    swapped[l] = true;
+                    swapped[r] = true;
                 }
             }
             t += 4;
@@ -236,9 +237,9 @@ fn candidates() -> Vec<(&'static str, TrackOptions)> {
         ),
         ("confidence-weighted smoothing only", TrackOptions { relabel: false, robust: false, ..base }),
         ("+ robust smoothing", TrackOptions { relabel: false, ..base }),
-        ("+ relabelling (all)", base),
+        ("+ relabelling (all: the defaults)", base),
         ("all, confidence ignored", TrackOptions { confidence_power: 0.0, ..base }),
-        ("all, confidence squared", TrackOptions { confidence_power: 2.0, ..base }),
+        ("all, confidence to the power 1", TrackOptions { confidence_power: 1.0, ..base }),
         ("all, points below 0.3 dropped", TrackOptions { min_confidence: 0.3, ..base }),
         ("all, points below 0.5 dropped", TrackOptions { min_confidence: 0.5, ..base }),
     ]

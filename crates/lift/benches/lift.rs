@@ -14,10 +14,13 @@ mod common;
 use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use criterion::{criterion_group, criterion_main, Criterion};
 use pointlight_gmm::GaussianMixture;
+use pointlight_lift::missing::MAX_END_HOLD;
 use pointlight_lift::sequence::{
     best_path, best_path_brute_force, TravelNorm, BRUTE_FORCE_OPERATIONS_PER_PAIR, FACTORED_OPERATIONS_PER_PAIR,
 };
-use pointlight_lift::{pose2d, Camera, FactoredPrior, FrameCandidates, FrameScores, Options, Projection};
+use pointlight_lift::{
+    input_tracks, pose2d, Camera, FactoredPrior, FrameCandidates, FrameScores, Options, Projection, TrackOptions,
+};
 use pointlight_skeleton::Pose;
 use rand::Rng;
 use std::hint::black_box;
@@ -169,6 +172,15 @@ fn sequence_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &
     g.bench_function("whole_pipeline", |b| {
         b.iter(|| pointlight_lift::reconstruct(black_box(&doc), prior, &lengths, &Options::default()).unwrap())
     });
+    // The tracks as the pipeline cleans them (swaps, robust confidence-weighted smoothing), against
+    // plain smoothing of the same clicks.
+    let plain = Options {
+        tracks: TrackOptions { relabel: false, robust: false, ..TrackOptions::DEFAULT },
+        ..Options::default()
+    };
+    for (name, options) in [("tracks_cleaned", Options::default()), ("tracks_plain_smoothing", plain)] {
+        g.bench_function(name, |b| b.iter(|| input_tracks(black_box(&doc), &options, MAX_END_HOLD).unwrap()));
+    }
     // What `--estimate-lengths` adds before the pipeline.
     g.bench_function("lengths_from_clip", |b| {
         b.iter(|| {

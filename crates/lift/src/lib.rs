@@ -43,7 +43,7 @@ pub use scale::{
     ScaleOptions, ScaleSegments, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, NO_DEPTH_CORRECTION,
 };
 pub use single::{FrameScores, PARTIAL_EVALUATIONS};
-pub use smooth::{smooth_robust, smooth_seen, smooth_tracks, smooth_weighted, RobustFit, Weights, ROBUST_TUNING};
+pub use smooth::{smooth_robust, smooth_seen, smooth_tracks, smooth_weighted, RobustFit, Robustness, Weights};
 
 use pointlight_skeleton::{pose3d, Joint, Pose, JOINT_COUNT};
 use rayon::prelude::*;
@@ -110,7 +110,7 @@ pub struct TrackOptions {
 
 impl TrackOptions {
     pub const DEFAULT: TrackOptions =
-        TrackOptions { relabel: true, robust: true, confidence_power: 1.0, min_confidence: 0.0 };
+        TrackOptions { relabel: true, robust: true, confidence_power: 2.0, min_confidence: 0.0 };
 }
 
 impl Default for TrackOptions {
@@ -322,7 +322,7 @@ pub fn input_tracks(annotations: &pose2d::Document, options: &Options, max_end_h
                 swaps::undo_swaps(weights, relabelled);
             }
             let mut points = if track.robust {
-                let mut fit = smooth_robust(&raw, &weights, &numbers, options.smoothing)?.points;
+                let mut fit = smooth_robust(&raw, &weights, &numbers, options.smoothing, Robustness::SMOOTHING)?.points;
                 // Unseen points stay unknown here: the gap bridging below decides about them.
                 for (fit, seen) in fit.iter_mut().zip(&seen) {
                     for (p, seen) in fit.iter_mut().zip(seen) {

@@ -13,6 +13,7 @@
 use crate::geometry::Points2;
 use crate::LiftError;
 use pointlight_skeleton::JOINT_COUNT;
+use rayon::prelude::*;
 
 /// Window half-width in standard deviations: weights beyond 3σ are below 1.2 % of the peak.
 const HALF_WIDTH_SIGMAS: f64 = 3.0;
@@ -24,12 +25,28 @@ pub type Weights = [f64; JOINT_COUNT];
 /// point cannot raise a fit's degree and leave it ill-conditioned.
 const MIN_WEIGHT: f64 = 1e-3;
 
-/// Tukey's biweight constant of [`smooth_robust`], in residual scales: 95 % efficiency on Gaussian
-/// noise, i.e. clean tracks keep almost all their weight.
-pub const ROBUST_TUNING: f64 = 4.685;
+/// How hard [`smooth_robust`] rejects points off their track.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Robustness {
+    /// Points further off their fit than this many residual scales are rejected.
+    pub tuning: f64,
+    /// Half-width in frames of the window whose median residual of the same joint is the point's
+    /// residual scale (never below the clip's); 0 = the clip's alone. A local scale follows the
+    /// motion: where a joint moves fast, its fit misses the peaks by more than the noise.
+    pub local_frames: usize,
+}
 
-/// Reweighting rounds of [`smooth_robust`] after the plain fit (as in LOWESS).
-const ROBUST_ROUNDS: usize = 3;
+impl Robustness {
+    /// For smoothing: against each point's local scale, so that clean tracks of fast motion keep
+    /// their peaks (chosen on the validation subjects, docs/eval-detector.md).
+    pub const SMOOTHING: Robustness = Robustness { tuning: 5.0, local_frames: 10 };
+    /// For a reference that short excursions (swaps, outliers) must not pull: strict, against
+    /// the clip's scale (chosen with the swap costs, [`crate::swaps`]).
+    pub const REFERENCE: Robustness = Robustness { tuning: 3.5, local_frames: 0 };
+}
+
+/// Most rounds of rejection and refitting in [`smooth_robust`] (they stop when no verdict changes).
+const ROBUST_ROUNDS: usize = 5;
 
 /// Median of the length of a 2D standard normal vector (Rayleigh): turns a median residual into
 /// a per-coordinate standard deviation.
@@ -67,7 +84,7 @@ pub fn smooth_weighted(
     check_sigma(sigma)?;
     let mut out = frames.to_vec();
     if sigma > 0.0 {
-        fit_tracks(frames, weights, numbers, sigma, Evaluate::Seen, &mut out);
+        fit_tracks(frames, weights, numbers, sigma, Evaluate::Seen, None, &mut out);
     }
     Ok(out)
 }
@@ -79,45 +96,82 @@ pub struct RobustFit {
     pub points: Vec<Points2>,
     /// The clicks' residual standard deviation per coordinate, pixels (robust: from the median).
     pub residual_scale: f64,
-    /// The weights of the last fit: the given ones times each point's biweight.
+    /// The weights of the last fit: the given ones, 0 for the points rejected.
     pub weights: Vec<Weights>,
 }
 
-/// [`smooth_weighted`] made robust: after a plain fit, each point's weight is multiplied by
-/// Tukey's biweight of its residual (in units of [`ROBUST_TUNING`] residual scales), and the
-/// tracks are fitted again, [`ROBUST_ROUNDS`] times. A point far off its track ends with weight
-/// 0, and its fitted value comes from its neighbours. The fit is evaluated at every frame near a
-/// seen point, also where the joint itself is unseen.
+/// [`smooth_weighted`] made robust: a point further off its track's fit than `robustness.tuning`
+/// residual scales is rejected (weight 0, its fitted value then comes from its neighbours), and
+/// the windows around every point whose verdict changed are fitted again, until no verdict
+/// changes (at most [`ROBUST_ROUNDS`] times). The scales come from the plain fit. Hard rejection
+/// keeps clean tracks exactly as [`smooth_weighted`] fits them, and costs a refit only where
+/// something was rejected. The fit is evaluated at every frame near a seen point, also where the
+/// joint itself is unseen.
 pub fn smooth_robust(
     frames: &[Points2],
     weights: &[Weights],
     numbers: &[u64],
     sigma: f64,
+    robustness: Robustness,
 ) -> Result<RobustFit, LiftError> {
     check_sigma(sigma)?;
     let mut fit = RobustFit { points: frames.to_vec(), residual_scale: MIN_RESIDUAL_PX, weights: weights.to_vec() };
     if sigma == 0.0 {
         return Ok(fit);
     }
-    fit_tracks(frames, weights, numbers, sigma, Evaluate::All, &mut fit.points);
-    let mut residuals = Vec::with_capacity(frames.len() * JOINT_COUNT);
+    fit_tracks(frames, weights, numbers, sigma, Evaluate::All, None, &mut fit.points);
+    let residual: Vec<Weights> = frames
+        .iter()
+        .zip(&fit.points)
+        .zip(weights)
+        .map(|((given, fitted), w)| {
+            std::array::from_fn(|j| if w[j] > 0.0 { distance(given[j], fitted[j]) } else { f64::NAN })
+        })
+        .collect();
+    let mut pooled: Vec<f64> = residual.iter().flatten().copied().filter(|r| !r.is_nan()).collect();
+    fit.residual_scale = (median(&mut pooled) / RAYLEIGH_MEDIAN).max(MIN_RESIDUAL_PX);
+    let limits: Vec<Weights> = (0..frames.len())
+        .into_par_iter()
+        .map_init(Vec::new, |local, t| {
+            std::array::from_fn(|j| {
+                let mut scale = fit.residual_scale;
+                if robustness.local_frames > 0 {
+                    let (lo, hi) = (
+                        t.saturating_sub(robustness.local_frames),
+                        (t + robustness.local_frames + 1).min(frames.len()),
+                    );
+                    local.clear();
+                    local.extend(residual[lo..hi].iter().map(|r| r[j]).filter(|r| !r.is_nan()));
+                    scale = scale.max(median(local) / RAYLEIGH_MEDIAN);
+                }
+                robustness.tuning * scale
+            })
+        })
+        .collect();
+    let half_width = HALF_WIDTH_SIGMAS * sigma;
+    let mut dirty = vec![[false; JOINT_COUNT]; frames.len()];
     for _ in 0..ROBUST_ROUNDS {
-        residuals.clear();
-        for ((given, fitted), w) in frames.iter().zip(&fit.points).zip(weights) {
-            for j in (0..JOINT_COUNT).filter(|&j| w[j] > 0.0) {
-                residuals.push(distance(given[j], fitted[j]));
+        dirty.iter_mut().for_each(|d| *d = [false; JOINT_COUNT]);
+        let mut changed = false;
+        for t in 0..frames.len() {
+            for j in (0..JOINT_COUNT).filter(|&j| weights[t][j] > 0.0) {
+                let rejected = distance(frames[t][j], fit.points[t][j]) > limits[t][j];
+                if rejected == (fit.weights[t][j] == 0.0) {
+                    continue;
+                }
+                changed = true;
+                fit.weights[t][j] = if rejected { 0.0 } else { weights[t][j] };
+                // Every window holding frame t.
+                let near = |n: &usize| (numbers[*n] as f64 - numbers[t] as f64).abs() <= half_width;
+                for n in (0..t).rev().take_while(near).chain((t..frames.len()).take_while(near)) {
+                    dirty[n][j] = true;
+                }
             }
         }
-        fit.residual_scale = (median(&mut residuals) / RAYLEIGH_MEDIAN).max(MIN_RESIDUAL_PX);
-        let limit = ROBUST_TUNING * fit.residual_scale;
-        for (((out, given), fitted), w) in fit.weights.iter_mut().zip(frames).zip(&fit.points).zip(weights) {
-            for j in 0..JOINT_COUNT {
-                let u = distance(given[j], fitted[j]) / limit;
-                out[j] = if w[j] > 0.0 && u < 1.0 { w[j] * (1.0 - u * u).powi(2) } else { 0.0 };
-            }
+        if !changed {
+            break;
         }
-        fit.points.copy_from_slice(frames);
-        fit_tracks(frames, &fit.weights, numbers, sigma, Evaluate::All, &mut fit.points);
+        fit_tracks(frames, &fit.weights, numbers, sigma, Evaluate::All, Some(&dirty), &mut fit.points);
     }
     Ok(fit)
 }
@@ -153,69 +207,79 @@ enum Evaluate {
     All,
 }
 
-/// Writes each joint's local quadratic fit into `out` where `evaluate` says; other entries stay.
+/// Writes each joint's local quadratic fit into `out` where `evaluate` says (and `only`, when
+/// given, marks); where a window holds no point of the joint, the given point. Other entries stay.
 fn fit_tracks(
     frames: &[Points2],
     weights: &[Weights],
     numbers: &[u64],
     sigma: f64,
     evaluate: Evaluate,
+    only: Option<&[[bool; JOINT_COUNT]]>,
     out: &mut [Points2],
 ) {
-    // The filter of a window whose points all weigh 1 (shared by most joints), and of one joint's points.
-    let (mut full, mut partial) = (Vec::new(), Vec::new());
-    for (i, &centre) in numbers.iter().enumerate() {
-        let offset = |j: usize| (numbers[j] as f64 - centre as f64) / sigma;
-        let lo = (0..i).rev().take_while(|&j| -offset(j) <= HALF_WIDTH_SIGMAS).last().unwrap_or(i);
-        let hi = (i + 1..numbers.len()).take_while(|&j| offset(j) <= HALF_WIDTH_SIGMAS).last().unwrap_or(i);
-        full.clear();
-        for joint in 0..JOINT_COUNT {
-            if evaluate == Evaluate::Seen && weights[i][joint] < MIN_WEIGHT {
-                continue;
-            }
-            let used = |n: &usize| weights[*n][joint] >= MIN_WEIGHT;
-            if !(lo..=hi).any(|n| used(&n)) {
-                continue;
-            }
-            let filter = if (lo..=hi).all(|n| weights[n][joint] == 1.0) {
-                if full.is_empty() {
-                    local_quadratic_weights((lo..=hi).map(|n| (offset(n), 1.0)), &mut full);
+    // Frames in parallel (each writes only its own entry); the offsets (σ units) and Gaussian
+    // weights of a frame's window are shared by its joints.
+    out.par_iter_mut().enumerate().for_each_init(
+        || (Vec::new(), Vec::new()),
+        |(offsets, gauss), (i, out)| {
+            let centre = numbers[i];
+            let offset = |j: usize| (numbers[j] as f64 - centre as f64) / sigma;
+            let lo = (0..i).rev().take_while(|&j| -offset(j) <= HALF_WIDTH_SIGMAS).last().unwrap_or(i);
+            let hi = (i + 1..numbers.len()).take_while(|&j| offset(j) <= HALF_WIDTH_SIGMAS).last().unwrap_or(i);
+            offsets.clear();
+            offsets.extend((lo..=hi).map(offset));
+            gauss.clear();
+            gauss.extend(offsets.iter().map(|x| (-0.5 * x * x).exp()));
+            for joint in 0..JOINT_COUNT {
+                if evaluate == Evaluate::Seen && weights[i][joint] < MIN_WEIGHT || only.is_some_and(|o| !o[i][joint]) {
+                    continue;
                 }
-                &full
-            } else {
-                local_quadratic_weights((lo..=hi).filter(used).map(|n| (offset(n), weights[n][joint])), &mut partial);
-                &partial
-            };
-            let mut p = [0.0; 2];
-            for (h, n) in filter.iter().zip((lo..=hi).filter(used)) {
-                p[0] += h * frames[n][joint][0];
-                p[1] += h * frames[n][joint][1];
+                let mut moments = Moments::default();
+                for ((n, x), g) in (lo..=hi).zip(offsets.iter()).zip(gauss.iter()) {
+                    let w = weights[n][joint];
+                    if w >= MIN_WEIGHT {
+                        moments.add(*x, g * w, frames[n][joint]);
+                    }
+                }
+                out[joint] = if moments.points > 0 { moments.fit() } else { frames[i][joint] };
             }
-            out[i][joint] = p;
-        }
-    }
+        },
+    );
 }
 
-/// The linear filter h with fit(0) = Σ h_j y_j for a least-squares polynomial in the offsets x_j
-/// (in σ units), each point weighted by its Gaussian times its own weight w_j, of degree
-/// min(2, points − 1).
-fn local_quadratic_weights(points: impl Iterator<Item = (f64, f64)>, out: &mut Vec<f64>) {
-    let (x, g): (Vec<f64>, Vec<f64>) = points.map(|(x, w)| (x, w * (-0.5 * x * x).exp())).unzip();
-    let degree = (x.len() - 1).min(2);
-    let n = degree + 1;
-    // Normal equations M a = e0 with M_kl = Σ g x^(k+l); then h_j = g_j Σ_k a_k x_j^k.
-    let mut m = [[0.0; 3]; 3];
-    for (x, g) in x.iter().zip(&g) {
-        let powers = [1.0, *x, x * x];
-        for k in 0..n {
-            for l in 0..n {
-                m[k][l] += g * powers[k] * powers[l];
-            }
+/// Weighted sums of a local least-squares polynomial fit in the offsets x (σ units).
+#[derive(Default)]
+struct Moments {
+    /// Σ g x^p for p = 0..4: the normal matrix is M_kl = powers[k + l].
+    powers: [f64; 5],
+    /// Σ g x^k y, per coordinate.
+    b: [[f64; 2]; 3],
+    points: usize,
+}
+
+impl Moments {
+    fn add(&mut self, x: f64, g: f64, y: [f64; 2]) {
+        let x2 = x * x;
+        let gx = [g, g * x, g * x2, g * x2 * x, g * x2 * x2];
+        for (s, v) in self.powers.iter_mut().zip(gx) {
+            *s += v;
         }
+        for (b, v) in self.b.iter_mut().zip(&gx[..3]) {
+            b[0] += v * y[0];
+            b[1] += v * y[1];
+        }
+        self.points += 1;
     }
-    let a = solve(m, n);
-    out.clear();
-    out.extend(x.iter().zip(&g).map(|(x, g)| g * (a[0] + a[1] * x + a[2] * x * x)));
+
+    /// The fit's value at offset 0, of degree min(2, points − 1): with M a = e0, Σ_k a_k b_k.
+    fn fit(&self) -> [f64; 2] {
+        let n = self.points.min(3);
+        let m = std::array::from_fn(|k| std::array::from_fn(|l| self.powers[k + l]));
+        let a = solve(m, n);
+        let value = |c: usize| (0..n).map(|k| a[k] * self.b[k][c]).sum();
+        [value(0), value(1)]
+    }
 }
 
 /// Solves the leading n × n block of `m` (symmetric positive definite) against e0 by Gaussian
@@ -329,8 +393,10 @@ mod tests {
         // solved with Cramer's rule, against the filter.
         let x = [-2.5, -1.5, -0.5, 0.0, 0.7, 1.9, 2.6];
         let y = [1.0, -2.0, 0.5, 3.0, 2.2, -1.0, 4.0];
-        let mut h = Vec::new();
-        local_quadratic_weights(x.iter().map(|x| (*x, 1.0)), &mut h);
+        let mut moments = Moments::default();
+        for (x, y) in x.iter().zip(&y) {
+            moments.add(*x, (-0.5 * x * x).exp(), [*y, -*y]);
+        }
         let g: Vec<f64> = x.iter().map(|x: &f64| (-0.5 * x * x).exp()).collect();
         let s = |k: i32| x.iter().zip(&g).map(|(x, g)| g * x.powi(k)).sum::<f64>();
         let t = |k: i32| x.iter().zip(&g).zip(&y).map(|((x, g), y)| g * x.powi(k) * y).sum::<f64>();
@@ -344,7 +410,60 @@ mod tests {
             row[0] = t(k);
         }
         let expected = det(m0) / det(m);
-        let got: f64 = h.iter().zip(&y).map(|(h, y)| h * y).sum();
-        assert!((got - expected).abs() < 1e-10, "{got} vs {expected}");
+        let got = moments.fit();
+        assert!((got[0] - expected).abs() < 1e-10 && (got[1] + expected).abs() < 1e-10, "{got:?} vs {expected}");
+    }
+
+    #[test]
+    fn robust_fit_rejects_a_far_point_and_leaves_clean_tracks_as_the_plain_fit() {
+        let numbers: Vec<u64> = (0..120).collect();
+        let truth = track(&numbers, |c, t| 300.0 + 40.0 * (0.05 * t + c as f64).sin() + c as f64);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let noisy: Vec<Points2> = truth
+            .iter()
+            .map(|f| f.map(|p| [p[0] + rng.gen_range(-2.0..2.0), p[1] + rng.gen_range(-2.0..2.0)]))
+            .collect();
+        let weights = vec![[1.0; JOINT_COUNT]; noisy.len()];
+        for robustness in [Robustness::SMOOTHING, Robustness::REFERENCE] {
+            let clean = smooth_robust(&noisy, &weights, &numbers, 3.0, robustness).unwrap();
+            assert_eq!(clean.points, smooth_weighted(&noisy, &weights, &numbers, 3.0).unwrap(), "nothing rejected");
+            assert!(clean.weights.iter().flatten().all(|w| *w == 1.0));
+            let mut hit = noisy.clone();
+            hit[60][4][0] += 80.0;
+            let plain = smooth_weighted(&hit, &weights, &numbers, 3.0).unwrap();
+            let robust = smooth_robust(&hit, &weights, &numbers, 3.0, robustness).unwrap();
+            assert_eq!(robust.weights[60][4], 0.0, "the far point is rejected");
+            assert_eq!(robust.weights.iter().flatten().filter(|w| **w == 0.0).count(), 1, "and only it");
+            assert!((plain[60][4][0] - truth[60][4][0]).abs() > 10.0, "the plain fit is dragged");
+            for t in 50..70 {
+                assert!((robust.points[t][4][0] - clean.points[t][4][0]).abs() < 1.5, "frame {t}");
+            }
+        }
+    }
+
+    #[test]
+    fn weighted_fit_matches_a_brute_force_weighted_least_squares_fit() {
+        // The weighted quadratic through 6 points by the normal equations solved with Cramer's rule.
+        let x = [-2.0, -1.1, -0.3, 0.4, 1.2, 2.5];
+        let y = [2.0, -1.0, 0.5, 1.0, 3.2, -2.0];
+        let w = [0.2, 1.0, 0.7, 0.05, 0.9, 0.4];
+        let mut moments = Moments::default();
+        for ((x, y), w) in x.iter().zip(&y).zip(&w) {
+            moments.add(*x, w * (-0.5 * x * x).exp(), [*y, 0.0]);
+        }
+        let g: Vec<f64> = x.iter().zip(&w).map(|(x, w): (&f64, &f64)| w * (-0.5 * x * x).exp()).collect();
+        let s = |k: i32| x.iter().zip(&g).map(|(x, g)| g * x.powi(k)).sum::<f64>();
+        let t = |k: i32| x.iter().zip(&g).zip(&y).map(|((x, g), y)| g * x.powi(k) * y).sum::<f64>();
+        let det = |m: [[f64; 3]; 3]| {
+            m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+        };
+        let m = [[s(0), s(1), s(2)], [s(1), s(2), s(3)], [s(2), s(3), s(4)]];
+        let mut m0 = m;
+        for (row, k) in m0.iter_mut().zip(0..) {
+            row[0] = t(k);
+        }
+        let expected = det(m0) / det(m);
+        assert!((moments.fit()[0] - expected).abs() < 1e-10, "{:?} vs {expected}", moments.fit());
     }
 }

@@ -11,7 +11,7 @@
 //! two joints lie close together in the image keeps its labels.
 
 use crate::geometry::Points2;
-use crate::smooth::{smooth_robust, Weights};
+use crate::smooth::{smooth_robust, Robustness, Weights};
 use crate::LiftError;
 use pointlight_skeleton::JOINT_COUNT;
 
@@ -26,14 +26,15 @@ pub const REFERENCE_SIGMA: f64 = crate::DEFAULT_SMOOTHING;
 
 /// A point's cost saturates this many residual scales away from the reference, so that one far
 /// outlier cannot buy a swap of its pair.
-const TRUNCATION: f64 = 4.0;
+const TRUNCATION: f64 = 6.0;
 
 /// Cost of each frame with some pair of a group exchanged, in the units of the point cost
 /// (squared residual scales / 2): swaps are rare.
-const SWAPPED_FRAME_COST: f64 = 1.0;
+const SWAPPED_FRAME_COST: f64 = 2.0;
 
-/// Cost of each change of a group's state.
-const SWITCH_COST: f64 = 2.0;
+/// Cost of each change of a group's state. The three costs were chosen on the validation subjects
+/// for swap precision and recall together (about 90 % each there).
+const SWITCH_COST: f64 = 3.0;
 
 /// Joints whose labels were exchanged with their mirror's, per frame (both joints of each pair).
 pub type Relabelled = [bool; JOINT_COUNT];
@@ -41,7 +42,7 @@ pub type Relabelled = [bool; JOINT_COUNT];
 /// The label swaps of each frame of `frames` (pixels, NaN where unseen; `weights` 0 there, else
 /// the point's weight in the fits), `numbers` the frame numbers.
 pub fn find_swaps(frames: &[Points2], weights: &[Weights], numbers: &[u64]) -> Result<Vec<Relabelled>, LiftError> {
-    let reference = smooth_robust(frames, weights, numbers, REFERENCE_SIGMA)?;
+    let reference = smooth_robust(frames, weights, numbers, REFERENCE_SIGMA, Robustness::REFERENCE)?;
     let scale = reference.residual_scale;
     // An unseen point costs nothing in either labelling; a point given a label whose track has
     // no fit nearby (never seen there) costs the most, so that it is not moved there for free.
@@ -149,10 +150,10 @@ mod tests {
         // Plant swaps: wrists for 2 frames, a whole leg for 3, a knee pair for 1.
         let mut planted = vec![[false; JOINT_COUNT]; noisy.len()];
         for (start, len, pairs) in [(40, 2, vec![4]), (120, 3, vec![6, 8, 10]), (200, 1, vec![8])] {
-            for t in start..start + len {
+            for frame in &mut planted[start..start + len] {
                 for &left in &pairs {
-                    planted[t][left] = true;
-                    planted[t][left + 1] = true;
+                    frame[left] = true;
+                    frame[left + 1] = true;
                 }
             }
         }

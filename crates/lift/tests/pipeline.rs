@@ -3,7 +3,7 @@ mod common;
 use common::*;
 use pointlight_lift::{
     estimate_scales, pose2d, reconstruct, sequence, smooth_robust, Camera, FrameCandidates, FrameScores, Options,
-    Projection, ScaleMode, ScaleSegments, Search,
+    Projection, Robustness, ScaleMode, ScaleSegments, Search,
 };
 
 fn document(frames: usize) -> pose2d::Document {
@@ -35,7 +35,11 @@ fn pipeline_matches_its_building_blocks() {
         // Single-frame search lifts the clicks as given; sequence search their tracks smoothed
         // robustly (the clicks hold no label swaps).
         let points = match search {
-            Search::Sequence => smooth_robust(&raw, &vec![[1.0; 12]; raw.len()], &numbers, smoothing).unwrap().points,
+            Search::Sequence => {
+                smooth_robust(&raw, &vec![[1.0; 12]; raw.len()], &numbers, smoothing, Robustness::SMOOTHING)
+                    .unwrap()
+                    .points
+            }
             Search::Single => raw.clone(),
         };
         assert_eq!(smoothing == 0.0 || search == Search::Single, points == raw);
@@ -88,4 +92,44 @@ fn bad_options_are_reported() {
     assert!(bad(Options { alpha: f64::NAN, ..Default::default() }).contains("alpha"));
     assert!(bad(Options { camera: Camera::Pinhole { focal: -3.0 }, ..Default::default() }).contains("focal"));
     assert!(bad(Options { smoothing: -1.0, ..Default::default() }).contains("smoothing"));
+}
+
+/// Points below the minimum confidence count as unseen (and are flagged as inferred), in both
+/// searches; a frame of which every point is below it is kept and inferred, not dropped.
+#[test]
+fn points_below_the_minimum_confidence_are_unseen() {
+    let prior = QuadraticPrior::random(4);
+    let mut doc = document(12);
+    for (n, frame) in doc.frames.iter_mut().enumerate() {
+        for (j, p) in frame.points.iter_mut().enumerate() {
+            let p = p.as_mut().unwrap();
+            p.confidence = Some(if n == 5 || (n == 3 && j == 4) { 0.1 } else { 0.9 });
+        }
+    }
+    let tracks = |min_confidence: f64, search: Search| {
+        let tracks = pointlight_lift::TrackOptions { min_confidence, ..Default::default() };
+        pointlight_lift::input_tracks(&doc, &Options { search, tracks, ..Default::default() }, 25).unwrap()
+    };
+    assert!(tracks(0.0, Search::Sequence).seen.iter().flatten().all(|s| *s));
+    for search in [Search::Sequence, Search::Single] {
+        let seen = tracks(0.2, search).seen;
+        for (n, seen) in seen.iter().enumerate() {
+            for (j, s) in seen.iter().enumerate() {
+                assert_eq!(*s, !(n == 5 || (n == 3 && j == 4)), "{search:?} frame {n} joint {j}");
+            }
+        }
+    }
+    let options = Options {
+        tracks: pointlight_lift::TrackOptions { min_confidence: 0.2, ..Default::default() },
+        ..Default::default()
+    };
+    let result = reconstruct(&doc, &prior, &lengths(), &options).unwrap();
+    assert_eq!(result.frames.len(), 12, "the frame below the threshold is kept");
+    assert!(result.frames[5].inferred.iter().all(|i| *i));
+    assert!(result.frames[3].inferred[4] && result.frames[3].inferred.iter().filter(|i| **i).count() == 1);
+    let bad = Options {
+        tracks: pointlight_lift::TrackOptions { min_confidence: 1.5, ..Default::default() },
+        ..Default::default()
+    };
+    assert!(reconstruct(&doc, &prior, &lengths(), &bad).unwrap_err().message.contains("minimum confidence"));
 }
