@@ -52,8 +52,9 @@ example:
 
 ## Run each fuzz target for FUZZ_SECONDS, one at a time (see fuzz/README.md; needs `cargo install cargo-fuzz`).
 FUZZ_SECONDS ?= 60
+FUZZ_TARGETS ?= bvh asf_amc pose2d pose3d import_openpose import_coco import_mediapipe model
 fuzz:
 	cd fuzz && ./seed.sh
-	cd fuzz && for target in bvh asf_amc; do \
-	  RUSTC_BOOTSTRAP=1 cargo fuzz run -O $$target -- -max_total_time=$(FUZZ_SECONDS) -max_len=12000 -rss_limit_mb=2048 -timeout=10 || exit 1; \
+	cd fuzz && for target in $(FUZZ_TARGETS); do \
+	  RUSTC_BOOTSTRAP=1 cargo fuzz run -O -s none $$target -- -max_total_time=$(FUZZ_SECONDS) -max_len=12000 -rss_limit_mb=2048 -timeout=10 || exit 1; \
 	done

@@ -14,3 +14,14 @@ if [ -d "$shared" ]; then
     pair "$shared"/cmu-vicon-walk/walk.asf "$shared"/cmu-vicon-walk/walk_01.amc 70 cmu-vicon-walk
     pair "$shared"/endorphin-walk/skeleton.asf "$shared"/endorphin-walk/walking.amc 60 endorphin-walk
 fi
+# The JSON readers and the importers: the committed fixtures (the importers' files as they are,
+# a single OpenPose frame file per input); the model file: the released model.
+mkdir -p corpus/pose2d corpus/pose3d corpus/import_openpose corpus/import_coco corpus/import_mediapipe corpus/model
+cp "$root"/tests/fixtures/pose2d/*.json corpus/pose2d/
+cp "$root"/tests/fixtures/pose3d/*.json corpus/pose3d/
+cp "$root"/tests/fixtures/import/openpose-*/*.json corpus/import_openpose/
+cp "$root"/tests/fixtures/import/coco-*.json corpus/import_coco/
+cp "$root"/tests/fixtures/import/mediapipe* corpus/import_mediapipe/
+# The released model's payload: its bytes between the 20-byte header and the 32-byte checksum.
+size=$(stat -c %s "$root"/models/prior-v1.bin)
+tail -c +21 "$root"/models/prior-v1.bin | head -c $((size - 20 - 32)) > corpus/model/released-payload

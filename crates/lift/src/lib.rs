@@ -51,10 +51,10 @@ use serde_json::{json, Map, Value};
 use std::io::Write;
 
 /// Weight of −log-prior (nats) against travel (with the default norm: squared metres summed over
-/// the 12 joints) in the sequence cost: 0.005 lets 10 nats of prior outweigh 0.05 m², e.g. 12
-/// joints each moving 6.5 cm. Chosen by `eval tune` on the validation subjects, each held out in
+/// the 12 joints) in the sequence cost: 0.01 lets 10 nats of prior outweigh 0.1 m², e.g. 12
+/// joints each moving 9 cm. Chosen by `eval tune` on the validation subjects, each held out in
 /// turn (docs/eval.md).
-pub const DEFAULT_ALPHA: f64 = 0.005;
+pub const DEFAULT_ALPHA: f64 = 0.01;
 
 /// Default of [`Options::smoothing`]: σ = 3 frames (100 ms at 30 fps), chosen by `eval tune` on
 /// the validation subjects at 2 px click noise (docs/eval.md).
