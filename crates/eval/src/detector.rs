@@ -267,7 +267,7 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
          grows as the detector's confidence falls (c uniform on [0.6, 1], the noise's standard deviation \
          proportional to 1.1 − c), left/right inversions of a whole arm, a whole leg or one pair for 1–3 \
          frames, outliers 30–100 px off for 1–2 frames at confidence 0.1–0.6, and missing points. \
-         Sequence mode, each clip's own bone lengths, orthographic views.\n\n",
+         Sequence mode, each clip's own bone lengths.\n\n",
     );
     // Validation: each subject held out from a prior trained on the other training subjects.
     let mut folds = Vec::new();
@@ -309,58 +309,66 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
     drop(folds);
     // The test subject, with the defaults, under each condition.
     let prior = protocol.train_prior(&protocol.train_subjects())?;
-    let views = make_views(&protocol.clips_of(TEST_SUBJECT)?, CameraKind::Orthographic, 0.0, protocol.seed);
-    let frames: usize = views.iter().map(|v| v.clicks.len()).sum();
-    let test = |corruption: &Corruption, tracks: TrackOptions| {
-        run(protocol, &views, corruption, &Settings { tracks, ..defaults }, &prior)
-    };
+    let clips = protocol.clips_of(TEST_SUBJECT)?;
+    let frames: usize = clips.iter().map(|c| c.frames.len()).sum();
     let untreated = TrackOptions { relabel: false, robust: false, confidence_power: 0.0, ..TrackOptions::DEFAULT };
-    let reference = test(&CLICKS, TrackOptions::DEFAULT)?;
     writeln!(
         out,
         "\n## Test subject {TEST_SUBJECT} ({} clips, {frames} frames), lift's defaults\n\n\
          Headline: {} px noise, swaps in {:.0} % of frames, {:.0} % of points missing, {:.0} % outliers. \
-         \"× clicks\" is the MPJPE over that of the same clips clicked at 3 px with no errors. Swap recall \
-         \"apart\" counts only swaps of pairs at least {SEPARATED_PX} px apart in the image (closer ones \
-         change the clicks by less than the noise).\n\n\
-         | input | track handling | MPJPE (mm) | × clicks | PA-MPJPE (mm) | signs | swaps: precision | recall | recall, apart |\n\
-         |---|---|---:|---:|---:|---:|---:|---:|---:|",
-        views.len(),
+         \"× clicks\" is the MPJPE over that of the same clips clicked at 3 px with no errors, through the same \
+         camera. Swap recall \"apart\" counts only swaps of pairs at least {SEPARATED_PX} px apart in the image \
+         (closer ones change the clicks by less than the noise); \"swapped\" is the number of pair-frames \
+         swapped.\n\n\
+         | camera | input | track handling | MPJPE (mm) | × clicks | PA-MPJPE (mm) | signs | swapped | swaps: precision | recall | recall, apart |\n\
+         |---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+        clips.len(),
         HEADLINE.noise_px,
         100.0 * HEADLINE.swap_rate,
         100.0 * HEADLINE.missing_rate,
         100.0 * HEADLINE.outlier_rate
     )
     .expect("string");
-    let conditions: [(String, Corruption); 7] = [
-        ("clicks, 3 px".into(), CLICKS),
-        ("**detector-like (headline)**".into(), HEADLINE),
-        ("headline without outliers".into(), Corruption { outlier_rate: 0.0, ..HEADLINE }),
-        ("headline, swaps in 10 % of frames".into(), Corruption { swap_rate: 0.1, ..HEADLINE }),
-        ("headline at 3 px".into(), Corruption { noise_px: 3.0, ..HEADLINE }),
-        ("headline at 8 px".into(), Corruption { noise_px: 8.0, ..HEADLINE }),
-        ("headline, 20 % missing".into(), Corruption { missing_rate: 0.2, ..HEADLINE }),
+    let conditions: [(&str, Corruption); 7] = [
+        ("clicks, 3 px", CLICKS),
+        ("**detector-like (headline)**", HEADLINE),
+        ("headline without outliers", Corruption { outlier_rate: 0.0, ..HEADLINE }),
+        ("headline, swaps in 10 % of frames", Corruption { swap_rate: 0.1, ..HEADLINE }),
+        ("headline at 3 px", Corruption { noise_px: 3.0, ..HEADLINE }),
+        ("headline at 8 px", Corruption { noise_px: 8.0, ..HEADLINE }),
+        ("headline, 20 % missing", Corruption { missing_rate: 0.2, ..HEADLINE }),
     ];
-    for (name, corruption) in &conditions {
-        for (handling, tracks) in [("defaults", TrackOptions::DEFAULT), ("none", untreated)] {
-            let t = if *corruption == CLICKS && tracks == TrackOptions::DEFAULT {
-                reference
-            } else {
-                test(corruption, tracks)?
-            };
-            let swaps = |x: f64| if corruption.swap_rate == 0.0 || !tracks.relabel { "–".into() } else { percent(x) };
-            writeln!(
-                out,
-                "| {name} | {handling} | {} | {:.2} | {} | {} | {} | {} | {} |",
-                mm(t.score.mean_mpjpe_root()),
-                t.score.mean_mpjpe_root() / reference.score.mean_mpjpe_root(),
-                mm(t.score.mean_mpjpe_procrustes()),
-                percent(t.score.signs.accuracy()),
-                swaps(t.precision()),
-                swaps(t.recall()),
-                swaps(t.recall_separated()),
-            )
-            .expect("string");
+    // Every condition through the orthographic camera; the clicks and the headline through a pinhole.
+    for (camera, shown) in [(CameraKind::Orthographic, conditions.len()), (CameraKind::Pinhole, 2)] {
+        let views = make_views(&clips, camera, 0.0, protocol.seed);
+        let test = |corruption: &Corruption, tracks: TrackOptions| {
+            run(protocol, &views, corruption, &Settings { tracks, ..defaults }, &prior)
+        };
+        let reference = test(&CLICKS, TrackOptions::DEFAULT)?;
+        for (name, corruption) in &conditions[..shown] {
+            for (handling, tracks) in [("defaults", TrackOptions::DEFAULT), ("none", untreated)] {
+                let t = if *corruption == CLICKS && tracks == TrackOptions::DEFAULT {
+                    reference
+                } else {
+                    test(corruption, tracks)?
+                };
+                let swaps =
+                    |x: f64| if corruption.swap_rate == 0.0 || !tracks.relabel { "–".into() } else { percent(x) };
+                writeln!(
+                    out,
+                    "| {} | {name} | {handling} | {} | {:.2} | {} | {} | {} | {} | {} | {} |",
+                    camera.name(),
+                    mm(t.score.mean_mpjpe_root()),
+                    t.score.mean_mpjpe_root() / reference.score.mean_mpjpe_root(),
+                    mm(t.score.mean_mpjpe_procrustes()),
+                    percent(t.score.signs.accuracy()),
+                    t.planted,
+                    swaps(t.precision()),
+                    swaps(t.recall()),
+                    swaps(t.recall_separated()),
+                )
+                .expect("string");
+            }
         }
     }
     writeln!(out, "\n({:.0} s on this machine.)", start.elapsed().as_secs_f64()).expect("string");
