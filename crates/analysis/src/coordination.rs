@@ -111,17 +111,21 @@ pub struct Symmetry {
 /// half of the samples behind it.
 const MAX_LAG_FRACTION: f64 = 0.5;
 
+/// Nor beyond this many seconds: a left-right phase lag is at most half a cycle of the motion (a
+/// slow stride takes 1.5 s), and the search costs one pass over the clip per lag.
+pub const MAX_LAG_S: f64 = 5.0;
+
 /// A correlation peak within this much of the best one counts as equally good: in periodic
 /// motion (gait) the peaks one period apart are nearly equal, and the one nearest zero lag is
 /// the meaningful phase lag.
 const PEAK_TOLERANCE: f64 = 0.02;
 
 /// Cross-correlates `left` and `right` (Pearson over the overlap at each lag, |lag| ≤ half the
-/// clip) and keeps the correlation peak nearest zero lag among those within
+/// clip and ≤ [`MAX_LAG_S`]) and keeps the correlation peak nearest zero lag among those within
 /// [`PEAK_TOLERANCE`] of the highest.
 pub fn symmetry(pair: &str, left: &[f64], right: &[f64], fps: f64) -> Symmetry {
     let n = left.len().min(right.len());
-    let max_lag = (n as f64 * MAX_LAG_FRACTION) as i64;
+    let max_lag = max_lag(n, fps);
     let lags: Vec<i64> = (-max_lag..=max_lag).collect();
     let r: Vec<f64> = lags.iter().map(|&lag| lagged_correlation(left, right, lag)).collect();
     let best = r.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -137,6 +141,11 @@ pub fn symmetry(pair: &str, left: &[f64], right: &[f64], fps: f64) -> Symmetry {
         correlation_at_lag: r[chosen],
         correlation_at_zero: lagged_correlation(left, right, 0),
     }
+}
+
+/// The largest lag (frames) searched in a clip of `n` frames at `fps`.
+pub fn max_lag(n: usize, fps: f64) -> i64 {
+    ((n as f64 * MAX_LAG_FRACTION) as i64).min((MAX_LAG_S * fps).round() as i64)
 }
 
 /// Pearson correlation of `left[t]` with `right[t + lag]` over the samples where both exist;
@@ -169,6 +178,8 @@ pub fn lagged_correlation(left: &[f64], right: &[f64], lag: i64) -> f64 {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Coordination {
     pub peak_window_s: f64,
+    /// The largest left-right lag searched ([`MAX_LAG_S`], or half the clip if shorter).
+    pub max_lag_s: f64,
     pub sequences: Vec<PeakSequence>,
     /// Arms and legs, from the wrist and ankle speeds and from the elbow and knee flexion.
     pub symmetry: Vec<Symmetry>,
@@ -185,7 +196,8 @@ pub fn coordination(kinematics: &Kinematics) -> Coordination {
         symmetry("elbow_flexion", &angle(Angle::LeftElbow), &angle(Angle::RightElbow), fps),
         symmetry("knee_flexion", &angle(Angle::LeftKnee), &angle(Angle::RightKnee), fps),
     ];
-    Coordination { peak_window_s: PEAK_WINDOW_S, sequences, symmetry }
+    let max_lag_s = max_lag(kinematics.frames, fps) as f64 / fps;
+    Coordination { peak_window_s: PEAK_WINDOW_S, max_lag_s, sequences, symmetry }
 }
 
 #[cfg(test)]
@@ -217,6 +229,26 @@ mod tests {
         assert_eq!(s.lag_frames, 15);
         let mirrored = symmetry("gait", &right, &left, fps);
         assert_eq!(mirrored.lag_frames, -15);
+    }
+
+    /// Noise without a period, right = left 8 s later: beyond the lags a left-right phase can
+    /// take, so not reported, although half the clip would reach it.
+    #[test]
+    fn lags_beyond_max_lag_s_are_not_searched() {
+        let fps = 30.0;
+        let mut state = 12345u64;
+        let mut noise = || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let shift = 240;
+        let signal: Vec<f64> = (0..1200 + shift).map(|_| noise()).collect();
+        let (left, right) = (&signal[shift..], &signal[..1200]);
+        assert!(lagged_correlation(left, right, shift as i64) > 0.999_999, "the match is at 8 s");
+        assert_eq!(max_lag(1200, fps), 150);
+        let s = symmetry("noise", left, right, fps);
+        assert!(s.lag_frames.abs() <= 150 && s.correlation_at_lag < 0.5, "{s:?}");
+        assert_eq!(max_lag(100, fps), 50, "short clips: half the clip");
     }
 
     #[test]

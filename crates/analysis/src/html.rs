@@ -2,7 +2,7 @@
 //! draws a turnable 3D stick figure on a canvas. Nothing is fetched from the network.
 
 use crate::kinematics::{Angle, Kinematics};
-use crate::svg::{line_chart, timing_chart, Lane, Series};
+use crate::svg::{line_chart, timing_chart, Lane, Series, PLOT_BUCKETS};
 use crate::Analysis;
 use pointlight_skeleton::{Endpoint, Joint, Segment, JOINT_COUNT};
 use std::fmt::Write as _;
@@ -87,20 +87,31 @@ fn table(out: &mut String, header: &[&str], rows: impl Iterator<Item = Vec<Strin
     out.push_str("</tbody></table>");
 }
 
+/// Frames the stick figure holds at most (5 minutes at 30 fps, about 2 MB of page): a longer clip
+/// shows every n-th frame.
+pub const FIGURE_FRAMES: usize = 9000;
+
+/// The figure's frames are every `figure_step`-th frame of the clip.
+fn figure_step(k: &Kinematics) -> usize {
+    k.frames.div_ceil(FIGURE_FRAMES).max(1)
+}
+
 /// The figure's data: smoothed joint positions, the extremities' velocities and the bones.
 fn figure_data(k: &Kinematics) -> String {
-    let mut positions = String::with_capacity(k.frames * JOINT_COUNT * 3 * 8);
-    for (i, p) in k.positions.iter().enumerate() {
-        if i > 0 {
-            positions.push(',');
-        }
-        let _ = write!(positions, "{:.4},{:.4},{:.4}", p[0], p[1], p[2]);
-    }
+    let step = figure_step(k);
+    let shown: Vec<usize> = (0..k.frames).step_by(step).collect();
+    let mut positions = String::with_capacity(shown.len() * JOINT_COUNT * 3 * 8);
     let mut velocities = String::new();
-    for f in 0..k.frames {
+    for (n, f) in shown.iter().enumerate() {
+        for (j, p) in k.positions[f * JOINT_COUNT..(f + 1) * JOINT_COUNT].iter().enumerate() {
+            if n + j > 0 {
+                positions.push(',');
+            }
+            let _ = write!(positions, "{:.4},{:.4},{:.4}", p[0], p[1], p[2]);
+        }
         for (e, joint) in EXTREMITIES.iter().enumerate() {
             let v = k.velocities[f * JOINT_COUNT + joint.index()];
-            if f + e > 0 {
+            if n + e > 0 {
                 velocities.push(',');
             }
             let _ = write!(velocities, "{:.4},{:.4},{:.4}", v[0], v[1], v[2]);
@@ -115,8 +126,9 @@ fn figure_data(k: &Kinematics) -> String {
         .collect();
     let left: Vec<String> = Joint::ALL.iter().map(|j| (j.index() % 2 == 0).to_string()).collect();
     format!(
-        "{{\"fps\":{},\"n\":{},\"bones\":[{}],\"left\":[{}],\"extremities\":[{}],\"positions\":[{}],\"velocities\":[{}]}}",
+        "{{\"fps\":{},\"n\":{},\"step\":{step},\"frames\":{},\"bones\":[{}],\"left\":[{}],\"extremities\":[{}],\"positions\":[{}],\"velocities\":[{}]}}",
         k.fps,
+        shown.len(),
         k.frames,
         limb_bones.join(","),
         left.join(","),
@@ -204,13 +216,13 @@ const SCRIPT: &str = r#"
       arrow(project(...p), project(...tip), '#2a9d8f');
     });
     slider.value = String(frame);
-    label.textContent = 'frame ' + (frame + 1) + ' / ' + D.n + ', t = ' + (frame / D.fps).toFixed(2) + ' s';
+    label.textContent = 'frame ' + (frame * D.step + 1) + ' / ' + D.frames + ', t = ' + (frame * D.step / D.fps).toFixed(2) + ' s';
     document.body.dataset.figure = 'drawn';
   }
   function tick(now) {
     if (playing && last !== null) {
-      const steps = Math.floor((now - last) * D.fps / 1000);
-      if (steps > 0) { frame = (frame + steps) % D.n; last += steps * 1000 / D.fps; draw(); }
+      const steps = Math.floor((now - last) * D.fps / D.step / 1000);
+      if (steps > 0) { frame = (frame + steps) % D.n; last += steps * D.step * 1000 / D.fps; draw(); }
     } else { last = now; }
     requestAnimationFrame(tick);
   }
@@ -244,9 +256,19 @@ pub fn page(analysis: &Analysis, source: &str) -> String {
         k.filter.order,
         src = escape(source)
     );
-    out.push_str("<h2>Stick figure</h2><p class=\"note\">Drag to turn the view. Arrows: velocity of the wrists and ankles (length = 0.2 s of travel).</p>");
+    let step = figure_step(k);
+    let every = if step > 1 { format!(" It shows one frame in {step} of the {}.", k.frames) } else { String::new() };
+    let _ = write!(out, "<h2>Stick figure</h2><p class=\"note\">Drag to turn the view. Arrows: velocity of the wrists and ankles (length = 0.2 s of travel).{every}</p>");
     out.push_str("<canvas id=\"figure\" width=\"640\" height=\"480\"></canvas><div class=\"controls\"><button id=\"play\" type=\"button\">Pause</button> <input id=\"frame\" type=\"range\" min=\"0\" value=\"0\" style=\"width:480px\"> <span id=\"frame-label\"></span></div>");
-    out.push_str("<h2>Charts</h2><div class=\"charts\">");
+    out.push_str("<h2>Charts</h2>");
+    if k.frames > 2 * PLOT_BUCKETS {
+        let _ = write!(
+            out,
+            "<p class=\"note\">Each curve is drawn through the lowest and highest value of each of {PLOT_BUCKETS} equal stretches of the {} frames.</p>",
+            k.frames
+        );
+    }
+    out.push_str("<div class=\"charts\">");
     out.push_str(&speed_chart(k));
     out.push_str(&angle_chart(k));
     out.push_str(&sequence_chart(analysis));
@@ -334,4 +356,49 @@ pub fn page(analysis: &Analysis, source: &str) -> String {
         figure_data(k)
     );
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{analyze, Options, SavGol};
+    use pointlight_skeleton::pose3d::Document;
+    use pointlight_skeleton::{Pose, Sequence};
+
+    /// Three times as many frames as the figure holds: the page keeps one frame in four and at
+    /// most 2 × PLOT_BUCKETS points a curve, so its size does not grow with the clip.
+    #[test]
+    fn a_long_clips_page_is_bounded() {
+        let n = 3 * FIGURE_FRAMES + 1;
+        let frames = (0..n)
+            .map(|i| {
+                let t = i as f64 / 30.0;
+                Pose::new(std::array::from_fn(|j| {
+                    let swing = (std::f64::consts::TAU * t + j as f64).sin();
+                    [0.1 * j as f64 + 0.2 * swing, 1.0 + 0.05 * (j % 3) as f64, 0.3 * swing * swing]
+                }))
+            })
+            .collect();
+        let document = Document::from_sequence(&Sequence { fps: 30.0, frames });
+        let analysis =
+            analyze(&document, Options { filter: SavGol::new(11, 3).unwrap(), body_mass_kg: Some(70.0) }).unwrap();
+        let html = page(&analysis, "long");
+        assert!(html.len() < 4_000_000, "{} bytes", html.len());
+        let data = html.split("id=\"figure-data\">").nth(1).unwrap().split("</script>").next().unwrap();
+        let data: serde_json::Value = serde_json::from_str(data).unwrap();
+        let shown = n.div_ceil(4);
+        assert_eq!(
+            (data["n"].as_u64(), data["step"].as_u64(), data["frames"].as_u64()),
+            (Some(shown as u64), Some(4), Some(n as u64))
+        );
+        assert_eq!(data["positions"].as_array().unwrap().len(), shown * JOINT_COUNT * 3);
+        assert_eq!(data["velocities"].as_array().unwrap().len(), shown * EXTREMITIES.len() * 3);
+        let curves: Vec<&str> = html.split("<polyline fill=\"none\" stroke=\"#").skip(1).collect();
+        assert!(curves.len() >= 12, "speed, angle and energy curves");
+        for curve in curves {
+            let points = curve.split("points=\"").nth(1).unwrap().split('"').next().unwrap();
+            assert!(points.split(' ').count() <= 2 * PLOT_BUCKETS);
+        }
+        assert!(html.contains("one frame in 4 of the 27001"));
+    }
 }

@@ -1,12 +1,15 @@
 //! The report folder: kinematics JSON, summary tables (CSV and Markdown), coordination and
 //! energy JSON, and the self-contained HTML page. Every file is written atomically.
 
-use crate::kinematics::{Angle, Kinematics};
+use crate::kinematics::{Angle, ANGLE_COUNT};
 use crate::Analysis;
 use pointlight_skeleton::vec3::norm;
-use pointlight_skeleton::{write_atomic, Joint, JOINT_COUNT};
-use serde_json::{json, Map, Value};
+use pointlight_skeleton::{write_atomic, Joint, Point3, JOINT_COUNT};
+use serde::ser::{SerializeStruct, Serializer};
+use serde::Serialize;
+use serde_json::Value;
 use std::fmt::Write as _;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 pub const KINEMATICS_FILE: &str = "kinematics.json";
@@ -30,62 +33,148 @@ const STILL_SPEED: f64 = 1e-6;
 pub fn write_report(analysis: &Analysis, dir: &Path, source: &str) -> Result<Vec<PathBuf>, ReportError> {
     std::fs::create_dir_all(dir).map_err(|source| ReportError { path: dir.to_owned(), source })?;
     let mut written = Vec::new();
-    let mut put = |name: &str, bytes: Vec<u8>| -> Result<(), ReportError> {
+    let mut put = |name: &str, write: &dyn Fn(&mut dyn Write) -> std::io::Result<()>| -> Result<(), ReportError> {
         let path = dir.join(name);
-        write_atomic(&path, |w| w.write_all(&bytes)).map_err(|source| ReportError { path: path.clone(), source })?;
+        write_atomic(&path, write).map_err(|source| ReportError { path: path.clone(), source })?;
         written.push(path);
         Ok(())
     };
-    let pretty = |v: &Value| serde_json::to_vec_pretty(v).expect("JSON values serialise");
-    put(KINEMATICS_FILE, serde_json::to_vec(&kinematics_json(analysis)).expect("JSON values serialise"))?;
-    put(SUMMARY_CSV, summary_csv(analysis).into_bytes())?;
-    put(SUMMARY_MD, summary_markdown(analysis, source).into_bytes())?;
-    put(COORDINATION_FILE, pretty(&serde_json::to_value(&analysis.coordination).expect("serialisable")))?;
+    // Maps of a serde_json value serialise with their keys sorted: the small files go through one.
+    let pretty = |w: &mut dyn Write, v: Value| serde_json::to_writer_pretty(w, &v).map_err(Into::into);
+    put(KINEMATICS_FILE, &|w| serde_json::to_writer(w, &KinematicsFile::new(analysis)).map_err(Into::into))?;
+    put(SUMMARY_CSV, &|w| w.write_all(summary_csv(analysis).as_bytes()))?;
+    put(SUMMARY_MD, &|w| w.write_all(summary_markdown(analysis, source).as_bytes()))?;
+    put(COORDINATION_FILE, &|w| pretty(w, serde_json::to_value(&analysis.coordination)?))?;
     if let Some(energetics) = &analysis.energetics {
-        put(ENERGY_FILE, pretty(&serde_json::to_value(energetics).expect("serialisable")))?;
+        put(ENERGY_FILE, &|w| pretty(w, serde_json::to_value(energetics)?))?;
     }
-    put(HTML_FILE, crate::html::page(analysis, source).into_bytes())?;
+    put(HTML_FILE, &|w| w.write_all(crate::html::page(analysis, source).as_bytes()))?;
     Ok(written)
 }
 
-fn filter_json(k: &Kinematics) -> Value {
-    json!({"window": k.filter.window, "order": k.filter.order, "method": "Savitzky-Golay least-squares polynomial, shifted windows at the ends"})
+/// `kinematics.json`, serialised straight from the buffers rather than through a `Value` tree,
+/// which takes several times the file's size (3.8 GB for 100,000 frames). Fields and map keys
+/// come in sorted order, as a serde_json map writes them.
+#[derive(Serialize)]
+struct KinematicsFile<'a> {
+    fps: f64,
+    frames: FramesJson<'a>,
+    position: &'static str,
+    savitzky_golay: FilterJson,
+    units: UnitsJson,
 }
 
-/// Per-frame kinematics of every joint and the flexion angles.
-pub fn kinematics_json(analysis: &Analysis) -> Value {
-    let k = &analysis.kinematics;
-    let frames: Vec<Value> = (0..k.frames)
-        .map(|f| {
-            let mut joints = Map::new();
-            for joint in Joint::ALL {
+#[derive(Serialize)]
+struct FilterJson {
+    method: &'static str,
+    order: usize,
+    window: usize,
+}
+
+#[derive(Serialize)]
+struct UnitsJson {
+    acceleration: &'static str,
+    angles: &'static str,
+    position: &'static str,
+    speed: &'static str,
+    velocity: &'static str,
+}
+
+/// Every frame, with the joints and the angles in name order.
+struct FramesJson<'a> {
+    analysis: &'a Analysis,
+    joints: [Joint; JOINT_COUNT],
+    angles: [Angle; ANGLE_COUNT],
+}
+
+struct FrameJson<'a> {
+    frames: &'a FramesJson<'a>,
+    index: usize,
+}
+
+#[derive(Serialize)]
+struct JointJson {
+    acceleration: Point3,
+    acceleration_magnitude: f64,
+    direction: Option<Point3>,
+    position: Point3,
+    speed: f64,
+    velocity: Point3,
+}
+
+impl KinematicsFile<'_> {
+    fn new(analysis: &Analysis) -> KinematicsFile<'_> {
+        let k = &analysis.kinematics;
+        let (mut joints, mut angles) = (Joint::ALL, Angle::ALL);
+        joints.sort_by_key(|j| j.name());
+        angles.sort_by_key(|a| a.name());
+        KinematicsFile {
+            fps: k.fps,
+            frames: FramesJson { analysis, joints, angles },
+            position: "smoothed by the same filter (derivative order 0)",
+            savitzky_golay: FilterJson {
+                method: "Savitzky-Golay least-squares polynomial, shifted windows at the ends",
+                order: k.filter.order,
+                window: k.filter.window,
+            },
+            units: UnitsJson {
+                acceleration: "m/s^2",
+                angles: "degrees (0 = straight)",
+                position: "m",
+                speed: "m/s",
+                velocity: "m/s",
+            },
+        }
+    }
+}
+
+impl Serialize for FramesJson<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq((0..self.analysis.kinematics.frames).map(|index| FrameJson { frames: self, index }))
+    }
+}
+
+impl Serialize for FrameJson<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let (analysis, f) = (self.frames.analysis, self.index);
+        let k = &analysis.kinematics;
+        let angles = || self.frames.angles.iter().map(|a| (a.name(), k.angle(f, *a)));
+        let joints = || {
+            self.frames.joints.iter().map(|joint| {
                 let i = f * JOINT_COUNT + joint.index();
-                let (v, speed) = (k.velocities[i], k.speeds[i]);
-                let direction = if speed > STILL_SPEED { json!(v.map(|c| c / speed)) } else { Value::Null };
-                joints.insert(
-                    joint.name().to_string(),
-                    json!({
-                        "position": k.positions[i],
-                        "velocity": v,
-                        "speed": speed,
-                        "acceleration": k.accelerations[i],
-                        "acceleration_magnitude": norm(k.accelerations[i]),
-                        "direction": direction,
-                    }),
-                );
-            }
-            let angles: Map<String, Value> =
-                Angle::ALL.iter().map(|a| (a.name().to_string(), json!(k.angle(f, *a)))).collect();
-            json!({"frame": analysis.frame_numbers[f], "time_s": k.time(f), "joints": joints, "angles": angles})
-        })
-        .collect();
-    json!({
-        "fps": k.fps,
-        "units": {"position": "m", "velocity": "m/s", "speed": "m/s", "acceleration": "m/s^2", "angles": "degrees (0 = straight)"},
-        "savitzky_golay": filter_json(k),
-        "position": "smoothed by the same filter (derivative order 0)",
-        "frames": frames,
-    })
+                let (velocity, speed) = (k.velocities[i], k.speeds[i]);
+                let point = JointJson {
+                    acceleration: k.accelerations[i],
+                    acceleration_magnitude: norm(k.accelerations[i]),
+                    direction: (speed > STILL_SPEED).then(|| velocity.map(|c| c / speed)),
+                    position: k.positions[i],
+                    speed,
+                    velocity,
+                };
+                (joint.name(), point)
+            })
+        };
+        let mut frame = s.serialize_struct("Frame", 4)?;
+        frame.serialize_field("angles", &Collected(angles))?;
+        frame.serialize_field("frame", &analysis.frame_numbers[f])?;
+        frame.serialize_field("joints", &Collected(joints))?;
+        frame.serialize_field("time_s", &k.time(f))?;
+        frame.end()
+    }
+}
+
+/// A map serialised from the (key, value) pairs a closure yields.
+struct Collected<F>(F);
+
+impl<F, I, V> Serialize for Collected<F>
+where
+    F: Fn() -> I,
+    I: Iterator<Item = (&'static str, V)>,
+    V: Serialize,
+{
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_map((self.0)())
+    }
 }
 
 fn summary_csv(analysis: &Analysis) -> String {

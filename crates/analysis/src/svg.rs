@@ -117,6 +117,37 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     }
 }
 
+/// Columns of a chart's plot area in which a long series keeps its lowest and highest sample:
+/// about one per pixel, so that the line drawn looks as with every sample, at a bounded size.
+pub const PLOT_BUCKETS: usize = 600;
+
+/// The samples of `ys` a chart draws, in order: all of them up to 2 × `buckets`, else the first
+/// lowest and the first highest of each of `buckets` equal runs.
+pub fn envelope(ys: &[f64], buckets: usize) -> Vec<usize> {
+    let n = ys.len();
+    if n <= 2 * buckets {
+        return (0..n).collect();
+    }
+    let mut kept = Vec::with_capacity(2 * buckets);
+    for b in 0..buckets {
+        let (from, to) = (b * n / buckets, (b + 1) * n / buckets);
+        let (mut low, mut high) = (from, from);
+        for i in from..to {
+            if ys[i] < ys[low] {
+                low = i;
+            }
+            if ys[i] > ys[high] {
+                high = i;
+            }
+        }
+        kept.push(low.min(high));
+        if low != high {
+            kept.push(low.max(high));
+        }
+    }
+    kept
+}
+
 /// A line chart of `series` sampled at `xs`, with a legend on the right.
 pub fn line_chart(title: &str, x_label: &str, y_label: &str, xs: &[f64], series: &[Series]) -> String {
     let (x0, x1) = range(xs.iter().copied());
@@ -127,8 +158,8 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, xs: &[f64], series:
     axes(&mut out, title, x_label, y_label, &frame);
     for (i, s) in series.iter().enumerate() {
         let mut points = String::new();
-        for (x, y) in xs.iter().zip(s.ys) {
-            let _ = write!(points, "{:.1},{:.1} ", frame.x(*x), frame.y(*y));
+        for i in envelope(&s.ys[..xs.len().min(s.ys.len())], PLOT_BUCKETS) {
+            let _ = write!(points, "{:.1},{:.1} ", frame.x(xs[i]), frame.y(s.ys[i]));
         }
         let _ = write!(
             out,
@@ -233,6 +264,27 @@ mod tests {
         assert_eq!(t.first().copied(), Some(0.2));
         assert!(t.windows(2).all(|w| (w[1] - w[0] - 0.2).abs() < 1e-12));
         assert_eq!(ticks(1.0, 1.0, 5), vec![1.0]);
+    }
+
+    /// Against a brute-force scan of each run: its first lowest and first highest sample, in order.
+    #[test]
+    fn the_envelope_keeps_each_runs_extremes() {
+        let ys: Vec<f64> = (0..10_007).map(|i| ((i * 7919) % 1013) as f64 + (i as f64 * 0.01).sin()).collect();
+        assert_eq!(envelope(&ys[..40], 20), (0..40).collect::<Vec<_>>(), "short series: every sample");
+        let buckets = 300;
+        let kept = envelope(&ys, buckets);
+        assert!(kept.len() <= 2 * buckets && kept.windows(2).all(|w| w[0] < w[1]));
+        for b in 0..buckets {
+            let run = b * ys.len() / buckets..(b + 1) * ys.len() / buckets;
+            let first = |better: fn(f64, f64) -> bool| {
+                run.clone().fold(run.start, |best, i| if better(ys[i], ys[best]) { i } else { best })
+            };
+            let (low, high) = (first(|a, b| a < b), first(|a, b| a > b));
+            let inside: Vec<usize> = kept.iter().copied().filter(|i| run.contains(i)).collect();
+            assert_eq!(inside, [low.min(high), low.max(high)], "run {b}");
+        }
+        let max = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        assert!(kept.iter().any(|&i| ys[i] == max), "the peak is drawn");
     }
 
     #[test]
