@@ -5,10 +5,11 @@
 Usage: scripts/long-clip.py FRAMES OUT.pose2d.json
 """
 import json
+import pathlib
 import sys
 
 frames, out = int(sys.argv[1]), sys.argv[2]
-example = json.load(open("examples/walk.pose2d.json"))
+example = json.load(open(pathlib.Path(__file__).parent.parent / "examples/walk.pose2d.json"))
 source = example["frames"]
 period = 2 * (len(source) - 1)
 with open(out, "w") as f:

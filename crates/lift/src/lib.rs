@@ -176,24 +176,27 @@ pub fn reconstruct_with_end_hold(
     let projection = missing::projection(options.camera, annotations.image_size, &tracks.points, &tracks.seen);
     // Candidates and scores of every frame at `scales`, and the chosen configurations.
     type Solved = (Vec<FrameCandidates>, Vec<FrameScores>, Vec<Config>);
+    // Candidates (3.6 kB a frame) and scores (1.1 kB) are each collected straight into place: a
+    // vector of pairs unzipped would hold both twice at once.
     let solve = |scales: &[f64]| -> Result<Solved, LiftError> {
-        let (frames, scores): (Vec<FrameCandidates>, Vec<FrameScores>) = (0..numbers.len())
+        let points: Vec<Points2> = (0..numbers.len())
             .into_par_iter()
             .map(|n| {
-                let (points, known, s) = (&tracks.points[n], &tracks.known[n], scales[n]);
-                let points = if known.iter().all(|k| *k) {
-                    *points
+                let (points, known) = (&tracks.points[n], &tracks.known[n]);
+                if known.iter().all(|k| *k) {
+                    Ok(*points)
                 } else {
-                    missing::infer_missing(points, known, &projection, s, lengths, prior)
-                        .map_err(|e| LiftError::at_frame(numbers[n], e.message))?
-                };
-                let candidates = FrameCandidates::new(&points, &projection, s, lengths);
-                let scores = FrameScores::new(prior, &candidates);
-                Ok((candidates, scores))
+                    missing::infer_missing(points, known, &projection, scales[n], lengths, prior)
+                        .map_err(|e| LiftError::at_frame(numbers[n], e.message))
+                }
             })
-            .collect::<Result<Vec<_>, LiftError>>()?
-            .into_iter()
-            .unzip();
+            .collect::<Result<_, LiftError>>()?;
+        let frames: Vec<FrameCandidates> = points
+            .par_iter()
+            .zip(scales)
+            .map(|(points, &s)| FrameCandidates::new(points, &projection, s, lengths))
+            .collect();
+        let scores: Vec<FrameScores> = frames.par_iter().map(|c| FrameScores::new(prior, c)).collect();
         // One frame has no travel: the DP would only repeat the single-frame search in f32.
         let path = match options.search {
             Search::Sequence if frames.len() > 1 => {

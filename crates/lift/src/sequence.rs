@@ -13,7 +13,8 @@
 //!   S_n(u, l)       = min_{ts', c'} Q(ts', c', u & 15, l) + R(ts' c', r(u)) + unary_n(u, l) (64·16·32)
 //! — 131,072 operations per frame pair instead of 2048² = 4,194,304. Costs are f32, and each
 //! frame's S is shifted so its minimum is 0 (argmins unchanged, precision kept over long videos).
-//! The forward pass keeps S per frame; backtracking recomputes each argmin from it.
+//! Backtracking recomputes each argmin from S, which the forward pass keeps for a few thousand
+//! frames at a time and recomputes for the rest.
 //!
 //! Because rounding is monotone, fl(min x + a) = min fl(x + a): the factored step yields
 //! bit-for-bit the S of the brute-force step that evaluates every ((S + B) + L) + R, which
@@ -340,9 +341,15 @@ fn predecessor_costs(prev: &Costs, columns: &TravelColumns) -> [f32; CONFIG_COUN
 /// memory stays bounded on long videos; the next chunk is prepared while the current one steps.
 const CHUNK: usize = 128;
 
-/// The chunks of frame numbers 1..n, in order.
-fn chunks(n: usize) -> impl Iterator<Item = std::ops::Range<usize>> {
-    (1..n).step_by(CHUNK).map(move |start| start..(start + CHUNK).min(n))
+/// Frames whose costs backtracking holds at once (8 KB each: 32 MB). The forward pass keeps the
+/// costs of every segment's first frame and of the last segment; backtracking recomputes each
+/// earlier segment from its first frame, with the same steps, so with the same bits.
+const SEGMENT: usize = 4096;
+
+/// The chunks of frame numbers after `span.start`, in order.
+fn chunks(span: std::ops::Range<usize>) -> impl Iterator<Item = std::ops::Range<usize>> {
+    let end = span.end;
+    (span.start + 1..end).step_by(CHUNK).map(move |start| start..(start + CHUNK).min(end))
 }
 
 /// The travel tables into each frame of `range`.
@@ -350,39 +357,82 @@ fn prepare(frames: &[FrameCandidates], range: std::ops::Range<usize>, norm: Trav
     range.into_par_iter().map(|n| Travel::new(&frames[n - 1], &frames[n], norm)).collect()
 }
 
-/// The minimum-cost configuration path, by the factored step. Empty input gives an empty path.
-pub fn best_path(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64, norm: TravelNorm) -> Vec<Config> {
-    check(frames, scores);
-    let Some(first) = scores.first() else { return Vec::new() };
-    // S of every frame; each step writes its frame's costs in place.
-    let mut costs: Vec<Costs> = Vec::with_capacity(frames.len());
-    costs.push(unary(first, alpha));
-    normalise(&mut costs[0]);
-    // The steps are sequential; the tables of the next chunk are prepared meanwhile, by the other
-    // core and by this one once its steps are done.
-    let mut ranges = chunks(frames.len());
+/// The forward steps from `start`, the costs of frame `span.start`, to the end of `span`: `visit`
+/// gets each later frame's number and costs, in order. The steps are sequential; the tables of the
+/// next chunk are prepared meanwhile, by the other core and by this one once its steps are done.
+fn forward(
+    frames: &[FrameCandidates],
+    scores: &[FrameScores],
+    (alpha, norm): (f64, TravelNorm),
+    start: &Costs,
+    span: std::ops::Range<usize>,
+    mut visit: impl FnMut(usize, &Costs) + Send,
+) {
+    let (mut prev, mut cur) = (*start, [[0.0; LOWER_COUNT]; UPPER_COUNT]);
+    let mut ranges = chunks(span);
     let mut next = ranges.next().map(|r| (r.clone(), prepare(frames, r, norm)));
     while let Some((range, tables)) = next.take() {
         let following = ranges.next();
         ((), next) = rayon::join(
             || {
                 for (n, travel) in range.zip(&tables) {
-                    costs.push([[0.0; LOWER_COUNT]; UPPER_COUNT]);
-                    let (done, rest) = costs.split_at_mut(n);
-                    step(&done[n - 1], travel, &scores[n], alpha, &mut rest[0]);
-                    normalise(&mut rest[0]);
+                    step(&prev, travel, &scores[n], alpha, &mut cur);
+                    normalise(&mut cur);
+                    visit(n, &cur);
+                    std::mem::swap(&mut prev, &mut cur);
                 }
             },
             || following.map(|r| (r.clone(), prepare(frames, r, norm))),
         );
     }
+}
+
+/// The minimum-cost configuration path, by the factored step. Empty input gives an empty path.
+pub fn best_path(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64, norm: TravelNorm) -> Vec<Config> {
+    best_path_in_segments(frames, scores, alpha, norm, SEGMENT)
+}
+
+/// [`best_path`], holding the costs of at most `segment` frames at a time.
+fn best_path_in_segments(
+    frames: &[FrameCandidates],
+    scores: &[FrameScores],
+    alpha: f64,
+    norm: TravelNorm,
+    segment: usize,
+) -> Vec<Config> {
+    check(frames, scores);
+    let Some(first) = scores.first() else { return Vec::new() };
+    let n = frames.len();
+    let mut start = unary(first, alpha);
+    normalise(&mut start);
+    // The costs of frames 0, segment, 2 segment, ..., and of the frames from `held_from` on.
+    let mut checkpoints = vec![start];
+    let mut held: Vec<Costs> = Vec::with_capacity(segment.min(n));
+    held.push(start);
+    forward(frames, scores, (alpha, norm), &start, 0..n, |i, costs| {
+        if i % segment == 0 {
+            checkpoints.push(*costs);
+            held.clear();
+        }
+        held.push(*costs);
+    });
+    let mut held_from = (n - 1) / segment * segment;
     // Backtrack: recompute each predecessor's argmin with the forward pass's exact arithmetic.
-    let mut state = argmin(costs[frames.len() - 1].as_flattened());
-    let mut path = vec![Config::from_index(state); frames.len()];
-    for n in (1..frames.len()).rev() {
-        let columns = travel_columns(&frames[n - 1], &frames[n], path[n], norm);
-        state = argmin(&predecessor_costs(&costs[n - 1], &columns));
-        path[n - 1] = Config::from_index(state);
+    let mut state = argmin(held[n - 1 - held_from].as_flattened());
+    let mut path = vec![Config::from_index(state); n];
+    for i in (1..n).rev() {
+        if i - 1 < held_from {
+            held_from -= segment;
+            let start = checkpoints[held_from / segment];
+            held.clear();
+            held.push(start);
+            forward(frames, scores, (alpha, norm), &start, held_from..held_from + segment, |_, costs| {
+                held.push(*costs)
+            });
+        }
+        let columns = travel_columns(&frames[i - 1], &frames[i], path[i], norm);
+        state = argmin(&predecessor_costs(&held[i - 1 - held_from], &columns));
+        path[i - 1] = Config::from_index(state);
     }
     path
 }
@@ -488,6 +538,42 @@ mod tests {
                 assert_eq!(from_tables.lower, from_points.lower);
                 assert_eq!(from_tables.left, from_points.left);
                 assert_eq!(from_tables.right, from_points.right);
+            }
+        }
+    }
+
+    /// Backtracking through recomputed segments gives the brute-force DP's path, whatever the
+    /// segment length: one frame, uneven, the clip's length and longer.
+    #[test]
+    fn segments_recomputed_for_backtracking_give_the_brute_force_path() {
+        let lengths = BoneLengths::new([0.36, 0.30, 0.26, 0.30, 0.26, 0.22, 0.44, 0.42, 0.44, 0.42, 0.52]).unwrap();
+        let projection = Projection { camera: Camera::Orthographic, principal: [0.0, 0.0] };
+        let mut state = 99u64;
+        let mut uniform = move || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 23;
+        let frames: Vec<FrameCandidates> = (0..n)
+            .map(|f| {
+                let t = f as f64 * 0.4;
+                let clicks: crate::Points2 =
+                    std::array::from_fn(|j| [60.0 * (j as f64 + t).sin(), 25.0 * j as f64 - 150.0 + 20.0 * t.cos()]);
+                FrameCandidates::new(&clicks, &projection, 300.0, &lengths)
+            })
+            .collect();
+        let scores: Vec<FrameScores> = (0..n)
+            .map(|_| FrameScores {
+                upper: std::array::from_fn(|_| -20.0 * uniform()),
+                lower: std::array::from_fn(|_| std::array::from_fn(|_| -20.0 * uniform())),
+                coupling: std::array::from_fn(|_| -5.0 * uniform()),
+            })
+            .collect();
+        for norm in [TravelNorm::Distance, TravelNorm::SquaredDistance] {
+            let brute = best_path_brute_force(&frames, &scores, 0.05, norm);
+            assert!(brute.windows(2).any(|w| w[0] != w[1]), "a path that changes configuration");
+            for segment in [1, 2, 5, 22, 23, 24, SEGMENT] {
+                assert_eq!(best_path_in_segments(&frames, &scores, 0.05, norm, segment), brute, "segment {segment}");
             }
         }
     }
