@@ -1,8 +1,34 @@
 #!/usr/bin/env bash
 # Every benchmark of the workspace, in one run, so that the medians and ratios it prints are comparable.
-# Usage: scripts/bench.sh [--quick]   (--quick skips the slowest reference implementations)
+# Usage: scripts/bench.sh [--quick]   (--quick skips the slowest reference implementations and runs
+# the long clips once)
 set -euo pipefail
 cd "$(dirname "$0")/.."
+quick=${1:-}
+scratch=$(mktemp -d)
+trap 'rm -rf "$scratch"' EXIT
+# A table of the median wall time and the peak RSS of each run in DIR/NAME-*.time (/usr/bin/time -v).
+# Usage: time_table TITLE DIR NAME... (a NAME may carry its goal after a colon: "analyze:< 5 s")
+time_table() {
+    python3 - "$@" <<'PY'
+import glob, re, statistics, sys
+title, work, names = sys.argv[1], sys.argv[2], sys.argv[3:]
+def parse(path):
+    text = open(path).read()
+    h, m, s = (["0"] + re.search(r"Elapsed \(wall clock\) time.*: (\S+)", text).group(1).split(":"))[-3:]
+    wall = float(h) * 3600 + float(m) * 60 + float(s)
+    rss = int(re.search(r"Maximum resident set size \(kbytes\): (\d+)", text).group(1))
+    return wall, rss
+goals = any(":" in n for n in names)
+print(f"\n| {title} | median wall | peak RSS |" + (" goal |" if goals else "") + "\n| --- | ---: | ---: |" + (" --- |" if goals else ""))
+for entry in names:
+    name, _, goal = entry.partition(":")
+    runs = [parse(p) for p in sorted(glob.glob(f"{work}/{name}-*.time"))]
+    wall = statistics.median(r[0] for r in runs)
+    row = f"| {name} | {wall:.2f} s | {max(r[1] for r in runs) / 1024:.0f} MiB |"
+    print(row + (f" {goal} |" if goals else ""))
+PY
+}
 echo "## Mocap extraction"
 cargo bench -p pointlight-mocap --bench extract -- --noplot
 echo
@@ -12,8 +38,8 @@ echo "## Training on the whole mocap folder"
 MOCAP=${MOCAP:-../shared/data}
 if [[ -d "$MOCAP" ]]; then
     cargo build --release -q -p pointlight-cli --bin train-prior
-    work=$(mktemp -d)
-    trap 'rm -rf "$work"' EXIT
+    work="$scratch/train"
+    mkdir "$work"
     for run in 1 2 3; do
         rm -rf "$work/poses"
         /usr/bin/time -v -o "$work/extract-$run.time" target/release/train-prior extract "$MOCAP" -o "$work/poses" \
@@ -21,28 +47,14 @@ if [[ -d "$MOCAP" ]]; then
         /usr/bin/time -v -o "$work/fit-$run.time" target/release/train-prior fit "$MOCAP" \
             --frame-rates models/frame-rates.txt --output "$work/model.bin" --quiet
     done
-    python3 - "$work" "$(find "$MOCAP" -name '*.bvh' -o -name '*.amc' | wc -l)" <<'PY'
-import glob, re, statistics, sys
-work, files = sys.argv[1], sys.argv[2]
-def parse(path):
-    text = open(path).read()
-    h, m, s = (["0"] + re.search(r"Elapsed \(wall clock\) time.*: (\S+)", text).group(1).split(":"))[-3:]
-    wall = float(h) * 3600 + float(m) * 60 + float(s)
-    rss = int(re.search(r"Maximum resident set size \(kbytes\): (\d+)", text).group(1))
-    return wall, rss
-print(f"\n| train-prior ({files} motion files) | median wall | peak RSS |\n| --- | ---: | ---: |")
-for name in ["extract", "fit"]:
-    runs = [parse(p) for p in sorted(glob.glob(f"{work}/{name}-*.time"))]
-    wall = statistics.median(r[0] for r in runs)
-    print(f"| {name} | {wall:.2f} s | {max(r[1] for r in runs) / 1024:.0f} MiB |")
-PY
+    time_table "train-prior ($(find "$MOCAP" -name '*.bvh' -o -name '*.amc' | wc -l) motion files)" "$work" extract fit
 else
     echo "$MOCAP is absent: no training rows"
 fi
 echo
 echo "## EM engine"
 # bench-gmm.sh calls its skip flag --skip-slow.
-if [[ "${1:-}" == "--quick" ]]; then bash scripts/bench-gmm.sh --skip-slow; else bash scripts/bench-gmm.sh; fi
+if [[ "$quick" == "--quick" ]]; then bash scripts/bench-gmm.sh --skip-slow; else bash scripts/bench-gmm.sh; fi
 echo
 echo "## Reconstruction"
 marker=$(mktemp)
@@ -62,3 +74,25 @@ for path in sorted(glob.glob("target/criterion/*/*/new/estimates.json")):
     print(f"| {title} | {value} |")
 PY
 rm -f "$marker"
+echo
+echo "## Long clips"
+# reconstruct and analyze on 100,000 frames (55 min at 30 fps: scripts/long-clip.py plays the
+# shipped example's clicks back and forth), each timed by /usr/bin/time -v: 3 runs, 1 with --quick.
+if [[ -x /usr/bin/time ]]; then
+    cargo build --release -q -p pointlight-cli --bin reconstruct
+    long="$scratch/long"
+    mkdir "$long"
+    python3 scripts/long-clip.py 100000 "$long/long.pose2d.json"
+    runs=3
+    [[ "$quick" == "--quick" ]] && runs=1
+    for run in $(seq "$runs"); do
+        /usr/bin/time -v -o "$long/reconstruct-$run.time" target/release/reconstruct "$long/long.pose2d.json" \
+            -o "$long/long.pose3d.json"
+        rm -rf "$long/report"
+        /usr/bin/time -v -o "$long/analyze-$run.time" target/release/reconstruct analyze "$long/long.pose3d.json" \
+            -o "$long/report" 2>/dev/null
+    done
+    time_table "100,000 frames" "$long" "reconstruct:< 1 GB" "analyze:< 5 s, < 600 MB"
+else
+    echo "/usr/bin/time is missing (apt-get install time): no long-clip rows"
+fi
