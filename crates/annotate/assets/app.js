@@ -27,8 +27,13 @@ const app = {
   failed: new Map(), // frame number -> message of its failed save
 };
 
+// The session's secret, put in this page by the server and required on every write: pages of
+// other sites cannot read it, so they cannot write.
+const TOKEN = document.querySelector('meta[name="pointlight-token"]').content;
+
 async function api(path, body) {
-  const init = body === undefined ? {} : { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body) };
+  const headers = { 'Content-Type': 'application/json', 'X-Pointlight-Token': TOKEN };
+  const init = body === undefined ? {} : { method: 'POST', headers, body: JSON.stringify(body) };
   const response = await fetch(path, init);
   const text = await response.text();
   let data;

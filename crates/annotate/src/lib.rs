@@ -6,7 +6,8 @@
 //! - [`Session`]: each joint's state per frame (clicked, not visible, pending), resumed from the
 //!   session sidecar or the pose2d file, saved atomically after every change.
 //! - [`App`] and [`serve`]: the HTTP routes and the server on 127.0.0.1 (assets embedded, no
-//!   network), with "reconstruct now" through a caller-supplied [`Reconstructor`].
+//!   network; other sites' pages kept out by `Host`, `Origin` and a token), with "reconstruct
+//!   now" through a caller-supplied [`Reconstructor`].
 //!
 //! Frame numbers: for an image folder, frame n is the n-th file in name order; for a video, frame
 //! n is the picture at t = n / fps, fps being the sampling rate chosen on the command line (the
@@ -18,6 +19,9 @@ mod session;
 mod source;
 
 pub use error::AnnotateError;
-pub use server::{serve, App, Body, Listener, Reconstructor, Reply, Request, MAX_BODY_BYTES};
+pub use server::{
+    serve, App, Body, Listener, Reconstructor, Reply, Request, CONNECTIONS, MAX_BODY_BYTES, READ_TIMEOUT, TOKEN_HEADER,
+    WRITE_TIMEOUT,
+};
 pub use session::{sidecar_path, JointState, Selection, Session, DEFAULT_VIDEO_FPS, SESSION_VERSION};
 pub use source::{conversion_hint, Source};

@@ -159,6 +159,7 @@ impl Session {
         if output.parent().is_some_and(|d| !d.as_os_str().is_empty() && !d.is_dir()) {
             return Err(bad_flag("the output's folder does not exist".into()));
         }
+        check_writable(output)?;
         let canonical =
             std::fs::canonicalize(source.path()).map_err(|e| AnnotateError::new(source.path(), e.to_string()))?;
         let sidecar = sidecar_path(output);
@@ -308,6 +309,21 @@ impl Session {
         };
         written.map_err(|e| AnnotateError::new(&self.output, e.to_string()))
     }
+}
+
+/// Whether saves can write `output` (and its sidecar) the way they do: a new file in its folder,
+/// renamed over it.
+fn check_writable(output: &Path) -> Result<(), AnnotateError> {
+    let refuse = |why: String| AnnotateError::new(output, format!("cannot be written: {why}"));
+    if output.is_dir() {
+        return Err(refuse("it is a folder".into()));
+    }
+    let folder = output.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    tempfile::Builder::new()
+        .prefix(".pointlight-write-check")
+        .tempfile_in(folder)
+        .map_err(|e| refuse(e.to_string()))?;
+    Ok(())
 }
 
 fn read_sidecar(path: &Path, source: &Path) -> Result<Saved, AnnotateError> {

@@ -1,7 +1,11 @@
 //! What is annotated: a video file that the browser decodes itself, or a folder of still images.
 
 use crate::AnnotateError;
+use rustix::fs::{openat, Mode, OFlags};
+use std::fs::File;
+use std::io;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// Containers that Chromium and Firefox play with a `<video>` element (H.264/VP8/VP9/AV1/Theora).
 const PLAYABLE_VIDEO: [(&str, &str); 4] =
@@ -11,12 +15,13 @@ const PLAYABLE_VIDEO: [(&str, &str); 4] =
 const IMAGE: [(&str, &str); 3] = [("png", "image/png"), ("jpg", "image/jpeg"), ("jpeg", "image/jpeg")];
 
 /// The frames to annotate.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub enum Source {
     /// A video served as it is, with HTTP Range support so that the page can seek.
     Video { path: PathBuf, mime: &'static str },
-    /// The images of a folder in file-name order; frame n is `files[n]`.
-    Images { dir: PathBuf, files: Vec<PathBuf> },
+    /// The images of a folder in file-name order; frame n is `files[n]`. `folder` is the folder
+    /// as opened at the start: images are opened by name inside it, never through a link.
+    Images { dir: PathBuf, files: Vec<PathBuf>, folder: Arc<File> },
 }
 
 fn mime_of(path: &Path, table: &[(&str, &'static str)]) -> Option<&'static str> {
@@ -37,16 +42,29 @@ pub fn conversion_hint(video: &Path) -> String {
 impl Source {
     /// A folder of png/jpg/jpeg files (other files and hidden ones are ignored), or a video file
     /// whose extension browsers play; anything else is an error (with the ffmpeg hint for videos).
+    /// An image that is a symbolic link is an error: the server serves only the folder's own files.
     pub fn open(path: &Path) -> Result<Source, AnnotateError> {
         let err = |m: String| AnnotateError::new(path, m);
         let meta = std::fs::metadata(path).map_err(|e| err(e.to_string()))?;
         if meta.is_dir() {
+            let folder = File::open(path).map_err(|e| err(e.to_string()))?;
             let mut files = Vec::new();
             for entry in std::fs::read_dir(path).map_err(|e| err(e.to_string()))? {
                 let entry = entry.map_err(|e| err(e.to_string()))?;
                 let file = entry.path();
                 let hidden = entry.file_name().to_string_lossy().starts_with('.');
-                if !hidden && mime_of(&file, &IMAGE).is_some() && file.is_file() {
+                if hidden || mime_of(&file, &IMAGE).is_none() {
+                    continue;
+                }
+                let kind = entry.file_type().map_err(|e| AnnotateError::new(&file, e.to_string()))?;
+                if kind.is_symlink() {
+                    let target = std::fs::read_link(&file).map(|t| format!(" to {}", t.display())).unwrap_or_default();
+                    let m = format!(
+                        "is a symbolic link{target}; only the folder's own files are served: copy the images in"
+                    );
+                    return Err(AnnotateError::new(&file, m));
+                }
+                if kind.is_file() {
                     files.push(file);
                 }
             }
@@ -54,7 +72,7 @@ impl Source {
                 return Err(err("the folder holds no .png, .jpg or .jpeg image".into()));
             }
             files.sort_by(|a, b| a.file_name().cmp(&b.file_name()));
-            return Ok(Source::Images { dir: path.to_path_buf(), files });
+            return Ok(Source::Images { dir: path.to_path_buf(), files, folder: Arc::new(folder) });
         }
         match mime_of(path, &PLAYABLE_VIDEO) {
             Some(mime) => Ok(Source::Video { path: path.to_path_buf(), mime }),
@@ -91,6 +109,28 @@ impl Source {
         let file = files.get(usize::try_from(index).ok()?)?;
         Some((file, mime_of(file, &IMAGE)?))
     }
+
+    /// Opens the image of frame `index` by its name in the folder opened at the start, as a
+    /// regular file: a name that has since become a symbolic link, a folder or a device is refused
+    /// (`PermissionDenied`), so that no link can lead a request out of the folder.
+    pub fn open_image(&self, index: u64) -> Option<io::Result<File>> {
+        let Source::Images { folder, .. } = self else { return None };
+        let name = self.image(index)?.0.file_name()?;
+        let refused = |what: &str| io::Error::new(io::ErrorKind::PermissionDenied, format!("{what}: not served"));
+        let flags = OFlags::RDONLY | OFlags::NOFOLLOW | OFlags::CLOEXEC | OFlags::NONBLOCK;
+        Some(match openat(&**folder, name, flags, Mode::empty()) {
+            Ok(fd) => {
+                let file = File::from(fd);
+                match file.metadata() {
+                    Ok(meta) if meta.is_file() => Ok(file),
+                    Ok(_) => Err(refused("not a regular file")),
+                    Err(e) => Err(e),
+                }
+            }
+            Err(rustix::io::Errno::LOOP) => Err(refused("a symbolic link")),
+            Err(e) => Err(e.into()),
+        })
+    }
 }
 
 #[cfg(test)]
@@ -115,14 +155,43 @@ mod tests {
 
         let clip = dir.path().join("clip.WebM");
         std::fs::write(&clip, b"x").unwrap();
-        assert_eq!(Source::open(&clip).unwrap(), Source::Video { path: clip.clone(), mime: "video/webm" });
-        assert_eq!(Source::open(&clip).unwrap().image(0), None);
+        let video = Source::open(&clip).unwrap();
+        assert!(matches!(&video, Source::Video { path, mime: "video/webm" } if *path == clip), "{video:?}");
+        assert_eq!(video.image(0), None);
+        assert!(video.open_image(0).is_none());
         for name in ["clip.avi", "clip.mkv", "clip.mov", "clip"] {
             let path = dir.path().join(name);
             std::fs::write(&path, b"x").unwrap();
             let e = Source::open(&path).unwrap_err().to_string();
             assert!(e.contains(name) && e.contains("ffmpeg -i") && e.contains("reconstruct annotate frames/"), "{e}");
         }
+    }
+
+    /// A link among the images stops the start; one made after the start is not followed.
+    #[test]
+    fn symbolic_links_are_refused_at_the_start_and_when_serving() {
+        let dir = tempfile::tempdir().unwrap();
+        let frames = dir.path().join("frames");
+        std::fs::create_dir(&frames).unwrap();
+        std::fs::write(dir.path().join("secret.txt"), b"secret").unwrap();
+        std::fs::write(frames.join("00000.png"), b"png 0").unwrap();
+        std::fs::write(frames.join("00001.png"), b"png 1").unwrap();
+        std::os::unix::fs::symlink(dir.path().join("secret.txt"), frames.join("00002.png")).unwrap();
+        let e = Source::open(&frames).unwrap_err();
+        assert!(e.path.ends_with("00002.png") && e.message.contains("symbolic link to"), "{e}");
+
+        std::fs::remove_file(frames.join("00002.png")).unwrap();
+        let source = Source::open(&frames).unwrap();
+        let read = |i| std::io::read_to_string(source.open_image(i).unwrap()?);
+        assert_eq!(read(1).unwrap(), "png 1");
+        std::fs::remove_file(frames.join("00001.png")).unwrap();
+        std::os::unix::fs::symlink(dir.path().join("secret.txt"), frames.join("00001.png")).unwrap();
+        let e = read(1).unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::PermissionDenied, "{e}");
+        std::fs::remove_file(frames.join("00000.png")).unwrap();
+        std::fs::create_dir(frames.join("00000.png")).unwrap();
+        assert_eq!(read(0).unwrap_err().kind(), std::io::ErrorKind::PermissionDenied);
+        assert!(source.open_image(2).is_none());
     }
 
     #[test]

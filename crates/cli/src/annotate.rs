@@ -43,6 +43,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let prior = reconstruct::load_prior(args.model.as_deref())?;
     let lengths = reconstruct::mean_lengths(&prior)?;
     let options = Options::default();
+    let listener = Listener::bind(args.port)
+        .map_err(|e| Failure::other(format!("cannot listen on 127.0.0.1:{}: {e}", args.port)))?;
     let app = App::new(
         source,
         session,
@@ -51,9 +53,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
                 .map(|r| r.to_pose3d())
                 .map_err(|e| e.to_string())
         }),
+        listener.port(),
     );
-    let listener = Listener::bind(args.port)
-        .map_err(|e| Failure::other(format!("cannot listen on 127.0.0.1:{}: {e}", args.port)))?;
     let mut stdout = std::io::stdout();
     writeln!(stdout, "{}", listener.url()).and_then(|()| stdout.flush()).map_err(Failure::other)?;
     eprintln!(

@@ -312,3 +312,28 @@ fn unplayable_videos_and_foreign_sessions_are_refused_with_exit_code_2() {
     assert!(stderr.contains("a.pose2d.json.session.json: line 1"), "{stderr}");
     assert!(out.stdout.is_empty(), "no server was started");
 }
+
+/// Found before the server starts, not at the first save: an output that cannot be written
+/// (`/proc` takes no new files; a folder), and an image that is a link out of its folder.
+#[test]
+fn unwritable_outputs_and_linked_images_are_refused_at_the_start_with_exit_code_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let frames = image_folder(dir.path());
+    let folder = dir.path().join("a-folder.json");
+    std::fs::create_dir(&folder).unwrap();
+    for output in [Path::new("/proc/x.json"), &folder] {
+        let out = reconstruct().arg("annotate").arg(&frames).arg("-o").arg(output).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains(&format!("{}: cannot be written", output.display())), "{stderr}");
+        assert!(out.stdout.is_empty(), "no server was started");
+    }
+
+    std::fs::remove_file(frames.join("00002.png")).unwrap();
+    std::os::unix::fs::symlink("/etc/passwd", frames.join("00002.png")).unwrap();
+    let out = reconstruct().arg("annotate").arg(&frames).arg("-o").arg(dir.path().join("b.json")).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("00002.png: is a symbolic link to /etc/passwd"), "{stderr}");
+    assert!(out.stdout.is_empty(), "no server was started");
+}
