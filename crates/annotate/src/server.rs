@@ -640,7 +640,7 @@ pub fn serve(listener: Listener, app: &App) {
             };
             open.streams().insert(id, handle);
             let (open, listener) = (&open, &listener);
-            scope.spawn(move || {
+            let served = std::thread::Builder::new().spawn_scoped(scope, move || {
                 connection(app, stream, listener.read_timeout);
                 open.close(id);
                 if app.quit_requested() {
@@ -649,6 +649,10 @@ pub fn serve(listener: Listener, app: &App) {
                     let _ = TcpStream::connect(("127.0.0.1", listener.port));
                 }
             });
+            if let Err(e) = served {
+                eprintln!("annotate: error: no thread for a connection: {e}");
+                open.close(id);
+            }
         }
     });
 }
