@@ -540,8 +540,11 @@ fn write_reply(stream: &mut TcpStream, reply: Reply, head_only: bool) -> io::Res
         Body::Bytes(bytes) => bytes.len() as u64,
         Body::File { len, .. } => *len,
     };
+    // Other sites' pages may not embed the frames (an <img> or <video> pointing here) either, nor
+    // load an answer as another type than it is.
     let mut head = format!(
-        "HTTP/1.1 {} {}\r\nContent-Type: {}\r\nContent-Length: {len}\r\nCache-Control: no-store\r\nConnection: close\r\n",
+        "HTTP/1.1 {} {}\r\nContent-Type: {}\r\nContent-Length: {len}\r\nCache-Control: no-store\r\n\
+         Cross-Origin-Resource-Policy: same-origin\r\nX-Content-Type-Options: nosniff\r\nConnection: close\r\n",
         reply.status,
         reason(reply.status),
         reply.content_type

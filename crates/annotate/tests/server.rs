@@ -133,6 +133,7 @@ fn image_folder_routes_saving_and_bad_requests() {
         let image = c.get("/media/1", "");
         assert_eq!((image.status, image.text().as_str()), (200, "image 1"));
         assert!(image.head.contains("image/png"));
+        assert!(image.head.contains("Cross-Origin-Resource-Policy: same-origin"), "not embeddable elsewhere");
         for bad in [
             "/media/3",
             "/media/-1",
