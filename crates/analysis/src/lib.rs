@@ -18,11 +18,12 @@ mod svg;
 pub use coordination::{Coordination, Limb};
 pub use energy::Energetics;
 pub use kinematics::{Angle, Kinematics};
-pub use report::{write_report, ReportError};
-pub use savgol::{SavGol, SavGolError};
+pub use report::{write_report, ReportError, REPORT_FILES};
+pub use savgol::{SavGol, SavGolError, MAX_WINDOW};
 pub use summary::Summary;
 
 use pointlight_skeleton::pose3d::Document;
+use pointlight_skeleton::ranges::Bounds;
 
 /// Everything computed from one sequence.
 #[derive(Clone, Debug, PartialEq)]
@@ -47,17 +48,18 @@ pub struct Options {
 pub enum AnalysisError {
     #[error(transparent)]
     Filter(#[from] SavGolError),
-    #[error("body mass must be a positive number of kilograms, got {0}")]
-    Mass(f64),
+    #[error("body mass {0}")]
+    Mass(String),
 }
+
+/// Body masses that `--mass` takes: a newborn to beyond the heaviest athletes.
+pub const BODY_MASS: Bounds = Bounds { min: 1.0, max: 1000.0, unit: "kg" };
 
 /// Analyses a pose3d document (world or camera frame: both are y up, which the potential
 /// energy relies on).
 pub fn analyze(document: &Document, options: Options) -> Result<Analysis, AnalysisError> {
     if let Some(mass) = options.body_mass_kg {
-        if !(mass.is_finite() && mass > 0.0) {
-            return Err(AnalysisError::Mass(mass));
-        }
+        BODY_MASS.check(mass).map_err(AnalysisError::Mass)?;
     }
     let kinematics = Kinematics::compute(&document.to_sequence(), options.filter)?;
     let summary = summary::summarize(&kinematics);

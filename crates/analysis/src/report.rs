@@ -1,10 +1,11 @@
 //! The report folder: kinematics JSON, summary tables (CSV and Markdown), coordination and
-//! energy JSON, and the self-contained HTML page. Every file is written atomically.
+//! energy JSON, and the self-contained HTML page. The folder is written as a whole: built beside
+//! its place and renamed into it, so an interrupted run leaves no half report.
 
 use crate::kinematics::{Angle, Kinematics};
 use crate::Analysis;
 use pointlight_skeleton::vec3::norm;
-use pointlight_skeleton::{write_atomic, Joint, JOINT_COUNT};
+use pointlight_skeleton::{write_folder_atomic, Joint, JOINT_COUNT};
 use serde_json::{json, Map, Value};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -16,6 +17,11 @@ pub const COORDINATION_FILE: &str = "coordination.json";
 pub const ENERGY_FILE: &str = "energy.json";
 pub const HTML_FILE: &str = "report.html";
 
+/// Every file a report can hold (energy only with a body mass): an existing folder holding only
+/// these is an earlier report, which a new one replaces.
+pub const REPORT_FILES: [&str; 6] =
+    [KINEMATICS_FILE, SUMMARY_CSV, SUMMARY_MD, COORDINATION_FILE, ENERGY_FILE, HTML_FILE];
+
 #[derive(Debug, thiserror::Error)]
 #[error("{}: {source}", path.display())]
 pub struct ReportError {
@@ -26,26 +32,25 @@ pub struct ReportError {
 /// Below this speed (m/s) a joint is taken as still and has no direction of travel.
 const STILL_SPEED: f64 = 1e-6;
 
-/// Writes every file of the report into `dir` (created if missing); returns the paths written.
+/// Writes the report as the folder `dir` (created, or replacing an earlier report there; a
+/// folder holding other files is refused); returns the paths of its files.
 pub fn write_report(analysis: &Analysis, dir: &Path, source: &str) -> Result<Vec<PathBuf>, ReportError> {
-    std::fs::create_dir_all(dir).map_err(|source| ReportError { path: dir.to_owned(), source })?;
-    let mut written = Vec::new();
-    let mut put = |name: &str, bytes: Vec<u8>| -> Result<(), ReportError> {
-        let path = dir.join(name);
-        write_atomic(&path, |w| w.write_all(&bytes)).map_err(|source| ReportError { path: path.clone(), source })?;
-        written.push(path);
-        Ok(())
-    };
     let pretty = |v: &Value| serde_json::to_vec_pretty(v).expect("JSON values serialise");
-    put(KINEMATICS_FILE, serde_json::to_vec(&kinematics_json(analysis)).expect("JSON values serialise"))?;
-    put(SUMMARY_CSV, summary_csv(analysis).into_bytes())?;
-    put(SUMMARY_MD, summary_markdown(analysis, source).into_bytes())?;
-    put(COORDINATION_FILE, pretty(&serde_json::to_value(&analysis.coordination).expect("serialisable")))?;
+    let mut files = vec![
+        (KINEMATICS_FILE, serde_json::to_vec(&kinematics_json(analysis)).expect("JSON values serialise")),
+        (SUMMARY_CSV, summary_csv(analysis).into_bytes()),
+        (SUMMARY_MD, summary_markdown(analysis, source).into_bytes()),
+        (COORDINATION_FILE, pretty(&serde_json::to_value(&analysis.coordination).expect("serialisable"))),
+    ];
     if let Some(energetics) = &analysis.energetics {
-        put(ENERGY_FILE, pretty(&serde_json::to_value(energetics).expect("serialisable")))?;
+        files.push((ENERGY_FILE, pretty(&serde_json::to_value(energetics).expect("serialisable"))));
     }
-    put(HTML_FILE, crate::html::page(analysis, source).into_bytes())?;
-    Ok(written)
+    files.push((HTML_FILE, crate::html::page(analysis, source).into_bytes()));
+    write_folder_atomic(dir, &REPORT_FILES, |fresh| {
+        files.iter().try_for_each(|(name, bytes)| std::fs::write(fresh.join(name), bytes))
+    })
+    .map_err(|source| ReportError { path: dir.to_owned(), source })?;
+    Ok(files.iter().map(|(name, _)| dir.join(name)).collect())
 }
 
 fn filter_json(k: &Kinematics) -> Value {
@@ -216,6 +221,27 @@ mod tests {
         assert!((speed - 0.6).abs() < 0.01, "ωr = 0.6 m/s, got {speed}");
         let csv = std::fs::read_to_string(&written[1]).unwrap();
         assert!(csv.lines().any(|l| l.starts_with("speed_m_s,right_wrist,0.6")), "{csv}");
+    }
+
+    #[test]
+    fn a_report_replaces_an_earlier_one_whole_and_refuses_a_folder_of_other_files() {
+        let with_energy =
+            analyze(&document(), Options { filter: SavGol::new(5, 2).unwrap(), body_mass_kg: Some(70.0) }).unwrap();
+        let without = analyze(&document(), Options { filter: SavGol::new(5, 2).unwrap(), body_mass_kg: None }).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("report");
+        write_report(&with_energy, &out, "circle").unwrap();
+        assert!(out.join(ENERGY_FILE).exists());
+        // The earlier report's energy file goes with it, and nothing else is left beside.
+        write_report(&without, &out, "circle").unwrap();
+        assert!(!out.join(ENERGY_FILE).exists() && out.join(HTML_FILE).exists());
+        let beside: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(beside, ["report"]);
+        std::fs::write(out.join("notes.txt"), "mine").unwrap();
+        let e = write_report(&without, &out, "circle").unwrap_err();
+        assert_eq!(e.source.kind(), std::io::ErrorKind::InvalidInput);
+        assert!(e.to_string().contains("notes.txt"), "{e}");
+        assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
     }
 
     #[test]

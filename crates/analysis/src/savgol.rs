@@ -16,7 +16,7 @@ pub struct SavGol {
 
 #[derive(Debug, thiserror::Error, PartialEq, Eq)]
 pub enum SavGolError {
-    #[error("Savitzky-Golay window must be odd and at least 3, got {0}")]
+    #[error("Savitzky-Golay window must be odd, 3 to {MAX_WINDOW}, got {0}")]
     Window(usize),
     #[error("Savitzky-Golay order must be at least 2 (for accelerations) and below the window {window}, got {order}")]
     Order { window: usize, order: usize },
@@ -32,9 +32,13 @@ pub struct Kernel {
     weights: Vec<f64>,
 }
 
+/// The widest window: 33 s at 30 fps. Its kernel holds window² weights, so the bound keeps a
+/// flag from asking for terabytes.
+pub const MAX_WINDOW: usize = 1001;
+
 impl SavGol {
     pub fn new(window: usize, order: usize) -> Result<SavGol, SavGolError> {
-        if window < 3 || window % 2 != 1 {
+        if !(3..=MAX_WINDOW).contains(&window) || window % 2 != 1 {
             return Err(SavGolError::Window(window));
         }
         if order < 2 || order >= window {
@@ -174,6 +178,9 @@ mod tests {
     fn bad_parameters_are_rejected() {
         assert_eq!(SavGol::new(4, 2), Err(SavGolError::Window(4)));
         assert_eq!(SavGol::new(1, 0), Err(SavGolError::Window(1)));
+        // A window² kernel: once `vec![0.0; m * m]` for any --window, an abort for a huge one.
+        assert_eq!(SavGol::new(1003, 3), Err(SavGolError::Window(1003)));
+        assert!(SavGol::new(MAX_WINDOW, 3).is_ok());
         assert_eq!(SavGol::new(5, 5), Err(SavGolError::Order { window: 5, order: 5 }));
         assert_eq!(SavGol::new(5, 1), Err(SavGolError::Order { window: 5, order: 1 }));
     }

@@ -11,6 +11,8 @@
 
 use crate::{AnnotateError, Source};
 use pointlight_lift::pose2d::{self, Point};
+use pointlight_skeleton::input::{read_text, Content};
+use pointlight_skeleton::ranges::FPS;
 use pointlight_skeleton::{write_atomic, Joint, JOINT_COUNT};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -135,7 +137,7 @@ fn joint_names() -> Vec<String> {
 }
 
 fn valid_fps(fps: f64) -> bool {
-    fps.is_finite() && fps > 0.0
+    FPS.contains(fps)
 }
 
 impl Session {
@@ -153,7 +155,7 @@ impl Session {
             return Err(bad_flag("--every must be at least 1".into()));
         }
         if let Some(f) = fps.filter(|f| !valid_fps(*f)) {
-            return Err(bad_flag(format!("--fps must be positive, got {f}")));
+            return Err(bad_flag(format!("--fps must be {FPS}, got {f}")));
         }
         // Found now rather than at the first click, whose save would fail.
         if output.parent().is_some_and(|d| !d.as_os_str().is_empty() && !d.is_dir()) {
@@ -312,7 +314,7 @@ impl Session {
 
 fn read_sidecar(path: &Path, source: &Path) -> Result<Saved, AnnotateError> {
     let err = |m: String| AnnotateError::new(path, m);
-    let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+    let text = read_text(path, Content::Json).map_err(|e| err(e.to_string()))?;
     let file: SessionFile =
         serde_json::from_str(&text).map_err(|e| err(format!("line {}, column {}: {e}", e.line(), e.column())))?;
     if file.version != SESSION_VERSION {

@@ -1,7 +1,7 @@
 //! The `reconstruct analyze` command: a pose3d file to a sports-analysis report folder.
 
-use crate::Failure;
-use pointlight_analysis::{analyze, write_report, AnalysisError, Options, SavGol};
+use crate::{output_failure, refuse_overwriting, Failure};
+use pointlight_analysis::{analyze, write_report, AnalysisError, Options, SavGol, BODY_MASS, REPORT_FILES};
 use pointlight_skeleton::pose3d::Document;
 use std::path::PathBuf;
 
@@ -13,13 +13,14 @@ use std::path::PathBuf;
 pub struct Args {
     /// The pose3d JSON file (from `reconstruct` or `train-prior extract`).
     pub input: PathBuf,
-    /// The report folder (created if missing).
+    /// The report folder: created, or replacing an earlier report there (a folder holding other
+    /// files is refused).
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Body mass in kilograms: adds segment energies and limb work.
-    #[arg(long)]
+    /// Body mass in kilograms (1 to 1000): adds segment energies and limb work.
+    #[arg(long, value_parser = |s: &str| BODY_MASS.parse(s))]
     pub mass: Option<f64>,
-    /// Savitzky-Golay window length in frames (odd).
+    /// Savitzky-Golay window length in frames (odd, 3 to 1001).
     #[arg(long, default_value_t = 11)]
     pub window: usize,
     /// Savitzky-Golay polynomial order (at least 2, below the window).
@@ -28,14 +29,18 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {
+    let report_files: Vec<PathBuf> = REPORT_FILES.iter().map(|name| args.output.join(name)).collect();
+    for file in &report_files {
+        refuse_overwriting(file, &[&args.input])?;
+    }
     let document = Document::read(&args.input).map_err(Failure::input)?;
-    let filter = SavGol::new(args.window, args.order).map_err(Failure::input)?;
+    let filter = SavGol::new(args.window, args.order).map_err(|e| Failure::input(format!("--window, --order: {e}")))?;
     let analysis = analyze(&document, Options { filter, body_mass_kg: args.mass }).map_err(|e| match e {
         AnalysisError::Mass(_) => Failure::input(format!("--mass: {e}")),
         AnalysisError::Filter(_) => Failure::input(format!("{}: {e}", args.input.display())),
     })?;
     let source = args.input.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let written = write_report(&analysis, &args.output, &source).map_err(Failure::other)?;
+    let written = write_report(&analysis, &args.output, &source).map_err(|e| output_failure(&e.path, e.source))?;
     for path in written {
         eprintln!("wrote {}", path.display());
     }

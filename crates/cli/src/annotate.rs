@@ -2,7 +2,7 @@
 //! 127.0.0.1 until Ctrl-C or the page's Quit; "reconstruct now" uses the same prior and defaults
 //! as `reconstruct`.
 
-use crate::{reconstruct, Failure};
+use crate::{reconstruct, refuse_overwriting, refuse_stdout, Failure};
 use pointlight_annotate::{serve, App, Listener, Session, Source};
 use pointlight_lift::Options;
 use std::io::Write;
@@ -38,6 +38,8 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {
+    refuse_stdout("-o", &args.output, "annotate saves to a file and resumes from it")?;
+    refuse_overwriting(&args.output, &[&args.source])?;
     let source = Source::open(&args.source).map_err(Failure::input)?;
     let session = Session::open(&source, &args.output, args.every, args.fps).map_err(Failure::input)?;
     let prior = reconstruct::load_prior(args.model.as_deref())?;

@@ -1,6 +1,6 @@
 //! The `reconstruct export-bvh` command: a pose3d file to BVH character animation.
 
-use crate::Failure;
+use crate::{output_failure, refuse_overwriting, shown, Failure};
 use pointlight_bvh_export::{export_bvh, ExportError, Units};
 use pointlight_skeleton::{pose3d::Document, Joint};
 use std::path::{Path, PathBuf};
@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 pub struct Args {
     /// The pose3d JSON file (from `reconstruct` or `train-prior extract`).
     pub input: PathBuf,
-    /// The BVH file to write.
+    /// The BVH file to write (`-` for standard output).
     #[arg(short, long)]
     pub output: PathBuf,
     /// Length unit of the BVH file.
@@ -32,6 +32,7 @@ pub enum UnitsArg {
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {
+    refuse_overwriting(&args.output, &[&args.input])?;
     let document = Document::read(&args.input).map_err(Failure::input)?;
     write_bvh_file(&document, &args.input, &args.output, args.units)
 }
@@ -48,14 +49,14 @@ pub fn write_bvh_file(document: &Document, source: &Path, output: &Path, units: 
             Failure::input(format!("{}, frame {}: {}", source.display(), document.frames[p.frame].frame, p.message))
         }
         ExportError::Empty => Failure::input(format!("{}: {e}", source.display())),
-        ExportError::Write { .. } => Failure::other(e),
+        ExportError::Write { path, source } => output_failure(&path, source),
     })?;
     let worst_joint = Joint::ALL[(0..Joint::ALL.len())
         .max_by(|&a, &b| residual.per_joint_max[a].total_cmp(&residual.per_joint_max[b]))
         .unwrap_or(0)];
     eprintln!(
         "wrote {}: {} frames; forward kinematics vs input: max {:.3} mm ({}, frame {}), rms {:.3} mm",
-        output.display(),
+        shown(output),
         document.frames.len(),
         residual.max * 1e3,
         worst_joint.name(),

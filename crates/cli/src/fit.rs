@@ -2,7 +2,7 @@
 //! (the committed model loads, is consistent with the current code and, where the data is
 //! present, is reproduced bit for bit by retraining).
 
-use crate::Failure;
+use crate::{output_failure, Failure};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use pointlight_mocap::{extract_tree, ExtractOptions, FrameRateRule, FrameRates, MocapError, PathGlobs};
 use pointlight_prior::data::{data_digest, subject_of};
@@ -10,6 +10,7 @@ use pointlight_prior::{
     checksum_hex, evaluate, train, DataOrigin, HeldOut, Prior, SourceSummary, Take, TrainEvent, TrainParams, Trained,
     Weighting,
 };
+use pointlight_skeleton::input::{read_input, read_text, Content};
 use pointlight_skeleton::{write_atomic, Sequence};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -259,7 +260,7 @@ pub fn card_path(model: &Path) -> PathBuf {
 }
 
 fn read_json(path: &Path) -> Result<serde_json::Value, Failure> {
-    let text = std::fs::read_to_string(path).map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
+    let text = read_text(path, Content::Json).map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
     serde_json::from_str(&text)
         .map_err(|e| Failure::input(format!("{}: line {}, column {}: {e}", path.display(), e.line(), e.column())))
 }
@@ -269,7 +270,7 @@ fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), Failure> {
         serde_json::to_writer_pretty(&mut *w, value)?;
         w.write_all(b"\n")
     })
-    .map_err(|e| Failure::other(format!("{}: {e}", path.display())))
+    .map_err(|e| output_failure(path, e))
 }
 
 /// Replaces (or adds) this configuration's row in the held-out table, rows sorted by configuration.
@@ -339,7 +340,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let (trained, data) = train_on(&args.inputs, &args.exclude_subjects, &params, &reading, &bar)?;
     bar.finish_and_clear();
     let prior = &trained.prior;
-    prior.save(&args.output).map_err(|e| Failure::other(format!("{}: {e}", args.output.display())))?;
+    prior.save(&args.output).map_err(|e| output_failure(&args.output, e))?;
     let card = card_path(&args.output);
     write_json(&card, &prior.model_card(evidence))?;
     let seconds = start.elapsed().as_secs_f64();
@@ -407,7 +408,8 @@ pub struct CheckArgs {
 }
 
 pub fn run_check(args: CheckArgs) -> Result<(), Failure> {
-    let bytes = std::fs::read(&args.model).map_err(|e| Failure::input(format!("{}: {e}", args.model.display())))?;
+    let bytes = read_input(&args.model, Content::Binary)
+        .map_err(|e| Failure::input(format!("{}: {e}", args.model.display())))?;
     let origin = args.model.display().to_string();
     let prior = Prior::verify_bytes(&bytes, &origin).map_err(Failure::input)?;
     println!("{origin}: loads, checksum holds, feature fingerprint and byte layout match this build");

@@ -1,8 +1,9 @@
 //! The `reconstruct import` command: a detector's output to a pose2d annotation file.
 
-use crate::Failure;
+use crate::{output_failure, refuse_overwriting, shown, Failure};
 use clap::ValueEnum;
 use pointlight_import::{Format, OpenPoseModel, Options, Person};
+use pointlight_skeleton::ranges::{FPS, IMAGE_SIZE};
 use std::path::PathBuf;
 
 #[derive(clap::Parser, Debug)]
@@ -17,7 +18,7 @@ pub struct Args {
     /// OpenPose: a folder of *_keypoints.json files or one such file; COCO: a results or dataset
     /// JSON file; MediaPipe: a JSON or CSV file of landmarks.
     pub input: PathBuf,
-    /// The pose2d JSON file to write.
+    /// The pose2d JSON file to write (`-` for standard output).
     #[arg(short, long)]
     pub output: PathBuf,
     /// Joints below this confidence become missing (null) [default: 0.1 for OpenPose, 0 otherwise].
@@ -27,12 +28,12 @@ pub struct Args {
     /// the largest in the first frame with anyone, then tracked by box overlap.
     #[arg(long, value_name = "N|largest", default_value = "largest", value_parser = parse_person)]
     pub person: Person,
-    /// Frame rate to record (overrides the file's).
-    #[arg(long)]
+    /// Frame rate to record, 0.1 to 10,000 (overrides the file's).
+    #[arg(long, value_parser = |s: &str| FPS.parse(s))]
     pub fps: Option<f64>,
-    /// Image width and height in pixels (needed for MediaPipe's normalised landmarks unless the
-    /// file gives them; overrides the file's).
-    #[arg(long, num_args = 2, value_names = ["W", "H"])]
+    /// Image width and height in pixels, 1 to 100,000 (needed for MediaPipe's normalised landmarks
+    /// unless the file gives them; overrides the file's).
+    #[arg(long, num_args = 2, value_names = ["W", "H"], value_parser = |s: &str| IMAGE_SIZE.parse(s))]
     pub image_size: Option<Vec<f64>>,
     /// OpenPose body model [default: from the keypoint count, 25 or 18].
     #[arg(long, value_enum)]
@@ -63,6 +64,7 @@ fn parse_person(s: &str) -> Result<Person, String> {
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {
+    refuse_overwriting(&args.output, &[&args.input])?;
     let format = match (args.from, args.model) {
         (FromArg::Openpose, model) => Format::OpenPose(model.map(|m| match m {
             ModelArg::Body25 => OpenPoseModel::Body25,
@@ -80,11 +82,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
     };
     let imported = pointlight_import::import(format, &args.input, &options).map_err(Failure::input)?;
     pointlight_skeleton::write_atomic(&args.output, |w| imported.document.write_json(w))
-        .map_err(|e| Failure::other(format!("{}: {e}", args.output.display())))?;
+        .map_err(|e| output_failure(&args.output, e))?;
     let min = args.min_confidence.unwrap_or(format.default_min_confidence());
     eprintln!(
         "wrote {}: {} frames, {} without the chosen person, {} joints below confidence {min}",
-        args.output.display(),
+        shown(&args.output),
         imported.document.frames.len(),
         imported.empty_frames,
         imported.dropped_points

@@ -11,6 +11,7 @@ pub mod import;
 pub mod reconstruct;
 
 use std::fmt::Display;
+use std::path::Path;
 
 /// Why a command failed, and the exit code it maps to.
 #[derive(Debug)]
@@ -28,6 +29,71 @@ impl Failure {
     /// Anything else (an I/O error writing output, an internal fault): exit code 1.
     pub fn other(error: impl Display) -> Failure {
         Failure { code: 1, message: error.to_string() }
+    }
+}
+
+/// A failed write of `output`: a path refused for what it is (a folder, a folder of other
+/// files) is a bad flag, exit 2; a write that failed (a full disk, `/dev/full`) is exit 1.
+pub fn output_failure(output: &Path, error: std::io::Error) -> Failure {
+    let message = format!("{}: {error}", shown(output));
+    if error.kind() == std::io::ErrorKind::InvalidInput {
+        Failure::input(message)
+    } else {
+        Failure::other(message)
+    }
+}
+
+/// Refuses to write `output` over one of the `inputs`: the same file by identity (device and
+/// inode, so `./a.json`, a hard link or a symlink to it count), which the write would destroy.
+pub fn refuse_overwriting(output: &Path, inputs: &[&Path]) -> Result<(), Failure> {
+    match inputs.iter().find(|input| same_file(input, output)) {
+        Some(input) => Err(Failure::input(format!(
+            "{}: is the input {}; writing it would destroy it: give another output",
+            shown(output),
+            input.display()
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// Whether two paths name one existing file. By `stat`, not by opening them as the `same-file`
+/// crate does: opening a FIFO would block until someone writes to it.
+#[cfg(unix)]
+fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (std::fs::metadata(a), std::fs::metadata(b)) {
+        (Ok(a), Ok(b)) => (a.dev(), a.ino()) == (b.dev(), b.ino()),
+        _ => false,
+    }
+}
+
+#[cfg(not(unix))]
+fn same_file(a: &Path, b: &Path) -> bool {
+    matches!((std::fs::canonicalize(a), std::fs::canonicalize(b)), (Ok(a), Ok(b)) if a == b)
+}
+
+/// Refuses `-` (standard output) for `flag` where a command needs a file, saying why.
+pub fn refuse_stdout(flag: &str, output: &Path, why: &str) -> Result<(), Failure> {
+    if output.as_os_str() == pointlight_skeleton::STDOUT {
+        Err(Failure::input(format!("{flag} -: {why}")))
+    } else {
+        Ok(())
+    }
+}
+
+/// An output path as messages name it.
+pub fn shown(output: &Path) -> String {
+    if output.as_os_str() == pointlight_skeleton::STDOUT {
+        "standard output".to_string()
+    } else {
+        output.display().to_string()
+    }
+}
+
+/// Has the signal handlers remove the temporary files of an interrupted write; a binary calls it first.
+pub fn clean_up_on_signals(program: &str) {
+    if let Err(e) = pointlight_skeleton::remove_temp_files_on_signals() {
+        eprintln!("{program}: warning: an interrupted run may leave temporary files: {e}");
     }
 }
 

@@ -1,6 +1,6 @@
 //! The `reconstruct` command: flags → [`pointlight_lift::reconstruct`] → pose3d JSON or CSV.
 
-use crate::Failure;
+use crate::{output_failure, refuse_overwriting, Failure};
 use clap::ValueEnum;
 use pointlight_lift::{
     pose2d, sequence::TravelNorm, BoneLengths, Camera, LiftError, Options, ScaleMode, ScaleOptions, ScaleSegments,
@@ -19,7 +19,8 @@ pub struct Args {
     /// Annotations (pose2d JSON: 12 joints per frame, pixels, u right, v down; `null` for a joint
     /// not seen, reconstructed from neighbouring frames or the prior and flagged `inferred`).
     pub annotations: PathBuf,
-    /// Output file: pose3d JSON (camera coordinates in metres, mid-hip at z = 0), or CSV with --csv.
+    /// Output file: pose3d JSON (camera coordinates in metres, mid-hip at z = 0), or CSV with --csv
+    /// or a name ending in .csv; `-` for standard output.
     #[arg(short, long)]
     pub output: PathBuf,
     /// Prior model file [default: the released model built into this binary].
@@ -30,7 +31,7 @@ pub struct Args {
     pub bone_lengths: Option<PathBuf>,
     /// Standing height in metres (0.5 to 2.5): the model's mean lengths, or the measured ones, are
     /// scaled to it.
-    #[arg(long, value_parser = pointlight_lift::parse_height)]
+    #[arg(long, value_parser = |s: &str| pointlight_lift::HEIGHT.parse(s))]
     pub height: Option<f64>,
     /// Measure the person's proportions on the clip instead of assuming the model's mean body (at
     /// --height, else the mean body's height): better for bodies unlike the training rigs, worse
@@ -48,8 +49,8 @@ pub struct Args {
     #[arg(long, value_name = "K", default_value_t = 0)]
     pub top_k: usize,
     /// Weight of −log-prior against joint travel (m² with --travel squared, metres with distance)
-    /// in the sequence cost.
-    #[arg(long, default_value_t = DEFAULT_ALPHA)]
+    /// in the sequence cost (0 to 1000).
+    #[arg(long, default_value_t = DEFAULT_ALPHA, value_parser = |s: &str| pointlight_lift::ALPHA.parse(s))]
     pub alpha: f64,
     /// How a joint's move between frames is charged: squared distance or distance
     /// [default: the library's] (re-tune --alpha when changing it).
@@ -73,13 +74,14 @@ pub struct Args {
     #[arg(long, default_value_t = DEFAULT_SCALE_WINDOW)]
     pub scale_window: usize,
     /// Standard deviation in frames of the temporal smoothing of the clicks before lifting (sequence
-    /// search only; 0 = none).
-    #[arg(long, value_name = "FRAMES", default_value_t = DEFAULT_SMOOTHING)]
+    /// search only; 0 = none, at most 100).
+    #[arg(long, value_name = "FRAMES", default_value_t = DEFAULT_SMOOTHING,
+          value_parser = |s: &str| pointlight_lift::SMOOTHING.parse(s))]
     pub smoothing: f64,
-    /// Focal length in pixels: use a pinhole camera instead of orthographic projection.
-    #[arg(long, value_name = "PX")]
+    /// Focal length in pixels (1 to 1,000,000): use a pinhole camera instead of orthographic projection.
+    #[arg(long, value_name = "PX", value_parser = |s: &str| pointlight_lift::FOCAL.parse(s))]
     pub focal: Option<f64>,
-    /// Write CSV (frame,joint,x,y,z,inferred) instead of pose3d JSON.
+    /// Write CSV (frame,joint,x,y,z,inferred) instead of pose3d JSON (implied by an output ending in .csv).
     #[arg(long)]
     pub csv: bool,
     /// Also write the reconstruction as BVH character animation (see `reconstruct export-bvh`).
@@ -124,7 +126,38 @@ pub fn mean_lengths(prior: &Prior) -> Result<BoneLengths, Failure> {
     BoneLengths::new(prior.bone_lengths().mean).map_err(|e| Failure::input(format!("model: {e}")))
 }
 
+/// Whether the output is CSV: `--csv`, or an output named `*.csv`; `--csv` into `*.json` is refused.
+fn writes_csv(output: &Path, csv: bool) -> Result<bool, Failure> {
+    let extension = output.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+    match extension.as_deref() {
+        Some("csv") => Ok(true),
+        Some("json") if csv => {
+            Err(Failure::input(format!("--csv writes CSV, but the output {} names a JSON file", output.display())))
+        }
+        _ => Ok(csv),
+    }
+}
+
 pub fn run(args: Args) -> Result<(), Failure> {
+    let csv = if args.estimate_lengths_only {
+        if writes_csv(&args.output, false)? {
+            return Err(Failure::input(format!(
+                "--estimate-lengths-only writes a JSON lengths file, but the output {} names a CSV file",
+                args.output.display()
+            )));
+        }
+        false
+    } else {
+        writes_csv(&args.output, args.csv)?
+    };
+    let inputs: Vec<&Path> = [Some(args.annotations.as_path()), args.bone_lengths.as_deref(), args.model.as_deref()]
+        .into_iter()
+        .flatten()
+        .collect();
+    refuse_overwriting(&args.output, &inputs)?;
+    if let Some(bvh) = &args.bvh {
+        refuse_overwriting(bvh, &inputs)?;
+    }
     let prior = load_prior(args.model.as_deref())?;
     if args.top_k > pointlight_lift::config::CONFIG_COUNT {
         return Err(Failure::input(format!("--top-k must be at most {}", pointlight_lift::config::CONFIG_COUNT)));
@@ -186,7 +219,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     };
     if args.estimate_lengths_only {
         return pointlight_skeleton::write_atomic(&args.output, |w| writeln!(w, "{}", lengths.to_json()))
-            .map_err(|e| Failure::other(format!("{}: {e}", args.output.display())));
+            .map_err(|e| output_failure(&args.output, e));
     }
     let result = pointlight_lift::reconstruct(&annotations, &prior, &lengths, &options).map_err(in_input)?;
     let mut document = result.to_pose3d();
@@ -198,10 +231,10 @@ pub fn run(args: Args) -> Result<(), Failure> {
     if let Some(bvh) = &args.bvh {
         crate::export_bvh::write_bvh_file(&document, &args.annotations, bvh, args.bvh_units)?;
     }
-    let written = if args.csv {
+    let written = if csv {
         pointlight_skeleton::write_atomic(&args.output, |w| result.write_csv(w))
     } else {
         pointlight_skeleton::write_atomic(&args.output, |w| document.write_json(w))
     };
-    written.map_err(|e| Failure::other(format!("{}: {e}", args.output.display())))
+    written.map_err(|e| output_failure(&args.output, e))
 }

@@ -77,15 +77,40 @@ fn bad_input_exits_with_code_2_and_says_why() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r");
     let input = fixture("cmu-002-01-walk.pose3d.json");
-    let cases: [(Vec<&std::ffi::OsStr>, &str); 4] = [
+    let walk = std::fs::read_to_string(&input).unwrap();
+    let fps = "\"fps\":59.998800023999515";
+    let absurd_fps = dir.path().join("fast.pose3d.json");
+    std::fs::write(&absurd_fps, walk.replace(fps, "\"fps\":1e308")).unwrap();
+    let absurd_point = dir.path().join("far.pose3d.json");
+    std::fs::write(&absurd_point, walk.replacen("[0.156924,", "[1e308,", 1)).unwrap();
+    let cases: [(Vec<&std::ffi::OsStr>, &str); 9] = [
         (
             vec![input.as_os_str(), "-o".as_ref(), out.as_os_str(), "--window".as_ref(), "8".as_ref()],
-            "window must be odd",
+            "--window, --order: Savitzky-Golay window must be odd, 3 to 1001, got 8",
+        ),
+        // A kernel of window² weights: once an allocation abort.
+        (
+            vec![input.as_os_str(), "-o".as_ref(), out.as_os_str(), "--window".as_ref(), "1000000001".as_ref()],
+            "window must be odd, 3 to 1001, got 1000000001",
         ),
         (
             vec![input.as_os_str(), "-o".as_ref(), out.as_os_str(), "--mass=-3".as_ref()],
-            "--mass: body mass must be a positive number",
+            "'--mass <MASS>': must be 1 to 1000 kg, got -3.0",
         ),
+        (
+            vec![input.as_os_str(), "-o".as_ref(), out.as_os_str(), "--mass=1e308".as_ref()],
+            "'--mass <MASS>': must be 1 to 1000 kg, got 1e308",
+        ),
+        // Once exit 0 with inf and NaN in the tables.
+        (
+            vec![absurd_fps.as_os_str(), "-o".as_ref(), out.as_os_str()],
+            "fast.pose3d.json: fps must be 0.1 to 10000 fps",
+        ),
+        (
+            vec![absurd_point.as_os_str(), "-o".as_ref(), out.as_os_str()],
+            "far.pose3d.json, frame 0: joint left_shoulder: x must be within ±10000 m, got 1e308",
+        ),
+        (vec![input.as_os_str(), "-o".as_ref(), "-".as_ref()], "a folder cannot be standard output"),
         (vec!["nowhere.pose3d.json".as_ref(), "-o".as_ref(), out.as_os_str()], "nowhere.pose3d.json"),
         (
             vec![input.as_os_str(), "-o".as_ref(), out.as_os_str(), "--window".as_ref(), "201".as_ref()],
@@ -121,4 +146,41 @@ fn the_report_loads_in_headless_chromium_without_console_errors() {
     assert!(check.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&check.stderr));
     let png = std::fs::read(&shot).unwrap();
     assert!(png.starts_with(b"\x89PNG") && png.len() > 20_000, "screenshot of {} bytes", png.len());
+}
+
+#[test]
+fn the_report_folder_is_written_whole_and_only_over_an_earlier_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let input = fixture("cmu-002-05-punch.pose3d.json");
+    let run = |extra: &[&str]| {
+        let mut args: Vec<&std::ffi::OsStr> = vec![input.as_os_str(), "-o".as_ref(), out.as_os_str()];
+        args.extend(extra.iter().map(std::ffi::OsStr::new));
+        analyze(&args)
+    };
+    assert!(run(&["--mass", "70"]).status.success());
+    assert!(out.join("energy.json").exists());
+    // A rerun replaces the earlier report whole: its energy file goes with it.
+    assert!(run(&[]).status.success());
+    assert!(out.join("report.html").exists() && !out.join("energy.json").exists());
+    let beside: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(beside, ["report"], "no temporary folder is left beside it");
+
+    // A folder with other files in it is not replaced.
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let refused = run(&[]);
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert_eq!(refused.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("report") && stderr.contains("notes.txt"), "{stderr}");
+    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
+    std::fs::remove_file(out.join("notes.txt")).unwrap();
+
+    // An input that is one of the report's files would go with the folder.
+    let inside = out.join("kinematics.json");
+    std::fs::copy(&input, &inside).unwrap();
+    let refused = analyze(&[inside.as_os_str(), "-o".as_ref(), out.as_os_str()]);
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert_eq!(refused.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("is the input"), "{stderr}");
+    assert_eq!(std::fs::read(&inside).unwrap(), std::fs::read(&input).unwrap());
 }

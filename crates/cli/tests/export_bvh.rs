@@ -63,6 +63,41 @@ fn bad_input_exits_with_code_2_naming_the_file() {
     assert_eq!(run.status.code(), Some(2));
     assert!(!out.exists(), "no output on failure");
 
+    // Once `Frame Time: inf` and exit 0.
+    let rigid = std::fs::read_to_string(fixture("cmu-002-01-walk-rigid.pose3d.json")).unwrap();
+    let fps = rigid.split("\"fps\":").nth(1).unwrap().split(',').next().unwrap();
+    for absurd in ["5e-324", "1e308"] {
+        let input = dir.path().join("absurd.pose3d.json");
+        std::fs::write(&input, rigid.replacen(&format!("\"fps\":{fps},"), &format!("\"fps\":{absurd},"), 1)).unwrap();
+        let run = export(&input, &out, "cm");
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{stderr}");
+        assert!(
+            stderr.contains(&format!("absurd.pose3d.json: fps must be 0.1 to 10000 fps, got {absurd}")),
+            "{stderr}"
+        );
+        assert!(!out.exists());
+    }
+
+    // The output is the input (a link to it): refused before the input is destroyed.
+    let input = dir.path().join("motion.pose3d.json");
+    std::fs::write(&input, &rigid).unwrap();
+    let link = dir.path().join("motion.bvh");
+    std::os::unix::fs::symlink(&input, &link).unwrap();
+    for output in [&input, &link] {
+        let run = export(&input, output, "cm");
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains("is the input"), "{stderr}");
+        assert_eq!(std::fs::read_to_string(&input).unwrap(), rigid);
+    }
+
+    // `-` is standard output.
+    let run = export(&input, Path::new("-"), "cm");
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(String::from_utf8_lossy(&run.stdout).starts_with("HIERARCHY"));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("wrote standard output"));
+
     // A frame with a zero-length shin is named by its frame number.
     let text = std::fs::read_to_string(fixture("cmu-002-01-walk-rigid.pose3d.json")).unwrap();
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();

@@ -73,8 +73,35 @@ fn bad_input_exits_2_names_the_place_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.csv");
     std::fs::write(&bad, "frame,landmark,x,y,z,visibility\n0,11,0.5,0.5,0,0.9\n0,12,0.5,NaN,0,0.9\n").unwrap();
-    let cases: [(&str, &Path, &[&str], &str); 5] = [
+    let far = dir.path().join("far.csv");
+    std::fs::write(&far, "frame,landmark,x,y,z,visibility\n0,11,1e308,0.5,0,0.9\n").unwrap();
+    let sizes = dir.path().join("sizes.json");
+    let coco = std::fs::read_to_string(fixture("coco-dataset.json")).unwrap();
+    std::fs::write(&sizes, coco.replacen("\"width\": 640, \"height\": 480", "\"width\": -10, \"height\": 0", 1))
+        .unwrap();
+    let cases: [(&str, &Path, &[&str], &str); 9] = [
         ("mediapipe", &bad, &["--image-size", "640", "480"], "bad.csv: line 3: y: not a finite number"),
+        // Once exit 1, blaming the output for a coordinate of inf.
+        (
+            "mediapipe",
+            &far,
+            &["--image-size", "640", "480"],
+            "far.csv: frame 0: joint left_shoulder: u must be within ±1000000 px",
+        ),
+        (
+            "mediapipe",
+            &bad,
+            &["--image-size", "640", "1e308"],
+            "'--image-size <W> <H>': must be 1 to 100000 px, got 1e308",
+        ),
+        (
+            "mediapipe",
+            &bad,
+            &["--image-size", "640", "480", "--fps", "5e-324"],
+            "'--fps <FPS>': must be 0.1 to 10000 fps",
+        ),
+        // Once written as "image_size": [-10, 0], for reconstruct to refuse.
+        ("coco", &sizes, &[], "sizes.json: images[0]: the width must be 1 to 100000 px, got -10.0"),
         ("mediapipe", &fixture("mediapipe-wide.csv"), &[], "mediapipe-wide.csv: MediaPipe landmarks are normalised"),
         ("coco", &fixture("coco-results.json"), &["--person", "5"], "no frame has a person 5"),
         ("coco", &fixture("coco-results.json"), &["--model", "body25"], "--model applies to --from openpose only"),
@@ -85,7 +112,20 @@ fn bad_input_exits_2_names_the_place_and_writes_nothing() {
         let stderr = String::from_utf8_lossy(&run.stderr);
         assert_eq!(run.status.code(), Some(2), "{stderr}");
         assert!(stderr.contains(needle), "{needle:?} not in {stderr}");
-        let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
-        assert_eq!(left, [OsStr::new("bad.csv")], "no output or temporary file on failure");
+        assert!(!dir.path().join("out.pose2d.json").exists(), "no output on failure");
+        let left = std::fs::read_dir(dir.path()).unwrap().count();
+        assert_eq!(left, 3, "no temporary file on failure");
     }
+}
+
+#[test]
+fn an_output_that_is_the_input_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("out.pose2d.json");
+    std::fs::copy(fixture("coco-results.json"), &input).unwrap();
+    let run = import(dir.path(), "coco", &input, &[]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("is the input"), "{stderr}");
+    assert_eq!(std::fs::read(&input).unwrap(), std::fs::read(fixture("coco-results.json")).unwrap());
 }

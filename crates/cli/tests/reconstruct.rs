@@ -59,10 +59,15 @@ impl Run {
 
     /// Runs `reconstruct <input> -o out.json --model model.bin <extra...>`.
     fn run(&self, input: &Path, extra: &[&str]) -> Output {
+        self.run_to(input, &self.path("out.json"), extra)
+    }
+
+    /// Runs `reconstruct <input> -o <output> --model model.bin <extra...>`.
+    fn run_to(&self, input: &Path, output: &Path, extra: &[&str]) -> Output {
         Command::new(env!("CARGO_BIN_EXE_reconstruct"))
             .arg(input)
             .arg("-o")
-            .arg(self.path("out.json"))
+            .arg(output)
             .arg("--model")
             .arg(self.path("model.bin"))
             .args(extra)
@@ -175,9 +180,10 @@ fn single_frame_top_k_lists_candidates_best_first() {
 fn csv_bone_lengths_height_focal_and_scale_modes() {
     let run = Run::new();
     let walk = fixture("pose2d/cmu-002-01-walk.pose2d.json");
-    let out = run.run(&walk, &["--csv", "--per-frame-scale"]);
+    // The extension says CSV: --csv may be left out.
+    let out = run.run_to(&walk, &run.path("out.csv"), &["--per-frame-scale"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let csv = std::fs::read_to_string(run.path("out.json")).unwrap();
+    let csv = std::fs::read_to_string(run.path("out.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines[0], "frame,joint,x,y,z,inferred");
     assert_eq!(lines.len(), 1 + 60 * 12);
@@ -307,9 +313,9 @@ fn null_joints_reconstruct_and_are_flagged() {
             }
         }
     }
-    let out = run.run(&input, &["--csv"]);
+    let out = run.run_to(&input, &run.path("out.csv"), &["--csv"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let csv = std::fs::read_to_string(run.path("out.json")).unwrap();
+    let csv = std::fs::read_to_string(run.path("out.csv")).unwrap();
     let flagged: Vec<&str> = csv.lines().skip(1).filter(|l| l.ends_with(",1")).collect();
     assert_eq!(flagged.len(), 1 + 6);
     assert!(flagged[0].starts_with("0,left_shoulder,"), "{}", flagged[0]);
@@ -352,7 +358,7 @@ fn bad_lengths_model_and_flags_are_input_errors() {
     run.expect_bad_input(
         &walk,
         &["--bone-lengths", negative.to_str().unwrap()],
-        &["negative.json", "torso must have a positive length"],
+        &["negative.json", "segment torso: the length must be 0.001 to 10 m, got -0.3"],
     );
 
     let mut bytes = model_bytes().to_vec();
@@ -365,10 +371,133 @@ fn bad_lengths_model_and_flags_are_input_errors() {
     run.expect_bad_input(&walk, &["--height=-1"], &["--height", "0.5 to 2.5 m"]);
     run.expect_bad_input(&walk, &["--height=1e308"], &["--height", "0.5 to 2.5 m"]);
     run.expect_bad_input(&walk, &["--height=NaN"], &["--height", "0.5 to 2.5 m"]);
-    run.expect_bad_input(&walk, &["--focal", "0"], &["focal length must be a positive"]);
+    run.expect_bad_input(&walk, &["--focal", "0"], &["'--focal <PX>': must be 1 to 1000000 px, got 0.0"]);
     run.expect_bad_input(&walk, &["--top-k", "5000"], &["--top-k must be at most 2048"]);
     run.expect_bad_input(&walk, &["--scale-quantile", "1.5"], &["quantile must be in [0, 1]"]);
-    run.expect_bad_input(&walk, &["--smoothing=-1"], &["smoothing must be a non-negative"]);
+    run.expect_bad_input(&walk, &["--smoothing=-1"], &["'--smoothing <FRAMES>': must be 0 to 100 frames"]);
+    // Finite but absurd: each once gave garbage or blamed the wrong file; now the flag is named.
+    run.expect_bad_input(&walk, &["--focal", "1e-300"], &["'--focal <PX>': must be 1 to 1000000 px, got 1e-300"]);
+    run.expect_bad_input(&walk, &["--smoothing", "1e308"], &["'--smoothing <FRAMES>': must be 0 to 100 frames"]);
+    run.expect_bad_input(&walk, &["--alpha", "1e308"], &["'--alpha <ALPHA>': must be 0 to 1000, got 1e308"]);
+}
+
+#[test]
+fn finite_but_absurd_annotations_are_input_errors_naming_the_field() {
+    let run = Run::new();
+    let text = walk_text();
+    let first = text.split("\"points\":[[").nth(1).unwrap().split(',').next().unwrap().to_string();
+    let cases = [
+        (
+            "far.pose2d.json",
+            text.replacen(&format!("[[{first},"), "[[1e308,", 1),
+            "frame 0: joint left_shoulder: u must be within ±1000000 px, got 1e308",
+        ),
+        (
+            "fps.pose2d.json",
+            text.replace("\"fps\": 30.0", "\"fps\": 5e-324"),
+            "fps must be 0.1 to 10000 fps, got 5e-324",
+        ),
+        (
+            "fast.pose2d.json",
+            text.replace("\"fps\": 30.0", "\"fps\": 1e308"),
+            "fps must be 0.1 to 10000 fps, got 1e308",
+        ),
+        (
+            "huge.pose2d.json",
+            text.replace("\"image_size\": [640, 480]", "\"image_size\": [1e308, 480]"),
+            "image_size: the width must be 1 to 100000 px, got 1e308",
+        ),
+    ];
+    for (name, bad, needle) in cases {
+        let path = run.write(name, &bad);
+        run.expect_bad_input(&path, &[], &[name, needle]);
+    }
+}
+
+#[test]
+fn the_output_format_follows_the_extension_and_a_mismatch_is_refused() {
+    let run = Run::new();
+    let walk = fixture("pose2d/cmu-002-01-walk.pose2d.json");
+    // Once written as JSON into a file named .csv.
+    let out = run.run_to(&walk, &run.path("motion.CSV"), &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(std::fs::read_to_string(run.path("motion.CSV")).unwrap().starts_with("frame,joint,x,y,z,inferred\n"));
+    run.expect_bad_input(&walk, &["--csv"], &["--csv writes CSV", "out.json", "names a JSON file"]);
+    let lengths = run.run_to(&walk, &run.path("lengths.csv"), &["--estimate-lengths-only"]);
+    assert_eq!(lengths.status.code(), Some(2), "{}", String::from_utf8_lossy(&lengths.stderr));
+    assert!(!run.path("lengths.csv").exists());
+}
+
+#[test]
+fn an_output_that_is_the_input_is_refused_and_the_input_kept() {
+    let run = Run::new();
+    let input = run.write("x.pose2d.json", &walk_text());
+    let hard = run.path("hard.json");
+    std::fs::hard_link(&input, &hard).unwrap();
+    let soft = run.path("soft.json");
+    std::os::unix::fs::symlink("x.pose2d.json", &soft).unwrap();
+    let dotted = run.dir.path().join(".").join("x.pose2d.json");
+    let bvh = run.path("x.bvh");
+    for (output, extra) in [
+        (&input, vec![]),
+        (&hard, vec![]),
+        (&soft, vec![]),
+        (&dotted, vec![]),
+        (&bvh, vec!["--bvh", input.to_str().unwrap()]),
+    ] {
+        let out = run.run_to(&input, output, &extra);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{output:?} {extra:?}: {stderr}");
+        assert!(stderr.contains("is the input") && stderr.contains("x.pose2d.json"), "{stderr}");
+        assert_eq!(std::fs::read_to_string(&input).unwrap(), walk_text(), "the input survives");
+    }
+    let model = run.path("model.bin");
+    let out = run.run_to(&input, &model, &[]);
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(std::fs::read(&model).unwrap(), model_bytes());
+}
+
+#[test]
+fn outputs_are_written_to_what_the_path_names() {
+    let run = Run::new();
+    let walk = fixture("pose2d/cmu-002-01-walk.pose2d.json");
+    // `-` is standard output.
+    let out = run.run_to(&walk, Path::new("-"), &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let doc = pose3d::Document::from_json_str(std::str::from_utf8(&out.stdout).unwrap(), Path::new("stdout")).unwrap();
+    assert_eq!(doc.frames.len(), 60);
+    // A symlink stays a link, its target replaced beside it.
+    std::fs::create_dir(run.path("real")).unwrap();
+    std::fs::write(run.path("real/motion.json"), "old").unwrap();
+    std::os::unix::fs::symlink("real/motion.json", run.path("link.json")).unwrap();
+    assert!(run.run_to(&walk, &run.path("link.json"), &[]).status.success());
+    assert!(std::fs::symlink_metadata(run.path("link.json")).unwrap().file_type().is_symlink());
+    assert_eq!(pose3d::Document::read(&run.path("real/motion.json")).unwrap().frames.len(), 60);
+    // A FIFO is streamed into, and stays a FIFO.
+    let fifo = run.path("out.fifo");
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
+    };
+    assert!(run.run_to(&walk, &fifo, &[]).status.success());
+    assert!(reader.join().unwrap().starts_with("{\"version\":1"));
+    assert!(std::os::unix::fs::FileTypeExt::is_fifo(&std::fs::metadata(&fifo).unwrap().file_type()));
+    // /dev/null is written through: it stays a character device (as root it once became a file).
+    assert!(run.run_to(&walk, Path::new("/dev/null"), &[]).status.success());
+    assert!(std::os::unix::fs::FileTypeExt::is_char_device(&std::fs::metadata("/dev/null").unwrap().file_type()));
+    // A full device is a write error naming the output (exit 1: the input was fine).
+    if Path::new("/dev/full").exists() {
+        let out = run.run_to(&walk, Path::new("/dev/full"), &[]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{stderr}");
+        assert!(stderr.contains("/dev/full") && stderr.contains("No space left"), "{stderr}");
+        assert!(std::os::unix::fs::FileTypeExt::is_char_device(&std::fs::metadata("/dev/full").unwrap().file_type()));
+    }
+    // A folder is no output file: bad flag.
+    let out = run.run_to(&walk, run.dir.path(), &[]);
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("is a folder"));
 }
 
 #[test]

@@ -11,16 +11,19 @@
 //!
 //! Entries of another category than 1 (person) and crowd annotations are skipped. Frames are the
 //! images ordered by image id: integer ids are the frame numbers; string ids (file names) give
-//! their trailing integer, or the position in name order when some have none. With an images
-//! table every listed image is a frame, with or without people, and its sizes give `image_size`.
+//! their trailing integer, or the position in name order when some have none; two ids that give
+//! one name, or an image listed twice, are refused. With an images table every listed image is a
+//! frame, with or without people, and its sizes (1 to 100,000 px) give `image_size`.
 
 use crate::detections::{check_confidence, number_frames};
 use crate::json::{self, index, numbers, show};
 use crate::{BoundingBox, DetectedFrame, Detection, Detections, ImportError};
 use pointlight_lift::pose2d::Point;
+use pointlight_skeleton::input::Content;
+use pointlight_skeleton::ranges::IMAGE_SIZE;
 use pointlight_skeleton::JOINT_COUNT;
 use serde_json::Value;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
 /// The COCO keypoint index of each of our joints, in canonical joint order.
@@ -39,6 +42,29 @@ fn image_key(v: &Value) -> Result<String, String> {
     match v {
         Value::String(s) => Ok(Path::new(s).file_stem().map_or(s.clone(), |n| n.to_string_lossy().into_owned())),
         _ => index(v, "image_id").map(|n| n.to_string()),
+    }
+}
+
+/// The image ids seen, by the name each gives ([`image_key`]): two ids giving one name (`a/12.jpg`
+/// and `b/12.jpg`) would merge two images into one frame.
+#[derive(Default)]
+struct ImageIds(HashMap<String, String>);
+
+impl ImageIds {
+    /// The name of `id`, refused when another id gave it already.
+    fn key(&mut self, id: &Value) -> Result<String, String> {
+        let key = image_key(id)?;
+        let written = id.as_str().map_or_else(|| id.to_string(), str::to_string);
+        match self.0.get(&key) {
+            Some(other) if *other != written => {
+                Err(format!("the image ids {other:?} and {written:?} both name image {key}: one would hide the other"))
+            }
+            Some(_) => Ok(key),
+            None => {
+                self.0.insert(key.clone(), written);
+                Ok(key)
+            }
+        }
     }
 }
 
@@ -87,18 +113,25 @@ fn detection(entry: &Value, third: Third) -> Result<Option<Detection>, String> {
 }
 
 /// The images table: every image id, and the common image size when the table gives sizes.
-fn images(path: &Path, table: &Value) -> Result<(Vec<String>, Option<[f64; 2]>), ImportError> {
+fn images(path: &Path, table: &Value, ids: &mut ImageIds) -> Result<(Vec<String>, Option<[f64; 2]>), ImportError> {
     let list = table
         .as_array()
         .ok_or_else(|| ImportError::in_file(path, None, format!("images must be a list, got {}", show(table))))?;
-    let mut keys = Vec::with_capacity(list.len());
+    let mut keys: Vec<String> = Vec::new();
+    let mut places: HashMap<String, usize> = HashMap::new();
     let mut size: Option<([f64; 2], String)> = None;
     for (i, image) in list.iter().enumerate() {
         let err = |m: String| ImportError::in_file(path, Some(format!("images[{i}]")), m);
-        let key = image_key(image.get("id").ok_or_else(|| err("no id".into()))?).map_err(err)?;
+        let key = ids.key(image.get("id").ok_or_else(|| err("no id".into()))?).map_err(err)?;
+        if let Some(first) = places.insert(key.clone(), i) {
+            return Err(err(format!("image {key} is listed twice (also images[{first}]): each image is one frame")));
+        }
         if let (Some(w), Some(h)) =
             (image.get("width").and_then(Value::as_f64), image.get("height").and_then(Value::as_f64))
         {
+            for (field, v) in [("width", w), ("height", h)] {
+                IMAGE_SIZE.check(v).map_err(|m| err(format!("the {field} {m}")))?;
+            }
             match &size {
                 None => size = Some(([w, h], key.clone())),
                 Some((s, first)) if *s != [w, h] => {
@@ -116,7 +149,7 @@ fn images(path: &Path, table: &Value) -> Result<(Vec<String>, Option<[f64; 2]>),
 }
 
 pub fn read(path: &Path) -> Result<Detections, ImportError> {
-    let value = json::parse(&json::read_text(path)?, path)?;
+    let value = json::parse(&json::read_text(path, Content::Json)?, path)?;
     let (entries, third, what, table) = match &value {
         Value::Array(list) => (list, Third::Score, "result", None),
         Value::Object(o) => match o.get("annotations").and_then(Value::as_array) {
@@ -129,10 +162,11 @@ pub fn read(path: &Path) -> Result<Detections, ImportError> {
         _ => return Err(ImportError::in_file(path, None, "expected a COCO results list or dataset object")),
     };
     let mut people: BTreeMap<String, Vec<Detection>> = BTreeMap::new();
+    let mut ids = ImageIds::default();
     let mut image_size = None;
     let listed = match table {
         Some(table) => {
-            let (keys, size) = images(path, table)?;
+            let (keys, size) = images(path, table, &mut ids)?;
             image_size = size;
             people.extend(keys.into_iter().map(|k| (k, Vec::new())));
             true
@@ -141,7 +175,8 @@ pub fn read(path: &Path) -> Result<Detections, ImportError> {
     };
     for (i, entry) in entries.iter().enumerate() {
         let err = |place: String, m: String| ImportError::in_file(path, Some(place), m);
-        let key = image_key(entry.get("image_id").ok_or_else(|| err(format!("{what} {i}"), "no image_id".into()))?)
+        let key = ids
+            .key(entry.get("image_id").ok_or_else(|| err(format!("{what} {i}"), "no image_id".into()))?)
             .map_err(|m| err(format!("{what} {i}"), m))?;
         let place = || format!("{what} {i} (image {key})");
         let Some(d) = detection(entry, third).map_err(|m| err(place(), m))? else { continue };

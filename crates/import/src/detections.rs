@@ -3,6 +3,7 @@
 
 use crate::ImportError;
 use pointlight_lift::pose2d::{Document, Frame, Point};
+use pointlight_skeleton::ranges::{FPS, IMAGE_SIZE};
 use pointlight_skeleton::JOINT_COUNT;
 use std::cmp::Ordering;
 use std::path::Path;
@@ -124,11 +125,11 @@ impl Options {
         if let Some(c) = self.min_confidence.filter(|c| !(0.0..=1.0).contains(c)) {
             return Err(ImportError::option(format!("the minimum confidence must be in [0, 1], got {c}")));
         }
-        if let Some(fps) = self.fps.filter(|f| !(f.is_finite() && *f > 0.0)) {
-            return Err(ImportError::option(format!("fps must be positive, got {fps}")));
+        if let Some(fps) = self.fps {
+            FPS.check(fps).map_err(|m| ImportError::option(format!("--fps {m}")))?;
         }
-        if let Some([w, h]) = self.image_size.filter(|s| !s.iter().all(|v| v.is_finite() && *v > 0.0)) {
-            return Err(ImportError::option(format!("the image size must be two positive numbers, got {w} {h}")));
+        for size in self.image_size.iter().flatten() {
+            IMAGE_SIZE.check(*size).map_err(|m| ImportError::option(format!("--image-size {m}")))?;
         }
         Ok(())
     }
@@ -236,6 +237,8 @@ pub fn build(
         fps: options.fps.or(detections.fps),
         frames,
     };
+    // Pixels from normalised landmarks times the image size, or a detector's own, may be absurd.
+    document.check().map_err(|e| err(e.frame.map(|f| format!("frame {f}")), e.message))?;
     Ok(Imported { document, empty_frames, dropped_points })
 }
 

@@ -1,11 +1,12 @@
 //! Small helpers over `serde_json::Value`: parse with line and column, read number lists.
 
 use crate::ImportError;
+use pointlight_skeleton::input::{self, Content};
 use serde_json::Value;
 use std::path::Path;
 
-pub(crate) fn read_text(path: &Path) -> Result<String, ImportError> {
-    std::fs::read_to_string(path).map_err(|e| ImportError::in_file(path, None, e.to_string()))
+pub(crate) fn read_text(path: &Path, content: Content) -> Result<String, ImportError> {
+    input::read_text(path, content).map_err(|e| ImportError::in_file(path, None, e.to_string()))
 }
 
 /// Parses JSON; syntax errors (NaN, a truncated file) name the line and column.

@@ -22,6 +22,8 @@ use crate::detections::check_confidence;
 use crate::json::{self, index, show};
 use crate::{DetectedFrame, Detection, Detections, ImportError};
 use pointlight_lift::pose2d::Point;
+use pointlight_skeleton::input::Content;
+use pointlight_skeleton::ranges::{FPS, IMAGE_SIZE};
 use pointlight_skeleton::JOINT_COUNT;
 use serde_json::Value;
 use std::collections::BTreeMap;
@@ -42,7 +44,7 @@ fn to_detection(landmarks: &Landmarks, [w, h]: [f64; 2]) -> Detection {
 
 /// `image_size` overrides the file's own size; one of the two is needed.
 pub fn read(path: &Path, image_size: Option<[f64; 2]>) -> Result<Detections, ImportError> {
-    let text = json::read_text(path)?;
+    let text = json::read_text(path, Content::Text)?;
     let (frames, file_size, fps) = if text.trim_start().starts_with(['[', '{']) {
         read_json(path, &text)?
     } else {
@@ -115,17 +117,21 @@ fn read_json(path: &Path, text: &str) -> Result<JsonFile, ImportError> {
             let size = match o.get("image_size") {
                 None => None,
                 Some(s) => match json::numbers(s, "image_size").map_err(top)?[..] {
-                    [w, h] if w > 0.0 && h > 0.0 => Some([w, h]),
+                    [w, h] => {
+                        for (field, v) in [("width", w), ("height", h)] {
+                            IMAGE_SIZE.check(v).map_err(|m| top(format!("image_size: the {field} {m}")))?;
+                        }
+                        Some([w, h])
+                    }
                     _ => return Err(top(format!("image_size must be [width, height] in pixels, got {}", show(s)))),
                 },
             };
             let fps = match o.get("fps") {
                 None => None,
-                Some(f) => Some(
-                    f.as_f64()
-                        .filter(|f| *f > 0.0)
-                        .ok_or_else(|| top(format!("fps must be a positive number, got {}", show(f))))?,
-                ),
+                Some(f) => {
+                    let fps = f.as_f64().ok_or_else(|| top(format!("fps must be a number, got {}", show(f))))?;
+                    Some(FPS.check(fps).map_err(|m| top(format!("fps {m}")))?)
+                }
             };
             (frames, size, fps)
         }

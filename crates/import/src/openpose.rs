@@ -8,6 +8,7 @@ use crate::detections::{check_confidence, number_frames};
 use crate::json::{self, numbers};
 use crate::{DetectedFrame, Detection, Detections, ImportError};
 use pointlight_lift::pose2d::Point;
+use pointlight_skeleton::input::Content;
 use pointlight_skeleton::JOINT_COUNT;
 use std::path::{Path, PathBuf};
 
@@ -74,7 +75,7 @@ fn frame_files(input: &Path) -> Result<Vec<PathBuf>, ImportError> {
 
 /// Reads one frame file: every person, mapped to our joints.
 fn read_frame(path: &Path, model: Option<OpenPoseModel>) -> Result<Vec<Detection>, ImportError> {
-    let value = json::parse(&json::read_text(path)?, path)?;
+    let value = json::parse(&json::read_text(path, Content::Json)?, path)?;
     let err = |place: Option<String>, m: String| ImportError::in_file(path, place, m);
     let people = value
         .get("people")

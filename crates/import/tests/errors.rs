@@ -155,6 +155,43 @@ fn coco_faults_name_the_entry_and_the_image() {
         &o,
         &["annotation 0 (image 11): the image is not in the images table"],
     );
+    // Once written as "image_size": [-10, 0], which reconstruct then refused.
+    expect(
+        Format::Coco,
+        "d.json",
+        &dataset("{\"id\": 11, \"width\": -10, \"height\": 0}", "2"),
+        &o,
+        &["images[0]: the width must be 1 to 100000 px, got -10.0"],
+    );
+    expect(
+        Format::Coco,
+        "d.json",
+        &dataset("{\"id\": 11, \"width\": 640, \"height\": 1e308}", "2"),
+        &o,
+        &["images[0]: the height must be 1 to 100000 px, got 1e308"],
+    );
+    // Once merged into one frame without a word.
+    expect(
+        Format::Coco,
+        "d.json",
+        &dataset("{\"id\": 11}, {\"id\": 12}, {\"id\": 11}", "2"),
+        &o,
+        &["images[2]: image 11 is listed twice (also images[0])"],
+    );
+    expect(
+        Format::Coco,
+        "d.json",
+        &dataset("{\"id\": \"a/11.jpg\"}, {\"id\": \"b/11.jpg\"}", "2"),
+        &o,
+        &["images[1]: the image ids \"a/11.jpg\" and \"b/11.jpg\" both name image 11"],
+    );
+    expect(
+        Format::Coco,
+        "r.json",
+        &list(result("\"a/11.jpg\"", &keypoints(51)), result("\"b/11.png\"", &keypoints(51))),
+        &o,
+        &["result 1: the image ids \"a/11.jpg\" and \"b/11.png\" both name image 11"],
+    );
 }
 
 #[test]
@@ -212,6 +249,23 @@ fn mediapipe_faults_name_the_frame_or_the_line() {
         &["image_size must be [width, height] in pixels"],
     );
     expect(mp, "m.json", &frames(landmarks(33, "")), &Options::default(), &["gives no image_size"]);
+    // Once exit 1, blaming the output file for a non-finite coordinate.
+    expect(
+        mp,
+        "m.json",
+        &frames(landmarks(33, "").replace("\"x\": 0.11,", "\"x\": 1e308,")),
+        &o,
+        &["frame 4: joint left_shoulder: u must be within ±1000000 px, got inf"],
+    );
+    for (field, bad, needle) in [
+        ("image_size", "[1e308, 480]", "image_size: the width must be 1 to 100000 px, got 1e308"),
+        ("image_size", "[640, 0]", "image_size: the height must be 1 to 100000 px, got 0.0"),
+        ("fps", "5e-324", "fps must be 0.1 to 10000 fps, got 5e-324"),
+        ("fps", "1e308", "fps must be 0.1 to 10000 fps, got 1e308"),
+    ] {
+        let text = format!("{{\"{field}\": {bad}, \"frames\": [{{\"landmarks\": {}}}]}}", landmarks(33, ""));
+        expect(mp, "m.json", &text, &o, &[needle]);
+    }
 
     let long = "frame,landmark,x,y,z,visibility\n0,11,0.5,0.5,0,0.9\n";
     expect(mp, "l.csv", &format!("{long}0,12,0.5,0.5,0\n"), &o, &["line 3: 5 fields, but the header has 6"]);

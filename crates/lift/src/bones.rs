@@ -1,9 +1,11 @@
 //! Segment lengths in metres: from a lengths file, or from the prior's means scaled to a height.
 //!
 //! Lengths file: `{"version": 1, "lengths": {"torso": 0.52, "shoulders": 0.36, ...}}` with all
-//! 11 segment names ([`Segment::name`]), each a positive number of metres.
+//! 11 segment names ([`Segment::name`]), each a number of metres within [`BONE_LENGTH`].
 
 use crate::LiftError;
+use pointlight_skeleton::input::{read_text, Content};
+use pointlight_skeleton::ranges::Bounds;
 use pointlight_skeleton::{Segment, SEGMENT_COUNT};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -19,31 +21,24 @@ pub const LENGTHS_VERSION: u32 = 1;
 /// The rest (ankle to floor, shoulder to crown) is not observed by the stick figure.
 pub const LEG_AND_TORSO_SHARE_OF_HEIGHT: f64 = 0.779;
 
-/// Standing heights, metres, that a person's `--height` may take: a small child to the tallest adults.
-pub const HEIGHT_RANGE: std::ops::RangeInclusive<f64> = 0.5..=2.5;
+/// Standing heights that a person's `--height` may take: a small child to the tallest adults.
+pub const HEIGHT: Bounds = Bounds { min: 0.5, max: 2.5, unit: "m" };
 
-/// Parses a standing height in metres, within [`HEIGHT_RANGE`].
-pub fn parse_height(s: &str) -> Result<f64, String> {
-    let height: f64 = s.trim().parse().map_err(|_| format!("{s:?} is not a number of metres"))?;
-    if HEIGHT_RANGE.contains(&height) {
-        Ok(height)
-    } else {
-        Err(format!("a standing height must be {} to {} m, got {height}", HEIGHT_RANGE.start(), HEIGHT_RANGE.end()))
-    }
-}
+/// Lengths a segment may have: a baby's hips to far beyond any adult's thigh. Below, the scale
+/// (image length over segment length) runs away; above, the body is no person's.
+pub const BONE_LENGTH: Bounds = Bounds { min: 0.001, max: 10.0, unit: "m" };
 
 /// The 11 segment lengths in [`Segment`] order, metres.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BoneLengths(pub [f64; SEGMENT_COUNT]);
 
 impl BoneLengths {
-    /// Checks that every length is positive and finite.
+    /// Checks that every length is within [`BONE_LENGTH`].
     pub fn new(lengths: [f64; SEGMENT_COUNT]) -> Result<BoneLengths, LiftError> {
         for seg in Segment::ALL {
-            let l = lengths[seg.index()];
-            if !(l.is_finite() && l > 0.0) {
-                return Err(LiftError::new(format!("segment {} must have a positive length, got {l}", seg.name())));
-            }
+            BONE_LENGTH
+                .check(lengths[seg.index()])
+                .map_err(|m| LiftError::new(format!("segment {}: the length {m}", seg.name())))?;
         }
         Ok(BoneLengths(lengths))
     }
@@ -61,9 +56,7 @@ impl BoneLengths {
 
     /// The same proportions, scaled so that [`BoneLengths::implied_height`] is `height` metres.
     pub fn scaled_to_height(&self, height: f64) -> Result<BoneLengths, LiftError> {
-        if !(height.is_finite() && height > 0.0) {
-            return Err(LiftError::new(format!("height must be a positive number of metres, got {height}")));
-        }
+        HEIGHT.check(height).map_err(|m| LiftError::new(format!("the standing height {m}")))?;
         let factor = height / self.implied_height();
         BoneLengths::new(self.0.map(|l| l * factor))
     }
@@ -96,7 +89,7 @@ impl BoneLengths {
     }
 
     pub fn read(path: &Path) -> Result<BoneLengths, LiftError> {
-        let text = std::fs::read_to_string(path).map_err(|e| LiftError::in_file(path, None, e.to_string()))?;
+        let text = read_text(path, Content::Json).map_err(|e| LiftError::in_file(path, None, e.to_string()))?;
         BoneLengths::from_json_str(&text, path)
     }
 
@@ -134,11 +127,12 @@ mod tests {
 
     #[test]
     fn heights_outside_the_human_range_are_refused() {
-        assert_eq!(parse_height("1.8").unwrap(), 1.8);
-        assert_eq!(parse_height("0.5").unwrap(), 0.5);
+        assert_eq!(HEIGHT.parse("1.8").unwrap(), 1.8);
+        assert_eq!(HEIGHT.parse("0.5").unwrap(), 0.5);
         for bad in ["0.49", "2.6", "1e308", "NaN", "inf", "-1", "tall"] {
-            assert!(parse_height(bad).is_err(), "{bad}");
+            assert!(HEIGHT.parse(bad).is_err(), "{bad}");
         }
+        assert!(sample().scaled_to_height(1e308).is_err());
     }
 
     #[test]
@@ -148,7 +142,9 @@ mod tests {
         assert_eq!(BoneLengths::from_json_str(&b.to_json(), p).unwrap(), b);
         let text = b.to_json();
         let cases = [
-            (text.replace("\"torso\":0.52", "\"torso\":-0.52"), "torso must have a positive length"),
+            (text.replace("\"torso\":0.52", "\"torso\":-0.52"), "torso: the length must be 0.001 to 10 m, got -0.52"),
+            (text.replace("\"torso\":0.52", "\"torso\":1e-300"), "torso: the length must be 0.001 to 10 m, got 1e-300"),
+            (text.replace("\"torso\":0.52", "\"torso\":1e308"), "torso: the length must be 0.001 to 10 m, got 1e308"),
             (text.replace(",\"torso\":0.52", ""), "segment torso is missing"),
             (text.replace("\"hips\"", "\"pelvis\""), "unknown segment name \"pelvis\""),
             (text.replace("\"version\":1", "\"version\":3"), "version 3"),

@@ -30,7 +30,7 @@ pub mod sequence;
 mod single;
 mod smooth;
 
-pub use bones::{parse_height, BoneLengths, HEIGHT_RANGE, LEG_AND_TORSO_SHARE_OF_HEIGHT, LENGTHS_VERSION};
+pub use bones::{BoneLengths, BONE_LENGTH, HEIGHT, LEG_AND_TORSO_SHARE_OF_HEIGHT, LENGTHS_VERSION};
 pub use config::Config;
 pub use error::LiftError;
 pub use geometry::{Camera, FrameCandidates, Points2, Projection};
@@ -44,6 +44,7 @@ pub use scale::{
 pub use single::{FrameScores, PARTIAL_EVALUATIONS};
 pub use smooth::{smooth_seen, smooth_tracks};
 
+use pointlight_skeleton::ranges::Bounds;
 use pointlight_skeleton::{pose3d, Joint, Pose, JOINT_COUNT};
 use rayon::prelude::*;
 use serde_json::{json, Map, Value};
@@ -54,6 +55,17 @@ use std::io::Write;
 /// joints each moving 6.5 cm. Chosen by `eval tune` on the validation subjects, each held out in
 /// turn (docs/eval.md).
 pub const DEFAULT_ALPHA: f64 = 0.005;
+
+/// The α that [`reconstruct`] and `--alpha` take: past 1000 the f32 costs of the programme lose
+/// the travel term to rounding.
+pub const ALPHA: Bounds = Bounds { min: 0.0, max: 1e3, unit: "" };
+
+/// Focal lengths of a pinhole camera, pixels (`--focal`): a fisheye on a small image to a long
+/// telephoto lens on the largest.
+pub const FOCAL: Bounds = Bounds { min: 1.0, max: 1e6, unit: "px" };
+
+/// σ of [`Options::smoothing`], frames (`--smoothing`): 0 (none) to more than a clip wants.
+pub const SMOOTHING: Bounds = Bounds { min: 0.0, max: 100.0, unit: "frames" };
 
 /// Default of [`Options::smoothing`]: σ = 3 frames (100 ms at 30 fps), chosen by `eval tune` on
 /// the validation subjects at 2 px click noise (docs/eval.md).
@@ -157,13 +169,9 @@ pub fn reconstruct_with_end_hold(
     options: &Options,
     max_end_hold: u64,
 ) -> Result<Reconstruction, LiftError> {
-    if !(options.alpha.is_finite() && options.alpha >= 0.0) {
-        return Err(LiftError::new(format!("alpha must be a non-negative number, got {}", options.alpha)));
-    }
+    ALPHA.check(options.alpha).map_err(|m| LiftError::new(format!("alpha {m}")))?;
     if let Camera::Pinhole { focal } = options.camera {
-        if !(focal.is_finite() && focal > 0.0) {
-            return Err(LiftError::new(format!("focal length must be a positive number of pixels, got {focal}")));
-        }
+        FOCAL.check(focal).map_err(|m| LiftError::new(format!("the focal length {m}")))?;
     }
     if annotations.frames.is_empty() {
         return Err(LiftError::new("the frame list is empty"));

@@ -10,7 +10,9 @@
 
 use crate::geometry::Points2;
 use crate::LiftError;
+use pointlight_skeleton::input::{read_text, Content};
 use pointlight_skeleton::pose3d::joint_order;
+use pointlight_skeleton::ranges::{FPS, IMAGE_SIZE, PIXELS};
 use pointlight_skeleton::{Joint, JOINT_COUNT};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
@@ -97,16 +99,6 @@ impl Document {
             ));
         }
         let order = joint_order(&raw.joints).map_err(|m| err(None, m))?;
-        if let Some([w, h]) = raw.image_size {
-            if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0) {
-                return Err(err(None, format!("image_size must be two positive numbers, got [{w}, {h}]")));
-            }
-        }
-        if let Some(fps) = raw.fps {
-            if !(fps.is_finite() && fps > 0.0) {
-                return Err(err(None, format!("fps must be positive, got {fps}")));
-            }
-        }
         if raw.frames.is_empty() {
             return Err(err(None, "the frame list is empty".into()));
         }
@@ -136,22 +128,45 @@ impl Document {
                         return Err(err(Some(f.frame), m));
                     }
                 };
-                if !uv.iter().all(|v| v.is_finite()) {
-                    return Err(err(Some(f.frame), format!("joint {name} has a non-finite coordinate")));
-                }
-                if let Some(c) = confidence.filter(|c| !(0.0..=1.0).contains(c)) {
-                    return Err(err(Some(f.frame), format!("joint {name}: confidence must be in [0, 1], got {c}")));
-                }
                 points[*slot] = Some(Point { uv, confidence });
             }
             frames.push(Frame { frame: f.frame, points });
         }
-        Ok(Document { image_size: raw.image_size, fps: raw.fps, frames })
+        let document = Document { image_size: raw.image_size, fps: raw.fps, frames };
+        document.check().map_err(|e| e.with_path(path))?;
+        Ok(document)
     }
 
     pub fn read(path: &Path) -> Result<Document, LiftError> {
-        let text = std::fs::read_to_string(path).map_err(|e| LiftError::in_file(path, None, e.to_string()))?;
+        let text = read_text(path, Content::Json).map_err(|e| LiftError::in_file(path, None, e.to_string()))?;
         Document::from_json_str(&text, path)
+    }
+
+    /// Checks every value against its range: each `u` and `v` within [`PIXELS`], `image_size`
+    /// within [`IMAGE_SIZE`], `fps` within [`FPS`], a confidence in [0, 1]. The reader and the
+    /// importers of detections share it; errors name the frame, the joint and the field.
+    pub fn check(&self) -> Result<(), LiftError> {
+        if let Some(size) = self.image_size {
+            for (field, v) in ["width", "height"].iter().zip(size) {
+                IMAGE_SIZE.check(v).map_err(|m| LiftError::new(format!("image_size: the {field} {m}")))?;
+            }
+        }
+        if let Some(fps) = self.fps {
+            FPS.check(fps).map_err(|m| LiftError::new(format!("fps {m}")))?;
+        }
+        for f in &self.frames {
+            for (joint, p) in Joint::ALL.iter().zip(&f.points) {
+                let Some(p) = p else { continue };
+                let err = |m: String| LiftError::at_frame(f.frame, format!("joint {}: {m}", joint.name()));
+                for (field, v) in ["u", "v"].iter().zip(p.uv) {
+                    PIXELS.check(v).map_err(|m| err(format!("{field} {m}")))?;
+                }
+                if let Some(c) = p.confidence.filter(|c| !(0.0..=1.0).contains(c)) {
+                    return Err(err(format!("confidence must be in [0, 1], got {c}")));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Writes the document (canonical joint order, one frame a line); fails on non-finite values.
@@ -246,7 +261,16 @@ mod tests {
             (t.replacen(&format!("{first},"), "", 1), "frame 0: expected 12 points, got 11"),
             (t.replacen("\"frame\":2", "\"frame\":0", 1), "frame 0: frame numbers must increase"),
             (t.replacen(first, "[1e999,2]", 1), "line"),
-            (t.replace("\"fps\":25.0", "\"fps\":-1"), "fps must be positive"),
+            (t.replace("\"fps\":25.0", "\"fps\":-1"), "fps must be 0.1 to 10000 fps, got -1.0"),
+            (t.replace("\"fps\":25.0", "\"fps\":5e-324"), "fps must be 0.1 to 10000 fps, got 5e-324"),
+            (t.replace("\"fps\":25.0", "\"fps\":1e308"), "fps must be 0.1 to 10000 fps, got 1e308"),
+            (
+                t.replacen(first, "[1e308,2]", 1),
+                "frame 0: joint left_shoulder: u must be within ±1000000 px, got 1e308",
+            ),
+            (t.replacen(first, "[0,-1000001]", 1), "frame 0: joint left_shoulder: v must be within ±1000000 px"),
+            (t.replace("[640.0,480.0]", "[1e308,480]"), "image_size: the width must be 1 to 100000 px, got 1e308"),
+            (t.replace("[640.0,480.0]", "[640,0]"), "image_size: the height must be 1 to 100000 px, got 0.0"),
         ];
         for (bad, needle) in cases {
             let e = Document::from_json_str(&bad, Path::new("bad.pose2d.json")).unwrap_err().to_string();

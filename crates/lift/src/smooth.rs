@@ -29,9 +29,7 @@ pub fn smooth_seen(
     numbers: &[u64],
     sigma: f64,
 ) -> Result<Vec<Points2>, LiftError> {
-    if !(sigma.is_finite() && sigma >= 0.0) {
-        return Err(LiftError::new(format!("track smoothing must be a non-negative number of frames, got {sigma}")));
-    }
+    crate::SMOOTHING.check(sigma).map_err(|m| LiftError::new(format!("the track smoothing {m}")))?;
     if sigma == 0.0 {
         return Ok(frames.to_vec());
     }

@@ -8,9 +8,8 @@ use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
 use zip::ZipArchive;
 
-/// The largest member we read: far above any motion file (the biggest CMU BVH is ~50 MB), far
-/// below what would exhaust memory.
-pub const MAX_MEMBER_BYTES: u64 = 512 << 20;
+/// The largest member we read: the cap on every input file.
+pub const MAX_MEMBER_BYTES: u64 = pointlight_skeleton::input::MAX_INPUT_BYTES;
 
 type Archive = ZipArchive<BufReader<File>>;
 

@@ -9,6 +9,7 @@
 
 use crate::{Anchor, MocapError, NamedTracks};
 use bvh_anim::{Bvh, ChannelType};
+use pointlight_skeleton::ranges::FPS;
 use std::cell::Cell;
 use std::panic::{self, AssertUnwindSafe};
 use std::path::Path;
@@ -389,14 +390,19 @@ fn scan(text: &str) -> Result<Layout, ScanError> {
     let frame_time = frame_time
         .parse::<f64>()
         .ok()
-        .filter(|t| t.is_finite() && *t > 0.0)
+        .filter(|t| FPS.contains(1.0 / t))
         .map(|t| snap_frame_time(t, frame_time))
-        .ok_or((time_line, format!("Frame Time: needs a positive number of seconds, found {:?}", clip(frame_time))))?;
+        .ok_or_else(|| {
+            let m = format!("{} to {} s ({FPS})", 1.0 / FPS.max, 1.0 / FPS.min);
+            (time_line, format!("Frame Time: needs {m}, found {:?}", clip(frame_time)))
+        })?;
     if channels == 0 {
         return Err((time_line, "the hierarchy has no channels, so there is no motion to read".into()));
     }
 
-    let mut frame_lines = Vec::with_capacity(frame_count);
+    // A frame line holds at least one character and one separator per channel: the file's length
+    // bounds the frames it can hold, whatever `Frames:` claims.
+    let mut frame_lines = Vec::with_capacity(frame_count.min(text.len() / (2 * channels)));
     for (n, line) in lines {
         let values = line.split_ascii_whitespace().count();
         if frame_lines.len() == frame_count {

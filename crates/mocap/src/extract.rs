@@ -4,6 +4,7 @@
 use crate::archive::{self, Archives};
 use crate::normalize::{to_sequence, ExtractOptions};
 use crate::{acclaim, bvh, FrameRates, MocapError, NamedTracks};
+use pointlight_skeleton::input::{read_input, Content};
 use pointlight_skeleton::Sequence;
 use rayon::prelude::*;
 use sha2::{Digest, Sha256};
@@ -66,7 +67,9 @@ impl Location {
     /// The bytes, and their SHA-256 for the data digest.
     fn read(&self, archives: &mut Archives) -> Result<(String, [u8; 32]), MocapError> {
         let bytes = match self {
-            Location::File(path) => std::fs::read(path).map_err(|e| MocapError::new(path, None, e.to_string()))?,
+            Location::File(path) => {
+                read_input(path, Content::Text).map_err(|e| MocapError::new(path, None, e.to_string()))?
+            }
             Location::Member { archive, name } => archives
                 .read(archive, name)
                 .map_err(|message| MocapError::new(name, None, message).in_archive(archive))?,

@@ -3,6 +3,8 @@
 
 use crate::MocapError;
 use globset::{GlobBuilder, GlobMatcher};
+use pointlight_skeleton::input::{read_text, Content};
+use pointlight_skeleton::ranges::FPS;
 use std::path::Path;
 
 /// Files whose path (relative to the input root, `/`-separated) matches `pattern` are `fps`.
@@ -65,7 +67,7 @@ impl FrameRates {
 
     /// Reads and parses a rules file.
     pub fn read(path: &Path) -> Result<FrameRates, MocapError> {
-        let text = std::fs::read_to_string(path).map_err(|e| MocapError::new(path, None, e.to_string()))?;
+        let text = read_text(path, Content::Text).map_err(|e| MocapError::new(path, None, e.to_string()))?;
         FrameRates::parse(&text, path)
     }
 
@@ -102,22 +104,14 @@ pub(crate) fn compile(pattern: &str) -> Result<GlobMatcher, String> {
         .map_err(|e| format!("bad glob {pattern:?}: {e}"))
 }
 
-/// A frame rate must be a finite number above zero.
+/// A frame rate must be within [`FPS`].
 pub(crate) fn check_fps(fps: f64) -> Result<f64, String> {
-    if fps.is_finite() && fps > 0.0 {
-        Ok(fps)
-    } else {
-        Err(format!("a frame rate must be a positive number of frames per second, not {fps}"))
-    }
+    FPS.check(fps).map_err(|m| format!("a frame rate {m}"))
 }
 
 /// Parses an `--fps` value or a rule's frame rate.
 pub fn parse_fps(s: &str) -> Result<f64, String> {
-    let fps = s
-        .trim()
-        .parse::<f64>()
-        .map_err(|_| format!("a frame rate must be a positive number of frames per second, not {s:?}"))?;
-    check_fps(fps)
+    FPS.parse(s).map_err(|m| format!("a frame rate: {m}"))
 }
 
 #[cfg(test)]
@@ -152,11 +146,13 @@ mod tests {
     fn bad_rules_are_errors_naming_the_line() {
         for (text, line, fragment) in [
             ("a.bvh 60\nsalsa/[.bvh 60\n", 2, "bad glob"),
-            ("\n# x\nb.bvh sixty\n", 3, "not \"sixty\""),
-            ("b.bvh NaN\n", 1, "not NaN"),
-            ("b.bvh 0\n", 1, "positive"),
-            ("b.bvh -30\n", 1, "positive"),
-            ("b.bvh inf\n", 1, "not inf"),
+            ("\n# x\nb.bvh sixty\n", 3, "\"sixty\" is not a number"),
+            ("b.bvh NaN\n", 1, "must be 0.1 to 10000 fps, got NaN"),
+            ("b.bvh 0\n", 1, "must be 0.1 to 10000 fps, got 0.0"),
+            ("b.bvh -30\n", 1, "must be 0.1 to 10000 fps"),
+            ("b.bvh inf\n", 1, "got inf"),
+            ("b.bvh 5e-324\n", 1, "got 5e-324"),
+            ("b.bvh 1e308\n", 1, "got 1e308"),
             ("a.bvh 60\nb.bvh 60 fps\n", 2, "more after the frame rate: \"fps\""),
             ("b.bvh\n", 1, "no frame rate"),
         ] {

@@ -3,7 +3,8 @@
 
 use crate::profile::{detect_profile, JointMap};
 use crate::NamedTracks;
-use pointlight_skeleton::{Point3, Pose, Segment, Sequence, JOINT_COUNT};
+use pointlight_skeleton::ranges::METRES;
+use pointlight_skeleton::{Joint, Point3, Pose, Segment, Sequence, JOINT_COUNT};
 use std::fmt;
 use std::str::FromStr;
 
@@ -175,8 +176,12 @@ pub fn to_sequence(tracks: &NamedTracks, options: &ExtractOptions) -> Result<Seq
             *p = up.rotate_to_y_up(p.map(|v| v * metres_per_unit));
         }
     }
-    if let Some(bad) = frames.iter().position(|p| !p.is_finite()) {
-        return Err(format!("frame {bad} has a non-finite joint position"));
+    for (frame, pose) in frames.iter().enumerate() {
+        for (joint, point) in Joint::ALL.iter().zip(&pose.points) {
+            for (axis, v) in ["x", "y", "z"].iter().zip(point) {
+                METRES.check(*v).map_err(|m| format!("frame {frame}: joint {}: {axis} {m}", joint.name()))?;
+            }
+        }
     }
     let fps = match options.fps {
         Some(fps) => crate::frame_rates::check_fps(fps)?,

@@ -2,6 +2,7 @@
 //! from the set of names in a file, or a user's own mapping file.
 
 use crate::{Anchor, MocapError};
+use pointlight_skeleton::input::{read_text, Content};
 use pointlight_skeleton::{Joint, JOINT_COUNT};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -179,7 +180,7 @@ impl JointMap {
     }
 
     pub fn read(path: &Path) -> Result<JointMap, MocapError> {
-        let text = std::fs::read_to_string(path).map_err(|e| MocapError::new(path, None, e.to_string()))?;
+        let text = read_text(path, Content::Json).map_err(|e| MocapError::new(path, None, e.to_string()))?;
         JointMap::from_json_str(&text, path)
     }
 

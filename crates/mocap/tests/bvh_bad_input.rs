@@ -86,7 +86,10 @@ fn missing_motion_header_lines_are_named() {
     assert_error(&replace_line(FIXTURE, motion + 1, "Frams: 4"), motion + 1, "expected \"Frames: <value>\"");
     assert_error(&replace_line(FIXTURE, motion + 1, "Frames: four"), motion + 1, "whole number");
     assert_error(&replace_line(FIXTURE, motion + 2, "Frame Tim: 0.03"), motion + 2, "Frame Time:");
-    assert_error(&replace_line(FIXTURE, motion + 2, "Frame Time: 0"), motion + 2, "positive");
+    for absurd in ["0", "5e-324", "1e308", "-0.01", "NaN"] {
+        let text = replace_line(FIXTURE, motion + 2, &format!("Frame Time: {absurd}"));
+        assert_error(&text, motion + 2, "Frame Time: needs 0.0001 to 10 s (0.1 to 10000 fps)");
+    }
     assert_error("", 1, "empty file");
     assert_error("HIERARCHY\nROOT Hips {\n", 2, "'{' on its own line");
 }
@@ -146,4 +149,15 @@ fn unknown_rigs_and_incomplete_maps_name_the_missing_joints() {
     assert!(e.contains("only for AMC"), "{e}");
     let e = read_motion_file(Path::new("motion.fbx"), None, &options).unwrap_err().to_string();
     assert!(e.starts_with("motion.fbx: not a motion file"), "{e}");
+}
+
+#[test]
+fn a_forged_frame_count_is_an_error_not_an_allocation() {
+    // Once `Vec::with_capacity(Frames:)`: "capacity overflow" (exit 101), or an abort (exit 134).
+    let motion = line_of(FIXTURE, "MOTION");
+    for forged in ["18446744073709551615", "1000000000000"] {
+        let text = replace_line(FIXTURE, motion + 1, &format!("Frames: {forged}"));
+        let e = error(&text);
+        assert!(e.contains(&format!("after 4 of the {forged} frames declared by Frames:")), "{e}");
+    }
 }

@@ -5,6 +5,7 @@ use crate::features::{coupling_features, lower_features, upper_features, COUPLIN
 use crate::format::ModelError;
 use crate::train::TrainParams;
 use pointlight_gmm::GaussianMixture;
+use pointlight_skeleton::input::{read_input, Content};
 use pointlight_skeleton::{Pose, Segment};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -157,7 +158,7 @@ impl Prior {
     /// Reads a model file; errors name the file.
     pub fn load(path: &Path) -> Result<Prior, ModelError> {
         let origin = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|e| ModelError::io(&origin, &e))?;
+        let bytes = read_input(path, Content::Binary).map_err(|e| ModelError::io(&origin, &e))?;
         Prior::from_bytes(&bytes, &origin)
     }
 

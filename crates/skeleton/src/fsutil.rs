@@ -1,48 +1,231 @@
-//! Atomic file output: a reader never sees a partly written file.
+//! Output files: whole or not at all, and written to what the path names.
+//!
+//! A regular file, or a path where nothing is yet, is written to a temporary file beside it and
+//! renamed into place, so a reader never sees half a file. The temporary file has a random name,
+//! `.NAME.XXXXXX.tmp`, and is created exclusively, so a link planted under a guessed name cannot
+//! redirect the write. A symlink is followed and its target replaced, so the link stays a link. A
+//! character device (`/dev/null`) or a FIFO is written through, never replaced, and `-` is
+//! standard output. The temporary file is removed on every error, and on SIGINT, SIGTERM and
+//! SIGHUP once [`remove_temp_files_on_signals`] runs; only SIGKILL, which no process can catch,
+//! leaves one behind.
 
-use std::io::{self, Write};
-use std::path::Path;
+use std::fs::{self, OpenOptions};
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard, PoisonError};
 
-/// Writes `path` through a temporary file in the same folder, then renames it into place.
-/// On any error the temporary file is removed and `path` is left as it was.
+/// The output path that means standard output.
+pub const STDOUT: &str = "-";
+
+/// Writes `path` as the module describes: atomically for a regular file or a new one, through
+/// a character device or a FIFO, to standard output for `-`. A folder or another kind of file
+/// is refused with [`io::ErrorKind::InvalidInput`].
 pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> io::Result<()> {
+    if path.as_os_str() == STDOUT {
+        let mut out = BufWriter::new(io::stdout().lock());
+        write(&mut out)?;
+        return out.flush();
+    }
+    let (target, permissions) = match fs::metadata(path) {
+        Ok(m) if m.is_file() => (fs::canonicalize(path)?, Some(m.permissions())),
+        Ok(m) if is_stream(&m.file_type()) => {
+            let mut out = BufWriter::new(OpenOptions::new().write(true).open(path)?);
+            write(&mut out)?;
+            return out.flush();
+        }
+        Ok(m) if m.is_dir() => return Err(refused("is a folder")),
+        Ok(_) => return Err(refused("is neither a regular file, a character device nor a FIFO")),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => (link_target(path)?, None),
+        Err(e) => return Err(e),
+    };
+    let (dir, prefix) = beside(&target)?;
+    let (tmp, _listed) = listed(|| temp_builder(&prefix, 0o666).tempfile_in(dir))?;
+    if let Some(permissions) = permissions {
+        tmp.as_file().set_permissions(permissions)?;
+    }
+    let mut out = BufWriter::new(tmp.as_file());
+    write(&mut out)?;
+    out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+    let _handler = hold_off_handler();
+    tmp.persist(&target).map(drop).map_err(|e| e.error)
+}
+
+/// Writes the folder `dir` as a whole: `write` fills a new temporary folder beside it, which
+/// then takes its place. An existing `dir` must hold nothing but files named in `names` (an
+/// earlier run's output) and is replaced whole; a folder holding anything else is refused with
+/// [`io::ErrorKind::InvalidInput`], as are `-` and a path to something other than a folder.
+pub fn write_folder_atomic(dir: &Path, names: &[&str], write: impl FnOnce(&Path) -> io::Result<()>) -> io::Result<()> {
+    if dir.as_os_str() == STDOUT {
+        return Err(refused("a folder cannot be standard output"));
+    }
+    let (target, permissions) = match fs::metadata(dir) {
+        Ok(m) if m.is_dir() => {
+            for entry in fs::read_dir(dir)? {
+                let entry = entry?;
+                let name = entry.file_name();
+                if !(entry.file_type()?.is_file() && names.iter().any(|n| name == *n)) {
+                    return Err(refused(&format!(
+                        "holds {name:?}, which is not one of the files written here ({}): give a new or empty folder",
+                        names.join(", ")
+                    )));
+                }
+            }
+            (fs::canonicalize(dir)?, Some(m.permissions()))
+        }
+        Ok(_) => return Err(refused("is not a folder")),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => (link_target(dir)?, None),
+        Err(e) => return Err(e),
+    };
+    let (parent, prefix) = beside(&target)?;
+    fs::create_dir_all(parent)?;
+    let (fresh, _fresh_listed) = listed(|| temp_builder(&prefix, 0o777).tempdir_in(parent))?;
+    if let Some(permissions) = &permissions {
+        fs::set_permissions(fresh.path(), permissions.clone())?;
+    }
+    write(fresh.path())?;
+    if permissions.is_none() {
+        let _handler = hold_off_handler();
+        fs::rename(fresh.path(), &target)?;
+        let _ = fresh.keep();
+        return Ok(());
+    }
+    // The old folder moves into a slot of its own so that the new one can take its name; the
+    // slot is removed afterwards, or by the signal handler, never while the swap is under way.
+    let (old, old_listed) = listed(|| temp_builder(&prefix, 0o700).tempdir_in(parent))?;
+    let mut handler = hold_off_handler();
+    fs::rename(&target, old.path())?;
+    if let Err(e) = fs::rename(fresh.path(), &target) {
+        if fs::rename(old.path(), &target).is_err() {
+            old_listed.unlist(&mut handler);
+            let kept = old.keep();
+            return Err(io::Error::new(e.kind(), format!("{e} (the folder it held is now {})", kept.display())));
+        }
+        return Err(e);
+    }
+    let _ = fresh.keep();
+    drop(handler);
+    // Still listed while it goes, so that a signal now finishes the removal.
+    drop(old);
+    Ok(())
+}
+
+/// Installs handlers of SIGINT, SIGTERM and SIGHUP that remove the temporary files and folders
+/// being written, then end the process as the signal would have. A binary calls it first.
+#[cfg(unix)]
+pub fn remove_temp_files_on_signals() -> io::Result<()> {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP])?;
+    std::thread::spawn(move || {
+        if let Some(signal) = signals.forever().next() {
+            // Held until the process ends, so that no rename into place starts meanwhile.
+            let live = live();
+            for path in live.iter() {
+                let _ = fs::remove_file(path).or_else(|_| fs::remove_dir_all(path));
+            }
+            let _ = signal_hook::low_level::emulate_default_handler(signal);
+            signal_hook::low_level::exit(128 + signal);
+        }
+    });
+    Ok(())
+}
+
+/// Without Unix signals there is nothing to install: Ctrl-C ends the process, and a temporary
+/// file can be left behind as after SIGKILL.
+#[cfg(not(unix))]
+pub fn remove_temp_files_on_signals() -> io::Result<()> {
+    Ok(())
+}
+
+/// Temporary paths being written, for the signal handler to remove.
+static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn live() -> MutexGuard<'static, Vec<PathBuf>> {
+    LIVE.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// Keeps the signal handler waiting while a temporary file or folder moves into place, so that
+/// it never removes what is already in place nor stops a move half done.
+fn hold_off_handler() -> MutexGuard<'static, Vec<PathBuf>> {
+    live()
+}
+
+/// A temporary file or folder's place in [`LIVE`], from its creation until this is dropped.
+struct Listed(PathBuf);
+
+/// Creates a temporary file or folder and lists it in one step, so that no signal falls between.
+fn listed<T: AsRef<Path>>(create: impl FnOnce() -> io::Result<T>) -> io::Result<(T, Listed)> {
+    let mut live = live();
+    let item = create()?;
+    let path = item.as_ref().to_owned();
+    live.push(path.clone());
+    Ok((item, Listed(path)))
+}
+
+impl Listed {
+    /// Takes the path off the list while the caller holds it (see [`hold_off_handler`]).
+    fn unlist(self, live: &mut Vec<PathBuf>) {
+        live.retain(|p| *p != self.0);
+        std::mem::forget(self);
+    }
+}
+
+impl Drop for Listed {
+    fn drop(&mut self) {
+        live().retain(|p| *p != self.0);
+    }
+}
+
+/// The folder of `path` and the prefix of a temporary file beside it, `.NAME.`.
+fn beside(path: &Path) -> io::Result<(&Path, String)> {
+    let name = path.file_name().ok_or_else(|| refused("has no file name"))?;
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    let file_name =
-        path.file_name().ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "output path has no file name"))?;
-    let tmp = dir.join(format!(".{}.tmp{}", file_name.to_string_lossy(), std::process::id()));
-    let result = (|| {
-        let file = std::fs::File::create(&tmp)?;
-        let mut writer = io::BufWriter::new(file);
-        write(&mut writer)?;
-        let file = writer.into_inner().map_err(|e| e.into_error())?;
-        file.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    Ok((dir, format!(".{}.", name.to_string_lossy())))
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+/// `PREFIX` + 6 random characters + `.tmp`, created with `mode` less the umask, as the file or
+/// folder it becomes would be created.
+#[cfg_attr(not(unix), allow(unused_variables))]
+fn temp_builder(prefix: &str, mode: u32) -> tempfile::Builder<'_, 'static> {
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(prefix).suffix(".tmp");
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(mode));
+    builder
+}
 
-    #[test]
-    fn failed_write_leaves_no_file_and_keeps_the_old_one() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("out.json");
-        write_atomic(&path, |w| w.write_all(b"old")).unwrap();
-        let err = write_atomic(&path, |w| {
-            w.write_all(b"partial")?;
-            Err(io::Error::other("boom"))
-        });
-        assert!(err.is_err());
-        assert_eq!(std::fs::read(&path).unwrap(), b"old");
-        let leftovers: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
-        assert_eq!(leftovers.len(), 1, "temporary file must be removed");
+#[cfg(unix)]
+fn is_stream(file_type: &fs::FileType) -> bool {
+    use std::os::unix::fs::FileTypeExt;
+    file_type.is_char_device() || file_type.is_fifo()
+}
+
+#[cfg(not(unix))]
+fn is_stream(_: &fs::FileType) -> bool {
+    false
+}
+
+/// Where a path that does not exist leads: itself, or the end of its chain of symlinks.
+fn link_target(path: &Path) -> io::Result<PathBuf> {
+    let mut at = path.to_path_buf();
+    // As many links as Linux follows before it gives up (ELOOP).
+    for _ in 0..40 {
+        match fs::symlink_metadata(&at) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let link = fs::read_link(&at)?;
+                at = match at.parent() {
+                    Some(dir) => dir.join(link),
+                    None => link,
+                };
+            }
+            _ => return Ok(at),
+        }
     }
+    Err(refused("is a loop of symlinks"))
+}
+
+fn refused(why: &str) -> io::Error {
+    io::Error::new(io::ErrorKind::InvalidInput, why.to_string())
 }

@@ -3,12 +3,15 @@
 //! `{"version": 1, "units": "m", "joints": [12 names], "fps": 60.0,
 //!   "frames": [{"frame": 0, "points": [[x, y, z], ...]}, ...]}`
 //!
-//! Readers accept the joints in any order and reorder them canonically. The document and its
+//! Readers accept the joints in any order and reorder them canonically, and refuse an fps or a
+//! coordinate outside [`FPS`] or [`METRES`]. The document and its
 //! frames may carry extra fields (written by `reconstruct`: the bone lengths used; per frame the
 //! signs, log-prior, scale); they are kept verbatim.
 
+use crate::input::{read_text, Content};
 use crate::joints::{Joint, JOINT_COUNT};
 use crate::pose::{Point3, Pose, Sequence};
+use crate::ranges::{FPS, METRES};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -97,9 +100,7 @@ impl Document {
         if raw.units != "m" {
             return Err(err(None, format!("units must be \"m\", got {:?}", raw.units)));
         }
-        if !raw.fps.is_finite() || raw.fps <= 0.0 {
-            return Err(err(None, format!("fps must be positive, got {}", raw.fps)));
-        }
+        FPS.check(raw.fps).map_err(|m| err(None, format!("fps {m}")))?;
         let order = joint_order(&raw.joints).map_err(|m| err(None, m))?;
         let mut frames = Vec::with_capacity(raw.frames.len());
         for f in raw.frames {
@@ -108,11 +109,10 @@ impl Document {
             }
             let mut points = [[0.0; 3]; JOINT_COUNT];
             for (slot, p) in order.iter().zip(&f.points) {
-                if !p.iter().all(|v| v.is_finite()) {
-                    return Err(err(
-                        Some(f.frame),
-                        format!("joint {} has a non-finite coordinate", Joint::ALL[*slot].name()),
-                    ));
+                for (axis, v) in ["x", "y", "z"].iter().zip(p) {
+                    METRES
+                        .check(*v)
+                        .map_err(|m| err(Some(f.frame), format!("joint {}: {axis} {m}", Joint::ALL[*slot].name())))?;
                 }
                 points[*slot] = *p;
             }
@@ -122,7 +122,7 @@ impl Document {
     }
 
     pub fn read(path: &Path) -> Result<Document, Pose3dError> {
-        let text = std::fs::read_to_string(path).map_err(|e| Pose3dError {
+        let text = read_text(path, Content::Json).map_err(|e| Pose3dError {
             path: path.to_owned(),
             frame: None,
             message: e.to_string(),
@@ -234,6 +234,12 @@ mod tests {
             (text.replace("\"left_hip\"", "\"left_shoulder\""), "listed twice"),
             (text[..text.len() / 2].to_string(), "line"),
             (text.replacen("[0.0,1.0,0.1],", "", 1), "expected 12 points"),
+            (
+                text.replacen("[0.0,1.0,0.1]", "[0.0,1e308,0.1]", 1),
+                "frame 0: joint left_shoulder: y must be within ±10000 m, got 1e308",
+            ),
+            (text.replace("\"fps\":60.0", "\"fps\":5e-324"), "fps must be 0.1 to 10000 fps, got 5e-324"),
+            (text.replace("\"fps\":60.0", "\"fps\":1e308"), "fps must be 0.1 to 10000 fps, got 1e308"),
         ];
         for (bad, needle) in cases {
             let e = Document::from_json_str(&bad, Path::new("bad.pose3d.json")).unwrap_err().to_string();

@@ -13,6 +13,7 @@ fn subcommand_args(name: &str) -> impl Iterator<Item = OsString> {
 }
 
 fn main() {
+    pointlight_cli::clean_up_on_signals("reconstruct");
     let first = std::env::args_os().nth(1);
     match first.as_ref().and_then(|a| a.to_str()) {
         Some("export-bvh") => exit_with(

@@ -23,6 +23,7 @@ enum Command {
 }
 
 fn main() {
+    pointlight_cli::clean_up_on_signals("train-prior");
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Extract(args) => extract::run(args),

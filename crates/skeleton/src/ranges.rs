@@ -1,0 +1,81 @@
+//! The ranges that the quantities shared by the file formats must lie in.
+//!
+//! A number can be finite and still absurd: an fps of 5e-324 gives a BVH `Frame Time: inf`, a
+//! pixel of 1e308 overflows the first sum. Readers refuse anything outside these ranges (exit 2,
+//! naming the file, frame and field), and the command-line flags of the same quantities parse
+//! with them, so a value a reader refuses cannot come in through a flag either.
+
+use std::fmt;
+
+/// A closed range of accepted values, with the unit its messages print.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds {
+    pub min: f64,
+    pub max: f64,
+    pub unit: &'static str,
+}
+
+/// Image coordinates (pose2d `u`, `v`), pixels from the image's corner.
+pub const PIXELS: Bounds = Bounds { min: -1e6, max: 1e6, unit: "px" };
+
+/// Image width and height (pose2d `image_size`, a detector's image sizes), pixels.
+pub const IMAGE_SIZE: Bounds = Bounds { min: 1.0, max: 1e5, unit: "px" };
+
+/// Frame rates (pose2d and pose3d `fps`, a BVH frame time's inverse, `--fps`).
+pub const FPS: Bounds = Bounds { min: 0.1, max: 1e4, unit: "fps" };
+
+/// Positions in metres (pose3d points, mocap joints once in metres).
+pub const METRES: Bounds = Bounds { min: -1e4, max: 1e4, unit: "m" };
+
+impl Bounds {
+    /// False for NaN.
+    pub fn contains(&self, value: f64) -> bool {
+        self.min <= value && value <= self.max
+    }
+
+    /// `value`, or a message that the caller prefixes with the field's name:
+    /// "must be 0.1 to 10000 fps, got 5e-324".
+    pub fn check(&self, value: f64) -> Result<f64, String> {
+        if self.contains(value) {
+            Ok(value)
+        } else {
+            // Debug keeps 1e308 short, where Display would print all 309 digits.
+            Err(format!("must be {self}, got {value:?}"))
+        }
+    }
+
+    /// Parses a flag's value (clap prints the flag's name before the message).
+    pub fn parse(&self, text: &str) -> Result<f64, String> {
+        let value: f64 = text.trim().parse().map_err(|_| format!("{text:?} is not a number"))?;
+        self.check(value)
+    }
+}
+
+impl fmt::Display for Bounds {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let unit = if self.unit.is_empty() { String::new() } else { format!(" {}", self.unit) };
+        if self.min == -self.max {
+            write!(f, "within ±{}{unit}", self.max)
+        } else {
+            write!(f, "{} to {}{unit}", self.min, self.max)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_refuse_the_absurd_and_say_what_they_take() {
+        assert_eq!(FPS.check(30.0), Ok(30.0));
+        assert_eq!(FPS.check(5e-324).unwrap_err(), "must be 0.1 to 10000 fps, got 5e-324");
+        assert_eq!(PIXELS.check(1e308).unwrap_err(), "must be within ±1000000 px, got 1e308");
+        for bad in [f64::NAN, f64::INFINITY, -1e4 - 1.0] {
+            assert!(METRES.check(bad).is_err(), "{bad}");
+        }
+        assert_eq!(IMAGE_SIZE.parse(" 1920 "), Ok(1920.0));
+        assert_eq!(IMAGE_SIZE.parse("wide").unwrap_err(), "\"wide\" is not a number");
+        assert!(IMAGE_SIZE.parse("0").is_err() && IMAGE_SIZE.parse("1e308").is_err());
+    }
+}
