@@ -1,14 +1,14 @@
 //! The `extract` command: motion capture (a BVH file, an ASF/AMC pair, or a folder or zip of
 //! them) to pose3d JSON. The work is in `pointlight-mocap`; this maps flags and errors.
 
-use crate::Failure;
+use crate::{output_failure, refuse_overwriting, Failure};
 use indicatif::{ProgressBar, ProgressStyle};
 use pointlight_mocap::{
     extract_tree, is_zip, parse_fps, parse_units, read_motion_file, Axis, ExtractOptions, FrameRates, JointMap,
     TreeReport,
 };
-use pointlight_skeleton::{pose3d::Document, write_atomic, Sequence};
-use std::io::{IsTerminal, Write};
+use pointlight_skeleton::{pose3d::Document, write_atomic, Sequence, STDOUT};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]
@@ -18,7 +18,7 @@ pub struct Args {
     /// The ASF skeleton of an AMC file (default: the ASF beside it named by its subject prefix, or the only one).
     #[arg(long)]
     pub asf: Option<PathBuf>,
-    /// Output pose3d file (default: stdout); for a folder or zip input, the folder to mirror it into.
+    /// Output pose3d file (default, or `-`: standard output); for a folder or zip input, the folder to mirror it into.
     #[arg(long, short)]
     pub output: Option<PathBuf>,
     /// Length units of the file: m, cm, mm, in, or metres per unit (default: ASF's own, or detected from body size).
@@ -54,17 +54,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
 }
 
 fn extract_file(args: &Args, options: &ExtractOptions) -> Result<(), Failure> {
+    let output = args.output.as_deref().unwrap_or(Path::new(STDOUT));
+    let inputs: Vec<&Path> = [Some(args.input.as_path()), args.asf.as_deref()].into_iter().flatten().collect();
+    refuse_overwriting(output, &inputs)?;
     let sequence = read_motion_file(&args.input, args.asf.as_deref(), options).map_err(Failure::input)?;
-    match &args.output {
-        Some(path) => write_pose3d(path, &sequence)?,
-        None => {
-            let mut out = std::io::BufWriter::new(std::io::stdout().lock());
-            Document::from_sequence(&sequence)
-                .write_json(&mut out)
-                .and_then(|()| out.flush())
-                .map_err(|e| Failure::other(format!("writing to stdout: {e}")))?;
-        }
-    }
+    write_pose3d(output, &sequence)?;
     if !args.quiet {
         eprintln!("{}: {} frames at {} fps", args.input.display(), sequence.frames.len(), sequence.fps);
     }
@@ -104,7 +98,7 @@ fn extract_folder(args: &Args, options: &ExtractOptions) -> Result<(), Failure> 
         // Zip member names were checked not to climb out (no `..`, not absolute).
         let target = out_dir.join(&file.relative).with_extension("pose3d.json");
         if let Some(parent) = target.parent() {
-            std::fs::create_dir_all(parent).map_err(|e| Failure::other(format!("{}: {e}", parent.display())))?;
+            std::fs::create_dir_all(parent).map_err(|e| output_failure(parent, e))?;
         }
         write_pose3d(&target, &file.sequence)?;
     }
@@ -142,6 +136,5 @@ fn summary(input: &Path, out_dir: &Path, report: &TreeReport) -> String {
 }
 
 fn write_pose3d(path: &Path, sequence: &Sequence) -> Result<(), Failure> {
-    write_atomic(path, |w| Document::from_sequence(sequence).write_json(w))
-        .map_err(|e| Failure::other(format!("{}: {e}", path.display())))
+    write_atomic(path, |w| Document::from_sequence(sequence).write_json(w)).map_err(|e| output_failure(path, e))
 }

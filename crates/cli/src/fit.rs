@@ -2,7 +2,7 @@
 //! (the committed model loads, is consistent with the current code and, where the data is
 //! present, is reproduced bit for bit by retraining).
 
-use crate::{output_failure, Failure};
+use crate::{output_failure, refuse_stdout, Failure};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use pointlight_mocap::{extract_tree, ExtractOptions, FrameRateRule, FrameRates, MocapError, PathGlobs};
 use pointlight_prior::data::{data_digest, subject_of};
@@ -11,6 +11,7 @@ use pointlight_prior::{
     Weighting,
 };
 use pointlight_skeleton::input::{read_input, read_text, Content};
+use pointlight_skeleton::ranges::FPS;
 use pointlight_skeleton::{write_atomic, Sequence};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -39,8 +40,8 @@ pub struct Args {
     /// EM restarts per GMM (the best is kept).
     #[arg(long, default_value_t = TrainParams::default().n_init)]
     pub n_init: usize,
-    /// Keep every N-th frame of each sequence.
-    #[arg(long, default_value_t = TrainParams::default().sample_hz)]
+    /// Poses taken per second of motion (0.1 to 10,000).
+    #[arg(long, default_value_t = TrainParams::default().sample_hz, value_parser = |s: &str| FPS.parse(s))]
     pub sample_hz: f64,
     /// Count a take longer than this many seconds as this long (sampled more sparsely over its
     /// whole length) [default: no cap].
@@ -328,6 +329,7 @@ fn weighting_note(w: &Weighting) -> String {
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {
+    refuse_stdout("--output", &args.output, "the model card is written beside the model file")?;
     let start = Instant::now();
     let params = args.params();
     // Read the evidence first: a bad table must fail before minutes of training.

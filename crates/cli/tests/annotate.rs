@@ -312,3 +312,31 @@ fn unplayable_videos_and_foreign_sessions_are_refused_with_exit_code_2() {
     assert!(stderr.contains("a.pose2d.json.session.json: line 1"), "{stderr}");
     assert!(out.stdout.is_empty(), "no server was started");
 }
+
+#[test]
+fn ctrl_c_still_stops_the_server_and_standard_output_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let frames = image_folder(dir.path());
+    let output = dir.path().join("walk.pose2d.json");
+    // The binary handles SIGINT to remove temporary files; it must still end as Ctrl-C would.
+    let mut server = Server::start(&[&frames, Path::new("-o"), &output]);
+    let sent = Command::new("kill").args(["-INT", &server.child.id().to_string()]).status().unwrap();
+    assert!(sent.success());
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = server.child.try_wait().unwrap() {
+            break status;
+        }
+        assert!(start.elapsed() < Duration::from_secs(20), "SIGINT did not stop the server");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert_eq!(std::os::unix::process::ExitStatusExt::signal(&status), Some(2), "{status:?}");
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left, ["frames"], "nothing written, nothing left behind");
+
+    let refused =
+        reconstruct().arg("annotate").args([frames.as_os_str(), "-o".as_ref(), "-".as_ref()]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert_eq!(refused.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("annotate saves to a file"), "{stderr}");
+}

@@ -107,11 +107,26 @@ fn overrides_replace_detection() {
 
 #[test]
 fn stdout_is_the_default_output() {
-    let out = train_prior(&[fixture("mb_cm_yup.bvh").to_str().unwrap()]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let doc = Document::from_json_str(std::str::from_utf8(&out.stdout).unwrap(), Path::new("stdout")).unwrap();
-    assert_eq!(doc.frames.len(), 4);
-    assert!(stderr(&out).contains("4 frames"), "{}", stderr(&out));
+    for extra in [&[][..], &["-o", "-"]] {
+        let mut args = vec![fixture("mb_cm_yup.bvh").to_str().unwrap().to_string()];
+        args.extend(extra.iter().map(|a| a.to_string()));
+        let out = train_prior(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(out.status.success(), "{}", stderr(&out));
+        let doc = Document::from_json_str(std::str::from_utf8(&out.stdout).unwrap(), Path::new("stdout")).unwrap();
+        assert_eq!(doc.frames.len(), 4);
+        assert!(stderr(&out).contains("4 frames"), "{}", stderr(&out));
+    }
+}
+
+#[test]
+fn an_output_that_is_the_input_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("take.bvh");
+    std::fs::copy(fixture("mb_cm_yup.bvh"), &input).unwrap();
+    let out = train_prior(&[input.to_str().unwrap(), "-o", input.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("is the input"), "{}", stderr(&out));
+    assert_eq!(std::fs::read(&input).unwrap(), std::fs::read(fixture("mb_cm_yup.bvh")).unwrap());
 }
 
 #[test]
@@ -183,6 +198,23 @@ fn bad_input_exits_with_code_2_naming_file_and_line() {
             format!(":{}: expected \"Frames: <value>\"", motion_line + 1),
         ),
         (write("unknown.bvh", &text.replace("LeftForeArm", "LeftElbow")), ": no joint-name profile fits".into()),
+        // Once exit 1 blaming the output (an fps of inf), and a panic or an abort for the counts.
+        (
+            write("tiny.bvh", &text.replace("Frame Time: 0.033333", "Frame Time: 5e-324")),
+            format!(":{}: Frame Time: needs 0.0001 to 10 s (0.1 to 10000 fps)", motion_line + 2),
+        ),
+        (
+            write("forged.bvh", &text.replace("Frames: 4", "Frames: 18446744073709551615")),
+            format!(
+                ":{}: file ends after 4 of the 18446744073709551615 frames declared by Frames:",
+                text.lines().count()
+            ),
+        ),
+        (
+            write("abort.bvh", &text.replace("Frames: 4", "Frames: 1000000000000")),
+            format!(":{}: file ends after 4 of the 1000000000000 frames declared by Frames:", text.lines().count()),
+        ),
+        (write("zeros.bvh", &"\0".repeat(1 << 16)), ": a NUL byte at offset 0".into()),
         (dir.path().join("missing.bvh"), ": No such file".into()),
     ];
     for (path, needle) in cases {
@@ -252,7 +284,7 @@ fn a_zip_is_mirrored_like_a_folder_and_bad_members_name_archive_member_and_line(
     let o = run(&["--frame-rates", rates.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains(&format!("{}:2: bad glob", rates.display())), "{}", stderr(&o));
-    for bad in ["0", "NaN", "-1", "inf"] {
+    for bad in ["0", "NaN", "-1", "inf", "5e-324", "1e308"] {
         assert_eq!(run(&["--fps", bad]).status.code(), Some(2), "--fps {bad}");
     }
 

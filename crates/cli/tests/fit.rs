@@ -165,6 +165,16 @@ fn bad_inputs_exit_2_naming_the_file_and_write_nothing() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("nope.bvh"), "{}", stderr(&o));
 
+    // The card goes beside the model: standard output has no beside.
+    let o = fit(data.path(), Path::new("-"), &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--output -: the model card"), "{}", stderr(&o));
+    for absurd in ["5e-324", "1e308"] {
+        let o = fit(data.path(), &model, &["--sample-hz", absurd]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("--sample-hz"), "{}", stderr(&o));
+    }
+
     let evidence = out.path().join("evidence.json");
     std::fs::write(&evidence, "{ not json").unwrap();
     let o = fit(data.path(), &model, &["--evidence", s(&evidence)]);

@@ -601,3 +601,18 @@ fn lengths_measured_on_the_clip_are_written_and_used() {
     assert_eq!(document.extra["bone_lengths_source"], "given");
     assert_eq!(document.extra["bone_lengths"]["torso"], typical.get(Segment::Torso));
 }
+
+#[test]
+fn binary_and_oversized_inputs_are_refused_before_they_are_read_whole() {
+    let run = Run::new();
+    // Once read to the end before the first check: /dev/zero until memory ran out.
+    run.expect_bad_input(Path::new("/dev/zero"), &[], &["/dev/zero", "a NUL byte at offset 0"]);
+    let nuls = run.path("nuls.pose2d.json");
+    std::fs::write(&nuls, vec![0u8; 1 << 20]).unwrap();
+    run.expect_bad_input(&nuls, &[], &["nuls.pose2d.json", "a NUL byte at offset 0"]);
+    let huge = run.path("huge.pose2d.json");
+    std::fs::File::create(&huge).unwrap().set_len(1 << 30).unwrap();
+    run.expect_bad_input(&huge, &[], &["huge.pose2d.json", "larger than 512 MiB"]);
+    let bvh = run.write("motion.pose2d.json", "HIERARCHY\nROOT Hips\n");
+    run.expect_bad_input(&bvh, &[], &["motion.pose2d.json", "not a JSON document"]);
+}
