@@ -44,7 +44,7 @@ pub use scale::{
 pub use single::{FrameScores, PARTIAL_EVALUATIONS};
 pub use smooth::{smooth_seen, smooth_tracks};
 
-use pointlight_skeleton::ranges::Bounds;
+use pointlight_skeleton::ranges::{Bounds, METRES};
 use pointlight_skeleton::{pose3d, Joint, Pose, JOINT_COUNT};
 use rayon::prelude::*;
 use serde_json::{json, Map, Value};
@@ -239,7 +239,16 @@ pub fn reconstruct_with_end_hold(
             },
             inferred: tracks.seen[n].map(|seen| !seen),
         })
-        .collect();
+        .collect::<Vec<FrameResult>>();
+    // A tiny figure far from the image centre can land beyond any pose3d reader's range.
+    for f in &results {
+        if let Some(far) = f.chosen.pose.points.iter().flatten().find(|v| !METRES.contains(**v)) {
+            return Err(LiftError::at_frame(
+                f.frame,
+                format!("the pose lands {far:.3e} m from the camera's axis, beyond ±{} m: are the clicks in the image and the person more than a few pixels tall?", METRES.max),
+            ));
+        }
+    }
     Ok(Reconstruction { fps: annotations.fps.unwrap_or(DEFAULT_FPS), frames: results })
 }
 

@@ -87,3 +87,19 @@ fn bad_options_are_reported() {
     assert!(bad(Options { camera: Camera::Pinhole { focal: -3.0 }, ..Default::default() }).contains("focal"));
     assert!(bad(Options { smoothing: -1.0, ..Default::default() }).contains("smoothing"));
 }
+
+#[test]
+fn a_pose_beyond_the_metres_range_is_refused_naming_the_frame() {
+    // A figure a few pixels tall a million pixels from the image centre: a few hundred pixels
+    // per metre at most, so metres from the axis by the hundred thousand.
+    let prior = QuadraticPrior::random(8);
+    let mut doc = document(2);
+    for frame in &mut doc.frames {
+        for p in frame.points.iter_mut().flatten() {
+            p.uv = [1e6 - p.uv[0] * 1e-2, 1e6 - p.uv[1] * 1e-2];
+        }
+    }
+    let e = reconstruct(&doc, &prior, &lengths(), &Options::default()).unwrap_err();
+    assert_eq!(e.frame, Some(10));
+    assert!(e.message.contains("beyond ±10000 m"), "{e}");
+}

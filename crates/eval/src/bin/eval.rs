@@ -160,6 +160,9 @@ enum Command {
 }
 
 fn main() {
+    if let Err(e) = pointlight_skeleton::remove_temp_files_on_signals() {
+        eprintln!("eval: warning: an interrupted run may leave temporary files: {e}");
+    }
     let cli = Cli::parse();
     if let Err(e) = execute(cli.command) {
         eprintln!("eval: error: {e}");
