@@ -178,6 +178,7 @@ fn bad_input_exits_with_code_2_naming_file_and_line() {
     };
     let row = text.lines().nth(first_frame - 1).unwrap();
     let nan = with_first_frame(format!("nan{}", &row[row.find(' ').unwrap()..]));
+    let far = with_first_frame(format!("1e30{}", &row[row.find(' ').unwrap()..]));
     let short = with_first_frame(row.split_once(' ').unwrap().1.to_string());
     let cut = &text[..text.find("JOINT Spine1").unwrap()];
     let mid_offset = &text[..text.find("LeftLeg").unwrap() + 30];
@@ -215,6 +216,7 @@ fn bad_input_exits_with_code_2_naming_file_and_line() {
             format!(":{}: file ends after 4 of the 1000000000000 frames declared by Frames:", text.lines().count()),
         ),
         (write("zeros.bvh", &"\0".repeat(1 << 16)), ": a NUL byte at offset 0".into()),
+        (write("far.bvh", &far), ": frame 0: joint left_shoulder: x must be within ±10000 m".into()),
         (dir.path().join("missing.bvh"), ": No such file".into()),
     ];
     for (path, needle) in cases {

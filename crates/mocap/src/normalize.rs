@@ -3,7 +3,7 @@
 
 use crate::profile::{detect_profile, JointMap};
 use crate::NamedTracks;
-use pointlight_skeleton::ranges::METRES;
+use pointlight_skeleton::ranges::{Bounds, METRES};
 use pointlight_skeleton::{Joint, Point3, Pose, Segment, Sequence, JOINT_COUNT};
 use std::fmt;
 use std::str::FromStr;
@@ -89,13 +89,15 @@ pub fn parse_units(s: &str) -> Result<f64, String> {
         "cm" => Ok(0.01),
         "mm" => Ok(0.001),
         "in" => Ok(0.0254),
-        other => {
-            other.parse::<f64>().ok().filter(|v| v.is_finite() && *v > 0.0).ok_or_else(|| {
-                format!("unknown units {other:?}: expected m, cm, mm, in or metres per unit (e.g. 0.01)")
-            })
-        }
+        other => match other.parse::<f64>() {
+            Ok(v) => METRES_PER_UNIT.check(v).map_err(|m| format!("metres per unit {m}")),
+            Err(_) => Err(format!("unknown units {other:?}: expected m, cm, mm, in or metres per unit (e.g. 0.01)")),
+        },
     }
 }
+
+/// Metres per file unit that `--units` may give: a micrometre to a kilometre.
+pub const METRES_PER_UNIT: Bounds = Bounds { min: 1e-6, max: 1e3, unit: "" };
 
 /// Guesses metres per file unit from the median body height (torso + leg) over the frames:
 /// the candidate unit that brings it nearest to an adult's, if any is near enough.
@@ -269,5 +271,7 @@ mod tests {
         assert_eq!(parse_units("in").unwrap(), 0.0254);
         assert_eq!(parse_units("0.05644").unwrap(), 0.05644);
         assert!(parse_units("-1").is_err() && parse_units("feet").is_err() && parse_units("nan").is_err());
+        assert_eq!(parse_units("1e308").unwrap_err(), "metres per unit must be 0.000001 to 1000, got 1e308");
+        assert!(parse_units("5e-324").is_err());
     }
 }
