@@ -155,7 +155,7 @@ impl Session {
             return Err(bad_flag("--every must be at least 1".into()));
         }
         if let Some(f) = fps.filter(|f| !valid_fps(*f)) {
-            return Err(bad_flag(format!("--fps must be {FPS}, got {f}")));
+            return Err(bad_flag(format!("--fps must be {FPS}, got {f:?}")));
         }
         // Found now rather than at the first click, whose save would fail.
         if output.parent().is_some_and(|d| !d.as_os_str().is_empty() && !d.is_dir()) {

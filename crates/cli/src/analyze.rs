@@ -29,9 +29,8 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {
-    let report_files: Vec<PathBuf> = REPORT_FILES.iter().map(|name| args.output.join(name)).collect();
-    for file in &report_files {
-        refuse_overwriting(file, &[&args.input])?;
+    for name in REPORT_FILES {
+        refuse_overwriting(&args.output.join(name), &[&args.input])?;
     }
     let document = Document::read(&args.input).map_err(Failure::input)?;
     let filter = SavGol::new(args.window, args.order).map_err(|e| Failure::input(format!("--window, --order: {e}")))?;

@@ -93,7 +93,7 @@ fn detection(entry: &Value, third: Third) -> Result<Option<Detection>, String> {
                     0.0 => 0.0,
                     1.0 => 0.5,
                     2.0 => 1.0,
-                    v => return Err(format!("the visibility of keypoint {k} must be 0, 1 or 2, got {v}")),
+                    v => return Err(format!("the visibility of keypoint {k} must be 0, 1 or 2, got {v:?}")),
                 },
             };
             Ok((confidence > 0.0).then_some(Point { uv: [xyc[0], xyc[1]], confidence: Some(confidence) }))
@@ -117,7 +117,7 @@ fn images(path: &Path, table: &Value, ids: &mut ImageIds) -> Result<(Vec<String>
     let list = table
         .as_array()
         .ok_or_else(|| ImportError::in_file(path, None, format!("images must be a list, got {}", show(table))))?;
-    let mut keys: Vec<String> = Vec::new();
+    let mut keys = Vec::with_capacity(list.len());
     let mut places: HashMap<String, usize> = HashMap::new();
     let mut size: Option<([f64; 2], String)> = None;
     for (i, image) in list.iter().enumerate() {

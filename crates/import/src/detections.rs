@@ -123,7 +123,7 @@ impl Default for Options {
 impl Options {
     pub fn validate(&self) -> Result<(), ImportError> {
         if let Some(c) = self.min_confidence.filter(|c| !(0.0..=1.0).contains(c)) {
-            return Err(ImportError::option(format!("the minimum confidence must be in [0, 1], got {c}")));
+            return Err(ImportError::option(format!("the minimum confidence must be in [0, 1], got {c:?}")));
         }
         if let Some(fps) = self.fps {
             FPS.check(fps).map_err(|m| ImportError::option(format!("--fps {m}")))?;
@@ -271,7 +271,7 @@ pub(crate) fn check_confidence(c: f64, what: &str) -> Result<f64, String> {
     if (0.0..=1.0).contains(&c) {
         Ok(c)
     } else {
-        Err(format!("{what} must be in [0, 1], got {c}"))
+        Err(format!("{what} must be in [0, 1], got {c:?}"))
     }
 }
 

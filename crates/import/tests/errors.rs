@@ -120,7 +120,7 @@ fn coco_faults_name_the_entry_and_the_image() {
         "r.json",
         &list(result("11", &keypoints(51)), result("12", &keypoints(51).replacen("0.9", "6", 1))),
         &o,
-        &["result 1 (image 12): the score of keypoint 0 must be in [0, 1], got 6"],
+        &["result 1 (image 12): the score of keypoint 0 must be in [0, 1], got 6.0"],
     );
     expect(Format::Coco, "r.json", "[{\"image_id\": 1, \"keypoints\": [1, 2]], \"bbox\": 3}]", &o, &["line 1, column"]);
     let bbox = format!("[{{\"image_id\": 1, \"keypoints\": [{}], \"bbox\": [1, 2, 3]}}]", keypoints(51));
@@ -146,7 +146,7 @@ fn coco_faults_name_the_entry_and_the_image() {
         "d.json",
         &dataset("{\"id\": 11}", "3"),
         &o,
-        &["annotation 0 (image 11): the visibility of keypoint 0 must be 0, 1 or 2, got 3"],
+        &["annotation 0 (image 11): the visibility of keypoint 0 must be 0, 1 or 2, got 3.0"],
     );
     expect(
         Format::Coco,
@@ -218,7 +218,7 @@ fn mediapipe_faults_name_the_frame_or_the_line() {
         "m.json",
         &frames(landmarks(33, "{\"x\": 0.5, \"y\": 0.5, \"visibility\": 2}")),
         &o,
-        &["frame 4: landmark 3: presence or visibility must be in [0, 1], got 2"],
+        &["frame 4: landmark 3: presence or visibility must be in [0, 1], got 2.0"],
     );
     expect(
         mp,

@@ -56,8 +56,8 @@ use std::io::Write;
 /// turn (docs/eval.md).
 pub const DEFAULT_ALPHA: f64 = 0.005;
 
-/// The α that [`reconstruct`] and `--alpha` take: past 1000 the f32 costs of the programme lose
-/// the travel term to rounding.
+/// The α that [`reconstruct`] and `--alpha` take: 0 (travel alone) to far past any tuned value,
+/// short of what would overflow the programme's f32 costs.
 pub const ALPHA: Bounds = Bounds { min: 0.0, max: 1e3, unit: "" };
 
 /// Focal lengths of a pinhole camera, pixels (`--focal`): a fisheye on a small image to a long
@@ -245,7 +245,11 @@ pub fn reconstruct_with_end_hold(
         if let Some(far) = f.chosen.pose.points.iter().flatten().find(|v| !METRES.contains(**v)) {
             return Err(LiftError::at_frame(
                 f.frame,
-                format!("the pose lands {far:.3e} m from the camera's axis, beyond ±{} m: are the clicks in the image and the person more than a few pixels tall?", METRES.max),
+                format!(
+                    "the pose lands {far:.3e} m from the camera's axis, outside ±{} m (a figure a few pixels tall \
+                     far from the image centre?)",
+                    METRES.max
+                ),
             ));
         }
     }

@@ -162,7 +162,7 @@ impl Document {
                     PIXELS.check(v).map_err(|m| err(format!("{field} {m}")))?;
                 }
                 if let Some(c) = p.confidence.filter(|c| !(0.0..=1.0).contains(c)) {
-                    return Err(err(format!("confidence must be in [0, 1], got {c}")));
+                    return Err(err(format!("confidence must be in [0, 1], got {c:?}")));
                 }
             }
         }

@@ -209,7 +209,7 @@ pub fn estimate_scales_corrected(
     options: &ScaleOptions,
 ) -> Result<Vec<f64>, LiftError> {
     if !(0.0..=1.0).contains(&options.quantile) {
-        return Err(LiftError::new(format!("scale quantile must be in [0, 1], got {}", options.quantile)));
+        return Err(LiftError::new(format!("scale quantile must be in [0, 1], got {:?}", options.quantile)));
     }
     if options.window == 0 {
         return Err(LiftError::new("scale window must be at least one frame"));

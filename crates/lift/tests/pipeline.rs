@@ -101,5 +101,5 @@ fn a_pose_beyond_the_metres_range_is_refused_naming_the_frame() {
     }
     let e = reconstruct(&doc, &prior, &lengths(), &Options::default()).unwrap_err();
     assert_eq!(e.frame, Some(10));
-    assert!(e.message.contains("beyond ±10000 m"), "{e}");
+    assert!(e.message.contains("outside ±10000 m"), "{e}");
 }
