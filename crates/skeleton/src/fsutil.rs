@@ -4,8 +4,8 @@
 //! renamed into place, so a reader never sees half a file. The temporary file has a random name,
 //! `.NAME.XXXXXX.tmp`, and is created exclusively, so a link planted under a guessed name cannot
 //! redirect the write. A symlink is followed and its target replaced, so the link stays a link. A
-//! character device (`/dev/null`) or a FIFO is written through, never replaced, and `-` is
-//! standard output. The temporary file is removed on every error, and on SIGINT, SIGTERM and
+//! character device (`/dev/null`), a FIFO or an open descriptor (`/dev/stdout`) is written
+//! through, never replaced, and `-` is standard output. The temporary file is removed on every error, and on SIGINT, SIGTERM and
 //! SIGHUP once [`remove_temp_files_on_signals`] runs; only SIGKILL, which no process can catch,
 //! leaves one behind.
 
@@ -18,7 +18,7 @@ use std::sync::{Mutex, MutexGuard, PoisonError};
 pub const STDOUT: &str = "-";
 
 /// Writes `path` as the module describes: atomically for a regular file or a new one, through
-/// a character device or a FIFO, to standard output for `-`. A folder or another kind of file
+/// a character device, a FIFO or a descriptor, to standard output for `-`. A folder or another kind of file
 /// is refused with [`io::ErrorKind::InvalidInput`].
 pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> io::Result<()> {
     if path.as_os_str() == STDOUT {
@@ -27,12 +27,13 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> io::Resul
         return out.flush();
     }
     let (target, permissions) = match fs::metadata(path) {
-        Ok(m) if m.is_file() => (fs::canonicalize(path)?, Some(m.permissions())),
-        Ok(m) if is_stream(&m.file_type()) => {
-            let mut out = BufWriter::new(OpenOptions::new().write(true).open(path)?);
+        Ok(m) if is_stream(&m.file_type()) || (m.is_file() && names_a_descriptor(path)) => {
+            // Appending, so that `-o /dev/stdout >> log` adds to the log rather than overwriting it.
+            let mut out = BufWriter::new(OpenOptions::new().append(true).open(path)?);
             write(&mut out)?;
             return out.flush();
         }
+        Ok(m) if m.is_file() => (fs::canonicalize(path)?, Some(m.permissions())),
         Ok(m) if m.is_dir() => return Err(refused("is a folder")),
         Ok(_) => return Err(refused("is neither a regular file, a character device nor a FIFO")),
         Err(e) if e.kind() == io::ErrorKind::NotFound => (link_target(path)?, None),
@@ -205,6 +206,16 @@ fn is_stream(file_type: &fs::FileType) -> bool {
 #[cfg(not(unix))]
 fn is_stream(_: &fs::FileType) -> bool {
     false
+}
+
+/// Whether `path` is one of the process's open files (`/dev/stdout`, `/dev/fd/N`,
+/// `/proc/self/fd/N`): one the shell opened, perhaps to append, so it is written through, never
+/// replaced, even when it is a regular file.
+fn names_a_descriptor(path: &Path) -> bool {
+    let Some(dir) = path.parent() else { return false };
+    let proc_fd =
+        dir.file_name() == Some("fd".as_ref()) && dir.parent().and_then(Path::parent) == Some("/proc".as_ref());
+    proc_fd || dir == Path::new("/dev/fd") || path == Path::new("/dev/stdout") || path == Path::new("/dev/stderr")
 }
 
 /// Where a path that does not exist leads: itself, or the end of its chain of symlinks.

@@ -171,3 +171,30 @@ fn a_folder_is_written_whole_and_replaces_only_an_earlier_one() {
     assert_eq!(names(&real), ["b.csv"]);
     assert_eq!(names(dir.path()), ["linked", "real", "report"]);
 }
+
+#[test]
+fn dev_stdout_redirected_to_a_file_is_appended_to_not_replaced() {
+    // `-o /dev/stdout >> log`: the log keeps its lines, and the output follows them.
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("log");
+    std::fs::write(&log, "earlier\n").unwrap();
+    let appending = std::fs::OpenOptions::new().append(true).open(&log).unwrap();
+    let status = std::process::Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", "writes_to_dev_stdout_when_asked", "--nocapture", "--test-threads=1", "-q"])
+        .env("POINTLIGHT_TEST_WRITE_DEV_STDOUT", "1")
+        .stdout(appending)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(text.starts_with("earlier\n") && text.contains("pose3d\n"), "{text:?}");
+    assert_eq!(names(dir.path()), ["log"]);
+}
+
+/// The child of the test above: writes through `/dev/stdout`.
+#[test]
+fn writes_to_dev_stdout_when_asked() {
+    if std::env::var_os("POINTLIGHT_TEST_WRITE_DEV_STDOUT").is_some() {
+        write(Path::new("/dev/stdout"), "pose3d\n").unwrap();
+    }
+}
