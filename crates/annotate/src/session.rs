@@ -13,7 +13,7 @@ use crate::{AnnotateError, Source};
 use pointlight_lift::pose2d::{self, Point};
 use pointlight_skeleton::input::{read_text, Content};
 use pointlight_skeleton::ranges::FPS;
-use pointlight_skeleton::{write_atomic, Joint, JOINT_COUNT};
+use pointlight_skeleton::{remove_output, write_atomic, Joint, JOINT_COUNT};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -303,10 +303,7 @@ impl Session {
         .map_err(|e| AnnotateError::new(&sidecar, e.to_string()))?;
         let written = match self.to_pose2d() {
             Some(doc) => write_atomic(&self.output, |w| doc.write_json(w)),
-            None => std::fs::remove_file(&self.output).or_else(|e| match e.kind() {
-                std::io::ErrorKind::NotFound => Ok(()),
-                _ => Err(e),
-            }),
+            None => remove_output(&self.output),
         };
         written.map_err(|e| AnnotateError::new(&self.output, e.to_string()))
     }

@@ -51,6 +51,18 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> io::Resul
     tmp.persist(&target).map(drop).map_err(|e| e.error)
 }
 
+/// Removes the output `path` as [`write_atomic`] would replace it: a regular file, or a symlink's
+/// target (the link stays); a device, a FIFO or a descriptor is left alone, and so is nothing.
+pub fn remove_output(path: &Path) -> io::Result<()> {
+    match fs::metadata(path) {
+        Ok(m) if m.is_file() && !names_a_descriptor(path) => fs::remove_file(fs::canonicalize(path)?),
+        Ok(m) if m.is_dir() => Err(refused("is a folder")),
+        Ok(_) => Ok(()),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(e),
+    }
+}
+
 /// Writes the folder `dir` as a whole: `write` fills a new temporary folder beside it, which
 /// then takes its place. An existing `dir` must hold nothing but files named in `names` (an
 /// earlier run's output) and is replaced whole; a folder holding anything else is refused with

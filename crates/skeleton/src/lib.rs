@@ -12,6 +12,6 @@ pub mod pose3d;
 pub mod ranges;
 pub mod vec3;
 
-pub use fsutil::{remove_temp_files_on_signals, write_atomic, write_folder_atomic, STDOUT};
+pub use fsutil::{remove_output, remove_temp_files_on_signals, write_atomic, write_folder_atomic, STDOUT};
 pub use joints::{Endpoint, Joint, Segment, JOINT_COUNT, SEGMENT_COUNT};
 pub use pose::{Point3, Pose, Sequence};

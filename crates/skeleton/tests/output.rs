@@ -2,7 +2,7 @@
 //! `write_atomic` and `write_folder_atomic` on every kind of path: a regular file, nothing, a
 //! symlink, a FIFO, a character device, a folder; and what they leave behind when a write fails.
 
-use pointlight_skeleton::{write_atomic, write_folder_atomic};
+use pointlight_skeleton::{remove_output, write_atomic, write_folder_atomic};
 use std::io::{self, Read};
 use std::os::unix::fs::{FileTypeExt, PermissionsExt};
 use std::path::Path;
@@ -197,4 +197,26 @@ fn writes_to_dev_stdout_when_asked() {
     if std::env::var_os("POINTLIGHT_TEST_WRITE_DEV_STDOUT").is_some() {
         write(Path::new("/dev/stdout"), "pose3d\n").unwrap();
     }
+}
+
+#[test]
+fn removing_an_output_removes_what_a_write_would_replace() {
+    // annotate removes its output while no frame is complete: once a plain remove_file, which
+    // took a symlink (the next save wrote a file in its place) or, as root, /dev/null itself.
+    let dir = tempfile::tempdir().unwrap();
+    let target = dir.path().join("real.json");
+    std::fs::write(&target, "stale").unwrap();
+    let link = dir.path().join("link.json");
+    std::os::unix::fs::symlink("real.json", &link).unwrap();
+    remove_output(&link).unwrap();
+    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+    assert!(!target.exists());
+    let fifo = dir.path().join("out.fifo");
+    assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    remove_output(&fifo).unwrap();
+    assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+    remove_output(Path::new("/dev/null")).unwrap();
+    assert!(std::fs::metadata("/dev/null").unwrap().file_type().is_char_device());
+    remove_output(&dir.path().join("nothing.json")).unwrap();
+    assert_eq!(remove_output(dir.path()).unwrap_err().kind(), io::ErrorKind::InvalidInput);
 }
