@@ -11,7 +11,9 @@
 
 use crate::{AnnotateError, Source};
 use pointlight_lift::pose2d::{self, Point};
-use pointlight_skeleton::{write_atomic, Joint, JOINT_COUNT};
+use pointlight_skeleton::input::{read_text, Content};
+use pointlight_skeleton::ranges::FPS;
+use pointlight_skeleton::{remove_output, write_atomic, Joint, JOINT_COUNT};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -135,7 +137,7 @@ fn joint_names() -> Vec<String> {
 }
 
 fn valid_fps(fps: f64) -> bool {
-    fps.is_finite() && fps > 0.0
+    FPS.contains(fps)
 }
 
 impl Session {
@@ -153,7 +155,7 @@ impl Session {
             return Err(bad_flag("--every must be at least 1".into()));
         }
         if let Some(f) = fps.filter(|f| !valid_fps(*f)) {
-            return Err(bad_flag(format!("--fps must be positive, got {f}")));
+            return Err(bad_flag(format!("--fps must be {FPS}, got {f:?}")));
         }
         // Found now rather than at the first click, whose save would fail.
         if output.parent().is_some_and(|d| !d.as_os_str().is_empty() && !d.is_dir()) {
@@ -302,10 +304,7 @@ impl Session {
         .map_err(|e| AnnotateError::new(&sidecar, e.to_string()))?;
         let written = match self.to_pose2d() {
             Some(doc) => write_atomic(&self.output, |w| doc.write_json(w)),
-            None => std::fs::remove_file(&self.output).or_else(|e| match e.kind() {
-                std::io::ErrorKind::NotFound => Ok(()),
-                _ => Err(e),
-            }),
+            None => remove_output(&self.output),
         };
         written.map_err(|e| AnnotateError::new(&self.output, e.to_string()))
     }
@@ -328,7 +327,7 @@ fn check_writable(output: &Path) -> Result<(), AnnotateError> {
 
 fn read_sidecar(path: &Path, source: &Path) -> Result<Saved, AnnotateError> {
     let err = |m: String| AnnotateError::new(path, m);
-    let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+    let text = read_text(path, Content::Json).map_err(|e| err(e.to_string()))?;
     let file: SessionFile =
         serde_json::from_str(&text).map_err(|e| err(format!("line {}, column {}: {e}", e.line(), e.column())))?;
     if file.version != SESSION_VERSION {

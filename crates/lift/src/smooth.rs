@@ -52,8 +52,9 @@ const ROBUST_ROUNDS: usize = 5;
 /// a per-coordinate standard deviation.
 const RAYLEIGH_MEDIAN: f64 = 1.177_410_022_515_474_7;
 
-/// Floor of the residual scale in pixels, so that exact clicks do not make every deviation an outlier.
-const MIN_RESIDUAL_PX: f64 = 0.5;
+/// Floor of the residual scale in pixels: careful clicks are off by about this much, so exact
+/// (synthetic) clicks of fast motion, whose fits miss by a little, do not make every miss an outlier.
+const MIN_RESIDUAL_PX: f64 = 2.0;
 
 /// Smoothed copies of `frames`. `numbers` are the frame numbers (gaps are weighted by their real
 /// time distance); `sigma` is the Gaussian's standard deviation in frames, 0 = no smoothing.
@@ -177,11 +178,7 @@ pub fn smooth_robust(
 }
 
 fn check_sigma(sigma: f64) -> Result<(), LiftError> {
-    if sigma.is_finite() && sigma >= 0.0 {
-        Ok(())
-    } else {
-        Err(LiftError::new(format!("track smoothing must be a non-negative number of frames, got {sigma}")))
-    }
+    crate::SMOOTHING.check(sigma).map(|_| ()).map_err(|m| LiftError::new(format!("the track smoothing {m}")))
 }
 
 fn distance(a: [f64; 2], b: [f64; 2]) -> f64 {
