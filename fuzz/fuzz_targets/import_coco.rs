@@ -1,11 +1,15 @@
-//! Any bytes as a coco file through `reconstruct import`'s reader and the shared mapping to the
-//! 12 joints: an error is the expected answer to bad input, never a panic.
+//! Any UTF-8 text as coco output through `reconstruct import`'s reader and the shared mapping to
+//! the 12 joints (`import_text`, the file reader's path without the file): an error is the
+//! expected answer to bad input, never a panic.
 #![no_main]
 
+use std::path::Path;
+
 use libfuzzer_sys::fuzz_target;
-use pointlight_import::Format;
+use pointlight_import::{import_text, Format, Options};
 
-#[path = "import_common.rs"]
-mod import_common;
-
-fuzz_target!(|data: &[u8]| import_common::run(Format::Coco, "coco.json", data));
+fuzz_target!(|data: &[u8]| {
+    if let Ok(text) = std::str::from_utf8(data) {
+        let _ = import_text(Format::Coco, text, Path::new("coco.json"), &Options::default());
+    }
+});

@@ -149,7 +149,12 @@ fn images(path: &Path, table: &Value, ids: &mut ImageIds) -> Result<(Vec<String>
 }
 
 pub fn read(path: &Path) -> Result<Detections, ImportError> {
-    let value = json::parse(&json::read_text(path, Content::Json)?, path)?;
+    parse(&json::read_text(path, Content::Json)?, path)
+}
+
+/// [`read`] of a file's text; `path` names it in errors.
+pub fn parse(text: &str, path: &Path) -> Result<Detections, ImportError> {
+    let value = json::parse(text, path)?;
     let (entries, third, what, table) = match &value {
         Value::Array(list) => (list, Third::Score, "result", None),
         Value::Object(o) => match o.get("annotations").and_then(Value::as_array) {

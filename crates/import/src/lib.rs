@@ -52,3 +52,15 @@ pub fn import(format: Format, input: &Path, options: &Options) -> Result<Importe
     };
     build(input, detections, options, format.default_min_confidence())
 }
+
+/// [`import`] of one file's text already in memory (for OpenPose, one frame file: frame 0);
+/// `path` names it in errors.
+pub fn import_text(format: Format, text: &str, path: &Path, options: &Options) -> Result<Imported, ImportError> {
+    options.validate()?;
+    let detections = match format {
+        Format::OpenPose(model) => openpose::parse_frame(text, path, model)?,
+        Format::Coco => coco::parse(text, path)?,
+        Format::MediaPipe => mediapipe::parse(text, path, options.image_size)?,
+    };
+    build(path, detections, options, format.default_min_confidence())
+}

@@ -44,11 +44,15 @@ fn to_detection(landmarks: &Landmarks, [w, h]: [f64; 2]) -> Detection {
 
 /// `image_size` overrides the file's own size; one of the two is needed.
 pub fn read(path: &Path, image_size: Option<[f64; 2]>) -> Result<Detections, ImportError> {
-    let text = json::read_text(path, Content::Text)?;
+    parse(&json::read_text(path, Content::Text)?, path, image_size)
+}
+
+/// [`read`] of a file's text; `path` names it in errors.
+pub fn parse(text: &str, path: &Path, image_size: Option<[f64; 2]>) -> Result<Detections, ImportError> {
     let (frames, file_size, fps) = if text.trim_start().starts_with(['[', '{']) {
-        read_json(path, &text)?
+        read_json(path, text)?
     } else {
-        (read_csv(path, &text)?, None, None)
+        (read_csv(path, text)?, None, None)
     };
     let size = image_size.or(file_size).ok_or_else(|| {
         ImportError::in_file(path, None, "MediaPipe landmarks are normalised to [0, 1] and the file gives no image_size: pass the image size in pixels")

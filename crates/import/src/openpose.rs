@@ -75,7 +75,18 @@ fn frame_files(input: &Path) -> Result<Vec<PathBuf>, ImportError> {
 
 /// Reads one frame file: every person, mapped to our joints.
 fn read_frame(path: &Path, model: Option<OpenPoseModel>) -> Result<Vec<Detection>, ImportError> {
-    let value = json::parse(&json::read_text(path, Content::Json)?, path)?;
+    frame_people(&json::read_text(path, Content::Json)?, path, model)
+}
+
+/// One frame file's text as a clip of one frame (numbered 0); `path` names it in errors.
+pub fn parse_frame(text: &str, path: &Path, model: Option<OpenPoseModel>) -> Result<Detections, ImportError> {
+    let people = frame_people(text, path, model)?;
+    Ok(Detections { frames: vec![DetectedFrame { frame: 0, people }], image_size: None, fps: None })
+}
+
+/// Every person of one frame file's text, mapped to our joints.
+fn frame_people(text: &str, path: &Path, model: Option<OpenPoseModel>) -> Result<Vec<Detection>, ImportError> {
+    let value = json::parse(text, path)?;
     let err = |place: Option<String>, m: String| ImportError::in_file(path, place, m);
     let people = value
         .get("people")

@@ -1,7 +1,7 @@
 //! Each reader on the hand-made fixtures of `tests/fixtures/import` (see its `make_fixtures.py`):
 //! every one of our 12 joints must get the coordinates and confidence of its source keypoint.
 
-use pointlight_import::{import, Format, Imported, OpenPoseModel, Options, Person};
+use pointlight_import::{import, import_text, Format, Imported, OpenPoseModel, Options, Person};
 use pointlight_lift::pose2d::{self, Point};
 use pointlight_skeleton::{Joint, JOINT_COUNT};
 use std::path::{Path, PathBuf};
@@ -210,4 +210,27 @@ fn the_image_size_option_overrides_and_scales_mediapipe() {
     let a = person_a(0)[Joint::LeftAnkle.index()];
     assert!((p.uv[0] - 2.0 * a[0]).abs() < 1e-9 && (p.uv[1] - 2.0 * a[1]).abs() < 1e-9);
     assert_eq!(confidence_of(&out.document.frames[0].points[0]), Some(confidence(0)));
+}
+
+/// Importing a file's text from memory gives what importing the file gives.
+#[test]
+fn text_in_memory_imports_as_the_file_does() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/import");
+    let cases = [
+        (Format::Coco, dir.join("coco-results.json"), Options::default()),
+        (Format::Coco, dir.join("coco-dataset.json"), Options::default()),
+        (Format::MediaPipe, dir.join("mediapipe.json"), Options::default()),
+        (
+            Format::MediaPipe,
+            dir.join("mediapipe-long.csv"),
+            Options { image_size: Some([640.0, 480.0]), ..Options::default() },
+        ),
+        (Format::OpenPose(None), dir.join("openpose-body25/video_000000000000_keypoints.json"), Options::default()),
+    ];
+    for (format, path, options) in cases {
+        let from_file = import(format, &path, &options).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let from_text = import_text(format, &text, &path, &options).unwrap();
+        assert_eq!(from_text.document, from_file.document, "{}", path.display());
+    }
 }
