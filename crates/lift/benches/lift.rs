@@ -169,15 +169,17 @@ fn sequence_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &
         fps: Some(30.0),
         frames: clicks.iter().enumerate().map(|(i, p)| pose2d::Frame::clicked(i as u64, p)).collect(),
     };
-    g.bench_function("whole_pipeline", |b| {
-        b.iter(|| pointlight_lift::reconstruct(black_box(&doc), prior, &lengths, &Options::default()).unwrap())
-    });
     // The tracks as the pipeline cleans them (swaps, robust confidence-weighted smoothing), against
-    // plain smoothing of the same clicks.
+    // plain smoothing of the same clicks, alone and in the whole pipeline.
     let plain = Options {
         tracks: TrackOptions { relabel: false, robust: false, ..TrackOptions::DEFAULT },
         ..Options::default()
     };
+    for (name, options) in [("whole_pipeline", Options::default()), ("whole_pipeline_plain_smoothing", plain)] {
+        g.bench_function(name, |b| {
+            b.iter(|| pointlight_lift::reconstruct(black_box(&doc), prior, &lengths, &options).unwrap())
+        });
+    }
     for (name, options) in [("tracks_cleaned", Options::default()), ("tracks_plain_smoothing", plain)] {
         g.bench_function(name, |b| b.iter(|| input_tracks(black_box(&doc), &options, MAX_END_HOLD).unwrap()));
     }
