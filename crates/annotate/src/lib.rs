@@ -3,7 +3,7 @@
 //!
 //! - [`Source`]: what is annotated (a video the browser decodes, or image files in name order).
 //! - [`Selection`]: which frames (every n-th frame of the source; a video is sampled at `fps`).
-//! - [`Session`]: each joint's state per frame (clicked, not visible, pending), resumed from the
+//! - [`Session`]: each joint's state per frame (clicked, not visible, copied to confirm, pending), resumed from the
 //!   session sidecar or the pose2d file, saved atomically after every change.
 //! - [`App`] and [`serve`]: the HTTP routes and the server on 127.0.0.1 (assets embedded, no
 //!   network; other sites' pages kept out by `Host`, `Origin` and a token), with "reconstruct
@@ -23,5 +23,5 @@ pub use server::{
     serve, App, Body, Listener, Reconstructor, Reply, Request, CONNECTIONS, MAX_BODY_BYTES, READ_TIMEOUT, TOKEN_HEADER,
     WRITE_TIMEOUT,
 };
-pub use session::{sidecar_path, JointState, Selection, Session, DEFAULT_VIDEO_FPS, SESSION_VERSION};
+pub use session::{sidecar_path, JointState, Progress, Selection, Session, DEFAULT_VIDEO_FPS, SESSION_VERSION};
 pub use source::{conversion_hint, Source};

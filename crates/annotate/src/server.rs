@@ -15,7 +15,7 @@
 //! sends its own name), and every write (any method but GET and HEAD) must carry the session's
 //! random token, which only the page served here holds, and no `Origin` but this server's.
 
-use crate::session::{JointState, Session};
+use crate::session::{JointState, Progress, Session};
 use crate::Source;
 use pointlight_lift::pose2d;
 use pointlight_skeleton::{pose3d, Endpoint, Joint, Segment, JOINT_COUNT};
@@ -213,6 +213,11 @@ impl App {
     }
 
     /// Whether the page asked the server to stop.
+    /// How far the session is now, for the summary printed when the server stops.
+    pub fn progress(&self) -> Progress {
+        self.session().progress()
+    }
+
     pub fn quit_requested(&self) -> bool {
         self.quit.load(Ordering::SeqCst)
     }

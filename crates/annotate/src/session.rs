@@ -2,7 +2,7 @@
 //!
 //! Two files hold it, both written atomically after every change:
 //! - the pose2d output, with the frames whose 12 joints are all decided (clicked or not visible,
-//!   the latter written as `null`);
+//!   the latter written as `null`; a frame with a copied point not yet confirmed is not complete);
 //! - the session sidecar `<output>.session.json`, with the selection, the image size and every
 //!   touched frame including half-done ones (`"pending"` joints), so that a crash or Ctrl-C loses
 //!   at most the change being written.
@@ -32,13 +32,25 @@ pub enum JointState {
     Hidden,
     /// Clicked at (u, v) pixels, u right and v down from the image's top-left corner.
     Clicked([f64; 2]),
+    /// Copied from another frame and not yet moved or confirmed: not decided, so that a stale
+    /// copy is never saved as a click.
+    Copied([f64; 2]),
 }
 
-/// The file form of a joint: `[u, v]`, `"hidden"` or `"pending"` (the page sends the same).
+impl JointState {
+    /// Whether the joint is settled: clicked or not visible.
+    pub fn is_decided(self) -> bool {
+        matches!(self, JointState::Clicked(_) | JointState::Hidden)
+    }
+}
+
+/// The file form of a joint: `[u, v]`, `{"copied": [u, v]}`, `"hidden"` or `"pending"` (the page
+/// sends the same).
 #[derive(Clone, Serialize, Deserialize)]
 #[serde(untagged)]
 enum RawJoint {
     Point([f64; 2]),
+    Copied { copied: [f64; 2] },
     Word(String),
 }
 
@@ -48,9 +60,13 @@ impl TryFrom<RawJoint> for JointState {
         match raw {
             RawJoint::Point(uv) if uv.iter().all(|v| v.is_finite()) => Ok(JointState::Clicked(uv)),
             RawJoint::Point(uv) => Err(format!("a point must be finite, got {uv:?}")),
+            RawJoint::Copied { copied } if copied.iter().all(|v| v.is_finite()) => Ok(JointState::Copied(copied)),
+            RawJoint::Copied { copied } => Err(format!("a point must be finite, got {copied:?}")),
             RawJoint::Word(w) if w == "pending" => Ok(JointState::Pending),
             RawJoint::Word(w) if w == "hidden" => Ok(JointState::Hidden),
-            RawJoint::Word(w) => Err(format!("a joint is [u, v], \"hidden\" or \"pending\", got \"{w}\"")),
+            RawJoint::Word(w) => {
+                Err(format!("a joint is [u, v], {{\"copied\": [u, v]}}, \"hidden\" or \"pending\", got \"{w}\""))
+            }
         }
     }
 }
@@ -61,6 +77,7 @@ impl From<JointState> for RawJoint {
             JointState::Pending => RawJoint::Word("pending".into()),
             JointState::Hidden => RawJoint::Word("hidden".into()),
             JointState::Clicked(uv) => RawJoint::Point(uv),
+            JointState::Copied(copied) => RawJoint::Copied { copied },
         }
     }
 }
@@ -78,6 +95,13 @@ impl Selection {
     pub fn frames(&self, count: u64) -> impl Iterator<Item = u64> {
         (0..count).step_by(usize::try_from(self.every).unwrap_or(usize::MAX))
     }
+}
+
+/// How far a session is: frames whose 12 joints are decided, and touched frames that are not.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Progress {
+    pub complete: usize,
+    pub half_done: usize,
 }
 
 /// `<output>.session.json`, beside the output.
@@ -232,6 +256,11 @@ impl Session {
         self.frames.iter().map(|(n, j)| (*n, j))
     }
 
+    pub fn progress(&self) -> Progress {
+        let complete = self.frames.values().filter(|joints| joints.iter().all(|j| j.is_decided())).count();
+        Progress { complete, half_done: self.frames.len() - complete }
+    }
+
     /// What the page measured: the picture size, and for a video the number of frames at `fps`.
     pub fn set_media(&mut self, image_size: [f64; 2], video_frames: Option<u64>) -> Result<(), String> {
         if !image_size.iter().all(|v| v.is_finite() && *v > 0.0) {
@@ -265,7 +294,7 @@ impl Session {
         let frames: Vec<pose2d::Frame> = self
             .frames
             .iter()
-            .filter(|(_, joints)| !joints.contains(&JointState::Pending))
+            .filter(|(_, joints)| joints.iter().all(|j| j.is_decided()))
             .map(|(&frame, joints)| pose2d::Frame {
                 frame,
                 points: joints.map(|j| match j {
@@ -383,7 +412,7 @@ fn read_pose2d(path: &Path) -> Result<Saved, AnnotateError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use JointState::{Clicked, Hidden, Pending};
+    use JointState::{Clicked, Copied, Hidden, Pending};
 
     struct Fixture {
         dir: tempfile::TempDir,
@@ -460,6 +489,30 @@ mod tests {
         assert_eq!(alone.frame(4), [Pending; JOINT_COUNT]);
         assert_eq!((alone.selection().fps, alone.image_size()), (Some(25.0), Some([160.0, 120.0])));
         assert_eq!(alone.to_pose2d(), s.to_pose2d());
+    }
+
+    #[test]
+    fn copied_points_keep_a_frame_half_done_until_confirmed() {
+        let f = fixture();
+        let out = f.dir.path().join("copy.pose2d.json");
+        let mut s = Session::open(&f.images, &out, None, None).unwrap();
+        let mut copied = complete(0.0).map(|j| match j {
+            Clicked(uv) => Copied(uv),
+            other => other,
+        });
+        copied[0] = Clicked([1.0, 2.0]);
+        s.set_frame(1, complete(1.0)).unwrap();
+        s.set_frame(2, copied).unwrap();
+        s.save().unwrap();
+        assert_eq!(s.progress(), Progress { complete: 1, half_done: 1 });
+        assert_eq!(pose2d::Document::read(&out).unwrap().frames.len(), 1, "frame 2 is not written");
+        let text = std::fs::read_to_string(sidecar_path(&out)).unwrap();
+        assert!(text.contains("\"copied\""), "{text}");
+        let back = Session::open(&f.images, &out, None, None).unwrap();
+        assert_eq!(back.frame(2), copied);
+        s.set_frame(2, complete(0.0)).unwrap();
+        assert_eq!(s.progress(), Progress { complete: 2, half_done: 0 });
+        assert_eq!(s.to_pose2d().unwrap().frames.len(), 2);
     }
 
     #[test]

@@ -1,12 +1,14 @@
 //! `reconstruct annotate`: the click-to-annotate page for a video or an image folder, served on
 //! 127.0.0.1 until Ctrl-C or the page's Quit; "reconstruct now" uses the same prior and defaults
-//! as `reconstruct`.
+//! as `reconstruct`. Either way it ends by printing what was saved and the command to run next.
 
 use crate::{reconstruct, Failure};
-use pointlight_annotate::{serve, App, Listener, Session, Source};
+use pointlight_annotate::{serve, sidecar_path, App, Listener, Progress, Session, Source};
 use pointlight_lift::Options;
+use signal_hook::consts::{SIGINT, SIGTERM};
+use signal_hook::iterator::Signals;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(clap::Parser, Debug)]
 #[command(
@@ -40,6 +42,7 @@ pub struct Args {
 pub fn run(args: Args) -> Result<(), Failure> {
     let source = Source::open(&args.source).map_err(Failure::input)?;
     let session = Session::open(&source, &args.output, args.every, args.fps).map_err(Failure::input)?;
+    let resumed = session.progress();
     let prior = reconstruct::load_prior(args.model.as_deref())?;
     let lengths = reconstruct::mean_lengths(&prior)?;
     let options = Options::default();
@@ -55,6 +58,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
         }),
         listener.port(),
     );
+    // Registered before the address is printed, so that no Ctrl-C goes without the summary.
+    let mut signals =
+        Signals::new([SIGINT, SIGTERM]).map_err(|e| Failure::other(format!("cannot watch for Ctrl-C: {e}")))?;
     let mut stdout = std::io::stdout();
     writeln!(stdout, "{}", listener.url()).and_then(|()| stdout.flush()).map_err(Failure::other)?;
     eprintln!(
@@ -62,6 +68,36 @@ pub fn run(args: Args) -> Result<(), Failure> {
         listener.url(),
         args.output.display()
     );
-    serve(listener, &app);
+    if resumed.complete + resumed.half_done > 0 {
+        eprintln!("reconstruct annotate: resuming: {} complete, {} half done", resumed.complete, resumed.half_done);
+    }
+    let stop = signals.handle();
+    std::thread::scope(|scope| {
+        scope.spawn(|| {
+            // Every change is on disk already: a signal only needs the summary, then the exit.
+            if let Some(signal) = signals.forever().next() {
+                eprintln!("{}", summary(app.progress(), &args.output));
+                std::process::exit(128 + signal);
+            }
+        });
+        serve(listener, &app);
+        stop.close();
+    });
+    eprintln!("{}", summary(app.progress(), &args.output));
     Ok(())
+}
+
+/// What was saved where, and the command that turns it into 3D.
+fn summary(progress: Progress, output: &Path) -> String {
+    let Progress { complete, half_done } = progress;
+    let mut text = format!("reconstruct annotate: stopped; {complete} complete frame(s) saved to {}", output.display());
+    if half_done > 0 {
+        text += &format!(", {half_done} half done kept in {}", sidecar_path(output).display());
+    }
+    if complete > 0 {
+        text += &format!("\nnext: reconstruct {} -o motion.pose3d.json", output.display());
+    } else {
+        text += "\nnext: run the same command again to go on annotating";
+    }
+    text
 }

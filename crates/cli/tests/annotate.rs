@@ -7,7 +7,7 @@
 
 use pointlight_lift::pose2d;
 use pointlight_skeleton::pose3d;
-use std::io::{BufRead, BufReader};
+use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -96,7 +96,8 @@ struct Server {
 
 impl Server {
     fn start(args: &[&Path]) -> Server {
-        let mut child = reconstruct().arg("annotate").args(args).stdout(Stdio::piped()).spawn().unwrap();
+        let mut child =
+            reconstruct().arg("annotate").args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
         let mut line = String::new();
         BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
         let url = line.trim().to_string();
@@ -104,13 +105,16 @@ impl Server {
         Server { child, url }
     }
 
-    /// Waits for the server to stop by itself (the page's Quit).
-    fn wait_for_exit(mut self) {
+    /// Waits for the server to stop by itself (the page's Quit, or a signal) with `code`; returns
+    /// what it printed on stderr.
+    fn wait_for_exit(mut self, code: i32) -> String {
         let start = Instant::now();
         while start.elapsed() < Duration::from_secs(20) {
             if let Some(status) = self.child.try_wait().unwrap() {
-                assert!(status.success(), "{status}");
-                return;
+                let mut stderr = String::new();
+                self.child.stderr.take().unwrap().read_to_string(&mut stderr).unwrap();
+                assert_eq!(status.code(), Some(code), "{stderr}");
+                return stderr;
             }
             std::thread::sleep(Duration::from_millis(50));
         }
@@ -224,7 +228,10 @@ fn annotating_in_chromium_saves_every_click_resumes_and_reconstructs() {
     // Resumed on the same output: the page shows the saved points; frame 3 is finished; Quit.
     let server = Server::start(&[&frames, Path::new("-o"), &output]);
     browse(&server.url, "resume", dir.path());
-    server.wait_for_exit();
+    let stderr = server.wait_for_exit(0);
+    assert!(stderr.contains("resuming: 3 complete, 1 half done"), "{stderr}");
+    let next = format!("stopped; 4 complete frame(s) saved to {}\nnext: reconstruct {0} -o", output.display());
+    assert!(stderr.contains(&next), "{stderr}");
     let doc = pose2d::Document::read(&output).unwrap();
     assert_eq!(doc.frames.len(), 4);
     let last = doc.frames[3].complete().expect("frame 3 complete");
@@ -336,4 +343,34 @@ fn unwritable_outputs_and_linked_images_are_refused_at_the_start_with_exit_code_
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("00002.png: is a symbolic link to /etc/passwd"), "{stderr}");
     assert!(out.stdout.is_empty(), "no server was started");
+}
+
+/// Ctrl-C (SIGINT) ends the server with the summary of what is saved and the next command, and a
+/// restart first says how far the session is.
+#[test]
+fn ctrl_c_prints_what_was_saved_and_a_restart_says_how_far_it_is() {
+    let dir = tempfile::tempdir().unwrap();
+    let frames = image_folder(dir.path());
+    let output = dir.path().join("c.pose2d.json");
+    let names: Vec<&str> = pointlight_skeleton::Joint::ALL.iter().map(|j| j.name()).collect();
+    let clicked: Vec<serde_json::Value> = (0..12).map(|j| serde_json::json!(point(0, j))).collect();
+    let mut half = vec![serde_json::json!("pending"); 12];
+    half[0] = serde_json::json!({ "copied": point(1, 0) });
+    let sidecar = serde_json::json!({
+        "version": 1, "source": std::fs::canonicalize(&frames).unwrap(), "every": 1, "fps": null,
+        "image_size": [160.0, 120.0], "frame_count": 4, "joints": names,
+        "frames": [{ "frame": 0, "joints": clicked }, { "frame": 1, "joints": half }],
+    });
+    std::fs::write(dir.path().join("c.pose2d.json.session.json"), sidecar.to_string()).unwrap();
+
+    let server = Server::start(&[&frames, Path::new("-o"), &output]);
+    let killed = Command::new("kill").args(["-INT", &server.child.id().to_string()]).status().unwrap();
+    assert!(killed.success());
+    let stderr = server.wait_for_exit(128 + 2);
+    assert!(stderr.contains("resuming: 1 complete, 1 half done"), "{stderr}");
+    let saved = format!(
+        "stopped; 1 complete frame(s) saved to {}, 1 half done kept in {0}.session.json\nnext: reconstruct {0} -o motion.pose3d.json",
+        output.display()
+    );
+    assert!(stderr.contains(&saved), "{stderr}");
 }
