@@ -3,9 +3,11 @@
 // checks the files written:
 //
 //   node annotate.mjs <url> first        annotate frames 0-2 fully (undo, drag, not visible,
-//                                        copy previous), frame 3 partly; reconstruct
-//   node annotate.mjs <url> resume       the saved points are shown; finish frame 3; quit
-//   node annotate.mjs <url> reconstruct  click frame 0, reconstruct now; prints the pose3d reply
+//                                        copy previous and confirm), frame 3 partly; reconstruct
+//   node annotate.mjs <url> resume       the saved points and the frame strip are shown; finish
+//                                        frame 3; quit (asked first)
+//   node annotate.mjs <url> reconstruct  click frame 0, reconstruct now, edit (out of date);
+//                                        prints the pose3d reply
 //   node annotate.mjs <url> video        fixtures/testsrc.webm: seek frames, click frame 0
 //   node annotate.mjs <url> broken       a .webm the browser cannot decode: the ffmpeg hint shows
 //
@@ -17,8 +19,8 @@ import { chromium } from 'playwright-core';
 const [url, phase] = process.argv.slice(2);
 const point = (f, j) => [20 + 10 * j + f, 15 + 7 * j + 2 * f];
 const videoPoint = (j) => [8 + 6 * j, 5 + 4 * j];
-const LEFT = [0x4f, 0xc3, 0xf7]; // marker colours of app.js
-const RIGHT = [0xff, 0x8a, 0x65];
+const LEFT = [0x1f, 0x77, 0xb4]; // marker colours of style.css, the analysis report's
+const RIGHT = [0xd6, 0x27, 0x28];
 const JOINTS = 12;
 
 function check(condition, message) {
@@ -35,11 +37,11 @@ const problems = [];
 page.on('pageerror', (e) => problems.push(`page error: ${e.message}`));
 page.on('console', (m) => m.type() === 'error' && problems.push(`console: ${m.text()}`));
 
-// Screen position of image point [u, v] on the frame canvas.
+// Screen position of image point [u, v] on the frame canvas, zoomed and panned as shown.
 async function screen([u, v]) {
   const box = await page.locator('#frame').boundingBox();
-  const size = await page.evaluate(() => app.size);
-  return [box.x + (u * box.width) / size[0], box.y + (v * box.height) / size[1]];
+  const { size, zoom, pan } = await page.evaluate(() => ({ size: app.size, zoom: app.zoom, pan: app.pan }));
+  return [box.x + ((u - pan[0]) * zoom * box.width) / size[0], box.y + ((v - pan[1]) * zoom * box.height) / size[1]];
 }
 
 async function click(p) {
@@ -77,9 +79,33 @@ async function colourAt(p) {
   }, p);
 }
 
+const near = (c, colour) => c.every((v, i) => Math.abs(v - colour[i]) <= 12);
+
 async function markerAt(p, colour, what) {
   const c = await colourAt(p);
-  check(c.every((v, i) => Math.abs(v - colour[i]) <= 12), `${what}: a marker at ${p}, found rgb ${c}`);
+  check(near(c, colour), `${what}: a marker at ${p}, found rgb ${c}`);
+}
+
+// The colour `r` screen pixels from image point p in direction `angle` (radians, 0 = right,
+// negative = up): inside a filled marker at r = 2, on a to-confirm ring at r = 6 (the picture
+// shows inside it).
+async function colourNear(p, r, angle) {
+  const k = await page.evaluate(() => document.getElementById('frame').width / app.size[0]);
+  const dpr = await page.evaluate(() => window.devicePixelRatio || 1);
+  return colourAt([p[0] + (r * dpr * Math.cos(angle)) / k, p[1] + (r * dpr * Math.sin(angle)) / k]);
+}
+
+// Above p, where no segment of the test's figure passes: some dash of the ring has the side's
+// colour, the centre does not.
+async function toConfirmAt(p, colour, what) {
+  const ring = [];
+  for (let a = -2.8; a <= -0.3; a += 0.1) ring.push(await colourNear(p, 6, a));
+  const inside = await colourNear(p, 2, -Math.PI / 2);
+  check(ring.some((c) => near(c, colour)) && !near(inside, colour), `${what}: a to-confirm ring at ${p}, found ${ring} / ${inside}`);
+}
+
+async function stripClasses() {
+  return page.$$eval('#strip .cell', (cells) => cells.map((c) => c.className));
 }
 
 // A digest of the frame canvas, to tell pictures apart.
@@ -105,6 +131,24 @@ async function reconstructNow() {
   return response;
 }
 
+// The two small screens of the issue: the header path is whole at 1024 × 768, and the key help
+// is in view at 1280 × 720. Screenshots of both go to $SHOTS, if set, to be looked at.
+async function layout() {
+  for (const [width, height] of [[1024, 768], [1280, 720]]) {
+    await page.setViewportSize({ width, height });
+    await page.waitForTimeout(200);
+    const source = await page.$eval('#source', (e) => [e.scrollWidth, e.clientWidth, e.textContent]);
+    check(source[0] <= source[1] && source[2].includes('every2.pose2d.json'), `${width}: path not cut: ${source}`);
+    const help = await page.locator('#help').boundingBox();
+    check(help.y + help.height <= height && help.x + help.width <= width, `${width}x${height}: key help in view: ${JSON.stringify(help)}`);
+    const strip = await page.locator('#strip').boundingBox();
+    check(strip.width > width / 2, `${width}: the strip spans the page`);
+    const scroll = await page.evaluate(() => [document.documentElement.scrollWidth, window.innerWidth]);
+    check(scroll[0] <= scroll[1], `${width}: no sideways scrolling: ${scroll}`);
+    if (process.env.SHOTS) await page.screenshot({ path: `${process.env.SHOTS}/annotate-${width}x${height}.png` });
+  }
+}
+
 const PHASES = {
   async first() {
     await onFrame(0);
@@ -128,10 +172,22 @@ const PHASES = {
 
     await key('ArrowRight');
     await onFrame(2);
-    await key('c'); // frame 1's points, right wrist not visible
-    check((await jointLabel()).includes('frame complete'), 'copied frame is complete');
+    await key('c'); // frame 1's points to confirm; its right wrist, not visible there, asked again
+    check((await jointLabel()).includes('right wrist'), `the hidden joint is not copied: ${await jointLabel()}`);
+    check((await page.locator('#joints li.to-confirm').count()) === 11, '11 points to confirm');
+    await toConfirmAt(point(1, 0), LEFT, 'copied left shoulder');
+    if (process.env.SHOTS) await page.screenshot({ path: `${process.env.SHOTS}/annotate-copied.png` });
+    await key('h');
+    check((await jointLabel()).includes('11 copied point(s) to confirm'), `asks to confirm: ${await jointLabel()}`);
     const [hu, hv] = point(1, 6);
-    await drag([hu, hv], [hu + 5, hv + 5]);
+    await drag([hu, hv], [hu + 5, hv + 5]); // moving a copied point confirms it
+    await markerAt([hu + 5, hv + 5], LEFT, 'dragged copied left hip');
+    check((await jointLabel()).includes('10 copied point(s)'), `a moved point is confirmed: ${await jointLabel()}`);
+    check((await stripClasses())[2].includes('half'), 'not complete before Enter');
+    await key('Enter');
+    check((await jointLabel()).includes('frame complete'), 'complete after Enter');
+    await markerAt(point(1, 0), LEFT, 'confirmed left shoulder');
+    check((await stripClasses())[2].includes('complete'), 'the strip shows frame 2 complete');
 
     await key('ArrowRight');
     await onFrame(3);
@@ -143,6 +199,9 @@ const PHASES = {
   },
   async resume() {
     await onFrame(3); // the first frame not complete
+    const cells = await stripClasses();
+    check(cells.length === 4 && cells.slice(0, 3).every((c) => c === 'cell complete'), `strip: ${cells}`);
+    check(cells[3] === 'cell half current', `strip: frame 3 half done and shown: ${cells}`);
     check((await jointLabel()).includes('right elbow'), 'frame 3 resumes at its 4th joint');
     await markerAt(point(3, 0), LEFT, 'saved left shoulder of frame 3');
     await markerAt(point(3, 1), RIGHT, 'saved right shoulder of frame 3');
@@ -152,13 +211,41 @@ const PHASES = {
     const [hu, hv] = point(1, 6);
     await markerAt([hu + 5, hv + 5], LEFT, 'dragged left hip of frame 2');
     await saved();
+    // Quit asks first: refused, the page goes on; accepted, the server stops.
+    let asked = '';
+    page.once('dialog', (d) => { asked = d.message(); d.dismiss(); });
+    await page.click('#quit');
+    await page.waitForTimeout(300);
+    check(asked.includes('Stop the annotation server'), `Quit asks: ${asked}`);
+    check(await page.locator('#strip').isVisible(), 'a refused Quit keeps the page');
+    page.once('dialog', (d) => d.accept());
     await page.click('#quit');
     await page.waitForFunction(() => document.body.textContent.includes('has stopped'));
   },
   async reconstruct() {
     await onFrame(0);
     check((await page.locator('#frame-label').textContent()).includes('1 of 2'), 'every 2nd of 4 images');
-    for (let j = 0; j < JOINTS; j += 1) await click(point(0, j));
+    check((await stripClasses()).join() === 'cell untouched current,cell untouched', 'strip: nothing done yet');
+    // Zoom by the wheel about the pointer: the image point under it stays there.
+    const [wx, wy] = await screen(point(0, 1));
+    await page.mouse.move(wx, wy);
+    await page.mouse.wheel(0, -300);
+    await page.waitForFunction(() => app.zoom > 1.5);
+    const [zx, zy] = await screen(point(0, 1));
+    check(Math.hypot(zx - wx, zy - wy) < 1, `the wheel zooms about the pointer: ${[wx, wy]} -> ${[zx, zy]}`);
+    for (let j = 0; j < 3; j += 1) await click(point(0, j)); // precise clicks while zoomed
+    // Dragging where no point is pans, and places nothing.
+    const pan = await page.evaluate(() => app.pan.slice());
+    await drag([60, 70], [50, 62]);
+    const panned = await page.evaluate(() => app.pan.slice());
+    check(Math.abs(panned[0] - pan[0] - 10) < 0.5 && Math.abs(panned[1] - pan[1] - 8) < 0.5, `pan ${pan} -> ${panned}`);
+    check((await jointLabel()).includes('right elbow'), `a pan places no point: ${await jointLabel()}`);
+    await key('+');
+    check((await page.evaluate(() => app.zoom)) > 2.5, '+ zooms in');
+    await key('-');
+    await key('0');
+    check((await page.evaluate(() => app.zoom)) === 1, '0 shows the whole frame');
+    for (let j = 3; j < JOINTS; j += 1) await click(point(0, j));
     await saved();
     const response = await reconstructNow();
     check(response.ok(), `reconstruct now answered ${response.status()}: ${await response.text()}`);
@@ -179,7 +266,18 @@ const PHASES = {
     await page.mouse.move(box.x + 180, box.y + 120, { steps: 4 });
     await page.mouse.up();
     check(!before.equals(await page.locator('#figure').screenshot()), 'dragging turns the figure');
-    console.log(await response.text());
+    // An edit after the reconstruction marks the 3D view out of date, until R again.
+    check(!(await page.locator('#figure-box.stale').count()), 'fresh after reconstruct');
+    const [u, v] = point(0, 11);
+    await drag([u, v], [u + 3, v]);
+    await drag([u + 3, v], [u, v]);
+    await saved();
+    check(await page.locator('#figure-box.stale').isVisible(), 'out of date after an edit');
+    check((await page.locator('#recon-status').textContent()).includes('Out of date'), 'said in words');
+    const again = await reconstructNow();
+    check(!(await page.locator('#figure-box.stale').count()), 'fresh again after R');
+    await layout();
+    console.log(await again.text()); // of the clicks as saved last
   },
   async video() {
     await onFrame(0);
@@ -207,7 +305,10 @@ try {
   } else if (PHASES[phase]) {
     await page.waitForSelector('body[data-ready="true"]', { timeout: 15000 });
     const help = await page.locator('#help').textContent();
-    check(help.includes('Backspace') && help.includes('not visible'), 'keys documented');
+    check(help.includes('Backspace') && help.includes('not visible') && help.includes('Enter'), 'keys documented');
+    const legend = page.locator('#legend');
+    check(await legend.isVisible(), 'the legend is shown');
+    check((await legend.textContent()).includes("left = the person's own left"), 'left is the person\'s left');
     await PHASES[phase]();
   } else {
     throw new Error(`unknown phase ${phase}`);

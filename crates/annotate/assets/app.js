@@ -7,21 +7,30 @@
 const $ = (id) => document.getElementById(id);
 const PENDING = 'pending';
 const HIDDEN = 'hidden';
+// A copied point is {copied: [u, v]} until it is moved or confirmed (Enter): a frame holding
+// one is not complete, so that a stale copy is never taken for a click.
 const GRAB_PX = 10; // a press this close (screen pixels) to a placed point grabs it
 const MOVE_PX = 3; // a press that moves less than this is a click, not a drag
-const COLOURS = { left: '#4fc3f7', right: '#ff8a65', centre: '#fff176' };
+const MAX_ZOOM = 16;
+// The side colours are defined once, in style.css, and are the analysis report's.
+const css = getComputedStyle(document.documentElement);
+const COLOURS = Object.fromEntries(['left', 'right', 'centre'].map((k) => [k, css.getPropertyValue(`--${k}`).trim()]));
 
 const app = {
   view: null, // the server's /api/session answer
   frames: [], // frame numbers to step through
   index: 0, // position in frames
-  joints: new Map(), // frame number -> 12 states: [u, v], 'hidden' or 'pending'
+  joints: new Map(), // frame number -> 12 states: [u, v], {copied: [u, v]}, 'hidden' or 'pending'
   undo: [], // {frame, joints} as they were before each change
   picture: null, // the shown frame: an <img> or the <video>
   size: [1, 1], // its size in image pixels
   press: null, // pointer state while pressed on the frame
+  zoom: 1, // screen magnification of the frame: 1 fits it whole
+  pan: [0, 0], // the image point at the view's top-left corner
   poses: null, // frame number -> 12 [x, y, z] from the last reconstruction
-  turn: { yaw: 0.5, pitch: 0.25, drag: null },
+  edits: 0, // changes made so far
+  posesAt: 0, // the value of edits the last reconstruction saw
+  turn: { yaw: 0.6, pitch: 0.25, drag: null }, // the report's starting view
   queue: Promise.resolve(), // saves, in order
   unsaved: 0,
   failed: new Map(), // frame number -> message of its failed save
@@ -54,7 +63,11 @@ function showMessage(text) {
 
 const current = () => app.frames[app.index];
 const pretty = (name) => name.replace(/_/g, ' ');
-const nextJoint = (joints) => joints.indexOf(PENDING); // -1 once every joint is decided
+const nextJoint = (joints) => joints.indexOf(PENDING); // -1 once every joint is placed or hidden
+const uvOf = (s) => (Array.isArray(s) ? s : s && s.copied) || null; // a point's place, if it has one
+const isCopied = (s) => Boolean(s && s.copied);
+const isComplete = (joints) => joints.every((s) => s === HIDDEN || Array.isArray(s));
+const progressOf = (joints) => (isComplete(joints) ? 'complete' : joints.some((s) => s !== PENDING) ? 'half' : 'untouched');
 const side = (j) => (app.view.joints[j].startsWith('left') ? 'left' : 'right');
 
 function statesOf(frame) {
@@ -108,8 +121,8 @@ async function go(index) {
   if (frame !== current()) return; // the user moved on while it loaded
   app.picture = picture;
   app.size = [picture.naturalWidth || picture.videoWidth, picture.naturalHeight || picture.videoHeight];
+  clampPan();
   draw();
-  draw3d();
 }
 
 // Fits the canvas to the space left in the window (small images are enlarged), at the screen's
@@ -131,8 +144,8 @@ function fit() {
 // ---------- drawing the frame ----------
 
 function endpoint(joints, list) {
-  const points = list.map((j) => joints[j]);
-  if (!points.every(Array.isArray)) return null;
+  const points = list.map((j) => uvOf(joints[j]));
+  if (!points.every(Boolean)) return null;
   return [0, 1].map((k) => points.reduce((s, p) => s + p[k], 0) / points.length);
 }
 
@@ -142,7 +155,32 @@ function segmentColour(a, b) {
 
 // Image pixels per screen pixel: how near a press must be to grab a point.
 function imagePerScreen() {
-  return app.size[0] / ($('frame').getBoundingClientRect().width || app.size[0]);
+  return app.size[0] / app.zoom / ($('frame').getBoundingClientRect().width || app.size[0]);
+}
+
+// ---------- zoom and pan ----------
+
+// Keeps the view inside the picture.
+function clampPan() {
+  app.pan = app.pan.map((p, k) => Math.max(0, Math.min(app.size[k] - app.size[k] / app.zoom, p)));
+}
+
+// Zooms by `factor` keeping the image point under screen point (x, y) where it is.
+function zoomAt(factor, x, y) {
+  const r = $('frame').getBoundingClientRect();
+  const fx = (x - r.left) / r.width;
+  const fy = (y - r.top) / r.height;
+  const u = app.pan[0] + (fx * app.size[0]) / app.zoom;
+  const v = app.pan[1] + (fy * app.size[1]) / app.zoom;
+  app.zoom = Math.max(1, Math.min(MAX_ZOOM, app.zoom * factor));
+  app.pan = [u - (fx * app.size[0]) / app.zoom, v - (fy * app.size[1]) / app.zoom];
+  clampPan();
+  draw();
+}
+
+function zoomKey(factor) {
+  const r = $('frame').getBoundingClientRect();
+  zoomAt(factor, r.left + r.width / 2, r.top + r.height / 2);
 }
 
 function draw() {
@@ -150,44 +188,88 @@ function draw() {
   const ctx = canvas.getContext('2d');
   const frame = current();
   const joints = statesOf(frame);
-  const k = fit();
+  const k = fit() * app.zoom;
   const dpr = window.devicePixelRatio || 1;
-  if (app.picture) ctx.drawImage(app.picture, 0, 0, canvas.width, canvas.height);
-  ctx.lineWidth = 2 * dpr;
+  const [u0, v0] = app.pan;
+  const [w, h] = app.size;
+  if (app.picture) ctx.drawImage(app.picture, u0, v0, w / app.zoom, h / app.zoom, 0, 0, canvas.width, canvas.height);
+  const at = (p) => [k * (p[0] - u0), k * (p[1] - v0)]; // canvas position of an image point
   for (const [a, b] of app.view.segments) {
     const p = endpoint(joints, a);
     const q = endpoint(joints, b);
     if (!p || !q) continue;
-    ctx.strokeStyle = segmentColour(a, b);
-    ctx.beginPath();
-    ctx.moveTo(k * p[0], k * p[1]);
-    ctx.lineTo(k * q[0], k * q[1]);
-    ctx.stroke();
+    // A light halo under each line keeps the report's colours readable on any picture.
+    for (const [colour, width] of [['rgba(255, 255, 255, 0.8)', 4], [segmentColour(a, b), 2]]) {
+      ctx.strokeStyle = colour;
+      ctx.lineWidth = width * dpr;
+      ctx.beginPath();
+      ctx.moveTo(...at(p));
+      ctx.lineTo(...at(q));
+      ctx.stroke();
+    }
   }
   joints.forEach((s, j) => {
-    if (!Array.isArray(s)) return;
+    const p = uvOf(s);
+    if (!p) return;
     ctx.beginPath();
-    ctx.arc(k * s[0], k * s[1], 4 * dpr, 0, 2 * Math.PI);
+    if (isCopied(s)) {
+      // To confirm: a dashed ring with the picture showing through.
+      ctx.arc(...at(p), 6 * dpr, 0, 2 * Math.PI);
+      ctx.setLineDash([3 * dpr, 2 * dpr]);
+      ctx.lineWidth = 2.5 * dpr;
+      ctx.strokeStyle = COLOURS[side(j)];
+      ctx.stroke();
+      ctx.setLineDash([]);
+      return;
+    }
+    ctx.arc(...at(p), 4 * dpr, 0, 2 * Math.PI);
     ctx.fillStyle = COLOURS[side(j)];
     ctx.fill();
     ctx.lineWidth = dpr;
-    ctx.strokeStyle = '#000';
+    ctx.strokeStyle = '#fff';
     ctx.stroke();
   });
   const next = nextJoint(joints);
-  $('frame-label').textContent = `frame ${frame} (${app.index + 1} of ${app.frames.length})`;
+  const toConfirm = joints.filter(isCopied).length;
+  const zoomed = app.zoom > 1 ? `, zoom ${app.zoom.toFixed(1)}×` : '';
+  $('frame-label').textContent = `frame ${frame} (${app.index + 1} of ${app.frames.length})${zoomed}`;
   $('joint-label').textContent = next >= 0
     ? `click: ${pretty(app.view.joints[next])} (${next + 1} of ${joints.length})`
-    : 'frame complete: drag a point to correct it, → for the next frame';
+    : toConfirm
+      ? `${toConfirm} copied point(s) to confirm: drag them into place, Enter when all are right`
+      : 'frame complete: drag a point to correct it, → for the next frame';
   const list = $('joints');
   list.replaceChildren(...joints.map((s, j) => {
     const li = document.createElement('li');
     li.textContent = pretty(app.view.joints[j]);
-    li.className = j === next ? 'current' : Array.isArray(s) ? 'clicked' : s === HIDDEN ? 'hidden' : '';
-    li.title = 'Click to place this joint again';
+    li.className = j === next ? 'current' : isCopied(s) ? 'to-confirm' : Array.isArray(s) ? 'clicked' : s === HIDDEN ? 'hidden' : '';
+    li.title = isCopied(s) ? 'Copied: to confirm (Enter, or drag it)' : 'Click to place this joint again';
     li.addEventListener('click', () => change((js) => { js[j] = PENDING; }));
     return li;
   }));
+  showStrip();
+  draw3d();
+}
+
+// ---------- the strip of frames ----------
+
+// One cell a frame, coloured by how far it is; built once, then only its classes change.
+function buildStrip() {
+  $('strip').replaceChildren(...app.frames.map((f, i) => {
+    const cell = document.createElement('span');
+    cell.dataset.frame = String(f);
+    cell.addEventListener('click', () => go(i));
+    return cell;
+  }));
+}
+
+function showStrip() {
+  [...$('strip').children].forEach((cell, i) => {
+    const f = app.frames[i];
+    const state = app.joints.has(f) ? progressOf(app.joints.get(f)) : 'untouched';
+    cell.className = `cell ${state}${i === app.index ? ' current' : ''}`;
+    cell.title = `frame ${f}: ${state === 'half' ? 'half done' : state}`;
+  });
 }
 
 // ---------- changes and saving ----------
@@ -204,6 +286,7 @@ function status() {
 
 function save(frame) {
   const joints = statesOf(frame).slice();
+  app.edits += 1;
   app.unsaved += 1;
   status();
   app.queue = app.queue
@@ -230,8 +313,8 @@ function change(edit) {
 function toImage(e) {
   const r = $('frame').getBoundingClientRect();
   const [w, h] = app.size;
-  const u = Math.min(w, Math.max(0, ((e.clientX - r.left) * w) / r.width));
-  const v = Math.min(h, Math.max(0, ((e.clientY - r.top) * h) / r.height));
+  const u = Math.min(w, Math.max(0, app.pan[0] + ((e.clientX - r.left) * w) / app.zoom / r.width));
+  const v = Math.min(h, Math.max(0, app.pan[1] + ((e.clientY - r.top) * h) / app.zoom / r.height));
   return [Math.round(u * 100) / 100, Math.round(v * 100) / 100];
 }
 
@@ -243,19 +326,28 @@ function onPress(e) {
   let grab = -1;
   let best = GRAB_PX;
   joints.forEach((s, j) => {
-    const d = Array.isArray(s) ? Math.hypot(s[0] - p[0], s[1] - p[1]) / px : Infinity;
+    const q = uvOf(s);
+    const d = q ? Math.hypot(q[0] - p[0], q[1] - p[1]) / px : Infinity;
     if (d < best) [grab, best] = [j, d];
   });
-  app.press = { joint: grab, x: e.clientX, y: e.clientY, before: joints.slice(), moved: false };
+  const pan = app.pan.slice();
+  app.press = { joint: grab, x: e.clientX, y: e.clientY, pan, before: joints.slice(), moved: false };
   $('frame').setPointerCapture(e.pointerId);
 }
 
+// Dragging a point moves it; dragging anywhere else pans the zoomed view.
 function onMove(e) {
   const press = app.press;
-  if (!press || press.joint < 0) return;
+  if (!press || (press.joint < 0 && app.zoom === 1)) return; // unzoomed, a sloppy click is a click
   if (!press.moved && Math.hypot(e.clientX - press.x, e.clientY - press.y) < MOVE_PX) return;
   press.moved = true;
-  statesOf(current())[press.joint] = toImage(e);
+  if (press.joint >= 0) {
+    statesOf(current())[press.joint] = toImage(e);
+  } else {
+    const px = imagePerScreen();
+    app.pan = [press.pan[0] - (e.clientX - press.x) * px, press.pan[1] - (e.clientY - press.y) * px];
+    clampPan();
+  }
   draw();
 }
 
@@ -263,6 +355,7 @@ function onRelease(e) {
   const press = app.press;
   app.press = null;
   if (!press) return;
+  if (press.moved && press.joint < 0) return; // a pan
   if (press.moved) {
     app.undo.push({ frame: current(), joints: press.before });
     save(current());
@@ -283,15 +376,25 @@ function hide() {
   });
 }
 
+// Copies the placed points of the nearest earlier frame that has any, as points to confirm;
+// joints not visible there are left to decide again here.
 function copyPrevious() {
   for (let i = app.index - 1; i >= 0; i -= 1) {
     const source = app.joints.get(app.frames[i]);
-    if (source && source.some((s) => s !== PENDING)) {
-      change((joints) => source.forEach((s, j) => { joints[j] = Array.isArray(s) ? s.slice() : s; }));
+    if (source && source.some(uvOf)) {
+      change((joints) => source.forEach((s, j) => {
+        const p = uvOf(s);
+        joints[j] = p ? { copied: p.slice() } : PENDING;
+      }));
       return;
     }
   }
   $('joint-label').textContent = 'no earlier frame has points to copy';
+}
+
+// Enter: the copied points are right where they are.
+function confirmCopied() {
+  change((joints) => joints.forEach((s, j) => { if (isCopied(s)) joints[j] = s.copied.slice(); }));
 }
 
 function undo() {
@@ -312,8 +415,10 @@ async function reconstruct() {
   out.textContent = 'reconstructing…';
   try {
     await app.queue; // the server reconstructs what it has saved
+    const edits = app.edits;
     const doc = await api('/api/reconstruct', {});
     app.poses = new Map(doc.frames.map((f) => [f.frame, f.points]));
+    app.posesAt = edits;
     out.textContent = `3D of ${doc.frames.length} complete frame(s): drag the figure to turn it.`;
   } catch (e) {
     app.poses = null;
@@ -323,42 +428,90 @@ async function reconstruct() {
   draw3d();
 }
 
-// Orthographic view of the current frame's 3D pose, turned by yaw (about y) and pitch (about x).
+// Sizes the 3D canvas to its box: square, and smaller when the window is low, so that the rest
+// of the side panel (the joints and the key help) stays in view; at the screen's resolution.
+// Returns canvas pixels per CSS pixel.
+function fit3d() {
+  const canvas = $('figure');
+  const aside = $('figure-box').parentElement.getBoundingClientRect();
+  const rest = aside.height - canvas.getBoundingClientRect().height;
+  const room = window.innerHeight - aside.top - rest - 10;
+  const px = Math.floor(Math.max(160, Math.min($('figure-box').clientWidth, room)));
+  const dpr = window.devicePixelRatio || 1;
+  canvas.style.width = canvas.style.height = `${px}px`;
+  canvas.width = canvas.height = Math.round(px * dpr);
+  return dpr;
+}
+
+// Orthographic view of the current frame's 3D pose as the analysis report draws it: turned by
+// yaw (about y) and pitch (about x) around the mid-hip, over a ground grid, plus a head marker.
 function draw3d() {
   const canvas = $('figure');
+  const dpr = fit3d();
   const ctx = canvas.getContext('2d');
   ctx.clearRect(0, 0, canvas.width, canvas.height);
+  // Out of date once a point changed after the reconstruction: said in the panel, not hidden.
+  const stale = Boolean(app.poses) && app.edits !== app.posesAt;
+  $('figure-box').classList.toggle('stale', stale);
+  if (stale) {
+    $('recon-status').className = 'stale';
+    $('recon-status').textContent = 'Out of date: points changed since this 3D view; press R to reconstruct again.';
+  }
   const points = app.poses && app.poses.get(current());
   if (!points) {
     if (app.poses) {
-      ctx.fillStyle = '#9aa0a6';
-      ctx.fillText(`frame ${current()} is not in the reconstruction`, 10, 20);
+      ctx.fillStyle = '#555';
+      ctx.font = `${12 * dpr}px system-ui, sans-serif`;
+      ctx.fillText(`frame ${current()} is not in the reconstruction`, 10 * dpr, 20 * dpr);
     }
     return;
   }
-  const centre = [0, 1, 2].map((k) => points.reduce((s, p) => s + p[k], 0) / points.length);
+  const at = (name) => points[app.view.joints.indexOf(name)];
+  const mid = (a, b) => a.map((v, k) => (v + b[k]) / 2);
+  const hip = mid(at('left_hip'), at('right_hip'));
+  const neck = mid(at('left_shoulder'), at('right_shoulder'));
   const { yaw, pitch } = app.turn;
-  const scale = canvas.height / 2.2; // about 2.2 m from top to bottom
-  const screen = points.map((p) => {
-    const [x, y, z] = p.map((v, k) => v - centre[k]);
+  const scale = canvas.height / 2.4; // about 2.4 m from top to bottom
+  const project = (p) => {
+    const [x, y, z] = p.map((v, k) => v - hip[k]);
     const x1 = Math.cos(yaw) * x + Math.sin(yaw) * z;
     const z1 = -Math.sin(yaw) * x + Math.cos(yaw) * z;
     const y1 = Math.cos(pitch) * y - Math.sin(pitch) * z1;
     return [canvas.width / 2 + scale * x1, canvas.height / 2 - scale * y1];
-  });
-  ctx.lineWidth = 3;
-  for (const [a, b] of app.view.segments) {
-    const p = endpoint(screen, a);
-    const q = endpoint(screen, b);
-    ctx.strokeStyle = segmentColour(a, b);
+  };
+  const line = (p, q) => {
     ctx.beginPath();
     ctx.moveTo(p[0], p[1]);
     ctx.lineTo(q[0], q[1]);
     ctx.stroke();
+  };
+  // Ground: under the lowest joint, 0.25 m squares, 2 m across.
+  const floor = Math.min(...points.map((p) => p[1]));
+  ctx.strokeStyle = '#ddd';
+  ctx.lineWidth = dpr;
+  for (let g = -4; g <= 4; g += 1) {
+    const d = g * 0.25;
+    line(project([hip[0] + d, floor, hip[2] - 1]), project([hip[0] + d, floor, hip[2] + 1]));
+    line(project([hip[0] - 1, floor, hip[2] + d]), project([hip[0] + 1, floor, hip[2] + d]));
   }
+  const screen = points.map(project);
+  ctx.lineWidth = 4 * dpr;
+  for (const [a, b] of app.view.segments) {
+    ctx.strokeStyle = segmentColour(a, b);
+    line(endpoint(screen, a), endpoint(screen, b));
+  }
+  // Head: a ring 0.2 m across, centred 0.2 m beyond the mid-shoulder along the torso.
+  const torso = neck.map((v, k) => v - hip[k]);
+  const length = Math.hypot(...torso) || 1;
+  const head = project(neck.map((v, k) => v + (0.2 * torso[k]) / length));
+  ctx.strokeStyle = COLOURS.centre;
+  ctx.lineWidth = 3 * dpr;
+  ctx.beginPath();
+  ctx.arc(head[0], head[1], 0.1 * scale, 0, 2 * Math.PI);
+  ctx.stroke();
   screen.forEach((p, j) => {
     ctx.beginPath();
-    ctx.arc(p[0], p[1], 4, 0, 2 * Math.PI);
+    ctx.arc(p[0], p[1], 4 * dpr, 0, 2 * Math.PI);
     ctx.fillStyle = COLOURS[side(j)];
     ctx.fill();
   });
@@ -383,6 +536,8 @@ function turnFigure() {
 // ---------- wiring ----------
 
 async function quit() {
+  // "Quit" sits beside "Reconstruct now": a slip must not stop the server.
+  if (!window.confirm('Stop the annotation server? Everything is saved; the terminal prints the next command.')) return;
   await app.queue;
   await api('/api/quit', {});
   document.body.textContent = `The annotation server has stopped; the annotations are in ${app.view.output}.`;
@@ -393,6 +548,10 @@ function wire() {
   canvas.addEventListener('pointerdown', onPress);
   canvas.addEventListener('pointermove', onMove);
   canvas.addEventListener('pointerup', onRelease);
+  canvas.addEventListener('wheel', (e) => {
+    e.preventDefault();
+    if (app.view) zoomAt(Math.exp(-e.deltaY * 0.002), e.clientX, e.clientY);
+  }, { passive: false });
   turnFigure();
   const actions = {
     prev: () => go(app.index - 1),
@@ -411,7 +570,9 @@ function wire() {
   }
   const keys = {
     ArrowRight: actions.next, ' ': actions.next, ArrowLeft: actions.prev,
-    z: undo, Backspace: undo, h: hide, c: copyPrevious, r: reconstruct,
+    z: undo, Backspace: undo, h: hide, c: copyPrevious, r: reconstruct, Enter: confirmCopied,
+    '+': () => zoomKey(1.5), '=': () => zoomKey(1.5), '-': () => zoomKey(1 / 1.5),
+    0: () => zoomKey(0), // the whole frame again: the zoom stops at 1
   };
   document.addEventListener('keydown', (e) => {
     const action = keys[e.key.length === 1 ? e.key.toLowerCase() : e.key];
@@ -440,7 +601,8 @@ async function start() {
     for (const saved of app.view.saved) app.joints.set(saved.frame, saved.joints.slice());
     if (!app.frames.length) throw new Error('there is no frame to annotate');
     // Resume where the user stopped: the first frame that is not complete.
-    const open = app.frames.findIndex((f) => nextJoint(statesOf(f)) >= 0);
+    buildStrip();
+    const open = app.frames.findIndex((f) => !isComplete(statesOf(f)));
     await go(open >= 0 ? open : app.frames.length - 1);
     document.body.dataset.ready = 'true';
   } catch (e) {
