@@ -132,9 +132,10 @@ async function reconstructNow() {
 }
 
 // The two small screens of the issue: the header path is whole at 1024 × 768, and the key help
-// is in view at 1280 × 720. Screenshots of both go to $SHOTS, if set, to be looked at.
+// is in view at 1280 × 720; and on a 1920 × 1080 screen the 3D panel is larger than the old
+// 320 px. Screenshots go to $SHOTS, if set, to be looked at.
 async function layout() {
-  for (const [width, height] of [[1024, 768], [1280, 720]]) {
+  for (const [width, height] of [[1024, 768], [1280, 720], [1920, 1080]]) {
     await page.setViewportSize({ width, height });
     await page.waitForTimeout(200);
     const source = await page.$eval('#source', (e) => [e.scrollWidth, e.clientWidth, e.textContent]);
@@ -145,6 +146,8 @@ async function layout() {
     check(strip.width > width / 2, `${width}: the strip spans the page`);
     const scroll = await page.evaluate(() => [document.documentElement.scrollWidth, window.innerWidth]);
     check(scroll[0] <= scroll[1], `${width}: no sideways scrolling: ${scroll}`);
+    const figure = await page.locator('#figure').boundingBox();
+    check(figure.y + figure.height <= height && (width < 1920 || figure.width > 400), `${width}: 3D panel ${JSON.stringify(figure)}`);
     if (process.env.SHOTS) await page.screenshot({ path: `${process.env.SHOTS}/annotate-${width}x${height}.png` });
   }
 }
