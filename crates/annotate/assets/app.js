@@ -264,7 +264,10 @@ function buildStrip() {
 }
 
 function showStrip() {
-  [...$('strip').children].forEach((cell, i) => {
+  const strip = $('strip');
+  // Cells under 4 px wide go without separators, which would cover them.
+  strip.classList.toggle('dense', app.frames.length * 4 > strip.clientWidth);
+  [...strip.children].forEach((cell, i) => {
     const f = app.frames[i];
     const state = app.joints.has(f) ? progressOf(app.joints.get(f)) : 'untouched';
     cell.className = `cell ${state}${i === app.index ? ' current' : ''}`;
