@@ -224,6 +224,7 @@ const PHASES = {
     page.once('dialog', (d) => d.accept());
     await page.click('#quit');
     await page.waitForFunction(() => document.body.textContent.includes('has stopped'));
+    check((await page.textContent('body')).includes('the command to run next'), 'the page points to the terminal');
   },
   async reconstruct() {
     await onFrame(0);

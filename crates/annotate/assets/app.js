@@ -543,7 +543,8 @@ async function quit() {
   if (!window.confirm('Stop the annotation server? Everything is saved; the terminal prints the next command.')) return;
   await app.queue;
   await api('/api/quit', {});
-  document.body.textContent = `The annotation server has stopped; the annotations are in ${app.view.output}.`;
+  document.body.textContent = `The annotation server has stopped; the annotations are in ${app.view.output}. `
+    + 'The terminal shows what was saved and the command to run next.';
 }
 
 function wire() {
