@@ -1,12 +1,12 @@
 //! `reconstruct annotate`: the click-to-annotate page for a video or an image folder, served on
 //! 127.0.0.1 until Ctrl-C or the page's Quit; "reconstruct now" uses the same prior and defaults
-//! as `reconstruct`.
+//! as `reconstruct`. Either way it ends by printing what was saved and the command to run next.
 
 use crate::{reconstruct, refuse_overwriting, refuse_stdout, Failure};
-use pointlight_annotate::{serve, App, Listener, Session, Source};
+use pointlight_annotate::{serve, sidecar_path, App, Listener, Progress, Session, Source};
 use pointlight_lift::Options;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(clap::Parser, Debug)]
 #[command(
@@ -42,12 +42,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
     refuse_overwriting(&args.output, &[&args.source])?;
     let source = Source::open(&args.source).map_err(Failure::input)?;
     let session = Session::open(&source, &args.output, args.every, args.fps).map_err(Failure::input)?;
+    let resumed = session.progress();
     let prior = reconstruct::load_prior(args.model.as_deref())?;
     let lengths = reconstruct::mean_lengths(&prior)?;
     let options = Options::default();
     let listener = Listener::bind(args.port)
         .map_err(|e| Failure::other(format!("cannot listen on 127.0.0.1:{}: {e}", args.port)))?;
-    let app = App::new(
+    let app = std::sync::Arc::new(App::new(
         source,
         session,
         Box::new(move |annotations| {
@@ -56,7 +57,12 @@ pub fn run(args: Args) -> Result<(), Failure> {
                 .map_err(|e| e.to_string())
         }),
         listener.port(),
-    );
+    ));
+    // Set before the address is printed, so that no Ctrl-C goes without the summary. Every change
+    // is on disk already: the signal handler (which also removes an interrupted save's temporary
+    // file) only prints it, then ends the process as the signal would.
+    let (watched, output) = (app.clone(), args.output.clone());
+    pointlight_skeleton::before_signal_exit(move || eprintln!("{}", summary(watched.progress(), &output)));
     let mut stdout = std::io::stdout();
     writeln!(stdout, "{}", listener.url()).and_then(|()| stdout.flush()).map_err(Failure::other)?;
     eprintln!(
@@ -64,6 +70,25 @@ pub fn run(args: Args) -> Result<(), Failure> {
         listener.url(),
         args.output.display()
     );
+    if resumed.complete + resumed.half_done > 0 {
+        eprintln!("reconstruct annotate: resuming: {} complete, {} half done", resumed.complete, resumed.half_done);
+    }
     serve(listener, &app);
+    eprintln!("{}", summary(app.progress(), &args.output));
     Ok(())
+}
+
+/// What was saved where, and the command that turns it into 3D.
+fn summary(progress: Progress, output: &Path) -> String {
+    let Progress { complete, half_done } = progress;
+    let mut text = format!("reconstruct annotate: stopped; {complete} complete frame(s) saved to {}", output.display());
+    if half_done > 0 {
+        text += &format!(", {half_done} half done kept in {}", sidecar_path(output).display());
+    }
+    if complete > 0 {
+        text += &format!("\nnext: reconstruct {} -o motion.pose3d.json", output.display());
+    } else {
+        text += "\nnext: run the same command again to go on annotating";
+    }
+    text
 }

@@ -135,6 +135,9 @@ pub fn remove_temp_files_on_signals() -> io::Result<()> {
             for path in live.iter() {
                 let _ = fs::remove_file(path).or_else(|_| fs::remove_dir_all(path));
             }
+            if let Some(note) = SIGNAL_NOTE.get() {
+                note();
+            }
             let _ = signal_hook::low_level::emulate_default_handler(signal);
             signal_hook::low_level::exit(128 + signal);
         }
@@ -147,6 +150,16 @@ pub fn remove_temp_files_on_signals() -> io::Result<()> {
 #[cfg(not(unix))]
 pub fn remove_temp_files_on_signals() -> io::Result<()> {
     Ok(())
+}
+
+/// What the signal handler prints before the process ends ([`before_signal_exit`]).
+static SIGNAL_NOTE: std::sync::OnceLock<Box<dyn Fn() + Send + Sync>> = std::sync::OnceLock::new();
+
+/// Has the signal handler of [`remove_temp_files_on_signals`] call `note` (say, print what an
+/// interactive command saved) after removing the temporary files and before the process ends.
+/// Only the first call counts.
+pub fn before_signal_exit(note: impl Fn() + Send + Sync + 'static) {
+    let _ = SIGNAL_NOTE.set(Box::new(note));
 }
 
 /// Temporary paths being written, for the signal handler to remove.
