@@ -3,6 +3,8 @@
 # mocap folder when it is there, trimmed so the fuzzer stays fast).
 set -euo pipefail
 cd "$(dirname "$0")"
+# The corpora of the last recorded runs, minimised (`cargo fuzz cmin`), first.
+tar -xzf corpus.tar.gz
 root=..
 shared=../../shared/data/asf-amc
 mkdir -p corpus/bvh corpus/asf_amc
