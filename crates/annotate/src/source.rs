@@ -34,7 +34,7 @@ fn mime_of(path: &Path, table: &[(&str, &'static str)]) -> Option<&'static str> 
 pub fn conversion_hint(video: &Path) -> String {
     format!(
         "browsers cannot play this video. Extract its frames with\n  ffmpeg -i {} -vf fps=10 frames/%05d.png\n\
-         then annotate the folder with\n  reconstruct annotate frames/ --fps 10",
+         then annotate the folder with\n  reconstruct annotate frames/ --fps 10 -o clicks.pose2d.json",
         video.display()
     )
 }

@@ -53,21 +53,20 @@ pub struct Args {
     /// in the sequence cost (0 to 1000).
     #[arg(long, default_value_t = DEFAULT_ALPHA, value_parser = |s: &str| pointlight_lift::ALPHA.parse(s))]
     pub alpha: f64,
-    /// How a joint's move between frames is charged: squared distance or distance
-    /// [default: the library's] (re-tune --alpha when changing it).
-    #[arg(long, value_enum)]
-    pub travel: Option<TravelArg>,
+    /// How a joint's move between frames is charged: squared distance or distance (re-tune
+    /// --alpha when changing it).
+    #[arg(long, value_enum, default_value_t = TravelArg::of(DEFAULT_TRAVEL))]
+    pub travel: TravelArg,
     /// Shorthand for --scale frame.
     #[arg(long, conflicts_with = "scale")]
     pub per_frame_scale: bool,
-    /// Image scale estimate: one per sequence, one per frame, or per frame then smoothed
-    /// [default: the library's, see the lift README].
-    #[arg(long, value_enum)]
-    pub scale: Option<ScaleArg>,
-    /// Segments whose image lengths bound the scale: all, the limbs and hips, or the limbs only
-    /// [default: the library's].
-    #[arg(long, value_enum)]
-    pub scale_segments: Option<SegmentsArg>,
+    /// Image scale estimate: one per sequence, one per frame, or per frame then smoothed (see the
+    /// lift README).
+    #[arg(long, value_enum, default_value_t = ScaleArg::of(ScaleOptions::default().mode))]
+    pub scale: ScaleArg,
+    /// Segments whose image lengths bound the scale: all, the limbs and hips, or the limbs only.
+    #[arg(long, value_enum, default_value_t = SegmentsArg::of(ScaleOptions::default().segments))]
+    pub scale_segments: SegmentsArg,
     /// Quantile of the feasible scales taken as the scale (1 = the largest).
     #[arg(long, default_value_t = DEFAULT_SCALE_QUANTILE)]
     pub scale_quantile: f64,
@@ -122,6 +121,71 @@ pub enum SegmentsArg {
     Rigid,
     Limbs,
 }
+
+impl ScaleArg {
+    fn of(mode: ScaleMode) -> ScaleArg {
+        match mode {
+            ScaleMode::Sequence => ScaleArg::Sequence,
+            ScaleMode::Frame => ScaleArg::Frame,
+            ScaleMode::Smooth => ScaleArg::Smooth,
+        }
+    }
+
+    fn mode(self) -> ScaleMode {
+        match self {
+            ScaleArg::Sequence => ScaleMode::Sequence,
+            ScaleArg::Frame => ScaleMode::Frame,
+            ScaleArg::Smooth => ScaleMode::Smooth,
+        }
+    }
+}
+
+impl TravelArg {
+    fn of(norm: TravelNorm) -> TravelArg {
+        match norm {
+            TravelNorm::SquaredDistance => TravelArg::Squared,
+            TravelNorm::Distance => TravelArg::Distance,
+        }
+    }
+
+    fn norm(self) -> TravelNorm {
+        match self {
+            TravelArg::Squared => TravelNorm::SquaredDistance,
+            TravelArg::Distance => TravelNorm::Distance,
+        }
+    }
+}
+
+impl SegmentsArg {
+    fn of(segments: ScaleSegments) -> SegmentsArg {
+        match segments {
+            ScaleSegments::All => SegmentsArg::All,
+            ScaleSegments::Rigid => SegmentsArg::Rigid,
+            ScaleSegments::Limbs => SegmentsArg::Limbs,
+        }
+    }
+
+    fn segments(self) -> ScaleSegments {
+        match self {
+            SegmentsArg::All => ScaleSegments::All,
+            SegmentsArg::Rigid => ScaleSegments::Rigid,
+            SegmentsArg::Limbs => ScaleSegments::Limbs,
+        }
+    }
+}
+
+/// The flag's spelling of a value, which clap shows as the default in `--help`.
+macro_rules! display_as_flag_value {
+    ($($t:ty),*) => {$(
+        impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                let value = self.to_possible_value().expect("no value is skipped");
+                f.write_str(value.get_name())
+            }
+        }
+    )*};
+}
+display_as_flag_value!(ScaleArg, TravelArg, SegmentsArg);
 
 /// A confidence threshold: a number in [0, 1].
 fn parse_confidence(text: &str) -> Result<f64, String> {
@@ -181,28 +245,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
     if args.top_k > pointlight_lift::config::CONFIG_COUNT {
         return Err(Failure::input(format!("--top-k must be at most {}", pointlight_lift::config::CONFIG_COUNT)));
     }
-    let defaults = ScaleOptions::default();
-    let mode = match (args.per_frame_scale, args.scale) {
-        (true, _) | (_, Some(ScaleArg::Frame)) => ScaleMode::Frame,
-        (_, Some(ScaleArg::Smooth)) => ScaleMode::Smooth,
-        (_, Some(ScaleArg::Sequence)) => ScaleMode::Sequence,
-        (false, None) => defaults.mode,
-    };
-    let segments = match args.scale_segments {
-        Some(SegmentsArg::All) => ScaleSegments::All,
-        Some(SegmentsArg::Rigid) => ScaleSegments::Rigid,
-        Some(SegmentsArg::Limbs) => ScaleSegments::Limbs,
-        None => defaults.segments,
-    };
+    let mode = if args.per_frame_scale { ScaleMode::Frame } else { args.scale.mode() };
+    let segments = args.scale_segments.segments();
     let options = Options {
         camera: args.focal.map_or(Camera::Orthographic, |focal| Camera::Pinhole { focal }),
         scale: ScaleOptions { mode, quantile: args.scale_quantile, window: args.scale_window, segments },
         alpha: args.alpha,
-        travel: match args.travel {
-            Some(TravelArg::Squared) => TravelNorm::SquaredDistance,
-            Some(TravelArg::Distance) => TravelNorm::Distance,
-            None => DEFAULT_TRAVEL,
-        },
+        travel: args.travel.norm(),
         search: if args.single { Search::Single } else { Search::Sequence },
         smoothing: args.smoothing,
         top_k: args.top_k,
@@ -249,6 +298,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let mut document = result.to_pose3d();
     document.extra.insert("bone_lengths".into(), lengths.by_name().into());
     document.extra.insert("bone_lengths_source".into(), source.clone().into());
+    // The fps the file gave, or the one assumed for speeds downstream (analyze, BVH frame time).
+    document.extra.insert("fps_source".into(), if annotations.fps.is_some() { "file" } else { "assumed" }.into());
     if !from_model.is_empty() {
         document.extra.insert("bone_lengths_from_model".into(), from_model.into());
     }

@@ -664,3 +664,29 @@ fn binary_and_oversized_inputs_are_refused_before_they_are_read_whole() {
     let bvh = run.write("motion.pose2d.json", "HIERARCHY\nROOT Hips\n");
     run.expect_bad_input(&bvh, &[], &["motion.pose2d.json", "not a JSON document"]);
 }
+
+/// `--help` says the actual defaults, and the pose3d says whether its fps was the file's or assumed.
+#[test]
+fn help_shows_the_defaults_and_the_fps_source_is_recorded() {
+    let help = Command::new(env!("CARGO_BIN_EXE_reconstruct")).arg("--help").output().unwrap();
+    let help = String::from_utf8_lossy(&help.stdout);
+    assert!(!help.contains("the library's"), "{help}");
+    for flag in ["--travel <TRAVEL>", "--scale <SCALE>", "--scale-segments <SCALE_SEGMENTS>"] {
+        let text = help.split(flag).nth(1).unwrap_or_default();
+        let entry = text.split("\n      --").next().unwrap_or_default();
+        assert!(entry.contains("[default: "), "{flag}: {entry}");
+    }
+    let run = Run::new();
+    assert!(run.run(&fixture("pose2d/cmu-002-01-walk.pose2d.json"), &["-q"]).status.success());
+    let with_fps = run.output();
+    let mut doc = pose2d::Document::read(&fixture("pose2d/cmu-002-01-walk.pose2d.json")).unwrap();
+    assert!(doc.fps.is_some());
+    doc.fps = None;
+    let mut text = Vec::new();
+    doc.write_json(&mut text).unwrap();
+    let no_fps = run.write("no-fps.pose2d.json", std::str::from_utf8(&text).unwrap());
+    let out = run.run(&no_fps, &[]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("assumed: the file has no fps"));
+    assert_eq!(with_fps.extra["fps_source"], "file");
+    assert_eq!(run.output().extra["fps_source"], "assumed");
+}
