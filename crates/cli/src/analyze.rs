@@ -2,7 +2,6 @@
 
 use crate::{output_failure, refuse_overwriting, Failure};
 use pointlight_analysis::{analyze, write_report, AnalysisError, Options, SavGol, BODY_MASS, REPORT_FILES};
-use pointlight_skeleton::pose3d::Document;
 use std::path::PathBuf;
 
 #[derive(clap::Parser, Debug)]
@@ -32,7 +31,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     for name in REPORT_FILES {
         refuse_overwriting(&args.output.join(name), &[&args.input])?;
     }
-    let document = Document::read(&args.input).map_err(Failure::input)?;
+    let document = crate::read_pose3d(&args.input)?;
     let filter = SavGol::new(args.window, args.order).map_err(|e| Failure::input(format!("--window, --order: {e}")))?;
     let analysis = analyze(&document, Options { filter, body_mass_kg: args.mass }).map_err(|e| match e {
         AnalysisError::Mass(_) => Failure::input(format!("--mass: {e}")),

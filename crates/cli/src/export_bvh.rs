@@ -33,7 +33,7 @@ pub enum UnitsArg {
 
 pub fn run(args: Args) -> Result<(), Failure> {
     refuse_overwriting(&args.output, &[&args.input])?;
-    let document = Document::read(&args.input).map_err(Failure::input)?;
+    let document = crate::read_pose3d(&args.input)?;
     write_bvh_file(&document, &args.input, &args.output, args.units)
 }
 

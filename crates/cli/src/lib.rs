@@ -32,6 +32,21 @@ impl Failure {
     }
 }
 
+/// Reads a pose3d input; a 2D (pose2d) file given by mistake is named as such, with what to run.
+pub fn read_pose3d(path: &Path) -> Result<pointlight_skeleton::pose3d::Document, Failure> {
+    pointlight_skeleton::pose3d::Document::read(path).map_err(|e| {
+        if pointlight_lift::pose2d::Document::read(path).is_ok() {
+            Failure::input(format!(
+                "{}: this is a pose2d (2D) file; run `reconstruct {}` on it first",
+                path.display(),
+                path.display()
+            ))
+        } else {
+            Failure::input(e)
+        }
+    })
+}
+
 /// A failed write of `output`: a path refused for what it is (a folder, a folder of other
 /// files) is a bad flag, exit 2; a write that failed (a full disk, `/dev/full`) is exit 1.
 pub fn output_failure(output: &Path, error: std::io::Error) -> Failure {

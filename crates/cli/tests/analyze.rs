@@ -184,3 +184,23 @@ fn the_report_folder_is_written_whole_and_only_over_an_earlier_report() {
     assert!(stderr.contains("is the input"), "{stderr}");
     assert_eq!(std::fs::read(&inside).unwrap(), std::fs::read(&input).unwrap());
 }
+
+/// A pose2d file given to analyze or export-bvh by mistake is named as one, with what to run.
+#[test]
+fn a_pose2d_input_is_named_as_such() {
+    let pose2d =
+        Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/pose2d/cmu-002-01-walk.pose2d.json"));
+    let dir = tempfile::tempdir().unwrap();
+    for command in [&["analyze"][..], &["export-bvh"][..]] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_reconstruct"))
+            .args(command)
+            .arg(pose2d)
+            .arg("-o")
+            .arg(dir.path().join("out"))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains("this is a pose2d (2D) file; run `reconstruct"), "{command:?}: {stderr}");
+    }
+}
