@@ -226,15 +226,16 @@ pub fn run(
     Ok(total)
 }
 
+/// The tracks lifted as given: no relabelling, plain smoothing, confidence ignored.
+const AS_GIVEN: TrackOptions =
+    TrackOptions { relabel: false, robust: false, confidence_power: 0.0, ..TrackOptions::DEFAULT };
+
 /// The track options tried on the validation subjects: each handling switched off in turn, and
 /// the confidence's weight and threshold.
 fn candidates() -> Vec<(&'static str, TrackOptions)> {
     let base = TrackOptions::DEFAULT;
     vec![
-        (
-            "as given (no relabelling, plain smoothing, confidence ignored)",
-            TrackOptions { relabel: false, robust: false, confidence_power: 0.0, ..base },
-        ),
+        ("as given (no relabelling, plain smoothing, confidence ignored)", AS_GIVEN),
         ("confidence-weighted smoothing only", TrackOptions { relabel: false, robust: false, ..base }),
         ("+ robust smoothing", TrackOptions { relabel: false, ..base }),
         ("+ relabelling (all: the defaults)", base),
@@ -311,7 +312,6 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
     let prior = protocol.train_prior(&protocol.train_subjects())?;
     let clips = protocol.clips_of(TEST_SUBJECT)?;
     let frames: usize = clips.iter().map(|c| c.frames.len()).sum();
-    let untreated = TrackOptions { relabel: false, robust: false, confidence_power: 0.0, ..TrackOptions::DEFAULT };
     writeln!(
         out,
         "\n## Test subject {TEST_SUBJECT} ({} clips, {frames} frames), lift's defaults\n\n\
@@ -346,7 +346,7 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
         };
         let reference = test(&CLICKS, TrackOptions::DEFAULT)?;
         for (name, corruption) in &conditions[..shown] {
-            for (handling, tracks) in [("defaults", TrackOptions::DEFAULT), ("none", untreated)] {
+            for (handling, tracks) in [("defaults", TrackOptions::DEFAULT), ("none", AS_GIVEN)] {
                 let t = if *corruption == CLICKS && tracks == TrackOptions::DEFAULT {
                     reference
                 } else {

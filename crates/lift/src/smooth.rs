@@ -384,6 +384,23 @@ mod tests {
         assert!(smooth_tracks(&frames, &numbers, f64::NAN).is_err());
     }
 
+    /// The value at 0 of the least-squares quadratic through (x, y) with weights g, by the 3 × 3
+    /// normal equations solved with Cramer's rule.
+    fn cramer_quadratic_at_zero(x: &[f64], g: &[f64], y: &[f64]) -> f64 {
+        let s = |k: i32| x.iter().zip(g).map(|(x, g)| g * x.powi(k)).sum::<f64>();
+        let t = |k: i32| x.iter().zip(g).zip(y).map(|((x, g), y)| g * x.powi(k) * y).sum::<f64>();
+        let det = |m: [[f64; 3]; 3]| {
+            m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+        };
+        let m = [[s(0), s(1), s(2)], [s(1), s(2), s(3)], [s(2), s(3), s(4)]];
+        let mut m0 = m;
+        for (row, k) in m0.iter_mut().zip(0..) {
+            row[0] = t(k);
+        }
+        det(m0) / det(m)
+    }
+
     #[test]
     fn filter_matches_a_brute_force_least_squares_fit() {
         // Fit value at 0 of a weighted quadratic through 7 points, by the 3 × 3 normal equations
@@ -395,18 +412,7 @@ mod tests {
             moments.add(*x, (-0.5 * x * x).exp(), [*y, -*y]);
         }
         let g: Vec<f64> = x.iter().map(|x: &f64| (-0.5 * x * x).exp()).collect();
-        let s = |k: i32| x.iter().zip(&g).map(|(x, g)| g * x.powi(k)).sum::<f64>();
-        let t = |k: i32| x.iter().zip(&g).zip(&y).map(|((x, g), y)| g * x.powi(k) * y).sum::<f64>();
-        let det = |m: [[f64; 3]; 3]| {
-            m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-        };
-        let m = [[s(0), s(1), s(2)], [s(1), s(2), s(3)], [s(2), s(3), s(4)]];
-        let mut m0 = m;
-        for (row, k) in m0.iter_mut().zip(0..) {
-            row[0] = t(k);
-        }
-        let expected = det(m0) / det(m);
+        let expected = cramer_quadratic_at_zero(&x, &g, &y);
         let got = moments.fit();
         assert!((got[0] - expected).abs() < 1e-10 && (got[1] + expected).abs() < 1e-10, "{got:?} vs {expected}");
     }
@@ -449,18 +455,7 @@ mod tests {
             moments.add(*x, w * (-0.5 * x * x).exp(), [*y, 0.0]);
         }
         let g: Vec<f64> = x.iter().zip(&w).map(|(x, w): (&f64, &f64)| w * (-0.5 * x * x).exp()).collect();
-        let s = |k: i32| x.iter().zip(&g).map(|(x, g)| g * x.powi(k)).sum::<f64>();
-        let t = |k: i32| x.iter().zip(&g).zip(&y).map(|((x, g), y)| g * x.powi(k) * y).sum::<f64>();
-        let det = |m: [[f64; 3]; 3]| {
-            m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-        };
-        let m = [[s(0), s(1), s(2)], [s(1), s(2), s(3)], [s(2), s(3), s(4)]];
-        let mut m0 = m;
-        for (row, k) in m0.iter_mut().zip(0..) {
-            row[0] = t(k);
-        }
-        let expected = det(m0) / det(m);
+        let expected = cramer_quadratic_at_zero(&x, &g, &y);
         assert!((moments.fit()[0] - expected).abs() < 1e-10, "{:?} vs {expected}", moments.fit());
     }
 }
