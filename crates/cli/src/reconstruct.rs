@@ -83,7 +83,7 @@ pub struct Args {
     #[arg(long)]
     pub keep_labels: bool,
     /// Detector points with a confidence below this (0 to 1) are treated as not seen.
-    #[arg(long, value_name = "C", default_value_t = TrackOptions::DEFAULT.min_confidence, value_parser = parse_confidence)]
+    #[arg(long, value_name = "C", default_value_t = TrackOptions::DEFAULT.min_confidence, value_parser = |s: &str| pointlight_lift::CONFIDENCE.parse(s))]
     pub min_confidence: f64,
     /// Focal length in pixels (1 to 1,000,000): use a pinhole camera instead of orthographic projection.
     #[arg(long, value_name = "PX", value_parser = |s: &str| pointlight_lift::FOCAL.parse(s))]
@@ -186,14 +186,6 @@ macro_rules! display_as_flag_value {
     )*};
 }
 display_as_flag_value!(ScaleArg, TravelArg, SegmentsArg);
-
-/// A confidence threshold: a number in [0, 1].
-fn parse_confidence(text: &str) -> Result<f64, String> {
-    match text.parse::<f64>() {
-        Ok(c) if (0.0..=1.0).contains(&c) => Ok(c),
-        _ => Err(format!("a confidence is a number from 0 to 1, got {text:?}")),
-    }
-}
 
 /// The prior in `model`, or the released one built into this binary.
 pub fn load_prior(model: Option<&Path>) -> Result<Prior, Failure> {

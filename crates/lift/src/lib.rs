@@ -65,6 +65,9 @@ pub const ALPHA: Bounds = Bounds { min: 0.0, max: 1e3, unit: "" };
 /// telephoto lens on the largest.
 pub const FOCAL: Bounds = Bounds { min: 1.0, max: 1e6, unit: "px" };
 
+/// Detector confidences, and [`TrackOptions::min_confidence`] (`--min-confidence`).
+pub const CONFIDENCE: Bounds = Bounds { min: 0.0, max: 1.0, unit: "" };
+
 /// σ of [`Options::smoothing`], frames (`--smoothing`): 0 (none) to more than a clip wants.
 pub const SMOOTHING: Bounds = Bounds { min: 0.0, max: 100.0, unit: "frames" };
 
@@ -308,13 +311,12 @@ pub struct Tracks {
 
 /// The clicks the pipeline lifts. Points below the minimum confidence count as unseen. In
 /// sequence search, label swaps are undone ([`swaps::find_swaps`]), the tracks smoothed over time
-/// with each point weighted by its confidence ([`smooth_weighted`], or [`smooth_robust`]) and bridged over gaps (end gaps up to `max_end_hold`
-/// frames held, [`missing::bridge_gaps`]); as given otherwise.
+/// with each point weighted by its confidence ([`smooth_weighted`], or [`smooth_robust`]) and
+/// bridged over gaps (end gaps up to `max_end_hold` frames held, [`missing::bridge_gaps`]); as
+/// given otherwise.
 pub fn input_tracks(annotations: &pose2d::Document, options: &Options, max_end_hold: u64) -> Result<Tracks, LiftError> {
     let track = &options.tracks;
-    if !(0.0..=1.0).contains(&track.min_confidence) {
-        return Err(LiftError::new(format!("minimum confidence must be in [0, 1], got {}", track.min_confidence)));
-    }
+    CONFIDENCE.check(track.min_confidence).map_err(|m| LiftError::new(format!("the minimum confidence {m}")))?;
     if !(track.confidence_power.is_finite() && track.confidence_power >= 0.0) {
         return Err(LiftError::new(format!(
             "confidence power must be a non-negative number, got {}",
