@@ -12,8 +12,8 @@ MOCAP=${MOCAP:-../shared/data}
 run() { cargo run -q -p pointlight-cli --bin train-prior -- "$@"; }
 if [ -d "$MOCAP" ]; then
     run check-model "$MODEL" --mocap "$MOCAP"
-elif [ -n "${CI:-}" ]; then
-    echo "check-model: $MOCAP not found, and CI must have it" >&2
+elif [ "${POINTLIGHT_REQUIRE_DATA:-}" = 1 ]; then
+    echo "check-model: $MOCAP not found, and POINTLIGHT_REQUIRE_DATA=1 (CI) requires it" >&2
     exit 1
 else
     echo "check-model: $MOCAP not found: skipping the data digest and retraining checks"

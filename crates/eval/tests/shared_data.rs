@@ -1,23 +1,18 @@
-//! Checks on the shared mocap (skipped, with a message, where `../shared/data` is absent; CI,
-//! which has it, fails instead).
+//! Checks on the shared mocap (skipped, with a message, where `../shared/data` is absent; under
+//! POINTLIGHT_REQUIRE_DATA=1, as in CI, they fail instead).
 
 use pointlight_eval::data::{clips, Subjects, CLIP_FRAMES};
 use pointlight_eval::protocol::{make_example, DEFAULT_SEED, VALIDATION_SUBJECTS};
 use pointlight_mocap::FrameRates;
 use std::path::Path;
 
-const MOCAP: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data");
 const FRAME_RATES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/frame-rates.txt");
 const EXAMPLES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples");
 
 fn subjects() -> Option<Subjects> {
-    if !Path::new(MOCAP).is_dir() {
-        assert!(std::env::var_os("CI").is_none(), "no shared mocap at {MOCAP}, and CI must have it");
-        eprintln!("skipped: no shared mocap at {MOCAP}");
-        return None;
-    }
+    let mocap = pointlight_testkit::shared_data()?;
     let rates = FrameRates::read(Path::new(FRAME_RATES)).unwrap();
-    Some(Subjects::load(Path::new(MOCAP), &rates, &mut |p, r| panic!("{} skipped: {r}", p.display())).unwrap())
+    Some(Subjects::load(&mocap, &rates, &mut |p, r| panic!("{} skipped: {r}", p.display())).unwrap())
 }
 
 #[test]

@@ -94,7 +94,5 @@ fn factored_search_equals_brute_force_with_a_trained_prior() {
 
 #[test]
 fn factored_search_equals_brute_force_with_the_released_prior() {
-    if let Some(prior) = released_prior() {
-        check_against_brute_force(&prior, 0..8);
-    }
+    check_against_brute_force(&released_prior(), 0..8);
 }

@@ -89,11 +89,7 @@ fn stated_frame_rate_overrides_the_default() {
 }
 
 fn shared(relative: &str) -> Option<(String, PathBuf)> {
-    let path = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/asf-amc")).join(relative);
-    if !path.exists() {
-        println!("skipped: {} is absent", path.display());
-        return None;
-    }
+    let path = pointlight_testkit::shared_file(&format!("asf-amc/{relative}"))?;
     Some((std::fs::read_to_string(&path).unwrap(), path))
 }
 

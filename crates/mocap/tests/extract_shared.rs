@@ -1,23 +1,14 @@
 //! Every shared mocap file extracts to a plausible body: metres, y up, rigid limbs.
-//! Skips (with a message) where `../shared/data` is absent, except in CI (`CI` set), which has it.
+//! Skips (with a message) where `../shared/data` is absent, except under POINTLIGHT_REQUIRE_DATA=1 (CI).
 
 use pointlight_mocap::{detect_up, extract_tree, read_motion_file, Axis, ExtractOptions, FrameRates};
 use pointlight_skeleton::{Segment, Sequence, SEGMENT_COUNT};
 use std::path::{Path, PathBuf};
 
-const SHARED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data");
 const FRAME_RATES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/frame-rates.txt");
 
 fn shared() -> Option<PathBuf> {
-    let path = PathBuf::from(SHARED);
-    if path.exists() {
-        Some(path)
-    } else if std::env::var_os("CI").is_some() {
-        panic!("{SHARED} is absent, and CI must have it");
-    } else {
-        eprintln!("skipping: {SHARED} is absent");
-        None
-    }
+    pointlight_testkit::shared_data()
 }
 
 /// Mean length of each segment, and its largest relative deviation from the mean over the frames.

@@ -95,12 +95,10 @@ fn dev_null_is_written_through_and_stays_a_character_device() {
     assert!(std::fs::metadata(null).unwrap().file_type().is_char_device());
 }
 
+#[cfg(target_os = "linux")]
 #[test]
 fn a_full_device_is_a_write_error() {
     let full = Path::new("/dev/full");
-    if !full.exists() {
-        return;
-    }
     let e = write(full, &"x".repeat(1 << 16)).unwrap_err();
     assert_eq!(e.raw_os_error(), Some(28), "ENOSPC: {e}");
     assert!(std::fs::metadata(full).unwrap().file_type().is_char_device());

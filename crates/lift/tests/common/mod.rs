@@ -172,12 +172,8 @@ pub fn trained_prior(seed: u64) -> pointlight_prior::Prior {
     pointlight_prior::train(&[take], &params, &mut |_| {}).expect("training on random poses").prior
 }
 
-/// The released model, or `None` (with a message) when it has not been built yet.
-pub fn released_prior() -> Option<pointlight_prior::Prior> {
+/// The released model, which ships in `models/`.
+pub fn released_prior() -> pointlight_prior::Prior {
     let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/prior-v1.bin"));
-    if !path.exists() {
-        eprintln!("skipping the released-model check: {} is absent", path.display());
-        return None;
-    }
-    Some(pointlight_prior::Prior::load(path).expect("the released model loads"))
+    pointlight_prior::Prior::load(path).expect("the released model loads")
 }

@@ -1,0 +1,102 @@
+//! What the tests need from outside the repository, found or skipped in one way.
+//!
+//! A fresh clone has no shared mocap, Blender or Chromium, and its tests should still pass, so a
+//! test whose requirement is missing is skipped with a message. CI has all three and sets a
+//! switch per requirement (`.ci/run`), and there a missing requirement fails the test instead,
+//! so that a test can never pass in CI by skipping.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// Something a test needs that a fresh clone may not have.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Requirement {
+    /// The shared motion capture beside the clone (`../shared/data`).
+    Data,
+    /// Blender on the `PATH`, for the BVH import checks.
+    Blender,
+    /// Chromium at `/usr/bin/chromium` (and, for the annotate page, node with playwright-core).
+    Browser,
+}
+
+impl Requirement {
+    /// The environment variable that, set to `1`, turns a skip into a failure.
+    pub fn switch(self) -> &'static str {
+        match self {
+            Requirement::Data => "POINTLIGHT_REQUIRE_DATA",
+            Requirement::Blender => "POINTLIGHT_REQUIRE_BLENDER",
+            Requirement::Browser => "POINTLIGHT_REQUIRE_BROWSER",
+        }
+    }
+
+    fn required(self) -> bool {
+        std::env::var(self.switch()).as_deref() == Ok("1")
+    }
+}
+
+/// Decides a test whose requirement is missing (`Some(reason)`): returns whether to skip it,
+/// after printing why; panics instead when the requirement's switch is set.
+pub fn skip(requirement: Requirement, missing: Option<String>) -> bool {
+    let Some(reason) = missing else { return false };
+    assert!(!requirement.required(), "{}=1 but {reason}", requirement.switch());
+    eprintln!("SKIPPED: {reason}");
+    true
+}
+
+/// The shared mocap folder (`../shared/data` beside the workspace), or `None` when a test may skip.
+pub fn shared_data() -> Option<PathBuf> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
+    let missing = (!path.is_dir()).then(|| format!("no shared mocap at {}", path.display()));
+    (!skip(Requirement::Data, missing)).then_some(path)
+}
+
+/// One file or folder of the shared mocap, or `None` when a test may skip.
+pub fn shared_file(relative: &str) -> Option<PathBuf> {
+    let path = shared_data()?.join(relative);
+    let missing = (!path.exists()).then(|| format!("{} is absent from the shared mocap", path.display()));
+    (!skip(Requirement::Data, missing)).then_some(path)
+}
+
+/// The Blender executable, or `None` when a test may skip.
+pub fn blender() -> Option<&'static str> {
+    let missing = (!runs("blender")).then(|| "Blender is not installed (apt-get install -y blender)".to_string());
+    (!skip(Requirement::Blender, missing)).then_some("blender")
+}
+
+/// The Chromium executable, or `None` when a test may skip.
+pub fn chromium() -> Option<&'static str> {
+    let missing = (!runs("chromium")).then(|| "Chromium is not installed (apt-get install -y chromium)".to_string());
+    (!skip(Requirement::Browser, missing)).then_some("chromium")
+}
+
+fn runs(program: &str) -> bool {
+    Command::new(program).arg("--version").output().map(|o| o.status.success()).unwrap_or(false)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_present_requirement_is_never_skipped() {
+        assert!(!skip(Requirement::Data, None));
+    }
+
+    #[test]
+    fn each_requirement_has_its_own_switch() {
+        let switches = [Requirement::Data, Requirement::Blender, Requirement::Browser].map(Requirement::switch);
+        assert_eq!(switches, ["POINTLIGHT_REQUIRE_DATA", "POINTLIGHT_REQUIRE_BLENDER", "POINTLIGHT_REQUIRE_BROWSER"]);
+    }
+
+    /// The only test here that touches the environment, and only the Blender switch.
+    #[test]
+    fn a_missing_requirement_skips_locally_and_fails_when_required() {
+        let missing = || Some("it is missing".to_string());
+        std::env::remove_var("POINTLIGHT_REQUIRE_BLENDER");
+        assert!(skip(Requirement::Blender, missing()));
+        std::env::set_var("POINTLIGHT_REQUIRE_BLENDER", "1");
+        let failure = std::panic::catch_unwind(|| skip(Requirement::Blender, missing())).unwrap_err();
+        let message = failure.downcast_ref::<String>().unwrap();
+        assert_eq!(message, "POINTLIGHT_REQUIRE_BLENDER=1 but it is missing");
+    }
+}
