@@ -15,10 +15,10 @@ all: build
 build:
 	$(CARGO) build --release --workspace
 
-## Formatting and lints, the tests of every crate, then the model-versioning check.
+## Formatting and lints, then the tests of every crate (the model-versioning check among them:
+## crates/cli/tests/released_model.rs runs what `make check-model` runs).
 test: lint
 	$(CARGO) test --workspace --all-targets
-	$(MAKE) check-model
 
 lint:
 	$(CARGO) fmt --all --check
