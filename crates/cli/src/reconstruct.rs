@@ -11,9 +11,6 @@ use pointlight_prior::Prior;
 use pointlight_skeleton::Segment;
 use std::path::{Path, PathBuf};
 
-/// The released prior, built into the binary so that an installed `reconstruct` works from any folder.
-const EMBEDDED_MODEL: &[u8] = include_bytes!("../../../models/prior-v1.bin");
-
 #[derive(clap::Parser, Debug)]
 #[command(name = "reconstruct", version, about = "Reconstruct 3D poses from 2D joint annotations")]
 pub struct Args {
@@ -191,7 +188,7 @@ display_as_flag_value!(ScaleArg, TravelArg, SegmentsArg);
 pub fn load_prior(model: Option<&Path>) -> Result<Prior, Failure> {
     match model {
         Some(path) => Prior::load(path),
-        None => Prior::from_bytes(EMBEDDED_MODEL, "the built-in model"),
+        None => Ok(Prior::released()),
     }
     .map_err(Failure::input)
 }

@@ -1,4 +1,23 @@
-//! Gaussian mixtures with full covariances, fitted by EM on faer.
+//! Gaussian mixtures with full covariances, fitted by a deterministic, parallel EM (its own SIMD
+//! kernels, k-means++ initialisation with the distances as a faer matmul).
+//!
+//! ```
+//! use pointlight_gmm::{fit, FitParams};
+//!
+//! // Two clusters in the plane, at (0, 0) and (10, 10); rows of `dim` values, one after another.
+//! let data: Vec<f64> = (0..400)
+//!     .flat_map(|i| {
+//!         let centre = if i % 2 == 0 { 0.0 } else { 10.0 };
+//!         let (a, b) = ((i as f64 * 0.37).sin(), (i as f64 * 0.91).cos());
+//!         [centre + a, centre + b]
+//!     })
+//!     .collect();
+//! let params = FitParams { n_components: 2, seed: 7, ..FitParams::default() };
+//! let fitted = fit(&data, 2, &params, &mut |_| {}).unwrap();
+//! let model = fitted.model;
+//! // Near a cluster the density is high; between them it is far lower.
+//! assert!(model.log_density(&[10.0, 10.0]) > model.log_density(&[5.0, 5.0]) + 10.0);
+//! ```
 //!
 //! - [`GaussianMixture::from_parts`] / accessors: the model as plain arrays, so that the
 //!   model-format module (in `pointlight-prior`) owns the byte layout;

@@ -94,6 +94,9 @@ pub struct ModelInfo {
     pub written_by: String,
 }
 
+/// The bytes of the released model file.
+const RELEASED: &[u8] = include_bytes!("../../../models/prior-v1.bin");
+
 impl Prior {
     /// Assembles a prior; shapes must match the current feature dimensions.
     pub(crate) fn from_parts(
@@ -153,6 +156,12 @@ impl Prior {
 
     pub fn info(&self) -> &ModelInfo {
         &self.info
+    }
+
+    /// The released model (`models/prior-v1.bin`), built into the library so that a program
+    /// using it needs no file. The model-versioning test checks these bytes against the code.
+    pub fn released() -> Prior {
+        Prior::from_bytes(RELEASED, "the built-in model").expect("the released model matches this build")
     }
 
     /// Reads a model file; errors name the file.

@@ -10,6 +10,11 @@ fn released() -> Prior {
     Prior::verify_bytes(MODEL, "models/prior-v1.bin").unwrap()
 }
 
+#[test]
+fn the_built_in_model_is_the_released_file() {
+    assert_eq!(Prior::released().to_bytes(), MODEL);
+}
+
 /// A person facing +z, y up (so their left is +x): elbows bent with the hands in front,
 /// knees slightly bent forward.
 fn standing(arm_forward: f64, knee_forward: f64) -> Pose {
