@@ -61,7 +61,7 @@ impl Subjects {
         }
         let report = extract_tree(mocap, &ExtractOptions::default(), frame_rates, &|_| {});
         for error in &report.skipped {
-            on_skip(&error.path, &error.to_string());
+            on_skip(error.path.as_deref().unwrap_or(mocap), &error.to_string());
         }
         let mut trials: BTreeMap<String, Vec<Trial>> = BTreeMap::new();
         for file in report.extracted {

@@ -116,12 +116,12 @@ fn detection(entry: &Value, third: Third) -> Result<Option<Detection>, String> {
 fn images(path: &Path, table: &Value, ids: &mut ImageIds) -> Result<(Vec<String>, Option<[f64; 2]>), ImportError> {
     let list = table
         .as_array()
-        .ok_or_else(|| ImportError::in_file(path, None, format!("images must be a list, got {}", show(table))))?;
+        .ok_or_else(|| ImportError::at_place(path, None, format!("images must be a list, got {}", show(table))))?;
     let mut keys = Vec::with_capacity(list.len());
     let mut places: HashMap<String, usize> = HashMap::new();
     let mut size: Option<([f64; 2], String)> = None;
     for (i, image) in list.iter().enumerate() {
-        let err = |m: String| ImportError::in_file(path, Some(format!("images[{i}]")), m);
+        let err = |m: String| ImportError::at_place(path, Some(format!("images[{i}]")), m);
         let key = ids.key(image.get("id").ok_or_else(|| err("no id".into()))?).map_err(err)?;
         if let Some(first) = places.insert(key.clone(), i) {
             return Err(err(format!("image {key} is listed twice (also images[{first}]): each image is one frame")));
@@ -161,10 +161,10 @@ pub fn parse(text: &str, path: &Path) -> Result<Detections, ImportError> {
             Some(list) => (list, Third::Visibility, "annotation", o.get("images")),
             None => {
                 let m = "expected a COCO results list [{\"image_id\", \"keypoints\", ...}] or a dataset object with \"annotations\"";
-                return Err(ImportError::in_file(path, None, m));
+                return Err(ImportError::at_place(path, None, m));
             }
         },
-        _ => return Err(ImportError::in_file(path, None, "expected a COCO results list or dataset object")),
+        _ => return Err(ImportError::at_place(path, None, "expected a COCO results list or dataset object")),
     };
     let mut people: BTreeMap<String, Vec<Detection>> = BTreeMap::new();
     let mut ids = ImageIds::default();
@@ -179,7 +179,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Detections, ImportError> {
         None => false,
     };
     for (i, entry) in entries.iter().enumerate() {
-        let err = |place: String, m: String| ImportError::in_file(path, Some(place), m);
+        let err = |place: String, m: String| ImportError::at_place(path, Some(place), m);
         let key = ids
             .key(entry.get("image_id").ok_or_else(|| err(format!("{what} {i}"), "no image_id".into()))?)
             .map_err(|m| err(format!("{what} {i}"), m))?;

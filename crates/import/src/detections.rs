@@ -123,13 +123,13 @@ impl Default for Options {
 impl Options {
     pub fn validate(&self) -> Result<(), ImportError> {
         if let Some(c) = self.min_confidence.filter(|c| !(0.0..=1.0).contains(c)) {
-            return Err(ImportError::option(format!("the minimum confidence must be in [0, 1], got {c:?}")));
+            return Err(ImportError::new(format!("the minimum confidence must be in [0, 1], got {c:?}")));
         }
         if let Some(fps) = self.fps {
-            FPS.check(fps).map_err(|m| ImportError::option(format!("--fps {m}")))?;
+            FPS.check(fps).map_err(|m| ImportError::new(format!("--fps {m}")))?;
         }
         for size in self.image_size.iter().flatten() {
-            IMAGE_SIZE.check(*size).map_err(|m| ImportError::option(format!("--image-size {m}")))?;
+            IMAGE_SIZE.check(*size).map_err(|m| ImportError::new(format!("--image-size {m}")))?;
         }
         Ok(())
     }
@@ -193,7 +193,7 @@ pub fn build(
     default_min: f64,
 ) -> Result<Imported, ImportError> {
     options.validate()?;
-    let err = |place: Option<String>, m: String| ImportError::in_file(input, place, m);
+    let err = |place: Option<String>, m: String| ImportError::at_place(input, place, m);
     if detections.frames.is_empty() {
         return Err(err(None, "no frames in the input".into()));
     }

@@ -8,14 +8,14 @@
 
 pub mod coco;
 mod detections;
-mod error;
 mod json;
 pub mod mediapipe;
 pub mod openpose;
 
 pub use detections::{build, BoundingBox, DetectedFrame, Detection, Detections, Imported, Options, Person};
-pub use error::ImportError;
 pub use openpose::OpenPoseModel;
+/// Bad detector output (or a bad option): the shared input error.
+pub use pointlight_skeleton::InputError as ImportError;
 
 use std::path::Path;
 

@@ -55,7 +55,7 @@ pub fn parse(text: &str, path: &Path, image_size: Option<[f64; 2]>) -> Result<De
         (read_csv(path, text)?, None, None)
     };
     let size = image_size.or(file_size).ok_or_else(|| {
-        ImportError::in_file(path, None, "MediaPipe landmarks are normalised to [0, 1] and the file gives no image_size: pass the image size in pixels")
+        ImportError::at_place(path, None, "MediaPipe landmarks are normalised to [0, 1] and the file gives no image_size: pass the image size in pixels")
     })?;
     let frames = frames
         .into_iter()
@@ -110,7 +110,7 @@ fn people(v: &Value) -> Result<Vec<Landmarks>, String> {
 
 fn read_json(path: &Path, text: &str) -> Result<JsonFile, ImportError> {
     let value = json::parse(text, path)?;
-    let top = |m: String| ImportError::in_file(path, None, m);
+    let top = |m: String| ImportError::at_place(path, None, m);
     let (list, size, fps) = match &value {
         Value::Array(list) => (list, None, None),
         Value::Object(o) => {
@@ -147,11 +147,11 @@ fn read_json(path: &Path, text: &str) -> Result<JsonFile, ImportError> {
         .map(|(i, f)| {
             let frame = match f.get("frame") {
                 Some(n) => {
-                    index(n, "frame").map_err(|m| ImportError::in_file(path, Some(format!("frames[{i}]")), m))?
+                    index(n, "frame").map_err(|m| ImportError::at_place(path, Some(format!("frames[{i}]")), m))?
                 }
                 None => i as u64,
             };
-            let err = |m: String| ImportError::in_file(path, Some(format!("frame {frame}")), m);
+            let err = |m: String| ImportError::at_place(path, Some(format!("frame {frame}")), m);
             let field = ["landmarks", "poses", "pose_landmarks"]
                 .iter()
                 .find_map(|k| f.get(*k))
@@ -171,14 +171,14 @@ struct Table<'a> {
 impl<'a> Table<'a> {
     fn parse(path: &Path, text: &'a str) -> Result<Table<'a>, ImportError> {
         let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim())).filter(|(_, l)| !l.is_empty());
-        let (_, header) = lines.next().ok_or_else(|| ImportError::in_file(path, None, "the file is empty"))?;
+        let (_, header) = lines.next().ok_or_else(|| ImportError::at_place(path, None, "the file is empty"))?;
         let header: Vec<String> = header.split(',').map(|h| h.trim().to_ascii_lowercase()).collect();
         let rows = lines
             .map(|(n, l)| {
                 let cells: Vec<&str> = l.split(',').map(str::trim).collect();
                 if cells.len() != header.len() {
                     let m = format!("{} fields, but the header has {}", cells.len(), header.len());
-                    return Err(ImportError::in_file(path, Some(format!("line {n}")), m));
+                    return Err(ImportError::at_place(path, Some(format!("line {n}")), m));
                 }
                 Ok((n, cells))
             })
@@ -223,7 +223,7 @@ fn confidence(
 
 fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
     let table = Table::parse(path, text)?;
-    let header_err = |m: String| ImportError::in_file(path, Some("line 1".into()), m);
+    let header_err = |m: String| ImportError::at_place(path, Some("line 1".into()), m);
     let frame_column = table.column(&["frame"]);
     let person_column = table.column(&["person"]);
     // frame → person → landmarks; people in their numbering order.
@@ -234,7 +234,7 @@ fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
         let (frame_column, x, y) = (need("frame")?, need("x")?, need("y")?);
         let (presence, visibility) = (table.column(&["presence"]), table.column(&["visibility"]));
         for (n, cells) in &table.rows {
-            let err = |m: String| ImportError::in_file(path, Some(format!("line {n}")), m);
+            let err = |m: String| ImportError::at_place(path, Some(format!("line {n}")), m);
             let frame = integer_cell(cells, frame_column, "frame").map_err(err)?;
             let person = person_column.map(|c| integer_cell(cells, c, "person")).transpose().map_err(err)?.unwrap_or(0);
             let index = integer_cell(cells, landmark_column, "landmark").map_err(err)? as usize;
@@ -270,7 +270,7 @@ fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
             })
             .collect::<Result<Vec<_>, ImportError>>()?;
         for (row, (n, cells)) in table.rows.iter().enumerate() {
-            let err = |m: String| ImportError::in_file(path, Some(format!("line {n}")), m);
+            let err = |m: String| ImportError::at_place(path, Some(format!("line {n}")), m);
             let frame =
                 frame_column.map(|c| integer_cell(cells, c, "frame")).transpose().map_err(err)?.unwrap_or(row as u64);
             let people = frames.entry(frame).or_default();
@@ -299,7 +299,7 @@ fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
         return Err(header_err(m.into()));
     }
     if frames.is_empty() {
-        return Err(ImportError::in_file(path, None, "the CSV has a header but no rows"));
+        return Err(ImportError::at_place(path, None, "the CSV has a header but no rows"));
     }
     Ok(frames.into_iter().map(|(f, people)| (f, people.into_values().collect())).collect())
 }

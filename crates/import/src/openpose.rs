@@ -59,7 +59,7 @@ fn frame_files(input: &Path) -> Result<Vec<PathBuf>, ImportError> {
     if !input.is_dir() {
         return Ok(vec![input.to_path_buf()]);
     }
-    let io = |e: std::io::Error| ImportError::in_file(input, None, e.to_string());
+    let io = |e: std::io::Error| ImportError::at_place(input, None, e.to_string());
     let mut files = Vec::new();
     for entry in std::fs::read_dir(input).map_err(io)? {
         let path = entry.map_err(io)?.path();
@@ -68,7 +68,7 @@ fn frame_files(input: &Path) -> Result<Vec<PathBuf>, ImportError> {
         }
     }
     if files.is_empty() {
-        return Err(ImportError::in_file(input, None, format!("the folder holds no *{SUFFIX} files")));
+        return Err(ImportError::at_place(input, None, format!("the folder holds no *{SUFFIX} files")));
     }
     Ok(files)
 }
@@ -87,7 +87,7 @@ pub fn parse_frame(text: &str, path: &Path, model: Option<OpenPoseModel>) -> Res
 /// Every person of one frame file's text, mapped to our joints.
 fn frame_people(text: &str, path: &Path, model: Option<OpenPoseModel>) -> Result<Vec<Detection>, ImportError> {
     let value = json::parse(text, path)?;
-    let err = |place: Option<String>, m: String| ImportError::in_file(path, place, m);
+    let err = |place: Option<String>, m: String| ImportError::at_place(path, place, m);
     let people = value
         .get("people")
         .and_then(|p| p.as_array())

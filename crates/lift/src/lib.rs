@@ -19,7 +19,6 @@
 
 mod bones;
 pub mod config;
-mod error;
 mod geometry;
 pub mod missing;
 pub mod pose2d;
@@ -33,8 +32,9 @@ pub mod swaps;
 
 pub use bones::{BoneLengths, BONE_LENGTH, HEIGHT, LEG_AND_TORSO_SHARE_OF_HEIGHT, LENGTHS_VERSION};
 pub use config::Config;
-pub use error::LiftError;
 pub use geometry::{Camera, FrameCandidates, Points2, Projection};
+/// Bad input to lifting (an annotation file, a bone-length file, a value): the shared input error.
+pub use pointlight_skeleton::InputError as LiftError;
 pub use prior::FactoredPrior;
 pub use proportions::{estimate_lengths, MeasuredLengths, LENGTH_QUANTILE, LENGTH_ROUNDS};
 pub use scale::{

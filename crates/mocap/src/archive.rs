@@ -26,7 +26,7 @@ fn open(path: &Path) -> Result<Archive, String> {
 /// The names of the archive's files (folders left out), sorted, and the members refused
 /// because their names could escape a folder (absolute, or with `..`).
 pub(crate) fn list(path: &Path) -> Result<(Vec<String>, Vec<MocapError>), MocapError> {
-    let err = |message: String| MocapError::new(path, None, message);
+    let err = |message: String| MocapError::at_line(path, None, message);
     let mut archive = open(path).map_err(err)?;
     let mut names = Vec::new();
     let mut refused = Vec::new();
@@ -38,7 +38,8 @@ pub(crate) fn list(path: &Path) -> Result<(Vec<String>, Vec<MocapError>), MocapE
         let name = member.name().to_string();
         if member.enclosed_name().is_none() {
             refused.push(
-                MocapError::new(&name, None, "unsafe member name (absolute, or climbing out with ..)").in_archive(path),
+                MocapError::at_line(&name, None, "unsafe member name (absolute, or climbing out with ..)")
+                    .in_archive(path),
             );
         } else {
             names.push(name);

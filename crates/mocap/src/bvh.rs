@@ -18,7 +18,7 @@ use std::sync::Once;
 /// Reads a BVH file's text into the world position of every joint (End Sites omitted), per frame,
 /// in file units and axes.
 pub fn read_bvh(text: &str, path: &Path) -> Result<NamedTracks, MocapError> {
-    let err = |line: Option<usize>, message: String| MocapError::new(path, line, message);
+    let err = |line: Option<usize>, message: String| MocapError::at_line(path, line, message);
     let layout = scan(text).map_err(|(line, mut message)| {
         // A file cut mid-line shows up as a malformed last line: say so.
         if line == text.lines().count() && !text.ends_with('\n') && !message.contains("truncated") {

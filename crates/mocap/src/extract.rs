@@ -68,11 +68,11 @@ impl Location {
     fn read(&self, archives: &mut Archives) -> Result<(String, [u8; 32]), MocapError> {
         let bytes = match self {
             Location::File(path) => {
-                read_input(path, Content::Text).map_err(|e| MocapError::new(path, None, e.to_string()))?
+                read_input(path, Content::Text).map_err(|e| MocapError::at_line(path, None, e.to_string()))?
             }
             Location::Member { archive, name } => archives
                 .read(archive, name)
-                .map_err(|message| MocapError::new(name, None, message).in_archive(archive))?,
+                .map_err(|message| MocapError::at_line(name, None, message).in_archive(archive))?,
         };
         let sha = Sha256::digest(&bytes).into();
         // Stray non-UTF-8 bytes (e.g. Latin-1 in a comment) become U+FFFD, not an error.
@@ -111,7 +111,7 @@ impl Job {
         frame_rates: &FrameRates,
     ) -> Result<ExtractedFile, MocapError> {
         let location = &self.motion.location;
-        let error = |message: String| location.locate(MocapError::new(location.parser_path(), None, message));
+        let error = |message: String| location.locate(MocapError::at_line(location.parser_path(), None, message));
         let (text, sha) = location.read(archives)?;
         let mut inputs = vec![(self.motion.relative.clone(), sha)];
         let tracks: NamedTracks = match &self.skeleton {
@@ -184,11 +184,13 @@ fn file_job(path: &Path, asf: Option<&Path>) -> Result<Job, MocapError> {
     let skeleton = match (format_of(path), asf) {
         (Some(Format::Bvh), None) => Skeleton::Inside,
         (Some(Format::Bvh), Some(_)) => {
-            return Err(MocapError::new(path, None, "an ASF skeleton is only for AMC files, not BVH"))
+            return Err(MocapError::at_line(path, None, "an ASF skeleton is only for AMC files, not BVH"))
         }
         (Some(Format::Amc), Some(asf)) => Skeleton::Asf(Ok(entry(asf))),
         (Some(Format::Amc), None) => Skeleton::Asf(find_asf(path).map(|asf| entry(&asf))),
-        (None, _) => return Err(MocapError::new(path, None, "not a motion file: expected a .bvh or .amc extension")),
+        (None, _) => {
+            return Err(MocapError::at_line(path, None, "not a motion file: expected a .bvh or .amc extension"))
+        }
     };
     Ok(Job { motion: entry(path), skeleton })
 }
@@ -282,7 +284,7 @@ pub fn extract_tree(
 /// The motion files under `dir` (relative paths starting with `prefix`), recursively;
 /// unreadable folders are reported as skipped.
 fn collect_folder(dir: &Path, prefix: &str, jobs: &mut Vec<Job>, skipped: &mut Vec<MocapError>) {
-    let cannot_list = |e: std::io::Error| MocapError::new(dir, None, format!("cannot list folder: {e}"));
+    let cannot_list = |e: std::io::Error| MocapError::at_line(dir, None, format!("cannot list folder: {e}"));
     let entries = match std::fs::read_dir(dir) {
         Ok(entries) => entries,
         Err(e) => return skipped.push(cannot_list(e)),

@@ -48,7 +48,7 @@ impl FrameRates {
         let mut rules = Vec::new();
         let mut matchers = Vec::new();
         for (index, line) in text.lines().enumerate() {
-            let err = |message: String| MocapError::new(path, Some(index + 1), message);
+            let err = |message: String| MocapError::at_line(path, Some(index + 1), message);
             let content = line.split('#').next().unwrap_or_default();
             let words: Vec<&str> = content.split_whitespace().collect();
             let (pattern, fps) = match words.as_slice() {
@@ -67,7 +67,7 @@ impl FrameRates {
 
     /// Reads and parses a rules file.
     pub fn read(path: &Path) -> Result<FrameRates, MocapError> {
-        let text = read_text(path, Content::Text).map_err(|e| MocapError::new(path, None, e.to_string()))?;
+        let text = read_text(path, Content::Text).map_err(|e| MocapError::at_line(path, None, e.to_string()))?;
         FrameRates::parse(&text, path)
     }
 

@@ -60,13 +60,13 @@ tibia 40
 
 fn asf_error(asf: &str) -> MocapError {
     let err = read_asf_amc(asf, Path::new("bad.asf"), AMC, Path::new("good.amc")).unwrap_err();
-    assert_eq!(err.path, Path::new("bad.asf"), "{err}");
+    assert_eq!(err.path.as_deref(), Some(Path::new("bad.asf")), "{err}");
     err
 }
 
 fn amc_error(amc: &str) -> MocapError {
     let err = read_asf_amc(ASF, Path::new("good.asf"), amc, Path::new("bad.amc")).unwrap_err();
-    assert_eq!(err.path, Path::new("bad.amc"), "{err}");
+    assert_eq!(err.path.as_deref(), Some(Path::new("bad.amc")), "{err}");
     err
 }
 
@@ -74,7 +74,7 @@ fn assert_fault(err: MocapError, line: usize, fragment: &str) {
     assert_eq!(err.line, Some(line), "{err}");
     assert!(err.message.contains(fragment), "'{}' lacks '{fragment}'", err.message);
     let shown = err.to_string();
-    assert!(shown.starts_with(&format!("{}:{line}: ", err.path.display())), "{shown}");
+    assert!(shown.starts_with(&format!("{}:{line}: ", err.path.as_ref().unwrap().display())), "{shown}");
 }
 
 #[test]
@@ -227,7 +227,7 @@ fn overflowing_positions() {
     let amc = AMC.replacen("root 1 2 3", "root 1 -1e308 3", 1).replacen("femur 10 20 30", "femur 0 0 0", 1);
     let asf = ASF.replacen("length 7", "length 1e308", 1);
     let err = read_asf_amc(&asf, Path::new("good.asf"), &amc, Path::new("bad.amc")).unwrap_err();
-    assert_eq!(err.path, Path::new("bad.amc"));
+    assert_eq!(err.path.as_deref(), Some(Path::new("bad.amc")));
     assert_fault(err, 3, "frame 1: positions overflow");
 }
 
@@ -245,6 +245,6 @@ fn motion_too_large_for_its_size() {
     let frames = pointlight_mocap::acclaim::MAX_POSITIONS / (bones + 1) + 1;
     let amc: String = (1..=frames).map(|f| format!("{f}\n")).collect();
     let err = read_asf_amc(&asf, Path::new("wide.asf"), &amc, Path::new("bad.amc")).unwrap_err();
-    assert_eq!(err.path, Path::new("bad.amc"));
+    assert_eq!(err.path.as_deref(), Some(Path::new("bad.amc")));
     assert_fault(err, frames, "motion too large");
 }

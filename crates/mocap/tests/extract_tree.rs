@@ -49,7 +49,7 @@ fn a_tree_walk_reads_every_motion_file_sorted_and_explains_skips() {
     assert_eq!(extracted, [d.join("a.bvh"), d.join("b/c/z.bvh"), d.join("b/m.Bvh")]);
     let relative: Vec<&str> = report.extracted.iter().map(|f| f.relative.as_str()).collect();
     assert_eq!(relative, ["a.bvh", "b/c/z.bvh", "b/m.Bvh"]);
-    let skipped: Vec<&Path> = report.skipped.iter().map(|e| e.path.as_path()).collect();
+    let skipped: Vec<&Path> = report.skipped.iter().map(|e| e.path.as_deref().unwrap()).collect();
     assert_eq!(skipped, [d.join("b/broken.bvh"), d.join("b/orphan.amc")]);
     assert!(
         report.skipped[0]

@@ -17,7 +17,7 @@ fn regression(name: &str) -> (String, PathBuf) {
 fn assert_rejected(name: &str) {
     let (text, path) = regression(name);
     let err = read_bvh(&text, &path).expect_err(name);
-    assert_eq!(err.path, path, "{err}");
+    assert_eq!(err.path, Some(path), "{err}");
     println!("{name}: {err}");
 }
 

@@ -4,6 +4,7 @@
 //! defined here, in this order. Nothing in this crate knows about parsers,
 //! priors or cameras.
 
+pub mod error;
 mod fsutil;
 pub mod input;
 mod joints;
@@ -12,6 +13,7 @@ pub mod pose3d;
 pub mod ranges;
 pub mod vec3;
 
+pub use error::InputError;
 pub use fsutil::{
     before_signal_exit, remove_output, remove_temp_files_on_signals, write_atomic, write_folder_atomic, STDOUT,
 };

@@ -8,13 +8,14 @@
 //! frames may carry extra fields (written by `reconstruct`: the bone lengths used; per frame the
 //! signs, log-prior, scale); they are kept verbatim.
 
+use crate::error::InputError;
 use crate::input::{read_text, Content};
 use crate::joints::{Joint, JOINT_COUNT};
 use crate::pose::{Point3, Pose, Sequence};
 use crate::ranges::{FPS, METRES};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The only format version this build reads and writes.
 pub const VERSION: u32 = 1;
@@ -87,8 +88,8 @@ impl Document {
         out.write_all(b"\n]}\n")
     }
 
-    pub fn from_json_str(text: &str, path: &Path) -> Result<Document, Pose3dError> {
-        let err = |frame: Option<u64>, message: String| Pose3dError { path: path.to_owned(), frame, message };
+    pub fn from_json_str(text: &str, path: &Path) -> Result<Document, InputError> {
+        let err = |frame: Option<u64>, message: String| InputError::in_file(path, frame, message);
         let raw: RawDocument = serde_json::from_str(text)
             .map_err(|e| err(None, format!("line {}, column {}: {e}", e.line(), e.column())))?;
         if raw.version != VERSION {
@@ -121,12 +122,8 @@ impl Document {
         Ok(Document { fps: raw.fps, frames, extra: raw.extra })
     }
 
-    pub fn read(path: &Path) -> Result<Document, Pose3dError> {
-        let text = read_text(path, Content::Json).map_err(|e| Pose3dError {
-            path: path.to_owned(),
-            frame: None,
-            message: e.to_string(),
-        })?;
+    pub fn read(path: &Path) -> Result<Document, InputError> {
+        let text = read_text(path, Content::Json).map_err(|e| InputError::in_file(path, None, e.to_string()))?;
         Document::from_json_str(&text, path)
     }
 }
@@ -147,15 +144,6 @@ pub fn joint_order(names: &[String]) -> Result<Vec<usize>, String> {
         return Err(format!("missing joints: {}", missing.join(", ")));
     }
     Ok(order)
-}
-
-/// A pose3d file that could not be read, with the file and frame at fault.
-#[derive(Debug, thiserror::Error)]
-#[error("{}{}: {message}", path.display(), frame.map(|f| format!(", frame {f}")).unwrap_or_default())]
-pub struct Pose3dError {
-    pub path: PathBuf,
-    pub frame: Option<u64>,
-    pub message: String,
 }
 
 #[derive(Deserialize)]

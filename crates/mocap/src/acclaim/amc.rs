@@ -39,7 +39,7 @@ impl Motion {
 /// `:FULLY-SPECIFIED` every frame must list every bone that has dofs, which also
 /// catches a file cut off at a line boundary; otherwise a missing bone has zero motion.
 pub fn parse_amc(text: &str, path: &Path, skeleton: &Skeleton) -> Result<Motion, MocapError> {
-    let error = |line: usize, message: String| MocapError::new(path, Some(line), message);
+    let error = |line: usize, message: String| MocapError::at_line(path, Some(line), message);
     let channels = skeleton.channel_count();
     // Index 0 is the root, then 1 + bone index; each with (first channel, dof count).
     let mut slots = vec![(0, skeleton.root.order.len())];

@@ -218,7 +218,7 @@ fn is_section(line: &Line) -> bool {
 
 impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
     fn error(&self, line: usize, message: impl Into<String>) -> MocapError {
-        MocapError::new(self.path, Some(line), message)
+        MocapError::at_line(self.path, Some(line), message)
     }
 
     /// The next line of the current section, if the section goes on.

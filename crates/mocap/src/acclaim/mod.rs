@@ -48,7 +48,7 @@ pub fn read_asf_amc(
     let stride = skeleton.bones.len() + 1;
     if let Some(bad) = positions.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
         let frame = bad / stride;
-        return Err(MocapError::new(
+        return Err(MocapError::at_line(
             amc_path,
             Some(motion.lines[frame]),
             format!("frame {}: positions overflow (values too large)", motion.first_frame + frame as u64),
