@@ -17,7 +17,7 @@
 
 use crate::session::{JointState, Progress, Session};
 use crate::Source;
-use pointlight_lift::pose2d;
+use pointlight_skeleton::pose2d;
 use pointlight_skeleton::{pose3d, Endpoint, Joint, Segment, JOINT_COUNT};
 use rand::RngCore;
 use serde::Deserialize;

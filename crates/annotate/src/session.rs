@@ -10,8 +10,8 @@
 //! Reopening the same output resumes from the sidecar, else from the pose2d file alone.
 
 use crate::{AnnotateError, Source};
-use pointlight_lift::pose2d::{self, Point};
 use pointlight_skeleton::input::{read_text, Content};
+use pointlight_skeleton::pose2d::{self, Point};
 use pointlight_skeleton::ranges::FPS;
 use pointlight_skeleton::{remove_output, write_atomic, Joint, JOINT_COUNT};
 use serde::{Deserialize, Serialize};

@@ -4,7 +4,7 @@
 //! without the page's token, clients that stall.
 
 use pointlight_annotate::{serve, sidecar_path, App, Listener, Session, Source, MAX_BODY_BYTES, TOKEN_HEADER};
-use pointlight_lift::pose2d;
+use pointlight_skeleton::pose2d;
 use pointlight_skeleton::{pose3d, Pose};
 use std::io::{Read, Write};
 use std::net::TcpStream;

@@ -35,7 +35,7 @@ impl Failure {
 /// Reads a pose3d input; a 2D (pose2d) file given by mistake is named as such, with what to run.
 pub fn read_pose3d(path: &Path) -> Result<pointlight_skeleton::pose3d::Document, Failure> {
     pointlight_skeleton::pose3d::Document::read(path).map_err(|e| {
-        if pointlight_lift::pose2d::Document::read(path).is_ok() {
+        if pointlight_skeleton::pose2d::Document::read(path).is_ok() {
             Failure::input(format!(
                 "{}: this is a pose2d (2D) file; run `reconstruct {}` on it first",
                 path.display(),

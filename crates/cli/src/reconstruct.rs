@@ -3,11 +3,11 @@
 use crate::{output_failure, refuse_overwriting, Failure};
 use clap::ValueEnum;
 use pointlight_lift::{
-    pose2d, sequence::TravelNorm, BoneLengths, Camera, LiftError, Options, ScaleMode, ScaleOptions, ScaleSegments,
-    Search, TrackOptions, DEFAULT_ALPHA, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, DEFAULT_SMOOTHING,
-    DEFAULT_TRAVEL,
+    sequence::TravelNorm, BoneLengths, Camera, LiftError, Options, ScaleMode, ScaleOptions, ScaleSegments, Search,
+    TrackOptions, DEFAULT_ALPHA, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, DEFAULT_SMOOTHING, DEFAULT_TRAVEL,
 };
 use pointlight_prior::Prior;
+use pointlight_skeleton::pose2d;
 use pointlight_skeleton::Segment;
 use std::path::{Path, PathBuf};
 

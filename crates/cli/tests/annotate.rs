@@ -5,7 +5,7 @@
 //! The browser test skips without node, Chromium or tests/e2e/node_modules (`npm ci --prefix
 //! tests/e2e`), unless POINTLIGHT_REQUIRE_BROWSER=1, when it fails instead.
 
-use pointlight_lift::pose2d;
+use pointlight_skeleton::pose2d;
 use pointlight_skeleton::pose3d;
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};

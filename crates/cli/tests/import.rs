@@ -1,7 +1,7 @@
 //! `reconstruct import` end to end: detector output to pose2d, then `reconstruct` on the result;
 //! bad input exits with code 2, names the file and the place, and writes nothing.
 
-use pointlight_lift::pose2d;
+use pointlight_skeleton::pose2d;
 use pointlight_skeleton::pose3d;
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};

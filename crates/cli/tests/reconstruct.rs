@@ -1,6 +1,6 @@
 //! `reconstruct` end to end: the binary on the pose2d fixtures, and every kind of bad input.
 
-use pointlight_lift::pose2d;
+use pointlight_skeleton::pose2d;
 use pointlight_skeleton::{pose3d, Joint, Segment};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

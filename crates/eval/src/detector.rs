@@ -17,7 +17,8 @@
 use crate::harness::{make_views, CameraKind, Score, Settings, View};
 use crate::missing::{hide, Pattern};
 use crate::protocol::{EvalError, Protocol, TEST_SUBJECT, VALIDATION_SUBJECTS};
-use pointlight_lift::{pose2d, reconstruct, BoneLengths, FactoredPrior, Search, TrackOptions};
+use pointlight_lift::{reconstruct, BoneLengths, FactoredPrior, Search, TrackOptions};
+use pointlight_skeleton::pose2d;
 use pointlight_skeleton::{Joint, JOINT_COUNT};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -10,9 +10,10 @@ use pointlight_lift::config::CONFIG_COUNT;
 use pointlight_lift::missing::MAX_END_HOLD;
 use pointlight_lift::sequence::{best_path, TravelNorm};
 use pointlight_lift::{
-    estimate_scales, input_tracks, pose2d, reconstruct, BoneLengths, Config, FactoredPrior, FrameCandidates,
-    FrameScores, LiftError, Options, Projection, ScaleOptions, Search, TrackOptions,
+    estimate_scales, input_tracks, reconstruct, BoneLengths, Config, FactoredPrior, FrameCandidates, FrameScores,
+    LiftError, Options, Projection, ScaleOptions, Search, TrackOptions,
 };
+use pointlight_skeleton::pose2d;
 use pointlight_skeleton::{Pose, Segment, SEGMENT_COUNT};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

@@ -9,11 +9,10 @@ use crate::harness::{
 };
 use crate::report::{markdown, Row};
 use pointlight_lift::sequence::TravelNorm;
-use pointlight_lift::{
-    pose2d, LiftError, ScaleMode, ScaleOptions, ScaleSegments, Search, TrackOptions, DEFAULT_SCALE_WINDOW,
-};
+use pointlight_lift::{LiftError, ScaleMode, ScaleOptions, ScaleSegments, Search, TrackOptions, DEFAULT_SCALE_WINDOW};
 use pointlight_mocap::{FrameRates, PathGlobs};
 use pointlight_prior::{train, Prior, TrainError, TrainParams, Weighting};
+use pointlight_skeleton::pose2d;
 use pointlight_skeleton::{pose3d, write_atomic, Sequence};
 use rand::SeedableRng;
 use std::fmt::Write as _;

@@ -18,8 +18,8 @@
 use crate::detections::{check_confidence, number_frames};
 use crate::json::{self, index, numbers, show};
 use crate::{BoundingBox, DetectedFrame, Detection, Detections, ImportError};
-use pointlight_lift::pose2d::Point;
 use pointlight_skeleton::input::Content;
+use pointlight_skeleton::pose2d::Point;
 use pointlight_skeleton::ranges::IMAGE_SIZE;
 use pointlight_skeleton::JOINT_COUNT;
 use serde_json::Value;

@@ -2,7 +2,7 @@
 //! or the largest one tracked over frames), the confidence threshold, the pose2d document.
 
 use crate::ImportError;
-use pointlight_lift::pose2d::{Document, Frame, Point};
+use pointlight_skeleton::pose2d::{Document, Frame, Point};
 use pointlight_skeleton::ranges::{FPS, IMAGE_SIZE};
 use pointlight_skeleton::JOINT_COUNT;
 use std::cmp::Ordering;

@@ -4,7 +4,7 @@
 //! Each reader maps its keypoints to our 12 joints and keeps every detected person with a box
 //! around its keypoints ([`Detections`]); the shared part then picks one person per frame
 //! ([`Person`]: by index, or the largest one tracked by box overlap), drops joints below the
-//! confidence threshold and builds the [`pose2d::Document`](pointlight_lift::pose2d::Document).
+//! confidence threshold and builds the [`pose2d::Document`](pointlight_skeleton::pose2d::Document).
 
 pub mod coco;
 mod detections;

@@ -21,8 +21,8 @@
 use crate::detections::check_confidence;
 use crate::json::{self, index, show};
 use crate::{DetectedFrame, Detection, Detections, ImportError};
-use pointlight_lift::pose2d::Point;
 use pointlight_skeleton::input::Content;
+use pointlight_skeleton::pose2d::Point;
 use pointlight_skeleton::ranges::{FPS, IMAGE_SIZE};
 use pointlight_skeleton::JOINT_COUNT;
 use serde_json::Value;

@@ -7,8 +7,8 @@
 use crate::detections::{check_confidence, number_frames};
 use crate::json::{self, numbers};
 use crate::{DetectedFrame, Detection, Detections, ImportError};
-use pointlight_lift::pose2d::Point;
 use pointlight_skeleton::input::Content;
+use pointlight_skeleton::pose2d::Point;
 use pointlight_skeleton::JOINT_COUNT;
 use std::path::{Path, PathBuf};
 

@@ -2,7 +2,7 @@
 //! every one of our 12 joints must get the coordinates and confidence of its source keypoint.
 
 use pointlight_import::{import, import_text, Format, Imported, OpenPoseModel, Options, Person};
-use pointlight_lift::pose2d::{self, Point};
+use pointlight_skeleton::pose2d::{self, Point};
 use pointlight_skeleton::{Joint, JOINT_COUNT};
 use std::path::{Path, PathBuf};
 

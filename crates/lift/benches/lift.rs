@@ -19,8 +19,9 @@ use pointlight_lift::sequence::{
     best_path, best_path_brute_force, TravelNorm, BRUTE_FORCE_OPERATIONS_PER_PAIR, FACTORED_OPERATIONS_PER_PAIR,
 };
 use pointlight_lift::{
-    input_tracks, pose2d, Camera, FactoredPrior, FrameCandidates, FrameScores, Options, Projection, TrackOptions,
+    input_tracks, Camera, FactoredPrior, FrameCandidates, FrameScores, Options, Projection, TrackOptions,
 };
+use pointlight_skeleton::pose2d;
 use pointlight_skeleton::Pose;
 use rand::Rng;
 use std::hint::black_box;

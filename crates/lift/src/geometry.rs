@@ -23,8 +23,7 @@ use crate::BoneLengths;
 use pointlight_skeleton::vec3::{add, dot, scale, sub};
 use pointlight_skeleton::{Joint, Point3, Pose, Segment, JOINT_COUNT};
 
-/// Image points of one frame, canonical joint order, pixels.
-pub type Points2 = [[f64; 2]; JOINT_COUNT];
+pub use pointlight_skeleton::pose2d::Points2;
 
 /// How image points map to camera rays.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -21,7 +21,6 @@ mod bones;
 pub mod config;
 mod geometry;
 pub mod missing;
-pub mod pose2d;
 mod prior;
 mod proportions;
 mod scale;
@@ -46,7 +45,7 @@ pub use single::{FrameScores, PARTIAL_EVALUATIONS};
 pub use smooth::{smooth_robust, smooth_seen, smooth_tracks, smooth_weighted, RobustFit, Robustness, Weights};
 
 use pointlight_skeleton::ranges::{Bounds, METRES};
-use pointlight_skeleton::{pose3d, Joint, Pose, JOINT_COUNT};
+use pointlight_skeleton::{pose2d, pose3d, Joint, Pose, JOINT_COUNT};
 use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 use std::io::Write;

@@ -6,9 +6,10 @@ mod common;
 use common::*;
 use pointlight_lift::missing::{anchor, infer_missing, Fit, GRID_RADIUS_STEPS};
 use pointlight_lift::{
-    pose2d, reconstruct, BoneLengths, Camera, FactoredPrior, FrameCandidates, FrameScores, Options, Points2,
-    Projection, ScaleMode, ScaleOptions, ScaleSegments, Search,
+    reconstruct, BoneLengths, Camera, FactoredPrior, FrameCandidates, FrameScores, Options, Points2, Projection,
+    ScaleMode, ScaleOptions, ScaleSegments, Search,
 };
+use pointlight_skeleton::pose2d;
 use pointlight_skeleton::vec3::{dot, norm, scale, sub};
 use pointlight_skeleton::{Joint, Point3, Pose, Segment, JOINT_COUNT};
 

@@ -2,9 +2,10 @@ mod common;
 
 use common::*;
 use pointlight_lift::{
-    estimate_scales, pose2d, reconstruct, sequence, smooth_robust, Camera, FrameCandidates, FrameScores, Options,
-    Projection, Robustness, ScaleMode, ScaleSegments, Search,
+    estimate_scales, reconstruct, sequence, smooth_robust, Camera, FrameCandidates, FrameScores, Options, Projection,
+    Robustness, ScaleMode, ScaleSegments, Search,
 };
+use pointlight_skeleton::pose2d;
 
 fn document(frames: usize) -> pose2d::Document {
     let clicks = random_sequence(&mut rng(21), &lengths(), frames);

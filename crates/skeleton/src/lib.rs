@@ -9,6 +9,7 @@ mod fsutil;
 pub mod input;
 mod joints;
 mod pose;
+pub mod pose2d;
 pub mod pose3d;
 pub mod ranges;
 pub mod vec3;

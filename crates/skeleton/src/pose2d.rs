@@ -8,15 +8,17 @@
 //! detector's confidence c in [0, 1]; `null` is a joint that was not seen (occluded, not clicked,
 //! or below an importer's confidence threshold).
 
-use crate::geometry::Points2;
-use crate::LiftError;
-use pointlight_skeleton::input::{read_text, Content};
-use pointlight_skeleton::pose3d::joint_order;
-use pointlight_skeleton::ranges::{FPS, IMAGE_SIZE, PIXELS};
-use pointlight_skeleton::{Joint, JOINT_COUNT};
+use crate::error::InputError;
+use crate::input::{read_text, Content};
+use crate::joints::{Joint, JOINT_COUNT};
+use crate::pose3d::joint_order;
+use crate::ranges::{FPS, IMAGE_SIZE, PIXELS};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::Path;
+
+/// Image points of one frame, canonical joint order, pixels.
+pub type Points2 = [[f64; 2]; JOINT_COUNT];
 
 /// The only pose2d format version this build reads and writes.
 pub const VERSION: u32 = 1;
@@ -88,8 +90,8 @@ struct RawFrame {
 }
 
 impl Document {
-    pub fn from_json_str(text: &str, path: &Path) -> Result<Document, LiftError> {
-        let err = |frame: Option<u64>, m: String| LiftError::in_file(path, frame, m);
+    pub fn from_json_str(text: &str, path: &Path) -> Result<Document, InputError> {
+        let err = |frame: Option<u64>, m: String| InputError::in_file(path, frame, m);
         let raw: RawDocument = serde_json::from_str(text)
             .map_err(|e| err(None, format!("line {}, column {}: {e}", e.line(), e.column())))?;
         if raw.version != VERSION {
@@ -137,27 +139,27 @@ impl Document {
         Ok(document)
     }
 
-    pub fn read(path: &Path) -> Result<Document, LiftError> {
-        let text = read_text(path, Content::Json).map_err(|e| LiftError::in_file(path, None, e.to_string()))?;
+    pub fn read(path: &Path) -> Result<Document, InputError> {
+        let text = read_text(path, Content::Json).map_err(|e| InputError::in_file(path, None, e.to_string()))?;
         Document::from_json_str(&text, path)
     }
 
     /// Checks every value against its range: each `u` and `v` within [`PIXELS`], `image_size`
     /// within [`IMAGE_SIZE`], `fps` within [`FPS`], a confidence in [0, 1]. The reader and the
     /// importers of detections share it; errors name the frame, the joint and the field.
-    pub fn check(&self) -> Result<(), LiftError> {
+    pub fn check(&self) -> Result<(), InputError> {
         if let Some(size) = self.image_size {
             for (field, v) in ["width", "height"].iter().zip(size) {
-                IMAGE_SIZE.check(v).map_err(|m| LiftError::new(format!("image_size: the {field} {m}")))?;
+                IMAGE_SIZE.check(v).map_err(|m| InputError::new(format!("image_size: the {field} {m}")))?;
             }
         }
         if let Some(fps) = self.fps {
-            FPS.check(fps).map_err(|m| LiftError::new(format!("fps {m}")))?;
+            FPS.check(fps).map_err(|m| InputError::new(format!("fps {m}")))?;
         }
         for f in &self.frames {
             for (joint, p) in Joint::ALL.iter().zip(&f.points) {
                 let Some(p) = p else { continue };
-                let err = |m: String| LiftError::at_frame(f.frame, format!("joint {}: {m}", joint.name()));
+                let err = |m: String| InputError::at_frame(f.frame, format!("joint {}: {m}", joint.name()));
                 for (field, v) in ["u", "v"].iter().zip(p.uv) {
                     PIXELS.check(v).map_err(|m| err(format!("{field} {m}")))?;
                 }
