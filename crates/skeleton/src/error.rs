@@ -13,13 +13,13 @@ pub struct InputError {
     /// The file on disk: the input itself, or the zip archive holding `member`.
     pub path: Option<PathBuf>,
     /// The member's name inside the zip archive `path`, for a file read from one.
-    pub member: Option<String>,
+    pub member: Option<Box<str>>,
     /// 1-based line number, where the fault has one.
     pub line: Option<usize>,
     /// The frame number as written in the file, when the fault is in one frame.
     pub frame: Option<u64>,
     /// Any other place a reader names, e.g. "line 4" or "frame 12, person 1".
-    pub place: Option<String>,
+    pub place: Option<Box<str>>,
     pub message: String,
 }
 
@@ -42,7 +42,7 @@ impl InputError {
     }
 
     pub fn at_place(path: impl Into<PathBuf>, place: Option<String>, message: impl Into<String>) -> InputError {
-        InputError { path: Some(path.into()), place, ..InputError::new(message) }
+        InputError { path: Some(path.into()), place: place.map(String::into_boxed_str), ..InputError::new(message) }
     }
 
     /// Attaches the file the faulty data came from, unless one is already named.
@@ -54,7 +54,7 @@ impl InputError {
     /// The parsers name a zip member by its name as their path; this moves that name under the
     /// archive, so the error reads `dump.zip:08/08_01.bvh:LINE: ...`.
     pub fn in_archive(self, archive: &Path) -> InputError {
-        let member = self.path.as_ref().map(|p| p.to_string_lossy().replace('\\', "/"));
+        let member = self.path.as_ref().map(|p| p.to_string_lossy().replace('\\', "/").into_boxed_str());
         InputError { path: Some(archive.to_path_buf()), member, ..self }
     }
 }
@@ -65,7 +65,7 @@ impl fmt::Display for InputError {
         if let Some(path) = &self.path {
             place += &path.display().to_string();
         }
-        for part in self.member.iter().cloned().chain(self.line.map(|l| l.to_string())) {
+        for part in self.member.iter().map(|m| m.to_string()).chain(self.line.map(|l| l.to_string())) {
             place += &format!(":{part}");
         }
         if let Some(frame) = self.frame {
