@@ -6,21 +6,11 @@
 //! model (one extra scoring pass), and restarts are compared on it.
 
 use crate::kernel::{Engine, Prepared};
+use crate::kmeans::Init;
 use crate::{linalg, GaussianMixture, GmmError};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::time::Instant;
-
-/// How the initial mixture is built (see `kmeans.rs`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Init {
-    /// k-means++ seeding (the best of three greedy seedings by potential), clusters from the
-    /// nearest seed.
-    KMeansPlusPlus,
-    /// k-means++ seeding followed by Lloyd iterations, until the relative change of the inertia
-    /// is at most `tol` (scikit-learn's default initialisation runs k-means to convergence too).
-    KMeans { max_iter: usize, tol: f64 },
-}
 
 /// EM settings. Defaults: 50 components, 200 iterations, `tol` 1e-4 on the relative change of
 /// the mean log-likelihood (scikit-learn's 1e-3 is absolute, which for |ll| ≈ 10 is the same),
@@ -215,48 +205,7 @@ fn m_step(model: &GaussianMixture, stats: &crate::kernel::Stats, reg_covar: f64)
         linalg::matmul_small(l, &m, d, &mut lm);
         linalg::matmul_small(&lm, &lt, d, &mut covariances[c * d * d..(c + 1) * d * d]);
     }
-    regularised_mixture(d, &stats.nk, means, covariances, reg_covar)
-}
-
-/// The mixture with weights ∝ `counts` (+10ε, so emptied components keep a positive weight, as
-/// in scikit-learn), covariances symmetrised and floored by `reg_covar` on the diagonal. A
-/// covariance that is still not positive definite (reg_covar 0 on degenerate data, or rounding)
-/// gets a tenfold larger floor until it is.
-pub(crate) fn regularised_mixture(
-    d: usize,
-    counts: &[f64],
-    means: Vec<f64>,
-    mut covariances: Vec<f64>,
-    reg_covar: f64,
-) -> GaussianMixture {
-    let total: f64 = counts.iter().map(|c| c + 10.0 * f64::EPSILON).sum();
-    let weights: Vec<f64> = counts.iter().map(|c| (c + 10.0 * f64::EPSILON) / total).collect();
-    let mut l = vec![0.0; d * d];
-    for cov in covariances.chunks_exact_mut(d * d) {
-        if cov.iter().any(|v| !v.is_finite()) {
-            // Only reachable through overflow on extreme data: restart the component as a unit ball.
-            cov.fill(0.0);
-            (0..d).for_each(|a| cov[a * d + a] = 1.0);
-        }
-        for a in 0..d {
-            for b in 0..a {
-                let v = 0.5 * (cov[a * d + b] + cov[b * d + a]);
-                cov[a * d + b] = v;
-                cov[b * d + a] = v;
-            }
-            cov[a * d + a] += reg_covar;
-        }
-        let scale = (0..d).map(|a| cov[a * d + a].abs()).sum::<f64>() / d as f64;
-        let mut floor = reg_covar.max(1e-12 * scale).max(f64::MIN_POSITIVE);
-        while linalg::cholesky_lower(cov, d, &mut l).is_none() {
-            for a in 0..d {
-                cov[a * d + a] += floor;
-            }
-            floor *= 10.0;
-        }
-    }
-    GaussianMixture::from_parts(d, weights, means, covariances)
-        .expect("weights are positive and normalised, covariances positive definite")
+    GaussianMixture::regularised(d, &stats.nk, means, covariances, reg_covar)
 }
 
 #[cfg(test)]

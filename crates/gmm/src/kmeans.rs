@@ -7,7 +7,7 @@
 
 use crate::kernel::{block_count, block_rows, for_each_block, per_thread, CHUNK};
 use crate::simd::multiversion;
-use crate::{em::regularised_mixture, GaussianMixture, Init};
+use crate::GaussianMixture;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 use rand::{Rng, SeedableRng};
@@ -40,6 +40,17 @@ struct Slot {
     inertia: f64,
 }
 
+/// How the initial mixture is built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Init {
+    /// k-means++ seeding (the best of three greedy seedings by potential), clusters from the
+    /// nearest seed.
+    KMeansPlusPlus,
+    /// k-means++ seeding followed by Lloyd iterations, until the relative change of the inertia
+    /// is at most `tol` (scikit-learn's default initialisation runs k-means to convergence too).
+    KMeans { max_iter: usize, tol: f64 },
+}
+
 /// Builds the initial mixture for one restart.
 pub(crate) fn initial_mixture(
     data: &[f64],
@@ -50,51 +61,79 @@ pub(crate) fn initial_mixture(
     centre: &[f64],
     rng: &mut ChaCha8Rng,
 ) -> GaussianMixture {
-    let n = data.len() / dim;
-    // Seeds only need to cover the clusters: on large data, pick them from every s-th row
-    // (Lloyd and EM then run on all rows). Each seeding costs 1 + trials sweeps per seed.
-    // Measured on the 100k benchmark, seeding from a 32k sample found worse optima (final
-    // log-likelihood 0.2–0.4 % lower on two seeds of three), hence a sample this large.
-    let sample: Vec<f64>;
-    let seed_data = if n > SEED_SAMPLE && 8 * k <= SEED_SAMPLE {
-        sample = data.chunks_exact(dim).step_by(n.div_ceil(SEED_SAMPLE)).flatten().copied().collect();
-        &sample[..]
-    } else {
-        data
-    };
     let workspaces = per_thread(|| Workspace {
         xt: vec![0.0; CHUNK * dim],
         g: vec![0.0; CHUNK * k],
         best: vec![0.0; CHUNK],
         arg: vec![0; CHUNK],
     });
-    let mut slots =
-        vec![Slot { counts: vec![0.0; k], sums: vec![0.0; k * dim], second: Vec::new(), inertia: 0.0 }; block_count(n)];
-    let tiles = SeedTiles::new(seed_data, dim, centre);
-    let seed_rows = |seeds: &[usize]| -> Vec<f64> {
-        seeds.iter().flat_map(|&i| seed_data[i * dim..][..dim].iter().copied()).collect()
-    };
-    // The best of a few seedings by inertia on all rows: one greedy seeding still lands two
-    // seeds in one cluster now and then, which Lloyd and EM then keep; the seedings are cheap
-    // next to a restart of the whole fit.
-    let streams = (0..SEEDINGS).map(|_| ChaCha8Rng::seed_from_u64(rng.gen())).collect();
-    let mut centres = Vec::new();
-    let mut best = f64::INFINITY;
-    for (seeds, potential) in plus_plus(&tiles, k, streams) {
-        let seeds = seed_rows(&seeds);
-        let inertia = if seed_data.len() == data.len() {
-            potential
-        } else {
-            assign(data, dim, &seeds, centre, &mut slots, &workspaces).inertia
-        };
-        if centres.is_empty() || inertia < best {
-            (centres, best) = (seeds, inertia);
-        }
-    }
+    let slots = vec![
+        Slot { counts: vec![0.0; k], sums: vec![0.0; k * dim], second: Vec::new(), inertia: 0.0 };
+        block_count(data.len() / dim)
+    ];
+    let mut passes = Passes { data, dim, centre, slots, workspaces };
+    let mut centres = passes.best_seeding(k, rng);
     if let Init::KMeans { max_iter, tol } = *init {
+        passes.lloyd(&mut centres, max_iter, tol);
+    }
+    passes.cluster_mixture(&centres, reg_covar)
+}
+
+/// The data and the buffers that every assignment pass over it reuses.
+struct Passes<'a> {
+    data: &'a [f64],
+    dim: usize,
+    centre: &'a [f64],
+    slots: Vec<Slot>,
+    workspaces: Vec<std::sync::Mutex<Workspace>>,
+}
+
+impl Passes<'_> {
+    fn assign(&mut self, centres: &[f64]) -> Slot {
+        assign(self.data, self.dim, centres, self.centre, &mut self.slots, &self.workspaces)
+    }
+
+    /// The k-means++ seeds (K × D) of the seeding with the lowest inertia on all rows.
+    fn best_seeding(&mut self, k: usize, rng: &mut ChaCha8Rng) -> Vec<f64> {
+        let (data, dim) = (self.data, self.dim);
+        let n = data.len() / dim;
+        // Seeds only need to cover the clusters: on large data, pick them from every s-th row
+        // (Lloyd and EM then run on all rows). Each seeding costs 1 + trials sweeps per seed.
+        // Measured on the 100k benchmark, seeding from a 32k sample found worse optima (final
+        // log-likelihood 0.2–0.4 % lower on two seeds of three), hence a sample this large.
+        let sample: Vec<f64>;
+        let seed_data = if n > SEED_SAMPLE && 8 * k <= SEED_SAMPLE {
+            sample = data.chunks_exact(dim).step_by(n.div_ceil(SEED_SAMPLE)).flatten().copied().collect();
+            &sample[..]
+        } else {
+            data
+        };
+        let tiles = SeedTiles::new(seed_data, dim, self.centre);
+        let seed_rows = |seeds: &[usize]| -> Vec<f64> {
+            seeds.iter().flat_map(|&i| seed_data[i * dim..][..dim].iter().copied()).collect()
+        };
+        // The best of a few seedings by inertia on all rows: one greedy seeding still lands two
+        // seeds in one cluster now and then, which Lloyd and EM then keep; the seedings are cheap
+        // next to a restart of the whole fit.
+        let streams = (0..SEEDINGS).map(|_| ChaCha8Rng::seed_from_u64(rng.gen())).collect();
+        let mut centres = Vec::new();
+        let mut best = f64::INFINITY;
+        for (seeds, potential) in plus_plus(&tiles, k, streams) {
+            let seeds = seed_rows(&seeds);
+            let inertia = if seed_data.len() == data.len() { potential } else { self.assign(&seeds).inertia };
+            if centres.is_empty() || inertia < best {
+                (centres, best) = (seeds, inertia);
+            }
+        }
+        centres
+    }
+
+    /// Lloyd iterations until the relative change of the inertia is at most `tol`.
+    fn lloyd(&mut self, centres: &mut [f64], max_iter: usize, tol: f64) {
+        let (dim, k) = (self.dim, centres.len() / self.dim);
         let mut previous = f64::INFINITY;
         for _ in 0..max_iter {
-            let total = assign(data, dim, &centres, centre, &mut slots, &workspaces);
+            let total = self.assign(centres);
             for c in 0..k {
                 if total.counts[c] > 0.0 {
                     for p in 0..dim {
@@ -108,22 +147,27 @@ pub(crate) fn initial_mixture(
             previous = total.inertia;
         }
     }
-    slots.iter_mut().for_each(|s| s.second = vec![0.0; k * dim * dim]);
-    let total = assign(data, dim, &centres, centre, &mut slots, &workspaces);
-    let mut means = centres.clone();
-    let mut covariances = vec![0.0; k * dim * dim];
-    for c in 0..k {
-        let count = total.counts[c].max(1.0);
-        let delta: Vec<f64> = (0..dim).map(|p| total.sums[c * dim + p] / count).collect();
-        for p in 0..dim {
-            means[c * dim + p] += delta[p];
-            for q in 0..dim {
-                covariances[c * dim * dim + p * dim + q] =
-                    total.second[c * dim * dim + p * dim + q] / count - delta[p] * delta[q];
+
+    /// The mixture of the clusters of the nearest centre: their shares, means and covariances.
+    fn cluster_mixture(&mut self, centres: &[f64], reg_covar: f64) -> GaussianMixture {
+        let (dim, k) = (self.dim, centres.len() / self.dim);
+        self.slots.iter_mut().for_each(|s| s.second = vec![0.0; k * dim * dim]);
+        let total = self.assign(centres);
+        let mut means = centres.to_vec();
+        let mut covariances = vec![0.0; k * dim * dim];
+        for c in 0..k {
+            let count = total.counts[c].max(1.0);
+            let delta: Vec<f64> = (0..dim).map(|p| total.sums[c * dim + p] / count).collect();
+            for p in 0..dim {
+                means[c * dim + p] += delta[p];
+                for q in 0..dim {
+                    covariances[c * dim * dim + p * dim + q] =
+                        total.second[c * dim * dim + p * dim + q] / count - delta[p] * delta[q];
+                }
             }
         }
+        GaussianMixture::regularised(dim, &total.counts, means, covariances, reg_covar)
     }
-    regularised_mixture(dim, &total.counts, means, covariances, reg_covar)
 }
 
 /// The rows the seeding reads, centred on the data's mean and rounded to f32, transposed in

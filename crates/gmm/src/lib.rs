@@ -17,7 +17,8 @@ mod linalg;
 mod linfa_impl;
 mod simd;
 
-pub use em::{fit, FitParams, FitReport, Init, IterationReport, RestartReport};
+pub use em::{fit, FitParams, FitReport, IterationReport, RestartReport};
+pub use kmeans::Init;
 pub use linfa_impl::{GmmParams, ValidFitParams};
 
 /// A mixture of `K` full-covariance Gaussians in `D` dimensions.
@@ -94,6 +95,47 @@ impl GaussianMixture {
         }
         let batch = batch::Tables::new(dim, &weights, &means, &inverse_cholesky, &log_norm);
         Ok(GaussianMixture { dim, weights, means, covariances, cholesky, log_norm, inverse_cholesky, batch })
+    }
+
+    /// The mixture with weights ∝ `counts` (+10ε, so emptied components keep a positive weight, as
+    /// in scikit-learn), covariances symmetrised and floored by `reg_covar` on the diagonal. A
+    /// covariance that is still not positive definite (reg_covar 0 on degenerate data, or rounding)
+    /// gets a tenfold larger floor until it is.
+    pub(crate) fn regularised(
+        d: usize,
+        counts: &[f64],
+        means: Vec<f64>,
+        mut covariances: Vec<f64>,
+        reg_covar: f64,
+    ) -> GaussianMixture {
+        let total: f64 = counts.iter().map(|c| c + 10.0 * f64::EPSILON).sum();
+        let weights: Vec<f64> = counts.iter().map(|c| (c + 10.0 * f64::EPSILON) / total).collect();
+        let mut l = vec![0.0; d * d];
+        for cov in covariances.chunks_exact_mut(d * d) {
+            if cov.iter().any(|v| !v.is_finite()) {
+                // Only reachable through overflow on extreme data: restart the component as a unit ball.
+                cov.fill(0.0);
+                (0..d).for_each(|a| cov[a * d + a] = 1.0);
+            }
+            for a in 0..d {
+                for b in 0..a {
+                    let v = 0.5 * (cov[a * d + b] + cov[b * d + a]);
+                    cov[a * d + b] = v;
+                    cov[b * d + a] = v;
+                }
+                cov[a * d + a] += reg_covar;
+            }
+            let scale = (0..d).map(|a| cov[a * d + a].abs()).sum::<f64>() / d as f64;
+            let mut floor = reg_covar.max(1e-12 * scale).max(f64::MIN_POSITIVE);
+            while linalg::cholesky_lower(cov, d, &mut l).is_none() {
+                for a in 0..d {
+                    cov[a * d + a] += floor;
+                }
+                floor *= 10.0;
+            }
+        }
+        GaussianMixture::from_parts(d, weights, means, covariances)
+            .expect("weights are positive and normalised, covariances positive definite")
     }
 
     pub fn dim(&self) -> usize {
