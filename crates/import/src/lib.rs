@@ -4,18 +4,18 @@
 //! Each reader maps its keypoints to our 12 joints and keeps every detected person with a box
 //! around its keypoints ([`Detections`]); the shared part then picks one person per frame
 //! ([`Person`]: by index, or the largest one tracked by box overlap), drops joints below the
-//! confidence threshold and builds the [`pose2d::Document`](pointlight_lift::pose2d::Document).
+//! confidence threshold and builds the [`pose2d::Document`](pointlight_skeleton::pose2d::Document).
 
 pub mod coco;
 mod detections;
-mod error;
 mod json;
 pub mod mediapipe;
 pub mod openpose;
 
 pub use detections::{build, BoundingBox, DetectedFrame, Detection, Detections, Imported, Options, Person};
-pub use error::ImportError;
 pub use openpose::OpenPoseModel;
+/// Bad detector output (or a bad option): the shared input error.
+pub use pointlight_skeleton::InputError as ImportError;
 
 use std::path::Path;
 

@@ -19,10 +19,8 @@
 
 mod bones;
 pub mod config;
-mod error;
 mod geometry;
 pub mod missing;
-pub mod pose2d;
 mod prior;
 mod proportions;
 mod scale;
@@ -33,8 +31,9 @@ pub mod swaps;
 
 pub use bones::{BoneLengths, BONE_LENGTH, HEIGHT, LEG_AND_TORSO_SHARE_OF_HEIGHT, LENGTHS_VERSION};
 pub use config::Config;
-pub use error::LiftError;
 pub use geometry::{Camera, FrameCandidates, Points2, Projection};
+/// Bad input to lifting (an annotation file, a bone-length file, a value): the shared input error.
+pub use pointlight_skeleton::InputError as LiftError;
 pub use prior::FactoredPrior;
 pub use proportions::{estimate_lengths, MeasuredLengths, LENGTH_QUANTILE, LENGTH_ROUNDS};
 pub use scale::{
@@ -46,7 +45,7 @@ pub use single::{FrameScores, PARTIAL_EVALUATIONS};
 pub use smooth::{smooth_robust, smooth_seen, smooth_tracks, smooth_weighted, RobustFit, Robustness, Weights};
 
 use pointlight_skeleton::ranges::{Bounds, METRES};
-use pointlight_skeleton::{pose3d, Joint, Pose, JOINT_COUNT};
+use pointlight_skeleton::{pose2d, pose3d, Joint, Pose, JOINT_COUNT};
 use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 use std::io::Write;
