@@ -16,6 +16,24 @@
 //! Output coordinates are camera coordinates in metres (x right, y up, z towards the camera),
 //! shifted along z so that each frame's mid-hip has z = 0. x and y are measured from the
 //! principal point's ray (image centre, else the clicks' centroid).
+//!
+//! ```
+//! use pointlight_lift::{reconstruct, BoneLengths, Options};
+//! use pointlight_prior::Prior;
+//! use pointlight_skeleton::pose2d;
+//! use std::path::Path;
+//!
+//! let clicks = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/walk.pose2d.json"));
+//! let annotations = pose2d::Document::read(clicks)?;
+//! let prior = Prior::released();
+//! // The model's mean body; a person's own lengths make the result better.
+//! let lengths = BoneLengths::new(prior.bone_lengths().mean)?;
+//! let motion = reconstruct(&annotations, &prior, &lengths, &Options::default())?;
+//! assert_eq!(motion.frames.len(), annotations.frames.len());
+//! let mut json = Vec::new();
+//! motion.to_pose3d().write_json(&mut json)?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 mod bones;
 pub mod config;
