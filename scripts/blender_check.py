@@ -5,11 +5,16 @@ Usage: blender -b --python-exit-code 1 --python scripts/blender_check.py -- OUT.
 For a handful of frames spread over the clip, every pose bone named after one of the 12
 canonical joints has its head taken in world space (Blender's importer turns the Y-up file
 Z-up: x, y, z -> x, -z, y), converted back to Y-up metres and compared with the pose3d
-point. Prints `blender_check: max_error_m=... frames=... bones=...` and exits 1 when the
-largest distance exceeds the tolerance (1 mm by default).
+point. Over every frame it also measures, in Blender's own z-up world, the lowest ankle's
+height, the angle between the mean trunk direction (mid-hip to mid-shoulder) and +z, and the
+angle between the mean facing direction ((left hip - right hip) x trunk) seen from above and -y,
+Blender's front. Prints `blender_check: max_error_m=... frames=... bones=... worst=...
+lowest_ankle_m=... trunk_tilt_deg=... facing_error_deg=...` and exits 1 when the largest
+distance exceeds the tolerance (1 mm by default).
 """
 import builtins
 import json
+import math
 import sys
 
 import bpy
@@ -64,6 +69,32 @@ for index in sample:
         if distance > worst[0]:
             worst = (distance, index, name)
 
-print("blender_check: max_error_m=%.6g frames=%s bones=%d worst=%s@%s" % (worst[0], sample, len(names), worst[2], worst[1]))
+def world(name):
+    head = armature.matrix_world @ armature.pose.bones[name].head
+    return head * metres_per_unit
+
+
+def mean_unit(vectors):
+    total = sum((v.normalized() for v in vectors), vectors[0] * 0.0)
+    return total.normalized()
+
+
+lowest = math.inf
+trunks, facings = [], []
+for index in range(count):
+    bpy.context.scene.frame_set(1 + index)
+    lowest = min(lowest, world("left_ankle").z, world("right_ankle").z)
+    mid_hip = (world("left_hip") + world("right_hip")) / 2
+    trunk = (world("left_shoulder") + world("right_shoulder")) / 2 - mid_hip
+    trunks.append(trunk)
+    facings.append((world("left_hip") - world("right_hip")).cross(trunk.normalized()))
+tilt = math.degrees(mean_unit(trunks).angle((0.0, 0.0, 1.0)))
+facing = mean_unit(facings)
+facing_error = math.degrees(math.atan2(abs(facing.x), -facing.y))
+
+print(
+    "blender_check: max_error_m=%.6g frames=%s bones=%d worst=%s@%s lowest_ankle_m=%.6g trunk_tilt_deg=%.6g facing_error_deg=%.6g"
+    % (worst[0], sample, len(names), worst[2], worst[1], lowest, tilt, facing_error)
+)
 if worst[0] > tolerance:
     sys.exit(1)

@@ -4,13 +4,16 @@
 //! offsets are the sequence's median bone lengths; [`write_bvh`] prints the file. BVH offsets
 //! are fixed, so forward kinematics reproduces the tracked joints exactly only when the bone
 //! lengths are constant (as in `reconstruct`'s output); otherwise the [`Residual`] says how
-//! far it lands. [`export_bvh`] does all of it in one call.
+//! far it lands. [`Grounding`] stands a clip on the floor first (one rigid motion for the whole
+//! clip). [`export_bvh`] does all of it in one call.
 
+pub mod ground;
 pub mod rig;
 pub mod rotation;
 mod solve;
 mod write;
 
+pub use ground::Grounding;
 pub use rig::{RestPose, RigJoint, RIG, RIG_JOINT_COUNT};
 pub use solve::{solve, solve_with_rest, Animation, Residual, SolveError};
 pub use write::{write_bvh, Units};
@@ -29,15 +32,39 @@ pub enum ExportError {
     Write { path: PathBuf, source: std::io::Error },
 }
 
-/// Solves `sequence` and writes it to `path` (atomically) as BVH in `units`; returns how far
-/// forward kinematics lands from the tracked joints. This is the one call behind
-/// `reconstruct --bvh` and `reconstruct export-bvh`.
-pub fn export_bvh(sequence: &Sequence, path: &Path, units: Units) -> Result<Residual, ExportError> {
+/// Where the exported clip stands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Placement {
+    /// On the floor, upright, facing +z ([`Grounding`]): what animators expect.
+    Grounded,
+    /// In the input's own coordinates (for `reconstruct`'s output, the camera's).
+    AsGiven,
+}
+
+/// What an export did: how far forward kinematics lands from the (placed) tracked joints, and
+/// the grounding applied, if any.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Exported {
+    pub residual: Residual,
+    pub grounding: Option<Grounding>,
+}
+
+/// Places `sequence`, solves it and writes it to `path` (atomically) as BVH in `units`. This is
+/// the one call behind `reconstruct --bvh` and `reconstruct export-bvh`.
+pub fn export_bvh(
+    sequence: &Sequence,
+    path: &Path,
+    units: Units,
+    placement: Placement,
+) -> Result<Exported, ExportError> {
     if sequence.frames.is_empty() {
         return Err(ExportError::Empty);
     }
+    let grounding = (placement == Placement::Grounded).then(|| Grounding::of(sequence));
+    let placed = grounding.map(|g| g.grounded(sequence));
+    let sequence = placed.as_ref().unwrap_or(sequence);
     let animation = solve(sequence)?;
     write_atomic(path, |out| write_bvh(&animation, units, out))
         .map_err(|source| ExportError::Write { path: path.to_owned(), source })?;
-    Ok(animation.residual(sequence))
+    Ok(Exported { residual: animation.residual(sequence), grounding })
 }

@@ -1,7 +1,7 @@
 mod synthetic;
 
 use pointlight_bvh_export::rotation::{apply, from_euler_zxy, mul};
-use pointlight_bvh_export::{export_bvh, solve, Units, RIG, RIG_JOINT_COUNT};
+use pointlight_bvh_export::{export_bvh, solve, Grounding, Placement, Units, RIG, RIG_JOINT_COUNT};
 use pointlight_skeleton::vec3::dot;
 use pointlight_skeleton::{Endpoint, Joint, Segment};
 use std::path::Path;
@@ -84,13 +84,18 @@ fn global_rotations(angles: &[[f64; 3]]) -> Vec<[[f64; 3]; 3]> {
 }
 
 /// Writes the file, reads it back through the project's BVH reader, and compares every tracked
-/// joint's position with the input.
-fn round_trip(units: Units) -> f64 {
-    let sequence = synthetic::sequence(3.0, 30.0);
+/// joint's position with the input (grounded when the export grounds it).
+fn round_trip(units: Units, placement: Placement) -> f64 {
+    let input = synthetic::sequence(3.0, 30.0);
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("walk.bvh");
-    let residual = export_bvh(&sequence, &path, units).unwrap();
-    assert!(residual.max < 1e-9);
+    let exported = export_bvh(&input, &path, units, placement).unwrap();
+    assert!(exported.residual.max < 1e-9);
+    let sequence = match placement {
+        Placement::Grounded => Grounding::of(&input).grounded(&input),
+        Placement::AsGiven => input,
+    };
+    assert_eq!(exported.grounding.is_some(), placement == Placement::Grounded);
     let text = std::fs::read_to_string(&path).unwrap();
     let tracks = pointlight_mocap::bvh::read_bvh(&text, &path).unwrap();
     assert_eq!(tracks.frame_count(), sequence.frames.len());
@@ -113,8 +118,10 @@ fn round_trip(units: Units) -> f64 {
 #[test]
 fn round_trip_through_the_bvh_reader_in_centimetres_and_metres() {
     for units in [Units::Centimetres, Units::Metres] {
-        let worst = round_trip(units);
-        assert!(worst < 1e-3, "{units:?}: {worst} m");
+        for placement in [Placement::Grounded, Placement::AsGiven] {
+            let worst = round_trip(units, placement);
+            assert!(worst < 1e-3, "{units:?}, {placement:?}: {worst} m");
+        }
     }
 }
 
@@ -123,7 +130,7 @@ fn header_declares_the_conventional_channels_and_frame_time() {
     let sequence = synthetic::sequence(0.5, 25.0);
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("short.bvh");
-    export_bvh(&sequence, &path, Units::Centimetres).unwrap();
+    export_bvh(&sequence, &path, Units::Centimetres, Placement::Grounded).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
     assert!(text.starts_with("HIERARCHY\nROOT hips\n{\n\tOFFSET 0.000000 0.000000 0.000000\n\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"));
     assert_eq!(text.matches("CHANNELS 3 Zrotation Xrotation Yrotation").count(), RIG_JOINT_COUNT - 1);
@@ -142,13 +149,15 @@ fn degenerate_poses_and_empty_sequences_are_errors() {
     sequence.frames[4].points[Joint::LeftAnkle.index()] = p;
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bad.bvh");
-    let e = export_bvh(&sequence, &path, Units::Metres).unwrap_err().to_string();
+    let e = export_bvh(&sequence, &path, Units::Metres, Placement::Grounded).unwrap_err().to_string();
     assert!(e.contains("frame index 4") && e.contains("left_shin has zero length"), "{e}");
     assert!(!path.exists(), "no partial file");
     sequence.frames.clear();
-    assert!(export_bvh(&sequence, &path, Units::Metres).is_err());
+    assert!(export_bvh(&sequence, &path, Units::Metres, Placement::Grounded).is_err());
     let unwritable = Path::new("/nonexistent-dir/x.bvh");
-    let e = export_bvh(&synthetic::sequence(0.2, 30.0), unwritable, Units::Metres).unwrap_err().to_string();
+    let e = export_bvh(&synthetic::sequence(0.2, 30.0), unwritable, Units::Metres, Placement::Grounded)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("/nonexistent-dir/x.bvh"), "{e}");
 }
 

@@ -1,18 +1,21 @@
 //! The `reconstruct export-bvh` command: a pose3d file to BVH character animation.
 
 use crate::{output_failure, refuse_overwriting, shown, Failure};
-use pointlight_bvh_export::{export_bvh, ExportError, Units};
+use pointlight_bvh_export::{export_bvh, ExportError, Placement, Units};
 use pointlight_skeleton::{pose3d::Document, Joint};
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Parser, Debug)]
 #[command(
     name = "reconstruct export-bvh",
-    about = "Write a pose3d sequence as BVH animation (T-pose rig, y up)",
+    about = "Write a pose3d sequence as BVH animation (T-pose rig, y up, standing on the floor)",
     long_about = "Write a pose3d sequence as BVH animation: a T-pose rig whose bones are the sequence's median \
                   lengths, y up, root channels Xposition Yposition Zposition Zrotation Xrotation Yrotation, \
-                  joints Zrotation Xrotation Yrotation. BVH bones have fixed lengths, so where the input's \
-                  lengths vary the distance between the animation and the input is reported."
+                  joints Zrotation Xrotation Yrotation. The clip is grounded by one rigid motion (the motion \
+                  itself is kept): its mean trunk direction turned onto +y, its mean facing direction onto +z, \
+                  its lowest ankle onto y = 0 and its first mid-hip over the origin. BVH bones have fixed \
+                  lengths, so where the input's lengths vary the distance between the animation and the \
+                  input is reported."
 )]
 pub struct Args {
     /// The pose3d JSON file (from `reconstruct` or `train-prior extract`).
@@ -23,6 +26,10 @@ pub struct Args {
     /// Length unit of the BVH file.
     #[arg(long, value_enum, default_value = "cm")]
     pub units: UnitsArg,
+    /// Keep the input's coordinates (the camera's, for `reconstruct`'s output: feet below the
+    /// floor, the camera's tilt) instead of standing the body upright on y = 0 facing +z.
+    #[arg(long)]
+    pub no_ground: bool,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -34,23 +41,39 @@ pub enum UnitsArg {
 pub fn run(args: Args) -> Result<(), Failure> {
     refuse_overwriting(&args.output, &[&args.input])?;
     let document = crate::read_pose3d(&args.input)?;
-    write_bvh_file(&document, &args.input, &args.output, args.units)
+    write_bvh_file(&document, &args.input, &args.output, args.units, placement(args.no_ground))
+}
+
+/// The placement `--no-ground` (or `reconstruct --bvh-no-ground`) asks for.
+pub fn placement(no_ground: bool) -> Placement {
+    if no_ground {
+        Placement::AsGiven
+    } else {
+        Placement::Grounded
+    }
 }
 
 /// Solves and writes the BVH of `document` (read from, or reconstructed for, `source`), and
 /// reports how far the animation lands from the input. Shared by `export-bvh` and `reconstruct --bvh`.
-pub fn write_bvh_file(document: &Document, source: &Path, output: &Path, units: UnitsArg) -> Result<(), Failure> {
+pub fn write_bvh_file(
+    document: &Document,
+    source: &Path,
+    output: &Path,
+    units: UnitsArg,
+    placement: Placement,
+) -> Result<(), Failure> {
     let units = match units {
         UnitsArg::Cm => Units::Centimetres,
         UnitsArg::M => Units::Metres,
     };
-    let residual = export_bvh(&document.to_sequence(), output, units).map_err(|e| match e {
+    let exported = export_bvh(&document.to_sequence(), output, units, placement).map_err(|e| match e {
         ExportError::Pose(p) => {
             Failure::input(format!("{}, frame {}: {}", source.display(), document.frames[p.frame].frame, p.message))
         }
         ExportError::Empty => Failure::input(format!("{}: {e}", source.display())),
         ExportError::Write { path, source } => output_failure(&path, source),
     })?;
+    let residual = exported.residual;
     let worst_joint = Joint::ALL[(0..Joint::ALL.len())
         .max_by(|&a, &b| residual.per_joint_max[a].total_cmp(&residual.per_joint_max[b]))
         .unwrap_or(0)];
@@ -63,6 +86,13 @@ pub fn write_bvh_file(document: &Document, source: &Path, output: &Path, units: 
         document.frames[residual.worst_frame].frame,
         residual.rms * 1e3
     );
+    if let Some(grounding) = exported.grounding {
+        eprintln!(
+            "grounded: stood upright (the mean trunk leaned {:.1}°), facing +z, lowest ankle on y = 0 \
+             (--no-ground keeps the input's coordinates)",
+            grounding.lean_degrees
+        );
+    }
     if residual.max > 1e-3 {
         eprintln!(
             "note: the input's bone lengths vary from frame to frame; BVH bones cannot, hence the residual above"

@@ -100,6 +100,10 @@ pub struct Args {
     /// Length unit of the --bvh file.
     #[arg(long, value_enum, default_value = "cm", requires = "bvh")]
     pub bvh_units: crate::export_bvh::UnitsArg,
+    /// Keep the --bvh file in camera coordinates instead of standing it on the floor (see
+    /// `reconstruct export-bvh --no-ground`).
+    #[arg(long, requires = "bvh")]
+    pub bvh_no_ground: bool,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -296,7 +300,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
         document.extra.insert("bone_lengths_from_model".into(), from_model.into());
     }
     if let Some(bvh) = &args.bvh {
-        crate::export_bvh::write_bvh_file(&document, &args.annotations, bvh, args.bvh_units)?;
+        let placement = crate::export_bvh::placement(args.bvh_no_ground);
+        crate::export_bvh::write_bvh_file(&document, &args.annotations, bvh, args.bvh_units, placement)?;
     }
     let written = if csv {
         pointlight_skeleton::write_atomic(&args.output, |w| result.write_csv(w))

@@ -7,7 +7,7 @@ fn fixture(name: &str) -> PathBuf {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/pose3d")).join(name)
 }
 
-fn export(input: &Path, output: &Path, units: &str) -> std::process::Output {
+fn export(input: &Path, output: &Path, units: &str, extra: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_reconstruct"))
         .args([
             "export-bvh".as_ref(),
@@ -17,6 +17,7 @@ fn export(input: &Path, output: &Path, units: &str) -> std::process::Output {
             "--units".as_ref(),
             units.as_ref(),
         ])
+        .args(extra)
         .output()
         .unwrap()
 }
@@ -31,14 +32,14 @@ fn reported_residual_mm(stderr: &str) -> f64 {
 fn exports_constant_length_poses_exactly_and_reports_the_residual_of_real_ones() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("walk.bvh");
-    let rigid = export(&fixture("cmu-002-01-walk-rigid.pose3d.json"), &out, "cm");
+    let rigid = export(&fixture("cmu-002-01-walk-rigid.pose3d.json"), &out, "cm", &[]);
     let stderr = String::from_utf8_lossy(&rigid.stderr);
     assert!(rigid.status.success(), "{stderr}");
     assert!(reported_residual_mm(&stderr) < 0.01, "{stderr}");
     let text = std::fs::read_to_string(&out).unwrap();
     assert!(text.contains("Frames: 171\n"));
 
-    let real = export(&fixture("cmu-002-01-walk.pose3d.json"), &dir.path().join("real.bvh"), "m");
+    let real = export(&fixture("cmu-002-01-walk.pose3d.json"), &dir.path().join("real.bvh"), "m", &[]);
     let stderr = String::from_utf8_lossy(&real.stderr);
     assert!(real.status.success(), "{stderr}");
     // Mocap's mid-hip to mid-shoulder distance breathes with the spine: a few millimetres.
@@ -54,12 +55,12 @@ fn bad_input_exits_with_code_2_naming_the_file() {
     std::fs::write(&broken, "{\"version\":1,").unwrap();
     let out = dir.path().join("x.bvh");
     for (input, units) in [(broken.clone(), "cm"), (dir.path().join("missing.json"), "cm")] {
-        let run = export(&input, &out, units);
+        let run = export(&input, &out, units, &[]);
         let stderr = String::from_utf8_lossy(&run.stderr);
         assert_eq!(run.status.code(), Some(2), "{stderr}");
         assert!(stderr.contains(input.file_name().unwrap().to_str().unwrap()), "{stderr}");
     }
-    let run = export(&fixture("cmu-002-01-walk-rigid.pose3d.json"), &out, "furlongs");
+    let run = export(&fixture("cmu-002-01-walk-rigid.pose3d.json"), &out, "furlongs", &[]);
     assert_eq!(run.status.code(), Some(2));
     assert!(!out.exists(), "no output on failure");
 
@@ -69,7 +70,7 @@ fn bad_input_exits_with_code_2_naming_the_file() {
     for absurd in ["5e-324", "1e308"] {
         let input = dir.path().join("absurd.pose3d.json");
         std::fs::write(&input, rigid.replacen(&format!("\"fps\":{fps},"), &format!("\"fps\":{absurd},"), 1)).unwrap();
-        let run = export(&input, &out, "cm");
+        let run = export(&input, &out, "cm", &[]);
         let stderr = String::from_utf8_lossy(&run.stderr);
         assert_eq!(run.status.code(), Some(2), "{stderr}");
         assert!(
@@ -85,7 +86,7 @@ fn bad_input_exits_with_code_2_naming_the_file() {
     let link = dir.path().join("motion.bvh");
     std::os::unix::fs::symlink(&input, &link).unwrap();
     for output in [&input, &link] {
-        let run = export(&input, output, "cm");
+        let run = export(&input, output, "cm", &[]);
         let stderr = String::from_utf8_lossy(&run.stderr);
         assert_eq!(run.status.code(), Some(2), "{stderr}");
         assert!(stderr.contains("is the input"), "{stderr}");
@@ -93,7 +94,7 @@ fn bad_input_exits_with_code_2_naming_the_file() {
     }
 
     // `-` is standard output.
-    let run = export(&input, Path::new("-"), "cm");
+    let run = export(&input, Path::new("-"), "cm", &[]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     assert!(String::from_utf8_lossy(&run.stdout).starts_with("HIERARCHY"));
     assert!(String::from_utf8_lossy(&run.stderr).contains("wrote standard output"));
@@ -107,7 +108,7 @@ fn bad_input_exits_with_code_2_naming_the_file() {
     lines[frame_line] = format!("{},", serde_json::to_string(&frame).unwrap());
     let degenerate = dir.path().join("degenerate.pose3d.json");
     std::fs::write(&degenerate, lines.join("\n")).unwrap();
-    let run = export(&degenerate, &out, "cm");
+    let run = export(&degenerate, &out, "cm", &[]);
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert_eq!(run.status.code(), Some(2), "{stderr}");
     assert!(
@@ -119,14 +120,27 @@ fn bad_input_exits_with_code_2_naming_the_file() {
 fn blender() -> Option<&'static str> {
     let found = Command::new("blender").arg("--version").output().map(|o| o.status.success()).unwrap_or(false);
     if !found {
+        assert!(
+            std::env::var("POINTLIGHT_REQUIRE_BLENDER").as_deref() != Ok("1"),
+            "POINTLIGHT_REQUIRE_BLENDER=1 but Blender is not installed"
+        );
         eprintln!("SKIPPED: Blender is not installed (apt-get install -y blender)");
     }
     found.then_some("blender")
 }
 
-/// Imports the BVH with Blender's importer and compares its pose bones' world heads with the
-/// pose3d on five frames; returns the largest distance in metres.
-fn blender_error(blender: &str, bvh: &Path, poses: &Path, units: &str, tolerance_m: f64) -> f64 {
+/// What Blender's importer made of a BVH (scripts/blender_check.py), in metres and degrees:
+/// the largest distance to the pose3d on five frames, and over every frame, in Blender's z-up
+/// world, the lowest ankle's height, the mean trunk's angle to +z and the mean facing's to -y
+/// seen from above.
+struct Imported {
+    max_error: f64,
+    lowest_ankle: f64,
+    trunk_tilt: f64,
+    facing_error: f64,
+}
+
+fn blender_import(blender: &str, bvh: &Path, poses: &Path, units: &str, tolerance_m: f64) -> Imported {
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scripts/blender_check.py");
     let run = Command::new(blender)
         .args(["-b", "--factory-startup", "--python-exit-code", "1", "--python", script, "--"])
@@ -139,7 +153,16 @@ fn blender_error(blender: &str, bvh: &Path, poses: &Path, units: &str, tolerance
         .find(|l| l.starts_with("blender_check:"))
         .unwrap_or_else(|| panic!("no result from Blender:\n{stdout}\n{}", String::from_utf8_lossy(&run.stderr)));
     assert!(run.status.success(), "{line}");
-    line.split("max_error_m=").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap()
+    let field = |name: &str| -> f64 {
+        let after = line.split(&format!("{name}=")).nth(1).unwrap_or_else(|| panic!("no {name} in {line}"));
+        after.split(' ').next().unwrap().parse().unwrap()
+    };
+    Imported {
+        max_error: field("max_error_m"),
+        lowest_ankle: field("lowest_ankle_m"),
+        trunk_tilt: field("trunk_tilt_deg"),
+        facing_error: field("facing_error_deg"),
+    }
 }
 
 #[test]
@@ -149,15 +172,60 @@ fn blender_imports_the_animation_within_a_millimetre() {
     for units in ["cm", "m"] {
         let poses = fixture("cmu-002-01-walk-rigid.pose3d.json");
         let bvh = dir.path().join(format!("walk-{units}.bvh"));
-        assert!(export(&poses, &bvh, units).status.success());
-        let error = blender_error(blender, &bvh, &poses, units, 1e-3);
+        assert!(export(&poses, &bvh, units, &["--no-ground"]).status.success());
+        let error = blender_import(blender, &bvh, &poses, units, 1e-3).max_error;
         assert!(error < 1e-3, "{units}: {error} m");
     }
     // On real mocap Blender lands where our own forward kinematics does: within its residual.
     let poses = fixture("cmu-002-05-punch.pose3d.json");
     let bvh = dir.path().join("punch.bvh");
-    let run = export(&poses, &bvh, "cm");
+    let run = export(&poses, &bvh, "cm", &["--no-ground"]);
     let residual_m = reported_residual_mm(&String::from_utf8_lossy(&run.stderr)) * 1e-3;
-    let error = blender_error(blender, &bvh, &poses, "cm", residual_m + 1e-4);
+    let error = blender_import(blender, &bvh, &poses, "cm", residual_m + 1e-4).max_error;
     assert!(error <= residual_m + 1e-4, "{error} m vs residual {residual_m} m");
+}
+
+/// The default export of a reconstruction (camera coordinates, leaning, feet a metre below the
+/// hips' y = 0) and of real mocap stands in Blender: lowest ankle on the floor within 1 cm, trunk
+/// upright and facing Blender's front within 1°, and every joint where the grounded pose3d has it,
+/// within the residual our forward kinematics reports.
+#[test]
+fn blender_imports_the_grounded_animation_standing_on_the_floor() {
+    let Some(blender) = blender() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let reconstructed = dir.path().join("walk.pose3d.json");
+    let pose2d = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/walk.pose2d.json"));
+    let run = Command::new(env!("CARGO_BIN_EXE_reconstruct"))
+        .args([pose2d.as_os_str(), "-o".as_ref(), reconstructed.as_os_str(), "-q".as_ref()])
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    for (poses, units) in [(reconstructed, "cm"), (fixture("cmu-002-05-punch.pose3d.json"), "m")] {
+        let document = pointlight_skeleton::pose3d::Document::read(&poses).unwrap();
+        let sequence = document.to_sequence();
+        let grounding = pointlight_bvh_export::Grounding::of(&sequence);
+        let grounded = dir.path().join("grounded.pose3d.json");
+        let written = pointlight_skeleton::pose3d::Document::from_sequence(&grounding.grounded(&sequence));
+        pointlight_skeleton::write_atomic(&grounded, |w| written.write_json(w)).unwrap();
+
+        let bvh = dir.path().join("grounded.bvh");
+        let run = export(&poses, &bvh, units, &[]);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(run.status.success() && stderr.contains("grounded: stood upright"), "{stderr}");
+        let residual_m = reported_residual_mm(&stderr) * 1e-3;
+        // Grounding is rigid: the residual is today's, in the camera's coordinates.
+        let as_given = export(&poses, &dir.path().join("as-given.bvh"), units, &["--no-ground"]);
+        let as_given_m = reported_residual_mm(&String::from_utf8_lossy(&as_given.stderr)) * 1e-3;
+        assert!((residual_m - as_given_m).abs() < 1e-5, "{residual_m} m grounded, {as_given_m} m as given");
+        let imported = blender_import(blender, &bvh, &grounded, units, residual_m + 1e-4);
+        let name = poses.display();
+        eprintln!(
+            "{name}: max {} m (residual {residual_m} m), lowest ankle {} m, trunk {}°, facing {}°",
+            imported.max_error, imported.lowest_ankle, imported.trunk_tilt, imported.facing_error
+        );
+        assert!(imported.max_error <= residual_m + 1e-4, "{name}: {} m vs {residual_m} m", imported.max_error);
+        assert!(imported.lowest_ankle.abs() < 0.01, "{name}: lowest ankle at {} m", imported.lowest_ankle);
+        assert!(imported.trunk_tilt < 1.0, "{name}: trunk {}° off vertical", imported.trunk_tilt);
+        assert!(imported.facing_error < 1.0, "{name}: facing {}° off the front", imported.facing_error);
+    }
 }

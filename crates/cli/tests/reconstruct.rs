@@ -529,23 +529,31 @@ fn smoothing_travel_and_scale_segment_flags() {
 }
 
 /// `--bvh` writes the same animation as `reconstruct export-bvh` on the pose3d it writes (whose
-/// accuracy against our BVH reader and Blender is tested in `export_bvh.rs`).
+/// accuracy against our BVH reader and Blender is tested in `export_bvh.rs`), grounded or not.
 #[test]
 fn bvh_flag_writes_what_export_bvh_writes() {
     let run = Run::new();
-    let direct = run.path("direct.bvh");
-    let out = run
-        .run(&fixture("pose2d/cmu-002-01-walk.pose2d.json"), &["--bvh", direct.to_str().unwrap(), "--bvh-units", "m"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let exported = run.path("exported.bvh");
-    let status = Command::new(env!("CARGO_BIN_EXE_reconstruct"))
-        .args(["export-bvh", run.path("out.json").to_str().unwrap(), "-o", exported.to_str().unwrap(), "--units", "m"])
-        .output()
-        .unwrap();
-    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
-    let bvh = std::fs::read_to_string(&direct).unwrap();
-    assert!(bvh.starts_with("HIERARCHY") && bvh.contains("Frames: 60"), "{}", &bvh[..200.min(bvh.len())]);
-    assert_eq!(bvh, std::fs::read_to_string(&exported).unwrap());
+    let mut files = Vec::new();
+    for (direct_flags, export_flags) in [(&[][..], &[][..]), (&["--bvh-no-ground"][..], &["--no-ground"][..])] {
+        let direct = run.path("direct.bvh");
+        let mut flags = vec!["--bvh", direct.to_str().unwrap(), "--bvh-units", "m"];
+        flags.extend(direct_flags);
+        let out = run.run(&fixture("pose2d/cmu-002-01-walk.pose2d.json"), &flags);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let exported = run.path("exported.bvh");
+        let status = Command::new(env!("CARGO_BIN_EXE_reconstruct"))
+            .args(["export-bvh", run.path("out.json").to_str().unwrap(), "-o", exported.to_str().unwrap()])
+            .args(["--units", "m"])
+            .args(export_flags)
+            .output()
+            .unwrap();
+        assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+        let bvh = std::fs::read_to_string(&direct).unwrap();
+        assert!(bvh.starts_with("HIERARCHY") && bvh.contains("Frames: 60"), "{}", &bvh[..200.min(bvh.len())]);
+        assert_eq!(bvh, std::fs::read_to_string(&exported).unwrap());
+        files.push(bvh);
+    }
+    assert_ne!(files[0], files[1], "grounding moves the clip");
 }
 
 /// `--estimate-lengths-only` writes a bone-lengths file measured on the clicks, at `--height`;
