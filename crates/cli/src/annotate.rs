@@ -86,7 +86,7 @@ fn summary(progress: Progress, output: &Path) -> String {
         text += &format!(", {half_done} half done kept in {}", sidecar_path(output).display());
     }
     if complete > 0 {
-        text += &format!("\nnext: reconstruct {} -o motion.pose3d.json", output.display());
+        text += &format!("\nnext: reconstruct {} -o motion.pose3d.json", crate::shell_word(output));
     } else {
         text += "\nnext: run the same command again to go on annotating";
     }

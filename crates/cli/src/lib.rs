@@ -105,6 +105,18 @@ pub fn shown(output: &Path) -> String {
     }
 }
 
+/// `path` as one shell word: as it is when it holds only characters no shell treats specially,
+/// else in single quotes (a quote inside written `'\''`), so a printed command can be pasted.
+pub fn shell_word(path: &Path) -> String {
+    let text = path.to_string_lossy();
+    let plain = |c: char| c.is_ascii_alphanumeric() || "_-./:@%+=,".contains(c);
+    if !text.is_empty() && text.chars().all(plain) {
+        text.into_owned()
+    } else {
+        format!("'{}'", text.replace('\'', "'\\''"))
+    }
+}
+
 /// Has the signal handlers remove the temporary files of an interrupted write; a binary calls it first.
 pub fn clean_up_on_signals(program: &str) {
     if let Err(e) = pointlight_skeleton::remove_temp_files_on_signals() {
@@ -119,6 +131,23 @@ pub fn exit_with(result: Result<(), Failure>, program: &str) -> ! {
         Err(failure) => {
             eprintln!("{program}: error: {}", failure.message);
             std::process::exit(failure.code)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::shell_word;
+    use std::path::Path;
+
+    #[test]
+    fn shell_words_are_quoted_only_when_a_shell_would_split_or_expand_them() {
+        assert_eq!(shell_word(Path::new("out/walk.pose3d.json")), "out/walk.pose3d.json");
+        assert_eq!(shell_word(Path::new("my walk.json")), "'my walk.json'");
+        assert_eq!(shell_word(Path::new("it's")), "'it'\\''s'");
+        for special in ["$HOME", "a*b", "~x", "a;b", "a`b`", "x\ny", "a\\b", ""] {
+            let word = shell_word(Path::new(special));
+            assert!(word.starts_with('\'') && word.ends_with('\''), "{special:?} -> {word}");
         }
     }
 }

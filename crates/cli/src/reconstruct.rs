@@ -1,6 +1,6 @@
 //! The `reconstruct` command: flags → [`pointlight_lift::reconstruct`] → pose3d JSON or CSV.
 
-use crate::{output_failure, refuse_overwriting, Failure};
+use crate::{output_failure, refuse_overwriting, shell_word, Failure};
 use clap::ValueEnum;
 use pointlight_lift::{
     pose2d, sequence::TravelNorm, BoneLengths, Camera, LiftError, Options, ScaleMode, ScaleOptions, ScaleSegments,
@@ -311,8 +311,33 @@ pub fn run(args: Args) -> Result<(), Failure> {
     written.map_err(|e| output_failure(&args.output, e))?;
     if !args.quiet {
         eprintln!("{}", summary(&result, annotations.fps.is_some(), &source, &args.output));
+        if let Some(next) = next_commands(&args.output, csv, args.bvh.is_some()) {
+            eprintln!("{next}");
+        }
     }
     Ok(())
+}
+
+/// The commands that take the pose3d further, with names made from its own: `None` when there
+/// is no pose3d file to name (CSV, standard output, a device).
+pub fn next_commands(output: &Path, csv: bool, bvh_written: bool) -> Option<String> {
+    let name = output.file_name()?.to_str()?;
+    if csv || !std::fs::metadata(output).is_ok_and(|m| m.is_file()) {
+        return None;
+    }
+    let stem = name.strip_suffix(".pose3d.json").or_else(|| name.strip_suffix(".json")).unwrap_or(name);
+    let pose3d = shell_word(output);
+    let mut next = vec![format!(
+        "reconstruct analyze {pose3d} -o {}",
+        shell_word(&output.with_file_name(format!("{stem}-report")))
+    )];
+    if !bvh_written {
+        next.push(format!(
+            "reconstruct export-bvh {pose3d} -o {}",
+            shell_word(&output.with_file_name(format!("{stem}.bvh")))
+        ));
+    }
+    Some(format!("next: {}", next.join("   |   ")))
 }
 
 /// The one line printed on success: what was made, from what, and what was corrected or inferred.

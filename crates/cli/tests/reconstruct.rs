@@ -698,3 +698,48 @@ fn help_shows_the_defaults_and_the_fps_source_is_recorded() {
     assert_eq!(with_fps.extra["fps_source"], "file");
     assert_eq!(run.output().extra["fps_source"], "assumed");
 }
+
+/// The summary's second line names the commands that take the pose3d further, with its real
+/// path quoted for the shell: pasted into `sh`, they run. CSV, `-` and `-q` print no such line.
+#[test]
+fn the_summary_names_the_next_commands_and_they_run() {
+    let run = Run::new();
+    let walk = fixture("pose2d/cmu-002-01-walk.pose2d.json");
+    let output = run.path("it's a walk.pose3d.json");
+    let out = run.run_to(&walk, &output, &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let dir = run.dir.path().display();
+    let quoted = format!("'{dir}/it'\\''s a walk.pose3d.json'");
+    let next = stderr.lines().nth(1).unwrap_or_default();
+    assert_eq!(
+        next,
+        format!(
+            "next: reconstruct analyze {quoted} -o '{dir}/it'\\''s a walk-report'   |   \
+             reconstruct export-bvh {quoted} -o '{dir}/it'\\''s a walk.bvh'"
+        )
+    );
+    let binaries = Path::new(env!("CARGO_BIN_EXE_reconstruct")).parent().unwrap();
+    let path = format!("{}:{}", binaries.display(), std::env::var("PATH").unwrap_or_default());
+    for command in next.trim_start_matches("next: ").split("   |   ") {
+        let ran = Command::new("sh").args(["-c", command]).env("PATH", &path).output().unwrap();
+        assert!(ran.status.success(), "{command}: {}", String::from_utf8_lossy(&ran.stderr));
+    }
+    assert!(run.path("it's a walk-report/report.html").is_file());
+    assert!(run.path("it's a walk.bvh").is_file());
+
+    // With --bvh written already, only analyze is left; a plain name stays unquoted.
+    let bvh = run.path("walk.bvh");
+    let out = run.run(&walk, &["--bvh", bvh.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let out_json = run.path("out.json");
+    assert!(
+        stderr.ends_with(&format!("\nnext: reconstruct analyze {} -o {dir}/out-report\n", out_json.display())),
+        "{stderr}"
+    );
+    for (output, extra) in [(run.path("out.csv"), &[][..]), (PathBuf::from("-"), &[][..]), (out_json, &["-q"][..])] {
+        let out = run.run_to(&walk, &output, extra);
+        assert!(out.status.success());
+        assert!(!String::from_utf8_lossy(&out.stderr).contains("next:"), "{}", output.display());
+    }
+}
