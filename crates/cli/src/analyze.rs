@@ -4,9 +4,8 @@ use crate::{output_failure, refuse_overwriting, Failure};
 use pointlight_analysis::{analyze, write_report, AnalysisError, Options, SavGol, BODY_MASS, REPORT_FILES};
 use std::path::PathBuf;
 
-#[derive(clap::Parser, Debug)]
+#[derive(clap::Args, Debug)]
 #[command(
-    name = "reconstruct analyze",
     about = "Kinematics, coordination and (with --mass) energy of a pose3d sequence, as JSON, tables and an HTML report"
 )]
 pub struct Args {

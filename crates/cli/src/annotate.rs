@@ -8,9 +8,8 @@ use pointlight_lift::Options;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-#[derive(clap::Parser, Debug)]
+#[derive(clap::Args, Debug)]
 #[command(
-    name = "reconstruct annotate",
     version,
     about = "Click the 12 joints on video frames or images in a local web page; saved as pose2d after every click"
 )]

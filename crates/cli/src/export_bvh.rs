@@ -5,9 +5,8 @@ use pointlight_bvh_export::{export_bvh, ExportError, Placement, Units};
 use pointlight_skeleton::{pose3d::Document, Joint};
 use std::path::{Path, PathBuf};
 
-#[derive(clap::Parser, Debug)]
+#[derive(clap::Args, Debug)]
 #[command(
-    name = "reconstruct export-bvh",
     about = "Write a pose3d sequence as BVH animation (T-pose rig, y up, standing on the floor)",
     long_about = "Write a pose3d sequence as BVH animation: a T-pose rig whose bones are the sequence's median \
                   lengths, y up, root channels Xposition Yposition Zposition Zrotation Xrotation Yrotation, \

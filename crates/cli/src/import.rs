@@ -6,9 +6,8 @@ use pointlight_import::{Format, OpenPoseModel, Options, Person};
 use pointlight_skeleton::ranges::{FPS, IMAGE_SIZE};
 use std::path::PathBuf;
 
-#[derive(clap::Parser, Debug)]
+#[derive(clap::Args, Debug)]
 #[command(
-    name = "reconstruct import",
     about = "Convert OpenPose, COCO keypoint or MediaPipe Pose detections to pose2d annotations (one person, 12 joints, with confidences)"
 )]
 pub struct Args {

@@ -10,8 +10,67 @@ pub mod gmm;
 pub mod import;
 pub mod reconstruct;
 
+use clap::{CommandFactory, FromArgMatches, Subcommand};
+use std::ffi::OsStr;
 use std::fmt::Display;
 use std::path::Path;
+
+/// What `reconstruct` runs: a subcommand, or without one the reconstruction itself.
+pub enum ReconstructRun {
+    Command(ReconstructCommand),
+    Reconstruct(reconstruct::Args),
+}
+
+// The subcommands of `reconstruct`. A plain comment: a doc comment would become the help text of
+// `reconstruct` itself, and each subcommand's help is its flag struct's.
+#[derive(Subcommand, Debug)]
+pub enum ReconstructCommand {
+    ExportBvh(export_bvh::Args),
+    Analyze(analyze::Args),
+    Import(import::Args),
+    Annotate(annotate::Args),
+}
+
+/// `reconstruct`'s command line: the reconstruction's flags, and the subcommands beside them.
+pub fn reconstruct_command() -> clap::Command {
+    ReconstructCommand::augment_subcommands(reconstruct::Args::command())
+        .subcommand_negates_reqs(true)
+        .args_conflicts_with_subcommands(true)
+}
+
+/// Parses `reconstruct`'s arguments (program name first), or the usage error clap prints (exit 2).
+/// A first argument that names no file but is a subcommand's name misspelt (edit distance 1 or 2)
+/// is refused as an unknown subcommand, with the closest name suggested.
+pub fn parse_reconstruct(args: Vec<std::ffi::OsString>) -> Result<ReconstructRun, clap::Error> {
+    let mut command = reconstruct_command();
+    if let Some(error) = args.get(1).and_then(|first| misspelt_subcommand(&mut command, first)) {
+        return Err(error);
+    }
+    let matches = command.try_get_matches_from_mut(args)?;
+    let run = if matches.subcommand().is_some() {
+        ReconstructCommand::from_arg_matches(&matches).map(ReconstructRun::Command)
+    } else {
+        reconstruct::Args::from_arg_matches(&matches).map(ReconstructRun::Reconstruct)
+    };
+    run.map_err(|e| e.format(&mut command))
+}
+
+fn misspelt_subcommand(command: &mut clap::Command, first: &OsStr) -> Option<clap::Error> {
+    use clap::error::{ContextKind, ContextValue, ErrorKind};
+    let given = first.to_str().filter(|a| !a.starts_with('-') && !Path::new(a).exists())?;
+    let (distance, closest) = command
+        .get_subcommands()
+        .map(|s| (strsim::levenshtein(given, s.get_name()), s.get_name().to_string()))
+        .min()?;
+    if !(1..=2).contains(&distance) {
+        return None;
+    }
+    let mut error = clap::Error::new(ErrorKind::InvalidSubcommand).with_cmd(command);
+    error.insert(ContextKind::InvalidSubcommand, ContextValue::String(given.to_string()));
+    error.insert(ContextKind::SuggestedSubcommand, ContextValue::Strings(vec![closest]));
+    error.insert(ContextKind::Usage, ContextValue::StyledStr(command.render_usage()));
+    Some(error)
+}
 
 /// Why a command failed, and the exit code it maps to.
 #[derive(Debug)]

@@ -3,32 +3,17 @@
 //! `reconstruct export-bvh ...` and `reconstruct analyze ...` work on its pose3d output;
 //! `reconstruct annotate ...` makes its pose2d input by clicking in a browser.
 
-use clap::Parser;
 use pointlight_cli::{analyze, annotate, exit_with, export_bvh, import, reconstruct};
-use std::ffi::OsString;
-
-/// The arguments after the subcommand, named "reconstruct <subcommand>" in usage messages.
-fn subcommand_args(name: &str) -> impl Iterator<Item = OsString> {
-    std::iter::once(OsString::from(format!("reconstruct {name}"))).chain(std::env::args_os().skip(2))
-}
+use pointlight_cli::{ReconstructCommand as Command, ReconstructRun};
 
 fn main() {
     pointlight_cli::clean_up_on_signals("reconstruct");
-    let first = std::env::args_os().nth(1);
-    match first.as_ref().and_then(|a| a.to_str()) {
-        Some("export-bvh") => exit_with(
-            export_bvh::run(export_bvh::Args::parse_from(subcommand_args("export-bvh"))),
-            "reconstruct export-bvh",
-        ),
-        Some("analyze") => {
-            exit_with(analyze::run(analyze::Args::parse_from(subcommand_args("analyze"))), "reconstruct analyze")
-        }
-        Some("annotate") => {
-            exit_with(annotate::run(annotate::Args::parse_from(subcommand_args("annotate"))), "reconstruct annotate")
-        }
-        Some("import") => {
-            exit_with(import::run(import::Args::parse_from(subcommand_args("import"))), "reconstruct import")
-        }
-        _ => exit_with(reconstruct::run(reconstruct::Args::parse()), "reconstruct"),
+    let run = pointlight_cli::parse_reconstruct(std::env::args_os().collect()).unwrap_or_else(|e| e.exit());
+    match run {
+        ReconstructRun::Reconstruct(args) => exit_with(reconstruct::run(args), "reconstruct"),
+        ReconstructRun::Command(Command::ExportBvh(args)) => exit_with(export_bvh::run(args), "reconstruct export-bvh"),
+        ReconstructRun::Command(Command::Analyze(args)) => exit_with(analyze::run(args), "reconstruct analyze"),
+        ReconstructRun::Command(Command::Import(args)) => exit_with(import::run(args), "reconstruct import"),
+        ReconstructRun::Command(Command::Annotate(args)) => exit_with(annotate::run(args), "reconstruct annotate"),
     }
 }
