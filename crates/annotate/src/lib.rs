@@ -11,7 +11,9 @@
 //!
 //! Frame numbers: for an image folder, frame n is the n-th file in name order; for a video, frame
 //! n is the picture at t = n / fps, fps being the sampling rate chosen on the command line (the
-//! browser does not report a video's own frame rate), and pose2d's `fps` is that rate.
+//! browser does not report a video's own frame rate), and pose2d's `fps` is that rate. The pose2d
+//! always has an `fps` (an image folder's is the rate its pictures were taken at), defaulting to
+//! [`DEFAULT_FPS`], so that `reconstruct` never assumes another.
 
 mod error;
 mod server;
@@ -23,5 +25,5 @@ pub use server::{
     serve, App, Body, Listener, Reconstructor, Reply, Request, CONNECTIONS, MAX_BODY_BYTES, READ_TIMEOUT, TOKEN_HEADER,
     WRITE_TIMEOUT,
 };
-pub use session::{sidecar_path, JointState, Progress, Selection, Session, DEFAULT_VIDEO_FPS, SESSION_VERSION};
+pub use session::{sidecar_path, FpsSource, JointState, Progress, Selection, Session, DEFAULT_FPS, SESSION_VERSION};
 pub use source::{conversion_hint, Source};

@@ -21,8 +21,22 @@ use std::path::{Path, PathBuf};
 /// The only sidecar format version this build reads and writes.
 pub const SESSION_VERSION: u32 = 1;
 
-/// Sampling rate of a video when neither the command line nor a saved session gives one.
-pub const DEFAULT_VIDEO_FPS: f64 = 10.0;
+/// The frame rate when neither the command line nor a saved session gives one: a video's
+/// sampling rate, or the rate of an image folder's pictures (the ffmpeg line of
+/// [`crate::conversion_hint`] extracts them at this rate). Written into the pose2d either way, so
+/// that `reconstruct` does not assume another.
+pub const DEFAULT_FPS: f64 = 10.0;
+
+/// Where a session's frame rate came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FpsSource {
+    /// `--fps`.
+    Flag,
+    /// The resumed sidecar or pose2d file.
+    Saved,
+    /// [`DEFAULT_FPS`].
+    Default,
+}
 
 /// One joint in one frame.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -89,8 +103,8 @@ impl From<JointState> for RawJoint {
 pub struct Selection {
     pub every: u64,
     /// For a video, its sampling rate (frame n is at t = n / fps); for images, the rate they were
-    /// taken at, if given. Written as pose2d's `fps`.
-    pub fps: Option<f64>,
+    /// taken at. Written as pose2d's `fps`.
+    pub fps: f64,
 }
 
 impl Selection {
@@ -149,6 +163,7 @@ pub struct Session {
     source: PathBuf,
     video: bool,
     selection: Selection,
+    fps_source: FpsSource,
     image_size: Option<[f64; 2]>,
     /// Frames in the source: the number of images, or for a video as the page measured it.
     frame_count: Option<u64>,
@@ -166,8 +181,9 @@ fn valid_fps(fps: f64) -> bool {
 
 impl Session {
     /// Resumes the session of `output` (sidecar first, else the pose2d file) or starts a new one.
-    /// `every` and `fps` override the saved selection, except that a different `fps` is refused
-    /// (it would change which picture the saved frame numbers mean).
+    /// `every` and `fps` override the saved selection, except that for a video a different `fps`
+    /// is refused (it would change which picture the saved frame numbers mean; an image folder's
+    /// frame n is its n-th image whatever the rate).
     pub fn open(
         source: &Source,
         output: &Path,
@@ -196,14 +212,18 @@ impl Session {
         } else {
             (Saved { every: None, fps: None, image_size: None, frame_count: None, frames: BTreeMap::new() }, sidecar)
         };
-        if let (Some(given), Some(was)) = (fps, saved.fps) {
+        if let (Some(given), Some(was), true) = (fps, saved.fps, source.is_video()) {
             if given != was {
                 let m =
                     format!("was annotated at {was} fps; run again with --fps {was}, or choose another output file");
                 return Err(AnnotateError::new(saved_in, m));
             }
         }
-        let fps = fps.or(saved.fps).or(source.is_video().then_some(DEFAULT_VIDEO_FPS));
+        let (fps, fps_source) = match (fps, saved.fps) {
+            (Some(given), _) => (given, FpsSource::Flag),
+            (None, Some(was)) => (was, FpsSource::Saved),
+            (None, None) => (DEFAULT_FPS, FpsSource::Default),
+        };
         let frame_count = source.frame_count().or(saved.frame_count);
         if let (Some(count), Some(&last)) = (source.frame_count(), saved.frames.keys().next_back()) {
             if last >= count {
@@ -216,6 +236,7 @@ impl Session {
             source: canonical,
             video: source.is_video(),
             selection: Selection { every: every.or(saved.every).unwrap_or(1), fps },
+            fps_source,
             image_size: saved.image_size,
             frame_count,
             frames: saved.frames,
@@ -228,6 +249,10 @@ impl Session {
 
     pub fn selection(&self) -> Selection {
         self.selection
+    }
+
+    pub fn fps_source(&self) -> FpsSource {
+        self.fps_source
     }
 
     pub fn image_size(&self) -> Option<[f64; 2]> {
@@ -307,7 +332,7 @@ impl Session {
             .collect();
         (!frames.is_empty()).then_some(pose2d::Document {
             image_size: self.image_size,
-            fps: self.selection.fps,
+            fps: Some(self.selection.fps),
             frames,
         })
     }
@@ -320,7 +345,7 @@ impl Session {
             version: SESSION_VERSION,
             source: self.source.clone(),
             every: self.selection.every,
-            fps: self.selection.fps,
+            fps: Some(self.selection.fps),
             image_size: self.image_size,
             frame_count: self.frame_count,
             joints: joint_names(),
@@ -438,12 +463,12 @@ mod tests {
 
     #[test]
     fn selection_takes_every_nth_frame() {
-        let s = Selection { every: 3, fps: None };
+        let s = Selection { every: 3, fps: DEFAULT_FPS };
         assert_eq!(s.frames(7).collect::<Vec<_>>(), [0, 3, 6]);
         assert_eq!(s.frames(6).collect::<Vec<_>>(), [0, 3]);
-        assert_eq!(Selection { every: 1, fps: None }.frames(3).collect::<Vec<_>>(), [0, 1, 2]);
+        assert_eq!(Selection { every: 1, fps: DEFAULT_FPS }.frames(3).collect::<Vec<_>>(), [0, 1, 2]);
         assert_eq!(s.frames(0).count(), 0);
-        assert_eq!(Selection { every: u64::MAX, fps: None }.frames(5).collect::<Vec<_>>(), [0]);
+        assert_eq!(Selection { every: u64::MAX, fps: DEFAULT_FPS }.frames(5).collect::<Vec<_>>(), [0]);
         assert_eq!(sidecar_path(Path::new("out/a.pose2d.json")), Path::new("out/a.pose2d.json.session.json"));
     }
 
@@ -475,7 +500,8 @@ mod tests {
 
         // Reopened without flags: the sidecar gives back everything, half-done frame included.
         let back = Session::open(&f.images, &out, None, None).unwrap();
-        assert_eq!(back, s);
+        assert_eq!((s.fps_source(), back.fps_source()), (FpsSource::Flag, FpsSource::Saved));
+        assert_eq!(back, Session { fps_source: FpsSource::Saved, ..s.clone() });
         assert_eq!(back.frame(4), partial);
         assert_eq!(back.frame(6), [Pending; JOINT_COUNT]);
         // A new --every keeps the saved frames reachable.
@@ -486,7 +512,7 @@ mod tests {
         let alone = Session::open(&f.images, &out, Some(2), None).unwrap();
         assert_eq!(alone.frame(2), with_hidden);
         assert_eq!(alone.frame(4), [Pending; JOINT_COUNT]);
-        assert_eq!((alone.selection().fps, alone.image_size()), (Some(25.0), Some([160.0, 120.0])));
+        assert_eq!((alone.selection().fps, alone.image_size()), (25.0, Some([160.0, 120.0])));
         assert_eq!(alone.to_pose2d(), s.to_pose2d());
     }
 
@@ -530,11 +556,35 @@ mod tests {
     }
 
     #[test]
+    fn an_image_folder_without_fps_is_written_at_the_default_and_a_later_fps_replaces_it() {
+        let f = fixture();
+        let out = f.dir.path().join("i.pose2d.json");
+        let mut s = Session::open(&f.images, &out, None, None).unwrap();
+        assert_eq!((s.selection().fps, s.fps_source()), (DEFAULT_FPS, FpsSource::Default));
+        s.set_frame(0, complete(0.0)).unwrap();
+        s.save().unwrap();
+        assert_eq!(pose2d::Document::read(&out).unwrap().fps, Some(DEFAULT_FPS));
+        // The images stay the frames they were: another rate is allowed, and saved.
+        let again = Session::open(&f.images, &out, None, Some(25.0)).unwrap();
+        assert_eq!((again.selection().fps, again.fps_source()), (25.0, FpsSource::Flag));
+        again.save().unwrap();
+        assert_eq!(pose2d::Document::read(&out).unwrap().fps, Some(25.0));
+        // A session saved without a rate (an earlier build's) is resumed at the default.
+        let text = std::fs::read_to_string(sidecar_path(&out)).unwrap().replace("\"fps\": 25.0", "\"fps\": null");
+        std::fs::write(sidecar_path(&out), text).unwrap();
+        let old = Session::open(&f.images, &out, None, None).unwrap();
+        assert_eq!(
+            (old.selection().fps, old.fps_source(), old.frame(0)),
+            (DEFAULT_FPS, FpsSource::Default, complete(0.0))
+        );
+    }
+
+    #[test]
     fn video_frames_come_from_the_page_at_the_chosen_fps() {
         let f = fixture();
         let out = f.dir.path().join("v.pose2d.json");
         let mut s = Session::open(&f.video, &out, Some(5), None).unwrap();
-        assert_eq!(s.selection().fps, Some(DEFAULT_VIDEO_FPS));
+        assert_eq!((s.selection().fps, s.fps_source()), (DEFAULT_FPS, FpsSource::Default));
         assert!(s.frame_numbers().is_empty(), "unknown until the page reports the duration");
         assert!(s.set_media([640.0, 480.0], None).is_err());
         assert!(s.set_media([0.0, 480.0], Some(3)).is_err());
@@ -542,9 +592,9 @@ mod tests {
         assert_eq!(s.frame_numbers(), [0, 5, 10]);
         s.set_frame(10, complete(2.0)).unwrap();
         s.save().unwrap();
-        assert_eq!(pose2d::Document::read(&out).unwrap().fps, Some(DEFAULT_VIDEO_FPS));
-        let back = Session::open(&f.video, &out, None, Some(DEFAULT_VIDEO_FPS)).unwrap();
-        assert_eq!(back, s);
+        assert_eq!(pose2d::Document::read(&out).unwrap().fps, Some(DEFAULT_FPS));
+        let back = Session::open(&f.video, &out, None, Some(DEFAULT_FPS)).unwrap();
+        assert_eq!(back, Session { fps_source: FpsSource::Flag, ..s.clone() });
         let e = Session::open(&f.video, &out, None, Some(25.0)).unwrap_err();
         assert!(e.path.ends_with("v.pose2d.json.session.json") && e.message.contains("--fps 10"), "{e}");
     }

@@ -3,7 +3,7 @@
 //! as `reconstruct`. Either way it ends by printing what was saved and the command to run next.
 
 use crate::{reconstruct, refuse_overwriting, refuse_stdout, Failure};
-use pointlight_annotate::{serve, sidecar_path, App, Listener, Progress, Session, Source};
+use pointlight_annotate::{serve, sidecar_path, App, FpsSource, Listener, Progress, Session, Source, DEFAULT_FPS};
 use pointlight_lift::Options;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -24,8 +24,8 @@ pub struct Args {
     /// Annotate every N-th frame [default: the resumed session's, else 1].
     #[arg(long, value_name = "N")]
     pub every: Option<u64>,
-    /// Video: the sampling rate, frame n being the picture at t = n / F [default: the resumed
-    /// session's, else 10]. Images: the rate they were taken at. Written as the pose2d fps.
+    /// Video: the sampling rate, frame n being the picture at t = n / F. Images: the rate they were
+    /// taken at. Written as the pose2d fps [default: the resumed session's, else 10].
     #[arg(long, value_name = "F")]
     pub fps: Option<f64>,
     /// Port on 127.0.0.1 (0: any free port). The address is printed as the first line of stdout.
@@ -42,6 +42,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let source = Source::open(&args.source).map_err(Failure::input)?;
     let session = Session::open(&source, &args.output, args.every, args.fps).map_err(Failure::input)?;
     let resumed = session.progress();
+    let (session_fps, video) = (session.fps_source(), source.is_video());
     let prior = reconstruct::load_prior(args.model.as_deref())?;
     let lengths = reconstruct::mean_lengths(&prior)?;
     let options = Options::default();
@@ -69,6 +70,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
         listener.url(),
         args.output.display()
     );
+    if session_fps == FpsSource::Default {
+        eprintln!(
+            "reconstruct annotate: frames at {DEFAULT_FPS} fps, written into {} (the default: give --fps F for {})",
+            args.output.display(),
+            if video { "another sampling rate" } else { "the rate the images were taken at" }
+        );
+    }
     if resumed.complete + resumed.half_done > 0 {
         eprintln!("reconstruct annotate: resuming: {} complete, {} half done", resumed.complete, resumed.half_done);
     }

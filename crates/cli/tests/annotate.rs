@@ -202,7 +202,8 @@ fn annotating_in_chromium_saves_every_click_resumes_and_reconstructs() {
     let printed = browse(&server.url, "first", dir.path());
     drop(server);
     let doc = pose2d::Document::read(&output).unwrap();
-    assert_eq!((doc.image_size, doc.fps), (Some([160.0, 120.0]), None));
+    // No --fps: the default is written, so that reconstruct does not assume another.
+    assert_eq!((doc.image_size, doc.fps), (Some([160.0, 120.0]), Some(pointlight_annotate::DEFAULT_FPS)));
     assert_eq!(doc.frames.iter().map(|f| f.frame).collect::<Vec<_>>(), [0, 1, 2]);
     let uv = |f: usize, j: usize| doc.frames[f].points[j].expect("clicked").uv;
     assert_near(uv(0, 0), add(point(0, 0), 6.0, 4.0), "frame 0, dragged left shoulder");
@@ -248,6 +249,12 @@ fn annotating_in_chromium_saves_every_click_resumes_and_reconstructs() {
     assert_eq!(doc.frames.len(), 4);
     let last = doc.frames[3].complete().expect("frame 3 complete");
     (0..12).for_each(|j| assert_near(last[j], point(3, j), &format!("frame 3, joint {j}")));
+    let poses = dir.path().join("walk.pose3d.json");
+    let run = Command::new(env!("CARGO_BIN_EXE_reconstruct")).arg(&output).arg("-o").arg(&poses).output().unwrap();
+    let summary = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success() && summary.contains("4 frames at 10 fps (from the file)"), "{summary}");
+    let poses = pose3d::Document::read(&poses).unwrap();
+    assert_eq!((poses.fps, poses.extra["fps_source"].as_str()), (10.0, Some("file")));
 
     // Another output, every 2nd image at 25 fps: frame 0 clicked, then "reconstruct now".
     let second = dir.path().join("every2.pose2d.json");
@@ -408,6 +415,8 @@ fn ctrl_c_prints_what_was_saved_and_a_restart_says_how_far_it_is() {
     assert!(killed.success());
     let stderr = server.wait_for_signal(2);
     assert!(stderr.contains("resuming: 1 complete, 1 half done"), "{stderr}");
+    // The session had no rate (an earlier build's): the default is said, and written from now on.
+    assert!(stderr.contains("frames at 10 fps, written into"), "{stderr}");
     let saved = format!(
         "stopped; 1 complete frame(s) saved to {}, 1 half done kept in {0}.session.json\nnext: reconstruct {0} -o motion.pose3d.json",
         output.display()
