@@ -10,8 +10,67 @@ pub mod gmm;
 pub mod import;
 pub mod reconstruct;
 
+use clap::{CommandFactory, FromArgMatches, Subcommand};
+use std::ffi::OsStr;
 use std::fmt::Display;
 use std::path::Path;
+
+/// What `reconstruct` runs: a subcommand, or without one the reconstruction itself.
+pub enum ReconstructRun {
+    Command(ReconstructCommand),
+    Reconstruct(reconstruct::Args),
+}
+
+// The subcommands of `reconstruct`. A plain comment: a doc comment would become the help text of
+// `reconstruct` itself, and each subcommand's help is its flag struct's.
+#[derive(Subcommand, Debug)]
+pub enum ReconstructCommand {
+    ExportBvh(export_bvh::Args),
+    Analyze(analyze::Args),
+    Import(import::Args),
+    Annotate(annotate::Args),
+}
+
+/// `reconstruct`'s command line: the reconstruction's flags, and the subcommands beside them.
+pub fn reconstruct_command() -> clap::Command {
+    ReconstructCommand::augment_subcommands(reconstruct::Args::command())
+        .subcommand_negates_reqs(true)
+        .args_conflicts_with_subcommands(true)
+}
+
+/// Parses `reconstruct`'s arguments (program name first), or the usage error clap prints (exit 2).
+/// A first argument that names no file but is a subcommand's name misspelt (edit distance 1 or 2)
+/// is refused as an unknown subcommand, with the closest name suggested.
+pub fn parse_reconstruct(args: Vec<std::ffi::OsString>) -> Result<ReconstructRun, clap::Error> {
+    let mut command = reconstruct_command();
+    if let Some(error) = args.get(1).and_then(|first| misspelt_subcommand(&mut command, first)) {
+        return Err(error);
+    }
+    let matches = command.try_get_matches_from_mut(args)?;
+    let run = if matches.subcommand().is_some() {
+        ReconstructCommand::from_arg_matches(&matches).map(ReconstructRun::Command)
+    } else {
+        reconstruct::Args::from_arg_matches(&matches).map(ReconstructRun::Reconstruct)
+    };
+    run.map_err(|e| e.format(&mut command))
+}
+
+fn misspelt_subcommand(command: &mut clap::Command, first: &OsStr) -> Option<clap::Error> {
+    use clap::error::{ContextKind, ContextValue, ErrorKind};
+    let given = first.to_str().filter(|a| !a.starts_with('-') && !Path::new(a).exists())?;
+    let (distance, closest) = command
+        .get_subcommands()
+        .map(|s| (strsim::levenshtein(given, s.get_name()), s.get_name().to_string()))
+        .min()?;
+    if !(1..=2).contains(&distance) {
+        return None;
+    }
+    let mut error = clap::Error::new(ErrorKind::InvalidSubcommand).with_cmd(command);
+    error.insert(ContextKind::InvalidSubcommand, ContextValue::String(given.to_string()));
+    error.insert(ContextKind::SuggestedSubcommand, ContextValue::Strings(vec![closest]));
+    error.insert(ContextKind::Usage, ContextValue::StyledStr(command.render_usage()));
+    Some(error)
+}
 
 /// Why a command failed, and the exit code it maps to.
 #[derive(Debug)]
@@ -105,6 +164,18 @@ pub fn shown(output: &Path) -> String {
     }
 }
 
+/// `path` as one shell word: as it is when it holds only characters no shell treats specially,
+/// else in single quotes (a quote inside written `'\''`), so a printed command can be pasted.
+pub fn shell_word(path: &Path) -> String {
+    let text = path.to_string_lossy();
+    let plain = |c: char| c.is_ascii_alphanumeric() || "_-./:@%+=,".contains(c);
+    if !text.is_empty() && text.chars().all(plain) {
+        text.into_owned()
+    } else {
+        format!("'{}'", text.replace('\'', "'\\''"))
+    }
+}
+
 /// Has the signal handlers remove the temporary files of an interrupted write; a binary calls it first.
 pub fn clean_up_on_signals(program: &str) {
     if let Err(e) = pointlight_skeleton::remove_temp_files_on_signals() {
@@ -119,6 +190,23 @@ pub fn exit_with(result: Result<(), Failure>, program: &str) -> ! {
         Err(failure) => {
             eprintln!("{program}: error: {}", failure.message);
             std::process::exit(failure.code)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::shell_word;
+    use std::path::Path;
+
+    #[test]
+    fn shell_words_are_quoted_only_when_a_shell_would_split_or_expand_them() {
+        assert_eq!(shell_word(Path::new("out/walk.pose3d.json")), "out/walk.pose3d.json");
+        assert_eq!(shell_word(Path::new("my walk.json")), "'my walk.json'");
+        assert_eq!(shell_word(Path::new("it's")), "'it'\\''s'");
+        for special in ["$HOME", "a*b", "~x", "a;b", "a`b`", "x\ny", "a\\b", ""] {
+            let word = shell_word(Path::new(special));
+            assert!(word.starts_with('\'') && word.ends_with('\''), "{special:?} -> {word}");
         }
     }
 }

@@ -1,6 +1,6 @@
 //! The `reconstruct` command: flags → [`pointlight_lift::reconstruct`] → pose3d JSON or CSV.
 
-use crate::{output_failure, refuse_overwriting, Failure};
+use crate::{output_failure, refuse_overwriting, shell_word, Failure};
 use clap::ValueEnum;
 use pointlight_lift::{
     sequence::TravelNorm, BoneLengths, Camera, LiftError, Options, ScaleMode, ScaleOptions, ScaleSegments, Search,
@@ -97,6 +97,10 @@ pub struct Args {
     /// Length unit of the --bvh file.
     #[arg(long, value_enum, default_value = "cm", requires = "bvh")]
     pub bvh_units: crate::export_bvh::UnitsArg,
+    /// Keep the --bvh file in camera coordinates instead of standing it on the floor (see
+    /// `reconstruct export-bvh --no-ground`).
+    #[arg(long, requires = "bvh")]
+    pub bvh_no_ground: bool,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -293,7 +297,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
         document.extra.insert("bone_lengths_from_model".into(), from_model.into());
     }
     if let Some(bvh) = &args.bvh {
-        crate::export_bvh::write_bvh_file(&document, &args.annotations, bvh, args.bvh_units)?;
+        let placement = crate::export_bvh::placement(args.bvh_no_ground);
+        crate::export_bvh::write_bvh_file(&document, &args.annotations, bvh, args.bvh_units, placement)?;
     }
     let written = if csv {
         pointlight_skeleton::write_atomic(&args.output, |w| result.write_csv(w))
@@ -303,8 +308,33 @@ pub fn run(args: Args) -> Result<(), Failure> {
     written.map_err(|e| output_failure(&args.output, e))?;
     if !args.quiet {
         eprintln!("{}", summary(&result, annotations.fps.is_some(), &source, &args.output));
+        if let Some(next) = next_commands(&args.output, csv, args.bvh.is_some()) {
+            eprintln!("{next}");
+        }
     }
     Ok(())
+}
+
+/// The commands that take the pose3d further, with names made from its own: `None` when there
+/// is no pose3d file to name (CSV, standard output, a device).
+pub fn next_commands(output: &Path, csv: bool, bvh_written: bool) -> Option<String> {
+    let name = output.file_name()?.to_str()?;
+    if csv || !std::fs::metadata(output).is_ok_and(|m| m.is_file()) {
+        return None;
+    }
+    let stem = name.strip_suffix(".pose3d.json").or_else(|| name.strip_suffix(".json")).unwrap_or(name);
+    let pose3d = shell_word(output);
+    let mut next = vec![format!(
+        "reconstruct analyze {pose3d} -o {}",
+        shell_word(&output.with_file_name(format!("{stem}-report")))
+    )];
+    if !bvh_written {
+        next.push(format!(
+            "reconstruct export-bvh {pose3d} -o {}",
+            shell_word(&output.with_file_name(format!("{stem}.bvh")))
+        ));
+    }
+    Some(format!("next: {}", next.join("   |   ")))
 }
 
 /// The one line printed on success: what was made, from what, and what was corrected or inferred.
