@@ -118,15 +118,7 @@ fn bad_input_exits_with_code_2_naming_the_file() {
 }
 
 fn blender() -> Option<&'static str> {
-    let found = Command::new("blender").arg("--version").output().map(|o| o.status.success()).unwrap_or(false);
-    if !found {
-        assert!(
-            std::env::var("POINTLIGHT_REQUIRE_BLENDER").as_deref() != Ok("1"),
-            "POINTLIGHT_REQUIRE_BLENDER=1 but Blender is not installed"
-        );
-        eprintln!("SKIPPED: Blender is not installed (apt-get install -y blender)");
-    }
-    found.then_some("blender")
+    pointlight_testkit::blender()
 }
 
 /// What Blender's importer made of a BVH (scripts/blender_check.py), in metres and degrees:
