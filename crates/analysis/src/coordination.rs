@@ -41,58 +41,93 @@ impl Limb {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct PeakSequence {
     pub limb: &'static str,
-    /// The chain's joints, proximal first, with the frame and time of their peak and the speed.
+    /// The chain's joints, proximal first, with their fastest frame near the distal joint's peak.
     pub peaks: Vec<JointPeak>,
-    /// Joint names sorted by the time of their peak.
+    /// Joint names sorted by the time of their fastest frame.
     pub order: Vec<&'static str>,
-    /// Time from each joint's peak to the next joint's peak along the chain (s).
-    pub lags_s: Vec<f64>,
-    /// True when the peaks come in chain order, proximal to distal.
-    pub proximal_to_distal: bool,
+    /// Time from each joint's peak to the next joint's peak along the chain (s); null where either
+    /// is not a peak.
+    pub lags_s: Vec<Option<f64>>,
+    /// True when the peaks come in chain order, proximal to distal; null when a joint has no peak
+    /// to time (see `not_judged`).
+    pub proximal_to_distal: Option<bool>,
+    /// Why the order cannot be judged, when it cannot.
+    pub not_judged: Option<String>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct JointPeak {
     pub joint: &'static str,
-    pub frame: usize,
+    /// Position in the analysed frames (from 0), and the pose3d frame number there.
+    pub index: usize,
+    pub frame: u64,
     pub time_s: f64,
     pub speed_m_s: f64,
+    /// False when the fastest frame found is at the edge of the frames searched, with a faster or
+    /// an untrusted frame beyond it: then it is where the search stopped, not a peak.
+    pub is_peak: bool,
 }
 
 /// Peaks are looked for within this many seconds of the distal joint's overall peak, so that in
 /// a long clip the shoulder's peak belongs to the same throw (or stride) as the wrist's.
 pub const PEAK_WINDOW_S: f64 = 0.5;
 
-pub fn peak_sequence(kinematics: &Kinematics, limb: Limb) -> PeakSequence {
+/// Peaks are looked for only in [`Kinematics::interior`], away from the filter's edge frames.
+pub fn peak_sequence(kinematics: &Kinematics, frame_numbers: &[u64], limb: Limb) -> PeakSequence {
     let chain = limb.chain();
+    let interior = kinematics.interior();
     let distal = kinematics.speed_series(chain[2]);
-    let centre = argmax(&distal, 0, distal.len());
+    let centre = argmax(&distal, interior.start, interior.end);
     let half = (PEAK_WINDOW_S * kinematics.fps).round() as usize;
-    let (from, to) = (centre.saturating_sub(half), (centre + half + 1).min(distal.len()));
+    let (from, to) = (centre.saturating_sub(half).max(interior.start), (centre + half + 1).min(interior.end));
     let peaks: Vec<JointPeak> = chain
         .iter()
         .map(|&joint| {
             let series = kinematics.speed_series(joint);
-            let frame = argmax(&series, from, to);
-            JointPeak { joint: joint.name(), frame, time_s: kinematics.time(frame), speed_m_s: series[frame] }
+            let index = argmax(&series, from, to);
+            JointPeak {
+                joint: joint.name(),
+                index,
+                frame: frame_numbers[index],
+                time_s: kinematics.time(index),
+                speed_m_s: series[index],
+                is_peak: is_local_peak(&series, index, &interior),
+            }
         })
         .collect();
     let mut sorted: Vec<&JointPeak> = peaks.iter().collect();
-    sorted.sort_by_key(|p| p.frame);
-    let lags_s = peaks.windows(2).map(|w| w[1].time_s - w[0].time_s).collect();
-    let proximal_to_distal = peaks.windows(2).all(|w| w[0].frame <= w[1].frame);
+    sorted.sort_by_key(|p| p.index);
+    let lags_s = peaks.windows(2).map(|w| (w[0].is_peak && w[1].is_peak).then(|| w[1].time_s - w[0].time_s)).collect();
+    let not_judged = peaks.iter().find(|p| !p.is_peak).map(|p| {
+        let place = if p.index == interior.start || p.index + 1 == interior.end {
+            format!(
+                "next to the clip's first or last {} frames, where the filter sees one side only",
+                kinematics.filter.window / 2
+            )
+        } else {
+            format!("at the edge of the {PEAK_WINDOW_S} s searched around the distal joint's peak")
+        };
+        format!("{} has no speed peak to time: its fastest frame, {}, is {place}", p.joint.replace('_', " "), p.frame)
+    });
+    let proximal_to_distal = not_judged.is_none().then(|| peaks.windows(2).all(|w| w[0].index <= w[1].index));
     PeakSequence {
         limb: limb.name(),
         order: sorted.iter().map(|p| p.joint).collect(),
         peaks,
         lags_s,
         proximal_to_distal,
+        not_judged,
     }
 }
 
 /// First index of the largest value in `values[from..to]` (`from` when the range is empty).
 fn argmax(values: &[f64], from: usize, to: usize) -> usize {
     (from..to).fold(from, |best, i| if values[i] > values[best] { i } else { best })
+}
+
+/// Whether `values[i]` is a local maximum with both neighbours inside `trusted`.
+fn is_local_peak(values: &[f64], i: usize, trusted: &std::ops::Range<usize>) -> bool {
+    i > trusted.start && i + 1 < trusted.end && values[i] >= values[i - 1] && values[i] >= values[i + 1]
 }
 
 /// The best-matching shift between a left and a right signal.
@@ -185,8 +220,8 @@ pub struct Coordination {
     pub symmetry: Vec<Symmetry>,
 }
 
-pub fn coordination(kinematics: &Kinematics) -> Coordination {
-    let sequences = Limb::ALL.iter().map(|&limb| peak_sequence(kinematics, limb)).collect();
+pub fn coordination(kinematics: &Kinematics, frame_numbers: &[u64]) -> Coordination {
+    let sequences = Limb::ALL.iter().map(|&limb| peak_sequence(kinematics, frame_numbers, limb)).collect();
     let fps = kinematics.fps;
     let speed = |j: Joint| kinematics.speed_series(j);
     let angle = |a: Angle| kinematics.angle_series(a);
@@ -266,15 +301,13 @@ mod tests {
         assert_eq!(lagged_correlation(&[1.0, 1.0, 1.0], &right, 0), 0.0);
     }
 
-    /// A throw: the shoulder, elbow and wrist each make one smooth move (logistic position,
-    /// bell-shaped speed) peaking at 0.50, 0.58 and 0.66 s; the hips, knees and ankles stay still.
-    #[test]
-    fn proximal_to_distal_peaks_are_found_in_order_with_their_lags() {
+    /// A throw of `frames` at 100 fps: the shoulder, elbow and wrist each make one smooth move
+    /// (logistic position, bell-shaped speed) peaking at the given times; the legs stay still.
+    fn throw(frames: usize, peaks: [(Joint, f64, f64); 3]) -> Kinematics {
         use crate::savgol::SavGol;
         use pointlight_skeleton::{Pose, Sequence, JOINT_COUNT};
         let fps = 100.0;
-        let peaks = [(Joint::RightShoulder, 0.50, 0.2), (Joint::RightElbow, 0.58, 0.5), (Joint::RightWrist, 0.66, 1.2)];
-        let frames = (0..150)
+        let frames = (0..frames)
             .map(|i| {
                 let t = i as f64 / fps;
                 let mut points = [[0.0, 1.0, 0.0]; JOINT_COUNT];
@@ -287,13 +320,41 @@ mod tests {
                 Pose::new(points)
             })
             .collect();
-        let k = Kinematics::compute(&Sequence { fps, frames }, SavGol::new(7, 3).unwrap()).unwrap();
-        let s = peak_sequence(&k, Limb::RightArm);
+        Kinematics::compute(&Sequence { fps, frames }, SavGol::new(7, 3).unwrap()).unwrap()
+    }
+
+    /// The wrist still speeding up when the clip ends: its fastest frame is the last one trusted,
+    /// no peak, so the arm's order cannot be judged (it was "yes, lags +0").
+    #[test]
+    fn a_peak_at_the_clips_edge_cannot_be_judged() {
+        let peaks = [(Joint::RightShoulder, 0.50, 0.2), (Joint::RightElbow, 0.58, 0.5), (Joint::RightWrist, 1.3, 1.2)];
+        let k = throw(100, peaks);
+        let numbers: Vec<u64> = (0..100).collect();
+        let s = peak_sequence(&k, &numbers, Limb::RightArm);
+        assert_eq!(k.interior(), 3..97);
+        assert_eq!((s.peaks[2].index, s.peaks[2].is_peak), (96, false), "{s:?}");
+        assert_eq!(s.proximal_to_distal, None);
+        assert_eq!(s.lags_s[1], None);
+        let why = s.not_judged.unwrap();
+        assert!(why.starts_with("right wrist has no speed peak to time: its fastest frame, 96, is next to"), "{why}");
+        // The same clip, 20 frames longer, has the wrist's peak inside it.
+        let k = throw(150, peaks);
+        let s = peak_sequence(&k, &(0..150).collect::<Vec<u64>>(), Limb::RightArm);
+        assert_eq!((s.peaks[2].index, s.peaks[2].is_peak), (130, true));
+    }
+
+    /// A throw peaking at 0.50, 0.58 and 0.66 s.
+    #[test]
+    fn proximal_to_distal_peaks_are_found_in_order_with_their_lags() {
+        let peaks = [(Joint::RightShoulder, 0.50, 0.2), (Joint::RightElbow, 0.58, 0.5), (Joint::RightWrist, 0.66, 1.2)];
+        let k = throw(150, peaks);
+        let numbers: Vec<u64> = (1000..1150).collect();
+        let s = peak_sequence(&k, &numbers, Limb::RightArm);
         assert_eq!(s.order, vec!["right_shoulder", "right_elbow", "right_wrist"]);
-        assert!(s.proximal_to_distal);
-        let frames: Vec<usize> = s.peaks.iter().map(|p| p.frame).collect();
-        assert_eq!(frames, vec![50, 58, 66]);
-        assert!(s.lags_s.iter().all(|l| (l - 0.08).abs() < 1e-9), "{:?}", s.lags_s);
+        assert_eq!((s.proximal_to_distal, s.not_judged.as_deref()), (Some(true), None));
+        let frames: Vec<(usize, u64)> = s.peaks.iter().map(|p| (p.index, p.frame)).collect();
+        assert_eq!(frames, vec![(50, 1050), (58, 1058), (66, 1066)]);
+        assert!(s.lags_s.iter().all(|l| (l.unwrap() - 0.08).abs() < 1e-9), "{:?}", s.lags_s);
         // Peak speed of a logistic move: travel / (4 × 0.03 s).
         assert!((s.peaks[2].speed_m_s - 1.2 / 0.12).abs() < 0.02 * 10.0, "{}", s.peaks[2].speed_m_s);
     }

@@ -1,15 +1,29 @@
-//! The self-contained HTML report: inline CSS, inline SVG charts and an inline script that
-//! draws a turnable 3D stick figure on a canvas. Nothing is fetched from the network.
+//! The self-contained HTML report: inline CSS, inline SVG charts and an inline script
+//! (`assets/`) that draws a turnable 3D stick figure on a canvas, moves a time cursor over the
+//! charts and shows their values under the pointer. Nothing is fetched from the network.
 
-use crate::kinematics::{Angle, Kinematics};
+use crate::angles::Angle;
+use crate::kinematics::Kinematics;
+use crate::report::{lags_ms, verdict};
 use crate::svg::{line_chart, timing_chart, Lane, Series, PLOT_BUCKETS};
 use crate::Analysis;
 use pointlight_skeleton::{Endpoint, Joint, Segment, JOINT_COUNT};
 use std::fmt::Write as _;
 
-const LEFT_COLOURS: [&str; 2] = ["#1f77b4", "#2ca02c"];
-const RIGHT_COLOURS: [&str; 2] = ["#d62728", "#ff7f0e"];
-const CHAIN_COLOURS: [&str; 3] = ["#6a3d9a", "#1f78b4", "#e31a1c"];
+/// The side colours of the annotate page (`--left`, `--right`, `--centre` in both style sheets).
+const LEFT: &str = "#1f77b4";
+const RIGHT: &str = "#d62728";
+const CENTRE: &str = "#555555";
+
+const STYLE: &str = include_str!("../assets/report.css");
+const SCRIPT: &str = include_str!("../assets/report.js");
+/// "term|definition" lines (and `#` comments): the report's definitions, shared with summary.md.
+pub const DEFINITIONS: &str = include_str!("../assets/definitions.txt");
+
+/// The definitions as (term, text) pairs.
+pub fn definitions() -> impl Iterator<Item = (&'static str, &'static str)> {
+    DEFINITIONS.lines().filter(|l| !l.starts_with('#') && !l.is_empty()).filter_map(|l| l.split_once('|'))
+}
 
 /// The joints whose velocity arrows the figure shows (the thesis's Figure 7 extremities).
 const EXTREMITIES: [Joint; 4] = [Joint::LeftWrist, Joint::RightWrist, Joint::LeftAnkle, Joint::RightAnkle];
@@ -18,39 +32,124 @@ fn escape(text: &str) -> String {
     text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
+/// A name as a person reads it: "left_wrist" → "left wrist".
+pub fn label(name: &str) -> String {
+    name.replace('_', " ")
+}
+
 fn times(k: &Kinematics) -> Vec<f64> {
     (0..k.frames).map(|f| k.time(f)).collect()
 }
 
-fn speed_chart(k: &Kinematics) -> String {
-    let xs = times(k);
-    let series: Vec<(Joint, Vec<f64>)> = EXTREMITIES.iter().map(|&j| (j, k.speed_series(j))).collect();
-    let colours = [LEFT_COLOURS[0], RIGHT_COLOURS[0], LEFT_COLOURS[1], RIGHT_COLOURS[1]];
-    let s: Vec<Series> =
-        series.iter().zip(colours).map(|((j, ys), colour)| Series { name: j.name(), colour, ys }).collect();
-    line_chart("Speed of the extremities", "time (s)", "speed (m/s)", &xs, &s)
+/// One chart's curves: the label, colour, dashing and values of each, and the values' unit.
+struct Chart {
+    title: &'static str,
+    y_label: &'static str,
+    unit: &'static str,
+    curves: Vec<(String, &'static str, bool, Vec<f64>)>,
 }
 
-fn angle_chart(k: &Kinematics) -> String {
-    let xs = times(k);
-    let series: Vec<(Angle, Vec<f64>)> = Angle::ALL.iter().map(|&a| (a, k.angle_series(a))).collect();
-    let colours = [LEFT_COLOURS[0], RIGHT_COLOURS[0], LEFT_COLOURS[1], RIGHT_COLOURS[1]];
-    let s: Vec<Series> =
-        series.iter().zip(colours).map(|((a, ys), colour)| Series { name: a.name(), colour, ys }).collect();
-    line_chart("Flexion angles", "time (s)", "flexion (degrees, 0 = straight)", &xs, &s)
+/// Left blue and right red (the first pair solid, the second dashed); the trunk's in the centre grey.
+fn side_colour(name: &str) -> &'static str {
+    if name.starts_with("left") {
+        LEFT
+    } else if name.starts_with("right") {
+        RIGHT
+    } else {
+        CENTRE
+    }
 }
 
-fn energy_chart(analysis: &Analysis) -> Option<String> {
-    let e = analysis.energetics.as_ref()?;
-    let xs = times(&analysis.kinematics);
-    let colours = [LEFT_COLOURS[0], RIGHT_COLOURS[0], LEFT_COLOURS[1], RIGHT_COLOURS[1]];
-    let s: Vec<Series> = e
-        .limbs
-        .iter()
-        .zip(colours)
-        .map(|(l, colour)| Series { name: l.limb, colour, ys: &l.mechanical_energy_j })
-        .collect();
-    Some(line_chart("Mechanical energy of each limb", "time (s)", "kinetic + potential (J)", &xs, &s))
+fn charts(analysis: &Analysis) -> Vec<Chart> {
+    let k = &analysis.kinematics;
+    let joints = |js: [Joint; 4]| {
+        js.iter()
+            .enumerate()
+            .map(|(i, &j)| (label(j.name()), side_colour(j.name()), i >= 2, k.speed_series(j)))
+            .collect()
+    };
+    let angles = |a: [Angle; 4]| {
+        a.iter().enumerate().map(|(i, &a)| (a.label(), side_colour(a.name()), i >= 2, k.angle_series(a))).collect()
+    };
+    use Angle::*;
+    let mut charts = vec![
+        Chart {
+            title: "Speed of the wrists and ankles",
+            y_label: "speed (m/s)",
+            unit: "m/s",
+            curves: joints(EXTREMITIES),
+        },
+        Chart {
+            title: "Elbow and knee flexion",
+            y_label: "flexion (°, 0 = straight)",
+            unit: "°",
+            curves: angles([LeftElbow, RightElbow, LeftKnee, RightKnee]),
+        },
+        Chart {
+            title: "Shoulders, relative to the trunk",
+            y_label: "angle (°)",
+            unit: "°",
+            curves: angles([LeftShoulderFlexion, RightShoulderFlexion, LeftShoulderAbduction, RightShoulderAbduction]),
+        },
+        Chart {
+            title: "Hips, relative to the trunk",
+            y_label: "angle (°)",
+            unit: "°",
+            curves: angles([LeftHipFlexion, RightHipFlexion, LeftHipAbduction, RightHipAbduction]),
+        },
+        Chart {
+            title: "Trunk lean and X-factor",
+            y_label: "angle (°)",
+            unit: "°",
+            curves: [TrunkLean, XFactor]
+                .iter()
+                .enumerate()
+                .map(|(i, &a)| (a.label(), CENTRE, i == 1, k.angle_series(a)))
+                .collect(),
+        },
+    ];
+    if let Some(e) = &analysis.energetics {
+        charts.push(Chart {
+            title: "Mechanical energy of each limb",
+            y_label: "kinetic + potential (J)",
+            unit: "J",
+            curves: e
+                .limbs
+                .iter()
+                .enumerate()
+                .map(|(i, l)| (label(l.limb), side_colour(l.limb), i >= 2, l.mechanical_energy_j.clone()))
+                .collect(),
+        });
+    }
+    charts
+}
+
+fn chart_svg(chart: &Chart, index: usize, xs: &[f64]) -> String {
+    let series: Vec<Series> =
+        chart.curves.iter().map(|(name, colour, dashed, ys)| Series { name, colour, dashed: *dashed, ys }).collect();
+    line_chart(chart.title, "time (s)", chart.y_label, xs, &series, index)
+}
+
+/// The charts' values at the figure's frames, for the values shown under the pointer.
+fn chart_data(charts: &[Chart], shown: &[usize]) -> String {
+    let mut out = String::from("[");
+    for (c, chart) in charts.iter().enumerate() {
+        let _ = write!(out, "{}{{\"unit\":\"{}\",\"curves\":[", if c > 0 { "," } else { "" }, chart.unit);
+        for (i, (name, colour, dashed, ys)) in chart.curves.iter().enumerate() {
+            let _ = write!(
+                out,
+                "{}{{\"name\":\"{name}\",\"colour\":\"{colour}\",\"dashed\":{dashed},\"ys\":[",
+                if i > 0 { "," } else { "" }
+            );
+            for (n, &f) in shown.iter().enumerate() {
+                let _ = write!(out, "{}{:.3}", if n > 0 { "," } else { "" }, ys[f]);
+            }
+            out.push_str("]}");
+        }
+        out.push_str("]}");
+    }
+    out.push(']');
+    out
 }
 
 fn sequence_chart(analysis: &Analysis) -> String {
@@ -60,19 +159,25 @@ fn sequence_chart(analysis: &Analysis) -> String {
         .iter()
         .map(|s| {
             let distal = s.peaks.last().map_or(0.0, |p| p.time_s);
-            Lane { name: s.limb, marks: s.peaks.iter().map(|p| (p.joint, (p.time_s - distal) * 1e3)).collect() }
+            Lane {
+                name: s.limb,
+                colour: side_colour(s.limb),
+                marks: s.peaks.iter().map(|p| ((p.time_s - distal) * 1e3, p.is_peak)).collect(),
+                verdict: match s.proximal_to_distal {
+                    Some(true) => "proximal to distal",
+                    Some(false) => "out of order",
+                    None => "cannot be judged",
+                },
+            }
         })
         .collect();
-    timing_chart(
-        "Peak-speed sequence (proximal → distal)",
-        "time of peak speed relative to the distal joint's (ms)",
-        &lanes,
-        &CHAIN_COLOURS,
-    )
+    let names: Vec<String> = lanes.iter().map(|l| label(l.name)).collect();
+    let lanes: Vec<Lane> = lanes.into_iter().zip(&names).map(|(l, name)| Lane { name, ..l }).collect();
+    timing_chart("Peak-speed sequence", "time of the fastest frame relative to the distal joint's (ms)", &lanes)
 }
 
 fn table(out: &mut String, header: &[&str], rows: impl Iterator<Item = Vec<String>>) {
-    out.push_str("<table><thead><tr>");
+    out.push_str("<div class=\"scroll\"><table><thead><tr>");
     for h in header {
         let _ = write!(out, "<th>{}</th>", escape(h));
     }
@@ -84,7 +189,7 @@ fn table(out: &mut String, header: &[&str], rows: impl Iterator<Item = Vec<Strin
         }
         out.push_str("</tr>");
     }
-    out.push_str("</tbody></table>");
+    out.push_str("</tbody></table></div>");
 }
 
 /// Frames the stick figure holds at most (5 minutes at 30 fps, about 2 MB of page): a longer clip
@@ -96,8 +201,10 @@ fn figure_step(k: &Kinematics) -> usize {
     k.frames.div_ceil(FIGURE_FRAMES).max(1)
 }
 
-/// The figure's data: smoothed joint positions, the extremities' velocities and the bones.
-fn figure_data(k: &Kinematics) -> String {
+/// The figure's data: smoothed joint positions, the extremities' velocities, the bones, the
+/// pose3d frame numbers, and the charts' values at the same frames.
+fn figure_data(analysis: &Analysis, charts: &[Chart]) -> String {
+    let k = &analysis.kinematics;
     let step = figure_step(k);
     let shown: Vec<usize> = (0..k.frames).step_by(step).collect();
     let mut positions = String::with_capacity(shown.len() * JOINT_COUNT * 3 * 8);
@@ -125,130 +232,31 @@ fn figure_data(k: &Kinematics) -> String {
         })
         .collect();
     let left: Vec<String> = Joint::ALL.iter().map(|j| (j.index() % 2 == 0).to_string()).collect();
+    let numbers: Vec<String> = shown.iter().map(|&f| analysis.frame_numbers[f].to_string()).collect();
     format!(
-        "{{\"fps\":{},\"n\":{},\"step\":{step},\"frames\":{},\"bones\":[{}],\"left\":[{}],\"extremities\":[{}],\"positions\":[{}],\"velocities\":[{}]}}",
+        "{{\"fps\":{},\"n\":{},\"step\":{step},\"frames\":{},\"numbers\":[{}],\"bones\":[{}],\"left\":[{}],\"extremities\":[{}],\"positions\":[{}],\"velocities\":[{}],\"charts\":{}}}",
         k.fps,
         shown.len(),
         k.frames,
+        numbers.join(","),
         limb_bones.join(","),
         left.join(","),
         EXTREMITIES.iter().map(|j| j.index().to_string()).collect::<Vec<_>>().join(","),
         positions,
-        velocities
+        velocities,
+        chart_data(charts, &shown)
     )
 }
 
-const STYLE: &str = "body{font-family:sans-serif;margin:24px;color:#222;max-width:1200px}h1{font-size:22px}h2{font-size:18px;margin-top:28px}\
-table{border-collapse:collapse;margin:8px 0;font-size:13px}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}th{background:#f3f3f3}\
-td:first-child{text-align:left}.charts svg{display:block;margin:10px 0;border:1px solid #ddd}#figure{border:1px solid #ccc;cursor:grab;background:#fbfbfb}\
-.controls{margin:6px 0}.note{color:#555;font-size:13px}";
-
-/// Draws the stick figure; the view turns with the mouse (drag), and plays through the frames.
-/// The arrows are each extremity's velocity × 0.2 s.
-const SCRIPT: &str = r#"
-(function () {
-  const D = JSON.parse(document.getElementById('figure-data').textContent);
-  const canvas = document.getElementById('figure');
-  const ctx = canvas.getContext('2d');
-  const slider = document.getElementById('frame');
-  const play = document.getElementById('play');
-  const label = document.getElementById('frame-label');
-  slider.max = String(D.n - 1);
-  let yaw = 0.6, pitch = 0.25, frame = 0, playing = true, last = null, dragging = null;
-  const P = D.positions;
-  // The view follows the mid-hip; the scale fits the body's largest reach from it.
-  function midHip(f) { const i = f * 36; return [(P[i + 18] + P[i + 21]) / 2, (P[i + 19] + P[i + 22]) / 2, (P[i + 20] + P[i + 23]) / 2]; }
-  let radius = 0;
-  for (let f = 0; f < D.n; f++) {
-    const m = midHip(f);
-    for (let j = 0; j < 12; j++) {
-      const i = (f * 12 + j) * 3;
-      radius = Math.max(radius, Math.hypot(P[i] - m[0], P[i + 1] - m[1], P[i + 2] - m[2]));
-    }
-  }
-  let c = [0, 0, 0];
-  const scale = 0.42 * Math.min(canvas.width, canvas.height) / Math.max(radius, 0.1);
-  function project(x, y, z) {
-    x -= c[0]; y -= c[1]; z -= c[2];
-    const cy = Math.cos(yaw), sy = Math.sin(yaw), cp = Math.cos(pitch), sp = Math.sin(pitch);
-    const x1 = cy * x + sy * z, z1 = -sy * x + cy * z;
-    const y1 = cp * y - sp * z1;
-    return [canvas.width / 2 + scale * x1, canvas.height / 2 - scale * y1];
-  }
-  function joint(f, j) { const i = (f * 12 + j) * 3; return [P[i], P[i + 1], P[i + 2]]; }
-  function arrow(a, b, colour) {
-    ctx.strokeStyle = colour; ctx.fillStyle = colour; ctx.lineWidth = 2;
-    ctx.beginPath(); ctx.moveTo(a[0], a[1]); ctx.lineTo(b[0], b[1]); ctx.stroke();
-    const angle = Math.atan2(b[1] - a[1], b[0] - a[0]), h = 8;
-    if (Math.hypot(b[0] - a[0], b[1] - a[1]) < 2) return;
-    ctx.beginPath(); ctx.moveTo(b[0], b[1]);
-    ctx.lineTo(b[0] - h * Math.cos(angle - 0.4), b[1] - h * Math.sin(angle - 0.4));
-    ctx.lineTo(b[0] - h * Math.cos(angle + 0.4), b[1] - h * Math.sin(angle + 0.4));
-    ctx.closePath(); ctx.fill();
-  }
-  function draw() {
-    ctx.clearRect(0, 0, canvas.width, canvas.height);
-    c = midHip(frame);
-    ctx.strokeStyle = '#ddd'; ctx.lineWidth = 1;
-    const floor = Math.min(...Array.from({ length: 12 }, (_, j) => joint(frame, j)[1]));
-    for (let g = -4; g <= 4; g++) {
-      const s = radius / 4, gx = Math.round(c[0] / s) * s, gz = Math.round(c[2] / s) * s;
-      let a = project(gx + g * s, floor, gz - radius), b = project(gx + g * s, floor, gz + radius);
-      ctx.beginPath(); ctx.moveTo(a[0], a[1]); ctx.lineTo(b[0], b[1]); ctx.stroke();
-      a = project(gx - radius, floor, gz + g * s); b = project(gx + radius, floor, gz + g * s);
-      ctx.beginPath(); ctx.moveTo(a[0], a[1]); ctx.lineTo(b[0], b[1]); ctx.stroke();
-    }
-    const pts = Array.from({ length: 12 }, (_, j) => project(...joint(frame, j)));
-    const mid = (a, b) => [(a[0] + b[0]) / 2, (a[1] + b[1]) / 2, (a[2] + b[2]) / 2];
-    const hip = project(...mid(joint(frame, 6), joint(frame, 7)));
-    const shoulder = project(...mid(joint(frame, 0), joint(frame, 1)));
-    ctx.lineWidth = 4; ctx.strokeStyle = '#555';
-    ctx.beginPath(); ctx.moveTo(hip[0], hip[1]); ctx.lineTo(shoulder[0], shoulder[1]); ctx.stroke();
-    for (const [a, b] of D.bones) {
-      ctx.strokeStyle = D.left[a] && D.left[b] ? '#1f77b4' : (!D.left[a] && !D.left[b] ? '#d62728' : '#555');
-      ctx.beginPath(); ctx.moveTo(pts[a][0], pts[a][1]); ctx.lineTo(pts[b][0], pts[b][1]); ctx.stroke();
-    }
-    ctx.fillStyle = '#222';
-    for (const p of pts) { ctx.beginPath(); ctx.arc(p[0], p[1], 4, 0, 2 * Math.PI); ctx.fill(); }
-    D.extremities.forEach((j, e) => {
-      const p = joint(frame, j), i = (frame * D.extremities.length + e) * 3, V = D.velocities;
-      const tip = [p[0] + 0.2 * V[i], p[1] + 0.2 * V[i + 1], p[2] + 0.2 * V[i + 2]];
-      arrow(project(...p), project(...tip), '#2a9d8f');
-    });
-    slider.value = String(frame);
-    label.textContent = 'frame ' + (frame * D.step + 1) + ' / ' + D.frames + ', t = ' + (frame * D.step / D.fps).toFixed(2) + ' s';
-    document.body.dataset.figure = 'drawn';
-  }
-  function tick(now) {
-    if (playing && last !== null) {
-      const steps = Math.floor((now - last) * D.fps / D.step / 1000);
-      if (steps > 0) { frame = (frame + steps) % D.n; last += steps * D.step * 1000 / D.fps; draw(); }
-    } else { last = now; }
-    requestAnimationFrame(tick);
-  }
-  canvas.addEventListener('mousedown', e => { dragging = [e.clientX, e.clientY]; canvas.style.cursor = 'grabbing'; });
-  window.addEventListener('mouseup', () => { dragging = null; canvas.style.cursor = 'grab'; });
-  window.addEventListener('mousemove', e => {
-    if (!dragging) return;
-    yaw += (e.clientX - dragging[0]) * 0.01;
-    pitch = Math.max(-1.5, Math.min(1.5, pitch + (e.clientY - dragging[1]) * 0.01));
-    dragging = [e.clientX, e.clientY];
-    draw();
-  });
-  slider.addEventListener('input', () => { frame = Number(slider.value); draw(); });
-  play.addEventListener('click', () => { playing = !playing; play.textContent = playing ? 'Pause' : 'Play'; last = null; });
-  draw();
-  requestAnimationFrame(tick);
-})();
-"#;
-
 pub fn page(analysis: &Analysis, source: &str) -> String {
     let k = &analysis.kinematics;
+    let first = analysis.frame_numbers.first().copied().unwrap_or(0);
+    let last = analysis.frame_numbers.last().copied().unwrap_or(0);
     let mut out = String::with_capacity(1 << 16);
     let _ = write!(
         out,
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>Motion report: {src}</title><style>{STYLE}</style></head><body>\
-<h1>Motion report: {src}</h1><p class=\"note\">{} frames at {:.3} fps ({:.2} s). Derivatives by a Savitzky–Golay filter, window {} samples, order {}.</p>",
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>Motion report: {src}</title><style>{STYLE}</style></head><body>\
+<h1>Motion report: {src}</h1><p class=\"note\">{} frames at {:.3} fps ({:.2} s), numbered {first} to {last} as in the pose3d file (every table, chart and the figure use these numbers). Derivatives by a Savitzky–Golay filter, window {} samples, order {}.</p>",
         k.frames,
         k.fps,
         k.frames as f64 / k.fps,
@@ -258,9 +266,10 @@ pub fn page(analysis: &Analysis, source: &str) -> String {
     );
     let step = figure_step(k);
     let every = if step > 1 { format!(" It shows one frame in {step} of the {}.", k.frames) } else { String::new() };
-    let _ = write!(out, "<h2>Stick figure</h2><p class=\"note\">Drag to turn the view. Arrows: velocity of the wrists and ankles (length = 0.2 s of travel).{every}</p>");
-    out.push_str("<canvas id=\"figure\" width=\"640\" height=\"480\"></canvas><div class=\"controls\"><button id=\"play\" type=\"button\">Pause</button> <input id=\"frame\" type=\"range\" min=\"0\" value=\"0\" style=\"width:480px\"> <span id=\"frame-label\"></span></div>");
-    out.push_str("<h2>Charts</h2>");
+    let _ = write!(out, "<h2>Stick figure</h2><p class=\"note\">Drag to turn the view, wheel to zoom. Arrows: velocity of the wrists and ankles (length = 0.2 s of travel). Left and right are the person's own.{every}</p>");
+    out.push_str("<div class=\"legend\" id=\"figure-legend\"><span><i class=\"swatch left\"></i>left</span><span><i class=\"swatch right\"></i>right</span><span><i class=\"swatch centre\"></i>trunk and girdles</span><span><i class=\"swatch head\"></i>head (drawn, not tracked)</span><span><i class=\"swatch velocity\"></i>velocity</span></div>");
+    out.push_str("<canvas id=\"figure\" width=\"640\" height=\"480\"></canvas><div class=\"controls\"><button id=\"play\" type=\"button\">Pause</button><input id=\"frame\" type=\"range\" min=\"0\" value=\"0\" aria-label=\"frame\"><span id=\"frame-label\"></span></div>");
+    out.push_str("<h2>Charts</h2><p class=\"note\">The vertical line is the figure's frame; point at a chart to read its values, click to show that frame.</p>");
     if k.frames > 2 * PLOT_BUCKETS {
         let _ = write!(
             out,
@@ -268,20 +277,26 @@ pub fn page(analysis: &Analysis, source: &str) -> String {
             k.frames
         );
     }
+    let charts = charts(analysis);
+    let xs = times(k);
     out.push_str("<div class=\"charts\">");
-    out.push_str(&speed_chart(k));
-    out.push_str(&angle_chart(k));
-    out.push_str(&sequence_chart(analysis));
-    if let Some(chart) = energy_chart(analysis) {
-        out.push_str(&chart);
+    for (i, chart) in charts.iter().enumerate() {
+        out.push_str(&chart_svg(chart, i, &xs));
     }
+    out.push_str(&sequence_chart(analysis));
     out.push_str("</div><h2>Joint speed</h2>");
+    let interior = k.interior();
+    let _ = write!(
+        out,
+        "<p class=\"note\">Peaks away from the first and last {} frames, where the filter sees one side only.</p>",
+        interior.start
+    );
     table(
         &mut out,
         &["joint", "peak (m/s)", "at frame", "at time (s)", "mean (m/s)"],
         analysis.summary.joints.iter().map(|j| {
             vec![
-                j.joint.to_string(),
+                label(j.joint),
                 format!("{:.2}", j.peak_speed_m_s),
                 analysis.frame_numbers[j.peak_index].to_string(),
                 format!("{:.3}", j.peak_time_s),
@@ -295,7 +310,7 @@ pub fn page(analysis: &Analysis, source: &str) -> String {
         &["angle", "min (°)", "max (°)", "range (°)", "mean (°)"],
         analysis.summary.angles.iter().map(|a| {
             vec![
-                a.angle.to_string(),
+                label(a.angle).replace("x factor", "X-factor"),
                 format!("{:.1}", a.min_deg),
                 format!("{:.1}", a.max_deg),
                 format!("{:.1}", a.range_deg),
@@ -305,20 +320,15 @@ pub fn page(analysis: &Analysis, source: &str) -> String {
     );
     let _ = write!(
         out,
-        "<h2>Coordination</h2><p class=\"note\">Peak speeds within {} s of the distal joint's peak.</p>",
-        analysis.coordination.peak_window_s
+        "<h2>Coordination</h2><p class=\"note\">Peak speeds within {} s of the distal joint's peak, away from the clip's first and last {} frames.</p>",
+        analysis.coordination.peak_window_s, interior.start
     );
     table(
         &mut out,
         &["limb", "order of peaks", "lags along the chain (ms)", "proximal to distal"],
         analysis.coordination.sequences.iter().map(|s| {
-            let lags: Vec<String> = s.lags_s.iter().map(|l| format!("{:+.0}", l * 1e3)).collect();
-            vec![
-                s.limb.to_string(),
-                s.order.join(" → "),
-                lags.join(", "),
-                if s.proximal_to_distal { "yes" } else { "no" }.to_string(),
-            ]
+            let order: Vec<String> = s.order.iter().map(|j| label(j)).collect();
+            vec![label(s.limb), order.join(" → "), lags_ms(s), verdict(s)]
         }),
     );
     out.push_str("<p class=\"note\">Left-right symmetry: cross-correlation of the two sides; a positive lag means the right side follows the left.</p>");
@@ -327,13 +337,41 @@ pub fn page(analysis: &Analysis, source: &str) -> String {
         &["signal", "lag (s)", "correlation at lag", "correlation at 0"],
         analysis.coordination.symmetry.iter().map(|s| {
             vec![
-                s.pair.clone(),
+                label(&s.pair),
                 format!("{:+.3}", s.lag_s),
                 format!("{:.3}", s.correlation_at_lag),
                 format!("{:.3}", s.correlation_at_zero),
             ]
         }),
     );
+    out.push_str("<h2>Gait</h2>");
+    let g = &analysis.gait;
+    match (&g.measures, &g.not_judged) {
+        (Some(m), _) => table(
+            &mut out,
+            &["kind", "steps", "cadence (steps/min)", "stride length (m)", "stride time (s)", "stance (% of stride)"],
+            std::iter::once(vec![
+                m.kind.to_string(),
+                m.steps.to_string(),
+                format!("{:.1}", m.cadence_steps_per_min),
+                format!("{:.2}", m.stride_length_m),
+                format!("{:.3}", m.stride_time_s),
+                format!("{:.1}", m.stance_percent),
+            ]),
+        ),
+        (None, reason) => {
+            let _ = write!(
+                out,
+                "<p id=\"gait-verdict\">No gait measures: {}.</p>",
+                escape(reason.as_deref().unwrap_or("cannot be judged"))
+            );
+        }
+    }
+    if !g.contacts.is_empty() {
+        let contacts: Vec<String> =
+            g.contacts.iter().map(|c| format!("{} {}", c.foot, analysis.frame_numbers[c.index])).collect();
+        let _ = write!(out, "<p class=\"note\">Foot contacts (foot, frame): {}.</p>", contacts.join(", "));
+    }
     if let Some(e) = &analysis.energetics {
         let _ = write!(
             out,
@@ -345,15 +383,20 @@ pub fn page(analysis: &Analysis, source: &str) -> String {
         table(
             &mut out,
             &["limb", "positive work (J)", "negative work (J)"],
-            e.limbs.iter().map(|l| {
-                vec![l.limb.to_string(), format!("{:.2}", l.positive_work_j), format!("{:.2}", l.negative_work_j)]
-            }),
+            e.limbs
+                .iter()
+                .map(|l| vec![label(l.limb), format!("{:.2}", l.positive_work_j), format!("{:.2}", l.negative_work_j)]),
         );
     }
+    out.push_str("<h2>Definitions</h2><dl class=\"definitions\">");
+    for (term, text) in definitions() {
+        let _ = write!(out, "<dt>{}</dt><dd>{}</dd>", escape(term), escape(text));
+    }
+    out.push_str("</dl><p class=\"note\">Per-frame values: joints.csv (one row per frame and joint), frames.csv (one row per frame: the angles, and the limbs' energies with a body mass), kinematics.json.</p>");
     let _ = writeln!(
         out,
-        "<script type=\"application/json\" id=\"figure-data\">{}</script><script>{SCRIPT}</script></body></html>",
-        figure_data(k)
+        "<div id=\"tooltip\"></div><script type=\"application/json\" id=\"figure-data\">{}</script><script>{SCRIPT}</script></body></html>",
+        figure_data(analysis, &charts)
     );
     out
 }

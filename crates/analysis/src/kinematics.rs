@@ -1,42 +1,9 @@
-//! Per-frame joint kinematics (smoothed position, velocity, acceleration) and flexion angles.
+//! Per-frame joint kinematics (smoothed position, velocity, acceleration) and joint angles.
 
+pub use crate::angles::{Angle, ANGLE_COUNT};
 use crate::savgol::{SavGol, SavGolError};
-use pointlight_skeleton::vec3::{norm, sub};
+use pointlight_skeleton::vec3::norm;
 use pointlight_skeleton::{Joint, Point3, Sequence, JOINT_COUNT};
-
-/// The flexion angles reported: 0° with the limb straight, growing as it bends.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Angle {
-    LeftElbow,
-    RightElbow,
-    LeftKnee,
-    RightKnee,
-}
-
-pub const ANGLE_COUNT: usize = 4;
-
-impl Angle {
-    pub const ALL: [Angle; ANGLE_COUNT] = [Angle::LeftElbow, Angle::RightElbow, Angle::LeftKnee, Angle::RightKnee];
-
-    pub fn index(self) -> usize {
-        self as usize
-    }
-
-    pub fn name(self) -> &'static str {
-        ["left_elbow_flexion", "right_elbow_flexion", "left_knee_flexion", "right_knee_flexion"][self.index()]
-    }
-
-    /// Proximal joint, the hinge joint, distal joint.
-    pub fn joints(self) -> [Joint; 3] {
-        use Joint::*;
-        match self {
-            Angle::LeftElbow => [LeftShoulder, LeftElbow, LeftWrist],
-            Angle::RightElbow => [RightShoulder, RightElbow, RightWrist],
-            Angle::LeftKnee => [LeftHip, LeftKnee, LeftAnkle],
-            Angle::RightKnee => [RightHip, RightKnee, RightAnkle],
-        }
-    }
-}
 
 /// Smoothed kinematics of every joint, frame-major contiguous buffers `[frame * 12 + joint]`.
 #[derive(Clone, Debug, PartialEq)]
@@ -52,7 +19,8 @@ pub struct Kinematics {
     pub accelerations: Vec<Point3>,
     /// |velocity|, m/s.
     pub speeds: Vec<f64>,
-    /// Flexion angles in degrees, `[frame * ANGLE_COUNT + angle]`, from the smoothed positions.
+    /// Joint and trunk angles in degrees ([`crate::angles`]), `[frame * ANGLE_COUNT + angle]`, from
+    /// the smoothed positions.
     pub angles: Vec<f64>,
 }
 
@@ -77,10 +45,7 @@ impl Kinematics {
         let speeds = velocity.iter().map(|v| norm(*v)).collect();
         let mut angles = Vec::with_capacity(n * ANGLE_COUNT);
         for frame in smooth.chunks_exact(JOINT_COUNT) {
-            for angle in Angle::ALL {
-                let [a, b, c] = angle.joints().map(|j| frame[j.index()]);
-                angles.push(flexion_degrees(sub(b, a), sub(c, b)));
-            }
+            angles.extend(crate::angles::pose_angles(frame));
         }
         Ok(Kinematics {
             fps: sequence.fps,
@@ -110,30 +75,24 @@ impl Kinematics {
         (0..self.frames).map(|f| self.angle(f, angle)).collect()
     }
 
+    /// The frames whose filter window is centred on them: at the first and last `window / 2`
+    /// frames the fit has neighbours on one side only and extrapolates, so a peak there can be
+    /// the filter's rather than the motion's. Never empty (a clip is at least a window long).
+    pub fn interior(&self) -> std::ops::Range<usize> {
+        let edge = self.filter.window / 2;
+        edge..self.frames - edge
+    }
+
     pub fn time(&self, frame: usize) -> f64 {
         frame as f64 / self.fps
     }
 }
 
-/// The angle between the proximal and the distal segment directions, in degrees: 0 when the
-/// limb is straight. atan2 of |cross| and dot stays accurate near 0° and 180°, unlike acos.
-pub fn flexion_degrees(upper: Point3, lower: Point3) -> f64 {
-    let cross = pointlight_skeleton::vec3::cross(upper, lower);
-    let dot = pointlight_skeleton::vec3::dot(upper, lower);
-    norm(cross).atan2(dot).to_degrees()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use pointlight_skeleton::vec3::sub;
     use pointlight_skeleton::Pose;
-
-    #[test]
-    fn flexion_of_known_bends() {
-        assert!(flexion_degrees([0.0, -1.0, 0.0], [0.0, -2.0, 0.0]).abs() < 1e-12);
-        assert!((flexion_degrees([0.0, -1.0, 0.0], [0.0, 0.0, 3.0]) - 90.0).abs() < 1e-12);
-        assert!((flexion_degrees([1.0, 0.0, 0.0], [1.0, 1.0, 0.0]) - 45.0).abs() < 1e-12);
-    }
 
     /// Uniform circular motion of the right wrist: speed ωr, acceleration ω²r towards the centre.
     #[test]

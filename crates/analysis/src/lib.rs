@@ -1,13 +1,16 @@
 //! Sports analysis of 3D joint motion, for coaches and biomechanists.
 //!
 //! From a pose3d sequence: Savitzky–Golay smoothed velocities and accelerations of every joint
-//! ([`kinematics`]), elbow and knee flexion, a summary of peaks and ranges of motion
-//! ([`summary`]), the proximal-to-distal timing of each limb and left-right symmetry
-//! ([`coordination`]), and with a body mass, segment energies and limb work ([`energy`]).
+//! ([`kinematics`]), joint and trunk angles ([`angles`]), a summary of peaks and ranges of
+//! motion ([`summary`]), the proximal-to-distal timing of each limb and left-right symmetry
+//! ([`coordination`]), steps and strides ([`gait`]), and with a body mass, segment energies and
+//! limb work ([`energy`]).
 //! [`report::write_report`] writes all of it to a folder, with a self-contained HTML page.
 
+pub mod angles;
 pub mod coordination;
 pub mod energy;
+pub mod gait;
 mod html;
 pub mod kinematics;
 pub mod report;
@@ -17,6 +20,7 @@ mod svg;
 
 pub use coordination::{Coordination, Limb};
 pub use energy::Energetics;
+pub use gait::Gait;
 pub use kinematics::{Angle, Kinematics};
 pub use report::{write_report, ReportError, REPORT_FILES};
 pub use savgol::{SavGol, SavGolError, MAX_WINDOW};
@@ -33,6 +37,7 @@ pub struct Analysis {
     pub kinematics: Kinematics,
     pub summary: Summary,
     pub coordination: Coordination,
+    pub gait: Gait,
     pub energetics: Option<Energetics>,
 }
 
@@ -62,14 +67,10 @@ pub fn analyze(document: &Document, options: Options) -> Result<Analysis, Analys
         BODY_MASS.check(mass).map_err(AnalysisError::Mass)?;
     }
     let kinematics = Kinematics::compute(&document.to_sequence(), options.filter)?;
+    let frame_numbers: Vec<u64> = document.frames.iter().map(|f| f.frame).collect();
     let summary = summary::summarize(&kinematics);
-    let coordination = coordination::coordination(&kinematics);
+    let coordination = coordination::coordination(&kinematics, &frame_numbers);
+    let gait = gait::gait(&kinematics);
     let energetics = options.body_mass_kg.map(|mass| energy::energetics(&kinematics, mass));
-    Ok(Analysis {
-        frame_numbers: document.frames.iter().map(|f| f.frame).collect(),
-        kinematics,
-        summary,
-        coordination,
-        energetics,
-    })
+    Ok(Analysis { frame_numbers, kinematics, gait, summary, coordination, energetics })
 }

@@ -2,6 +2,7 @@
 //! energy JSON, and the self-contained HTML page. The folder is written as a whole: built beside
 //! its place and renamed into it, so an interrupted run leaves no half report.
 
+use crate::coordination::PeakSequence;
 use crate::kinematics::{Angle, ANGLE_COUNT};
 use crate::Analysis;
 use pointlight_skeleton::vec3::norm;
@@ -18,12 +19,26 @@ pub const SUMMARY_CSV: &str = "summary.csv";
 pub const SUMMARY_MD: &str = "summary.md";
 pub const COORDINATION_FILE: &str = "coordination.json";
 pub const ENERGY_FILE: &str = "energy.json";
+pub const GAIT_FILE: &str = "gait.json";
+/// Per frame and joint: position, velocity, speed, acceleration.
+pub const JOINTS_CSV: &str = "joints.csv";
+/// Per frame: every angle, and with a body mass each limb's mechanical energy.
+pub const FRAMES_CSV: &str = "frames.csv";
 pub const HTML_FILE: &str = "report.html";
 
 /// Every file a report can hold (energy only with a body mass): an existing folder holding only
 /// these is an earlier report, which a new one replaces.
-pub const REPORT_FILES: [&str; 6] =
-    [KINEMATICS_FILE, SUMMARY_CSV, SUMMARY_MD, COORDINATION_FILE, ENERGY_FILE, HTML_FILE];
+pub const REPORT_FILES: [&str; 9] = [
+    KINEMATICS_FILE,
+    JOINTS_CSV,
+    FRAMES_CSV,
+    SUMMARY_CSV,
+    SUMMARY_MD,
+    COORDINATION_FILE,
+    GAIT_FILE,
+    ENERGY_FILE,
+    HTML_FILE,
+];
 
 #[derive(Debug, thiserror::Error)]
 #[error("{}: {source}", path.display())]
@@ -40,7 +55,8 @@ const STILL_SPEED: f64 = 1e-6;
 pub fn write_report(analysis: &Analysis, dir: &Path, source: &str) -> Result<Vec<PathBuf>, ReportError> {
     // Maps of a serde_json value serialise with their keys sorted: the small files go through one.
     let pretty = |w: &mut dyn Write, v: Value| serde_json::to_writer_pretty(w, &v).map_err(Into::into);
-    let mut names = vec![KINEMATICS_FILE, SUMMARY_CSV, SUMMARY_MD, COORDINATION_FILE];
+    let mut names =
+        vec![KINEMATICS_FILE, JOINTS_CSV, FRAMES_CSV, SUMMARY_CSV, SUMMARY_MD, COORDINATION_FILE, GAIT_FILE];
     if analysis.energetics.is_some() {
         names.push(ENERGY_FILE);
     }
@@ -52,9 +68,12 @@ pub fn write_report(analysis: &Analysis, dir: &Path, source: &str) -> Result<Vec
             out.flush()
         };
         put(KINEMATICS_FILE, &|w| serde_json::to_writer(w, &KinematicsFile::new(analysis)).map_err(Into::into))?;
+        put(JOINTS_CSV, &|w| joints_csv(analysis, w))?;
+        put(FRAMES_CSV, &|w| frames_csv(analysis, w))?;
         put(SUMMARY_CSV, &|w| w.write_all(summary_csv(analysis).as_bytes()))?;
         put(SUMMARY_MD, &|w| w.write_all(summary_markdown(analysis, source).as_bytes()))?;
         put(COORDINATION_FILE, &|w| pretty(w, serde_json::to_value(&analysis.coordination)?))?;
+        put(GAIT_FILE, &|w| pretty(w, serde_json::to_value(&analysis.gait)?))?;
         if let Some(energetics) = &analysis.energetics {
             put(ENERGY_FILE, &|w| pretty(w, serde_json::to_value(energetics)?))?;
         }
@@ -189,6 +208,58 @@ where
     }
 }
 
+/// `joints.csv`: one row per frame and joint (frames × 12 rows, frame-major, joints in canonical
+/// order), the same smoothed values as `kinematics.json`.
+fn joints_csv(analysis: &Analysis, w: &mut dyn Write) -> std::io::Result<()> {
+    let k = &analysis.kinematics;
+    writeln!(
+        w,
+        "frame,time_s,joint,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,speed_m_s,ax_m_s2,ay_m_s2,az_m_s2,acceleration_m_s2"
+    )?;
+    for f in 0..k.frames {
+        for joint in Joint::ALL {
+            let i = f * JOINT_COUNT + joint.index();
+            let ([x, y, z], [vx, vy, vz], [ax, ay, az]) = (k.positions[i], k.velocities[i], k.accelerations[i]);
+            writeln!(
+                w,
+                "{},{:.6},{},{x:.6},{y:.6},{z:.6},{vx:.6},{vy:.6},{vz:.6},{:.6},{ax:.6},{ay:.6},{az:.6},{:.6}",
+                analysis.frame_numbers[f],
+                k.time(f),
+                joint.name(),
+                k.speeds[i],
+                norm(k.accelerations[i])
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// `frames.csv`: one row per frame, the angles (degrees) and with a body mass the limbs'
+/// mechanical energies (J).
+fn frames_csv(analysis: &Analysis, w: &mut dyn Write) -> std::io::Result<()> {
+    let k = &analysis.kinematics;
+    let limbs = analysis.energetics.as_ref().map_or(&[][..], |e| &e.limbs[..]);
+    write!(w, "frame,time_s")?;
+    for angle in Angle::ALL {
+        write!(w, ",{}_deg", angle.name())?;
+    }
+    for limb in limbs {
+        write!(w, ",{}_energy_j", limb.limb)?;
+    }
+    writeln!(w)?;
+    for f in 0..k.frames {
+        write!(w, "{},{:.6}", analysis.frame_numbers[f], k.time(f))?;
+        for angle in Angle::ALL {
+            write!(w, ",{:.4}", k.angle(f, angle))?;
+        }
+        for limb in limbs {
+            write!(w, ",{:.4}", limb.mechanical_energy_j[f])?;
+        }
+        writeln!(w)?;
+    }
+    Ok(())
+}
+
 fn summary_csv(analysis: &Analysis) -> String {
     let mut out = String::from("kind,name,peak,peak_frame,peak_time_s,mean,min,max,range\n");
     for j in &analysis.summary.joints {
@@ -241,19 +312,12 @@ pub fn summary_markdown(analysis: &Analysis, source: &str) -> String {
     }
     let _ = write!(
         out,
-        "\n## Peak-speed sequence\n\nPeaks within {} s of the distal joint's peak.\n\n| limb | order | lags (ms) | proximal to distal |\n|---|---|---|---|\n",
-        analysis.coordination.peak_window_s
+        "\n## Peak-speed sequence\n\nPeaks within {} s of the distal joint's peak, away from the first and last {} frames.\n\n| limb | order | lags (ms) | proximal to distal |\n|---|---|---|---|\n",
+        analysis.coordination.peak_window_s,
+        k.interior().start
     );
     for s in &analysis.coordination.sequences {
-        let lags: Vec<String> = s.lags_s.iter().map(|l| format!("{:+.0}", l * 1e3)).collect();
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {} |",
-            s.limb,
-            s.order.join(" → "),
-            lags.join(", "),
-            if s.proximal_to_distal { "yes" } else { "no" }
-        );
+        let _ = writeln!(out, "| {} | {} | {} | {} |", s.limb, s.order.join(" → "), lags_ms(s), verdict(s));
     }
     out.push_str("\n## Left-right symmetry\n\nCross-correlation of the left and right signals; a positive lag means the right side follows the left.\n\n| signal | lag (s) | correlation at lag | correlation at 0 |\n|---|---:|---:|---:|\n");
     for s in &analysis.coordination.symmetry {
@@ -263,6 +327,20 @@ pub fn summary_markdown(analysis: &Analysis, source: &str) -> String {
             s.pair, s.lag_s, s.correlation_at_lag, s.correlation_at_zero
         );
     }
+    let g = &analysis.gait;
+    out.push_str("\n## Gait\n\n");
+    match (&g.measures, &g.not_judged) {
+        (Some(m), _) => {
+            let _ = writeln!(
+                out,
+                "| kind | steps | cadence (steps/min) | stride length (m) | stride time (s) | stance (% of stride) |\n|---|---:|---:|---:|---:|---:|\n| {} | {} | {:.1} | {:.2} | {:.3} | {:.1} |",
+                m.kind, m.steps, m.cadence_steps_per_min, m.stride_length_m, m.stride_time_s, m.stance_percent
+            );
+        }
+        (None, reason) => {
+            let _ = writeln!(out, "No gait measures: {}.", reason.as_deref().unwrap_or("cannot be judged"));
+        }
+    }
     if let Some(e) = &analysis.energetics {
         let _ = write!(out, "\n## Energy and work (body mass {} kg)\n\nSegment parameters: {}. {}.\n\n| limb | positive work (J) | negative work (J) | peak mechanical energy (J) |\n|---|---:|---:|---:|\n", e.body_mass_kg, e.table, e.work_definition);
         for l in &e.limbs {
@@ -270,7 +348,27 @@ pub fn summary_markdown(analysis: &Analysis, source: &str) -> String {
             let _ = writeln!(out, "| {} | {:.2} | {:.2} | {:.2} |", l.limb, l.positive_work_j, l.negative_work_j, peak);
         }
     }
+    out.push_str("\n## Definitions\n\n");
+    for (term, text) in crate::html::definitions() {
+        let _ = writeln!(out, "- **{term}**: {text}");
+    }
     out
+}
+
+/// The lags along a chain in milliseconds, "–" where a joint has no peak.
+pub fn lags_ms(s: &PeakSequence) -> String {
+    let lags: Vec<String> =
+        s.lags_s.iter().map(|l| l.map_or("–".to_string(), |l| format!("{:+.0}", l * 1e3))).collect();
+    lags.join(", ")
+}
+
+/// "yes", "no", or "cannot be judged: why".
+pub fn verdict(s: &PeakSequence) -> String {
+    match (s.proximal_to_distal, &s.not_judged) {
+        (Some(true), _) => "yes".to_string(),
+        (Some(false), _) => "no".to_string(),
+        (None, reason) => format!("cannot be judged: {}", reason.as_deref().unwrap_or("no peaks")),
+    }
 }
 
 #[cfg(test)]
@@ -308,15 +406,65 @@ mod tests {
         let written = write_report(&analysis, &dir.path().join("out"), "circle").unwrap();
         let names: Vec<String> =
             written.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
-        assert_eq!(names, [KINEMATICS_FILE, SUMMARY_CSV, SUMMARY_MD, COORDINATION_FILE, ENERGY_FILE, HTML_FILE]);
+        assert_eq!(names, REPORT_FILES);
         let json: Value = serde_json::from_slice(&std::fs::read(&written[0]).unwrap()).unwrap();
         assert_eq!(json["savitzky_golay"]["window"], 7);
         assert_eq!(json["frames"][0]["frame"], 100);
         assert!(json["frames"][5]["joints"]["left_hip"]["direction"].is_null());
         let speed = json["frames"][5]["joints"]["right_wrist"]["speed"].as_f64().unwrap();
         assert!((speed - 0.6).abs() < 0.01, "ωr = 0.6 m/s, got {speed}");
-        let csv = std::fs::read_to_string(&written[1]).unwrap();
-        assert!(csv.lines().any(|l| l.starts_with("speed_m_s,right_wrist,0.6")), "{csv}");
+        let csv = std::fs::read_to_string(dir.path().join("out").join(SUMMARY_CSV)).unwrap();
+        let wrist = csv.lines().find(|l| l.starts_with("speed_m_s,right_wrist,")).unwrap();
+        let peak: f64 = wrist.split(',').nth(2).unwrap().parse().unwrap();
+        assert!((peak - 0.6).abs() < 0.01, "{csv}");
+    }
+
+    /// joints.csv holds frames × 12 rows of the kinematics' own values, frames.csv one row per
+    /// frame with every angle and the limbs' energies.
+    #[test]
+    fn the_per_frame_csv_files_hold_every_series() {
+        let analysis =
+            analyze(&document(), Options { filter: SavGol::new(7, 2).unwrap(), body_mass_kg: Some(60.0) }).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        write_report(&analysis, &dir.path().join("out"), "circle").unwrap();
+        let k = &analysis.kinematics;
+        let joints = std::fs::read_to_string(dir.path().join("out").join(JOINTS_CSV)).unwrap();
+        let rows: Vec<Vec<&str>> = joints.lines().map(|l| l.split(',').collect()).collect();
+        assert_eq!(rows[0][..4], ["frame", "time_s", "joint", "x_m"]);
+        assert_eq!(rows.len(), 1 + k.frames * JOINT_COUNT);
+        assert!(rows.iter().all(|r| r.len() == rows[0].len()));
+        let value = |header: &[&str], row: &[&str], column: &str| -> f64 {
+            row[header.iter().position(|c| *c == column).unwrap()].parse().unwrap()
+        };
+        for f in [0, 17, k.frames - 1] {
+            for joint in [Joint::LeftShoulder, Joint::RightWrist] {
+                let row = &rows[1 + f * JOINT_COUNT + joint.index()];
+                let i = f * JOINT_COUNT + joint.index();
+                assert_eq!((row[0], row[2]), (analysis.frame_numbers[f].to_string().as_str(), joint.name()));
+                assert!((value(&rows[0], row, "time_s") - k.time(f)).abs() < 1e-6);
+                assert!((value(&rows[0], row, "speed_m_s") - k.speeds[i]).abs() < 1e-6);
+                assert!((value(&rows[0], row, "y_m") - k.positions[i][1]).abs() < 1e-6);
+                assert!((value(&rows[0], row, "vz_m_s") - k.velocities[i][2]).abs() < 1e-6);
+                assert!((value(&rows[0], row, "acceleration_m_s2") - norm(k.accelerations[i])).abs() < 1e-6);
+            }
+        }
+        let frames = std::fs::read_to_string(dir.path().join("out").join(FRAMES_CSV)).unwrap();
+        let rows: Vec<Vec<&str>> = frames.lines().map(|l| l.split(',').collect()).collect();
+        assert_eq!(rows.len(), 1 + k.frames);
+        assert_eq!(rows[0].len(), 2 + ANGLE_COUNT + 4);
+        assert_eq!(
+            (rows[0][2], rows[0][15], rows[0][16]),
+            ("left_elbow_flexion_deg", "x_factor_deg", "left_arm_energy_j")
+        );
+        let energy = &analysis.energetics.as_ref().unwrap().limbs[3].mechanical_energy_j;
+        for f in [0, 20, k.frames - 1] {
+            let row = &rows[1 + f];
+            assert_eq!(row[0], analysis.frame_numbers[f].to_string());
+            for angle in Angle::ALL {
+                assert!((value(&rows[0], row, &format!("{}_deg", angle.name())) - k.angle(f, angle)).abs() < 1e-4);
+            }
+            assert!((value(&rows[0], row, "right_leg_energy_j") - energy[f]).abs() < 1e-4);
+        }
     }
 
     #[test]

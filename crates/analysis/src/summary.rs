@@ -7,6 +7,7 @@ use serde::Serialize;
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct JointSpeed {
     pub joint: &'static str,
+    /// The highest speed away from the filter's edge frames ([`Kinematics::interior`]).
     pub peak_speed_m_s: f64,
     /// Index of the peak in the analysed frames, and its time from the first frame.
     pub peak_index: usize,
@@ -34,12 +35,10 @@ pub fn summarize(kinematics: &Kinematics) -> Summary {
         .iter()
         .map(|&joint| {
             let speeds = kinematics.speed_series(joint);
-            let (peak_index, peak) =
-                speeds
-                    .iter()
-                    .copied()
-                    .enumerate()
-                    .fold((0, f64::NEG_INFINITY), |best, (i, v)| if v > best.1 { (i, v) } else { best });
+            let (peak_index, peak) = kinematics
+                .interior()
+                .map(|i| (i, speeds[i]))
+                .fold((0, f64::NEG_INFINITY), |best, (i, v)| if v > best.1 { (i, v) } else { best });
             JointSpeed {
                 joint: joint.name(),
                 peak_speed_m_s: peak,

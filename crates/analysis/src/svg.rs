@@ -7,6 +7,8 @@ use std::fmt::Write;
 pub struct Series<'a> {
     pub name: &'a str,
     pub colour: &'a str,
+    /// Drawn dashed (the second curve of a side).
+    pub dashed: bool,
     pub ys: &'a [f64],
 }
 
@@ -56,10 +58,15 @@ impl Frame {
     }
 }
 
-fn axes(out: &mut String, title: &str, x_label: &str, y_label: &str, frame: &Frame) {
+/// The plot area's left and right edges in the chart's own units, for the page's script.
+fn axes(out: &mut String, title: &str, x_label: &str, y_label: &str, frame: &Frame, chart: usize) {
     let _ = write!(
         out,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {WIDTH} {HEIGHT}" width="{WIDTH}" height="{HEIGHT}" role="img" aria-label="{title}">"#
+        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {WIDTH} {HEIGHT}" width="{WIDTH}" height="{HEIGHT}" role="img" aria-label="{title}" class="linked" data-chart="{chart}" data-x0="{}" data-x1="{}" data-left="{LEFT}" data-right="{}" data-top="{TOP}" data-bottom="{}">"#,
+        frame.x0,
+        frame.x1,
+        WIDTH - RIGHT,
+        HEIGHT - BOTTOM
     );
     let _ = write!(
         out,
@@ -148,22 +155,24 @@ pub fn envelope(ys: &[f64], buckets: usize) -> Vec<usize> {
     kept
 }
 
-/// A line chart of `series` sampled at `xs`, with a legend on the right.
-pub fn line_chart(title: &str, x_label: &str, y_label: &str, xs: &[f64], series: &[Series]) -> String {
+/// A line chart of `series` sampled at `xs`, with a legend on the right and a time cursor (a
+/// hidden line the page's script moves); `chart` is its index in the page's chart data.
+pub fn line_chart(title: &str, x_label: &str, y_label: &str, xs: &[f64], series: &[Series], chart: usize) -> String {
     let (x0, x1) = range(xs.iter().copied());
     let (lo, hi) = range(series.iter().flat_map(|s| s.ys.iter().copied()));
     let pad = 0.05 * (hi - lo);
     let frame = Frame { x0, x1, y0: if lo >= 0.0 && lo - pad < 0.0 { 0.0 } else { lo - pad }, y1: hi + pad };
     let mut out = String::new();
-    axes(&mut out, title, x_label, y_label, &frame);
+    axes(&mut out, title, x_label, y_label, &frame, chart);
     for (i, s) in series.iter().enumerate() {
+        let dash = if s.dashed { r#" stroke-dasharray="6 3""# } else { "" };
         let mut points = String::new();
         for i in envelope(&s.ys[..xs.len().min(s.ys.len())], PLOT_BUCKETS) {
             let _ = write!(points, "{:.1},{:.1} ", frame.x(xs[i]), frame.y(s.ys[i]));
         }
         let _ = write!(
             out,
-            r#"<polyline fill="none" stroke="{}" stroke-width="1.6" points="{}"/>"#,
+            r#"<polyline fill="none" stroke="{}" stroke-width="1.6"{dash} points="{}"/>"#,
             s.colour,
             points.trim_end()
         );
@@ -171,7 +180,7 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, xs: &[f64], series:
         let lx = WIDTH - RIGHT + 12.0;
         let _ = write!(
             out,
-            r#"<line x1="{lx}" x2="{}" y1="{ly}" y2="{ly}" stroke="{}" stroke-width="3"/><text x="{}" y="{}" font-size="11">{}</text>"#,
+            r#"<line x1="{lx}" x2="{}" y1="{ly}" y2="{ly}" stroke="{}" stroke-width="3"{dash}/><text x="{}" y="{}" font-size="11">{}</text>"#,
             lx + 18.0,
             s.colour,
             lx + 24.0,
@@ -179,22 +188,55 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, xs: &[f64], series:
             s.name
         );
     }
+    let _ = write!(
+        out,
+        r##"<line class="cursor" x1="{LEFT}" x2="{LEFT}" y1="{TOP}" y2="{}" stroke="#222" stroke-width="1" visibility="hidden"/>"##,
+        HEIGHT - BOTTOM
+    );
     out.push_str("</svg>");
     out
 }
 
-/// One lane of the peak-timing chart: a limb and the times of its joints' peaks.
+/// One lane of the peak-timing chart: a limb, its colour, the times of its joints' fastest
+/// frames (proximal first) and whether each is a peak, and a word on its order.
 pub struct Lane<'a> {
     pub name: &'a str,
-    pub marks: Vec<(&'a str, f64)>,
+    pub colour: &'a str,
+    pub marks: Vec<(f64, bool)>,
+    pub verdict: &'a str,
 }
 
-/// Peak times (any unit, named by `x_label`) as dots on one horizontal lane per limb, joined
-/// in chain order.
-pub fn timing_chart(title: &str, x_label: &str, lanes: &[Lane], colours: &[&str]) -> String {
-    let (lo, hi) = range(lanes.iter().flat_map(|l| l.marks.iter().map(|m| m.1)));
+/// The marks' shapes, proximal to distal, and what they stand for in the legend.
+const SHAPES: [(&str, &str); 3] =
+    [("circle", "shoulder / hip"), ("square", "elbow / knee"), ("triangle", "wrist / ankle")];
+
+fn shape(out: &mut String, kind: &str, x: f64, y: f64, colour: &str, filled: bool) {
+    let fill = if filled { colour } else { "white" };
+    let style = format!(r#"fill="{fill}" stroke="{colour}" stroke-width="2""#);
+    let _ = match kind {
+        "circle" => write!(out, r#"<circle cx="{x:.1}" cy="{y:.1}" r="6" {style}/>"#),
+        "square" => write!(out, r#"<rect x="{:.1}" y="{:.1}" width="11" height="11" {style}/>"#, x - 5.5, y - 5.5),
+        _ => write!(
+            out,
+            r#"<path d="M{x:.1} {:.1}L{:.1} {:.1}L{:.1} {:.1}Z" {style}/>"#,
+            y - 7.0,
+            x + 6.5,
+            y + 5.0,
+            x - 6.5,
+            y + 5.0
+        ),
+    };
+}
+
+/// Peak times (any unit, named by `x_label`) as marks on one horizontal lane per limb, joined in
+/// chain order, with the lane's name and verdict on the right and a legend of the marks on top.
+pub fn timing_chart(title: &str, x_label: &str, lanes: &[Lane]) -> String {
+    let (lo, hi) = range(lanes.iter().flat_map(|l| l.marks.iter().map(|m| m.0)));
     let pad = (0.1 * (hi - lo)).max(20.0);
+    let top = TOP + 24.0;
+    let rows = HEIGHT - top - BOTTOM;
     let frame = Frame { x0: lo - pad, x1: hi + pad, y0: -0.5, y1: lanes.len() as f64 - 0.5 };
+    let lane_y = |i: usize| top + rows * (i as f64 + 0.5) / lanes.len().max(1) as f64;
     let mut out = String::new();
     let _ = write!(
         out,
@@ -205,11 +247,19 @@ pub fn timing_chart(title: &str, x_label: &str, lanes: &[Lane], colours: &[&str]
         r#"<rect width="{WIDTH}" height="{HEIGHT}" fill="white"/><text x="{}" y="20" font-size="15" font-weight="bold" text-anchor="middle">{title}</text>"#,
         WIDTH / 2.0
     );
+    let mut lx = LEFT;
+    for (kind, name) in SHAPES {
+        shape(&mut out, kind, lx + 6.0, TOP + 6.0, "#555", true);
+        let _ = write!(out, r#"<text x="{}" y="{}" font-size="11">{name}</text>"#, lx + 16.0, TOP + 10.0);
+        lx += 120.0;
+    }
+    shape(&mut out, "circle", lx + 6.0, TOP + 6.0, "#555", false);
+    let _ = write!(out, r#"<text x="{}" y="{}" font-size="11">hollow: no peak</text>"#, lx + 16.0, TOP + 10.0);
     for t in ticks(frame.x0, frame.x1, 8) {
         let x = frame.x(t);
         let _ = write!(
             out,
-            r##"<line x1="{x:.1}" x2="{x:.1}" y1="{TOP}" y2="{}" stroke="#eee"/><text x="{x:.1}" y="{}" font-size="11" text-anchor="middle">{}</text>"##,
+            r##"<line x1="{x:.1}" x2="{x:.1}" y1="{top}" y2="{}" stroke="#eee"/><text x="{x:.1}" y="{}" font-size="11" text-anchor="middle">{}</text>"##,
             HEIGHT - BOTTOM,
             HEIGHT - BOTTOM + 16.0,
             label(t)
@@ -217,9 +267,8 @@ pub fn timing_chart(title: &str, x_label: &str, lanes: &[Lane], colours: &[&str]
     }
     let _ = write!(
         out,
-        r##"<rect x="{LEFT}" y="{TOP}" width="{}" height="{}" fill="none" stroke="#444"/>"##,
-        WIDTH - LEFT - RIGHT,
-        HEIGHT - TOP - BOTTOM
+        r##"<rect x="{LEFT}" y="{top}" width="{}" height="{rows}" fill="none" stroke="#444"/>"##,
+        WIDTH - LEFT - RIGHT
     );
     let _ = write!(
         out,
@@ -228,25 +277,25 @@ pub fn timing_chart(title: &str, x_label: &str, lanes: &[Lane], colours: &[&str]
         HEIGHT - 8.0
     );
     for (i, lane) in lanes.iter().enumerate() {
-        let y = frame.y((lanes.len() - 1 - i) as f64);
-        let _ =
-            write!(out, r#"<text x="{}" y="{:.1}" font-size="12">{}</text>"#, WIDTH - RIGHT + 10.0, y + 4.0, lane.name);
-        let path: Vec<String> = lane.marks.iter().map(|(_, t)| format!("{:.1},{y:.1}", frame.x(*t))).collect();
+        let y = lane_y(i);
+        let _ = write!(
+            out,
+            r##"<text x="{}" y="{:.1}" font-size="12" fill="{}">{}</text><text x="{0}" y="{:.1}" font-size="10" fill="#555">{}</text>"##,
+            WIDTH - RIGHT + 10.0,
+            y - 2.0,
+            lane.colour,
+            lane.name,
+            y + 11.0,
+            lane.verdict
+        );
+        let path: Vec<String> = lane.marks.iter().map(|(t, _)| format!("{:.1},{y:.1}", frame.x(*t))).collect();
         let _ = write!(
             out,
             r##"<polyline fill="none" stroke="#999" stroke-dasharray="4 3" points="{}"/>"##,
             path.join(" ")
         );
-        for (k, (name, t)) in lane.marks.iter().enumerate() {
-            let x = frame.x(*t);
-            let colour = colours[k % colours.len()];
-            // Alternate label rows so that close peaks stay readable.
-            let dy = [-10.0, 20.0, -22.0][k % 3];
-            let _ = write!(
-                out,
-                r#"<circle cx="{x:.1}" cy="{y:.1}" r="6" fill="{colour}"/><text x="{x:.1}" y="{:.1}" font-size="10" text-anchor="middle">{name}</text>"#,
-                y + dy
-            );
+        for (k, (t, peak)) in lane.marks.iter().enumerate() {
+            shape(&mut out, SHAPES[k % SHAPES.len()].0, frame.x(*t), y, lane.colour, *peak);
         }
     }
     out.push_str("</svg>");
@@ -296,12 +345,15 @@ mod tests {
             "m/s",
             &xs,
             &[
-                Series { name: "left_wrist", colour: "red", ys: &[0.0, 1.0, 0.5] },
-                Series { name: "right_wrist", colour: "blue", ys: &[1.0, 0.0, 0.2] },
+                Series { name: "left wrist", colour: "red", dashed: false, ys: &[0.0, 1.0, 0.5] },
+                Series { name: "right wrist", colour: "blue", dashed: true, ys: &[1.0, 0.0, 0.2] },
             ],
+            3,
         );
         assert_eq!(svg.matches("<polyline").count(), 2);
-        assert!(svg.contains(">left_wrist</text>") && svg.contains(">Speed</text>"));
+        assert_eq!(svg.matches("stroke-dasharray").count(), 2, "the dashed curve and its legend line");
+        assert!(svg.contains(">left wrist</text>") && svg.contains(">Speed</text>"));
+        assert!(svg.contains(r#"data-chart="3" data-x0="0" data-x1="2""#) && svg.contains(r#"class="cursor""#));
         assert!(svg.starts_with("<svg") && svg.ends_with("</svg>"));
     }
 }

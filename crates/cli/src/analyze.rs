@@ -1,7 +1,9 @@
 //! The `reconstruct analyze` command: a pose3d file to a sports-analysis report folder.
 
 use crate::{output_failure, refuse_overwriting, Failure};
-use pointlight_analysis::{analyze, write_report, AnalysisError, Options, SavGol, BODY_MASS, REPORT_FILES};
+use pointlight_analysis::{
+    analyze, write_report, AnalysisError, Options, SavGol, SavGolError, BODY_MASS, REPORT_FILES,
+};
 use std::path::PathBuf;
 
 #[derive(clap::Parser, Debug)]
@@ -35,6 +37,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let filter = SavGol::new(args.window, args.order).map_err(|e| Failure::input(format!("--window, --order: {e}")))?;
     let analysis = analyze(&document, Options { filter, body_mass_kg: args.mass }).map_err(|e| match e {
         AnalysisError::Mass(_) => Failure::input(format!("--mass: {e}")),
+        AnalysisError::Filter(SavGolError::TooShort { frames, .. }) => {
+            Failure::input(format!("{}: {e}; {}", args.input.display(), shorter_window(frames, args.order)))
+        }
         AnalysisError::Filter(_) => Failure::input(format!("{}: {e}", args.input.display())),
     })?;
     let source = args.input.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
@@ -43,4 +48,15 @@ pub fn run(args: Args) -> Result<(), Failure> {
         eprintln!("wrote {}", path.display());
     }
     Ok(())
+}
+
+/// What to try when a clip of `frames` is shorter than the window: the widest odd window it
+/// holds, with an order below it.
+fn shorter_window(frames: usize, order: usize) -> String {
+    let window = if frames % 2 == 1 { frames } else { frames.saturating_sub(1) };
+    if window < 3 {
+        return "a clip needs at least 3 frames".to_string();
+    }
+    let order_flag = if order >= window { format!(" --order {}", window - 1) } else { String::new() };
+    format!("try --window {window}{order_flag} (odd, at most the clip's frames)")
 }

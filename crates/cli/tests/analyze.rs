@@ -83,7 +83,11 @@ fn bad_input_exits_with_code_2_and_says_why() {
     std::fs::write(&absurd_fps, walk.replace(fps, "\"fps\":1e308")).unwrap();
     let absurd_point = dir.path().join("far.pose3d.json");
     std::fs::write(&absurd_point, walk.replacen("[0.156924,", "[1e308,", 1)).unwrap();
-    let cases: [(Vec<&std::ffi::OsStr>, &str); 9] = [
+    let mut document: serde_json::Value = serde_json::from_str(&walk).unwrap();
+    document["frames"].as_array_mut().unwrap().truncate(4);
+    let short = dir.path().join("short.pose3d.json");
+    std::fs::write(&short, document.to_string()).unwrap();
+    let cases: [(Vec<&std::ffi::OsStr>, &str); 10] = [
         (
             vec![input.as_os_str(), "-o".as_ref(), out.as_os_str(), "--window".as_ref(), "8".as_ref()],
             "--window, --order: Savitzky-Golay window must be odd, 3 to 1001, got 8",
@@ -114,7 +118,12 @@ fn bad_input_exits_with_code_2_and_says_why() {
         (vec!["nowhere.pose3d.json".as_ref(), "-o".as_ref(), out.as_os_str()], "nowhere.pose3d.json"),
         (
             vec![input.as_os_str(), "-o".as_ref(), out.as_os_str(), "--window".as_ref(), "201".as_ref()],
-            "cmu-002-01-walk.pose3d.json: the sequence has 171 frames",
+            "cmu-002-01-walk.pose3d.json: the sequence has 171 frames, fewer than the Savitzky-Golay window of 201; \
+             try --window 171 (odd, at most the clip's frames)",
+        ),
+        (
+            vec![short.as_os_str(), "-o".as_ref(), out.as_os_str(), "--window".as_ref(), "5".as_ref()],
+            "the sequence has 4 frames, fewer than the Savitzky-Golay window of 5; try --window 3 --order 2",
         ),
     ];
     for (args, needle) in cases {
