@@ -1,7 +1,8 @@
 // The report's stick figure, and the charts' time cursor and values under the pointer.
 // D (the JSON in #figure-data): fps, n frames shown, one in `step` of `frames`, their pose3d
 // `numbers`, `positions` (n × 12 × 3, smoothed), the extremities' `velocities`, the `bones`, which
-// joints are `left`, and for each chart its curves' values at the same frames.
+// joints are `left`, and for each chart its curves' values at the same frames. `window.figure`
+// tells what is drawn (the frame, the zoom, the head's centre and radius in canvas pixels).
 (function () {
   const D = JSON.parse(document.getElementById('figure-data').textContent);
   const canvas = document.getElementById('figure');
@@ -100,6 +101,7 @@
     slider.value = String(frame);
     label.textContent = `frame ${D.numbers[frame]} (${D.numbers[0]}–${D.numbers[D.n - 1]}), t = ${time(frame).toFixed(2)} s`;
     moveCursors();
+    window.figure = { frame, zoom, head: [head[0], head[1], fit * zoom * 0.1] };
     document.body.dataset.figure = 'drawn';
   }
   function tick(now) {

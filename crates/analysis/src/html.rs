@@ -68,8 +68,13 @@ fn charts(analysis: &Analysis) -> Vec<Chart> {
             .map(|(i, &j)| (label(j.name()), side_colour(j.name()), i >= 2, k.speed_series(j)))
             .collect()
     };
-    let angles = |a: [Angle; 4]| {
-        a.iter().enumerate().map(|(i, &a)| (a.label(), side_colour(a.name()), i >= 2, k.angle_series(a))).collect()
+    // The chart's title names what the curves share ("flexion", "shoulder"), so a curve's legend
+    // is the rest of its label: "left elbow", "left flexion".
+    let angles = |a: [Angle; 4], shared: &str| {
+        a.iter()
+            .enumerate()
+            .map(|(i, &a)| (a.label().replace(shared, ""), side_colour(a.name()), i >= 2, k.angle_series(a)))
+            .collect()
     };
     use Angle::*;
     let mut charts = vec![
@@ -80,22 +85,25 @@ fn charts(analysis: &Analysis) -> Vec<Chart> {
             curves: joints(EXTREMITIES),
         },
         Chart {
-            title: "Elbow and knee flexion",
-            y_label: "flexion (°, 0 = straight)",
+            title: "Elbow and knee flexion (0° = straight)",
+            y_label: "flexion (°)",
             unit: "°",
-            curves: angles([LeftElbow, RightElbow, LeftKnee, RightKnee]),
+            curves: angles([LeftElbow, RightElbow, LeftKnee, RightKnee], " flexion"),
         },
         Chart {
             title: "Shoulders, relative to the trunk",
             y_label: "angle (°)",
             unit: "°",
-            curves: angles([LeftShoulderFlexion, RightShoulderFlexion, LeftShoulderAbduction, RightShoulderAbduction]),
+            curves: angles(
+                [LeftShoulderFlexion, RightShoulderFlexion, LeftShoulderAbduction, RightShoulderAbduction],
+                " shoulder",
+            ),
         },
         Chart {
             title: "Hips, relative to the trunk",
             y_label: "angle (°)",
             unit: "°",
-            curves: angles([LeftHipFlexion, RightHipFlexion, LeftHipAbduction, RightHipAbduction]),
+            curves: angles([LeftHipFlexion, RightHipFlexion, LeftHipAbduction, RightHipAbduction], " hip"),
         },
         Chart {
             title: "Trunk lean and X-factor",
@@ -185,7 +193,9 @@ fn table(out: &mut String, header: &[&str], rows: impl Iterator<Item = Vec<Strin
     for row in rows {
         out.push_str("<tr>");
         for cell in row {
-            let _ = write!(out, "<td>{}</td>", escape(&cell));
+            // Numbers (and lists of lags) line up on the right, words on the left.
+            let numeric = cell.split(", ").all(|v| v.parse::<f64>().is_ok() || v == "–");
+            let _ = write!(out, "<td{}>{}</td>", if numeric { " class=\"num\"" } else { "" }, escape(&cell));
         }
         out.push_str("</tr>");
     }

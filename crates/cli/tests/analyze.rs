@@ -1,7 +1,12 @@
-//! `reconstruct analyze` end to end, and the HTML report in headless Chromium.
+//! `reconstruct analyze` end to end, and the HTML report in headless Chromium (skipped without
+//! node, Chromium or tests/e2e/node_modules, unless POINTLIGHT_REQUIRE_BROWSER=1).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+
+#[path = "common/browser.rs"]
+mod browser;
+use browser::{skip_without_browser, WORKSPACE};
 
 fn fixture(name: &str) -> PathBuf {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/pose3d")).join(name)
@@ -48,21 +53,76 @@ fn writes_every_report_file_with_the_filter_parameters() {
     assert!(lag > 0.4 && lag < 0.7, "{ankles}");
     assert_eq!(coordination["sequences"].as_array().unwrap().len(), 4);
 
+    // About 108 steps a minute, 1.2 m strides, 58 % stance (the mocap's world frame, y up).
+    let gait: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("gait.json")).unwrap()).unwrap();
+    let m = &gait["measures"];
+    assert_eq!((m["kind"].as_str(), m["steps"].as_u64()), (Some("walk"), Some(4)), "{gait}");
+    assert!((m["cadence_steps_per_min"].as_f64().unwrap() - 108.0).abs() < 3.0, "{gait}");
+    assert!((m["stride_length_m"].as_f64().unwrap() - 1.2).abs() < 0.1, "{gait}");
+    assert!((m["stance_percent"].as_f64().unwrap() - 58.0).abs() < 5.0, "{gait}");
+    let joints = std::fs::read_to_string(out.join("joints.csv")).unwrap();
+    assert_eq!(joints.lines().count(), 1 + 171 * 12);
+    let frames_csv = std::fs::read_to_string(out.join("frames.csv")).unwrap();
+    assert_eq!(frames_csv.lines().count(), 1 + 171);
     let energy: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("energy.json")).unwrap()).unwrap();
     assert_eq!(energy["body_mass_kg"], 70.0);
     assert!(energy["limbs"][2]["positive_work_j"].as_f64().unwrap() > 0.0);
     let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert!(summary.contains("| left_ankle |") && summary.contains("Table 4.1"));
     let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 12 + 4);
+    assert_eq!(csv.lines().count(), 1 + 12 + 14);
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     // Self-contained: nothing to fetch (the only URL is the SVG namespace, which is never loaded).
     for fetch in ["src=", "href=", "<link", "@import", "url(", "fetch("] {
         assert!(!html.contains(fetch), "the page would fetch something: {fetch}");
     }
-    assert!(html.contains("<canvas") && html.matches("<svg").count() == 4);
+    // Speed, four of angles, energy, and the peak-speed sequence.
+    assert!(html.contains("<canvas") && html.matches("<svg").count() == 7);
 }
 
+/// The shipped example, reconstructed: its right ankle is fastest at the clip's last frame, where
+/// the filter has no neighbours on one side, and the right leg was once judged "proximal to
+/// distal" on that frame. No peak is now taken from the first or last 5 frames (window 11), and
+/// every limb judged has a true peak for each joint; the walk's gait is measured.
+#[test]
+fn the_example_walk_is_not_judged_on_its_edge_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let pose3d = dir.path().join("walk.pose3d.json");
+    let example = Path::new(WORKSPACE).join("examples/walk.pose2d.json");
+    let lift = Command::new(env!("CARGO_BIN_EXE_reconstruct")).arg(&example).arg("-o").arg(&pose3d).output().unwrap();
+    assert!(lift.status.success(), "{}", String::from_utf8_lossy(&lift.stderr));
+    let out = dir.path().join("report");
+    let run = analyze(&[pose3d.as_os_str(), "-o".as_ref(), out.as_os_str()]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let joints = std::fs::read_to_string(out.join("joints.csv")).unwrap();
+    let (mut fastest, mut top) = (0, 0.0);
+    for row in joints.lines().skip(1).map(|l| l.split(',').collect::<Vec<_>>()).filter(|r| r[2] == "right_ankle") {
+        let speed: f64 = row[9].parse().unwrap();
+        if speed > top {
+            (fastest, top) = (row[0].parse().unwrap(), speed);
+        }
+    }
+    assert_eq!(fastest, 85, "the right ankle is fastest at the last frame");
+    let coordination: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("coordination.json")).unwrap()).unwrap();
+    for s in coordination["sequences"].as_array().unwrap() {
+        for p in s["peaks"].as_array().unwrap() {
+            let index = p["index"].as_u64().unwrap();
+            assert!((5..81).contains(&index), "{} of {} at {index}", p["joint"], s["limb"]);
+        }
+        let judged = s["proximal_to_distal"].is_boolean();
+        let all_peaks = s["peaks"].as_array().unwrap().iter().all(|p| p["is_peak"] == true);
+        assert_eq!(judged, all_peaks, "{s}");
+        assert_eq!(s["not_judged"].is_null(), judged, "{s}");
+    }
+    let gait: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("gait.json")).unwrap()).unwrap();
+    let cadence = gait["measures"]["cadence_steps_per_min"].as_f64().unwrap();
+    assert!((100.0..115.0).contains(&cadence), "{gait}");
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(summary.contains("away from the first and last 5 frames"), "{summary}");
+}
+
+/// Without a mass, no energy; a punch has no periodic stepping, and the gait says so.
 #[test]
 fn without_mass_there_is_no_energy_file() {
     let dir = tempfile::tempdir().unwrap();
@@ -70,6 +130,14 @@ fn without_mass_there_is_no_energy_file() {
     let run = analyze(&[input.as_os_str(), "-o".as_ref(), dir.path().as_os_str()]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     assert!(dir.path().join("report.html").exists() && !dir.path().join("energy.json").exists());
+    let gait: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("gait.json")).unwrap()).unwrap();
+    assert!(
+        gait["measures"].is_null() && gait["not_judged"].as_str().unwrap().starts_with("not a walk or run"),
+        "{gait}"
+    );
+    let frames = std::fs::read_to_string(dir.path().join("frames.csv")).unwrap();
+    assert!(!frames.lines().next().unwrap().contains("energy"), "no energy columns without a mass");
 }
 
 #[test]
@@ -135,26 +203,33 @@ fn bad_input_exits_with_code_2_and_says_why() {
     assert!(!out.exists(), "nothing is written for bad input");
 }
 
+/// The page in headless Chromium (tests/e2e/report.mjs): the charts' cursor follows the slider,
+/// the values under the pointer are the page's, no chart text overlaps, nothing overflows at
+/// 480 px, the figure has a legend and a head and zooms. Screenshots go to the report folder (or
+/// to $REPORT_SHOTS, to look at).
 #[test]
-fn the_report_loads_in_headless_chromium_without_console_errors() {
-    if Command::new("chromium").arg("--version").output().map(|o| !o.status.success()).unwrap_or(true) {
-        eprintln!("SKIPPED: Chromium is not installed (apt-get install -y chromium)");
+fn the_report_works_in_headless_chromium() {
+    if skip_without_browser() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let input = fixture("cmu-002-05-punch.pose3d.json");
+    let input = fixture("cmu-002-01-walk.pose3d.json");
     let run = analyze(&[input.as_os_str(), "--mass".as_ref(), "75".as_ref(), "-o".as_ref(), dir.path().as_os_str()]);
-    assert!(run.status.success());
-    let shot = dir.path().join("report.png");
-    let check = Command::new("bash")
-        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scripts/chromium_check.sh"))
-        .args([dir.path().join("report.html").as_os_str(), shot.as_os_str()])
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let shots = std::env::var_os("REPORT_SHOTS").map_or_else(|| dir.path().to_owned(), PathBuf::from);
+    let check = Command::new("node")
+        .arg(Path::new(WORKSPACE).join("tests/e2e/report.mjs"))
+        .arg(dir.path().join("report.html"))
+        .arg(&shots)
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&check.stdout);
     assert!(check.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&check.stderr));
-    let png = std::fs::read(&shot).unwrap();
-    assert!(png.starts_with(b"\x89PNG") && png.len() > 20_000, "screenshot of {} bytes", png.len());
+    assert!(stdout.starts_with("ok\n"), "{stdout}");
+    for shot in ["report-1280.png", "report-480.png"] {
+        let png = std::fs::read(shots.join(shot)).unwrap();
+        assert!(png.starts_with(b"\x89PNG") && png.len() > 20_000, "{shot}: {} bytes", png.len());
+    }
 }
 
 #[test]

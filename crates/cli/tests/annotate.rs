@@ -12,7 +12,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-const WORKSPACE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+#[path = "common/browser.rs"]
+mod browser;
+use browser::{skip_without_browser, WORKSPACE};
+
 const SIZE: (u32, u32) = (160, 120);
 
 /// Image point j of frame f, as tests/e2e/annotate.mjs clicks it.
@@ -139,32 +142,6 @@ impl Drop for Server {
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
-}
-
-/// Why the browser test cannot run here, if it cannot.
-fn browser_missing() -> Option<String> {
-    if !Command::new("node").arg("--version").output().is_ok_and(|o| o.status.success()) {
-        return Some("node is not installed (apt-get install nodejs npm)".into());
-    }
-    if !Path::new("/usr/bin/chromium").exists() {
-        return Some("/usr/bin/chromium is missing (apt-get install chromium)".into());
-    }
-    if !Path::new(WORKSPACE).join("tests/e2e/node_modules/playwright-core").exists() {
-        return Some("tests/e2e/node_modules is missing (npm ci --prefix tests/e2e)".into());
-    }
-    None
-}
-
-/// Whether to skip the browser tests: yes with a printed reason, or a failure when
-/// POINTLIGHT_REQUIRE_BROWSER=1 (CI with Chromium and the driver installed).
-fn skip_without_browser() -> bool {
-    let Some(reason) = browser_missing() else { return false };
-    assert!(
-        std::env::var("POINTLIGHT_REQUIRE_BROWSER").as_deref() != Ok("1"),
-        "POINTLIGHT_REQUIRE_BROWSER=1 but {reason}"
-    );
-    eprintln!("SKIPPED: {reason}");
-    true
 }
 
 /// Runs one phase of tests/e2e/annotate.mjs and returns what it printed.
