@@ -239,7 +239,7 @@ mod tests {
 
     #[test]
     fn standing_still_or_a_single_step_is_not_a_walk() {
-        let standing = Sequence { fps: 30.0, frames: vec![walk(30.0, 1.0, 0.6, 1.0, 0.1).frames[0].clone(); 60] };
+        let standing = Sequence { fps: 30.0, frames: vec![walk(30.0, 1.0, 0.6, 1.0, 0.1).frames[0]; 60] };
         let g = gait(&Kinematics::compute(&standing, SavGol::new(9, 3).unwrap()).unwrap());
         assert_eq!(g.measures, None);
         assert!(g.not_judged.unwrap().contains("rises less than 0.03 m"));
