@@ -77,11 +77,6 @@ impl Angle {
             "x_factor",
         ][self.index()]
     }
-
-    /// The name as a person reads it ("left elbow flexion").
-    pub fn label(self) -> String {
-        self.name().replace("x_factor", "X-factor").replace('_', " ")
-    }
 }
 
 /// Every angle of one pose (joints in canonical order), indexed by [`Angle::index`].

@@ -107,7 +107,7 @@ pub fn peak_sequence(kinematics: &Kinematics, frame_numbers: &[u64], limb: Limb)
         } else {
             format!("at the edge of the {PEAK_WINDOW_S} s searched around the distal joint's peak")
         };
-        format!("{} has no speed peak to time: its fastest frame, {}, is {place}", p.joint.replace('_', " "), p.frame)
+        format!("{} has no speed peak to time: its fastest frame, {}, is {place}", crate::readable(p.joint), p.frame)
     });
     let proximal_to_distal = not_judged.is_none().then(|| peaks.windows(2).all(|w| w[0].index <= w[1].index));
     PeakSequence {

@@ -6,7 +6,7 @@ use crate::angles::Angle;
 use crate::kinematics::Kinematics;
 use crate::report::{lags_ms, verdict};
 use crate::svg::{line_chart, timing_chart, Lane, Series, PLOT_BUCKETS};
-use crate::Analysis;
+use crate::{readable as label, Analysis};
 use pointlight_skeleton::{Endpoint, Joint, Segment, JOINT_COUNT};
 use std::fmt::Write as _;
 
@@ -30,11 +30,6 @@ const EXTREMITIES: [Joint; 4] = [Joint::LeftWrist, Joint::RightWrist, Joint::Lef
 
 fn escape(text: &str) -> String {
     text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
-}
-
-/// A name as a person reads it: "left_wrist" → "left wrist".
-pub fn label(name: &str) -> String {
-    name.replace('_', " ")
 }
 
 fn times(k: &Kinematics) -> Vec<f64> {
@@ -73,7 +68,7 @@ fn charts(analysis: &Analysis) -> Vec<Chart> {
     let angles = |a: [Angle; 4], shared: &str| {
         a.iter()
             .enumerate()
-            .map(|(i, &a)| (a.label().replace(shared, ""), side_colour(a.name()), i >= 2, k.angle_series(a)))
+            .map(|(i, &a)| (label(a.name()).replace(shared, ""), side_colour(a.name()), i >= 2, k.angle_series(a)))
             .collect()
     };
     use Angle::*;
@@ -112,7 +107,7 @@ fn charts(analysis: &Analysis) -> Vec<Chart> {
             curves: [TrunkLean, XFactor]
                 .iter()
                 .enumerate()
-                .map(|(i, &a)| (a.label(), CENTRE, i == 1, k.angle_series(a)))
+                .map(|(i, &a)| (label(a.name()), CENTRE, i == 1, k.angle_series(a)))
                 .collect(),
         },
     ];
@@ -320,7 +315,7 @@ pub fn page(analysis: &Analysis, source: &str) -> String {
         &["angle", "min (°)", "max (°)", "range (°)", "mean (°)"],
         analysis.summary.angles.iter().map(|a| {
             vec![
-                label(a.angle).replace("x factor", "X-factor"),
+                label(a.angle),
                 format!("{:.1}", a.min_deg),
                 format!("{:.1}", a.max_deg),
                 format!("{:.1}", a.range_deg),

@@ -57,6 +57,12 @@ pub enum AnalysisError {
     Mass(String),
 }
 
+/// A file name of a joint, limb, angle or signal as a person reads it: "left_wrist" → "left wrist",
+/// "x_factor" → "X-factor". The files keep the names; the page and the messages use these.
+pub fn readable(name: &str) -> String {
+    name.replace("x_factor", "X-factor").replace('_', " ")
+}
+
 /// Body masses that `--mass` takes: a newborn to beyond the heaviest athletes.
 pub const BODY_MASS: Bounds = Bounds { min: 1.0, max: 1000.0, unit: "kg" };
 

@@ -150,7 +150,7 @@ impl KinematicsFile<'_> {
             },
             units: UnitsJson {
                 acceleration: "m/s^2",
-                angles: "degrees (0 = straight)",
+                angles: "degrees (defined in the report; flexion 0 = straight)",
                 position: "m",
                 speed: "m/s",
                 velocity: "m/s",
