@@ -6,7 +6,7 @@ use std::process::Command;
 
 #[path = "common/browser.rs"]
 mod browser;
-use browser::{skip_without_browser, WORKSPACE};
+use browser::WORKSPACE;
 
 fn fixture(name: &str) -> PathBuf {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/pose3d")).join(name)
@@ -209,7 +209,7 @@ fn bad_input_exits_with_code_2_and_says_why() {
 /// to $REPORT_SHOTS, to look at).
 #[test]
 fn the_report_works_in_headless_chromium() {
-    if skip_without_browser() {
+    if !pointlight_testkit::browser() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();

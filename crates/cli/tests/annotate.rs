@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 
 #[path = "common/browser.rs"]
 mod browser;
-use browser::{skip_without_browser, WORKSPACE};
+use browser::WORKSPACE;
 
 const SIZE: (u32, u32) = (160, 120);
 
@@ -167,7 +167,7 @@ fn add(p: [f64; 2], du: f64, dv: f64) -> [f64; 2] {
 
 #[test]
 fn annotating_in_chromium_saves_every_click_resumes_and_reconstructs() {
-    if skip_without_browser() {
+    if !pointlight_testkit::browser() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
@@ -271,7 +271,7 @@ const CLIP: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/e2e/fixture
 
 #[test]
 fn a_webm_video_is_sampled_at_the_chosen_fps_and_an_undecodable_one_shows_the_ffmpeg_hint() {
-    if skip_without_browser() {
+    if !pointlight_testkit::browser() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();

@@ -15,7 +15,7 @@ pub enum Requirement {
     Data,
     /// Blender on the `PATH`, for the BVH import checks.
     Blender,
-    /// Chromium at `/usr/bin/chromium` (and, for the annotate page, node with playwright-core).
+    /// Chromium at `/usr/bin/chromium`, driven by node with tests/e2e's playwright-core.
     Browser,
 }
 
@@ -63,10 +63,20 @@ pub fn blender() -> Option<&'static str> {
     (!skip(Requirement::Blender, missing)).then_some("blender")
 }
 
-/// The Chromium executable, or `None` when a test may skip.
-pub fn chromium() -> Option<&'static str> {
-    let missing = (!runs("chromium")).then(|| "Chromium is not installed (apt-get install -y chromium)".to_string());
-    (!skip(Requirement::Browser, missing)).then_some("chromium")
+/// Whether the browser tests can run (node, Chromium, and tests/e2e's playwright-core, which
+/// drives it); `false` means skip, and only where the browser is not required.
+pub fn browser() -> bool {
+    let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let missing = if !runs("node") {
+        Some("node is not installed (apt-get install nodejs npm)".to_string())
+    } else if !Path::new("/usr/bin/chromium").exists() {
+        Some("/usr/bin/chromium is missing (apt-get install chromium)".to_string())
+    } else if !workspace.join("tests/e2e/node_modules/playwright-core").exists() {
+        Some("tests/e2e/node_modules is missing (npm ci --prefix tests/e2e)".to_string())
+    } else {
+        None
+    };
+    !skip(Requirement::Browser, missing)
 }
 
 fn runs(program: &str) -> bool {
