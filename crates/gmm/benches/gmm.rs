@@ -20,7 +20,7 @@ const CHUNK: usize = 256;
 
 /// CPU seconds used so far by all threads of this process (Linux schedstat, nanoseconds): under
 /// a loaded machine, wall time measures the neighbours as much as the code. The kernel updates
-/// these counters only at scheduler ticks (every 4 ms here), so intervals must be long.
+/// these counters only at scheduler ticks (every few milliseconds), so intervals must be long.
 fn cpu_seconds() -> f64 {
     let mut ns = 0u64;
     for task in std::fs::read_dir("/proc/self/task").into_iter().flatten().flatten() {

@@ -11,9 +11,9 @@
 //!    and scaled to unit covariance, so that the M-step has no cancellation.
 //!
 //! The loops are written over fixed-size lane arrays (rows in the lanes) and compiled for
-//! AVX-512 / AVX2 at run time (`simd.rs`). They replaced two faer matmuls per chunk: at these
-//! shapes (inner dimension 13, or 50 products of 12 × C · C × 13) faer spent most of its time
-//! packing, and could not use the triangular structure.
+//! AVX-512 / AVX2 at run time (`simd.rs`) rather than as matrix products: at these shapes (inner
+//! dimension 13, or K products of D × C · C × (D + 1)) a general matmul spends its time packing,
+//! and cannot use the triangular structure.
 //!
 //! Parallelism is over fixed blocks of rows (size set by N alone), each block accumulating into its
 //! own slot; slots are then summed in block order. The result is therefore bit-identical for any
@@ -24,8 +24,8 @@ use crate::GaussianMixture;
 use rayon::prelude::*;
 use std::sync::Mutex;
 
-/// Rows per chunk: the whitened block (C × K·D f64, 1.2 MB at K=50, D=12) stays in L2 (2 MB
-/// per core here) between the E and M phases, and one component's (24 KB) in L1.
+/// Rows per chunk: the whitened block (C × K·D f64, 1.2 MB at K = 50, D = 12) stays in a typical
+/// core's L2 between the E and M phases, and one component's (24 KB) in L1.
 pub(crate) const CHUNK: usize = 256;
 
 /// Rows per tile of the whitening: 32 f64 lanes = four AVX-512 registers per accumulator, two
@@ -40,7 +40,7 @@ const LANES: usize = 16;
 /// components sit that far below it, so the log-likelihood does not change; the moments lose
 /// contributions of relative size 3e-20. In exchange most (row, component) pairs drop out of
 /// the moments, and no product r·y·y becomes subnormal (each would cost an Intel core a
-/// microcode assist: with the cut at e^-708 the moments ran 10× slower).
+/// microcode assist, which a cut near the f64 limit of e^-708 would make common).
 const NEGLIGIBLE: f64 = -45.0;
 
 /// Column stride of Y: C rows plus one cache line, so that the D columns a component's moments

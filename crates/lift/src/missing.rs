@@ -43,10 +43,9 @@ pub const REFINED_STARTS: usize = 3;
 pub const MAX_SWEEPS: usize = 3;
 
 /// End gaps of at most this many frames (0.8 s at 30 fps) hold the joint's nearest seen offset
-/// from its anchor; longer ones are left to the prior in each frame. On the test subject, holding
-/// beats the prior up to 25 frames (91 against 114 mm); at 30 the two trade places between
-/// retrained priors (102 against 112 mm, 107 against 105 mm) and at 45 the prior wins (119 against
-/// 110 mm; `docs/eval-missing.md`): a held limb drifts from the moving body.
+/// from its anchor; longer ones are left to the prior in each frame. Holding wins on short gaps
+/// and the prior on long ones, because a held limb drifts from the moving body; `eval missing`
+/// measures where they cross (`docs/eval-missing.md`).
 pub const MAX_END_HOLD: u64 = 25;
 
 /// The joint a missing joint's disk hangs off, and the segment between them: the other joint of
