@@ -208,48 +208,27 @@ where
     }
 }
 
-/// Frames whose rows one task formats: formatting the numbers is most of a long clip's report
-/// time, so stretches of frames are formatted on all cores, then written in order.
-const FRAMES_PER_TASK: usize = 2048;
-
-/// Stretches formatted before they are written, bounding the text held at once.
-const TASKS_PER_BATCH: usize = 16;
-
 /// `joints.csv`: one row per frame and joint (frames × 12 rows, frame-major, joints in canonical
 /// order), the same smoothed values as `kinematics.json`.
 fn joints_csv(analysis: &Analysis, w: &mut dyn Write) -> std::io::Result<()> {
-    use rayon::prelude::*;
-    use std::fmt::Write as _;
     let k = &analysis.kinematics;
     writeln!(
         w,
         "frame,time_s,joint,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,speed_m_s,ax_m_s2,ay_m_s2,az_m_s2,acceleration_m_s2"
     )?;
-    let rows = |frames: std::ops::Range<usize>| {
-        let mut text = String::new();
-        for f in frames {
-            for joint in Joint::ALL {
-                let i = f * JOINT_COUNT + joint.index();
-                let ([x, y, z], [vx, vy, vz], [ax, ay, az]) = (k.positions[i], k.velocities[i], k.accelerations[i]);
-                let _ = writeln!(
-                    text,
-                    "{},{:.6},{},{x:.6},{y:.6},{z:.6},{vx:.6},{vy:.6},{vz:.6},{:.6},{ax:.6},{ay:.6},{az:.6},{:.6}",
-                    analysis.frame_numbers[f],
-                    k.time(f),
-                    joint.name(),
-                    k.speeds[i],
-                    norm(k.accelerations[i])
-                );
-            }
-        }
-        text
-    };
-    let starts: Vec<usize> = (0..k.frames).step_by(FRAMES_PER_TASK).collect();
-    for batch in starts.chunks(TASKS_PER_BATCH) {
-        let texts: Vec<String> =
-            batch.par_iter().map(|&start| rows(start..(start + FRAMES_PER_TASK).min(k.frames))).collect();
-        for text in texts {
-            w.write_all(text.as_bytes())?;
+    for f in 0..k.frames {
+        for joint in Joint::ALL {
+            let i = f * JOINT_COUNT + joint.index();
+            let ([x, y, z], [vx, vy, vz], [ax, ay, az]) = (k.positions[i], k.velocities[i], k.accelerations[i]);
+            writeln!(
+                w,
+                "{},{:.6},{},{x:.6},{y:.6},{z:.6},{vx:.6},{vy:.6},{vz:.6},{:.6},{ax:.6},{ay:.6},{az:.6},{:.6}",
+                analysis.frame_numbers[f],
+                k.time(f),
+                joint.name(),
+                k.speeds[i],
+                norm(k.accelerations[i])
+            )?;
         }
     }
     Ok(())
