@@ -1,10 +1,9 @@
 //! Bone-length statistics of the training data: the default segment lengths of `reconstruct`.
 
 use pointlight_skeleton::{Pose, Segment, SEGMENT_COUNT};
-use serde::{Deserialize, Serialize};
 
 /// Mean and standard deviation of each segment's length, in [`Segment`] order, metres.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct BoneLengths {
     pub mean: [f64; SEGMENT_COUNT],
     pub std: [f64; SEGMENT_COUNT],

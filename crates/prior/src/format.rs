@@ -14,9 +14,12 @@
 //! under a bincode byte limit and validates every array shape through `GaussianMixture::from_parts`.
 
 use crate::bones::BoneLengths;
-use crate::features::{feature_fingerprint, COUPLING_DIM, FEATURE_SET_ID, FEATURE_VERSION, LOWER_DIM, UPPER_DIM};
-use crate::model::{ModelInfo, Prior};
+use crate::features::{COUPLING_DIM, FEATURE_SET_ID, FEATURE_VERSION, LOWER_DIM, UPPER_DIM};
+use crate::info::{
+    DataOrigin, DataSummary, HeldOut, ModelInfo, SourceSummary, TermLikelihoods, TrainParams, Weighting,
+};
 use pointlight_gmm::GaussianMixture;
+use pointlight_skeleton::SEGMENT_COUNT;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
@@ -32,6 +35,11 @@ fn config() -> impl bincode::config::Config {
     bincode::config::standard().with_little_endian().with_fixed_int_encoding().with_limit::<MAX_PAYLOAD>()
 }
 
+// The stored structs: bincode writes a struct as its fields in order, with fixed-width integers
+// (u64 where the model has usize), so these definitions are the layout. The model's own types
+// convert to and from them field by field; a change to those types (or their derives) cannot
+// change the bytes.
+
 /// A GMM as plain arrays (see `GaussianMixture::from_parts`).
 #[derive(Serialize, Deserialize)]
 struct GmmArrays {
@@ -43,11 +51,225 @@ struct GmmArrays {
 
 #[derive(Serialize, Deserialize)]
 struct Payload {
-    info: ModelInfo,
+    info: StoredInfo,
     upper: GmmArrays,
     lower: GmmArrays,
     coupling: GmmArrays,
-    bones: BoneLengths,
+    bones: StoredBones,
+}
+
+#[derive(Serialize, Deserialize)]
+struct StoredInfo {
+    feature_set_id: String,
+    feature_version: u32,
+    feature_fingerprint: String,
+    training: StoredTrainParams,
+    data: StoredDataSummary,
+    train_log_likelihood: StoredLikelihoods,
+    held_out: Option<StoredHeldOut>,
+    written_by: String,
+}
+
+#[derive(Serialize, Deserialize)]
+struct StoredTrainParams {
+    components: u64,
+    coupling_components: u64,
+    seed: u64,
+    tolerance: f64,
+    max_iter: u64,
+    n_init: u64,
+    kmeans_iter: u64,
+    mirror: bool,
+    sample_hz: f64,
+    take_seconds: Option<f64>,
+    subject_seconds: Option<f64>,
+    reg_covar: f64,
+}
+
+/// `DataSummary` with its `DataOrigin` inline (a struct's bytes are its fields').
+#[derive(Serialize, Deserialize)]
+struct StoredDataSummary {
+    digest: String,
+    files: u64,
+    excluded_subjects: Vec<String>,
+    sources: Vec<StoredSource>,
+    frame_rates: Vec<(String, f64)>,
+    lengths_from: Vec<String>,
+    poses: u64,
+    poses_digest: String,
+}
+
+#[derive(Serialize, Deserialize)]
+struct StoredSource {
+    folder: String,
+    files: u64,
+    seconds: f64,
+    poses: u64,
+}
+
+#[derive(Serialize, Deserialize)]
+struct StoredLikelihoods {
+    upper: f64,
+    lower: f64,
+    coupling: f64,
+    total: f64,
+}
+
+#[derive(Serialize, Deserialize)]
+struct StoredHeldOut {
+    subjects: Vec<String>,
+    poses: u64,
+    log_likelihood: StoredLikelihoods,
+}
+
+#[derive(Serialize, Deserialize)]
+struct StoredBones {
+    mean: [f64; SEGMENT_COUNT],
+    std: [f64; SEGMENT_COUNT],
+}
+
+impl StoredInfo {
+    /// Destructures every struct, so that a field added to the model's types fails to compile here.
+    fn new(info: &ModelInfo) -> StoredInfo {
+        let ModelInfo {
+            feature_set_id,
+            feature_version,
+            feature_fingerprint,
+            training,
+            data,
+            train_log_likelihood,
+            held_out,
+            written_by,
+        } = info.clone();
+        let TrainParams {
+            components,
+            coupling_components,
+            seed,
+            tolerance,
+            max_iter,
+            n_init,
+            kmeans_iter,
+            mirror,
+            sample_hz,
+            weighting: Weighting { take_seconds, subject_seconds },
+            reg_covar,
+        } = training;
+        let DataSummary { origin, poses, poses_digest } = data;
+        let DataOrigin { digest, files, excluded_subjects, sources, frame_rates, lengths_from } = origin;
+        let sources = sources
+            .into_iter()
+            .map(|SourceSummary { folder, files, seconds, poses }| StoredSource { folder, files, seconds, poses })
+            .collect();
+        StoredInfo {
+            feature_set_id,
+            feature_version,
+            feature_fingerprint,
+            training: StoredTrainParams {
+                components: components as u64,
+                coupling_components: coupling_components as u64,
+                seed,
+                tolerance,
+                max_iter: max_iter as u64,
+                n_init: n_init as u64,
+                kmeans_iter: kmeans_iter as u64,
+                mirror,
+                sample_hz,
+                take_seconds,
+                subject_seconds,
+                reg_covar,
+            },
+            data: StoredDataSummary {
+                digest,
+                files,
+                excluded_subjects,
+                sources,
+                frame_rates,
+                lengths_from,
+                poses,
+                poses_digest,
+            },
+            train_log_likelihood: StoredLikelihoods::new(train_log_likelihood),
+            held_out: held_out.map(|HeldOut { subjects, poses, log_likelihood }| StoredHeldOut {
+                subjects,
+                poses,
+                log_likelihood: StoredLikelihoods::new(log_likelihood),
+            }),
+            written_by,
+        }
+    }
+
+    fn into_info(self) -> ModelInfo {
+        let StoredInfo {
+            feature_set_id,
+            feature_version,
+            feature_fingerprint,
+            training: t,
+            data: d,
+            train_log_likelihood,
+            held_out,
+            written_by,
+        } = self;
+        ModelInfo {
+            feature_set_id,
+            feature_version,
+            feature_fingerprint,
+            training: TrainParams {
+                components: t.components as usize,
+                coupling_components: t.coupling_components as usize,
+                seed: t.seed,
+                tolerance: t.tolerance,
+                max_iter: t.max_iter as usize,
+                n_init: t.n_init as usize,
+                kmeans_iter: t.kmeans_iter as usize,
+                mirror: t.mirror,
+                sample_hz: t.sample_hz,
+                weighting: Weighting { take_seconds: t.take_seconds, subject_seconds: t.subject_seconds },
+                reg_covar: t.reg_covar,
+            },
+            data: DataSummary {
+                origin: DataOrigin {
+                    digest: d.digest,
+                    files: d.files,
+                    excluded_subjects: d.excluded_subjects,
+                    sources: d
+                        .sources
+                        .into_iter()
+                        .map(|s| SourceSummary { folder: s.folder, files: s.files, seconds: s.seconds, poses: s.poses })
+                        .collect(),
+                    frame_rates: d.frame_rates,
+                    lengths_from: d.lengths_from,
+                },
+                poses: d.poses,
+                poses_digest: d.poses_digest,
+            },
+            train_log_likelihood: train_log_likelihood.into_likelihoods(),
+            held_out: held_out.map(|h| HeldOut {
+                subjects: h.subjects,
+                poses: h.poses,
+                log_likelihood: h.log_likelihood.into_likelihoods(),
+            }),
+            written_by,
+        }
+    }
+}
+
+impl StoredLikelihoods {
+    fn new(TermLikelihoods { upper, lower, coupling, total }: TermLikelihoods) -> StoredLikelihoods {
+        StoredLikelihoods { upper, lower, coupling, total }
+    }
+
+    fn into_likelihoods(self) -> TermLikelihoods {
+        TermLikelihoods { upper: self.upper, lower: self.lower, coupling: self.coupling, total: self.total }
+    }
+}
+
+/// What a model file holds, decoded and checked against the current features.
+pub(crate) struct Stored {
+    pub upper: GaussianMixture,
+    pub lower: GaussianMixture,
+    pub coupling: GaussianMixture,
+    pub bones: BoneLengths,
+    pub info: ModelInfo,
 }
 
 /// What is wrong with a model file.
@@ -86,7 +308,7 @@ pub struct ModelError {
 }
 
 impl ModelError {
-    fn new(origin: &str, kind: ModelErrorKind) -> ModelError {
+    pub(crate) fn new(origin: &str, kind: ModelErrorKind) -> ModelError {
         ModelError { origin: origin.to_string(), kind }
     }
 
@@ -104,121 +326,112 @@ pub(crate) fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-impl Prior {
-    /// The model file's bytes.
-    pub fn to_bytes(&self) -> Vec<u8> {
-        let arrays = |g: &GaussianMixture| GmmArrays {
-            dim: g.dim() as u64,
-            weights: g.weights().to_vec(),
-            means: g.means().to_vec(),
-            covariances: g.covariances().to_vec(),
-        };
-        let payload = Payload {
-            info: self.info.clone(),
-            upper: arrays(&self.upper),
-            lower: arrays(&self.lower),
-            coupling: arrays(&self.coupling),
-            bones: self.bones.clone(),
-        };
-        // Encoding plain structs into a Vec only fails past the limit, which a model cannot reach.
-        let body = bincode::serde::encode_to_vec(&payload, config()).expect("model payload exceeds MAX_PAYLOAD");
-        let mut out = Vec::with_capacity(HEADER_LEN + body.len() + CHECKSUM_LEN);
-        out.extend_from_slice(&MAGIC);
-        out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
-        out.extend_from_slice(&(body.len() as u64).to_le_bytes());
-        out.extend_from_slice(&body);
-        let sum = Sha256::digest(&out);
-        out.extend_from_slice(&sum);
-        out
-    }
+/// The model file's bytes.
+pub(crate) fn encode(
+    upper: &GaussianMixture,
+    lower: &GaussianMixture,
+    coupling: &GaussianMixture,
+    bones: &BoneLengths,
+    info: &ModelInfo,
+) -> Vec<u8> {
+    let arrays = |g: &GaussianMixture| GmmArrays {
+        dim: g.dim() as u64,
+        weights: g.weights().to_vec(),
+        means: g.means().to_vec(),
+        covariances: g.covariances().to_vec(),
+    };
+    let payload = Payload {
+        info: StoredInfo::new(info),
+        upper: arrays(upper),
+        lower: arrays(lower),
+        coupling: arrays(coupling),
+        bones: StoredBones { mean: bones.mean, std: bones.std },
+    };
+    // Encoding plain structs into a Vec only fails past the limit, which a model cannot reach.
+    let body = bincode::serde::encode_to_vec(&payload, config()).expect("model payload exceeds MAX_PAYLOAD");
+    let mut out = Vec::with_capacity(HEADER_LEN + body.len() + CHECKSUM_LEN);
+    out.extend_from_slice(&MAGIC);
+    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    out.extend_from_slice(&(body.len() as u64).to_le_bytes());
+    out.extend_from_slice(&body);
+    let sum = Sha256::digest(&out);
+    out.extend_from_slice(&sum);
+    out
+}
 
-    /// Parses a model file's bytes; `origin` (usually the file name) is named in every error.
-    pub fn from_bytes(bytes: &[u8], origin: &str) -> Result<Prior, ModelError> {
-        let err = |kind| ModelError::new(origin, kind);
-        let truncated =
-            |needed: usize| err(ModelErrorKind::Truncated { needed: needed as u64, got: bytes.len() as u64 });
-        let magic_len = bytes.len().min(MAGIC.len());
-        if bytes[..magic_len] != MAGIC[..magic_len] {
-            return Err(err(ModelErrorKind::BadMagic));
-        }
-        if bytes.len() < HEADER_LEN {
-            return Err(truncated(HEADER_LEN));
-        }
-        let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
-        if version > FORMAT_VERSION {
-            return Err(err(ModelErrorKind::NewerVersion { found: version, supported: FORMAT_VERSION }));
-        }
-        if version != FORMAT_VERSION {
-            return Err(err(ModelErrorKind::UnknownVersion { found: version, supported: FORMAT_VERSION }));
-        }
-        let declared = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
-        if declared > MAX_PAYLOAD as u64 {
+/// Parses a model file's bytes; `origin` (usually the file name) is named in every error.
+pub(crate) fn decode(bytes: &[u8], origin: &str) -> Result<Stored, ModelError> {
+    let err = |kind| ModelError::new(origin, kind);
+    let truncated = |needed: usize| err(ModelErrorKind::Truncated { needed: needed as u64, got: bytes.len() as u64 });
+    let magic_len = bytes.len().min(MAGIC.len());
+    if bytes[..magic_len] != MAGIC[..magic_len] {
+        return Err(err(ModelErrorKind::BadMagic));
+    }
+    if bytes.len() < HEADER_LEN {
+        return Err(truncated(HEADER_LEN));
+    }
+    let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+    if version > FORMAT_VERSION {
+        return Err(err(ModelErrorKind::NewerVersion { found: version, supported: FORMAT_VERSION }));
+    }
+    if version != FORMAT_VERSION {
+        return Err(err(ModelErrorKind::UnknownVersion { found: version, supported: FORMAT_VERSION }));
+    }
+    let declared = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
+    if declared > MAX_PAYLOAD as u64 {
+        return Err(err(ModelErrorKind::Corrupt(format!(
+            "declared payload of {declared} bytes exceeds the {MAX_PAYLOAD}-byte limit"
+        ))));
+    }
+    let body_end = HEADER_LEN + declared as usize;
+    let total = body_end + CHECKSUM_LEN;
+    if bytes.len() < total {
+        return Err(truncated(total));
+    }
+    if bytes.len() > total {
+        return Err(err(ModelErrorKind::Corrupt(format!("{} bytes after the checksum", bytes.len() - total))));
+    }
+    if Sha256::digest(&bytes[..body_end])[..] != bytes[body_end..] {
+        return Err(err(ModelErrorKind::Checksum));
+    }
+    let body = &bytes[HEADER_LEN..body_end];
+    let (payload, used): (Payload, usize) =
+        bincode::serde::decode_from_slice(body, config()).map_err(|e| err(ModelErrorKind::Corrupt(e.to_string())))?;
+    if used != body.len() {
+        return Err(err(ModelErrorKind::Corrupt(format!("{} unread bytes in the payload", body.len() - used))));
+    }
+    let info = payload.info.into_info();
+    if info.feature_set_id != FEATURE_SET_ID || info.feature_version != FEATURE_VERSION {
+        return Err(err(ModelErrorKind::Features {
+            found: info.feature_set_id.clone(),
+            found_version: info.feature_version,
+            expected: FEATURE_SET_ID.to_string(),
+            expected_version: FEATURE_VERSION,
+        }));
+    }
+    // The dimension is checked before `from_parts` sees it: a forged one must not reach size arithmetic.
+    let gmm = |name: &str, a: GmmArrays, dim: usize| {
+        if a.dim != dim as u64 {
             return Err(err(ModelErrorKind::Corrupt(format!(
-                "declared payload of {declared} bytes exceeds the {MAX_PAYLOAD}-byte limit"
+                "{name} GMM has dimension {}, the features have {dim}",
+                a.dim
             ))));
         }
-        let body_end = HEADER_LEN + declared as usize;
-        let total = body_end + CHECKSUM_LEN;
-        if bytes.len() < total {
-            return Err(truncated(total));
-        }
-        if bytes.len() > total {
-            return Err(err(ModelErrorKind::Corrupt(format!("{} bytes after the checksum", bytes.len() - total))));
-        }
-        if Sha256::digest(&bytes[..body_end])[..] != bytes[body_end..] {
-            return Err(err(ModelErrorKind::Checksum));
-        }
-        let body = &bytes[HEADER_LEN..body_end];
-        let (payload, used): (Payload, usize) = bincode::serde::decode_from_slice(body, config())
-            .map_err(|e| err(ModelErrorKind::Corrupt(e.to_string())))?;
-        if used != body.len() {
-            return Err(err(ModelErrorKind::Corrupt(format!("{} unread bytes in the payload", body.len() - used))));
-        }
-        let info = &payload.info;
-        if info.feature_set_id != FEATURE_SET_ID || info.feature_version != FEATURE_VERSION {
-            return Err(err(ModelErrorKind::Features {
-                found: info.feature_set_id.clone(),
-                found_version: info.feature_version,
-                expected: FEATURE_SET_ID.to_string(),
-                expected_version: FEATURE_VERSION,
-            }));
-        }
-        // The dimension is checked before `from_parts` sees it: a forged one must not reach size arithmetic.
-        let gmm = |name: &str, a: GmmArrays, dim: usize| {
-            if a.dim != dim as u64 {
-                return Err(err(ModelErrorKind::Corrupt(format!(
-                    "{name} GMM has dimension {}, the features have {dim}",
-                    a.dim
-                ))));
-            }
-            GaussianMixture::from_parts(dim, a.weights, a.means, a.covariances)
-                .map_err(|e| err(ModelErrorKind::Corrupt(format!("{name} GMM: {e}"))))
-        };
-        let upper = gmm("upper", payload.upper, UPPER_DIM)?;
-        let lower = gmm("lower", payload.lower, LOWER_DIM)?;
-        let coupling = gmm("coupling", payload.coupling, COUPLING_DIM)?;
-        Prior::from_parts(upper, lower, coupling, payload.bones, payload.info)
-            .map_err(|m| err(ModelErrorKind::Corrupt(m)))
-    }
-
-    /// The checks of `check-model` that need no data: the file parses, its feature fingerprint
-    /// matches the current feature code, and re-encoding it reproduces its bytes exactly.
-    pub fn verify_bytes(bytes: &[u8], origin: &str) -> Result<Prior, ModelError> {
-        let prior = Prior::from_bytes(bytes, origin)?;
-        if prior.info.feature_fingerprint != hex(&feature_fingerprint()) {
-            return Err(ModelError::new(origin, ModelErrorKind::Fingerprint));
-        }
-        if prior.to_bytes() != bytes {
-            return Err(ModelError::new(origin, ModelErrorKind::Layout));
-        }
-        Ok(prior)
-    }
+        GaussianMixture::from_parts(dim, a.weights, a.means, a.covariances)
+            .map_err(|e| err(ModelErrorKind::Corrupt(format!("{name} GMM: {e}"))))
+    };
+    let upper = gmm("upper", payload.upper, UPPER_DIM)?;
+    let lower = gmm("lower", payload.lower, LOWER_DIM)?;
+    let coupling = gmm("coupling", payload.coupling, COUPLING_DIM)?;
+    let bones = BoneLengths { mean: payload.bones.mean, std: payload.bones.std };
+    Ok(Stored { upper, lower, coupling, bones, info })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::model::tests::test_prior;
+    use crate::model::Prior;
 
     fn kind(bytes: &[u8]) -> ModelErrorKind {
         Prior::from_bytes(bytes, "m.bin").unwrap_err().kind
@@ -234,6 +447,72 @@ mod tests {
         let sum = Sha256::digest(&out);
         out.extend_from_slice(&sum);
         out
+    }
+
+    /// A model built by hand with every field set (1-D GMMs: the layout does not check shapes).
+    fn golden_contents() -> (GaussianMixture, GaussianMixture, GaussianMixture, BoneLengths, ModelInfo) {
+        let gmm = |m: f64| GaussianMixture::from_parts(1, vec![0.25, 0.75], vec![m, -m], vec![0.5, 2.0]).unwrap();
+        let info = ModelInfo {
+            feature_set_id: "golden".into(),
+            feature_version: 3,
+            feature_fingerprint: "0123".into(),
+            training: TrainParams {
+                components: 2,
+                coupling_components: 1,
+                seed: 7,
+                tolerance: 0.125,
+                max_iter: 9,
+                n_init: 2,
+                kmeans_iter: 4,
+                mirror: true,
+                sample_hz: 30.0,
+                weighting: Weighting { take_seconds: None, subject_seconds: Some(60.0) },
+                reg_covar: 0.001,
+            },
+            data: DataSummary {
+                origin: DataOrigin {
+                    digest: "ab".into(),
+                    files: 2,
+                    excluded_subjects: vec!["002".into()],
+                    sources: vec![SourceSummary { folder: "cmu/001".into(), files: 2, seconds: 1.5, poses: 3 }],
+                    frame_rates: vec![("salsa/*.bvh".into(), 60.0)],
+                    lengths_from: vec!["cmu/**".into()],
+                },
+                poses: 3,
+                poses_digest: "ef".into(),
+            },
+            train_log_likelihood: TermLikelihoods { upper: 1.0, lower: 2.0, coupling: 0.5, total: 3.5 },
+            held_out: Some(HeldOut {
+                subjects: vec!["002".into()],
+                poses: 5,
+                log_likelihood: TermLikelihoods { upper: -1.0, lower: -2.0, coupling: 0.25, total: -2.75 },
+            }),
+            written_by: "0.1.0".into(),
+        };
+        let bones = BoneLengths {
+            mean: std::array::from_fn(|i| 0.25 + i as f64 / 16.0),
+            std: std::array::from_fn(|i| i as f64 / 64.0),
+        };
+        (gmm(1.0), gmm(2.0), gmm(0.5), bones, info)
+    }
+
+    /// The bytes of `golden_contents`, written by the format before it had stored structs of its
+    /// own: a change of layout has to show here (and come with a new FORMAT_VERSION).
+    const GOLDEN: &[u8] = include_bytes!("../testdata/golden-format-v2.bin");
+
+    #[test]
+    fn the_layout_is_the_committed_one() {
+        let (upper, lower, coupling, bones, info) = golden_contents();
+        assert_eq!(encode(&upper, &lower, &coupling, &bones, &info), GOLDEN);
+        let body = &GOLDEN[HEADER_LEN..GOLDEN.len() - CHECKSUM_LEN];
+        let (payload, used): (Payload, usize) = bincode::serde::decode_from_slice(body, config()).unwrap();
+        assert_eq!(used, body.len());
+        assert_eq!(payload.info.into_info(), info);
+        assert_eq!((payload.bones.mean, payload.bones.std), (bones.mean, bones.std));
+        for (stored, gmm) in [(payload.upper, upper), (payload.lower, lower), (payload.coupling, coupling)] {
+            let parts = (gmm.dim() as u64, gmm.weights().to_vec(), gmm.means().to_vec(), gmm.covariances().to_vec());
+            assert_eq!((stored.dim, stored.weights, stored.means, stored.covariances), parts);
+        }
     }
 
     #[test]

@@ -3,12 +3,15 @@
 //! - [`features`]: body-frame features, invariant to rotating the whole pose.
 //! - [`Prior`]: the three GMMs and the bone-length statistics, with per-term scoring.
 //! - [`train`]: from mocap sequences to a [`Prior`], deterministic for a given seed.
-//! - `format`: the versioned, checksummed model file (the only module that knows its bytes).
+//! - `info`: what a model records of how it was made (training parameters, data, likelihoods).
+//! - `format`: the versioned, checksummed model file (the only module that knows its bytes, through
+//!   stored structs of its own).
 
 mod bones;
 pub mod data;
 pub mod features;
 mod format;
+mod info;
 mod model;
 pub mod train;
 
@@ -18,7 +21,6 @@ pub use features::{
     FEATURE_VERSION, LOWER_DIM, UPPER_DIM,
 };
 pub use format::{checksum_hex, ModelError, ModelErrorKind, FORMAT_VERSION, MAGIC};
-pub use model::{DataOrigin, DataSummary, HeldOut, ModelInfo, Prior, SourceSummary, TermLikelihoods};
-pub use train::{
-    evaluate, train, Take, Term, TermFit, TrainError, TrainEvent, TrainParams, TrainReport, Trained, Weighting,
-};
+pub use info::{DataOrigin, DataSummary, HeldOut, ModelInfo, SourceSummary, TermLikelihoods, TrainParams, Weighting};
+pub use model::Prior;
+pub use train::{evaluate, train, Take, Term, TermFit, TrainError, TrainEvent, TrainReport, Trained};

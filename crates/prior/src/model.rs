@@ -1,13 +1,12 @@
-//! The trained prior and the metadata that travels with it.
+//! The trained prior: its three GMMs and bone lengths, scoring, and reading and writing its file.
 
 use crate::bones::BoneLengths;
 use crate::features::{coupling_features, lower_features, upper_features, COUPLING_DIM, LOWER_DIM, UPPER_DIM};
-use crate::format::ModelError;
-use crate::train::TrainParams;
+use crate::format::{self, hex, ModelError, ModelErrorKind};
+use crate::info::{DataOrigin, HeldOut, ModelInfo, TermLikelihoods};
 use pointlight_gmm::GaussianMixture;
 use pointlight_skeleton::input::{read_input, Content};
 use pointlight_skeleton::{Pose, Segment};
-use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// The pose prior: log p(pose) = upper + lower + coupling, each a GMM over body-frame features.
@@ -21,77 +20,6 @@ pub struct Prior {
     pub(crate) coupling: GaussianMixture,
     pub(crate) bones: BoneLengths,
     pub(crate) info: ModelInfo,
-}
-
-/// Mean log-likelihood per pose of each term and of their sum.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TermLikelihoods {
-    pub upper: f64,
-    pub lower: f64,
-    pub coupling: f64,
-    pub total: f64,
-}
-
-/// The held-out evaluation recorded at training time: poses of the excluded subjects.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct HeldOut {
-    pub subjects: Vec<String>,
-    pub poses: u64,
-    pub log_likelihood: TermLikelihoods,
-}
-
-/// Where the training poses came from.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct DataSummary {
-    /// What the caller of [`crate::train`] recorded of the files (see [`Prior::with_data`]).
-    pub origin: DataOrigin,
-    /// Poses fed to EM (after subsampling and mirroring).
-    pub poses: u64,
-    /// SHA-256 (hex) of the bits of the training poses before mirroring: tells a change of the
-    /// mocap reader apart from a change of the files or of the EM.
-    pub poses_digest: String,
-}
-
-/// What the training code cannot know of its data: where the files came from, and how they were read.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct DataOrigin {
-    /// SHA-256 (hex) of the sorted relative file list and the files' contents.
-    pub digest: String,
-    pub files: u64,
-    pub excluded_subjects: Vec<String>,
-    /// What each source folder gave, sorted by folder.
-    pub sources: Vec<SourceSummary>,
-    /// The frame rates the files were read at where their headers were overridden: (path
-    /// pattern, fps) rules, first match wins (`train-prior fit --frame-rates`); retraining needs them.
-    pub frame_rates: Vec<(String, f64)>,
-    /// Globs of the files whose poses made the bone-length statistics (`--lengths-from`); empty: all.
-    pub lengths_from: Vec<String>,
-}
-
-/// One folder of training files: how much motion it has and how many poses training kept of it
-/// (before mirroring), which shows the weighting at work.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SourceSummary {
-    /// Relative to the input folder it was found in.
-    pub folder: String,
-    pub files: u64,
-    pub seconds: f64,
-    pub poses: u64,
-}
-
-/// Everything recorded about how a model was made, stored in the file and in the model card.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ModelInfo {
-    pub feature_set_id: String,
-    pub feature_version: u32,
-    /// Hex of [`crate::feature_fingerprint`] when the model was trained.
-    pub feature_fingerprint: String,
-    pub training: TrainParams,
-    pub data: DataSummary,
-    pub train_log_likelihood: TermLikelihoods,
-    pub held_out: Option<HeldOut>,
-    /// `CARGO_PKG_VERSION` of the pointlight that wrote the file.
-    pub written_by: String,
 }
 
 impl Prior {
@@ -155,6 +83,43 @@ impl Prior {
         &self.info
     }
 
+    /// Records where the training data came from (see [`crate::data::data_digest`]).
+    pub fn with_data(mut self, origin: DataOrigin) -> Prior {
+        self.info.data.origin = origin;
+        self
+    }
+
+    /// Records the held-out evaluation made at training time.
+    pub fn with_held_out(mut self, held_out: HeldOut) -> Prior {
+        self.info.held_out = Some(held_out);
+        self
+    }
+
+    /// The model file's bytes.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        format::encode(&self.upper, &self.lower, &self.coupling, &self.bones, &self.info)
+    }
+
+    /// Parses a model file's bytes; `origin` (usually the file name) is named in every error.
+    pub fn from_bytes(bytes: &[u8], origin: &str) -> Result<Prior, ModelError> {
+        let stored = format::decode(bytes, origin)?;
+        Prior::from_parts(stored.upper, stored.lower, stored.coupling, stored.bones, stored.info)
+            .map_err(|m| ModelError::new(origin, ModelErrorKind::Corrupt(m)))
+    }
+
+    /// The checks of `check-model` that need no data: the file parses, its feature fingerprint
+    /// matches the current feature code, and re-encoding it reproduces its bytes exactly.
+    pub fn verify_bytes(bytes: &[u8], origin: &str) -> Result<Prior, ModelError> {
+        let prior = Prior::from_bytes(bytes, origin)?;
+        if prior.info.feature_fingerprint != hex(&crate::feature_fingerprint()) {
+            return Err(ModelError::new(origin, ModelErrorKind::Fingerprint));
+        }
+        if prior.to_bytes() != bytes {
+            return Err(ModelError::new(origin, ModelErrorKind::Layout));
+        }
+        Ok(prior)
+    }
+
     /// Reads a model file; errors name the file.
     pub fn load(path: &Path) -> Result<Prior, ModelError> {
         let origin = path.display().to_string();
@@ -182,8 +147,8 @@ impl Prior {
             .collect();
         let sizes = |g: &GaussianMixture| serde_json::json!({"components": g.n_components(), "dim": g.dim()});
         let mut card = serde_json::json!({
-            "format_version": crate::format::FORMAT_VERSION,
-            "checksum_sha256": crate::format::checksum_hex(&self.to_bytes()),
+            "format_version": format::FORMAT_VERSION,
+            "checksum_sha256": format::checksum_hex(&self.to_bytes()),
             "model": self.info,
             "gmms": {"upper": sizes(&self.upper), "lower": sizes(&self.lower), "coupling": sizes(&self.coupling)},
             "bone_lengths": bones,
@@ -193,9 +158,7 @@ impl Prior {
         }
         card
     }
-}
 
-impl Prior {
     /// Bit-for-bit comparison of everything training computes (GMMs, bone lengths, training
     /// parameters, train log-likelihoods); provenance fields are not compared. The error names
     /// the first part that differs.
@@ -244,6 +207,7 @@ pub(crate) mod tests {
     use super::*;
     use crate::features::tests::{dyadic_pose, rotation, transform};
     use crate::features::FEATURE_SET_ID;
+    use crate::info::{DataSummary, SourceSummary, TrainParams};
     use pointlight_skeleton::Joint;
 
     /// A GMM with one component per pose, centred on its features, with a fixed isotropic spread.
@@ -270,7 +234,7 @@ pub(crate) mod tests {
         let info = ModelInfo {
             feature_set_id: FEATURE_SET_ID.to_string(),
             feature_version: crate::FEATURE_VERSION,
-            feature_fingerprint: crate::format::hex(&crate::feature_fingerprint()),
+            feature_fingerprint: hex(&crate::feature_fingerprint()),
             training: TrainParams::default(),
             data: DataSummary {
                 origin: DataOrigin {

@@ -9,79 +9,11 @@ use crate::features::{
     FEATURE_VERSION, LOWER_DIM, UPPER_DIM,
 };
 use crate::format::hex;
-use crate::model::{DataOrigin, DataSummary, ModelInfo, Prior, TermLikelihoods};
+use crate::info::{DataOrigin, DataSummary, ModelInfo, TermLikelihoods, TrainParams};
+use crate::model::Prior;
 use pointlight_gmm::{FitParams, GaussianMixture, GmmError, Init, IterationReport};
 use pointlight_skeleton::{Pose, Sequence};
-use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
-
-/// Everything that determines a trained model besides the data. Stored in the model file.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TrainParams {
-    /// Components of the upper and of the lower GMM.
-    pub components: usize,
-    /// Components of the (3-D) coupling GMM.
-    pub coupling_components: usize,
-    pub seed: u64,
-    /// EM stops when the mean log-likelihood gains less than this.
-    pub tolerance: f64,
-    pub max_iter: usize,
-    /// EM restarts per GMM; the best is kept.
-    pub n_init: usize,
-    /// Lloyd iterations of the k-means initialisation (which stops early at `tolerance`).
-    pub kmeans_iter: usize,
-    /// Add the left-right mirror image of every training pose.
-    pub mirror: bool,
-    /// Poses kept per second of motion, picked by time whatever the file's frame rate
-    /// (neighbouring frames of 60 or 120 fps capture are near duplicates).
-    pub sample_hz: f64,
-    /// How long takes are kept from drowning out short ones.
-    pub weighting: Weighting,
-    /// Added to covariance diagonals, so that a component cannot collapse on a held pose.
-    pub reg_covar: f64,
-}
-
-impl Default for TrainParams {
-    fn default() -> TrainParams {
-        TrainParams {
-            components: 10,
-            coupling_components: 5,
-            seed: 2026,
-            tolerance: 1e-4,
-            max_iter: 200,
-            n_init: 1,
-            kmeans_iter: 100,
-            mirror: true,
-            sample_hz: 30.0,
-            // Chosen on the validation subjects (docs/eval.md): salsa's 917 s would be half the data.
-            weighting: Weighting { take_seconds: None, subject_seconds: Some(60.0) },
-            reg_covar: 3e-3,
-        }
-    }
-}
-
-/// Caps on how much motion one take, and one subject, contribute. A take longer than its cap is
-/// sampled more sparsely over its whole length (all of its motion is seen, at a lower rate), so
-/// that it counts as long as the cap; then a subject whose takes add up to more than its cap has
-/// all of them thinned alike. `None` counts every second the same.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Weighting {
-    pub take_seconds: Option<f64>,
-    pub subject_seconds: Option<f64>,
-}
-
-impl Weighting {
-    /// What command-line flags ask for: exactly the caps given, none at all when `uncapped`, and
-    /// the released default ([`TrainParams::default`]) when neither.
-    pub fn from_flags(take_seconds: Option<f64>, subject_seconds: Option<f64>, uncapped: bool) -> Weighting {
-        let given = Weighting { take_seconds, subject_seconds };
-        if uncapped || given != Weighting::default() {
-            given
-        } else {
-            TrainParams::default().weighting
-        }
-    }
-}
 
 /// One training sequence and its subject (performer, or group of takes), the unit of the subject cap.
 #[derive(Clone, Copy, Debug)]
@@ -364,24 +296,11 @@ pub fn evaluate(prior: &Prior, sequences: &[Sequence]) -> Option<(TermLikelihood
     Some((TermLikelihoods { upper, lower, coupling, total: upper + lower + coupling }, poses.len()))
 }
 
-impl Prior {
-    /// Records where the training data came from (see [`crate::data::data_digest`]).
-    pub fn with_data(mut self, origin: DataOrigin) -> Prior {
-        self.info.data.origin = origin;
-        self
-    }
-
-    /// Records the held-out evaluation made at training time.
-    pub fn with_held_out(mut self, held_out: crate::model::HeldOut) -> Prior {
-        self.info.held_out = Some(held_out);
-        self
-    }
-}
-
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
     use crate::features::tests::{dyadic_pose, rotation, transform};
+    use crate::info::Weighting;
 
     /// A walking-like synthetic sequence: limbs swing, the body turns, heights vary.
     pub(crate) fn synthetic_sequence(frames: usize, phase: f64) -> Sequence {
@@ -561,15 +480,5 @@ pub(crate) mod tests {
         // Then the subject: 20 s of salsa capped at 5 s, 2.5 s each; 008's 2 s are under it.
         assert_eq!(counts(&params(Some(10.0), Some(5.0))), [75, 75, 60]);
         assert_eq!(counts(&params(None, Some(5.0))), [75, 75, 60]);
-    }
-
-    #[test]
-    fn flags_give_the_caps_asked_for_or_the_default() {
-        let default = TrainParams::default().weighting;
-        assert_eq!(Weighting::from_flags(None, None, false), default);
-        assert_ne!(default, Weighting::default());
-        assert_eq!(Weighting::from_flags(None, None, true), Weighting::default());
-        let take = Weighting::from_flags(Some(10.0), None, false);
-        assert_eq!(take, Weighting { take_seconds: Some(10.0), subject_seconds: None });
     }
 }

@@ -1,0 +1,160 @@
+//! What a model records of how it was made: the training parameters, the data, the likelihoods.
+//!
+//! Plain values, shown in the model card (hence `Serialize`); the model file stores them
+//! through its own structs in `format`, which alone fix their byte layout.
+
+use serde::Serialize;
+
+/// Everything that determines a trained model besides the data. Stored in the model file.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TrainParams {
+    /// Components of the upper and of the lower GMM.
+    pub components: usize,
+    /// Components of the (3-D) coupling GMM.
+    pub coupling_components: usize,
+    pub seed: u64,
+    /// EM stops when the mean log-likelihood gains less than this.
+    pub tolerance: f64,
+    pub max_iter: usize,
+    /// EM restarts per GMM; the best is kept.
+    pub n_init: usize,
+    /// Lloyd iterations of the k-means initialisation (which stops early at `tolerance`).
+    pub kmeans_iter: usize,
+    /// Add the left-right mirror image of every training pose.
+    pub mirror: bool,
+    /// Poses kept per second of motion, picked by time whatever the file's frame rate
+    /// (neighbouring frames of 60 or 120 fps capture are near duplicates).
+    pub sample_hz: f64,
+    /// How long takes are kept from drowning out short ones.
+    pub weighting: Weighting,
+    /// Added to covariance diagonals, so that a component cannot collapse on a held pose.
+    pub reg_covar: f64,
+}
+
+impl Default for TrainParams {
+    fn default() -> TrainParams {
+        TrainParams {
+            components: 10,
+            coupling_components: 5,
+            seed: 2026,
+            tolerance: 1e-4,
+            max_iter: 200,
+            n_init: 1,
+            kmeans_iter: 100,
+            mirror: true,
+            sample_hz: 30.0,
+            // Chosen on the validation subjects (docs/eval.md): salsa's 917 s would be half the data.
+            weighting: Weighting { take_seconds: None, subject_seconds: Some(60.0) },
+            reg_covar: 3e-3,
+        }
+    }
+}
+
+/// Caps on how much motion one take, and one subject, contribute. A take longer than its cap is
+/// sampled more sparsely over its whole length (all of its motion is seen, at a lower rate), so
+/// that it counts as long as the cap; then a subject whose takes add up to more than its cap has
+/// all of them thinned alike. `None` counts every second the same.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Weighting {
+    pub take_seconds: Option<f64>,
+    pub subject_seconds: Option<f64>,
+}
+
+impl Weighting {
+    /// What command-line flags ask for: exactly the caps given, none at all when `uncapped`, and
+    /// the released default ([`TrainParams::default`]) when neither.
+    pub fn from_flags(take_seconds: Option<f64>, subject_seconds: Option<f64>, uncapped: bool) -> Weighting {
+        let given = Weighting { take_seconds, subject_seconds };
+        if uncapped || given != Weighting::default() {
+            given
+        } else {
+            TrainParams::default().weighting
+        }
+    }
+}
+
+/// Mean log-likelihood per pose of each term and of their sum.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TermLikelihoods {
+    pub upper: f64,
+    pub lower: f64,
+    pub coupling: f64,
+    pub total: f64,
+}
+
+/// The held-out evaluation recorded at training time: poses of the excluded subjects.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HeldOut {
+    pub subjects: Vec<String>,
+    pub poses: u64,
+    pub log_likelihood: TermLikelihoods,
+}
+
+/// Where the training poses came from.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DataSummary {
+    /// What the caller of [`crate::train`] recorded of the files (see [`crate::Prior::with_data`]).
+    pub origin: DataOrigin,
+    /// Poses fed to EM (after subsampling and mirroring).
+    pub poses: u64,
+    /// SHA-256 (hex) of the bits of the training poses before mirroring: tells a change of the
+    /// mocap reader apart from a change of the files or of the EM.
+    pub poses_digest: String,
+}
+
+/// What the training code cannot know of its data: where the files came from, and how they were read.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct DataOrigin {
+    /// SHA-256 (hex) of the sorted relative file list and the files' contents.
+    pub digest: String,
+    pub files: u64,
+    pub excluded_subjects: Vec<String>,
+    /// What each source folder gave, sorted by folder.
+    pub sources: Vec<SourceSummary>,
+    /// The frame rates the files were read at where their headers were overridden: (path
+    /// pattern, fps) rules, first match wins (`train-prior fit --frame-rates`); retraining needs them.
+    pub frame_rates: Vec<(String, f64)>,
+    /// Globs of the files whose poses made the bone-length statistics (`--lengths-from`); empty: all.
+    pub lengths_from: Vec<String>,
+}
+
+/// One folder of training files: how much motion it has and how many poses training kept of it
+/// (before mirroring), which shows the weighting at work.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SourceSummary {
+    /// Relative to the input folder it was found in.
+    pub folder: String,
+    pub files: u64,
+    pub seconds: f64,
+    pub poses: u64,
+}
+
+/// Everything recorded about how a model was made, stored in the file and in the model card.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ModelInfo {
+    pub feature_set_id: String,
+    pub feature_version: u32,
+    /// Hex of [`crate::feature_fingerprint`] when the model was trained.
+    pub feature_fingerprint: String,
+    pub training: TrainParams,
+    pub data: DataSummary,
+    pub train_log_likelihood: TermLikelihoods,
+    pub held_out: Option<HeldOut>,
+    /// `CARGO_PKG_VERSION` of the pointlight that wrote the file.
+    pub written_by: String,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flags_give_the_caps_asked_for_or_the_default() {
+        let default = TrainParams::default().weighting;
+        assert_eq!(Weighting::from_flags(None, None, false), default);
+        assert_ne!(default, Weighting::default());
+        assert_eq!(Weighting::from_flags(None, None, true), Weighting::default());
+        let take = Weighting::from_flags(Some(10.0), None, false);
+        assert_eq!(take, Weighting { take_seconds: Some(10.0), subject_seconds: None });
+    }
+}
