@@ -4,7 +4,7 @@
 //! (right-handed). World to camera is `R = Rz(roll) · Rx(pitch) · Ry(yaw)`: a positive pitch
 //! is a camera above the subject looking down (the head comes closer than the feet).
 
-use crate::metrics::mat_vec;
+use pointlight_skeleton::mat3::{apply, from_euler_zxy, Mat3};
 use pointlight_skeleton::{Point3, Pose, JOINT_COUNT};
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
@@ -36,7 +36,7 @@ pub enum Projection {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
     /// World to camera rotation.
-    pub rotation: [[f64; 3]; 3],
+    pub rotation: Mat3,
     pub projection: Projection,
 }
 
@@ -47,7 +47,7 @@ impl Camera {
             Projection::Orthographic { centre, .. } => centre,
             Projection::Pinhole { position, .. } => position,
         };
-        mat_vec(&self.rotation, [p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]])
+        apply(&self.rotation, [p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]])
     }
 
     /// The pose in the camera frame, mid-hip at the origin: what a perfect reconstruction returns.
@@ -117,17 +117,11 @@ pub fn add_noise(clicks: &mut Clicks, sigma: f64, rng: &mut impl Rng) {
 }
 
 /// `Rz(roll) · Rx(pitch) · Ry(yaw)`, angles in radians.
-pub fn rotation_yaw_pitch_roll(yaw: f64, pitch: f64, roll: f64) -> [[f64; 3]; 3] {
-    let (sy, cy) = yaw.sin_cos();
-    let (sp, cp) = pitch.sin_cos();
-    let (sr, cr) = roll.sin_cos();
-    let ry = [[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]];
-    let rx = [[1.0, 0.0, 0.0], [0.0, cp, -sp], [0.0, sp, cp]];
-    let rz = [[cr, -sr, 0.0], [sr, cr, 0.0], [0.0, 0.0, 1.0]];
-    mat_mul(&rz, &mat_mul(&rx, &ry))
+pub fn rotation_yaw_pitch_roll(yaw: f64, pitch: f64, roll: f64) -> Mat3 {
+    from_euler_zxy([roll, pitch, yaw])
 }
 
-fn random_rotation(rng: &mut impl Rng) -> [[f64; 3]; 3] {
+fn random_rotation(rng: &mut impl Rng) -> Mat3 {
     let yaw = rng.gen_range(0.0..std::f64::consts::TAU);
     let pitch = rng.gen_range(PITCH_DEG.0..PITCH_DEG.1).to_radians();
     let roll = rng.gen_range(-ROLL_DEG..ROLL_DEG).to_radians();
@@ -143,16 +137,6 @@ fn mean_mid_hip(clip: &[Pose]) -> Point3 {
         }
     }
     c
-}
-
-fn mat_mul(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
-    let mut out = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            out[i][j] = (0..3).map(|k| a[i][k] * b[k][j]).sum();
-        }
-    }
-    out
 }
 
 #[cfg(test)]

@@ -6,6 +6,7 @@
 //! - [`SignTally`]: depth-sign accuracy on segments clearly out of the image plane.
 //! - [`acceleration_error`]: jitter, the mean norm of the difference of second differences.
 
+use pointlight_skeleton::mat3::{apply, Mat3};
 use pointlight_skeleton::vec3::{dot, norm, sub};
 use pointlight_skeleton::{Point3, Pose, Segment, JOINT_COUNT};
 
@@ -45,7 +46,7 @@ pub fn procrustes_align(pred: &Pose, truth: &Pose) -> Pose {
         [s[0][1] - s[1][0], s[2][0] + s[0][2], s[1][2] + s[2][1], -s[0][0] - s[1][1] + s[2][2]],
     ];
     let r = quaternion_to_matrix(largest_eigenvector(n));
-    let rotated: Vec<Point3> = x.iter().map(|p| mat_vec(&r, *p)).collect();
+    let rotated: Vec<Point3> = x.iter().map(|p| apply(&r, *p)).collect();
     let num: f64 = rotated.iter().zip(&y).map(|(a, b)| dot(*a, *b)).sum();
     let den: f64 = x.iter().map(|p| dot(*p, *p)).sum();
     let scale = if den > 0.0 { num / den } else { 1.0 };
@@ -174,7 +175,7 @@ fn largest_eigenvector(mut a: [[f64; 4]; 4]) -> [f64; 4] {
     [v[0][best], v[1][best], v[2][best], v[3][best]]
 }
 
-fn quaternion_to_matrix(q: [f64; 4]) -> [[f64; 3]; 3] {
+fn quaternion_to_matrix(q: [f64; 4]) -> Mat3 {
     let n = (q.iter().map(|v| v * v).sum::<f64>()).sqrt();
     let [w, x, y, z] = q.map(|v| v / n);
     [
@@ -182,10 +183,6 @@ fn quaternion_to_matrix(q: [f64; 4]) -> [[f64; 3]; 3] {
         [2.0 * (x * y + w * z), w * w - x * x + y * y - z * z, 2.0 * (y * z - w * x)],
         [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), w * w - x * x - y * y + z * z],
     ]
-}
-
-pub(crate) fn mat_vec(m: &[[f64; 3]; 3], v: Point3) -> Point3 {
-    [dot(m[0], v), dot(m[1], v), dot(m[2], v)]
 }
 
 #[cfg(test)]
@@ -202,10 +199,10 @@ mod tests {
         Pose::new(points)
     }
 
-    fn transform(pose: &Pose, r: &[[f64; 3]; 3], scale: f64, shift: Point3) -> Pose {
+    fn transform(pose: &Pose, r: &Mat3, scale: f64, shift: Point3) -> Pose {
         let mut out = *pose;
         for p in &mut out.points {
-            let q = mat_vec(r, *p);
+            let q = apply(r, *p);
             *p = [scale * q[0] + shift[0], scale * q[1] + shift[1], scale * q[2] + shift[2]];
         }
         out
@@ -254,7 +251,7 @@ mod tests {
             for j in 0..6 {
                 for k in 0..12 {
                     let r = rotation_yaw_pitch_roll(i as f64 * 0.52, j as f64 * 0.52 - 1.3, k as f64 * 0.52);
-                    let x: Vec<Point3> = reflected.points.iter().map(|p| mat_vec(&r, sub(*p, cp))).collect();
+                    let x: Vec<Point3> = reflected.points.iter().map(|p| apply(&r, sub(*p, cp))).collect();
                     let y: Vec<Point3> = truth.points.iter().map(|p| sub(*p, ct)).collect();
                     let s = x.iter().zip(&y).map(|(a, b)| dot(*a, *b)).sum::<f64>()
                         / x.iter().map(|a| dot(*a, *a)).sum::<f64>();

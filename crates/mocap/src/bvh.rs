@@ -9,6 +9,7 @@
 
 use crate::{Anchor, MocapError, NamedTracks};
 use bvh_anim::{Bvh, ChannelType};
+use pointlight_skeleton::mat3::{apply, axis_rotation, mul, Mat3, IDENTITY};
 use pointlight_skeleton::ranges::FPS;
 use std::cell::Cell;
 use std::panic::{self, AssertUnwindSafe};
@@ -54,9 +55,6 @@ pub fn read_bvh(text: &str, path: &Path) -> Result<NamedTracks, MocapError> {
         positions,
     })
 }
-
-type Mat3 = [[f64; 3]; 3];
-const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
 /// A channel: which value of the frame, and what it does.
 #[derive(Clone, Copy, Debug)]
@@ -150,7 +148,7 @@ impl Rig {
                 match *dof {
                     Dof::Translate { axis, value } => translation[axis] += f64::from(values[value]),
                     Dof::Rotate { axis, value } => {
-                        rotation = mul(&rotation, &axis_rotation(axis, f64::from(values[value])))
+                        rotation = mul(&rotation, &axis_rotation(axis, f64::from(values[value]).to_radians()))
                     }
                 }
             }
@@ -186,34 +184,6 @@ fn translation_base(is_root: bool, offset: [f64; 3], dofs: &[Dof]) -> [f64; 3] {
         }
     }
     base
-}
-
-/// Right-handed rotation by `degrees` about coordinate axis 0 (x), 1 (y) or 2 (z).
-fn axis_rotation(axis: usize, degrees: f64) -> Mat3 {
-    let (s, c) = degrees.to_radians().sin_cos();
-    match axis {
-        0 => [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]],
-        1 => [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]],
-        _ => [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]],
-    }
-}
-
-fn mul(a: &Mat3, b: &Mat3) -> Mat3 {
-    let mut m = [[0.0; 3]; 3];
-    for (r, row) in m.iter_mut().enumerate() {
-        for (c, cell) in row.iter_mut().enumerate() {
-            *cell = a[r][0] * b[0][c] + a[r][1] * b[1][c] + a[r][2] * b[2][c];
-        }
-    }
-    m
-}
-
-fn apply(m: &Mat3, v: [f64; 3]) -> [f64; 3] {
-    [
-        m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
-        m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
-        m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2],
-    ]
 }
 
 /// Runs bvh_anim with its panics caught and their messages kept off stderr.

@@ -8,6 +8,7 @@ pub mod error;
 mod fsutil;
 pub mod input;
 mod joints;
+pub mod mat3;
 mod pose;
 pub mod pose2d;
 pub mod pose3d;

@@ -8,44 +8,12 @@
 
 use super::amc::Motion;
 use super::asf::{Axis, AxisOrder, Dof, Skeleton};
-
-/// Row-major 3×3 matrix acting on column vectors.
-pub(super) type Mat3 = [[f64; 3]; 3];
-
-pub(super) const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-
-pub(super) fn mul(a: &Mat3, b: &Mat3) -> Mat3 {
-    let mut out = [[0.0; 3]; 3];
-    for (i, row) in out.iter_mut().enumerate() {
-        for (j, cell) in row.iter_mut().enumerate() {
-            *cell = (0..3).map(|k| a[i][k] * b[k][j]).sum();
-        }
-    }
-    out
-}
-
-pub(super) fn apply(m: &Mat3, v: [f64; 3]) -> [f64; 3] {
-    [0, 1, 2].map(|i| m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2])
-}
-
-pub(super) fn transpose(m: &Mat3) -> Mat3 {
-    [0, 1, 2].map(|i| [m[0][i], m[1][i], m[2][i]])
-}
-
-/// Right-handed rotation by `angle` radians about a coordinate axis.
-pub(super) fn axis_rotation(axis: Axis, angle: f64) -> Mat3 {
-    let (s, c) = angle.sin_cos();
-    match axis {
-        Axis::X => [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]],
-        Axis::Y => [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]],
-        Axis::Z => [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]],
-    }
-}
+use pointlight_skeleton::mat3::{apply, axis_rotation, mul, transpose, Mat3, IDENTITY};
 
 /// Rotations about x, y, z by `angles` (radians), applied in `order` (first letter
 /// first): `XYZ` gives `Rz · Ry · Rx`.
 pub(super) fn ordered_rotation(order: AxisOrder, angles: [f64; 3]) -> Mat3 {
-    order.0.iter().fold(IDENTITY, |acc, &axis| mul(&axis_rotation(axis, angles[axis.index()]), &acc))
+    order.0.iter().fold(IDENTITY, |acc, &axis| mul(&axis_rotation(axis.index(), angles[axis.index()]), &acc))
 }
 
 /// A bone's local motion from its dof values: rotations composed in dof order
@@ -57,9 +25,9 @@ fn local_motion(dofs: &[Dof], values: &[f64]) -> (Mat3, [f64; 3], f64) {
     let mut stretch = 0.0;
     for (&dof, &value) in dofs.iter().zip(values) {
         match dof {
-            Dof::Rx => rotation = mul(&axis_rotation(Axis::X, value), &rotation),
-            Dof::Ry => rotation = mul(&axis_rotation(Axis::Y, value), &rotation),
-            Dof::Rz => rotation = mul(&axis_rotation(Axis::Z, value), &rotation),
+            Dof::Rx => rotation = mul(&axis_rotation(Axis::X.index(), value), &rotation),
+            Dof::Ry => rotation = mul(&axis_rotation(Axis::Y.index(), value), &rotation),
+            Dof::Rz => rotation = mul(&axis_rotation(Axis::Z.index(), value), &rotation),
             Dof::Tx => translation[0] += value,
             Dof::Ty => translation[1] += value,
             Dof::Tz => translation[2] += value,
@@ -156,16 +124,6 @@ mod tests {
 
     fn close(a: [f64; 3], b: [f64; 3]) -> bool {
         (0..3).all(|i| (a[i] - b[i]).abs() < 1e-12)
-    }
-
-    #[test]
-    fn axis_rotations_match_rodrigues() {
-        let v = [0.3, -1.2, 2.5];
-        for (axis, unit) in [(Axis::X, [1.0, 0.0, 0.0]), (Axis::Y, [0.0, 1.0, 0.0]), (Axis::Z, [0.0, 0.0, 1.0])] {
-            for angle in [-2.0, -0.4, 0.0, 0.7, FRAC_PI_2, 3.0] {
-                assert!(close(apply(&axis_rotation(axis, angle), v), rodrigues(unit, angle, v)));
-            }
-        }
     }
 
     #[test]
