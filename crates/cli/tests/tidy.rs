@@ -1,0 +1,184 @@
+//! The layering invariants of ARCHITECTURE.md that a test can check: who depends on whom, which
+//! modules may use which, and where the rotation algebra lives.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// The crates `package` depends on through normal dependencies, by name, from `cargo tree`.
+fn normal_dependencies(package: &str) -> BTreeSet<String> {
+    let out = Command::new(env!("CARGO"))
+        .args(["tree", "--offline", "-e", "normal", "--prefix", "none", "-p", package])
+        .current_dir(workspace())
+        .output()
+        .expect("cargo runs");
+    assert!(out.status.success(), "cargo tree -p {package}: {}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    text.lines().filter_map(|l| l.split_whitespace().next()).map(str::to_string).collect()
+}
+
+#[test]
+fn import_and_annotate_depend_on_no_crate_of_ours_but_the_skeleton() {
+    for package in ["pointlight-import", "pointlight-annotate"] {
+        let deps = normal_dependencies(package);
+        assert!(deps.contains("pointlight-skeleton") && deps.contains(package), "{package}: {deps:?}");
+        let ours: Vec<&String> = deps
+            .iter()
+            .filter(|d| d.starts_with("pointlight-") && *d != package && *d != "pointlight-skeleton")
+            .collect();
+        assert!(ours.is_empty(), "{package} depends on {ours:?}");
+        let heavy: Vec<&String> = deps.iter().filter(|d| d.starts_with("faer") || d.starts_with("linfa")).collect();
+        assert!(heavy.is_empty(), "{package} depends on {heavy:?}");
+    }
+}
+
+/// A source file's code before its test module, without comments (a doc link is no dependency).
+fn library_text(path: &Path) -> String {
+    let text = std::fs::read_to_string(path).unwrap();
+    let library = text.split("#[cfg(test)]").next().unwrap();
+    library.lines().filter(|l| !l.trim_start().starts_with("//")).collect::<Vec<_>>().join("\n")
+}
+
+/// The first path segment of everything named after `crate::`, braced groups included.
+fn crate_paths(text: &str) -> BTreeSet<String> {
+    let mut names = BTreeSet::new();
+    for (at, _) in text.match_indices("crate::") {
+        let rest = &text[at + "crate::".len()..];
+        let items = match rest.strip_prefix('{') {
+            Some(group) => {
+                let mut depth = 0;
+                let end = group
+                    .char_indices()
+                    .find(|&(_, c)| {
+                        depth += i32::from(c == '{') - i32::from(c == '}');
+                        depth < 0
+                    })
+                    .map_or(group.len(), |(i, _)| i);
+                // Items at the group's top level: splitting on commas inside nested groups only
+                // adds their later items, whose first segments are names inside modules, not modules.
+                group[..end].split(',').map(str::trim).collect::<Vec<_>>()
+            }
+            None => vec![rest],
+        };
+        for item in items {
+            let name: String = item.chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
+            names.insert(name);
+        }
+    }
+    names
+}
+
+/// The modules of a crate's `src` that each file names through `crate::module`.
+fn module_uses(src: &Path) -> BTreeMap<String, BTreeSet<String>> {
+    let mut modules = BTreeMap::new();
+    for entry in std::fs::read_dir(src).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "rs") && !path.ends_with("lib.rs") {
+            modules.insert(path.file_stem().unwrap().to_string_lossy().into_owned(), library_text(&path));
+        }
+    }
+    let names: BTreeSet<String> = modules.keys().cloned().collect();
+    modules
+        .iter()
+        .map(|(module, text)| {
+            let uses = crate_paths(text).into_iter().filter(|n| names.contains(n) && n != module).collect();
+            (module.clone(), uses)
+        })
+        .collect()
+}
+
+#[test]
+fn crate_paths_reads_plain_and_grouped_uses() {
+    let text = "use crate::kernel::{a, b};\nuse crate::{em::x, linalg, Gmm};\nlet y = crate::simd::f();";
+    let names: Vec<String> = crate_paths(text).into_iter().collect();
+    assert_eq!(names, ["Gmm", "em", "kernel", "linalg", "simd"]);
+}
+
+/// A cycle of the graph, if it has one (depth-first search).
+fn cycle(graph: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>> {
+    fn visit(
+        node: &str,
+        graph: &BTreeMap<String, BTreeSet<String>>,
+        path: &mut Vec<String>,
+        done: &mut BTreeSet<String>,
+    ) -> Option<Vec<String>> {
+        if let Some(at) = path.iter().position(|n| n == node) {
+            return Some(path[at..].to_vec());
+        }
+        if done.contains(node) {
+            return None;
+        }
+        path.push(node.to_string());
+        for next in graph.get(node).into_iter().flatten() {
+            if let Some(c) = visit(next, graph, path, done) {
+                return Some(c);
+            }
+        }
+        path.pop();
+        done.insert(node.to_string());
+        None
+    }
+    let mut done = BTreeSet::new();
+    graph.keys().find_map(|n| visit(n, graph, &mut Vec::new(), &mut done))
+}
+
+#[test]
+fn the_cycle_finder_finds_a_cycle() {
+    let graph = |edges: &[(&str, &str)]| {
+        let mut g: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+        for (a, b) in edges {
+            g.entry(a.to_string()).or_default().insert(b.to_string());
+        }
+        g
+    };
+    assert_eq!(cycle(&graph(&[("a", "b"), ("b", "c")])), None);
+    assert_eq!(cycle(&graph(&[("a", "b"), ("b", "c"), ("c", "b")])), Some(vec!["b".into(), "c".into()]));
+}
+
+#[test]
+fn the_modules_of_every_library_crate_form_no_cycle() {
+    let crates = workspace().join("crates");
+    for entry in std::fs::read_dir(&crates).unwrap() {
+        let src = entry.unwrap().path().join("src");
+        if src.join("lib.rs").exists() {
+            let uses = module_uses(&src);
+            assert_eq!(cycle(&uses), None, "{}: {uses:?}", src.display());
+        }
+    }
+}
+
+/// Every `.rs` file under `dir`.
+fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            sources(&path, out);
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            out.push(path);
+        }
+    }
+}
+
+#[test]
+fn rotation_algebra_lives_only_in_the_skeleton() {
+    let mut files = Vec::new();
+    sources(&workspace().join("crates"), &mut files);
+    let home = workspace().join("crates/skeleton/src/mat3.rs");
+    let definitions =
+        ["type Mat3", "fn axis_rotation(", "fn mat_mul(", "fn mat_vec(", "fn transpose(", "fn from_euler"];
+    let mut found = Vec::new();
+    for file in files.iter().filter(|f| **f != home) {
+        let text = library_text(file);
+        found.extend(definitions.iter().filter(|d| text.contains(*d)).map(|d| format!("{}: {d}", file.display())));
+    }
+    assert!(found.is_empty(), "3×3 rotation algebra outside skeleton::mat3: {found:#?}");
+    let home_text = std::fs::read_to_string(&home).unwrap();
+    assert!(
+        definitions.iter().filter(|d| home_text.contains(*d)).count() >= 4,
+        "the patterns still name mat3's functions"
+    );
+}
