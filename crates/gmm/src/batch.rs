@@ -9,7 +9,8 @@
 //! `mul_add` becomes one FMA instruction in the AVX2/AVX-512 builds (the baseline build, for CPUs
 //! without FMA, calls the slower software fma: correct, just not the fast path).
 
-use crate::simd::{exp_neg_f32, ln_f32, multiversion};
+use crate::simd::{exp_neg_f32, ln_f32};
+use pointlight_skeleton::multiversion;
 use std::cell::RefCell;
 
 const LANES: usize = 16;

@@ -19,8 +19,9 @@
 //! own slot; slots are then summed in block order. The result is therefore bit-identical for any
 //! number of threads.
 
-use crate::simd::{exp_neg, multiversion};
+use crate::simd::exp_neg;
 use crate::GaussianMixture;
+use pointlight_skeleton::multiversion;
 use rayon::prelude::*;
 use std::sync::Mutex;
 

@@ -6,10 +6,10 @@
 //! centred on the global mean (the ‖x‖² − 2x·c + ‖c‖² expansion then has no large cancellation).
 
 use crate::kernel::{block_count, block_rows, for_each_block, per_thread, CHUNK};
-use crate::simd::multiversion;
 use crate::GaussianMixture;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
+use pointlight_skeleton::multiversion;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;

@@ -1,65 +1,9 @@
-//! Runtime CPU-feature dispatch and a vectorisable `exp`.
+//! Vectorisable `exp` and `ln` for the hot loops.
 //!
-//! The crate is built for baseline x86-64 (SSE2), so the element-wise loops of the hot paths
-//! (Mahalanobis sums, log-sum-exp, scaling by responsibilities) are written once as
-//! `#[inline(always)]` bodies and compiled again inside functions with AVX-512 or AVX2+FMA
-//! enabled, picked at run time ([`multiversion!`]); LLVM vectorises them for the wider units.
-
-/// Which instruction set the multiversioned functions run with on this CPU.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Level {
-    Avx512,
-    Avx2,
-    Baseline,
-}
-
-#[inline]
-pub(crate) fn level() -> Level {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("avx512dq")
-            && std::arch::is_x86_feature_detected!("avx512vl")
-        {
-            return Level::Avx512;
-        }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-            return Level::Avx2;
-        }
-    }
-    Level::Baseline
-}
-
-/// Defines `fn name(args) -> ret` whose body is compiled three times (AVX-512, AVX2+FMA,
-/// baseline) and dispatched on [`level`]. Helpers it calls must be `#[inline(always)]`.
-macro_rules! multiversion {
-    ($(#[$meta:meta])* $vis:vis fn $name:ident($($arg:ident : $ty:ty),* $(,)?) -> $ret:ty $body:block) => {
-        $(#[$meta])*
-        $vis fn $name($($arg: $ty),*) -> $ret {
-            #[inline(always)]
-            fn inner($($arg: $ty),*) -> $ret $body
-            #[cfg(target_arch = "x86_64")]
-            {
-                #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
-                unsafe fn avx512($($arg: $ty),*) -> $ret {
-                    inner($($arg),*)
-                }
-                #[target_feature(enable = "avx2,fma")]
-                unsafe fn avx2($($arg: $ty),*) -> $ret {
-                    inner($($arg),*)
-                }
-                match $crate::simd::level() {
-                    // SAFETY: `level` detected these features on this CPU.
-                    $crate::simd::Level::Avx512 => return unsafe { avx512($($arg),*) },
-                    $crate::simd::Level::Avx2 => return unsafe { avx2($($arg),*) },
-                    $crate::simd::Level::Baseline => {}
-                }
-            }
-            inner($($arg),*)
-        }
-    };
-}
-pub(crate) use multiversion;
+//! The element-wise loops of the hot paths (Mahalanobis sums, log-sum-exp, scaling by
+//! responsibilities) are compiled again for AVX-512 and AVX2+FMA and picked at run time by
+//! `pointlight_skeleton::multiversion!`; the helpers here are `#[inline(always)]` and branch-free
+//! so that LLVM vectorises them there.
 
 /// e^x for x ≤ 0 (log-sum-exp only exponentiates `value - max`), relative error below 4e-16 (two ulps);
 /// arguments below -708 are clamped there (e^-708 ≈ 3e-308, negligible next to the max term, which is 1). Branch-free so that loops over it vectorise: Cody-Waite reduction

@@ -22,7 +22,7 @@
 
 use crate::config::{lower_key, upper_key, Config, CONFIG_COUNT, LOWER_COUNT, UPPER_COUNT};
 use crate::{FrameCandidates, FrameScores};
-use pointlight_skeleton::Point3;
+use pointlight_skeleton::{multiversion, Point3};
 use rayon::prelude::*;
 
 /// Min-plus operations per frame pair of the factored step.
@@ -280,33 +280,12 @@ fn step_kernel(prev: &Costs, travel: &Travel, scores: &FrameScores, alpha: f64, 
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn step_avx512(prev: &Costs, travel: &Travel, scores: &FrameScores, alpha: f64, out: &mut Costs) {
-    step_kernel(prev, travel, scores, alpha, out)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn step_avx2(prev: &Costs, travel: &Travel, scores: &FrameScores, alpha: f64, out: &mut Costs) {
-    step_kernel(prev, travel, scores, alpha, out)
-}
-
-/// The step, compiled for the widest vectors the processor has (same arithmetic, same results:
-/// adds and mins are exact per lane, whatever the width).
-fn step(prev: &Costs, travel: &Travel, scores: &FrameScores, alpha: f64, out: &mut Costs) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the processor supports AVX-512F, checked just above.
-            return unsafe { step_avx512(prev, travel, scores, alpha, out) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor supports AVX2, checked just above.
-            return unsafe { step_avx2(prev, travel, scores, alpha, out) };
-        }
+multiversion! {
+    /// The step, compiled for the widest vectors the processor has (same arithmetic, same results:
+    /// adds and mins are exact per lane, whatever the width).
+    fn step(prev: &Costs, travel: &Travel, scores: &FrameScores, alpha: f64, out: &mut Costs) {
+        step_kernel(prev, travel, scores, alpha, out)
     }
-    step_kernel(prev, travel, scores, alpha, out)
 }
 
 fn check(frames: &[FrameCandidates], scores: &[FrameScores]) {

@@ -13,6 +13,7 @@ mod pose;
 pub mod pose2d;
 pub mod pose3d;
 pub mod ranges;
+pub mod simd;
 pub mod vec3;
 
 pub use error::InputError;
