@@ -163,21 +163,17 @@ impl FrameCandidates {
             (Segment::LeftUpperArm, Segment::LeftForearm, LeftElbow, LeftWrist),
             (Segment::RightUpperArm, Segment::RightForearm, RightElbow, RightWrist),
         ];
-        let mut elbows = [[[0.0; 3]; 8]; 2];
-        for (side, &(upper_arm, _, elbow, _)) in arms.iter().enumerate() {
-            for key in 0..8usize {
-                let (e, clamp) = ray(elbow).meet_sphere(shoulders[side][key & 3], lengths.get(upper_arm), sign(key, 2));
-                elbows[side][key] = e;
-                c.upper[2 + side][key] = rel(e);
-                c.upper_clamped[2 + side][key] = u8::from(clamp);
-            }
-        }
-        for (side, &(_, forearm, _, wrist)) in arms.iter().enumerate() {
-            for key in 0..16usize {
-                let (w, clamp) = ray(wrist).meet_sphere(elbows[side][key & 7], lengths.get(forearm), sign(key, 3));
-                c.upper[4 + side][key] = rel(w);
-                c.upper_clamped[4 + side][key] = u8::from(clamp);
-            }
+        let (elbows, wrists) = c.upper.split_at_mut(4);
+        let (elbows_clamped, wrists_clamped) = c.upper_clamped.split_at_mut(4);
+        for (side, &(upper_arm, forearm, elbow, wrist)) in arms.iter().enumerate() {
+            place_limb(
+                &shoulders[side],
+                [ray(elbow), ray(wrist)],
+                [lengths.get(upper_arm), lengths.get(forearm)],
+                rel,
+                (&mut elbows[2 + side], &mut elbows_clamped[2 + side]),
+                (&mut wrists[side], &mut wrists_clamped[side]),
+            );
         }
         // Lower keys: bit 0 hips, bit 1 thigh, bit 2 shin.
         let hip_pairs: [(Point3, Point3, bool); 2] = std::array::from_fn(|key| {
@@ -192,21 +188,17 @@ impl FrameCandidates {
             (Segment::LeftThigh, Segment::LeftShin, LeftKnee, LeftAnkle),
             (Segment::RightThigh, Segment::RightShin, RightKnee, RightAnkle),
         ];
-        let mut knees = [[[0.0; 3]; 4]; 2];
-        for (side, &(thigh, _, knee, _)) in legs.iter().enumerate() {
-            for key in 0..4usize {
-                let (k, clamp) = ray(knee).meet_sphere(hips[side][key & 1], lengths.get(thigh), sign(key, 1));
-                knees[side][key] = k;
-                c.lower[2 + side][key] = rel(k);
-                c.lower_clamped[2 + side][key] = u8::from(clamp);
-            }
-        }
-        for (side, &(_, shin, _, ankle)) in legs.iter().enumerate() {
-            for key in 0..8usize {
-                let (a, clamp) = ray(ankle).meet_sphere(knees[side][key & 3], lengths.get(shin), sign(key, 2));
-                c.lower[4 + side][key] = rel(a);
-                c.lower_clamped[4 + side][key] = u8::from(clamp);
-            }
+        let (knees, ankles) = c.lower.split_at_mut(4);
+        let (knees_clamped, ankles_clamped) = c.lower_clamped.split_at_mut(4);
+        for (side, &(thigh, shin, knee, ankle)) in legs.iter().enumerate() {
+            place_limb(
+                &hips[side],
+                [ray(knee), ray(ankle)],
+                [lengths.get(thigh), lengths.get(shin)],
+                rel,
+                (&mut knees[2 + side], &mut knees_clamped[2 + side]),
+                (&mut ankles[side], &mut ankles_clamped[side]),
+            );
         }
         c
     }
@@ -261,6 +253,34 @@ impl FrameCandidates {
 }
 
 /// A left–right pair around its midpoint `centre`: sign +1 puts the right joint nearer the camera.
+/// One limb's chain for every chain key, the arms' and legs' alike: with `n` keys of the base
+/// joint (shoulder, hip), the middle joint (elbow, knee) for each of `2n` keys from the base's entry
+/// for the key's lower bits, its own sign in bit log2(n), then the end joint (wrist, ankle) for
+/// each of `4n` keys from the middle joint's, its sign in the next bit. Positions are written
+/// through `rel`, with whether each was clamped.
+fn place_limb(
+    base: &[Point3],
+    rays: [Ray; 2],
+    lengths: [f64; 2],
+    rel: impl Fn(Point3) -> Point3,
+    middle_out: (&mut [Point3], &mut [u8]),
+    end_out: (&mut [Point3], &mut [u8]),
+) {
+    let n = base.len();
+    let bit = n.trailing_zeros() as usize;
+    let sign = |key: usize, bit: usize| if key >> bit & 1 == 1 { -1 } else { 1 };
+    let mut middle = [[0.0; 3]; 8];
+    for key in 0..2 * n {
+        let (m, clamp) = rays[0].meet_sphere(base[key % n], lengths[0], sign(key, bit));
+        middle[key] = m;
+        (middle_out.0[key], middle_out.1[key]) = (rel(m), u8::from(clamp));
+    }
+    for key in 0..4 * n {
+        let (e, clamp) = rays[1].meet_sphere(middle[key % (2 * n)], lengths[1], sign(key, bit + 1));
+        (end_out.0[key], end_out.1[key]) = (rel(e), u8::from(clamp));
+    }
+}
+
 fn place_pair(centre: Point3, left_ray: Ray, right_ray: Ray, length: f64, sign: i8) -> (Point3, Point3, bool) {
     let (left, left_clamp) = left_ray.meet_sphere(centre, length / 2.0, -sign);
     let (right, right_clamp) = right_ray.meet_sphere(centre, length / 2.0, sign);
