@@ -250,7 +250,20 @@ fn scan(text: &str) -> Result<Layout, ScanError> {
         Some((n, other)) => return Err((n, format!("expected HIERARCHY, found {:?}", clip(other)))),
         None => return Err((1, "empty file: expected HIERARCHY".into())),
     }
+    let (joints, channels) = scan_hierarchy(&mut lines, &truncated)?;
+    let (frame_count, frame_time) = scan_motion_header(&mut lines, channels, &truncated)?;
+    let frame_lines = scan_frames(lines, text.len(), frame_count, channels, &truncated)?;
+    Ok(Layout { joints, frame_time, frame_lines })
+}
 
+/// A file's non-blank lines, trimmed, with their 1-based numbers.
+type Lines<'a> = dyn Iterator<Item = (usize, &'a str)> + 'a;
+
+/// The joint tree up to the `}` that closes the root, and the number of channels it declares.
+fn scan_hierarchy(
+    lines: &mut Lines<'_>,
+    truncated: &dyn Fn(&str) -> ScanError,
+) -> Result<(Vec<ScannedJoint>, usize), ScanError> {
     let mut joints: Vec<ScannedJoint> = Vec::new();
     let mut channels = 0usize;
     let mut stack: Vec<Block> = Vec::new();
@@ -346,17 +359,26 @@ fn scan(text: &str) -> Result<Layout, ScanError> {
         }
     }
 
+    Ok((joints, channels))
+}
+
+/// The `MOTION`, `Frames:` and `Frame Time:` lines: the declared frame count and the frame time.
+fn scan_motion_header(
+    lines: &mut Lines<'_>,
+    channels: usize,
+    truncated: &dyn Fn(&str) -> ScanError,
+) -> Result<(usize, f64), ScanError> {
     match lines.next() {
         Some((_, "MOTION")) => {}
         Some((n, other)) => return Err((n, format!("expected MOTION after the hierarchy, found {:?}", clip(other)))),
         None => return Err(truncated("before the MOTION section")),
     }
-    let frame_count = header_value(lines.next(), "Frames:", &truncated)?;
+    let frame_count = header_value(lines.next(), "Frames:", truncated)?;
     let frame_count: usize = frame_count
         .1
         .parse()
         .map_err(|_| (frame_count.0, format!("Frames: needs a whole number, found {:?}", clip(frame_count.1))))?;
-    let (time_line, frame_time) = header_value(lines.next(), "Frame Time:", &truncated)?;
+    let (time_line, frame_time) = header_value(lines.next(), "Frame Time:", truncated)?;
     let frame_time = frame_time
         .parse::<f64>()
         .ok()
@@ -370,9 +392,20 @@ fn scan(text: &str) -> Result<Layout, ScanError> {
         return Err((time_line, "the hierarchy has no channels, so there is no motion to read".into()));
     }
 
+    Ok((frame_count, frame_time))
+}
+
+/// The line of every frame, each with one value per channel, as many as `Frames:` declares.
+fn scan_frames<'a>(
+    lines: impl Iterator<Item = (usize, &'a str)>,
+    text_len: usize,
+    frame_count: usize,
+    channels: usize,
+    truncated: &dyn Fn(&str) -> ScanError,
+) -> Result<Vec<usize>, ScanError> {
     // A frame line holds at least one character and one separator per channel: the file's length
     // bounds the frames it can hold, whatever `Frames:` claims.
-    let mut frame_lines = Vec::with_capacity(frame_count.min(text.len() / (2 * channels)));
+    let mut frame_lines = Vec::with_capacity(frame_count.min(text_len / (2 * channels)));
     for (n, line) in lines {
         let values = line.split_ascii_whitespace().count();
         if frame_lines.len() == frame_count {
@@ -389,7 +422,7 @@ fn scan(text: &str) -> Result<Layout, ScanError> {
     if frame_lines.len() < frame_count {
         return Err(truncated(&format!("after {} of the {frame_count} frames declared by Frames:", frame_lines.len())));
     }
-    Ok(Layout { joints, frame_time, frame_lines })
+    Ok(frame_lines)
 }
 
 /// Exporters print the frame time rounded (`0.016667`); when a whole frame rate lies within that
