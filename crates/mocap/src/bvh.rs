@@ -9,6 +9,7 @@
 
 use crate::{Anchor, MocapError, NamedTracks};
 use bvh_anim::{Bvh, ChannelType};
+use pointlight_skeleton::mat3::{apply, axis_rotation, mul, Mat3, IDENTITY};
 use pointlight_skeleton::ranges::FPS;
 use std::cell::Cell;
 use std::panic::{self, AssertUnwindSafe};
@@ -54,9 +55,6 @@ pub fn read_bvh(text: &str, path: &Path) -> Result<NamedTracks, MocapError> {
         positions,
     })
 }
-
-type Mat3 = [[f64; 3]; 3];
-const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
 /// A channel: which value of the frame, and what it does.
 #[derive(Clone, Copy, Debug)]
@@ -150,7 +148,7 @@ impl Rig {
                 match *dof {
                     Dof::Translate { axis, value } => translation[axis] += f64::from(values[value]),
                     Dof::Rotate { axis, value } => {
-                        rotation = mul(&rotation, &axis_rotation(axis, f64::from(values[value])))
+                        rotation = mul(&rotation, &axis_rotation(axis, f64::from(values[value]).to_radians()))
                     }
                 }
             }
@@ -186,34 +184,6 @@ fn translation_base(is_root: bool, offset: [f64; 3], dofs: &[Dof]) -> [f64; 3] {
         }
     }
     base
-}
-
-/// Right-handed rotation by `degrees` about coordinate axis 0 (x), 1 (y) or 2 (z).
-fn axis_rotation(axis: usize, degrees: f64) -> Mat3 {
-    let (s, c) = degrees.to_radians().sin_cos();
-    match axis {
-        0 => [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]],
-        1 => [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]],
-        _ => [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]],
-    }
-}
-
-fn mul(a: &Mat3, b: &Mat3) -> Mat3 {
-    let mut m = [[0.0; 3]; 3];
-    for (r, row) in m.iter_mut().enumerate() {
-        for (c, cell) in row.iter_mut().enumerate() {
-            *cell = a[r][0] * b[0][c] + a[r][1] * b[1][c] + a[r][2] * b[2][c];
-        }
-    }
-    m
-}
-
-fn apply(m: &Mat3, v: [f64; 3]) -> [f64; 3] {
-    [
-        m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
-        m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
-        m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2],
-    ]
 }
 
 /// Runs bvh_anim with its panics caught and their messages kept off stderr.
@@ -280,7 +250,20 @@ fn scan(text: &str) -> Result<Layout, ScanError> {
         Some((n, other)) => return Err((n, format!("expected HIERARCHY, found {:?}", clip(other)))),
         None => return Err((1, "empty file: expected HIERARCHY".into())),
     }
+    let (joints, channels) = scan_hierarchy(&mut lines, &truncated)?;
+    let (frame_count, frame_time) = scan_motion_header(&mut lines, channels, &truncated)?;
+    let frame_lines = scan_frames(lines, text.len(), frame_count, channels, &truncated)?;
+    Ok(Layout { joints, frame_time, frame_lines })
+}
 
+/// A file's non-blank lines, trimmed, with their 1-based numbers.
+type Lines<'a> = dyn Iterator<Item = (usize, &'a str)> + 'a;
+
+/// The joint tree up to the `}` that closes the root, and the number of channels it declares.
+fn scan_hierarchy(
+    lines: &mut Lines<'_>,
+    truncated: &dyn Fn(&str) -> ScanError,
+) -> Result<(Vec<ScannedJoint>, usize), ScanError> {
     let mut joints: Vec<ScannedJoint> = Vec::new();
     let mut channels = 0usize;
     let mut stack: Vec<Block> = Vec::new();
@@ -376,17 +359,26 @@ fn scan(text: &str) -> Result<Layout, ScanError> {
         }
     }
 
+    Ok((joints, channels))
+}
+
+/// The `MOTION`, `Frames:` and `Frame Time:` lines: the declared frame count and the frame time.
+fn scan_motion_header(
+    lines: &mut Lines<'_>,
+    channels: usize,
+    truncated: &dyn Fn(&str) -> ScanError,
+) -> Result<(usize, f64), ScanError> {
     match lines.next() {
         Some((_, "MOTION")) => {}
         Some((n, other)) => return Err((n, format!("expected MOTION after the hierarchy, found {:?}", clip(other)))),
         None => return Err(truncated("before the MOTION section")),
     }
-    let frame_count = header_value(lines.next(), "Frames:", &truncated)?;
+    let frame_count = header_value(lines.next(), "Frames:", truncated)?;
     let frame_count: usize = frame_count
         .1
         .parse()
         .map_err(|_| (frame_count.0, format!("Frames: needs a whole number, found {:?}", clip(frame_count.1))))?;
-    let (time_line, frame_time) = header_value(lines.next(), "Frame Time:", &truncated)?;
+    let (time_line, frame_time) = header_value(lines.next(), "Frame Time:", truncated)?;
     let frame_time = frame_time
         .parse::<f64>()
         .ok()
@@ -400,9 +392,20 @@ fn scan(text: &str) -> Result<Layout, ScanError> {
         return Err((time_line, "the hierarchy has no channels, so there is no motion to read".into()));
     }
 
+    Ok((frame_count, frame_time))
+}
+
+/// The line of every frame, each with one value per channel, as many as `Frames:` declares.
+fn scan_frames<'a>(
+    lines: impl Iterator<Item = (usize, &'a str)>,
+    text_len: usize,
+    frame_count: usize,
+    channels: usize,
+    truncated: &dyn Fn(&str) -> ScanError,
+) -> Result<Vec<usize>, ScanError> {
     // A frame line holds at least one character and one separator per channel: the file's length
     // bounds the frames it can hold, whatever `Frames:` claims.
-    let mut frame_lines = Vec::with_capacity(frame_count.min(text.len() / (2 * channels)));
+    let mut frame_lines = Vec::with_capacity(frame_count.min(text_len / (2 * channels)));
     for (n, line) in lines {
         let values = line.split_ascii_whitespace().count();
         if frame_lines.len() == frame_count {
@@ -419,7 +422,7 @@ fn scan(text: &str) -> Result<Layout, ScanError> {
     if frame_lines.len() < frame_count {
         return Err(truncated(&format!("after {} of the {frame_count} frames declared by Frames:", frame_lines.len())));
     }
-    Ok(Layout { joints, frame_time, frame_lines })
+    Ok(frame_lines)
 }
 
 /// Exporters print the frame time rounded (`0.016667`); when a whole frame rate lies within that

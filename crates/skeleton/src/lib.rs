@@ -8,10 +8,12 @@ pub mod error;
 mod fsutil;
 pub mod input;
 mod joints;
+pub mod mat3;
 mod pose;
 pub mod pose2d;
 pub mod pose3d;
 pub mod ranges;
+pub mod simd;
 pub mod vec3;
 
 pub use error::InputError;
