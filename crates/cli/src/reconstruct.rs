@@ -30,18 +30,17 @@ pub struct Args {
     /// Segment lengths (JSON: {"version": 1, "lengths": {"torso": 0.52, ...}}, metres).
     #[arg(long, conflicts_with = "height")]
     pub bone_lengths: Option<PathBuf>,
-    /// Standing height in metres (0.5 to 2.5): the model's mean lengths, or the measured ones, are
-    /// scaled to it.
+    /// Standing height in metres (0.5 to 2.5): the lengths estimated on the clip, or the model's
+    /// mean ones, are scaled to it (otherwise the model's typical adult size).
     #[arg(long, value_parser = |s: &str| pointlight_lift::HEIGHT.parse(s))]
     pub height: Option<f64>,
-    /// Measure the person's proportions on the clip instead of assuming the model's mean body (at
-    /// --height, else the mean body's height): better for bodies unlike the training rigs, worse
-    /// for bodies like them (docs/eval-lengths.md).
+    /// Use the model's mean body instead of estimating the person's lengths on the clip (what a
+    /// single frame gets, which cannot show every segment side-on).
     #[arg(long, conflicts_with = "bone_lengths")]
-    pub estimate_lengths: bool,
-    /// Only measure the lengths (as --estimate-lengths) and write them to -o as a bone-lengths file,
-    /// to reuse with --bone-lengths on other clips of the same person.
-    #[arg(long, conflicts_with_all = ["bone_lengths", "estimate_lengths", "csv", "bvh"])]
+    pub mean_lengths: bool,
+    /// Only estimate the lengths and write them to -o as a bone-lengths file, to reuse with
+    /// --bone-lengths on other clips of the same person.
+    #[arg(long, conflicts_with_all = ["bone_lengths", "mean_lengths", "single", "csv", "bvh"])]
     pub estimate_lengths_only: bool,
     /// Solve each frame alone instead of the whole sequence together.
     #[arg(long)]
@@ -257,21 +256,34 @@ pub fn run(args: Args) -> Result<(), Failure> {
     // Faults found in a frame are faults of the annotation file; the rest are about flags.
     let in_input = |e: LiftError| Failure::input(if e.frame.is_some() { e.with_path(&args.annotations) } else { e });
     // The lengths, where they came from (pose3d's `bone_lengths_source`), and the segments the
-    // model had to fill in.
+    // model had to fill in. A single frame cannot show every segment side-on: it takes the model's.
     let sized = if args.height.is_some() { ", size from --height" } else { "" };
+    let single = args.single || annotations.frames.len() < 2;
     let mut from_model: Vec<&str> = Vec::new();
-    let (lengths, source) = match (&args.bone_lengths, args.estimate_lengths || args.estimate_lengths_only) {
-        (Some(path), _) => (BoneLengths::read(path).map_err(Failure::input)?, "given".to_string()),
-        (None, false) => {
+    let (result, lengths, source) = match &args.bone_lengths {
+        Some(path) => {
+            let lengths = BoneLengths::read(path).map_err(Failure::input)?;
+            let result = pointlight_lift::reconstruct(&annotations, &prior, &lengths, &options).map_err(in_input)?;
+            (result, lengths, "given".to_string())
+        }
+        None if (args.mean_lengths || single) && !args.estimate_lengths_only => {
             let mean = mean_lengths(&prior)?;
             let lengths = args.height.map_or(Ok(mean), |h| mean.scaled_to_height(h)).map_err(Failure::input)?;
-            (lengths, format!("the model's mean{sized}"))
+            let result = pointlight_lift::reconstruct(&annotations, &prior, &lengths, &options).map_err(in_input)?;
+            (result, lengths, format!("the model's mean{sized}"))
         }
-        (None, true) => {
+        None => {
             let mean = mean_lengths(&prior)?;
             let height = args.height.unwrap_or_else(|| mean.implied_height());
-            let measured = pointlight_lift::lengths_from_clip(&annotations, &mean, &options, height)
-                .map_err(|e| Failure::input(e.with_path(&args.annotations)))?;
+            let (result, measured) = pointlight_lift::reconstruct_measuring_lengths(
+                &annotations,
+                &prior,
+                &mean,
+                &options,
+                height,
+                pointlight_lift::LENGTH_REFINE_ROUNDS,
+            )
+            .map_err(|e| Failure::input(e.with_path(&args.annotations)))?;
             from_model = Segment::ALL.iter().filter(|s| !measured.measured[s.index()]).map(|s| s.name()).collect();
             if !from_model.is_empty() {
                 eprintln!(
@@ -279,14 +291,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
                     from_model.join(", ")
                 );
             }
-            (measured.lengths, format!("estimated{sized}"))
+            (result, measured.lengths, format!("estimated{sized}"))
         }
     };
     if args.estimate_lengths_only {
         return pointlight_skeleton::write_atomic(&args.output, |w| writeln!(w, "{}", lengths.to_json()))
             .map_err(|e| output_failure(&args.output, e));
     }
-    let result = pointlight_lift::reconstruct(&annotations, &prior, &lengths, &options).map_err(in_input)?;
     let mut document = result.to_pose3d();
     document.extra.insert("bone_lengths".into(), lengths.by_name().into());
     document.extra.insert("bone_lengths_source".into(), source.clone().into());

@@ -124,10 +124,10 @@ fn reconstructs_the_walk_fixture_with_extras() {
         assert!((log_prior - prior.log_prior(&f.pose)).abs() < 1e-3 * log_prior.abs().max(1.0));
         assert!(f.extra["scale"].as_f64().unwrap() > 0.0);
         assert!(f.pose.mid_hip()[2].abs() < 1e-9, "mid-hip at z = 0");
-        if f.extra["clamped"].as_u64().unwrap() == 0 {
-            for s in Segment::ALL {
-                assert!((f.pose.segment_length(s) - prior.bone_lengths().mean_of(s)).abs() < 1e-9);
-            }
+        // Estimated on the clip (no lengths given), and kept exactly, clamped or not.
+        for s in Segment::ALL {
+            let used = doc.extra["bone_lengths"][s.name()].as_f64().unwrap();
+            assert!((f.pose.segment_length(s) - used).abs() < 1e-9, "{}", s.name());
         }
     }
 }
@@ -194,7 +194,7 @@ fn csv_bone_lengths_height_focal_and_scale_modes() {
     let file = run.write("lengths.json", &format!("{{\"version\": 1, \"lengths\": {{{}}}}}", names.join(", ")));
     let out = run.run(&walk, &["--bone-lengths", file.to_str().unwrap(), "--scale", "smooth"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    for f in run.output().frames.iter().filter(|f| f.extra["clamped"] == 0) {
+    for f in &run.output().frames {
         for s in Segment::ALL {
             assert!((f.pose.segment_length(s) - lengths[s.index()]).abs() < 1e-9);
         }
@@ -204,13 +204,14 @@ fn csv_bone_lengths_height_focal_and_scale_modes() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(run.output().frames.iter().all(|f| f.pose.mid_hip()[2].abs() < 1e-9));
 
-    let out = run.run(&walk, &["--height=1.9"]);
+    let out = run.run(&walk, &["--mean-lengths", "--height=1.9"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let prior = pointlight_prior::Prior::from_bytes(model_bytes(), "test model").unwrap();
     let mean = pointlight_lift::BoneLengths::new(prior.bone_lengths().mean).unwrap();
     let factor = 1.9 / mean.implied_height();
-    let f = run.output().frames.into_iter().find(|f| f.extra["clamped"] == 0).expect("an unclamped frame");
-    assert!((f.pose.segment_length(Segment::Torso) - factor * mean.get(Segment::Torso)).abs() < 1e-9);
+    for f in &run.output().frames {
+        assert!((f.pose.segment_length(Segment::Torso) - factor * mean.get(Segment::Torso)).abs() < 1e-9);
+    }
 }
 
 /// The built-in model is the released file, so the binary needs no model on disk.
@@ -231,10 +232,10 @@ fn default_model_is_the_released_one() {
     let frame = &pose3d::Document::read(&out_path).unwrap().frames[0];
     let log_prior = frame.extra["log_prior"].as_f64().unwrap();
     assert!((log_prior - prior.log_prior(&frame.pose)).abs() < 1e-3 * log_prior.abs().max(1.0));
-    if frame.extra["clamped"] == 0 {
-        assert!(
-            (frame.pose.segment_length(Segment::Torso) - prior.bone_lengths().mean_of(Segment::Torso)).abs() < 1e-9
-        );
+    // One frame: the model's mean body, exactly.
+    assert_eq!(pose3d::Document::read(&out_path).unwrap().extra["bone_lengths_source"], "the model's mean");
+    for s in Segment::ALL {
+        assert!((frame.pose.segment_length(s) - prior.bone_lengths().mean_of(s)).abs() < 1e-9, "{}", s.name());
     }
 }
 
@@ -548,17 +549,18 @@ fn bvh_flag_writes_what_export_bvh_writes() {
     assert_eq!(bvh, std::fs::read_to_string(&exported).unwrap());
 }
 
-/// `--estimate-lengths-only` writes a bone-lengths file measured on the clicks, at `--height`;
-/// `--estimate-lengths` reconstructs with them; a wrist never seen is named and filled in.
+/// `--estimate-lengths-only` writes a bone-lengths file estimated on the clicks, at `--height`;
+/// without lengths, `reconstruct` estimates the same ones and every output pose has exactly those
+/// lengths; a wrist never seen is named and filled in from the model's proportions.
 #[test]
-fn lengths_measured_on_the_clip_are_written_and_used() {
+fn lengths_estimated_on_the_clip_are_written_and_used() {
     let run = Run::new();
     let walk = fixture("pose2d/cmu-002-01-walk.pose2d.json");
     let out = run.run(&walk, &["--estimate-lengths-only", "--height", "1.8"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let lengths = pointlight_lift::BoneLengths::read(&run.path("out.json")).unwrap();
     assert!((lengths.implied_height() - 1.8).abs() < 1e-9);
-    // The walk is subject 002 on the CMU rig: its measured proportions are near the truth's.
+    // The walk is subject 002 on the CMU rig: its estimated proportions are near the truth's.
     let truth = pose3d::Document::read(&fixture("pose3d/cmu-002-01-walk.pose3d.json")).unwrap();
     let true_lengths = Segment::ALL.map(|s| truth.frames[0].pose.segment_length(s));
     let sum = |l: &[f64]| l.iter().sum::<f64>();
@@ -566,31 +568,36 @@ fn lengths_measured_on_the_clip_are_written_and_used() {
         let share = lengths.get(s) / sum(&lengths.0) / (true_lengths[s.index()] / sum(&true_lengths));
         assert!((share - 1.0).abs() < 0.1, "{}: share {share}", s.name());
     }
-    // Without --height, at the mean body's height; the reconstruction uses exactly those lengths.
+    // Without --height, at the mean body's height; the reconstruction uses exactly those lengths,
+    // in every frame.
     let out = run.run(&walk, &["--estimate-lengths-only"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let typical = pointlight_lift::BoneLengths::read(&run.path("out.json")).unwrap();
     assert!((typical.implied_height() - 1.8).abs() > 1e-3);
-    let out = run.run(&walk, &["--estimate-lengths"]);
+    let out = run.run(&walk, &[]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let document = run.output();
     assert_eq!(document.extra["bone_lengths_source"], "estimated");
-    assert_eq!(document.extra["bone_lengths"]["left_thigh"], typical.get(Segment::LeftThigh));
     assert!(!document.extra.contains_key("bone_lengths_from_model"));
-    let thighs: Vec<f64> = document.frames.iter().map(|f| f.pose.segment_length(Segment::LeftThigh)).collect();
-    let median = pointlight_lift::quantile(&thighs, 0.5);
-    assert!((median - typical.get(Segment::LeftThigh)).abs() < 1e-6, "{median} vs {}", typical.get(Segment::LeftThigh));
+    for s in Segment::ALL {
+        assert_eq!(document.extra["bone_lengths"][s.name()], typical.get(s), "{}", s.name());
+        for f in &document.frames {
+            let error = f.pose.segment_length(s) - typical.get(s);
+            assert!(error.abs() < 5e-4, "frame {}: {} is {error:+.4} m off its length", f.frame, s.name());
+        }
+    }
     let hidden = walk_with_nulls(&run, "no-wrist.pose2d.json", |_, j| j == Joint::LeftWrist || j == Joint::RightWrist);
-    let out = run.run(&hidden, &["--estimate-lengths"]);
+    let out = run.run(&hidden, &[]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(stderr.contains("left_forearm") && stderr.contains("right_forearm"), "{stderr}");
     assert_eq!(run.output().extra["bone_lengths_from_model"], serde_json::json!(["left_forearm", "right_forearm"]));
-    // The other sources, as pose3d names them.
+    // The other sources, as pose3d names them; a single frame takes the model's proportions.
     for (flags, source) in [
-        (&[][..], "the model's mean"),
-        (&["--height", "1.7"][..], "the model's mean, size from --height"),
-        (&["--estimate-lengths", "--height", "1.7"][..], "estimated, size from --height"),
+        (&["--height", "1.7"][..], "estimated, size from --height"),
+        (&["--mean-lengths"][..], "the model's mean"),
+        (&["--mean-lengths", "--height", "1.7"][..], "the model's mean, size from --height"),
+        (&["--single", "--height", "1.7"][..], "the model's mean, size from --height"),
     ] {
         let out = run.run(&walk, flags);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -602,6 +609,13 @@ fn lengths_measured_on_the_clip_are_written_and_used() {
     let document = run.output();
     assert_eq!(document.extra["bone_lengths_source"], "given");
     assert_eq!(document.extra["bone_lengths"]["torso"], typical.get(Segment::Torso));
+    // Given lengths are kept exactly too, also where the clicks are longer than they allow.
+    assert!(document.frames.iter().any(|f| f.extra["clamped"] != 0));
+    for f in &document.frames {
+        for s in Segment::ALL {
+            assert!((f.pose.segment_length(s) - typical.get(s)).abs() < 5e-4, "frame {}: {}", f.frame, s.name());
+        }
+    }
 }
 
 /// A detector's left/right swap of the wrists for two frames is found and undone: the poses are

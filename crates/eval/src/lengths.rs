@@ -9,7 +9,8 @@
 use crate::data::Clip;
 use crate::harness::{make_views, predict, CameraKind, Method, ScaleSource, Score, Settings, View};
 use crate::protocol::{EvalError, Protocol, TEST_SUBJECT};
-use pointlight_lift::{lengths_from_clip, BoneLengths, Search};
+use pointlight_lift::{lengths_from_clip, reconstruct_measuring_lengths, BoneLengths, Search, LENGTH_REFINE_ROUNDS};
+use pointlight_prior::Prior;
 use pointlight_skeleton::{vec3, Joint, Pose, Segment, SEGMENT_COUNT};
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -80,38 +81,101 @@ enum Lengths {
     Mean,
     MeanTimesHeight,
     Measured,
-    MeasuredAtHeight,
+    MeasuredSoft,
+    Estimated,
+    EstimatedAtHeight,
 }
 
 impl Lengths {
-    const ALL: [Lengths; 5] =
-        [Lengths::True, Lengths::Mean, Lengths::MeanTimesHeight, Lengths::Measured, Lengths::MeasuredAtHeight];
+    const ALL: [Lengths; 7] = [
+        Lengths::True,
+        Lengths::Mean,
+        Lengths::MeanTimesHeight,
+        Lengths::Measured,
+        Lengths::MeasuredSoft,
+        Lengths::Estimated,
+        Lengths::EstimatedAtHeight,
+    ];
 
     fn name(self) -> &'static str {
         match self {
             Lengths::True => "true",
-            Lengths::Mean => "model's mean (the default)",
-            Lengths::MeanTimesHeight => "mean × true height (`--height`)",
-            Lengths::Measured => "measured on the clip, typical height",
-            Lengths::MeasuredAtHeight => "measured on the clip, true height",
+            Lengths::Mean => "model's mean (the previous default)",
+            Lengths::MeanTimesHeight => "mean × true height",
+            Lengths::Measured => "quantiles of the clip (the previous `--estimate-lengths`)",
+            Lengths::MeasuredSoft => "quantiles, expected depths",
+            Lengths::Estimated => "**no lengths given** (quantiles, expected depths, refined with the signs)",
+            Lengths::EstimatedAtHeight => "no lengths given, `--height` true",
         }
     }
 
-    fn of(self, view: &View, mean: &BoneLengths, settings: &Settings) -> Result<BoneLengths, EvalError> {
+    /// The lengths used on `view`, and the poses lifted with them.
+    fn lift(
+        self,
+        view: &View,
+        mean: &BoneLengths,
+        prior: &Prior,
+        settings: &Settings,
+    ) -> Result<(BoneLengths, Vec<Pose>), EvalError> {
         let truth = BoneLengths::new(view.true_lengths())?;
-        // What `reconstruct --estimate-lengths` measures on the same clicks.
-        let measured = |height: f64| -> Result<BoneLengths, EvalError> {
-            let options = settings.options(view.camera, Search::Sequence);
-            Ok(lengths_from_clip(&view.annotations(), mean, &options, height)?.lengths)
+        let options = settings.options(view.camera, Search::Sequence);
+        // As `reconstruct` without lengths, with `rounds` of refinement.
+        let estimated = |height: f64, rounds: usize| -> Result<(BoneLengths, Vec<Pose>), EvalError> {
+            let (result, lengths) =
+                reconstruct_measuring_lengths(&view.annotations(), prior, mean, &options, height, rounds)?;
+            Ok((lengths.lengths, result.frames.into_iter().map(|f| f.chosen.pose).collect()))
         };
-        Ok(match self {
+        let typical = mean.implied_height();
+        let used = match self {
             Lengths::True => truth,
             Lengths::Mean => *mean,
             Lengths::MeanTimesHeight => mean.scaled_to_height(truth.implied_height())?,
-            Lengths::Measured => measured(mean.implied_height())?,
-            Lengths::MeasuredAtHeight => measured(truth.implied_height())?,
-        })
+            Lengths::Measured => lengths_from_clip(&view.annotations(), mean, &options, typical)?.lengths,
+            Lengths::MeasuredSoft => return estimated(typical, 0),
+            Lengths::Estimated => return estimated(typical, LENGTH_REFINE_ROUNDS),
+            Lengths::EstimatedAtHeight => return estimated(truth.implied_height(), LENGTH_REFINE_ROUNDS),
+        };
+        Ok((used, lift_with(view, &used, prior, settings)?))
     }
+}
+
+/// Sequence-mode poses of `view` lifted with `lengths` taken as known.
+fn lift_with(view: &View, lengths: &BoneLengths, prior: &Prior, settings: &Settings) -> Result<Vec<Pose>, EvalError> {
+    Ok(predict(view, Method::Lift(Search::Sequence), lengths, ScaleSource::Estimated, prior, settings)?)
+}
+
+/// Relative errors of one length in the sensitivity table.
+const SENSITIVITY_ERRORS: [f64; 4] = [-0.03, 0.01, 0.03, 0.05];
+
+/// Segments whose length is made wrong in the sensitivity table (a pair's two sides together).
+const SENSITIVITY_GROUPS: [(&str, &[Segment]); 5] = [
+    ("upper arms", &[Segment::LeftUpperArm, Segment::RightUpperArm]),
+    ("forearms", &[Segment::LeftForearm, Segment::RightForearm]),
+    ("thighs", &[Segment::LeftThigh, Segment::RightThigh]),
+    ("shoulders", &[Segment::Shoulders]),
+    ("torso", &[Segment::Torso]),
+];
+
+/// PA-MPJPE of `views` lifted with each view's true lengths, the `group`'s multiplied by `factor`.
+fn pa_with_error(
+    views: &[View],
+    group: &[Segment],
+    factor: f64,
+    prior: &Prior,
+    settings: &Settings,
+) -> Result<f64, EvalError> {
+    let scores: Vec<Score> = views
+        .par_iter()
+        .map(|view| -> Result<Score, EvalError> {
+            let mut lengths = view.true_lengths();
+            group.iter().for_each(|s| lengths[s.index()] *= factor);
+            let poses = lift_with(view, &BoneLengths::new(lengths)?, prior, settings)?;
+            Ok(Score::of_clip(&poses, &view.truth))
+        })
+        .collect::<Result<_, _>>()?;
+    let mut score = Score::default();
+    scores.iter().for_each(|s| score.merge(s));
+    Ok(score.mean_mpjpe_procrustes())
 }
 
 /// Median over segments and views of |p̂ / p − 1|, p a segment's share of the sum of the lengths.
@@ -138,25 +202,44 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
     let mean = BoneLengths::new(prior.bone_lengths().mean)?;
     let settings = Settings::default();
     let clips = protocol.clips_of(TEST_SUBJECT)?;
+    let captured = make_views(&clips, CameraKind::Orthographic, NOISE_PX, protocol.seed);
+    let sensitivity_base = pa_with_error(&captured, &[], 1.0, &prior, &settings)?;
+    let sensitivity: Vec<(&str, Vec<f64>)> = SENSITIVITY_GROUPS
+        .iter()
+        .map(|(name, group)| -> Result<_, EvalError> {
+            let row = SENSITIVITY_ERRORS
+                .iter()
+                .map(|e| pa_with_error(&captured, group, 1.0 + e, &prior, &settings))
+                .collect::<Result<Vec<f64>, _>>()?;
+            Ok((*name, row))
+        })
+        .collect::<Result<_, _>>()?;
     let mut doc = String::new();
     let _ = writeln!(
         doc,
         "# Unknown bodies\n\nGenerated by `eval lengths`. Test subject {TEST_SUBJECT} (prior trained on the other \
          subjects), its {} clips re-proportioned before they are seen: each segment's length multiplied by the \
          body's factor and the joints recomputed along the chains from the mid-hip, so the motion stays. \
-         Sequence mode, lift's default settings, estimated scale, {NOISE_PX} px click noise. `measured` lengths \
-         come from `pointlight_lift::lengths_from_clip`, as `reconstruct --estimate-lengths` (the {} quantile of each segment's image length over \
-         the frames at the estimated scale, left and right averaged, {} rounds, scaled to a height; orthographic \
-         tracks: no depth correction through a pinhole). Proportion error: median over segments and clips of \
-         |p̂ / p − 1|, p a segment's share of the eleven lengths' sum.\n",
+         Sequence mode, lift's default settings, estimated scale, {NOISE_PX} px click noise.\n\n\
+         Lengths: `true` and the model's mean are taken as known. The other rows are the steps of \
+         `reconstruct` without lengths: the {} quantile of each segment's image length over the frames at the \
+         estimated scale, left and right averaged, {} rounds, at the model's typical height \
+         (`pointlight_lift::lengths_from_clip`); the same lengths with each depth the one expected when a \
+         length is known to within {:.0} % (`FrameCandidates::with_spread`); then {} round(s) of refinement with \
+         the signs (the path's cost at lengths near those, by coordinate search over the seven left-right \
+         groups; the path solved again at the best). The last row is the same at the true height (`--height`). \
+         Proportion error: median over segments and clips of |p̂ / p − 1|, p a segment's share of the eleven \
+         lengths' sum. Ratios are to the true lengths' row of the same body and camera.\n",
         clips.len(),
         pointlight_lift::LENGTH_QUANTILE,
         pointlight_lift::LENGTH_ROUNDS,
+        100.0 * pointlight_lift::LENGTH_SPREAD,
+        LENGTH_REFINE_ROUNDS,
     );
     let _ = writeln!(
         doc,
-        "| body | camera | lengths | MPJPE root (mm) | PA-MPJPE (mm) | sign accuracy | PA-MPJPE / true lengths' | proportion error |\n\
-         |---|---|---|---:|---:|---:|---:|---:|"
+        "| body | camera | lengths | MPJPE root (mm) | PA-MPJPE (mm) | sign accuracy | MPJPE / true lengths' | \
+         PA-MPJPE / true lengths' | proportion error |\n|---|---|---|---:|---:|---:|---:|---:|---:|"
     );
     for body in &BODIES {
         let reshaped: Vec<Clip> = clips
@@ -168,39 +251,30 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
             .collect();
         for camera in [CameraKind::Orthographic, CameraKind::Pinhole] {
             let views = make_views(&reshaped, camera, NOISE_PX, protocol.seed);
-            let mut true_pa = f64::NAN;
+            let (mut true_root, mut true_pa) = (f64::NAN, f64::NAN);
             for lengths in Lengths::ALL {
                 let results: Vec<(Score, (BoneLengths, BoneLengths))> = views
                     .par_iter()
                     .map(|view| -> Result<_, EvalError> {
-                        let used = lengths.of(view, &mean, &settings)?;
-                        let poses = predict(
-                            view,
-                            Method::Lift(Search::Sequence),
-                            &used,
-                            ScaleSource::Estimated,
-                            &prior,
-                            &settings,
-                        )?;
+                        let (used, poses) = lengths.lift(view, &mean, &prior, &settings)?;
                         Ok((Score::of_clip(&poses, &view.truth), (used, BoneLengths::new(view.true_lengths())?)))
                     })
                     .collect::<Result<_, _>>()?;
                 let mut score = Score::default();
                 results.iter().for_each(|(s, _)| score.merge(s));
                 let pairs: Vec<_> = results.into_iter().map(|(_, p)| p).collect();
-                let pa = score.mean_mpjpe_procrustes();
+                let (root, pa) = (score.mean_mpjpe_root(), score.mean_mpjpe_procrustes());
                 if lengths == Lengths::True {
-                    true_pa = pa;
+                    (true_root, true_pa) = (root, pa);
                 }
                 let _ = writeln!(
                     doc,
-                    "| {} | {} | {} | {:.1} | {:.1} | {:.1}% | {:.2} | {} |",
+                    "| {} | {} | {} | {root:.1} | {pa:.1} | {:.1}% | {:.2} | {:.2} | {} |",
                     body.name,
                     camera.name(),
                     lengths.name(),
-                    score.mean_mpjpe_root(),
-                    pa,
                     100.0 * score.signs.accuracy(),
+                    root / true_root,
                     pa / true_pa,
                     if lengths == Lengths::True {
                         "—".to_string()
@@ -210,6 +284,19 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
                 );
             }
         }
+    }
+    let _ = writeln!(
+        doc,
+        "\n## Sensitivity to one length\n\nThe body as captured, orthographic, the true lengths but one \
+         (a pair's two sides together) made wrong by a share of it: PA-MPJPE (mm), against {:.1} mm with every \
+         length true.\n",
+        sensitivity_base
+    );
+    let header: Vec<String> = SENSITIVITY_ERRORS.iter().map(|e| format!("{:+.0} %", 100.0 * e)).collect();
+    let _ = writeln!(doc, "| segment | {} |\n|---|{}", header.join(" | "), "---:|".repeat(header.len()));
+    for (name, row) in sensitivity {
+        let cells: Vec<String> = row.iter().map(|pa| format!("{pa:.1}")).collect();
+        let _ = writeln!(doc, "| {name} | {} |", cells.join(" | "));
     }
     let _ = writeln!(doc, "\nSeed {}; run time {:.0} s.", protocol.seed, start.elapsed().as_secs_f64());
     Ok(doc)

@@ -5,7 +5,8 @@
 //! Every joint lies on its pixel's camera ray, at its segment's length from its parent: a
 //! ray–sphere intersection with two solutions, sign +1 taking the one nearer the camera. When the
 //! ray misses the sphere (the image segment is longer than the bone allows) the point is clamped to
-//! the ray's closest approach and the segment is counted as clamped.
+//! the sphere's point nearest the ray, so the segment keeps its length (it lies in the image plane
+//! under orthographic projection), and the segment is counted as clamped.
 //! - Orthographic (default): rays are parallel, through (x, y) = ((u − u0)/s, −(v − v0)/s); the
 //!   intersection reduces to Δz = ±sqrt(L² − (d/s)²). The mid-hip sits at z = 0.
 //! - Pinhole (`focal` in pixels): rays through the camera centre; the mid-hip is placed on the ray of
@@ -88,18 +89,48 @@ impl Ray {
     }
 
     /// The point on the ray at distance `radius` from `centre`: nearer the camera for `sign` +1.
-    /// Returns the closest approach and `true` (clamped) when the ray misses the sphere.
-    fn meet_sphere(&self, centre: Point3, radius: f64, sign: i8) -> (Point3, bool) {
+    /// Returns the sphere's point nearest the ray and `true` (clamped) when the ray misses it: every
+    /// output segment keeps its length.
+    /// With `spread` > 0, the radius is uncertain by that share of it: the point's distance along
+    /// the ray from the closest approach is the expected chord half-length, and it is then moved onto
+    /// the sphere from its centre (off its click by a fraction of the spread).
+    fn meet_sphere(&self, centre: Point3, radius: f64, sign: i8, spread: f64) -> (Point3, bool) {
         let oc = sub(self.origin, centre);
         let a = dot(self.dir, self.dir);
         let half_b = dot(self.dir, oc);
         let disc = half_b * half_b - a * (dot(oc, oc) - radius * radius);
+        let sigma = spread * radius;
+        if sigma > 0.0 {
+            let t0 = -half_b / a;
+            let closest = sub(self.at(t0), centre);
+            let h = dot(closest, closest).sqrt();
+            let chord = expected_half_chord(radius, h, sigma);
+            let p = add(closest, scale(self.dir, -f64::from(sign) * chord / a.sqrt()));
+            let n = dot(p, p).sqrt();
+            return (add(centre, scale(p, radius / n)), disc < 0.0);
+        }
         if disc < 0.0 {
-            return (self.at(-half_b / a), true);
+            let out = sub(self.at(-half_b / a), centre);
+            return (add(centre, scale(out, radius / dot(out, out).sqrt())), true);
         }
         let t = (-half_b - f64::from(sign) * disc.sqrt()) / a;
         (self.at(t), false)
     }
+}
+
+/// E[sqrt(max(0, r² − H²))] for H ~ N(h, σ²), by five-point Gauss–Hermite quadrature: the
+/// expected half-chord of a sphere whose distance from the ray is uncertain. Unlike
+/// sqrt(r² − h²), it is not steep where the ray grazes the sphere; five nodes are cheap enough for
+/// every candidate and only rough at that kink (the tests bound the error).
+pub fn expected_half_chord(r: f64, h: f64, sigma: f64) -> f64 {
+    const NODES: [(f64, f64); 5] = [
+        (0.0, 0.533_333_333_333_333_3),
+        (1.355_626_179_974_266, 0.222_075_922_005_612_6),
+        (-1.355_626_179_974_266, 0.222_075_922_005_612_6),
+        (2.856_970_013_872_806, 0.011_257_411_327_720_69),
+        (-2.856_970_013_872_806, 0.011_257_411_327_720_69),
+    ];
+    NODES.iter().map(|(x, w)| w * (r * r - (h + sigma * x).powi(2)).max(0.0).sqrt()).sum()
 }
 
 /// Every joint's root-relative position for each sign combination on its chain.
@@ -121,6 +152,19 @@ pub struct FrameCandidates {
 impl FrameCandidates {
     /// Lifts one frame's clicks at `scale` pixels per metre.
     pub fn new(points: &Points2, projection: &Projection, scale: f64, lengths: &BoneLengths) -> FrameCandidates {
+        FrameCandidates::with_spread(points, projection, scale, lengths, 0.0)
+    }
+
+    /// [`FrameCandidates::new`] for lengths known to within `spread` (a share of each length, 0 for
+    /// exact lengths): each depth is the one expected under that uncertainty, and every segment
+    /// keeps its length.
+    pub fn with_spread(
+        points: &Points2,
+        projection: &Projection,
+        scale: f64,
+        lengths: &BoneLengths,
+        spread: f64,
+    ) -> FrameCandidates {
         use Joint::*;
         let ray = |j: Joint| projection.ray(points[j.index()], scale);
         let mid = |a: Joint, b: Joint| {
@@ -144,13 +188,15 @@ impl FrameCandidates {
         // keys; 2 hip, 4 knee, 8 ankle keys), from its parent's entry for the key's lower bits.
         // Upper keys: bit 0 torso, bit 1 shoulders, bit 2 upper arm, bit 3 forearm.
         let shoulder_pairs: [(Point3, Point3, bool, bool); 4] = std::array::from_fn(|key| {
-            let (mid_shoulder, torso_clamp) = shoulder_ray.meet_sphere(root, lengths.get(Segment::Torso), sign(key, 0));
+            let (mid_shoulder, torso_clamp) =
+                shoulder_ray.meet_sphere(root, lengths.get(Segment::Torso), sign(key, 0), spread);
             let (left, right, pair_clamp) = place_pair(
                 mid_shoulder,
                 ray(LeftShoulder),
                 ray(RightShoulder),
                 lengths.get(Segment::Shoulders),
                 sign(key, 1),
+                spread,
             );
             (left, right, pair_clamp, torso_clamp)
         });
@@ -167,7 +213,8 @@ impl FrameCandidates {
         let mut elbows = [[[0.0; 3]; 8]; 2];
         for (side, &(upper_arm, _, elbow, _)) in arms.iter().enumerate() {
             for key in 0..8usize {
-                let (e, clamp) = ray(elbow).meet_sphere(shoulders[side][key & 3], lengths.get(upper_arm), sign(key, 2));
+                let (e, clamp) =
+                    ray(elbow).meet_sphere(shoulders[side][key & 3], lengths.get(upper_arm), sign(key, 2), spread);
                 elbows[side][key] = e;
                 c.upper[2 + side][key] = rel(e);
                 c.upper_clamped[2 + side][key] = u8::from(clamp);
@@ -175,14 +222,15 @@ impl FrameCandidates {
         }
         for (side, &(_, forearm, _, wrist)) in arms.iter().enumerate() {
             for key in 0..16usize {
-                let (w, clamp) = ray(wrist).meet_sphere(elbows[side][key & 7], lengths.get(forearm), sign(key, 3));
+                let (w, clamp) =
+                    ray(wrist).meet_sphere(elbows[side][key & 7], lengths.get(forearm), sign(key, 3), spread);
                 c.upper[4 + side][key] = rel(w);
                 c.upper_clamped[4 + side][key] = u8::from(clamp);
             }
         }
         // Lower keys: bit 0 hips, bit 1 thigh, bit 2 shin.
         let hip_pairs: [(Point3, Point3, bool); 2] = std::array::from_fn(|key| {
-            place_pair(root, ray(LeftHip), ray(RightHip), lengths.get(Segment::Hips), sign(key, 0))
+            place_pair(root, ray(LeftHip), ray(RightHip), lengths.get(Segment::Hips), sign(key, 0), spread)
         });
         for (key, &(left, right, pair_clamp)) in hip_pairs.iter().enumerate() {
             (c.lower[0][key], c.lower[1][key]) = (rel(left), rel(right));
@@ -196,7 +244,7 @@ impl FrameCandidates {
         let mut knees = [[[0.0; 3]; 4]; 2];
         for (side, &(thigh, _, knee, _)) in legs.iter().enumerate() {
             for key in 0..4usize {
-                let (k, clamp) = ray(knee).meet_sphere(hips[side][key & 1], lengths.get(thigh), sign(key, 1));
+                let (k, clamp) = ray(knee).meet_sphere(hips[side][key & 1], lengths.get(thigh), sign(key, 1), spread);
                 knees[side][key] = k;
                 c.lower[2 + side][key] = rel(k);
                 c.lower_clamped[2 + side][key] = u8::from(clamp);
@@ -204,7 +252,7 @@ impl FrameCandidates {
         }
         for (side, &(_, shin, _, ankle)) in legs.iter().enumerate() {
             for key in 0..8usize {
-                let (a, clamp) = ray(ankle).meet_sphere(knees[side][key & 3], lengths.get(shin), sign(key, 2));
+                let (a, clamp) = ray(ankle).meet_sphere(knees[side][key & 3], lengths.get(shin), sign(key, 2), spread);
                 c.lower[4 + side][key] = rel(a);
                 c.lower_clamped[4 + side][key] = u8::from(clamp);
             }
@@ -262,9 +310,16 @@ impl FrameCandidates {
 }
 
 /// A left–right pair around its midpoint `centre`: sign +1 puts the right joint nearer the camera.
-fn place_pair(centre: Point3, left_ray: Ray, right_ray: Ray, length: f64, sign: i8) -> (Point3, Point3, bool) {
-    let (left, left_clamp) = left_ray.meet_sphere(centre, length / 2.0, -sign);
-    let (right, right_clamp) = right_ray.meet_sphere(centre, length / 2.0, sign);
+fn place_pair(
+    centre: Point3,
+    left_ray: Ray,
+    right_ray: Ray,
+    length: f64,
+    sign: i8,
+    spread: f64,
+) -> (Point3, Point3, bool) {
+    let (left, left_clamp) = left_ray.meet_sphere(centre, length / 2.0, -sign, spread);
+    let (right, right_clamp) = right_ray.meet_sphere(centre, length / 2.0, sign, spread);
     let half = scale(sub(right, left), 0.5);
     let n = dot(half, half).sqrt();
     let half = if n > 0.0 { scale(half, length / 2.0 / n) } else { half };

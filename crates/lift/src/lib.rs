@@ -34,9 +34,12 @@ pub mod swaps;
 pub use bones::{BoneLengths, BONE_LENGTH, HEIGHT, LEG_AND_TORSO_SHARE_OF_HEIGHT, LENGTHS_VERSION};
 pub use config::Config;
 pub use error::LiftError;
-pub use geometry::{Camera, FrameCandidates, Points2, Projection};
+pub use geometry::{expected_half_chord, Camera, FrameCandidates, Points2, Projection};
 pub use prior::FactoredPrior;
-pub use proportions::{estimate_lengths, MeasuredLengths, LENGTH_QUANTILE, LENGTH_ROUNDS};
+pub use proportions::{
+    estimate_lengths, path_cost, refine_lengths, LiftedPath, MeasuredLengths, LENGTH_QUANTILE, LENGTH_REFINE_ROUNDS,
+    LENGTH_ROUNDS, LENGTH_SPREAD, OVERSHOOT_WEIGHT, REFINE_STEPS,
+};
 pub use scale::{
     depth_factors, estimate_scales, estimate_scales_corrected, estimate_scales_seen, feasible_scale,
     feasible_scale_over, feasible_scale_seen, image_length, quantile, segment_seen, DepthFactors, ScaleMode,
@@ -204,24 +207,98 @@ pub fn reconstruct_with_end_hold(
     options: &Options,
     max_end_hold: u64,
 ) -> Result<Reconstruction, LiftError> {
-    ALPHA.check(options.alpha).map_err(|m| LiftError::new(format!("alpha {m}")))?;
-    if let Camera::Pinhole { focal } = options.camera {
-        FOCAL.check(focal).map_err(|m| LiftError::new(format!("the focal length {m}")))?;
+    let prepared = Prepared::new(annotations, options, max_end_hold)?;
+    let solved = prepared.solve(prior, lengths, 0.0, options)?;
+    prepared.result(&solved, options, annotations.fps.unwrap_or(DEFAULT_FPS))
+}
+
+/// [`reconstruct`] without known lengths: measured on the clip ([`estimate_lengths`], at `height`
+/// metres, from the proportions of `start`), then refined with the depth signs `rounds` times
+/// (lengths → best path → the lengths that make that path cheapest → best path, until the lengths
+/// stop changing; [`refine_lengths`]). Lengths measured so are known only roughly: their candidates'
+/// depths are the expected ones ([`LENGTH_SPREAD`]). Returns the lengths used with the result.
+pub fn reconstruct_measuring_lengths(
+    annotations: &pose2d::Document,
+    prior: &(impl FactoredPrior + Sync),
+    start: &BoneLengths,
+    options: &Options,
+    height: f64,
+    rounds: usize,
+) -> Result<(Reconstruction, MeasuredLengths), LiftError> {
+    let prepared = Prepared::new(annotations, options, missing::MAX_END_HOLD)?;
+    let tracks = &prepared.tracks;
+    let mut measured =
+        estimate_lengths(&tracks.points, &tracks.seen, &prepared.numbers, start, &options.scale, height)?;
+    let spread = LENGTH_SPREAD;
+    let mut solved = prepared.solve(prior, &measured.lengths, spread, options)?;
+    for _ in 0..rounds {
+        let refined = refine_lengths(
+            &LiftedPath {
+                points: &solved.points,
+                seen: &tracks.seen,
+                numbers: &prepared.numbers,
+                projection: &prepared.projection,
+                configs: &solved.path,
+            },
+            prior,
+            &measured,
+            spread,
+            options,
+        )?;
+        if refined == measured.lengths {
+            break;
+        }
+        measured.lengths = refined;
+        solved = prepared.solve(prior, &measured.lengths, spread, options)?;
     }
-    if annotations.frames.is_empty() {
-        return Err(LiftError::new("the frame list is empty"));
+    Ok((prepared.result(&solved, options, annotations.fps.unwrap_or(DEFAULT_FPS))?, measured))
+}
+
+/// The tracks of a clip, checked, with their frame numbers and camera.
+struct Prepared {
+    numbers: Vec<u64>,
+    tracks: Tracks,
+    projection: Projection,
+}
+
+/// One solution at given lengths: the points lifted (unknown joints placed), candidates (3.6 kB a
+/// frame) and scores (1.1 kB), each collected straight into place, the path and the scales.
+struct Solved {
+    points: Vec<Points2>,
+    frames: Vec<FrameCandidates>,
+    scores: Vec<FrameScores>,
+    path: Vec<Config>,
+    scales: Vec<f64>,
+}
+
+impl Prepared {
+    fn new(annotations: &pose2d::Document, options: &Options, max_end_hold: u64) -> Result<Prepared, LiftError> {
+        ALPHA.check(options.alpha).map_err(|m| LiftError::new(format!("alpha {m}")))?;
+        if let Camera::Pinhole { focal } = options.camera {
+            FOCAL.check(focal).map_err(|m| LiftError::new(format!("the focal length {m}")))?;
+        }
+        if annotations.frames.is_empty() {
+            return Err(LiftError::new("the frame list is empty"));
+        }
+        let numbers: Vec<u64> = annotations.frames.iter().map(|f| f.frame).collect();
+        let tracks = input_tracks(annotations, options, max_end_hold)?;
+        for (number, known) in numbers.iter().zip(&tracks.known) {
+            missing::check_known(known).map_err(|m| LiftError::at_frame(*number, m))?;
+        }
+        let projection = missing::projection(options.camera, annotations.image_size, &tracks.points, &tracks.seen);
+        Ok(Prepared { numbers, tracks, projection })
     }
-    let numbers: Vec<u64> = annotations.frames.iter().map(|f| f.frame).collect();
-    let tracks = input_tracks(annotations, options, max_end_hold)?;
-    for (number, known) in numbers.iter().zip(&tracks.known) {
-        missing::check_known(known).map_err(|m| LiftError::at_frame(*number, m))?;
-    }
-    let projection = missing::projection(options.camera, annotations.image_size, &tracks.points, &tracks.seen);
-    // Candidates and scores of every frame at `scales`, and the chosen configurations.
-    type Solved = (Vec<FrameCandidates>, Vec<FrameScores>, Vec<Config>);
-    // Candidates (3.6 kB a frame) and scores (1.1 kB) are each collected straight into place: a
-    // vector of pairs unzipped would hold both twice at once.
-    let solve = |scales: &[f64]| -> Result<Solved, LiftError> {
+
+    /// Candidates and scores of every frame at `scales`, and the chosen configurations, for lengths
+    /// known to within `spread` ([`FrameCandidates::with_spread`]).
+    fn solve_at(
+        &self,
+        prior: &(impl FactoredPrior + Sync),
+        (lengths, spread): (&BoneLengths, f64),
+        options: &Options,
+        scales: Vec<f64>,
+    ) -> Result<Solved, LiftError> {
+        let (tracks, numbers, projection) = (&self.tracks, &self.numbers, &self.projection);
         let points: Vec<Points2> = (0..numbers.len())
             .into_par_iter()
             .map(|n| {
@@ -229,15 +306,15 @@ pub fn reconstruct_with_end_hold(
                 if known.iter().all(|k| *k) {
                     Ok(*points)
                 } else {
-                    missing::infer_missing(points, known, &projection, scales[n], lengths, prior)
+                    missing::infer_missing(points, known, projection, scales[n], lengths, prior)
                         .map_err(|e| LiftError::at_frame(numbers[n], e.message))
                 }
             })
             .collect::<Result<_, LiftError>>()?;
         let frames: Vec<FrameCandidates> = points
             .par_iter()
-            .zip(scales)
-            .map(|(points, &s)| FrameCandidates::new(points, &projection, s, lengths))
+            .zip(&scales)
+            .map(|(points, &s)| FrameCandidates::with_spread(points, projection, s, lengths, spread))
             .collect();
         let scores: Vec<FrameScores> = frames.par_iter().map(|c| FrameScores::new(prior, c)).collect();
         // One frame has no travel: the DP would only repeat the single-frame search in f32.
@@ -247,52 +324,73 @@ pub fn reconstruct_with_end_hold(
             }
             _ => scores.iter().map(|s| s.best().0).collect(),
         };
-        Ok((frames, scores, path))
-    };
-    let mut scales = estimate_scales_seen(&tracks.points, &tracks.seen, &numbers, lengths, &options.scale)?;
-    let (mut frames, mut scores, mut path) = solve(&scales)?;
-    if let Camera::Pinhole { focal } = options.camera {
+        Ok(Solved { points, frames, scores, path, scales })
+    }
+
+    /// The solution at `lengths` (known to within `spread`), with the scales estimated from them.
+    fn solve(
+        &self,
+        prior: &(impl FactoredPrior + Sync),
+        lengths: &BoneLengths,
+        spread: f64,
+        options: &Options,
+    ) -> Result<Solved, LiftError> {
+        let (tracks, numbers) = (&self.tracks, &self.numbers);
+        let scales = estimate_scales_seen(&tracks.points, &tracks.seen, numbers, lengths, &options.scale)?;
+        let solved = self.solve_at(prior, (lengths, spread), options, scales)?;
+        let Camera::Pinhole { focal } = options.camera else {
+            return Ok(solved);
+        };
         // Through a pinhole, limbs nearer the camera than the root look too long for the root's
         // depth and push the first bounds up: correct each by its depth in the first solution,
         // and solve again (docs/eval.md: 74.0 -> 62.2 mm on the test subject).
-        let factors: Vec<DepthFactors> =
-            (0..path.len()).map(|n| depth_factors(&frames[n].camera_pose(path[n]), focal / scales[n])).collect();
-        scales = estimate_scales_corrected(&tracks.points, &tracks.seen, &factors, &numbers, lengths, &options.scale)?;
-        (frames, scores, path) = solve(&scales)?;
+        let factors: Vec<DepthFactors> = (0..solved.path.len())
+            .map(|n| depth_factors(&solved.frames[n].camera_pose(solved.path[n]), focal / solved.scales[n]))
+            .collect();
+        let scales =
+            estimate_scales_corrected(&tracks.points, &tracks.seen, &factors, numbers, lengths, &options.scale)?;
+        self.solve_at(prior, (lengths, spread), options, scales)
     }
-    let candidate =
-        |n: usize, config: Config, log_prior: f64| Candidate { config, log_prior, pose: frames[n].camera_pose(config) };
-    let results = path
-        .iter()
-        .enumerate()
-        .map(|(n, config)| FrameResult {
-            frame: numbers[n],
-            chosen: candidate(n, *config, scores[n].log_prior(*config)),
-            scale: scales[n],
-            clamped: frames[n].clamped(*config),
-            candidates: if options.top_k == 0 {
-                Vec::new()
-            } else {
-                scores[n].top_k(options.top_k).into_iter().map(|(c, lp)| candidate(n, c, lp)).collect()
-            },
-            inferred: tracks.seen[n].map(|seen| !seen),
-            relabelled: tracks.relabelled[n],
-        })
-        .collect::<Vec<FrameResult>>();
-    // A tiny figure far from the image centre can land beyond any pose3d reader's range.
-    for f in &results {
-        if let Some(far) = f.chosen.pose.points.iter().flatten().find(|v| !METRES.contains(**v)) {
-            return Err(LiftError::at_frame(
-                f.frame,
-                format!(
-                    "the pose lands {far:.3e} m from the camera's axis, outside ±{} m (a figure a few pixels tall \
-                     far from the image centre?)",
-                    METRES.max
-                ),
-            ));
+
+    fn result(&self, solved: &Solved, options: &Options, fps: f64) -> Result<Reconstruction, LiftError> {
+        let Solved { frames, scores, path, scales, .. } = solved;
+        let candidate = |n: usize, config: Config, log_prior: f64| Candidate {
+            config,
+            log_prior,
+            pose: frames[n].camera_pose(config),
+        };
+        let results = path
+            .iter()
+            .enumerate()
+            .map(|(n, config)| FrameResult {
+                frame: self.numbers[n],
+                chosen: candidate(n, *config, scores[n].log_prior(*config)),
+                scale: scales[n],
+                clamped: frames[n].clamped(*config),
+                candidates: if options.top_k == 0 {
+                    Vec::new()
+                } else {
+                    scores[n].top_k(options.top_k).into_iter().map(|(c, lp)| candidate(n, c, lp)).collect()
+                },
+                inferred: self.tracks.seen[n].map(|seen| !seen),
+                relabelled: self.tracks.relabelled[n],
+            })
+            .collect::<Vec<FrameResult>>();
+        // A tiny figure far from the image centre can land beyond any pose3d reader's range.
+        for f in &results {
+            if let Some(far) = f.chosen.pose.points.iter().flatten().find(|v| !METRES.contains(**v)) {
+                return Err(LiftError::at_frame(
+                    f.frame,
+                    format!(
+                        "the pose lands {far:.3e} m from the camera's axis, outside ±{} m (a figure a few pixels \
+                         tall far from the image centre?)",
+                        METRES.max
+                    ),
+                ));
+            }
         }
+        Ok(Reconstruction { fps, frames: results })
     }
-    Ok(Reconstruction { fps: annotations.fps.unwrap_or(DEFAULT_FPS), frames: results })
 }
 
 /// The 2D tracks the pipeline lifts, before the prior places what is still unknown.

@@ -5,12 +5,20 @@
 //! observable from one camera, so the result is scaled to a given standing height.
 
 use crate::scale::{estimate_scales_seen, image_length, quantile, segment_seen, ScaleOptions};
-use crate::{BoneLengths, LiftError, Points2};
-use pointlight_skeleton::{Segment, JOINT_COUNT, SEGMENT_COUNT};
+use crate::{sequence, BoneLengths, Config, FactoredPrior, FrameCandidates, LiftError, Options, Points2, Projection};
+use pointlight_skeleton::{Pose, Segment, JOINT_COUNT, SEGMENT_COUNT};
 
 /// The quantile of a segment's image length (in metres at the frame's scale) taken as its length:
 /// high, because most frames foreshorten a segment, but below 1, because click noise stretches it.
 pub const LENGTH_QUANTILE: f64 = 0.95;
+
+/// How well lengths measured on a clip are known, as a share of each: their candidates' depths are
+/// the expected ones under that uncertainty ([`FrameCandidates::with_spread`]).
+pub const LENGTH_SPREAD: f64 = 0.05;
+
+/// Rounds of refinement with the signs when no lengths are given: one did better than three on the
+/// orthographic views of `eval lengths` and costs a third of the time.
+pub const LENGTH_REFINE_ROUNDS: usize = 1;
 
 /// Rounds of scales from lengths, then lengths from scales.
 pub const LENGTH_ROUNDS: usize = 3;
@@ -85,6 +93,91 @@ pub fn estimate_lengths(
         lengths = BoneLengths::new(filled)?.scaled_to_height(height)?;
     }
     Ok(MeasuredLengths { lengths, measured })
+}
+
+/// Segments refined as one length: a left-right pair, or a segment alone.
+const GROUPS: [&[Segment]; 7] = [
+    &[Segment::Shoulders],
+    &[Segment::LeftUpperArm, Segment::RightUpperArm],
+    &[Segment::LeftForearm, Segment::RightForearm],
+    &[Segment::Hips],
+    &[Segment::LeftThigh, Segment::RightThigh],
+    &[Segment::LeftShin, Segment::RightShin],
+    &[Segment::Torso],
+];
+
+/// Relative steps of the coordinate search over the groups' lengths, coarse to fine.
+pub const REFINE_STEPS: [f64; 4] = [0.04, 0.02, 0.01, 0.005];
+
+/// Weight (per m², in the sequence cost's units) of a segment's image overshooting its length:
+/// a segment longer in the image than s·L is clamped, and its joint leaves its click.
+pub const OVERSHOOT_WEIGHT: f64 = 50.0;
+
+/// A solved clip: the points lifted (unknown joints placed), which were seen, the frames' numbers,
+/// the camera and the chosen configurations.
+pub struct LiftedPath<'a> {
+    pub points: &'a [Points2],
+    pub seen: &'a [[bool; JOINT_COUNT]],
+    pub numbers: &'a [u64],
+    pub projection: &'a Projection,
+    pub configs: &'a [Config],
+}
+
+/// The cost of `path`'s configurations at `lengths` (scales estimated from them): the sequence
+/// cost (travel + α · (−log-prior)) plus [`OVERSHOOT_WEIGHT`] times each seen segment's squared
+/// overshoot of its length, in metres at the frame's scale.
+pub fn path_cost(
+    path: &LiftedPath,
+    prior: &impl FactoredPrior,
+    (lengths, spread): (&BoneLengths, f64),
+    options: &Options,
+) -> Result<f64, LiftError> {
+    let scales = estimate_scales_seen(path.points, path.seen, path.numbers, lengths, &options.scale)?;
+    let mut previous: Option<Pose> = None;
+    let mut cost = 0.0;
+    for (((points, seen), config), &s) in path.points.iter().zip(path.seen).zip(path.configs).zip(&scales) {
+        let pose = FrameCandidates::with_spread(points, path.projection, s, lengths, spread).pose(*config);
+        cost -= options.alpha * prior.log_prior(&pose);
+        if let Some(previous) = &previous {
+            cost += sequence::travel(previous, &pose, options.travel);
+        }
+        for segment in Segment::ALL.into_iter().filter(|g| segment_seen(seen, *g)) {
+            let over = (image_length(points, segment) / s - lengths.get(segment)).max(0.0);
+            cost += OVERSHOOT_WEIGHT * over * over;
+        }
+        previous = Some(pose);
+    }
+    Ok(cost)
+}
+
+/// The lengths near `measured`'s that make `path` cheapest ([`path_cost`]), at the same height: a
+/// coordinate search over the left-right groups with the steps of [`REFINE_STEPS`]. Segments the
+/// clip never saw keep their lengths' share.
+pub fn refine_lengths(
+    path: &LiftedPath,
+    prior: &impl FactoredPrior,
+    measured: &MeasuredLengths,
+    spread: f64,
+    options: &Options,
+) -> Result<BoneLengths, LiftError> {
+    let height = measured.lengths.implied_height();
+    let mut best = measured.lengths;
+    let mut best_cost = path_cost(path, prior, (&best, spread), options)?;
+    for step in REFINE_STEPS {
+        for group in GROUPS.iter().filter(|g| g.iter().all(|s| measured.measured[s.index()])) {
+            for factor in [1.0 + step, 1.0 - step] {
+                let mut trial = best;
+                group.iter().for_each(|s| trial.0[s.index()] *= factor);
+                let trial = trial.scaled_to_height(height)?;
+                let cost = path_cost(path, prior, (&trial, spread), options)?;
+                if cost < best_cost {
+                    (best, best_cost) = (trial, cost);
+                    break;
+                }
+            }
+        }
+    }
+    Ok(best)
 }
 
 #[cfg(test)]

@@ -52,7 +52,7 @@ fn orthographic_candidates_match_the_closed_form_and_contain_the_truth() {
 }
 
 #[test]
-fn too_small_a_scale_clamps_segments_to_zero_depth() {
+fn too_small_a_scale_clamps_segments_into_the_image_plane_at_their_length() {
     let lengths = lengths();
     let truth = random_pose(&mut rng(2), &lengths);
     let clicks = project(&truth, 300.0, [0.0, 0.0]);
@@ -62,13 +62,25 @@ fn too_small_a_scale_clamps_segments_to_zero_depth() {
     let too_long =
         Segment::ALL.iter().filter(|s| pointlight_lift::image_length(&clicks, **s) / 100.0 > lengths.get(**s)).count();
     assert!(too_long > 0);
-    assert_eq!(frame.clamped(c), too_long);
+    assert!(frame.clamped(c) > 0);
     let pose = frame.pose(c);
     for s in Segment::ALL {
-        if pointlight_lift::image_length(&clicks, s) / 100.0 > lengths.get(s) {
-            assert!(pose.segment_vector(s)[2].abs() < 1e-12, "{s:?} must have no depth");
-        }
+        // Every segment keeps its length, clamped or not.
+        assert!((pose.segment_length(s) - lengths.get(s)).abs() < 1e-12, "{s:?}");
     }
+    // The torso starts at the mid-hip, on its ray: clamped, it lies in the image plane along the
+    // image direction from the hips' midpoint to the shoulders'.
+    let mid = |a: Joint, b: Joint| {
+        [(clicks[a.index()][0] + clicks[b.index()][0]) / 2.0, (clicks[a.index()][1] + clicks[b.index()][1]) / 2.0]
+    };
+    let (hips, shoulders) = (mid(Joint::LeftHip, Joint::RightHip), mid(Joint::LeftShoulder, Joint::RightShoulder));
+    let image = [shoulders[0] - hips[0], -(shoulders[1] - hips[1])];
+    let torso = lengths.get(Segment::Torso);
+    let n = (image[0] * image[0] + image[1] * image[1]).sqrt();
+    assert!(n / 100.0 > torso, "the torso is clamped at this scale");
+    let v = pose.segment_vector(Segment::Torso);
+    assert!(v[2].abs() < 1e-12, "a clamped torso has no depth");
+    assert!((v[0] - torso * image[0] / n).abs() < 1e-12 && (v[1] - torso * image[1] / n).abs() < 1e-12, "{v:?}");
 }
 
 /// Pinhole reference: put a known pose 4 m in front of the camera and project it.
@@ -106,12 +118,13 @@ fn pinhole_candidates_lie_on_their_rays_at_bone_length_and_recover_the_truth() {
             let pose = frame.camera_pose(c);
             assert!(pose.mid_hip()[2].abs() < 1e-12);
             for s in Segment::ALL {
-                if frame.clamped(c) == 0 {
-                    assert!((pose.segment_length(s) - lengths.get(s)).abs() < 1e-9, "{s:?}");
-                }
+                assert!((pose.segment_length(s) - lengths.get(s)).abs() < 1e-9, "{s:?}");
             }
-            // Limb joints lie exactly on their rays: they project back onto their clicks. The mid-hip
-            // was placed at depth f/s = `depth`, and camera_pose moved it to z = 0.
+            // Unclamped, limb joints lie exactly on their rays: they project back onto their clicks.
+            // The mid-hip was placed at depth f/s = `depth`, and camera_pose moved it to z = 0.
+            if frame.clamped(c) > 0 {
+                continue;
+            }
             for s in [Segment::LeftUpperArm, Segment::LeftForearm, Segment::RightShin, Segment::LeftThigh] {
                 let (_, Endpoint::Joint(j)) = s.endpoints() else { unreachable!() };
                 let [x, y, z] = pose.joint(j);

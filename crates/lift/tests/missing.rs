@@ -80,18 +80,28 @@ fn grid_search_finds_the_direction_where_the_prior_peaks() {
         // The pose with the segment along the target; the joint's limb moves with it.
         let mut pose = random_pose(&mut rng(seed as u64), &lengths);
         let sign = if segment.endpoints().1 == pointlight_skeleton::Endpoint::Joint(joint) { 1.0 } else { -1.0 };
-        let wanted = pointlight_skeleton::vec3::add(pose.joint(parent), scale(target, sign * lengths.get(segment)));
-        let shift = sub(wanted, pose.joint(joint));
-        let chain: Vec<Joint> = Joint::ALL
-            .into_iter()
-            .filter(|j| {
+        let along = |from: Point3, length: f64| pointlight_skeleton::vec3::add(from, scale(target, sign * length));
+        // Moves `joint` to `wanted`, and its limb with it.
+        let move_chain = |pose: &mut Pose, joint: Joint, wanted: Point3| {
+            let shift = sub(wanted, pose.joint(joint));
+            for j in Joint::ALL.into_iter().filter(|j| {
                 j.is_upper() == joint.is_upper() && j.index() % 2 == joint.index() % 2 && j.index() >= joint.index()
-            })
-            .collect();
-        for j in chain {
-            pose.points[j.index()] = pointlight_skeleton::vec3::add(pose.points[j.index()], shift);
+            }) {
+                pose.points[j.index()] = pointlight_skeleton::vec3::add(pose.points[j.index()], shift);
+            }
+        };
+        if matches!(segment, Segment::Shoulders | Segment::Hips) {
+            // A pair turns about its midpoint, so that the torso keeps its length.
+            let mid = scale(pointlight_skeleton::vec3::add(pose.joint(parent), pose.joint(joint)), 0.5);
+            move_chain(&mut pose, joint, along(mid, lengths.get(segment) / 2.0));
+            move_chain(&mut pose, parent, along(mid, -lengths.get(segment) / 2.0));
+        } else {
+            let wanted = along(pose.joint(parent), lengths.get(segment));
+            move_chain(&mut pose, joint, wanted);
         }
-        assert!((pose.segment_length(segment) - lengths.get(segment)).abs() < 1e-12);
+        for s in Segment::ALL {
+            assert!((pose.segment_length(s) - lengths.get(s)).abs() < 1e-12, "{s:?}");
+        }
         let mut points = project(&pose, SCALE, CENTRE);
         let mut known = [true; JOINT_COUNT];
         known[joint.index()] = false;

@@ -1,0 +1,146 @@
+//! Lengths not given: the expected depth of a roughly known length (against numerical
+//! integration), and the refinement of measured lengths with the signs (on a clip whose limbs swing
+//! through the image plane, the true lengths make the true path cheapest).
+
+mod common;
+
+use common::*;
+use pointlight_lift::{
+    expected_half_chord, path_cost, refine_lengths, BoneLengths, Camera, Config, FactoredPrior, LiftedPath,
+    MeasuredLengths, Options, Points2, Projection, ScaleMode, ScaleOptions,
+};
+use pointlight_skeleton::{Joint, Pose, Segment, JOINT_COUNT, SEGMENT_COUNT};
+
+#[test]
+fn expected_half_chord_matches_numerical_integration() {
+    let r = 0.3;
+    for spread in [0.01, 0.03, 0.05, 0.1] {
+        let sigma = spread * r;
+        for k in 0..=26 {
+            let h = r * k as f64 * 0.05;
+            // Trapezoid rule over ±8 σ of the normal density.
+            let n = 200_000;
+            let step = 16.0 / n as f64;
+            let reference: f64 = (0..=n)
+                .map(|i| {
+                    let z = -8.0 + i as f64 * step;
+                    let w = if i == 0 || i == n { 0.5 } else { 1.0 };
+                    let density = (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
+                    w * step * density * (r * r - (h + sigma * z).powi(2)).max(0.0).sqrt()
+                })
+                .sum();
+            let got = expected_half_chord(r, h, sigma);
+            // Five nodes integrate the kink where the ray grazes the sphere only roughly: within
+            // 15 % of the half-chord that an error of σ makes there, sqrt(2 r σ); elsewhere closely.
+            let grazing = (h - r).abs() < 4.0 * sigma;
+            let tolerance = if grazing { 0.15 * (2.0 * r * sigma).sqrt() } else { 2e-3 * r };
+            assert!((got - reference).abs() < tolerance, "h {h:.3}, σ {sigma:.4}: {got:.5} against {reference:.5}");
+        }
+        // Far inside the sphere it is the plain half-chord, up to its curvature.
+        let plain = (r * r - (0.3 * r).powi(2)).sqrt();
+        assert!((expected_half_chord(r, 0.3 * r, sigma) - plain).abs() < 0.01 * r);
+    }
+    assert!((expected_half_chord(r, 0.5 * r, 0.0) - (r * r - 0.25 * r * r).sqrt()).abs() < 1e-12);
+}
+
+/// A prior with no opinion: the path's cost is its travel and the overshoot alone.
+struct Flat;
+
+impl FactoredPrior for Flat {
+    fn upper_term(&self, _: &Pose) -> f64 {
+        0.0
+    }
+    fn lower_term(&self, _: &Pose) -> f64 {
+        0.0
+    }
+    fn coupling_term(&self, _: &Pose) -> f64 {
+        0.0
+    }
+}
+
+/// Poses whose limbs swing through the image plane (about the camera's x axis, each with its own
+/// phase), the lengths kept exactly, seen orthographically at 300 px/m; with their true signs.
+fn swinging(lengths: &BoneLengths, frames: usize) -> (Vec<Points2>, Vec<Config>) {
+    use Joint::*;
+    let base = random_pose(&mut rng(7), lengths);
+    let chains = [
+        (LeftShoulder, LeftElbow, Segment::LeftUpperArm),
+        (LeftElbow, LeftWrist, Segment::LeftForearm),
+        (RightShoulder, RightElbow, Segment::RightUpperArm),
+        (RightElbow, RightWrist, Segment::RightForearm),
+        (LeftHip, LeftKnee, Segment::LeftThigh),
+        (LeftKnee, LeftAnkle, Segment::LeftShin),
+        (RightHip, RightKnee, Segment::RightThigh),
+        (RightKnee, RightAnkle, Segment::RightShin),
+    ];
+    let mut points = Vec::new();
+    let mut configs = Vec::new();
+    for f in 0..frames {
+        let mut pose = base;
+        for (k, (parent, child, segment)) in chains.into_iter().enumerate() {
+            // Straight down, turned towards or away from the camera by up to 50°.
+            let angle = 0.9 * (0.11 * f as f64 + k as f64).sin();
+            let l = lengths.get(segment);
+            let [x, y, z] = pose.joint(parent);
+            pose.points[child.index()] = [x + 0.1 * l * (k as f64).cos(), y - l * angle.cos(), z + l * angle.sin()];
+            // Keep the length exact after the sideways lean.
+            let v = pose.segment_vector(segment);
+            let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            pose.points[child.index()] = [x + v[0] * l / n, y + v[1] * l / n, z + v[2] * l / n];
+        }
+        for s in Segment::ALL {
+            assert!((pose.segment_length(s) - lengths.get(s)).abs() < 1e-12);
+        }
+        let signs: [i8; SEGMENT_COUNT] = Segment::ALL.map(|s| if pose.segment_vector(s)[2] >= 0.0 { 1 } else { -1 });
+        configs.push(Config::from_signs(&signs).unwrap());
+        points.push(project(&pose, 300.0, [320.0, 240.0]));
+    }
+    (points, configs)
+}
+
+#[test]
+fn the_true_lengths_make_the_true_path_cheapest_and_refinement_finds_them() {
+    let truth = lengths();
+    let frames = 120;
+    let (points, configs) = swinging(&truth, frames);
+    let seen = vec![[true; JOINT_COUNT]; frames];
+    let numbers: Vec<u64> = (0..frames as u64).collect();
+    let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
+    let path =
+        LiftedPath { points: &points, seen: &seen, numbers: &numbers, projection: &projection, configs: &configs };
+    // One scale for the clip, at the largest bound: the true 300 px/m, where a limb is side-on.
+    let options = Options {
+        scale: ScaleOptions { mode: ScaleMode::Sequence, quantile: 1.0, ..ScaleOptions::default() },
+        ..Options::default()
+    };
+    let height = truth.implied_height();
+    let cost = |lengths: &BoneLengths| path_cost(&path, &Flat, (lengths, 0.0), &options).unwrap();
+    let at_truth = cost(&truth);
+    let with = |segments: &[Segment], factor: f64| {
+        let mut l = truth;
+        segments.iter().for_each(|s| l.0[s.index()] *= factor);
+        l.scaled_to_height(height).unwrap()
+    };
+    for group in [[Segment::LeftForearm, Segment::RightForearm], [Segment::LeftThigh, Segment::RightThigh]] {
+        for factor in [0.97, 1.03] {
+            let off = cost(&with(&group, factor));
+            assert!(off > at_truth, "{:?} × {factor}: {off} against {at_truth} at the truth", group[0]);
+        }
+    }
+    // Starting 3 % off on the forearms, the search comes back to the truth at the same height.
+    let start = with(&[Segment::LeftForearm, Segment::RightForearm], 1.03);
+    // Only the swinging limbs are measured: the rigid torso, shoulders and hips keep their shares.
+    let limbs = Segment::ALL.map(|s| !matches!(s, Segment::Torso | Segment::Shoulders | Segment::Hips));
+    let measured = MeasuredLengths { lengths: start, measured: limbs };
+    let refined = refine_lengths(&path, &Flat, &measured, 0.0, &options).unwrap();
+    assert!((refined.implied_height() - height).abs() < 1e-9);
+    assert!(cost(&refined) < cost(&start));
+    let error = refined.get(Segment::LeftForearm) / truth.get(Segment::LeftForearm) - 1.0;
+    assert!(error.abs() < 0.01, "forearm {:+.2} % off after refinement", 100.0 * error);
+    // A segment the clip never measured keeps its share.
+    let mut unmeasured = measured;
+    unmeasured.measured[Segment::LeftForearm.index()] = false;
+    let kept = refine_lengths(&path, &Flat, &unmeasured, 0.0, &options).unwrap();
+    let share = |l: &BoneLengths| l.get(Segment::LeftForearm) / l.get(Segment::RightForearm);
+    assert!((share(&kept) - share(&start)).abs() < 1e-12);
+}
