@@ -74,6 +74,17 @@ pub fn reproportion(pose: &Pose, factors: &[f64; SEGMENT_COUNT]) -> Pose {
     Pose::new(out)
 }
 
+/// The clips with the body's proportions.
+fn reshape(clips: &[Clip], body: &Body) -> Vec<Clip> {
+    clips
+        .iter()
+        .map(|c| Clip {
+            label: c.label.clone(),
+            frames: c.frames.iter().map(|p| reproportion(p, &body.factors)).collect(),
+        })
+        .collect()
+}
+
 /// Where a row's lengths come from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Lengths {
@@ -156,6 +167,26 @@ const SENSITIVITY_GROUPS: [(&str, &[Segment]); 5] = [
     ("torso", &[Segment::Torso]),
 ];
 
+/// Mean MPJPE (root-aligned) and PA-MPJPE of `views` lifted frame by frame with `lengths_of` each.
+fn single_frame(
+    views: &[View],
+    lengths_of: impl Fn(&View) -> Result<BoneLengths, EvalError> + Sync,
+    prior: &Prior,
+    settings: &Settings,
+) -> Result<(f64, f64), EvalError> {
+    let scores: Vec<Score> = views
+        .par_iter()
+        .map(|view| -> Result<Score, EvalError> {
+            let lengths = lengths_of(view)?;
+            let poses = predict(view, Method::Lift(Search::Single), &lengths, ScaleSource::Estimated, prior, settings)?;
+            Ok(Score::of_clip(&poses, &view.truth))
+        })
+        .collect::<Result<_, _>>()?;
+    let mut score = Score::default();
+    scores.iter().for_each(|s| score.merge(s));
+    Ok((score.mean_mpjpe_root(), score.mean_mpjpe_procrustes()))
+}
+
 /// PA-MPJPE of `views` lifted with each view's true lengths, the `group`'s multiplied by `factor`.
 fn pa_with_error(
     views: &[View],
@@ -214,6 +245,23 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
             Ok((*name, row))
         })
         .collect::<Result<_, _>>()?;
+    let mut single = String::new();
+    let _ = writeln!(
+        single,
+        "\n## Single frames\n\nOne image cannot show every segment side-on, so a single frame takes the model's \
+         mean proportions, at `--height`. Each frame of the same views lifted alone (`--single`), orthographic.\n\n\
+         | body | lengths | MPJPE root (mm) | PA-MPJPE (mm) | PA-MPJPE / true lengths' |\n|---|---|---:|---:|---:|"
+    );
+    for body in &BODIES {
+        let reshaped = reshape(&clips, body);
+        let views = make_views(&reshaped, CameraKind::Orthographic, NOISE_PX, protocol.seed);
+        let truth = |v: &View| Ok(BoneLengths::new(v.true_lengths())?);
+        let (true_root, true_pa) = single_frame(&views, truth, &prior, &settings)?;
+        let at_height = |v: &View| Ok(mean.scaled_to_height(BoneLengths::new(v.true_lengths())?.implied_height())?);
+        let (root, pa) = single_frame(&views, at_height, &prior, &settings)?;
+        let _ = writeln!(single, "| {} | true | {true_root:.1} | {true_pa:.1} | 1.00 |", body.name);
+        let _ = writeln!(single, "| {} | mean × true height | {root:.1} | {pa:.1} | {:.2} |", body.name, pa / true_pa);
+    }
     let mut doc = String::new();
     let _ = writeln!(
         doc,
@@ -242,13 +290,7 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
          PA-MPJPE / true lengths' | proportion error |\n|---|---|---|---:|---:|---:|---:|---:|---:|"
     );
     for body in &BODIES {
-        let reshaped: Vec<Clip> = clips
-            .iter()
-            .map(|c| Clip {
-                label: c.label.clone(),
-                frames: c.frames.iter().map(|p| reproportion(p, &body.factors)).collect(),
-            })
-            .collect();
+        let reshaped = reshape(&clips, body);
         for camera in [CameraKind::Orthographic, CameraKind::Pinhole] {
             let views = make_views(&reshaped, camera, NOISE_PX, protocol.seed);
             let (mut true_root, mut true_pa) = (f64::NAN, f64::NAN);
@@ -298,6 +340,7 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
         let cells: Vec<String> = row.iter().map(|pa| format!("{pa:.1}")).collect();
         let _ = writeln!(doc, "| {name} | {} |", cells.join(" | "));
     }
+    doc.push_str(&single);
     let _ = writeln!(doc, "\nSeed {}; run time {:.0} s.", protocol.seed, start.elapsed().as_secs_f64());
     Ok(doc)
 }

@@ -339,7 +339,8 @@ above the notes marker at the end: `eval run` rewrites everything before it and 
   segments with true |Δz| > 0.3 L whose predicted Δz has the right sign. Accel error: mean norm of the \
   difference of second differences (root-relative), mm/frame² at 30 fps.\n\
 - Bone lengths: `true` = the subject's own; `mean × height` = the model's mean lengths scaled to the \
-  subject's height (what `--height` gives); `mean` = the model's mean lengths unscaled (the default).\n\
+  subject's height (what `--mean-lengths --height` gives); `mean` = the model's mean lengths unscaled \
+  (`--mean-lengths`; without lengths `reconstruct` estimates them on the clip, see eval-lengths.md).\n\
 - Oracle: the best of lift's 2048 candidates for the truth (same scale estimate), a lower bound for \
   any sign choice. `oracle (best of 2048)` lifts the same (temporally smoothed) tracks as the sequence \
   mode: the goal is measured against it; `oracle, raw clicks` lifts the clicks as given (what single-frame \

@@ -183,11 +183,19 @@ fn sequence_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &
     for (name, options) in [("tracks_cleaned", Options::default()), ("tracks_plain_smoothing", plain)] {
         g.bench_function(name, |b| b.iter(|| input_tracks(black_box(&doc), &options, MAX_END_HOLD).unwrap()));
     }
-    // What `--estimate-lengths` adds before the pipeline.
-    g.bench_function("lengths_from_clip", |b| {
+    // The whole pipeline when no lengths are given (`reconstruct` without --bone-lengths): lengths
+    // measured, the clip solved, the lengths refined with the signs, the clip solved again.
+    g.bench_function("whole_pipeline_estimating_lengths", |b| {
         b.iter(|| {
-            pointlight_lift::lengths_from_clip(black_box(&doc), &lengths, &Options::default(), lengths.implied_height())
-                .unwrap()
+            pointlight_lift::reconstruct_measuring_lengths(
+                black_box(&doc),
+                prior,
+                &lengths,
+                &Options::default(),
+                lengths.implied_height(),
+                pointlight_lift::LENGTH_REFINE_ROUNDS,
+            )
+            .unwrap()
         })
     });
     g.finish();

@@ -37,8 +37,8 @@ pub use error::LiftError;
 pub use geometry::{expected_half_chord, Camera, FrameCandidates, Points2, Projection};
 pub use prior::FactoredPrior;
 pub use proportions::{
-    estimate_lengths, path_cost, refine_lengths, LiftedPath, MeasuredLengths, LENGTH_QUANTILE, LENGTH_REFINE_ROUNDS,
-    LENGTH_ROUNDS, LENGTH_SPREAD, OVERSHOOT_WEIGHT, REFINE_STEPS,
+    estimate_lengths, path_cost, refine_lengths, refine_sample, LiftedPath, MeasuredLengths, LENGTH_QUANTILE,
+    LENGTH_REFINE_ROUNDS, LENGTH_ROUNDS, LENGTH_SPREAD, OVERSHOOT_WEIGHT, REFINE_FRAMES, REFINE_RUN, REFINE_STEPS,
 };
 pub use scale::{
     depth_factors, estimate_scales, estimate_scales_corrected, estimate_scales_seen, feasible_scale,
@@ -231,20 +231,23 @@ pub fn reconstruct_measuring_lengths(
         estimate_lengths(&tracks.points, &tracks.seen, &prepared.numbers, start, &options.scale, height)?;
     let spread = LENGTH_SPREAD;
     let mut solved = prepared.solve(prior, &measured.lengths, spread, options)?;
+    // The search scores a fixed number of frames, so that its time does not grow with the clip.
+    let sample = proportions::refine_sample(solved.path.len());
     for _ in 0..rounds {
-        let refined = refine_lengths(
-            &LiftedPath {
-                points: &solved.points,
-                seen: &tracks.seen,
-                numbers: &prepared.numbers,
-                projection: &prepared.projection,
-                configs: &solved.path,
-            },
-            prior,
-            &measured,
-            spread,
-            options,
-        )?;
+        let points: Vec<Points2> = sample.iter().map(|n| solved.points[*n]).collect();
+        let seen: Vec<[bool; JOINT_COUNT]> = sample.iter().map(|n| tracks.seen[*n]).collect();
+        let numbers: Vec<u64> = sample.iter().map(|n| prepared.numbers[*n]).collect();
+        let configs: Vec<Config> = sample.iter().map(|n| solved.path[*n]).collect();
+        let follows: Vec<bool> = sample.iter().enumerate().map(|(i, n)| i > 0 && sample[i - 1] + 1 == *n).collect();
+        let path = LiftedPath {
+            follows: &follows,
+            points: &points,
+            seen: &seen,
+            numbers: &numbers,
+            projection: &prepared.projection,
+            configs: &configs,
+        };
+        let refined = refine_lengths(&path, prior, &measured, spread, options)?;
         if refined == measured.lengths {
             break;
         }

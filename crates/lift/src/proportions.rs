@@ -7,6 +7,7 @@
 use crate::scale::{estimate_scales_seen, image_length, quantile, segment_seen, ScaleOptions};
 use crate::{sequence, BoneLengths, Config, FactoredPrior, FrameCandidates, LiftError, Options, Points2, Projection};
 use pointlight_skeleton::{Pose, Segment, JOINT_COUNT, SEGMENT_COUNT};
+use rayon::prelude::*;
 
 /// The quantile of a segment's image length (in metres at the frame's scale) taken as its length:
 /// high, because most frames foreshorten a segment, but below 1, because click noise stretches it.
@@ -113,9 +114,31 @@ pub const REFINE_STEPS: [f64; 4] = [0.04, 0.02, 0.01, 0.005];
 /// a segment longer in the image than s·L is clamped, and its joint leaves its click.
 pub const OVERSHOOT_WEIGHT: f64 = 50.0;
 
+/// Frames the refinement scores: runs of [`REFINE_RUN`] consecutive frames (travel is between
+/// neighbours), evenly spread, [`REFINE_FRAMES`] in all; every frame of a shorter clip.
+pub const REFINE_FRAMES: usize = 120;
+pub const REFINE_RUN: usize = 30;
+
+/// The indices of the frames of an `n`-frame clip that [`refine_lengths`] scores, in order.
+pub fn refine_sample(n: usize) -> Vec<usize> {
+    if n <= REFINE_FRAMES {
+        return (0..n).collect();
+    }
+    let runs = REFINE_FRAMES / REFINE_RUN;
+    // Run starts from 0 to n − REFINE_RUN, evenly spaced.
+    (0..runs)
+        .flat_map(|r| {
+            let start = r * (n - REFINE_RUN) / (runs - 1);
+            start..start + REFINE_RUN
+        })
+        .collect()
+}
+
 /// A solved clip: the points lifted (unknown joints placed), which were seen, the frames' numbers,
 /// the camera and the chosen configurations.
 pub struct LiftedPath<'a> {
+    /// Whether each frame follows the one before it here in the clip (travel between them counts).
+    pub follows: &'a [bool],
     pub points: &'a [Points2],
     pub seen: &'a [[bool; JOINT_COUNT]],
     pub numbers: &'a [u64],
@@ -124,21 +147,29 @@ pub struct LiftedPath<'a> {
 }
 
 /// The cost of `path`'s configurations at `lengths` (scales estimated from them): the sequence
-/// cost (travel + α · (−log-prior)) plus [`OVERSHOOT_WEIGHT`] times each seen segment's squared
+/// cost (travel between the frames that follow each other + α · (−log-prior)) plus [`OVERSHOOT_WEIGHT`] times each seen segment's squared
 /// overshoot of its length, in metres at the frame's scale.
 pub fn path_cost(
     path: &LiftedPath,
-    prior: &impl FactoredPrior,
+    prior: &(impl FactoredPrior + Sync),
     (lengths, spread): (&BoneLengths, f64),
     options: &Options,
 ) -> Result<f64, LiftError> {
     let scales = estimate_scales_seen(path.points, path.seen, path.numbers, lengths, &options.scale)?;
     let mut previous: Option<Pose> = None;
     let mut cost = 0.0;
-    for (((points, seen), config), &s) in path.points.iter().zip(path.seen).zip(path.configs).zip(&scales) {
-        let pose = FrameCandidates::with_spread(points, path.projection, s, lengths, spread).pose(*config);
-        cost -= options.alpha * prior.log_prior(&pose);
-        if let Some(previous) = &previous {
+    let poses: Vec<(Pose, f64)> = (0..path.points.len())
+        .into_par_iter()
+        .map(|n| {
+            let candidates = FrameCandidates::with_spread(&path.points[n], path.projection, scales[n], lengths, spread);
+            let pose = candidates.pose(path.configs[n]);
+            (pose, prior.log_prior(&pose))
+        })
+        .collect();
+    let frames = path.points.iter().zip(path.seen).zip(&scales).zip(path.follows).zip(poses);
+    for ((((points, seen), &s), follows), (pose, log_prior)) in frames {
+        cost -= options.alpha * log_prior;
+        if let Some(previous) = previous.as_ref().filter(|_| *follows) {
             cost += sequence::travel(previous, &pose, options.travel);
         }
         for segment in Segment::ALL.into_iter().filter(|g| segment_seen(seen, *g)) {
@@ -155,7 +186,7 @@ pub fn path_cost(
 /// clip never saw keep their lengths' share.
 pub fn refine_lengths(
     path: &LiftedPath,
-    prior: &impl FactoredPrior,
+    prior: &(impl FactoredPrior + Sync),
     measured: &MeasuredLengths,
     spread: f64,
     options: &Options,
@@ -213,6 +244,21 @@ mod tests {
                 p
             })
             .collect()
+    }
+
+    #[test]
+    fn the_refinement_scores_evenly_spread_runs_of_a_long_clip() {
+        assert_eq!(refine_sample(50), (0..50).collect::<Vec<_>>());
+        assert_eq!(refine_sample(REFINE_FRAMES).len(), REFINE_FRAMES);
+        for n in [REFINE_FRAMES + 1, 1800, 100_000] {
+            let sample = refine_sample(n);
+            assert_eq!(sample.len(), REFINE_FRAMES);
+            assert!(sample.windows(2).all(|w| w[0] < w[1]) && *sample.last().unwrap() == n - 1 && sample[0] == 0);
+            // Runs of consecutive frames, which abut only in a clip barely longer than the sample.
+            let breaks = sample.windows(2).filter(|w| w[1] != w[0] + 1).count();
+            let runs = REFINE_FRAMES / REFINE_RUN;
+            assert!(breaks < runs && (n < 2 * REFINE_FRAMES || breaks == runs - 1), "{n}: {breaks}");
+        }
     }
 
     #[test]

@@ -106,8 +106,15 @@ fn the_true_lengths_make_the_true_path_cheapest_and_refinement_finds_them() {
     let seen = vec![[true; JOINT_COUNT]; frames];
     let numbers: Vec<u64> = (0..frames as u64).collect();
     let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
-    let path =
-        LiftedPath { points: &points, seen: &seen, numbers: &numbers, projection: &projection, configs: &configs };
+    let follows: Vec<bool> = (0..frames).map(|n| n > 0).collect();
+    let path = LiftedPath {
+        follows: &follows,
+        points: &points,
+        seen: &seen,
+        numbers: &numbers,
+        projection: &projection,
+        configs: &configs,
+    };
     // One scale for the clip, at the largest bound: the true 300 px/m, where a limb is side-on.
     let options = Options {
         scale: ScaleOptions { mode: ScaleMode::Sequence, quantile: 1.0, ..ScaleOptions::default() },
