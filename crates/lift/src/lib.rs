@@ -230,14 +230,22 @@ pub fn reconstruct_measuring_lengths(
     let mut measured =
         estimate_lengths(&tracks.points, &tracks.seen, &prepared.numbers, start, &options.scale, height)?;
     let spread = LENGTH_SPREAD;
-    let mut solved = prepared.solve(prior, &measured.lengths, spread, options)?;
-    // The search scores a fixed number of frames, so that its time does not grow with the clip.
-    let sample = proportions::refine_sample(solved.path.len());
+    // The search scores a fixed number of frames, so that its time does not grow with the clip: a
+    // longer clip's sampled runs are solved alone, at the whole clip's scales, for it.
+    let sample = proportions::refine_sample(prepared.numbers.len());
+    let whole = sample.len() == prepared.numbers.len();
+    let mut solved: Option<Solved> = None;
     for _ in 0..rounds {
-        let points: Vec<Points2> = sample.iter().map(|n| solved.points[*n]).collect();
+        let (points, configs) = if whole {
+            let s = prepared.solve(prior, &measured.lengths, spread, options)?;
+            let sampled = (s.points.clone(), s.path.clone());
+            solved = Some(s);
+            sampled
+        } else {
+            prepared.solve_runs(prior, (&measured.lengths, spread), options, &sample)?
+        };
         let seen: Vec<[bool; JOINT_COUNT]> = sample.iter().map(|n| tracks.seen[*n]).collect();
         let numbers: Vec<u64> = sample.iter().map(|n| prepared.numbers[*n]).collect();
-        let configs: Vec<Config> = sample.iter().map(|n| solved.path[*n]).collect();
         let follows: Vec<bool> = sample.iter().enumerate().map(|(i, n)| i > 0 && sample[i - 1] + 1 == *n).collect();
         let path = LiftedPath {
             follows: &follows,
@@ -252,8 +260,12 @@ pub fn reconstruct_measuring_lengths(
             break;
         }
         measured.lengths = refined;
-        solved = prepared.solve(prior, &measured.lengths, spread, options)?;
+        solved = None;
     }
+    let solved = match solved {
+        Some(solved) => solved,
+        None => prepared.solve(prior, &measured.lengths, spread, options)?,
+    };
     Ok((prepared.result(&solved, options, annotations.fps.unwrap_or(DEFAULT_FPS))?, measured))
 }
 
@@ -328,6 +340,49 @@ impl Prepared {
             _ => scores.iter().map(|s| s.best().0).collect(),
         };
         Ok(Solved { points, frames, scores, path, scales })
+    }
+
+    /// The frames of `range` alone.
+    fn subset(&self, range: std::ops::Range<usize>) -> Prepared {
+        let t = &self.tracks;
+        Prepared {
+            numbers: self.numbers[range.clone()].to_vec(),
+            tracks: Tracks {
+                points: t.points[range.clone()].to_vec(),
+                seen: t.seen[range.clone()].to_vec(),
+                known: t.known[range.clone()].to_vec(),
+                relabelled: t.relabelled[range].to_vec(),
+            },
+            projection: self.projection,
+        }
+    }
+
+    /// The points lifted and the path of the frames of `sample` (increasing indices), each run of
+    /// consecutive frames solved alone at the whole clip's scales (no perspective correction).
+    fn solve_runs(
+        &self,
+        prior: &(impl FactoredPrior + Sync),
+        lengths: (&BoneLengths, f64),
+        options: &Options,
+        sample: &[usize],
+    ) -> Result<(Vec<Points2>, Vec<Config>), LiftError> {
+        let (tracks, numbers) = (&self.tracks, &self.numbers);
+        let scales = estimate_scales_seen(&tracks.points, &tracks.seen, numbers, lengths.0, &options.scale)?;
+        let (mut points, mut path) = (Vec::with_capacity(sample.len()), Vec::with_capacity(sample.len()));
+        let mut rest = sample;
+        while let Some(&start) = rest.first() {
+            let run = rest.iter().enumerate().take_while(|(i, n)| **n == start + i).count();
+            let solved = self.subset(start..start + run).solve_at(
+                prior,
+                lengths,
+                options,
+                scales[start..start + run].to_vec(),
+            )?;
+            points.extend(solved.points);
+            path.extend(solved.path);
+            rest = &rest[run..];
+        }
+        Ok((points, path))
     }
 
     /// The solution at `lengths` (known to within `spread`), with the scales estimated from them.

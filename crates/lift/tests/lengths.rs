@@ -151,3 +151,33 @@ fn the_true_lengths_make_the_true_path_cheapest_and_refinement_finds_them() {
     let share = |l: &BoneLengths| l.get(Segment::LeftForearm) / l.get(Segment::RightForearm);
     assert!((share(&kept) - share(&start)).abs() < 1e-12);
 }
+
+/// Without lengths, short clips (every frame scored by the refinement) and long ones (sampled runs
+/// solved alone) are lifted with the estimated lengths exactly, in every frame.
+#[test]
+fn clips_lifted_without_lengths_keep_the_estimated_lengths_exactly() {
+    let prior = trained_prior(3);
+    let start = lengths();
+    for frames in [40, 3 * pointlight_lift::REFINE_FRAMES] {
+        let clicks = random_sequence(&mut rng(frames as u64), &start, frames);
+        let doc = pointlight_lift::pose2d::Document {
+            image_size: Some([640.0, 480.0]),
+            fps: Some(30.0),
+            frames: clicks
+                .iter()
+                .enumerate()
+                .map(|(i, p)| pointlight_lift::pose2d::Frame::clicked(i as u64, p))
+                .collect(),
+        };
+        let (result, measured) =
+            pointlight_lift::reconstruct_measuring_lengths(&doc, &prior, &start, &Options::default(), 1.7, 1).unwrap();
+        assert_eq!(result.frames.len(), frames);
+        assert!((measured.lengths.implied_height() - 1.7).abs() < 1e-9);
+        for f in &result.frames {
+            for s in Segment::ALL {
+                let error = f.chosen.pose.segment_length(s) - measured.lengths.get(s);
+                assert!(error.abs() < 1e-9, "{frames} frames, frame {}: {} off by {error:e}", f.frame, s.name());
+            }
+        }
+    }
+}
