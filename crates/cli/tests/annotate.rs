@@ -267,17 +267,23 @@ fn annotating_in_chromium_saves_every_click_resumes_and_reconstructs() {
     let clicks = clicks.frames[0].complete().unwrap();
     let poses = pose3d::Document::from_json_str(&printed, Path::new("reply")).unwrap();
     assert_eq!((poses.fps, poses.frames.len(), poses.frames[0].frame), (25.0, 1, 0));
-    // Orthographic camera: x = (u − u0) / s and y = −(v − v0) / s, with the image centre (80, 60).
-    let points = poses.frames[0].pose.points;
-    let scale = (clicks[11][0] - clicks[0][0]) / (points[11][0] - points[0][0]);
+    // Orthographic camera: x = (u − u0) / s and y = −(v − v0) / s, with the image centre (80, 60),
+    // for the mid-hip always, and for every joint when no segment had to be clamped (a clamped
+    // segment keeps its length and leaves its click).
+    let frame = &poses.frames[0];
+    let points = frame.pose.points;
+    let scale = frame.extra["scale"].as_f64().unwrap();
     assert!(scale > 0.0, "{scale}");
-    for j in 0..12 {
-        let expect = [(clicks[j][0] - 80.0) / scale, -(clicks[j][1] - 60.0) / scale];
-        assert!(
-            (points[j][0] - expect[0]).abs() < 1e-6 && (points[j][1] - expect[1]).abs() < 1e-6,
-            "joint {j}: {:?} vs {expect:?}",
-            points[j]
-        );
+    let on_ray = |p: [f64; 3], click: [f64; 2], what: &str| {
+        let expect = [(click[0] - 80.0) / scale, -(click[1] - 60.0) / scale];
+        assert!((p[0] - expect[0]).abs() < 1e-6 && (p[1] - expect[1]).abs() < 1e-6, "{what}: {p:?} vs {expect:?}");
+    };
+    let mid = |a: [f64; 2], b: [f64; 2]| [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
+    on_ray(frame.pose.mid_hip(), mid(clicks[6], clicks[7]), "mid-hip");
+    if frame.extra["clamped"] == 0 {
+        for j in 0..12 {
+            on_ray(points[j], clicks[j], &format!("joint {j}"));
+        }
     }
 }
 
