@@ -9,7 +9,8 @@
 //! Facing is `(left hip − right hip) × trunk`: with the person's left along +x and up along +y
 //! that is +z, the way the rig's T-pose faces (its elbows bend towards +z).
 
-use crate::rotation::{apply, axis_rotation, mul, reject, Mat3, IDENTITY};
+use crate::rotation::{apply, mul, reject, Mat3, IDENTITY};
+use pointlight_skeleton::mat3::axis_rotation;
 use pointlight_skeleton::vec3::{add, cross, dot, normalized, sub};
 use pointlight_skeleton::{Joint, Point3, Pose, Sequence};
 

@@ -2,8 +2,9 @@
 //! leaned 7.9°, turned and moved, is brought back exactly, by one rigid motion.
 
 use pointlight_bvh_export::ground::{facing_direction, trunk_direction};
-use pointlight_bvh_export::rotation::{apply, axis_rotation, mul, Mat3};
+use pointlight_bvh_export::rotation::{apply, mul, Mat3};
 use pointlight_bvh_export::Grounding;
+use pointlight_skeleton::mat3::axis_rotation;
 use pointlight_skeleton::vec3::{add, dot, norm, sub};
 use pointlight_skeleton::{Joint, Point3, Pose, Sequence, JOINT_COUNT};
 

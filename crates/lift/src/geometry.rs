@@ -5,7 +5,8 @@
 //! Every joint lies on its pixel's camera ray, at its segment's length from its parent: a
 //! ray–sphere intersection with two solutions, sign +1 taking the one nearer the camera. When the
 //! ray misses the sphere (the image segment is longer than the bone allows) the point is clamped to
-//! the ray's closest approach and the segment is counted as clamped.
+//! the sphere's point nearest the ray, so the segment keeps its length (it lies in the image plane
+//! under orthographic projection), and the segment is counted as clamped.
 //! - Orthographic (default): rays are parallel, through (x, y) = ((u − u0)/s, −(v − v0)/s); the
 //!   intersection reduces to Δz = ±sqrt(L² − (d/s)²). The mid-hip sits at z = 0.
 //! - Pinhole (`focal` in pixels): rays through the camera centre; the mid-hip is placed on the ray of
@@ -87,18 +88,48 @@ impl Ray {
     }
 
     /// The point on the ray at distance `radius` from `centre`: nearer the camera for `sign` +1.
-    /// Returns the closest approach and `true` (clamped) when the ray misses the sphere.
-    fn meet_sphere(&self, centre: Point3, radius: f64, sign: i8) -> (Point3, bool) {
+    /// Returns the sphere's point nearest the ray and `true` (clamped) when the ray misses it: every
+    /// output segment keeps its length.
+    /// With `spread` > 0, the radius is uncertain by that share of it: the point's distance along
+    /// the ray from the closest approach is the expected chord half-length, and it is then moved onto
+    /// the sphere from its centre (off its click by a fraction of the spread).
+    fn meet_sphere(&self, centre: Point3, radius: f64, sign: i8, spread: f64) -> (Point3, bool) {
         let oc = sub(self.origin, centre);
         let a = dot(self.dir, self.dir);
         let half_b = dot(self.dir, oc);
         let disc = half_b * half_b - a * (dot(oc, oc) - radius * radius);
+        let sigma = spread * radius;
+        if sigma > 0.0 {
+            let t0 = -half_b / a;
+            let closest = sub(self.at(t0), centre);
+            let h = dot(closest, closest).sqrt();
+            let chord = expected_half_chord(radius, h, sigma);
+            let p = add(closest, scale(self.dir, -f64::from(sign) * chord / a.sqrt()));
+            let n = dot(p, p).sqrt();
+            return (add(centre, scale(p, radius / n)), disc < 0.0);
+        }
         if disc < 0.0 {
-            return (self.at(-half_b / a), true);
+            let out = sub(self.at(-half_b / a), centre);
+            return (add(centre, scale(out, radius / dot(out, out).sqrt())), true);
         }
         let t = (-half_b - f64::from(sign) * disc.sqrt()) / a;
         (self.at(t), false)
     }
+}
+
+/// E[sqrt(max(0, r² − H²))] for H ~ N(h, σ²), by five-point Gauss–Hermite quadrature: the
+/// expected half-chord of a sphere whose distance from the ray is uncertain. Unlike
+/// sqrt(r² − h²), it is not steep where the ray grazes the sphere; five nodes are cheap enough for
+/// every candidate and only rough at that kink (the tests bound the error).
+pub fn expected_half_chord(r: f64, h: f64, sigma: f64) -> f64 {
+    const NODES: [(f64, f64); 5] = [
+        (0.0, 0.533_333_333_333_333_3),
+        (1.355_626_179_974_266, 0.222_075_922_005_612_6),
+        (-1.355_626_179_974_266, 0.222_075_922_005_612_6),
+        (2.856_970_013_872_806, 0.011_257_411_327_720_69),
+        (-2.856_970_013_872_806, 0.011_257_411_327_720_69),
+    ];
+    NODES.iter().map(|(x, w)| w * (r * r - (h + sigma * x).powi(2)).max(0.0).sqrt()).sum()
 }
 
 /// Every joint's root-relative position for each sign combination on its chain.
@@ -120,6 +151,19 @@ pub struct FrameCandidates {
 impl FrameCandidates {
     /// Lifts one frame's clicks at `scale` pixels per metre.
     pub fn new(points: &Points2, projection: &Projection, scale: f64, lengths: &BoneLengths) -> FrameCandidates {
+        FrameCandidates::with_spread(points, projection, scale, lengths, 0.0)
+    }
+
+    /// [`FrameCandidates::new`] for lengths known to within `spread` (a share of each length, 0 for
+    /// exact lengths): each depth is the one expected under that uncertainty, and every segment
+    /// keeps its length.
+    pub fn with_spread(
+        points: &Points2,
+        projection: &Projection,
+        scale: f64,
+        lengths: &BoneLengths,
+        spread: f64,
+    ) -> FrameCandidates {
         use Joint::*;
         let ray = |j: Joint| projection.ray(points[j.index()], scale);
         let mid = |a: Joint, b: Joint| {
@@ -143,13 +187,15 @@ impl FrameCandidates {
         // keys; 2 hip, 4 knee, 8 ankle keys), from its parent's entry for the key's lower bits.
         // Upper keys: bit 0 torso, bit 1 shoulders, bit 2 upper arm, bit 3 forearm.
         let shoulder_pairs: [(Point3, Point3, bool, bool); 4] = std::array::from_fn(|key| {
-            let (mid_shoulder, torso_clamp) = shoulder_ray.meet_sphere(root, lengths.get(Segment::Torso), sign(key, 0));
+            let (mid_shoulder, torso_clamp) =
+                shoulder_ray.meet_sphere(root, lengths.get(Segment::Torso), sign(key, 0), spread);
             let (left, right, pair_clamp) = place_pair(
                 mid_shoulder,
                 ray(LeftShoulder),
                 ray(RightShoulder),
                 lengths.get(Segment::Shoulders),
                 sign(key, 1),
+                spread,
             );
             (left, right, pair_clamp, torso_clamp)
         });
@@ -171,13 +217,14 @@ impl FrameCandidates {
                 [ray(elbow), ray(wrist)],
                 [lengths.get(upper_arm), lengths.get(forearm)],
                 rel,
+                spread,
                 (&mut elbows[2 + side], &mut elbows_clamped[2 + side]),
                 (&mut wrists[side], &mut wrists_clamped[side]),
             );
         }
         // Lower keys: bit 0 hips, bit 1 thigh, bit 2 shin.
         let hip_pairs: [(Point3, Point3, bool); 2] = std::array::from_fn(|key| {
-            place_pair(root, ray(LeftHip), ray(RightHip), lengths.get(Segment::Hips), sign(key, 0))
+            place_pair(root, ray(LeftHip), ray(RightHip), lengths.get(Segment::Hips), sign(key, 0), spread)
         });
         for (key, &(left, right, pair_clamp)) in hip_pairs.iter().enumerate() {
             (c.lower[0][key], c.lower[1][key]) = (rel(left), rel(right));
@@ -196,6 +243,7 @@ impl FrameCandidates {
                 [ray(knee), ray(ankle)],
                 [lengths.get(thigh), lengths.get(shin)],
                 rel,
+                spread,
                 (&mut knees[2 + side], &mut knees_clamped[2 + side]),
                 (&mut ankles[side], &mut ankles_clamped[side]),
             );
@@ -252,7 +300,6 @@ impl FrameCandidates {
     }
 }
 
-/// A left–right pair around its midpoint `centre`: sign +1 puts the right joint nearer the camera.
 /// One limb's chain for every chain key, the arms' and legs' alike: with `n` keys of the base
 /// joint (shoulder, hip), the middle joint (elbow, knee) for each of `2n` keys from the base's entry
 /// for the key's lower bits, its own sign in bit log2(n), then the end joint (wrist, ankle) for
@@ -263,6 +310,7 @@ fn place_limb(
     rays: [Ray; 2],
     lengths: [f64; 2],
     rel: impl Fn(Point3) -> Point3,
+    spread: f64,
     middle_out: (&mut [Point3], &mut [u8]),
     end_out: (&mut [Point3], &mut [u8]),
 ) {
@@ -271,19 +319,27 @@ fn place_limb(
     let sign = |key: usize, bit: usize| if key >> bit & 1 == 1 { -1 } else { 1 };
     let mut middle = [[0.0; 3]; 8];
     for key in 0..2 * n {
-        let (m, clamp) = rays[0].meet_sphere(base[key % n], lengths[0], sign(key, bit));
+        let (m, clamp) = rays[0].meet_sphere(base[key % n], lengths[0], sign(key, bit), spread);
         middle[key] = m;
         (middle_out.0[key], middle_out.1[key]) = (rel(m), u8::from(clamp));
     }
     for key in 0..4 * n {
-        let (e, clamp) = rays[1].meet_sphere(middle[key % (2 * n)], lengths[1], sign(key, bit + 1));
+        let (e, clamp) = rays[1].meet_sphere(middle[key % (2 * n)], lengths[1], sign(key, bit + 1), spread);
         (end_out.0[key], end_out.1[key]) = (rel(e), u8::from(clamp));
     }
 }
 
-fn place_pair(centre: Point3, left_ray: Ray, right_ray: Ray, length: f64, sign: i8) -> (Point3, Point3, bool) {
-    let (left, left_clamp) = left_ray.meet_sphere(centre, length / 2.0, -sign);
-    let (right, right_clamp) = right_ray.meet_sphere(centre, length / 2.0, sign);
+/// A left–right pair around its midpoint `centre`: sign +1 puts the right joint nearer the camera.
+fn place_pair(
+    centre: Point3,
+    left_ray: Ray,
+    right_ray: Ray,
+    length: f64,
+    sign: i8,
+    spread: f64,
+) -> (Point3, Point3, bool) {
+    let (left, left_clamp) = left_ray.meet_sphere(centre, length / 2.0, -sign, spread);
+    let (right, right_clamp) = right_ray.meet_sphere(centre, length / 2.0, sign, spread);
     let half = scale(sub(right, left), 0.5);
     let n = dot(half, half).sqrt();
     let half = if n > 0.0 { scale(half, length / 2.0 / n) } else { half };

@@ -49,11 +49,14 @@ pub mod swaps;
 
 pub use bones::{BoneLengths, BONE_LENGTH, HEIGHT, LEG_AND_TORSO_SHARE_OF_HEIGHT, LENGTHS_VERSION};
 pub use config::Config;
-pub use geometry::{Camera, FrameCandidates, Points2, Projection};
+pub use geometry::{expected_half_chord, Camera, FrameCandidates, Points2, Projection};
 /// Bad input to lifting (an annotation file, a bone-length file, a value): the shared input error.
 pub use pointlight_skeleton::InputError as LiftError;
 pub use prior::FactoredPrior;
-pub use proportions::{estimate_lengths, MeasuredLengths, LENGTH_QUANTILE, LENGTH_ROUNDS};
+pub use proportions::{
+    estimate_lengths, path_cost, refine_lengths, refine_sample, LiftedPath, MeasuredLengths, LENGTH_QUANTILE,
+    LENGTH_REFINE_ROUNDS, LENGTH_ROUNDS, LENGTH_SPREAD, OVERSHOOT_WEIGHT, REFINE_FRAMES, REFINE_RUN, REFINE_STEPS,
+};
 pub use scale::{
     depth_factors, estimate_scales, estimate_scales_corrected, estimate_scales_seen, feasible_scale,
     feasible_scale_over, feasible_scale_seen, image_length, quantile, segment_seen, DepthFactors, ScaleMode,
@@ -221,24 +224,113 @@ pub fn reconstruct_with_end_hold(
     options: &Options,
     max_end_hold: u64,
 ) -> Result<Reconstruction, LiftError> {
-    ALPHA.check(options.alpha).map_err(|m| LiftError::new(format!("alpha {m}")))?;
-    if let Camera::Pinhole { focal } = options.camera {
-        FOCAL.check(focal).map_err(|m| LiftError::new(format!("the focal length {m}")))?;
+    let prepared = Prepared::new(annotations, options, max_end_hold)?;
+    let solved = prepared.solve(prior, lengths, 0.0, options)?;
+    prepared.result(&solved, options, annotations.fps.unwrap_or(DEFAULT_FPS))
+}
+
+/// [`reconstruct`] without known lengths: measured on the clip ([`estimate_lengths`], at `height`
+/// metres, from the proportions of `start`), then refined with the depth signs `rounds` times
+/// (lengths → best path → the lengths that make that path cheapest → best path, until the lengths
+/// stop changing; [`refine_lengths`]). Lengths measured so are known only roughly: their candidates'
+/// depths are the expected ones ([`LENGTH_SPREAD`]). Returns the lengths used with the result.
+pub fn reconstruct_measuring_lengths(
+    annotations: &pose2d::Document,
+    prior: &(impl FactoredPrior + Sync),
+    start: &BoneLengths,
+    options: &Options,
+    height: f64,
+    rounds: usize,
+) -> Result<(Reconstruction, MeasuredLengths), LiftError> {
+    let prepared = Prepared::new(annotations, options, missing::MAX_END_HOLD)?;
+    let tracks = &prepared.tracks;
+    let mut measured =
+        estimate_lengths(&tracks.points, &tracks.seen, &prepared.numbers, start, &options.scale, height)?;
+    let spread = LENGTH_SPREAD;
+    // The search scores a fixed number of frames, so that its time does not grow with the clip: a
+    // longer clip's sampled runs are solved alone, at the whole clip's scales, for it.
+    let sample = proportions::refine_sample(prepared.numbers.len());
+    let whole = sample.len() == prepared.numbers.len();
+    let mut solved: Option<Solved> = None;
+    for _ in 0..rounds {
+        let (points, configs) = if whole {
+            let s = prepared.solve(prior, &measured.lengths, spread, options)?;
+            let sampled = (s.points.clone(), s.path.clone());
+            solved = Some(s);
+            sampled
+        } else {
+            prepared.solve_runs(prior, (&measured.lengths, spread), options, &sample)?
+        };
+        let seen: Vec<[bool; JOINT_COUNT]> = sample.iter().map(|n| tracks.seen[*n]).collect();
+        let numbers: Vec<u64> = sample.iter().map(|n| prepared.numbers[*n]).collect();
+        let follows: Vec<bool> = sample.iter().enumerate().map(|(i, n)| i > 0 && sample[i - 1] + 1 == *n).collect();
+        let path = LiftedPath {
+            follows: &follows,
+            points: &points,
+            seen: &seen,
+            numbers: &numbers,
+            projection: &prepared.projection,
+            configs: &configs,
+        };
+        let refined = refine_lengths(&path, prior, &measured, spread, options)?;
+        if refined == measured.lengths {
+            break;
+        }
+        measured.lengths = refined;
+        solved = None;
     }
-    if annotations.frames.is_empty() {
-        return Err(LiftError::new("the frame list is empty"));
+    let solved = match solved {
+        Some(solved) => solved,
+        None => prepared.solve(prior, &measured.lengths, spread, options)?,
+    };
+    Ok((prepared.result(&solved, options, annotations.fps.unwrap_or(DEFAULT_FPS))?, measured))
+}
+
+/// The tracks of a clip, checked, with their frame numbers and camera.
+struct Prepared {
+    numbers: Vec<u64>,
+    tracks: Tracks,
+    projection: Projection,
+}
+
+/// One solution at given lengths: the points lifted (unknown joints placed), candidates (3.6 kB a
+/// frame) and scores (1.1 kB), each collected straight into place, the path and the scales.
+struct Solved {
+    points: Vec<Points2>,
+    frames: Vec<FrameCandidates>,
+    scores: Vec<FrameScores>,
+    path: Vec<Config>,
+    scales: Vec<f64>,
+}
+
+impl Prepared {
+    fn new(annotations: &pose2d::Document, options: &Options, max_end_hold: u64) -> Result<Prepared, LiftError> {
+        ALPHA.check(options.alpha).map_err(|m| LiftError::new(format!("alpha {m}")))?;
+        if let Camera::Pinhole { focal } = options.camera {
+            FOCAL.check(focal).map_err(|m| LiftError::new(format!("the focal length {m}")))?;
+        }
+        if annotations.frames.is_empty() {
+            return Err(LiftError::new("the frame list is empty"));
+        }
+        let numbers: Vec<u64> = annotations.frames.iter().map(|f| f.frame).collect();
+        let tracks = input_tracks(annotations, options, max_end_hold)?;
+        for (number, known) in numbers.iter().zip(&tracks.known) {
+            missing::check_known(known).map_err(|m| LiftError::at_frame(*number, m))?;
+        }
+        let projection = missing::projection(options.camera, annotations.image_size, &tracks.points, &tracks.seen);
+        Ok(Prepared { numbers, tracks, projection })
     }
-    let numbers: Vec<u64> = annotations.frames.iter().map(|f| f.frame).collect();
-    let tracks = input_tracks(annotations, options, max_end_hold)?;
-    for (number, known) in numbers.iter().zip(&tracks.known) {
-        missing::check_known(known).map_err(|m| LiftError::at_frame(*number, m))?;
-    }
-    let projection = missing::projection(options.camera, annotations.image_size, &tracks.points, &tracks.seen);
-    // Candidates and scores of every frame at `scales`, and the chosen configurations.
-    type Solved = (Vec<FrameCandidates>, Vec<FrameScores>, Vec<Config>);
-    // Candidates (3.6 kB a frame) and scores (1.1 kB) are each collected straight into place: a
-    // vector of pairs unzipped would hold both twice at once.
-    let solve = |scales: &[f64]| -> Result<Solved, LiftError> {
+
+    /// Candidates and scores of every frame at `scales`, and the chosen configurations, for lengths
+    /// known to within `spread` ([`FrameCandidates::with_spread`]).
+    fn solve_at(
+        &self,
+        prior: &(impl FactoredPrior + Sync),
+        (lengths, spread): (&BoneLengths, f64),
+        options: &Options,
+        scales: Vec<f64>,
+    ) -> Result<Solved, LiftError> {
+        let (tracks, numbers, projection) = (&self.tracks, &self.numbers, &self.projection);
         let points: Vec<Points2> = (0..numbers.len())
             .into_par_iter()
             .map(|n| {
@@ -246,15 +338,15 @@ pub fn reconstruct_with_end_hold(
                 if known.iter().all(|k| *k) {
                     Ok(*points)
                 } else {
-                    missing::infer_missing(points, known, &projection, scales[n], lengths, prior)
+                    missing::infer_missing(points, known, projection, scales[n], lengths, prior)
                         .map_err(|e| LiftError::at_frame(numbers[n], e.message))
                 }
             })
             .collect::<Result<_, LiftError>>()?;
         let frames: Vec<FrameCandidates> = points
             .par_iter()
-            .zip(scales)
-            .map(|(points, &s)| FrameCandidates::new(points, &projection, s, lengths))
+            .zip(&scales)
+            .map(|(points, &s)| FrameCandidates::with_spread(points, projection, s, lengths, spread))
             .collect();
         let scores: Vec<FrameScores> = frames.par_iter().map(|c| FrameScores::new(prior, c)).collect();
         // One frame has no travel: the DP would only repeat the single-frame search in f32.
@@ -264,52 +356,116 @@ pub fn reconstruct_with_end_hold(
             }
             _ => scores.iter().map(|s| s.best().0).collect(),
         };
-        Ok((frames, scores, path))
-    };
-    let mut scales = estimate_scales_seen(&tracks.points, &tracks.seen, &numbers, lengths, &options.scale)?;
-    let (mut frames, mut scores, mut path) = solve(&scales)?;
-    if let Camera::Pinhole { focal } = options.camera {
+        Ok(Solved { points, frames, scores, path, scales })
+    }
+
+    /// The frames of `range` alone.
+    fn subset(&self, range: std::ops::Range<usize>) -> Prepared {
+        let t = &self.tracks;
+        Prepared {
+            numbers: self.numbers[range.clone()].to_vec(),
+            tracks: Tracks {
+                points: t.points[range.clone()].to_vec(),
+                seen: t.seen[range.clone()].to_vec(),
+                known: t.known[range.clone()].to_vec(),
+                relabelled: t.relabelled[range].to_vec(),
+            },
+            projection: self.projection,
+        }
+    }
+
+    /// The points lifted and the path of the frames of `sample` (increasing indices), each run of
+    /// consecutive frames solved alone at the whole clip's scales (no perspective correction).
+    fn solve_runs(
+        &self,
+        prior: &(impl FactoredPrior + Sync),
+        lengths: (&BoneLengths, f64),
+        options: &Options,
+        sample: &[usize],
+    ) -> Result<(Vec<Points2>, Vec<Config>), LiftError> {
+        let (tracks, numbers) = (&self.tracks, &self.numbers);
+        let scales = estimate_scales_seen(&tracks.points, &tracks.seen, numbers, lengths.0, &options.scale)?;
+        let (mut points, mut path) = (Vec::with_capacity(sample.len()), Vec::with_capacity(sample.len()));
+        let mut rest = sample;
+        while let Some(&start) = rest.first() {
+            let run = rest.iter().enumerate().take_while(|(i, n)| **n == start + i).count();
+            let solved = self.subset(start..start + run).solve_at(
+                prior,
+                lengths,
+                options,
+                scales[start..start + run].to_vec(),
+            )?;
+            points.extend(solved.points);
+            path.extend(solved.path);
+            rest = &rest[run..];
+        }
+        Ok((points, path))
+    }
+
+    /// The solution at `lengths` (known to within `spread`), with the scales estimated from them.
+    fn solve(
+        &self,
+        prior: &(impl FactoredPrior + Sync),
+        lengths: &BoneLengths,
+        spread: f64,
+        options: &Options,
+    ) -> Result<Solved, LiftError> {
+        let (tracks, numbers) = (&self.tracks, &self.numbers);
+        let scales = estimate_scales_seen(&tracks.points, &tracks.seen, numbers, lengths, &options.scale)?;
+        let solved = self.solve_at(prior, (lengths, spread), options, scales)?;
+        let Camera::Pinhole { focal } = options.camera else {
+            return Ok(solved);
+        };
         // Through a pinhole, limbs nearer the camera than the root look too long for the root's
         // depth and push the first bounds up: correct each by its depth in the first solution,
         // and solve again (docs/eval.md: 74.0 -> 62.2 mm on the test subject).
-        let factors: Vec<DepthFactors> =
-            (0..path.len()).map(|n| depth_factors(&frames[n].camera_pose(path[n]), focal / scales[n])).collect();
-        scales = estimate_scales_corrected(&tracks.points, &tracks.seen, &factors, &numbers, lengths, &options.scale)?;
-        (frames, scores, path) = solve(&scales)?;
+        let factors: Vec<DepthFactors> = (0..solved.path.len())
+            .map(|n| depth_factors(&solved.frames[n].camera_pose(solved.path[n]), focal / solved.scales[n]))
+            .collect();
+        let scales =
+            estimate_scales_corrected(&tracks.points, &tracks.seen, &factors, numbers, lengths, &options.scale)?;
+        self.solve_at(prior, (lengths, spread), options, scales)
     }
-    let candidate =
-        |n: usize, config: Config, log_prior: f64| Candidate { config, log_prior, pose: frames[n].camera_pose(config) };
-    let results = path
-        .iter()
-        .enumerate()
-        .map(|(n, config)| FrameResult {
-            frame: numbers[n],
-            chosen: candidate(n, *config, scores[n].log_prior(*config)),
-            scale: scales[n],
-            clamped: frames[n].clamped(*config),
-            candidates: if options.top_k == 0 {
-                Vec::new()
-            } else {
-                scores[n].top_k(options.top_k).into_iter().map(|(c, lp)| candidate(n, c, lp)).collect()
-            },
-            inferred: tracks.seen[n].map(|seen| !seen),
-            relabelled: tracks.relabelled[n],
-        })
-        .collect::<Vec<FrameResult>>();
-    // A tiny figure far from the image centre can land beyond any pose3d reader's range.
-    for f in &results {
-        if let Some(far) = f.chosen.pose.points.iter().flatten().find(|v| !METRES.contains(**v)) {
-            return Err(LiftError::at_frame(
-                f.frame,
-                format!(
-                    "the pose lands {far:.3e} m from the camera's axis, outside ±{} m (a figure a few pixels tall \
-                     far from the image centre?)",
-                    METRES.max
-                ),
-            ));
+
+    fn result(&self, solved: &Solved, options: &Options, fps: f64) -> Result<Reconstruction, LiftError> {
+        let Solved { frames, scores, path, scales, .. } = solved;
+        let candidate = |n: usize, config: Config, log_prior: f64| Candidate {
+            config,
+            log_prior,
+            pose: frames[n].camera_pose(config),
+        };
+        let results = path
+            .iter()
+            .enumerate()
+            .map(|(n, config)| FrameResult {
+                frame: self.numbers[n],
+                chosen: candidate(n, *config, scores[n].log_prior(*config)),
+                scale: scales[n],
+                clamped: frames[n].clamped(*config),
+                candidates: if options.top_k == 0 {
+                    Vec::new()
+                } else {
+                    scores[n].top_k(options.top_k).into_iter().map(|(c, lp)| candidate(n, c, lp)).collect()
+                },
+                inferred: self.tracks.seen[n].map(|seen| !seen),
+                relabelled: self.tracks.relabelled[n],
+            })
+            .collect::<Vec<FrameResult>>();
+        // A tiny figure far from the image centre can land beyond any pose3d reader's range.
+        for f in &results {
+            if let Some(far) = f.chosen.pose.points.iter().flatten().find(|v| !METRES.contains(**v)) {
+                return Err(LiftError::at_frame(
+                    f.frame,
+                    format!(
+                        "the pose lands {far:.3e} m from the camera's axis, outside ±{} m (a figure a few pixels \
+                         tall far from the image centre?)",
+                        METRES.max
+                    ),
+                ));
+            }
         }
+        Ok(Reconstruction { fps, frames: results })
     }
-    Ok(Reconstruction { fps: annotations.fps.unwrap_or(DEFAULT_FPS), frames: results })
 }
 
 /// The 2D tracks the pipeline lifts, before the prior places what is still unknown.
