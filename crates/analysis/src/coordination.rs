@@ -55,6 +55,24 @@ pub struct PeakSequence {
     pub not_judged: Option<String>,
 }
 
+impl PeakSequence {
+    /// The lags along the chain in milliseconds, "–" where a joint has no peak.
+    pub fn lags_ms(&self) -> String {
+        let lags: Vec<String> =
+            self.lags_s.iter().map(|l| l.map_or("–".to_string(), |l| format!("{:+.0}", l * 1e3))).collect();
+        lags.join(", ")
+    }
+
+    /// "yes", "no", or "cannot be judged: why".
+    pub fn verdict(&self) -> String {
+        match (self.proximal_to_distal, &self.not_judged) {
+            (Some(true), _) => "yes".to_string(),
+            (Some(false), _) => "no".to_string(),
+            (None, reason) => format!("cannot be judged: {}", reason.as_deref().unwrap_or("no peaks")),
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct JointPeak {
     pub joint: &'static str,

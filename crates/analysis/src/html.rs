@@ -4,7 +4,6 @@
 
 use crate::angles::Angle;
 use crate::kinematics::Kinematics;
-use crate::report::{lags_ms, verdict};
 use crate::svg::{line_chart, timing_chart, Lane, Series, PLOT_BUCKETS};
 use crate::{readable as label, Analysis};
 use pointlight_skeleton::{Endpoint, Joint, Segment, JOINT_COUNT};
@@ -333,7 +332,7 @@ pub fn page(analysis: &Analysis, source: &str) -> String {
         &["limb", "order of peaks", "lags along the chain (ms)", "proximal to distal"],
         analysis.coordination.sequences.iter().map(|s| {
             let order: Vec<String> = s.order.iter().map(|j| label(j)).collect();
-            vec![label(s.limb), order.join(" → "), lags_ms(s), verdict(s)]
+            vec![label(s.limb), order.join(" → "), s.lags_ms(), s.verdict()]
         }),
     );
     out.push_str("<p class=\"note\">Left-right symmetry: cross-correlation of the two sides; a positive lag means the right side follows the left.</p>");

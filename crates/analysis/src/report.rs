@@ -317,7 +317,7 @@ pub fn summary_markdown(analysis: &Analysis, source: &str) -> String {
         k.interior().start
     );
     for s in &analysis.coordination.sequences {
-        let _ = writeln!(out, "| {} | {} | {} | {} |", s.limb, s.order.join(" → "), lags_ms(s), verdict(s));
+        let _ = writeln!(out, "| {} | {} | {} | {} |", s.limb, s.order.join(" → "), s.lags_ms(), s.verdict());
     }
     out.push_str("\n## Left-right symmetry\n\nCross-correlation of the left and right signals; a positive lag means the right side follows the left.\n\n| signal | lag (s) | correlation at lag | correlation at 0 |\n|---|---:|---:|---:|\n");
     for s in &analysis.coordination.symmetry {
@@ -353,22 +353,6 @@ pub fn summary_markdown(analysis: &Analysis, source: &str) -> String {
         let _ = writeln!(out, "- **{term}**: {text}");
     }
     out
-}
-
-/// The lags along a chain in milliseconds, "–" where a joint has no peak.
-pub fn lags_ms(s: &PeakSequence) -> String {
-    let lags: Vec<String> =
-        s.lags_s.iter().map(|l| l.map_or("–".to_string(), |l| format!("{:+.0}", l * 1e3))).collect();
-    lags.join(", ")
-}
-
-/// "yes", "no", or "cannot be judged: why".
-pub fn verdict(s: &PeakSequence) -> String {
-    match (s.proximal_to_distal, &s.not_judged) {
-        (Some(true), _) => "yes".to_string(),
-        (Some(false), _) => "no".to_string(),
-        (None, reason) => format!("cannot be judged: {}", reason.as_deref().unwrap_or("no peaks")),
-    }
 }
 
 #[cfg(test)]

@@ -80,29 +80,38 @@ fn writes_every_report_file_with_the_filter_parameters() {
     assert!(html.contains("<canvas") && html.matches("<svg").count() == 7);
 }
 
-/// The shipped example, reconstructed: its right ankle is fastest at the clip's last frame, where
-/// the filter has no neighbours on one side, and the right leg was once judged "proximal to
-/// distal" on that frame. No peak is now taken from the first or last 5 frames (window 11), and
-/// every limb judged has a true peak for each joint; the walk's gait is measured.
+/// The shipped example, reconstructed: some joint is fastest in the clip's first or last 5 frames
+/// (window 11), where the filter has no neighbours on one side (the right leg was once judged
+/// "proximal to distal" on such a frame). No peak is now taken from those frames, and every limb
+/// judged has a true peak for each joint; the walk's gait is measured.
 #[test]
 fn the_example_walk_is_not_judged_on_its_edge_frames() {
     let dir = tempfile::tempdir().unwrap();
     let pose3d = dir.path().join("walk.pose3d.json");
     let example = Path::new(WORKSPACE).join("examples/walk.pose2d.json");
-    let lift = Command::new(env!("CARGO_BIN_EXE_reconstruct")).arg(&example).arg("-o").arg(&pose3d).output().unwrap();
+    // The model's mean body is the walker's own (subject 002 is in the released model's data), so
+    // the gait below is a walk's; with lengths estimated on 86 frames it reads as a slow run.
+    let lift = Command::new(env!("CARGO_BIN_EXE_reconstruct"))
+        .arg(&example)
+        .args(["--mean-lengths", "-o"])
+        .arg(&pose3d)
+        .output()
+        .unwrap();
     assert!(lift.status.success(), "{}", String::from_utf8_lossy(&lift.stderr));
     let out = dir.path().join("report");
     let run = analyze(&[pose3d.as_os_str(), "-o".as_ref(), out.as_os_str()]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let joints = std::fs::read_to_string(out.join("joints.csv")).unwrap();
-    let (mut fastest, mut top) = (0, 0.0);
-    for row in joints.lines().skip(1).map(|l| l.split(',').collect::<Vec<_>>()).filter(|r| r[2] == "right_ankle") {
-        let speed: f64 = row[9].parse().unwrap();
-        if speed > top {
-            (fastest, top) = (row[0].parse().unwrap(), speed);
+    let mut fastest: std::collections::BTreeMap<String, (u64, f64)> = Default::default();
+    for row in joints.lines().skip(1).map(|l| l.split(',').collect::<Vec<_>>()) {
+        let (frame, speed): (u64, f64) = (row[0].parse().unwrap(), row[9].parse().unwrap());
+        let best = fastest.entry(row[2].to_string()).or_insert((frame, speed));
+        if speed > best.1 {
+            *best = (frame, speed);
         }
     }
-    assert_eq!(fastest, 85, "the right ankle is fastest at the last frame");
+    let at_edges = fastest.values().filter(|&&(f, _)| !(5..81).contains(&f)).count();
+    assert!(at_edges > 0, "no joint is fastest at the edges, so this test tests nothing: {fastest:?}");
     let coordination: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("coordination.json")).unwrap()).unwrap();
     for s in coordination["sequences"].as_array().unwrap() {
