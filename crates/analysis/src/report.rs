@@ -2,7 +2,6 @@
 //! energy JSON, and the self-contained HTML page. The folder is written as a whole: built beside
 //! its place and renamed into it, so an interrupted run leaves no half report.
 
-use crate::coordination::PeakSequence;
 use crate::kinematics::{Angle, ANGLE_COUNT};
 use crate::Analysis;
 use pointlight_skeleton::vec3::norm;
