@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# Held-out evaluation (leave subject 002 out): exports synthetic 2D–3D pairs, trains the learned
-# baseline (scripts/mlp_baseline.py, numpy, in .venv-eval), then tunes on the training subjects (each held out in turn), evaluates
+# Held-out evaluation (leave subject 002 out): exports synthetic 2D–3D pairs, checks and trains the
+# learned baselines (scripts/mlp_baseline.py, numpy, in .venv-eval), then tunes on the training subjects (each held out in turn), evaluates
 # on 002 and prints the markdown report, also written to docs/eval.md.
 #   bash scripts/eval.sh           full run (a few minutes on 2 cores)
-#   bash scripts/eval.sh --quick   smoke test: few clips, small prior, short MLP training;
+#   bash scripts/eval.sh --quick   smoke test: few clips, small prior, small short MLP training;
 #                                  the report goes to target/eval-quick/eval.md, docs/ is untouched
 # MOCAP (default ../shared/data) is the shared mocap folder; EVAL, a prebuilt eval binary to use
 # instead of building one.
@@ -20,12 +20,12 @@ for glob in "${GLOBS[@]}"; do LENGTHS+=(--lengths-from "$glob"); done
 QUICK=()
 OUT_DIR=target/eval
 REPORT=docs/eval.md
-MLP_ARGS=(--epochs 10 --width 256)
+MLP_ARGS=()
 if [[ "${1:-}" == "--quick" ]]; then
     QUICK=(--quick)
     OUT_DIR=target/eval-quick
     REPORT=$OUT_DIR/eval.md
-    MLP_ARGS=(--epochs 3 --width 128)
+    MLP_ARGS=(--epochs 2 --width 128)
 fi
 if [[ ! -d "$MOCAP" ]]; then
     echo "eval.sh: no mocap folder at $MOCAP (set MOCAP=...)" >&2
@@ -45,6 +45,9 @@ if [[ ! -x "$VENV/bin/python" ]]; then
     python3 -m venv "$VENV" && "$VENV/bin/pip" install -q -r scripts/requirements-eval.txt || rm -rf "$VENV"
 fi
 if [[ -x "$VENV/bin/python" ]]; then
+    # One BLAS thread: faster than several on a shared 2-core machine, and the same sums every run.
+    export OPENBLAS_NUM_THREADS=1
+    "$VENV/bin/python" -m unittest discover -s scripts -p test_mlp_baseline.py
     "$EVAL" export --mocap "$MOCAP" "${QUICK[@]}" --out "$OUT_DIR"
     "$VENV/bin/python" scripts/mlp_baseline.py "$OUT_DIR" "${MLP_ARGS[@]}"
     MLP_DIR_ARGS=(--mlp-dir "$OUT_DIR")

@@ -307,8 +307,13 @@ const ROWS: [(Method, LengthSource, ScaleSource); 12] = [
     (Method::ZeroDepth, LengthSource::True, ScaleSource::Estimated),
 ];
 
-/// Name of the learned baseline's rows.
-pub const MLP_NAME: &str = "learned MLP (Martinez-style)";
+/// The learned baselines: the prefix of their predictions files and the name of their rows.
+pub const MLP_BASELINES: [(&str, &str); 2] = [
+    ("pred-", "learned MLP, single frame (Martinez 2×1024)"),
+    ("pred-temporal-", "learned MLP, 9 frames (Martinez 2×1024)"),
+];
+/// The baselines' training summary, quoted in the report (epochs, validation curve, time).
+pub const MLP_TRAINING: &str = "mlp-training.md";
 
 /// The test views of one condition (the same for `run` and `export`).
 fn test_views(protocol: &Protocol, clips: &[Clip], camera: CameraKind, noise: f64) -> Vec<View> {
@@ -317,11 +322,6 @@ fn test_views(protocol: &Protocol, clips: &[Clip], camera: CameraKind, noise: f6
 
 fn pairs_name(camera: CameraKind, noise: f64) -> String {
     format!("test-{}-{noise}px.csv", camera.name())
-}
-
-/// Predictions file the baseline writes for a pairs file.
-pub fn predictions_name(pairs: &str) -> String {
-    format!("pred-{pairs}")
 }
 
 /// How the numbers below are made (the head of `docs/eval.md`).
@@ -343,8 +343,12 @@ above the notes marker at the end: `eval run` rewrites everything before it and 
   any sign choice. `oracle (best of 2048)` lifts the same (temporally smoothed) tracks as the sequence \
   mode: the goal is measured against it; `oracle, raw clicks` lifts the clicks as given (what single-frame \
   search sees). All depths zero: the same candidates flattened to z = 0.\n\
-- Learned MLP: `scripts/mlp_baseline.py` (2D normalised per frame, 2 residual blocks, dropout; numpy), \
-  trained on the same training subjects' synthetic views; its predictions are scored here.\n\n";
+- Learned MLPs: `scripts/mlp_baseline.py` (numpy), the recipe of Martinez et al. 2017: 2D normalised \
+  per frame, linear to 1024, two residual blocks of two (linear 1024, batch norm, ReLU, dropout 0.5), \
+  Adam with a decaying rate, stopped on a validation slice of the training clips. Trained on every frame \
+  of the training subjects through 2 random cameras of each kind, with 0, 2 or 5 px of click noise \
+  drawn anew each epoch. `single frame` lifts each frame alone; `9 frames` sees the frame and its 4 \
+  neighbours on each side (the same trunk). Their predictions are scored here.\n\n";
 
 /// The whole held-out evaluation as markdown: tuning on the validation subjects (unless `fixed`
 /// settings are given), then every method on the test subject, then one-change ablations.
@@ -393,6 +397,14 @@ pub fn run(protocol: &Protocol, fixed: Option<Settings>, mlp_dir: Option<&Path>)
     if !missing_mlp.is_empty() {
         let _ = writeln!(doc, "Learned baseline rows missing (no predictions file): {}\n", missing_mlp.join(", "));
     }
+    if let Some(dir) = mlp_dir {
+        let path = dir.join(MLP_TRAINING);
+        if path.exists() {
+            let summary = std::fs::read_to_string(&path).map_err(io(&path))?;
+            let _ = writeln!(doc, "## Learned baselines: training\n\n{}", summary.trim_end());
+            doc.push('\n');
+        }
+    }
     let _ = writeln!(
         doc,
         "## One change at a time (test subject, orthographic, {TUNING_NOISE_PX} px, sequence mode, true lengths)\n"
@@ -435,22 +447,24 @@ pub fn score_baseline(protocol: &Protocol, clips: &[Clip], dir: &Path) -> Result
     let (mut rows, mut missing) = (Vec::new(), Vec::new());
     for camera in [CameraKind::Orthographic, CameraKind::Pinhole] {
         for noise in NOISE_PX {
-            let path = dir.join(predictions_name(&pairs_name(camera, noise)));
-            if !path.exists() {
-                missing.push(path.display().to_string());
-                continue;
-            }
             let views = test_views(protocol, clips, camera, noise);
             let frames: usize = views.iter().map(|v| v.truth.len()).sum();
-            let score = score_predictions(&views, &read_predictions(&path, frames)?);
-            rows.push(Row {
-                camera,
-                noise_px: noise,
-                method: MLP_NAME.into(),
-                lengths: "—".into(),
-                scale: "—".into(),
-                score,
-            });
+            for (prefix, name) in MLP_BASELINES {
+                let path = dir.join(format!("{prefix}{}", pairs_name(camera, noise)));
+                if !path.exists() {
+                    missing.push(path.display().to_string());
+                    continue;
+                }
+                let score = score_predictions(&views, &read_predictions(&path, frames)?);
+                rows.push(Row {
+                    camera,
+                    noise_px: noise,
+                    method: name.into(),
+                    lengths: "—".into(),
+                    scale: "—".into(),
+                    score,
+                });
+            }
         }
     }
     Ok((rows, missing))
@@ -577,20 +591,22 @@ fn coverage(protocol: &Protocol, settings: &Settings) -> Result<String, EvalErro
     Ok(out)
 }
 
-/// Writes the baseline's training pairs (training subjects through both cameras, noise levels
-/// cycling over [`NOISE_PX`] clip by clip) and the test pairs of every condition.
+/// Random cameras of each kind per training clip: more views of the same poses for the baseline.
+pub const TRAIN_CAMERAS: u64 = 2;
+
+/// Writes the baseline's training pairs (every frame of the training subjects through
+/// [`TRAIN_CAMERAS`] random cameras of each kind, without click noise: the baseline adds its own
+/// noise each epoch) and the test pairs of every condition.
 pub fn export(protocol: &Protocol, out: &Path) -> Result<Vec<PathBuf>, EvalError> {
     std::fs::create_dir_all(out).map_err(io(out))?;
     let mut train_views = Vec::new();
     for subject in protocol.train_subjects() {
         let clips = protocol.all_frames_of(subject)?;
-        for (n, noise) in NOISE_PX.iter().enumerate() {
-            // Clip i gets noise level i mod 3: every level, no clip repeated.
-            let subset: Vec<Clip> = clips.iter().skip(n).step_by(NOISE_PX.len()).cloned().collect();
-            // A different seed from the test views, so that training cameras are not test cameras.
-            let seed = protocol.seed.wrapping_add(1);
-            train_views.extend(make_views(&subset, CameraKind::Orthographic, *noise, seed));
-            train_views.extend(make_views(&subset, CameraKind::Pinhole, *noise, seed));
+        for k in 0..TRAIN_CAMERAS {
+            // Other seeds than the test views', so that training cameras are not test cameras.
+            let seed = protocol.seed.wrapping_add(1 + k);
+            train_views.extend(make_views(&clips, CameraKind::Orthographic, 0.0, seed));
+            train_views.extend(make_views(&clips, CameraKind::Pinhole, 0.0, seed));
         }
     }
     let mut written = vec![write_pairs_file(&out.join("train.csv"), &train_views)?];

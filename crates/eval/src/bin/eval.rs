@@ -90,7 +90,7 @@ enum Command {
         /// Also write the report here.
         #[arg(long)]
         output: Option<PathBuf>,
-        /// Folder of the learned baseline's predictions (pred-test-*.csv).
+        /// Folder of the learned baselines' predictions (pred-test-*.csv, pred-temporal-test-*.csv) and training summary.
         #[arg(long)]
         mlp_dir: Option<PathBuf>,
         /// Skip tuning and use these settings (all must be given; the smooth scale mode's window is lift's default).
