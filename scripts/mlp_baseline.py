@@ -242,7 +242,7 @@ def noisy(uv, sigma, rng):
 
 def train(name, width_frames, data, args):
     """Trains one variant; returns the network, its input transform and a summary."""
-    labels, seg, uv, y, val_mask = data
+    _, seg, uv, y, val_mask = data
     rng = np.random.default_rng(args.seed)
     tr, va = np.flatnonzero(~val_mask), np.flatnonzero(val_mask)
     inputs_tr = Inputs(seg[tr], width_frames).fit(uv[tr])
@@ -356,7 +356,11 @@ def main():
         lines.append(f"- {s['name']}: {s['epochs']} epochs (best {s['best_epoch']}), trained in {s['seconds'] / 60:.1f} "
                      f"min; validation MPJPE by epoch (mm): {curve}.")
     report = "\n".join(lines) + "\n"
-    write_atomic(os.path.join(args.data, "mlp-training.md"), lambda tmp: open(tmp, "w").write(report))
+    def write_report(tmp):
+        with open(tmp, "w") as f:
+            f.write(report)
+
+    write_atomic(os.path.join(args.data, "mlp-training.md"), write_report)
     print(report, file=sys.stderr)
 
 
