@@ -57,17 +57,7 @@ pub fn reproportion(pose: &Pose, factors: &[f64; SEGMENT_COUNT]) -> Pose {
         let offset = vec3::scale(vec3::sub(p(j), old_mid_shoulder), f(Segment::Shoulders));
         out[j.index()] = vec3::add(mid_shoulder, offset);
     }
-    let chains = [
-        (LeftShoulder, LeftElbow, Segment::LeftUpperArm),
-        (LeftElbow, LeftWrist, Segment::LeftForearm),
-        (RightShoulder, RightElbow, Segment::RightUpperArm),
-        (RightElbow, RightWrist, Segment::RightForearm),
-        (LeftHip, LeftKnee, Segment::LeftThigh),
-        (LeftKnee, LeftAnkle, Segment::LeftShin),
-        (RightHip, RightKnee, Segment::RightThigh),
-        (RightKnee, RightAnkle, Segment::RightShin),
-    ];
-    for (parent, child, segment) in chains {
+    for (parent, child, segment) in Segment::LIMB_CHAINS {
         let offset = vec3::scale(vec3::sub(p(child), p(parent)), f(segment));
         out[child.index()] = vec3::add(out[parent.index()], offset);
     }

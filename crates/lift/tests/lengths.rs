@@ -9,7 +9,7 @@ use pointlight_lift::{
     expected_half_chord, path_cost, refine_lengths, BoneLengths, Camera, Config, FactoredPrior, LiftedPath,
     MeasuredLengths, Options, Points2, Projection, ScaleMode, ScaleOptions,
 };
-use pointlight_skeleton::{Joint, Pose, Segment, JOINT_COUNT, SEGMENT_COUNT};
+use pointlight_skeleton::{Pose, Segment, JOINT_COUNT, SEGMENT_COUNT};
 
 #[test]
 fn expected_half_chord_matches_numerical_integration() {
@@ -61,23 +61,12 @@ impl FactoredPrior for Flat {
 /// Poses whose limbs swing through the image plane (about the camera's x axis, each with its own
 /// phase), the lengths kept exactly, seen orthographically at 300 px/m; with their true signs.
 fn swinging(lengths: &BoneLengths, frames: usize) -> (Vec<Points2>, Vec<Config>) {
-    use Joint::*;
     let base = random_pose(&mut rng(7), lengths);
-    let chains = [
-        (LeftShoulder, LeftElbow, Segment::LeftUpperArm),
-        (LeftElbow, LeftWrist, Segment::LeftForearm),
-        (RightShoulder, RightElbow, Segment::RightUpperArm),
-        (RightElbow, RightWrist, Segment::RightForearm),
-        (LeftHip, LeftKnee, Segment::LeftThigh),
-        (LeftKnee, LeftAnkle, Segment::LeftShin),
-        (RightHip, RightKnee, Segment::RightThigh),
-        (RightKnee, RightAnkle, Segment::RightShin),
-    ];
     let mut points = Vec::new();
     let mut configs = Vec::new();
     for f in 0..frames {
         let mut pose = base;
-        for (k, (parent, child, segment)) in chains.into_iter().enumerate() {
+        for (k, (parent, child, segment)) in Segment::LIMB_CHAINS.into_iter().enumerate() {
             // Straight down, turned towards or away from the camera by up to 50°.
             let angle = 0.9 * (0.11 * f as f64 + k as f64).sin();
             let l = lengths.get(segment);

@@ -166,6 +166,22 @@ impl Segment {
         }
     }
 
+    /// The eight limb segments with their proximal and distal joints, each limb from the body out
+    /// (arms, then legs): walking it in order places every joint after the one it hangs from.
+    pub const LIMB_CHAINS: [(Joint, Joint, Segment); 8] = {
+        use Joint::*;
+        [
+            (LeftShoulder, LeftElbow, Segment::LeftUpperArm),
+            (LeftElbow, LeftWrist, Segment::LeftForearm),
+            (RightShoulder, RightElbow, Segment::RightUpperArm),
+            (RightElbow, RightWrist, Segment::RightForearm),
+            (LeftHip, LeftKnee, Segment::LeftThigh),
+            (LeftKnee, LeftAnkle, Segment::LeftShin),
+            (RightHip, RightKnee, Segment::RightThigh),
+            (RightKnee, RightAnkle, Segment::RightShin),
+        ]
+    };
+
     /// The segment on the other side of the body (`shoulders`, `hips` and `torso` map to themselves).
     pub fn mirror(self) -> Segment {
         use Segment::*;
@@ -185,6 +201,18 @@ impl Segment {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn limb_chains_are_the_limb_segments_endpoints_from_the_body_out() {
+        let mut placed = vec![Joint::LeftShoulder, Joint::RightShoulder, Joint::LeftHip, Joint::RightHip];
+        for (parent, child, segment) in Segment::LIMB_CHAINS {
+            assert_eq!(segment.endpoints(), (Endpoint::Joint(parent), Endpoint::Joint(child)));
+            assert!(placed.contains(&parent) && !placed.contains(&child), "{}", segment.name());
+            placed.push(child);
+        }
+        assert_eq!(placed.len(), JOINT_COUNT);
+    }
+
     use super::*;
 
     #[test]
