@@ -60,4 +60,5 @@ mkdir -p "$(dirname "$REPORT")"
 "$EVAL" missing --mocap "$MOCAP" "${QUICK[@]}" "${LENGTHS[@]}" --output "$(dirname "$REPORT")/eval-missing.md"
 "$EVAL" detector --mocap "$MOCAP" "${QUICK[@]}" "${LENGTHS[@]}" --output "$(dirname "$REPORT")/eval-detector.md"
 "$EVAL" lengths --mocap "$MOCAP" "${QUICK[@]}" "${LENGTHS[@]}" --output "$(dirname "$REPORT")/eval-lengths.md"
+"$EVAL" signs --mocap "$MOCAP" "${QUICK[@]}" "${LENGTHS[@]}" --output "$(dirname "$REPORT")/eval-signs.md"
 echo "eval.sh: report written to $REPORT" >&2

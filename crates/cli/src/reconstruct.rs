@@ -4,7 +4,8 @@ use crate::{output_failure, refuse_overwriting, shell_word, Failure};
 use clap::ValueEnum;
 use pointlight_lift::{
     sequence::TravelNorm, BoneLengths, Camera, LiftError, Options, ScaleMode, ScaleOptions, ScaleSegments, Search,
-    TrackOptions, DEFAULT_ALPHA, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, DEFAULT_SMOOTHING, DEFAULT_TRAVEL,
+    TrackOptions, DEFAULT_ALPHA, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, DEFAULT_SMOOTHING, DEFAULT_STEADINESS,
+    DEFAULT_TRAVEL,
 };
 use pointlight_prior::Prior;
 use pointlight_skeleton::pose2d;
@@ -49,6 +50,10 @@ pub struct Args {
     /// in the sequence cost (0 to 1000).
     #[arg(long, default_value_t = DEFAULT_ALPHA, value_parser = |s: &str| pointlight_lift::ALPHA.parse(s))]
     pub alpha: f64,
+    /// Weight of the joints' squared acceleration in the sequence path's refinement, which keeps a
+    /// limb swinging through the image plane on its course (0 to 1000; 0: the DP's path alone).
+    #[arg(long, default_value_t = DEFAULT_STEADINESS, value_parser = |s: &str| pointlight_lift::STEADINESS.parse(s))]
+    pub steadiness: f64,
     /// How a joint's move between frames is charged: squared distance or distance (re-tune
     /// --alpha when changing it).
     #[arg(long, value_enum, default_value_t = TravelArg::of(DEFAULT_TRAVEL))]
@@ -244,6 +249,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         scale: ScaleOptions { mode, quantile: args.scale_quantile, window: args.scale_window, segments },
         alpha: args.alpha,
         travel: args.travel.norm(),
+        steadiness: args.steadiness,
         search: if args.single { Search::Single } else { Search::Sequence },
         smoothing: args.smoothing,
         top_k: args.top_k,

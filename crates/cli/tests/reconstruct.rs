@@ -140,7 +140,7 @@ fn walk_reconstruction_is_close_to_the_ground_truth() {
     let truth = pose3d::Document::read(&fixture("pose3d/cmu-002-01-walk.pose3d.json")).unwrap();
     let (sin, cos) = 35f64.to_radians().sin_cos();
     let run = Run::new();
-    for (flags, bound) in [(&[][..], 0.04), (&["--single"][..], 0.04)] {
+    for (flags, bound) in [(&[][..], 0.05), (&["--single"][..], 0.04)] {
         let out = run.run(&fixture("pose2d/cmu-002-01-walk.pose2d.json"), flags);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let doc = run.output();

@@ -9,6 +9,7 @@ use crate::metrics::{acceleration_error, mpjpe_procrustes, mpjpe_root, SignTally
 use pointlight_lift::config::CONFIG_COUNT;
 use pointlight_lift::missing::MAX_END_HOLD;
 use pointlight_lift::sequence::{best_path, TravelNorm};
+use pointlight_lift::steady::refine_path;
 use pointlight_lift::{
     estimate_scales, input_tracks, reconstruct, BoneLengths, Config, FactoredPrior, FrameCandidates, FrameScores,
     LiftError, Options, Projection, ScaleOptions, Search, TrackOptions,
@@ -194,6 +195,8 @@ pub struct Settings {
     /// σ in frames of lift's track smoothing (sequence mode), 0 = none.
     pub smoothing: f64,
     pub travel: TravelNorm,
+    /// Weight of the acceleration in the sequence path's refinement (lift's `steadiness`).
+    pub steadiness: f64,
     pub tracks: TrackOptions,
 }
 
@@ -206,6 +209,7 @@ impl Default for Settings {
             scale: options.scale,
             smoothing: options.smoothing,
             travel: options.travel,
+            steadiness: options.steadiness,
             tracks: options.tracks,
         }
     }
@@ -219,6 +223,7 @@ impl Settings {
             scale: self.scale,
             alpha: self.alpha,
             travel: self.travel,
+            steadiness: self.steadiness,
             search,
             smoothing: self.smoothing,
             top_k: 0,
@@ -267,7 +272,11 @@ pub fn predict(
         Method::Lift(search) => {
             let scores: Vec<FrameScores> = frames.iter().map(|f| FrameScores::new(prior, f)).collect();
             match search {
-                Search::Sequence => best_path(&frames, &scores, settings.alpha, settings.travel),
+                Search::Sequence => {
+                    let mut path = best_path(&frames, &scores, settings.alpha, settings.travel);
+                    refine_path(&frames, &scores, (settings.alpha, settings.travel, settings.steadiness), &mut path);
+                    path
+                }
                 Search::Single => scores.iter().map(|s| s.best().0).collect(),
             }
         }
@@ -457,7 +466,14 @@ pub(crate) mod tests {
             segments: ScaleSegments::All,
             ..ScaleOptions::default()
         };
-        Settings { alpha: 0.05, scale, smoothing: 0.0, travel: TravelNorm::Distance, tracks: TrackOptions::DEFAULT }
+        Settings {
+            alpha: 0.05,
+            scale,
+            smoothing: 0.0,
+            travel: TravelNorm::Distance,
+            steadiness: 0.0,
+            tracks: TrackOptions::DEFAULT,
+        }
     }
 
     #[test]

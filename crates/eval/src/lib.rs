@@ -15,3 +15,4 @@ pub mod metrics;
 pub mod missing;
 pub mod protocol;
 pub mod report;
+pub mod signs;

@@ -8,7 +8,7 @@
 
 use pointlight_skeleton::mat3::{apply, Mat3};
 use pointlight_skeleton::vec3::{dot, norm, sub};
-use pointlight_skeleton::{Point3, Pose, Segment, JOINT_COUNT};
+use pointlight_skeleton::{Point3, Pose, Segment, JOINT_COUNT, SEGMENT_COUNT};
 
 /// A segment counts for sign accuracy when its true depth extent exceeds this share of its length:
 /// nearly-flat segments have no meaningful sign.
@@ -57,6 +57,28 @@ pub fn procrustes_align(pred: &Pose, truth: &Pose) -> Pose {
     Pose::new(points)
 }
 
+/// A segment's sign in one frame: not counted (nearly in the image plane), right or wrong.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mark {
+    Uncounted,
+    Right,
+    Wrong,
+}
+
+/// `pred`'s depth sign of every segment against `truth`'s, as [`SignTally`] counts them.
+pub fn marks(pred: &Pose, truth: &Pose) -> [Mark; SEGMENT_COUNT] {
+    Segment::ALL.map(|segment| {
+        let t = truth.segment_vector(segment)[2];
+        if t.abs() <= SIGN_DEPTH_SHARE * truth.segment_length(segment) {
+            Mark::Uncounted
+        } else if pred.segment_vector(segment)[2] * t > 0.0 {
+            Mark::Right
+        } else {
+            Mark::Wrong
+        }
+    })
+}
+
 /// Correct and counted depth signs, summed over frames.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SignTally {
@@ -68,14 +90,9 @@ impl SignTally {
     /// Adds one frame: every segment whose true |Δz| exceeds [`SIGN_DEPTH_SHARE`] of its length
     /// is counted, and is correct when the prediction's Δz has the same strict sign.
     pub fn add(&mut self, pred: &Pose, truth: &Pose) {
-        for segment in Segment::ALL {
-            let t = truth.segment_vector(segment);
-            if t[2].abs() > SIGN_DEPTH_SHARE * truth.segment_length(segment) {
-                self.counted += 1;
-                if pred.segment_vector(segment)[2] * t[2] > 0.0 {
-                    self.correct += 1;
-                }
-            }
+        for mark in marks(pred, truth) {
+            self.counted += usize::from(mark != Mark::Uncounted);
+            self.correct += usize::from(mark == Mark::Right);
         }
     }
 

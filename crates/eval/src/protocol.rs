@@ -44,6 +44,8 @@ pub const MODE_GRID: [ScaleMode; 3] = [ScaleMode::Sequence, ScaleMode::Smooth, S
 pub const SEGMENTS_GRID: [ScaleSegments; 3] = [ScaleSegments::All, ScaleSegments::Rigid, ScaleSegments::Limbs];
 /// σ of the track smoothing, frames at 30 fps.
 pub const SMOOTHING_GRID: [f64; 6] = [0.0, 1.0, 2.0, 3.0, 4.0, 6.0];
+/// Weights of the acceleration in the path's refinement (lift's `steadiness`).
+pub const STEADINESS_GRID: [f64; 6] = [0.0, 0.5, 1.0, 2.0, 4.0, 8.0];
 
 /// Where the search starts: the settings the previous evaluation chose (α = 0.02, per-frame scale
 /// from all segments, raw clicks).
@@ -57,6 +59,7 @@ pub const START: Settings = Settings {
     },
     smoothing: 0.0,
     travel: TravelNorm::Distance,
+    steadiness: 0.0,
     tracks: TrackOptions::DEFAULT,
 };
 
@@ -185,8 +188,8 @@ pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
         folds.push((prior, views));
     }
     let mut table = String::from(
-        "| step | smoothing σ (frames) | scale segments | scale mode | quantile | window | travel | α | MPJPE root (mm) | sign accuracy | orthographic MPJPE | pinhole MPJPE |\n\
-         |---|---:|---|---|---:|---:|---|---:|---:|---:|---:|---:|\n",
+        "| step | smoothing σ (frames) | scale segments | scale mode | quantile | window | travel | α | steadiness | MPJPE root (mm) | sign accuracy | orthographic MPJPE | pinhole MPJPE |\n\
+         |---|---:|---|---|---:|---:|---|---:|---:|---:|---:|---:|---:|\n",
     );
     let mut chosen = START;
     // Returns the best settings of the step and their MPJPE.
@@ -214,7 +217,7 @@ pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
             s.merge(&pinhole);
             let _ = writeln!(
                 table,
-                "| {name} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1}% | {:.1} | {:.1} |",
+                "| {name} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1}% | {:.1} | {:.1} |",
                 settings.smoothing,
                 segments_name(settings.scale.segments),
                 mode_name(settings.scale.mode),
@@ -222,6 +225,7 @@ pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
                 settings.scale.window,
                 travel_name(settings.travel),
                 settings.alpha,
+                settings.steadiness,
                 s.mean_mpjpe_root(),
                 100.0 * s.signs.accuracy(),
                 ortho.mean_mpjpe_root(),
@@ -260,6 +264,8 @@ pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
     }
     chosen = per_travel.iter().min_by(|a, b| a.1.total_cmp(&b.1)).expect("two norms").0;
     chosen = step("4 smoothing", smoothing(&chosen))?.0;
+    let steadiness = STEADINESS_GRID.iter().map(|&steadiness| Settings { steadiness, ..chosen }).collect();
+    chosen = step("5 steadiness", steadiness)?.0;
     let other_travel = per_travel
         .iter()
         .filter(|(s, _)| s.travel != chosen.travel)
@@ -416,7 +422,7 @@ pub fn run(protocol: &Protocol, fixed: Option<Settings>, mlp_dir: Option<&Path>)
     let _ = writeln!(
         doc,
         "\n## Settings\n\nChosen on subjects {} (each held out in turn from a prior trained on the other training subjects; 003's trials are shorter than a clip): track smoothing σ = {} frames, \
-         scale from {} segments, scale mode = {}, scale quantile = {}, scale window = {}, travel = {}, α = {}.\n",
+         scale from {} segments, scale mode = {}, scale quantile = {}, scale window = {}, travel = {}, α = {}, steadiness = {}.\n",
         VALIDATION_SUBJECTS.join(", "),
         settings.smoothing,
         segments_name(settings.scale.segments),
@@ -424,7 +430,8 @@ pub fn run(protocol: &Protocol, fixed: Option<Settings>, mlp_dir: Option<&Path>)
         settings.scale.quantile,
         settings.scale.window,
         travel_name(settings.travel),
-        settings.alpha
+        settings.alpha,
+        settings.steadiness
     );
     if let Some(t) = tuning_table {
         let _ = writeln!(doc, "<details><summary>Validation grid</summary>\n\n{t}\n</details>\n");
@@ -519,6 +526,11 @@ fn ablations(
     for alpha in [0.0, chosen.alpha * 0.2, chosen.alpha * 5.0] {
         if alpha != chosen.alpha {
             variants.push((format!("α = {alpha}"), Settings { alpha, ..*chosen }));
+        }
+    }
+    for steadiness in [0.0, chosen.steadiness * 0.25, chosen.steadiness * 4.0] {
+        if steadiness != chosen.steadiness {
+            variants.push((format!("steadiness {steadiness}"), Settings { steadiness, ..*chosen }));
         }
     }
     for other in other_travel {

@@ -45,6 +45,7 @@ mod scale;
 pub mod sequence;
 mod single;
 mod smooth;
+pub mod steady;
 pub mod swaps;
 
 pub use bones::{BoneLengths, BONE_LENGTH, HEIGHT, LEG_AND_TORSO_SHARE_OF_HEIGHT, LENGTHS_VERSION};
@@ -98,6 +99,12 @@ pub const DEFAULT_SMOOTHING: f64 = 3.0;
 /// Default of [`Options::travel`], chosen with α on the validation subjects (docs/eval.md).
 pub const DEFAULT_TRAVEL: sequence::TravelNorm = sequence::TravelNorm::SquaredDistance;
 
+/// Range of [`Options::steadiness`].
+pub const STEADINESS: Bounds = Bounds { min: 0.0, max: 1e3, unit: "" };
+
+/// Default [`Options::steadiness`], chosen on the validation subjects (docs/eval.md).
+pub const DEFAULT_STEADINESS: f64 = 2.0;
+
 /// Frame rate written to the output when the annotations carry none.
 pub const DEFAULT_FPS: f64 = 30.0;
 
@@ -118,6 +125,9 @@ pub struct Options {
     pub alpha: f64,
     /// How joint travel is charged in the sequence cost.
     pub travel: sequence::TravelNorm,
+    /// Weight of the joints' squared acceleration (m² per frame⁴) that refines the sequence
+    /// path ([`steady`]); 0 leaves the DP's path as it is.
+    pub steadiness: f64,
     pub search: Search,
     /// Standard deviation in frames of the temporal smoothing of the clicks ([`smooth_tracks`])
     /// in sequence search; 0 = none. Single-frame search treats frames as unrelated images.
@@ -161,6 +171,7 @@ impl Default for Options {
             scale: ScaleOptions::default(),
             alpha: DEFAULT_ALPHA,
             travel: DEFAULT_TRAVEL,
+            steadiness: DEFAULT_STEADINESS,
             search: Search::Sequence,
             smoothing: DEFAULT_SMOOTHING,
             top_k: 0,
@@ -306,6 +317,7 @@ struct Solved {
 impl Prepared {
     fn new(annotations: &pose2d::Document, options: &Options, max_end_hold: u64) -> Result<Prepared, LiftError> {
         ALPHA.check(options.alpha).map_err(|m| LiftError::new(format!("alpha {m}")))?;
+        STEADINESS.check(options.steadiness).map_err(|m| LiftError::new(format!("steadiness {m}")))?;
         if let Camera::Pinhole { focal } = options.camera {
             FOCAL.check(focal).map_err(|m| LiftError::new(format!("the focal length {m}")))?;
         }
@@ -352,7 +364,10 @@ impl Prepared {
         // One frame has no travel: the DP would only repeat the single-frame search in f32.
         let path = match options.search {
             Search::Sequence if frames.len() > 1 => {
-                sequence::best_path(&frames, &scores, options.alpha, options.travel)
+                let mut path = sequence::best_path(&frames, &scores, options.alpha, options.travel);
+                let objective = (options.alpha, options.travel, options.steadiness);
+                steady::refine_path(&frames, &scores, objective, &mut path);
+                path
             }
             _ => scores.iter().map(|s| s.best().0).collect(),
         };

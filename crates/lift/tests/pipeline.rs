@@ -50,7 +50,16 @@ fn pipeline_matches_its_building_blocks() {
             points.iter().zip(&scales).map(|(p, s)| FrameCandidates::new(p, &projection, *s, &lengths)).collect();
         let scores: Vec<_> = frames.iter().map(|f| FrameScores::new(&prior, f)).collect();
         let path = match search {
-            Search::Sequence => sequence::best_path(&frames, &scores, options.alpha, options.travel),
+            Search::Sequence => {
+                let mut path = sequence::best_path(&frames, &scores, options.alpha, options.travel);
+                pointlight_lift::steady::refine_path(
+                    &frames,
+                    &scores,
+                    (options.alpha, options.travel, options.steadiness),
+                    &mut path,
+                );
+                path
+            }
             Search::Single => scores.iter().map(|s| s.best().0).collect(),
         };
         assert_eq!(got.fps, pointlight_lift::DEFAULT_FPS);

@@ -94,7 +94,7 @@ enum Command {
         #[arg(long)]
         mlp_dir: Option<PathBuf>,
         /// Skip tuning and use these settings (all must be given; the smooth scale mode's window is lift's default).
-        #[arg(long, requires_all = ["scale_quantile", "scale_mode", "scale_segments", "smoothing", "travel"])]
+        #[arg(long, requires_all = ["scale_quantile", "scale_mode", "scale_segments", "smoothing", "travel", "steadiness"])]
         alpha: Option<f64>,
         #[arg(long)]
         scale_quantile: Option<f64>,
@@ -107,6 +107,9 @@ enum Command {
         smoothing: Option<f64>,
         #[arg(long, value_enum)]
         travel: Option<Travel>,
+        /// Weight of the acceleration in the sequence path's refinement.
+        #[arg(long)]
+        steadiness: Option<f64>,
     },
     /// Joints hidden from the clicks (at random or in runs): errors of the reconstructed hidden
     /// joints and of all joints, sequence and single-frame search, on subject 002.
@@ -131,6 +134,15 @@ enum Command {
         #[command(flatten)]
         common: Common,
         /// Also write the report here (e.g. docs/eval-lengths.md).
+        #[arg(long)]
+        output: Option<PathBuf>,
+    },
+    /// Where the sequence mode's depth signs go wrong: by segment, and the longest wrong stretches,
+    /// for the test subject and each validation subject held out.
+    Signs {
+        #[command(flatten)]
+        common: Common,
+        /// Also write the report here (e.g. docs/eval-signs.md).
         #[arg(long)]
         output: Option<PathBuf>,
     },
@@ -217,9 +229,17 @@ fn execute(command: Command) -> Result<(), EvalError> {
             scale_segments,
             smoothing,
             travel,
+            steadiness,
         } => {
-            let fixed = match (alpha, scale_quantile, scale_mode, scale_segments, smoothing, travel) {
-                (Some(alpha), Some(quantile), Some(mode), Some(segments), Some(smoothing), Some(travel)) => {
+            let fixed = match (alpha, scale_quantile, scale_mode, scale_segments, smoothing, (travel, steadiness)) {
+                (
+                    Some(alpha),
+                    Some(quantile),
+                    Some(mode),
+                    Some(segments),
+                    Some(smoothing),
+                    (Some(travel), Some(steadiness)),
+                ) => {
                     let mode = match mode {
                         Mode::Sequence => ScaleMode::Sequence,
                         Mode::Frame => ScaleMode::Frame,
@@ -235,7 +255,7 @@ fn execute(command: Command) -> Result<(), EvalError> {
                         Travel::Distance => TravelNorm::Distance,
                         Travel::Squared => TravelNorm::SquaredDistance,
                     };
-                    Some(Settings { alpha, scale, smoothing, travel, tracks: TrackOptions::DEFAULT })
+                    Some(Settings { alpha, scale, smoothing, travel, steadiness, tracks: TrackOptions::DEFAULT })
                 }
                 _ => None,
             };
@@ -255,6 +275,9 @@ fn execute(command: Command) -> Result<(), EvalError> {
         }
         Command::Lengths { common, output } => {
             print_and_write(&pointlight_eval::lengths::report(&load(&common)?)?, output)?
+        }
+        Command::Signs { common, output } => {
+            print_and_write(&pointlight_eval::signs::report(&load(&common)?)?, output)?
         }
         Command::Tune { common } => {
             let tuning = protocol::tune(&load(&common)?)?;
