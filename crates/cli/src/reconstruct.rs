@@ -234,8 +234,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
         refuse_overwriting(bvh, &inputs)?;
     }
     let prior = load_prior(args.model.as_deref())?;
-    if args.top_k > pointlight_lift::config::CONFIG_COUNT {
-        return Err(Failure::input(format!("--top-k must be at most {}", pointlight_lift::config::CONFIG_COUNT)));
+    if args.top_k > pointlight_lift::CONFIG_COUNT {
+        return Err(Failure::input(format!("--top-k must be at most {}", pointlight_lift::CONFIG_COUNT)));
     }
     let mode = if args.per_frame_scale { ScaleMode::Frame } else { args.scale.mode() };
     let segments = args.scale_segments.segments();

@@ -6,12 +6,11 @@
 use crate::camera::{add_noise, Camera, Clicks, FOCAL_PX, IMAGE_SIZE};
 use crate::data::{Clip, CLIP_FPS};
 use crate::metrics::{acceleration_error, mpjpe_procrustes, mpjpe_root, SignTally};
-use pointlight_lift::config::CONFIG_COUNT;
 use pointlight_lift::missing::MAX_END_HOLD;
 use pointlight_lift::sequence::{best_path, TravelNorm};
 use pointlight_lift::{
     estimate_scales, input_tracks, reconstruct, BoneLengths, Config, FactoredPrior, FrameCandidates, FrameScores,
-    LiftError, Options, Projection, ScaleOptions, Search, TrackOptions,
+    LiftError, Options, Projection, ScaleOptions, Search, TrackOptions, CONFIG_COUNT,
 };
 use pointlight_skeleton::pose2d;
 use pointlight_skeleton::{Pose, Segment, SEGMENT_COUNT};
@@ -253,7 +252,7 @@ pub fn predict(
     let clicks = input_tracks(&annotations, &settings.options(view.camera, search), MAX_END_HOLD)?.points;
     let scales = match (scale, view.camera) {
         (ScaleSource::Estimated, CameraKind::Orthographic) => {
-            estimate_scales(&clicks, &numbers, lengths, &settings.scale)?
+            estimate_scales(&clicks, None, &numbers, lengths, &settings.scale)?
         }
         // Through a pinhole, lift corrects its scale estimate by a first solution's depths: the
         // reference rows take the scales it ends with, so that they share its estimate.

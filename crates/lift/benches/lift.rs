@@ -22,7 +22,7 @@ use pointlight_lift::{
     input_tracks, Camera, FactoredPrior, FrameCandidates, FrameScores, Options, Projection, TrackOptions,
 };
 use pointlight_skeleton::pose2d;
-use pointlight_skeleton::Pose;
+use pointlight_skeleton::{Pose, JOINT_COUNT};
 use rand::Rng;
 use std::hint::black_box;
 
@@ -129,7 +129,7 @@ fn fixture(prior: &impl FactoredPrior) -> Fixture {
     let lengths = common::lengths();
     let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
     let clicks = common::random_sequence(&mut common::rng(1), &lengths, 1800);
-    let scale = pointlight_lift::feasible_scale(&clicks[0], &lengths);
+    let scale = common::feasible_scale(&clicks[0], &[true; JOINT_COUNT], &lengths);
     let frames: Vec<FrameCandidates> =
         clicks.iter().map(|p| FrameCandidates::new(p, &projection, scale, &lengths)).collect();
     let scores: Vec<FrameScores> = frames.iter().map(|f| FrameScores::new(prior, f)).collect();

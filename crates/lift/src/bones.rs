@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The lengths-file format version this build reads.
-pub const LENGTHS_VERSION: u32 = 1;
+const LENGTHS_VERSION: u32 = 1;
 
 /// Share of standing height covered by ankle-to-hip-joint plus hip-joint-to-shoulder-joint.
 ///
@@ -19,7 +19,7 @@ pub const LENGTHS_VERSION: u32 = 1;
 /// Control of Human Movement*) put the hip joint at 0.530 H, the ankle at 0.039 H and the
 /// shoulder joint at 0.818 H: shin + thigh = 0.491 H and torso = 0.288 H, together 0.779 H.
 /// The rest (ankle to floor, shoulder to crown) is not observed by the stick figure.
-pub const LEG_AND_TORSO_SHARE_OF_HEIGHT: f64 = 0.779;
+const LEG_AND_TORSO_SHARE_OF_HEIGHT: f64 = 0.779;
 
 /// Standing heights that a person's `--height` may take: a small child to the tallest adults.
 pub const HEIGHT: Bounds = Bounds { min: 0.5, max: 2.5, unit: "m" };
@@ -47,7 +47,7 @@ impl BoneLengths {
         self.0[segment.index()]
     }
 
-    /// Standing height implied by these lengths: (mean leg + torso) / [`LEG_AND_TORSO_SHARE_OF_HEIGHT`].
+    /// Standing height implied by these lengths: (mean leg + torso) over the share of standing height they cover.
     pub fn implied_height(&self) -> f64 {
         use Segment::*;
         let leg = 0.5 * (self.get(LeftThigh) + self.get(LeftShin) + self.get(RightThigh) + self.get(RightShin));

@@ -9,14 +9,14 @@
 use pointlight_skeleton::{Joint, Segment, SEGMENT_COUNT};
 
 /// Upper-body configurations (torso, shoulders, 4 arm segments).
-pub const UPPER_COUNT: usize = 64;
+pub(crate) const UPPER_COUNT: usize = 64;
 /// Lower-body configurations (hips, 4 leg segments).
-pub const LOWER_COUNT: usize = 32;
+pub(crate) const LOWER_COUNT: usize = 32;
 /// All sign configurations of the 11 segments.
 pub const CONFIG_COUNT: usize = UPPER_COUNT * LOWER_COUNT;
 
 /// Segment behind each bit of `u`, lowest bit first.
-pub const UPPER_BITS: [Segment; 6] = [
+pub(crate) const UPPER_BITS: [Segment; 6] = [
     Segment::Torso,
     Segment::Shoulders,
     Segment::LeftUpperArm,
@@ -25,18 +25,18 @@ pub const UPPER_BITS: [Segment; 6] = [
     Segment::RightForearm,
 ];
 /// Segment behind each bit of `l`, lowest bit first.
-pub const LOWER_BITS: [Segment; 5] =
+pub(crate) const LOWER_BITS: [Segment; 5] =
     [Segment::Hips, Segment::LeftThigh, Segment::LeftShin, Segment::RightThigh, Segment::RightShin];
 
 /// Mask of the torso bit in `u`: the only upper bit the lower prior term reads.
-pub const TORSO_MASK: usize = 1;
+pub(crate) const TORSO_MASK: usize = 1;
 /// Mask of the shoulders bit in `u`.
-pub const SHOULDERS_MASK: usize = 2;
+pub(crate) const SHOULDERS_MASK: usize = 2;
 /// Mask of the hips bit in `l`.
-pub const HIPS_MASK: usize = 1;
+pub(crate) const HIPS_MASK: usize = 1;
 
 /// The 6 upper joints, in the order of their tables in [`crate::FrameCandidates`].
-pub const UPPER_JOINTS: [Joint; 6] = [
+pub(crate) const UPPER_JOINTS: [Joint; 6] = [
     Joint::LeftShoulder,
     Joint::RightShoulder,
     Joint::LeftElbow,
@@ -45,12 +45,12 @@ pub const UPPER_JOINTS: [Joint; 6] = [
     Joint::RightWrist,
 ];
 /// The 6 lower joints, likewise.
-pub const LOWER_JOINTS: [Joint; 6] =
+pub(crate) const LOWER_JOINTS: [Joint; 6] =
     [Joint::LeftHip, Joint::RightHip, Joint::LeftKnee, Joint::RightKnee, Joint::LeftAnkle, Joint::RightAnkle];
 
 /// Index into upper joint `j`'s table: its chain's bits, torso first.
 #[inline]
-pub fn upper_key(j: usize, u: usize) -> usize {
+pub(crate) fn upper_key(j: usize, u: usize) -> usize {
     match j {
         0 | 1 => u & 3,
         2 => u & 7,
@@ -62,7 +62,7 @@ pub fn upper_key(j: usize, u: usize) -> usize {
 
 /// Index into lower joint `j`'s table: its chain's bits, hips first.
 #[inline]
-pub fn lower_key(j: usize, l: usize) -> usize {
+pub(crate) fn lower_key(j: usize, l: usize) -> usize {
     match j {
         0 | 1 => l & 1,
         2 => l & 3,
@@ -72,7 +72,8 @@ pub fn lower_key(j: usize, l: usize) -> usize {
     }
 }
 
-/// A full configuration: `upper` in 0..64, `lower` in 0..32.
+/// A full configuration: `upper` in 0..64, `lower` in 0..32, each bit one segment's depth sign
+/// (set: its end lies farther from the camera than its start); [`Config::signs`] reads them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Config {
     pub upper: usize,

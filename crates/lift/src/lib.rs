@@ -6,7 +6,7 @@
 //! programme over frames trades prior against joint travel ([`sequence::best_path`]).
 //!
 //! The pipeline: [`pose2d::Document`] → [`input_tracks`] (smoothed and gap-bridged in sequence
-//! search) → [`estimate_scales_seen`] → joints still unknown placed by the prior
+//! search) → [`estimate_scales`] → joints still unknown placed by the prior
 //! ([`missing::infer_missing`]) → [`FrameCandidates`] per frame → [`FrameScores`] → best
 //! configuration (single frame) or best path (sequence) → [`Reconstruction`], written as a pose3d
 //! document ([`Reconstruction::to_pose3d`]) or CSV. Every joint that was `null` in the
@@ -36,7 +36,7 @@
 //! ```
 
 mod bones;
-pub mod config;
+mod config;
 mod geometry;
 pub mod missing;
 mod prior;
@@ -47,20 +47,18 @@ mod single;
 mod smooth;
 pub mod swaps;
 
-pub use bones::{BoneLengths, BONE_LENGTH, HEIGHT, LEG_AND_TORSO_SHARE_OF_HEIGHT, LENGTHS_VERSION};
-pub use config::Config;
+pub use bones::{BoneLengths, BONE_LENGTH, HEIGHT};
+pub use config::{Config, CONFIG_COUNT};
 pub use geometry::{expected_half_chord, Camera, FrameCandidates, Points2, Projection};
 /// Bad input to lifting (an annotation file, a bone-length file, a value): the shared input error.
 pub use pointlight_skeleton::InputError as LiftError;
 pub use prior::FactoredPrior;
 pub use proportions::{
-    estimate_lengths, path_cost, refine_lengths, refine_sample, LiftedPath, MeasuredLengths, LENGTH_QUANTILE,
-    LENGTH_REFINE_ROUNDS, LENGTH_ROUNDS, LENGTH_SPREAD, OVERSHOOT_WEIGHT, REFINE_FRAMES, REFINE_RUN, REFINE_STEPS,
+    estimate_lengths, path_cost, refine_lengths, LiftedPath, MeasuredLengths, LENGTH_QUANTILE, LENGTH_REFINE_ROUNDS,
+    LENGTH_ROUNDS, LENGTH_SPREAD, REFINE_FRAMES,
 };
 pub use scale::{
-    depth_factors, estimate_scales, estimate_scales_corrected, estimate_scales_seen, feasible_scale,
-    feasible_scale_over, feasible_scale_seen, image_length, quantile, segment_seen, DepthFactors, ScaleMode,
-    ScaleOptions, ScaleSegments, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, NO_DEPTH_CORRECTION,
+    estimate_scales, ScaleMode, ScaleOptions, ScaleSegments, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW,
 };
 pub use single::{FrameScores, PARTIAL_EVALUATIONS};
 pub use smooth::{smooth_robust, smooth_seen, smooth_tracks, smooth_weighted, RobustFit, Robustness, Weights};
@@ -68,6 +66,7 @@ pub use smooth::{smooth_robust, smooth_seen, smooth_tracks, smooth_weighted, Rob
 use pointlight_skeleton::ranges::{Bounds, METRES};
 use pointlight_skeleton::{pose2d, pose3d, Joint, Pose, JOINT_COUNT};
 use rayon::prelude::*;
+use scale::{depth_factors, estimate_scales_corrected, DepthFactors};
 use serde_json::{json, Map, Value};
 use std::io::Write;
 
@@ -384,7 +383,7 @@ impl Prepared {
         sample: &[usize],
     ) -> Result<(Vec<Points2>, Vec<Config>), LiftError> {
         let (tracks, numbers) = (&self.tracks, &self.numbers);
-        let scales = estimate_scales_seen(&tracks.points, &tracks.seen, numbers, lengths.0, &options.scale)?;
+        let scales = estimate_scales(&tracks.points, Some(&tracks.seen), numbers, lengths.0, &options.scale)?;
         let (mut points, mut path) = (Vec::with_capacity(sample.len()), Vec::with_capacity(sample.len()));
         let mut rest = sample;
         while let Some(&start) = rest.first() {
@@ -411,7 +410,7 @@ impl Prepared {
         options: &Options,
     ) -> Result<Solved, LiftError> {
         let (tracks, numbers) = (&self.tracks, &self.numbers);
-        let scales = estimate_scales_seen(&tracks.points, &tracks.seen, numbers, lengths, &options.scale)?;
+        let scales = estimate_scales(&tracks.points, Some(&tracks.seen), numbers, lengths, &options.scale)?;
         let solved = self.solve_at(prior, (lengths, spread), options, scales)?;
         let Camera::Pinhole { focal } = options.camera else {
             return Ok(solved);

@@ -15,7 +15,7 @@
 //!   each of the best few coarse points). Several missing joints are searched one at a time,
 //!   parents first, for a few sweeps (coordinate ascent).
 //!
-//! A frame needs [`MIN_KNOWN_JOINTS`] known joints (seen, or bridged in sequence search),
+//! A frame needs half the body's joints known (seen, or bridged in sequence search),
 //! including a shoulder and a hip ([`check_known`]): the searched disks hang off them.
 
 use crate::scale::image_length;
@@ -25,11 +25,12 @@ use crate::{
 use pointlight_skeleton::{Endpoint, Joint, Segment, JOINT_COUNT};
 
 /// Fewest joints a frame must know before the prior fills in the rest: half the body.
-pub const MIN_KNOWN_JOINTS: usize = 6;
+const MIN_KNOWN_JOINTS: usize = 6;
 
 /// Radius of the searched disk in steps of the finest grid: the coarse grid has spacing
 /// 9 steps (radius 4 coarse cells), the two finer grids 3 and 1 step(s). At a typical 80 px
 /// forearm (0.26 m at 300 px/m) a step is 2.2 px, about 1.6° of direction in the image plane.
+/// Public because it is [`infer_missing`]'s resolution: its result lies on this lattice.
 pub const GRID_RADIUS_STEPS: i64 = 36;
 /// Spacing of each grid level in finest steps, coarse first.
 const LEVEL_STEPS: [i64; 3] = [9, 3, 1];
@@ -37,15 +38,16 @@ const LEVEL_STEPS: [i64; 3] = [9, 3, 1];
 const FINE_HALF_WIDTH: i64 = 3;
 /// Coarse points refined by the finer grids, best first: the prior is often bimodal over the disk
 /// (a limb forward or back), and the best coarse point need not lie in the best mode.
-pub const REFINED_STARTS: usize = 3;
+const REFINED_STARTS: usize = 3;
 /// Coordinate-ascent sweeps over several missing joints (the search stops early when a sweep
 /// moves nothing).
-pub const MAX_SWEEPS: usize = 3;
+const MAX_SWEEPS: usize = 3;
 
 /// End gaps of at most this many frames (0.8 s at 30 fps) hold the joint's nearest seen offset
 /// from its anchor; longer ones are left to the prior in each frame. Holding wins on short gaps
 /// and the prior on long ones, because a held limb drifts from the moving body; `eval missing`
-/// measures where they cross (`docs/eval-missing.md`).
+/// measures where they cross (`docs/eval-missing.md`). Public as [`crate::reconstruct`]'s choice,
+/// for [`crate::reconstruct_with_end_hold`] and [`crate::input_tracks`] to be called with.
 pub const MAX_END_HOLD: u64 = 25;
 
 /// The joint a missing joint's disk hangs off, and the segment between them: the other joint of

@@ -4,13 +4,14 @@
 //! lengths in turn: start from the prior's proportions, and alternate. The overall size is not
 //! observable from one camera, so the result is scaled to a given standing height.
 
-use crate::scale::{estimate_scales_seen, image_length, quantile, segment_seen, ScaleOptions};
+use crate::scale::{estimate_scales, image_length, quantile, segment_seen, ScaleOptions};
 use crate::{sequence, BoneLengths, Config, FactoredPrior, FrameCandidates, LiftError, Options, Points2, Projection};
 use pointlight_skeleton::{Pose, Segment, JOINT_COUNT, SEGMENT_COUNT};
 use rayon::prelude::*;
 
 /// The quantile of a segment's image length (in metres at the frame's scale) taken as its length:
 /// high, because most frames foreshorten a segment, but below 1, because click noise stretches it.
+/// Public, like [`LENGTH_SPREAD`] and [`LENGTH_ROUNDS`], for `eval lengths` to state the method it measured.
 pub const LENGTH_QUANTILE: f64 = 0.95;
 
 /// How well lengths measured on a clip are known, as a share of each: their candidates' depths are
@@ -56,7 +57,7 @@ pub fn estimate_lengths(
     let mut measured = [false; SEGMENT_COUNT];
     let mut metric = Vec::with_capacity(frames.len());
     for _ in 0..LENGTH_ROUNDS {
-        let scales = estimate_scales_seen(frames, seen, numbers, &lengths, options)?;
+        let scales = estimate_scales(frames, Some(seen), numbers, &lengths, options)?;
         let mut measures = [f64::NAN; SEGMENT_COUNT];
         for segment in Segment::ALL {
             metric.clear();
@@ -108,19 +109,21 @@ const GROUPS: [&[Segment]; 7] = [
 ];
 
 /// Relative steps of the coordinate search over the groups' lengths, coarse to fine.
-pub const REFINE_STEPS: [f64; 4] = [0.04, 0.02, 0.01, 0.005];
+const REFINE_STEPS: [f64; 4] = [0.04, 0.02, 0.01, 0.005];
 
 /// Weight (per m², in the sequence cost's units) of a segment's image overshooting its length:
 /// a segment longer in the image than s·L is clamped, and its joint leaves its click.
-pub const OVERSHOOT_WEIGHT: f64 = 50.0;
+const OVERSHOOT_WEIGHT: f64 = 50.0;
 
 /// Frames the refinement scores: runs of [`REFINE_RUN`] consecutive frames (travel is between
-/// neighbours), evenly spread, [`REFINE_FRAMES`] in all; every frame of a shorter clip.
+/// neighbours), evenly spread, this many in all; every frame of a shorter clip. Public so that a
+/// caller knows past which length a clip is sampled (the refinement's time stops growing there).
 pub const REFINE_FRAMES: usize = 120;
-pub const REFINE_RUN: usize = 30;
+/// Frames in each sampled run of the refinement.
+const REFINE_RUN: usize = 30;
 
 /// The indices of the frames of an `n`-frame clip that [`refine_lengths`] scores, in order.
-pub fn refine_sample(n: usize) -> Vec<usize> {
+pub(crate) fn refine_sample(n: usize) -> Vec<usize> {
     if n <= REFINE_FRAMES {
         return (0..n).collect();
     }
@@ -147,15 +150,15 @@ pub struct LiftedPath<'a> {
 }
 
 /// The cost of `path`'s configurations at `lengths` (scales estimated from them): the sequence
-/// cost (travel between the frames that follow each other + α · (−log-prior)) plus [`OVERSHOOT_WEIGHT`] times each seen segment's squared
-/// overshoot of its length, in metres at the frame's scale.
+/// cost (travel between the frames that follow each other + α · (−log-prior)) plus a fixed weight
+/// times each seen segment's squared overshoot of its length, in metres at the frame's scale.
 pub fn path_cost(
     path: &LiftedPath,
     prior: &(impl FactoredPrior + Sync),
     (lengths, spread): (&BoneLengths, f64),
     options: &Options,
 ) -> Result<f64, LiftError> {
-    let scales = estimate_scales_seen(path.points, path.seen, path.numbers, lengths, &options.scale)?;
+    let scales = estimate_scales(path.points, Some(path.seen), path.numbers, lengths, &options.scale)?;
     let mut previous: Option<Pose> = None;
     let mut cost = 0.0;
     let poses: Vec<(Pose, f64)> = (0..path.points.len())
@@ -182,7 +185,7 @@ pub fn path_cost(
 }
 
 /// The lengths near `measured`'s that make `path` cheapest ([`path_cost`]), at the same height: a
-/// coordinate search over the left-right groups with the steps of [`REFINE_STEPS`]. Segments the
+/// coordinate search over the left-right groups with relative steps from 4 % down to 0.5 %. Segments the
 /// clip never saw keep their lengths' share.
 pub fn refine_lengths(
     path: &LiftedPath,

@@ -80,7 +80,7 @@ impl Default for ScaleOptions {
 }
 
 /// Image length of a segment, pixels (torso between the image midpoints of hips and shoulders).
-pub fn image_length(points: &Points2, segment: Segment) -> f64 {
+pub(crate) fn image_length(points: &Points2, segment: Segment) -> f64 {
     let at = |e: Endpoint| match e {
         Endpoint::Joint(j) => points[j.index()],
         Endpoint::MidHip => mid(points, Joint::LeftHip),
@@ -96,18 +96,8 @@ fn mid(points: &Points2, left: Joint) -> [f64; 2] {
     [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0]
 }
 
-/// The smallest scale at which no segment of this frame is longer in the image than its bone.
-pub fn feasible_scale(points: &Points2, lengths: &BoneLengths) -> f64 {
-    feasible_scale_over(points, lengths, ScaleSegments::All)
-}
-
-/// The smallest scale at which none of `segments` is longer in the image than its bone.
-pub fn feasible_scale_over(points: &Points2, lengths: &BoneLengths, segments: ScaleSegments) -> f64 {
-    feasible_scale_seen(points, &[true; JOINT_COUNT], lengths, segments)
-}
-
 /// Whether both ends of `segment` were seen (a torso end is a midpoint: both joints of its pair).
-pub fn segment_seen(seen: &[bool; JOINT_COUNT], segment: Segment) -> bool {
+pub(crate) fn segment_seen(seen: &[bool; JOINT_COUNT], segment: Segment) -> bool {
     let end = |e: Endpoint| match e {
         Endpoint::Joint(j) => seen[j.index()],
         Endpoint::MidHip => seen[Joint::LeftHip.index()] && seen[Joint::RightHip.index()],
@@ -117,28 +107,17 @@ pub fn segment_seen(seen: &[bool; JOINT_COUNT], segment: Segment) -> bool {
     end(a) && end(b)
 }
 
-/// [`feasible_scale_over`] over the segments whose ends were seen: a guessed end (interpolated or
-/// inferred) must not bound the scale. NaN when none of `segments` was seen.
-pub fn feasible_scale_seen(
-    points: &Points2,
-    seen: &[bool; JOINT_COUNT],
-    lengths: &BoneLengths,
-    segments: ScaleSegments,
-) -> f64 {
-    feasible_scale_corrected(points, seen, &NO_DEPTH_CORRECTION, lengths, segments)
-}
-
 /// Per-segment factors on a frame's bounds for perspective: seen through a pinhole, a segment at
 /// depth Z looks longer than it would at the root's depth Z_root by Z_root / Z, so its ratio d / L
 /// bounds the root's scale only after multiplying by Z / Z_root ([`depth_factors`]).
-pub type DepthFactors = [f64; SEGMENT_COUNT];
+pub(crate) type DepthFactors = [f64; SEGMENT_COUNT];
 
 /// No correction: every segment at the root's depth (orthographic projection).
-pub const NO_DEPTH_CORRECTION: DepthFactors = [1.0; SEGMENT_COUNT];
+const NO_DEPTH_CORRECTION: DepthFactors = [1.0; SEGMENT_COUNT];
 
 /// Z / Z_root of every segment's midpoint for a pose in camera coordinates (z towards the camera,
 /// the root's z at 0) whose root lies `root_depth` metres in front of the camera.
-pub fn depth_factors(pose: &Pose, root_depth: f64) -> DepthFactors {
+pub(crate) fn depth_factors(pose: &Pose, root_depth: f64) -> DepthFactors {
     Segment::ALL.map(|s| {
         let (a, b) = s.endpoints();
         let z = (pose.endpoint(a)[2] + pose.endpoint(b)[2]) / 2.0;
@@ -146,8 +125,10 @@ pub fn depth_factors(pose: &Pose, root_depth: f64) -> DepthFactors {
     })
 }
 
-/// [`feasible_scale_seen`] with each segment's ratio multiplied by its depth factor.
-fn feasible_scale_corrected(
+/// The smallest scale at which none of `segments` with both ends seen is longer in the image than
+/// its bone, each ratio multiplied by its depth factor: a guessed end (interpolated or inferred)
+/// must not bound the scale. NaN when none of `segments` was seen.
+fn feasible_scale(
     points: &Points2,
     seen: &[bool; JOINT_COUNT],
     factors: &DepthFactors,
@@ -162,7 +143,7 @@ fn feasible_scale_corrected(
 }
 
 /// Linear-interpolation quantile (the "type 7" definition) of unsorted values; `q` in [0, 1].
-pub fn quantile(values: &[f64], q: f64) -> f64 {
+pub(crate) fn quantile(values: &[f64], q: f64) -> f64 {
     let mut sorted = values.to_vec();
     sorted.sort_by(f64::total_cmp);
     let pos = q.clamp(0.0, 1.0) * (sorted.len() - 1) as f64;
@@ -174,33 +155,36 @@ pub fn quantile(values: &[f64], q: f64) -> f64 {
     }
 }
 
-/// One scale per frame. `numbers` are the frames' numbers as written, for error messages.
+/// One scale per frame, pixels per metre: each frame's smallest feasible scale over
+/// `options.segments`, combined over frames as `options.mode` says ([`ScaleMode::Frame`] with one
+/// frame is a single image's bound).
+///
+/// With `seen` (one mask per frame), a frame's bound comes only from its segments with both ends
+/// seen; a frame with none takes no part in the quantiles and borrows its window's scale (sequence
+/// and smooth modes). `None`: every point was seen. `numbers` are the frames' numbers as written,
+/// for errors. Fails, naming the frame, where no bound is left (per-frame mode, or a whole window
+/// without one) or every segment has zero length in the image.
 pub fn estimate_scales(
     frames: &[Points2],
+    seen: Option<&[[bool; JOINT_COUNT]]>,
     numbers: &[u64],
     lengths: &BoneLengths,
     options: &ScaleOptions,
 ) -> Result<Vec<f64>, LiftError> {
-    estimate_scales_seen(frames, &vec![[true; JOINT_COUNT]; frames.len()], numbers, lengths, options)
-}
-
-/// [`estimate_scales`] where only seen points count: a frame's bound comes from its segments with
-/// both ends in `seen` ([`feasible_scale_seen`]); a frame with none takes no part in the quantiles
-/// and borrows its window's scale (sequence and smooth modes). Fails, naming the frame, where no
-/// bound is left (per-frame mode, or a whole window without one).
-pub fn estimate_scales_seen(
-    frames: &[Points2],
-    seen: &[[bool; JOINT_COUNT]],
-    numbers: &[u64],
-    lengths: &BoneLengths,
-    options: &ScaleOptions,
-) -> Result<Vec<f64>, LiftError> {
+    let all_seen;
+    let seen = match seen {
+        Some(seen) => seen,
+        None => {
+            all_seen = vec![[true; JOINT_COUNT]; frames.len()];
+            &all_seen
+        }
+    };
     estimate_scales_corrected(frames, seen, &vec![NO_DEPTH_CORRECTION; frames.len()], numbers, lengths, options)
 }
 
-/// [`estimate_scales_seen`] with each frame's bounds corrected for perspective by `factors`
+/// [`estimate_scales`] with each frame's bounds corrected for perspective by `factors`
 /// (one per frame, [`depth_factors`]).
-pub fn estimate_scales_corrected(
+pub(crate) fn estimate_scales_corrected(
     frames: &[Points2],
     seen: &[[bool; JOINT_COUNT]],
     factors: &[DepthFactors],
@@ -218,7 +202,7 @@ pub fn estimate_scales_corrected(
         .iter()
         .zip(seen)
         .zip(factors)
-        .map(|((p, seen), f)| feasible_scale_corrected(p, seen, f, lengths, options.segments))
+        .map(|((p, seen), f)| feasible_scale(p, seen, f, lengths, options.segments))
         .collect();
     let scales = match options.mode {
         ScaleMode::Sequence => vec![bounded(&feasible, |v| quantile(v, options.quantile)); frames.len()],
@@ -274,6 +258,13 @@ mod tests {
         BoneLengths::new([0.36, 0.30, 0.26, 0.30, 0.26, 0.22, 0.44, 0.42, 0.44, 0.42, 0.52]).unwrap()
     }
 
+    const ALL_SEEN: [bool; JOINT_COUNT] = [true; JOINT_COUNT];
+
+    /// A frame's bound over `segments` with those of `seen`, without perspective correction.
+    fn bound(points: &Points2, seen: &[bool; JOINT_COUNT], lengths: &BoneLengths, segments: ScaleSegments) -> f64 {
+        feasible_scale(points, seen, &NO_DEPTH_CORRECTION, lengths, segments)
+    }
+
     #[test]
     fn depth_factors_undo_perspective_exactly_for_segments_parallel_to_the_image() {
         // Right arm and legs at the root's depth 4 m, the left arm held out 0.5 m towards the
@@ -311,7 +302,8 @@ mod tests {
         let corrected = estimate_scales_corrected(&[points], &seen, &[factors], &[0], &b, &options).unwrap()[0];
         assert!((plain - focal / 3.5).abs() < 1e-9, "the near arm bounds the plain estimate: {plain}");
         assert!((corrected - focal / root_depth).abs() < 1e-9, "corrected: the root's true scale, got {corrected}");
-        assert_eq!(plain, estimate_scales_seen(&[points], &seen, &[0], &b, &options).unwrap()[0]);
+        assert_eq!(plain, estimate_scales(&[points], Some(&seen), &[0], &b, &options).unwrap()[0]);
+        assert_eq!(plain, estimate_scales(&[points], None, &[0], &b, &options).unwrap()[0]);
     }
 
     #[test]
@@ -331,7 +323,7 @@ mod tests {
             *p = [100.0 + 37.0 * (i as f64 * 1.3).sin() * i as f64, 50.0 + 23.0 * i as f64];
         }
         let b = lengths();
-        let s = feasible_scale(&points, &b);
+        let s = bound(&points, &ALL_SEEN, &b, ScaleSegments::All);
         let brute = Segment::ALL.iter().map(|seg| image_length(&points, *seg) / b.get(*seg)).fold(0.0, f64::max);
         assert_eq!(s, brute);
         for seg in Segment::ALL {
@@ -339,14 +331,14 @@ mod tests {
         }
         // Doubling the image doubles the scale.
         let doubled = points.map(|p| [2.0 * p[0], 2.0 * p[1]]);
-        assert!((feasible_scale(&doubled, &b) - 2.0 * s).abs() < 1e-9 * s);
+        assert!((bound(&doubled, &ALL_SEEN, &b, ScaleSegments::All) - 2.0 * s).abs() < 1e-9 * s);
     }
 
     #[test]
     fn modes_follow_their_definitions() {
         let b = lengths();
         let base: Points2 = std::array::from_fn(|i| [10.0 * i as f64, 13.0 * (i % 3) as f64]);
-        let s0 = feasible_scale(&base, &b);
+        let s0 = bound(&base, &ALL_SEEN, &b, ScaleSegments::All);
         // Frame 5 is an outlier twice as large.
         let frames: Vec<Points2> =
             (0..11).map(|i| base.map(|p| if i == 5 { [p[0] * 2.0, p[1] * 2.0] } else { p })).collect();
@@ -354,6 +346,7 @@ mod tests {
         let get = |mode, quantile, window| {
             estimate_scales(
                 &frames,
+                None,
                 &numbers,
                 &b,
                 &ScaleOptions { mode, quantile, window, segments: ScaleSegments::All },
@@ -377,7 +370,7 @@ mod tests {
         for set in [ScaleSegments::All, ScaleSegments::Rigid, ScaleSegments::Limbs] {
             let brute =
                 Segment::ALL.iter().filter(|s| set.segments().contains(s)).map(|s| ratio(*s)).fold(0.0, f64::max);
-            assert_eq!(feasible_scale_over(&base, &b, set), brute);
+            assert_eq!(bound(&base, &ALL_SEEN, &b, set), brute);
         }
         assert_eq!(ScaleSegments::Limbs.segments().len(), 8);
         assert!(!ScaleSegments::Rigid.segments().contains(&Segment::Torso));
@@ -395,7 +388,7 @@ mod tests {
         // Brute force: the largest ratio over the segments that do not touch the left elbow.
         let touching = [Segment::LeftUpperArm, Segment::LeftForearm];
         let brute = Segment::ALL.iter().filter(|s| !touching.contains(s)).map(|s| ratio(*s)).fold(0.0, f64::max);
-        assert_eq!(feasible_scale_seen(&base, &seen, &b, ScaleSegments::All), brute);
+        assert_eq!(bound(&base, &seen, &b, ScaleSegments::All), brute);
         // A hidden hip hides both hips' segment, the thigh and the torso (its end is the mid-hip).
         let mut no_hip = [true; JOINT_COUNT];
         no_hip[Joint::RightHip.index()] = false;
@@ -403,19 +396,19 @@ mod tests {
             let expected = !matches!(s, Segment::Hips | Segment::RightThigh | Segment::Torso);
             assert_eq!(segment_seen(&no_hip, s), expected, "{s:?}");
         }
-        assert!(feasible_scale_seen(&base, &[false; JOINT_COUNT], &b, ScaleSegments::Rigid).is_nan());
+        assert!(bound(&base, &[false; JOINT_COUNT], &b, ScaleSegments::Rigid).is_nan());
 
         let frames = vec![base; 9];
         let numbers: Vec<u64> = (10..19).collect();
         let mut masks = vec![[true; JOINT_COUNT]; 9];
         masks[4] = [false; JOINT_COUNT];
         let options = |mode| ScaleOptions { mode, quantile: 0.5, window: 5, segments: ScaleSegments::All };
-        let s0 = feasible_scale(&base, &b);
+        let s0 = bound(&base, &ALL_SEEN, &b, ScaleSegments::All);
         for mode in [ScaleMode::Smooth, ScaleMode::Sequence] {
-            let scales = estimate_scales_seen(&frames, &masks, &numbers, &b, &options(mode)).unwrap();
+            let scales = estimate_scales(&frames, Some(&masks), &numbers, &b, &options(mode)).unwrap();
             assert!(scales.iter().all(|s| (s - s0).abs() < 1e-12 * s0), "{mode:?}: {scales:?}");
         }
-        let e = estimate_scales_seen(&frames, &masks, &numbers, &b, &options(ScaleMode::Frame)).unwrap_err();
+        let e = estimate_scales(&frames, Some(&masks), &numbers, &b, &options(ScaleMode::Frame)).unwrap_err();
         assert_eq!(e.frame, Some(14));
         assert!(e.message.contains("both ends seen"), "{}", e.message);
     }
@@ -423,7 +416,7 @@ mod tests {
     #[test]
     fn degenerate_frames_are_reported_with_their_number() {
         let frames = vec![[[3.0, 4.0]; JOINT_COUNT]];
-        let e = estimate_scales(&frames, &[17], &lengths(), &ScaleOptions::default()).unwrap_err();
+        let e = estimate_scales(&frames, None, &[17], &lengths(), &ScaleOptions::default()).unwrap_err();
         assert_eq!(e.frame, Some(17));
     }
 }

@@ -22,7 +22,7 @@ const GROUPS: [[usize; 3]; 2] = [[0, 2, 4], [6, 8, 10]];
 const STATES: usize = 8;
 
 /// Standard deviation in frames of the reference fit: the track smoothing's default.
-pub const REFERENCE_SIGMA: f64 = crate::DEFAULT_SMOOTHING;
+const REFERENCE_SIGMA: f64 = crate::DEFAULT_SMOOTHING;
 
 /// A point's cost saturates this many residual scales away from the reference, so that one far
 /// outlier cannot buy a swap of its pair.

@@ -1,12 +1,16 @@
 mod common;
 
 use common::*;
-use pointlight_lift::config::{Config, CONFIG_COUNT};
-use pointlight_lift::{Camera, FrameCandidates, Points2, Projection};
+use pointlight_lift::{Camera, Config, FrameCandidates, Points2, Projection, CONFIG_COUNT};
 use pointlight_skeleton::{Endpoint, Joint, Pose, Segment};
 
 fn close(a: [f64; 3], b: [f64; 3], tol: f64) -> bool {
     a.iter().zip(&b).all(|(x, y)| (x - y).abs() < tol)
+}
+
+/// Length of a 3D vector's image under orthographic projection at one pixel per metre.
+fn planar(v: [f64; 3]) -> f64 {
+    v[0].hypot(v[1])
 }
 
 fn true_config(pose: &Pose) -> Config {
@@ -37,7 +41,8 @@ fn orthographic_candidates_match_the_closed_form_and_contain_the_truth() {
             let signs = c.signs();
             for s in Segment::ALL {
                 let v = pose.segment_vector(s);
-                let d = pointlight_lift::image_length(&clicks, s) / scale;
+                // The clicks are the truth's orthographic image at `scale`.
+                let d = planar(truth.segment_vector(s));
                 let dz = f64::from(signs[s.index()]) * (lengths.get(s).powi(2) - d * d).sqrt();
                 assert!((v[2] - dz).abs() < 1e-9, "{s:?}");
                 assert!((pose.segment_length(s) - lengths.get(s)).abs() < 1e-9);
@@ -60,7 +65,7 @@ fn too_small_a_scale_clamps_segments_into_the_image_plane_at_their_length() {
     let frame = FrameCandidates::new(&clicks, &projection, 100.0, &lengths);
     let c = Config { upper: 0, lower: 0 };
     let too_long =
-        Segment::ALL.iter().filter(|s| pointlight_lift::image_length(&clicks, **s) / 100.0 > lengths.get(**s)).count();
+        Segment::ALL.iter().filter(|s| planar(truth.segment_vector(**s)) * 300.0 / 100.0 > lengths.get(**s)).count();
     assert!(too_long > 0);
     assert!(frame.clamped(c) > 0);
     let pose = frame.pose(c);

@@ -127,7 +127,7 @@ fn coarse_to_fine_search_equals_brute_force_over_the_finest_grid() {
         let mut known = [true; JOINT_COUNT];
         known[joint.index()] = false;
         points[joint.index()] = [f64::NAN; 2];
-        let s = 1.2 * pointlight_lift::feasible_scale_seen(&points, &known, &lengths, ScaleSegments::All);
+        let s = 1.2 * feasible_scale(&points, &known, &lengths);
         let searched = infer_missing(&points, &known, &projection(), s, &lengths, &prior).unwrap();
         // Every point of the finest lattice in the disk around the elbow, in the search's order of preference.
         let (parent, segment) = anchor(joint);
@@ -166,7 +166,7 @@ fn several_missing_joints_improve_on_their_start_and_never_exceed_their_bones() 
             known[j.index()] = false;
             points[j.index()] = [f64::NAN; 2];
         }
-        let s = 1.1 * pointlight_lift::feasible_scale_seen(&points, &known, &lengths, ScaleSegments::All);
+        let s = 1.1 * feasible_scale(&points, &known, &lengths);
         let filled = infer_missing(&points, &known, &projection, s, &lengths, &prior).unwrap();
         let fit = Fit::of(&filled, &known, &projection, s, &lengths, &prior);
         // The start: every missing joint on its anchor.

@@ -44,7 +44,7 @@ fn pipeline_matches_its_building_blocks() {
             Search::Single => raw.clone(),
         };
         assert_eq!(smoothing == 0.0 || search == Search::Single, points == raw);
-        let scales = estimate_scales(&points, &numbers, &lengths, &options.scale).unwrap();
+        let scales = estimate_scales(&points, None, &numbers, &lengths, &options.scale).unwrap();
         let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
         let frames: Vec<_> =
             points.iter().zip(&scales).map(|(p, s)| FrameCandidates::new(p, &projection, *s, &lengths)).collect();

@@ -6,6 +6,7 @@ use pointlight_lift::sequence::{
     FACTORED_OPERATIONS_PER_PAIR,
 };
 use pointlight_lift::{Camera, FrameCandidates, FrameScores, Projection};
+use pointlight_skeleton::JOINT_COUNT;
 
 fn problem(seed: u64, frames: usize) -> (Vec<FrameCandidates>, Vec<FrameScores>) {
     let lengths = lengths();
@@ -15,7 +16,7 @@ fn problem(seed: u64, frames: usize) -> (Vec<FrameCandidates>, Vec<FrameScores>)
     let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
     let candidates: Vec<FrameCandidates> = clicks
         .iter()
-        .map(|c| FrameCandidates::new(c, &projection, pointlight_lift::feasible_scale(c, &lengths), &lengths))
+        .map(|c| FrameCandidates::new(c, &projection, feasible_scale(c, &[true; JOINT_COUNT], &lengths), &lengths))
         .collect();
     let scores = candidates.iter().map(|c| FrameScores::new(&prior, c)).collect();
     (candidates, scores)
@@ -81,7 +82,7 @@ fn factored_dp_gives_the_brute_force_path_with_a_trained_prior() {
     let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
     let frames: Vec<FrameCandidates> = clicks
         .iter()
-        .map(|c| FrameCandidates::new(c, &projection, pointlight_lift::feasible_scale(c, &lengths), &lengths))
+        .map(|c| FrameCandidates::new(c, &projection, feasible_scale(c, &[true; JOINT_COUNT], &lengths), &lengths))
         .collect();
     let scores: Vec<FrameScores> = frames.iter().map(|c| FrameScores::new(&prior, c)).collect();
     for norm in [TravelNorm::Distance, TravelNorm::SquaredDistance] {

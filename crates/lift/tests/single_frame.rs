@@ -1,8 +1,10 @@
 mod common;
 
 use common::*;
-use pointlight_lift::config::{Config, CONFIG_COUNT};
-use pointlight_lift::{Camera, FactoredPrior, FrameCandidates, FrameScores, Projection, PARTIAL_EVALUATIONS};
+use pointlight_lift::{
+    Camera, Config, FactoredPrior, FrameCandidates, FrameScores, Projection, CONFIG_COUNT, PARTIAL_EVALUATIONS,
+};
+use pointlight_skeleton::JOINT_COUNT;
 use std::cell::Cell;
 
 /// Counts evaluations, to check the factored search stays within its budget.
@@ -34,7 +36,7 @@ fn factored_search_equals_brute_force_over_all_2048_poses() {
         let prior = QuadraticPrior::random(seed);
         let mut r = rng(100 + seed);
         let clicks = random_clicks(&mut r, &lengths, 2.0);
-        let scale = pointlight_lift::feasible_scale(&clicks, &lengths) * 1.1;
+        let scale = feasible_scale(&clicks, &[true; JOINT_COUNT], &lengths) * 1.1;
         let frame = FrameCandidates::new(&clicks, &projection, scale, &lengths);
         let counting = Counting { inner: &prior, calls: Cell::new(0) };
         let scores = FrameScores::new(&counting, &frame);
@@ -67,8 +69,12 @@ fn check_against_brute_force(prior: &pointlight_prior::Prior, seeds: std::ops::R
     let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
     for seed in seeds {
         let clicks = random_clicks(&mut rng(seed), &lengths, 1.0);
-        let frame =
-            FrameCandidates::new(&clicks, &projection, pointlight_lift::feasible_scale(&clicks, &lengths), &lengths);
+        let frame = FrameCandidates::new(
+            &clicks,
+            &projection,
+            feasible_scale(&clicks, &[true; JOINT_COUNT], &lengths),
+            &lengths,
+        );
         let scores = FrameScores::new(prior, &frame);
         let poses: Vec<_> = (0..CONFIG_COUNT).map(|i| frame.pose(Config::from_index(i))).collect();
         let mut terms = [vec![0.0; CONFIG_COUNT], vec![0.0; CONFIG_COUNT], vec![0.0; CONFIG_COUNT]];

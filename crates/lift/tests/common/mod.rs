@@ -1,7 +1,7 @@
 //! Test and benchmark support: random clicks and synthetic factored priors.
 #![allow(dead_code)] // each test binary uses its own part
 
-use pointlight_lift::{BoneLengths, FactoredPrior, Points2};
+use pointlight_lift::{estimate_scales, BoneLengths, FactoredPrior, Points2, ScaleMode, ScaleOptions, ScaleSegments};
 use pointlight_skeleton::{Pose, Segment, JOINT_COUNT};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -24,6 +24,12 @@ pub fn rng(seed: u64) -> ChaCha8Rng {
 
 pub fn lengths() -> BoneLengths {
     BoneLengths::new([0.36, 0.30, 0.26, 0.30, 0.26, 0.22, 0.44, 0.42, 0.44, 0.42, 0.52]).unwrap()
+}
+
+/// One frame's smallest feasible scale over every segment with both ends in `seen`.
+pub fn feasible_scale(points: &Points2, seen: &[bool; JOINT_COUNT], lengths: &BoneLengths) -> f64 {
+    let options = ScaleOptions { mode: ScaleMode::Frame, segments: ScaleSegments::All, ..ScaleOptions::default() };
+    estimate_scales(&[*points], Some(&[*seen]), &[0], lengths, &options).unwrap()[0]
 }
 
 /// A random concave quadratic of the listed segments' 3D vectors.
