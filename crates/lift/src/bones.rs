@@ -43,6 +43,7 @@ impl BoneLengths {
         Ok(BoneLengths(lengths))
     }
 
+    /// Length of `segment`, metres.
     pub fn get(&self, segment: Segment) -> f64 {
         self.0[segment.index()]
     }
@@ -61,6 +62,7 @@ impl BoneLengths {
         BoneLengths::new(self.0.map(|l| l * factor))
     }
 
+    /// Parses a bone-lengths JSON document (`{"version", "lengths": {segment: metres}}`); `path` names it in errors.
     pub fn from_json_str(text: &str, path: &Path) -> Result<BoneLengths, LiftError> {
         #[derive(serde::Deserialize)]
         #[serde(deny_unknown_fields)]
@@ -88,6 +90,7 @@ impl BoneLengths {
         BoneLengths::new(lengths).map_err(|e| e.with_path(path))
     }
 
+    /// Reads a bone-lengths JSON file ([`BoneLengths::from_json_str`]).
     pub fn read(path: &Path) -> Result<BoneLengths, LiftError> {
         let text = read_text(path, Content::Json).map_err(|e| LiftError::in_file(path, None, e.to_string()))?;
         BoneLengths::from_json_str(&text, path)

@@ -76,7 +76,9 @@ pub(crate) fn lower_key(j: usize, l: usize) -> usize {
 /// (set: its end lies farther from the camera than its start); [`Config::signs`] reads them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Config {
+    /// Signs of the torso, shoulders and the four arm segments, one bit each.
     pub upper: usize,
+    /// Signs of the hips and the four leg segments, one bit each.
     pub lower: usize,
 }
 
@@ -86,6 +88,7 @@ impl Config {
         self.upper * LOWER_COUNT + self.lower
     }
 
+    /// Inverse of [`Config::index`].
     pub fn from_index(index: usize) -> Config {
         Config { upper: index / LOWER_COUNT, lower: index % LOWER_COUNT }
     }

@@ -31,14 +31,19 @@ pub use pointlight_skeleton::pose2d::Points2;
 pub enum Camera {
     /// Scaled orthographic projection.
     Orthographic,
-    /// Pinhole with this focal length in pixels.
-    Pinhole { focal: f64 },
+    /// Pinhole projection.
+    Pinhole {
+        /// Focal length, pixels.
+        focal: f64,
+    },
 }
 
 /// A camera and its principal point (pixels).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Projection {
+    /// How the points were projected.
     pub camera: Camera,
+    /// Image point of the camera's axis, pixels.
     pub principal: [f64; 2],
 }
 

@@ -34,6 +34,7 @@
 //! motion.to_pose3d().write_json(&mut json)?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
+#![warn(missing_docs)]
 
 mod bones;
 mod config;
@@ -112,11 +113,15 @@ pub enum Search {
 /// Everything the pipeline needs besides the annotations, the prior and the bone lengths.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Options {
+    /// Projection of the annotations' camera.
     pub camera: Camera,
+    /// How the image scale is estimated from the clicks and the bone lengths.
     pub scale: ScaleOptions,
+    /// Weight of −log-prior against joint travel in the sequence cost ([`DEFAULT_ALPHA`]).
     pub alpha: f64,
     /// How joint travel is charged in the sequence cost.
     pub travel: sequence::TravelNorm,
+    /// Whether frames are solved together or each alone.
     pub search: Search,
     /// Standard deviation in frames of the temporal smoothing of the clicks ([`smooth_tracks`])
     /// in sequence search; 0 = none. Single-frame search treats frames as unrelated images.
@@ -143,6 +148,7 @@ pub struct TrackOptions {
 }
 
 impl TrackOptions {
+    /// The settings chosen on the validation subjects.
     pub const DEFAULT: TrackOptions =
         TrackOptions { relabel: true, robust: true, confidence_power: 2.0, min_confidence: 0.0 };
 }
@@ -171,7 +177,9 @@ impl Default for Options {
 /// One of a frame's ranked configurations.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Candidate {
+    /// The segments' depth signs.
     pub config: Config,
+    /// The prior's log-density of the pose, nats.
     pub log_prior: f64,
     /// Camera coordinates, mid-hip at z = 0.
     pub pose: Pose,
@@ -182,6 +190,7 @@ pub struct Candidate {
 pub struct FrameResult {
     /// The frame number from the annotations.
     pub frame: u64,
+    /// The configuration the search picked.
     pub chosen: Candidate,
     /// Pixels per metre.
     pub scale: f64,
@@ -199,7 +208,9 @@ pub struct FrameResult {
 /// A reconstructed sequence.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Reconstruction {
+    /// Frames per second, from the annotations or [`DEFAULT_FPS`].
     pub fps: f64,
+    /// One result per annotated frame, in the annotations' order.
     pub frames: Vec<FrameResult>,
 }
 

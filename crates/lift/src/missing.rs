@@ -177,11 +177,14 @@ pub fn projection(
 /// does; the segment to the anchor always fits (the search stays in its disk).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Fit {
+    /// Summed image overshoot (pixels) of the limb segments touching an unknown joint: 0 when all fit.
     pub excess: f64,
+    /// Log-prior of the frame's best configuration with the joints placed so.
     pub log_prior: f64,
 }
 
 impl Fit {
+    /// How well `points` fit: unknown joints placed there, lifted at `scale`.
     pub fn of(
         points: &Points2,
         known: &[bool; JOINT_COUNT],

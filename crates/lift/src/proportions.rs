@@ -37,7 +37,9 @@ const PAIRS: [(Segment, Segment); 4] = [
 /// (a joint `null` in every frame) keeps the starting proportions' length, at the measured size.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MeasuredLengths {
+    /// The lengths, at the requested height.
     pub lengths: BoneLengths,
+    /// Whether each segment was measured (both ends seen in some frame), in [`Segment`] order.
     pub measured: [bool; SEGMENT_COUNT],
 }
 
@@ -142,10 +144,15 @@ pub(crate) fn refine_sample(n: usize) -> Vec<usize> {
 pub struct LiftedPath<'a> {
     /// Whether each frame follows the one before it here in the clip (travel between them counts).
     pub follows: &'a [bool],
+    /// Each frame's points, unknown joints placed.
     pub points: &'a [Points2],
+    /// Which points were seen (only seen segments bound the scale and count as overshoot).
     pub seen: &'a [[bool; JOINT_COUNT]],
+    /// The frames' numbers as written, for errors.
     pub numbers: &'a [u64],
+    /// The camera the points were seen through.
     pub projection: &'a Projection,
+    /// The chosen configuration of each frame.
     pub configs: &'a [Config],
 }
 

@@ -22,6 +22,7 @@ pub enum ScaleMode {
 /// Scale estimation settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ScaleOptions {
+    /// How the frames' bounds combine into scales.
     pub mode: ScaleMode,
     /// In [0, 1]; 1 is the maximum (no robustness to click noise).
     pub quantile: f64,
@@ -47,6 +48,7 @@ pub enum ScaleSegments {
 }
 
 impl ScaleSegments {
+    /// The segments of this set.
     pub fn segments(self) -> &'static [Segment] {
         use Segment::*;
         const LIMBS_AND_HIPS: [Segment; 9] =

@@ -10,6 +10,7 @@ use pointlight_skeleton::{Pose, JOINT_COUNT};
 /// Partial prior evaluations of one frame: everything needed to score all 2048 configurations.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FrameScores {
+    /// Indexed by the upper configuration `u`.
     pub upper: [f64; UPPER_COUNT],
     /// Indexed by the torso bit, then `l`.
     pub lower: [[f64; LOWER_COUNT]; 2],
@@ -21,6 +22,7 @@ pub struct FrameScores {
 pub const PARTIAL_EVALUATIONS: usize = UPPER_COUNT + 2 * LOWER_COUNT + 8;
 
 impl FrameScores {
+    /// Scores every partial pose of `frame` under `prior`, once.
     pub fn new(prior: &impl FactoredPrior, frame: &FrameCandidates) -> FrameScores {
         // On the stack and filled in place: this runs once per frame, and heap allocations and
         // pose copies were a measurable share of it.
