@@ -19,7 +19,9 @@ const UP: Point3 = [0.0, 1.0, 0.0];
 /// The rigid motion `p ↦ rotation · p + translation` that grounds a clip.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Grounding {
+    /// Rotation applied first.
     pub rotation: Mat3,
+    /// Translation applied after the rotation, metres.
     pub translation: Point3,
     /// Angle in degrees between the clip's mean trunk direction and +y before grounding.
     pub lean_degrees: f64,
@@ -45,6 +47,7 @@ impl Grounding {
         Grounding { rotation, translation, lean_degrees }
     }
 
+    /// The grounded position of `p`.
     pub fn apply(&self, p: Point3) -> Point3 {
         add(apply(&self.rotation, p), self.translation)
     }

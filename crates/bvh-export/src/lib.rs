@@ -6,6 +6,7 @@
 //! lengths are constant (as in `reconstruct`'s output); otherwise the [`Residual`] says how
 //! far it lands. [`Grounding`] stands a clip on the floor first (one rigid motion for the whole
 //! clip). [`export_bvh`] does all of it in one call.
+#![warn(missing_docs)]
 
 pub mod ground;
 pub mod rig;
@@ -24,12 +25,20 @@ use std::path::{Path, PathBuf};
 /// Why an export failed.
 #[derive(Debug, thiserror::Error)]
 pub enum ExportError {
+    /// The sequence has no frames.
     #[error("nothing to export: the sequence has no frames")]
     Empty,
+    /// A frame's pose has no orientation to solve.
     #[error(transparent)]
     Pose(#[from] SolveError),
+    /// The BVH file could not be written.
     #[error("{}: {source}", path.display())]
-    Write { path: PathBuf, source: std::io::Error },
+    Write {
+        /// The output file.
+        path: PathBuf,
+        /// The failure.
+        source: std::io::Error,
+    },
 }
 
 /// Where the exported clip stands.
@@ -45,7 +54,9 @@ pub enum Placement {
 /// the grounding applied, if any.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Exported {
+    /// How far forward kinematics lands from the tracked joints.
     pub residual: Residual,
+    /// The rigid motion that grounded the clip; `None` when placed as given.
     pub grounding: Option<Grounding>,
 }
 

@@ -17,8 +17,11 @@ use pointlight_skeleton::{Endpoint, Joint, Point3, Segment, Sequence, SEGMENT_CO
 /// Where a rig joint sits on the tracked pose.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RigJoint {
+    /// Joint name in the BVH hierarchy.
     pub name: &'static str,
+    /// Index of the parent rig joint; `None` for the root.
     pub parent: Option<usize>,
+    /// The tracked point it follows.
     pub at: Endpoint,
     /// The segment whose rest length the offset from the parent carries, if any.
     pub offset_segment: Option<Segment>,
@@ -42,8 +45,11 @@ const DOWN: Point3 = [0.0, -1.0, 0.0];
 const FORWARD: Point3 = [0.0, 0.0, 1.0];
 const ZERO: Point3 = [0.0, 0.0, 0.0];
 
+/// Rig index of the root (the mid-hip).
 pub const HIPS: usize = 0;
+/// Rig index of the spine joint, between the mid-hip and the chest.
 pub const SPINE: usize = 7;
+/// Rig index of the chest (the mid-shoulder).
 pub const CHEST: usize = 8;
 
 /// The rig joints in BVH (depth-first) order; parents come before their children.
@@ -117,7 +123,9 @@ pub const RIG_JOINT_COUNT: usize = RIG.len();
 pub struct RestPose {
     /// Median length of each segment over the frames, canonical segment order.
     pub lengths: [f64; SEGMENT_COUNT],
+    /// Rest offset of each rig joint from its parent, metres.
     pub offsets: [Point3; RIG_JOINT_COUNT],
+    /// End Site offset of each rig joint that ends a chain, metres.
     pub end_sites: [Option<Point3>; RIG_JOINT_COUNT],
 }
 
@@ -135,6 +143,7 @@ impl RestPose {
         RestPose::from_lengths(lengths)
     }
 
+    /// The rest pose of these segment lengths (canonical order), split evenly on both sides as [`RestPose::from_sequence`] does.
     pub fn from_lengths(lengths: [f64; SEGMENT_COUNT]) -> RestPose {
         let mut offsets = [ZERO; RIG_JOINT_COUNT];
         let mut end_sites = [None; RIG_JOINT_COUNT];

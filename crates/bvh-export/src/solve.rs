@@ -20,7 +20,9 @@ use pointlight_skeleton::{Joint, Point3, Pose, Segment, Sequence, JOINT_COUNT};
 /// Rotations and root translations for every frame of a sequence, on a fixed rest pose.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Animation {
+    /// Frames per second, as given by the sequence.
     pub fps: f64,
+    /// The rest pose every frame's rotations apply to.
     pub rest: RestPose,
     /// Mid-hip position of each frame, metres.
     pub root_positions: Vec<Point3>,
@@ -33,7 +35,9 @@ pub struct Animation {
 pub struct Residual {
     /// Largest distance over all frames, per canonical joint.
     pub per_joint_max: [f64; JOINT_COUNT],
+    /// Largest distance over all joints and frames.
     pub max: f64,
+    /// Root mean square distance over all joints and frames.
     pub rms: f64,
     /// Frame index (in the sequence) of the largest distance.
     pub worst_frame: usize,
@@ -43,7 +47,9 @@ pub struct Residual {
 #[derive(Debug, thiserror::Error)]
 #[error("frame index {frame}: {message}")]
 pub struct SolveError {
+    /// Index of the frame in the sequence.
     pub frame: usize,
+    /// What is wrong with its pose.
     pub message: String,
 }
 
@@ -98,6 +104,7 @@ pub fn solve(sequence: &Sequence) -> Result<Animation, SolveError> {
     solve_with_rest(sequence, RestPose::from_sequence(sequence))
 }
 
+/// [`solve`] on a given rest pose (e.g. one shared by several clips).
 pub fn solve_with_rest(sequence: &Sequence, rest: RestPose) -> Result<Animation, SolveError> {
     let n = sequence.frames.len();
     let mut root_positions = Vec::with_capacity(n);
@@ -200,10 +207,12 @@ fn hinge_axis(upper: Point3, lower: Point3, previous: Point3) -> Option<Point3> 
 }
 
 impl Animation {
+    /// Frames in the animation.
     pub fn frame_count(&self) -> usize {
         self.root_positions.len()
     }
 
+    /// The local rotations of every rig joint in `frame`.
     pub fn frame_rotations(&self, frame: usize) -> &[EulerZxy] {
         &self.rotations[frame * RIG_JOINT_COUNT..(frame + 1) * RIG_JOINT_COUNT]
     }

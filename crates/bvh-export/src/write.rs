@@ -10,10 +10,12 @@ pub enum Units {
     /// Centimetres: what most BVH tools (and the CMU conversions) expect.
     #[default]
     Centimetres,
+    /// Metres, as the tracks are.
     Metres,
 }
 
 impl Units {
+    /// File units per metre.
     pub fn per_metre(self) -> f64 {
         match self {
             Units::Centimetres => 100.0,

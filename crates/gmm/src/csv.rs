@@ -7,8 +7,11 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error, PartialEq)]
 #[error("{}:{line}: {message}", path.display())]
 pub struct CsvError {
+    /// The file read.
     pub path: PathBuf,
+    /// Line number, 1-based.
     pub line: usize,
+    /// What is wrong there.
     pub message: String,
 }
 

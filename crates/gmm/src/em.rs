@@ -17,14 +17,19 @@ use std::time::Instant;
 /// `reg_covar` 1e-6 (as scikit-learn), one restart, seed 0, k-means initialisation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FitParams {
+    /// Mixture components.
     pub n_components: usize,
+    /// Most EM iterations per restart.
     pub max_iter: usize,
+    /// Convergence threshold on the relative change of the mean log-likelihood.
     pub tol: f64,
     /// Added to every covariance's diagonal: keeps components on duplicate points invertible.
     pub reg_covar: f64,
     /// Restarts with different seeds; the one with the best final log-likelihood is kept.
     pub n_init: usize,
+    /// Seed of the first restart's initialisation (restart r uses a stream derived from it).
     pub seed: u64,
+    /// How components are initialised.
     pub init: Init,
 }
 
@@ -73,6 +78,7 @@ impl FitParams {
 /// Sent to the progress callback after every EM iteration.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct IterationReport {
+    /// 0-based index of the restart.
     pub restart: usize,
     /// 1-based.
     pub iteration: usize,
@@ -83,7 +89,9 @@ pub struct IterationReport {
 /// Outcome of one restart.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RestartReport {
+    /// False when `max_iter` was reached first.
     pub converged: bool,
+    /// EM iterations run.
     pub n_iter: usize,
     /// Of the restart's final model.
     pub mean_log_likelihood: f64,
@@ -96,11 +104,15 @@ pub struct RestartReport {
 /// The best model over the restarts and how it was reached.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FitReport {
+    /// The model of the best restart.
     pub model: GaussianMixture,
     /// False when `max_iter` was reached first: the model is still the last iterate.
     pub converged: bool,
+    /// EM iterations of the best restart.
     pub n_iter: usize,
+    /// Mean log-likelihood per sample of the final model.
     pub mean_log_likelihood: f64,
+    /// Every restart, in order.
     pub restarts: Vec<RestartReport>,
 }
 

@@ -48,7 +48,12 @@ pub enum Init {
     KMeansPlusPlus,
     /// k-means++ seeding followed by Lloyd iterations, until the relative change of the inertia
     /// is at most `tol` (scikit-learn's default initialisation runs k-means to convergence too).
-    KMeans { max_iter: usize, tol: f64 },
+    KMeans {
+        /// Most Lloyd iterations.
+        max_iter: usize,
+        /// Threshold on the relative change of the inertia.
+        tol: f64,
+    },
 }
 
 /// Builds the initial mixture for one restart.

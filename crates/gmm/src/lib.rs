@@ -26,6 +26,7 @@
 //! - [`fit`] with [`FitParams`]: deterministic, parallel EM (see `em.rs` for the algorithm);
 //! - [`csv::read_vectors`]: a CSV of vectors, for the `train-prior gmm` command;
 //! - the same EM through linfa's `Fit` / `PredictInplace` traits (`linfa_impl.rs`).
+#![warn(missing_docs)]
 
 mod batch;
 pub mod csv;
@@ -57,20 +58,40 @@ pub struct GaussianMixture {
     batch: batch::Tables,
 }
 
+/// Why a mixture could not be built, fitted or evaluated.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum GmmError {
+    /// Arrays whose sizes disagree.
     #[error("inconsistent shapes: {0}")]
     Shape(String),
+    /// A covariance whose Cholesky factorisation failed.
     #[error("covariance of component {0} is not positive definite")]
     NotPositiveDefinite(usize),
+    /// Mixture weights not positive or not summing to 1.
     #[error("weights must be positive and sum to 1 (sum is {0})")]
     Weights(f64),
+    /// No samples.
     #[error("no data to fit")]
     EmptyData,
+    /// A NaN or infinite value in the data.
     #[error("row {row}, column {column}: value {value} is not finite")]
-    NotFinite { row: usize, column: usize, value: f64 },
+    NotFinite {
+        /// Sample index, 0-based.
+        row: usize,
+        /// Feature index, 0-based.
+        column: usize,
+        /// The value found.
+        value: f64,
+    },
+    /// Fewer samples than components.
     #[error("{components} components need at least as many samples, got {samples}")]
-    TooFewSamples { components: usize, samples: usize },
+    TooFewSamples {
+        /// Components asked for.
+        components: usize,
+        /// Samples given.
+        samples: usize,
+    },
+    /// A fit setting out of its range.
     #[error("invalid parameter: {0}")]
     InvalidParam(String),
 }
@@ -157,14 +178,17 @@ impl GaussianMixture {
             .expect("weights are positive and normalised, covariances positive definite")
     }
 
+    /// Dimension of the samples.
     pub fn dim(&self) -> usize {
         self.dim
     }
 
+    /// Number of components.
     pub fn n_components(&self) -> usize {
         self.weights.len()
     }
 
+    /// Component weights (positive, summing to 1).
     pub fn weights(&self) -> &[f64] {
         &self.weights
     }

@@ -24,6 +24,7 @@ impl From<FitParams> for GmmParams {
 }
 
 impl ValidFitParams {
+    /// The EM settings.
     pub fn params(&self) -> &FitParams {
         &self.0
     }

@@ -28,6 +28,7 @@ use std::path::Path;
 
 /// The COCO keypoint index of each of our joints, in canonical joint order.
 pub const SOURCE_INDICES: [usize; JOINT_COUNT] = [5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16];
+/// Keypoints of a COCO person.
 pub const KEYPOINT_COUNT: usize = 17;
 
 /// Which meaning the third keypoint value has.
@@ -148,6 +149,7 @@ fn images(path: &Path, table: &Value, ids: &mut ImageIds) -> Result<(Vec<String>
     Ok((keys, size.map(|(s, _)| s)))
 }
 
+/// Reads a COCO keypoint file: a results list or a dataset with `annotations` and `images`.
 pub fn read(path: &Path) -> Result<Detections, ImportError> {
     parse(&json::read_text(path, Content::Json)?, path)
 }

@@ -11,7 +11,9 @@ use std::path::Path;
 /// An axis-aligned box in pixels.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BoundingBox {
+    /// Smallest x and y, pixels.
     pub min: [f64; 2],
+    /// Largest x and y, pixels.
     pub max: [f64; 2],
 }
 
@@ -34,10 +36,12 @@ impl BoundingBox {
         (w >= 0.0 && h >= 0.0).then_some(BoundingBox { min: [x, y], max: [x + w, y + h] })
     }
 
+    /// Area, square pixels.
     pub fn area(&self) -> f64 {
         (self.max[0] - self.min[0]) * (self.max[1] - self.min[1])
     }
 
+    /// Overlap of two boxes: intersection over union, in [0, 1].
     pub fn intersection_over_union(&self, other: &BoundingBox) -> f64 {
         let w = (self.max[0].min(other.max[0]) - self.min[0].max(other.min[0])).max(0.0);
         let h = (self.max[1].min(other.max[1]) - self.min[1].max(other.min[1])).max(0.0);
@@ -60,7 +64,9 @@ impl BoundingBox {
 /// box around all its keypoints (or the detector's own box).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Detection {
+    /// The person's 12 joints in canonical order; `None` where the detector gave none.
     pub points: [Option<Point>; JOINT_COUNT],
+    /// The detector's box, else the box around the keypoints.
     pub bbox: Option<BoundingBox>,
 }
 
@@ -81,15 +87,20 @@ impl Detection {
 /// Everyone detected in one frame, in the detector's order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DetectedFrame {
+    /// Frame number.
     pub frame: u64,
+    /// Everyone detected in the frame.
     pub people: Vec<Detection>,
 }
 
 /// A reader's output: frames in increasing order, and what the file says about the video.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct Detections {
+    /// Frames in file order.
     pub frames: Vec<DetectedFrame>,
+    /// Image size in pixels, where the file says.
     pub image_size: Option<[f64; 2]>,
+    /// Frame rate, where the file says.
     pub fps: Option<f64>,
 }
 
@@ -103,10 +114,12 @@ pub enum Person {
     Largest,
 }
 
+/// How detections become one person's pose2d document.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Options {
     /// Joints below this confidence become missing; `None` = the format's default.
     pub min_confidence: Option<f64>,
+    /// Which person to keep in each frame.
     pub person: Person,
     /// Overrides the file's frame rate.
     pub fps: Option<f64>,
@@ -121,6 +134,7 @@ impl Default for Options {
 }
 
 impl Options {
+    /// Refuses settings out of range, naming the flag.
     pub fn validate(&self) -> Result<(), ImportError> {
         if let Some(c) = self.min_confidence.filter(|c| !(0.0..=1.0).contains(c)) {
             return Err(ImportError::new(format!("the minimum confidence must be in [0, 1], got {c:?}")));
@@ -138,6 +152,7 @@ impl Options {
 /// The document and what was lost on the way.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Imported {
+    /// The pose2d document.
     pub document: Document,
     /// Frames where no person was chosen: written with 12 `null`s so that timing stays right.
     pub empty_frames: usize,

@@ -5,6 +5,7 @@
 //! around its keypoints ([`Detections`]); the shared part then picks one person per frame
 //! ([`Person`]: by index, or the largest one tracked by box overlap), drops joints below the
 //! confidence threshold and builds the [`pose2d::Document`](pointlight_skeleton::pose2d::Document).
+#![warn(missing_docs)]
 
 pub mod coco;
 mod detections;
@@ -25,7 +26,9 @@ pub enum Format {
     /// A folder of `*_keypoints.json` files or one such file; the model is found from the
     /// keypoint count unless given.
     OpenPose(Option<OpenPoseModel>),
+    /// A COCO keypoint file (results or dataset).
     Coco,
+    /// MediaPipe Pose landmarks (JSON, long or wide CSV).
     MediaPipe,
 }
 

@@ -29,6 +29,7 @@ use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::Path;
 
+/// Landmarks of MediaPipe Pose.
 pub const LANDMARK_COUNT: usize = 33;
 /// The landmark index of each of our joints, in canonical joint order.
 pub const SOURCE_INDICES: [usize; JOINT_COUNT] = [11, 12, 13, 14, 15, 16, 23, 24, 25, 26, 27, 28];

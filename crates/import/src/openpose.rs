@@ -25,6 +25,7 @@ pub enum OpenPoseModel {
 }
 
 impl OpenPoseModel {
+    /// Keypoints per person in this model's output.
     pub fn keypoint_count(self) -> usize {
         match self {
             OpenPoseModel::Body25 => 25,
@@ -32,6 +33,7 @@ impl OpenPoseModel {
         }
     }
 
+    /// The model's name, as in `--openpose-model`.
     pub fn name(self) -> &'static str {
         match self {
             OpenPoseModel::Body25 => "BODY_25",
