@@ -2,14 +2,18 @@
 
 use std::path::PathBuf;
 
+/// A fault of the source, the output or the session sidecar.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{}: {message}", path.display())]
 pub struct AnnotateError {
+    /// The file at fault.
     pub path: PathBuf,
+    /// What is wrong with it.
     pub message: String,
 }
 
 impl AnnotateError {
+    /// An error about `path`.
     pub fn new(path: impl Into<PathBuf>, message: impl Into<String>) -> AnnotateError {
         AnnotateError { path: path.into(), message: message.into() }
     }

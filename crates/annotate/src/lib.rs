@@ -14,6 +14,7 @@
 //! browser does not report a video's own frame rate), and pose2d's `fps` is that rate. The pose2d
 //! always has an `fps` (an image folder's is the rate its pictures were taken at), defaulting to
 //! [`DEFAULT_FPS`], so that `reconstruct` never assumes another.
+#![warn(missing_docs)]
 
 mod error;
 mod server;

@@ -62,34 +62,50 @@ pub type Reconstructor = dyn Fn(&pose2d::Document) -> Result<pose3d::Document, S
 /// One request as the routes see it: the method, the target and the headers they read.
 #[derive(Clone, Copy, Debug)]
 pub struct Request<'a> {
+    /// HTTP method, as sent.
     pub method: &'a str,
     /// Path and optional query, as sent.
     pub url: &'a str,
+    /// The `Host` header: requests addressed elsewhere are refused.
     pub host: Option<&'a str>,
+    /// The `Origin` header: writes from another origin are refused.
     pub origin: Option<&'a str>,
     /// The [`TOKEN_HEADER`] header.
     pub token: Option<&'a str>,
+    /// The `Range` header, for seeking in a video.
     pub range: Option<&'a str>,
+    /// The `Content-Type` header of a write.
     pub content_type: Option<&'a str>,
+    /// The request body, read whole.
     pub body: &'a [u8],
 }
 
+/// What a reply carries.
 #[derive(Debug)]
 pub enum Body {
+    /// Bytes made in memory (the page, JSON).
     Bytes(Vec<u8>),
     /// `len` bytes of an open file from `start` (a whole image, or a range of the video).
     File {
+        /// The file, opened inside the source.
         file: File,
+        /// First byte sent.
         start: u64,
+        /// Bytes sent.
         len: u64,
     },
 }
 
+/// A route's answer, before it is written to the socket.
 #[derive(Debug)]
 pub struct Reply {
+    /// HTTP status code.
     pub status: u16,
+    /// The `Content-Type` header.
     pub content_type: &'static str,
+    /// Further headers (e.g. `Content-Range`).
     pub headers: Vec<(&'static str, String)>,
+    /// The body.
     pub body: Body,
 }
 
@@ -218,6 +234,7 @@ impl App {
         self.session().progress()
     }
 
+    /// Whether the page asked the server to stop.
     pub fn quit_requested(&self) -> bool {
         self.quit.load(Ordering::SeqCst)
     }
@@ -227,6 +244,7 @@ impl App {
         self.session.lock().unwrap_or_else(|e| e.into_inner())
     }
 
+    /// The reply to `request`: refused (host, token) or routed.
     pub fn respond(&self, request: &Request) -> Reply {
         if let Some(reason) = self.refusal(request) {
             return Reply::error(403, reason);
@@ -401,10 +419,12 @@ impl Listener {
         Listener { read_timeout, ..self }
     }
 
+    /// The port the server listens on, on 127.0.0.1.
     pub fn port(&self) -> u16 {
         self.port
     }
 
+    /// The page's address, to open in a browser.
     pub fn url(&self) -> String {
         format!("http://127.0.0.1:{}/", self.port)
     }

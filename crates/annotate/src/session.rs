@@ -101,6 +101,7 @@ impl From<JointState> for RawJoint {
 /// Which frames are annotated: frame numbers 0, every, 2·every, ... below the source's frame count.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Selection {
+    /// Step between annotated frame numbers (1: every frame).
     pub every: u64,
     /// For a video, its sampling rate (frame n is at t = n / fps); for images, the rate they were
     /// taken at. Written as pose2d's `fps`.
@@ -108,6 +109,7 @@ pub struct Selection {
 }
 
 impl Selection {
+    /// The selected frame numbers below `count`.
     pub fn frames(&self, count: u64) -> impl Iterator<Item = u64> {
         (0..count).step_by(usize::try_from(self.every).unwrap_or(usize::MAX))
     }
@@ -116,7 +118,9 @@ impl Selection {
 /// How far a session is: frames whose 12 joints are decided, and touched frames that are not.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Progress {
+    /// Frames whose 12 joints are all decided.
     pub complete: usize,
+    /// Touched frames with some joint still pending.
     pub half_done: usize,
 }
 
@@ -157,6 +161,7 @@ struct Saved {
     frames: BTreeMap<u64, [JointState; JOINT_COUNT]>,
 }
 
+/// The joints decided so far, with what the pose2d output needs; saved after every change.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Session {
     output: PathBuf,
@@ -243,22 +248,27 @@ impl Session {
         })
     }
 
+    /// The pose2d file the session writes.
     pub fn output(&self) -> &Path {
         &self.output
     }
 
+    /// Which frames are annotated.
     pub fn selection(&self) -> Selection {
         self.selection
     }
 
+    /// Where the frame rate came from.
     pub fn fps_source(&self) -> FpsSource {
         self.fps_source
     }
 
+    /// Width and height in pixels, once known.
     pub fn image_size(&self) -> Option<[f64; 2]> {
         self.image_size
     }
 
+    /// The source's frame count, once known (a video's is reported by the page).
     pub fn frame_count(&self) -> Option<u64> {
         self.frame_count
     }
@@ -283,6 +293,7 @@ impl Session {
         self.frames.iter().map(|(n, j)| (*n, j))
     }
 
+    /// How far the session is.
     pub fn progress(&self) -> Progress {
         let complete = self.frames.values().filter(|joints| joints.iter().all(|j| j.is_decided())).count();
         Progress { complete, half_done: self.frames.len() - complete }

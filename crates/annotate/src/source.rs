@@ -18,10 +18,22 @@ const IMAGE: [(&str, &str); 3] = [("png", "image/png"), ("jpg", "image/jpeg"), (
 #[derive(Clone, Debug)]
 pub enum Source {
     /// A video served as it is, with HTTP Range support so that the page can seek.
-    Video { path: PathBuf, mime: &'static str },
+    Video {
+        /// The video file.
+        path: PathBuf,
+        /// Its MIME type, from the extension.
+        mime: &'static str,
+    },
     /// The images of a folder in file-name order; frame n is `files[n]`. `folder` is the folder
     /// as opened at the start: images are opened by name inside it, never through a link.
-    Images { dir: PathBuf, files: Vec<PathBuf>, folder: Arc<File> },
+    Images {
+        /// The folder, as named.
+        dir: PathBuf,
+        /// The images' paths, in file-name order.
+        files: Vec<PathBuf>,
+        /// The folder as opened at the start.
+        folder: Arc<File>,
+    },
 }
 
 fn mime_of(path: &Path, table: &[(&str, &'static str)]) -> Option<&'static str> {
@@ -91,6 +103,7 @@ impl Source {
         }
     }
 
+    /// Whether the frames come from a video (decoded by the browser).
     pub fn is_video(&self) -> bool {
         matches!(self, Source::Video { .. })
     }

@@ -20,6 +20,7 @@ pub struct InputError {
     pub frame: Option<u64>,
     /// Any other place a reader names, e.g. "line 4" or "frame 12, person 1".
     pub place: Option<Box<str>>,
+    /// What is wrong.
     pub message: String,
 }
 
@@ -29,18 +30,22 @@ impl InputError {
         InputError { path: None, member: None, line: None, frame: None, place: None, message: message.into() }
     }
 
+    /// A fault in one frame, before the file is known.
     pub fn at_frame(frame: u64, message: impl Into<String>) -> InputError {
         InputError { frame: Some(frame), ..InputError::new(message) }
     }
 
+    /// A fault in file `path`, in a frame when given.
     pub fn in_file(path: impl Into<PathBuf>, frame: Option<u64>, message: impl Into<String>) -> InputError {
         InputError { path: Some(path.into()), frame, ..InputError::new(message) }
     }
 
+    /// A fault in file `path`, at a line when given.
     pub fn at_line(path: impl Into<PathBuf>, line: Option<usize>, message: impl Into<String>) -> InputError {
         InputError { path: Some(path.into()), line, ..InputError::new(message) }
     }
 
+    /// A fault in file `path`, at a place named in words when given.
     pub fn at_place(path: impl Into<PathBuf>, place: Option<String>, message: impl Into<String>) -> InputError {
         InputError { path: Some(path.into()), place: place.map(String::into_boxed_str), ..InputError::new(message) }
     }

@@ -9,21 +9,34 @@ pub const SEGMENT_COUNT: usize = 11;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 #[repr(u8)]
 pub enum Joint {
+    /// Left glenohumeral joint centre.
     LeftShoulder,
+    /// Right glenohumeral joint centre.
     RightShoulder,
+    /// Left elbow joint centre.
     LeftElbow,
+    /// Right elbow joint centre.
     RightElbow,
+    /// Left wrist joint centre.
     LeftWrist,
+    /// Right wrist joint centre.
     RightWrist,
+    /// Left hip joint centre.
     LeftHip,
+    /// Right hip joint centre.
     RightHip,
+    /// Left knee joint centre.
     LeftKnee,
+    /// Right knee joint centre.
     RightKnee,
+    /// Left ankle joint centre.
     LeftAnkle,
+    /// Right ankle joint centre.
     RightAnkle,
 }
 
 impl Joint {
+    /// Every joint, in canonical order.
     pub const ALL: [Joint; JOINT_COUNT] = [
         Joint::LeftShoulder,
         Joint::RightShoulder,
@@ -64,6 +77,7 @@ impl Joint {
         Self::NAMES[self.index()]
     }
 
+    /// The joint of a canonical name; `None` for any other string.
     pub fn from_name(name: &str) -> Option<Joint> {
         Self::NAMES.iter().position(|n| *n == name).map(|i| Self::ALL[i])
     }
@@ -83,8 +97,11 @@ impl Joint {
 /// One end of a segment: a joint, or the midpoint of the hips or shoulders (the torso's ends).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Endpoint {
+    /// The joint itself.
     Joint(Joint),
+    /// Midpoint of the two hips.
     MidHip,
+    /// Midpoint of the two shoulders.
     MidShoulder,
 }
 
@@ -92,20 +109,32 @@ pub enum Endpoint {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 #[repr(u8)]
 pub enum Segment {
+    /// Left shoulder to right shoulder.
     Shoulders,
+    /// Left shoulder to left elbow.
     LeftUpperArm,
+    /// Left elbow to left wrist.
     LeftForearm,
+    /// Right shoulder to right elbow.
     RightUpperArm,
+    /// Right elbow to right wrist.
     RightForearm,
+    /// Left hip to right hip.
     Hips,
+    /// Left hip to left knee.
     LeftThigh,
+    /// Left knee to left ankle.
     LeftShin,
+    /// Right hip to right knee.
     RightThigh,
+    /// Right knee to right ankle.
     RightShin,
+    /// Mid-hip to mid-shoulder.
     Torso,
 }
 
 impl Segment {
+    /// Every segment, in canonical order.
     pub const ALL: [Segment; SEGMENT_COUNT] = [
         Segment::Shoulders,
         Segment::LeftUpperArm,
@@ -134,14 +163,17 @@ impl Segment {
         "torso",
     ];
 
+    /// Position in canonical order, the index of every per-segment array.
     pub fn index(self) -> usize {
         self as usize
     }
 
+    /// The canonical snake_case name, as written in every file.
     pub fn name(self) -> &'static str {
         Self::NAMES[self.index()]
     }
 
+    /// The segment of a canonical name; `None` for any other string.
     pub fn from_name(name: &str) -> Option<Segment> {
         Self::NAMES.iter().position(|n| *n == name).map(|i| Self::ALL[i])
     }

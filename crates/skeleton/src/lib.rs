@@ -3,6 +3,7 @@
 //! Every file format of the project names joints and segments with the strings
 //! defined here, in this order. Nothing in this crate knows about parsers,
 //! priors or cameras.
+#![warn(missing_docs)]
 
 pub mod error;
 mod fsutil;

@@ -8,8 +8,10 @@ use crate::Point3;
 /// A matrix, row-major: `m[row][col]`, acting on column vectors.
 pub type Mat3 = [[f64; 3]; 3];
 
+/// The identity rotation.
 pub const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
+/// The matrix product `a · b`.
 pub fn mul(a: &Mat3, b: &Mat3) -> Mat3 {
     let mut m = [[0.0; 3]; 3];
     for (r, row) in m.iter_mut().enumerate() {
@@ -25,6 +27,7 @@ pub fn transpose(a: &Mat3) -> Mat3 {
     [0, 1, 2].map(|r| [a[0][r], a[1][r], a[2][r]])
 }
 
+/// `a · v`.
 pub fn apply(a: &Mat3, v: Point3) -> Point3 {
     [
         a[0][0] * v[0] + a[0][1] * v[1] + a[0][2] * v[2],
@@ -48,6 +51,7 @@ pub fn axis_rotation(axis: usize, angle: f64) -> Mat3 {
 /// channels listed in that order.
 pub type EulerZxy = [f64; 3];
 
+/// The rotation of ZXY Euler angles (radians): `Rz · Rx · Ry`.
 pub fn from_euler_zxy(e: EulerZxy) -> Mat3 {
     mul(&axis_rotation(2, e[0]), &mul(&axis_rotation(0, e[1]), &axis_rotation(1, e[2])))
 }

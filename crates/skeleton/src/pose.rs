@@ -9,26 +9,32 @@ pub type Point3 = [f64; 3];
 /// One body pose: the 12 joints in canonical order, in metres.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pose {
+    /// The joints' positions in canonical joint order, metres.
     pub points: [Point3; JOINT_COUNT],
 }
 
 impl Pose {
+    /// A pose of these joint positions.
     pub fn new(points: [Point3; JOINT_COUNT]) -> Pose {
         Pose { points }
     }
 
+    /// Position of `joint`.
     pub fn joint(&self, joint: Joint) -> Point3 {
         self.points[joint.index()]
     }
 
+    /// Midpoint of the hips: the root, the torso's start.
     pub fn mid_hip(&self) -> Point3 {
         midpoint(self.joint(Joint::LeftHip), self.joint(Joint::RightHip))
     }
 
+    /// Midpoint of the shoulders: the torso's end.
     pub fn mid_shoulder(&self) -> Point3 {
         midpoint(self.joint(Joint::LeftShoulder), self.joint(Joint::RightShoulder))
     }
 
+    /// Position of a segment end.
     pub fn endpoint(&self, endpoint: Endpoint) -> Point3 {
         match endpoint {
             Endpoint::Joint(j) => self.joint(j),
@@ -43,6 +49,7 @@ impl Pose {
         sub(self.endpoint(b), self.endpoint(a))
     }
 
+    /// Distance between the segment's ends, metres.
     pub fn segment_length(&self, segment: Segment) -> f64 {
         norm(self.segment_vector(segment))
     }
@@ -67,6 +74,7 @@ impl Pose {
         Pose { points }
     }
 
+    /// Whether every coordinate is finite.
     pub fn is_finite(&self) -> bool {
         self.points.iter().flatten().all(|v| v.is_finite())
     }
@@ -75,7 +83,9 @@ impl Pose {
 /// Poses sampled at a fixed frame rate.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sequence {
+    /// Frames per second.
     pub fps: f64,
+    /// One pose per frame, in time order.
     pub frames: Vec<Pose>,
 }
 

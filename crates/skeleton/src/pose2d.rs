@@ -35,7 +35,9 @@ pub struct Point {
 /// One annotated frame: the 12 joints in canonical joint order, `None` where a joint was not seen.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Frame {
+    /// Frame number, as written.
     pub frame: u64,
+    /// Pixel positions (y down); `None` where not seen.
     pub points: [Option<Point>; JOINT_COUNT],
 }
 
@@ -65,7 +67,9 @@ impl Frame {
 pub struct Document {
     /// Width and height in pixels, when known (it fixes the principal point at the image centre).
     pub image_size: Option<[f64; 2]>,
+    /// Frames per second, when known.
     pub fps: Option<f64>,
+    /// The annotated frames, in file order.
     pub frames: Vec<Frame>,
 }
 
@@ -90,6 +94,7 @@ struct RawFrame {
 }
 
 impl Document {
+    /// Parses pose2d JSON, checking every value's range; `path` names it in errors.
     pub fn from_json_str(text: &str, path: &Path) -> Result<Document, InputError> {
         let err = |frame: Option<u64>, m: String| InputError::in_file(path, frame, m);
         let raw: RawDocument = serde_json::from_str(text)
@@ -139,6 +144,7 @@ impl Document {
         Ok(document)
     }
 
+    /// Reads a pose2d file ([`Document::from_json_str`]).
     pub fn read(path: &Path) -> Result<Document, InputError> {
         let text = read_text(path, Content::Json).map_err(|e| InputError::in_file(path, None, e.to_string()))?;
         Document::from_json_str(&text, path)

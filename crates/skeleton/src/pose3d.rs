@@ -23,7 +23,9 @@ pub const VERSION: u32 = 1;
 /// One frame of a pose3d document.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Frame {
+    /// Frame number, as written.
     pub frame: u64,
+    /// The 12 joints, metres.
     pub pose: Pose,
     /// Fields beyond `frame` and `points`, kept in order.
     pub extra: serde_json::Map<String, serde_json::Value>,
@@ -32,7 +34,9 @@ pub struct Frame {
 /// A whole pose3d document.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Document {
+    /// Frames per second.
     pub fps: f64,
+    /// The frames, in file order.
     pub frames: Vec<Frame>,
     /// Top-level fields beyond the format's own, kept in order and written after `fps`.
     pub extra: serde_json::Map<String, serde_json::Value>,
@@ -53,6 +57,7 @@ impl Document {
         }
     }
 
+    /// The poses as a sequence at the document's frame rate (frame numbers and extra fields dropped).
     pub fn to_sequence(&self) -> Sequence {
         Sequence { fps: self.fps, frames: self.frames.iter().map(|f| f.pose).collect() }
     }
@@ -88,6 +93,7 @@ impl Document {
         out.write_all(b"\n]}\n")
     }
 
+    /// Parses pose3d JSON, checking every value's range; `path` names it in errors.
     pub fn from_json_str(text: &str, path: &Path) -> Result<Document, InputError> {
         let err = |frame: Option<u64>, message: String| InputError::in_file(path, frame, message);
         let raw: RawDocument = serde_json::from_str(text)
@@ -122,6 +128,7 @@ impl Document {
         Ok(Document { fps: raw.fps, frames, extra: raw.extra })
     }
 
+    /// Reads a pose3d file ([`Document::from_json_str`]).
     pub fn read(path: &Path) -> Result<Document, InputError> {
         let text = read_text(path, Content::Json).map_err(|e| InputError::in_file(path, None, e.to_string()))?;
         Document::from_json_str(&text, path)

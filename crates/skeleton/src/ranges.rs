@@ -10,8 +10,11 @@ use std::fmt;
 /// A closed range of accepted values, with the unit its messages print.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Bounds {
+    /// Smallest accepted value.
     pub min: f64,
+    /// Largest accepted value.
     pub max: f64,
+    /// Unit printed after values in messages ("" for none).
     pub unit: &'static str,
 }
 

@@ -7,11 +7,15 @@
 /// Which instruction set the multiversioned functions run with on this CPU.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Level {
+    /// AVX-512 F, DQ and VL.
     Avx512,
+    /// AVX2 and FMA.
     Avx2,
+    /// The compile target's own features.
     Baseline,
 }
 
+/// The instruction set detected on this CPU.
 #[inline]
 pub fn level() -> Level {
     #[cfg(target_arch = "x86_64")]

@@ -5,26 +5,32 @@
 
 use crate::Point3;
 
+/// `a + b`.
 pub fn add(a: Point3, b: Point3) -> Point3 {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
+/// `a − b`.
 pub fn sub(a: Point3, b: Point3) -> Point3 {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
+/// `s · a`.
 pub fn scale(a: Point3, s: f64) -> Point3 {
     [a[0] * s, a[1] * s, a[2] * s]
 }
 
+/// Dot product.
 pub fn dot(a: Point3, b: Point3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
+/// Cross product `a × b`.
 pub fn cross(a: Point3, b: Point3) -> Point3 {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
+/// Euclidean length.
 pub fn norm(a: Point3) -> f64 {
     dot(a, a).sqrt()
 }
@@ -45,6 +51,7 @@ pub fn lerp(a: Point3, b: Point3, s: f64) -> Point3 {
     [a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1]), a[2] + s * (b[2] - a[2])]
 }
 
+/// `(a + b) / 2`.
 pub fn midpoint(a: Point3, b: Point3) -> Point3 {
     [(a[0] + b[0]) * 0.5, (a[1] + b[1]) * 0.5, (a[2] + b[2]) * 0.5]
 }
