@@ -155,6 +155,7 @@ pub struct ExtractedFile {
     /// Its path relative to the walk's root, `/`-separated, through any zip (`dumps/a.zip/08/08_01.bvh`):
     /// what frame-rate rules match.
     pub relative: String,
+    /// The 12-joint sequence, y up, metres.
     pub sequence: Sequence,
     /// Whether `--fps` or a frame-rate rule replaced the file's own frame rate.
     pub fps_overridden: bool,
@@ -166,6 +167,7 @@ pub struct ExtractedFile {
 /// What a walk extracted and what it skipped, each sorted by path (then member).
 #[derive(Debug, Default)]
 pub struct TreeReport {
+    /// Files extracted.
     pub extracted: Vec<ExtractedFile>,
     /// Files (and folders, archives) that could not be read, and why.
     pub skipped: Vec<MocapError>,

@@ -10,7 +10,9 @@ use std::path::Path;
 /// Files whose path (relative to the input root, `/`-separated) matches `pattern` are `fps`.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FrameRateRule {
+    /// A glob on the relative path.
     pub pattern: String,
+    /// Frames per second of the matching files.
     pub fps: f64,
 }
 
@@ -77,6 +79,7 @@ impl FrameRates {
         Some(self.rules[index].fps)
     }
 
+    /// The rules, in file order (the first that matches applies).
     pub fn rules(&self) -> &[FrameRateRule] {
         &self.rules
     }

@@ -3,6 +3,7 @@
 //! Each parser produces [`NamedTracks`]: world positions of every joint of the source rig.
 //! Profiles then pick the 12 canonical joints by name, and normalisation converts units
 //! and the up axis. The parsers know nothing of GMMs.
+#![warn(missing_docs)]
 
 pub mod acclaim;
 mod archive;

@@ -24,11 +24,17 @@ const BODY_HEIGHT_TOLERANCE: f64 = 1.6;
 /// A signed coordinate axis, as given to `--up`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Axis {
+    /// +x.
     PosX,
+    /// −x.
     NegX,
+    /// +y.
     PosY,
+    /// −y.
     NegY,
+    /// +z.
     PosZ,
+    /// −z.
     NegZ,
 }
 

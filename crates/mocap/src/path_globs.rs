@@ -24,6 +24,7 @@ impl PathGlobs {
         self.matchers.is_empty() || self.matchers.iter().any(|m| m.is_match(relative))
     }
 
+    /// The globs, as given.
     pub fn patterns(&self) -> &[String] {
         &self.patterns
     }

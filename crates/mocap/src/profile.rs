@@ -13,9 +13,11 @@ use std::path::Path;
 /// CMU shoulder is `lclavicle` in an AMC file but `lhumerus` in a BVH written from the ASF.
 #[derive(Debug, PartialEq, Eq)]
 pub struct Profile {
+    /// The profile's name, as printed in messages.
     pub name: &'static str,
     /// The kind of track the names refer to: a profile only fits files of its kind.
     pub anchor: Anchor,
+    /// The source name of each canonical joint, in canonical order.
     pub joints: [&'static str; JOINT_COUNT],
     /// Other names characteristic of the rig; they break ties when two profiles' joints are all present.
     pub markers: &'static [&'static str],
@@ -148,10 +150,12 @@ pub const PROFILES: &[Profile] = &[
 pub struct JointMap {
     /// Where the mapping came from (a profile name or a file path), for messages.
     pub origin: String,
+    /// The source name of each canonical joint, in canonical order.
     pub names: [String; JOINT_COUNT],
 }
 
 impl JointMap {
+    /// The mapping of a built-in profile.
     pub fn from_profile(profile: &Profile) -> JointMap {
         JointMap { origin: format!("profile {}", profile.name), names: profile.joints.map(str::to_string) }
     }
@@ -183,6 +187,7 @@ impl JointMap {
         Ok(JointMap { origin: path.display().to_string(), names: names.map(Option::unwrap_or_default) })
     }
 
+    /// Reads a joint-map JSON file ([`JointMap::from_json_str`]).
     pub fn read(path: &Path) -> Result<JointMap, MocapError> {
         let text = read_text(path, Content::Json).map_err(|e| MocapError::at_line(path, None, e.to_string()))?;
         JointMap::from_json_str(&text, path)

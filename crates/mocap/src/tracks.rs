@@ -18,7 +18,9 @@ pub enum Anchor {
 pub struct NamedTracks {
     /// Joint (BVH) or bone-end (ASF) names, as written in the file.
     pub names: Vec<String>,
+    /// Whether a track is its joint's origin (BVH) or its bone's far end (ASF/AMC).
     pub anchor: Anchor,
+    /// Frames per second, as the file says.
     pub fps: f64,
     /// Metres per file unit where the format defines it (ASF `:units length`);
     /// `None` asks normalisation to detect the units from the body's size (BVH).
@@ -28,6 +30,7 @@ pub struct NamedTracks {
 }
 
 impl NamedTracks {
+    /// Frames of the tracks.
     pub fn frame_count(&self) -> usize {
         if self.names.is_empty() {
             0
@@ -36,6 +39,7 @@ impl NamedTracks {
         }
     }
 
+    /// Position of track `joint` (index into `names`) in `frame`, file units.
     pub fn position(&self, frame: usize, joint: usize) -> [f64; 3] {
         self.positions[frame * self.names.len() + joint]
     }

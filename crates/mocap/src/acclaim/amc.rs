@@ -17,6 +17,7 @@ pub const MAX_POSITIONS: usize = 50_000_000;
 pub struct Motion {
     /// Values per frame: [`Skeleton::channel_count`].
     pub channels: usize,
+    /// Frames read.
     pub frames: usize,
     /// Frame number of the first frame as written (CMU files start at 1).
     pub first_frame: u64,
@@ -28,6 +29,7 @@ pub struct Motion {
 }
 
 impl Motion {
+    /// The channel values of frame `index` (0-based).
     pub fn frame(&self, index: usize) -> &[f64] {
         &self.values[index * self.channels..(index + 1) * self.channels]
     }

@@ -7,10 +7,14 @@ use std::path::Path;
 use super::lines::{finite, finite_array, last_line, significant_lines, Line};
 use crate::MocapError;
 
+/// A coordinate axis of the ASF's frame.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Axis {
+    /// The x axis.
     X,
+    /// The y axis.
     Y,
+    /// The z axis.
     Z,
 }
 
@@ -30,6 +34,7 @@ impl Axis {
 pub struct AxisOrder(pub [Axis; 3]);
 
 impl AxisOrder {
+    /// x, then y, then z: the ASF default.
     pub const XYZ: AxisOrder = AxisOrder([Axis::X, Axis::Y, Axis::Z]);
 
     /// A permutation of `XYZ`, any case.
@@ -52,17 +57,24 @@ impl AxisOrder {
 /// One degree of freedom of a bone (`dof`) or of the root (`order`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Dof {
+    /// Rotation about x.
     Rx,
+    /// Rotation about y.
     Ry,
+    /// Rotation about z.
     Rz,
+    /// Translation along x.
     Tx,
+    /// Translation along y.
     Ty,
+    /// Translation along z.
     Tz,
     /// Change of bone length.
     L,
 }
 
 impl Dof {
+    /// The dof of an ASF token (`rx` ... `tz`, `l`), any case.
     pub fn parse(token: &str) -> Option<Dof> {
         Some(match token.to_ascii_lowercase().as_str() {
             "rx" => Dof::Rx,
@@ -76,14 +88,18 @@ impl Dof {
         })
     }
 
+    /// Whether the dof is an angle (converted by the angle unit).
     pub fn is_rotation(self) -> bool {
         matches!(self, Dof::Rx | Dof::Ry | Dof::Rz)
     }
 }
 
+/// The unit of the angles in the ASF and its AMC files (`:units angle`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AngleUnit {
+    /// Degrees (`deg`).
     Degrees,
+    /// Radians (`rad`).
     Radians,
 }
 
@@ -96,6 +112,7 @@ impl AngleUnit {
         }
     }
 
+    /// `value` in radians.
     pub fn to_radians(self, value: f64) -> f64 {
         match self {
             AngleUnit::Degrees => value.to_radians(),
@@ -104,6 +121,7 @@ impl AngleUnit {
     }
 }
 
+/// The `:root` section.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Root {
     /// Channels of the AMC `root` line, in file order (e.g. `TX TY TZ RX RY RZ`);
@@ -117,9 +135,12 @@ pub struct Root {
     pub orientation: [f64; 3],
 }
 
+/// One bone of the `:bonedata` section.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Bone {
+    /// The `id` as written, if any.
     pub id: Option<i64>,
+    /// The bone's name: its AMC lines and its track are named after it.
     pub name: String,
     /// Unit vector, world frame at rest (the file's vector, normalised).
     pub direction: [f64; 3],
@@ -128,6 +149,7 @@ pub struct Bone {
     /// Angles (radians) of the rotation C whose columns are the bone's local axes in
     /// world coordinates; `axis_order` composes them.
     pub axis: [f64; 3],
+    /// Order in which `axis` composes.
     pub axis_order: AxisOrder,
     /// Channels of the bone's AMC lines, in order; rotations are applied in this order.
     pub dofs: Vec<Dof>,
@@ -139,9 +161,12 @@ pub struct Bone {
     pub line: usize,
 }
 
+/// A parsed ASF file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Skeleton {
+    /// `:version`, if given.
     pub version: Option<String>,
+    /// `:name`, if given.
     pub name: Option<String>,
     /// `:units length`: file units per base unit of length (see `read_asf_amc`).
     pub length_unit: f64,
@@ -149,6 +174,7 @@ pub struct Skeleton {
     pub angle_unit: AngleUnit,
     /// The `:documentation` lines.
     pub documentation: Vec<String>,
+    /// The `:root` section.
     pub root: Root,
     /// In file order.
     pub bones: Vec<Bone>,
@@ -157,6 +183,7 @@ pub struct Skeleton {
 }
 
 impl Skeleton {
+    /// Index in [`Skeleton::bones`] of the bone named `name`.
     pub fn bone_index(&self, name: &str) -> Option<usize> {
         self.bones.iter().position(|b| b.name == name)
     }
