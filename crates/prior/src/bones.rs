@@ -5,7 +5,9 @@ use pointlight_skeleton::{Pose, Segment, SEGMENT_COUNT};
 /// Mean and standard deviation of each segment's length, in [`Segment`] order, metres.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BoneLengths {
+    /// Mean length of each segment.
     pub mean: [f64; SEGMENT_COUNT],
+    /// Standard deviation of each segment's length over the training poses.
     pub std: [f64; SEGMENT_COUNT],
 }
 
@@ -34,10 +36,12 @@ impl BoneLengths {
         Some(BoneLengths { mean, std })
     }
 
+    /// Mean length of `segment`, metres.
     pub fn mean_of(&self, segment: Segment) -> f64 {
         self.mean[segment.index()]
     }
 
+    /// Standard deviation of `segment`'s length, metres.
     pub fn std_of(&self, segment: Segment) -> f64 {
         self.std[segment.index()]
     }

@@ -26,8 +26,11 @@ pub const FEATURE_SET_ID: &str = "body-frame-unit-directions";
 /// Bump whenever any feature function changes its output.
 pub const FEATURE_VERSION: u32 = 1;
 
+/// Dimension of the upper features: 4 arm segments × 3 direction components.
 pub const UPPER_DIM: usize = 12;
+/// Dimension of the lower features: 4 leg segments × 3 direction components.
 pub const LOWER_DIM: usize = 12;
+/// Dimension of the coupling features: the hip line's direction.
 pub const COUPLING_DIM: usize = 3;
 
 /// Segments the upper term reads, in feature order after the frame segments.

@@ -23,6 +23,7 @@ use pointlight_skeleton::SEGMENT_COUNT;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
+/// The first 8 bytes of every model file.
 pub const MAGIC: [u8; 8] = *b"PLPRIOR\x1a";
 /// The only layout this build reads and writes. Bump on any change to `Payload` or the header.
 pub const FORMAT_VERSION: u32 = 2;
@@ -275,26 +276,60 @@ pub(crate) struct Stored {
 /// What is wrong with a model file.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModelErrorKind {
+    /// The file could not be read.
     #[error("cannot read: {0}")]
     Io(String),
+    /// The file does not start with [`MAGIC`].
     #[error("not a pointlight prior model (bad magic number)")]
     BadMagic,
+    /// The file is shorter than its header says.
     #[error("truncated: {needed} bytes expected, {got} present")]
-    Truncated { needed: u64, got: u64 },
+    Truncated {
+        /// Bytes the header announces.
+        needed: u64,
+        /// Bytes present.
+        got: u64,
+    },
+    /// Written by a newer pointlight.
     #[error("model format version {found} is newer than this build reads (version {supported}); update pointlight")]
-    NewerVersion { found: u32, supported: u32 },
+    NewerVersion {
+        /// The file's format version.
+        found: u32,
+        /// The version this build reads.
+        supported: u32,
+    },
+    /// An older layout this build no longer reads.
     #[error("model format version {found} is not one this build reads (version {supported}): retrain the model with `train-prior fit`, or use the pointlight that wrote it")]
-    UnknownVersion { found: u32, supported: u32 },
+    UnknownVersion {
+        /// The file's format version.
+        found: u32,
+        /// The version this build reads.
+        supported: u32,
+    },
+    /// The SHA-256 of the payload does not match.
     #[error("checksum mismatch: the file is corrupt")]
     Checksum,
+    /// The payload does not decode.
     #[error("corrupt payload: {0}")]
     Corrupt(String),
+    /// Trained on other features than this build computes.
     #[error("trained with features {found} v{found_version}, this build computes {expected} v{expected_version}; retrain the model")]
-    Features { found: String, found_version: u32, expected: String, expected_version: u32 },
+    Features {
+        /// The file's feature set.
+        found: String,
+        /// The file's feature version.
+        found_version: u32,
+        /// This build's feature set.
+        expected: String,
+        /// This build's feature version.
+        expected_version: u32,
+    },
     #[error(
         "feature fingerprint differs from the current feature code: the features changed without a new FEATURE_VERSION"
     )]
+    /// Same feature version, different feature code.
     Fingerprint,
+    /// Decoding then encoding does not give the file's bytes back.
     #[error("re-encoding the model gives different bytes: the file layout changed without a new FORMAT_VERSION")]
     Layout,
 }
@@ -303,7 +338,9 @@ pub enum ModelErrorKind {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{origin}: {kind}")]
 pub struct ModelError {
+    /// The file's path, or what else the bytes came from.
     pub origin: String,
+    /// What is wrong.
     pub kind: ModelErrorKind,
 }
 

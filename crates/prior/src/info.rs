@@ -12,9 +12,11 @@ pub struct TrainParams {
     pub components: usize,
     /// Components of the (3-D) coupling GMM.
     pub coupling_components: usize,
+    /// Seed of the first EM restart.
     pub seed: u64,
     /// EM stops when the mean log-likelihood gains less than this.
     pub tolerance: f64,
+    /// Most EM iterations per restart.
     pub max_iter: usize,
     /// EM restarts per GMM; the best is kept.
     pub n_init: usize,
@@ -56,7 +58,9 @@ impl Default for TrainParams {
 /// all of them thinned alike. `None` counts every second the same.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Weighting {
+    /// Cap on one take's seconds; `None`: no cap.
     pub take_seconds: Option<f64>,
+    /// Cap on one subject's seconds; `None`: no cap.
     pub subject_seconds: Option<f64>,
 }
 
@@ -76,17 +80,24 @@ impl Weighting {
 /// Mean log-likelihood per pose of each term and of their sum.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct TermLikelihoods {
+    /// Of the upper term.
     pub upper: f64,
+    /// Of the lower term.
     pub lower: f64,
+    /// Of the coupling term.
     pub coupling: f64,
+    /// Of the whole prior (the three terms' sum).
     pub total: f64,
 }
 
 /// The held-out evaluation recorded at training time: poses of the excluded subjects.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct HeldOut {
+    /// The excluded subjects.
     pub subjects: Vec<String>,
+    /// Their poses scored.
     pub poses: u64,
+    /// Mean log-likelihood per pose of their poses.
     pub log_likelihood: TermLikelihoods,
 }
 
@@ -107,7 +118,9 @@ pub struct DataSummary {
 pub struct DataOrigin {
     /// SHA-256 (hex) of the sorted relative file list and the files' contents.
     pub digest: String,
+    /// Files read.
     pub files: u64,
+    /// Subjects left out of training (held out).
     pub excluded_subjects: Vec<String>,
     /// What each source folder gave, sorted by folder.
     pub sources: Vec<SourceSummary>,
@@ -124,21 +137,30 @@ pub struct DataOrigin {
 pub struct SourceSummary {
     /// Relative to the input folder it was found in.
     pub folder: String,
+    /// Files read from the folder.
     pub files: u64,
+    /// Seconds of motion in them.
     pub seconds: f64,
+    /// Poses training kept of them.
     pub poses: u64,
 }
 
 /// Everything recorded about how a model was made, stored in the file and in the model card.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ModelInfo {
+    /// [`crate::FEATURE_SET_ID`] when the model was trained.
     pub feature_set_id: String,
+    /// [`crate::FEATURE_VERSION`] when the model was trained.
     pub feature_version: u32,
     /// Hex of [`crate::feature_fingerprint`] when the model was trained.
     pub feature_fingerprint: String,
+    /// The training settings.
     pub training: TrainParams,
+    /// Where the training poses came from.
     pub data: DataSummary,
+    /// Mean log-likelihood per pose of the training poses.
     pub train_log_likelihood: TermLikelihoods,
+    /// The held-out evaluation, when subjects were excluded.
     pub held_out: Option<HeldOut>,
     /// `CARGO_PKG_VERSION` of the pointlight that wrote the file.
     pub written_by: String,

@@ -6,6 +6,7 @@
 //! - `info`: what a model records of how it was made (training parameters, data, likelihoods).
 //! - `format`: the versioned, checksummed model file (the only module that knows its bytes, through
 //!   stored structs of its own).
+#![warn(missing_docs)]
 
 mod bones;
 pub mod data;

@@ -62,26 +62,32 @@ impl Prior {
         score(&self.coupling, &coupling_features(pose))
     }
 
+    /// Log-density of the pose: the sum of the three terms.
     pub fn log_prior(&self, pose: &Pose) -> f64 {
         self.upper_term(pose) + self.lower_term(pose) + self.coupling_term(pose)
     }
 
+    /// The bone-length statistics of the training poses that make the default body.
     pub fn bone_lengths(&self) -> &BoneLengths {
         &self.bones
     }
 
+    /// The GMM of the upper features.
     pub fn upper_gmm(&self) -> &GaussianMixture {
         &self.upper
     }
 
+    /// The GMM of the lower features.
     pub fn lower_gmm(&self) -> &GaussianMixture {
         &self.lower
     }
 
+    /// The GMM of the coupling features.
     pub fn coupling_gmm(&self) -> &GaussianMixture {
         &self.coupling
     }
 
+    /// How the model was made.
     pub fn info(&self) -> &ModelInfo {
         &self.info
     }

@@ -18,7 +18,9 @@ use sha2::{Digest, Sha256};
 /// One training sequence and its subject (performer, or group of takes), the unit of the subject cap.
 #[derive(Clone, Copy, Debug)]
 pub struct Take<'a> {
+    /// Who performed it.
     pub subject: &'a str,
+    /// Its poses.
     pub sequence: &'a Sequence,
     /// Whether its poses count towards the bone-length statistics (the default body): a rig
     /// retargeted onto a figure whose joints are not where a person clicks teaches motion only.
@@ -28,12 +30,16 @@ pub struct Take<'a> {
 /// The three terms of the prior.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Term {
+    /// Torso, shoulders and arms.
     Upper,
+    /// Torso, hips and legs.
     Lower,
+    /// Torso, shoulders and hips.
     Coupling,
 }
 
 impl Term {
+    /// The term's name in reports and the model card.
     pub fn name(self) -> &'static str {
         match self {
             Term::Upper => "upper",
@@ -47,19 +53,39 @@ impl Term {
 #[derive(Clone, Debug, PartialEq)]
 pub enum TrainEvent {
     /// Features are ready: `poses` rows go into the GMM of `term`.
-    Started { term: Term, poses: usize, components: usize },
+    Started {
+        /// The term.
+        term: Term,
+        /// Feature rows.
+        poses: usize,
+        /// GMM components.
+        components: usize,
+    },
     /// One EM iteration of one restart.
-    Iteration { term: Term, restart: usize, iteration: usize, mean_log_likelihood: f64 },
+    Iteration {
+        /// The term.
+        term: Term,
+        /// 0-based restart.
+        restart: usize,
+        /// 1-based iteration.
+        iteration: usize,
+        /// Mean log-likelihood per row at the iteration's start.
+        mean_log_likelihood: f64,
+    },
 }
 
 /// How the EM of one term ended.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TermFit {
+    /// Whether EM converged before `max_iter`.
     pub converged: bool,
+    /// EM iterations of the best restart.
     pub iterations: usize,
+    /// Mean log-likelihood per pose of the final GMM.
     pub mean_log_likelihood: f64,
 }
 
+/// What [`train`] did with the data.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrainReport {
     /// Frames kept after subsampling, before mirroring.
@@ -70,24 +96,39 @@ pub struct TrainReport {
     pub dropped_poses: usize,
     /// Rows fed to EM (after mirroring).
     pub poses: usize,
+    /// The upper term's fit.
     pub upper: TermFit,
+    /// The lower term's fit.
     pub lower: TermFit,
+    /// The coupling term's fit.
     pub coupling: TermFit,
 }
 
+/// A trained prior and how training went.
 pub struct Trained {
+    /// The model.
     pub prior: Prior,
+    /// How training went.
     pub report: TrainReport,
 }
 
+/// Why training failed.
 #[derive(Debug, thiserror::Error)]
 pub enum TrainError {
+    /// Settings out of range.
     #[error("invalid training parameters: {0}")]
     Params(String),
+    /// No pose survived subsampling and the degenerate-frame filter.
     #[error("no usable poses in the training data")]
     NoPoses,
+    /// EM failed on one term's features.
     #[error("fitting the {} GMM: {source}", term.name())]
-    Gmm { term: Term, source: GmmError },
+    Gmm {
+        /// The term.
+        term: Term,
+        /// What EM reported.
+        source: GmmError,
+    },
 }
 
 /// Poses per second to take from each take: `sample_hz`, lowered for takes and subjects over their caps.
