@@ -27,7 +27,7 @@ pub struct FitParams {
     pub reg_covar: f64,
     /// Restarts with different seeds; the one with the best final log-likelihood is kept.
     pub n_init: usize,
-    /// Seed of the first restart's initialisation (restart r uses a stream derived from it).
+    /// Seed of the initialisation: restart r draws from stream r of its ChaCha generator.
     pub seed: u64,
     /// How components are initialised.
     pub init: Init,

@@ -12,7 +12,7 @@ pub struct TrainParams {
     pub components: usize,
     /// Components of the (3-D) coupling GMM.
     pub coupling_components: usize,
-    /// Seed of the first EM restart.
+    /// Seed of EM's initialisation.
     pub seed: u64,
     /// EM stops when the mean log-likelihood gains less than this.
     pub tolerance: f64,
