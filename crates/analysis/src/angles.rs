@@ -13,28 +13,44 @@ use pointlight_skeleton::{Joint, Point3};
 /// The angles reported, each named in the files as [`Angle::name`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Angle {
+    /// Angle between upper arm and forearm (0: straight).
     LeftElbow,
+    /// Angle between upper arm and forearm (0: straight).
     RightElbow,
+    /// Angle between thigh and shin (0: straight).
     LeftKnee,
+    /// Angle between thigh and shin (0: straight).
     RightKnee,
+    /// Upper arm's angle from the trunk's down direction in the sagittal plane (positive forwards).
     LeftShoulderFlexion,
+    /// Upper arm's angle from the trunk's down direction in the sagittal plane (positive forwards).
     RightShoulderFlexion,
+    /// Upper arm's angle from the trunk's down direction in the frontal plane (positive outwards).
     LeftShoulderAbduction,
+    /// Upper arm's angle from the trunk's down direction in the frontal plane (positive outwards).
     RightShoulderAbduction,
+    /// Thigh's angle from the trunk's down direction in the sagittal plane (positive forwards).
     LeftHipFlexion,
+    /// Thigh's angle from the trunk's down direction in the sagittal plane (positive forwards).
     RightHipFlexion,
+    /// Thigh's angle from the trunk's down direction in the frontal plane (positive outwards).
     LeftHipAbduction,
+    /// Thigh's angle from the trunk's down direction in the frontal plane (positive outwards).
     RightHipAbduction,
+    /// Trunk axis's angle from the vertical (y).
     TrunkLean,
+    /// Twist of the shoulder line against the hip line about the trunk axis.
     XFactor,
 }
 
+/// Number of [`Angle`]s.
 pub const ANGLE_COUNT: usize = 14;
 
 /// The pose3d's vertical axis (y up).
 pub const UP: Point3 = [0.0, 1.0, 0.0];
 
 impl Angle {
+    /// Every angle, in the order of the files' columns.
     pub const ALL: [Angle; ANGLE_COUNT] = {
         use Angle::*;
         [
@@ -55,10 +71,12 @@ impl Angle {
         ]
     };
 
+    /// Position in [`Angle::ALL`], the index of every per-angle array.
     pub fn index(self) -> usize {
         self as usize
     }
 
+    /// The snake_case name written in the files.
     pub fn name(self) -> &'static str {
         [
             "left_elbow_flexion",

@@ -8,15 +8,21 @@ use serde::Serialize;
 /// A limb as a kinetic chain, proximal joint first.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Limb {
+    /// Shoulder, elbow, wrist.
     LeftArm,
+    /// Shoulder, elbow, wrist.
     RightArm,
+    /// Hip, knee, ankle.
     LeftLeg,
+    /// Hip, knee, ankle.
     RightLeg,
 }
 
 impl Limb {
+    /// Every limb, arms first.
     pub const ALL: [Limb; 4] = [Limb::LeftArm, Limb::RightArm, Limb::LeftLeg, Limb::RightLeg];
 
+    /// The snake_case name written in the files.
     pub fn name(self) -> &'static str {
         match self {
             Limb::LeftArm => "left_arm",
@@ -26,6 +32,7 @@ impl Limb {
         }
     }
 
+    /// The limb's joints, proximal first.
     pub fn chain(self) -> [Joint; 3] {
         use Joint::*;
         match self {
@@ -40,6 +47,7 @@ impl Limb {
 /// When each joint of a limb reaches its peak speed around the distal joint's peak.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct PeakSequence {
+    /// The limb's name ([`Limb::name`]).
     pub limb: &'static str,
     /// The chain's joints, proximal first, with their fastest frame near the distal joint's peak.
     pub peaks: Vec<JointPeak>,
@@ -73,13 +81,18 @@ impl PeakSequence {
     }
 }
 
+/// One joint's fastest frame near the distal joint's peak.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct JointPeak {
+    /// The joint's name.
     pub joint: &'static str,
     /// Position in the analysed frames (from 0), and the pose3d frame number there.
     pub index: usize,
+    /// The pose3d frame number of that frame.
     pub frame: u64,
+    /// Time from the first analysed frame, seconds.
     pub time_s: f64,
+    /// The joint's speed there, m/s.
     pub speed_m_s: f64,
     /// False when the fastest frame found is at the edge of the frames searched, with a faster or
     /// an untrusted frame beyond it: then it is where the search stopped, not a peak.
@@ -151,12 +164,15 @@ fn is_local_peak(values: &[f64], i: usize, trusted: &std::ops::Range<usize>) -> 
 /// The best-matching shift between a left and a right signal.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Symmetry {
+    /// The two series compared, e.g. `wrist_speed`.
     pub pair: String,
     /// Positive when the right side lags the left (frames, and seconds).
     pub lag_frames: i64,
+    /// The lag in seconds.
     pub lag_s: f64,
     /// Pearson correlation at that lag, and with no lag (1 = the same curve).
     pub correlation_at_lag: f64,
+    /// Pearson correlation with no lag.
     pub correlation_at_zero: f64,
 }
 
@@ -230,14 +246,17 @@ pub fn lagged_correlation(left: &[f64], right: &[f64], lag: i64) -> f64 {
 /// Everything the report says about coordination.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Coordination {
+    /// Half-width of the window around the distal joint's peak, seconds ([`PEAK_WINDOW_S`]).
     pub peak_window_s: f64,
     /// The largest left-right lag searched ([`MAX_LAG_S`], or half the clip if shorter).
     pub max_lag_s: f64,
+    /// Peak-speed sequencing of each limb.
     pub sequences: Vec<PeakSequence>,
     /// Arms and legs, from the wrist and ankle speeds and from the elbow and knee flexion.
     pub symmetry: Vec<Symmetry>,
 }
 
+/// Peak sequencing and left-right symmetry of a clip whose pose3d frame numbers are `frame_numbers`.
 pub fn coordination(kinematics: &Kinematics, frame_numbers: &[u64]) -> Coordination {
     let sequences = Limb::ALL.iter().map(|&limb| peak_sequence(kinematics, frame_numbers, limb)).collect();
     let fps = kinematics.fps;

@@ -15,6 +15,7 @@ use serde::Serialize;
 /// One row of Winter's Table 4.1.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct SegmentParameters {
+    /// Winter's name of the segment.
     pub name: &'static str,
     /// Segment mass / total body mass.
     pub mass_fraction: f64,
@@ -28,14 +29,17 @@ pub struct SegmentParameters {
 /// thigh (0.100, 0.433, 0.323), foot and leg (0.061, 0.606, 0.416).
 pub const UPPER_ARM: SegmentParameters =
     SegmentParameters { name: "upper_arm", mass_fraction: 0.028, com_from_proximal: 0.436, gyration_about_com: 0.322 };
+/// Forearm and hand, from Winter's Table 4.1.
 pub const FOREARM_AND_HAND: SegmentParameters = SegmentParameters {
     name: "forearm_and_hand",
     mass_fraction: 0.022,
     com_from_proximal: 0.682,
     gyration_about_com: 0.468,
 };
+/// Thigh, from Winter's Table 4.1.
 pub const THIGH: SegmentParameters =
     SegmentParameters { name: "thigh", mass_fraction: 0.100, com_from_proximal: 0.433, gyration_about_com: 0.323 };
+/// Shin and foot, from Winter's Table 4.1.
 pub const FOOT_AND_LEG: SegmentParameters = SegmentParameters {
     name: "foot_and_leg",
     mass_fraction: 0.061,
@@ -60,26 +64,37 @@ pub fn limb_segments(limb: Limb) -> [SegmentParameters; 2] {
 /// Energies of each limb segment over time, and the work of each limb.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Energetics {
+    /// The body mass the segment masses are shares of.
     pub body_mass_kg: f64,
+    /// The anthropometric table used, cited.
     pub table: &'static str,
+    /// How work is defined ([`WORK_DEFINITION`]).
     pub work_definition: &'static str,
+    /// Each limb's energies and work.
     pub limbs: Vec<LimbEnergy>,
 }
 
+/// One limb's segment energies, mechanical energy and work.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct LimbEnergy {
+    /// The limb's name ([`crate::Limb::name`]).
     pub limb: &'static str,
+    /// Its two segments, proximal first.
     pub segments: Vec<SegmentEnergy>,
     /// Kinetic + potential energy of the limb's segments per frame (J).
     pub mechanical_energy_j: Vec<f64>,
     /// Sum of the increases and of the decreases of the limb's mechanical energy (J).
     pub positive_work_j: f64,
+    /// Sum of the decreases (J, negative or zero).
     pub negative_work_j: f64,
 }
 
+/// One segment's energies per frame.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SegmentEnergy {
+    /// Winter's name of the segment, with the limb's side.
     pub segment: String,
+    /// Its mass, kg.
     pub mass_kg: f64,
     /// ½ m v_com², per frame (J).
     pub translational_kinetic_j: Vec<f64>,
@@ -90,6 +105,7 @@ pub struct SegmentEnergy {
     pub potential_j: Vec<f64>,
 }
 
+/// The definition of work the report states, with its source.
 pub const WORK_DEFINITION: &str = "positive work = sum over frames of the increases of the limb's mechanical energy \
     (kinetic + potential of its two segments), negative work = sum of the decreases; energy may flow between \
     the two segments of the limb within a frame (Winter, section 5.2, work within segments)";

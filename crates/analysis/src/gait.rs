@@ -27,9 +27,11 @@ pub const MIN_SWING_S: f64 = 0.25;
 /// One foot contact.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Contact {
+    /// `left` or `right`.
     pub foot: &'static str,
     /// Position in the analysed frames (from 0), and the time.
     pub index: usize,
+    /// Time from the first analysed frame, seconds.
     pub time_s: f64,
     /// The last frame of this stance, when it ends before the frames analysed do.
     pub stance_end_index: Option<usize>,
@@ -40,12 +42,15 @@ pub struct Contact {
 /// The gait measures, or why there are none.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Gait {
+    /// Every foot contact found, in time order.
     pub contacts: Vec<Contact>,
     /// Null when the clip has no periodic stepping to measure (see `not_judged`).
     pub measures: Option<GaitMeasures>,
+    /// Why there are no measures, when there are none.
     pub not_judged: Option<String>,
 }
 
+/// Cadence, stride and stance over the contacts.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct GaitMeasures {
     /// Steps from the first contact to the last (one fewer than the contacts).
@@ -64,6 +69,7 @@ pub struct GaitMeasures {
 
 const FEET: [(Joint, &str); 2] = [(Joint::LeftAnkle, "left"), (Joint::RightAnkle, "right")];
 
+/// Foot contacts from the ankles' height and speed, and the gait measures when the clip has periodic stepping.
 pub fn gait(k: &Kinematics) -> Gait {
     let interior = k.interior();
     let mut contacts = Vec::new();

@@ -8,8 +8,11 @@ use pointlight_skeleton::{Joint, Point3, Sequence, JOINT_COUNT};
 /// Smoothed kinematics of every joint, frame-major contiguous buffers `[frame * 12 + joint]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Kinematics {
+    /// Frames per second of the sequence.
     pub fps: f64,
+    /// The Savitzky–Golay filter every series went through.
     pub filter: SavGol,
+    /// Frames analysed.
     pub frames: usize,
     /// Savitzky–Golay smoothed positions (m).
     pub positions: Vec<Point3>,
@@ -25,6 +28,7 @@ pub struct Kinematics {
 }
 
 impl Kinematics {
+    /// Smooths the sequence's joints and differentiates them with `filter`; the angles follow from the smoothed positions.
     pub fn compute(sequence: &Sequence, filter: SavGol) -> Result<Kinematics, SavGolError> {
         let n = sequence.frames.len();
         if n < filter.window {
@@ -59,18 +63,22 @@ impl Kinematics {
         })
     }
 
+    /// Speed of `joint` in `frame`, m/s.
     pub fn speed(&self, frame: usize, joint: Joint) -> f64 {
         self.speeds[frame * JOINT_COUNT + joint.index()]
     }
 
+    /// Speed of `joint` in every frame, m/s.
     pub fn speed_series(&self, joint: Joint) -> Vec<f64> {
         (0..self.frames).map(|f| self.speed(f, joint)).collect()
     }
 
+    /// `angle` in `frame`, degrees.
     pub fn angle(&self, frame: usize, angle: Angle) -> f64 {
         self.angles[frame * ANGLE_COUNT + angle.index()]
     }
 
+    /// `angle` in every frame, degrees.
     pub fn angle_series(&self, angle: Angle) -> Vec<f64> {
         (0..self.frames).map(|f| self.angle(f, angle)).collect()
     }
@@ -83,6 +91,7 @@ impl Kinematics {
         edge..self.frames - edge
     }
 
+    /// Time of `frame` from the first, seconds.
     pub fn time(&self, frame: usize) -> f64 {
         frame as f64 / self.fps
     }

@@ -6,6 +6,7 @@
 //! ([`coordination`]), steps and strides ([`gait`]), and with a body mass, segment energies and
 //! limb work ([`energy`]).
 //! [`report::write_report`] writes all of it to a folder, with a self-contained HTML page.
+#![warn(missing_docs)]
 
 pub mod angles;
 pub mod coordination;
@@ -34,25 +35,34 @@ use pointlight_skeleton::ranges::Bounds;
 pub struct Analysis {
     /// The input frame numbers (pose3d `frame`), one per analysed frame.
     pub frame_numbers: Vec<u64>,
+    /// Positions, derivatives and angles per frame.
     pub kinematics: Kinematics,
+    /// Peak speeds and ranges of motion.
     pub summary: Summary,
+    /// Peak sequencing and left-right symmetry.
     pub coordination: Coordination,
+    /// Foot contacts and gait measures.
     pub gait: Gait,
+    /// Segment energies and limb work, when a body mass was given.
     pub energetics: Option<Energetics>,
 }
 
 /// What to compute.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Options {
+    /// The Savitzky–Golay window and order.
     pub filter: SavGol,
     /// Body mass in kilograms; energies and work are computed only when it is given.
     pub body_mass_kg: Option<f64>,
 }
 
+/// Why a sequence could not be analysed.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum AnalysisError {
+    /// The filter does not fit the sequence.
     #[error(transparent)]
     Filter(#[from] SavGolError),
+    /// The body mass is out of range.
     #[error("body mass {0}")]
     Mass(String),
 }

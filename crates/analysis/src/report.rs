@@ -13,16 +13,23 @@ use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+/// Per frame and joint kinematics, JSON.
 pub const KINEMATICS_FILE: &str = "kinematics.json";
+/// Peak speeds and ranges of motion, CSV.
 pub const SUMMARY_CSV: &str = "summary.csv";
+/// The report's text summary, Markdown.
 pub const SUMMARY_MD: &str = "summary.md";
+/// Peak sequencing and symmetry, JSON.
 pub const COORDINATION_FILE: &str = "coordination.json";
+/// Segment energies and limb work, JSON (with a body mass only).
 pub const ENERGY_FILE: &str = "energy.json";
+/// Foot contacts and gait measures, JSON.
 pub const GAIT_FILE: &str = "gait.json";
 /// Per frame and joint: position, velocity, speed, acceleration.
 pub const JOINTS_CSV: &str = "joints.csv";
 /// Per frame: every angle, and with a body mass each limb's mechanical energy.
 pub const FRAMES_CSV: &str = "frames.csv";
+/// The self-contained HTML page.
 pub const HTML_FILE: &str = "report.html";
 
 /// Every file a report can hold (energy only with a body mass): an existing folder holding only
@@ -39,10 +46,13 @@ pub const REPORT_FILES: [&str; 9] = [
     HTML_FILE,
 ];
 
+/// A report file that could not be written.
 #[derive(Debug, thiserror::Error)]
 #[error("{}: {source}", path.display())]
 pub struct ReportError {
+    /// The file.
     pub path: PathBuf,
+    /// The failure.
     pub source: std::io::Error,
 }
 

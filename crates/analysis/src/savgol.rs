@@ -10,18 +10,34 @@ use serde::Serialize;
 /// Window length (odd, samples) and polynomial degree of the filter.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub struct SavGol {
+    /// Samples in the window (odd).
     pub window: usize,
+    /// Degree of the fitted polynomial.
     pub order: usize,
 }
 
+/// Filter settings that cannot be used.
 #[derive(Debug, thiserror::Error, PartialEq, Eq)]
 pub enum SavGolError {
+    /// The window is even or out of range.
     #[error("Savitzky-Golay window must be odd, 3 to {MAX_WINDOW}, got {0}")]
     Window(usize),
+    /// The order is below 2 or not below the window.
     #[error("Savitzky-Golay order must be at least 2 (for accelerations) and below the window {window}, got {order}")]
-    Order { window: usize, order: usize },
+    Order {
+        /// The window asked for.
+        window: usize,
+        /// The order asked for.
+        order: usize,
+    },
+    /// The sequence is shorter than the window.
     #[error("the sequence has {frames} frames, fewer than the Savitzky-Golay window of {window}")]
-    TooShort { frames: usize, window: usize },
+    TooShort {
+        /// Frames in the sequence.
+        frames: usize,
+        /// The window asked for.
+        window: usize,
+    },
 }
 
 /// Convolution weights for one derivative, for each place a frame can take in its window
@@ -37,6 +53,7 @@ pub struct Kernel {
 pub const MAX_WINDOW: usize = 1001;
 
 impl SavGol {
+    /// The filter of this window and order, checked.
     pub fn new(window: usize, order: usize) -> Result<SavGol, SavGolError> {
         if !(3..=MAX_WINDOW).contains(&window) || window % 2 != 1 {
             return Err(SavGolError::Window(window));
@@ -100,6 +117,7 @@ impl Kernel {
         }
     }
 
+    /// The smoothed `signal`, each value times `scale` (e.g. fps^derivative).
     pub fn apply(&self, signal: &[f64], scale: f64) -> Vec<f64> {
         let mut out = vec![0.0; signal.len()];
         self.apply_strided(signal, &mut out, signal.len(), 1, 0, scale);

@@ -4,32 +4,46 @@ use crate::kinematics::{Angle, Kinematics};
 use pointlight_skeleton::Joint;
 use serde::Serialize;
 
+/// One joint's speed over the clip.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct JointSpeed {
+    /// The joint's name.
     pub joint: &'static str,
     /// The highest speed away from the filter's edge frames ([`Kinematics::interior`]).
     pub peak_speed_m_s: f64,
     /// Index of the peak in the analysed frames, and its time from the first frame.
     pub peak_index: usize,
+    /// Time of the peak, seconds.
     pub peak_time_s: f64,
+    /// Mean speed over the frames, m/s.
     pub mean_speed_m_s: f64,
 }
 
+/// One angle's range over the clip, degrees.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct RangeOfMotion {
+    /// The angle's name ([`crate::angles::Angle::name`]).
     pub angle: &'static str,
+    /// Smallest value.
     pub min_deg: f64,
+    /// Largest value.
     pub max_deg: f64,
+    /// `max_deg − min_deg`.
     pub range_deg: f64,
+    /// Mean over the frames.
     pub mean_deg: f64,
 }
 
+/// Per-joint speeds and per-angle ranges of a clip.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Summary {
+    /// Every joint, in canonical order.
     pub joints: Vec<JointSpeed>,
+    /// Every angle, in [`crate::angles::Angle::ALL`] order.
     pub angles: Vec<RangeOfMotion>,
 }
 
+/// Peak and mean speeds of every joint and the range of every angle.
 pub fn summarize(kinematics: &Kinematics) -> Summary {
     let joints = Joint::ALL
         .iter()
