@@ -13,11 +13,13 @@ use rand_distr::{Distribution, Normal};
 pub const IMAGE_SIZE: [f64; 2] = [1920.0, 1080.0];
 /// Pitch range (degrees) of the random cameras, and the roll's half-range.
 pub const PITCH_DEG: (f64, f64) = (-10.0, 30.0);
+/// Half-range of the roll, degrees.
 pub const ROLL_DEG: f64 = 5.0;
 /// Orthographic scale range, pixels per metre.
 pub const ORTHO_SCALE: (f64, f64) = (200.0, 500.0);
 /// Pinhole: focal length (pixels) and distance range (metres) from the clip's mean mid-hip.
 pub const FOCAL_PX: f64 = 1000.0;
+/// Distance range, metres.
 pub const DISTANCE_M: (f64, f64) = (3.0, 6.0);
 /// Pinhole cameras are redrawn until every frame's mid-hip is at least this far in front.
 const MIN_DEPTH_M: f64 = 1.5;
@@ -25,18 +27,31 @@ const MIN_DEPTH_M: f64 = 1.5;
 /// One frame of clicks: the 12 joints in canonical order, pixels.
 pub type Clicks = [[f64; 2]; JOINT_COUNT];
 
+/// How a synthetic camera projects.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Projection {
     /// u = u0 + scale · x, v = v0 − scale · y, with x, y relative to `centre` (a world point).
-    Orthographic { scale: f64, centre: Point3 },
+    Orthographic {
+        /// Pixels per metre.
+        scale: f64,
+        /// World point at the image centre.
+        centre: Point3,
+    },
     /// A camera at `position` (world); u = u0 + f · x / (−z), v = v0 − f · y / (−z).
-    Pinhole { focal: f64, position: Point3 },
+    Pinhole {
+        /// Focal length, pixels.
+        focal: f64,
+        /// Camera centre, world coordinates.
+        position: Point3,
+    },
 }
 
+/// A synthetic camera: its orientation and projection.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
     /// World to camera rotation.
     pub rotation: Mat3,
+    /// How it projects camera coordinates to pixels.
     pub projection: Projection,
 }
 

@@ -16,15 +16,18 @@ pub const CLIP_FRAMES: usize = 120;
 /// else the file's folder, e.g. `salsa`).
 #[derive(Clone, Debug)]
 pub struct Subjects {
+    /// Each subject's trials, by subject id.
     pub trials: BTreeMap<String, Vec<Trial>>,
 }
 
 /// One mocap file: where it came from and its poses at the file's own rate.
 #[derive(Clone, Debug)]
 pub struct Trial {
+    /// The file.
     pub path: PathBuf,
     /// `path` relative to the mocap folder, `/`-separated (what `--lengths-from` globs match).
     pub relative: String,
+    /// Its poses at the file's own frame rate.
     pub sequence: Sequence,
 }
 
@@ -33,17 +36,23 @@ pub struct Trial {
 pub struct Clip {
     /// `file stem @ first source frame`, for tables and debugging.
     pub label: String,
+    /// The poses, world coordinates.
     pub frames: Vec<Pose>,
 }
 
+/// Why the mocap folder cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum DataError {
+    /// No such folder.
     #[error("{}: no mocap folder here", .0.display())]
     Missing(PathBuf),
+    /// A file without a subject id.
     #[error("{}: no subject id in the file name (`SSS_...`) or folder", .0.display())]
     Unnamed(PathBuf),
+    /// A file that does not read.
     #[error("{0}")]
     Input(String),
+    /// A subject asked for is not there (the subject, the ones found).
     #[error("subject {0} is not in the mocap folder (found: {1})")]
     UnknownSubject(String, String),
 }

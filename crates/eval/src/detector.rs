@@ -62,6 +62,7 @@ pub const CLICKS: Corruption =
 
 /// One corrupted view, and the truth about its corruption.
 pub struct Detected {
+    /// The corrupted clicks, as a pose2d document.
     pub annotations: pose2d::Document,
     /// Per frame, the joints whose labels were exchanged (both joints of each pair).
     pub swapped: Vec<[bool; JOINT_COUNT]>,
@@ -153,13 +154,17 @@ pub fn detect(view: &View, corruption: &Corruption, rng: &mut ChaCha8Rng) -> Det
 /// Errors and swap findings of one run, summed over clips.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Tally {
+    /// Pose errors of the lifted clips.
     pub score: Score,
     /// Pair-frames swapped, relabelled by lift, and both.
     pub planted: usize,
+    /// Pair-frames lift relabelled.
     pub found: usize,
+    /// Pair-frames relabelled that were swapped.
     pub right: usize,
     /// Of the planted ones, those whose pair lies at least [`SEPARATED_PX`] apart, and those found.
     pub planted_separated: usize,
+    /// Of the separated swaps, those lift found.
     pub right_separated: usize,
 }
 
@@ -173,14 +178,17 @@ impl Tally {
         self.right_separated += other.right_separated;
     }
 
+    /// Share of relabelled pair-frames that were swapped.
     pub fn precision(&self) -> f64 {
         self.right as f64 / self.found as f64
     }
 
+    /// Share of swapped pair-frames that lift relabelled.
     pub fn recall(&self) -> f64 {
         self.right as f64 / self.planted as f64
     }
 
+    /// [`Tally::recall`] over the separated pairs only.
     pub fn recall_separated(&self) -> f64 {
         self.right_separated as f64 / self.planted_separated as f64
     }

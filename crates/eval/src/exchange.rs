@@ -13,8 +13,11 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 #[error("{}{}: {message}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
 pub struct ExchangeError {
+    /// The predictions file.
     pub path: PathBuf,
+    /// 1-based line, where the fault has one.
     pub line: Option<usize>,
+    /// What is wrong.
     pub message: String,
 }
 

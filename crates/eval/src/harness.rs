@@ -21,11 +21,14 @@ use rayon::prelude::*;
 /// Which synthetic camera made a view.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum CameraKind {
+    /// Scaled orthographic, random scale.
     Orthographic,
+    /// Pinhole at a random distance, focal length [`FOCAL_PX`].
     Pinhole,
 }
 
 impl CameraKind {
+    /// Name in tables.
     pub fn name(self) -> &'static str {
         match self {
             CameraKind::Orthographic => "orthographic",
@@ -45,11 +48,15 @@ impl CameraKind {
 /// One clip seen through one camera with one noise level.
 #[derive(Clone, Debug)]
 pub struct View {
+    /// The clip's label.
     pub label: String,
+    /// Which camera made it.
     pub camera: CameraKind,
+    /// Standard deviation of the click noise, pixels.
     pub noise_px: f64,
     /// Camera frame (x right, y up, z towards the camera), mid-hip at the origin.
     pub truth: Vec<Pose>,
+    /// The noisy clicks of each frame.
     pub clicks: Vec<Clicks>,
     /// Pixels per metre at each frame's mid-hip (constant for orthographic views).
     pub true_scales: Vec<f64>,
@@ -125,6 +132,7 @@ pub enum LengthSource {
 }
 
 impl LengthSource {
+    /// Name in tables.
     pub fn name(self) -> &'static str {
         match self {
             LengthSource::True => "true",
@@ -133,6 +141,7 @@ impl LengthSource {
         }
     }
 
+    /// The lengths this source gives for `view`'s body.
     pub fn lengths(self, view: &View, model_mean: &[f64; SEGMENT_COUNT]) -> Result<BoneLengths, LiftError> {
         let truth = BoneLengths::new(view.true_lengths())?;
         match self {
@@ -153,6 +162,7 @@ pub enum ScaleSource {
 }
 
 impl ScaleSource {
+    /// Name in tables.
     pub fn name(self) -> &'static str {
         match self {
             ScaleSource::Estimated => "estimated",
@@ -168,12 +178,16 @@ pub enum Method {
     Lift(Search),
     /// The best of the 2048 candidates of each frame, judged against the truth: a lower bound.
     /// `smoothed`: lifted from the sequence mode's smoothed tracks (its fair bound), else from the raw clicks.
-    Oracle { smoothed: bool },
+    Oracle {
+        /// From the smoothed tracks rather than the raw clicks.
+        smoothed: bool,
+    },
     /// Every joint in the image plane (the candidates' x, y with z = 0).
     ZeroDepth,
 }
 
 impl Method {
+    /// Name in tables.
     pub fn name(self) -> &'static str {
         match self {
             Method::Lift(Search::Single) => "pointlight, single frame",
@@ -188,11 +202,15 @@ impl Method {
 /// The lifting settings under evaluation (α, scale estimation, track smoothing).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Settings {
+    /// Weight of −log-prior against travel ([`pointlight_lift::Options::alpha`]).
     pub alpha: f64,
+    /// How the scale is estimated.
     pub scale: ScaleOptions,
     /// σ in frames of lift's track smoothing (sequence mode), 0 = none.
     pub smoothing: f64,
+    /// How travel is charged.
     pub travel: TravelNorm,
+    /// How the tracks are cleaned.
     pub tracks: TrackOptions,
 }
 
@@ -300,11 +318,17 @@ pub fn predict(
 /// Sums of every measure over frames, so that scores of clips merge exactly.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Score {
+    /// Frames scored.
     pub frames: usize,
+    /// Sum over frames of the root-aligned MPJPE, metres.
     pub mpjpe_root: f64,
+    /// Sum over frames of the Procrustes-aligned MPJPE, metres.
     pub mpjpe_procrustes: f64,
+    /// Depth signs counted and correct.
     pub signs: SignTally,
+    /// Sum of the acceleration errors ([`crate::metrics::acceleration_error`]).
     pub accel: f64,
+    /// Terms in `accel`.
     pub accel_terms: usize,
 }
 
@@ -321,6 +345,7 @@ impl Score {
         score
     }
 
+    /// Adds another clip's sums.
     pub fn merge(&mut self, other: &Score) {
         self.frames += other.frames;
         self.mpjpe_root += other.mpjpe_root;
@@ -335,6 +360,7 @@ impl Score {
         1000.0 * self.mpjpe_root / self.frames as f64
     }
 
+    /// Millimetres.
     pub fn mean_mpjpe_procrustes(&self) -> f64 {
         1000.0 * self.mpjpe_procrustes / self.frames as f64
     }

@@ -21,7 +21,9 @@ pub const NOISE_PX: f64 = 3.0;
 
 /// A body: a factor per segment, [`Segment`] order.
 pub struct Body {
+    /// Name in tables.
     pub name: &'static str,
+    /// Factor on each segment's length.
     pub factors: [f64; SEGMENT_COUNT],
 }
 

@@ -4,6 +4,7 @@
 //! click noise, lifted back to 3D by `pointlight-lift`, and compared with the truth. Every
 //! number of `docs/eval.md` comes from the metrics of this crate, including those of the
 //! external learned baseline (whose predictions are read back and scored here).
+#![warn(missing_docs)]
 
 pub mod camera;
 pub mod data;

@@ -60,7 +60,9 @@ pub fn procrustes_align(pred: &Pose, truth: &Pose) -> Pose {
 /// Correct and counted depth signs, summed over frames.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SignTally {
+    /// Segments whose predicted sign matched.
     pub correct: usize,
+    /// Segments counted.
     pub counted: usize,
 }
 
@@ -79,6 +81,7 @@ impl SignTally {
         }
     }
 
+    /// Adds another tally.
     pub fn merge(&mut self, other: SignTally) {
         self.correct += other.correct;
         self.counted += other.counted;

@@ -38,6 +38,7 @@ pub enum Pattern {
 }
 
 impl Pattern {
+    /// Name in tables.
     pub fn name(self) -> &'static str {
         match self {
             Pattern::Points => "single points",
@@ -87,6 +88,7 @@ pub struct Tally {
     pub all: Score,
     /// Root-aligned distances of the hidden points, metres, and their number.
     pub hidden_error: f64,
+    /// Hidden points.
     pub hidden: usize,
     /// The same points' errors when every click is given.
     pub complete_error: f64,
@@ -111,6 +113,7 @@ impl Tally {
         1000.0 * self.hidden_error / self.hidden as f64
     }
 
+    /// Millimetres.
     pub fn complete_mpjpe(&self) -> f64 {
         1000.0 * self.complete_error / self.hidden as f64
     }

@@ -28,6 +28,7 @@ pub const VALIDATION_SUBJECTS: [&str; 3] = ["001", "005", "006"];
 pub const NOISE_PX: [f64; 3] = [0.0, 2.0, 5.0];
 /// Noise level of the tuning and of the headline comparison.
 pub const TUNING_NOISE_PX: f64 = 2.0;
+/// Seed of every random stream unless `--seed` says otherwise.
 pub const DEFAULT_SEED: u64 = 2026;
 /// `--quick`: at most this many clips per evaluated subject.
 const QUICK_CLIPS: usize = 6;
@@ -35,12 +36,17 @@ const QUICK_CLIPS: usize = 6;
 /// Values searched on the validation subjects, one setting at a time (see [`tune`]). α weighs
 /// nats against metres of travel, or against m² with the squared norm (hence its smaller grid).
 pub const ALPHA_GRID: [f64; 6] = [0.005, 0.01, 0.02, 0.05, 0.1, 0.2];
+/// α searched with the squared travel norm.
 pub const SQUARED_ALPHA_GRID: [f64; 6] = [0.0002, 0.0005, 0.001, 0.002, 0.005, 0.01];
+/// Travel norms searched.
 pub const TRAVEL_GRID: [TravelNorm; 2] = [TravelNorm::Distance, TravelNorm::SquaredDistance];
+/// Scale quantiles searched.
 pub const QUANTILE_GRID: [f64; 9] = [0.1, 0.2, 0.3, 0.5, 0.7, 0.8, 0.9, 0.95, 1.0];
 /// Windows of the smooth scale mode, frames.
 pub const WINDOW_GRID: [usize; 3] = [15, 31, 61];
+/// Scale modes searched.
 pub const MODE_GRID: [ScaleMode; 3] = [ScaleMode::Sequence, ScaleMode::Smooth, ScaleMode::Frame];
+/// Scale segment sets searched.
 pub const SEGMENTS_GRID: [ScaleSegments; 3] = [ScaleSegments::All, ScaleSegments::Rigid, ScaleSegments::Limbs];
 /// σ of the track smoothing, frames at 30 fps.
 pub const SMOOTHING_GRID: [f64; 6] = [0.0, 1.0, 2.0, 3.0, 4.0, 6.0];
@@ -60,18 +66,29 @@ pub const START: Settings = Settings {
     tracks: TrackOptions::DEFAULT,
 };
 
+/// Why an evaluation failed.
 #[derive(Debug, thiserror::Error)]
 pub enum EvalError {
+    /// The mocap folder.
     #[error(transparent)]
     Data(#[from] DataError),
+    /// Training a prior.
     #[error("training the prior: {0}")]
     Train(#[from] TrainError),
+    /// Lifting.
     #[error(transparent)]
     Lift(#[from] LiftError),
+    /// A predictions file.
     #[error(transparent)]
     Exchange(#[from] ExchangeError),
+    /// Writing an output.
     #[error("{}: {source}", path.display())]
-    Io { path: PathBuf, source: std::io::Error },
+    Io {
+        /// The output.
+        path: PathBuf,
+        /// The failure.
+        source: std::io::Error,
+    },
 }
 
 impl EvalError {
@@ -87,8 +104,11 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> EvalError + '_ {
 
 /// What every command shares: the mocap, the seed, quick or full size.
 pub struct Protocol {
+    /// Every subject's trials.
     pub subjects: Subjects,
+    /// Seed of the random streams.
     pub seed: u64,
+    /// Fewer clips per subject, for a quick run.
     pub quick: bool,
     /// Components of the upper and lower GMMs instead of the released default (to compare K on
     /// reconstruction, not only on likelihood).
@@ -100,6 +120,7 @@ pub struct Protocol {
 }
 
 impl Protocol {
+    /// Reads the mocap folder.
     pub fn load(mocap: &Path, frame_rates: &FrameRates, seed: u64, quick: bool) -> Result<Protocol, EvalError> {
         let subjects = Subjects::load(mocap, frame_rates, &mut |path, reason| {
             eprintln!("eval: skipped {}: {reason}", path.display())
@@ -161,7 +182,9 @@ impl Protocol {
 
 /// The settings chosen on the validation subjects, with the table of what was tried.
 pub struct Tuning {
+    /// The settings chosen.
     pub settings: Settings,
+    /// The Markdown table of every setting tried.
     pub table: String,
     /// For each travel norm not chosen, its best settings (α chosen for it): an ablation row.
     pub other_travel: Vec<Settings>,
@@ -268,6 +291,7 @@ pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
     Ok(Tuning { settings: chosen, table, other_travel })
 }
 
+/// Name of a travel norm in tables.
 pub fn travel_name(travel: TravelNorm) -> &'static str {
     match travel {
         TravelNorm::Distance => "distance",
@@ -275,6 +299,7 @@ pub fn travel_name(travel: TravelNorm) -> &'static str {
     }
 }
 
+/// Name of a scale segment set in tables.
 pub fn segments_name(segments: ScaleSegments) -> &'static str {
     match segments {
         ScaleSegments::All => "all",
@@ -283,6 +308,7 @@ pub fn segments_name(segments: ScaleSegments) -> &'static str {
     }
 }
 
+/// Name of a scale mode in tables.
 pub fn mode_name(mode: ScaleMode) -> &'static str {
     match mode {
         ScaleMode::Sequence => "sequence",

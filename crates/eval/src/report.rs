@@ -6,11 +6,17 @@ use std::fmt::Write;
 /// One line of a results table.
 #[derive(Clone, Debug)]
 pub struct Row {
+    /// Camera of the views.
     pub camera: CameraKind,
+    /// Click noise, pixels.
     pub noise_px: f64,
+    /// Method name.
     pub method: String,
+    /// Where the lengths came from.
     pub lengths: String,
+    /// Where the scale came from.
     pub scale: String,
+    /// The summed scores.
     pub score: Score,
 }
 
