@@ -258,13 +258,13 @@ impl FrameCandidates {
 
     /// Root-relative upper joint `j` (in [`crate::config::UPPER_JOINTS`] order) under upper configuration `u`.
     #[inline]
-    pub fn upper_joint(&self, j: usize, u: usize) -> Point3 {
+    pub(crate) fn upper_joint(&self, j: usize, u: usize) -> Point3 {
         self.upper[j][upper_key(j, u)]
     }
 
     /// Root-relative lower joint `j` under lower configuration `l`.
     #[inline]
-    pub fn lower_joint(&self, j: usize, l: usize) -> Point3 {
+    pub(crate) fn lower_joint(&self, j: usize, l: usize) -> Point3 {
         self.lower[j][lower_key(j, l)]
     }
 

@@ -117,7 +117,7 @@ const REFINE_STEPS: [f64; 4] = [0.04, 0.02, 0.01, 0.005];
 /// a segment longer in the image than s·L is clamped, and its joint leaves its click.
 const OVERSHOOT_WEIGHT: f64 = 50.0;
 
-/// Frames the refinement scores: runs of [`REFINE_RUN`] consecutive frames (travel is between
+/// Frames the refinement scores: runs of consecutive frames (travel is between
 /// neighbours), evenly spread, this many in all; every frame of a shorter clip. Public so that a
 /// caller knows past which length a clip is sampled (the refinement's time stops growing there).
 pub const REFINE_FRAMES: usize = 120;
