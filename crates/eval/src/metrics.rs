@@ -60,8 +60,11 @@ pub fn procrustes_align(pred: &Pose, truth: &Pose) -> Pose {
 /// A segment's sign in one frame: not counted (nearly in the image plane), right or wrong.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mark {
+    /// Nearly in the image plane: no meaningful sign.
     Uncounted,
+    /// The prediction's depth extent has the true sign.
     Right,
+    /// The prediction's depth extent has the other sign.
     Wrong,
 }
 
@@ -82,7 +85,9 @@ pub fn marks(pred: &Pose, truth: &Pose) -> [Mark; SEGMENT_COUNT] {
 /// Correct and counted depth signs, summed over frames.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SignTally {
+    /// Segments whose predicted sign matched.
     pub correct: usize,
+    /// Segments counted.
     pub counted: usize,
 }
 
@@ -96,6 +101,7 @@ impl SignTally {
         }
     }
 
+    /// Adds another tally.
     pub fn merge(&mut self, other: SignTally) {
         self.correct += other.correct;
         self.counted += other.counted;

@@ -23,8 +23,11 @@ pub const STRETCH_GAP: usize = 3;
 /// A run of frames in which one segment's sign is wrong wherever it is counted.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Stretch {
+    /// The segment whose sign is wrong.
     pub segment: Segment,
+    /// First frame of the run (a wrong mark), counted from the clip's start.
     pub first: usize,
+    /// Last frame of the run (a wrong mark).
     pub last: usize,
     /// Frames of the run in which the sign was counted and wrong.
     pub wrong: usize,

@@ -31,14 +31,19 @@ pub use pointlight_skeleton::pose2d::Points2;
 pub enum Camera {
     /// Scaled orthographic projection.
     Orthographic,
-    /// Pinhole with this focal length in pixels.
-    Pinhole { focal: f64 },
+    /// Pinhole projection.
+    Pinhole {
+        /// Focal length, pixels.
+        focal: f64,
+    },
 }
 
 /// A camera and its principal point (pixels).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Projection {
+    /// How the points were projected.
     pub camera: Camera,
+    /// Image point of the camera's axis, pixels.
     pub principal: [f64; 2],
 }
 
@@ -253,13 +258,13 @@ impl FrameCandidates {
 
     /// Root-relative upper joint `j` (in [`crate::config::UPPER_JOINTS`] order) under upper configuration `u`.
     #[inline]
-    pub fn upper_joint(&self, j: usize, u: usize) -> Point3 {
+    pub(crate) fn upper_joint(&self, j: usize, u: usize) -> Point3 {
         self.upper[j][upper_key(j, u)]
     }
 
     /// Root-relative lower joint `j` under lower configuration `l`.
     #[inline]
-    pub fn lower_joint(&self, j: usize, l: usize) -> Point3 {
+    pub(crate) fn lower_joint(&self, j: usize, l: usize) -> Point3 {
         self.lower[j][lower_key(j, l)]
     }
 

@@ -6,7 +6,7 @@
 //! programme over frames trades prior against joint travel ([`sequence::best_path`]).
 //!
 //! The pipeline: [`pose2d::Document`] → [`input_tracks`] (smoothed and gap-bridged in sequence
-//! search) → [`estimate_scales_seen`] → joints still unknown placed by the prior
+//! search) → [`estimate_scales`] → joints still unknown placed by the prior
 //! ([`missing::infer_missing`]) → [`FrameCandidates`] per frame → [`FrameScores`] → best
 //! configuration (single frame) or best path (sequence) → [`Reconstruction`], written as a pose3d
 //! document ([`Reconstruction::to_pose3d`]) or CSV. Every joint that was `null` in the
@@ -34,9 +34,10 @@
 //! motion.to_pose3d().write_json(&mut json)?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
+#![warn(missing_docs)]
 
 mod bones;
-pub mod config;
+mod config;
 mod geometry;
 pub mod missing;
 mod prior;
@@ -48,20 +49,18 @@ mod smooth;
 pub mod steady;
 pub mod swaps;
 
-pub use bones::{BoneLengths, BONE_LENGTH, HEIGHT, LEG_AND_TORSO_SHARE_OF_HEIGHT, LENGTHS_VERSION};
-pub use config::Config;
+pub use bones::{BoneLengths, BONE_LENGTH, HEIGHT};
+pub use config::{Config, CONFIG_COUNT};
 pub use geometry::{expected_half_chord, Camera, FrameCandidates, Points2, Projection};
 /// Bad input to lifting (an annotation file, a bone-length file, a value): the shared input error.
 pub use pointlight_skeleton::InputError as LiftError;
 pub use prior::FactoredPrior;
 pub use proportions::{
-    estimate_lengths, path_cost, refine_lengths, refine_sample, LiftedPath, MeasuredLengths, LENGTH_QUANTILE,
-    LENGTH_REFINE_ROUNDS, LENGTH_ROUNDS, LENGTH_SPREAD, OVERSHOOT_WEIGHT, REFINE_FRAMES, REFINE_RUN, REFINE_STEPS,
+    estimate_lengths, path_cost, refine_lengths, LiftedPath, MeasuredLengths, LENGTH_QUANTILE, LENGTH_REFINE_ROUNDS,
+    LENGTH_ROUNDS, LENGTH_SPREAD, REFINE_FRAMES,
 };
 pub use scale::{
-    depth_factors, estimate_scales, estimate_scales_corrected, estimate_scales_seen, feasible_scale,
-    feasible_scale_over, feasible_scale_seen, image_length, quantile, segment_seen, DepthFactors, ScaleMode,
-    ScaleOptions, ScaleSegments, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, NO_DEPTH_CORRECTION,
+    estimate_scales, ScaleMode, ScaleOptions, ScaleSegments, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW,
 };
 pub use single::{FrameScores, PARTIAL_EVALUATIONS};
 pub use smooth::{smooth_robust, smooth_seen, smooth_tracks, smooth_weighted, RobustFit, Robustness, Weights};
@@ -69,6 +68,7 @@ pub use smooth::{smooth_robust, smooth_seen, smooth_tracks, smooth_weighted, Rob
 use pointlight_skeleton::ranges::{Bounds, METRES};
 use pointlight_skeleton::{pose2d, pose3d, Joint, Pose, JOINT_COUNT};
 use rayon::prelude::*;
+use scale::{depth_factors, estimate_scales_corrected, DepthFactors};
 use serde_json::{json, Map, Value};
 use std::io::Write;
 
@@ -120,14 +120,18 @@ pub enum Search {
 /// Everything the pipeline needs besides the annotations, the prior and the bone lengths.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Options {
+    /// Projection of the annotations' camera.
     pub camera: Camera,
+    /// How the image scale is estimated from the clicks and the bone lengths.
     pub scale: ScaleOptions,
+    /// Weight of −log-prior against joint travel in the sequence cost ([`DEFAULT_ALPHA`]).
     pub alpha: f64,
     /// How joint travel is charged in the sequence cost.
     pub travel: sequence::TravelNorm,
     /// Weight of the joints' squared acceleration (m² per frame⁴) that refines the sequence
     /// path ([`steady`]); 0 leaves the DP's path as it is.
     pub steadiness: f64,
+    /// Whether frames are solved together or each alone.
     pub search: Search,
     /// Standard deviation in frames of the temporal smoothing of the clicks ([`smooth_tracks`])
     /// in sequence search; 0 = none. Single-frame search treats frames as unrelated images.
@@ -154,6 +158,7 @@ pub struct TrackOptions {
 }
 
 impl TrackOptions {
+    /// The settings chosen on the validation subjects.
     pub const DEFAULT: TrackOptions =
         TrackOptions { relabel: true, robust: true, confidence_power: 2.0, min_confidence: 0.0 };
 }
@@ -183,7 +188,9 @@ impl Default for Options {
 /// One of a frame's ranked configurations.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Candidate {
+    /// The segments' depth signs.
     pub config: Config,
+    /// The prior's log-density of the pose, nats.
     pub log_prior: f64,
     /// Camera coordinates, mid-hip at z = 0.
     pub pose: Pose,
@@ -194,6 +201,7 @@ pub struct Candidate {
 pub struct FrameResult {
     /// The frame number from the annotations.
     pub frame: u64,
+    /// The configuration the search picked.
     pub chosen: Candidate,
     /// Pixels per metre.
     pub scale: f64,
@@ -211,7 +219,9 @@ pub struct FrameResult {
 /// A reconstructed sequence.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Reconstruction {
+    /// Frames per second, from the annotations or [`DEFAULT_FPS`].
     pub fps: f64,
+    /// One result per annotated frame, in the annotations' order.
     pub frames: Vec<FrameResult>,
 }
 
@@ -399,7 +409,7 @@ impl Prepared {
         sample: &[usize],
     ) -> Result<(Vec<Points2>, Vec<Config>), LiftError> {
         let (tracks, numbers) = (&self.tracks, &self.numbers);
-        let scales = estimate_scales_seen(&tracks.points, &tracks.seen, numbers, lengths.0, &options.scale)?;
+        let scales = estimate_scales(&tracks.points, Some(&tracks.seen), numbers, lengths.0, &options.scale)?;
         let (mut points, mut path) = (Vec::with_capacity(sample.len()), Vec::with_capacity(sample.len()));
         let mut rest = sample;
         while let Some(&start) = rest.first() {
@@ -426,7 +436,7 @@ impl Prepared {
         options: &Options,
     ) -> Result<Solved, LiftError> {
         let (tracks, numbers) = (&self.tracks, &self.numbers);
-        let scales = estimate_scales_seen(&tracks.points, &tracks.seen, numbers, lengths, &options.scale)?;
+        let scales = estimate_scales(&tracks.points, Some(&tracks.seen), numbers, lengths, &options.scale)?;
         let solved = self.solve_at(prior, (lengths, spread), options, scales)?;
         let Camera::Pinhole { focal } = options.camera else {
             return Ok(solved);
