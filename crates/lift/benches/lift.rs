@@ -176,7 +176,23 @@ fn sequence_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &
         tracks: TrackOptions { relabel: false, robust: false, ..TrackOptions::DEFAULT },
         ..Options::default()
     };
-    for (name, options) in [("whole_pipeline", Options::default()), ("whole_pipeline_plain_smoothing", plain)] {
+    // The acceleration refinement of the DP's path ([`pointlight_lift::steady`]) alone, and the
+    // whole pipeline without it.
+    let dp = best_path(&frames, &scores, 0.05, TravelNorm::Distance);
+    g.bench_function("steadiness_refinement_only", |b| {
+        b.iter(|| {
+            let mut path = dp.clone();
+            let objective = (0.05, TravelNorm::Distance, pointlight_lift::DEFAULT_STEADINESS);
+            pointlight_lift::steady::refine_path(black_box(&frames), &scores, objective, &mut path);
+            path
+        })
+    });
+    let unrefined = Options { steadiness: 0.0, ..Options::default() };
+    for (name, options) in [
+        ("whole_pipeline", Options::default()),
+        ("whole_pipeline_plain_smoothing", plain),
+        ("whole_pipeline_without_steadiness", unrefined),
+    ] {
         g.bench_function(name, |b| {
             b.iter(|| pointlight_lift::reconstruct(black_box(&doc), prior, &lengths, &options).unwrap())
         });

@@ -52,7 +52,7 @@ pub enum TravelNorm {
 
 impl TravelNorm {
     #[inline]
-    fn between(self, a: Point3, b: Point3) -> f64 {
+    pub(crate) fn between(self, a: Point3, b: Point3) -> f64 {
         let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
         let squared = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
         match self {

@@ -9,7 +9,7 @@
 //! sign changes (at most [`MAX_SWEEPS`]); each step can only lower the objective.
 
 use crate::config::{Config, LOWER_BITS, UPPER_BITS};
-use crate::sequence::{path_cost, travel, TravelNorm};
+use crate::sequence::{path_cost, TravelNorm};
 use crate::{FrameCandidates, FrameScores};
 use pointlight_skeleton::{Pose, Segment, JOINT_COUNT};
 
@@ -63,6 +63,8 @@ struct Pass {
 
 impl Pass {
     /// The best signs of `segment` with the rest of `path` held; returns whether any changed.
+    /// Only the joints the segment's sign moves enter the sums: the others add the same to every
+    /// choice and cannot change it.
     fn run(
         &mut self,
         frames: &[FrameCandidates],
@@ -72,31 +74,52 @@ impl Pass {
         path: &mut [Config],
     ) -> bool {
         let n = path.len();
+        let mut moves = [false; JOINT_COUNT];
         for t in 0..n {
             let options = [0, 1].map(|bit| with_sign(path[t], segment, bit));
             self.poses[t] = options.map(|c| frames[t].pose(c));
             self.unary[t] = options.map(|c| -alpha * scores[t].log_prior(c));
+            for (j, m) in moves.iter_mut().enumerate() {
+                *m |= self.poses[t][0].points[j] != self.poses[t][1].points[j];
+            }
         }
+        let mut joints = [0; JOINT_COUNT];
+        let mut count = 0;
+        for j in (0..JOINT_COUNT).filter(|&j| moves[j]) {
+            joints[count] = j;
+            count += 1;
+        }
+        let joints = &joints[..count];
         let (poses, unary) = (&self.poses, &self.unary);
-        let moved = |t: usize, a: usize, b: usize| travel(&poses[t - 1][a], &poses[t][b], norm);
+        let moved = |t: usize, a: usize, b: usize| -> f64 {
+            joints.iter().map(|&j| norm.between(poses[t - 1][a].points[j], poses[t][b].points[j])).sum()
+        };
+        let bend = |t: usize, a: usize, b: usize, c: usize| -> f64 {
+            let (p, q, r) = (&poses[t - 2][a].points, &poses[t - 1][b].points, &poses[t][c].points);
+            let mut sum = 0.0;
+            for &j in joints {
+                for k in 0..3 {
+                    let d = p[j][k] - 2.0 * q[j][k] + r[j][k];
+                    sum += d * d;
+                }
+            }
+            sum
+        };
         // cost[2a + b]: the best objective of frames 0..=t with sign a at t − 1 and b at t.
         let mut cost = [0.0; 4];
         for (state, c) in cost.iter_mut().enumerate() {
             let (a, b) = (state >> 1, state & 1);
             *c = unary[0][a] + unary[1][b] + moved(1, a, b);
         }
-        for t in 2..n {
+        for (t, unary_t) in unary.iter().enumerate().skip(2) {
             let mut next = [f64::INFINITY; 4];
             for (state, slot) in next.iter_mut().enumerate() {
                 let (b, c) = (state >> 1, state & 1);
                 let (best, from) = [0, 1]
-                    .map(|a| {
-                        let accel = acceleration(&poses[t - 2][a], &poses[t - 1][b], &poses[t][c]);
-                        (cost[2 * a + b] + weight * accel, 2 * a + b)
-                    })
+                    .map(|a| (cost[2 * a + b] + weight * bend(t, a, b, c), 2 * a + b))
                     .into_iter()
                     .fold((f64::INFINITY, 0), |best, x| if x.0 < best.0 { x } else { best });
-                *slot = best + unary[t][c] + moved(t, b, c);
+                *slot = best + unary_t[c] + moved(t, b, c);
                 self.back[t][state] = from as u8;
             }
             cost = next;
