@@ -21,6 +21,7 @@ use crate::{BoundingBox, DetectedFrame, Detection, Detections, ImportError};
 use pointlight_skeleton::input::Content;
 use pointlight_skeleton::pose2d::Point;
 use pointlight_skeleton::ranges::IMAGE_SIZE;
+use pointlight_skeleton::InputErrorKind as Kind;
 use pointlight_skeleton::JOINT_COUNT;
 use serde_json::Value;
 use std::collections::{BTreeMap, HashMap};
@@ -52,12 +53,14 @@ struct ImageIds(HashMap<String, String>);
 
 impl ImageIds {
     /// The name of `id`, refused when another id gave it already.
-    fn key(&mut self, id: &Value) -> Result<String, String> {
-        let key = image_key(id)?;
+    fn key(&mut self, id: &Value) -> Result<String, ImportError> {
+        let key = image_key(id).map_err(ImportError::syntax)?;
         let written = id.as_str().map_or_else(|| id.to_string(), str::to_string);
         match self.0.get(&key) {
             Some(other) if *other != written => {
-                Err(format!("the image ids {other:?} and {written:?} both name image {key}: one would hide the other"))
+                let m =
+                    format!("the image ids {other:?} and {written:?} both name image {key}: one would hide the other");
+                Err(ImportError::value(m))
             }
             Some(_) => Ok(key),
             None => {
@@ -69,44 +72,52 @@ impl ImageIds {
 }
 
 /// One entry (a result or an annotation) as a detection; `Ok(None)` for skipped entries.
-fn detection(entry: &Value, third: Third) -> Result<Option<Detection>, String> {
-    let category = entry.get("category_id").map(|c| index(c, "category_id")).transpose()?;
+fn detection(entry: &Value, third: Third) -> Result<Option<Detection>, ImportError> {
+    let category =
+        entry.get("category_id").map(|c| index(c, "category_id")).transpose().map_err(ImportError::syntax)?;
     let crowd = entry.get("iscrowd").is_some_and(|c| c.as_u64() == Some(1) || c.as_bool() == Some(true));
     if category.is_some_and(|c| c != 1) || crowd {
         return Ok(None);
     }
-    let values = numbers(entry.get("keypoints").ok_or("no keypoints")?, "keypoints")?;
+    let keypoints = entry.get("keypoints").ok_or_else(|| ImportError::syntax("no keypoints"))?;
+    let values = numbers(keypoints, "keypoints").map_err(ImportError::syntax)?;
     if values.len() != 3 * KEYPOINT_COUNT {
-        return Err(format!(
+        return Err(ImportError::syntax(format!(
             "keypoints has {} numbers, expected {} (x, y, v for 17 keypoints)",
             values.len(),
             3 * KEYPOINT_COUNT
-        ));
+        )));
     }
     let keypoints = values
         .chunks_exact(3)
         .enumerate()
         .map(|(k, xyc)| {
             let confidence = match third {
-                Third::Score => check_confidence(xyc[2], &format!("the score of keypoint {k}"))?,
+                Third::Score => {
+                    check_confidence(xyc[2], &format!("the score of keypoint {k}")).map_err(ImportError::value)?
+                }
                 Third::Visibility => match xyc[2] {
                     0.0 => 0.0,
                     1.0 => 0.5,
                     2.0 => 1.0,
-                    v => return Err(format!("the visibility of keypoint {k} must be 0, 1 or 2, got {v:?}")),
+                    v => {
+                        let m = format!("the visibility of keypoint {k} must be 0, 1 or 2, got {v:?}");
+                        return Err(ImportError::value(m));
+                    }
                 },
             };
             Ok((confidence > 0.0).then_some(Point { uv: [xyc[0], xyc[1]], confidence: Some(confidence) }))
         })
-        .collect::<Result<Vec<_>, String>>()?;
+        .collect::<Result<Vec<_>, ImportError>>()?;
     let bbox = match entry.get("bbox") {
         None => None,
         Some(b) => {
-            let b = numbers(b, "bbox")?;
-            let xywh: [f64; 4] = b
-                .try_into()
-                .map_err(|b: Vec<f64>| format!("bbox has {} numbers, expected 4 (x, y, width, height)", b.len()))?;
-            Some(BoundingBox::from_xywh(xywh).ok_or_else(|| format!("bbox has a negative size: {xywh:?}"))?)
+            let b = numbers(b, "bbox").map_err(ImportError::syntax)?;
+            let xywh: [f64; 4] = b.try_into().map_err(|b: Vec<f64>| {
+                ImportError::syntax(format!("bbox has {} numbers, expected 4 (x, y, width, height)", b.len()))
+            })?;
+            let bbox = BoundingBox::from_xywh(xywh);
+            Some(bbox.ok_or_else(|| ImportError::value(format!("bbox has a negative size: {xywh:?}")))?)
         }
     };
     Ok(Some(Detection::from_keypoints(&keypoints, &SOURCE_INDICES, bbox)))
@@ -114,31 +125,39 @@ fn detection(entry: &Value, third: Third) -> Result<Option<Detection>, String> {
 
 /// The images table: every image id, and the common image size when the table gives sizes.
 fn images(path: &Path, table: &Value, ids: &mut ImageIds) -> Result<(Vec<String>, Option<[f64; 2]>), ImportError> {
-    let list = table
-        .as_array()
-        .ok_or_else(|| ImportError::at_place(path, None, format!("images must be a list, got {}", show(table))))?;
+    let list = table.as_array().ok_or_else(|| {
+        ImportError::syntax(format!("images must be a list, got {}", show(table))).at_place(path, None)
+    })?;
     let mut keys = Vec::with_capacity(list.len());
     let mut places: HashMap<String, usize> = HashMap::new();
     let mut size: Option<([f64; 2], String)> = None;
     for (i, image) in list.iter().enumerate() {
-        let err = |m: String| ImportError::at_place(path, Some(format!("images[{i}]")), m);
-        let key = ids.key(image.get("id").ok_or_else(|| err("no id".into()))?).map_err(err)?;
+        let err = |kind, m: String| ImportError::new(kind, m).at_place(path, Some(format!("images[{i}]")));
+        let key = ids
+            .key(image.get("id").ok_or_else(|| err(Kind::Syntax, "no id".into()))?)
+            .map_err(|e| err(e.kind(), e.message))?;
         if let Some(first) = places.insert(key.clone(), i) {
-            return Err(err(format!("image {key} is listed twice (also images[{first}]): each image is one frame")));
+            return Err(err(
+                Kind::Value,
+                format!("image {key} is listed twice (also images[{first}]): each image is one frame"),
+            ));
         }
         if let (Some(w), Some(h)) =
             (image.get("width").and_then(Value::as_f64), image.get("height").and_then(Value::as_f64))
         {
             for (field, v) in [("width", w), ("height", h)] {
-                IMAGE_SIZE.check(v).map_err(|m| err(format!("the {field} {m}")))?;
+                IMAGE_SIZE.check(v).map_err(|m| err(Kind::Value, format!("the {field} {m}")))?;
             }
             match &size {
                 None => size = Some(([w, h], key.clone())),
                 Some((s, first)) if *s != [w, h] => {
-                    return Err(err(format!(
-                        "image {key} is {w} x {h} but image {first} is {} x {}: one video has one size",
-                        s[0], s[1]
-                    )))
+                    return Err(err(
+                        Kind::Value,
+                        format!(
+                            "image {key} is {w} x {h} but image {first} is {} x {}: one video has one size",
+                            s[0], s[1]
+                        ),
+                    ))
                 }
                 Some(_) => {}
             }
@@ -161,10 +180,10 @@ pub fn parse(text: &str, path: &Path) -> Result<Detections, ImportError> {
             Some(list) => (list, Third::Visibility, "annotation", o.get("images")),
             None => {
                 let m = "expected a COCO results list [{\"image_id\", \"keypoints\", ...}] or a dataset object with \"annotations\"";
-                return Err(ImportError::at_place(path, None, m));
+                return Err(ImportError::syntax(m).at_place(path, None));
             }
         },
-        _ => return Err(ImportError::at_place(path, None, "expected a COCO results list or dataset object")),
+        _ => return Err(ImportError::syntax("expected a COCO results list or dataset object").at_place(path, None)),
     };
     let mut people: BTreeMap<String, Vec<Detection>> = BTreeMap::new();
     let mut ids = ImageIds::default();
@@ -179,15 +198,14 @@ pub fn parse(text: &str, path: &Path) -> Result<Detections, ImportError> {
         None => false,
     };
     for (i, entry) in entries.iter().enumerate() {
-        let err = |place: String, m: String| ImportError::at_place(path, Some(place), m);
-        let key = ids
-            .key(entry.get("image_id").ok_or_else(|| err(format!("{what} {i}"), "no image_id".into()))?)
-            .map_err(|m| err(format!("{what} {i}"), m))?;
+        let at = |place: String, e: ImportError| e.at_place(path, Some(place));
+        let id = entry.get("image_id").ok_or_else(|| at(format!("{what} {i}"), ImportError::syntax("no image_id")))?;
+        let key = ids.key(id).map_err(|e| at(format!("{what} {i}"), e))?;
         let place = || format!("{what} {i} (image {key})");
-        let Some(d) = detection(entry, third).map_err(|m| err(place(), m))? else { continue };
+        let Some(d) = detection(entry, third).map_err(|e| at(place(), e))? else { continue };
         match people.get_mut(&key) {
             Some(list) => list.push(d),
-            None if listed => return Err(err(place(), "the image is not in the images table".into())),
+            None if listed => return Err(at(place(), ImportError::value("the image is not in the images table"))),
             None => {
                 people.insert(key, vec![d]);
             }

@@ -4,6 +4,7 @@
 use crate::ImportError;
 use pointlight_skeleton::pose2d::{Document, Frame, Point};
 use pointlight_skeleton::ranges::{FPS, IMAGE_SIZE};
+use pointlight_skeleton::InputErrorKind::{Parameter, Value};
 use pointlight_skeleton::JOINT_COUNT;
 use std::cmp::Ordering;
 use std::path::Path;
@@ -123,13 +124,13 @@ impl Default for Options {
 impl Options {
     pub fn validate(&self) -> Result<(), ImportError> {
         if let Some(c) = self.min_confidence.filter(|c| !(0.0..=1.0).contains(c)) {
-            return Err(ImportError::new(format!("the minimum confidence must be in [0, 1], got {c:?}")));
+            return Err(ImportError::parameter(format!("the minimum confidence must be in [0, 1], got {c:?}")));
         }
         if let Some(fps) = self.fps {
-            FPS.check(fps).map_err(|m| ImportError::new(format!("--fps {m}")))?;
+            FPS.check(fps).map_err(|m| ImportError::parameter(format!("--fps {m}")))?;
         }
         for size in self.image_size.iter().flatten() {
-            IMAGE_SIZE.check(*size).map_err(|m| ImportError::new(format!("--image-size {m}")))?;
+            IMAGE_SIZE.check(*size).map_err(|m| ImportError::parameter(format!("--image-size {m}")))?;
         }
         Ok(())
     }
@@ -193,26 +194,24 @@ pub fn build(
     default_min: f64,
 ) -> Result<Imported, ImportError> {
     options.validate()?;
-    let err = |place: Option<String>, m: String| ImportError::at_place(input, place, m);
+    let err = |kind, place: Option<String>, m: String| ImportError::new(kind, m).at_place(input, place);
     if detections.frames.is_empty() {
-        return Err(err(None, "no frames in the input".into()));
+        return Err(err(Value, None, "no frames in the input".into()));
     }
     if let Some(w) = detections.frames.windows(2).find(|w| w[1].frame <= w[0].frame) {
         let m = format!("frame numbers must increase, but frame {} follows frame {}", w[1].frame, w[0].frame);
-        return Err(err(Some(format!("frame {}", w[1].frame)), m));
+        return Err(err(Value, Some(format!("frame {}", w[1].frame)), m));
     }
     let chosen = choose(&detections.frames, options.person);
     if chosen.iter().all(Option::is_none) {
         let most = detections.frames.iter().map(|f| f.people.len()).max().unwrap_or(0);
-        return Err(err(
-            None,
-            match options.person {
-                Person::Index(n) if most > 0 => {
-                    format!("no frame has a person {n} (persons count from 0; at most {most} per frame)")
-                }
-                _ => "no person detected in any frame".into(),
-            },
-        ));
+        let (kind, m) = match options.person {
+            Person::Index(n) if most > 0 => {
+                (Parameter, format!("no frame has a person {n} (persons count from 0; at most {most} per frame)"))
+            }
+            _ => (Value, "no person detected in any frame".into()),
+        };
+        return Err(err(kind, None, m));
     }
     let min = options.min_confidence.unwrap_or(default_min);
     let mut dropped_points = 0;
@@ -238,7 +237,7 @@ pub fn build(
         frames,
     };
     // Pixels from normalised landmarks times the image size, or a detector's own, may be absurd.
-    document.check().map_err(|e| err(e.frame.map(|f| format!("frame {f}")), e.message))?;
+    document.check().map_err(|e| err(e.kind(), e.frame.map(|f| format!("frame {f}")), e.message))?;
     Ok(Imported { document, empty_frames, dropped_points })
 }
 

@@ -6,13 +6,13 @@ use serde_json::Value;
 use std::path::Path;
 
 pub(crate) fn read_text(path: &Path, content: Content) -> Result<String, ImportError> {
-    input::read_text(path, content).map_err(|e| ImportError::at_place(path, None, e.to_string()))
+    input::read_text(path, content).map_err(|e| ImportError::read(&e).at_place(path, None))
 }
 
 /// Parses JSON; syntax errors (NaN, a truncated file) name the line and column.
 pub(crate) fn parse(text: &str, path: &Path) -> Result<Value, ImportError> {
     serde_json::from_str(text).map_err(|e| {
-        ImportError::at_place(path, Some(format!("line {}, column {}", e.line(), e.column())), e.to_string())
+        ImportError::syntax(e.to_string()).at_place(path, Some(format!("line {}, column {}", e.line(), e.column())))
     })
 }
 

@@ -24,6 +24,7 @@ use crate::{DetectedFrame, Detection, Detections, ImportError};
 use pointlight_skeleton::input::Content;
 use pointlight_skeleton::pose2d::Point;
 use pointlight_skeleton::ranges::{FPS, IMAGE_SIZE};
+use pointlight_skeleton::InputErrorKind as Kind;
 use pointlight_skeleton::JOINT_COUNT;
 use serde_json::Value;
 use std::collections::BTreeMap;
@@ -55,7 +56,7 @@ pub fn parse(text: &str, path: &Path, image_size: Option<[f64; 2]>) -> Result<De
         (read_csv(path, text)?, None, None)
     };
     let size = image_size.or(file_size).ok_or_else(|| {
-        ImportError::at_place(path, None, "MediaPipe landmarks are normalised to [0, 1] and the file gives no image_size: pass the image size in pixels")
+        ImportError::parameter("MediaPipe landmarks are normalised to [0, 1] and the file gives no image_size: pass the image size in pixels").at_place(path, None)
     })?;
     let frames = frames
         .into_iter()
@@ -68,95 +69,104 @@ type Frames = Vec<(u64, Vec<Landmarks>)>;
 /// A JSON file's frames, image size and frame rate.
 type JsonFile = (Frames, Option<[f64; 2]>, Option<f64>);
 
-fn landmark(v: &Value, i: usize) -> Result<Point, String> {
-    let field = |name: &str| -> Result<Option<f64>, String> {
-        v.get(name)
-            .map(|x| x.as_f64().ok_or_else(|| format!("landmark {i}: {name} is not a number: {}", show(x))))
-            .transpose()
+fn landmark(v: &Value, i: usize) -> Result<Point, ImportError> {
+    let field = |name: &str| -> Result<Option<f64>, ImportError> {
+        let number = |x: &Value| x.as_f64().ok_or_else(|| format!("landmark {i}: {name} is not a number: {}", show(x)));
+        v.get(name).map(number).transpose().map_err(ImportError::syntax)
     };
     if !v.is_object() {
-        return Err(format!("landmark {i} must be an object {{\"x\", \"y\", ...}}, got {}", show(v)));
+        let m = format!("landmark {i} must be an object {{\"x\", \"y\", ...}}, got {}", show(v));
+        return Err(ImportError::syntax(m));
     }
     let (Some(x), Some(y)) = (field("x")?, field("y")?) else {
-        return Err(format!("landmark {i} needs x and y"));
+        return Err(ImportError::syntax(format!("landmark {i} needs x and y")));
     };
     let confidence = match field("presence")?.or(field("visibility")?) {
-        Some(c) => Some(check_confidence(c, &format!("landmark {i}: presence or visibility"))?),
+        Some(c) => {
+            Some(check_confidence(c, &format!("landmark {i}: presence or visibility")).map_err(ImportError::value)?)
+        }
         None => None,
     };
     Ok(Point { uv: [x, y], confidence })
 }
 
-fn person(v: &Value) -> Result<Landmarks, String> {
+fn person(v: &Value) -> Result<Landmarks, ImportError> {
     let list = v.get("landmarks").or_else(|| v.get("landmark")).unwrap_or(v);
-    let list = list
-        .as_array()
-        .ok_or_else(|| format!("a person must be a list of {LANDMARK_COUNT} landmarks, got {}", show(v)))?;
+    let list = list.as_array().ok_or_else(|| {
+        ImportError::syntax(format!("a person must be a list of {LANDMARK_COUNT} landmarks, got {}", show(v)))
+    })?;
     if list.len() != LANDMARK_COUNT {
-        return Err(format!("a person has {} landmarks, expected {LANDMARK_COUNT}", list.len()));
+        return Err(ImportError::value(format!("a person has {} landmarks, expected {LANDMARK_COUNT}", list.len())));
     }
     list.iter().enumerate().map(|(i, l)| landmark(l, i).map(Some)).collect()
 }
 
 /// A frame's people: one person's landmark list, or a list of people.
-fn people(v: &Value) -> Result<Vec<Landmarks>, String> {
-    let list = v.as_array().ok_or_else(|| format!("landmarks must be a list, got {}", show(v)))?;
+fn people(v: &Value) -> Result<Vec<Landmarks>, ImportError> {
+    let list = v.as_array().ok_or_else(|| ImportError::syntax(format!("landmarks must be a list, got {}", show(v))))?;
     let one_person = list.first().is_some_and(|first| first.get("x").is_some());
     if one_person {
         return Ok(vec![person(v)?]);
     }
-    list.iter().enumerate().map(|(p, l)| person(l).map_err(|m| format!("person {p}: {m}"))).collect()
+    let in_person = |p: usize, e: ImportError| ImportError::new(e.kind(), format!("person {p}: {}", e.message));
+    list.iter().enumerate().map(|(p, l)| person(l).map_err(|e| in_person(p, e))).collect()
 }
 
 fn read_json(path: &Path, text: &str) -> Result<JsonFile, ImportError> {
     let value = json::parse(text, path)?;
-    let top = |m: String| ImportError::at_place(path, None, m);
+    let top = |kind, m: String| ImportError::new(kind, m).at_place(path, None);
     let (list, size, fps) = match &value {
         Value::Array(list) => (list, None, None),
         Value::Object(o) => {
             let frames = o
                 .get("frames")
                 .and_then(Value::as_array)
-                .ok_or_else(|| top("expected a list of frames or an object with \"frames\"".into()))?;
+                .ok_or_else(|| top(Kind::Syntax, "expected a list of frames or an object with \"frames\"".into()))?;
             let size = match o.get("image_size") {
                 None => None,
-                Some(s) => match json::numbers(s, "image_size").map_err(top)?[..] {
+                Some(s) => match json::numbers(s, "image_size").map_err(|m| top(Kind::Syntax, m))?[..] {
                     [w, h] => {
                         for (field, v) in [("width", w), ("height", h)] {
-                            IMAGE_SIZE.check(v).map_err(|m| top(format!("image_size: the {field} {m}")))?;
+                            IMAGE_SIZE
+                                .check(v)
+                                .map_err(|m| top(Kind::Value, format!("image_size: the {field} {m}")))?;
                         }
                         Some([w, h])
                     }
-                    _ => return Err(top(format!("image_size must be [width, height] in pixels, got {}", show(s)))),
+                    _ => {
+                        let m = format!("image_size must be [width, height] in pixels, got {}", show(s));
+                        return Err(top(Kind::Syntax, m));
+                    }
                 },
             };
             let fps = match o.get("fps") {
                 None => None,
                 Some(f) => {
-                    let fps = f.as_f64().ok_or_else(|| top(format!("fps must be a number, got {}", show(f))))?;
-                    Some(FPS.check(fps).map_err(|m| top(format!("fps {m}")))?)
+                    let fps = f
+                        .as_f64()
+                        .ok_or_else(|| top(Kind::Syntax, format!("fps must be a number, got {}", show(f))))?;
+                    Some(FPS.check(fps).map_err(|m| top(Kind::Value, format!("fps {m}")))?)
                 }
             };
             (frames, size, fps)
         }
-        _ => return Err(top("expected a list of frames or an object with \"frames\"".into())),
+        _ => return Err(top(Kind::Syntax, "expected a list of frames or an object with \"frames\"".into())),
     };
     let frames = list
         .iter()
         .enumerate()
         .map(|(i, f)| {
             let frame = match f.get("frame") {
-                Some(n) => {
-                    index(n, "frame").map_err(|m| ImportError::at_place(path, Some(format!("frames[{i}]")), m))?
-                }
+                Some(n) => index(n, "frame")
+                    .map_err(|m| ImportError::syntax(m).at_place(path, Some(format!("frames[{i}]"))))?,
                 None => i as u64,
             };
-            let err = |m: String| ImportError::at_place(path, Some(format!("frame {frame}")), m);
+            let at = |e: ImportError| e.at_place(path, Some(format!("frame {frame}")));
             let field = ["landmarks", "poses", "pose_landmarks"]
                 .iter()
                 .find_map(|k| f.get(*k))
-                .ok_or_else(|| err("no \"landmarks\", \"poses\" or \"pose_landmarks\"".into()))?;
-            Ok((frame, people(field).map_err(err)?))
+                .ok_or_else(|| at(ImportError::syntax("no \"landmarks\", \"poses\" or \"pose_landmarks\"")))?;
+            Ok((frame, people(field).map_err(at)?))
         })
         .collect::<Result<_, ImportError>>()?;
     Ok((frames, size, fps))
@@ -171,14 +181,14 @@ struct Table<'a> {
 impl<'a> Table<'a> {
     fn parse(path: &Path, text: &'a str) -> Result<Table<'a>, ImportError> {
         let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim())).filter(|(_, l)| !l.is_empty());
-        let (_, header) = lines.next().ok_or_else(|| ImportError::at_place(path, None, "the file is empty"))?;
+        let (_, header) = lines.next().ok_or_else(|| ImportError::syntax("the file is empty").at_place(path, None))?;
         let header: Vec<String> = header.split(',').map(|h| h.trim().to_ascii_lowercase()).collect();
         let rows = lines
             .map(|(n, l)| {
                 let cells: Vec<&str> = l.split(',').map(str::trim).collect();
                 if cells.len() != header.len() {
                     let m = format!("{} fields, but the header has {}", cells.len(), header.len());
-                    return Err(ImportError::at_place(path, Some(format!("line {n}")), m));
+                    return Err(ImportError::syntax(m).at_place(path, Some(format!("line {n}"))));
                 }
                 Ok((n, cells))
             })
@@ -192,19 +202,24 @@ impl<'a> Table<'a> {
 }
 
 /// A cell as a finite number; `None` for an empty cell.
-fn cell(cells: &[&str], column: usize, name: &str) -> Result<Option<f64>, String> {
+fn cell(cells: &[&str], column: usize, name: &str) -> Result<Option<f64>, ImportError> {
     let s = cells[column];
     if s.is_empty() {
         return Ok(None);
     }
+    let message = || format!("{name}: not a finite number: {s:?}");
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(Some(v)),
-        _ => Err(format!("{name}: not a finite number: {s:?}")),
+        Ok(_) => Err(ImportError::value(message())),
+        Err(_) => Err(ImportError::syntax(message())),
     }
 }
 
-fn integer_cell(cells: &[&str], column: usize, name: &str) -> Result<u64, String> {
-    cells[column].parse::<u64>().map_err(|_| format!("{name} must be a non-negative integer, got {:?}", cells[column]))
+fn integer_cell(cells: &[&str], column: usize, name: &str) -> Result<u64, ImportError> {
+    let column = cells[column];
+    column
+        .parse::<u64>()
+        .map_err(|_| ImportError::syntax(format!("{name} must be a non-negative integer, got {column:?}")))
 }
 
 /// Presence when given, else visibility, checked to [0, 1].
@@ -213,17 +228,17 @@ fn confidence(
     presence: Option<usize>,
     visibility: Option<usize>,
     what: &str,
-) -> Result<Option<f64>, String> {
+) -> Result<Option<f64>, ImportError> {
     let value = |c: Option<usize>, name| c.map(|c| cell(cells, c, name)).transpose().map(Option::flatten);
     match value(presence, "presence")?.or(value(visibility, "visibility")?) {
-        Some(c) => Ok(Some(check_confidence(c, &format!("the confidence of {what}"))?)),
+        Some(c) => Ok(Some(check_confidence(c, &format!("the confidence of {what}")).map_err(ImportError::value)?)),
         None => Ok(None),
     }
 }
 
 fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
     let table = Table::parse(path, text)?;
-    let header_err = |m: String| ImportError::at_place(path, Some("line 1".into()), m);
+    let header_err = |m: String| ImportError::syntax(m).at_place(path, Some("line 1".into()));
     let frame_column = table.column(&["frame"]);
     let person_column = table.column(&["person"]);
     // frame → person → landmarks; people in their numbering order.
@@ -234,22 +249,22 @@ fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
         let (frame_column, x, y) = (need("frame")?, need("x")?, need("y")?);
         let (presence, visibility) = (table.column(&["presence"]), table.column(&["visibility"]));
         for (n, cells) in &table.rows {
-            let err = |m: String| ImportError::at_place(path, Some(format!("line {n}")), m);
+            let err = |e: ImportError| e.at_place(path, Some(format!("line {n}")));
             let frame = integer_cell(cells, frame_column, "frame").map_err(err)?;
             let person = person_column.map(|c| integer_cell(cells, c, "person")).transpose().map_err(err)?.unwrap_or(0);
             let index = integer_cell(cells, landmark_column, "landmark").map_err(err)? as usize;
             if index >= LANDMARK_COUNT {
-                return Err(err(format!(
-                    "landmark {index} is out of range (MediaPipe Pose has {LANDMARK_COUNT}: 0 to 32)"
-                )));
+                let m = format!("landmark {index} is out of range (MediaPipe Pose has {LANDMARK_COUNT}: 0 to 32)");
+                return Err(err(ImportError::value(m)));
             }
             let (Some(u), Some(v)) = (cell(cells, x, "x").map_err(err)?, cell(cells, y, "y").map_err(err)?) else {
-                return Err(err("x and y must not be empty".into()));
+                return Err(err(ImportError::value("x and y must not be empty")));
             };
             let confidence = confidence(cells, presence, visibility, &format!("landmark {index}")).map_err(err)?;
             let slots = frames.entry(frame).or_default().entry(person).or_insert_with(|| vec![None; LANDMARK_COUNT]);
             if slots[index].replace(Point { uv: [u, v], confidence }).is_some() {
-                return Err(err(format!("landmark {index} of frame {frame}, person {person} is given twice")));
+                let m = format!("landmark {index} of frame {frame}, person {person} is given twice");
+                return Err(err(ImportError::value(m)));
             }
         }
     } else if table.column(&["x0"]).is_some() {
@@ -270,7 +285,7 @@ fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
             })
             .collect::<Result<Vec<_>, ImportError>>()?;
         for (row, (n, cells)) in table.rows.iter().enumerate() {
-            let err = |m: String| ImportError::at_place(path, Some(format!("line {n}")), m);
+            let err = |e: ImportError| e.at_place(path, Some(format!("line {n}")));
             let frame =
                 frame_column.map(|c| integer_cell(cells, c, "frame")).transpose().map_err(err)?.unwrap_or(row as u64);
             let people = frames.entry(frame).or_default();
@@ -288,10 +303,10 @@ fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
                     let confidence = confidence(cells, p, v, &format!("landmark {i}"))?;
                     Ok(u.zip(w).map(|(u, w)| Point { uv: [u, w], confidence }))
                 })
-                .collect::<Result<Landmarks, String>>()
+                .collect::<Result<Landmarks, ImportError>>()
                 .map_err(err)?;
             if people.insert(person, landmarks).is_some() {
-                return Err(err(format!("frame {frame}, person {person} is given twice")));
+                return Err(err(ImportError::value(format!("frame {frame}, person {person} is given twice"))));
             }
         }
     } else {
@@ -299,7 +314,7 @@ fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
         return Err(header_err(m.into()));
     }
     if frames.is_empty() {
-        return Err(ImportError::at_place(path, None, "the CSV has a header but no rows"));
+        return Err(ImportError::value("the CSV has a header but no rows").at_place(path, None));
     }
     Ok(frames.into_iter().map(|(f, people)| (f, people.into_values().collect())).collect())
 }

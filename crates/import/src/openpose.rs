@@ -9,6 +9,7 @@ use crate::json::{self, numbers};
 use crate::{DetectedFrame, Detection, Detections, ImportError};
 use pointlight_skeleton::input::Content;
 use pointlight_skeleton::pose2d::Point;
+use pointlight_skeleton::InputErrorKind::{Syntax, Value};
 use pointlight_skeleton::JOINT_COUNT;
 use std::path::{Path, PathBuf};
 
@@ -59,7 +60,7 @@ fn frame_files(input: &Path) -> Result<Vec<PathBuf>, ImportError> {
     if !input.is_dir() {
         return Ok(vec![input.to_path_buf()]);
     }
-    let io = |e: std::io::Error| ImportError::at_place(input, None, e.to_string());
+    let io = |e: std::io::Error| ImportError::read(&e).at_place(input, None);
     let mut files = Vec::new();
     for entry in std::fs::read_dir(input).map_err(io)? {
         let path = entry.map_err(io)?.path();
@@ -68,7 +69,7 @@ fn frame_files(input: &Path) -> Result<Vec<PathBuf>, ImportError> {
         }
     }
     if files.is_empty() {
-        return Err(ImportError::at_place(input, None, format!("the folder holds no *{SUFFIX} files")));
+        return Err(ImportError::value(format!("the folder holds no *{SUFFIX} files")).at_place(input, None));
     }
     Ok(files)
 }
@@ -87,39 +88,38 @@ pub fn parse_frame(text: &str, path: &Path, model: Option<OpenPoseModel>) -> Res
 /// Every person of one frame file's text, mapped to our joints.
 fn frame_people(text: &str, path: &Path, model: Option<OpenPoseModel>) -> Result<Vec<Detection>, ImportError> {
     let value = json::parse(text, path)?;
-    let err = |place: Option<String>, m: String| ImportError::at_place(path, place, m);
-    let people = value
-        .get("people")
-        .and_then(|p| p.as_array())
-        .ok_or_else(|| err(None, "expected an object with a \"people\" list (OpenPose --write_json output)".into()))?;
+    let err = |kind, place: Option<String>, m: String| ImportError::new(kind, m).at_place(path, place);
+    let people = value.get("people").and_then(|p| p.as_array()).ok_or_else(|| {
+        err(Syntax, None, "expected an object with a \"people\" list (OpenPose --write_json output)".into())
+    })?;
     people
         .iter()
         .enumerate()
         .map(|(p, person)| {
             let place = || Some(format!("person {p}"));
-            let field = person.get("pose_keypoints_2d").ok_or_else(|| err(place(), "no pose_keypoints_2d".into()))?;
-            let values = numbers(field, "pose_keypoints_2d").map_err(|m| err(place(), m))?;
+            let field = person.get("pose_keypoints_2d").ok_or_else(|| err(Syntax, place(), "no pose_keypoints_2d".into()))?;
+            let values = numbers(field, "pose_keypoints_2d").map_err(|m| err(Syntax, place(), m))?;
             let found = OpenPoseModel::from_count(values.len());
             let model = match (model, found) {
                 (Some(m), _) if 3 * m.keypoint_count() == values.len() => m,
                 (None, Some(m)) => m,
                 (Some(m), _) => {
                     let m = format!("pose_keypoints_2d has {} numbers, {} needs {}", values.len(), m.name(), 3 * m.keypoint_count());
-                    return Err(err(place(), m));
+                    return Err(err(Syntax, place(), m));
                 }
                 (None, None) => {
                     let m = format!(
                         "pose_keypoints_2d has {} numbers: expected 75 (BODY_25) or 54 (COCO-18), x, y, confidence per keypoint",
                         values.len()
                     );
-                    return Err(err(place(), m));
+                    return Err(err(Syntax, place(), m));
                 }
             };
             let keypoints = values
                 .chunks_exact(3)
                 .enumerate()
                 .map(|(k, xyc)| {
-                    let c = check_confidence(xyc[2], &format!("the confidence of keypoint {k}")).map_err(|m| err(place(), m))?;
+                    let c = check_confidence(xyc[2], &format!("the confidence of keypoint {k}")).map_err(|m| err(Value, place(), m))?;
                     Ok((c > 0.0).then_some(Point { uv: [xyc[0], xyc[1]], confidence: Some(c) }))
                 })
                 .collect::<Result<Vec<_>, ImportError>>()?;

@@ -338,3 +338,27 @@ fn truncated_and_mangled_fixtures_never_panic() {
         }
     }
 }
+
+#[test]
+fn faults_have_kinds() {
+    use pointlight_skeleton::InputErrorKind::{Io, Parameter, Syntax, Value};
+    let kind = |format: Format, text: &str, options: &Options| {
+        pointlight_import::import_text(format, text, Path::new("in.json"), options).unwrap_err().kind()
+    };
+    let mp = Format::MediaPipe;
+    let sized = Options { image_size: Some([640.0, 480.0]), ..Options::default() };
+    let long = "frame,landmark,x,y,z,visibility\n0,11,0.5,0.5,0,0.9\n";
+    assert_eq!(kind(mp, &format!("{long}0,12,nan,0.5,0,0.9\n"), &sized), Value);
+    assert_eq!(kind(mp, &format!("{long}0,12,0.5x,0.5,0,0.9\n"), &sized), Syntax);
+    assert_eq!(kind(mp, &format!("{long}0,12,0.5,0.5,0\n"), &sized), Syntax);
+    // The option's fault is found before the file's.
+    let bad_option = Options { min_confidence: Some(1.5), ..sized };
+    assert_eq!(kind(mp, &format!("{long}0,12,nan,0.5,0,0.9\n"), &bad_option), Parameter);
+    assert_eq!(kind(mp, long, &Options::default()), Parameter);
+    let op = Format::OpenPose(None);
+    let frame = format!("{{\"version\": 1.3, \"people\": [{{\"pose_keypoints_2d\": [{}]}}]}}", keypoints(75));
+    assert_eq!(kind(op, &frame[..frame.len() - 10], &Options::default()), Syntax);
+    assert_eq!(kind(op, &frame.replacen("0.9", "1.5", 1), &Options::default()), Value);
+    let missing = import(op, Path::new("/nonexistent/v_keypoints.json"), &Options::default()).unwrap_err();
+    assert_eq!(missing.kind(), Io, "{missing}");
+}

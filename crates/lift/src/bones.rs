@@ -6,6 +6,7 @@
 use crate::LiftError;
 use pointlight_skeleton::input::{read_text, Content};
 use pointlight_skeleton::ranges::Bounds;
+use pointlight_skeleton::InputErrorKind::{Syntax, Version};
 use pointlight_skeleton::{Segment, SEGMENT_COUNT};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -38,7 +39,7 @@ impl BoneLengths {
         for seg in Segment::ALL {
             BONE_LENGTH
                 .check(lengths[seg.index()])
-                .map_err(|m| LiftError::new(format!("segment {}: the length {m}", seg.name())))?;
+                .map_err(|m| LiftError::value(format!("segment {}: the length {m}", seg.name())))?;
         }
         Ok(BoneLengths(lengths))
     }
@@ -56,7 +57,7 @@ impl BoneLengths {
 
     /// The same proportions, scaled so that [`BoneLengths::implied_height`] is `height` metres.
     pub fn scaled_to_height(&self, height: f64) -> Result<BoneLengths, LiftError> {
-        HEIGHT.check(height).map_err(|m| LiftError::new(format!("the standing height {m}")))?;
+        HEIGHT.check(height).map_err(|m| LiftError::parameter(format!("the standing height {m}")))?;
         let factor = height / self.implied_height();
         BoneLengths::new(self.0.map(|l| l * factor))
     }
@@ -68,28 +69,30 @@ impl BoneLengths {
             version: u32,
             lengths: BTreeMap<String, f64>,
         }
-        let err = |m: String| LiftError::in_file(path, None, m);
-        let raw: Raw =
-            serde_json::from_str(text).map_err(|e| err(format!("line {}, column {}: {e}", e.line(), e.column())))?;
+        let err = |kind, m: String| LiftError::new(kind, m).in_file(path, None);
+        let raw: Raw = serde_json::from_str(text)
+            .map_err(|e| err(Syntax, format!("line {}, column {}: {e}", e.line(), e.column())))?;
         if raw.version != LENGTHS_VERSION {
-            return Err(err(format!(
-                "format version {} is not supported (this build reads version {LENGTHS_VERSION})",
-                raw.version
-            )));
+            return Err(err(
+                Version,
+                format!("format version {} is not supported (this build reads version {LENGTHS_VERSION})", raw.version),
+            ));
         }
         if let Some(name) = raw.lengths.keys().find(|n| Segment::from_name(n).is_none()) {
-            return Err(err(format!("unknown segment name {name:?}")));
+            return Err(err(Syntax, format!("unknown segment name {name:?}")));
         }
         let mut lengths = [0.0; SEGMENT_COUNT];
         for seg in Segment::ALL {
-            lengths[seg.index()] =
-                *raw.lengths.get(seg.name()).ok_or_else(|| err(format!("segment {} is missing", seg.name())))?;
+            lengths[seg.index()] = *raw
+                .lengths
+                .get(seg.name())
+                .ok_or_else(|| err(Syntax, format!("segment {} is missing", seg.name())))?;
         }
         BoneLengths::new(lengths).map_err(|e| e.with_path(path))
     }
 
     pub fn read(path: &Path) -> Result<BoneLengths, LiftError> {
-        let text = read_text(path, Content::Json).map_err(|e| LiftError::in_file(path, None, e.to_string()))?;
+        let text = read_text(path, Content::Json).map_err(|e| LiftError::read(&e).in_file(path, None))?;
         BoneLengths::from_json_str(&text, path)
     }
 
@@ -141,17 +144,34 @@ mod tests {
         let p = Path::new("lengths.json");
         assert_eq!(BoneLengths::from_json_str(&b.to_json(), p).unwrap(), b);
         let text = b.to_json();
+        use pointlight_skeleton::InputErrorKind::{Syntax, Value, Version};
         let cases = [
-            (text.replace("\"torso\":0.52", "\"torso\":-0.52"), "torso: the length must be 0.001 to 10 m, got -0.52"),
-            (text.replace("\"torso\":0.52", "\"torso\":1e-300"), "torso: the length must be 0.001 to 10 m, got 1e-300"),
-            (text.replace("\"torso\":0.52", "\"torso\":1e308"), "torso: the length must be 0.001 to 10 m, got 1e308"),
-            (text.replace(",\"torso\":0.52", ""), "segment torso is missing"),
-            (text.replace("\"hips\"", "\"pelvis\""), "unknown segment name \"pelvis\""),
-            (text.replace("\"version\":1", "\"version\":3"), "version 3"),
+            (
+                text.replace("\"torso\":0.52", "\"torso\":-0.52"),
+                "torso: the length must be 0.001 to 10 m, got -0.52",
+                Value,
+            ),
+            (
+                text.replace("\"torso\":0.52", "\"torso\":1e-300"),
+                "torso: the length must be 0.001 to 10 m, got 1e-300",
+                Value,
+            ),
+            (
+                text.replace("\"torso\":0.52", "\"torso\":1e308"),
+                "torso: the length must be 0.001 to 10 m, got 1e308",
+                Value,
+            ),
+            (text.replace(",\"torso\":0.52", ""), "segment torso is missing", Syntax),
+            (text.replace("\"hips\"", "\"pelvis\""), "unknown segment name \"pelvis\"", Syntax),
+            (text.replace("\"version\":1", "\"version\":3"), "version 3", Version),
+            (text[..text.len() - 5].to_string(), "EOF while parsing", Syntax),
         ];
-        for (bad, needle) in cases {
-            let e = BoneLengths::from_json_str(&bad, p).unwrap_err().to_string();
+        for (bad, needle, kind) in cases {
+            let e = BoneLengths::from_json_str(&bad, p).unwrap_err();
+            assert_eq!(e.kind(), kind, "{e}");
+            let e = e.to_string();
             assert!(e.contains("lengths.json") && e.contains(needle), "{e} / {bad}");
         }
+        assert_eq!(b.scaled_to_height(3.0).unwrap_err().kind(), pointlight_skeleton::InputErrorKind::Parameter);
     }
 }

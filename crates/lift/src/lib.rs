@@ -154,6 +154,34 @@ impl Default for TrackOptions {
     }
 }
 
+impl Options {
+    /// Refuses any option out of its range, with an error of kind `Parameter`. Every entry point
+    /// taking options runs it first, so that an option's fault is found before any frame's.
+    pub fn validate(&self) -> Result<(), LiftError> {
+        ALPHA.check(self.alpha).map_err(|m| LiftError::parameter(format!("alpha {m}")))?;
+        if let Camera::Pinhole { focal } = self.camera {
+            FOCAL.check(focal).map_err(|m| LiftError::parameter(format!("the focal length {m}")))?;
+        }
+        let track = &self.tracks;
+        CONFIDENCE
+            .check(track.min_confidence)
+            .map_err(|m| LiftError::parameter(format!("the minimum confidence {m}")))?;
+        if !(track.confidence_power.is_finite() && track.confidence_power >= 0.0) {
+            return Err(LiftError::parameter(format!(
+                "confidence power must be a non-negative number, got {}",
+                track.confidence_power
+            )));
+        }
+        smooth::check_sigma(self.smoothing)?;
+        self.scale.validate()?;
+        if self.top_k > config::CONFIG_COUNT {
+            let message = format!("top_k must be at most {}, got {}", config::CONFIG_COUNT, self.top_k);
+            return Err(LiftError::parameter(message));
+        }
+        Ok(())
+    }
+}
+
 impl Default for Options {
     fn default() -> Options {
         Options {
@@ -224,6 +252,7 @@ pub fn reconstruct_with_end_hold(
     options: &Options,
     max_end_hold: u64,
 ) -> Result<Reconstruction, LiftError> {
+    options.validate()?;
     let prepared = Prepared::new(annotations, options, max_end_hold)?;
     let solved = prepared.solve(prior, lengths, 0.0, options)?;
     prepared.result(&solved, options, annotations.fps.unwrap_or(DEFAULT_FPS))
@@ -242,6 +271,7 @@ pub fn reconstruct_measuring_lengths(
     height: f64,
     rounds: usize,
 ) -> Result<(Reconstruction, MeasuredLengths), LiftError> {
+    options.validate()?;
     let prepared = Prepared::new(annotations, options, missing::MAX_END_HOLD)?;
     let tracks = &prepared.tracks;
     let mut measured =
@@ -305,17 +335,13 @@ struct Solved {
 
 impl Prepared {
     fn new(annotations: &pose2d::Document, options: &Options, max_end_hold: u64) -> Result<Prepared, LiftError> {
-        ALPHA.check(options.alpha).map_err(|m| LiftError::new(format!("alpha {m}")))?;
-        if let Camera::Pinhole { focal } = options.camera {
-            FOCAL.check(focal).map_err(|m| LiftError::new(format!("the focal length {m}")))?;
-        }
         if annotations.frames.is_empty() {
-            return Err(LiftError::new("the frame list is empty"));
+            return Err(LiftError::value("the frame list is empty"));
         }
         let numbers: Vec<u64> = annotations.frames.iter().map(|f| f.frame).collect();
         let tracks = input_tracks(annotations, options, max_end_hold)?;
         for (number, known) in numbers.iter().zip(&tracks.known) {
-            missing::check_known(known).map_err(|m| LiftError::at_frame(*number, m))?;
+            missing::check_known(known).map_err(|m| LiftError::value(m).at_frame(*number))?;
         }
         let projection = missing::projection(options.camera, annotations.image_size, &tracks.points, &tracks.seen);
         Ok(Prepared { numbers, tracks, projection })
@@ -339,7 +365,7 @@ impl Prepared {
                     Ok(*points)
                 } else {
                     missing::infer_missing(points, known, projection, scales[n], lengths, prior)
-                        .map_err(|e| LiftError::at_frame(numbers[n], e.message))
+                        .map_err(|e| e.at_frame(numbers[n]))
                 }
             })
             .collect::<Result<_, LiftError>>()?;
@@ -454,14 +480,12 @@ impl Prepared {
         // A tiny figure far from the image centre can land beyond any pose3d reader's range.
         for f in &results {
             if let Some(far) = f.chosen.pose.points.iter().flatten().find(|v| !METRES.contains(**v)) {
-                return Err(LiftError::at_frame(
-                    f.frame,
-                    format!(
-                        "the pose lands {far:.3e} m from the camera's axis, outside ±{} m (a figure a few pixels \
-                         tall far from the image centre?)",
-                        METRES.max
-                    ),
-                ));
+                let message = format!(
+                    "the pose lands {far:.3e} m from the camera's axis, outside ±{} m (a figure a few pixels tall \
+                     far from the image centre?)",
+                    METRES.max
+                );
+                return Err(LiftError::value(message).at_frame(f.frame));
             }
         }
         Ok(Reconstruction { fps, frames: results })
@@ -488,14 +512,8 @@ pub struct Tracks {
 /// bridged over gaps (end gaps up to `max_end_hold` frames held, [`missing::bridge_gaps`]); as
 /// given otherwise.
 pub fn input_tracks(annotations: &pose2d::Document, options: &Options, max_end_hold: u64) -> Result<Tracks, LiftError> {
+    options.validate()?;
     let track = &options.tracks;
-    CONFIDENCE.check(track.min_confidence).map_err(|m| LiftError::new(format!("the minimum confidence {m}")))?;
-    if !(track.confidence_power.is_finite() && track.confidence_power >= 0.0) {
-        return Err(LiftError::new(format!(
-            "confidence power must be a non-negative number, got {}",
-            track.confidence_power
-        )));
-    }
     let kept = |p: &Option<pose2d::Point>| p.filter(|p| p.confidence.is_none_or(|c| c >= track.min_confidence));
     let mut seen: Vec<[bool; JOINT_COUNT]> = Vec::with_capacity(annotations.frames.len());
     let mut raw: Vec<Points2> = Vec::with_capacity(annotations.frames.len());
@@ -553,6 +571,7 @@ pub fn lengths_from_clip(
     options: &Options,
     height: f64,
 ) -> Result<MeasuredLengths, LiftError> {
+    options.validate()?;
     let tracks = input_tracks(annotations, options, missing::MAX_END_HOLD)?;
     let numbers: Vec<u64> = annotations.frames.iter().map(|f| f.frame).collect();
     estimate_lengths(&tracks.points, &tracks.seen, &numbers, start, &options.scale, height)

@@ -217,7 +217,7 @@ pub fn infer_missing(
     lengths: &BoneLengths,
     prior: &impl FactoredPrior,
 ) -> Result<Points2, LiftError> {
-    check_known(known).map_err(LiftError::new)?;
+    check_known(known).map_err(LiftError::value)?;
     let mut missing: Vec<Joint> = Joint::ALL.into_iter().filter(|j| !known[j.index()]).collect();
     missing.sort_by_key(|j| depth(*j));
     let mut out = *points;

@@ -87,7 +87,7 @@ pub fn estimate_lengths(
         let ratios: Vec<f64> =
             Segment::ALL.iter().filter(|s| measured[s.index()]).map(|s| measures[s.index()] / start.get(*s)).collect();
         if ratios.is_empty() {
-            return Err(LiftError::new("no segment is seen whole in any frame: nothing to measure"));
+            return Err(LiftError::value("no segment is seen whole in any frame: nothing to measure"));
         }
         let size = quantile(&ratios, 0.5);
         let filled = std::array::from_fn(|i| if measured[i] { measures[i] } else { start.0[i] * size });
@@ -155,6 +155,7 @@ pub fn path_cost(
     (lengths, spread): (&BoneLengths, f64),
     options: &Options,
 ) -> Result<f64, LiftError> {
+    options.validate()?;
     let scales = estimate_scales_seen(path.points, path.seen, path.numbers, lengths, &options.scale)?;
     let mut previous: Option<Pose> = None;
     let mut cost = 0.0;
@@ -191,6 +192,7 @@ pub fn refine_lengths(
     spread: f64,
     options: &Options,
 ) -> Result<BoneLengths, LiftError> {
+    options.validate()?;
     let height = measured.lengths.implied_height();
     let mut best = measured.lengths;
     let mut best_cost = path_cost(path, prior, (&best, spread), options)?;

@@ -67,6 +67,19 @@ pub const DEFAULT_SCALE_QUANTILE: f64 = 0.2;
 /// Default window of [`ScaleMode::Smooth`]: half a second at 30 fps (chosen with the quantile).
 pub const DEFAULT_SCALE_WINDOW: usize = 15;
 
+impl ScaleOptions {
+    /// Refuses a quantile outside [0, 1] and an empty window; [`crate::Options::validate`] runs it.
+    pub fn validate(&self) -> Result<(), LiftError> {
+        if !(0.0..=1.0).contains(&self.quantile) {
+            return Err(LiftError::parameter(format!("scale quantile must be in [0, 1], got {:?}", self.quantile)));
+        }
+        if self.window == 0 {
+            return Err(LiftError::parameter("scale window must be at least one frame"));
+        }
+        Ok(())
+    }
+}
+
 impl Default for ScaleOptions {
     fn default() -> ScaleOptions {
         // Chosen by `eval tune` on the validation subjects (docs/eval.md).
@@ -208,12 +221,7 @@ pub fn estimate_scales_corrected(
     lengths: &BoneLengths,
     options: &ScaleOptions,
 ) -> Result<Vec<f64>, LiftError> {
-    if !(0.0..=1.0).contains(&options.quantile) {
-        return Err(LiftError::new(format!("scale quantile must be in [0, 1], got {:?}", options.quantile)));
-    }
-    if options.window == 0 {
-        return Err(LiftError::new("scale window must be at least one frame"));
-    }
+    options.validate()?;
     let feasible: Vec<f64> = frames
         .iter()
         .zip(seen)
@@ -230,19 +238,15 @@ pub fn estimate_scales_corrected(
     };
     if let Some(i) = scales.iter().position(|s| s.is_nan()) {
         let names: Vec<&str> = options.segments.segments().iter().map(|s| s.name()).collect();
-        return Err(LiftError::at_frame(
-            numbers[i],
-            format!(
-                "no scale segment ({}) has both ends seen here or nearby: the image scale cannot be estimated",
-                names.join(", ")
-            ),
-        ));
+        let message = format!(
+            "no scale segment ({}) has both ends seen here or nearby: the image scale cannot be estimated",
+            names.join(", ")
+        );
+        return Err(LiftError::value(message).at_frame(numbers[i]));
     }
     if let Some(i) = scales.iter().position(|s| !(s.is_finite() && *s > 0.0)) {
-        return Err(LiftError::at_frame(
-            numbers[i],
-            "every segment has zero length in the image: no scale can be estimated",
-        ));
+        let message = "every segment has zero length in the image: no scale can be estimated";
+        return Err(LiftError::value(message).at_frame(numbers[i]));
     }
     Ok(scales)
 }

@@ -177,8 +177,9 @@ pub fn smooth_robust(
     Ok(fit)
 }
 
-fn check_sigma(sigma: f64) -> Result<(), LiftError> {
-    crate::SMOOTHING.check(sigma).map(|_| ()).map_err(|m| LiftError::new(format!("the track smoothing {m}")))
+/// The check of a smoothing σ, for these functions' callers and [`crate::Options::validate`].
+pub(crate) fn check_sigma(sigma: f64) -> Result<(), LiftError> {
+    crate::SMOOTHING.check(sigma).map(|_| ()).map_err(|m| LiftError::parameter(format!("the track smoothing {m}")))
 }
 
 fn distance(a: [f64; 2], b: [f64; 2]) -> f64 {

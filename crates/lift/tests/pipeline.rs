@@ -150,3 +150,73 @@ fn a_pose_beyond_the_metres_range_is_refused_naming_the_frame() {
     assert_eq!(e.frame, Some(10));
     assert!(e.message.contains("outside ±10000 m"), "{e}");
 }
+
+/// Each option at the edge of its range is taken, and just past it refused as a parameter fault.
+#[test]
+fn every_option_is_taken_at_its_bound_and_refused_past_it() {
+    type Edit = fn(&mut Options, f64);
+    let up = f64::next_up;
+    let down = f64::next_down;
+    let top_k = |o: &mut Options, k: f64| o.top_k = k as usize;
+    let count = pointlight_lift::config::CONFIG_COUNT as f64;
+    let cases: [(&str, Edit, f64, f64); 15] = [
+        ("alpha", |o, v| o.alpha = v, 0.0, down(0.0)),
+        ("alpha", |o, v| o.alpha = v, 1e3, up(1e3)),
+        ("focal length", |o, v| o.camera = Camera::Pinhole { focal: v }, 1.0, down(1.0)),
+        ("focal length", |o, v| o.camera = Camera::Pinhole { focal: v }, 1e6, up(1e6)),
+        ("minimum confidence", |o, v| o.tracks.min_confidence = v, 0.0, down(0.0)),
+        ("minimum confidence", |o, v| o.tracks.min_confidence = v, 1.0, up(1.0)),
+        ("confidence power", |o, v| o.tracks.confidence_power = v, 0.0, down(0.0)),
+        ("confidence power", |o, v| o.tracks.confidence_power = v, f64::MAX, f64::INFINITY),
+        ("track smoothing", |o, v| o.smoothing = v, 0.0, down(0.0)),
+        ("track smoothing", |o, v| o.smoothing = v, 100.0, up(100.0)),
+        ("scale quantile", |o, v| o.scale.quantile = v, 0.0, down(0.0)),
+        ("scale quantile", |o, v| o.scale.quantile = v, 1.0, up(1.0)),
+        ("scale window", |o, v| o.scale.window = v as usize, 1.0, 0.0),
+        ("top_k", top_k, count, count + 1.0),
+        ("alpha", |o, v| o.alpha = v, 0.5, f64::NAN),
+    ];
+    for (field, edit, edge, past) in cases {
+        let mut options = Options::default();
+        edit(&mut options, edge);
+        assert_eq!(options.validate(), Ok(()), "{field} = {edge:?}");
+        edit(&mut options, past);
+        let e = options.validate().unwrap_err();
+        assert_eq!(e.kind(), pointlight_skeleton::InputErrorKind::Parameter, "{e}");
+        assert!(e.message.contains(field) && e.frame.is_none(), "{field} = {past:?}: {e}");
+    }
+    assert_eq!(Options::default().validate(), Ok(()));
+}
+
+/// An option's fault is found before any frame is looked at: with a frame that fails on its own
+/// (no shoulder and no hip seen, single-frame search), the entry points report the option.
+#[test]
+fn an_invalid_option_is_refused_before_any_frame() {
+    use pointlight_skeleton::{InputErrorKind, Joint};
+    let prior = QuadraticPrior::random(4);
+    let mut doc = document(6);
+    for joint in [Joint::LeftShoulder, Joint::RightShoulder, Joint::LeftHip, Joint::RightHip] {
+        doc.frames[2].points[joint.index()] = None;
+    }
+    let lifts = |options: &Options| {
+        let measuring = pointlight_lift::reconstruct_measuring_lengths(&doc, &prior, &lengths(), options, 1.7, 1);
+        [reconstruct(&doc, &prior, &lengths(), options).map(|_| ()), measuring.map(|_| ())]
+    };
+    let single = Options { search: Search::Single, ..Default::default() };
+    for e in lifts(&single) {
+        let e = e.unwrap_err();
+        assert_eq!((e.kind(), e.frame), (InputErrorKind::Value, Some(16)), "{e}");
+        assert!(e.message.contains("no shoulder or no hip"), "{e}");
+    }
+    let mut bad = single;
+    bad.scale.quantile = 1.5;
+    let others = [
+        pointlight_lift::lengths_from_clip(&doc, &lengths(), &bad, 1.7).map(|_| ()),
+        pointlight_lift::input_tracks(&doc, &bad, 25).map(|_| ()),
+    ];
+    for e in lifts(&bad).into_iter().chain(others) {
+        let e = e.unwrap_err();
+        assert_eq!((e.kind(), e.frame), (InputErrorKind::Parameter, None), "{e}");
+        assert!(e.message.contains("scale quantile"), "{e}");
+    }
+}

@@ -2,6 +2,7 @@
 //! reader (a member's declared size is checked against a cap and never used to allocate).
 
 use crate::MocapError;
+use pointlight_skeleton::InputErrorKind;
 use std::collections::HashMap;
 use std::fs::File;
 use std::io::{BufReader, Read};
@@ -26,7 +27,7 @@ fn open(path: &Path) -> Result<Archive, String> {
 /// The names of the archive's files (folders left out), sorted, and the members refused
 /// because their names could escape a folder (absolute, or with `..`).
 pub(crate) fn list(path: &Path) -> Result<(Vec<String>, Vec<MocapError>), MocapError> {
-    let err = |message: String| MocapError::at_line(path, None, message);
+    let err = |message: String| MocapError::new(InputErrorKind::Io, message).at_line(path, None);
     let mut archive = open(path).map_err(err)?;
     let mut names = Vec::new();
     let mut refused = Vec::new();
@@ -38,7 +39,8 @@ pub(crate) fn list(path: &Path) -> Result<(Vec<String>, Vec<MocapError>), MocapE
         let name = member.name().to_string();
         if member.enclosed_name().is_none() {
             refused.push(
-                MocapError::at_line(&name, None, "unsafe member name (absolute, or climbing out with ..)")
+                MocapError::syntax("unsafe member name (absolute, or climbing out with ..)")
+                    .at_line(&name, None)
                     .in_archive(path),
             );
         } else {

@@ -19,7 +19,7 @@ use std::sync::Once;
 /// Reads a BVH file's text into the world position of every joint (End Sites omitted), per frame,
 /// in file units and axes.
 pub fn read_bvh(text: &str, path: &Path) -> Result<NamedTracks, MocapError> {
-    let err = |line: Option<usize>, message: String| MocapError::at_line(path, line, message);
+    let err = |line: Option<usize>, message: String| MocapError::syntax(message).at_line(path, line);
     let layout = scan(text).map_err(|(line, mut message)| {
         // A file cut mid-line shows up as a malformed last line: say so.
         if line == text.lines().count() && !text.ends_with('\n') && !message.contains("truncated") {
@@ -36,14 +36,12 @@ pub fn read_bvh(text: &str, path: &Path) -> Result<NamedTracks, MocapError> {
     for (frame, values) in bvh.frames().enumerate() {
         let values = values.as_slice();
         if let Some(channel) = values.iter().position(|v| !v.is_finite()) {
-            return Err(err(
-                Some(layout.frame_lines[frame]),
-                format!(
-                    "frame {frame}: value {} (a channel of joint {}) is not a finite number",
-                    channel + 1,
-                    layout.joints[rig.joint_of_channel(channel)].name
-                ),
-            ));
+            let message = format!(
+                "frame {frame}: value {} (a channel of joint {}) is not a finite number",
+                channel + 1,
+                layout.joints[rig.joint_of_channel(channel)].name
+            );
+            return Err(MocapError::value(message).at_line(path, Some(layout.frame_lines[frame])));
         }
         rig.pose(values, &mut rotations, &mut positions);
     }

@@ -5,6 +5,7 @@ use crate::archive::{self, Archives};
 use crate::normalize::{to_sequence, ExtractOptions};
 use crate::{acclaim, bvh, FrameRates, MocapError, NamedTracks};
 use pointlight_skeleton::input::{read_input, Content};
+use pointlight_skeleton::InputErrorKind::Io;
 use pointlight_skeleton::Sequence;
 use rayon::prelude::*;
 use sha2::{Digest, Sha256};
@@ -68,11 +69,11 @@ impl Location {
     fn read(&self, archives: &mut Archives) -> Result<(String, [u8; 32]), MocapError> {
         let bytes = match self {
             Location::File(path) => {
-                read_input(path, Content::Text).map_err(|e| MocapError::at_line(path, None, e.to_string()))?
+                read_input(path, Content::Text).map_err(|e| MocapError::read(&e).at_line(path, None))?
             }
             Location::Member { archive, name } => archives
                 .read(archive, name)
-                .map_err(|message| MocapError::at_line(name, None, message).in_archive(archive))?,
+                .map_err(|message| MocapError::new(Io, message).at_line(name, None).in_archive(archive))?,
         };
         let sha = Sha256::digest(&bytes).into();
         // Stray non-UTF-8 bytes (e.g. Latin-1 in a comment) become U+FFFD, not an error.
@@ -111,7 +112,9 @@ impl Job {
         frame_rates: &FrameRates,
     ) -> Result<ExtractedFile, MocapError> {
         let location = &self.motion.location;
-        let error = |message: String| location.locate(MocapError::at_line(location.parser_path(), None, message));
+        // An AMC without its skeleton cannot be read.
+        let error =
+            |message: String| location.locate(MocapError::new(Io, message).at_line(location.parser_path(), None));
         let (text, sha) = location.read(archives)?;
         let mut inputs = vec![(self.motion.relative.clone(), sha)];
         let tracks: NamedTracks = match &self.skeleton {
@@ -184,12 +187,14 @@ fn file_job(path: &Path, asf: Option<&Path>) -> Result<Job, MocapError> {
     let skeleton = match (format_of(path), asf) {
         (Some(Format::Bvh), None) => Skeleton::Inside,
         (Some(Format::Bvh), Some(_)) => {
-            return Err(MocapError::at_line(path, None, "an ASF skeleton is only for AMC files, not BVH"))
+            return Err(MocapError::parameter("an ASF skeleton is only for AMC files, not BVH").at_line(path, None))
         }
         (Some(Format::Amc), Some(asf)) => Skeleton::Asf(Ok(entry(asf))),
         (Some(Format::Amc), None) => Skeleton::Asf(find_asf(path).map(|asf| entry(&asf))),
         (None, _) => {
-            return Err(MocapError::at_line(path, None, "not a motion file: expected a .bvh or .amc extension"))
+            return Err(
+                MocapError::parameter("not a motion file: expected a .bvh or .amc extension").at_line(path, None)
+            )
         }
     };
     Ok(Job { motion: entry(path), skeleton })
@@ -284,7 +289,7 @@ pub fn extract_tree(
 /// The motion files under `dir` (relative paths starting with `prefix`), recursively;
 /// unreadable folders are reported as skipped.
 fn collect_folder(dir: &Path, prefix: &str, jobs: &mut Vec<Job>, skipped: &mut Vec<MocapError>) {
-    let cannot_list = |e: std::io::Error| MocapError::at_line(dir, None, format!("cannot list folder: {e}"));
+    let cannot_list = |e: std::io::Error| MocapError::new(Io, format!("cannot list folder: {e}")).at_line(dir, None);
     let entries = match std::fs::read_dir(dir) {
         Ok(entries) => entries,
         Err(e) => return skipped.push(cannot_list(e)),

@@ -48,7 +48,8 @@ impl FrameRates {
         let mut rules = Vec::new();
         let mut matchers = Vec::new();
         for (index, line) in text.lines().enumerate() {
-            let err = |message: String| MocapError::at_line(path, Some(index + 1), message);
+            let at = |error: MocapError| error.at_line(path, Some(index + 1));
+            let err = |message: String| at(MocapError::syntax(message));
             let content = line.split('#').next().unwrap_or_default();
             let words: Vec<&str> = content.split_whitespace().collect();
             let (pattern, fps) = match words.as_slice() {
@@ -60,14 +61,15 @@ impl FrameRates {
                 }
             };
             matchers.push(compile(pattern).map_err(err)?);
-            rules.push(FrameRateRule { pattern: pattern.to_string(), fps: parse_fps(fps).map_err(err)? });
+            let fps = parse_fps(fps).map_err(|m| at(MocapError::value(m)))?;
+            rules.push(FrameRateRule { pattern: pattern.to_string(), fps });
         }
         Ok(FrameRates { rules, matchers })
     }
 
     /// Reads and parses a rules file.
     pub fn read(path: &Path) -> Result<FrameRates, MocapError> {
-        let text = read_text(path, Content::Text).map_err(|e| MocapError::at_line(path, None, e.to_string()))?;
+        let text = read_text(path, Content::Text).map_err(|e| MocapError::read(&e).at_line(path, None))?;
         FrameRates::parse(&text, path)
     }
 

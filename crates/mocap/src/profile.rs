@@ -159,32 +159,28 @@ impl JointMap {
     /// Reads `{"left_shoulder": "MyLShoulder", ...}`, which must name all 12 joints and nothing else.
     pub fn from_json_str(text: &str, path: &Path) -> Result<JointMap, MocapError> {
         let entries: BTreeMap<String, String> = serde_json::from_str(text).map_err(|e| {
-            MocapError::at_line(
-                path,
-                Some(e.line()),
-                format!("joint map must be a JSON object of joint name to source name: {e}"),
-            )
+            MocapError::syntax(format!("joint map must be a JSON object of joint name to source name: {e}"))
+                .at_line(path, Some(e.line()))
         })?;
         let mut names: [Option<String>; JOINT_COUNT] = Default::default();
         for (key, source) in entries {
             let joint = Joint::from_name(&key).ok_or_else(|| {
-                MocapError::at_line(
-                    path,
-                    None,
-                    format!("unknown joint {key:?} (the 12 joints are {})", canonical_list()),
-                )
+                MocapError::value(format!("unknown joint {key:?} (the 12 joints are {})", canonical_list()))
+                    .at_line(path, None)
             })?;
             names[joint.index()] = Some(source);
         }
         let missing: Vec<&str> = Joint::ALL.iter().filter(|j| names[j.index()].is_none()).map(|j| j.name()).collect();
         if !missing.is_empty() {
-            return Err(MocapError::at_line(path, None, format!("joint map does not cover {}", missing.join(", "))));
+            return Err(
+                MocapError::value(format!("joint map does not cover {}", missing.join(", "))).at_line(path, None)
+            );
         }
         Ok(JointMap { origin: path.display().to_string(), names: names.map(Option::unwrap_or_default) })
     }
 
     pub fn read(path: &Path) -> Result<JointMap, MocapError> {
-        let text = read_text(path, Content::Json).map_err(|e| MocapError::at_line(path, None, e.to_string()))?;
+        let text = read_text(path, Content::Json).map_err(|e| MocapError::read(&e).at_line(path, None))?;
         JointMap::from_json_str(&text, path)
     }
 

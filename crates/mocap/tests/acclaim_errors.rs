@@ -248,3 +248,21 @@ fn motion_too_large_for_its_size() {
     assert_eq!(err.path.as_deref(), Some(Path::new("bad.amc")));
     assert_fault(err, frames, "motion too large");
 }
+
+#[test]
+fn faults_have_kinds() {
+    use pointlight_mocap::{read_motion_file, ExtractOptions};
+    use pointlight_skeleton::InputErrorKind::{Io, Parameter, Syntax, Value};
+    let truncated = &AMC[..AMC.rfind("femur").unwrap()];
+    assert_eq!(amc_error(truncated).kind(), Syntax);
+    assert_eq!(amc_error(&AMC.replacen("root 1 2 3", "root 1 2.2.2 3", 1)).kind(), Syntax);
+    assert_eq!(amc_error(&AMC.replacen("femur 10 20 30", "femur 10 nan 30", 1)).kind(), Value);
+    assert_eq!(amc_error(&AMC.replacen("\n2\n", "\n3\n", 1)).kind(), Value);
+    assert_eq!(asf_error(&ASF.replace("femur tibia", "femur fibula")).kind(), Syntax);
+    assert_eq!(asf_error(&ASF.replacen("length 7", "length -7", 1)).kind(), Value);
+    let options = ExtractOptions::default();
+    let missing = read_motion_file(Path::new("/nonexistent/walk.bvh"), None, &options).unwrap_err();
+    assert_eq!(missing.kind(), Io, "{missing}");
+    let not_motion = read_motion_file(Path::new("walk.txt"), None, &options).unwrap_err();
+    assert_eq!(not_motion.kind(), Parameter, "{not_motion}");
+}

@@ -7,9 +7,27 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+/// What kind of fault an [`InputError`] is, so that a caller can tell a bad option from bad data
+/// without reading the message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InputErrorKind {
+    /// An option or argument out of range or inconsistent: the caller's fault, not the file's.
+    Parameter,
+    /// A value in well-formed data that is wrong: NaN or out of range, too few points in a frame,
+    /// frame numbers out of order, nothing to work with.
+    Value,
+    /// A file that does not parse: malformed or truncated, or the wrong structure.
+    Syntax,
+    /// A file of a format version this build does not read.
+    Version,
+    /// A file that could not be read at all (missing, unreadable, a folder that cannot be listed).
+    Io,
+}
+
 /// Bad input: a file (or an option, with no file), the place in it, and what is wrong.
 #[derive(Debug, Clone, PartialEq)]
 pub struct InputError {
+    kind: InputErrorKind,
     /// The file on disk: the input itself, or the zip archive holding `member`.
     pub path: Option<PathBuf>,
     /// The member's name inside the zip archive `path`, for a file read from one.
@@ -24,25 +42,55 @@ pub struct InputError {
 }
 
 impl InputError {
-    /// A fault of a value or an option, not (yet) of a file.
-    pub fn new(message: impl Into<String>) -> InputError {
-        InputError { path: None, member: None, line: None, frame: None, place: None, message: message.into() }
+    /// A fault of `kind`, at no place yet: the place helpers below add it.
+    pub fn new(kind: InputErrorKind, message: impl Into<String>) -> InputError {
+        InputError { kind, path: None, member: None, line: None, frame: None, place: None, message: message.into() }
     }
 
-    pub fn at_frame(frame: u64, message: impl Into<String>) -> InputError {
-        InputError { frame: Some(frame), ..InputError::new(message) }
+    pub fn parameter(message: impl Into<String>) -> InputError {
+        InputError::new(InputErrorKind::Parameter, message)
     }
 
-    pub fn in_file(path: impl Into<PathBuf>, frame: Option<u64>, message: impl Into<String>) -> InputError {
-        InputError { path: Some(path.into()), frame, ..InputError::new(message) }
+    pub fn value(message: impl Into<String>) -> InputError {
+        InputError::new(InputErrorKind::Value, message)
     }
 
-    pub fn at_line(path: impl Into<PathBuf>, line: Option<usize>, message: impl Into<String>) -> InputError {
-        InputError { path: Some(path.into()), line, ..InputError::new(message) }
+    pub fn syntax(message: impl Into<String>) -> InputError {
+        InputError::new(InputErrorKind::Syntax, message)
     }
 
-    pub fn at_place(path: impl Into<PathBuf>, place: Option<String>, message: impl Into<String>) -> InputError {
-        InputError { path: Some(path.into()), place: place.map(String::into_boxed_str), ..InputError::new(message) }
+    pub fn version(message: impl Into<String>) -> InputError {
+        InputError::new(InputErrorKind::Version, message)
+    }
+
+    /// A failed read of an input ([`crate::input`]): content that is not what the reader takes
+    /// (not text, not JSON, too large) is a syntax fault, anything else could not be read.
+    pub fn read(error: &std::io::Error) -> InputError {
+        let kind = match error.kind() {
+            std::io::ErrorKind::InvalidData => InputErrorKind::Syntax,
+            _ => InputErrorKind::Io,
+        };
+        InputError::new(kind, error.to_string())
+    }
+
+    pub fn kind(&self) -> InputErrorKind {
+        self.kind
+    }
+
+    pub fn at_frame(self, frame: u64) -> InputError {
+        InputError { frame: Some(frame), ..self }
+    }
+
+    pub fn in_file(self, path: impl Into<PathBuf>, frame: Option<u64>) -> InputError {
+        InputError { path: Some(path.into()), frame, ..self }
+    }
+
+    pub fn at_line(self, path: impl Into<PathBuf>, line: Option<usize>) -> InputError {
+        InputError { path: Some(path.into()), line, ..self }
+    }
+
+    pub fn at_place(self, path: impl Into<PathBuf>, place: Option<String>) -> InputError {
+        InputError { path: Some(path.into()), place: place.map(String::into_boxed_str), ..self }
     }
 
     /// Attaches the file the faulty data came from, unless one is already named.
@@ -90,23 +138,34 @@ mod tests {
 
     #[test]
     fn places_are_written_in_one_order() {
+        let bad = || InputError::value("bad");
         let cases = [
-            (InputError::new("bad"), "bad"),
-            (InputError::at_frame(7, "bad"), "frame 7: bad"),
-            (InputError::in_file("a.json", None, "bad"), "a.json: bad"),
-            (InputError::in_file("a.json", Some(3), "bad"), "a.json, frame 3: bad"),
-            (InputError::at_frame(3, "bad").with_path("a.json").with_path("b.json"), "a.json, frame 3: bad"),
-            (InputError::at_line("a.bvh", Some(12), "bad"), "a.bvh:12: bad"),
-            (
-                InputError::at_line("08/08_01.bvh", Some(12), "bad").in_archive(Path::new("d.zip")),
-                "d.zip:08/08_01.bvh:12: bad",
-            ),
-            (InputError::at_line("a.bvh", None, "bad").in_archive(Path::new("d.zip")), "d.zip:a.bvh: bad"),
-            (InputError::at_place("c.json", Some("images[2]".into()), "bad"), "c.json: images[2]: bad"),
-            (InputError::at_place("c.json", None, "bad"), "c.json: bad"),
+            (bad(), "bad"),
+            (bad().at_frame(7), "frame 7: bad"),
+            (bad().in_file("a.json", None), "a.json: bad"),
+            (bad().in_file("a.json", Some(3)), "a.json, frame 3: bad"),
+            (bad().at_frame(3).with_path("a.json").with_path("b.json"), "a.json, frame 3: bad"),
+            (bad().at_line("a.bvh", Some(12)), "a.bvh:12: bad"),
+            (bad().at_line("08/08_01.bvh", Some(12)).in_archive(Path::new("d.zip")), "d.zip:08/08_01.bvh:12: bad"),
+            (bad().at_line("a.bvh", None).in_archive(Path::new("d.zip")), "d.zip:a.bvh: bad"),
+            (bad().at_place("c.json", Some("images[2]".into())), "c.json: images[2]: bad"),
+            (bad().at_place("c.json", None), "c.json: bad"),
         ];
         for (error, text) in cases {
             assert_eq!(error.to_string(), text);
         }
+    }
+
+    #[test]
+    fn the_kind_is_kept_through_the_place_helpers_and_a_read_is_judged_by_its_io_kind() {
+        let error = InputError::version("v2").at_line("a.bvh", Some(1)).with_path("b").in_archive(Path::new("d.zip"));
+        assert_eq!(error.kind(), InputErrorKind::Version);
+        assert_eq!(InputError::parameter("p").at_frame(1).in_file("a", None).kind(), InputErrorKind::Parameter);
+        assert_eq!(InputError::syntax("s").at_place("a", None).kind(), InputErrorKind::Syntax);
+        let missing = std::io::Error::from(std::io::ErrorKind::NotFound);
+        assert_eq!(InputError::read(&missing).kind(), InputErrorKind::Io);
+        let binary = std::io::Error::new(std::io::ErrorKind::InvalidData, "a NUL byte");
+        assert_eq!(InputError::read(&binary).kind(), InputErrorKind::Syntax);
+        assert_eq!(InputError::read(&binary).to_string(), "a NUL byte");
     }
 }

@@ -16,7 +16,7 @@ pub mod ranges;
 pub mod simd;
 pub mod vec3;
 
-pub use error::InputError;
+pub use error::{InputError, InputErrorKind};
 pub use fsutil::{
     before_signal_exit, remove_output, remove_temp_files_on_signals, write_atomic, write_folder_atomic, STDOUT,
 };

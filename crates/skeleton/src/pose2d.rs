@@ -9,6 +9,7 @@
 //! or below an importer's confidence threshold).
 
 use crate::error::InputError;
+use crate::error::InputErrorKind::{Syntax, Value, Version};
 use crate::input::{read_text, Content};
 use crate::joints::{Joint, JOINT_COUNT};
 use crate::pose3d::joint_order;
@@ -91,31 +92,37 @@ struct RawFrame {
 
 impl Document {
     pub fn from_json_str(text: &str, path: &Path) -> Result<Document, InputError> {
-        let err = |frame: Option<u64>, m: String| InputError::in_file(path, frame, m);
+        let err = |kind, frame: Option<u64>, m: String| InputError::new(kind, m).in_file(path, frame);
         let raw: RawDocument = serde_json::from_str(text)
-            .map_err(|e| err(None, format!("line {}, column {}: {e}", e.line(), e.column())))?;
+            .map_err(|e| err(Syntax, None, format!("line {}, column {}: {e}", e.line(), e.column())))?;
         if raw.version != VERSION {
             return Err(err(
+                Version,
                 None,
                 format!("format version {} is not supported (this build reads version {VERSION})", raw.version),
             ));
         }
-        let order = joint_order(&raw.joints).map_err(|m| err(None, m))?;
+        let order = joint_order(&raw.joints).map_err(|m| err(Syntax, None, m))?;
         if raw.frames.is_empty() {
-            return Err(err(None, "the frame list is empty".into()));
+            return Err(err(Value, None, "the frame list is empty".into()));
         }
         let mut frames: Vec<Frame> = Vec::with_capacity(raw.frames.len());
         for f in raw.frames {
             if let Some(prev) = frames.last() {
                 if f.frame <= prev.frame {
                     return Err(err(
+                        Value,
                         Some(f.frame),
                         format!("frame numbers must increase, but frame {} follows frame {}", f.frame, prev.frame),
                     ));
                 }
             }
             if f.points.len() != JOINT_COUNT {
-                return Err(err(Some(f.frame), format!("expected {JOINT_COUNT} points, got {}", f.points.len())));
+                return Err(err(
+                    Value,
+                    Some(f.frame),
+                    format!("expected {JOINT_COUNT} points, got {}", f.points.len()),
+                ));
             }
             let mut points = [None; JOINT_COUNT];
             for (slot, p) in order.iter().zip(&f.points) {
@@ -127,7 +134,7 @@ impl Document {
                     _ => {
                         let m =
                             format!("joint {name}: a point is [u, v] or [u, v, confidence], got {} numbers", p.len());
-                        return Err(err(Some(f.frame), m));
+                        return Err(err(Value, Some(f.frame), m));
                     }
                 };
                 points[*slot] = Some(Point { uv, confidence });
@@ -140,7 +147,7 @@ impl Document {
     }
 
     pub fn read(path: &Path) -> Result<Document, InputError> {
-        let text = read_text(path, Content::Json).map_err(|e| InputError::in_file(path, None, e.to_string()))?;
+        let text = read_text(path, Content::Json).map_err(|e| InputError::read(&e).in_file(path, None))?;
         Document::from_json_str(&text, path)
     }
 
@@ -150,16 +157,16 @@ impl Document {
     pub fn check(&self) -> Result<(), InputError> {
         if let Some(size) = self.image_size {
             for (field, v) in ["width", "height"].iter().zip(size) {
-                IMAGE_SIZE.check(v).map_err(|m| InputError::new(format!("image_size: the {field} {m}")))?;
+                IMAGE_SIZE.check(v).map_err(|m| InputError::value(format!("image_size: the {field} {m}")))?;
             }
         }
         if let Some(fps) = self.fps {
-            FPS.check(fps).map_err(|m| InputError::new(format!("fps {m}")))?;
+            FPS.check(fps).map_err(|m| InputError::value(format!("fps {m}")))?;
         }
         for f in &self.frames {
             for (joint, p) in Joint::ALL.iter().zip(&f.points) {
                 let Some(p) = p else { continue };
-                let err = |m: String| InputError::at_frame(f.frame, format!("joint {}: {m}", joint.name()));
+                let err = |m: String| InputError::value(format!("joint {}: {m}", joint.name())).at_frame(f.frame);
                 for (field, v) in ["u", "v"].iter().zip(p.uv) {
                     PIXELS.check(v).map_err(|m| err(format!("{field} {m}")))?;
                 }

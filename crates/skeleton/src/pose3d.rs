@@ -9,6 +9,7 @@
 //! signs, log-prior, scale); they are kept verbatim.
 
 use crate::error::InputError;
+use crate::error::InputErrorKind::{Syntax, Value, Version};
 use crate::input::{read_text, Content};
 use crate::joints::{Joint, JOINT_COUNT};
 use crate::pose::{Point3, Pose, Sequence};
@@ -89,31 +90,36 @@ impl Document {
     }
 
     pub fn from_json_str(text: &str, path: &Path) -> Result<Document, InputError> {
-        let err = |frame: Option<u64>, message: String| InputError::in_file(path, frame, message);
+        let err = |kind, frame: Option<u64>, message: String| InputError::new(kind, message).in_file(path, frame);
         let raw: RawDocument = serde_json::from_str(text)
-            .map_err(|e| err(None, format!("line {}, column {}: {e}", e.line(), e.column())))?;
+            .map_err(|e| err(Syntax, None, format!("line {}, column {}: {e}", e.line(), e.column())))?;
         if raw.version != VERSION {
             return Err(err(
+                Version,
                 None,
                 format!("format version {} is not supported (this build reads version {VERSION})", raw.version),
             ));
         }
         if raw.units != "m" {
-            return Err(err(None, format!("units must be \"m\", got {:?}", raw.units)));
+            return Err(err(Value, None, format!("units must be \"m\", got {:?}", raw.units)));
         }
-        FPS.check(raw.fps).map_err(|m| err(None, format!("fps {m}")))?;
-        let order = joint_order(&raw.joints).map_err(|m| err(None, m))?;
+        FPS.check(raw.fps).map_err(|m| err(Value, None, format!("fps {m}")))?;
+        let order = joint_order(&raw.joints).map_err(|m| err(Syntax, None, m))?;
         let mut frames = Vec::with_capacity(raw.frames.len());
         for f in raw.frames {
             if f.points.len() != JOINT_COUNT {
-                return Err(err(Some(f.frame), format!("expected {JOINT_COUNT} points, got {}", f.points.len())));
+                return Err(err(
+                    Value,
+                    Some(f.frame),
+                    format!("expected {JOINT_COUNT} points, got {}", f.points.len()),
+                ));
             }
             let mut points = [[0.0; 3]; JOINT_COUNT];
             for (slot, p) in order.iter().zip(&f.points) {
                 for (axis, v) in ["x", "y", "z"].iter().zip(p) {
-                    METRES
-                        .check(*v)
-                        .map_err(|m| err(Some(f.frame), format!("joint {}: {axis} {m}", Joint::ALL[*slot].name())))?;
+                    METRES.check(*v).map_err(|m| {
+                        err(Value, Some(f.frame), format!("joint {}: {axis} {m}", Joint::ALL[*slot].name()))
+                    })?;
                 }
                 points[*slot] = *p;
             }
@@ -123,7 +129,7 @@ impl Document {
     }
 
     pub fn read(path: &Path) -> Result<Document, InputError> {
-        let text = read_text(path, Content::Json).map_err(|e| InputError::in_file(path, None, e.to_string()))?;
+        let text = read_text(path, Content::Json).map_err(|e| InputError::read(&e).in_file(path, None))?;
         Document::from_json_str(&text, path)
     }
 }

@@ -39,7 +39,7 @@ impl Motion {
 /// `:FULLY-SPECIFIED` every frame must list every bone that has dofs, which also
 /// catches a file cut off at a line boundary; otherwise a missing bone has zero motion.
 pub fn parse_amc(text: &str, path: &Path, skeleton: &Skeleton) -> Result<Motion, MocapError> {
-    let error = |line: usize, message: String| MocapError::at_line(path, Some(line), message);
+    let error = |line: usize, message: String| MocapError::syntax(message).at_line(path, Some(line));
     let channels = skeleton.channel_count();
     // Index 0 is the root, then 1 + bone index; each with (first channel, dof count).
     let mut slots = vec![(0, skeleton.root.order.len())];
@@ -92,14 +92,13 @@ pub fn parse_amc(text: &str, path: &Path, skeleton: &Skeleton) -> Result<Motion,
             check_complete(&present, frame, fully_specified)?;
             if let Some((previous, _)) = frame {
                 if previous.checked_add(1) != Some(number) {
-                    return Err(error(
-                        line.number,
-                        format!("frame {number} follows frame {previous}: frames must count up by one"),
-                    ));
+                    let message = format!("frame {number} follows frame {previous}: frames must count up by one");
+                    return Err(MocapError::value(message).at_line(path, Some(line.number)));
                 }
             }
             if (frames + 1).saturating_mul(stride) > MAX_POSITIONS {
-                return Err(error(line.number, format!("more than {MAX_POSITIONS} positions: motion too large")));
+                let message = format!("more than {MAX_POSITIONS} positions: motion too large");
+                return Err(MocapError::value(message).at_line(path, Some(line.number)));
             }
             first_frame.get_or_insert(number);
             frame = Some((number, line.number));

@@ -218,7 +218,11 @@ fn is_section(line: &Line) -> bool {
 
 impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
     fn error(&self, line: usize, message: impl Into<String>) -> MocapError {
-        MocapError::at_line(self.path, Some(line), message)
+        MocapError::syntax(message).at_line(self.path, Some(line))
+    }
+
+    fn value_error(&self, line: usize, message: impl Into<String>) -> MocapError {
+        MocapError::value(message).at_line(self.path, Some(line))
     }
 
     /// The next line of the current section, if the section goes on.
@@ -294,7 +298,7 @@ impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
                         length = finite(pair[1], "units length", self.path, line.number)?;
                         if length <= 0.0 {
                             return Err(
-                                self.error(line.number, format!("units length must be positive, found {length}"))
+                                self.value_error(line.number, format!("units length must be positive, found {length}"))
                             );
                         }
                     }
@@ -414,7 +418,9 @@ impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
                 "length" => {
                     let [value] = finite_array(args, "bone length", self.path, line.number)?;
                     if value < 0.0 {
-                        return Err(self.error(line.number, format!("bone length must not be negative, found {value}")));
+                        return Err(
+                            self.value_error(line.number, format!("bone length must not be negative, found {value}"))
+                        );
                     }
                     length = Some(value);
                 }
@@ -439,7 +445,9 @@ impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
         let length = length.ok_or_else(|| self.error(begin, format!("bone '{name}' has no length")))?;
         let norm = direction.iter().map(|v| v * v).sum::<f64>().sqrt();
         if norm == 0.0 && length > 0.0 {
-            return Err(self.error(direction_line, format!("bone '{name}' has a zero direction but length {length}")));
+            return Err(
+                self.value_error(direction_line, format!("bone '{name}' has a zero direction but length {length}"))
+            );
         }
         let direction = if norm > 0.0 { direction.map(|v| v / norm) } else { direction };
         let limits = match limits {

@@ -34,8 +34,8 @@ pub(super) fn last_line(text: &str) -> usize {
 pub(super) fn finite(token: &str, what: &str, path: &Path, line: usize) -> Result<f64, MocapError> {
     match token.parse::<f64>() {
         Ok(value) if value.is_finite() => Ok(value),
-        Ok(_) => Err(MocapError::at_line(path, Some(line), format!("{what}: '{token}' is not a finite number"))),
-        Err(_) => Err(MocapError::at_line(path, Some(line), format!("{what}: '{token}' is not a number"))),
+        Ok(_) => Err(MocapError::value(format!("{what}: '{token}' is not a finite number")).at_line(path, Some(line))),
+        Err(_) => Err(MocapError::syntax(format!("{what}: '{token}' is not a number")).at_line(path, Some(line))),
     }
 }
 
@@ -47,11 +47,8 @@ pub(super) fn finite_array<const N: usize>(
     line: usize,
 ) -> Result<[f64; N], MocapError> {
     if tokens.len() != N {
-        return Err(MocapError::at_line(
-            path,
-            Some(line),
-            format!("{what}: expected {N} numbers, found {}", tokens.len()),
-        ));
+        return Err(MocapError::syntax(format!("{what}: expected {N} numbers, found {}", tokens.len()))
+            .at_line(path, Some(line)));
     }
     let mut values = [0.0; N];
     for (value, token) in values.iter_mut().zip(tokens) {

@@ -48,11 +48,8 @@ pub fn read_asf_amc(
     let stride = skeleton.bones.len() + 1;
     if let Some(bad) = positions.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
         let frame = bad / stride;
-        return Err(MocapError::at_line(
-            amc_path,
-            Some(motion.lines[frame]),
-            format!("frame {}: positions overflow (values too large)", motion.first_frame + frame as u64),
-        ));
+        let message = format!("frame {}: positions overflow (values too large)", motion.first_frame + frame as u64);
+        return Err(MocapError::value(message).at_line(amc_path, Some(motion.lines[frame])));
     }
     let mut names = Vec::with_capacity(skeleton.bones.len() + 1);
     names.push("root".to_owned());
