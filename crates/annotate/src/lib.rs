@@ -15,12 +15,12 @@
 //! always has an `fps` (an image folder's is the rate its pictures were taken at), defaulting to
 //! [`DEFAULT_FPS`], so that `reconstruct` never assumes another.
 
-mod error;
 mod server;
 mod session;
 mod source;
 
-pub use error::AnnotateError;
+/// A bad source, output or session sidecar: the shared input error, naming the file.
+pub use pointlight_skeleton::InputError as AnnotateError;
 pub use server::{
     serve, App, Body, Listener, Reconstructor, Reply, Request, CONNECTIONS, MAX_BODY_BYTES, READ_TIMEOUT, TOKEN_HEADER,
     WRITE_TIMEOUT,

@@ -13,6 +13,7 @@ use crate::{AnnotateError, Source};
 use pointlight_skeleton::input::{read_text, Content};
 use pointlight_skeleton::pose2d::{self, Point};
 use pointlight_skeleton::ranges::FPS;
+use pointlight_skeleton::InputErrorKind::{Io, Parameter, Syntax, Value, Version};
 use pointlight_skeleton::{remove_output, write_atomic, Joint, JOINT_COUNT};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -190,7 +191,7 @@ impl Session {
         every: Option<u64>,
         fps: Option<f64>,
     ) -> Result<Session, AnnotateError> {
-        let bad_flag = |m: String| AnnotateError::new(output, m);
+        let bad_flag = |m: String| AnnotateError::parameter(m).in_file(output, None);
         if every == Some(0) {
             return Err(bad_flag("--every must be at least 1".into()));
         }
@@ -203,7 +204,7 @@ impl Session {
         }
         check_writable(output)?;
         let canonical =
-            std::fs::canonicalize(source.path()).map_err(|e| AnnotateError::new(source.path(), e.to_string()))?;
+            std::fs::canonicalize(source.path()).map_err(|e| AnnotateError::read(&e).in_file(source.path(), None))?;
         let sidecar = sidecar_path(output);
         let (saved, saved_in) = if sidecar.exists() {
             (read_sidecar(&sidecar, &canonical)?, sidecar)
@@ -216,7 +217,7 @@ impl Session {
             if given != was {
                 let m =
                     format!("was annotated at {was} fps; run again with --fps {was}, or choose another output file");
-                return Err(AnnotateError::new(saved_in, m));
+                return Err(AnnotateError::parameter(m).in_file(saved_in, None));
             }
         }
         let (fps, fps_source) = match (fps, saved.fps) {
@@ -228,7 +229,7 @@ impl Session {
         if let (Some(count), Some(&last)) = (source.frame_count(), saved.frames.keys().next_back()) {
             if last >= count {
                 let m = format!("holds frame {last}, but {} has only {count} images", source.path().display());
-                return Err(AnnotateError::new(saved_in, m));
+                return Err(AnnotateError::value(m).in_file(saved_in, None));
             }
         }
         Ok(Session {
@@ -355,19 +356,19 @@ impl Session {
             serde_json::to_writer_pretty(&mut *w, &file)?;
             w.write_all(b"\n")
         })
-        .map_err(|e| AnnotateError::new(&sidecar, e.to_string()))?;
+        .map_err(|e| AnnotateError::new(Io, e.to_string()).in_file(&sidecar, None))?;
         let written = match self.to_pose2d() {
             Some(doc) => write_atomic(&self.output, |w| doc.write_json(w)),
             None => remove_output(&self.output),
         };
-        written.map_err(|e| AnnotateError::new(&self.output, e.to_string()))
+        written.map_err(|e| AnnotateError::new(Io, e.to_string()).in_file(&self.output, None))
     }
 }
 
 /// Whether saves can write `output` (and its sidecar) the way they do: a new file in its folder,
 /// renamed over it.
 fn check_writable(output: &Path) -> Result<(), AnnotateError> {
-    let refuse = |why: String| AnnotateError::new(output, format!("cannot be written: {why}"));
+    let refuse = |why: String| AnnotateError::new(Io, format!("cannot be written: {why}")).in_file(output, None);
     if output.is_dir() {
         return Err(refuse("it is a folder".into()));
     }
@@ -380,33 +381,39 @@ fn check_writable(output: &Path) -> Result<(), AnnotateError> {
 }
 
 fn read_sidecar(path: &Path, source: &Path) -> Result<Saved, AnnotateError> {
-    let err = |m: String| AnnotateError::new(path, m);
-    let text = read_text(path, Content::Json).map_err(|e| err(e.to_string()))?;
-    let file: SessionFile =
-        serde_json::from_str(&text).map_err(|e| err(format!("line {}, column {}: {e}", e.line(), e.column())))?;
+    let err = |kind, m: String| AnnotateError::new(kind, m).in_file(path, None);
+    let text = read_text(path, Content::Json).map_err(|e| AnnotateError::read(&e).in_file(path, None))?;
+    let file: SessionFile = serde_json::from_str(&text)
+        .map_err(|e| err(Syntax, format!("line {}, column {}: {e}", e.line(), e.column())))?;
     if file.version != SESSION_VERSION {
-        return Err(err(format!(
-            "session version {} is not supported (this build reads {SESSION_VERSION})",
-            file.version
-        )));
+        return Err(err(
+            Version,
+            format!("session version {} is not supported (this build reads {SESSION_VERSION})", file.version),
+        ));
     }
     if file.joints != joint_names() {
-        return Err(err(format!("joints must be {:?} in this order", joint_names())));
+        return Err(err(Syntax, format!("joints must be {:?} in this order", joint_names())));
     }
     if file.source != source {
-        return Err(err(format!(
-            "is a session on {}, not {}; pass that source, or choose another output file",
-            file.source.display(),
-            source.display()
-        )));
+        return Err(err(
+            Parameter,
+            format!(
+                "is a session on {}, not {}; pass that source, or choose another output file",
+                file.source.display(),
+                source.display()
+            ),
+        ));
     }
     if file.every == 0 || file.fps.is_some_and(|f| !valid_fps(f)) {
-        return Err(err(format!("every must be at least 1 and fps positive, got {} and {:?}", file.every, file.fps)));
+        return Err(err(
+            Value,
+            format!("every must be at least 1 and fps positive, got {} and {:?}", file.every, file.fps),
+        ));
     }
     let mut frames = BTreeMap::new();
     for f in file.frames {
         if frames.insert(f.frame, f.joints).is_some() {
-            return Err(err(format!("frame {} is listed twice", f.frame)));
+            return Err(err(Value, format!("frame {} is listed twice", f.frame)));
         }
     }
     Ok(Saved {
@@ -423,7 +430,7 @@ fn read_sidecar(path: &Path, source: &Path) -> Result<Saved, AnnotateError> {
 fn read_pose2d(path: &Path) -> Result<Saved, AnnotateError> {
     let doc = pose2d::Document::read(path).map_err(|e| {
         let place = e.frame.map(|f| format!("frame {f}: ")).unwrap_or_default();
-        AnnotateError::new(path, format!("{place}{}", e.message))
+        AnnotateError::new(e.kind(), format!("{place}{}", e.message)).in_file(path, None)
     })?;
     let frames = doc
         .frames
@@ -596,7 +603,10 @@ mod tests {
         let back = Session::open(&f.video, &out, None, Some(DEFAULT_FPS)).unwrap();
         assert_eq!(back, Session { fps_source: FpsSource::Flag, ..s.clone() });
         let e = Session::open(&f.video, &out, None, Some(25.0)).unwrap_err();
-        assert!(e.path.ends_with("v.pose2d.json.session.json") && e.message.contains("--fps 10"), "{e}");
+        assert!(
+            e.path.as_ref().unwrap().ends_with("v.pose2d.json.session.json") && e.message.contains("--fps 10"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -625,21 +635,24 @@ mod tests {
         let sidecar = sidecar_path(&out);
         let good = std::fs::read_to_string(&sidecar).unwrap();
         let cases = [
-            (good.replace("\"version\": 1", "\"version\": 9"), "session version 9"),
-            (good.replacen("\"pending\"", "\"maybe\"", 1), "\"maybe\""),
-            (good.replace("\"left_knee\"", "\"left_toe\""), "joints must be"),
-            (good.replace("\"every\": 1", "\"every\": 0"), "every must be at least 1"),
-            (good[..good.len() / 2].to_string(), "line"),
+            (good.replace("\"version\": 1", "\"version\": 9"), "session version 9", Version),
+            (good.replacen("\"pending\"", "\"maybe\"", 1), "\"maybe\"", Syntax),
+            (good.replace("\"left_knee\"", "\"left_toe\""), "joints must be", Syntax),
+            (good.replace("\"every\": 1", "\"every\": 0"), "every must be at least 1", Value),
+            (good[..good.len() / 2].to_string(), "line", Syntax),
         ];
-        for (bad, needle) in cases {
+        for (bad, needle, kind) in cases {
             assert_ne!(bad, good, "{needle}");
             std::fs::write(&sidecar, &bad).unwrap();
             let e = Session::open(&fewer, &out, None, None).unwrap_err();
-            assert!(e.path == sidecar && e.message.contains(needle), "{e}");
+            assert!(e.path.as_ref() == Some(&sidecar) && e.message.contains(needle), "{e}");
+            assert_eq!(e.kind(), kind, "{e}");
         }
         std::fs::remove_file(&sidecar).unwrap();
         std::fs::write(&out, "{\"version\": 1}").unwrap();
         let e = Session::open(&fewer, &out, None, None).unwrap_err();
-        assert!(e.path == out && e.message.contains("line 1"), "{e}");
+        assert!(e.path == Some(out) && e.message.contains("line 1"), "{e}");
+        assert_eq!(e.kind(), Syntax);
+        assert_eq!(Session::open(&f.images, &nowhere, None, None).unwrap_err().kind(), Parameter);
     }
 }

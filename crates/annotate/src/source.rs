@@ -44,42 +44,43 @@ impl Source {
     /// whose extension browsers play; anything else is an error (with the ffmpeg hint for videos).
     /// An image that is a symbolic link is an error: the server serves only the folder's own files.
     pub fn open(path: &Path) -> Result<Source, AnnotateError> {
-        let err = |m: String| AnnotateError::new(path, m);
-        let meta = std::fs::metadata(path).map_err(|e| err(e.to_string()))?;
+        let unread = |e: std::io::Error| AnnotateError::read(&e).in_file(path, None);
+        let meta = std::fs::metadata(path).map_err(unread)?;
         if meta.is_dir() {
-            let folder = File::open(path).map_err(|e| err(e.to_string()))?;
+            let folder = File::open(path).map_err(unread)?;
             let mut files = Vec::new();
-            for entry in std::fs::read_dir(path).map_err(|e| err(e.to_string()))? {
-                let entry = entry.map_err(|e| err(e.to_string()))?;
+            for entry in std::fs::read_dir(path).map_err(unread)? {
+                let entry = entry.map_err(unread)?;
                 let file = entry.path();
                 let hidden = entry.file_name().to_string_lossy().starts_with('.');
                 if hidden || mime_of(&file, &IMAGE).is_none() {
                     continue;
                 }
-                let kind = entry.file_type().map_err(|e| AnnotateError::new(&file, e.to_string()))?;
+                let kind = entry.file_type().map_err(|e| AnnotateError::read(&e).in_file(&file, None))?;
                 if kind.is_symlink() {
                     let target = std::fs::read_link(&file).map(|t| format!(" to {}", t.display())).unwrap_or_default();
                     let m = format!(
                         "is a symbolic link{target}; only the folder's own files are served: copy the images in"
                     );
-                    return Err(AnnotateError::new(&file, m));
+                    return Err(AnnotateError::value(m).in_file(&file, None));
                 }
                 if kind.is_file() {
                     files.push(file);
                 }
             }
             if files.is_empty() {
-                return Err(err("the folder holds no .png, .jpg or .jpeg image".into()));
+                return Err(AnnotateError::value("the folder holds no .png, .jpg or .jpeg image").in_file(path, None));
             }
             files.sort_by(|a, b| a.file_name().cmp(&b.file_name()));
             return Ok(Source::Images { dir: path.to_path_buf(), files, folder: Arc::new(folder) });
         }
         match mime_of(path, &PLAYABLE_VIDEO) {
             Some(mime) => Ok(Source::Video { path: path.to_path_buf(), mime }),
-            None => Err(err(format!(
+            None => Err(AnnotateError::parameter(format!(
                 "not an image folder nor a video type browsers play (.mp4, .m4v, .webm, .ogv): {}",
                 conversion_hint(path)
-            ))),
+            ))
+            .in_file(path, None)),
         }
     }
 
@@ -178,7 +179,7 @@ mod tests {
         std::fs::write(frames.join("00001.png"), b"png 1").unwrap();
         std::os::unix::fs::symlink(dir.path().join("secret.txt"), frames.join("00002.png")).unwrap();
         let e = Source::open(&frames).unwrap_err();
-        assert!(e.path.ends_with("00002.png") && e.message.contains("symbolic link to"), "{e}");
+        assert!(e.path.as_ref().unwrap().ends_with("00002.png") && e.message.contains("symbolic link to"), "{e}");
 
         std::fs::remove_file(frames.join("00002.png")).unwrap();
         let source = Source::open(&frames).unwrap();
@@ -200,6 +201,7 @@ mod tests {
         let e = Source::open(dir.path()).unwrap_err();
         assert!(e.message.contains("no .png"), "{e}");
         let missing = dir.path().join("nope.mp4");
-        assert_eq!(Source::open(&missing).unwrap_err().path, missing);
+        let e = Source::open(&missing).unwrap_err();
+        assert_eq!((e.kind(), e.path), (pointlight_skeleton::InputErrorKind::Io, Some(missing)));
     }
 }

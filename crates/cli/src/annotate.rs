@@ -39,8 +39,8 @@ pub struct Args {
 pub fn run(args: Args) -> Result<(), Failure> {
     refuse_stdout("-o", &args.output, "annotate saves to a file and resumes from it")?;
     refuse_overwriting(&args.output, &[&args.source])?;
-    let source = Source::open(&args.source).map_err(Failure::input)?;
-    let session = Session::open(&source, &args.output, args.every, args.fps).map_err(Failure::input)?;
+    let source = Source::open(&args.source)?;
+    let session = Session::open(&source, &args.output, args.every, args.fps)?;
     let resumed = session.progress();
     let (session_fps, video) = (session.fps_source(), source.is_video());
     let prior = reconstruct::load_prior(args.model.as_deref())?;

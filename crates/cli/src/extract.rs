@@ -42,7 +42,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {
-    let joint_map = args.joint_map.as_deref().map(JointMap::read).transpose().map_err(Failure::input)?;
+    let joint_map = args.joint_map.as_deref().map(JointMap::read).transpose()?;
     let options = ExtractOptions { units: args.units, up: args.up, joint_map, fps: args.fps };
     if args.input.is_dir() || is_zip(&args.input) {
         extract_folder(&args, &options)
@@ -57,7 +57,7 @@ fn extract_file(args: &Args, options: &ExtractOptions) -> Result<(), Failure> {
     let output = args.output.as_deref().unwrap_or(Path::new(STDOUT));
     let inputs: Vec<&Path> = [Some(args.input.as_path()), args.asf.as_deref()].into_iter().flatten().collect();
     refuse_overwriting(output, &inputs)?;
-    let sequence = read_motion_file(&args.input, args.asf.as_deref(), options).map_err(Failure::input)?;
+    let sequence = read_motion_file(&args.input, args.asf.as_deref(), options)?;
     write_pose3d(output, &sequence)?;
     if !args.quiet {
         eprintln!("{}: {} frames at {} fps", args.input.display(), sequence.frames.len(), sequence.fps);
@@ -78,7 +78,7 @@ fn extract_folder(args: &Args, options: &ExtractOptions) -> Result<(), Failure> 
             args.input.display()
         ))
     })?;
-    let frame_rates = args.frame_rates.as_deref().map(FrameRates::read).transpose().map_err(Failure::input)?;
+    let frame_rates = args.frame_rates.as_deref().map(FrameRates::read).transpose()?;
     let bar = if args.quiet || !std::io::stderr().is_terminal() {
         ProgressBar::hidden()
     } else {

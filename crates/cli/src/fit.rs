@@ -334,7 +334,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let params = args.params();
     // Read the evidence first: a bad table must fail before minutes of training.
     let evidence = args.evidence.as_deref().map(read_json).transpose()?;
-    let frame_rates = args.frame_rates.as_deref().map(FrameRates::read).transpose().map_err(Failure::input)?;
+    let frame_rates = args.frame_rates.as_deref().map(FrameRates::read).transpose()?;
     let lengths_from =
         PathGlobs::new(args.lengths_from.clone()).map_err(|e| Failure::input(format!("--lengths-from: {e}")))?;
     let reading = Reading { frame_rates: frame_rates.unwrap_or_default(), skip_bad: args.skip_bad, lengths_from };

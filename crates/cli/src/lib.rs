@@ -11,6 +11,7 @@ pub mod import;
 pub mod reconstruct;
 
 use clap::{CommandFactory, FromArgMatches, Subcommand};
+use pointlight_skeleton::{InputError, InputErrorKind};
 use std::ffi::OsStr;
 use std::fmt::Display;
 use std::path::Path;
@@ -91,6 +92,24 @@ impl Failure {
     }
 }
 
+/// The exit code of each kind of bad input, the one place that decides it: every kind is the
+/// user's to fix (a flag, a file's content, a file that cannot be read), so all are 2.
+pub fn input_exit_code(kind: InputErrorKind) -> i32 {
+    match kind {
+        InputErrorKind::Parameter
+        | InputErrorKind::Value
+        | InputErrorKind::Syntax
+        | InputErrorKind::Version
+        | InputErrorKind::Io => 2,
+    }
+}
+
+impl From<InputError> for Failure {
+    fn from(error: InputError) -> Failure {
+        Failure { code: input_exit_code(error.kind()), message: error.to_string() }
+    }
+}
+
 /// Reads a pose3d input; a 2D (pose2d) file given by mistake is named as such, with what to run.
 pub fn read_pose3d(path: &Path) -> Result<pointlight_skeleton::pose3d::Document, Failure> {
     pointlight_skeleton::pose3d::Document::read(path).map_err(|e| {
@@ -101,7 +120,7 @@ pub fn read_pose3d(path: &Path) -> Result<pointlight_skeleton::pose3d::Document,
                 path.display()
             ))
         } else {
-            Failure::input(e)
+            Failure::from(e)
         }
     })
 }
@@ -196,8 +215,18 @@ pub fn exit_with(result: Result<(), Failure>, program: &str) -> ! {
 
 #[cfg(test)]
 mod tests {
-    use super::shell_word;
+    use super::{shell_word, Failure};
+    use pointlight_skeleton::{InputError, InputErrorKind};
     use std::path::Path;
+
+    #[test]
+    fn every_kind_of_bad_input_exits_2_with_its_message() {
+        use InputErrorKind::*;
+        for kind in [Parameter, Value, Syntax, Version, Io] {
+            let failure = Failure::from(InputError::new(kind, "bad").in_file("a.json", Some(3)));
+            assert_eq!((failure.code, failure.message.as_str()), (2, "a.json, frame 3: bad"), "{kind:?}");
+        }
+    }
 
     #[test]
     fn shell_words_are_quoted_only_when_a_shell_would_split_or_expand_them() {

@@ -198,7 +198,8 @@ pub fn load_prior(model: Option<&Path>) -> Result<Prior, Failure> {
 
 /// The prior's mean segment lengths, the default body.
 pub fn mean_lengths(prior: &Prior) -> Result<BoneLengths, Failure> {
-    BoneLengths::new(prior.bone_lengths().mean).map_err(|e| Failure::input(format!("model: {e}")))
+    BoneLengths::new(prior.bone_lengths().mean)
+        .map_err(|e| Failure { code: crate::input_exit_code(e.kind()), message: format!("model: {e}") })
 }
 
 /// Whether the output is CSV: `--csv`, or an output named `*.csv`; `--csv` into `*.json` is refused.
@@ -253,9 +254,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
             ..TrackOptions::DEFAULT
         },
     };
-    let annotations = pose2d::Document::read(&args.annotations).map_err(Failure::input)?;
+    let annotations = pose2d::Document::read(&args.annotations)?;
     // Faults found in a frame are faults of the annotation file; the rest are about flags.
-    let in_input = |e: LiftError| Failure::input(if e.frame.is_some() { e.with_path(&args.annotations) } else { e });
+    let in_input = |e: LiftError| Failure::from(if e.frame.is_some() { e.with_path(&args.annotations) } else { e });
     // The lengths, where they came from (pose3d's `bone_lengths_source`), and the segments the
     // model had to fill in. A single frame cannot show every segment side-on: it takes the model's.
     let sized = if args.height.is_some() { ", size from --height" } else { "" };
@@ -263,13 +264,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let mut from_model: Vec<&str> = Vec::new();
     let (result, lengths, source) = match &args.bone_lengths {
         Some(path) => {
-            let lengths = BoneLengths::read(path).map_err(Failure::input)?;
+            let lengths = BoneLengths::read(path)?;
             let result = pointlight_lift::reconstruct(&annotations, &prior, &lengths, &options).map_err(in_input)?;
             (result, lengths, "given".to_string())
         }
         None if (args.mean_lengths || single) && !args.estimate_lengths_only => {
             let mean = mean_lengths(&prior)?;
-            let lengths = args.height.map_or(Ok(mean), |h| mean.scaled_to_height(h)).map_err(Failure::input)?;
+            let lengths = args.height.map_or(Ok(mean), |h| mean.scaled_to_height(h))?;
             let result = pointlight_lift::reconstruct(&annotations, &prior, &lengths, &options).map_err(in_input)?;
             (result, lengths, format!("the model's mean{sized}"))
         }
@@ -284,7 +285,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
                 height,
                 pointlight_lift::LENGTH_REFINE_ROUNDS,
             )
-            .map_err(|e| Failure::input(e.with_path(&args.annotations)))?;
+            .map_err(|e| Failure::from(e.with_path(&args.annotations)))?;
             from_model = Segment::ALL.iter().filter(|s| !measured.measured[s.index()]).map(|s| s.name()).collect();
             if !from_model.is_empty() {
                 eprintln!(

@@ -20,7 +20,8 @@ pub enum InputErrorKind {
     Syntax,
     /// A file of a format version this build does not read.
     Version,
-    /// A file that could not be read at all (missing, unreadable, a folder that cannot be listed).
+    /// A file that could not be read at all (missing, unreadable, a folder that cannot be listed),
+    /// or an annotation session's file that could not be written.
     Io,
 }
 
