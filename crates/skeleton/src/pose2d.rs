@@ -255,38 +255,52 @@ mod tests {
 
     #[test]
     fn bad_documents_name_file_frame_and_joint() {
+        use crate::InputErrorKind::{Syntax, Value, Version};
         let t = text();
         let first = "[0.0,200.0]";
         assert!(t.contains(first));
         let cases = [
-            (t.replace("\"version\":1", "\"version\":2"), "version 2"),
-            (t.replace("\"left_knee\"", "\"left_toe\""), "unknown joint name \"left_toe\""),
-            (t.replace("\"left_knee\"", "\"left_hip\""), "listed twice"),
+            (t.replace("\"version\":1", "\"version\":2"), "version 2", Version),
+            (t.replace("\"left_knee\"", "\"left_toe\""), "unknown joint name \"left_toe\"", Syntax),
+            (t.replace("\"left_knee\"", "\"left_hip\""), "listed twice", Syntax),
             (
                 t.replacen(first, "[0.0]", 1),
                 "frame 0: joint left_shoulder: a point is [u, v] or [u, v, confidence], got 1",
+                Value,
             ),
-            (t.replacen(first, "[0.0,200.0,1.5]", 1), "frame 0: joint left_shoulder: confidence must be in [0, 1]"),
-            (t.replacen(&format!("{first},"), "", 1), "frame 0: expected 12 points, got 11"),
-            (t.replacen("\"frame\":2", "\"frame\":0", 1), "frame 0: frame numbers must increase"),
-            (t.replacen(first, "[1e999,2]", 1), "line"),
-            (t.replace("\"fps\":25.0", "\"fps\":-1"), "fps must be 0.1 to 10000 fps, got -1.0"),
-            (t.replace("\"fps\":25.0", "\"fps\":5e-324"), "fps must be 0.1 to 10000 fps, got 5e-324"),
-            (t.replace("\"fps\":25.0", "\"fps\":1e308"), "fps must be 0.1 to 10000 fps, got 1e308"),
+            (
+                t.replacen(first, "[0.0,200.0,1.5]", 1),
+                "frame 0: joint left_shoulder: confidence must be in [0, 1]",
+                Value,
+            ),
+            (t.replacen(&format!("{first},"), "", 1), "frame 0: expected 12 points, got 11", Value),
+            (t.replacen("\"frame\":2", "\"frame\":0", 1), "frame 0: frame numbers must increase", Value),
+            (t.replacen(first, "[1e999,2]", 1), "line", Syntax),
+            (t.replace("\"fps\":25.0", "\"fps\":-1"), "fps must be 0.1 to 10000 fps, got -1.0", Value),
+            (t.replace("\"fps\":25.0", "\"fps\":5e-324"), "fps must be 0.1 to 10000 fps, got 5e-324", Value),
+            (t.replace("\"fps\":25.0", "\"fps\":1e308"), "fps must be 0.1 to 10000 fps, got 1e308", Value),
             (
                 t.replacen(first, "[1e308,2]", 1),
                 "frame 0: joint left_shoulder: u must be within ±1000000 px, got 1e308",
+                Value,
             ),
-            (t.replacen(first, "[0,-1000001]", 1), "frame 0: joint left_shoulder: v must be within ±1000000 px"),
-            (t.replace("[640.0,480.0]", "[1e308,480]"), "image_size: the width must be 1 to 100000 px, got 1e308"),
-            (t.replace("[640.0,480.0]", "[640,0]"), "image_size: the height must be 1 to 100000 px, got 0.0"),
+            (t.replacen(first, "[0,-1000001]", 1), "frame 0: joint left_shoulder: v must be within ±1000000 px", Value),
+            (
+                t.replace("[640.0,480.0]", "[1e308,480]"),
+                "image_size: the width must be 1 to 100000 px, got 1e308",
+                Value,
+            ),
+            (t.replace("[640.0,480.0]", "[640,0]"), "image_size: the height must be 1 to 100000 px, got 0.0", Value),
         ];
-        for (bad, needle) in cases {
-            let e = Document::from_json_str(&bad, Path::new("bad.pose2d.json")).unwrap_err().to_string();
+        for (bad, needle, kind) in cases {
+            let e = Document::from_json_str(&bad, Path::new("bad.pose2d.json")).unwrap_err();
+            assert_eq!(e.kind(), kind, "{e}");
+            let e = e.to_string();
             assert!(e.contains("bad.pose2d.json") && e.contains(needle), "{e}\n{bad}");
         }
         let empty = t.split("\"frames\":[").next().unwrap().to_string() + "\"frames\":[]}";
-        let e = Document::from_json_str(&empty, Path::new("e.json")).unwrap_err().to_string();
-        assert!(e.contains("frame list is empty"), "{e}");
+        let e = Document::from_json_str(&empty, Path::new("e.json")).unwrap_err();
+        assert_eq!(e.kind(), Value);
+        assert!(e.to_string().contains("frame list is empty"), "{e}");
     }
 }
