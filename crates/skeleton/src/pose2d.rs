@@ -9,6 +9,7 @@
 //! or below an importer's confidence threshold).
 
 use crate::error::InputError;
+use crate::error::InputErrorKind::{Syntax, Value, Version};
 use crate::input::{read_text, Content};
 use crate::joints::{Joint, JOINT_COUNT};
 use crate::pose3d::joint_order;
@@ -96,31 +97,37 @@ struct RawFrame {
 impl Document {
     /// Parses pose2d JSON, checking every value's range; `path` names it in errors.
     pub fn from_json_str(text: &str, path: &Path) -> Result<Document, InputError> {
-        let err = |frame: Option<u64>, m: String| InputError::in_file(path, frame, m);
+        let err = |kind, frame: Option<u64>, m: String| InputError::new(kind, m).in_file(path, frame);
         let raw: RawDocument = serde_json::from_str(text)
-            .map_err(|e| err(None, format!("line {}, column {}: {e}", e.line(), e.column())))?;
+            .map_err(|e| err(Syntax, None, format!("line {}, column {}: {e}", e.line(), e.column())))?;
         if raw.version != VERSION {
             return Err(err(
+                Version,
                 None,
                 format!("format version {} is not supported (this build reads version {VERSION})", raw.version),
             ));
         }
-        let order = joint_order(&raw.joints).map_err(|m| err(None, m))?;
+        let order = joint_order(&raw.joints).map_err(|m| err(Syntax, None, m))?;
         if raw.frames.is_empty() {
-            return Err(err(None, "the frame list is empty".into()));
+            return Err(err(Value, None, "the frame list is empty".into()));
         }
         let mut frames: Vec<Frame> = Vec::with_capacity(raw.frames.len());
         for f in raw.frames {
             if let Some(prev) = frames.last() {
                 if f.frame <= prev.frame {
                     return Err(err(
+                        Value,
                         Some(f.frame),
                         format!("frame numbers must increase, but frame {} follows frame {}", f.frame, prev.frame),
                     ));
                 }
             }
             if f.points.len() != JOINT_COUNT {
-                return Err(err(Some(f.frame), format!("expected {JOINT_COUNT} points, got {}", f.points.len())));
+                return Err(err(
+                    Value,
+                    Some(f.frame),
+                    format!("expected {JOINT_COUNT} points, got {}", f.points.len()),
+                ));
             }
             let mut points = [None; JOINT_COUNT];
             for (slot, p) in order.iter().zip(&f.points) {
@@ -132,7 +139,7 @@ impl Document {
                     _ => {
                         let m =
                             format!("joint {name}: a point is [u, v] or [u, v, confidence], got {} numbers", p.len());
-                        return Err(err(Some(f.frame), m));
+                        return Err(err(Value, Some(f.frame), m));
                     }
                 };
                 points[*slot] = Some(Point { uv, confidence });
@@ -146,7 +153,7 @@ impl Document {
 
     /// Reads a pose2d file ([`Document::from_json_str`]).
     pub fn read(path: &Path) -> Result<Document, InputError> {
-        let text = read_text(path, Content::Json).map_err(|e| InputError::in_file(path, None, e.to_string()))?;
+        let text = read_text(path, Content::Json).map_err(|e| InputError::read(&e).in_file(path, None))?;
         Document::from_json_str(&text, path)
     }
 
@@ -156,16 +163,16 @@ impl Document {
     pub fn check(&self) -> Result<(), InputError> {
         if let Some(size) = self.image_size {
             for (field, v) in ["width", "height"].iter().zip(size) {
-                IMAGE_SIZE.check(v).map_err(|m| InputError::new(format!("image_size: the {field} {m}")))?;
+                IMAGE_SIZE.check(v).map_err(|m| InputError::value(format!("image_size: the {field} {m}")))?;
             }
         }
         if let Some(fps) = self.fps {
-            FPS.check(fps).map_err(|m| InputError::new(format!("fps {m}")))?;
+            FPS.check(fps).map_err(|m| InputError::value(format!("fps {m}")))?;
         }
         for f in &self.frames {
             for (joint, p) in Joint::ALL.iter().zip(&f.points) {
                 let Some(p) = p else { continue };
-                let err = |m: String| InputError::at_frame(f.frame, format!("joint {}: {m}", joint.name()));
+                let err = |m: String| InputError::value(format!("joint {}: {m}", joint.name())).at_frame(f.frame);
                 for (field, v) in ["u", "v"].iter().zip(p.uv) {
                     PIXELS.check(v).map_err(|m| err(format!("{field} {m}")))?;
                 }
@@ -254,38 +261,52 @@ mod tests {
 
     #[test]
     fn bad_documents_name_file_frame_and_joint() {
+        use crate::InputErrorKind::{Syntax, Value, Version};
         let t = text();
         let first = "[0.0,200.0]";
         assert!(t.contains(first));
         let cases = [
-            (t.replace("\"version\":1", "\"version\":2"), "version 2"),
-            (t.replace("\"left_knee\"", "\"left_toe\""), "unknown joint name \"left_toe\""),
-            (t.replace("\"left_knee\"", "\"left_hip\""), "listed twice"),
+            (t.replace("\"version\":1", "\"version\":2"), "version 2", Version),
+            (t.replace("\"left_knee\"", "\"left_toe\""), "unknown joint name \"left_toe\"", Syntax),
+            (t.replace("\"left_knee\"", "\"left_hip\""), "listed twice", Syntax),
             (
                 t.replacen(first, "[0.0]", 1),
                 "frame 0: joint left_shoulder: a point is [u, v] or [u, v, confidence], got 1",
+                Value,
             ),
-            (t.replacen(first, "[0.0,200.0,1.5]", 1), "frame 0: joint left_shoulder: confidence must be in [0, 1]"),
-            (t.replacen(&format!("{first},"), "", 1), "frame 0: expected 12 points, got 11"),
-            (t.replacen("\"frame\":2", "\"frame\":0", 1), "frame 0: frame numbers must increase"),
-            (t.replacen(first, "[1e999,2]", 1), "line"),
-            (t.replace("\"fps\":25.0", "\"fps\":-1"), "fps must be 0.1 to 10000 fps, got -1.0"),
-            (t.replace("\"fps\":25.0", "\"fps\":5e-324"), "fps must be 0.1 to 10000 fps, got 5e-324"),
-            (t.replace("\"fps\":25.0", "\"fps\":1e308"), "fps must be 0.1 to 10000 fps, got 1e308"),
+            (
+                t.replacen(first, "[0.0,200.0,1.5]", 1),
+                "frame 0: joint left_shoulder: confidence must be in [0, 1]",
+                Value,
+            ),
+            (t.replacen(&format!("{first},"), "", 1), "frame 0: expected 12 points, got 11", Value),
+            (t.replacen("\"frame\":2", "\"frame\":0", 1), "frame 0: frame numbers must increase", Value),
+            (t.replacen(first, "[1e999,2]", 1), "line", Syntax),
+            (t.replace("\"fps\":25.0", "\"fps\":-1"), "fps must be 0.1 to 10000 fps, got -1.0", Value),
+            (t.replace("\"fps\":25.0", "\"fps\":5e-324"), "fps must be 0.1 to 10000 fps, got 5e-324", Value),
+            (t.replace("\"fps\":25.0", "\"fps\":1e308"), "fps must be 0.1 to 10000 fps, got 1e308", Value),
             (
                 t.replacen(first, "[1e308,2]", 1),
                 "frame 0: joint left_shoulder: u must be within ±1000000 px, got 1e308",
+                Value,
             ),
-            (t.replacen(first, "[0,-1000001]", 1), "frame 0: joint left_shoulder: v must be within ±1000000 px"),
-            (t.replace("[640.0,480.0]", "[1e308,480]"), "image_size: the width must be 1 to 100000 px, got 1e308"),
-            (t.replace("[640.0,480.0]", "[640,0]"), "image_size: the height must be 1 to 100000 px, got 0.0"),
+            (t.replacen(first, "[0,-1000001]", 1), "frame 0: joint left_shoulder: v must be within ±1000000 px", Value),
+            (
+                t.replace("[640.0,480.0]", "[1e308,480]"),
+                "image_size: the width must be 1 to 100000 px, got 1e308",
+                Value,
+            ),
+            (t.replace("[640.0,480.0]", "[640,0]"), "image_size: the height must be 1 to 100000 px, got 0.0", Value),
         ];
-        for (bad, needle) in cases {
-            let e = Document::from_json_str(&bad, Path::new("bad.pose2d.json")).unwrap_err().to_string();
+        for (bad, needle, kind) in cases {
+            let e = Document::from_json_str(&bad, Path::new("bad.pose2d.json")).unwrap_err();
+            assert_eq!(e.kind(), kind, "{e}");
+            let e = e.to_string();
             assert!(e.contains("bad.pose2d.json") && e.contains(needle), "{e}\n{bad}");
         }
         let empty = t.split("\"frames\":[").next().unwrap().to_string() + "\"frames\":[]}";
-        let e = Document::from_json_str(&empty, Path::new("e.json")).unwrap_err().to_string();
-        assert!(e.contains("frame list is empty"), "{e}");
+        let e = Document::from_json_str(&empty, Path::new("e.json")).unwrap_err();
+        assert_eq!(e.kind(), Value);
+        assert!(e.to_string().contains("frame list is empty"), "{e}");
     }
 }
