@@ -8,10 +8,13 @@
 pub mod camera;
 pub mod data;
 pub mod detector;
+pub mod example;
 pub mod exchange;
+pub mod export;
 pub mod harness;
 pub mod lengths;
 pub mod metrics;
 pub mod missing;
 pub mod protocol;
 pub mod report;
+pub mod tuning;

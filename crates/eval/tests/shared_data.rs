@@ -2,7 +2,8 @@
 //! POINTLIGHT_REQUIRE_DATA=1, as in CI, they fail instead).
 
 use pointlight_eval::data::{clips, Subjects, CLIP_FRAMES};
-use pointlight_eval::protocol::{make_example, DEFAULT_SEED, VALIDATION_SUBJECTS};
+use pointlight_eval::example::make_example;
+use pointlight_eval::protocol::{DEFAULT_SEED, VALIDATION_SUBJECTS};
 use pointlight_mocap::FrameRates;
 use std::path::Path;
 

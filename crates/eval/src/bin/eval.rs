@@ -3,8 +3,8 @@
 use clap::{Parser, Subcommand, ValueEnum};
 use pointlight_eval::data::DataError;
 use pointlight_eval::harness::Settings;
-use pointlight_eval::protocol::{self, EvalError, Protocol, DEFAULT_SEED, TEST_SUBJECT};
-use pointlight_eval::report::markdown;
+use pointlight_eval::protocol::{EvalError, Protocol, DEFAULT_SEED, TEST_SUBJECT};
+use pointlight_eval::{example, export, report, tuning};
 use pointlight_lift::sequence::TravelNorm;
 use pointlight_lift::{ScaleMode, ScaleOptions, ScaleSegments, TrackOptions, DEFAULT_SCALE_WINDOW};
 use pointlight_mocap::{FrameRates, PathGlobs};
@@ -239,10 +239,10 @@ fn execute(command: Command) -> Result<(), EvalError> {
                 }
                 _ => None,
             };
-            let report = protocol::run(&load(&common)?, fixed, mlp_dir.as_deref())?;
+            let report = report::run(&load(&common)?, fixed, mlp_dir.as_deref())?;
             println!("{report}");
             if let Some(path) = output {
-                let text = protocol::with_kept_notes(&report, std::fs::read_to_string(&path).ok().as_deref());
+                let text = report::with_kept_notes(&report, std::fs::read_to_string(&path).ok().as_deref());
                 write_atomic(&path, |w| w.write_all(text.as_bytes()))
                     .map_err(|source| EvalError::Io { path, source })?;
             }
@@ -257,24 +257,24 @@ fn execute(command: Command) -> Result<(), EvalError> {
             print_and_write(&pointlight_eval::lengths::report(&load(&common)?)?, output)?
         }
         Command::Tune { common } => {
-            let tuning = protocol::tune(&load(&common)?)?;
+            let tuning = tuning::tune(&load(&common)?)?;
             println!("{}\nchosen: {:?}", tuning.table, tuning.settings);
         }
         Command::Export { common, out } => {
-            for path in protocol::export(&load(&common)?, &out)? {
+            for path in export::export(&load(&common)?, &out)? {
                 eprintln!("eval: wrote {}", path.display());
             }
         }
         Command::ScorePredictions { common, dir } => {
             let p = load(&common)?;
-            let (rows, missing) = protocol::score_baseline(&p, &p.clips_of(TEST_SUBJECT)?, &dir)?;
-            print!("{}", markdown(&rows));
+            let (rows, missing) = export::score_baseline(&p, &p.clips_of(TEST_SUBJECT)?, &dir)?;
+            print!("{}", report::markdown(&rows));
             for m in missing {
                 eprintln!("eval: no predictions file {m}");
             }
         }
         Command::Compare { truth, reconstruction } => {
-            let s = protocol::compare(&truth, &reconstruction)?;
+            let s = example::compare(&truth, &reconstruction)?;
             println!(
                 "frames {}, MPJPE root {:.1} mm, PA-MPJPE {:.1} mm, sign accuracy {:.1}%, accel error {:.2} mm/frame²",
                 s.frames,
@@ -289,7 +289,7 @@ fn execute(command: Command) -> Result<(), EvalError> {
             let subjects = pointlight_eval::data::Subjects::load(&mocap, &rates, &mut |p, r| {
                 eprintln!("eval: skipped {}: {r}", p.display())
             })?;
-            for path in protocol::make_example(&subjects, seed, &out)? {
+            for path in example::make_example(&subjects, seed, &out)? {
                 eprintln!("eval: wrote {}", path.display());
             }
         }

@@ -1,0 +1,65 @@
+//! The shipped example (`eval make-example`) and the scoring of a reconstruction against its
+//! truth (`eval compare`).
+
+use crate::camera::{add_noise, Camera, IMAGE_SIZE};
+use crate::data::{DataError, Subjects, CLIP_FPS};
+use crate::harness::Score;
+use crate::protocol::{io, EvalError, TEST_SUBJECT};
+use pointlight_skeleton::{pose2d, pose3d, write_atomic, Sequence};
+use rand::SeedableRng;
+use std::path::{Path, PathBuf};
+
+/// Trial of the example: subject 002's first walk.
+pub const EXAMPLE_TRIAL: &str = "002_01";
+/// Click noise of the example, pixels.
+pub const EXAMPLE_NOISE_PX: f64 = 2.0;
+
+/// Writes `walk.pose2d.json` (the trial at 30 fps through a random orthographic camera, 2 px
+/// click noise) and `walk.truth.pose3d.json` (the truth in that camera's frame, root-relative).
+pub fn make_example(subjects: &Subjects, seed: u64, out: &Path) -> Result<[PathBuf; 2], EvalError> {
+    let trial = subjects
+        .trials_of(TEST_SUBJECT)?
+        .iter()
+        .find(|t| t.path.file_stem().is_some_and(|s| s == EXAMPLE_TRIAL))
+        .ok_or_else(|| DataError::UnknownSubject(EXAMPLE_TRIAL.into(), "trial missing from subject 002".into()))?;
+    let step = (trial.sequence.fps / CLIP_FPS).round().max(1.0) as usize;
+    let frames: Vec<_> = trial.sequence.frames.iter().step_by(step).copied().collect();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let camera = Camera::random_orthographic(&mut rng, &frames);
+    let clicks = frames
+        .iter()
+        .map(|p| {
+            let mut c = camera.project(p);
+            add_noise(&mut c, EXAMPLE_NOISE_PX, &mut rng);
+            c
+        })
+        .collect::<Vec<_>>();
+    let annotations = pose2d::Document {
+        image_size: Some(IMAGE_SIZE),
+        fps: Some(CLIP_FPS),
+        frames: clicks.iter().enumerate().map(|(i, p)| pose2d::Frame::clicked(i as u64, p)).collect(),
+    };
+    let truth = Sequence { fps: CLIP_FPS, frames: frames.iter().map(|p| camera.truth(p)).collect() };
+    std::fs::create_dir_all(out).map_err(io(out))?;
+    let (a, b) = (out.join("walk.pose2d.json"), out.join("walk.truth.pose3d.json"));
+    write_atomic(&a, |w| annotations.write_json(w)).map_err(io(&a))?;
+    write_atomic(&b, |w| pose3d::Document::from_sequence(&truth).write_json(w)).map_err(io(&b))?;
+    Ok([a, b])
+}
+
+/// Scores a reconstruction against a truth file (both pose3d, same frames), e.g. the shipped example.
+pub fn compare(truth: &Path, reconstruction: &Path) -> Result<Score, EvalError> {
+    let read = |p: &Path| pose3d::Document::read(p).map_err(|e| DataError::Input(e.to_string()));
+    let (t, r) = (read(truth)?, read(reconstruction)?);
+    let frames = |d: &pose3d::Document| d.frames.iter().map(|f| f.frame).collect::<Vec<_>>();
+    if frames(&t) != frames(&r) {
+        return Err(DataError::Input(format!(
+            "{} and {} do not hold the same frame numbers",
+            truth.display(),
+            reconstruction.display()
+        ))
+        .into());
+    }
+    let poses = |d: &pose3d::Document| d.frames.iter().map(|f| f.pose).collect::<Vec<_>>();
+    Ok(Score::of_clip(&poses(&r), &poses(&t)))
+}
