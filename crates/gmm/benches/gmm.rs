@@ -10,6 +10,7 @@
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, Par};
 use pointlight_gmm::{fit, FitParams, GaussianMixture, Init};
+use pointlight_testkit::cpu::process_cpu_seconds;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::time::Instant;
@@ -17,19 +18,6 @@ use std::time::Instant;
 const D: usize = 12;
 const K: usize = 50;
 const CHUNK: usize = 256;
-
-/// CPU seconds used so far by all threads of this process (Linux schedstat, nanoseconds): under
-/// a loaded machine, wall time measures the neighbours as much as the code. The kernel updates
-/// these counters only at scheduler ticks (every few milliseconds), so intervals must be long.
-fn cpu_seconds() -> f64 {
-    let mut ns = 0u64;
-    for task in std::fs::read_dir("/proc/self/task").into_iter().flatten().flatten() {
-        if let Ok(text) = std::fs::read_to_string(task.path().join("schedstat")) {
-            ns += text.split_whitespace().next().and_then(|v| v.parse::<u64>().ok()).unwrap_or(0);
-        }
-    }
-    ns as f64 * 1e-9
-}
 
 fn median(mut xs: Vec<f64>) -> f64 {
     xs.sort_by(f64::total_cmp);
@@ -51,11 +39,11 @@ fn time(reps: usize, mut f: impl FnMut()) -> f64 {
     median(
         (0..reps)
             .map(|_| {
-                let start = cpu_seconds();
+                let start = process_cpu_seconds();
                 for _ in 0..calls {
                     f();
                 }
-                (cpu_seconds() - start) / calls as f64
+                (process_cpu_seconds() - start) / calls as f64
             })
             .collect(),
     )
@@ -95,9 +83,9 @@ fn main() {
     let iters = 7;
     let params = FitParams { max_iter: iters, tol: 0.0, init: Init::KMeansPlusPlus, ..FitParams::default() };
     let (mut walls, mut cpus) = (Vec::new(), Vec::new());
-    let mut last = (Instant::now(), cpu_seconds());
+    let mut last = (Instant::now(), process_cpu_seconds());
     let report = fit(&data, D, &params, &mut |r| {
-        let now = (Instant::now(), cpu_seconds());
+        let now = (Instant::now(), process_cpu_seconds());
         if r.iteration > 1 {
             walls.push((now.0 - last.0).as_secs_f64());
             cpus.push(now.1 - last.1);

@@ -23,6 +23,7 @@ use pointlight_lift::{
 };
 use pointlight_skeleton::pose2d;
 use pointlight_skeleton::Pose;
+use pointlight_testkit::cpu::thread_cpu_ns;
 use rand::Rng;
 use std::hint::black_box;
 
@@ -66,25 +67,6 @@ impl FactoredPrior for SyntheticGmmPrior {
         let xs: Vec<f64> = poses.iter().flat_map(pointlight_prior::coupling_features).collect();
         self.coupling.log_density_batch(&xs, out);
     }
-}
-
-/// CPU time of the calling thread, nanoseconds (`clock_gettime(CLOCK_THREAD_CPUTIME_ID)`,
-/// precise to the nanosecond, unlike /proc's schedstat which moves in scheduler ticks).
-fn thread_cpu_ns() -> u64 {
-    #[repr(C)]
-    struct Timespec {
-        seconds: i64,
-        nanoseconds: i64,
-    }
-    extern "C" {
-        fn clock_gettime(clock: i32, time: *mut Timespec) -> i32;
-    }
-    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
-    let mut t = Timespec { seconds: 0, nanoseconds: 0 };
-    // SAFETY: libc's clock_gettime (std links libc on Linux) writes one timespec to a valid pointer.
-    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut t) };
-    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
-    t.seconds as u64 * 1_000_000_000 + t.nanoseconds as u64
 }
 
 /// Criterion measurement: CPU time of the benchmarking thread, shown like wall time.

@@ -4,6 +4,11 @@
 //! test whose requirement is missing is skipped with a message. CI has all three and sets a
 //! switch per requirement (`.ci/run`), and there a missing requirement fails the test instead,
 //! so that a test can never pass in CI by skipping.
+//!
+//! The CPU clocks the benchmarks time themselves with ([`cpu`]) are here too, written once for
+//! every crate's benchmarks.
+
+pub mod cpu;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
