@@ -9,9 +9,8 @@
 //! or below an importer's confidence threshold).
 
 use crate::error::InputError;
-use crate::input::{read_text, Content};
 use crate::joints::{Joint, JOINT_COUNT};
-use crate::pose3d::joint_order;
+use crate::pose3d::{joint_order, parse_versioned, read_json};
 use crate::ranges::{FPS, IMAGE_SIZE, PIXELS};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
@@ -92,14 +91,7 @@ struct RawFrame {
 impl Document {
     pub fn from_json_str(text: &str, path: &Path) -> Result<Document, InputError> {
         let err = |frame: Option<u64>, m: String| InputError::in_file(path, frame, m);
-        let raw: RawDocument = serde_json::from_str(text)
-            .map_err(|e| err(None, format!("line {}, column {}: {e}", e.line(), e.column())))?;
-        if raw.version != VERSION {
-            return Err(err(
-                None,
-                format!("format version {} is not supported (this build reads version {VERSION})", raw.version),
-            ));
-        }
+        let raw: RawDocument = parse_versioned(text, path, VERSION, |raw: &RawDocument| raw.version)?;
         let order = joint_order(&raw.joints).map_err(|m| err(None, m))?;
         if raw.frames.is_empty() {
             return Err(err(None, "the frame list is empty".into()));
@@ -140,8 +132,7 @@ impl Document {
     }
 
     pub fn read(path: &Path) -> Result<Document, InputError> {
-        let text = read_text(path, Content::Json).map_err(|e| InputError::in_file(path, None, e.to_string()))?;
-        Document::from_json_str(&text, path)
+        Document::from_json_str(&read_json(path)?, path)
     }
 
     /// Checks every value against its range: each `u` and `v` within [`PIXELS`], `image_size`

@@ -13,6 +13,7 @@ use crate::input::{read_text, Content};
 use crate::joints::{Joint, JOINT_COUNT};
 use crate::pose::{Point3, Pose, Sequence};
 use crate::ranges::{FPS, METRES};
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::Path;
@@ -90,14 +91,7 @@ impl Document {
 
     pub fn from_json_str(text: &str, path: &Path) -> Result<Document, InputError> {
         let err = |frame: Option<u64>, message: String| InputError::in_file(path, frame, message);
-        let raw: RawDocument = serde_json::from_str(text)
-            .map_err(|e| err(None, format!("line {}, column {}: {e}", e.line(), e.column())))?;
-        if raw.version != VERSION {
-            return Err(err(
-                None,
-                format!("format version {} is not supported (this build reads version {VERSION})", raw.version),
-            ));
-        }
+        let raw: RawDocument = parse_versioned(text, path, VERSION, |raw: &RawDocument| raw.version)?;
         if raw.units != "m" {
             return Err(err(None, format!("units must be \"m\", got {:?}", raw.units)));
         }
@@ -123,9 +117,33 @@ impl Document {
     }
 
     pub fn read(path: &Path) -> Result<Document, InputError> {
-        let text = read_text(path, Content::Json).map_err(|e| InputError::in_file(path, None, e.to_string()))?;
-        Document::from_json_str(&text, path)
+        Document::from_json_str(&read_json(path)?, path)
     }
+}
+
+/// A JSON input file's text, read through [`crate::input`], its errors naming the file.
+pub(crate) fn read_json(path: &Path) -> Result<String, InputError> {
+    read_text(path, Content::Json).map_err(|e| InputError::in_file(path, None, e.to_string()))
+}
+
+/// The opening the pose2d and pose3d readers share: the document parsed (errors name the line and
+/// column), and a format version other than this build's `supported` one refused.
+pub(crate) fn parse_versioned<T: DeserializeOwned>(
+    text: &str,
+    path: &Path,
+    supported: u32,
+    version: impl Fn(&T) -> u32,
+) -> Result<T, InputError> {
+    let err = |message: String| InputError::in_file(path, None, message);
+    let raw: T =
+        serde_json::from_str(text).map_err(|e| err(format!("line {}, column {}: {e}", e.line(), e.column())))?;
+    if version(&raw) != supported {
+        return Err(err(format!(
+            "format version {} is not supported (this build reads version {supported})",
+            version(&raw)
+        )));
+    }
+    Ok(raw)
 }
 
 /// Maps each listed joint name to its canonical slot; rejects unknown, duplicate or missing names.
