@@ -31,7 +31,7 @@ pub enum Angle {
 
 pub const ANGLE_COUNT: usize = 14;
 
-/// The pose3d's vertical axis (y up).
+/// The pose3d's vertical axis (y up), for the trunk lean, the gait and the potential energy.
 pub const UP: Point3 = [0.0, 1.0, 0.0];
 
 impl Angle {

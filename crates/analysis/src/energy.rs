@@ -6,6 +6,7 @@
 //! segments: "forearm and hand" (elbow to ulnar styloid) and "foot and leg" (knee to
 //! medial malleolus), whose centres of mass lie on the tracked segment's line.
 
+use crate::angles::UP;
 use crate::coordination::Limb;
 use crate::kinematics::Kinematics;
 use pointlight_skeleton::vec3::{cross, dot, lerp, norm, sub};
@@ -45,9 +46,6 @@ pub const FOOT_AND_LEG: SegmentParameters = SegmentParameters {
 
 /// Standard gravity (m/s²), for the potential energy of the segments.
 pub const GRAVITY: f64 = 9.80665;
-
-/// Which vertical axis the potential energy uses: pose3d files are y up (world or camera frame).
-const UP: usize = 1;
 
 /// The two segments of a limb, proximal first.
 pub fn limb_segments(limb: Limb) -> [SegmentParameters; 2] {
@@ -162,7 +160,7 @@ fn segment_energy(
         let omega = if length > 0.0 { norm(cross(axis, sub(vb, va))) / (length * length) } else { 0.0 };
         let inertia = mass * (p.gyration_about_com * length).powi(2);
         rotational.push(0.5 * inertia * omega * omega);
-        heights.push(lerp(pa, pb, p.com_from_proximal)[UP]);
+        heights.push(dot(lerp(pa, pb, p.com_from_proximal), UP));
     }
     let lowest = heights.iter().copied().fold(f64::INFINITY, f64::min);
     let potential = heights.iter().map(|h| mass * GRAVITY * (h - lowest)).collect();
