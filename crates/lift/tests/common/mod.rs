@@ -107,16 +107,18 @@ pub fn random_pose(rng: &mut ChaCha8Rng, lengths: &BoneLengths) -> Pose {
     let shoulders = dir(rng, [1.0, 0.0, 0.0], lengths.get(Segment::Shoulders));
     p[LeftShoulder.index()] = add(mid_shoulder, scale(shoulders, -0.5));
     p[RightShoulder.index()] = add(mid_shoulder, scale(shoulders, 0.5));
-    for (parent, child, seg, base) in [
-        (LeftShoulder, LeftElbow, Segment::LeftUpperArm, [0.0, -1.0, 0.0]),
-        (LeftElbow, LeftWrist, Segment::LeftForearm, [0.0, -1.0, 0.5]),
-        (RightShoulder, RightElbow, Segment::RightUpperArm, [0.0, -1.0, 0.0]),
-        (RightElbow, RightWrist, Segment::RightForearm, [0.0, -1.0, 0.5]),
-        (LeftHip, LeftKnee, Segment::LeftThigh, [0.0, -1.0, 0.2]),
-        (LeftKnee, LeftAnkle, Segment::LeftShin, [0.0, -1.0, -0.2]),
-        (RightHip, RightKnee, Segment::RightThigh, [0.0, -1.0, 0.2]),
-        (RightKnee, RightAnkle, Segment::RightShin, [0.0, -1.0, -0.2]),
-    ] {
+    // The mean direction of each limb segment (every one hanging down), in `LIMB_CHAINS` order.
+    let bases = [
+        [0.0, -1.0, 0.0],
+        [0.0, -1.0, 0.5],
+        [0.0, -1.0, 0.0],
+        [0.0, -1.0, 0.5],
+        [0.0, -1.0, 0.2],
+        [0.0, -1.0, -0.2],
+        [0.0, -1.0, 0.2],
+        [0.0, -1.0, -0.2],
+    ];
+    for ((parent, child, seg), base) in Segment::LIMB_CHAINS.into_iter().zip(bases) {
         let d = dir(rng, base, lengths.get(seg));
         p[child.index()] = add(p[parent.index()], d);
     }
