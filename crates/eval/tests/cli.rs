@@ -1,5 +1,6 @@
 //! The `eval` binary's bad-input paths: exit code 2 and a message naming the file.
 
+use pointlight_skeleton::Joint;
 use std::process::Command;
 
 const FRAME_RATES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/frame-rates.txt");
@@ -34,20 +35,7 @@ fn compare_rejects_unreadable_and_mismatched_files() {
                 format!("{{\"frame\": {f}, \"points\": [{}]}}", points.join(", "))
             })
             .collect();
-        let joints = [
-            "left_shoulder",
-            "right_shoulder",
-            "left_elbow",
-            "right_elbow",
-            "left_wrist",
-            "right_wrist",
-            "left_hip",
-            "right_hip",
-            "left_knee",
-            "right_knee",
-            "left_ankle",
-            "right_ankle",
-        ];
+        let joints = Joint::ALL.map(|j| j.name());
         format!(
             "{{\"version\": 1, \"units\": \"m\", \"joints\": {:?}, \"fps\": 30.0, \"frames\": [{}]}}",
             joints,

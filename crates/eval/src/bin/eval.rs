@@ -23,8 +23,9 @@ struct Cli {
     command: Command,
 }
 
+/// The mocap and the seed: what every command that reads the mocap takes.
 #[derive(clap::Args)]
-struct Common {
+struct Mocap {
     /// The shared mocap folder.
     #[arg(long, default_value = "../shared/data")]
     mocap: PathBuf,
@@ -33,6 +34,12 @@ struct Common {
     frame_rates: PathBuf,
     #[arg(long, default_value_t = DEFAULT_SEED)]
     seed: u64,
+}
+
+#[derive(clap::Args)]
+struct Common {
+    #[command(flatten)]
+    data: Mocap,
     /// Few clips and a small prior: a smoke test in well under a minute.
     #[arg(long)]
     quick: bool,
@@ -157,12 +164,8 @@ enum Command {
     Compare { truth: PathBuf, reconstruction: PathBuf },
     /// Write the shipped example (subject 002's walk, orthographic, 2 px noise) and its truth.
     MakeExample {
-        #[arg(long, default_value = "../shared/data")]
-        mocap: PathBuf,
-        #[arg(long, default_value = "models/frame-rates.txt")]
-        frame_rates: PathBuf,
-        #[arg(long, default_value_t = DEFAULT_SEED)]
-        seed: u64,
+        #[command(flatten)]
+        data: Mocap,
         #[arg(long, default_value = "examples")]
         out: PathBuf,
     },
@@ -196,10 +199,10 @@ fn read_frame_rates(path: &Path) -> Result<FrameRates, EvalError> {
 
 fn execute(command: Command) -> Result<(), EvalError> {
     let load = |c: &Common| {
-        let rates = read_frame_rates(&c.frame_rates)?;
+        let rates = read_frame_rates(&c.data.frame_rates)?;
         let lengths_from = PathGlobs::new(c.lengths_from.clone())
             .map_err(|e| EvalError::Data(DataError::Input(format!("--lengths-from: {e}"))))?;
-        Protocol::load(&c.mocap, &rates, c.seed, c.quick).map(|p| Protocol {
+        Protocol::load(&c.data.mocap, &rates, c.data.seed, c.quick).map(|p| Protocol {
             components: c.components,
             weighting: Some(c.weighting()),
             lengths_from,
@@ -284,12 +287,10 @@ fn execute(command: Command) -> Result<(), EvalError> {
                 s.mean_accel()
             );
         }
-        Command::MakeExample { mocap, frame_rates, seed, out } => {
-            let rates = read_frame_rates(&frame_rates)?;
-            let subjects = pointlight_eval::data::Subjects::load(&mocap, &rates, &mut |p, r| {
-                eprintln!("eval: skipped {}: {r}", p.display())
-            })?;
-            for path in example::make_example(&subjects, seed, &out)? {
+        Command::MakeExample { data, out } => {
+            let rates = read_frame_rates(&data.frame_rates)?;
+            let subjects = Protocol::load(&data.mocap, &rates, data.seed, false)?.subjects;
+            for path in example::make_example(&subjects, data.seed, &out)? {
                 eprintln!("eval: wrote {}", path.display());
             }
         }
