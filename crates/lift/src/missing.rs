@@ -343,6 +343,12 @@ mod tests {
         points[4][w] = [30.0, 0.0];
         points[7][w] = [0.0, 60.0];
         let raw = points.clone();
+        let wrist_track_is = |track: &[[[f64; 2]; JOINT_COUNT]], expected: [[f64; 2]; 9]| {
+            for (i, e) in expected.iter().enumerate() {
+                let p = track[i][w];
+                assert!((p[0] - e[0]).abs() < 1e-12 && (p[1] - e[1]).abs() < 1e-12, "frame {i}: {p:?}");
+            }
+        };
         let known = bridge_gaps(&mut points, &seen, &numbers, u64::MAX);
         assert!(known.iter().all(|k| k.iter().all(|k| *k)));
         // The wrist's offsets from its elbow (at [2, i]) at the seen frames are [8, 18], [28, -4] and
@@ -359,13 +365,7 @@ mod tests {
             [0.0, 60.0],
             [0.0, 61.0],
         ];
-        for (i, e) in expected.iter().enumerate() {
-            assert!(
-                (points[i][w][0] - e[0]).abs() < 1e-12 && (points[i][w][1] - e[1]).abs() < 1e-12,
-                "frame {i}: {:?}",
-                points[i][w]
-            );
-        }
+        wrist_track_is(&points, expected);
         assert_eq!(points[3][0], [0.0, 3.0], "seen joints are untouched");
         // With its elbow never seen the wrist's own position is interpolated and held.
         let mut no_elbow = raw.clone();
@@ -384,13 +384,7 @@ mod tests {
             [0.0, 60.0],
             [0.0, 60.0],
         ];
-        for (i, e) in absolute.iter().enumerate() {
-            assert!(
-                (no_elbow[i][w][0] - e[0]).abs() < 1e-12 && (no_elbow[i][w][1] - e[1]).abs() < 1e-12,
-                "frame {i}: {:?}",
-                no_elbow[i][w]
-            );
-        }
+        wrist_track_is(&no_elbow, absolute);
         // With a hold of one frame the two-frame start gap is left unknown, the one-frame end gap held.
         let mut again = points.clone();
         let known = bridge_gaps(&mut again, &seen, &numbers, 1);
