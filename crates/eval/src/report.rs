@@ -7,7 +7,9 @@ use crate::harness::{evaluate, CameraKind, LengthSource, Method, ScaleSource, Sc
 use crate::protocol::{
     io, test_views, EvalError, Protocol, NOISE_PX, TEST_SUBJECT, TUNING_NOISE_PX, VALIDATION_SUBJECTS,
 };
-use crate::tuning::{mode_name, segments_name, travel_name, tune, MODE_GRID, SEGMENTS_GRID, START};
+use crate::tuning::{
+    mode_name, score_true_lengths, segments_name, setting_values, travel_name, tune, MODE_GRID, SEGMENTS_GRID, START,
+};
 use pointlight_lift::{ScaleMode, ScaleOptions, Search};
 use pointlight_prior::Prior;
 use std::fmt::Write;
@@ -163,17 +165,11 @@ fn mlp_training(dir: &Path) -> Result<String, EvalError> {
 
 /// The chosen settings in words, and the validation grid when they were tuned.
 fn settings_section(settings: &Settings, tuning_table: Option<&str>) -> String {
+    let [smoothing, segments, mode, quantile, window, travel, alpha] = setting_values(settings);
     let mut out = format!(
-        "\n## Settings\n\nChosen on subjects {} (each held out in turn from a prior trained on the other training subjects; 003's trials are shorter than a clip): track smoothing σ = {} frames, \
-         scale from {} segments, scale mode = {}, scale quantile = {}, scale window = {}, travel = {}, α = {}.\n\n",
+        "\n## Settings\n\nChosen on subjects {} (each held out in turn from a prior trained on the other training subjects; 003's trials are shorter than a clip): track smoothing σ = {smoothing} frames, \
+         scale from {segments} segments, scale mode = {mode}, scale quantile = {quantile}, scale window = {window}, travel = {travel}, α = {alpha}.\n\n",
         VALIDATION_SUBJECTS.join(", "),
-        settings.smoothing,
-        segments_name(settings.scale.segments),
-        mode_name(settings.scale.mode),
-        settings.scale.quantile,
-        settings.scale.window,
-        travel_name(settings.travel),
-        settings.alpha
     );
     if let Some(t) = tuning_table {
         let _ = writeln!(out, "<details><summary>Validation grid</summary>\n\n{t}\n</details>\n");
@@ -191,18 +187,9 @@ fn ablations(
     other_travel: &[Settings],
 ) -> Result<String, EvalError> {
     let views = test_views(protocol, clips, CameraKind::Orthographic, TUNING_NOISE_PX);
-    let mean = prior.bone_lengths().mean;
     let mut out = String::from("| variant | MPJPE root (mm) | PA-MPJPE (mm) | sign accuracy | accel error (mm/frame²) |\n|---|---:|---:|---:|---:|\n");
     for (name, settings) in ablation_variants(chosen, other_travel) {
-        let s = evaluate(
-            &views,
-            Method::Lift(Search::Sequence),
-            LengthSource::True,
-            ScaleSource::Estimated,
-            &mean,
-            prior,
-            &settings,
-        )?;
+        let s = score_true_lengths(&views, Method::Lift(Search::Sequence), prior, &settings)?;
         let _ = writeln!(
             out,
             "| {name} | {:.1} | {:.1} | {:.1}% | {:.2} |",
@@ -289,9 +276,8 @@ fn coverage(protocol: &Protocol, settings: &Settings) -> Result<String, EvalErro
         }
         let prior = protocol.train_prior(&train_on)?;
         let views = test_views(protocol, &clips, CameraKind::Orthographic, TUNING_NOISE_PX);
-        let mean = prior.bone_lengths().mean;
         let [ours, oracle] = [Method::Lift(Search::Sequence), Method::Oracle { smoothed: true }]
-            .map(|m| evaluate(&views, m, LengthSource::True, ScaleSource::Estimated, &mean, &prior, settings));
+            .map(|m| score_true_lengths(&views, m, &prior, settings));
         let (ours, oracle) = (ours?, oracle?);
         let _ = writeln!(
             out,

@@ -130,14 +130,8 @@ impl Validation {
             s.merge(&pinhole);
             let _ = writeln!(
                 self.table,
-                "| {name} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1}% | {:.1} | {:.1} |",
-                settings.smoothing,
-                segments_name(settings.scale.segments),
-                mode_name(settings.scale.mode),
-                settings.scale.quantile,
-                settings.scale.window,
-                travel_name(settings.travel),
-                settings.alpha,
+                "| {name} | {} | {:.1} | {:.1}% | {:.1} | {:.1} |",
+                setting_values(&settings).join(" | "),
                 s.mean_mpjpe_root(),
                 100.0 * s.signs.accuracy(),
                 ortho.mean_mpjpe_root(),
@@ -155,23 +149,39 @@ impl Validation {
     fn score(&self, settings: &Settings) -> Result<[Score; 2], EvalError> {
         let (mut ortho, mut pinhole) = (Score::default(), Score::default());
         for (prior, views) in &self.folds {
-            let mean = prior.bone_lengths().mean;
-            let [o, p] = [&views[0], &views[1]].map(|v| {
-                evaluate(
-                    v,
-                    Method::Lift(Search::Sequence),
-                    LengthSource::True,
-                    ScaleSource::Estimated,
-                    &mean,
-                    prior,
-                    settings,
-                )
-            });
+            let [o, p] =
+                [&views[0], &views[1]].map(|v| score_true_lengths(v, Method::Lift(Search::Sequence), prior, settings));
             ortho.merge(&o?);
             pinhole.merge(&p?);
         }
         Ok([ortho, pinhole])
     }
+}
+
+/// The condition the tuning, the ablations and the coverage folds score: the subject's own bone
+/// lengths, the scale estimated from the clicks.
+pub(crate) fn score_true_lengths(
+    views: &[View],
+    method: Method,
+    prior: &Prior,
+    settings: &Settings,
+) -> Result<Score, EvalError> {
+    let mean = prior.bone_lengths().mean;
+    Ok(evaluate(views, method, LengthSource::True, ScaleSource::Estimated, &mean, prior, settings)?)
+}
+
+/// The tuned values as the reports write them, in the validation table's order: smoothing σ,
+/// scale segments, scale mode, scale quantile, scale window, travel norm, α.
+pub(crate) fn setting_values(settings: &Settings) -> [String; 7] {
+    [
+        settings.smoothing.to_string(),
+        segments_name(settings.scale.segments).to_string(),
+        mode_name(settings.scale.mode).to_string(),
+        settings.scale.quantile.to_string(),
+        settings.scale.window.to_string(),
+        travel_name(settings.travel).to_string(),
+        settings.alpha.to_string(),
+    ]
 }
 
 pub fn travel_name(travel: TravelNorm) -> &'static str {
