@@ -5,7 +5,7 @@ use crate::data::Clip;
 use crate::exchange::{read_predictions, write_pairs};
 use crate::harness::{make_views, score_predictions, CameraKind, View};
 use crate::protocol::{io, test_views, EvalError, Protocol, NOISE_PX, TEST_SUBJECT};
-use crate::report::Row;
+use crate::table::Row;
 use pointlight_skeleton::write_atomic;
 use std::path::{Path, PathBuf};
 

@@ -17,4 +17,5 @@ pub mod metrics;
 pub mod missing;
 pub mod protocol;
 pub mod report;
+pub mod table;
 pub mod tuning;

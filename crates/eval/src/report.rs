@@ -3,10 +3,11 @@
 
 use crate::data::{Clip, CLIP_FPS, CLIP_FRAMES};
 use crate::export::{score_baseline, MLP_TRAINING};
-use crate::harness::{evaluate, CameraKind, LengthSource, Method, ScaleSource, Score, Settings};
+use crate::harness::{evaluate, CameraKind, LengthSource, Method, ScaleSource, Settings};
 use crate::protocol::{
     io, test_views, EvalError, Protocol, NOISE_PX, TEST_SUBJECT, TUNING_NOISE_PX, VALIDATION_SUBJECTS,
 };
+use crate::table::{markdown, Row};
 use crate::tuning::{
     mode_name, score_true_lengths, segments_name, setting_values, travel_name, tune, MODE_GRID, SEGMENTS_GRID, START,
 };
@@ -15,43 +16,6 @@ use pointlight_prior::Prior;
 use std::fmt::Write;
 use std::path::Path;
 use std::time::Instant;
-
-/// One line of a results table.
-#[derive(Clone, Debug)]
-pub struct Row {
-    pub camera: CameraKind,
-    pub noise_px: f64,
-    pub method: String,
-    pub lengths: String,
-    pub scale: String,
-    pub score: Score,
-}
-
-/// A markdown table: one row per (camera, noise, method, lengths), in the given order.
-pub fn markdown(rows: &[Row]) -> String {
-    let mut out = String::from(
-        "| camera | noise (px) | method | bone lengths | scale | MPJPE root (mm) | PA-MPJPE (mm) | sign accuracy | accel error (mm/frame²) | frames |\n\
-         |---|---:|---|---|---|---:|---:|---:|---:|---:|\n",
-    );
-    for r in rows {
-        let s = &r.score;
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {} | {} | {:.1} | {:.1} | {:.1}% | {:.2} | {} |",
-            r.camera.name(),
-            r.noise_px,
-            r.method,
-            r.lengths,
-            r.scale,
-            s.mean_mpjpe_root(),
-            s.mean_mpjpe_procrustes(),
-            100.0 * s.signs.accuracy(),
-            s.mean_accel(),
-            s.frames
-        );
-    }
-    out
-}
 
 /// The (method, lengths, scale) rows of every condition, in table order.
 const ROWS: [(Method, LengthSource, ScaleSource); 12] = [
@@ -305,7 +269,6 @@ pub fn with_kept_notes(report: &str, previous: Option<&str>) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::metrics::SignTally;
 
     #[test]
     fn notes_after_the_marker_survive_a_new_report() {
@@ -313,34 +276,5 @@ mod tests {
         let new = with_kept_notes("# new table\n", Some(&old));
         assert_eq!(new, format!("# new table\n\n{NOTES_MARKER}\n\nWhy the scale matters.\n"));
         assert_eq!(with_kept_notes("# t", None), format!("# t\n\n{NOTES_MARKER}\n"));
-    }
-
-    #[test]
-    fn table_converts_sums_to_means_in_mm() {
-        let score = Score {
-            frames: 4,
-            mpjpe_root: 0.2,
-            mpjpe_procrustes: 0.1,
-            signs: SignTally { correct: 3, counted: 4 },
-            accel: 0.003,
-            accel_terms: 2,
-        };
-        let row = Row {
-            camera: CameraKind::Pinhole,
-            noise_px: 2.0,
-            method: "m".into(),
-            lengths: "true".into(),
-            scale: "true".into(),
-            score,
-        };
-        let table = markdown(&[row]);
-        assert!(
-            table
-                .lines()
-                .nth(2)
-                .unwrap()
-                .starts_with("| pinhole | 2 | m | true | true | 50.0 | 25.0 | 75.0% | 1.50 | 4 |"),
-            "{table}"
-        );
     }
 }

@@ -4,7 +4,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use pointlight_eval::data::DataError;
 use pointlight_eval::harness::Settings;
 use pointlight_eval::protocol::{EvalError, Protocol, DEFAULT_SEED, TEST_SUBJECT};
-use pointlight_eval::{example, export, report, tuning};
+use pointlight_eval::{example, export, report, table, tuning};
 use pointlight_lift::sequence::TravelNorm;
 use pointlight_lift::{ScaleMode, ScaleOptions, ScaleSegments, TrackOptions, DEFAULT_SCALE_WINDOW};
 use pointlight_mocap::{FrameRates, PathGlobs};
@@ -271,7 +271,7 @@ fn execute(command: Command) -> Result<(), EvalError> {
         Command::ScorePredictions { common, dir } => {
             let p = load(&common)?;
             let (rows, missing) = export::score_baseline(&p, &p.clips_of(TEST_SUBJECT)?, &dir)?;
-            print!("{}", report::markdown(&rows));
+            print!("{}", table::markdown(&rows));
             for m in missing {
                 eprintln!("eval: no predictions file {m}");
             }
