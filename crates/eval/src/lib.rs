@@ -9,7 +9,9 @@
 pub mod camera;
 pub mod data;
 pub mod detector;
+pub mod example;
 pub mod exchange;
+pub mod export;
 pub mod harness;
 pub mod lengths;
 pub mod metrics;
@@ -17,3 +19,5 @@ pub mod missing;
 pub mod protocol;
 pub mod report;
 pub mod signs;
+pub mod table;
+pub mod tuning;

@@ -9,10 +9,9 @@
 //! or below an importer's confidence threshold).
 
 use crate::error::InputError;
-use crate::error::InputErrorKind::{Syntax, Value, Version};
-use crate::input::{read_text, Content};
+use crate::error::InputErrorKind::{Syntax, Value};
 use crate::joints::{Joint, JOINT_COUNT};
-use crate::pose3d::joint_order;
+use crate::pose3d::{joint_order, parse_versioned, read_json};
 use crate::ranges::{FPS, IMAGE_SIZE, PIXELS};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
@@ -98,15 +97,7 @@ impl Document {
     /// Parses pose2d JSON, checking every value's range; `path` names it in errors.
     pub fn from_json_str(text: &str, path: &Path) -> Result<Document, InputError> {
         let err = |kind, frame: Option<u64>, m: String| InputError::new(kind, m).in_file(path, frame);
-        let raw: RawDocument = serde_json::from_str(text)
-            .map_err(|e| err(Syntax, None, format!("line {}, column {}: {e}", e.line(), e.column())))?;
-        if raw.version != VERSION {
-            return Err(err(
-                Version,
-                None,
-                format!("format version {} is not supported (this build reads version {VERSION})", raw.version),
-            ));
-        }
+        let raw: RawDocument = parse_versioned(text, path, VERSION, |raw: &RawDocument| raw.version)?;
         let order = joint_order(&raw.joints).map_err(|m| err(Syntax, None, m))?;
         if raw.frames.is_empty() {
             return Err(err(Value, None, "the frame list is empty".into()));
@@ -153,8 +144,7 @@ impl Document {
 
     /// Reads a pose2d file ([`Document::from_json_str`]).
     pub fn read(path: &Path) -> Result<Document, InputError> {
-        let text = read_text(path, Content::Json).map_err(|e| InputError::read(&e).in_file(path, None))?;
-        Document::from_json_str(&text, path)
+        Document::from_json_str(&read_json(path)?, path)
     }
 
     /// Checks every value against its range: each `u` and `v` within [`PIXELS`], `image_size`

@@ -3,8 +3,8 @@
 use clap::{Parser, Subcommand, ValueEnum};
 use pointlight_eval::data::DataError;
 use pointlight_eval::harness::Settings;
-use pointlight_eval::protocol::{self, EvalError, Protocol, DEFAULT_SEED, TEST_SUBJECT};
-use pointlight_eval::report::markdown;
+use pointlight_eval::protocol::{EvalError, Protocol, DEFAULT_SEED, TEST_SUBJECT};
+use pointlight_eval::{example, export, report, table, tuning};
 use pointlight_lift::sequence::TravelNorm;
 use pointlight_lift::{ScaleMode, ScaleOptions, ScaleSegments, TrackOptions, DEFAULT_SCALE_WINDOW};
 use pointlight_mocap::{FrameRates, PathGlobs};
@@ -23,8 +23,9 @@ struct Cli {
     command: Command,
 }
 
+/// The mocap and the seed: what every command that reads the mocap takes.
 #[derive(clap::Args)]
-struct Common {
+struct Mocap {
     /// The shared mocap folder.
     #[arg(long, default_value = "../shared/data")]
     mocap: PathBuf,
@@ -33,6 +34,12 @@ struct Common {
     frame_rates: PathBuf,
     #[arg(long, default_value_t = DEFAULT_SEED)]
     seed: u64,
+}
+
+#[derive(clap::Args)]
+struct Common {
+    #[command(flatten)]
+    data: Mocap,
     /// Few clips and a small prior: a smoke test in well under a minute.
     #[arg(long)]
     quick: bool,
@@ -169,12 +176,8 @@ enum Command {
     Compare { truth: PathBuf, reconstruction: PathBuf },
     /// Write the shipped example (subject 002's walk, orthographic, 2 px noise) and its truth.
     MakeExample {
-        #[arg(long, default_value = "../shared/data")]
-        mocap: PathBuf,
-        #[arg(long, default_value = "models/frame-rates.txt")]
-        frame_rates: PathBuf,
-        #[arg(long, default_value_t = DEFAULT_SEED)]
-        seed: u64,
+        #[command(flatten)]
+        data: Mocap,
         #[arg(long, default_value = "examples")]
         out: PathBuf,
     },
@@ -208,10 +211,10 @@ fn read_frame_rates(path: &Path) -> Result<FrameRates, EvalError> {
 
 fn execute(command: Command) -> Result<(), EvalError> {
     let load = |c: &Common| {
-        let rates = read_frame_rates(&c.frame_rates)?;
+        let rates = read_frame_rates(&c.data.frame_rates)?;
         let lengths_from = PathGlobs::new(c.lengths_from.clone())
             .map_err(|e| EvalError::Data(DataError::Input(format!("--lengths-from: {e}"))))?;
-        Protocol::load(&c.mocap, &rates, c.seed, c.quick).map(|p| Protocol {
+        Protocol::load(&c.data.mocap, &rates, c.data.seed, c.quick).map(|p| Protocol {
             components: c.components,
             weighting: Some(c.weighting()),
             lengths_from,
@@ -259,10 +262,10 @@ fn execute(command: Command) -> Result<(), EvalError> {
                 }
                 _ => None,
             };
-            let report = protocol::run(&load(&common)?, fixed, mlp_dir.as_deref())?;
+            let report = report::run(&load(&common)?, fixed, mlp_dir.as_deref())?;
             println!("{report}");
             if let Some(path) = output {
-                let text = protocol::with_kept_notes(&report, std::fs::read_to_string(&path).ok().as_deref());
+                let text = report::with_kept_notes(&report, std::fs::read_to_string(&path).ok().as_deref());
                 write_atomic(&path, |w| w.write_all(text.as_bytes()))
                     .map_err(|source| EvalError::Io { path, source })?;
             }
@@ -280,24 +283,24 @@ fn execute(command: Command) -> Result<(), EvalError> {
             print_and_write(&pointlight_eval::signs::report(&load(&common)?)?, output)?
         }
         Command::Tune { common } => {
-            let tuning = protocol::tune(&load(&common)?)?;
+            let tuning = tuning::tune(&load(&common)?)?;
             println!("{}\nchosen: {:?}", tuning.table, tuning.settings);
         }
         Command::Export { common, out } => {
-            for path in protocol::export(&load(&common)?, &out)? {
+            for path in export::export(&load(&common)?, &out)? {
                 eprintln!("eval: wrote {}", path.display());
             }
         }
         Command::ScorePredictions { common, dir } => {
             let p = load(&common)?;
-            let (rows, missing) = protocol::score_baseline(&p, &p.clips_of(TEST_SUBJECT)?, &dir)?;
-            print!("{}", markdown(&rows));
+            let (rows, missing) = export::score_baseline(&p, &p.clips_of(TEST_SUBJECT)?, &dir)?;
+            print!("{}", table::markdown(&rows));
             for m in missing {
                 eprintln!("eval: no predictions file {m}");
             }
         }
         Command::Compare { truth, reconstruction } => {
-            let s = protocol::compare(&truth, &reconstruction)?;
+            let s = example::compare(&truth, &reconstruction)?;
             println!(
                 "frames {}, MPJPE root {:.1} mm, PA-MPJPE {:.1} mm, sign accuracy {:.1}%, accel error {:.2} mm/frame²",
                 s.frames,
@@ -307,12 +310,10 @@ fn execute(command: Command) -> Result<(), EvalError> {
                 s.mean_accel()
             );
         }
-        Command::MakeExample { mocap, frame_rates, seed, out } => {
-            let rates = read_frame_rates(&frame_rates)?;
-            let subjects = pointlight_eval::data::Subjects::load(&mocap, &rates, &mut |p, r| {
-                eprintln!("eval: skipped {}: {r}", p.display())
-            })?;
-            for path in protocol::make_example(&subjects, seed, &out)? {
+        Command::MakeExample { data, out } => {
+            let rates = read_frame_rates(&data.frame_rates)?;
+            let subjects = Protocol::load(&data.mocap, &rates, data.seed, false)?.subjects;
+            for path in example::make_example(&subjects, data.seed, &out)? {
                 eprintln!("eval: wrote {}", path.display());
             }
         }
