@@ -103,9 +103,8 @@ impl Passes<'_> {
         let (data, dim) = (self.data, self.dim);
         let n = data.len() / dim;
         // Seeds only need to cover the clusters: on large data, pick them from every s-th row
-        // (Lloyd and EM then run on all rows). Each seeding costs 1 + trials sweeps per seed.
-        // Measured on the 100k benchmark, seeding from a 32k sample found worse optima (final
-        // log-likelihood 0.2–0.4 % lower on two seeds of three), hence a sample this large.
+        // (Lloyd and EM then run on all rows). Each seeding costs 1 + trials sweeps per seed. A
+        // smaller sample finds worse optima, hence one this large.
         let sample: Vec<f64>;
         let seed_data = if n > SEED_SAMPLE && 8 * k <= SEED_SAMPLE {
             sample = data.chunks_exact(dim).step_by(n.div_ceil(SEED_SAMPLE)).flatten().copied().collect();

@@ -469,7 +469,7 @@ impl Prepared {
         };
         // Through a pinhole, limbs nearer the camera than the root look too long for the root's
         // depth and push the first bounds up: correct each by its depth in the first solution,
-        // and solve again (docs/eval.md: 74.0 -> 62.2 mm on the test subject).
+        // and solve again.
         let factors: Vec<DepthFactors> = (0..solved.path.len())
             .map(|n| depth_factors(&solved.frames[n].camera_pose(solved.path[n]), focal / solved.scales[n]))
             .collect();
