@@ -7,8 +7,8 @@ use crate::camera::{add_noise, Camera, Clicks, FOCAL_PX, IMAGE_SIZE};
 use crate::data::{Clip, CLIP_FPS};
 use crate::metrics::{acceleration_error, mpjpe_procrustes, mpjpe_root, SignTally};
 use pointlight_lift::missing::MAX_END_HOLD;
-use pointlight_lift::sequence::{best_path, TravelNorm};
-use pointlight_lift::steady::refine_path;
+use pointlight_lift::sequence::TravelNorm;
+use pointlight_lift::steady::sequence_path;
 use pointlight_lift::{
     estimate_scales, input_tracks, reconstruct, BoneLengths, Config, FactoredPrior, FrameCandidates, FrameScores,
     LiftError, Options, Projection, ScaleOptions, Search, TrackOptions, CONFIG_COUNT,
@@ -289,11 +289,7 @@ pub fn predict(
         Method::Lift(search) => {
             let scores: Vec<FrameScores> = frames.iter().map(|f| FrameScores::new(prior, f)).collect();
             match search {
-                Search::Sequence => {
-                    let mut path = best_path(&frames, &scores, settings.alpha, settings.travel);
-                    refine_path(&frames, &scores, (settings.alpha, settings.travel, settings.steadiness), &mut path);
-                    path
-                }
+                Search::Sequence => sequence_path(&frames, &scores, &settings.options(view.camera, search)),
                 Search::Single => scores.iter().map(|s| s.best().0).collect(),
             }
         }

@@ -105,6 +105,18 @@ impl Config {
         signs
     }
 
+    /// This configuration with `segment`'s sign bit set to `bit` (1: its end farther away).
+    pub(crate) fn with_sign(self, segment: Segment, bit: usize) -> Config {
+        let set = |word: usize, i: usize| (word & !(1 << i)) | (bit << i);
+        match UPPER_BITS.iter().position(|s| *s == segment) {
+            Some(i) => Config { upper: set(self.upper, i), lower: self.lower },
+            None => {
+                let i = LOWER_BITS.iter().position(|s| *s == segment).expect("every segment has a bit");
+                Config { upper: self.upper, lower: set(self.lower, i) }
+            }
+        }
+    }
+
     /// Inverse of [`Config::signs`]; `None` if a sign is not ±1.
     pub fn from_signs(signs: &[i8; SEGMENT_COUNT]) -> Option<Config> {
         let bits = |segments: &[Segment]| -> Option<usize> {
@@ -186,5 +198,18 @@ mod tests {
         };
         check(UPPER_COUNT, &upper_chains, upper_key, &UPPER_KEY_BITS, true);
         check(LOWER_COUNT, &lower_chains, lower_key, &LOWER_KEY_BITS, false);
+    }
+
+    #[test]
+    fn with_sign_sets_exactly_one_bit() {
+        for segment in Segment::ALL {
+            for index in [0, 1, 777, 2047] {
+                let c = Config::from_index(index);
+                let (zero, one) = (c.with_sign(segment, 0), c.with_sign(segment, 1));
+                assert_eq!((zero.index() ^ one.index()).count_ones(), 1, "{segment:?}");
+                assert!(zero == c || one == c);
+                assert_eq!((zero.signs()[segment.index()], one.signs()[segment.index()]), (1, -1));
+            }
+        }
     }
 }

@@ -399,12 +399,7 @@ impl Prepared {
         let scores: Vec<FrameScores> = frames.par_iter().map(|c| FrameScores::new(prior, c)).collect();
         // One frame has no travel: the DP would only repeat the single-frame search in f32.
         let path = match options.search {
-            Search::Sequence if frames.len() > 1 => {
-                let mut path = sequence::best_path(&frames, &scores, options.alpha, options.travel);
-                let objective = (options.alpha, options.travel, options.steadiness);
-                steady::refine_path(&frames, &scores, objective, &mut path);
-                path
-            }
+            Search::Sequence if frames.len() > 1 => steady::sequence_path(&frames, &scores, options),
             _ => scores.iter().map(|s| s.best().0).collect(),
         };
         Ok(Solved { points, frames, scores, path, scales })

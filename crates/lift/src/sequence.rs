@@ -22,7 +22,7 @@
 
 use crate::config::{lower_key, upper_key, Config, CONFIG_COUNT, LOWER_COUNT, UPPER_COUNT};
 use crate::{FrameCandidates, FrameScores};
-use pointlight_skeleton::{multiversion, Point3};
+use pointlight_skeleton::{multiversion, Point3, JOINT_COUNT};
 use rayon::prelude::*;
 
 /// Min-plus operations per frame pair of the factored step.
@@ -176,7 +176,20 @@ fn travel_columns(prev: &FrameCandidates, cur: &FrameCandidates, to: Config, nor
 
 /// Travel between two root-relative poses: their 12 joints' moves summed under `norm`.
 pub fn travel(a: &pointlight_skeleton::Pose, b: &pointlight_skeleton::Pose, norm: TravelNorm) -> f64 {
-    a.points.iter().zip(&b.points).map(|(p, q)| norm.between(*p, *q)).sum()
+    travel_of(a, b, norm, &ALL_JOINTS)
+}
+
+/// Every joint index, in order: [`travel`]'s and the refinement's sums over the whole pose.
+pub(crate) const ALL_JOINTS: [usize; JOINT_COUNT] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11];
+
+/// [`travel`] summed over `joints` only, in their order.
+pub(crate) fn travel_of(
+    a: &pointlight_skeleton::Pose,
+    b: &pointlight_skeleton::Pose,
+    norm: TravelNorm,
+    joints: &[usize],
+) -> f64 {
+    joints.iter().map(|&j| norm.between(a.points[j], b.points[j])).sum()
 }
 
 /// Costs of the 32 lower configurations for one upper configuration: S is `[Row; 64]`, `[u][l]`.
@@ -468,9 +481,45 @@ pub fn path_cost(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::{BoneLengths, Camera, Projection};
+
+    /// A uniform draw in [0, 1) from a 64-bit LCG: the same numbers on every platform.
+    pub(crate) fn uniform(state: &mut u64) -> f64 {
+        *state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// `n` frames of a swinging figure (`step` radians of phase per frame) seen by `camera`, with
+    /// random prior scores drawn from `seed`: paths that change configuration, for the searches'
+    /// reference tests.
+    pub(crate) fn swinging_clip(
+        n: usize,
+        step: f64,
+        camera: Camera,
+        seed: u64,
+    ) -> (Vec<FrameCandidates>, Vec<FrameScores>) {
+        let lengths = BoneLengths::new([0.36, 0.30, 0.26, 0.30, 0.26, 0.22, 0.44, 0.42, 0.44, 0.42, 0.52]).unwrap();
+        let projection = Projection { camera, principal: [0.0, 0.0] };
+        let frames = (0..n)
+            .map(|f| {
+                let t = f as f64 * step;
+                let clicks: crate::Points2 =
+                    std::array::from_fn(|j| [60.0 * (j as f64 + t).sin(), 25.0 * j as f64 - 150.0 + 20.0 * t.cos()]);
+                FrameCandidates::new(&clicks, &projection, 300.0, &lengths)
+            })
+            .collect();
+        let mut state = seed;
+        let scores = (0..n)
+            .map(|_| FrameScores {
+                upper: std::array::from_fn(|_| -20.0 * uniform(&mut state)),
+                lower: std::array::from_fn(|_| std::array::from_fn(|_| -20.0 * uniform(&mut state))),
+                coupling: std::array::from_fn(|_| -5.0 * uniform(&mut state)),
+            })
+            .collect();
+        (frames, scores)
+    }
 
     /// Reference: A(u', u) + B(l', l) must be the travel of the full poses, joint by joint.
     #[test]
@@ -525,29 +574,7 @@ mod tests {
     /// segment length: one frame, uneven, the clip's length and longer.
     #[test]
     fn segments_recomputed_for_backtracking_give_the_brute_force_path() {
-        let lengths = BoneLengths::new([0.36, 0.30, 0.26, 0.30, 0.26, 0.22, 0.44, 0.42, 0.44, 0.42, 0.52]).unwrap();
-        let projection = Projection { camera: Camera::Orthographic, principal: [0.0, 0.0] };
-        let mut state = 99u64;
-        let mut uniform = move || {
-            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let n = 23;
-        let frames: Vec<FrameCandidates> = (0..n)
-            .map(|f| {
-                let t = f as f64 * 0.4;
-                let clicks: crate::Points2 =
-                    std::array::from_fn(|j| [60.0 * (j as f64 + t).sin(), 25.0 * j as f64 - 150.0 + 20.0 * t.cos()]);
-                FrameCandidates::new(&clicks, &projection, 300.0, &lengths)
-            })
-            .collect();
-        let scores: Vec<FrameScores> = (0..n)
-            .map(|_| FrameScores {
-                upper: std::array::from_fn(|_| -20.0 * uniform()),
-                lower: std::array::from_fn(|_| std::array::from_fn(|_| -20.0 * uniform())),
-                coupling: std::array::from_fn(|_| -5.0 * uniform()),
-            })
-            .collect();
+        let (frames, scores) = swinging_clip(23, 0.4, Camera::Orthographic, 99);
         for norm in [TravelNorm::Distance, TravelNorm::SquaredDistance] {
             let brute = best_path_brute_force(&frames, &scores, 0.05, norm);
             assert!(brute.windows(2).any(|w| w[0] != w[1]), "a path that changes configuration");

@@ -8,18 +8,18 @@
 //! of consecutive signs finds that segment's best sign sequence exactly. Sweeps repeat until no
 //! sign changes (at most [`MAX_SWEEPS`]); each step can only lower the objective.
 
-use crate::config::{Config, LOWER_BITS, UPPER_BITS};
-use crate::sequence::{path_cost, TravelNorm};
+use crate::config::Config;
+use crate::sequence::{path_cost, travel_of, TravelNorm, ALL_JOINTS};
 use crate::{FrameCandidates, FrameScores};
 use pointlight_skeleton::{Pose, Segment, JOINT_COUNT};
 
 /// Sweeps over the eleven segments at most; in practice the signs settle after two.
 pub const MAX_SWEEPS: usize = 3;
 
-/// Sum over joints of the squared second difference of three consecutive root-relative poses.
-pub fn acceleration(a: &Pose, b: &Pose, c: &Pose) -> f64 {
+/// Sum over `joints` of the squared second difference of three consecutive root-relative poses.
+pub fn acceleration(a: &Pose, b: &Pose, c: &Pose, joints: &[usize]) -> f64 {
     let mut sum = 0.0;
-    for j in 0..JOINT_COUNT {
+    for &j in joints {
         for k in 0..3 {
             let d = a.points[j][k] - 2.0 * b.points[j][k] + c.points[j][k];
             sum += d * d;
@@ -36,20 +36,8 @@ pub fn steady_cost(
     path: &[Config],
 ) -> f64 {
     let poses: Vec<Pose> = frames.iter().zip(path).map(|(f, c)| f.pose(*c)).collect();
-    let accel: f64 = poses.windows(3).map(|w| acceleration(&w[0], &w[1], &w[2])).sum();
+    let accel: f64 = poses.windows(3).map(|w| acceleration(&w[0], &w[1], &w[2], &ALL_JOINTS)).sum();
     path_cost(frames, scores, alpha, norm, path) + weight * accel
-}
-
-/// `config` with `segment`'s sign bit set to `bit`.
-fn with_sign(config: Config, segment: Segment, bit: usize) -> Config {
-    let set = |word: usize, i: usize| (word & !(1 << i)) | (bit << i);
-    match UPPER_BITS.iter().position(|s| *s == segment) {
-        Some(i) => Config { upper: set(config.upper, i), lower: config.lower },
-        None => {
-            let i = LOWER_BITS.iter().position(|s| *s == segment).expect("every segment has a bit");
-            Config { upper: config.upper, lower: set(config.lower, i) }
-        }
-    }
 }
 
 /// Buffers of one segment's pass, allocated once per call.
@@ -76,7 +64,7 @@ impl Pass {
         let n = path.len();
         let mut moves = [false; JOINT_COUNT];
         for t in 0..n {
-            let options = [0, 1].map(|bit| with_sign(path[t], segment, bit));
+            let options = [0, 1].map(|bit| path[t].with_sign(segment, bit));
             self.poses[t] = options.map(|c| frames[t].pose(c));
             self.unary[t] = options.map(|c| -alpha * scores[t].log_prior(c));
             for (j, m) in moves.iter_mut().enumerate() {
@@ -91,19 +79,9 @@ impl Pass {
         }
         let joints = &joints[..count];
         let (poses, unary) = (&self.poses, &self.unary);
-        let moved = |t: usize, a: usize, b: usize| -> f64 {
-            joints.iter().map(|&j| norm.between(poses[t - 1][a].points[j], poses[t][b].points[j])).sum()
-        };
-        let bend = |t: usize, a: usize, b: usize, c: usize| -> f64 {
-            let (p, q, r) = (&poses[t - 2][a].points, &poses[t - 1][b].points, &poses[t][c].points);
-            let mut sum = 0.0;
-            for &j in joints {
-                for k in 0..3 {
-                    let d = p[j][k] - 2.0 * q[j][k] + r[j][k];
-                    sum += d * d;
-                }
-            }
-            sum
+        let moved = |t: usize, a: usize, b: usize| travel_of(&poses[t - 1][a], &poses[t][b], norm, joints);
+        let bend = |t: usize, a: usize, b: usize, c: usize| {
+            acceleration(&poses[t - 2][a], &poses[t - 1][b], &poses[t][c], joints)
         };
         // cost[2a + b]: the best objective of frames 0..=t with sign a at t − 1 and b at t.
         let mut cost = [0.0; 4];
@@ -134,12 +112,20 @@ impl Pass {
         }
         let mut changed = false;
         for (config, &bit) in path.iter_mut().zip(&self.signs) {
-            let refined = with_sign(*config, segment, bit);
+            let refined = config.with_sign(segment, bit);
             changed |= refined != *config;
             *config = refined;
         }
         changed
     }
+}
+
+/// The sequence search's path: the DP's ([`crate::sequence::best_path`]), refined by
+/// [`refine_path`] with the options' steadiness.
+pub fn sequence_path(frames: &[FrameCandidates], scores: &[FrameScores], options: &crate::Options) -> Vec<Config> {
+    let mut path = crate::sequence::best_path(frames, scores, options.alpha, options.travel);
+    refine_path(frames, scores, (options.alpha, options.travel, options.steadiness), &mut path);
+    path
 }
 
 /// Lowers [`steady_cost`] of `path` by sweeps of exact one-segment steps (see the module docs).
@@ -171,46 +157,20 @@ pub fn refine_path(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{BoneLengths, Camera, Projection};
-
-    fn uniform(state: &mut u64) -> f64 {
-        *state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-        (*state >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// A swinging figure's candidates and random prior scores, `n` frames.
-    fn clip(n: usize, camera: Camera, seed: u64) -> (Vec<FrameCandidates>, Vec<FrameScores>) {
-        let lengths = BoneLengths::new([0.36, 0.30, 0.26, 0.30, 0.26, 0.22, 0.44, 0.42, 0.44, 0.42, 0.52]).unwrap();
-        let projection = Projection { camera, principal: [0.0, 0.0] };
-        let frames = (0..n)
-            .map(|f| {
-                let t = f as f64 * 0.3;
-                let clicks: crate::Points2 =
-                    std::array::from_fn(|j| [60.0 * (j as f64 + t).sin(), 25.0 * j as f64 - 150.0 + 20.0 * t.cos()]);
-                FrameCandidates::new(&clicks, &projection, 300.0, &lengths)
-            })
-            .collect();
-        let mut state = seed;
-        let scores = (0..n)
-            .map(|_| FrameScores {
-                upper: std::array::from_fn(|_| -20.0 * uniform(&mut state)),
-                lower: std::array::from_fn(|_| std::array::from_fn(|_| -20.0 * uniform(&mut state))),
-                coupling: std::array::from_fn(|_| -5.0 * uniform(&mut state)),
-            })
-            .collect();
-        (frames, scores)
-    }
+    use crate::sequence::tests::{swinging_clip, uniform};
+    use crate::Camera;
 
     #[test]
     fn acceleration_is_the_squared_second_difference() {
         let line = |x: f64| Pose::new([[x, 2.0 * x, -x]; JOINT_COUNT]);
-        assert_eq!(acceleration(&line(0.0), &line(1.0), &line(2.0)), 0.0, "constant velocity");
+        assert_eq!(acceleration(&line(0.0), &line(1.0), &line(2.0), &ALL_JOINTS), 0.0, "constant velocity");
         // Only the z of one joint bends: (0.1 − 2·0 + 0.1)² = 0.04.
         let (a, b, mut c) = (line(0.0), line(0.0), line(0.0));
         let mut a2 = a;
         a2.points[3][2] = 0.1;
         c.points[3][2] = 0.1;
-        assert!((acceleration(&a2, &b, &c) - 0.04).abs() < 1e-15);
+        assert!((acceleration(&a2, &b, &c, &ALL_JOINTS) - 0.04).abs() < 1e-15);
+        assert_eq!(acceleration(&a2, &b, &c, &[0, 1, 2, 4]), 0.0, "joint 3 left out");
     }
 
     /// One segment's pass finds the best of all 2ⁿ sign sequences of that segment with the rest
@@ -219,7 +179,7 @@ mod tests {
     fn one_segment_pass_equals_brute_force_over_its_signs() {
         let n = 7;
         for (camera, seed) in [(Camera::Orthographic, 3), (Camera::Pinhole { focal: 900.0 }, 11)] {
-            let (frames, scores) = clip(n, camera, seed);
+            let (frames, scores) = swinging_clip(n, 0.3, camera, seed);
             let mut state = seed;
             let start: Vec<Config> =
                 (0..n).map(|_| Config::from_index((uniform(&mut state) * 2048.0) as usize)).collect();
@@ -227,11 +187,8 @@ mod tests {
                 for objective in [(0.05, TravelNorm::SquaredDistance, 2.0), (0.05, TravelNorm::Distance, 0.5)] {
                     let brute = (0..1usize << n)
                         .map(|bits| {
-                            let path: Vec<Config> = start
-                                .iter()
-                                .enumerate()
-                                .map(|(t, c)| with_sign(*c, segment, (bits >> t) & 1))
-                                .collect();
+                            let path: Vec<Config> =
+                                start.iter().enumerate().map(|(t, c)| c.with_sign(segment, (bits >> t) & 1)).collect();
                             (steady_cost(&frames, &scores, objective, &path), path)
                         })
                         .min_by(|a, b| a.0.total_cmp(&b.0))
@@ -254,7 +211,7 @@ mod tests {
 
     #[test]
     fn refinement_never_raises_the_objective_and_a_zero_weight_keeps_the_path() {
-        let (frames, scores) = clip(40, Camera::Orthographic, 5);
+        let (frames, scores) = swinging_clip(40, 0.3, Camera::Orthographic, 5);
         let dp = crate::sequence::best_path(&frames, &scores, 0.05, TravelNorm::SquaredDistance);
         let mut kept = dp.clone();
         refine_path(&frames, &scores, (0.05, TravelNorm::SquaredDistance, 0.0), &mut kept);
@@ -270,17 +227,5 @@ mod tests {
             assert!(after <= before + 1e-9, "weight {weight}: {after} > {before}");
         }
         assert!(changed > 0, "the acceleration moved no frame's signs: the test would not see a wrong step");
-    }
-
-    #[test]
-    fn with_sign_sets_exactly_one_bit() {
-        for segment in Segment::ALL {
-            for index in [0, 1, 777, 2047] {
-                let c = Config::from_index(index);
-                let (zero, one) = (with_sign(c, segment, 0), with_sign(c, segment, 1));
-                assert_eq!((zero.index() ^ one.index()).count_ones(), 1, "{segment:?}");
-                assert!(zero == c || one == c);
-            }
-        }
     }
 }

@@ -2,8 +2,8 @@ mod common;
 
 use common::*;
 use pointlight_lift::{
-    estimate_scales, reconstruct, sequence, smooth_robust, Camera, FrameCandidates, FrameScores, Options, Projection,
-    Robustness, ScaleMode, ScaleSegments, Search,
+    estimate_scales, reconstruct, smooth_robust, Camera, FrameCandidates, FrameScores, Options, Projection, Robustness,
+    ScaleMode, ScaleSegments, Search,
 };
 use pointlight_skeleton::pose2d;
 
@@ -50,16 +50,7 @@ fn pipeline_matches_its_building_blocks() {
             points.iter().zip(&scales).map(|(p, s)| FrameCandidates::new(p, &projection, *s, &lengths)).collect();
         let scores: Vec<_> = frames.iter().map(|f| FrameScores::new(&prior, f)).collect();
         let path = match search {
-            Search::Sequence => {
-                let mut path = sequence::best_path(&frames, &scores, options.alpha, options.travel);
-                pointlight_lift::steady::refine_path(
-                    &frames,
-                    &scores,
-                    (options.alpha, options.travel, options.steadiness),
-                    &mut path,
-                );
-                path
-            }
+            Search::Sequence => pointlight_lift::steady::sequence_path(&frames, &scores, &options),
             Search::Single => scores.iter().map(|s| s.best().0).collect(),
         };
         assert_eq!(got.fps, pointlight_lift::DEFAULT_FPS);
