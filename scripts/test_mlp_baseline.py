@@ -28,24 +28,22 @@ class Gradients(unittest.TestCase):
         _, cache = loss()
         grads, g_x = net.backward(r, cache)
         h = 1e-6
-        for k, p in enumerate(net.params):
-            for i in np.ndindex(p.shape):
-                old = p[i]
-                p[i] = old + h
+
+        def check(array, grad, name):
+            # Each entry of `array` (a parameter or the input, changed in place) against its gradient.
+            for i in np.ndindex(array.shape):
+                old = array[i]
+                array[i] = old + h
                 up = loss()[0]
-                p[i] = old - h
+                array[i] = old - h
                 down = loss()[0]
-                p[i] = old
-                self.assertAlmostEqual(grads[k][i], (up - down) / (2 * h), delta=1e-6 * (1 + abs(grads[k][i])),
-                                       msg=f"parameter {k} at {i}")
-        for i in np.ndindex(x.shape):
-            old = x[i]
-            x[i] = old + h
-            up = loss()[0]
-            x[i] = old - h
-            down = loss()[0]
-            x[i] = old
-            self.assertAlmostEqual(g_x[i], (up - down) / (2 * h), delta=1e-6 * (1 + abs(g_x[i])), msg=f"input {i}")
+                array[i] = old
+                self.assertAlmostEqual(grad[i], (up - down) / (2 * h), delta=1e-6 * (1 + abs(grad[i])),
+                                       msg=f"{name} at {i}")
+
+        for k, p in enumerate(net.params):
+            check(p, grads[k], f"parameter {k}")
+        check(x, g_x, "input")
 
     def test_inference_uses_the_running_statistics_of_training(self):
         rng = np.random.default_rng(1)
