@@ -108,15 +108,25 @@ async function stripClasses() {
   return page.$$eval('#strip .cell', (cells) => cells.map((c) => c.className));
 }
 
-// A digest of the frame canvas, to tell pictures apart.
+// A digest of the frame canvas's pixels, to tell pictures apart (runs in the page).
+function canvasDigest() {
+  const canvas = document.getElementById('frame');
+  const data = canvas.getContext('2d').getImageData(0, 0, canvas.width, canvas.height).data;
+  let h = 0;
+  for (let i = 0; i < data.length; i += 1) h = (h * 31 + data[i]) >>> 0;
+  return h;
+}
+
 async function pictureDigest() {
-  return page.evaluate(() => {
-    const canvas = document.getElementById('frame');
-    const data = canvas.getContext('2d').getImageData(0, 0, canvas.width, canvas.height).data;
-    let h = 0;
-    for (let i = 0; i < data.length; i += 1) h = (h * 31 + data[i]) >>> 0;
-    return h;
-  });
+  return page.evaluate(canvasDigest);
+}
+
+// Whether the frame canvas comes to differ from `digest` within 5 s: the page redraws after the
+// video's `seeked` event, so one sample at that moment can still see the previous picture.
+async function pictureChangesFrom(digest) {
+  return page
+    .waitForFunction(`(${canvasDigest})() !== ${digest}`, null, { timeout: 5000 })
+    .then(() => true, () => false);
 }
 
 async function jointLabel() {
@@ -291,7 +301,7 @@ const PHASES = {
     await key('ArrowRight');
     await onFrame(1);
     await page.waitForFunction(() => !document.getElementById('video').seeking);
-    check((await pictureDigest()) !== first, 'frame 1 shows another picture');
+    check(await pictureChangesFrom(first), 'frame 1 shows another picture');
     await key('ArrowLeft');
     await onFrame(0);
     await markerAt(videoPoint(0), LEFT, 'frame 0 left shoulder');
