@@ -7,8 +7,8 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use pointlight_mocap::{extract_tree, ExtractOptions, FrameRateRule, FrameRates, MocapError, PathGlobs};
 use pointlight_prior::data::{data_digest, subject_of};
 use pointlight_prior::{
-    checksum_hex, evaluate, train, DataOrigin, HeldOut, Prior, SourceSummary, Take, TrainEvent, TrainParams, Trained,
-    Weighting,
+    checksum_hex, evaluate, train, DataOrigin, HeldOut, Prior, SignTraining, SourceSummary, Take, TrainEvent,
+    TrainParams, Trained, Weighting,
 };
 use pointlight_skeleton::input::{read_input, read_text, Content};
 use pointlight_skeleton::ranges::FPS;
@@ -57,6 +57,12 @@ pub struct Args {
     /// Added to every covariance diagonal.
     #[arg(long, default_value_t = TrainParams::default().reg_covar)]
     pub reg_covar: f64,
+    /// Epochs of the depth-sign network (0: the model has none, and `reconstruct` uses the GMMs alone).
+    #[arg(long, default_value_t = SignTraining::default().epochs)]
+    pub sign_epochs: usize,
+    /// Width of the depth-sign network's hidden layers (1 to 4096).
+    #[arg(long, default_value_t = SignTraining::default().hidden as u64, value_parser = clap::value_parser!(u64).range(1..=4096))]
+    pub sign_hidden: u64,
     /// Do not add the left-right mirror image of each pose.
     #[arg(long)]
     pub no_mirror: bool,
@@ -98,6 +104,11 @@ impl Args {
             sample_hz: self.sample_hz,
             weighting: Weighting::from_flags(self.take_seconds, self.subject_seconds, self.uncapped),
             reg_covar: self.reg_covar,
+            signs: SignTraining {
+                epochs: self.sign_epochs,
+                hidden: self.sign_hidden as usize,
+                ..SignTraining::default()
+            },
             ..TrainParams::default()
         }
     }
@@ -212,6 +223,9 @@ fn train_on(
             "{} GMM restart {restart} iteration {iteration}: mean log-likelihood {mean_log_likelihood:.5}",
             term.name()
         )),
+        TrainEvent::Signs { poses, epochs } => {
+            bar.set_message(format!("depth-sign network: {poses} poses, {epochs} epochs"))
+        }
     };
     let takes: Vec<Take<'_>> = data
         .train

@@ -4,8 +4,8 @@ use crate::{output_failure, refuse_overwriting, shell_word, Failure};
 use clap::ValueEnum;
 use pointlight_lift::{
     sequence::TravelNorm, BoneLengths, Camera, LiftError, Options, ScaleMode, ScaleOptions, ScaleSegments, Search,
-    TrackOptions, DEFAULT_ALPHA, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, DEFAULT_SMOOTHING, DEFAULT_STEADINESS,
-    DEFAULT_TRAVEL,
+    TrackOptions, DEFAULT_ALPHA, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, DEFAULT_SIGN_WEIGHT, DEFAULT_SMOOTHING,
+    DEFAULT_STEADINESS, DEFAULT_TRAVEL,
 };
 use pointlight_prior::Prior;
 use pointlight_skeleton::pose2d;
@@ -54,6 +54,10 @@ pub struct Args {
     /// limb swinging through the image plane on its course (0 to 1000; 0: the DP's path alone).
     #[arg(long, default_value_t = DEFAULT_STEADINESS, value_parser = |s: &str| pointlight_lift::STEADINESS.parse(s))]
     pub steadiness: f64,
+    /// Weight of the model's depth-sign network, a second opinion on each segment's depth sign
+    /// from the 2D joints, against the pose prior (0 to 100; 0: the prior alone).
+    #[arg(long, default_value_t = DEFAULT_SIGN_WEIGHT, value_parser = |s: &str| pointlight_lift::SIGN_WEIGHT.parse(s))]
+    pub sign_weight: f64,
     /// How a joint's move between frames is charged: squared distance or distance (re-tune
     /// --alpha when changing it).
     #[arg(long, value_enum, default_value_t = TravelArg::of(DEFAULT_TRAVEL))]
@@ -251,6 +255,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         alpha: args.alpha,
         travel: args.travel.norm(),
         steadiness: args.steadiness,
+        sign_weight: args.sign_weight,
         search: if args.single { Search::Single } else { Search::Sequence },
         smoothing: args.smoothing,
         top_k: args.top_k,

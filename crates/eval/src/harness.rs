@@ -10,7 +10,7 @@ use pointlight_lift::missing::MAX_END_HOLD;
 use pointlight_lift::sequence::TravelNorm;
 use pointlight_lift::steady::sequence_path;
 use pointlight_lift::{
-    estimate_scales, input_tracks, reconstruct, BoneLengths, Config, FactoredPrior, FrameCandidates, FrameScores,
+    estimate_scales, frame_scores, input_tracks, reconstruct, BoneLengths, Config, FactoredPrior, FrameCandidates,
     LiftError, Options, Projection, ScaleOptions, Search, TrackOptions, CONFIG_COUNT,
 };
 use pointlight_skeleton::pose2d;
@@ -213,6 +213,8 @@ pub struct Settings {
     pub travel: TravelNorm,
     /// Weight of the acceleration in the sequence path's refinement (lift's `steadiness`).
     pub steadiness: f64,
+    /// Weight of the prior's sign model (lift's `sign_weight`).
+    pub sign_weight: f64,
     /// How the tracks are cleaned.
     pub tracks: TrackOptions,
 }
@@ -227,6 +229,7 @@ impl Default for Settings {
             smoothing: options.smoothing,
             travel: options.travel,
             steadiness: options.steadiness,
+            sign_weight: options.sign_weight,
             tracks: options.tracks,
         }
     }
@@ -241,6 +244,7 @@ impl Settings {
             alpha: self.alpha,
             travel: self.travel,
             steadiness: self.steadiness,
+            sign_weight: self.sign_weight,
             search,
             smoothing: self.smoothing,
             top_k: 0,
@@ -287,7 +291,7 @@ pub fn predict(
         clicks.iter().zip(&scales).map(|(clicks, s)| FrameCandidates::new(clicks, &projection, *s, lengths)).collect();
     let configs: Vec<Config> = match method {
         Method::Lift(search) => {
-            let scores: Vec<FrameScores> = frames.iter().map(|f| FrameScores::new(prior, f)).collect();
+            let (scores, _) = frame_scores(prior, &frames, &clicks, settings.sign_weight);
             match search {
                 Search::Sequence => sequence_path(&frames, &scores, &settings.options(view.camera, search)),
                 Search::Single => scores.iter().map(|s| s.best().0).collect(),
@@ -493,6 +497,7 @@ pub(crate) mod tests {
             smoothing: 0.0,
             travel: TravelNorm::Distance,
             steadiness: 0.0,
+            sign_weight: 0.0,
             tracks: TrackOptions::DEFAULT,
         }
     }

@@ -6,7 +6,7 @@
 //! external learned baseline (whose predictions are read back and scored here).
 #![warn(missing_docs)]
 
-pub mod camera;
+pub use pointlight_prior::camera;
 pub mod data;
 pub mod detector;
 pub mod example;

@@ -129,10 +129,11 @@ fn mlp_training(dir: &Path) -> Result<String, EvalError> {
 
 /// The chosen settings in words, and the validation grid when they were tuned.
 fn settings_section(settings: &Settings, tuning_table: Option<&str>) -> String {
-    let [smoothing, segments, mode, quantile, window, travel, alpha, steadiness] = setting_values(settings);
+    let [smoothing, segments, mode, quantile, window, travel, alpha, steadiness, sign_weight] =
+        setting_values(settings);
     let mut out = format!(
         "\n## Settings\n\nChosen on subjects {} (each held out in turn from a prior trained on the other training subjects; 003's trials are shorter than a clip): track smoothing σ = {smoothing} frames, \
-         scale from {segments} segments, scale mode = {mode}, scale quantile = {quantile}, scale window = {window}, travel = {travel}, α = {alpha}, steadiness = {steadiness}.\n\n",
+         scale from {segments} segments, scale mode = {mode}, scale quantile = {quantile}, scale window = {window}, travel = {travel}, α = {alpha}, steadiness = {steadiness}, sign model weight = {sign_weight}.\n\n",
         VALIDATION_SUBJECTS.join(", "),
     );
     if let Some(t) = tuning_table {
@@ -210,6 +211,11 @@ fn ablation_variants(chosen: &Settings, other_travel: &[Settings]) -> Vec<(Strin
     for steadiness in [0.0, chosen.steadiness * 0.25, chosen.steadiness * 4.0] {
         if steadiness != chosen.steadiness {
             variants.push((format!("steadiness {steadiness}"), Settings { steadiness, ..*chosen }));
+        }
+    }
+    for sign_weight in [0.0, chosen.sign_weight * 0.5, chosen.sign_weight * 2.0] {
+        if sign_weight != chosen.sign_weight {
+            variants.push((format!("sign model weight {sign_weight}"), Settings { sign_weight, ..*chosen }));
         }
     }
     for other in other_travel {

@@ -28,6 +28,9 @@ pub const SMOOTHING_GRID: [f64; 6] = [0.0, 1.0, 2.0, 3.0, 4.0, 6.0];
 /// Weights of the acceleration in the path's refinement (lift's `steadiness`).
 pub const STEADINESS_GRID: [f64; 6] = [0.0, 0.5, 1.0, 2.0, 4.0, 8.0];
 
+/// Weights of the prior's sign model (lift's `sign_weight`).
+pub const SIGN_WEIGHT_GRID: [f64; 6] = [0.0, 0.25, 0.5, 1.0, 2.0, 4.0];
+
 /// Where the search starts: the settings the previous evaluation chose (α = 0.02, per-frame scale
 /// from all segments, raw clicks).
 pub const START: Settings = Settings {
@@ -41,6 +44,7 @@ pub const START: Settings = Settings {
     smoothing: 0.0,
     travel: TravelNorm::Distance,
     steadiness: 0.0,
+    sign_weight: 0.0,
     tracks: TrackOptions::DEFAULT,
 };
 
@@ -76,6 +80,8 @@ pub fn tune(protocol: &Protocol) -> Result<Tuning, EvalError> {
     chosen = validation.step("4 smoothing", smoothing_candidates(&chosen))?.0;
     let steadiness = STEADINESS_GRID.iter().map(|&steadiness| Settings { steadiness, ..chosen }).collect();
     chosen = validation.step("5 steadiness", steadiness)?.0;
+    let signs = SIGN_WEIGHT_GRID.iter().map(|&sign_weight| Settings { sign_weight, ..chosen }).collect();
+    chosen = validation.step("6 sign model", signs)?.0;
     let other_travel = per_travel
         .iter()
         .filter(|(s, _)| s.travel != chosen.travel)
@@ -126,8 +132,8 @@ impl Validation {
             folds.push((prior, views));
         }
         let table = String::from(
-            "| step | smoothing σ (frames) | scale segments | scale mode | quantile | window | travel | α | steadiness | MPJPE root (mm) | sign accuracy | orthographic MPJPE | pinhole MPJPE |\n\
-             |---|---:|---|---|---:|---:|---|---:|---:|---:|---:|---:|---:|\n",
+            "| step | smoothing σ (frames) | scale segments | scale mode | quantile | window | travel | α | steadiness | sign model weight | MPJPE root (mm) | sign accuracy | orthographic MPJPE | pinhole MPJPE |\n\
+             |---|---:|---|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|\n",
         );
         Ok(Validation { folds, table })
     }
@@ -183,8 +189,8 @@ pub(crate) fn score_true_lengths(
 }
 
 /// The tuned values as the reports write them, in the validation table's order: smoothing σ,
-/// scale segments, scale mode, scale quantile, scale window, travel norm, α, steadiness.
-pub(crate) fn setting_values(settings: &Settings) -> [String; 8] {
+/// scale segments, scale mode, scale quantile, scale window, travel norm, α, steadiness, sign model weight.
+pub(crate) fn setting_values(settings: &Settings) -> [String; 9] {
     [
         settings.smoothing.to_string(),
         segments_name(settings.scale.segments).to_string(),
@@ -194,6 +200,7 @@ pub(crate) fn setting_values(settings: &Settings) -> [String; 8] {
         travel_name(settings.travel).to_string(),
         settings.alpha.to_string(),
         settings.steadiness.to_string(),
+        settings.sign_weight.to_string(),
     ]
 }
 

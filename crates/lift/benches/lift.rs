@@ -170,10 +170,14 @@ fn sequence_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &
         })
     });
     let unrefined = Options { steadiness: 0.0, ..Options::default() };
+    // The sign network's forward pass over every frame alone, and the whole pipeline without it.
+    g.bench_function("sign_network_only", |b| b.iter(|| prior.sign_logits(black_box(&clicks))));
+    let without_signs = Options { sign_weight: 0.0, ..Options::default() };
     for (name, options) in [
         ("whole_pipeline", Options::default()),
         ("whole_pipeline_plain_smoothing", plain),
         ("whole_pipeline_without_steadiness", unrefined),
+        ("whole_pipeline_without_sign_network", without_signs),
     ] {
         g.bench_function(name, |b| {
             b.iter(|| pointlight_lift::reconstruct(black_box(&doc), prior, &lengths, &options).unwrap())

@@ -62,7 +62,7 @@ pub use proportions::{
 pub use scale::{
     estimate_scales, ScaleMode, ScaleOptions, ScaleSegments, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW,
 };
-pub use single::{FrameScores, PARTIAL_EVALUATIONS};
+pub use single::{frame_scores, sign_evidence, FrameScores, PARTIAL_EVALUATIONS};
 pub use smooth::{smooth_robust, smooth_seen, smooth_tracks, smooth_weighted, RobustFit, Robustness, Weights};
 
 use pointlight_skeleton::ranges::{Bounds, METRES};
@@ -105,6 +105,12 @@ pub const STEADINESS: Bounds = Bounds { min: 0.0, max: 1e3, unit: "" };
 /// Default [`Options::steadiness`], chosen on the validation subjects (docs/eval.md).
 pub const DEFAULT_STEADINESS: f64 = 2.0;
 
+/// Range of [`Options::sign_weight`].
+pub const SIGN_WEIGHT: Bounds = Bounds { min: 0.0, max: 100.0, unit: "" };
+
+/// Default [`Options::sign_weight`], chosen on the validation subjects (docs/eval.md).
+pub const DEFAULT_SIGN_WEIGHT: f64 = 0.5;
+
 /// Frame rate written to the output when the annotations carry none.
 pub const DEFAULT_FPS: f64 = 30.0;
 
@@ -131,6 +137,9 @@ pub struct Options {
     /// Weight of the joints' squared acceleration (m² per frame⁴) that refines the sequence
     /// path ([`steady`]); 0 leaves the DP's path as it is.
     pub steadiness: f64,
+    /// Weight of the prior's sign model (its log-probability of each configuration's depth
+    /// signs, added to the log-prior); 0, or a prior without one, scores by the GMMs alone.
+    pub sign_weight: f64,
     /// Whether frames are solved together or each alone.
     pub search: Search,
     /// Standard deviation in frames of the temporal smoothing of the clicks ([`smooth_tracks`])
@@ -175,6 +184,7 @@ impl Options {
     pub fn validate(&self) -> Result<(), LiftError> {
         ALPHA.check(self.alpha).map_err(|m| LiftError::parameter(format!("alpha {m}")))?;
         STEADINESS.check(self.steadiness).map_err(|m| LiftError::parameter(format!("steadiness {m}")))?;
+        SIGN_WEIGHT.check(self.sign_weight).map_err(|m| LiftError::parameter(format!("the sign weight {m}")))?;
         if let Camera::Pinhole { focal } = self.camera {
             FOCAL.check(focal).map_err(|m| LiftError::parameter(format!("the focal length {m}")))?;
         }
@@ -206,6 +216,7 @@ impl Default for Options {
             alpha: DEFAULT_ALPHA,
             travel: DEFAULT_TRAVEL,
             steadiness: DEFAULT_STEADINESS,
+            sign_weight: DEFAULT_SIGN_WEIGHT,
             search: Search::Sequence,
             smoothing: DEFAULT_SMOOTHING,
             top_k: 0,
@@ -236,7 +247,8 @@ pub struct FrameResult {
     pub scale: f64,
     /// Segments of the chosen pose longer in the image than their bone allows.
     pub clamped: usize,
-    /// The `top_k` most likely configurations by prior alone.
+    /// The `top_k` best configurations by the frame's own score (the prior's log-density, plus
+    /// the sign network's weighted evidence), best first.
     pub candidates: Vec<Candidate>,
     /// Joints not seen in this frame (`null` in the annotations), canonical order: their 2D
     /// position was bridged from neighbouring frames or inferred from the prior.
@@ -351,6 +363,8 @@ struct Solved {
     points: Vec<Points2>,
     frames: Vec<FrameCandidates>,
     scores: Vec<FrameScores>,
+    /// The sign network's logits, when its evidence is in `scores`.
+    sign_logits: Option<Vec<[f64; pointlight_skeleton::SEGMENT_COUNT]>>,
     path: Vec<Config>,
     scales: Vec<f64>,
 }
@@ -396,13 +410,13 @@ impl Prepared {
             .zip(&scales)
             .map(|(points, &s)| FrameCandidates::with_spread(points, projection, s, lengths, spread))
             .collect();
-        let scores: Vec<FrameScores> = frames.par_iter().map(|c| FrameScores::new(prior, c)).collect();
+        let (scores, sign_logits) = single::frame_scores(prior, &frames, &points, options.sign_weight);
         // One frame has no travel: the DP would only repeat the single-frame search in f32.
         let path = match options.search {
             Search::Sequence if frames.len() > 1 => steady::sequence_path(&frames, &scores, options),
             _ => scores.iter().map(|s| s.best().0).collect(),
         };
-        Ok(Solved { points, frames, scores, path, scales })
+        Ok(Solved { points, frames, scores, sign_logits, path, scales })
     }
 
     /// The frames of `range` alone.
@@ -474,10 +488,12 @@ impl Prepared {
     }
 
     fn result(&self, solved: &Solved, options: &Options, fps: f64) -> Result<Reconstruction, LiftError> {
-        let Solved { frames, scores, path, scales, .. } = solved;
-        let candidate = |n: usize, config: Config, log_prior: f64| Candidate {
+        let Solved { frames, scores, sign_logits, path, scales, .. } = solved;
+        // The scores hold the sign network's evidence too: the prior's own share is reported.
+        let candidate = |n: usize, config: Config, score: f64| Candidate {
             config,
-            log_prior,
+            log_prior: score
+                - sign_logits.as_ref().map_or(0.0, |z| single::sign_evidence(&z[n], options.sign_weight, config)),
             pose: frames[n].camera_pose(config),
         };
         let results = path

@@ -5,7 +5,8 @@
 //! torso bit of `u`), the coupling term only torso, shoulders and hips (3 bits). Implementations
 //! must honour that; the search never evaluates a full 2048-pose scan.
 
-use pointlight_skeleton::Pose;
+use pointlight_skeleton::pose2d::Points2;
+use pointlight_skeleton::{Pose, SEGMENT_COUNT};
 
 /// A log-prior log p(pose) = upper + lower + coupling, each term reading only its segments.
 pub trait FactoredPrior {
@@ -35,6 +36,13 @@ pub trait FactoredPrior {
         for (o, p) in out.iter_mut().zip(poses) {
             *o = self.coupling_term(p);
         }
+    }
+
+    /// Per frame of 2D joints, each segment's log-odds of pointing towards the camera, from a
+    /// learned sign model; `None` (the default) when the prior has none.
+    fn sign_logits(&self, frames: &[Points2]) -> Option<Vec<[f64; SEGMENT_COUNT]>> {
+        let _ = frames;
+        None
     }
 
     /// The whole log-prior of one pose (used by references and reports, not by the search).
@@ -68,6 +76,10 @@ impl FactoredPrior for pointlight_prior::Prior {
 
     fn coupling_terms(&self, poses: &[Pose], out: &mut [f64]) {
         score_batch(self.coupling_gmm(), poses, pointlight_prior::coupling_features, out)
+    }
+
+    fn sign_logits(&self, frames: &[Points2]) -> Option<Vec<[f64; SEGMENT_COUNT]>> {
+        self.signs().map(|model| model.logits(frames))
     }
 }
 

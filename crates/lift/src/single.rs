@@ -3,9 +3,13 @@
 //! 64 upper + 2 × 32 lower + 8 coupling = 136 partial evaluations; any configuration's log-prior is
 //! then `upper[u] + lower[torso(u)][l] + coupling[torso, shoulders, hips]`.
 
-use crate::config::{Config, CONFIG_COUNT, HIPS_MASK, LOWER_COUNT, SHOULDERS_MASK, TORSO_MASK, UPPER_COUNT};
-use crate::{FactoredPrior, FrameCandidates};
-use pointlight_skeleton::{Pose, JOINT_COUNT};
+use crate::config::{
+    Config, CONFIG_COUNT, HIPS_MASK, LOWER_BITS, LOWER_COUNT, SHOULDERS_MASK, TORSO_MASK, UPPER_BITS, UPPER_COUNT,
+};
+use crate::{FactoredPrior, FrameCandidates, Points2};
+use pointlight_prior::signs::sign_log_probability;
+use pointlight_skeleton::{Pose, JOINT_COUNT, SEGMENT_COUNT};
+use rayon::prelude::*;
 
 /// Partial prior evaluations of one frame: everything needed to score all 2048 configurations.
 #[derive(Clone, Debug, PartialEq)]
@@ -52,6 +56,29 @@ impl FrameScores {
         self.upper[u] + self.lower[u & TORSO_MASK][l] + self.coupling[coupling_index(u, l)]
     }
 
+    /// Adds `weight` × the sign network's log-probability of each configuration's signs, from
+    /// the frame's per-segment `logits` (pointing towards the camera): each segment's term goes
+    /// to the partial that holds its bit, so the sum stays factored.
+    pub fn add_sign_evidence(&mut self, logits: &[f64; SEGMENT_COUNT], weight: f64) {
+        let term = |bits: usize, segments: &[pointlight_skeleton::Segment]| -> f64 {
+            let towards = |i: usize| bits >> i & 1 == 0;
+            weight
+                * segments
+                    .iter()
+                    .enumerate()
+                    .map(|(i, s)| sign_log_probability(logits[s.index()], towards(i)))
+                    .sum::<f64>()
+        };
+        for (u, score) in self.upper.iter_mut().enumerate() {
+            *score += term(u, &UPPER_BITS);
+        }
+        for row in &mut self.lower {
+            for (l, score) in row.iter_mut().enumerate() {
+                *score += term(l, &LOWER_BITS);
+            }
+        }
+    }
+
     /// All 2048 log-priors, indexed by [`Config::index`].
     pub fn all(&self) -> Vec<f64> {
         (0..CONFIG_COUNT).map(|i| self.log_prior(Config::from_index(i))).collect()
@@ -94,6 +121,29 @@ fn first_max(items: impl Iterator<Item = usize>, score: impl Fn(usize) -> f64) -
         }
     }
     best.expect("a non-empty set").0
+}
+
+/// Every frame's scores under `prior`, with the prior's sign evidence from `points` (the frames'
+/// 2D joints) added at `sign_weight` when the prior has a sign model and the weight is positive;
+/// the network's logits are returned when they were added (see [`sign_evidence`]).
+pub fn frame_scores(
+    prior: &(impl FactoredPrior + Sync),
+    frames: &[FrameCandidates],
+    points: &[Points2],
+    sign_weight: f64,
+) -> (Vec<FrameScores>, Option<Vec<[f64; SEGMENT_COUNT]>>) {
+    let mut scores: Vec<FrameScores> = frames.par_iter().map(|c| FrameScores::new(prior, c)).collect();
+    let logits = if sign_weight > 0.0 { prior.sign_logits(points) } else { None };
+    if let Some(logits) = &logits {
+        scores.par_iter_mut().zip(logits).for_each(|(s, z)| s.add_sign_evidence(z, sign_weight));
+    }
+    (scores, logits)
+}
+
+/// `weight` × the sign network's log-probability of `config`'s signs from one frame's `logits`:
+/// what [`FrameScores::add_sign_evidence`] adds to that configuration's score.
+pub fn sign_evidence(logits: &[f64; SEGMENT_COUNT], weight: f64, config: Config) -> f64 {
+    weight * config.signs().iter().zip(logits).map(|(sign, z)| sign_log_probability(*z, *sign > 0)).sum::<f64>()
 }
 
 /// Index of the coupling term's (torso, shoulders, hips) bits.

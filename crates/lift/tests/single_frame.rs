@@ -102,3 +102,32 @@ fn factored_search_equals_brute_force_with_a_trained_prior() {
 fn factored_search_equals_brute_force_with_the_released_prior() {
     check_against_brute_force(&released_prior(), 0..8);
 }
+
+#[test]
+fn sign_evidence_adds_each_configurations_sign_log_probability() {
+    let lengths = lengths();
+    let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
+    let prior = QuadraticPrior::random(3);
+    let clicks = random_clicks(&mut rng(7), &lengths, 2.0);
+    let scale = feasible_scale(&clicks, &[true; JOINT_COUNT], &lengths) * 1.1;
+    let frame = FrameCandidates::new(&clicks, &projection, scale, &lengths);
+    let before = FrameScores::new(&prior, &frame);
+    let logits: [f64; pointlight_skeleton::SEGMENT_COUNT] = std::array::from_fn(|s| 1.5 - 0.4 * s as f64);
+    let weight = 0.75;
+    let mut after = before.clone();
+    after.add_sign_evidence(&logits, weight);
+    // Brute force: every configuration's signs, each segment's log σ(±logit), summed.
+    for i in 0..CONFIG_COUNT {
+        let config = Config::from_index(i);
+        let evidence: f64 =
+            config.signs().iter().zip(&logits).map(|(sign, z)| -(1.0 + (-f64::from(*sign) * z).exp()).ln()).sum();
+        assert!((pointlight_lift::sign_evidence(&logits, weight, config) - weight * evidence).abs() < 1e-9);
+        let expected = before.log_prior(config) + weight * evidence;
+        assert!((after.log_prior(config) - expected).abs() < 1e-9, "configuration {i}");
+    }
+    // Evidence for every segment pointing towards the camera makes all-towards (index 0) win
+    // once it is strong enough.
+    after = before.clone();
+    after.add_sign_evidence(&[20.0; pointlight_skeleton::SEGMENT_COUNT], 10.0);
+    assert_eq!(after.best().0, Config::from_index(0));
+}

@@ -16,9 +16,12 @@
 use crate::bones::BoneLengths;
 use crate::features::{COUPLING_DIM, FEATURE_SET_ID, FEATURE_VERSION, LOWER_DIM, UPPER_DIM};
 use crate::info::{
-    DataOrigin, DataSummary, HeldOut, ModelInfo, SourceSummary, TermLikelihoods, TrainParams, Weighting,
+    DataOrigin, DataSummary, HeldOut, ModelInfo, SignFit, SignTraining, SourceSummary, TermLikelihoods, TrainParams,
+    Weighting,
 };
+use crate::signs::SignModel;
 use pointlight_gmm::GaussianMixture;
+use pointlight_mlp::Mlp;
 use pointlight_skeleton::SEGMENT_COUNT;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -26,7 +29,7 @@ use sha2::{Digest, Sha256};
 /// The first 8 bytes of every model file.
 pub const MAGIC: [u8; 8] = *b"PLPRIOR\x1a";
 /// The only layout this build reads and writes. Bump on any change to `Payload` or the header.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 const HEADER_LEN: usize = 20;
 const CHECKSUM_LEN: usize = 32;
 /// Far above a real model (~100 KB); bounds every allocation made while decoding.
@@ -57,6 +60,16 @@ struct Payload {
     lower: GmmArrays,
     coupling: GmmArrays,
     bones: StoredBones,
+    signs: Option<Vec<StoredLayer>>,
+}
+
+/// One dense layer of the sign network (see `Mlp::from_parts`).
+#[derive(Serialize, Deserialize)]
+struct StoredLayer {
+    inputs: u64,
+    outputs: u64,
+    weights: Vec<f64>,
+    bias: Vec<f64>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -68,7 +81,14 @@ struct StoredInfo {
     data: StoredDataSummary,
     train_log_likelihood: StoredLikelihoods,
     held_out: Option<StoredHeldOut>,
+    sign_fit: Option<StoredSignFit>,
     written_by: String,
+}
+
+#[derive(Serialize, Deserialize)]
+struct StoredSignFit {
+    final_loss: f64,
+    accuracy: f64,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -85,6 +105,14 @@ struct StoredTrainParams {
     take_seconds: Option<f64>,
     subject_seconds: Option<f64>,
     reg_covar: f64,
+    sign_layers: u64,
+    sign_hidden: u64,
+    sign_epochs: u64,
+    sign_views: u64,
+    sign_batch: u64,
+    sign_learning_rate: f64,
+    sign_decay: f64,
+    sign_max_noise_px: f64,
 }
 
 /// `DataSummary` with its `DataOrigin` inline (a struct's bytes are its fields').
@@ -140,6 +168,7 @@ impl StoredInfo {
             data,
             train_log_likelihood,
             held_out,
+            sign_fit,
             written_by,
         } = info.clone();
         let TrainParams {
@@ -154,6 +183,7 @@ impl StoredInfo {
             sample_hz,
             weighting: Weighting { take_seconds, subject_seconds },
             reg_covar,
+            signs: SignTraining { layers, hidden, epochs, views, batch, learning_rate, decay, max_noise_px },
         } = training;
         let DataSummary { origin, poses, poses_digest } = data;
         let DataOrigin { digest, files, excluded_subjects, sources, frame_rates, lengths_from } = origin;
@@ -178,6 +208,14 @@ impl StoredInfo {
                 take_seconds,
                 subject_seconds,
                 reg_covar,
+                sign_layers: layers as u64,
+                sign_hidden: hidden as u64,
+                sign_epochs: epochs as u64,
+                sign_views: views as u64,
+                sign_batch: batch as u64,
+                sign_learning_rate: learning_rate,
+                sign_decay: decay,
+                sign_max_noise_px: max_noise_px,
             },
             data: StoredDataSummary {
                 digest,
@@ -195,6 +233,7 @@ impl StoredInfo {
                 poses,
                 log_likelihood: StoredLikelihoods::new(log_likelihood),
             }),
+            sign_fit: sign_fit.map(|SignFit { final_loss, accuracy }| StoredSignFit { final_loss, accuracy }),
             written_by,
         }
     }
@@ -208,6 +247,7 @@ impl StoredInfo {
             data: d,
             train_log_likelihood,
             held_out,
+            sign_fit,
             written_by,
         } = self;
         ModelInfo {
@@ -226,6 +266,16 @@ impl StoredInfo {
                 sample_hz: t.sample_hz,
                 weighting: Weighting { take_seconds: t.take_seconds, subject_seconds: t.subject_seconds },
                 reg_covar: t.reg_covar,
+                signs: SignTraining {
+                    layers: t.sign_layers as usize,
+                    hidden: t.sign_hidden as usize,
+                    epochs: t.sign_epochs as usize,
+                    views: t.sign_views as usize,
+                    batch: t.sign_batch as usize,
+                    learning_rate: t.sign_learning_rate,
+                    decay: t.sign_decay,
+                    max_noise_px: t.sign_max_noise_px,
+                },
             },
             data: DataSummary {
                 origin: DataOrigin {
@@ -249,6 +299,7 @@ impl StoredInfo {
                 poses: h.poses,
                 log_likelihood: h.log_likelihood.into_likelihoods(),
             }),
+            sign_fit: sign_fit.map(|f| SignFit { final_loss: f.final_loss, accuracy: f.accuracy }),
             written_by,
         }
     }
@@ -270,6 +321,7 @@ pub(crate) struct Stored {
     pub lower: GaussianMixture,
     pub coupling: GaussianMixture,
     pub bones: BoneLengths,
+    pub signs: Option<SignModel>,
     pub info: ModelInfo,
 }
 
@@ -369,6 +421,7 @@ pub(crate) fn encode(
     lower: &GaussianMixture,
     coupling: &GaussianMixture,
     bones: &BoneLengths,
+    signs: Option<&SignModel>,
     info: &ModelInfo,
 ) -> Vec<u8> {
     let arrays = |g: &GaussianMixture| GmmArrays {
@@ -383,6 +436,18 @@ pub(crate) fn encode(
         lower: arrays(lower),
         coupling: arrays(coupling),
         bones: StoredBones { mean: bones.mean, std: bones.std },
+        signs: signs.map(|m| {
+            m.net()
+                .layers()
+                .iter()
+                .map(|l| StoredLayer {
+                    inputs: l.inputs() as u64,
+                    outputs: l.outputs() as u64,
+                    weights: l.weights().to_vec(),
+                    bias: l.bias().to_vec(),
+                })
+                .collect()
+        }),
     };
     // Encoding plain structs into a Vec only fails past the limit, which a model cannot reach.
     let body = bincode::serde::encode_to_vec(&payload, config()).expect("model payload exceeds MAX_PAYLOAD");
@@ -461,7 +526,24 @@ pub(crate) fn decode(bytes: &[u8], origin: &str) -> Result<Stored, ModelError> {
     let lower = gmm("lower", payload.lower, LOWER_DIM)?;
     let coupling = gmm("coupling", payload.coupling, COUPLING_DIM)?;
     let bones = BoneLengths { mean: payload.bones.mean, std: payload.bones.std };
-    Ok(Stored { upper, lower, coupling, bones, info })
+    let signs =
+        payload.signs.map(|layers| sign_model(layers).map_err(|e| err(ModelErrorKind::Corrupt(e)))).transpose()?;
+    Ok(Stored { upper, lower, coupling, bones, signs, info })
+}
+
+/// The sign network from its stored layers; widths are checked against `pointlight_mlp`'s caps
+/// before any size arithmetic.
+fn sign_model(layers: Vec<StoredLayer>) -> Result<SignModel, String> {
+    let width = |w: u64| usize::try_from(w).ok().filter(|&w| w <= pointlight_mlp::MAX_WIDTH);
+    let parts = layers
+        .into_iter()
+        .map(|l| match (width(l.inputs), width(l.outputs)) {
+            (Some(inputs), Some(outputs)) => Ok((inputs, outputs, l.weights, l.bias)),
+            _ => Err(format!("sign network layer of {} × {} exceeds the width limit", l.inputs, l.outputs)),
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    let net = Mlp::from_parts(parts).map_err(|e| format!("sign network: {e}"))?;
+    SignModel::new(net).map_err(|e| format!("sign network: {e}"))
 }
 
 #[cfg(test)]
@@ -487,7 +569,7 @@ mod tests {
     }
 
     /// A model built by hand with every field set (1-D GMMs: the layout does not check shapes).
-    fn golden_contents() -> (GaussianMixture, GaussianMixture, GaussianMixture, BoneLengths, ModelInfo) {
+    fn golden_contents() -> (GaussianMixture, GaussianMixture, GaussianMixture, BoneLengths, SignModel, ModelInfo) {
         let gmm = |m: f64| GaussianMixture::from_parts(1, vec![0.25, 0.75], vec![m, -m], vec![0.5, 2.0]).unwrap();
         let info = ModelInfo {
             feature_set_id: "golden".into(),
@@ -505,6 +587,16 @@ mod tests {
                 sample_hz: 30.0,
                 weighting: Weighting { take_seconds: None, subject_seconds: Some(60.0) },
                 reg_covar: 0.001,
+                signs: SignTraining {
+                    layers: 1,
+                    hidden: 3,
+                    epochs: 4,
+                    views: 2,
+                    batch: 8,
+                    learning_rate: 0.5,
+                    decay: 0.75,
+                    max_noise_px: 2.5,
+                },
             },
             data: DataSummary {
                 origin: DataOrigin {
@@ -524,23 +616,31 @@ mod tests {
                 poses: 5,
                 log_likelihood: TermLikelihoods { upper: -1.0, lower: -2.0, coupling: 0.25, total: -2.75 },
             }),
+            sign_fit: Some(SignFit { final_loss: 0.375, accuracy: 0.9375 }),
             written_by: "0.1.0".into(),
         };
+        let (inputs, hidden) = (crate::signs::SIGN_INPUTS, 3);
+        let layer = |inputs: usize, outputs: usize| {
+            let weights = (0..inputs * outputs).map(|i| (i % 9) as f64 / 8.0 - 0.5).collect();
+            (inputs, outputs, weights, (0..outputs).map(|o| o as f64 / 4.0).collect())
+        };
+        let net = Mlp::from_parts(vec![layer(inputs, hidden), layer(hidden, SEGMENT_COUNT)]).unwrap();
         let bones = BoneLengths {
             mean: std::array::from_fn(|i| 0.25 + i as f64 / 16.0),
             std: std::array::from_fn(|i| i as f64 / 64.0),
         };
-        (gmm(1.0), gmm(2.0), gmm(0.5), bones, info)
+        (gmm(1.0), gmm(2.0), gmm(0.5), bones, SignModel::new(net).unwrap(), info)
     }
 
-    /// The bytes of `golden_contents`, written by the format before it had stored structs of its
-    /// own: a change of layout has to show here (and come with a new FORMAT_VERSION).
-    const GOLDEN: &[u8] = include_bytes!("../testdata/golden-format-v2.bin");
+    /// The bytes of `golden_contents` in format version 3 (version 2's, checked the same way, plus
+    /// the sign network and its training): a change of layout has to show here (and come with a
+    /// new FORMAT_VERSION).
+    const GOLDEN: &[u8] = include_bytes!("../testdata/golden-format-v3.bin");
 
     #[test]
     fn the_layout_is_the_committed_one() {
-        let (upper, lower, coupling, bones, info) = golden_contents();
-        assert_eq!(encode(&upper, &lower, &coupling, &bones, &info), GOLDEN);
+        let (upper, lower, coupling, bones, signs, info) = golden_contents();
+        assert_eq!(encode(&upper, &lower, &coupling, &bones, Some(&signs), &info), GOLDEN);
         let body = &GOLDEN[HEADER_LEN..GOLDEN.len() - CHECKSUM_LEN];
         let (payload, used): (Payload, usize) = bincode::serde::decode_from_slice(body, config()).unwrap();
         assert_eq!(used, body.len());
@@ -550,6 +650,15 @@ mod tests {
             let parts = (gmm.dim() as u64, gmm.weights().to_vec(), gmm.means().to_vec(), gmm.covariances().to_vec());
             assert_eq!((stored.dim, stored.weights, stored.means, stored.covariances), parts);
         }
+        let stored: Vec<_> =
+            payload.signs.unwrap().into_iter().map(|l| (l.inputs, l.outputs, l.weights, l.bias)).collect();
+        let layers: Vec<_> = signs
+            .net()
+            .layers()
+            .iter()
+            .map(|l| (l.inputs() as u64, l.outputs() as u64, l.weights().to_vec(), l.bias().to_vec()))
+            .collect();
+        assert_eq!(stored, layers);
     }
 
     #[test]
@@ -643,6 +752,26 @@ mod tests {
         // Trailing bytes inside the payload.
         let forged = reseal(&bytes, |b| b.extend_from_slice(&[0; 4]));
         assert!(matches!(kind(&forged), ModelErrorKind::Corrupt(_)));
+    }
+
+    #[test]
+    fn a_forged_sign_network_is_corrupt_not_an_allocation() {
+        let bytes = test_prior().to_bytes();
+        let body = &bytes[HEADER_LEN..bytes.len() - CHECKSUM_LEN];
+        let forge = |edit: &dyn Fn(&mut Vec<StoredLayer>)| {
+            let (mut payload, _): (Payload, usize) = bincode::serde::decode_from_slice(body, config()).unwrap();
+            edit(payload.signs.as_mut().unwrap());
+            let forged = bincode::serde::encode_to_vec(&payload, config()).unwrap();
+            let kind = kind(&reseal(&bytes, |b| *b = forged));
+            match kind {
+                ModelErrorKind::Corrupt(message) => message,
+                other => panic!("{other:?}"),
+            }
+        };
+        assert!(forge(&|layers| layers[0].inputs = 1 << 40).contains("width limit"));
+        assert!(forge(&|layers| layers[1].outputs = 3).contains("sign network"));
+        assert!(forge(&|layers| layers[0].bias[0] = f64::NAN).contains("not finite"));
+        assert!(forge(&|layers| layers.truncate(0)).contains("sign network"));
     }
 
     #[test]

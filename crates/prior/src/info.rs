@@ -31,6 +31,44 @@ pub struct TrainParams {
     pub weighting: Weighting,
     /// Added to covariance diagonals, so that a component cannot collapse on a held pose.
     pub reg_covar: f64,
+    /// The depth-sign network's shape and training.
+    pub signs: SignTraining,
+}
+
+/// The depth-sign network (`signs`): its shape, and how its training views are drawn.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SignTraining {
+    /// Hidden layers.
+    pub layers: usize,
+    /// Width of each hidden layer.
+    pub hidden: usize,
+    /// Passes over the training poses; 0 trains no sign network.
+    pub epochs: usize,
+    /// Fresh random cameras per pose and epoch (orthographic and pinhole alternately).
+    pub views: usize,
+    /// Rows per Adam step.
+    pub batch: usize,
+    /// Adam's step size in the first epoch.
+    pub learning_rate: f64,
+    /// The step size's factor from one epoch to the next.
+    pub decay: f64,
+    /// Click noise of each view: a standard deviation drawn uniformly up to this, pixels.
+    pub max_noise_px: f64,
+}
+
+impl Default for SignTraining {
+    fn default() -> SignTraining {
+        SignTraining {
+            layers: 2,
+            hidden: 128,
+            epochs: 20,
+            views: 2,
+            batch: 256,
+            learning_rate: 1e-3,
+            decay: 0.9,
+            max_noise_px: 5.0,
+        }
+    }
 }
 
 impl Default for TrainParams {
@@ -48,6 +86,7 @@ impl Default for TrainParams {
             // Chosen on the validation subjects (docs/eval.md): salsa's 917 s would be half the data.
             weighting: Weighting { take_seconds: None, subject_seconds: Some(60.0) },
             reg_covar: 3e-3,
+            signs: SignTraining::default(),
         }
     }
 }
@@ -75,6 +114,15 @@ impl Weighting {
             TrainParams::default().weighting
         }
     }
+}
+
+/// How sign training went, on fresh views of the training poses.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SignFit {
+    /// Mean cross-entropy per segment in the last epoch, nats.
+    pub final_loss: f64,
+    /// Share of counted segment signs the network gets right on one fresh view of every pose.
+    pub accuracy: f64,
 }
 
 /// Mean log-likelihood per pose of each term and of their sum.
@@ -162,6 +210,8 @@ pub struct ModelInfo {
     pub train_log_likelihood: TermLikelihoods,
     /// The held-out evaluation, when subjects were excluded.
     pub held_out: Option<HeldOut>,
+    /// How the depth-sign network fitted, when one was trained.
+    pub sign_fit: Option<SignFit>,
     /// `CARGO_PKG_VERSION` of the pointlight that wrote the file.
     pub written_by: String,
 }

@@ -3,17 +3,21 @@
 //! - [`features`]: body-frame features, invariant to rotating the whole pose.
 //! - [`Prior`]: the three GMMs and the bone-length statistics, with per-term scoring.
 //! - [`train`]: from mocap sequences to a [`Prior`], deterministic for a given seed.
+//! - [`signs`]: the depth-sign network, from one frame's 2D joints to each segment's odds of
+//!   pointing towards the camera, trained on the same poses through random cameras ([`camera`]).
 //! - `info`: what a model records of how it was made (training parameters, data, likelihoods).
 //! - `format`: the versioned, checksummed model file (the only module that knows its bytes, through
 //!   stored structs of its own).
 #![warn(missing_docs)]
 
 mod bones;
+pub mod camera;
 pub mod data;
 pub mod features;
 mod format;
 mod info;
 mod model;
+pub mod signs;
 pub mod train;
 
 pub use bones::BoneLengths;
@@ -22,6 +26,10 @@ pub use features::{
     FEATURE_VERSION, LOWER_DIM, UPPER_DIM,
 };
 pub use format::{checksum_hex, ModelError, ModelErrorKind, FORMAT_VERSION, MAGIC};
-pub use info::{DataOrigin, DataSummary, HeldOut, ModelInfo, SourceSummary, TermLikelihoods, TrainParams, Weighting};
+pub use info::{
+    DataOrigin, DataSummary, HeldOut, ModelInfo, SignFit, SignTraining, SourceSummary, TermLikelihoods, TrainParams,
+    Weighting,
+};
 pub use model::Prior;
+pub use signs::SignModel;
 pub use train::{evaluate, train, Take, Term, TermFit, TrainError, TrainEvent, TrainReport, Trained};

@@ -4,6 +4,7 @@ use crate::bones::BoneLengths;
 use crate::features::{coupling_features, lower_features, upper_features, COUPLING_DIM, LOWER_DIM, UPPER_DIM};
 use crate::format::{self, hex, ModelError, ModelErrorKind};
 use crate::info::{DataOrigin, HeldOut, ModelInfo, TermLikelihoods};
+use crate::signs::SignModel;
 use pointlight_gmm::GaussianMixture;
 use pointlight_skeleton::input::{read_input, Content};
 use pointlight_skeleton::{Pose, Segment};
@@ -19,6 +20,7 @@ pub struct Prior {
     pub(crate) lower: GaussianMixture,
     pub(crate) coupling: GaussianMixture,
     pub(crate) bones: BoneLengths,
+    pub(crate) signs: Option<SignModel>,
     pub(crate) info: ModelInfo,
 }
 
@@ -32,6 +34,7 @@ impl Prior {
         lower: GaussianMixture,
         coupling: GaussianMixture,
         bones: BoneLengths,
+        signs: Option<SignModel>,
         info: ModelInfo,
     ) -> Result<Prior, String> {
         for (name, gmm, dim) in
@@ -44,7 +47,7 @@ impl Prior {
         if bones.mean.iter().chain(&bones.std).any(|v| !v.is_finite() || *v < 0.0) {
             return Err("bone-length statistics must be finite and non-negative".into());
         }
-        Ok(Prior { upper, lower, coupling, bones, info })
+        Ok(Prior { upper, lower, coupling, bones, signs, info })
     }
 
     /// Log-density of the arms given torso and shoulders (−∞ for a degenerate frame).
@@ -70,6 +73,11 @@ impl Prior {
     /// The bone-length statistics of the training poses that make the default body.
     pub fn bone_lengths(&self) -> &BoneLengths {
         &self.bones
+    }
+
+    /// The depth-sign network, when the model has one.
+    pub fn signs(&self) -> Option<&SignModel> {
+        self.signs.as_ref()
     }
 
     /// The GMM of the upper features.
@@ -112,13 +120,13 @@ impl Prior {
 
     /// The model file's bytes.
     pub fn to_bytes(&self) -> Vec<u8> {
-        format::encode(&self.upper, &self.lower, &self.coupling, &self.bones, &self.info)
+        format::encode(&self.upper, &self.lower, &self.coupling, &self.bones, self.signs.as_ref(), &self.info)
     }
 
     /// Parses a model file's bytes; `origin` (usually the file name) is named in every error.
     pub fn from_bytes(bytes: &[u8], origin: &str) -> Result<Prior, ModelError> {
         let stored = format::decode(bytes, origin)?;
-        Prior::from_parts(stored.upper, stored.lower, stored.coupling, stored.bones, stored.info)
+        Prior::from_parts(stored.upper, stored.lower, stored.coupling, stored.bones, stored.signs, stored.info)
             .map_err(|m| ModelError::new(origin, ModelErrorKind::Corrupt(m)))
     }
 
@@ -166,6 +174,10 @@ impl Prior {
             "checksum_sha256": format::checksum_hex(&self.to_bytes()),
             "model": self.info,
             "gmms": {"upper": sizes(&self.upper), "lower": sizes(&self.lower), "coupling": sizes(&self.coupling)},
+            "sign_network_widths": self.signs.as_ref().map(|m| {
+                let layers = m.net().layers();
+                std::iter::once(layers[0].inputs()).chain(layers.iter().map(|l| l.outputs())).collect::<Vec<_>>()
+            }),
             "bone_lengths": bones,
         });
         if let Some(table) = evidence {
@@ -197,6 +209,16 @@ impl Prior {
         }
         if bits(&self.bones.mean) != bits(&other.bones.mean) || bits(&self.bones.std) != bits(&other.bones.std) {
             return Err("bone-length statistics differ".into());
+        }
+        let net_bits = |m: Option<&SignModel>| {
+            m.map(|m| m.net().layers().iter().map(|l| (bits(l.weights()), bits(l.bias()))).collect::<Vec<_>>())
+        };
+        if net_bits(self.signs()) != net_bits(other.signs()) {
+            return Err("sign networks differ".into());
+        }
+        let fit_bits = |f: &Option<crate::info::SignFit>| f.map(|f| bits(&[f.final_loss, f.accuracy]));
+        if fit_bits(&self.info.sign_fit) != fit_bits(&other.info.sign_fit) {
+            return Err("sign network fits differ".into());
         }
         if self.info.training != other.info.training {
             return Err("training parameters differ".into());
@@ -269,13 +291,16 @@ pub(crate) mod tests {
                 poses: 7,
                 log_likelihood: TermLikelihoods { upper: -1.0, lower: -2.0, coupling: 0.25, total: -2.75 },
             }),
+            sign_fit: Some(crate::info::SignFit { final_loss: 0.25, accuracy: 0.875 }),
             written_by: env!("CARGO_PKG_VERSION").to_string(),
         };
+        let net = pointlight_mlp::Mlp::new(&[crate::signs::SIGN_INPUTS, 3, pointlight_skeleton::SEGMENT_COUNT], 7);
         Prior::from_parts(
             gmm_around(&poses, upper_features),
             gmm_around(&poses, lower_features),
             gmm_around(&poses, coupling_features),
             BoneLengths::from_poses(poses.iter()).unwrap(),
+            Some(SignModel::new(net.unwrap()).unwrap()),
             info,
         )
         .unwrap()

@@ -11,6 +11,7 @@ use crate::features::{
 use crate::format::hex;
 use crate::info::{DataOrigin, DataSummary, ModelInfo, TermLikelihoods, TrainParams};
 use crate::model::Prior;
+use crate::signs::train_signs;
 use pointlight_gmm::{FitParams, GaussianMixture, GmmError, Init, IterationReport};
 use pointlight_skeleton::{Pose, Sequence};
 use sha2::{Digest, Sha256};
@@ -72,6 +73,13 @@ pub enum TrainEvent {
         /// Mean log-likelihood per row at the iteration's start.
         mean_log_likelihood: f64,
     },
+    /// The GMMs are done; the depth-sign network trains on `poses` poses for `epochs` epochs.
+    Signs {
+        /// Training poses (each seen through fresh cameras every epoch).
+        poses: usize,
+        /// Epochs.
+        epochs: usize,
+    },
 }
 
 /// How the EM of one term ended.
@@ -121,6 +129,9 @@ pub enum TrainError {
     /// No pose survived subsampling and the degenerate-frame filter.
     #[error("no usable poses in the training data")]
     NoPoses,
+    /// The sign network's training failed.
+    #[error("training the sign network: {0}")]
+    Signs(pointlight_mlp::MlpError),
     /// EM failed on one term's features.
     #[error("fitting the {} GMM: {source}", term.name())]
     Gmm {
@@ -301,9 +312,18 @@ pub fn train(
         },
         train_log_likelihood,
         held_out: None,
+        sign_fit: None,
         written_by: env!("CARGO_PKG_VERSION").to_string(),
     };
-    let prior = Prior::from_parts(upper, lower, coupling, bones, info).map_err(TrainError::Params)?;
+    let signs = if params.signs.epochs > 0 {
+        progress(TrainEvent::Signs { poses: poses.len(), epochs: params.signs.epochs });
+        Some(train_signs(&poses, &params.signs, params.seed).map_err(TrainError::Signs)?)
+    } else {
+        None
+    };
+    let info = ModelInfo { sign_fit: signs.as_ref().map(|(_, fit)| *fit), ..info };
+    let prior =
+        Prior::from_parts(upper, lower, coupling, bones, signs.map(|(m, _)| m), info).map_err(TrainError::Params)?;
     let report = TrainReport {
         source_poses: source.len(),
         poses_per_take,

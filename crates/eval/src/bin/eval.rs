@@ -101,7 +101,7 @@ enum Command {
         #[arg(long)]
         mlp_dir: Option<PathBuf>,
         /// Skip tuning and use these settings (all must be given; the smooth scale mode's window is lift's default).
-        #[arg(long, requires_all = ["scale_quantile", "scale_mode", "scale_segments", "smoothing", "travel", "steadiness"])]
+        #[arg(long, requires_all = ["scale_quantile", "scale_mode", "scale_segments", "smoothing", "travel", "steadiness", "sign_weight"])]
         alpha: Option<f64>,
         #[arg(long)]
         scale_quantile: Option<f64>,
@@ -117,6 +117,9 @@ enum Command {
         /// Weight of the acceleration in the sequence path's refinement.
         #[arg(long)]
         steadiness: Option<f64>,
+        /// Weight of the prior's sign model.
+        #[arg(long)]
+        sign_weight: Option<f64>,
     },
     /// Joints hidden from the clicks (at random or in runs): errors of the reconstructed hidden
     /// joints and of all joints, sequence and single-frame search, on subject 002.
@@ -233,35 +236,46 @@ fn execute(command: Command) -> Result<(), EvalError> {
             smoothing,
             travel,
             steadiness,
+            sign_weight,
         } => {
-            let fixed = match (alpha, scale_quantile, scale_mode, scale_segments, smoothing, (travel, steadiness)) {
-                (
-                    Some(alpha),
-                    Some(quantile),
-                    Some(mode),
-                    Some(segments),
-                    Some(smoothing),
-                    (Some(travel), Some(steadiness)),
-                ) => {
-                    let mode = match mode {
-                        Mode::Sequence => ScaleMode::Sequence,
-                        Mode::Frame => ScaleMode::Frame,
-                        Mode::Smooth => ScaleMode::Smooth,
-                    };
-                    let segments = match segments {
-                        Segments::All => ScaleSegments::All,
-                        Segments::Rigid => ScaleSegments::Rigid,
-                        Segments::Limbs => ScaleSegments::Limbs,
-                    };
-                    let scale = ScaleOptions { mode, quantile, window: DEFAULT_SCALE_WINDOW, segments };
-                    let travel = match travel {
-                        Travel::Distance => TravelNorm::Distance,
-                        Travel::Squared => TravelNorm::SquaredDistance,
-                    };
-                    Some(Settings { alpha, scale, smoothing, travel, steadiness, tracks: TrackOptions::DEFAULT })
-                }
-                _ => None,
-            };
+            let fixed =
+                match (alpha, scale_quantile, scale_mode, scale_segments, smoothing, (travel, steadiness, sign_weight))
+                {
+                    (
+                        Some(alpha),
+                        Some(quantile),
+                        Some(mode),
+                        Some(segments),
+                        Some(smoothing),
+                        (Some(travel), Some(steadiness), Some(sign_weight)),
+                    ) => {
+                        let mode = match mode {
+                            Mode::Sequence => ScaleMode::Sequence,
+                            Mode::Frame => ScaleMode::Frame,
+                            Mode::Smooth => ScaleMode::Smooth,
+                        };
+                        let segments = match segments {
+                            Segments::All => ScaleSegments::All,
+                            Segments::Rigid => ScaleSegments::Rigid,
+                            Segments::Limbs => ScaleSegments::Limbs,
+                        };
+                        let scale = ScaleOptions { mode, quantile, window: DEFAULT_SCALE_WINDOW, segments };
+                        let travel = match travel {
+                            Travel::Distance => TravelNorm::Distance,
+                            Travel::Squared => TravelNorm::SquaredDistance,
+                        };
+                        Some(Settings {
+                            alpha,
+                            scale,
+                            smoothing,
+                            travel,
+                            steadiness,
+                            sign_weight,
+                            tracks: TrackOptions::DEFAULT,
+                        })
+                    }
+                    _ => None,
+                };
             let report = report::run(&load(&common)?, fixed, mlp_dir.as_deref())?;
             println!("{report}");
             if let Some(path) = output {
