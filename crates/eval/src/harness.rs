@@ -11,7 +11,7 @@ use pointlight_lift::sequence::TravelNorm;
 use pointlight_lift::steady::sequence_path;
 use pointlight_lift::{
     estimate_scales, frame_scores, input_tracks, reconstruct, BoneLengths, Config, FactoredPrior, FrameCandidates,
-    LiftError, Options, Projection, ScaleOptions, Search, TrackOptions, CONFIG_COUNT,
+    LiftError, Options, Projection, ScaleOptions, Search, TrackOptions, CONFIG_COUNT, DEFAULT_FPS,
 };
 use pointlight_skeleton::pose2d;
 use pointlight_skeleton::{Pose, Segment, SEGMENT_COUNT};
@@ -291,7 +291,8 @@ pub fn predict(
         clicks.iter().zip(&scales).map(|(clicks, s)| FrameCandidates::new(clicks, &projection, *s, lengths)).collect();
     let configs: Vec<Config> = match method {
         Method::Lift(search) => {
-            let (scores, _) = frame_scores(prior, &frames, &clicks, settings.sign_weight);
+            let fps = annotations.fps.unwrap_or(DEFAULT_FPS);
+            let (scores, _) = frame_scores(prior, &frames, (&clicks, fps), settings.sign_weight);
             match search {
                 Search::Sequence => sequence_path(&frames, &scores, &settings.options(view.camera, search)),
                 Search::Single => scores.iter().map(|s| s.best().0).collect(),

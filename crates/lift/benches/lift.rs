@@ -171,7 +171,7 @@ fn sequence_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &
     });
     let unrefined = Options { steadiness: 0.0, ..Options::default() };
     // The sign network's forward pass over every frame alone, and the whole pipeline without it.
-    g.bench_function("sign_network_only", |b| b.iter(|| prior.sign_logits(black_box(&clicks))));
+    g.bench_function("sign_network_only", |b| b.iter(|| prior.sign_logits(black_box(&clicks), 30.0)));
     let without_signs = Options { sign_weight: 0.0, ..Options::default() };
     for (name, options) in [
         ("whole_pipeline", Options::default()),

@@ -109,7 +109,7 @@ pub const DEFAULT_STEADINESS: f64 = 2.0;
 pub const SIGN_WEIGHT: Bounds = Bounds { min: 0.0, max: 100.0, unit: "" };
 
 /// Default [`Options::sign_weight`], chosen on the validation subjects (docs/eval.md).
-pub const DEFAULT_SIGN_WEIGHT: f64 = 0.5;
+pub const DEFAULT_SIGN_WEIGHT: f64 = 2.0;
 
 /// Frame rate written to the output when the annotations carry none.
 pub const DEFAULT_FPS: f64 = 30.0;
@@ -350,9 +350,10 @@ pub fn reconstruct_measuring_lengths(
     Ok((prepared.result(&solved, options, annotations.fps.unwrap_or(DEFAULT_FPS))?, measured))
 }
 
-/// The tracks of a clip, checked, with their frame numbers and camera.
+/// The tracks of a clip, checked, with their frame numbers, frame rate and camera.
 struct Prepared {
     numbers: Vec<u64>,
+    fps: f64,
     tracks: Tracks,
     projection: Projection,
 }
@@ -380,7 +381,7 @@ impl Prepared {
             missing::check_known(known).map_err(|m| LiftError::value(m).at_frame(*number))?;
         }
         let projection = missing::projection(options.camera, annotations.image_size, &tracks.points, &tracks.seen);
-        Ok(Prepared { numbers, tracks, projection })
+        Ok(Prepared { numbers, fps: annotations.fps.unwrap_or(DEFAULT_FPS), tracks, projection })
     }
 
     /// Candidates and scores of every frame at `scales`, and the chosen configurations, for lengths
@@ -410,7 +411,7 @@ impl Prepared {
             .zip(&scales)
             .map(|(points, &s)| FrameCandidates::with_spread(points, projection, s, lengths, spread))
             .collect();
-        let (scores, sign_logits) = single::frame_scores(prior, &frames, &points, options.sign_weight);
+        let (scores, sign_logits) = single::frame_scores(prior, &frames, (&points, self.fps), options.sign_weight);
         // One frame has no travel: the DP would only repeat the single-frame search in f32.
         let path = match options.search {
             Search::Sequence if frames.len() > 1 => steady::sequence_path(&frames, &scores, options),
@@ -424,6 +425,7 @@ impl Prepared {
         let t = &self.tracks;
         Prepared {
             numbers: self.numbers[range.clone()].to_vec(),
+            fps: self.fps,
             tracks: Tracks {
                 points: t.points[range.clone()].to_vec(),
                 seen: t.seen[range.clone()].to_vec(),

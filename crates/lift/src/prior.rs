@@ -38,10 +38,10 @@ pub trait FactoredPrior {
         }
     }
 
-    /// Per frame of 2D joints, each segment's log-odds of pointing towards the camera, from a
-    /// learned sign model; `None` (the default) when the prior has none.
-    fn sign_logits(&self, frames: &[Points2]) -> Option<Vec<[f64; SEGMENT_COUNT]>> {
-        let _ = frames;
+    /// Per frame of a clip's 2D joints at `fps`, each segment's log-odds of pointing towards the
+    /// camera, from a learned sign model; `None` (the default) when the prior has none.
+    fn sign_logits(&self, frames: &[Points2], fps: f64) -> Option<Vec<[f64; SEGMENT_COUNT]>> {
+        let _ = (frames, fps);
         None
     }
 
@@ -78,8 +78,8 @@ impl FactoredPrior for pointlight_prior::Prior {
         score_batch(self.coupling_gmm(), poses, pointlight_prior::coupling_features, out)
     }
 
-    fn sign_logits(&self, frames: &[Points2]) -> Option<Vec<[f64; SEGMENT_COUNT]>> {
-        self.signs().map(|model| model.logits(frames))
+    fn sign_logits(&self, frames: &[Points2], fps: f64) -> Option<Vec<[f64; SEGMENT_COUNT]>> {
+        self.signs().map(|model| model.logits(frames, fps))
     }
 }
 

@@ -123,17 +123,18 @@ fn first_max(items: impl Iterator<Item = usize>, score: impl Fn(usize) -> f64) -
     best.expect("a non-empty set").0
 }
 
-/// Every frame's scores under `prior`, with the prior's sign evidence from `points` (the frames'
-/// 2D joints) added at `sign_weight` when the prior has a sign model and the weight is positive;
-/// the network's logits are returned when they were added (see [`sign_evidence`]).
+/// Every frame's scores under `prior`, with the prior's sign evidence from `clip` (the frames'
+/// 2D joints and their frame rate) added at `sign_weight` when the prior has a sign model and the
+/// weight is positive; the network's logits are returned when they were added (see
+/// [`sign_evidence`]).
 pub fn frame_scores(
     prior: &(impl FactoredPrior + Sync),
     frames: &[FrameCandidates],
-    points: &[Points2],
+    clip: (&[Points2], f64),
     sign_weight: f64,
 ) -> (Vec<FrameScores>, Option<Vec<[f64; SEGMENT_COUNT]>>) {
     let mut scores: Vec<FrameScores> = frames.par_iter().map(|c| FrameScores::new(prior, c)).collect();
-    let logits = if sign_weight > 0.0 { prior.sign_logits(points) } else { None };
+    let logits = if sign_weight > 0.0 { prior.sign_logits(clip.0, clip.1) } else { None };
     if let Some(logits) = &logits {
         scores.par_iter_mut().zip(logits).for_each(|(s, z)| s.add_sign_evidence(z, sign_weight));
     }

@@ -131,3 +131,50 @@ fn sign_evidence_adds_each_configurations_sign_log_probability() {
     after.add_sign_evidence(&[20.0; pointlight_skeleton::SEGMENT_COUNT], 10.0);
     assert_eq!(after.best().0, Config::from_index(0));
 }
+
+/// A prior with an opinion on the signs: every segment towards the camera at odds e².
+struct Opinionated(QuadraticPrior);
+
+impl FactoredPrior for Opinionated {
+    fn upper_term(&self, p: &pointlight_skeleton::Pose) -> f64 {
+        self.0.upper_term(p)
+    }
+    fn lower_term(&self, p: &pointlight_skeleton::Pose) -> f64 {
+        self.0.lower_term(p)
+    }
+    fn coupling_term(&self, p: &pointlight_skeleton::Pose) -> f64 {
+        self.0.coupling_term(p)
+    }
+    fn sign_logits(
+        &self,
+        frames: &[pointlight_lift::Points2],
+        _fps: f64,
+    ) -> Option<Vec<[f64; pointlight_skeleton::SEGMENT_COUNT]>> {
+        Some(vec![[2.0; pointlight_skeleton::SEGMENT_COUNT]; frames.len()])
+    }
+}
+
+#[test]
+fn frame_scores_add_the_priors_sign_evidence_only_at_a_positive_weight() {
+    let lengths = lengths();
+    let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
+    let prior = Opinionated(QuadraticPrior::random(5));
+    let clicks: Vec<_> = (0..3).map(|i| random_clicks(&mut rng(20 + i), &lengths, 2.0)).collect();
+    let scale = feasible_scale(&clicks[0], &[true; JOINT_COUNT], &lengths) * 1.5;
+    let frames: Vec<FrameCandidates> =
+        clicks.iter().map(|c| FrameCandidates::new(c, &projection, scale, &lengths)).collect();
+    let (plain, none) = pointlight_lift::frame_scores(&prior, &frames, (&clicks, 30.0), 0.0);
+    assert!(none.is_none());
+    let (with, logits) = pointlight_lift::frame_scores(&prior, &frames, (&clicks, 30.0), 0.5);
+    let logits = logits.expect("the prior has a sign model");
+    for ((frame, plain), (with, z)) in frames.iter().zip(&plain).zip(with.iter().zip(&logits)) {
+        assert_eq!(*plain, FrameScores::new(&prior, frame));
+        let mut expected = plain.clone();
+        expected.add_sign_evidence(z, 0.5);
+        assert_eq!(*with, expected);
+    }
+    // The same prior without the sign model's opinion scores as the plain one.
+    let (bare, none) = pointlight_lift::frame_scores(&prior.0, &frames, (&clicks, 30.0), 0.5);
+    assert!(none.is_none());
+    assert_eq!(bare, plain);
+}

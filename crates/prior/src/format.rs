@@ -32,7 +32,7 @@ pub const MAGIC: [u8; 8] = *b"PLPRIOR\x1a";
 pub const FORMAT_VERSION: u32 = 3;
 const HEADER_LEN: usize = 20;
 const CHECKSUM_LEN: usize = 32;
-/// Far above a real model (~100 KB); bounds every allocation made while decoding.
+/// Far above a real model (~300 KB); bounds every allocation made while decoding.
 const MAX_PAYLOAD: usize = 16 << 20;
 
 fn config() -> impl bincode::config::Config {

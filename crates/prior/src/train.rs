@@ -11,7 +11,7 @@ use crate::features::{
 use crate::format::hex;
 use crate::info::{DataOrigin, DataSummary, ModelInfo, TermLikelihoods, TrainParams};
 use crate::model::Prior;
-use crate::signs::train_signs;
+use crate::signs::{train_signs, SignWindow, SIGN_RATE_HZ, SIGN_WINDOW};
 use pointlight_gmm::{FitParams, GaussianMixture, GmmError, Init, IterationReport};
 use pointlight_skeleton::{Pose, Sequence};
 use sha2::{Digest, Sha256};
@@ -189,20 +189,46 @@ fn usable(pose: &Pose) -> bool {
 /// The usable poses of each take at its rate. Returns the poses, the count per take, and how
 /// many sampled frames were dropped as unusable.
 fn sample_poses(takes: &[Take<'_>], rates: &[f64]) -> (Vec<Pose>, Vec<usize>, usize) {
-    let (mut poses, mut per_take, mut dropped) = (Vec::new(), Vec::with_capacity(takes.len()), 0);
-    for (take, &rate) in takes.iter().zip(rates) {
-        let before = poses.len();
+    let (frames, per_take, dropped) = sample_frames(takes, rates);
+    (frames.iter().map(|&(t, i)| takes[t].sequence.frames[i]).collect(), per_take, dropped)
+}
+
+/// The (take, frame) of every usable pose of each take at its rate, in order; the count per take,
+/// and how many sampled frames were dropped as unusable.
+fn sample_frames(takes: &[Take<'_>], rates: &[f64]) -> (Vec<(usize, usize)>, Vec<usize>, usize) {
+    let (mut frames, mut per_take, mut dropped) = (Vec::new(), Vec::with_capacity(takes.len()), 0);
+    for (t, (take, &rate)) in takes.iter().zip(rates).enumerate() {
+        let before = frames.len();
         for i in frames_at_rate(take.sequence.frames.len(), take.sequence.fps, rate) {
-            let pose = &take.sequence.frames[i];
-            if usable(pose) {
-                poses.push(*pose);
+            if usable(&take.sequence.frames[i]) {
+                frames.push((t, i));
             } else {
                 dropped += 1;
             }
         }
-        per_take.push(poses.len() - before);
+        per_take.push(frames.len() - before);
     }
-    (poses, per_take, dropped)
+    (frames, per_take, dropped)
+}
+
+/// The sign network's training windows: around each sampled frame, the take's poses at the
+/// window's offsets in time (at [`SIGN_RATE_HZ`], clamped to the take), mirrored too when
+/// `mirror` (each mirrored window after its original, as the poses are).
+fn sign_windows(takes: &[Take<'_>], frames: &[(usize, usize)], mirror: bool) -> Vec<SignWindow> {
+    let mut windows = Vec::with_capacity(frames.len() * (1 + usize::from(mirror)));
+    for &(t, i) in frames {
+        let sequence = takes[t].sequence;
+        let step = sequence.fps / SIGN_RATE_HZ;
+        let window: SignWindow = SIGN_WINDOW.map(|offset| {
+            let at = (i as f64 + offset as f64 * step).round().clamp(0.0, (sequence.frames.len() - 1) as f64);
+            sequence.frames[at as usize]
+        });
+        windows.push(window);
+        if mirror {
+            windows.push(window.map(|p| p.mirrored()));
+        }
+    }
+    windows
 }
 
 /// SHA-256 (hex) of the coordinates' bits, in order.
@@ -244,7 +270,8 @@ pub fn train(
             take.subject, take.sequence.fps
         )));
     }
-    let (source, poses_per_take, dropped_poses) = sample_poses(takes, &sampling_rates(takes, params));
+    let (frames, poses_per_take, dropped_poses) = sample_frames(takes, &sampling_rates(takes, params));
+    let source: Vec<Pose> = frames.iter().map(|&(t, i)| takes[t].sequence.frames[i]).collect();
     if source.is_empty() {
         return Err(TrainError::NoPoses);
     }
@@ -317,7 +344,8 @@ pub fn train(
     };
     let signs = if params.signs.epochs > 0 {
         progress(TrainEvent::Signs { poses: poses.len(), epochs: params.signs.epochs });
-        Some(train_signs(&poses, &params.signs, params.seed).map_err(TrainError::Signs)?)
+        let windows = sign_windows(takes, &frames, params.mirror);
+        Some(train_signs(&windows, &params.signs, params.seed).map_err(TrainError::Signs)?)
     } else {
         None
     };
