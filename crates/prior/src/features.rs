@@ -14,17 +14,27 @@
 //! - [`coupling_features`]: the hip line in the upper frame. Depends on torso, shoulders and
 //!   hips only.
 //!
+//! - [`window_inputs`]: what the depth-sign network (`signs`) sees of a window of frames' 2D
+//!   joints, a feature of the model like the others, so the fingerprint covers it too.
+//!
 //! The arithmetic uses only `+ - * / sqrt` (IEEE-exact everywhere), so features and the
 //! fingerprint below are bit-identical on every platform, and mirroring relates features exactly.
 
+use pointlight_skeleton::pose2d::Points2;
 use pointlight_skeleton::vec3::{cross, dot, unit};
-use pointlight_skeleton::{Point3, Pose, Segment, JOINT_COUNT};
+use pointlight_skeleton::{Joint, Point3, Pose, Segment, JOINT_COUNT};
 use sha2::{Digest, Sha256};
 
 /// Names the feature definition; stored in the model file and checked on load.
 pub const FEATURE_SET_ID: &str = "body-frame-unit-directions";
 /// Bump whenever any feature function changes its output.
-pub const FEATURE_VERSION: u32 = 1;
+pub const FEATURE_VERSION: u32 = 2;
+
+/// The sign network's window: its frames as offsets from the middle one, counted at
+/// `signs::SIGN_RATE_HZ`.
+pub const SIGN_WINDOW: [isize; 5] = [-4, -2, 0, 2, 4];
+/// Inputs of the sign network: per window frame, the 12 joints' normalised image offsets (u, v).
+pub const SIGN_INPUTS: usize = SIGN_WINDOW.len() * 2 * JOINT_COUNT;
 
 /// Dimension of the upper features: 4 arm segments × 3 direction components.
 pub const UPPER_DIM: usize = 12;
@@ -114,24 +124,68 @@ fn canonical_poses() -> Vec<Pose> {
         .collect()
 }
 
-/// SHA-256 over the bits of every feature of the canonical poses. Stored in the model file:
-/// a change to the feature code without a new [`FEATURE_VERSION`] shows up as a mismatch.
-pub fn feature_fingerprint() -> [u8; 32] {
-    fingerprint_of(&|pose| {
-        let mut v = upper_features(pose).to_vec();
-        v.extend(lower_features(pose));
-        v.extend(coupling_features(pose));
-        v
-    })
+/// The inputs of one window of frames (its middle frame in the middle): each frame's joints'
+/// image offsets (pixels, v down) from the middle frame's mid-hip, over the middle frame's
+/// root-mean-square size, so that neither image position nor scale matters but the motion does.
+/// A middle frame of coincident or non-finite points, or any non-finite offset, gives zeros (no
+/// evidence).
+pub fn window_inputs(window: [&Points2; SIGN_WINDOW.len()]) -> [f64; SIGN_INPUTS] {
+    let points = window[SIGN_WINDOW.len() / 2];
+    let (l, r) = (points[Joint::LeftHip.index()], points[Joint::RightHip.index()]);
+    let centre = [(l[0] + r[0]) / 2.0, (l[1] + r[1]) / 2.0];
+    let squared = |p: &[f64; 2]| (p[0] - centre[0]) * (p[0] - centre[0]) + (p[1] - centre[1]) * (p[1] - centre[1]);
+    let size = (points.iter().map(squared).sum::<f64>() / JOINT_COUNT as f64).sqrt();
+    let mut out = [0.0; SIGN_INPUTS];
+    if !(size.is_finite() && size > 0.0) {
+        return out;
+    }
+    for (chunk, frame) in out.chunks_exact_mut(2 * JOINT_COUNT).zip(window) {
+        for (o, p) in chunk.chunks_exact_mut(2).zip(frame) {
+            o[0] = (p[0] - centre[0]) / size;
+            o[1] = (p[1] - centre[1]) / size;
+        }
+    }
+    if out.iter().any(|v| !v.is_finite()) {
+        return [0.0; SIGN_INPUTS];
+    }
+    out
 }
 
-/// The fingerprint of any feature function (all features of a pose, concatenated).
-fn fingerprint_of(features: &dyn Fn(&Pose) -> Vec<f64>) -> [u8; 32] {
+/// SHA-256 over the bits of every feature of the canonical poses, and of the sign network's inputs
+/// for windows of their images. Stored in the model file: a change to the feature code without a
+/// new [`FEATURE_VERSION`] shows up as a mismatch.
+pub fn feature_fingerprint() -> [u8; 32] {
+    fingerprint_of(
+        &|pose| {
+            let mut v = upper_features(pose).to_vec();
+            v.extend(lower_features(pose));
+            v.extend(coupling_features(pose));
+            v
+        },
+        &window_inputs,
+    )
+}
+
+/// The fingerprint of any feature functions: all features of a pose, concatenated, and the sign
+/// network's inputs of a window.
+fn fingerprint_of(
+    features: &dyn Fn(&Pose) -> Vec<f64>,
+    sign_inputs: &dyn Fn([&Points2; SIGN_WINDOW.len()]) -> [f64; SIGN_INPUTS],
+) -> [u8; 32] {
     let mut hasher = Sha256::new();
     hasher.update(FEATURE_SET_ID.as_bytes());
     hasher.update(FEATURE_VERSION.to_le_bytes());
-    for pose in canonical_poses() {
-        for v in features(&pose) {
+    let poses = canonical_poses();
+    for pose in &poses {
+        for v in features(pose) {
+            hasher.update(v.to_bits().to_le_bytes());
+        }
+    }
+    // Each pose seen side-on at 256 px per metre (v down), in windows of consecutive poses.
+    let images: Vec<Points2> = poses.iter().map(|p| p.points.map(|q| [256.0 * q[0], -256.0 * q[1]])).collect();
+    for k in 0..images.len() {
+        let window = std::array::from_fn(|i| &images[(k + i) % images.len()]);
+        for v in sign_inputs(window) {
             hasher.update(v.to_bits().to_le_bytes());
         }
     }
@@ -291,7 +345,7 @@ pub(crate) mod tests {
     #[test]
     fn fingerprint_is_stable_and_sensitive() {
         assert_eq!(feature_fingerprint(), feature_fingerprint());
-        assert_eq!(feature_fingerprint(), fingerprint_of(&all_features));
+        assert_eq!(feature_fingerprint(), fingerprint_of(&all_features, &window_inputs));
         // The canonical poses are not degenerate: every feature is finite.
         for pose in canonical_poses() {
             assert!(all_features(&pose).iter().all(|v| v.is_finite()));
@@ -302,12 +356,19 @@ pub(crate) mod tests {
             v[7] = f64::from_bits(v[7].to_bits() + 1);
             v
         };
-        assert_ne!(fingerprint_of(&nudged), feature_fingerprint());
+        assert_ne!(fingerprint_of(&nudged, &window_inputs), feature_fingerprint());
         let reordered = |pose: &Pose| {
             let mut v = all_features(pose);
             v.swap(0, 1);
             v
         };
-        assert_ne!(fingerprint_of(&reordered), feature_fingerprint());
+        assert_ne!(fingerprint_of(&reordered, &window_inputs), feature_fingerprint());
+        // So does a one-ulp change of one input of the sign network.
+        let nudged_inputs = |window: [&Points2; SIGN_WINDOW.len()]| {
+            let mut v = window_inputs(window);
+            v[30] = f64::from_bits(v[30].to_bits() + 1);
+            v
+        };
+        assert_ne!(fingerprint_of(&all_features, &nudged_inputs), feature_fingerprint());
     }
 }

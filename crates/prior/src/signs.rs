@@ -10,16 +10,14 @@ use crate::camera::{add_noise, Camera};
 use crate::info::{SignFit, SignTraining};
 use pointlight_mlp::{log_sigmoid, Mlp, MlpError};
 use pointlight_skeleton::pose2d::Points2;
-use pointlight_skeleton::{Joint, Pose, Segment, JOINT_COUNT, SEGMENT_COUNT};
+use pointlight_skeleton::{Pose, Segment, SEGMENT_COUNT};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// The window's frames, as offsets from its middle frame at [`SIGN_RATE_HZ`].
-pub const SIGN_WINDOW: [isize; 5] = [-4, -2, 0, 2, 4];
+pub use crate::features::{window_inputs, SIGN_INPUTS, SIGN_WINDOW};
+
 /// The frame rate the window's offsets count in (the evaluation's and most video's).
 pub const SIGN_RATE_HZ: f64 = 30.0;
-/// Inputs of the network: per window frame, the 12 joints' normalised image offsets (u, v).
-pub const SIGN_INPUTS: usize = SIGN_WINDOW.len() * 2 * JOINT_COUNT;
 /// One training window: the world poses at the window's offsets.
 pub type SignWindow = [Pose; SIGN_WINDOW.len()];
 /// A segment's sign counts in the training accuracy when its depth extent exceeds this share of
@@ -34,34 +32,6 @@ const CHUNK_ROWS: usize = 1024;
 pub fn sign_inputs(frames: &[Points2], at: usize, stride: usize) -> [f64; SIGN_INPUTS] {
     let last = frames.len() as isize - 1;
     window_inputs(SIGN_WINDOW.map(|offset| &frames[(at as isize + offset * stride as isize).clamp(0, last) as usize]))
-}
-
-/// The inputs of one window of frames (its middle frame in the middle): each frame's joints'
-/// image offsets (pixels, v down) from the middle frame's mid-hip, over the middle frame's
-/// root-mean-square size, so that neither image position nor scale matters but the motion does.
-/// A middle frame of coincident or non-finite points, or any non-finite offset, gives zeros (no
-/// evidence).
-pub fn window_inputs(window: [&Points2; SIGN_WINDOW.len()]) -> [f64; SIGN_INPUTS] {
-    let points = window[SIGN_WINDOW.len() / 2];
-    let (l, r) = (points[Joint::LeftHip.index()], points[Joint::RightHip.index()]);
-    let centre = [(l[0] + r[0]) / 2.0, (l[1] + r[1]) / 2.0];
-    let size = (points.iter().map(|p| (p[0] - centre[0]).powi(2) + (p[1] - centre[1]).powi(2)).sum::<f64>()
-        / JOINT_COUNT as f64)
-        .sqrt();
-    let mut out = [0.0; SIGN_INPUTS];
-    if !(size.is_finite() && size > 0.0) {
-        return out;
-    }
-    for (chunk, frame) in out.chunks_exact_mut(2 * JOINT_COUNT).zip(window) {
-        for (o, p) in chunk.chunks_exact_mut(2).zip(frame) {
-            o[0] = (p[0] - centre[0]) / size;
-            o[1] = (p[1] - centre[1]) / size;
-        }
-    }
-    if out.iter().any(|v| !v.is_finite()) {
-        return [0.0; SIGN_INPUTS];
-    }
-    out
 }
 
 /// Frames between the window's frames in a clip at `fps`: its offsets are at [`SIGN_RATE_HZ`].
@@ -204,6 +174,7 @@ impl Views<'_> {
 mod tests {
     use super::*;
     use crate::features::tests::dyadic_pose;
+    use pointlight_skeleton::{Joint, JOINT_COUNT};
 
     /// A clip whose frame `n` is a fixed figure moved by `n` pixels along u.
     fn clip(frames: usize) -> Vec<Points2> {
