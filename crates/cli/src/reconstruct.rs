@@ -43,7 +43,8 @@ pub struct Args {
     /// Solve each frame alone instead of the whole sequence together.
     #[arg(long)]
     pub single: bool,
-    /// List the K most likely configurations of each frame with their log-priors.
+    /// List the K best configurations of each frame (by the prior plus the sign network's evidence)
+    /// with their log-priors.
     #[arg(long, value_name = "K", default_value_t = 0)]
     pub top_k: usize,
     /// Weight of −log-prior against joint travel (m² with --travel squared, metres with distance)
