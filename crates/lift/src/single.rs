@@ -8,7 +8,7 @@ use crate::config::{
 };
 use crate::{FactoredPrior, FrameCandidates, Points2};
 use pointlight_prior::signs::sign_log_probability;
-use pointlight_skeleton::{Pose, JOINT_COUNT, SEGMENT_COUNT};
+use pointlight_skeleton::{Pose, Segment, JOINT_COUNT, SEGMENT_COUNT};
 use rayon::prelude::*;
 
 /// Partial prior evaluations of one frame: everything needed to score all 2048 configurations.
@@ -60,21 +60,18 @@ impl FrameScores {
     /// the frame's per-segment `logits` (pointing towards the camera): each segment's term goes
     /// to the partial that holds its bit, so the sum stays factored.
     pub fn add_sign_evidence(&mut self, logits: &[f64; SEGMENT_COUNT], weight: f64) {
-        let term = |bits: usize, segments: &[pointlight_skeleton::Segment]| -> f64 {
-            let towards = |i: usize| bits >> i & 1 == 0;
-            weight
-                * segments
-                    .iter()
-                    .enumerate()
-                    .map(|(i, s)| sign_log_probability(logits[s.index()], towards(i)))
-                    .sum::<f64>()
+        let table = SignTable::new(logits);
+        let term = |bits: usize, segments: &[Segment]| -> f64 {
+            weight * segments.iter().enumerate().map(|(i, s)| table.of(*s, bits >> i & 1 == 0)).sum::<f64>()
         };
         for (u, score) in self.upper.iter_mut().enumerate() {
             *score += term(u, &UPPER_BITS);
         }
-        for row in &mut self.lower {
-            for (l, score) in row.iter_mut().enumerate() {
-                *score += term(l, &LOWER_BITS);
+        // The lower bits' term does not depend on the torso bit that picks the row.
+        for l in 0..LOWER_COUNT {
+            let added = term(l, &LOWER_BITS);
+            for row in &mut self.lower {
+                row[l] += added;
             }
         }
     }
@@ -144,7 +141,24 @@ pub fn frame_scores(
 /// `weight` × the sign network's log-probability of `config`'s signs from one frame's `logits`:
 /// what [`FrameScores::add_sign_evidence`] adds to that configuration's score.
 pub fn sign_evidence(logits: &[f64; SEGMENT_COUNT], weight: f64, config: Config) -> f64 {
-    weight * config.signs().iter().zip(logits).map(|(sign, z)| sign_log_probability(*z, *sign > 0)).sum::<f64>()
+    let table = SignTable::new(logits);
+    weight * config.signs().iter().zip(Segment::ALL).map(|(sign, s)| table.of(s, *sign > 0)).sum::<f64>()
+}
+
+/// Each segment's log-probability of either sign from its logit, computed once per frame: the
+/// partials sum them over 64 + 32 configurations.
+struct SignTable([[f64; 2]; SEGMENT_COUNT]);
+
+impl SignTable {
+    fn new(logits: &[f64; SEGMENT_COUNT]) -> SignTable {
+        SignTable(logits.map(|z| [sign_log_probability(z, false), sign_log_probability(z, true)]))
+    }
+
+    /// log p of `segment` pointing `towards` the camera, or away.
+    #[inline]
+    fn of(&self, segment: Segment, towards: bool) -> f64 {
+        self.0[segment.index()][usize::from(towards)]
+    }
 }
 
 /// Index of the coupling term's (torso, shoulders, hips) bits.

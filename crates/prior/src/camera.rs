@@ -5,7 +5,8 @@
 //! is a camera above the subject looking down (the head comes closer than the feet).
 
 use pointlight_skeleton::mat3::{apply, from_euler_zxy, Mat3};
-use pointlight_skeleton::{Point3, Pose, JOINT_COUNT};
+use pointlight_skeleton::pose2d::Points2;
+use pointlight_skeleton::{Point3, Pose};
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
 
@@ -24,8 +25,8 @@ pub const DISTANCE_M: (f64, f64) = (3.0, 6.0);
 /// Pinhole cameras are redrawn until every frame's mid-hip is at least this far in front.
 const MIN_DEPTH_M: f64 = 1.5;
 
-/// One frame of clicks: the 12 joints in canonical order, pixels.
-pub type Clicks = [[f64; 2]; JOINT_COUNT];
+/// One frame of clicks: the 12 joints in canonical order, pixels (pose2d's points).
+pub type Clicks = Points2;
 
 /// How a synthetic camera projects.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -157,7 +158,7 @@ fn mean_mid_hip(clip: &[Pose]) -> Point3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use pointlight_skeleton::Joint;
+    use pointlight_skeleton::{Joint, JOINT_COUNT};
     use rand::SeedableRng;
 
     fn standing() -> Pose {
