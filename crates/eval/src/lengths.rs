@@ -201,21 +201,55 @@ fn pa_with_error(
     Ok(score.mean_mpjpe_procrustes())
 }
 
+/// Each segment's share of the sum of the lengths.
+fn shares(lengths: &BoneLengths) -> [f64; SEGMENT_COUNT] {
+    let sum: f64 = lengths.0.iter().sum();
+    lengths.0.map(|l| l / sum)
+}
+
 /// Median over segments and views of |p̂ / p − 1|, p a segment's share of the sum of the lengths.
 fn proportion_error(pairs: &[(BoneLengths, BoneLengths)]) -> f64 {
-    let share = |b: &BoneLengths| {
-        let sum: f64 = b.0.iter().sum();
-        b.0.map(|l| l / sum)
-    };
     let mut errors: Vec<f64> = pairs
         .iter()
         .flat_map(|(got, truth)| {
-            let (g, t) = (share(got), share(truth));
+            let (g, t) = (shares(got), shares(truth));
             (0..SEGMENT_COUNT).map(move |i| (g[i] / t[i] - 1.0).abs())
         })
         .collect();
     errors.sort_by(f64::total_cmp);
     errors.get(errors.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+/// The segments of the per-segment proportion table (a pair's two sides together).
+const PROPORTION_GROUPS: [(&str, &[Segment]); 7] = [
+    ("shoulders", &[Segment::Shoulders]),
+    ("upper arms", &[Segment::LeftUpperArm, Segment::RightUpperArm]),
+    ("forearms", &[Segment::LeftForearm, Segment::RightForearm]),
+    ("hips", &[Segment::Hips]),
+    ("thighs", &[Segment::LeftThigh, Segment::RightThigh]),
+    ("shins", &[Segment::LeftShin, Segment::RightShin]),
+    ("torso", &[Segment::Torso]),
+];
+
+/// Per group of [`PROPORTION_GROUPS`], the mean over views and the group's segments of p̂ / p − 1
+/// (p a segment's share of the sum of the lengths) and the median of its absolute value.
+fn group_proportion_errors(pairs: &[(BoneLengths, BoneLengths)]) -> Vec<(f64, f64)> {
+    PROPORTION_GROUPS
+        .iter()
+        .map(|(_, group)| {
+            let mut errors: Vec<f64> = pairs
+                .iter()
+                .flat_map(|(got, truth)| {
+                    let (g, t) = (shares(got), shares(truth));
+                    group.iter().map(move |s| g[s.index()] / t[s.index()] - 1.0)
+                })
+                .collect();
+            let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+            errors.iter_mut().for_each(|e| *e = e.abs());
+            errors.sort_by(f64::total_cmp);
+            (mean, errors[errors.len() / 2])
+        })
+        .collect()
 }
 
 /// The report (markdown) of `eval lengths`.
@@ -266,8 +300,9 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
          estimated scale, left and right averaged, {} rounds, at the model's typical height \
          (`pointlight_lift::lengths_from_clip`); the same lengths with each depth the one expected when a \
          length is known to within {:.0} % (`FrameCandidates::with_spread`); then {} round(s) of refinement with \
-         the signs (the path's cost at lengths near those, by coordinate search over the seven left-right \
-         groups; the path solved again at the best). The last row is the same at the true height (`--height`). \
+         the signs (the path's cost at lengths near those: the shoulders' and hips' widths together over a \
+         wide range, then a coordinate search over the seven left-right groups; the path solved again at the \
+         best). The last row is the same at the true height (`--height`). \
          Proportion error: median over segments and clips of |p̂ / p − 1|, p a segment's share of the eleven \
          lengths' sum. Ratios are to the true lengths' row of the same body and camera.\n",
         clips.len(),
@@ -281,6 +316,7 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
         "| body | camera | lengths | MPJPE root (mm) | PA-MPJPE (mm) | sign accuracy | MPJPE / true lengths' | \
          PA-MPJPE / true lengths' | proportion error |\n|---|---|---|---:|---:|---:|---:|---:|---:|"
     );
+    let mut by_segment = Vec::new();
     for body in &BODIES {
         let reshaped = reshape(&clips, body);
         for camera in [CameraKind::Orthographic, CameraKind::Pinhole] {
@@ -297,6 +333,9 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
                 let mut score = Score::default();
                 results.iter().for_each(|(s, _)| score.merge(s));
                 let pairs: Vec<_> = results.into_iter().map(|(_, p)| p).collect();
+                if lengths == Lengths::Estimated {
+                    by_segment.push((body.name, camera, group_proportion_errors(&pairs)));
+                }
                 let (root, pa) = (score.mean_mpjpe_root(), score.mean_mpjpe_procrustes());
                 if lengths == Lengths::True {
                     (true_root, true_pa) = (root, pa);
@@ -318,6 +357,18 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
                 );
             }
         }
+    }
+    let _ = writeln!(
+        doc,
+        "\n## Proportions by segment\n\nThe **no lengths given** rows: per segment, the mean of p̂ / p − 1 over \
+         the clips (the bias), and in brackets the median of its absolute value.\n"
+    );
+    let names: Vec<&str> = PROPORTION_GROUPS.iter().map(|(name, _)| *name).collect();
+    let _ = writeln!(doc, "| body | camera | {} |\n|---|---|{}", names.join(" | "), "---:|".repeat(names.len()));
+    for (body, camera, errors) in by_segment {
+        let cells: Vec<String> =
+            errors.iter().map(|(mean, median)| format!("{:+.1}% ({:.1}%)", 100.0 * mean, 100.0 * median)).collect();
+        let _ = writeln!(doc, "| {body} | {} | {} |", camera.name(), cells.join(" | "));
     }
     let _ = writeln!(
         doc,

@@ -113,6 +113,18 @@ const GROUPS: [&[Segment]; 7] = [
 /// Relative steps of the coordinate search over the groups' lengths, coarse to fine.
 const REFINE_STEPS: [f64; 4] = [0.04, 0.02, 0.01, 0.005];
 
+/// The shoulders' and the hips' widths, widened together first: a person who never faces the
+/// camera squarely in a clip shows neither at its full width, so the clip measures both short
+/// alike, often by more than the fine steps reach. The measure is a lower bound, so they only grow.
+const WIDTHS: &[Segment] = &[Segment::Shoulders, Segment::Hips];
+
+/// Relative steps of the widths' growth, coarse to fine; each is repeated while it lowers the cost.
+const WIDTH_STEPS: [f64; 3] = [0.08, 0.04, 0.02];
+
+/// Most moves of one width step: with the steps above, the widths grow at most 1.5-fold. Far
+/// beyond the measure, the path's cost no longer tells widths apart reliably.
+const WIDTH_REPEATS: usize = 3;
+
 /// Weight (per m², in the sequence cost's units) of a segment's image overshooting its length:
 /// a segment longer in the image than s·L is clamped, and its joint leaves its click.
 const OVERSHOOT_WEIGHT: f64 = 50.0;
@@ -192,9 +204,10 @@ pub fn path_cost(
     Ok(cost)
 }
 
-/// The lengths near `measured`'s that make `path` cheapest ([`path_cost`]), at the same height: a
-/// coordinate search over the left-right groups with relative steps from 4 % down to 0.5 %. Segments the
-/// clip never saw keep their lengths' share.
+/// The lengths near `measured`'s that make `path` cheapest ([`path_cost`]), at the same height:
+/// first the two widths widened together ([`WIDTHS`], steps from 8 % down to 2 %, each repeated
+/// while it pays), then a coordinate search over the left-right groups with relative steps from 4 % down
+/// to 0.5 %. Segments the clip never saw keep their lengths' share.
 pub fn refine_lengths(
     path: &LiftedPath,
     prior: &(impl FactoredPrior + Sync),
@@ -204,23 +217,37 @@ pub fn refine_lengths(
 ) -> Result<BoneLengths, LiftError> {
     options.validate()?;
     let height = measured.lengths.implied_height();
-    let mut best = measured.lengths;
-    let mut best_cost = path_cost(path, prior, (&best, spread), options)?;
+    let mut best = (measured.lengths, path_cost(path, prior, (&measured.lengths, spread), options)?);
+    let all_measured = |group: &[Segment]| group.iter().all(|s| measured.measured[s.index()]);
+    // Moves `group` by `factor` up to `times` times while the cost falls; whether it moved.
+    let move_group = |best: &mut (BoneLengths, f64), group: &[Segment], factor: f64, times: usize| {
+        let mut moved = false;
+        for _ in 0..times {
+            let mut trial = best.0;
+            group.iter().for_each(|s| trial.0[s.index()] *= factor);
+            let trial = trial.scaled_to_height(height)?;
+            let cost = path_cost(path, prior, (&trial, spread), options)?;
+            if cost >= best.1 {
+                break;
+            }
+            *best = (trial, cost);
+            moved = true;
+        }
+        Ok::<bool, LiftError>(moved)
+    };
+    if all_measured(WIDTHS) {
+        for step in WIDTH_STEPS {
+            move_group(&mut best, WIDTHS, 1.0 + step, WIDTH_REPEATS)?;
+        }
+    }
     for step in REFINE_STEPS {
-        for group in GROUPS.iter().filter(|g| g.iter().all(|s| measured.measured[s.index()])) {
-            for factor in [1.0 + step, 1.0 - step] {
-                let mut trial = best;
-                group.iter().for_each(|s| trial.0[s.index()] *= factor);
-                let trial = trial.scaled_to_height(height)?;
-                let cost = path_cost(path, prior, (&trial, spread), options)?;
-                if cost < best_cost {
-                    (best, best_cost) = (trial, cost);
-                    break;
-                }
+        for group in GROUPS.into_iter().filter(|g| all_measured(g)) {
+            if !move_group(&mut best, group, 1.0 + step, 1)? {
+                move_group(&mut best, group, 1.0 - step, 1)?;
             }
         }
     }
-    Ok(best)
+    Ok(best.0)
 }
 
 #[cfg(test)]

@@ -170,3 +170,97 @@ fn clips_lifted_without_lengths_keep_the_estimated_lengths_exactly() {
         }
     }
 }
+
+/// A prior that knows how far the shoulder and hip lines turn out of the image plane: each term
+/// peaks where the line's depth extent is the given share of its length.
+struct Facing {
+    shoulders: f64,
+    hips: f64,
+}
+
+fn depth_share(pose: &Pose, segment: Segment) -> f64 {
+    pose.segment_vector(segment)[2].abs() / pose.segment_length(segment)
+}
+
+impl FactoredPrior for Facing {
+    fn upper_term(&self, pose: &Pose) -> f64 {
+        -100.0 * (depth_share(pose, Segment::Shoulders) - self.shoulders).powi(2)
+    }
+    fn lower_term(&self, pose: &Pose) -> f64 {
+        -100.0 * (depth_share(pose, Segment::Hips) - self.hips).powi(2)
+    }
+    fn coupling_term(&self, _: &Pose) -> f64 {
+        0.0
+    }
+}
+
+#[test]
+fn widths_measured_far_short_by_a_person_never_facing_the_camera_are_searched_back() {
+    let truth = lengths();
+    let frames = 60;
+    // The swinging figure turned 40° about the vertical: its shoulders and hips never show their
+    // full width, so the clip measures them about a quarter short (cos 40° = 0.77).
+    let (turn_cos, turn_sin) = (40f64.to_radians().cos(), 40f64.to_radians().sin());
+    use pointlight_skeleton::Joint::{LeftHip, LeftShoulder, RightHip, RightShoulder};
+    let mut base = random_pose(&mut rng(7), &truth);
+    // Shoulders and hips square to the image plane before the turn.
+    for (left, right, segment, [x, y, z]) in [
+        (LeftShoulder, RightShoulder, Segment::Shoulders, base.mid_shoulder()),
+        (LeftHip, RightHip, Segment::Hips, base.mid_hip()),
+    ] {
+        let half = truth.get(segment) / 2.0;
+        base.points[left.index()] = [x - half, y, z];
+        base.points[right.index()] = [x + half, y, z];
+    }
+    let (mut points, mut configs, mut first) = (Vec::new(), Vec::new(), None);
+    for f in 0..frames {
+        let mut pose = base;
+        for (k, (parent, child, segment)) in Segment::LIMB_CHAINS.into_iter().enumerate() {
+            let angle = 0.9 * (0.11 * f as f64 + k as f64).sin();
+            let (l, [x, y, z]) = (truth.get(segment), pose.joint(parent));
+            pose.points[child.index()] = [x, y - l * angle.cos(), z + l * angle.sin()];
+        }
+        let turned =
+            Pose::new(pose.points.map(|[x, y, z]| [turn_cos * x + turn_sin * z, y, -turn_sin * x + turn_cos * z]));
+        let signs: [i8; SEGMENT_COUNT] = Segment::ALL.map(|s| if turned.segment_vector(s)[2] >= 0.0 { 1 } else { -1 });
+        configs.push(Config::from_signs(&signs).unwrap());
+        points.push(project(&turned, 300.0, [320.0, 240.0]));
+        first.get_or_insert(turned);
+    }
+    let first = first.unwrap();
+    let prior = Facing { shoulders: depth_share(&first, Segment::Shoulders), hips: depth_share(&first, Segment::Hips) };
+    let seen = vec![[true; JOINT_COUNT]; frames];
+    let numbers: Vec<u64> = (0..frames as u64).collect();
+    let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
+    let follows: Vec<bool> = (0..frames).map(|n| n > 0).collect();
+    let path = LiftedPath {
+        follows: &follows,
+        points: &points,
+        seen: &seen,
+        numbers: &numbers,
+        projection: &projection,
+        configs: &configs,
+    };
+    let options = Options {
+        scale: ScaleOptions { mode: ScaleMode::Sequence, quantile: 1.0, ..ScaleOptions::default() },
+        ..Options::default()
+    };
+    // Both widths start a fifth short (just above their image lengths, so nothing overshoots).
+    let mut start = truth;
+    for s in [Segment::Shoulders, Segment::Hips] {
+        start.0[s.index()] *= 0.8;
+        let (a, b) = if s == Segment::Shoulders { (LeftShoulder, RightShoulder) } else { (LeftHip, RightHip) };
+        let width = |p: &Points2| (p[a.index()][0] - p[b.index()][0]).hypot(p[a.index()][1] - p[b.index()][1]);
+        let image = points.iter().map(|p| width(p) / 300.0).fold(0.0, f64::max);
+        assert!(image < start.get(s), "{}: {image} against {}", s.name(), start.get(s));
+    }
+    let start = start.scaled_to_height(truth.implied_height()).unwrap();
+    let measured = MeasuredLengths { lengths: start, measured: [true; SEGMENT_COUNT] };
+    let refined = refine_lengths(&path, &prior, &measured, 0.0, &options).unwrap();
+    for s in [Segment::Shoulders, Segment::Hips] {
+        // Width against the arms' length: the height's normalisation moves every length a little.
+        let ratio = |l: &BoneLengths| l.get(s) / l.get(Segment::LeftUpperArm);
+        let error = ratio(&refined) / ratio(&truth) - 1.0;
+        assert!(error.abs() < 0.03, "{}: {:+.1} % off after refinement", s.name(), 100.0 * error);
+    }
+}
