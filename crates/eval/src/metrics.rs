@@ -11,8 +11,8 @@ use pointlight_skeleton::vec3::{dot, norm, sub};
 use pointlight_skeleton::{Point3, Pose, Segment, JOINT_COUNT, SEGMENT_COUNT};
 
 /// A segment counts for sign accuracy when its true depth extent exceeds this share of its length:
-/// nearly-flat segments have no meaningful sign.
-pub const SIGN_DEPTH_SHARE: f64 = 0.3;
+/// nearly-flat segments have no meaningful sign. The sign network's training accuracy counts the same.
+pub use pointlight_prior::signs::COUNTED_DEPTH_SHARE as SIGN_DEPTH_SHARE;
 
 /// Mean per-joint distance after root (mid-hip) alignment.
 pub fn mpjpe_root(pred: &Pose, truth: &Pose) -> f64 {

@@ -119,6 +119,38 @@ struct Marked {
     views: Vec<ViewMarks>,
     wrong_limbs: usize,
     prior_prefers_truth: usize,
+    network: Option<NetworkTally>,
+}
+
+/// The sign network alone on a subject's views: its accuracy on fresh views of its own training
+/// poses (from the model card), and per camera (orthographic, pinhole) the counted segment-frames,
+/// those whose logit has the true sign, and those wrong with a logit beyond ±[`CONFIDENT_LOGIT`].
+struct NetworkTally {
+    training_accuracy: f64,
+    cameras: [[usize; 3]; 2],
+}
+
+/// A logit this far from 0 (odds of e² ≈ 7 to 1) is a confident answer.
+const CONFIDENT_LOGIT: f64 = 2.0;
+
+/// The network's answers on `views` against their truth: counted, right, confidently wrong.
+fn network_tally(model: &pointlight_prior::SignModel, views: &[View]) -> [usize; 3] {
+    let mut out = [0; 3];
+    for view in views {
+        for (logits, truth) in model.logits(&view.clicks, crate::data::CLIP_FPS).iter().zip(&view.truth) {
+            for segment in Segment::ALL {
+                let dz = truth.segment_vector(segment)[2];
+                if dz.abs() > SIGN_DEPTH_SHARE * truth.segment_length(segment) {
+                    let z = logits[segment.index()];
+                    let right = (z > 0.0) == (dz > 0.0);
+                    out[0] += 1;
+                    out[1] += usize::from(right);
+                    out[2] += usize::from(!right && z.abs() > CONFIDENT_LOGIT);
+                }
+            }
+        }
+    }
+    out
 }
 
 /// How many of a frame's counted segments are wrong together, as the report groups them.
@@ -157,7 +189,15 @@ fn mark_subject(protocol: &Protocol, subject: &str, settings: &Settings) -> Resu
         Ok((view.label.clone(), ours_marks, oracle_marks, wrong, prefers))
     };
     let marked = views.par_iter().map(mark_view).collect::<Result<Vec<_>, _>>()?;
+    let network = prior.signs().map(|model| NetworkTally {
+        training_accuracy: prior.info().sign_fit.map_or(f64::NAN, |f| f.accuracy),
+        cameras: [
+            network_tally(model, &views),
+            network_tally(model, &make_views(&clips, CameraKind::Pinhole, TUNING_NOISE_PX, protocol.seed)),
+        ],
+    });
     Ok(Some(Marked {
+        network,
         subject: subject.to_owned(),
         wrong_limbs: marked.iter().map(|m| m.3).sum(),
         prior_prefers_truth: marked.iter().map(|m| m.4).sum(),
@@ -237,6 +277,7 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
     by_segment(&mut doc, &marked);
     wrong_together(&mut doc, &marked);
     prior_preference(&mut doc, &marked);
+    network_alone(&mut doc, &marked);
     let motions = motion_descriptions(protocol)?;
     let motion = |label: &str| motions.get(stem(label)).map_or("—", String::as_str).to_owned();
     worst_trials(&mut doc, &marked, &motion);
@@ -287,6 +328,27 @@ fn prior_preference(doc: &mut String, marked: &[Marked]) {
     for m in marked {
         let _ =
             write!(doc, "\n| {} | {} | {} |", m.subject, m.wrong_limbs, percent(m.prior_prefers_truth, m.wrong_limbs));
+    }
+}
+
+/// The sign network's own answers per subject, against its accuracy on its training poses.
+fn network_alone(doc: &mut String, marked: &[Marked]) {
+    let _ = write!(
+        doc,
+        "\n\n## The sign network alone\n\nThe sign of each logit of the subject's prior's network (trained without \
+         the subject), on the same orthographic views and on pinhole views of the same clips, against its accuracy on \
+         fresh views of its own training poses (the model card's). Confidently wrong: the wrong sign with odds \
+         beyond e^{CONFIDENT_LOGIT} to 1 (at the library's sign weight w, a logit z favours its sign by w·z nats \
+         of log-prior: by more than {:.0} here).\n\n| subject | training views | orthographic | confidently wrong | pinhole | confidently wrong \
+         |\n|---|---:|---:|---:|---:|---:|",
+        pointlight_lift::DEFAULT_SIGN_WEIGHT * CONFIDENT_LOGIT
+    );
+    for m in marked {
+        let Some(net) = &m.network else { continue };
+        let _ = write!(doc, "\n| {} | {:.1}% |", m.subject, 100.0 * net.training_accuracy);
+        for [counted, right, confident] in net.cameras {
+            let _ = write!(doc, " {} | {} |", percent(right, counted), percent(confident, counted));
+        }
     }
 }
 

@@ -20,9 +20,10 @@ pub use crate::features::{window_inputs, SIGN_INPUTS, SIGN_WINDOW};
 pub const SIGN_RATE_HZ: f64 = 30.0;
 /// One training window: the world poses at the window's offsets.
 pub type SignWindow = [Pose; SIGN_WINDOW.len()];
-/// A segment's sign counts in the training accuracy when its depth extent exceeds this share of
-/// its length (nearly flat segments have no meaningful sign).
-const COUNTED_DEPTH_SHARE: f64 = 0.3;
+/// A segment's sign counts for accuracy when its depth extent exceeds this share of its length
+/// (nearly flat segments have no meaningful sign): in the training accuracy here, and in every
+/// evaluation of the signs (`pointlight-eval`'s `SIGN_DEPTH_SHARE`), so that the two agree.
+pub const COUNTED_DEPTH_SHARE: f64 = 0.3;
 /// Frames the network runs on at once: bounds the activations' memory on long clips.
 const CHUNK_ROWS: usize = 1024;
 
