@@ -23,6 +23,7 @@ test: lint
 lint:
 	$(CARGO) fmt --all --check
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
+	RUSTDOCFLAGS='-D warnings' $(CARGO) doc --no-deps --workspace --quiet
 
 ## The committed model loads, its checksum holds, and (where $(MOCAP) exists) retraining reproduces it bit for bit.
 check-model:

@@ -191,7 +191,7 @@ const PEAK_TOLERANCE: f64 = 0.02;
 
 /// Cross-correlates `left` and `right` (Pearson over the overlap at each lag, |lag| ≤ half the
 /// clip and ≤ [`MAX_LAG_S`]) and keeps the correlation peak nearest zero lag among those within
-/// [`PEAK_TOLERANCE`] of the highest.
+/// `PEAK_TOLERANCE` of the highest.
 pub fn symmetry(pair: &str, left: &[f64], right: &[f64], fps: f64) -> Symmetry {
     let n = left.len().min(right.len());
     let max_lag = max_lag(n, fps);

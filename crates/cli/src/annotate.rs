@@ -18,7 +18,7 @@ pub struct Args {
     /// (frame n = the n-th file in name order).
     pub source: PathBuf,
     /// The pose2d file written after every change and resumed from; half-done frames are kept
-    /// in <OUTPUT>.session.json.
+    /// in OUTPUT.session.json.
     #[arg(short, long)]
     pub output: PathBuf,
     /// Annotate every N-th frame [default: the resumed session's, else 1].

@@ -12,7 +12,7 @@
 //!
 //! Test subject 002 (prior trained without it), sequence mode, the subject's own bone lengths.
 //! Each clip's corruption comes from its own ChaCha stream. The track options are chosen on the
-//! validation subjects ([`choose`]), each held out from a prior trained on the others.
+//! validation subjects, each held out from a prior trained on the others.
 
 use crate::harness::{make_views, CameraKind, Score, Settings, View};
 use crate::missing::{hide, Pattern};

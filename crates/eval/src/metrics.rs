@@ -114,7 +114,7 @@ impl SignTally {
 }
 
 /// Sum and count of per-joint acceleration errors over a sequence (root-relative poses):
-/// |(p[t+1] − 2p[t] + p[t−1]) − (q[t+1] − 2q[t] + q[t−1])| per joint and inner frame.
+/// `|(p[t+1] − 2p[t] + p[t−1]) − (q[t+1] − 2q[t] + q[t−1])|` per joint and inner frame.
 pub fn acceleration_error(pred: &[Pose], truth: &[Pose]) -> (f64, usize) {
     assert_eq!(pred.len(), truth.len(), "prediction and truth must have the same frames");
     let rel = |s: &[Pose]| s.iter().map(Pose::root_relative).collect::<Vec<_>>();

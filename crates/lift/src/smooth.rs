@@ -104,7 +104,7 @@ pub struct RobustFit {
 /// [`smooth_weighted`] made robust: a point further off its track's fit than `robustness.tuning`
 /// residual scales is rejected (weight 0, its fitted value then comes from its neighbours), and
 /// the windows around every point whose verdict changed are fitted again, until no verdict
-/// changes (at most [`ROBUST_ROUNDS`] times). The scales come from the plain fit. Hard rejection
+/// changes (at most `ROBUST_ROUNDS` times). The scales come from the plain fit. Hard rejection
 /// keeps clean tracks exactly as [`smooth_weighted`] fits them, and costs a refit only where
 /// something was rejected. The fit is evaluated at every frame near a seen point, also where the
 /// joint itself is unseen.

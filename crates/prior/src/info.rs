@@ -152,7 +152,7 @@ pub struct HeldOut {
 /// Where the training poses came from.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct DataSummary {
-    /// What the caller of [`crate::train`] recorded of the files (see [`crate::Prior::with_data`]).
+    /// What the caller of [`crate::train()`] recorded of the files (see [`crate::Prior::with_data`]).
     pub origin: DataOrigin,
     /// Poses fed to EM (after subsampling and mirroring).
     pub poses: u64,

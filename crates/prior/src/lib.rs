@@ -2,7 +2,7 @@
 //!
 //! - [`features`]: body-frame features, invariant to rotating the whole pose.
 //! - [`Prior`]: the three GMMs and the bone-length statistics, with per-term scoring.
-//! - [`train`]: from mocap sequences to a [`Prior`], deterministic for a given seed.
+//! - [`train`](mod@train): from mocap sequences to a [`Prior`], deterministic for a given seed.
 //! - [`signs`]: the depth-sign network, from a few frames' 2D joints to each segment's odds of
 //!   pointing towards the camera, trained on the same takes through random cameras ([`camera`]).
 //! - `info`: what a model records of how it was made (training parameters, data, likelihoods).
