@@ -61,4 +61,5 @@ mkdir -p "$(dirname "$REPORT")"
 "$EVAL" detector --mocap "$MOCAP" "${QUICK[@]}" "${LENGTHS[@]}" --output "$(dirname "$REPORT")/eval-detector.md"
 "$EVAL" lengths --mocap "$MOCAP" "${QUICK[@]}" "${LENGTHS[@]}" --output "$(dirname "$REPORT")/eval-lengths.md"
 "$EVAL" signs --mocap "$MOCAP" "${QUICK[@]}" "${LENGTHS[@]}" --output "$(dirname "$REPORT")/eval-signs.md"
+"$EVAL" unlike --mocap "$MOCAP" "${QUICK[@]}" "${LENGTHS[@]}" --output "$(dirname "$REPORT")/eval-unlike.md"
 echo "eval.sh: report written to $REPORT" >&2

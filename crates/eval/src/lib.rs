@@ -21,3 +21,4 @@ pub mod report;
 pub mod signs;
 pub mod table;
 pub mod tuning;
+pub mod unlike;

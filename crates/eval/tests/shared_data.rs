@@ -4,6 +4,7 @@
 use pointlight_eval::data::{clips, Subjects, CLIP_FRAMES};
 use pointlight_eval::example::make_example;
 use pointlight_eval::protocol::{DEFAULT_SEED, VALIDATION_SUBJECTS};
+use pointlight_eval::unlike::UNLIKE_SUBJECTS;
 use pointlight_mocap::FrameRates;
 use std::path::Path;
 
@@ -42,7 +43,7 @@ fn split_by_subject_and_committed_example_is_reproducible() {
             "salsa"
         ]
     );
-    assert!(VALIDATION_SUBJECTS.iter().all(|v| names.contains(v)));
+    assert!(VALIDATION_SUBJECTS.iter().chain(&UNLIKE_SUBJECTS).all(|v| names.contains(v)));
     for s in names {
         let trials = subjects.trials_of(s).unwrap();
         let own = |t: &pointlight_eval::data::Trial| {

@@ -156,6 +156,15 @@ enum Command {
         #[arg(long)]
         output: Option<PathBuf>,
     },
+    /// Motion unlike the training data: each dance and martial-arts source held out in turn, the
+    /// sequence mode against the raw-click and the smoothed-track oracle.
+    Unlike {
+        #[command(flatten)]
+        common: Common,
+        /// Also write the report here (e.g. docs/eval-unlike.md).
+        #[arg(long)]
+        output: Option<PathBuf>,
+    },
     /// Only the validation search (smoothing, scale, α; one at a time).
     Tune {
         #[command(flatten)]
@@ -292,6 +301,9 @@ fn execute(command: Command) -> Result<(), EvalError> {
         }
         Command::Lengths { common, output } => {
             print_and_write(&pointlight_eval::lengths::report(&load(&common)?)?, output)?
+        }
+        Command::Unlike { common, output } => {
+            print_and_write(&pointlight_eval::unlike::report(&load(&common)?)?, output)?
         }
         Command::Signs { common, output } => {
             print_and_write(&pointlight_eval::signs::report(&load(&common)?)?, output)?
