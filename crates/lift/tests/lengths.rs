@@ -58,6 +58,50 @@ impl FactoredPrior for Flat {
     }
 }
 
+/// A clip seen whole through an orthographic camera (principal point 320, 240), every frame
+/// following the one before, with the configurations chosen: what the refinement reads.
+struct SeenClip {
+    points: Vec<Points2>,
+    configs: Vec<Config>,
+    seen: Vec<[bool; JOINT_COUNT]>,
+    numbers: Vec<u64>,
+    follows: Vec<bool>,
+    projection: Projection,
+}
+
+impl SeenClip {
+    fn new(points: Vec<Points2>, configs: Vec<Config>) -> SeenClip {
+        let frames = points.len();
+        SeenClip {
+            points,
+            configs,
+            seen: vec![[true; JOINT_COUNT]; frames],
+            numbers: (0..frames as u64).collect(),
+            follows: (0..frames).map(|n| n > 0).collect(),
+            projection: Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] },
+        }
+    }
+
+    fn path(&self) -> LiftedPath<'_> {
+        LiftedPath {
+            follows: &self.follows,
+            points: &self.points,
+            seen: &self.seen,
+            numbers: &self.numbers,
+            projection: &self.projection,
+            configs: &self.configs,
+        }
+    }
+}
+
+/// The library's options with one scale for the whole clip, at its largest bound.
+fn one_scale() -> Options {
+    Options {
+        scale: ScaleOptions { mode: ScaleMode::Sequence, quantile: 1.0, ..ScaleOptions::default() },
+        ..Options::default()
+    }
+}
+
 /// Poses whose limbs swing through the image plane (about the camera's x axis, each with its own
 /// phase), the lengths kept exactly, seen orthographically at 300 px/m; with their true signs.
 fn swinging(lengths: &BoneLengths, frames: usize) -> (Vec<Points2>, Vec<Config>) {
@@ -92,23 +136,10 @@ fn the_true_lengths_make_the_true_path_cheapest_and_refinement_finds_them() {
     let truth = lengths();
     let frames = 120;
     let (points, configs) = swinging(&truth, frames);
-    let seen = vec![[true; JOINT_COUNT]; frames];
-    let numbers: Vec<u64> = (0..frames as u64).collect();
-    let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
-    let follows: Vec<bool> = (0..frames).map(|n| n > 0).collect();
-    let path = LiftedPath {
-        follows: &follows,
-        points: &points,
-        seen: &seen,
-        numbers: &numbers,
-        projection: &projection,
-        configs: &configs,
-    };
+    let clip = SeenClip::new(points, configs);
+    let path = clip.path();
     // One scale for the clip, at the largest bound: the true 300 px/m, where a limb is side-on.
-    let options = Options {
-        scale: ScaleOptions { mode: ScaleMode::Sequence, quantile: 1.0, ..ScaleOptions::default() },
-        ..Options::default()
-    };
+    let options = one_scale();
     let height = truth.implied_height();
     let cost = |lengths: &BoneLengths| path_cost(&path, &Flat, (lengths, 0.0), &options).unwrap();
     let at_truth = cost(&truth);
@@ -229,22 +260,6 @@ fn widths_measured_far_short_by_a_person_never_facing_the_camera_are_searched_ba
     }
     let first = first.unwrap();
     let prior = Facing { shoulders: depth_share(&first, Segment::Shoulders), hips: depth_share(&first, Segment::Hips) };
-    let seen = vec![[true; JOINT_COUNT]; frames];
-    let numbers: Vec<u64> = (0..frames as u64).collect();
-    let projection = Projection { camera: Camera::Orthographic, principal: [320.0, 240.0] };
-    let follows: Vec<bool> = (0..frames).map(|n| n > 0).collect();
-    let path = LiftedPath {
-        follows: &follows,
-        points: &points,
-        seen: &seen,
-        numbers: &numbers,
-        projection: &projection,
-        configs: &configs,
-    };
-    let options = Options {
-        scale: ScaleOptions { mode: ScaleMode::Sequence, quantile: 1.0, ..ScaleOptions::default() },
-        ..Options::default()
-    };
     // Both widths start a fifth short (just above their image lengths, so nothing overshoots).
     let mut start = truth;
     for s in [Segment::Shoulders, Segment::Hips] {
@@ -256,7 +271,8 @@ fn widths_measured_far_short_by_a_person_never_facing_the_camera_are_searched_ba
     }
     let start = start.scaled_to_height(truth.implied_height()).unwrap();
     let measured = MeasuredLengths { lengths: start, measured: [true; SEGMENT_COUNT] };
-    let refined = refine_lengths(&path, &prior, &measured, 0.0, &options).unwrap();
+    let clip = SeenClip::new(points, configs);
+    let refined = refine_lengths(&clip.path(), &prior, &measured, 0.0, &one_scale()).unwrap();
     for s in [Segment::Shoulders, Segment::Hips] {
         // Width against the arms' length: the height's normalisation moves every length a little.
         let ratio = |l: &BoneLengths| l.get(s) / l.get(Segment::LeftUpperArm);
