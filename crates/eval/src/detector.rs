@@ -17,7 +17,9 @@
 use crate::harness::{make_views, CameraKind, Score, Settings, View};
 use crate::missing::{hide, Pattern};
 use crate::protocol::{EvalError, Protocol, TEST_SUBJECT, VALIDATION_SUBJECTS};
-use pointlight_lift::{reconstruct, BoneLengths, FactoredPrior, Search, TrackOptions};
+use pointlight_lift::{
+    reconstruct, reconstruct_measuring_lengths, BoneLengths, FactoredPrior, Search, TrackOptions, LENGTH_REFINE_ROUNDS,
+};
 use pointlight_skeleton::pose2d;
 use pointlight_skeleton::{Joint, JOINT_COUNT};
 use rand::{Rng, SeedableRng};
@@ -194,12 +196,23 @@ impl Tally {
     }
 }
 
-/// Lifts every view of `views` corrupted by `corruption` with `settings`, and scores it.
+/// The bone lengths a run lifts with.
+#[derive(Clone, Copy, Debug)]
+pub enum RunLengths<'a> {
+    /// Each clip's own.
+    Own,
+    /// None given: estimated on each clip from these proportions, at their height, as
+    /// `reconstruct` does without `--bone-lengths`.
+    Estimated(&'a BoneLengths),
+}
+
+/// Lifts every view of `views` corrupted by `corruption` with `settings` and `lengths`, and
+/// scores it.
 pub fn run(
     protocol: &Protocol,
     views: &[View],
     corruption: &Corruption,
-    settings: &Settings,
+    (settings, lengths): (&Settings, RunLengths),
     prior: &(impl FactoredPrior + Sync),
 ) -> Result<Tally, EvalError> {
     let per_view: Vec<Tally> = views
@@ -209,10 +222,17 @@ pub fn run(
             let mut rng = ChaCha8Rng::seed_from_u64(protocol.seed);
             rng.set_stream(2 * i as u64 + view.camera as u64);
             let detected = detect(view, corruption, &mut rng);
-            let lengths = BoneLengths::new(view.true_lengths())?;
             let options = settings.options(view.camera, Search::Sequence);
-            let result = reconstruct(&detected.annotations, prior, &lengths, &options)
-                .map_err(|e| e.with_path(view.label.clone()))?;
+            let annotations = &detected.annotations;
+            let result = match lengths {
+                RunLengths::Own => reconstruct(annotations, prior, &BoneLengths::new(view.true_lengths())?, &options),
+                RunLengths::Estimated(start) => {
+                    let height = start.implied_height();
+                    reconstruct_measuring_lengths(annotations, prior, start, &options, height, LENGTH_REFINE_ROUNDS)
+                        .map(|(result, _)| result)
+                }
+            }
+            .map_err(|e| e.with_path(view.label.clone()))?;
             let pred: Vec<_> = result.frames.iter().map(|f| f.chosen.pose).collect();
             let mut tally = Tally { score: Score::of_clip(&pred, &view.truth), ..Tally::default() };
             for ((f, swapped), separation) in result.frames.iter().zip(&detected.swapped).zip(&detected.separation) {
@@ -290,7 +310,8 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
     let pooled = |corruption: &Corruption, tracks: TrackOptions| -> Result<Tally, EvalError> {
         let mut total = Tally::default();
         for (prior, views) in &folds {
-            total.merge(&run(protocol, views, corruption, &Settings { tracks, ..defaults }, prior)?);
+            let settings = Settings { tracks, ..defaults };
+            total.merge(&run(protocol, views, corruption, (&settings, RunLengths::Own), prior)?);
         }
         Ok(total)
     };
@@ -351,7 +372,7 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
     for (camera, shown) in [(CameraKind::Orthographic, conditions.len()), (CameraKind::Pinhole, 2)] {
         let views = make_views(&clips, camera, 0.0, protocol.seed);
         let test = |corruption: &Corruption, tracks: TrackOptions| {
-            run(protocol, &views, corruption, &Settings { tracks, ..defaults }, &prior)
+            run(protocol, &views, corruption, (&Settings { tracks, ..defaults }, RunLengths::Own), &prior)
         };
         let reference = test(&CLICKS, TrackOptions::DEFAULT)?;
         for (name, corruption) in &conditions[..shown] {
@@ -380,8 +401,48 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
             }
         }
     }
+    no_lengths(&mut out, protocol, &clips, &prior)?;
     writeln!(out, "\n({:.0} s on this machine.)", start.elapsed().as_secs_f64()).expect("string");
     Ok(out)
+}
+
+/// The realistic case: the clicks and the headline input with no bone lengths given, against the
+/// same input lifted with each clip's own lengths.
+fn no_lengths(
+    out: &mut String,
+    protocol: &Protocol,
+    clips: &[crate::data::Clip],
+    prior: &pointlight_prior::Prior,
+) -> Result<(), EvalError> {
+    let mean = BoneLengths::new(prior.bone_lengths().mean)?;
+    writeln!(
+        out,
+        "\n## No bone lengths given\n\nWhat a user with a detector and no tape measure gets: the lengths estimated on \
+         each clip as `reconstruct` does without `--bone-lengths`, at the model's typical height (so the MPJPE counts \
+         the person's size too; PA-MPJPE does not). \"× own lengths\" is the PA-MPJPE over that of the same input \
+         lifted with the clip's own lengths.\n\n\
+         | camera | input | MPJPE (mm) | PA-MPJPE (mm) | × own lengths | signs |\n|---|---|---:|---:|---:|---:|"
+    )
+    .expect("string");
+    let defaults = Settings::default();
+    for camera in [CameraKind::Orthographic, CameraKind::Pinhole] {
+        let views = make_views(clips, camera, 0.0, protocol.seed);
+        for (name, corruption) in [("clicks, 3 px", CLICKS), ("detector-like (headline)", HEADLINE)] {
+            let own = run(protocol, &views, &corruption, (&defaults, RunLengths::Own), prior)?;
+            let estimated = run(protocol, &views, &corruption, (&defaults, RunLengths::Estimated(&mean)), prior)?;
+            writeln!(
+                out,
+                "| {} | {name} | {} | {} | {:.2} | {} |",
+                camera.name(),
+                mm(estimated.score.mean_mpjpe_root()),
+                mm(estimated.score.mean_mpjpe_procrustes()),
+                estimated.score.mean_mpjpe_procrustes() / own.score.mean_mpjpe_procrustes(),
+                percent(estimated.score.signs.accuracy()),
+            )
+            .expect("string");
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
