@@ -16,8 +16,8 @@ pub const UNLIKE_SUBJECTS: [&str; 3] = ["salsa", "indian-dance", "martial-arts"]
 /// Click noise of this report, pixels.
 pub const NOISE_PX: f64 = 3.0;
 
-/// The three scores of one held-out source: the sequence mode, the raw-click oracle and the
-/// smoothed-track oracle.
+/// The scores of one held-out source: the sequence mode, the raw-click oracle and the
+/// smoothed-track oracle, then the sequence mode without the sign network.
 struct Row {
     subject: String,
     clips: usize,
