@@ -368,6 +368,9 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
         ("headline at 8 px", Corruption { noise_px: 8.0, ..HEADLINE }),
         ("headline, 20 % missing", Corruption { missing_rate: 0.2, ..HEADLINE }),
     ];
+    // The clicks and the headline again with no lengths given, against these rows' own lengths.
+    let mean = BoneLengths::new(prior.bone_lengths().mean)?;
+    let mut no_lengths = String::new();
     // Every condition through the orthographic camera; the clicks and the headline through a pinhole.
     for (camera, shown) in [(CameraKind::Orthographic, conditions.len()), (CameraKind::Pinhole, 2)] {
         let views = make_views(&clips, camera, 0.0, protocol.seed);
@@ -382,6 +385,11 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
                 } else {
                     test(corruption, tracks)?
                 };
+                if (*corruption == CLICKS || *corruption == HEADLINE) && tracks == TrackOptions::DEFAULT {
+                    let estimated =
+                        run(protocol, &views, corruption, (&defaults, RunLengths::Estimated(&mean)), &prior)?;
+                    no_lengths += &no_lengths_row(camera, name.trim_matches('*'), &estimated, &t);
+                }
                 let swaps =
                     |x: f64| if corruption.swap_rate == 0.0 || !tracks.relabel { "–".into() } else { percent(x) };
                 writeln!(
@@ -401,48 +409,29 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
             }
         }
     }
-    no_lengths(&mut out, protocol, &clips, &prior)?;
-    writeln!(out, "\n({:.0} s on this machine.)", start.elapsed().as_secs_f64()).expect("string");
-    Ok(out)
-}
-
-/// The realistic case: the clicks and the headline input with no bone lengths given, against the
-/// same input lifted with each clip's own lengths.
-fn no_lengths(
-    out: &mut String,
-    protocol: &Protocol,
-    clips: &[crate::data::Clip],
-    prior: &pointlight_prior::Prior,
-) -> Result<(), EvalError> {
-    let mean = BoneLengths::new(prior.bone_lengths().mean)?;
     writeln!(
         out,
         "\n## No bone lengths given\n\nWhat a user with a detector and no tape measure gets: the lengths estimated on \
          each clip as `reconstruct` does without `--bone-lengths`, at the model's typical height (so the MPJPE counts \
          the person's size too; PA-MPJPE does not). \"× own lengths\" is the PA-MPJPE over that of the same input \
-         lifted with the clip's own lengths.\n\n\
-         | camera | input | MPJPE (mm) | PA-MPJPE (mm) | × own lengths | signs |\n|---|---|---:|---:|---:|---:|"
+         lifted with the clip's own lengths (the rows above).\n\n\
+         | camera | input | MPJPE (mm) | PA-MPJPE (mm) | × own lengths | signs |\n|---|---|---:|---:|---:|---:|\n{no_lengths}"
     )
     .expect("string");
-    let defaults = Settings::default();
-    for camera in [CameraKind::Orthographic, CameraKind::Pinhole] {
-        let views = make_views(clips, camera, 0.0, protocol.seed);
-        for (name, corruption) in [("clicks, 3 px", CLICKS), ("detector-like (headline)", HEADLINE)] {
-            let own = run(protocol, &views, &corruption, (&defaults, RunLengths::Own), prior)?;
-            let estimated = run(protocol, &views, &corruption, (&defaults, RunLengths::Estimated(&mean)), prior)?;
-            writeln!(
-                out,
-                "| {} | {name} | {} | {} | {:.2} | {} |",
-                camera.name(),
-                mm(estimated.score.mean_mpjpe_root()),
-                mm(estimated.score.mean_mpjpe_procrustes()),
-                estimated.score.mean_mpjpe_procrustes() / own.score.mean_mpjpe_procrustes(),
-                percent(estimated.score.signs.accuracy()),
-            )
-            .expect("string");
-        }
-    }
-    Ok(())
+    writeln!(out, "({:.0} s on this machine.)", start.elapsed().as_secs_f64()).expect("string");
+    Ok(out)
+}
+
+/// A row of the no-lengths table: `estimated`'s figures and its PA-MPJPE over that of `own`.
+fn no_lengths_row(camera: CameraKind, input: &str, estimated: &Tally, own: &Tally) -> String {
+    format!(
+        "| {} | {input} | {} | {} | {:.2} | {} |\n",
+        camera.name(),
+        mm(estimated.score.mean_mpjpe_root()),
+        mm(estimated.score.mean_mpjpe_procrustes()),
+        estimated.score.mean_mpjpe_procrustes() / own.score.mean_mpjpe_procrustes(),
+        percent(estimated.score.signs.accuracy()),
+    )
 }
 
 #[cfg(test)]

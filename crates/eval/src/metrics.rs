@@ -70,16 +70,20 @@ pub enum Mark {
 
 /// `pred`'s depth sign of every segment against `truth`'s, as [`SignTally`] counts them.
 pub fn marks(pred: &Pose, truth: &Pose) -> [Mark; SEGMENT_COUNT] {
-    Segment::ALL.map(|segment| {
-        let t = truth.segment_vector(segment)[2];
-        if t.abs() <= SIGN_DEPTH_SHARE * truth.segment_length(segment) {
-            Mark::Uncounted
-        } else if pred.segment_vector(segment)[2] * t > 0.0 {
-            Mark::Right
-        } else {
-            Mark::Wrong
-        }
-    })
+    Segment::ALL.map(|segment| mark(pred.segment_vector(segment)[2], truth, segment))
+}
+
+/// A predicted depth sign of `segment` (that of `predicted`: its Δz, or any value of the same sign)
+/// against `truth`'s.
+pub fn mark(predicted: f64, truth: &Pose, segment: Segment) -> Mark {
+    let t = truth.segment_vector(segment)[2];
+    if t.abs() <= SIGN_DEPTH_SHARE * truth.segment_length(segment) {
+        Mark::Uncounted
+    } else if predicted * t > 0.0 {
+        Mark::Right
+    } else {
+        Mark::Wrong
+    }
 }
 
 /// Correct and counted depth signs, summed over frames.

@@ -7,7 +7,7 @@
 //! longest stretches of one segment wrong, with the clip they are in.
 
 use crate::harness::{make_views, predict, CameraKind, LengthSource, Method, ScaleSource, Settings, View};
-use crate::metrics::{marks, Mark, SIGN_DEPTH_SHARE};
+use crate::metrics::{mark, marks, Mark, SIGN_DEPTH_SHARE};
 use crate::protocol::{EvalError, Protocol, TEST_SUBJECT, TUNING_NOISE_PX, VALIDATION_SUBJECTS};
 use pointlight_lift::Search;
 use pointlight_skeleton::{Pose, Segment, SEGMENT_COUNT};
@@ -139,13 +139,15 @@ fn network_tally(model: &pointlight_prior::SignModel, views: &[View]) -> [usize;
     for view in views {
         for (logits, truth) in model.logits(&view.clicks, crate::data::CLIP_FPS).iter().zip(&view.truth) {
             for segment in Segment::ALL {
-                let dz = truth.segment_vector(segment)[2];
-                if dz.abs() > SIGN_DEPTH_SHARE * truth.segment_length(segment) {
-                    let z = logits[segment.index()];
-                    let right = (z > 0.0) == (dz > 0.0);
-                    out[0] += 1;
-                    out[1] += usize::from(right);
-                    out[2] += usize::from(!right && z.abs() > CONFIDENT_LOGIT);
+                // A positive logit says "towards the camera", as a positive Δz does.
+                let z = logits[segment.index()];
+                match mark(z, truth, segment) {
+                    Mark::Uncounted => {}
+                    Mark::Right => out[..2].iter_mut().for_each(|n| *n += 1),
+                    Mark::Wrong => {
+                        out[0] += 1;
+                        out[2] += usize::from(z.abs() > CONFIDENT_LOGIT);
+                    }
                 }
             }
         }

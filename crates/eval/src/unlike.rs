@@ -57,23 +57,16 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
         let prior = protocol.train_prior(&train_on)?;
         let mean = prior.bone_lengths().mean;
         let views = make_views(&clips, CameraKind::Orthographic, NOISE_PX, protocol.seed);
-        let score = |method: Method| {
-            evaluate(&views, method, LengthSource::True, ScaleSource::Estimated, &mean, &prior, &settings)
+        let score = |method: Method, settings: &Settings| {
+            evaluate(&views, method, LengthSource::True, ScaleSource::Estimated, &mean, &prior, settings)
         };
+        let sequence = Method::Lift(Search::Sequence);
         let scores = [
-            score(Method::Lift(Search::Sequence))?,
-            score(Method::Oracle { smoothed: false })?,
-            score(Method::Oracle { smoothed: true })?,
+            score(sequence, &settings)?,
+            score(Method::Oracle { smoothed: false }, &settings)?,
+            score(Method::Oracle { smoothed: true }, &settings)?,
         ];
-        let without_network = evaluate(
-            &views,
-            Method::Lift(Search::Sequence),
-            LengthSource::True,
-            ScaleSource::Estimated,
-            &mean,
-            &prior,
-            &Settings { sign_weight: 0.0, ..settings },
-        )?;
+        let without_network = score(sequence, &Settings { sign_weight: 0.0, ..settings })?;
         rows.push(Row { subject: subject.to_owned(), clips: clips.len(), scores, without_network });
     }
     let mut doc = format!(

@@ -141,8 +141,7 @@ pub fn frame_scores(
 /// `weight` × the sign network's log-probability of `config`'s signs from one frame's `logits`:
 /// what [`FrameScores::add_sign_evidence`] adds to that configuration's score.
 pub fn sign_evidence(logits: &[f64; SEGMENT_COUNT], weight: f64, config: Config) -> f64 {
-    let table = SignTable::new(logits);
-    weight * config.signs().iter().zip(Segment::ALL).map(|(sign, s)| table.of(s, *sign > 0)).sum::<f64>()
+    weight * config.signs().iter().zip(logits).map(|(sign, z)| sign_log_probability(*z, *sign > 0)).sum::<f64>()
 }
 
 /// Each segment's log-probability of either sign from its logit, computed once per frame: the
