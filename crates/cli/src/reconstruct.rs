@@ -274,6 +274,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let sized = if args.height.is_some() { ", size from --height" } else { "" };
     let single = args.single || annotations.frames.len() < 2;
     let mut from_model: Vec<&str> = Vec::new();
+    let mut raised: Vec<&str> = Vec::new();
     let (result, lengths, source) = match &args.bone_lengths {
         Some(path) => {
             let lengths = BoneLengths::read(path)?;
@@ -298,11 +299,22 @@ pub fn run(args: Args) -> Result<(), Failure> {
                 pointlight_lift::LENGTH_REFINE_ROUNDS,
             )
             .map_err(|e| Failure::from(e.with_path(&args.annotations)))?;
-            from_model = Segment::ALL.iter().filter(|s| !measured.measured[s.index()]).map(|s| s.name()).collect();
+            let named = |flags: [bool; pointlight_skeleton::SEGMENT_COUNT]| -> Vec<&str> {
+                Segment::ALL.iter().filter(|s| flags[s.index()]).map(|s| s.name()).collect()
+            };
+            from_model = named(measured.measured.map(|m| !m));
+            raised = named(measured.raised);
             if !from_model.is_empty() {
                 eprintln!(
                     "reconstruct: never seen whole, so taken from the model's proportions: {}",
                     from_model.join(", ")
+                );
+            }
+            if !raised.is_empty() {
+                eprintln!(
+                    "reconstruct: never seen facing the camera, so raised to {} of the model's proportion: {}",
+                    pointlight_lift::WIDTH_FLOOR,
+                    raised.join(", ")
                 );
             }
             (result, measured.lengths, format!("estimated{sized}"))
@@ -319,6 +331,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
     document.extra.insert("fps_source".into(), if annotations.fps.is_some() { "file" } else { "assumed" }.into());
     if !from_model.is_empty() {
         document.extra.insert("bone_lengths_from_model".into(), from_model.into());
+    }
+    if !raised.is_empty() {
+        document.extra.insert("bone_lengths_raised".into(), raised.into());
     }
     if let Some(bvh) = &args.bvh {
         let placement = crate::export_bvh::placement(args.bvh_no_ground);

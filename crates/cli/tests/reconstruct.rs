@@ -600,6 +600,35 @@ fn lengths_estimated_on_the_clip_are_written_and_used() {
     assert!(out.status.success(), "{stderr}");
     assert!(stderr.contains("left_forearm") && stderr.contains("right_forearm"), "{stderr}");
     assert_eq!(run.output().extra["bone_lengths_from_model"], serde_json::json!(["left_forearm", "right_forearm"]));
+    assert!(!run.output().extra.contains_key("bone_lengths_raised"));
+    // A walker seen from the side shows the shoulders and hips at a fifth of their width at most:
+    // both are raised to the floor and named.
+    let mut profile = pose2d::Document::read(&walk).unwrap();
+    for f in &mut profile.frames {
+        for (left, right) in [(Joint::LeftShoulder, Joint::RightShoulder), (Joint::LeftHip, Joint::RightHip)] {
+            let (Some(l), Some(r)) = (&f.points[left.index()], &f.points[right.index()]) else { continue };
+            let mid = [(l.uv[0] + r.uv[0]) / 2.0, (l.uv[1] + r.uv[1]) / 2.0];
+            for joint in [left, right] {
+                if let Some(p) = &mut f.points[joint.index()] {
+                    p.uv = [mid[0] + 0.2 * (p.uv[0] - mid[0]), mid[1] + 0.2 * (p.uv[1] - mid[1])];
+                }
+            }
+        }
+    }
+    let mut bytes = Vec::new();
+    profile.write_json(&mut bytes).unwrap();
+    let profile = run.write("profile.pose2d.json", std::str::from_utf8(&bytes).unwrap());
+    let out = run.run(&profile, &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success() && stderr.contains("never seen facing the camera"), "{stderr}");
+    let document = run.output();
+    assert_eq!(document.extra["bone_lengths_raised"], serde_json::json!(["shoulders", "hips"]));
+    let width = |d: &pose3d::Document, s: Segment| d.extra["bone_lengths"][s.name()].as_f64().unwrap();
+    for s in [Segment::Shoulders, Segment::Hips] {
+        // Without the floor, the widths' search reaches 1.5 times the fifth seen, at most.
+        let share = width(&document, s) / typical.get(s);
+        assert!(share > 0.45, "{}: {share:.2} of the whole walk's", s.name());
+    }
     // The other sources, as pose3d names them; a single frame takes the model's proportions.
     for (flags, source) in [
         (&["--height", "1.7"][..], "estimated, size from --height"),

@@ -252,6 +252,37 @@ fn group_proportion_errors(pairs: &[(BoneLengths, BoneLengths)]) -> Vec<(f64, f6
         .collect()
 }
 
+/// The bodies among the training trials whose poses make the model's lengths: trials are one body
+/// when their limbs and hips agree to the centimetre (a rig's shoulders and torso move with the
+/// collar and spine). Each body's trials, subjects and mean lengths per [`PROPORTION_GROUPS`].
+fn training_bodies(protocol: &Protocol) -> Vec<(usize, Vec<String>, [f64; 7])> {
+    let mut bodies: Vec<([i64; 5], usize, Vec<String>, [f64; 7])> = Vec::new();
+    for subject in protocol.train_subjects() {
+        let trials = protocol.subjects.trials.get(subject).map(Vec::as_slice).unwrap_or_default();
+        for trial in trials.iter().filter(|t| protocol.lengths_from.contains(&t.relative)) {
+            let frames = &trial.sequence.frames;
+            let lengths: [f64; 7] = std::array::from_fn(|g| {
+                let group = PROPORTION_GROUPS[g].1;
+                let total: f64 = frames.iter().flat_map(|p| group.iter().map(|s| p.segment_length(*s))).sum();
+                total / (frames.len() * group.len()) as f64
+            });
+            let key = [1, 2, 3, 4, 5].map(|g| (100.0 * lengths[g]).round() as i64);
+            match bodies.iter_mut().find(|b| b.0 == key) {
+                Some(body) => {
+                    body.1 += 1;
+                    if !body.2.iter().any(|s| s == subject) {
+                        body.2.push(subject.to_string());
+                    }
+                    let n = body.1 as f64;
+                    body.3.iter_mut().zip(lengths).for_each(|(mean, l)| *mean += (l - *mean) / n);
+                }
+                None => bodies.push((key, 1, vec![subject.to_string()], lengths)),
+            }
+        }
+    }
+    bodies.into_iter().map(|(_, trials, subjects, lengths)| (trials, subjects, lengths)).collect()
+}
+
 /// The report (markdown) of `eval lengths`.
 pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
     let start = Instant::now();
@@ -297,7 +328,8 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
          Sequence mode, lift's default settings, estimated scale, {NOISE_PX} px click noise.\n\n\
          Lengths: `true` and the model's mean are taken as known. The other rows are the steps of \
          `reconstruct` without lengths: the {} quantile of each segment's image length over the frames at the \
-         estimated scale, left and right averaged, {} rounds, at the model's typical height \
+         estimated scale, left and right averaged, a width under {} of its share at the other segments' size \
+         raised to that, {} rounds, at the model's typical height \
          (`pointlight_lift::lengths_from_clip`); the same lengths with each depth the one expected when a \
          length is known to within {:.0} % (`FrameCandidates::with_spread`); then {} round(s) of refinement with \
          the signs (the path's cost at lengths near those: the shoulders' and hips' widths together over a \
@@ -307,6 +339,7 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
          lengths' sum. Ratios are to the true lengths' row of the same body and camera.\n",
         clips.len(),
         pointlight_lift::LENGTH_QUANTILE,
+        pointlight_lift::WIDTH_FLOOR,
         pointlight_lift::LENGTH_ROUNDS,
         100.0 * pointlight_lift::LENGTH_SPREAD,
         LENGTH_REFINE_ROUNDS,
@@ -384,6 +417,23 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
         let _ = writeln!(doc, "| {name} | {} |", cells.join(" | "));
     }
     doc.push_str(&single);
+    let bodies = training_bodies(protocol);
+    let trials: usize = bodies.iter().map(|b| b.0).sum();
+    let _ = writeln!(
+        doc,
+        "\n## The bodies of the training data\n\nThe training trials whose poses make the model's lengths, \
+         grouped into bodies (limbs and hips equal to the centimetre): {trials} trials, {} bodies. A covariance of \
+         the seven log-lengths needs at least eight bodies, so the proportions that fill in a segment never seen \
+         (and set the widths' floor) are the model's mean shares. Mean lengths (m):\n\n\
+         | trials | subjects | {} |\n|---:|---|{}",
+        bodies.len(),
+        PROPORTION_GROUPS.map(|(name, _)| name).join(" | "),
+        "---:|".repeat(PROPORTION_GROUPS.len())
+    );
+    for (count, subjects, lengths) in &bodies {
+        let cells: Vec<String> = lengths.iter().map(|l| format!("{l:.3}")).collect();
+        let _ = writeln!(doc, "| {count} | {} | {} |", subjects.join(", "), cells.join(" | "));
+    }
     let _ = writeln!(doc, "\nSeed {}; run time {:.0} s.", protocol.seed, start.elapsed().as_secs_f64());
     Ok(doc)
 }

@@ -57,7 +57,7 @@ pub use pointlight_skeleton::InputError as LiftError;
 pub use prior::FactoredPrior;
 pub use proportions::{
     estimate_lengths, path_cost, refine_lengths, LiftedPath, MeasuredLengths, LENGTH_QUANTILE, LENGTH_REFINE_ROUNDS,
-    LENGTH_ROUNDS, LENGTH_SPREAD, REFINE_FRAMES,
+    LENGTH_ROUNDS, LENGTH_SPREAD, REFINE_FRAMES, WIDTH_FLOOR,
 };
 pub use scale::{
     estimate_scales, ScaleMode, ScaleOptions, ScaleSegments, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW,

@@ -33,6 +33,12 @@ const PAIRS: [(Segment, Segment); 4] = [
     (Segment::LeftShin, Segment::RightShin),
 ];
 
+/// The least share of its proportional length (the start's share at the size of the segments that
+/// are not widths) that a measured width keeps. A clip that never shows the person facing the
+/// camera measures the shoulders and hips far short, down to a tenth; a body narrower than this is
+/// no adult's. `eval lengths` states it.
+pub const WIDTH_FLOOR: f64 = 0.6;
+
 /// Lengths measured on a clip, and which segments were measured: a segment never seen whole
 /// (a joint `null` in every frame) keeps the starting proportions' length, at the measured size.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,6 +47,8 @@ pub struct MeasuredLengths {
     pub lengths: BoneLengths,
     /// Whether each segment was measured (both ends seen in some frame), in [`Segment`] order.
     pub measured: [bool; SEGMENT_COUNT],
+    /// Whether each segment was measured under [`WIDTH_FLOOR`] and raised to it (widths only).
+    pub raised: [bool; SEGMENT_COUNT],
 }
 
 /// The clip's bone lengths (orthographic tracks), scaled to `height` metres, starting from the
@@ -57,6 +65,7 @@ pub fn estimate_lengths(
     let start = start.scaled_to_height(height)?;
     let mut lengths = start;
     let mut measured = [false; SEGMENT_COUNT];
+    let mut raised = [false; SEGMENT_COUNT];
     let mut metric = Vec::with_capacity(frames.len());
     for _ in 0..LENGTH_ROUNDS {
         let scales = estimate_scales(frames, Some(seen), numbers, &lengths, options)?;
@@ -86,17 +95,31 @@ pub fn estimate_lengths(
             measures[right.index()] = both;
         }
         measured = measures.map(|m| !m.is_nan());
-        // The unmeasured keep their starting share, at the measured segments' size against the start.
-        let ratios: Vec<f64> =
-            Segment::ALL.iter().filter(|s| measured[s.index()]).map(|s| measures[s.index()] / start.get(*s)).collect();
-        if ratios.is_empty() {
+        // Each measured segment's size against the start: `size` of them all, `body` of all but the widths.
+        let ratios = |of: &dyn Fn(&Segment) -> bool| -> Vec<f64> {
+            let counted = Segment::ALL.iter().filter(|s| measured[s.index()] && of(s));
+            counted.map(|s| measures[s.index()] / start.get(*s)).collect()
+        };
+        let all = ratios(&|_| true);
+        if all.is_empty() {
             return Err(LiftError::value("no segment is seen whole in any frame: nothing to measure"));
         }
-        let size = quantile(&ratios, 0.5);
-        let filled = std::array::from_fn(|i| if measured[i] { measures[i] } else { start.0[i] * size });
+        let size = quantile(&all, 0.5);
+        let others = ratios(&|s| !WIDTHS.contains(s));
+        let body = if others.is_empty() { size } else { quantile(&others, 0.5) };
+        raised = std::array::from_fn(|i| {
+            let floor = WIDTH_FLOOR * start.0[i] * body;
+            measured[i] && WIDTHS.contains(&Segment::ALL[i]) && measures[i] < floor
+        });
+        // The unmeasured keep their starting share, at the measured segments' size against the start.
+        let filled = std::array::from_fn(|i| match (measured[i], raised[i]) {
+            (false, _) => start.0[i] * size,
+            (true, true) => WIDTH_FLOOR * start.0[i] * body,
+            (true, false) => measures[i],
+        });
         lengths = BoneLengths::new(filled)?.scaled_to_height(height)?;
     }
-    Ok(MeasuredLengths { lengths, measured })
+    Ok(MeasuredLengths { lengths, measured, raised })
 }
 
 /// Segments refined as one length: a left-right pair, or a segment alone.
@@ -309,7 +332,9 @@ mod tests {
         let numbers: Vec<u64> = (0..frames.len() as u64).collect();
         let options = ScaleOptions { mode: ScaleMode::Sequence, ..ScaleOptions::default() };
         let seen = vec![[true; JOINT_COUNT]; frames.len()];
-        let got = estimate_lengths(&frames, &seen, &numbers, &start, &options, truth.implied_height()).unwrap().lengths;
+        let got = estimate_lengths(&frames, &seen, &numbers, &start, &options, truth.implied_height()).unwrap();
+        assert_eq!(got.raised, [false; SEGMENT_COUNT], "narrow, but seen at full width");
+        let got = got.lengths;
         assert!((got.implied_height() - truth.implied_height()).abs() < 1e-9);
         for s in Segment::ALL {
             let error = got.get(s) / truth.get(s) - 1.0;
@@ -318,6 +343,34 @@ mod tests {
         // The start's proportions are far off: it is the clip that was measured.
         assert!((start.scaled_to_height(truth.implied_height()).unwrap().get(Segment::Shoulders) / 0.26 - 1.0) > 0.2);
         assert!(estimate_lengths(&frames, &seen, &numbers, &start, &options, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn widths_never_seen_facing_the_camera_are_raised_to_the_floor_and_flagged() {
+        use pointlight_skeleton::Joint;
+        let truth = BoneLengths::new([0.36, 0.29, 0.25, 0.29, 0.25, 0.19, 0.47, 0.49, 0.47, 0.49, 0.49]).unwrap();
+        // Seen from the side: the shoulders and hips at a fifth of their width in every frame.
+        let mut frames = clip(&truth, 250.0, 150);
+        for p in &mut frames {
+            for (l, r) in [(Joint::LeftShoulder, Joint::RightShoulder), (Joint::LeftHip, Joint::RightHip)] {
+                let mid = (p[l.index()][0] + p[r.index()][0]) / 2.0;
+                p[l.index()][0] = mid + 0.2 * (p[l.index()][0] - mid);
+                p[r.index()][0] = mid + 0.2 * (p[r.index()][0] - mid);
+            }
+        }
+        let numbers: Vec<u64> = (0..frames.len() as u64).collect();
+        let seen = vec![[true; JOINT_COUNT]; frames.len()];
+        let options = ScaleOptions { mode: ScaleMode::Sequence, ..ScaleOptions::default() };
+        let got = estimate_lengths(&frames, &seen, &numbers, &truth, &options, truth.implied_height()).unwrap();
+        let widths = [Segment::Shoulders, Segment::Hips];
+        for s in Segment::ALL {
+            assert_eq!(got.raised[s.index()], widths.contains(&s), "{}", s.name());
+        }
+        for s in widths {
+            // The floor's share of the proportional width (the others are measured true), not a fifth.
+            let share = got.lengths.get(s) / truth.scaled_to_height(got.lengths.implied_height()).unwrap().get(s);
+            assert!((share - WIDTH_FLOOR).abs() < 0.03, "{}: {share:.3}", s.name());
+        }
     }
 
     #[test]

@@ -158,7 +158,7 @@ fn the_true_lengths_make_the_true_path_cheapest_and_refinement_finds_them() {
     let start = with(&[Segment::LeftForearm, Segment::RightForearm], 1.03);
     // Only the swinging limbs are measured: the rigid torso, shoulders and hips keep their shares.
     let limbs = Segment::ALL.map(|s| !matches!(s, Segment::Torso | Segment::Shoulders | Segment::Hips));
-    let measured = MeasuredLengths { lengths: start, measured: limbs };
+    let measured = MeasuredLengths { lengths: start, measured: limbs, raised: [false; SEGMENT_COUNT] };
     let refined = refine_lengths(&path, &Flat, &measured, 0.0, &options).unwrap();
     assert!((refined.implied_height() - height).abs() < 1e-9);
     assert!(cost(&refined) < cost(&start));
@@ -270,7 +270,7 @@ fn widths_measured_far_short_by_a_person_never_facing_the_camera_are_searched_ba
         assert!(image < start.get(s), "{}: {image} against {}", s.name(), start.get(s));
     }
     let start = start.scaled_to_height(truth.implied_height()).unwrap();
-    let measured = MeasuredLengths { lengths: start, measured: [true; SEGMENT_COUNT] };
+    let measured = MeasuredLengths { lengths: start, measured: [true; SEGMENT_COUNT], raised: [false; SEGMENT_COUNT] };
     let clip = SeenClip::new(points, configs);
     let refined = refine_lengths(&clip.path(), &prior, &measured, 0.0, &one_scale()).unwrap();
     for s in [Segment::Shoulders, Segment::Hips] {
