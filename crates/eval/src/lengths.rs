@@ -252,11 +252,20 @@ fn group_proportion_errors(pairs: &[(BoneLengths, BoneLengths)]) -> Vec<(f64, f6
         .collect()
 }
 
+/// One body of the training data: its trials, subjects and mean lengths per [`PROPORTION_GROUPS`].
+struct TrainingBody {
+    /// Its limbs' and hips' lengths in whole centimetres, which name it.
+    key: [i64; 5],
+    trials: usize,
+    subjects: Vec<String>,
+    lengths: [f64; 7],
+}
+
 /// The bodies among the training trials whose poses make the model's lengths: trials are one body
 /// when their limbs and hips agree to the centimetre (a rig's shoulders and torso move with the
-/// collar and spine). Each body's trials, subjects and mean lengths per [`PROPORTION_GROUPS`].
-fn training_bodies(protocol: &Protocol) -> Vec<(usize, Vec<String>, [f64; 7])> {
-    let mut bodies: Vec<([i64; 5], usize, Vec<String>, [f64; 7])> = Vec::new();
+/// collar and spine).
+fn training_bodies(protocol: &Protocol) -> Vec<TrainingBody> {
+    let mut bodies: Vec<TrainingBody> = Vec::new();
     for subject in protocol.train_subjects() {
         let trials = protocol.subjects.trials.get(subject).map(Vec::as_slice).unwrap_or_default();
         for trial in trials.iter().filter(|t| protocol.lengths_from.contains(&t.relative)) {
@@ -267,20 +276,20 @@ fn training_bodies(protocol: &Protocol) -> Vec<(usize, Vec<String>, [f64; 7])> {
                 total / (frames.len() * group.len()) as f64
             });
             let key = [1, 2, 3, 4, 5].map(|g| (100.0 * lengths[g]).round() as i64);
-            match bodies.iter_mut().find(|b| b.0 == key) {
+            match bodies.iter_mut().find(|b| b.key == key) {
                 Some(body) => {
-                    body.1 += 1;
-                    if !body.2.iter().any(|s| s == subject) {
-                        body.2.push(subject.to_string());
+                    body.trials += 1;
+                    if !body.subjects.iter().any(|s| s == subject) {
+                        body.subjects.push(subject.to_string());
                     }
-                    let n = body.1 as f64;
-                    body.3.iter_mut().zip(lengths).for_each(|(mean, l)| *mean += (l - *mean) / n);
+                    let n = body.trials as f64;
+                    body.lengths.iter_mut().zip(lengths).for_each(|(mean, l)| *mean += (l - *mean) / n);
                 }
-                None => bodies.push((key, 1, vec![subject.to_string()], lengths)),
+                None => bodies.push(TrainingBody { key, trials: 1, subjects: vec![subject.to_string()], lengths }),
             }
         }
     }
-    bodies.into_iter().map(|(_, trials, subjects, lengths)| (trials, subjects, lengths)).collect()
+    bodies
 }
 
 /// The report (markdown) of `eval lengths`.
@@ -418,7 +427,7 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
     }
     doc.push_str(&single);
     let bodies = training_bodies(protocol);
-    let trials: usize = bodies.iter().map(|b| b.0).sum();
+    let trials: usize = bodies.iter().map(|b| b.trials).sum();
     let _ = writeln!(
         doc,
         "\n## The bodies of the training data\n\nThe training trials whose poses make the model's lengths, \
@@ -430,9 +439,9 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
         PROPORTION_GROUPS.map(|(name, _)| name).join(" | "),
         "---:|".repeat(PROPORTION_GROUPS.len())
     );
-    for (count, subjects, lengths) in &bodies {
-        let cells: Vec<String> = lengths.iter().map(|l| format!("{l:.3}")).collect();
-        let _ = writeln!(doc, "| {count} | {} | {} |", subjects.join(", "), cells.join(" | "));
+    for body in &bodies {
+        let cells: Vec<String> = body.lengths.iter().map(|l| format!("{l:.3}")).collect();
+        let _ = writeln!(doc, "| {} | {} | {} |", body.trials, body.subjects.join(", "), cells.join(" | "));
     }
     let _ = writeln!(doc, "\nSeed {}; run time {:.0} s.", protocol.seed, start.elapsed().as_secs_f64());
     Ok(doc)
