@@ -112,33 +112,39 @@ impl Lengths {
         }
     }
 
-    /// The lengths used on `view`, and the poses lifted with them.
+    /// The lengths used on `view`, the poses lifted with them, and whether a width was raised to
+    /// its floor (estimated lengths only).
     fn lift(
         self,
         view: &View,
         mean: &BoneLengths,
         prior: &Prior,
         settings: &Settings,
-    ) -> Result<(BoneLengths, Vec<Pose>), EvalError> {
+    ) -> Result<(BoneLengths, Vec<Pose>, bool), EvalError> {
         let truth = BoneLengths::new(view.true_lengths())?;
         let options = settings.options(view.camera, Search::Sequence);
         // As `reconstruct` without lengths, with `rounds` of refinement.
-        let estimated = |height: f64, rounds: usize| -> Result<(BoneLengths, Vec<Pose>), EvalError> {
+        let estimated = |height: f64, rounds: usize| -> Result<(BoneLengths, Vec<Pose>, bool), EvalError> {
             let (result, lengths) =
                 reconstruct_measuring_lengths(&view.annotations(), prior, mean, &options, height, rounds)?;
-            Ok((lengths.lengths, result.frames.into_iter().map(|f| f.chosen.pose).collect()))
+            let raised = lengths.raised.iter().any(|r| *r);
+            Ok((lengths.lengths, result.frames.into_iter().map(|f| f.chosen.pose).collect(), raised))
         };
         let typical = mean.implied_height();
         let used = match self {
             Lengths::True => truth,
             Lengths::Mean => *mean,
             Lengths::MeanTimesHeight => mean.scaled_to_height(truth.implied_height())?,
-            Lengths::Measured => lengths_from_clip(&view.annotations(), mean, &options, typical)?.lengths,
+            Lengths::Measured => {
+                let measured = lengths_from_clip(&view.annotations(), mean, &options, typical)?;
+                let raised = measured.raised.iter().any(|r| *r);
+                return Ok((measured.lengths, lift_with(view, &measured.lengths, prior, settings)?, raised));
+            }
             Lengths::MeasuredSoft => return estimated(typical, 0),
             Lengths::Estimated => return estimated(typical, LENGTH_REFINE_ROUNDS),
             Lengths::EstimatedAtHeight => return estimated(truth.implied_height(), LENGTH_REFINE_ROUNDS),
         };
-        Ok((used, lift_with(view, &used, prior, settings)?))
+        Ok((used, lift_with(view, &used, prior, settings)?, false))
     }
 }
 
@@ -365,18 +371,20 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
             let views = make_views(&reshaped, camera, NOISE_PX, protocol.seed);
             let (mut true_root, mut true_pa) = (f64::NAN, f64::NAN);
             for lengths in Lengths::ALL {
-                let results: Vec<(Score, (BoneLengths, BoneLengths))> = views
+                let results: Vec<(Score, (BoneLengths, BoneLengths), bool)> = views
                     .par_iter()
                     .map(|view| -> Result<_, EvalError> {
-                        let (used, poses) = lengths.lift(view, &mean, &prior, &settings)?;
-                        Ok((Score::of_clip(&poses, &view.truth), (used, BoneLengths::new(view.true_lengths())?)))
+                        let (used, poses, raised) = lengths.lift(view, &mean, &prior, &settings)?;
+                        let truth = BoneLengths::new(view.true_lengths())?;
+                        Ok((Score::of_clip(&poses, &view.truth), (used, truth), raised))
                     })
                     .collect::<Result<_, _>>()?;
                 let mut score = Score::default();
-                results.iter().for_each(|(s, _)| score.merge(s));
-                let pairs: Vec<_> = results.into_iter().map(|(_, p)| p).collect();
+                results.iter().for_each(|(s, _, _)| score.merge(s));
+                let raised = results.iter().filter(|r| r.2).count();
+                let pairs: Vec<_> = results.into_iter().map(|(_, p, _)| p).collect();
                 if lengths == Lengths::Estimated {
-                    by_segment.push((body.name, camera, group_proportion_errors(&pairs)));
+                    by_segment.push((body.name, camera, group_proportion_errors(&pairs), raised, views.len()));
                 }
                 let (root, pa) = (score.mean_mpjpe_root(), score.mean_mpjpe_procrustes());
                 if lengths == Lengths::True {
@@ -403,14 +411,20 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
     let _ = writeln!(
         doc,
         "\n## Proportions by segment\n\nThe **no lengths given** rows: per segment, the mean of p̂ / p − 1 over \
-         the clips (the bias), and in brackets the median of its absolute value.\n"
+         the clips (the bias), and in brackets the median of its absolute value; and the clips in which a width \
+         was measured under its floor and raised to it.\n"
     );
     let names: Vec<&str> = PROPORTION_GROUPS.iter().map(|(name, _)| *name).collect();
-    let _ = writeln!(doc, "| body | camera | {} |\n|---|---|{}", names.join(" | "), "---:|".repeat(names.len()));
-    for (body, camera, errors) in by_segment {
+    let _ = writeln!(
+        doc,
+        "| body | camera | {} | widths raised |\n|---|---|{}---:|",
+        names.join(" | "),
+        "---:|".repeat(names.len())
+    );
+    for (body, camera, errors, raised, clips) in by_segment {
         let cells: Vec<String> =
             errors.iter().map(|(mean, median)| format!("{:+.1}% ({:.1}%)", 100.0 * mean, 100.0 * median)).collect();
-        let _ = writeln!(doc, "| {body} | {} | {} |", camera.name(), cells.join(" | "));
+        let _ = writeln!(doc, "| {body} | {} | {} | {raised} of {clips} |", camera.name(), cells.join(" | "));
     }
     let _ = writeln!(
         doc,
