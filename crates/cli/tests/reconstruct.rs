@@ -627,7 +627,7 @@ fn lengths_estimated_on_the_clip_are_written_and_used() {
     for s in [Segment::Shoulders, Segment::Hips] {
         // Without the floor, the widths' search reaches 1.5 times the fifth seen, at most.
         let share = width(&document, s) / typical.get(s);
-        assert!(share > 0.45, "{}: {share:.2} of the whole walk's", s.name());
+        assert!(share > 0.4, "{}: {share:.2} of the whole walk's", s.name());
     }
     // The other sources, as pose3d names them; a single frame takes the model's proportions.
     for (flags, source) in [

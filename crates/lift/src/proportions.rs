@@ -36,8 +36,8 @@ const PAIRS: [(Segment, Segment); 4] = [
 /// The least share of its proportional length (the start's share at the size of the segments that
 /// are not widths) that a measured width keeps. A clip that never shows the person facing the
 /// camera measures the shoulders and hips far short, down to a tenth; a body narrower than this is
-/// no adult's. `eval lengths` states it.
-pub const WIDTH_FLOOR: f64 = 0.6;
+/// no adult's, and a narrow one seen a little turned stays above it. `eval lengths` states it.
+pub const WIDTH_FLOOR: f64 = 0.5;
 
 /// Lengths measured on a clip, and which segments were measured: a segment never seen whole
 /// (a joint `null` in every frame) keeps the starting proportions' length, at the measured size.
