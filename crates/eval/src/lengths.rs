@@ -4,11 +4,12 @@
 //! same), then lifted with the true lengths, the model's mean lengths (the default), the mean
 //! scaled to the true height (`--height`), and lengths measured on the clip
 //! ([`pointlight_lift::lengths_from_clip`], as `--estimate-lengths`) at the model's typical height
-//! or at the true one.
+//! or at the true one; then the true lengths against none given on each validation subject,
+//! held out in turn.
 
 use crate::data::Clip;
 use crate::harness::{make_views, predict, CameraKind, Method, ScaleSource, Score, Settings, View};
-use crate::protocol::{EvalError, Protocol, TEST_SUBJECT};
+use crate::protocol::{EvalError, Protocol, TEST_SUBJECT, VALIDATION_SUBJECTS};
 use pointlight_lift::{lengths_from_clip, reconstruct_measuring_lengths, BoneLengths, Search, LENGTH_REFINE_ROUNDS};
 use pointlight_prior::Prior;
 use pointlight_skeleton::{vec3, Joint, Pose, Segment, SEGMENT_COUNT};
@@ -298,6 +299,58 @@ fn training_bodies(protocol: &Protocol) -> Vec<TrainingBody> {
     bodies
 }
 
+/// The validation subjects' table: each held out in turn from the other training subjects, every
+/// body and camera, PA-MPJPE with the true lengths and with none given, and the clips whose widths
+/// were raised. The settings of the length estimate were chosen on these.
+fn validation(protocol: &Protocol, settings: &Settings) -> Result<String, EvalError> {
+    let mut doc = String::from(
+        "\n## The validation subjects\n\nEach held out in turn from a prior trained on the other training \
+         subjects (the test subject excluded), the same bodies, cameras and noise: PA-MPJPE (mm) with the true \
+         lengths and with none given. The length estimate's settings were chosen on these.\n\n\
+         | subject | body | camera | true lengths | no lengths given | ratio | widths raised |\n\
+         |---|---|---|---:|---:|---:|---:|\n",
+    );
+    for subject in VALIDATION_SUBJECTS {
+        let clips = protocol.clips_of(subject)?;
+        if clips.is_empty() {
+            continue;
+        }
+        let train_on: Vec<&str> = protocol.train_subjects().into_iter().filter(|s| *s != subject).collect();
+        let prior = protocol.train_prior(&train_on)?;
+        let mean = BoneLengths::new(prior.bone_lengths().mean)?;
+        for body in &BODIES {
+            let reshaped = reshape(&clips, body);
+            for camera in [CameraKind::Orthographic, CameraKind::Pinhole] {
+                let views = make_views(&reshaped, camera, NOISE_PX, protocol.seed);
+                let results: Vec<(Score, Score, bool)> = views
+                    .par_iter()
+                    .map(|view| -> Result<_, EvalError> {
+                        let (_, truth, _) = Lengths::True.lift(view, &mean, &prior, settings)?;
+                        let (_, estimated, raised) = Lengths::Estimated.lift(view, &mean, &prior, settings)?;
+                        Ok((Score::of_clip(&truth, &view.truth), Score::of_clip(&estimated, &view.truth), raised))
+                    })
+                    .collect::<Result<_, _>>()?;
+                let (mut truth, mut estimated) = (Score::default(), Score::default());
+                results.iter().for_each(|(t, e, _)| {
+                    truth.merge(t);
+                    estimated.merge(e);
+                });
+                let (t, e) = (truth.mean_mpjpe_procrustes(), estimated.mean_mpjpe_procrustes());
+                let raised = results.iter().filter(|r| r.2).count();
+                let _ = writeln!(
+                    doc,
+                    "| {subject} | {} | {} | {t:.1} | {e:.1} | {:.2} | {raised} of {} |",
+                    body.name,
+                    camera.name(),
+                    e / t,
+                    views.len()
+                );
+            }
+        }
+    }
+    Ok(doc)
+}
+
 /// The report (markdown) of `eval lengths`.
 pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
     let start = Instant::now();
@@ -440,6 +493,7 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
         let _ = writeln!(doc, "| {name} | {} |", cells.join(" | "));
     }
     doc.push_str(&single);
+    doc.push_str(&validation(protocol, &settings)?);
     let bodies = training_bodies(protocol);
     let trials: usize = bodies.iter().map(|b| b.trials).sum();
     let _ = writeln!(
