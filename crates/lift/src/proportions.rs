@@ -49,6 +49,8 @@ pub struct MeasuredLengths {
     pub measured: [bool; SEGMENT_COUNT],
     /// Whether each segment was measured under [`WIDTH_FLOOR`] and raised to it (widths only).
     pub raised: [bool; SEGMENT_COUNT],
+    /// The proportions the estimate started from (the model's), which bound the widths' search.
+    pub proportions: BoneLengths,
 }
 
 /// The clip's bone lengths (orthographic tracks), scaled to `height` metres, starting from the
@@ -119,7 +121,7 @@ pub fn estimate_lengths(
         });
         lengths = BoneLengths::new(filled)?.scaled_to_height(height)?;
     }
-    Ok(MeasuredLengths { lengths, measured, raised })
+    Ok(MeasuredLengths { lengths, measured, raised, proportions: start })
 }
 
 /// Segments refined as one length: a left-right pair, or a segment alone.
@@ -147,6 +149,10 @@ const WIDTH_STEPS: [f64; 3] = [0.08, 0.04, 0.02];
 /// Most moves of one width step: with the steps above, the widths grow at most 1.5-fold. Far
 /// beyond the measure, the path's cost no longer tells widths apart reliably.
 const WIDTH_REPEATS: usize = 3;
+
+/// How far past the starting proportions (each width against the torso) the widths may grow: a
+/// clip that shows a width measures it nearly whole, and the path's cost would widen it further.
+const WIDTH_CAP: f64 = 1.1;
 
 /// Weight (per m², in the sequence cost's units) of a segment's image overshooting its length:
 /// a segment longer in the image than s·L is clamped, and its joint leaves its click.
@@ -229,7 +235,7 @@ pub fn path_cost(
 
 /// The lengths near `measured`'s that make `path` cheapest ([`path_cost`]), at the same height:
 /// first the two widths widened together (`WIDTHS`, steps from 8 % down to 2 %, each repeated
-/// while it pays), then a coordinate search over the left-right groups with relative steps from
+/// while it pays, neither past `WIDTH_CAP` of its starting proportion to the torso), then a coordinate search over the left-right groups with relative steps from
 /// 4 % down to 0.5 %. Segments the clip never saw keep their lengths' share.
 pub fn refine_lengths(
     path: &LiftedPath,
@@ -242,13 +248,24 @@ pub fn refine_lengths(
     let height = measured.lengths.implied_height();
     let mut best = (measured.lengths, path_cost(path, prior, (&measured.lengths, spread), options)?);
     let all_measured = |group: &[Segment]| group.iter().all(|s| measured.measured[s.index()]);
-    // Moves `group` by `factor` up to `times` times while the cost falls; whether it moved.
-    let move_group = |best: &mut (BoneLengths, f64), group: &[Segment], factor: f64, times: usize| {
+    let to_torso = |l: &BoneLengths, s: Segment| l.get(s) / l.get(Segment::Torso);
+    let within_cap =
+        |l: &BoneLengths| WIDTHS.iter().all(|w| to_torso(l, *w) <= WIDTH_CAP * to_torso(&measured.proportions, *w));
+    // Moves `group` by `factor` up to `times` times while the cost falls and the lengths are
+    // `allowed`; whether it moved.
+    let move_group = |best: &mut (BoneLengths, f64),
+                      group: &[Segment],
+                      factor: f64,
+                      times: usize,
+                      allowed: &dyn Fn(&BoneLengths) -> bool| {
         let mut moved = false;
         for _ in 0..times {
             let mut trial = best.0;
             group.iter().for_each(|s| trial.0[s.index()] *= factor);
             let trial = trial.scaled_to_height(height)?;
+            if !allowed(&trial) {
+                break;
+            }
             let cost = path_cost(path, prior, (&trial, spread), options)?;
             if cost >= best.1 {
                 break;
@@ -260,13 +277,13 @@ pub fn refine_lengths(
     };
     if all_measured(WIDTHS) {
         for step in WIDTH_STEPS {
-            move_group(&mut best, WIDTHS, 1.0 + step, WIDTH_REPEATS)?;
+            move_group(&mut best, WIDTHS, 1.0 + step, WIDTH_REPEATS, &within_cap)?;
         }
     }
     for step in REFINE_STEPS {
         for group in GROUPS.into_iter().filter(|g| all_measured(g)) {
-            if !move_group(&mut best, group, 1.0 + step, 1)? {
-                move_group(&mut best, group, 1.0 - step, 1)?;
+            if !move_group(&mut best, group, 1.0 + step, 1, &|_| true)? {
+                move_group(&mut best, group, 1.0 - step, 1, &|_| true)?;
             }
         }
     }

@@ -158,7 +158,8 @@ fn the_true_lengths_make_the_true_path_cheapest_and_refinement_finds_them() {
     let start = with(&[Segment::LeftForearm, Segment::RightForearm], 1.03);
     // Only the swinging limbs are measured: the rigid torso, shoulders and hips keep their shares.
     let limbs = Segment::ALL.map(|s| !matches!(s, Segment::Torso | Segment::Shoulders | Segment::Hips));
-    let measured = MeasuredLengths { lengths: start, measured: limbs, raised: [false; SEGMENT_COUNT] };
+    let raised = [false; SEGMENT_COUNT];
+    let measured = MeasuredLengths { lengths: start, measured: limbs, raised, proportions: truth };
     let refined = refine_lengths(&path, &Flat, &measured, 0.0, &options).unwrap();
     assert!((refined.implied_height() - height).abs() < 1e-9);
     assert!(cost(&refined) < cost(&start));
@@ -270,7 +271,8 @@ fn widths_measured_far_short_by_a_person_never_facing_the_camera_are_searched_ba
         assert!(image < start.get(s), "{}: {image} against {}", s.name(), start.get(s));
     }
     let start = start.scaled_to_height(truth.implied_height()).unwrap();
-    let measured = MeasuredLengths { lengths: start, measured: [true; SEGMENT_COUNT], raised: [false; SEGMENT_COUNT] };
+    let (measured, raised) = ([true; SEGMENT_COUNT], [false; SEGMENT_COUNT]);
+    let measured = MeasuredLengths { lengths: start, measured, raised, proportions: truth };
     let clip = SeenClip::new(points, configs);
     let refined = refine_lengths(&clip.path(), &prior, &measured, 0.0, &one_scale()).unwrap();
     for s in [Segment::Shoulders, Segment::Hips] {
@@ -278,5 +280,16 @@ fn widths_measured_far_short_by_a_person_never_facing_the_camera_are_searched_ba
         let ratio = |l: &BoneLengths| l.get(s) / l.get(Segment::LeftUpperArm);
         let error = ratio(&refined) / ratio(&truth) - 1.0;
         assert!(error.abs() < 0.03, "{}: {:+.1} % off after refinement", s.name(), 100.0 * error);
+    }
+    // Proportions a fifth narrower than the truth bound the search: the widths grow from the
+    // measure but stop a tenth past the proportions, against the torso, short of the truth.
+    let mut narrow = truth;
+    [Segment::Shoulders, Segment::Hips].iter().for_each(|s| narrow.0[s.index()] *= 0.8);
+    let bounded = MeasuredLengths { proportions: narrow, ..measured };
+    let refined = refine_lengths(&clip.path(), &prior, &bounded, 0.0, &one_scale()).unwrap();
+    for s in [Segment::Shoulders, Segment::Hips] {
+        let to_torso = |l: &BoneLengths| l.get(s) / l.get(Segment::Torso);
+        let share = to_torso(&refined) / to_torso(&narrow);
+        assert!(share > 1.03 && share <= 1.1 + 1e-9, "{}: {share:.3} of the proportions' width", s.name());
     }
 }
