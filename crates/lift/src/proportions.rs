@@ -235,8 +235,9 @@ pub fn path_cost(
 
 /// The lengths near `measured`'s that make `path` cheapest ([`path_cost`]), at the same height:
 /// first the two widths widened together (`WIDTHS`, steps from 8 % down to 2 %, each repeated
-/// while it pays, neither past `WIDTH_CAP` of its starting proportion to the torso), then a coordinate search over the left-right groups with relative steps from
-/// 4 % down to 0.5 %. Segments the clip never saw keep their lengths' share.
+/// while it pays, neither past `WIDTH_CAP` of its starting proportion to the torso), then a
+/// coordinate search over the left-right groups with relative steps from 4 % down to 0.5 %.
+/// Segments the clip never saw keep their lengths' share.
 pub fn refine_lengths(
     path: &LiftedPath,
     prior: &(impl FactoredPrior + Sync),
