@@ -302,8 +302,7 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
     // Validation: each subject held out from a prior trained on the other training subjects.
     let mut folds = Vec::new();
     for subject in VALIDATION_SUBJECTS {
-        let train_ids: Vec<&str> = protocol.train_subjects().into_iter().filter(|s| *s != subject).collect();
-        let prior = protocol.train_prior(&train_ids)?;
+        let prior = protocol.prior_without(subject)?;
         let views = make_views(&protocol.clips_of(subject)?, CameraKind::Orthographic, 0.0, protocol.seed);
         folds.push((prior, views));
     }

@@ -282,7 +282,8 @@ fn training_bodies(protocol: &Protocol) -> Vec<TrainingBody> {
                 let total: f64 = frames.iter().flat_map(|p| group.iter().map(|s| p.segment_length(*s))).sum();
                 total / (frames.len() * group.len()) as f64
             });
-            let key = [1, 2, 3, 4, 5].map(|g| (100.0 * lengths[g]).round() as i64);
+            // Every group but the first and last of PROPORTION_GROUPS (shoulders, torso).
+            let key = std::array::from_fn(|g| (100.0 * lengths[g + 1]).round() as i64);
             match bodies.iter_mut().find(|b| b.key == key) {
                 Some(body) => {
                     body.trials += 1;
@@ -315,8 +316,7 @@ fn validation(protocol: &Protocol, settings: &Settings) -> Result<String, EvalEr
         if clips.is_empty() {
             continue;
         }
-        let train_on: Vec<&str> = protocol.train_subjects().into_iter().filter(|s| *s != subject).collect();
-        let prior = protocol.train_prior(&train_on)?;
+        let prior = protocol.prior_without(subject)?;
         let mean = BoneLengths::new(prior.bone_lengths().mean)?;
         for body in &BODIES {
             let reshaped = reshape(&clips, body);

@@ -119,6 +119,12 @@ impl Protocol {
         Ok(trained.prior)
     }
 
+    /// The prior trained on every training subject but `held_out` (a validation fold).
+    pub fn prior_without(&self, held_out: &str) -> Result<Prior, EvalError> {
+        let train_on: Vec<&str> = self.train_subjects().into_iter().filter(|s| *s != held_out).collect();
+        self.train_prior(&train_on)
+    }
+
     /// The full-length clips of one subject (evenly thinned to a few with `--quick`).
     pub fn clips_of(&self, subject: &str) -> Result<Vec<Clip>, EvalError> {
         Ok(self.thin(clips(self.subjects.trials_of(subject)?, CLIP_FRAMES)))

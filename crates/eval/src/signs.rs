@@ -169,8 +169,7 @@ fn mark_subject(protocol: &Protocol, subject: &str, settings: &Settings) -> Resu
     if clips.is_empty() {
         return Ok(None);
     }
-    let train_on: Vec<&str> = protocol.train_subjects().into_iter().filter(|s| *s != subject).collect();
-    let prior = protocol.train_prior(&train_on)?;
+    let prior = protocol.prior_without(subject)?;
     let mean = prior.bone_lengths().mean;
     let views = make_views(&clips, CameraKind::Orthographic, TUNING_NOISE_PX, protocol.seed);
     let mark_view = |view: &View| -> Result<_, EvalError> {

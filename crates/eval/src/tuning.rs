@@ -125,8 +125,7 @@ impl Validation {
         let mut folds = Vec::new();
         for subject in VALIDATION_SUBJECTS {
             let clips = protocol.clips_of(subject)?;
-            let train_ids: Vec<&str> = protocol.train_subjects().into_iter().filter(|s| *s != subject).collect();
-            let prior = protocol.train_prior(&train_ids)?;
+            let prior = protocol.prior_without(subject)?;
             let views = [CameraKind::Orthographic, CameraKind::Pinhole]
                 .map(|camera| make_views(&clips, camera, TUNING_NOISE_PX, protocol.seed));
             folds.push((prior, views));

@@ -53,8 +53,7 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
         if clips.is_empty() {
             continue;
         }
-        let train_on: Vec<&str> = protocol.train_subjects().into_iter().filter(|s| *s != subject).collect();
-        let prior = protocol.train_prior(&train_on)?;
+        let prior = protocol.prior_without(subject)?;
         let mean = prior.bone_lengths().mean;
         let views = make_views(&clips, CameraKind::Orthographic, NOISE_PX, protocol.seed);
         let score = |method: Method, settings: &Settings| {

@@ -109,14 +109,12 @@ pub fn estimate_lengths(
         let size = quantile(&all, 0.5);
         let others = ratios(&|s| !WIDTHS.contains(s));
         let body = if others.is_empty() { size } else { quantile(&others, 0.5) };
-        raised = std::array::from_fn(|i| {
-            let floor = WIDTH_FLOOR * start.0[i] * body;
-            measured[i] && WIDTHS.contains(&Segment::ALL[i]) && measures[i] < floor
-        });
+        let floors: [f64; SEGMENT_COUNT] = std::array::from_fn(|i| WIDTH_FLOOR * start.0[i] * body);
+        raised = std::array::from_fn(|i| measured[i] && WIDTHS.contains(&Segment::ALL[i]) && measures[i] < floors[i]);
         // The unmeasured keep their starting share, at the measured segments' size against the start.
         let filled = std::array::from_fn(|i| match (measured[i], raised[i]) {
             (false, _) => start.0[i] * size,
-            (true, true) => WIDTH_FLOOR * start.0[i] * body,
+            (true, true) => floors[i],
             (true, false) => measures[i],
         });
         lengths = BoneLengths::new(filled)?.scaled_to_height(height)?;
