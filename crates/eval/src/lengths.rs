@@ -399,7 +399,8 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
          estimated scale, left and right averaged, a width under {} of its share at the other segments' size \
          raised to that, {} rounds, at the model's typical height \
          (`pointlight_lift::lengths_from_clip`); the same lengths with each depth the one expected when a \
-         length is known to within {:.0} % (`FrameCandidates::with_spread`); then {} round(s) of refinement with \
+         length is known to within {:.0} % (`FrameCandidates::with_spread`), and through a pinhole measured \
+         again with each segment at its depth in the clip solved at the first measure; then {} round(s) of refinement with \
          the signs (the path's cost at lengths near those: the shoulders' and hips' widths together over a \
          wide range, then a coordinate search over the seven left-right groups; the path solved again at the \
          best). The last row is the same at the true height (`--height`). \

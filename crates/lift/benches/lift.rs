@@ -187,20 +187,30 @@ fn sequence_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &
         g.bench_function(name, |b| b.iter(|| input_tracks(black_box(&doc), &options, MAX_END_HOLD).unwrap()));
     }
     // The whole pipeline when no lengths are given (`reconstruct` without --bone-lengths): lengths
-    // measured, the clip solved, the lengths refined with the signs, the clip solved again.
-    g.bench_function("whole_pipeline_estimating_lengths", |b| {
-        b.iter(|| {
-            pointlight_lift::reconstruct_measuring_lengths(
-                black_box(&doc),
-                prior,
-                &lengths,
-                &Options::default(),
-                lengths.implied_height(),
-                pointlight_lift::LENGTH_REFINE_ROUNDS,
-            )
-            .unwrap()
-        })
+    // measured, the clip solved, the lengths refined with the signs, the clip solved again; through
+    // a pinhole the lengths are measured once more, at each segment's depth in a first solution.
+    let pinhole = Options { camera: pointlight_lift::Camera::Pinhole { focal: 1000.0 }, ..Options::default() };
+    g.bench_function("whole_pipeline_pinhole", |b| {
+        b.iter(|| pointlight_lift::reconstruct(black_box(&doc), prior, &lengths, &pinhole).unwrap())
     });
+    for (name, options) in [
+        ("whole_pipeline_estimating_lengths", Options::default()),
+        ("whole_pipeline_estimating_lengths_pinhole", pinhole),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                pointlight_lift::reconstruct_measuring_lengths(
+                    black_box(&doc),
+                    prior,
+                    &lengths,
+                    &options,
+                    lengths.implied_height(),
+                    pointlight_lift::LENGTH_REFINE_ROUNDS,
+                )
+                .unwrap()
+            })
+        });
+    }
     g.finish();
 
     let mut g = c.benchmark_group(format!("brute_force_dp/{name}"));

@@ -67,6 +67,7 @@ pub use smooth::{smooth_robust, smooth_seen, smooth_tracks, smooth_weighted, Rob
 
 use pointlight_skeleton::ranges::{Bounds, METRES};
 use pointlight_skeleton::{pose2d, pose3d, Joint, Pose, JOINT_COUNT};
+use proportions::estimate_lengths_corrected;
 use rayon::prelude::*;
 use scale::{depth_factors, estimate_scales_corrected, DepthFactors};
 use serde_json::{json, Map, Value};
@@ -311,6 +312,20 @@ pub fn reconstruct_measuring_lengths(
     let mut measured =
         estimate_lengths(&tracks.points, &tracks.seen, &prepared.numbers, start, &options.scale, height)?;
     let spread = LENGTH_SPREAD;
+    if let Camera::Pinhole { focal } = options.camera {
+        // Those are lengths at the root's depth: measure again at each segment's depth in the
+        // solution at the first measure.
+        let factors = prepared.solve(prior, &measured.lengths, spread, options)?.depth_factors(focal);
+        measured = estimate_lengths_corrected(
+            &tracks.points,
+            &tracks.seen,
+            &factors,
+            &prepared.numbers,
+            start,
+            &options.scale,
+            height,
+        )?;
+    }
     // The search scores a fixed number of frames, so that its time does not grow with the clip: a
     // longer clip's sampled runs are solved alone, at the whole clip's scales, for it.
     let sample = proportions::refine_sample(prepared.numbers.len());
@@ -368,6 +383,15 @@ struct Solved {
     sign_logits: Option<Vec<[f64; pointlight_skeleton::SEGMENT_COUNT]>>,
     path: Vec<Config>,
     scales: Vec<f64>,
+}
+
+impl Solved {
+    /// Each frame's [`depth_factors`] in this solution, its root `focal / scale` from the camera.
+    fn depth_factors(&self, focal: f64) -> Vec<DepthFactors> {
+        (0..self.path.len())
+            .map(|n| depth_factors(&self.frames[n].camera_pose(self.path[n]), focal / self.scales[n]))
+            .collect()
+    }
 }
 
 impl Prepared {
@@ -481,11 +505,14 @@ impl Prepared {
         // Through a pinhole, limbs nearer the camera than the root look too long for the root's
         // depth and push the first bounds up: correct each by its depth in the first solution,
         // and solve again.
-        let factors: Vec<DepthFactors> = (0..solved.path.len())
-            .map(|n| depth_factors(&solved.frames[n].camera_pose(solved.path[n]), focal / solved.scales[n]))
-            .collect();
-        let scales =
-            estimate_scales_corrected(&tracks.points, &tracks.seen, &factors, numbers, lengths, &options.scale)?;
+        let scales = estimate_scales_corrected(
+            &tracks.points,
+            &tracks.seen,
+            &solved.depth_factors(focal),
+            numbers,
+            lengths,
+            &options.scale,
+        )?;
         self.solve_at(prior, (lengths, spread), options, scales)
     }
 

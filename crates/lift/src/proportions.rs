@@ -4,7 +4,10 @@
 //! lengths in turn: start from the prior's proportions, and alternate. The overall size is not
 //! observable from one camera, so the result is scaled to a given standing height.
 
-use crate::scale::{estimate_scales, image_length, quantile, segment_seen, ScaleOptions};
+use crate::scale::{
+    estimate_scales, estimate_scales_corrected, image_length, quantile, segment_seen, DepthFactors, ScaleOptions,
+    NO_DEPTH_CORRECTION,
+};
 use crate::{sequence, BoneLengths, Config, FactoredPrior, FrameCandidates, LiftError, Options, Points2, Projection};
 use pointlight_skeleton::{Pose, Segment, JOINT_COUNT, SEGMENT_COUNT};
 use rayon::prelude::*;
@@ -64,19 +67,35 @@ pub fn estimate_lengths(
     options: &ScaleOptions,
     height: f64,
 ) -> Result<MeasuredLengths, LiftError> {
+    let factors = vec![NO_DEPTH_CORRECTION; frames.len()];
+    estimate_lengths_corrected(frames, seen, &factors, numbers, start, options, height)
+}
+
+/// [`estimate_lengths`] through a pinhole: each frame's image lengths, and its scale's bounds,
+/// multiplied by its segments' depth `factors` (Z / Z_root in a first solution), since a segment
+/// nearer the camera than the root looks longer than it is at the root's depth.
+pub(crate) fn estimate_lengths_corrected(
+    frames: &[Points2],
+    seen: &[[bool; JOINT_COUNT]],
+    factors: &[DepthFactors],
+    numbers: &[u64],
+    start: &BoneLengths,
+    options: &ScaleOptions,
+    height: f64,
+) -> Result<MeasuredLengths, LiftError> {
     let start = start.scaled_to_height(height)?;
     let mut lengths = start;
     let mut measured = [false; SEGMENT_COUNT];
     let mut raised = [false; SEGMENT_COUNT];
     let mut metric = Vec::with_capacity(frames.len());
     for _ in 0..LENGTH_ROUNDS {
-        let scales = estimate_scales(frames, Some(seen), numbers, &lengths, options)?;
+        let scales = estimate_scales_corrected(frames, seen, factors, numbers, &lengths, options)?;
         let mut measures = [f64::NAN; SEGMENT_COUNT];
         for segment in Segment::ALL {
             metric.clear();
-            for ((points, seen), s) in frames.iter().zip(seen).zip(&scales) {
+            for (((points, seen), s), factors) in frames.iter().zip(seen).zip(&scales).zip(factors) {
                 if segment_seen(seen, segment) {
-                    metric.push(image_length(points, segment) / s);
+                    metric.push(image_length(points, segment) / s * factors[segment.index()]);
                 }
             }
             if !metric.is_empty() {
@@ -359,6 +378,44 @@ mod tests {
         // The start's proportions are far off: it is the clip that was measured.
         assert!((start.scaled_to_height(truth.implied_height()).unwrap().get(Segment::Shoulders) / 0.26 - 1.0) > 0.2);
         assert!(estimate_lengths(&frames, &seen, &numbers, &start, &options, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn through_a_pinhole_each_segment_is_measured_at_its_own_depth() {
+        use crate::scale::depth_factors;
+        let truth = BoneLengths::new([0.36, 0.29, 0.25, 0.29, 0.25, 0.19, 0.47, 0.49, 0.47, 0.49, 0.49]).unwrap();
+        // The figure of `clip` in metres, each limb's far end towards the camera by what its
+        // length leaves, the mid-hip 2.5 m in front of a 1000 px pinhole.
+        let (focal, root_depth) = (1000.0, 2.5);
+        let poses: Vec<Pose> = clip(&truth, 1.0, 200)
+            .iter()
+            .map(|p| {
+                let mut pose = Pose::new(p.map(|[x, y]| [x, -y, 0.0]));
+                for (parent, child, segment) in Segment::LIMB_CHAINS {
+                    let d = pose.segment_length(segment);
+                    let z = pose.joint(parent)[2] + (truth.get(segment).powi(2) - d * d).max(0.0).sqrt();
+                    pose.points[child.index()][2] = z;
+                }
+                pose
+            })
+            .collect();
+        let frames: Vec<Points2> = poses
+            .iter()
+            .map(|p| p.points.map(|[x, y, z]| [focal * x / (root_depth - z), -focal * y / (root_depth - z)]))
+            .collect();
+        let factors: Vec<DepthFactors> = poses.iter().map(|p| depth_factors(p, root_depth)).collect();
+        let numbers: Vec<u64> = (0..frames.len() as u64).collect();
+        let seen = vec![[true; JOINT_COUNT]; frames.len()];
+        let options = ScaleOptions { mode: ScaleMode::Sequence, ..ScaleOptions::default() };
+        let height = truth.implied_height();
+        let worst = |got: &MeasuredLengths| {
+            Segment::ALL.iter().map(|s| (got.lengths.get(*s) / truth.get(*s) - 1.0).abs()).fold(0.0, f64::max)
+        };
+        let plain = estimate_lengths(&frames, &seen, &numbers, &truth, &options, height).unwrap();
+        let corrected =
+            estimate_lengths_corrected(&frames, &seen, &factors, &numbers, &truth, &options, height).unwrap();
+        assert!(worst(&corrected) < 0.02, "corrected: {:.3}", worst(&corrected));
+        assert!(worst(&plain) > 2.0 * worst(&corrected), "at the root's depth: {:.3}", worst(&plain));
     }
 
     #[test]

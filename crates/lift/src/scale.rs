@@ -128,7 +128,7 @@ pub(crate) fn segment_seen(seen: &[bool; JOINT_COUNT], segment: Segment) -> bool
 pub(crate) type DepthFactors = [f64; SEGMENT_COUNT];
 
 /// No correction: every segment at the root's depth (orthographic projection).
-const NO_DEPTH_CORRECTION: DepthFactors = [1.0; SEGMENT_COUNT];
+pub(crate) const NO_DEPTH_CORRECTION: DepthFactors = [1.0; SEGMENT_COUNT];
 
 /// Z / Z_root of every segment's midpoint for a pose in camera coordinates (z towards the camera,
 /// the root's z at 0) whose root lies `root_depth` metres in front of the camera.
