@@ -12,7 +12,7 @@
 use crate::{AnnotateError, Source};
 use pointlight_skeleton::input::{read_text, Content};
 use pointlight_skeleton::pose2d::{self, Point};
-use pointlight_skeleton::ranges::FPS;
+use pointlight_skeleton::ranges::{FPS, FRAME_COUNT, IMAGE_SIZE, PIXELS};
 use pointlight_skeleton::InputErrorKind::{Io, Parameter, Syntax, Value, Version};
 use pointlight_skeleton::{remove_output, write_atomic, Joint, JOINT_COUNT};
 use serde::{Deserialize, Serialize};
@@ -71,14 +71,33 @@ enum RawJoint {
     Word(String),
 }
 
+/// A point within the pose2d reader's range ([`PIXELS`]), so that what the page posts is what
+/// `reconstruct` reads back.
+fn checked_point(uv: [f64; 2]) -> Result<[f64; 2], String> {
+    for (axis, v) in ["u", "v"].iter().zip(uv) {
+        PIXELS.check(v).map_err(|m| format!("a point's {axis} {m}"))?;
+    }
+    Ok(uv)
+}
+
+/// An image size (if known) and a video's frame count (if known) within the pose2d reader's
+/// ranges and [`FRAME_COUNT`].
+fn checked_media(image_size: Option<[f64; 2]>, frame_count: Option<u64>) -> Result<(), String> {
+    for (what, v) in ["width", "height"].iter().zip(image_size.into_iter().flatten()) {
+        IMAGE_SIZE.check(v).map_err(|m| format!("image_size {what} {m}"))?;
+    }
+    if let Some(n) = frame_count {
+        FRAME_COUNT.check(n as f64).map_err(|m| format!("frame_count {m}"))?;
+    }
+    Ok(())
+}
+
 impl TryFrom<RawJoint> for JointState {
     type Error = String;
     fn try_from(raw: RawJoint) -> Result<JointState, String> {
         match raw {
-            RawJoint::Point(uv) if uv.iter().all(|v| v.is_finite()) => Ok(JointState::Clicked(uv)),
-            RawJoint::Point(uv) => Err(format!("a point must be finite, got {uv:?}")),
-            RawJoint::Copied { copied } if copied.iter().all(|v| v.is_finite()) => Ok(JointState::Copied(copied)),
-            RawJoint::Copied { copied } => Err(format!("a point must be finite, got {copied:?}")),
+            RawJoint::Point(uv) => Ok(JointState::Clicked(checked_point(uv)?)),
+            RawJoint::Copied { copied } => Ok(JointState::Copied(checked_point(copied)?)),
             RawJoint::Word(w) if w == "pending" => Ok(JointState::Pending),
             RawJoint::Word(w) if w == "hidden" => Ok(JointState::Hidden),
             RawJoint::Word(w) => {
@@ -302,9 +321,7 @@ impl Session {
 
     /// What the page measured: the picture size, and for a video the number of frames at `fps`.
     pub fn set_media(&mut self, image_size: [f64; 2], video_frames: Option<u64>) -> Result<(), String> {
-        if !image_size.iter().all(|v| v.is_finite() && *v > 0.0) {
-            return Err(format!("image_size must be two positive numbers, got {image_size:?}"));
-        }
+        checked_media(Some(image_size), video_frames)?;
         self.image_size = Some(image_size);
         if self.video {
             match video_frames {
@@ -415,6 +432,7 @@ fn read_sidecar(path: &Path, source: &Path) -> Result<Saved, AnnotateError> {
             ),
         ));
     }
+    checked_media(file.image_size, file.frame_count).map_err(|m| err(Value, m))?;
     if file.every == 0 || file.fps.is_some_and(|f| !valid_fps(f)) {
         return Err(err(
             Value,
@@ -618,6 +636,34 @@ mod tests {
             e.path.as_ref().unwrap().ends_with("v.pose2d.json.session.json") && e.message.contains("--fps 10"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn out_of_range_media_and_points_are_refused_and_never_saved() {
+        let f = fixture();
+        let out = f.dir.path().join("huge.pose2d.json");
+        let mut s = Session::open(&f.video, &out, None, None).unwrap();
+        // A frame count that would size every view's allocation: refused before it is kept.
+        let e = s.set_media([640.0, 480.0], Some(10_000_000_000_000)).unwrap_err();
+        assert!(e.contains("frame_count must be 1 to 1000000 frames"), "{e}");
+        assert_eq!(s.frame_count(), None);
+        assert!(s.set_media([1e308, 480.0], Some(10)).unwrap_err().contains("image_size width"));
+        s.set_media([640.0, 480.0], Some(10)).unwrap();
+        s.save().unwrap();
+        // A session file edited (or saved by an older build) with such a count fails on resume,
+        // naming the file, instead of aborting.
+        let sidecar = sidecar_path(&out);
+        let text = std::fs::read_to_string(&sidecar).unwrap();
+        std::fs::write(&sidecar, text.replace("\"frame_count\": 10", "\"frame_count\": 10000000000000")).unwrap();
+        let e = Session::open(&f.video, &out, None, None).unwrap_err();
+        assert!(e.path.as_ref().unwrap().ends_with("huge.pose2d.json.session.json"), "{e}");
+        assert!(e.message.contains("frame_count must be"), "{e}");
+        // Points outside the pose2d reader's range, as the page might post them.
+        for raw in ["[1e300, 5]", "{\"copied\": [5, -2e6]}"] {
+            let e = serde_json::from_str::<JointState>(raw).unwrap_err().to_string();
+            assert!(e.contains("must be within ±1000000 px"), "{raw}: {e}");
+        }
+        assert_eq!(serde_json::from_str::<JointState>("[3, 4]").unwrap(), JointState::Clicked([3.0, 4.0]));
     }
 
     #[test]

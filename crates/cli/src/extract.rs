@@ -41,6 +41,34 @@ pub struct Args {
     pub quiet: bool,
 }
 
+impl Args {
+    /// Every file the command reads: an output may be none of them.
+    fn inputs(&self) -> Vec<&Path> {
+        [Some(self.input.as_path()), self.asf.as_deref(), self.joint_map.as_deref(), self.frame_rates.as_deref()]
+            .into_iter()
+            .flatten()
+            .collect()
+    }
+}
+
+/// The pose3d file of each extracted file under `out_dir`: its relative path with the extension
+/// `.pose3d.json`, or, where two files of a folder differ only in their extension
+/// (`walk_01.bvh`, `walk_01.amc`), with theirs kept (`walk_01.bvh.pose3d.json`).
+fn targets(out_dir: &Path, relatives: &[&str]) -> Vec<PathBuf> {
+    let plain = |relative: &str| Path::new(relative).with_extension("pose3d.json");
+    let mut counts: std::collections::BTreeMap<PathBuf, usize> = std::collections::BTreeMap::new();
+    for relative in relatives {
+        *counts.entry(plain(relative)).or_default() += 1;
+    }
+    relatives
+        .iter()
+        .map(|relative| match counts[&plain(relative)] {
+            1 => out_dir.join(plain(relative)),
+            _ => out_dir.join(format!("{relative}.pose3d.json")),
+        })
+        .collect()
+}
+
 pub fn run(args: Args) -> Result<(), Failure> {
     let joint_map = args.joint_map.as_deref().map(JointMap::read).transpose()?;
     let options = ExtractOptions { units: args.units, up: args.up, joint_map, fps: args.fps };
@@ -55,8 +83,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
 
 fn extract_file(args: &Args, options: &ExtractOptions) -> Result<(), Failure> {
     let output = args.output.as_deref().unwrap_or(Path::new(STDOUT));
-    let inputs: Vec<&Path> = [Some(args.input.as_path()), args.asf.as_deref()].into_iter().flatten().collect();
-    refuse_overwriting(output, &inputs)?;
+    refuse_overwriting(output, &args.inputs())?;
     let sequence = read_motion_file(&args.input, args.asf.as_deref(), options)?;
     write_pose3d(output, &sequence)?;
     if !args.quiet {
@@ -94,13 +121,17 @@ fn extract_folder(args: &Args, options: &ExtractOptions) -> Result<(), Failure> 
     });
     bar.finish_and_clear();
 
-    for file in &report.extracted {
-        // Zip member names were checked not to climb out (no `..`, not absolute).
-        let target = out_dir.join(&file.relative).with_extension("pose3d.json");
+    let relatives: Vec<&str> = report.extracted.iter().map(|f| f.relative.as_str()).collect();
+    // Zip member names were checked not to climb out (no `..`, not absolute).
+    let targets = targets(out_dir, &relatives);
+    for target in &targets {
+        refuse_overwriting(target, &args.inputs())?;
+    }
+    for (file, target) in report.extracted.iter().zip(&targets) {
         if let Some(parent) = target.parent() {
             std::fs::create_dir_all(parent).map_err(|e| output_failure(parent, e))?;
         }
-        write_pose3d(&target, &file.sequence)?;
+        write_pose3d(target, &file.sequence)?;
     }
     if !args.quiet {
         eprintln!("{}", summary(&args.input, out_dir, &report));
@@ -137,4 +168,19 @@ fn summary(input: &Path, out_dir: &Path, report: &TreeReport) -> String {
 
 fn write_pose3d(path: &Path, sequence: &Sequence) -> Result<(), Failure> {
     write_atomic(path, |w| Document::from_sequence(sequence).write_json(w)).map_err(|e| output_failure(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::targets;
+    use std::path::{Path, PathBuf};
+
+    #[test]
+    fn files_differing_only_in_extension_get_outputs_of_their_own() {
+        let out = Path::new("out");
+        let got = targets(out, &["a/walk_01.bvh", "a/walk_01.amc", "a/run.bvh", "b/walk_01.bvh"]);
+        let want =
+            ["a/walk_01.bvh.pose3d.json", "a/walk_01.amc.pose3d.json", "a/run.pose3d.json", "b/walk_01.pose3d.json"];
+        assert_eq!(got, want.map(|w| out.join(w)).to_vec() as Vec<PathBuf>);
+    }
 }

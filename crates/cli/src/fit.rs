@@ -2,7 +2,7 @@
 //! (the committed model loads, is consistent with the current code and, where the data is
 //! present, is reproduced bit for bit by retraining).
 
-use crate::{output_failure, refuse_stdout, Failure};
+use crate::{output_failure, refuse_overwriting, refuse_stdout, shown, Failure};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use pointlight_mocap::{extract_tree, ExtractOptions, FrameRateRule, FrameRates, MocapError, PathGlobs};
 use pointlight_prior::data::{data_digest, subject_of};
@@ -12,7 +12,8 @@ use pointlight_prior::{
 };
 use pointlight_skeleton::input::{read_input, read_text, Content};
 use pointlight_skeleton::ranges::FPS;
-use pointlight_skeleton::{write_atomic, Sequence};
+use pointlight_skeleton::{remove_output, write_atomic, Sequence};
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -250,23 +251,25 @@ fn train_on(
     Ok((Trained { prior, report: trained.report }, data))
 }
 
-/// Files, seconds of motion and poses kept of each source folder, sorted by folder.
+/// Files, subjects, seconds of motion and poses kept of each source folder, sorted by folder.
 fn source_summaries(data: &Data, poses_per_take: &[usize]) -> Vec<SourceSummary> {
-    let mut sources: Vec<SourceSummary> = Vec::new();
-    for ((sequence, Origin { folder, .. }), &poses) in data.train.iter().zip(&data.train_origins).zip(poses_per_take) {
-        let at = match sources.binary_search_by(|s| s.folder.as_str().cmp(folder)) {
-            Ok(at) => at,
-            Err(at) => {
-                sources.insert(at, SourceSummary { folder: folder.clone(), files: 0, seconds: 0.0, poses: 0 });
-                at
-            }
-        };
-        let source = &mut sources[at];
+    let mut sources: BTreeMap<&str, (SourceSummary, BTreeSet<&str>)> = BTreeMap::new();
+    for ((sequence, Origin { folder, subject, .. }), &poses) in
+        data.train.iter().zip(&data.train_origins).zip(poses_per_take)
+    {
+        let (source, subjects) = sources.entry(folder).or_insert_with(|| {
+            let empty = SourceSummary { folder: folder.clone(), files: 0, subjects: 0, seconds: 0.0, poses: 0 };
+            (empty, BTreeSet::new())
+        });
         source.files += 1;
         source.seconds += sequence.frames.len() as f64 / sequence.fps;
         source.poses += poses as u64;
+        subjects.insert(subject);
     }
     sources
+        .into_values()
+        .map(|(source, subjects)| SourceSummary { subjects: subjects.len() as u64, ..source })
+        .collect()
 }
 
 /// `models/prior-v1.bin` → `models/prior-v1.json`.
@@ -342,8 +345,33 @@ fn weighting_note(w: &Weighting) -> String {
     [cap("takes", w.take_seconds), cap("subjects", w.subject_seconds)].into_iter().flatten().collect()
 }
 
-pub fn run(args: Args) -> Result<(), Failure> {
+/// Refuses a model path whose card would be the model itself, one that is not a plain file
+/// (`/dev/null` would put the card at `/dev/null.json`), and either output over an input.
+fn check_outputs(args: &Args) -> Result<(), Failure> {
     refuse_stdout("--output", &args.output, "the model card is written beside the model file")?;
+    let card = card_path(&args.output);
+    if card == args.output {
+        return Err(Failure::input(format!(
+            "{}: the model card is written beside the model with the extension .json, which would be the model \
+             itself: give the model another extension (e.g. .bin)",
+            shown(&args.output)
+        )));
+    }
+    if std::fs::metadata(&args.output).is_ok_and(|m| !m.is_file()) {
+        return Err(Failure::input(format!(
+            "{}: is not a plain file; the model and its card {} need one (give a file path)",
+            shown(&args.output),
+            card.display()
+        )));
+    }
+    let mut inputs: Vec<&Path> = args.inputs.iter().map(PathBuf::as_path).collect();
+    inputs.extend([args.evidence.as_deref(), args.frame_rates.as_deref()].into_iter().flatten());
+    refuse_overwriting(&args.output, &inputs)?;
+    refuse_overwriting(&card, &inputs)
+}
+
+pub fn run(args: Args) -> Result<(), Failure> {
+    check_outputs(&args)?;
     let start = Instant::now();
     let params = args.params();
     // Read the evidence first: a bad table must fail before minutes of training.
@@ -356,9 +384,14 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let (trained, data) = train_on(&args.inputs, &args.exclude_subjects, &params, &reading, &bar)?;
     bar.finish_and_clear();
     let prior = &trained.prior;
-    prior.save(&args.output).map_err(|e| output_failure(&args.output, e))?;
     let card = card_path(&args.output);
+    // A run that fails leaves neither output: the card first, then the model, and the card
+    // removed again if the model cannot be written.
     write_json(&card, &prior.model_card(evidence))?;
+    if let Err(e) = prior.save(&args.output) {
+        let _ = remove_output(&card);
+        return Err(output_failure(&args.output, e));
+    }
     let seconds = start.elapsed().as_secs_f64();
     if let Some(table) = &args.record_heldout {
         record_heldout(table, prior, seconds)?;
@@ -389,8 +422,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
         }
         for source in &prior.info().data.origin.sources {
             eprintln!(
-                "  {:<24} {:>3} files {:>7.1} s {:>6} poses",
-                source.folder, source.files, source.seconds, source.poses
+                "  {:<24} {:>3} files {:>3} subjects {:>7.1} s {:>6} poses",
+                source.folder, source.files, source.subjects, source.seconds, source.poses
             );
         }
         for (name, fit) in [("upper", r.upper), ("lower", r.lower), ("coupling", r.coupling)] {

@@ -14,7 +14,7 @@ use clap::{CommandFactory, FromArgMatches, Subcommand};
 use pointlight_skeleton::{InputError, InputErrorKind};
 use std::ffi::OsStr;
 use std::fmt::Display;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// What `reconstruct` runs: a subcommand, or without one the reconstruction itself.
 pub enum ReconstructRun {
@@ -147,6 +147,21 @@ pub fn refuse_overwriting(output: &Path, inputs: &[&Path]) -> Result<(), Failure
         ))),
         None => Ok(()),
     }
+}
+
+/// Refuses two outputs that name one file, existing or not: the second write would replace the
+/// first.
+pub fn refuse_one_file(flag: &str, output: &Path, other: &Path) -> Result<(), Failure> {
+    let absolute = |p: &Path| std::path::absolute(p).map(|a| a.components().collect::<PathBuf>());
+    let same_path = matches!((absolute(output), absolute(other)), (Ok(a), Ok(b)) if a == b);
+    if same_path || same_file(output, other) {
+        return Err(Failure::input(format!(
+            "{flag} {}: is also the output {}; give each output its own file",
+            shown(output),
+            shown(other)
+        )));
+    }
+    Ok(())
 }
 
 /// Whether two paths name one existing file. By `stat`, not by opening them as the `same-file`

@@ -1,6 +1,6 @@
 //! The `reconstruct` command: flags → [`pointlight_lift::reconstruct`] → pose3d JSON or CSV.
 
-use crate::{output_failure, refuse_overwriting, shell_word, Failure};
+use crate::{output_failure, refuse_one_file, refuse_overwriting, shell_word, Failure};
 use clap::ValueEnum;
 use pointlight_lift::{
     sequence::TravelNorm, BoneLengths, Camera, LiftError, Options, ScaleMode, ScaleOptions, ScaleSegments, Search,
@@ -243,6 +243,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     refuse_overwriting(&args.output, &inputs)?;
     if let Some(bvh) = &args.bvh {
         refuse_overwriting(bvh, &inputs)?;
+        refuse_one_file("--bvh", bvh, &args.output)?;
     }
     let prior = load_prior(args.model.as_deref())?;
     if args.top_k > pointlight_lift::CONFIG_COUNT {
@@ -335,16 +336,22 @@ pub fn run(args: Args) -> Result<(), Failure> {
     if !raised.is_empty() {
         document.extra.insert("bone_lengths_raised".into(), raised.into());
     }
-    if let Some(bvh) = &args.bvh {
-        let placement = crate::export_bvh::placement(args.bvh_no_ground);
-        crate::export_bvh::write_bvh_file(&document, &args.annotations, bvh, args.bvh_units, placement)?;
-    }
     let written = if csv {
         pointlight_skeleton::write_atomic(&args.output, |w| result.write_csv(w))
     } else {
         pointlight_skeleton::write_atomic(&args.output, |w| document.write_json(w))
     };
     written.map_err(|e| output_failure(&args.output, e))?;
+    // The BVH after the main output, so that a failure of either leaves neither.
+    if let Some(bvh) = &args.bvh {
+        let placement = crate::export_bvh::placement(args.bvh_no_ground);
+        if let Err(failure) =
+            crate::export_bvh::write_bvh_file(&document, &args.annotations, bvh, args.bvh_units, placement)
+        {
+            let _ = pointlight_skeleton::remove_output(&args.output);
+            return Err(failure);
+        }
+    }
     if !args.quiet {
         eprintln!("{}", summary(&result, annotations.fps.is_some(), &source, &args.output));
         if let Some(next) = next_commands(&args.output, csv, args.bvh.is_some()) {

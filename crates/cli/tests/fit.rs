@@ -284,3 +284,84 @@ fn lengths_from_is_recorded_and_retrained_with_and_must_match_some_file() {
     assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
     assert!(stderr(&bad).contains("--lengths-from"), "{}", stderr(&bad));
 }
+
+#[test]
+fn fit_never_writes_over_its_inputs_or_one_output_over_the_other() {
+    let data = mocap_dir();
+    let take = data.path().join("001/001_01.bvh");
+    let original = std::fs::read(&take).unwrap();
+    // The model over the BVH it trains on.
+    let o = fit(&take, &take, &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("is the input"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&take).unwrap(), original);
+    // A model named .json, whose card would be itself.
+    let out = tempfile::tempdir().unwrap();
+    let json = out.path().join("fm.json");
+    let o = fit(data.path(), &json, &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("would be the model"), "{}", stderr(&o));
+    assert!(!json.exists());
+    // A device: its card would land beside it, at /dev/null.json.
+    let o = fit(data.path(), Path::new("/dev/null"), &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("not a plain file"), "{}", stderr(&o));
+    assert!(!Path::new("/dev/null.json").exists());
+    // The card over an input: the frame-rate rules file.
+    let rates = out.path().join("m.json");
+    std::fs::write(&rates, "*.bvh 60\n").unwrap();
+    let o = fit(data.path(), &out.path().join("m.bin"), &["--frame-rates", s(&rates)]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&rates).unwrap(), "*.bvh 60\n");
+}
+
+#[test]
+fn extract_names_outputs_apart_and_refuses_writing_over_its_joint_map() {
+    let data = mocap_dir();
+    let take = data.path().join("001/001_01.bvh");
+    let map = data.path().join("jm.json");
+    let names = [
+        ("left_shoulder", "CC_Base_L_Upperarm"),
+        ("right_shoulder", "CC_Base_R_Upperarm"),
+        ("left_elbow", "CC_Base_L_Forearm"),
+        ("right_elbow", "CC_Base_R_Forearm"),
+        ("left_wrist", "CC_Base_L_Hand"),
+        ("right_wrist", "CC_Base_R_Hand"),
+        ("left_hip", "CC_Base_L_Thigh"),
+        ("right_hip", "CC_Base_R_Thigh"),
+        ("left_knee", "CC_Base_L_Calf"),
+        ("right_knee", "CC_Base_R_Calf"),
+        ("left_ankle", "CC_Base_L_Foot"),
+        ("right_ankle", "CC_Base_R_Foot"),
+    ];
+    let text = serde_json::to_string(&names.iter().copied().collect::<std::collections::BTreeMap<_, _>>()).unwrap();
+    std::fs::write(&map, &text).unwrap();
+    let o = train_prior(&["extract", s(&take), "--joint-map", s(&map), "-o", s(&map), "--quiet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&map).unwrap(), text, "the joint map is kept");
+    // A map naming an End Site the rig lacks, or one joint twice: exit 2, naming the file and the joint.
+    let bad = text.replace("CC_Base_R_Hand", "CC_Base_R_Forearm/End Site");
+    std::fs::write(&map, &bad).unwrap();
+    let o = train_prior(&["extract", s(&take), "--joint-map", s(&map), "--quiet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("right_wrist (CC_Base_R_Forearm/End Site)"), "{}", stderr(&o));
+    std::fs::write(&map, text.replace("CC_Base_R_Hand", "CC_Base_L_Hand")).unwrap();
+    let o = train_prior(&["extract", s(&take), "--joint-map", s(&map), "--quiet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("jm.json") && stderr(&o).contains("both name \"CC_Base_L_Hand\""), "{}", stderr(&o));
+    std::fs::remove_file(&map).unwrap();
+    // walk_01.bvh beside walk_01.amc: two outputs, not one over the other.
+    let folder = tempfile::tempdir().unwrap();
+    std::fs::copy(&take, folder.path().join("walk_01.bvh")).unwrap();
+    std::fs::copy(&take, folder.path().join("run.bvh")).unwrap();
+    let fixtures = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/asf-amc"));
+    std::fs::copy(fixtures.join("cmu-walk_01.amc"), folder.path().join("walk_01.amc")).unwrap();
+    std::fs::copy(fixtures.join("cmu-walk.asf"), folder.path().join("walk.asf")).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let o = train_prior(&["extract", s(folder.path()), "-o", s(out.path()), "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut written: Vec<String> =
+        std::fs::read_dir(out.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    written.sort();
+    assert_eq!(written, ["run.pose3d.json", "walk_01.amc.pose3d.json", "walk_01.bvh.pose3d.json"]);
+}

@@ -496,7 +496,18 @@ fn outputs_are_written_to_what_the_path_names() {
         assert_eq!(out.status.code(), Some(1), "{stderr}");
         assert!(stderr.contains("/dev/full") && stderr.contains("No space left"), "{stderr}");
         assert!(std::os::unix::fs::FileTypeExt::is_char_device(&std::fs::metadata("/dev/full").unwrap().file_type()));
+        // With a BVH beside it: a failed run leaves neither output.
+        let bvh = run.dir.path().join("p.bvh");
+        let out = run.run_to(&walk, Path::new("/dev/full"), &["--bvh", bvh.to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(!bvh.exists(), "the BVH of a failed run is left behind");
     }
+    // The BVH and the pose3d may not name one file (the second would replace the first).
+    let same = run.dir.path().join("x");
+    let out = run.run_to(&walk, &same, &["--bvh", same.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("give each output its own file"));
+    assert!(!same.exists());
     // A folder is no output file: bad flag.
     let out = run.run_to(&walk, run.dir.path(), &[]);
     assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));

@@ -19,6 +19,7 @@ pub mod missing;
 pub mod protocol;
 pub mod report;
 pub mod signs;
+pub mod studios;
 pub mod table;
 pub mod tuning;
 pub mod unlike;

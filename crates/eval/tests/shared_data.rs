@@ -22,33 +22,42 @@ fn split_by_subject_and_committed_example_is_reproducible() {
     let Some(subjects) = subjects() else { return };
     // Every subject of the shared folder, CMU numbers from the file names, others from their folders.
     let names: Vec<&str> = subjects.trials.keys().map(String::as_str).collect();
-    assert_eq!(
-        names,
-        [
-            "001",
-            "002",
-            "003",
-            "005",
-            "006",
-            "008",
-            "009",
-            "010",
-            "012",
-            "014",
-            "016",
-            "cmu-vicon-walk",
-            "endorphin-walk",
-            "indian-dance",
-            "martial-arts",
-            "salsa"
-        ]
-    );
+    let people: Vec<String> =
+        [0, 1, 2, 3, 4, 7, 8, 9, 10, 11, 12, 13, 14, 15].map(|n| format!("reactidle-{n:03}")).into();
+    let mut expected = vec![
+        "001",
+        "002",
+        "003",
+        "005",
+        "006",
+        "008",
+        "009",
+        "010",
+        "012",
+        "014",
+        "016",
+        "135",
+        "Female1",
+        "Male2",
+        "backflip",
+        "charleston",
+        "cmu-vicon-walk",
+        "endorphin-walk",
+        "indian-dance",
+        "lambada",
+        "martial-arts",
+    ];
+    expected.extend(people.iter().map(String::as_str));
+    expected.extend(["salsa", "zombie"]);
+    assert_eq!(names, expected);
     assert!(VALIDATION_SUBJECTS.iter().chain(&UNLIKE_SUBJECTS).all(|v| names.contains(v)));
     for s in names {
         let trials = subjects.trials_of(s).unwrap();
+        // ReActIdle's person NNN is `reactidle-NNN`, their takes `NNN_acted` and `NNN_genuine`.
+        let person = s.strip_prefix("reactidle-").unwrap_or(s);
         let own = |t: &pointlight_eval::data::Trial| {
             let name = t.path.file_name().unwrap().to_string_lossy().into_owned();
-            name.starts_with(&format!("{s}_")) || t.path.parent().unwrap().ends_with(s)
+            name.starts_with(&format!("{person}_")) || t.path.parent().unwrap().ends_with(s)
         };
         assert!(trials.iter().all(own), "{s}");
         let all = clips(trials, 1);

@@ -16,8 +16,9 @@ use std::panic::{self, AssertUnwindSafe};
 use std::path::Path;
 use std::sync::Once;
 
-/// Reads a BVH file's text into the world position of every joint (End Sites omitted), per frame,
-/// in file units and axes.
+/// Reads a BVH file's text into the world position of every joint, then of every End Site (named
+/// [`end_site_name`] of its joint, so that a joint map can name a wrist that a rig has only as
+/// the end of its forearm), per frame, in file units and axes.
 pub fn read_bvh(text: &str, path: &Path) -> Result<NamedTracks, MocapError> {
     let err = |line: Option<usize>, message: String| MocapError::syntax(message).at_line(path, line);
     let layout = scan(text).map_err(|(line, mut message)| {
@@ -31,7 +32,8 @@ pub fn read_bvh(text: &str, path: &Path) -> Result<NamedTracks, MocapError> {
     let rig = Rig::from_bvh(&bvh, &layout).map_err(|(line, message)| err(Some(line), message))?;
 
     let frames = layout.frame_lines.len();
-    let mut positions = Vec::with_capacity(frames * rig.joints.len());
+    let tracks = rig.joints.len() + rig.end_sites.len();
+    let mut positions = Vec::with_capacity(frames * tracks);
     let mut rotations = vec![IDENTITY; rig.joints.len()];
     for (frame, values) in bvh.frames().enumerate() {
         let values = values.as_slice();
@@ -45,13 +47,23 @@ pub fn read_bvh(text: &str, path: &Path) -> Result<NamedTracks, MocapError> {
         }
         rig.pose(values, &mut rotations, &mut positions);
     }
+    let end_site_names = rig.end_sites.iter().map(|site| end_site_name(&layout.joints[site.joint].name));
+    let mut names: Vec<String> = layout.joints.iter().map(|j| j.name.clone()).collect();
+    names.extend(end_site_names.collect::<Vec<_>>());
+    let root_offset = rig.joints.first().filter(|root| root.translates()).map(|root| root.offset);
     Ok(NamedTracks {
-        names: layout.joints.into_iter().map(|j| j.name).collect(),
+        names,
         anchor: Anchor::BoneStart,
         fps: 1.0 / layout.frame_time,
         metres_per_unit: None,
         positions,
+        root_offset: root_offset.filter(|offset| offset.iter().any(|&v| v != 0.0)),
     })
+}
+
+/// The track name of the End Site of `joint`: `forearm.L/End Site`.
+pub fn end_site_name(joint: &str) -> String {
+    format!("{joint}/End Site")
 }
 
 /// A channel: which value of the frame, and what it does.
@@ -67,9 +79,22 @@ struct RigJoint {
     dofs: Vec<Dof>,
 }
 
+impl RigJoint {
+    fn translates(&self) -> bool {
+        self.dofs.iter().any(|d| matches!(d, Dof::Translate { .. }))
+    }
+}
+
+/// A joint's End Site: a fixed offset in the joint's frame.
+struct EndSite {
+    joint: usize,
+    offset: [f64; 3],
+}
+
 /// The skeleton as forward kinematics needs it; joints in file order, so parents come first.
 struct Rig {
     joints: Vec<RigJoint>,
+    end_sites: Vec<EndSite>,
 }
 
 impl Rig {
@@ -87,6 +112,7 @@ impl Rig {
             ));
         }
         let mut joints = Vec::with_capacity(parsed.len());
+        let mut end_sites = Vec::new();
         for (i, (joint, scanned)) in parsed.iter().zip(&layout.joints).enumerate() {
             let data = joint.data();
             if data.parent_index() != scanned.parent || data.channels().len() != scanned.channels {
@@ -113,13 +139,20 @@ impl Rig {
                 })
                 .collect();
             debug_assert!(scanned.parent.is_none_or(|p| p < i));
+            if let Some(site) = data.end_site() {
+                let offset = [f64::from(site.x), f64::from(site.y), f64::from(site.z)];
+                if !offset.iter().all(|v| v.is_finite()) {
+                    return Err((scanned.line, format!("End Site OFFSET of joint {} is not finite", scanned.name)));
+                }
+                end_sites.push(EndSite { joint: i, offset });
+            }
             joints.push(RigJoint {
                 parent: scanned.parent,
                 offset: translation_base(scanned.parent.is_none(), offset, &dofs),
                 dofs,
             });
         }
-        Ok(Rig { joints })
+        Ok(Rig { joints, end_sites })
     }
 
     fn joint_of_channel(&self, channel: usize) -> usize {
@@ -133,7 +166,7 @@ impl Rig {
             .unwrap_or(0)
     }
 
-    /// Appends the world position of every joint for one frame.
+    /// Appends the world position of every joint, then of every End Site, for one frame.
     ///
     /// Local translation = base + position channels (see [`translation_base`]); local rotation = the channel rotations
     /// multiplied in file order (intrinsic); world = parent world ∘ local.
@@ -164,6 +197,11 @@ impl Rig {
             };
             rotations[i] = world_rotation;
             positions.push(world_position);
+        }
+        for site in &self.end_sites {
+            let origin = positions[base + site.joint];
+            let moved = apply(&rotations[site.joint], site.offset);
+            positions.push([origin[0] + moved[0], origin[1] + moved[1], origin[2] + moved[2]]);
         }
     }
 }

@@ -129,6 +129,62 @@ pub fn detect_metres_per_unit(frames: &[Pose]) -> Result<f64, String> {
     Ok(best)
 }
 
+/// Height of the ankle joint above the floor when the foot is flat, about that of an adult.
+const ANKLE_HEIGHT: f64 = 0.08;
+/// How far from [`ANKLE_HEIGHT`] the clip's lowest ankle may be for a floor at 0 to be there.
+const FLOOR_TOLERANCE: f64 = 0.2;
+/// How much nearer +y's floor must be than the spine's way for +y to win.
+const FLOOR_MARGIN: f64 = 0.05;
+
+/// Which way is up, and how a BVH root's position channels read.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Placement {
+    up: Axis,
+    /// The root's position channels hold its absolute position, so its OFFSET counts once too
+    /// often. Character Creator's files keep the hips' height in the OFFSET and animate around
+    /// it; MotionBuilder's (ACCAD's) repeat a frame's position there, and Blender's importer
+    /// reads every position channel as absolute.
+    root_absolute: bool,
+}
+
+/// Up is the axis the spine points along over the clip ([`detect_up`]), unless a floor at 0 lies
+/// under the ankles with the file's own +y, clearly nearer than the spine's way: a clip of a
+/// person lying down or crawling the whole time has its spine along the floor. The root's reading is the one
+/// that puts the lowest ankle nearer that floor. `frames` are in metres, in the file's axes.
+fn place(frames: &[Pose], offset: Option<Point3>, given_up: Option<Axis>) -> Placement {
+    let lowest_ankle = |up: Axis| {
+        frames
+            .iter()
+            .flat_map(|p| [p.points[Joint::LeftAnkle.index()], p.points[Joint::RightAnkle.index()]])
+            .map(|point| up.rotate_to_y_up(point)[1])
+            .fold(f64::INFINITY, f64::min)
+    };
+    // The floor error of each reading of the root under `up`, smallest first.
+    let floor = |up: Axis| {
+        let lowest = lowest_ankle(up);
+        let added = (lowest - ANKLE_HEIGHT).abs();
+        match offset {
+            Some(offset) => {
+                let absolute = (lowest - up.rotate_to_y_up(offset)[1] - ANKLE_HEIGHT).abs();
+                if absolute < added {
+                    (absolute, true)
+                } else {
+                    (added, false)
+                }
+            }
+            None => (added, false),
+        }
+    };
+    let spine = given_up.unwrap_or_else(|| detect_up(frames));
+    let (spine_error, spine_absolute) = floor(spine);
+    let (y_error, y_absolute) = floor(Axis::PosY);
+    if given_up.is_none() && y_error <= FLOOR_TOLERANCE && y_error + FLOOR_MARGIN < spine_error {
+        Placement { up: Axis::PosY, root_absolute: y_absolute }
+    } else {
+        Placement { up: spine, root_absolute: spine_absolute }
+    }
+}
+
 /// Torso length plus the mean of the two legs (thigh + shin).
 fn body_height(pose: &Pose) -> f64 {
     let leg = |thigh, shin| pose.segment_length(thigh) + pose.segment_length(shin);
@@ -178,11 +234,17 @@ pub fn to_sequence(tracks: &NamedTracks, options: &ExtractOptions) -> Result<Seq
         Some(m) => m,
         None => detect_metres_per_unit(&frames)?,
     };
-    let up = options.up.unwrap_or_else(|| detect_up(&frames));
-    for pose in &mut frames {
-        for p in &mut pose.points {
-            *p = up.rotate_to_y_up(p.map(|v| v * metres_per_unit));
+    for p in frames.iter_mut().flat_map(|pose| pose.points.iter_mut()) {
+        *p = p.map(|v| v * metres_per_unit);
+    }
+    let offset = tracks.root_offset.map(|o| o.map(|v| v * metres_per_unit));
+    let placement = place(&frames, offset, options.up);
+    for p in frames.iter_mut().flat_map(|pose| pose.points.iter_mut()) {
+        if placement.root_absolute {
+            let offset = offset.unwrap_or_default();
+            (0..3).for_each(|i| p[i] -= offset[i]);
         }
+        *p = placement.up.rotate_to_y_up(*p);
     }
     for (frame, pose) in frames.iter().enumerate() {
         for (joint, point) in Joint::ALL.iter().zip(&pose.points) {
@@ -279,5 +341,68 @@ mod tests {
         assert!(parse_units("-1").is_err() && parse_units("feet").is_err() && parse_units("nan").is_err());
         assert_eq!(parse_units("1e308").unwrap_err(), "metres per unit must be 0.000001 to 1000, got 1e308");
         assert!(parse_units("5e-324").is_err());
+    }
+
+    /// Tracks of `poses` (metres, in the file's axes) as a BVH reader gives them: the 12 joints,
+    /// named after the cgspeed MotionBuilder rig.
+    fn tracks(poses: &[Pose], root_offset: Option<Point3>) -> NamedTracks {
+        let profile = crate::profile::PROFILES.iter().find(|p| p.name == "cgspeed-motionbuilder").unwrap();
+        NamedTracks {
+            names: profile.joints.iter().map(|n| n.to_string()).chain(["Hips".to_string()]).collect(),
+            anchor: crate::Anchor::BoneStart,
+            fps: 30.0,
+            metres_per_unit: Some(1.0),
+            positions: poses.iter().flat_map(|p| p.points.iter().copied().chain([p.mid_hip()])).collect(),
+            root_offset,
+        }
+    }
+
+    fn moved(pose: &Pose, by: Point3) -> Pose {
+        Pose::new(pose.points.map(|p| [p[0] + by[0], p[1] + by[1], p[2] + by[2]]))
+    }
+
+    #[test]
+    fn a_root_offset_is_added_once_whichever_way_the_file_means_it() {
+        let standing = standing();
+        let options = ExtractOptions::default();
+        // Character Creator: the hips' height in the OFFSET, the channels near zero.
+        let offset = [0.0, 0.95, 0.0];
+        let cc = to_sequence(&tracks(&[standing], Some(offset)), &options).unwrap();
+        assert_eq!(cc.frames[0], standing);
+        // MotionBuilder (ACCAD): the OFFSET repeats a frame's position, the channels are absolute,
+        // so the reader's sum is the pose moved by the OFFSET once too often.
+        let offset = [0.4, 0.9, -1.2];
+        let doubled = [moved(&standing, offset), moved(&standing, [0.5, 0.0, 0.3])].map(|p| moved(&p, offset));
+        let accad = to_sequence(&tracks(&doubled, Some(offset)), &options).unwrap();
+        let back = moved(&doubled[0], offset.map(|v| -v));
+        assert!(accad.frames[0]
+            .points
+            .iter()
+            .zip(&back.points)
+            .all(|(a, b)| (0..3).all(|i| (a[i] - b[i]).abs() < 1e-12)));
+    }
+
+    #[test]
+    fn a_take_lying_down_throughout_keeps_the_floor_under_it() {
+        // Lying on its back along +z, 10 cm above a floor at y = 0, its feet 1.5 m from the
+        // origin: the spine points along +z. (With its feet at z = 0 the file would read as well
+        // with z up: that take needs `--up`.)
+        let lying = Pose::new(standing().points.map(|[x, y, z]| [x, 0.1 + z, 1.5 + y]));
+        let options = ExtractOptions::default();
+        let sequence = to_sequence(&tracks(&[lying; 3], None), &options).unwrap();
+        assert_eq!(detect_up(&[lying]), Axis::PosZ);
+        assert_eq!(sequence.frames[0], lying, "kept as the file has it, y up");
+        // A file with z up and a floor at z = 0 still turns by its spine.
+        let z_up = Pose::new(standing().points.map(|[x, y, z]| [x, -z, y]));
+        let sequence = to_sequence(&tracks(&[z_up], None), &options).unwrap();
+        assert!(sequence.frames[0]
+            .points
+            .iter()
+            .zip(&standing().points)
+            .all(|(a, b)| (0..3).all(|i| (a[i] - b[i]).abs() < 1e-12)));
+        // `--up` is obeyed whatever the floor says.
+        let forced = ExtractOptions { up: Some(Axis::PosZ), ..ExtractOptions::default() };
+        let sequence = to_sequence(&tracks(&[lying], None), &forced).unwrap();
+        assert_eq!(sequence.frames[0].points[0], Axis::PosZ.rotate_to_y_up(lying.points[0]));
     }
 }

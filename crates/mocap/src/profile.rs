@@ -3,6 +3,7 @@
 
 use crate::{Anchor, MocapError};
 use pointlight_skeleton::input::{read_text, Content};
+use pointlight_skeleton::json::UniqueMap;
 use pointlight_skeleton::{Joint, JOINT_COUNT};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -105,6 +106,46 @@ pub const PROFILES: &[Profile] = &[
         markers: &["lhipjoint", "rhipjoint", "lowerback", "thorax", "lclavicle", "rclavicle"],
     },
     Profile {
+        // Blender's Rigify metarig, exported by Blender's BVH exporter.
+        name: "blender-rigify",
+        anchor: Anchor::BoneStart,
+        joints: [
+            "upper_arm.L",
+            "upper_arm.R",
+            "forearm.L",
+            "forearm.R",
+            "hand.L",
+            "hand.R",
+            "thigh.L",
+            "thigh.R",
+            "shin.L",
+            "shin.R",
+            "foot.L",
+            "foot.R",
+        ],
+        markers: &["spine", "shoulder.L", "shoulder.R", "pelvis.L", "pelvis.R"],
+    },
+    Profile {
+        // ReActIdle's Blender rig has no hand bones: the wrist is the End Site of the forearm.
+        name: "blender-no-hands",
+        anchor: Anchor::BoneStart,
+        joints: [
+            "upper_arm.L",
+            "upper_arm.R",
+            "forearm.L",
+            "forearm.R",
+            "forearm.L/End Site",
+            "forearm.R/End Site",
+            "thigh.L",
+            "thigh.R",
+            "shin.L",
+            "shin.R",
+            "foot.L",
+            "foot.R",
+        ],
+        markers: &["pelvis", "spine", "shoulder.L", "shoulder.R", "pelvis.L", "pelvis.R"],
+    },
+    Profile {
         name: "cmu-asf",
         anchor: Anchor::BoneEnd,
         joints: [
@@ -162,17 +203,22 @@ impl JointMap {
 
     /// Reads `{"left_shoulder": "MyLShoulder", ...}`, which must name all 12 joints and nothing else.
     pub fn from_json_str(text: &str, path: &Path) -> Result<JointMap, MocapError> {
-        let entries: BTreeMap<String, String> = serde_json::from_str(text).map_err(|e| {
+        let UniqueMap(entries) = serde_json::from_str::<UniqueMap<String>>(text).map_err(|e| {
             MocapError::syntax(format!("joint map must be a JSON object of joint name to source name: {e}"))
                 .at_line(path, Some(e.line()))
         })?;
         let mut names: [Option<String>; JOINT_COUNT] = Default::default();
-        for (key, source) in entries {
-            let joint = Joint::from_name(&key).ok_or_else(|| {
+        let mut sources: BTreeMap<&str, &str> = BTreeMap::new();
+        for (key, source) in &entries {
+            let joint = Joint::from_name(key).ok_or_else(|| {
                 MocapError::value(format!("unknown joint {key:?} (the 12 joints are {})", canonical_list()))
                     .at_line(path, None)
             })?;
-            names[joint.index()] = Some(source);
+            if let Some(other) = sources.insert(source, key) {
+                let m = format!("joints {other} and {key} both name {source:?}: each joint needs its own");
+                return Err(MocapError::value(m).at_line(path, None));
+            }
+            names[joint.index()] = Some(source.clone());
         }
         let missing: Vec<&str> = Joint::ALL.iter().filter(|j| names[j.index()].is_none()).map(|j| j.name()).collect();
         if !missing.is_empty() {
@@ -233,7 +279,7 @@ pub fn detect_profile(names: &[String], anchor: Anchor) -> Result<&'static Profi
             names.len(),
             best.name,
             missing.join(", "),
-            names.join(" ")
+            name_list(names)
         ));
     }
     let tied: Vec<&str> = candidates().filter(|p| score(p) == best_score).map(|p| p.name).collect();
@@ -251,6 +297,24 @@ fn find(names: &[String], wanted: &str) -> Option<usize> {
         .position(|n| n == wanted)
         .or_else(|| names.iter().position(|n| n.rsplit_once(':').is_some_and(|(_, bare)| bare == wanted)))
 }
+
+/// The names a message lists, at most [`LISTED_NAMES`] of them, each clipped.
+fn name_list(names: &[String]) -> String {
+    let clip = |n: &String| match n.char_indices().nth(LISTED_NAME_CHARS) {
+        Some((i, _)) => format!("{}...", &n[..i]),
+        None => n.clone(),
+    };
+    let mut list: Vec<String> = names.iter().take(LISTED_NAMES).map(clip).collect();
+    if names.len() > LISTED_NAMES {
+        list.push(format!("and {} more", names.len() - LISTED_NAMES));
+    }
+    list.join(" ")
+}
+
+/// How many of a file's names an error lists, and how much of each: a rig of 100,000 joints
+/// gets a message of a few kilobytes, not of megabytes.
+const LISTED_NAMES: usize = 200;
+const LISTED_NAME_CHARS: usize = 64;
 
 fn canonical_list() -> String {
     Joint::ALL.iter().map(|j| j.name()).collect::<Vec<_>>().join(", ")
@@ -280,6 +344,34 @@ mod tests {
         assert_eq!(detect_profile(&max, Anchor::BoneStart).unwrap().name, "cgspeed-3dsmax");
         let mb_map = JointMap::from_profile(detect_profile(&mb, Anchor::BoneStart).unwrap());
         assert_eq!(mb[mb_map.resolve(&mb).unwrap()[Joint::LeftShoulder.index()]], "LeftArm");
+    }
+
+    #[test]
+    fn a_wrist_that_is_only_an_end_site_is_named_by_it() {
+        // ReActIdle's rig: no hand bones, the forearm's End Site is the wrist.
+        let end_sites = ["forearm.L/End Site", "forearm.R/End Site", "foot.L/End Site", "face/End Site"];
+        let mut reactidle = rig("blender-rigify", &["pelvis", "spine", "shoulder.L", "shoulder.R"]);
+        reactidle.retain(|n| !n.starts_with("hand."));
+        reactidle.extend(names(&end_sites));
+        let profile = detect_profile(&reactidle, Anchor::BoneStart).unwrap();
+        assert_eq!(profile.name, "blender-no-hands");
+        let columns = JointMap::from_profile(profile).resolve(&reactidle).unwrap();
+        assert_eq!(reactidle[columns[Joint::LeftWrist.index()]], "forearm.L/End Site");
+        // With hand bones the forearm has no End Site, and the hand is the wrist.
+        let rigify = rig("blender-rigify", &["spine", "shoulder.L", "hand.L/End Site"]);
+        assert_eq!(detect_profile(&rigify, Anchor::BoneStart).unwrap().name, "blender-rigify");
+        // A map naming an End Site the file lacks says which.
+        let mut map = JointMap::from_profile(profile);
+        map.names[Joint::RightWrist.index()] = "hand.R/End Site".into();
+        let err = map.resolve(&reactidle).unwrap_err();
+        assert!(err.contains("right_wrist (hand.R/End Site)"), "{err}");
+    }
+
+    #[test]
+    fn a_long_name_list_is_capped() {
+        let many: Vec<String> = (0..100_000).map(|i| format!("joint_{i}")).collect();
+        let err = detect_profile(&many, Anchor::BoneStart).unwrap_err();
+        assert!(err.len() < 4_000 && err.contains("and 99800 more"), "{} bytes", err.len());
     }
 
     #[test]
@@ -333,5 +425,11 @@ mod tests {
         assert!(JointMap::from_json_str(&unknown, path).unwrap_err().to_string().contains("left_toe"));
         let broken = JointMap::from_json_str("{\n\"left_ankle\": 3}", path).unwrap_err();
         assert_eq!(broken.line, Some(2));
+        let repeated = text.replace("\"right_knee\"", "\"left_ankle\"");
+        let err = JointMap::from_json_str(&repeated, path).unwrap_err().to_string();
+        assert!(err.starts_with("map.json") && err.contains("\"left_ankle\" is given twice"), "{err}");
+        let shared = text.replace("My_right_knee", "My_left_knee");
+        let err = JointMap::from_json_str(&shared, path).unwrap_err().to_string();
+        assert!(err.contains("left_knee and right_knee both name \"My_left_knee\""), "{err}");
     }
 }

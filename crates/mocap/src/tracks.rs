@@ -27,6 +27,11 @@ pub struct NamedTracks {
     pub metres_per_unit: Option<f64>,
     /// `positions[frame * names.len() + joint]`: frame-major, contiguous.
     pub positions: Vec<[f64; 3]>,
+    /// A BVH root's non-zero OFFSET, which `positions` add to its position channels. Some
+    /// exporters (MotionBuilder's, ACCAD's files) repeat the first frame's position there while the
+    /// channels already hold absolute positions, as Blender's importer reads them; normalisation
+    /// tells the two apart by where the floor comes out ([`crate::to_sequence`]).
+    pub root_offset: Option<[f64; 3]>,
 }
 
 impl NamedTracks {

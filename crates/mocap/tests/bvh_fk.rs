@@ -48,10 +48,12 @@ const FRAMES: [&str; 3] = [
     "0 0 0 0 0 0  0 10 0 0 0 0  90 90 0  0 0 0",
 ];
 
-const EXPECTED: [[[f64; 3]; 4]; 3] = [
-    [[11.0, 22.0, 33.0], [1.0, 22.0, 33.0], [1.0, 27.0, 33.0], [1.0, 27.0, 35.0]],
-    [[11.0, 22.0, 33.0], [11.0, 23.0, 43.0], [6.0, 23.0, 43.0], [6.0, 25.0, 43.0]],
-    [[1.0, 2.0, 3.0], [1.0, 12.0, 3.0], [6.0, 12.0, 3.0], [6.0, 10.0, 3.0]],
+/// A, B, C, D and D's End Site, which D turns with it: D's rotation is C's in these frames, so its
+/// End Site lies half D's offset from C further along the same direction.
+const EXPECTED: [[[f64; 3]; 5]; 3] = [
+    [[11.0, 22.0, 33.0], [1.0, 22.0, 33.0], [1.0, 27.0, 33.0], [1.0, 27.0, 35.0], [1.0, 27.0, 36.0]],
+    [[11.0, 22.0, 33.0], [11.0, 23.0, 43.0], [6.0, 23.0, 43.0], [6.0, 25.0, 43.0], [6.0, 26.0, 43.0]],
+    [[1.0, 2.0, 3.0], [1.0, 12.0, 3.0], [6.0, 12.0, 3.0], [6.0, 10.0, 3.0], [6.0, 9.0, 3.0]],
 ];
 
 fn file_text() -> String {
@@ -60,7 +62,8 @@ fn file_text() -> String {
 
 fn assert_matches_hand_computation(text: &str) {
     let tracks = read_bvh(text, Path::new("fk.bvh")).unwrap();
-    assert_eq!(tracks.names, ["A", "B", "C", "D"], "End Sites are not tracks");
+    assert_eq!(tracks.names, ["A", "B", "C", "D", "D/End Site"], "End Sites follow the joints");
+    assert_eq!(tracks.root_offset, Some([1.0, 2.0, 3.0]));
     assert_eq!(tracks.frame_count(), 3);
     assert!((tracks.fps - 25.0).abs() < 1e-12);
     assert_eq!(tracks.metres_per_unit, None);

@@ -121,3 +121,54 @@ fn shared_asf_amc_pairs_extract_with_constant_bone_lengths() {
         print_row(amc, sequence.frames.len(), &stats);
     }
 }
+
+/// The lowest ankle of the clip and the median height of the mid-hip, in metres.
+fn floor_and_hips(sequence: &Sequence) -> (f64, f64) {
+    let lowest = sequence.frames.iter().map(|p| p.points[10][1].min(p.points[11][1])).fold(f64::INFINITY, f64::min);
+    let mut hips: Vec<f64> = sequence.frames.iter().map(|p| p.mid_hip()[1]).collect();
+    hips.sort_by(f64::total_cmp);
+    (lowest, hips[hips.len() / 2])
+}
+
+#[test]
+fn every_file_of_the_third_batch_extracts_standing_or_lying_on_the_floor() {
+    let Some(root) = shared() else { return };
+    // (folder, files, frame rates): ACCAD says 30 fps but for 13 of Male2's takes, whose 120 fps
+    // their walking speed confirms (Male2_B3_Walk: 1.6 m/s at 120 fps).
+    let folders: [(&str, usize, &[f64]); 4] = [
+        ("accad/", 230, &[30.0, 120.0]),
+        ("cmu-asf-amc/", 6, &[120.0]),
+        ("reactidle/", 22, &[24.0]),
+        ("asf-amc/", 2, &[120.0]),
+    ];
+    let mut total = 0;
+    for (folder, count, rates) in folders {
+        let report = extract_tree(&root.join(folder), &ExtractOptions::default(), &FrameRates::default(), &|_| {});
+        assert!(report.skipped.is_empty(), "{folder}: skipped {:?}", report.skipped);
+        assert_eq!(report.extracted.len(), count, "{folder}");
+        total += count;
+        for file in &report.extracted {
+            let (name, sequence) = (format!("{folder}{}", file.relative), &file.sequence);
+            assert!(rates.iter().any(|r| (sequence.fps - r).abs() < 0.01), "{name}: {} fps", sequence.fps);
+            let stats = segment_stats(sequence);
+            for (segment, (mean, deviation)) in Segment::ALL.iter().zip(&stats) {
+                assert!((0.08..0.65).contains(mean), "{name}: {} is {mean} m long", segment.name());
+                if is_rigid(*segment) {
+                    assert!(*deviation < 1e-3, "{name}: {} varies by {deviation}", segment.name());
+                }
+            }
+            // The floor at y = 0 under every take, lying and crawling ones too: ACCAD's root
+            // OFFSET, which repeats a frame's position, is not added twice, and a take that never
+            // stands keeps the file's y up.
+            let (lowest, hips) = floor_and_hips(sequence);
+            assert!((0.0..0.25).contains(&lowest), "{name}: lowest ankle at {lowest} m");
+            assert!((0.08..1.2).contains(&hips), "{name}: the hips' median height is {hips} m");
+            let lying = ["Lie", "Crawl", "Crouch", "RandomStuff"].iter().any(|k| name.contains(k));
+            if !lying {
+                assert!(hips > 0.55, "{name}: the hips' median height is {hips} m");
+                assert_eq!(detect_up(&sequence.frames), Axis::PosY, "{name}");
+            }
+        }
+    }
+    assert_eq!(total, 260, "the README's third batch and the two ASF/AMC pairs");
+}

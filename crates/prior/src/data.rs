@@ -4,19 +4,26 @@ use sha2::{Digest, Sha256};
 use std::path::Path;
 
 /// The subject of a trial file, the unit a held-out evaluation leaves out and the weighting caps:
-/// the CMU subject, the digits before the first `_` of the file name (`002_05.bvh` → `002`), else
-/// the name of the file's folder (`017/walk.bvh` → `017`, `salsa/salsa-01.bvh` → `salsa`: the takes
-/// of one dance or one studio session). None for a file with no folder.
+/// the CMU subject, the digits before the first `_` of a name of digits and `_` (`002_05.bvh` →
+/// `002`); a person numbered within a data set whose takes are named by kind
+/// (`reactidle/acted/001_acted.bvh` → `reactidle-001`, the folder above the take's); else the name
+/// of the file's folder (`017/walk.bvh` → `017`, `salsa/salsa-01.bvh` → `salsa`: the takes of one
+/// dance or one studio session). None for a file with no folder.
 pub fn subject_of(path: &Path) -> Option<String> {
     let all_digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
     let stem = path.file_stem()?.to_str()?;
-    if let Some((head, _)) = stem.split_once('_') {
-        if all_digits(head) {
+    let folder = |p: &Path| p.file_name().and_then(|n| n.to_str()).map(str::to_string);
+    let parent = path.parent()?;
+    if let Some((head, tail)) = stem.split_once('_') {
+        if all_digits(head) && tail.split('_').all(all_digits) {
             return Some(head.to_string());
         }
+        if all_digits(head) {
+            let set = parent.parent().and_then(folder).or_else(|| folder(parent))?;
+            return Some(format!("{set}-{head}"));
+        }
     }
-    let parent = path.parent()?.file_name()?.to_str()?;
-    Some(parent.to_string())
+    folder(parent)
 }
 
 /// SHA-256 (hex) of the training files, given as `(relative path, SHA-256 of the contents)`
@@ -48,6 +55,10 @@ mod tests {
         assert_eq!(subject_of(Path::new("asf-amc/cmu-vicon-walk/walk_01.amc")).as_deref(), Some("cmu-vicon-walk"));
         assert_eq!(subject_of(Path::new("cmu-daz-bvh/salsa/salsa-01.bvh")).as_deref(), Some("salsa"));
         assert_eq!(subject_of(Path::new("walking.amc")), None);
+        assert_eq!(subject_of(Path::new("d/cmu-asf-amc/135/135_06.amc")).as_deref(), Some("135"));
+        assert_eq!(subject_of(Path::new("reactidle/acted/001_acted.bvh")).as_deref(), Some("reactidle-001"));
+        assert_eq!(subject_of(Path::new("reactidle/genuine/001_genuine.bvh")).as_deref(), Some("reactidle-001"));
+        assert_eq!(subject_of(Path::new("accad/Female1/Female1_A01_Stand.bvh")).as_deref(), Some("Female1"));
     }
 
     fn file(name: &str, contents: &[u8]) -> (String, [u8; 32]) {

@@ -29,7 +29,7 @@ use sha2::{Digest, Sha256};
 /// The first 8 bytes of every model file.
 pub const MAGIC: [u8; 8] = *b"PLPRIOR\x1a";
 /// The only layout this build reads and writes. Bump on any change to `Payload` or the header.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 const HEADER_LEN: usize = 20;
 const CHECKSUM_LEN: usize = 32;
 /// Far above a real model (~300 KB); bounds every allocation made while decoding.
@@ -132,6 +132,7 @@ struct StoredDataSummary {
 struct StoredSource {
     folder: String,
     files: u64,
+    subjects: u64,
     seconds: f64,
     poses: u64,
 }
@@ -189,7 +190,13 @@ impl StoredInfo {
         let DataOrigin { digest, files, excluded_subjects, sources, frame_rates, lengths_from } = origin;
         let sources = sources
             .into_iter()
-            .map(|SourceSummary { folder, files, seconds, poses }| StoredSource { folder, files, seconds, poses })
+            .map(|SourceSummary { folder, files, subjects, seconds, poses }| StoredSource {
+                folder,
+                files,
+                subjects,
+                seconds,
+                poses,
+            })
             .collect();
         StoredInfo {
             feature_set_id,
@@ -285,7 +292,13 @@ impl StoredInfo {
                     sources: d
                         .sources
                         .into_iter()
-                        .map(|s| SourceSummary { folder: s.folder, files: s.files, seconds: s.seconds, poses: s.poses })
+                        .map(|s| SourceSummary {
+                            folder: s.folder,
+                            files: s.files,
+                            subjects: s.subjects,
+                            seconds: s.seconds,
+                            poses: s.poses,
+                        })
                         .collect(),
                     frame_rates: d.frame_rates,
                     lengths_from: d.lengths_from,
@@ -603,7 +616,13 @@ mod tests {
                     digest: "ab".into(),
                     files: 2,
                     excluded_subjects: vec!["002".into()],
-                    sources: vec![SourceSummary { folder: "cmu/001".into(), files: 2, seconds: 1.5, poses: 3 }],
+                    sources: vec![SourceSummary {
+                        folder: "cmu/001".into(),
+                        files: 2,
+                        subjects: 1,
+                        seconds: 1.5,
+                        poses: 3,
+                    }],
                     frame_rates: vec![("salsa/*.bvh".into(), 60.0)],
                     lengths_from: vec!["cmu/**".into()],
                 },
@@ -632,10 +651,10 @@ mod tests {
         (gmm(1.0), gmm(2.0), gmm(0.5), bones, SignModel::new(net).unwrap(), info)
     }
 
-    /// The bytes of `golden_contents` in format version 3 (version 2's, checked the same way, plus
-    /// the sign network and its training): a change of layout has to show here (and come with a
-    /// new FORMAT_VERSION).
-    const GOLDEN: &[u8] = include_bytes!("../testdata/golden-format-v3.bin");
+    /// The bytes of `golden_contents` in format version 4 (version 3's, checked the same way, plus
+    /// each source's subject count): a change of layout has to show here (and come with a new
+    /// FORMAT_VERSION).
+    const GOLDEN: &[u8] = include_bytes!("../testdata/golden-format-v4.bin");
 
     #[test]
     fn the_layout_is_the_committed_one() {

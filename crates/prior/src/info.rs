@@ -187,6 +187,8 @@ pub struct SourceSummary {
     pub folder: String,
     /// Files read from the folder.
     pub files: u64,
+    /// Subjects (people, as [`crate::data::subject_of`] names them) of those files.
+    pub subjects: u64,
     /// Seconds of motion in them.
     pub seconds: f64,
     /// Poses training kept of them.

@@ -9,6 +9,7 @@ pub mod error;
 mod fsutil;
 pub mod input;
 mod joints;
+pub mod json;
 pub mod mat3;
 mod pose;
 pub mod pose2d;

@@ -27,6 +27,10 @@ pub const IMAGE_SIZE: Bounds = Bounds { min: 1.0, max: 1e5, unit: "px" };
 /// Frame rates (pose2d and pose3d `fps`, a BVH frame time's inverse, `--fps`).
 pub const FPS: Bounds = Bounds { min: 0.1, max: 1e4, unit: "fps" };
 
+/// Frames of a video or a clip (annotate's `frame_count`): 9 hours at 30 fps. Every frame of a
+/// session costs an entry in the page's frame strip and in each view of it.
+pub const FRAME_COUNT: Bounds = Bounds { min: 1.0, max: 1e6, unit: "frames" };
+
 /// Positions in metres (pose3d points, mocap joints once in metres).
 pub const METRES: Bounds = Bounds { min: -1e4, max: 1e4, unit: "m" };
 

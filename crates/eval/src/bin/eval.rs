@@ -165,6 +165,15 @@ enum Command {
         #[arg(long)]
         output: Option<PathBuf>,
     },
+    /// Across capture sources: each studio or kind of motion held out whole in turn, the
+    /// defaults against each part turned off, the raw-click oracle and a camera rolled 90°.
+    Studios {
+        #[command(flatten)]
+        common: Common,
+        /// Also write the report here (e.g. docs/eval-studios.md).
+        #[arg(long)]
+        output: Option<PathBuf>,
+    },
     /// Only the validation search (smoothing, scale, α; one at a time).
     Tune {
         #[command(flatten)]
@@ -304,6 +313,9 @@ fn execute(command: Command) -> Result<(), EvalError> {
         }
         Command::Unlike { common, output } => {
             print_and_write(&pointlight_eval::unlike::report(&load(&common)?)?, output)?
+        }
+        Command::Studios { common, output } => {
+            print_and_write(&pointlight_eval::studios::report(&load(&common)?)?, output)?
         }
         Command::Signs { common, output } => {
             print_and_write(&pointlight_eval::signs::report(&load(&common)?)?, output)?

@@ -60,6 +60,7 @@ pub fn read_asf_amc(
         fps: frame_rate(&skeleton, asf_text, amc_text),
         metres_per_unit: Some(metres_per_unit(&skeleton)),
         positions,
+        root_offset: None,
     })
 }
 

@@ -1,0 +1,320 @@
+//! `eval studios`: validation across capture sources. Each source (a studio, a conversion of
+//! CMU, a kind of motion) is held out whole in turn, its prior trained on every other source (the
+//! test subject excluded as always), and its clips are lifted with the library's defaults, with
+//! each learned or tuned part turned off, and by the raw-click oracle. A camera rolled on its side
+//! (every click turned 90° about the image centre) is a condition of its own: the GMMs do not
+//! see the image's orientation, a learned part may.
+
+use crate::data::{Clip, CLIP_FRAMES};
+use crate::harness::{evaluate, make_views, CameraKind, LengthSource, Method, ScaleSource, Score, Settings, View};
+use crate::protocol::{EvalError, Protocol, TEST_SUBJECT};
+use pointlight_lift::Search;
+use pointlight_skeleton::Pose;
+use std::fmt::Write as _;
+use std::time::Instant;
+
+/// Click noise of this report, pixels.
+pub const NOISE_PX: f64 = 3.0;
+/// At most this many clips of a source are scored (spread evenly over its clips), so that a
+/// source of long idle takes does not outweigh the others or the run time.
+pub const MAX_CLIPS: usize = 60;
+
+/// A capture source: a name and the rule that says which subjects are its.
+pub struct Source {
+    /// As the tables print it.
+    pub name: &'static str,
+    /// The first component of a trial's path relative to the mocap folder, and, where one folder
+    /// holds several sources, the subjects that are this one's (empty: all of the folder's).
+    pub folders: &'static [&'static str],
+    /// Subjects of those folders that are this source's (empty: every subject of the folders).
+    pub subjects: &'static [&'static str],
+}
+
+/// The held-out sources of the shared data, as issue 26 names them.
+pub const SOURCES: [Source; 6] = [
+    Source { name: "CMU iClone", folders: &["cmu-cc-bvh"], subjects: &[] },
+    Source { name: "CMU Daz", folders: &["cmu-daz-bvh"], subjects: &["008", "009", "010", "012", "014"] },
+    Source {
+        name: "CMU dance, martial arts",
+        folders: &["cmu-daz-bvh"],
+        subjects: &["salsa", "indian-dance", "martial-arts"],
+    },
+    Source { name: "ASF bodies", folders: &["cmu-asf-amc", "cmu-asf-bvh", "asf-amc"], subjects: &[] },
+    Source { name: "ACCAD", folders: &["accad"], subjects: &[] },
+    Source { name: "ReActIdle", folders: &["reactidle"], subjects: &[] },
+];
+
+impl Source {
+    /// Whether a subject whose trials lie under `folder` is this source's.
+    fn holds(&self, folder: &str, subject: &str) -> bool {
+        self.folders.contains(&folder) && (self.subjects.is_empty() || self.subjects.contains(&subject))
+    }
+
+    /// The source's subjects in `protocol`, the test subject left out.
+    pub fn subjects_in<'p>(&self, protocol: &'p Protocol) -> Vec<&'p str> {
+        protocol
+            .subjects
+            .trials
+            .iter()
+            .filter(|(subject, trials)| {
+                *subject != TEST_SUBJECT
+                    && trials.iter().any(|t| self.holds(t.relative.split('/').next().unwrap_or_default(), subject))
+            })
+            .map(|(subject, _)| subject.as_str())
+            .collect()
+    }
+}
+
+/// The conditions of one held-out source, each lifted on the same views.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Condition {
+    /// The library's settings.
+    Defaults,
+    /// `--sign-weight 0`.
+    NoSignNetwork,
+    /// `--steadiness 0`.
+    NoSteadiness,
+    /// The best of the 2048 candidates for the truth, on the raw clicks.
+    Oracle,
+    /// The defaults, with the camera rolled 90°.
+    RolledDefaults,
+    /// `--sign-weight 0`, with the camera rolled 90°.
+    RolledNoSignNetwork,
+}
+
+impl Condition {
+    /// Every condition, in table order.
+    pub const ALL: [Condition; 6] = [
+        Condition::Defaults,
+        Condition::NoSignNetwork,
+        Condition::NoSteadiness,
+        Condition::Oracle,
+        Condition::RolledDefaults,
+        Condition::RolledNoSignNetwork,
+    ];
+
+    fn heading(self) -> &'static str {
+        match self {
+            Condition::Defaults => "defaults",
+            Condition::NoSignNetwork => "sign weight 0",
+            Condition::NoSteadiness => "steadiness 0",
+            Condition::Oracle => "raw oracle",
+            Condition::RolledDefaults => "rolled: defaults",
+            Condition::RolledNoSignNetwork => "rolled: sign weight 0",
+        }
+    }
+
+    fn rolled(self) -> bool {
+        matches!(self, Condition::RolledDefaults | Condition::RolledNoSignNetwork)
+    }
+
+    fn method_and_settings(self, defaults: &Settings) -> (Method, Settings) {
+        let sequence = Method::Lift(Search::Sequence);
+        match self {
+            Condition::Defaults | Condition::RolledDefaults => (sequence, *defaults),
+            Condition::NoSignNetwork | Condition::RolledNoSignNetwork => {
+                (sequence, Settings { sign_weight: 0.0, ..*defaults })
+            }
+            Condition::NoSteadiness => (sequence, Settings { steadiness: 0.0, ..*defaults }),
+            Condition::Oracle => (Method::Oracle { smoothed: false }, *defaults),
+        }
+    }
+}
+
+/// The view as a camera rolled a quarter turn about its axis sees it: every click turned 90°
+/// about the image centre of the frame's points, and the camera-frame truth turned with it.
+pub fn rolled(view: &View) -> View {
+    let turn_clicks = |clicks: &pointlight_prior::camera::Clicks| {
+        let n = clicks.len() as f64;
+        let centre = clicks.iter().fold([0.0, 0.0], |c, p| [c[0] + p[0] / n, c[1] + p[1] / n]);
+        clicks.map(|[u, v]| [centre[0] - (v - centre[1]), centre[1] + (u - centre[0])])
+    };
+    // Image (u right, v down) turned by (du, dv) -> (-dv, du) is camera (x, y) -> (y, -x).
+    let turn_truth = |pose: &Pose| Pose::new(pose.points.map(|[x, y, z]| [y, -x, z]));
+    View {
+        label: format!("{} rolled", view.label),
+        clicks: view.clicks.iter().map(turn_clicks).collect(),
+        truth: view.truth.iter().map(turn_truth).collect(),
+        ..view.clone()
+    }
+}
+
+/// At most [`MAX_CLIPS`] of `clips`, spread evenly.
+fn spread(clips: Vec<Clip>, most: usize) -> Vec<Clip> {
+    if clips.len() <= most {
+        return clips;
+    }
+    let step = clips.len() as f64 / most as f64;
+    (0..most).map(|i| clips[(i as f64 * step) as usize].clone()).collect()
+}
+
+/// One held-out source's scores, in [`Condition::ALL`] order.
+pub struct SourceScores {
+    /// The source's name.
+    pub name: &'static str,
+    /// Its subjects.
+    pub subjects: usize,
+    /// Clips scored.
+    pub clips: usize,
+    /// One score per condition.
+    pub scores: Vec<Score>,
+}
+
+/// Holds each source out in turn and scores every condition on its clips.
+pub fn scores(protocol: &Protocol, settings: &Settings) -> Result<Vec<SourceScores>, EvalError> {
+    let mut out = Vec::new();
+    for source in &SOURCES {
+        let held_out = source.subjects_in(protocol);
+        if held_out.is_empty() {
+            continue;
+        }
+        let train_on: Vec<&str> = protocol.train_subjects().into_iter().filter(|s| !held_out.contains(s)).collect();
+        let prior = protocol.train_prior(&train_on)?;
+        let mut clips = Vec::new();
+        for subject in &held_out {
+            clips.extend(protocol.clips_of(subject)?);
+        }
+        let clips = spread(clips, if protocol.quick { 6 } else { MAX_CLIPS });
+        let views = make_views(&clips, CameraKind::Orthographic, NOISE_PX, protocol.seed);
+        let rolled_views: Vec<View> = views.iter().map(rolled).collect();
+        let mean = prior.bone_lengths().mean;
+        let mut scores = Vec::new();
+        for condition in Condition::ALL {
+            let (method, condition_settings) = condition.method_and_settings(settings);
+            let views = if condition.rolled() { &rolled_views } else { &views };
+            scores.push(evaluate(
+                views,
+                method,
+                LengthSource::True,
+                ScaleSource::Estimated,
+                &mean,
+                &prior,
+                &condition_settings,
+            )?);
+        }
+        out.push(SourceScores { name: source.name, subjects: held_out.len(), clips: clips.len(), scores });
+    }
+    Ok(out)
+}
+
+/// The report (markdown) of `eval studios`.
+pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
+    let start = Instant::now();
+    let rows = scores(protocol, &Settings::default())?;
+    Ok(format_report(&rows, protocol.seed, start.elapsed().as_secs_f64()))
+}
+
+/// The tables of [`report`]: MPJPE and signs per source and condition, the pooled row, the worst
+/// source, and each part's effect (turning it off minus the defaults: negative means the part
+/// makes that source worse).
+pub fn format_report(rows: &[SourceScores], seed: u64, seconds: f64) -> String {
+    let mut doc = format!(
+        "# Across capture sources\n\n\
+         Generated by `eval studios` (part of `make eval`). Each source is held out whole in turn: its prior is \
+         trained on every other source (test subject {TEST_SUBJECT} excluded as always). Up to {MAX_CLIPS} of its \
+         {CLIP_FRAMES}-frame clips, spread evenly, are seen through random orthographic cameras with {NOISE_PX} px \
+         of click noise and lifted with their own bone lengths and estimated scale, in sequence mode. `rolled` \
+         turns every click 90° about the image centre (a camera on its side). Cells: MPJPE after root alignment \
+         (mm) / share of depth signs right.\n\n| held out | subjects | clips |"
+    );
+    for condition in Condition::ALL {
+        let _ = write!(doc, " {} |", condition.heading());
+    }
+    doc.push_str(" defaults / oracle |\n|---|---:|---:|");
+    doc.push_str(&"---:|".repeat(Condition::ALL.len() + 1));
+    doc.push('\n');
+    let cell = |s: &Score| format!("{:.1} / {:.1}%", s.mean_mpjpe_root(), 100.0 * s.signs.accuracy());
+    let mut pooled = vec![Score::default(); Condition::ALL.len()];
+    for row in rows {
+        let _ = write!(doc, "| {} | {} | {} |", row.name, row.subjects, row.clips);
+        for (p, s) in pooled.iter_mut().zip(&row.scores) {
+            p.merge(s);
+            let _ = write!(doc, " {} |", cell(s));
+        }
+        let _ = writeln!(doc, " {:.2} |", ratio(&row.scores));
+    }
+    let clips: usize = rows.iter().map(|r| r.clips).sum();
+    let _ = write!(doc, "| **pooled** | | {clips} |");
+    for s in &pooled {
+        let _ = write!(doc, " {} |", cell(s));
+    }
+    let _ = writeln!(doc, " {:.2} |", ratio(&pooled));
+    if let Some(worst) = rows.iter().max_by(|a, b| ratio(&a.scores).total_cmp(&ratio(&b.scores))) {
+        let _ = writeln!(
+            doc,
+            "\nWorst source against its oracle: {} at {:.2}× (pooled {:.2}×).",
+            worst.name,
+            ratio(&worst.scores),
+            ratio(&pooled)
+        );
+    }
+    doc.push_str(
+        "\nWhat each part gains, per source: MPJPE with the part off minus with the defaults (mm; negative: the \
+         part makes that source worse), and the same for the share of signs right (points).\n\n\
+         | held out | sign network (mm) | (signs) | steadiness (mm) | (signs) | sign network, rolled (mm) | (signs) |\n\
+         |---|---:|---:|---:|---:|---:|---:|\n",
+    );
+    let gain = |off: &Score, on: &Score| {
+        (off.mean_mpjpe_root() - on.mean_mpjpe_root(), 100.0 * (on.signs.accuracy() - off.signs.accuracy()))
+    };
+    let named = rows.iter().map(|r| (r.name, r.scores.as_slice())).chain([("**pooled**", pooled.as_slice())]);
+    for (name, s) in named {
+        let (network, network_signs) = gain(&s[1], &s[0]);
+        let (steady, steady_signs) = gain(&s[2], &s[0]);
+        let (rolled, rolled_signs) = gain(&s[5], &s[4]);
+        let _ = writeln!(
+            doc,
+            "| {name} | {network:+.1} | {network_signs:+.1} | {steady:+.1} | {steady_signs:+.1} | {rolled:+.1} | {rolled_signs:+.1} |"
+        );
+    }
+    let _ = writeln!(doc, "\nSeed {seed}; run time {seconds:.0} s.");
+    doc
+}
+
+/// The defaults' MPJPE over the raw-click oracle's.
+fn ratio(scores: &[Score]) -> f64 {
+    scores[0].mean_mpjpe_root() / scores[3].mean_mpjpe_root()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::harness::CameraKind;
+
+    #[test]
+    fn rolling_turns_clicks_and_truth_together() {
+        let truth = Pose::new(std::array::from_fn(|j| [j as f64 * 0.1, 1.0 - j as f64 * 0.05, 0.02 * j as f64]));
+        // An orthographic camera at 100 px per metre, v down, centred on (320, 240).
+        let clicks: pointlight_prior::camera::Clicks =
+            truth.points.map(|[x, y, _]| [320.0 + 100.0 * x, 240.0 - 100.0 * y]);
+        let view = View {
+            label: "a".into(),
+            camera: CameraKind::Orthographic,
+            noise_px: 0.0,
+            truth: vec![truth],
+            clicks: vec![clicks],
+            true_scales: vec![100.0],
+        };
+        let turned = rolled(&view);
+        // The turned clicks are still the orthographic image of the turned truth, up to a shift.
+        let (t, c) = (&turned.truth[0], &turned.clicks[0]);
+        let image = |j: usize| [100.0 * t.points[j][0], -100.0 * t.points[j][1]];
+        let shift = [c[0][0] - image(0)[0], c[0][1] - image(0)[1]];
+        for (j, click) in c.iter().enumerate() {
+            let want = [image(j)[0] + shift[0], image(j)[1] + shift[1]];
+            assert!((click[0] - want[0]).abs() < 1e-9 && (click[1] - want[1]).abs() < 1e-9, "joint {j}");
+            assert_eq!(t.points[j][2], truth.points[j][2], "depth is kept");
+        }
+        // A quarter turn: the first segment's image direction is turned by 90°.
+        let d0 = [clicks[1][0] - clicks[0][0], clicks[1][1] - clicks[0][1]];
+        let d1 = [c[1][0] - c[0][0], c[1][1] - c[0][1]];
+        assert!((d0[0] * d1[0] + d0[1] * d1[1]).abs() < 1e-9);
+    }
+
+    #[test]
+    fn sources_split_one_folder_by_subject() {
+        let daz = &SOURCES[1];
+        assert!(daz.holds("cmu-daz-bvh", "008") && !daz.holds("cmu-daz-bvh", "salsa") && !daz.holds("accad", "008"));
+        assert!(SOURCES[4].holds("accad", "Male2"));
+    }
+}
