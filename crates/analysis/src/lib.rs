@@ -29,6 +29,7 @@ pub use summary::Summary;
 
 use pointlight_skeleton::pose3d::Document;
 use pointlight_skeleton::ranges::Bounds;
+use pointlight_skeleton::Segment;
 
 /// Everything computed from one sequence.
 #[derive(Clone, Debug, PartialEq)]
@@ -65,7 +66,21 @@ pub enum AnalysisError {
     /// The body mass is out of range.
     #[error("body mass {0}")]
     Mass(String),
+    /// The frames are not evenly spaced ([`Document::to_sequence`]).
+    #[error("{0}")]
+    Spacing(String),
+    /// A segment of zero length, whose angles and directions are undefined.
+    #[error("frame {frame}: segment {segment} has no length (its two joints coincide): angles need every segment")]
+    Degenerate {
+        /// The frame number.
+        frame: u64,
+        /// The segment's name.
+        segment: &'static str,
+    },
 }
+
+/// The shortest segment the angles are computed on: a micrometre.
+pub const MIN_SEGMENT_M: f64 = 1e-6;
 
 /// A file name of a joint, limb, angle or signal as a person reads it: "left_wrist" → "left wrist",
 /// "x_factor" → "X-factor". The files keep the names; the page and the messages use these.
@@ -82,7 +97,15 @@ pub fn analyze(document: &Document, options: Options) -> Result<Analysis, Analys
     if let Some(mass) = options.body_mass_kg {
         BODY_MASS.check(mass).map_err(AnalysisError::Mass)?;
     }
-    let kinematics = Kinematics::compute(&document.to_sequence(), options.filter)?;
+    for frame in &document.frames {
+        if let Some(segment) = Segment::ALL
+            .iter()
+            .find(|s| frame.pose.segment_length(**s).is_nan() || frame.pose.segment_length(**s) < MIN_SEGMENT_M)
+        {
+            return Err(AnalysisError::Degenerate { frame: frame.frame, segment: segment.name() });
+        }
+    }
+    let kinematics = Kinematics::compute(&document.to_sequence().map_err(AnalysisError::Spacing)?, options.filter)?;
     let frame_numbers: Vec<u64> = document.frames.iter().map(|f| f.frame).collect();
     let summary = summary::summarize(&kinematics);
     let coordination = coordination::coordination(&kinematics, &frame_numbers);

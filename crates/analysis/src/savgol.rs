@@ -22,8 +22,10 @@ pub enum SavGolError {
     /// The window is even or out of range.
     #[error("Savitzky-Golay window must be odd, 3 to {MAX_WINDOW}, got {0}")]
     Window(usize),
-    /// The order is below 2 or not below the window.
-    #[error("Savitzky-Golay order must be at least 2 (for accelerations) and below the window {window}, got {order}")]
+    /// The order is below 2, above [`MAX_ORDER`] or not below the window.
+    #[error(
+        "Savitzky-Golay order must be 2 (for accelerations) to {MAX_ORDER} and below the window {window}, got {order}"
+    )]
     Order {
         /// The window asked for.
         window: usize,
@@ -48,6 +50,10 @@ pub struct Kernel {
     weights: Vec<f64>,
 }
 
+/// The highest polynomial degree: a fit of degree 84 to 85 samples follows the noise, not the
+/// motion (it gave speeds of 21 km/s).
+pub const MAX_ORDER: usize = 6;
+
 /// The widest window: 33 s at 30 fps. Its kernel holds window² weights, so the bound keeps a
 /// flag from asking for terabytes.
 pub const MAX_WINDOW: usize = 1001;
@@ -58,7 +64,7 @@ impl SavGol {
         if !(3..=MAX_WINDOW).contains(&window) || window % 2 != 1 {
             return Err(SavGolError::Window(window));
         }
-        if order < 2 || order >= window {
+        if !(2..=MAX_ORDER).contains(&order) || order >= window {
             return Err(SavGolError::Order { window, order });
         }
         Ok(SavGol { window, order })
@@ -69,20 +75,25 @@ impl SavGol {
     pub fn kernel(&self, derivative: usize) -> Kernel {
         let (m, p) = (self.window, self.order + 1);
         let c = (m / 2) as f64;
-        // Normal matrix AᵀA of the Vandermonde A[i][k] = (i - c)^k, centred for conditioning.
+        // The samples on [-1, 1] (t = (i - c) / c): powers of i - c itself reach 500^12 in the
+        // widest window, and the normal matrix's solve loses every digit.
+        let unit = |i: usize| (i as f64 - c) / c;
+        // Normal matrix AᵀA of the Vandermonde A[i][k] = t_i^k.
         let mut normal = vec![0.0; p * p];
         for i in 0..m {
-            let t = i as f64 - c;
+            let t = unit(i);
             for r in 0..p {
                 for col in 0..p {
                     normal[r * p + col] += t.powi((r + col) as i32);
                 }
             }
         }
+        // d/di = (1 / c) d/dt.
+        let per_sample = c.powi(-(derivative as i32));
         let mut weights = vec![0.0; m * m];
         for position in 0..m {
             // g_k = d^derivative/dt^derivative of t^k at the evaluation point.
-            let t0 = position as f64 - c;
+            let t0 = unit(position);
             let g: Vec<f64> = (0..p)
                 .map(|k| {
                     if k < derivative {
@@ -95,8 +106,8 @@ impl SavGol {
                 .collect();
             let z = solve_symmetric(&normal, &g, p);
             for i in 0..m {
-                let t = i as f64 - c;
-                weights[position * m + i] = (0..p).map(|k| z[k] * t.powi(k as i32)).sum();
+                let t = unit(i);
+                weights[position * m + i] = per_sample * (0..p).map(|k| z[k] * t.powi(k as i32)).sum::<f64>();
             }
         }
         Kernel { window: m, weights }
@@ -201,5 +212,23 @@ mod tests {
         assert!(SavGol::new(MAX_WINDOW, 3).is_ok());
         assert_eq!(SavGol::new(5, 5), Err(SavGolError::Order { window: 5, order: 5 }));
         assert_eq!(SavGol::new(5, 1), Err(SavGolError::Order { window: 5, order: 1 }));
+        assert_eq!(SavGol::new(85, 84), Err(SavGolError::Order { window: 85, order: 84 }));
+    }
+
+    #[test]
+    fn the_widest_window_at_the_highest_order_still_differentiates_exactly() {
+        // Against the closed form, as the small window above: the normal matrix of powers of
+        // i - c (up to 500^12) lost every digit here.
+        let f = SavGol::new(MAX_WINDOW, MAX_ORDER).unwrap();
+        let dt = 1.0 / 30.0;
+        let poly = |t: f64| 0.5 + 0.2 * t - 0.03 * t * t + 1e-4 * t.powi(5);
+        let d1 = |t: f64| 0.2 - 0.06 * t + 5e-4 * t.powi(4);
+        let n = MAX_WINDOW + 20;
+        let signal: Vec<f64> = (0..n).map(|i| poly(i as f64 * dt)).collect();
+        let v = f.kernel(1).apply(&signal, 1.0 / dt);
+        for i in [0, 10, n / 2, n - 1] {
+            let t = i as f64 * dt;
+            assert!((v[i] - d1(t)).abs() < 1e-6 * d1(t).abs().max(1.0), "velocity at {i}: {} vs {}", v[i], d1(t));
+        }
     }
 }

@@ -65,7 +65,8 @@ pub fn write_bvh_file(
         UnitsArg::Cm => Units::Centimetres,
         UnitsArg::M => Units::Metres,
     };
-    let exported = export_bvh(&document.to_sequence(), output, units, placement).map_err(|e| match e {
+    let sequence = document.to_sequence().map_err(|e| Failure::input(format!("{}: {e}", source.display())))?;
+    let exported = export_bvh(&sequence, output, units, placement).map_err(|e| match e {
         ExportError::Pose(p) => {
             Failure::input(format!("{}, frame {}: {}", source.display(), document.frames[p.frame].frame, p.message))
         }

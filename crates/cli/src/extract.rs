@@ -163,6 +163,9 @@ fn summary(input: &Path, out_dir: &Path, report: &TreeReport) -> String {
     if !report.skipped.is_empty() {
         text.push_str(&format!(", skipped {} (listed below)", report.skipped.len()));
     }
+    if let Some(note) = crate::walked_once_note(&report.walked_once) {
+        text.push_str(&format!("\n{note}"));
+    }
     text
 }
 

@@ -10,7 +10,7 @@ use pointlight_prior::{
     checksum_hex, evaluate, train, DataOrigin, HeldOut, Prior, SignTraining, SourceSummary, Take, TrainEvent,
     TrainParams, Trained, Weighting,
 };
-use pointlight_skeleton::input::{read_input, read_text, Content};
+use pointlight_skeleton::input::{read_text, Content};
 use pointlight_skeleton::ranges::FPS;
 use pointlight_skeleton::{remove_output, write_atomic, Sequence};
 use std::collections::{BTreeMap, BTreeSet};
@@ -135,6 +135,8 @@ struct Data {
     skipped: Vec<MocapError>,
     /// How many files the frame-rate rules gave another frame rate.
     fps_overridden: usize,
+    /// Folders met again through links, walked once.
+    walked_once: Vec<PathBuf>,
 }
 
 /// How to read the data: the frame-rate rules, whether unreadable files are skipped, and which
@@ -153,6 +155,7 @@ fn load_data(inputs: &[PathBuf], exclude: &[String], reading: &Reading, bar: &Pr
         held_out: Vec::new(),
         skipped: Vec::new(),
         fps_overridden: 0,
+        walked_once: Vec::new(),
     };
     let options = ExtractOptions::default();
     let on_file = |relative: &str| {
@@ -164,6 +167,7 @@ fn load_data(inputs: &[PathBuf], exclude: &[String], reading: &Reading, bar: &Pr
         let report = extract_tree(input, &options, &reading.frame_rates, &on_file);
         files += report.extracted.len() + report.skipped.len();
         data.skipped.extend(report.skipped);
+        data.walked_once.extend(report.walked_once);
         for file in report.extracted {
             data.fps_overridden += usize::from(file.fps_overridden);
             let named = file.member.as_deref().map_or(file.path.as_path(), Path::new);
@@ -413,6 +417,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
         for error in &data.skipped {
             eprintln!("  skipped {error}");
         }
+        if let Some(note) = crate::walked_once_note(&data.walked_once) {
+            eprintln!("{note}");
+        }
         if data.fps_overridden > 0 {
             eprintln!(
                 "{} files had their frame rate overridden (by {} --frame-rates rules)",
@@ -457,8 +464,7 @@ pub struct CheckArgs {
 }
 
 pub fn run_check(args: CheckArgs) -> Result<(), Failure> {
-    let bytes = read_input(&args.model, Content::Binary)
-        .map_err(|e| Failure::input(format!("{}: {e}", args.model.display())))?;
+    let bytes = Prior::read_file(&args.model).map_err(Failure::input)?;
     let origin = args.model.display().to_string();
     let prior = Prior::verify_bytes(&bytes, &origin).map_err(Failure::input)?;
     println!("{origin}: loads, checksum holds, feature fingerprint and byte layout match this build");

@@ -149,6 +149,20 @@ pub fn refuse_overwriting(output: &Path, inputs: &[&Path]) -> Result<(), Failure
     }
 }
 
+/// What a folder walk says of the folders it met again through links (walked once).
+pub fn walked_once_note(folders: &[PathBuf]) -> Option<String> {
+    let listed: Vec<String> = folders.iter().take(10).map(|f| format!("  {}", f.display())).collect();
+    let more = folders.len().saturating_sub(listed.len());
+    (!folders.is_empty()).then(|| {
+        format!(
+            "note: {} folder(s) reached again through a link were not walked again:\n{}{}",
+            folders.len(),
+            listed.join("\n"),
+            if more > 0 { format!("\n  and {more} more") } else { String::new() }
+        )
+    })
+}
+
 /// Refuses two outputs that name one file, existing or not: the second write would replace the
 /// first.
 pub fn refuse_one_file(flag: &str, output: &Path, other: &Path) -> Result<(), Failure> {

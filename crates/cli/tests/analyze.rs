@@ -164,7 +164,31 @@ fn bad_input_exits_with_code_2_and_says_why() {
     document["frames"].as_array_mut().unwrap().truncate(4);
     let short = dir.path().join("short.pose3d.json");
     std::fs::write(&short, document.to_string()).unwrap();
-    let cases: [(Vec<&std::ffi::OsStr>, &str); 10] = [
+    // Every joint at the origin: the report had NaN and ±inf in it.
+    let mut collapsed: serde_json::Value = serde_json::from_str(&walk).unwrap();
+    for frame in collapsed["frames"].as_array_mut().unwrap() {
+        frame["points"] = serde_json::json!(vec![[0.0, 0.0, 0.0]; 12]);
+    }
+    let origin = dir.path().join("origin.pose3d.json");
+    std::fs::write(&origin, collapsed.to_string()).unwrap();
+    let cases: [(Vec<&std::ffi::OsStr>, &str); 12] = [
+        (
+            vec![origin.as_os_str(), "-o".as_ref(), out.as_os_str()],
+            "origin.pose3d.json: frame 0: segment shoulders has no length",
+        ),
+        // A degree-84 fit followed the noise: 21 km/s.
+        (
+            vec![
+                input.as_os_str(),
+                "-o".as_ref(),
+                out.as_os_str(),
+                "--window".as_ref(),
+                "85".as_ref(),
+                "--order".as_ref(),
+                "84".as_ref(),
+            ],
+            "order must be 2 (for accelerations) to 6 and below the window 85, got 84",
+        ),
         (
             vec![input.as_os_str(), "-o".as_ref(), out.as_os_str(), "--window".as_ref(), "8".as_ref()],
             "--window, --order: Savitzky-Golay window must be odd, 3 to 1001, got 8",
@@ -296,4 +320,94 @@ fn a_pose2d_input_is_named_as_such() {
         assert_eq!(out.status.code(), Some(2), "{stderr}");
         assert!(stderr.contains("this is a pose2d (2D) file; run `reconstruct"), "{command:?}: {stderr}");
     }
+}
+
+/// The walk's clicks as annotate writes them with `--every 2`: frames 0, 2, 4, ... at 30 fps.
+fn annotated_every_second_frame(dir: &Path) -> PathBuf {
+    use pointlight_annotate::{JointState, Session, Source};
+    let walk =
+        pointlight_skeleton::pose2d::Document::read(&Path::new(WORKSPACE).join("examples/walk.pose2d.json")).unwrap();
+    let images = dir.join("frames");
+    std::fs::create_dir(&images).unwrap();
+    for f in &walk.frames {
+        std::fs::write(images.join(format!("{:04}.png", f.frame)), b"png").unwrap();
+    }
+    let output = dir.join("every2.pose2d.json");
+    let mut session = Session::open(&Source::open(&images).unwrap(), &output, Some(2), Some(30.0)).unwrap();
+    session.set_media([640.0, 480.0], None).unwrap();
+    for f in walk.frames.iter().filter(|f| f.frame % 2 == 0) {
+        let joints = f.points.map(|p| p.map_or(JointState::Hidden, |p| JointState::Clicked(p.uv)));
+        session.set_frame(f.frame, joints).unwrap();
+    }
+    session.save().unwrap();
+    output
+}
+
+#[test]
+fn every_second_frame_annotated_gives_the_same_speeds_and_bvh_timing() {
+    let dir = tempfile::tempdir().unwrap();
+    let lift = |input: &Path, name: &str| {
+        let pose3d = dir.path().join(name);
+        let out = Command::new(env!("CARGO_BIN_EXE_reconstruct"))
+            .arg(input)
+            .args(["--mean-lengths", "-q", "-o"])
+            .arg(&pose3d)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        pose3d
+    };
+    let every2 = lift(&annotated_every_second_frame(dir.path()), "every2.pose3d.json");
+    let full = lift(&Path::new(WORKSPACE).join("examples/walk.pose2d.json"), "full.pose3d.json");
+    let mean_ankle_speed = |pose3d: &Path, name: &str| {
+        let out = dir.path().join(name);
+        let run = analyze(&[pose3d.as_os_str(), "-o".as_ref(), out.as_os_str()]);
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        let joints = std::fs::read_to_string(out.join("joints.csv")).unwrap();
+        let header: Vec<&str> = joints.lines().next().unwrap().split(',').collect();
+        let (time, speed) = (header.iter().position(|h| *h == "time_s").unwrap(), 9);
+        let rows: Vec<Vec<f64>> = joints
+            .lines()
+            .skip(1)
+            .filter(|l| l.contains(",left_ankle,"))
+            .map(|l| l.split(',').map(|c| c.parse().unwrap_or(f64::NAN)).collect())
+            .collect();
+        let mean = rows.iter().map(|r| r[speed]).sum::<f64>() / rows.len() as f64;
+        (mean, rows.iter().find(|r| r[0] == 60.0).map(|r| r[time]))
+    };
+    let (full_speed, full_t60) = mean_ankle_speed(&full, "full-report");
+    let (every2_speed, every2_t60) = mean_ankle_speed(&every2, "every2-report");
+    assert!((every2_speed / full_speed - 1.0).abs() < 0.15, "left ankle {every2_speed} against {full_speed} m/s");
+    assert_eq!(full_t60, Some(2.0));
+    assert_eq!(every2_t60, Some(2.0), "frame 60 is at 2 s however many frames were annotated");
+    // The BVH plays at the annotated frames' own rate.
+    let bvh = dir.path().join("every2.bvh");
+    let out = Command::new(env!("CARGO_BIN_EXE_reconstruct"))
+        .arg("export-bvh")
+        .arg(&every2)
+        .arg("-o")
+        .arg(&bvh)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(std::fs::read_to_string(&bvh).unwrap().contains("Frame Time: 0.066666667"));
+    // Uneven spacing is refused by both, naming the frames.
+    let text = std::fs::read_to_string(&every2).unwrap().replace("{\"frame\":4,", "{\"frame\":5,");
+    let uneven = dir.path().join("uneven.pose3d.json");
+    std::fs::write(&uneven, text).unwrap();
+    let run = analyze(&[uneven.as_os_str(), "-o".as_ref(), dir.path().join("r").as_os_str()]);
+    assert_eq!(run.status.code(), Some(2), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        String::from_utf8_lossy(&run.stderr).contains("frames 2 and 5 are 3 apart"),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_reconstruct"))
+        .arg("export-bvh")
+        .arg(&uneven)
+        .arg("-o")
+        .arg(&bvh)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
 }

@@ -194,7 +194,7 @@ fn blender_imports_the_grounded_animation_standing_on_the_floor() {
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     for (poses, units) in [(reconstructed, "cm"), (fixture("cmu-002-05-punch.pose3d.json"), "m")] {
         let document = pointlight_skeleton::pose3d::Document::read(&poses).unwrap();
-        let sequence = document.to_sequence();
+        let sequence = document.to_sequence().unwrap();
         let grounding = pointlight_bvh_export::Grounding::of(&sequence);
         let grounded = dir.path().join("grounded.pose3d.json");
         let written = pointlight_skeleton::pose3d::Document::from_sequence(&grounding.grounded(&sequence));

@@ -25,7 +25,7 @@ fn extract_to(input: &Path, output: &Path, extra: &[&str]) -> Sequence {
     let out = train_prior(&args);
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(out.stderr.is_empty(), "--quiet prints nothing: {}", stderr(&out));
-    Document::read(output).unwrap().to_sequence()
+    Document::read(output).unwrap().to_sequence().unwrap()
 }
 
 /// The fixtures' rig in metres, from its OFFSETs (the shoulder line, the hips and the torso bend
@@ -265,7 +265,7 @@ fn a_zip_is_mirrored_like_a_folder_and_bad_members_name_archive_member_and_line(
         args.extend(extra);
         train_prior(&args)
     };
-    let fps_of = |relative: &str| Document::read(&out.join(relative)).unwrap().to_sequence().fps;
+    let fps_of = |relative: &str| Document::read(&out.join(relative)).unwrap().to_sequence().unwrap().fps;
 
     let o = run(&[]);
     assert!(o.status.success(), "{}", stderr(&o));

@@ -365,3 +365,25 @@ fn extract_names_outputs_apart_and_refuses_writing_over_its_joint_map() {
     written.sort();
     assert_eq!(written, ["run.pose3d.json", "walk_01.amc.pose3d.json", "walk_01.bvh.pose3d.json"]);
 }
+
+#[cfg(unix)]
+#[test]
+fn links_to_folders_already_walked_are_not_walked_again() {
+    let data = mocap_dir();
+    // Two links to the folder itself made the walk exponential; one made each take read 41 times.
+    std::os::unix::fs::symlink(".", data.path().join("a")).unwrap();
+    std::os::unix::fs::symlink(".", data.path().join("b")).unwrap();
+    std::os::unix::fs::symlink("001", data.path().join("001-again")).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let model = out.path().join("m.bin");
+    let start = std::time::Instant::now();
+    let o =
+        train_prior(&["fit", s(data.path()), "--output", s(&model), "--components", "3", "--coupling-components", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(start.elapsed().as_secs() < 60);
+    assert!(stderr(&o).starts_with("3 sequences"), "each take once: {}", stderr(&o));
+    assert!(stderr(&o).contains("3 folder(s) reached again through a link"), "{}", stderr(&o));
+    let o = train_prior(&["extract", s(data.path()), "-o", s(&out.path().join("poses"))]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("extracted 3 files"), "{}", stderr(&o));
+}

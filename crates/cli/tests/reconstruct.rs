@@ -18,7 +18,7 @@ fn model_bytes() -> &'static [u8] {
     BYTES.get_or_init(|| {
         let sequences: Vec<_> = ["cmu-002-01-walk.pose3d.json", "cmu-002-05-punch.pose3d.json"]
             .iter()
-            .map(|f| pose3d::Document::read(&fixture(&format!("pose3d/{f}"))).unwrap().to_sequence())
+            .map(|f| pose3d::Document::read(&fixture(&format!("pose3d/{f}"))).unwrap().to_sequence().unwrap())
             .collect();
         let params = pointlight_prior::TrainParams {
             components: 4,
@@ -170,7 +170,9 @@ fn single_frame_top_k_lists_candidates_best_first() {
     let candidates = frame.extra["candidates"].as_array().unwrap();
     assert_eq!(candidates.len(), 3);
     let priors: Vec<f64> = candidates.iter().map(|c| c["log_prior"].as_f64().unwrap()).collect();
-    assert!(priors.windows(2).all(|w| w[0] >= w[1]));
+    // Best first by prior and sign evidence together: candidates differing only in the sign of a
+    // segment in the image plane have one prior, up to its rounding.
+    assert!(priors.windows(2).all(|w| w[0] >= w[1] - 1e-9), "{priors:?}");
     assert_eq!(priors[0], frame.extra["log_prior"].as_f64().unwrap(), "the single-frame answer is the top candidate");
     assert_eq!(candidates[0]["signs"], frame.extra["signs"]);
     assert_eq!(candidates[0]["points"].as_array().unwrap().len(), 12);

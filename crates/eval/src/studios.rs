@@ -65,6 +65,9 @@ impl Source {
     }
 }
 
+/// The steadiness that [`Condition::ToggledSteadiness`] turns on where the defaults have none.
+pub const TOGGLED_STEADINESS: f64 = 2.0;
+
 /// The conditions of one held-out source, each lifted on the same views.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Condition {
@@ -72,8 +75,9 @@ pub enum Condition {
     Defaults,
     /// `--sign-weight 0`.
     NoSignNetwork,
-    /// `--steadiness 0`.
-    NoSteadiness,
+    /// The steadiness toggled: `--steadiness 0` where the defaults have one, else
+    /// [`TOGGLED_STEADINESS`] (the default before this validation).
+    ToggledSteadiness,
     /// The best of the 2048 candidates for the truth, on the raw clicks.
     Oracle,
     /// The defaults, with the camera rolled 90°.
@@ -87,7 +91,7 @@ impl Condition {
     pub const ALL: [Condition; 6] = [
         Condition::Defaults,
         Condition::NoSignNetwork,
-        Condition::NoSteadiness,
+        Condition::ToggledSteadiness,
         Condition::Oracle,
         Condition::RolledDefaults,
         Condition::RolledNoSignNetwork,
@@ -97,7 +101,7 @@ impl Condition {
         match self {
             Condition::Defaults => "defaults",
             Condition::NoSignNetwork => "sign weight 0",
-            Condition::NoSteadiness => "steadiness 0",
+            Condition::ToggledSteadiness => "steadiness toggled",
             Condition::Oracle => "raw oracle",
             Condition::RolledDefaults => "rolled: defaults",
             Condition::RolledNoSignNetwork => "rolled: sign weight 0",
@@ -115,7 +119,10 @@ impl Condition {
             Condition::NoSignNetwork | Condition::RolledNoSignNetwork => {
                 (sequence, Settings { sign_weight: 0.0, ..*defaults })
             }
-            Condition::NoSteadiness => (sequence, Settings { steadiness: 0.0, ..*defaults }),
+            Condition::ToggledSteadiness => {
+                let steadiness = if defaults.steadiness > 0.0 { 0.0 } else { TOGGLED_STEADINESS };
+                (sequence, Settings { steadiness, ..*defaults })
+            }
             Condition::Oracle => (Method::Oracle { smoothed: false }, *defaults),
         }
     }
@@ -160,8 +167,16 @@ pub struct SourceScores {
     pub scores: Vec<Score>,
 }
 
-/// Holds each source out in turn and scores every condition on its clips.
-pub fn scores(protocol: &Protocol, settings: &Settings) -> Result<Vec<SourceScores>, EvalError> {
+/// One held-out source, ready to score: its prior (trained without it) and its views.
+struct HeldOutSource {
+    name: &'static str,
+    subjects: usize,
+    prior: pointlight_prior::Prior,
+    views: Vec<View>,
+}
+
+/// Each source held out in turn: a prior trained on every other, and views of its clips.
+fn held_out_sources(protocol: &Protocol) -> Result<Vec<HeldOutSource>, EvalError> {
     let mut out = Vec::new();
     for source in &SOURCES {
         let held_out = source.subjects_in(protocol);
@@ -176,25 +191,78 @@ pub fn scores(protocol: &Protocol, settings: &Settings) -> Result<Vec<SourceScor
         }
         let clips = spread(clips, if protocol.quick { 6 } else { MAX_CLIPS });
         let views = make_views(&clips, CameraKind::Orthographic, NOISE_PX, protocol.seed);
-        let rolled_views: Vec<View> = views.iter().map(rolled).collect();
-        let mean = prior.bone_lengths().mean;
+        out.push(HeldOutSource { name: source.name, subjects: held_out.len(), prior, views });
+    }
+    Ok(out)
+}
+
+/// The sequence mode's score on a held-out source's views with `settings`, true lengths.
+fn score(source: &HeldOutSource, views: &[View], method: Method, settings: &Settings) -> Result<Score, EvalError> {
+    let mean = source.prior.bone_lengths().mean;
+    Ok(evaluate(views, method, LengthSource::True, ScaleSource::Estimated, &mean, &source.prior, settings)?)
+}
+
+/// Holds each source out in turn and scores every condition on its clips.
+pub fn scores(protocol: &Protocol, settings: &Settings) -> Result<Vec<SourceScores>, EvalError> {
+    let mut out = Vec::new();
+    for source in held_out_sources(protocol)? {
+        let rolled_views: Vec<View> = source.views.iter().map(rolled).collect();
         let mut scores = Vec::new();
         for condition in Condition::ALL {
             let (method, condition_settings) = condition.method_and_settings(settings);
-            let views = if condition.rolled() { &rolled_views } else { &views };
-            scores.push(evaluate(
-                views,
-                method,
-                LengthSource::True,
-                ScaleSource::Estimated,
-                &mean,
-                &prior,
-                &condition_settings,
-            )?);
+            let views = if condition.rolled() { &rolled_views } else { &source.views };
+            scores.push(score(&source, views, method, &condition_settings)?);
         }
-        out.push(SourceScores { name: source.name, subjects: held_out.len(), clips: clips.len(), scores });
+        out.push(SourceScores { name: source.name, subjects: source.subjects, clips: source.views.len(), scores });
     }
     Ok(out)
+}
+
+/// The sign weights and steadiness values of `eval studios --sweep`.
+pub const SWEEP_SIGN_WEIGHTS: [f64; 6] = [0.0, 0.1, 0.15, 0.25, 0.35, 0.5];
+/// See [`SWEEP_SIGN_WEIGHTS`].
+pub const SWEEP_STEADINESS: [f64; 4] = [0.0, 0.5, 1.0, 1.5];
+
+/// `eval studios --sweep`: every sign weight and steadiness of the grid on every held-out source
+/// (one prior per source, trained once), MPJPE per source, pooled, and the worst source's excess
+/// over that source's best cell of the grid.
+pub fn sweep(protocol: &Protocol) -> Result<String, EvalError> {
+    let start = Instant::now();
+    let sources = held_out_sources(protocol)?;
+    let defaults = Settings::default();
+    let grid: Vec<Settings> = SWEEP_SIGN_WEIGHTS
+        .iter()
+        .flat_map(|&w| SWEEP_STEADINESS.iter().map(move |&s| Settings { sign_weight: w, steadiness: s, ..defaults }))
+        .collect();
+    let sequence = Method::Lift(Search::Sequence);
+    let mut table: Vec<Vec<Score>> = Vec::new();
+    for settings in &grid {
+        let row: Result<Vec<Score>, EvalError> =
+            sources.iter().map(|source| score(source, &source.views, sequence, settings)).collect();
+        table.push(row?);
+    }
+    let best: Vec<f64> = (0..sources.len())
+        .map(|i| table.iter().map(|row| row[i].mean_mpjpe_root()).fold(f64::INFINITY, f64::min))
+        .collect();
+    let mut doc = String::from("| sign weight | steadiness |");
+    for source in &sources {
+        let _ = write!(doc, " {} |", source.name);
+    }
+    doc.push_str(" pooled | worst excess |\n|---:|---:|");
+    doc.push_str(&"---:|".repeat(sources.len() + 2));
+    doc.push('\n');
+    for (settings, row) in grid.iter().zip(&table) {
+        let _ = write!(doc, "| {} | {} |", settings.sign_weight, settings.steadiness);
+        let mut pooled = Score::default();
+        for s in row {
+            pooled.merge(s);
+            let _ = write!(doc, " {:.1} / {:.1}% |", s.mean_mpjpe_root(), 100.0 * s.signs.accuracy());
+        }
+        let worst = row.iter().zip(&best).map(|(s, b)| s.mean_mpjpe_root() - b).fold(0.0, f64::max);
+        let _ = writeln!(doc, " {:.2} | {worst:.2} |", pooled.mean_mpjpe_root());
+    }
+    let _ = writeln!(doc, "\nSeed {}; run time {:.0} s.", protocol.seed, start.elapsed().as_secs_f64());
+    Ok(doc)
 }
 
 /// The report (markdown) of `eval studios`.
@@ -249,10 +317,13 @@ pub fn format_report(rows: &[SourceScores], seed: u64, seconds: f64) -> String {
         );
     }
     doc.push_str(
-        "\nWhat each part gains, per source: MPJPE with the part off minus with the defaults (mm; negative: the \
-         part makes that source worse), and the same for the share of signs right (points).\n\n\
-         | held out | sign network (mm) | (signs) | steadiness (mm) | (signs) | sign network, rolled (mm) | (signs) |\n\
-         |---|---:|---:|---:|---:|---:|---:|\n",
+        "\nWhat each part gains, per source: MPJPE with the part toggled minus with the defaults (mm; negative: \
+         the defaults are worse there), and the same for the share of signs right (points) and the acceleration \
+         error. The sign network is toggled off; the steadiness off where the defaults have one, else on at \
+         2.\n\n\
+         | held out | sign network (mm) | (signs) | steadiness (mm) | (signs) | (acceleration error, mm/frame²) \
+         | sign network, rolled (mm) | (signs) |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     let gain = |off: &Score, on: &Score| {
         (off.mean_mpjpe_root() - on.mean_mpjpe_root(), 100.0 * (on.signs.accuracy() - off.signs.accuracy()))
@@ -262,9 +333,11 @@ pub fn format_report(rows: &[SourceScores], seed: u64, seconds: f64) -> String {
         let (network, network_signs) = gain(&s[1], &s[0]);
         let (steady, steady_signs) = gain(&s[2], &s[0]);
         let (rolled, rolled_signs) = gain(&s[5], &s[4]);
+        let steady_accel = s[2].mean_accel() - s[0].mean_accel();
         let _ = writeln!(
             doc,
-            "| {name} | {network:+.1} | {network_signs:+.1} | {steady:+.1} | {steady_signs:+.1} | {rolled:+.1} | {rolled_signs:+.1} |"
+            "| {name} | {network:+.1} | {network_signs:+.1} | {steady:+.1} | {steady_signs:+.1} | {steady_accel:+.2} \
+             | {rolled:+.1} | {rolled_signs:+.1} |"
         );
     }
     let _ = writeln!(doc, "\nSeed {seed}; run time {seconds:.0} s.");

@@ -1,7 +1,12 @@
 //! Reading a CSV of vectors (one per line, no header), for `train-prior gmm` and the benchmarks.
 
-use std::io::BufRead;
+use pointlight_skeleton::input::{read_text, Content};
 use std::path::{Path, PathBuf};
+
+/// The largest magnitude of a value: the EM sums squares of them, and 1e308 overflows.
+pub const MAX_ABS_VALUE: f64 = 1e12;
+/// The most columns a row may have: each component keeps a dimension² covariance.
+pub const MAX_DIM: usize = 256;
 
 /// A CSV problem, with the file and 1-based line it was found on (0 when no line applies).
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -15,27 +20,33 @@ pub struct CsvError {
     pub message: String,
 }
 
-/// Reads the file into an N × D row-major buffer; returns it with D. Blank lines are skipped;
-/// every other line must hold the same number of finite numbers separated by commas.
+/// Reads the file (capped and sniffed as every input is, [`read_text`]) into an N × D row-major
+/// buffer; returns it with D. Blank lines are skipped; every other line must hold the same
+/// number (at most [`MAX_DIM`]) of numbers within ±[`MAX_ABS_VALUE`] separated by commas.
 pub fn read_vectors(path: &Path) -> Result<(Vec<f64>, usize), CsvError> {
     let error = |line: usize, message: String| CsvError { path: path.to_path_buf(), line, message };
-    let file = std::fs::File::open(path).map_err(|e| error(0, format!("cannot open: {e}")))?;
+    let text = read_text(path, Content::Text).map_err(|e| error(0, format!("cannot read: {e}")))?;
     let mut data = Vec::new();
     let mut dim = None;
-    for (index, line) in std::io::BufReader::new(file).lines().enumerate() {
+    for (index, line) in text.lines().enumerate() {
         let number = index + 1;
-        let line = line.map_err(|e| error(number, format!("cannot read: {e}")))?;
         if line.trim().is_empty() {
             continue;
         }
         let before = data.len();
         for (column, field) in line.split(',').enumerate() {
+            if column == MAX_DIM {
+                return Err(error(number, format!("more than {MAX_DIM} values in a row")));
+            }
             let value: f64 = field
                 .trim()
                 .parse()
                 .map_err(|_| error(number, format!("column {}: {:?} is not a number", column + 1, field.trim())))?;
-            if !value.is_finite() {
-                return Err(error(number, format!("column {}: {value} is not finite", column + 1)));
+            if value.is_nan() || value.abs() > MAX_ABS_VALUE {
+                return Err(error(
+                    number,
+                    format!("column {}: {value:e} is not within ±{MAX_ABS_VALUE:e}", column + 1),
+                ));
             }
             data.push(value);
         }
@@ -77,6 +88,13 @@ mod tests {
         assert!(read_vectors(Path::new("/nonexistent/x.csv"))
             .unwrap_err()
             .to_string()
-            .starts_with("/nonexistent/x.csv:0: cannot open"));
+            .starts_with("/nonexistent/x.csv:0: cannot read"));
+        // 1e308 overflowed the EM's sums (a panic); 100,000 columns an 80 GB covariance.
+        let e = read_vectors(file("1,2\n3,1e308\n").path()).unwrap_err();
+        assert_eq!((e.line, e.message.as_str()), (2, "column 2: 1e308 is not within ±1e12"));
+        let wide = vec!["1"; 100_000].join(",");
+        let e = read_vectors(file(&wide).path()).unwrap_err();
+        assert_eq!((e.line, e.message.as_str()), (1, "more than 256 values in a row"));
+        assert!(read_vectors(file("1,2\0\n").path()).unwrap_err().message.contains("cannot read"));
     }
 }

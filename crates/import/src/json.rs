@@ -2,6 +2,7 @@
 
 use crate::ImportError;
 use pointlight_skeleton::input::{self, Content};
+use pointlight_skeleton::json::UniqueValue;
 use serde_json::Value;
 use std::path::Path;
 
@@ -9,9 +10,9 @@ pub(crate) fn read_text(path: &Path, content: Content) -> Result<String, ImportE
     input::read_text(path, content).map_err(|e| ImportError::read(&e).at_place(path, None))
 }
 
-/// Parses JSON; syntax errors (NaN, a truncated file) name the line and column.
+/// Parses JSON; syntax errors (NaN, a truncated file, a key given twice) name the line and column.
 pub(crate) fn parse(text: &str, path: &Path) -> Result<Value, ImportError> {
-    serde_json::from_str(text).map_err(|e| {
+    serde_json::from_str(text).map(|UniqueValue(value)| value).map_err(|e| {
         ImportError::syntax(e.to_string()).at_place(path, Some(format!("line {}, column {}", e.line(), e.column())))
     })
 }

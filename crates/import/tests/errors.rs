@@ -96,6 +96,25 @@ fn openpose_faults_name_the_file_and_the_person() {
 }
 
 #[test]
+fn a_key_given_twice_is_refused_not_overwritten() {
+    // The last value won: a second `people` key replaced the first, a second `image_id` moved
+    // a detection to another frame.
+    let o = Options::default();
+    let person = format!("{{\"pose_keypoints_2d\": [{}]}}", keypoints(75));
+    let twice = format!("{{\"version\": 1.3, \"people\": [{person}],\n\"people\": []}}");
+    expect(
+        Format::OpenPose(None),
+        "v_000000000004_keypoints.json",
+        &twice,
+        &o,
+        &["line 2", "\"people\" is given twice"],
+    );
+    let result =
+        format!("[{{\"image_id\": 11, \"category_id\": 1,\n\"image_id\": 12, \"keypoints\": [{}]}}]", keypoints(51));
+    expect(Format::Coco, "r.json", &result, &o, &["line 2", "\"image_id\" is given twice"]);
+}
+
+#[test]
 fn coco_faults_name_the_entry_and_the_image() {
     let o = Options::default();
     let result =

@@ -5,10 +5,10 @@
 
 use crate::LiftError;
 use pointlight_skeleton::input::{read_text, Content};
+use pointlight_skeleton::json::UniqueMap;
 use pointlight_skeleton::ranges::Bounds;
 use pointlight_skeleton::InputErrorKind::{Syntax, Version};
 use pointlight_skeleton::{Segment, SEGMENT_COUNT};
-use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The lengths-file format version this build reads.
@@ -69,7 +69,7 @@ impl BoneLengths {
         #[serde(deny_unknown_fields)]
         struct Raw {
             version: u32,
-            lengths: BTreeMap<String, f64>,
+            lengths: UniqueMap<f64>,
         }
         let err = |kind, m: String| LiftError::new(kind, m).in_file(path, None);
         let raw: Raw = serde_json::from_str(text)
@@ -80,17 +80,16 @@ impl BoneLengths {
                 format!("format version {} is not supported (this build reads version {LENGTHS_VERSION})", raw.version),
             ));
         }
-        if let Some(name) = raw.lengths.keys().find(|n| Segment::from_name(n).is_none()) {
+        let UniqueMap(lengths) = raw.lengths;
+        if let Some(name) = lengths.keys().find(|n| Segment::from_name(n).is_none()) {
             return Err(err(Syntax, format!("unknown segment name {name:?}")));
         }
-        let mut lengths = [0.0; SEGMENT_COUNT];
+        let mut out = [0.0; SEGMENT_COUNT];
         for seg in Segment::ALL {
-            lengths[seg.index()] = *raw
-                .lengths
-                .get(seg.name())
-                .ok_or_else(|| err(Syntax, format!("segment {} is missing", seg.name())))?;
+            out[seg.index()] =
+                *lengths.get(seg.name()).ok_or_else(|| err(Syntax, format!("segment {} is missing", seg.name())))?;
         }
-        BoneLengths::new(lengths).map_err(|e| e.with_path(path))
+        BoneLengths::new(out).map_err(|e| e.with_path(path))
     }
 
     /// Reads a bone-lengths JSON file ([`BoneLengths::from_json_str`]).
@@ -166,6 +165,7 @@ mod tests {
             ),
             (text.replace(",\"torso\":0.52", ""), "segment torso is missing", Syntax),
             (text.replace("\"hips\"", "\"pelvis\""), "unknown segment name \"pelvis\"", Syntax),
+            (text.replace("\"hips\"", "\"torso\""), "key \"torso\" is given twice", Syntax),
             (text.replace("\"version\":1", "\"version\":3"), "version 3", Version),
             (text[..text.len() - 5].to_string(), "EOF while parsing", Syntax),
         ];

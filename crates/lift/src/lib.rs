@@ -103,14 +103,16 @@ pub const DEFAULT_TRAVEL: sequence::TravelNorm = sequence::TravelNorm::SquaredDi
 /// Range of [`Options::steadiness`].
 pub const STEADINESS: Bounds = Bounds { min: 0.0, max: 1e3, unit: "" };
 
-/// Default [`Options::steadiness`], chosen on the validation subjects (docs/eval.md).
-pub const DEFAULT_STEADINESS: f64 = 2.0;
+/// Default [`Options::steadiness`]: none. Held out by capture source (docs/eval-studios.md), any
+/// steadiness made the CMU Daz walks and runs worse, which is what a default may not do.
+pub const DEFAULT_STEADINESS: f64 = 0.0;
 
 /// Range of [`Options::sign_weight`].
 pub const SIGN_WEIGHT: Bounds = Bounds { min: 0.0, max: 100.0, unit: "" };
 
-/// Default [`Options::sign_weight`], chosen on the validation subjects (docs/eval.md).
-pub const DEFAULT_SIGN_WEIGHT: f64 = 2.0;
+/// Default [`Options::sign_weight`], chosen on the sources held out in turn (docs/eval-studios.md):
+/// the best pooled weight at which the network makes no source worse than the GMMs alone.
+pub const DEFAULT_SIGN_WEIGHT: f64 = 0.15;
 
 /// Frame rate written to the output when the annotations carry none.
 pub const DEFAULT_FPS: f64 = 30.0;

@@ -67,6 +67,35 @@ fn amc_file(c: &mut Criterion) {
     group.finish();
 }
 
+/// An ASF of `bones` bones chained one to the next: reading it is linear in the bone count
+/// (looking bones up by scanning the list made 100,000 of them take 26 s).
+fn chained_asf(bones: usize) -> String {
+    let mut text = String::from(":version 1.10\n:units\n  length 1\n  angle deg\n:root\n  order TX TY TZ RX RY RZ\n  axis XYZ\n  position 0 0 0\n  orientation 0 0 0\n:bonedata\n");
+    for i in 0..bones {
+        text.push_str(&format!(
+            "  begin\n    id {i}\n    name b{i}\n    direction 0 1 0\n    length 0.01\n    axis 0 0 0 XYZ\n  end\n"
+        ));
+    }
+    text.push_str(":hierarchy\n  begin\n    root b0\n");
+    for i in 1..bones {
+        text.push_str(&format!("    b{} b{i}\n", i - 1));
+    }
+    text.push_str("  end\n");
+    text
+}
+
+fn many_bones(c: &mut Criterion) {
+    let mut group = c.benchmark_group("asf");
+    group.sample_size(10);
+    for bones in [10_000, 100_000] {
+        let text = chained_asf(bones);
+        group.bench_function(format!("parse_asf_{bones}_chained_bones"), |b| {
+            b.iter(|| pointlight_mocap::acclaim::parse_asf(&text, Path::new("chain.asf")).unwrap())
+        });
+    }
+    group.finish();
+}
+
 fn whole_folder(c: &mut Criterion) {
     let root = if Path::new(SHARED).exists() { PathBuf::from(SHARED) } else { PathBuf::from(FIXTURES) };
     let mut group = c.benchmark_group("tree");
@@ -77,5 +106,5 @@ fn whole_folder(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, single_file, amc_file, whole_folder);
+criterion_group!(benches, single_file, amc_file, many_bones, whole_folder);
 criterion_main!(benches);

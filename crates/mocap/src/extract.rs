@@ -174,6 +174,9 @@ pub struct TreeReport {
     pub extracted: Vec<ExtractedFile>,
     /// Files (and folders, archives) that could not be read, and why.
     pub skipped: Vec<MocapError>,
+    /// Folders reached a second time through a link (to a parent, or twice to one folder),
+    /// and not walked again: every folder is walked once.
+    pub walked_once: Vec<PathBuf>,
 }
 
 /// Reads a BVH file, or an AMC file with `asf` (or the ASF found by [`find_asf`]), into a
@@ -258,6 +261,7 @@ pub fn extract_tree(
 ) -> TreeReport {
     let mut jobs = Vec::new();
     let mut skipped = Vec::new();
+    let mut walk = Walk::default();
     if !root.is_dir() && archive::is_zip(root) {
         collect_archive(root, "", &mut jobs, &mut skipped);
     } else if !root.is_dir() && format_of(root).is_some() {
@@ -266,7 +270,7 @@ pub fn extract_tree(
             Err(e) => skipped.push(e),
         }
     } else {
-        collect_folder(root, "", &mut jobs, &mut skipped);
+        collect_folder(root, "", &mut walk, &mut jobs, &mut skipped);
     }
     jobs.sort_by(|a, b| a.motion.location.key().cmp(&b.motion.location.key()));
     let results: Vec<Result<ExtractedFile, MocapError>> = jobs
@@ -285,12 +289,50 @@ pub fn extract_tree(
         }
     }
     skipped.sort_by(|a, b| (&a.path, &a.member).cmp(&(&b.path, &b.member)));
-    TreeReport { extracted, skipped }
+    TreeReport { extracted, skipped, walked_once: walk.repeated }
+}
+
+/// The folders a walk has entered, by identity (device and inode), and those it met again.
+#[derive(Default)]
+struct Walk {
+    entered: std::collections::BTreeSet<(u64, u64)>,
+    repeated: Vec<PathBuf>,
+}
+
+impl Walk {
+    /// Whether `dir` is entered for the first time (a folder whose identity cannot be read is
+    /// entered, and its listing then fails as usual).
+    fn enter(&mut self, dir: &Path) -> bool {
+        let Some(identity) = folder_identity(dir) else { return true };
+        let first = self.entered.insert(identity);
+        if !first {
+            self.repeated.push(dir.to_path_buf());
+        }
+        first
+    }
+}
+
+#[cfg(unix)]
+fn folder_identity(dir: &Path) -> Option<(u64, u64)> {
+    use std::os::unix::fs::MetadataExt;
+    std::fs::metadata(dir).ok().map(|m| (m.dev(), m.ino()))
+}
+
+#[cfg(not(unix))]
+fn folder_identity(dir: &Path) -> Option<(u64, u64)> {
+    use std::hash::{Hash, Hasher};
+    let canonical = std::fs::canonicalize(dir).ok()?;
+    let mut hasher = std::collections::hash_map::DefaultHasher::new();
+    canonical.hash(&mut hasher);
+    Some((0, hasher.finish()))
 }
 
 /// The motion files under `dir` (relative paths starting with `prefix`), recursively;
 /// unreadable folders are reported as skipped.
-fn collect_folder(dir: &Path, prefix: &str, jobs: &mut Vec<Job>, skipped: &mut Vec<MocapError>) {
+fn collect_folder(dir: &Path, prefix: &str, walk: &mut Walk, jobs: &mut Vec<Job>, skipped: &mut Vec<MocapError>) {
+    if !walk.enter(dir) {
+        return;
+    }
     let cannot_list = |e: std::io::Error| MocapError::new(Io, format!("cannot list folder: {e}")).at_line(dir, None);
     let entries = match std::fs::read_dir(dir) {
         Ok(entries) => entries,
@@ -298,17 +340,19 @@ fn collect_folder(dir: &Path, prefix: &str, jobs: &mut Vec<Job>, skipped: &mut V
     };
     let mut motions = Vec::new();
     let mut asfs = Vec::new();
+    let mut paths = Vec::new();
     for entry in entries {
-        let path = match entry {
-            Ok(entry) => entry.path(),
-            Err(e) => {
-                skipped.push(cannot_list(e));
-                continue;
-            }
-        };
+        match entry {
+            Ok(entry) => paths.push(entry.path()),
+            Err(e) => skipped.push(cannot_list(e)),
+        }
+    }
+    // In name order, so that which path reaches a folder first (and is walked) is always the same.
+    paths.sort();
+    for path in paths {
         let relative = format!("{prefix}{}", file_name(&path));
         if path.is_dir() {
-            collect_folder(&path, &format!("{relative}/"), jobs, skipped);
+            collect_folder(&path, &format!("{relative}/"), walk, jobs, skipped);
         } else if archive::is_zip(&path) {
             collect_archive(&path, &format!("{relative}/"), jobs, skipped);
         } else if has_extension(&path, "asf") {

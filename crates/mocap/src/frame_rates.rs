@@ -35,6 +35,9 @@ impl PartialEq for FrameRates {
 impl FrameRates {
     /// Checks every glob and frame rate.
     pub fn new(rules: Vec<FrameRateRule>) -> Result<FrameRates, String> {
+        if rules.len() > MAX_RULES {
+            return Err(format!("{} frame-rate rules, more than {MAX_RULES}", rules.len()));
+        }
         let matchers = rules
             .iter()
             .map(|rule| {
@@ -49,9 +52,14 @@ impl FrameRates {
     pub fn parse(text: &str, path: &Path) -> Result<FrameRates, MocapError> {
         let mut rules = Vec::new();
         let mut matchers = Vec::new();
+        // A byte-order mark is read past, as the JSON readers do: it would hide the first rule.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         for (index, line) in text.lines().enumerate() {
             let at = |error: MocapError| error.at_line(path, Some(index + 1));
             let err = |message: String| at(MocapError::syntax(message));
+            if rules.len() == MAX_RULES && !line.split('#').next().unwrap_or_default().trim().is_empty() {
+                return Err(at(MocapError::value(format!("more than {MAX_RULES} rules"))));
+            }
             let content = line.split('#').next().unwrap_or_default();
             let words: Vec<&str> = content.split_whitespace().collect();
             let (pattern, fps) = match words.as_slice() {
@@ -100,13 +108,42 @@ impl From<FrameRates> for Vec<FrameRateRule> {
     }
 }
 
+/// The longest glob accepted, in bytes, and the deepest nesting of `{...}` alternatives: globset
+/// turns a glob into a regex, and 500 nested braces make it panic, not fail.
+pub const MAX_GLOB_LEN: usize = 1024;
+/// See [`MAX_GLOB_LEN`].
+pub const MAX_GLOB_NESTING: usize = 8;
+/// The most frame-rate rules a file may hold (each is a compiled regex).
+pub const MAX_RULES: usize = 10_000;
+
 /// A glob on `/`-separated relative paths: `*` stays within one folder, `**` crosses folders.
 pub(crate) fn compile(pattern: &str) -> Result<GlobMatcher, String> {
-    GlobBuilder::new(pattern)
-        .literal_separator(true)
-        .build()
-        .map(|glob| glob.compile_matcher())
-        .map_err(|e| format!("bad glob {pattern:?}: {e}"))
+    let shown = || {
+        let clipped: String = pattern.chars().take(60).collect();
+        if clipped.len() < pattern.len() {
+            format!("{clipped:?}...")
+        } else {
+            format!("{clipped:?}")
+        }
+    };
+    if pattern.len() > MAX_GLOB_LEN {
+        return Err(format!("glob {} is {} bytes long, more than {MAX_GLOB_LEN}", shown(), pattern.len()));
+    }
+    let mut depth = 0usize;
+    for c in pattern.chars() {
+        match c {
+            '{' => depth += 1,
+            '}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        if depth > MAX_GLOB_NESTING {
+            return Err(format!("glob {} nests {{...}} deeper than {MAX_GLOB_NESTING}", shown()));
+        }
+    }
+    let glob =
+        GlobBuilder::new(pattern).literal_separator(true).build().map_err(|e| format!("bad glob {}: {e}", shown()))?;
+    // A regex that still fails to compile inside globset panics there; it becomes an error here.
+    std::panic::catch_unwind(|| glob.compile_matcher()).map_err(|_| format!("bad glob {}: too complex", shown()))
 }
 
 /// A frame rate must be within [`FPS`].
@@ -122,6 +159,7 @@ pub fn parse_fps(s: &str) -> Result<f64, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::PathGlobs;
 
     fn parse(text: &str) -> Result<FrameRates, MocapError> {
         FrameRates::parse(text, Path::new("rates.txt"))
@@ -169,5 +207,22 @@ mod tests {
         assert!(FrameRates::read(Path::new("/nonexistent/rates.txt")).unwrap_err().to_string().contains("rates.txt"));
         assert_eq!(parse_fps(" 59.94 "), Ok(59.94));
         assert!(parse_fps("0").is_err());
+    }
+
+    #[test]
+    fn hostile_globs_and_rule_counts_are_errors_and_a_bom_is_read_past() {
+        // 500 nested braces made globset panic ("regex compilation shouldn't fail").
+        let nested = format!("{}a{} 60\n", "{".repeat(500), "}".repeat(500));
+        let e = parse(&nested).unwrap_err();
+        assert!(e.message.contains("nests {...} deeper than 8") && e.line == Some(1), "{e}");
+        assert!(PathGlobs::new(vec![format!("{}x{}", "{a,".repeat(20), "}".repeat(20))]).is_err());
+        let long = format!("{} 60\n", "a".repeat(MAX_GLOB_LEN + 1));
+        assert!(parse(&long).unwrap_err().message.contains("bytes long"));
+        let many = "x.bvh 60\n".repeat(MAX_RULES + 1);
+        let e = parse(&many).unwrap_err();
+        assert_eq!(e.line, Some(MAX_RULES + 1), "{e}");
+        assert!(e.message.contains("more than 10000 rules"), "{e}");
+        let with_bom = parse("\u{feff}salsa/*.bvh 60\n").unwrap();
+        assert_eq!(with_bom.fps_for("salsa/a.bvh"), Some(60.0), "the first rule is not hidden by a BOM");
     }
 }

@@ -122,7 +122,9 @@ fn bad_numbers() {
         "'7x' is not a number",
     );
     assert_fault(asf_error(&ASF.replace("length 0.45", "length zero")), 4, "'zero' is not a number");
-    assert_fault(asf_error(&ASF.replace("length 0.45", "length -1")), 4, "must be positive");
+    assert_fault(asf_error(&ASF.replace("length 0.45", "length -1")), 4, "must be 0.0001 to 10000");
+    // 1e300 gave coordinates of 1e-301 m with exit 0.
+    assert_fault(asf_error(&ASF.replace("length 0.45", "length 1e300")), 4, "units length must be 0.0001 to 10000");
     assert_fault(asf_error(&ASF.replace("id 2", "id two")), 24, "not an integer");
     assert_fault(asf_error(&ASF.replace("(-10.0 170.0)", "(-10.0 abc)")), 30, "'abc' is not a number");
 }

@@ -28,7 +28,7 @@ use sha2::{Digest, Sha256};
 /// Names the feature definition; stored in the model file and checked on load.
 pub const FEATURE_SET_ID: &str = "body-frame-unit-directions";
 /// Bump whenever any feature function changes its output.
-pub const FEATURE_VERSION: u32 = 2;
+pub const FEATURE_VERSION: u32 = 3;
 
 /// The sign network's window: its frames as offsets from the middle one, counted at
 /// `signs::SIGN_RATE_HZ`.
@@ -126,23 +126,40 @@ fn canonical_poses() -> Vec<Pose> {
 
 /// The inputs of one window of frames (its middle frame in the middle): each frame's joints'
 /// image offsets (pixels, v down) from the middle frame's mid-hip, over the middle frame's
-/// root-mean-square size, so that neither image position nor scale matters but the motion does.
-/// A middle frame of coincident or non-finite points, or any non-finite offset, gives zeros (no
-/// evidence).
+/// root-mean-square size, turned so that the middle frame's torso (mid-hip to mid-shoulder)
+/// points up the image, so that neither image position, scale nor the camera's roll matters but
+/// the motion does: a depth sign does not change when the camera turns about its axis, and a
+/// person lying down then looks like one standing. A torso shorter in the image than
+/// [`MIN_TORSO_FOR_ROLL`] of that size (pointing at the camera) has no direction to trust and is
+/// not turned. A middle frame of coincident or non-finite points, or any non-finite offset,
+/// gives zeros (no evidence).
 pub fn window_inputs(window: [&Points2; SIGN_WINDOW.len()]) -> [f64; SIGN_INPUTS] {
     let points = window[SIGN_WINDOW.len() / 2];
-    let (l, r) = (points[Joint::LeftHip.index()], points[Joint::RightHip.index()]);
-    let centre = [(l[0] + r[0]) / 2.0, (l[1] + r[1]) / 2.0];
+    let mid = |a: Joint, b: Joint| {
+        let (a, b) = (points[a.index()], points[b.index()]);
+        [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0]
+    };
+    let centre = mid(Joint::LeftHip, Joint::RightHip);
     let squared = |p: &[f64; 2]| (p[0] - centre[0]) * (p[0] - centre[0]) + (p[1] - centre[1]) * (p[1] - centre[1]);
     let size = (points.iter().map(squared).sum::<f64>() / JOINT_COUNT as f64).sqrt();
     let mut out = [0.0; SIGN_INPUTS];
     if !(size.is_finite() && size > 0.0) {
         return out;
     }
+    let shoulders = mid(Joint::LeftShoulder, Joint::RightShoulder);
+    let torso = [shoulders[0] - centre[0], shoulders[1] - centre[1]];
+    let torso_length = (torso[0] * torso[0] + torso[1] * torso[1]).sqrt();
+    // The rotation taking the torso's direction (dx, dy) to straight up the image, (0, -1).
+    let [dx, dy] = if torso_length >= MIN_TORSO_FOR_ROLL * size {
+        [torso[0] / torso_length, torso[1] / torso_length]
+    } else {
+        [0.0, -1.0]
+    };
     for (chunk, frame) in out.chunks_exact_mut(2 * JOINT_COUNT).zip(window) {
         for (o, p) in chunk.chunks_exact_mut(2).zip(frame) {
-            o[0] = (p[0] - centre[0]) / size;
-            o[1] = (p[1] - centre[1]) / size;
+            let (u, v) = ((p[0] - centre[0]) / size, (p[1] - centre[1]) / size);
+            o[0] = -dy * u + dx * v;
+            o[1] = -dx * u - dy * v;
         }
     }
     if out.iter().any(|v| !v.is_finite()) {
@@ -150,6 +167,10 @@ pub fn window_inputs(window: [&Points2; SIGN_WINDOW.len()]) -> [f64; SIGN_INPUTS
     }
     out
 }
+
+/// The shortest image torso, as a share of the figure's root-mean-square size, whose direction
+/// turns the sign network's inputs upright.
+pub const MIN_TORSO_FOR_ROLL: f64 = 0.25;
 
 /// SHA-256 over the bits of every feature of the canonical poses, and of the sign network's inputs
 /// for windows of their images. Stored in the model file: a change to the feature code without a

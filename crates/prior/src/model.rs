@@ -145,9 +145,14 @@ impl Prior {
 
     /// Reads a model file; errors name the file.
     pub fn load(path: &Path) -> Result<Prior, ModelError> {
-        let origin = path.display().to_string();
-        let bytes = read_input(path, Content::Binary).map_err(|e| ModelError::io(&origin, &e))?;
-        Prior::from_bytes(&bytes, &origin)
+        Prior::from_bytes(&Prior::read_file(path)?, &path.display().to_string())
+    }
+
+    /// The bytes of a model file, refused at its first bytes when they are not a model's magic
+    /// (`/dev/zero` is not read whole).
+    pub fn read_file(path: &Path) -> Result<Vec<u8>, ModelError> {
+        read_input(path, Content::Magic(&crate::format::MAGIC))
+            .map_err(|e| ModelError::io(&path.display().to_string(), &e))
     }
 
     /// Writes the model file atomically.

@@ -199,10 +199,50 @@ mod tests {
         let (l, r) = (p[Joint::LeftHip.index()], p[Joint::RightHip.index()]);
         let hip = [(l[0] + r[0]) / 2.0, (l[1] + r[1]) / 2.0];
         let size = (p.iter().map(|q| (q[0] - hip[0]).powi(2) + (q[1] - hip[1]).powi(2)).sum::<f64>() / 12.0).sqrt();
-        assert!((a[0] - (middle[0] - 8.0 / size)).abs() < 1e-12);
+        // Turned with the torso upright: (du, dv) -> (-dy du + dx dv, -dx du - dy dv).
+        let shoulders = [
+            (p[Joint::LeftShoulder.index()][0] + p[Joint::RightShoulder.index()][0]) / 2.0 - hip[0],
+            (p[Joint::LeftShoulder.index()][1] + p[Joint::RightShoulder.index()][1]) / 2.0 - hip[1],
+        ];
+        let length = shoulders[0].hypot(shoulders[1]);
+        let (dx, dy) = (shoulders[0] / length, shoulders[1] / length);
+        assert!((a[0] - (middle[0] + 8.0 * dy / size)).abs() < 1e-12);
+        assert!((a[1] - (middle[1] + 8.0 * dx / size)).abs() < 1e-12);
         let still = [[5.0, 5.0]; JOINT_COUNT];
         assert_eq!(sign_inputs(&[still], 0, 1), [0.0; SIGN_INPUTS]);
         assert_eq!(sign_inputs(&[[[f64::NAN, 0.0]; JOINT_COUNT]], 0, 1), [0.0; SIGN_INPUTS]);
+    }
+
+    #[test]
+    fn inputs_do_not_see_the_cameras_roll_and_an_upright_figure_is_not_turned() {
+        let frames = clip(20);
+        let plain = sign_inputs(&frames, 10, 2);
+        for angle in [0.3_f64, 1.0, std::f64::consts::FRAC_PI_2, 2.5, -2.0] {
+            let (c, s) = (angle.cos(), angle.sin());
+            let turned: Vec<Points2> =
+                frames.iter().map(|f| f.map(|[u, v]| [c * u - s * v + 50.0, s * u + c * v - 20.0])).collect();
+            for (x, y) in plain.iter().zip(&sign_inputs(&turned, 10, 2)) {
+                assert!((x - y).abs() < 1e-9, "rolled by {angle}: {x} vs {y}");
+            }
+        }
+        // A figure whose torso already points up the image (v down) keeps its offsets.
+        let mut upright = [[0.0; 2]; JOINT_COUNT];
+        for (j, p) in upright.iter_mut().enumerate() {
+            *p = [(j % 2) as f64 * 20.0 - 10.0 + j as f64, 100.0 - 5.0 * j as f64];
+        }
+        for j in [Joint::LeftShoulder, Joint::RightShoulder] {
+            upright[j.index()][1] = -80.0;
+        }
+        for j in [Joint::LeftHip, Joint::RightHip] {
+            upright[j.index()] = [if j == Joint::LeftHip { 8.0 } else { -8.0 }, 0.0];
+        }
+        upright[Joint::LeftShoulder.index()][0] = 30.0;
+        upright[Joint::RightShoulder.index()][0] = -30.0;
+        let inputs = window_inputs([&upright; SIGN_WINDOW.len()]);
+        let size = (upright.iter().map(|p| p[0] * p[0] + p[1] * p[1]).sum::<f64>() / 12.0).sqrt();
+        for (o, p) in inputs.chunks(2).zip(upright.iter().cycle()) {
+            assert!((o[0] - p[0] / size).abs() < 1e-12 && (o[1] - p[1] / size).abs() < 1e-12);
+        }
     }
 
     #[test]

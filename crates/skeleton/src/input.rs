@@ -15,8 +15,11 @@ const HEAD_BYTES: usize = 8 << 10;
 /// What a file must look like from its first bytes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Content {
-    /// Anything (a model file checks its own magic).
+    /// Anything.
     Binary,
+    /// A binary file that starts with these bytes (a model file's magic): `/dev/zero` or a
+    /// text file is refused before the rest of it is read.
+    Magic(&'static [u8]),
     /// Text: no NUL byte.
     Text,
     /// A JSON document: text whose first character other than white space is `{` or `[`.
@@ -61,8 +64,17 @@ fn too_large() -> io::Error {
 /// Judges the file by its first bytes (all of it when it is shorter).
 fn check_head(head: &[u8], content: Content) -> io::Result<()> {
     let invalid = |message: String| Err(io::Error::new(io::ErrorKind::InvalidData, message));
-    if content == Content::Binary {
-        return Ok(());
+    match content {
+        Content::Binary => return Ok(()),
+        Content::Magic(magic) if head.starts_with(magic) => return Ok(()),
+        Content::Magic(magic) => {
+            let shown = String::from_utf8_lossy(&head[..head.len().min(magic.len())]).into_owned();
+            return invalid(format!(
+                "does not start with {:?} ({shown:?}): not this kind of file",
+                String::from_utf8_lossy(magic)
+            ));
+        }
+        Content::Text | Content::Json => {}
     }
     if let Some(at) = head.iter().position(|b| *b == 0) {
         return invalid(format!("a NUL byte at offset {at}: binary data, not a text file"));
@@ -100,6 +112,10 @@ mod tests {
         // /dev/zero never ends: without the look at its first bytes this would exhaust memory.
         let e = read_input(Path::new("/dev/zero"), Content::Text).unwrap_err();
         assert!(e.to_string().contains("NUL byte at offset 0"), "{e}");
+        // A binary format names its magic: 512 MiB of NULs were read before the model refused them.
+        let e = read_input(Path::new("/dev/zero"), Content::Magic(b"PLPRIOR")).unwrap_err();
+        assert!(e.to_string().contains("does not start with \"PLPRIOR\""), "{e}");
+        assert!(check_head(b"PLPRIOR\x1a...", Content::Magic(b"PLPRIOR")).is_ok());
     }
 
     #[test]

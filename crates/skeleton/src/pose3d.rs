@@ -59,9 +59,28 @@ impl Document {
         }
     }
 
-    /// The poses as a sequence at the document's frame rate (frame numbers and extra fields dropped).
-    pub fn to_sequence(&self) -> Sequence {
-        Sequence { fps: self.fps, frames: self.frames.iter().map(|f| f.pose).collect() }
+    /// The poses as a sequence (extra fields dropped). Frames numbered every k-th (annotate
+    /// `--every k`) are a sequence at fps / k; frames unevenly spaced are refused, naming the
+    /// first uneven step, since speeds and a BVH's frame time need one spacing.
+    pub fn to_sequence(&self) -> Result<Sequence, String> {
+        let step = match self.frames.as_slice() {
+            [first, second, ..] => second.frame.saturating_sub(first.frame),
+            _ => 1,
+        };
+        for pair in self.frames.windows(2) {
+            if pair[1].frame.checked_sub(pair[0].frame) != Some(step) || step == 0 {
+                return Err(format!(
+                    "frames {} and {} are {} apart, but frames {} and {} are {step}: the motion needs evenly \
+                     spaced frames (reconstruct every frame, or every k-th throughout)",
+                    pair[0].frame,
+                    pair[1].frame,
+                    pair[1].frame as i128 - pair[0].frame as i128,
+                    self.frames[0].frame,
+                    self.frames[1].frame,
+                ));
+            }
+        }
+        Ok(Sequence { fps: self.fps / step as f64, frames: self.frames.iter().map(|f| f.pose).collect() })
     }
 
     /// Writes compact JSON, one frame a line. Fails on non-finite coordinates rather than writing `null`.

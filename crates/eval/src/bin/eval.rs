@@ -173,6 +173,9 @@ enum Command {
         /// Also write the report here (e.g. docs/eval-studios.md).
         #[arg(long)]
         output: Option<PathBuf>,
+        /// Instead, every sign weight and steadiness of a grid on every held-out source.
+        #[arg(long)]
+        sweep: bool,
     },
     /// Only the validation search (smoothing, scale, α; one at a time).
     Tune {
@@ -314,8 +317,14 @@ fn execute(command: Command) -> Result<(), EvalError> {
         Command::Unlike { common, output } => {
             print_and_write(&pointlight_eval::unlike::report(&load(&common)?)?, output)?
         }
-        Command::Studios { common, output } => {
-            print_and_write(&pointlight_eval::studios::report(&load(&common)?)?, output)?
+        Command::Studios { common, output, sweep } => {
+            let protocol = load(&common)?;
+            let report = if sweep {
+                pointlight_eval::studios::sweep(&protocol)?
+            } else {
+                pointlight_eval::studios::report(&protocol)?
+            };
+            print_and_write(&report, output)?
         }
         Command::Signs { common, output } => {
             print_and_write(&pointlight_eval::signs::report(&load(&common)?)?, output)?

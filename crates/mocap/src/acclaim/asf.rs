@@ -182,6 +182,11 @@ pub struct Skeleton {
     order: Vec<usize>,
 }
 
+/// `:units length` that a file may give: file units per base unit (cm or inch), so that a
+/// metre is between a micrometre's and a kilometre's worth of units, as `--units` allows.
+pub const UNITS_LENGTH: pointlight_skeleton::ranges::Bounds =
+    pointlight_skeleton::ranges::Bounds { min: 1e-4, max: 1e4, unit: "" };
+
 impl Skeleton {
     /// Index in [`Skeleton::bones`] of the bone named `name`.
     pub fn bone_index(&self, name: &str) -> Option<usize> {
@@ -323,11 +328,9 @@ impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
                 match pair[0].to_ascii_lowercase().as_str() {
                     "length" => {
                         length = finite(pair[1], "units length", self.path, line.number)?;
-                        if length <= 0.0 {
-                            return Err(
-                                self.value_error(line.number, format!("units length must be positive, found {length}"))
-                            );
-                        }
+                        UNITS_LENGTH
+                            .check(length)
+                            .map_err(|m| self.value_error(line.number, format!("units length {m}")))?;
                     }
                     "angle" => {
                         angle = AngleUnit::parse(pair[1]).ok_or_else(|| {
@@ -389,16 +392,17 @@ impl<'a, I: Iterator<Item = Line<'a>>> AsfParser<'a, I> {
     /// `:bonedata`: a sequence of `begin ... end` blocks.
     fn bones(&mut self, angle: AngleUnit) -> Result<Vec<Bone>, MocapError> {
         let mut bones: Vec<Bone> = Vec::new();
+        // Each name's line, so that a file of many bones is read in linear time.
+        let mut lines: HashMap<String, usize> = HashMap::new();
         while let Some(line) = self.next_in_section() {
             if !line.text.eq_ignore_ascii_case("begin") {
                 return Err(self.error(line.number, format!("expected 'begin' of a bone, found '{}'", line.text)));
             }
             let bone = self.bone(line.number, angle)?;
-            if let Some(first) = bones.iter().find(|b| b.name == bone.name) {
-                return Err(self.error(
-                    bone.line,
-                    format!("bone '{}' is defined twice (first at line {})", bone.name, first.line),
-                ));
+            if let Some(first) = lines.insert(bone.name.clone(), bone.line) {
+                return Err(
+                    self.error(bone.line, format!("bone '{}' is defined twice (first at line {first})", bone.name))
+                );
             }
             bones.push(bone);
         }
