@@ -117,7 +117,7 @@ fn extract_folder(args: &Args, options: &ExtractOptions) -> Result<(), Failure> 
     };
     let report = extract_tree(&args.input, options, &frame_rates.unwrap_or_default(), &|relative| {
         bar.inc(1);
-        bar.set_message(relative.to_string());
+        bar.set_message(crate::for_terminal(relative).into_owned());
     });
     bar.finish_and_clear();
 
@@ -134,7 +134,7 @@ fn extract_folder(args: &Args, options: &ExtractOptions) -> Result<(), Failure> 
         write_pose3d(target, &file.sequence)?;
     }
     if !args.quiet {
-        eprintln!("{}", summary(&args.input, out_dir, &report));
+        eprintln!("{}", crate::for_terminal(&summary(&args.input, out_dir, &report)));
     }
     match (report.extracted.len(), report.skipped.len()) {
         (_, 0) if !report.extracted.is_empty() => Ok(()),

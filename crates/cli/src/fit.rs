@@ -160,7 +160,7 @@ fn load_data(inputs: &[PathBuf], exclude: &[String], reading: &Reading, bar: &Pr
     let options = ExtractOptions::default();
     let on_file = |relative: &str| {
         bar.inc(1);
-        bar.set_message(format!("read {relative}"));
+        bar.set_message(format!("read {}", crate::for_terminal(relative)));
     };
     let mut files = 0;
     for input in inputs {
@@ -415,10 +415,10 @@ pub fn run(args: Args) -> Result<(), Failure> {
             if params.mirror { " with mirror images" } else { "" }
         );
         for error in &data.skipped {
-            eprintln!("  skipped {error}");
+            eprintln!("  skipped {}", crate::for_terminal(&error.to_string()));
         }
         if let Some(note) = crate::walked_once_note(&data.walked_once) {
-            eprintln!("{note}");
+            eprintln!("{}", crate::for_terminal(&note));
         }
         if data.fps_overridden > 0 {
             eprintln!(
@@ -430,7 +430,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         for source in &prior.info().data.origin.sources {
             eprintln!(
                 "  {:<24} {:>3} files {:>3} subjects {:>7.1} s {:>6} poses",
-                source.folder, source.files, source.subjects, source.seconds, source.poses
+                crate::for_terminal(&source.folder), source.files, source.subjects, source.seconds, source.poses
             );
         }
         for (name, fit) in [("upper", r.upper), ("lower", r.lower), ("coupling", r.coupling)] {

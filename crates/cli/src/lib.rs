@@ -231,12 +231,29 @@ pub fn clean_up_on_signals(program: &str) {
     }
 }
 
+/// `text` with every control character but newline and tab escaped (`\u{1b}` for ESC): a file or
+/// zip member name that holds a terminal's escape sequences is shown, not obeyed.
+pub fn for_terminal(text: &str) -> std::borrow::Cow<'_, str> {
+    if !text.chars().any(|c| c.is_control() && c != '\n' && c != '\t') {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len() + 16);
+    for c in text.chars() {
+        if c.is_control() && c != '\n' && c != '\t' {
+            out.extend(c.escape_unicode());
+        } else {
+            out.push(c);
+        }
+    }
+    std::borrow::Cow::Owned(out)
+}
+
 /// Runs a command body, prints its error and exits with its code.
 pub fn exit_with(result: Result<(), Failure>, program: &str) -> ! {
     match result {
         Ok(()) => std::process::exit(0),
         Err(failure) => {
-            eprintln!("{program}: error: {}", failure.message);
+            eprintln!("{program}: error: {}", for_terminal(&failure.message));
             std::process::exit(failure.code)
         }
     }
@@ -244,7 +261,14 @@ pub fn exit_with(result: Result<(), Failure>, program: &str) -> ! {
 
 #[cfg(test)]
 mod tests {
-    use super::{shell_word, Failure};
+    use super::{for_terminal, shell_word, Failure};
+
+    #[test]
+    fn escape_sequences_in_names_are_shown_not_obeyed() {
+        let name = "dump.zip:\u{1b}]0;pwned\u{7}\u{1b}[2J.bvh:3: bad\nnext line\tend";
+        assert_eq!(for_terminal(name), "dump.zip:\\u{1b}]0;pwned\\u{7}\\u{1b}[2J.bvh:3: bad\nnext line\tend");
+        assert!(matches!(for_terminal("plain"), std::borrow::Cow::Borrowed(_)));
+    }
     use pointlight_skeleton::{InputError, InputErrorKind};
     use std::path::Path;
 

@@ -73,11 +73,11 @@ pub struct Args {
     /// Segments whose image lengths bound the scale: all, the limbs and hips, or the limbs only.
     #[arg(long, value_enum, default_value_t = SegmentsArg::of(ScaleOptions::default().segments))]
     pub scale_segments: SegmentsArg,
-    /// Quantile of the feasible scales taken as the scale (1 = the largest).
-    #[arg(long, default_value_t = DEFAULT_SCALE_QUANTILE)]
+    /// Quantile of the feasible scales taken as the scale (0 to 1; 1 = the largest).
+    #[arg(long, default_value_t = DEFAULT_SCALE_QUANTILE, value_parser = |s: &str| pointlight_lift::SCALE_QUANTILE.parse(s))]
     pub scale_quantile: f64,
-    /// Window in frames of --scale smooth.
-    #[arg(long, default_value_t = DEFAULT_SCALE_WINDOW)]
+    /// Window in frames of --scale smooth (1 to 108,000).
+    #[arg(long, default_value_t = DEFAULT_SCALE_WINDOW, value_parser = parse_scale_window)]
     pub scale_window: usize,
     /// Standard deviation in frames of the temporal smoothing of the clicks before lifting (sequence
     /// search only; 0 = none, at most 100).
@@ -365,7 +365,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
 /// is no pose3d file to name (CSV, standard output, a device).
 pub fn next_commands(output: &Path, csv: bool, bvh_written: bool) -> Option<String> {
     let name = output.file_name()?.to_str()?;
-    if csv || !std::fs::metadata(output).is_ok_and(|m| m.is_file()) {
+    // `/dev/stdout` is a file when standard output goes to one: no pose3d to name beside it.
+    let descriptor = ["/dev", "/proc"].iter().any(|d| output.starts_with(d));
+    if csv || descriptor || !std::fs::metadata(output).is_ok_and(|m| m.is_file()) {
         return None;
     }
     let stem = name.strip_suffix(".pose3d.json").or_else(|| name.strip_suffix(".json")).unwrap_or(name);
@@ -381,6 +383,12 @@ pub fn next_commands(output: &Path, csv: bool, bvh_written: bool) -> Option<Stri
         ));
     }
     Some(format!("next: {}", next.join("   |   ")))
+}
+
+fn parse_scale_window(s: &str) -> Result<usize, String> {
+    let window: usize = s.trim().parse().map_err(|_| format!("{s:?} is not a whole number of frames"))?;
+    pointlight_lift::SCALE_WINDOW.check(window as f64)?;
+    Ok(window)
 }
 
 /// The one line printed on success: what was made, from what, and what was corrected or inferred.

@@ -315,3 +315,15 @@ fn a_zip_is_mirrored_like_a_folder_and_bad_members_name_archive_member_and_line(
     assert!(stderr(&o).to_lowercase().contains("checksum"), "{}", stderr(&o));
     assert!(!stderr(&o).contains("panicked"));
 }
+
+#[test]
+fn escape_sequences_in_member_names_are_shown_escaped() {
+    let dir = tempfile::tempdir().unwrap();
+    let zip = dir.path().join("dump.zip");
+    // A member name that would clear the screen and retitle the terminal if printed raw.
+    common::write_zip(&zip, &[("\u{1b}]0;pwned\u{7}\u{1b}[2Jtake.bvh", b"HIERARCHY\nnonsense\n")], false);
+    let out = train_prior(&[zip.to_str().unwrap(), "-o", dir.path().join("poses").to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(!out.stderr.contains(&0x1b) && !out.stderr.contains(&0x07), "{:?}", stderr(&out));
+    assert!(stderr(&out).contains("\\u{1b}]0;pwned\\u{7}\\u{1b}[2Jtake.bvh"), "{}", stderr(&out));
+}

@@ -799,3 +799,32 @@ fn the_summary_names_the_next_commands_and_they_run() {
         assert!(!String::from_utf8_lossy(&out.stderr).contains("next:"), "{}", output.display());
     }
 }
+
+#[test]
+fn scale_flags_out_of_range_name_the_flag_and_a_descriptor_output_gets_no_next_line() {
+    let run = Run::new();
+    let walk = fixture("pose2d/cmu-002-01-walk.pose2d.json");
+    for (flag, value, needle) in [
+        ("--scale-quantile", "2", "'--scale-quantile <SCALE_QUANTILE>': must be 0 to 1, got 2"),
+        ("--scale-window", "0", "'--scale-window <SCALE_WINDOW>': must be 1 to 108000 frames, got 0"),
+    ] {
+        let out = run.run(&walk, &[flag, value]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains(needle) && !stderr.contains("cmu-002-01-walk"), "{stderr}");
+    }
+    // `-o /dev/stdout` with standard output sent to a file: the next commands named
+    // /dev/stdout-report.
+    let captured = run.path("captured.json");
+    let out = Command::new(env!("CARGO_BIN_EXE_reconstruct"))
+        .arg(&walk)
+        .args(["-o", "/dev/stdout", "--model"])
+        .arg(run.path("model.bin"))
+        .stdout(std::fs::File::create(&captured).unwrap())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("next:"), "{stderr}");
+    assert!(std::fs::read_to_string(&captured).unwrap().starts_with('{'));
+}

@@ -15,7 +15,7 @@
 //! one name, or an image listed twice, are refused. With an images table every listed image is a
 //! frame, with or without people, and its sizes (1 to 100,000 px) give `image_size`.
 
-use crate::detections::{check_confidence, number_frames};
+use crate::detections::{check_confidence, check_pixels, number_frames};
 use crate::json::{self, index, numbers, show};
 use crate::{BoundingBox, DetectedFrame, Detection, Detections, ImportError};
 use pointlight_skeleton::input::Content;
@@ -107,7 +107,8 @@ fn detection(entry: &Value, third: Third) -> Result<Option<Detection>, ImportErr
                     }
                 },
             };
-            Ok((confidence > 0.0).then_some(Point { uv: [xyc[0], xyc[1]], confidence: Some(confidence) }))
+            let uv = check_pixels([xyc[0], xyc[1]], &format!("keypoint {k}")).map_err(ImportError::value)?;
+            Ok((confidence > 0.0).then_some(Point { uv, confidence: Some(confidence) }))
         })
         .collect::<Result<Vec<_>, ImportError>>()?;
     let bbox = match entry.get("bbox") {

@@ -4,7 +4,7 @@
 //! Coordinates are taken as pixels (OpenPose's default `--keypoint_scale 0`). An undetected
 //! keypoint is written as (0, 0, 0): any keypoint with confidence 0 is missing.
 
-use crate::detections::{check_confidence, number_frames};
+use crate::detections::{check_confidence, check_pixels, number_frames};
 use crate::json::{self, numbers};
 use crate::{DetectedFrame, Detection, Detections, ImportError};
 use pointlight_skeleton::input::Content;
@@ -122,7 +122,8 @@ fn frame_people(text: &str, path: &Path, model: Option<OpenPoseModel>) -> Result
                 .enumerate()
                 .map(|(k, xyc)| {
                     let c = check_confidence(xyc[2], &format!("the confidence of keypoint {k}")).map_err(|m| err(Value, place(), m))?;
-                    Ok((c > 0.0).then_some(Point { uv: [xyc[0], xyc[1]], confidence: Some(c) }))
+                    let uv = check_pixels([xyc[0], xyc[1]], &format!("keypoint {k}")).map_err(|m| err(Value, place(), m))?;
+                    Ok((c > 0.0).then_some(Point { uv, confidence: Some(c) }))
                 })
                 .collect::<Result<Vec<_>, ImportError>>()?;
             Ok(Detection::from_keypoints(&keypoints, &model.source_indices(), None))

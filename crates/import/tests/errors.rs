@@ -96,6 +96,40 @@ fn openpose_faults_name_the_file_and_the_person() {
 }
 
 #[test]
+fn every_keypoint_is_range_checked_and_a_cut_long_csv_is_refused() {
+    let o = Options { image_size: Some([640.0, 480.0]), ..Options::default() };
+    // Keypoint 0 (the nose) is none of our joints; at 1e308 it made its person the largest.
+    let far = keypoints(75).replacen("10", "1e308", 1);
+    let frame = format!("{{\"version\": 1.3, \"people\": [{{\"pose_keypoints_2d\": [{far}]}}]}}");
+    expect(
+        Format::OpenPose(None),
+        "v_000000000004_keypoints.json",
+        &frame,
+        &o,
+        &["keypoint 0: x must be within ±1000000 px, got 1e308"],
+    );
+    let result = format!(
+        "[{{\"image_id\": 11, \"category_id\": 1, \"keypoints\": [{}]}}]",
+        keypoints(51).replacen("10", "1e308", 1)
+    );
+    expect(Format::Coco, "r.json", &result, &o, &["keypoint 0: x must be within ±1000000 px, got 1e308"]);
+    let landmark = |k: usize, x: &str| format!("0,{k},{x},0.5,0,0.9\n");
+    let wide_of_range: String = (0..33).map(|k| landmark(k, if k == 0 { "1e308" } else { "0.5" })).collect();
+    let long = format!("frame,landmark,x,y,z,visibility\n{wide_of_range}");
+    expect(Format::MediaPipe, "l.csv", &long, &o, &["line 2", "landmark 0: x must be within ±1000 image widths"]);
+    // Cut at a line boundary: 10 of 33 landmarks, as the JSON form with 32 is refused.
+    let cut: String = (0..10).map(|k| landmark(k, "0.5")).collect();
+    let cut = format!("frame,landmark,x,y,z,visibility\n{cut}");
+    expect(
+        Format::MediaPipe,
+        "l.csv",
+        &cut,
+        &o,
+        &["frame 0, person 0 has 10 of the 33 landmarks (landmark 10 is missing)"],
+    );
+}
+
+#[test]
 fn a_key_given_twice_is_refused_not_overwritten() {
     // The last value won: a second `people` key replaced the first, a second `image_id` moved
     // a detection to another frame.
@@ -274,7 +308,7 @@ fn mediapipe_faults_name_the_frame_or_the_line() {
         "m.json",
         &frames(landmarks(33, "").replace("\"x\": 0.11,", "\"x\": 1e308,")),
         &o,
-        &["frame 4: joint left_shoulder: u must be within ±1000000 px, got inf"],
+        &["frame 4: landmark 11: x must be within ±1000 image widths or heights, got 1e308"],
     );
     for (field, bad, needle) in [
         ("image_size", "[1e308, 480]", "image_size: the width must be 1 to 100000 px, got 1e308"),
@@ -373,7 +407,8 @@ fn faults_have_kinds() {
     // The option's fault is found before the file's.
     let bad_option = Options { min_confidence: Some(1.5), ..sized };
     assert_eq!(kind(mp, &format!("{long}0,12,nan,0.5,0,0.9\n"), &bad_option), Parameter);
-    assert_eq!(kind(mp, long, &Options::default()), Parameter);
+    let complete: String = (0..33).map(|k| format!("0,{k},0.5,0.5,0,0.9\n")).collect();
+    assert_eq!(kind(mp, &format!("frame,landmark,x,y,z,visibility\n{complete}"), &Options::default()), Parameter);
     let op = Format::OpenPose(None);
     let frame = format!("{{\"version\": 1.3, \"people\": [{{\"pose_keypoints_2d\": [{}]}}]}}", keypoints(75));
     assert_eq!(kind(op, &frame[..frame.len() - 10], &Options::default()), Syntax);

@@ -61,6 +61,7 @@ pub use proportions::{
 };
 pub use scale::{
     estimate_scales, ScaleMode, ScaleOptions, ScaleSegments, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW,
+    SCALE_QUANTILE, SCALE_WINDOW,
 };
 pub use single::{frame_scores, sign_evidence, FrameScores, PARTIAL_EVALUATIONS};
 pub use smooth::{smooth_robust, smooth_seen, smooth_tracks, smooth_weighted, RobustFit, Robustness, Weights};

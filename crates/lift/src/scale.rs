@@ -6,6 +6,7 @@
 
 use crate::geometry::Points2;
 use crate::{BoneLengths, LiftError};
+use pointlight_skeleton::ranges::Bounds;
 use pointlight_skeleton::{Endpoint, Joint, Pose, Segment, JOINT_COUNT, SEGMENT_COUNT};
 
 /// How scales are estimated over a sequence.
@@ -69,15 +70,16 @@ pub const DEFAULT_SCALE_QUANTILE: f64 = 0.2;
 /// Default window of [`ScaleMode::Smooth`]: half a second at 30 fps (chosen with the quantile).
 pub const DEFAULT_SCALE_WINDOW: usize = 15;
 
+/// Range of [`ScaleOptions::quantile`] (`--scale-quantile`).
+pub const SCALE_QUANTILE: Bounds = Bounds { min: 0.0, max: 1.0, unit: "" };
+/// Range of [`ScaleOptions::window`] (`--scale-window`): a frame to an hour at 30 fps.
+pub const SCALE_WINDOW: Bounds = Bounds { min: 1.0, max: 108_000.0, unit: "frames" };
+
 impl ScaleOptions {
-    /// Refuses a quantile outside [0, 1] and an empty window; [`crate::Options::validate`] runs it.
+    /// Refuses a quantile or a window out of its range; [`crate::Options::validate`] runs it.
     pub fn validate(&self) -> Result<(), LiftError> {
-        if !(0.0..=1.0).contains(&self.quantile) {
-            return Err(LiftError::parameter(format!("scale quantile must be in [0, 1], got {:?}", self.quantile)));
-        }
-        if self.window == 0 {
-            return Err(LiftError::parameter("scale window must be at least one frame"));
-        }
+        SCALE_QUANTILE.check(self.quantile).map_err(|m| LiftError::parameter(format!("scale quantile {m}")))?;
+        SCALE_WINDOW.check(self.window as f64).map_err(|m| LiftError::parameter(format!("scale window {m}")))?;
         Ok(())
     }
 }

@@ -106,7 +106,7 @@ pub fn coupling_features(pose: &Pose) -> [f64; COUPLING_DIM] {
 
 /// Fixed poses built from dyadic rationals (exact in binary), varied enough that any change
 /// to a feature function changes at least one output bit.
-fn canonical_poses() -> Vec<Pose> {
+pub(crate) fn canonical_poses() -> Vec<Pose> {
     (0..16u32)
         .map(|k| {
             let mut points = [[0.0; 3]; JOINT_COUNT];

@@ -794,6 +794,26 @@ mod tests {
     }
 
     #[test]
+    fn a_resealed_model_that_means_nothing_is_refused() {
+        // Means of 1e300 with the checksum re-sealed gave a null log-prior for every frame.
+        let bytes = test_prior().to_bytes();
+        let body = &bytes[HEADER_LEN..bytes.len() - CHECKSUM_LEN];
+        let forge = |edit: &dyn Fn(&mut Payload)| {
+            let (mut payload, _): (Payload, usize) = bincode::serde::decode_from_slice(body, config()).unwrap();
+            edit(&mut payload);
+            let forged = bincode::serde::encode_to_vec(&payload, config()).unwrap();
+            match kind(&reseal(&bytes, |b| *b = forged)) {
+                ModelErrorKind::Corrupt(message) => message,
+                other => panic!("{other:?}"),
+            }
+        };
+        let m = forge(&|p| p.upper.means.iter_mut().for_each(|m| *m = 1e300));
+        assert!(m.contains("upper GMM has a mean of 1e300"), "{m}");
+        let m = forge(&|p| p.lower.covariances.iter_mut().for_each(|c| *c *= 1e-30));
+        assert!(m.contains("lower term of canonical pose") || m.contains("covariance"), "{m}");
+    }
+
+    #[test]
     fn models_of_other_features_are_refused() {
         let mut prior = test_prior();
         prior.info.feature_version = crate::FEATURE_VERSION + 1;

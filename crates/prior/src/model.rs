@@ -27,6 +27,12 @@ pub struct Prior {
 /// The bytes of the released model file.
 const RELEASED: &[u8] = include_bytes!("../../../models/prior-v1.bin");
 
+/// The largest magnitude of a GMM mean's coordinate: the features are unit directions.
+pub const MAX_FEATURE_MEAN: f64 = 2.0;
+/// The lowest log-density a term may give a canonical pose: far below what a fit gives (the
+/// released model's terms are above -50 there), far above a broken prior's.
+pub const MIN_CANONICAL_LOG_DENSITY: f64 = -1e3;
+
 impl Prior {
     /// Assembles a prior; shapes must match the current feature dimensions.
     pub(crate) fn from_parts(
@@ -47,7 +53,36 @@ impl Prior {
         if bones.mean.iter().chain(&bones.std).any(|v| !v.is_finite() || *v < 0.0) {
             return Err("bone-length statistics must be finite and non-negative".into());
         }
-        Ok(Prior { upper, lower, coupling, bones, signs, info })
+        let prior = Prior { upper, lower, coupling, bones, signs, info };
+        prior.check_meaningful()?;
+        Ok(prior)
+    }
+
+    /// A prior that means something: every GMM mean is a feature vector (unit directions, so
+    /// within ±[`MAX_FEATURE_MEAN`]), and every term has a finite log-density at the canonical
+    /// poses. A checksum re-sealed over means of 1e300, or a fit with an enormous covariance
+    /// floor, gives a null log-prior for every frame otherwise.
+    fn check_meaningful(&self) -> Result<(), String> {
+        for (name, gmm) in [("upper", &self.upper), ("lower", &self.lower), ("coupling", &self.coupling)] {
+            if let Some(m) = gmm.means().iter().find(|m| !(m.abs() <= MAX_FEATURE_MEAN)) {
+                return Err(format!("{name} GMM has a mean of {m:e}: its features are unit directions"));
+            }
+        }
+        for (i, pose) in crate::features::canonical_poses().iter().enumerate() {
+            let terms = [
+                ("upper", self.upper_term(pose)),
+                ("lower", self.lower_term(pose)),
+                ("coupling", self.coupling_term(pose)),
+            ];
+            for (name, value) in terms {
+                if !value.is_finite() || value < MIN_CANONICAL_LOG_DENSITY {
+                    return Err(format!(
+                        "the {name} term of canonical pose {i} has log-density {value:e}: the prior says nothing of real poses"
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Log-density of the arms given torso and shoulders (−∞ for a degenerate frame).

@@ -249,6 +249,11 @@ fn feature_matrix<const D: usize>(poses: &[Pose], features: fn(&Pose) -> [f64; D
     out
 }
 
+/// What the covariance floor may be: the features are unit directions, so a floor of 0.1 is
+/// already a broad prior, and 1e308 a flat one that tells no pose from another.
+pub const REG_COVAR: pointlight_skeleton::ranges::Bounds =
+    pointlight_skeleton::ranges::Bounds { min: 0.0, max: 0.1, unit: "" };
+
 /// Fits the three GMMs on `sequences` and assembles the prior. The data summary's digest and
 /// file count are left empty: the caller, who knows the files, fills them with [`Prior::with_data`].
 pub fn train(
@@ -259,6 +264,7 @@ pub fn train(
     if params.components == 0 || params.coupling_components == 0 || params.n_init == 0 {
         return Err(TrainError::Params("components, coupling_components and n_init must be at least 1".into()));
     }
+    REG_COVAR.check(params.reg_covar).map_err(|m| TrainError::Params(format!("reg_covar {m}")))?;
     let positive = |v: f64| v.is_finite() && v > 0.0;
     let caps = [params.weighting.take_seconds, params.weighting.subject_seconds];
     if !positive(params.sample_hz) || caps.iter().flatten().any(|&c| !positive(c)) {
@@ -495,6 +501,10 @@ pub(crate) mod tests {
     fn bad_input_is_an_error_not_a_panic() {
         let mut data = synthetic_sequence(20, 0.0);
         assert!(matches!(train(&[], &small_params(), &mut |_| {}), Err(TrainError::NoPoses)));
+        let flat = TrainParams { reg_covar: 1e308, ..small_params() };
+        let Err(e) = train(&[], &flat, &mut |_| {}) else { panic!("a flat prior was fitted") };
+        let e = e.to_string();
+        assert!(e.contains("reg_covar must be 0 to 0.1, got 1e308"), "{e}");
         let one = [data.clone()];
         for bad in [
             TrainParams { sample_hz: 0.0, ..small_params() },
