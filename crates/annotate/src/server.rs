@@ -41,6 +41,8 @@ pub const WRITE_TIMEOUT: Duration = Duration::from_secs(30);
 
 /// Connections served at once, a thread each; more wait in the listening socket's queue.
 pub const CONNECTIONS: usize = 128;
+/// How long every slot may stay taken before the oldest connection is shut to make room.
+pub const SHED_AFTER: Duration = Duration::from_secs(1);
 
 /// Largest request head (request line and headers) accepted, and most headers.
 const MAX_HEAD_BYTES: usize = 16 * 1024;
@@ -404,6 +406,7 @@ pub struct Listener {
     socket: TcpListener,
     port: u16,
     read_timeout: Duration,
+    write_timeout: Duration,
 }
 
 impl Listener {
@@ -411,12 +414,17 @@ impl Listener {
     pub fn bind(port: u16) -> io::Result<Listener> {
         let socket = TcpListener::bind(("127.0.0.1", port))?;
         let port = socket.local_addr()?.port();
-        Ok(Listener { socket, port, read_timeout: READ_TIMEOUT })
+        Ok(Listener { socket, port, read_timeout: READ_TIMEOUT, write_timeout: WRITE_TIMEOUT })
     }
 
     /// Another time than [`READ_TIMEOUT`] for a request to arrive.
     pub fn with_read_timeout(self, read_timeout: Duration) -> Listener {
         Listener { read_timeout, ..self }
+    }
+
+    /// The same listener with another limit on writing a whole answer (tests shorten it).
+    pub fn with_write_timeout(self, write_timeout: Duration) -> Listener {
+        Listener { write_timeout, ..self }
     }
 
     /// The port the server listens on, on 127.0.0.1.
@@ -559,8 +567,30 @@ fn reason(status: u16) -> &'static str {
     }
 }
 
+/// A stream whose writes must all end by `end`: each waits at most until then, so a client that
+/// reads a little at a time cannot stretch one answer past [`WRITE_TIMEOUT`].
+struct Deadline<'a> {
+    stream: &'a mut TcpStream,
+    end: Instant,
+}
+
+impl Write for Deadline<'_> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let left = self.end.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return Err(io::Error::new(io::ErrorKind::TimedOut, "the answer took longer than the write limit"));
+        }
+        self.stream.set_write_timeout(Some(left))?;
+        self.stream.write(buf)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.stream.flush()
+    }
+}
+
 /// Writes the answer, every header and `Content-Length`, then the body unless `head_only`.
-fn write_reply(stream: &mut TcpStream, reply: Reply, head_only: bool) -> io::Result<()> {
+fn write_reply(stream: &mut impl Write, reply: Reply, head_only: bool) -> io::Result<()> {
     let len = match &reply.body {
         Body::Bytes(bytes) => bytes.len() as u64,
         Body::File { len, .. } => *len,
@@ -595,14 +625,15 @@ fn write_reply(stream: &mut TcpStream, reply: Reply, head_only: bool) -> io::Res
 /// Serves one request on `stream`, then closes it: after the answer, what the client still sends
 /// (a refused body) is read and dropped for a moment, since closing with unread data would reset
 /// the connection before the client has read the answer.
-fn connection(app: &App, mut stream: TcpStream, read_timeout: Duration) {
+fn connection(app: &App, mut stream: TcpStream, read_timeout: Duration, write_timeout: Duration) {
     let (reply, head_only) = match read_request(&mut stream, Instant::now() + read_timeout) {
         Ok(incoming) => (app.respond(&incoming.request()), incoming.method == "HEAD"),
         Err(Unread::Gone) => return,
         Err(Unread::Refused(status, message)) => (Reply::error(status, message), false),
     };
-    // A failed write means the client went away (e.g. it cancelled a video range): nothing to do.
-    let _ = stream.set_write_timeout(Some(WRITE_TIMEOUT)).and_then(|()| write_reply(&mut stream, reply, head_only));
+    // A failed write means the client went away (e.g. it cancelled a video range), or read too
+    // slowly to take the whole answer within WRITE_TIMEOUT: nothing to do.
+    let _ = write_reply(&mut Deadline { stream: &mut stream, end: Instant::now() + write_timeout }, reply, head_only);
     let _ = stream.shutdown(Shutdown::Write);
     let _ = stream.set_read_timeout(Some(Duration::from_millis(500)));
     let mut sink = [0; 8192];
@@ -628,10 +659,21 @@ impl Open {
         self.streams.lock().unwrap_or_else(|e| e.into_inner())
     }
 
+    /// Waits for a free slot; when every slot stays taken for [`SHED_AFTER`], the oldest
+    /// connection is shut to make room, so that stalled clients cannot keep the page's own
+    /// requests waiting round after round.
     fn wait_for_room(&self) {
         let mut streams = self.streams();
         while streams.len() >= CONNECTIONS {
-            streams = self.freed.wait(streams).unwrap_or_else(|e| e.into_inner());
+            let (guard, waited) = self.freed.wait_timeout(streams, SHED_AFTER).unwrap_or_else(|e| e.into_inner());
+            streams = guard;
+            if waited.timed_out() && streams.len() >= CONNECTIONS {
+                if let Some(oldest) = streams.keys().min().copied() {
+                    if let Some(stream) = streams.remove(&oldest) {
+                        let _ = stream.shutdown(Shutdown::Both);
+                    }
+                }
+            }
         }
     }
 
@@ -669,7 +711,7 @@ pub fn serve(listener: Listener, app: &App) {
             open.streams().insert(id, handle);
             let (open, listener) = (&open, &listener);
             let served = std::thread::Builder::new().spawn_scoped(scope, move || {
-                connection(app, stream, listener.read_timeout);
+                connection(app, stream, listener.read_timeout, listener.write_timeout);
                 open.close(id);
                 if app.quit_requested() {
                     open.shut_all();

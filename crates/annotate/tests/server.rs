@@ -386,3 +386,49 @@ fn a_stalled_request_times_out() {
         assert_eq!(c.get("/api/session", "").status, 200);
     });
 }
+
+/// A client that reads an answer a little at a time is cut off at the limit on the whole answer
+/// (the limit applied to each write call: 120 KB/s was still served after 45 s).
+#[test]
+fn a_slow_reader_is_cut_off_at_the_limit_on_the_whole_answer() {
+    let dir = tempfile::tempdir().unwrap();
+    let frames = image_folder(dir.path());
+    // 32 MB: more than the socket buffers hold, so the server's writes wait on the reader.
+    std::fs::write(frames.join("f1.png"), vec![7u8; 32 << 20]).unwrap();
+    let listener = Listener::bind(0).unwrap().with_write_timeout(Duration::from_millis(800));
+    with_listener(listener, &frames, &dir.path().join("out.pose2d.json"), |c| {
+        let start = Instant::now();
+        let mut stream = TcpStream::connect(&c.addr).unwrap();
+        stream.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+        stream.write_all(format!("GET /media/1 HTTP/1.1\r\nHost: {}\r\n\r\n", c.addr).as_bytes()).unwrap();
+        let (mut got, mut chunk) = (0usize, vec![0u8; 64 << 10]);
+        // About 1.3 MB/s: the whole image would take 25 s.
+        loop {
+            match stream.read(&mut chunk) {
+                Ok(0) | Err(_) => break,
+                Ok(n) => got += n,
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        assert!(got < 32 << 20, "the whole image was served ({got} bytes) in {:?}", start.elapsed());
+        assert!(start.elapsed() < Duration::from_secs(15), "{:?}", start.elapsed());
+        assert_eq!(c.get("/api/session", "").status, 200);
+    });
+}
+
+/// With every connection slot held by a stalled client, the oldest is shut after a second to
+/// make room: the page's request waited the whole read timeout, round after round.
+#[test]
+fn a_full_house_of_stalled_clients_sheds_the_oldest() {
+    let dir = tempfile::tempdir().unwrap();
+    let frames = image_folder(dir.path());
+    with_server(&frames, &dir.path().join("out.pose2d.json"), |c| {
+        let stalled: Vec<TcpStream> =
+            (0..pointlight_annotate::CONNECTIONS).map(|_| TcpStream::connect(&c.addr).unwrap()).collect();
+        std::thread::sleep(Duration::from_millis(200));
+        let start = Instant::now();
+        assert_eq!(c.get("/api/session", "").status, 200);
+        assert!(start.elapsed() < Duration::from_secs(5), "answered after {:?}", start.elapsed());
+        drop(stalled);
+    });
+}

@@ -430,7 +430,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
         for source in &prior.info().data.origin.sources {
             eprintln!(
                 "  {:<24} {:>3} files {:>3} subjects {:>7.1} s {:>6} poses",
-                crate::for_terminal(&source.folder), source.files, source.subjects, source.seconds, source.poses
+                crate::for_terminal(&source.folder),
+                source.files,
+                source.subjects,
+                source.seconds,
+                source.poses
             );
         }
         for (name, fit) in [("upper", r.upper), ("lower", r.lower), ("coupling", r.coupling)] {

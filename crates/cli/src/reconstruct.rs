@@ -224,6 +224,11 @@ fn writes_csv(output: &Path, csv: bool) -> Result<bool, Failure> {
     }
 }
 
+/// The most candidates `--top-k` lists over a whole clip: each takes about 1 KB of output and
+/// 3 KB of memory, so this keeps the output far under the 512 MiB that its readers take (2,048
+/// candidates a frame reached that at 330 frames, with 6.4 GB of memory at 1,000).
+pub const MAX_LISTED_CANDIDATES: usize = 100_000;
+
 pub fn run(args: Args) -> Result<(), Failure> {
     let csv = if args.estimate_lengths_only {
         if writes_csv(&args.output, false)? {
@@ -268,6 +273,17 @@ pub fn run(args: Args) -> Result<(), Failure> {
         },
     };
     let annotations = pose2d::Document::read(&args.annotations)?;
+    let listed = args.top_k.saturating_mul(annotations.frames.len());
+    if listed > MAX_LISTED_CANDIDATES {
+        return Err(Failure::input(format!(
+            "--top-k {} over the {} frames of {} lists {listed} candidates, more than the {MAX_LISTED_CANDIDATES} \
+             whose output analyze and export-bvh read back: give --top-k {} or less on this clip",
+            args.top_k,
+            annotations.frames.len(),
+            args.annotations.display(),
+            (MAX_LISTED_CANDIDATES / annotations.frames.len().max(1)).max(1)
+        )));
+    }
     // Faults found in a frame are faults of the annotation file; the rest are about flags.
     let in_input = |e: LiftError| Failure::from(if e.frame.is_some() { e.with_path(&args.annotations) } else { e });
     // The lengths, where they came from (pose3d's `bone_lengths_source`), and the segments the

@@ -828,3 +828,17 @@ fn scale_flags_out_of_range_name_the_flag_and_a_descriptor_output_gets_no_next_l
     assert!(!stderr.contains("next:"), "{stderr}");
     assert!(std::fs::read_to_string(&captured).unwrap().starts_with('{'));
 }
+
+#[test]
+fn a_top_k_whose_output_could_not_be_read_back_is_refused() {
+    let run = Run::new();
+    let walk = fixture("pose2d/cmu-002-01-walk.pose2d.json");
+    let frames = pointlight_skeleton::pose2d::Document::read(&walk).unwrap().frames.len();
+    let out = run.run(&walk, &["--top-k", "2048"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains(&format!("--top-k 2048 over the {frames} frames")), "{stderr}");
+    assert!(!run.path("out.json").exists());
+    let most = 100_000 / frames;
+    assert!(stderr.contains(&format!("give --top-k {most} or less")), "{stderr}");
+}
