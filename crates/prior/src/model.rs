@@ -64,7 +64,7 @@ impl Prior {
     /// floor, gives a null log-prior for every frame otherwise.
     fn check_meaningful(&self) -> Result<(), String> {
         for (name, gmm) in [("upper", &self.upper), ("lower", &self.lower), ("coupling", &self.coupling)] {
-            if let Some(m) = gmm.means().iter().find(|m| !(m.abs() <= MAX_FEATURE_MEAN)) {
+            if let Some(m) = gmm.means().iter().find(|m| m.is_nan() || m.abs() > MAX_FEATURE_MEAN) {
                 return Err(format!("{name} GMM has a mean of {m:e}: its features are unit directions"));
             }
         }
