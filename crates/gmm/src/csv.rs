@@ -24,8 +24,17 @@ pub struct CsvError {
 /// buffer; returns it with D. Blank lines are skipped; every other line must hold the same
 /// number (at most [`MAX_DIM`]) of numbers within ±[`MAX_ABS_VALUE`] separated by commas.
 pub fn read_vectors(path: &Path) -> Result<(Vec<f64>, usize), CsvError> {
+    let text = read_text(path, Content::Text).map_err(|e| CsvError {
+        path: path.to_path_buf(),
+        line: 0,
+        message: format!("cannot read: {e}"),
+    })?;
+    parse_vectors(&text, path)
+}
+
+/// [`read_vectors`] of a file's text; `path` names it in errors.
+pub fn parse_vectors(text: &str, path: &Path) -> Result<(Vec<f64>, usize), CsvError> {
     let error = |line: usize, message: String| CsvError { path: path.to_path_buf(), line, message };
-    let text = read_text(path, Content::Text).map_err(|e| error(0, format!("cannot read: {e}")))?;
     let mut data = Vec::new();
     let mut dim = None;
     for (index, line) in text.lines().enumerate() {

@@ -107,7 +107,7 @@ impl Document {
             if !frame.pose.is_finite() {
                 return Err(invalid(format!("frame {} has a non-finite coordinate", frame.frame)));
             }
-            let raw = RawFrame { frame: frame.frame, points: frame.pose.points.to_vec(), extra: frame.extra.clone() };
+            let raw = FrameOut { frame: frame.frame, points: &frame.pose.points, extra: &frame.extra };
             out.write_all(if i == 0 { b"\n" } else { b",\n" })?;
             serde_json::to_writer(&mut *out, &raw)?;
         }
@@ -117,6 +117,7 @@ impl Document {
     /// Parses pose3d JSON, checking every value's range; `path` names it in errors.
     pub fn from_json_str(text: &str, path: &Path) -> Result<Document, InputError> {
         let err = |kind, frame: Option<u64>, message: String| InputError::new(kind, message).in_file(path, frame);
+        KEPT_BYTES.with(|kept| kept.set(0));
         let raw: RawDocument = parse_versioned(text, path, VERSION, |raw: &RawDocument| raw.version)?;
         if raw.units != "m" {
             return Err(err(Value, None, format!("units must be \"m\", got {:?}", raw.units)));
@@ -195,26 +196,141 @@ pub fn joint_order(names: &[String]) -> Result<Vec<usize>, String> {
     Ok(order)
 }
 
-#[derive(Deserialize)]
+/// A document as read: the format's fields, and the unknown top-level ones that are kept. Read
+/// field by field rather than through serde's `flatten`, which would buffer the whole document
+/// (its frames too) as an untyped tree first.
 struct RawDocument {
     version: u32,
     units: String,
     joints: Vec<String>,
     fps: f64,
     frames: Vec<RawFrame>,
-    #[serde(flatten)]
     extra: serde_json::Map<String, serde_json::Value>,
+}
+
+impl<'de> Deserialize<'de> for RawDocument {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<RawDocument, D::Error> {
+        use serde::de::{Error, MapAccess, Visitor};
+        struct Fields;
+        impl<'de> Visitor<'de> for Fields {
+            type Value = RawDocument;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a pose3d document {\"version\", \"units\", \"joints\", \"fps\", \"frames\", ...}")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut access: A) -> Result<RawDocument, A::Error> {
+                let (mut version, mut units, mut joints, mut fps, mut frames) = (None, None, None, None, None);
+                let mut extra = serde_json::Map::new();
+                let mut seen = std::collections::BTreeSet::new();
+                while let Some(key) = access.next_key::<String>()? {
+                    if !seen.insert(key.clone()) {
+                        return Err(A::Error::custom(format!("duplicate field `{key}`")));
+                    }
+                    match key.as_str() {
+                        "version" => version = Some(access.next_value()?),
+                        "units" => units = Some(access.next_value()?),
+                        "joints" => joints = Some(access.next_value()?),
+                        "fps" => fps = Some(access.next_value()?),
+                        "frames" => frames = Some(access.next_value()?),
+                        _ => {
+                            let raw: Box<serde_json::value::RawValue> = access.next_value()?;
+                            if let Some(value) = kept(&raw) {
+                                extra.insert(key, value);
+                            }
+                        }
+                    }
+                }
+                Ok(RawDocument {
+                    version: version.ok_or_else(|| A::Error::missing_field("version"))?,
+                    units: units.ok_or_else(|| A::Error::missing_field("units"))?,
+                    joints: joints.ok_or_else(|| A::Error::missing_field("joints"))?,
+                    fps: fps.ok_or_else(|| A::Error::missing_field("fps"))?,
+                    frames: frames.ok_or_else(|| A::Error::missing_field("frames"))?,
+                    extra,
+                })
+            }
+        }
+        deserializer.deserialize_map(Fields)
+    }
 }
 
 /// The top-level fields of the format itself.
 const RESERVED: [&str; 5] = ["version", "units", "joints", "fps", "frames"];
 
-#[derive(Serialize, Deserialize)]
+/// A frame as written.
+#[derive(Serialize)]
+struct FrameOut<'a> {
+    frame: u64,
+    points: &'a [Point3; JOINT_COUNT],
+    #[serde(flatten)]
+    extra: &'a serde_json::Map<String, serde_json::Value>,
+}
+
+/// A frame as read: its number, its points, and the fields beyond them that are kept.
 struct RawFrame {
     frame: u64,
     points: Vec<Point3>,
-    #[serde(flatten)]
     extra: serde_json::Map<String, serde_json::Value>,
+}
+
+/// An unknown field longer than this (as JSON text) is read past, not kept: nothing in pointlight
+/// reads such fields back, and a value tree costs many times its text (a 60 MB array took 1.9 GB).
+pub const MAX_KEPT_FIELD_BYTES: usize = 64 << 10;
+/// At most this much unknown-field text is kept of a whole document.
+pub const MAX_KEPT_BYTES: usize = 8 << 20;
+
+thread_local! {
+    /// Unknown-field text kept so far by the document being read.
+    static KEPT_BYTES: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// An unknown field's value, kept when it is short and the document's allowance holds.
+fn kept(raw: &serde_json::value::RawValue) -> Option<serde_json::Value> {
+    let len = raw.get().len();
+    let room = KEPT_BYTES.with(|kept| {
+        let fits = len <= MAX_KEPT_FIELD_BYTES && kept.get() + len <= MAX_KEPT_BYTES;
+        if fits {
+            kept.set(kept.get() + len);
+        }
+        fits
+    });
+    room.then(|| serde_json::from_str(raw.get()).ok()).flatten()
+}
+
+impl<'de> Deserialize<'de> for RawFrame {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<RawFrame, D::Error> {
+        use serde::de::{Error, MapAccess, Visitor};
+        struct Fields;
+        impl<'de> Visitor<'de> for Fields {
+            type Value = RawFrame;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a frame object {\"frame\", \"points\", ...}")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut access: A) -> Result<RawFrame, A::Error> {
+                let (mut frame, mut points) = (None, None);
+                let mut extra = serde_json::Map::new();
+                let mut seen = std::collections::BTreeSet::new();
+                while let Some(key) = access.next_key::<String>()? {
+                    if !seen.insert(key.clone()) {
+                        return Err(A::Error::custom(format!("duplicate field `{key}`")));
+                    }
+                    match key.as_str() {
+                        "frame" => frame = Some(access.next_value()?),
+                        "points" => points = Some(access.next_value()?),
+                        _ => {
+                            let raw: Box<serde_json::value::RawValue> = access.next_value()?;
+                            if let Some(value) = kept(&raw) {
+                                extra.insert(key, value);
+                            }
+                        }
+                    }
+                }
+                let frame = frame.ok_or_else(|| A::Error::missing_field("frame"))?;
+                let points = points.ok_or_else(|| A::Error::missing_field("points"))?;
+                Ok(RawFrame { frame, points, extra })
+            }
+        }
+        deserializer.deserialize_map(Fields)
+    }
 }
 
 #[cfg(test)]
@@ -248,6 +364,32 @@ mod tests {
         doc.write_json(&mut bytes).unwrap();
         let back = Document::from_json_str(std::str::from_utf8(&bytes).unwrap(), Path::new("x.json")).unwrap();
         assert_eq!(back, doc);
+    }
+
+    #[test]
+    fn long_unknown_fields_are_read_past_not_kept() {
+        let mut doc = document();
+        let long = serde_json::json!(vec![1.5; 20_000]);
+        doc.extra.insert("samples".into(), long.clone());
+        doc.frames[0].extra.insert("candidates".into(), long);
+        let mut bytes = Vec::new();
+        doc.write_json(&mut bytes).unwrap();
+        let back = Document::from_json_str(std::str::from_utf8(&bytes).unwrap(), Path::new("x.json")).unwrap();
+        // The short ones stay; the 60 KB-and-more ones, which a value tree inflates many times
+        // (a 60 MB array took 1.9 GB), are not kept.
+        assert!(!back.extra.contains_key("samples") && back.extra.contains_key("bone_lengths_source"));
+        assert!(!back.frames[0].extra.contains_key("candidates"));
+        assert_eq!(back.frames[1].extra["log_prior"], serde_json::json!(-3.5));
+        assert_eq!(back.frames, document().frames);
+        // Duplicate fields are still refused, at the top and in a frame.
+        let text = std::str::from_utf8(&bytes).unwrap();
+        for (twice, field) in [
+            (text.replacen("\"units\":\"m\"", "\"units\":\"m\",\"fps\":3", 1), "fps"),
+            (text.replacen("{\"frame\":0,", "{\"frame\":0,\"frame\":0,", 1), "frame"),
+        ] {
+            let e = Document::from_json_str(&twice, Path::new("x.json")).unwrap_err().to_string();
+            assert!(e.contains(&format!("duplicate field `{field}`")), "{e}");
+        }
     }
 
     #[test]
