@@ -86,7 +86,7 @@ fn bad_input_exits_2_names_the_place_and_writes_nothing() {
             "mediapipe",
             &far,
             &["--image-size", "640", "480"],
-            "far.csv: frame 0: joint left_shoulder: u must be within ±1000000 px",
+            "far.csv: line 2: landmark 11: x must be within ±1000 image widths or heights, got 1e308",
         ),
         (
             "mediapipe",

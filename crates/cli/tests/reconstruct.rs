@@ -376,7 +376,7 @@ fn bad_lengths_model_and_flags_are_input_errors() {
     run.expect_bad_input(&walk, &["--height=NaN"], &["--height", "0.5 to 2.5 m"]);
     run.expect_bad_input(&walk, &["--focal", "0"], &["'--focal <PX>': must be 1 to 1000000 px, got 0.0"]);
     run.expect_bad_input(&walk, &["--top-k", "5000"], &["--top-k must be at most 2048"]);
-    run.expect_bad_input(&walk, &["--scale-quantile", "1.5"], &["quantile must be in [0, 1]"]);
+    run.expect_bad_input(&walk, &["--scale-quantile", "1.5"], &["--scale-quantile", "must be 0 to 1, got 1.5"]);
     run.expect_bad_input(&walk, &["--smoothing=-1"], &["'--smoothing <FRAMES>': must be 0 to 100 frames"]);
     // Finite but absurd: each once gave garbage or blamed the wrong file; now the flag is named.
     run.expect_bad_input(&walk, &["--focal", "1e-300"], &["'--focal <PX>': must be 1 to 1000000 px, got 1e-300"]);
