@@ -27,3 +27,8 @@ cp "$root"/tests/fixtures/import/mediapipe* corpus/import_mediapipe/
 # The released model's payload: its bytes between the 20-byte header and the 32-byte checksum.
 size=$(stat -c %s "$root"/models/prior-v1.bin)
 tail -c +21 "$root"/models/prior-v1.bin | head -c $((size - 20 - 32)) > corpus/model/released-payload
+# The frame-rate rules, a joint map and a CSV of vectors.
+mkdir -p corpus/frame_rates corpus/joint_map corpus/gmm_csv
+cp "$root"/models/frame-rates.txt corpus/frame_rates/
+printf '{"left_shoulder": "upper_arm.L", "right_shoulder": "upper_arm.R", "left_elbow": "forearm.L", "right_elbow": "forearm.R", "left_wrist": "forearm.L/End Site", "right_wrist": "forearm.R/End Site", "left_hip": "thigh.L", "right_hip": "thigh.R", "left_knee": "shin.L", "right_knee": "shin.R", "left_ankle": "foot.L", "right_ankle": "foot.R"}\n' > corpus/joint_map/reactidle.json
+printf '0.1,0.2,0.3\n-1,2.5e-3,4\n\n7,8,9\n' > corpus/gmm_csv/three.csv
