@@ -74,18 +74,16 @@ enum RawJoint {
 /// A point within the pose2d reader's range ([`PIXELS`]), so that what the page posts is what
 /// `reconstruct` reads back.
 fn checked_point(uv: [f64; 2]) -> Result<[f64; 2], String> {
-    for (axis, v) in ["u", "v"].iter().zip(uv) {
-        PIXELS.check(v).map_err(|m| format!("a point's {axis} {m}"))?;
-    }
+    PIXELS.check_each(&["u", "v"], uv).map_err(|m| format!("a point's {m}"))?;
     Ok(uv)
 }
 
 /// An image size (if known) and a video's frame count (if known) within the pose2d reader's
 /// ranges and [`FRAME_COUNT`].
 fn checked_media(image_size: Option<[f64; 2]>, frame_count: Option<u64>) -> Result<(), String> {
-    for (what, v) in ["width", "height"].iter().zip(image_size.into_iter().flatten()) {
-        IMAGE_SIZE.check(v).map_err(|m| format!("image_size {what} {m}"))?;
-    }
+    IMAGE_SIZE
+        .check_each(&["width", "height"], image_size.into_iter().flatten())
+        .map_err(|m| format!("image_size {m}"))?;
     if let Some(n) = frame_count {
         FRAME_COUNT.check(n as f64).map_err(|m| format!("frame_count {m}"))?;
     }

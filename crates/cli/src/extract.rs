@@ -124,8 +124,9 @@ fn extract_folder(args: &Args, options: &ExtractOptions) -> Result<(), Failure> 
     let relatives: Vec<&str> = report.extracted.iter().map(|f| f.relative.as_str()).collect();
     // Zip member names were checked not to climb out (no `..`, not absolute).
     let targets = targets(out_dir, &relatives);
+    let inputs = args.inputs();
     for target in &targets {
-        refuse_overwriting(target, &args.inputs())?;
+        refuse_overwriting(target, &inputs)?;
     }
     for (file, target) in report.extracted.iter().zip(&targets) {
         if let Some(parent) = target.parent() {

@@ -234,12 +234,13 @@ pub fn clean_up_on_signals(program: &str) {
 /// `text` with every control character but newline and tab escaped (`\u{1b}` for ESC): a file or
 /// zip member name that holds a terminal's escape sequences is shown, not obeyed.
 pub fn for_terminal(text: &str) -> std::borrow::Cow<'_, str> {
-    if !text.chars().any(|c| c.is_control() && c != '\n' && c != '\t') {
+    let escaped = |c: char| c.is_control() && c != '\n' && c != '\t';
+    if !text.chars().any(escaped) {
         return std::borrow::Cow::Borrowed(text);
     }
     let mut out = String::with_capacity(text.len() + 16);
     for c in text.chars() {
-        if c.is_control() && c != '\n' && c != '\t' {
+        if escaped(c) {
             out.extend(c.escape_unicode());
         } else {
             out.push(c);

@@ -23,8 +23,7 @@ pub const MAX_CLIPS: usize = 60;
 pub struct Source {
     /// As the tables print it.
     pub name: &'static str,
-    /// The first component of a trial's path relative to the mocap folder, and, where one folder
-    /// holds several sources, the subjects that are this one's (empty: all of the folder's).
+    /// The first components of its trials' paths relative to the mocap folder.
     pub folders: &'static [&'static str],
     /// Subjects of those folders that are this source's (empty: every subject of the folders).
     pub subjects: &'static [&'static str],

@@ -15,12 +15,12 @@
 //! one name, or an image listed twice, are refused. With an images table every listed image is a
 //! frame, with or without people, and its sizes (1 to 100,000 px) give `image_size`.
 
-use crate::detections::{check_confidence, check_pixels, number_frames};
+use crate::detections::{check_confidence, check_keypoint, number_frames};
 use crate::json::{self, index, numbers, show};
 use crate::{BoundingBox, DetectedFrame, Detection, Detections, ImportError};
 use pointlight_skeleton::input::Content;
 use pointlight_skeleton::pose2d::Point;
-use pointlight_skeleton::ranges::IMAGE_SIZE;
+use pointlight_skeleton::ranges::{IMAGE_SIZE, PIXELS};
 use pointlight_skeleton::InputErrorKind as Kind;
 use pointlight_skeleton::JOINT_COUNT;
 use serde_json::Value;
@@ -107,7 +107,7 @@ fn detection(entry: &Value, third: Third) -> Result<Option<Detection>, ImportErr
                     }
                 },
             };
-            let uv = check_pixels([xyc[0], xyc[1]], &format!("keypoint {k}")).map_err(ImportError::value)?;
+            let uv = check_keypoint([xyc[0], xyc[1]], PIXELS, &format!("keypoint {k}")).map_err(ImportError::value)?;
             Ok((confidence > 0.0).then_some(Point { uv, confidence: Some(confidence) }))
         })
         .collect::<Result<Vec<_>, ImportError>>()?;
@@ -147,9 +147,7 @@ fn images(path: &Path, table: &Value, ids: &mut ImageIds) -> Result<(Vec<String>
         if let (Some(w), Some(h)) =
             (image.get("width").and_then(Value::as_f64), image.get("height").and_then(Value::as_f64))
         {
-            for (field, v) in [("width", w), ("height", h)] {
-                IMAGE_SIZE.check(v).map_err(|m| err(Kind::Value, format!("the {field} {m}")))?;
-            }
+            IMAGE_SIZE.check_each(&["width", "height"], [w, h]).map_err(|m| err(Kind::Value, format!("the {m}")))?;
             match &size {
                 None => size = Some(([w, h], key.clone())),
                 Some((s, first)) if *s != [w, h] => {

@@ -3,7 +3,7 @@
 
 use crate::ImportError;
 use pointlight_skeleton::pose2d::{Document, Frame, Point};
-use pointlight_skeleton::ranges::{FPS, IMAGE_SIZE, PIXELS};
+use pointlight_skeleton::ranges::{Bounds, FPS, IMAGE_SIZE};
 use pointlight_skeleton::InputErrorKind::{Parameter, Value};
 use pointlight_skeleton::JOINT_COUNT;
 use std::cmp::Ordering;
@@ -280,25 +280,14 @@ pub(crate) fn number_frames<T>(mut named: Vec<(String, T)>) -> Vec<(u64, T)> {
     named.into_iter().enumerate().map(|(i, (_, t))| (i as u64, t)).collect()
 }
 
-/// A detector's keypoint in pixels, each coordinate within pose2d's range ([`PIXELS`]): every
-/// keypoint is checked, used or not, since all of them make a person's box.
-pub(crate) fn check_pixels(uv: [f64; 2], what: &str) -> Result<[f64; 2], String> {
-    for (axis, v) in ["x", "y"].iter().zip(uv) {
-        PIXELS.check(v).map_err(|m| format!("{what}: {axis} {m}"))?;
-    }
-    Ok(uv)
-}
-
 /// Normalised image coordinates (MediaPipe's: 0 to 1 across the image) a landmark may have: a
 /// detector reports points a little outside the picture, not a thousand pictures away.
-pub const NORMALISED: pointlight_skeleton::ranges::Bounds =
-    pointlight_skeleton::ranges::Bounds { min: -1e3, max: 1e3, unit: "image widths or heights" };
+pub const NORMALISED: Bounds = Bounds { min: -1e3, max: 1e3, unit: "image widths or heights" };
 
-/// A landmark's normalised coordinates within [`NORMALISED`].
-pub(crate) fn check_normalised(uv: [f64; 2], what: &str) -> Result<[f64; 2], String> {
-    for (axis, v) in ["x", "y"].iter().zip(uv) {
-        NORMALISED.check(v).map_err(|m| format!("{what}: {axis} {m}"))?;
-    }
+/// A detector's keypoint with both coordinates within `range`: [`PIXELS`], pose2d's own, or
+/// [`NORMALISED`]. Every keypoint is checked, used or not, since all of them make a person's box.
+pub(crate) fn check_keypoint(uv: [f64; 2], range: Bounds, what: &str) -> Result<[f64; 2], String> {
+    range.check_each(&["x", "y"], uv).map_err(|m| format!("{what}: {m}"))?;
     Ok(uv)
 }
 

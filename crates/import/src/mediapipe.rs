@@ -18,7 +18,7 @@
 //! - CSV, wide: header `frame[,person],x0,y0[,z0][,v0|visibility0][,p0|presence0],...,x32,y32,...`,
 //!   one person a row; an empty cell is a missing landmark.
 
-use crate::detections::{check_confidence, check_normalised};
+use crate::detections::{check_confidence, check_keypoint, NORMALISED};
 use crate::json::{self, index, show};
 use crate::{DetectedFrame, Detection, Detections, ImportError};
 use pointlight_skeleton::input::Content;
@@ -88,7 +88,7 @@ fn landmark(v: &Value, i: usize) -> Result<Point, ImportError> {
         }
         None => None,
     };
-    let uv = check_normalised([x, y], &format!("landmark {i}")).map_err(ImportError::value)?;
+    let uv = check_keypoint([x, y], NORMALISED, &format!("landmark {i}")).map_err(ImportError::value)?;
     Ok(Point { uv, confidence })
 }
 
@@ -263,12 +263,26 @@ fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
                 return Err(err(ImportError::value("x and y must not be empty")));
             };
             let confidence = confidence(cells, presence, visibility, &format!("landmark {index}")).map_err(err)?;
-            let [u, v] =
-                check_normalised([u, v], &format!("landmark {index}")).map_err(|m| err(ImportError::value(m)))?;
+            let [u, v] = check_keypoint([u, v], NORMALISED, &format!("landmark {index}"))
+                .map_err(|m| err(ImportError::value(m)))?;
             let slots = frames.entry(frame).or_default().entry(person).or_insert_with(|| vec![None; LANDMARK_COUNT]);
             if slots[index].replace(Point { uv: [u, v], confidence }).is_some() {
                 let m = format!("landmark {index} of frame {frame}, person {person} is given twice");
                 return Err(err(ImportError::value(m)));
+            }
+        }
+        // A long CSV cut at a line boundary leaves a frame short of landmarks: refused, as a JSON
+        // person of 32 landmarks is (a wide CSV's rows have every column).
+        for (frame, people) in &frames {
+            for (person, landmarks) in people {
+                if let Some(missing) = landmarks.iter().position(Option::is_none) {
+                    let given = landmarks.iter().filter(|l| l.is_some()).count();
+                    let m = format!(
+                        "frame {frame}, person {person} has {given} of the {LANDMARK_COUNT} landmarks (landmark {missing} is missing): \
+                         a long CSV gives every landmark of every frame (truncated?)"
+                    );
+                    return Err(ImportError::value(m).at_place(path, None));
+                }
             }
         }
     } else if table.column(&["x0"]).is_some() {
@@ -307,7 +321,8 @@ fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
                     let confidence = confidence(cells, p, v, &format!("landmark {i}"))?;
                     u.zip(w)
                         .map(|(u, w)| {
-                            let uv = check_normalised([u, w], &format!("landmark {i}")).map_err(ImportError::value)?;
+                            let uv = check_keypoint([u, w], NORMALISED, &format!("landmark {i}"))
+                                .map_err(ImportError::value)?;
                             Ok(Point { uv, confidence })
                         })
                         .transpose()
@@ -324,22 +339,6 @@ fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
     }
     if frames.is_empty() {
         return Err(ImportError::value("the CSV has a header but no rows").at_place(path, None));
-    }
-    // A long CSV cut at a line boundary leaves a frame short of landmarks: refused, as a JSON
-    // person of 32 landmarks is (a wide CSV's rows have every column).
-    for (frame, people) in &frames {
-        for (person, landmarks) in people {
-            if let Some(missing) =
-                landmarks.iter().position(|l| l.is_none()).filter(|_| table.column(&["landmark"]).is_some())
-            {
-                let given = landmarks.iter().filter(|l| l.is_some()).count();
-                let m = format!(
-                    "frame {frame}, person {person} has {given} of the {LANDMARK_COUNT} landmarks (landmark {missing} is missing): \
-                     a long CSV gives every landmark of every frame (truncated?)"
-                );
-                return Err(ImportError::value(m).at_place(path, None));
-            }
-        }
     }
     Ok(frames.into_iter().map(|(f, people)| (f, people.into_values().collect())).collect())
 }

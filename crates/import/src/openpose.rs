@@ -4,11 +4,12 @@
 //! Coordinates are taken as pixels (OpenPose's default `--keypoint_scale 0`). An undetected
 //! keypoint is written as (0, 0, 0): any keypoint with confidence 0 is missing.
 
-use crate::detections::{check_confidence, check_pixels, number_frames};
+use crate::detections::{check_confidence, check_keypoint, number_frames};
 use crate::json::{self, numbers};
 use crate::{DetectedFrame, Detection, Detections, ImportError};
 use pointlight_skeleton::input::Content;
 use pointlight_skeleton::pose2d::Point;
+use pointlight_skeleton::ranges::PIXELS;
 use pointlight_skeleton::InputErrorKind::{Syntax, Value};
 use pointlight_skeleton::JOINT_COUNT;
 use std::path::{Path, PathBuf};
@@ -122,7 +123,7 @@ fn frame_people(text: &str, path: &Path, model: Option<OpenPoseModel>) -> Result
                 .enumerate()
                 .map(|(k, xyc)| {
                     let c = check_confidence(xyc[2], &format!("the confidence of keypoint {k}")).map_err(|m| err(Value, place(), m))?;
-                    let uv = check_pixels([xyc[0], xyc[1]], &format!("keypoint {k}")).map_err(|m| err(Value, place(), m))?;
+                    let uv = check_keypoint([xyc[0], xyc[1]], PIXELS, &format!("keypoint {k}")).map_err(|m| err(Value, place(), m))?;
                     Ok((c > 0.0).then_some(Point { uv, confidence: Some(c) }))
                 })
                 .collect::<Result<Vec<_>, ImportError>>()?;

@@ -47,9 +47,10 @@ pub fn read_bvh(text: &str, path: &Path) -> Result<NamedTracks, MocapError> {
         }
         rig.pose(values, &mut rotations, &mut positions);
     }
-    let end_site_names = rig.end_sites.iter().map(|site| end_site_name(&layout.joints[site.joint].name));
-    let mut names: Vec<String> = layout.joints.iter().map(|j| j.name.clone()).collect();
-    names.extend(end_site_names.collect::<Vec<_>>());
+    let end_site_names: Vec<String> =
+        rig.end_sites.iter().map(|site| end_site_name(&layout.joints[site.joint].name)).collect();
+    let mut names: Vec<String> = layout.joints.into_iter().map(|j| j.name).collect();
+    names.extend(end_site_names);
     let root_offset = rig.joints.first().filter(|root| root.translates()).map(|root| root.offset);
     Ok(NamedTracks {
         names,

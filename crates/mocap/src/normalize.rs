@@ -248,9 +248,9 @@ pub fn to_sequence(tracks: &NamedTracks, options: &ExtractOptions) -> Result<Seq
     }
     for (frame, pose) in frames.iter().enumerate() {
         for (joint, point) in Joint::ALL.iter().zip(&pose.points) {
-            for (axis, v) in ["x", "y", "z"].iter().zip(point) {
-                METRES.check(*v).map_err(|m| format!("frame {frame}: joint {}: {axis} {m}", joint.name()))?;
-            }
+            METRES
+                .check_each(&["x", "y", "z"], *point)
+                .map_err(|m| format!("frame {frame}: joint {}: {m}", joint.name()))?;
         }
     }
     let fps = match options.fps {

@@ -152,9 +152,9 @@ impl Document {
     /// importers of detections share it; errors name the frame, the joint and the field.
     pub fn check(&self) -> Result<(), InputError> {
         if let Some(size) = self.image_size {
-            for (field, v) in ["width", "height"].iter().zip(size) {
-                IMAGE_SIZE.check(v).map_err(|m| InputError::value(format!("image_size: the {field} {m}")))?;
-            }
+            IMAGE_SIZE
+                .check_each(&["width", "height"], size)
+                .map_err(|m| InputError::value(format!("image_size: the {m}")))?;
         }
         if let Some(fps) = self.fps {
             FPS.check(fps).map_err(|m| InputError::value(format!("fps {m}")))?;
@@ -163,9 +163,7 @@ impl Document {
             for (joint, p) in Joint::ALL.iter().zip(&f.points) {
                 let Some(p) = p else { continue };
                 let err = |m: String| InputError::value(format!("joint {}: {m}", joint.name())).at_frame(f.frame);
-                for (field, v) in ["u", "v"].iter().zip(p.uv) {
-                    PIXELS.check(v).map_err(|m| err(format!("{field} {m}")))?;
-                }
+                PIXELS.check_each(&["u", "v"], p.uv).map_err(err)?;
                 if let Some(c) = p.confidence.filter(|c| !(0.0..=1.0).contains(c)) {
                     return Err(err(format!("confidence must be in [0, 1], got {c:?}")));
                 }

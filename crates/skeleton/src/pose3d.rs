@@ -135,11 +135,9 @@ impl Document {
             }
             let mut points = [[0.0; 3]; JOINT_COUNT];
             for (slot, p) in order.iter().zip(&f.points) {
-                for (axis, v) in ["x", "y", "z"].iter().zip(p) {
-                    METRES.check(*v).map_err(|m| {
-                        err(Value, Some(f.frame), format!("joint {}: {axis} {m}", Joint::ALL[*slot].name()))
-                    })?;
-                }
+                METRES
+                    .check_each(&["x", "y", "z"], *p)
+                    .map_err(|m| err(Value, Some(f.frame), format!("joint {}: {m}", Joint::ALL[*slot].name())))?;
                 points[*slot] = *p;
             }
             frames.push(Frame { frame: f.frame, pose: Pose::new(points), extra: f.extra });
@@ -221,22 +219,14 @@ impl<'de> Deserialize<'de> for RawDocument {
                 let (mut version, mut units, mut joints, mut fps, mut frames) = (None, None, None, None, None);
                 let mut extra = serde_json::Map::new();
                 let mut seen = std::collections::BTreeSet::new();
-                while let Some(key) = access.next_key::<String>()? {
-                    if !seen.insert(key.clone()) {
-                        return Err(A::Error::custom(format!("duplicate field `{key}`")));
-                    }
+                while let Some(key) = next_new_key(&mut access, &mut seen)? {
                     match key.as_str() {
                         "version" => version = Some(access.next_value()?),
                         "units" => units = Some(access.next_value()?),
                         "joints" => joints = Some(access.next_value()?),
                         "fps" => fps = Some(access.next_value()?),
                         "frames" => frames = Some(access.next_value()?),
-                        _ => {
-                            let raw: Box<serde_json::value::RawValue> = access.next_value()?;
-                            if let Some(value) = kept(&raw) {
-                                extra.insert(key, value);
-                            }
-                        }
+                        _ => keep_unknown(&mut access, key, &mut extra)?,
                     }
                 }
                 Ok(RawDocument {
@@ -283,6 +273,32 @@ thread_local! {
     static KEPT_BYTES: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
 }
 
+/// The next key of an object, refused when the object gave it before.
+fn next_new_key<'de, A: serde::de::MapAccess<'de>>(
+    access: &mut A,
+    seen: &mut std::collections::BTreeSet<String>,
+) -> Result<Option<String>, A::Error> {
+    let key = access.next_key::<String>()?;
+    match key {
+        Some(key) if !seen.insert(key.clone()) => Err(serde::de::Error::custom(format!("duplicate field `{key}`"))),
+        key => Ok(key),
+    }
+}
+
+/// Reads the value of the unknown field `key` as raw text and keeps it in `extra` where [`kept`]
+/// allows.
+fn keep_unknown<'de, A: serde::de::MapAccess<'de>>(
+    access: &mut A,
+    key: String,
+    extra: &mut serde_json::Map<String, serde_json::Value>,
+) -> Result<(), A::Error> {
+    let raw: Box<serde_json::value::RawValue> = access.next_value()?;
+    if let Some(value) = kept(&raw) {
+        extra.insert(key, value);
+    }
+    Ok(())
+}
+
 /// An unknown field's value, kept when it is short and the document's allowance holds.
 fn kept(raw: &serde_json::value::RawValue) -> Option<serde_json::Value> {
     let len = raw.get().len();
@@ -309,19 +325,11 @@ impl<'de> Deserialize<'de> for RawFrame {
                 let (mut frame, mut points) = (None, None);
                 let mut extra = serde_json::Map::new();
                 let mut seen = std::collections::BTreeSet::new();
-                while let Some(key) = access.next_key::<String>()? {
-                    if !seen.insert(key.clone()) {
-                        return Err(A::Error::custom(format!("duplicate field `{key}`")));
-                    }
+                while let Some(key) = next_new_key(&mut access, &mut seen)? {
                     match key.as_str() {
                         "frame" => frame = Some(access.next_value()?),
                         "points" => points = Some(access.next_value()?),
-                        _ => {
-                            let raw: Box<serde_json::value::RawValue> = access.next_value()?;
-                            if let Some(value) = kept(&raw) {
-                                extra.insert(key, value);
-                            }
-                        }
+                        _ => keep_unknown(&mut access, key, &mut extra)?,
                     }
                 }
                 let frame = frame.ok_or_else(|| A::Error::missing_field("frame"))?;

@@ -51,6 +51,15 @@ impl Bounds {
         }
     }
 
+    /// Every value of a group named in turn (`["u", "v"]`, `["x", "y", "z"]`), or a message for the
+    /// first outside the range that the caller prefixes: "v must be within ±1000000 px, got 1e300".
+    pub fn check_each(&self, names: &[&str], values: impl IntoIterator<Item = f64>) -> Result<(), String> {
+        for (name, value) in names.iter().zip(values) {
+            self.check(value).map_err(|m| format!("{name} {m}"))?;
+        }
+        Ok(())
+    }
+
     /// Parses a flag's value (clap prints the flag's name before the message).
     pub fn parse(&self, text: &str) -> Result<f64, String> {
         let value: f64 = text.trim().parse().map_err(|_| format!("{text:?} is not a number"))?;
@@ -78,6 +87,11 @@ mod tests {
         assert_eq!(FPS.check(30.0), Ok(30.0));
         assert_eq!(FPS.check(5e-324).unwrap_err(), "must be 0.1 to 10000 fps, got 5e-324");
         assert_eq!(PIXELS.check(1e308).unwrap_err(), "must be within ±1000000 px, got 1e308");
+        assert_eq!(
+            PIXELS.check_each(&["u", "v"], [3.0, 1e300]).unwrap_err(),
+            "v must be within ±1000000 px, got 1e300"
+        );
+        assert!(PIXELS.check_each(&["u", "v"], [3.0, -4.0]).is_ok());
         for bad in [f64::NAN, f64::INFINITY, -1e4 - 1.0] {
             assert!(METRES.check(bad).is_err(), "{bad}");
         }
