@@ -53,7 +53,7 @@ example:
 
 ## Run each fuzz target for FUZZ_SECONDS, one at a time (see fuzz/README.md; needs `cargo install cargo-fuzz`).
 FUZZ_SECONDS ?= 60
-FUZZ_TARGETS ?= bvh asf_amc pose2d pose3d import_openpose import_coco import_mediapipe model frame_rates joint_map gmm_csv
+FUZZ_TARGETS ?= bvh asf_amc pose2d pose3d import_openpose import_coco import_mediapipe model frame_rates joint_map gmm_csv annotate_post annotate_session
 fuzz:
 	cd fuzz && ./seed.sh
 	cd fuzz && for target in $(FUZZ_TARGETS); do \

@@ -32,3 +32,13 @@ mkdir -p corpus/frame_rates corpus/joint_map corpus/gmm_csv
 cp "$root"/models/frame-rates.txt corpus/frame_rates/
 printf '{"left_shoulder": "upper_arm.L", "right_shoulder": "upper_arm.R", "left_elbow": "forearm.L", "right_elbow": "forearm.R", "left_wrist": "forearm.L/End Site", "right_wrist": "forearm.R/End Site", "left_hip": "thigh.L", "right_hip": "thigh.R", "left_knee": "shin.L", "right_knee": "shin.R", "left_ankle": "foot.L", "right_ankle": "foot.R"}\n' > corpus/joint_map/reactidle.json
 printf '0.1,0.2,0.3\n-1,2.5e-3,4\n\n7,8,9\n' > corpus/gmm_csv/three.csv
+# The annotate page's POST bodies (first byte: bit 0 set for /api/media, bit 1 set for the video's
+# session) and session sidecars (first byte even: the image folder; `@SOURCE@` is its path).
+mkdir -p corpus/annotate_post corpus/annotate_session
+joints='[[10, 20], {"copied": [30.5, 40]}, "hidden", "pending", [1, 2], [3, 4], [5, 6], [7, 8], [9, 10], [11, 12], [13, 14], [15, 16]]'
+clicked='[[10, 20], [30, 40], [50, 60], [70, 80], [90, 100], [110, 120], [130, 140], [150, 160], [170, 180], [190, 200], [210, 220], [230, 240]]'
+printf '\001{"image_size": [640, 480], "frame_count": 100}' > corpus/annotate_post/media
+printf '\003{"image_size": [1920, 1080], "frame_count": 250}' > corpus/annotate_post/media-video
+printf '\000{"frame": 2, "joints": %s}' "$joints" > corpus/annotate_post/frame
+printf '\002{"frame": 99, "joints": %s}' "$clicked" > corpus/annotate_post/frame-video
+printf '\000{"version": 1, "source": "@SOURCE@", "every": 2, "fps": 10.0, "image_size": [640, 480], "frame_count": 4, "joints": ["left_shoulder", "right_shoulder", "left_elbow", "right_elbow", "left_wrist", "right_wrist", "left_hip", "right_hip", "left_knee", "right_knee", "left_ankle", "right_ankle"], "frames": [{"frame": 0, "joints": %s}, {"frame": 2, "joints": %s}]}\n' "$clicked" "$joints" > corpus/annotate_session/images

@@ -96,3 +96,16 @@ if [[ -x /usr/bin/time ]]; then
 else
     echo "/usr/bin/time is missing (apt-get install time): no long-clip rows"
 fi
+echo
+echo "## Reader memory"
+# Peak RSS of each reader of outside input on about 64 MiB of valid input (16 with --quick), against
+# the goal peak ≤ 4 × input + 64 MiB (scripts/reader-memory.py).
+if [[ -x /usr/bin/time ]]; then
+    cargo build --release -q -p pointlight-cli --example read_input
+    mkdir "$scratch/readers"
+    size=64
+    [[ "$quick" == "--quick" ]] && size=16
+    python3 scripts/reader-memory.py target/release/examples/read_input "$scratch/readers" "$size"
+else
+    echo "/usr/bin/time is missing (apt-get install time): no reader-memory rows"
+fi

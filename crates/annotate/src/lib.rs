@@ -26,5 +26,7 @@ pub use server::{
     serve, App, Body, Listener, Reconstructor, Reply, Request, CONNECTIONS, MAX_BODY_BYTES, READ_TIMEOUT, TOKEN_HEADER,
     WRITE_TIMEOUT,
 };
-pub use session::{sidecar_path, FpsSource, JointState, Progress, Selection, Session, DEFAULT_FPS, SESSION_VERSION};
+pub use session::{
+    sidecar_path, Change, FpsSource, JointState, Progress, Selection, Session, DEFAULT_FPS, SESSION_VERSION,
+};
 pub use source::{conversion_hint, Source};

@@ -15,12 +15,11 @@
 //! sends its own name), and every write (any method but GET and HEAD) must carry the session's
 //! random token, which only the page served here holds, and no `Origin` but this server's.
 
-use crate::session::{JointState, Progress, Session};
+use crate::session::{Change, Progress, Session};
 use crate::Source;
 use pointlight_skeleton::pose2d;
-use pointlight_skeleton::{pose3d, Endpoint, Joint, Segment, JOINT_COUNT};
+use pointlight_skeleton::{pose3d, Endpoint, Joint, Segment};
 use rand::RngCore;
-use serde::Deserialize;
 use serde_json::{json, Value};
 use std::collections::HashMap;
 use std::fs::File;
@@ -138,20 +137,6 @@ pub struct App {
     token: String,
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct MediaBody {
-    image_size: [f64; 2],
-    frame_count: Option<u64>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct FrameBody {
-    frame: u64,
-    joints: [JointState; JOINT_COUNT],
-}
-
 /// The joints whose mean is a segment end: the drawing code needs no copy of the skeleton.
 fn endpoint_joints(e: Endpoint) -> Vec<usize> {
     match e {
@@ -266,10 +251,8 @@ impl App {
             ("GET" | "HEAD", "/api/session") => Reply::json(200, &self.view()),
             ("GET" | "HEAD", "/video") => self.video(request.range),
             ("GET" | "HEAD", p) if p.starts_with("/media/") => self.image(&p["/media/".len()..]),
-            ("POST", "/api/media") => {
-                self.post(request.body, |s, b: MediaBody| s.set_media(b.image_size, b.frame_count))
-            }
-            ("POST", "/api/frame") => self.post(request.body, |s, b: FrameBody| s.set_frame(b.frame, b.joints)),
+            ("POST", "/api/media") => self.post(Change::media_from_json(request.body)),
+            ("POST", "/api/frame") => self.post(Change::frame_from_json(request.body)),
             ("POST", "/api/reconstruct") => self.reconstruct(),
             ("POST", "/api/quit") => {
                 self.quit.store(true, Ordering::SeqCst);
@@ -361,18 +344,10 @@ impl App {
 
     /// Parses a JSON body, applies it to the session and saves both files before answering, so
     /// that the page's "saved" means on disk. Answers with the new view.
-    fn post<B: for<'de> Deserialize<'de>>(
-        &self,
-        body: &[u8],
-        apply: impl FnOnce(&mut Session, B) -> Result<(), String>,
-    ) -> Reply {
-        let parsed = match serde_json::from_slice::<B>(body) {
-            Ok(b) => b,
-            Err(e) => return Reply::error(400, format!("bad request body: {e}")),
-        };
+    fn post(&self, change: Result<Change, String>) -> Reply {
         {
             let mut session = self.session();
-            if let Err(message) = apply(&mut session, parsed) {
+            if let Err(message) = change.and_then(|change| session.apply(change)) {
                 return Reply::error(400, message);
             }
             if let Err(e) = session.save() {

@@ -16,6 +16,7 @@ use pointlight_skeleton::ranges::{FPS, FRAME_COUNT, IMAGE_SIZE, PIXELS};
 use pointlight_skeleton::InputErrorKind::{Io, Parameter, Syntax, Value, Version};
 use pointlight_skeleton::{remove_output, write_atomic, Joint, JOINT_COUNT};
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -116,6 +117,59 @@ impl From<JointState> for RawJoint {
     }
 }
 
+/// A change the page posts, parsed from its JSON body (a point is range-checked as the pose2d
+/// reader checks it); [`Session::apply`] checks the rest against the session and makes it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[expect(clippy::large_enum_variant, reason = "one short-lived value per request")]
+pub enum Change {
+    /// `POST /api/media`: the picture size, and a video's frame count at the chosen fps.
+    Media {
+        /// Width and height in pixels.
+        image_size: [f64; 2],
+        /// Frames of a video (an image folder's count is its number of files).
+        frame_count: Option<u64>,
+    },
+    /// `POST /api/frame`: one frame's 12 joints.
+    Frame {
+        /// The frame's number in the source.
+        frame: u64,
+        /// The joints in [`Joint::ALL`] order.
+        joints: [JointState; JOINT_COUNT],
+    },
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MediaBody {
+    image_size: [f64; 2],
+    frame_count: Option<u64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FrameBody {
+    frame: u64,
+    joints: [JointState; JOINT_COUNT],
+}
+
+fn body<B: for<'de> Deserialize<'de>>(json: &[u8]) -> Result<B, String> {
+    serde_json::from_slice(json).map_err(|e| format!("bad request body: {e}"))
+}
+
+impl Change {
+    /// The body of `POST /api/media`.
+    pub fn media_from_json(json: &[u8]) -> Result<Change, String> {
+        let b: MediaBody = body(json)?;
+        Ok(Change::Media { image_size: b.image_size, frame_count: b.frame_count })
+    }
+
+    /// The body of `POST /api/frame`.
+    pub fn frame_from_json(json: &[u8]) -> Result<Change, String> {
+        let b: FrameBody = body(json)?;
+        Ok(Change::Frame { frame: b.frame, joints: b.joints })
+    }
+}
+
 /// Which frames are annotated: frame numbers 0, every, 2·every, ... below the source's frame count.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Selection {
@@ -151,7 +205,7 @@ pub fn sidecar_path(output: &Path) -> PathBuf {
 
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct SessionFile {
+struct SessionFile<'a> {
     version: u32,
     /// The source's canonical path: a session is not resumed on another video or folder.
     source: PathBuf,
@@ -160,7 +214,7 @@ struct SessionFile {
     image_size: Option<[f64; 2]>,
     frame_count: Option<u64>,
     joints: Vec<String>,
-    frames: Vec<SavedFrame>,
+    frames: SavedFrames<'a>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -168,6 +222,38 @@ struct SessionFile {
 struct SavedFrame {
     frame: u64,
     joints: [JointState; JOINT_COUNT],
+}
+
+/// The saved frames by number, filled as the list is read (no second copy of them), a frame
+/// listed twice refused.
+struct SavedFrames<'a>(Cow<'a, BTreeMap<u64, [JointState; JOINT_COUNT]>>);
+
+impl Serialize for SavedFrames<'_> {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_seq(self.0.iter().map(|(&frame, &joints)| SavedFrame { frame, joints }))
+    }
+}
+
+impl<'de> Deserialize<'de> for SavedFrames<'_> {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct List;
+        impl<'de> serde::de::Visitor<'de> for List {
+            type Value = SavedFrames<'static>;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a list of frames")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<SavedFrames<'static>, A::Error> {
+                let mut frames = BTreeMap::new();
+                while let Some(f) = seq.next_element::<SavedFrame>()? {
+                    if frames.insert(f.frame, f.joints).is_some() {
+                        return Err(serde::de::Error::custom(format!("frame {} is listed twice", f.frame)));
+                    }
+                }
+                Ok(SavedFrames(Cow::Owned(frames)))
+            }
+        }
+        deserializer.deserialize_seq(List)
+    }
 }
 
 /// What was resumed from disk before the command-line flags are applied.
@@ -332,7 +418,8 @@ impl Session {
 
     /// Replaces the joints of one frame of [`Self::frame_numbers`].
     pub fn set_frame(&mut self, frame: u64, joints: [JointState; JOINT_COUNT]) -> Result<(), String> {
-        if self.frame_numbers().binary_search(&frame).is_err() {
+        let selected = frame.is_multiple_of(self.selection.every) && frame < self.frame_count.unwrap_or(0);
+        if !selected && !self.frames.contains_key(&frame) {
             return Err(format!("frame {frame} is not one of the frames being annotated"));
         }
         if joints.iter().all(|j| *j == JointState::Pending) {
@@ -341,6 +428,14 @@ impl Session {
             self.frames.insert(frame, joints);
         }
         Ok(())
+    }
+
+    /// Makes a change the page posted.
+    pub fn apply(&mut self, change: Change) -> Result<(), String> {
+        match change {
+            Change::Media { image_size, frame_count } => self.set_media(image_size, frame_count),
+            Change::Frame { frame, joints } => self.set_frame(frame, joints),
+        }
     }
 
     /// The frames whose 12 joints are all decided, as pose2d; `None` while there is none.
@@ -376,7 +471,7 @@ impl Session {
             image_size: self.image_size,
             frame_count: self.frame_count,
             joints: joint_names(),
-            frames: self.frames.iter().map(|(&frame, &joints)| SavedFrame { frame, joints }).collect(),
+            frames: SavedFrames(Cow::Borrowed(&self.frames)),
         };
         write_atomic(&sidecar, |w| {
             serde_json::to_writer_pretty(&mut *w, &file)?;
@@ -409,7 +504,7 @@ fn check_writable(output: &Path) -> Result<(), AnnotateError> {
 fn read_sidecar(path: &Path, source: &Path) -> Result<Saved, AnnotateError> {
     let err = |kind, m: String| AnnotateError::new(kind, m).in_file(path, None);
     let text = read_text(path, Content::Json).map_err(|e| AnnotateError::read(&e).in_file(path, None))?;
-    let file: SessionFile = serde_json::from_str(&text)
+    let file: SessionFile<'static> = serde_json::from_str(&text)
         .map_err(|e| err(Syntax, format!("line {}, column {}: {e}", e.line(), e.column())))?;
     if file.version != SESSION_VERSION {
         return Err(err(
@@ -437,18 +532,12 @@ fn read_sidecar(path: &Path, source: &Path) -> Result<Saved, AnnotateError> {
             format!("every must be at least 1 and fps positive, got {} and {:?}", file.every, file.fps),
         ));
     }
-    let mut frames = BTreeMap::new();
-    for f in file.frames {
-        if frames.insert(f.frame, f.joints).is_some() {
-            return Err(err(Value, format!("frame {} is listed twice", f.frame)));
-        }
-    }
     Ok(Saved {
         every: Some(file.every),
         fps: file.fps,
         image_size: file.image_size,
         frame_count: file.frame_count,
-        frames,
+        frames: file.frames.0.into_owned(),
     })
 }
 

@@ -16,15 +16,18 @@
 //! frame, with or without people, and its sizes (1 to 100,000 px) give `image_size`.
 
 use crate::detections::{check_confidence, check_keypoint, number_frames};
-use crate::json::{self, index, numbers, show};
+use crate::json::{self, index, numbers};
 use crate::{BoundingBox, DetectedFrame, Detection, Detections, ImportError};
 use pointlight_skeleton::input::Content;
+use pointlight_skeleton::json::UniqueValue;
 use pointlight_skeleton::pose2d::Point;
 use pointlight_skeleton::ranges::{IMAGE_SIZE, PIXELS};
 use pointlight_skeleton::InputErrorKind as Kind;
 use pointlight_skeleton::JOINT_COUNT;
+use serde::de::{Deserialize, Deserializer, MapAccess, SeqAccess, Visitor};
+use serde_json::value::RawValue;
 use serde_json::Value;
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::path::Path;
 
 /// The COCO keypoint index of each of our joints, in canonical joint order.
@@ -126,15 +129,13 @@ fn detection(entry: &Value, third: Third) -> Result<Option<Detection>, ImportErr
 }
 
 /// The images table: every image id, and the common image size when the table gives sizes.
-fn images(path: &Path, table: &Value, ids: &mut ImageIds) -> Result<(Vec<String>, Option<[f64; 2]>), ImportError> {
-    let list = table.as_array().ok_or_else(|| {
-        ImportError::syntax(format!("images must be a list, got {}", show(table))).at_place(path, None)
-    })?;
+fn images(path: &Path, list: &[&RawValue], ids: &mut ImageIds) -> Result<(Vec<String>, Option<[f64; 2]>), ImportError> {
     let mut keys = Vec::with_capacity(list.len());
     let mut places: HashMap<String, usize> = HashMap::new();
     let mut size: Option<([f64; 2], String)> = None;
     for (i, image) in list.iter().enumerate() {
         let err = |kind, m: String| ImportError::new(kind, m).at_place(path, Some(format!("images[{i}]")));
+        let image = &json::parse_element(image, path, || format!("images[{i}]"))?;
         let key = ids
             .key(image.get("id").ok_or_else(|| err(Kind::Syntax, "no id".into()))?)
             .map_err(|e| err(e.kind(), e.message))?;
@@ -172,19 +173,58 @@ pub fn read(path: &Path) -> Result<Detections, ImportError> {
     parse(&json::read_text(path, Content::Json)?, path)
 }
 
+/// The file's top level, its lists' elements kept as text and each parsed when it is used: a
+/// whole `serde_json::Value` tree costs about ten times its text.
+enum Layout<'a> {
+    Results(Vec<&'a RawValue>),
+    Dataset { annotations: Option<Vec<&'a RawValue>>, images: Option<Vec<&'a RawValue>> },
+}
+
+impl<'de: 'a, 'a> Deserialize<'de> for Layout<'a> {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Layout<'a>, D::Error> {
+        struct Top<'a>(std::marker::PhantomData<&'a ()>);
+        impl<'de: 'a, 'a> Visitor<'de> for Top<'a> {
+            type Value = Layout<'a>;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a COCO results list or dataset object")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Layout<'a>, A::Error> {
+                let mut list = Vec::new();
+                while let Some(element) = seq.next_element()? {
+                    list.push(element);
+                }
+                Ok(Layout::Results(list))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Layout<'a>, A::Error> {
+                let (mut annotations, mut images) = (None, None);
+                let mut seen = BTreeSet::new();
+                while let Some(key) = map.next_key::<String>()? {
+                    if !seen.insert(key.clone()) {
+                        return Err(serde::de::Error::custom(format!("key {key:?} is given twice")));
+                    }
+                    match key.as_str() {
+                        "annotations" => annotations = Some(map.next_value()?),
+                        "images" => images = Some(map.next_value()?),
+                        _ => drop(map.next_value::<UniqueValue>()?),
+                    }
+                }
+                Ok(Layout::Dataset { annotations, images })
+            }
+        }
+        deserializer.deserialize_any(Top(std::marker::PhantomData))
+    }
+}
+
 /// [`read`] of a file's text; `path` names it in errors.
 pub fn parse(text: &str, path: &Path) -> Result<Detections, ImportError> {
-    let value = json::parse(text, path)?;
-    let (entries, third, what, table) = match &value {
-        Value::Array(list) => (list, Third::Score, "result", None),
-        Value::Object(o) => match o.get("annotations").and_then(Value::as_array) {
-            Some(list) => (list, Third::Visibility, "annotation", o.get("images")),
-            None => {
-                let m = "expected a COCO results list [{\"image_id\", \"keypoints\", ...}] or a dataset object with \"annotations\"";
-                return Err(ImportError::syntax(m).at_place(path, None));
-            }
-        },
-        _ => return Err(ImportError::syntax("expected a COCO results list or dataset object").at_place(path, None)),
+    let layout: Layout = json::parse_as(text, path)?;
+    let (entries, third, what, table) = match &layout {
+        Layout::Results(list) => (list, Third::Score, "result", None),
+        Layout::Dataset { annotations: Some(list), images } => (list, Third::Visibility, "annotation", images.as_ref()),
+        Layout::Dataset { annotations: None, .. } => {
+            let m = "expected a COCO results list [{\"image_id\", \"keypoints\", ...}] or a dataset object with \"annotations\"";
+            return Err(ImportError::syntax(m).at_place(path, None));
+        }
     };
     let mut people: BTreeMap<String, Vec<Detection>> = BTreeMap::new();
     let mut ids = ImageIds::default();
@@ -200,6 +240,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Detections, ImportError> {
     };
     for (i, entry) in entries.iter().enumerate() {
         let at = |place: String, e: ImportError| e.at_place(path, Some(place));
+        let entry = &json::parse_element(entry, path, || format!("{what} {i}"))?;
         let id = entry.get("image_id").ok_or_else(|| at(format!("{what} {i}"), ImportError::syntax("no image_id")))?;
         let key = ids.key(id).map_err(|e| at(format!("{what} {i}"), e))?;
         let place = || format!("{what} {i} (image {key})");

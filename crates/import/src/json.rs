@@ -3,6 +3,8 @@
 use crate::ImportError;
 use pointlight_skeleton::input::{self, Content};
 use pointlight_skeleton::json::UniqueValue;
+use serde::Deserialize;
+use serde_json::value::RawValue;
 use serde_json::Value;
 use std::path::Path;
 
@@ -12,9 +14,21 @@ pub(crate) fn read_text(path: &Path, content: Content) -> Result<String, ImportE
 
 /// Parses JSON; syntax errors (NaN, a truncated file, a key given twice) name the line and column.
 pub(crate) fn parse(text: &str, path: &Path) -> Result<Value, ImportError> {
-    serde_json::from_str(text).map(|UniqueValue(value)| value).map_err(|e| {
+    parse_as(text, path).map(|UniqueValue(value)| value)
+}
+
+/// Parses JSON as `T`, errors as [`parse`]'s.
+pub(crate) fn parse_as<'a, T: Deserialize<'a>>(text: &'a str, path: &Path) -> Result<T, ImportError> {
+    serde_json::from_str(text).map_err(|e| {
         ImportError::syntax(e.to_string()).at_place(path, Some(format!("line {}, column {}", e.line(), e.column())))
     })
+}
+
+/// An element kept as text by a shallow parse, as a value (its keys unique); `place` names it.
+pub(crate) fn parse_element(raw: &RawValue, path: &Path, place: impl Fn() -> String) -> Result<Value, ImportError> {
+    serde_json::from_str(raw.get())
+        .map(|UniqueValue(value)| value)
+        .map_err(|e| ImportError::syntax(e.to_string()).at_place(path, Some(place())))
 }
 
 /// A short rendering of a value for error messages.

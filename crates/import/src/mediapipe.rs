@@ -174,28 +174,37 @@ fn read_json(path: &Path, text: &str) -> Result<JsonFile, ImportError> {
     Ok((frames, size, fps))
 }
 
-/// A CSV file with a header line: the header's names and each data row with its line number.
+/// A CSV file with a header line: the header's names, and its data rows with their line
+/// numbers, split as they are read (never all at once: a row's cells cost more than its text).
 struct Table<'a> {
     header: Vec<String>,
-    rows: Vec<(usize, Vec<&'a str>)>,
+    path: &'a Path,
+    text: &'a str,
+}
+
+/// The non-empty lines of a CSV file, trimmed, with their line numbers.
+fn csv_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    text.lines().enumerate().map(|(i, l)| (i + 1, l.trim())).filter(|(_, l)| !l.is_empty())
 }
 
 impl<'a> Table<'a> {
-    fn parse(path: &Path, text: &'a str) -> Result<Table<'a>, ImportError> {
-        let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim())).filter(|(_, l)| !l.is_empty());
-        let (_, header) = lines.next().ok_or_else(|| ImportError::syntax("the file is empty").at_place(path, None))?;
+    fn parse(path: &'a Path, text: &'a str) -> Result<Table<'a>, ImportError> {
+        let (_, header) =
+            csv_lines(text).next().ok_or_else(|| ImportError::syntax("the file is empty").at_place(path, None))?;
         let header: Vec<String> = header.split(',').map(|h| h.trim().to_ascii_lowercase()).collect();
-        let rows = lines
-            .map(|(n, l)| {
-                let cells: Vec<&str> = l.split(',').map(str::trim).collect();
-                if cells.len() != header.len() {
-                    let m = format!("{} fields, but the header has {}", cells.len(), header.len());
-                    return Err(ImportError::syntax(m).at_place(path, Some(format!("line {n}"))));
-                }
-                Ok((n, cells))
-            })
-            .collect::<Result<_, _>>()?;
-        Ok(Table { header, rows })
+        Ok(Table { header, path, text })
+    }
+
+    /// Each data row's line number and cells; a row with another field count than the header is an error.
+    fn rows(&self) -> impl Iterator<Item = Result<(usize, Vec<&'a str>), ImportError>> + '_ {
+        csv_lines(self.text).skip(1).map(|(n, l)| {
+            let cells: Vec<&str> = l.split(',').map(str::trim).collect();
+            if cells.len() != self.header.len() {
+                let m = format!("{} fields, but the header has {}", cells.len(), self.header.len());
+                return Err(ImportError::syntax(m).at_place(self.path, Some(format!("line {n}"))));
+            }
+            Ok((n, cells))
+        })
     }
 
     fn column(&self, names: &[&str]) -> Option<usize> {
@@ -250,7 +259,9 @@ fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
             |name: &str| table.column(&[name]).ok_or_else(|| header_err(format!("a long CSV needs a {name} column")));
         let (frame_column, x, y) = (need("frame")?, need("x")?, need("y")?);
         let (presence, visibility) = (table.column(&["presence"]), table.column(&["visibility"]));
-        for (n, cells) in &table.rows {
+        for row in table.rows() {
+            let (n, cells) = row?;
+            let cells = &cells;
             let err = |e: ImportError| e.at_place(path, Some(format!("line {n}")));
             let frame = integer_cell(cells, frame_column, "frame").map_err(err)?;
             let person = person_column.map(|c| integer_cell(cells, c, "person")).transpose().map_err(err)?.unwrap_or(0);
@@ -302,7 +313,9 @@ fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
                 ))
             })
             .collect::<Result<Vec<_>, ImportError>>()?;
-        for (row, (n, cells)) in table.rows.iter().enumerate() {
+        for (row, line) in table.rows().enumerate() {
+            let (n, cells) = line?;
+            let cells = &cells;
             let err = |e: ImportError| e.at_place(path, Some(format!("line {n}")));
             let frame =
                 frame_column.map(|c| integer_cell(cells, c, "frame")).transpose().map_err(err)?.unwrap_or(row as u64);

@@ -114,7 +114,7 @@ pub const MAX_GLOB_LEN: usize = 1024;
 /// See [`MAX_GLOB_LEN`].
 pub const MAX_GLOB_NESTING: usize = 8;
 /// The most frame-rate rules a file may hold (each is a compiled regex).
-pub const MAX_RULES: usize = 10_000;
+pub const MAX_RULES: usize = 1_000;
 
 /// A glob on `/`-separated relative paths: `*` stays within one folder, `**` crosses folders.
 pub(crate) fn compile(pattern: &str) -> Result<GlobMatcher, String> {
@@ -221,7 +221,7 @@ mod tests {
         let many = "x.bvh 60\n".repeat(MAX_RULES + 1);
         let e = parse(&many).unwrap_err();
         assert_eq!(e.line, Some(MAX_RULES + 1), "{e}");
-        assert!(e.message.contains("more than 10000 rules"), "{e}");
+        assert!(e.message.contains("more than 1000 rules"), "{e}");
         let with_bom = parse("\u{feff}salsa/*.bvh 60\n").unwrap();
         assert_eq!(with_bom.fps_for("salsa/a.bvh"), Some(60.0), "the first rule is not hidden by a BOM");
     }

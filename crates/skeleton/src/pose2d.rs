@@ -13,6 +13,7 @@ use crate::error::InputErrorKind::{Syntax, Value};
 use crate::joints::{Joint, JOINT_COUNT};
 use crate::pose3d::{joint_order, parse_versioned, read_json};
 use crate::ranges::{FPS, IMAGE_SIZE, PIXELS};
+use serde::de::{SeqAccess, Visitor};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::Path;
@@ -73,24 +74,174 @@ pub struct Document {
     pub frames: Vec<Frame>,
 }
 
-#[derive(Serialize, Deserialize)]
+#[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawDocument {
     version: u32,
     joints: Vec<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     image_size: Option<[f64; 2]>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     fps: Option<f64>,
-    frames: Vec<RawFrame>,
+    frames: RawFrames,
 }
 
-#[derive(Serialize, Deserialize)]
+/// The document's fields but its frames, for writing.
+#[derive(Serialize)]
+struct Header {
+    version: u32,
+    joints: Vec<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    image_size: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    fps: Option<f64>,
+    frames: [(); 0],
+}
+
+/// A frame as written: `[u, v]` or `[u, v, confidence]` per joint.
+#[derive(Serialize)]
+struct FrameOut {
+    frame: u64,
+    points: Vec<Option<Vec<f64>>>,
+}
+
+/// What makes a frame malformed, found while reading and reported with the frame's number once
+/// the joint order is known.
+enum Problem {
+    Decreasing { previous: u64 },
+    PointCount(usize),
+    PointLength { position: usize, numbers: usize },
+}
+
+/// The frames, each converted as it is read (points in the file's joint order), so that the
+/// reader never holds a second copy of them; reading stops keeping frames at the first problem.
+struct RawFrames {
+    frames: Vec<Frame>,
+    problem: Option<(u64, Problem)>,
+}
+
+#[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawFrame {
     frame: u64,
-    /// `[u, v]` or `[u, v, confidence]`; a length check happens after parsing, with the frame's number.
-    points: Vec<Option<Vec<f64>>>,
+    points: RawPoints,
+}
+
+/// The first 12 points of a frame, and how many it has.
+struct RawPoints {
+    points: [Option<RawPoint>; JOINT_COUNT],
+    count: usize,
+}
+
+/// The first 3 numbers of a point, and how many it has.
+#[derive(Clone, Copy)]
+struct RawPoint {
+    numbers: [f64; 3],
+    count: usize,
+}
+
+/// Reads a list's elements, handing the first `N` to `keep` and counting all of them.
+fn count_seq<'de, A: SeqAccess<'de>, T: Deserialize<'de>>(
+    mut seq: A,
+    keep: usize,
+    mut store: impl FnMut(usize, T),
+) -> Result<usize, A::Error> {
+    let mut count = 0;
+    while count < keep {
+        let Some(element) = seq.next_element::<T>()? else { return Ok(count) };
+        store(count, element);
+        count += 1;
+    }
+    while seq.next_element::<T>()?.is_some() {
+        count += 1;
+    }
+    Ok(count)
+}
+
+impl<'de> Deserialize<'de> for RawPoint {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<RawPoint, D::Error> {
+        struct Numbers;
+        impl<'de> Visitor<'de> for Numbers {
+            type Value = RawPoint;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a point [u, v] or [u, v, confidence]")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<RawPoint, A::Error> {
+                let mut numbers = [0.0; 3];
+                let count = count_seq(seq, 3, |i, x: f64| numbers[i] = x)?;
+                Ok(RawPoint { numbers, count })
+            }
+        }
+        deserializer.deserialize_seq(Numbers)
+    }
+}
+
+impl<'de> Deserialize<'de> for RawPoints {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<RawPoints, D::Error> {
+        struct List;
+        impl<'de> Visitor<'de> for List {
+            type Value = RawPoints;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a list of 12 points")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<RawPoints, A::Error> {
+                let mut points = [None; JOINT_COUNT];
+                let count = count_seq(seq, JOINT_COUNT, |i, p: Option<RawPoint>| points[i] = p)?;
+                Ok(RawPoints { points, count })
+            }
+        }
+        deserializer.deserialize_seq(List)
+    }
+}
+
+impl RawFrame {
+    fn to_frame(&self) -> Result<Frame, Problem> {
+        if self.points.count != JOINT_COUNT {
+            return Err(Problem::PointCount(self.points.count));
+        }
+        let mut points = [None; JOINT_COUNT];
+        for (position, (slot, raw)) in points.iter_mut().zip(&self.points.points).enumerate() {
+            let Some(RawPoint { numbers: [u, v, c], count }) = *raw else { continue };
+            *slot = Some(match count {
+                2 => Point { uv: [u, v], confidence: None },
+                3 => Point { uv: [u, v], confidence: Some(c) },
+                numbers => return Err(Problem::PointLength { position, numbers }),
+            });
+        }
+        Ok(Frame { frame: self.frame, points })
+    }
+}
+
+impl<'de> Deserialize<'de> for RawFrames {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<RawFrames, D::Error> {
+        struct List;
+        impl<'de> Visitor<'de> for List {
+            type Value = RawFrames;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a list of frames")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<RawFrames, A::Error> {
+                let mut frames: Vec<Frame> = Vec::new();
+                let mut problem = None;
+                while let Some(raw) = seq.next_element::<RawFrame>()? {
+                    if problem.is_some() {
+                        continue;
+                    }
+                    match frames.last() {
+                        Some(prev) if raw.frame <= prev.frame => {
+                            problem = Some((raw.frame, Problem::Decreasing { previous: prev.frame }))
+                        }
+                        _ => match raw.to_frame() {
+                            Ok(frame) => frames.push(frame),
+                            Err(p) => problem = Some((raw.frame, p)),
+                        },
+                    }
+                }
+                Ok(RawFrames { frames, problem })
+            }
+        }
+        deserializer.deserialize_seq(List)
+    }
 }
 
 impl Document {
@@ -99,43 +250,28 @@ impl Document {
         let err = |kind, frame: Option<u64>, m: String| InputError::new(kind, m).in_file(path, frame);
         let raw: RawDocument = parse_versioned(text, path, VERSION, |raw: &RawDocument| raw.version)?;
         let order = joint_order(&raw.joints).map_err(|m| err(Syntax, None, m))?;
-        if raw.frames.is_empty() {
+        let RawFrames { mut frames, problem } = raw.frames;
+        if let Some((frame, problem)) = problem {
+            let m = match problem {
+                Problem::Decreasing { previous } => {
+                    format!("frame numbers must increase, but frame {frame} follows frame {previous}")
+                }
+                Problem::PointCount(count) => format!("expected {JOINT_COUNT} points, got {count}"),
+                Problem::PointLength { position, numbers } => format!(
+                    "joint {}: a point is [u, v] or [u, v, confidence], got {numbers} numbers",
+                    Joint::ALL[order[position]].name()
+                ),
+            };
+            return Err(err(Value, Some(frame), m));
+        }
+        if frames.is_empty() {
             return Err(err(Value, None, "the frame list is empty".into()));
         }
-        let mut frames: Vec<Frame> = Vec::with_capacity(raw.frames.len());
-        for f in raw.frames {
-            if let Some(prev) = frames.last() {
-                if f.frame <= prev.frame {
-                    return Err(err(
-                        Value,
-                        Some(f.frame),
-                        format!("frame numbers must increase, but frame {} follows frame {}", f.frame, prev.frame),
-                    ));
-                }
+        for f in &mut frames {
+            let in_file = f.points;
+            for (slot, p) in order.iter().zip(in_file) {
+                f.points[*slot] = p;
             }
-            if f.points.len() != JOINT_COUNT {
-                return Err(err(
-                    Value,
-                    Some(f.frame),
-                    format!("expected {JOINT_COUNT} points, got {}", f.points.len()),
-                ));
-            }
-            let mut points = [None; JOINT_COUNT];
-            for (slot, p) in order.iter().zip(&f.points) {
-                let name = Joint::ALL[*slot].name();
-                let Some(p) = p else { continue };
-                let (uv, confidence) = match p[..] {
-                    [u, v] => ([u, v], None),
-                    [u, v, c] => ([u, v], Some(c)),
-                    _ => {
-                        let m =
-                            format!("joint {name}: a point is [u, v] or [u, v, confidence], got {} numbers", p.len());
-                        return Err(err(Value, Some(f.frame), m));
-                    }
-                };
-                points[*slot] = Some(Point { uv, confidence });
-            }
-            frames.push(Frame { frame: f.frame, points });
         }
         let document = Document { image_size: raw.image_size, fps: raw.fps, frames };
         document.check().map_err(|e| e.with_path(path))?;
@@ -183,12 +319,12 @@ impl Document {
         {
             return Err(invalid("fps and image_size must be finite".into()));
         }
-        let raw = RawDocument {
+        let raw = Header {
             version: VERSION,
             joints: Joint::ALL.iter().map(|j| j.name().to_string()).collect(),
             image_size: self.image_size,
             fps: self.fps,
-            frames: Vec::new(),
+            frames: [],
         };
         // Header through serde, frames one per line for diff-friendly files.
         let header = serde_json::to_string(&raw)?;
@@ -197,7 +333,7 @@ impl Document {
         for (i, f) in self.frames.iter().enumerate() {
             let points =
                 f.points.iter().map(|p| p.map(|p| p.uv.iter().chain(&p.confidence).copied().collect())).collect();
-            let frame = RawFrame { frame: f.frame, points };
+            let frame = FrameOut { frame: f.frame, points };
             out.write_all(if i == 0 { b"\n" } else { b",\n" })?;
             serde_json::to_writer(&mut *out, &frame)?;
         }
