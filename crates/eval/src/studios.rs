@@ -83,17 +83,20 @@ pub enum Condition {
     RolledDefaults,
     /// `--sign-weight 0`, with the camera rolled 90°.
     RolledNoSignNetwork,
+    /// The defaults through a pinhole camera, its focal length given (`--focal`).
+    Pinhole,
 }
 
 impl Condition {
     /// Every condition, in table order.
-    pub const ALL: [Condition; 6] = [
+    pub const ALL: [Condition; 7] = [
         Condition::Defaults,
         Condition::NoSignNetwork,
         Condition::ToggledSteadiness,
         Condition::Oracle,
         Condition::RolledDefaults,
         Condition::RolledNoSignNetwork,
+        Condition::Pinhole,
     ];
 
     fn heading(self) -> &'static str {
@@ -104,6 +107,7 @@ impl Condition {
             Condition::Oracle => "raw oracle",
             Condition::RolledDefaults => "rolled: defaults",
             Condition::RolledNoSignNetwork => "rolled: sign weight 0",
+            Condition::Pinhole => "pinhole, --focal: defaults",
         }
     }
 
@@ -114,7 +118,7 @@ impl Condition {
     fn method_and_settings(self, defaults: &Settings) -> (Method, Settings) {
         let sequence = Method::Lift(Search::Sequence);
         match self {
-            Condition::Defaults | Condition::RolledDefaults => (sequence, *defaults),
+            Condition::Defaults | Condition::RolledDefaults | Condition::Pinhole => (sequence, *defaults),
             Condition::NoSignNetwork | Condition::RolledNoSignNetwork => {
                 (sequence, Settings { sign_weight: 0.0, ..*defaults })
             }
@@ -172,6 +176,7 @@ struct HeldOutSource {
     subjects: usize,
     prior: pointlight_prior::Prior,
     views: Vec<View>,
+    pinhole_views: Vec<View>,
 }
 
 /// Each source held out in turn: a prior trained on every other, and views of its clips.
@@ -190,7 +195,8 @@ fn held_out_sources(protocol: &Protocol) -> Result<Vec<HeldOutSource>, EvalError
         }
         let clips = spread(clips, if protocol.quick { 6 } else { MAX_CLIPS });
         let views = make_views(&clips, CameraKind::Orthographic, NOISE_PX, protocol.seed);
-        out.push(HeldOutSource { name: source.name, subjects: held_out.len(), prior, views });
+        let pinhole_views = make_views(&clips, CameraKind::Pinhole, NOISE_PX, protocol.seed);
+        out.push(HeldOutSource { name: source.name, subjects: held_out.len(), prior, views, pinhole_views });
     }
     Ok(out)
 }
@@ -209,7 +215,11 @@ pub fn scores(protocol: &Protocol, settings: &Settings) -> Result<Vec<SourceScor
         let mut scores = Vec::new();
         for condition in Condition::ALL {
             let (method, condition_settings) = condition.method_and_settings(settings);
-            let views = if condition.rolled() { &rolled_views } else { &source.views };
+            let views = match condition {
+                Condition::Pinhole => &source.pinhole_views,
+                c if c.rolled() => &rolled_views,
+                _ => &source.views,
+            };
             scores.push(score(&source, views, method, &condition_settings)?);
         }
         out.push(SourceScores { name: source.name, subjects: source.subjects, clips: source.views.len(), scores });
@@ -217,25 +227,55 @@ pub fn scores(protocol: &Protocol, settings: &Settings) -> Result<Vec<SourceScor
     Ok(out)
 }
 
-/// The sign weights and steadiness values of `eval studios --sweep`.
+/// The sign weights and steadiness values of `eval studios --sweep signs`.
 pub const SWEEP_SIGN_WEIGHTS: [f64; 6] = [0.0, 0.1, 0.15, 0.25, 0.35, 0.5];
 /// See [`SWEEP_SIGN_WEIGHTS`].
 pub const SWEEP_STEADINESS: [f64; 4] = [0.0, 0.5, 1.0, 1.5];
+/// The α values of `eval studios --sweep tracks`.
+pub const SWEEP_ALPHA: [f64; 5] = [0.0025, 0.005, 0.01, 0.02, 0.04];
+/// The track smoothing σ values (frames) of `eval studios --sweep tracks`.
+pub const SWEEP_SMOOTHING: [f64; 4] = [1.0, 2.0, 3.0, 4.0];
 
-/// `eval studios --sweep`: every sign weight and steadiness of the grid on every held-out source
-/// (one prior per source, trained once), MPJPE per source, pooled, and the worst source's excess
-/// over that source's best cell of the grid.
-pub fn sweep(protocol: &Protocol) -> Result<String, EvalError> {
+/// Which two settings `eval studios --sweep` varies, the others at the library's defaults.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Grid {
+    /// Sign weight × steadiness.
+    Signs,
+    /// α × track smoothing σ.
+    Tracks,
+}
+
+impl Grid {
+    fn headings(self) -> [&'static str; 2] {
+        match self {
+            Grid::Signs => ["sign weight", "steadiness"],
+            Grid::Tracks => ["α", "smoothing σ"],
+        }
+    }
+
+    fn cells(self, defaults: Settings) -> Vec<([f64; 2], Settings)> {
+        let (first, second): (&[f64], &[f64]) = match self {
+            Grid::Signs => (&SWEEP_SIGN_WEIGHTS, &SWEEP_STEADINESS),
+            Grid::Tracks => (&SWEEP_ALPHA, &SWEEP_SMOOTHING),
+        };
+        let cell = |a: f64, b: f64| match self {
+            Grid::Signs => Settings { sign_weight: a, steadiness: b, ..defaults },
+            Grid::Tracks => Settings { alpha: a, smoothing: b, ..defaults },
+        };
+        first.iter().flat_map(|&a| second.iter().map(move |&b| ([a, b], cell(a, b)))).collect()
+    }
+}
+
+/// `eval studios --sweep`: every cell of a grid on every held-out source (one prior per source,
+/// trained once), MPJPE per source, pooled, and the worst source's excess over that source's
+/// best cell of the grid.
+pub fn sweep(protocol: &Protocol, grid: Grid) -> Result<String, EvalError> {
     let start = Instant::now();
     let sources = held_out_sources(protocol)?;
-    let defaults = Settings::default();
-    let grid: Vec<Settings> = SWEEP_SIGN_WEIGHTS
-        .iter()
-        .flat_map(|&w| SWEEP_STEADINESS.iter().map(move |&s| Settings { sign_weight: w, steadiness: s, ..defaults }))
-        .collect();
+    let cells = grid.cells(Settings::default());
     let sequence = Method::Lift(Search::Sequence);
     let mut table: Vec<Vec<Score>> = Vec::new();
-    for settings in &grid {
+    for (_, settings) in &cells {
         let row: Result<Vec<Score>, EvalError> =
             sources.iter().map(|source| score(source, &source.views, sequence, settings)).collect();
         table.push(row?);
@@ -243,15 +283,16 @@ pub fn sweep(protocol: &Protocol) -> Result<String, EvalError> {
     let best: Vec<f64> = (0..sources.len())
         .map(|i| table.iter().map(|row| row[i].mean_mpjpe_root()).fold(f64::INFINITY, f64::min))
         .collect();
-    let mut doc = String::from("| sign weight | steadiness |");
+    let [first, second] = grid.headings();
+    let mut doc = format!("| {first} | {second} |");
     for source in &sources {
         let _ = write!(doc, " {} |", source.name);
     }
     doc.push_str(" pooled | worst excess |\n|---:|---:|");
     doc.push_str(&"---:|".repeat(sources.len() + 2));
     doc.push('\n');
-    for (settings, row) in grid.iter().zip(&table) {
-        let _ = write!(doc, "| {} | {} |", settings.sign_weight, settings.steadiness);
+    for (([a, b], _), row) in cells.iter().zip(&table) {
+        let _ = write!(doc, "| {a} | {b} |");
         let mut pooled = Score::default();
         for s in row {
             pooled.merge(s);
@@ -281,7 +322,8 @@ pub fn format_report(rows: &[SourceScores], seed: u64, seconds: f64) -> String {
          trained on every other source (test subject {TEST_SUBJECT} excluded as always). Up to {MAX_CLIPS} of its \
          {CLIP_FRAMES}-frame clips, spread evenly, are seen through random orthographic cameras with {NOISE_PX} px \
          of click noise and lifted with their own bone lengths and estimated scale, in sequence mode. `rolled` \
-         turns every click 90° about the image centre (a camera on its side). Cells: MPJPE after root alignment \
+         turns every click 90° about the image centre (a camera on its side); `pinhole` sees the same clips through \
+         a pinhole camera 3–6 m away whose focal length `reconstruct` is told. Cells: MPJPE after root alignment \
          (mm) / share of depth signs right.\n\n| held out | subjects | clips |"
     );
     for condition in Condition::ALL {
@@ -315,6 +357,15 @@ pub fn format_report(rows: &[SourceScores], seed: u64, seconds: f64) -> String {
             ratio(&pooled)
         );
     }
+    let pinhole_below = rows.iter().filter(|r| r.scores[6].mean_mpjpe_root() < r.scores[3].mean_mpjpe_root()).count();
+    let _ = writeln!(
+        doc,
+        "Pinhole with its focal length below the orthographic raw-click oracle on {pinhole_below} of {} sources \
+         (pooled {:.1} against {:.1} mm).",
+        rows.len(),
+        pooled[6].mean_mpjpe_root(),
+        pooled[3].mean_mpjpe_root()
+    );
     doc.push_str(
         "\nWhat each part gains, per source: MPJPE with the part toggled minus with the defaults (mm; negative: \
          the defaults are worse there), and the same for the share of signs right (points) and the acceleration \
@@ -381,6 +432,24 @@ mod tests {
         let d0 = [clicks[1][0] - clicks[0][0], clicks[1][1] - clicks[0][1]];
         let d1 = [c[1][0] - c[0][0], c[1][1] - c[0][1]];
         assert!((d0[0] * d1[0] + d0[1] * d1[1]).abs() < 1e-9);
+    }
+
+    #[test]
+    fn each_grid_varies_its_two_settings_and_keeps_the_rest() {
+        let defaults = Settings::default();
+        let signs = Grid::Signs.cells(defaults);
+        let tracks = Grid::Tracks.cells(defaults);
+        assert_eq!(signs.len(), SWEEP_SIGN_WEIGHTS.len() * SWEEP_STEADINESS.len());
+        assert_eq!(tracks.len(), SWEEP_ALPHA.len() * SWEEP_SMOOTHING.len());
+        for ([w, s], cell) in signs {
+            assert_eq!(cell, Settings { sign_weight: w, steadiness: s, ..defaults });
+        }
+        for ([a, s], cell) in tracks {
+            assert_eq!(cell, Settings { alpha: a, smoothing: s, ..defaults });
+        }
+        // The defaults are a cell of each grid, so each sweep's table holds them.
+        assert!(SWEEP_ALPHA.contains(&defaults.alpha) && SWEEP_SMOOTHING.contains(&defaults.smoothing));
+        assert!(SWEEP_SIGN_WEIGHTS.contains(&defaults.sign_weight) && SWEEP_STEADINESS.contains(&defaults.steadiness));
     }
 
     #[test]

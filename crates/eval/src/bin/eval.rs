@@ -173,9 +173,10 @@ enum Command {
         /// Also write the report here (e.g. docs/eval-studios.md).
         #[arg(long)]
         output: Option<PathBuf>,
-        /// Instead, every sign weight and steadiness of a grid on every held-out source.
-        #[arg(long)]
-        sweep: bool,
+        /// Instead, every cell of a grid of settings on every held-out source: `signs` (sign weight
+        /// × steadiness, the default) or `tracks` (α × track smoothing σ).
+        #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "signs")]
+        sweep: Option<pointlight_eval::studios::Grid>,
     },
     /// Only the validation search (smoothing, scale, α; one at a time).
     Tune {
@@ -319,10 +320,9 @@ fn execute(command: Command) -> Result<(), EvalError> {
         }
         Command::Studios { common, output, sweep } => {
             let protocol = load(&common)?;
-            let report = if sweep {
-                pointlight_eval::studios::sweep(&protocol)?
-            } else {
-                pointlight_eval::studios::report(&protocol)?
+            let report = match sweep {
+                Some(grid) => pointlight_eval::studios::sweep(&protocol, grid)?,
+                None => pointlight_eval::studios::report(&protocol)?,
             };
             print_and_write(&report, output)?
         }
