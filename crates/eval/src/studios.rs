@@ -8,7 +8,7 @@
 use crate::data::{Clip, CLIP_FRAMES};
 use crate::harness::{evaluate, make_views, CameraKind, LengthSource, Method, ScaleSource, Score, Settings, View};
 use crate::protocol::{EvalError, Protocol, TEST_SUBJECT};
-use pointlight_lift::Search;
+use pointlight_lift::{ScaleOptions, Search};
 use pointlight_skeleton::Pose;
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -235,6 +235,10 @@ pub const SWEEP_STEADINESS: [f64; 4] = [0.0, 0.5, 1.0, 1.5];
 pub const SWEEP_ALPHA: [f64; 5] = [0.0025, 0.005, 0.01, 0.02, 0.04];
 /// The track smoothing σ values (frames) of `eval studios --sweep tracks`.
 pub const SWEEP_SMOOTHING: [f64; 4] = [1.0, 2.0, 3.0, 4.0];
+/// The scale quantiles of `eval studios --sweep pinhole-scale`.
+pub const SWEEP_SCALE_QUANTILE: [f64; 5] = [0.05, 0.1, 0.15, 0.2, 0.3];
+/// The scale windows (frames) of `eval studios --sweep pinhole-scale`.
+pub const SWEEP_SCALE_WINDOW: [f64; 3] = [9.0, 15.0, 31.0];
 
 /// Which two settings `eval studios --sweep` varies, the others at the library's defaults.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -243,6 +247,8 @@ pub enum Grid {
     Signs,
     /// α × track smoothing σ.
     Tracks,
+    /// The scale estimate's quantile × window, through the pinhole camera (focal length given).
+    PinholeScale,
 }
 
 impl Grid {
@@ -250,6 +256,7 @@ impl Grid {
         match self {
             Grid::Signs => ["sign weight", "steadiness"],
             Grid::Tracks => ["α", "smoothing σ"],
+            Grid::PinholeScale => ["scale quantile", "scale window"],
         }
     }
 
@@ -257,12 +264,24 @@ impl Grid {
         let (first, second): (&[f64], &[f64]) = match self {
             Grid::Signs => (&SWEEP_SIGN_WEIGHTS, &SWEEP_STEADINESS),
             Grid::Tracks => (&SWEEP_ALPHA, &SWEEP_SMOOTHING),
+            Grid::PinholeScale => (&SWEEP_SCALE_QUANTILE, &SWEEP_SCALE_WINDOW),
         };
         let cell = |a: f64, b: f64| match self {
             Grid::Signs => Settings { sign_weight: a, steadiness: b, ..defaults },
             Grid::Tracks => Settings { alpha: a, smoothing: b, ..defaults },
+            Grid::PinholeScale => {
+                Settings { scale: ScaleOptions { quantile: a, window: b as usize, ..defaults.scale }, ..defaults }
+            }
         };
         first.iter().flat_map(|&a| second.iter().map(move |&b| ([a, b], cell(a, b)))).collect()
+    }
+
+    /// The views a grid is scored on.
+    fn views(self, source: &HeldOutSource) -> &[View] {
+        match self {
+            Grid::Signs | Grid::Tracks => &source.views,
+            Grid::PinholeScale => &source.pinhole_views,
+        }
     }
 }
 
@@ -277,7 +296,7 @@ pub fn sweep(protocol: &Protocol, grid: Grid) -> Result<String, EvalError> {
     let mut table: Vec<Vec<Score>> = Vec::new();
     for (_, settings) in &cells {
         let row: Result<Vec<Score>, EvalError> =
-            sources.iter().map(|source| score(source, &source.views, sequence, settings)).collect();
+            sources.iter().map(|source| score(source, grid.views(source), sequence, settings)).collect();
         table.push(row?);
     }
     let best: Vec<f64> = (0..sources.len())
@@ -447,6 +466,14 @@ mod tests {
         for ([a, s], cell) in tracks {
             assert_eq!(cell, Settings { alpha: a, smoothing: s, ..defaults });
         }
+        let scale = Grid::PinholeScale.cells(defaults);
+        assert_eq!(scale.len(), SWEEP_SCALE_QUANTILE.len() * SWEEP_SCALE_WINDOW.len());
+        for ([q, w], cell) in scale {
+            let expected = ScaleOptions { quantile: q, window: w as usize, ..defaults.scale };
+            assert_eq!(cell, Settings { scale: expected, ..defaults });
+        }
+        assert!(SWEEP_SCALE_QUANTILE.contains(&defaults.scale.quantile));
+        assert!(SWEEP_SCALE_WINDOW.contains(&(defaults.scale.window as f64)));
         // The defaults are a cell of each grid, so each sweep's table holds them.
         assert!(SWEEP_ALPHA.contains(&defaults.alpha) && SWEEP_SMOOTHING.contains(&defaults.smoothing));
         assert!(SWEEP_SIGN_WEIGHTS.contains(&defaults.sign_weight) && SWEEP_STEADINESS.contains(&defaults.steadiness));

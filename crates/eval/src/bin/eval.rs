@@ -174,7 +174,8 @@ enum Command {
         #[arg(long)]
         output: Option<PathBuf>,
         /// Instead, every cell of a grid of settings on every held-out source: `signs` (sign weight
-        /// × steadiness, the default) or `tracks` (α × track smoothing σ).
+        /// × steadiness, the default), `tracks` (α × track smoothing σ) or `pinhole-scale` (the scale
+        /// estimate's quantile × window, through the pinhole camera).
         #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "signs")]
         sweep: Option<pointlight_eval::studios::Grid>,
     },
