@@ -4,7 +4,9 @@
 
 use crate::{reconstruct, refuse_overwriting, refuse_stdout, Failure};
 use pointlight_annotate::{serve, sidecar_path, App, FpsSource, Listener, Progress, Session, Source, DEFAULT_FPS};
-use pointlight_lift::Options;
+use pointlight_lift::{Lengths, Options, Request};
+use pointlight_prior::Prior;
+use pointlight_skeleton::{pose2d, pose3d};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -44,18 +46,12 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let resumed = session.progress();
     let (session_fps, video) = (session.fps_source(), source.is_video());
     let prior = reconstruct::load_prior(args.model.as_deref())?;
-    let lengths = reconstruct::mean_lengths(&prior)?;
-    let options = Options::default();
     let listener = Listener::bind(args.port)
         .map_err(|e| Failure::other(format!("cannot listen on 127.0.0.1:{}: {e}", args.port)))?;
     let app = std::sync::Arc::new(App::new(
         source,
         session,
-        Box::new(move |annotations| {
-            pointlight_lift::reconstruct(annotations, &prior, &lengths, &options)
-                .map(|r| r.to_pose3d())
-                .map_err(|e| e.to_string())
-        }),
+        Box::new(move |annotations| preview(annotations, &prior)),
         listener.port(),
     ));
     // Set before the address is printed, so that no Ctrl-C goes without the summary. Every change
@@ -98,4 +94,10 @@ fn summary(progress: Progress, output: &Path) -> String {
         text += "\nnext: run the same command again to go on annotating";
     }
     text
+}
+
+/// "Reconstruct now": what `reconstruct` makes of the same clicks with its defaults.
+pub fn preview(annotations: &pose2d::Document, prior: &Prior) -> Result<pose3d::Document, String> {
+    let request = Request { annotations, lengths: Lengths::Estimated { height: None }, options: Options::default() };
+    request.run(prior).map(|outcome| outcome.to_pose3d()).map_err(|e| e.to_string())
 }

@@ -1,15 +1,14 @@
-//! The `reconstruct` command: flags → [`pointlight_lift::reconstruct`] → pose3d JSON or CSV.
+//! The `reconstruct` command: flags → a [`pointlight_lift::Request`] → pose3d JSON or CSV.
 
 use crate::{output_failure, refuse_one_file, refuse_overwriting, shell_word, Failure};
 use clap::ValueEnum;
 use pointlight_lift::{
-    sequence::TravelNorm, BoneLengths, Camera, LiftError, Options, ScaleMode, ScaleOptions, ScaleSegments, Search,
-    TrackOptions, DEFAULT_ALPHA, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, DEFAULT_SIGN_WEIGHT, DEFAULT_SMOOTHING,
-    DEFAULT_STEADINESS, DEFAULT_TRAVEL,
+    sequence::TravelNorm, BoneLengths, Camera, Lengths, Options, Request, ScaleMode, ScaleOptions, ScaleSegments,
+    Search, TrackOptions, DEFAULT_ALPHA, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, DEFAULT_SIGN_WEIGHT,
+    DEFAULT_SMOOTHING, DEFAULT_STEADINESS, DEFAULT_TRAVEL,
 };
 use pointlight_prior::Prior;
 use pointlight_skeleton::pose2d;
-use pointlight_skeleton::Segment;
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Parser, Debug)]
@@ -206,12 +205,6 @@ pub fn load_prior(model: Option<&Path>) -> Result<Prior, Failure> {
     .map_err(Failure::input)
 }
 
-/// The prior's mean segment lengths, the default body.
-pub fn mean_lengths(prior: &Prior) -> Result<BoneLengths, Failure> {
-    BoneLengths::new(prior.bone_lengths().mean)
-        .map_err(|e| Failure { code: crate::input_exit_code(e.kind()), message: format!("model: {e}") })
-}
-
 /// Whether the output is CSV: `--csv`, or an output named `*.csv`; `--csv` into `*.json` is refused.
 fn writes_csv(output: &Path, csv: bool) -> Result<bool, Failure> {
     let extension = output.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
@@ -284,74 +277,36 @@ pub fn run(args: Args) -> Result<(), Failure> {
             (MAX_LISTED_CANDIDATES / annotations.frames.len().max(1)).max(1)
         )));
     }
-    // Faults found in a frame are faults of the annotation file; the rest are about flags.
-    let in_input = |e: LiftError| Failure::from(if e.frame.is_some() { e.with_path(&args.annotations) } else { e });
-    // The lengths, where they came from (pose3d's `bone_lengths_source`), and the segments the
-    // model had to fill in. A single frame cannot show every segment side-on: it takes the model's.
-    let sized = if args.height.is_some() { ", size from --height" } else { "" };
-    let single = args.single || annotations.frames.len() < 2;
-    let mut from_model: Vec<&str> = Vec::new();
-    let mut raised: Vec<&str> = Vec::new();
-    let (result, lengths, source) = match &args.bone_lengths {
-        Some(path) => {
-            let lengths = BoneLengths::read(path)?;
-            let result = pointlight_lift::reconstruct(&annotations, &prior, &lengths, &options).map_err(in_input)?;
-            (result, lengths, "given".to_string())
-        }
-        None if (args.mean_lengths || single) && !args.estimate_lengths_only => {
-            let mean = mean_lengths(&prior)?;
-            let lengths = args.height.map_or(Ok(mean), |h| mean.scaled_to_height(h))?;
-            let result = pointlight_lift::reconstruct(&annotations, &prior, &lengths, &options).map_err(in_input)?;
-            (result, lengths, format!("the model's mean{sized}"))
-        }
-        None => {
-            let mean = mean_lengths(&prior)?;
-            let height = args.height.unwrap_or_else(|| mean.implied_height());
-            let (result, measured) = pointlight_lift::reconstruct_measuring_lengths(
-                &annotations,
-                &prior,
-                &mean,
-                &options,
-                height,
-                pointlight_lift::LENGTH_REFINE_ROUNDS,
-            )
-            .map_err(|e| Failure::from(e.with_path(&args.annotations)))?;
-            let named = |flags: [bool; pointlight_skeleton::SEGMENT_COUNT]| -> Vec<&str> {
-                Segment::ALL.iter().filter(|s| flags[s.index()]).map(|s| s.name()).collect()
-            };
-            from_model = named(measured.measured.map(|m| !m));
-            raised = named(measured.raised);
-            if !from_model.is_empty() {
-                eprintln!(
-                    "reconstruct: never seen whole, so taken from the model's proportions: {}",
-                    from_model.join(", ")
-                );
-            }
-            if !raised.is_empty() {
-                eprintln!(
-                    "reconstruct: never seen facing the camera, so raised to {} of the model's proportion: {}",
-                    pointlight_lift::WIDTH_FLOOR,
-                    raised.join(", ")
-                );
-            }
-            (result, measured.lengths, format!("estimated{sized}"))
-        }
+    let lengths = match &args.bone_lengths {
+        Some(path) => Lengths::Given(BoneLengths::read(path)?),
+        None if args.estimate_lengths_only => Lengths::Measured { height: args.height },
+        None if args.mean_lengths => Lengths::Mean { height: args.height },
+        None => Lengths::Estimated { height: args.height },
     };
+    // Faults found in a frame are faults of the annotation file, and so are those of measuring
+    // the lengths on it; the rest are about flags.
+    let measuring = matches!(lengths, Lengths::Estimated { .. } | Lengths::Measured { .. });
+    let outcome = Request { annotations: &annotations, lengths, options }
+        .run(&prior)
+        .map_err(|e| Failure::from(if e.frame.is_some() || measuring { e.with_path(&args.annotations) } else { e }))?;
+    let from_model = pointlight_lift::segment_names(outcome.from_model);
+    if !from_model.is_empty() {
+        eprintln!("reconstruct: never seen whole, so taken from the model's proportions: {}", from_model.join(", "));
+    }
+    let raised = pointlight_lift::segment_names(outcome.raised);
+    if !raised.is_empty() {
+        eprintln!(
+            "reconstruct: never seen facing the camera, so raised to {} of the model's proportion: {}",
+            pointlight_lift::WIDTH_FLOOR,
+            raised.join(", ")
+        );
+    }
     if args.estimate_lengths_only {
-        return pointlight_skeleton::write_atomic(&args.output, |w| writeln!(w, "{}", lengths.to_json()))
+        return pointlight_skeleton::write_atomic(&args.output, |w| writeln!(w, "{}", outcome.lengths.to_json()))
             .map_err(|e| output_failure(&args.output, e));
     }
-    let mut document = result.to_pose3d();
-    document.extra.insert("bone_lengths".into(), lengths.by_name().into());
-    document.extra.insert("bone_lengths_source".into(), source.clone().into());
-    // The fps the file gave, or the one assumed for speeds downstream (analyze, BVH frame time).
-    document.extra.insert("fps_source".into(), if annotations.fps.is_some() { "file" } else { "assumed" }.into());
-    if !from_model.is_empty() {
-        document.extra.insert("bone_lengths_from_model".into(), from_model.into());
-    }
-    if !raised.is_empty() {
-        document.extra.insert("bone_lengths_raised".into(), raised.into());
-    }
+    let (result, source) = (&outcome.reconstruction, outcome.lengths_used.describe());
+    let document = outcome.to_pose3d();
     let written = if csv {
         pointlight_skeleton::write_atomic(&args.output, |w| result.write_csv(w))
     } else {
@@ -369,7 +324,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         }
     }
     if !args.quiet {
-        eprintln!("{}", summary(&result, annotations.fps.is_some(), &source, &args.output));
+        eprintln!("{}", summary(result, outcome.fps_given, &source, &args.output));
         if let Some(next) = next_commands(&args.output, csv, args.bvh.is_some()) {
             eprintln!("{next}");
         }

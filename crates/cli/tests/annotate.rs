@@ -406,3 +406,70 @@ fn ctrl_c_prints_what_was_saved_and_a_restart_says_how_far_it_is() {
     );
     assert!(stderr.contains(&saved), "{stderr}");
 }
+
+/// One request to the annotate server as the page makes it (`token` on writes): the answer's
+/// status and body.
+fn request(url: &str, method: &str, path: &str, token: &str, body: &str) -> (u16, String) {
+    let addr = url.trim_start_matches("http://").trim_end_matches('/');
+    let mut stream = std::net::TcpStream::connect(addr).unwrap();
+    stream.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
+    let raw = format!(
+        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\n{}: {token}\r\n\
+         Content-Length: {}\r\nConnection: close\r\n\r\n{body}",
+        pointlight_annotate::TOKEN_HEADER,
+        body.len()
+    );
+    std::io::Write::write_all(&mut stream, raw.as_bytes()).unwrap();
+    let mut answer = String::new();
+    stream.read_to_string(&mut answer).unwrap();
+    let (head, body) = answer.split_once("\r\n\r\n").expect("a header block");
+    (head.split(' ').nth(1).unwrap().parse().unwrap(), body.to_string())
+}
+
+#[test]
+fn reconstruct_now_gives_what_reconstruct_gives_on_the_same_clicks() {
+    let dir = tempfile::tempdir().unwrap();
+    let walk = pose2d::Document::read(&Path::new(WORKSPACE).join("tests/fixtures/pose2d/cmu-002-01-walk.pose2d.json"))
+        .unwrap();
+    let [w, h] = walk.image_size.unwrap();
+    let frames = 10;
+    let folder = dir.path().join("frames");
+    std::fs::create_dir(&folder).unwrap();
+    for f in 0..frames {
+        write_png(&folder.join(format!("{f:03}.png")), (w as u32, h as u32), |_, _| [90, 90, 90]);
+    }
+    let output = dir.path().join("walk.pose2d.json");
+    let server = Server::start(&[&folder, Path::new("-o"), &output, Path::new("--fps"), Path::new("30")]);
+    let (status, page) = request(&server.url, "GET", "/", "", "");
+    assert_eq!(status, 200);
+    let token = page.split("name=\"pointlight-token\" content=\"").nth(1).unwrap().split('"').next().unwrap();
+    let (status, body) = request(&server.url, "POST", "/api/media", token, &format!("{{\"image_size\": [{w}, {h}]}}"));
+    assert_eq!(status, 200, "{body}");
+    for (f, frame) in walk.frames.iter().take(frames).enumerate() {
+        let joints: Vec<[f64; 2]> = frame.points.iter().map(|p| p.unwrap().uv).collect();
+        let body = serde_json::json!({ "frame": f, "joints": joints }).to_string();
+        let (status, reply) = request(&server.url, "POST", "/api/frame", token, &body);
+        assert_eq!(status, 200, "{reply}");
+    }
+    let (status, printed) = request(&server.url, "POST", "/api/reconstruct", token, "{}");
+    assert_eq!(status, 200, "{printed}");
+    drop(server);
+    let preview = pose3d::Document::from_json_str(&printed, Path::new("reply")).unwrap();
+
+    let poses = dir.path().join("walk.pose3d.json");
+    let run = reconstruct().arg(&output).arg("-o").arg(&poses).output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let poses = pose3d::Document::read(&poses).unwrap();
+    // One policy: the lengths measured on the clip, as reconstruct does by default, not the
+    // model's mean body.
+    assert_eq!(poses.extra["bone_lengths_source"], "estimated");
+    assert_eq!(preview.extra["bone_lengths_source"], "estimated");
+    assert_eq!(preview.extra["bone_lengths"], poses.extra["bone_lengths"]);
+    assert_eq!(preview.frames.len(), frames);
+    for (a, b) in preview.frames.iter().zip(&poses.frames) {
+        assert_eq!(a.frame, b.frame);
+        for (p, q) in a.pose.points.iter().zip(&b.pose.points) {
+            assert!(p.iter().zip(q).all(|(x, y)| (x - y).abs() < 1e-9), "frame {}: {p:?} against {q:?}", a.frame);
+        }
+    }
+}

@@ -17,21 +17,24 @@
 //! shifted along z so that each frame's mid-hip has z = 0. x and y are measured from the
 //! principal point's ray (image centre, else the clicks' centroid).
 //!
+//! [`Request`] is the entry point that `reconstruct`, annotate's "reconstruct now" and the
+//! evaluation share: it holds the policy (where the lengths come from, what a single frame
+//! gets) and gives an [`Outcome`] that the pose3d is written from.
+//!
 //! ```
-//! use pointlight_lift::{reconstruct, BoneLengths, Options};
+//! use pointlight_lift::{Lengths, Options, Request};
 //! use pointlight_prior::Prior;
 //! use pointlight_skeleton::pose2d;
 //! use std::path::Path;
 //!
 //! let clicks = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/walk.pose2d.json"));
 //! let annotations = pose2d::Document::read(clicks)?;
-//! let prior = Prior::released();
-//! // The model's mean body; a person's own lengths make the result better.
-//! let lengths = BoneLengths::new(prior.bone_lengths().mean)?;
-//! let motion = reconstruct(&annotations, &prior, &lengths, &Options::default())?;
-//! assert_eq!(motion.frames.len(), annotations.frames.len());
+//! // The person's lengths measured on the clip, as `reconstruct` does by default.
+//! let request = Request { annotations: &annotations, lengths: Lengths::Estimated { height: None }, options: Options::default() };
+//! let outcome = request.run(&Prior::released())?;
+//! assert_eq!(outcome.reconstruction.frames.len(), annotations.frames.len());
 //! let mut json = Vec::new();
-//! motion.to_pose3d().write_json(&mut json)?;
+//! outcome.to_pose3d().write_json(&mut json)?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 #![warn(missing_docs)]
@@ -42,6 +45,7 @@ mod geometry;
 pub mod missing;
 mod prior;
 mod proportions;
+mod request;
 mod scale;
 pub mod sequence;
 mod single;
@@ -59,6 +63,7 @@ pub use proportions::{
     estimate_lengths, path_cost, refine_lengths, LiftedPath, MeasuredLengths, LENGTH_QUANTILE, LENGTH_REFINE_ROUNDS,
     LENGTH_ROUNDS, LENGTH_SPREAD, REFINE_FRAMES, WIDTH_FLOOR,
 };
+pub use request::{segment_names, Lengths, LengthsUsed, Outcome, Request};
 pub use scale::{
     estimate_scales, ScaleMode, ScaleOptions, ScaleSegments, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW,
     SCALE_QUANTILE, SCALE_WINDOW,

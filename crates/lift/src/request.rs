@@ -1,0 +1,203 @@
+//! The one entry point of a reconstruction: a typed [`Request`] in, a typed [`Outcome`] out, from
+//! which the pose3d is written. The command line, annotate's "reconstruct now" and the evaluation
+//! call it, so that they run one policy (where the lengths come from, what a single frame gets).
+
+use crate::LENGTH_REFINE_ROUNDS;
+use crate::{reconstruct, reconstruct_measuring_lengths, BoneLengths, LiftError, Options, Reconstruction, Search};
+use pointlight_prior::Prior;
+use pointlight_skeleton::{pose2d, pose3d, Segment, SEGMENT_COUNT};
+
+/// Where the bone lengths come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Lengths {
+    /// The person's own (a bone-lengths file).
+    Given(BoneLengths),
+    /// The model's mean body, scaled to `height` metres when given.
+    Mean {
+        /// Standing height, metres.
+        height: Option<f64>,
+    },
+    /// Measured on the clip and refined with its depth signs, at `height` metres (else the mean
+    /// body's). A single frame, or the single-frame search, cannot show every segment side-on:
+    /// it takes the model's mean body instead, as [`Lengths::Mean`].
+    Estimated {
+        /// Standing height, metres.
+        height: Option<f64>,
+    },
+    /// Measured on the clip as [`Lengths::Estimated`], however few its frames.
+    Measured {
+        /// Standing height, metres.
+        height: Option<f64>,
+    },
+}
+
+/// A reconstruction to run: the clicks, where the lengths come from, and the options.
+#[derive(Clone, Debug)]
+pub struct Request<'a> {
+    /// The 2D joints.
+    pub annotations: &'a pose2d::Document,
+    /// Where the bone lengths come from.
+    pub lengths: Lengths,
+    /// Camera, search and its weights.
+    pub options: Options,
+}
+
+/// Where the lengths used came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LengthsUsed {
+    /// Given by the caller.
+    Given,
+    /// The model's mean body (`scaled`: to a given height).
+    Mean {
+        /// Scaled to a given height.
+        scaled: bool,
+    },
+    /// Measured on the clip (`scaled`: to a given height).
+    Estimated {
+        /// Scaled to a given height.
+        scaled: bool,
+    },
+}
+
+impl LengthsUsed {
+    /// As pose3d's `bone_lengths_source` and the summary line say it.
+    pub fn describe(self) -> String {
+        let sized = |scaled: bool| if scaled { ", size from --height" } else { "" };
+        match self {
+            LengthsUsed::Given => "given".into(),
+            LengthsUsed::Mean { scaled } => format!("the model's mean{}", sized(scaled)),
+            LengthsUsed::Estimated { scaled } => format!("estimated{}", sized(scaled)),
+        }
+    }
+}
+
+/// What a reconstruction gives: the motion, the lengths it used and how they were found.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// The poses.
+    pub reconstruction: Reconstruction,
+    /// The bone lengths used.
+    pub lengths: BoneLengths,
+    /// Where they came from.
+    pub lengths_used: LengthsUsed,
+    /// Segments the clip never showed whole, whose lengths are the model's proportions.
+    pub from_model: [bool; SEGMENT_COUNT],
+    /// Segments never seen facing the camera, raised to [`crate::WIDTH_FLOOR`] of the model's proportion.
+    pub raised: [bool; SEGMENT_COUNT],
+    /// Whether the annotations gave their frame rate (else [`crate::DEFAULT_FPS`] was assumed).
+    pub fps_given: bool,
+}
+
+impl Request<'_> {
+    /// Runs the request with `prior`. Errors of a frame name it; the caller adds the file.
+    pub fn run(&self, prior: &Prior) -> Result<Outcome, LiftError> {
+        let request = self;
+        let Request { annotations, options, .. } = request;
+        let mean = || {
+            BoneLengths::new(prior.bone_lengths().mean)
+                .map_err(|e| LiftError::new(e.kind(), format!("the model's mean lengths: {}", e.message)))
+        };
+        let single = options.search == Search::Single || annotations.frames.len() < 2;
+        let unmeasured = [false; SEGMENT_COUNT];
+        let with_mean = |height: Option<f64>| -> Result<_, LiftError> {
+            let lengths = height.map_or_else(mean, |h| mean()?.scaled_to_height(h))?;
+            let used = LengthsUsed::Mean { scaled: height.is_some() };
+            Ok((reconstruct(annotations, prior, &lengths, options)?, lengths, used, unmeasured, unmeasured))
+        };
+        let (reconstruction, lengths, lengths_used, from_model, raised) = match &request.lengths {
+            Lengths::Given(lengths) => {
+                let reconstruction = reconstruct(annotations, prior, lengths, options)?;
+                (reconstruction, *lengths, LengthsUsed::Given, unmeasured, unmeasured)
+            }
+            Lengths::Mean { height } => with_mean(*height)?,
+            Lengths::Estimated { height } if single => with_mean(*height)?,
+            Lengths::Estimated { height } | Lengths::Measured { height } => {
+                let start = mean()?;
+                let at = height.unwrap_or_else(|| start.implied_height());
+                let (reconstruction, measured) =
+                    reconstruct_measuring_lengths(annotations, prior, &start, options, at, LENGTH_REFINE_ROUNDS)?;
+                let used = LengthsUsed::Estimated { scaled: height.is_some() };
+                (reconstruction, measured.lengths, used, measured.measured.map(|m| !m), measured.raised)
+            }
+        };
+        Ok(Outcome { reconstruction, lengths, lengths_used, from_model, raised, fps_given: annotations.fps.is_some() })
+    }
+}
+
+/// The names of the segments flagged in `flags`.
+pub fn segment_names(flags: [bool; SEGMENT_COUNT]) -> Vec<&'static str> {
+    Segment::ALL.iter().filter(|s| flags[s.index()]).map(|s| s.name()).collect()
+}
+
+impl Outcome {
+    /// The pose3d document: [`Reconstruction::to_pose3d`] with the lengths used
+    /// (`bone_lengths`, `bone_lengths_source`, and `bone_lengths_from_model` and
+    /// `bone_lengths_raised` where any) and `fps_source` (`file` or `assumed`).
+    pub fn to_pose3d(&self) -> pose3d::Document {
+        let mut document = self.reconstruction.to_pose3d();
+        document.extra.insert("bone_lengths".into(), self.lengths.by_name().into());
+        document.extra.insert("bone_lengths_source".into(), self.lengths_used.describe().into());
+        document.extra.insert("fps_source".into(), if self.fps_given { "file" } else { "assumed" }.into());
+        for (key, flags) in [("bone_lengths_from_model", self.from_model), ("bone_lengths_raised", self.raised)] {
+            let names = segment_names(flags);
+            if !names.is_empty() {
+                document.extra.insert(key.into(), names.into());
+            }
+        }
+        document
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn walk(frames: usize) -> pose2d::Document {
+        let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/walk.pose2d.json"));
+        let mut doc = pose2d::Document::read(path).unwrap();
+        doc.frames.truncate(frames);
+        doc
+    }
+
+    fn run(annotations: &pose2d::Document, lengths: Lengths, options: Options) -> Outcome {
+        Request { annotations, lengths, options }.run(&Prior::released()).unwrap()
+    }
+
+    #[test]
+    fn the_lengths_come_from_where_the_request_says() {
+        let prior = Prior::released();
+        let mean = BoneLengths::new(prior.bone_lengths().mean).unwrap();
+        let clip = walk(12);
+        let given = mean.scaled_to_height(1.6).unwrap();
+        let outcome = run(&clip, Lengths::Given(given), Options::default());
+        assert_eq!((outcome.lengths, outcome.lengths_used), (given, LengthsUsed::Given));
+        let outcome = run(&clip, Lengths::Mean { height: None }, Options::default());
+        assert_eq!((outcome.lengths, outcome.lengths_used), (mean, LengthsUsed::Mean { scaled: false }));
+        let outcome = run(&clip, Lengths::Estimated { height: Some(1.7) }, Options::default());
+        assert_eq!(outcome.lengths_used, LengthsUsed::Estimated { scaled: true });
+        assert!((outcome.lengths.implied_height() - 1.7).abs() < 1e-9);
+        assert_ne!(outcome.lengths, mean.scaled_to_height(1.7).unwrap());
+    }
+
+    #[test]
+    fn a_single_frame_takes_the_mean_body_unless_measuring_is_asked_for() {
+        let one = walk(1);
+        let outcome = run(&one, Lengths::Estimated { height: None }, Options::default());
+        assert_eq!(outcome.lengths_used, LengthsUsed::Mean { scaled: false });
+        let single = Options { search: Search::Single, ..Options::default() };
+        assert_eq!(run(&walk(12), Lengths::Estimated { height: None }, single).lengths_used, outcome.lengths_used);
+        let measured = run(&one, Lengths::Measured { height: None }, Options::default());
+        assert_eq!(measured.lengths_used, LengthsUsed::Estimated { scaled: false });
+    }
+
+    #[test]
+    fn the_pose3d_records_the_lengths_and_the_frame_rates_source() {
+        let outcome = run(&walk(12), Lengths::Estimated { height: Some(1.7) }, Options::default());
+        let doc = outcome.to_pose3d();
+        assert_eq!(doc.extra["bone_lengths_source"], "estimated, size from --height");
+        assert_eq!(doc.extra["fps_source"], "file");
+        assert_eq!(doc.extra["bone_lengths"], serde_json::Value::Object(outcome.lengths.by_name()));
+        assert_eq!(doc.frames.len(), 12);
+    }
+}
