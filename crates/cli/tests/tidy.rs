@@ -169,19 +169,66 @@ fn rotation_algebra_lives_only_in_the_skeleton() {
     let mut files = Vec::new();
     sources(&workspace().join("crates"), &mut files);
     let home = workspace().join("crates/skeleton/src/mat3.rs");
-    let definitions =
-        ["type Mat3", "fn axis_rotation(", "fn mat_mul(", "fn mat_vec(", "fn transpose(", "fn from_euler"];
+    // mat3's own definitions, each of which must be found there (a pattern that matches nothing
+    // checks nothing), and other names the same algebra has gone by.
+    let definitions = [
+        "pub type Mat3",
+        "pub fn mul(a: &Mat3, b: &Mat3)",
+        "pub fn transpose(a: &Mat3)",
+        "pub fn apply(a: &Mat3, v: Point3)",
+        "pub fn axis_rotation(",
+        "pub fn from_euler_zxy(",
+        "pub fn from_quaternion(",
+    ];
+    let aliases = ["fn mat_mul(", "fn mat_vec(", "fn quaternion_to_matrix(", "fn rotation(q: [f64; 4])", "type Mat3 ="];
+    let home_text = std::fs::read_to_string(&home).unwrap();
+    let missing: Vec<&str> = definitions.iter().copied().filter(|d| !home_text.contains(d)).collect();
+    assert!(missing.is_empty(), "patterns that name nothing in skeleton::mat3: {missing:?}");
+    let fn_names: Vec<String> = definitions
+        .iter()
+        .filter_map(|d| d.strip_prefix("pub "))
+        .map(|d| d.split('(').next().unwrap().to_string() + "(")
+        .collect();
     let mut found = Vec::new();
     for file in files.iter().filter(|f| **f != home) {
         let text = library_text(file);
-        found.extend(definitions.iter().filter(|d| text.contains(*d)).map(|d| format!("{}: {d}", file.display())));
+        for pattern in fn_names.iter().map(String::as_str).chain(aliases) {
+            let shaped = pattern.starts_with("fn mul(")
+                || pattern.starts_with("fn apply(")
+                || pattern.starts_with("fn transpose(");
+            // `mul`, `apply` and `transpose` are common names: only with a matrix argument.
+            let hit = if shaped {
+                text.match_indices(pattern).any(|(at, _)| {
+                    text[at..]
+                        .split(')')
+                        .next()
+                        .is_some_and(|args| args.contains("[[f64; 3]; 3]") || args.contains("Mat3"))
+                })
+            } else {
+                text.contains(pattern)
+            };
+            if hit {
+                found.push(format!("{}: {pattern}", file.display()));
+            }
+        }
     }
     assert!(found.is_empty(), "3×3 rotation algebra outside skeleton::mat3: {found:#?}");
-    let home_text = std::fs::read_to_string(&home).unwrap();
-    assert!(
-        definitions.iter().filter(|d| home_text.contains(*d)).count() >= 4,
-        "the patterns still name mat3's functions"
-    );
+}
+
+#[test]
+fn the_gmm_and_mlp_crates_know_nothing_of_poses() {
+    let vocabulary = ["Pose", "Joint", "Segment", "pose2d", "pose3d", "JOINT_COUNT", "SEGMENT_COUNT"];
+    for krate in ["gmm", "mlp"] {
+        let mut files = Vec::new();
+        sources(&workspace().join("crates").join(krate).join("src"), &mut files);
+        assert!(!files.is_empty(), "crates/{krate}/src has no sources");
+        for file in &files {
+            let text = library_text(file);
+            let words: BTreeSet<&str> = text.split(|c: char| !(c.is_alphanumeric() || c == '_')).collect();
+            let named: Vec<&str> = vocabulary.iter().copied().filter(|w| words.contains(w)).collect();
+            assert!(named.is_empty(), "{} names {named:?}", file.display());
+        }
+    }
 }
 
 /// The platform the tests run on (`rustc -vV`'s host), whose dependencies count.

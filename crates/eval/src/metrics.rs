@@ -6,7 +6,7 @@
 //! - [`SignTally`]: depth-sign accuracy on segments clearly out of the image plane.
 //! - [`acceleration_error`]: jitter, the mean norm of the difference of second differences.
 
-use pointlight_skeleton::mat3::{apply, Mat3};
+use pointlight_skeleton::mat3::{apply, from_quaternion};
 use pointlight_skeleton::vec3::{dot, norm, sub};
 use pointlight_skeleton::{Point3, Pose, Segment, JOINT_COUNT, SEGMENT_COUNT};
 
@@ -45,7 +45,7 @@ pub fn procrustes_align(pred: &Pose, truth: &Pose) -> Pose {
         [s[2][0] - s[0][2], s[0][1] + s[1][0], -s[0][0] + s[1][1] - s[2][2], s[1][2] + s[2][1]],
         [s[0][1] - s[1][0], s[2][0] + s[0][2], s[1][2] + s[2][1], -s[0][0] - s[1][1] + s[2][2]],
     ];
-    let r = quaternion_to_matrix(largest_eigenvector(n));
+    let r = from_quaternion(largest_eigenvector(n));
     let rotated: Vec<Point3> = x.iter().map(|p| apply(&r, *p)).collect();
     let num: f64 = rotated.iter().zip(&y).map(|(a, b)| dot(*a, *b)).sum();
     let den: f64 = x.iter().map(|p| dot(*p, *p)).sum();
@@ -202,20 +202,11 @@ fn largest_eigenvector(mut a: [[f64; 4]; 4]) -> [f64; 4] {
     [v[0][best], v[1][best], v[2][best], v[3][best]]
 }
 
-fn quaternion_to_matrix(q: [f64; 4]) -> Mat3 {
-    let n = (q.iter().map(|v| v * v).sum::<f64>()).sqrt();
-    let [w, x, y, z] = q.map(|v| v / n);
-    [
-        [w * w + x * x - y * y - z * z, 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
-        [2.0 * (x * y + w * z), w * w - x * x + y * y - z * z, 2.0 * (y * z - w * x)],
-        [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), w * w - x * x - y * y + z * z],
-    ]
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::camera::rotation_yaw_pitch_roll;
+    use pointlight_skeleton::mat3::Mat3;
 
     fn sample_pose() -> Pose {
         let mut points = [[0.0; 3]; JOINT_COUNT];

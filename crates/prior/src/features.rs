@@ -216,6 +216,7 @@ fn fingerprint_of(
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use pointlight_skeleton::mat3::from_quaternion;
     use pointlight_skeleton::Joint;
 
     /// A standing, slightly twisted pose with dyadic coordinates (sums and halves are exact).
@@ -235,17 +236,6 @@ pub(crate) mod tests {
         p[Joint::LeftAnkle.index()] = [-0.1875, 0.0625, 0.0];
         p[Joint::RightAnkle.index()] = [0.125, 0.0625, -0.25];
         Pose::new(p)
-    }
-
-    /// Rotation matrix of a (not necessarily unit) quaternion.
-    pub(crate) fn rotation(q: [f64; 4]) -> [[f64; 3]; 3] {
-        let n = (q.iter().map(|v| v * v).sum::<f64>()).sqrt();
-        let [w, x, y, z] = q.map(|v| v / n);
-        [
-            [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
-            [2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)],
-            [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)],
-        ]
     }
 
     pub(crate) fn transform(pose: &Pose, m: [[f64; 3]; 3], shift: Point3) -> Pose {
@@ -298,7 +288,7 @@ pub(crate) mod tests {
         }
         let quats = [[1.0, 0.2, -0.3, 0.5], [0.1, 1.0, 0.0, 0.0], [0.3, -0.7, 0.2, 0.9], [0.0, 0.0, 1.0, 0.0]];
         for q in quats {
-            let moved = transform(&pose, rotation(q), [1.5, -0.25, 3.0]);
+            let moved = transform(&pose, from_quaternion(q), [1.5, -0.25, 3.0]);
             for (a, b) in all_features(&moved).iter().zip(&base) {
                 assert!((a - b).abs() < 1e-12, "{a} vs {b}");
             }
@@ -323,7 +313,7 @@ pub(crate) mod tests {
         for variant in 0..8 {
             let pose = dyadic_pose(variant);
             // Make coordinates non-dyadic too, so the exactness is not an accident of easy numbers.
-            let pose = transform(&pose, rotation([0.9, 0.1 * variant as f64, -0.3, 0.2]), [0.1, 0.0, 0.7]);
+            let pose = transform(&pose, from_quaternion([0.9, 0.1 * variant as f64, -0.3, 0.2]), [0.1, 0.0, 0.7]);
             let m = pose.mirrored();
             let flip_x = |c: &[f64]| [-c[0], c[1], c[2]];
             for (features, mirrored) in

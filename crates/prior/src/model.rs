@@ -282,9 +282,10 @@ fn score(gmm: &GaussianMixture, x: &[f64]) -> f64 {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::features::tests::{dyadic_pose, rotation, transform};
+    use crate::features::tests::{dyadic_pose, transform};
     use crate::features::FEATURE_SET_ID;
     use crate::info::{DataSummary, SourceSummary, TrainParams};
+    use pointlight_skeleton::mat3::from_quaternion;
     use pointlight_skeleton::Joint;
 
     /// A GMM with one component per pose, centred on its features, with a fixed isotropic spread.
@@ -373,7 +374,7 @@ pub(crate) mod tests {
         let pose = dyadic_pose(2);
         let base = terms(&prior, &pose);
         for q in [[0.2, 1.0, -0.4, 0.3], [1.0, 0.0, 0.7, 0.0], [0.5, 0.5, 0.5, -0.5]] {
-            let turned = terms(&prior, &transform(&pose, rotation(q), [0.3, -2.0, 5.0]));
+            let turned = terms(&prior, &transform(&pose, from_quaternion(q), [0.3, -2.0, 5.0]));
             for (a, b) in turned.iter().zip(&base) {
                 assert!((a - b).abs() < 1e-9 * b.abs().max(1.0), "{a} vs {b}");
             }

@@ -394,8 +394,9 @@ pub fn evaluate(prior: &Prior, sequences: &[Sequence]) -> Option<(TermLikelihood
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::features::tests::{dyadic_pose, rotation, transform};
+    use crate::features::tests::{dyadic_pose, transform};
     use crate::info::Weighting;
+    use pointlight_skeleton::mat3::from_quaternion;
 
     /// A walking-like synthetic sequence: limbs swing, the body turns, heights vary.
     pub(crate) fn synthetic_sequence(frames: usize, phase: f64) -> Sequence {
@@ -413,7 +414,7 @@ pub(crate) mod tests {
                     }
                 }
                 let pose = Pose::new(p);
-                transform(&pose, rotation([1.0, 0.0, (t * 0.3).sin(), 0.0]), [t, 0.0, 0.0])
+                transform(&pose, from_quaternion([1.0, 0.0, (t * 0.3).sin(), 0.0]), [t, 0.0, 0.0])
             })
             .collect();
         Sequence { fps: 60.0, frames }

@@ -46,6 +46,17 @@ pub fn axis_rotation(axis: usize, angle: f64) -> Mat3 {
     }
 }
 
+/// The rotation of a quaternion `[w, x, y, z]`, normalised first (any non-zero length).
+pub fn from_quaternion(q: [f64; 4]) -> Mat3 {
+    let n = (q.iter().map(|v| v * v).sum::<f64>()).sqrt();
+    let [w, x, y, z] = q.map(|v| v / n);
+    [
+        [w * w + x * x - y * y - z * z, 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
+        [2.0 * (x * y + w * z), w * w - x * x + y * y - z * z, 2.0 * (y * z - w * x)],
+        [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), w * w - x * x - y * y + z * z],
+    ]
+}
+
 /// Angles `[z, x, y]` in radians for BVH channels "Zrotation Xrotation Yrotation":
 /// the rotation is Rz(z)·Rx(x)·Ry(y) (y applied first), which is how BVH readers compose
 /// channels listed in that order.
@@ -99,6 +110,23 @@ fn distance(a: EulerZxy, b: EulerZxy) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_quaternion_about_an_axis_is_that_axis_rotation_whatever_its_length() {
+        for axis in 0..3 {
+            for angle in [-2.5, -0.4, 0.0, 0.7, 3.0] {
+                let (s, c) = (angle / 2.0_f64).sin_cos();
+                let mut q = [3.0 * c, 0.0, 0.0, 0.0];
+                q[1 + axis] = 3.0 * s;
+                let (got, want) = (from_quaternion(q), axis_rotation(axis, angle));
+                for r in 0..3 {
+                    for k in 0..3 {
+                        assert!((got[r][k] - want[r][k]).abs() < 1e-12, "axis {axis}, angle {angle}: {got:?}");
+                    }
+                }
+            }
+        }
+    }
     use crate::vec3::{norm, normalized, sub};
     use std::f64::consts::FRAC_PI_2;
 
