@@ -170,8 +170,7 @@ fn load_data(inputs: &[PathBuf], exclude: &[String], reading: &Reading, bar: &Pr
         data.walked_once.extend(report.walked_once);
         for file in report.extracted {
             data.fps_overridden += usize::from(file.fps_overridden);
-            let named = file.member.as_deref().map_or(file.path.as_path(), Path::new);
-            let subject = subject_of(named).unwrap_or_default();
+            let subject = subject_of(file.named()).unwrap_or_default();
             if exclude.contains(&subject) {
                 data.held_out.push(file.sequence);
                 continue;

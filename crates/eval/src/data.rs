@@ -74,8 +74,8 @@ impl Subjects {
         }
         let mut trials: BTreeMap<String, Vec<Trial>> = BTreeMap::new();
         for file in report.extracted {
+            let subject = subject_of(file.named()).ok_or_else(|| DataError::Unnamed(file.named().to_owned()))?;
             let (path, relative, sequence) = (file.path, file.relative, file.sequence);
-            let subject = subject_of(&path).ok_or_else(|| DataError::Unnamed(path.clone()))?;
             trials.entry(subject).or_default().push(Trial { path, relative, sequence });
         }
         Ok(Subjects { trials })
@@ -142,5 +142,22 @@ mod tests {
         assert_eq!(out[1].label, format!("001_01@{}", 2 * CLIP_FRAMES));
         assert_eq!(out[1].frames[0].points[0][0], (2 * CLIP_FRAMES) as f64);
         assert_eq!(out[1].frames[1].points[0][0], (2 * CLIP_FRAMES + 2) as f64);
+    }
+
+    #[test]
+    fn a_zip_members_subject_comes_from_its_name_as_in_training() {
+        use std::io::Write;
+        let bvh =
+            std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/bvh/mb_cm_yup.bvh")).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let mut zip = zip::ZipWriter::new(std::fs::File::create(dir.path().join("dump.zip")).unwrap());
+        for name in ["08/08_01.bvh", "salsa/salsa-01.bvh"] {
+            zip.start_file(name, zip::write::SimpleFileOptions::default()).unwrap();
+            zip.write_all(&bvh).unwrap();
+        }
+        zip.finish().unwrap();
+        let subjects =
+            Subjects::load(dir.path(), &FrameRates::default(), &mut |p, why| panic!("{p:?}: {why}")).unwrap();
+        assert_eq!(subjects.trials.keys().collect::<Vec<_>>(), ["08", "salsa"]);
     }
 }

@@ -167,6 +167,14 @@ pub struct ExtractedFile {
     pub inputs: Vec<(String, [u8; 32])>,
 }
 
+impl ExtractedFile {
+    /// The path that names the take: its member name inside a zip archive, else its path. A
+    /// subject or a take is named from this, never from the archive's own name.
+    pub fn named(&self) -> &Path {
+        self.member.as_deref().map_or(self.path.as_path(), Path::new)
+    }
+}
+
 /// What a walk extracted and what it skipped, each sorted by path (then member).
 #[derive(Debug, Default)]
 pub struct TreeReport {
