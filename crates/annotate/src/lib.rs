@@ -13,7 +13,7 @@
 //! n is the picture at t = n / fps, fps being the sampling rate chosen on the command line (the
 //! browser does not report a video's own frame rate), and pose2d's `fps` is that rate. The pose2d
 //! always has an `fps` (an image folder's is the rate its pictures were taken at), defaulting to
-//! [`DEFAULT_FPS`], so that `reconstruct` never assumes another.
+//! [`DEFAULT_ANNOTATION_FPS`], so that `reconstruct` never assumes another.
 #![warn(missing_docs)]
 
 mod server;
@@ -27,6 +27,6 @@ pub use server::{
     WRITE_TIMEOUT,
 };
 pub use session::{
-    sidecar_path, Change, FpsSource, JointState, Progress, Selection, Session, DEFAULT_FPS, SESSION_VERSION,
+    sidecar_path, Change, FpsSource, JointState, Progress, Selection, Session, DEFAULT_ANNOTATION_FPS, SESSION_VERSION,
 };
 pub use source::{conversion_hint, Source};

@@ -27,7 +27,7 @@ pub const SESSION_VERSION: u32 = 1;
 /// sampling rate, or the rate of an image folder's pictures (the ffmpeg line of
 /// [`crate::conversion_hint`] extracts them at this rate). Written into the pose2d either way, so
 /// that `reconstruct` does not assume another.
-pub const DEFAULT_FPS: f64 = 10.0;
+pub const DEFAULT_ANNOTATION_FPS: f64 = 10.0;
 
 /// Where a session's frame rate came from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -36,7 +36,7 @@ pub enum FpsSource {
     Flag,
     /// The resumed sidecar or pose2d file.
     Saved,
-    /// [`DEFAULT_FPS`].
+    /// [`DEFAULT_ANNOTATION_FPS`].
     Default,
 }
 
@@ -331,7 +331,7 @@ impl Session {
         let (fps, fps_source) = match (fps, saved.fps) {
             (Some(given), _) => (given, FpsSource::Flag),
             (None, Some(was)) => (was, FpsSource::Saved),
-            (None, None) => (DEFAULT_FPS, FpsSource::Default),
+            (None, None) => (DEFAULT_ANNOTATION_FPS, FpsSource::Default),
         };
         let frame_count = source.frame_count().or(saved.frame_count);
         if let (Some(count), Some(&last)) = (source.frame_count(), saved.frames.keys().next_back()) {
@@ -586,12 +586,12 @@ mod tests {
 
     #[test]
     fn selection_takes_every_nth_frame() {
-        let s = Selection { every: 3, fps: DEFAULT_FPS };
+        let s = Selection { every: 3, fps: DEFAULT_ANNOTATION_FPS };
         assert_eq!(s.frames(7).collect::<Vec<_>>(), [0, 3, 6]);
         assert_eq!(s.frames(6).collect::<Vec<_>>(), [0, 3]);
-        assert_eq!(Selection { every: 1, fps: DEFAULT_FPS }.frames(3).collect::<Vec<_>>(), [0, 1, 2]);
+        assert_eq!(Selection { every: 1, fps: DEFAULT_ANNOTATION_FPS }.frames(3).collect::<Vec<_>>(), [0, 1, 2]);
         assert_eq!(s.frames(0).count(), 0);
-        assert_eq!(Selection { every: u64::MAX, fps: DEFAULT_FPS }.frames(5).collect::<Vec<_>>(), [0]);
+        assert_eq!(Selection { every: u64::MAX, fps: DEFAULT_ANNOTATION_FPS }.frames(5).collect::<Vec<_>>(), [0]);
         assert_eq!(sidecar_path(Path::new("out/a.pose2d.json")), Path::new("out/a.pose2d.json.session.json"));
     }
 
@@ -683,10 +683,10 @@ mod tests {
         let f = fixture();
         let out = f.dir.path().join("i.pose2d.json");
         let mut s = Session::open(&f.images, &out, None, None).unwrap();
-        assert_eq!((s.selection().fps, s.fps_source()), (DEFAULT_FPS, FpsSource::Default));
+        assert_eq!((s.selection().fps, s.fps_source()), (DEFAULT_ANNOTATION_FPS, FpsSource::Default));
         s.set_frame(0, complete(0.0)).unwrap();
         s.save().unwrap();
-        assert_eq!(pose2d::Document::read(&out).unwrap().fps, Some(DEFAULT_FPS));
+        assert_eq!(pose2d::Document::read(&out).unwrap().fps, Some(DEFAULT_ANNOTATION_FPS));
         // The images stay the frames they were: another rate is allowed, and saved.
         let again = Session::open(&f.images, &out, None, Some(25.0)).unwrap();
         assert_eq!((again.selection().fps, again.fps_source()), (25.0, FpsSource::Flag));
@@ -698,7 +698,7 @@ mod tests {
         let old = Session::open(&f.images, &out, None, None).unwrap();
         assert_eq!(
             (old.selection().fps, old.fps_source(), old.frame(0)),
-            (DEFAULT_FPS, FpsSource::Default, complete(0.0))
+            (DEFAULT_ANNOTATION_FPS, FpsSource::Default, complete(0.0))
         );
     }
 
@@ -707,7 +707,7 @@ mod tests {
         let f = fixture();
         let out = f.dir.path().join("v.pose2d.json");
         let mut s = Session::open(&f.video, &out, Some(5), None).unwrap();
-        assert_eq!((s.selection().fps, s.fps_source()), (DEFAULT_FPS, FpsSource::Default));
+        assert_eq!((s.selection().fps, s.fps_source()), (DEFAULT_ANNOTATION_FPS, FpsSource::Default));
         assert!(s.frame_numbers().is_empty(), "unknown until the page reports the duration");
         assert!(s.set_media([640.0, 480.0], None).is_err());
         assert!(s.set_media([0.0, 480.0], Some(3)).is_err());
@@ -715,8 +715,8 @@ mod tests {
         assert_eq!(s.frame_numbers(), [0, 5, 10]);
         s.set_frame(10, complete(2.0)).unwrap();
         s.save().unwrap();
-        assert_eq!(pose2d::Document::read(&out).unwrap().fps, Some(DEFAULT_FPS));
-        let back = Session::open(&f.video, &out, None, Some(DEFAULT_FPS)).unwrap();
+        assert_eq!(pose2d::Document::read(&out).unwrap().fps, Some(DEFAULT_ANNOTATION_FPS));
+        let back = Session::open(&f.video, &out, None, Some(DEFAULT_ANNOTATION_FPS)).unwrap();
         assert_eq!(back, Session { fps_source: FpsSource::Flag, ..s.clone() });
         let e = Session::open(&f.video, &out, None, Some(25.0)).unwrap_err();
         assert!(

@@ -3,7 +3,9 @@
 //! as `reconstruct`. Either way it ends by printing what was saved and the command to run next.
 
 use crate::{reconstruct, refuse_overwriting, refuse_stdout, Failure};
-use pointlight_annotate::{serve, sidecar_path, App, FpsSource, Listener, Progress, Session, Source, DEFAULT_FPS};
+use pointlight_annotate::{
+    serve, sidecar_path, App, FpsSource, Listener, Progress, Session, Source, DEFAULT_ANNOTATION_FPS,
+};
 use pointlight_lift::{Lengths, Options, Request};
 use pointlight_prior::Prior;
 use pointlight_skeleton::{pose2d, pose3d};
@@ -68,7 +70,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     );
     if session_fps == FpsSource::Default {
         eprintln!(
-            "reconstruct annotate: frames at {DEFAULT_FPS} fps, written into {} (the default: give --fps F for {})",
+            "reconstruct annotate: frames at {DEFAULT_ANNOTATION_FPS} fps, written into {} (the default: give --fps F for {})",
             args.output.display(),
             if video { "another sampling rate" } else { "the rate the images were taken at" }
         );

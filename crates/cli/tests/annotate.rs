@@ -180,7 +180,7 @@ fn annotating_in_chromium_saves_every_click_resumes_and_reconstructs() {
     drop(server);
     let doc = pose2d::Document::read(&output).unwrap();
     // No --fps: the default is written, so that reconstruct does not assume another.
-    assert_eq!((doc.image_size, doc.fps), (Some([160.0, 120.0]), Some(pointlight_annotate::DEFAULT_FPS)));
+    assert_eq!((doc.image_size, doc.fps), (Some([160.0, 120.0]), Some(pointlight_annotate::DEFAULT_ANNOTATION_FPS)));
     assert_eq!(doc.frames.iter().map(|f| f.frame).collect::<Vec<_>>(), [0, 1, 2]);
     let uv = |f: usize, j: usize| doc.frames[f].points[j].expect("clicked").uv;
     assert_near(uv(0, 0), add(point(0, 0), 6.0, 4.0), "frame 0, dragged left shoulder");

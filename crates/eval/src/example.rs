@@ -1,7 +1,7 @@
 //! The shipped example (`eval make-example`) and the scoring of a reconstruction against its
 //! truth (`eval compare`).
 
-use crate::camera::{add_noise, Camera, IMAGE_SIZE};
+use crate::camera::{add_noise, SyntheticCamera, IMAGE_SIZE};
 use crate::data::{DataError, Subjects, CLIP_FPS};
 use crate::harness::Score;
 use crate::protocol::{io, EvalError, TEST_SUBJECT};
@@ -25,7 +25,7 @@ pub fn make_example(subjects: &Subjects, seed: u64, out: &Path) -> Result<[PathB
     let step = (trial.sequence.fps / CLIP_FPS).round().max(1.0) as usize;
     let frames: Vec<_> = trial.sequence.frames.iter().step_by(step).copied().collect();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let camera = Camera::random_orthographic(&mut rng, &frames);
+    let camera = SyntheticCamera::random_orthographic(&mut rng, &frames);
     let clicks = frames
         .iter()
         .map(|p| {

@@ -3,7 +3,7 @@
 //! Everything is deterministic for a given seed: each clip's camera and each view's noise come
 //! from their own ChaCha stream, so adding a noise level or a method changes no other number.
 
-use crate::camera::{add_noise, Camera, Clicks, FOCAL_PX, IMAGE_SIZE};
+use crate::camera::{add_noise, Clicks, SyntheticCamera, FOCAL_PX, IMAGE_SIZE};
 use crate::data::{Clip, CLIP_FPS};
 use crate::metrics::{acceleration_error, mpjpe_procrustes, mpjpe_root, SignTally};
 use pointlight_lift::missing::MAX_END_HOLD;
@@ -95,8 +95,8 @@ pub fn make_views(clips: &[Clip], camera: CameraKind, noise_px: f64, seed: u64) 
             let mut camera_rng = ChaCha8Rng::seed_from_u64(seed);
             camera_rng.set_stream(2 * i as u64 + camera as u64);
             let cam = match camera {
-                CameraKind::Orthographic => Camera::random_orthographic(&mut camera_rng, &clip.frames),
-                CameraKind::Pinhole => Camera::random_pinhole(&mut camera_rng, &clip.frames),
+                CameraKind::Orthographic => SyntheticCamera::random_orthographic(&mut camera_rng, &clip.frames),
+                CameraKind::Pinhole => SyntheticCamera::random_pinhole(&mut camera_rng, &clip.frames),
             };
             let mut noise_rng = ChaCha8Rng::seed_from_u64(seed ^ noise_px.to_bits());
             noise_rng.set_stream(2 * i as u64 + camera as u64);
@@ -519,7 +519,7 @@ pub(crate) mod tests {
         // A frontal camera: the shoulder line is parallel to the image, so the largest feasible
         // scale (quantile 1) is the true one, and with true lengths one candidate is the truth.
         let c = clip();
-        let camera = Camera {
+        let camera = SyntheticCamera {
             rotation: crate::camera::rotation_yaw_pitch_roll(0.0, 0.0, 0.0),
             projection: crate::camera::Projection::Orthographic { scale: 300.0, centre: [0.0, 1.0, 0.0] },
         };

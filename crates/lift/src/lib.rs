@@ -60,8 +60,8 @@ pub use geometry::{expected_half_chord, Camera, FrameCandidates, Points2, Projec
 pub use pointlight_skeleton::InputError as LiftError;
 pub use prior::FactoredPrior;
 pub use proportions::{
-    estimate_lengths, path_cost, refine_lengths, LiftedPath, MeasuredLengths, LENGTH_QUANTILE, LENGTH_REFINE_ROUNDS,
-    LENGTH_ROUNDS, LENGTH_SPREAD, REFINE_FRAMES, WIDTH_FLOOR,
+    cost_at_lengths, estimate_lengths, refine_lengths, LiftedPath, MeasuredLengths, LENGTH_QUANTILE,
+    LENGTH_REFINE_ROUNDS, LENGTH_ROUNDS, LENGTH_SPREAD, REFINE_FRAMES, WIDTH_FLOOR,
 };
 pub use request::{segment_names, Lengths, LengthsUsed, Outcome, Request};
 pub use scale::{

@@ -217,7 +217,7 @@ pub struct LiftedPath<'a> {
 /// The cost of `path`'s configurations at `lengths` (scales estimated from them): the sequence
 /// cost (travel between the frames that follow each other + α · (−log-prior)) plus a fixed weight
 /// times each seen segment's squared overshoot of its length, in metres at the frame's scale.
-pub fn path_cost(
+pub fn cost_at_lengths(
     path: &LiftedPath,
     prior: &(impl FactoredPrior + Sync),
     (lengths, spread): (&BoneLengths, f64),
@@ -250,7 +250,7 @@ pub fn path_cost(
     Ok(cost)
 }
 
-/// The lengths near `measured`'s that make `path` cheapest ([`path_cost`]), at the same height:
+/// The lengths near `measured`'s that make `path` cheapest ([`cost_at_lengths`]), at the same height:
 /// first the two widths widened together (`WIDTHS`, steps from 8 % down to 2 %, each repeated
 /// while it pays, neither past `WIDTH_CAP` of its starting proportion to the torso), then a
 /// coordinate search over the left-right groups with relative steps from 4 % down to 0.5 %.
@@ -264,7 +264,7 @@ pub fn refine_lengths(
 ) -> Result<BoneLengths, LiftError> {
     options.validate()?;
     let height = measured.lengths.implied_height();
-    let mut best = (measured.lengths, path_cost(path, prior, (&measured.lengths, spread), options)?);
+    let mut best = (measured.lengths, cost_at_lengths(path, prior, (&measured.lengths, spread), options)?);
     let all_measured = |group: &[Segment]| group.iter().all(|s| measured.measured[s.index()]);
     let to_torso = |l: &BoneLengths, s: Segment| l.get(s) / l.get(Segment::Torso);
     let within_cap =
@@ -284,7 +284,7 @@ pub fn refine_lengths(
             if !allowed(&trial) {
                 break;
             }
-            let cost = path_cost(path, prior, (&trial, spread), options)?;
+            let cost = cost_at_lengths(path, prior, (&trial, spread), options)?;
             if cost >= best.1 {
                 break;
             }

@@ -6,7 +6,7 @@ mod common;
 
 use common::*;
 use pointlight_lift::{
-    expected_half_chord, path_cost, refine_lengths, BoneLengths, Camera, Config, FactoredPrior, LiftedPath,
+    cost_at_lengths, expected_half_chord, refine_lengths, BoneLengths, Camera, Config, FactoredPrior, LiftedPath,
     MeasuredLengths, Options, Points2, Projection, ScaleMode, ScaleOptions,
 };
 use pointlight_skeleton::{Pose, Segment, JOINT_COUNT, SEGMENT_COUNT};
@@ -141,7 +141,7 @@ fn the_true_lengths_make_the_true_path_cheapest_and_refinement_finds_them() {
     // One scale for the clip, at the largest bound: the true 300 px/m, where a limb is side-on.
     let options = one_scale();
     let height = truth.implied_height();
-    let cost = |lengths: &BoneLengths| path_cost(&path, &Flat, (lengths, 0.0), &options).unwrap();
+    let cost = |lengths: &BoneLengths| cost_at_lengths(&path, &Flat, (lengths, 0.0), &options).unwrap();
     let at_truth = cost(&truth);
     let with = |segments: &[Segment], factor: f64| {
         let mut l = truth;

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use pointlight_mocap::acclaim::{
-    metres_per_unit, parse_amc, parse_asf, read_asf_amc, Skeleton, CENTIMETRE, DEFAULT_FPS, INCH,
+    metres_per_unit, parse_amc, parse_asf, read_asf_amc, Skeleton, CENTIMETRE, AMC_DEFAULT_FPS, INCH,
 };
 use pointlight_mocap::NamedTracks;
 
@@ -30,7 +30,7 @@ fn bent_elbow_matches_hand_worked_poses() {
     let tracks = read_pair(&fixture("bent-elbow.asf"), &fixture("bent-elbow.amc"));
     assert_eq!(tracks.names, ["root", "clavicle", "humerus", "radius"]);
     assert_eq!(tracks.frame_count(), 4);
-    assert_eq!(tracks.fps, DEFAULT_FPS);
+    assert_eq!(tracks.fps, AMC_DEFAULT_FPS);
     // Frame 1, rest: the arm lies along +x from the clavicle's end (direction 2 0 0 is normalised).
     assert_close(&tracks, 0, "root", [0.0, 0.0, 0.0]);
     assert_close(&tracks, 0, "clavicle", [0.0, 1.0, 0.0]);
@@ -171,7 +171,7 @@ fn endorphin_walk() {
     };
     let tracks = read_pair(&asf, &amc);
     assert_eq!(tracks.frame_count(), 1741);
-    assert_eq!(tracks.fps, DEFAULT_FPS);
+    assert_eq!(tracks.fps, AMC_DEFAULT_FPS);
     // `length 0.01` counts centimetres: the file is in metres.
     assert!((tracks.metres_per_unit.unwrap() - 1.0).abs() < 1e-15);
     check_bone_lengths(&asf, &tracks);

@@ -4,16 +4,16 @@ use pointlight_skeleton::{Pose, Segment, SEGMENT_COUNT};
 
 /// Mean and standard deviation of each segment's length, in [`Segment`] order, metres.
 #[derive(Clone, Debug, PartialEq)]
-pub struct BoneLengths {
+pub struct BoneLengthStats {
     /// Mean length of each segment.
     pub mean: [f64; SEGMENT_COUNT],
     /// Standard deviation of each segment's length over the training poses.
     pub std: [f64; SEGMENT_COUNT],
 }
 
-impl BoneLengths {
+impl BoneLengthStats {
     /// Two-pass mean and population standard deviation over `poses` (None when empty).
-    pub fn from_poses<'a>(poses: impl Iterator<Item = &'a Pose> + Clone) -> Option<BoneLengths> {
+    pub fn from_poses<'a>(poses: impl Iterator<Item = &'a Pose> + Clone) -> Option<BoneLengthStats> {
         let n = poses.clone().count();
         if n == 0 {
             return None;
@@ -33,7 +33,7 @@ impl BoneLengths {
             }
         }
         std.iter_mut().for_each(|v| *v = (*v / n as f64).sqrt());
-        Some(BoneLengths { mean, std })
+        Some(BoneLengthStats { mean, std })
     }
 
     /// Mean length of `segment`, metres.
@@ -55,7 +55,7 @@ mod tests {
     #[test]
     fn matches_direct_formula() {
         let poses: Vec<Pose> = (0..5).map(dyadic_pose).collect();
-        let stats = BoneLengths::from_poses(poses.iter()).unwrap();
+        let stats = BoneLengthStats::from_poses(poses.iter()).unwrap();
         for s in Segment::ALL {
             let lengths: Vec<f64> = poses.iter().map(|p| p.segment_length(s)).collect();
             let mean = lengths.iter().sum::<f64>() / 5.0;
@@ -65,7 +65,7 @@ mod tests {
         }
         // Identical poses: zero spread.
         let same = [dyadic_pose(1); 3];
-        assert!(BoneLengths::from_poses(same.iter()).unwrap().std.iter().all(|v| *v < 1e-15));
-        assert_eq!(BoneLengths::from_poses([].iter()), None);
+        assert!(BoneLengthStats::from_poses(same.iter()).unwrap().std.iter().all(|v| *v < 1e-15));
+        assert_eq!(BoneLengthStats::from_poses([].iter()), None);
     }
 }

@@ -49,14 +49,14 @@ pub enum Projection {
 
 /// A synthetic camera: its orientation and projection.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Camera {
+pub struct SyntheticCamera {
     /// World to camera rotation.
     pub rotation: Mat3,
     /// How it projects camera coordinates to pixels.
     pub projection: Projection,
 }
 
-impl Camera {
+impl SyntheticCamera {
     /// A world point in camera coordinates.
     pub fn to_camera(&self, p: Point3) -> Point3 {
         let origin = match self.projection {
@@ -93,15 +93,15 @@ impl Camera {
     }
 
     /// Any yaw, pitch and roll from the ranges above, a random scale, centred on the clip's mean mid-hip.
-    pub fn random_orthographic(rng: &mut impl Rng, clip: &[Pose]) -> Camera {
+    pub fn random_orthographic(rng: &mut impl Rng, clip: &[Pose]) -> SyntheticCamera {
         let rotation = random_rotation(rng);
         let scale = rng.gen_range(ORTHO_SCALE.0..ORTHO_SCALE.1);
-        Camera { rotation, projection: Projection::Orthographic { scale, centre: mean_mid_hip(clip) } }
+        SyntheticCamera { rotation, projection: Projection::Orthographic { scale, centre: mean_mid_hip(clip) } }
     }
 
     /// A fixed pinhole camera 3–6 m from the clip's mean mid-hip, aimed at it, kept still while the
     /// subject moves; redrawn (then pushed back) until the whole clip stays well in front of it.
-    pub fn random_pinhole(rng: &mut impl Rng, clip: &[Pose]) -> Camera {
+    pub fn random_pinhole(rng: &mut impl Rng, clip: &[Pose]) -> SyntheticCamera {
         let target = mean_mid_hip(clip);
         let mut attempt: u32 = 0;
         loop {
@@ -111,7 +111,7 @@ impl Camera {
             let back = rotation[2];
             let position =
                 [target[0] + distance * back[0], target[1] + distance * back[1], target[2] + distance * back[2]];
-            let camera = Camera { rotation, projection: Projection::Pinhole { focal: FOCAL_PX, position } };
+            let camera = SyntheticCamera { rotation, projection: Projection::Pinhole { focal: FOCAL_PX, position } };
             if clip.iter().all(|pose| -camera.to_camera(pose.mid_hip())[2] >= MIN_DEPTH_M) {
                 return camera;
             }
@@ -178,7 +178,7 @@ mod tests {
         let det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1]) - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
             + r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
         assert!((det - 1.0).abs() < 1e-12);
-        let camera = Camera {
+        let camera = SyntheticCamera {
             rotation: rotation_yaw_pitch_roll(0.0, 20f64.to_radians(), 0.0),
             projection: Projection::Orthographic { scale: 300.0, centre: [0.0; 3] },
         };
@@ -189,7 +189,7 @@ mod tests {
     fn orthographic_clicks_are_scaled_camera_coordinates() {
         let pose = standing();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        let camera = Camera::random_orthographic(&mut rng, &[pose]);
+        let camera = SyntheticCamera::random_orthographic(&mut rng, &[pose]);
         let Projection::Orthographic { scale, .. } = camera.projection else { panic!("orthographic expected") };
         let clicks = camera.project(&pose);
         let truth = camera.truth(&pose);
@@ -207,7 +207,7 @@ mod tests {
     fn pinhole_camera_aims_at_the_subject_from_the_stated_distance() {
         let pose = standing();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let camera = Camera::random_pinhole(&mut rng, &[pose]);
+        let camera = SyntheticCamera::random_pinhole(&mut rng, &[pose]);
         let c = camera.to_camera(pose.mid_hip());
         assert!(c[0].abs() < 1e-9 && c[1].abs() < 1e-9, "the mid-hip is on the optical axis");
         assert!((DISTANCE_M.0..DISTANCE_M.1).contains(&-c[2]));

@@ -13,7 +13,7 @@
 //! hard cap, so a forged length cannot ask for a huge allocation), checksum, then decodes
 //! under a bincode byte limit and validates every array shape through `GaussianMixture::from_parts`.
 
-use crate::bones::BoneLengths;
+use crate::bones::BoneLengthStats;
 use crate::features::{COUPLING_DIM, FEATURE_SET_ID, FEATURE_VERSION, LOWER_DIM, UPPER_DIM};
 use crate::info::{
     DataOrigin, DataSummary, HeldOut, ModelInfo, SignFit, SignTraining, SourceSummary, TermLikelihoods, TrainParams,
@@ -333,7 +333,7 @@ pub(crate) struct Stored {
     pub upper: GaussianMixture,
     pub lower: GaussianMixture,
     pub coupling: GaussianMixture,
-    pub bones: BoneLengths,
+    pub bones: BoneLengthStats,
     pub signs: Option<SignModel>,
     pub info: ModelInfo,
 }
@@ -433,7 +433,7 @@ pub(crate) fn encode(
     upper: &GaussianMixture,
     lower: &GaussianMixture,
     coupling: &GaussianMixture,
-    bones: &BoneLengths,
+    bones: &BoneLengthStats,
     signs: Option<&SignModel>,
     info: &ModelInfo,
 ) -> Vec<u8> {
@@ -538,7 +538,7 @@ pub(crate) fn decode(bytes: &[u8], origin: &str) -> Result<Stored, ModelError> {
     let upper = gmm("upper", payload.upper, UPPER_DIM)?;
     let lower = gmm("lower", payload.lower, LOWER_DIM)?;
     let coupling = gmm("coupling", payload.coupling, COUPLING_DIM)?;
-    let bones = BoneLengths { mean: payload.bones.mean, std: payload.bones.std };
+    let bones = BoneLengthStats { mean: payload.bones.mean, std: payload.bones.std };
     let signs =
         payload.signs.map(|layers| sign_model(layers).map_err(|e| err(ModelErrorKind::Corrupt(e)))).transpose()?;
     Ok(Stored { upper, lower, coupling, bones, signs, info })
@@ -582,7 +582,7 @@ mod tests {
     }
 
     /// A model built by hand with every field set (1-D GMMs: the layout does not check shapes).
-    fn golden_contents() -> (GaussianMixture, GaussianMixture, GaussianMixture, BoneLengths, SignModel, ModelInfo) {
+    fn golden_contents() -> (GaussianMixture, GaussianMixture, GaussianMixture, BoneLengthStats, SignModel, ModelInfo) {
         let gmm = |m: f64| GaussianMixture::from_parts(1, vec![0.25, 0.75], vec![m, -m], vec![0.5, 2.0]).unwrap();
         let info = ModelInfo {
             feature_set_id: "golden".into(),
@@ -644,7 +644,7 @@ mod tests {
             (inputs, outputs, weights, (0..outputs).map(|o| o as f64 / 4.0).collect())
         };
         let net = Mlp::from_parts(vec![layer(inputs, hidden), layer(hidden, SEGMENT_COUNT)]).unwrap();
-        let bones = BoneLengths {
+        let bones = BoneLengthStats {
             mean: std::array::from_fn(|i| 0.25 + i as f64 / 16.0),
             std: std::array::from_fn(|i| i as f64 / 64.0),
         };

@@ -20,7 +20,7 @@ mod model;
 pub mod signs;
 pub mod train;
 
-pub use bones::BoneLengths;
+pub use bones::BoneLengthStats;
 pub use features::{
     coupling_features, feature_fingerprint, lower_features, upper_features, COUPLING_DIM, FEATURE_SET_ID,
     FEATURE_VERSION, LOWER_DIM, UPPER_DIM,

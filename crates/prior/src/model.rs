@@ -1,6 +1,6 @@
 //! The trained prior: its three GMMs and bone lengths, scoring, and reading and writing its file.
 
-use crate::bones::BoneLengths;
+use crate::bones::BoneLengthStats;
 use crate::features::{coupling_features, lower_features, upper_features, COUPLING_DIM, LOWER_DIM, UPPER_DIM};
 use crate::format::{self, hex, ModelError, ModelErrorKind};
 use crate::info::{DataOrigin, HeldOut, ModelInfo, TermLikelihoods};
@@ -19,7 +19,7 @@ pub struct Prior {
     pub(crate) upper: GaussianMixture,
     pub(crate) lower: GaussianMixture,
     pub(crate) coupling: GaussianMixture,
-    pub(crate) bones: BoneLengths,
+    pub(crate) bones: BoneLengthStats,
     pub(crate) signs: Option<SignModel>,
     pub(crate) info: ModelInfo,
 }
@@ -39,7 +39,7 @@ impl Prior {
         upper: GaussianMixture,
         lower: GaussianMixture,
         coupling: GaussianMixture,
-        bones: BoneLengths,
+        bones: BoneLengthStats,
         signs: Option<SignModel>,
         info: ModelInfo,
     ) -> Result<Prior, String> {
@@ -106,7 +106,7 @@ impl Prior {
     }
 
     /// The bone-length statistics of the training poses that make the default body.
-    pub fn bone_lengths(&self) -> &BoneLengths {
+    pub fn bone_lengths(&self) -> &BoneLengthStats {
         &self.bones
     }
 
@@ -346,7 +346,7 @@ pub(crate) mod tests {
             gmm_around(&poses, upper_features),
             gmm_around(&poses, lower_features),
             gmm_around(&poses, coupling_features),
-            BoneLengths::from_poses(poses.iter()).unwrap(),
+            BoneLengthStats::from_poses(poses.iter()).unwrap(),
             Some(SignModel::new(net.unwrap()).unwrap()),
             info,
         )

@@ -6,7 +6,7 @@
 //! (`camera`), so it also learns how each sign looks once projected. lift adds its log-odds to the
 //! prior's terms, weighted.
 
-use crate::camera::{add_noise, Camera};
+use crate::camera::{add_noise, SyntheticCamera};
 use crate::info::{SignFit, SignTraining};
 use pointlight_mlp::{log_sigmoid, Mlp, MlpError};
 use pointlight_skeleton::pose2d::Points2;
@@ -149,9 +149,9 @@ impl Views<'_> {
         for view in 0..views {
             for window in windows {
                 let camera = if view % 2 == 0 {
-                    Camera::random_orthographic(rng, window)
+                    SyntheticCamera::random_orthographic(rng, window)
                 } else {
-                    Camera::random_pinhole(rng, window)
+                    SyntheticCamera::random_pinhole(rng, window)
                 };
                 let sigma = rng.gen_range(0.0..=max_noise_px);
                 let clicks = window.map(|pose| {
@@ -281,9 +281,9 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         for view in 0..2 {
             let camera = if view == 0 {
-                Camera::random_orthographic(&mut rng, &windows[0])
+                SyntheticCamera::random_orthographic(&mut rng, &windows[0])
             } else {
-                Camera::random_pinhole(&mut rng, &windows[0])
+                SyntheticCamera::random_pinhole(&mut rng, &windows[0])
             };
             let _sigma: f64 = rng.gen_range(0.0..=0.0);
             let pose = windows[0][2];

@@ -3,7 +3,7 @@
 //! Deterministic for given sequences and parameters: frames are taken in order, mirrored
 //! poses follow their originals, and the EM engine is seeded.
 
-use crate::bones::BoneLengths;
+use crate::bones::BoneLengthStats;
 use crate::features::{
     coupling_features, feature_fingerprint, lower_features, upper_features, COUPLING_DIM, FEATURE_SET_ID,
     FEATURE_VERSION, LOWER_DIM, UPPER_DIM,
@@ -289,7 +289,7 @@ pub fn train(
         }
         start += n;
     }
-    let bones = BoneLengths::from_poses(measured.iter().copied())
+    let bones = BoneLengthStats::from_poses(measured.iter().copied())
         .ok_or_else(|| TrainError::Params("no take counts towards the bone-length statistics".into()))?;
     let poses: Vec<Pose> =
         if params.mirror { source.iter().flat_map(|p| [*p, p.mirrored()]).collect() } else { source.clone() };
@@ -472,7 +472,7 @@ pub(crate) mod tests {
         assert_eq!(trained.report.source_poses, 51);
         assert_eq!(trained.report.poses, 102);
         let kept: Vec<Pose> = data[0].frames.iter().step_by(2).copied().collect();
-        assert_eq!(trained.prior.bone_lengths(), &BoneLengths::from_poses(kept.iter()).unwrap());
+        assert_eq!(trained.prior.bone_lengths(), &BoneLengthStats::from_poses(kept.iter()).unwrap());
         assert_eq!(trained.prior.info().training, params);
         // The pose digest sees a one-ulp change of one coordinate of a kept frame.
         let mut nudged = data.clone();
@@ -493,7 +493,7 @@ pub(crate) mod tests {
         ];
         let trained = train(&both, &small_params(), &mut |_| {}).unwrap();
         assert_eq!(trained.report.source_poses, 150, "the giant's motion is trained on");
-        assert_eq!(trained.prior.bone_lengths(), &BoneLengths::from_poses(body.frames.iter()).unwrap());
+        assert_eq!(trained.prior.bone_lengths(), &BoneLengthStats::from_poses(body.frames.iter()).unwrap());
         let none = [Take { lengths: false, ..both[0] }];
         assert!(matches!(train(&none, &small_params(), &mut |_| {}), Err(TrainError::Params(_))));
     }

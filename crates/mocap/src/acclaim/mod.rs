@@ -24,7 +24,7 @@ use crate::{Anchor, MocapError, NamedTracks};
 
 /// Frame rate when no file states one: CMU captures at 120 fps, and the one
 /// non-CMU sample (endorphin) fits it too (a stride takes 1.1 s at 120 fps).
-pub const DEFAULT_FPS: f64 = 120.0;
+pub const AMC_DEFAULT_FPS: f64 = 120.0;
 
 /// Metres per inch: the base unit of CMU/VICON files.
 pub const INCH: f64 = 0.0254;
@@ -92,7 +92,7 @@ fn rest_size(skeleton: &Skeleton) -> f64 {
 /// Frames per second. AMC has no field for it, so a rate written in the ASF
 /// `:documentation` or in a `#` comment of either file wins (a line naming `fps`,
 /// `frame rate`, `framerate`, `frames per second` or `samples per second`, and the
-/// number nearest to it, as in `# 60 fps` or `frame rate: 60`); otherwise [`DEFAULT_FPS`].
+/// number nearest to it, as in `# 60 fps` or `frame rate: 60`); otherwise [`AMC_DEFAULT_FPS`].
 pub fn frame_rate(skeleton: &Skeleton, asf_text: &str, amc_text: &str) -> f64 {
     skeleton
         .documentation
@@ -101,7 +101,7 @@ pub fn frame_rate(skeleton: &Skeleton, asf_text: &str, amc_text: &str) -> f64 {
         .chain(lines::comments(asf_text))
         .chain(lines::comments(amc_text))
         .find_map(stated_rate)
-        .unwrap_or(DEFAULT_FPS)
+        .unwrap_or(AMC_DEFAULT_FPS)
 }
 
 /// The frame rate a line of prose states, if any.
