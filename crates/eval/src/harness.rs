@@ -10,8 +10,8 @@ use pointlight_lift::missing::MAX_END_HOLD;
 use pointlight_lift::sequence::TravelNorm;
 use pointlight_lift::steady::sequence_path;
 use pointlight_lift::{
-    estimate_scales, frame_scores, input_tracks, reconstruct, BoneLengths, Config, FactoredPrior, FrameCandidates,
-    LiftError, Options, Projection, ScaleOptions, Search, TrackOptions, CONFIG_COUNT, DEFAULT_FPS,
+    estimate_scales, frame_scores, input_tracks, BoneLengths, Config, FactoredPrior, FrameCandidates, Lengths,
+    LiftError, Options, Projection, Request, ScaleOptions, Search, TrackOptions, CONFIG_COUNT, DEFAULT_FPS,
 };
 use pointlight_skeleton::pose2d;
 use pointlight_skeleton::{Pose, Segment, SEGMENT_COUNT};
@@ -269,7 +269,13 @@ pub fn predict(
         Method::Oracle { smoothed: true } => Search::Sequence,
         Method::Oracle { smoothed: false } | Method::ZeroDepth => Search::Single,
     };
-    let lifted = || reconstruct(&annotations, prior, lengths, &settings.options(view.camera, search));
+    // What `reconstruct --bone-lengths` runs: the library's entry point with the lengths given.
+    let lifted = || {
+        let options = settings.options(view.camera, search);
+        Request { annotations: &annotations, lengths: Lengths::Given(*lengths), options }
+            .run(prior)
+            .map(|o| o.reconstruction)
+    };
     if let (Method::Lift(_), ScaleSource::Estimated) = (method, scale) {
         return Ok(lifted()?.frames.into_iter().map(|f| f.chosen.pose).collect());
     }

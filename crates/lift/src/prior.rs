@@ -38,6 +38,13 @@ pub trait FactoredPrior {
         }
     }
 
+    /// The mean body's segment lengths (metres) that the prior was trained with, which a
+    /// [`crate::Request`] for the mean or estimated lengths starts from; `None` (the default)
+    /// when the prior knows no body.
+    fn mean_lengths(&self) -> Option<[f64; SEGMENT_COUNT]> {
+        None
+    }
+
     /// Per frame of a clip's 2D joints at `fps`, each segment's log-odds of pointing towards the
     /// camera, from a learned sign model; `None` (the default) when the prior has none.
     fn sign_logits(&self, frames: &[Points2], fps: f64) -> Option<Vec<[f64; SEGMENT_COUNT]>> {
@@ -76,6 +83,10 @@ impl FactoredPrior for pointlight_prior::Prior {
 
     fn coupling_terms(&self, poses: &[Pose], out: &mut [f64]) {
         score_batch(self.coupling_gmm(), poses, pointlight_prior::coupling_features, out)
+    }
+
+    fn mean_lengths(&self) -> Option<[f64; SEGMENT_COUNT]> {
+        Some(self.bone_lengths().mean)
     }
 
     fn sign_logits(&self, frames: &[Points2], fps: f64) -> Option<Vec<[f64; SEGMENT_COUNT]>> {

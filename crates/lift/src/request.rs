@@ -3,8 +3,9 @@
 //! call it, so that they run one policy (where the lengths come from, what a single frame gets).
 
 use crate::LENGTH_REFINE_ROUNDS;
-use crate::{reconstruct, reconstruct_measuring_lengths, BoneLengths, LiftError, Options, Reconstruction, Search};
-use pointlight_prior::Prior;
+use crate::{
+    reconstruct, reconstruct_measuring_lengths, BoneLengths, FactoredPrior, LiftError, Options, Reconstruction, Search,
+};
 use pointlight_skeleton::{pose2d, pose3d, Segment, SEGMENT_COUNT};
 
 /// Where the bone lengths come from.
@@ -90,11 +91,14 @@ pub struct Outcome {
 
 impl Request<'_> {
     /// Runs the request with `prior`. Errors of a frame name it; the caller adds the file.
-    pub fn run(&self, prior: &Prior) -> Result<Outcome, LiftError> {
+    pub fn run(&self, prior: &(impl FactoredPrior + Sync)) -> Result<Outcome, LiftError> {
         let request = self;
         let Request { annotations, options, .. } = request;
         let mean = || {
-            BoneLengths::new(prior.bone_lengths().mean)
+            let mean = prior
+                .mean_lengths()
+                .ok_or_else(|| LiftError::parameter("the prior knows no mean body: give the bone lengths"))?;
+            BoneLengths::new(mean)
                 .map_err(|e| LiftError::new(e.kind(), format!("the model's mean lengths: {}", e.message)))
         };
         let single = options.search == Search::Single || annotations.frames.len() < 2;
@@ -151,6 +155,7 @@ impl Outcome {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use pointlight_prior::Prior;
     use std::path::Path;
 
     fn walk(frames: usize) -> pose2d::Document {

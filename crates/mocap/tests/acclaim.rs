@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use pointlight_mocap::acclaim::{
-    metres_per_unit, parse_amc, parse_asf, read_asf_amc, Skeleton, CENTIMETRE, AMC_DEFAULT_FPS, INCH,
+    metres_per_unit, parse_amc, parse_asf, read_asf_amc, Skeleton, AMC_DEFAULT_FPS, CENTIMETRE, INCH,
 };
 use pointlight_mocap::NamedTracks;
 
