@@ -37,6 +37,8 @@ pub fn reconstruct_command() -> clap::Command {
     ReconstructCommand::augment_subcommands(reconstruct::Args::command())
         .subcommand_negates_reqs(true)
         .args_conflicts_with_subcommands(true)
+        // A bare `reconstruct` shows what it does and its subcommands, not a missing-argument error.
+        .arg_required_else_help(true)
 }
 
 /// Parses `reconstruct`'s arguments (program name first), or the usage error clap prints (exit 2).
@@ -89,6 +91,11 @@ impl Failure {
     /// Anything else (an I/O error writing output, an internal fault): exit code 1.
     pub fn other(error: impl Display) -> Failure {
         Failure { code: 1, message: error.to_string() }
+    }
+
+    /// The same failure, with what to do instead on a line of its own.
+    pub fn with_hint(self, hint: &str) -> Failure {
+        Failure { message: format!("{}\n  {hint}", self.message), ..self }
     }
 }
 

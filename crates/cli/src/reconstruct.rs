@@ -265,7 +265,10 @@ pub fn run(args: Args) -> Result<(), Failure> {
             ..TrackOptions::DEFAULT
         },
     };
-    let annotations = pose2d::Document::read(&args.annotations)?;
+    let annotations = pose2d::Document::read(&args.annotations).map_err(|e| match what_else(&args.annotations) {
+        Some(hint) => Failure::from(e).with_hint(&hint),
+        None => Failure::from(e),
+    })?;
     let listed = args.top_k.saturating_mul(annotations.frames.len());
     if listed > MAX_LISTED_CANDIDATES {
         return Err(Failure::input(format!(
@@ -330,6 +333,31 @@ pub fn run(args: Args) -> Result<(), Failure> {
         }
     }
     Ok(())
+}
+
+/// What a file that is not pose2d is instead, and the command that takes it: `None` when it
+/// looks like none of them (the reader's own error then says what is wrong).
+fn what_else(path: &Path) -> Option<String> {
+    let file = shell_word(path);
+    let extension = path.extension()?.to_string_lossy().to_ascii_lowercase();
+    let name = path.file_name()?.to_string_lossy().to_ascii_lowercase();
+    if ["png", "jpg", "jpeg"].contains(&extension.as_str()) {
+        let folder = path.parent().filter(|p| !p.as_os_str().is_empty()).map_or(".".into(), shell_word);
+        return Some(format!(
+            "this is an image, not clicks: click its joints with `reconstruct annotate {folder} -o clicks.pose2d.json`, then reconstruct that file"
+        ));
+    }
+    if ["mp4", "m4v", "webm", "ogv", "mov", "avi", "mkv"].contains(&extension.as_str()) {
+        return Some(format!(
+            "this is a video, not clicks: click its joints with `reconstruct annotate {file} -o clicks.pose2d.json`, then reconstruct that file"
+        ));
+    }
+    if name.ends_with(".pose3d.json") || pointlight_skeleton::pose3d::Document::read(path).is_ok() {
+        return Some(format!(
+            "this is a pose3d file (3D poses, what reconstruct writes): `reconstruct analyze {file} -o report` or `reconstruct export-bvh {file} -o motion.bvh` take it"
+        ));
+    }
+    None
 }
 
 /// The commands that take the pose3d further, with names made from its own: `None` when there

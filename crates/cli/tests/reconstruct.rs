@@ -842,3 +842,46 @@ fn a_top_k_whose_output_could_not_be_read_back_is_refused() {
     let most = 100_000 / frames;
     assert!(stderr.contains(&format!("give --top-k {most} or less")), "{stderr}");
 }
+
+#[test]
+fn an_image_a_video_or_a_pose3d_given_as_clicks_is_named_with_the_command_that_takes_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let image = dir.path().join("frame.png");
+    std::fs::write(&image, b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR").unwrap();
+    let video = dir.path().join("clip.mp4");
+    std::fs::write(&video, b"\0\0\0\x18ftypmp42").unwrap();
+    let pose3d = fixture("pose3d/cmu-002-01-walk.pose3d.json");
+    let copied = dir.path().join("walk.json");
+    std::fs::copy(&pose3d, &copied).unwrap();
+    let cases: [(&Path, &str); 4] = [
+        (&image, "this is an image, not clicks: click its joints with `reconstruct annotate "),
+        (&video, "this is a video, not clicks: click its joints with `reconstruct annotate "),
+        (&pose3d, "this is a pose3d file (3D poses, what reconstruct writes): `reconstruct analyze "),
+        // Known by its content, whatever its name.
+        (&copied, "`reconstruct export-bvh "),
+    ];
+    let output = dir.path().join("out.pose3d.json");
+    for (input, hint) in cases {
+        let run = Command::new(env!("CARGO_BIN_EXE_reconstruct")).arg(input).arg("-o").arg(&output).output().unwrap();
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains(&input.display().to_string()) && stderr.contains(hint), "{input:?}: {stderr}");
+        assert!(!output.exists());
+    }
+    // A pose2d's own errors get no such hint.
+    let bad = dir.path().join("bad.pose2d.json");
+    std::fs::write(&bad, "{\"version\": 1}").unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_reconstruct")).arg(&bad).arg("-o").arg(&output).output().unwrap();
+    assert!(!String::from_utf8_lossy(&run.stderr).contains("this is"), "{run:?}");
+}
+
+#[test]
+fn a_bare_reconstruct_prints_its_help_with_the_subcommands() {
+    let run = Command::new(env!("CARGO_BIN_EXE_reconstruct")).output().unwrap();
+    let text = String::from_utf8_lossy(&run.stderr).to_string() + &String::from_utf8_lossy(&run.stdout);
+    assert_eq!(run.status.code(), Some(2), "{text}");
+    for word in ["Usage: reconstruct", "annotate", "export-bvh", "analyze", "import", "--output"] {
+        assert!(text.contains(word), "{word}: {text}");
+    }
+    assert!(!text.contains("required arguments were not provided"), "{text}");
+}
