@@ -86,8 +86,21 @@ impl Source {
             files.sort_by(|a, b| a.file_name().cmp(&b.file_name()));
             return Ok(Source::Images { dir: path.to_path_buf(), files, folder: Arc::new(folder) });
         }
+        let json = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
         match mime_of(path, &PLAYABLE_VIDEO) {
             Some(mime) => Ok(Source::Video { path: path.to_path_buf(), mime }),
+            None if mime_of(path, &IMAGE).is_some() => {
+                let folder = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+                Err(AnnotateError::parameter(format!(
+                    "is one image; annotate takes a folder of images (frame n is the n-th in name order) or a video: give the folder, {}",
+                    folder.display()
+                ))
+                .in_file(path, None))
+            }
+            None if json => Err(AnnotateError::parameter(
+                "is a JSON file, not a video or an image folder: clicks (pose2d) are reconstructed with `reconstruct FILE -o poses.pose3d.json`, and a detector's output is converted with `reconstruct import`",
+            )
+            .in_file(path, None)),
             None => Err(AnnotateError::parameter(format!(
                 "not an image folder nor a video type browsers play (.mp4, .m4v, .webm, .ogv): {}",
                 conversion_hint(path)

@@ -91,7 +91,11 @@ fn summary(progress: Progress, output: &Path) -> String {
         text += &format!(", {half_done} half done kept in {}", sidecar_path(output).display());
     }
     if complete > 0 {
-        text += &format!("\nnext: reconstruct {} -o motion.pose3d.json", crate::shell_word(output));
+        // Named after the clicks, so that successive clips do not overwrite each other's poses.
+        let name = output.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let stem = name.strip_suffix(".pose2d.json").or_else(|| name.strip_suffix(".json")).unwrap_or(&name);
+        let poses = output.with_file_name(format!("{stem}.pose3d.json"));
+        text += &format!("\nnext: reconstruct {} -o {}", crate::shell_word(output), crate::shell_word(&poses));
     } else {
         text += "\nnext: run the same command again to go on annotating";
     }

@@ -61,13 +61,19 @@ pub fn parse_reconstruct(args: Vec<std::ffi::OsString>) -> Result<ReconstructRun
 fn misspelt_subcommand(command: &mut clap::Command, first: &OsStr) -> Option<clap::Error> {
     use clap::error::{ContextKind, ContextValue, ErrorKind};
     let given = first.to_str().filter(|a| !a.starts_with('-') && !Path::new(a).exists())?;
-    let (distance, closest) = command
-        .get_subcommands()
-        .map(|s| (strsim::levenshtein(given, s.get_name()), s.get_name().to_string()))
-        .min()?;
-    if !(1..=2).contains(&distance) {
-        return None;
-    }
+    let names: Vec<String> = command.get_subcommands().map(|s| s.get_name().to_string()).collect();
+    // A subcommand's first word (`export` for `export-bvh`) before the nearest by edit distance.
+    let by_prefix = names.iter().find(|n| n.split('-').next() == Some(given) && n.as_str() != given).cloned();
+    let closest = match by_prefix {
+        Some(name) => name,
+        None => {
+            let (distance, closest) = names.iter().map(|n| (strsim::levenshtein(given, n), n.clone())).min()?;
+            if !(1..=2).contains(&distance) {
+                return None;
+            }
+            closest
+        }
+    };
     let mut error = clap::Error::new(ErrorKind::InvalidSubcommand).with_cmd(command);
     error.insert(ContextKind::InvalidSubcommand, ContextValue::String(given.to_string()));
     error.insert(ContextKind::SuggestedSubcommand, ContextValue::Strings(vec![closest]));

@@ -401,8 +401,9 @@ fn ctrl_c_prints_what_was_saved_and_a_restart_says_how_far_it_is() {
     // The session had no rate (an earlier build's): the default is said, and written from now on.
     assert!(stderr.contains("frames at 10 fps, written into"), "{stderr}");
     let saved = format!(
-        "stopped; 1 complete frame(s) saved to {}, 1 half done kept in {0}.session.json\nnext: reconstruct {0} -o motion.pose3d.json",
-        output.display()
+        "stopped; 1 complete frame(s) saved to {}, 1 half done kept in {0}.session.json\nnext: reconstruct {0} -o {}",
+        output.display(),
+        output.with_file_name("c.pose3d.json").display()
     );
     assert!(stderr.contains(&saved), "{stderr}");
 }
@@ -471,5 +472,24 @@ fn reconstruct_now_gives_what_reconstruct_gives_on_the_same_clicks() {
         for (p, q) in a.pose.points.iter().zip(&b.pose.points) {
             assert!(p.iter().zip(q).all(|(x, y)| (x - y).abs() < 1e-9), "frame {}: {p:?} against {q:?}", a.frame);
         }
+    }
+}
+
+#[test]
+fn one_image_or_a_json_file_is_refused_saying_what_annotate_takes() {
+    let dir = tempfile::tempdir().unwrap();
+    let image = dir.path().join("frame.png");
+    write_png(&image, SIZE, |_, _| [1, 2, 3]);
+    let json = dir.path().join("clicks.json");
+    std::fs::write(&json, "{}").unwrap();
+    let output = dir.path().join("out.pose2d.json");
+    for (source, says) in
+        [(&image, "is one image; annotate takes a folder of images"), (&json, "is a JSON file, not a video")]
+    {
+        let run = reconstruct().arg("annotate").arg(source).arg("-o").arg(&output).output().unwrap();
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains(says) && !stderr.contains("ffmpeg"), "{stderr}");
+        assert!(!output.exists());
     }
 }

@@ -36,9 +36,13 @@ fn help_lists_the_subcommands_and_each_has_its_own() {
 #[test]
 fn a_misspelt_subcommand_is_named_with_the_closest_and_a_file_of_that_name_is_reconstructed() {
     let dir = tempfile::tempdir().unwrap();
-    for (typo, meant) in
-        [("anotate", "annotate"), ("analyse", "analyze"), ("export-bhv", "export-bvh"), ("imprt", "import")]
-    {
+    for (typo, meant) in [
+        ("anotate", "annotate"),
+        ("analyse", "analyze"),
+        ("export-bhv", "export-bvh"),
+        ("export", "export-bvh"),
+        ("imprt", "import"),
+    ] {
         let out = reconstruct(&[typo, "frames", "-o", "x.json"], dir.path());
         let stderr = text(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{stderr}");
