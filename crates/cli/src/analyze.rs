@@ -48,6 +48,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
     for path in written {
         eprintln!("wrote {}", path.display());
     }
+    let page = args.output.join(pointlight_analysis::report::HTML_FILE);
+    eprintln!("next: open {} in a browser", page.display());
     Ok(())
 }
 

@@ -390,24 +390,44 @@ fn parse_scale_window(s: &str) -> Result<usize, String> {
     Ok(window)
 }
 
-/// The one line printed on success: what was made, from what, and what was corrected or inferred.
+/// The one line printed on success: what was made, from what, and what was corrected or inferred
+/// (each said only when it happened, in words that say what it means for the result).
 pub fn summary(result: &pointlight_lift::Reconstruction, fps_given: bool, lengths: &str, output: &Path) -> String {
     let count = |flags: &dyn Fn(&pointlight_lift::FrameResult) -> [bool; 12]| -> (usize, usize) {
         let per_frame: Vec<usize> = result.frames.iter().map(|f| flags(f).iter().filter(|x| **x).count()).collect();
         (per_frame.iter().sum(), per_frame.iter().filter(|n| **n > 0).count())
     };
+    let plural = |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
     let (inferred, inferred_frames) = count(&|f| f.inferred);
     let (relabelled, relabelled_frames) = count(&|f| f.relabelled);
     let clamped: usize = result.frames.iter().map(|f| f.clamped).sum();
     let fps = if fps_given { "from the file" } else { "assumed: the file has no fps" };
-    let counts = format!(
-        "{inferred} points inferred in {inferred_frames} frames; {relabelled} relabelled (left/right swapped back) \
-         in {relabelled_frames} frames; {clamped} segments clamped"
-    );
+    let mut notes = Vec::new();
+    if inferred > 0 {
+        notes.push(format!(
+            "{} not seen, placed from the neighbouring frames or the prior, in {}",
+            plural(inferred, "joint", "joints"),
+            plural(inferred_frames, "frame", "frames")
+        ));
+    }
+    if relabelled > 0 {
+        notes.push(format!(
+            "{} given the other side's name and swapped back, in {}",
+            plural(relabelled, "joint", "joints"),
+            plural(relabelled_frames, "frame", "frames")
+        ));
+    }
+    if clamped > 0 {
+        notes.push(format!(
+            "{} drawn longer than the bone allows (a click off, or a length too short), laid in the image plane",
+            plural(clamped, "segment", "segments")
+        ));
+    }
+    let notes: String = notes.iter().map(|n| format!("; {n}")).collect();
     format!(
-        "reconstruct: wrote {}: {} frames at {} fps ({fps}); bone lengths: {lengths}; {counts}",
+        "reconstruct: wrote {}: {} at {} fps ({fps}); bone lengths: {lengths}{notes}",
         output.display(),
-        result.frames.len(),
+        plural(result.frames.len(), "frame", "frames"),
         result.fps,
     )
 }

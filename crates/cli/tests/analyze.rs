@@ -30,7 +30,9 @@ fn writes_every_report_file_with_the_filter_parameters() {
         "--window".as_ref(),
         "9".as_ref(),
     ]);
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    assert!(stderr.ends_with(&format!("next: open {} in a browser\n", out.join("report.html").display())), "{stderr}");
     let kinematics: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("kinematics.json")).unwrap()).unwrap();
     assert_eq!(kinematics["savitzky_golay"]["window"], 9);

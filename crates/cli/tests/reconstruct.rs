@@ -297,7 +297,14 @@ fn null_joints_reconstruct_and_are_flagged() {
             run.output()
         };
         let out = run.run(&input, flags);
-        assert!(out.status.success(), "{flags:?}: {}", String::from_utf8_lossy(&out.stderr));
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{flags:?}: {stderr}");
+        // 1 + 6 hidden joints in 7 frames, said as what happened to them; no swap, so no word of one.
+        assert!(
+            stderr.contains("7 joints not seen, placed from the neighbouring frames or the prior, in 7 frames"),
+            "{stderr}"
+        );
+        assert!(!stderr.contains("swapped back") && !stderr.contains(" 0 "), "{stderr}");
         let doc = run.output();
         assert_eq!(doc.frames.len(), 60);
         for f in &doc.frames {
@@ -688,7 +695,7 @@ fn swapped_wrists_are_relabelled_and_reported() {
     let out = run.run(&swapped, &[]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
-    assert!(stderr.contains("4 relabelled (left/right swapped back) in 2 frames"), "{stderr}");
+    assert!(stderr.contains("4 joints given the other side's name and swapped back, in 2 frames"), "{stderr}");
     let got = run.output();
     for (n, (g, e)) in got.frames.iter().zip(&expected.frames).enumerate() {
         assert_eq!(g.pose, e.pose, "frame {n}");
