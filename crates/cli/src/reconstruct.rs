@@ -93,7 +93,7 @@ pub struct Args {
     /// Focal length in pixels (1 to 1,000,000): use a pinhole camera instead of orthographic projection.
     #[arg(long, value_name = "PX", value_parser = |s: &str| pointlight_lift::FOCAL.parse(s))]
     pub focal: Option<f64>,
-    /// Write CSV (frame,joint,x,y,z,inferred) instead of pose3d JSON (implied by an output ending in .csv).
+    /// Write CSV (frame,joint,x_m,y_m,z_m,inferred,relabelled) instead of pose3d JSON (implied by an output ending in .csv).
     #[arg(long)]
     pub csv: bool,
     /// Also write the reconstruction as BVH character animation (see `reconstruct export-bvh`).

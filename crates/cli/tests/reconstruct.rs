@@ -187,9 +187,12 @@ fn csv_bone_lengths_height_focal_and_scale_modes() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let csv = std::fs::read_to_string(run.path("out.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
-    assert_eq!(lines[0], "frame,joint,x,y,z,inferred,relabelled");
+    assert_eq!(lines[0], "frame,joint,x_m,y_m,z_m,inferred,relabelled");
     assert_eq!(lines.len(), 1 + 60 * 12);
     assert!(lines[1].starts_with("0,left_shoulder,") && lines[1].ends_with(",0,0"));
+    // Metres to the micrometre, as analyze's tables.
+    let xyz: Vec<&str> = lines[1].split(',').skip(2).take(3).collect();
+    assert!(xyz.iter().all(|v| v.split_once('.').is_some_and(|(_, d)| d.len() == 6)), "{}", lines[1]);
 
     let lengths = [0.36, 0.30, 0.26, 0.30, 0.26, 0.22, 0.44, 0.42, 0.44, 0.42, 0.52];
     let names: Vec<String> = Segment::ALL.iter().zip(lengths).map(|(s, l)| format!("\"{}\": {l}", s.name())).collect();
@@ -433,7 +436,7 @@ fn the_output_format_follows_the_extension_and_a_mismatch_is_refused() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(std::fs::read_to_string(run.path("motion.CSV"))
         .unwrap()
-        .starts_with("frame,joint,x,y,z,inferred,relabelled\n"));
+        .starts_with("frame,joint,x_m,y_m,z_m,inferred,relabelled\n"));
     run.expect_bad_input(&walk, &["--csv"], &["--csv writes CSV", "out.json", "names a JSON file"]);
     let lengths = run.run_to(&walk, &run.path("lengths.csv"), &["--estimate-lengths-only"]);
     assert_eq!(lengths.status.code(), Some(2), "{}", String::from_utf8_lossy(&lengths.stderr));
@@ -708,7 +711,7 @@ fn swapped_wrists_are_relabelled_and_reported() {
     }
     assert!(run.run_to(&swapped, &run.path("out.csv"), &[]).status.success());
     let csv = std::fs::read_to_string(run.path("out.csv")).unwrap();
-    assert!(csv.starts_with("frame,joint,x,y,z,inferred,relabelled\n"));
+    assert!(csv.starts_with("frame,joint,x_m,y_m,z_m,inferred,relabelled\n"));
     let relabelled_rows: Vec<&str> = csv.lines().filter(|l| l.ends_with(",1")).collect();
     assert_eq!(relabelled_rows.len(), 4, "{relabelled_rows:?}");
     assert!(relabelled_rows.iter().all(|l| l.contains("_wrist,")));

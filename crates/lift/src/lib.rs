@@ -689,17 +689,17 @@ impl Reconstruction {
         pose3d::Document { fps: self.fps, frames, extra: Map::new() }
     }
 
-    /// One row per frame and joint: `frame,joint,x,y,z,inferred,relabelled` (metres, the pose3d
-    /// coordinates; `inferred` 1 for a joint not seen in that frame, `relabelled` 1 for a joint
-    /// whose left/right label was exchanged back, else 0).
+    /// One row per frame and joint: `frame,joint,x_m,y_m,z_m,inferred,relabelled` (metres, the pose3d
+    /// coordinates, to the micrometre as analyze's tables; `inferred` 1 for a joint not seen in
+    /// that frame, `relabelled` 1 for a joint whose left/right label was exchanged back, else 0).
     pub fn write_csv(&self, out: &mut dyn Write) -> std::io::Result<()> {
-        writeln!(out, "frame,joint,x,y,z,inferred,relabelled")?;
+        writeln!(out, "frame,joint,x_m,y_m,z_m,inferred,relabelled")?;
         for f in &self.frames {
             for joint in Joint::ALL {
                 let [x, y, z] = f.chosen.pose.joint(joint);
                 let (inferred, relabelled) =
                     (u8::from(f.inferred[joint.index()]), u8::from(f.relabelled[joint.index()]));
-                writeln!(out, "{},{},{x},{y},{z},{inferred},{relabelled}", f.frame, joint.name())?;
+                writeln!(out, "{},{},{x:.6},{y:.6},{z:.6},{inferred},{relabelled}", f.frame, joint.name())?;
             }
         }
         Ok(())
