@@ -180,33 +180,35 @@ fn rotation_algebra_lives_only_in_the_skeleton() {
         "pub fn from_euler_zxy(",
         "pub fn from_quaternion(",
     ];
-    let aliases = ["fn mat_mul(", "fn mat_vec(", "fn quaternion_to_matrix(", "fn rotation(q: [f64; 4])", "type Mat3 ="];
     let home_text = std::fs::read_to_string(&home).unwrap();
     let missing: Vec<&str> = definitions.iter().copied().filter(|d| !home_text.contains(d)).collect();
     assert!(missing.is_empty(), "patterns that name nothing in skeleton::mat3: {missing:?}");
-    let fn_names: Vec<String> = definitions
-        .iter()
-        .filter_map(|d| d.strip_prefix("pub "))
-        .map(|d| d.split('(').next().unwrap().to_string() + "(")
-        .collect();
+    // Outside mat3: its functions' names and the algebra's other names; `mul`, `apply` and
+    // `transpose` are common names, so they count only with a matrix argument.
+    let elsewhere = [
+        ("fn mul(", true),
+        ("fn transpose(", true),
+        ("fn apply(", true),
+        ("fn axis_rotation(", false),
+        ("fn from_euler_zxy(", false),
+        ("fn from_quaternion(", false),
+        ("fn mat_mul(", false),
+        ("fn mat_vec(", false),
+        ("fn quaternion_to_matrix(", false),
+        ("fn rotation(q: [f64; 4])", false),
+        ("type Mat3 =", false),
+    ];
     let mut found = Vec::new();
     for file in files.iter().filter(|f| **f != home) {
         let text = library_text(file);
-        for pattern in fn_names.iter().map(String::as_str).chain(aliases) {
-            let shaped = pattern.starts_with("fn mul(")
-                || pattern.starts_with("fn apply(")
-                || pattern.starts_with("fn transpose(");
-            // `mul`, `apply` and `transpose` are common names: only with a matrix argument.
-            let hit = if shaped {
-                text.match_indices(pattern).any(|(at, _)| {
-                    text[at..]
+        for (pattern, with_matrix) in elsewhere {
+            let hit = text.match_indices(pattern).any(|(at, _)| {
+                !with_matrix
+                    || text[at..]
                         .split(')')
                         .next()
                         .is_some_and(|args| args.contains("[[f64; 3]; 3]") || args.contains("Mat3"))
-                })
-            } else {
-                text.contains(pattern)
-            };
+            });
             if hit {
                 found.push(format!("{}: {pattern}", file.display()));
             }
