@@ -27,6 +27,7 @@ pub use server::{
     WRITE_TIMEOUT,
 };
 pub use session::{
-    sidecar_path, Change, FpsSource, JointState, Progress, Selection, Session, DEFAULT_ANNOTATION_FPS, SESSION_VERSION,
+    sidecar_path, Change, FpsSource, FrameChange, JointState, MediaChange, Progress, Selection, Session,
+    DEFAULT_ANNOTATION_FPS, SESSION_VERSION,
 };
 pub use source::{conversion_hint, Source};

@@ -122,34 +122,30 @@ impl From<JointState> for RawJoint {
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[expect(clippy::large_enum_variant, reason = "one short-lived value per request")]
 pub enum Change {
-    /// `POST /api/media`: the picture size, and a video's frame count at the chosen fps.
-    Media {
-        /// Width and height in pixels.
-        image_size: [f64; 2],
-        /// Frames of a video (an image folder's count is its number of files).
-        frame_count: Option<u64>,
-    },
-    /// `POST /api/frame`: one frame's 12 joints.
-    Frame {
-        /// The frame's number in the source.
-        frame: u64,
-        /// The joints in [`Joint::ALL`] order.
-        joints: [JointState; JOINT_COUNT],
-    },
+    /// `POST /api/media`.
+    Media(MediaChange),
+    /// `POST /api/frame`.
+    Frame(FrameChange),
 }
 
-#[derive(Deserialize)]
+/// The body of `POST /api/media`: the picture size, and a video's frame count at the chosen fps.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct MediaBody {
-    image_size: [f64; 2],
-    frame_count: Option<u64>,
+pub struct MediaChange {
+    /// Width and height in pixels.
+    pub image_size: [f64; 2],
+    /// Frames of a video (an image folder's count is its number of files).
+    pub frame_count: Option<u64>,
 }
 
-#[derive(Deserialize)]
+/// The body of `POST /api/frame`: one frame's 12 joints.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct FrameBody {
-    frame: u64,
-    joints: [JointState; JOINT_COUNT],
+pub struct FrameChange {
+    /// The frame's number in the source.
+    pub frame: u64,
+    /// The joints in [`Joint::ALL`] order.
+    pub joints: [JointState; JOINT_COUNT],
 }
 
 fn body<B: for<'de> Deserialize<'de>>(json: &[u8]) -> Result<B, String> {
@@ -159,14 +155,12 @@ fn body<B: for<'de> Deserialize<'de>>(json: &[u8]) -> Result<B, String> {
 impl Change {
     /// The body of `POST /api/media`.
     pub fn media_from_json(json: &[u8]) -> Result<Change, String> {
-        let b: MediaBody = body(json)?;
-        Ok(Change::Media { image_size: b.image_size, frame_count: b.frame_count })
+        body(json).map(Change::Media)
     }
 
     /// The body of `POST /api/frame`.
     pub fn frame_from_json(json: &[u8]) -> Result<Change, String> {
-        let b: FrameBody = body(json)?;
-        Ok(Change::Frame { frame: b.frame, joints: b.joints })
+        body(json).map(Change::Frame)
     }
 }
 
@@ -184,6 +178,11 @@ impl Selection {
     /// The selected frame numbers below `count`.
     pub fn frames(&self, count: u64) -> impl Iterator<Item = u64> {
         (0..count).step_by(usize::try_from(self.every).unwrap_or(usize::MAX))
+    }
+
+    /// Whether frame `n` is one of [`Self::frames`] of `count`, without listing them.
+    pub fn holds(&self, n: u64, count: u64) -> bool {
+        n < count && n.is_multiple_of(self.every)
     }
 }
 
@@ -418,8 +417,7 @@ impl Session {
 
     /// Replaces the joints of one frame of [`Self::frame_numbers`].
     pub fn set_frame(&mut self, frame: u64, joints: [JointState; JOINT_COUNT]) -> Result<(), String> {
-        let selected = frame.is_multiple_of(self.selection.every) && frame < self.frame_count.unwrap_or(0);
-        if !selected && !self.frames.contains_key(&frame) {
+        if !self.selection.holds(frame, self.frame_count.unwrap_or(0)) && !self.frames.contains_key(&frame) {
             return Err(format!("frame {frame} is not one of the frames being annotated"));
         }
         if joints.iter().all(|j| *j == JointState::Pending) {
@@ -433,8 +431,8 @@ impl Session {
     /// Makes a change the page posted.
     pub fn apply(&mut self, change: Change) -> Result<(), String> {
         match change {
-            Change::Media { image_size, frame_count } => self.set_media(image_size, frame_count),
-            Change::Frame { frame, joints } => self.set_frame(frame, joints),
+            Change::Media(MediaChange { image_size, frame_count }) => self.set_media(image_size, frame_count),
+            Change::Frame(FrameChange { frame, joints }) => self.set_frame(frame, joints),
         }
     }
 
@@ -592,6 +590,14 @@ mod tests {
         assert_eq!(Selection { every: 1, fps: DEFAULT_ANNOTATION_FPS }.frames(3).collect::<Vec<_>>(), [0, 1, 2]);
         assert_eq!(s.frames(0).count(), 0);
         assert_eq!(Selection { every: u64::MAX, fps: DEFAULT_ANNOTATION_FPS }.frames(5).collect::<Vec<_>>(), [0]);
+        // `holds` answers what `frames` lists.
+        for every in [1, 2, 3, 7, u64::MAX] {
+            let s = Selection { every, fps: DEFAULT_ANNOTATION_FPS };
+            for count in [0, 1, 6, 7, 20] {
+                let listed: Vec<u64> = s.frames(count).collect();
+                assert!((0..25).all(|n| s.holds(n, count) == listed.contains(&n)), "every {every}, count {count}");
+            }
+        }
         assert_eq!(sidecar_path(Path::new("out/a.pose2d.json")), Path::new("out/a.pose2d.json.session.json"));
     }
 
