@@ -140,57 +140,51 @@ struct RawPoint {
     count: usize,
 }
 
-/// Reads a list's elements, handing the first `N` to `keep` and counting all of them.
-fn count_seq<'de, A: SeqAccess<'de>, T: Deserialize<'de>>(
-    mut seq: A,
-    keep: usize,
-    mut store: impl FnMut(usize, T),
-) -> Result<usize, A::Error> {
-    let mut count = 0;
-    while count < keep {
-        let Some(element) = seq.next_element::<T>()? else { return Ok(count) };
-        store(count, element);
-        count += 1;
+/// A list's first `N` elements (the rest `T::default()`) and how many it has: the reader refuses
+/// a wrong count afterwards, with the frame's number, and never stores more than `N`.
+struct FirstOf<T, const N: usize> {
+    expecting: &'static str,
+    element: std::marker::PhantomData<T>,
+}
+
+impl<'de, T: Deserialize<'de> + Copy + Default, const N: usize> Visitor<'de> for FirstOf<T, N> {
+    type Value = ([T; N], usize);
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.expecting)
     }
-    while seq.next_element::<T>()?.is_some() {
-        count += 1;
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<([T; N], usize), A::Error> {
+        let mut first = [T::default(); N];
+        let mut count = 0;
+        while count < N {
+            let Some(element) = seq.next_element::<T>()? else { return Ok((first, count)) };
+            first[count] = element;
+            count += 1;
+        }
+        while seq.next_element::<T>()?.is_some() {
+            count += 1;
+        }
+        Ok((first, count))
     }
-    Ok(count)
+}
+
+fn first_of<'de, D: serde::Deserializer<'de>, T: Deserialize<'de> + Copy + Default, const N: usize>(
+    deserializer: D,
+    expecting: &'static str,
+) -> Result<([T; N], usize), D::Error> {
+    deserializer.deserialize_seq(FirstOf { expecting, element: std::marker::PhantomData })
 }
 
 impl<'de> Deserialize<'de> for RawPoint {
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<RawPoint, D::Error> {
-        struct Numbers;
-        impl<'de> Visitor<'de> for Numbers {
-            type Value = RawPoint;
-            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                f.write_str("a point [u, v] or [u, v, confidence]")
-            }
-            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<RawPoint, A::Error> {
-                let mut numbers = [0.0; 3];
-                let count = count_seq(seq, 3, |i, x: f64| numbers[i] = x)?;
-                Ok(RawPoint { numbers, count })
-            }
-        }
-        deserializer.deserialize_seq(Numbers)
+        let (numbers, count) = first_of(deserializer, "a point [u, v] or [u, v, confidence]")?;
+        Ok(RawPoint { numbers, count })
     }
 }
 
 impl<'de> Deserialize<'de> for RawPoints {
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<RawPoints, D::Error> {
-        struct List;
-        impl<'de> Visitor<'de> for List {
-            type Value = RawPoints;
-            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                f.write_str("a list of 12 points")
-            }
-            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<RawPoints, A::Error> {
-                let mut points = [None; JOINT_COUNT];
-                let count = count_seq(seq, JOINT_COUNT, |i, p: Option<RawPoint>| points[i] = p)?;
-                Ok(RawPoints { points, count })
-            }
-        }
-        deserializer.deserialize_seq(List)
+        let (points, count) = first_of(deserializer, "a list of 12 points")?;
+        Ok(RawPoints { points, count })
     }
 }
 
