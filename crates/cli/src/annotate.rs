@@ -92,9 +92,7 @@ fn summary(progress: Progress, output: &Path) -> String {
     }
     if complete > 0 {
         // Named after the clicks, so that successive clips do not overwrite each other's poses.
-        let name = output.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let stem = name.strip_suffix(".pose2d.json").or_else(|| name.strip_suffix(".json")).unwrap_or(&name);
-        let poses = output.with_file_name(format!("{stem}.pose3d.json"));
+        let poses = crate::beside(output, ".pose2d.json", ".pose3d.json");
         text += &format!("\nnext: reconstruct {} -o {}", crate::shell_word(output), crate::shell_word(&poses));
     } else {
         text += "\nnext: run the same command again to go on annotating";

@@ -225,6 +225,14 @@ pub fn shown(output: &Path) -> String {
     }
 }
 
+/// `path` with its file name's format suffix (`format`, such as `.pose3d.json`, else `.json`)
+/// replaced by `suffix`: the name of a file made from it, beside it.
+pub fn beside(path: &Path, format: &str, suffix: &str) -> PathBuf {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let stem = name.strip_suffix(format).or_else(|| name.strip_suffix(".json")).unwrap_or(&name);
+    path.with_file_name(format!("{stem}{suffix}"))
+}
+
 /// `path` as one shell word: as it is when it holds only characters no shell treats specially,
 /// else in single quotes (a quote inside written `'\''`), so a printed command can be pasted.
 pub fn shell_word(path: &Path) -> String {

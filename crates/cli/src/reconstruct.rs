@@ -1,6 +1,6 @@
 //! The `reconstruct` command: flags → a [`pointlight_lift::Request`] → pose3d JSON or CSV.
 
-use crate::{output_failure, refuse_one_file, refuse_overwriting, shell_word, Failure};
+use crate::{beside, output_failure, refuse_one_file, refuse_overwriting, shell_word, Failure};
 use clap::ValueEnum;
 use pointlight_lift::{
     sequence::TravelNorm, BoneLengths, Camera, Lengths, Options, Request, ScaleMode, ScaleOptions, ScaleSegments,
@@ -363,22 +363,20 @@ fn what_else(path: &Path) -> Option<String> {
 /// The commands that take the pose3d further, with names made from its own: `None` when there
 /// is no pose3d file to name (CSV, standard output, a device).
 pub fn next_commands(output: &Path, csv: bool, bvh_written: bool) -> Option<String> {
-    let name = output.file_name()?.to_str()?;
+    // A name that is not UTF-8 cannot be printed as a command to paste.
+    output.file_name()?.to_str()?;
     // `/dev/stdout` is a file when standard output goes to one: no pose3d to name beside it.
     let descriptor = ["/dev", "/proc"].iter().any(|d| output.starts_with(d));
     if csv || descriptor || !std::fs::metadata(output).is_ok_and(|m| m.is_file()) {
         return None;
     }
-    let stem = name.strip_suffix(".pose3d.json").or_else(|| name.strip_suffix(".json")).unwrap_or(name);
     let pose3d = shell_word(output);
-    let mut next = vec![format!(
-        "reconstruct analyze {pose3d} -o {}",
-        shell_word(&output.with_file_name(format!("{stem}-report")))
-    )];
+    let mut next =
+        vec![format!("reconstruct analyze {pose3d} -o {}", shell_word(&beside(output, ".pose3d.json", "-report")))];
     if !bvh_written {
         next.push(format!(
             "reconstruct export-bvh {pose3d} -o {}",
-            shell_word(&output.with_file_name(format!("{stem}.bvh")))
+            shell_word(&beside(output, ".pose3d.json", ".bvh"))
         ));
     }
     Some(format!("next: {}", next.join("   |   ")))
