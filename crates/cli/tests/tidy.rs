@@ -280,17 +280,57 @@ fn rust_version_is_at_least_every_locked_dependencys() {
     assert!(newer.is_empty(), "rust-version {ours:?} is older than: {newer:?}");
 }
 
-/// The crates with RustSec advisories that docs/dependencies.md accepts, and the only crate
-/// through which each may come in: a new path or version means the page must be revisited.
-const ACCEPTED_ADVISORIES: [(&str, &str, &str); 2] =
-    [("lexical", "2.2.4", "bvh_anim"), ("lexical-core", "0.4.8", "lexical")];
+/// Every crate of ours declares the workspace's `rust-version`, so that clippy's denied
+/// `incompatible_msrv` lint checks each against it.
+#[test]
+fn every_crate_inherits_the_rust_version() {
+    let manifest = std::fs::read_to_string(workspace().join("Cargo.toml")).unwrap();
+    let ours = manifest.lines().find_map(|l| l.strip_prefix("rust-version = ")).expect("rust-version is set");
+    let metadata = locked_metadata();
+    let members = metadata["workspace_members"].as_array().unwrap();
+    let without: Vec<&str> = metadata["packages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|p| members.contains(&p["id"]))
+        .filter(|p| p["rust_version"].as_str() != Some(ours.trim_matches('"')))
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
+    assert!(members.len() > 10 && without.is_empty(), "crates without rust-version {ours}: {without:?}");
+}
+
+/// The RustSec advisories accepted (`deny.toml`, docs/dependencies.md): the crate, its locked
+/// version and the only crate through which it may come in. A new path or version means the page
+/// must be revisited.
+const ACCEPTED_ADVISORIES: [(&str, &str, &str, &str); 3] = [
+    ("RUSTSEC-2023-0055", "lexical", "2.2.4", "bvh_anim"),
+    ("RUSTSEC-2023-0086", "lexical-core", "0.4.8", "lexical"),
+    ("RUSTSEC-2025-0141", "bincode", "2.0.1", "pointlight-prior"),
+];
+
+#[test]
+fn every_accepted_advisory_is_listed_with_its_reason_and_explained() {
+    let deny: toml::Table = std::fs::read_to_string(workspace().join("deny.toml")).unwrap().parse().unwrap();
+    let ignored = deny["advisories"]["ignore"].as_array().expect("deny.toml lists the accepted advisories");
+    let listed: Vec<(&str, &str)> = ignored
+        .iter()
+        .map(|entry| (entry["id"].as_str().unwrap(), entry["reason"].as_str().unwrap_or_default()))
+        .collect();
+    let ids: Vec<&str> = listed.iter().map(|(id, _)| *id).collect();
+    assert_eq!(ids, ACCEPTED_ADVISORIES.map(|(id, ..)| id), "deny.toml and the accepted list disagree");
+    let page = std::fs::read_to_string(workspace().join("docs/dependencies.md")).unwrap();
+    for ((id, reason), (_, name, version, _)) in listed.iter().zip(ACCEPTED_ADVISORIES) {
+        assert!(reason.contains(name) && reason.contains(version), "{id}'s reason must name {name} {version}");
+        assert!(page.contains(id) && page.contains(&format!("{name} {version}")), "docs/dependencies.md lacks {id}");
+    }
+}
 
 #[test]
 fn crates_with_accepted_advisories_come_in_only_as_documented() {
     let metadata = locked_metadata();
     let packages = metadata["packages"].as_array().unwrap();
     let name_of = |id: &str| packages.iter().find(|p| p["id"] == id).map(|p| p["name"].as_str().unwrap()).unwrap();
-    for (name, version, through) in ACCEPTED_ADVISORIES {
+    for (_, name, version, through) in ACCEPTED_ADVISORIES {
         let locked: Vec<&serde_json::Value> = packages.iter().filter(|p| p["name"] == name).collect();
         let versions: Vec<&str> = locked.iter().map(|p| p["version"].as_str().unwrap()).collect();
         assert_eq!(versions, [version], "{name}: docs/dependencies.md accepts {version} only");

@@ -17,9 +17,7 @@
 use crate::harness::{make_views, CameraKind, Score, Settings, View};
 use crate::missing::{hide, Pattern};
 use crate::protocol::{EvalError, Protocol, TEST_SUBJECT, VALIDATION_SUBJECTS};
-use pointlight_lift::{
-    reconstruct, reconstruct_measuring_lengths, BoneLengths, FactoredPrior, Search, TrackOptions, LENGTH_REFINE_ROUNDS,
-};
+use pointlight_lift::{BoneLengths, FactoredPrior, Lengths, Request, Search, TrackOptions};
 use pointlight_skeleton::pose2d;
 use pointlight_skeleton::{Joint, JOINT_COUNT};
 use rand::{Rng, SeedableRng};
@@ -198,12 +196,11 @@ impl Tally {
 
 /// The bone lengths a run lifts with.
 #[derive(Clone, Copy, Debug)]
-pub enum RunLengths<'a> {
+pub enum RunLengths {
     /// Each clip's own.
     Own,
-    /// None given: estimated on each clip from these proportions, at their height, as
-    /// `reconstruct` does without `--bone-lengths`.
-    Estimated(&'a BoneLengths),
+    /// None given: estimated on each clip, as `reconstruct` does without `--bone-lengths`.
+    Estimated,
 }
 
 /// Lifts every view of `views` corrupted by `corruption` with `settings` and `lengths`, and
@@ -224,15 +221,14 @@ pub fn run(
             let detected = detect(view, corruption, &mut rng);
             let options = settings.options(view.camera, Search::Sequence);
             let annotations = &detected.annotations;
-            let result = match lengths {
-                RunLengths::Own => reconstruct(annotations, prior, &BoneLengths::new(view.true_lengths())?, &options),
-                RunLengths::Estimated(start) => {
-                    let height = start.implied_height();
-                    reconstruct_measuring_lengths(annotations, prior, start, &options, height, LENGTH_REFINE_ROUNDS)
-                        .map(|(result, _)| result)
-                }
-            }
-            .map_err(|e| e.with_path(view.label.clone()))?;
+            let lengths = match lengths {
+                RunLengths::Own => Lengths::Given(BoneLengths::new(view.true_lengths())?),
+                RunLengths::Estimated => Lengths::Estimated { height: None },
+            };
+            let result = Request { annotations, lengths, options }
+                .run(prior)
+                .map(|outcome| outcome.reconstruction)
+                .map_err(|e| e.with_path(view.label.clone()))?;
             let pred: Vec<_> = result.frames.iter().map(|f| f.chosen.pose).collect();
             let mut tally = Tally { score: Score::of_clip(&pred, &view.truth), ..Tally::default() };
             for ((f, swapped), separation) in result.frames.iter().zip(&detected.swapped).zip(&detected.separation) {
@@ -368,7 +364,6 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
         ("headline, 20 % missing", Corruption { missing_rate: 0.2, ..HEADLINE }),
     ];
     // The clicks and the headline again with no lengths given, against these rows' own lengths.
-    let mean = BoneLengths::new(prior.bone_lengths().mean)?;
     let mut no_lengths = String::new();
     // Every condition through the orthographic camera; the clicks and the headline through a pinhole.
     for (camera, shown) in [(CameraKind::Orthographic, conditions.len()), (CameraKind::Pinhole, 2)] {
@@ -385,8 +380,7 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
                     test(corruption, tracks)?
                 };
                 if (*corruption == CLICKS || *corruption == HEADLINE) && tracks == TrackOptions::DEFAULT {
-                    let estimated =
-                        run(protocol, &views, corruption, (&defaults, RunLengths::Estimated(&mean)), &prior)?;
+                    let estimated = run(protocol, &views, corruption, (&defaults, RunLengths::Estimated), &prior)?;
                     no_lengths += &no_lengths_row(camera, name.trim_matches('*'), &estimated, &t);
                 }
                 let swaps =

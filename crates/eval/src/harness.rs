@@ -6,12 +6,10 @@
 use crate::camera::{add_noise, Clicks, SyntheticCamera, FOCAL_PX, IMAGE_SIZE};
 use crate::data::{Clip, CLIP_FPS};
 use crate::metrics::{acceleration_error, mpjpe_procrustes, mpjpe_root, SignTally};
-use pointlight_lift::missing::MAX_END_HOLD;
 use pointlight_lift::sequence::TravelNorm;
-use pointlight_lift::steady::sequence_path;
 use pointlight_lift::{
-    estimate_scales, frame_scores, input_tracks, BoneLengths, Config, FactoredPrior, FrameCandidates, Lengths,
-    LiftError, Options, Projection, Request, ScaleOptions, Search, TrackOptions, CONFIG_COUNT, DEFAULT_FPS,
+    BoneLengths, Config, FactoredPrior, FrameCandidates, Lengths, LiftError, Options, PreparedClip, Request,
+    ScaleOptions, Search, TrackOptions, CONFIG_COUNT,
 };
 use pointlight_skeleton::pose2d;
 use pointlight_skeleton::{Pose, Segment, SEGMENT_COUNT};
@@ -269,66 +267,44 @@ pub fn predict(
         Method::Oracle { smoothed: true } => Search::Sequence,
         Method::Oracle { smoothed: false } | Method::ZeroDepth => Search::Single,
     };
-    // What `reconstruct --bone-lengths` runs: the library's entry point with the lengths given.
-    let lifted = || {
-        let options = settings.options(view.camera, search);
-        Request { annotations: &annotations, lengths: Lengths::Given(*lengths), options }
-            .run(prior)
-            .map(|o| o.reconstruction)
-    };
+    let options = settings.options(view.camera, search);
     if let (Method::Lift(_), ScaleSource::Estimated) = (method, scale) {
-        return Ok(lifted()?.frames.into_iter().map(|f| f.chosen.pose).collect());
+        // What `reconstruct --bone-lengths` runs: the library's entry point with the lengths given.
+        let request = Request { annotations: &annotations, lengths: Lengths::Given(*lengths), options };
+        return Ok(request.run(prior)?.reconstruction.frames.into_iter().map(|f| f.chosen.pose).collect());
     }
-    // Otherwise lift's own pieces: its track smoothing, its scale estimate (or the true scale),
-    // candidate generator, per-frame scores and DP.
-    let numbers: Vec<u64> = (0..view.clicks.len() as u64).collect();
-    let clicks = input_tracks(&annotations, &settings.options(view.camera, search), MAX_END_HOLD)?.points;
-    let scales = match (scale, view.camera) {
-        (ScaleSource::Estimated, CameraKind::Orthographic) => {
-            estimate_scales(&clicks, None, &numbers, lengths, &settings.scale)?
-        }
-        // Through a pinhole, lift corrects its scale estimate by a first solution's depths: the
-        // reference rows take the scales it ends with, so that they share its estimate.
-        (ScaleSource::Estimated, CameraKind::Pinhole) => lifted()?.frames.iter().map(|f| f.scale).collect(),
-        (ScaleSource::True, _) => view.true_scales.clone(),
+    // Otherwise lift's stages: its tracks, its scales (or the true scales), its candidates, and
+    // its path or the one an oracle picks among them.
+    let clip = PreparedClip::new(&annotations, &options)?;
+    let scales = match scale {
+        ScaleSource::Estimated => clip.scales(prior, lengths, 0.0, &options)?,
+        ScaleSource::True => view.true_scales.clone(),
     };
-    let projection = Projection::new(view.camera.lift_camera(), annotations.image_size, &clicks);
-    let frames: Vec<FrameCandidates> =
-        clicks.iter().zip(&scales).map(|(clicks, s)| FrameCandidates::new(clicks, &projection, *s, lengths)).collect();
-    let configs: Vec<Config> = match method {
-        Method::Lift(search) => {
-            let fps = annotations.fps.unwrap_or(DEFAULT_FPS);
-            let (scores, _) = frame_scores(prior, &frames, (&clicks, fps), settings.sign_weight);
-            match search {
-                Search::Sequence => sequence_path(&frames, &scores, &settings.options(view.camera, search)),
-                Search::Single => scores.iter().map(|s| s.best().0).collect(),
-            }
-        }
-        Method::Oracle { .. } => frames
-            .iter()
-            .zip(&view.truth)
-            .map(|(f, truth)| {
-                (0..CONFIG_COUNT)
-                    .map(Config::from_index)
-                    .min_by(|a, b| {
-                        mpjpe_root(&f.camera_pose(*a), truth).total_cmp(&mpjpe_root(&f.camera_pose(*b), truth))
-                    })
-                    .expect("2048 candidates")
-            })
-            .collect(),
-        Method::ZeroDepth => vec![Config::from_index(0); frames.len()],
-    };
+    if let Method::Lift(_) = method {
+        let solved = clip.solve_at(prior, (lengths, 0.0), &options, scales)?;
+        return Ok(solved.candidates().iter().zip(solved.path()).map(|(f, c)| f.camera_pose(*c)).collect());
+    }
+    let (_, frames) = clip.candidates(prior, (lengths, 0.0), &scales)?;
     Ok(frames
         .iter()
-        .zip(configs)
-        .map(|(f, config)| {
-            let mut pose = f.camera_pose(config);
-            if method == Method::ZeroDepth {
+        .zip(&view.truth)
+        .map(|(f, truth)| match method {
+            Method::ZeroDepth => {
+                let mut pose = f.camera_pose(Config::from_index(0));
                 pose.points.iter_mut().for_each(|p| p[2] = 0.0);
+                pose
             }
-            pose
+            _ => f.camera_pose(oracle_config(f, truth)),
         })
         .collect())
+}
+
+/// The configuration among a frame's candidates nearest the truth (root-aligned MPJPE).
+fn oracle_config(frame: &FrameCandidates, truth: &Pose) -> Config {
+    (0..CONFIG_COUNT)
+        .map(Config::from_index)
+        .min_by(|a, b| mpjpe_root(&frame.camera_pose(*a), truth).total_cmp(&mpjpe_root(&frame.camera_pose(*b), truth)))
+        .expect("2048 candidates")
 }
 
 /// Sums of every measure over frames, so that scores of clips merge exactly.

@@ -3,14 +3,16 @@
 //! segment scaled, joints recomputed along the chains from the mid-hip, so the motion is the
 //! same), then lifted with the true lengths, the model's mean lengths (the default), the mean
 //! scaled to the true height (`--height`), and lengths measured on the clip
-//! ([`pointlight_lift::lengths_from_clip`], as `--estimate-lengths`) at the model's typical height
+//! ([`pointlight_lift::PreparedClip::measure_lengths`], as `--estimate-lengths`) at the model's typical height
 //! or at the true one; then the true lengths against none given on each validation subject,
 //! held out in turn.
 
 use crate::data::Clip;
 use crate::harness::{make_views, predict, CameraKind, Method, ScaleSource, Score, Settings, View};
 use crate::protocol::{EvalError, Protocol, TEST_SUBJECT, VALIDATION_SUBJECTS};
-use pointlight_lift::{lengths_from_clip, reconstruct_measuring_lengths, BoneLengths, Search, LENGTH_REFINE_ROUNDS};
+use pointlight_lift::{
+    BoneLengths, Lengths as RequestLengths, PreparedClip, Reconstruction, Request, Search, LENGTH_REFINE_ROUNDS,
+};
 use pointlight_prior::Prior;
 use pointlight_skeleton::{vec3, Joint, Pose, Segment, SEGMENT_COUNT};
 use rayon::prelude::*;
@@ -124,12 +126,13 @@ impl Lengths {
     ) -> Result<(BoneLengths, Vec<Pose>, bool), EvalError> {
         let truth = BoneLengths::new(view.true_lengths())?;
         let options = settings.options(view.camera, Search::Sequence);
-        // As `reconstruct` without lengths, with `rounds` of refinement.
-        let estimated = |height: f64, rounds: usize| -> Result<(BoneLengths, Vec<Pose>, bool), EvalError> {
-            let (result, lengths) =
-                reconstruct_measuring_lengths(&view.annotations(), prior, mean, &options, height, rounds)?;
-            let raised = lengths.raised.iter().any(|r| *r);
-            Ok((lengths.lengths, result.frames.into_iter().map(|f| f.chosen.pose).collect(), raised))
+        let annotations = view.annotations();
+        let poses = |r: Reconstruction| r.frames.into_iter().map(|f| f.chosen.pose).collect::<Vec<Pose>>();
+        // As `reconstruct` without lengths (at `height` metres when given).
+        let estimated = |height: Option<f64>| -> Result<(BoneLengths, Vec<Pose>, bool), EvalError> {
+            let request = Request { annotations: &annotations, lengths: RequestLengths::Estimated { height }, options };
+            let outcome = request.run(prior)?;
+            Ok((outcome.lengths, poses(outcome.reconstruction), outcome.raised.iter().any(|r| *r)))
         };
         let typical = mean.implied_height();
         let used = match self {
@@ -137,13 +140,19 @@ impl Lengths {
             Lengths::Mean => *mean,
             Lengths::MeanTimesHeight => mean.scaled_to_height(truth.implied_height())?,
             Lengths::Measured => {
-                let measured = lengths_from_clip(&view.annotations(), mean, &options, typical)?;
+                let measured = PreparedClip::new(&annotations, &options)?.measure_lengths(mean, &options, typical)?;
                 let raised = measured.raised.iter().any(|r| *r);
                 return Ok((measured.lengths, lift_with(view, &measured.lengths, prior, settings)?, raised));
             }
-            Lengths::MeasuredSoft => return estimated(typical, 0),
-            Lengths::Estimated => return estimated(typical, LENGTH_REFINE_ROUNDS),
-            Lengths::EstimatedAtHeight => return estimated(truth.implied_height(), LENGTH_REFINE_ROUNDS),
+            Lengths::MeasuredSoft => {
+                // The measure with its expected depths, not refined with the signs.
+                let clip = PreparedClip::new(&annotations, &options)?;
+                let (solved, measured) = clip.solve_measuring_lengths(prior, mean, &options, typical, 0)?;
+                let raised = measured.raised.iter().any(|r| *r);
+                return Ok((measured.lengths, poses(clip.result(&solved, &options)?), raised));
+            }
+            Lengths::Estimated => return estimated(None),
+            Lengths::EstimatedAtHeight => return estimated(Some(truth.implied_height())),
         };
         Ok((used, lift_with(view, &used, prior, settings)?, false))
     }
@@ -398,7 +407,7 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
          `reconstruct` without lengths: the {} quantile of each segment's image length over the frames at the \
          estimated scale, left and right averaged, a width under {} of its share at the other segments' size \
          raised to that, {} rounds, at the model's typical height \
-         (`pointlight_lift::lengths_from_clip`); the same lengths with each depth the one expected when a \
+         (`PreparedClip::measure_lengths`); the same lengths with each depth the one expected when a \
          length is known to within {:.0} % (`FrameCandidates::with_spread`), and through a pinhole measured \
          again with each segment at its depth in the clip solved at the first measure; then {} round(s) of refinement with \
          the signs (the path's cost at lengths near those: the shoulders' and hips' widths together over a \

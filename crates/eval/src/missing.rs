@@ -11,7 +11,7 @@ use crate::camera::IMAGE_SIZE;
 use crate::harness::{make_views, CameraKind, Score, View};
 use crate::protocol::{EvalError, Protocol, TEST_SUBJECT, TUNING_NOISE_PX};
 use pointlight_lift::missing::{check_known, infer_missing, Fit, MAX_END_HOLD};
-use pointlight_lift::{reconstruct_with_end_hold, BoneLengths, FactoredPrior, Options, Projection, Search};
+use pointlight_lift::{BoneLengths, FactoredPrior, Options, PreparedClip, Projection, Search};
 use pointlight_skeleton::vec3::{norm, sub};
 use pointlight_skeleton::{Joint, Pose, JOINT_COUNT};
 use rand::{Rng, SeedableRng};
@@ -143,8 +143,11 @@ fn lift(
         }
     }
     let options = Options { camera: view.camera.lift_camera(), search, ..Options::default() };
-    let result = reconstruct_with_end_hold(&annotations, prior, lengths, &options, max_end_hold)
-        .map_err(|e| e.with_path(view.label.clone()))?;
+    let lifted = || {
+        let clip = PreparedClip::with_end_hold(&annotations, &options, max_end_hold)?;
+        clip.result(&clip.solve(prior, lengths, 0.0, &options)?, &options)
+    };
+    let result = lifted().map_err(|e| e.with_path(view.label.clone()))?;
     Ok(result.frames.into_iter().map(|f| f.chosen.pose).collect())
 }
 
@@ -344,7 +347,7 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
         doc,
         "\n## End gaps: hold or prior\n\nSequence search. In each clip one joint (in turn) is hidden for its first and last \
          `gap` frames: the pipeline either holds its nearest seen offset from its anchor or leaves those frames to the \
-         single-frame prior search (`reconstruct_with_end_hold`). Errors of the hidden points.\n\n\
+         single-frame prior search (`PreparedClip::with_end_hold`). Errors of the hidden points.\n\n\
          | gap (frames) | hidden points | hold (mm) | prior (mm) | all clicks given (mm) |\n|---:|---:|---:|---:|---:|"
     );
     let (complete_poses, _) = complete_of(Search::Sequence)?;

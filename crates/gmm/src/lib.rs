@@ -25,7 +25,7 @@
 //! - [`GaussianMixture::log_density_batch`]: the fast scorer for many vectors;
 //! - [`fit`] with [`FitParams`]: deterministic, parallel EM (see `em.rs` for the algorithm);
 //! - [`csv::read_vectors`]: a CSV of vectors, for the `train-prior gmm` command;
-//! - the same EM through linfa's `Fit` / `PredictInplace` traits (`linfa_impl.rs`).
+//! - the same EM through linfa's `Fit` / `PredictInplace` traits (`linfa_impl.rs`, feature `linfa`).
 #![warn(missing_docs)]
 
 mod batch;
@@ -34,11 +34,13 @@ mod em;
 mod kernel;
 mod kmeans;
 mod linalg;
+#[cfg(feature = "linfa")]
 mod linfa_impl;
 mod simd;
 
 pub use em::{fit, FitParams, FitReport, IterationReport, RestartReport};
 pub use kmeans::Init;
+#[cfg(feature = "linfa")]
 pub use linfa_impl::{GmmParams, ValidFitParams};
 
 /// A mixture of `K` full-covariance Gaussians in `D` dimensions.
@@ -96,6 +98,7 @@ pub enum GmmError {
     InvalidParam(String),
 }
 
+#[cfg(feature = "linfa")]
 impl From<linfa::Error> for GmmError {
     fn from(e: linfa::Error) -> Self {
         GmmError::InvalidParam(e.to_string())

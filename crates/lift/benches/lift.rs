@@ -19,7 +19,8 @@ use pointlight_lift::sequence::{
     best_path, best_path_brute_force, TravelNorm, BRUTE_FORCE_OPERATIONS_PER_PAIR, FACTORED_OPERATIONS_PER_PAIR,
 };
 use pointlight_lift::{
-    input_tracks, Camera, FactoredPrior, FrameCandidates, FrameScores, Options, Projection, TrackOptions,
+    input_tracks, Camera, FactoredPrior, FrameCandidates, FrameScores, Lengths, Options, PreparedClip, Projection,
+    Request, TrackOptions,
 };
 use pointlight_skeleton::pose2d;
 use pointlight_skeleton::{Pose, JOINT_COUNT};
@@ -152,6 +153,12 @@ fn sequence_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &
         fps: Some(30.0),
         frames: clicks.iter().enumerate().map(|(i, p)| pose2d::Frame::clicked(i as u64, p)).collect(),
     };
+    // `reconstruct --bone-lengths`: the entry point with the fixture's lengths given.
+    let given = |options: &Options| Request {
+        annotations: black_box(&doc),
+        lengths: Lengths::Given(lengths),
+        options: *options,
+    };
     // The tracks as the pipeline cleans them (swaps, robust confidence-weighted smoothing), against
     // plain smoothing of the same clicks, alone and in the whole pipeline.
     let plain = Options {
@@ -179,9 +186,7 @@ fn sequence_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &
         ("whole_pipeline_without_steadiness", unrefined),
         ("whole_pipeline_without_sign_network", without_signs),
     ] {
-        g.bench_function(name, |b| {
-            b.iter(|| pointlight_lift::reconstruct(black_box(&doc), prior, &lengths, &options).unwrap())
-        });
+        g.bench_function(name, |b| b.iter(|| given(&options).run(prior).unwrap()));
     }
     for (name, options) in [("tracks_cleaned", Options::default()), ("tracks_plain_smoothing", plain)] {
         g.bench_function(name, |b| b.iter(|| input_tracks(black_box(&doc), &options, MAX_END_HOLD).unwrap()));
@@ -190,24 +195,18 @@ fn sequence_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &
     // measured, the clip solved, the lengths refined with the signs, the clip solved again; through
     // a pinhole the lengths are measured once more, at each segment's depth in a first solution.
     let pinhole = Options { camera: pointlight_lift::Camera::Pinhole { focal: 1000.0 }, ..Options::default() };
-    g.bench_function("whole_pipeline_pinhole", |b| {
-        b.iter(|| pointlight_lift::reconstruct(black_box(&doc), prior, &lengths, &pinhole).unwrap())
-    });
+    g.bench_function("whole_pipeline_pinhole", |b| b.iter(|| given(&pinhole).run(prior).unwrap()));
     for (name, options) in [
         ("whole_pipeline_estimating_lengths", Options::default()),
         ("whole_pipeline_estimating_lengths_pinhole", pinhole),
     ] {
         g.bench_function(name, |b| {
             b.iter(|| {
-                pointlight_lift::reconstruct_measuring_lengths(
-                    black_box(&doc),
-                    prior,
-                    &lengths,
-                    &options,
-                    lengths.implied_height(),
-                    pointlight_lift::LENGTH_REFINE_ROUNDS,
-                )
-                .unwrap()
+                let clip = PreparedClip::new(black_box(&doc), &options).unwrap();
+                let height = lengths.implied_height();
+                let rounds = pointlight_lift::LENGTH_REFINE_ROUNDS;
+                let (solved, _) = clip.solve_measuring_lengths(prior, &lengths, &options, height, rounds).unwrap();
+                clip.result(&solved, &options).unwrap()
             })
         });
     }

@@ -43,6 +43,7 @@ mod bones;
 mod config;
 mod geometry;
 pub mod missing;
+mod prepared;
 mod prior;
 mod proportions;
 mod request;
@@ -58,6 +59,7 @@ pub use config::{Config, CONFIG_COUNT};
 pub use geometry::{expected_half_chord, Camera, FrameCandidates, Points2, Projection};
 /// Bad input to lifting (an annotation file, a bone-length file, a value): the shared input error.
 pub use pointlight_skeleton::InputError as LiftError;
+pub use prepared::{PreparedClip, Solution};
 pub use prior::FactoredPrior;
 pub use proportions::{
     cost_at_lengths, estimate_lengths, refine_lengths, LiftedPath, MeasuredLengths, LENGTH_QUANTILE,
@@ -71,11 +73,8 @@ pub use scale::{
 pub use single::{frame_scores, sign_evidence, FrameScores, PARTIAL_EVALUATIONS};
 pub use smooth::{smooth_robust, smooth_seen, smooth_tracks, smooth_weighted, RobustFit, Robustness, Weights};
 
-use pointlight_skeleton::ranges::{Bounds, METRES};
+use pointlight_skeleton::ranges::Bounds;
 use pointlight_skeleton::{pose2d, pose3d, Joint, Pose, JOINT_COUNT};
-use proportions::estimate_lengths_corrected;
-use rayon::prelude::*;
-use scale::{depth_factors, estimate_scales_corrected, DepthFactors};
 use serde_json::{json, Map, Value};
 use std::io::Write;
 
@@ -275,296 +274,6 @@ pub struct Reconstruction {
     pub frames: Vec<FrameResult>,
 }
 
-/// Lifts every frame of `annotations` to 3D.
-pub fn reconstruct(
-    annotations: &pose2d::Document,
-    prior: &(impl FactoredPrior + Sync),
-    lengths: &BoneLengths,
-    options: &Options,
-) -> Result<Reconstruction, LiftError> {
-    reconstruct_with_end_hold(annotations, prior, lengths, options, missing::MAX_END_HOLD)
-}
-
-/// [`reconstruct`], holding a joint's position over end gaps (before its first or after its last
-/// sighting) of at most `max_end_hold` frames in sequence search; longer end gaps are left to the
-/// prior in each frame. `eval missing` measures this choice ([`missing::MAX_END_HOLD`]).
-pub fn reconstruct_with_end_hold(
-    annotations: &pose2d::Document,
-    prior: &(impl FactoredPrior + Sync),
-    lengths: &BoneLengths,
-    options: &Options,
-    max_end_hold: u64,
-) -> Result<Reconstruction, LiftError> {
-    options.validate()?;
-    let prepared = Prepared::new(annotations, options, max_end_hold)?;
-    let solved = prepared.solve(prior, lengths, 0.0, options)?;
-    prepared.result(&solved, options, annotations.fps.unwrap_or(DEFAULT_FPS))
-}
-
-/// [`reconstruct`] without known lengths: measured on the clip ([`estimate_lengths`], at `height`
-/// metres, from the proportions of `start`), then refined with the depth signs `rounds` times
-/// (lengths → best path → the lengths that make that path cheapest → best path, until the lengths
-/// stop changing; [`refine_lengths`]). Lengths measured so are known only roughly: their candidates'
-/// depths are the expected ones ([`LENGTH_SPREAD`]). Returns the lengths used with the result.
-pub fn reconstruct_measuring_lengths(
-    annotations: &pose2d::Document,
-    prior: &(impl FactoredPrior + Sync),
-    start: &BoneLengths,
-    options: &Options,
-    height: f64,
-    rounds: usize,
-) -> Result<(Reconstruction, MeasuredLengths), LiftError> {
-    options.validate()?;
-    let prepared = Prepared::new(annotations, options, missing::MAX_END_HOLD)?;
-    let tracks = &prepared.tracks;
-    let mut measured =
-        estimate_lengths(&tracks.points, &tracks.seen, &prepared.numbers, start, &options.scale, height)?;
-    let spread = LENGTH_SPREAD;
-    if let Camera::Pinhole { focal } = options.camera {
-        // Those are lengths at the root's depth: measure again at each segment's depth in the
-        // solution at the first measure.
-        let factors = prepared.solve(prior, &measured.lengths, spread, options)?.depth_factors(focal);
-        measured = estimate_lengths_corrected(
-            &tracks.points,
-            &tracks.seen,
-            &factors,
-            &prepared.numbers,
-            start,
-            &options.scale,
-            height,
-        )?;
-    }
-    // The search scores a fixed number of frames, so that its time does not grow with the clip: a
-    // longer clip's sampled runs are solved alone, at the whole clip's scales, for it.
-    let sample = proportions::refine_sample(prepared.numbers.len());
-    let whole = sample.len() == prepared.numbers.len();
-    let mut solved: Option<Solved> = None;
-    for _ in 0..rounds {
-        let (points, configs) = if whole {
-            let s = prepared.solve(prior, &measured.lengths, spread, options)?;
-            let sampled = (s.points.clone(), s.path.clone());
-            solved = Some(s);
-            sampled
-        } else {
-            prepared.solve_runs(prior, (&measured.lengths, spread), options, &sample)?
-        };
-        let seen: Vec<[bool; JOINT_COUNT]> = sample.iter().map(|n| tracks.seen[*n]).collect();
-        let numbers: Vec<u64> = sample.iter().map(|n| prepared.numbers[*n]).collect();
-        let follows: Vec<bool> = sample.iter().enumerate().map(|(i, n)| i > 0 && sample[i - 1] + 1 == *n).collect();
-        let path = LiftedPath {
-            follows: &follows,
-            points: &points,
-            seen: &seen,
-            numbers: &numbers,
-            projection: &prepared.projection,
-            configs: &configs,
-        };
-        let refined = refine_lengths(&path, prior, &measured, spread, options)?;
-        if refined == measured.lengths {
-            break;
-        }
-        measured.lengths = refined;
-        solved = None;
-    }
-    let solved = match solved {
-        Some(solved) => solved,
-        None => prepared.solve(prior, &measured.lengths, spread, options)?,
-    };
-    Ok((prepared.result(&solved, options, annotations.fps.unwrap_or(DEFAULT_FPS))?, measured))
-}
-
-/// The tracks of a clip, checked, with their frame numbers, frame rate and camera.
-struct Prepared {
-    numbers: Vec<u64>,
-    fps: f64,
-    tracks: Tracks,
-    projection: Projection,
-}
-
-/// One solution at given lengths: the points lifted (unknown joints placed), candidates (3.6 kB a
-/// frame) and scores (1.1 kB), each collected straight into place, the path and the scales.
-struct Solved {
-    points: Vec<Points2>,
-    frames: Vec<FrameCandidates>,
-    scores: Vec<FrameScores>,
-    /// The sign network's logits, when its evidence is in `scores`.
-    sign_logits: Option<Vec<[f64; pointlight_skeleton::SEGMENT_COUNT]>>,
-    path: Vec<Config>,
-    scales: Vec<f64>,
-}
-
-impl Solved {
-    /// Each frame's [`depth_factors`] in this solution, its root `focal / scale` from the camera.
-    fn depth_factors(&self, focal: f64) -> Vec<DepthFactors> {
-        (0..self.path.len())
-            .map(|n| depth_factors(&self.frames[n].camera_pose(self.path[n]), focal / self.scales[n]))
-            .collect()
-    }
-}
-
-impl Prepared {
-    fn new(annotations: &pose2d::Document, options: &Options, max_end_hold: u64) -> Result<Prepared, LiftError> {
-        if annotations.frames.is_empty() {
-            return Err(LiftError::value("the frame list is empty"));
-        }
-        let numbers: Vec<u64> = annotations.frames.iter().map(|f| f.frame).collect();
-        let tracks = input_tracks(annotations, options, max_end_hold)?;
-        for (number, known) in numbers.iter().zip(&tracks.known) {
-            missing::check_known(known).map_err(|m| LiftError::value(m).at_frame(*number))?;
-        }
-        let projection = missing::projection(options.camera, annotations.image_size, &tracks.points, &tracks.seen);
-        Ok(Prepared { numbers, fps: annotations.fps.unwrap_or(DEFAULT_FPS), tracks, projection })
-    }
-
-    /// Candidates and scores of every frame at `scales`, and the chosen configurations, for lengths
-    /// known to within `spread` ([`FrameCandidates::with_spread`]).
-    fn solve_at(
-        &self,
-        prior: &(impl FactoredPrior + Sync),
-        (lengths, spread): (&BoneLengths, f64),
-        options: &Options,
-        scales: Vec<f64>,
-    ) -> Result<Solved, LiftError> {
-        let (tracks, numbers, projection) = (&self.tracks, &self.numbers, &self.projection);
-        let points: Vec<Points2> = (0..numbers.len())
-            .into_par_iter()
-            .map(|n| {
-                let (points, known) = (&tracks.points[n], &tracks.known[n]);
-                if known.iter().all(|k| *k) {
-                    Ok(*points)
-                } else {
-                    missing::infer_missing(points, known, projection, scales[n], lengths, prior)
-                        .map_err(|e| e.at_frame(numbers[n]))
-                }
-            })
-            .collect::<Result<_, LiftError>>()?;
-        let frames: Vec<FrameCandidates> = points
-            .par_iter()
-            .zip(&scales)
-            .map(|(points, &s)| FrameCandidates::with_spread(points, projection, s, lengths, spread))
-            .collect();
-        let (scores, sign_logits) = single::frame_scores(prior, &frames, (&points, self.fps), options.sign_weight);
-        // One frame has no travel: the DP would only repeat the single-frame search in f32.
-        let path = match options.search {
-            Search::Sequence if frames.len() > 1 => steady::sequence_path(&frames, &scores, options),
-            _ => scores.iter().map(|s| s.best().0).collect(),
-        };
-        Ok(Solved { points, frames, scores, sign_logits, path, scales })
-    }
-
-    /// The frames of `range` alone.
-    fn subset(&self, range: std::ops::Range<usize>) -> Prepared {
-        let t = &self.tracks;
-        Prepared {
-            numbers: self.numbers[range.clone()].to_vec(),
-            fps: self.fps,
-            tracks: Tracks {
-                points: t.points[range.clone()].to_vec(),
-                seen: t.seen[range.clone()].to_vec(),
-                known: t.known[range.clone()].to_vec(),
-                relabelled: t.relabelled[range].to_vec(),
-            },
-            projection: self.projection,
-        }
-    }
-
-    /// The points lifted and the path of the frames of `sample` (increasing indices), each run of
-    /// consecutive frames solved alone at the whole clip's scales (no perspective correction).
-    fn solve_runs(
-        &self,
-        prior: &(impl FactoredPrior + Sync),
-        lengths: (&BoneLengths, f64),
-        options: &Options,
-        sample: &[usize],
-    ) -> Result<(Vec<Points2>, Vec<Config>), LiftError> {
-        let (tracks, numbers) = (&self.tracks, &self.numbers);
-        let scales = estimate_scales(&tracks.points, Some(&tracks.seen), numbers, lengths.0, &options.scale)?;
-        let (mut points, mut path) = (Vec::with_capacity(sample.len()), Vec::with_capacity(sample.len()));
-        let mut rest = sample;
-        while let Some(&start) = rest.first() {
-            let run = rest.iter().enumerate().take_while(|(i, n)| **n == start + i).count();
-            let solved = self.subset(start..start + run).solve_at(
-                prior,
-                lengths,
-                options,
-                scales[start..start + run].to_vec(),
-            )?;
-            points.extend(solved.points);
-            path.extend(solved.path);
-            rest = &rest[run..];
-        }
-        Ok((points, path))
-    }
-
-    /// The solution at `lengths` (known to within `spread`), with the scales estimated from them.
-    fn solve(
-        &self,
-        prior: &(impl FactoredPrior + Sync),
-        lengths: &BoneLengths,
-        spread: f64,
-        options: &Options,
-    ) -> Result<Solved, LiftError> {
-        let (tracks, numbers) = (&self.tracks, &self.numbers);
-        let scales = estimate_scales(&tracks.points, Some(&tracks.seen), numbers, lengths, &options.scale)?;
-        let solved = self.solve_at(prior, (lengths, spread), options, scales)?;
-        let Camera::Pinhole { focal } = options.camera else {
-            return Ok(solved);
-        };
-        // Through a pinhole, limbs nearer the camera than the root look too long for the root's
-        // depth and push the first bounds up: correct each by its depth in the first solution,
-        // and solve again.
-        let scales = estimate_scales_corrected(
-            &tracks.points,
-            &tracks.seen,
-            &solved.depth_factors(focal),
-            numbers,
-            lengths,
-            &options.scale,
-        )?;
-        self.solve_at(prior, (lengths, spread), options, scales)
-    }
-
-    fn result(&self, solved: &Solved, options: &Options, fps: f64) -> Result<Reconstruction, LiftError> {
-        let Solved { frames, scores, sign_logits, path, scales, .. } = solved;
-        // The scores hold the sign network's evidence too: the prior's own share is reported.
-        let candidate = |n: usize, config: Config, score: f64| Candidate {
-            config,
-            log_prior: score
-                - sign_logits.as_ref().map_or(0.0, |z| single::sign_evidence(&z[n], options.sign_weight, config)),
-            pose: frames[n].camera_pose(config),
-        };
-        let results = path
-            .iter()
-            .enumerate()
-            .map(|(n, config)| FrameResult {
-                frame: self.numbers[n],
-                chosen: candidate(n, *config, scores[n].log_prior(*config)),
-                scale: scales[n],
-                clamped: frames[n].clamped(*config),
-                candidates: if options.top_k == 0 {
-                    Vec::new()
-                } else {
-                    scores[n].top_k(options.top_k).into_iter().map(|(c, lp)| candidate(n, c, lp)).collect()
-                },
-                inferred: self.tracks.seen[n].map(|seen| !seen),
-                relabelled: self.tracks.relabelled[n],
-            })
-            .collect::<Vec<FrameResult>>();
-        // A tiny figure far from the image centre can land beyond any pose3d reader's range.
-        for f in &results {
-            if let Some(far) = f.chosen.pose.points.iter().flatten().find(|v| !METRES.contains(**v)) {
-                let message = format!(
-                    "the pose lands {far:.3e} m from the camera's axis, outside ±{} m (a figure a few pixels tall \
-                     far from the image centre?)",
-                    METRES.max
-                );
-                return Err(LiftError::value(message).at_frame(f.frame));
-            }
-        }
-        Ok(Reconstruction { fps, frames: results })
-    }
-}
-
 /// The 2D tracks the pipeline lifts, before the prior places what is still unknown.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Tracks {
@@ -633,21 +342,6 @@ pub fn input_tracks(annotations: &pose2d::Document, options: &Options, max_end_h
             Ok(Tracks { points: raw, known: seen.clone(), seen, relabelled })
         }
     }
-}
-
-/// The bone lengths measured on the annotations' own clicks (tracks smoothed as `options` asks),
-/// at `height` metres, from the proportions of `start` ([`estimate_lengths`]; orthographic:
-/// a pinhole's perspective is not corrected for).
-pub fn lengths_from_clip(
-    annotations: &pose2d::Document,
-    start: &BoneLengths,
-    options: &Options,
-    height: f64,
-) -> Result<MeasuredLengths, LiftError> {
-    options.validate()?;
-    let tracks = input_tracks(annotations, options, missing::MAX_END_HOLD)?;
-    let numbers: Vec<u64> = annotations.frames.iter().map(|f| f.frame).collect();
-    estimate_lengths(&tracks.points, &tracks.seen, &numbers, start, &options.scale, height)
 }
 
 impl Reconstruction {

@@ -46,8 +46,7 @@ const MAX_SWEEPS: usize = 3;
 /// End gaps of at most this many frames (0.8 s at 30 fps) hold the joint's nearest seen offset
 /// from its anchor; longer ones are left to the prior in each frame. Holding wins on short gaps
 /// and the prior on long ones, because a held limb drifts from the moving body; `eval missing`
-/// measures where they cross (`docs/eval-missing.md`). Public as [`crate::reconstruct`]'s choice,
-/// for [`crate::reconstruct_with_end_hold`] and [`crate::input_tracks`] to be called with.
+/// measures where they cross (`docs/eval-missing.md`), with [`crate::PreparedClip::with_end_hold`].
 pub const MAX_END_HOLD: u64 = 25;
 
 /// The joint a missing joint's disk hangs off, and the segment between them: the other joint of

@@ -14,7 +14,6 @@ use rayon::prelude::*;
 
 /// The quantile of a segment's image length (in metres at the frame's scale) taken as its length:
 /// high, because most frames foreshorten a segment, but below 1, because click noise stretches it.
-/// Public, like [`LENGTH_SPREAD`] and [`LENGTH_ROUNDS`], for `eval lengths` to state the method it measured.
 pub const LENGTH_QUANTILE: f64 = 0.95;
 
 /// How well lengths measured on a clip are known, as a share of each: their candidates' depths are

@@ -2,9 +2,8 @@
 //! which the pose3d is written. The command line, annotate's "reconstruct now" and the evaluation
 //! call it, so that they run one policy (where the lengths come from, what a single frame gets).
 
-use crate::LENGTH_REFINE_ROUNDS;
 use crate::{
-    reconstruct, reconstruct_measuring_lengths, BoneLengths, FactoredPrior, LiftError, Options, Reconstruction, Search,
+    BoneLengths, FactoredPrior, LiftError, Options, PreparedClip, Reconstruction, Search, LENGTH_REFINE_ROUNDS,
 };
 use pointlight_skeleton::{pose2d, pose3d, Segment, SEGMENT_COUNT};
 
@@ -101,27 +100,26 @@ impl Request<'_> {
             BoneLengths::new(mean)
                 .map_err(|e| LiftError::new(e.kind(), format!("the model's mean lengths: {}", e.message)))
         };
+        let clip = PreparedClip::new(annotations, options)?;
         let single = options.search == Search::Single || annotations.frames.len() < 2;
         let unmeasured = [false; SEGMENT_COUNT];
+        let at_lengths = |lengths: &BoneLengths| clip.result(&clip.solve(prior, lengths, 0.0, options)?, options);
         let with_mean = |height: Option<f64>| -> Result<_, LiftError> {
             let lengths = height.map_or_else(mean, |h| mean()?.scaled_to_height(h))?;
             let used = LengthsUsed::Mean { scaled: height.is_some() };
-            Ok((reconstruct(annotations, prior, &lengths, options)?, lengths, used, unmeasured, unmeasured))
+            Ok((at_lengths(&lengths)?, lengths, used, unmeasured, unmeasured))
         };
         let (reconstruction, lengths, lengths_used, from_model, raised) = match &request.lengths {
-            Lengths::Given(lengths) => {
-                let reconstruction = reconstruct(annotations, prior, lengths, options)?;
-                (reconstruction, *lengths, LengthsUsed::Given, unmeasured, unmeasured)
-            }
+            Lengths::Given(lengths) => (at_lengths(lengths)?, *lengths, LengthsUsed::Given, unmeasured, unmeasured),
             Lengths::Mean { height } => with_mean(*height)?,
             Lengths::Estimated { height } if single => with_mean(*height)?,
             Lengths::Estimated { height } | Lengths::Measured { height } => {
                 let start = mean()?;
                 let at = height.unwrap_or_else(|| start.implied_height());
-                let (reconstruction, measured) =
-                    reconstruct_measuring_lengths(annotations, prior, &start, options, at, LENGTH_REFINE_ROUNDS)?;
+                let (solved, measured) =
+                    clip.solve_measuring_lengths(prior, &start, options, at, LENGTH_REFINE_ROUNDS)?;
                 let used = LengthsUsed::Estimated { scaled: height.is_some() };
-                (reconstruction, measured.lengths, used, measured.measured.map(|m| !m), measured.raised)
+                (clip.result(&solved, options)?, measured.lengths, used, measured.measured.map(|m| !m), measured.raised)
             }
         };
         Ok(Outcome { reconstruction, lengths, lengths_used, from_model, raised, fps_given: annotations.fps.is_some() })

@@ -191,7 +191,7 @@ fn clips_lifted_without_lengths_keep_the_estimated_lengths_exactly() {
                 .collect(),
         };
         let (result, measured) =
-            pointlight_lift::reconstruct_measuring_lengths(&doc, &prior, &start, &Options::default(), 1.7, 1).unwrap();
+            reconstruct_measuring_lengths(&doc, &prior, &start, &Options::default(), (1.7, 1)).unwrap();
         assert_eq!(result.frames.len(), frames);
         assert!((measured.lengths.implied_height() - 1.7).abs() < 1e-9);
         for f in &result.frames {

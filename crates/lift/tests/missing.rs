@@ -6,8 +6,8 @@ mod common;
 use common::*;
 use pointlight_lift::missing::{anchor, infer_missing, Fit, GRID_RADIUS_STEPS};
 use pointlight_lift::{
-    reconstruct, BoneLengths, Camera, FactoredPrior, FrameCandidates, FrameScores, Options, Points2, Projection,
-    ScaleMode, ScaleOptions, ScaleSegments, Search,
+    BoneLengths, Camera, FactoredPrior, FrameCandidates, FrameScores, Options, Points2, Projection, ScaleMode,
+    ScaleOptions, ScaleSegments, Search,
 };
 use pointlight_skeleton::pose2d;
 use pointlight_skeleton::vec3::{dot, norm, scale, sub};

@@ -2,8 +2,8 @@ mod common;
 
 use common::*;
 use pointlight_lift::{
-    estimate_scales, reconstruct, smooth_robust, Camera, FrameCandidates, FrameScores, Options, Projection, Robustness,
-    ScaleMode, ScaleSegments, Search,
+    estimate_scales, smooth_robust, Camera, FrameCandidates, FrameScores, Options, Projection, Robustness, ScaleMode,
+    ScaleSegments, Search,
 };
 use pointlight_skeleton::pose2d;
 
@@ -201,7 +201,7 @@ fn an_invalid_option_is_refused_before_any_frame() {
         doc.frames[2].points[joint.index()] = None;
     }
     let lifts = |options: &Options| {
-        let measuring = pointlight_lift::reconstruct_measuring_lengths(&doc, &prior, &lengths(), options, 1.7, 1);
+        let measuring = reconstruct_measuring_lengths(&doc, &prior, &lengths(), options, (1.7, 1));
         [reconstruct(&doc, &prior, &lengths(), options).map(|_| ()), measuring.map(|_| ())]
     };
     let single = Options { search: Search::Single, ..Default::default() };
@@ -213,7 +213,7 @@ fn an_invalid_option_is_refused_before_any_frame() {
     let mut bad = single;
     bad.scale.quantile = 1.5;
     let others = [
-        pointlight_lift::lengths_from_clip(&doc, &lengths(), &bad, 1.7).map(|_| ()),
+        pointlight_lift::PreparedClip::new(&doc, &bad).map(|_| ()),
         pointlight_lift::input_tracks(&doc, &bad, 25).map(|_| ()),
     ];
     for e in lifts(&bad).into_iter().chain(others) {

@@ -185,3 +185,29 @@ pub fn released_prior() -> pointlight_prior::Prior {
     let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/prior-v1.bin"));
     pointlight_prior::Prior::load(path).expect("the released model loads")
 }
+
+/// `reconstruct --bone-lengths`: the entry point with `lengths` given.
+pub fn reconstruct(
+    annotations: &pointlight_skeleton::pose2d::Document,
+    prior: &(impl FactoredPrior + Sync),
+    lengths: &BoneLengths,
+    options: &pointlight_lift::Options,
+) -> Result<pointlight_lift::Reconstruction, pointlight_lift::LiftError> {
+    let request =
+        pointlight_lift::Request { annotations, lengths: pointlight_lift::Lengths::Given(*lengths), options: *options };
+    request.run(prior).map(|outcome| outcome.reconstruction)
+}
+
+/// The clip's lengths measured from `start` at `height` metres and refined `rounds` times, and
+/// the reconstruction at them.
+pub fn reconstruct_measuring_lengths(
+    annotations: &pointlight_skeleton::pose2d::Document,
+    prior: &(impl FactoredPrior + Sync),
+    start: &BoneLengths,
+    options: &pointlight_lift::Options,
+    (height, rounds): (f64, usize),
+) -> Result<(pointlight_lift::Reconstruction, pointlight_lift::MeasuredLengths), pointlight_lift::LiftError> {
+    let clip = pointlight_lift::PreparedClip::new(annotations, options)?;
+    let (solved, measured) = clip.solve_measuring_lengths(prior, start, options, height, rounds)?;
+    Ok((clip.result(&solved, options)?, measured))
+}
