@@ -7,7 +7,7 @@
 //! girdle (shoulders, hips) gives the body's right `r` (its left-to-right line with the part
 //! along `t` removed) and forward `f = t × r`.
 
-use pointlight_skeleton::vec3::{cross, dot, midpoint, norm, sub, unit};
+use pointlight_maths::vec3::{cross, dot, midpoint, norm, sub, unit};
 use pointlight_skeleton::{Joint, Point3};
 
 /// The angles reported, each named in the files as [`Angle::name`].
@@ -136,7 +136,7 @@ pub fn flexion_degrees(upper: Point3, lower: Point3) -> f64 {
 /// The angle from `a` to `b` about `axis` (unit), both projected onto the plane normal to it:
 /// positive counter-clockwise looking down `axis` from its tip (right-hand rule).
 pub fn signed_angle_degrees(a: Point3, b: Point3, axis: Point3) -> f64 {
-    let reject = |v: Point3| sub(v, pointlight_skeleton::vec3::scale(axis, dot(v, axis)));
+    let reject = |v: Point3| sub(v, pointlight_maths::vec3::scale(axis, dot(v, axis)));
     let (a, b) = (reject(a), reject(b));
     dot(axis, cross(a, b)).atan2(dot(a, b)).to_degrees()
 }
@@ -150,7 +150,7 @@ struct Girdle {
 
 impl Girdle {
     fn new(up: Point3, left_to_right: Point3) -> Girdle {
-        let right = unit(sub(left_to_right, pointlight_skeleton::vec3::scale(up, dot(left_to_right, up))));
+        let right = unit(sub(left_to_right, pointlight_maths::vec3::scale(up, dot(left_to_right, up))));
         Girdle { up, right, forward: cross(up, right) }
     }
 
@@ -167,7 +167,7 @@ impl Girdle {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use pointlight_skeleton::vec3::add;
+    use pointlight_maths::vec3::add;
     use pointlight_skeleton::JOINT_COUNT;
 
     #[test]

@@ -9,7 +9,7 @@
 use crate::angles::UP;
 use crate::coordination::Limb;
 use crate::kinematics::Kinematics;
-use pointlight_skeleton::vec3::{cross, dot, lerp, norm, sub};
+use pointlight_maths::vec3::{cross, dot, lerp, norm, sub};
 use pointlight_skeleton::{Joint, JOINT_COUNT};
 use serde::Serialize;
 

@@ -11,7 +11,7 @@
 
 use crate::angles::UP;
 use crate::kinematics::Kinematics;
-use pointlight_skeleton::vec3::{cross, dot, midpoint, sub, unit};
+use pointlight_maths::vec3::{cross, dot, midpoint, sub, unit};
 use pointlight_skeleton::{Joint, JOINT_COUNT};
 use serde::Serialize;
 

@@ -2,7 +2,7 @@
 
 pub use crate::angles::{Angle, ANGLE_COUNT};
 use crate::savgol::{SavGol, SavGolError};
-use pointlight_skeleton::vec3::norm;
+use pointlight_maths::vec3::norm;
 use pointlight_skeleton::{Joint, Point3, Sequence, JOINT_COUNT};
 
 /// Smoothed kinematics of every joint, frame-major contiguous buffers `[frame * 12 + joint]`.
@@ -100,7 +100,7 @@ impl Kinematics {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use pointlight_skeleton::vec3::sub;
+    use pointlight_maths::vec3::sub;
     use pointlight_skeleton::Pose;
 
     /// Uniform circular motion of the right wrist: speed ωr, acceleration ω²r towards the centre.
@@ -134,7 +134,7 @@ mod tests {
                 norm(a)
             );
             let to_centre = sub(centre, k.positions[i]);
-            let cos = pointlight_skeleton::vec3::dot(a, to_centre) / (norm(a) * norm(to_centre));
+            let cos = pointlight_maths::vec3::dot(a, to_centre) / (norm(a) * norm(to_centre));
             assert!(cos > 0.9999, "acceleration points to the centre at frame {f}: cos {cos}");
             assert!(k.speeds[f * JOINT_COUNT + Joint::LeftWrist.index()] < 1e-12, "still joints stay still");
         }

@@ -4,8 +4,9 @@
 
 use crate::kinematics::{Angle, ANGLE_COUNT};
 use crate::Analysis;
-use pointlight_skeleton::vec3::norm;
-use pointlight_skeleton::{write_folder_atomic, Joint, Point3, JOINT_COUNT};
+use pointlight_fileio::write_folder_atomic;
+use pointlight_maths::vec3::norm;
+use pointlight_skeleton::{Joint, Point3, JOINT_COUNT};
 use serde::ser::{SerializeStruct, Serializer};
 use serde::Serialize;
 use serde_json::Value;

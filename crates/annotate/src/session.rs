@@ -10,11 +10,12 @@
 //! Reopening the same output resumes from the sidecar, else from the pose2d file alone.
 
 use crate::{AnnotateError, Source};
-use pointlight_skeleton::input::{read_text, Content};
+use pointlight_fileio::input::{read_text, Content};
+use pointlight_fileio::{remove_output, write_atomic};
 use pointlight_skeleton::pose2d::{self, Point};
 use pointlight_skeleton::ranges::{FPS, FRAME_COUNT, IMAGE_SIZE, PIXELS};
 use pointlight_skeleton::InputErrorKind::{Io, Parameter, Syntax, Value, Version};
-use pointlight_skeleton::{remove_output, write_atomic, Joint, JOINT_COUNT};
+use pointlight_skeleton::{Joint, JOINT_COUNT};
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use std::collections::BTreeMap;

@@ -10,8 +10,8 @@
 //! that is +z, the way the rig's T-pose faces (its elbows bend towards +z).
 
 use crate::rotation::{apply, mul, reject, Mat3, IDENTITY};
-use pointlight_skeleton::mat3::axis_rotation;
-use pointlight_skeleton::vec3::{add, cross, dot, normalized, sub};
+use pointlight_maths::mat3::axis_rotation;
+use pointlight_maths::vec3::{add, cross, dot, normalized, sub};
 use pointlight_skeleton::{Joint, Point3, Pose, Sequence};
 
 const UP: Point3 = [0.0, 1.0, 0.0];
@@ -109,7 +109,7 @@ pub fn rotation_onto(from: Point3, to: Point3) -> Mat3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use pointlight_skeleton::vec3::scale;
+    use pointlight_maths::vec3::scale;
 
     fn assert_close(m: &Mat3, expected: &Mat3, tolerance: f64) {
         for r in 0..3 {

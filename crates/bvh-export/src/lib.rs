@@ -19,7 +19,8 @@ pub use rig::{RestPose, RigJoint, RIG, RIG_JOINT_COUNT};
 pub use solve::{solve, solve_with_rest, Animation, Residual, SolveError};
 pub use write::{write_bvh, Units};
 
-use pointlight_skeleton::{write_atomic, Sequence};
+use pointlight_fileio::write_atomic;
+use pointlight_skeleton::Sequence;
 use std::path::{Path, PathBuf};
 
 /// Why an export failed.

@@ -1,9 +1,7 @@
-//! Orthonormal frames from bone directions; the rotation algebra itself is `pointlight_skeleton::mat3`.
+//! Orthonormal frames from bone directions; the rotation algebra itself is `pointlight_maths::mat3`.
 
-pub use pointlight_skeleton::mat3::{
-    apply, from_euler_zxy, mul, to_euler_zxy_near, transpose, EulerZxy, Mat3, IDENTITY,
-};
-use pointlight_skeleton::vec3::{cross, dot, normalized, scale, sub};
+pub use pointlight_maths::mat3::{apply, from_euler_zxy, mul, to_euler_zxy_near, transpose, EulerZxy, Mat3, IDENTITY};
+use pointlight_maths::vec3::{cross, dot, normalized, scale, sub};
 use pointlight_skeleton::Point3;
 
 /// The part of `v` orthogonal to the unit vector `axis`.
@@ -27,7 +25,7 @@ fn columns(a: Point3, b: Point3, c: Point3) -> Mat3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use pointlight_skeleton::vec3::norm;
+    use pointlight_maths::vec3::norm;
 
     #[test]
     fn frame_is_orthonormal_and_keeps_its_primary_axis() {

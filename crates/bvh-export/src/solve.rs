@@ -14,7 +14,7 @@
 
 use crate::rig::{RestPose, CHEST, HIPS, RIG, RIG_JOINT_COUNT, SPINE};
 use crate::rotation::{self, apply, frame, mul, reject, transpose, EulerZxy, Mat3};
-use pointlight_skeleton::vec3::{add, cross, dot, norm, normalized, scale, sub};
+use pointlight_maths::vec3::{add, cross, dot, norm, normalized, scale, sub};
 use pointlight_skeleton::{Joint, Point3, Pose, Segment, Sequence, JOINT_COUNT};
 
 /// Rotations and root translations for every frame of a sequence, on a fixed rest pose.

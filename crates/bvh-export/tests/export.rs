@@ -2,7 +2,7 @@ mod synthetic;
 
 use pointlight_bvh_export::rotation::{apply, from_euler_zxy, mul};
 use pointlight_bvh_export::{export_bvh, solve, Grounding, Placement, Units, RIG, RIG_JOINT_COUNT};
-use pointlight_skeleton::vec3::dot;
+use pointlight_maths::vec3::dot;
 use pointlight_skeleton::{Endpoint, Joint, Segment};
 use std::path::Path;
 

@@ -4,8 +4,8 @@
 use pointlight_bvh_export::ground::{facing_direction, trunk_direction};
 use pointlight_bvh_export::rotation::{apply, mul, Mat3};
 use pointlight_bvh_export::Grounding;
-use pointlight_skeleton::mat3::axis_rotation;
-use pointlight_skeleton::vec3::{add, dot, norm, sub};
+use pointlight_maths::mat3::axis_rotation;
+use pointlight_maths::vec3::{add, dot, norm, sub};
 use pointlight_skeleton::{Joint, Point3, Pose, Sequence, JOINT_COUNT};
 
 const LEAN_DEGREES: f64 = 7.9;
@@ -90,7 +90,7 @@ fn the_facing_direction_of_a_body_with_its_left_along_x_is_z_where_its_knees_poi
     {
         let (h, k, a) = (pose.joint(hip), pose.joint(knee), pose.joint(ankle));
         let on_line =
-            add(h, pointlight_skeleton::vec3::scale(sub(a, h), dot(sub(k, h), sub(a, h)) / dot(sub(a, h), sub(a, h))));
+            add(h, pointlight_maths::vec3::scale(sub(a, h), dot(sub(k, h), sub(a, h)) / dot(sub(a, h), sub(a, h))));
         assert!(dot(sub(k, on_line), facing) > 0.0);
     }
     // Turned to face +x, it faces +x.

@@ -60,7 +60,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     // is on disk already: the signal handler (which also removes an interrupted save's temporary
     // file) only prints it, then ends the process as the signal would.
     let (watched, output) = (app.clone(), args.output.clone());
-    pointlight_skeleton::before_signal_exit(move || eprintln!("{}", summary(watched.progress(), &output)));
+    pointlight_fileio::before_signal_exit(move || eprintln!("{}", summary(watched.progress(), &output)));
     let mut stdout = std::io::stdout();
     writeln!(stdout, "{}", listener.url()).and_then(|()| stdout.flush()).map_err(Failure::other)?;
     eprintln!(

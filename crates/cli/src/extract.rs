@@ -3,11 +3,12 @@
 
 use crate::{output_failure, refuse_overwriting, Failure};
 use indicatif::{ProgressBar, ProgressStyle};
+use pointlight_fileio::{write_atomic, STDOUT};
 use pointlight_mocap::{
     extract_tree, is_zip, parse_fps, parse_units, read_motion_file, Axis, ExtractOptions, FrameRates, JointMap,
     TreeReport,
 };
-use pointlight_skeleton::{pose3d::Document, write_atomic, Sequence, STDOUT};
+use pointlight_skeleton::{pose3d::Document, Sequence};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 

@@ -4,15 +4,16 @@
 
 use crate::{output_failure, refuse_overwriting, refuse_stdout, shown, Failure};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use pointlight_fileio::input::{read_text, Content};
+use pointlight_fileio::{remove_output, write_atomic};
 use pointlight_mocap::{extract_tree, ExtractOptions, FrameRateRule, FrameRates, MocapError, PathGlobs};
 use pointlight_prior::data::{data_digest, subject_of};
 use pointlight_prior::{
     checksum_hex, evaluate, train, DataOrigin, HeldOut, Prior, SignTraining, SourceSummary, Take, TrainEvent,
     TrainParams, Trained, Weighting,
 };
-use pointlight_skeleton::input::{read_text, Content};
 use pointlight_skeleton::ranges::FPS;
-use pointlight_skeleton::{remove_output, write_atomic, Sequence};
+use pointlight_skeleton::Sequence;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::time::Instant;

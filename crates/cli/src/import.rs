@@ -80,7 +80,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         image_size: args.image_size.map(|s| [s[0], s[1]]),
     };
     let imported = pointlight_import::import(format, &args.input, &options)?;
-    pointlight_skeleton::write_atomic(&args.output, |w| imported.document.write_json(w))
+    pointlight_fileio::write_atomic(&args.output, |w| imported.document.write_json(w))
         .map_err(|e| output_failure(&args.output, e))?;
     let min = args.min_confidence.unwrap_or(format.default_min_confidence());
     eprintln!(

@@ -209,7 +209,7 @@ fn same_file(a: &Path, b: &Path) -> bool {
 
 /// Refuses `-` (standard output) for `flag` where a command needs a file, saying why.
 pub fn refuse_stdout(flag: &str, output: &Path, why: &str) -> Result<(), Failure> {
-    if output.as_os_str() == pointlight_skeleton::STDOUT {
+    if output.as_os_str() == pointlight_fileio::STDOUT {
         Err(Failure::input(format!("{flag} -: {why}")))
     } else {
         Ok(())
@@ -218,7 +218,7 @@ pub fn refuse_stdout(flag: &str, output: &Path, why: &str) -> Result<(), Failure
 
 /// An output path as messages name it.
 pub fn shown(output: &Path) -> String {
-    if output.as_os_str() == pointlight_skeleton::STDOUT {
+    if output.as_os_str() == pointlight_fileio::STDOUT {
         "standard output".to_string()
     } else {
         output.display().to_string()
@@ -247,7 +247,7 @@ pub fn shell_word(path: &Path) -> String {
 
 /// Has the signal handlers remove the temporary files of an interrupted write; a binary calls it first.
 pub fn clean_up_on_signals(program: &str) {
-    if let Err(e) = pointlight_skeleton::remove_temp_files_on_signals() {
+    if let Err(e) = pointlight_fileio::remove_temp_files_on_signals() {
         eprintln!("{program}: warning: an interrupted run may leave temporary files: {e}");
     }
 }

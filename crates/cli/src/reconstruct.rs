@@ -305,15 +305,15 @@ pub fn run(args: Args) -> Result<(), Failure> {
         );
     }
     if args.estimate_lengths_only {
-        return pointlight_skeleton::write_atomic(&args.output, |w| writeln!(w, "{}", outcome.lengths.to_json()))
+        return pointlight_fileio::write_atomic(&args.output, |w| writeln!(w, "{}", outcome.lengths.to_json()))
             .map_err(|e| output_failure(&args.output, e));
     }
     let (result, source) = (&outcome.reconstruction, outcome.lengths_used.describe());
     let document = outcome.to_pose3d();
     let written = if csv {
-        pointlight_skeleton::write_atomic(&args.output, |w| result.write_csv(w))
+        pointlight_fileio::write_atomic(&args.output, |w| result.write_csv(w))
     } else {
-        pointlight_skeleton::write_atomic(&args.output, |w| document.write_json(w))
+        pointlight_fileio::write_atomic(&args.output, |w| document.write_json(w))
     };
     written.map_err(|e| output_failure(&args.output, e))?;
     // The BVH after the main output, so that a failure of either leaves neither.
@@ -322,7 +322,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         if let Err(failure) =
             crate::export_bvh::write_bvh_file(&document, &args.annotations, bvh, args.bvh_units, placement)
         {
-            let _ = pointlight_skeleton::remove_output(&args.output);
+            let _ = pointlight_fileio::remove_output(&args.output);
             return Err(failure);
         }
     }

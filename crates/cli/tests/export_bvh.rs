@@ -198,7 +198,7 @@ fn blender_imports_the_grounded_animation_standing_on_the_floor() {
         let grounding = pointlight_bvh_export::Grounding::of(&sequence);
         let grounded = dir.path().join("grounded.pose3d.json");
         let written = pointlight_skeleton::pose3d::Document::from_sequence(&grounding.grounded(&sequence));
-        pointlight_skeleton::write_atomic(&grounded, |w| written.write_json(w)).unwrap();
+        pointlight_fileio::write_atomic(&grounded, |w| written.write_json(w)).unwrap();
 
         let bvh = dir.path().join("grounded.bvh");
         let run = export(&poses, &bvh, units, &[]);

@@ -46,7 +46,7 @@ fn main() {
         }
     }
     let path = std::path::Path::new(&args[3]);
-    let result = pointlight_skeleton::write_atomic(path, |w| {
+    let result = pointlight_fileio::write_atomic(path, |w| {
         let mut z = [0.0; DIM];
         let mut line = String::with_capacity(DIM * 16);
         for _ in 0..rows {

@@ -10,7 +10,7 @@
 //! without FMA, calls the slower software fma: correct, just not the fast path).
 
 use crate::simd::{exp_neg_f32, ln_f32};
-use pointlight_skeleton::multiversion;
+use pointlight_simd::multiversion;
 use std::cell::RefCell;
 
 const LANES: usize = 16;

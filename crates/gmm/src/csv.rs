@@ -1,6 +1,6 @@
 //! Reading a CSV of vectors (one per line, no header), for `train-prior gmm` and the benchmarks.
 
-use pointlight_skeleton::input::{read_text, Content};
+use pointlight_fileio::input::{read_text, Content};
 use std::path::{Path, PathBuf};
 
 /// The largest magnitude of a value: the EM sums squares of them, and 1e308 overflows.

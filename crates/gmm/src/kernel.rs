@@ -21,7 +21,7 @@
 
 use crate::simd::exp_neg;
 use crate::GaussianMixture;
-use pointlight_skeleton::multiversion;
+use pointlight_simd::multiversion;
 use rayon::prelude::*;
 use std::sync::Mutex;
 

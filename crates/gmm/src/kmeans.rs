@@ -9,7 +9,7 @@ use crate::kernel::{block_count, block_rows, for_each_block, per_thread, CHUNK};
 use crate::GaussianMixture;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
-use pointlight_skeleton::multiversion;
+use pointlight_simd::multiversion;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;

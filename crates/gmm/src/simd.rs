@@ -2,7 +2,7 @@
 //!
 //! The element-wise loops of the hot paths (Mahalanobis sums, log-sum-exp, scaling by
 //! responsibilities) are compiled again for AVX-512 and AVX2+FMA and picked at run time by
-//! `pointlight_skeleton::multiversion!`; the helpers here are `#[inline(always)]` and branch-free
+//! `pointlight_simd::multiversion!`; the helpers here are `#[inline(always)]` and branch-free
 //! so that LLVM vectorises them there.
 
 /// e^x for x ≤ 0 (log-sum-exp only exponentiates `value - max`), relative error below 4e-16 (two ulps);

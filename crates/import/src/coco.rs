@@ -18,7 +18,7 @@
 use crate::detections::{check_confidence, check_keypoint, number_frames};
 use crate::json::{self, index, numbers};
 use crate::{BoundingBox, DetectedFrame, Detection, Detections, ImportError};
-use pointlight_skeleton::input::Content;
+use pointlight_fileio::input::Content;
 use pointlight_skeleton::json::UniqueValue;
 use pointlight_skeleton::pose2d::Point;
 use pointlight_skeleton::ranges::{IMAGE_SIZE, PIXELS};

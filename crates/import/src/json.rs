@@ -1,7 +1,7 @@
 //! Small helpers over `serde_json::Value`: parse with line and column, read number lists.
 
 use crate::ImportError;
-use pointlight_skeleton::input::{self, Content};
+use pointlight_fileio::input::{self, Content};
 use pointlight_skeleton::json::UniqueValue;
 use serde::Deserialize;
 use serde_json::value::RawValue;

@@ -21,7 +21,7 @@
 use crate::detections::{check_confidence, check_keypoint, NORMALISED};
 use crate::json::{self, index, show};
 use crate::{DetectedFrame, Detection, Detections, ImportError};
-use pointlight_skeleton::input::Content;
+use pointlight_fileio::input::Content;
 use pointlight_skeleton::pose2d::Point;
 use pointlight_skeleton::ranges::{FPS, IMAGE_SIZE};
 use pointlight_skeleton::InputErrorKind as Kind;

@@ -7,7 +7,7 @@
 use crate::detections::{check_confidence, check_keypoint, number_frames};
 use crate::json::{self, numbers};
 use crate::{DetectedFrame, Detection, Detections, ImportError};
-use pointlight_skeleton::input::Content;
+use pointlight_fileio::input::Content;
 use pointlight_skeleton::pose2d::Point;
 use pointlight_skeleton::ranges::PIXELS;
 use pointlight_skeleton::InputErrorKind::{Syntax, Value};

@@ -4,7 +4,7 @@
 //! 11 segment names ([`Segment::name`]), each a number of metres within [`BONE_LENGTH`].
 
 use crate::LiftError;
-use pointlight_skeleton::input::{read_text, Content};
+use pointlight_fileio::input::{read_text, Content};
 use pointlight_skeleton::json::UniqueMap;
 use pointlight_skeleton::ranges::Bounds;
 use pointlight_skeleton::InputErrorKind::{Syntax, Version};

@@ -21,7 +21,7 @@
 
 use crate::config::{lower_key, upper_key, Config, LOWER_COUNT, UPPER_COUNT};
 use crate::BoneLengths;
-use pointlight_skeleton::vec3::{add, dot, scale, sub};
+use pointlight_maths::vec3::{add, dot, scale, sub};
 use pointlight_skeleton::{Joint, Point3, Pose, Segment, JOINT_COUNT};
 
 pub use pointlight_skeleton::pose2d::Points2;

@@ -84,7 +84,7 @@ use std::io::Write;
 /// turn (docs/eval.md).
 pub const DEFAULT_ALPHA: f64 = 0.01;
 
-/// The α that [`reconstruct`] and `--alpha` take: 0 (travel alone) to far past any tuned value,
+/// The α that [`Options::alpha`] and `--alpha` take: 0 (travel alone) to far past any tuned value,
 /// short of what would overflow the programme's f32 costs.
 pub const ALPHA: Bounds = Bounds { min: 0.0, max: 1e3, unit: "" };
 

@@ -74,15 +74,15 @@ impl FactoredPrior for pointlight_prior::Prior {
     }
 
     fn upper_terms(&self, poses: &[Pose], out: &mut [f64]) {
-        score_batch(self.upper_gmm(), poses, pointlight_prior::upper_features, out)
+        pointlight_prior::Prior::upper_terms(self, poses, out)
     }
 
     fn lower_terms(&self, poses: &[Pose], out: &mut [f64]) {
-        score_batch(self.lower_gmm(), poses, pointlight_prior::lower_features, out)
+        pointlight_prior::Prior::lower_terms(self, poses, out)
     }
 
     fn coupling_terms(&self, poses: &[Pose], out: &mut [f64]) {
-        score_batch(self.coupling_gmm(), poses, pointlight_prior::coupling_features, out)
+        pointlight_prior::Prior::coupling_terms(self, poses, out)
     }
 
     fn mean_lengths(&self) -> Option<[f64; SEGMENT_COUNT]> {
@@ -91,36 +91,5 @@ impl FactoredPrior for pointlight_prior::Prior {
 
     fn sign_logits(&self, frames: &[Points2], fps: f64) -> Option<Vec<[f64; SEGMENT_COUNT]>> {
         self.signs().map(|model| model.logits(frames, fps))
-    }
-}
-
-/// Poses whose features are gathered on the stack per batch call: one frame's largest term (64).
-const BATCH: usize = 64;
-
-/// Scores the features of `poses` in batches of [`BATCH`] gathered on the stack (no allocation
-/// per frame); a degenerate pose (non-finite features, e.g. a zero-length segment) gets −∞ as in
-/// the per-pose terms.
-fn score_batch<const D: usize>(
-    gmm: &pointlight_gmm::GaussianMixture,
-    poses: &[Pose],
-    features: fn(&Pose) -> [f64; D],
-    out: &mut [f64],
-) {
-    let mut rows = [[0.0; D]; BATCH];
-    let mut finite = [true; BATCH];
-    for (poses, out) in poses.chunks(BATCH).zip(out.chunks_mut(BATCH)) {
-        for ((row, ok), pose) in rows.iter_mut().zip(&mut finite).zip(poses) {
-            *row = features(pose);
-            *ok = row.iter().all(|v| v.is_finite());
-            if !*ok {
-                *row = [0.0; D];
-            }
-        }
-        gmm.log_density_batch(rows[..poses.len()].as_flattened(), out);
-        for (o, ok) in out.iter_mut().zip(finite) {
-            if !ok {
-                *o = f64::NEG_INFINITY;
-            }
-        }
     }
 }

@@ -22,7 +22,8 @@
 
 use crate::config::{lower_key, upper_key, Config, CONFIG_COUNT, LOWER_COUNT, UPPER_COUNT};
 use crate::{FrameCandidates, FrameScores};
-use pointlight_skeleton::{multiversion, Point3, JOINT_COUNT};
+use pointlight_simd::multiversion;
+use pointlight_skeleton::{Point3, JOINT_COUNT};
 use rayon::prelude::*;
 
 /// Min-plus operations per frame pair of the factored step.

@@ -9,8 +9,8 @@ use pointlight_lift::{
     BoneLengths, Camera, FactoredPrior, FrameCandidates, FrameScores, Options, Points2, Projection, ScaleMode,
     ScaleOptions, ScaleSegments, Search,
 };
+use pointlight_maths::vec3::{dot, norm, scale, sub};
 use pointlight_skeleton::pose2d;
-use pointlight_skeleton::vec3::{dot, norm, scale, sub};
 use pointlight_skeleton::{Joint, Point3, Pose, Segment, JOINT_COUNT};
 
 const CENTRE: [f64; 2] = [320.0, 240.0];
@@ -81,19 +81,19 @@ fn grid_search_finds_the_direction_where_the_prior_peaks() {
         // The pose with the segment along the target; the joint's limb moves with it.
         let mut pose = random_pose(&mut rng(seed as u64), &lengths);
         let sign = if segment.endpoints().1 == pointlight_skeleton::Endpoint::Joint(joint) { 1.0 } else { -1.0 };
-        let along = |from: Point3, length: f64| pointlight_skeleton::vec3::add(from, scale(target, sign * length));
+        let along = |from: Point3, length: f64| pointlight_maths::vec3::add(from, scale(target, sign * length));
         // Moves `joint` to `wanted`, and its limb with it.
         let move_chain = |pose: &mut Pose, joint: Joint, wanted: Point3| {
             let shift = sub(wanted, pose.joint(joint));
             for j in Joint::ALL.into_iter().filter(|j| {
                 j.is_upper() == joint.is_upper() && j.index() % 2 == joint.index() % 2 && j.index() >= joint.index()
             }) {
-                pose.points[j.index()] = pointlight_skeleton::vec3::add(pose.points[j.index()], shift);
+                pose.points[j.index()] = pointlight_maths::vec3::add(pose.points[j.index()], shift);
             }
         };
         if matches!(segment, Segment::Shoulders | Segment::Hips) {
             // A pair turns about its midpoint, so that the torso keeps its length.
-            let mid = scale(pointlight_skeleton::vec3::add(pose.joint(parent), pose.joint(joint)), 0.5);
+            let mid = scale(pointlight_maths::vec3::add(pose.joint(parent), pose.joint(joint)), 0.5);
             move_chain(&mut pose, joint, along(mid, lengths.get(segment) / 2.0));
             move_chain(&mut pose, parent, along(mid, -lengths.get(segment) / 2.0));
         } else {

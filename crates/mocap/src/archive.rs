@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use zip::ZipArchive;
 
 /// The largest member we read: the cap on every input file.
-pub const MAX_MEMBER_BYTES: u64 = pointlight_skeleton::input::MAX_INPUT_BYTES;
+pub const MAX_MEMBER_BYTES: u64 = pointlight_fileio::input::MAX_INPUT_BYTES;
 
 type Archive = ZipArchive<BufReader<File>>;
 

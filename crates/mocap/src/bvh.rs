@@ -9,7 +9,7 @@
 
 use crate::{Anchor, MocapError, NamedTracks};
 use bvh_anim::{Bvh, ChannelType};
-use pointlight_skeleton::mat3::{apply, axis_rotation, mul, Mat3, IDENTITY};
+use pointlight_maths::mat3::{apply, axis_rotation, mul, Mat3, IDENTITY};
 use pointlight_skeleton::ranges::FPS;
 use std::cell::Cell;
 use std::panic::{self, AssertUnwindSafe};

@@ -4,7 +4,7 @@
 use crate::archive::{self, Archives};
 use crate::normalize::{to_sequence, ExtractOptions};
 use crate::{acclaim, bvh, FrameRates, MocapError, NamedTracks};
-use pointlight_skeleton::input::{read_input, Content};
+use pointlight_fileio::input::{read_input, Content};
 use pointlight_skeleton::InputErrorKind::Io;
 use pointlight_skeleton::Sequence;
 use rayon::prelude::*;

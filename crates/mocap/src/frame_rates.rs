@@ -3,7 +3,7 @@
 
 use crate::MocapError;
 use globset::{GlobBuilder, GlobMatcher};
-use pointlight_skeleton::input::{read_text, Content};
+use pointlight_fileio::input::{read_text, Content};
 use pointlight_skeleton::ranges::FPS;
 use std::path::Path;
 

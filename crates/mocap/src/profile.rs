@@ -2,7 +2,7 @@
 //! from the set of names in a file, or a user's own mapping file.
 
 use crate::{Anchor, MocapError};
-use pointlight_skeleton::input::{read_text, Content};
+use pointlight_fileio::input::{read_text, Content};
 use pointlight_skeleton::json::UniqueMap;
 use pointlight_skeleton::{Joint, JOINT_COUNT};
 use std::collections::BTreeMap;

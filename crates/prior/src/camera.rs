@@ -4,7 +4,7 @@
 //! (right-handed). World to camera is `R = Rz(roll) · Rx(pitch) · Ry(yaw)`: a positive pitch
 //! is a camera above the subject looking down (the head comes closer than the feet).
 
-use pointlight_skeleton::mat3::{apply, from_euler_zxy, Mat3};
+use pointlight_maths::mat3::{apply, from_euler_zxy, Mat3};
 use pointlight_skeleton::pose2d::Points2;
 use pointlight_skeleton::{Point3, Pose};
 use rand::Rng;

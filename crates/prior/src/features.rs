@@ -20,8 +20,8 @@
 //! The arithmetic uses only `+ - * / sqrt` (IEEE-exact everywhere), so features and the
 //! fingerprint below are bit-identical on every platform, and mirroring relates features exactly.
 
+use pointlight_maths::vec3::{cross, dot, unit};
 use pointlight_skeleton::pose2d::Points2;
-use pointlight_skeleton::vec3::{cross, dot, unit};
 use pointlight_skeleton::{Joint, Point3, Pose, Segment, JOINT_COUNT};
 use sha2::{Digest, Sha256};
 
@@ -216,7 +216,7 @@ fn fingerprint_of(
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use pointlight_skeleton::mat3::from_quaternion;
+    use pointlight_maths::mat3::from_quaternion;
     use pointlight_skeleton::Joint;
 
     /// A standing, slightly twisted pose with dyadic coordinates (sums and halves are exact).

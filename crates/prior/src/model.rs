@@ -5,8 +5,8 @@ use crate::features::{coupling_features, lower_features, upper_features, COUPLIN
 use crate::format::{self, hex, ModelError, ModelErrorKind};
 use crate::info::{DataOrigin, HeldOut, ModelInfo, TermLikelihoods};
 use crate::signs::SignModel;
+use pointlight_fileio::input::{read_input, Content};
 use pointlight_gmm::GaussianMixture;
-use pointlight_skeleton::input::{read_input, Content};
 use pointlight_skeleton::{Pose, Segment};
 use std::path::Path;
 
@@ -98,6 +98,22 @@ impl Prior {
     /// Log-density of the hip line against the shoulders and torso (−∞ for a degenerate frame).
     pub fn coupling_term(&self, pose: &Pose) -> f64 {
         score(&self.coupling, &coupling_features(pose))
+    }
+
+    /// `out[i]` = [`Prior::upper_term`] of `poses[i]`, through the mixture's vectorised scorer (f32
+    /// inside, about 1e-5 relative to the f64 term).
+    pub fn upper_terms(&self, poses: &[Pose], out: &mut [f64]) {
+        score_batch(&self.upper, poses, upper_features, out)
+    }
+
+    /// [`Prior::upper_terms`] for [`Prior::lower_term`].
+    pub fn lower_terms(&self, poses: &[Pose], out: &mut [f64]) {
+        score_batch(&self.lower, poses, lower_features, out)
+    }
+
+    /// [`Prior::upper_terms`] for [`Prior::coupling_term`].
+    pub fn coupling_terms(&self, poses: &[Pose], out: &mut [f64]) {
+        score_batch(&self.coupling, poses, coupling_features, out)
     }
 
     /// Log-density of the pose: the sum of the three terms.
@@ -193,7 +209,7 @@ impl Prior {
     /// Writes the model file atomically.
     pub fn save(&self, path: &Path) -> std::io::Result<()> {
         let bytes = self.to_bytes();
-        pointlight_skeleton::write_atomic(path, |w| w.write_all(&bytes))
+        pointlight_fileio::write_atomic(path, |w| w.write_all(&bytes))
     }
 
     /// The readable model card: the metadata of the file plus sizes, bone lengths by name, the
@@ -271,11 +287,47 @@ impl Prior {
     }
 }
 
+/// Whether features can be scored: a degenerate pose (e.g. a zero-length segment) has non-finite
+/// ones, and scores −∞ in every term, one pose or a batch.
+fn scorable(x: &[f64]) -> bool {
+    x.iter().all(|v| v.is_finite())
+}
+
 fn score(gmm: &GaussianMixture, x: &[f64]) -> f64 {
-    if x.iter().all(|v| v.is_finite()) {
+    if scorable(x) {
         gmm.log_density(x)
     } else {
         f64::NEG_INFINITY
+    }
+}
+
+/// Poses whose features are gathered on the stack per batch call: one frame's largest term (64).
+const BATCH: usize = 64;
+
+/// Scores the features of `poses` in batches of [`BATCH`] gathered on the stack (no allocation
+/// per call).
+fn score_batch<const D: usize>(
+    gmm: &GaussianMixture,
+    poses: &[Pose],
+    features: fn(&Pose) -> [f64; D],
+    out: &mut [f64],
+) {
+    let mut rows = [[0.0; D]; BATCH];
+    let mut finite = [true; BATCH];
+    for (poses, out) in poses.chunks(BATCH).zip(out.chunks_mut(BATCH)) {
+        for ((row, ok), pose) in rows.iter_mut().zip(&mut finite).zip(poses) {
+            *row = features(pose);
+            *ok = scorable(row);
+            if !*ok {
+                *row = [0.0; D];
+            }
+        }
+        gmm.log_density_batch(rows[..poses.len()].as_flattened(), out);
+        for (o, ok) in out.iter_mut().zip(finite) {
+            if !ok {
+                *o = f64::NEG_INFINITY;
+            }
+        }
     }
 }
 
@@ -285,7 +337,7 @@ pub(crate) mod tests {
     use crate::features::tests::{dyadic_pose, transform};
     use crate::features::FEATURE_SET_ID;
     use crate::info::{DataSummary, SourceSummary, TrainParams};
-    use pointlight_skeleton::mat3::from_quaternion;
+    use pointlight_maths::mat3::from_quaternion;
     use pointlight_skeleton::Joint;
 
     /// A GMM with one component per pose, centred on its features, with a fixed isotropic spread.

@@ -396,7 +396,7 @@ pub(crate) mod tests {
     use super::*;
     use crate::features::tests::{dyadic_pose, transform};
     use crate::info::Weighting;
-    use pointlight_skeleton::mat3::from_quaternion;
+    use pointlight_maths::mat3::from_quaternion;
 
     /// A walking-like synthetic sequence: limbs swing, the body turns, heights vary.
     pub(crate) fn synthetic_sequence(frames: usize, phase: f64) -> Sequence {

@@ -69,7 +69,7 @@ impl InputError {
         InputError::new(InputErrorKind::Version, message)
     }
 
-    /// A failed read of an input ([`crate::input`]): content that is not what the reader takes
+    /// A failed read of an input ([`pointlight_fileio::input`]): content that is not what the reader takes
     /// (not text, not JSON, too large) is a syntax fault, anything else could not be read.
     pub fn read(error: &std::io::Error) -> InputError {
         let kind = match error.kind() {

@@ -1,10 +1,8 @@
 //! Poses (12 points in metres) and sequences of them.
 
 use crate::joints::{Endpoint, Joint, Segment, JOINT_COUNT};
-use crate::vec3::{midpoint, norm, sub};
-
-/// A point or vector in metres.
-pub type Point3 = [f64; 3];
+use pointlight_maths::vec3::{midpoint, norm, sub};
+use pointlight_maths::Point3;
 
 /// One body pose: the 12 joints in canonical order, in metres.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -10,10 +10,11 @@
 
 use crate::error::InputError;
 use crate::error::InputErrorKind::{Syntax, Value, Version};
-use crate::input::{read_text, Content};
 use crate::joints::{Joint, JOINT_COUNT};
-use crate::pose::{Point3, Pose, Sequence};
+use crate::pose::{Pose, Sequence};
 use crate::ranges::{FPS, METRES};
+use pointlight_fileio::input::{read_text, Content};
+use pointlight_maths::Point3;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
@@ -151,7 +152,7 @@ impl Document {
     }
 }
 
-/// A JSON input file's text, read through [`crate::input`], its errors naming the file.
+/// A JSON input file's text, read through [`pointlight_fileio::input`], its errors naming the file.
 pub(crate) fn read_json(path: &Path) -> Result<String, InputError> {
     read_text(path, Content::Json).map_err(|e| InputError::read(&e).in_file(path, None))
 }

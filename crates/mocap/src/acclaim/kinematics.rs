@@ -8,7 +8,7 @@
 
 use super::amc::Motion;
 use super::asf::{Axis, AxisOrder, Dof, Skeleton};
-use pointlight_skeleton::mat3::{apply, axis_rotation, mul, transpose, Mat3, IDENTITY};
+use pointlight_maths::mat3::{apply, axis_rotation, mul, transpose, Mat3, IDENTITY};
 
 /// Rotations about x, y, z by `angles` (radians), applied in `order` (first letter
 /// first): `XYZ` gives `Rz · Ry · Rx`.

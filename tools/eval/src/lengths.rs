@@ -13,8 +13,9 @@ use crate::protocol::{EvalError, Protocol, TEST_SUBJECT, VALIDATION_SUBJECTS};
 use pointlight_lift::{
     BoneLengths, Lengths as RequestLengths, PreparedClip, Reconstruction, Request, Search, LENGTH_REFINE_ROUNDS,
 };
+use pointlight_maths::vec3;
 use pointlight_prior::Prior;
-use pointlight_skeleton::{vec3, Joint, Pose, Segment, SEGMENT_COUNT};
+use pointlight_skeleton::{Joint, Pose, Segment, SEGMENT_COUNT};
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::time::Instant;

@@ -3,6 +3,7 @@
 //! The workspace is built for baseline x86-64 (SSE2), so hot loops (the GMM's E-step, the DP's
 //! min-plus step) are written once as `#[inline(always)]` bodies and compiled again inside
 //! functions with wider vector units enabled, picked at run time ([`multiversion!`](crate::multiversion)).
+#![warn(missing_docs)]
 
 /// Which instruction set the multiversioned functions run with on this CPU.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -52,11 +53,11 @@ macro_rules! multiversion {
                 unsafe fn avx2($($arg: $ty),*) $(-> $ret)? {
                     inner($($arg),*)
                 }
-                match $crate::simd::level() {
+                match $crate::level() {
                     // SAFETY: `level` detected these features on this CPU.
-                    $crate::simd::Level::Avx512 => return unsafe { avx512($($arg),*) },
-                    $crate::simd::Level::Avx2 => return unsafe { avx2($($arg),*) },
-                    $crate::simd::Level::Baseline => {}
+                    $crate::Level::Avx512 => return unsafe { avx512($($arg),*) },
+                    $crate::Level::Avx2 => return unsafe { avx2($($arg),*) },
+                    $crate::Level::Baseline => {}
                 }
             }
             inner($($arg),*)

@@ -5,11 +5,11 @@ use pointlight_eval::data::DataError;
 use pointlight_eval::harness::Settings;
 use pointlight_eval::protocol::{EvalError, Protocol, DEFAULT_SEED, TEST_SUBJECT};
 use pointlight_eval::{example, export, report, table, tuning};
+use pointlight_fileio::write_atomic;
 use pointlight_lift::sequence::TravelNorm;
 use pointlight_lift::{ScaleMode, ScaleOptions, ScaleSegments, TrackOptions, DEFAULT_SCALE_WINDOW};
 use pointlight_mocap::{FrameRates, PathGlobs};
 use pointlight_prior::Weighting;
-use pointlight_skeleton::write_atomic;
 use std::path::{Path, PathBuf};
 
 #[derive(Parser)]
@@ -210,7 +210,7 @@ enum Command {
 }
 
 fn main() {
-    if let Err(e) = pointlight_skeleton::remove_temp_files_on_signals() {
+    if let Err(e) = pointlight_fileio::remove_temp_files_on_signals() {
         eprintln!("eval: warning: an interrupted run may leave temporary files: {e}");
     }
     let cli = Cli::parse();

@@ -6,7 +6,7 @@ use crate::exchange::{read_predictions, write_pairs};
 use crate::harness::{make_views, score_predictions, CameraKind, View};
 use crate::protocol::{io, test_views, EvalError, Protocol, NOISE_PX, TEST_SUBJECT};
 use crate::table::Row;
-use pointlight_skeleton::write_atomic;
+use pointlight_fileio::write_atomic;
 use std::path::{Path, PathBuf};
 
 /// The learned baselines: the prefix of their predictions files and the name of their rows.

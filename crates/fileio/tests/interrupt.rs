@@ -2,7 +2,7 @@
 //! stops in the middle of a write, and sends it a real SIGINT.
 #![cfg(unix)]
 
-use pointlight_skeleton::{remove_temp_files_on_signals, write_atomic, write_folder_atomic};
+use pointlight_fileio::{remove_temp_files_on_signals, write_atomic, write_folder_atomic};
 use std::io::{BufRead, BufReader, Write};
 use std::os::unix::process::ExitStatusExt;
 use std::path::Path;

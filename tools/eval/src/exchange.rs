@@ -46,7 +46,7 @@ pub fn xyz_header() -> Vec<String> {
 /// Reads `expected` predicted poses; the header must be [`xyz_header`].
 pub fn read_predictions(path: &Path, expected: usize) -> Result<Vec<Pose>, ExchangeError> {
     let err = |line: Option<usize>, message: String| ExchangeError { path: path.to_owned(), line, message };
-    let text = pointlight_skeleton::input::read_text(path, pointlight_skeleton::input::Content::Text)
+    let text = pointlight_fileio::input::read_text(path, pointlight_fileio::input::Content::Text)
         .map_err(|e| err(None, e.to_string()))?;
     let mut lines = text.lines();
     let header = lines.next().ok_or_else(|| err(Some(1), "empty file: expected a header".into()))?;

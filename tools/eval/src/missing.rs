@@ -12,7 +12,7 @@ use crate::harness::{make_views, CameraKind, Score, View};
 use crate::protocol::{EvalError, Protocol, TEST_SUBJECT, TUNING_NOISE_PX};
 use pointlight_lift::missing::{check_known, infer_missing, Fit, MAX_END_HOLD};
 use pointlight_lift::{BoneLengths, FactoredPrior, Options, PreparedClip, Projection, Search};
-use pointlight_skeleton::vec3::{norm, sub};
+use pointlight_maths::vec3::{norm, sub};
 use pointlight_skeleton::{Joint, Pose, JOINT_COUNT};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

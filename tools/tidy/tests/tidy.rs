@@ -22,19 +22,64 @@ fn normal_dependencies(package: &str) -> BTreeSet<String> {
     text.lines().filter_map(|l| l.split_whitespace().next()).map(str::to_string).collect()
 }
 
+/// The crates of ours that `package` depends on, itself excluded.
+fn our_dependencies(package: &str) -> BTreeSet<String> {
+    let deps = normal_dependencies(package);
+    assert!(deps.contains(package), "cargo tree -p {package} lists no {package}: {deps:?}");
+    deps.into_iter().filter(|d| d.starts_with("pointlight-") && d != package).collect()
+}
+
 #[test]
-fn import_and_annotate_depend_on_no_crate_of_ours_but_the_skeleton() {
+fn import_and_annotate_depend_on_no_crate_of_ours_but_the_skeleton_and_its_own() {
+    let allowed = ["pointlight-skeleton", "pointlight-fileio", "pointlight-maths"];
     for package in ["pointlight-import", "pointlight-annotate"] {
-        let deps = normal_dependencies(package);
-        assert!(deps.contains("pointlight-skeleton") && deps.contains(package), "{package}: {deps:?}");
-        let ours: Vec<&String> = deps
-            .iter()
-            .filter(|d| d.starts_with("pointlight-") && *d != package && *d != "pointlight-skeleton")
+        let ours = our_dependencies(package);
+        assert!(ours.contains("pointlight-skeleton"), "{package}: {ours:?}");
+        let others: Vec<&String> = ours.iter().filter(|d| !allowed.contains(&d.as_str())).collect();
+        assert!(others.is_empty(), "{package} depends on {others:?}");
+        let heavy: Vec<String> = normal_dependencies(package)
+            .into_iter()
+            .filter(|d| d.starts_with("faer") || d.starts_with("linfa"))
             .collect();
-        assert!(ours.is_empty(), "{package} depends on {ours:?}");
-        let heavy: Vec<&String> = deps.iter().filter(|d| d.starts_with("faer") || d.starts_with("linfa")).collect();
         assert!(heavy.is_empty(), "{package} depends on {heavy:?}");
     }
+}
+
+/// The foundation crates take nothing of ours but each other, the GMM and MLP crates nothing but
+/// file I/O and the CPU dispatch (no vocabulary of poses comes with them), and the mocap parsers
+/// nothing of the prior or its GMMs.
+#[test]
+fn the_foundation_and_numeric_crates_depend_only_on_what_they_say() {
+    let cases: [(&str, &[&str]); 7] = [
+        ("pointlight-maths", &[]),
+        ("pointlight-simd", &[]),
+        ("pointlight-fileio", &[]),
+        ("pointlight-skeleton", &["pointlight-fileio", "pointlight-maths"]),
+        ("pointlight-gmm", &["pointlight-fileio", "pointlight-simd"]),
+        ("pointlight-mlp", &[]),
+        ("pointlight-mocap", &["pointlight-fileio", "pointlight-maths", "pointlight-skeleton"]),
+    ];
+    for (package, allowed) in cases {
+        let ours = our_dependencies(package);
+        let expected: BTreeSet<String> = allowed.iter().map(|d| d.to_string()).collect();
+        assert_eq!(ours, expected, "{package}'s crates of ours");
+    }
+}
+
+/// The library crates: product crates under `crates/`, the tooling (evaluation, test support)
+/// under `tools/`.
+fn library_sources() -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for folder in ["crates", "tools"] {
+        for entry in std::fs::read_dir(workspace().join(folder)).unwrap() {
+            let src = entry.unwrap().path().join("src");
+            if src.join("lib.rs").exists() {
+                out.push(src);
+            }
+        }
+    }
+    out.sort();
+    out
 }
 
 /// A source file's code before its test module, without comments (a doc link is no dependency).
@@ -142,13 +187,11 @@ fn the_cycle_finder_finds_a_cycle() {
 
 #[test]
 fn the_modules_of_every_library_crate_form_no_cycle() {
-    let crates = workspace().join("crates");
-    for entry in std::fs::read_dir(&crates).unwrap() {
-        let src = entry.unwrap().path().join("src");
-        if src.join("lib.rs").exists() {
-            let uses = module_uses(&src);
-            assert_eq!(cycle(&uses), None, "{}: {uses:?}", src.display());
-        }
+    let sources = library_sources();
+    assert!(sources.len() > 12, "{sources:?}");
+    for src in sources {
+        let uses = module_uses(&src);
+        assert_eq!(cycle(&uses), None, "{}: {uses:?}", src.display());
     }
 }
 
@@ -165,10 +208,11 @@ fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
 }
 
 #[test]
-fn rotation_algebra_lives_only_in_the_skeleton() {
+fn rotation_algebra_lives_only_in_maths() {
     let mut files = Vec::new();
     sources(&workspace().join("crates"), &mut files);
-    let home = workspace().join("crates/skeleton/src/mat3.rs");
+    sources(&workspace().join("tools"), &mut files);
+    let home = workspace().join("crates/maths/src/mat3.rs");
     // mat3's own definitions, each of which must be found there (a pattern that matches nothing
     // checks nothing), and other names the same algebra has gone by.
     let definitions = [
@@ -182,7 +226,7 @@ fn rotation_algebra_lives_only_in_the_skeleton() {
     ];
     let home_text = std::fs::read_to_string(&home).unwrap();
     let missing: Vec<&str> = definitions.iter().copied().filter(|d| !home_text.contains(d)).collect();
-    assert!(missing.is_empty(), "patterns that name nothing in skeleton::mat3: {missing:?}");
+    assert!(missing.is_empty(), "patterns that name nothing in maths::mat3: {missing:?}");
     // Outside mat3: its functions' names and the algebra's other names; `mul`, `apply` and
     // `transpose` are common names, so they count only with a matrix argument.
     let elsewhere = [
@@ -214,7 +258,7 @@ fn rotation_algebra_lives_only_in_the_skeleton() {
             }
         }
     }
-    assert!(found.is_empty(), "3×3 rotation algebra outside skeleton::mat3: {found:#?}");
+    assert!(found.is_empty(), "3×3 rotation algebra outside maths::mat3: {found:#?}");
 }
 
 #[test]
@@ -344,4 +388,55 @@ fn crates_with_accepted_advisories_come_in_only_as_documented() {
             .collect();
         assert_eq!(dependents, [through], "{name} comes in through {dependents:?}");
     }
+}
+
+/// The product's files opened or read other than through `pointlight_fileio::input`, each for a
+/// reason: a folder handle, image bytes streamed to the browser unparsed, a zip archive whose
+/// members are read through a reader bounded by their capped size.
+const UNCAPPED_READS: [(&str, &str); 4] = [
+    ("crates/annotate/src/source.rs", "File::open(path).map_err(unread)"),
+    ("crates/annotate/src/server.rs", "File::open(path).and_then"),
+    ("crates/mocap/src/archive.rs", "File::open(path).map_err(|e| e.to_string())"),
+    ("crates/mocap/src/archive.rs", "(&mut member).take(declared + 1).read_to_end(&mut bytes)"),
+];
+
+#[test]
+fn every_input_of_the_product_is_read_through_fileio() {
+    let mut files = Vec::new();
+    sources(&workspace().join("crates"), &mut files);
+    let reads = ["fs::read(", "fs::read_to_string(", "File::open(", "read_to_end(", ".read_to_string("];
+    let mut found = Vec::new();
+    for file in files.iter().filter(|f| f.components().any(|c| c.as_os_str() == "src")) {
+        let relative = file.strip_prefix(workspace()).unwrap().to_string_lossy().into_owned();
+        if relative.starts_with("crates/fileio/") {
+            continue;
+        }
+        for line in library_text(file).lines() {
+            let allowed = UNCAPPED_READS.iter().any(|(f, text)| *f == relative && line.contains(text));
+            if reads.iter().any(|r| line.contains(r)) && !allowed {
+                found.push(format!("{relative}: {}", line.trim()));
+            }
+        }
+    }
+    assert!(found.is_empty(), "reads outside pointlight_fileio::input: {found:#?}");
+    for (file, text) in UNCAPPED_READS {
+        let source = std::fs::read_to_string(workspace().join(file)).unwrap();
+        assert!(source.contains(text), "{file} no longer has `{text}`: update UNCAPPED_READS");
+    }
+}
+
+#[test]
+fn only_the_model_format_module_names_bincode() {
+    let mut files = Vec::new();
+    sources(&workspace().join("crates"), &mut files);
+    sources(&workspace().join("tools"), &mut files);
+    let home = workspace().join("crates/prior/src/format.rs");
+    assert!(library_text(&home).contains("bincode::"), "the model format no longer uses bincode");
+    let named: Vec<String> = files
+        .iter()
+        .filter(|f| **f != home && !f.ends_with("tools/tidy/tests/tidy.rs"))
+        .filter(|f| library_text(f).contains("bincode"))
+        .map(|f| f.display().to_string())
+        .collect();
+    assert!(named.is_empty(), "bincode outside pointlight_prior::format: {named:?}");
 }

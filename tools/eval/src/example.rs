@@ -5,7 +5,8 @@ use crate::camera::{add_noise, SyntheticCamera, IMAGE_SIZE};
 use crate::data::{DataError, Subjects, CLIP_FPS};
 use crate::harness::Score;
 use crate::protocol::{io, EvalError, TEST_SUBJECT};
-use pointlight_skeleton::{pose2d, pose3d, write_atomic, Sequence};
+use pointlight_fileio::write_atomic;
+use pointlight_skeleton::{pose2d, pose3d, Sequence};
 use rand::SeedableRng;
 use std::path::{Path, PathBuf};
 

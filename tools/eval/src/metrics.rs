@@ -6,8 +6,8 @@
 //! - [`SignTally`]: depth-sign accuracy on segments clearly out of the image plane.
 //! - [`acceleration_error`]: jitter, the mean norm of the difference of second differences.
 
-use pointlight_skeleton::mat3::{apply, from_quaternion};
-use pointlight_skeleton::vec3::{dot, norm, sub};
+use pointlight_maths::mat3::{apply, from_quaternion};
+use pointlight_maths::vec3::{dot, norm, sub};
 use pointlight_skeleton::{Point3, Pose, Segment, JOINT_COUNT, SEGMENT_COUNT};
 
 /// A segment counts for sign accuracy when its true depth extent exceeds this share of its length:
@@ -206,7 +206,7 @@ fn largest_eigenvector(mut a: [[f64; 4]; 4]) -> [f64; 4] {
 mod tests {
     use super::*;
     use crate::camera::rotation_yaw_pitch_roll;
-    use pointlight_skeleton::mat3::Mat3;
+    use pointlight_maths::mat3::Mat3;
 
     fn sample_pose() -> Pose {
         let mut points = [[0.0; 3]; JOINT_COUNT];

@@ -2,7 +2,7 @@
 //! `write_atomic` and `write_folder_atomic` on every kind of path: a regular file, nothing, a
 //! symlink, a FIFO, a character device, a folder; and what they leave behind when a write fails.
 
-use pointlight_skeleton::{remove_output, write_atomic, write_folder_atomic};
+use pointlight_fileio::{remove_output, write_atomic, write_folder_atomic};
 use std::io::{self, Read};
 use std::os::unix::fs::{FileTypeExt, PermissionsExt};
 use std::path::Path;

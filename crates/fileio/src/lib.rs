@@ -1,0 +1,11 @@
+//! pointlight's file I/O: every input read capped and judged by its first bytes ([`input`]),
+//! every output written whole or not at all ([`write_atomic`], [`write_folder_atomic`]), with
+//! temporary files removed on errors and on signals. Nothing here knows a file format.
+#![warn(missing_docs)]
+
+pub mod input;
+mod output;
+
+pub use output::{
+    before_signal_exit, remove_output, remove_temp_files_on_signals, write_atomic, write_folder_atomic, STDOUT,
+};
