@@ -275,6 +275,8 @@ pub fn coordination(kinematics: &Kinematics, frame_numbers: &[u64]) -> Coordinat
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
 
     #[test]
     fn a_shifted_signal_is_found_at_its_lag() {
@@ -308,11 +310,8 @@ mod tests {
     #[test]
     fn lags_beyond_max_lag_s_are_not_searched() {
         let fps = 30.0;
-        let mut state = 12345u64;
-        let mut noise = || {
-            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = ChaCha8Rng::seed_from_u64(12345);
+        let mut noise = || rng.gen::<f64>();
         let shift = 240;
         let signal: Vec<f64> = (0..1200 + shift).map(|_| noise()).collect();
         let (left, right) = (&signal[shift..], &signal[..1200]);

@@ -244,8 +244,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
         refuse_one_file("--bvh", bvh, &args.output)?;
     }
     let prior = load_prior(args.model.as_deref())?;
-    if args.top_k > pointlight_lift::CONFIG_COUNT {
-        return Err(Failure::input(format!("--top-k must be at most {}", pointlight_lift::CONFIG_COUNT)));
+    if args.top_k > pointlight_lift::SIGN_PATTERNS {
+        return Err(Failure::input(format!("--top-k must be at most {}", pointlight_lift::SIGN_PATTERNS)));
     }
     let mode = if args.per_frame_scale { ScaleMode::Frame } else { args.scale.mode() };
     let segments = args.scale_segments.segments();

@@ -1,8 +1,10 @@
 //! pointlight's file I/O: every input read capped and judged by its first bytes ([`input`]),
 //! every output written whole or not at all ([`write_atomic`], [`write_folder_atomic`]), with
-//! temporary files removed on errors and on signals. Nothing here knows a file format.
+//! temporary files removed on errors and on signals, and the rows of a CSV text ([`csv`]). Nothing
+//! here knows a file format beyond CSV's quoting.
 #![warn(missing_docs)]
 
+pub mod csv;
 pub mod input;
 mod output;
 

@@ -1,5 +1,6 @@
 //! Reading a CSV of vectors (one per line, no header), for `train-prior gmm` and the benchmarks.
 
+use pointlight_fileio::csv::CsvRows;
 use pointlight_fileio::input::{read_text, Content};
 use std::path::{Path, PathBuf};
 
@@ -37,33 +38,23 @@ pub fn parse_vectors(text: &str, path: &Path) -> Result<(Vec<f64>, usize), CsvEr
     let error = |line: usize, message: String| CsvError { path: path.to_path_buf(), line, message };
     let mut data = Vec::new();
     let mut dim = None;
-    for (index, line) in text.lines().enumerate() {
-        let number = index + 1;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let before = data.len();
-        for (column, field) in line.split(',').enumerate() {
-            if column == MAX_DIM {
-                return Err(error(number, format!("more than {MAX_DIM} values in a row")));
-            }
+    let mut rows = CsvRows::new(text, MAX_DIM);
+    while let Some(row) = rows.next() {
+        let row = row.map_err(|e| error(e.line, format!("more than {} values in a row", e.max)))?;
+        for (column, field) in row.fields().enumerate() {
             let value: f64 = field
-                .trim()
                 .parse()
-                .map_err(|_| error(number, format!("column {}: {:?} is not a number", column + 1, field.trim())))?;
+                .map_err(|_| error(row.line, format!("column {}: {field:?} is not a number", column + 1)))?;
             if value.is_nan() || value.abs() > MAX_ABS_VALUE {
-                return Err(error(
-                    number,
-                    format!("column {}: {value:e} is not within ±{MAX_ABS_VALUE:e}", column + 1),
-                ));
+                let message = format!("column {}: {value:e} is not within ±{MAX_ABS_VALUE:e}", column + 1);
+                return Err(error(row.line, message));
             }
             data.push(value);
         }
-        let count = data.len() - before;
         match dim {
-            None => dim = Some(count),
-            Some(d) if d != count => {
-                return Err(error(number, format!("{count} values, but the first row has {d}")));
+            None => dim = Some(row.len()),
+            Some(d) if d != row.len() => {
+                return Err(error(row.line, format!("{} values, but the first row has {d}", row.len())));
             }
             Some(_) => {}
         }

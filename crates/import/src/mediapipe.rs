@@ -21,6 +21,7 @@
 use crate::detections::{check_confidence, check_keypoint, NORMALISED};
 use crate::json::{self, index, show};
 use crate::{DetectedFrame, Detection, Detections, ImportError};
+use pointlight_fileio::csv::{CsvRows, TooManyFields};
 use pointlight_fileio::input::Content;
 use pointlight_skeleton::pose2d::Point;
 use pointlight_skeleton::ranges::{FPS, IMAGE_SIZE};
@@ -174,42 +175,50 @@ fn read_json(path: &Path, text: &str) -> Result<JsonFile, ImportError> {
     Ok((frames, size, fps))
 }
 
+/// The most columns a MediaPipe CSV has room for: a wide one has 33 landmarks of up to five
+/// values each, a frame and a person.
+const MAX_COLUMNS: usize = 1024;
+
 /// A CSV file with a header line: the header's names, and its data rows with their line
 /// numbers, split as they are read (never all at once: a row's cells cost more than its text).
 struct Table<'a> {
     header: Vec<String>,
     path: &'a Path,
-    text: &'a str,
-}
-
-/// The non-empty lines of a CSV file, trimmed, with their line numbers.
-fn csv_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
-    text.lines().enumerate().map(|(i, l)| (i + 1, l.trim())).filter(|(_, l)| !l.is_empty())
+    rows: CsvRows<'a>,
 }
 
 impl<'a> Table<'a> {
     fn parse(path: &'a Path, text: &'a str) -> Result<Table<'a>, ImportError> {
-        let (_, header) =
-            csv_lines(text).next().ok_or_else(|| ImportError::syntax("the file is empty").at_place(path, None))?;
-        let header: Vec<String> = header.split(',').map(|h| h.trim().to_ascii_lowercase()).collect();
-        Ok(Table { header, path, text })
+        let mut rows = CsvRows::new(text, MAX_COLUMNS);
+        let header = match rows.next() {
+            None => return Err(ImportError::syntax("the file is empty").at_place(path, None)),
+            Some(Err(e)) => return Err(too_wide(path, e)),
+            Some(Ok(header)) => header.fields().map(|h| h.to_ascii_lowercase()).collect(),
+        };
+        Ok(Table { header, path, rows })
     }
 
-    /// Each data row's line number and cells; a row with another field count than the header is an error.
-    fn rows(&self) -> impl Iterator<Item = Result<(usize, Vec<&'a str>), ImportError>> + '_ {
-        csv_lines(self.text).skip(1).map(|(n, l)| {
-            let cells: Vec<&str> = l.split(',').map(str::trim).collect();
-            if cells.len() != self.header.len() {
-                let m = format!("{} fields, but the header has {}", cells.len(), self.header.len());
-                return Err(ImportError::syntax(m).at_place(self.path, Some(format!("line {n}"))));
+    /// The next data row's line number and cells; a row with another field count than the
+    /// header is an error.
+    fn next_row(&mut self) -> Option<Result<(usize, Vec<&str>), ImportError>> {
+        let (path, columns) = (self.path, self.header.len());
+        Some(self.rows.next()?.map_err(|e| too_wide(path, e)).and_then(|row| {
+            if row.len() != columns {
+                let m = format!("{} fields, but the header has {columns}", row.len());
+                return Err(ImportError::syntax(m).at_place(path, Some(format!("line {}", row.line))));
             }
-            Ok((n, cells))
-        })
+            Ok((row.line, row.fields().collect()))
+        }))
     }
 
     fn column(&self, names: &[&str]) -> Option<usize> {
         self.header.iter().position(|h| names.contains(&h.as_str()))
     }
+}
+
+fn too_wide(path: &Path, e: TooManyFields) -> ImportError {
+    let m = format!("more than {} fields in a row", e.max);
+    ImportError::syntax(m).at_place(path, Some(format!("line {}", e.line)))
 }
 
 /// A cell as a finite number; `None` for an empty cell.
@@ -248,7 +257,7 @@ fn confidence(
 }
 
 fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
-    let table = Table::parse(path, text)?;
+    let mut table = Table::parse(path, text)?;
     let header_err = |m: String| ImportError::syntax(m).at_place(path, Some("line 1".into()));
     let frame_column = table.column(&["frame"]);
     let person_column = table.column(&["person"]);
@@ -259,7 +268,7 @@ fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
             |name: &str| table.column(&[name]).ok_or_else(|| header_err(format!("a long CSV needs a {name} column")));
         let (frame_column, x, y) = (need("frame")?, need("x")?, need("y")?);
         let (presence, visibility) = (table.column(&["presence"]), table.column(&["visibility"]));
-        for row in table.rows() {
+        while let Some(row) = table.next_row() {
             let (n, cells) = row?;
             let cells = &cells;
             let err = |e: ImportError| e.at_place(path, Some(format!("line {n}")));
@@ -313,7 +322,8 @@ fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
                 ))
             })
             .collect::<Result<Vec<_>, ImportError>>()?;
-        for (row, line) in table.rows().enumerate() {
+        let mut row = 0;
+        while let Some(line) = table.next_row() {
             let (n, cells) = line?;
             let cells = &cells;
             let err = |e: ImportError| e.at_place(path, Some(format!("line {n}")));
@@ -345,6 +355,7 @@ fn read_csv(path: &Path, text: &str) -> Result<Frames, ImportError> {
             if people.insert(person, landmarks).is_some() {
                 return Err(err(ImportError::value(format!("frame {frame}, person {person} is given twice"))));
             }
+            row += 1;
         }
     } else {
         let m = "unknown CSV layout: expected a header frame,landmark,x,y,... (one landmark a row) or frame,x0,y0,z0,v0,... (one person a row)";

@@ -188,6 +188,19 @@ fn mediapipe_json_and_both_csv_layouts_give_the_same_pixels() {
     )
     .unwrap();
     assert_eq!(tasks, b);
+    // Quoted headers and cells, CRLF line ends and blank lines read the same; a row wider than
+    // any MediaPipe CSV is refused at its line.
+    let text = std::fs::read_to_string(fixture("import/mediapipe-long.csv")).unwrap();
+    let mut lines: Vec<String> =
+        text.lines().map(|l| l.split(',').map(|c| format!("\"{c}\"")).collect::<Vec<_>>().join(",")).collect();
+    lines.insert(2, String::new());
+    std::fs::write(dir.path().join("quoted.csv"), lines.join("\r\n")).unwrap();
+    let size = Options { image_size: Some([640.0, 480.0]), ..Options::default() };
+    assert_eq!(import(Format::MediaPipe, &dir.path().join("quoted.csv"), &size).unwrap(), long);
+    lines.insert(4, vec!["1"; 5000].join(","));
+    std::fs::write(dir.path().join("wide-row.csv"), lines.join("\n")).unwrap();
+    let e = import(Format::MediaPipe, &dir.path().join("wide-row.csv"), &size).unwrap_err().to_string();
+    assert!(e.contains("wide-row.csv") && e.contains("line 5") && e.contains("more than 1024 fields"), "{e}");
     // CSV carries no image size.
     let e =
         import(Format::MediaPipe, &fixture("import/mediapipe-wide.csv"), &Options::default()).unwrap_err().to_string();

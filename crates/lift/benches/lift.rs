@@ -132,7 +132,7 @@ fn single_frame_with(c: &mut Criterion<ThreadCpuTime>, prior: &impl FactoredPrio
     g.bench_function("candidates_and_best_without_prior", |b| {
         b.iter(|| {
             let f = FrameCandidates::new(black_box(&clicks[7]), &projection, scale, &lengths);
-            (f.clamped(pointlight_lift::Config { upper: 0, lower: 0 }), scores[7].best())
+            (f.clamped(pointlight_lift::SignPattern { upper: 0, lower: 0 }), scores[7].best())
         })
     });
     g.finish();

@@ -19,7 +19,7 @@
 //! Stored poses are root-relative (mid-hip at the origin); [`FrameCandidates::camera_pose`] gives
 //! camera coordinates translated along z so that the mid-hip has z = 0.
 
-use crate::config::{lower_key, upper_key, Config, LOWER_COUNT, UPPER_COUNT};
+use crate::pattern::{lower_key, upper_key, SignPattern, LOWER_COUNT, UPPER_COUNT};
 use crate::BoneLengths;
 use pointlight_maths::vec3::{add, dot, scale, sub};
 use pointlight_skeleton::{Joint, Point3, Pose, Segment, JOINT_COUNT};
@@ -142,9 +142,9 @@ pub fn expected_half_chord(r: f64, h: f64, sigma: f64) -> f64 {
 pub struct FrameCandidates {
     /// Camera coordinates of the mid-hip.
     root: Point3,
-    /// Upper joints ([`crate::config::UPPER_JOINTS`] order) by [`upper_key`]; unused rows stay zero.
+    /// Upper joints ([`crate::pattern::UPPER_JOINTS`] order) by [`upper_key`]; unused rows stay zero.
     pub(crate) upper: [[Point3; 16]; 6],
-    /// Lower joints ([`crate::config::LOWER_JOINTS`] order) by [`lower_key`].
+    /// Lower joints ([`crate::pattern::LOWER_JOINTS`] order) by [`lower_key`].
     pub(crate) lower: [[Point3; 8]; 6],
     /// Clamped segments ending in each table entry; a pair's clamp is counted on its left joint,
     /// the torso's on `torso_clamped[torso bit]`.
@@ -256,7 +256,7 @@ impl FrameCandidates {
         c
     }
 
-    /// Root-relative upper joint `j` (in [`crate::config::UPPER_JOINTS`] order) under upper configuration `u`.
+    /// Root-relative upper joint `j` (in [`crate::pattern::UPPER_JOINTS`] order) under upper configuration `u`.
     #[inline]
     pub(crate) fn upper_joint(&self, j: usize, u: usize) -> Point3 {
         self.upper[j][upper_key(j, u)]
@@ -269,7 +269,7 @@ impl FrameCandidates {
     }
 
     /// The root-relative pose (mid-hip at the origin) of a configuration.
-    pub fn pose(&self, config: Config) -> Pose {
+    pub fn pose(&self, config: SignPattern) -> Pose {
         let mut pose = Pose::new([[0.0; 3]; JOINT_COUNT]);
         self.fill_pose(config, &mut pose);
         pose
@@ -278,16 +278,16 @@ impl FrameCandidates {
     /// [`FrameCandidates::pose`] written into `pose` in place: the per-frame scoring fills 136
     /// poses, and returning each by value cost a 288-byte copy that stalled on its fresh stores.
     #[inline]
-    pub(crate) fn fill_pose(&self, config: Config, pose: &mut Pose) {
+    pub(crate) fn fill_pose(&self, config: SignPattern, pose: &mut Pose) {
         debug_assert!(config.upper < UPPER_COUNT && config.lower < LOWER_COUNT);
         for j in 0..6 {
-            pose.points[crate::config::UPPER_JOINTS[j].index()] = self.upper_joint(j, config.upper);
-            pose.points[crate::config::LOWER_JOINTS[j].index()] = self.lower_joint(j, config.lower);
+            pose.points[crate::pattern::UPPER_JOINTS[j].index()] = self.upper_joint(j, config.upper);
+            pose.points[crate::pattern::LOWER_JOINTS[j].index()] = self.lower_joint(j, config.lower);
         }
     }
 
     /// Camera coordinates (metres) shifted along z so that the mid-hip has z = 0.
-    pub fn camera_pose(&self, config: Config) -> Pose {
+    pub fn camera_pose(&self, config: SignPattern) -> Pose {
         let mut pose = self.pose(config);
         for p in &mut pose.points {
             p[0] += self.root[0];
@@ -297,7 +297,7 @@ impl FrameCandidates {
     }
 
     /// How many of the configuration's segments had to be clamped (image longer than the bone).
-    pub fn clamped(&self, config: Config) -> usize {
+    pub fn clamped(&self, config: SignPattern) -> usize {
         let (u, l) = (config.upper, config.lower);
         let upper: usize = (0..6).map(|j| usize::from(self.upper_clamped[j][upper_key(j, u)])).sum();
         let lower: usize = (0..6).map(|j| usize::from(self.lower_clamped[j][lower_key(j, l)])).sum();

@@ -40,9 +40,9 @@
 #![warn(missing_docs)]
 
 mod bones;
-mod config;
 mod geometry;
 pub mod missing;
+mod pattern;
 mod prepared;
 mod prior;
 mod proportions;
@@ -55,8 +55,8 @@ pub mod steady;
 pub mod swaps;
 
 pub use bones::{BoneLengths, BONE_LENGTH, HEIGHT};
-pub use config::{Config, CONFIG_COUNT};
 pub use geometry::{expected_half_chord, Camera, FrameCandidates, Points2, Projection};
+pub use pattern::{SignPattern, SIGN_PATTERNS};
 /// Bad input to lifting (an annotation file, a bone-length file, a value): the shared input error.
 pub use pointlight_skeleton::InputError as LiftError;
 pub use prepared::{PreparedClip, Solution};
@@ -208,8 +208,8 @@ impl Options {
         }
         smooth::check_sigma(self.smoothing)?;
         self.scale.validate()?;
-        if self.top_k > config::CONFIG_COUNT {
-            let message = format!("top_k must be at most {}, got {}", config::CONFIG_COUNT, self.top_k);
+        if self.top_k > pattern::SIGN_PATTERNS {
+            let message = format!("top_k must be at most {}, got {}", pattern::SIGN_PATTERNS, self.top_k);
             return Err(LiftError::parameter(message));
         }
         Ok(())
@@ -237,7 +237,7 @@ impl Default for Options {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Candidate {
     /// The segments' depth signs.
-    pub config: Config,
+    pub config: SignPattern,
     /// The prior's log-density of the pose, nats.
     pub log_prior: f64,
     /// Camera coordinates, mid-hip at z = 0.

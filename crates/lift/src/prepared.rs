@@ -7,8 +7,8 @@ use crate::proportions::{self, estimate_lengths_corrected};
 use crate::scale::{depth_factors, estimate_scales_corrected, DepthFactors};
 use crate::{
     estimate_lengths, estimate_scales, input_tracks, missing, refine_lengths, single, steady, BoneLengths, Camera,
-    Candidate, Config, FactoredPrior, FrameCandidates, FrameResult, FrameScores, LiftError, LiftedPath,
-    MeasuredLengths, Options, Points2, Projection, Reconstruction, Search, Tracks, DEFAULT_FPS, LENGTH_SPREAD,
+    Candidate, FactoredPrior, FrameCandidates, FrameResult, FrameScores, LiftError, LiftedPath, MeasuredLengths,
+    Options, Points2, Projection, Reconstruction, Search, SignPattern, Tracks, DEFAULT_FPS, LENGTH_SPREAD,
 };
 use pointlight_skeleton::ranges::METRES;
 use pointlight_skeleton::{pose2d, JOINT_COUNT, SEGMENT_COUNT};
@@ -32,7 +32,7 @@ pub struct Solution {
     scores: Vec<FrameScores>,
     /// The sign network's logits, when its evidence is in `scores`.
     sign_logits: Option<Vec<[f64; SEGMENT_COUNT]>>,
-    path: Vec<Config>,
+    path: Vec<SignPattern>,
     scales: Vec<f64>,
 }
 
@@ -43,7 +43,7 @@ impl Solution {
     }
 
     /// Each frame's chosen configuration.
-    pub fn path(&self) -> &[Config] {
+    pub fn path(&self) -> &[SignPattern] {
         &self.path
     }
 
@@ -275,7 +275,7 @@ impl PreparedClip {
         lengths: (&BoneLengths, f64),
         options: &Options,
         sample: &[usize],
-    ) -> Result<(Vec<Points2>, Vec<Config>), LiftError> {
+    ) -> Result<(Vec<Points2>, Vec<SignPattern>), LiftError> {
         let (tracks, numbers) = (&self.tracks, &self.numbers);
         let scales = estimate_scales(&tracks.points, Some(&tracks.seen), numbers, lengths.0, &options.scale)?;
         let (mut points, mut path) = (Vec::with_capacity(sample.len()), Vec::with_capacity(sample.len()));
@@ -300,7 +300,7 @@ impl PreparedClip {
     pub fn result(&self, solved: &Solution, options: &Options) -> Result<Reconstruction, LiftError> {
         let Solution { frames, scores, sign_logits, path, scales, .. } = solved;
         // The scores hold the sign network's evidence too: the prior's own share is reported.
-        let candidate = |n: usize, config: Config, score: f64| Candidate {
+        let candidate = |n: usize, config: SignPattern, score: f64| Candidate {
             config,
             log_prior: score
                 - sign_logits.as_ref().map_or(0.0, |z| single::sign_evidence(&z[n], options.sign_weight, config)),

@@ -8,7 +8,9 @@ use crate::scale::{
     estimate_scales, estimate_scales_corrected, image_length, quantile, segment_seen, DepthFactors, ScaleOptions,
     NO_DEPTH_CORRECTION,
 };
-use crate::{sequence, BoneLengths, Config, FactoredPrior, FrameCandidates, LiftError, Options, Points2, Projection};
+use crate::{
+    sequence, BoneLengths, FactoredPrior, FrameCandidates, LiftError, Options, Points2, Projection, SignPattern,
+};
 use pointlight_skeleton::{Pose, Segment, JOINT_COUNT, SEGMENT_COUNT};
 use rayon::prelude::*;
 
@@ -210,7 +212,7 @@ pub struct LiftedPath<'a> {
     /// The camera the points were seen through.
     pub projection: &'a Projection,
     /// The chosen configuration of each frame.
-    pub configs: &'a [Config],
+    pub configs: &'a [SignPattern],
 }
 
 /// The cost of `path`'s configurations at `lengths` (scales estimated from them): the sequence

@@ -20,7 +20,7 @@
 //! bit-for-bit the S of the brute-force step that evaluates every ((S + B) + L) + R, which
 //! [`best_path_brute_force`] does as the reference.
 
-use crate::config::{lower_key, upper_key, Config, CONFIG_COUNT, LOWER_COUNT, UPPER_COUNT};
+use crate::pattern::{lower_key, upper_key, SignPattern, LOWER_COUNT, SIGN_PATTERNS, UPPER_COUNT};
 use crate::{FrameCandidates, FrameScores};
 use pointlight_simd::multiversion;
 use pointlight_skeleton::{Point3, JOINT_COUNT};
@@ -30,7 +30,7 @@ use rayon::prelude::*;
 pub const FACTORED_OPERATIONS_PER_PAIR: usize =
     UPPER_COUNT * LOWER_COUNT * LOWER_COUNT + 16 * 16 * 4 * LOWER_COUNT + UPPER_COUNT * 16 * LOWER_COUNT;
 /// Transitions per frame pair of the unfactored DP (as computed in the thesis).
-pub const BRUTE_FORCE_OPERATIONS_PER_PAIR: usize = CONFIG_COUNT * CONFIG_COUNT;
+pub const BRUTE_FORCE_OPERATIONS_PER_PAIR: usize = SIGN_PATTERNS * SIGN_PATTERNS;
 
 /// Travel between two frames in the f32 tables the step reads: B(l', l) as `lower[l'][l]` (both
 /// hip-side halves summed in f64, rounded once), L(u' & 15, u & 15) as `left` and R(r(u'), r(u))
@@ -63,7 +63,7 @@ impl TravelNorm {
     }
 }
 
-/// Mask of each joint's chain key within its group's key (see `config::upper_key`): shoulders
+/// Mask of each joint's chain key within its group's key (see `pattern::upper_key`): shoulders
 /// key & 3, elbows key & 7, wrists the whole 4-bit key; hips key & 1, knees key & 3, ankles the
 /// whole 3-bit key. The mask + 1 is the number of rows of the joint's table.
 const UPPER_KEY_MASK: [usize; 6] = [3, 3, 7, 7, 15, 15];
@@ -119,7 +119,7 @@ impl Travel {
     }
 
     /// The terms into `to` from every predecessor, read off the tables.
-    fn columns(&self, to: Config) -> TravelColumns {
+    fn columns(&self, to: SignPattern) -> TravelColumns {
         let (k4, k5) = (upper_key(4, to.upper), upper_key(5, to.upper));
         TravelColumns {
             lower: std::array::from_fn(|lp| self.lower[lp][to.lower]),
@@ -146,7 +146,7 @@ struct TravelColumns {
 
 /// [`Travel::columns`] straight from the points: each joint's moves from its predecessors'
 /// keys into the one current key (84 distances instead of the tables' 840).
-fn travel_columns(prev: &FrameCandidates, cur: &FrameCandidates, to: Config, norm: TravelNorm) -> TravelColumns {
+fn travel_columns(prev: &FrameCandidates, cur: &FrameCandidates, to: SignPattern, norm: TravelNorm) -> TravelColumns {
     let (u, l) = (to.upper, to.lower);
     let mut upper = [[0.0; 16]; 6];
     for (j, moves) in upper.iter_mut().enumerate() {
@@ -202,9 +202,9 @@ type Costs = [Row; UPPER_COUNT];
 /// α · (−log-prior) of the configurations (u, ·), summed in [`FrameScores::log_prior`]'s order.
 #[inline(always)]
 fn unary_row(scores: &FrameScores, alpha: f64, u: usize) -> Row {
-    let (upper, lower) = (scores.upper[u], &scores.lower[u & crate::config::TORSO_MASK]);
+    let (upper, lower) = (scores.upper[u], &scores.lower[u & crate::pattern::TORSO_MASK]);
     let coupling = [0, 1].map(|hips| scores.coupling[crate::single::coupling_index(u, hips)]);
-    std::array::from_fn(|l| (-alpha * (upper + lower[l] + coupling[l & crate::config::HIPS_MASK])) as f32)
+    std::array::from_fn(|l| (-alpha * (upper + lower[l] + coupling[l & crate::pattern::HIPS_MASK])) as f32)
 }
 
 /// α · (−log-prior) of every configuration.
@@ -318,9 +318,9 @@ fn argmin(values: &[f32]) -> usize {
 }
 
 /// The cost of reaching one configuration from each of the 2048 predecessors, with the step's
-/// arithmetic ((S + B) + L) + R, indexed by [`Config::index`].
-fn predecessor_costs(prev: &Costs, columns: &TravelColumns) -> [f32; CONFIG_COUNT] {
-    let mut out = [0.0; CONFIG_COUNT];
+/// arithmetic ((S + B) + L) + R, indexed by [`SignPattern::index`].
+fn predecessor_costs(prev: &Costs, columns: &TravelColumns) -> [f32; SIGN_PATTERNS] {
+    let mut out = [0.0; SIGN_PATTERNS];
     for (up, (out_row, prev_row)) in out.chunks_exact_mut(LOWER_COUNT).zip(prev).enumerate() {
         let (left, right) = (columns.left[up], columns.right[up]);
         for ((o, s), b) in out_row.iter_mut().zip(prev_row).zip(&columns.lower) {
@@ -381,7 +381,7 @@ fn forward(
 }
 
 /// The minimum-cost configuration path, by the factored step. Empty input gives an empty path.
-pub fn best_path(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64, norm: TravelNorm) -> Vec<Config> {
+pub fn best_path(frames: &[FrameCandidates], scores: &[FrameScores], alpha: f64, norm: TravelNorm) -> Vec<SignPattern> {
     best_path_in_segments(frames, scores, alpha, norm, SEGMENT)
 }
 
@@ -392,7 +392,7 @@ fn best_path_in_segments(
     alpha: f64,
     norm: TravelNorm,
     segment: usize,
-) -> Vec<Config> {
+) -> Vec<SignPattern> {
     check(frames, scores);
     let Some(first) = scores.first() else { return Vec::new() };
     let n = frames.len();
@@ -412,7 +412,7 @@ fn best_path_in_segments(
     let mut held_from = (n - 1) / segment * segment;
     // Backtrack: recompute each predecessor's argmin with the forward pass's exact arithmetic.
     let mut state = argmin(held[n - 1 - held_from].as_flattened());
-    let mut path = vec![Config::from_index(state); n];
+    let mut path = vec![SignPattern::from_index(state); n];
     for i in (1..n).rev() {
         if i - 1 < held_from {
             held_from -= segment;
@@ -425,7 +425,7 @@ fn best_path_in_segments(
         }
         let columns = travel_columns(&frames[i - 1], &frames[i], path[i], norm);
         state = argmin(&predecessor_costs(&held[i - 1 - held_from], &columns));
-        path[i - 1] = Config::from_index(state);
+        path[i - 1] = SignPattern::from_index(state);
     }
     path
 }
@@ -436,7 +436,7 @@ pub fn best_path_brute_force(
     scores: &[FrameScores],
     alpha: f64,
     norm: TravelNorm,
-) -> Vec<Config> {
+) -> Vec<SignPattern> {
     check(frames, scores);
     let Some(first) = scores.first() else { return Vec::new() };
     let mut s = unary(first, alpha);
@@ -446,9 +446,9 @@ pub fn best_path_brute_force(
         let travel = Travel::new(&frames[n - 1], &frames[n], norm);
         let un = unary(&scores[n], alpha);
         let mut next = [[0.0f32; LOWER_COUNT]; UPPER_COUNT];
-        let mut arg = vec![0u16; CONFIG_COUNT];
+        let mut arg = vec![0u16; SIGN_PATTERNS];
         for (c, arg) in arg.iter_mut().enumerate() {
-            let to = Config::from_index(c);
+            let to = SignPattern::from_index(c);
             let costs = predecessor_costs(&s, &travel.columns(to));
             let p = argmin(&costs);
             next[to.upper][to.lower] = costs[p] + un[to.upper][to.lower];
@@ -459,10 +459,10 @@ pub fn best_path_brute_force(
         back.push(arg);
     }
     let mut state = argmin(s.as_flattened());
-    let mut path = vec![Config::from_index(state); frames.len()];
+    let mut path = vec![SignPattern::from_index(state); frames.len()];
     for n in (0..back.len()).rev() {
         state = usize::from(back[n][state]);
-        path[n] = Config::from_index(state);
+        path[n] = SignPattern::from_index(state);
     }
     path
 }
@@ -473,7 +473,7 @@ pub fn path_cost(
     scores: &[FrameScores],
     alpha: f64,
     norm: TravelNorm,
-    path: &[Config],
+    path: &[SignPattern],
 ) -> f64 {
     let prior: f64 = scores.iter().zip(path).map(|(s, c)| -alpha * s.log_prior(*c)).sum();
     let moves: f64 =
@@ -485,12 +485,8 @@ pub fn path_cost(
 pub(crate) mod tests {
     use super::*;
     use crate::{BoneLengths, Camera, Projection};
-
-    /// A uniform draw in [0, 1) from a 64-bit LCG: the same numbers on every platform.
-    pub(crate) fn uniform(state: &mut u64) -> f64 {
-        *state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-        (*state >> 11) as f64 / (1u64 << 53) as f64
-    }
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
 
     /// `n` frames of a swinging figure (`step` radians of phase per frame) seen by `camera`, with
     /// random prior scores drawn from `seed`: paths that change configuration, for the searches'
@@ -511,12 +507,12 @@ pub(crate) mod tests {
                 FrameCandidates::new(&clicks, &projection, 300.0, &lengths)
             })
             .collect();
-        let mut state = seed;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let scores = (0..n)
             .map(|_| FrameScores {
-                upper: std::array::from_fn(|_| -20.0 * uniform(&mut state)),
-                lower: std::array::from_fn(|_| std::array::from_fn(|_| -20.0 * uniform(&mut state))),
-                coupling: std::array::from_fn(|_| -5.0 * uniform(&mut state)),
+                upper: std::array::from_fn(|_| -20.0 * rng.gen::<f64>()),
+                lower: std::array::from_fn(|_| std::array::from_fn(|_| -20.0 * rng.gen::<f64>())),
+                coupling: std::array::from_fn(|_| -5.0 * rng.gen::<f64>()),
             })
             .collect();
         (frames, scores)
@@ -535,7 +531,7 @@ pub(crate) mod tests {
         for norm in [TravelNorm::Distance, TravelNorm::SquaredDistance] {
             let t = Travel::new(&prev, &cur, norm);
             for (a, b) in [(0, 0), (5, 2047), (1000, 77), (2047, 1024), (333, 1999)] {
-                let (ca, cb) = (Config::from_index(a), Config::from_index(b));
+                let (ca, cb) = (SignPattern::from_index(a), SignPattern::from_index(b));
                 // Closed form, joint by joint.
                 let pa = prev.pose(ca);
                 let pb = cur.pose(cb);
@@ -562,7 +558,7 @@ pub(crate) mod tests {
                 assert!((direct - grouped).abs() < 1e-5 * direct, "{norm:?}: {direct} vs {grouped}");
             }
             // Backtracking recomputes the tables' columns from the points: they must agree bit for bit.
-            for to in [0, 31, 777, 1500, 2047].map(Config::from_index) {
+            for to in [0, 31, 777, 1500, 2047].map(SignPattern::from_index) {
                 let (from_tables, from_points) = (t.columns(to), travel_columns(&prev, &cur, to, norm));
                 assert_eq!(from_tables.lower, from_points.lower);
                 assert_eq!(from_tables.left, from_points.left);

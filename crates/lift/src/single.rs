@@ -3,8 +3,8 @@
 //! 64 upper + 2 × 32 lower + 8 coupling = 136 partial evaluations; any configuration's log-prior is
 //! then `upper[u] + lower[torso(u)][l] + coupling[torso, shoulders, hips]`.
 
-use crate::config::{
-    Config, CONFIG_COUNT, HIPS_MASK, LOWER_BITS, LOWER_COUNT, SHOULDERS_MASK, TORSO_MASK, UPPER_BITS, UPPER_COUNT,
+use crate::pattern::{
+    SignPattern, HIPS_MASK, LOWER_BITS, LOWER_COUNT, SHOULDERS_MASK, SIGN_PATTERNS, TORSO_MASK, UPPER_BITS, UPPER_COUNT,
 };
 use crate::{FactoredPrior, FrameCandidates, Points2};
 use pointlight_prior::signs::sign_log_probability;
@@ -34,13 +34,13 @@ impl FrameScores {
         let mut lower_poses = [Pose::new([[0.0; 3]; JOINT_COUNT]); 2 * LOWER_COUNT];
         let mut coupling_poses = [Pose::new([[0.0; 3]; JOINT_COUNT]); 8];
         for (u, pose) in upper_poses.iter_mut().enumerate() {
-            frame.fill_pose(Config { upper: u, lower: 0 }, pose);
+            frame.fill_pose(SignPattern { upper: u, lower: 0 }, pose);
         }
         for (i, pose) in lower_poses.iter_mut().enumerate() {
-            frame.fill_pose(Config { upper: i / LOWER_COUNT, lower: i % LOWER_COUNT }, pose);
+            frame.fill_pose(SignPattern { upper: i / LOWER_COUNT, lower: i % LOWER_COUNT }, pose);
         }
         for (i, pose) in coupling_poses.iter_mut().enumerate() {
-            frame.fill_pose(Config { upper: i & 3, lower: i >> 2 }, pose);
+            frame.fill_pose(SignPattern { upper: i & 3, lower: i >> 2 }, pose);
         }
         let mut scores = FrameScores { upper: [0.0; UPPER_COUNT], lower: [[0.0; LOWER_COUNT]; 2], coupling: [0.0; 8] };
         prior.upper_terms(&upper_poses, &mut scores.upper);
@@ -51,7 +51,7 @@ impl FrameScores {
 
     /// The log-prior of one configuration.
     #[inline]
-    pub fn log_prior(&self, config: Config) -> f64 {
+    pub fn log_prior(&self, config: SignPattern) -> f64 {
         let (u, l) = (config.upper, config.lower);
         self.upper[u] + self.lower[u & TORSO_MASK][l] + self.coupling[coupling_index(u, l)]
     }
@@ -76,21 +76,22 @@ impl FrameScores {
         }
     }
 
-    /// All 2048 log-priors, indexed by [`Config::index`].
+    /// All 2048 log-priors, indexed by [`SignPattern::index`].
     pub fn all(&self) -> Vec<f64> {
-        (0..CONFIG_COUNT).map(|i| self.log_prior(Config::from_index(i))).collect()
+        (0..SIGN_PATTERNS).map(|i| self.log_prior(SignPattern::from_index(i))).collect()
     }
 
-    /// The most likely configuration (ties: the lowest [`Config::index`]), found per
+    /// The most likely configuration (ties: the lowest [`SignPattern::index`]), found per
     /// (torso, shoulders, hips) triple: the best arms given torso and shoulders, the best legs
     /// given torso and hips, plus the coupling.
-    pub fn best(&self) -> (Config, f64) {
-        let mut best: Option<(Config, f64)> = None;
+    pub fn best(&self) -> (SignPattern, f64) {
+        let mut best: Option<(SignPattern, f64)> = None;
         for triple in 0..8 {
             let (t, sh, h) = (triple & 1, triple >> 1 & 1, triple >> 2);
             let u = first_max((0..16).map(|arms| t | sh << 1 | arms << 2), |u| self.upper[u]);
             let l = first_max((0..16).map(|legs| h | legs << 1), |l| self.lower[t][l]);
-            let candidate = (Config { upper: u, lower: l }, self.upper[u] + self.lower[t][l] + self.coupling[triple]);
+            let candidate =
+                (SignPattern { upper: u, lower: l }, self.upper[u] + self.lower[t][l] + self.coupling[triple]);
             best = match best {
                 Some(b) if b.1 > candidate.1 || (b.1 == candidate.1 && b.0.index() < candidate.0.index()) => Some(b),
                 _ => Some(candidate),
@@ -100,11 +101,11 @@ impl FrameScores {
     }
 
     /// The `k` most likely configurations, best first (ties in index order).
-    pub fn top_k(&self, k: usize) -> Vec<(Config, f64)> {
+    pub fn top_k(&self, k: usize) -> Vec<(SignPattern, f64)> {
         let all = self.all();
-        let mut order: Vec<usize> = (0..CONFIG_COUNT).collect();
+        let mut order: Vec<usize> = (0..SIGN_PATTERNS).collect();
         order.sort_by(|a, b| all[*b].total_cmp(&all[*a]).then(a.cmp(b)));
-        order.into_iter().take(k).map(|i| (Config::from_index(i), all[i])).collect()
+        order.into_iter().take(k).map(|i| (SignPattern::from_index(i), all[i])).collect()
     }
 }
 
@@ -140,7 +141,7 @@ pub fn frame_scores(
 
 /// `weight` × the sign network's log-probability of `config`'s signs from one frame's `logits`:
 /// what [`FrameScores::add_sign_evidence`] adds to that configuration's score.
-pub fn sign_evidence(logits: &[f64; SEGMENT_COUNT], weight: f64, config: Config) -> f64 {
+pub fn sign_evidence(logits: &[f64; SEGMENT_COUNT], weight: f64, config: SignPattern) -> f64 {
     weight * config.signs().iter().zip(logits).map(|(sign, z)| sign_log_probability(*z, *sign > 0)).sum::<f64>()
 }
 

@@ -8,7 +8,7 @@
 //! of consecutive signs finds that segment's best sign sequence exactly. Sweeps repeat until no
 //! sign changes (at most [`MAX_SWEEPS`]); each step can only lower the objective.
 
-use crate::config::Config;
+use crate::pattern::SignPattern;
 use crate::sequence::{path_cost, travel_of, TravelNorm, ALL_JOINTS};
 use crate::{FrameCandidates, FrameScores};
 use pointlight_skeleton::{Pose, Segment, JOINT_COUNT};
@@ -33,7 +33,7 @@ pub fn steady_cost(
     frames: &[FrameCandidates],
     scores: &[FrameScores],
     (alpha, norm, weight): (f64, TravelNorm, f64),
-    path: &[Config],
+    path: &[SignPattern],
 ) -> f64 {
     let poses: Vec<Pose> = frames.iter().zip(path).map(|(f, c)| f.pose(*c)).collect();
     let accel: f64 = poses.windows(3).map(|w| acceleration(&w[0], &w[1], &w[2], &ALL_JOINTS)).sum();
@@ -59,7 +59,7 @@ impl Pass {
         scores: &[FrameScores],
         (alpha, norm, weight): (f64, TravelNorm, f64),
         segment: Segment,
-        path: &mut [Config],
+        path: &mut [SignPattern],
     ) -> bool {
         let n = path.len();
         let mut moves = [false; JOINT_COUNT];
@@ -122,7 +122,7 @@ impl Pass {
 
 /// The sequence search's path: the DP's ([`crate::sequence::best_path`]), refined by
 /// [`refine_path`] with the options' steadiness.
-pub fn sequence_path(frames: &[FrameCandidates], scores: &[FrameScores], options: &crate::Options) -> Vec<Config> {
+pub fn sequence_path(frames: &[FrameCandidates], scores: &[FrameScores], options: &crate::Options) -> Vec<SignPattern> {
     let mut path = crate::sequence::best_path(frames, scores, options.alpha, options.travel);
     refine_path(frames, scores, (options.alpha, options.travel, options.steadiness), &mut path);
     path
@@ -134,7 +134,7 @@ pub fn refine_path(
     frames: &[FrameCandidates],
     scores: &[FrameScores],
     objective: (f64, TravelNorm, f64),
-    path: &mut [Config],
+    path: &mut [SignPattern],
 ) {
     let n = path.len();
     if n < 3 || objective.2 == 0.0 {
@@ -157,8 +157,10 @@ pub fn refine_path(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sequence::tests::{swinging_clip, uniform};
+    use crate::sequence::tests::swinging_clip;
     use crate::Camera;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
 
     #[test]
     fn acceleration_is_the_squared_second_difference() {
@@ -180,14 +182,13 @@ mod tests {
         let n = 7;
         for (camera, seed) in [(Camera::Orthographic, 3), (Camera::Pinhole { focal: 900.0 }, 11)] {
             let (frames, scores) = swinging_clip(n, 0.3, camera, seed);
-            let mut state = seed;
-            let start: Vec<Config> =
-                (0..n).map(|_| Config::from_index((uniform(&mut state) * 2048.0) as usize)).collect();
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let start: Vec<SignPattern> = (0..n).map(|_| SignPattern::from_index(rng.gen_range(0..2048))).collect();
             for segment in [Segment::RightForearm, Segment::LeftShin, Segment::Torso] {
                 for objective in [(0.05, TravelNorm::SquaredDistance, 2.0), (0.05, TravelNorm::Distance, 0.5)] {
                     let brute = (0..1usize << n)
                         .map(|bits| {
-                            let path: Vec<Config> =
+                            let path: Vec<SignPattern> =
                                 start.iter().enumerate().map(|(t, c)| c.with_sign(segment, (bits >> t) & 1)).collect();
                             (steady_cost(&frames, &scores, objective, &path), path)
                         })

@@ -1,7 +1,7 @@
 mod common;
 
 use common::*;
-use pointlight_lift::{Camera, Config, FrameCandidates, Points2, Projection, CONFIG_COUNT};
+use pointlight_lift::{Camera, FrameCandidates, Points2, Projection, SignPattern, SIGN_PATTERNS};
 use pointlight_skeleton::{Endpoint, Joint, Pose, Segment};
 
 fn close(a: [f64; 3], b: [f64; 3], tol: f64) -> bool {
@@ -13,8 +13,8 @@ fn planar(v: [f64; 3]) -> f64 {
     v[0].hypot(v[1])
 }
 
-fn true_config(pose: &Pose) -> Config {
-    Config::from_signs(&Segment::ALL.map(|s| if pose.segment_vector(s)[2] >= 0.0 { 1 } else { -1 })).unwrap()
+fn true_config(pose: &Pose) -> SignPattern {
+    SignPattern::from_signs(&Segment::ALL.map(|s| if pose.segment_vector(s)[2] >= 0.0 { 1 } else { -1 })).unwrap()
 }
 
 #[test]
@@ -34,8 +34,8 @@ fn orthographic_candidates_match_the_closed_form_and_contain_the_truth() {
         }
         assert_eq!(frame.clamped(config), 0);
         // Every candidate: exact lengths, exact image, Δz sign as configured, Δz = ±sqrt(L² − (d/s)²).
-        for index in (0..CONFIG_COUNT).step_by(7) {
-            let c = Config::from_index(index);
+        for index in (0..SIGN_PATTERNS).step_by(7) {
+            let c = SignPattern::from_index(index);
             let pose = frame.camera_pose(c);
             assert!(pose.mid_hip()[2].abs() < 1e-12);
             let signs = c.signs();
@@ -63,7 +63,7 @@ fn too_small_a_scale_clamps_segments_into_the_image_plane_at_their_length() {
     let clicks = project(&truth, 300.0, [0.0, 0.0]);
     let projection = Projection { camera: Camera::Orthographic, principal: [0.0, 0.0] };
     let frame = FrameCandidates::new(&clicks, &projection, 100.0, &lengths);
-    let c = Config { upper: 0, lower: 0 };
+    let c = SignPattern { upper: 0, lower: 0 };
     let too_long =
         Segment::ALL.iter().filter(|s| planar(truth.segment_vector(**s)) * 300.0 / 100.0 > lengths.get(**s)).count();
     assert!(too_long > 0);
@@ -105,7 +105,7 @@ fn pinhole_candidates_lie_on_their_rays_at_bone_length_and_recover_the_truth() {
         // Near the tangent point "nearer the camera" and "Δz > 0" can disagree, so look for the
         // truth among all candidates. Approximations (mid-hip and mid-shoulder on their image
         // midpoints' rays, re-centred pairs) shift joints by millimetres.
-        let mean_error = |c: Config| {
+        let mean_error = |c: SignPattern| {
             let got = frame.pose(c);
             let sum: f64 = Joint::ALL
                 .iter()
@@ -116,10 +116,10 @@ fn pinhole_candidates_lie_on_their_rays_at_bone_length_and_recover_the_truth() {
                 .sum();
             sum / 12.0
         };
-        let best = (0..CONFIG_COUNT).map(|i| mean_error(Config::from_index(i))).fold(f64::INFINITY, f64::min);
+        let best = (0..SIGN_PATTERNS).map(|i| mean_error(SignPattern::from_index(i))).fold(f64::INFINITY, f64::min);
         assert!(best < 0.02, "no candidate within 2 cm (mean per joint) of the truth: {best}");
-        for index in (0..CONFIG_COUNT).step_by(11) {
-            let c = Config::from_index(index);
+        for index in (0..SIGN_PATTERNS).step_by(11) {
+            let c = SignPattern::from_index(index);
             let pose = frame.camera_pose(c);
             assert!(pose.mid_hip()[2].abs() < 1e-12);
             for s in Segment::ALL {

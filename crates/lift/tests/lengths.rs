@@ -6,8 +6,8 @@ mod common;
 
 use common::*;
 use pointlight_lift::{
-    cost_at_lengths, expected_half_chord, refine_lengths, BoneLengths, Camera, Config, FactoredPrior, LiftedPath,
-    MeasuredLengths, Options, Points2, Projection, ScaleMode, ScaleOptions,
+    cost_at_lengths, expected_half_chord, refine_lengths, BoneLengths, Camera, FactoredPrior, LiftedPath,
+    MeasuredLengths, Options, Points2, Projection, ScaleMode, ScaleOptions, SignPattern,
 };
 use pointlight_skeleton::{Pose, Segment, JOINT_COUNT, SEGMENT_COUNT};
 
@@ -62,7 +62,7 @@ impl FactoredPrior for Flat {
 /// following the one before, with the configurations chosen: what the refinement reads.
 struct SeenClip {
     points: Vec<Points2>,
-    configs: Vec<Config>,
+    configs: Vec<SignPattern>,
     seen: Vec<[bool; JOINT_COUNT]>,
     numbers: Vec<u64>,
     follows: Vec<bool>,
@@ -70,7 +70,7 @@ struct SeenClip {
 }
 
 impl SeenClip {
-    fn new(points: Vec<Points2>, configs: Vec<Config>) -> SeenClip {
+    fn new(points: Vec<Points2>, configs: Vec<SignPattern>) -> SeenClip {
         let frames = points.len();
         SeenClip {
             points,
@@ -104,7 +104,7 @@ fn one_scale() -> Options {
 
 /// Poses whose limbs swing through the image plane (about the camera's x axis, each with its own
 /// phase), the lengths kept exactly, seen orthographically at 300 px/m; with their true signs.
-fn swinging(lengths: &BoneLengths, frames: usize) -> (Vec<Points2>, Vec<Config>) {
+fn swinging(lengths: &BoneLengths, frames: usize) -> (Vec<Points2>, Vec<SignPattern>) {
     let base = random_pose(&mut rng(7), lengths);
     let mut points = Vec::new();
     let mut configs = Vec::new();
@@ -125,7 +125,7 @@ fn swinging(lengths: &BoneLengths, frames: usize) -> (Vec<Points2>, Vec<Config>)
             assert!((pose.segment_length(s) - lengths.get(s)).abs() < 1e-12);
         }
         let signs: [i8; SEGMENT_COUNT] = Segment::ALL.map(|s| if pose.segment_vector(s)[2] >= 0.0 { 1 } else { -1 });
-        configs.push(Config::from_signs(&signs).unwrap());
+        configs.push(SignPattern::from_signs(&signs).unwrap());
         points.push(project(&pose, 300.0, [320.0, 240.0]));
     }
     (points, configs)
@@ -255,7 +255,7 @@ fn widths_measured_far_short_by_a_person_never_facing_the_camera_are_searched_ba
         let turned =
             Pose::new(pose.points.map(|[x, y, z]| [turn_cos * x + turn_sin * z, y, -turn_sin * x + turn_cos * z]));
         let signs: [i8; SEGMENT_COUNT] = Segment::ALL.map(|s| if turned.segment_vector(s)[2] >= 0.0 { 1 } else { -1 });
-        configs.push(Config::from_signs(&signs).unwrap());
+        configs.push(SignPattern::from_signs(&signs).unwrap());
         points.push(project(&turned, 300.0, [320.0, 240.0]));
         first.get_or_insert(turned);
     }

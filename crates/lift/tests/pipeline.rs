@@ -158,7 +158,7 @@ fn every_option_is_taken_at_its_bound_and_refused_past_it() {
     let up = f64::next_up;
     let down = f64::next_down;
     let top_k = |o: &mut Options, k: f64| o.top_k = k as usize;
-    let count = pointlight_lift::CONFIG_COUNT as f64;
+    let count = pointlight_lift::SIGN_PATTERNS as f64;
     let cases: [(&str, Edit, f64, f64); 17] = [
         ("alpha", |o, v| o.alpha = v, 0.0, down(0.0)),
         ("alpha", |o, v| o.alpha = v, 1e3, up(1e3)),

@@ -68,7 +68,7 @@ fn no_worse_than_other_paths(alpha: f64, norm: TravelNorm) {
             .get(k)
             .copied()
             .unwrap_or_else(|| rand::Rng::gen_range(&mut r, 0..other.len()));
-        other[n] = pointlight_lift::Config::from_index(rand::Rng::gen_range(&mut r, 0..2048));
+        other[n] = pointlight_lift::SignPattern::from_index(rand::Rng::gen_range(&mut r, 0..2048));
         assert!(cost <= path_cost(&frames, &scores, alpha, norm, &other) + 1e-4 * cost.abs().max(1.0));
     }
     assert!(best_path(&[], &[], alpha, norm).is_empty());

@@ -2,7 +2,7 @@ mod common;
 
 use common::*;
 use pointlight_lift::{
-    Camera, Config, FactoredPrior, FrameCandidates, FrameScores, Projection, CONFIG_COUNT, PARTIAL_EVALUATIONS,
+    Camera, FactoredPrior, FrameCandidates, FrameScores, Projection, SignPattern, PARTIAL_EVALUATIONS, SIGN_PATTERNS,
 };
 use pointlight_skeleton::JOINT_COUNT;
 use std::cell::Cell;
@@ -44,17 +44,18 @@ fn factored_search_equals_brute_force_over_all_2048_poses() {
         assert_eq!(PARTIAL_EVALUATIONS, 136);
 
         // Brute force: the full prior on each of the 2048 full poses.
-        let brute: Vec<f64> = (0..CONFIG_COUNT).map(|i| prior.log_prior(&frame.pose(Config::from_index(i)))).collect();
+        let brute: Vec<f64> =
+            (0..SIGN_PATTERNS).map(|i| prior.log_prior(&frame.pose(SignPattern::from_index(i)))).collect();
         for (i, b) in brute.iter().enumerate() {
-            assert!((scores.log_prior(Config::from_index(i)) - b).abs() < 1e-9 * b.abs().max(1.0));
+            assert!((scores.log_prior(SignPattern::from_index(i)) - b).abs() < 1e-9 * b.abs().max(1.0));
         }
         // Ties (a segment at zero depth makes both of its signs one pose) go to the lowest index.
-        let best = (0..CONFIG_COUNT).fold(0, |b, i| if brute[i] > brute[b] { i } else { b });
+        let best = (0..SIGN_PATTERNS).fold(0, |b, i| if brute[i] > brute[b] { i } else { b });
         let (config, log_prior) = scores.best();
-        assert_eq!(config, Config::from_index(best), "seed {seed}");
+        assert_eq!(config, SignPattern::from_index(best), "seed {seed}");
         assert!((log_prior - brute[best]).abs() < 1e-9 * log_prior.abs().max(1.0));
 
-        let mut order: Vec<usize> = (0..CONFIG_COUNT).collect();
+        let mut order: Vec<usize> = (0..SIGN_PATTERNS).collect();
         order.sort_by(|a, b| brute[*b].total_cmp(&brute[*a]));
         let top: Vec<usize> = scores.top_k(5).iter().map(|(c, _)| c.index()).collect();
         assert_eq!(top, order[..5].to_vec());
@@ -76,20 +77,20 @@ fn check_against_brute_force(prior: &pointlight_prior::Prior, seeds: std::ops::R
             &lengths,
         );
         let scores = FrameScores::new(prior, &frame);
-        let poses: Vec<_> = (0..CONFIG_COUNT).map(|i| frame.pose(Config::from_index(i))).collect();
-        let mut terms = [vec![0.0; CONFIG_COUNT], vec![0.0; CONFIG_COUNT], vec![0.0; CONFIG_COUNT]];
+        let poses: Vec<_> = (0..SIGN_PATTERNS).map(|i| frame.pose(SignPattern::from_index(i))).collect();
+        let mut terms = [vec![0.0; SIGN_PATTERNS], vec![0.0; SIGN_PATTERNS], vec![0.0; SIGN_PATTERNS]];
         prior.upper_terms(&poses, &mut terms[0]);
         prior.lower_terms(&poses, &mut terms[1]);
         prior.coupling_terms(&poses, &mut terms[2]);
-        let brute: Vec<f64> = (0..CONFIG_COUNT).map(|i| terms[0][i] + terms[1][i] + terms[2][i]).collect();
+        let brute: Vec<f64> = (0..SIGN_PATTERNS).map(|i| terms[0][i] + terms[1][i] + terms[2][i]).collect();
         for (i, pose) in poses.iter().enumerate() {
-            assert_eq!(scores.log_prior(Config::from_index(i)), brute[i], "config {i}");
+            assert_eq!(scores.log_prior(SignPattern::from_index(i)), brute[i], "config {i}");
             let exact = pointlight_prior::Prior::log_prior(prior, pose);
             assert!((exact - brute[i]).abs() < 1e-3 * exact.abs().max(1.0), "{exact} vs {}", brute[i]);
         }
         // Ties (a segment at zero depth makes both of its signs one pose) go to the lowest index.
-        let best = (0..CONFIG_COUNT).fold(0, |b, i| if brute[i] > brute[b] { i } else { b });
-        assert_eq!(scores.best().0, Config::from_index(best), "seed {seed}");
+        let best = (0..SIGN_PATTERNS).fold(0, |b, i| if brute[i] > brute[b] { i } else { b });
+        assert_eq!(scores.best().0, SignPattern::from_index(best), "seed {seed}");
     }
 }
 
@@ -117,8 +118,8 @@ fn sign_evidence_adds_each_configurations_sign_log_probability() {
     let mut after = before.clone();
     after.add_sign_evidence(&logits, weight);
     // Brute force: every configuration's signs, each segment's log σ(±logit), summed.
-    for i in 0..CONFIG_COUNT {
-        let config = Config::from_index(i);
+    for i in 0..SIGN_PATTERNS {
+        let config = SignPattern::from_index(i);
         let evidence: f64 =
             config.signs().iter().zip(&logits).map(|(sign, z)| -(1.0 + (-f64::from(*sign) * z).exp()).ln()).sum();
         assert!((pointlight_lift::sign_evidence(&logits, weight, config) - weight * evidence).abs() < 1e-9);
@@ -129,7 +130,7 @@ fn sign_evidence_adds_each_configurations_sign_log_probability() {
     // once it is strong enough.
     after = before.clone();
     after.add_sign_evidence(&[20.0; pointlight_skeleton::SEGMENT_COUNT], 10.0);
-    assert_eq!(after.best().0, Config::from_index(0));
+    assert_eq!(after.best().0, SignPattern::from_index(0));
 }
 
 /// A prior with an opinion on the signs: every segment towards the camera at odds e².

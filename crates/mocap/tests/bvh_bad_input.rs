@@ -2,6 +2,8 @@
 
 use pointlight_mocap::{bvh::read_bvh, read_motion_file, ExtractOptions, JointMap};
 use pointlight_skeleton::Joint;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use std::path::Path;
 
 const FIXTURE: &str = include_str!("../../../tests/fixtures/bvh/mb_cm_yup.bvh");
@@ -120,12 +122,11 @@ fn no_truncation_or_corruption_panics() {
         }
     }
     let tokens = ["{", "}", "End Site", "JOINT X", "ROOT Y", "OFFSET", "CHANNELS 3", "MOTION", "Frames: 9", "", "-"];
-    let mut state = 0x2545_f491_u64;
+    let mut rng = ChaCha8Rng::seed_from_u64(0x2545_f491);
     for _ in 0..400 {
-        state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
         let mut lines: Vec<&str> = FIXTURE.lines().collect();
-        let at = (state >> 33) as usize % lines.len();
-        lines[at] = tokens[(state >> 20) as usize % tokens.len()];
+        let at = rng.gen_range(0..lines.len());
+        lines[at] = tokens[rng.gen_range(0..tokens.len())];
         let _ = read_bvh(&lines.join("\n"), path);
     }
 }

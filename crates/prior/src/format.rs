@@ -564,6 +564,8 @@ mod tests {
     use super::*;
     use crate::model::tests::test_prior;
     use crate::model::Prior;
+    use rand::{RngCore, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
 
     fn kind(bytes: &[u8]) -> ModelErrorKind {
         Prior::from_bytes(bytes, "m.bin").unwrap_err().kind
@@ -734,14 +736,8 @@ mod tests {
     #[test]
     fn random_byte_flips_never_panic_nor_load() {
         let bytes = test_prior().to_bytes();
-        // A fixed xorshift stream: reproducible without a dependency.
-        let mut state = 0x9E37_79B9_7F4A_7C15u64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut next = || rng.next_u64();
         for _ in 0..3000 {
             let mut bad = bytes.clone();
             for _ in 0..1 + next() % 3 {

@@ -8,8 +8,8 @@ use crate::data::{Clip, CLIP_FPS};
 use crate::metrics::{acceleration_error, mpjpe_procrustes, mpjpe_root, SignTally};
 use pointlight_lift::sequence::TravelNorm;
 use pointlight_lift::{
-    BoneLengths, Config, FactoredPrior, FrameCandidates, Lengths, LiftError, Options, PreparedClip, Request,
-    ScaleOptions, Search, TrackOptions, CONFIG_COUNT,
+    BoneLengths, FactoredPrior, FrameCandidates, Lengths, LiftError, Options, PreparedClip, Request, ScaleOptions,
+    Search, SignPattern, TrackOptions, SIGN_PATTERNS,
 };
 use pointlight_skeleton::pose2d;
 use pointlight_skeleton::{Pose, Segment, SEGMENT_COUNT};
@@ -290,7 +290,7 @@ pub fn predict(
         .zip(&view.truth)
         .map(|(f, truth)| match method {
             Method::ZeroDepth => {
-                let mut pose = f.camera_pose(Config::from_index(0));
+                let mut pose = f.camera_pose(SignPattern::from_index(0));
                 pose.points.iter_mut().for_each(|p| p[2] = 0.0);
                 pose
             }
@@ -300,9 +300,9 @@ pub fn predict(
 }
 
 /// The configuration among a frame's candidates nearest the truth (root-aligned MPJPE).
-fn oracle_config(frame: &FrameCandidates, truth: &Pose) -> Config {
-    (0..CONFIG_COUNT)
-        .map(Config::from_index)
+fn oracle_config(frame: &FrameCandidates, truth: &Pose) -> SignPattern {
+    (0..SIGN_PATTERNS)
+        .map(SignPattern::from_index)
         .min_by(|a, b| mpjpe_root(&frame.camera_pose(*a), truth).total_cmp(&mpjpe_root(&frame.camera_pose(*b), truth)))
         .expect("2048 candidates")
 }

@@ -13,7 +13,7 @@ pub(crate) const UPPER_COUNT: usize = 64;
 /// Lower-body configurations (hips, 4 leg segments).
 pub(crate) const LOWER_COUNT: usize = 32;
 /// All sign configurations of the 11 segments.
-pub const CONFIG_COUNT: usize = UPPER_COUNT * LOWER_COUNT;
+pub const SIGN_PATTERNS: usize = UPPER_COUNT * LOWER_COUNT;
 
 /// Segment behind each bit of `u`, lowest bit first.
 pub(crate) const UPPER_BITS: [Segment; 6] = [
@@ -73,24 +73,24 @@ pub(crate) fn lower_key(j: usize, l: usize) -> usize {
 }
 
 /// A full configuration: `upper` in 0..64, `lower` in 0..32, each bit one segment's depth sign
-/// (set: its end lies farther from the camera than its start); [`Config::signs`] reads them.
+/// (set: its end lies farther from the camera than its start); [`SignPattern::signs`] reads them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct Config {
+pub struct SignPattern {
     /// Signs of the torso, shoulders and the four arm segments, one bit each.
     pub upper: usize,
     /// Signs of the hips and the four leg segments, one bit each.
     pub lower: usize,
 }
 
-impl Config {
+impl SignPattern {
     /// Flat index `upper * 32 + lower`, the layout of every 2048-entry table.
     pub fn index(self) -> usize {
         self.upper * LOWER_COUNT + self.lower
     }
 
-    /// Inverse of [`Config::index`].
-    pub fn from_index(index: usize) -> Config {
-        Config { upper: index / LOWER_COUNT, lower: index % LOWER_COUNT }
+    /// Inverse of [`SignPattern::index`].
+    pub fn from_index(index: usize) -> SignPattern {
+        SignPattern { upper: index / LOWER_COUNT, lower: index % LOWER_COUNT }
     }
 
     /// The sign (+1 / −1) of every segment, in [`Segment`] order.
@@ -106,19 +106,19 @@ impl Config {
     }
 
     /// This configuration with `segment`'s sign bit set to `bit` (1: its end farther away).
-    pub(crate) fn with_sign(self, segment: Segment, bit: usize) -> Config {
+    pub(crate) fn with_sign(self, segment: Segment, bit: usize) -> SignPattern {
         let set = |word: usize, i: usize| (word & !(1 << i)) | (bit << i);
         match UPPER_BITS.iter().position(|s| *s == segment) {
-            Some(i) => Config { upper: set(self.upper, i), lower: self.lower },
+            Some(i) => SignPattern { upper: set(self.upper, i), lower: self.lower },
             None => {
                 let i = LOWER_BITS.iter().position(|s| *s == segment).expect("every segment has a bit");
-                Config { upper: self.upper, lower: set(self.lower, i) }
+                SignPattern { upper: self.upper, lower: set(self.lower, i) }
             }
         }
     }
 
-    /// Inverse of [`Config::signs`]; `None` if a sign is not ±1.
-    pub fn from_signs(signs: &[i8; SEGMENT_COUNT]) -> Option<Config> {
+    /// Inverse of [`SignPattern::signs`]; `None` if a sign is not ±1.
+    pub fn from_signs(signs: &[i8; SEGMENT_COUNT]) -> Option<SignPattern> {
         let bits = |segments: &[Segment]| -> Option<usize> {
             segments.iter().enumerate().try_fold(0, |acc, (bit, seg)| match signs[seg.index()] {
                 1 => Some(acc),
@@ -126,7 +126,7 @@ impl Config {
                 _ => None,
             })
         };
-        Some(Config { upper: bits(&UPPER_BITS)?, lower: bits(&LOWER_BITS)? })
+        Some(SignPattern { upper: bits(&UPPER_BITS)?, lower: bits(&LOWER_BITS)? })
     }
 }
 
@@ -144,13 +144,13 @@ mod tests {
 
     #[test]
     fn signs_round_trip_for_every_configuration() {
-        for index in 0..CONFIG_COUNT {
-            let config = Config::from_index(index);
+        for index in 0..SIGN_PATTERNS {
+            let config = SignPattern::from_index(index);
             assert_eq!(config.index(), index);
-            assert_eq!(Config::from_signs(&config.signs()), Some(config));
+            assert_eq!(SignPattern::from_signs(&config.signs()), Some(config));
         }
-        assert_eq!(Config { upper: 0, lower: 0 }.signs(), [1; SEGMENT_COUNT]);
-        assert_eq!(Config { upper: 1, lower: 0 }.signs()[Segment::Torso.index()], -1);
+        assert_eq!(SignPattern { upper: 0, lower: 0 }.signs(), [1; SEGMENT_COUNT]);
+        assert_eq!(SignPattern { upper: 1, lower: 0 }.signs()[Segment::Torso.index()], -1);
     }
 
     /// Sign bits each joint's position depends on (its table has `1 << n` rows).
@@ -185,10 +185,18 @@ mod tests {
             for j in 0..6 {
                 for a in 0..count {
                     for b in 0..count {
-                        let sa = if is_upper { Config { upper: a, lower: 0 } } else { Config { upper: 0, lower: a } }
-                            .signs();
-                        let sb = if is_upper { Config { upper: b, lower: 0 } } else { Config { upper: 0, lower: b } }
-                            .signs();
+                        let sa = if is_upper {
+                            SignPattern { upper: a, lower: 0 }
+                        } else {
+                            SignPattern { upper: 0, lower: a }
+                        }
+                        .signs();
+                        let sb = if is_upper {
+                            SignPattern { upper: b, lower: 0 }
+                        } else {
+                            SignPattern { upper: 0, lower: b }
+                        }
+                        .signs();
                         let same_chain = chains[j].iter().all(|s| sa[s.index()] == sb[s.index()]);
                         assert_eq!(key(j, a) == key(j, b), same_chain, "joint {j}, configs {a} {b}");
                         assert!(key(j, a) < 1 << bits[j]);
@@ -204,7 +212,7 @@ mod tests {
     fn with_sign_sets_exactly_one_bit() {
         for segment in Segment::ALL {
             for index in [0, 1, 777, 2047] {
-                let c = Config::from_index(index);
+                let c = SignPattern::from_index(index);
                 let (zero, one) = (c.with_sign(segment, 0), c.with_sign(segment, 1));
                 assert_eq!((zero.index() ^ one.index()).count_ones(), 1, "{segment:?}");
                 assert!(zero == c || one == c);
