@@ -63,8 +63,40 @@ pub struct GaitMeasures {
     pub stride_time_s: f64,
     /// Mean share of a stride the foot is in stance (%).
     pub stance_percent: f64,
-    /// "walk" when the stance is above half the stride (double support), else "run".
+    /// "walk" at a stance of [`WALK_STANCE_PERCENT`] or more, "run" at [`RUN_STANCE_PERCENT`] or
+    /// less, and "walk or run" between them, where neither can be told.
     pub kind: &'static str,
+}
+
+/// The least stance (% of the stride) called a walk: walking keeps a foot down about 60 % of a
+/// stride, a brisk walk about 55 %.
+pub const WALK_STANCE_PERCENT: f64 = 55.0;
+
+/// The most stance (% of the stride) called a run: running keeps a foot down 40 % or less. Between
+/// the two, a reconstruction's contacts are not sure enough to name the gait, since a few frames
+/// of contact more or less move the share by several points.
+pub const RUN_STANCE_PERCENT: f64 = 40.0;
+
+/// For a gait that is not named: why, for a reader of the report.
+pub fn unnamed_note(m: &GaitMeasures) -> Option<String> {
+    (m.kind == "walk or run").then(|| {
+        format!(
+            "The stance ({:.1} % of the stride) lies between a run's ({RUN_STANCE_PERCENT:.0} % or less) and a walk's \
+             ({WALK_STANCE_PERCENT:.0} % or more): from these contacts the gait cannot be named.",
+            m.stance_percent
+        )
+    })
+}
+
+/// The kind of gait a stance share shows.
+fn kind(stance_percent: f64) -> &'static str {
+    if stance_percent >= WALK_STANCE_PERCENT {
+        "walk"
+    } else if stance_percent <= RUN_STANCE_PERCENT {
+        "run"
+    } else {
+        "walk or run"
+    }
 }
 
 const FEET: [(Joint, &str); 2] = [(Joint::LeftAnkle, "left"), (Joint::RightAnkle, "right")];
@@ -162,7 +194,7 @@ fn measures(contacts: &[Contact]) -> GaitMeasures {
         stride_length_m,
         stride_time_s,
         stance_percent,
-        kind: if stance_percent > 50.0 { "walk" } else { "run" },
+        kind: kind(stance_percent),
     }
 }
 
@@ -233,6 +265,15 @@ mod tests {
         assert_eq!(m.kind, "run");
         assert!((m.cadence_steps_per_min - 120.0 / 0.7).abs() < 1.0, "{m:?}");
         assert!((m.stance_percent - 35.0).abs() < 3.0, "{m:?}");
+    }
+
+    #[test]
+    fn a_stance_near_half_the_stride_names_no_gait() {
+        let k = Kinematics::compute(&walk(100.0, 1.0, 0.47, 1.2, 6.0), SavGol::new(9, 3).unwrap()).unwrap();
+        let m = gait(&k).measures.unwrap();
+        assert!((m.stance_percent - 47.0).abs() < 3.0, "{m:?}");
+        assert_eq!(m.kind, "walk or run");
+        assert_eq!([kind(55.0), kind(54.9), kind(40.1), kind(40.0)], ["walk", "walk or run", "walk or run", "run"]);
     }
 
     #[test]

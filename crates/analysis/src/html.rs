@@ -100,7 +100,7 @@ fn charts(analysis: &Analysis) -> Vec<Chart> {
             curves: angles([LeftHipFlexion, RightHipFlexion, LeftHipAbduction, RightHipAbduction], " hip"),
         },
         Chart {
-            title: "Trunk lean and X-factor",
+            title: "Trunk lean (from the file's vertical) and X-factor",
             y_label: "angle (°)",
             unit: "°",
             curves: [TrunkLean, XFactor]
@@ -351,18 +351,30 @@ pub fn page(analysis: &Analysis, source: &str) -> String {
     out.push_str("<h2>Gait</h2>");
     let g = &analysis.gait;
     match (&g.measures, &g.not_judged) {
-        (Some(m), _) => table(
-            &mut out,
-            &["kind", "steps", "cadence (steps/min)", "stride length (m)", "stride time (s)", "stance (% of stride)"],
-            std::iter::once(vec![
-                m.kind.to_string(),
-                m.steps.to_string(),
-                format!("{:.1}", m.cadence_steps_per_min),
-                format!("{:.2}", m.stride_length_m),
-                format!("{:.3}", m.stride_time_s),
-                format!("{:.1}", m.stance_percent),
-            ]),
-        ),
+        (Some(m), _) => {
+            table(
+                &mut out,
+                &[
+                    "kind",
+                    "steps",
+                    "cadence (steps/min)",
+                    "stride length (m)",
+                    "stride time (s)",
+                    "stance (% of stride)",
+                ],
+                std::iter::once(vec![
+                    m.kind.to_string(),
+                    m.steps.to_string(),
+                    format!("{:.1}", m.cadence_steps_per_min),
+                    format!("{:.2}", m.stride_length_m),
+                    format!("{:.3}", m.stride_time_s),
+                    format!("{:.1}", m.stance_percent),
+                ]),
+            );
+            if let Some(note) = crate::gait::unnamed_note(m) {
+                let _ = write!(out, "<p class=\"note\" id=\"gait-unnamed\">{}</p>", escape(&note));
+            }
+        }
         (None, reason) => {
             let _ = write!(
                 out,

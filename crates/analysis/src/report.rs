@@ -346,6 +346,9 @@ pub fn summary_markdown(analysis: &Analysis, source: &str) -> String {
                 "| kind | steps | cadence (steps/min) | stride length (m) | stride time (s) | stance (% of stride) |\n|---|---:|---:|---:|---:|---:|\n| {} | {} | {:.1} | {:.2} | {:.3} | {:.1} |",
                 m.kind, m.steps, m.cadence_steps_per_min, m.stride_length_m, m.stride_time_s, m.stance_percent
             );
+            if let Some(note) = crate::gait::unnamed_note(m) {
+                let _ = writeln!(out, "\n{note}");
+            }
         }
         (None, reason) => {
             let _ = writeln!(out, "No gait measures: {}.", reason.as_deref().unwrap_or("cannot be judged"));

@@ -413,3 +413,32 @@ fn every_second_frame_annotated_gives_the_same_speeds_and_bvh_timing() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+/// The shipped example, reconstructed as a user would (lengths estimated), measures a stance near
+/// half the stride, where contacts cannot tell a walk from a run: the report names neither and
+/// says why, while its truth is a walk.
+#[test]
+fn a_gait_the_contacts_cannot_tell_is_not_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let pose3d = dir.path().join("walk.pose3d.json");
+    let lift = Command::new(env!("CARGO_BIN_EXE_reconstruct"))
+        .arg(Path::new(WORKSPACE).join("examples/walk.pose2d.json"))
+        .arg("-o")
+        .arg(&pose3d)
+        .output()
+        .unwrap();
+    assert!(lift.status.success(), "{}", String::from_utf8_lossy(&lift.stderr));
+    let truth = Path::new(WORKSPACE).join("examples/walk.truth.pose3d.json");
+    for (input, kind) in [(pose3d.as_path(), "walk or run"), (truth.as_path(), "walk")] {
+        let out = dir.path().join(kind.replace(' ', "-"));
+        let run = analyze(&[input.as_os_str(), "-o".as_ref(), out.as_os_str()]);
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        let gait: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("gait.json")).unwrap()).unwrap();
+        assert_eq!(gait["measures"]["kind"], kind, "{gait}");
+        let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+        let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+        let explained = "from these contacts the gait cannot be named";
+        assert_eq!(html.contains("id=\"gait-unnamed\""), kind == "walk or run", "{input:?}");
+        assert_eq!(summary.contains(explained), kind == "walk or run", "{summary}");
+    }
+}
