@@ -98,5 +98,20 @@ pub fn write_bvh_file(
             "note: the input's bone lengths vary from frame to frame; BVH bones cannot, hence the residual above"
         );
     }
+    eprintln!("{}", blender_hint(units, sequence.fps, document.frames.len()));
     Ok(())
+}
+
+/// How to import the file in Blender so that the figure is its size and plays at its speed: the
+/// importer's defaults (scale 1, the scene's 24 fps) make a centimetre file a giant and a 30 fps
+/// clip slow, and "Update Scene Duration" only ever lengthens the scene's 250 frames.
+fn blender_hint(units: Units, fps: f64, frames: usize) -> String {
+    let scale = match units {
+        Units::Centimetres => "Scale 0.01 (the file is in centimetres)",
+        Units::Metres => "Scale 1 (the file is in metres)",
+    };
+    format!(
+        "next: in Blender, File > Import > Motion Capture (.bvh) with {scale} and \"Update Scene FPS\" ticked \
+         ({fps} fps), then set the scene's End frame to {frames}"
+    )
 }

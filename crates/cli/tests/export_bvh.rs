@@ -204,6 +204,10 @@ fn blender_imports_the_grounded_animation_standing_on_the_floor() {
         let run = export(&poses, &bvh, units, &[]);
         let stderr = String::from_utf8_lossy(&run.stderr);
         assert!(run.status.success() && stderr.contains("grounded: stood upright"), "{stderr}");
+        // The summary says how to import the file at the scale this test imports it with.
+        let scale = if units == "cm" { "with Scale 0.01 (the file is in centimetres)" } else { "with Scale 1 (" };
+        let timing = format!("({} fps), then set the scene's End frame to {}", sequence.fps, document.frames.len());
+        assert!(stderr.contains(scale) && stderr.contains("Update Scene FPS") && stderr.contains(&timing), "{stderr}");
         let residual_m = reported_residual_mm(&stderr) * 1e-3;
         // Grounding is rigid: the residual is today's, in the camera's coordinates.
         let as_given = export(&poses, &dir.path().join("as-given.bvh"), units, &["--no-ground"]);
