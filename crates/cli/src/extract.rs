@@ -2,14 +2,12 @@
 //! them) to pose3d JSON. The work is in `pointlight-mocap`; this maps flags and errors.
 
 use crate::{output_failure, refuse_overwriting, Failure};
-use indicatif::{ProgressBar, ProgressStyle};
 use pointlight_fileio::{write_atomic, STDOUT};
 use pointlight_mocap::{
     extract_tree, is_zip, parse_fps, parse_units, read_motion_file, Axis, ExtractOptions, FrameRates, JointMap,
     TreeReport,
 };
 use pointlight_skeleton::{pose3d::Document, Sequence};
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]
@@ -107,15 +105,7 @@ fn extract_folder(args: &Args, options: &ExtractOptions) -> Result<(), Failure> 
         ))
     })?;
     let frame_rates = args.frame_rates.as_deref().map(FrameRates::read).transpose()?;
-    let bar = if args.quiet || !std::io::stderr().is_terminal() {
-        ProgressBar::hidden()
-    } else {
-        let bar = ProgressBar::new_spinner();
-        bar.set_style(
-            ProgressStyle::with_template("{spinner} {pos} files read  {elapsed}  {msg}").expect("valid template"),
-        );
-        bar
-    };
+    let bar = crate::spinner(args.quiet, "{spinner} {pos} files read  {elapsed}  {msg}");
     let report = extract_tree(&args.input, options, &frame_rates.unwrap_or_default(), &|relative| {
         bar.inc(1);
         bar.set_message(crate::for_terminal(relative).into_owned());

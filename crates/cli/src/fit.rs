@@ -3,7 +3,7 @@
 //! present, is reproduced bit for bit by retraining).
 
 use crate::{output_failure, refuse_overwriting, refuse_stdout, shown, Failure};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::ProgressBar;
 use pointlight_fileio::input::{read_text, Content};
 use pointlight_fileio::{remove_output, write_atomic};
 use pointlight_mocap::{extract_tree, ExtractOptions, FrameRateRule, FrameRates, MocapError, PathGlobs};
@@ -200,15 +200,8 @@ fn load_data(inputs: &[PathBuf], exclude: &[String], reading: &Reading, bar: &Pr
     Ok(data)
 }
 
-/// A spinner on stderr when it is a terminal and `quiet` is off; hidden otherwise.
-fn progress_bar(quiet: bool) -> ProgressBar {
-    let bar = ProgressBar::with_draw_target(
-        None,
-        if quiet { ProgressDrawTarget::hidden() } else { ProgressDrawTarget::stderr() },
-    );
-    bar.set_style(ProgressStyle::with_template("{spinner} [{elapsed}] {pos} files | {msg}").expect("static template"));
-    bar
-}
+/// The training spinner: files read, then what is being fitted.
+const FIT_SPINNER: &str = "{spinner} [{elapsed}] {pos} files | {msg}";
 
 /// Reads the data, trains, and attaches the data summary and the held-out evaluation.
 fn train_on(
@@ -384,7 +377,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let lengths_from =
         PathGlobs::new(args.lengths_from.clone()).map_err(|e| Failure::input(format!("--lengths-from: {e}")))?;
     let reading = Reading { frame_rates: frame_rates.unwrap_or_default(), skip_bad: args.skip_bad, lengths_from };
-    let bar = progress_bar(args.quiet);
+    let bar = crate::spinner(args.quiet, FIT_SPINNER);
     let (trained, data) = train_on(&args.inputs, &args.exclude_subjects, &params, &reading, &bar)?;
     bar.finish_and_clear();
     let prior = &trained.prior;
@@ -487,7 +480,7 @@ pub fn run_check(args: CheckArgs) -> Result<(), Failure> {
         return Ok(());
     };
     let info = prior.info();
-    let bar = progress_bar(true);
+    let bar = crate::spinner(true, FIT_SPINNER);
     let start = Instant::now();
     // As the model's fit: every file must read, at the frame rates it recorded.
     let rules =

@@ -216,6 +216,20 @@ pub fn refuse_stdout(flag: &str, output: &Path, why: &str) -> Result<(), Failure
     }
 }
 
+/// A spinner on stderr drawn with `template` (indicatif's), hidden when `quiet` or when stderr is
+/// not a terminal, so that logs and pipes get no progress lines.
+pub fn spinner(quiet: bool, template: &str) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if quiet || !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new_spinner();
+    if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
+        bar.set_style(style);
+    }
+    bar
+}
+
 /// An output path as messages name it.
 pub fn shown(output: &Path) -> String {
     if output.as_os_str() == pointlight_fileio::STDOUT {

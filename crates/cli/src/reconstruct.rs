@@ -289,9 +289,14 @@ pub fn run(args: Args) -> Result<(), Failure> {
     // Faults found in a frame are faults of the annotation file, and so are those of measuring
     // the lengths on it; the rest are about flags.
     let measuring = matches!(lengths, Lengths::Estimated { .. } | Lengths::Measured { .. });
+    // A long clip takes seconds: the step under way is shown on a terminal.
+    let bar = crate::spinner(args.quiet, "{spinner} [{elapsed}] {msg}");
+    bar.enable_steady_tick(std::time::Duration::from_millis(120));
     let outcome = Request { annotations: &annotations, lengths, options }
-        .run(&prior)
-        .map_err(|e| Failure::from(if e.frame.is_some() || measuring { e.with_path(&args.annotations) } else { e }))?;
+        .run_reporting(&prior, &mut |stage| bar.set_message(stage.to_string()))
+        .map_err(|e| Failure::from(if e.frame.is_some() || measuring { e.with_path(&args.annotations) } else { e }));
+    bar.finish_and_clear();
+    let outcome = outcome?;
     let from_model = pointlight_lift::segment_names(outcome.from_model);
     if !from_model.is_empty() {
         eprintln!("reconstruct: never seen whole, so taken from the model's proportions: {}", from_model.join(", "));

@@ -75,3 +75,16 @@ fn train_prior_suggests_its_subcommands_too() {
     let out = train(&["help", "check-model"]);
     assert!(out.status.success() && text(&out.stdout).contains("Usage: train-prior check-model"));
 }
+
+/// The step under way is shown on a terminal only: a log or a pipe gets the summary alone, with
+/// no spinner frames or carriage returns in it.
+#[test]
+fn no_progress_lines_reach_a_stderr_that_is_not_a_terminal() {
+    let dir = tempfile::tempdir().unwrap();
+    let example = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/walk.pose2d.json");
+    let run = reconstruct(&[example.to_str().unwrap(), "-o", "walk.pose3d.json"], dir.path());
+    let stderr = text(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    assert!(stderr.starts_with("reconstruct: wrote "), "{stderr}");
+    assert!(!stderr.contains('\r') && !stderr.contains("scoring") && !stderr.contains("cleaning"), "{stderr}");
+}

@@ -205,7 +205,8 @@ fn sequence_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &
                 let clip = PreparedClip::new(black_box(&doc), &options).unwrap();
                 let height = lengths.implied_height();
                 let rounds = pointlight_lift::LENGTH_REFINE_ROUNDS;
-                let (solved, _) = clip.solve_measuring_lengths(prior, &lengths, &options, height, rounds).unwrap();
+                let (solved, _) =
+                    clip.solve_measuring_lengths(prior, &lengths, &options, (height, rounds), &mut |_| {}).unwrap();
                 clip.result(&solved, &options).unwrap()
             })
         });

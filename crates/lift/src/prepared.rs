@@ -186,19 +186,23 @@ impl PreparedClip {
     /// metres, from the proportions of `start`), then refined with the depth signs `rounds` times
     /// (lengths → best path → the lengths that make that path cheapest → best path, until the
     /// lengths stop changing; [`refine_lengths`]). Lengths measured so are known only roughly:
-    /// their candidates' depths are the expected ones ([`LENGTH_SPREAD`]).
+    /// their candidates' depths are the expected ones ([`LENGTH_SPREAD`]). Each step is named to
+    /// `stage` before it starts.
     pub fn solve_measuring_lengths(
         &self,
         prior: &(impl FactoredPrior + Sync),
         start: &BoneLengths,
         options: &Options,
-        height: f64,
-        rounds: usize,
+        (height, rounds): (f64, usize),
+        stage: &mut dyn FnMut(&str),
     ) -> Result<(Solution, MeasuredLengths), LiftError> {
         let tracks = &self.tracks;
+        stage("measuring the bone lengths on the clip");
         let mut measured = self.measure_lengths(start, options, height)?;
         let spread = LENGTH_SPREAD;
+        let frames = self.numbers.len();
         if let Camera::Pinhole { focal } = options.camera {
+            stage(&format!("solving {frames} frames at the first measure, to measure again at each depth"));
             // Those are lengths at the root's depth: measure again at each segment's depth in the
             // solution at the first measure.
             let factors = self.solve(prior, &measured.lengths, spread, options)?.depth_factors(focal);
@@ -217,7 +221,8 @@ impl PreparedClip {
         let sample = proportions::refine_sample(self.numbers.len());
         let whole = sample.len() == self.numbers.len();
         let mut solved: Option<Solution> = None;
-        for _ in 0..rounds {
+        for round in 1..=rounds {
+            stage(&format!("refining the lengths with the depth signs (round {round} of {rounds})"));
             let (points, configs) = if whole {
                 let s = self.solve(prior, &measured.lengths, spread, options)?;
                 let sampled = (s.points.clone(), s.path.clone());
@@ -246,7 +251,10 @@ impl PreparedClip {
         }
         let solved = match solved {
             Some(solved) => solved,
-            None => self.solve(prior, &measured.lengths, spread, options)?,
+            None => {
+                stage(&format!("scoring {frames} frames' candidates and choosing the path"));
+                self.solve(prior, &measured.lengths, spread, options)?
+            }
         };
         Ok((solved, measured))
     }

@@ -91,6 +91,15 @@ pub struct Outcome {
 impl Request<'_> {
     /// Runs the request with `prior`. Errors of a frame name it; the caller adds the file.
     pub fn run(&self, prior: &(impl FactoredPrior + Sync)) -> Result<Outcome, LiftError> {
+        self.run_reporting(prior, &mut |_| {})
+    }
+
+    /// [`Request::run`], naming each step to `stage` before it starts, for a progress display.
+    pub fn run_reporting(
+        &self,
+        prior: &(impl FactoredPrior + Sync),
+        stage: &mut dyn FnMut(&str),
+    ) -> Result<Outcome, LiftError> {
         let request = self;
         let Request { annotations, options, .. } = request;
         let mean = || {
@@ -100,11 +109,16 @@ impl Request<'_> {
             BoneLengths::new(mean)
                 .map_err(|e| LiftError::new(e.kind(), format!("the model's mean lengths: {}", e.message)))
         };
+        stage("cleaning the tracks");
         let clip = PreparedClip::new(annotations, options)?;
         let single = options.search == Search::Single || annotations.frames.len() < 2;
         let unmeasured = [false; SEGMENT_COUNT];
-        let at_lengths = |lengths: &BoneLengths| clip.result(&clip.solve(prior, lengths, 0.0, options)?, options);
-        let with_mean = |height: Option<f64>| -> Result<_, LiftError> {
+        let frames = annotations.frames.len();
+        let mut at_lengths = |lengths: &BoneLengths| {
+            stage(&format!("scoring {frames} frames' candidates and choosing the path"));
+            clip.result(&clip.solve(prior, lengths, 0.0, options)?, options)
+        };
+        let mut with_mean = |height: Option<f64>| -> Result<_, LiftError> {
             let lengths = height.map_or_else(mean, |h| mean()?.scaled_to_height(h))?;
             let used = LengthsUsed::Mean { scaled: height.is_some() };
             Ok((at_lengths(&lengths)?, lengths, used, unmeasured, unmeasured))
@@ -117,7 +131,7 @@ impl Request<'_> {
                 let start = mean()?;
                 let at = height.unwrap_or_else(|| start.implied_height());
                 let (solved, measured) =
-                    clip.solve_measuring_lengths(prior, &start, options, at, LENGTH_REFINE_ROUNDS)?;
+                    clip.solve_measuring_lengths(prior, &start, options, (at, LENGTH_REFINE_ROUNDS), stage)?;
                 let used = LengthsUsed::Estimated { scaled: height.is_some() };
                 (clip.result(&solved, options)?, measured.lengths, used, measured.measured.map(|m| !m), measured.raised)
             }

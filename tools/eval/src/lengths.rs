@@ -148,7 +148,8 @@ impl Lengths {
             Lengths::MeasuredSoft => {
                 // The measure with its expected depths, not refined with the signs.
                 let clip = PreparedClip::new(&annotations, &options)?;
-                let (solved, measured) = clip.solve_measuring_lengths(prior, mean, &options, typical, 0)?;
+                let (solved, measured) =
+                    clip.solve_measuring_lengths(prior, mean, &options, (typical, 0), &mut |_| {})?;
                 let raised = measured.raised.iter().any(|r| *r);
                 return Ok((measured.lengths, poses(clip.result(&solved, &options)?), raised));
             }

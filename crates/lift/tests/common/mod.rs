@@ -208,6 +208,6 @@ pub fn reconstruct_measuring_lengths(
     (height, rounds): (f64, usize),
 ) -> Result<(pointlight_lift::Reconstruction, pointlight_lift::MeasuredLengths), pointlight_lift::LiftError> {
     let clip = pointlight_lift::PreparedClip::new(annotations, options)?;
-    let (solved, measured) = clip.solve_measuring_lengths(prior, start, options, height, rounds)?;
+    let (solved, measured) = clip.solve_measuring_lengths(prior, start, options, (height, rounds), &mut |_| {})?;
     Ok((clip.result(&solved, options)?, measured))
 }
