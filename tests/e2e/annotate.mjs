@@ -156,6 +156,10 @@ async function layout() {
     check(strip.width > width / 2, `${width}: the strip spans the page`);
     const scroll = await page.evaluate(() => [document.documentElement.scrollWidth, window.innerWidth]);
     check(scroll[0] <= scroll[1], `${width}: no sideways scrolling: ${scroll}`);
+    const tall = await page.evaluate(() => [document.documentElement.scrollHeight, window.innerHeight]);
+    check(tall[0] <= tall[1], `${width}x${height}: no vertical scrolling: ${tall}`);
+    const [picture, aside] = [await page.locator('#frame').boundingBox(), await page.locator('aside').boundingBox()];
+    check(picture.x + picture.width <= aside.x, `${width}: the picture clears the side panel: ${picture.x + picture.width} > ${aside.x}`);
     const figure = await page.locator('#figure').boundingBox();
     check(figure.y + figure.height <= height && (width < 1920 || figure.width > 400), `${width}: 3D panel ${JSON.stringify(figure)}`);
     if (process.env.SHOTS) await page.screenshot({ path: `${process.env.SHOTS}/annotate-${width}x${height}.png` });
@@ -172,6 +176,17 @@ const PHASES = {
     const [u, v] = point(0, 0);
     await drag([u, v], [u + 6, v + 4]);
     await markerAt([u + 6, v + 4], LEFT, 'dragged left shoulder');
+    // A nudge shorter than a drag (2 screen px) moves the point by as much, not the next joint.
+    const [nx, ny] = await screen([u + 6, v + 4]);
+    await page.mouse.move(nx, ny);
+    await page.mouse.down();
+    await page.mouse.move(nx + 2, ny, { steps: 2 });
+    await page.mouse.up();
+    const nudged = await page.evaluate(() => app.joints.get(app.frames[0])[0]);
+    const [ex] = await screen([u + 6, v + 4]);
+    const moved = (await screen(nudged))[0] - ex;
+    check(Math.abs(moved - 2) < 0.5, `a 2 px nudge moves the point 2 px: ${moved}`);
+    check((await jointLabel()).includes('frame complete'), 'a nudge places no joint');
 
     await key('ArrowRight');
     await onFrame(1);
@@ -196,6 +211,9 @@ const PHASES = {
     await drag([hu, hv], [hu + 5, hv + 5]); // moving a copied point confirms it
     await markerAt([hu + 5, hv + 5], LEFT, 'dragged copied left hip');
     check((await jointLabel()).includes('10 copied point(s)'), `a moved point is confirmed: ${await jointLabel()}`);
+    await click(point(1, 1)); // a click on a dashed ring confirms it where it is
+    check((await jointLabel()).includes('9 copied point(s)'), `a clicked ring is confirmed: ${await jointLabel()}`);
+    await markerAt(point(1, 1), RIGHT, 'clicked copied right shoulder');
     check((await stripClasses())[2].includes('half'), 'not complete before Enter');
     await key('Enter');
     check((await jointLabel()).includes('frame complete'), 'complete after Enter');
@@ -235,6 +253,9 @@ const PHASES = {
     await page.click('#quit');
     await page.waitForFunction(() => document.body.textContent.includes('has stopped'));
     check((await page.textContent('body')).includes('the command to run next'), 'the page points to the terminal');
+    await page.setViewportSize({ width: 1000, height: 700 }); // nothing left to redraw: no error
+    await page.keyboard.press('ArrowRight');
+    await page.waitForTimeout(300);
   },
   async reconstruct() {
     await onFrame(0);
@@ -297,7 +318,22 @@ const PHASES = {
     await onFrame(0);
     check((await page.locator('#frame-label').textContent()).includes('1 of 20'), '2 s at 10 fps is 20 frames');
     const first = await pictureDigest();
+    const placeholder = await page.evaluate(() => {
+      const c = document.getElementById('figure');
+      const data = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+      let n = 0;
+      for (let i = 3; i < data.length; i += 4) n += data[i] > 0;
+      return n;
+    });
+    check(placeholder > 50, `before any reconstruction the 3D panel says what will appear (${placeholder} pixels)`);
+    const failed = await reconstructNow(); // no complete frame yet
+    check(!failed.ok() && (await page.locator('#recon-status').getAttribute('class')) === 'error', 'the failure is shown');
+    await page.waitForTimeout(100);
+    const expected = problems.findIndex((p) => p.includes('status of 400'));
+    if (expected >= 0) problems.splice(expected, 1); // the refused request, as the console reports it
     for (let j = 0; j < JOINTS; j += 1) await click(videoPoint(j));
+    check((await page.locator('#recon-status').getAttribute('class')) !== 'error', 'the failure goes once the frame changes');
+    check((await page.locator('#recon-status').textContent()).includes('once a frame has all 12 joints'), 'the hint is back');
     await key('ArrowRight');
     await onFrame(1);
     await page.waitForFunction(() => !document.getElementById('video').seeking);

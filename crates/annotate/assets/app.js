@@ -11,6 +11,7 @@ const HIDDEN = 'hidden';
 // one is not complete, so that a stale copy is never taken for a click.
 const GRAB_PX = 10; // a press this close (screen pixels) to a placed point grabs it
 const MOVE_PX = 3; // a press that moves less than this is a click, not a drag
+const RECONSTRUCT_HINT = '3D: press “Reconstruct now” once a frame has all 12 joints.';
 const MAX_ZOOM = 16;
 // The side colours are defined once, in style.css, and are the analysis report's.
 const css = getComputedStyle(document.documentElement);
@@ -334,7 +335,7 @@ function onPress(e) {
     if (d < best) [grab, best] = [j, d];
   });
   const pan = app.pan.slice();
-  app.press = { joint: grab, x: e.clientX, y: e.clientY, pan, before: joints.slice(), moved: false };
+  app.press = { joint: grab, at: p, x: e.clientX, y: e.clientY, pan, before: joints.slice(), moved: false };
   $('frame').setPointerCapture(e.pointerId);
 }
 
@@ -366,6 +367,17 @@ function onRelease(e) {
     return;
   }
   const p = toImage(e);
+  // On a point, a press that moved less than a drag nudges it by as much, and a click on a copied
+  // point (a dashed ring) confirms it where it is; a click elsewhere places the next joint.
+  const grabbed = press.joint >= 0 ? press.before[press.joint] : null;
+  const [du, dv] = [p[0] - press.at[0], p[1] - press.at[1]];
+  if (grabbed && (isCopied(grabbed) || du || dv)) {
+    const q = uvOf(grabbed);
+    const [w, h] = app.size;
+    const nudged = [Math.min(w, Math.max(0, q[0] + du)), Math.min(h, Math.max(0, q[1] + dv))];
+    change((joints) => { joints[press.joint] = nudged.map((x) => Math.round(x * 100) / 100); });
+    return;
+  }
   change((joints) => {
     const next = nextJoint(joints);
     if (next >= 0) joints[next] = p;
@@ -425,6 +437,7 @@ async function reconstruct() {
     out.textContent = `3D of ${doc.frames.length} complete frame(s): drag the figure to turn it.`;
   } catch (e) {
     app.poses = null;
+    app.failedAt = app.edits;
     out.className = 'error';
     out.textContent = `Reconstruction failed: ${e.message}`;
   }
@@ -438,7 +451,8 @@ function fit3d() {
   const canvas = $('figure');
   const aside = $('figure-box').parentElement.getBoundingClientRect();
   const rest = aside.height - canvas.getBoundingClientRect().height;
-  const room = window.innerHeight - aside.top - rest - 10;
+  const border = canvas.offsetHeight - canvas.clientHeight; // the box is the size plus its border
+  const room = window.innerHeight - aside.top - rest - border - 10;
   const px = Math.floor(Math.max(160, Math.min($('figure-box').clientWidth, room)));
   const dpr = window.devicePixelRatio || 1;
   canvas.style.width = canvas.style.height = `${px}px`;
@@ -460,13 +474,20 @@ function draw3d() {
     $('recon-status').className = 'stale';
     $('recon-status').textContent = 'Out of date: points changed since this 3D view; press R to reconstruct again.';
   }
+  // A failure is old news once the points change: the hint comes back.
+  const status = $('recon-status');
+  if (status.className === 'error' && app.edits !== app.failedAt) {
+    status.className = '';
+    status.textContent = RECONSTRUCT_HINT;
+  }
   const points = app.poses && app.poses.get(current());
   if (!points) {
-    if (app.poses) {
-      ctx.fillStyle = '#555';
-      ctx.font = `${12 * dpr}px system-ui, sans-serif`;
-      ctx.fillText(`frame ${current()} is not in the reconstruction`, 10 * dpr, 20 * dpr);
-    }
+    ctx.fillStyle = '#555';
+    ctx.font = `${12 * dpr}px system-ui, sans-serif`;
+    const lines = app.poses
+      ? [`frame ${current()} is not in the reconstruction`]
+      : ['The 3D figure of this frame appears here', 'after “Reconstruct now” (R).'];
+    lines.forEach((text, i) => ctx.fillText(text, 10 * dpr, (20 + 16 * i) * dpr));
     return;
   }
   const at = (name) => points[app.view.joints.indexOf(name)];
@@ -543,7 +564,9 @@ async function quit() {
   if (!window.confirm('Stop the annotation server? Everything is saved; the terminal prints the next command.')) return;
   await app.queue;
   await api('/api/quit', {});
-  document.body.textContent = `The annotation server has stopped; the annotations are in ${app.view.output}. `
+  const { output } = app.view;
+  app.view = null; // the page is gone: keys and resizing have nothing left to draw
+  document.body.textContent = `The annotation server has stopped; the annotations are in ${output}. `
     + 'The terminal shows what was saved and the command to run next.';
 }
 
