@@ -63,11 +63,25 @@ pub struct PeakSequence {
     pub not_judged: Option<String>,
 }
 
+/// What the sequence's verdict means, for the report's reader.
+pub const PROXIMAL_TO_DISTAL_NOTE: &str = "Proximal to distal: along the chain each joint reaches its top speed after \
+     the one before it (shoulder, then elbow, then wrist; hip, knee, ankle), as in a throw, a strike or a kick. A walk \
+     or a run swings its limbs as pendulums, whose joints need not peak in that order: there \"no\" is no fault.";
+
 impl PeakSequence {
-    /// The lags along the chain in milliseconds, "–" where a joint has no peak.
+    /// Each pair of joints along the chain with the lag from the first's peak to the second's, in
+    /// milliseconds ("shoulder → elbow +200"), "–" where a joint has no peak.
     pub fn lags_ms(&self) -> String {
-        let lags: Vec<String> =
-            self.lags_s.iter().map(|l| l.map_or("–".to_string(), |l| format!("{:+.0}", l * 1e3))).collect();
+        let short = |joint: &str| joint.trim_start_matches("left_").trim_start_matches("right_").to_string();
+        let lags: Vec<String> = self
+            .lags_s
+            .iter()
+            .zip(self.peaks.windows(2))
+            .map(|(l, pair)| {
+                let lag = l.map_or("–".to_string(), |l| format!("{:+.0}", l * 1e3));
+                format!("{} → {} {lag}", short(pair[0].joint), short(pair[1].joint))
+            })
+            .collect();
         lags.join(", ")
     }
 

@@ -329,12 +329,13 @@ pub fn page(analysis: &Analysis, source: &str) -> String {
     );
     table(
         &mut out,
-        &["limb", "order of peaks", "lags along the chain (ms)", "proximal to distal"],
+        &["limb", "order of peaks (in time)", "lag of each peak after the one before (ms)", "proximal to distal"],
         analysis.coordination.sequences.iter().map(|s| {
             let order: Vec<String> = s.order.iter().map(|j| label(j)).collect();
             vec![label(s.limb), order.join(" → "), s.lags_ms(), s.verdict()]
         }),
     );
+    let _ = write!(out, "<p class=\"note\">{}</p>", escape(crate::coordination::PROXIMAL_TO_DISTAL_NOTE));
     out.push_str("<p class=\"note\">Left-right symmetry: cross-correlation of the two sides; a positive lag means the right side follows the left.</p>");
     table(
         &mut out,

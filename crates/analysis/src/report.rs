@@ -286,6 +286,36 @@ fn summary_csv(analysis: &Analysis) -> String {
             a.angle, a.mean_deg, a.min_deg, a.max_deg, a.range_deg
         );
     }
+    // Measures with one value each: the value in `mean`, the unit in `kind`.
+    let mut one = |kind: &str, name: &str, value: String| {
+        let _ = writeln!(out, "{kind},{name},,,,{value},,,");
+    };
+    for s in &analysis.coordination.sequences {
+        for (lag, pair) in s.lags_s.iter().zip(s.peaks.windows(2)) {
+            let value = lag.map_or(String::new(), |l| format!("{:.1}", l * 1e3));
+            one("peak_lag_ms", &format!("{} {}>{}", s.limb, pair[0].joint, pair[1].joint), value);
+        }
+        let verdict = s.proximal_to_distal.map_or(String::new(), |p| u8::from(p).to_string());
+        one("proximal_to_distal", s.limb, verdict);
+    }
+    for s in &analysis.coordination.symmetry {
+        one("symmetry_lag_s", &s.pair, format!("{:.4}", s.lag_s));
+        one("symmetry_correlation", &s.pair, format!("{:.4}", s.correlation_at_lag));
+    }
+    if let Some(m) = &analysis.gait.measures {
+        one("gait", &format!("kind: {}", m.kind), String::new());
+        one("gait_steps", "steps", m.steps.to_string());
+        one("gait_steps_per_min", "cadence", format!("{:.2}", m.cadence_steps_per_min));
+        one("gait_m", "stride_length", format!("{:.4}", m.stride_length_m));
+        one("gait_s", "stride_time", format!("{:.4}", m.stride_time_s));
+        one("gait_percent", "stance", format!("{:.2}", m.stance_percent));
+    }
+    if let Some(e) = &analysis.energetics {
+        for limb in &e.limbs {
+            one("positive_work_j", limb.limb, format!("{:.3}", limb.positive_work_j));
+            one("negative_work_j", limb.limb, format!("{:.3}", limb.negative_work_j));
+        }
+    }
     out
 }
 
@@ -322,13 +352,14 @@ pub fn summary_markdown(analysis: &Analysis, source: &str) -> String {
     }
     let _ = write!(
         out,
-        "\n## Peak-speed sequence\n\nPeaks within {} s of the distal joint's peak, away from the first and last {} frames.\n\n| limb | order | lags (ms) | proximal to distal |\n|---|---|---|---|\n",
+        "\n## Peak-speed sequence\n\nPeaks within {} s of the distal joint's peak, away from the first and last {} frames.\n\n| limb | order of peaks (in time) | lag of each peak after the one before (ms) | proximal to distal |\n|---|---|---|---|\n",
         analysis.coordination.peak_window_s,
         k.interior().start
     );
     for s in &analysis.coordination.sequences {
         let _ = writeln!(out, "| {} | {} | {} | {} |", s.limb, s.order.join(" → "), s.lags_ms(), s.verdict());
     }
+    let _ = writeln!(out, "\n{}", crate::coordination::PROXIMAL_TO_DISTAL_NOTE);
     out.push_str("\n## Left-right symmetry\n\nCross-correlation of the left and right signals; a positive lag means the right side follows the left.\n\n| signal | lag (s) | correlation at lag | correlation at 0 |\n|---|---:|---:|---:|\n");
     for s in &analysis.coordination.symmetry {
         let _ = writeln!(

@@ -72,7 +72,8 @@ fn writes_every_report_file_with_the_filter_parameters() {
     let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert!(summary.contains("| left_ankle |") && summary.contains("Table 4.1"));
     let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 12 + 14);
+    let rows = |kind: &str| csv.lines().filter(|l| l.starts_with(&format!("{kind},"))).count();
+    assert_eq!((rows("speed_m_s"), rows("angle_deg"), rows("positive_work_j")), (12, 14, 4), "{csv}");
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     // Self-contained: nothing to fetch (the only URL is the SVG namespace, which is never loaded).
     for fetch in ["src=", "href=", "<link", "@import", "url(", "fetch("] {
@@ -440,5 +441,14 @@ fn a_gait_the_contacts_cannot_tell_is_not_named() {
         let explained = "from these contacts the gait cannot be named";
         assert_eq!(html.contains("id=\"gait-unnamed\""), kind == "walk or run", "{input:?}");
         assert_eq!(summary.contains(explained), kind == "walk or run", "{summary}");
+        // summary.csv holds the gait, the peak sequences and the symmetry too.
+        let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+        assert!(csv.contains(&format!("\ngait,kind: {kind},")) && csv.contains("\ngait_percent,stance,"), "{csv}");
+        for row in
+            ["\npeak_lag_ms,left_arm left_shoulder>left_elbow,", "\nproximal_to_distal,left_leg,", "\nsymmetry_lag_s,"]
+        {
+            assert!(csv.contains(row), "{row}: {csv}");
+        }
+        assert!(csv.lines().all(|l| l.split(',').count() == 9), "every row has the header's 9 columns: {csv}");
     }
 }
