@@ -102,6 +102,10 @@ try {
   });
   check(overlaps.length === 0, `overlapping labels: ${overlaps.join('; ')}`);
 
+  // Each mark of the peak-speed chart tells its joint, frame and speed under the pointer.
+  const tips = await page.evaluate(() => [...document.querySelectorAll('svg g.mark title')].map((t) => t.textContent));
+  check(tips.length === 12 && tips.every((t) => /at frame \d+ .* m\/s$/.test(t)), `peak marks' tips: ${tips.slice(0, 3)}`);
+
   // The figure: a legend naming the sides and the head, a head drawn, and the wheel zooms.
   const legend = await page.locator('#figure-legend').innerText();
   for (const word of ['left', 'right', 'head', 'velocity']) check(legend.includes(word), `legend "${legend}" lacks ${word}`);
@@ -126,6 +130,13 @@ try {
   const narrow = await open(480);
   const widths = await narrow.evaluate(() => ({ page: document.documentElement.scrollWidth, window: window.innerWidth }));
   check(widths.page <= widths.window, `the page is ${widths.page} px wide in a ${widths.window} px window`);
+  // The charts keep readable text (they scroll sideways in their box instead of shrinking).
+  const tick = await narrow.evaluate(() => {
+    const text = [...document.querySelectorAll('.charts svg text')].find((t) => t.getAttribute('font-size') === '11');
+    return text.getBoundingClientRect().height;
+  });
+  check(tick >= 9, `at 480 px a chart's 11-unit text is ${tick} px tall`);
+  result.narrow_tick_px = tick;
   await narrow.screenshot({ path: `${shots}/report-480.png`, fullPage: true });
   result.narrow = widths;
   check(requests.length === 0, `the page fetched ${requests.join(', ')}`);

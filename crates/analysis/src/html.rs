@@ -164,7 +164,21 @@ fn sequence_chart(analysis: &Analysis) -> String {
             Lane {
                 name: s.limb,
                 colour: side_colour(s.limb),
-                marks: s.peaks.iter().map(|p| ((p.time_s - distal) * 1e3, p.is_peak)).collect(),
+                marks: s
+                    .peaks
+                    .iter()
+                    .map(|p| {
+                        let relative = (p.time_s - distal) * 1e3;
+                        let what = if p.is_peak { "fastest" } else { "fastest, but no peak" };
+                        let tip = format!(
+                            "{}: {what} at frame {} ({relative:+.0} ms), {:.2} m/s",
+                            label(p.joint),
+                            p.frame,
+                            p.speed_m_s
+                        );
+                        (relative, p.is_peak, escape(&tip))
+                    })
+                    .collect(),
                 verdict: match s.proximal_to_distal {
                     Some(true) => "proximal to distal",
                     Some(false) => "out of order",
@@ -260,7 +274,7 @@ pub fn page(analysis: &Analysis, source: &str) -> String {
     let _ = write!(
         out,
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>Motion report: {src}</title><style>{STYLE}</style></head><body>\
-<h1>Motion report: {src}</h1><p class=\"note\">{} frames at {:.3} fps ({:.2} s), numbered {first} to {last} as in the pose3d file (every table, chart and the figure use these numbers). Derivatives by a Savitzky–Golay filter, window {} samples, order {}.</p>",
+<h1>Motion report: {src}</h1><p class=\"note\">{} frames at {:.3} fps ({:.2} s), numbered {first} to {last} as in the motion file (every table, chart and the figure use these numbers). Speeds and accelerations come from a smoothing fit over {} frames (a Savitzky–Golay filter of order {}).</p>",
         k.frames,
         k.fps,
         k.frames as f64 / k.fps,
@@ -268,6 +282,9 @@ pub fn page(analysis: &Analysis, source: &str) -> String {
         k.filter.order,
         src = escape(source)
     );
+    if let Some(note) = crate::report::reconstructed_note(analysis) {
+        let _ = write!(out, "<p class=\"note\" id=\"reconstructed\">{}</p>", escape(&note));
+    }
     let step = figure_step(k);
     let every = if step > 1 { format!(" It shows one frame in {step} of the {}.", k.frames) } else { String::new() };
     let _ = write!(out, "<h2>Stick figure</h2><p class=\"note\">Drag to turn the view, wheel to zoom. Arrows: velocity of the wrists and ankles (length = 0.2 s of travel). Left and right are the person's own.{every}</p>");

@@ -46,6 +46,9 @@ pub struct Analysis {
     pub gait: Gait,
     /// Segment energies and limb work, when a body mass was given.
     pub energetics: Option<Energetics>,
+    /// Where `reconstruct` took the bone lengths from (its pose3d's `bone_lengths_source`); `None`
+    /// for motion that was not reconstructed (motion capture).
+    pub lengths_source: Option<String>,
 }
 
 /// What to compute.
@@ -111,5 +114,6 @@ pub fn analyze(document: &Document, options: Options) -> Result<Analysis, Analys
     let coordination = coordination::coordination(&kinematics, &frame_numbers);
     let gait = gait::gait(&kinematics);
     let energetics = options.body_mass_kg.map(|mass| energy::energetics(&kinematics, mass));
-    Ok(Analysis { frame_numbers, kinematics, gait, summary, coordination, energetics })
+    let lengths_source = document.extra.get("bone_lengths_source").and_then(|v| v.as_str()).map(str::to_string);
+    Ok(Analysis { frame_numbers, kinematics, gait, summary, coordination, energetics, lengths_source })
 }

@@ -202,7 +202,8 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, xs: &[f64], series:
 pub struct Lane<'a> {
     pub name: &'a str,
     pub colour: &'a str,
-    pub marks: Vec<(f64, bool)>,
+    /// Each mark's time, whether it is a peak, and what the pointer shows over it (escaped).
+    pub marks: Vec<(f64, bool, String)>,
     pub verdict: &'a str,
 }
 
@@ -288,14 +289,16 @@ pub fn timing_chart(title: &str, x_label: &str, lanes: &[Lane]) -> String {
             y + 11.0,
             lane.verdict
         );
-        let path: Vec<String> = lane.marks.iter().map(|(t, _)| format!("{:.1},{y:.1}", frame.x(*t))).collect();
+        let path: Vec<String> = lane.marks.iter().map(|(t, ..)| format!("{:.1},{y:.1}", frame.x(*t))).collect();
         let _ = write!(
             out,
             r##"<polyline fill="none" stroke="#999" stroke-dasharray="4 3" points="{}"/>"##,
             path.join(" ")
         );
-        for (k, (t, peak)) in lane.marks.iter().enumerate() {
+        for (k, (t, peak, tip)) in lane.marks.iter().enumerate() {
+            let _ = write!(out, "<g class=\"mark\"><title>{tip}</title>");
             shape(&mut out, SHAPES[k % SHAPES.len()].0, frame.x(*t), y, lane.colour, *peak);
+            out.push_str("</g>");
         }
     }
     out.push_str("</svg>");

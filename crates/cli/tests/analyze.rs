@@ -441,6 +441,15 @@ fn a_gait_the_contacts_cannot_tell_is_not_named() {
         let explained = "from these contacts the gait cannot be named";
         assert_eq!(html.contains("id=\"gait-unnamed\""), kind == "walk or run", "{input:?}");
         assert_eq!(summary.contains(explained), kind == "walk or run", "{summary}");
+        // Reconstructed motion says what its figures rest on; motion capture needs no such note.
+        let reconstructed = kind == "walk or run";
+        assert_eq!(html.contains("id=\"reconstructed\""), reconstructed, "{input:?}");
+        let note = "Its bone lengths are estimated: distances, speeds, stride lengths and energies scale with them";
+        assert_eq!(
+            summary.contains(note) && summary.contains("travel towards or away from"),
+            reconstructed,
+            "{summary}"
+        );
         // summary.csv holds the gait, the peak sequences and the symmetry too.
         let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
         assert!(csv.contains(&format!("\ngait,kind: {kind},")) && csv.contains("\ngait_percent,stance,"), "{csv}");
