@@ -282,7 +282,7 @@ pub fn page(analysis: &Analysis, source: &str) -> String {
         k.filter.order,
         src = escape(source)
     );
-    if let Some(note) = crate::report::reconstructed_note(analysis) {
+    if let Some(note) = analysis.reconstructed_note() {
         let _ = write!(out, "<p class=\"note\" id=\"reconstructed\">{}</p>", escape(&note));
     }
     let step = figure_step(k);

@@ -51,6 +51,25 @@ pub struct Analysis {
     pub lengths_source: Option<String>,
 }
 
+impl Analysis {
+    /// For reconstructed motion: what its figures rest on, for the report's reader.
+    pub fn reconstructed_note(&self) -> Option<String> {
+        let source = self.lengths_source.as_deref()?;
+        let sizes = if source == "given" {
+            String::new()
+        } else {
+            format!(
+                " Its bone lengths are {source}: distances, speeds, stride lengths and energies scale with them (reconstruct \
+                 with --bone-lengths, or --height, for the person's own size)."
+            )
+        };
+        Some(format!(
+            "Reconstructed from video.{sizes} Each frame is placed at the camera's depth, so travel towards or away from \
+             the camera is missing from the speeds, and up is the camera's vertical."
+        ))
+    }
+}
+
 /// What to compute.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Options {

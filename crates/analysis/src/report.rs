@@ -319,23 +319,6 @@ fn summary_csv(analysis: &Analysis) -> String {
     out
 }
 
-/// For reconstructed motion: what its figures rest on, for the report's reader.
-pub fn reconstructed_note(analysis: &Analysis) -> Option<String> {
-    let source = analysis.lengths_source.as_deref()?;
-    let sizes = if source == "given" {
-        String::new()
-    } else {
-        format!(
-            " Its bone lengths are {source}: distances, speeds, stride lengths and energies scale with them (reconstruct \
-             with --bone-lengths, or --height, for the person's own size)."
-        )
-    };
-    Some(format!(
-        "Reconstructed from video.{sizes} Each frame is placed at the camera's depth, so travel towards or away from \
-         the camera is missing from the speeds, and up is the camera's vertical."
-    ))
-}
-
 /// The Markdown summary: speeds, ranges of motion, peak sequences, symmetry and energy.
 pub fn summary_markdown(analysis: &Analysis, source: &str) -> String {
     let k = &analysis.kinematics;
@@ -347,7 +330,7 @@ pub fn summary_markdown(analysis: &Analysis, source: &str) -> String {
         k.filter.window,
         k.filter.order
     );
-    if let Some(note) = reconstructed_note(analysis) {
+    if let Some(note) = analysis.reconstructed_note() {
         let _ = writeln!(out, "{note}\n");
     }
     out.push_str(
