@@ -64,7 +64,7 @@ pub struct GaitMeasures {
     /// Mean share of a stride the foot is in stance (%).
     pub stance_percent: f64,
     /// "walk" at a stance of [`WALK_STANCE_PERCENT`] or more, "run" at [`RUN_STANCE_PERCENT`] or
-    /// less, and "walk or run" between them, where neither can be told.
+    /// less, and [`UNNAMED_GAIT`] between them, where neither can be told.
     pub kind: &'static str,
 }
 
@@ -77,9 +77,12 @@ pub const WALK_STANCE_PERCENT: f64 = 55.0;
 /// of contact more or less move the share by several points.
 pub const RUN_STANCE_PERCENT: f64 = 40.0;
 
+/// The kind of a gait whose stance lies between a run's and a walk's.
+pub const UNNAMED_GAIT: &str = "walk or run";
+
 /// For a gait that is not named: why, for a reader of the report.
 pub fn unnamed_note(m: &GaitMeasures) -> Option<String> {
-    (m.kind == "walk or run").then(|| {
+    (m.kind == UNNAMED_GAIT).then(|| {
         format!(
             "The stance ({:.1} % of the stride) lies between a run's ({RUN_STANCE_PERCENT:.0} % or less) and a walk's \
              ({WALK_STANCE_PERCENT:.0} % or more): from these contacts the gait cannot be named.",
@@ -95,7 +98,7 @@ fn kind(stance_percent: f64) -> &'static str {
     } else if stance_percent <= RUN_STANCE_PERCENT {
         "run"
     } else {
-        "walk or run"
+        UNNAMED_GAIT
     }
 }
 

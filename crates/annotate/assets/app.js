@@ -314,12 +314,19 @@ function change(edit) {
   draw();
 }
 
+// An image point kept inside the image, to a hundredth of a pixel.
+function inImage([u, v]) {
+  const [w, h] = app.size;
+  return [Math.min(w, Math.max(0, u)), Math.min(h, Math.max(0, v))].map((x) => Math.round(x * 100) / 100);
+}
+
 function toImage(e) {
   const r = $('frame').getBoundingClientRect();
   const [w, h] = app.size;
-  const u = Math.min(w, Math.max(0, app.pan[0] + ((e.clientX - r.left) * w) / app.zoom / r.width));
-  const v = Math.min(h, Math.max(0, app.pan[1] + ((e.clientY - r.top) * h) / app.zoom / r.height));
-  return [Math.round(u * 100) / 100, Math.round(v * 100) / 100];
+  return inImage([
+    app.pan[0] + ((e.clientX - r.left) * w) / app.zoom / r.width,
+    app.pan[1] + ((e.clientY - r.top) * h) / app.zoom / r.height,
+  ]);
 }
 
 function onPress(e) {
@@ -373,9 +380,8 @@ function onRelease(e) {
   const [du, dv] = [p[0] - press.at[0], p[1] - press.at[1]];
   if (grabbed && (isCopied(grabbed) || du || dv)) {
     const q = uvOf(grabbed);
-    const [w, h] = app.size;
-    const nudged = [Math.min(w, Math.max(0, q[0] + du)), Math.min(h, Math.max(0, q[1] + dv))];
-    change((joints) => { joints[press.joint] = nudged.map((x) => Math.round(x * 100) / 100); });
+    const nudged = inImage([q[0] + du, q[1] + dv]);
+    change((joints) => { joints[press.joint] = nudged; });
     return;
   }
   change((joints) => {

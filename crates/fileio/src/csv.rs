@@ -76,8 +76,7 @@ impl<'a> CsvRows<'a> {
             loop {
                 let (result, nin, nout, nend) =
                     self.reader.read_record(self.input, &mut self.output[out..], &mut self.ends[fields..]);
-                self.line += self.input[..nin].iter().filter(|b| **b == b'\n').count();
-                self.input = &self.input[nin..];
+                self.consume(nin);
                 // The ends count from the row's start, across calls.
                 out += nout;
                 fields += nend;
@@ -96,21 +95,24 @@ impl<'a> CsvRows<'a> {
                     csv_core::ReadRecordResult::End => return None,
                 }
             }
-            let row = Row { line: start_line, output: &self.output[..out], ends: &self.ends[..fields] };
-            if row.len() == 1 && row.field(0).is_empty() {
-                continue;
+            let blank = fields == 1 && std::str::from_utf8(&self.output[..out]).is_ok_and(|f| f.trim().is_empty());
+            if !blank {
+                return Some(Ok(Row { line: start_line, output: &self.output[..out], ends: &self.ends[..fields] }));
             }
-            let Row { line, .. } = row;
-            return Some(Ok(Row { line, output: &self.output[..out], ends: &self.ends[..fields] }));
         }
+    }
+
+    /// Moves past `n` bytes of the input, counting the lines they end.
+    fn consume(&mut self, n: usize) {
+        self.line += self.input[..n].iter().filter(|b| **b == b'\n').count();
+        self.input = &self.input[n..];
     }
 
     /// Reads past the rest of a record refused for its width, so that the reader stays in step.
     fn skip_rest_of_record(&mut self) {
         loop {
             let (result, nin, _, _) = self.reader.read_record(self.input, &mut self.output, &mut self.ends);
-            self.line += self.input[..nin].iter().filter(|b| **b == b'\n').count();
-            self.input = &self.input[nin..];
+            self.consume(nin);
             if matches!(result, csv_core::ReadRecordResult::Record | csv_core::ReadRecordResult::End) {
                 return;
             }
