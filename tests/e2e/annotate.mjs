@@ -10,6 +10,10 @@
 //                                        prints the pose3d reply
 //   node annotate.mjs <url> video        fixtures/testsrc.webm: seek frames, click frame 0
 //   node annotate.mjs <url> broken       a .webm the browser cannot decode: the ffmpeg hint shows
+//   node annotate.mjs <url> flip         a resumed clip whose right thigh points the wrong way:
+//                                        frame 3, reconstruct, click the thigh in the 3D view
+//                                        once; prints what the page said and the signs before
+//                                        and after (screenshot to $SHOTS/flip.png)
 //
 // Image point j of frame f is point(f, j) below (videoPoint(j) on the 80×60 video); the Rust side
 // uses the same formulas.
@@ -167,6 +171,37 @@ async function layout() {
 }
 
 const PHASES = {
+  flip: async () => {
+    // Every frame is complete, so the page opens on the last: go to frame 3 by the strip.
+    await page.locator('#strip .cell').nth(3).click();
+    await onFrame(3);
+    check((await page.locator('#help').textContent()).includes('flip a limb (Shift: release)'), 'flipping is documented');
+    await reconstructNow();
+    const signs = () => page.evaluate(() => Object.fromEntries([...app.poses].map(([f, p]) => [f, p.signs])));
+    const before = await signs();
+    // A point 40 % along the right thigh as the 3D view draws it, in screen pixels.
+    const [x, y] = await page.evaluate(() => {
+      const [p, q] = app.figure.lines[app.view.segment_names.indexOf('right_thigh')];
+      const canvas = document.getElementById('figure');
+      const r = canvas.getBoundingClientRect();
+      const k = r.width / canvas.width;
+      return [r.left + k * (0.6 * p[0] + 0.4 * q[0]), r.top + k * (0.6 * p[1] + 0.4 * q[1])];
+    });
+    await page.mouse.move(x, y);
+    check(await page.evaluate(() => app.view.segment_names[app.hover]) === 'right_thigh', 'the thigh is under the pointer');
+    const flipped = page.waitForResponse((r) => r.url().endsWith('/api/depth-sign'));
+    const solved = page.waitForResponse((r) => r.url().endsWith('/api/reconstruct'));
+    await page.mouse.down();
+    await page.mouse.up();
+    check((await flipped).status() === 200, 'the flip is saved');
+    check((await solved).status() === 200, 'the clip is solved again');
+    await page.waitForFunction(() => document.getElementById('recon-status').textContent.includes('Solved again'));
+    const message = await page.locator('#recon-status').textContent();
+    const fixed = await page.evaluate(() => fixedSigns(3)[app.view.segment_names.indexOf('right_thigh')]);
+    await page.mouse.move(5, 5); // off the figure: no hover mark in the picture
+    if (process.env.SHOTS) await page.screenshot({ path: `${process.env.SHOTS}/flip.png` });
+    console.log(JSON.stringify({ message, fixed, before, after: await signs() }));
+  },
   async first() {
     await onFrame(0);
     check((await jointLabel()).includes('left shoulder'), 'frame 0 starts at the left shoulder');

@@ -1,7 +1,8 @@
 'use strict';
 // The annotation page: one chosen frame at a time, the 12 joints clicked in canonical order,
 // every change posted to the server (which saves it atomically before answering), and the 3D
-// reconstruction drawn as a stick figure that turns by drag. Joint names, segments and frame
+// reconstruction drawn as a stick figure that turns by drag, where a click on a limb flips its
+// depth (a sign the server keeps and the next solve holds). Joint names, segments and frame
 // numbers all come from the server, so nothing here repeats the skeleton's definition.
 
 const $ = (id) => document.getElementById(id);
@@ -28,7 +29,11 @@ const app = {
   press: null, // pointer state while pressed on the frame
   zoom: 1, // screen magnification of the frame: 1 fits it whole
   pan: [0, 0], // the image point at the view's top-left corner
-  poses: null, // frame number -> 12 [x, y, z] from the last reconstruction
+  poses: null, // frame number -> {points: 12 [x, y, z], signs: 11 ±1} from the last reconstruction
+  changed: new Map(), // frame number -> segments whose sign the last flip's solve changed
+  figure: null, // the 3D view as drawn: {frame, lines: per segment [[x, y], [x, y]] in canvas pixels}
+  hover: -1, // the segment under the pointer in the 3D view
+  lastJoint: -1, // the joint last placed or moved: F flips the segment that ends there
   edits: 0, // changes made so far
   posesAt: 0, // the value of edits the last reconstruction saw
   turn: { yaw: 0.6, pitch: 0.25, drag: null }, // the report's starting view
@@ -367,6 +372,7 @@ function onRelease(e) {
   app.press = null;
   if (!press) return;
   if (press.moved && press.joint < 0) return; // a pan
+  if (press.joint >= 0) app.lastJoint = press.joint;
   if (press.moved) {
     app.undo.push({ frame: current(), joints: press.before });
     save(current());
@@ -386,7 +392,10 @@ function onRelease(e) {
   }
   change((joints) => {
     const next = nextJoint(joints);
-    if (next >= 0) joints[next] = p;
+    if (next >= 0) {
+      joints[next] = p;
+      app.lastJoint = next;
+    }
   });
 }
 
@@ -430,7 +439,47 @@ function undo() {
 
 // ---------- 3D ----------
 
-async function reconstruct() {
+
+// "2, 4–8": frame numbers as runs, each run of consecutive selected frames joined.
+function runsOf(frames) {
+  const runs = [];
+  for (const f of frames) {
+    const last = runs[runs.length - 1];
+    if (last && app.frames.indexOf(f) === app.frames.indexOf(last[1]) + 1) last[1] = f;
+    else runs.push([f, f]);
+  }
+  return runs.map(([a, b]) => (a === b ? `${a}` : `${a}–${b}`)).join(', ');
+}
+
+// A segment's depth extent (its end's z less its start's) in one pose's 3D points.
+function depthOf(points, s) {
+  const z = (list) => list.reduce((sum, j) => sum + points[j][2], 0) / list.length;
+  const [a, b] = app.view.segments[s];
+  return z(b) - z(a);
+}
+
+// The segments whose sign differs between two reconstructions so that their end moves more than
+// SIGN_SEEN_M along the camera's axis (a segment lying in the image plane can take either sign
+// unseen), by frame; and the same said by segment.
+const SIGN_SEEN_M = 0.03;
+function changesBetween(before, after) {
+  const changed = new Map();
+  for (const [frame, pose] of after) {
+    const old = before.get(frame);
+    if (!old) continue;
+    const segments = pose.signs
+      .map((sign, i) => (sign !== old.signs[i] && Math.abs(depthOf(pose.points, i) - depthOf(old.points, i)) > SIGN_SEEN_M ? i : -1))
+      .filter((i) => i >= 0);
+    if (segments.length) changed.set(frame, new Set(segments));
+  }
+  const bySegment = app.view.segment_names.map((name, i) => [name, [...changed].filter(([, s]) => s.has(i)).map(([f]) => f)]);
+  const said = bySegment.filter(([, frames]) => frames.length).map(([name, frames]) => `${pretty(name)} in frame(s) ${runsOf(frames)}`);
+  return { changed, said };
+}
+
+// Reconstructs the saved frames; after a flip (`flip`: what was fixed, to say), says what the new
+// solve changed and marks it in the 3D view.
+async function reconstruct(flip) {
   const out = $('recon-status');
   out.className = '';
   out.textContent = 'reconstructing…';
@@ -438,9 +487,17 @@ async function reconstruct() {
     await app.queue; // the server reconstructs what it has saved
     const edits = app.edits;
     const doc = await api('/api/reconstruct', {});
-    app.poses = new Map(doc.frames.map((f) => [f.frame, f.points]));
+    const before = app.poses;
+    app.poses = new Map(doc.frames.map((f) => [f.frame, { points: f.points, signs: f.signs }]));
     app.posesAt = edits;
-    out.textContent = `3D of ${doc.frames.length} complete frame(s): drag the figure to turn it.`;
+    app.changed = new Map();
+    let text = `3D of ${doc.frames.length} complete frame(s): drag to turn, click a limb to flip its depth.`;
+    if (typeof flip === 'string') {
+      const { changed, said } = before ? changesBetween(before, app.poses) : { changed: new Map(), said: [] };
+      app.changed = changed;
+      text = `${flip} Solved again: ${said.length ? `it changed the ${said.join('; the ')}` : 'nothing else changed'} (yellow; fixed: black).`;
+    }
+    out.textContent = text;
   } catch (e) {
     app.poses = null;
     app.failedAt = app.edits;
@@ -486,8 +543,9 @@ function draw3d() {
     status.className = '';
     status.textContent = RECONSTRUCT_HINT;
   }
-  const points = app.poses && app.poses.get(current());
-  if (!points) {
+  const pose = app.poses && app.poses.get(current());
+  app.figure = null;
+  if (!pose) {
     ctx.fillStyle = '#555';
     ctx.font = `${12 * dpr}px system-ui, sans-serif`;
     const lines = app.poses
@@ -496,6 +554,7 @@ function draw3d() {
     lines.forEach((text, i) => ctx.fillText(text, 10 * dpr, (20 + 16 * i) * dpr));
     return;
   }
+  const { points } = pose;
   const at = (name) => points[app.view.joints.indexOf(name)];
   const mid = (a, b) => a.map((v, k) => (v + b[k]) / 2);
   const hip = mid(at('left_hip'), at('right_hip'));
@@ -525,11 +584,27 @@ function draw3d() {
     line(project([hip[0] - 1, floor, hip[2] + d]), project([hip[0] + 1, floor, hip[2] + d]));
   }
   const screen = points.map(project);
+  const lines = app.view.segments.map(([a, b]) => [endpoint(screen, a), endpoint(screen, b)]);
+  app.figure = { frame: current(), lines };
+  // Under each limb: yellow where the last flip's solve changed it, black where a sign is fixed,
+  // grey under the pointer.
+  const fixed = fixedSigns(current());
+  const changed = app.changed.get(current()) || new Set();
+  lines.forEach(([p, q], i) => {
+    const marks = [[changed.has(i), '#f9ab00', 12], [fixed[i] !== null, '#000', 8], [i === app.hover, '#9aa0a6', 10]];
+    for (const [on, colour, width] of marks) {
+      if (!on) continue;
+      ctx.strokeStyle = colour;
+      ctx.lineWidth = width * dpr;
+      line(p, q);
+    }
+  });
   ctx.lineWidth = 4 * dpr;
-  for (const [a, b] of app.view.segments) {
+  lines.forEach(([p, q], i) => {
+    const [a, b] = app.view.segments[i];
     ctx.strokeStyle = segmentColour(a, b);
-    line(endpoint(screen, a), endpoint(screen, b));
-  }
+    line(p, q);
+  });
   // Head: a ring 0.2 m across, centred 0.2 m beyond the mid-shoulder along the torso.
   const torso = neck.map((v, k) => v - hip[k]);
   const length = Math.hypot(...torso) || 1;
@@ -547,20 +622,107 @@ function draw3d() {
   });
 }
 
+// The segments' fixed signs in `frame`, 'towards', 'away' or null each, as the server keeps them.
+function fixedSigns(frame) {
+  const saved = app.view.depth_signs.find((d) => d.frame === frame);
+  return app.view.segment_names.map((name) => (saved && saved.signs[name]) || null);
+}
+
+// The segment drawn within 8 screen pixels of the pointer event `e` in the 3D view, or -1.
+function segmentAt(e) {
+  if (!app.figure || app.figure.frame !== current()) return -1;
+  const canvas = $('figure');
+  const r = canvas.getBoundingClientRect();
+  const k = canvas.width / r.width;
+  const x = (e.clientX - r.left) * k;
+  const y = (e.clientY - r.top) * k;
+  let best = -1;
+  let nearest = 8 * k;
+  app.figure.lines.forEach(([p, q], i) => {
+    const [dx, dy] = [q[0] - p[0], q[1] - p[1]];
+    const t = Math.max(0, Math.min(1, ((x - p[0]) * dx + (y - p[1]) * dy) / (dx * dx + dy * dy || 1)));
+    const d = Math.hypot(x - p[0] - t * dx, y - p[1] - t * dy);
+    if (d < nearest) [best, nearest] = [i, d];
+  });
+  return best;
+}
+
+// Flips segment `s` in the current frame (or with `release` lets the solve choose it again),
+// then solves again so that the flip carries to the frames around it.
+async function flipSegment(s, release) {
+  const frame = current();
+  const pose = app.poses && app.poses.get(frame);
+  const out = $('recon-status');
+  if (!pose || app.edits !== app.posesAt) {
+    out.className = 'stale';
+    out.textContent = 'Reconstruct first (R): a limb is flipped from the 3D pose of this frame as it is now.';
+    return;
+  }
+  const name = app.view.segment_names[s];
+  if (release && fixedSigns(frame)[s] === null) return;
+  const sign = release ? null : pose.signs[s] > 0 ? 'away' : 'towards';
+  try {
+    app.view = await api('/api/depth-sign', { frame, segment: name, sign });
+  } catch (e) {
+    out.className = 'error';
+    out.textContent = `Not flipped: ${e.message}`;
+    return;
+  }
+  const toward = sign === 'towards' ? 'towards' : 'away from';
+  await reconstruct(release
+    ? `Released the ${pretty(name)} in frame ${frame}: the solve chooses its depth again.`
+    : `Fixed: the ${pretty(name)} points ${toward} the camera in frame ${frame}.`);
+}
+
+// F: the segment under the pointer, else the one ending at the joint last placed or moved.
+function flipKey() {
+  let s = app.hover;
+  if (s < 0 && app.lastJoint >= 0) s = app.view.segments.findIndex(([, b]) => b.length === 1 && b[0] === app.lastJoint);
+  if (s < 0) {
+    $('recon-status').textContent = 'F flips the limb under the pointer in the 3D view, or the one ending at the '
+      + 'joint you last placed (no limb ends at that one: point at it in the 3D view).';
+    return;
+  }
+  flipSegment(s, false);
+}
+
 function turnFigure() {
   const figure = $('figure');
   figure.addEventListener('pointerdown', (e) => {
-    app.turn.drag = [e.clientX, e.clientY];
+    app.turn.drag = { x: e.clientX, y: e.clientY, at: [e.clientX, e.clientY], moved: false };
     figure.setPointerCapture(e.pointerId);
   });
   figure.addEventListener('pointermove', (e) => {
-    if (!app.turn.drag) return;
-    app.turn.yaw += (e.clientX - app.turn.drag[0]) * 0.01;
-    app.turn.pitch = Math.max(-1.5, Math.min(1.5, app.turn.pitch + (e.clientY - app.turn.drag[1]) * 0.01));
-    app.turn.drag = [e.clientX, e.clientY];
+    const drag = app.turn.drag;
+    if (!drag) {
+      const hover = segmentAt(e);
+      if (hover !== app.hover) {
+        app.hover = hover;
+        figure.style.cursor = hover >= 0 ? 'pointer' : 'grab';
+        draw3d();
+      }
+      return;
+    }
+    if (!drag.moved && Math.hypot(e.clientX - drag.x, e.clientY - drag.y) < MOVE_PX) return;
+    drag.moved = true;
+    app.turn.yaw += (e.clientX - drag.at[0]) * 0.01;
+    app.turn.pitch = Math.max(-1.5, Math.min(1.5, app.turn.pitch + (e.clientY - drag.at[1]) * 0.01));
+    drag.at = [e.clientX, e.clientY];
     draw3d();
   });
-  figure.addEventListener('pointerup', () => { app.turn.drag = null; });
+  figure.addEventListener('pointerup', (e) => {
+    const drag = app.turn.drag;
+    app.turn.drag = null;
+    if (!drag || drag.moved || !app.view) return;
+    const s = segmentAt(e);
+    if (s >= 0) flipSegment(s, e.shiftKey);
+  });
+  figure.addEventListener('pointerleave', () => {
+    if (app.hover >= 0) {
+      app.hover = -1;
+      draw3d();
+    }
+  });
 }
 
 // ---------- wiring ----------
@@ -592,7 +754,7 @@ function wire() {
     undo,
     hide,
     copy: copyPrevious,
-    reconstruct,
+    reconstruct: () => reconstruct(),
     quit,
   };
   for (const [id, action] of Object.entries(actions)) {
@@ -603,7 +765,7 @@ function wire() {
   }
   const keys = {
     ArrowRight: actions.next, ' ': actions.next, ArrowLeft: actions.prev,
-    z: undo, Backspace: undo, h: hide, c: copyPrevious, r: reconstruct, Enter: confirmCopied,
+    z: undo, Backspace: undo, h: hide, c: copyPrevious, r: () => reconstruct(), Enter: confirmCopied, f: flipKey,
     '+': () => zoomKey(1.5), '=': () => zoomKey(1.5), '-': () => zoomKey(1 / 1.5),
     0: () => zoomKey(0), // the whole frame again: the zoom stops at 1
   };

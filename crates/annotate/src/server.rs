@@ -8,6 +8,7 @@
 //! `GET /media/<n>` (image n of the folder: only listed files are reachable, by number),
 //! `GET /video` (the video file, with Range), `POST /api/media` (picture size and video frame
 //! count as the page measured them), `POST /api/frame` (one frame's 12 joints: saved at once),
+//! `POST /api/depth-sign` (fix or release one segment's depth sign in one frame: saved at once),
 //! `POST /api/reconstruct` (3D poses of the complete frames, pose3d JSON), `POST /api/quit`.
 //!
 //! Other sites' pages are kept out, as Jupyter does: every request must name this server in its
@@ -253,6 +254,7 @@ impl App {
             ("GET" | "HEAD", p) if p.starts_with("/media/") => self.image(&p["/media/".len()..]),
             ("POST", "/api/media") => self.post(Change::media_from_json(request.body)),
             ("POST", "/api/frame") => self.post(Change::frame_from_json(request.body)),
+            ("POST", "/api/depth-sign") => self.post(Change::depth_sign_from_json(request.body)),
             ("POST", "/api/reconstruct") => self.reconstruct(),
             ("POST", "/api/quit") => {
                 self.quit.store(true, Ordering::SeqCst);
@@ -261,7 +263,7 @@ impl App {
             (
                 _,
                 "/" | "/app.js" | "/style.css" | "/api/session" | "/video" | "/api/media" | "/api/frame"
-                | "/api/reconstruct" | "/api/quit",
+                | "/api/depth-sign" | "/api/reconstruct" | "/api/quit",
             ) => Reply::error(405, format!("{} is not allowed on {path}", request.method)),
             _ => Reply::error(404, format!("no such page: {path}")),
         }
@@ -274,6 +276,10 @@ impl App {
         let selection = session.selection();
         let saved: Vec<Value> =
             session.touched().map(|(frame, joints)| json!({ "frame": frame, "joints": joints })).collect();
+        let depth_signs: Vec<Value> = session
+            .depth_signs()
+            .map(|(frame, signs)| json!({ "frame": frame, "signs": pose2d::SignsByName(*signs) }))
+            .collect();
         let segments: Vec<Value> = Segment::ALL
             .iter()
             .map(|s| {
@@ -291,6 +297,8 @@ impl App {
             "image_size": session.image_size(),
             "joints": Joint::ALL.iter().map(|j| j.name()).collect::<Vec<_>>(),
             "segments": segments,
+            "segment_names": Segment::ALL.iter().map(|s| s.name()).collect::<Vec<_>>(),
+            "depth_signs": depth_signs,
             "frames": session.frame_numbers(),
             "saved": saved,
             "hint": self.source.is_video().then(|| crate::conversion_hint(self.source.path())),

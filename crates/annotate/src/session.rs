@@ -7,15 +7,17 @@
 //!   touched frame including half-done ones (`"pending"` joints), so that a crash or Ctrl-C loses
 //!   at most the change being written.
 //!
+//! Both also hold the depth signs the user fixed in a frame (pose2d's `depth_signs`).
+//!
 //! Reopening the same output resumes from the sidecar, else from the pose2d file alone.
 
 use crate::{AnnotateError, Source};
 use pointlight_fileio::input::{read_text, Content};
 use pointlight_fileio::{remove_output, write_atomic};
-use pointlight_skeleton::pose2d::{self, Point};
+use pointlight_skeleton::pose2d::{self, DepthSign, DepthSigns, Point, SignsByName};
 use pointlight_skeleton::ranges::{FPS, FRAME_COUNT, IMAGE_SIZE, PIXELS};
 use pointlight_skeleton::InputErrorKind::{Io, Parameter, Syntax, Value, Version};
-use pointlight_skeleton::{Joint, JOINT_COUNT};
+use pointlight_skeleton::{Joint, Segment, JOINT_COUNT, SEGMENT_COUNT};
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use std::collections::BTreeMap;
@@ -120,13 +122,15 @@ impl From<JointState> for RawJoint {
 
 /// A change the page posts, parsed from its JSON body (a point is range-checked as the pose2d
 /// reader checks it); [`Session::apply`] checks the rest against the session and makes it.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 #[expect(clippy::large_enum_variant, reason = "one short-lived value per request")]
 pub enum Change {
     /// `POST /api/media`.
     Media(MediaChange),
     /// `POST /api/frame`.
     Frame(FrameChange),
+    /// `POST /api/depth-sign`.
+    DepthSign(DepthSignChange),
 }
 
 /// The body of `POST /api/media`: the picture size, and a video's frame count at the chosen fps.
@@ -149,6 +153,19 @@ pub struct FrameChange {
     pub joints: [JointState; JOINT_COUNT],
 }
 
+/// The body of `POST /api/depth-sign`: fix one segment's depth sign in one complete frame, or
+/// (`sign` null) let the reconstruction choose it again.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DepthSignChange {
+    /// The frame's number in the source.
+    pub frame: u64,
+    /// The segment's canonical name.
+    pub segment: String,
+    /// The sign to keep, or `None` to release it.
+    pub sign: Option<DepthSign>,
+}
+
 fn body<B: for<'de> Deserialize<'de>>(json: &[u8]) -> Result<B, String> {
     serde_json::from_slice(json).map_err(|e| format!("bad request body: {e}"))
 }
@@ -162,6 +179,11 @@ impl Change {
     /// The body of `POST /api/frame`.
     pub fn frame_from_json(json: &[u8]) -> Result<Change, String> {
         body(json).map(Change::Frame)
+    }
+
+    /// The body of `POST /api/depth-sign`.
+    pub fn depth_sign_from_json(json: &[u8]) -> Result<Change, String> {
+        body(json).map(Change::DepthSign)
     }
 }
 
@@ -215,6 +237,16 @@ struct SessionFile<'a> {
     frame_count: Option<u64>,
     joints: Vec<String>,
     frames: SavedFrames<'a>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    depth_signs: Vec<FixedFrame>,
+}
+
+/// The depth signs fixed in one frame, as the sidecar holds them.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FixedFrame {
+    frame: u64,
+    signs: SignsByName,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -263,6 +295,7 @@ struct Saved {
     image_size: Option<[f64; 2]>,
     frame_count: Option<u64>,
     frames: BTreeMap<u64, [JointState; JOINT_COUNT]>,
+    depth_signs: BTreeMap<u64, DepthSigns>,
 }
 
 /// The joints decided so far, with what the pose2d output needs; saved after every change.
@@ -278,6 +311,8 @@ pub struct Session {
     frame_count: Option<u64>,
     /// Every frame with at least one decided joint.
     frames: BTreeMap<u64, [JointState; JOINT_COUNT]>,
+    /// Frames with a depth sign fixed: each is one of `frames`.
+    depth_signs: BTreeMap<u64, DepthSigns>,
 }
 
 fn joint_names() -> Vec<String> {
@@ -319,7 +354,8 @@ impl Session {
         } else if output.exists() {
             (read_pose2d(output)?, output.to_path_buf())
         } else {
-            (Saved { every: None, fps: None, image_size: None, frame_count: None, frames: BTreeMap::new() }, sidecar)
+            let (frames, depth_signs) = (BTreeMap::new(), BTreeMap::new());
+            (Saved { every: None, fps: None, image_size: None, frame_count: None, frames, depth_signs }, sidecar)
         };
         if let (Some(given), Some(was), true) = (fps, saved.fps, source.is_video()) {
             if given != was {
@@ -349,6 +385,7 @@ impl Session {
             image_size: saved.image_size,
             frame_count,
             frames: saved.frames,
+            depth_signs: saved.depth_signs,
         })
     }
 
@@ -423,10 +460,30 @@ impl Session {
         }
         if joints.iter().all(|j| *j == JointState::Pending) {
             self.frames.remove(&frame);
+            self.depth_signs.remove(&frame);
         } else {
             self.frames.insert(frame, joints);
         }
         Ok(())
+    }
+
+    /// Fixes `segment`'s depth sign in `frame` (a frame whose 12 joints are decided), or with
+    /// `None` releases it.
+    pub fn set_depth_sign(&mut self, frame: u64, segment: Segment, sign: Option<DepthSign>) -> Result<(), String> {
+        if !self.frames.get(&frame).is_some_and(|joints| joints.iter().all(|j| j.is_decided())) {
+            return Err(format!("frame {frame} does not have all 12 joints decided: there is no 3D pose to fix"));
+        }
+        let signs = self.depth_signs.entry(frame).or_insert([None; SEGMENT_COUNT]);
+        signs[segment.index()] = sign;
+        if signs.iter().all(Option::is_none) {
+            self.depth_signs.remove(&frame);
+        }
+        Ok(())
+    }
+
+    /// The frames with a depth sign fixed, and their signs.
+    pub fn depth_signs(&self) -> impl Iterator<Item = (u64, &DepthSigns)> {
+        self.depth_signs.iter().map(|(n, s)| (*n, s))
     }
 
     /// Makes a change the page posted.
@@ -434,6 +491,10 @@ impl Session {
         match change {
             Change::Media(MediaChange { image_size, frame_count }) => self.set_media(image_size, frame_count),
             Change::Frame(FrameChange { frame, joints }) => self.set_frame(frame, joints),
+            Change::DepthSign(DepthSignChange { frame, segment, sign }) => {
+                let named = Segment::from_name(&segment).ok_or_else(|| format!("unknown segment {segment:?}"))?;
+                self.set_depth_sign(frame, named, sign)
+            }
         }
     }
 
@@ -449,6 +510,7 @@ impl Session {
                     JointState::Clicked(uv) => Some(Point { uv, confidence: None }),
                     _ => None,
                 }),
+                depth_signs: self.depth_signs.get(&frame).copied().unwrap_or([None; SEGMENT_COUNT]),
             })
             .collect();
         (!frames.is_empty()).then_some(pose2d::Document {
@@ -471,6 +533,11 @@ impl Session {
             frame_count: self.frame_count,
             joints: joint_names(),
             frames: SavedFrames(Cow::Borrowed(&self.frames)),
+            depth_signs: self
+                .depth_signs
+                .iter()
+                .map(|(&frame, &signs)| FixedFrame { frame, signs: SignsByName(signs) })
+                .collect(),
         };
         write_atomic(&sidecar, |w| {
             serde_json::to_writer_pretty(&mut *w, &file)?;
@@ -531,12 +598,23 @@ fn read_sidecar(path: &Path, source: &Path) -> Result<Saved, AnnotateError> {
             format!("every must be at least 1 and fps positive, got {} and {:?}", file.every, file.fps),
         ));
     }
+    let frames = file.frames.0.into_owned();
+    let mut depth_signs = BTreeMap::new();
+    for FixedFrame { frame, signs } in file.depth_signs {
+        if !frames.contains_key(&frame) {
+            return Err(err(Value, format!("depth_signs: frame {frame} is not one of the saved frames")));
+        }
+        if depth_signs.insert(frame, signs.0).is_some() {
+            return Err(err(Value, format!("depth_signs: frame {frame} is listed twice")));
+        }
+    }
     Ok(Saved {
         every: Some(file.every),
         fps: file.fps,
         image_size: file.image_size,
         frame_count: file.frame_count,
-        frames: file.frames.0.into_owned(),
+        frames,
+        depth_signs,
     })
 }
 
@@ -552,7 +630,13 @@ fn read_pose2d(path: &Path) -> Result<Saved, AnnotateError> {
         .iter()
         .map(|f| (f.frame, f.points.map(|p| p.map_or(JointState::Hidden, |p| JointState::Clicked(p.uv)))))
         .collect();
-    Ok(Saved { every: None, fps: doc.fps, image_size: doc.image_size, frame_count: None, frames })
+    let depth_signs = doc
+        .frames
+        .iter()
+        .filter(|f| f.depth_signs.iter().any(Option::is_some))
+        .map(|f| (f.frame, f.depth_signs))
+        .collect();
+    Ok(Saved { every: None, fps: doc.fps, image_size: doc.image_size, frame_count: None, frames, depth_signs })
 }
 
 #[cfg(test)]
@@ -668,6 +752,61 @@ mod tests {
         s.set_frame(2, complete(0.0)).unwrap();
         assert_eq!(s.progress(), Progress { complete: 2, half_done: 0 });
         assert_eq!(s.to_pose2d().unwrap().frames.len(), 2);
+    }
+
+    #[test]
+    fn fixed_depth_signs_are_saved_in_both_files_and_resumed_from_either() {
+        let f = fixture();
+        let out = f.dir.path().join("signs.pose2d.json");
+        let mut s = Session::open(&f.images, &out, None, None).unwrap();
+        s.set_frame(1, complete(1.0)).unwrap();
+        s.set_frame(2, complete(2.0)).unwrap();
+        let mut partial = [Pending; JOINT_COUNT];
+        partial[0] = Clicked([3.0, 4.0]);
+        s.set_frame(3, partial).unwrap();
+        let thigh = Segment::RightThigh;
+        let fix = |frame, segment: &str, sign: Option<&str>| {
+            let body = serde_json::json!({ "frame": frame, "segment": segment, "sign": sign }).to_string();
+            Change::depth_sign_from_json(body.as_bytes())
+        };
+        s.apply(fix(1, "right_thigh", Some("towards")).unwrap()).unwrap();
+        s.apply(fix(2, "torso", Some("away")).unwrap()).unwrap();
+        assert!(s.apply(fix(3, "torso", Some("away")).unwrap()).unwrap_err().contains("frame 3 does not have all 12"));
+        assert!(s.apply(fix(4, "torso", Some("away")).unwrap()).is_err());
+        assert!(s
+            .apply(fix(1, "left_arm", Some("away")).unwrap())
+            .unwrap_err()
+            .contains("unknown segment \"left_arm\""));
+        assert!(fix(1, "torso", Some("sideways")).unwrap_err().contains("unknown variant `sideways`"));
+        s.save().unwrap();
+
+        let doc = pose2d::Document::read(&out).unwrap();
+        assert_eq!(doc.frames[0].depth_signs[thigh.index()], Some(DepthSign::Towards));
+        assert_eq!(doc.frames[1].depth_signs[Segment::Torso.index()], Some(DepthSign::Away));
+        assert_eq!(doc.frames.iter().map(|f| f.depth_signs.iter().flatten().count()).sum::<usize>(), 2);
+        let back = Session::open(&f.images, &out, None, None).unwrap();
+        assert_eq!(back.depth_signs().collect::<Vec<_>>(), s.depth_signs().collect::<Vec<_>>());
+        std::fs::remove_file(sidecar_path(&out)).unwrap();
+        let alone = Session::open(&f.images, &out, None, None).unwrap();
+        assert_eq!(alone.to_pose2d(), s.to_pose2d());
+
+        // Released, or the frame cleared: gone from both.
+        s.apply(fix(1, "right_thigh", None).unwrap()).unwrap();
+        s.set_frame(2, [Pending; JOINT_COUNT]).unwrap();
+        assert_eq!(s.depth_signs().count(), 0);
+        s.save().unwrap();
+        assert!(!std::fs::read_to_string(&out).unwrap().contains("depth_signs"));
+        assert!(!std::fs::read_to_string(sidecar_path(&out)).unwrap().contains("depth_signs"));
+
+        // A sidecar naming a frame it does not hold is refused, naming the file.
+        s.apply(fix(1, "hips", Some("away")).unwrap()).unwrap();
+        s.save().unwrap();
+        let sidecar = sidecar_path(&out);
+        let text = std::fs::read_to_string(&sidecar).unwrap();
+        std::fs::write(&sidecar, text.replace("\"frame\": 1,\n      \"signs\"", "\"frame\": 5,\n      \"signs\""))
+            .unwrap();
+        let e = Session::open(&f.images, &out, None, None).unwrap_err().to_string();
+        assert!(e.contains("session.json") && e.contains("depth_signs: frame 5 is not one of the saved frames"), "{e}");
     }
 
     #[test]

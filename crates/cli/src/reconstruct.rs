@@ -404,6 +404,8 @@ pub fn summary(result: &pointlight_lift::Reconstruction, fps_given: bool, length
     let (inferred, inferred_frames) = count(&|f| f.inferred);
     let (relabelled, relabelled_frames) = count(&|f| f.relabelled);
     let clamped: usize = result.frames.iter().map(|f| f.clamped).sum();
+    let fixed: Vec<usize> = result.frames.iter().map(|f| f.fixed.iter().filter(|x| **x).count()).collect();
+    let (fixed, fixed_frames) = (fixed.iter().sum::<usize>(), fixed.iter().filter(|n| **n > 0).count());
     let fps = if fps_given { "from the file" } else { "assumed: the file has no fps" };
     let mut notes = Vec::new();
     if inferred > 0 {
@@ -418,6 +420,13 @@ pub fn summary(result: &pointlight_lift::Reconstruction, fps_given: bool, length
             "{} given the other side's name and swapped back, in {}",
             plural(relabelled, "joint", "joints"),
             plural(relabelled_frames, "frame", "frames")
+        ));
+    }
+    if fixed > 0 {
+        notes.push(format!(
+            "{} kept as the file's depth_signs fix them, in {}",
+            plural(fixed, "depth sign", "depth signs"),
+            plural(fixed_frames, "frame", "frames")
         ));
     }
     if clamped > 0 {

@@ -144,12 +144,15 @@ impl Drop for Server {
     }
 }
 
-/// Runs one phase of tests/e2e/annotate.mjs and returns what it printed.
+/// Runs one phase of tests/e2e/annotate.mjs and returns what it printed. Its screenshots go to
+/// $ANNOTATE_SHOTS (to look at), else to `dir`.
 fn browse(url: &str, phase: &str, dir: &Path) -> String {
+    let shots = std::env::var_os("ANNOTATE_SHOTS").map_or_else(|| dir.to_owned(), PathBuf::from);
     let out = Command::new("node")
         .arg(Path::new(WORKSPACE).join("tests/e2e/annotate.mjs"))
         .args([url, phase])
         .env("SCREENSHOT", dir.join(format!("{phase}-failure.png")))
+        .env("SHOTS", shots)
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
@@ -473,6 +476,80 @@ fn reconstruct_now_gives_what_reconstruct_gives_on_the_same_clicks() {
             assert!(p.iter().zip(q).all(|(x, y)| (x - y).abs() < 1e-9), "frame {}: {p:?} against {q:?}", a.frame);
         }
     }
+}
+
+/// The frames where the right thigh points the other way along the camera's axis than in the
+/// fixture's truth (by more than 5 cm at the knee).
+fn wrong_thigh_frames(poses: &pose3d::Document) -> Vec<u64> {
+    let truth =
+        pose3d::Document::read(&Path::new(WORKSPACE).join("tests/fixtures/pose3d/walk-wrong-thigh.truth.pose3d.json"))
+            .unwrap();
+    let dz = |f: &pose3d::Frame| f.pose.segment_vector(pointlight_skeleton::Segment::RightThigh)[2];
+    truth
+        .frames
+        .iter()
+        .zip(&poses.frames)
+        .filter(|(t, p)| dz(t).abs() > 0.05 && dz(t) * dz(p) < 0.0)
+        .map(|(t, _)| t.frame)
+        .collect()
+}
+
+#[test]
+fn one_click_on_a_wrong_thigh_in_the_3d_view_fixes_its_stretch_and_is_kept() {
+    if !pointlight_testkit::browser() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let fixture = Path::new(WORKSPACE).join("tests/fixtures/pose2d/walk-wrong-thigh.pose2d.json");
+    let clicks = pose2d::Document::read(&fixture).unwrap();
+    let [w, h] = clicks.image_size.unwrap();
+    let folder = dir.path().join("frames");
+    std::fs::create_dir(&folder).unwrap();
+    for f in 0..clicks.frames.len() {
+        write_png(&folder.join(format!("{f:03}.png")), (w as u32, h as u32), |_, _| [90, 90, 90]);
+    }
+    // Resumed from the clicks alone: reconstruct's defaults get the thigh wrong in frames 2-8.
+    let output = dir.path().join("walk.pose2d.json");
+    std::fs::copy(&fixture, &output).unwrap();
+    let poses = dir.path().join("walk.pose3d.json");
+    let run = |expect: &str| {
+        let out = reconstruct().arg(&output).arg("-o").arg(&poses).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(out.status.success() && stderr.contains(expect), "{stderr}");
+        pose3d::Document::read(&poses).unwrap()
+    };
+    assert_eq!(wrong_thigh_frames(&run("bone lengths")), [2, 3, 4, 5, 6, 7, 8]);
+
+    let server = Server::start(&[&folder, Path::new("-o"), &output]);
+    let printed = browse(&server.url, "flip", dir.path());
+    let page: serde_json::Value = serde_json::from_str(printed.trim()).unwrap();
+    let message = page["message"].as_str().unwrap();
+    assert!(message.contains("Fixed: the right thigh points towards the camera in frame 3."), "{message}");
+    // The stretch goes beyond the frames the truth's check counts (the thigh nearer the image plane).
+    assert!(message.contains("the right thigh in frame(s) 0–9"), "{message}");
+    assert_eq!(page["fixed"], "towards");
+    let thigh = pointlight_skeleton::Segment::RightThigh.index();
+    let changed: Vec<u64> =
+        (0..11u64).filter(|f| page["before"][f.to_string()][thigh] != page["after"][f.to_string()][thigh]).collect();
+    assert_eq!(changed, (0..10).collect::<Vec<_>>(), "{printed}");
+    drop(server);
+
+    // The flip is in the pose2d, for reconstruct, and in the sidecar, for a resumed session.
+    let saved = pose2d::Document::read(&output).unwrap();
+    for f in &saved.frames {
+        let want = if f.frame == 3 { Some(pose2d::DepthSign::Towards) } else { None };
+        assert_eq!(f.depth_signs[thigh], want, "frame {}", f.frame);
+        assert_eq!(f.depth_signs.iter().flatten().count(), usize::from(f.frame == 3), "frame {}", f.frame);
+    }
+    assert_eq!(
+        wrong_thigh_frames(&run("1 depth sign kept as the file's depth_signs fix them, in 1 frame")),
+        [] as [u64; 0]
+    );
+    let server = Server::start(&[&folder, Path::new("-o"), &output]);
+    let (status, view) = request(&server.url, "GET", "/api/session", "", "");
+    assert_eq!(status, 200);
+    let view: serde_json::Value = serde_json::from_str(&view).unwrap();
+    assert_eq!(view["depth_signs"], serde_json::json!([{ "frame": 3, "signs": { "right_thigh": "towards" } }]));
 }
 
 #[test]

@@ -242,7 +242,7 @@ pub fn build(
                     kept
                 })
             });
-            Frame { frame: f.frame, points }
+            Frame::new(f.frame, points)
         })
         .collect();
     let empty_frames = chosen.iter().filter(|c| c.is_none()).count();

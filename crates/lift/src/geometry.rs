@@ -19,7 +19,7 @@
 //! Stored poses are root-relative (mid-hip at the origin); [`FrameCandidates::camera_pose`] gives
 //! camera coordinates translated along z so that the mid-hip has z = 0.
 
-use crate::pattern::{lower_key, upper_key, SignPattern, LOWER_COUNT, UPPER_COUNT};
+use crate::pattern::{lower_key, upper_key, FixedSigns, SignPattern, LOWER_COUNT, UPPER_COUNT};
 use crate::BoneLengths;
 use pointlight_maths::vec3::{add, dot, scale, sub};
 use pointlight_skeleton::{Joint, Point3, Pose, Segment, JOINT_COUNT};
@@ -294,6 +294,30 @@ impl FrameCandidates {
             p[1] += self.root[1];
         }
         pose
+    }
+
+    /// Gives both signs of each segment `fixed` holds the positions of its fixed sign, so that
+    /// every search over the candidates (one frame's, the programme's, the steady pass) keeps
+    /// it, whatever the prior or the travel would choose; [`FixedSigns::apply`] then names the
+    /// configuration found by its fixed bits.
+    pub fn fix_signs(&mut self, fixed: FixedSigns) {
+        for u in 0..UPPER_COUNT {
+            let to = fixed.apply(SignPattern { upper: u, lower: 0 }).upper;
+            for j in 0..6 {
+                let (from, into) = (upper_key(j, to), upper_key(j, u));
+                self.upper[j][into] = self.upper[j][from];
+                self.upper_clamped[j][into] = self.upper_clamped[j][from];
+            }
+            self.torso_clamped[u & 1] = self.torso_clamped[to & 1];
+        }
+        for l in 0..LOWER_COUNT {
+            let to = fixed.apply(SignPattern { upper: 0, lower: l }).lower;
+            for j in 0..6 {
+                let (from, into) = (lower_key(j, to), lower_key(j, l));
+                self.lower[j][into] = self.lower[j][from];
+                self.lower_clamped[j][into] = self.lower_clamped[j][from];
+            }
+        }
     }
 
     /// How many of the configuration's segments had to be clamped (image longer than the bone).

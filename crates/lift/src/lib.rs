@@ -56,7 +56,7 @@ pub mod swaps;
 
 pub use bones::{BoneLengths, BONE_LENGTH, HEIGHT};
 pub use geometry::{expected_half_chord, Camera, FrameCandidates, Points2, Projection};
-pub use pattern::{SignPattern, SIGN_PATTERNS};
+pub use pattern::{FixedSigns, SignPattern, SIGN_PATTERNS};
 /// Bad input to lifting (an annotation file, a bone-length file, a value): the shared input error.
 pub use pointlight_skeleton::InputError as LiftError;
 pub use prepared::{PreparedClip, Solution};
@@ -74,7 +74,7 @@ pub use single::{frame_scores, sign_evidence, FrameScores, PARTIAL_EVALUATIONS};
 pub use smooth::{smooth_robust, smooth_seen, smooth_tracks, smooth_weighted, RobustFit, Robustness, Weights};
 
 use pointlight_skeleton::ranges::Bounds;
-use pointlight_skeleton::{pose2d, pose3d, Joint, Pose, JOINT_COUNT};
+use pointlight_skeleton::{pose2d, pose3d, Joint, Pose, Segment, JOINT_COUNT, SEGMENT_COUNT};
 use serde_json::{json, Map, Value};
 use std::io::Write;
 
@@ -263,6 +263,8 @@ pub struct FrameResult {
     pub inferred: [bool; JOINT_COUNT],
     /// Joints whose left/right label was exchanged with their mirror's ([`swaps`]).
     pub relabelled: [bool; JOINT_COUNT],
+    /// Segments whose depth sign the annotations fixed in this frame.
+    pub fixed: [bool; SEGMENT_COUNT],
 }
 
 /// A reconstructed sequence.
@@ -368,6 +370,11 @@ impl Reconstruction {
                     let names: Vec<&str> =
                         Joint::ALL.iter().filter(|j| f.relabelled[j.index()]).map(|j| j.name()).collect();
                     extra.insert("relabelled".into(), json!(names));
+                }
+                if f.fixed.iter().any(|f| *f) {
+                    let names: Vec<&str> =
+                        Segment::ALL.iter().filter(|s| f.fixed[s.index()]).map(|s| s.name()).collect();
+                    extra.insert("depth_signs_fixed".into(), json!(names));
                 }
                 if !f.candidates.is_empty() {
                     let list: Vec<Value> = f

@@ -6,6 +6,7 @@
 //! position depends on a *prefix-like* subset that [`upper_key`] / [`lower_key`] extract
 //! into a small table index.
 
+use pointlight_skeleton::pose2d::{DepthSign, DepthSigns};
 use pointlight_skeleton::{Joint, Segment, SEGMENT_COUNT};
 
 /// Upper-body configurations (torso, shoulders, 4 arm segments).
@@ -130,6 +131,56 @@ impl SignPattern {
     }
 }
 
+/// Depth signs fixed by hand in one frame ([`pose2d::Frame::depth_signs`]), as the bits they
+/// force in a [`SignPattern`].
+///
+/// [`pose2d::Frame::depth_signs`]: pointlight_skeleton::pose2d::Frame::depth_signs
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FixedSigns {
+    mask: SignPattern,
+    bits: SignPattern,
+}
+
+impl FixedSigns {
+    /// Nothing fixed.
+    pub const NONE: FixedSigns =
+        FixedSigns { mask: SignPattern { upper: 0, lower: 0 }, bits: SignPattern { upper: 0, lower: 0 } };
+
+    /// The bits that `signs` fix.
+    pub fn new(signs: &DepthSigns) -> FixedSigns {
+        Segment::ALL.iter().zip(signs).fold(FixedSigns::NONE, |fixed, (segment, sign)| match sign {
+            None => fixed,
+            Some(sign) => FixedSigns {
+                mask: fixed.mask.with_sign(*segment, 1),
+                bits: fixed.bits.with_sign(*segment, usize::from(*sign == DepthSign::Away)),
+            },
+        })
+    }
+
+    /// Whether no sign is fixed.
+    pub fn is_empty(self) -> bool {
+        self == FixedSigns::NONE
+    }
+
+    /// `config` with the fixed signs in place of its own.
+    pub fn apply(self, config: SignPattern) -> SignPattern {
+        SignPattern {
+            upper: config.upper & !self.mask.upper | self.bits.upper,
+            lower: config.lower & !self.mask.lower | self.bits.lower,
+        }
+    }
+
+    /// Whether `config` has every fixed sign.
+    pub fn allows(self, config: SignPattern) -> bool {
+        self.apply(config) == config
+    }
+
+    /// The segments whose sign is fixed, in [`Segment`] order.
+    pub fn segments(self) -> [bool; SEGMENT_COUNT] {
+        Segment::ALL.map(|s| self.mask.with_sign(s, 0) != self.mask)
+    }
+}
+
 fn bit_sign(bits: usize, bit: usize) -> i8 {
     if bits >> bit & 1 == 1 {
         -1
@@ -206,6 +257,33 @@ mod tests {
         };
         check(UPPER_COUNT, &upper_chains, upper_key, &UPPER_KEY_BITS, true);
         check(LOWER_COUNT, &lower_chains, lower_key, &LOWER_KEY_BITS, false);
+    }
+
+    #[test]
+    fn fixed_signs_force_exactly_their_segments() {
+        let mut signs: DepthSigns = [None; SEGMENT_COUNT];
+        signs[Segment::RightUpperArm.index()] = Some(DepthSign::Away);
+        signs[Segment::Hips.index()] = Some(DepthSign::Towards);
+        let fixed = FixedSigns::new(&signs);
+        assert!(!fixed.is_empty() && FixedSigns::new(&[None; SEGMENT_COUNT]).is_empty());
+        let mut allowed = 0;
+        for index in 0..SIGN_PATTERNS {
+            let config = SignPattern::from_index(index);
+            let (before, after) = (config.signs(), fixed.apply(config).signs());
+            for segment in Segment::ALL {
+                let want = match signs[segment.index()] {
+                    Some(DepthSign::Away) => -1,
+                    Some(DepthSign::Towards) => 1,
+                    None => before[segment.index()],
+                };
+                assert_eq!(after[segment.index()], want, "{segment:?} in {index}");
+            }
+            assert_eq!(fixed.allows(config), before == after);
+            allowed += usize::from(fixed.allows(config));
+        }
+        assert_eq!(allowed, SIGN_PATTERNS / 4);
+        let held = fixed.segments();
+        assert!(Segment::ALL.iter().all(|s| held[s.index()] == signs[s.index()].is_some()));
     }
 
     #[test]

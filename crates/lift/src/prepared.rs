@@ -7,20 +7,23 @@ use crate::proportions::{self, estimate_lengths_corrected};
 use crate::scale::{depth_factors, estimate_scales_corrected, DepthFactors};
 use crate::{
     estimate_lengths, estimate_scales, input_tracks, missing, refine_lengths, single, steady, BoneLengths, Camera,
-    Candidate, FactoredPrior, FrameCandidates, FrameResult, FrameScores, LiftError, LiftedPath, MeasuredLengths,
-    Options, Points2, Projection, Reconstruction, Search, SignPattern, Tracks, DEFAULT_FPS, LENGTH_SPREAD,
+    Candidate, FactoredPrior, FixedSigns, FrameCandidates, FrameResult, FrameScores, LiftError, LiftedPath,
+    MeasuredLengths, Options, Points2, Projection, Reconstruction, Search, SignPattern, Tracks, DEFAULT_FPS,
+    LENGTH_SPREAD,
 };
 use pointlight_skeleton::ranges::METRES;
 use pointlight_skeleton::{pose2d, JOINT_COUNT, SEGMENT_COUNT};
 use rayon::prelude::*;
 
-/// A clip's tracks, checked, with their frame numbers, frame rate and camera.
+/// A clip's tracks, checked, with their frame numbers, frame rate, camera and the depth signs
+/// its annotations fix.
 #[derive(Clone, Debug)]
 pub struct PreparedClip {
     numbers: Vec<u64>,
     fps: f64,
     tracks: Tracks,
     projection: Projection,
+    fixed: Vec<FixedSigns>,
 }
 
 /// One solution at given lengths: the points lifted (unknown joints placed), candidates (3.6 kB a
@@ -80,7 +83,8 @@ impl PreparedClip {
             missing::check_known(known).map_err(|m| LiftError::value(m).at_frame(*number))?;
         }
         let projection = missing::projection(options.camera, annotations.image_size, &tracks.points, &tracks.seen);
-        Ok(PreparedClip { numbers, fps: annotations.fps.unwrap_or(DEFAULT_FPS), tracks, projection })
+        let fixed = annotations.frames.iter().map(|f| FixedSigns::new(&f.depth_signs)).collect();
+        Ok(PreparedClip { numbers, fps: annotations.fps.unwrap_or(DEFAULT_FPS), tracks, projection, fixed })
     }
 
     /// The bone lengths measured on the clip's tracks, at `height` metres, from the proportions
@@ -122,7 +126,8 @@ impl PreparedClip {
     }
 
     /// Each frame's points (unknown joints placed by the prior) and candidates at `scales`, for
-    /// lengths known to within `spread` ([`FrameCandidates::with_spread`]).
+    /// lengths known to within `spread` ([`FrameCandidates::with_spread`]), the signs that the
+    /// annotations fix held ([`FrameCandidates::fix_signs`]).
     pub fn candidates(
         &self,
         prior: &(impl FactoredPrior + Sync),
@@ -145,7 +150,14 @@ impl PreparedClip {
         let frames: Vec<FrameCandidates> = points
             .par_iter()
             .zip(scales)
-            .map(|(points, &s)| FrameCandidates::with_spread(points, projection, s, lengths, spread))
+            .zip(&self.fixed)
+            .map(|((points, &s), fixed)| {
+                let mut candidates = FrameCandidates::with_spread(points, projection, s, lengths, spread);
+                if !fixed.is_empty() {
+                    candidates.fix_signs(*fixed);
+                }
+                candidates
+            })
             .collect();
         Ok((points, frames))
     }
@@ -162,10 +174,12 @@ impl PreparedClip {
         let (points, frames) = self.candidates(prior, lengths, &scales)?;
         let (scores, sign_logits) = single::frame_scores(prior, &frames, (&points, self.fps), options.sign_weight);
         // One frame has no travel: the DP would only repeat the single-frame search in f32.
-        let path = match options.search {
+        let path: Vec<SignPattern> = match options.search {
             Search::Sequence if frames.len() > 1 => steady::sequence_path(&frames, &scores, options),
             _ => scores.iter().map(|s| s.best().0).collect(),
         };
+        // A fixed segment's two signs are one pose: the search may have named either.
+        let path = path.iter().zip(&self.fixed).map(|(c, fixed)| fixed.apply(*c)).collect();
         Ok(Solution { points, frames, scores, sign_logits, path, scales })
     }
 
@@ -269,9 +283,10 @@ impl PreparedClip {
                 points: t.points[range.clone()].to_vec(),
                 seen: t.seen[range.clone()].to_vec(),
                 known: t.known[range.clone()].to_vec(),
-                relabelled: t.relabelled[range].to_vec(),
+                relabelled: t.relabelled[range.clone()].to_vec(),
             },
             projection: self.projection,
+            fixed: self.fixed[range].to_vec(),
         }
     }
 
@@ -303,6 +318,15 @@ impl PreparedClip {
         Ok((points, path))
     }
 
+    /// Frame `n`'s `k` best configurations that keep its fixed signs: each fixed segment's two
+    /// signs are one pose, listed once.
+    fn alternatives(&self, n: usize, scores: &FrameScores, k: usize) -> impl Iterator<Item = (SignPattern, f64)> {
+        let fixed = self.fixed[n];
+        let copies = 1 << fixed.segments().iter().filter(|f| **f).count();
+        let listed = if k == 0 { Vec::new() } else { scores.top_k(k.saturating_mul(copies)) };
+        listed.into_iter().filter(move |(c, _)| fixed.allows(*c)).take(k)
+    }
+
     /// The reconstruction `solved` gives: each frame's chosen pose, scale and flags, and the
     /// `top_k` of `options`.
     pub fn result(&self, solved: &Solution, options: &Options) -> Result<Reconstruction, LiftError> {
@@ -322,13 +346,13 @@ impl PreparedClip {
                 chosen: candidate(n, *config, scores[n].log_prior(*config)),
                 scale: scales[n],
                 clamped: frames[n].clamped(*config),
-                candidates: if options.top_k == 0 {
-                    Vec::new()
-                } else {
-                    scores[n].top_k(options.top_k).into_iter().map(|(c, lp)| candidate(n, c, lp)).collect()
-                },
+                candidates: self
+                    .alternatives(n, &scores[n], options.top_k)
+                    .map(|(c, lp)| candidate(n, c, lp))
+                    .collect(),
                 inferred: self.tracks.seen[n].map(|seen| !seen),
                 relabelled: self.tracks.relabelled[n],
+                fixed: self.fixed[n].segments(),
             })
             .collect::<Vec<FrameResult>>();
         // A tiny figure far from the image centre can land beyond any pose3d reader's range.

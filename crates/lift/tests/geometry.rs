@@ -1,7 +1,8 @@
 mod common;
 
 use common::*;
-use pointlight_lift::{Camera, FrameCandidates, Points2, Projection, SignPattern, SIGN_PATTERNS};
+use pointlight_lift::{Camera, FixedSigns, FrameCandidates, Points2, Projection, SignPattern, SIGN_PATTERNS};
+use pointlight_skeleton::pose2d::DepthSign;
 use pointlight_skeleton::{Endpoint, Joint, Pose, Segment};
 
 fn close(a: [f64; 3], b: [f64; 3], tol: f64) -> bool {
@@ -51,6 +52,33 @@ fn orthographic_candidates_match_the_closed_form_and_contain_the_truth() {
                 let [x, y, _] = pose.joint(j);
                 let p = clicks[j.index()];
                 assert!((320.0 + x * scale - p[0]).abs() < 1e-9 && (240.0 - y * scale - p[1]).abs() < 1e-9);
+            }
+        }
+    }
+}
+
+/// Brute force over all 2048 configurations: with signs fixed, every configuration is the pose
+/// (and the clamps) of the one with those signs, through a pinhole too.
+#[test]
+fn fixed_signs_make_every_configuration_the_fixed_one() {
+    let lengths = lengths();
+    let truth = random_pose(&mut rng(5), &lengths).root_relative();
+    // 150 px per metre of a 300 px-per-metre image: some segments clamp.
+    let clicks = project(&truth, 300.0, [320.0, 240.0]);
+    for (camera, scale) in [(Camera::Orthographic, 150.0), (Camera::Pinhole { focal: 1000.0 }, 300.0)] {
+        let projection = Projection { camera, principal: [320.0, 240.0] };
+        let free = FrameCandidates::new(&clicks, &projection, scale, &lengths);
+        for fixing in [[Segment::Torso, Segment::RightShin], [Segment::Shoulders, Segment::LeftForearm]] {
+            let mut signs = [None; pointlight_skeleton::SEGMENT_COUNT];
+            signs[fixing[0].index()] = Some(DepthSign::Away);
+            signs[fixing[1].index()] = Some(DepthSign::Towards);
+            let fixed = FixedSigns::new(&signs);
+            let mut held = free.clone();
+            held.fix_signs(fixed);
+            for index in 0..SIGN_PATTERNS {
+                let c = SignPattern::from_index(index);
+                assert_eq!(held.camera_pose(c), free.camera_pose(fixed.apply(c)), "{camera:?} {fixing:?} {index}");
+                assert_eq!(held.clamped(c), free.clamped(fixed.apply(c)), "{camera:?} {fixing:?} {index}");
             }
         }
     }

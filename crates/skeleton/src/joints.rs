@@ -149,7 +149,7 @@ impl Segment {
         Segment::Torso,
     ];
 
-    const NAMES: [&'static str; SEGMENT_COUNT] = [
+    pub(crate) const NAMES: [&'static str; SEGMENT_COUNT] = [
         "shoulders",
         "left_upper_arm",
         "left_forearm",

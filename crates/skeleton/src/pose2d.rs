@@ -1,16 +1,22 @@
 //! The pose2d file: 2D joint clicks per frame, in pixels.
 //!
 //! `{"version": 1, "joints": [12 names, any order], "image_size": [w, h] (optional),
-//!   "fps": 30.0 (optional), "frames": [{"frame": 0, "points": [[u, v], [u, v, c], null, ...]}, ...]}`
+//!   "fps": 30.0 (optional), "frames": [{"frame": 0, "points": [[u, v], [u, v, c], null, ...],
+//!   "depth_signs": {"right_upper_arm": "away"} (optional)}, ...]}`
 //!
 //! u runs right and v down, from the image's top-left corner. Frame numbers must increase strictly
 //! (gaps are allowed). One frame is a single image. A point is `[u, v]`, or `[u, v, c]` with a
 //! detector's confidence c in [0, 1]; `null` is a joint that was not seen (occluded, not clicked,
 //! or below an importer's confidence threshold).
+//!
+//! `depth_signs` fixes segments' depth signs in that frame, as a user who saw a limb point the
+//! wrong way decided them: `"towards"` (the segment's end is nearer the camera than its start) or
+//! `"away"`, by segment name as `reconstruct` names them in its output. The reconstruction keeps
+//! them and chooses the rest.
 
 use crate::error::InputError;
 use crate::error::InputErrorKind::{Syntax, Value};
-use crate::joints::{Joint, JOINT_COUNT};
+use crate::joints::{Joint, Segment, JOINT_COUNT, SEGMENT_COUNT};
 use crate::pose3d::{joint_order, parse_versioned, read_json};
 use crate::ranges::{FPS, IMAGE_SIZE, PIXELS};
 use serde::de::{SeqAccess, Visitor};
@@ -33,6 +39,29 @@ pub struct Point {
     pub confidence: Option<f64>,
 }
 
+/// Which way a segment points along the camera's axis, from its start to its end.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DepthSign {
+    /// Its end is nearer the camera than its start.
+    Towards,
+    /// Its end is farther from the camera than its start.
+    Away,
+}
+
+impl DepthSign {
+    /// The other way.
+    pub fn flipped(self) -> DepthSign {
+        match self {
+            DepthSign::Towards => DepthSign::Away,
+            DepthSign::Away => DepthSign::Towards,
+        }
+    }
+}
+
+/// Depth signs fixed by hand, in canonical segment order; `None` where the reconstruction chooses.
+pub type DepthSigns = [Option<DepthSign>; SEGMENT_COUNT];
+
 /// One annotated frame: the 12 joints in canonical joint order, `None` where a joint was not seen.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Frame {
@@ -40,12 +69,19 @@ pub struct Frame {
     pub frame: u64,
     /// Pixel positions (y down); `None` where not seen.
     pub points: [Option<Point>; JOINT_COUNT],
+    /// Segments whose depth sign the user fixed in this frame.
+    pub depth_signs: DepthSigns,
 }
 
 impl Frame {
+    /// A frame of `points`, no depth sign fixed.
+    pub fn new(frame: u64, points: [Option<Point>; JOINT_COUNT]) -> Frame {
+        Frame { frame, points, depth_signs: [None; SEGMENT_COUNT] }
+    }
+
     /// A frame with every joint clicked.
     pub fn clicked(frame: u64, points: &Points2) -> Frame {
-        Frame { frame, points: points.map(|uv| Some(Point { uv, confidence: None })) }
+        Frame::new(frame, points.map(|uv| Some(Point { uv, confidence: None })))
     }
 
     /// The joints that were seen.
@@ -103,6 +139,54 @@ struct Header {
 struct FrameOut {
     frame: u64,
     points: Vec<Option<Vec<f64>>>,
+    #[serde(skip_serializing_if = "SignsByName::is_empty")]
+    depth_signs: SignsByName,
+}
+
+/// Fixed depth signs as written: a map from segment name to `"towards"` or `"away"`, in
+/// canonical order; read refusing an unknown or repeated name. The annotate session keeps them so.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SignsByName(pub DepthSigns);
+
+impl SignsByName {
+    /// Whether no sign is fixed.
+    pub fn is_empty(&self) -> bool {
+        self.0.iter().all(Option::is_none)
+    }
+}
+
+impl Serialize for SignsByName {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let fixed = Segment::ALL.iter().zip(&self.0).filter_map(|(s, d)| Some((s.name(), (*d)?)));
+        serializer.collect_map(fixed)
+    }
+}
+
+impl<'de> Deserialize<'de> for SignsByName {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<SignsByName, D::Error> {
+        struct Map;
+        impl<'de> Visitor<'de> for Map {
+            type Value = SignsByName;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("depth_signs: a map from segment name to \"towards\" or \"away\"")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<SignsByName, A::Error> {
+                let mut signs: DepthSigns = [None; SEGMENT_COUNT];
+                while let Some(name) = map.next_key::<std::borrow::Cow<'de, str>>()? {
+                    let Some(segment) = Segment::from_name(&name) else {
+                        let m =
+                            format!("depth_signs: unknown segment {name:?} (segments: {})", Segment::NAMES.join(", "));
+                        return Err(serde::de::Error::custom(m));
+                    };
+                    if signs[segment.index()].replace(map.next_value()?).is_some() {
+                        return Err(serde::de::Error::custom(format!("depth_signs: {name} is listed twice")));
+                    }
+                }
+                Ok(SignsByName(signs))
+            }
+        }
+        deserializer.deserialize_map(Map)
+    }
 }
 
 /// What makes a frame malformed, found while reading and reported with the frame's number once
@@ -125,6 +209,8 @@ struct RawFrames {
 struct RawFrame {
     frame: u64,
     points: RawPoints,
+    #[serde(default)]
+    depth_signs: SignsByName,
 }
 
 /// The first 12 points of a frame, and how many it has.
@@ -189,7 +275,7 @@ impl<'de> Deserialize<'de> for RawPoints {
 }
 
 impl RawFrame {
-    fn to_frame(&self) -> Result<Frame, Problem> {
+    fn into_frame(self) -> Result<Frame, Problem> {
         if self.points.count != JOINT_COUNT {
             return Err(Problem::PointCount(self.points.count));
         }
@@ -202,7 +288,7 @@ impl RawFrame {
                 numbers => return Err(Problem::PointLength { position, numbers }),
             });
         }
-        Ok(Frame { frame: self.frame, points })
+        Ok(Frame { frame: self.frame, points, depth_signs: self.depth_signs.0 })
     }
 }
 
@@ -225,10 +311,13 @@ impl<'de> Deserialize<'de> for RawFrames {
                         Some(prev) if raw.frame <= prev.frame => {
                             problem = Some((raw.frame, Problem::Decreasing { previous: prev.frame }))
                         }
-                        _ => match raw.to_frame() {
-                            Ok(frame) => frames.push(frame),
-                            Err(p) => problem = Some((raw.frame, p)),
-                        },
+                        _ => {
+                            let number = raw.frame;
+                            match raw.into_frame() {
+                                Ok(frame) => frames.push(frame),
+                                Err(p) => problem = Some((number, p)),
+                            }
+                        }
                     }
                 }
                 Ok(RawFrames { frames, problem })
@@ -327,7 +416,7 @@ impl Document {
         for (i, f) in self.frames.iter().enumerate() {
             let points =
                 f.points.iter().map(|p| p.map(|p| p.uv.iter().chain(&p.confidence).copied().collect())).collect();
-            let frame = FrameOut { frame: f.frame, points };
+            let frame = FrameOut { frame: f.frame, points, depth_signs: SignsByName(f.depth_signs) };
             out.write_all(if i == 0 { b"\n" } else { b",\n" })?;
             serde_json::to_writer(&mut *out, &frame)?;
         }
@@ -372,6 +461,15 @@ mod tests {
         assert_eq!(back.frames[1].complete(), None);
         assert!(!back.frames[1].observed()[Joint::LeftWrist.index()]);
         assert!(back.frames[2].complete().is_some());
+        let mut fixed = document();
+        fixed.frames[1].depth_signs[Segment::RightUpperArm.index()] = Some(DepthSign::Away);
+        fixed.frames[1].depth_signs[Segment::Torso.index()] = Some(DepthSign::Towards);
+        let mut bytes = Vec::new();
+        fixed.write_json(&mut bytes).unwrap();
+        let written = String::from_utf8(bytes).unwrap();
+        assert!(written.contains(r#""depth_signs":{"right_upper_arm":"away","torso":"towards"}"#), "{written}");
+        assert_eq!(written.matches("depth_signs").count(), 1, "{written}");
+        assert_eq!(Document::from_json_str(&written, p).unwrap(), fixed);
         let minimal = r#"{"version":1,"joints":["left_shoulder","right_shoulder","left_elbow","right_elbow","left_wrist","right_wrist","left_hip","right_hip","left_knee","right_knee","left_ankle","right_ankle"],"frames":[{"frame":0,"points":[[1,2],[1,2],[1,2],[1,2],[1,2],[1,2],[1,2],[1,2],[1,2],[1,2],[1,2],[1,2]]}]}"#;
         let doc = Document::from_json_str(minimal, p).unwrap();
         assert_eq!((doc.fps, doc.image_size, doc.frames.len()), (None, None, 1));
@@ -415,6 +513,26 @@ mod tests {
                 Value,
             ),
             (t.replace("[640.0,480.0]", "[640,0]"), "image_size: the height must be 1 to 100000 px, got 0.0", Value),
+            (
+                t.replacen("]]}", r#"]],"depth_signs":{"left_arm":"away"}}"#, 1),
+                "depth_signs: unknown segment \"left_arm\" (segments: shoulders, left_upper_arm",
+                Syntax,
+            ),
+            (
+                t.replacen("]]}", r#"]],"depth_signs":{"hips":"away","hips":"towards"}}"#, 1),
+                "depth_signs: hips is listed twice at line 2",
+                Syntax,
+            ),
+            (
+                t.replacen("]]}", r#"]],"depth_signs":{"hips":"sideways"}}"#, 1),
+                "unknown variant `sideways`, expected `towards` or `away` at line 2",
+                Syntax,
+            ),
+            (
+                t.replacen("]]}", r#"]],"depth_signs":["hips"]}"#, 1),
+                "expected depth_signs: a map from segment name",
+                Syntax,
+            ),
         ];
         for (bad, needle, kind) in cases {
             let e = Document::from_json_str(&bad, Path::new("bad.pose2d.json")).unwrap_err();
