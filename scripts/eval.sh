@@ -62,5 +62,6 @@ mkdir -p "$(dirname "$REPORT")"
 "$EVAL" lengths --mocap "$MOCAP" "${QUICK[@]}" "${LENGTHS[@]}" --output "$(dirname "$REPORT")/eval-lengths.md"
 "$EVAL" signs --mocap "$MOCAP" "${QUICK[@]}" "${LENGTHS[@]}" --output "$(dirname "$REPORT")/eval-signs.md"
 "$EVAL" unlike --mocap "$MOCAP" "${QUICK[@]}" "${LENGTHS[@]}" --output "$(dirname "$REPORT")/eval-unlike.md"
+"$EVAL" motion --mocap "$MOCAP" "${QUICK[@]}" "${LENGTHS[@]}" --output "$(dirname "$REPORT")/eval-motion.md"
 "$EVAL" studios --mocap "$MOCAP" "${QUICK[@]}" "${LENGTHS[@]}" --output "$(dirname "$REPORT")/eval-studios.md"
 echo "eval.sh: report written to $REPORT" >&2

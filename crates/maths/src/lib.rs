@@ -3,6 +3,7 @@
 //! the motion-capture readers, the BVH writer and the evaluation's cameras rely on it.
 #![warn(missing_docs)]
 
+pub mod eigen;
 pub mod mat3;
 pub mod vec3;
 

@@ -445,6 +445,8 @@ mod tests {
             truth: vec![Pose::new(points); frames],
             clicks,
             true_scales: vec![200.0; frames],
+            truth_in_scene: Vec::new(),
+            up: [0.0, 1.0, 0.0],
         }
     }
 

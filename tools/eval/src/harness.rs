@@ -12,7 +12,7 @@ use pointlight_lift::{
     Search, SignPattern, TrackOptions, SIGN_PATTERNS,
 };
 use pointlight_skeleton::pose2d;
-use pointlight_skeleton::{Pose, Segment, SEGMENT_COUNT};
+use pointlight_skeleton::{Point3, Pose, Segment, SEGMENT_COUNT};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -55,6 +55,10 @@ pub struct View {
     pub noise_px: f64,
     /// Camera frame (x right, y up, z towards the camera), mid-hip at the origin.
     pub truth: Vec<Pose>,
+    /// The same with the root's motion: the mocap's poses in the camera's frame.
+    pub truth_in_scene: Vec<Pose>,
+    /// The mocap's up (world +y) in the camera's frame.
+    pub up: Point3,
     /// The noisy clicks of each frame.
     pub clicks: Vec<Clicks>,
     /// Pixels per metre at each frame's mid-hip (constant for orthographic views).
@@ -112,6 +116,8 @@ pub fn make_views(clips: &[Clip], camera: CameraKind, noise_px: f64, seed: u64) 
                 camera,
                 noise_px,
                 truth: clip.frames.iter().map(|p| cam.truth(p)).collect(),
+                truth_in_scene: clip.frames.iter().map(|p| Pose::new(p.points.map(|q| cam.to_camera(q)))).collect(),
+                up: pointlight_maths::mat3::apply(&cam.rotation, [0.0, 1.0, 0.0]),
                 clicks,
                 true_scales: clip.frames.iter().map(|p| cam.scale_at(p)).collect(),
             }
@@ -512,6 +518,8 @@ pub(crate) mod tests {
             truth: c.frames.iter().map(|p| camera.truth(p)).collect(),
             clicks: c.frames.iter().map(|p| camera.project(p)).collect(),
             true_scales: vec![300.0; c.frames.len()],
+            truth_in_scene: Vec::new(),
+            up: [0.0, 1.0, 0.0],
         }];
         let mean = views[0].true_lengths();
         let oracle = evaluate(

@@ -16,6 +16,7 @@ pub mod harness;
 pub mod lengths;
 pub mod metrics;
 pub mod missing;
+pub mod motion;
 pub mod protocol;
 pub mod report;
 pub mod signs;

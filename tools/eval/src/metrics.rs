@@ -27,9 +27,16 @@ pub fn mpjpe_procrustes(pred: &Pose, truth: &Pose) -> f64 {
 /// `pred` moved by the rotation, uniform scale and translation that minimise the sum of squared
 /// distances to `truth`. Rotations only (det = +1): a depth-reflected prediction stays wrong.
 pub fn procrustes_align(pred: &Pose, truth: &Pose) -> Pose {
+    let aligned = align(&pred.points, &truth.points, true);
+    Pose::new(std::array::from_fn(|j| aligned[j]))
+}
+
+/// Points `pred` moved onto `truth` (the same number) by the best rotation and translation, and
+/// with `with_scale` a uniform scale (Horn's quaternion method).
+pub fn align(pred: &[Point3], truth: &[Point3], with_scale: bool) -> Vec<Point3> {
     let (cp, ct) = (centroid(pred), centroid(truth));
-    let x: Vec<Point3> = pred.points.iter().map(|p| sub(*p, cp)).collect();
-    let y: Vec<Point3> = truth.points.iter().map(|p| sub(*p, ct)).collect();
+    let x: Vec<Point3> = pred.iter().map(|p| sub(*p, cp)).collect();
+    let y: Vec<Point3> = truth.iter().map(|p| sub(*p, ct)).collect();
     // Cross-covariance S[a][b] = Σ x_a y_b, then Horn's symmetric 4 × 4 matrix.
     let mut s = [[0.0; 3]; 3];
     for (xi, yi) in x.iter().zip(&y) {
@@ -49,12 +56,8 @@ pub fn procrustes_align(pred: &Pose, truth: &Pose) -> Pose {
     let rotated: Vec<Point3> = x.iter().map(|p| apply(&r, *p)).collect();
     let num: f64 = rotated.iter().zip(&y).map(|(a, b)| dot(*a, *b)).sum();
     let den: f64 = x.iter().map(|p| dot(*p, *p)).sum();
-    let scale = if den > 0.0 { num / den } else { 1.0 };
-    let mut points = [[0.0; 3]; JOINT_COUNT];
-    for (out, p) in points.iter_mut().zip(&rotated) {
-        *out = [ct[0] + scale * p[0], ct[1] + scale * p[1], ct[2] + scale * p[2]];
-    }
-    Pose::new(points)
+    let scale = if with_scale && den > 0.0 { num / den } else { 1.0 };
+    rotated.iter().map(|p| [ct[0] + scale * p[0], ct[1] + scale * p[1], ct[2] + scale * p[2]]).collect()
 }
 
 /// A segment's sign in one frame: not counted (nearly in the image plane), right or wrong.
@@ -144,61 +147,20 @@ fn mean_distance(a: &Pose, b: &Pose) -> f64 {
     a.points.iter().zip(&b.points).map(|(p, q)| norm(sub(*p, *q))).sum::<f64>() / JOINT_COUNT as f64
 }
 
-fn centroid(pose: &Pose) -> Point3 {
+fn centroid(points: &[Point3]) -> Point3 {
     let mut c = [0.0; 3];
-    for p in &pose.points {
+    for p in points {
         for k in 0..3 {
-            c[k] += p[k] / JOINT_COUNT as f64;
+            c[k] += p[k] / points.len() as f64;
         }
     }
     c
 }
 
-/// Eigenvector of the largest eigenvalue of a symmetric 4 × 4 matrix, by cyclic Jacobi rotations.
-fn largest_eigenvector(mut a: [[f64; 4]; 4]) -> [f64; 4] {
-    let mut v = [[0.0; 4]; 4];
-    for (i, row) in v.iter_mut().enumerate() {
-        row[i] = 1.0;
-    }
-    for _sweep in 0..50 {
-        let off: f64 = (0..4)
-            .flat_map(|i| (0..4).filter(move |&j| j != i).map(move |j| (i, j)))
-            .map(|(i, j)| a[i][j] * a[i][j])
-            .sum();
-        let scale: f64 = (0..4).map(|i| a[i][i] * a[i][i]).sum::<f64>() + off;
-        if off <= 1e-30 * scale.max(f64::MIN_POSITIVE) {
-            break;
-        }
-        for p in 0..4 {
-            for q in p + 1..4 {
-                if a[p][q] == 0.0 {
-                    continue;
-                }
-                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
-                let sign = if theta >= 0.0 { 1.0 } else { -1.0 };
-                let t = sign / (theta.abs() + (theta * theta + 1.0).sqrt());
-                let c = 1.0 / (t * t + 1.0).sqrt();
-                let s = t * c;
-                // A ← Jᵀ A J: columns p, q, then rows p, q; V ← V J.
-                for row in a.iter_mut() {
-                    let (akp, akq) = (row[p], row[q]);
-                    row[p] = c * akp - s * akq;
-                    row[q] = s * akp + c * akq;
-                }
-                let (row_p, row_q) = (a[p], a[q]);
-                for k in 0..4 {
-                    a[p][k] = c * row_p[k] - s * row_q[k];
-                    a[q][k] = s * row_p[k] + c * row_q[k];
-                }
-                for row in v.iter_mut() {
-                    let (vp, vq) = (row[p], row[q]);
-                    row[p] = c * vp - s * vq;
-                    row[q] = s * vp + c * vq;
-                }
-            }
-        }
-    }
-    let best = (0..4).max_by(|&i, &j| a[i][i].total_cmp(&a[j][j])).unwrap_or(0);
+/// Eigenvector of the largest eigenvalue of a symmetric 4 × 4 matrix.
+fn largest_eigenvector(a: [[f64; 4]; 4]) -> [f64; 4] {
+    let (values, v) = pointlight_maths::eigen::symmetric(a);
+    let best = (0..4).max_by(|&i, &j| values[i].total_cmp(&values[j])).unwrap_or(0);
     [v[0][best], v[1][best], v[2][best], v[3][best]]
 }
 
@@ -264,7 +226,7 @@ mod tests {
         let aligned: f64 = fitted.points.iter().zip(&truth.points).map(|(a, b)| sq(*a, *b)).sum();
         // Brute-force reference: no rotation on a coarse grid (with the optimal scale and
         // centroid translation applied by the same formula) does better.
-        let (cp, ct) = (centroid(&reflected), centroid(&truth));
+        let (cp, ct) = (centroid(&reflected.points), centroid(&truth.points));
         for i in 0..12 {
             for j in 0..6 {
                 for k in 0..12 {

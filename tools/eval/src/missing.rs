@@ -490,6 +490,8 @@ mod tests {
             truth: vec![Pose::new([[0.0; 3]; JOINT_COUNT]); 20],
             clicks,
             true_scales: vec![1.0; 20],
+            truth_in_scene: Vec::new(),
+            up: [0.0, 1.0, 0.0],
         };
         let masks = end_gap_masks(&[view.clone(), view], 3);
         let hidden = |m: &Vec<[bool; JOINT_COUNT]>| {

@@ -130,6 +130,11 @@ impl Protocol {
         Ok(self.thin(clips(self.subjects.trials_of(subject)?, CLIP_FRAMES)))
     }
 
+    /// A subject's clips, and each trial's tail of at least `min_frames` (evenly thinned with `--quick`).
+    pub fn clips_of_at_least(&self, subject: &str, min_frames: usize) -> Result<Vec<Clip>, EvalError> {
+        Ok(self.thin(clips(self.subjects.trials_of(subject)?, min_frames)))
+    }
+
     /// Every frame of a subject as clips, short tails included (training pairs for the baseline).
     pub fn all_frames_of(&self, subject: &str) -> Result<Vec<Clip>, EvalError> {
         Ok(self.thin(clips(self.subjects.trials_of(subject)?, 1)))

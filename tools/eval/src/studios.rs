@@ -145,12 +145,17 @@ pub fn rolled(view: &View) -> View {
         label: format!("{} rolled", view.label),
         clicks: view.clicks.iter().map(turn_clicks).collect(),
         truth: view.truth.iter().map(turn_truth).collect(),
+        truth_in_scene: view.truth_in_scene.iter().map(turn_truth).collect(),
+        up: {
+            let [x, y, z] = view.up;
+            [y, -x, z]
+        },
         ..view.clone()
     }
 }
 
 /// At most [`MAX_CLIPS`] of `clips`, spread evenly.
-fn spread(clips: Vec<Clip>, most: usize) -> Vec<Clip> {
+pub(crate) fn spread(clips: Vec<Clip>, most: usize) -> Vec<Clip> {
     if clips.len() <= most {
         return clips;
     }
@@ -436,6 +441,8 @@ mod tests {
             truth: vec![truth],
             clicks: vec![clicks],
             true_scales: vec![100.0],
+            truth_in_scene: Vec::new(),
+            up: [0.0, 1.0, 0.0],
         };
         let turned = rolled(&view);
         // The turned clicks are still the orthographic image of the turned truth, up to a shift.

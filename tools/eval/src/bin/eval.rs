@@ -156,6 +156,15 @@ enum Command {
         #[arg(long)]
         output: Option<PathBuf>,
     },
+    /// The body's path through the scene and its feet: contacts, foot skate, the root's path and
+    /// heading, unplaced against placed, on the test subject's clips through both cameras.
+    Motion {
+        #[command(flatten)]
+        common: Common,
+        /// Also write the report here (e.g. docs/eval-motion.md).
+        #[arg(long)]
+        output: Option<PathBuf>,
+    },
     /// Motion unlike the training data: each dance and martial-arts source held out in turn, the
     /// sequence mode against the raw-click and the smoothed-track oracle.
     Unlike {
@@ -315,6 +324,9 @@ fn execute(command: Command) -> Result<(), EvalError> {
         }
         Command::Lengths { common, output } => {
             print_and_write(&pointlight_eval::lengths::report(&load(&common)?)?, output)?
+        }
+        Command::Motion { common, output } => {
+            print_and_write(&pointlight_eval::motion::report(&load(&common)?)?, output)?
         }
         Command::Unlike { common, output } => {
             print_and_write(&pointlight_eval::unlike::report(&load(&common)?)?, output)?
