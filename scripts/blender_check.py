@@ -8,9 +8,11 @@ Z-up: x, y, z -> x, -z, y), converted back to Y-up metres and compared with the 
 point. Over every frame it also measures, in Blender's own z-up world, the lowest ankle's
 height, the angle between the mean trunk direction (mid-hip to mid-shoulder) and +z, and the
 angle between the mean facing direction ((left hip - right hip) x trunk) seen from above and -y,
-Blender's front. Prints `blender_check: max_error_m=... frames=... bones=... worst=...
-lowest_ankle_m=... trunk_tilt_deg=... facing_error_deg=...` and exits 1 when the largest
-distance exceeds the tolerance (1 mm by default).
+Blender's front, each frame's lower ankle height, and seen from above the angle from the mean
+facing to the mid-hip's travel (last frame less first). Prints `blender_check: max_error_m=...
+frames=... bones=... worst=... lowest_ankle_m=... trunk_tilt_deg=... facing_error_deg=...
+travel_facing_deg=... lowest_ankles_m=h0,h1,...` and exits 1 when the largest distance exceeds
+the tolerance (1 mm by default).
 """
 import builtins
 import json
@@ -80,21 +82,31 @@ def mean_unit(vectors):
 
 
 lowest = math.inf
-trunks, facings = [], []
+trunks, facings, lows, hips = [], [], [], []
 for index in range(count):
     bpy.context.scene.frame_set(1 + index)
-    lowest = min(lowest, world("left_ankle").z, world("right_ankle").z)
+    low = min(world("left_ankle").z, world("right_ankle").z)
+    lows.append(low)
+    lowest = min(lowest, low)
     mid_hip = (world("left_hip") + world("right_hip")) / 2
+    hips.append(mid_hip.copy())
     trunk = (world("left_shoulder") + world("right_shoulder")) / 2 - mid_hip
     trunks.append(trunk)
     facings.append((world("left_hip") - world("right_hip")).cross(trunk.normalized()))
 tilt = math.degrees(mean_unit(trunks).angle((0.0, 0.0, 1.0)))
 facing = mean_unit(facings)
 facing_error = math.degrees(math.atan2(abs(facing.x), -facing.y))
+travel = hips[-1] - hips[0]
+travel_facing = math.degrees(
+    math.atan2(facing.x * travel.y - facing.y * travel.x, facing.x * travel.x + facing.y * travel.y)
+)
 
 print(
-    "blender_check: max_error_m=%.6g frames=%s bones=%d worst=%s@%s lowest_ankle_m=%.6g trunk_tilt_deg=%.6g facing_error_deg=%.6g"
-    % (worst[0], sample, len(names), worst[2], worst[1], lowest, tilt, facing_error)
+    "blender_check: max_error_m=%.6g frames=%s bones=%d worst=%s@%s lowest_ankle_m=%.6g trunk_tilt_deg=%.6g facing_error_deg=%.6g travel_facing_deg=%.6g lowest_ankles_m=%s"
+    % (
+        worst[0], sample, len(names), worst[2], worst[1], lowest, tilt, facing_error, travel_facing,
+        ",".join("%.5f" % h for h in lows),
+    )
 )
 if worst[0] > tolerance:
     sys.exit(1)

@@ -49,6 +49,9 @@ pub struct Analysis {
     /// Where `reconstruct` took the bone lengths from (its pose3d's `bone_lengths_source`); `None`
     /// for motion that was not reconstructed (motion capture).
     pub lengths_source: Option<String>,
+    /// How `reconstruct` found the path along the camera's axis (its pose3d's `root_path`), when
+    /// it placed the clip on a floor; the analysis is then in the floor's frame.
+    pub root_path: Option<String>,
 }
 
 impl Analysis {
@@ -63,10 +66,16 @@ impl Analysis {
                  with --bone-lengths, or --height, for the person's own size)."
             )
         };
-        Some(format!(
-            "Reconstructed from video.{sizes} Each frame is placed at the camera's depth, so travel towards or away from \
-             the camera is missing from the speeds, and up is the camera's vertical."
-        ))
+        let placement = match &self.root_path {
+            Some(path) => format!(
+                " Its travel towards or away from the camera is found from its {path}, and up is the floor's, found under \
+                 the feet: a few centimetres' error in each is usual."
+            ),
+            None => " Each frame is placed at the camera's depth, so travel towards or away from the camera is missing \
+                     from the speeds, and up is the camera's vertical."
+                .to_string(),
+        };
+        Some(format!("Reconstructed from video.{sizes}{placement}"))
     }
 }
 
@@ -91,6 +100,9 @@ pub enum AnalysisError {
     /// The frames are not evenly spaced ([`Document::to_sequence`]).
     #[error("{0}")]
     Spacing(String),
+    /// The pose3d's `floor` is malformed.
+    #[error("{0}")]
+    Floor(String),
     /// A segment of zero length, whose angles and directions are undefined.
     #[error("frame {frame}: segment {segment} has no length (its two joints coincide): angles need every segment")]
     Degenerate {
@@ -127,12 +139,21 @@ pub fn analyze(document: &Document, options: Options) -> Result<Analysis, Analys
             return Err(AnalysisError::Degenerate { frame: frame.frame, segment: segment.name() });
         }
     }
-    let kinematics = Kinematics::compute(&document.to_sequence().map_err(AnalysisError::Spacing)?, options.filter)?;
+    let mut sequence = document.to_sequence().map_err(AnalysisError::Spacing)?;
+    // On a floor `reconstruct` found, heights and leans are the floor's, not the camera's.
+    if let Some(floor) = document.floor().map_err(AnalysisError::Floor)? {
+        let level = pointlight_maths::mat3::rotation_onto(floor.up, angles::UP);
+        for pose in &mut sequence.frames {
+            *pose = pointlight_skeleton::Pose::new(pose.points.map(|p| pointlight_maths::mat3::apply(&level, p)));
+        }
+    }
+    let kinematics = Kinematics::compute(&sequence, options.filter)?;
     let frame_numbers: Vec<u64> = document.frames.iter().map(|f| f.frame).collect();
     let summary = summary::summarize(&kinematics);
     let coordination = coordination::coordination(&kinematics, &frame_numbers);
     let gait = gait::gait(&kinematics);
     let energetics = options.body_mass_kg.map(|mass| energy::energetics(&kinematics, mass));
-    let lengths_source = document.extra.get("bone_lengths_source").and_then(|v| v.as_str()).map(str::to_string);
-    Ok(Analysis { frame_numbers, kinematics, gait, summary, coordination, energetics, lengths_source })
+    let text = |key: &str| document.extra.get(key).and_then(|v| v.as_str()).map(str::to_string);
+    let (lengths_source, root_path) = (text("bone_lengths_source"), text("root_path"));
+    Ok(Analysis { frame_numbers, kinematics, gait, summary, coordination, energetics, lengths_source, root_path })
 }

@@ -9,8 +9,9 @@
 //! Facing is `(left hip − right hip) × trunk`: with the person's left along +x and up along +y
 //! that is +z, the way the rig's T-pose faces (its elbows bend towards +z).
 
-use crate::rotation::{apply, mul, reject, Mat3, IDENTITY};
+use crate::rotation::{apply, mul, Mat3, IDENTITY};
 use pointlight_maths::mat3::axis_rotation;
+pub use pointlight_maths::mat3::rotation_onto;
 use pointlight_maths::vec3::{add, cross, dot, normalized, sub};
 use pointlight_skeleton::{Joint, Point3, Pose, Sequence};
 
@@ -23,7 +24,7 @@ pub struct Grounding {
     pub rotation: Mat3,
     /// Translation applied after the rotation, metres.
     pub translation: Point3,
-    /// Angle in degrees between the clip's mean trunk direction and +y before grounding.
+    /// Angle in degrees between the clip's mean trunk direction and the up it was stood on.
     pub lean_degrees: f64,
 }
 
@@ -31,19 +32,35 @@ impl Grounding {
     /// The grounding of `sequence`. A mean trunk or facing direction that cancels out over the
     /// clip (zero length) leaves that part of the rotation out; an empty clip gets the identity.
     pub fn of(sequence: &Sequence) -> Grounding {
-        let trunk = mean_direction(sequence, trunk_direction);
-        let upright = trunk.map_or(IDENTITY, |t| rotation_onto(t, UP));
+        Grounding::standing(sequence, mean_direction(sequence, trunk_direction), None)
+    }
+
+    /// The grounding of `sequence` on a floor already found (`up · p = height`, `up` unit, as
+    /// `reconstruct` finds it under the feet): `up` onto +y, the floor onto y = 0.
+    pub fn on_floor(sequence: &Sequence, up: Point3, height: f64) -> Grounding {
+        Grounding::standing(sequence, Some(up), Some(height))
+    }
+
+    /// `up` onto +y, the mean facing onto +z, and the floor (at `floor` along `up`, else under
+    /// the lowest ankle) onto y = 0.
+    fn standing(sequence: &Sequence, up: Option<Point3>, floor: Option<f64>) -> Grounding {
+        let upright = up.map_or(IDENTITY, |u| rotation_onto(u, UP));
         let facing = mean_direction(sequence, facing_direction).map(|f| apply(&upright, f));
         let turn = facing.map_or(IDENTITY, |f| axis_rotation(1, (-f[0]).atan2(f[2])));
         let rotation = mul(&turn, &upright);
-        let lowest = sequence
-            .frames
-            .iter()
-            .flat_map(|pose| [Joint::LeftAnkle, Joint::RightAnkle].map(|a| apply(&rotation, pose.joint(a))[1]))
-            .fold(f64::INFINITY, f64::min);
+        let lowest = floor.unwrap_or_else(|| {
+            sequence
+                .frames
+                .iter()
+                .flat_map(|pose| [Joint::LeftAnkle, Joint::RightAnkle].map(|a| apply(&rotation, pose.joint(a))[1]))
+                .fold(f64::INFINITY, f64::min)
+        });
         let start = sequence.frames.first().map_or([0.0; 3], |pose| apply(&rotation, pose.mid_hip()));
         let translation = if lowest.is_finite() { [-start[0], -lowest, -start[2]] } else { [0.0; 3] };
-        let lean_degrees = trunk.map_or(0.0, |t| dot(t, UP).clamp(-1.0, 1.0).acos().to_degrees());
+        // The lean is the trunk's from the input's +y, or from the floor's up.
+        let from = if floor.is_some() { up.unwrap_or(UP) } else { UP };
+        let lean_degrees = mean_direction(sequence, trunk_direction)
+            .map_or(0.0, |t| dot(t, from).clamp(-1.0, 1.0).acos().to_degrees());
         Grounding { rotation, translation, lean_degrees }
     }
 
@@ -75,69 +92,37 @@ fn mean_direction(sequence: &Sequence, direction: fn(&Pose) -> Option<Point3>) -
     normalized(sequence.frames.iter().filter_map(direction).fold([0.0; 3], add))
 }
 
-/// The smallest rotation taking the unit vector `from` onto the unit vector `to` (Rodrigues);
-/// for opposite vectors, the half turn about an axis perpendicular to both.
-pub fn rotation_onto(from: Point3, to: Point3) -> Mat3 {
-    let axis = cross(from, to);
-    let cosine = dot(from, to);
-    if cosine < -1.0 + 1e-12 {
-        let perpendicular = [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
-            .into_iter()
-            .find_map(|e| normalized(reject(e, from)))
-            .expect("two orthogonal axes are never both parallel to one vector");
-        let mut half_turn = [[0.0; 3]; 3];
-        for (r, row) in half_turn.iter_mut().enumerate() {
-            for (c, v) in row.iter_mut().enumerate() {
-                *v = 2.0 * perpendicular[r] * perpendicular[c] - if r == c { 1.0 } else { 0.0 };
-            }
-        }
-        return half_turn;
-    }
-    // R = I + [a]× + [a]×² / (1 + cos), with [a]×² = a aᵀ − |a|² I.
-    let k = 1.0 / (1.0 + cosine);
-    let skew = [[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]];
-    let mut m = IDENTITY;
-    for (r, row) in m.iter_mut().enumerate() {
-        for (c, v) in row.iter_mut().enumerate() {
-            let square = axis[r] * axis[c] - if r == c { dot(axis, axis) } else { 0.0 };
-            *v += skew[r][c] + k * square;
-        }
-    }
-    m
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use pointlight_maths::vec3::scale;
 
-    fn assert_close(m: &Mat3, expected: &Mat3, tolerance: f64) {
-        for r in 0..3 {
-            for c in 0..3 {
-                assert!((m[r][c] - expected[r][c]).abs() <= tolerance, "{m:?} vs {expected:?}");
-            }
-        }
-    }
-
     #[test]
-    fn rotation_onto_matches_the_axis_rotations_and_handles_opposite_vectors() {
-        // +y leaned by θ about x is (0, cos θ, sin θ); taking it back is Rx(−θ).
-        let theta = 7.9_f64.to_radians();
-        let leaned = [0.0, theta.cos(), theta.sin()];
-        assert_close(&rotation_onto(leaned, UP), &axis_rotation(0, -theta), 1e-15);
-        // +x onto +z is a quarter turn about −y.
-        assert_close(
-            &rotation_onto([1.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
-            &axis_rotation(1, -std::f64::consts::FRAC_PI_2),
-            1e-15,
-        );
-        assert_close(&rotation_onto(UP, UP), &IDENTITY, 0.0);
-        for from in [[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.6, -0.8, 0.0]] {
-            let to = scale(from, -1.0);
-            let m = rotation_onto(from, to);
-            let moved = apply(&m, from);
-            assert!((0..3).all(|k| (moved[k] - to[k]).abs() < 1e-15), "{from:?} -> {moved:?}");
-            assert_close(&mul(&m, &crate::rotation::transpose(&m)), &IDENTITY, 1e-15);
+    fn on_a_found_floor_its_points_go_to_y_zero_and_its_up_to_plus_y() {
+        let up = pointlight_maths::vec3::unit([0.2, 0.95, -0.1]);
+        let height = -0.9;
+        // A figure standing on that floor, facing the camera (+z).
+        let across = pointlight_maths::vec3::unit(cross(up, [0.0, 0.0, 1.0]));
+        let at = |side: f64, rise: f64| add(scale(up, height + rise), scale(across, side));
+        let mut points = [[0.0; 3]; pointlight_skeleton::JOINT_COUNT];
+        for joint in Joint::ALL {
+            let side = if joint.name().starts_with("left") { 0.15 } else { -0.15 };
+            let rise = match joint {
+                Joint::LeftAnkle | Joint::RightAnkle => 0.0,
+                Joint::LeftKnee | Joint::RightKnee => 0.45,
+                Joint::LeftHip | Joint::RightHip => 0.9,
+                _ => 1.4,
+            };
+            points[joint.index()] = at(side, rise);
         }
+        let sequence = Sequence { fps: 30.0, frames: vec![Pose::new(points); 3] };
+        let g = Grounding::on_floor(&sequence, up, height);
+        let on_floor = add(scale(up, height), scale(across, 2.0));
+        assert!(g.apply(on_floor)[1].abs() < 1e-12);
+        let lifted = apply(&g.rotation, up);
+        assert!((lifted[1] - 1.0).abs() < 1e-12, "{lifted:?}");
+        let ankle = g.apply(points[Joint::LeftAnkle.index()]);
+        assert!(ankle[1].abs() < 1e-12);
+        assert!(g.lean_degrees < 1e-6);
     }
 }

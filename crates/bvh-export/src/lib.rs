@@ -43,12 +43,34 @@ pub enum ExportError {
 }
 
 /// Where the exported clip stands.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Placement {
     /// On the floor, upright, facing +z ([`Grounding`]): what animators expect.
     Grounded,
+    /// On a floor already found (`up · p = height`), upright on it, facing +z.
+    OnFloor {
+        /// The floor's unit normal.
+        up: pointlight_skeleton::Point3,
+        /// Its offset along `up`, metres.
+        height: f64,
+    },
     /// In the input's own coordinates (for `reconstruct`'s output, the camera's).
     AsGiven,
+}
+
+impl Placement {
+    /// Where `document` stands: as given with `as_given`, else on the floor `reconstruct` found
+    /// (its `floor`), else stood on its lowest ankle. A `floor` that is not `{"up": [x, y, z]
+    /// (unit), "height": h}` with finite numbers is an error naming the field.
+    pub fn of_pose3d(document: &pointlight_skeleton::pose3d::Document, as_given: bool) -> Result<Placement, String> {
+        if as_given {
+            return Ok(Placement::AsGiven);
+        }
+        Ok(match document.floor()? {
+            Some(floor) => Placement::OnFloor { up: floor.up, height: floor.height },
+            None => Placement::Grounded,
+        })
+    }
 }
 
 /// What an export did: how far forward kinematics lands from the (placed) tracked joints, and
@@ -72,7 +94,11 @@ pub fn export_bvh(
     if sequence.frames.is_empty() {
         return Err(ExportError::Empty);
     }
-    let grounding = (placement == Placement::Grounded).then(|| Grounding::of(sequence));
+    let grounding = match placement {
+        Placement::Grounded => Some(Grounding::of(sequence)),
+        Placement::OnFloor { up, height } => Some(Grounding::on_floor(sequence, up, height)),
+        Placement::AsGiven => None,
+    };
     let placed = grounding.map(|g| g.grounded(sequence));
     let sequence = placed.as_ref().unwrap_or(sequence);
     let animation = solve(sequence)?;

@@ -1,13 +1,10 @@
 //! Orthonormal frames from bone directions; the rotation algebra itself is `pointlight_maths::mat3`.
 
 pub use pointlight_maths::mat3::{apply, from_euler_zxy, mul, to_euler_zxy_near, transpose, EulerZxy, Mat3, IDENTITY};
-use pointlight_maths::vec3::{cross, dot, normalized, scale, sub};
+use pointlight_maths::vec3::{cross, normalized};
 use pointlight_skeleton::Point3;
 
-/// The part of `v` orthogonal to the unit vector `axis`.
-pub fn reject(v: Point3, axis: Point3) -> Point3 {
-    sub(v, scale(axis, dot(v, axis)))
-}
+pub use pointlight_maths::vec3::reject;
 
 /// The orthonormal frame whose first axis is the unit vector `primary` and whose second axis
 /// is `reference` made orthogonal to it; columns (primary, second, primary × second).
@@ -25,7 +22,7 @@ fn columns(a: Point3, b: Point3, c: Point3) -> Mat3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use pointlight_maths::vec3::norm;
+    use pointlight_maths::vec3::{norm, scale, sub};
 
     #[test]
     fn frame_is_orthonormal_and_keeps_its_primary_axis() {

@@ -93,9 +93,10 @@ fn round_trip(units: Units, placement: Placement) -> f64 {
     assert!(exported.residual.max < 1e-9);
     let sequence = match placement {
         Placement::Grounded => Grounding::of(&input).grounded(&input),
+        Placement::OnFloor { up, height } => Grounding::on_floor(&input, up, height).grounded(&input),
         Placement::AsGiven => input,
     };
-    assert_eq!(exported.grounding.is_some(), placement == Placement::Grounded);
+    assert_eq!(exported.grounding.is_some(), placement != Placement::AsGiven);
     let text = std::fs::read_to_string(&path).unwrap();
     let tracks = pointlight_mocap::bvh::read_bvh(&text, &path).unwrap();
     assert_eq!(tracks.frame_count(), sequence.frames.len());
@@ -118,7 +119,8 @@ fn round_trip(units: Units, placement: Placement) -> f64 {
 #[test]
 fn round_trip_through_the_bvh_reader_in_centimetres_and_metres() {
     for units in [Units::Centimetres, Units::Metres] {
-        for placement in [Placement::Grounded, Placement::AsGiven] {
+        let tilted = Placement::OnFloor { up: pointlight_maths::vec3::unit([0.1, 0.99, -0.1]), height: -0.8 };
+        for placement in [Placement::Grounded, tilted, Placement::AsGiven] {
             let worst = round_trip(units, placement);
             assert!(worst < 1e-3, "{units:?}, {placement:?}: {worst} m");
         }

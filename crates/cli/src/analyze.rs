@@ -39,9 +39,10 @@ pub fn run(args: Args) -> Result<(), Failure> {
         AnalysisError::Filter(SavGolError::TooShort { frames, .. }) => {
             Failure::input(format!("{}: {e}; {}", args.input.display(), shorter_window(frames, args.order)))
         }
-        AnalysisError::Filter(_) | AnalysisError::Spacing(_) | AnalysisError::Degenerate { .. } => {
-            Failure::input(format!("{}: {e}", args.input.display()))
-        }
+        AnalysisError::Filter(_)
+        | AnalysisError::Spacing(_)
+        | AnalysisError::Floor(_)
+        | AnalysisError::Degenerate { .. } => Failure::input(format!("{}: {e}", args.input.display())),
     })?;
     let source = args.input.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let written = write_report(&analysis, &args.output, &source).map_err(|e| output_failure(&e.path, e.source))?;

@@ -103,5 +103,7 @@ fn summary(progress: Progress, output: &Path) -> String {
 /// "Reconstruct now": what `reconstruct` makes of the same clicks with its defaults.
 pub fn preview(annotations: &pose2d::Document, prior: &Prior) -> Result<pose3d::Document, String> {
     let request = Request { annotations, lengths: Lengths::Estimated { height: None }, options: Options::default() };
-    request.run(prior).map(|outcome| outcome.to_pose3d()).map_err(|e| e.to_string())
+    let mut outcome = request.run(prior).map_err(|e| e.to_string())?;
+    outcome.place(request.options.camera, true);
+    Ok(outcome.to_pose3d())
 }

@@ -40,16 +40,15 @@ pub enum UnitsArg {
 pub fn run(args: Args) -> Result<(), Failure> {
     refuse_overwriting(&args.output, &[&args.input])?;
     let document = crate::read_pose3d(&args.input)?;
-    write_bvh_file(&document, &args.input, &args.output, args.units, placement(args.no_ground))
+    let placement =
+        placement(args.no_ground, &document).map_err(|m| Failure::input(format!("{}: {m}", args.input.display())))?;
+    write_bvh_file(&document, &args.input, &args.output, args.units, placement)
 }
 
-/// The placement `--no-ground` (or `reconstruct --bvh-no-ground`) asks for.
-pub fn placement(no_ground: bool) -> Placement {
-    if no_ground {
-        Placement::AsGiven
-    } else {
-        Placement::Grounded
-    }
+/// The placement `--no-ground` (or `reconstruct --bvh-no-ground`) asks for
+/// ([`Placement::of_pose3d`]).
+pub fn placement(no_ground: bool, document: &Document) -> Result<Placement, String> {
+    Placement::of_pose3d(document, no_ground)
 }
 
 /// Solves and writes the BVH of `document` (read from, or reconstructed for, `source`), and
@@ -86,12 +85,18 @@ pub fn write_bvh_file(
         document.frames[residual.worst_frame].frame,
         residual.rms * 1e3
     );
-    if let Some(grounding) = exported.grounding {
-        eprintln!(
+    match (exported.grounding, placement) {
+        (Some(grounding), Placement::OnFloor { .. }) => eprintln!(
+            "grounded: on the floor reconstruct found under the feet (now y = 0; the mean trunk leans {:.1}° from \
+             its up), facing +z (--no-ground keeps the input's coordinates)",
+            grounding.lean_degrees
+        ),
+        (Some(grounding), _) => eprintln!(
             "grounded: stood upright (the mean trunk leaned {:.1}°), facing +z, lowest ankle on y = 0 \
              (--no-ground keeps the input's coordinates)",
             grounding.lean_degrees
-        );
+        ),
+        (None, _) => {}
     }
     if residual.max > 1e-3 {
         eprintln!(

@@ -93,7 +93,7 @@ pub struct Args {
     /// Focal length in pixels (1 to 1,000,000): use a pinhole camera instead of orthographic projection.
     #[arg(long, value_name = "PX", value_parser = |s: &str| pointlight_lift::FOCAL.parse(s))]
     pub focal: Option<f64>,
-    /// Write CSV (frame,joint,x_m,y_m,z_m,inferred,relabelled) instead of pose3d JSON (implied by an output ending in .csv).
+    /// Write CSV (frame,joint,x_m,y_m,z_m,inferred,relabelled,contact) instead of pose3d JSON (implied by an output ending in .csv).
     #[arg(long)]
     pub csv: bool,
     /// Also write the reconstruction as BVH character animation (see `reconstruct export-bvh`).
@@ -109,6 +109,10 @@ pub struct Args {
     /// `reconstruct export-bvh --no-ground`).
     #[arg(long, requires = "bvh")]
     pub bvh_no_ground: bool,
+    /// Keep each frame's pose about its mid-hip with only the image-plane part of its travel:
+    /// no path along the camera's axis, no floor, no contacts, feet not held.
+    #[arg(long)]
+    pub unplaced: bool,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -296,7 +300,10 @@ pub fn run(args: Args) -> Result<(), Failure> {
         .run_reporting(&prior, &mut |stage| bar.set_message(stage.to_string()))
         .map_err(|e| Failure::from(if e.frame.is_some() || measuring { e.with_path(&args.annotations) } else { e }));
     bar.finish_and_clear();
-    let outcome = outcome?;
+    let mut outcome = outcome?;
+    if !args.unplaced && !args.estimate_lengths_only {
+        outcome.place(options.camera, true);
+    }
     let from_model = pointlight_lift::segment_names(outcome.from_model);
     if !from_model.is_empty() {
         eprintln!("reconstruct: never seen whole, so taken from the model's proportions: {}", from_model.join(", "));
@@ -323,7 +330,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     written.map_err(|e| output_failure(&args.output, e))?;
     // The BVH after the main output, so that a failure of either leaves neither.
     if let Some(bvh) = &args.bvh {
-        let placement = crate::export_bvh::placement(args.bvh_no_ground);
+        let placement = crate::export_bvh::placement(args.bvh_no_ground, &document).map_err(Failure::input)?;
         if let Err(failure) =
             crate::export_bvh::write_bvh_file(&document, &args.annotations, bvh, args.bvh_units, placement)
         {
@@ -333,6 +340,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
     }
     if !args.quiet {
         eprintln!("{}", summary(result, outcome.fps_given, &source, &args.output));
+        if let Some(why) = &outcome.not_placed {
+            eprintln!("reconstruct: not placed in the scene (each pose about its mid-hip, no floor): {why}");
+        }
         if let Some(next) = next_commands(&args.output, csv, args.bvh.is_some()) {
             eprintln!("{next}");
         }
@@ -433,6 +443,17 @@ pub fn summary(result: &pointlight_lift::Reconstruction, fps_given: bool, length
         notes.push(format!(
             "{} drawn longer than the bone allows (a click off, or a length too short), laid in the image plane",
             plural(clamped, "segment", "segments")
+        ));
+    }
+    if let Some(scene) = &result.scene {
+        let on_ground = scene.contacts.iter().filter(|c| c[0] || c[1]).count();
+        let (pitch, roll) = scene.camera_pitch_roll;
+        notes.push(format!(
+            "placed on a floor found under the feet (a foot down in {} of {}, the camera pitched {pitch:.0}° and \
+             rolled {roll:.0}° to it; path along the camera's axis from the {}; --unplaced keeps it out)",
+            on_ground,
+            plural(result.frames.len(), "frame", "frames"),
+            scene.path.name()
         ));
     }
     let notes: String = notes.iter().map(|n| format!("; {n}")).collect();

@@ -415,41 +415,51 @@ fn every_second_frame_annotated_gives_the_same_speeds_and_bvh_timing() {
     assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
-/// The shipped example, reconstructed as a user would (lengths estimated), measures a stance near
-/// half the stride, where contacts cannot tell a walk from a run: the report names neither and
-/// says why, while its truth is a walk.
+/// The shipped example, reconstructed as a user would (lengths estimated), reads as the walk its
+/// truth is, with the truth's cadence and stance within 10 %, once placed on its floor; unplaced
+/// (`--unplaced`: no travel along the camera's axis) it measures a stance near half the stride,
+/// where contacts cannot tell a walk from a run, and the report names neither and says why.
 #[test]
-fn a_gait_the_contacts_cannot_tell_is_not_named() {
+fn the_placed_example_reads_as_a_walk_and_a_gait_the_contacts_cannot_tell_is_not_named() {
     let dir = tempfile::tempdir().unwrap();
-    let pose3d = dir.path().join("walk.pose3d.json");
-    let lift = Command::new(env!("CARGO_BIN_EXE_reconstruct"))
-        .arg(Path::new(WORKSPACE).join("examples/walk.pose2d.json"))
-        .arg("-o")
-        .arg(&pose3d)
-        .output()
-        .unwrap();
-    assert!(lift.status.success(), "{}", String::from_utf8_lossy(&lift.stderr));
+    let lift = |name: &str, extra: &[&str]| {
+        let pose3d = dir.path().join(name);
+        let run = Command::new(env!("CARGO_BIN_EXE_reconstruct"))
+            .arg(Path::new(WORKSPACE).join("examples/walk.pose2d.json"))
+            .arg("-o")
+            .arg(&pose3d)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        pose3d
+    };
+    let (placed, unplaced) = (lift("walk.pose3d.json", &[]), lift("unplaced.pose3d.json", &["--unplaced"]));
     let truth = Path::new(WORKSPACE).join("examples/walk.truth.pose3d.json");
-    for (input, kind) in [(pose3d.as_path(), "walk or run"), (truth.as_path(), "walk")] {
+    let mut measured = Vec::new();
+    for (input, kind) in [(unplaced.as_path(), "walk or run"), (placed.as_path(), "walk"), (truth.as_path(), "walk")] {
         let out = dir.path().join(kind.replace(' ', "-"));
         let run = analyze(&[input.as_os_str(), "-o".as_ref(), out.as_os_str()]);
         assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
         let gait: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("gait.json")).unwrap()).unwrap();
-        assert_eq!(gait["measures"]["kind"], kind, "{gait}");
+        assert_eq!(gait["measures"]["kind"], kind, "{input:?}: {gait}");
+        let number = |key: &str| gait["measures"][key].as_f64().unwrap();
+        measured.push((number("cadence_steps_per_min"), number("stance_percent")));
         let html = std::fs::read_to_string(out.join("report.html")).unwrap();
         let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
         let explained = "from these contacts the gait cannot be named";
         assert_eq!(html.contains("id=\"gait-unnamed\""), kind == "walk or run", "{input:?}");
         assert_eq!(summary.contains(explained), kind == "walk or run", "{summary}");
         // Reconstructed motion says what its figures rest on; motion capture needs no such note.
-        let reconstructed = kind == "walk or run";
+        let reconstructed = input != truth;
         assert_eq!(html.contains("id=\"reconstructed\""), reconstructed, "{input:?}");
         let note = "Its bone lengths are estimated: distances, speeds, stride lengths and energies scale with them";
-        assert_eq!(
-            summary.contains(note) && summary.contains("travel towards or away from"),
-            reconstructed,
-            "{summary}"
-        );
+        let travel = if input == placed {
+            "is found from its feet"
+        } else {
+            "travel towards or away from the camera is missing"
+        };
+        assert_eq!(summary.contains(note) && summary.contains(travel), reconstructed, "{summary}");
         // summary.csv holds the gait, the peak sequences and the symmetry too.
         let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
         assert!(csv.contains(&format!("\ngait,kind: {kind},")) && csv.contains("\ngait_percent,stance,"), "{csv}");
@@ -460,4 +470,7 @@ fn a_gait_the_contacts_cannot_tell_is_not_named() {
         }
         assert!(csv.lines().all(|l| l.split(',').count() == 9), "every row has the header's 9 columns: {csv}");
     }
+    let [(cadence, stance), (truth_cadence, truth_stance)] = [measured[1], measured[2]];
+    assert!((cadence / truth_cadence - 1.0).abs() <= 0.1, "cadence {cadence} against the truth's {truth_cadence}");
+    assert!((stance / truth_stance - 1.0).abs() <= 0.1, "stance {stance} % against the truth's {truth_stance} %");
 }

@@ -103,12 +103,27 @@ fn walk_text() -> String {
     std::fs::read_to_string(fixture("pose2d/cmu-002-01-walk.pose2d.json")).unwrap()
 }
 
+/// `--unplaced`: each frame's pose as chosen, about its mid-hip at depth 0, its log-prior the
+/// model's; placed (the default), the same lengths, with the clip's floor, path and contacts.
 #[test]
 fn reconstructs_the_walk_fixture_with_extras() {
     let run = Run::new();
     let out = run.run(&fixture("pose2d/cmu-002-01-walk.pose2d.json"), &[]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("placed on a floor found under the feet"), "{stderr}");
+    let placed = run.output();
+    assert_eq!(placed.extra["root_path"], "feet");
+    let floor = placed.floor().unwrap().unwrap();
+    assert!(floor.up[1] > 0.9, "{floor:?}");
+    let down = placed.frames.iter().filter(|f| !f.extra["contacts"].as_array().unwrap().is_empty()).count();
+    assert!(down > 50, "a foot down in {down} of 60 frames of a walk");
+    let out = run.run(&fixture("pose2d/cmu-002-01-walk.pose2d.json"), &["--unplaced"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("placed on a floor"));
     let doc = run.output();
+    assert!(!doc.extra.contains_key("floor") && !doc.frames[0].extra.contains_key("contacts"));
+    assert_eq!(doc.extra["bone_lengths"], placed.extra["bone_lengths"]);
     assert_eq!(doc.frames.len(), 60);
     // The default scale is a low running quantile of the frames' bounds (click noise stretches
     // segments): most frames clamp a stretched segment, some fit every bone.
@@ -187,9 +202,14 @@ fn csv_bone_lengths_height_focal_and_scale_modes() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let csv = std::fs::read_to_string(run.path("out.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
-    assert_eq!(lines[0], "frame,joint,x_m,y_m,z_m,inferred,relabelled");
+    assert_eq!(lines[0], "frame,joint,x_m,y_m,z_m,inferred,relabelled,contact");
     assert_eq!(lines.len(), 1 + 60 * 12);
-    assert!(lines[1].starts_with("0,left_shoulder,") && lines[1].ends_with(",0,0"));
+    assert!(lines[1].starts_with("0,left_shoulder,") && lines[1].ends_with(",0,0,0"));
+    // The ankles' contact column says which foot is down: some frames each.
+    for ankle in [",left_ankle,", ",right_ankle,"] {
+        let down = lines.iter().filter(|l| l.contains(ankle) && l.ends_with(",1")).count();
+        assert!((5..60).contains(&down), "{ankle}: down in {down} of 60 frames");
+    }
     // Metres to the micrometre, as analyze's tables.
     let xyz: Vec<&str> = lines[1].split(',').skip(2).take(3).collect();
     assert!(xyz.iter().all(|v| v.split_once('.').is_some_and(|(_, d)| d.len() == 6)), "{}", lines[1]);
@@ -205,7 +225,14 @@ fn csv_bone_lengths_height_focal_and_scale_modes() {
         }
     }
 
+    // Through a pinhole the placed clip stands at its depth in front of the camera; unplaced, its
+    // mid-hips are at depth 0.
     let out = run.run(&walk, &["--focal", "800"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let placed = run.output();
+    assert_eq!(placed.extra["root_path"], "scale and feet");
+    assert!(placed.frames.iter().all(|f| f.pose.mid_hip()[2] < -0.5), "in front of the camera");
+    let out = run.run(&walk, &["--focal", "800", "--unplaced"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(run.output().frames.iter().all(|f| f.pose.mid_hip()[2].abs() < 1e-9));
 
@@ -329,7 +356,7 @@ fn null_joints_reconstruct_and_are_flagged() {
     let out = run.run_to(&input, &run.path("out.csv"), &["--csv"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let csv = std::fs::read_to_string(run.path("out.csv")).unwrap();
-    let flagged: Vec<&str> = csv.lines().skip(1).filter(|l| l.ends_with(",1,0")).collect();
+    let flagged: Vec<&str> = csv.lines().skip(1).filter(|l| l.ends_with(",1,0,0") || l.ends_with(",1,0,1")).collect();
     assert_eq!(flagged.len(), 1 + 6);
     assert!(flagged[0].starts_with("0,left_shoulder,"), "{}", flagged[0]);
 }
@@ -436,7 +463,7 @@ fn the_output_format_follows_the_extension_and_a_mismatch_is_refused() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(std::fs::read_to_string(run.path("motion.CSV"))
         .unwrap()
-        .starts_with("frame,joint,x_m,y_m,z_m,inferred,relabelled\n"));
+        .starts_with("frame,joint,x_m,y_m,z_m,inferred,relabelled,contact\n"));
     run.expect_bad_input(&walk, &["--csv"], &["--csv writes CSV", "out.json", "names a JSON file"]);
     let lengths = run.run_to(&walk, &run.path("lengths.csv"), &["--estimate-lengths-only"]);
     assert_eq!(lengths.status.code(), Some(2), "{}", String::from_utf8_lossy(&lengths.stderr));
@@ -711,8 +738,8 @@ fn swapped_wrists_are_relabelled_and_reported() {
     }
     assert!(run.run_to(&swapped, &run.path("out.csv"), &[]).status.success());
     let csv = std::fs::read_to_string(run.path("out.csv")).unwrap();
-    assert!(csv.starts_with("frame,joint,x_m,y_m,z_m,inferred,relabelled\n"));
-    let relabelled_rows: Vec<&str> = csv.lines().filter(|l| l.ends_with(",1")).collect();
+    assert!(csv.starts_with("frame,joint,x_m,y_m,z_m,inferred,relabelled,contact\n"));
+    let relabelled_rows: Vec<&str> = csv.lines().filter(|l| l.ends_with(",1,0") || l.ends_with(",1,1")).collect();
     assert_eq!(relabelled_rows.len(), 4, "{relabelled_rows:?}");
     assert!(relabelled_rows.iter().all(|l| l.contains("_wrist,")));
     let bad = run.run(&swapped, &["--min-confidence", "1.5"]);

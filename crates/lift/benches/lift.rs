@@ -213,6 +213,28 @@ fn sequence_with(c: &mut Criterion, prior: &(impl FactoredPrior + Sync), name: &
     }
     g.finish();
 
+    // Placing the clip in the scene (contacts, floor, root path, feet held: `reconstruct`'s last
+    // step) against the whole pipeline before it, on the shipped example's real walk.
+    let walk = pose2d::Document::read(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/walk.pose2d.json"
+    )))
+    .unwrap();
+    let request =
+        Request { annotations: &walk, lengths: Lengths::Estimated { height: None }, options: Options::default() };
+    let mut g = c.benchmark_group(format!("example_walk_86/{name}"));
+    g.sample_size(10);
+    g.bench_function("whole_pipeline", |b| b.iter(|| request.run(prior).unwrap()));
+    let outcome = request.run(prior).unwrap();
+    g.bench_function("placing_only", |b| {
+        b.iter(|| {
+            let mut placed = black_box(&outcome).clone();
+            placed.place(pointlight_lift::Camera::Orthographic, true);
+            placed
+        })
+    });
+    g.finish();
+
     let mut g = c.benchmark_group(format!("brute_force_dp/{name}"));
     g.sample_size(10);
     // 3 frames = 2 frame pairs: divide by 2 for the time per pair.

@@ -274,6 +274,22 @@ pub struct Reconstruction {
     pub fps: f64,
     /// One result per annotated frame, in the annotations' order.
     pub frames: Vec<FrameResult>,
+    /// Where the clip stands in the scene, once placed ([`Outcome::place`]).
+    pub scene: Option<Scene>,
+}
+
+/// A clip placed in the scene ([`pointlight_motion::place`]): its floor, how its path along the
+/// camera's axis was found, and each frame's feet on the ground.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    /// The floor in the camera's frame.
+    pub floor: pointlight_motion::Floor,
+    /// How the root's depth was found.
+    pub path: pointlight_motion::PathSource,
+    /// Each frame's `[left, right]` ankle on the ground.
+    pub contacts: Vec<[bool; 2]>,
+    /// The camera's pitch and roll relative to the floor, degrees.
+    pub camera_pitch_roll: (f64, f64),
 }
 
 /// The 2D tracks the pipeline lifts, before the prior places what is still unknown.
@@ -355,7 +371,8 @@ impl Reconstruction {
         let frames = self
             .frames
             .iter()
-            .map(|f| {
+            .enumerate()
+            .map(|(n, f)| {
                 let mut extra = Map::new();
                 extra.insert("signs".into(), json!(f.chosen.config.signs()));
                 extra.insert("log_prior".into(), json!(f.chosen.log_prior));
@@ -376,6 +393,15 @@ impl Reconstruction {
                         Segment::ALL.iter().filter(|s| f.fixed[s.index()]).map(|s| s.name()).collect();
                     extra.insert("depth_signs_fixed".into(), json!(names));
                 }
+                if let Some(scene) = &self.scene {
+                    let feet: Vec<&str> = ["left", "right"]
+                        .into_iter()
+                        .zip(scene.contacts[n])
+                        .filter(|(_, c)| *c)
+                        .map(|(f, _)| f)
+                        .collect();
+                    extra.insert("contacts".into(), json!(feet));
+                }
                 if !f.candidates.is_empty() {
                     let list: Vec<Value> = f
                         .candidates
@@ -387,20 +413,34 @@ impl Reconstruction {
                 pose3d::Frame { frame: f.frame, pose: f.chosen.pose, extra }
             })
             .collect();
-        pose3d::Document { fps: self.fps, frames, extra: Map::new() }
+        let mut extra = Map::new();
+        if let Some(scene) = &self.scene {
+            extra.insert("root_path".into(), json!(scene.path.name()));
+            extra.insert("floor".into(), json!({ "up": scene.floor.up, "height": scene.floor.height }));
+            let (pitch, roll) = scene.camera_pitch_roll;
+            extra.insert("camera_pitch_roll_deg".into(), json!([pitch, roll]));
+        }
+        pose3d::Document { fps: self.fps, frames, extra }
     }
 
-    /// One row per frame and joint: `frame,joint,x_m,y_m,z_m,inferred,relabelled` (metres, the pose3d
-    /// coordinates, to the micrometre as analyze's tables; `inferred` 1 for a joint not seen in
-    /// that frame, `relabelled` 1 for a joint whose left/right label was exchanged back, else 0).
+    /// One row per frame and joint: `frame,joint,x_m,y_m,z_m,inferred,relabelled,contact` (metres,
+    /// the pose3d coordinates, to the micrometre as analyze's tables; `inferred` 1 for a joint not
+    /// seen in that frame, `relabelled` 1 for a joint whose left/right label was exchanged back,
+    /// `contact` 1 for an ankle on the ground in a placed clip, else 0).
     pub fn write_csv(&self, out: &mut dyn Write) -> std::io::Result<()> {
-        writeln!(out, "frame,joint,x_m,y_m,z_m,inferred,relabelled")?;
-        for f in &self.frames {
+        writeln!(out, "frame,joint,x_m,y_m,z_m,inferred,relabelled,contact")?;
+        for (n, f) in self.frames.iter().enumerate() {
+            let feet = self.scene.as_ref().map_or([false; 2], |s| s.contacts[n]);
             for joint in Joint::ALL {
                 let [x, y, z] = f.chosen.pose.joint(joint);
                 let (inferred, relabelled) =
                     (u8::from(f.inferred[joint.index()]), u8::from(f.relabelled[joint.index()]));
-                writeln!(out, "{},{},{x:.6},{y:.6},{z:.6},{inferred},{relabelled}", f.frame, joint.name())?;
+                let contact = match joint {
+                    Joint::LeftAnkle => u8::from(feet[0]),
+                    Joint::RightAnkle => u8::from(feet[1]),
+                    _ => 0,
+                };
+                writeln!(out, "{},{},{x:.6},{y:.6},{z:.6},{inferred},{relabelled},{contact}", f.frame, joint.name())?;
             }
         }
         Ok(())

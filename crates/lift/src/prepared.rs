@@ -366,6 +366,6 @@ impl PreparedClip {
                 return Err(LiftError::value(message).at_frame(f.frame));
             }
         }
-        Ok(Reconstruction { fps: self.fps, frames: results })
+        Ok(Reconstruction { fps: self.fps, frames: results, scene: None })
     }
 }

@@ -3,7 +3,8 @@
 //! call it, so that they run one policy (where the lengths come from, what a single frame gets).
 
 use crate::{
-    BoneLengths, FactoredPrior, LiftError, Options, PreparedClip, Reconstruction, Search, LENGTH_REFINE_ROUNDS,
+    BoneLengths, Camera, FactoredPrior, LiftError, Options, PreparedClip, Reconstruction, Scene, Search,
+    LENGTH_REFINE_ROUNDS,
 };
 use pointlight_skeleton::{pose2d, pose3d, Segment, SEGMENT_COUNT};
 
@@ -86,6 +87,8 @@ pub struct Outcome {
     pub raised: [bool; SEGMENT_COUNT],
     /// Whether the annotations gave their frame rate (else [`crate::DEFAULT_FPS`] was assumed).
     pub fps_given: bool,
+    /// Why the clip was not placed in the scene when [`Outcome::place`] was asked to.
+    pub not_placed: Option<String>,
 }
 
 impl Request<'_> {
@@ -136,7 +139,15 @@ impl Request<'_> {
                 (clip.result(&solved, options)?, measured.lengths, used, measured.measured.map(|m| !m), measured.raised)
             }
         };
-        Ok(Outcome { reconstruction, lengths, lengths_used, from_model, raised, fps_given: annotations.fps.is_some() })
+        Ok(Outcome {
+            reconstruction,
+            lengths,
+            lengths_used,
+            from_model,
+            raised,
+            fps_given: annotations.fps.is_some(),
+            not_placed: None,
+        })
     }
 }
 
@@ -146,6 +157,38 @@ pub fn segment_names(flags: [bool; SEGMENT_COUNT]) -> Vec<&'static str> {
 }
 
 impl Outcome {
+    /// Places the clip in the scene seen by `camera` ([`pointlight_motion::place`]): each frame's
+    /// pose gets the root's path along the camera's axis and its planted feet held (with
+    /// `lock_feet`), and the reconstruction its [`Scene`]. A clip that cannot be placed (too short,
+    /// no foot ever on the ground, a camera looking down the body) is kept as it is, with the
+    /// reason in [`Outcome::not_placed`].
+    pub fn place(&mut self, camera: Camera, lock_feet: bool) {
+        let reconstruction = &mut self.reconstruction;
+        let poses: Vec<pointlight_skeleton::Pose> = reconstruction.frames.iter().map(|f| f.chosen.pose).collect();
+        let depths: Option<Vec<f64>> = match camera {
+            Camera::Orthographic => None,
+            Camera::Pinhole { focal } => Some(reconstruction.frames.iter().map(|f| -focal / f.scale).collect()),
+        };
+        let clip = pointlight_motion::Clip { poses: &poses, fps: reconstruction.fps, root_depth: depths.as_deref() };
+        let options = pointlight_motion::Options { lock_feet, ..pointlight_motion::Options::default() };
+        match pointlight_motion::place(&clip, &options) {
+            Ok(placed) => {
+                for (frame, pose) in reconstruction.frames.iter_mut().zip(&placed.poses) {
+                    frame.chosen.pose = *pose;
+                }
+                let camera_pitch_roll = placed.camera_pitch_roll_degrees();
+                reconstruction.scene = Some(Scene {
+                    floor: placed.floor,
+                    path: placed.path,
+                    contacts: placed.contacts,
+                    camera_pitch_roll,
+                });
+                self.not_placed = None;
+            }
+            Err(e) => self.not_placed = Some(e.to_string()),
+        }
+    }
+
     /// The pose3d document: [`Reconstruction::to_pose3d`] with the lengths used
     /// (`bone_lengths`, `bone_lengths_source`, and `bone_lengths_from_model` and
     /// `bone_lengths_raised` where any) and `fps_source` (`file` or `assumed`).

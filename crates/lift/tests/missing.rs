@@ -239,9 +239,9 @@ fn null_joints_reconstruct_and_are_flagged_in_both_searches() {
         let mut csv = Vec::new();
         result.write_csv(&mut csv).unwrap();
         let csv = String::from_utf8(csv).unwrap();
-        assert!(csv.starts_with("frame,joint,x_m,y_m,z_m,inferred,relabelled\n"));
-        assert!(csv.lines().any(|l| l.starts_with("12,left_hip,") && l.ends_with(",1,0")));
-        assert!(csv.lines().any(|l| l.starts_with("11,left_hip,") && l.ends_with(",0,0")));
+        assert!(csv.starts_with("frame,joint,x_m,y_m,z_m,inferred,relabelled,contact\n"));
+        assert!(csv.lines().any(|l| l.starts_with("12,left_hip,") && l.ends_with(",1,0,0")));
+        assert!(csv.lines().any(|l| l.starts_with("11,left_hip,") && l.ends_with(",0,0,0")));
     }
 }
 

@@ -3,6 +3,7 @@
 //! One definition beside [`crate::vec3`], for the same reason: the motion-capture readers, the
 //! BVH writer and the evaluation's cameras compose the same products and must get the same bits.
 
+use crate::vec3::{cross, dot, normalized, reject};
 use crate::Point3;
 
 /// A matrix, row-major: `m[row][col]`, acting on column vectors.
@@ -105,6 +106,37 @@ fn unwrap_near(angles: EulerZxy, previous: EulerZxy) -> EulerZxy {
 
 fn distance(a: EulerZxy, b: EulerZxy) -> f64 {
     (0..3).map(|i| (a[i] - b[i]).powi(2)).sum()
+}
+
+/// The smallest rotation taking the unit vector `from` onto the unit vector `to` (Rodrigues);
+/// for opposite vectors, the half turn about an axis perpendicular to both.
+pub fn rotation_onto(from: Point3, to: Point3) -> Mat3 {
+    let axis = cross(from, to);
+    let cosine = dot(from, to);
+    if cosine < -1.0 + 1e-12 {
+        let perpendicular = [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+            .into_iter()
+            .find_map(|e| normalized(reject(e, from)))
+            .expect("two orthogonal axes are never both parallel to one vector");
+        let mut half_turn = [[0.0; 3]; 3];
+        for (r, row) in half_turn.iter_mut().enumerate() {
+            for (c, v) in row.iter_mut().enumerate() {
+                *v = 2.0 * perpendicular[r] * perpendicular[c] - if r == c { 1.0 } else { 0.0 };
+            }
+        }
+        return half_turn;
+    }
+    // R = I + [a]× + [a]×² / (1 + cos), with [a]×² = a aᵀ − |a|² I.
+    let k = 1.0 / (1.0 + cosine);
+    let skew = [[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]];
+    let mut m = IDENTITY;
+    for (r, row) in m.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            let square = axis[r] * axis[c] - if r == c { dot(axis, axis) } else { 0.0 };
+            *v += skew[r][c] + k * square;
+        }
+    }
+    m
 }
 
 #[cfg(test)]
@@ -215,6 +247,25 @@ mod tests {
             assert!(max_diff(&from_euler_zxy(e), &m) < 1e-9);
             assert!(distance(e, previous).sqrt() < 0.1, "jump at step {step}: {previous:?} -> {e:?}");
             previous = e;
+        }
+    }
+
+    #[test]
+    fn rotation_onto_matches_the_axis_rotations_and_handles_opposite_vectors() {
+        // +y leaned by θ about x is (0, cos θ, sin θ); taking it back is Rx(−θ).
+        let theta = 7.9_f64.to_radians();
+        let leaned = [0.0, theta.cos(), theta.sin()];
+        assert!(max_diff(&rotation_onto(leaned, [0.0, 1.0, 0.0]), &axis_rotation(0, -theta)) <= 1e-15);
+        // +x onto +z is a quarter turn about −y.
+        let quarter = axis_rotation(1, -std::f64::consts::FRAC_PI_2);
+        assert!(max_diff(&rotation_onto([1.0, 0.0, 0.0], [0.0, 0.0, 1.0]), &quarter) <= 1e-15);
+        assert_eq!(max_diff(&rotation_onto([0.0, 1.0, 0.0], [0.0, 1.0, 0.0]), &IDENTITY), 0.0);
+        for from in [[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.6, -0.8, 0.0]] {
+            let to = from.map(|x| -x);
+            let m = rotation_onto(from, to);
+            let moved = apply(&m, from);
+            assert!((0..3).all(|k| (moved[k] - to[k]).abs() < 1e-15), "{from:?} -> {moved:?}");
+            assert!(max_diff(&mul(&m, &transpose(&m)), &IDENTITY) <= 1e-15);
         }
     }
 }

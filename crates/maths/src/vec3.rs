@@ -56,6 +56,11 @@ pub fn midpoint(a: Point3, b: Point3) -> Point3 {
     [(a[0] + b[0]) * 0.5, (a[1] + b[1]) * 0.5, (a[2] + b[2]) * 0.5]
 }
 
+/// The part of `v` orthogonal to the unit vector `axis`.
+pub fn reject(v: Point3, axis: Point3) -> Point3 {
+    sub(v, scale(axis, dot(v, axis)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -120,8 +120,11 @@ pub enum PlaceError {
     /// No frame has a foot low and still.
     #[error("no foot is ever on the ground (low and still): the clip is too still or too airborne to find a floor")]
     NoContacts,
-    /// The camera looks along the body's up.
-    #[error("the camera looks {0:.0}° from straight down (or up) the body: there is no floor to find")]
+    /// The camera looks along the body's up (as the mean trunk gives it).
+    #[error(
+        "the body's mean trunk lies {0:.0}° from the camera's axis (a camera looking down on a standing body, or a \
+         body lying along the line of sight): there is no floor to find"
+    )]
     Overhead(f64),
     /// The trunk has no mean direction (it cancels out), or the path cannot be solved.
     #[error("{0}")]
@@ -168,7 +171,14 @@ pub fn place(clip: &Clip, options: &Options) -> Result<Placed, PlaceError> {
         }
         let ankle_z: Vec<[f64; 2]> = clip.poses.iter().map(|p| ankles(p).map(|a| a[2])).collect();
         let terms = depth_terms(clip, &contacts, floor.as_ref(), &options.noise);
-        depths = path::root_depths(&ankle_z, &contacts, &terms, clip.fps, &options.noise)
+        let mut steps = path::planted_steps(&ankle_z, &contacts, clip.fps, &options.noise);
+        let up = floor.map_or(up0, |f| f.up);
+        let roots: Vec<Point3> = world.iter().map(Pose::mid_hip).collect();
+        let facings: Vec<Point3> = world.iter().map(|p| facing(p, up)).collect();
+        for (all, heading) in steps.iter_mut().zip(path::facing_steps(&roots, &facings, up, clip.fps, &options.noise)) {
+            all.extend(heading);
+        }
+        depths = path::root_depths(&steps, &terms, clip.fps, &options.noise)
             .ok_or(PlaceError::Degenerate("the root's path cannot be solved"))?;
         let world = at_depths(clip, &depths, 0.0);
         let planted: Vec<Point3> = world
@@ -247,6 +257,13 @@ pub fn contacts_in_scene(poses: &[Pose], up: Point3, fps: f64, rules: &ContactRu
         return first;
     }
     contacts::detect(&above(planted.iter().sum::<f64>() / planted.len() as f64), &speeds, fps, rules)
+}
+
+/// The way `pose` faces along the floor of normal `up`: (left hip − right hip) × up, unit
+/// (zero for hips along `up`).
+pub fn facing(pose: &Pose, up: Point3) -> Point3 {
+    let f = pointlight_maths::vec3::cross(sub(pose.joint(Joint::LeftHip), pose.joint(Joint::RightHip)), up);
+    normalized(sub(f, scale(up, dot(f, up)))).unwrap_or([0.0; 3])
 }
 
 /// The `[left, right]` ankles of a pose.

@@ -5,6 +5,8 @@
 //! One least squares over the clip ([`crate::banded::solve`]).
 
 use crate::banded;
+use pointlight_maths::vec3::cross;
+use pointlight_skeleton::Point3;
 
 /// How much each term of the path may be off, as standard deviations.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -17,11 +19,13 @@ pub struct PathNoise {
     pub depth_share: f64,
     /// A planted ankle's height above the floor, metres.
     pub ankle_height: f64,
+    /// The root's speed sideways to the way the body faces, metres per second.
+    pub side_speed: f64,
 }
 
 impl Default for PathNoise {
     fn default() -> PathNoise {
-        PathNoise { ankle_speed: 0.3, root_accel: 3.0, depth_share: 0.05, ankle_height: 0.03 }
+        PathNoise { ankle_speed: 0.3, root_accel: 3.0, depth_share: 0.05, ankle_height: 0.03, side_speed: 0.3 }
     }
 }
 
@@ -29,35 +33,59 @@ impl Default for PathNoise {
 /// offset where nothing else does, which the image cannot tell.
 pub const GAUGE_WEIGHT: f64 = 1e-6;
 
-/// Each frame's root depth (camera z, metres), from each ankle's depth relative to the root
-/// (`ankle_z`, `[left, right]`), the contacts, and each frame's direct depth terms `(depth,
-/// weight)` (weight 1 / σ², each a term `weight · (z − depth)²`), at `fps`. `None` if the system
-/// cannot be solved (sizes disagree, or a value is not finite).
-pub fn root_depths(
-    ankle_z: &[[f64; 2]],
-    contacts: &[[bool; 2]],
-    depth_terms: &[Vec<(f64, f64)>],
-    fps: f64,
-    noise: &PathNoise,
-) -> Option<Vec<f64>> {
-    let n = ankle_z.len();
-    if contacts.len() != n || depth_terms.len() != n {
+/// A term `weight · (z[t + 1] − z[t] − step)²` on one frame step, or `weight · (z[t] − depth)²`
+/// on one frame: `(step or depth, weight)`, the weight 1 / σ².
+pub type Term = (f64, f64);
+
+/// The step terms of planted feet: while an ankle stays on the ground from frame t to t + 1,
+/// the root moves along the axis by the opposite of what the ankle does relative to it.
+/// `ankle_z` is each ankle's depth relative to the root, `[left, right]`.
+pub fn planted_steps(ankle_z: &[[f64; 2]], contacts: &[[bool; 2]], fps: f64, noise: &PathNoise) -> Vec<Vec<Term>> {
+    let weight = (fps / noise.ankle_speed).powi(2);
+    (0..ankle_z.len().saturating_sub(1))
+        .map(|t| {
+            (0..2)
+                .filter(|&f| contacts[t][f] && contacts[t + 1][f])
+                .map(|f| (ankle_z[t][f] - ankle_z[t + 1][f], weight))
+                .collect()
+        })
+        .collect()
+}
+
+/// The step terms of a body that moves the way it faces: each step's root velocity has little
+/// part along the floor sideways to the facing (`up × facing`), and that part is linear in the
+/// step's depth change; nothing where the sideways direction lies in the image plane. `roots` are
+/// the mid-hips (their depths as far as known), `facings` each frame's unit facing along the floor.
+pub fn facing_steps(roots: &[Point3], facings: &[Point3], up: Point3, fps: f64, noise: &PathNoise) -> Vec<Vec<Term>> {
+    (0..roots.len().saturating_sub(1))
+        .map(|t| {
+            let side = cross(up, facings[t]);
+            if side[2].abs() < 1e-3 {
+                return Vec::new();
+            }
+            let (dx, dy) = (roots[t + 1][0] - roots[t][0], roots[t + 1][1] - roots[t][1]);
+            vec![(-(side[0] * dx + side[1] * dy) / side[2], (fps * side[2] / noise.side_speed).powi(2))]
+        })
+        .collect()
+}
+
+/// Each frame's root depth (camera z, metres) from the `steps` terms (one list per frame step),
+/// the `depths` terms (one list per frame) and the root's acceleration at `fps`. `None` if the
+/// system cannot be solved (sizes disagree, or a value is not finite).
+pub fn root_depths(steps: &[Vec<Term>], depths: &[Vec<Term>], fps: f64, noise: &PathNoise) -> Option<Vec<f64>> {
+    let n = depths.len();
+    if steps.len() != n.saturating_sub(1) {
         return None;
     }
     let (mut d, mut e, mut f, mut b) =
         (vec![0.0; n], vec![0.0; n.saturating_sub(1)], vec![0.0; n.saturating_sub(2)], vec![0.0; n]);
-    let lock = (fps / noise.ankle_speed).powi(2);
-    for t in 0..n.saturating_sub(1) {
-        for foot in 0..2 {
-            if contacts[t][foot] && contacts[t + 1][foot] {
-                // (z[t+1] − z[t] + c)², c the ankle's own move along the axis.
-                let c = ankle_z[t + 1][foot] - ankle_z[t][foot];
-                d[t] += lock;
-                d[t + 1] += lock;
-                e[t] -= lock;
-                b[t] += lock * c;
-                b[t + 1] -= lock * c;
-            }
+    for (t, terms) in steps.iter().enumerate() {
+        for &(step, weight) in terms {
+            d[t] += weight;
+            d[t + 1] += weight;
+            e[t] -= weight;
+            b[t] -= weight * step;
+            b[t + 1] += weight * step;
         }
     }
     let smooth = (fps * fps / noise.root_accel).powi(2);
@@ -74,7 +102,7 @@ pub fn root_depths(
             }
         }
     }
-    for (t, terms) in depth_terms.iter().enumerate() {
+    for (t, terms) in depths.iter().enumerate() {
         d[t] += GAUGE_WEIGHT;
         for &(depth, weight) in terms {
             d[t] += weight;
@@ -115,8 +143,9 @@ mod tests {
     #[test]
     fn planted_feet_give_the_depth_travel_up_to_an_offset() {
         let (root, ankles, contacts) = walker(90);
+        let noise = PathNoise::default();
         let none = vec![Vec::new(); root.len()];
-        let z = root_depths(&ankles, &contacts, &none, 30.0, &PathNoise::default()).unwrap();
+        let z = root_depths(&planted_steps(&ankles, &contacts, 30.0, &noise), &none, 30.0, &noise).unwrap();
         let offset = z[0] - root[0];
         for (got, want) in z.iter().zip(&root) {
             assert!((got - offset - want).abs() < 0.02, "{got} vs {want}");
@@ -129,16 +158,18 @@ mod tests {
         let truth: Vec<f64> = root.iter().map(|z| z - 4.0).collect();
         // ±10 cm of alternating noise on the depth from the scale.
         let noisy: Vec<f64> = truth.iter().enumerate().map(|(t, z)| z + if t % 2 == 0 { 0.1 } else { -0.1 }).collect();
-        let terms: Vec<Vec<(f64, f64)>> = noisy.iter().map(|z| vec![(*z, 1.0 / (0.05 * z).powi(2))]).collect();
-        let z = root_depths(&ankles, &contacts, &terms, 30.0, &PathNoise::default()).unwrap();
+        let noise = PathNoise::default();
+        let terms: Vec<Vec<Term>> = noisy.iter().map(|z| vec![(*z, 1.0 / (0.05 * z).powi(2))]).collect();
+        let steps = planted_steps(&ankles, &contacts, 30.0, &noise);
+        let z = root_depths(&steps, &terms, 30.0, &noise).unwrap();
         let error = z.iter().zip(&truth).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(error < 0.03, "{error}");
         // Without contacts the measured depth alone, smoothed.
-        let none = vec![[false; 2]; root.len()];
-        let z = root_depths(&ankles, &none, &terms, 30.0, &PathNoise::default()).unwrap();
+        let none = vec![Vec::new(); root.len() - 1];
+        let z = root_depths(&none, &terms, 30.0, &noise).unwrap();
         let mean = z.iter().zip(&truth).map(|(a, b)| a - b).sum::<f64>() / z.len() as f64;
         assert!(mean.abs() < 0.02, "{mean}");
-        assert_eq!(root_depths(&ankles, &none[1..], &terms, 30.0, &PathNoise::default()), None);
-        assert_eq!(root_depths(&ankles, &none, &terms[1..], 30.0, &PathNoise::default()), None);
+        assert_eq!(root_depths(&none[1..], &terms, 30.0, &noise), None);
+        assert_eq!(root_depths(&steps, &terms[1..], 30.0, &noise), None);
     }
 }

@@ -45,7 +45,36 @@ pub struct Document {
     pub extra: serde_json::Map<String, serde_json::Value>,
 }
 
+/// The floor `reconstruct` found under the feet (pose3d's `floor`): the points `p` with
+/// `up · p = height`, `up` a unit vector, in the file's frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Floor {
+    /// The floor's unit normal, pointing up.
+    pub up: Point3,
+    /// Its offset along `up`, metres.
+    pub height: f64,
+}
+
 impl Document {
+    /// The document's `floor`, when it has one. A `floor` that is not `{"up": [x, y, z] (unit),
+    /// "height": h}` with finite numbers within [`METRES`] is an error naming the field.
+    pub fn floor(&self) -> Result<Option<Floor>, String> {
+        let Some(floor) = self.extra.get("floor") else { return Ok(None) };
+        let number = |v: Option<&serde_json::Value>| v.and_then(serde_json::Value::as_f64).filter(|x| x.is_finite());
+        let up = floor.get("up").and_then(|u| u.as_array()).filter(|u| u.len() == 3);
+        let up = up.and_then(|u| Some([number(u.first())?, number(u.get(1))?, number(u.get(2))?]));
+        let height = number(floor.get("height")).filter(|h| METRES.contains(*h));
+        match (up, height) {
+            (Some(up), Some(height)) if (pointlight_maths::vec3::norm(up) - 1.0).abs() < 1e-6 => {
+                Ok(Some(Floor { up, height }))
+            }
+            _ => Err(format!(
+                "floor must be {{\"up\": [x, y, z] (a unit vector), \"height\": metres within ±{} m}}, got {floor}",
+                METRES.max
+            )),
+        }
+    }
+
     /// Numbers frames 0, 1, 2, ... with no extra fields.
     pub fn from_sequence(sequence: &Sequence) -> Document {
         Document {

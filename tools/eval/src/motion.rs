@@ -10,9 +10,9 @@
 use crate::harness::{make_views, CameraKind, Settings, View};
 use crate::metrics::{align, mpjpe_root};
 use crate::protocol::{EvalError, Protocol, TEST_SUBJECT};
-use pointlight_lift::{Lengths, Request, Search};
+use pointlight_lift::{Camera, Lengths, Request, Search};
 use pointlight_maths::vec3::{cross, dot, norm, normalized, scale, sub};
-use pointlight_motion::{ankle_speeds, contacts_in_scene, place, Clip, ContactRules, Floor, Options};
+use pointlight_motion::{ankle_speeds, contacts_in_scene, ContactRules, Floor};
 use pointlight_skeleton::{Joint, Point3, Pose};
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -180,15 +180,17 @@ fn outputs(view: &View, prior: &pointlight_prior::Prior) -> Result<[Sums; 3], Ev
     let annotations = view.annotations();
     let options = Settings::default().options(view.camera, Search::Sequence);
     let request = Request { annotations: &annotations, lengths: Lengths::Estimated { height: None }, options };
-    let frames = request.run(prior)?.reconstruction.frames;
-    let poses: Vec<Pose> = frames.iter().map(|f| f.chosen.pose).collect();
-    let depth: Option<Vec<f64>> = match view.camera {
-        CameraKind::Orthographic => None,
-        CameraKind::Pinhole => Some(frames.iter().map(|f| -crate::camera::FOCAL_PX / f.scale).collect()),
-    };
-    let unplaced: Vec<Pose> = match &depth {
-        None => poses.clone(),
-        Some(d) => poses.iter().zip(d).map(|(p, z)| Pose::new(p.points.map(|q| [q[0], q[1], q[2] + z]))).collect(),
+    let outcome = request.run(prior)?;
+    let poses: Vec<Pose> = outcome.reconstruction.frames.iter().map(|f| f.chosen.pose).collect();
+    // Unplaced through a pinhole, each frame's mid-hip at the scale's depth.
+    let unplaced: Vec<Pose> = match options.camera {
+        Camera::Orthographic => poses.clone(),
+        Camera::Pinhole { focal } => outcome
+            .reconstruction
+            .frames
+            .iter()
+            .map(|f| Pose::new(f.chosen.pose.points.map(|q| [q[0], q[1], q[2] - focal / f.scale])))
+            .collect(),
     };
     let trunk_up = {
         let sum = poses.iter().fold([0.0; 3], |s, p| {
@@ -200,27 +202,26 @@ fn outputs(view: &View, prior: &pointlight_prior::Prior) -> Result<[Sums; 3], Ev
         normalized(sum).unwrap_or([0.0, 1.0, 0.0])
     };
     let truth_contacts = contacts_in_scene(&view.truth_in_scene, view.up, fps, &ContactRules::default());
-    let clip = Clip { poses: &poses, fps, root_depth: depth.as_deref() };
     let mut sums: [Sums; 3] = Default::default();
-    sums[0].add(view, &truth_contacts, &Output { poses: unplaced.clone(), up: trunk_up, contacts: None, floor: None });
+    let as_unplaced = Output { poses: unplaced, up: trunk_up, contacts: None, floor: None };
+    sums[0].add(view, &truth_contacts, &as_unplaced);
     for (variant, lock_feet) in [(1, false), (2, true)] {
-        match place(&clip, &Options { lock_feet, ..Options::default() }) {
-            Ok(placed) => {
+        // What `reconstruct` does by default (with the feet held), or its path alone.
+        let mut placed = outcome.clone();
+        placed.place(options.camera, lock_feet);
+        match (&placed.reconstruction.scene, &placed.not_placed) {
+            (Some(scene), _) => {
                 let output = Output {
-                    poses: placed.poses,
-                    up: placed.floor.up,
-                    contacts: Some(placed.contacts),
-                    floor: Some(placed.floor),
+                    poses: placed.reconstruction.frames.iter().map(|f| f.chosen.pose).collect(),
+                    up: scene.floor.up,
+                    contacts: Some(scene.contacts.clone()),
+                    floor: Some(scene.floor),
                 };
                 sums[variant].add(view, &truth_contacts, &output);
             }
-            Err(e) => {
-                sums[variant].failed.push(format!("{}: {e}", view.label));
-                sums[variant].add(
-                    view,
-                    &truth_contacts,
-                    &Output { poses: unplaced.clone(), up: trunk_up, contacts: None, floor: None },
-                );
+            (None, why) => {
+                sums[variant].failed.push(format!("{}: {}", view.label, why.as_deref().unwrap_or("not placed")));
+                sums[variant].add(view, &truth_contacts, &as_unplaced);
             }
         }
     }
