@@ -1,7 +1,8 @@
 //! Steps and strides of a walk or a run, from the ankles.
 //!
-//! An ankle is in stance while it is low (within [`LOW_FRACTION`] of its range of height above
-//! its lowest) and slow (below [`SLOW_FRACTION`] of its top speed); breaks in a stance shorter
+//! An ankle is in stance in the frames where `reconstruct` found it on the ground (pose3d's
+//! `contacts`, [`gait_with`]); without those, while it is low (within [`LOW_FRACTION`] of its range of
+//! height above its lowest) and slow (below [`SLOW_FRACTION`] of its top speed). Breaks in a stance shorter
 //! than [`MIN_SWING_S`] are jitter and are closed; a foot contact is the first frame of a
 //! stance. Heights are along the pose3d's y axis (the vertical of [`crate::angles`]) from the
 //! mid-hip, so that a camera's pitch, which tilts the path, does not raise the feet over the
@@ -106,10 +107,16 @@ const FEET: [(Joint, &str); 2] = [(Joint::LeftAnkle, "left"), (Joint::RightAnkle
 
 /// Foot contacts from the ankles' height and speed, and the gait measures when the clip has periodic stepping.
 pub fn gait(k: &Kinematics) -> Gait {
+    gait_with(k, None)
+}
+
+/// [`gait`], the stance of each foot in each frame given (`[left, right]`, one per frame of the
+/// sequence) instead of read off the ankles' height and speed.
+pub fn gait_with(k: &Kinematics, on_ground: Option<&[[bool; 2]]>) -> Gait {
     let interior = k.interior();
     let mut contacts = Vec::new();
     let mut still = Vec::new();
-    for (ankle, foot) in FEET {
+    for (side, (ankle, foot)) in FEET.into_iter().enumerate() {
         let at = |f: usize, j: Joint| k.positions[f * JOINT_COUNT + j.index()];
         let heights: Vec<f64> = interior
             .clone()
@@ -122,9 +129,12 @@ pub fn gait(k: &Kinematics) -> Gait {
             continue;
         }
         let top = speeds.iter().copied().fold(0.0, f64::max);
-        let mut stance: Vec<bool> = (0..heights.len())
-            .map(|i| heights[i] - low <= LOW_FRACTION * (high - low) && speeds[i] <= SLOW_FRACTION * top)
-            .collect();
+        let mut stance: Vec<bool> = match on_ground {
+            Some(down) => interior.clone().map(|f| down[f][side]).collect(),
+            None => (0..heights.len())
+                .map(|i| heights[i] - low <= LOW_FRACTION * (high - low) && speeds[i] <= SLOW_FRACTION * top)
+                .collect(),
+        };
         close_short_gaps(&mut stance, (MIN_SWING_S * k.fps).round() as usize);
         for i in 1..stance.len() {
             if stance[i] && !stance[i - 1] {
@@ -259,6 +269,29 @@ mod tests {
         assert_eq!(m.kind, "walk");
         assert!(m.steps >= 8, "{m:?}");
         assert!(g.contacts.windows(2).all(|w| w[0].foot != w[1].foot));
+    }
+
+    #[test]
+    fn given_contacts_make_the_stance_whatever_the_ankles_do() {
+        // The synthetic walk's ankles say 62 % stance; contacts given at 45 % of each 1.1 s stride
+        // (left from 0, right half a stride later) make it a run's share and its contacts theirs.
+        let fps = 100.0;
+        let sequence = walk(fps, 1.1, 0.62, 1.4, 6.0);
+        let k = Kinematics::compute(&sequence, SavGol::new(9, 3).unwrap()).unwrap();
+        let down: Vec<[bool; 2]> = (0..sequence.frames.len())
+            .map(|i| {
+                let phase = |offset: f64| ((i as f64 / fps + offset) / 1.1).rem_euclid(1.0) < 0.45;
+                [phase(0.0), phase(0.55)]
+            })
+            .collect();
+        let g = gait_with(&k, Some(&down));
+        let m = g.measures.as_ref().unwrap_or_else(|| panic!("{:?}", g.not_judged));
+        assert!((m.stance_percent - 45.0).abs() < 1.5, "{m:?}");
+        assert!((m.cadence_steps_per_min - 120.0 / 1.1).abs() < 0.5, "{m:?}");
+        for c in &g.contacts {
+            let side = usize::from(c.foot == "right");
+            assert!(down[c.index][side] && !down[c.index - 1][side], "a contact starts a given stance: {c:?}");
+        }
     }
 
     #[test]

@@ -103,6 +103,9 @@ pub enum AnalysisError {
     /// The pose3d's `floor` is malformed.
     #[error("{0}")]
     Floor(String),
+    /// A frame's `contacts` is not a list of `"left"` and `"right"`.
+    #[error("frame {0}: contacts must be a list of \"left\" and \"right\", got {1}")]
+    Contacts(u64, String),
     /// A segment of zero length, whose angles and directions are undefined.
     #[error("frame {frame}: segment {segment} has no length (its two joints coincide): angles need every segment")]
     Degenerate {
@@ -124,6 +127,29 @@ pub fn readable(name: &str) -> String {
 
 /// Body masses that `--mass` takes: a newborn to beyond the heaviest athletes.
 pub const BODY_MASS: Bounds = Bounds { min: 1.0, max: 1000.0, unit: "kg" };
+
+/// Each frame's `[left, right]` feet on the ground, when the document's frames say so
+/// (`reconstruct` writes `contacts` on a clip it placed); `None` when no frame does.
+fn contacts(document: &Document) -> Result<Option<Vec<[bool; 2]>>, AnalysisError> {
+    if !document.frames.iter().any(|f| f.extra.contains_key("contacts")) {
+        return Ok(None);
+    }
+    let feet = |f: &pointlight_skeleton::pose3d::Frame| -> Result<[bool; 2], AnalysisError> {
+        let bad =
+            || AnalysisError::Contacts(f.frame, f.extra.get("contacts").map_or("nothing".into(), |v| v.to_string()));
+        let list = f.extra.get("contacts").and_then(|v| v.as_array()).ok_or_else(bad)?;
+        let mut down = [false; 2];
+        for foot in list {
+            match foot.as_str() {
+                Some("left") => down[0] = true,
+                Some("right") => down[1] = true,
+                _ => return Err(bad()),
+            }
+        }
+        Ok(down)
+    };
+    document.frames.iter().map(feet).collect::<Result<Vec<_>, _>>().map(Some)
+}
 
 /// Analyses a pose3d document (world or camera frame: both are y up, which the potential
 /// energy relies on).
@@ -151,7 +177,7 @@ pub fn analyze(document: &Document, options: Options) -> Result<Analysis, Analys
     let frame_numbers: Vec<u64> = document.frames.iter().map(|f| f.frame).collect();
     let summary = summary::summarize(&kinematics);
     let coordination = coordination::coordination(&kinematics, &frame_numbers);
-    let gait = gait::gait(&kinematics);
+    let gait = gait::gait_with(&kinematics, contacts(document)?.as_deref());
     let energetics = options.body_mass_kg.map(|mass| energy::energetics(&kinematics, mass));
     let text = |key: &str| document.extra.get(key).and_then(|v| v.as_str()).map(str::to_string);
     let (lengths_source, root_path) = (text("bone_lengths_source"), text("root_path"));

@@ -42,6 +42,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         AnalysisError::Filter(_)
         | AnalysisError::Spacing(_)
         | AnalysisError::Floor(_)
+        | AnalysisError::Contacts(..)
         | AnalysisError::Degenerate { .. } => Failure::input(format!("{}: {e}", args.input.display())),
     })?;
     let source = args.input.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();

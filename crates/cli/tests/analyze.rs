@@ -174,7 +174,27 @@ fn bad_input_exits_with_code_2_and_says_why() {
     }
     let origin = dir.path().join("origin.pose3d.json");
     std::fs::write(&origin, collapsed.to_string()).unwrap();
-    let cases: [(Vec<&std::ffi::OsStr>, &str); 12] = [
+    // A placed clip's floor and contacts, malformed.
+    let mut placed: serde_json::Value = serde_json::from_str(&walk).unwrap();
+    placed["floor"] = serde_json::json!({ "up": [0.0, 2.0, 0.0], "height": 0.0 });
+    let tilted = dir.path().join("floor.pose3d.json");
+    std::fs::write(&tilted, placed.to_string()).unwrap();
+    let mut placed: serde_json::Value = serde_json::from_str(&walk).unwrap();
+    for frame in placed["frames"].as_array_mut().unwrap() {
+        frame["contacts"] = serde_json::json!(["left"]);
+    }
+    placed["frames"][3]["contacts"] = serde_json::json!(["middle"]);
+    let feet = dir.path().join("feet.pose3d.json");
+    std::fs::write(&feet, placed.to_string()).unwrap();
+    let cases: [(Vec<&std::ffi::OsStr>, &str); 14] = [
+        (
+            vec![tilted.as_os_str(), "-o".as_ref(), out.as_os_str()],
+            "floor.pose3d.json: floor must be {\"up\": [x, y, z] (a unit vector)",
+        ),
+        (
+            vec![feet.as_os_str(), "-o".as_ref(), out.as_os_str()],
+            "feet.pose3d.json: frame 3: contacts must be a list of \"left\" and \"right\", got [\"middle\"]",
+        ),
         (
             vec![origin.as_os_str(), "-o".as_ref(), out.as_os_str()],
             "origin.pose3d.json: frame 0: segment shoulders has no length",

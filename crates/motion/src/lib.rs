@@ -245,7 +245,7 @@ fn low_level(heights: &[[f64; 2]]) -> f64 {
 }
 
 /// The contacts of poses already in the scene, `up` the floor's normal: the floor first at the
-/// low ankles' level ([`low_level`]), then at the mean level of the contacts found there.
+/// low ankles' level (the lower ankle's in the lowest tenth of the frames), then at the mean level of the contacts found there.
 pub fn contacts_in_scene(poses: &[Pose], up: Point3, fps: f64, rules: &ContactRules) -> Vec<[bool; 2]> {
     let speeds = ankle_speeds(poses, up, fps);
     let levels: Vec<[f64; 2]> = poses.iter().map(|p| ankles(p).map(|a| dot(up, a))).collect();
