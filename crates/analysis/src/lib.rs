@@ -104,7 +104,7 @@ pub enum AnalysisError {
     #[error("{0}")]
     Floor(String),
     /// A frame's `contacts` is not a list of `"left"` and `"right"`.
-    #[error("frame {0}: contacts must be a list of \"left\" and \"right\", got {1}")]
+    #[error("frame {0}: {1}")]
     Contacts(u64, String),
     /// A segment of zero length, whose angles and directions are undefined.
     #[error("frame {frame}: segment {segment} has no length (its two joints coincide): angles need every segment")]
@@ -134,19 +134,13 @@ fn contacts(document: &Document) -> Result<Option<Vec<[bool; 2]>>, AnalysisError
     if !document.frames.iter().any(|f| f.extra.contains_key("contacts")) {
         return Ok(None);
     }
-    let feet = |f: &pointlight_skeleton::pose3d::Frame| -> Result<[bool; 2], AnalysisError> {
-        let bad =
-            || AnalysisError::Contacts(f.frame, f.extra.get("contacts").map_or("nothing".into(), |v| v.to_string()));
-        let list = f.extra.get("contacts").and_then(|v| v.as_array()).ok_or_else(bad)?;
-        let mut down = [false; 2];
-        for foot in list {
-            match foot.as_str() {
-                Some("left") => down[0] = true,
-                Some("right") => down[1] = true,
-                _ => return Err(bad()),
-            }
-        }
-        Ok(down)
+    let feet = |f: &pointlight_skeleton::pose3d::Frame| match f.contacts() {
+        Ok(Some(down)) => Ok(down),
+        Ok(None) => Err(AnalysisError::Contacts(
+            f.frame,
+            "contacts must be a list of \"left\" and \"right\", got nothing".into(),
+        )),
+        Err(message) => Err(AnalysisError::Contacts(f.frame, message)),
     };
     document.frames.iter().map(feet).collect::<Result<Vec<_>, _>>().map(Some)
 }

@@ -13,6 +13,7 @@ use crate::rotation::{apply, mul, Mat3, IDENTITY};
 use pointlight_maths::mat3::axis_rotation;
 pub use pointlight_maths::mat3::rotation_onto;
 use pointlight_maths::vec3::{add, cross, dot, normalized, sub};
+use pointlight_skeleton::pose3d::Floor;
 use pointlight_skeleton::{Joint, Point3, Pose, Sequence};
 
 const UP: Point3 = [0.0, 1.0, 0.0];
@@ -35,10 +36,10 @@ impl Grounding {
         Grounding::standing(sequence, mean_direction(sequence, trunk_direction), None)
     }
 
-    /// The grounding of `sequence` on a floor already found (`up · p = height`, `up` unit, as
-    /// `reconstruct` finds it under the feet): `up` onto +y, the floor onto y = 0.
-    pub fn on_floor(sequence: &Sequence, up: Point3, height: f64) -> Grounding {
-        Grounding::standing(sequence, Some(up), Some(height))
+    /// The grounding of `sequence` on a floor already found (as `reconstruct` finds it under the
+    /// feet): its up onto +y, the floor onto y = 0.
+    pub fn on_floor(sequence: &Sequence, floor: &Floor) -> Grounding {
+        Grounding::standing(sequence, Some(floor.up), Some(floor.height))
     }
 
     /// `up` onto +y, the mean facing onto +z, and the floor (at `floor` along `up`, else under
@@ -116,7 +117,7 @@ mod tests {
             points[joint.index()] = at(side, rise);
         }
         let sequence = Sequence { fps: 30.0, frames: vec![Pose::new(points); 3] };
-        let g = Grounding::on_floor(&sequence, up, height);
+        let g = Grounding::on_floor(&sequence, &Floor { up, height });
         let on_floor = add(scale(up, height), scale(across, 2.0));
         assert!(g.apply(on_floor)[1].abs() < 1e-12);
         let lifted = apply(&g.rotation, up);

@@ -20,6 +20,7 @@ pub use solve::{solve, solve_with_rest, Animation, Residual, SolveError};
 pub use write::{write_bvh, Units};
 
 use pointlight_fileio::write_atomic;
+use pointlight_skeleton::pose3d::Floor;
 use pointlight_skeleton::Sequence;
 use std::path::{Path, PathBuf};
 
@@ -47,13 +48,8 @@ pub enum ExportError {
 pub enum Placement {
     /// On the floor, upright, facing +z ([`Grounding`]): what animators expect.
     Grounded,
-    /// On a floor already found (`up · p = height`), upright on it, facing +z.
-    OnFloor {
-        /// The floor's unit normal.
-        up: pointlight_skeleton::Point3,
-        /// Its offset along `up`, metres.
-        height: f64,
-    },
+    /// On a floor already found, upright on it, facing +z.
+    OnFloor(Floor),
     /// In the input's own coordinates (for `reconstruct`'s output, the camera's).
     AsGiven,
 }
@@ -67,7 +63,7 @@ impl Placement {
             return Ok(Placement::AsGiven);
         }
         Ok(match document.floor()? {
-            Some(floor) => Placement::OnFloor { up: floor.up, height: floor.height },
+            Some(floor) => Placement::OnFloor(floor),
             None => Placement::Grounded,
         })
     }
@@ -96,7 +92,7 @@ pub fn export_bvh(
     }
     let grounding = match placement {
         Placement::Grounded => Some(Grounding::of(sequence)),
-        Placement::OnFloor { up, height } => Some(Grounding::on_floor(sequence, up, height)),
+        Placement::OnFloor(floor) => Some(Grounding::on_floor(sequence, &floor)),
         Placement::AsGiven => None,
     };
     let placed = grounding.map(|g| g.grounded(sequence));

@@ -93,7 +93,7 @@ fn round_trip(units: Units, placement: Placement) -> f64 {
     assert!(exported.residual.max < 1e-9);
     let sequence = match placement {
         Placement::Grounded => Grounding::of(&input).grounded(&input),
-        Placement::OnFloor { up, height } => Grounding::on_floor(&input, up, height).grounded(&input),
+        Placement::OnFloor(floor) => Grounding::on_floor(&input, &floor).grounded(&input),
         Placement::AsGiven => input,
     };
     assert_eq!(exported.grounding.is_some(), placement != Placement::AsGiven);
@@ -119,7 +119,8 @@ fn round_trip(units: Units, placement: Placement) -> f64 {
 #[test]
 fn round_trip_through_the_bvh_reader_in_centimetres_and_metres() {
     for units in [Units::Centimetres, Units::Metres] {
-        let tilted = Placement::OnFloor { up: pointlight_maths::vec3::unit([0.1, 0.99, -0.1]), height: -0.8 };
+        let up = pointlight_maths::vec3::unit([0.1, 0.99, -0.1]);
+        let tilted = Placement::OnFloor(pointlight_skeleton::pose3d::Floor { up, height: -0.8 });
         for placement in [Placement::Grounded, tilted, Placement::AsGiven] {
             let worst = round_trip(units, placement);
             assert!(worst < 1e-3, "{units:?}, {placement:?}: {worst} m");

@@ -86,7 +86,7 @@ pub fn write_bvh_file(
         residual.rms * 1e3
     );
     match (exported.grounding, placement) {
-        (Some(grounding), Placement::OnFloor { .. }) => eprintln!(
+        (Some(grounding), Placement::OnFloor(_)) => eprintln!(
             "grounded: on the floor reconstruct found under the feet (now y = 0; the mean trunk leans {:.1}° from \
              its up), facing +z (--no-ground keeps the input's coordinates)",
             grounding.lean_degrees

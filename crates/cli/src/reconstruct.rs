@@ -406,16 +406,17 @@ fn parse_scale_window(s: &str) -> Result<usize, String> {
 /// The one line printed on success: what was made, from what, and what was corrected or inferred
 /// (each said only when it happened, in words that say what it means for the result).
 pub fn summary(result: &pointlight_lift::Reconstruction, fps_given: bool, lengths: &str, output: &Path) -> String {
-    let count = |flags: &dyn Fn(&pointlight_lift::FrameResult) -> [bool; 12]| -> (usize, usize) {
-        let per_frame: Vec<usize> = result.frames.iter().map(|f| flags(f).iter().filter(|x| **x).count()).collect();
+    // Each flag's total, and the frames with any.
+    let count = |flags: &dyn Fn(&pointlight_lift::FrameResult) -> usize| -> (usize, usize) {
+        let per_frame: Vec<usize> = result.frames.iter().map(flags).collect();
         (per_frame.iter().sum(), per_frame.iter().filter(|n| **n > 0).count())
     };
+    let set = |flags: &[bool]| flags.iter().filter(|x| **x).count();
     let plural = |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
-    let (inferred, inferred_frames) = count(&|f| f.inferred);
-    let (relabelled, relabelled_frames) = count(&|f| f.relabelled);
+    let (inferred, inferred_frames) = count(&|f| set(&f.inferred));
+    let (relabelled, relabelled_frames) = count(&|f| set(&f.relabelled));
     let clamped: usize = result.frames.iter().map(|f| f.clamped).sum();
-    let fixed: Vec<usize> = result.frames.iter().map(|f| f.fixed.iter().filter(|x| **x).count()).collect();
-    let (fixed, fixed_frames) = (fixed.iter().sum::<usize>(), fixed.iter().filter(|n| **n > 0).count());
+    let (fixed, fixed_frames) = count(&|f| set(&f.fixed));
     let fps = if fps_given { "from the file" } else { "assumed: the file has no fps" };
     let mut notes = Vec::new();
     if inferred > 0 {

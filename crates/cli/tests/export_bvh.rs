@@ -234,8 +234,8 @@ fn blender_imports_the_grounded_animation_standing_on_the_floor() {
         let sequence = document.to_sequence().unwrap();
         let placement = pointlight_bvh_export::Placement::of_pose3d(&document, false).unwrap();
         let grounding = match placement {
-            pointlight_bvh_export::Placement::OnFloor { up, height } => {
-                pointlight_bvh_export::Grounding::on_floor(&sequence, up, height)
+            pointlight_bvh_export::Placement::OnFloor(floor) => {
+                pointlight_bvh_export::Grounding::on_floor(&sequence, &floor)
             }
             _ => pointlight_bvh_export::Grounding::of(&sequence),
         };

@@ -283,7 +283,7 @@ pub struct Reconstruction {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
     /// The floor in the camera's frame.
-    pub floor: pointlight_motion::Floor,
+    pub floor: pose3d::Floor,
     /// How the root's depth was found.
     pub path: pointlight_motion::PathSource,
     /// Each frame's `[left, right]` ankle on the ground.
@@ -363,6 +363,15 @@ pub fn input_tracks(annotations: &pose2d::Document, options: &Options, max_end_h
 }
 
 impl Reconstruction {
+    /// Each frame's mid-hip depth along z seen by `camera`: through a pinhole −focal / scale (in
+    /// front of the camera); `None` orthographically, where the image says nothing of depth.
+    pub fn root_depths(&self, camera: Camera) -> Option<Vec<f64>> {
+        match camera {
+            Camera::Orthographic => None,
+            Camera::Pinhole { focal } => Some(self.frames.iter().map(|f| -focal / f.scale).collect()),
+        }
+    }
+
     /// The pose3d document, with per-frame extras `signs` (11 × ±1 in segment order), `log_prior`,
     /// `scale` (pixels per metre), `clamped`, `inferred` (names of the joints not seen, omitted
     /// when every joint was seen, so complete input gives the same file as before) and, when
@@ -393,14 +402,9 @@ impl Reconstruction {
                         Segment::ALL.iter().filter(|s| f.fixed[s.index()]).map(|s| s.name()).collect();
                     extra.insert("depth_signs_fixed".into(), json!(names));
                 }
+                let mut frame = pose3d::Frame { frame: f.frame, pose: f.chosen.pose, extra };
                 if let Some(scene) = &self.scene {
-                    let feet: Vec<&str> = ["left", "right"]
-                        .into_iter()
-                        .zip(scene.contacts[n])
-                        .filter(|(_, c)| *c)
-                        .map(|(f, _)| f)
-                        .collect();
-                    extra.insert("contacts".into(), json!(feet));
+                    frame.set_contacts(scene.contacts[n]);
                 }
                 if !f.candidates.is_empty() {
                     let list: Vec<Value> = f
@@ -408,19 +412,19 @@ impl Reconstruction {
                         .iter()
                         .map(|c| json!({"signs": c.config.signs(), "log_prior": c.log_prior, "points": c.pose.points}))
                         .collect();
-                    extra.insert("candidates".into(), Value::Array(list));
+                    frame.extra.insert("candidates".into(), Value::Array(list));
                 }
-                pose3d::Frame { frame: f.frame, pose: f.chosen.pose, extra }
+                frame
             })
             .collect();
-        let mut extra = Map::new();
+        let mut document = pose3d::Document { fps: self.fps, frames, extra: Map::new() };
         if let Some(scene) = &self.scene {
-            extra.insert("root_path".into(), json!(scene.path.name()));
-            extra.insert("floor".into(), json!({ "up": scene.floor.up, "height": scene.floor.height }));
+            document.extra.insert("root_path".into(), json!(scene.path.name()));
+            document.set_floor(&scene.floor);
             let (pitch, roll) = scene.camera_pitch_roll;
-            extra.insert("camera_pitch_roll_deg".into(), json!([pitch, roll]));
+            document.extra.insert("camera_pitch_roll_deg".into(), json!([pitch, roll]));
         }
-        pose3d::Document { fps: self.fps, frames, extra }
+        document
     }
 
     /// One row per frame and joint: `frame,joint,x_m,y_m,z_m,inferred,relabelled,contact` (metres,

@@ -165,10 +165,7 @@ impl Outcome {
     pub fn place(&mut self, camera: Camera, lock_feet: bool) {
         let reconstruction = &mut self.reconstruction;
         let poses: Vec<pointlight_skeleton::Pose> = reconstruction.frames.iter().map(|f| f.chosen.pose).collect();
-        let depths: Option<Vec<f64>> = match camera {
-            Camera::Orthographic => None,
-            Camera::Pinhole { focal } => Some(reconstruction.frames.iter().map(|f| -focal / f.scale).collect()),
-        };
+        let depths = reconstruction.root_depths(camera);
         let clip = pointlight_motion::Clip { poses: &poses, fps: reconstruction.fps, root_depth: depths.as_deref() };
         let options = pointlight_motion::Options { lock_feet, ..pointlight_motion::Options::default() };
         match pointlight_motion::place(&clip, &options) {

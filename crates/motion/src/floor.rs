@@ -5,31 +5,11 @@
 //! mean direction (`prior_up`) with a weight worth [`PRIOR_SPREAD_M`] of scatter per point.
 
 use pointlight_maths::vec3::{dot, scale, sub};
+pub use pointlight_skeleton::pose3d::Floor;
 use pointlight_skeleton::Point3;
 
 /// The prior direction counts as much as contacts spread this far (metres) across it, per contact.
 pub const PRIOR_SPREAD_M: f64 = 0.05;
-
-/// A plane: the points `p` with `up · p = height`, `up` a unit vector.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Floor {
-    /// Unit normal pointing up (into the half-space the body stands in).
-    pub up: Point3,
-    /// Offset along `up`, metres.
-    pub height: f64,
-}
-
-impl Floor {
-    /// How far `p` is above the floor.
-    pub fn height_of(&self, p: Point3) -> f64 {
-        dot(self.up, p) - self.height
-    }
-
-    /// `p` moved along `up` onto the floor.
-    pub fn onto(&self, p: Point3) -> Point3 {
-        sub(p, scale(self.up, self.height_of(p)))
-    }
-}
 
 /// The plane nearest `points` (least squares along its normal), its normal drawn towards the
 /// unit vector `prior_up` by [`PRIOR_SPREAD_M`] per point and turned to its side. `None` without points.
@@ -91,7 +71,6 @@ mod tests {
         assert!(dot(floor.up, up) > (1.0f64).to_radians().cos(), "{:?}", floor.up);
         assert!((floor.height - 0.7).abs() < 0.01);
         assert!((norm(floor.up) - 1.0).abs() < 1e-12);
-        assert!(floor.height_of(floor.onto([3.0, 4.0, 5.0])).abs() < 1e-12);
     }
 
     #[test]

@@ -20,7 +20,7 @@ pub use contacts::ContactRules;
 pub use floor::Floor;
 pub use path::PathNoise;
 
-use pointlight_maths::vec3::{add, dot, lerp, norm, normalized, scale, sub};
+use pointlight_maths::vec3::{add, dot, lerp, norm, normalized, reject, scale, sub};
 use pointlight_skeleton::{Joint, Point3, Pose, Segment};
 
 /// Rounds of contacts, then path, then floor.
@@ -263,7 +263,7 @@ pub fn contacts_in_scene(poses: &[Pose], up: Point3, fps: f64, rules: &ContactRu
 /// (zero for hips along `up`).
 pub fn facing(pose: &Pose, up: Point3) -> Point3 {
     let f = pointlight_maths::vec3::cross(sub(pose.joint(Joint::LeftHip), pose.joint(Joint::RightHip)), up);
-    normalized(sub(f, scale(up, dot(f, up)))).unwrap_or([0.0; 3])
+    normalized(reject(f, up)).unwrap_or([0.0; 3])
 }
 
 /// The `[left, right]` ankles of a pose.
@@ -271,8 +271,9 @@ pub fn ankles(pose: &Pose) -> [Point3; 2] {
     [pose.joint(Joint::LeftAnkle), pose.joint(Joint::RightAnkle)]
 }
 
-/// The clip's mean trunk direction (mid-hip to mid-shoulder, unit per frame).
-fn mean_trunk(poses: &[Pose]) -> Option<Point3> {
+/// The clip's mean trunk direction (mid-hip to mid-shoulder, unit per frame): the first guess
+/// at up.
+pub fn mean_trunk(poses: &[Pose]) -> Option<Point3> {
     let sum = poses.iter().filter_map(|p| normalized(p.segment_vector(Segment::Torso))).fold([0.0; 3], add);
     normalized(sum)
 }
@@ -288,7 +289,7 @@ pub fn ankle_speeds(poses: &[Pose], up: Point3, fps: f64) -> Vec<[f64; 2]> {
             let (pa, pb) = (ankles(&poses[a]), ankles(&poses[b]));
             [0, 1].map(|f| {
                 let v = scale(sub(pb[f], pa[f]), 1.0 / dt);
-                norm(sub(v, scale(up, dot(v, up))))
+                norm(reject(v, up))
             })
         })
         .collect()

@@ -45,17 +45,53 @@ pub struct Document {
     pub extra: serde_json::Map<String, serde_json::Value>,
 }
 
-/// The floor `reconstruct` found under the feet (pose3d's `floor`): the points `p` with
-/// `up · p = height`, `up` a unit vector, in the file's frame.
+/// A floor: the points `p` with `up · p = height`, `up` a unit vector; in a pose3d the one
+/// `reconstruct` found under the feet (its `floor`), in the file's frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Floor {
-    /// The floor's unit normal, pointing up.
+    /// The floor's unit normal, pointing up (into the half-space the body stands in).
     pub up: Point3,
     /// Its offset along `up`, metres.
     pub height: f64,
 }
 
+impl Floor {
+    /// How far `p` is above the floor.
+    pub fn height_of(&self, p: Point3) -> f64 {
+        pointlight_maths::vec3::dot(self.up, p) - self.height
+    }
+}
+
+/// The feet a frame's `contacts` names, `[left, right]`.
+pub const FEET: [&str; 2] = ["left", "right"];
+
+impl Frame {
+    /// The frame's `contacts` as `[left, right]` on the ground; `None` without the field. A
+    /// `contacts` that is not a list of `"left"` and `"right"` is an error showing it.
+    pub fn contacts(&self) -> Result<Option<[bool; 2]>, String> {
+        let Some(value) = self.extra.get("contacts") else { return Ok(None) };
+        let bad = || format!("contacts must be a list of \"left\" and \"right\", got {value}");
+        let mut down = [false; 2];
+        for foot in value.as_array().ok_or_else(bad)? {
+            let side = FEET.iter().position(|f| foot.as_str() == Some(*f)).ok_or_else(bad)?;
+            down[side] = true;
+        }
+        Ok(Some(down))
+    }
+
+    /// Writes `down` (`[left, right]` on the ground) as the frame's `contacts`.
+    pub fn set_contacts(&mut self, down: [bool; 2]) {
+        let feet: Vec<&str> = FEET.into_iter().zip(down).filter(|(_, d)| *d).map(|(f, _)| f).collect();
+        self.extra.insert("contacts".into(), feet.into());
+    }
+}
+
 impl Document {
+    /// Writes `floor` as the document's `floor` ([`Document::floor`] reads it back).
+    pub fn set_floor(&mut self, floor: &Floor) {
+        self.extra.insert("floor".into(), serde_json::json!({ "up": floor.up, "height": floor.height }));
+    }
+
     /// The document's `floor`, when it has one. A `floor` that is not `{"up": [x, y, z] (unit),
     /// "height": h}` with finite numbers within [`METRES`] is an error naming the field.
     pub fn floor(&self) -> Result<Option<Floor>, String> {

@@ -10,10 +10,10 @@
 use crate::harness::{make_views, CameraKind, Settings, View};
 use crate::metrics::{align, mpjpe_root};
 use crate::protocol::{EvalError, Protocol, TEST_SUBJECT};
-use pointlight_lift::{Camera, Lengths, Request, Search};
-use pointlight_maths::vec3::{cross, dot, norm, normalized, scale, sub};
+use pointlight_lift::{Lengths, Request, Search};
+use pointlight_maths::vec3::{add, cross, dot, norm, normalized, reject, sub};
 use pointlight_motion::{ankle_speeds, contacts_in_scene, ContactRules, Floor};
-use pointlight_skeleton::{Joint, Point3, Pose};
+use pointlight_skeleton::{Point3, Pose};
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -76,22 +76,14 @@ fn mid_hips(poses: &[Pose]) -> Vec<Point3> {
     poses.iter().map(Pose::mid_hip).collect()
 }
 
-fn horizontal(v: Point3, up: Point3) -> Point3 {
-    sub(v, scale(up, dot(v, up)))
-}
-
-/// The clip's mean facing along the floor: (left hip − right hip) × up, unit.
+/// The clip's mean facing along the floor ([`pointlight_motion::facing`] of each frame), unit.
 fn facing(poses: &[Pose], up: Point3) -> Option<Point3> {
-    let sum = poses.iter().fold([0.0; 3], |s, p| {
-        let f = cross(sub(p.joint(Joint::LeftHip), p.joint(Joint::RightHip)), up);
-        pointlight_maths::vec3::add(s, normalized(f).unwrap_or([0.0; 3]))
-    });
-    normalized(horizontal(sum, up))
+    normalized(poses.iter().fold([0.0; 3], |s, p| add(s, pointlight_motion::facing(p, up))))
 }
 
 /// The angle (degrees, −180 to 180) from the facing to the direction of travel.
 fn heading(poses: &[Pose], up: Point3) -> Option<f64> {
-    let travel = normalized(horizontal(sub(poses.last()?.mid_hip(), poses.first()?.mid_hip()), up))?;
+    let travel = normalized(reject(sub(poses.last()?.mid_hip(), poses.first()?.mid_hip()), up))?;
     let face = facing(poses, up)?;
     Some(dot(cross(face, travel), up).atan2(dot(face, travel)).to_degrees())
 }
@@ -136,8 +128,8 @@ impl Sums {
         let aligned = align(&path, &truth_path, false);
         self.path_error += aligned.iter().zip(&truth_path).map(|(a, b)| norm(sub(*a, *b))).sum::<f64>();
         self.path_frames += path.len();
-        self.travelled += truth_path.windows(2).map(|w| norm(horizontal(sub(w[1], w[0]), view.up))).sum::<f64>();
-        let net = norm(horizontal(sub(truth_path[truth_path.len() - 1], truth_path[0]), view.up));
+        self.travelled += truth_path.windows(2).map(|w| norm(reject(sub(w[1], w[0]), view.up))).sum::<f64>();
+        let net = norm(reject(sub(truth_path[truth_path.len() - 1], truth_path[0]), view.up));
         if let (true, Some(got), Some(want)) =
             (net >= TRAVELLING_M, heading(&output.poses, output.up), heading(truth, view.up))
         {
@@ -183,24 +175,13 @@ fn outputs(view: &View, prior: &pointlight_prior::Prior) -> Result<[Sums; 3], Ev
     let outcome = request.run(prior)?;
     let poses: Vec<Pose> = outcome.reconstruction.frames.iter().map(|f| f.chosen.pose).collect();
     // Unplaced through a pinhole, each frame's mid-hip at the scale's depth.
-    let unplaced: Vec<Pose> = match options.camera {
-        Camera::Orthographic => poses.clone(),
-        Camera::Pinhole { focal } => outcome
-            .reconstruction
-            .frames
-            .iter()
-            .map(|f| Pose::new(f.chosen.pose.points.map(|q| [q[0], q[1], q[2] - focal / f.scale])))
-            .collect(),
+    let unplaced: Vec<Pose> = match outcome.reconstruction.root_depths(options.camera) {
+        None => poses.clone(),
+        Some(depths) => {
+            poses.iter().zip(depths).map(|(p, z)| Pose::new(p.points.map(|q| [q[0], q[1], q[2] + z]))).collect()
+        }
     };
-    let trunk_up = {
-        let sum = poses.iter().fold([0.0; 3], |s, p| {
-            pointlight_maths::vec3::add(
-                s,
-                normalized(p.segment_vector(pointlight_skeleton::Segment::Torso)).unwrap_or([0.0; 3]),
-            )
-        });
-        normalized(sum).unwrap_or([0.0, 1.0, 0.0])
-    };
+    let trunk_up = pointlight_motion::mean_trunk(&poses).unwrap_or([0.0, 1.0, 0.0]);
     let truth_contacts = contacts_in_scene(&view.truth_in_scene, view.up, fps, &ContactRules::default());
     let mut sums: [Sums; 3] = Default::default();
     let as_unplaced = Output { poses: unplaced, up: trunk_up, contacts: None, floor: None };
