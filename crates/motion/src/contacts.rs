@@ -17,7 +17,7 @@ pub struct ContactRules {
 
 impl Default for ContactRules {
     fn default() -> ContactRules {
-        ContactRules { max_height: 0.08, max_speed: 0.9, fill_gap_s: 0.1, min_contact_s: 0.1 }
+        ContactRules { max_height: 0.10, max_speed: 0.9, fill_gap_s: 0.1, min_contact_s: 0.1 }
     }
 }
 
@@ -77,7 +77,7 @@ mod tests {
     #[test]
     fn a_foot_is_on_the_ground_when_low_and_still() {
         let rules = ContactRules { fill_gap_s: 0.0, min_contact_s: 0.0, ..ContactRules::default() };
-        let heights = [[0.01, 0.2], [0.08, 0.01], [0.09, 0.0]];
+        let heights = [[0.01, 0.2], [0.10, 0.01], [0.11, 0.0]];
         let speeds = [[0.1, 0.1], [0.9, 0.91], [0.0, 0.0]];
         assert_eq!(detect(&heights, &speeds, 30.0, &rules), [[true, false], [true, false], [false, true]]);
     }

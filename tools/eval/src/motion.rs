@@ -24,6 +24,12 @@ pub const NOISE_PX: f64 = 3.0;
 /// A clip counts for the heading when its truth's mid-hip ends this far (metres) from its start.
 pub const TRAVELLING_M: f64 = 1.0;
 
+/// The truth's contacts: the rules `reconstruct` had when this report began (an ankle within
+/// 0.08 m of the floor), kept fixed so that a change of `reconstruct`'s own rules is measured
+/// against the same truth.
+pub const TRUTH_CONTACTS: ContactRules =
+    ContactRules { max_height: 0.08, max_speed: 0.9, fill_gap_s: 0.1, min_contact_s: 0.1 };
+
 /// The held-out subjects: the test subject (no clip of its walks is long enough for the other
 /// reports), a CMU walker on another rig, ACCAD's everyday motion and an acted walk.
 pub const SUBJECTS: [&str; 4] = [TEST_SUBJECT, "008", "Female1", "zombie"];
@@ -182,7 +188,7 @@ fn outputs(view: &View, prior: &pointlight_prior::Prior) -> Result<[Sums; 3], Ev
         }
     };
     let trunk_up = pointlight_motion::mean_trunk(&poses).unwrap_or([0.0, 1.0, 0.0]);
-    let truth_contacts = contacts_in_scene(&view.truth_in_scene, view.up, fps, &ContactRules::default());
+    let truth_contacts = contacts_in_scene(&view.truth_in_scene, view.up, fps, &TRUTH_CONTACTS);
     let mut sums: [Sums; 3] = Default::default();
     let as_unplaced = Output { poses: unplaced, up: trunk_up, contacts: None, floor: None };
     sums[0].add(view, &truth_contacts, &as_unplaced);
@@ -263,7 +269,8 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
          `unplaced` is what `reconstruct` writes (orthographic: no travel along the camera's axis; pinhole: the \
          scale's depth), `root path` adds the path found from the planted feet, `feet held` also holds each planted \
          ankle on the floor. The truth keeps its root motion. Contacts are found on the truth the same way \
-         (`contacts_in_scene`, at the mocap's own up). Skate: the mean speed of an ankle along the floor during the \
+         (`contacts_in_scene`, at the mocap's own up) but at fixed rules (an ankle within {truth_height} m of the \
+         floor; `reconstruct`'s own are {own_height} m, chosen on this report). Skate: the mean speed of an ankle along the floor during the \
          truth's contacts. On the floor: the frames with a true contact where the lowest contacting ankle is within \
          {ON_FLOOR_M} m of the output's floor. Path: the mid-hip's mean distance from the truth's after one rigid alignment of the whole \
          path, and as a share of the distance the truth travels. Heading: the angle from facing to travel against \
@@ -271,6 +278,8 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
          starts. Hip range: the mid-hip's height range along the output's up (unplaced: the mean trunk's), against \
          the truth's.\n\n",
         subjects.join(", "),
+        truth_height = TRUTH_CONTACTS.max_height,
+        own_height = ContactRules::default().max_height,
     );
     for camera in [CameraKind::Orthographic, CameraKind::Pinhole] {
         let _ = writeln!(
