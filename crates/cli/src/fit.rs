@@ -233,7 +233,7 @@ fn train_on(
         .collect();
     let trained = train(&takes, params, &mut on_event).map_err(Failure::input)?;
     let digest = data_digest(&data.train_files);
-    let sources = source_summaries(&data, &trained.report.poses_per_take);
+    let sources = source_summaries(&data, &trained.report);
     let mut prior = trained.prior.with_data(DataOrigin {
         digest,
         files: data.train_files.len() as u64,
@@ -248,24 +248,30 @@ fn train_on(
     Ok((Trained { prior, report: trained.report }, data))
 }
 
-/// Files, subjects, seconds of motion and poses kept of each source folder, sorted by folder.
-fn source_summaries(data: &Data, poses_per_take: &[usize]) -> Vec<SourceSummary> {
-    let mut sources: BTreeMap<&str, (SourceSummary, BTreeSet<&str>)> = BTreeMap::new();
-    for ((sequence, Origin { folder, subject, .. }), &poses) in
-        data.train.iter().zip(&data.train_origins).zip(poses_per_take)
-    {
-        let (source, subjects) = sources.entry(folder).or_insert_with(|| {
-            let empty = SourceSummary { folder: folder.clone(), files: 0, subjects: 0, seconds: 0.0, poses: 0 };
-            (empty, BTreeSet::new())
+/// Files, subjects, bodies, seconds of motion and poses kept of each source folder, sorted by folder.
+fn source_summaries(data: &Data, report: &pointlight_prior::TrainReport) -> Vec<SourceSummary> {
+    type Seen<'a> = (SourceSummary, BTreeSet<&'a str>, BTreeSet<usize>);
+    let mut sources: BTreeMap<&str, Seen<'_>> = BTreeMap::new();
+    let takes = data.train.iter().zip(&data.train_origins).zip(&report.poses_per_take).zip(&report.body_of_take);
+    for (((sequence, Origin { folder, subject, .. }), &poses), body) in takes {
+        let (source, subjects, bodies) = sources.entry(folder.as_str()).or_insert_with(|| {
+            let empty =
+                SourceSummary { folder: folder.clone(), files: 0, subjects: 0, bodies: 0, seconds: 0.0, poses: 0 };
+            (empty, BTreeSet::new(), BTreeSet::new())
         });
         source.files += 1;
         source.seconds += sequence.frames.len() as f64 / sequence.fps;
         source.poses += poses as u64;
-        subjects.insert(subject);
+        subjects.insert(subject.as_str());
+        bodies.extend(*body);
     }
     sources
         .into_values()
-        .map(|(source, subjects)| SourceSummary { subjects: subjects.len() as u64, ..source })
+        .map(|(source, subjects, bodies)| SourceSummary {
+            subjects: subjects.len() as u64,
+            bodies: bodies.len() as u64,
+            ..source
+        })
         .collect()
 }
 
@@ -422,10 +428,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
         }
         for source in &prior.info().data.origin.sources {
             eprintln!(
-                "  {:<24} {:>3} files {:>3} subjects {:>7.1} s {:>6} poses",
+                "  {:<24} {:>3} files {:>3} subjects {:>3} bodies {:>7.1} s {:>6} poses",
                 crate::for_terminal(&source.folder),
                 source.files,
                 source.subjects,
+                source.bodies,
                 source.seconds,
                 source.poses
             );

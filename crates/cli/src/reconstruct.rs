@@ -4,8 +4,8 @@ use crate::{beside, output_failure, refuse_one_file, refuse_overwriting, shell_w
 use clap::ValueEnum;
 use pointlight_lift::{
     sequence::TravelNorm, BoneLengths, Camera, Lengths, Options, Request, ScaleMode, ScaleOptions, ScaleSegments,
-    Search, TrackOptions, DEFAULT_ALPHA, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW, DEFAULT_SIGN_WEIGHT,
-    DEFAULT_SMOOTHING, DEFAULT_STEADINESS, DEFAULT_TRAVEL,
+    Search, TrackOptions, DEFAULT_ALPHA, DEFAULT_PROPORTION_WEIGHT, DEFAULT_SCALE_QUANTILE, DEFAULT_SCALE_WINDOW,
+    DEFAULT_SIGN_WEIGHT, DEFAULT_SMOOTHING, DEFAULT_STEADINESS, DEFAULT_TRAVEL,
 };
 use pointlight_prior::Prior;
 use pointlight_skeleton::pose2d;
@@ -58,6 +58,10 @@ pub struct Args {
     /// from the 2D joints, against the pose prior (0 to 100; 0: the prior alone).
     #[arg(long, default_value_t = DEFAULT_SIGN_WEIGHT, value_parser = |s: &str| pointlight_lift::SIGN_WEIGHT.parse(s))]
     pub sign_weight: f64,
+    /// Weight of the model's body proportions (learned from the bodies of its training data)
+    /// against the clip's evidence when the lengths are estimated (0 to 1000; 0: the clip alone).
+    #[arg(long, default_value_t = DEFAULT_PROPORTION_WEIGHT, value_parser = |s: &str| pointlight_lift::PROPORTION_WEIGHT.parse(s))]
+    pub proportion_weight: f64,
     /// How a joint's move between frames is charged: squared distance or distance (re-tune
     /// --alpha when changing it).
     #[arg(long, value_enum, default_value_t = TravelArg::of(DEFAULT_TRAVEL))]
@@ -260,6 +264,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         travel: args.travel.norm(),
         steadiness: args.steadiness,
         sign_weight: args.sign_weight,
+        proportion_weight: args.proportion_weight,
         search: if args.single { Search::Single } else { Search::Sequence },
         smoothing: args.smoothing,
         top_k: args.top_k,
@@ -306,7 +311,12 @@ pub fn run(args: Args) -> Result<(), Failure> {
     }
     let from_model = pointlight_lift::segment_names(outcome.from_model);
     if !from_model.is_empty() {
-        eprintln!("reconstruct: never seen whole, so taken from the model's proportions: {}", from_model.join(", "));
+        let how = if outcome.from_model.iter().zip(&outcome.from_prior).any(|(m, p)| *m && *p) {
+            "the model's body proportions given the segments measured"
+        } else {
+            "the model's mean body's proportions"
+        };
+        eprintln!("reconstruct: never seen whole, so taken from {how}: {}", from_model.join(", "));
     }
     let raised = pointlight_lift::segment_names(outcome.raised);
     if !raised.is_empty() {

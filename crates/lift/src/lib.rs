@@ -60,7 +60,7 @@ pub use pattern::{FixedSigns, SignPattern, SIGN_PATTERNS};
 /// Bad input to lifting (an annotation file, a bone-length file, a value): the shared input error.
 pub use pointlight_skeleton::InputError as LiftError;
 pub use prepared::{PreparedClip, Solution};
-pub use prior::FactoredPrior;
+pub use prior::{FactoredPrior, UniformPrior};
 pub use proportions::{
     cost_at_lengths, estimate_lengths, refine_lengths, LiftedPath, MeasuredLengths, LENGTH_QUANTILE,
     LENGTH_REFINE_ROUNDS, LENGTH_ROUNDS, LENGTH_SPREAD, REFINE_FRAMES, WIDTH_FLOOR,
@@ -119,6 +119,12 @@ pub const SIGN_WEIGHT: Bounds = Bounds { min: 0.0, max: 100.0, unit: "" };
 /// the best pooled weight at which the network makes no source worse than the GMMs alone.
 pub const DEFAULT_SIGN_WEIGHT: f64 = 0.15;
 
+/// Range of [`Options::proportion_weight`].
+pub const PROPORTION_WEIGHT: Bounds = Bounds { min: 0.0, max: 1e3, unit: "" };
+
+/// Default [`Options::proportion_weight`].
+pub const DEFAULT_PROPORTION_WEIGHT: f64 = 0.0;
+
 /// Frame rate written to the output when the annotations carry none.
 pub const DEFAULT_FPS: f64 = 30.0;
 
@@ -148,6 +154,9 @@ pub struct Options {
     /// Weight of the prior's sign model (its log-probability of each configuration's depth
     /// signs, added to the log-prior); 0, or a prior without one, scores by the GMMs alone.
     pub sign_weight: f64,
+    /// Weight of the prior's body proportions (minus their log-density) in the cost the
+    /// lengths' refinement minimises when no lengths are given; 0: the clip's evidence alone.
+    pub proportion_weight: f64,
     /// Whether frames are solved together or each alone.
     pub search: Search,
     /// Standard deviation in frames of the temporal smoothing of the clicks ([`smooth_tracks`])
@@ -193,6 +202,9 @@ impl Options {
         ALPHA.check(self.alpha).map_err(|m| LiftError::parameter(format!("alpha {m}")))?;
         STEADINESS.check(self.steadiness).map_err(|m| LiftError::parameter(format!("steadiness {m}")))?;
         SIGN_WEIGHT.check(self.sign_weight).map_err(|m| LiftError::parameter(format!("the sign weight {m}")))?;
+        PROPORTION_WEIGHT
+            .check(self.proportion_weight)
+            .map_err(|m| LiftError::parameter(format!("the proportion weight {m}")))?;
         if let Camera::Pinhole { focal } = self.camera {
             FOCAL.check(focal).map_err(|m| LiftError::parameter(format!("the focal length {m}")))?;
         }
@@ -225,6 +237,7 @@ impl Default for Options {
             travel: DEFAULT_TRAVEL,
             steadiness: DEFAULT_STEADINESS,
             sign_weight: DEFAULT_SIGN_WEIGHT,
+            proportion_weight: DEFAULT_PROPORTION_WEIGHT,
             search: Search::Sequence,
             smoothing: DEFAULT_SMOOTHING,
             top_k: 0,

@@ -91,12 +91,13 @@ impl PreparedClip {
     /// of `start` ([`estimate_lengths`]; a pinhole's perspective is not corrected for).
     pub fn measure_lengths(
         &self,
+        prior: &impl FactoredPrior,
         start: &BoneLengths,
         options: &Options,
         height: f64,
     ) -> Result<MeasuredLengths, LiftError> {
         let tracks = &self.tracks;
-        estimate_lengths(&tracks.points, &tracks.seen, &self.numbers, start, &options.scale, height)
+        estimate_lengths(prior, &tracks.points, &tracks.seen, &self.numbers, start, &options.scale, height)
     }
 
     /// Each frame's scale at `lengths` (known to within `spread`): estimated from the tracks, and
@@ -212,7 +213,7 @@ impl PreparedClip {
     ) -> Result<(Solution, MeasuredLengths), LiftError> {
         let tracks = &self.tracks;
         stage("measuring the bone lengths on the clip");
-        let mut measured = self.measure_lengths(start, options, height)?;
+        let mut measured = self.measure_lengths(prior, start, options, height)?;
         let spread = LENGTH_SPREAD;
         let frames = self.numbers.len();
         if let Camera::Pinhole { focal } = options.camera {
@@ -221,6 +222,7 @@ impl PreparedClip {
             // solution at the first measure.
             let factors = self.solve(prior, &measured.lengths, spread, options)?.depth_factors(focal);
             measured = estimate_lengths_corrected(
+                prior,
                 &tracks.points,
                 &tracks.seen,
                 &factors,

@@ -5,6 +5,7 @@
 //! torso bit of `u`), the coupling term only torso, shoulders and hips (3 bits). Implementations
 //! must honour that; the search never evaluates a full 2048-pose scan.
 
+use pointlight_prior::proportions::GROUP_COUNT;
 use pointlight_skeleton::pose2d::Points2;
 use pointlight_skeleton::{Pose, SEGMENT_COUNT};
 
@@ -45,6 +46,26 @@ pub trait FactoredPrior {
         None
     }
 
+    /// Minus the log-density (up to a constant) of the body proportions of `lengths`, from the
+    /// bodies the prior was trained on; 0 (the default) when it knows none.
+    fn proportion_penalty(&self, lengths: &[f64; SEGMENT_COUNT]) -> f64 {
+        let _ = lengths;
+        0.0
+    }
+
+    /// `lengths` with each proportion group not `known`
+    /// ([`PROPORTION_GROUPS`](pointlight_prior::proportions::PROPORTION_GROUPS) order) at its
+    /// most likely length given the known ones; `None` (the default) when the prior knows no
+    /// bodies.
+    fn proportions_given(
+        &self,
+        lengths: &[f64; SEGMENT_COUNT],
+        known: &[bool; GROUP_COUNT],
+    ) -> Option<[f64; SEGMENT_COUNT]> {
+        let _ = (lengths, known);
+        None
+    }
+
     /// Per frame of a clip's 2D joints at `fps`, each segment's log-odds of pointing towards the
     /// camera, from a learned sign model; `None` (the default) when the prior has none.
     fn sign_logits(&self, frames: &[Points2], fps: f64) -> Option<Vec<[f64; SEGMENT_COUNT]>> {
@@ -55,6 +76,25 @@ pub trait FactoredPrior {
     /// The whole log-prior of one pose (used by references and reports, not by the search).
     fn log_prior(&self, pose: &Pose) -> f64 {
         self.upper_term(pose) + self.lower_term(pose) + self.coupling_term(pose)
+    }
+}
+
+/// A prior with no opinion: every pose alike, so that a reconstruction rests on the geometry,
+/// the travel and the overshoot alone (the references of tests and of the evaluation).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct UniformPrior;
+
+impl FactoredPrior for UniformPrior {
+    fn upper_term(&self, _: &Pose) -> f64 {
+        0.0
+    }
+
+    fn lower_term(&self, _: &Pose) -> f64 {
+        0.0
+    }
+
+    fn coupling_term(&self, _: &Pose) -> f64 {
+        0.0
     }
 }
 
@@ -91,5 +131,17 @@ impl FactoredPrior for pointlight_prior::Prior {
 
     fn sign_logits(&self, frames: &[Points2], fps: f64) -> Option<Vec<[f64; SEGMENT_COUNT]>> {
         self.signs().map(|model| model.logits(frames, fps))
+    }
+
+    fn proportion_penalty(&self, lengths: &[f64; SEGMENT_COUNT]) -> f64 {
+        self.bone_lengths().proportions.as_ref().map_or(0.0, |p| p.penalty(lengths))
+    }
+
+    fn proportions_given(
+        &self,
+        lengths: &[f64; SEGMENT_COUNT],
+        known: &[bool; GROUP_COUNT],
+    ) -> Option<[f64; SEGMENT_COUNT]> {
+        self.bone_lengths().proportions.as_ref()?.conditional(lengths, known)
     }
 }

@@ -11,6 +11,7 @@ use crate::scale::{
 use crate::{
     sequence, BoneLengths, FactoredPrior, FrameCandidates, LiftError, Options, Points2, Projection, SignPattern,
 };
+use pointlight_prior::proportions::PROPORTION_GROUPS;
 use pointlight_skeleton::{Pose, Segment, JOINT_COUNT, SEGMENT_COUNT};
 use rayon::prelude::*;
 
@@ -53,6 +54,10 @@ pub struct MeasuredLengths {
     pub measured: [bool; SEGMENT_COUNT],
     /// Whether each segment was measured under [`WIDTH_FLOOR`] and raised to it (widths only).
     pub raised: [bool; SEGMENT_COUNT],
+    /// Whether each segment's length is the prior's proportion given the segments the clip
+    /// measured ([`FactoredPrior::proportions_given`]): those not measured, when the prior knows
+    /// bodies.
+    pub from_prior: [bool; SEGMENT_COUNT],
     /// The proportions the estimate started from (the model's), which bound the widths' search.
     pub proportions: BoneLengths,
 }
@@ -61,6 +66,7 @@ pub struct MeasuredLengths {
 /// proportions of `start`. Only the points in `seen` count: a segment is measured on the frames
 /// that saw both its ends. `numbers` are the frames' numbers, for errors.
 pub fn estimate_lengths(
+    prior: &impl FactoredPrior,
     frames: &[Points2],
     seen: &[[bool; JOINT_COUNT]],
     numbers: &[u64],
@@ -69,13 +75,15 @@ pub fn estimate_lengths(
     height: f64,
 ) -> Result<MeasuredLengths, LiftError> {
     let factors = vec![NO_DEPTH_CORRECTION; frames.len()];
-    estimate_lengths_corrected(frames, seen, &factors, numbers, start, options, height)
+    estimate_lengths_corrected(prior, frames, seen, &factors, numbers, start, options, height)
 }
 
 /// [`estimate_lengths`] through a pinhole: each frame's image lengths, and its scale's bounds,
 /// multiplied by its segments' depth `factors` (Z / Z_root in a first solution), since a segment
 /// nearer the camera than the root looks longer than it is at the root's depth.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn estimate_lengths_corrected(
+    prior: &impl FactoredPrior,
     frames: &[Points2],
     seen: &[[bool; JOINT_COUNT]],
     factors: &[DepthFactors],
@@ -88,6 +96,7 @@ pub(crate) fn estimate_lengths_corrected(
     let mut lengths = start;
     let mut measured = [false; SEGMENT_COUNT];
     let mut raised = [false; SEGMENT_COUNT];
+    let mut from_prior = [false; SEGMENT_COUNT];
     let mut metric = Vec::with_capacity(frames.len());
     for _ in 0..LENGTH_ROUNDS {
         let scales = estimate_scales_corrected(frames, seen, factors, numbers, &lengths, options)?;
@@ -137,21 +146,20 @@ pub(crate) fn estimate_lengths_corrected(
             (true, true) => floors[i],
             (true, false) => measures[i],
         });
+        // A segment never measured takes the prior's proportion given the segments measured. A
+        // raised width keeps its floor: the prior would pull a narrow body back to the mean.
+        let known = PROPORTION_GROUPS.map(|g| g.iter().all(|s| measured[s.index()] && !raised[s.index()]));
+        let filled = match prior.proportions_given(&filled, &known) {
+            Some(given) => {
+                from_prior = measured.map(|m| !m);
+                std::array::from_fn(|i| if measured[i] { filled[i] } else { given[i] })
+            }
+            None => filled,
+        };
         lengths = BoneLengths::new(filled)?.scaled_to_height(height)?;
     }
-    Ok(MeasuredLengths { lengths, measured, raised, proportions: start })
+    Ok(MeasuredLengths { lengths, measured, raised, from_prior, proportions: start })
 }
-
-/// Segments refined as one length: a left-right pair, or a segment alone.
-const GROUPS: [&[Segment]; 7] = [
-    &[Segment::Shoulders],
-    &[Segment::LeftUpperArm, Segment::RightUpperArm],
-    &[Segment::LeftForearm, Segment::RightForearm],
-    &[Segment::Hips],
-    &[Segment::LeftThigh, Segment::RightThigh],
-    &[Segment::LeftShin, Segment::RightShin],
-    &[Segment::Torso],
-];
 
 /// Relative steps of the coordinate search over the groups' lengths, coarse to fine.
 const REFINE_STEPS: [f64; 4] = [0.04, 0.02, 0.01, 0.005];
@@ -217,7 +225,8 @@ pub struct LiftedPath<'a> {
 
 /// The cost of `path`'s configurations at `lengths` (scales estimated from them): the sequence
 /// cost (travel between the frames that follow each other + α · (−log-prior)) plus a fixed weight
-/// times each seen segment's squared overshoot of its length, in metres at the frame's scale.
+/// times each seen segment's squared overshoot of its length, in metres at the frame's scale,
+/// plus [`Options::proportion_weight`] times the prior's proportion penalty of the lengths.
 pub fn cost_at_lengths(
     path: &LiftedPath,
     prior: &(impl FactoredPrior + Sync),
@@ -248,7 +257,7 @@ pub fn cost_at_lengths(
         }
         previous = Some(pose);
     }
-    Ok(cost)
+    Ok(cost + options.proportion_weight * prior.proportion_penalty(&lengths.0))
 }
 
 /// The lengths near `measured`'s that make `path` cheapest ([`cost_at_lengths`]), at the same height:
@@ -300,7 +309,7 @@ pub fn refine_lengths(
         }
     }
     for step in REFINE_STEPS {
-        for group in GROUPS.into_iter().filter(|g| all_measured(g)) {
+        for group in PROPORTION_GROUPS.into_iter().filter(|g| all_measured(g)) {
             if !move_group(&mut best, group, 1.0 + step, 1, &|_| true)? {
                 move_group(&mut best, group, 1.0 - step, 1, &|_| true)?;
             }
@@ -313,6 +322,9 @@ pub fn refine_lengths(
 mod tests {
     use super::*;
     use crate::ScaleMode;
+
+    // A prior that knows no bodies: the clip's measure and the start's shares alone.
+    use crate::UniformPrior as NoBodies;
 
     /// A stick figure in the image plane at `scale` px/m whose limbs swing in and out of depth:
     /// each frame projects the 3-D segments orthographically.
@@ -368,7 +380,8 @@ mod tests {
         let numbers: Vec<u64> = (0..frames.len() as u64).collect();
         let options = ScaleOptions { mode: ScaleMode::Sequence, ..ScaleOptions::default() };
         let seen = vec![[true; JOINT_COUNT]; frames.len()];
-        let got = estimate_lengths(&frames, &seen, &numbers, &start, &options, truth.implied_height()).unwrap();
+        let got =
+            estimate_lengths(&NoBodies, &frames, &seen, &numbers, &start, &options, truth.implied_height()).unwrap();
         assert_eq!(got.raised, [false; SEGMENT_COUNT], "narrow, but seen at full width");
         let got = got.lengths;
         assert!((got.implied_height() - truth.implied_height()).abs() < 1e-9);
@@ -378,7 +391,7 @@ mod tests {
         }
         // The start's proportions are far off: it is the clip that was measured.
         assert!((start.scaled_to_height(truth.implied_height()).unwrap().get(Segment::Shoulders) / 0.26 - 1.0) > 0.2);
-        assert!(estimate_lengths(&frames, &seen, &numbers, &start, &options, f64::NAN).is_err());
+        assert!(estimate_lengths(&NoBodies, &frames, &seen, &numbers, &start, &options, f64::NAN).is_err());
     }
 
     #[test]
@@ -412,9 +425,10 @@ mod tests {
         let worst = |got: &MeasuredLengths| {
             Segment::ALL.iter().map(|s| (got.lengths.get(*s) / truth.get(*s) - 1.0).abs()).fold(0.0, f64::max)
         };
-        let plain = estimate_lengths(&frames, &seen, &numbers, &truth, &options, height).unwrap();
+        let plain = estimate_lengths(&NoBodies, &frames, &seen, &numbers, &truth, &options, height).unwrap();
         let corrected =
-            estimate_lengths_corrected(&frames, &seen, &factors, &numbers, &truth, &options, height).unwrap();
+            estimate_lengths_corrected(&NoBodies, &frames, &seen, &factors, &numbers, &truth, &options, height)
+                .unwrap();
         assert!(worst(&corrected) < 0.02, "corrected: {:.3}", worst(&corrected));
         assert!(worst(&plain) > 2.0 * worst(&corrected), "at the root's depth: {:.3}", worst(&plain));
     }
@@ -435,7 +449,8 @@ mod tests {
         let numbers: Vec<u64> = (0..frames.len() as u64).collect();
         let seen = vec![[true; JOINT_COUNT]; frames.len()];
         let options = ScaleOptions { mode: ScaleMode::Sequence, ..ScaleOptions::default() };
-        let got = estimate_lengths(&frames, &seen, &numbers, &truth, &options, truth.implied_height()).unwrap();
+        let got =
+            estimate_lengths(&NoBodies, &frames, &seen, &numbers, &truth, &options, truth.implied_height()).unwrap();
         let widths = [Segment::Shoulders, Segment::Hips];
         for s in Segment::ALL {
             assert_eq!(got.raised[s.index()], widths.contains(&s), "{}", s.name());
@@ -457,18 +472,51 @@ mod tests {
         let mut seen = vec![[true; JOINT_COUNT]; frames.len()];
         seen.iter_mut().for_each(|s| s[Joint::RightWrist.index()] = false);
         let options = ScaleOptions { mode: ScaleMode::Sequence, ..ScaleOptions::default() };
-        let got = estimate_lengths(&frames, &seen, &numbers, &truth, &options, truth.implied_height()).unwrap();
+        let got =
+            estimate_lengths(&NoBodies, &frames, &seen, &numbers, &truth, &options, truth.implied_height()).unwrap();
         assert!(got.measured.iter().all(|m| *m), "the left forearm measures the right one");
         let r = got.lengths.get(Segment::RightForearm) / truth.get(Segment::RightForearm);
         assert!((r - 1.0).abs() < 0.02, "{r}");
         // Neither wrist seen: both forearms come from the start's share, flagged.
         seen.iter_mut().for_each(|s| s[Joint::LeftWrist.index()] = false);
-        let got = estimate_lengths(&frames, &seen, &numbers, &truth, &options, truth.implied_height()).unwrap();
+        let got =
+            estimate_lengths(&NoBodies, &frames, &seen, &numbers, &truth, &options, truth.implied_height()).unwrap();
         assert!(!got.measured[Segment::LeftForearm.index()] && !got.measured[Segment::RightForearm.index()]);
         assert!(got.measured[Segment::LeftUpperArm.index()]);
         let r = got.lengths.get(Segment::LeftForearm) / truth.get(Segment::LeftForearm);
         assert!((r - 1.0).abs() < 0.03, "{r}");
         let nothing = vec![[false; JOINT_COUNT]; frames.len()];
-        assert!(estimate_lengths(&frames, &nothing, &numbers, &truth, &options, 1.7).is_err());
+        assert!(estimate_lengths(&NoBodies, &frames, &nothing, &numbers, &truth, &options, 1.7).is_err());
+    }
+
+    #[test]
+    fn a_segment_never_seen_takes_the_prior_proportion_given_the_measured_ones() {
+        use pointlight_skeleton::Joint;
+        let prior = pointlight_prior::Prior::released();
+        let bodies = prior.bone_lengths().proportions.clone().expect("the released model has a proportion prior");
+        let truth = BoneLengths::new([0.36, 0.29, 0.25, 0.29, 0.25, 0.19, 0.47, 0.49, 0.47, 0.49, 0.49]).unwrap();
+        let frames = clip(&truth, 250.0, 150);
+        let numbers: Vec<u64> = (0..frames.len() as u64).collect();
+        let mut seen = vec![[true; JOINT_COUNT]; frames.len()];
+        for s in seen.iter_mut() {
+            s[Joint::LeftWrist.index()] = false;
+            s[Joint::RightWrist.index()] = false;
+        }
+        let options = ScaleOptions { mode: ScaleMode::Sequence, ..ScaleOptions::default() };
+        let height = truth.implied_height();
+        let got = estimate_lengths(&prior, &frames, &seen, &numbers, &truth, &options, height).unwrap();
+        let forearms = [Segment::LeftForearm, Segment::RightForearm];
+        for s in Segment::ALL {
+            assert_eq!(got.from_prior[s.index()], forearms.contains(&s), "{s:?}");
+        }
+        // The forearms are the conditional given every other group, at the measured size.
+        let mut known = [true; pointlight_prior::proportions::GROUP_COUNT];
+        known[2] = false;
+        let want = bodies.conditional(&got.lengths.0, &known).unwrap();
+        let r = got.lengths.get(Segment::LeftForearm) / want[Segment::LeftForearm.index()];
+        assert!((r - 1.0).abs() < 1e-9, "{r}");
+        let without = estimate_lengths(&NoBodies, &frames, &seen, &numbers, &truth, &options, height).unwrap();
+        assert_ne!(without.lengths.get(Segment::LeftForearm), got.lengths.get(Segment::LeftForearm));
+        assert!(without.from_prior.iter().all(|f| !f));
     }
 }

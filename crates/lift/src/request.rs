@@ -81,10 +81,13 @@ pub struct Outcome {
     pub lengths: BoneLengths,
     /// Where they came from.
     pub lengths_used: LengthsUsed,
-    /// Segments the clip never showed whole, whose lengths are the model's proportions.
+    /// Segments the clip never showed whole, whose lengths are the model's: its proportion
+    /// prior's given the measured segments (`from_prior`), else the mean body's share.
     pub from_model: [bool; SEGMENT_COUNT],
     /// Segments never seen facing the camera, raised to [`crate::WIDTH_FLOOR`] of the model's proportion.
     pub raised: [bool; SEGMENT_COUNT],
+    /// Segments whose lengths are the proportion prior's given the measured segments.
+    pub from_prior: [bool; SEGMENT_COUNT],
     /// Whether the annotations gave their frame rate (else [`crate::DEFAULT_FPS`] was assumed).
     pub fps_given: bool,
     /// Why the clip was not placed in the scene when [`Outcome::place`] was asked to.
@@ -124,10 +127,12 @@ impl Request<'_> {
         let mut with_mean = |height: Option<f64>| -> Result<_, LiftError> {
             let lengths = height.map_or_else(mean, |h| mean()?.scaled_to_height(h))?;
             let used = LengthsUsed::Mean { scaled: height.is_some() };
-            Ok((at_lengths(&lengths)?, lengths, used, unmeasured, unmeasured))
+            Ok((at_lengths(&lengths)?, lengths, used, unmeasured, unmeasured, unmeasured))
         };
-        let (reconstruction, lengths, lengths_used, from_model, raised) = match &request.lengths {
-            Lengths::Given(lengths) => (at_lengths(lengths)?, *lengths, LengthsUsed::Given, unmeasured, unmeasured),
+        let (reconstruction, lengths, lengths_used, from_model, raised, from_prior) = match &request.lengths {
+            Lengths::Given(lengths) => {
+                (at_lengths(lengths)?, *lengths, LengthsUsed::Given, unmeasured, unmeasured, unmeasured)
+            }
             Lengths::Mean { height } => with_mean(*height)?,
             Lengths::Estimated { height } if single => with_mean(*height)?,
             Lengths::Estimated { height } | Lengths::Measured { height } => {
@@ -136,7 +141,15 @@ impl Request<'_> {
                 let (solved, measured) =
                     clip.solve_measuring_lengths(prior, &start, options, (at, LENGTH_REFINE_ROUNDS), stage)?;
                 let used = LengthsUsed::Estimated { scaled: height.is_some() };
-                (clip.result(&solved, options)?, measured.lengths, used, measured.measured.map(|m| !m), measured.raised)
+                let from_model = measured.measured.map(|m| !m);
+                (
+                    clip.result(&solved, options)?,
+                    measured.lengths,
+                    used,
+                    from_model,
+                    measured.raised,
+                    measured.from_prior,
+                )
             }
         };
         Ok(Outcome {
@@ -145,6 +158,7 @@ impl Request<'_> {
             lengths_used,
             from_model,
             raised,
+            from_prior,
             fps_given: annotations.fps.is_some(),
             not_placed: None,
         })
@@ -200,7 +214,23 @@ impl Outcome {
                 document.extra.insert(key.into(), names.into());
             }
         }
+        let sources: serde_json::Map<String, serde_json::Value> =
+            Segment::ALL.iter().map(|s| (s.name().to_string(), self.length_source(*s).into())).collect();
+        document.extra.insert("bone_length_sources".into(), sources.into());
         document
+    }
+
+    /// Where `segment`'s length came from, as pose3d's `bone_length_sources` says it.
+    pub fn length_source(&self, segment: Segment) -> &'static str {
+        let i = segment.index();
+        match self.lengths_used {
+            LengthsUsed::Given => "given",
+            LengthsUsed::Mean { .. } => "mean body",
+            LengthsUsed::Estimated { .. } if self.from_prior[i] => "proportion prior given the measured segments",
+            LengthsUsed::Estimated { .. } if self.raised[i] => "clip, raised to the width floor",
+            LengthsUsed::Estimated { .. } if self.from_model[i] => "mean body's share",
+            LengthsUsed::Estimated { .. } => "clip",
+        }
     }
 }
 

@@ -43,20 +43,8 @@ fn expected_half_chord_matches_numerical_integration() {
     assert!((expected_half_chord(r, 0.5 * r, 0.0) - (r * r - 0.25 * r * r).sqrt()).abs() < 1e-12);
 }
 
-/// A prior with no opinion: the path's cost is its travel and the overshoot alone.
-struct Flat;
-
-impl FactoredPrior for Flat {
-    fn upper_term(&self, _: &Pose) -> f64 {
-        0.0
-    }
-    fn lower_term(&self, _: &Pose) -> f64 {
-        0.0
-    }
-    fn coupling_term(&self, _: &Pose) -> f64 {
-        0.0
-    }
-}
+// A prior with no opinion: the path's cost is its travel and the overshoot alone.
+use pointlight_lift::UniformPrior as Flat;
 
 /// A clip seen whole through an orthographic camera (principal point 320, 240), every frame
 /// following the one before, with the configurations chosen: what the refinement reads.
@@ -159,7 +147,13 @@ fn the_true_lengths_make_the_true_path_cheapest_and_refinement_finds_them() {
     // Only the swinging limbs are measured: the rigid torso, shoulders and hips keep their shares.
     let limbs = Segment::ALL.map(|s| !matches!(s, Segment::Torso | Segment::Shoulders | Segment::Hips));
     let raised = [false; SEGMENT_COUNT];
-    let measured = MeasuredLengths { lengths: start, measured: limbs, raised, proportions: truth };
+    let measured = MeasuredLengths {
+        lengths: start,
+        measured: limbs,
+        raised,
+        from_prior: [false; SEGMENT_COUNT],
+        proportions: truth,
+    };
     let refined = refine_lengths(&path, &Flat, &measured, 0.0, &options).unwrap();
     assert!((refined.implied_height() - height).abs() < 1e-9);
     assert!(cost(&refined) < cost(&start));
@@ -272,7 +266,8 @@ fn widths_measured_far_short_by_a_person_never_facing_the_camera_are_searched_ba
     }
     let start = start.scaled_to_height(truth.implied_height()).unwrap();
     let (measured, raised) = ([true; SEGMENT_COUNT], [false; SEGMENT_COUNT]);
-    let measured = MeasuredLengths { lengths: start, measured, raised, proportions: truth };
+    let measured =
+        MeasuredLengths { lengths: start, measured, raised, from_prior: [false; SEGMENT_COUNT], proportions: truth };
     let clip = SeenClip::new(points, configs);
     let refined = refine_lengths(&clip.path(), &prior, &measured, 0.0, &one_scale()).unwrap();
     for s in [Segment::Shoulders, Segment::Hips] {

@@ -4,6 +4,7 @@
 #![warn(missing_docs)]
 
 pub mod eigen;
+pub mod linear;
 pub mod mat3;
 pub mod vec3;
 

@@ -1,14 +1,19 @@
-//! Bone-length statistics of the training data: the default segment lengths of `reconstruct`.
+//! Bone-length statistics of the training data: the default segment lengths of `reconstruct`,
+//! and the proportions of every distinct body.
 
+use crate::proportions::ProportionPrior;
 use pointlight_skeleton::{Pose, Segment, SEGMENT_COUNT};
 
-/// Mean and standard deviation of each segment's length, in [`Segment`] order, metres.
+/// Mean and standard deviation of each segment's length, in [`Segment`] order, metres, over the
+/// poses of the takes that make the default body; and the proportion prior of all the bodies.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BoneLengthStats {
     /// Mean length of each segment.
     pub mean: [f64; SEGMENT_COUNT],
     /// Standard deviation of each segment's length over the training poses.
     pub std: [f64; SEGMENT_COUNT],
+    /// The proportions of the training data's distinct bodies, when it has enough of them.
+    pub proportions: Option<ProportionPrior>,
 }
 
 impl BoneLengthStats {
@@ -33,7 +38,7 @@ impl BoneLengthStats {
             }
         }
         std.iter_mut().for_each(|v| *v = (*v / n as f64).sqrt());
-        Some(BoneLengthStats { mean, std })
+        Some(BoneLengthStats { mean, std, proportions: None })
     }
 
     /// Mean length of `segment`, metres.

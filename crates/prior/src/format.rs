@@ -19,6 +19,7 @@ use crate::info::{
     DataOrigin, DataSummary, HeldOut, ModelInfo, SignFit, SignTraining, SourceSummary, TermLikelihoods, TrainParams,
     Weighting,
 };
+use crate::proportions::{ProportionPrior, GROUP_COUNT};
 use crate::signs::SignModel;
 use pointlight_gmm::GaussianMixture;
 use pointlight_mlp::Mlp;
@@ -29,7 +30,7 @@ use sha2::{Digest, Sha256};
 /// The first 8 bytes of every model file.
 pub const MAGIC: [u8; 8] = *b"PLPRIOR\x1a";
 /// The only layout this build reads and writes. Bump on any change to `Payload` or the header.
-pub const FORMAT_VERSION: u32 = 4;
+pub const FORMAT_VERSION: u32 = 5;
 const HEADER_LEN: usize = 20;
 const CHECKSUM_LEN: usize = 32;
 /// Far above a real model (~300 KB); bounds every allocation made while decoding.
@@ -133,6 +134,7 @@ struct StoredSource {
     folder: String,
     files: u64,
     subjects: u64,
+    bodies: u64,
     seconds: f64,
     poses: u64,
 }
@@ -156,6 +158,15 @@ struct StoredHeldOut {
 struct StoredBones {
     mean: [f64; SEGMENT_COUNT],
     std: [f64; SEGMENT_COUNT],
+    proportions: Option<StoredProportions>,
+}
+
+/// See [`ProportionPrior::new`].
+#[derive(Serialize, Deserialize)]
+struct StoredProportions {
+    mean: [f64; GROUP_COUNT],
+    covariance: [[f64; GROUP_COUNT]; GROUP_COUNT],
+    bodies: u32,
 }
 
 impl StoredInfo {
@@ -190,10 +201,11 @@ impl StoredInfo {
         let DataOrigin { digest, files, excluded_subjects, sources, frame_rates, lengths_from } = origin;
         let sources = sources
             .into_iter()
-            .map(|SourceSummary { folder, files, subjects, seconds, poses }| StoredSource {
+            .map(|SourceSummary { folder, files, subjects, bodies, seconds, poses }| StoredSource {
                 folder,
                 files,
                 subjects,
+                bodies,
                 seconds,
                 poses,
             })
@@ -296,6 +308,7 @@ impl StoredInfo {
                             folder: s.folder,
                             files: s.files,
                             subjects: s.subjects,
+                            bodies: s.bodies,
                             seconds: s.seconds,
                             poses: s.poses,
                         })
@@ -448,7 +461,15 @@ pub(crate) fn encode(
         upper: arrays(upper),
         lower: arrays(lower),
         coupling: arrays(coupling),
-        bones: StoredBones { mean: bones.mean, std: bones.std },
+        bones: StoredBones {
+            mean: bones.mean,
+            std: bones.std,
+            proportions: bones.proportions.as_ref().map(|p| StoredProportions {
+                mean: p.mean,
+                covariance: p.covariance,
+                bodies: p.bodies,
+            }),
+        },
         signs: signs.map(|m| {
             m.net()
                 .layers()
@@ -538,7 +559,19 @@ pub(crate) fn decode(bytes: &[u8], origin: &str) -> Result<Stored, ModelError> {
     let upper = gmm("upper", payload.upper, UPPER_DIM)?;
     let lower = gmm("lower", payload.lower, LOWER_DIM)?;
     let coupling = gmm("coupling", payload.coupling, COUPLING_DIM)?;
-    let bones = BoneLengthStats { mean: payload.bones.mean, std: payload.bones.std };
+    let proportions = payload
+        .bones
+        .proportions
+        .map(|p| {
+            ProportionPrior::new(p.mean, p.covariance, p.bodies).ok_or_else(|| {
+                err(ModelErrorKind::Corrupt(
+                    "the proportion prior's covariance is not symmetric positive definite, or a value is not finite"
+                        .into(),
+                ))
+            })
+        })
+        .transpose()?;
+    let bones = BoneLengthStats { mean: payload.bones.mean, std: payload.bones.std, proportions };
     let signs =
         payload.signs.map(|layers| sign_model(layers).map_err(|e| err(ModelErrorKind::Corrupt(e)))).transpose()?;
     Ok(Stored { upper, lower, coupling, bones, signs, info })
@@ -622,6 +655,7 @@ mod tests {
                         folder: "cmu/001".into(),
                         files: 2,
                         subjects: 1,
+                        bodies: 1,
                         seconds: 1.5,
                         poses: 3,
                     }],
@@ -646,17 +680,20 @@ mod tests {
             (inputs, outputs, weights, (0..outputs).map(|o| o as f64 / 4.0).collect())
         };
         let net = Mlp::from_parts(vec![layer(inputs, hidden), layer(hidden, SEGMENT_COUNT)]).unwrap();
+        let covariance = std::array::from_fn(|i| std::array::from_fn(|j| if i == j { 0.01 } else { 0.002 }));
+        let proportions = ProportionPrior::new(std::array::from_fn(|g| g as f64 / 8.0 - 0.375), covariance, 5);
         let bones = BoneLengthStats {
             mean: std::array::from_fn(|i| 0.25 + i as f64 / 16.0),
             std: std::array::from_fn(|i| i as f64 / 64.0),
+            proportions: Some(proportions.unwrap()),
         };
         (gmm(1.0), gmm(2.0), gmm(0.5), bones, SignModel::new(net).unwrap(), info)
     }
 
-    /// The bytes of `golden_contents` in format version 4 (version 3's, checked the same way, plus
-    /// each source's subject count): a change of layout has to show here (and come with a new
-    /// FORMAT_VERSION).
-    const GOLDEN: &[u8] = include_bytes!("../testdata/golden-format-v4.bin");
+    /// The bytes of `golden_contents` in format version 5 (version 4's, checked the same way, plus
+    /// each source's body count and the proportion prior): a change of layout has to show here
+    /// (and come with a new FORMAT_VERSION).
+    const GOLDEN: &[u8] = include_bytes!("../testdata/golden-format-v5.bin");
 
     #[test]
     fn the_layout_is_the_committed_one() {
@@ -667,6 +704,8 @@ mod tests {
         assert_eq!(used, body.len());
         assert_eq!(payload.info.into_info(), info);
         assert_eq!((payload.bones.mean, payload.bones.std), (bones.mean, bones.std));
+        let (stored, want) = (payload.bones.proportions.unwrap(), bones.proportions.unwrap());
+        assert_eq!((stored.mean, stored.covariance, stored.bodies), (want.mean, want.covariance, want.bodies));
         for (stored, gmm) in [(payload.upper, upper), (payload.lower, lower), (payload.coupling, coupling)] {
             let parts = (gmm.dim() as u64, gmm.weights().to_vec(), gmm.means().to_vec(), gmm.covariances().to_vec());
             assert_eq!((stored.dim, stored.weights, stored.means, stored.covariances), parts);
@@ -680,6 +719,26 @@ mod tests {
             .map(|l| (l.inputs() as u64, l.outputs() as u64, l.weights().to_vec(), l.bias().to_vec()))
             .collect();
         assert_eq!(stored, layers);
+    }
+
+    #[test]
+    fn a_forged_proportion_prior_is_refused_by_name() {
+        let bytes = test_prior().to_bytes();
+        let body = &bytes[HEADER_LEN..bytes.len() - CHECKSUM_LEN];
+        let identity = std::array::from_fn(|i| std::array::from_fn(|j| if i == j { 0.01 } else { 0.0 }));
+        let mut asymmetric = identity;
+        asymmetric[0][1] = 0.005;
+        let mut negative = identity;
+        negative[3][3] = -0.01;
+        for covariance in [asymmetric, negative, [[f64::NAN; GROUP_COUNT]; GROUP_COUNT]] {
+            let (mut payload, _): (Payload, usize) = bincode::serde::decode_from_slice(body, config()).unwrap();
+            payload.bones.proportions = Some(StoredProportions { mean: [0.0; GROUP_COUNT], covariance, bodies: 5 });
+            let forged = reseal(&bytes, |b| *b = bincode::serde::encode_to_vec(&payload, config()).unwrap());
+            let ModelErrorKind::Corrupt(message) = decode(&forged, "m.bin").err().unwrap().kind else {
+                panic!("not refused as corrupt")
+            };
+            assert!(message.contains("proportion prior"), "{message}");
+        }
     }
 
     #[test]

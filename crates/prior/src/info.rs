@@ -189,6 +189,9 @@ pub struct SourceSummary {
     pub files: u64,
     /// Subjects (people, as [`crate::data::subject_of`] names them) of those files.
     pub subjects: u64,
+    /// Distinct bodies among them (subjects retargeted onto one rig are one body), as the
+    /// proportion prior counts them ([`crate::proportions::distinct_bodies`]).
+    pub bodies: u64,
     /// Seconds of motion in them.
     pub seconds: f64,
     /// Poses training kept of them.

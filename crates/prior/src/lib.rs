@@ -17,6 +17,7 @@ pub mod features;
 mod format;
 mod info;
 mod model;
+pub mod proportions;
 pub mod signs;
 pub mod train;
 

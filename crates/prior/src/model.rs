@@ -4,6 +4,7 @@ use crate::bones::BoneLengthStats;
 use crate::features::{coupling_features, lower_features, upper_features, COUPLING_DIM, LOWER_DIM, UPPER_DIM};
 use crate::format::{self, hex, ModelError, ModelErrorKind};
 use crate::info::{DataOrigin, HeldOut, ModelInfo, TermLikelihoods};
+use crate::proportions::{ProportionPrior, PROPORTION_GROUPS};
 use crate::signs::SignModel;
 use pointlight_fileio::input::{read_input, Content};
 use pointlight_gmm::GaussianMixture;
@@ -235,6 +236,7 @@ impl Prior {
                 std::iter::once(layers[0].inputs()).chain(layers.iter().map(|l| l.outputs())).collect::<Vec<_>>()
             }),
             "bone_lengths": bones,
+            "proportions": self.bones.proportions.as_ref().map(proportions_card),
         });
         if let Some(table) = evidence {
             card["evidence"] = table;
@@ -266,6 +268,11 @@ impl Prior {
         if bits(&self.bones.mean) != bits(&other.bones.mean) || bits(&self.bones.std) != bits(&other.bones.std) {
             return Err("bone-length statistics differ".into());
         }
+        let proportion_bits =
+            |p: Option<&ProportionPrior>| p.map(|p| (bits(&p.mean), bits(p.covariance.as_flattened()), p.bodies));
+        if proportion_bits(self.bones.proportions.as_ref()) != proportion_bits(other.bones.proportions.as_ref()) {
+            return Err("proportion priors differ".into());
+        }
         let net_bits = |m: Option<&SignModel>| {
             m.map(|m| m.net().layers().iter().map(|l| (bits(l.weights()), bits(l.bias()))).collect::<Vec<_>>())
         };
@@ -285,6 +292,23 @@ impl Prior {
         }
         Ok(())
     }
+}
+
+/// The proportion prior as the model card shows it: bodies, and each group's mean share of the
+/// groups' summed lengths with its log-length spread.
+fn proportions_card(p: &ProportionPrior) -> serde_json::Value {
+    let lengths = p.mean.map(f64::exp);
+    let total: f64 = lengths.iter().sum();
+    let groups: serde_json::Map<String, serde_json::Value> = PROPORTION_GROUPS
+        .iter()
+        .enumerate()
+        .map(|(g, segments)| {
+            let name = segments.iter().map(|s| s.name()).collect::<Vec<_>>().join("+");
+            let share = lengths[g] / total;
+            (name, serde_json::json!({"mean_share": share, "log_sd": p.covariance[g][g].sqrt()}))
+        })
+        .collect();
+    serde_json::json!({"bodies": p.bodies, "groups": groups})
 }
 
 /// Whether features can be scored: a degenerate pose (e.g. a zero-length segment) has non-finite
@@ -375,6 +399,7 @@ pub(crate) mod tests {
                         folder: "cmu-cc-bvh/001".into(),
                         files: 2,
                         subjects: 1,
+                        bodies: 1,
                         seconds: 1.5,
                         poses: 2,
                     }],

@@ -11,9 +11,10 @@ use crate::features::{
 use crate::format::hex;
 use crate::info::{DataOrigin, DataSummary, ModelInfo, TermLikelihoods, TrainParams};
 use crate::model::Prior;
+use crate::proportions::{distinct_bodies, median_lengths, ProportionPrior};
 use crate::signs::{train_signs, SignWindow, SIGN_RATE_HZ, SIGN_WINDOW};
 use pointlight_gmm::{FitParams, GaussianMixture, GmmError, Init, IterationReport};
-use pointlight_skeleton::{Pose, Sequence};
+use pointlight_skeleton::{Pose, Sequence, SEGMENT_COUNT};
 use sha2::{Digest, Sha256};
 
 /// One training sequence and its subject (performer, or group of takes), the unit of the subject cap.
@@ -100,6 +101,8 @@ pub struct TrainReport {
     pub source_poses: usize,
     /// Of those, how many came from each take, in the order given.
     pub poses_per_take: Vec<usize>,
+    /// Each take's body among the distinct bodies of the proportion prior (`None`: no pose kept).
+    pub body_of_take: Vec<Option<usize>>,
     /// Frames dropped because a body frame was degenerate or a coordinate not finite.
     pub dropped_poses: usize,
     /// Rows fed to EM (after mirroring).
@@ -231,6 +234,50 @@ fn sign_windows(takes: &[Take<'_>], frames: &[(usize, usize)], mirror: bool) -> 
     windows
 }
 
+/// The distinct bodies of `takes`, whose poses lie one after the other in `source`
+/// (`poses_per_take` of each), and each take's body: a subject's body has the median of its
+/// takes' median lengths (one performer's takes are calibrated apart by a few percent), and
+/// subjects with one rig's lengths are one body.
+fn take_bodies(
+    takes: &[Take<'_>],
+    source: &[Pose],
+    poses_per_take: &[usize],
+) -> (Vec<[f64; SEGMENT_COUNT]>, Vec<Option<usize>>) {
+    let mut start = 0;
+    let lengths: Vec<Option<[f64; SEGMENT_COUNT]>> = poses_per_take
+        .iter()
+        .map(|&n| {
+            start += n;
+            median_lengths(&source[start - n..start])
+        })
+        .collect();
+    let mut subjects: Vec<&str> = Vec::new();
+    for (take, l) in takes.iter().zip(&lengths) {
+        if l.is_some() && !subjects.contains(&take.subject) {
+            subjects.push(take.subject);
+        }
+    }
+    let subject_lengths: Vec<[f64; SEGMENT_COUNT]> = subjects
+        .iter()
+        .map(|subject| {
+            let of: Vec<[f64; SEGMENT_COUNT]> =
+                takes.iter().zip(&lengths).filter(|(t, _)| t.subject == *subject).filter_map(|(_, l)| *l).collect();
+            std::array::from_fn(|s| {
+                let mut column: Vec<f64> = of.iter().map(|l| l[s]).collect();
+                column.sort_by(f64::total_cmp);
+                column[column.len() / 2]
+            })
+        })
+        .collect();
+    let (bodies, of_subject) = distinct_bodies(&subject_lengths);
+    let of_take = takes
+        .iter()
+        .zip(&lengths)
+        .map(|(t, l)| l.and_then(|_| subjects.iter().position(|s| *s == t.subject).map(|i| of_subject[i])))
+        .collect();
+    (bodies, of_take)
+}
+
 /// SHA-256 (hex) of the coordinates' bits, in order.
 fn poses_digest(poses: &[Pose]) -> String {
     let mut hasher = Sha256::new();
@@ -289,8 +336,10 @@ pub fn train(
         }
         start += n;
     }
-    let bones = BoneLengthStats::from_poses(measured.iter().copied())
+    let mut bones = BoneLengthStats::from_poses(measured.iter().copied())
         .ok_or_else(|| TrainError::Params("no take counts towards the bone-length statistics".into()))?;
+    let (bodies, body_of_take) = take_bodies(takes, &source, &poses_per_take);
+    bones.proportions = ProportionPrior::fit(&bodies);
     let poses: Vec<Pose> =
         if params.mirror { source.iter().flat_map(|p| [*p, p.mirrored()]).collect() } else { source.clone() };
 
@@ -361,6 +410,7 @@ pub fn train(
     let report = TrainReport {
         source_poses: source.len(),
         poses_per_take,
+        body_of_take,
         dropped_poses,
         poses: poses.len(),
         upper: upper_fit,

@@ -219,6 +219,8 @@ pub struct Settings {
     pub steadiness: f64,
     /// Weight of the prior's sign model (lift's `sign_weight`).
     pub sign_weight: f64,
+    /// Weight of the prior's body proportions (lift's `proportion_weight`).
+    pub proportion_weight: f64,
     /// How the tracks are cleaned.
     pub tracks: TrackOptions,
 }
@@ -234,6 +236,7 @@ impl Default for Settings {
             travel: options.travel,
             steadiness: options.steadiness,
             sign_weight: options.sign_weight,
+            proportion_weight: options.proportion_weight,
             tracks: options.tracks,
         }
     }
@@ -249,6 +252,7 @@ impl Settings {
             travel: self.travel,
             steadiness: self.steadiness,
             sign_weight: self.sign_weight,
+            proportion_weight: self.proportion_weight,
             search,
             smoothing: self.smoothing,
             top_k: 0,
@@ -391,6 +395,64 @@ pub fn evaluate(
     Ok(total(&per_view))
 }
 
+/// A prior with its bodies hidden: the same pose terms and sign network, no proportion prior
+/// (unmeasured segments take the mean body's share, and the refinement has no penalty), to
+/// measure what the proportion prior does.
+pub struct WithoutProportions<'a>(pub &'a pointlight_prior::Prior);
+
+impl FactoredPrior for WithoutProportions<'_> {
+    fn upper_term(&self, pose: &Pose) -> f64 {
+        FactoredPrior::upper_term(self.0, pose)
+    }
+    fn lower_term(&self, pose: &Pose) -> f64 {
+        FactoredPrior::lower_term(self.0, pose)
+    }
+    fn coupling_term(&self, pose: &Pose) -> f64 {
+        FactoredPrior::coupling_term(self.0, pose)
+    }
+    fn upper_terms(&self, poses: &[Pose], out: &mut [f64]) {
+        FactoredPrior::upper_terms(self.0, poses, out)
+    }
+    fn lower_terms(&self, poses: &[Pose], out: &mut [f64]) {
+        FactoredPrior::lower_terms(self.0, poses, out)
+    }
+    fn coupling_terms(&self, poses: &[Pose], out: &mut [f64]) {
+        FactoredPrior::coupling_terms(self.0, poses, out)
+    }
+    fn mean_lengths(&self) -> Option<[f64; SEGMENT_COUNT]> {
+        FactoredPrior::mean_lengths(self.0)
+    }
+    fn sign_logits(&self, frames: &[pose2d::Points2], fps: f64) -> Option<Vec<[f64; SEGMENT_COUNT]>> {
+        FactoredPrior::sign_logits(self.0, frames, fps)
+    }
+}
+
+/// Scores each view lifted as `reconstruct` does without lengths (estimated on the clip, at
+/// `height` metres when given: the true height with `true_height`), and the lengths it used
+/// against the truth's, in view order.
+pub fn evaluate_without_lengths(
+    views: &[View],
+    prior: &(impl FactoredPrior + Sync),
+    settings: &Settings,
+    true_height: bool,
+) -> Result<(Score, Vec<(BoneLengths, BoneLengths)>), LiftError> {
+    let per_view: Vec<(Score, (BoneLengths, BoneLengths))> = views
+        .par_iter()
+        .map(|view| {
+            let truth = BoneLengths::new(view.true_lengths())?;
+            let height = true_height.then(|| truth.implied_height());
+            let annotations = view.annotations();
+            let options = settings.options(view.camera, Search::Sequence);
+            let request = Request { annotations: &annotations, lengths: Lengths::Estimated { height }, options };
+            let outcome = request.run(prior).map_err(|e| e.with_path(view.label.clone()))?;
+            let poses: Vec<Pose> = outcome.reconstruction.frames.iter().map(|f| f.chosen.pose).collect();
+            Ok((Score::of_clip(&poses, &view.truth), (outcome.lengths, truth)))
+        })
+        .collect::<Result<_, LiftError>>()?;
+    let (scores, pairs): (Vec<Score>, Vec<_>) = per_view.into_iter().unzip();
+    Ok((total(&scores), pairs))
+}
+
 /// Scores external predictions (one pose per frame of every view, in view order).
 pub fn score_predictions(views: &[View], predictions: &[Pose]) -> Score {
     let mut offset = 0;
@@ -418,19 +480,7 @@ pub(crate) mod tests {
     use super::*;
     use pointlight_lift::{ScaleMode, ScaleSegments};
 
-    struct Flat;
-
-    impl FactoredPrior for Flat {
-        fn upper_term(&self, _: &Pose) -> f64 {
-            0.0
-        }
-        fn lower_term(&self, _: &Pose) -> f64 {
-            0.0
-        }
-        fn coupling_term(&self, _: &Pose) -> f64 {
-            0.0
-        }
-    }
+    use pointlight_lift::UniformPrior as Flat;
 
     /// Prefers some depths over others, with no ties: a linear form of the joints' depths
     /// (root-relative), each term reading only its own joints.
@@ -487,6 +537,7 @@ pub(crate) mod tests {
             travel: TravelNorm::Distance,
             steadiness: 0.0,
             sign_weight: 0.0,
+            proportion_weight: 0.0,
             tracks: TrackOptions::DEFAULT,
         }
     }

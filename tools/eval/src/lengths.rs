@@ -14,6 +14,7 @@ use pointlight_lift::{
     BoneLengths, Lengths as RequestLengths, PreparedClip, Reconstruction, Request, Search, LENGTH_REFINE_ROUNDS,
 };
 use pointlight_maths::vec3;
+use pointlight_prior::proportions::{GROUP_COUNT, PROPORTION_GROUPS};
 use pointlight_prior::Prior;
 use pointlight_skeleton::{Joint, Pose, Segment, SEGMENT_COUNT};
 use rayon::prelude::*;
@@ -141,7 +142,8 @@ impl Lengths {
             Lengths::Mean => *mean,
             Lengths::MeanTimesHeight => mean.scaled_to_height(truth.implied_height())?,
             Lengths::Measured => {
-                let measured = PreparedClip::new(&annotations, &options)?.measure_lengths(mean, &options, typical)?;
+                let measured =
+                    PreparedClip::new(&annotations, &options)?.measure_lengths(prior, mean, &options, typical)?;
                 let raised = measured.raised.iter().any(|r| *r);
                 return Ok((measured.lengths, lift_with(view, &measured.lengths, prior, settings)?, raised));
             }
@@ -226,7 +228,7 @@ fn shares(lengths: &BoneLengths) -> [f64; SEGMENT_COUNT] {
 }
 
 /// Median over segments and views of |p̂ / p − 1|, p a segment's share of the sum of the lengths.
-fn proportion_error(pairs: &[(BoneLengths, BoneLengths)]) -> f64 {
+pub(crate) fn proportion_error(pairs: &[(BoneLengths, BoneLengths)]) -> f64 {
     let mut errors: Vec<f64> = pairs
         .iter()
         .flat_map(|(got, truth)| {
@@ -238,23 +240,15 @@ fn proportion_error(pairs: &[(BoneLengths, BoneLengths)]) -> f64 {
     errors.get(errors.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
-/// The segments of the per-segment proportion table (a pair's two sides together).
-const PROPORTION_GROUPS: [(&str, &[Segment]); 7] = [
-    ("shoulders", &[Segment::Shoulders]),
-    ("upper arms", &[Segment::LeftUpperArm, Segment::RightUpperArm]),
-    ("forearms", &[Segment::LeftForearm, Segment::RightForearm]),
-    ("hips", &[Segment::Hips]),
-    ("thighs", &[Segment::LeftThigh, Segment::RightThigh]),
-    ("shins", &[Segment::LeftShin, Segment::RightShin]),
-    ("torso", &[Segment::Torso]),
-];
+/// The names of the proportion groups ([`PROPORTION_GROUPS`]: a pair's two sides together) in tables.
+const GROUP_NAMES: [&str; GROUP_COUNT] = ["shoulders", "upper arms", "forearms", "hips", "thighs", "shins", "torso"];
 
 /// Per group of [`PROPORTION_GROUPS`], the mean over views and the group's segments of p̂ / p − 1
 /// (p a segment's share of the sum of the lengths) and the median of its absolute value.
 fn group_proportion_errors(pairs: &[(BoneLengths, BoneLengths)]) -> Vec<(f64, f64)> {
     PROPORTION_GROUPS
         .iter()
-        .map(|(_, group)| {
+        .map(|group| {
             let mut errors: Vec<f64> = pairs
                 .iter()
                 .flat_map(|(got, truth)| {
@@ -270,45 +264,28 @@ fn group_proportion_errors(pairs: &[(BoneLengths, BoneLengths)]) -> Vec<(f64, f6
         .collect()
 }
 
-/// One body of the training data: its trials, subjects and mean lengths per [`PROPORTION_GROUPS`].
-struct TrainingBody {
-    /// Its limbs' and hips' lengths in whole centimetres, which name it.
-    key: [i64; 5],
-    trials: usize,
-    subjects: Vec<String>,
-    lengths: [f64; 7],
-}
-
-/// The bodies among the training trials whose poses make the model's lengths: trials are one body
-/// when their limbs and hips agree to the centimetre (a rig's shoulders and torso move with the
-/// collar and spine).
-fn training_bodies(protocol: &Protocol) -> Vec<TrainingBody> {
-    let mut bodies: Vec<TrainingBody> = Vec::new();
-    for subject in protocol.train_subjects() {
-        let trials = protocol.subjects.trials.get(subject).map(Vec::as_slice).unwrap_or_default();
-        for trial in trials.iter().filter(|t| protocol.lengths_from.contains(&t.relative)) {
-            let frames = &trial.sequence.frames;
-            let lengths: [f64; 7] = std::array::from_fn(|g| {
-                let group = PROPORTION_GROUPS[g].1;
-                let total: f64 = frames.iter().flat_map(|p| group.iter().map(|s| p.segment_length(*s))).sum();
-                total / (frames.len() * group.len()) as f64
-            });
-            // Every group but the first and last of PROPORTION_GROUPS (shoulders, torso).
-            let key = std::array::from_fn(|g| (100.0 * lengths[g + 1]).round() as i64);
-            match bodies.iter_mut().find(|b| b.key == key) {
-                Some(body) => {
-                    body.trials += 1;
-                    if !body.subjects.iter().any(|s| s == subject) {
-                        body.subjects.push(subject.to_string());
-                    }
-                    let n = body.trials as f64;
-                    body.lengths.iter_mut().zip(lengths).for_each(|(mean, l)| *mean += (l - *mean) / n);
-                }
-                None => bodies.push(TrainingBody { key, trials: 1, subjects: vec![subject.to_string()], lengths }),
-            }
-        }
+/// The proportion prior of `prior`: its bodies, and each group's mean share of the groups' summed
+/// lengths with its spread.
+fn bodies_table(prior: &Prior) -> String {
+    let Some(bodies) = prior.bone_lengths().proportions.as_ref() else {
+        return "\n## The bodies of the training data\n\nToo few distinct bodies for a proportion prior.\n".into();
+    };
+    let lengths = bodies.mean.map(f64::exp);
+    let total: f64 = lengths.iter().sum();
+    let mut doc = format!(
+        "\n## The bodies of the training data\n\nThe proportion prior of the model trained without the test \
+         subject: {} distinct bodies (each subject's median lengths; subjects on one rig's lengths, to {:.0} %, are \
+         one body), a Gaussian over the seven groups' log-lengths free in overall size, {:.0} % of spread added to \
+         each. Mean share of the groups' summed lengths, and the spread of each group's log-length:\n\n\
+         | group | mean share | spread |\n|---|---:|---:|\n",
+        bodies.bodies,
+        100.0 * pointlight_prior::proportions::SAME_BODY_SHARE,
+        100.0 * pointlight_prior::proportions::LOG_SPREAD_FLOOR,
+    );
+    for (g, name) in GROUP_NAMES.iter().enumerate() {
+        let _ = writeln!(doc, "| {name} | {:.3} | {:.3} |", lengths[g] / total, bodies.covariance[g][g].sqrt());
     }
-    bodies
+    doc
 }
 
 /// The validation subjects' table: each held out in turn from the other training subjects, every
@@ -479,7 +456,7 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
          the clips (the bias), and in brackets the median of its absolute value; and the clips in which a width \
          was measured under its floor and raised to it.\n"
     );
-    let names: Vec<&str> = PROPORTION_GROUPS.iter().map(|(name, _)| *name).collect();
+    let names: Vec<&str> = GROUP_NAMES.to_vec();
     let _ = writeln!(
         doc,
         "| body | camera | {} | widths raised |\n|---|---|{}---:|",
@@ -506,23 +483,7 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
     }
     doc.push_str(&single);
     doc.push_str(&validation(protocol, &settings)?);
-    let bodies = training_bodies(protocol);
-    let trials: usize = bodies.iter().map(|b| b.trials).sum();
-    let _ = writeln!(
-        doc,
-        "\n## The bodies of the training data\n\nThe training trials whose poses make the model's lengths, \
-         grouped into bodies (limbs and hips equal to the centimetre): {trials} trials, {} bodies. A covariance of \
-         the seven log-lengths needs at least eight bodies, so the proportions that fill in a segment never seen \
-         (and set the widths' floor) are the model's mean shares. Mean lengths (m):\n\n\
-         | trials | subjects | {} |\n|---:|---|{}",
-        bodies.len(),
-        PROPORTION_GROUPS.map(|(name, _)| name).join(" | "),
-        "---:|".repeat(PROPORTION_GROUPS.len())
-    );
-    for body in &bodies {
-        let cells: Vec<String> = body.lengths.iter().map(|l| format!("{l:.3}")).collect();
-        let _ = writeln!(doc, "| {} | {} | {} |", body.trials, body.subjects.join(", "), cells.join(" | "));
-    }
+    doc.push_str(&bodies_table(&prior));
     let _ = writeln!(doc, "\nSeed {}; run time {:.0} s.", protocol.seed, start.elapsed().as_secs_f64());
     Ok(doc)
 }

@@ -21,6 +21,11 @@ use std::time::Instant;
 /// Click noise of this report, pixels.
 pub const NOISE_PX: f64 = 3.0;
 
+/// Least share of a walk's frames with both feet down (the truth's contacts).
+pub const WALK_DOUBLE_SUPPORT: f64 = 0.05;
+/// Most share of a walk's frames with both feet up (a run's flight).
+pub const WALK_FLIGHT: f64 = 0.05;
+
 /// A clip counts for the heading when its truth's mid-hip ends this far (metres) from its start.
 pub const TRAVELLING_M: f64 = 1.0;
 
@@ -64,6 +69,8 @@ struct Sums {
     travelled: f64,
     heading_error: f64,
     headings: usize,
+    walk_heading_error: f64,
+    walk_headings: usize,
     hip_range: f64,
     truth_hip_range: f64,
     mpjpe: f64,
@@ -85,6 +92,16 @@ fn mid_hips(poses: &[Pose]) -> Vec<Point3> {
 /// The clip's mean facing along the floor ([`pointlight_motion::facing`] of each frame), unit.
 fn facing(poses: &[Pose], up: Point3) -> Option<Point3> {
     normalized(poses.iter().fold([0.0; 3], |s, p| add(s, pointlight_motion::facing(p, up))))
+}
+
+/// Whether the truth's contacts are a walk's: both feet down together in at least
+/// [`WALK_DOUBLE_SUPPORT`] of the frames, and never both up (a run's flight) in more than
+/// [`WALK_FLIGHT`] of them.
+fn is_walk(contacts: &[[bool; 2]]) -> bool {
+    let n = contacts.len().max(1) as f64;
+    let both = contacts.iter().filter(|c| c[0] && c[1]).count() as f64 / n;
+    let neither = contacts.iter().filter(|c| !c[0] && !c[1]).count() as f64 / n;
+    both >= WALK_DOUBLE_SUPPORT && neither <= WALK_FLIGHT
 }
 
 /// The angle (degrees, −180 to 180) from the facing to the direction of travel.
@@ -142,6 +159,10 @@ impl Sums {
             let d = (got - want + 540.0).rem_euclid(360.0) - 180.0;
             self.heading_error += d.abs();
             self.headings += 1;
+            if is_walk(truth_contacts) {
+                self.walk_heading_error += d.abs();
+                self.walk_headings += 1;
+            }
         }
         self.hip_range += hip_range(&output.poses, output.up);
         self.truth_hip_range += hip_range(truth, view.up);
@@ -164,6 +185,8 @@ impl Sums {
         self.travelled += other.travelled;
         self.heading_error += other.heading_error;
         self.headings += other.headings;
+        self.walk_heading_error += other.walk_heading_error;
+        self.walk_headings += other.walk_headings;
         self.hip_range += other.hip_range;
         self.truth_hip_range += other.truth_hip_range;
         self.mpjpe += other.mpjpe;
@@ -231,14 +254,13 @@ fn rows(doc: &mut String, subject: &str, clips: usize, total: &[Sums; 3]) {
         } else {
             format!("{:.1}%", 100.0 * s.on_floor as f64 / s.floor_frames as f64)
         };
-        let heading = if s.headings == 0 {
-            "—".to_string()
-        } else {
-            format!("{:.1} ({})", s.heading_error / s.headings as f64, s.headings)
-        };
+        let mean_of =
+            |sum: f64, n: usize| if n == 0 { "—".to_string() } else { format!("{:.1} ({n})", sum / n as f64) };
+        let heading = mean_of(s.heading_error, s.headings);
+        let walk_heading = mean_of(s.walk_heading_error, s.walk_headings);
         let _ = writeln!(
             doc,
-            "| {subject} | {clips} | {name} | {:.3} | {:.3} | {:.2} | {contacts} | {on_floor} | {:.0} | {:.1}% | {heading} | {:.0} | {:.0} | {:.1} | {} |",
+            "| {subject} | {clips} | {name} | {:.3} | {:.3} | {:.2} | {contacts} | {on_floor} | {:.0} | {:.1}% | {heading} | {walk_heading} | {:.0} | {:.0} | {:.1} | {} |",
             per_contact(s.skate),
             per_contact(s.truth_skate),
             s.skate / s.truth_skate,
@@ -275,18 +297,21 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
          {ON_FLOOR_M} m of the output's floor. Path: the mid-hip's mean distance from the truth's after one rigid alignment of the whole \
          path, and as a share of the distance the truth travels. Heading: the angle from facing to travel against \
          the truth's, on the clips (count in brackets) whose mid-hip ends at least {TRAVELLING_M} m from where it \
-         starts. Hip range: the mid-hip's height range along the output's up (unplaced: the mean trunk's), against \
+         starts; on walks, those of them whose truth is a walk by its contacts (both feet down in at least \
+         {double:.0} % of the frames, both up in at most {flight:.0} %). Hip range: the mid-hip's height range along the output's up (unplaced: the mean trunk's), against \
          the truth's.\n\n",
         subjects.join(", "),
         truth_height = TRUTH_CONTACTS.max_height,
+        double = 100.0 * WALK_DOUBLE_SUPPORT,
+        flight = 100.0 * WALK_FLIGHT,
         own_height = ContactRules::default().max_height,
     );
     for camera in [CameraKind::Orthographic, CameraKind::Pinhole] {
         let _ = writeln!(
             doc,
             "## {}\n\n| held out | clips | output | skate (m/s) | truth's skate (m/s) | skate / truth's | contact precision | \
-             contact recall | on the floor | path error (mm) | path error / travelled | heading error (°) | hip range (mm) | truth's \
-             hip range (mm) | MPJPE root (mm) | not placed |\n|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+             contact recall | on the floor | path error (mm) | path error / travelled | heading error (°) | on walks (°) | hip range (mm) | \
+             truth's hip range (mm) | MPJPE root (mm) | not placed |\n|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
             camera.name()
         );
         let mut pooled: [Sums; 3] = Default::default();

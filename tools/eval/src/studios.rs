@@ -6,7 +6,11 @@
 //! see the image's orientation, a learned part may.
 
 use crate::data::{Clip, CLIP_FRAMES};
-use crate::harness::{evaluate, make_views, CameraKind, LengthSource, Method, ScaleSource, Score, Settings, View};
+use crate::harness::{
+    evaluate, evaluate_without_lengths, make_views, CameraKind, LengthSource, Method, ScaleSource, Score, Settings,
+    View, WithoutProportions,
+};
+use crate::lengths::proportion_error;
 use crate::protocol::{EvalError, Protocol, TEST_SUBJECT};
 use pointlight_lift::{ScaleOptions, Search};
 use pointlight_skeleton::Pose;
@@ -173,6 +177,24 @@ pub struct SourceScores {
     pub clips: usize,
     /// One score per condition.
     pub scores: Vec<Score>,
+    /// Without lengths, one score and median proportion error per [`Unknown::ALL`].
+    pub unknown: Vec<(Score, f64)>,
+}
+
+/// How the rows without lengths find them, as `reconstruct` does when it is given none.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Unknown {
+    /// Estimated on the clip, at the model's typical height.
+    Estimated,
+    /// The same with the model's bodies hidden ([`WithoutProportions`]).
+    WithoutProportions,
+    /// Estimated on the clip at the true height (`--height`).
+    AtHeight,
+}
+
+impl Unknown {
+    /// Every row, in table order.
+    pub const ALL: [Unknown; 3] = [Unknown::Estimated, Unknown::WithoutProportions, Unknown::AtHeight];
 }
 
 /// One held-out source, ready to score: its prior (trained without it) and its views.
@@ -227,7 +249,19 @@ pub fn scores(protocol: &Protocol, settings: &Settings) -> Result<Vec<SourceScor
             };
             scores.push(score(&source, views, method, &condition_settings)?);
         }
-        out.push(SourceScores { name: source.name, subjects: source.subjects, clips: source.views.len(), scores });
+        let mut unknown = Vec::new();
+        for row in Unknown::ALL {
+            let (score, pairs) = match row {
+                Unknown::Estimated => evaluate_without_lengths(&source.views, &source.prior, settings, false)?,
+                Unknown::WithoutProportions => {
+                    evaluate_without_lengths(&source.views, &WithoutProportions(&source.prior), settings, false)?
+                }
+                Unknown::AtHeight => evaluate_without_lengths(&source.views, &source.prior, settings, true)?,
+            };
+            unknown.push((score, proportion_error(&pairs)));
+        }
+        let clips = source.views.len();
+        out.push(SourceScores { name: source.name, subjects: source.subjects, clips, scores, unknown });
     }
     Ok(out)
 }
@@ -414,8 +448,59 @@ pub fn format_report(rows: &[SourceScores], seed: u64, seconds: f64) -> String {
              | {rolled:+.1} | {rolled_signs:+.1} |"
         );
     }
+    without_lengths_table(&mut doc, rows);
     let _ = writeln!(doc, "\nSeed {seed}; run time {seconds:.0} s.");
     doc
+}
+
+/// The table of the rows without lengths against the defaults with the true lengths.
+fn without_lengths_table(doc: &mut String, rows: &[SourceScores]) {
+    doc.push_str(
+        "\n## Without lengths\n\nThe same orthographic views lifted as `reconstruct` does when given no lengths: \
+         estimated on the clip at the model's typical height (the defaults), the same with the model's bodies \
+         hidden (no proportion prior: a segment never measured takes the mean body's share, and the refinement \
+         has no proportion penalty), and at the true height (`--height`). Cells: PA-MPJPE (mm) / median \
+         proportion error (|p̂ / p − 1| over segments and clips, p a segment's share of the eleven lengths); \
+         ratios to the defaults with the true lengths (PA-MPJPE; MPJPE for `--height`).\n\n\
+         | held out | true lengths: PA-MPJPE | no lengths | / true | no proportion prior | / true | `--height`: \
+         MPJPE | / true |\n|---|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    let mut pooled_true = Score::default();
+    let mut pooled: Vec<(Score, Vec<f64>)> = vec![(Score::default(), Vec::new()); Unknown::ALL.len()];
+    let mut line = |name: &str, truth: &Score, unknown: &[(Score, f64)]| {
+        let pa = |s: &Score| s.mean_mpjpe_procrustes();
+        let [estimated, hidden, height] = [0, 1, 2].map(|i| &unknown[i]);
+        let _ = writeln!(
+            doc,
+            "| {name} | {:.1} | {:.1} / {:.1}% | {:.2} | {:.1} / {:.1}% | {:.2} | {:.1} | {:.2} |",
+            pa(truth),
+            pa(&estimated.0),
+            100.0 * estimated.1,
+            pa(&estimated.0) / pa(truth),
+            pa(&hidden.0),
+            100.0 * hidden.1,
+            pa(&hidden.0) / pa(truth),
+            height.0.mean_mpjpe_root(),
+            height.0.mean_mpjpe_root() / truth.mean_mpjpe_root(),
+        );
+    };
+    for row in rows {
+        line(row.name, &row.scores[0], &row.unknown);
+        pooled_true.merge(&row.scores[0]);
+        for ((p, errors), (s, e)) in pooled.iter_mut().zip(&row.unknown) {
+            p.merge(s);
+            errors.push(*e);
+        }
+    }
+    // The pooled proportion error: the median of the sources' medians.
+    let pooled: Vec<(Score, f64)> = pooled
+        .into_iter()
+        .map(|(s, mut e)| {
+            e.sort_by(f64::total_cmp);
+            (s, e.get(e.len() / 2).copied().unwrap_or(f64::NAN))
+        })
+        .collect();
+    line("**pooled** (proportion error: median of the sources')", &pooled_true, &pooled);
 }
 
 /// The defaults' MPJPE over the raw-click oracle's.

@@ -45,6 +45,7 @@ pub const START: Settings = Settings {
     travel: TravelNorm::Distance,
     steadiness: 0.0,
     sign_weight: 0.0,
+    proportion_weight: 0.0,
     tracks: TrackOptions::DEFAULT,
 };
 

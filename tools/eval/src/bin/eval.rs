@@ -303,6 +303,7 @@ fn execute(command: Command) -> Result<(), EvalError> {
                             travel,
                             steadiness,
                             sign_weight,
+                            proportion_weight: pointlight_lift::DEFAULT_PROPORTION_WEIGHT,
                             tracks: TrackOptions::DEFAULT,
                         })
                     }
