@@ -637,6 +637,7 @@ fn lengths_estimated_on_the_clip_are_written_and_used() {
     let document = run.output();
     assert_eq!(document.extra["bone_lengths_source"], "estimated");
     assert!(!document.extra.contains_key("bone_lengths_from_model"));
+    assert!(Segment::ALL.iter().all(|s| document.extra["bone_length_sources"][s.name()] == "clip"));
     for s in Segment::ALL {
         assert_eq!(document.extra["bone_lengths"][s.name()], typical.get(s), "{}", s.name());
         for f in &document.frames {
@@ -650,6 +651,13 @@ fn lengths_estimated_on_the_clip_are_written_and_used() {
     assert!(out.status.success(), "{stderr}");
     assert!(stderr.contains("left_forearm") && stderr.contains("right_forearm"), "{stderr}");
     assert_eq!(run.output().extra["bone_lengths_from_model"], serde_json::json!(["left_forearm", "right_forearm"]));
+    // This test's model knows one body, too few for a proportion prior: the mean body's share.
+    assert!(stderr.contains("taken from the model's mean body's proportions"), "{stderr}");
+    let sources = &run.output().extra["bone_length_sources"];
+    for s in Segment::ALL {
+        let want = if matches!(s, Segment::LeftForearm | Segment::RightForearm) { "mean body's share" } else { "clip" };
+        assert_eq!(sources[s.name()], want, "{}", s.name());
+    }
     assert!(!run.output().extra.contains_key("bone_lengths_raised"));
     // A walker seen from the side shows the shoulders and hips at a fifth of their width at most:
     // both are raised to the floor and named.

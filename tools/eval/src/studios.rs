@@ -279,6 +279,11 @@ pub const SWEEP_SCALE_QUANTILE: [f64; 5] = [0.05, 0.1, 0.15, 0.2, 0.3];
 /// The scale windows (frames) of `eval studios --sweep pinhole-scale`.
 pub const SWEEP_SCALE_WINDOW: [f64; 3] = [9.0, 15.0, 31.0];
 
+/// The proportion weights of `eval studios --sweep proportions`.
+pub const SWEEP_PROPORTION_WEIGHTS: [f64; 3] = [0.0, 0.1, 0.3];
+/// Whether the true height is given (1) or not (0), the second axis of `--sweep proportions`.
+pub const SWEEP_HEIGHT_GIVEN: [f64; 2] = [0.0, 1.0];
+
 /// Which two settings `eval studios --sweep` varies, the others at the library's defaults.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Grid {
@@ -288,6 +293,9 @@ pub enum Grid {
     Tracks,
     /// The scale estimate's quantile × window, through the pinhole camera (focal length given).
     PinholeScale,
+    /// The proportion prior's weight × whether the height is given, no lengths given: scored by
+    /// PA-MPJPE without the height, by MPJPE with it.
+    Proportions,
 }
 
 impl Grid {
@@ -296,6 +304,7 @@ impl Grid {
             Grid::Signs => ["sign weight", "steadiness"],
             Grid::Tracks => ["α", "smoothing σ"],
             Grid::PinholeScale => ["scale quantile", "scale window"],
+            Grid::Proportions => ["proportion weight", "height given"],
         }
     }
 
@@ -304,6 +313,7 @@ impl Grid {
             Grid::Signs => (&SWEEP_SIGN_WEIGHTS, &SWEEP_STEADINESS),
             Grid::Tracks => (&SWEEP_ALPHA, &SWEEP_SMOOTHING),
             Grid::PinholeScale => (&SWEEP_SCALE_QUANTILE, &SWEEP_SCALE_WINDOW),
+            Grid::Proportions => (&SWEEP_PROPORTION_WEIGHTS, &SWEEP_HEIGHT_GIVEN),
         };
         let cell = |a: f64, b: f64| match self {
             Grid::Signs => Settings { sign_weight: a, steadiness: b, ..defaults },
@@ -311,6 +321,7 @@ impl Grid {
             Grid::PinholeScale => {
                 Settings { scale: ScaleOptions { quantile: a, window: b as usize, ..defaults.scale }, ..defaults }
             }
+            Grid::Proportions => Settings { proportion_weight: a, ..defaults },
         };
         first.iter().flat_map(|&a| second.iter().map(move |&b| ([a, b], cell(a, b)))).collect()
     }
@@ -318,28 +329,49 @@ impl Grid {
     /// The views a grid is scored on.
     fn views(self, source: &HeldOutSource) -> &[View] {
         match self {
-            Grid::Signs | Grid::Tracks => &source.views,
+            Grid::Signs | Grid::Tracks | Grid::Proportions => &source.views,
             Grid::PinholeScale => &source.pinhole_views,
         }
     }
 }
 
 /// `eval studios --sweep`: every cell of a grid on every held-out source (one prior per source,
-/// trained once), MPJPE per source, pooled, and the worst source's excess over that source's
-/// best cell of the grid.
+/// trained once), MPJPE per source (PA-MPJPE for the proportions without the height), pooled,
+/// and the worst source's excess over that source's best cell of the grid (of the same height
+/// given or not, for the proportions).
 pub fn sweep(protocol: &Protocol, grid: Grid) -> Result<String, EvalError> {
     let start = Instant::now();
     let sources = held_out_sources(protocol)?;
     let cells = grid.cells(Settings::default());
     let sequence = Method::Lift(Search::Sequence);
     let mut table: Vec<Vec<Score>> = Vec::new();
-    for (_, settings) in &cells {
-        let row: Result<Vec<Score>, EvalError> =
-            sources.iter().map(|source| score(source, grid.views(source), sequence, settings)).collect();
+    for ([_, height], settings) in &cells {
+        let row: Result<Vec<Score>, EvalError> = sources
+            .iter()
+            .map(|source| match grid {
+                Grid::Proportions => {
+                    Ok(evaluate_without_lengths(grid.views(source), &source.prior, settings, *height > 0.0)?.0)
+                }
+                _ => score(source, grid.views(source), sequence, settings),
+            })
+            .collect();
         table.push(row?);
     }
-    let best: Vec<f64> = (0..sources.len())
-        .map(|i| table.iter().map(|row| row[i].mean_mpjpe_root()).fold(f64::INFINITY, f64::min))
+    // Without lengths or height, the overall size is unknown: PA-MPJPE.
+    let error = |[_, height]: [f64; 2], s: &Score| match grid {
+        Grid::Proportions if height == 0.0 => s.mean_mpjpe_procrustes(),
+        _ => s.mean_mpjpe_root(),
+    };
+    let best: Vec<Vec<f64>> = SWEEP_HEIGHT_GIVEN
+        .iter()
+        .map(|&h| {
+            (0..sources.len())
+                .map(|i| {
+                    let rows = cells.iter().zip(&table).filter(|((c, _), _)| grid != Grid::Proportions || c[1] == h);
+                    rows.map(|((c, _), row)| error(*c, &row[i])).fold(f64::INFINITY, f64::min)
+                })
+                .collect()
+        })
         .collect();
     let [first, second] = grid.headings();
     let mut doc = format!("| {first} | {second} |");
@@ -349,15 +381,17 @@ pub fn sweep(protocol: &Protocol, grid: Grid) -> Result<String, EvalError> {
     doc.push_str(" pooled | worst excess |\n|---:|---:|");
     doc.push_str(&"---:|".repeat(sources.len() + 2));
     doc.push('\n');
-    for (([a, b], _), row) in cells.iter().zip(&table) {
+    for ((cell, _), row) in cells.iter().zip(&table) {
+        let [a, b] = *cell;
         let _ = write!(doc, "| {a} | {b} |");
         let mut pooled = Score::default();
         for s in row {
             pooled.merge(s);
-            let _ = write!(doc, " {:.1} / {:.1}% |", s.mean_mpjpe_root(), 100.0 * s.signs.accuracy());
+            let _ = write!(doc, " {:.1} / {:.1}% |", error(*cell, s), 100.0 * s.signs.accuracy());
         }
-        let worst = row.iter().zip(&best).map(|(s, b)| s.mean_mpjpe_root() - b).fold(0.0, f64::max);
-        let _ = writeln!(doc, " {:.2} | {worst:.2} |", pooled.mean_mpjpe_root());
+        let best = &best[usize::from(grid == Grid::Proportions && b > 0.0)];
+        let worst = row.iter().zip(best).map(|(s, b)| error(*cell, s) - b).fold(0.0, f64::max);
+        let _ = writeln!(doc, " {:.2} | {worst:.2} |", error(*cell, &pooled));
     }
     let _ = writeln!(doc, "\nSeed {}; run time {:.0} s.", protocol.seed, start.elapsed().as_secs_f64());
     Ok(doc)
