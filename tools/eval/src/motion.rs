@@ -21,10 +21,11 @@ use std::time::Instant;
 /// Click noise of this report, pixels.
 pub const NOISE_PX: f64 = 3.0;
 
-/// Least share of a walk's frames with both feet down (the truth's contacts).
-pub const WALK_DOUBLE_SUPPORT: f64 = 0.05;
-/// Most share of a walk's frames with both feet up (a run's flight).
-pub const WALK_FLIGHT: f64 = 0.05;
+/// A travelling clip counts as a walk when its truth's mid-hip moves along the floor slower than
+/// this on average, metres per second: people change from walking to running near 2 m/s. (The
+/// truth's contacts cannot tell: a walk's push-off lifts both ankles off the floor for a few
+/// frames, as a run's flight does.)
+pub const WALK_MAX_SPEED: f64 = 2.0;
 
 /// A clip counts for the heading when its truth's mid-hip ends this far (metres) from its start.
 pub const TRAVELLING_M: f64 = 1.0;
@@ -94,16 +95,6 @@ fn facing(poses: &[Pose], up: Point3) -> Option<Point3> {
     normalized(poses.iter().fold([0.0; 3], |s, p| add(s, pointlight_motion::facing(p, up))))
 }
 
-/// Whether the truth's contacts are a walk's: both feet down together in at least
-/// [`WALK_DOUBLE_SUPPORT`] of the frames, and never both up (a run's flight) in more than
-/// [`WALK_FLIGHT`] of them.
-fn is_walk(contacts: &[[bool; 2]]) -> bool {
-    let n = contacts.len().max(1) as f64;
-    let both = contacts.iter().filter(|c| c[0] && c[1]).count() as f64 / n;
-    let neither = contacts.iter().filter(|c| !c[0] && !c[1]).count() as f64 / n;
-    both >= WALK_DOUBLE_SUPPORT && neither <= WALK_FLIGHT
-}
-
 /// The angle (degrees, −180 to 180) from the facing to the direction of travel.
 fn heading(poses: &[Pose], up: Point3) -> Option<f64> {
     let travel = normalized(reject(sub(poses.last()?.mid_hip(), poses.first()?.mid_hip()), up))?;
@@ -151,7 +142,9 @@ impl Sums {
         let aligned = align(&path, &truth_path, false);
         self.path_error += aligned.iter().zip(&truth_path).map(|(a, b)| norm(sub(*a, *b))).sum::<f64>();
         self.path_frames += path.len();
-        self.travelled += truth_path.windows(2).map(|w| norm(reject(sub(w[1], w[0]), view.up))).sum::<f64>();
+        let travelled: f64 = truth_path.windows(2).map(|w| norm(reject(sub(w[1], w[0]), view.up))).sum();
+        self.travelled += travelled;
+        let walking = travelled / (truth_path.len().max(2) - 1) as f64 * fps < WALK_MAX_SPEED;
         let net = norm(reject(sub(truth_path[truth_path.len() - 1], truth_path[0]), view.up));
         if let (true, Some(got), Some(want)) =
             (net >= TRAVELLING_M, heading(&output.poses, output.up), heading(truth, view.up))
@@ -159,7 +152,7 @@ impl Sums {
             let d = (got - want + 540.0).rem_euclid(360.0) - 180.0;
             self.heading_error += d.abs();
             self.headings += 1;
-            if is_walk(truth_contacts) {
+            if walking {
                 self.walk_heading_error += d.abs();
                 self.walk_headings += 1;
             }
@@ -297,13 +290,10 @@ pub fn report(protocol: &Protocol) -> Result<String, EvalError> {
          {ON_FLOOR_M} m of the output's floor. Path: the mid-hip's mean distance from the truth's after one rigid alignment of the whole \
          path, and as a share of the distance the truth travels. Heading: the angle from facing to travel against \
          the truth's, on the clips (count in brackets) whose mid-hip ends at least {TRAVELLING_M} m from where it \
-         starts; on walks, those of them whose truth is a walk by its contacts (both feet down in at least \
-         {double:.0} % of the frames, both up in at most {flight:.0} %). Hip range: the mid-hip's height range along the output's up (unplaced: the mean trunk's), against \
+         starts; on walks, those of them whose truth moves slower than {WALK_MAX_SPEED} m/s on average. Hip range: the mid-hip's height range along the output's up (unplaced: the mean trunk's), against \
          the truth's.\n\n",
         subjects.join(", "),
         truth_height = TRUTH_CONTACTS.max_height,
-        double = 100.0 * WALK_DOUBLE_SUPPORT,
-        flight = 100.0 * WALK_FLIGHT,
         own_height = ContactRules::default().max_height,
     );
     for camera in [CameraKind::Orthographic, CameraKind::Pinhole] {
