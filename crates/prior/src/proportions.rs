@@ -1,8 +1,8 @@
 //! A prior over body proportions, learned from the distinct bodies of the training data: a
 //! Gaussian over the log-lengths of the seven groups (a left-right pair counts once), free in
 //! overall size. It tells which proportions are likely when a clip cannot show them (a segment
-//! never seen side-on takes its conditional given the segments that were seen), and penalises
-//! unlikely proportions in the lengths' refinement.
+//! the clip never shows whole takes its conditional given the segments it measured), and can
+//! penalise unlikely proportions in the lengths' refinement.
 
 use pointlight_maths::{eigen, linear};
 use pointlight_skeleton::{Pose, Segment, SEGMENT_COUNT};
@@ -25,7 +25,7 @@ pub const GROUP_COUNT: usize = 7;
 /// a percent, and few bodies cannot pin a 7 × 7 covariance down.
 pub const LOG_SPREAD_FLOOR: f64 = 0.01;
 
-/// Two takes are one body when every segment's length agrees to this share: the many CMU
+/// Two subjects are one body when every segment's length agrees to this share: the many CMU
 /// subjects retargeted onto one rig are one body, not many.
 pub const SAME_BODY_SHARE: f64 = 0.02;
 
@@ -66,25 +66,25 @@ pub fn median_lengths(poses: &[Pose]) -> Option<[f64; SEGMENT_COUNT]> {
     }))
 }
 
-/// The distinct bodies among `takes` (each take's lengths), in order of first appearance, and
-/// the body of each take: a take joins the first body whose every length is within
+/// The distinct bodies among `bodies`' lengths (one per subject), in order of first appearance,
+/// and the body of each: one joins the first body whose every length is within
 /// [`SAME_BODY_SHARE`] of its own.
-pub fn distinct_bodies(takes: &[[f64; SEGMENT_COUNT]]) -> (Vec<[f64; SEGMENT_COUNT]>, Vec<usize>) {
+pub fn distinct_bodies(lengths: &[[f64; SEGMENT_COUNT]]) -> (Vec<[f64; SEGMENT_COUNT]>, Vec<usize>) {
     let mut bodies: Vec<[f64; SEGMENT_COUNT]> = Vec::new();
     let same = |a: &[f64; SEGMENT_COUNT], b: &[f64; SEGMENT_COUNT]| {
         a.iter().zip(b).all(|(x, y)| (x - y).abs() <= SAME_BODY_SHARE * x.abs().max(y.abs()))
     };
-    let of_take = takes
+    let of_each = lengths
         .iter()
-        .map(|take| match bodies.iter().position(|b| same(b, take)) {
+        .map(|l| match bodies.iter().position(|b| same(b, l)) {
             Some(i) => i,
             None => {
-                bodies.push(*take);
+                bodies.push(*l);
                 bodies.len() - 1
             }
         })
         .collect();
-    (bodies, of_take)
+    (bodies, of_each)
 }
 
 impl ProportionPrior {
@@ -285,9 +285,9 @@ mod tests {
     fn one_rig_under_many_subjects_is_one_body() {
         let b = bodies(3);
         let nearly = b[0].map(|l| l * 1.01);
-        let (distinct, of_take) = distinct_bodies(&[b[0], b[1], nearly, b[2], b[1]]);
+        let (distinct, of_each) = distinct_bodies(&[b[0], b[1], nearly, b[2], b[1]]);
         assert_eq!(distinct.len(), 3);
-        assert_eq!(of_take, [0, 1, 0, 2, 1]);
+        assert_eq!(of_each, [0, 1, 0, 2, 1]);
     }
 
     #[test]
