@@ -311,7 +311,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     }
     let from_model = pointlight_lift::segment_names(outcome.from_model);
     if !from_model.is_empty() {
-        let how = if outcome.from_model.iter().zip(&outcome.from_prior).any(|(m, p)| *m && *p) {
+        let how = if outcome.unmeasured_from_prior {
             "the model's body proportions given the segments measured"
         } else {
             "the model's mean body's proportions"

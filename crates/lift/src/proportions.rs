@@ -54,10 +54,9 @@ pub struct MeasuredLengths {
     pub measured: [bool; SEGMENT_COUNT],
     /// Whether each segment was measured under [`WIDTH_FLOOR`] and raised to it (widths only).
     pub raised: [bool; SEGMENT_COUNT],
-    /// Whether each segment's length is the prior's proportion given the segments the clip
-    /// measured ([`FactoredPrior::proportions_given`]): those not measured, when the prior knows
-    /// bodies.
-    pub from_prior: [bool; SEGMENT_COUNT],
+    /// Whether the segments not measured take the prior's proportion given the measured ones
+    /// ([`FactoredPrior::proportions_given`]; the prior knows bodies), else the start's share.
+    pub unmeasured_from_prior: bool,
     /// The proportions the estimate started from (the model's), which bound the widths' search.
     pub proportions: BoneLengths,
 }
@@ -96,7 +95,7 @@ pub(crate) fn estimate_lengths_corrected(
     let mut lengths = start;
     let mut measured = [false; SEGMENT_COUNT];
     let mut raised = [false; SEGMENT_COUNT];
-    let mut from_prior = [false; SEGMENT_COUNT];
+    let mut unmeasured_from_prior = false;
     let mut metric = Vec::with_capacity(frames.len());
     for _ in 0..LENGTH_ROUNDS {
         let scales = estimate_scales_corrected(frames, seen, factors, numbers, &lengths, options)?;
@@ -151,14 +150,14 @@ pub(crate) fn estimate_lengths_corrected(
         let known = PROPORTION_GROUPS.map(|g| g.iter().all(|s| measured[s.index()] && !raised[s.index()]));
         let filled = match prior.proportions_given(&filled, &known) {
             Some(given) => {
-                from_prior = measured.map(|m| !m);
+                unmeasured_from_prior = true;
                 std::array::from_fn(|i| if measured[i] { filled[i] } else { given[i] })
             }
             None => filled,
         };
         lengths = BoneLengths::new(filled)?.scaled_to_height(height)?;
     }
-    Ok(MeasuredLengths { lengths, measured, raised, from_prior, proportions: start })
+    Ok(MeasuredLengths { lengths, measured, raised, unmeasured_from_prior, proportions: start })
 }
 
 /// Relative steps of the coordinate search over the groups' lengths, coarse to fine.
@@ -257,7 +256,10 @@ pub fn cost_at_lengths(
         }
         previous = Some(pose);
     }
-    Ok(cost + options.proportion_weight * prior.proportion_penalty(&lengths.0))
+    if options.proportion_weight > 0.0 {
+        cost += options.proportion_weight * prior.proportion_penalty(&lengths.0);
+    }
+    Ok(cost)
 }
 
 /// The lengths near `measured`'s that make `path` cheapest ([`cost_at_lengths`]), at the same height:
@@ -506,8 +508,9 @@ mod tests {
         let height = truth.implied_height();
         let got = estimate_lengths(&prior, &frames, &seen, &numbers, &truth, &options, height).unwrap();
         let forearms = [Segment::LeftForearm, Segment::RightForearm];
+        assert!(got.unmeasured_from_prior);
         for s in Segment::ALL {
-            assert_eq!(got.from_prior[s.index()], forearms.contains(&s), "{s:?}");
+            assert_eq!(!got.measured[s.index()], forearms.contains(&s), "{s:?}");
         }
         // The forearms are the conditional given every other group, at the measured size.
         let mut known = [true; pointlight_prior::proportions::GROUP_COUNT];
@@ -517,6 +520,6 @@ mod tests {
         assert!((r - 1.0).abs() < 1e-9, "{r}");
         let without = estimate_lengths(&NoBodies, &frames, &seen, &numbers, &truth, &options, height).unwrap();
         assert_ne!(without.lengths.get(Segment::LeftForearm), got.lengths.get(Segment::LeftForearm));
-        assert!(without.from_prior.iter().all(|f| !f));
+        assert!(!without.unmeasured_from_prior);
     }
 }

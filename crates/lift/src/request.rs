@@ -82,12 +82,13 @@ pub struct Outcome {
     /// Where they came from.
     pub lengths_used: LengthsUsed,
     /// Segments the clip never showed whole, whose lengths are the model's: its proportion
-    /// prior's given the measured segments (`from_prior`), else the mean body's share.
+    /// prior's given the measured segments (`unmeasured_from_prior`), else the mean body's share.
     pub from_model: [bool; SEGMENT_COUNT],
     /// Segments never seen facing the camera, raised to [`crate::WIDTH_FLOOR`] of the model's proportion.
     pub raised: [bool; SEGMENT_COUNT],
-    /// Segments whose lengths are the proportion prior's given the measured segments.
-    pub from_prior: [bool; SEGMENT_COUNT],
+    /// Whether the `from_model` segments take the proportion prior's lengths given the measured
+    /// ones (else the mean body's share).
+    pub unmeasured_from_prior: bool,
     /// Whether the annotations gave their frame rate (else [`crate::DEFAULT_FPS`] was assumed).
     pub fps_given: bool,
     /// Why the clip was not placed in the scene when [`Outcome::place`] was asked to.
@@ -127,11 +128,12 @@ impl Request<'_> {
         let mut with_mean = |height: Option<f64>| -> Result<_, LiftError> {
             let lengths = height.map_or_else(mean, |h| mean()?.scaled_to_height(h))?;
             let used = LengthsUsed::Mean { scaled: height.is_some() };
-            Ok((at_lengths(&lengths)?, lengths, used, unmeasured, unmeasured, unmeasured))
+            Ok((at_lengths(&lengths)?, lengths, used, unmeasured, unmeasured, false))
         };
-        let (reconstruction, lengths, lengths_used, from_model, raised, from_prior) = match &request.lengths {
+        let (reconstruction, lengths, lengths_used, from_model, raised, unmeasured_from_prior) = match &request.lengths
+        {
             Lengths::Given(lengths) => {
-                (at_lengths(lengths)?, *lengths, LengthsUsed::Given, unmeasured, unmeasured, unmeasured)
+                (at_lengths(lengths)?, *lengths, LengthsUsed::Given, unmeasured, unmeasured, false)
             }
             Lengths::Mean { height } => with_mean(*height)?,
             Lengths::Estimated { height } if single => with_mean(*height)?,
@@ -148,7 +150,7 @@ impl Request<'_> {
                     used,
                     from_model,
                     measured.raised,
-                    measured.from_prior,
+                    measured.unmeasured_from_prior,
                 )
             }
         };
@@ -158,7 +160,7 @@ impl Request<'_> {
             lengths_used,
             from_model,
             raised,
-            from_prior,
+            unmeasured_from_prior,
             fps_given: annotations.fps.is_some(),
             not_placed: None,
         })
@@ -226,9 +228,11 @@ impl Outcome {
         match self.lengths_used {
             LengthsUsed::Given => "given",
             LengthsUsed::Mean { .. } => "mean body",
-            LengthsUsed::Estimated { .. } if self.from_prior[i] => "proportion prior given the measured segments",
-            LengthsUsed::Estimated { .. } if self.raised[i] => "clip, raised to the width floor",
+            LengthsUsed::Estimated { .. } if self.from_model[i] && self.unmeasured_from_prior => {
+                "proportion prior given the measured segments"
+            }
             LengthsUsed::Estimated { .. } if self.from_model[i] => "mean body's share",
+            LengthsUsed::Estimated { .. } if self.raised[i] => "clip, raised to the width floor",
             LengthsUsed::Estimated { .. } => "clip",
         }
     }

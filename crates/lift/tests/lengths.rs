@@ -147,13 +147,8 @@ fn the_true_lengths_make_the_true_path_cheapest_and_refinement_finds_them() {
     // Only the swinging limbs are measured: the rigid torso, shoulders and hips keep their shares.
     let limbs = Segment::ALL.map(|s| !matches!(s, Segment::Torso | Segment::Shoulders | Segment::Hips));
     let raised = [false; SEGMENT_COUNT];
-    let measured = MeasuredLengths {
-        lengths: start,
-        measured: limbs,
-        raised,
-        from_prior: [false; SEGMENT_COUNT],
-        proportions: truth,
-    };
+    let measured =
+        MeasuredLengths { lengths: start, measured: limbs, raised, unmeasured_from_prior: false, proportions: truth };
     let refined = refine_lengths(&path, &Flat, &measured, 0.0, &options).unwrap();
     assert!((refined.implied_height() - height).abs() < 1e-9);
     assert!(cost(&refined) < cost(&start));
@@ -267,7 +262,7 @@ fn widths_measured_far_short_by_a_person_never_facing_the_camera_are_searched_ba
     let start = start.scaled_to_height(truth.implied_height()).unwrap();
     let (measured, raised) = ([true; SEGMENT_COUNT], [false; SEGMENT_COUNT]);
     let measured =
-        MeasuredLengths { lengths: start, measured, raised, from_prior: [false; SEGMENT_COUNT], proportions: truth };
+        MeasuredLengths { lengths: start, measured, raised, unmeasured_from_prior: false, proportions: truth };
     let clip = SeenClip::new(points, configs);
     let refined = refine_lengths(&clip.path(), &prior, &measured, 0.0, &one_scale()).unwrap();
     for s in [Segment::Shoulders, Segment::Hips] {

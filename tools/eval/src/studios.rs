@@ -362,17 +362,12 @@ pub fn sweep(protocol: &Protocol, grid: Grid) -> Result<String, EvalError> {
         Grid::Proportions if height == 0.0 => s.mean_mpjpe_procrustes(),
         _ => s.mean_mpjpe_root(),
     };
-    let best: Vec<Vec<f64>> = SWEEP_HEIGHT_GIVEN
-        .iter()
-        .map(|&h| {
-            (0..sources.len())
-                .map(|i| {
-                    let rows = cells.iter().zip(&table).filter(|((c, _), _)| grid != Grid::Proportions || c[1] == h);
-                    rows.map(|((c, _), row)| error(*c, &row[i])).fold(f64::INFINITY, f64::min)
-                })
-                .collect()
-        })
-        .collect();
+    // Cells compared with each other: all of a grid, or the proportions' at one height setting.
+    let peers = |a: [f64; 2], b: [f64; 2]| grid != Grid::Proportions || a[1] == b[1];
+    let best = |cell: [f64; 2], source: usize| {
+        let rows = cells.iter().zip(&table).filter(|((c, _), _)| peers(*c, cell));
+        rows.map(|((c, _), row)| error(*c, &row[source])).fold(f64::INFINITY, f64::min)
+    };
     let [first, second] = grid.headings();
     let mut doc = format!("| {first} | {second} |");
     for source in &sources {
@@ -389,8 +384,7 @@ pub fn sweep(protocol: &Protocol, grid: Grid) -> Result<String, EvalError> {
             pooled.merge(s);
             let _ = write!(doc, " {:.1} / {:.1}% |", error(*cell, s), 100.0 * s.signs.accuracy());
         }
-        let best = &best[usize::from(grid == Grid::Proportions && b > 0.0)];
-        let worst = row.iter().zip(best).map(|(s, b)| error(*cell, s) - b).fold(0.0, f64::max);
+        let worst = row.iter().enumerate().map(|(i, s)| error(*cell, s) - best(*cell, i)).fold(0.0, f64::max);
         let _ = writeln!(doc, " {:.2} | {worst:.2} |", error(*cell, &pooled));
     }
     let _ = writeln!(doc, "\nSeed {}; run time {:.0} s.", protocol.seed, start.elapsed().as_secs_f64());
