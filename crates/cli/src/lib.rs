@@ -3,6 +3,7 @@
 
 pub mod analyze;
 pub mod annotate;
+pub mod detect;
 pub mod export_bvh;
 pub mod extract;
 pub mod fit;
@@ -29,6 +30,7 @@ pub enum ReconstructCommand {
     ExportBvh(export_bvh::Args),
     Analyze(analyze::Args),
     Import(import::Args),
+    Detect(detect::Args),
     Annotate(annotate::Args),
 }
 

@@ -1,6 +1,6 @@
 //! What the tests need from outside the repository, found or skipped in one way.
 //!
-//! A fresh clone has no shared mocap, Blender or Chromium, and its tests should still pass, so a
+//! A fresh clone has no shared mocap, Blender, Chromium or pose detector, and its tests should still pass, so a
 //! test whose requirement is missing is skipped with a message. CI has all three and sets a
 //! switch per requirement (`.ci/run`), and there a missing requirement fails the test instead,
 //! so that a test can never pass in CI by skipping.
@@ -23,6 +23,8 @@ pub enum Requirement {
     Blender,
     /// Chromium at `/usr/bin/chromium`, driven by node with tests/e2e's playwright-core.
     Browser,
+    /// A Python interpreter with MediaPipe Pose (`pointlight_detect::PACKAGE`), for `detect`.
+    Detector,
 }
 
 impl Requirement {
@@ -32,6 +34,7 @@ impl Requirement {
             Requirement::Data => "POINTLIGHT_REQUIRE_DATA",
             Requirement::Blender => "POINTLIGHT_REQUIRE_BLENDER",
             Requirement::Browser => "POINTLIGHT_REQUIRE_BROWSER",
+            Requirement::Detector => "POINTLIGHT_REQUIRE_DETECTOR",
         }
     }
 
@@ -85,6 +88,20 @@ pub fn browser() -> bool {
     !skip(Requirement::Browser, missing)
 }
 
+/// The Python interpreter with MediaPipe Pose (`$POINTLIGHT_PYTHON`, else `python3`), or `None`
+/// when a test may skip.
+pub fn detector_python() -> Option<PathBuf> {
+    let python = std::env::var_os("POINTLIGHT_PYTHON").map_or_else(|| PathBuf::from("python3"), PathBuf::from);
+    let has = Command::new(&python)
+        .args(["-c", "import cv2, mediapipe"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    let missing = (!has)
+        .then(|| format!("{} cannot import mediapipe (python3 -m pip install mediapipe==0.10.21)", python.display()));
+    (!skip(Requirement::Detector, missing)).then_some(python)
+}
+
 fn runs(program: &str) -> bool {
     Command::new(program).arg("--version").output().map(|o| o.status.success()).unwrap_or(false)
 }
@@ -100,8 +117,17 @@ mod tests {
 
     #[test]
     fn each_requirement_has_its_own_switch() {
-        let switches = [Requirement::Data, Requirement::Blender, Requirement::Browser].map(Requirement::switch);
-        assert_eq!(switches, ["POINTLIGHT_REQUIRE_DATA", "POINTLIGHT_REQUIRE_BLENDER", "POINTLIGHT_REQUIRE_BROWSER"]);
+        let all = [Requirement::Data, Requirement::Blender, Requirement::Browser, Requirement::Detector];
+        let switches = all.map(Requirement::switch);
+        assert_eq!(
+            switches,
+            [
+                "POINTLIGHT_REQUIRE_DATA",
+                "POINTLIGHT_REQUIRE_BLENDER",
+                "POINTLIGHT_REQUIRE_BROWSER",
+                "POINTLIGHT_REQUIRE_DETECTOR"
+            ]
+        );
     }
 
     /// The only test here that touches the environment, and only the Blender switch.

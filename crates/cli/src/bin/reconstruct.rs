@@ -1,9 +1,10 @@
 //! `reconstruct`: from 2D joint annotations to 3D poses, with the embedded prior as default.
-//! `reconstruct import ...` converts detector output to pose2d;
+//! `reconstruct import ...` converts detector output to pose2d, `reconstruct detect ...` runs a
+//! detector on a video;
 //! `reconstruct export-bvh ...` and `reconstruct analyze ...` work on its pose3d output;
 //! `reconstruct annotate ...` makes its pose2d input by clicking in a browser.
 
-use pointlight_cli::{analyze, annotate, exit_with, export_bvh, import, reconstruct};
+use pointlight_cli::{analyze, annotate, detect, exit_with, export_bvh, import, reconstruct};
 use pointlight_cli::{ReconstructCommand as Command, ReconstructRun};
 
 fn main() {
@@ -14,6 +15,7 @@ fn main() {
         ReconstructRun::Command(Command::ExportBvh(args)) => exit_with(export_bvh::run(args), "reconstruct export-bvh"),
         ReconstructRun::Command(Command::Analyze(args)) => exit_with(analyze::run(args), "reconstruct analyze"),
         ReconstructRun::Command(Command::Import(args)) => exit_with(import::run(args), "reconstruct import"),
+        ReconstructRun::Command(Command::Detect(args)) => exit_with(detect::run(args), "reconstruct detect"),
         ReconstructRun::Command(Command::Annotate(args)) => exit_with(annotate::run(args), "reconstruct annotate"),
     }
 }

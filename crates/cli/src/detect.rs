@@ -1,0 +1,70 @@
+//! The `reconstruct detect` command: a pose detector over a video or a folder of images, to a
+//! pose2d annotation file.
+
+use crate::{output_failure, refuse_overwriting, shown, Failure};
+use pointlight_detect::{DetectError, Request};
+use pointlight_skeleton::ranges::FPS;
+use std::path::PathBuf;
+
+#[derive(clap::Args, Debug)]
+#[command(
+    about = "Find the 12 joints in every frame of a video or image folder with MediaPipe Pose (one person, with confidences), to pose2d annotations"
+)]
+pub struct Args {
+    /// A video file (anything OpenCV decodes: mp4, avi, webm, ...) or a folder of images (png,
+    /// jpg, ...: its frames in file-name order).
+    pub input: PathBuf,
+    /// The pose2d JSON file to write (`-` for standard output).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Detect on every N-th frame only (1 to 1,000); the frames keep their numbers.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=1000))]
+    pub every: u16,
+    /// Joints below this detector confidence become missing (0 to 1).
+    #[arg(long, value_name = "C", default_value_t = 0.5, value_parser = parse_confidence)]
+    pub min_confidence: f64,
+    /// Frame rate to record, 0.1 to 10,000 (a video's own otherwise; a folder has none).
+    #[arg(long, value_parser = |s: &str| FPS.parse(s))]
+    pub fps: Option<f64>,
+    /// The Python interpreter that has the `mediapipe` package.
+    #[arg(long, default_value = "python3")]
+    pub python: PathBuf,
+    /// No progress display.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+fn parse_confidence(s: &str) -> Result<f64, String> {
+    pointlight_lift::CONFIDENCE.parse(s)
+}
+
+pub fn run(args: Args) -> Result<(), Failure> {
+    refuse_overwriting(&args.output, &[&args.input])?;
+    let request = Request {
+        input: args.input.clone(),
+        every: usize::from(args.every),
+        python: args.python.clone(),
+        min_confidence: args.min_confidence,
+        fps: args.fps,
+    };
+    let bar = crate::spinner(args.quiet, "{spinner} [{elapsed}] detecting: frame {pos} of {len}");
+    let detected = pointlight_detect::detect(&request, &mut |done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    });
+    bar.finish_and_clear();
+    let detected = detected.map_err(|e| match e {
+        DetectError::Input(e) => Failure::from(e),
+        other => Failure::input(other),
+    })?;
+    pointlight_fileio::write_atomic(&args.output, |w| detected.document.write_json(w))
+        .map_err(|e| output_failure(&args.output, e))?;
+    eprintln!(
+        "wrote {}: {} frames detected, {} without a person, joints below confidence {} left out",
+        shown(&args.output),
+        detected.frames,
+        detected.empty_frames,
+        args.min_confidence
+    );
+    Ok(())
+}

@@ -1,0 +1,145 @@
+//! `reconstruct detect` end to end: MediaPipe Pose on a rendered figure, against the figure's
+//! projected joints; then the failures a user meets (no detector, a broken model, a folder with
+//! no images, a file that is not an image or a video), each exit 2 with nothing written.
+
+use pointlight_skeleton::pose2d;
+use std::ffi::OsStr;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/detect")).join(name)
+}
+
+fn detect<S: AsRef<OsStr>>(input: &Path, output: &Path, extra: &[S]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_reconstruct"))
+        .arg("detect")
+        .arg(input)
+        .arg("-o")
+        .arg(output)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+fn refused(run: &Output, output: &Path) -> String {
+    let stderr = String::from_utf8_lossy(&run.stderr).into_owned();
+    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    assert!(!output.exists(), "nothing is written on failure");
+    stderr
+}
+
+/// Four frames of the shipped example's truth, rendered by scripts/render_figure.py (the
+/// fixture's scene.json) and saved as JPEG; truth.pose2d.json is their joints projected.
+#[test]
+fn the_detector_finds_the_rendered_figure_where_its_joints_project() {
+    let Some(python) = pointlight_testkit::detector_python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("clicks.pose2d.json");
+    let run = detect(
+        &fixture("frames"),
+        &out,
+        &[OsStr::new("--python"), python.as_os_str(), OsStr::new("--fps"), OsStr::new("30")],
+    );
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    assert!(stderr.contains("4 frames detected, 0 without a person"), "{stderr}");
+    let (got, truth) =
+        (pose2d::Document::read(&out).unwrap(), pose2d::Document::read(&fixture("truth.pose2d.json")).unwrap());
+    assert_eq!(got.fps, Some(30.0));
+    assert_eq!(got.image_size, Some([960.0, 540.0]));
+    assert_eq!(got.frames.iter().map(|f| f.frame).collect::<Vec<_>>(), [0, 1, 2, 3]);
+    let mut errors = Vec::new();
+    for (g, t) in got.frames.iter().zip(&truth.frames) {
+        for (p, q) in g.points.iter().zip(&t.points) {
+            if let (Some(p), Some(q)) = (p, q) {
+                assert!(p.confidence.is_some_and(|c| (0.5..=1.0).contains(&c)), "{p:?}");
+                errors.push(((p.uv[0] - q.uv[0]).powi(2) + (p.uv[1] - q.uv[1]).powi(2)).sqrt());
+            }
+        }
+    }
+    // A MediaPipe hip sits ~2 cm off a mocap hip joint; the figure is ~330 px tall.
+    assert!(errors.len() >= 44, "{} of 48 joints found", errors.len());
+    let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+    assert!(mean < 20.0, "mean 2D error {mean:.1} px");
+    // `reconstruct` takes the detections as they are.
+    let motion = dir.path().join("motion.pose3d.json");
+    let run = Command::new(env!("CARGO_BIN_EXE_reconstruct")).arg(&out).arg("-o").arg(&motion).output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+}
+
+#[test]
+fn a_missing_interpreter_says_how_to_install_the_detector() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("clicks.pose2d.json");
+    let run = detect(&fixture("frames"), &out, &["--python", "/nonexistent/python3"]);
+    let stderr = refused(&run, &out);
+    assert!(stderr.contains("pip install mediapipe==0.10.21"), "{stderr}");
+}
+
+/// A stand-in `cv2` and `mediapipe` on PYTHONPATH: a package that imports but whose model does
+/// not load, as a damaged install would, or that does not import at all.
+fn fake_packages(dir: &Path, pose: &str) -> PathBuf {
+    let root = dir.join("site");
+    std::fs::create_dir_all(root.join("mediapipe")).unwrap();
+    std::fs::write(root.join("cv2.py"), "").unwrap();
+    let init = format!(
+        "class _Pose:\n    def __init__(self, **kw):\n        {pose}\nclass _Ns:\n    pass\nsolutions = _Ns()\nsolutions.pose = _Ns()\nsolutions.pose.Pose = _Pose\n"
+    );
+    std::fs::write(root.join("mediapipe/__init__.py"), init).unwrap();
+    root
+}
+
+#[test]
+fn a_broken_model_or_package_is_refused_with_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("clicks.pose2d.json");
+    for (pose, says) in [
+        ("raise RuntimeError('Failed to load model: pose_landmark_full.tflite is corrupt')", "model does not load"),
+        ("import nonexistent_dependency", "model does not load"),
+    ] {
+        let site = fake_packages(dir.path(), pose);
+        let run = Command::new(env!("CARGO_BIN_EXE_reconstruct"))
+            .args([OsStr::new("detect"), fixture("frames").as_os_str(), OsStr::new("-o"), out.as_os_str()])
+            .args(["--python", "python3"])
+            .env("PYTHONPATH", &site)
+            .output()
+            .unwrap();
+        let stderr = refused(&run, &out);
+        assert!(stderr.contains(says), "{stderr}");
+    }
+    std::fs::write(dir.path().join("site/mediapipe/__init__.py"), "raise ImportError('no tflite runtime')").unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_reconstruct"))
+        .args([OsStr::new("detect"), fixture("frames").as_os_str(), OsStr::new("-o"), out.as_os_str()])
+        .env("PYTHONPATH", dir.path().join("site"))
+        .output()
+        .unwrap();
+    let stderr = refused(&run, &out);
+    assert!(stderr.contains("not installed") && stderr.contains("no tflite runtime"), "{stderr}");
+}
+
+#[test]
+fn inputs_without_frames_are_named() {
+    let Some(python) = pointlight_testkit::detector_python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("clicks.pose2d.json");
+    let py = ["--python".as_ref(), python.as_os_str()];
+    let empty = dir.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    let stderr = refused(&detect(&empty, &out, &py), &out);
+    assert!(stderr.contains("empty") && stderr.contains("no images"), "{stderr}");
+    // A folder whose second image is not one.
+    let frames = dir.path().join("frames");
+    std::fs::create_dir(&frames).unwrap();
+    std::fs::copy(fixture("frames/00000.jpg"), frames.join("a.jpg")).unwrap();
+    std::fs::write(frames.join("b.jpg"), b"not a jpeg").unwrap();
+    let stderr = refused(&detect(&frames, &out, &py), &out);
+    assert!(stderr.contains("b.jpg") && stderr.contains("frame 1"), "{stderr}");
+    // A file that is no video.
+    let video = dir.path().join("clip.mp4");
+    std::fs::write(&video, b"\0\0\0\x18ftypmp42 truncated").unwrap();
+    let stderr = refused(&detect(&video, &out, &py), &out);
+    assert!(stderr.contains("clip.mp4") && stderr.contains("video"), "{stderr}");
+    let stderr = refused(&detect(&fixture("frames"), &out, &["--every", "0"]), &out);
+    assert!(stderr.contains("--every"), "{stderr}");
+}

@@ -1,0 +1,103 @@
+"""MediaPipe Pose over a video or a list of images, for `reconstruct detect`.
+
+Usage: python3 detect.py REQUEST.json OUTPUT.json
+REQUEST: {"video": PATH} or {"images": [PATH, ...]}, and "every": N (detect on every N-th frame).
+OUTPUT: {"fps"?: FPS, "image_size": [W, H], "frames": [{"frame": N, "landmarks": [...]}]}, the
+layout pointlight's MediaPipe reader takes; a frame without a person has "landmarks": [].
+Standard error carries "progress DONE TOTAL" lines, and one "error: ..." line before a failing exit:
+3 = mediapipe or OpenCV cannot be imported, 4 = an input cannot be decoded, 5 = the model fails.
+"""
+import json
+import sys
+
+MISSING, UNREADABLE, MODEL = 3, 4, 5
+
+
+def fail(code, message):
+    print(f"error: {message}", file=sys.stderr, flush=True)
+    sys.exit(code)
+
+
+def main():
+    request_path, output_path = sys.argv[1], sys.argv[2]
+    with open(request_path) as f:
+        request = json.load(f)
+    try:
+        import cv2
+        import mediapipe as mp
+    except Exception as e:  # any import failure means the detector is not installed
+        fail(MISSING, f"cannot import the detector ({type(e).__name__}: {e})")
+    every = int(request["every"])
+    try:
+        pose = mp.solutions.pose.Pose(static_image_mode=False, model_complexity=1, min_detection_confidence=0.5)
+    except Exception as e:
+        fail(MODEL, f"MediaPipe Pose's model does not load ({type(e).__name__}: {e})")
+
+    def frames():
+        """(frame number, file, image) in order; the image is None for frames skipped by --every."""
+        if "video" in request:
+            path = request["video"]
+            capture = cv2.VideoCapture(path)
+            if not capture.isOpened():
+                fail(UNREADABLE, f"{path}: not a video that OpenCV can decode")
+            total = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
+            n = 0
+            while True:
+                ok = capture.grab()
+                if not ok:
+                    break
+                image = None
+                if n % every == 0:
+                    ok, image = capture.retrieve()
+                    if not ok:
+                        fail(UNREADABLE, f"{path}: frame {n}: cannot be decoded")
+                yield n, path, image, total
+                n += 1
+            if n == 0:
+                fail(UNREADABLE, f"{path}: no frame can be decoded")
+            if total > 0 and n < total:
+                fail(UNREADABLE, f"{path}: frame {n}: decoding stops there, but the video has {total} frames (truncated?)")
+        else:
+            images = request["images"]
+            for n, path in enumerate(images):
+                image = None
+                if n % every == 0:
+                    image = cv2.imread(path, cv2.IMREAD_COLOR)
+                    if image is None:
+                        fail(UNREADABLE, f"{path}: frame {n}: not an image that OpenCV can decode")
+                yield n, path, image, len(images)
+
+    fps = None
+    if "video" in request:
+        probe = cv2.VideoCapture(request["video"])
+        rate = probe.get(cv2.CAP_PROP_FPS) if probe.isOpened() else 0.0
+        fps = rate if 0.1 <= rate <= 10000 else None
+        probe.release()
+    size = None
+    out = []
+    for n, path, image, total in frames():
+        if image is None:
+            continue
+        h, w = image.shape[:2]
+        if size is None:
+            size = [w, h]
+        elif size != [w, h]:
+            fail(UNREADABLE, f"{path}: frame {n}: {w}x{h} pixels, but the first frame is {size[0]}x{size[1]}")
+        try:
+            result = pose.process(cv2.cvtColor(image, cv2.COLOR_BGR2RGB))
+        except Exception as e:
+            fail(MODEL, f"{path}: frame {n}: MediaPipe Pose fails ({type(e).__name__}: {e})")
+        landmarks = []
+        if result.pose_landmarks is not None:
+            landmarks = [{"x": l.x, "y": l.y, "visibility": l.visibility} for l in result.pose_landmarks.landmark]
+        out.append({"frame": n, "landmarks": landmarks})
+        print(f"progress {n + 1} {max(total, n + 1)}", file=sys.stderr, flush=True)
+    with open(output_path, "w") as f:
+        document = {"image_size": size, "frames": out}
+        if fps is not None:
+            document["fps"] = fps
+        json.dump(document, f)
+
+
+if __name__ == "__main__":
+    main()
