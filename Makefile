@@ -8,7 +8,7 @@ MODEL ?= models/prior-v1.bin
 LENGTHS_FROM ?= cmu-cc-bvh/** cmu-asf-bvh/** asf-amc/**
 LENGTHS_FLAGS = $(foreach glob,$(LENGTHS_FROM),--lengths-from '$(glob)')
 
-.PHONY: all build test lint print-lengths-from check-model train-prior bench eval eval-quick example fuzz
+.PHONY: all build test lint print-lengths-from check-model train-prior bench eval eval-quick eval-video example fuzz
 
 all: build
 
@@ -46,6 +46,12 @@ eval:
 
 eval-quick:
 	MOCAP=$(MOCAP) LENGTHS_FROM="$(LENGTHS_FROM)" bash scripts/eval.sh --quick
+
+## The whole path from video (about 30 min): held-out clips rendered in Blender, MediaPipe Pose on
+## the frames (PYTHON must import mediapipe), then reconstruct; writes docs/eval-video.md.
+PYTHON ?= python3
+eval-video:
+	$(CARGO) run --release -p pointlight-eval --bin eval -- video --mocap $(MOCAP) $(LENGTHS_FLAGS) --python $(PYTHON) --output docs/eval-video.md
 
 ## Regenerate the shipped example from the shared mocap.
 example:

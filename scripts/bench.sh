@@ -97,6 +97,32 @@ else
     echo "/usr/bin/time is missing (apt-get install time): no long-clip rows"
 fi
 echo
+echo "## Detection"
+# `reconstruct detect` on a 300-frame 1280x720 video (scripts/detect-bench-video.py), 3 runs; the
+# rate counts the whole run (Python's start and the model's load included). Goal: 10 frames/s.
+python=${POINTLIGHT_PYTHON:-python3}
+if [[ -x /usr/bin/time ]] && "$python" -c "import cv2, mediapipe" 2>/dev/null; then
+    cargo build --release -q -p pointlight-cli --bin reconstruct
+    detect="$scratch/detect"
+    mkdir "$detect"
+    "$python" scripts/detect-bench-video.py 300 "$detect/clip.mp4"
+    for run in 1 2 3; do
+        /usr/bin/time -v -o "$detect/detect-$run.time" target/release/reconstruct detect "$detect/clip.mp4" \
+            -o "$detect/clicks.pose2d.json" --python "$python" --quiet
+    done
+    time_table "detect, 300 frames at 1280x720" "$detect" "detect:< 30 s (10 frames/s)"
+    python3 - "$detect" <<'PY'
+import glob, re, statistics, sys
+walls = []
+for path in glob.glob(f"{sys.argv[1]}/detect-*.time"):
+    h, m, s = (["0"] + re.search(r"Elapsed \(wall clock\) time.*: (\S+)", open(path).read()).group(1).split(":"))[-3:]
+    walls.append(float(h) * 3600 + float(m) * 60 + float(s))
+print(f"\ndetection: {300 / statistics.median(walls):.1f} frames/s (median of {len(walls)} runs; goal 10)")
+PY
+else
+    echo "no /usr/bin/time, or $python cannot import mediapipe (python3 -m pip install mediapipe==0.10.21): no detection rows"
+fi
+echo
 echo "## Reader memory"
 # Peak RSS of each reader of outside input on about 64 MiB of valid input (16 with --quick), against
 # the goal peak ≤ 4 × input + 64 MiB (scripts/reader-memory.py).

@@ -1,9 +1,14 @@
-"""Renders a 12-joint figure as shaded capsules in Blender, one PNG per frame.
+"""Renders a 12-joint figure as shaded capsules on a floor in Blender, one PNG per frame: a
+figure a pose detector sees (skin, a red shirt, blue trousers, white shoes, on a light beige
+floor under a grey sky), with human proportions about the joints.
 
-Run as: blender -b --factory-startup -noaudio --python render_figure.py -- SCENE.json OUT_DIR
-SCENE.json: {"width", "height", "camera": {"kind": "orthographic"|"pinhole", "location": [x,y,z],
-"look_at": [x,y,z], "ortho_scale"?: metres across, "focal_px"?: pixels}, "frames": [[[x,y,z] x 12], ...]}
-in Blender's world (metres, z up). Joint order: shoulders, elbows, wrists, hips, knees, ankles, left first.
+Run as: blender -b --factory-startup -noaudio --python-exit-code 1 --python render_figure.py -- SCENE.json OUT_DIR
+SCENE.json: {"width", "height", "percent"?: render size in percent of width x height, "up"?: the
+world's up (default [0, 0, 1]), "camera": {"kind": "orthographic"|"pinhole", "location": [x,y,z],
+"look_at": [x,y,z] (its up the world's +z) or "rotation": [w,x,y,z] (a quaternion; the identity
+looks along -z, up +y), "ortho_scale"?: metres across, "focal_px"?: pixels at the full width},
+"frames": [[[x,y,z] x 12], ...]} in metres. Joint order: shoulders, elbows, wrists, hips, knees, ankles, left first. The floor
+lies ANKLE_HEIGHT below the lowest ankle of the clip.
 """
 import json
 import sys
@@ -22,11 +27,14 @@ scene.display.shading.light = "STUDIO"
 scene.display.shading.color_type = "MATERIAL"
 scene.display.shading.show_shadows = True
 scene.display.shading.show_cavity = False
-scene.render.resolution_x = spec["width"]
-scene.render.resolution_y = spec["height"]
-scene.render.resolution_percentage = 100
+scene.render.resolution_x = int(spec["width"])
+scene.render.resolution_y = int(spec["height"])
+scene.render.resolution_percentage = int(spec.get("percent", 100))
+scene.render.image_settings.compression = 15
 scene.render.image_settings.file_format = "PNG"
 scene.render.film_transparent = False
+# Colours as given (Filmic would darken them).
+scene.view_settings.view_transform = "Standard"
 world = bpy.data.worlds.new("world")
 scene.world = world
 world.color = (0.55, 0.62, 0.70)
@@ -43,7 +51,7 @@ SHIRT = material("shirt", (0.85, 0.20, 0.15))
 TROUSERS = material("trousers", (0.15, 0.25, 0.55))
 SHOES = material("shoes", (0.95, 0.95, 0.92))
 HAIR = material("hair", (0.20, 0.12, 0.08))
-FLOOR = material("floor", (0.42, 0.45, 0.40))
+FLOOR = material("floor", (0.70, 0.66, 0.58))
 
 
 def add(obj, mat):
@@ -76,13 +84,30 @@ JOINT_BALLS = [(LS, 0.060, SHIRT), (RS, 0.060, SHIRT), (LE, 0.048, SHIRT), (RE, 
 limbs = [cylinder(r, m) for (_, _, r, m) in LIMBS]
 balls = [sphere(r, m) for (_, r, m) in JOINT_BALLS]
 trunk = cylinder(0.13, SHIRT)
+# The pelvis: a person's waistband sits ~10 cm above the hip joints, the shirt above it.
+pelvis = cylinder(0.14, TROUSERS)
 neck = cylinder(0.05, SKIN)
 head = sphere(0.11, SKIN)
+# A face and hair, so that front and back differ as on a person (a detector's left and right
+# follow from which way the face looks).
+EYE = material("eye", (0.05, 0.05, 0.08))
+hair = sphere(0.108, HAIR)
+eyes = [sphere(0.018, EYE), sphere(0.018, EYE)]
+nose = sphere(0.022, SKIN)
 hands = [sphere(0.05, SKIN), sphere(0.05, SKIN)]
-feet = [cylinder(0.045, SHOES), cylinder(0.045, SHOES)]
+feet = [cylinder(0.045, SHOES), cylinder(0.045, SHOES)]  # heel to toe, along the floor
 
-bpy.ops.mesh.primitive_plane_add(size=60.0)
+UP = Vector(spec.get("up", [0.0, 0.0, 1.0])).normalized()
+# The ankle joint's height above the sole, and the pelvis's top above the hip joints (metres).
+ANKLE_HEIGHT = 0.08
+PELVIS_TOP = 0.10
+bpy.ops.mesh.primitive_plane_add(size=200.0)
 floor = add(bpy.context.object, FLOOR)
+lowest = min(min(UP.dot(Vector(f[LA])), UP.dot(Vector(f[RA]))) for f in spec["frames"])
+first_hip = (Vector(spec["frames"][0][LH]) + Vector(spec["frames"][0][RH])) / 2
+floor.location = first_hip - (UP.dot(first_hip) - lowest + ANKLE_HEIGHT) * UP
+floor.rotation_mode = "QUATERNION"
+floor.rotation_quaternion = Vector((0, 0, 1)).rotation_difference(UP)
 
 
 def place_between(obj, a, b, scale_xy=1.0):
@@ -100,9 +125,11 @@ cam = bpy.data.objects.new("camera", cam_data)
 scene.collection.objects.link(cam)
 scene.camera = cam
 cam.location = Vector(cam_spec["location"])
-direction = Vector(cam_spec["look_at"]) - cam.location
 cam.rotation_mode = "QUATERNION"
-cam.rotation_quaternion = direction.to_track_quat("-Z", "Y")
+if "rotation" in cam_spec:
+    cam.rotation_quaternion = cam_spec["rotation"]
+else:
+    cam.rotation_quaternion = (Vector(cam_spec["look_at"]) - cam.location).to_track_quat("-Z", "Y")
 cam_data.sensor_fit = "HORIZONTAL"
 cam_data.clip_end = 1000.0
 if cam_spec["kind"] == "orthographic":
@@ -122,24 +149,29 @@ for n, joints in enumerate(spec["frames"]):
     mid_hip = (J[LH] + J[RH]) / 2
     mid_sh = (J[LS] + J[RS]) / 2
     up = (mid_sh - mid_hip).normalized()
-    place_between(trunk, mid_hip + 0.02 * up, mid_sh - 0.04 * up)
-    across = (J[LS] - J[RS])
-    trunk.scale = (1.0, 1.0, trunk.scale[2])
-    # Flatten the trunk front to back: widest across the shoulders.
-    trunk.rotation_quaternion = up.to_track_quat("Z", "X") if across.length < 1e-9 else trunk.rotation_quaternion
+    place_between(pelvis, mid_hip - 0.03 * up, mid_hip + PELVIS_TOP * up)
+    place_between(trunk, mid_hip + PELVIS_TOP * up, mid_sh - 0.04 * up)
     place_between(neck, mid_sh, mid_sh + 0.12 * up)
     head.location = mid_sh + 0.24 * up
+    across = J[LS] - J[RS]
+    forward = across.cross(up)
+    if forward.length > 1e-6:
+        forward.normalize()
+        side = up.cross(forward).normalized()
+        hair.location = head.location - 0.045 * forward + 0.02 * up
+        for eye, sign in zip(eyes, (1.0, -1.0)):
+            eye.location = head.location + 0.095 * forward + 0.035 * sign * side + 0.025 * up
+        nose.location = head.location + 0.11 * forward - 0.005 * up
     for hand, (e, w) in zip(hands, ((LE, LW), (RE, RW))):
         hand.location = J[w] + 0.07 * (J[w] - J[e]).normalized()
     # A foot points forward from the ankle, along the floor, the way the knee faces.
     for foot, (k, a) in zip(feet, ((LK, LA), (RK, RA))):
-        shin = J[k] - J[a]
-        fwd = Vector((shin.x, shin.y, 0.0))
-        facing = (J[LH] - J[RH]).cross(Vector((0, 0, 1)))
-        facing.z = 0.0
+        facing = (J[LH] - J[RH]).cross(UP)
+        facing -= UP.dot(facing) * UP
         if facing.length < 1e-6:
-            facing = Vector((0, 1, 0))
-        toe = J[a] + 0.16 * facing.normalized() - Vector((0, 0, 0.05))
-        place_between(foot, J[a] - Vector((0, 0, 0.03)) - 0.04 * facing.normalized(), toe)
+            facing = UP.orthogonal()
+        facing.normalize()
+        sole = J[a] - (ANKLE_HEIGHT - 0.045) * UP
+        place_between(foot, sole - 0.05 * facing, sole + 0.15 * facing)
     scene.render.filepath = f"{out_dir}/{n:05d}.png"
     bpy.ops.render.render(write_still=True)

@@ -24,3 +24,4 @@ pub mod studios;
 pub mod table;
 pub mod tuning;
 pub mod unlike;
+pub mod video;

@@ -165,6 +165,24 @@ enum Command {
         #[arg(long)]
         output: Option<PathBuf>,
     },
+    /// From video to 3D: held-out clips rendered in Blender, MediaPipe Pose on the frames, then
+    /// `reconstruct`'s defaults, beside the same clips through clean clicks (`make eval-video`).
+    Video {
+        #[command(flatten)]
+        common: Common,
+        /// Also write the report here (e.g. docs/eval-video.md).
+        #[arg(long)]
+        output: Option<PathBuf>,
+        /// The Python interpreter with the `mediapipe` package.
+        #[arg(long, default_value = "python3")]
+        python: PathBuf,
+        /// Blender.
+        #[arg(long, default_value = "blender")]
+        blender: PathBuf,
+        /// Render into this folder and keep it (a temporary one otherwise).
+        #[arg(long)]
+        keep: Option<PathBuf>,
+    },
     /// Motion unlike the training data: each dance and martial-arts source held out in turn, the
     /// sequence mode against the raw-click and the smoothed-track oracle.
     Unlike {
@@ -328,6 +346,10 @@ fn execute(command: Command) -> Result<(), EvalError> {
         }
         Command::Motion { common, output } => {
             print_and_write(&pointlight_eval::motion::report(&load(&common)?)?, output)?
+        }
+        Command::Video { common, output, python, blender, keep } => {
+            let tools = pointlight_eval::video::Tools { python, blender, keep };
+            print_and_write(&pointlight_eval::video::report(&load(&common)?, &tools)?, output)?
         }
         Command::Unlike { common, output } => {
             print_and_write(&pointlight_eval::unlike::report(&load(&common)?)?, output)?
