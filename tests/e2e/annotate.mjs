@@ -14,13 +14,21 @@
 //                                        frame 3, reconstruct, click the thigh in the 3D view
 //                                        once; prints what the page said and the signs before
 //                                        and after (screenshot to $SHOTS/flip.png)
+//   node annotate.mjs <url> detect TRUTH TOL   a session filled by `annotate --detect`: step
+//                                        through every frame as a user would, dragging each
+//                                        detected point more than TOL px from TRUTH's (a JSON
+//                                        list of frames of 12 [u, v]) onto it, clicking any
+//                                        joint not found, then Enter; prints the count of
+//                                        clicks, drags and keys (screenshots to $SHOTS/detect.png,
+//                                        and detect-unsure.png of the first frame with a point the
+//                                        detector was unsure of)
 //
 // Image point j of frame f is point(f, j) below (videoPoint(j) on the 80×60 video); the Rust side
 // uses the same formulas.
 
 import { chromium } from 'playwright-core';
 
-const [url, phase] = process.argv.slice(2);
+const [url, phase, ...rest] = process.argv.slice(2);
 const point = (f, j) => [20 + 10 * j + f, 15 + 7 * j + 2 * f];
 const videoPoint = (j) => [8 + 6 * j, 5 + 4 * j];
 const LEFT = [0x1f, 0x77, 0xb4]; // marker colours of style.css, the analysis report's
@@ -171,6 +179,52 @@ async function layout() {
 }
 
 const PHASES = {
+  detect: async () => {
+    const truth = JSON.parse(await import('node:fs').then((fs) => fs.readFileSync(rest[0], 'utf8')));
+    const tolerance = Number(rest[1]);
+    const count = { drags: 0, clicks: 0, enters: 0, steps: 0, unsure: 0 };
+    const frames = await page.evaluate(() => app.frames);
+    check(frames.length === truth.length, `${frames.length} frames to annotate, ${truth.length} in the truth`);
+    // A filled session opens on its first frame: none is complete.
+    await onFrame(frames[0]);
+    if (process.env.SHOTS) await page.screenshot({ path: `${process.env.SHOTS}/detect.png` });
+    for (const [i, frame] of frames.entries()) {
+      if (i > 0) {
+        await key('ArrowRight');
+        count.steps += 1;
+        await onFrame(frame);
+      }
+      const states = await page.evaluate((f) => app.joints.get(f), frame);
+      check(states && states.length === JOINTS, `frame ${frame} is filled`);
+      const unsure = states.filter((s) => s.copied && s.confidence < 0.5).length;
+      if (unsure && !count.unsure && process.env.SHOTS) await page.screenshot({ path: `${process.env.SHOTS}/detect-unsure.png` });
+      count.unsure += unsure;
+      for (const [j, s] of states.entries()) {
+        if (!s.copied) continue;
+        const [du, dv] = [s.copied[0] - truth[i][j][0], s.copied[1] - truth[i][j][1]];
+        if (Math.hypot(du, dv) > tolerance) {
+          await drag(s.copied, truth[i][j]);
+          count.drags += 1;
+          await saved();
+        }
+      }
+      // Joints the detector did not find are asked for in order, as when clicking from scratch.
+      for (;;) {
+        const next = await page.evaluate((f) => app.joints.get(f).indexOf('pending'), frame);
+        if (next < 0) break;
+        await click(truth[i][next]);
+        count.clicks += 1;
+        await saved();
+      }
+      if ((await page.evaluate((f) => app.joints.get(f).some((s) => s.copied), frame))) {
+        await key('Enter');
+        count.enters += 1;
+        await saved();
+      }
+      check(await page.evaluate((f) => progressOf(app.joints.get(f)) === 'complete', frame), `frame ${frame} complete`);
+    }
+    console.log(JSON.stringify(count));
+  },
   flip: async () => {
     // Every frame is complete, so the page opens on the last: go to frame 3 by the strip.
     await page.locator('#strip .cell').nth(3).click();

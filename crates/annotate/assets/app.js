@@ -9,14 +9,16 @@ const $ = (id) => document.getElementById(id);
 const PENDING = 'pending';
 const HIDDEN = 'hidden';
 // A copied point is {copied: [u, v]} until it is moved or confirmed (Enter): a frame holding
-// one is not complete, so that a stale copy is never taken for a click.
+// one is not complete, so that a stale copy is never taken for a click. A detector's point
+// (`annotate --detect`) is one too, with its confidence: {copied: [u, v], confidence: c}.
 const GRAB_PX = 10; // a press this close (screen pixels) to a placed point grabs it
 const MOVE_PX = 3; // a press that moves less than this is a click, not a drag
 const RECONSTRUCT_HINT = '3D: press “Reconstruct now” once a frame has all 12 joints.';
 const MAX_ZOOM = 16;
+const LOW_CONFIDENCE = 0.5; // a detector's point below this is drawn in orange: check it first
 // The side colours are defined once, in style.css, and are the analysis report's.
 const css = getComputedStyle(document.documentElement);
-const COLOURS = Object.fromEntries(['left', 'right', 'centre'].map((k) => [k, css.getPropertyValue(`--${k}`).trim()]));
+const COLOURS = Object.fromEntries(['left', 'right', 'centre', 'unsure'].map((k) => [k, css.getPropertyValue(`--${k}`).trim()]));
 
 const app = {
   view: null, // the server's /api/session answer
@@ -72,6 +74,7 @@ const pretty = (name) => name.replace(/_/g, ' ');
 const nextJoint = (joints) => joints.indexOf(PENDING); // -1 once every joint is placed or hidden
 const uvOf = (s) => (Array.isArray(s) ? s : s && s.copied) || null; // a point's place, if it has one
 const isCopied = (s) => Boolean(s && s.copied);
+const isUnsure = (s) => isCopied(s) && typeof s.confidence === 'number' && s.confidence < LOW_CONFIDENCE;
 const isComplete = (joints) => joints.every((s) => s === HIDDEN || Array.isArray(s));
 const progressOf = (joints) => (isComplete(joints) ? 'complete' : joints.some((s) => s !== PENDING) ? 'half' : 'untouched');
 const side = (j) => (app.view.joints[j].startsWith('left') ? 'left' : 'right');
@@ -226,6 +229,14 @@ function draw() {
       ctx.strokeStyle = COLOURS[side(j)];
       ctx.stroke();
       ctx.setLineDash([]);
+      if (isUnsure(s)) {
+        // A detector's point it was unsure of: a solid orange ring around the dashed one.
+        ctx.beginPath();
+        ctx.arc(...at(p), 10 * dpr, 0, 2 * Math.PI);
+        ctx.lineWidth = 2.5 * dpr;
+        ctx.strokeStyle = COLOURS.unsure;
+        ctx.stroke();
+      }
       return;
     }
     ctx.arc(...at(p), 4 * dpr, 0, 2 * Math.PI);
@@ -237,19 +248,22 @@ function draw() {
   });
   const next = nextJoint(joints);
   const toConfirm = joints.filter(isCopied).length;
+  const unsure = joints.filter(isUnsure).length;
   const zoomed = app.zoom > 1 ? `, zoom ${app.zoom.toFixed(1)}×` : '';
   $('frame-label').textContent = `frame ${frame} (${app.index + 1} of ${app.frames.length})${zoomed}`;
   $('joint-label').textContent = next >= 0
     ? `click: ${pretty(app.view.joints[next])} (${next + 1} of ${joints.length})`
     : toConfirm
-      ? `${toConfirm} copied point(s) to confirm: drag them into place, Enter when all are right`
+      ? `${toConfirm} ${joints.some((s) => isCopied(s) && typeof s.confidence === 'number') ? 'detected' : 'copied'} point(s) to confirm${unsure ? ` (${unsure} the detector was unsure of, in orange)` : ''}: drag them into place, Enter when all are right`
       : 'frame complete: drag a point to correct it, → for the next frame';
   const list = $('joints');
   list.replaceChildren(...joints.map((s, j) => {
     const li = document.createElement('li');
     li.textContent = pretty(app.view.joints[j]);
-    li.className = j === next ? 'current' : isCopied(s) ? 'to-confirm' : Array.isArray(s) ? 'clicked' : s === HIDDEN ? 'hidden' : '';
-    li.title = isCopied(s) ? 'Copied: to confirm (Enter, or drag it)' : 'Click to place this joint again';
+    li.className = j === next ? 'current' : isUnsure(s) ? 'to-confirm unsure' : isCopied(s) ? 'to-confirm' : Array.isArray(s) ? 'clicked' : s === HIDDEN ? 'hidden' : '';
+    li.title = isUnsure(s)
+      ? `Detected with confidence ${s.confidence.toFixed(2)}: check it (Enter, or drag it)`
+      : isCopied(s) ? 'To confirm (Enter, or drag it)' : 'Click to place this joint again';
     li.addEventListener('click', () => change((js) => { js[j] = PENDING; }));
     return li;
   }));

@@ -15,7 +15,7 @@ use crate::{AnnotateError, Source};
 use pointlight_fileio::input::{read_text, Content};
 use pointlight_fileio::{remove_output, write_atomic};
 use pointlight_skeleton::pose2d::{self, DepthSign, DepthSigns, Point, SignsByName};
-use pointlight_skeleton::ranges::{FPS, FRAME_COUNT, IMAGE_SIZE, PIXELS};
+use pointlight_skeleton::ranges::{CONFIDENCE, FPS, FRAME_COUNT, IMAGE_SIZE, PIXELS};
 use pointlight_skeleton::InputErrorKind::{Io, Parameter, Syntax, Value, Version};
 use pointlight_skeleton::{Joint, Segment, JOINT_COUNT, SEGMENT_COUNT};
 use serde::{Deserialize, Serialize};
@@ -53,9 +53,9 @@ pub enum JointState {
     Hidden,
     /// Clicked at (u, v) pixels, u right and v down from the image's top-left corner.
     Clicked([f64; 2]),
-    /// Copied from another frame and not yet moved or confirmed: not decided, so that a stale
-    /// copy is never saved as a click.
-    Copied([f64; 2]),
+    /// Copied from another frame, or placed by a detector (with its confidence), and not yet moved
+    /// or confirmed: not decided, so that a stale copy is never saved as a click.
+    Copied([f64; 2], Option<f64>),
 }
 
 impl JointState {
@@ -65,13 +65,17 @@ impl JointState {
     }
 }
 
-/// The file form of a joint: `[u, v]`, `{"copied": [u, v]}`, `"hidden"` or `"pending"` (the page
-/// sends the same).
+/// The file form of a joint: `[u, v]`, `{"copied": [u, v], "confidence"?: c}`, `"hidden"` or
+/// `"pending"` (the page sends the same).
 #[derive(Clone, Serialize, Deserialize)]
 #[serde(untagged)]
 enum RawJoint {
     Point([f64; 2]),
-    Copied { copied: [f64; 2] },
+    Copied {
+        copied: [f64; 2],
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        confidence: Option<f64>,
+    },
     Word(String),
 }
 
@@ -99,7 +103,12 @@ impl TryFrom<RawJoint> for JointState {
     fn try_from(raw: RawJoint) -> Result<JointState, String> {
         match raw {
             RawJoint::Point(uv) => Ok(JointState::Clicked(checked_point(uv)?)),
-            RawJoint::Copied { copied } => Ok(JointState::Copied(checked_point(copied)?)),
+            RawJoint::Copied { copied, confidence } => {
+                if let Some(c) = confidence {
+                    CONFIDENCE.check(c).map_err(|m| format!("a copied point's confidence {m}"))?;
+                }
+                Ok(JointState::Copied(checked_point(copied)?, confidence))
+            }
             RawJoint::Word(w) if w == "pending" => Ok(JointState::Pending),
             RawJoint::Word(w) if w == "hidden" => Ok(JointState::Hidden),
             RawJoint::Word(w) => {
@@ -115,7 +124,7 @@ impl From<JointState> for RawJoint {
             JointState::Pending => RawJoint::Word("pending".into()),
             JointState::Hidden => RawJoint::Word("hidden".into()),
             JointState::Clicked(uv) => RawJoint::Point(uv),
-            JointState::Copied(copied) => RawJoint::Copied { copied },
+            JointState::Copied(copied, confidence) => RawJoint::Copied { copied, confidence },
         }
     }
 }
@@ -453,6 +462,24 @@ impl Session {
         Ok(())
     }
 
+    /// Fills each selected frame (a multiple of `every`) that is not yet touched with a detector's
+    /// points as points to confirm, with their confidences; a joint not found stays pending, and a
+    /// frame with none found stays untouched. Returns the number of frames filled; the caller saves.
+    pub fn prefill(&mut self, detected: impl IntoIterator<Item = (u64, [Option<Point>; JOINT_COUNT])>) -> usize {
+        let mut filled = 0;
+        for (frame, points) in detected {
+            let selected =
+                frame.is_multiple_of(self.selection.every) && self.frame_count.is_none_or(|count| frame < count);
+            if !selected || self.frames.contains_key(&frame) || points.iter().all(Option::is_none) {
+                continue;
+            }
+            let joints = points.map(|p| p.map_or(JointState::Pending, |p| JointState::Copied(p.uv, p.confidence)));
+            self.frames.insert(frame, joints);
+            filled += 1;
+        }
+        filled
+    }
+
     /// Replaces the joints of one frame of [`Self::frame_numbers`].
     pub fn set_frame(&mut self, frame: u64, joints: [JointState; JOINT_COUNT]) -> Result<(), String> {
         if !self.selection.holds(frame, self.frame_count.unwrap_or(0)) && !self.frames.contains_key(&frame) {
@@ -736,7 +763,7 @@ mod tests {
         let out = f.dir.path().join("copy.pose2d.json");
         let mut s = Session::open(&f.images, &out, None, None).unwrap();
         let mut copied = complete(0.0).map(|j| match j {
-            Clicked(uv) => Copied(uv),
+            Clicked(uv) => Copied(uv, None),
             other => other,
         });
         copied[0] = Clicked([1.0, 2.0]);
@@ -752,6 +779,39 @@ mod tests {
         s.set_frame(2, complete(0.0)).unwrap();
         assert_eq!(s.progress(), Progress { complete: 2, half_done: 0 });
         assert_eq!(s.to_pose2d().unwrap().frames.len(), 2);
+    }
+
+    /// Every selected, untouched frame takes the detector's points to confirm, with their
+    /// confidences, and keeps them through the sidecar; a touched frame, an unselected one and a
+    /// frame where nobody was found are left alone.
+    #[test]
+    fn a_detectors_points_fill_untouched_frames_to_confirm() {
+        let f = fixture();
+        let out = f.dir.path().join("detected.pose2d.json");
+        let mut s = Session::open(&f.images, &out, Some(2), None).unwrap();
+        s.set_frame(2, complete(2.0)).unwrap();
+        let found = |n: u64| -> [Option<Point>; JOINT_COUNT] {
+            std::array::from_fn(|j| {
+                (j != 5).then_some(Point { uv: [n as f64, j as f64], confidence: Some(0.05 * j as f64) })
+            })
+        };
+        let detected = (0..9).map(|n| (n, if n == 4 { [None; JOINT_COUNT] } else { found(n) }));
+        // Frames 0 and 6 (2 is touched, 4 empty, odd ones and 8 ≥ 7 images not selected).
+        assert_eq!(s.prefill(detected), 2);
+        let filled = s.frame(6);
+        assert_eq!(filled[3], Copied([6.0, 3.0], Some(0.15000000000000002)));
+        assert_eq!(filled[5], Pending);
+        assert_eq!(s.frame(2), complete(2.0));
+        assert_eq!(s.frame(4), [Pending; JOINT_COUNT]);
+        assert_eq!(s.progress(), Progress { complete: 1, half_done: 2 });
+        s.save().unwrap();
+        let text = std::fs::read_to_string(sidecar_path(&out)).unwrap();
+        assert!(text.contains("\"confidence\": 0.15000000000000002"), "{text}");
+        assert_eq!(Session::open(&f.images, &out, None, None).unwrap().frame(6), filled);
+        // A confidence out of range is refused as the page would post it.
+        let bad =
+            format!("{{\"frame\": 0, \"joints\": [{}]}}", [r#"{"copied": [1, 2], "confidence": 1.5}"#; 12].join(","));
+        assert!(Change::frame_from_json(bad.as_bytes()).unwrap_err().contains("confidence"));
     }
 
     #[test]

@@ -38,14 +38,64 @@ pub struct Args {
     /// Prior model for "reconstruct now" [default: the released model built into this binary].
     #[arg(long)]
     pub model: Option<PathBuf>,
+    /// Fill every frame not yet touched with MediaPipe Pose's points (as `reconstruct detect`
+    /// finds them) to confirm: Enter keeps a frame's points, a drag corrects one; points the
+    /// detector is unsure of are drawn in orange.
+    #[arg(long)]
+    pub detect: bool,
+    /// With --detect: the Python interpreter that has the `mediapipe` package.
+    #[arg(long, default_value = "python3", requires = "detect")]
+    pub python: PathBuf,
+}
+
+/// Runs the detector on `source` and fills the session's untouched frames with its points. A
+/// video's detections are matched to the session's frames by time (frame n is at n / fps).
+fn prefill(source: &Source, session: &mut Session, python: &Path) -> Result<usize, Failure> {
+    let frames = match source {
+        Source::Video { path, .. } => pointlight_detect::Frames::Video(path.clone()),
+        Source::Images { files, .. } => pointlight_detect::Frames::Images(files.clone()),
+    };
+    let request = pointlight_detect::Request {
+        input: source.path().to_path_buf(),
+        frames,
+        every: 1,
+        python: python.to_path_buf(),
+        min_confidence: 0.0,
+        fps: None,
+    };
+    let bar = crate::spinner(false, "{spinner} [{elapsed}] detecting: frame {pos} of {len}");
+    let detected = pointlight_detect::detect(&request, &mut |done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    });
+    bar.finish_and_clear();
+    let document = detected.map_err(crate::detect::failure)?.document;
+    let per_frame = match (source.is_video(), document.fps) {
+        (true, Some(video_fps)) => video_fps / session.selection().fps,
+        _ => 1.0,
+    };
+    let by_index: Vec<_> = document.frames.iter().map(|f| f.points).collect();
+    let at_time = (0u64..)
+        .map(|n| (n, (n as f64 * per_frame).round()))
+        .take_while(|(_, k)| *k < by_index.len() as f64)
+        .map(|(n, k)| (n, by_index[k as usize]));
+    Ok(session.prefill(at_time))
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {
     refuse_stdout("-o", &args.output, "annotate saves to a file and resumes from it")?;
     refuse_overwriting(&args.output, &[&args.source])?;
     let source = Source::open(&args.source)?;
-    let session = Session::open(&source, &args.output, args.every, args.fps)?;
+    let mut session = Session::open(&source, &args.output, args.every, args.fps)?;
     let resumed = session.progress();
+    if args.detect {
+        let filled = prefill(&source, &mut session, &args.python)?;
+        session.save()?;
+        eprintln!(
+            "reconstruct annotate: the detector placed points in {filled} frames: drag those that are wrong, Enter keeps \
+             the rest (orange rings: the detector was unsure)"
+        );
+    }
     let (session_fps, video) = (session.fps_source(), source.is_video());
     let prior = reconstruct::load_prior(args.model.as_deref())?;
     let listener = Listener::bind(args.port)

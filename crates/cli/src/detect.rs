@@ -34,6 +34,14 @@ pub struct Args {
     pub quiet: bool,
 }
 
+/// A detection's failure: every kind is the user's to fix (an input, an install), exit 2.
+pub(crate) fn failure(error: DetectError) -> Failure {
+    match error {
+        DetectError::Input(e) => Failure::from(e),
+        other => Failure::input(other),
+    }
+}
+
 fn parse_confidence(s: &str) -> Result<f64, String> {
     pointlight_lift::CONFIDENCE.parse(s)
 }
@@ -41,6 +49,7 @@ fn parse_confidence(s: &str) -> Result<f64, String> {
 pub fn run(args: Args) -> Result<(), Failure> {
     refuse_overwriting(&args.output, &[&args.input])?;
     let request = Request {
+        frames: pointlight_detect::Frames::of(&args.input)?,
         input: args.input.clone(),
         every: usize::from(args.every),
         python: args.python.clone(),
@@ -53,10 +62,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         bar.set_position(done as u64);
     });
     bar.finish_and_clear();
-    let detected = detected.map_err(|e| match e {
-        DetectError::Input(e) => Failure::from(e),
-        other => Failure::input(other),
-    })?;
+    let detected = detected.map_err(failure)?;
     pointlight_fileio::write_atomic(&args.output, |w| detected.document.write_json(w))
         .map_err(|e| output_failure(&args.output, e))?;
     eprintln!(

@@ -7,6 +7,7 @@
 
 use pointlight_skeleton::pose2d;
 use pointlight_skeleton::pose3d;
+use std::ffi::OsStr;
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -147,10 +148,16 @@ impl Drop for Server {
 /// Runs one phase of tests/e2e/annotate.mjs and returns what it printed. Its screenshots go to
 /// $ANNOTATE_SHOTS (to look at), else to `dir`.
 fn browse(url: &str, phase: &str, dir: &Path) -> String {
+    browse_with(url, phase, &[], dir)
+}
+
+/// [`browse`] with the phase's own arguments after it.
+fn browse_with(url: &str, phase: &str, extra: &[&OsStr], dir: &Path) -> String {
     let shots = std::env::var_os("ANNOTATE_SHOTS").map_or_else(|| dir.to_owned(), PathBuf::from);
     let out = Command::new("node")
         .arg(Path::new(WORKSPACE).join("tests/e2e/annotate.mjs"))
         .args([url, phase])
+        .args(extra)
         .env("SCREENSHOT", dir.join(format!("{phase}-failure.png")))
         .env("SHOTS", shots)
         .output()
@@ -568,5 +575,102 @@ fn one_image_or_a_json_file_is_refused_saying_what_annotate_takes() {
         assert_eq!(run.status.code(), Some(2), "{stderr}");
         assert!(stderr.contains(says) && !stderr.contains("ffmpeg"), "{stderr}");
         assert!(!output.exists());
+    }
+}
+
+/// The shipped example's truth as a 100-frame clip (its 86 frames, then back 14), rendered by
+/// scripts/render_figure.py through a pinhole at 960 × 540 (the camera of the detect fixture), and
+/// its joints projected the same way: the pictures and where a careful annotator would click.
+fn rendered_walk(dir: &Path) -> (PathBuf, Vec<[[f64; 2]; 12]>) {
+    let truth = pose3d::Document::read(&Path::new(WORKSPACE).join("examples/walk.truth.pose3d.json")).unwrap();
+    let order: Vec<usize> = (0..86).chain((71..85).rev()).collect();
+    let poses: Vec<[[f64; 3]; 12]> = order.iter().map(|&i| truth.frames[i].pose.points).collect();
+    let lowest = poses.iter().flat_map(|p| [p[10][1], p[11][1]]).fold(f64::INFINITY, f64::min);
+    // Camera frame (y up, z towards the camera) to a z-up world, the lowest ankle 8 cm up.
+    let world: Vec<Vec<[f64; 3]>> =
+        poses.iter().map(|p| p.iter().map(|q| [q[0], -q[2], q[1] - lowest + 0.08]).collect()).collect();
+    let (size, focal, eye, target) = ([960.0, 540.0], 1100.0, [-3.5, 3.5, 1.1], [0.0, 0.0, 0.9]);
+    let scene = serde_json::json!({
+        "width": size[0], "height": size[1],
+        "camera": {"kind": "pinhole", "location": eye, "look_at": target, "focal_px": focal},
+        "frames": world,
+    });
+    let scene_path = dir.join("scene.json");
+    std::fs::write(&scene_path, scene.to_string()).unwrap();
+    let frames = dir.join("frames");
+    let out = Command::new("blender")
+        .args(["-b", "--factory-startup", "-noaudio", "--python-exit-code", "1", "--python"])
+        .arg(Path::new(WORKSPACE).join("scripts/render_figure.py"))
+        .arg("--")
+        .args([&scene_path, &frames])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // Blender's camera tracks the target with its up towards +z.
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let cross =
+        |a: [f64; 3], b: [f64; 3]| [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+    let unit = |a: [f64; 3]| {
+        let n = dot(a, a).sqrt();
+        a.map(|v| v / n)
+    };
+    let forward = unit(sub(target, eye));
+    let right = unit(cross(forward, [0.0, 0.0, 1.0]));
+    let up = cross(right, forward);
+    let clicks = world
+        .iter()
+        .map(|p| {
+            std::array::from_fn(|j| {
+                let q = sub(p[j], eye);
+                let z = dot(q, forward);
+                [size[0] / 2.0 + focal * dot(q, right) / z, size[1] / 2.0 - focal * dot(q, up) / z]
+            })
+        })
+        .collect();
+    (frames, clicks)
+}
+
+/// The goal: a 100-frame clip annotated with the detector's help takes at most a quarter
+/// of the 1,200 clicks of annotating from scratch. The user in the browser drags every detected
+/// point more than 10 px (3 % of the figure's height) from the truth, clicks any joint not found,
+/// and presses Enter on each frame; the file written then holds every joint within that of the
+/// truth.
+#[test]
+fn detector_assisted_annotation_of_100_frames_needs_a_quarter_of_the_clicks() {
+    if !pointlight_testkit::browser() || pointlight_testkit::blender().is_none() {
+        return;
+    }
+    let Some(python) = pointlight_testkit::detector_python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let (frames, truth) = rendered_walk(dir.path());
+    let truth_path = dir.path().join("truth.json");
+    std::fs::write(&truth_path, serde_json::to_string(&truth).unwrap()).unwrap();
+    let out = dir.path().join("clicks.pose2d.json");
+    let fps = Path::new("30");
+    let server = Server::start(&[
+        &frames,
+        Path::new("-o"),
+        &out,
+        Path::new("--fps"),
+        fps,
+        Path::new("--detect"),
+        Path::new("--python"),
+        &python,
+    ]);
+    let tolerance = 10.0;
+    let printed = browse_with(&server.url, "detect", &[truth_path.as_os_str(), OsStr::new("10")], dir.path());
+    let count: serde_json::Value = serde_json::from_str(printed.lines().last().unwrap()).unwrap();
+    let used: u64 = ["drags", "clicks", "enters"].iter().map(|k| count[k].as_u64().unwrap()).sum();
+    eprintln!("detector-assisted annotation of 100 frames: {count} = {used} of the 1200 clicks from scratch");
+    assert!(used * 4 <= 1200, "{used} clicks and keys: {count}");
+    drop(server);
+    let written = pose2d::Document::read(&out).unwrap();
+    assert_eq!(written.frames.len(), 100);
+    for (frame, want) in written.frames.iter().zip(&truth) {
+        for (p, q) in frame.points.iter().zip(want) {
+            let p = p.expect("every joint placed").uv;
+            assert!((p[0] - q[0]).hypot(p[1] - q[1]) <= tolerance + 1.5, "frame {}: {p:?} vs {q:?}", frame.frame);
+        }
     }
 }

@@ -27,8 +27,10 @@ const EXIT_MODEL: i32 = 5;
 /// A detection to run.
 #[derive(Clone, Debug)]
 pub struct Request {
-    /// A video file, or a folder of images (its frames in file-name order).
+    /// The input as the user named it (a video, or a folder of images), for messages.
     pub input: PathBuf,
+    /// Its frames.
+    pub frames: Frames,
     /// Detect on every n-th frame (1: all); the others are left out, their numbers kept.
     pub every: usize,
     /// The Python interpreter that has [`PACKAGE`].
@@ -77,11 +79,21 @@ pub enum DetectError {
     },
 }
 
-/// The frames of `input`: a video file as it is, a folder as its images in name order.
+/// The frames to detect in.
 #[derive(Clone, Debug, PartialEq)]
-enum Frames {
+pub enum Frames {
+    /// A video file: its frames as decoded.
     Video(PathBuf),
+    /// Images: frame n is the n-th.
     Images(Vec<PathBuf>),
+}
+
+impl Frames {
+    /// The frames of `input`: a video file as it is, a folder as its images
+    /// ([`IMAGE_EXTENSIONS`]) in name order; a folder with none is refused.
+    pub fn of(input: &Path) -> Result<Frames, ImportError> {
+        frames_of(input)
+    }
 }
 
 fn frames_of(input: &Path) -> Result<Frames, ImportError> {
@@ -112,12 +124,12 @@ pub fn detect(request: &Request, progress: &mut dyn FnMut(usize, usize)) -> Resu
     if request.every == 0 {
         return Err(ImportError::parameter("--every must be at least 1").into());
     }
-    let frames = frames_of(&request.input)?;
+    let frames = &request.frames;
     let work = tempfile::tempdir().map_err(|e| DetectError::Model(format!("no temporary folder: {e}")))?;
     let (script, job, landmarks) =
         (work.path().join("detect.py"), work.path().join("request.json"), work.path().join("landmarks.json"));
     let mut spec = serde_json::json!({ "every": request.every });
-    match &frames {
+    match frames {
         Frames::Video(path) => spec["video"] = path.display().to_string().into(),
         Frames::Images(paths) => {
             spec["images"] = paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().into()

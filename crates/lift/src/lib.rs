@@ -93,7 +93,7 @@ pub const ALPHA: Bounds = Bounds { min: 0.0, max: 1e3, unit: "" };
 pub const FOCAL: Bounds = Bounds { min: 1.0, max: 1e6, unit: "px" };
 
 /// Detector confidences, and [`TrackOptions::min_confidence`] (`--min-confidence`).
-pub const CONFIDENCE: Bounds = Bounds { min: 0.0, max: 1.0, unit: "" };
+pub use pointlight_skeleton::ranges::CONFIDENCE;
 
 /// σ of [`Options::smoothing`], frames (`--smoothing`): 0 (none) to more than a clip wants.
 pub const SMOOTHING: Bounds = Bounds { min: 0.0, max: 100.0, unit: "frames" };

@@ -24,6 +24,9 @@ pub const PIXELS: Bounds = Bounds { min: -1e6, max: 1e6, unit: "px" };
 /// Image width and height (pose2d `image_size`, a detector's image sizes), pixels.
 pub const IMAGE_SIZE: Bounds = Bounds { min: 1.0, max: 1e5, unit: "px" };
 
+/// Detector confidences (pose2d's third number, annotate's detected points, `--min-confidence`).
+pub const CONFIDENCE: Bounds = Bounds { min: 0.0, max: 1.0, unit: "" };
+
 /// Frame rates (pose2d and pose3d `fps`, a BVH frame time's inverse, `--fps`).
 pub const FPS: Bounds = Bounds { min: 0.1, max: 1e4, unit: "fps" };
 

@@ -163,7 +163,10 @@ fn render(view: &View, dir: &Path, tools: &Tools) -> Result<(), EvalError> {
 
 /// The detector on `dir`'s frames, its points scaled back to the view's image size.
 fn detect(dir: &Path, tools: &Tools) -> Result<pose2d::Document, EvalError> {
+    let frames = pointlight_detect::Frames::of(&dir.join("frames"))
+        .map_err(|e| EvalError::Io { path: dir.join("frames"), source: std::io::Error::other(e.to_string()) })?;
     let request = pointlight_detect::Request {
+        frames,
         input: dir.join("frames"),
         every: 1,
         python: tools.python.clone(),
