@@ -318,6 +318,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
         };
         eprintln!("reconstruct: never seen whole, so taken from {how}: {}", from_model.join(", "));
     }
+    if !outcome.left_out.is_empty() {
+        let runs: Vec<String> = outcome.left_out.iter().map(|[a, b]| format!("{a}–{b}")).collect();
+        eprintln!(
+            "reconstruct: frames at the clip's start or end hold no joint (nobody found) and are left out: {}",
+            runs.join(", ")
+        );
+    }
     let raised = pointlight_lift::segment_names(outcome.raised);
     if !raised.is_empty() {
         eprintln!(

@@ -7,6 +7,7 @@ use crate::{
     LENGTH_REFINE_ROUNDS,
 };
 use pointlight_skeleton::{pose2d, pose3d, Segment, SEGMENT_COUNT};
+use std::borrow::Cow;
 
 /// Where the bone lengths come from.
 #[derive(Clone, Debug, PartialEq)]
@@ -93,6 +94,9 @@ pub struct Outcome {
     pub fps_given: bool,
     /// Why the clip was not placed in the scene when [`Outcome::place`] was asked to.
     pub not_placed: Option<String>,
+    /// Frames at the clip's start or end with no joint at all (a detector that found nobody),
+    /// left out of the reconstruction: the runs of their numbers, first and last of each.
+    pub left_out: Vec<[u64; 2]>,
 }
 
 impl Request<'_> {
@@ -108,7 +112,8 @@ impl Request<'_> {
         stage: &mut dyn FnMut(&str),
     ) -> Result<Outcome, LiftError> {
         let request = self;
-        let Request { annotations, options, .. } = request;
+        let Request { options, .. } = request;
+        let (annotations, left_out) = &without_empty_ends(request.annotations)?;
         let mean = || {
             let mean = prior
                 .mean_lengths()
@@ -163,8 +168,30 @@ impl Request<'_> {
             unmeasured_from_prior,
             fps_given: annotations.fps.is_some(),
             not_placed: None,
+            left_out: left_out.clone(),
         })
     }
+}
+
+/// `annotations` without the frames at its start and end that hold no joint, and those frames'
+/// numbers; a clip with no joint in any frame is refused.
+fn without_empty_ends(annotations: &pose2d::Document) -> Result<(Cow<'_, pose2d::Document>, Vec<[u64; 2]>), LiftError> {
+    let holds = |f: &pose2d::Frame| f.points.iter().any(Option::is_some);
+    let frames = &annotations.frames;
+    if frames.is_empty() {
+        return Ok((Cow::Borrowed(annotations), Vec::new()));
+    }
+    let Some(first) = frames.iter().position(holds) else {
+        return Err(LiftError::value(format!("none of the {} frames holds a joint", frames.len())));
+    };
+    let last = frames.iter().rposition(holds).expect("a frame holds a joint");
+    if first == 0 && last == frames.len() - 1 {
+        return Ok((Cow::Borrowed(annotations), Vec::new()));
+    }
+    let run = |run: &[pose2d::Frame]| Some([run.first()?.frame, run.last()?.frame]);
+    let left_out = [run(&frames[..first]), run(&frames[last + 1..])].into_iter().flatten().collect();
+    let kept = pose2d::Document { frames: frames[first..=last].to_vec(), ..*annotations };
+    Ok((Cow::Owned(kept), left_out))
 }
 
 /// The names of the segments flagged in `flags`.
@@ -269,6 +296,29 @@ mod tests {
         assert_eq!(outcome.lengths_used, LengthsUsed::Estimated { scaled: true });
         assert!((outcome.lengths.implied_height() - 1.7).abs() < 1e-9);
         assert_ne!(outcome.lengths, mean.scaled_to_height(1.7).unwrap());
+    }
+
+    /// A detector that found nobody at the clip's start and end: those frames are left out and
+    /// named, the rest reconstructed under their own numbers; a clip of empty frames is refused.
+    #[test]
+    fn empty_frames_at_the_ends_are_left_out_and_named() {
+        let mut clip = walk(12);
+        for n in [0, 1, 2, 11] {
+            clip.frames[n].points = [None; pointlight_skeleton::JOINT_COUNT];
+        }
+        let outcome = run(&clip, Lengths::Mean { height: None }, Options::default());
+        assert_eq!(outcome.left_out, [[0, 2], [11, 11]]);
+        let numbers: Vec<u64> = outcome.reconstruction.frames.iter().map(|f| f.frame).collect();
+        assert_eq!(numbers, (3..11).collect::<Vec<_>>());
+        assert!(run(&walk(12), Lengths::Mean { height: None }, Options::default()).left_out.is_empty());
+        for frame in &mut clip.frames {
+            frame.points = [None; pointlight_skeleton::JOINT_COUNT];
+        }
+        let refused =
+            Request { annotations: &clip, lengths: Lengths::Mean { height: None }, options: Options::default() }
+                .run(&Prior::released())
+                .unwrap_err();
+        assert!(refused.to_string().contains("none of the 12 frames holds a joint"), "{refused}");
     }
 
     #[test]

@@ -8,6 +8,7 @@
 
 use crate::harness::{make_views, CameraKind, Score, Settings, View};
 use crate::protocol::{EvalError, Protocol};
+use pointlight_detect::JointCentres;
 use pointlight_lift::{Lengths, Request, Search};
 use pointlight_prior::camera::IMAGE_SIZE;
 use pointlight_skeleton::{pose2d, Pose, JOINT_COUNT};
@@ -20,7 +21,7 @@ use std::time::Instant;
 pub const NOISE_PX: f64 = 3.0;
 
 /// Clips of each held-out subject, spread evenly over its clips.
-pub const CLIPS_PER_SUBJECT: usize = 3;
+pub const CLIPS_PER_SUBJECT: usize = 2;
 
 /// Frames of a clip at most (4 s): rendering costs about a second a frame.
 pub const MAX_FRAMES: usize = 120;
@@ -172,6 +173,7 @@ fn detect(dir: &Path, tools: &Tools) -> Result<pose2d::Document, EvalError> {
         python: tools.python.clone(),
         min_confidence: MIN_CONFIDENCE,
         fps: Some(crate::data::CLIP_FPS),
+        centres: JointCentres::NONE,
     };
     let detected = pointlight_detect::detect(&request, &mut |_, _| {})
         .map_err(|e| EvalError::Io { path: dir.join("frames"), source: std::io::Error::other(e.to_string()) })?;
@@ -188,18 +190,21 @@ fn detect(dir: &Path, tools: &Tools) -> Result<pose2d::Document, EvalError> {
 fn lift(annotations: &pose2d::Document, view: &View, prior: &pointlight_prior::Prior) -> Result<Score, EvalError> {
     let options = Settings::default().options(view.camera, Search::Sequence);
     let request = Request { annotations, lengths: Lengths::Estimated { height: None }, options };
-    let poses: Vec<Pose> = request.run(prior)?.reconstruction.frames.into_iter().map(|f| f.chosen.pose).collect();
-    Ok(Score::of_clip(&poses, &view.truth))
+    // Frames at the ends where the detector found nobody are left out: score the others.
+    let frames = request.run(prior)?.reconstruction.frames;
+    let (poses, truth): (Vec<Pose>, Vec<Pose>) =
+        frames.iter().map(|f| (f.chosen.pose, view.truth[f.frame as usize])).unzip();
+    Ok(Score::of_clip(&poses, &truth))
 }
 
-fn row(doc: &mut String, name: &str, s: &Sums) {
+fn row(doc: &mut String, name: &str, joints: &str, s: &Sums) {
     let t = &s.two_d;
     let share = |n: usize, of: usize| 100.0 * n as f64 / of.max(1) as f64;
     let (d, c) = (&s.detected, &s.clicked);
 
     let _ = writeln!(
         doc,
-        "| {name} | {} | {} | {:.1} | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1} | {:.1} | {:.2}× | {:.1} | {:.1} | {:.1} % | {:.1} % |",
+        "| {name} | {joints} | {} | {} | {:.1} | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1} | {:.1} | {:.2}× | {:.1} | {:.1} | {:.1} % | {:.1} % |",
         s.clips,
         d.frames,
         t.error_px / t.found.max(1) as f64,
@@ -217,6 +222,29 @@ fn row(doc: &mut String, name: &str, s: &Sums) {
     );
 }
 
+/// One rendered view: its clean and noisy views, and MediaPipe's own joints on its frames.
+struct Rendered {
+    subject: usize,
+    camera: CameraKind,
+    clean: View,
+    noisy: View,
+    detected: pose2d::Document,
+}
+
+/// The shares of [`pointlight_detect::JointCentres`] fitted on `views`.
+fn fit_centres<'a>(views: impl Iterator<Item = &'a Rendered>) -> JointCentres {
+    JointCentres::fit(views.flat_map(|r| r.detected.frames.iter().map(|f| &f.points).zip(&r.clean.clicks)))
+}
+
+/// `detected` with its joints moved by `centres`.
+fn moved(detected: &pose2d::Document, centres: &JointCentres) -> pose2d::Document {
+    let mut out = detected.clone();
+    for frame in &mut out.frames {
+        centres.apply(&mut frame.points);
+    }
+    out
+}
+
 /// The report (markdown).
 pub fn report(protocol: &Protocol, tools: &Tools) -> Result<String, EvalError> {
     let start = Instant::now();
@@ -229,20 +257,24 @@ pub fn report(protocol: &Protocol, tools: &Tools) -> Result<String, EvalError> {
          clip(s) of each (spread evenly, at most {MAX_FRAMES} frames), each seen through a random camera of each kind (the \
          cameras of the other reports) and rendered by Blender's Workbench engine as a figure of shaded capsules \
          (`scripts/render_figure.py`) at {RENDER_PERCENT} % of {}×{} px. MediaPipe Pose (the `mediapipe` 0.10.21 wheel, \
-         tracking mode, `reconstruct detect`'s defaults: joints below confidence {MIN_CONFIDENCE} missing) finds the joints; \
-         `reconstruct`'s defaults (lengths estimated on the clip) lift them. Beside it, the same clips through clean clicks \
-         with {NOISE_PX} px of noise. 2D error: the mean distance of a found joint from its projection, pixels at the full \
-         size; PCK: the share of all joints found within {} and {} px; missing: not found, or below the confidence; \
-         swaps: left/right pairs, both found, nearer their crossed projections than their own. MPJPE root-aligned, \
-         PA after a similarity alignment per frame, both in mm.\n\n",
+         tracking mode, joints below confidence {MIN_CONFIDENCE} missing) finds the joints; `reconstruct`'s defaults \
+         (lengths estimated on the clip) lift them. `MediaPipe's joints`: as the detector places them; `joint centres`: \
+         moved onto mocap's joint centres (`JointCentres`), with shares fitted on the other subjects' views (both \
+         cameras), each subject held out in turn. Beside them, the same clips through clean clicks with {NOISE_PX} px of \
+         noise. 2D error: the mean distance of a found joint from its projection, pixels at the full size; PCK: the share \
+         of all joints found within {} and {} px; missing: not found, or below the confidence; swaps: left/right pairs, \
+         both found, nearer their crossed projections than their own. Frames at a clip's start or end where the \
+         detector found nobody are left out by `reconstruct` and not scored (`frames`: those lifted). MPJPE \
+         root-aligned, PA after a similarity alignment per frame, both in mm.\n\n",
         subjects.join(", "),
         IMAGE_SIZE[0],
         IMAGE_SIZE[1],
         PCK_PX[0],
         PCK_PX[1],
     );
-    let mut held_out = Vec::new();
-    for subject in subjects {
+    let mut priors = Vec::new();
+    let mut rendered = Vec::new();
+    for (s, subject) in subjects.iter().enumerate() {
         let clips: Vec<crate::data::Clip> = crate::studios::spread(protocol.clips_of(subject)?, per_subject)
             .into_iter()
             .map(|mut c| {
@@ -250,49 +282,75 @@ pub fn report(protocol: &Protocol, tools: &Tools) -> Result<String, EvalError> {
                 c
             })
             .collect();
-        held_out.push((*subject, clips, protocol.prior_without(subject)?));
-    }
-    for camera in [CameraKind::Orthographic, CameraKind::Pinhole] {
-        let _ = writeln!(
-            doc,
-            "## {}\n\n| held out | clips | frames | 2D error (px) | PCK@{} | PCK@{} | missing | swaps | MPJPE detected | MPJPE clicked | \
-             detected / clicked | PA detected | PA clicked | signs detected | signs clicked |\n\
-             |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
-            camera.name(),
-            PCK_PX[0],
-            PCK_PX[1],
-        );
-        let mut pooled = Sums::default();
-        for (subject, clips, prior) in &held_out {
+        priors.push(protocol.prior_without(subject)?);
+        for camera in [CameraKind::Orthographic, CameraKind::Pinhole] {
             let (clean, noisy) =
-                (make_views(clips, camera, 0.0, protocol.seed), make_views(clips, camera, NOISE_PX, protocol.seed));
-            let mut sums = Sums::default();
-            for (i, (clean, noisy)) in clean.iter().zip(&noisy).enumerate() {
+                (make_views(&clips, camera, 0.0, protocol.seed), make_views(&clips, camera, NOISE_PX, protocol.seed));
+            for (i, (clean, noisy)) in clean.into_iter().zip(noisy).enumerate() {
                 let dir = root.join(format!("{}-{subject}-{i}", camera.name()));
-                render(clean, &dir, tools)?;
+                render(&clean, &dir, tools)?;
                 let detected = detect(&dir, tools)?;
                 for (name, document) in [("detected", &detected), ("projected", &clean.annotations())] {
                     let path = dir.join(format!("{name}.pose2d.json"));
                     pointlight_fileio::write_atomic(&path, |w| document.write_json(w))
                         .map_err(|source| EvalError::Io { path, source })?;
                 }
-                sums.two_d.add(&TwoD::of(&detected, &clean.clicks));
-                sums.detected.merge(&lift(&detected, clean, prior)?);
-                sums.clicked.merge(&lift(&noisy.annotations(), noisy, prior)?);
-                sums.clips += 1;
+                rendered.push(Rendered { subject: s, camera, clean, noisy, detected });
             }
-            row(&mut doc, subject, &sums);
-            pooled.two_d.add(&sums.two_d);
-            pooled.detected.merge(&sums.detected);
-            pooled.clicked.merge(&sums.clicked);
-            pooled.clips += sums.clips;
         }
-        row(&mut doc, "all", &pooled);
+    }
+    let released = fit_centres(rendered.iter());
+    for camera in [CameraKind::Orthographic, CameraKind::Pinhole] {
+        let _ = writeln!(
+            doc,
+            "## {}\n\n| held out | joints | clips | frames | 2D error (px) | PCK@{} | PCK@{} | missing | swaps | MPJPE detected | \
+             MPJPE clicked | detected / clicked | PA detected | PA clicked | signs detected | signs clicked |\n\
+             |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+            camera.name(),
+            PCK_PX[0],
+            PCK_PX[1],
+        );
+        let mut pooled = [Sums::default(), Sums::default()];
+        let mut rows = Vec::new();
+        for (s, subject) in subjects.iter().enumerate() {
+            let centres = fit_centres(rendered.iter().filter(|r| r.subject != s));
+            let mut sums = [Sums::default(), Sums::default()];
+            for r in rendered.iter().filter(|r| r.subject == s && r.camera == camera) {
+                let clicked = lift(&r.noisy.annotations(), &r.noisy, &priors[s])?;
+                for (sum, detected) in sums.iter_mut().zip([r.detected.clone(), moved(&r.detected, &centres)]) {
+                    sum.two_d.add(&TwoD::of(&detected, &r.clean.clicks));
+                    sum.detected.merge(&lift(&detected, &r.clean, &priors[s])?);
+                    sum.clicked.merge(&clicked);
+                    sum.clips += 1;
+                }
+            }
+            for (p, s) in pooled.iter_mut().zip(&sums) {
+                p.two_d.add(&s.two_d);
+                p.detected.merge(&s.detected);
+                p.clicked.merge(&s.clicked);
+                p.clips += s.clips;
+            }
+            rows.push((*subject, sums));
+        }
+        rows.push(("all", pooled));
+        for (name, sums) in &rows {
+            for (joints, s) in JOINTS.iter().zip(sums) {
+                row(&mut doc, name, joints, s);
+            }
+        }
         doc.push('\n');
     }
-    let _ = writeln!(doc, "Took {:.0} s.", start.elapsed().as_secs_f64());
+    let _ = writeln!(
+        doc,
+        "Shares fitted on every view (what `reconstruct detect` ships, `JointCentres::MEDIAPIPE`): {}.\n\nTook {:.0} s.",
+        released.shares.map(|x| format!("{x:.4}")).join(", "),
+        start.elapsed().as_secs_f64()
+    );
     Ok(doc)
 }
+
+/// The two detected variants of each row.
+const JOINTS: [&str; 2] = ["MediaPipe's", "joint centres"];
 
 #[cfg(test)]
 mod tests {
