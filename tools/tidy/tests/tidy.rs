@@ -30,9 +30,14 @@ fn our_dependencies(package: &str) -> BTreeSet<String> {
 }
 
 #[test]
-fn import_and_annotate_depend_on_no_crate_of_ours_but_the_skeleton_and_its_own() {
-    let allowed = ["pointlight-skeleton", "pointlight-fileio", "pointlight-maths"];
-    for package in ["pointlight-import", "pointlight-annotate"] {
+fn import_annotate_and_detect_depend_on_no_crate_of_ours_but_the_skeleton_and_its_own() {
+    for (package, extra) in
+        [("pointlight-import", None), ("pointlight-annotate", None), ("pointlight-detect", Some("pointlight-import"))]
+    {
+        let allowed = ["pointlight-skeleton", "pointlight-fileio", "pointlight-maths"]
+            .into_iter()
+            .chain(extra)
+            .collect::<Vec<_>>();
         let ours = our_dependencies(package);
         assert!(ours.contains("pointlight-skeleton"), "{package}: {ours:?}");
         let others: Vec<&String> = ours.iter().filter(|d| !allowed.contains(&d.as_str())).collect();
