@@ -62,7 +62,6 @@ fn prefill(source: &Source, session: &mut Session, python: &Path) -> Result<usiz
         python: python.to_path_buf(),
         min_confidence: 0.0,
         fps: None,
-        centres: pointlight_detect::JointCentres::NONE,
     };
     let bar = crate::spinner(false, "{spinner} [{elapsed}] detecting: frame {pos} of {len}");
     let detected = pointlight_detect::detect(&request, &mut |done, total| {

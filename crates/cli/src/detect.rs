@@ -55,7 +55,6 @@ pub fn run(args: Args) -> Result<(), Failure> {
         python: args.python.clone(),
         min_confidence: args.min_confidence,
         fps: args.fps,
-        centres: pointlight_detect::JointCentres::NONE,
     };
     let bar = crate::spinner(args.quiet, "{spinner} [{elapsed}] detecting: frame {pos} of {len}");
     let detected = pointlight_detect::detect(&request, &mut |done, total| {

@@ -68,6 +68,26 @@ fn the_detector_finds_the_rendered_figure_where_its_joints_project() {
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
 }
 
+/// Frame 1 of the fixture at half size on an empty 960 × 540 picture (at 40, 100): too small
+/// for the detector's view of the whole picture, found in a part of it.
+#[test]
+fn a_small_figure_is_found_in_part_of_the_picture() {
+    let Some(python) = pointlight_testkit::detector_python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("clicks.pose2d.json");
+    let run = detect(&fixture("small"), &out, &[OsStr::new("--python"), python.as_os_str()]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let truth = pose2d::Document::read(&fixture("truth.pose2d.json")).unwrap();
+    let got = pose2d::Document::read(&out).unwrap();
+    let mut errors = Vec::new();
+    for (p, q) in got.frames[0].points.iter().zip(&truth.frames[1].points) {
+        let (p, q) = (p.expect("every joint found").uv, q.unwrap().uv);
+        errors.push((p[0] - (q[0] / 2.0 + 40.0)).hypot(p[1] - (q[1] / 2.0 + 100.0)));
+    }
+    let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+    assert!(mean < 10.0, "mean 2D error {mean:.1} px: {errors:?}");
+}
+
 #[test]
 fn a_missing_interpreter_says_how_to_install_the_detector() {
     let dir = tempfile::tempdir().unwrap();

@@ -4,13 +4,17 @@ Usage: python3 detect.py REQUEST.json OUTPUT.json
 REQUEST: {"video": PATH} or {"images": [PATH, ...]}, and "every": N (detect on every N-th frame).
 OUTPUT: {"fps"?: FPS, "image_size": [W, H], "frames": [{"frame": N, "landmarks": [...]}]}, the
 layout pointlight's MediaPipe reader takes; a frame without a person has "landmarks": [].
-Standard error carries "progress DONE TOTAL" lines, and one "error: ..." line before a failing exit:
+A frame where the whole picture shows nobody is searched again in parts of it (around the last
+person found, then nine overlapping half-size parts), where a person too small for the detector's
+input looks larger. Standard error carries "progress DONE TOTAL" lines, and one "error: ..." line before a failing exit:
 3 = mediapipe or OpenCV cannot be imported, 4 = an input cannot be decoded, 5 = the model fails.
 """
 import json
 import sys
 
 MISSING, UNREADABLE, MODEL = 3, 4, 5
+# MediaPipe's landmarks of pointlight's 12 joints (pointlight-import's SOURCE_INDICES).
+USED = (11, 12, 13, 14, 15, 16, 23, 24, 25, 26, 27, 28)
 
 
 def fail(code, message):
@@ -30,8 +34,43 @@ def main():
     every = int(request["every"])
     try:
         pose = mp.solutions.pose.Pose(static_image_mode=False, model_complexity=1, min_detection_confidence=0.5)
+        # For frames where the whole picture shows nobody: the same model on a part of it, where
+        # a person too small for the detector's input looks larger.
+        close = mp.solutions.pose.Pose(static_image_mode=True, model_complexity=1, min_detection_confidence=0.5)
     except Exception as e:
         fail(MODEL, f"MediaPipe Pose's model does not load ({type(e).__name__}: {e})")
+
+    def in_part(rgb, box):
+        """MediaPipe on the part (x0, y0, x1, y1) of the picture, in whole-picture coordinates."""
+        h, w = rgb.shape[:2]
+        x0, y0, x1, y1 = (int(max(0, box[0])), int(max(0, box[1])), int(min(w, box[2])), int(min(h, box[3])))
+        if x1 - x0 < 32 or y1 - y0 < 32:
+            return None
+        found = close.process(rgb[y0:y1, x0:x1])
+        if found.pose_landmarks is None:
+            return None
+        cw, ch = x1 - x0, y1 - y0
+        return [{"x": (x0 + l.x * cw) / w, "y": (y0 + l.y * ch) / h, "visibility": l.visibility}
+                for l in found.pose_landmarks.landmark]
+
+    def sureness(landmarks):
+        """The mean visibility of the 12 landmarks pointlight reads."""
+        return sum(landmarks[i]["visibility"] for i in USED) / len(USED)
+
+    def in_parts(rgb, last):
+        """A person the whole picture missed: around the last one found, if it is sure there;
+        else the surest of the nine overlapping half-size parts of the picture ([] for none)."""
+        h, w = rgb.shape[:2]
+        if last is not None:
+            xs, ys = [l["x"] * w for l in last], [l["y"] * h for l in last]
+            cx, cy = (min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2
+            side = 1.5 * max(max(xs) - min(xs), max(ys) - min(ys), 32)
+            near = in_part(rgb, (cx - side, cy - side, cx + side, cy + side))
+            if near and sureness(near) >= 0.5:
+                return near
+        found = [in_part(rgb, (fx * w, fy * h, (fx + 0.5) * w, (fy + 0.5) * h))
+                 for fy in (0.0, 0.25, 0.5) for fx in (0.0, 0.25, 0.5)]
+        return max((f for f in found if f), key=sureness, default=[])
 
     def frames():
         """(frame number, file, image) in order; the image is None for frames skipped by --every."""
@@ -74,6 +113,7 @@ def main():
         fps = rate if 0.1 <= rate <= 10000 else None
         probe.release()
     size = None
+    last = None
     out = []
     for n, path, image, total in frames():
         if image is None:
@@ -83,13 +123,18 @@ def main():
             size = [w, h]
         elif size != [w, h]:
             fail(UNREADABLE, f"{path}: frame {n}: {w}x{h} pixels, but the first frame is {size[0]}x{size[1]}")
+        rgb = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
         try:
-            result = pose.process(cv2.cvtColor(image, cv2.COLOR_BGR2RGB))
+            result = pose.process(rgb)
+            landmarks = []
+            if result.pose_landmarks is not None:
+                landmarks = [{"x": l.x, "y": l.y, "visibility": l.visibility} for l in result.pose_landmarks.landmark]
+            else:
+                landmarks = in_parts(rgb, last)
         except Exception as e:
             fail(MODEL, f"{path}: frame {n}: MediaPipe Pose fails ({type(e).__name__}: {e})")
-        landmarks = []
-        if result.pose_landmarks is not None:
-            landmarks = [{"x": l.x, "y": l.y, "visibility": l.visibility} for l in result.pose_landmarks.landmark]
+        if landmarks:
+            last = landmarks
         out.append({"frame": n, "landmarks": landmarks})
         print(f"progress {n + 1} {max(total, n + 1)}", file=sys.stderr, flush=True)
     with open(output_path, "w") as f:

@@ -6,8 +6,7 @@
 #![warn(missing_docs)]
 
 use pointlight_import::{ImportError, Options as ImportOptions, Person};
-use pointlight_skeleton::pose2d::{self, Point};
-use pointlight_skeleton::JOINT_COUNT;
+use pointlight_skeleton::pose2d;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -25,57 +24,6 @@ const EXIT_MISSING: i32 = 3;
 const EXIT_UNREADABLE: i32 = 4;
 const EXIT_MODEL: i32 = 5;
 
-/// MediaPipe's joints moved onto motion capture's joint centres. A detector learns its joints
-/// from people marked by hand on photographs, and they sit elsewhere than the centres the prior
-/// learned from: MediaPipe's hips lower, its ankles higher. Each joint moves along the image line
-/// from its reference joint ([`REFERENCE`]) by a share of that line, one share per left/right
-/// pair, fitted by least squares on rendered held-out mocap (`eval video`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct JointCentres {
-    /// Shares for the shoulders, elbows, wrists, hips, knees and ankles.
-    pub shares: [f64; JOINT_COUNT / 2],
-}
-
-/// Each joint's reference: shoulders and hips along the trunk (the same side's hip and
-/// shoulder), elbows from the shoulders, wrists from the elbows, knees from the hips, ankles from
-/// the knees.
-pub const REFERENCE: [usize; JOINT_COUNT] = [6, 7, 0, 1, 2, 3, 0, 1, 6, 7, 8, 9];
-
-impl JointCentres {
-    /// No move: MediaPipe's own joints.
-    pub const NONE: JointCentres = JointCentres { shares: [0.0; JOINT_COUNT / 2] };
-
-    /// Moves each joint whose reference was found; a joint without one stays.
-    pub fn apply(&self, points: &mut [Option<Point>; JOINT_COUNT]) {
-        let found = *points;
-        for (j, point) in points.iter_mut().enumerate() {
-            if let (Some(p), Some(r)) = (point.as_mut(), found[REFERENCE[j]]) {
-                let share = self.shares[j / 2];
-                p.uv = [p.uv[0] + share * (p.uv[0] - r.uv[0]), p.uv[1] + share * (p.uv[1] - r.uv[1])];
-            }
-        }
-    }
-
-    /// The shares that bring `detected` points nearest `truth` (least squares per pair, summed
-    /// over frames in order), from frames of detections and the true image points.
-    pub fn fit<'a>(
-        frames: impl IntoIterator<Item = (&'a [Option<Point>; JOINT_COUNT], &'a [[f64; 2]; JOINT_COUNT])>,
-    ) -> JointCentres {
-        let (mut along, mut length) = ([0.0; JOINT_COUNT / 2], [0.0; JOINT_COUNT / 2]);
-        for (detected, truth) in frames {
-            for j in 0..JOINT_COUNT {
-                if let (Some(p), Some(r)) = (detected[j], detected[REFERENCE[j]]) {
-                    let line = [p.uv[0] - r.uv[0], p.uv[1] - r.uv[1]];
-                    let off = [truth[j][0] - p.uv[0], truth[j][1] - p.uv[1]];
-                    along[j / 2] += line[0] * off[0] + line[1] * off[1];
-                    length[j / 2] += line[0] * line[0] + line[1] * line[1];
-                }
-            }
-        }
-        JointCentres { shares: std::array::from_fn(|k| if length[k] > 0.0 { along[k] / length[k] } else { 0.0 }) }
-    }
-}
-
 /// A detection to run.
 #[derive(Clone, Debug)]
 pub struct Request {
@@ -91,8 +39,6 @@ pub struct Request {
     pub min_confidence: f64,
     /// The frame rate to record (a folder of images has none of its own).
     pub fps: Option<f64>,
-    /// Where the joints are moved to ([`JointCentres::NONE`]: MediaPipe's own).
-    pub centres: JointCentres,
 }
 
 /// What a detection gives.
@@ -237,10 +183,7 @@ pub fn detect(request: &Request, progress: &mut dyn FnMut(usize, usize)) -> Resu
         image_size: None,
     };
     let frames = detections.frames.len();
-    let mut imported = pointlight_import::build(&request.input, detections, &options, request.min_confidence)?;
-    for frame in &mut imported.document.frames {
-        request.centres.apply(&mut frame.points);
-    }
+    let imported = pointlight_import::build(&request.input, detections, &options, request.min_confidence)?;
     Ok(Detected { document: imported.document, frames, empty_frames: imported.empty_frames })
 }
 
@@ -264,51 +207,6 @@ fn unreadable(message: &str, input: &Path) -> ImportError {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// A figure whose detected hips sit 10 % of the trunk too low and ankles 5 % of the shin too
-    /// high: the fit finds those shares (the reference is the detected joint, so the share is
-    /// the move over the detected line), and applying them puts every joint on the truth.
-    #[test]
-    fn joint_centres_fit_recovers_known_shares_and_moves_joints_onto_the_truth() {
-        let truth: [[f64; 2]; JOINT_COUNT] = [
-            [100.0, 100.0],
-            [120.0, 100.0],
-            [80.0, 150.0],
-            [140.0, 150.0],
-            [75.0, 200.0],
-            [145.0, 200.0],
-            [100.0, 200.0],
-            [120.0, 200.0],
-            [98.0, 280.0],
-            [122.0, 280.0],
-            [98.0, 360.0],
-            [122.0, 360.0],
-        ];
-        let mut detected = truth.map(|uv| Some(Point { uv, confidence: Some(0.9) }));
-        // Hips 10 px down (the trunk is 100 px), ankles 4 px up (the shin is 80 px).
-        for j in [6, 7] {
-            detected[j].as_mut().unwrap().uv[1] += 10.0;
-        }
-        for j in [10, 11] {
-            detected[j].as_mut().unwrap().uv[1] -= 4.0;
-        }
-        let (a, b) = (detected, truth);
-        let fitted = JointCentres::fit([(&a, &b)]);
-        // Hip: the detected line from the shoulder is 110 px long; it must shrink by 10.
-        assert!((fitted.shares[3] + 10.0 / 110.0).abs() < 1e-12, "{:?}", fitted.shares);
-        assert!((fitted.shares[5] - 4.0 / 76.0).abs() < 1e-12, "{:?}", fitted.shares);
-        assert_eq!(fitted.shares[..3], [0.0; 3], "the upper body is where it should be");
-        let mut moved = detected;
-        fitted.apply(&mut moved);
-        for j in [6, 7, 10, 11] {
-            let p = moved[j].unwrap().uv;
-            assert!((p[0] - truth[j][0]).abs() < 1e-9 && (p[1] - truth[j][1]).abs() < 1e-9, "joint {j}: {p:?}");
-        }
-        let mut kept = detected;
-        kept[0] = None;
-        JointCentres::NONE.apply(&mut kept);
-        assert_eq!(kept[6], detected[6], "no share, no move");
-    }
 
     #[test]
     fn progress_lines_are_read_and_others_are_not() {

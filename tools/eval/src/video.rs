@@ -8,10 +8,10 @@
 
 use crate::harness::{make_views, CameraKind, Score, Settings, View};
 use crate::protocol::{EvalError, Protocol};
-use pointlight_detect::JointCentres;
 use pointlight_lift::{Lengths, Request, Search};
 use pointlight_prior::camera::IMAGE_SIZE;
-use pointlight_skeleton::{pose2d, Pose, JOINT_COUNT};
+use pointlight_skeleton::pose2d::{self, Point};
+use pointlight_skeleton::{Pose, JOINT_COUNT};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -173,7 +173,6 @@ fn detect(dir: &Path, tools: &Tools) -> Result<pose2d::Document, EvalError> {
         python: tools.python.clone(),
         min_confidence: MIN_CONFIDENCE,
         fps: Some(crate::data::CLIP_FPS),
-        centres: JointCentres::NONE,
     };
     let detected = pointlight_detect::detect(&request, &mut |_, _| {})
         .map_err(|e| EvalError::Io { path: dir.join("frames"), source: std::io::Error::other(e.to_string()) })?;
@@ -222,6 +221,54 @@ fn row(doc: &mut String, name: &str, joints: &str, s: &Sums) {
     );
 }
 
+/// MediaPipe's joints moved onto motion capture's joint centres, as `eval video` measures it. A detector learns its joints
+/// from people marked by hand on photographs, and they sit elsewhere than the centres the prior
+/// learned from: MediaPipe's hips lower, its ankles higher. Each joint moves along the image line
+/// from its reference joint ([`REFERENCE`]) by a share of that line, one share per left/right
+/// pair, fitted by least squares on the rendered views.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointCentres {
+    /// Shares for the shoulders, elbows, wrists, hips, knees and ankles.
+    pub shares: [f64; JOINT_COUNT / 2],
+}
+
+/// Each joint's reference: shoulders and hips along the trunk (the same side's hip and
+/// shoulder), elbows from the shoulders, wrists from the elbows, knees from the hips, ankles from
+/// the knees.
+pub const REFERENCE: [usize; JOINT_COUNT] = [6, 7, 0, 1, 2, 3, 0, 1, 6, 7, 8, 9];
+
+impl JointCentres {
+    /// Moves each joint whose reference was found; a joint without one stays.
+    pub fn apply(&self, points: &mut [Option<Point>; JOINT_COUNT]) {
+        let found = *points;
+        for (j, point) in points.iter_mut().enumerate() {
+            if let (Some(p), Some(r)) = (point.as_mut(), found[REFERENCE[j]]) {
+                let share = self.shares[j / 2];
+                p.uv = [p.uv[0] + share * (p.uv[0] - r.uv[0]), p.uv[1] + share * (p.uv[1] - r.uv[1])];
+            }
+        }
+    }
+
+    /// The shares that bring `detected` points nearest `truth` (least squares per pair, summed
+    /// over frames in order), from frames of detections and the true image points.
+    pub fn fit<'a>(
+        frames: impl IntoIterator<Item = (&'a [Option<Point>; JOINT_COUNT], &'a [[f64; 2]; JOINT_COUNT])>,
+    ) -> JointCentres {
+        let (mut along, mut length) = ([0.0; JOINT_COUNT / 2], [0.0; JOINT_COUNT / 2]);
+        for (detected, truth) in frames {
+            for j in 0..JOINT_COUNT {
+                if let (Some(p), Some(r)) = (detected[j], detected[REFERENCE[j]]) {
+                    let line = [p.uv[0] - r.uv[0], p.uv[1] - r.uv[1]];
+                    let off = [truth[j][0] - p.uv[0], truth[j][1] - p.uv[1]];
+                    along[j / 2] += line[0] * off[0] + line[1] * off[1];
+                    length[j / 2] += line[0] * line[0] + line[1] * line[1];
+                }
+            }
+        }
+        JointCentres { shares: std::array::from_fn(|k| if length[k] > 0.0 { along[k] / length[k] } else { 0.0 }) }
+    }
+}
+
 /// One rendered view: its clean and noisy views, and MediaPipe's own joints on its frames.
 struct Rendered {
     subject: usize,
@@ -231,7 +278,7 @@ struct Rendered {
     detected: pose2d::Document,
 }
 
-/// The shares of [`pointlight_detect::JointCentres`] fitted on `views`.
+/// The shares of [`JointCentres`] fitted on `views`.
 fn fit_centres<'a>(views: impl Iterator<Item = &'a Rendered>) -> JointCentres {
     JointCentres::fit(views.flat_map(|r| r.detected.frames.iter().map(|f| &f.points).zip(&r.clean.clicks)))
 }
@@ -342,7 +389,7 @@ pub fn report(protocol: &Protocol, tools: &Tools) -> Result<String, EvalError> {
     }
     let _ = writeln!(
         doc,
-        "Shares fitted on every view (what `reconstruct detect` ships, `JointCentres::MEDIAPIPE`): {}.\n\nTook {:.0} s.",
+        "Shares fitted on every view (not applied by `reconstruct detect`: see above): {}.\n\nTook {:.0} s.",
         released.shares.map(|x| format!("{x:.4}")).join(", "),
         start.elapsed().as_secs_f64()
     );
@@ -364,6 +411,52 @@ mod tests {
             .map(|(n, points)| Frame::new(n as u64, points.map(|p| p.map(|uv| Point { uv, confidence: Some(0.9) }))))
             .collect();
         pose2d::Document { image_size: Some(IMAGE_SIZE), fps: Some(30.0), frames }
+    }
+
+    /// A figure whose detected hips sit 10 % of the trunk too low and ankles 5 % of the shin too
+    /// high: the fit finds those shares (the reference is the detected joint, so the share is
+    /// the move over the detected line), and applying them puts every joint on the truth.
+    #[test]
+    fn joint_centres_fit_recovers_known_shares_and_moves_joints_onto_the_truth() {
+        let truth: [[f64; 2]; JOINT_COUNT] = [
+            [100.0, 100.0],
+            [120.0, 100.0],
+            [80.0, 150.0],
+            [140.0, 150.0],
+            [75.0, 200.0],
+            [145.0, 200.0],
+            [100.0, 200.0],
+            [120.0, 200.0],
+            [98.0, 280.0],
+            [122.0, 280.0],
+            [98.0, 360.0],
+            [122.0, 360.0],
+        ];
+        let mut detected = truth.map(|uv| Some(Point { uv, confidence: Some(0.9) }));
+        // Hips 10 px down (the trunk is 100 px), ankles 4 px up (the shin is 80 px).
+        for j in [6, 7] {
+            detected[j].as_mut().unwrap().uv[1] += 10.0;
+        }
+        for j in [10, 11] {
+            detected[j].as_mut().unwrap().uv[1] -= 4.0;
+        }
+        let (a, b) = (detected, truth);
+        let fitted = JointCentres::fit([(&a, &b)]);
+        // Hip: the detected line from the shoulder is 110 px long; it must shrink by 10.
+        assert!((fitted.shares[3] + 10.0 / 110.0).abs() < 1e-12, "{:?}", fitted.shares);
+        assert!((fitted.shares[5] - 4.0 / 76.0).abs() < 1e-12, "{:?}", fitted.shares);
+        assert_eq!(fitted.shares[..3], [0.0; 3], "the upper body is where it should be");
+        let mut moved = detected;
+        fitted.apply(&mut moved);
+        for j in [6, 7, 10, 11] {
+            let p = moved[j].unwrap().uv;
+            assert!((p[0] - truth[j][0]).abs() < 1e-9 && (p[1] - truth[j][1]).abs() < 1e-9, "joint {j}: {p:?}");
+        }
+        let mut kept = detected;
+        kept[0] = None;
+        fitted.apply(&mut kept);
+        assert_eq!(kept[0], None);
+        assert_eq!(kept[2], detected[2], "an elbow without its shoulder stays");
     }
 
     /// Against a count by hand: one frame exact, one with the knees exchanged and a wrist 7 px
