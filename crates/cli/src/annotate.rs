@@ -111,13 +111,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
     // file) only prints it, then ends the process as the signal would.
     let (watched, output) = (app.clone(), args.output.clone());
     pointlight_fileio::before_signal_exit(move || eprintln!("{}", summary(watched.progress(), &output)));
-    let mut stdout = std::io::stdout();
-    writeln!(stdout, "{}", listener.url()).and_then(|()| stdout.flush()).map_err(Failure::other)?;
-    eprintln!(
-        "reconstruct annotate: open {} in a browser; every change is saved to {} (Ctrl-C to stop)",
-        listener.url(),
-        args.output.display()
-    );
+    // What the session is, before the address: whoever reads the address may stop the server at
+    // once, and these lines must have been said by then.
     if session_fps == FpsSource::Default {
         eprintln!(
             "reconstruct annotate: frames at {DEFAULT_ANNOTATION_FPS} fps, written into {} (the default: give --fps F for {})",
@@ -128,6 +123,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
     if resumed.complete + resumed.half_done > 0 {
         eprintln!("reconstruct annotate: resuming: {} complete, {} half done", resumed.complete, resumed.half_done);
     }
+    let mut stdout = std::io::stdout();
+    writeln!(stdout, "{}", listener.url()).and_then(|()| stdout.flush()).map_err(Failure::other)?;
+    eprintln!(
+        "reconstruct annotate: open {} in a browser; every change is saved to {} (Ctrl-C to stop)",
+        listener.url(),
+        args.output.display()
+    );
     serve(listener, &app);
     eprintln!("{}", summary(app.progress(), &args.output));
     Ok(())
