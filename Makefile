@@ -53,9 +53,9 @@ PYTHON ?= python3
 eval-video:
 	$(CARGO) run --release -p pointlight-eval --bin eval -- video --mocap $(MOCAP) $(LENGTHS_FLAGS) --python $(PYTHON) --output docs/eval-video.md
 
-## Regenerate the shipped example from the shared mocap.
+## Regenerate the shipped example from the shared mocap, its video too (Blender, and PYTHON with OpenCV).
 example:
-	$(CARGO) run --release -p pointlight-eval --bin eval -- make-example --mocap $(MOCAP) --out examples
+	$(CARGO) run --release -p pointlight-eval --bin eval -- make-example --mocap $(MOCAP) --out examples --video --python $(PYTHON)
 
 ## Run each fuzz target for FUZZ_SECONDS, one at a time (see fuzz/README.md; needs `cargo install cargo-fuzz`).
 FUZZ_SECONDS ?= 60

@@ -89,6 +89,39 @@ fn a_small_figure_is_found_in_part_of_the_picture() {
     assert!(mean < 10.0, "mean 2D error {mean:.1} px: {errors:?}");
 }
 
+/// The shipped example's video (`make example`) from detect through `reconstruct`, against its
+/// truth: every frame lifted, and the root-aligned error where the README's figures have it
+/// (87.2 mm on this code; the clicks give 40.3).
+#[test]
+fn the_shipped_video_goes_through_detect_and_reconstruct() {
+    let Some(python) = pointlight_testkit::detector_python() else { return };
+    let workspace = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    let dir = tempfile::tempdir().unwrap();
+    let (clicks, motion) = (dir.path().join("detected.pose2d.json"), dir.path().join("detected.pose3d.json"));
+    let run = detect(&workspace.join("examples/walk.webm"), &clicks, &[OsStr::new("--python"), python.as_os_str()]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let detected = pose2d::Document::read(&clicks).unwrap();
+    assert_eq!((detected.fps, detected.frames.len()), (Some(30.0), 86), "the video's rate and frames");
+    let run = Command::new(env!("CARGO_BIN_EXE_reconstruct")).arg(&clicks).arg("-o").arg(&motion).output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let got = pointlight_skeleton::pose3d::Document::read(&motion).unwrap();
+    let truth =
+        pointlight_skeleton::pose3d::Document::read(&workspace.join("examples/walk.truth.pose3d.json")).unwrap();
+    assert_eq!(got.frames.len(), truth.frames.len());
+    let mut error = 0.0;
+    for (g, t) in got.frames.iter().zip(&truth.frames) {
+        let (g, t) = (g.pose.root_relative(), t.pose.root_relative());
+        let d: f64 = g
+            .points
+            .iter()
+            .zip(&t.points)
+            .map(|(p, q)| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt())
+            .sum();
+        error += d / 12.0 / got.frames.len() as f64;
+    }
+    assert!(error < 0.11, "MPJPE {:.1} mm", 1000.0 * error);
+}
+
 #[test]
 fn a_missing_interpreter_says_how_to_install_the_detector() {
     let dir = tempfile::tempdir().unwrap();

@@ -18,15 +18,7 @@ pub const EXAMPLE_NOISE_PX: f64 = 2.0;
 /// Writes `walk.pose2d.json` (the trial at 30 fps through a random orthographic camera, 2 px
 /// click noise) and `walk.truth.pose3d.json` (the truth in that camera's frame, root-relative).
 pub fn make_example(subjects: &Subjects, seed: u64, out: &Path) -> Result<[PathBuf; 2], EvalError> {
-    let trial = subjects
-        .trials_of(TEST_SUBJECT)?
-        .iter()
-        .find(|t| t.path.file_stem().is_some_and(|s| s == EXAMPLE_TRIAL))
-        .ok_or_else(|| DataError::UnknownSubject(EXAMPLE_TRIAL.into(), "trial missing from subject 002".into()))?;
-    let step = (trial.sequence.fps / CLIP_FPS).round().max(1.0) as usize;
-    let frames: Vec<_> = trial.sequence.frames.iter().step_by(step).copied().collect();
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let camera = SyntheticCamera::random_orthographic(&mut rng, &frames);
+    let (frames, camera, mut rng) = example_clip(subjects, seed)?;
     let clicks = frames
         .iter()
         .map(|p| {
@@ -46,6 +38,67 @@ pub fn make_example(subjects: &Subjects, seed: u64, out: &Path) -> Result<[PathB
     write_atomic(&a, |w| annotations.write_json(w)).map_err(io(&a))?;
     write_atomic(&b, |w| pose3d::Document::from_sequence(&truth).write_json(w)).map_err(io(&b))?;
     Ok([a, b])
+}
+
+/// Writes `walk.webm`: the example's motion through its camera, rendered as `eval video` renders
+/// (`scripts/render_figure.py` at half size, 960 × 540) and encoded as VP8 by
+/// `scripts/frames-to-webm.py`, so that `reconstruct detect` and `annotate` have a video to start from.
+pub fn make_video(
+    subjects: &Subjects,
+    seed: u64,
+    out: &Path,
+    tools: &crate::video::Tools,
+) -> Result<PathBuf, EvalError> {
+    let (frames, camera, _) = example_clip(subjects, seed)?;
+    let view = crate::harness::View {
+        label: EXAMPLE_TRIAL.into(),
+        camera: crate::harness::CameraKind::Orthographic,
+        noise_px: 0.0,
+        truth: frames.iter().map(|p| camera.truth(p)).collect(),
+        truth_in_scene: frames
+            .iter()
+            .map(|p| pointlight_skeleton::Pose::new(p.points.map(|q| camera.to_camera(q))))
+            .collect(),
+        up: pointlight_maths::mat3::apply(&camera.rotation, [0.0, 1.0, 0.0]),
+        clicks: frames.iter().map(|p| camera.project(p)).collect(),
+        true_scales: frames.iter().map(|p| camera.scale_at(p)).collect(),
+    };
+    let work = tempfile::tempdir().map_err(|source| EvalError::Io { path: std::env::temp_dir(), source })?;
+    crate::video::render(&view, work.path(), tools)?;
+    std::fs::create_dir_all(out).map_err(io(out))?;
+    let video = out.join("walk.webm");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts/frames-to-webm.py");
+    let status = std::process::Command::new(&tools.python)
+        .arg(&script)
+        .arg(work.path().join("frames"))
+        .arg(CLIP_FPS.to_string())
+        .arg(&video)
+        .status()
+        .map_err(io(&tools.python))?;
+    if !status.success() {
+        return Err(EvalError::Io {
+            path: video,
+            source: std::io::Error::other(format!("{} failed", script.display())),
+        });
+    }
+    Ok(video)
+}
+
+/// The example's frames at 30 fps, its camera, and the random stream after the camera's draw.
+fn example_clip(
+    subjects: &Subjects,
+    seed: u64,
+) -> Result<(Vec<pointlight_skeleton::Pose>, SyntheticCamera, rand_chacha::ChaCha8Rng), EvalError> {
+    let trial = subjects
+        .trials_of(TEST_SUBJECT)?
+        .iter()
+        .find(|t| t.path.file_stem().is_some_and(|s| s == EXAMPLE_TRIAL))
+        .ok_or_else(|| DataError::UnknownSubject(EXAMPLE_TRIAL.into(), "trial missing from subject 002".into()))?;
+    let step = (trial.sequence.fps / CLIP_FPS).round().max(1.0) as usize;
+    let frames: Vec<_> = trial.sequence.frames.iter().step_by(step).copied().collect();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let camera = SyntheticCamera::random_orthographic(&mut rng, &frames);
+    Ok((frames, camera, rng))
 }
 
 /// Scores a reconstruction against a truth file (both pose3d, same frames), e.g. the shipped example.

@@ -109,7 +109,7 @@ struct Sums {
 }
 
 /// Renders `view`'s truth in the scene (its camera's frame is Blender's world) into `dir`.
-fn render(view: &View, dir: &Path, tools: &Tools) -> Result<(), EvalError> {
+pub(crate) fn render(view: &View, dir: &Path, tools: &Tools) -> Result<(), EvalError> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |source| EvalError::Io { path, source }

@@ -233,6 +233,15 @@ enum Command {
         data: Mocap,
         #[arg(long, default_value = "examples")]
         out: PathBuf,
+        /// Also render `walk.webm` (needs Blender, and a Python with OpenCV: the mediapipe wheel's).
+        #[arg(long)]
+        video: bool,
+        /// The Python interpreter with OpenCV.
+        #[arg(long, default_value = "python3")]
+        python: PathBuf,
+        /// Blender.
+        #[arg(long, default_value = "blender")]
+        blender: PathBuf,
     },
 }
 
@@ -393,11 +402,15 @@ fn execute(command: Command) -> Result<(), EvalError> {
                 s.mean_accel()
             );
         }
-        Command::MakeExample { data, out } => {
+        Command::MakeExample { data, out, video, python, blender } => {
             let rates = read_frame_rates(&data.frame_rates)?;
             let subjects = Protocol::load(&data.mocap, &rates, data.seed, false)?.subjects;
             for path in example::make_example(&subjects, data.seed, &out)? {
                 eprintln!("eval: wrote {}", path.display());
+            }
+            if video {
+                let tools = pointlight_eval::video::Tools { python, blender, keep: None };
+                eprintln!("eval: wrote {}", example::make_video(&subjects, data.seed, &out, &tools)?.display());
             }
         }
     }
