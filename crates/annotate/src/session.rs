@@ -468,8 +468,8 @@ impl Session {
     pub fn prefill(&mut self, detected: impl IntoIterator<Item = (u64, [Option<Point>; JOINT_COUNT])>) -> usize {
         let mut filled = 0;
         for (frame, points) in detected {
-            let selected =
-                frame.is_multiple_of(self.selection.every) && self.frame_count.is_none_or(|count| frame < count);
+            // A video's frame count is unknown until the page reports it.
+            let selected = self.selection.holds(frame, self.frame_count.unwrap_or(u64::MAX));
             if !selected || self.frames.contains_key(&frame) || points.iter().all(Option::is_none) {
                 continue;
             }

@@ -63,13 +63,7 @@ fn prefill(source: &Source, session: &mut Session, python: &Path) -> Result<usiz
         min_confidence: 0.0,
         fps: None,
     };
-    let bar = crate::spinner(false, "{spinner} [{elapsed}] detecting: frame {pos} of {len}");
-    let detected = pointlight_detect::detect(&request, &mut |done, total| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-    });
-    bar.finish_and_clear();
-    let document = detected.map_err(crate::detect::failure)?.document;
+    let document = crate::detect::detect_showing_progress(&request, false)?.document;
     let per_frame = match (source.is_video(), document.fps) {
         (true, Some(video_fps)) => video_fps / session.selection().fps,
         _ => 1.0,

@@ -2,7 +2,7 @@
 //! pose2d annotation file.
 
 use crate::{output_failure, refuse_overwriting, shown, Failure};
-use pointlight_detect::{DetectError, Request};
+use pointlight_detect::{DetectError, Detected, Request};
 use pointlight_skeleton::ranges::FPS;
 use std::path::PathBuf;
 
@@ -21,7 +21,7 @@ pub struct Args {
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=1000))]
     pub every: u16,
     /// Joints below this detector confidence become missing (0 to 1).
-    #[arg(long, value_name = "C", default_value_t = 0.5, value_parser = parse_confidence)]
+    #[arg(long, value_name = "C", default_value_t = 0.5, value_parser = |s: &str| pointlight_lift::CONFIDENCE.parse(s))]
     pub min_confidence: f64,
     /// Frame rate to record, 0.1 to 10,000 (a video's own otherwise; a folder has none).
     #[arg(long, value_parser = |s: &str| FPS.parse(s))]
@@ -34,16 +34,19 @@ pub struct Args {
     pub quiet: bool,
 }
 
-/// A detection's failure: every kind is the user's to fix (an input, an install), exit 2.
-pub(crate) fn failure(error: DetectError) -> Failure {
-    match error {
+/// Runs `request` with its progress on a terminal (unless `quiet`). Every failure is the user's
+/// to fix (an input, an install): exit 2.
+pub(crate) fn detect_showing_progress(request: &Request, quiet: bool) -> Result<Detected, Failure> {
+    let bar = crate::spinner(quiet, "{spinner} [{elapsed}] detecting: frame {pos} of {len}");
+    let detected = pointlight_detect::detect(request, &mut |done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    });
+    bar.finish_and_clear();
+    detected.map_err(|e| match e {
         DetectError::Input(e) => Failure::from(e),
         other => Failure::input(other),
-    }
-}
-
-fn parse_confidence(s: &str) -> Result<f64, String> {
-    pointlight_lift::CONFIDENCE.parse(s)
+    })
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {
@@ -56,13 +59,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         min_confidence: args.min_confidence,
         fps: args.fps,
     };
-    let bar = crate::spinner(args.quiet, "{spinner} [{elapsed}] detecting: frame {pos} of {len}");
-    let detected = pointlight_detect::detect(&request, &mut |done, total| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-    });
-    bar.finish_and_clear();
-    let detected = detected.map_err(failure)?;
+    let detected = detect_showing_progress(&request, args.quiet)?;
     pointlight_fileio::write_atomic(&args.output, |w| detected.document.write_json(w))
         .map_err(|e| output_failure(&args.output, e))?;
     eprintln!(

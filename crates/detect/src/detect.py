@@ -40,18 +40,24 @@ def main():
     except Exception as e:
         fail(MODEL, f"MediaPipe Pose's model does not load ({type(e).__name__}: {e})")
 
+    def on_picture(found, part=None):
+        """A result's landmarks in the whole picture's normalised coordinates ([] for nobody);
+        `part` is (x0, y0, x1, y1, w, h) when it was found in that part of a w x h picture."""
+        if found.pose_landmarks is None:
+            return []
+        if part is None:
+            return [{"x": l.x, "y": l.y, "visibility": l.visibility} for l in found.pose_landmarks.landmark]
+        x0, y0, x1, y1, w, h = part
+        return [{"x": (x0 + l.x * (x1 - x0)) / w, "y": (y0 + l.y * (y1 - y0)) / h, "visibility": l.visibility}
+                for l in found.pose_landmarks.landmark]
+
     def in_part(rgb, box):
         """MediaPipe on the part (x0, y0, x1, y1) of the picture, in whole-picture coordinates."""
         h, w = rgb.shape[:2]
         x0, y0, x1, y1 = (int(max(0, box[0])), int(max(0, box[1])), int(min(w, box[2])), int(min(h, box[3])))
         if x1 - x0 < 32 or y1 - y0 < 32:
-            return None
-        found = close.process(rgb[y0:y1, x0:x1])
-        if found.pose_landmarks is None:
-            return None
-        cw, ch = x1 - x0, y1 - y0
-        return [{"x": (x0 + l.x * cw) / w, "y": (y0 + l.y * ch) / h, "visibility": l.visibility}
-                for l in found.pose_landmarks.landmark]
+            return []
+        return on_picture(close.process(rgb[y0:y1, x0:x1]), (x0, y0, x1, y1, w, h))
 
     def sureness(landmarks):
         """The mean visibility of the 12 landmarks pointlight reads."""
@@ -72,13 +78,18 @@ def main():
                  for fy in (0.0, 0.25, 0.5) for fx in (0.0, 0.25, 0.5)]
         return max((f for f in found if f), key=sureness, default=[])
 
+    fps = None
+    if "video" in request:
+        capture = cv2.VideoCapture(request["video"])
+        if not capture.isOpened():
+            fail(UNREADABLE, f"{request['video']}: not a video that OpenCV can decode")
+        rate = capture.get(cv2.CAP_PROP_FPS)
+        fps = rate if 0.1 <= rate <= 10000 else None
+
     def frames():
         """(frame number, file, image) in order; the image is None for frames skipped by --every."""
         if "video" in request:
             path = request["video"]
-            capture = cv2.VideoCapture(path)
-            if not capture.isOpened():
-                fail(UNREADABLE, f"{path}: not a video that OpenCV can decode")
             total = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
             n = 0
             while True:
@@ -106,12 +117,6 @@ def main():
                         fail(UNREADABLE, f"{path}: frame {n}: not an image that OpenCV can decode")
                 yield n, path, image, len(images)
 
-    fps = None
-    if "video" in request:
-        probe = cv2.VideoCapture(request["video"])
-        rate = probe.get(cv2.CAP_PROP_FPS) if probe.isOpened() else 0.0
-        fps = rate if 0.1 <= rate <= 10000 else None
-        probe.release()
     size = None
     last = None
     out = []
@@ -125,12 +130,7 @@ def main():
             fail(UNREADABLE, f"{path}: frame {n}: {w}x{h} pixels, but the first frame is {size[0]}x{size[1]}")
         rgb = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
         try:
-            result = pose.process(rgb)
-            landmarks = []
-            if result.pose_landmarks is not None:
-                landmarks = [{"x": l.x, "y": l.y, "visibility": l.visibility} for l in result.pose_landmarks.landmark]
-            else:
-                landmarks = in_parts(rgb, last)
+            landmarks = on_picture(pose.process(rgb)) or in_parts(rgb, last)
         except Exception as e:
             fail(MODEL, f"{path}: frame {n}: MediaPipe Pose fails ({type(e).__name__}: {e})")
         if landmarks:

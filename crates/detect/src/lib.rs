@@ -92,30 +92,26 @@ impl Frames {
     /// The frames of `input`: a video file as it is, a folder as its images
     /// ([`IMAGE_EXTENSIONS`]) in name order; a folder with none is refused.
     pub fn of(input: &Path) -> Result<Frames, ImportError> {
-        frames_of(input)
-    }
-}
-
-fn frames_of(input: &Path) -> Result<Frames, ImportError> {
-    let io = |e: &std::io::Error| ImportError::read(e).with_path(input);
-    if !input.is_dir() {
-        std::fs::metadata(input).map_err(|e| io(&e))?;
-        return Ok(Frames::Video(input.to_path_buf()));
-    }
-    let mut images = Vec::new();
-    for entry in std::fs::read_dir(input).map_err(|e| io(&e))? {
-        let path = entry.map_err(|e| io(&e))?.path();
-        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-        if path.is_file() && ext.is_some_and(|e| IMAGE_EXTENSIONS.contains(&e.as_str())) {
-            images.push(path);
+        let io = |e: &std::io::Error| ImportError::read(e).with_path(input);
+        if !input.is_dir() {
+            std::fs::metadata(input).map_err(|e| io(&e))?;
+            return Ok(Frames::Video(input.to_path_buf()));
         }
+        let mut images = Vec::new();
+        for entry in std::fs::read_dir(input).map_err(|e| io(&e))? {
+            let path = entry.map_err(|e| io(&e))?.path();
+            let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+            if path.is_file() && ext.is_some_and(|e| IMAGE_EXTENSIONS.contains(&e.as_str())) {
+                images.push(path);
+            }
+        }
+        if images.is_empty() {
+            let m = format!("the folder has no images ({})", IMAGE_EXTENSIONS.join(", "));
+            return Err(ImportError::value(m).with_path(input));
+        }
+        images.sort();
+        Ok(Frames::Images(images))
     }
-    if images.is_empty() {
-        let m = format!("the folder has no images ({})", IMAGE_EXTENSIONS.join(", "));
-        return Err(ImportError::value(m).with_path(input));
-    }
-    images.sort();
-    Ok(Frames::Images(images))
 }
 
 /// Runs the detector on `request.input`; `progress(done, total)` hears of each frame detected.
@@ -124,12 +120,11 @@ pub fn detect(request: &Request, progress: &mut dyn FnMut(usize, usize)) -> Resu
     if request.every == 0 {
         return Err(ImportError::parameter("--every must be at least 1").into());
     }
-    let frames = &request.frames;
     let work = tempfile::tempdir().map_err(|e| DetectError::Model(format!("no temporary folder: {e}")))?;
     let (script, job, landmarks) =
         (work.path().join("detect.py"), work.path().join("request.json"), work.path().join("landmarks.json"));
     let mut spec = serde_json::json!({ "every": request.every });
-    match frames {
+    match &request.frames {
         Frames::Video(path) => spec["video"] = path.display().to_string().into(),
         Frames::Images(paths) => {
             spec["images"] = paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().into()
@@ -227,7 +222,7 @@ mod tests {
     #[test]
     fn a_folder_lists_its_images_in_name_order_and_refuses_none() {
         let dir = tempfile::tempdir().unwrap();
-        assert!(frames_of(dir.path()).unwrap_err().to_string().contains("no images"));
+        assert!(Frames::of(dir.path()).unwrap_err().to_string().contains("no images"));
         for name in ["b.PNG", "a.jpg", "notes.txt", "c.webp"] {
             std::fs::write(dir.path().join(name), b"x").unwrap();
         }
@@ -235,7 +230,7 @@ mod tests {
             Frames::Images(p) => p.iter().map(|p| p.file_name().unwrap().to_str().unwrap().to_string()).collect(),
             Frames::Video(_) => Vec::new(),
         };
-        assert_eq!(names(frames_of(dir.path()).unwrap()), ["a.jpg", "b.PNG", "c.webp"]);
-        assert!(frames_of(&dir.path().join("missing.mp4")).is_err());
+        assert_eq!(names(Frames::of(dir.path()).unwrap()), ["a.jpg", "b.PNG", "c.webp"]);
+        assert!(Frames::of(&dir.path().join("missing.mp4")).is_err());
     }
 }

@@ -7,7 +7,7 @@
 //! the MPJPE and signs of both.
 
 use crate::harness::{make_views, CameraKind, Score, Settings, View};
-use crate::protocol::{EvalError, Protocol};
+use crate::protocol::{io, EvalError, Protocol};
 use pointlight_lift::{Lengths, Request, Search};
 use pointlight_prior::camera::IMAGE_SIZE;
 use pointlight_skeleton::pose2d::{self, Point};
@@ -108,12 +108,25 @@ struct Sums {
     clicked: Score,
 }
 
+impl Sums {
+    /// Adds one view: its 2D, and the scores of its detections and of its clicks.
+    fn add(&mut self, two_d: &TwoD, detected: &Score, clicked: &Score) {
+        self.two_d.add(two_d);
+        self.detected.merge(detected);
+        self.clicked.merge(clicked);
+        self.clips += 1;
+    }
+
+    fn merge(&mut self, other: &Sums) {
+        self.two_d.add(&other.two_d);
+        self.detected.merge(&other.detected);
+        self.clicked.merge(&other.clicked);
+        self.clips += other.clips;
+    }
+}
+
 /// Renders `view`'s truth in the scene (its camera's frame is Blender's world) into `dir`.
 pub(crate) fn render(view: &View, dir: &Path, tools: &Tools) -> Result<(), EvalError> {
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| EvalError::Io { path, source }
-    };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let camera = match view.camera {
         // An orthographic camera sees along −z from far behind the figure; its scale gives the
@@ -164,18 +177,19 @@ pub(crate) fn render(view: &View, dir: &Path, tools: &Tools) -> Result<(), EvalE
 
 /// The detector on `dir`'s frames, its points scaled back to the view's image size.
 fn detect(dir: &Path, tools: &Tools) -> Result<pose2d::Document, EvalError> {
-    let frames = pointlight_detect::Frames::of(&dir.join("frames"))
-        .map_err(|e| EvalError::Io { path: dir.join("frames"), source: std::io::Error::other(e.to_string()) })?;
+    let input = dir.join("frames");
+    let failed =
+        |e: &dyn std::fmt::Display| EvalError::Io { path: input.clone(), source: std::io::Error::other(e.to_string()) };
+    let frames = pointlight_detect::Frames::of(&input).map_err(|e| failed(&e))?;
     let request = pointlight_detect::Request {
         frames,
-        input: dir.join("frames"),
+        input: input.clone(),
         every: 1,
         python: tools.python.clone(),
         min_confidence: MIN_CONFIDENCE,
         fps: Some(crate::data::CLIP_FPS),
     };
-    let detected = pointlight_detect::detect(&request, &mut |_, _| {})
-        .map_err(|e| EvalError::Io { path: dir.join("frames"), source: std::io::Error::other(e.to_string()) })?;
+    let detected = pointlight_detect::detect(&request, &mut |_, _| {}).map_err(|e| failed(&e))?;
     let mut document = detected.document;
     let factor = 100.0 / f64::from(RENDER_PERCENT);
     for point in document.frames.iter_mut().flat_map(|f| f.points.iter_mut()).flatten() {
@@ -346,7 +360,7 @@ pub fn report(protocol: &Protocol, tools: &Tools) -> Result<String, EvalError> {
             }
         }
     }
-    let released = fit_centres(rendered.iter());
+    let on_every_view = fit_centres(rendered.iter());
     for camera in [CameraKind::Orthographic, CameraKind::Pinhole] {
         let _ = writeln!(
             doc,
@@ -365,17 +379,12 @@ pub fn report(protocol: &Protocol, tools: &Tools) -> Result<String, EvalError> {
             for r in rendered.iter().filter(|r| r.subject == s && r.camera == camera) {
                 let clicked = lift(&r.noisy.annotations(), &r.noisy, &priors[s])?;
                 for (sum, detected) in sums.iter_mut().zip([r.detected.clone(), moved(&r.detected, &centres)]) {
-                    sum.two_d.add(&TwoD::of(&detected, &r.clean.clicks));
-                    sum.detected.merge(&lift(&detected, &r.clean, &priors[s])?);
-                    sum.clicked.merge(&clicked);
-                    sum.clips += 1;
+                    let lifted = lift(&detected, &r.clean, &priors[s])?;
+                    sum.add(&TwoD::of(&detected, &r.clean.clicks), &lifted, &clicked);
                 }
             }
             for (p, s) in pooled.iter_mut().zip(&sums) {
-                p.two_d.add(&s.two_d);
-                p.detected.merge(&s.detected);
-                p.clicked.merge(&s.clicked);
-                p.clips += s.clips;
+                p.merge(s);
             }
             rows.push((*subject, sums));
         }
@@ -390,7 +399,7 @@ pub fn report(protocol: &Protocol, tools: &Tools) -> Result<String, EvalError> {
     let _ = writeln!(
         doc,
         "Shares fitted on every view (not applied by `reconstruct detect`: see above): {}.\n\nTook {:.0} s.",
-        released.shares.map(|x| format!("{x:.4}")).join(", "),
+        on_every_view.shares.map(|x| format!("{x:.4}")).join(", "),
         start.elapsed().as_secs_f64()
     );
     Ok(doc)
