@@ -172,6 +172,40 @@ fn a_broken_model_or_package_is_refused_with_exit_2() {
     assert!(stderr.contains("not installed") && stderr.contains("no tflite runtime"), "{stderr}");
 }
 
+/// Ctrl-C while the detector runs, sent as a terminal sends it (to the whole process group),
+/// ends the run with no output and no temporary folder left behind.
+#[test]
+fn ctrl_c_during_detection_leaves_nothing_behind() {
+    use std::os::unix::process::CommandExt;
+    let dir = tempfile::tempdir().unwrap();
+    let (out, tmp) = (dir.path().join("clicks.pose2d.json"), dir.path().join("tmp"));
+    std::fs::create_dir(&tmp).unwrap();
+    let site = fake_packages(dir.path(), "import time; time.sleep(30)");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_reconstruct"))
+        .args([OsStr::new("detect"), fixture("frames").as_os_str(), OsStr::new("-o"), out.as_os_str()])
+        .args(["--python", "python3"])
+        .env("PYTHONPATH", &site)
+        .env("TMPDIR", &tmp)
+        .process_group(0)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    let scratch_holds_the_script =
+        || std::fs::read_dir(&tmp).unwrap().flatten().any(|e| e.path().join("request.json").exists());
+    while !scratch_holds_the_script() {
+        assert!(start.elapsed().as_secs() < 20, "the detector's folder never appeared in {}", tmp.display());
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let group = format!("-{}", child.id());
+    assert!(Command::new("kill").args(["-INT", "--", &group]).status().unwrap().success());
+    let status = child.wait().unwrap();
+    assert_eq!(std::os::unix::process::ExitStatusExt::signal(&status), Some(2), "{status:?}");
+    let left: Vec<_> = std::fs::read_dir(&tmp).unwrap().flatten().map(|e| e.path()).collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+    assert!(!out.exists());
+}
+
 #[test]
 fn inputs_without_frames_are_named() {
     let Some(python) = pointlight_testkit::detector_python() else { return };

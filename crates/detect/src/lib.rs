@@ -120,7 +120,8 @@ pub fn detect(request: &Request, progress: &mut dyn FnMut(usize, usize)) -> Resu
     if request.every == 0 {
         return Err(ImportError::parameter("--every must be at least 1").into());
     }
-    let work = tempfile::tempdir().map_err(|e| DetectError::Model(format!("no temporary folder: {e}")))?;
+    let work =
+        pointlight_fileio::Scratch::new().map_err(|e| DetectError::Model(format!("no temporary folder: {e}")))?;
     let (script, job, landmarks) =
         (work.path().join("detect.py"), work.path().join("request.json"), work.path().join("landmarks.json"));
     let mut spec = serde_json::json!({ "every": request.every });

@@ -1,7 +1,7 @@
 //! pointlight's file I/O: every input read capped and judged by its first bytes ([`input`]),
 //! every output written whole or not at all ([`write_atomic`], [`write_folder_atomic`]), with
-//! temporary files removed on errors and on signals, and the rows of a CSV text ([`csv`]). Nothing
-//! here knows a file format beyond CSV's quoting.
+//! temporary files and [`Scratch`] folders removed on errors and on signals, and the rows of a
+//! CSV text ([`csv`]). Nothing here knows a file format beyond CSV's quoting.
 #![warn(missing_docs)]
 
 pub mod csv;
@@ -9,5 +9,5 @@ pub mod input;
 mod output;
 
 pub use output::{
-    before_signal_exit, remove_output, remove_temp_files_on_signals, write_atomic, write_folder_atomic, STDOUT,
+    before_signal_exit, remove_output, remove_temp_files_on_signals, write_atomic, write_folder_atomic, Scratch, STDOUT,
 };

@@ -7,7 +7,7 @@
 //! character device (`/dev/null`), a FIFO or an open descriptor (`/dev/stdout`) is written
 //! through, never replaced, and `-` is standard output. The temporary file is removed on every error, and on SIGINT, SIGTERM and
 //! SIGHUP once [`remove_temp_files_on_signals`] runs; only SIGKILL, which no process can catch,
-//! leaves one behind.
+//! leaves one behind. A [`Scratch`] folder is removed the same way.
 
 use std::fs::{self, OpenOptions};
 use std::io::{self, BufWriter, Write};
@@ -120,6 +120,26 @@ pub fn write_folder_atomic(dir: &Path, names: &[&str], write: impl FnOnce(&Path)
     // Still listed while it goes, so that a signal now finishes the removal.
     drop(old);
     Ok(())
+}
+
+/// A temporary folder for a run's own work (a helper's script and what it answers), never
+/// output: removed when dropped, and by the signal handler of [`remove_temp_files_on_signals`].
+pub struct Scratch {
+    dir: tempfile::TempDir,
+    _listed: Listed,
+}
+
+impl Scratch {
+    /// Creates an empty folder in the system's temporary folder, named `pointlight-XXXXXX`.
+    pub fn new() -> io::Result<Scratch> {
+        let (dir, listed) = listed(|| tempfile::Builder::new().prefix("pointlight-").tempdir())?;
+        Ok(Scratch { dir, _listed: listed })
+    }
+
+    /// Where the folder is.
+    pub fn path(&self) -> &Path {
+        self.dir.path()
+    }
 }
 
 /// Installs handlers of SIGINT, SIGTERM and SIGHUP that remove the temporary files and folders
