@@ -586,12 +586,7 @@ fn check_writable(output: &Path) -> Result<(), AnnotateError> {
     if output.is_dir() {
         return Err(refuse("it is a folder".into()));
     }
-    let folder = output.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    tempfile::Builder::new()
-        .prefix(".pointlight-write-check")
-        .tempfile_in(folder)
-        .map_err(|e| refuse(e.to_string()))?;
-    Ok(())
+    pointlight_fileio::check_writable_beside(output).map_err(|e| refuse(e.to_string()))
 }
 
 fn read_sidecar(path: &Path, source: &Path) -> Result<Saved, AnnotateError> {

@@ -122,6 +122,13 @@ pub fn write_folder_atomic(dir: &Path, names: &[&str], write: impl FnOnce(&Path)
     Ok(())
 }
 
+/// Whether [`write_atomic`] can write `path` as it writes a regular or new file: a temporary file
+/// can be created beside it (created, listed for the signal handler, and removed at once).
+pub fn check_writable_beside(path: &Path) -> io::Result<()> {
+    let (dir, prefix) = beside(path)?;
+    listed(|| temp_builder(&prefix, 0o666).tempfile_in(dir)).map(drop)
+}
+
 /// A temporary folder for a run's own work (a helper's script and what it answers), never
 /// output: removed when dropped, and by the signal handler of [`remove_temp_files_on_signals`].
 pub struct Scratch {

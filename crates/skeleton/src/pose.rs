@@ -92,12 +92,7 @@ mod tests {
     use super::*;
 
     fn sample_pose() -> Pose {
-        let mut points = [[0.0; 3]; JOINT_COUNT];
-        for (i, p) in points.iter_mut().enumerate() {
-            let t = i as f64;
-            *p = [(t * 0.9).cos() * 0.4, 1.5 - 0.11 * t, 0.3 * (t * 1.7).sin()];
-        }
-        Pose::new(points)
+        Pose::new(pointlight_testkit::irregular_points())
     }
 
     #[test]

@@ -241,11 +241,12 @@ pub(crate) fn proportion_error(pairs: &[(BoneLengths, BoneLengths)]) -> f64 {
 }
 
 /// The names of the proportion groups ([`PROPORTION_GROUPS`]: a pair's two sides together) in tables.
-const GROUP_NAMES: [&str; GROUP_COUNT] = ["shoulders", "upper arms", "forearms", "hips", "thighs", "shins", "torso"];
+pub(crate) const GROUP_NAMES: [&str; GROUP_COUNT] =
+    ["shoulders", "upper arms", "forearms", "hips", "thighs", "shins", "torso"];
 
 /// Per group of [`PROPORTION_GROUPS`], the mean over views and the group's segments of p̂ / p − 1
 /// (p a segment's share of the sum of the lengths) and the median of its absolute value.
-fn group_proportion_errors(pairs: &[(BoneLengths, BoneLengths)]) -> Vec<(f64, f64)> {
+pub(crate) fn group_proportion_errors(pairs: &[(BoneLengths, BoneLengths)]) -> Vec<(f64, f64)> {
     PROPORTION_GROUPS
         .iter()
         .map(|group| {

@@ -10,7 +10,7 @@ use crate::harness::{
     evaluate, evaluate_without_lengths, make_views, CameraKind, LengthSource, Method, ScaleSource, Score, Settings,
     View, WithoutProportions,
 };
-use crate::lengths::proportion_error;
+use crate::lengths::{group_proportion_errors, proportion_error, GROUP_NAMES};
 use crate::protocol::{EvalError, Protocol, TEST_SUBJECT};
 use pointlight_lift::{ScaleOptions, Search};
 use pointlight_skeleton::Pose;
@@ -179,6 +179,8 @@ pub struct SourceScores {
     pub scores: Vec<Score>,
     /// Without lengths, one score and median proportion error per [`Unknown::ALL`].
     pub unknown: Vec<(Score, f64)>,
+    /// Without lengths, the defaults' per-group share errors ([`group_proportion_errors`]).
+    pub group_errors: Vec<(f64, f64)>,
 }
 
 /// How the rows without lengths find them, as `reconstruct` does when it is given none.
@@ -250,6 +252,7 @@ pub fn scores(protocol: &Protocol, settings: &Settings) -> Result<Vec<SourceScor
             scores.push(score(&source, views, method, &condition_settings)?);
         }
         let mut unknown = Vec::new();
+        let mut group_errors = Vec::new();
         for row in Unknown::ALL {
             let (score, pairs) = match row {
                 Unknown::Estimated => evaluate_without_lengths(&source.views, &source.prior, settings, false)?,
@@ -258,10 +261,13 @@ pub fn scores(protocol: &Protocol, settings: &Settings) -> Result<Vec<SourceScor
                 }
                 Unknown::AtHeight => evaluate_without_lengths(&source.views, &source.prior, settings, true)?,
             };
+            if row == Unknown::Estimated {
+                group_errors = group_proportion_errors(&pairs);
+            }
             unknown.push((score, proportion_error(&pairs)));
         }
         let clips = source.views.len();
-        out.push(SourceScores { name: source.name, subjects: source.subjects, clips, scores, unknown });
+        out.push(SourceScores { name: source.name, subjects: source.subjects, clips, scores, unknown, group_errors });
     }
     Ok(out)
 }
@@ -529,6 +535,24 @@ fn without_lengths_table(doc: &mut String, rows: &[SourceScores]) {
         })
         .collect();
     line("**pooled** (proportion error: median of the sources')", &pooled_true, &pooled);
+    doc.push_str(
+        "\nEach group's share error without lengths (the defaults), per source: the mean over clips and the \
+         group's segments of p̂ / p − 1, then the median of its absolute value (%). A bias shared by every source \
+         belongs to the estimator, not to the bodies.\n\n| held out |",
+    );
+    for name in GROUP_NAMES {
+        let _ = write!(doc, " {name} |");
+    }
+    doc.push_str("\n|---|");
+    doc.push_str(&"---:|".repeat(GROUP_NAMES.len()));
+    doc.push('\n');
+    for row in rows {
+        let _ = write!(doc, "| {} |", row.name);
+        for (mean, median) in &row.group_errors {
+            let _ = write!(doc, " {:+.1} / {:.1} |", 100.0 * mean, 100.0 * median);
+        }
+        doc.push('\n');
+    }
 }
 
 /// The defaults' MPJPE over the raw-click oracle's.

@@ -6,13 +6,23 @@
 //! so that a test can never pass in CI by skipping.
 //!
 //! The CPU clocks the benchmarks time themselves with ([`cpu`]) are here too, written once for
-//! every crate's benchmarks.
+//! every crate's benchmarks, and the irregular points that geometry tests build poses from
+//! ([`irregular_points`]).
 #![warn(missing_docs)]
 
 pub mod cpu;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+
+/// `N` points with no symmetry (no two coordinates alike, no plane through them all), so that a
+/// geometry test cannot pass by accident of a special configuration.
+pub fn irregular_points<const N: usize>() -> [[f64; 3]; N] {
+    std::array::from_fn(|i| {
+        let t = i as f64;
+        [(t * 0.9).cos() * 0.4, 1.5 - 0.11 * t, 0.3 * (t * 1.7).sin()]
+    })
+}
 
 /// Something a test needs that a fresh clone may not have.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -71,6 +71,23 @@ fn the_foundation_and_numeric_crates_depend_only_on_what_they_say() {
     }
 }
 
+/// Temporary files and folders come from fileio alone, which lists each for the signal handler
+/// to remove: no other product crate takes `tempfile` but for its tests.
+#[test]
+fn only_fileio_makes_temporary_files() {
+    let mut takers = Vec::new();
+    for entry in std::fs::read_dir(workspace().join("crates")).unwrap() {
+        let manifest = entry.unwrap().path().join("Cargo.toml");
+        let table: toml::Table = std::fs::read_to_string(&manifest).unwrap().parse().unwrap();
+        let name = table["package"]["name"].as_str().unwrap().to_string();
+        let takes = table.get("dependencies").and_then(|d| d.as_table()).is_some_and(|d| d.contains_key("tempfile"));
+        if takes && name != "pointlight-fileio" {
+            takers.push(name);
+        }
+    }
+    assert!(takers.is_empty(), "tempfile outside fileio's dependencies: {takers:?}");
+}
+
 /// The library crates: product crates under `crates/`, the tooling (evaluation, test support)
 /// under `tools/`.
 fn library_sources() -> Vec<PathBuf> {
