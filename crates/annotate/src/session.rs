@@ -586,7 +586,7 @@ fn check_writable(output: &Path) -> Result<(), AnnotateError> {
     if output.is_dir() {
         return Err(refuse("it is a folder".into()));
     }
-    pointlight_fileio::check_writable_beside(output).map_err(|e| refuse(e.to_string()))
+    pointlight_fileio::check_writable(output).map_err(|e| refuse(e.to_string()))
 }
 
 fn read_sidecar(path: &Path, source: &Path) -> Result<Saved, AnnotateError> {

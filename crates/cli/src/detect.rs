@@ -1,7 +1,7 @@
 //! The `reconstruct detect` command: a pose detector over a video or a folder of images, to a
 //! pose2d annotation file.
 
-use crate::{output_failure, refuse_overwriting, shown, Failure};
+use crate::{check_output, output_failure, shown, Failure};
 use pointlight_detect::{DetectError, Detected, Request};
 use pointlight_skeleton::ranges::FPS;
 use std::path::PathBuf;
@@ -50,7 +50,7 @@ pub(crate) fn detect_showing_progress(request: &Request, quiet: bool) -> Result<
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {
-    refuse_overwriting(&args.output, &[&args.input])?;
+    check_output(&args.output, &[&args.input])?;
     let request = Request {
         frames: pointlight_detect::Frames::of(&args.input)?,
         input: args.input.clone(),

@@ -1,6 +1,6 @@
 //! The `reconstruct export-bvh` command: a pose3d file to BVH character animation.
 
-use crate::{output_failure, refuse_overwriting, shown, Failure};
+use crate::{check_output, output_failure, shown, Failure};
 use pointlight_bvh_export::{export_bvh, ExportError, Placement, Units};
 use pointlight_skeleton::{pose3d::Document, Joint};
 use std::path::{Path, PathBuf};
@@ -38,7 +38,7 @@ pub enum UnitsArg {
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {
-    refuse_overwriting(&args.output, &[&args.input])?;
+    check_output(&args.output, &[&args.input])?;
     let document = crate::read_pose3d(&args.input)?;
     let placement =
         placement(args.no_ground, &document).map_err(|m| Failure::input(format!("{}: {m}", args.input.display())))?;

@@ -1,7 +1,7 @@
 //! The `extract` command: motion capture (a BVH file, an ASF/AMC pair, or a folder or zip of
 //! them) to pose3d JSON. The work is in `pointlight-mocap`; this maps flags and errors.
 
-use crate::{output_failure, refuse_overwriting, Failure};
+use crate::{check_output, output_failure, refuse_overwriting, Failure};
 use pointlight_fileio::{write_atomic, STDOUT};
 use pointlight_mocap::{
     extract_tree, is_zip, parse_fps, parse_units, read_motion_file, Axis, ExtractOptions, FrameRates, JointMap,
@@ -82,7 +82,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
 
 fn extract_file(args: &Args, options: &ExtractOptions) -> Result<(), Failure> {
     let output = args.output.as_deref().unwrap_or(Path::new(STDOUT));
-    refuse_overwriting(output, &args.inputs())?;
+    check_output(output, &args.inputs())?;
     let sequence = read_motion_file(&args.input, args.asf.as_deref(), options)?;
     write_pose3d(output, &sequence)?;
     if !args.quiet {

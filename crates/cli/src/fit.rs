@@ -2,7 +2,7 @@
 //! (the committed model loads, is consistent with the current code and, where the data is
 //! present, is reproduced bit for bit by retraining).
 
-use crate::{output_failure, refuse_overwriting, refuse_stdout, shown, Failure};
+use crate::{check_output, output_failure, refuse_stdout, shown, Failure};
 use indicatif::ProgressBar;
 use pointlight_fileio::input::{read_text, Content};
 use pointlight_fileio::{remove_output, write_atomic};
@@ -369,8 +369,8 @@ fn check_outputs(args: &Args) -> Result<(), Failure> {
     }
     let mut inputs: Vec<&Path> = args.inputs.iter().map(PathBuf::as_path).collect();
     inputs.extend([args.evidence.as_deref(), args.frame_rates.as_deref()].into_iter().flatten());
-    refuse_overwriting(&args.output, &inputs)?;
-    refuse_overwriting(&card, &inputs)
+    check_output(&args.output, &inputs)?;
+    check_output(&card, &inputs)
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {

@@ -1,6 +1,6 @@
 //! The `reconstruct import` command: a detector's output to a pose2d annotation file.
 
-use crate::{output_failure, refuse_overwriting, shown, Failure};
+use crate::{check_output, output_failure, shown, Failure};
 use clap::ValueEnum;
 use pointlight_import::{Format, OpenPoseModel, Options, Person};
 use pointlight_skeleton::ranges::{FPS, IMAGE_SIZE};
@@ -63,7 +63,7 @@ fn parse_person(s: &str) -> Result<Person, String> {
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {
-    refuse_overwriting(&args.output, &[&args.input])?;
+    check_output(&args.output, &[&args.input])?;
     let format = match (args.from, args.model) {
         (FromArg::Openpose, model) => Format::OpenPose(model.map(|m| match m {
             ModelArg::Body25 => OpenPoseModel::Body25,

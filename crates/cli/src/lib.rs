@@ -96,6 +96,12 @@ impl Failure {
         Failure { code: 2, message: error.to_string() }
     }
 
+    /// Standard output closed by its reader (`| head`): no failure, so the run ends quietly with
+    /// exit code 0, as a filter's should.
+    pub fn output_closed() -> Failure {
+        Failure { code: 0, message: String::new() }
+    }
+
     /// Anything else (an I/O error writing output, an internal fault): exit code 1.
     pub fn other(error: impl Display) -> Failure {
         Failure { code: 1, message: error.to_string() }
@@ -141,8 +147,12 @@ pub fn read_pose3d(path: &Path) -> Result<pointlight_skeleton::pose3d::Document,
 }
 
 /// A failed write of `output`: a path refused for what it is (a folder, a folder of other
-/// files) is a bad flag, exit 2; a write that failed (a full disk, `/dev/full`) is exit 1.
+/// files) is a bad flag, exit 2; a write that failed (a full disk, `/dev/full`) is exit 1; standard
+/// output closed by its reader is no failure ([`Failure::output_closed`]).
 pub fn output_failure(output: &Path, error: std::io::Error) -> Failure {
+    if output.as_os_str() == pointlight_fileio::STDOUT && error.kind() == std::io::ErrorKind::BrokenPipe {
+        return Failure::output_closed();
+    }
     let message = format!("{}: {error}", shown(output));
     if error.kind() == std::io::ErrorKind::InvalidInput {
         Failure::input(message)
@@ -162,6 +172,15 @@ pub fn refuse_overwriting(output: &Path, inputs: &[&Path]) -> Result<(), Failure
         ))),
         None => Ok(()),
     }
+}
+
+/// Checks, before any work, that the file `output` can be written and is none of the `inputs`
+/// ([`refuse_overwriting`]): a missing or unwritable folder is a bad `-o` (exit 2), found now
+/// rather than after a long run.
+pub fn check_output(output: &Path, inputs: &[&Path]) -> Result<(), Failure> {
+    refuse_overwriting(output, inputs)?;
+    pointlight_fileio::check_writable(output)
+        .map_err(|e| Failure::input(format!("{}: cannot be written: {e}", shown(output))))
 }
 
 /// What a folder walk says of the folders it met again through links (walked once).
@@ -290,6 +309,7 @@ pub fn for_terminal(text: &str) -> std::borrow::Cow<'_, str> {
 pub fn exit_with(result: Result<(), Failure>, program: &str) -> ! {
     match result {
         Ok(()) => std::process::exit(0),
+        Err(failure) if failure.code == 0 => std::process::exit(0),
         Err(failure) => {
             eprintln!("{program}: error: {}", for_terminal(&failure.message));
             std::process::exit(failure.code)

@@ -1,6 +1,6 @@
 //! The `reconstruct` command: flags → a [`pointlight_lift::Request`] → pose3d JSON or CSV.
 
-use crate::{beside, output_failure, refuse_one_file, refuse_overwriting, shell_word, Failure};
+use crate::{beside, check_output, output_failure, refuse_one_file, shell_word, Failure};
 use clap::ValueEnum;
 use pointlight_lift::{
     sequence::TravelNorm, BoneLengths, Camera, Lengths, Options, Request, ScaleMode, ScaleOptions, ScaleSegments,
@@ -246,9 +246,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
         .into_iter()
         .flatten()
         .collect();
-    refuse_overwriting(&args.output, &inputs)?;
+    check_output(&args.output, &inputs)?;
     if let Some(bvh) = &args.bvh {
-        refuse_overwriting(bvh, &inputs)?;
+        check_output(bvh, &inputs)?;
         refuse_one_file("--bvh", bvh, &args.output)?;
     }
     let prior = load_prior(args.model.as_deref())?;

@@ -131,6 +131,17 @@ fn a_missing_interpreter_says_how_to_install_the_detector() {
     assert!(stderr.contains("pip install mediapipe==0.10.21"), "{stderr}");
 }
 
+/// An output that cannot be written is refused before the detector starts, not after it.
+#[test]
+fn an_output_in_a_missing_folder_is_refused_before_detecting() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("no/such/clicks.pose2d.json");
+    let run = detect(&fixture("frames"), &out, &["--python", "/nonexistent/python3"]);
+    let stderr = refused(&run, &out);
+    assert!(stderr.contains("cannot be written") && stderr.contains("does not exist"), "{stderr}");
+    assert!(!stderr.contains("pip install"), "the detector ran first: {stderr}");
+}
+
 /// A stand-in `cv2` and `mediapipe` on PYTHONPATH: a package that imports but whose model does
 /// not load, as a damaged install would, or that does not import at all.
 fn fake_packages(dir: &Path, pose: &str) -> PathBuf {

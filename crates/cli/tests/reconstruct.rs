@@ -551,6 +551,38 @@ fn outputs_are_written_to_what_the_path_names() {
     let out = run.run_to(&walk, run.dir.path(), &[]);
     assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stderr).contains("is a folder"));
+    // An output in a folder that does not exist is a bad flag, found before the work: its folder
+    // is named, not the temporary file's name.
+    for (output, extra) in [(run.path("no/such/out.json"), vec![]), (run.path("out.json"), vec!["--bvh", "no/x.bvh"])] {
+        let out = run.run_to(&walk, &output, &extra);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains("cannot be written") && stderr.contains("does not exist"), "{stderr}");
+        assert!(!stderr.contains(".out.json.") && !stderr.contains(".x.bvh."), "{stderr}");
+        assert!(!run.path("out.json").exists());
+    }
+}
+
+/// A reader that closes standard output early (`| head`) ends the run quietly, as a filter's.
+#[test]
+fn standard_output_closed_by_its_reader_is_no_failure() {
+    use std::io::Read;
+    let run = Run::new();
+    // The example's pose3d (78 KB) overfills a pipe's 64 KB, so the write meets the closed end.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_reconstruct"))
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/walk.pose2d.json"))
+        .args(["-o", "-", "--model"])
+        .arg(run.path("model.bin"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = [0u8; 10];
+    child.stdout.take().unwrap().read_exact(&mut first).unwrap();
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(!stderr.contains("error"), "{stderr}");
 }
 
 #[test]

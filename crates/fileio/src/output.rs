@@ -17,30 +17,53 @@ use std::sync::{Mutex, MutexGuard, PoisonError};
 /// The output path that means standard output.
 pub const STDOUT: &str = "-";
 
+/// Where [`write_atomic`] writes a path, by what the path names.
+enum Target {
+    /// `-`.
+    Stdout,
+    /// A character device, a FIFO or one of the process's open descriptors, written through.
+    Stream,
+    /// A regular file (its permissions kept) or a new one, replaced by a renamed temporary file.
+    File { target: PathBuf, permissions: Option<fs::Permissions> },
+}
+
+fn target_of(path: &Path) -> io::Result<Target> {
+    if path.as_os_str() == STDOUT {
+        return Ok(Target::Stdout);
+    }
+    match fs::metadata(path) {
+        Ok(m) if is_stream(&m.file_type()) || (m.is_file() && names_a_descriptor(path)) => Ok(Target::Stream),
+        Ok(m) if m.is_file() => {
+            Ok(Target::File { target: fs::canonicalize(path)?, permissions: Some(m.permissions()) })
+        }
+        Ok(m) if m.is_dir() => Err(refused("is a folder")),
+        Ok(_) => Err(refused("is neither a regular file, a character device nor a FIFO")),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => {
+            Ok(Target::File { target: link_target(path)?, permissions: None })
+        }
+        Err(e) => Err(e),
+    }
+}
+
 /// Writes `path` as the module describes: atomically for a regular file or a new one, through
 /// a character device, a FIFO or a descriptor, to standard output for `-`. A folder or another kind of file
 /// is refused with [`io::ErrorKind::InvalidInput`].
 pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> io::Result<()> {
-    if path.as_os_str() == STDOUT {
-        let mut out = BufWriter::new(io::stdout().lock());
-        write(&mut out)?;
-        return out.flush();
-    }
-    let (target, permissions) = match fs::metadata(path) {
-        Ok(m) if is_stream(&m.file_type()) || (m.is_file() && names_a_descriptor(path)) => {
+    let (target, permissions) = match target_of(path)? {
+        Target::Stdout => {
+            let mut out = BufWriter::new(io::stdout().lock());
+            write(&mut out)?;
+            return out.flush();
+        }
+        Target::Stream => {
             // Appending, so that `-o /dev/stdout >> log` adds to the log rather than overwriting it.
             let mut out = BufWriter::new(OpenOptions::new().append(true).open(path)?);
             write(&mut out)?;
             return out.flush();
         }
-        Ok(m) if m.is_file() => (fs::canonicalize(path)?, Some(m.permissions())),
-        Ok(m) if m.is_dir() => return Err(refused("is a folder")),
-        Ok(_) => return Err(refused("is neither a regular file, a character device nor a FIFO")),
-        Err(e) if e.kind() == io::ErrorKind::NotFound => (link_target(path)?, None),
-        Err(e) => return Err(e),
+        Target::File { target, permissions } => (target, permissions),
     };
-    let (dir, prefix) = beside(&target)?;
-    let (tmp, _listed) = listed(|| temp_builder(&prefix, 0o666).tempfile_in(dir))?;
+    let (tmp, _listed) = temp_file_beside(&target)?;
     if let Some(permissions) = permissions {
         tmp.as_file().set_permissions(permissions)?;
     }
@@ -49,6 +72,39 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> io::Resul
     out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
     let _handler = hold_off_handler();
     tmp.persist(&target).map(drop).map_err(|e| e.error)
+}
+
+/// Whether [`write_atomic`] could write `path`, asked before a long run so that the run does not
+/// fail at its end: a regular or new file when a temporary file can be made beside it (made,
+/// listed for the signal handler and removed at once); standard output, a device, a FIFO or a
+/// descriptor always; a folder or another kind of file never.
+pub fn check_writable(path: &Path) -> io::Result<()> {
+    match target_of(path)? {
+        Target::Stdout | Target::Stream => Ok(()),
+        Target::File { target, .. } => temp_file_beside(&target).map(drop),
+    }
+}
+
+/// A new temporary file beside `target`, listed for the signal handler. A missing folder is
+/// named as such, not by the temporary file's name.
+fn temp_file_beside(target: &Path) -> io::Result<(tempfile::NamedTempFile, Listed)> {
+    let (dir, prefix) = beside(target)?;
+    listed(|| temp_builder(&prefix, 0o666).tempfile_in(dir)).map_err(|e| {
+        if e.kind() == io::ErrorKind::NotFound && !dir.exists() {
+            io::Error::new(e.kind(), format!("its folder {} does not exist", dir.display()))
+        } else {
+            io::Error::new(e.kind(), format!("cannot create a file in {}: {}", dir.display(), inner_message(&e)))
+        }
+    })
+}
+
+/// An I/O error's message without the path tempfile appends to it.
+fn inner_message(e: &io::Error) -> String {
+    let text = e.to_string();
+    match text.find(" at path ") {
+        Some(at) => text[..at].to_string(),
+        None => text,
+    }
 }
 
 /// Removes the output `path` as [`write_atomic`] would replace it: a regular file, or a symlink's
@@ -120,13 +176,6 @@ pub fn write_folder_atomic(dir: &Path, names: &[&str], write: impl FnOnce(&Path)
     // Still listed while it goes, so that a signal now finishes the removal.
     drop(old);
     Ok(())
-}
-
-/// Whether [`write_atomic`] can write `path` as it writes a regular or new file: a temporary file
-/// can be created beside it (created, listed for the signal handler, and removed at once).
-pub fn check_writable_beside(path: &Path) -> io::Result<()> {
-    let (dir, prefix) = beside(path)?;
-    listed(|| temp_builder(&prefix, 0o666).tempfile_in(dir)).map(drop)
 }
 
 /// A temporary folder for a run's own work (a helper's script and what it answers), never
