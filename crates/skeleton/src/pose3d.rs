@@ -146,7 +146,15 @@ impl Document {
                 ));
             }
         }
-        Ok(Sequence { fps: self.fps / step as f64, frames: self.frames.iter().map(|f| f.pose).collect() })
+        let fps = self.fps / step as f64;
+        if !FPS.contains(fps) {
+            return Err(format!(
+                "frames {} and {} are {step} apart: at {} fps that is {fps:.3e} frames a second, and a motion \
+                 needs {} to {} {}",
+                self.frames[0].frame, self.frames[1].frame, self.fps, FPS.min, FPS.max, FPS.unit,
+            ));
+        }
+        Ok(Sequence { fps, frames: self.frames.iter().map(|f| f.pose).collect() })
     }
 
     /// Writes compact JSON, one frame a line. Fails on non-finite coordinates rather than writing `null`.
@@ -410,6 +418,17 @@ impl<'de> Deserialize<'de> for RawFrame {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn frames_spaced_beyond_any_frame_rate_are_refused() {
+        let mut doc = document();
+        doc.frames.truncate(2);
+        doc.frames[1].frame = 1_000_000_000_000_000;
+        let e = doc.to_sequence().unwrap_err();
+        assert!(e.contains("frames 0 and 1000000000000000 are 1000000000000000 apart") && e.contains("0.1"), "{e}");
+        doc.frames[1].frame = 600;
+        assert_eq!(doc.to_sequence().unwrap().fps, 0.1);
+    }
 
     fn document() -> Document {
         let mut points = [[0.0; 3]; JOINT_COUNT];
