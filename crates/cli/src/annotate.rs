@@ -46,11 +46,15 @@ pub struct Args {
     /// With --detect: the Python interpreter that has the `mediapipe` package.
     #[arg(long, default_value = "python3", requires = "detect")]
     pub python: PathBuf,
+    /// With --detect: follow the person at this pixel (x,y) where they first appear, as
+    /// `reconstruct detect --person` does.
+    #[arg(long, value_name = "X,Y", value_parser = crate::detect::parse_pixel, requires = "detect")]
+    pub person: Option<[f64; 2]>,
 }
 
 /// Runs the detector on `source` and fills the session's untouched frames with its points. A
 /// video's detections are matched to the session's frames by time (frame n is at n / fps).
-fn prefill(source: &Source, session: &mut Session, python: &Path) -> Result<usize, Failure> {
+fn prefill(source: &Source, session: &mut Session, python: &Path, person: Option<[f64; 2]>) -> Result<usize, Failure> {
     let frames = match source {
         Source::Video { path, .. } => pointlight_detect::Frames::Video(path.clone()),
         Source::Images { files, .. } => pointlight_detect::Frames::Images(files.clone()),
@@ -62,6 +66,7 @@ fn prefill(source: &Source, session: &mut Session, python: &Path) -> Result<usiz
         python: python.to_path_buf(),
         min_confidence: 0.0,
         fps: None,
+        person,
     };
     let document = crate::detect::detect_showing_progress(&request, false)?.document;
     let per_frame = match (source.is_video(), document.fps) {
@@ -83,7 +88,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let mut session = Session::open(&source, &args.output, args.every, args.fps)?;
     let resumed = session.progress();
     if args.detect {
-        let filled = prefill(&source, &mut session, &args.python)?;
+        let filled = prefill(&source, &mut session, &args.python, args.person)?;
         session.save()?;
         eprintln!(
             "reconstruct annotate: the detector placed points in {filled} frames: drag those that are wrong, Enter keeps \

@@ -29,6 +29,10 @@ pub struct Args {
     /// The Python interpreter that has the `mediapipe` package.
     #[arg(long, default_value = "python3")]
     pub python: PathBuf,
+    /// Follow the person at this pixel (x,y, as the picture's pixels count from its top left)
+    /// where they first appear, and no one else; without it, the person MediaPipe finds first.
+    #[arg(long, value_name = "X,Y", value_parser = parse_pixel)]
+    pub person: Option<[f64; 2]>,
     /// No progress display.
     #[arg(short, long)]
     pub quiet: bool,
@@ -58,6 +62,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         python: args.python.clone(),
         min_confidence: args.min_confidence,
         fps: args.fps,
+        person: args.person,
     };
     let detected = detect_showing_progress(&request, args.quiet)?;
     pointlight_fileio::write_atomic(&args.output, |w| detected.document.write_json(w))
@@ -70,4 +75,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
         args.min_confidence
     );
     Ok(())
+}
+
+/// `X,Y`: a pixel, two finite numbers at least 0 (the picture's size is checked on its first frame).
+pub(crate) fn parse_pixel(text: &str) -> Result<[f64; 2], String> {
+    let number = |part: &str| part.trim().parse::<f64>().ok().filter(|v| v.is_finite() && *v >= 0.0);
+    match text.split_once(',').map(|(x, y)| (number(x), number(y))) {
+        Some((Some(x), Some(y))) => Ok([x, y]),
+        _ => Err(format!("{text:?} is not a pixel X,Y (two numbers of at least 0, such as 640,360)")),
+    }
 }

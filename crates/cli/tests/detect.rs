@@ -89,6 +89,53 @@ fn a_small_figure_is_found_in_part_of_the_picture() {
     assert!(mean < 10.0, "mean 2D error {mean:.1} px: {errors:?}");
 }
 
+/// Two people side by side (`two/`): `--person` at either one's hips follows them in every
+/// frame; without it MediaPipe takes one of them throughout. A pixel outside the picture is
+/// refused.
+#[test]
+fn person_follows_the_person_at_the_pixel_and_no_one_else() {
+    let Some(python) = pointlight_testkit::detector_python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let truth = pose2d::Document::read(&fixture("truth.pose2d.json")).unwrap();
+    // The mean 2D error of each frame's joints against the person on the left or the right.
+    let errors = |person: &[&str]| -> Vec<[f64; 2]> {
+        let out = dir.path().join("clicks.pose2d.json");
+        let mut args = vec![OsStr::new("--python"), python.as_os_str()];
+        args.extend(person.iter().map(OsStr::new));
+        let run = detect(&fixture("two"), &out, &args);
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        let got = pose2d::Document::read(&out).unwrap();
+        assert_eq!(got.frames.len(), 4);
+        got.frames
+            .iter()
+            .enumerate()
+            .map(|(i, frame)| {
+                [(&truth.frames[i], 0.0), (&truth.frames[3 - i], 960.0)].map(|(t, shift)| {
+                    let pairs =
+                        frame.points.iter().zip(&t.points).filter_map(|(p, q)| Some((p.as_ref()?, q.as_ref()?)));
+                    let d: Vec<f64> =
+                        pairs.map(|(p, q)| (p.uv[0] - q.uv[0] - shift).hypot(p.uv[1] - q.uv[1])).collect();
+                    assert!(d.len() >= 8, "frame {i}: {} joints", d.len());
+                    d.iter().sum::<f64>() / d.len() as f64
+                })
+            })
+            .collect()
+    };
+    for [left, right] in errors(&["--person", "1440,245"]) {
+        assert!(right < 15.0 && left > 500.0, "followed the wrong one: left {left:.1}, right {right:.1} px");
+    }
+    for [left, right] in errors(&["--person", "480,245"]) {
+        assert!(left < 15.0 && right > 500.0, "followed the wrong one: left {left:.1}, right {right:.1} px");
+    }
+    // Without it, one of the two throughout.
+    let default = errors(&[]);
+    assert!(default.iter().all(|[l, _]| *l < 20.0) || default.iter().all(|[_, r]| *r < 20.0), "{default:?}");
+    let out = dir.path().join("outside.pose2d.json");
+    let args = [OsStr::new("--python"), python.as_os_str(), OsStr::new("--person"), OsStr::new("2000,10")];
+    let stderr = refused(&detect(&fixture("two"), &out, &args), &out);
+    assert!(stderr.contains("frame 0") && stderr.contains("outside the 1920x540 picture"), "{stderr}");
+}
+
 /// The shipped example's video (`make example`) from detect through `reconstruct`, against its
 /// truth: every frame lifted, and the root-aligned error where the README's figures have it
 /// (87.2 mm on this code; the clicks give 40.3).

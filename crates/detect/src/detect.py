@@ -1,12 +1,15 @@
 """MediaPipe Pose over a video or a list of images, for `reconstruct detect`.
 
 Usage: python3 detect.py REQUEST.json OUTPUT.json
-REQUEST: {"video": PATH} or {"images": [PATH, ...]}, and "every": N (detect on every N-th frame).
+REQUEST: {"video": PATH} or {"images": [PATH, ...]}, "every": N (detect on every N-th frame), and
+optionally "person": [X, Y], a pixel on the person to follow where they first appear.
 OUTPUT: {"fps"?: FPS, "image_size": [W, H], "frames": [{"frame": N, "landmarks": [...]}]}, the
 layout pointlight's MediaPipe reader takes; a frame without a person has "landmarks": [].
 A frame where the whole picture shows nobody is searched again in parts of it (around the last
 person found, then nine overlapping half-size parts), where a person too small for the detector's
-input looks larger. Standard error carries "progress DONE TOTAL" lines, and one "error: ..." line before a failing exit:
+input looks larger. With "person", each frame is searched around that person alone (their box in
+the frame before, else around the pixel given), so that another person in the picture is never
+taken for them. Standard error carries "progress DONE TOTAL" lines, and one "error: ..." line before a failing exit:
 3 = mediapipe or OpenCV cannot be imported, 4 = an input cannot be decoded, 5 = the model fails.
 """
 import json
@@ -78,6 +81,38 @@ def main():
                  for fy in (0.0, 0.25, 0.5) for fx in (0.0, 0.25, 0.5)]
         return max((f for f in found if f), key=sureness, default=[])
 
+    def box(landmarks, w, h):
+        """The pixel box (x0, y0, x1, y1) of the 12 landmarks pointlight reads."""
+        xs, ys = [landmarks[i]["x"] * w for i in USED], [landmarks[i]["y"] * h for i in USED]
+        return min(xs), min(ys), max(xs), max(ys)
+
+    def around(b, side):
+        """The square of `side` pixels centred on box `b`."""
+        cx, cy = (b[0] + b[2]) / 2, (b[1] + b[3]) / 2
+        return cx - side / 2, cy - side / 2, cx + side / 2, cy + side / 2
+
+    def holds(b, x, y, margin):
+        """Whether box `b`, grown by `margin` of its size on each side, holds the pixel (x, y)."""
+        mx, my = margin * (b[2] - b[0]), margin * (b[3] - b[1])
+        return b[0] - mx <= x <= b[2] + mx and b[1] - my <= y <= b[3] + my
+
+    def followed(rgb, followed_box):
+        """The person followed: searched in a square around their last box (a square of the
+        picture's height around the pixel given, until they are found), and taken only if their
+        box holds the centre of the last one, or the pixel given ([] for nobody)."""
+        h, w = rgb.shape[:2]
+        if followed_box is None:
+            x, y = request["person"]
+            at, square = (x, y, x, y), h
+        else:
+            at = followed_box
+            square = 3 * max(at[2] - at[0], at[3] - at[1], 32)
+        cx, cy = (at[0] + at[2]) / 2, (at[1] + at[3]) / 2
+        found = in_part(rgb, around(at, square))
+        if found and holds(box(found, w, h), cx, cy, 0.1):
+            return found
+        return []
+
     fps = None
     if "video" in request:
         capture = cv2.VideoCapture(request["video"])
@@ -119,6 +154,7 @@ def main():
 
     size = None
     last = None
+    followed_box = None
     out = []
     for n, path, image, total in frames():
         if image is None:
@@ -128,13 +164,21 @@ def main():
             size = [w, h]
         elif size != [w, h]:
             fail(UNREADABLE, f"{path}: frame {n}: {w}x{h} pixels, but the first frame is {size[0]}x{size[1]}")
+        if "person" in request and not out:
+            x, y = request["person"]
+            if not (x < w and y < h):
+                fail(UNREADABLE, f"{path}: frame {n}: --person {x:g},{y:g} is outside the {w}x{h} picture")
         rgb = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
         try:
-            landmarks = on_picture(pose.process(rgb)) or in_parts(rgb, last)
+            if "person" in request:
+                landmarks = followed(rgb, followed_box)
+            else:
+                landmarks = on_picture(pose.process(rgb)) or in_parts(rgb, last)
         except Exception as e:
             fail(MODEL, f"{path}: frame {n}: MediaPipe Pose fails ({type(e).__name__}: {e})")
         if landmarks:
             last = landmarks
+            followed_box = box(landmarks, w, h)
         out.append({"frame": n, "landmarks": landmarks})
         print(f"progress {n + 1} {max(total, n + 1)}", file=sys.stderr, flush=True)
     with open(output_path, "w") as f:

@@ -39,6 +39,9 @@ pub struct Request {
     pub min_confidence: f64,
     /// The frame rate to record (a folder of images has none of its own).
     pub fps: Option<f64>,
+    /// A pixel (x, y) on the person to follow, where they first appear: each frame is searched
+    /// around them alone. `None`: the person MediaPipe finds first.
+    pub person: Option<[f64; 2]>,
 }
 
 /// What a detection gives.
@@ -125,6 +128,9 @@ pub fn detect(request: &Request, progress: &mut dyn FnMut(usize, usize)) -> Resu
     let (script, job, landmarks) =
         (work.path().join("detect.py"), work.path().join("request.json"), work.path().join("landmarks.json"));
     let mut spec = serde_json::json!({ "every": request.every });
+    if let Some(person) = request.person {
+        spec["person"] = person.to_vec().into();
+    }
     match &request.frames {
         Frames::Video(path) => spec["video"] = path.display().to_string().into(),
         Frames::Images(paths) => {

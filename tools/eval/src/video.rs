@@ -188,6 +188,7 @@ fn detect(dir: &Path, tools: &Tools) -> Result<pose2d::Document, EvalError> {
         python: tools.python.clone(),
         min_confidence: MIN_CONFIDENCE,
         fps: Some(crate::data::CLIP_FPS),
+        person: None,
     };
     let detected = pointlight_detect::detect(&request, &mut |_, _| {}).map_err(|e| failed(&e))?;
     let mut document = detected.document;
