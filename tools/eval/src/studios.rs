@@ -179,7 +179,8 @@ pub struct SourceScores {
     pub scores: Vec<Score>,
     /// Without lengths, one score and median proportion error per [`Unknown::ALL`].
     pub unknown: Vec<(Score, f64)>,
-    /// Without lengths, the defaults' per-group share errors ([`group_proportion_errors`]).
+    /// Without lengths, the defaults' share error per proportion group: its mean, and the median
+    /// of its absolute value.
     pub group_errors: Vec<(f64, f64)>,
 }
 
