@@ -59,8 +59,9 @@ pub struct Args {
     /// Added to every covariance diagonal.
     #[arg(long, default_value_t = TrainParams::default().reg_covar)]
     pub reg_covar: f64,
-    /// Epochs of the depth-sign network (0: the model has none, and `reconstruct` uses the GMMs alone).
-    #[arg(long, default_value_t = SignTraining::default().epochs)]
+    /// Epochs of the depth-sign network (0: the model has none, and `reconstruct` uses the GMMs
+    /// alone; at most 100,000).
+    #[arg(long, default_value_t = SignTraining::default().epochs, value_parser = |s: &str| crate::count(s, 0, pointlight_prior::MAX_SIGN_EPOCHS))]
     pub sign_epochs: usize,
     /// Width of the depth-sign network's hidden layers (1 to 4096).
     #[arg(long, default_value_t = SignTraining::default().hidden as u64, value_parser = clap::value_parser!(u64).range(1..=4096))]

@@ -30,8 +30,8 @@ pub struct Args {
     /// Lloyd iterations of the k-means initialisation (0: k-means++ seeding only).
     #[arg(long, default_value_t = 100)]
     pub kmeans_iter: usize,
-    /// Worker threads (0: one per core).
-    #[arg(long, default_value_t = 0)]
+    /// Worker threads (0: one per core; at most 1,024).
+    #[arg(long, default_value_t = 0, value_parser = |s: &str| crate::count(s, 0, 1024))]
     pub threads: usize,
     /// Print one JSON object instead of text.
     #[arg(long)]

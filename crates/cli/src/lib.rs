@@ -174,11 +174,34 @@ pub fn refuse_overwriting(output: &Path, inputs: &[&Path]) -> Result<(), Failure
     }
 }
 
+/// `text` as a count from `min` to `max`, or a message naming the range, for a flag's parser.
+pub fn count(text: &str, min: usize, max: usize) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(n) if (min..=max).contains(&n) => Ok(n),
+        _ => Err(format!("{text:?} is not a whole number from {min} to {max}")),
+    }
+}
+
 /// Checks, before any work, that the file `output` can be written and is none of the `inputs`
 /// ([`refuse_overwriting`]): a missing or unwritable folder is a bad `-o` (exit 2), found now
 /// rather than after a long run.
 pub fn check_output(output: &Path, inputs: &[&Path]) -> Result<(), Failure> {
     refuse_overwriting(output, inputs)?;
+    // An input folder's files are read by a walk whose filter this does not know: an existing
+    // file anywhere inside one may be among them.
+    let inside = |folder: &&&Path| {
+        folder.is_dir()
+            && output.is_file()
+            && matches!((output.canonicalize(), folder.canonicalize()), (Ok(o), Ok(f)) if o.starts_with(&f))
+    };
+    if let Some(folder) = inputs.iter().find(inside) {
+        return Err(Failure::input(format!(
+            "{}: is a file inside the input folder {}, whose files this run reads: writing it could destroy one; \
+             give an output outside that folder",
+            shown(output),
+            folder.display()
+        )));
+    }
     pointlight_fileio::check_writable(output)
         .map_err(|e| Failure::input(format!("{}: cannot be written: {e}", shown(output))))
 }

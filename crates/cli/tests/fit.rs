@@ -174,6 +174,14 @@ fn bad_inputs_exit_2_naming_the_file_and_write_nothing() {
         assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
         assert!(stderr(&o).contains("--sample-hz"), "{}", stderr(&o));
     }
+    // Counts that would size an allocation or a loop past any use: refused, not a crash.
+    for (flag, absurd) in
+        [("--sign-epochs", "18446744073709551615"), ("--sign-epochs", "100001"), ("--n-init", "1000000000")]
+    {
+        let o = fit(data.path(), &model, &[flag, absurd]);
+        assert_eq!(o.status.code(), Some(2), "{flag} {absurd}: {}", stderr(&o));
+        assert!(stderr(&o).contains("100000") || stderr(&o).contains("n_init must be 1 to 1000"), "{}", stderr(&o));
+    }
 
     let evidence = out.path().join("evidence.json");
     std::fs::write(&evidence, "{ not json").unwrap();
@@ -294,6 +302,11 @@ fn fit_never_writes_over_its_inputs_or_one_output_over_the_other() {
     let o = fit(&take, &take, &[]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("is the input"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&take).unwrap(), original);
+    // The model over a take that the walk of an input folder reads.
+    let o = fit(data.path(), &take, &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("inside the input folder"), "{}", stderr(&o));
     assert_eq!(std::fs::read(&take).unwrap(), original);
     // A model named .json, whose card would be itself.
     let out = tempfile::tempdir().unwrap();

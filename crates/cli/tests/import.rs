@@ -128,4 +128,25 @@ fn an_output_that_is_the_input_is_refused() {
     assert_eq!(run.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("is the input"), "{stderr}");
     assert_eq!(std::fs::read(&input).unwrap(), std::fs::read(fixture("coco-results.json")).unwrap());
+    // A file of an input folder, which the import reads.
+    let folder = dir.path().join("openpose");
+    std::fs::create_dir(&folder).unwrap();
+    for entry in std::fs::read_dir(fixture("openpose-body25")).unwrap() {
+        let path = entry.unwrap().path();
+        std::fs::copy(&path, folder.join(path.file_name().unwrap())).unwrap();
+    }
+    let frame = std::fs::read_dir(&folder).unwrap().next().unwrap().unwrap().path();
+    let original = std::fs::read(&frame).unwrap();
+    let run = reconstruct(&[
+        OsStr::new("import"),
+        OsStr::new("--from"),
+        OsStr::new("openpose"),
+        folder.as_os_str(),
+        OsStr::new("-o"),
+        frame.as_os_str(),
+    ]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("inside the input folder"), "{stderr}");
+    assert_eq!(std::fs::read(&frame).unwrap(), original);
 }

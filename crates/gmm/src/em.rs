@@ -12,6 +12,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::time::Instant;
 
+/// The most EM restarts of one fit ([`FitParams::n_init`]).
+pub const MAX_RESTARTS: usize = 1000;
+
 /// EM settings. Defaults: 50 components, 200 iterations, `tol` 1e-4 on the relative change of
 /// the mean log-likelihood (scikit-learn's 1e-3 is absolute, which for |ll| ≈ 10 is the same),
 /// `reg_covar` 1e-6 (as scikit-learn), one restart, seed 0, k-means initialisation.
@@ -25,7 +28,8 @@ pub struct FitParams {
     pub tol: f64,
     /// Added to every covariance's diagonal: keeps components on duplicate points invertible.
     pub reg_covar: f64,
-    /// Restarts with different seeds; the one with the best final log-likelihood is kept.
+    /// Restarts with different seeds, 1 to [`MAX_RESTARTS`]; the one with the best final
+    /// log-likelihood is kept.
     pub n_init: usize,
     /// Seed of the initialisation: restart r draws from stream r of its ChaCha generator.
     pub seed: u64,
@@ -57,8 +61,8 @@ impl FitParams {
         if self.max_iter == 0 {
             return bad("max_iter must be at least 1");
         }
-        if self.n_init == 0 {
-            return bad("n_init must be at least 1");
+        if self.n_init == 0 || self.n_init > MAX_RESTARTS {
+            return bad(&format!("n_init must be 1 to {MAX_RESTARTS}"));
         }
         if !self.tol.is_finite() || self.tol < 0.0 {
             return bad("tol must be finite and non-negative");

@@ -38,7 +38,7 @@ mod linalg;
 mod linfa_impl;
 mod simd;
 
-pub use em::{fit, FitParams, FitReport, IterationReport, RestartReport};
+pub use em::{fit, FitParams, FitReport, IterationReport, RestartReport, MAX_RESTARTS};
 pub use kmeans::Init;
 #[cfg(feature = "linfa")]
 pub use linfa_impl::{GmmParams, ValidFitParams};

@@ -28,7 +28,7 @@
 
 mod train;
 
-pub use train::{train, EpochReport, FillEpoch, TrainParams};
+pub use train::{train, EpochReport, FillEpoch, TrainParams, MAX_BATCH, MAX_EPOCHS};
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};

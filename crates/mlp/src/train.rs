@@ -11,6 +11,12 @@ use rayon::prelude::*;
 /// and summed in order: a fixed split, so the bits do not depend on the thread count.
 const PARTS: usize = 2;
 
+/// The most epochs a training takes: far past any that converges, short of a run that never ends.
+pub const MAX_EPOCHS: usize = 100_000;
+
+/// The most rows of one Adam step; each part of a batch holds its rows' activations.
+pub const MAX_BATCH: usize = 1 << 16;
+
 /// How to train.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrainParams {
@@ -55,6 +61,12 @@ pub fn train(
     if params.batch == 0 || !rate_ok || !(params.decay.is_finite() && params.decay > 0.0) {
         return Err(MlpError::Params("batch, learning rate and decay must be positive".into()));
     }
+    if params.epochs > MAX_EPOCHS || params.batch > MAX_BATCH {
+        return Err(MlpError::Params(format!(
+            "epochs must be at most {MAX_EPOCHS} and the batch at most {MAX_BATCH} rows, got {} and {}",
+            params.epochs, params.batch
+        )));
+    }
     let (d, o) = (mlp.input_dim(), mlp.output_dim());
     let part_rows = params.batch.div_ceil(PARTS);
     let mut parts: Vec<Workspace> = (0..PARTS).map(|_| Workspace::new(mlp, part_rows)).collect();
@@ -62,7 +74,7 @@ pub fn train(
     let mut adam = Adam::new(mlp);
     let (mut inputs, mut targets) = (Vec::new(), Vec::new());
     let mut order: Vec<usize> = Vec::new();
-    let mut reports = Vec::with_capacity(params.epochs);
+    let mut reports = Vec::new();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(params.seed);
     for epoch in 0..params.epochs {
         fill(epoch, &mut inputs, &mut targets);

@@ -35,6 +35,9 @@ pub struct TrainParams {
     pub signs: SignTraining,
 }
 
+/// The most epochs of the depth-sign network's training ([`SignTraining::epochs`]).
+pub const MAX_SIGN_EPOCHS: usize = pointlight_mlp::MAX_EPOCHS;
+
 /// The depth-sign network (`signs`): its shape, and how its training views are drawn.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SignTraining {

@@ -29,7 +29,7 @@ pub use features::{
 pub use format::{checksum_hex, ModelError, ModelErrorKind, FORMAT_VERSION, MAGIC};
 pub use info::{
     DataOrigin, DataSummary, HeldOut, ModelInfo, SignFit, SignTraining, SourceSummary, TermLikelihoods, TrainParams,
-    Weighting,
+    Weighting, MAX_SIGN_EPOCHS,
 };
 pub use model::Prior;
 pub use signs::SignModel;
