@@ -174,7 +174,15 @@ fn global_orientations(
         let upper = direction(a, b, RIG[limb.upper].name)?;
         let elbow_or_knee = add(a, scale(upper, norm(offsets[limb.lower])));
         let lower = direction(elbow_or_knee, c, RIG[limb.lower].name)?;
-        let fallback = carried.unwrap_or_else(|| apply(&global[parent], limb.rest_hinge));
+        // The hinge carried from the frame before, else the rest pose's as the parent holds it;
+        // either may lie along a straight limb (an arm hanging down, against the T-pose's
+        // vertical elbow hinge), and then the rest hinge swung with the limb onto it serves.
+        let rest_hinge = apply(&global[parent], limb.rest_hinge);
+        let swung = swung(rest_hinge, apply(&global[parent], RIG[limb.lower].offset_direction), upper);
+        let fallback = [carried.unwrap_or(rest_hinge), swung]
+            .into_iter()
+            .find(|h| norm(reject(*h, upper)) > 1e-3)
+            .unwrap_or_else(|| any_perpendicular(upper));
         let hinge = hinge_axis(upper, lower, fallback)
             .ok_or_else(|| format!("the {} is parallel to its twist reference", RIG[limb.upper].name))?;
         *carried = Some(hinge);
@@ -185,6 +193,26 @@ fn global_orientations(
         global[limb.lower + 1] = global[limb.lower];
     }
     Ok(global)
+}
+
+/// `h` turned by the least rotation that takes the unit `from` onto the unit `to` (Rodrigues'
+/// formula with the unnormalised axis from × to); `h` itself when `to` is opposite `from`.
+fn swung(h: Point3, from: Point3, to: Point3) -> Point3 {
+    let (k, c) = (cross(from, to), dot(from, to));
+    if 1.0 + c < 1e-9 {
+        return h;
+    }
+    add(add(scale(h, c), cross(k, h)), scale(k, dot(k, h) / (1.0 + c)))
+}
+
+/// A unit vector orthogonal to the unit `v`: the coordinate axis least along it, made orthogonal.
+fn any_perpendicular(v: Point3) -> Point3 {
+    let axis = match (0..3).min_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs())) {
+        Some(0) => [1.0, 0.0, 0.0],
+        Some(1) => [0.0, 1.0, 0.0],
+        _ => [0.0, 0.0, 1.0],
+    };
+    normalized(reject(axis, v)).unwrap_or([0.0, 0.0, 1.0])
 }
 
 /// The hinge axis of a limb (unit, orthogonal to `upper`): `upper × lower` when the limb is
@@ -258,5 +286,37 @@ impl Animation {
         }
         let rms = if count == 0 { 0.0 } else { (sum_sq / count as f64).sqrt() };
         Residual { per_joint_max, max, rms, worst_frame }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit(v: Point3) -> Point3 {
+        scale(v, 1.0 / norm(v))
+    }
+
+    #[test]
+    fn swinging_takes_from_onto_to_and_keeps_lengths_and_angles() {
+        let (from, to) = (unit([1.0, 0.2, -0.3]), unit([-0.1, -1.0, 0.4]));
+        let h = unit(reject([0.0, 1.0, 0.0], from));
+        let on = swung(from, from, to);
+        assert!(norm(sub(on, to)) < 1e-12, "{on:?}");
+        let turned = swung(h, from, to);
+        assert!((norm(turned) - 1.0).abs() < 1e-12 && dot(turned, to).abs() < 1e-12, "{turned:?}");
+        // The axis from × to is left where it is.
+        let axis = unit(cross(from, to));
+        assert!(norm(sub(swung(axis, from, to), axis)) < 1e-12);
+        // No rotation when from is to.
+        assert!(norm(sub(swung(h, from, from), h)) < 1e-12);
+    }
+
+    #[test]
+    fn a_perpendicular_is_found_for_every_direction() {
+        for v in [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0], unit([1.0, 1.0, 1.0]), unit([0.3, -0.9, 0.1])] {
+            let p = any_perpendicular(v);
+            assert!((norm(p) - 1.0).abs() < 1e-12 && dot(p, v).abs() < 1e-12, "{v:?} -> {p:?}");
+        }
     }
 }

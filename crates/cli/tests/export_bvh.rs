@@ -48,6 +48,39 @@ fn exports_constant_length_poses_exactly_and_reports_the_residual_of_real_ones()
     assert!(stderr.contains("bone lengths vary"), "{stderr}");
 }
 
+/// A body standing with its arms hanging straight down (an I-pose) from the first frame: each
+/// upper arm lies along the T-pose's vertical elbow hinge, which was refused as "parallel to its
+/// twist reference".
+#[test]
+fn arms_hanging_straight_down_are_exported_exactly() {
+    let dir = tempfile::tempdir().unwrap();
+    let joints = [
+        [0.18, 1.45, 0.0],
+        [-0.18, 1.45, 0.0],
+        [0.18, 1.15, 0.0],
+        [-0.18, 1.15, 0.0],
+        [0.18, 0.9, 0.0],
+        [-0.18, 0.9, 0.0],
+        [0.1, 0.95, 0.0],
+        [-0.1, 0.95, 0.0],
+        [0.1, 0.5, 0.02],
+        [-0.1, 0.5, 0.02],
+        [0.1, 0.08, 0.0],
+        [-0.1, 0.08, 0.0],
+    ];
+    let sequence =
+        pointlight_skeleton::Sequence { fps: 30.0, frames: vec![pointlight_skeleton::Pose::new(joints); 10] };
+    let input = dir.path().join("standing.pose3d.json");
+    pointlight_fileio::write_atomic(&input, |w| {
+        pointlight_skeleton::pose3d::Document::from_sequence(&sequence).write_json(w)
+    })
+    .unwrap();
+    let run = export(&input, &dir.path().join("standing.bvh"), "cm", &[]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    assert!(reported_residual_mm(&stderr) < 0.01, "{stderr}");
+}
+
 #[test]
 fn bad_input_exits_with_code_2_naming_the_file() {
     let dir = tempfile::tempdir().unwrap();
