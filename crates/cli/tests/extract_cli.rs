@@ -137,6 +137,8 @@ fn a_folder_is_mirrored_and_bad_files_are_listed_with_exit_code_2() {
     std::fs::copy(fixture("mb_cm_yup.bvh"), input.path().join("a/one.bvh")).unwrap();
     std::fs::copy(fixture("max_in_zup.bvh"), input.path().join("two.BVH")).unwrap();
     std::fs::write(input.path().join("notes.txt"), "not motion").unwrap();
+    // A FIFO named like a take is not read (opening it would wait for a writer for ever).
+    assert!(Command::new("mkfifo").arg(input.path().join("waits.bvh")).status().unwrap().success());
     let args = [input.path().to_str().unwrap(), "--output", output.path().to_str().unwrap()];
 
     let out = train_prior(&args);

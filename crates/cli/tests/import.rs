@@ -149,4 +149,14 @@ fn an_output_that_is_the_input_is_refused() {
     assert_eq!(run.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("inside the input folder"), "{stderr}");
     assert_eq!(std::fs::read(&frame).unwrap(), original);
+    // A FIFO among the frame files is refused by name, not opened (it would wait for ever).
+    let fifo = folder.join("video_000000000099_keypoints.json");
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let out = dir.path().join("out.pose2d.json");
+    let _ = std::fs::remove_file(&out);
+    let run = import(dir.path(), "openpose", &folder, &[]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("video_000000000099_keypoints.json") && stderr.contains("not a regular file"), "{stderr}");
+    assert!(!out.exists());
 }

@@ -68,6 +68,10 @@ fn frame_files(input: &Path) -> Result<Vec<PathBuf>, ImportError> {
     for entry in std::fs::read_dir(input).map_err(io)? {
         let path = entry.map_err(io)?.path();
         if path.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.ends_with(SUFFIX)) {
+            // A FIFO or a device would block the read or never end.
+            if !path.is_file() {
+                return Err(ImportError::value("is not a regular file").at_place(&path, None));
+            }
             files.push(path);
         }
     }

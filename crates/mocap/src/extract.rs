@@ -361,6 +361,9 @@ fn collect_folder(dir: &Path, prefix: &str, walk: &mut Walk, jobs: &mut Vec<Job>
         let relative = format!("{prefix}{}", file_name(&path));
         if path.is_dir() {
             collect_folder(&path, &format!("{relative}/"), walk, jobs, skipped);
+        } else if !path.is_file() {
+            // A FIFO, a socket or a device: reading it could block or never end.
+            continue;
         } else if archive::is_zip(&path) {
             collect_archive(&path, &format!("{relative}/"), jobs, skipped);
         } else if has_extension(&path, "asf") {
