@@ -25,9 +25,7 @@ const LEG_AND_TORSO_SHARE_OF_HEIGHT: f64 = 0.779;
 /// Standing heights that a person's `--height` may take: a small child to the tallest adults.
 pub const HEIGHT: Bounds = Bounds { min: 0.5, max: 2.5, unit: "m" };
 
-/// Lengths a segment may have: a baby's hips to far beyond any adult's thigh. Below, the scale
-/// (image length over segment length) runs away; above, the body is no person's.
-pub const BONE_LENGTH: Bounds = Bounds { min: 0.001, max: 10.0, unit: "m" };
+pub use pointlight_skeleton::ranges::BONE_LENGTH;
 
 /// The 11 segment lengths in [`Segment`] order, metres.
 #[derive(Clone, Copy, Debug, PartialEq)]

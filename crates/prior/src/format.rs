@@ -571,6 +571,21 @@ pub(crate) fn decode(bytes: &[u8], origin: &str) -> Result<Stored, ModelError> {
             })
         })
         .transpose()?;
+    // The mean body is where a reconstruction without lengths starts: a forged one must be refused
+    // here, naming the model, not later against the clicks.
+    let lengths = pointlight_skeleton::ranges::BONE_LENGTH;
+    if let Some(i) = (0..SEGMENT_COUNT).find(|&i| !lengths.contains(payload.bones.mean[i])) {
+        return Err(err(ModelErrorKind::Corrupt(format!(
+            "the mean body's {} is {} m, outside {} to {} m",
+            pointlight_skeleton::Segment::ALL[i].name(),
+            payload.bones.mean[i],
+            lengths.min,
+            lengths.max
+        ))));
+    }
+    if payload.bones.std.iter().any(|s| !(s.is_finite() && *s >= 0.0)) {
+        return Err(err(ModelErrorKind::Corrupt("a bone length's spread is negative or not finite".into())));
+    }
     let bones = BoneLengthStats { mean: payload.bones.mean, std: payload.bones.std, proportions };
     let signs =
         payload.signs.map(|layers| sign_model(layers).map_err(|e| err(ModelErrorKind::Corrupt(e)))).transpose()?;
@@ -738,6 +753,26 @@ mod tests {
                 panic!("not refused as corrupt")
             };
             assert!(message.contains("proportion prior"), "{message}");
+        }
+    }
+
+    #[test]
+    fn a_forged_mean_body_is_refused_by_name() {
+        let bytes = test_prior().to_bytes();
+        let body = &bytes[HEADER_LEN..bytes.len() - CHECKSUM_LEN];
+        use pointlight_skeleton::Segment;
+        for (segment, length, says) in [
+            (Segment::Hips, 0.0, "hips is 0 m"),
+            (Segment::Torso, f64::NAN, "torso is NaN m"),
+            (Segment::LeftShin, 1e9, "outside"),
+        ] {
+            let (mut payload, _): (Payload, usize) = bincode::serde::decode_from_slice(body, config()).unwrap();
+            payload.bones.mean[segment.index()] = length;
+            let forged = reseal(&bytes, |b| *b = bincode::serde::encode_to_vec(&payload, config()).unwrap());
+            let ModelErrorKind::Corrupt(message) = decode(&forged, "m.bin").err().unwrap().kind else {
+                panic!("not refused as corrupt")
+            };
+            assert!(message.contains(says), "{message}");
         }
     }
 

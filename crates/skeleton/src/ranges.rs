@@ -27,6 +27,11 @@ pub const IMAGE_SIZE: Bounds = Bounds { min: 1.0, max: 1e5, unit: "px" };
 /// Detector confidences (pose2d's third number, annotate's detected points, `--min-confidence`).
 pub const CONFIDENCE: Bounds = Bounds { min: 0.0, max: 1.0, unit: "" };
 
+/// Lengths a segment may have (bone-length files, a model's mean body): a baby's hips to far
+/// beyond any adult's thigh. Below, the scale (image length over segment length) runs away;
+/// above, the body is no person's.
+pub const BONE_LENGTH: Bounds = Bounds { min: 0.001, max: 10.0, unit: "m" };
+
 /// Frame rates (pose2d and pose3d `fps`, a BVH frame time's inverse, `--fps`).
 pub const FPS: Bounds = Bounds { min: 0.1, max: 1e4, unit: "fps" };
 
