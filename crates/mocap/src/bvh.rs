@@ -296,6 +296,11 @@ fn scan(text: &str) -> Result<Layout, ScanError> {
 /// A file's non-blank lines, trimmed, with their 1-based numbers.
 type Lines<'a> = dyn Iterator<Item = (usize, &'a str)> + 'a;
 
+/// The most joints a hierarchy may declare. The richest rigs (fingers, face) have a few hundred;
+/// bvh_anim's lookup of each joint's parent is linear in the joints before it, so a forged file of
+/// 200,000 joints took over a minute.
+pub const MAX_JOINTS: usize = 2048;
+
 /// The joint tree up to the `}` that closes the root, and the number of channels it declares.
 fn scan_hierarchy(
     lines: &mut Lines<'_>,
@@ -318,6 +323,9 @@ fn scan_hierarchy(
             "ROOT" | "JOINT" => {
                 if keyword == "ROOT" && !joints.is_empty() {
                     return Err((n, "a second ROOT: only one skeleton per file is supported".into()));
+                }
+                if joints.len() == MAX_JOINTS {
+                    return Err((n, format!("more than {MAX_JOINTS} joints: no skeleton has so many")));
                 }
                 let parent = match stack.last() {
                     None if keyword == "ROOT" => None,
@@ -502,7 +510,27 @@ fn clip(s: &str) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::{parse_quietly, snap_frame_time};
+    use super::{parse_quietly, read_bvh, snap_frame_time, MAX_JOINTS};
+    use std::path::Path;
+
+    /// A ROOT with `n` child joints, each with an End Site, and one frame of zeros.
+    fn wide(n: usize) -> String {
+        let mut text = String::from("HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 3 Xposition Yposition Zposition\n");
+        for i in 0..n {
+            text.push_str(&format!("JOINT J{i}\n{{\nOFFSET 0 1 0\nCHANNELS 0\nEnd Site\n{{\nOFFSET 0 1 0\n}}\n}}\n"));
+        }
+        text.push_str("}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0\n");
+        text
+    }
+
+    #[test]
+    fn a_hierarchy_of_more_joints_than_any_skeleton_is_refused_at_the_first_too_many() {
+        assert!(read_bvh(&wide(MAX_JOINTS - 1), Path::new("w.bvh")).is_ok());
+        let message = read_bvh(&wide(MAX_JOINTS), Path::new("w.bvh")).unwrap_err().to_string();
+        // The root's 5 lines, then 9 a joint: the JOINT line of the one too many.
+        let line = 5 + 9 * (MAX_JOINTS - 1) + 1;
+        assert!(message.contains(&format!("w.bvh:{line}:")) && message.contains("more than 2048 joints"), "{message}");
+    }
 
     #[test]
     fn bvh_anim_panics_become_errors() {
