@@ -27,6 +27,7 @@ pub use report::{write_report, ReportError, REPORT_FILES};
 pub use savgol::{SavGol, SavGolError, MAX_WINDOW};
 pub use summary::Summary;
 
+use pointlight_maths::vec3::{cross, norm};
 use pointlight_skeleton::pose3d::Document;
 use pointlight_skeleton::ranges::Bounds;
 use pointlight_skeleton::Segment;
@@ -114,10 +115,23 @@ pub enum AnalysisError {
         /// The segment's name.
         segment: &'static str,
     },
+    /// The hip or shoulder line along the trunk: the body's frame, and every angle measured in
+    /// it, is undefined.
+    #[error("frame {frame}: the {line} lies along the trunk, so the body's frame and its angles are undefined")]
+    AlongTrunk {
+        /// The frame number.
+        frame: u64,
+        /// "hip line" or "shoulder line".
+        line: &'static str,
+    },
 }
 
 /// The shortest segment the angles are computed on: a micrometre.
 pub const MIN_SEGMENT_M: f64 = 1e-6;
+
+/// The least sine of the angle between the hip or shoulder line and the trunk (0.06°): below
+/// it the body's frame is numerically undefined.
+pub const MIN_ACROSS_SINE: f64 = 1e-3;
 
 /// A file name of a joint, limb, angle or signal as a person reads it: "left_wrist" → "left wrist",
 /// "x_factor" → "X-factor". The files keep the names; the page and the messages use these.
@@ -157,6 +171,14 @@ pub fn analyze(document: &Document, options: Options) -> Result<Analysis, Analys
             .find(|s| frame.pose.segment_length(**s).is_nan() || frame.pose.segment_length(**s) < MIN_SEGMENT_M)
         {
             return Err(AnalysisError::Degenerate { frame: frame.frame, segment: segment.name() });
+        }
+        let trunk = frame.pose.segment_vector(Segment::Torso);
+        for (line, segment) in [("hip line", Segment::Hips), ("shoulder line", Segment::Shoulders)] {
+            let across = frame.pose.segment_vector(segment);
+            let sine = norm(cross(across, trunk)) / (norm(across) * norm(trunk));
+            if sine.is_nan() || sine < MIN_ACROSS_SINE {
+                return Err(AnalysisError::AlongTrunk { frame: frame.frame, line });
+            }
         }
     }
     let mut sequence = document.to_sequence().map_err(AnalysisError::Spacing)?;

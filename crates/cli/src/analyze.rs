@@ -43,7 +43,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
         | AnalysisError::Spacing(_)
         | AnalysisError::Floor(_)
         | AnalysisError::Contacts(..)
-        | AnalysisError::Degenerate { .. } => Failure::input(format!("{}: {e}", args.input.display())),
+        | AnalysisError::Degenerate { .. }
+        | AnalysisError::AlongTrunk { .. } => Failure::input(format!("{}: {e}", args.input.display())),
     })?;
     let source = args.input.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let written = write_report(&analysis, &args.output, &source).map_err(|e| output_failure(&e.path, e.source))?;

@@ -174,6 +174,13 @@ fn bad_input_exits_with_code_2_and_says_why() {
     }
     let origin = dir.path().join("origin.pose3d.json");
     std::fs::write(&origin, collapsed.to_string()).unwrap();
+    // Every joint on one vertical line, every segment of some length: NaN and ±inf again.
+    let mut line: serde_json::Value = serde_json::from_str(&walk).unwrap();
+    for frame in line["frames"].as_array_mut().unwrap() {
+        frame["points"] = serde_json::json!((0..12).map(|j| [0.0, 0.1 * j as f64, 0.0]).collect::<Vec<_>>());
+    }
+    let upright = dir.path().join("line.pose3d.json");
+    std::fs::write(&upright, line.to_string()).unwrap();
     // A placed clip's floor and contacts, malformed.
     let mut placed: serde_json::Value = serde_json::from_str(&walk).unwrap();
     placed["floor"] = serde_json::json!({ "up": [0.0, 2.0, 0.0], "height": 0.0 });
@@ -186,7 +193,11 @@ fn bad_input_exits_with_code_2_and_says_why() {
     placed["frames"][3]["contacts"] = serde_json::json!(["middle"]);
     let feet = dir.path().join("feet.pose3d.json");
     std::fs::write(&feet, placed.to_string()).unwrap();
-    let cases: [(Vec<&std::ffi::OsStr>, &str); 14] = [
+    let cases: [(Vec<&std::ffi::OsStr>, &str); 15] = [
+        (
+            vec![upright.as_os_str(), "-o".as_ref(), out.as_os_str()],
+            "line.pose3d.json: frame 0: the hip line lies along the trunk",
+        ),
         (
             vec![tilted.as_os_str(), "-o".as_ref(), out.as_os_str()],
             "floor.pose3d.json: floor must be {\"up\": [x, y, z] (a unit vector)",
