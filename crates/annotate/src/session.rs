@@ -582,11 +582,8 @@ impl Session {
 /// Whether saves can write `output` (and its sidecar) the way they do: a new file in its folder,
 /// renamed over it.
 fn check_writable(output: &Path) -> Result<(), AnnotateError> {
-    let refuse = |why: String| AnnotateError::new(Io, format!("cannot be written: {why}")).in_file(output, None);
-    if output.is_dir() {
-        return Err(refuse("it is a folder".into()));
-    }
-    pointlight_fileio::check_writable(output).map_err(|e| refuse(e.to_string()))
+    pointlight_fileio::check_writable(output)
+        .map_err(|e| AnnotateError::new(Io, format!("cannot be written: {e}")).in_file(output, None))
 }
 
 fn read_sidecar(path: &Path, source: &Path) -> Result<Saved, AnnotateError> {

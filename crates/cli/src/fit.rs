@@ -61,8 +61,8 @@ pub struct Args {
     pub reg_covar: f64,
     /// Epochs of the depth-sign network (0: the model has none, and `reconstruct` uses the GMMs
     /// alone; at most 100,000).
-    #[arg(long, default_value_t = SignTraining::default().epochs, value_parser = |s: &str| crate::count(s, 0, pointlight_prior::MAX_SIGN_EPOCHS))]
-    pub sign_epochs: usize,
+    #[arg(long, default_value_t = SignTraining::default().epochs as u64, value_parser = clap::value_parser!(u64).range(0..=pointlight_prior::MAX_SIGN_EPOCHS as u64))]
+    pub sign_epochs: u64,
     /// Width of the depth-sign network's hidden layers (1 to 4096).
     #[arg(long, default_value_t = SignTraining::default().hidden as u64, value_parser = clap::value_parser!(u64).range(1..=4096))]
     pub sign_hidden: u64,
@@ -108,7 +108,7 @@ impl Args {
             weighting: Weighting::from_flags(self.take_seconds, self.subject_seconds, self.uncapped),
             reg_covar: self.reg_covar,
             signs: SignTraining {
-                epochs: self.sign_epochs,
+                epochs: self.sign_epochs as usize,
                 hidden: self.sign_hidden as usize,
                 ..SignTraining::default()
             },

@@ -31,8 +31,8 @@ pub struct Args {
     #[arg(long, default_value_t = 100)]
     pub kmeans_iter: usize,
     /// Worker threads (0: one per core; at most 1,024).
-    #[arg(long, default_value_t = 0, value_parser = |s: &str| crate::count(s, 0, 1024))]
-    pub threads: usize,
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u64).range(0..=1024))]
+    pub threads: u64,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -55,7 +55,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         seed: args.seed,
         init,
     };
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build().map_err(Failure::other)?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads as usize).build().map_err(Failure::other)?;
     let threads = pool.current_num_threads();
     let json = args.json;
     let start = Instant::now();

@@ -174,14 +174,6 @@ pub fn refuse_overwriting(output: &Path, inputs: &[&Path]) -> Result<(), Failure
     }
 }
 
-/// `text` as a count from `min` to `max`, or a message naming the range, for a flag's parser.
-pub fn count(text: &str, min: usize, max: usize) -> Result<usize, String> {
-    match text.parse::<usize>() {
-        Ok(n) if (min..=max).contains(&n) => Ok(n),
-        _ => Err(format!("{text:?} is not a whole number from {min} to {max}")),
-    }
-}
-
 /// Checks, before any work, that the file `output` can be written and is none of the `inputs`
 /// ([`refuse_overwriting`]): a missing or unwritable folder is a bad `-o` (exit 2), found now
 /// rather than after a long run.
