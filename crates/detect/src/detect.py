@@ -71,25 +71,27 @@ def main():
         else the surest of the nine overlapping half-size parts of the picture ([] for none)."""
         h, w = rgb.shape[:2]
         if last is not None:
-            xs, ys = [l["x"] * w for l in last], [l["y"] * h for l in last]
-            cx, cy = (min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2
-            side = 1.5 * max(max(xs) - min(xs), max(ys) - min(ys), 32)
-            near = in_part(rgb, (cx - side, cy - side, cx + side, cy + side))
+            near = in_part(rgb, near_box(box(last, w, h, range(len(last)))))
             if near and sureness(near) >= 0.5:
                 return near
         found = [in_part(rgb, (fx * w, fy * h, (fx + 0.5) * w, (fy + 0.5) * h))
                  for fy in (0.0, 0.25, 0.5) for fx in (0.0, 0.25, 0.5)]
         return max((f for f in found if f), key=sureness, default=[])
 
-    def box(landmarks, w, h):
-        """The pixel box (x0, y0, x1, y1) of the 12 landmarks pointlight reads."""
-        xs, ys = [landmarks[i]["x"] * w for i in USED], [landmarks[i]["y"] * h for i in USED]
+    def box(landmarks, w, h, joints=USED):
+        """The pixel box (x0, y0, x1, y1) of the landmarks `joints` (pointlight's 12)."""
+        xs, ys = [landmarks[i]["x"] * w for i in joints], [landmarks[i]["y"] * h for i in joints]
         return min(xs), min(ys), max(xs), max(ys)
 
-    def around(b, side):
-        """The square of `side` pixels centred on box `b`."""
+    def around(b, half):
+        """The square reaching `half` pixels each way from the centre of box `b`."""
         cx, cy = (b[0] + b[2]) / 2, (b[1] + b[3]) / 2
-        return cx - side / 2, cy - side / 2, cx + side / 2, cy + side / 2
+        return cx - half, cy - half, cx + half, cy + half
+
+    def near_box(b):
+        """The square where a person of box `b` is looked for in the next frame: three times
+        their box's larger side (at least 32 px) across."""
+        return around(b, 1.5 * max(b[2] - b[0], b[3] - b[1], 32))
 
     def holds(b, x, y, margin):
         """Whether box `b`, grown by `margin` of its size on each side, holds the pixel (x, y)."""
@@ -103,12 +105,13 @@ def main():
         h, w = rgb.shape[:2]
         if followed_box is None:
             x, y = request["person"]
-            at, square = (x, y, x, y), h
+            at = (x, y, x, y)
+            region = around(at, h / 2)
         else:
             at = followed_box
-            square = 3 * max(at[2] - at[0], at[3] - at[1], 32)
+            region = near_box(at)
         cx, cy = (at[0] + at[2]) / 2, (at[1] + at[3]) / 2
-        found = in_part(rgb, around(at, square))
+        found = in_part(rgb, region)
         if found and holds(box(found, w, h), cx, cy, 0.1):
             return found
         return []
