@@ -316,7 +316,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
         } else {
             "the model's mean body's proportions"
         };
-        eprintln!("reconstruct: never seen whole, so taken from {how}: {}", from_model.join(", "));
+        eprintln!(
+            "reconstruct: never seen whole, or never at {:.0} % of its length, so taken from {how}: {}",
+            100.0 * pointlight_lift::SHOWN_SHARE,
+            from_model.join(", ")
+        );
     }
     if !outcome.left_out.is_empty() {
         let runs: Vec<String> = outcome.left_out.iter().map(|[a, b]| format!("{a}–{b}")).collect();

@@ -63,7 +63,7 @@ pub use prepared::{PreparedClip, Solution};
 pub use prior::{FactoredPrior, UniformPrior};
 pub use proportions::{
     cost_at_lengths, estimate_lengths, refine_lengths, LiftedPath, MeasuredLengths, LENGTH_QUANTILE,
-    LENGTH_REFINE_ROUNDS, LENGTH_ROUNDS, LENGTH_SPREAD, REFINE_FRAMES, WIDTH_FLOOR,
+    LENGTH_REFINE_ROUNDS, LENGTH_ROUNDS, LENGTH_SPREAD, REFINE_FRAMES, SHOWN_SHARE, WIDTH_FLOOR,
 };
 pub use request::{segment_names, Lengths, LengthsUsed, Outcome, Request};
 pub use scale::{

@@ -45,7 +45,7 @@ const PAIRS: [(Segment, Segment); 4] = [
 pub const WIDTH_FLOOR: f64 = 0.5;
 
 /// Lengths measured on a clip, and which segments were measured: a segment never seen whole
-/// (a joint `null` in every frame) keeps the starting proportions' length, at the measured size.
+/// (a joint `null` in every frame), or never at [`SHOWN_SHARE`] of its length, is not measured.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MeasuredLengths {
     /// The lengths, at the requested height.
@@ -111,6 +111,7 @@ pub(crate) fn estimate_lengths_corrected(
                 measures[segment.index()] = quantile(&metric, LENGTH_QUANTILE);
             }
         }
+        forget_unshown(&mut measures, &start);
         for (left, right) in PAIRS {
             let [l, r] = [left, right].map(|s| measures[s.index()]);
             // One side alone stands for both; NaN (neither seen) stays NaN.
@@ -158,6 +159,28 @@ pub(crate) fn estimate_lengths_corrected(
         lengths = BoneLengths::new(filled)?.scaled_to_height(height)?;
     }
     Ok(MeasuredLengths { lengths, measured, raised, unmeasured_from_prior, proportions: start })
+}
+
+/// The least share of its proportional length (at the body's measured size) a segment other than
+/// a width must show in some frame to count as measured. One that pointed at the camera, or had
+/// both ends clicked on one point, in every frame shows nothing of its length; averaged with its
+/// twin it would halve the pair.
+pub const SHOWN_SHARE: f64 = 0.25;
+
+/// Marks as unmeasured (NaN) each segment other than a width whose measure falls short of
+/// [`SHOWN_SHARE`], the body's size taken as the median of the others' measures against `start`.
+fn forget_unshown(measures: &mut [f64; SEGMENT_COUNT], start: &BoneLengths) {
+    let lengths = Segment::ALL.iter().filter(|s| !WIDTHS.contains(s) && !measures[s.index()].is_nan());
+    let ratios: Vec<f64> = lengths.map(|s| measures[s.index()] / start.get(*s)).collect();
+    if ratios.is_empty() {
+        return;
+    }
+    let body = quantile(&ratios, 0.5);
+    for s in Segment::ALL.iter().filter(|s| !WIDTHS.contains(s)) {
+        if measures[s.index()] < SHOWN_SHARE * body * start.get(*s) {
+            measures[s.index()] = f64::NAN;
+        }
+    }
 }
 
 /// Relative steps of the coordinate search over the groups' lengths, coarse to fine.
@@ -489,6 +512,33 @@ mod tests {
         assert!((r - 1.0).abs() < 0.03, "{r}");
         let nothing = vec![[false; JOINT_COUNT]; frames.len()];
         assert!(estimate_lengths(&NoBodies, &frames, &nothing, &numbers, &truth, &options, 1.7).is_err());
+    }
+
+    #[test]
+    fn a_segment_whose_ends_coincide_in_every_frame_is_not_measured() {
+        use pointlight_skeleton::Joint;
+        let truth = BoneLengths::new([0.36, 0.29, 0.25, 0.29, 0.25, 0.19, 0.47, 0.49, 0.47, 0.49, 0.49]).unwrap();
+        let mut frames = clip(&truth, 250.0, 150);
+        let numbers: Vec<u64> = (0..frames.len() as u64).collect();
+        let seen = vec![[true; JOINT_COUNT]; frames.len()];
+        let options = ScaleOptions { mode: ScaleMode::Sequence, ..ScaleOptions::default() };
+        let estimate = |frames: &[Points2]| {
+            estimate_lengths(&NoBodies, frames, &seen, &numbers, &truth, &options, truth.implied_height()).unwrap()
+        };
+        let share = |got: &MeasuredLengths, s: Segment| got.lengths.get(s) / truth.get(s);
+        // The left elbow clicked on its shoulder: the right upper arm measures both, not half of it.
+        frames.iter_mut().for_each(|p| p[Joint::LeftElbow.index()] = p[Joint::LeftShoulder.index()]);
+        let got = estimate(&frames);
+        assert!(got.measured.iter().all(|m| *m), "the twin stands for the left upper arm");
+        assert!((share(&got, Segment::LeftUpperArm) - 1.0).abs() < 0.02, "{}", share(&got, Segment::LeftUpperArm));
+        // Both: neither upper arm is measured; they keep the start's share, like segments never seen.
+        frames.iter_mut().for_each(|p| p[Joint::RightElbow.index()] = p[Joint::RightShoulder.index()]);
+        let got = estimate(&frames);
+        for s in [Segment::LeftUpperArm, Segment::RightUpperArm] {
+            assert!(!got.measured[s.index()], "{}", s.name());
+            assert!((share(&got, s) - 1.0).abs() < 0.03, "{}: {}", s.name(), share(&got, s));
+        }
+        assert!(got.measured[Segment::LeftForearm.index()]);
     }
 
     #[test]
