@@ -188,7 +188,8 @@ impl Document {
         out.write_all(b"\n]}\n")
     }
 
-    /// Parses pose3d JSON, checking every value's range; `path` names it in errors.
+    /// Parses pose3d JSON, checking every value's range and the fields its readers use (`floor`,
+    /// each frame's `contacts`); `path` names it in errors.
     pub fn from_json_str(text: &str, path: &Path) -> Result<Document, InputError> {
         let err = |kind, frame: Option<u64>, message: String| InputError::new(kind, message).in_file(path, frame);
         KEPT_BYTES.with(|kept| kept.set(0));
@@ -214,9 +215,13 @@ impl Document {
                     .map_err(|m| err(Value, Some(f.frame), format!("joint {}: {m}", Joint::ALL[*slot].name())))?;
                 points[*slot] = *p;
             }
-            frames.push(Frame { frame: f.frame, pose: Pose::new(points), extra: f.extra });
+            let frame = Frame { frame: f.frame, pose: Pose::new(points), extra: f.extra };
+            frame.contacts().map_err(|m| err(Value, Some(frame.frame), m))?;
+            frames.push(frame);
         }
-        Ok(Document { fps: raw.fps, frames, extra: raw.extra })
+        let document = Document { fps: raw.fps, frames, extra: raw.extra };
+        document.floor().map_err(|m| err(Value, None, m))?;
+        Ok(document)
     }
 
     /// Reads a pose3d file ([`Document::from_json_str`]).
@@ -512,6 +517,14 @@ mod tests {
             ),
             (text.replace("\"fps\":60.0", "\"fps\":5e-324"), "fps must be 0.1 to 10000 fps, got 5e-324"),
             (text.replace("\"fps\":60.0", "\"fps\":1e308"), "fps must be 0.1 to 10000 fps, got 1e308"),
+            (
+                text.replacen("{\"frame\":1,", "{\"frame\":1,\"contacts\":[\"left\",\"middle\"],", 1),
+                "frame 1: contacts must be a list of \"left\" and \"right\"",
+            ),
+            (
+                text.replacen("\"units\":\"m\",", "\"units\":\"m\",\"floor\":{\"up\":[0,2,0],\"height\":0},", 1),
+                "floor must be {\"up\": [x, y, z] (a unit vector)",
+            ),
         ];
         for (bad, needle) in cases {
             let e = Document::from_json_str(&bad, Path::new("bad.pose3d.json")).unwrap_err().to_string();
