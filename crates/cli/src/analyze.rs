@@ -1,6 +1,6 @@
 //! The `reconstruct analyze` command: a pose3d file to a sports-analysis report folder.
 
-use crate::{output_failure, refuse_overwriting, Failure};
+use crate::{check_output_folder, output_failure, Failure};
 use pointlight_analysis::{
     analyze, write_report, AnalysisError, Options, SavGol, SavGolError, BODY_MASS, REPORT_FILES,
 };
@@ -29,9 +29,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {
-    for name in REPORT_FILES {
-        refuse_overwriting(&args.output.join(name), &[&args.input])?;
-    }
+    check_output_folder(&args.output, &REPORT_FILES, &[&args.input])?;
     let document = crate::read_pose3d(&args.input)?;
     let filter = SavGol::new(args.window, args.order).map_err(|e| Failure::input(format!("--window, --order: {e}")))?;
     let analysis = analyze(&document, Options { filter, body_mass_kg: args.mass }).map_err(|e| match e {

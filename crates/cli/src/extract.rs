@@ -1,7 +1,7 @@
 //! The `extract` command: motion capture (a BVH file, an ASF/AMC pair, or a folder or zip of
 //! them) to pose3d JSON. The work is in `pointlight-mocap`; this maps flags and errors.
 
-use crate::{check_output, output_failure, refuse_overwriting, Failure};
+use crate::{check_output, check_output_folder, output_failure, refuse_overwriting, Failure};
 use pointlight_fileio::{write_atomic, STDOUT};
 use pointlight_mocap::{
     extract_tree, is_zip, parse_fps, parse_units, read_motion_file, Axis, ExtractOptions, FrameRates, JointMap,
@@ -104,6 +104,7 @@ fn extract_folder(args: &Args, options: &ExtractOptions) -> Result<(), Failure> 
             args.input.display()
         ))
     })?;
+    check_output_folder(out_dir, &[], &args.inputs())?;
     let frame_rates = args.frame_rates.as_deref().map(FrameRates::read).transpose()?;
     let bar = crate::spinner(args.quiet, "{spinner} {pos} files read  {elapsed}  {msg}");
     let report = extract_tree(&args.input, options, &frame_rates.unwrap_or_default(), &|relative| {

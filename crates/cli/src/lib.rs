@@ -198,6 +198,21 @@ pub fn check_output(output: &Path, inputs: &[&Path]) -> Result<(), Failure> {
         .map_err(|e| Failure::input(format!("{}: cannot be written: {e}", shown(output))))
 }
 
+/// [`check_output`] for an output folder: none of the `names` it will hold is an input, and
+/// [`pointlight_fileio::check_folder_writable`] says the folder can be written. An existing
+/// folder is written into when `names` is empty (a tree mirrored there), else replaced.
+pub fn check_output_folder(output: &Path, names: &[&str], inputs: &[&Path]) -> Result<(), Failure> {
+    for name in names {
+        refuse_overwriting(&output.join(name), inputs)?;
+    }
+    let checked = if names.is_empty() && output.is_dir() {
+        pointlight_fileio::check_writable(&output.join("probe"))
+    } else {
+        pointlight_fileio::check_folder_writable(output, names)
+    };
+    checked.map_err(|e| Failure::input(format!("{}: cannot be written: {e}", shown(output))))
+}
+
 /// What a folder walk says of the folders it met again through links (walked once).
 pub fn walked_once_note(folders: &[PathBuf]) -> Option<String> {
     let listed: Vec<String> = folders.iter().take(10).map(|f| format!("  {}", f.display())).collect();

@@ -204,7 +204,7 @@ fn bad_input_exits_with_code_2_and_says_why() {
         ),
         (
             vec![feet.as_os_str(), "-o".as_ref(), out.as_os_str()],
-            "feet.pose3d.json: frame 3: contacts must be a list of \"left\" and \"right\", got [\"middle\"]",
+            "feet.pose3d.json, frame 3: contacts must be a list of \"left\" and \"right\", got [\"middle\"]",
         ),
         (
             vec![origin.as_os_str(), "-o".as_ref(), out.as_os_str()],
@@ -334,6 +334,19 @@ fn the_report_folder_is_written_whole_and_only_over_an_earlier_report() {
     assert_eq!(refused.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("is the input"), "{stderr}");
     assert_eq!(std::fs::read(&inside).unwrap(), std::fs::read(&input).unwrap());
+
+    // A folder that cannot be made is a bad -o, found before the analysis, as exit 2.
+    let file = dir.path().join("file");
+    std::fs::write(&file, "x").unwrap();
+    for (bad, needle) in [(file.join("report"), "file is not a folder"), ("/proc/self/report".into(), "/proc/self")] {
+        let refused = analyze(&[input.as_os_str(), "-o".as_ref(), bad.as_os_str()]);
+        let stderr = String::from_utf8_lossy(&refused.stderr);
+        assert_eq!(refused.status.code(), Some(2), "{stderr}");
+        assert!(
+            stderr.contains("cannot be written") && stderr.contains(needle) && !stderr.contains(".report."),
+            "{stderr}"
+        );
+    }
 }
 
 /// A pose2d file given to analyze or export-bvh by mistake is named as one, with what to run.

@@ -160,6 +160,14 @@ fn a_folder_is_mirrored_and_bad_files_are_listed_with_exit_code_2() {
     let no_output = train_prior(&[input.path().to_str().unwrap()]);
     assert_eq!(no_output.status.code(), Some(2));
     assert!(stderr(&no_output).contains("--output"), "{}", stderr(&no_output));
+
+    // An output that is a file, or lies under one, is refused before anything is read.
+    let file = output.path().join("two.pose3d.json");
+    for bad in [file.clone(), file.join("deeper")] {
+        let out = train_prior(&[input.path().to_str().unwrap(), "--output", bad.to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+        assert!(stderr(&out).contains("is not a folder") && !stderr(&out).contains("bad.bvh"), "{}", stderr(&out));
+    }
 }
 
 #[test]

@@ -9,6 +9,6 @@ pub mod input;
 mod output;
 
 pub use output::{
-    before_signal_exit, check_writable, remove_output, remove_temp_files_on_signals, write_atomic, write_folder_atomic,
-    Scratch, STDOUT,
+    before_signal_exit, check_folder_writable, check_writable, remove_output, remove_temp_files_on_signals,
+    write_atomic, write_folder_atomic, Scratch, STDOUT,
 };

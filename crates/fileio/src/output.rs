@@ -124,27 +124,7 @@ pub fn remove_output(path: &Path) -> io::Result<()> {
 /// earlier run's output) and is replaced whole; a folder holding anything else is refused with
 /// [`io::ErrorKind::InvalidInput`], as are `-` and a path to something other than a folder.
 pub fn write_folder_atomic(dir: &Path, names: &[&str], write: impl FnOnce(&Path) -> io::Result<()>) -> io::Result<()> {
-    if dir.as_os_str() == STDOUT {
-        return Err(refused("a folder cannot be standard output"));
-    }
-    let (target, permissions) = match fs::metadata(dir) {
-        Ok(m) if m.is_dir() => {
-            for entry in fs::read_dir(dir)? {
-                let entry = entry?;
-                let name = entry.file_name();
-                if !(entry.file_type()?.is_file() && names.iter().any(|n| name == *n)) {
-                    return Err(refused(&format!(
-                        "holds {name:?}, which is not one of the files written here ({}): give a new or empty folder",
-                        names.join(", ")
-                    )));
-                }
-            }
-            (fs::canonicalize(dir)?, Some(m.permissions()))
-        }
-        Ok(_) => return Err(refused("is not a folder")),
-        Err(e) if e.kind() == io::ErrorKind::NotFound => (link_target(dir)?, None),
-        Err(e) => return Err(e),
-    };
+    let (target, permissions) = folder_target(dir, names)?;
     let (parent, prefix) = beside(&target)?;
     fs::create_dir_all(parent)?;
     let (fresh, _fresh_listed) = listed(|| temp_builder(&prefix, 0o777).tempdir_in(parent))?;
@@ -176,6 +156,60 @@ pub fn write_folder_atomic(dir: &Path, names: &[&str], write: impl FnOnce(&Path)
     // Still listed while it goes, so that a signal now finishes the removal.
     drop(old);
     Ok(())
+}
+
+/// Whether [`write_folder_atomic`] could write `dir` with `names`, asked before a long run so
+/// that the run does not fail at its end: its refusals, and a temporary folder made (listed for
+/// the signal handler and removed at once) in the nearest folder that already exists on the way
+/// to where it would make one.
+pub fn check_folder_writable(dir: &Path, names: &[&str]) -> io::Result<()> {
+    let nearest = |path: &Path| {
+        let found = path.ancestors().find(|a| a.as_os_str().is_empty() || a.exists()).unwrap_or(path);
+        if found.as_os_str().is_empty() {
+            Path::new(".").to_path_buf()
+        } else {
+            found.to_path_buf()
+        }
+    };
+    let blocking = nearest(dir);
+    if blocking != dir && !blocking.is_dir() {
+        return Err(refused(&format!("cannot be made: {} is not a folder", blocking.display())));
+    }
+    let (target, _) = folder_target(dir, names)?;
+    let (parent, prefix) = beside(&target)?;
+    let existing = nearest(parent);
+    if !existing.is_dir() {
+        return Err(refused(&format!("cannot be made: {} is not a folder", existing.display())));
+    }
+    listed(|| temp_builder(&prefix, 0o700).tempdir_in(&existing)).map(drop).map_err(|e| {
+        io::Error::new(e.kind(), format!("cannot create a folder in {}: {}", existing.display(), inner_message(&e)))
+    })
+}
+
+/// The folder [`write_folder_atomic`] replaces or makes for `dir` (a link followed), with the
+/// permissions of the one it replaces; its refusals.
+fn folder_target(dir: &Path, names: &[&str]) -> io::Result<(PathBuf, Option<fs::Permissions>)> {
+    if dir.as_os_str() == STDOUT {
+        return Err(refused("a folder cannot be standard output"));
+    }
+    match fs::metadata(dir) {
+        Ok(m) if m.is_dir() => {
+            for entry in fs::read_dir(dir)? {
+                let entry = entry?;
+                let name = entry.file_name();
+                if !(entry.file_type()?.is_file() && names.iter().any(|n| name == *n)) {
+                    return Err(refused(&format!(
+                        "holds {name:?}, which is not one of the files written here ({}): give a new or empty folder",
+                        names.join(", ")
+                    )));
+                }
+            }
+            Ok((fs::canonicalize(dir)?, Some(m.permissions())))
+        }
+        Ok(_) => Err(refused("is not a folder")),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok((link_target(dir)?, None)),
+        Err(e) => Err(e),
+    }
 }
 
 /// A temporary folder for a run's own work (a helper's script and what it answers), never

@@ -2,7 +2,7 @@
 //! `write_atomic` and `write_folder_atomic` on every kind of path: a regular file, nothing, a
 //! symlink, a FIFO, a character device, a folder; and what they leave behind when a write fails.
 
-use pointlight_fileio::{remove_output, write_atomic, write_folder_atomic};
+use pointlight_fileio::{check_folder_writable, remove_output, write_atomic, write_folder_atomic};
 use std::io::{self, Read};
 use std::os::unix::fs::{FileTypeExt, PermissionsExt};
 use std::path::Path;
@@ -168,6 +168,32 @@ fn a_folder_is_written_whole_and_replaces_only_an_earlier_one() {
     assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
     assert_eq!(names(&real), ["b.csv"]);
     assert_eq!(names(dir.path()), ["linked", "real", "report"]);
+}
+
+#[test]
+fn a_folder_output_is_checked_as_it_would_be_written_and_the_check_leaves_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let files = ["a.json"];
+    // New, however deep (made when written), or an earlier report: writable.
+    check_folder_writable(&dir.path().join("new/deeper/report"), &files).unwrap();
+    let report = dir.path().join("report");
+    write_folder_atomic(&report, &files, fill(&[("a.json", "1")])).unwrap();
+    check_folder_writable(&report, &files).unwrap();
+    assert_eq!(names(dir.path()), ["report"], "the check made nothing that stays");
+    // The refusals of the write, and a way through a file, before any work.
+    std::fs::write(dir.path().join("file"), "x").unwrap();
+    std::fs::write(report.join("notes.txt"), "mine").unwrap();
+    for (path, needle) in [
+        (dir.path().join("file"), "is not a folder".to_string()),
+        (dir.path().join("file/report"), format!("{} is not a folder", dir.path().join("file").display())),
+        (report.clone(), "notes.txt".to_string()),
+        (Path::new("-").to_path_buf(), "standard output".to_string()),
+        (Path::new("/proc/self/report").to_path_buf(), "cannot create a folder in /proc/self".to_string()),
+    ] {
+        let e = check_folder_writable(&path, &files).unwrap_err();
+        assert!(e.to_string().contains(&needle), "{}: {e}", path.display());
+    }
+    assert_eq!(names(dir.path()), ["file", "report"]);
 }
 
 #[test]
