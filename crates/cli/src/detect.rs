@@ -33,7 +33,7 @@ pub struct Args {
     /// where they first appear, and no one else; without it, the person MediaPipe finds first.
     #[arg(long, value_name = "X,Y", value_parser = parse_pixel)]
     pub person: Option<[f64; 2]>,
-    /// No progress display.
+    /// No progress display, and nothing printed on success.
     #[arg(short, long)]
     pub quiet: bool,
 }
@@ -67,13 +67,15 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let detected = detect_showing_progress(&request, args.quiet)?;
     pointlight_fileio::write_atomic(&args.output, |w| detected.document.write_json(w))
         .map_err(|e| output_failure(&args.output, e))?;
-    eprintln!(
-        "wrote {}: {} frames detected, {} without a person, joints below confidence {} left out",
-        shown(&args.output),
-        detected.frames,
-        detected.empty_frames,
-        args.min_confidence
-    );
+    if !args.quiet {
+        eprintln!(
+            "wrote {}: {} frames detected, {} without a person, joints below confidence {} left out",
+            shown(&args.output),
+            detected.frames,
+            detected.empty_frames,
+            args.min_confidence
+        );
+    }
     Ok(())
 }
 

@@ -76,8 +76,9 @@ fn a_small_figure_is_found_in_part_of_the_picture() {
     let Some(python) = pointlight_testkit::detector_python() else { return };
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("clicks.pose2d.json");
-    let run = detect(&fixture("small"), &out, &[OsStr::new("--python"), python.as_os_str()]);
+    let run = detect(&fixture("small"), &out, &[OsStr::new("--python"), python.as_os_str(), OsStr::new("-q")]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert_eq!(String::from_utf8_lossy(&run.stderr), "", "-q prints nothing on success");
     let truth = pose2d::Document::read(&fixture("truth.pose2d.json")).unwrap();
     let got = pose2d::Document::read(&out).unwrap();
     let mut errors = Vec::new();
