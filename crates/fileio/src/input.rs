@@ -48,10 +48,15 @@ pub fn read_input(path: &Path, content: Content) -> io::Result<Vec<u8>> {
     Ok(bytes)
 }
 
-/// [`read_input`] as UTF-8 text.
+/// [`read_input`] as UTF-8 text; the first byte that is not is named by line and column (characters).
 pub fn read_text(path: &Path, content: Content) -> io::Result<String> {
-    String::from_utf8(read_input(path, content)?)
-        .map_err(|_| io::Error::new(io::ErrorKind::InvalidData, "the file is not UTF-8 text"))
+    String::from_utf8(read_input(path, content)?).map_err(|e| {
+        // Valid UTF-8 up to there, so borrowed as it is.
+        let before = String::from_utf8_lossy(&e.as_bytes()[..e.utf8_error().valid_up_to()]);
+        let line = 1 + before.matches('\n').count();
+        let column = 1 + before.chars().rev().take_while(|c| *c != '\n').count();
+        io::Error::new(io::ErrorKind::InvalidData, format!("line {line}, column {column}: the file is not UTF-8 text"))
+    })
 }
 
 fn too_large() -> io::Error {
@@ -128,5 +133,15 @@ mod tests {
         assert!(e.contains("larger than 512 MiB"), "{e}");
         std::fs::write(&path, b"[1]").unwrap();
         assert_eq!(read_text(&path, Content::Json).unwrap(), "[1]");
+    }
+
+    #[test]
+    fn text_that_is_not_utf8_is_named_at_its_first_bad_byte() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("latin1.json");
+        // "é" in Latin-1 on the third line, after a two-byte UTF-8 "ü" (one column) on the same line.
+        std::fs::write(&path, b"[\n1,\n\"\xc3\xbc\xe9\"]").unwrap();
+        let e = read_text(&path, Content::Json).unwrap_err().to_string();
+        assert!(e.contains("line 3, column 3: the file is not UTF-8 text"), "{e}");
     }
 }
