@@ -310,6 +310,8 @@ fn scan_hierarchy(
     let mut channels = 0usize;
     let mut stack: Vec<Block> = Vec::new();
     let mut pending: Option<Block> = None;
+    // Whether each joint holds a JOINT or an End Site: bvh_anim misreads a leaf with neither.
+    let mut ends: Vec<bool> = Vec::new();
     loop {
         let Some((n, line)) = lines.next() else {
             return Err(truncated("inside the HIERARCHY section"));
@@ -337,16 +339,21 @@ fn scan_hierarchy(
                 if tokens.next().is_some() {
                     return Err((n, format!("unexpected text after joint name {name:?} (put '{{' on its own line)")));
                 }
+                if let Some(p) = parent {
+                    ends[p] = true;
+                }
                 joints.push(ScannedJoint { name: name.to_string(), parent, line: n, offset_line: 0, channels: 0 });
+                ends.push(false);
                 pending = Some(Block::Joint(joints.len() - 1));
             }
             "End" => {
                 if tokens.next() != Some("Site") || tokens.next().is_some() {
                     return Err((n, format!("expected \"End Site\", found {:?}", clip(line))));
                 }
-                if !matches!(stack.last(), Some(Block::Joint(_))) {
+                let Some(Block::Joint(j)) = stack.last() else {
                     return Err((n, "End Site outside a joint".into()));
-                }
+                };
+                ends[*j] = true;
                 pending = Some(Block::EndSite);
             }
             "{" => match pending.take() {
@@ -357,6 +364,16 @@ fn scan_hierarchy(
                 match stack.pop() {
                     Some(Block::Joint(j)) if joints[j].offset_line == 0 => {
                         return Err((joints[j].line, format!("joint {} has no OFFSET", joints[j].name)))
+                    }
+                    Some(Block::Joint(j)) if !ends[j] => {
+                        return Err((
+                            joints[j].line,
+                            format!(
+                                "joint {} holds neither a JOINT nor an End Site, and bvh_anim (which reads \
+                                 the numbers) misreads such a leaf: give it an End Site with an OFFSET",
+                                joints[j].name
+                            ),
+                        ))
                     }
                     Some(_) => {}
                     None => return Err((n, "'}' without a matching '{'".into())),

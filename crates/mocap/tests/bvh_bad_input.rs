@@ -98,12 +98,11 @@ fn missing_motion_header_lines_are_named() {
 
 #[test]
 fn hierarchies_bvh_anim_misreads_are_refused() {
-    // A leaf joint without an End Site: bvh_anim silently drops it.
+    // A leaf joint without an End Site (bvh_anim silently drops it) is named at its own line.
     let text = "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 3 Xposition Yposition Zposition\nJOINT B\n{\nOFFSET 0 1 0\nCHANNELS 1 Xrotation\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0 0\n";
-    let e = error(text);
-    assert!(e.starts_with("bad.bvh:"), "{e}");
-    let unbalanced = "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 3 Xposition Yposition Zposition\n}\n}\nMOTION\n";
-    assert_error(unbalanced, 7, "expected MOTION");
+    assert_error(text, 6, "joint B holds neither a JOINT nor an End Site");
+    let unbalanced = "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 3 Xposition Yposition Zposition\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\n}\nMOTION\n";
+    assert_error(unbalanced, 11, "expected MOTION");
     assert_error(
         &FIXTURE.replacen("CHANNELS 6", "CHANNELS 5", 1),
         line_of(FIXTURE, "CHANNELS"),
