@@ -589,8 +589,8 @@ fn check_writable(output: &Path) -> Result<(), AnnotateError> {
 fn read_sidecar(path: &Path, source: &Path) -> Result<Saved, AnnotateError> {
     let err = |kind, m: String| AnnotateError::new(kind, m).in_file(path, None);
     let text = read_text(path, Content::Json).map_err(|e| AnnotateError::read(&e).in_file(path, None))?;
-    let file: SessionFile<'static> = serde_json::from_str(&text)
-        .map_err(|e| err(Syntax, format!("line {}, column {}: {e}", e.line(), e.column())))?;
+    let file: SessionFile<'static> =
+        serde_json::from_str(&text).map_err(|e| err(Syntax, pointlight_skeleton::json::placed(&e)))?;
     if file.version != SESSION_VERSION {
         return Err(err(
             Version,

@@ -30,7 +30,8 @@ pub struct Args {
     #[arg(long, default_value = "python3")]
     pub python: PathBuf,
     /// Follow the person at this pixel (x,y, as the picture's pixels count from its top left)
-    /// where they first appear, and no one else; without it, the person MediaPipe finds first.
+    /// where they first appear, and no one else; without it, the largest person of the first
+    /// frame that shows anyone.
     #[arg(long, value_name = "X,Y", value_parser = parse_pixel)]
     pub person: Option<[f64; 2]>,
     /// No progress display, and nothing printed on success.

@@ -284,7 +284,7 @@ pub fn card_path(model: &Path) -> PathBuf {
 fn read_json(path: &Path) -> Result<serde_json::Value, Failure> {
     let text = read_text(path, Content::Json).map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
     serde_json::from_str(&text)
-        .map_err(|e| Failure::input(format!("{}: line {}, column {}: {e}", path.display(), e.line(), e.column())))
+        .map_err(|e| Failure::input(format!("{}: {}", path.display(), pointlight_skeleton::json::placed(&e))))
 }
 
 fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), Failure> {

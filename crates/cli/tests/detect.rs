@@ -111,14 +111,7 @@ fn person_follows_the_person_at_the_pixel_and_no_one_else() {
             .iter()
             .enumerate()
             .map(|(i, frame)| {
-                [(&truth.frames[i], 0.0), (&truth.frames[3 - i], 960.0)].map(|(t, shift)| {
-                    let pairs =
-                        frame.points.iter().zip(&t.points).filter_map(|(p, q)| Some((p.as_ref()?, q.as_ref()?)));
-                    let d: Vec<f64> =
-                        pairs.map(|(p, q)| (p.uv[0] - q.uv[0] - shift).hypot(p.uv[1] - q.uv[1])).collect();
-                    assert!(d.len() >= 8, "frame {i}: {} joints", d.len());
-                    d.iter().sum::<f64>() / d.len() as f64
-                })
+                [(&truth.frames[i], 0.0), (&truth.frames[3 - i], 960.0)].map(|(t, shift)| mean_error(frame, t, shift))
             })
             .collect()
     };
@@ -135,6 +128,37 @@ fn person_follows_the_person_at_the_pixel_and_no_one_else() {
     let args = [OsStr::new("--python"), python.as_os_str(), OsStr::new("--person"), OsStr::new("2000,10")];
     let stderr = refused(&detect(&fixture("two"), &out, &args), &out);
     assert!(stderr.contains("frame 0") && stderr.contains("outside the 1920x540 picture"), "{stderr}");
+}
+
+/// The mean distance, pixels, of `frame`'s joints from `truth`'s moved `shift` px right (at
+/// least 8 joints found).
+fn mean_error(frame: &pose2d::Frame, truth: &pose2d::Frame, shift: f64) -> f64 {
+    let pairs = frame.points.iter().zip(&truth.points).filter_map(|(p, q)| Some((p.as_ref()?, q.as_ref()?)));
+    let d: Vec<f64> = pairs.map(|(p, q)| (p.uv[0] - q.uv[0] - shift).hypot(p.uv[1] - q.uv[1])).collect();
+    assert!(d.len() >= 8, "frame {}: {} joints", frame.frame, d.len());
+    d.iter().sum::<f64>() / d.len() as f64
+}
+
+/// Two people, the other at 0.75 (`big-left/`) or 0.6 (`big-right/`) of the larger's size:
+/// without `--person` the larger is followed, on either side. MediaPipe's own choice was the
+/// smaller in both.
+#[test]
+fn without_person_the_largest_is_followed() {
+    let Some(python) = pointlight_testkit::detector_python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let truth = pose2d::Document::read(&fixture("truth.pose2d.json")).unwrap();
+    let cases: [(&str, fn(usize) -> usize, f64); 2] = [("big-left", |i| i, 0.0), ("big-right", |i| 3 - i, 960.0)];
+    for (folder, truth_frame, shift) in cases {
+        let out = dir.path().join(format!("{folder}.pose2d.json"));
+        let run = detect(&fixture(folder), &out, &[OsStr::new("--python"), python.as_os_str()]);
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        let got = pose2d::Document::read(&out).unwrap();
+        assert_eq!(got.frames.len(), 2);
+        for (i, frame) in got.frames.iter().enumerate() {
+            let error = mean_error(frame, &truth.frames[truth_frame(i)], shift);
+            assert!(error < 15.0, "{folder}, frame {i}: {error:.1} px from the larger person");
+        }
+    }
 }
 
 /// The shipped example's video (`make example`) from detect through `reconstruct`, against its

@@ -9,7 +9,8 @@ A frame where the whole picture shows nobody is searched again in parts of it (a
 person found, then nine overlapping half-size parts), where a person too small for the detector's
 input looks larger. With "person", each frame is searched around that person alone (their box in
 the frame before, else around the pixel given), so that another person in the picture is never
-taken for them. Standard error carries "progress DONE TOTAL" lines, and one "error: ..." line before a failing exit:
+taken for them. Without it, the first frame that shows anyone is searched for everyone (the
+whole picture and the nine parts); when it shows several, the largest is followed that way. Standard error carries "progress DONE TOTAL" lines, and one "error: ..." line before a failing exit:
 3 = mediapipe or OpenCV cannot be imported, 4 = an input cannot be decoded, 5 = the model fails.
 """
 import json
@@ -74,9 +75,36 @@ def main():
             near = in_part(rgb, near_box(box(last, w, h, range(len(last)))))
             if near and sureness(near) >= 0.5:
                 return near
-        found = [in_part(rgb, (fx * w, fy * h, (fx + 0.5) * w, (fy + 0.5) * h))
-                 for fy in (0.0, 0.25, 0.5) for fx in (0.0, 0.25, 0.5)]
+        found = [in_part(rgb, part) for part in halves(w, h)]
         return max((f for f in found if f), key=sureness, default=[])
+
+    def halves(w, h):
+        """The nine overlapping half-size parts of a w x h picture, as boxes."""
+        return [(fx * w, fy * h, (fx + 0.5) * w, (fy + 0.5) * h) for fy in (0.0, 0.25, 0.5) for fx in (0.0, 0.25, 0.5)]
+
+    def everyone(rgb, first):
+        """The people in the picture: `first` (found already) and each other person the nine
+        half-size parts find; a finding is the same person as another when either's box holds
+        the other's centre."""
+        h, w = rgb.shape[:2]
+        people = [first]
+        for part in halves(w, h):
+            found = in_part(rgb, part)
+            if found and not any(same(box(found, w, h), box(p, w, h)) for p in people):
+                people.append(found)
+        return people
+
+    def same(a, b):
+        """Whether box `a` holds the centre of box `b`, or `b` the centre of `a`."""
+        return holds(a, *centre(b), 0.0) or holds(b, *centre(a), 0.0)
+
+    def centre(b):
+        return (b[0] + b[2]) / 2, (b[1] + b[3]) / 2
+
+    def extent(landmarks, w, h):
+        """The diagonal of the 12 joints' box, pixels: how large a person looks."""
+        b = box(landmarks, w, h)
+        return ((b[2] - b[0]) ** 2 + (b[3] - b[1]) ** 2) ** 0.5
 
     def box(landmarks, w, h, joints=USED):
         """The pixel box (x0, y0, x1, y1) of the landmarks `joints` (pointlight's 12)."""
@@ -85,7 +113,7 @@ def main():
 
     def around(b, half):
         """The square reaching `half` pixels each way from the centre of box `b`."""
-        cx, cy = (b[0] + b[2]) / 2, (b[1] + b[3]) / 2
+        cx, cy = centre(b)
         return cx - half, cy - half, cx + half, cy + half
 
     def near_box(b):
@@ -110,9 +138,8 @@ def main():
         else:
             at = followed_box
             region = near_box(at)
-        cx, cy = (at[0] + at[2]) / 2, (at[1] + at[3]) / 2
         found = in_part(rgb, region)
-        if found and holds(box(found, w, h), cx, cy, 0.1):
+        if found and holds(box(found, w, h), *centre(at), 0.1):
             return found
         return []
 
@@ -158,6 +185,9 @@ def main():
     size = None
     last = None
     followed_box = None
+    # Without "person": the tracker's person, unless the first frame with anyone shows several;
+    # then the largest of them, followed as "person" follows.
+    following = "person" in request
     out = []
     for n, path, image, total in frames():
         if image is None:
@@ -173,10 +203,14 @@ def main():
                 fail(UNREADABLE, f"{path}: frame {n}: --person {x:g},{y:g} is outside the {w}x{h} picture")
         rgb = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
         try:
-            if "person" in request:
+            if following:
                 landmarks = followed(rgb, followed_box)
             else:
                 landmarks = on_picture(pose.process(rgb)) or in_parts(rgb, last)
+                if landmarks and last is None:
+                    people = everyone(rgb, landmarks)
+                    following = len(people) > 1
+                    landmarks = max(people, key=lambda p: extent(p, w, h))
         except Exception as e:
             fail(MODEL, f"{path}: frame {n}: MediaPipe Pose fails ({type(e).__name__}: {e})")
         if landmarks:

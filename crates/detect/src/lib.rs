@@ -40,7 +40,7 @@ pub struct Request {
     /// The frame rate to record (a folder of images has none of its own).
     pub fps: Option<f64>,
     /// A pixel (x, y) on the person to follow, where they first appear: each frame is searched
-    /// around them alone. `None`: the person MediaPipe finds first.
+    /// around them alone. `None`: the largest person of the first frame that shows anyone.
     pub person: Option<[f64; 2]>,
 }
 

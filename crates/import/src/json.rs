@@ -20,7 +20,8 @@ pub(crate) fn parse(text: &str, path: &Path) -> Result<Value, ImportError> {
 /// Parses JSON as `T`, errors as [`parse`]'s.
 pub(crate) fn parse_as<'a, T: Deserialize<'a>>(text: &'a str, path: &Path) -> Result<T, ImportError> {
     serde_json::from_str(text).map_err(|e| {
-        ImportError::syntax(e.to_string()).at_place(path, Some(format!("line {}, column {}", e.line(), e.column())))
+        ImportError::syntax(pointlight_skeleton::json::unplaced(&e))
+            .at_place(path, Some(format!("line {}, column {}", e.line(), e.column())))
     })
 }
 

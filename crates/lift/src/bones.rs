@@ -70,8 +70,7 @@ impl BoneLengths {
             lengths: UniqueMap<f64>,
         }
         let err = |kind, m: String| LiftError::new(kind, m).in_file(path, None);
-        let raw: Raw = serde_json::from_str(text)
-            .map_err(|e| err(Syntax, format!("line {}, column {}: {e}", e.line(), e.column())))?;
+        let raw: Raw = serde_json::from_str(text).map_err(|e| err(Syntax, pointlight_skeleton::json::placed(&e)))?;
         if raw.version != LENGTHS_VERSION {
             return Err(err(
                 Version,

@@ -6,6 +6,19 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::marker::PhantomData;
 
+/// A serde_json error as `line L, column C: what`, the place said once (serde's own message
+/// ends with it again).
+pub fn placed(e: &serde_json::Error) -> String {
+    format!("line {}, column {}: {}", e.line(), e.column(), unplaced(e))
+}
+
+/// A serde_json error's message without the place it ends with, for a caller that names the
+/// place apart.
+pub fn unplaced(e: &serde_json::Error) -> String {
+    let text = e.to_string();
+    text.strip_suffix(&format!(" at line {} column {}", e.line(), e.column())).unwrap_or(&text).to_string()
+}
+
 /// A JSON object whose keys are all different, in key order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct UniqueMap<V>(pub BTreeMap<String, V>);
@@ -121,5 +134,19 @@ mod tests {
         let err = serde_json::from_str::<UniqueMap<u32>>("{\"a\": 1,\n\"a\": 2}").unwrap_err();
         assert!(err.to_string().contains("\"a\" is given twice"), "{err}");
         assert_eq!(err.line(), 2);
+    }
+}
+
+#[cfg(test)]
+mod place_tests {
+    use super::*;
+
+    #[test]
+    fn a_parse_error_names_its_place_once() {
+        let e = serde_json::from_str::<Vec<u8>>("[1,\n 2, x]").unwrap_err();
+        assert_eq!(placed(&e), "line 2, column 5: expected value");
+        // The end of the input has no place to strip but the one serde gives.
+        let e = serde_json::from_str::<Vec<u8>>("").unwrap_err();
+        assert_eq!(placed(&e), "line 1, column 0: EOF while parsing a value");
     }
 }

@@ -244,8 +244,7 @@ pub(crate) fn parse_versioned<T: DeserializeOwned>(
     version: impl Fn(&T) -> u32,
 ) -> Result<T, InputError> {
     let err = |kind, message: String| InputError::new(kind, message).in_file(path, None);
-    let raw: T = serde_json::from_str(text)
-        .map_err(|e| err(Syntax, format!("line {}, column {}: {e}", e.line(), e.column())))?;
+    let raw: T = serde_json::from_str(text).map_err(|e| err(Syntax, crate::json::placed(&e)))?;
     if version(&raw) != supported {
         return Err(err(
             Version,
