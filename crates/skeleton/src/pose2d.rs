@@ -520,12 +520,12 @@ mod tests {
             ),
             (
                 t.replacen("]]}", r#"]],"depth_signs":{"hips":"away","hips":"towards"}}"#, 1),
-                "depth_signs: hips is listed twice at line 2",
+                "line 2, column 225: depth_signs: hips is listed twice",
                 Syntax,
             ),
             (
                 t.replacen("]]}", r#"]],"depth_signs":{"hips":"sideways"}}"#, 1),
-                "unknown variant `sideways`, expected `towards` or `away` at line 2",
+                "unknown variant `sideways`, expected `towards` or `away`",
                 Syntax,
             ),
             (
@@ -539,6 +539,7 @@ mod tests {
             assert_eq!(e.kind(), kind, "{e}");
             let e = e.to_string();
             assert!(e.contains("bad.pose2d.json") && e.contains(needle), "{e}\n{bad}");
+            assert!(!e.contains(" at line "), "the place is said once: {e}");
         }
         let empty = t.split("\"frames\":[").next().unwrap().to_string() + "\"frames\":[]}";
         let e = Document::from_json_str(&empty, Path::new("e.json")).unwrap_err();
