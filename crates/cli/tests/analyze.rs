@@ -338,7 +338,7 @@ fn the_report_folder_is_written_whole_and_only_over_an_earlier_report() {
     // A folder that cannot be made is a bad -o, found before the analysis, as exit 2.
     let file = dir.path().join("file");
     std::fs::write(&file, "x").unwrap();
-    for (bad, needle) in [(file.join("report"), "file is not a folder"), ("/proc/self/report".into(), "/proc/self")] {
+    for (bad, needle) in [(file.join("report"), "lies under a file"), ("/proc/self/report".into(), "/proc/self")] {
         let refused = analyze(&[input.as_os_str(), "-o".as_ref(), bad.as_os_str()]);
         let stderr = String::from_utf8_lossy(&refused.stderr);
         assert_eq!(refused.status.code(), Some(2), "{stderr}");

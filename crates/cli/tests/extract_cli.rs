@@ -166,7 +166,7 @@ fn a_folder_is_mirrored_and_bad_files_are_listed_with_exit_code_2() {
     for bad in [file.clone(), file.join("deeper")] {
         let out = train_prior(&[input.path().to_str().unwrap(), "--output", bad.to_str().unwrap()]);
         assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
-        assert!(stderr(&out).contains("is not a folder") && !stderr(&out).contains("bad.bvh"), "{}", stderr(&out));
+        assert!(stderr(&out).contains("not a folder") && !stderr(&out).contains("bad.bvh"), "{}", stderr(&out));
     }
 }
 

@@ -126,8 +126,7 @@ pub fn remove_output(path: &Path) -> io::Result<()> {
 pub fn write_folder_atomic(dir: &Path, names: &[&str], write: impl FnOnce(&Path) -> io::Result<()>) -> io::Result<()> {
     let (target, permissions) = folder_target(dir, names)?;
     let (parent, prefix) = beside(&target)?;
-    fs::create_dir_all(parent)?;
-    let (fresh, _fresh_listed) = listed(|| temp_builder(&prefix, 0o777).tempdir_in(parent))?;
+    let (fresh, _fresh_listed) = temp_folder_in(parent, &prefix, 0o777)?;
     if let Some(permissions) = &permissions {
         fs::set_permissions(fresh.path(), permissions.clone())?;
     }
@@ -159,30 +158,23 @@ pub fn write_folder_atomic(dir: &Path, names: &[&str], write: impl FnOnce(&Path)
 }
 
 /// Whether [`write_folder_atomic`] could write `dir` with `names`, asked before a long run so
-/// that the run does not fail at its end: its refusals, and a temporary folder made (listed for
-/// the signal handler and removed at once) in the nearest folder that already exists on the way
-/// to where it would make one.
+/// that the run does not fail at its end: its refusals, and a temporary folder made where it
+/// would make one (listed for the signal handler and removed at once).
 pub fn check_folder_writable(dir: &Path, names: &[&str]) -> io::Result<()> {
-    let nearest = |path: &Path| {
-        let found = path.ancestors().find(|a| a.as_os_str().is_empty() || a.exists()).unwrap_or(path);
-        if found.as_os_str().is_empty() {
-            Path::new(".").to_path_buf()
-        } else {
-            found.to_path_buf()
-        }
-    };
-    let blocking = nearest(dir);
-    if blocking != dir && !blocking.is_dir() {
-        return Err(refused(&format!("cannot be made: {} is not a folder", blocking.display())));
-    }
     let (target, _) = folder_target(dir, names)?;
     let (parent, prefix) = beside(&target)?;
-    let existing = nearest(parent);
-    if !existing.is_dir() {
-        return Err(refused(&format!("cannot be made: {} is not a folder", existing.display())));
-    }
-    listed(|| temp_builder(&prefix, 0o700).tempdir_in(&existing)).map(drop).map_err(|e| {
-        io::Error::new(e.kind(), format!("cannot create a folder in {}: {}", existing.display(), inner_message(&e)))
+    temp_folder_in(parent, &prefix, 0o700).map(drop)
+}
+
+/// A new temporary folder in `parent`, listed for the signal handler. A missing `parent` is
+/// named as such, not by the temporary folder's name.
+fn temp_folder_in(parent: &Path, prefix: &str, mode: u32) -> io::Result<(tempfile::TempDir, Listed)> {
+    listed(|| temp_builder(prefix, mode).tempdir_in(parent)).map_err(|e| {
+        if e.kind() == io::ErrorKind::NotFound && !parent.exists() {
+            io::Error::new(e.kind(), format!("its folder {} does not exist", parent.display()))
+        } else {
+            io::Error::new(e.kind(), format!("cannot create a folder in {}: {}", parent.display(), inner_message(&e)))
+        }
     })
 }
 
@@ -194,6 +186,11 @@ fn folder_target(dir: &Path, names: &[&str]) -> io::Result<(PathBuf, Option<fs::
     }
     match fs::metadata(dir) {
         Ok(m) if m.is_dir() => {
+            let canonical = fs::canonicalize(dir)?;
+            // Replaced, the folder a shell stands in would be left deleted under it.
+            if std::env::current_dir().is_ok_and(|here| here.starts_with(&canonical)) {
+                return Err(refused("is the current folder, or holds it: give a folder beside or below it"));
+            }
             for entry in fs::read_dir(dir)? {
                 let entry = entry?;
                 let name = entry.file_name();
@@ -204,10 +201,11 @@ fn folder_target(dir: &Path, names: &[&str]) -> io::Result<(PathBuf, Option<fs::
                     )));
                 }
             }
-            Ok((fs::canonicalize(dir)?, Some(m.permissions())))
+            Ok((canonical, Some(m.permissions())))
         }
         Ok(_) => Err(refused("is not a folder")),
         Err(e) if e.kind() == io::ErrorKind::NotFound => Ok((link_target(dir)?, None)),
+        Err(e) if e.kind() == io::ErrorKind::NotADirectory => Err(refused("lies under a file, not a folder")),
         Err(e) => Err(e),
     }
 }

@@ -174,8 +174,8 @@ fn a_folder_is_written_whole_and_replaces_only_an_earlier_one() {
 fn a_folder_output_is_checked_as_it_would_be_written_and_the_check_leaves_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let files = ["a.json"];
-    // New, however deep (made when written), or an earlier report: writable.
-    check_folder_writable(&dir.path().join("new/deeper/report"), &files).unwrap();
+    // New beside what exists, or an earlier report: writable.
+    check_folder_writable(&dir.path().join("new"), &files).unwrap();
     let report = dir.path().join("report");
     write_folder_atomic(&report, &files, fill(&[("a.json", "1")])).unwrap();
     check_folder_writable(&report, &files).unwrap();
@@ -185,7 +185,13 @@ fn a_folder_output_is_checked_as_it_would_be_written_and_the_check_leaves_nothin
     std::fs::write(report.join("notes.txt"), "mine").unwrap();
     for (path, needle) in [
         (dir.path().join("file"), "is not a folder".to_string()),
-        (dir.path().join("file/report"), format!("{} is not a folder", dir.path().join("file").display())),
+        (dir.path().join("file/report"), "lies under a file".to_string()),
+        (
+            dir.path().join("missing/report"),
+            format!("its folder {} does not exist", dir.path().join("missing").display()),
+        ),
+        (Path::new(".").to_path_buf(), "is the current folder, or holds it".to_string()),
+        (Path::new("..").to_path_buf(), "is the current folder, or holds it".to_string()),
         (report.clone(), "notes.txt".to_string()),
         (Path::new("-").to_path_buf(), "standard output".to_string()),
         (Path::new("/proc/self/report").to_path_buf(), "cannot create a folder in /proc/self".to_string()),
@@ -194,6 +200,9 @@ fn a_folder_output_is_checked_as_it_would_be_written_and_the_check_leaves_nothin
         assert!(e.to_string().contains(&needle), "{}: {e}", path.display());
     }
     assert_eq!(names(dir.path()), ["file", "report"]);
+    // Nor is a missing folder made by the write.
+    let e = write_folder_atomic(&dir.path().join("missing/report"), &files, fill(&[])).unwrap_err();
+    assert!(e.to_string().contains("does not exist"), "{e}");
 }
 
 #[test]

@@ -371,14 +371,17 @@ fn keep_unknown<'de, A: serde::de::MapAccess<'de>>(
     extra: &mut serde_json::Map<String, serde_json::Value>,
 ) -> Result<(), A::Error> {
     let raw: Box<serde_json::value::RawValue> = access.next_value()?;
-    if let Some(value) = kept(&raw) {
+    // A value kept but unreadable (a number beyond f64, 1e400) is refused, not dropped: a
+    // dropped `floor` would read as no floor.
+    let value = kept(&raw).map_err(|e| serde::de::Error::custom(format!("{key}: {}", crate::json::unplaced(&e))))?;
+    if let Some(value) = value {
         extra.insert(key, value);
     }
     Ok(())
 }
 
 /// An unknown field's value, kept when it is short and the document's allowance holds.
-fn kept(raw: &serde_json::value::RawValue) -> Option<serde_json::Value> {
+fn kept(raw: &serde_json::value::RawValue) -> Result<Option<serde_json::Value>, serde_json::Error> {
     let len = raw.get().len();
     let room = KEPT_BYTES.with(|kept| {
         let fits = len <= MAX_KEPT_FIELD_BYTES && kept.get() + len <= MAX_KEPT_BYTES;
@@ -387,7 +390,7 @@ fn kept(raw: &serde_json::value::RawValue) -> Option<serde_json::Value> {
         }
         fits
     });
-    room.then(|| serde_json::from_str(raw.get()).ok()).flatten()
+    room.then(|| serde_json::from_str(raw.get())).transpose()
 }
 
 impl<'de> Deserialize<'de> for RawFrame {
@@ -523,6 +526,10 @@ mod tests {
             (
                 text.replacen("\"units\":\"m\",", "\"units\":\"m\",\"floor\":{\"up\":[0,2,0],\"height\":0},", 1),
                 "floor must be {\"up\": [x, y, z] (a unit vector)",
+            ),
+            (
+                text.replacen("\"units\":\"m\",", "\"units\":\"m\",\"floor\":{\"up\":[0,1,0],\"height\":1e400},", 1),
+                "floor: number out of range",
             ),
         ];
         for (bad, needle) in cases {
