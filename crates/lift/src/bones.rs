@@ -6,7 +6,6 @@
 use crate::LiftError;
 use pointlight_fileio::input::{read_text, Content};
 use pointlight_skeleton::json::UniqueMap;
-use pointlight_skeleton::ranges::Bounds;
 use pointlight_skeleton::InputErrorKind::{Syntax, Version};
 use pointlight_skeleton::{Segment, SEGMENT_COUNT};
 use std::path::Path;
@@ -14,18 +13,7 @@ use std::path::Path;
 /// The lengths-file format version this build reads.
 const LENGTHS_VERSION: u32 = 1;
 
-/// Share of standing height covered by ankle-to-hip-joint plus hip-joint-to-shoulder-joint.
-///
-/// Anthropometric tables (Drillis & Contini, as tabulated by Winter, *Biomechanics and Motor
-/// Control of Human Movement*) put the hip joint at 0.530 H, the ankle at 0.039 H and the
-/// shoulder joint at 0.818 H: shin + thigh = 0.491 H and torso = 0.288 H, together 0.779 H.
-/// The rest (ankle to floor, shoulder to crown) is not observed by the stick figure.
-const LEG_AND_TORSO_SHARE_OF_HEIGHT: f64 = 0.779;
-
-/// Standing heights that a person's `--height` may take: a small child to the tallest adults.
-pub const HEIGHT: Bounds = Bounds { min: 0.5, max: 2.5, unit: "m" };
-
-pub use pointlight_skeleton::ranges::BONE_LENGTH;
+pub use pointlight_skeleton::ranges::{BONE_LENGTH, HEIGHT};
 
 /// The 11 segment lengths in [`Segment`] order, metres.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -49,14 +37,19 @@ impl BoneLengths {
 
     /// Standing height implied by these lengths: (mean leg + torso) over the share of standing height they cover.
     pub fn implied_height(&self) -> f64 {
-        use Segment::*;
-        let leg = 0.5 * (self.get(LeftThigh) + self.get(LeftShin) + self.get(RightThigh) + self.get(RightShin));
-        (leg + self.get(Torso)) / LEG_AND_TORSO_SHARE_OF_HEIGHT
+        pointlight_skeleton::ranges::implied_height(&self.0)
     }
 
     /// The same proportions, scaled so that [`BoneLengths::implied_height`] is `height` metres.
+    /// A height a person gives is held to [`HEIGHT`] where it comes in (the flag, the request);
+    /// here any positive one scales, so that a height computed from lengths at that bound, a
+    /// rounding below it, still does.
     pub fn scaled_to_height(&self, height: f64) -> Result<BoneLengths, LiftError> {
-        HEIGHT.check(height).map_err(|m| LiftError::parameter(format!("the standing height {m}")))?;
+        if !(height.is_finite() && height > 0.0) {
+            return Err(LiftError::parameter(format!(
+                "the standing height must be a positive number of metres, got {height}"
+            )));
+        }
         let factor = height / self.implied_height();
         BoneLengths::new(self.0.map(|l| l * factor))
     }
@@ -172,6 +165,6 @@ mod tests {
             let e = e.to_string();
             assert!(e.contains("lengths.json") && e.contains(needle), "{e} / {bad}");
         }
-        assert_eq!(b.scaled_to_height(3.0).unwrap_err().kind(), pointlight_skeleton::InputErrorKind::Parameter);
+        assert_eq!(b.scaled_to_height(0.0).unwrap_err().kind(), pointlight_skeleton::InputErrorKind::Parameter);
     }
 }

@@ -121,6 +121,12 @@ impl Request<'_> {
             BoneLengths::new(mean)
                 .map_err(|e| LiftError::new(e.kind(), format!("the model's mean lengths: {}", e.message)))
         };
+        if let Lengths::Mean { height: Some(h) }
+        | Lengths::Estimated { height: Some(h) }
+        | Lengths::Measured { height: Some(h) } = &request.lengths
+        {
+            crate::HEIGHT.check(*h).map_err(|m| LiftError::parameter(format!("the standing height {m}")))?;
+        }
         stage("cleaning the tracks");
         let clip = PreparedClip::new(annotations, options)?;
         let single = options.search == Search::Single || annotations.frames.len() < 2;
@@ -296,6 +302,21 @@ mod tests {
         assert_eq!(outcome.lengths_used, LengthsUsed::Estimated { scaled: true });
         assert!((outcome.lengths.implied_height() - 1.7).abs() < 1e-9);
         assert_ne!(outcome.lengths, mean.scaled_to_height(1.7).unwrap());
+    }
+
+    #[test]
+    fn a_height_at_its_bound_is_taken_and_one_beyond_refused() {
+        let clip = walk(10);
+        for kind in [|h| Lengths::Estimated { height: Some(h) }, |h| Lengths::Mean { height: Some(h) }] {
+            for h in [crate::HEIGHT.min, crate::HEIGHT.max] {
+                let outcome = run(&clip, kind(h), Options::default());
+                assert!((outcome.lengths.implied_height() - h).abs() < 1e-9, "{h}");
+            }
+            let refused = Request { annotations: &clip, lengths: kind(0.49), options: Options::default() }
+                .run(&Prior::released())
+                .unwrap_err();
+            assert!(refused.to_string().contains("the standing height must be 0.5 to 2.5 m, got 0.49"), "{refused}");
+        }
     }
 
     /// A detector that found nobody at the clip's start and end: those frames are left out and

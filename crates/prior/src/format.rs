@@ -583,6 +583,14 @@ pub(crate) fn decode(bytes: &[u8], origin: &str) -> Result<Stored, ModelError> {
             lengths.max
         ))));
     }
+    let height = pointlight_skeleton::ranges::HEIGHT;
+    let tall = pointlight_skeleton::ranges::implied_height(&payload.bones.mean);
+    if !height.contains(tall) {
+        return Err(err(ModelErrorKind::Corrupt(format!(
+            "the mean body stands {tall:.3} m tall, outside {} to {} m",
+            height.min, height.max
+        ))));
+    }
     if payload.bones.std.iter().any(|s| !(s.is_finite() && *s >= 0.0)) {
         return Err(err(ModelErrorKind::Corrupt("a bone length's spread is negative or not finite".into())));
     }
@@ -765,6 +773,7 @@ mod tests {
             (Segment::Hips, 0.0, "hips is 0 m"),
             (Segment::Torso, f64::NAN, "torso is NaN m"),
             (Segment::LeftShin, 1e9, "outside"),
+            (Segment::Torso, 1.5, "the mean body stands 3.1"),
         ] {
             let (mut payload, _): (Payload, usize) = bincode::serde::decode_from_slice(body, config()).unwrap();
             payload.bones.mean[segment.index()] = length;

@@ -32,6 +32,27 @@ pub const CONFIDENCE: Bounds = Bounds { min: 0.0, max: 1.0, unit: "" };
 /// above, the body is no person's.
 pub const BONE_LENGTH: Bounds = Bounds { min: 0.001, max: 10.0, unit: "m" };
 
+/// Standing heights that a person's `--height` may take, and a model's mean body: a small child
+/// to the tallest adults.
+pub const HEIGHT: Bounds = Bounds { min: 0.5, max: 2.5, unit: "m" };
+
+/// Share of standing height covered by ankle-to-hip-joint plus hip-joint-to-shoulder-joint.
+///
+/// Anthropometric tables (Drillis & Contini, as tabulated by Winter, *Biomechanics and Motor
+/// Control of Human Movement*) put the hip joint at 0.530 H, the ankle at 0.039 H and the
+/// shoulder joint at 0.818 H: shin + thigh = 0.491 H and torso = 0.288 H, together 0.779 H.
+/// The rest (ankle to floor, shoulder to crown) is not observed by the stick figure.
+const LEG_AND_TORSO_SHARE_OF_HEIGHT: f64 = 0.779;
+
+/// Standing height implied by 11 segment lengths in [`crate::Segment`] order: (mean leg + torso)
+/// over the share of standing height they cover.
+pub fn implied_height(lengths: &[f64; crate::SEGMENT_COUNT]) -> f64 {
+    use crate::Segment::*;
+    let get = |s: crate::Segment| lengths[s.index()];
+    let leg = 0.5 * (get(LeftThigh) + get(LeftShin) + get(RightThigh) + get(RightShin));
+    (leg + get(Torso)) / LEG_AND_TORSO_SHARE_OF_HEIGHT
+}
+
 /// Frame rates (pose2d and pose3d `fps`, a BVH frame time's inverse, `--fps`).
 pub const FPS: Bounds = Bounds { min: 0.1, max: 1e4, unit: "fps" };
 
