@@ -39,8 +39,8 @@ pub struct Args {
     pub quiet: bool,
 }
 
-/// Runs `request` with its progress on a terminal (unless `quiet`). Every failure is the user's
-/// to fix (an input, an install): exit 2.
+/// Runs `request` with its progress on a terminal (unless `quiet`). A failure is the user's to
+/// fix (an input, an install, a broken model: exit 2) unless the detector crashed (exit 1).
 pub(crate) fn detect_showing_progress(request: &Request, quiet: bool) -> Result<Detected, Failure> {
     let bar = crate::spinner(quiet, "{spinner} [{elapsed}] detecting: frame {pos} of {len}");
     let detected = pointlight_detect::detect(request, &mut |done, total| {
@@ -50,6 +50,7 @@ pub(crate) fn detect_showing_progress(request: &Request, quiet: bool) -> Result<
     bar.finish_and_clear();
     detected.map_err(|e| match e {
         DetectError::Input(e) => Failure::from(e),
+        crashed @ DetectError::Crashed { .. } => Failure::other(crashed),
         other => Failure::input(other),
     })
 }

@@ -255,6 +255,27 @@ fn a_broken_model_or_package_is_refused_with_exit_2() {
     assert!(stderr.contains("not installed") && stderr.contains("no tflite runtime"), "{stderr}");
 }
 
+/// A detector that crashes is no fault of the input: exit 1, saying how it ended, nothing written.
+#[test]
+fn a_crashed_detector_is_exit_1_and_says_how_it_ended() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("clicks.pose2d.json");
+    for (body, says) in [
+        ("kill -SEGV $$", "stopped unexpectedly (killed by signal 11)"),
+        ("echo boom >&2; exit 1", "stopped unexpectedly (exit code 1): boom"),
+    ] {
+        let python = dir.path().join("python");
+        std::fs::write(&python, format!("#!/bin/sh\n{body}\n")).unwrap();
+        std::fs::set_permissions(&python, std::fs::Permissions::from_mode(0o755)).unwrap();
+        let run = detect(&fixture("frames"), &out, &[OsStr::new("--python"), python.as_os_str()]);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(1), "{stderr}");
+        assert!(stderr.contains(says), "{stderr}");
+        assert!(!out.exists());
+    }
+}
+
 /// Ctrl-C while the detector runs, sent as a terminal sends it (to the whole process group),
 /// ends the run with no output and no temporary folder left behind.
 #[test]

@@ -1,6 +1,6 @@
 """MediaPipe Pose over a video or a list of images, for `reconstruct detect`.
 
-Usage: python3 detect.py REQUEST.json OUTPUT.json
+Usage: python3 detect.py REQUEST.json OUTPUT.json ERROR.txt
 REQUEST: {"video": PATH} or {"images": [PATH, ...]}, "every": N (detect on every N-th frame), and
 optionally "person": [X, Y], a pixel on the person to follow where they first appear.
 OUTPUT: {"fps"?: FPS, "image_size": [W, H], "frames": [{"frame": N, "landmarks": [...]}]}, the
@@ -10,8 +10,11 @@ person found, then nine overlapping half-size parts), where a person too small f
 input looks larger. With "person", each frame is searched around that person alone (their box in
 the frame before, else around the pixel given), so that another person in the picture is never
 taken for them. Without it, the first frame that shows anyone is searched for everyone (the
-whole picture and the nine parts); when it shows several, the largest is followed that way. Standard error carries "progress DONE TOTAL" lines, and one "error: ..." line before a failing exit:
-3 = mediapipe or OpenCV cannot be imported, 4 = an input cannot be decoded, 5 = the model fails.
+whole picture and the nine parts); when it shows several, the largest is followed that way.
+Standard error carries "progress DONE TOTAL" lines (and MediaPipe's own logging). Before a
+failing exit the reason is written to ERROR.txt, apart from that logging, which may interleave
+with a line on standard error: 3 = mediapipe or OpenCV cannot be imported, 4 = an input cannot
+be decoded, 5 = the model fails.
 """
 import json
 import sys
@@ -22,7 +25,8 @@ USED = (11, 12, 13, 14, 15, 16, 23, 24, 25, 26, 27, 28)
 
 
 def fail(code, message):
-    print(f"error: {message}", file=sys.stderr, flush=True)
+    with open(sys.argv[3], "w") as f:
+        f.write(message)
     sys.exit(code)
 
 

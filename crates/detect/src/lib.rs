@@ -5,6 +5,7 @@
 //! detector file take one path.
 #![warn(missing_docs)]
 
+use pointlight_fileio::input::{read_text, Content};
 use pointlight_import::{ImportError, Options as ImportOptions, Person};
 use pointlight_skeleton::pose2d;
 use std::io::{BufRead, BufReader};
@@ -73,10 +74,10 @@ pub enum DetectError {
     #[error("the pose detector fails: {0}")]
     Model(String),
     /// The script failed in a way it does not name (its last words).
-    #[error("the pose detector stopped unexpectedly (exit {code:?}): {message}")]
+    #[error("the pose detector stopped unexpectedly ({how}): {message}")]
     Crashed {
-        /// The script's exit code, if it exited.
-        code: Option<i32>,
+        /// How it ended: "exit code 1", "killed by signal 11".
+        how: String,
         /// The end of what it printed.
         message: String,
     },
@@ -117,6 +118,18 @@ impl Frames {
     }
 }
 
+/// How a process ended, in words: "exit code 1", "killed by signal 11".
+fn ended(code: Option<i32>, status: &std::process::ExitStatus) -> String {
+    #[cfg(unix)]
+    if let Some(signal) = std::os::unix::process::ExitStatusExt::signal(status) {
+        return format!("killed by signal {signal}");
+    }
+    match code {
+        Some(code) => format!("exit code {code}"),
+        None => format!("{status}"),
+    }
+}
+
 /// Runs the detector on `request.input`; `progress(done, total)` hears of each frame detected.
 /// Nothing is written: the caller writes the document once it has it.
 pub fn detect(request: &Request, progress: &mut dyn FnMut(usize, usize)) -> Result<Detected, DetectError> {
@@ -125,8 +138,8 @@ pub fn detect(request: &Request, progress: &mut dyn FnMut(usize, usize)) -> Resu
     }
     let work =
         pointlight_fileio::Scratch::new().map_err(|e| DetectError::Model(format!("no temporary folder: {e}")))?;
-    let (script, job, landmarks) =
-        (work.path().join("detect.py"), work.path().join("request.json"), work.path().join("landmarks.json"));
+    let [script, job, landmarks, reason] =
+        ["detect.py", "request.json", "landmarks.json", "error.txt"].map(|name| work.path().join(name));
     let mut spec = serde_json::json!({ "every": request.every });
     if let Some(person) = request.person {
         spec["person"] = person.to_vec().into();
@@ -147,6 +160,7 @@ pub fn detect(request: &Request, progress: &mut dyn FnMut(usize, usize)) -> Resu
         .arg(&script)
         .arg(&job)
         .arg(&landmarks)
+        .arg(&reason)
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -163,8 +177,8 @@ pub fn detect(request: &Request, progress: &mut dyn FnMut(usize, usize)) -> Resu
         }
     }
     let status = child.wait().map_err(|e| DetectError::Model(format!("waiting for the detector: {e}")))?;
-    // The script's own message; MediaPipe may log after it.
-    let last = said.iter().rev().find_map(|l| l.strip_prefix("error: ")).unwrap_or_default().to_string();
+    // The script's own reason, in a file of its own: MediaPipe's logging on stderr may cut into a line.
+    let last = read_text(&reason, Content::Text).unwrap_or_default().trim().to_string();
     match status.code() {
         Some(0) => {}
         Some(EXIT_MISSING) => return Err(not_installed(last)),
@@ -172,11 +186,13 @@ pub fn detect(request: &Request, progress: &mut dyn FnMut(usize, usize)) -> Resu
         Some(EXIT_MODEL) => return Err(DetectError::Model(last)),
         code => {
             let tail = said.iter().rev().take(5).rev().cloned().collect::<Vec<_>>().join(" | ");
-            return Err(DetectError::Crashed { code, message: tail });
+            return Err(DetectError::Crashed { how: ended(code, &status), message: tail });
         }
     }
-    let text = pointlight_fileio::input::read_text(&landmarks, pointlight_fileio::input::Content::Text)
-        .map_err(|e| DetectError::Crashed { code: Some(0), message: format!("no landmarks written: {e}") })?;
+    let text = read_text(&landmarks, Content::Text).map_err(|e| DetectError::Crashed {
+        how: "exit code 0".into(),
+        message: format!("no landmarks written: {e}"),
+    })?;
     let detections = pointlight_import::mediapipe::parse(&text, &request.input, None)?;
     let options = ImportOptions {
         min_confidence: Some(request.min_confidence),

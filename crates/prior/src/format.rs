@@ -495,6 +495,20 @@ pub(crate) fn encode(
     out
 }
 
+/// What bincode found wrong with a payload, in words (its own Display is its Debug text).
+fn described(e: &bincode::error::DecodeError) -> String {
+    use bincode::error::DecodeError::*;
+    match e {
+        UnexpectedEnd { additional } => format!("the payload ends {additional} bytes early"),
+        LimitExceeded => "a count in the payload is larger than the format allows".into(),
+        Utf8 { .. } => "a text in the payload is not UTF-8".into(),
+        UnexpectedVariant { found, .. } => format!("a variant number {found} that the format does not have"),
+        InvalidBooleanValue(v) => format!("a true/false field holds {v}"),
+        OutsideUsizeRange(v) => format!("a count of {v}, beyond this machine's range"),
+        other => format!("the payload does not decode ({other})"),
+    }
+}
+
 /// Parses a model file's bytes; `origin` (usually the file name) is named in every error.
 pub(crate) fn decode(bytes: &[u8], origin: &str) -> Result<Stored, ModelError> {
     let err = |kind| ModelError::new(origin, kind);
@@ -532,7 +546,7 @@ pub(crate) fn decode(bytes: &[u8], origin: &str) -> Result<Stored, ModelError> {
     }
     let body = &bytes[HEADER_LEN..body_end];
     let (payload, used): (Payload, usize) =
-        bincode::serde::decode_from_slice(body, config()).map_err(|e| err(ModelErrorKind::Corrupt(e.to_string())))?;
+        bincode::serde::decode_from_slice(body, config()).map_err(|e| err(ModelErrorKind::Corrupt(described(&e))))?;
     if used != body.len() {
         return Err(err(ModelErrorKind::Corrupt(format!("{} unread bytes in the payload", body.len() - used))));
     }
@@ -865,7 +879,9 @@ mod tests {
         // Cut payloads with a valid checksum are errors.
         for cut in [1, 8, body_len / 2, body_len - 1] {
             let forged = reseal(&bytes, |b| b.truncate(cut));
-            assert!(matches!(kind(&forged), ModelErrorKind::Corrupt(_)), "cut at {cut}");
+            let ModelErrorKind::Corrupt(message) = kind(&forged) else { panic!("cut at {cut}: not corrupt") };
+            // In words, not bincode's Debug text ("UnexpectedEnd { additional: 6 }").
+            assert!(!message.contains('{'), "cut at {cut}: {message}");
         }
         // Trailing bytes inside the payload.
         let forged = reseal(&bytes, |b| b.extend_from_slice(&[0; 4]));
