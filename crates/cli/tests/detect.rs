@@ -147,15 +147,15 @@ fn without_person_the_largest_is_followed() {
     let Some(python) = pointlight_testkit::detector_python() else { return };
     let dir = tempfile::tempdir().unwrap();
     let truth = pose2d::Document::read(&fixture("truth.pose2d.json")).unwrap();
-    let cases: [(&str, fn(usize) -> usize, f64); 2] = [("big-left", |i| i, 0.0), ("big-right", |i| 3 - i, 960.0)];
-    for (folder, truth_frame, shift) in cases {
+    // The larger person's truth frame for each of the two frames, and how far right it lies.
+    for (folder, truth_frames, shift) in [("big-left", [0, 1], 0.0), ("big-right", [3, 2], 960.0)] {
         let out = dir.path().join(format!("{folder}.pose2d.json"));
         let run = detect(&fixture(folder), &out, &[OsStr::new("--python"), python.as_os_str()]);
         assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
         let got = pose2d::Document::read(&out).unwrap();
         assert_eq!(got.frames.len(), 2);
         for (i, frame) in got.frames.iter().enumerate() {
-            let error = mean_error(frame, &truth.frames[truth_frame(i)], shift);
+            let error = mean_error(frame, &truth.frames[truth_frames[i]], shift);
             assert!(error < 15.0, "{folder}, frame {i}: {error:.1} px from the larger person");
         }
     }
