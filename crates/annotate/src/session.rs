@@ -343,7 +343,7 @@ impl Session {
         every: Option<u64>,
         fps: Option<f64>,
     ) -> Result<Session, AnnotateError> {
-        let bad_flag = |m: String| AnnotateError::parameter(m).in_file(output, None);
+        let bad_flag = AnnotateError::parameter;
         if every == Some(0) {
             return Err(bad_flag("--every must be at least 1".into()));
         }

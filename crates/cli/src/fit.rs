@@ -47,11 +47,11 @@ pub struct Args {
     pub sample_hz: f64,
     /// Count a take longer than this many seconds as this long (sampled more sparsely over its
     /// whole length) [default: no cap].
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", value_parser = crate::positive)]
     pub take_seconds: Option<f64>,
     /// Likewise for all the takes of one subject (a CMU subject number, else the file's folder)
     /// [default without either cap: 60].
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", value_parser = crate::positive)]
     pub subject_seconds: Option<f64>,
     /// Count every second of motion the same: no caps.
     #[arg(long, conflicts_with_all = ["take_seconds", "subject_seconds"])]

@@ -2,7 +2,7 @@
 //! benchmark the EM engine on its own.
 
 use crate::Failure;
-use pointlight_gmm::{csv, fit, FitParams, Init};
+use pointlight_gmm::{csv, fit, FitParams, Init, MAX_RESTARTS};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -11,21 +11,22 @@ pub struct Args {
     /// CSV of vectors: one per line, comma-separated, no header.
     #[arg(long)]
     pub input: PathBuf,
-    /// Number of mixture components.
-    #[arg(long, default_value_t = 50)]
-    pub components: usize,
+    /// Number of mixture components (1 to 10,000).
+    #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u64).range(1..=10_000))]
+    pub components: u64,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    #[arg(long, default_value_t = 200)]
-    pub max_iter: usize,
-    /// Stop when the mean log-likelihood changes by at most this fraction.
-    #[arg(long, default_value_t = 1e-4)]
+    /// Most EM iterations of a restart (1 to 1,000,000).
+    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub max_iter: u64,
+    /// Stop when the mean log-likelihood changes by at most this fraction (finite, at least 0).
+    #[arg(long, default_value_t = 1e-4, value_parser = crate::non_negative)]
     pub tol: f64,
-    /// Restarts; the best final log-likelihood wins.
-    #[arg(long, default_value_t = 1)]
-    pub n_init: usize,
-    /// Added to each covariance's diagonal.
-    #[arg(long, default_value_t = 1e-6)]
+    /// Restarts; the best final log-likelihood wins (1 to 1,000).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=MAX_RESTARTS as u64))]
+    pub n_init: u64,
+    /// Added to each covariance's diagonal (finite, at least 0).
+    #[arg(long, default_value_t = 1e-6, value_parser = crate::non_negative)]
     pub reg_covar: f64,
     /// Lloyd iterations of the k-means initialisation (0: k-means++ seeding only).
     #[arg(long, default_value_t = 100)]
@@ -46,12 +47,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
         0 => Init::KMeansPlusPlus,
         max_iter => Init::KMeans { max_iter, tol: args.tol },
     };
+    let count = |n: u64| usize::try_from(n).unwrap_or(usize::MAX);
     let params = FitParams {
-        n_components: args.components,
-        max_iter: args.max_iter,
+        n_components: count(args.components),
+        max_iter: count(args.max_iter),
         tol: args.tol,
         reg_covar: args.reg_covar,
-        n_init: args.n_init,
+        n_init: count(args.n_init),
         seed: args.seed,
         init,
     };

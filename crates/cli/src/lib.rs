@@ -213,6 +213,19 @@ pub fn check_output_folder(output: &Path, names: &[&str], inputs: &[&Path]) -> R
     checked.map_err(|e| Failure::input(format!("{}: cannot be written: {e}", shown(output))))
 }
 
+/// A flag's finite number of at least 0.
+pub(crate) fn non_negative(text: &str) -> Result<f64, String> {
+    text.parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite() && *v >= 0.0)
+        .ok_or_else(|| format!("{text:?} is not a finite number of at least 0"))
+}
+
+/// A flag's finite number above 0.
+pub(crate) fn positive(text: &str) -> Result<f64, String> {
+    non_negative(text).ok().filter(|v| *v > 0.0).ok_or_else(|| format!("{text:?} is not a finite number above 0"))
+}
+
 /// What a folder walk says of the folders it met again through links (walked once).
 pub fn walked_once_note(folders: &[PathBuf]) -> Option<String> {
     let listed: Vec<String> = folders.iter().take(10).map(|f| format!("  {}", f.display())).collect();
@@ -301,7 +314,11 @@ pub fn beside(path: &Path, format: &str, suffix: &str) -> PathBuf {
 /// `path` as one shell word: as it is when it holds only characters no shell treats specially,
 /// else in single quotes (a quote inside written `'\''`), so a printed command can be pasted.
 pub fn shell_word(path: &Path) -> String {
-    let text = path.to_string_lossy();
+    // A word that starts with '-' would be read as a flag.
+    let text = match path.to_string_lossy() {
+        text if text.starts_with('-') && text != "-" => format!("./{text}").into(),
+        text => text,
+    };
     let plain = |c: char| c.is_ascii_alphanumeric() || "_-./:@%+=,".contains(c);
     if !text.is_empty() && text.chars().all(plain) {
         text.into_owned()
@@ -374,6 +391,9 @@ mod tests {
         assert_eq!(shell_word(Path::new("out/walk.pose3d.json")), "out/walk.pose3d.json");
         assert_eq!(shell_word(Path::new("my walk.json")), "'my walk.json'");
         assert_eq!(shell_word(Path::new("it's")), "'it'\\''s'");
+        // Not taken for a flag: a path from the current folder.
+        assert_eq!(shell_word(Path::new("-dash.json")), "./-dash.json");
+        assert_eq!(shell_word(Path::new("-my walk.json")), "'./-my walk.json'");
         for special in ["$HOME", "a*b", "~x", "a;b", "a`b`", "x\ny", "a\\b", ""] {
             let word = shell_word(Path::new(special));
             assert!(word.starts_with('\'') && word.ends_with('\''), "{special:?} -> {word}");

@@ -57,3 +57,22 @@ fn bad_csv_exits_2_with_path_and_line() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("bad.csv"));
 }
+
+/// A setting out of its range is the flag's fault, named as such, not the data file's.
+#[test]
+fn a_setting_out_of_range_names_its_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("ok.csv");
+    std::fs::write(&path, "1,2\n3,4\n5,6\n").unwrap();
+    for (flag, value) in
+        [("--max-iter", "0"), ("--n-init", "1001"), ("--tol", "-1"), ("--reg-covar", "nan"), ("--components", "0")]
+    {
+        let out = train_prior()
+            .args(["gmm", "--input", path.to_str().unwrap(), &format!("{flag}={value}")])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains(flag) && !stderr.contains("ok.csv"), "{flag} {value}: {stderr}");
+    }
+}
