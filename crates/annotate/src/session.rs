@@ -379,9 +379,10 @@ impl Session {
             (None, None) => (DEFAULT_ANNOTATION_FPS, FpsSource::Default),
         };
         let frame_count = source.frame_count().or(saved.frame_count);
-        if let (Some(count), Some(&last)) = (source.frame_count(), saved.frames.keys().next_back()) {
+        if let (Some(count), Some(&last)) = (frame_count, saved.frames.keys().next_back()) {
             if last >= count {
-                let m = format!("holds frame {last}, but {} has only {count} images", source.path().display());
+                let what = if source.is_video() { "frames (as the page measured it)" } else { "images" };
+                let m = format!("holds frame {last}, but {} has only {count} {what}", source.path().display());
                 return Err(AnnotateError::value(m).in_file(saved_in, None));
             }
         }
@@ -454,9 +455,12 @@ impl Session {
         checked_media(Some(image_size), video_frames)?;
         self.image_size = Some(image_size);
         if self.video {
-            match video_frames {
-                Some(n) if n > 0 => self.frame_count = Some(n),
-                other => return Err(format!("a video needs a positive frame_count, got {other:?}")),
+            match (video_frames, self.frames.keys().next_back()) {
+                (Some(n), Some(&last)) if last >= n => {
+                    return Err(format!("frame_count {n} leaves out frame {last}, which holds clicks"))
+                }
+                (Some(n), _) if n > 0 => self.frame_count = Some(n),
+                (other, _) => return Err(format!("a video needs a positive frame_count, got {other:?}")),
             }
         }
         Ok(())
@@ -921,6 +925,17 @@ mod tests {
             e.path.as_ref().unwrap().ends_with("v.pose2d.json.session.json") && e.message.contains("--fps 10"),
             "{e}"
         );
+        // A count that would leave out frame 10, which holds clicks, is refused and not kept.
+        let mut s = back;
+        let e = s.set_media([640.0, 480.0], Some(10)).unwrap_err();
+        assert!(e.contains("frame_count 10 leaves out frame 10"), "{e}");
+        assert_eq!(s.frame_count(), Some(12));
+        // A session file edited so: refused on resume, naming it.
+        let sidecar = sidecar_path(&out);
+        let text = std::fs::read_to_string(&sidecar).unwrap();
+        std::fs::write(&sidecar, text.replace("\"frame_count\": 12", "\"frame_count\": 5")).unwrap();
+        let e = Session::open(&f.video, &out, None, None).unwrap_err();
+        assert!(e.message.contains("holds frame 10, but") && e.message.contains("only 5 frames"), "{e}");
     }
 
     #[test]

@@ -85,6 +85,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
     refuse_stdout("-o", &args.output, "annotate saves to a file and resumes from it")?;
     refuse_overwriting(&args.output, &[&args.source])?;
     let source = Source::open(&args.source)?;
+    let images: Vec<&std::path::Path> =
+        (0..source.frame_count().unwrap_or(0)).filter_map(|n| source.image(n).map(|(path, _)| path)).collect();
+    refuse_overwriting(&args.output, &images)?;
     let mut session = Session::open(&source, &args.output, args.every, args.fps)?;
     let resumed = session.progress();
     if args.detect {

@@ -347,6 +347,14 @@ fn unwritable_outputs_and_linked_images_are_refused_at_the_start_with_exit_code_
         assert!(stderr.contains(&format!("{}: cannot be written", output.display())), "{stderr}");
         assert!(out.stdout.is_empty(), "no server was started");
     }
+    // One of the images it shows.
+    let image = frames.join("00001.png");
+    let before = std::fs::read(&image).unwrap();
+    let out = reconstruct().arg("annotate").arg(&frames).arg("-o").arg(&image).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("is the input"), "{stderr}");
+    assert_eq!(std::fs::read(&image).unwrap(), before);
 
     std::fs::remove_file(frames.join("00002.png")).unwrap();
     std::os::unix::fs::symlink("/etc/passwd", frames.join("00002.png")).unwrap();
