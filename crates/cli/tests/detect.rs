@@ -255,7 +255,8 @@ fn a_broken_model_or_package_is_refused_with_exit_2() {
     assert!(stderr.contains("not installed") && stderr.contains("no tflite runtime"), "{stderr}");
 }
 
-/// A detector that crashes is no fault of the input: exit 1, saying how it ended, nothing written.
+/// A detector that crashes, or answers for frames that are not there, is no fault of the input:
+/// exit 1, saying how it ended, nothing written.
 #[test]
 fn a_crashed_detector_is_exit_1_and_says_how_it_ended() {
     use std::os::unix::fs::PermissionsExt;
@@ -264,6 +265,11 @@ fn a_crashed_detector_is_exit_1_and_says_how_it_ended() {
     for (body, says) in [
         ("kill -SEGV $$", "stopped unexpectedly (killed by signal 11)"),
         ("echo boom >&2; exit 1", "stopped unexpectedly (exit code 1): boom"),
+        // A frame the folder does not have ($3: where the landmarks go).
+        (
+            r#"echo '{"image_size": [960, 540], "frames": [{"frame": 9, "landmarks": []}]}' > "$3""#,
+            "it reported frame 9 of a folder of 4 images",
+        ),
     ] {
         let python = dir.path().join("python");
         std::fs::write(&python, format!("#!/bin/sh\n{body}\n")).unwrap();

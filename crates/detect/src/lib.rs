@@ -194,6 +194,13 @@ pub fn detect(request: &Request, progress: &mut dyn FnMut(usize, usize)) -> Resu
         message: format!("no landmarks written: {e}"),
     })?;
     let detections = pointlight_import::mediapipe::parse(&text, &request.input, None)?;
+    // The script numbers the frames it read; one beyond the folder's images is no frame of it.
+    if let (Frames::Images(paths), Some(last)) = (&request.frames, detections.frames.last()) {
+        if last.frame >= paths.len() as u64 {
+            let message = format!("it reported frame {} of a folder of {} images", last.frame, paths.len());
+            return Err(DetectError::Crashed { how: "exit code 0".into(), message });
+        }
+    }
     let options = ImportOptions {
         min_confidence: Some(request.min_confidence),
         person: Person::Largest,
