@@ -9,13 +9,14 @@ pub const MAX_ABS_VALUE: f64 = 1e12;
 /// The most columns a row may have: each component keeps a dimension² covariance.
 pub const MAX_DIM: usize = 256;
 
-/// A CSV problem, with the file and 1-based line it was found on (0 when no line applies).
+/// A CSV problem, with the file and the 1-based line it was found on (0 when no line applies,
+/// and then not shown).
 #[derive(Debug, thiserror::Error, PartialEq)]
-#[error("{}:{line}: {message}", path.display())]
+#[error("{}{}: {message}", path.display(), if *line > 0 { format!(":{line}") } else { String::new() })]
 pub struct CsvError {
     /// The file read.
     pub path: PathBuf,
-    /// Line number, 1-based.
+    /// Line number, 1-based; 0 for the whole file.
     pub line: usize,
     /// What is wrong there.
     pub message: String,
@@ -84,11 +85,13 @@ mod tests {
         assert_eq!((e.line, e.message.as_str()), (2, "3 values, but the first row has 2"));
         let e = read_vectors(file("1,NaN\n").path()).unwrap_err();
         assert_eq!(e.line, 1);
+        let e = read_vectors(file("\n\n").path()).unwrap_err();
+        assert!(e.to_string().ends_with(": no vectors in the file") && !e.to_string().contains(":0:"), "{e}");
         assert_eq!(read_vectors(file("\n").path()).unwrap_err().message, "no vectors in the file");
         assert!(read_vectors(Path::new("/nonexistent/x.csv"))
             .unwrap_err()
             .to_string()
-            .starts_with("/nonexistent/x.csv:0: cannot read"));
+            .starts_with("/nonexistent/x.csv: cannot read"));
         // 1e308 overflowed the EM's sums (a panic); 100,000 columns an 80 GB covariance.
         let e = read_vectors(file("1,2\n3,1e308\n").path()).unwrap_err();
         assert_eq!((e.line, e.message.as_str()), (2, "column 2: 1e308 is not within ±1e12"));

@@ -39,7 +39,7 @@ pub fn read_bvh(text: &str, path: &Path) -> Result<NamedTracks, MocapError> {
         let values = values.as_slice();
         if let Some(channel) = values.iter().position(|v| !v.is_finite()) {
             let message = format!(
-                "frame {frame}: value {} (a channel of joint {}) is not a finite number",
+                "frame {frame}: value {} (a channel of joint {}) is not a finite number within ±3.4e38 (32-bit)",
                 channel + 1,
                 layout.joints[rig.joint_of_channel(channel)].name
             );
