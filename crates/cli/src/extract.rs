@@ -133,9 +133,10 @@ fn extract_folder(args: &Args, options: &ExtractOptions) -> Result<(), Failure> 
         (_, 0) if !report.extracted.is_empty() => Ok(()),
         (0, 0) => Err(Failure::input(format!("no .bvh or .amc files under {}", args.input.display()))),
         (read, skipped) => Err(Failure::input(format!(
-            "{skipped} of {} motion files under {} could not be read:\n  {}",
+            "{skipped} of {} motion files under {} could not be read{}:\n  {}",
             read + skipped,
             args.input.display(),
+            if read > 0 { format!(" (the other {read} are written to {})", out_dir.display()) } else { String::new() },
             report.skipped.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n  ")
         ))),
     }

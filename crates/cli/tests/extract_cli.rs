@@ -155,6 +155,7 @@ fn a_folder_is_mirrored_and_bad_files_are_listed_with_exit_code_2() {
     let last_line = text.lines().count();
     assert!(stderr(&out).contains(&format!("{}:{last_line}: frame 3 has", bad.display())), "{}", stderr(&out));
     assert!(stderr(&out).contains("1 of 3 motion files"), "{}", stderr(&out));
+    assert!(stderr(&out).contains("(the other 2 are written to"), "{}", stderr(&out));
     assert!(output.path().join("a/one.pose3d.json").exists(), "good files are still written");
 
     let no_output = train_prior(&[input.path().to_str().unwrap()]);

@@ -339,6 +339,10 @@ fn scan_hierarchy(
                 if tokens.next().is_some() {
                     return Err((n, format!("unexpected text after joint name {name:?} (put '{{' on its own line)")));
                 }
+                // A joint map names joints; two of one name could not be told apart.
+                if let Some(twin) = joints.iter().find(|j| j.name == name) {
+                    return Err((n, format!("joint {name} is declared twice (first on line {})", twin.line)));
+                }
                 if let Some(p) = parent {
                     ends[p] = true;
                 }

@@ -101,6 +101,8 @@ fn hierarchies_bvh_anim_misreads_are_refused() {
     // A leaf joint without an End Site (bvh_anim silently drops it) is named at its own line.
     let text = "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 3 Xposition Yposition Zposition\nJOINT B\n{\nOFFSET 0 1 0\nCHANNELS 1 Xrotation\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0 0\n";
     assert_error(text, 6, "joint B holds neither a JOINT nor an End Site");
+    let twice = "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 3 Xposition Yposition Zposition\nJOINT A\n{\nOFFSET 0 1 0\nCHANNELS 1 Xrotation\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0 0\n";
+    assert_error(twice, 6, "joint A is declared twice (first on line 2)");
     let unbalanced = "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 3 Xposition Yposition Zposition\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\n}\nMOTION\n";
     assert_error(unbalanced, 11, "expected MOTION");
     assert_error(
