@@ -1,6 +1,6 @@
 //! The `reconstruct` command: flags → a [`pointlight_lift::Request`] → pose3d JSON or CSV.
 
-use crate::{beside, check_output, output_failure, refuse_one_file, shell_word, Failure};
+use crate::{beside, check_output, output_failure, refuse_one_file, shell_word, shown, Failure};
 use clap::ValueEnum;
 use pointlight_lift::{
     sequence::TravelNorm, BoneLengths, Camera, Lengths, Options, Request, ScaleMode, ScaleOptions, ScaleSegments,
@@ -338,8 +338,23 @@ pub fn run(args: Args) -> Result<(), Failure> {
         );
     }
     if args.estimate_lengths_only {
-        return pointlight_fileio::write_atomic(&args.output, |w| writeln!(w, "{}", outcome.lengths.to_json()))
-            .map_err(|e| output_failure(&args.output, e));
+        pointlight_fileio::write_atomic(&args.output, |w| writeln!(w, "{}", outcome.lengths.to_json()))
+            .map_err(|e| output_failure(&args.output, e))?;
+        if !args.quiet {
+            let frames = outcome.reconstruction.frames.len();
+            let few =
+                if frames < 2 { " (one frame: a segment turned from the camera there measures short)" } else { "" };
+            let tall = outcome.lengths.implied_height();
+            let size = match args.height {
+                Some(_) => format!("scaled to {tall:.2} m tall (--height)"),
+                None => format!("scaled to the model's typical height, {tall:.2} m (--height sets it)"),
+            };
+            eprintln!(
+                "reconstruct: wrote {}: bone lengths measured on {frames} frame(s){few}, {size}",
+                shown(&args.output)
+            );
+        }
+        return Ok(());
     }
     let (result, source) = (&outcome.reconstruction, outcome.lengths_used.describe());
     let document = outcome.to_pose3d();

@@ -647,7 +647,9 @@ fn lengths_estimated_on_the_clip_are_written_and_used() {
     let run = Run::new();
     let walk = fixture("pose2d/cmu-002-01-walk.pose2d.json");
     let out = run.run(&walk, &["--estimate-lengths-only", "--height", "1.8"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("bone lengths measured on 60 frame(s), scaled to 1.80 m tall (--height)"), "{stderr}");
     let lengths = pointlight_lift::BoneLengths::read(&run.path("out.json")).unwrap();
     assert!((lengths.implied_height() - 1.8).abs() < 1e-9);
     // The walk is subject 002 on the CMU rig: its estimated proportions are near the truth's.
