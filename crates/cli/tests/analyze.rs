@@ -204,7 +204,7 @@ fn bad_input_exits_with_code_2_and_says_why() {
         ),
         (
             vec![feet.as_os_str(), "-o".as_ref(), out.as_os_str()],
-            "feet.pose3d.json, frame 3: contacts must be a list of \"left\" and \"right\", got [\"middle\"]",
+            "feet.pose3d.json, frame 3: contacts must be a list of \"left\" and \"right\", each at most once, got [\"middle\"]",
         ),
         (
             vec![origin.as_os_str(), "-o".as_ref(), out.as_os_str()],

@@ -414,6 +414,9 @@ fn scan_hierarchy(
                 if let Some(bad) = names.iter().find(|c| !CHANNEL_NAMES.contains(c)) {
                     return Err((n, format!("unknown channel {bad:?} (expected X/Y/Z position or rotation)")));
                 }
+                if let Some(twice) = names.iter().enumerate().find_map(|(i, c)| names[..i].contains(c).then_some(c)) {
+                    return Err((n, format!("channel {twice} is named twice: each moves the joint once")));
+                }
                 if joints[*j].channels != 0 {
                     return Err((n, format!("second CHANNELS line for joint {}", joints[*j].name)));
                 }

@@ -111,6 +111,11 @@ fn hierarchies_bvh_anim_misreads_are_refused() {
         "declares 5 channels but names 6",
     );
     assert_error(&FIXTURE.replacen("Zrotation", "Wrotation", 1), line_of(FIXTURE, "CHANNELS"), "unknown channel");
+    assert_error(
+        &FIXTURE.replacen("Xrotation", "Zrotation", 1),
+        line_of(FIXTURE, "CHANNELS"),
+        "channel Zrotation is named twice",
+    );
 }
 
 /// Every prefix and many corruptions of a valid file: an error or a result, never a panic.

@@ -70,11 +70,13 @@ impl Frame {
     /// `contacts` that is not a list of `"left"` and `"right"` is an error showing it.
     pub fn contacts(&self) -> Result<Option<[bool; 2]>, String> {
         let Some(value) = self.extra.get("contacts") else { return Ok(None) };
-        let bad = || format!("contacts must be a list of \"left\" and \"right\", got {value}");
+        let bad = || format!("contacts must be a list of \"left\" and \"right\", each at most once, got {value}");
         let mut down = [false; 2];
         for foot in value.as_array().ok_or_else(bad)? {
             let side = FEET.iter().position(|f| foot.as_str() == Some(*f)).ok_or_else(bad)?;
-            down[side] = true;
+            if std::mem::replace(&mut down[side], true) {
+                return Err(bad());
+            }
         }
         Ok(Some(down))
     }
@@ -522,6 +524,10 @@ mod tests {
             (
                 text.replacen("{\"frame\":1,", "{\"frame\":1,\"contacts\":[\"left\",\"middle\"],", 1),
                 "frame 1: contacts must be a list of \"left\" and \"right\"",
+            ),
+            (
+                text.replacen("{\"frame\":2,", "{\"frame\":2,\"contacts\":[\"left\",\"left\"],", 1),
+                "frame 2: contacts must be a list of \"left\" and \"right\", each at most once",
             ),
             (
                 text.replacen("\"units\":\"m\",", "\"units\":\"m\",\"floor\":{\"up\":[0,2,0],\"height\":0},", 1),
