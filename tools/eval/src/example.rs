@@ -106,11 +106,17 @@ pub fn compare(truth: &Path, reconstruction: &Path) -> Result<Score, EvalError> 
     let read = |p: &Path| pose3d::Document::read(p).map_err(|e| DataError::Input(e.to_string()));
     let (t, r) = (read(truth)?, read(reconstruction)?);
     let frames = |d: &pose3d::Document| d.frames.iter().map(|f| f.frame).collect::<Vec<_>>();
-    if frames(&t) != frames(&r) {
+    let (in_truth, in_reconstruction) = (frames(&t), frames(&r));
+    if in_truth != in_reconstruction {
+        // The first place they part: a frame number each holds there, or the end of one.
+        let at = in_truth.iter().zip(&in_reconstruction).take_while(|(a, b)| a == b).count();
+        let shown = |frames: &[u64]| frames.get(at).map_or("its end".to_string(), |f| format!("frame {f}"));
         return Err(DataError::Input(format!(
-            "{} and {} do not hold the same frame numbers",
+            "{} and {} do not hold the same frame numbers (after {at} alike: {} against {})",
             truth.display(),
-            reconstruction.display()
+            reconstruction.display(),
+            shown(&in_truth),
+            shown(&in_reconstruction)
         ))
         .into());
     }

@@ -51,6 +51,7 @@ fn compare_rejects_unreadable_and_mismatched_files() {
     let (code, err) = eval(&["compare", truth.to_str().unwrap(), other.to_str().unwrap()]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("other.pose3d.json") && err.contains("same frame numbers"), "{err}");
+    assert!(err.contains("(after 2 alike: frame 2 against frame 3)"), "{err}");
     std::fs::write(&other, "{\"version\": 1,").unwrap();
     let (code, err) = eval(&["compare", truth.to_str().unwrap(), other.to_str().unwrap()]);
     assert_eq!(code, 2, "{err}");
