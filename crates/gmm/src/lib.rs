@@ -125,6 +125,10 @@ impl GaussianMixture {
         if means.iter().any(|m| !m.is_finite()) {
             return Err(GmmError::Shape("means must be finite".into()));
         }
+        // The factorisation reads one triangle; a NaN in the other would go unseen but be kept.
+        if covariances.iter().any(|v| !v.is_finite()) {
+            return Err(GmmError::Shape("covariances must be finite".into()));
+        }
         let dd = dim * dim;
         let mut cholesky = vec![0.0; k * dd];
         let mut inverse_cholesky = vec![0.0; k * dd];
@@ -315,5 +319,12 @@ mod tests {
             GaussianMixture::from_parts(2, vec![1.0], vec![0.0, 0.0], vec![1.0, 2.0, 2.0, 1.0]),
             Err(GmmError::NotPositiveDefinite(0))
         );
+        // A NaN in the triangle the factorisation does not read.
+        for at in [1, 2] {
+            let mut covariance = vec![1.0, 0.0, 0.0, 1.0];
+            covariance[at] = f64::NAN;
+            let got = GaussianMixture::from_parts(2, vec![1.0], vec![0.0, 0.0], covariance);
+            assert!(matches!(got, Err(GmmError::Shape(ref m)) if m.contains("covariances must be finite")), "{at}");
+        }
     }
 }

@@ -257,6 +257,36 @@ impl StoredInfo {
         }
     }
 
+    /// Every number of the card, named: a forged NaN there would be printed and compared
+    /// (`check-model`), though no reconstruction reads it.
+    fn numbers(&self) -> Vec<(&'static str, f64)> {
+        let t = &self.training;
+        let mut numbers = vec![
+            ("tolerance", t.tolerance),
+            ("sample_hz", t.sample_hz),
+            ("reg_covar", t.reg_covar),
+            ("sign_learning_rate", t.sign_learning_rate),
+            ("sign_decay", t.sign_decay),
+            ("sign_max_noise_px", t.sign_max_noise_px),
+        ];
+        numbers.extend(t.take_seconds.map(|v| ("take_seconds", v)));
+        numbers.extend(t.subject_seconds.map(|v| ("subject_seconds", v)));
+        let mut likelihoods = |l: &StoredLikelihoods| {
+            numbers.extend([("log-likelihood", l.upper), ("log-likelihood", l.lower)]);
+            numbers.extend([("log-likelihood", l.coupling), ("log-likelihood", l.total)]);
+        };
+        likelihoods(&self.train_log_likelihood);
+        if let Some(held_out) = &self.held_out {
+            likelihoods(&held_out.log_likelihood);
+        }
+        if let Some(fit) = &self.sign_fit {
+            numbers.extend([("sign network loss", fit.final_loss), ("sign network accuracy", fit.accuracy)]);
+        }
+        numbers.extend(self.data.frame_rates.iter().map(|(_, fps)| ("frame rate", *fps)));
+        numbers.extend(self.data.sources.iter().map(|s| ("seconds of a source", s.seconds)));
+        numbers
+    }
+
     fn into_info(self) -> ModelInfo {
         let StoredInfo {
             feature_set_id,
@@ -550,6 +580,9 @@ pub(crate) fn decode(bytes: &[u8], origin: &str) -> Result<Stored, ModelError> {
     if used != body.len() {
         return Err(err(ModelErrorKind::Corrupt(format!("{} unread bytes in the payload", body.len() - used))));
     }
+    if let Some((field, value)) = payload.info.numbers().into_iter().find(|(_, v)| !v.is_finite()) {
+        return Err(err(ModelErrorKind::Corrupt(format!("the model card's {field} is {value}"))));
+    }
     let info = payload.info.into_info();
     if info.feature_set_id != FEATURE_SET_ID || info.feature_version != FEATURE_VERSION {
         return Err(err(ModelErrorKind::Features {
@@ -775,6 +808,24 @@ mod tests {
                 panic!("not refused as corrupt")
             };
             assert!(message.contains("proportion prior"), "{message}");
+        }
+    }
+
+    #[test]
+    fn a_forged_number_on_the_card_is_refused_by_name() {
+        let bytes = test_prior().to_bytes();
+        let body = &bytes[HEADER_LEN..bytes.len() - CHECKSUM_LEN];
+        for (field, says) in [(0, "sample_hz is NaN"), (1, "log-likelihood is inf")] {
+            let (mut payload, _): (Payload, usize) = bincode::serde::decode_from_slice(body, config()).unwrap();
+            match field {
+                0 => payload.info.training.sample_hz = f64::NAN,
+                _ => payload.info.train_log_likelihood.total = f64::INFINITY,
+            }
+            let forged = reseal(&bytes, |b| *b = bincode::serde::encode_to_vec(&payload, config()).unwrap());
+            let ModelErrorKind::Corrupt(message) = decode(&forged, "m.bin").err().unwrap().kind else {
+                panic!("not refused as corrupt")
+            };
+            assert!(message.contains(says), "{message}");
         }
     }
 
