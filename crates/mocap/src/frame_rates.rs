@@ -61,11 +61,22 @@ impl FrameRates {
                 return Err(at(MocapError::value(format!("more than {MAX_RULES} rules"))));
             }
             let content = line.split('#').next().unwrap_or_default();
+            // Invisible in an editor, it would become part of the glob and match nothing.
+            if content.contains('\u{feff}') {
+                return Err(err("a byte-order mark (U+FEFF) inside the file: save it as plain UTF-8".into()));
+            }
             let words: Vec<&str> = content.split_whitespace().collect();
             let (pattern, fps) = match words.as_slice() {
                 [] => continue,
                 [pattern, fps] => (*pattern, *fps),
                 [_] => return Err(err("expected `<glob> <fps>`, found no frame rate".into())),
+                [.., last] if parse_fps(last).is_ok() => {
+                    let glob = words[..words.len() - 1].join(" ");
+                    return Err(err(format!(
+                        "the glob {glob:?} holds a space: write it with ? for the space ({:?})",
+                        glob.replace(' ', "?")
+                    )));
+                }
                 [_, _, extra, ..] => {
                     return Err(err(format!("expected `<glob> <fps>`, found more after the frame rate: {extra:?}")))
                 }
@@ -198,6 +209,12 @@ mod tests {
             ("b.bvh 1e308\n", 1, "got 1e308"),
             ("a.bvh 60\nb.bvh 60 fps\n", 2, "more after the frame rate: \"fps\""),
             ("b.bvh\n", 1, "no frame rate"),
+            (
+                "sub/a 01.bvh 60\n",
+                1,
+                "the glob \"sub/a 01.bvh\" holds a space: write it with ? for the space (\"sub/a?01.bvh\")",
+            ),
+            ("a.bvh 60\n\u{feff}b.bvh 60\n", 2, "a byte-order mark (U+FEFF) inside the file"),
         ] {
             let e = parse(text).unwrap_err();
             assert_eq!(e.line, Some(line), "{text:?}: {e}");
