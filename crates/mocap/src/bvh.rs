@@ -244,8 +244,12 @@ fn parse_quietly(text: &str) -> Result<Bvh, (Option<usize>, String)> {
     QUIET.with(|q| q.set(false));
     match result {
         Ok(Ok(bvh)) => Ok(bvh),
-        // bvh_anim numbers lines from 0.
-        Ok(Err(e)) => Err((e.line().map(|l| l + 1), format!("malformed BVH: {e}"))),
+        // bvh_anim numbers lines from 0, and says its number in the message too.
+        Ok(Err(e)) => {
+            let said = e.to_string();
+            let said = e.line().map_or_else(|| said.clone(), |l| said.replacen(&format!(": {l}: "), ": ", 1));
+            Err((e.line().map(|l| l + 1), format!("malformed BVH: {said}")))
+        }
         Err(_) => Err((None, "malformed BVH hierarchy (the BVH parser gave up)".to_string())),
     }
 }

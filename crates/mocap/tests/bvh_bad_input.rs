@@ -63,6 +63,10 @@ fn a_frame_with_the_wrong_number_of_values_names_its_line() {
     assert_error(&replace_line(FIXTURE, line, short), line, "frame 2 has 65 values");
     let extra = format!("{FIXTURE}{row}\n");
     assert_error(&extra, FIXTURE.lines().count() + 1, "more frame lines than the 4");
+    // A value that is no number: its line once, ours (bvh_anim's own, 0-based, is left out).
+    let garbage = row.replacen(' ', " x1 ", 1).replacen(' ', "", 1);
+    let e = error(&replace_line(FIXTURE, line, &garbage));
+    assert!(e.starts_with(&format!("bad.bvh:{line}: ")) && !e.contains(&format!(": {}: ", line - 1)), "{e}");
 }
 
 #[test]
