@@ -89,13 +89,17 @@ pub fn check_writable(path: &Path) -> io::Result<()> {
 /// named as such, not by the temporary file's name.
 fn temp_file_beside(target: &Path) -> io::Result<(tempfile::NamedTempFile, Listed)> {
     let (dir, prefix) = beside(target)?;
-    listed(|| temp_builder(&prefix, 0o666).tempfile_in(dir)).map_err(|e| {
-        if e.kind() == io::ErrorKind::NotFound && !dir.exists() {
-            io::Error::new(e.kind(), format!("its folder {} does not exist", dir.display()))
-        } else {
-            io::Error::new(e.kind(), format!("cannot create a file in {}: {}", dir.display(), inner_message(&e)))
-        }
-    })
+    listed(|| temp_builder(&prefix, 0o666).tempfile_in(dir)).map_err(|e| not_created(e, dir, "file"))
+}
+
+/// Why a temporary `what` (file, folder) could not be made in `dir`: a missing `dir` named as
+/// such, else the error without the temporary name tempfile appends.
+fn not_created(e: io::Error, dir: &Path, what: &str) -> io::Error {
+    if e.kind() == io::ErrorKind::NotFound && !dir.exists() {
+        io::Error::new(e.kind(), format!("its folder {} does not exist", dir.display()))
+    } else {
+        io::Error::new(e.kind(), format!("cannot create a {what} in {}: {}", dir.display(), inner_message(&e)))
+    }
 }
 
 /// An I/O error's message without the path tempfile appends to it.
@@ -169,13 +173,7 @@ pub fn check_folder_writable(dir: &Path, names: &[&str]) -> io::Result<()> {
 /// A new temporary folder in `parent`, listed for the signal handler. A missing `parent` is
 /// named as such, not by the temporary folder's name.
 fn temp_folder_in(parent: &Path, prefix: &str, mode: u32) -> io::Result<(tempfile::TempDir, Listed)> {
-    listed(|| temp_builder(prefix, mode).tempdir_in(parent)).map_err(|e| {
-        if e.kind() == io::ErrorKind::NotFound && !parent.exists() {
-            io::Error::new(e.kind(), format!("its folder {} does not exist", parent.display()))
-        } else {
-            io::Error::new(e.kind(), format!("cannot create a folder in {}: {}", parent.display(), inner_message(&e)))
-        }
-    })
+    listed(|| temp_builder(prefix, mode).tempdir_in(parent)).map_err(|e| not_created(e, parent, "folder"))
 }
 
 /// The folder [`write_folder_atomic`] replaces or makes for `dir` (a link followed), with the
