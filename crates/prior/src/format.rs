@@ -674,6 +674,20 @@ mod tests {
         Prior::from_bytes(bytes, "m.bin").unwrap_err().kind
     }
 
+    /// The test model's payload changed by `edit` and re-sealed, decoded: the message it is
+    /// refused with as corrupt (any other outcome fails the test).
+    fn corrupt_after(edit: impl FnOnce(&mut Payload)) -> String {
+        let bytes = test_prior().to_bytes();
+        let body = &bytes[HEADER_LEN..bytes.len() - CHECKSUM_LEN];
+        let (mut payload, _): (Payload, usize) = bincode::serde::decode_from_slice(body, config()).unwrap();
+        edit(&mut payload);
+        let forged = reseal(&bytes, |b| *b = bincode::serde::encode_to_vec(&payload, config()).unwrap());
+        match kind(&forged) {
+            ModelErrorKind::Corrupt(message) => message,
+            other => panic!("{other:?}"),
+        }
+    }
+
     /// Rewrites the payload with `edit` and a valid checksum: what a forger (or a buggy writer) produces.
     fn reseal(bytes: &[u8], edit: impl FnOnce(&mut Vec<u8>)) -> Vec<u8> {
         let mut body = bytes[HEADER_LEN..bytes.len() - CHECKSUM_LEN].to_vec();
@@ -813,26 +827,14 @@ mod tests {
 
     #[test]
     fn a_forged_number_on_the_card_is_refused_by_name() {
-        let bytes = test_prior().to_bytes();
-        let body = &bytes[HEADER_LEN..bytes.len() - CHECKSUM_LEN];
-        for (field, says) in [(0, "sample_hz is NaN"), (1, "log-likelihood is inf")] {
-            let (mut payload, _): (Payload, usize) = bincode::serde::decode_from_slice(body, config()).unwrap();
-            match field {
-                0 => payload.info.training.sample_hz = f64::NAN,
-                _ => payload.info.train_log_likelihood.total = f64::INFINITY,
-            }
-            let forged = reseal(&bytes, |b| *b = bincode::serde::encode_to_vec(&payload, config()).unwrap());
-            let ModelErrorKind::Corrupt(message) = decode(&forged, "m.bin").err().unwrap().kind else {
-                panic!("not refused as corrupt")
-            };
-            assert!(message.contains(says), "{message}");
-        }
+        let message = corrupt_after(|p| p.info.training.sample_hz = f64::NAN);
+        assert!(message.contains("sample_hz is NaN"), "{message}");
+        let message = corrupt_after(|p| p.info.train_log_likelihood.total = f64::INFINITY);
+        assert!(message.contains("log-likelihood is inf"), "{message}");
     }
 
     #[test]
     fn a_forged_mean_body_is_refused_by_name() {
-        let bytes = test_prior().to_bytes();
-        let body = &bytes[HEADER_LEN..bytes.len() - CHECKSUM_LEN];
         use pointlight_skeleton::Segment;
         for (segment, length, says) in [
             (Segment::Hips, 0.0, "hips is 0 m"),
@@ -840,12 +842,7 @@ mod tests {
             (Segment::LeftShin, 1e9, "outside"),
             (Segment::Torso, 1.5, "the mean body stands 3.1"),
         ] {
-            let (mut payload, _): (Payload, usize) = bincode::serde::decode_from_slice(body, config()).unwrap();
-            payload.bones.mean[segment.index()] = length;
-            let forged = reseal(&bytes, |b| *b = bincode::serde::encode_to_vec(&payload, config()).unwrap());
-            let ModelErrorKind::Corrupt(message) = decode(&forged, "m.bin").err().unwrap().kind else {
-                panic!("not refused as corrupt")
-            };
+            let message = corrupt_after(|p| p.bones.mean[segment.index()] = length);
             assert!(message.contains(says), "{message}");
         }
     }
@@ -941,18 +938,7 @@ mod tests {
 
     #[test]
     fn a_forged_sign_network_is_corrupt_not_an_allocation() {
-        let bytes = test_prior().to_bytes();
-        let body = &bytes[HEADER_LEN..bytes.len() - CHECKSUM_LEN];
-        let forge = |edit: &dyn Fn(&mut Vec<StoredLayer>)| {
-            let (mut payload, _): (Payload, usize) = bincode::serde::decode_from_slice(body, config()).unwrap();
-            edit(payload.signs.as_mut().unwrap());
-            let forged = bincode::serde::encode_to_vec(&payload, config()).unwrap();
-            let kind = kind(&reseal(&bytes, |b| *b = forged));
-            match kind {
-                ModelErrorKind::Corrupt(message) => message,
-                other => panic!("{other:?}"),
-            }
-        };
+        let forge = |edit: &dyn Fn(&mut Vec<StoredLayer>)| corrupt_after(|p| edit(p.signs.as_mut().unwrap()));
         assert!(forge(&|layers| layers[0].inputs = 1 << 40).contains("width limit"));
         assert!(forge(&|layers| layers[1].outputs = 3).contains("sign network"));
         assert!(forge(&|layers| layers[0].bias[0] = f64::NAN).contains("not finite"));
@@ -962,20 +948,9 @@ mod tests {
     #[test]
     fn a_resealed_model_that_means_nothing_is_refused() {
         // Means of 1e300 with the checksum re-sealed gave a null log-prior for every frame.
-        let bytes = test_prior().to_bytes();
-        let body = &bytes[HEADER_LEN..bytes.len() - CHECKSUM_LEN];
-        let forge = |edit: &dyn Fn(&mut Payload)| {
-            let (mut payload, _): (Payload, usize) = bincode::serde::decode_from_slice(body, config()).unwrap();
-            edit(&mut payload);
-            let forged = bincode::serde::encode_to_vec(&payload, config()).unwrap();
-            match kind(&reseal(&bytes, |b| *b = forged)) {
-                ModelErrorKind::Corrupt(message) => message,
-                other => panic!("{other:?}"),
-            }
-        };
-        let m = forge(&|p| p.upper.means.iter_mut().for_each(|m| *m = 1e300));
+        let m = corrupt_after(|p| p.upper.means.iter_mut().for_each(|m| *m = 1e300));
         assert!(m.contains("upper GMM has a mean of 1e300"), "{m}");
-        let m = forge(&|p| p.lower.covariances.iter_mut().for_each(|c| *c *= 1e-30));
+        let m = corrupt_after(|p| p.lower.covariances.iter_mut().for_each(|c| *c *= 1e-30));
         assert!(m.contains("lower term of canonical pose") || m.contains("covariance"), "{m}");
     }
 
