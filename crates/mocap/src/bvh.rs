@@ -246,8 +246,10 @@ fn parse_quietly(text: &str) -> Result<Bvh, (Option<usize>, String)> {
         Ok(Ok(bvh)) => Ok(bvh),
         // bvh_anim numbers lines from 0, and says its number in the message too.
         Ok(Err(e)) => {
-            let said = e.to_string();
-            let said = e.line().map_or_else(|| said.clone(), |l| said.replacen(&format!(": {l}: "), ": ", 1));
+            let said = match e.line() {
+                Some(l) => e.to_string().replacen(&format!(": {l}: "), ": ", 1),
+                None => e.to_string(),
+            };
             Err((e.line().map(|l| l + 1), format!("malformed BVH: {said}")))
         }
         Err(_) => Err((None, "malformed BVH hierarchy (the BVH parser gave up)".to_string())),
@@ -262,6 +264,8 @@ struct ScannedJoint {
     line: usize,
     offset_line: usize,
     channels: usize,
+    /// Whether it holds a JOINT or an End Site: bvh_anim misreads a leaf with neither.
+    ends: bool,
 }
 
 /// What the validating scan learns: the joint tree, the frame time and the line of every frame.
@@ -314,8 +318,6 @@ fn scan_hierarchy(
     let mut channels = 0usize;
     let mut stack: Vec<Block> = Vec::new();
     let mut pending: Option<Block> = None;
-    // Whether each joint holds a JOINT or an End Site: bvh_anim misreads a leaf with neither.
-    let mut ends: Vec<bool> = Vec::new();
     loop {
         let Some((n, line)) = lines.next() else {
             return Err(truncated("inside the HIERARCHY section"));
@@ -348,10 +350,16 @@ fn scan_hierarchy(
                     return Err((n, format!("joint {name} is declared twice (first on line {})", twin.line)));
                 }
                 if let Some(p) = parent {
-                    ends[p] = true;
+                    joints[p].ends = true;
                 }
-                joints.push(ScannedJoint { name: name.to_string(), parent, line: n, offset_line: 0, channels: 0 });
-                ends.push(false);
+                joints.push(ScannedJoint {
+                    name: name.to_string(),
+                    parent,
+                    line: n,
+                    offset_line: 0,
+                    channels: 0,
+                    ends: false,
+                });
                 pending = Some(Block::Joint(joints.len() - 1));
             }
             "End" => {
@@ -361,7 +369,7 @@ fn scan_hierarchy(
                 let Some(Block::Joint(j)) = stack.last() else {
                     return Err((n, "End Site outside a joint".into()));
                 };
-                ends[*j] = true;
+                joints[*j].ends = true;
                 pending = Some(Block::EndSite);
             }
             "{" => match pending.take() {
@@ -373,7 +381,7 @@ fn scan_hierarchy(
                     Some(Block::Joint(j)) if joints[j].offset_line == 0 => {
                         return Err((joints[j].line, format!("joint {} has no OFFSET", joints[j].name)))
                     }
-                    Some(Block::Joint(j)) if !ends[j] => {
+                    Some(Block::Joint(j)) if !joints[j].ends => {
                         return Err((
                             joints[j].line,
                             format!(
