@@ -47,13 +47,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
         0 => Init::KMeansPlusPlus,
         max_iter => Init::KMeans { max_iter, tol: args.tol },
     };
-    let count = |n: u64| usize::try_from(n).unwrap_or(usize::MAX);
+    // Each count is bounded by its flag's range, so it fits a usize as it is.
     let params = FitParams {
-        n_components: count(args.components),
-        max_iter: count(args.max_iter),
+        n_components: args.components as usize,
+        max_iter: args.max_iter as usize,
         tol: args.tol,
         reg_covar: args.reg_covar,
-        n_init: count(args.n_init),
+        n_init: args.n_init as usize,
         seed: args.seed,
         init,
     };

@@ -113,7 +113,7 @@ impl<'de> Deserialize<'de> for UniqueValue {
 
 #[cfg(test)]
 mod tests {
-    use super::{UniqueMap, UniqueValue};
+    use super::{placed, UniqueMap, UniqueValue};
 
     #[test]
     fn a_repeated_key_at_any_depth_is_refused() {
@@ -135,11 +135,6 @@ mod tests {
         assert!(err.to_string().contains("\"a\" is given twice"), "{err}");
         assert_eq!(err.line(), 2);
     }
-}
-
-#[cfg(test)]
-mod place_tests {
-    use super::*;
 
     #[test]
     fn a_parse_error_names_its_place_once() {
